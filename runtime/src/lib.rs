@@ -14,6 +14,7 @@ pub mod bench;
 pub mod paper;
 pub mod plant;
 pub mod integrate;
+pub mod dop853;
 pub mod base;
 pub mod force;
 

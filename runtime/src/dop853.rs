@@ -1,0 +1,553 @@
+//! Adaptive Dormand–Prince 8(5,3) (DOP853) with its 7th-order dense output: the closed loop's
+//! default integrator.
+//!
+//! Why this pair: the closed loop is smooth between events but needs tight tolerances (the
+//! error-dynamics self-check compares the CP error with its model to 1e-6 of the initial error),
+//! and at tight tolerances an 8th-order method takes far fewer steps than 5th-order Dormand–Prince
+//! (BENCHMARKS.md, work–precision). The dense output lets the CSV keep one row per multiple of
+//! `sim.dt` without clipping steps to the grid, and lets events (singularity watch, ζ reset) be
+//! located inside a step by bisection. Written here rather than taken from a crate because the
+//! right-hand side is fallible (a singular state is an error, not a NaN), a step must never
+//! allocate, and a failed stage must shrink the step instead of aborting it.
+//!
+//! Coefficients: Hairer, Nørsett & Wanner, "Solving ODEs I", II.10 and the DOP853 code (the same
+//! tables as SciPy's `dop853_coefficients.py`). Error norm and step control as in DOP853:
+//! err = |h|·‖e5‖² / sqrt(N·(‖e5‖² + 0.01‖e3‖²)), exponent 1/8.
+
+use crate::error::{Result, XynrError};
+use crate::plant::{check_finite, check_len};
+
+/// Nodes c_i of the 12 stages, the FSAL stage and the 3 dense-output stages.
+pub(crate) const C: [f64; 16] = [0.0, 0.05260015195876773, 0.0789002279381516, 0.1183503419072274, 0.2816496580927726, 0.3333333333333333, 0.25, 0.3076923076923077, 0.6512820512820513, 0.6, 0.8571428571428571, 1.0, 1.0, 0.1, 0.2, 0.7777777777777778];
+/// Stage coefficients a_ij (row i = stage i, zeros above the diagonal); row 12 is the 8th-order weights b.
+pub(crate) const A: [[f64; 15]; 16] = [
+    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.05260015195876773, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.0197250569845379, 0.0591751709536137, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.02958758547680685, 0.0, 0.08876275643042054, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.2413651341592667, 0.0, -0.8845494793282861, 0.924834003261792, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.037037037037037035, 0.0, 0.0, 0.17082860872947386, 0.12546768756682242, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.037109375, 0.0, 0.0, 0.17025221101954405, 0.06021653898045596, -0.017578125, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.03709200011850479, 0.0, 0.0, 0.17038392571223998, 0.10726203044637328, -0.015319437748624402, 0.008273789163814023, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.6241109587160757, 0.0, 0.0, -3.3608926294469414, -0.868219346841726, 27.59209969944671, 20.154067550477894, -43.48988418106996, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.47766253643826434, 0.0, 0.0, -2.4881146199716677, -0.590290826836843, 21.230051448181193, 15.279233632882423, -33.28821096898486, -0.020331201708508627, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [-0.9371424300859873, 0.0, 0.0, 5.186372428844064, 1.0914373489967295, -8.149787010746927, -18.52006565999696, 22.739487099350505, 2.4936055526796523, -3.0467644718982196, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [2.273310147516538, 0.0, 0.0, -10.53449546673725, -2.0008720582248625, -17.9589318631188, 27.94888452941996, -2.8589982771350235, -8.87285693353063, 12.360567175794303, 0.6433927460157636, 0.0, 0.0, 0.0, 0.0],
+    [0.054293734116568765, 0.0, 0.0, 0.0, 0.0, 4.450312892752409, 1.8915178993145003, -5.801203960010585, 0.3111643669578199, -0.1521609496625161, 0.20136540080403034, 0.04471061572777259, 0.0, 0.0, 0.0],
+    [0.056167502283047954, 0.0, 0.0, 0.0, 0.0, 0.0, 0.25350021021662483, -0.2462390374708025, -0.12419142326381637, 0.15329179827876568, 0.00820105229563469, 0.007567897660545699, -0.008298, 0.0, 0.0],
+    [0.03183464816350214, 0.0, 0.0, 0.0, 0.0, 0.028300909672366776, 0.053541988307438566, -0.05492374857139099, 0.0, 0.0, -0.00010834732869724932, 0.0003825710908356584, -0.00034046500868740456, 0.1413124436746325, 0.0],
+    [-0.42889630158379194, 0.0, 0.0, 0.0, 0.0, -4.697621415361164, 7.683421196062599, 4.06898981839711, 0.3567271874552811, 0.0, 0.0, 0.0, -0.0013990241651590145, 2.9475147891527724, -9.15095847217987],
+];
+/// 5th-order error estimator weights (stages 0..11).
+pub(crate) const E5: [f64; 12] = [0.01312004499419488, 0.0, 0.0, 0.0, 0.0, -1.2251564463762044, -0.4957589496572502, 1.6643771824549864, -0.35032884874997366, 0.3341791187130175, 0.08192320648511571, -0.022355307863886294];
+/// The 3rd-order estimator: E3 = b − bhat3, where bhat3 differs from b in stages 0, 8, 11.
+pub(crate) const E3_SUB: [(usize, f64); 3] = [(0, 0.2440944881889764), (8, 0.7338466882816118), (11, 0.022058823529411766)];
+/// Dense-output coefficients of the 4 highest interpolant terms (over all 16 stages).
+pub(crate) const D: [[f64; 16]; 4] = [
+    [-8.428938276109013, 0.0, 0.0, 0.0, 0.0, 0.5667149535193777, -3.0689499459498917, 2.38466765651207, 2.117034582445028, -0.871391583777973, 2.2404374302607883, 0.6315787787694688, -0.08899033645133331, 18.148505520854727, -9.194632392478356, -4.436036387594894],
+    [10.427508642579134, 0.0, 0.0, 0.0, 0.0, 242.28349177525817, 165.20045171727028, -374.5467547226902, -22.113666853125306, 7.733432668472264, -30.674084731089398, -9.332130526430229, 15.697238121770845, -31.139403219565178, -9.35292435884448, 35.81684148639408],
+    [19.985053242002433, 0.0, 0.0, 0.0, 0.0, -387.0373087493518, -189.17813819516758, 527.8081592054236, -11.57390253995963, 6.8812326946963, -1.0006050966910838, 0.7777137798053443, -2.778205752353508, -60.19669523126412, 84.32040550667716, 11.99229113618279],
+    [-25.69393346270375, 0.0, 0.0, 0.0, 0.0, -154.18974869023643, -231.5293791760455, 357.6391179106141, 93.40532418362432, -37.45832313645163, 104.0996495089623, 29.8402934266605, -43.53345659001114, 96.32455395918828, -39.17726167561544, -149.72683625798564],
+];
+
+const SAFETY: f64 = 0.9;
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 10.0;
+/// Stages of one step (the FSAL stage f(t + h, y_new) is stage 12).
+const STAGES: usize = 12;
+
+/// Tolerances and limits of [`Dop853`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dop853Options {
+    /// Relative tolerance per component.
+    pub rtol: f64,
+    /// Absolute tolerance per component.
+    pub atol: f64,
+    /// Smallest step (absolute) before giving up; a floor of 16 ulp of |t| also applies.
+    pub min_step: f64,
+    /// Largest step.
+    pub max_step: f64,
+}
+
+impl Default for Dop853Options {
+    fn default() -> Self {
+        Dop853Options { rtol: 1e-10, atol: 1e-12, min_step: 1e-12, max_step: f64::INFINITY }
+    }
+}
+
+/// Counters since the last [`Dop853::start`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Dop853Stats {
+    pub accepted: usize,
+    pub rejected: usize,
+    pub evaluations: usize,
+}
+
+/// One-step-at-a-time DOP853: [`Dop853::start`] at (t0, y0), then [`Dop853::step`] advances by
+/// one accepted step, after which [`Dop853::dense`] interpolates anywhere in [t_old, t].
+#[derive(Debug, Clone)]
+pub struct Dop853 {
+    dim: usize,
+    opts: Dop853Options,
+    /// Stages 0..11, FSAL stage 12, dense stages 13..15.
+    k: Vec<Vec<f64>>,
+    y: Vec<f64>,
+    y_old: Vec<f64>,
+    y_new: Vec<f64>,
+    ys: Vec<f64>,
+    /// The interpolant's 7 coefficient vectors of the last accepted step.
+    cont: Vec<Vec<f64>>,
+    t: f64,
+    t_old: f64,
+    h_next: f64,
+    h_last: f64,
+    /// True once a step was accepted: k[12] is f(t, y) and must become k[0] of the next step.
+    fsal_pending: bool,
+    dense_ready: bool,
+    started: bool,
+    last_rejected: bool,
+    /// Why the last rejected trial failed (for the step-floor error).
+    last_failure: Option<String>,
+    stats: Dop853Stats,
+}
+
+impl Dop853 {
+    /// An integrator for states of length `dim`.
+    pub fn new(dim: usize, opts: Dop853Options) -> Result<Self> {
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        if !(ok(opts.rtol) && ok(opts.atol) && opts.rtol + opts.atol > 0.0) {
+            return Err(XynrError::InvalidParameter {
+                field: "sim.rtol/sim.atol".into(),
+                message: format!("tolerances must be finite, non-negative and not both zero, got rtol = {}, atol = {}", opts.rtol, opts.atol),
+            });
+        }
+        if !(opts.min_step >= 0.0 && opts.max_step > 0.0) {
+            return Err(XynrError::InvalidParameter { field: "DOP853 step limits".into(), message: "min_step must be >= 0 and max_step > 0".into() });
+        }
+        let v = || vec![0.0; dim];
+        Ok(Dop853 {
+            dim,
+            opts,
+            k: (0..16).map(|_| v()).collect(),
+            y: v(),
+            y_old: v(),
+            y_new: v(),
+            ys: v(),
+            cont: (0..7).map(|_| v()).collect(),
+            t: 0.0,
+            t_old: 0.0,
+            h_next: 0.0,
+            h_last: 0.0,
+            fsal_pending: false,
+            dense_ready: false,
+            started: false,
+            last_rejected: false,
+            last_failure: None,
+            stats: Dop853Stats::default(),
+        })
+    }
+
+    /// Current time (end of the last accepted step).
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    /// Start of the last accepted step.
+    pub fn t_old(&self) -> f64 {
+        self.t_old
+    }
+    /// Current state.
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+    /// f(t, y) at the current point (the FSAL stage).
+    pub fn f_current(&self) -> &[f64] {
+        if self.fsal_pending {
+            &self.k[12]
+        } else {
+            &self.k[0]
+        }
+    }
+    /// Size of the last accepted step.
+    pub fn last_step(&self) -> f64 {
+        self.h_last
+    }
+    /// Counters since the last start.
+    pub fn stats(&self) -> Dop853Stats {
+        self.stats
+    }
+
+    fn wscale(&self, i: usize, a: f64, b: f64) -> f64 {
+        let _ = i;
+        self.opts.atol + self.opts.rtol * a.abs().max(b.abs())
+    }
+
+    /// (Re)starts at (t0, y0): evaluates f there and picks a first step (Hairer's heuristic, order 8).
+    /// Call again after a discontinuity (a state reset) so no stage straddles it.
+    pub fn start<F>(&mut self, f: &mut F, t0: f64, y0: &[f64], span: f64) -> Result<()>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
+    {
+        check_len("DOP853 state", self.dim, y0.len())?;
+        check_finite("DOP853 initial state", y0)?;
+        if !t0.is_finite() {
+            return Err(XynrError::NonFinite { what: "DOP853 start time", index: 0, value: t0 });
+        }
+        self.y.copy_from_slice(y0);
+        self.t = t0;
+        self.t_old = t0;
+        self.stats = Dop853Stats::default();
+        self.fsal_pending = false;
+        self.dense_ready = false;
+        self.last_rejected = false;
+        self.last_failure = None;
+        f(t0, y0, &mut self.k[0])?;
+        self.stats.evaluations += 1;
+        check_finite("DOP853 derivative at the start", &self.k[0])?;
+        // Hairer's starting step: sizes of y, f and a difference estimate of f'.
+        let n = self.dim.max(1) as f64;
+        let (mut d0, mut d1) = (0.0, 0.0);
+        for i in 0..self.dim {
+            let sc = self.wscale(i, y0[i], y0[i]);
+            d0 += (y0[i] / sc).powi(2);
+            d1 += (self.k[0][i] / sc).powi(2);
+        }
+        let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
+        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        h0 = h0.min(span.abs()).min(self.opts.max_step).max(1e-14);
+        for i in 0..self.dim {
+            self.ys[i] = y0[i] + h0 * self.k[0][i];
+        }
+        let mut k1 = std::mem::take(&mut self.k[1]);
+        let r = f(t0 + h0, &self.ys, &mut k1);
+        self.stats.evaluations += 1;
+        let mut d2 = 0.0;
+        for i in 0..self.dim {
+            let sc = self.wscale(i, y0[i], y0[i]);
+            d2 += ((k1[i] - self.k[0][i]) / (sc * h0)).powi(2);
+        }
+        self.k[1] = k1;
+        let d2 = if r.is_ok() { (d2 / n).sqrt() } else { f64::INFINITY };
+        let dm = d1.max(d2);
+        let h1 = if !dm.is_finite() {
+            h0 * 1e-3
+        } else if dm <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / dm).powf(1.0 / 8.0)
+        };
+        self.h_next = (100.0 * h0).min(h1).min(span.abs()).min(self.opts.max_step).max(self.opts.min_step);
+        self.started = true;
+        Ok(())
+    }
+
+    /// Stages 1..11 and the 8th-order solution into y_new; returns the error norm (infinite when
+    /// a stage is non-finite). A failing right-hand side is returned as Err.
+    fn attempt<F>(&mut self, f: &mut F, h: f64) -> Result<f64>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
+    {
+        let n = self.dim;
+        let t = self.t;
+        for s in 1..STAGES {
+            let (done, rest) = self.k.split_at_mut(s);
+            for i in 0..n {
+                let mut acc = 0.0;
+                for (j, kj) in done.iter().enumerate() {
+                    acc += A[s][j] * kj[i];
+                }
+                self.ys[i] = self.y[i] + h * acc;
+            }
+            f(t + C[s] * h, &self.ys, &mut rest[0])?;
+        }
+        let (mut e5, mut e3) = (0.0, 0.0);
+        let mut finite = true;
+        for i in 0..n {
+            let (mut b, mut er5) = (0.0, 0.0);
+            for j in 0..STAGES {
+                let kj = self.k[j][i];
+                b += A[12][j] * kj;
+                er5 += E5[j] * kj;
+            }
+            let mut er3 = b;
+            for (j, c) in E3_SUB {
+                er3 -= c * self.k[j][i];
+            }
+            let yn = self.y[i] + h * b;
+            self.y_new[i] = yn;
+            let sc = self.wscale(i, self.y[i], yn);
+            e5 += (er5 / sc).powi(2);
+            e3 += (er3 / sc).powi(2);
+            finite &= yn.is_finite();
+        }
+        if !(finite && e5.is_finite() && e3.is_finite()) {
+            return Ok(f64::INFINITY);
+        }
+        if e5 == 0.0 && e3 == 0.0 {
+            return Ok(0.0);
+        }
+        Ok(h.abs() * e5 / (n as f64 * (e5 + 0.01 * e3)).sqrt())
+    }
+
+    /// Advances by one accepted step, never past `t_max` (it lands on `t_max` exactly when the
+    /// remaining span is within one step). Rejected trials (error too large, a non-finite stage,
+    /// or a right-hand side error) shrink the step; below the floor it fails with
+    /// [`XynrError::StepSizeUnderflow`] and the state stays at the last accepted point.
+    pub fn step<F>(&mut self, f: &mut F, t_max: f64) -> Result<()>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
+    {
+        if !self.started {
+            return Err(XynrError::InvalidParameter { field: "DOP853".into(), message: "call start before step".into() });
+        }
+        if self.fsal_pending {
+            self.k.swap(0, 12);
+            self.fsal_pending = false;
+        }
+        self.dense_ready = false;
+        let mut h = self.h_next;
+        loop {
+            let remaining = t_max - self.t;
+            let (h_try, last) = if h >= remaining * (1.0 - 1e-12) { (remaining, true) } else { (h, false) };
+            let floor = self.opts.min_step.max(16.0 * f64::EPSILON * self.t.abs());
+            if !(h_try > 0.0) || (!last && h_try < floor) {
+                let reason = self.last_failure.clone().unwrap_or_else(|| "the error estimate stays above the tolerance".into());
+                return Err(XynrError::StepSizeUnderflow { t: self.t, h: h_try, h_min: floor, reason });
+            }
+            let trial = self.attempt(f, h_try);
+            self.stats.evaluations += STAGES - 1;
+            let err = match trial {
+                Ok(e) if e.is_finite() => e,
+                Ok(_) => {
+                    self.last_failure = Some("a stage became non-finite".into());
+                    f64::INFINITY
+                }
+                Err(e) => {
+                    self.last_failure = Some(e.to_string());
+                    f64::INFINITY
+                }
+            };
+            if err <= 1.0 {
+                // FSAL stage f(t + h, y_new): needed by the next step and by the dense output.
+                let t_new = if last { t_max } else { self.t + h_try };
+                let (head, tail) = self.k.split_at_mut(12);
+                let _ = head;
+                let r = f(t_new, &self.y_new, &mut tail[0]);
+                self.stats.evaluations += 1;
+                if let Err(e) = r {
+                    self.last_failure = Some(e.to_string());
+                    self.stats.rejected += 1;
+                    self.last_rejected = true;
+                    h = h_try * 0.25;
+                    continue;
+                }
+                if !self.k[12].iter().all(|v| v.is_finite()) {
+                    self.last_failure = Some("the derivative at the step end is non-finite".into());
+                    self.stats.rejected += 1;
+                    self.last_rejected = true;
+                    h = h_try * 0.25;
+                    continue;
+                }
+                self.stats.accepted += 1;
+                let fac = if err == 0.0 { FAC_MAX } else { (SAFETY * err.powf(-1.0 / 8.0)).clamp(FAC_MIN, FAC_MAX) };
+                let fac = if self.last_rejected { fac.min(1.0) } else { fac };
+                std::mem::swap(&mut self.y_old, &mut self.y);
+                self.y.copy_from_slice(&self.y_new);
+                self.t_old = self.t;
+                self.t = t_new;
+                self.h_last = h_try;
+                // A step shortened to land on t_max says little about the natural size.
+                self.h_next = if last && h_try < h { h } else { (h_try * fac).min(self.opts.max_step) };
+                self.fsal_pending = true;
+                self.last_rejected = false;
+                self.last_failure = None;
+                return Ok(());
+            }
+            self.stats.rejected += 1;
+            self.last_rejected = true;
+            if self.last_failure.is_none() || err.is_finite() {
+                self.last_failure = if err.is_finite() { Some(format!("the error estimate is {err:.3e} times the tolerance")) } else { self.last_failure.take() };
+            }
+            let fac = if err.is_finite() { (SAFETY * err.powf(-1.0 / 8.0)).clamp(FAC_MIN, 1.0) } else { 0.25 };
+            h = h_try * fac;
+        }
+    }
+
+    /// The three extra stages and the interpolant's coefficients of the last accepted step.
+    fn prepare_dense<F>(&mut self, f: &mut F) -> Result<()>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
+    {
+        let n = self.dim;
+        let h = self.t - self.t_old;
+        for s in 13..16 {
+            let (done, rest) = self.k.split_at_mut(s);
+            for i in 0..n {
+                let mut acc = 0.0;
+                for (j, kj) in done.iter().enumerate() {
+                    acc += A[s][j] * kj[i];
+                }
+                self.ys[i] = self.y_old[i] + h * acc;
+            }
+            f(self.t_old + C[s] * h, &self.ys, &mut rest[0])?;
+            self.stats.evaluations += 1;
+        }
+        for i in 0..n {
+            let dy = self.y[i] - self.y_old[i];
+            let (f0, f1) = (self.k[0][i], self.k[12][i]);
+            self.cont[0][i] = dy;
+            self.cont[1][i] = h * f0 - dy;
+            self.cont[2][i] = 2.0 * dy - h * (f1 + f0);
+            for r in 0..4 {
+                let mut acc = 0.0;
+                for (j, kj) in self.k.iter().enumerate() {
+                    acc += D[r][j] * kj[i];
+                }
+                self.cont[3 + r][i] = h * acc;
+            }
+        }
+        self.dense_ready = true;
+        Ok(())
+    }
+
+    /// The 7th-order interpolant of the last accepted step at `t` in [t_old, t] (three extra
+    /// right-hand sides the first time per step). Exact at both ends up to rounding.
+    pub fn dense<F>(&mut self, f: &mut F, t: f64, out: &mut [f64]) -> Result<()>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
+    {
+        check_len("DOP853 dense output", self.dim, out.len())?;
+        if t == self.t {
+            out.copy_from_slice(&self.y);
+            return Ok(());
+        }
+        if t == self.t_old {
+            out.copy_from_slice(&self.y_old);
+            return Ok(());
+        }
+        if !self.fsal_pending {
+            return Err(XynrError::InvalidParameter { field: "DOP853".into(), message: "no accepted step to interpolate".into() });
+        }
+        if !self.dense_ready {
+            self.prepare_dense(f)?;
+        }
+        let x = (t - self.t_old) / (self.t - self.t_old);
+        for i in 0..self.dim {
+            let mut v = 0.0;
+            for (r, c) in self.cont.iter().enumerate().rev() {
+                v += c[i];
+                v *= if r % 2 == 0 { x } else { 1.0 - x };
+            }
+            out[i] = self.y_old[i] + v;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn osc(_t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
+        dy[0] = y[1];
+        dy[1] = -y[0];
+        Ok(())
+    }
+
+    /// Integrates the oscillator over [0, 10] and returns (max dense-output error on a fine
+    /// grid, steps).
+    fn run(tol: f64) -> (f64, usize) {
+        let mut dp = Dop853::new(2, Dop853Options { rtol: tol, atol: tol, ..Default::default() }).unwrap();
+        let mut f = osc;
+        dp.start(&mut f, 0.0, &[1.0, 0.0], 10.0).unwrap();
+        let mut worst: f64 = 0.0;
+        let mut out = [0.0; 2];
+        let mut next = 0.0;
+        while dp.t() < 10.0 {
+            dp.step(&mut f, 10.0).unwrap();
+            while next <= dp.t() {
+                dp.dense(&mut f, next, &mut out).unwrap();
+                worst = worst.max((out[0] - next.cos()).abs()).max((out[1] + next.sin()).abs());
+                next += 0.01;
+            }
+        }
+        assert_eq!(dp.t(), 10.0, "lands on the end exactly");
+        (worst, dp.stats().accepted)
+    }
+
+    #[test]
+    fn meets_tolerance_between_steps_and_lands_on_the_end() {
+        for tol in [1e-6, 1e-9, 1e-12] {
+            let (err, steps) = run(tol);
+            // global error grows with the steps taken; 100·tol is a loose but honest bound
+            assert!(err < 100.0 * tol, "tol {tol:e}: dense error {err:e} over {steps} steps");
+        }
+    }
+
+    /// An 8th-order method: 1000× tighter tolerance costs about 1000^(1/8) ≈ 2.4× the steps,
+    /// far fewer than a 5th-order method's 4×.
+    #[test]
+    fn step_count_scales_like_order_eight() {
+        let (_, s6) = run(1e-6);
+        let (_, s9) = run(1e-9);
+        let ratio = s9 as f64 / s6 as f64;
+        assert!((1.8..3.2).contains(&ratio), "steps {s6} -> {s9}, ratio {ratio}");
+    }
+
+    #[test]
+    fn dense_output_is_exact_at_the_ends_and_smooth_inside() {
+        let mut dp = Dop853::new(2, Dop853Options::default()).unwrap();
+        let mut f = osc;
+        dp.start(&mut f, 0.0, &[1.0, 0.0], 5.0).unwrap();
+        dp.step(&mut f, 5.0).unwrap();
+        let (t0, t1) = (dp.t_old(), dp.t());
+        let mut out = [0.0; 2];
+        dp.dense(&mut f, t1, &mut out).unwrap();
+        assert_eq!(out, [dp.y()[0], dp.y()[1]]);
+        dp.dense(&mut f, t0, &mut out).unwrap();
+        assert_eq!(out, [1.0, 0.0]);
+        let tm = 0.5 * (t0 + t1);
+        dp.dense(&mut f, tm, &mut out).unwrap();
+        assert_relative_eq!(out[0], tm.cos(), epsilon = 1e-9);
+        assert_relative_eq!(out[1], -tm.sin(), epsilon = 1e-9);
+    }
+
+    #[test]
+    fn a_failing_region_shrinks_the_step_then_reports_the_floor_with_the_cause() {
+        // The right-hand side refuses t > 1 (as the closed loop refuses a singular state).
+        let mut f = |t: f64, y: &[f64], dy: &mut [f64]| -> Result<()> {
+            if t > 1.0 {
+                return Err(XynrError::LrapSingular { link: 3, value: 0.0 });
+            }
+            osc(t, y, dy)
+        };
+        let mut dp = Dop853::new(2, Dop853Options::default()).unwrap();
+        dp.start(&mut f, 0.0, &[1.0, 0.0], 2.0).unwrap();
+        let mut last = Ok(());
+        for _ in 0..10_000 {
+            last = dp.step(&mut f, 2.0);
+            if last.is_err() {
+                break;
+            }
+        }
+        match last {
+            Err(XynrError::StepSizeUnderflow { t, reason, .. }) => {
+                assert!(t <= 1.0 && t > 1.0 - 1e-9, "stopped at {t}");
+                assert!(reason.contains("zeta_3"), "{reason}");
+            }
+            other => panic!("expected a step-floor error, got {other:?}"),
+        }
+        assert!(dp.y().iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn rejects_bad_tolerances_and_unstarted_use() {
+        assert!(Dop853::new(1, Dop853Options { rtol: -1.0, ..Default::default() }).is_err());
+        assert!(Dop853::new(1, Dop853Options { rtol: 0.0, atol: 0.0, ..Default::default() }).is_err());
+        assert!(Dop853::new(1, Dop853Options { rtol: f64::NAN, ..Default::default() }).is_err());
+        let mut dp = Dop853::new(2, Dop853Options::default()).unwrap();
+        let mut f = osc;
+        assert!(dp.step(&mut f, 1.0).is_err());
+        assert!(dp.start(&mut f, 0.0, &[f64::NAN, 0.0], 1.0).is_err());
+    }
+}
