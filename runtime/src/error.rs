@@ -73,6 +73,14 @@ pub enum XynrError {
     )]
     StepSizeUnderflow { t: f64, h: f64, h_min: f64, reason: String },
 
+    /// The closed loop's adaptive step size fell below its floor: the motion is (near) singular.
+    #[error(
+        "the step size collapsed to {h:.3e} s (floor {h_min:.3e} s); {cause}; last rejected trial: {last_failure}. \
+         Likely cause: the state is at a singularity that the watch thresholds (sim.stop_zeta, sim.stop_cos) did not catch; \
+         raise those thresholds, enable track.zeta_reset, or choose a plan with larger zeta_n^(0)"
+    )]
+    StepSizeCollapsed { h: f64, h_min: f64, cause: String, last_failure: String },
+
     /// The adaptive integrator hit its step budget before reaching the end time.
     #[error(
         "integration stopped at t = {t} after {steps} steps without reaching t1 = {t1}; \

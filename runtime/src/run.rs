@@ -1,6 +1,7 @@
 //! Running a scenario end to end: plan, check feasibility, track on the plant, stream the CSV,
-//! and summarise. The CSV is written as the simulation goes, so a run that stops early keeps
-//! every row computed before the stop and ends with a line saying where and why.
+//! and summarise with the run's self-check. The CSV is written as the simulation goes, so a run
+//! that stops early keeps every row computed before the stop and ends with a line saying where
+//! and why.
 
 use crate::error::{Result, XynrError};
 use crate::force::CartesianForce;
@@ -8,7 +9,7 @@ use crate::generic::Generic;
 use crate::planner::{Feasibility, Plan};
 use crate::plant::ChainPlant;
 use crate::scenario::Scenario;
-use crate::simulate::{track, Sample, TrackConfig};
+use crate::simulate::{track, Method, Sample, TrackConfig};
 use crate::specialised::Impl;
 use std::io::Write;
 
@@ -28,6 +29,66 @@ pub struct Summary {
     pub rows: usize,
     /// Set when the simulation stopped early (time, reason).
     pub stopped: Option<(f64, String)>,
+    /// Error-dynamics residual: max over the rows of |e_actual − e_model| (m), where e_model
+    /// solves the designed linear error ODE from the actual initial error jet.
+    pub residual: f64,
+    /// For runs that start on the path: the largest deviation of the state from the nominal.
+    pub deviation: Option<Deviation>,
+    /// The integrator ("adaptive" or "rk4") and its settings, for hints.
+    pub method: Method,
+}
+
+/// Largest deviation of an on-path run from the nominal motion.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Deviation {
+    /// max |(x0, y0) − (x0_ref, y0_ref)| (m).
+    pub base: f64,
+    /// max over links of |θ_i − θ_i,ref| (rad).
+    pub angle: f64,
+    /// max |(a_x, a_y) − (a_x, a_y)_ref| (m/s²).
+    pub accel: f64,
+}
+
+/// A run is "ok" only when its error-dynamics residual is below this (m): one micrometre of CP
+/// position, three orders below any mechanical tolerance of such arms, and two orders above
+/// what RK4 at dt = 1 ms reaches on the paper's runs (README, `xynr paper`), so an honest
+/// integration passes and an unresolved one (the near-singular n = 3 plan under RK4, degenerate
+/// links) does not.
+pub const RESIDUAL_TOLERANCE: f64 = 1e-6;
+
+impl Summary {
+    /// "ok", "inaccurate" (residual above [`RESIDUAL_TOLERANCE`]) or "stopped".
+    pub fn status(&self) -> &'static str {
+        match (&self.stopped, self.residual <= RESIDUAL_TOLERANCE) {
+            (Some(_), _) => "stopped",
+            (None, true) => "ok",
+            (None, false) => "inaccurate",
+        }
+    }
+
+    /// For an inaccurate run: the figure and what to change.
+    pub fn hint(&self) -> Option<String> {
+        if self.residual <= RESIDUAL_TOLERANCE || !self.residual.is_finite() && self.stopped.is_some() {
+            return None;
+        }
+        let fix = match self.method {
+            Method::Adaptive { rtol, .. } => format!(
+                "tighten sim.rtol (now {rtol:e}, try {:e}) and sim.atol; if the residual does not shrink with them, the model itself is ill-conditioned (degenerate links, or a zeta_i^(0) near zero along the plan)",
+                (rtol * 1e-2).max(1e-15)
+            ),
+            Method::Rk4 => "use sim.method = \"adaptive\" (the default), or a smaller sim.dt with csv_every to keep the CSV size".to_string(),
+        };
+        Some(format!("error-dynamics residual {:.3e} m exceeds {RESIDUAL_TOLERANCE:e} m: the simulated CP error does not follow the designed error dynamics; {fix}", self.residual))
+    }
+
+    /// The `#` footer line of the CSV with the self-check figures.
+    pub fn footer(&self) -> String {
+        let dev = match &self.deviation {
+            Some(d) => format!("; max deviation from nominal: base {:.3e} m, angles {:.3e} rad, base acceleration {:.3e} m/s^2", d.base, d.angle, d.accel),
+            None => String::new(),
+        };
+        format!("# self-check: error-dynamics residual {:.3e} m (tolerance {RESIDUAL_TOLERANCE:e} m){dev}; status {}", self.residual, self.status())
+    }
 }
 
 /// The CSV header for n links (the interface other tools read; see the README).
@@ -69,7 +130,7 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
     let io = |e: std::io::Error| XynrError::InvalidParameter { field: "output".into(), message: format!("cannot write the CSV: {e}") };
     writeln!(csv, "{}", csv_header(n)).map_err(io)?;
     let mut force = CartesianForce::new(ChainPlant::from_robot(&sc.robot), None)?;
-    let cfg = TrackConfig { zeta_reset: sc.zeta_reset, implementation, limits: sc.limits, ..TrackConfig::new(sc.dt, sc.poles.clone()) };
+    let cfg = TrackConfig { zeta_reset: sc.zeta_reset, implementation, limits: sc.limits, method: sc.method, ..TrackConfig::new(sc.dt, sc.poles.clone()) };
     let mut summary = Summary {
         name: sc.name.clone(),
         n,
@@ -80,6 +141,9 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
         peak_a: 0.0,
         rows: 0,
         stopped: None,
+        residual: 0.0,
+        deviation: if sc.on_path { Some(Deviation::default()) } else { None },
+        method: sc.method,
     };
     let mut q_prev: Option<[f64; 2]> = None;
     let mut index = 0usize;
@@ -94,6 +158,15 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
         summary.max_error = summary.max_error.max(err);
         summary.final_error = err;
         summary.peak_a = summary.peak_a.max(s.a[0].hypot(s.a[1]));
+        let gap = (e[0] - s.model_error[0]).hypot(e[1] - s.model_error[1]);
+        summary.residual = summary.residual.max(gap);
+        if let Some(d) = &mut summary.deviation {
+            d.base = d.base.max((s.plant[0] - s.q_ref[0]).hypot(s.plant[1] - s.q_ref[1]));
+            for i in 0..n {
+                d.angle = d.angle.max((s.plant[2 + i] - s.q_ref[2 + i]).abs());
+            }
+            d.accel = d.accel.max((s.a[0] - s.a_ref[0]).hypot(s.a[1] - s.a_ref[1]));
+        }
         let write_row = index % sc.csv_every == 0 || index == steps;
         index += 1;
         if !write_row {
@@ -145,10 +218,11 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
         summary.initial_error = 0.0;
     }
     match result {
-        Ok(_) => {}
+        Ok(_) => writeln!(csv, "{}", summary.footer()).map_err(io)?,
         Err(XynrError::SimulationStopped { time, source }) => {
-            writeln!(csv, "# stopped at t = {time}: {source}").map_err(io)?;
             summary.stopped = Some((time, source.to_string()));
+            writeln!(csv, "{}", summary.footer()).map_err(io)?;
+            writeln!(csv, "# stopped at t = {time}: {source}").map_err(io)?;
         }
         Err(e) => return Err(e),
     }
@@ -156,21 +230,42 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
     Ok(summary)
 }
 
-/// The summary table printed after each run.
+/// "base, angle, accel" deviation figures, or "– (off path)".
+pub fn deviation_text(d: &Option<Deviation>) -> String {
+    match d {
+        Some(d) => format!("{:.2e}, {:.2e}, {:.2e}", d.base, d.angle, d.accel),
+        None => "– (starts off path)".to_string(),
+    }
+}
+
+/// The summary table printed after each run; an inaccurate run's hint follows it.
 pub fn summary_table(rows: &[Summary]) -> String {
     let mut s = String::new();
-    s.push_str("| scenario | n | max CP error (m) | final CP error (m) | min ζ_i^(0) along plan | peak |a| (m/s²) | status |\n");
-    s.push_str("|---|---|---|---|---|---|---|\n");
+    s.push_str("| scenario | n | max CP error (m) | final CP error (m) | min ζ_i^(0) along plan | peak |a| (m/s²) | error-dynamics residual (m) | max deviation from nominal (base m, angle rad, accel m/s²) | status |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
         let lrap = r.min_lrap.iter().enumerate().map(|(i, v)| format!("ζ{}={:.4}", i + 1, v)).collect::<Vec<_>>().join(" ");
         let status = match &r.stopped {
-            None => "ok".to_string(),
+            None => r.status().to_string(),
             Some((t, _)) => format!("stopped at t={t:.4}"),
         };
         s.push_str(&format!(
-            "| {} | {} | {:.3e} | {:.3e} | {} | {:.3} | {} |\n",
-            r.name, r.n, r.max_error, r.final_error, lrap, r.peak_a, status
+            "| {} | {} | {:.3e} | {:.3e} | {} | {:.3} | {:.3e} | {} | {} |\n",
+            r.name,
+            r.n,
+            r.max_error,
+            r.final_error,
+            lrap,
+            r.peak_a,
+            r.residual,
+            deviation_text(&r.deviation),
+            status
         ));
+    }
+    for r in rows {
+        if let (None, Some(h)) = (&r.stopped, r.hint()) {
+            s.push_str(&format!("{}: inaccurate: {h}\n", r.name));
+        }
     }
     s
 }

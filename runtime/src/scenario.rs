@@ -5,7 +5,7 @@ use crate::base::{Base, BaseKind, Elbow};
 use crate::error::{Result, XynrError};
 use crate::maps::state_len;
 use crate::robot::{PassiveLink, Robot};
-use crate::simulate::StopLimits;
+use crate::simulate::{Method, StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
 use serde::Deserialize;
 
 #[derive(Debug, Clone, Deserialize)]
@@ -116,6 +116,14 @@ struct RawSim {
     /// Stop when the commanded |a| exceeds this (m/s²).
     #[serde(default)]
     max_accel: Option<f64>,
+    /// "adaptive" (DOP853, default) or "rk4" (fixed step dt).
+    #[serde(default)]
+    method: Option<String>,
+    /// Tolerances of the adaptive method.
+    #[serde(default)]
+    rtol: Option<f64>,
+    #[serde(default)]
+    atol: Option<f64>,
 }
 
 /// A validated scenario, ready to plan and run.
@@ -135,8 +143,14 @@ pub struct Scenario {
     pub track_start: Vec<f64>,
     pub poles: Vec<f64>,
     pub zeta_reset: Option<f64>,
+    /// Output grid (s), and the fixed step of `method = "rk4"`.
     pub dt: f64,
     pub csv_every: usize,
+    /// Integrator of the closed loop.
+    pub method: Method,
+    /// True when the closed loop starts on the plan (no `track.start`, no `track.zeta`, or
+    /// ones equal to the plan's start): such runs also report their deviation from the nominal.
+    pub on_path: bool,
     /// Where the closed loop stops near a singularity.
     pub limits: StopLimits,
     /// The file's text, kept so reports can show what produced them.
@@ -283,6 +297,17 @@ fn ext_state(field: &str, s: &RawState, zeta: &[f64], n: usize) -> Result<Vec<f6
     Ok(v)
 }
 
+/// A scenario name names files under the output directory (NAME.csv, NAME/): one plain path
+/// component, so it can never reach outside `--out` (no `..`, no separators, not absolute).
+pub fn check_name(name: &str) -> Result<()> {
+    let mut parts = std::path::Path::new(name).components();
+    let plain = matches!((parts.next(), parts.next()), (Some(std::path::Component::Normal(_)), None));
+    if !plain || name.contains(['/', '\\']) || name.starts_with('.') {
+        return Err(invalid("name", format!("{name:?} cannot name a file in the output directory: use letters, digits, '-' or '_' (no path separators, no leading '.')")));
+    }
+    Ok(())
+}
+
 impl Scenario {
     /// Parses and validates a scenario. `file` names it in error messages.
     pub fn parse(file: &str, text: &str) -> Result<Scenario> {
@@ -368,7 +393,7 @@ impl Scenario {
             Some(z) => Some(positive("track.zeta_reset", z)?),
             None => None,
         };
-        let sim = raw.sim.clone().unwrap_or(RawSim { dt: None, csv_every: None, stop_zeta: None, stop_cos: None, max_accel: None });
+        let sim = raw.sim.clone().unwrap_or(RawSim { dt: None, csv_every: None, stop_zeta: None, stop_cos: None, max_accel: None, method: None, rtol: None, atol: None });
         let d = StopLimits::default();
         let limits = StopLimits {
             zeta_min: positive("sim.stop_zeta", sim.stop_zeta.unwrap_or(d.zeta_min))?,
@@ -387,11 +412,37 @@ impl Scenario {
         if duration / dt > crate::simulate::MAX_STEPS {
             return Err(invalid("sim.dt", format!("{:e} steps over plan.duration = {duration} s is more than {:e}; use a larger dt", duration / dt, crate::simulate::MAX_STEPS)));
         }
+        let method = match sim.method.as_deref() {
+            None | Some("adaptive") => {
+                let rtol = sim.rtol.unwrap_or(DEFAULT_RTOL);
+                let atol = sim.atol.unwrap_or(DEFAULT_ATOL);
+                for (f, v) in [("sim.rtol", rtol), ("sim.atol", atol)] {
+                    finite(f, v)?;
+                    if !(1e-15..=1e-2).contains(&v) {
+                        return Err(invalid(f, format!("must be between 1e-15 (below that rounding dominates) and 1e-2, got {v:e}; the default is {:e}", if f == "sim.rtol" { DEFAULT_RTOL } else { DEFAULT_ATOL })));
+                    }
+                }
+                Method::Adaptive { rtol, atol }
+            }
+            Some("rk4") => {
+                for (f, v) in [("sim.rtol", sim.rtol), ("sim.atol", sim.atol)] {
+                    if v.is_some() {
+                        return Err(invalid(f, "only applies to method = \"adaptive\"; remove it, or remove method = \"rk4\""));
+                    }
+                }
+                Method::Rk4
+            }
+            Some(other) => return Err(invalid("sim.method", format!("must be \"adaptive\" (DOP853 with error control, the default) or \"rk4\" (fixed step dt), got \"{other}\""))),
+        };
         let csv_every = sim.csv_every.unwrap_or(1);
         if csv_every == 0 {
             return Err(invalid("sim.csv_every", "must be at least 1"));
         }
+        check_name(&raw.name)?;
+        let on_path = track_start == start;
         Ok(Scenario {
+            on_path,
+            method,
             name: raw.name,
             description: raw.description,
             robot,

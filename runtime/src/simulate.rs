@@ -1,6 +1,15 @@
 //! Closed-loop tracking (Eqs. 41, 42): linear law on the flat output, the dynamic linearizing
-//! controller, and the independent plant of Eq. (10), integrated with fixed-step RK4.
+//! controller, and the independent plant of Eq. (10), integrated with error-controlled DOP853
+//! (default) or fixed-step RK4, with the designed error dynamics integrated alongside as a
+//! self-check.
+//!
+//! By design u = CP_ref^(K) + Σ_j w_j (CP_ref^(j) − CP^(j)) with K = 2n + 2 and CP^(K) = u, so
+//! the CP error e = CP_ref − CP obeys e^(K) + Σ_j w_j e^(j) = 0 per axis. That companion system
+//! is appended to the integrated state, started from the actual error jet (reverse map) at
+//! t = 0 and after every ζ reset; the gap between the actual and the modelled error is what the
+//! integration got wrong ([`Sample::model_error`]).
 
+use crate::dop853::{Dop853, Dop853Options};
 use crate::error::{Result, XynrError};
 use crate::integrate::Rk4;
 use crate::maps::{state_jet_len, FlatOutput, TrackStep};
@@ -30,10 +39,42 @@ impl Default for StopLimits {
 /// The most fixed steps one closed-loop run may take (a run of 1e8 RK4 steps is already hours).
 pub const MAX_STEPS: f64 = 1e8;
 
+/// Default relative tolerance of the adaptive integrator (`sim.rtol`): see the README's `[sim]`
+/// section and BENCHMARKS.md for the measurements that set it.
+pub const DEFAULT_RTOL: f64 = 1e-11;
+/// Default absolute tolerance (`sim.atol`), in the state's units (m, rad, m/s, rad/s, m/s^k).
+pub const DEFAULT_ATOL: f64 = 1e-12;
+
+/// How the closed loop is integrated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Fixed-step classical RK4 with step `dt` (`sim.method = "rk4"`).
+    Rk4,
+    /// DOP853 with step-size control; rows at multiples of `dt` from its dense output
+    /// (`sim.method = "adaptive"`, the default).
+    Adaptive { rtol: f64, atol: f64 },
+}
+
+impl Default for Method {
+    fn default() -> Self {
+        Method::Adaptive { rtol: DEFAULT_RTOL, atol: DEFAULT_ATOL }
+    }
+}
+
+impl Method {
+    /// The scenario-file name of the method.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Rk4 => "rk4",
+            Method::Adaptive { .. } => "adaptive",
+        }
+    }
+}
+
 /// How to run the closed loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackConfig {
-    /// Fixed RK4 step (s).
+    /// Output grid (s): one sample per multiple of `dt`; also the fixed step of [`Method::Rk4`].
     pub dt: f64,
     /// One pole for all 2n+2, or the full list (all strictly negative).
     pub poles: Vec<f64>,
@@ -43,12 +84,15 @@ pub struct TrackConfig {
     pub implementation: Impl,
     /// Where the loop stops near a singularity.
     pub limits: StopLimits,
+    /// Integrator.
+    pub method: Method,
 }
 
 impl TrackConfig {
-    /// Step `dt`, poles, no ζ reset, generated code where shipped, default stop limits.
+    /// Grid `dt`, poles, no ζ reset, generated code where shipped, default stop limits, adaptive
+    /// integration at the default tolerances.
     pub fn new(dt: f64, poles: Vec<f64>) -> Self {
-        TrackConfig { dt, poles, zeta_reset: None, implementation: Impl::Auto, limits: StopLimits::default() }
+        TrackConfig { dt, poles, zeta_reset: None, implementation: Impl::Auto, limits: StopLimits::default(), method: Method::default() }
     }
 }
 
@@ -71,9 +115,13 @@ pub struct Sample {
     pub zeta_ref: Vec<f64>,
     /// Nominal LRAP accelerations ζ_i^(0).
     pub lrap_ref: Vec<f64>,
-    /// Nominal (a_x, a_y) and u.
+    /// Nominal (a_x, a_y).
     pub a_ref: [f64; 2],
+    /// The designed error dynamics' CP error (x, y) at t: what `cp_ref − cp` would be if the
+    /// integration were exact.
+    pub model_error: [f64; 2],
 }
+
 
 /// The tracking law and its workspace.
 struct Loop<'a> {
@@ -91,8 +139,14 @@ struct Loop<'a> {
 }
 
 impl Loop<'_> {
+    /// Start of the error model in the integrated state: after plant (2n+4) and ζ (2n).
+    fn model_at(&self) -> usize {
+        4 * self.n + 4
+    }
+
     /// u = CP_d^[2n+2] + Σ w_j (CP_d^[j] − CP^[j]) per axis, and the controller's output, in
-    /// one fused call of the maps (reverse map, tracking law, controller).
+    /// one fused call of the maps (reverse map, tracking law, controller); then the companion
+    /// system of the designed error dynamics on the appended model state.
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
         let n = self.n;
         // Same time up to rounding: RK4's last stage lands on t + h, which the next step calls
@@ -102,12 +156,30 @@ impl Loop<'_> {
             self.plan.jet_at(t, rx, ry);
             self.refj_t = t;
         }
-        self.maps.track_step_into(y, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
+        let m = self.model_at();
+        self.maps.track_step_into(&y[..m], [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
         let np = 2 * n + 4;
         let (u, a) = (self.step.u, self.step.a);
         self.plant.derivative(&y[..np], [a[0], a[1] - self.g0], &mut dy[..np])?;
-        dy[np..].copy_from_slice(&self.step.zeta_dot);
+        dy[np..m].copy_from_slice(&self.step.zeta_dot);
+        let k = self.gains.len();
+        for axis in 0..2 {
+            let e = &y[m + axis * k..m + (axis + 1) * k];
+            let de = &mut dy[m + axis * k..m + (axis + 1) * k];
+            de[..k - 1].copy_from_slice(&e[1..]);
+            de[k - 1] = -self.gains.iter().zip(e).map(|(w, v)| w * v).sum::<f64>();
+        }
         Ok((u, a))
+    }
+
+    /// Sets the error model to the actual error jet CP_ref^(j) − CP^(j) of the last right-hand side.
+    fn reset_model(&self, y: &mut [f64]) {
+        let (m, k) = (self.model_at(), self.gains.len());
+        for axis in 0..2 {
+            for j in 0..k {
+                y[m + axis * k + j] = self.refj[axis][j] - self.step.cp[axis][j];
+            }
+        }
     }
 }
 
@@ -121,7 +193,7 @@ fn check_limits(watch: &mut crate::generic::Generic, lrap: &mut [f64], y: &[f64]
             return Err(XynrError::OrthogonalLinks { link: i + 1, cos });
         }
     }
-    watch.lrap_of_state_into(y, lrap)?;
+    watch.lrap_of_state_into(&y[..4 * n + 4], lrap)?;
     for (i, &z) in lrap.iter().enumerate().rev() {
         if z.abs() < lim.zeta_min {
             return Err(XynrError::LrapSingular { link: i + 1, value: z });
@@ -134,14 +206,76 @@ fn check_limits(watch: &mut crate::generic::Generic, lrap: &mut [f64], y: &[f64]
     Ok(())
 }
 
+/// What the state looks like when the step size collapses: the smallest LRAP acceleration and
+/// the smallest pivot |cos(θ_i − θ_{i+1})|, the two denominators that blow the dynamics up.
+fn collapse_cause(watch: &mut crate::generic::Generic, lrap: &mut [f64], y: &[f64]) -> String {
+    let n = watch.n();
+    let mut parts = Vec::new();
+    if watch.lrap_of_state_into(&y[..4 * n + 4], lrap).is_ok() {
+        if let Some((i, z)) = lrap.iter().enumerate().min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
+            parts.push(format!("smallest LRAP acceleration zeta_{}^(0) = {z:.3e} m/s^2", i + 1));
+        }
+    } else {
+        parts.push("the LRAP accelerations cannot be evaluated (some zeta_i^(0) is zero)".into());
+    }
+    if let Some((i, c)) = (0..n.saturating_sub(1)).map(|i| (i, (y[2 + i] - y[3 + i]).cos())).min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
+        parts.push(format!("smallest pivot cos(theta_{} - theta_{}) = {c:.3e}", i + 1, i + 2));
+    }
+    parts.join(", ")
+}
+
 fn unwrap_near(angle: f64, prev: f64) -> f64 {
     let tau = std::f64::consts::TAU;
     angle + ((prev - angle) / tau).round() * tau
 }
 
+/// Logging: the nominal state at a grid time and the sample handed to the sink.
+struct Logger {
+    refmaps: Box<dyn FlatMaps>,
+    nominal: FlatOutput,
+    sample: Sample,
+    first: bool,
+}
+
+impl Logger {
+    /// Fills the sample from the last right-hand side of `lp` (evaluated at (t, y)) and hands it on.
+    fn emit(&mut self, lp: &Loop, t: f64, y: &[f64], u: [f64; 2], a: [f64; 2], sink: &mut dyn FnMut(&Sample) -> Result<()>) -> Result<()> {
+        let n = lp.n;
+        // the loop just evaluated the plan's jet at t: the nominal state is its flat map
+        self.refmaps.flat_map_into(lp.plan.sigma(), &lp.refj[0], &lp.refj[1], &mut self.nominal)?;
+        let s = &mut self.sample;
+        for i in 0..n + 2 {
+            // angles continue the previous sample's turn (the first one the actual angles')
+            let prev = if self.first { y[i] } else { s.q_ref[i] };
+            s.q_ref[i] = if i >= 2 { unwrap_near(self.nominal.q[i], prev) } else { self.nominal.q[i] };
+        }
+        self.first = false;
+        let m = lp.model_at();
+        let k = lp.gains.len();
+        s.t = t;
+        s.plant.copy_from_slice(&y[..2 * n + 4]);
+        s.zeta.copy_from_slice(&y[2 * n + 4..m]);
+        s.a = a;
+        s.u = u;
+        s.cp = [lp.step.cp[0][0], lp.step.cp[1][0]];
+        s.cp_ref = [lp.refj[0][0], lp.refj[1][0]];
+        s.zeta_ref.copy_from_slice(&self.nominal.zeta[..2 * n]);
+        s.lrap_ref.copy_from_slice(&self.nominal.lrap);
+        s.a_ref = self.nominal.a;
+        s.model_error = [y[m], y[m + k]];
+        sink(s)
+    }
+}
+
+/// Section 6: ζ_n^(0) reset away from zero, keeping the nominal sign.
+fn reset_value(nominal_zeta0: f64, threshold: f64) -> f64 {
+    nominal_zeta0.signum() * threshold.max(nominal_zeta0.abs())
+}
+
 /// Runs the closed loop from `start` (plant state 2n+4 and controller state 2n) over the plan,
-/// calling `sink` at t = 0, every step and t = T. On a singularity it stops with
-/// [`XynrError::SimulationStopped`] at that time; every sample before it has reached `sink`.
+/// calling `sink` at every multiple of `cfg.dt` from t = 0 to t = T. On a singularity it stops
+/// with [`XynrError::SimulationStopped`] at that time (located inside the step for the adaptive
+/// method); every sample before it has reached `sink`. Returns the number of samples.
 pub fn track(
     robot: &Robot,
     plan: &Plan,
@@ -153,6 +287,7 @@ pub fn track(
     if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
         return Err(XynrError::InvalidParameter { field: "sim.dt".into(), message: format!("must be a positive step in seconds, got {}", cfg.dt) });
     }
+    crate::maps::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
     let k = state_jet_len(n);
     let gains = gains_from_poles(&cfg.poles, k)?;
     let maps = select(robot, cfg.implementation)?;
@@ -167,13 +302,27 @@ pub fn track(
         refj: [vec![0.0; k + 1], vec![0.0; k + 1]],
         refj_t: f64::NAN,
     };
-    let mut refmaps = select(robot, cfg.implementation)?;
+    let mut log = Logger {
+        refmaps: select(robot, cfg.implementation)?,
+        nominal: FlatOutput::new(n),
+        sample: Sample {
+            t: 0.0,
+            plant: vec![0.0; 2 * n + 4],
+            zeta: vec![0.0; 2 * n],
+            a: [0.0; 2],
+            u: [0.0; 2],
+            cp: [0.0; 2],
+            cp_ref: [0.0; 2],
+            q_ref: vec![0.0; n + 2],
+            zeta_ref: vec![0.0; 2 * n],
+            lrap_ref: vec![0.0; n],
+            a_ref: [0.0; 2],
+            model_error: [0.0; 2],
+        },
+        first: true,
+    };
     // The singularity watch uses the generic maps: they report every LRAP acceleration.
     let mut watch = crate::generic::Generic::new(robot)?;
-    let mut lrap_buf = vec![0.0; n];
-    let mut y = start.to_vec();
-    let mut dy = vec![0.0; y.len()];
-    let mut rk = Rk4::new(y.len());
     let steps_f = (plan.duration() / cfg.dt).round().max(1.0);
     if !(steps_f <= MAX_STEPS) {
         return Err(XynrError::InvalidParameter {
@@ -182,56 +331,219 @@ pub fn track(
         });
     }
     let steps = steps_f as usize;
-    let h = plan.duration() / steps as f64;
-    let mut nominal = FlatOutput::new(n);
-    let mut sample = Sample {
-        t: 0.0,
-        plant: vec![0.0; 2 * n + 4],
-        zeta: vec![0.0; 2 * n],
-        a: [0.0; 2],
-        u: [0.0; 2],
-        cp: [0.0; 2],
-        cp_ref: [0.0; 2],
-        q_ref: vec![0.0; n + 2],
-        zeta_ref: vec![0.0; 2 * n],
-        lrap_ref: vec![0.0; n],
-        a_ref: [0.0; 2],
-    };
-    for s in 0..=steps {
-        let t = if s == steps { plan.duration() } else { s as f64 * h };
-        let stop = |e: XynrError| XynrError::SimulationStopped { time: t, source: Box::new(e) };
-        let (u, a) = lp.rhs(t, &y, &mut dy).map_err(stop)?;
-        // the loop just evaluated the plan's jet at t: the nominal state is its flat map
-        refmaps.flat_map_into(plan.sigma(), &lp.refj[0], &lp.refj[1], &mut nominal).map_err(stop)?;
-        for i in 0..n + 2 {
-            // angles continue the previous sample's turn (the first one the actual angles')
-            let prev = if s == 0 { y[i] } else { sample.q_ref[i] };
-            sample.q_ref[i] = if i >= 2 { unwrap_near(nominal.q[i], prev) } else { nominal.q[i] };
-        }
-        sample.t = t;
-        sample.plant.copy_from_slice(&y[..2 * n + 4]);
-        sample.zeta.copy_from_slice(&y[2 * n + 4..]);
-        sample.a = a;
-        sample.u = u;
-        sample.cp = [lp.step.cp[0][0], lp.step.cp[1][0]];
-        sample.cp_ref = [lp.refj[0][0], lp.refj[1][0]];
-        sample.zeta_ref.copy_from_slice(&nominal.zeta[..2 * n]);
-        sample.lrap_ref.copy_from_slice(&nominal.lrap);
-        sample.a_ref = nominal.a;
-        sink(&sample).map_err(stop)?;
-        check_limits(&mut watch, &mut lrap_buf, &y, a, &cfg.limits).map_err(stop)?;
-        if s == steps {
-            break;
-        }
-        // dy = f(t, y) was just evaluated for the log: it is RK4's first stage.
-        rk.step_with_first(|tt, yy, dd| lp.rhs(tt, yy, dd).map(|_| ()), t, &mut y, &dy, h).map_err(stop)?;
-        if let Some(th) = cfg.zeta_reset {
-            let z = &mut y[2 * n + 4];
-            if z.abs() < th {
-                // Section 6: reset ζ_n^(0) away from zero, keeping the nominal sign.
-                *z = nominal.zeta[0].signum() * th.max(nominal.zeta[0].abs());
-            }
-        }
+    let grid = |s: usize| if s == steps { plan.duration() } else { s as f64 * (plan.duration() / steps as f64) };
+    // integrated state: plant, controller ζ, then the error model (2K)
+    let mut y = start.to_vec();
+    y.extend(std::iter::repeat(0.0).take(2 * k));
+    let mut dy = vec![0.0; y.len()];
+    let stop0 = |e: XynrError| XynrError::SimulationStopped { time: 0.0, source: Box::new(e) };
+    lp.rhs(0.0, &y, &mut dy).map_err(stop0)?;
+    lp.reset_model(&mut y);
+    // again with the model set, so dy is f(0, y) for RK4's first stage
+    let (u, a) = lp.rhs(0.0, &y, &mut dy).map_err(stop0)?;
+    let mut lrap_buf = vec![0.0; n];
+    log.emit(&lp, 0.0, &y, u, a, &mut sink).map_err(stop0)?;
+    check_limits(&mut watch, &mut lrap_buf, &y, a, &cfg.limits).map_err(stop0)?;
+    let mut ctx = Ctx { lp, log, watch, lrap: lrap_buf, cfg, dy };
+    match cfg.method {
+        Method::Rk4 => ctx.run_rk4(y, steps, &grid, &mut sink)?,
+        Method::Adaptive { rtol, atol } => ctx.run_adaptive(y, steps, &grid, rtol, atol, &mut sink)?,
     }
     Ok(steps + 1)
+}
+
+/// What a check point found.
+enum Event {
+    /// |ζ_n^(0)| fell below `track.zeta_reset`.
+    Reset,
+    /// A stop condition (or a right-hand side that fails there).
+    Stop(XynrError),
+}
+
+/// The closed loop with its watch and logger, driven by one of the two integrators.
+struct Ctx<'a, 'p> {
+    lp: Loop<'p>,
+    log: Logger,
+    watch: crate::generic::Generic,
+    lrap: Vec<f64>,
+    cfg: &'a TrackConfig,
+    dy: Vec<f64>,
+}
+
+impl Ctx<'_, '_> {
+    /// Right-hand side at (t, y) for logging and checks; `Err` when the state is singular.
+    fn eval(&mut self, t: f64, y: &[f64]) -> Result<([f64; 2], [f64; 2])> {
+        self.lp.rhs(t, y, &mut self.dy)
+    }
+
+    /// The checks of one point: ζ reset first (it acts before the stop threshold), then the stops.
+    fn event_at(&mut self, t: f64, y: &[f64]) -> Option<Event> {
+        let (_, a) = match self.eval(t, y) {
+            Ok(v) => v,
+            Err(e) => return Some(Event::Stop(e)),
+        };
+        if let Some(th) = self.cfg.zeta_reset {
+            if y[2 * self.lp.n + 4].abs() < th {
+                return Some(Event::Reset);
+            }
+        }
+        check_limits(&mut self.watch, &mut self.lrap, y, a, &self.cfg.limits).err().map(Event::Stop)
+    }
+
+    /// Applies the ζ reset to `y` at t and restarts the error model from the new actual error jet.
+    fn apply_reset(&mut self, t: f64, y: &mut [f64]) -> Result<()> {
+        let th = self.cfg.zeta_reset.unwrap_or(0.0);
+        let lp = &mut self.lp;
+        let [rx, ry] = &mut lp.refj;
+        lp.plan.jet_at(t, rx, ry);
+        lp.refj_t = t;
+        self.log.refmaps.flat_map_into(lp.plan.sigma(), &lp.refj[0], &lp.refj[1], &mut self.log.nominal)?;
+        y[2 * lp.n + 4] = reset_value(self.log.nominal.zeta[0], th);
+        lp.rhs(t, y, &mut self.dy)?;
+        lp.reset_model(y);
+        Ok(())
+    }
+
+    fn run_rk4(&mut self, mut y: Vec<f64>, steps: usize, grid: &dyn Fn(usize) -> f64, sink: &mut dyn FnMut(&Sample) -> Result<()>) -> Result<()> {
+        let mut rk = Rk4::new(y.len());
+        let mut dy0 = self.dy.clone();
+        for s in 0..steps {
+            let (t, t1) = (grid(s), grid(s + 1));
+            let stop = |e: XynrError| XynrError::SimulationStopped { time: t1, source: Box::new(e) };
+            // the last evaluation (the check or the log at t) left f(t, y) in dy: RK4's first stage
+            dy0.copy_from_slice(&self.dy);
+            let lp = &mut self.lp;
+            rk.step_with_first(|tt, yy, dd| lp.rhs(tt, yy, dd).map(|_| ()), t, &mut y, &dy0, t1 - t)
+                .map_err(|e| XynrError::SimulationStopped { time: t, source: Box::new(e) })?;
+            if let Some(th) = self.cfg.zeta_reset {
+                if y[2 * self.lp.n + 4].abs() < th {
+                    self.apply_reset(t1, &mut y).map_err(stop)?;
+                }
+            }
+            let (u, a) = self.eval(t1, &y).map_err(stop)?;
+            self.log.emit(&self.lp, t1, &y, u, a, sink).map_err(stop)?;
+            check_limits(&mut self.watch, &mut self.lrap, &y, a, &self.cfg.limits).map_err(stop)?;
+        }
+        Ok(())
+    }
+
+    fn run_adaptive(
+        &mut self,
+        y: Vec<f64>,
+        steps: usize,
+        grid: &dyn Fn(usize) -> f64,
+        rtol: f64,
+        atol: f64,
+        sink: &mut dyn FnMut(&Sample) -> Result<()>,
+    ) -> Result<()> {
+        let t_end = grid(steps);
+        let opts = Dop853Options { rtol, atol, min_step: 1e-12 * t_end.max(1.0), max_step: f64::INFINITY };
+        let mut dp = Dop853::new(y.len(), opts)?;
+        let mut yc = y.clone();
+        {
+            let lp = &mut self.lp;
+            dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), 0.0, &y, t_end)
+                .map_err(|e| XynrError::SimulationStopped { time: 0.0, source: Box::new(e) })?;
+        }
+        let mut next = 1usize;
+        let mut attempts = 0f64;
+        while next <= steps {
+            attempts += 1.0;
+            if attempts > MAX_STEPS {
+                let t = dp.t();
+                return Err(XynrError::SimulationStopped { time: t, source: Box::new(XynrError::TooManySteps { t, t1: t_end, steps: attempts as usize }) });
+            }
+            let t_start = dp.t();
+            let r = {
+                let lp = &mut self.lp;
+                dp.step(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_end)
+            };
+            if let Err(e) = r {
+                let cause = collapse_cause(&mut self.watch, &mut self.lrap, dp.y());
+                let source = match e {
+                    XynrError::StepSizeUnderflow { h, h_min, reason, .. } => XynrError::StepSizeCollapsed { h, h_min, cause, last_failure: reason },
+                    other => other,
+                };
+                return Err(XynrError::SimulationStopped { time: t_start, source: Box::new(source) });
+            }
+            // check points: the grid times inside the step, then its end
+            let mut t_ok = t_start;
+            let mut s = next;
+            let t_new = dp.t();
+            let mut event = None;
+            loop {
+                let (tc, is_grid) = if s <= steps && grid(s) <= t_new { (grid(s), true) } else { (t_new, false) };
+                {
+                    let lp = &mut self.lp;
+                    dp.dense(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), tc, &mut yc)
+                        .map_err(|e| XynrError::SimulationStopped { time: t_start, source: Box::new(e) })?;
+                }
+                match self.event_at(tc, &yc) {
+                    None => {
+                        if is_grid {
+                            let (u, a) = (self.lp.step.u, self.lp.step.a);
+                            self.log.emit(&self.lp, tc, &yc, u, a, sink).map_err(|e| XynrError::SimulationStopped { time: tc, source: Box::new(e) })?;
+                            s += 1;
+                            t_ok = tc;
+                            if tc == t_new {
+                                break;
+                            }
+                        } else {
+                            break;
+                        }
+                    }
+                    Some(ev) => {
+                        event = Some(self.locate(&mut dp, t_ok, tc, ev, &mut yc)?);
+                        break;
+                    }
+                }
+            }
+            next = s;
+            match event {
+                None => {}
+                Some((t_ev, Event::Stop(e))) => return Err(XynrError::SimulationStopped { time: t_ev, source: Box::new(e) }),
+                Some((t_ev, Event::Reset)) => {
+                    // a discontinuity: restart the integrator after it, so no stage straddles it
+                    self.apply_reset(t_ev, &mut yc).map_err(|e| XynrError::SimulationStopped { time: t_ev, source: Box::new(e) })?;
+                    if next <= steps && grid(next) <= t_ev {
+                        let (u, a) = self.eval(t_ev, &yc).map_err(|e| XynrError::SimulationStopped { time: t_ev, source: Box::new(e) })?;
+                        self.log.emit(&self.lp, grid(next), &yc, u, a, sink).map_err(|e| XynrError::SimulationStopped { time: t_ev, source: Box::new(e) })?;
+                        next += 1;
+                    }
+                    let lp = &mut self.lp;
+                    dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_ev, &yc, t_end - t_ev)
+                        .map_err(|e| XynrError::SimulationStopped { time: t_ev, source: Box::new(e) })?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Bisects the dense output between `lo` (no event) and `hi` (event `ev`) to the first time of
+    /// the event, to 1e-12 s relative; leaves the state at that time in `yc`.
+    fn locate(&mut self, dp: &mut Dop853, mut lo: f64, mut hi: f64, mut ev: Event, yc: &mut [f64]) -> Result<(f64, Event)> {
+        let mut ym = yc.to_vec();
+        let mut y_hi = yc.to_vec();
+        for _ in 0..80 {
+            if hi - lo <= 1e-12 * hi.abs().max(1.0) {
+                break;
+            }
+            let mid = 0.5 * (lo + hi);
+            {
+                let lp = &mut self.lp;
+                dp.dense(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), mid, &mut ym)
+                    .map_err(|e| XynrError::SimulationStopped { time: lo, source: Box::new(e) })?;
+            }
+            match self.event_at(mid, &ym) {
+                None => lo = mid,
+                Some(e) => {
+                    hi = mid;
+                    ev = e;
+                    y_hi.copy_from_slice(&ym);
+                }
+            }
+        }
+        yc.copy_from_slice(&y_hi);
+        Ok((hi, ev))
+    }
 }
