@@ -89,11 +89,27 @@ fn implementation(arg: Option<ImplArg>) -> Impl {
     }
 }
 
+/// Runs one scenario into `out/NAME.csv`. The rows go to a temporary file in the same directory
+/// that is renamed into place only once the run has finished (a stopped run has finished: its
+/// rows are results), so a run that fails (infeasible plan, bad robot, an I/O error) never
+/// truncates an earlier CSV of the same name.
 fn run_one(sc: &Scenario, which: Impl, out: &Path) -> Result<Summary> {
+    // Scenario::parse already refused such names; this guards the path itself.
+    runtime::scenario::check_name(&sc.name)?;
     let path = out.join(format!("{}.csv", sc.name));
-    let file = File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+    let tmp = out.join(format!(".{}.csv.partial", sc.name));
+    let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
     let mut w = BufWriter::new(file);
-    let summary = run::run(sc, which, &mut w).with_context(|| format!("scenario {}", sc.name))?;
+    let result = run::run(sc, which, &mut w).with_context(|| format!("scenario {}", sc.name));
+    drop(w);
+    let summary = match result {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = fs::remove_file(&tmp);
+            return Err(e);
+        }
+    };
+    fs::rename(&tmp, &path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
     eprintln!("wrote {} ({} rows)", path.display(), summary.rows);
     Ok(summary)
 }

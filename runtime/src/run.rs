@@ -73,7 +73,7 @@ impl Summary {
         }
         let fix = match self.method {
             Method::Adaptive { rtol, .. } => format!(
-                "tighten sim.rtol (now {rtol:e}, try {:e}) and sim.atol; if the residual does not shrink with them, the model itself is ill-conditioned (degenerate links, or a zeta_i^(0) near zero along the plan)",
+                "tighten sim.rtol (now {rtol:e}, try {:.0e}) and sim.atol; if the residual does not shrink with them, the model itself is ill-conditioned (degenerate links, or a zeta_i^(0) near zero along the plan)",
                 (rtol * 1e-2).max(1e-15)
             ),
             Method::Rk4 => "use sim.method = \"adaptive\" (the default), or a smaller sim.dt with csv_every to keep the CSV size".to_string(),

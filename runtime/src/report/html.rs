@@ -35,34 +35,57 @@ fn href(path: &str) -> String {
     out
 }
 
-fn summary_rows(reports: &[RunReport]) -> String {
-    let mut s = String::from(
-        "<table>\n<tr><th>scenario</th><th>n</th><th>max CP error (m)</th><th>final CP error (m)</th><th>min ζ<sub>i</sub><sup>(0)</sup> along plan (m/s²)</th><th>peak |a| (m/s²)</th><th>status</th></tr>\n",
-    );
-    for r in reports {
-        let m = &r.summary;
-        let lrap = m.min_lrap.iter().enumerate().map(|(i, v)| format!("ζ<sub>{}</sub> = {v:.4}", i + 1)).collect::<Vec<_>>().join(", ");
-        let status = match &m.stopped {
-            None => "ok".to_string(),
-            Some((t, why)) => format!("stopped at t = {t:.4} s: {}", escape(why)),
-        };
-        let _ = writeln!(
-            s,
-            "<tr><td><a href=\"#{id}\">{name}</a></td><td>{}</td><td>{:.3e}</td><td>{:.3e}</td><td>{lrap}</td><td>{:.3}</td><td>{status}</td></tr>",
-            m.n,
-            m.max_error,
-            m.final_error,
-            m.peak_a,
-            id = escape(&r.name),
-            name = escape(&r.name)
-        );
+const TABLE_HEAD: &str = "<table>\n<tr><th>scenario</th><th>n</th><th>max CP error (m)</th><th>final CP error (m)</th><th>min ζ<sub>i</sub><sup>(0)</sup> along plan (m/s²)</th><th>peak |a| (m/s²)</th><th>error-dynamics residual (m)</th><th>max deviation from nominal (base m, angle rad, accel m/s²)</th><th>status</th></tr>\n";
+
+/// One run's row of the summary table.
+fn summary_row(r: &RunReport) -> String {
+    let m = &r.summary;
+    let lrap = m.min_lrap.iter().enumerate().map(|(i, v)| format!("ζ<sub>{}</sub> = {v:.4}", i + 1)).collect::<Vec<_>>().join(", ");
+    let status = match (&m.stopped, m.hint()) {
+        (Some((t, why)), _) => format!("stopped at t = {t:.4} s: {}", escape(why)),
+        (None, Some(h)) => format!("inaccurate: {}", escape(&h)),
+        (None, None) => m.status().to_string(),
+    };
+    format!(
+        "<tr><td><a href=\"#{id}\">{name}</a></td><td>{}</td><td>{:.3e}</td><td>{:.3e}</td><td>{lrap}</td><td>{:.3}</td><td>{:.3e}</td><td>{}</td><td>{status}</td></tr>\n",
+        m.n,
+        m.max_error,
+        m.final_error,
+        m.peak_a,
+        m.residual,
+        escape(&crate::run::deviation_text(&m.deviation)),
+        id = escape(&r.name),
+        name = escape(&r.name)
+    )
+}
+
+/// One run's section: its summary, data link, animation, figures and scenario text.
+fn section(r: &RunReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "<h2 id=\"{0}\">{0}</h2>", escape(&r.name));
+    if let Some(d) = &r.description {
+        let _ = writeln!(s, "<p>{}</p>", escape(d));
     }
+    s.push_str(TABLE_HEAD);
+    s.push_str(&summary_row(r));
     s.push_str("</table>\n");
+    let _ = writeln!(s, "<p>Data: <a href=\"{}\">{}</a> (one row per multiple of sim.dt; columns in the README).</p>", href(&r.csv), escape(&r.csv));
+    let _ = writeln!(
+        s,
+        "<figure><img src=\"{}\" alt=\"animation of {}\"><figcaption>The whole arm over the run ({} frames): CP<sub>n</sub> planned (dashed) and actual (red).</figcaption></figure>",
+        href(&r.animation),
+        escape(&r.name),
+        r.frames
+    );
+    for (path, caption) in &r.figures {
+        let _ = writeln!(s, "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>", href(path), escape(caption), escape(caption));
+    }
+    let _ = writeln!(s, "<h3>Scenario file</h3>\n<pre>{}</pre>", escape(&r.source));
     s
 }
 
-/// The page's HTML text.
-pub fn index_html(reports: &[RunReport]) -> String {
+/// The page from each run's (summary row, section) HTML, in order.
+fn assemble(parts: &[(String, String)]) -> String {
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>xynr report</title>\n<style>\n\
 body{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;color:#222}\n\
@@ -71,34 +94,57 @@ figure{margin:1.5em 0}img{max-width:100%;border:1px solid #eee}figcaption{font-s
 pre{background:#f6f6f6;padding:1em;overflow-x:auto}\n</style>\n</head>\n<body>\n<h1>xynr report</h1>\n",
     );
     s.push_str("<h2>Summary</h2>\n");
-    s.push_str(&summary_rows(reports));
-    for r in reports {
-        let _ = writeln!(s, "<h2 id=\"{0}\">{0}</h2>", escape(&r.name));
-        if let Some(d) = &r.description {
-            let _ = writeln!(s, "<p>{}</p>", escape(d));
-        }
-        s.push_str(&summary_rows(std::slice::from_ref(r)));
-        let _ = writeln!(s, "<p>Data: <a href=\"{}\">{}</a> (one row per written step; columns in the README).</p>", href(&r.csv), escape(&r.csv));
-        let _ = writeln!(
-            s,
-            "<figure><img src=\"{}\" alt=\"animation of {}\"><figcaption>The whole arm over the run ({} frames): CP<sub>n</sub> planned (dashed) and actual (red).</figcaption></figure>",
-            href(&r.animation),
-            escape(&r.name),
-            r.frames
-        );
-        for (path, caption) in &r.figures {
-            let _ = writeln!(s, "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>", href(path), escape(caption), escape(caption));
-        }
-        let _ = writeln!(s, "<h3>Scenario file</h3>\n<pre>{}</pre>", escape(&r.source));
-    }
+    s.push_str(TABLE_HEAD);
+    parts.iter().for_each(|(row, _)| s.push_str(row));
+    s.push_str("</table>\n");
+    parts.iter().for_each(|(_, sec)| s.push_str(sec));
     s.push_str("</body>\n</html>\n");
     s
 }
 
-/// Writes `out_dir/index.html` for `reports`; returns its path.
+/// The page's HTML text for `reports` alone.
+pub fn index_html(reports: &[RunReport]) -> String {
+    assemble(&reports.iter().map(|r| (summary_row(r), section(r))).collect::<Vec<_>>())
+}
+
+/// Each run keeps its row and section next to its figures, and `DIR/.xynr-runs` lists the runs
+/// in the order they first appeared, so a later `xynr run` into the same directory adds its run
+/// to the page instead of replacing it.
+const ROW_FILE: &str = "index-row.html";
+const SECTION_FILE: &str = "index-section.html";
+const MANIFEST: &str = ".xynr-runs";
+
+/// Writes `out_dir/index.html` for `reports` plus every earlier run in `out_dir` whose figures
+/// are still there (a run of the same name replaces its earlier entry); returns its path.
 pub fn write_index(out_dir: &Path, reports: &[RunReport]) -> Result<PathBuf> {
+    for r in reports {
+        let dir = out_dir.join(&r.name);
+        std::fs::write(dir.join(ROW_FILE), summary_row(r)).with_context(|| format!("cannot write {}", dir.join(ROW_FILE).display()))?;
+        std::fs::write(dir.join(SECTION_FILE), section(r)).with_context(|| format!("cannot write {}", dir.join(SECTION_FILE).display()))?;
+    }
+    let manifest = out_dir.join(MANIFEST);
+    let mut names: Vec<String> = std::fs::read_to_string(&manifest).unwrap_or_default().lines().map(str::to_string).filter(|l| !l.is_empty()).collect();
+    for r in reports {
+        if !names.contains(&r.name) {
+            names.push(r.name.clone());
+        }
+    }
+    let mut parts = Vec::new();
+    let mut kept = Vec::new();
+    for name in names {
+        // only names this program could have written (the manifest may have been edited)
+        if crate::scenario::check_name(&name).is_err() {
+            continue;
+        }
+        let dir = out_dir.join(&name);
+        if let (Ok(row), Ok(sec)) = (std::fs::read_to_string(dir.join(ROW_FILE)), std::fs::read_to_string(dir.join(SECTION_FILE))) {
+            parts.push((row, sec));
+            kept.push(name);
+        }
+    }
+    std::fs::write(&manifest, kept.join("\n") + "\n").with_context(|| format!("cannot write {}", manifest.display()))?;
     let path = out_dir.join("index.html");
-    std::fs::write(&path, index_html(reports)).with_context(|| format!("cannot write {}", path.display()))?;
+    std::fs::write(&path, assemble(&parts)).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(path)
 }
 
