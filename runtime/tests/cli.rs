@@ -40,8 +40,9 @@ fn run_writes_the_csv_interface() {
     ] {
         assert!(header.contains(&col), "missing column {col}");
     }
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect()).collect();
-    assert_eq!(rows.len(), 1001, "t = 0, every step, t = T");
+    assert!(csv.lines().last().unwrap().starts_with("# self-check: error-dynamics residual "), "no self-check footer");
+    let rows: Vec<Vec<f64>> = lines.filter(|l| !l.starts_with('#')).map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 1001, "t = 0, every multiple of dt, t = T");
     assert_eq!(rows[0][0], 0.0);
     assert_eq!(rows[1000][0], 10.0);
     assert!(rows.iter().all(|r| r.len() == header.len() && r.iter().all(|v| v.is_finite())));
@@ -144,4 +145,74 @@ fn generated_impl_for_an_unshipped_n_names_the_codegen_command() {
     // and the generic implementation runs it
     let ok = xynr().args(["run", file.to_str().unwrap(), "--out", d.join("o").to_str().unwrap(), "--no-plots", "--impl", "generic"]).output().unwrap();
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+}
+
+/// A failed run (here a plan through a singularity) leaves the earlier CSV of the same name
+/// byte for byte, and no temporary file behind.
+#[test]
+fn a_failed_run_keeps_the_earlier_csv() {
+    let d = tmpdir("keep");
+    let file = d.join("s.toml");
+    let o = d.join("o");
+    std::fs::write(&file, fast()).unwrap();
+    let ok = xynr().args(["run", file.to_str().unwrap(), "--out", o.to_str().unwrap(), "--no-plots"]).output().unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    let csv = o.join("paper-tracking-no-gravity.csv");
+    let before = std::fs::read(&csv).unwrap();
+    assert!(before.len() > 1000);
+    let infeasible = fast()
+        .replace("theta = [0.0, 0.39269908169872414] }", "theta = [0.0, 0.0] }")
+        .replace("goal  = { x0 = 1.0, y0 = 2.0, theta = [0.0, 0.7853981633974483] }", "goal = { x0 = 2.0, y0 = 1.0, theta = [0.0, 0.0] }");
+    std::fs::write(&file, infeasible).unwrap();
+    let bad = xynr().args(["run", file.to_str().unwrap(), "--out", o.to_str().unwrap(), "--no-plots"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(1), "{}", String::from_utf8_lossy(&bad.stderr));
+    assert_eq!(std::fs::read(&csv).unwrap(), before, "the failed run changed the earlier CSV");
+    let names: Vec<String> = std::fs::read_dir(&o).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, vec!["paper-tracking-no-gravity.csv".to_string()], "{names:?}");
+}
+
+/// A scenario name can never put a file outside --out, with or without plots.
+#[test]
+fn scenario_names_cannot_escape_the_output_directory() {
+    let d = tmpdir("escape");
+    let inner = d.join("a/b");
+    std::fs::create_dir_all(&inner).unwrap();
+    let file = d.join("s.toml");
+    std::fs::write(&file, fast().replace("name = \"paper-tracking-no-gravity\"", "name = \"../../x\"")).unwrap();
+    for plots in [true, false] {
+        let mut cmd = xynr();
+        cmd.args(["run", file.to_str().unwrap(), "--out", inner.join("o").to_str().unwrap()]);
+        if !plots {
+            cmd.arg("--no-plots");
+        }
+        let out = cmd.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains("name: "), "{err}");
+        assert!(!d.join("a/x.csv").exists() && !inner.join("x.csv").exists(), "a file escaped --out");
+    }
+}
+
+/// `xynr run` into a directory with earlier runs adds its run to index.html; running a name
+/// again replaces only that run's entry.
+#[test]
+fn run_adds_to_an_existing_index() {
+    let d = tmpdir("index");
+    let o = d.join("o");
+    let run = |name: &str| {
+        let file = d.join(format!("{name}.toml"));
+        std::fs::write(&file, fast().replace("name = \"paper-tracking-no-gravity\"", &format!("name = \"{name}\""))).unwrap();
+        let out = xynr().args(["run", file.to_str().unwrap(), "--out", o.to_str().unwrap()]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        std::fs::read_to_string(o.join("index.html")).unwrap()
+    };
+    let first = run("first");
+    assert!(first.contains("id=\"first\""));
+    let both = run("second");
+    assert!(both.contains("id=\"first\"") && both.contains("id=\"second\""), "the second run replaced the page");
+    assert!(both.find("id=\"first\"") < both.find("id=\"second\""), "earlier runs come first");
+    let again = run("first");
+    assert_eq!(again.matches("id=\"first\"").count(), 1);
+    assert!(again.contains("id=\"second\""));
+    assert!(again.contains("error-dynamics residual"));
 }

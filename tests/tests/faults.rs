@@ -28,13 +28,17 @@ fn far_off_path_start_stops_cleanly_and_keeps_the_csv() {
     let lines: Vec<&str> = csv.lines().collect();
     let last = lines.last().unwrap();
     assert!(last.starts_with(&format!("# stopped at t = {time}")), "{last}");
-    // every data row is complete and finite, the last one at the stop time
-    let rows: Vec<Vec<f64>> = lines[1..lines.len() - 1].iter().map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    // every data row is complete and finite, the last one the grid time before the stop (which
+    // is located inside the integrator's step, not rounded to the grid)
+    assert!(lines[lines.len() - 2].starts_with("# self-check: "), "{}", lines[lines.len() - 2]);
+    let rows: Vec<Vec<f64>> =
+        lines[1..lines.len() - 2].iter().map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     assert_eq!(rows.len(), s.rows);
     assert!(rows.len() > 2);
     let width = lines[0].split(',').count();
     assert!(rows.iter().all(|r| r.len() == width && r.iter().all(|v| v.is_finite())));
-    assert!((rows.last().unwrap()[0] - time).abs() < 1e-12);
+    let before = time - rows.last().unwrap()[0];
+    assert!((0.0..=sc.dt).contains(&before), "last row {before} s before the stop");
 }
 
 #[test]

@@ -45,11 +45,25 @@ fn closed_loops_reproduce_or_converge() {
         let s = run::run(&sc, Impl::Auto, &mut csv).unwrap();
         assert!(s.stopped.is_none(), "{file}: {:?}", s.stopped);
         assert_eq!(s.rows, 10001, "{file}: one row per step including t = 0 and t = T");
+        assert_eq!(s.status(), "ok", "{file}: {:?}", s.hint());
+        // keep or improve the numbers of RK4 at dt = 1 ms (README before issue 10): max CP error
+        // of the on-path runs, final error of the off-path ones
+        let (rk4_max, rk4_final) = match file {
+            "paper-planning-no-gravity.toml" => (1.027e-8, 6.776e-9),
+            "paper-tracking-no-gravity.toml" => (1.414e-1, 1.017e-5),
+            "paper-planning-gravity.toml" => (4.687e-13, 1.183e-13),
+            _ => (1.000e-1, 7.191e-6),
+        };
+        assert!(s.max_error <= rk4_max * 1.001, "{file}: max CP error {:.4e} > RK4's {rk4_max:e}", s.max_error);
+        assert!(s.final_error <= rk4_final * 1.001, "{file}: final CP error {:.4e} > RK4's {rk4_final:e}", s.final_error);
         if file.contains("planning") {
             assert!(s.max_error < 1e-6, "{file}: on-path run drifted {:.3e} m from the plan", s.max_error);
+            let d = s.deviation.expect("on-path runs report their deviation from the nominal");
+            assert!(d.base < 1e-9 && d.angle < 1e-9, "{file}: {d:?}");
         } else {
             assert!(s.initial_error > 0.05);
             assert!(s.final_error < 1e-3 * s.initial_error, "{file}: final {:.3e} vs initial {:.3e}", s.final_error, s.initial_error);
+            assert!(s.residual < 1e-9 * s.initial_error, "{file}: residual {:e}", s.residual);
         }
     }
 }
