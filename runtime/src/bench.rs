@@ -1,5 +1,6 @@
 //! `xynr bench`: generic against generated, per function and n, timed interleaved in one run
-//! so that machine noise hits both sides alike; plus the closed loop's simulated-time rate.
+//! so that machine noise hits both sides alike; the closed loop's simulated-time rate; and the
+//! integrators' work–precision (error against a tight reference, against wall time).
 //! The criterion benchmarks in `runtime/benches/` measure the same pairs with statistics.
 
 use crate::error::Result;
@@ -8,7 +9,7 @@ use crate::paper::SCENARIOS;
 use crate::planner::Plan;
 use crate::robot::{PassiveLink, Robot};
 use crate::scenario::Scenario;
-use crate::simulate::{track, TrackConfig};
+use crate::simulate::{track, Method, TrackConfig};
 use crate::specialised::{select, FlatMaps, Impl};
 use crate::Generic;
 use std::hint::black_box;
@@ -173,7 +174,8 @@ pub fn pairs(quick: bool, mut report: impl FnMut(&PairResult)) -> Result<Vec<Pai
 }
 
 /// Simulated seconds per wall-clock second of the paper's no-gravity tracking scenario
-/// (controller + independent plant, RK4, no output written).
+/// (controller + independent plant, default adaptive integration with its rows at every 1 ms
+/// from the dense output, no CSV written).
 pub fn closed_loop(which: Impl) -> Result<f64> {
     let (file, text) = SCENARIOS[1];
     let sc = Scenario::parse(file, text)?;
@@ -187,4 +189,233 @@ pub fn closed_loop(which: Impl) -> Result<f64> {
         Ok(())
     })?;
     Ok(last / t.elapsed().as_secs_f64())
+}
+
+/// The near-singular n = 3 scenario of the integrator tests (`scenarios/n3-low-zeta.toml`).
+pub const N3_LOW_ZETA: (&str, &str) = (
+    "n3-low-zeta.toml",
+    include_str!("../../scenarios/n3-low-zeta.toml"),
+);
+
+/// One work–precision point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntegrateResult {
+    pub scenario: String,
+    /// "rk4" or "adaptive".
+    pub method: &'static str,
+    /// dt for rk4, rtol for adaptive (atol = rtol / 10).
+    pub tol: f64,
+    /// Max over a 10 ms grid of the plant state's largest component error against the
+    /// reference (m, rad, m/s, rad/s); infinite when the run stopped.
+    pub max_error: f64,
+    /// Best wall time of the run (ms).
+    pub wall_ms: f64,
+}
+
+impl IntegrateResult {
+    /// `bench integrate scenario=NAME method=M tol=X max_error=E wall_ms=W`
+    pub fn line(&self) -> String {
+        format!(
+            "bench integrate scenario={} method={} tol={:e} max_error={:.3e} wall_ms={:.2}",
+            self.scenario, self.method, self.tol, self.max_error, self.wall_ms
+        )
+    }
+}
+
+/// Plant states on the 10 ms comparison grid (time index → state), and the wall time.
+fn states_on_grid(
+    sc: &Scenario,
+    plan: &Plan,
+    dt: f64,
+    method: Method,
+) -> Result<(Vec<Vec<f64>>, bool, f64)> {
+    let cfg = TrackConfig {
+        method,
+        limits: sc.limits,
+        zeta_reset: sc.zeta_reset,
+        ..TrackConfig::new(dt, sc.poles.clone())
+    };
+    let every = (0.01 / dt).round().max(1.0) as usize;
+    let mut out = Vec::new();
+    let mut i = 0usize;
+    let t = Instant::now();
+    let r = track(&sc.robot, plan, &sc.track_start, &cfg, |s| {
+        if i % every == 0 {
+            out.push(s.plant.clone());
+        }
+        i += 1;
+        Ok(())
+    });
+    let wall = t.elapsed().as_secs_f64() * 1e3;
+    Ok((out, r.is_ok(), wall))
+}
+
+/// Work–precision of RK4 at several dt and of the adaptive method at several rtol on the paper's
+/// no-gravity tracking scenario and the near-singular n = 3 scenario, each against a reference
+/// run at rtol = 1e-13, atol = 1e-15. Wall time is the best of `reps` runs.
+pub fn integrate(
+    quick: bool,
+    mut report: impl FnMut(&IntegrateResult),
+) -> Result<Vec<IntegrateResult>> {
+    let reps = if quick { 1 } else { 3 };
+    let mut results = Vec::new();
+    for (file, text) in [SCENARIOS[1], N3_LOW_ZETA] {
+        let sc = Scenario::parse(file, text)?;
+        let mut maps = Generic::new(&sc.robot)?;
+        let plan = Plan::new(&mut maps, &sc.start, &sc.goal, sc.duration)?;
+        let (reference, ok, _) = states_on_grid(
+            &sc,
+            &plan,
+            1e-3,
+            Method::Adaptive {
+                rtol: 1e-13,
+                atol: 1e-15,
+            },
+        )?;
+        if !ok {
+            return Err(crate::XynrError::InvalidParameter {
+                field: "bench integrate".into(),
+                message: format!("the reference run of {file} stopped"),
+            });
+        }
+        let mut cases: Vec<(Method, f64, f64)> = [2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4]
+            .iter()
+            .map(|&dt| (Method::Rk4, dt, dt))
+            .collect();
+        let rtols: &[f64] = if quick {
+            &[1e-6, 1e-9, 1e-11]
+        } else {
+            &[1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12]
+        };
+        cases.extend(rtols.iter().map(|&r| {
+            (
+                Method::Adaptive {
+                    rtol: r,
+                    atol: 0.1 * r,
+                },
+                1e-3,
+                r,
+            )
+        }));
+        for (method, dt, tol) in cases {
+            let mut best = f64::INFINITY;
+            let mut err = f64::INFINITY;
+            for _ in 0..reps {
+                let (states, ok, wall) = states_on_grid(&sc, &plan, dt, method)?;
+                best = best.min(wall);
+                err = if ok && states.len() == reference.len() {
+                    states
+                        .iter()
+                        .zip(&reference)
+                        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+                        .fold(0.0, f64::max)
+                } else {
+                    f64::INFINITY
+                };
+            }
+            let r = IntegrateResult {
+                scenario: sc.name.clone(),
+                method: method.name(),
+                tol,
+                max_error: err,
+                wall_ms: best,
+            };
+            report(&r);
+            results.push(r);
+        }
+    }
+    Ok(results)
+}
+
+/// Draws the work–precision diagram (error against wall time, log–log, one panel per scenario,
+/// one line per method) in the style of DifferentialEquations.jl's work–precision plots.
+pub fn work_precision_plot(
+    results: &[IntegrateResult],
+    path: &std::path::Path,
+) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    crate::report::register_font();
+    let mut scenarios: Vec<&str> = results.iter().map(|r| r.scenario.as_str()).collect();
+    scenarios.dedup();
+    let (w, h) = (1200u32, 520u32);
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panels = root.split_evenly((1, scenarios.len().max(1)));
+        for (panel, name) in panels.iter().zip(&scenarios) {
+            let pts: Vec<&IntegrateResult> = results
+                .iter()
+                .filter(|r| r.scenario == *name && r.max_error.is_finite() && r.max_error > 0.0)
+                .collect();
+            let (emin, emax) = pts.iter().fold((f64::INFINITY, 0f64), |(a, b), r| {
+                (a.min(r.max_error), b.max(r.max_error))
+            });
+            let (tmin, tmax) = pts.iter().fold((f64::INFINITY, 0f64), |(a, b), r| {
+                (a.min(r.wall_ms), b.max(r.wall_ms))
+            });
+            if pts.is_empty() {
+                continue;
+            }
+            let mut chart = ChartBuilder::on(panel)
+                .caption(format!("work–precision: {name}"), ("sans-serif", 20))
+                .margin(14)
+                .x_label_area_size(48)
+                .y_label_area_size(64)
+                .build_cartesian_2d(
+                    (emin / 3.0..emax * 3.0).log_scale(),
+                    (tmin / 1.5..tmax * 1.5).log_scale(),
+                )?;
+            chart
+                .configure_mesh()
+                .x_desc("max state error against the reference")
+                .y_desc("wall time (ms)")
+                .x_label_formatter(&|v| format!("{v:.0e}"))
+                .y_label_formatter(&|v| format!("{v:.3}"))
+                .label_style(("sans-serif", 14))
+                .draw()?;
+            for (k, method) in ["rk4", "adaptive"].iter().enumerate() {
+                let color = crate::report::plot::COLORS[k];
+                let mut line: Vec<(f64, f64, f64)> = pts
+                    .iter()
+                    .filter(|r| r.method == *method)
+                    .map(|r| (r.max_error, r.wall_ms, r.tol))
+                    .collect();
+                line.sort_by(|a, b| a.2.total_cmp(&b.2));
+                let label = if *method == "rk4" {
+                    "RK4 (dt 2e-3 … 1e-4 s)"
+                } else {
+                    "adaptive DOP853 (rtol 1e-5 … 1e-12)"
+                };
+                chart
+                    .draw_series(LineSeries::new(
+                        line.iter().map(|p| (p.0, p.1)),
+                        color.stroke_width(2),
+                    ))?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                chart.draw_series(
+                    line.iter()
+                        .map(|p| Circle::new((p.0, p.1), 4, color.filled())),
+                )?;
+                chart.draw_series(line.iter().map(|p| {
+                    Text::new(
+                        format!("{:.0e}", p.2),
+                        (p.0, p.1 * 1.08),
+                        ("sans-serif", 12).into_font().color(&color),
+                    )
+                }))?;
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()?;
+        }
+        root.present()?;
+    }
+    crate::report::plot::save_png(path, (w, h), &rgb)
 }

@@ -50,6 +50,12 @@ pub(crate) const D: [[f64; 16]; 4] = [
     [-25.69393346270375, 0.0, 0.0, 0.0, 0.0, -154.18974869023643, -231.5293791760455, 357.6391179106141, 93.40532418362432, -37.45832313645163, 104.0996495089623, 29.8402934266605, -43.53345659001114, 96.32455395918828, -39.17726167561544, -149.72683625798564],
 ];
 
+/// y += a·x.
+#[inline]
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    y.iter_mut().zip(x).for_each(|(y, x)| *y += a * x);
+}
+
 const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
@@ -95,6 +101,9 @@ pub struct Dop853 {
     y_old: Vec<f64>,
     y_new: Vec<f64>,
     ys: Vec<f64>,
+    /// Σ b_j k_j and Σ e5_j k_j of the current trial.
+    bv: Vec<f64>,
+    e5v: Vec<f64>,
     /// The interpolant's 7 coefficient vectors of the last accepted step.
     cont: Vec<Vec<f64>>,
     t: f64,
@@ -133,6 +142,8 @@ impl Dop853 {
             y_old: v(),
             y_new: v(),
             ys: v(),
+            bv: v(),
+            e5v: v(),
             cont: (0..7).map(|_| v()).collect(),
             t: 0.0,
             t_old: 0.0,
@@ -250,24 +261,32 @@ impl Dop853 {
         let t = self.t;
         for s in 1..STAGES {
             let (done, rest) = self.k.split_at_mut(s);
-            for i in 0..n {
-                let mut acc = 0.0;
-                for (j, kj) in done.iter().enumerate() {
-                    acc += A[s][j] * kj[i];
+            self.ys.copy_from_slice(&self.y);
+            // axpy per nonzero coefficient: contiguous, vectorisable, no zero work
+            for (kj, &c) in done.iter().zip(&A[s]) {
+                if c != 0.0 {
+                    axpy(&mut self.ys, h * c, kj);
                 }
-                self.ys[i] = self.y[i] + h * acc;
             }
             f(t + C[s] * h, &self.ys, &mut rest[0])?;
+        }
+        // b-weighted sum (the 8th-order increment) and the two error estimators' sums
+        self.e5v.iter_mut().for_each(|v| *v = 0.0);
+        self.bv.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..STAGES {
+            let kj = &self.k[j];
+            if A[12][j] != 0.0 {
+                axpy(&mut self.bv, A[12][j], kj);
+            }
+            if E5[j] != 0.0 {
+                axpy(&mut self.e5v, E5[j], kj);
+            }
         }
         let (mut e5, mut e3) = (0.0, 0.0);
         let mut finite = true;
         for i in 0..n {
-            let (mut b, mut er5) = (0.0, 0.0);
-            for j in 0..STAGES {
-                let kj = self.k[j][i];
-                b += A[12][j] * kj;
-                er5 += E5[j] * kj;
-            }
+            let b = self.bv[i];
+            let er5 = self.e5v[i];
             let mut er3 = b;
             for (j, c) in E3_SUB {
                 er3 -= c * self.k[j][i];
@@ -381,12 +400,11 @@ impl Dop853 {
         let h = self.t - self.t_old;
         for s in 13..16 {
             let (done, rest) = self.k.split_at_mut(s);
-            for i in 0..n {
-                let mut acc = 0.0;
-                for (j, kj) in done.iter().enumerate() {
-                    acc += A[s][j] * kj[i];
+            self.ys.copy_from_slice(&self.y_old);
+            for (kj, &c) in done.iter().zip(&A[s]) {
+                if c != 0.0 {
+                    axpy(&mut self.ys, h * c, kj);
                 }
-                self.ys[i] = self.y_old[i] + h * acc;
             }
             f(self.t_old + C[s] * h, &self.ys, &mut rest[0])?;
             self.stats.evaluations += 1;
@@ -397,12 +415,16 @@ impl Dop853 {
             self.cont[0][i] = dy;
             self.cont[1][i] = h * f0 - dy;
             self.cont[2][i] = 2.0 * dy - h * (f1 + f0);
-            for r in 0..4 {
-                let mut acc = 0.0;
-                for (j, kj) in self.k.iter().enumerate() {
-                    acc += D[r][j] * kj[i];
+        }
+        for r in 0..4 {
+            let (low, high) = self.cont.split_at_mut(3 + r);
+            let _ = low;
+            let out = &mut high[0];
+            out.iter_mut().for_each(|v| *v = 0.0);
+            for (kj, &c) in self.k.iter().zip(&D[r]) {
+                if c != 0.0 {
+                    axpy(out, h * c, kj);
                 }
-                self.cont[3 + r][i] = h * acc;
             }
         }
         self.dense_ready = true;
@@ -431,14 +453,13 @@ impl Dop853 {
             self.prepare_dense(f)?;
         }
         let x = (t - self.t_old) / (self.t - self.t_old);
-        for i in 0..self.dim {
-            let mut v = 0.0;
-            for (r, c) in self.cont.iter().enumerate().rev() {
-                v += c[i];
-                v *= if r % 2 == 0 { x } else { 1.0 - x };
-            }
-            out[i] = self.y_old[i] + v;
+        // Horner-like nesting of the 7 terms, alternately times x and (1 − x), vector-wise
+        out.iter_mut().zip(&self.cont[6]).for_each(|(o, c)| *o = c * x);
+        for r in (0..6).rev() {
+            let fac = if r % 2 == 0 { x } else { 1.0 - x };
+            out.iter_mut().zip(&self.cont[r]).for_each(|(o, c)| *o = (*o + c) * fac);
         }
+        out.iter_mut().zip(&self.y_old).for_each(|(o, y0)| *o += y0);
         Ok(())
     }
 }

@@ -65,6 +65,9 @@ enum Cmd {
         /// A shorter run (under 30 s on two cores).
         #[arg(long)]
         quick: bool,
+        /// Also draw the integrators' work–precision diagram into this PNG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
 }
 
@@ -203,10 +206,15 @@ fn main_inner() -> Result<()> {
             let sc = load(&file)?;
             check(&sc)?;
         }
-        Cmd::Bench { quick } => {
+        Cmd::Bench { quick, plot } => {
             runtime::bench::pairs(quick, |r| println!("{}", r.line()))?;
             let rate = runtime::bench::closed_loop(Impl::Auto)?;
-            println!("bench closed_loop n=2 sim_seconds_per_wall_second={rate:.0}");
+            println!("bench closed_loop n=2 method=adaptive sim_seconds_per_wall_second={rate:.0}");
+            let wp = runtime::bench::integrate(quick, |r| println!("{}", r.line()))?;
+            if let Some(path) = plot {
+                runtime::bench::work_precision_plot(&wp, &path).with_context(|| format!("cannot draw {}", path.display()))?;
+                eprintln!("wrote {}", path.display());
+            }
         }
     }
     Ok(())

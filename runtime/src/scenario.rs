@@ -188,10 +188,28 @@ fn check_len(field: &str, v: &[f64], want: usize, n: usize, what: &str) -> Resul
     Ok(())
 }
 
+/// Shortest length a passive link may have (m). Below it the link is not a pendulum any integrator
+/// can follow at the output rate: its swing time sqrt(l/|a|) at |a| = 10 m/s² is under 0.3 ms, so
+/// the closed loop's angle dynamics run orders of magnitude faster than the plan (a rod of 1e-12 m
+/// swings in 0.3 µs), and the flat output CP_n sits on the joint to within the rounding of the base
+/// coordinates.
+pub const MIN_LINK_LENGTH: f64 = 1e-6;
+
+fn long_enough(field: &str, v: f64) -> Result<f64> {
+    if v < MIN_LINK_LENGTH {
+        return Err(invalid(
+            field,
+            format!("{v:e} m is shorter than {MIN_LINK_LENGTH:e} m: such a link swings faster than 0.3 ms (sqrt(l/|a|) at 10 m/s^2) and is not a physical pendulum the tracker can follow; use a length of at least {MIN_LINK_LENGTH:e} m"),
+        ));
+    }
+    Ok(v)
+}
+
 fn passive_link(k: usize, p: &RawPassive) -> Result<PassiveLink> {
     let f = |name: &str| format!("robot.passive[{k}].{name}");
     if let Some(rod) = p.rod {
         positive(&f("rod"), rod)?;
+        long_enough(&f("rod"), rod)?;
         for (name, v) in [("com", p.com), ("inertia", p.inertia)] {
             if v.is_some() {
                 return Err(invalid(f(name), "a rod fixes com = L/2 and inertia = m L^2/12; remove this key or the `rod` shorthand"));
@@ -209,7 +227,7 @@ fn passive_link(k: usize, p: &RawPassive) -> Result<PassiveLink> {
         positive(&f(name), v)
     };
     let mass = need("mass", p.mass)?;
-    let com = need("com", p.com)?;
+    let com = long_enough(&f("com"), need("com", p.com)?)?;
     let inertia = need("inertia", p.inertia)?;
     let spacing = match p.length {
         Some(l) => {

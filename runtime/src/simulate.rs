@@ -5,9 +5,11 @@
 //!
 //! By design u = CP_ref^(K) + Σ_j w_j (CP_ref^(j) − CP^(j)) with K = 2n + 2 and CP^(K) = u, so
 //! the CP error e = CP_ref − CP obeys e^(K) + Σ_j w_j e^(j) = 0 per axis. That companion system
-//! is appended to the integrated state, started from the actual error jet (reverse map) at
-//! t = 0 and after every ζ reset; the gap between the actual and the modelled error is what the
-//! integration got wrong ([`Sample::model_error`]).
+//! is solved in closed form, e(t) = exp(A (t − t0)) e(t0), from the actual error jet (reverse
+//! map) at t = 0 and after every ζ reset, and propagated along the output grid with one
+//! precomputed exp(A·dt). It is exact up to rounding, so the gap between the actual and the
+//! modelled error is what the integration got wrong ([`Sample::model_error`]). (Integrating it
+//! alongside would double the integrated state for no gain in the check.)
 
 use crate::dop853::{Dop853, Dop853Options};
 use crate::error::{Result, XynrError};
@@ -39,9 +41,12 @@ impl Default for StopLimits {
 /// The most fixed steps one closed-loop run may take (a run of 1e8 RK4 steps is already hours).
 pub const MAX_STEPS: f64 = 1e8;
 
+/// The adaptive method's step budget per output row (`sim.dt`); see [`XynrError::StepBudget`].
+pub const STEP_BUDGET_PER_ROW: f64 = 100.0;
+
 /// Default relative tolerance of the adaptive integrator (`sim.rtol`): see the README's `[sim]`
 /// section and BENCHMARKS.md for the measurements that set it.
-pub const DEFAULT_RTOL: f64 = 1e-11;
+pub const DEFAULT_RTOL: f64 = 1e-10;
 /// Default absolute tolerance (`sim.atol`), in the state's units (m, rad, m/s, rad/s, m/s^k).
 pub const DEFAULT_ATOL: f64 = 1e-12;
 
@@ -139,14 +144,8 @@ struct Loop<'a> {
 }
 
 impl Loop<'_> {
-    /// Start of the error model in the integrated state: after plant (2n+4) and ζ (2n).
-    fn model_at(&self) -> usize {
-        4 * self.n + 4
-    }
-
     /// u = CP_d^[2n+2] + Σ w_j (CP_d^[j] − CP^[j]) per axis, and the controller's output, in
-    /// one fused call of the maps (reverse map, tracking law, controller); then the companion
-    /// system of the designed error dynamics on the appended model state.
+    /// one fused call of the maps (reverse map, tracking law, controller).
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
         let n = self.n;
         // Same time up to rounding: RK4's last stage lands on t + h, which the next step calls
@@ -156,30 +155,114 @@ impl Loop<'_> {
             self.plan.jet_at(t, rx, ry);
             self.refj_t = t;
         }
-        let m = self.model_at();
-        self.maps.track_step_into(&y[..m], [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
+        self.maps.track_step_into(y, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
         let np = 2 * n + 4;
         let (u, a) = (self.step.u, self.step.a);
         self.plant.derivative(&y[..np], [a[0], a[1] - self.g0], &mut dy[..np])?;
-        dy[np..m].copy_from_slice(&self.step.zeta_dot);
-        let k = self.gains.len();
-        for axis in 0..2 {
-            let e = &y[m + axis * k..m + (axis + 1) * k];
-            let de = &mut dy[m + axis * k..m + (axis + 1) * k];
-            de[..k - 1].copy_from_slice(&e[1..]);
-            de[k - 1] = -self.gains.iter().zip(e).map(|(w, v)| w * v).sum::<f64>();
-        }
+        dy[np..].copy_from_slice(&self.step.zeta_dot);
         Ok((u, a))
     }
 
-    /// Sets the error model to the actual error jet CP_ref^(j) − CP^(j) of the last right-hand side.
-    fn reset_model(&self, y: &mut [f64]) {
-        let (m, k) = (self.model_at(), self.gains.len());
-        for axis in 0..2 {
-            for j in 0..k {
-                y[m + axis * k + j] = self.refj[axis][j] - self.step.cp[axis][j];
+    /// The actual error jet CP_ref^(j) − CP^(j), j < K, of the last right-hand side.
+    fn error_jet(&self) -> [Vec<f64>; 2] {
+        let k = self.gains.len();
+        [0, 1].map(|axis| (0..k).map(|j| self.refj[axis][j] - self.step.cp[axis][j]).collect())
+    }
+}
+
+/// exp(M) of a k×k row-major matrix by scaling and squaring a degree-20 Taylor sum: with
+/// ‖M/2^s‖₁ ≤ 1/2 the truncation is below 1e-25, far under rounding.
+fn expm(m: &[f64], k: usize) -> Vec<f64> {
+    let norm = (0..k).map(|j| (0..k).map(|i| m[i * k + j].abs()).sum::<f64>()).fold(0.0, f64::max);
+    let s = if norm > 0.5 { (norm / 0.5).log2().ceil() as i32 } else { 0 };
+    let scale = 0.5f64.powi(s);
+    let b: Vec<f64> = m.iter().map(|v| v * scale).collect();
+    let mul = |x: &[f64], y: &[f64]| -> Vec<f64> {
+        let mut z = vec![0.0; k * k];
+        for i in 0..k {
+            for l in 0..k {
+                let xil = x[i * k + l];
+                if xil != 0.0 {
+                    for j in 0..k {
+                        z[i * k + j] += xil * y[l * k + j];
+                    }
+                }
             }
         }
+        z
+    };
+    let mut sum: Vec<f64> = (0..k * k).map(|i| if i % (k + 1) == 0 { 1.0 } else { 0.0 }).collect();
+    let mut term = sum.clone();
+    for d in 1..=20 {
+        term = mul(&term, &b);
+        term.iter_mut().for_each(|v| *v /= d as f64);
+        sum.iter_mut().zip(&term).for_each(|(a, t)| *a += t);
+    }
+    for _ in 0..s {
+        sum = mul(&sum, &sum);
+    }
+    sum
+}
+
+/// The designed error dynamics e^(K) + Σ_j w_j e^(j) = 0 per axis, solved in closed form along
+/// the output grid.
+struct ErrorModel {
+    k: usize,
+    /// Companion matrix A (row-major): e' = A e for e = (e, ė, …, e^(K−1)).
+    a: Vec<f64>,
+    /// exp(A·h) for the grid step h.
+    phi: Vec<f64>,
+    h: f64,
+    t: f64,
+    e: [Vec<f64>; 2],
+    scratch: Vec<f64>,
+}
+
+impl ErrorModel {
+    fn new(gains: &[f64], h: f64) -> Self {
+        let k = gains.len();
+        let mut a = vec![0.0; k * k];
+        for i in 0..k - 1 {
+            a[i * k + i + 1] = 1.0;
+        }
+        for (j, w) in gains.iter().enumerate() {
+            a[(k - 1) * k + j] = -w;
+        }
+        let phi = expm(&a.iter().map(|v| v * h).collect::<Vec<_>>(), k);
+        ErrorModel { k, a, phi, h, t: 0.0, e: [vec![0.0; k], vec![0.0; k]], scratch: vec![0.0; k] }
+    }
+
+    /// Restarts the model from the actual error jet at t.
+    fn reset(&mut self, t: f64, e: [Vec<f64>; 2]) {
+        self.t = t;
+        self.e = e;
+    }
+
+    /// Advances to t (≥ the model's time): one grid step with the stored exp(A·h), any other
+    /// span with its own exponential.
+    fn advance_to(&mut self, t: f64) {
+        let tau = t - self.t;
+        if tau == 0.0 {
+            return;
+        }
+        let k = self.k;
+        let own;
+        let phi = if (tau - self.h).abs() <= 1e-9 * self.h {
+            &self.phi
+        } else {
+            own = expm(&self.a.iter().map(|v| v * tau).collect::<Vec<_>>(), k);
+            &own
+        };
+        for e in &mut self.e {
+            self.scratch.iter_mut().zip(phi.chunks_exact(k)).for_each(|(o, row)| *o = row.iter().zip(e.iter()).map(|(p, v)| p * v).sum());
+            e.copy_from_slice(&self.scratch);
+        }
+        self.t = t;
+    }
+
+    /// Modelled CP error (x, y).
+    fn position(&self) -> [f64; 2] {
+        [self.e[0][0], self.e[1][0]]
     }
 }
 
@@ -232,6 +315,7 @@ fn unwrap_near(angle: f64, prev: f64) -> f64 {
 /// Logging: the nominal state at a grid time and the sample handed to the sink.
 struct Logger {
     refmaps: Box<dyn FlatMaps>,
+    model: ErrorModel,
     nominal: FlatOutput,
     sample: Sample,
     first: bool,
@@ -250,11 +334,9 @@ impl Logger {
             s.q_ref[i] = if i >= 2 { unwrap_near(self.nominal.q[i], prev) } else { self.nominal.q[i] };
         }
         self.first = false;
-        let m = lp.model_at();
-        let k = lp.gains.len();
         s.t = t;
         s.plant.copy_from_slice(&y[..2 * n + 4]);
-        s.zeta.copy_from_slice(&y[2 * n + 4..m]);
+        s.zeta.copy_from_slice(&y[2 * n + 4..]);
         s.a = a;
         s.u = u;
         s.cp = [lp.step.cp[0][0], lp.step.cp[1][0]];
@@ -262,7 +344,8 @@ impl Logger {
         s.zeta_ref.copy_from_slice(&self.nominal.zeta[..2 * n]);
         s.lrap_ref.copy_from_slice(&self.nominal.lrap);
         s.a_ref = self.nominal.a;
-        s.model_error = [y[m], y[m + k]];
+        self.model.advance_to(t);
+        s.model_error = self.model.position();
         sink(s)
     }
 }
@@ -302,7 +385,9 @@ pub fn track(
         refj: [vec![0.0; k + 1], vec![0.0; k + 1]],
         refj_t: f64::NAN,
     };
+    let h_grid = plan.duration() / ((plan.duration() / cfg.dt).round().max(1.0));
     let mut log = Logger {
+        model: ErrorModel::new(&lp.gains, h_grid),
         refmaps: select(robot, cfg.implementation)?,
         nominal: FlatOutput::new(n),
         sample: Sample {
@@ -332,15 +417,12 @@ pub fn track(
     }
     let steps = steps_f as usize;
     let grid = |s: usize| if s == steps { plan.duration() } else { s as f64 * (plan.duration() / steps as f64) };
-    // integrated state: plant, controller ζ, then the error model (2K)
-    let mut y = start.to_vec();
-    y.extend(std::iter::repeat(0.0).take(2 * k));
+    // integrated state: plant and controller ζ
+    let y = start.to_vec();
     let mut dy = vec![0.0; y.len()];
     let stop0 = |e: XynrError| XynrError::SimulationStopped { time: 0.0, source: Box::new(e) };
-    lp.rhs(0.0, &y, &mut dy).map_err(stop0)?;
-    lp.reset_model(&mut y);
-    // again with the model set, so dy is f(0, y) for RK4's first stage
     let (u, a) = lp.rhs(0.0, &y, &mut dy).map_err(stop0)?;
+    log.model.reset(0.0, lp.error_jet());
     let mut lrap_buf = vec![0.0; n];
     log.emit(&lp, 0.0, &y, u, a, &mut sink).map_err(stop0)?;
     check_limits(&mut watch, &mut lrap_buf, &y, a, &cfg.limits).map_err(stop0)?;
@@ -377,7 +459,9 @@ impl Ctx<'_, '_> {
     }
 
     /// The checks of one point: ζ reset first (it acts before the stop threshold), then the stops.
-    fn event_at(&mut self, t: f64, y: &[f64]) -> Option<Event> {
+    /// `full = false` checks only the command limit (and that the right-hand side exists): for
+    /// rows inside a step whose end passed the full watch.
+    fn event_at(&mut self, t: f64, y: &[f64], full: bool) -> Option<Event> {
         let (_, a) = match self.eval(t, y) {
             Ok(v) => v,
             Err(e) => return Some(Event::Stop(e)),
@@ -386,6 +470,11 @@ impl Ctx<'_, '_> {
             if y[2 * self.lp.n + 4].abs() < th {
                 return Some(Event::Reset);
             }
+        }
+        if !full {
+            let lim = &self.cfg.limits;
+            let mag = a[0].hypot(a[1]);
+            return if mag <= lim.accel_max { None } else { Some(Event::Stop(XynrError::AccelerationLimit { value: mag, limit: lim.accel_max })) };
         }
         check_limits(&mut self.watch, &mut self.lrap, y, a, &self.cfg.limits).err().map(Event::Stop)
     }
@@ -400,7 +489,9 @@ impl Ctx<'_, '_> {
         self.log.refmaps.flat_map_into(lp.plan.sigma(), &lp.refj[0], &lp.refj[1], &mut self.log.nominal)?;
         y[2 * lp.n + 4] = reset_value(self.log.nominal.zeta[0], th);
         lp.rhs(t, y, &mut self.dy)?;
-        lp.reset_model(y);
+        // the model continues to t, then restarts from the new actual error jet
+        self.log.model.advance_to(t);
+        self.log.model.reset(t, lp.error_jet());
         Ok(())
     }
 
@@ -446,12 +537,17 @@ impl Ctx<'_, '_> {
                 .map_err(|e| XynrError::SimulationStopped { time: 0.0, source: Box::new(e) })?;
         }
         let mut next = 1usize;
-        let mut attempts = 0f64;
+        // A smooth closed loop needs about one step per output row or fewer (1.6 per row on the
+        // near-singular n = 3 plan); far more means a motion the plan does not have.
+        let budget = STEP_BUDGET_PER_ROW * (steps as f64 + 10.0);
+        // steps before the last restart (a restart resets the integrator's counters)
+        let mut prior = 0usize;
         while next <= steps {
-            attempts += 1.0;
-            if attempts > MAX_STEPS {
+            let taken = prior + dp.stats().accepted + dp.stats().rejected;
+            if taken as f64 > budget {
                 let t = dp.t();
-                return Err(XynrError::SimulationStopped { time: t, source: Box::new(XynrError::TooManySteps { t, t1: t_end, steps: attempts as usize }) });
+                let cause = collapse_cause(&mut self.watch, &mut self.lrap, dp.y());
+                return Err(XynrError::SimulationStopped { time: t, source: Box::new(XynrError::StepBudget { steps: taken, per_row: STEP_BUDGET_PER_ROW, cause }) });
             }
             let t_start = dp.t();
             let r = {
@@ -466,10 +562,17 @@ impl Ctx<'_, '_> {
                 };
                 return Err(XynrError::SimulationStopped { time: t_start, source: Box::new(source) });
             }
-            // check points: the grid times inside the step, then its end
+            // The step's end first, with the integrator's own last right-hand side (FSAL: it was
+            // at (t, y) and left the command in lp.step); then the grid times inside the step in
+            // order, each from the dense output. The first failing point is bisected against the
+            // last good one.
+            let t_new = dp.t();
+            let mut end_event: Option<Event> = match self.cfg.zeta_reset {
+                Some(th) if dp.y()[2 * self.lp.n + 4].abs() < th => Some(Event::Reset),
+                _ => check_limits(&mut self.watch, &mut self.lrap, dp.y(), self.lp.step.a, &self.cfg.limits).err().map(Event::Stop),
+            };
             let mut t_ok = t_start;
             let mut s = next;
-            let t_new = dp.t();
             let mut event = None;
             loop {
                 let (tc, is_grid) = if s <= steps && grid(s) <= t_new { (grid(s), true) } else { (t_new, false) };
@@ -478,7 +581,13 @@ impl Ctx<'_, '_> {
                     dp.dense(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), tc, &mut yc)
                         .map_err(|e| XynrError::SimulationStopped { time: t_start, source: Box::new(e) })?;
                 }
-                match self.event_at(tc, &yc) {
+                let found = if is_grid {
+                    let full = end_event.is_some();
+                    self.event_at(tc, &yc, full)
+                } else {
+                    end_event.take()
+                };
+                match found {
                     None => {
                         if is_grid {
                             let (u, a) = (self.lp.step.u, self.lp.step.a);
@@ -510,6 +619,7 @@ impl Ctx<'_, '_> {
                         self.log.emit(&self.lp, grid(next), &yc, u, a, sink).map_err(|e| XynrError::SimulationStopped { time: t_ev, source: Box::new(e) })?;
                         next += 1;
                     }
+                    prior += dp.stats().accepted + dp.stats().rejected;
                     let lp = &mut self.lp;
                     dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_ev, &yc, t_end - t_ev)
                         .map_err(|e| XynrError::SimulationStopped { time: t_ev, source: Box::new(e) })?;
@@ -534,7 +644,7 @@ impl Ctx<'_, '_> {
                 dp.dense(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), mid, &mut ym)
                     .map_err(|e| XynrError::SimulationStopped { time: lo, source: Box::new(e) })?;
             }
-            match self.event_at(mid, &ym) {
+            match self.event_at(mid, &ym, true) {
                 None => lo = mid,
                 Some(e) => {
                     hi = mid;

@@ -101,7 +101,10 @@ fn degenerate_rods_are_not_ok() {
     let text = include_str!("../../scenarios/paper-tracking-gravity.toml").replace("rod = 1.0", "rod = 1e-12");
     assert_eq!(text.matches("rod = 1e-12").count(), 2);
     match Scenario::parse("tiny.toml", &text) {
-        Err(e) => assert!(!e.to_string().is_empty()),
+        Err(e) => {
+            let e = e.to_string();
+            assert!(e.starts_with("robot.passive[0].rod: ") && e.contains("pendulum"), "{e}");
+        }
         Ok(sc) => {
             let mut buf = Vec::new();
             let s = run::run(&sc, Impl::Auto, &mut buf).unwrap();
