@@ -203,7 +203,7 @@ pub struct IntegrateResult {
     pub scenario: String,
     /// "rk4" or "adaptive".
     pub method: &'static str,
-    /// dt for rk4, rtol for adaptive (atol = rtol / 10).
+    /// dt for rk4, rtol for adaptive (atol = rtol / 100, the defaults' ratio).
     pub tol: f64,
     /// Max over a 10 ms grid of the plant state's largest component error against the
     /// reference (m, rad, m/s, rad/s); infinite when the run stopped.
@@ -252,14 +252,17 @@ fn states_on_grid(
 
 /// Work–precision of RK4 at several dt and of the adaptive method at several rtol on the paper's
 /// no-gravity tracking scenario and the near-singular n = 3 scenario, each against a reference
-/// run at rtol = 1e-13, atol = 1e-15. Wall time is the best of `reps` runs.
+/// run at rtol = 1e-13 (1e-12 for the n = 3 plan), atol = rtol / 100. Wall time is the best of
+/// `reps` runs.
 pub fn integrate(
     quick: bool,
     mut report: impl FnMut(&IntegrateResult),
 ) -> Result<Vec<IntegrateResult>> {
     let reps = if quick { 1 } else { 3 };
     let mut results = Vec::new();
-    for (file, text) in [SCENARIOS[1], N3_LOW_ZETA] {
+    // the reference's rtol: 1e-13 where it is reachable; on the near-singular n = 3 plan the
+    // right-hand side's rounding noise makes 1e-13 cost over 100 steps per millisecond
+    for ((file, text), ref_rtol) in [(SCENARIOS[1], 1e-13), (N3_LOW_ZETA, 1e-12)] {
         let sc = Scenario::parse(file, text)?;
         let mut maps = Generic::new(&sc.robot)?;
         let plan = Plan::new(&mut maps, &sc.start, &sc.goal, sc.duration)?;
@@ -268,8 +271,8 @@ pub fn integrate(
             &plan,
             1e-3,
             Method::Adaptive {
-                rtol: 1e-13,
-                atol: 1e-15,
+                rtol: ref_rtol,
+                atol: 1e-2 * ref_rtol,
             },
         )?;
         if !ok {
@@ -278,20 +281,18 @@ pub fn integrate(
                 message: format!("the reference run of {file} stopped"),
             });
         }
-        let mut cases: Vec<(Method, f64, f64)> = [2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4]
-            .iter()
-            .map(|&dt| (Method::Rk4, dt, dt))
-            .collect();
+        let dts: &[f64] = if quick { &[2e-3, 1e-3, 2.5e-4] } else { &[2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4] };
+        let mut cases: Vec<(Method, f64, f64)> = dts.iter().map(|&dt| (Method::Rk4, dt, dt)).collect();
         let rtols: &[f64] = if quick {
-            &[1e-6, 1e-9, 1e-11]
+            &[1e-6, 1e-10]
         } else {
-            &[1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12]
+            &[1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11]
         };
         cases.extend(rtols.iter().map(|&r| {
             (
                 Method::Adaptive {
                     rtol: r,
-                    atol: 0.1 * r,
+                    atol: 1e-2 * r,
                 },
                 1e-3,
                 r,
@@ -385,7 +386,7 @@ pub fn work_precision_plot(
                 let label = if *method == "rk4" {
                     "RK4 (dt 2e-3 … 1e-4 s)"
                 } else {
-                    "adaptive DOP853 (rtol 1e-5 … 1e-12)"
+                    "adaptive DOP853 (rtol 1e-5 … 1e-11)"
                 };
                 chart
                     .draw_series(LineSeries::new(
