@@ -177,11 +177,16 @@ pub fn pairs(quick: bool, mut report: impl FnMut(&PairResult)) -> Result<Vec<Pai
 /// (controller + independent plant, default adaptive integration with its rows at every 1 ms
 /// from the dense output, no CSV written).
 pub fn closed_loop(which: Impl) -> Result<f64> {
+    closed_loop_with(which, Method::default())
+}
+
+/// [`closed_loop`] with a given integrator (`xynr bench` times RK4 at 1 ms next to the default).
+pub fn closed_loop_with(which: Impl, method: Method) -> Result<f64> {
     let (file, text) = SCENARIOS[1];
     let sc = Scenario::parse(file, text)?;
     let mut maps = Generic::new(&sc.robot)?;
     let plan = Plan::new(&mut maps, &sc.start, &sc.goal, sc.duration)?;
-    let cfg = TrackConfig { implementation: which, ..TrackConfig::new(sc.dt, sc.poles.clone()) };
+    let cfg = TrackConfig { implementation: which, method, ..TrackConfig::new(sc.dt, sc.poles.clone()) };
     let t = Instant::now();
     let mut last = 0.0;
     track(&sc.robot, &plan, &sc.track_start, &cfg, |s| {
@@ -372,7 +377,8 @@ pub fn work_precision_plot(
                 .x_desc("max state error against the reference")
                 .y_desc("wall time (ms)")
                 .x_label_formatter(&|v| format!("{v:.0e}"))
-                .y_label_formatter(&|v| format!("{v:.3}"))
+                .y_label_formatter(&|v| if *v >= 10.0 { format!("{v:.0}") } else { format!("{v:.1}") })
+                .light_line_style(RGBColor(238, 238, 238))
                 .label_style(("sans-serif", 14))
                 .draw()?;
             for (k, method) in ["rk4", "adaptive"].iter().enumerate() {
@@ -411,7 +417,8 @@ pub fn work_precision_plot(
             }
             chart
                 .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.9))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 14))
                 .draw()?;

@@ -163,6 +163,18 @@ impl Loop<'_> {
         Ok((u, a))
     }
 
+    /// What a logged row needs from (t, y): the reverse map, u and the command, without the
+    /// plant's derivative (the row does not step).
+    fn outputs(&mut self, t: f64, y: &[f64]) -> Result<([f64; 2], [f64; 2])> {
+        if (t - self.refj_t).abs() > 8.0 * f64::EPSILON * t.abs() || self.refj_t.is_nan() {
+            let [rx, ry] = &mut self.refj;
+            self.plan.jet_at(t, rx, ry);
+            self.refj_t = t;
+        }
+        self.maps.track_step_into(y, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
+        Ok((self.step.u, self.step.a))
+    }
+
     /// The actual error jet CP_ref^(j) − CP^(j), j < K, of the last right-hand side.
     fn error_jet(&self) -> [Vec<f64>; 2] {
         let k = self.gains.len();
@@ -458,11 +470,16 @@ impl Ctx<'_, '_> {
         self.lp.rhs(t, y, &mut self.dy)
     }
 
+    /// The row outputs only (see [`Loop::outputs`]): for the adaptive method's checks and rows.
+    fn eval_outputs(&mut self, t: f64, y: &[f64]) -> Result<([f64; 2], [f64; 2])> {
+        self.lp.outputs(t, y)
+    }
+
     /// The checks of one point: ζ reset first (it acts before the stop threshold), then the stops.
     /// `full = false` checks only the command limit (and that the right-hand side exists): for
     /// rows inside a step whose end passed the full watch.
     fn event_at(&mut self, t: f64, y: &[f64], full: bool) -> Option<Event> {
-        let (_, a) = match self.eval(t, y) {
+        let (_, a) = match self.eval_outputs(t, y) {
             Ok(v) => v,
             Err(e) => return Some(Event::Stop(e)),
         };
