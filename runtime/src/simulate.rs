@@ -186,6 +186,10 @@ impl Loop<'_> {
 /// ‖M/2^s‖₁ ≤ 1/2 the truncation is below 1e-25, far under rounding.
 fn expm(m: &[f64], k: usize) -> Vec<f64> {
     let norm = (0..k).map(|j| (0..k).map(|i| m[i * k + j].abs()).sum::<f64>()).fold(0.0, f64::max);
+    if !norm.is_finite() {
+        // the caller checks the result: a non-finite exponential is refused, never used
+        return vec![f64::NAN; k * k];
+    }
     let s = if norm > 0.5 { (norm / 0.5).log2().ceil() as i32 } else { 0 };
     let scale = 0.5f64.powi(s);
     let b: Vec<f64> = m.iter().map(|v| v * scale).collect();
@@ -231,7 +235,7 @@ struct ErrorModel {
 }
 
 impl ErrorModel {
-    fn new(gains: &[f64], h: f64) -> Self {
+    fn new(gains: &[f64], h: f64) -> Result<Self> {
         let k = gains.len();
         let mut a = vec![0.0; k * k];
         for i in 0..k - 1 {
@@ -241,7 +245,13 @@ impl ErrorModel {
             a[(k - 1) * k + j] = -w;
         }
         let phi = expm(&a.iter().map(|v| v * h).collect::<Vec<_>>(), k);
-        ErrorModel { k, a, phi, h, t: 0.0, e: [vec![0.0; k], vec![0.0; k]], scratch: vec![0.0; k] }
+        if !crate::maps::all_finite(&phi) {
+            return Err(XynrError::InvalidParameter {
+                field: "track.poles".into(),
+                message: format!("the error dynamics' exp(A·dt) overflows at dt = {h} s: the poles are too fast to be followed on this output grid; use slower poles or a smaller sim.dt"),
+            });
+        }
+        Ok(ErrorModel { k, a, phi, h, t: 0.0, e: [vec![0.0; k], vec![0.0; k]], scratch: vec![0.0; k] })
     }
 
     /// Restarts the model from the actual error jet at t.
@@ -358,6 +368,7 @@ impl Logger {
         s.a_ref = self.nominal.a;
         self.model.advance_to(t);
         s.model_error = self.model.position();
+        crate::maps::check_output("error-dynamics model", &s.model_error)?;
         sink(s)
     }
 }
@@ -399,7 +410,7 @@ pub fn track(
     };
     let h_grid = plan.duration() / ((plan.duration() / cfg.dt).round().max(1.0));
     let mut log = Logger {
-        model: ErrorModel::new(&lp.gains, h_grid),
+        model: ErrorModel::new(&lp.gains, h_grid)?,
         refmaps: select(robot, cfg.implementation)?,
         nominal: FlatOutput::new(n),
         sample: Sample {
