@@ -10,7 +10,7 @@ use runtime::{PassiveLink, Robot};
 fn csv(sc: &Scenario, which: Impl) -> Vec<Vec<f64>> {
     let mut buf = Vec::new();
     run::run(sc, which, &mut buf).unwrap();
-    String::from_utf8(buf).unwrap().lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect()
+    String::from_utf8(buf).unwrap().lines().skip(1).filter(|l| !l.starts_with('#')).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect()
 }
 
 #[test]
