@@ -6,19 +6,38 @@ use crate::generic::Generic;
 use crate::maps::{check_input, state_jet_len, state_len, FlatOutput};
 use crate::specialised::FlatMaps;
 
-/// A planned flat-output trajectory: one polynomial per axis in normalised time λ = t/T.
+/// A via point: CP_n passes through `cp` at time `t` (s), with velocity `velocity` when given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Via {
+    pub t: f64,
+    pub cp: [f64; 2],
+    pub velocity: Option<[f64; 2]>,
+}
+
+/// A planned flat-output trajectory: one polynomial per axis in normalised time λ = t/T, held
+/// as Bernstein (Bézier) control points of CP_n − origin.
+///
+/// Why Bernstein: the monomial coefficients of the degree 4n+3 Hermite polynomial cancel
+/// catastrophically (start/goal missed by 8e-9 at n = 5, and the plan useless at n = 12). The
+/// Bernstein control points follow from the boundary jets by closed formulas with no linear
+/// solve, the derivative control points are forward differences (done in double-double so the
+/// 2^k growth of rounding does not appear), and evaluation in the Bernstein basis is optimally
+/// conditioned among non-negative bases.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
     n: usize,
     duration: f64,
-    /// Coefficients a_j of Σ a_j λ^j, j = 0..4n+3, for x_n and y_n.
-    coef: [Vec<f64>; 2],
+    /// CP_n at t = 0: control points are relative to it, so differences cancel no offset.
+    origin: [f64; 2],
+    /// Bernstein control points in λ of CP_n − origin, per axis (degree = len − 1).
+    ctrl: [Vec<f64>; 2],
     /// Branch signs of ζ_i^(0) taken from the start state.
     sigma: Vec<f64>,
-    /// Per axis and derivative order k = 0..=2n+2: the coefficients in λ of d^k/dt^k, with the
-    /// falling factorials and T^-k folded in, so `jet_at` is one Horner pass per order.
-    /// Flat, row k of length deg (the polynomial's coefficient count), zero-padded.
-    dcoef: [Vec<f64>; 2],
+    /// Per axis and derivative order k = 0..=2n+2: Bernstein coefficients (degree d − k) of
+    /// d^k/dt^k, pre-multiplied by the binomials C(d − k, i) for the O(d) evaluation in
+    /// [`bernstein_eval`]. Flat, row k at k·(d+1), zero-padded.
+    dctrl: [Vec<f64>; 2],
+    vias: Vec<Via>,
 }
 
 /// What the feasibility check found along a feasible plan.
@@ -32,36 +51,52 @@ pub struct Feasibility {
     pub samples: usize,
 }
 
-/// Solves the dense system `a x = b` (row-major, size m) by Gaussian elimination with partial
-/// pivoting; `a` and `b` are overwritten. Returns false if a pivot vanishes.
-fn solve_dense(a: &mut [f64], b: &mut [f64], m: usize) -> bool {
-    for col in 0..m {
-        let piv = (col..m).max_by(|&i, &j| a[i * m + col].abs().total_cmp(&a[j * m + col].abs())).unwrap_or(col);
-        if a[piv * m + col].abs() < 1e-300 {
-            return false;
-        }
-        if piv != col {
-            for k in 0..m {
-                a.swap(piv * m + k, col * m + k);
-            }
-            b.swap(piv, col);
-        }
-        for row in col + 1..m {
-            let f = a[row * m + col] / a[col * m + col];
-            for k in col..m {
-                a[row * m + k] -= f * a[col * m + k];
-            }
-            b[row] -= f * b[col];
-        }
+/// Double-double number hi + lo (|lo| ≤ ulp(hi)/2): enough to form forward differences of
+/// order 2n+2 without the 2^k growth of double rounding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Dd {
+    hi: f64,
+    lo: f64,
+}
+
+impl Dd {
+    const ZERO: Dd = Dd { hi: 0.0, lo: 0.0 };
+    fn from(x: f64) -> Dd {
+        Dd { hi: x, lo: 0.0 }
     }
-    for col in (0..m).rev() {
-        let mut acc = b[col];
-        for k in col + 1..m {
-            acc -= a[col * m + k] * b[k];
-        }
-        b[col] = acc / a[col * m + col];
+    fn two_sum(a: f64, b: f64) -> Dd {
+        let s = a + b;
+        let bb = s - a;
+        Dd { hi: s, lo: (a - (s - bb)) + (b - bb) }
     }
-    true
+    fn add(self, o: Dd) -> Dd {
+        let s = Dd::two_sum(self.hi, o.hi);
+        let t = Dd::two_sum(self.lo, o.lo);
+        let v = Dd::two_sum(s.hi, s.lo + t.hi);
+        Dd::two_sum(v.hi, v.lo + t.lo)
+    }
+    fn neg(self) -> Dd {
+        Dd { hi: -self.hi, lo: -self.lo }
+    }
+    fn sub(self, o: Dd) -> Dd {
+        self.add(o.neg())
+    }
+    fn mul_f(self, b: f64) -> Dd {
+        let p = self.hi * b;
+        let e = self.hi.mul_add(b, -p);
+        Dd::two_sum(p, e + self.lo * b)
+    }
+    fn div_f(self, b: f64) -> Dd {
+        let q1 = self.hi / b;
+        // remainder self − q1·b, exact product through fma
+        let p = q1 * b;
+        let e = q1.mul_add(b, -p);
+        let r = (self.hi - p - e + self.lo) / b;
+        Dd::two_sum(q1, r)
+    }
+    fn to_f64(self) -> f64 {
+        self.hi + self.lo
+    }
 }
 
 fn binom(j: usize, k: usize) -> f64 {
@@ -69,53 +104,181 @@ fn binom(j: usize, k: usize) -> f64 {
     for i in 0..k {
         c = c * (j - i) as f64 / (i + 1) as f64;
     }
+    c.round()
+}
+
+/// p(λ) = Σ c_i λ^i (1−λ)^(d−i), where `c` already holds C(d, i)·b_i (the Volk–Schumaker form
+/// of a Bernstein polynomial): Horner in λ/(1−λ) for λ ≤ 1/2 and in (1−λ)/λ above, so the ratio
+/// never exceeds 1. Its rounding error is bounded like de Casteljau's, at O(d) instead of O(d²).
+/// At λ = 0 and λ = 1 it returns the end control point exactly.
+pub fn bernstein_eval(c: &[f64], lam: f64) -> f64 {
+    let d = match c.len() {
+        0 => return 0.0,
+        1 => return c[0],
+        len => len - 1,
+    };
+    if lam <= 0.5 {
+        let mu = 1.0 - lam;
+        let s = lam / mu;
+        let acc = c[..d].iter().rev().fold(c[d], |acc, &ci| acc.mul_add(s, ci));
+        acc * mu.powi(d as i32)
+    } else {
+        let s = (1.0 - lam) / lam;
+        let acc = c[1..].iter().fold(c[0], |acc, &ci| acc.mul_add(s, ci));
+        acc * lam.powi(d as i32)
+    }
+}
+
+/// Two-point Hermite interpolation in λ ∈ [0, 1]: Bernstein control points (degree 2K−1) of the
+/// polynomial with Taylor coefficients `t0` at λ = 0 and `t1` at λ = 1 (K each). With
+/// d = 2K−1, p^(k)(0) = d!/(d−k)! Δ^k b_0, so b_i = Σ_{j≤i} C(i,j)/C(d,j) t0_j for i < K, and the
+/// mirror image from λ = 1: closed formulas, no linear system.
+fn hermite_bernstein(t0: &[Dd], t1: &[Dd]) -> Vec<Dd> {
+    let k_len = t0.len();
+    let d = 2 * k_len - 1;
+    let mut b = vec![Dd::ZERO; d + 1];
+    for i in 0..k_len {
+        let (mut lo, mut hi) = (Dd::ZERO, Dd::ZERO);
+        for j in 0..=i {
+            // C(i,j)/C(d,j): both integers, exact in f64 while d ≤ 56
+            let (ci, cd) = (binom(i, j), binom(d, j));
+            lo = lo.add(t0[j].mul_f(ci).div_f(cd));
+            let term = t1[j].mul_f(ci).div_f(cd);
+            hi = if j % 2 == 0 { hi.add(term) } else { hi.sub(term) };
+        }
+        b[i] = lo;
+        b[d - i] = hi;
+    }
+    b
+}
+
+/// Bernstein coefficients of f·g from those of f (degree a) and g (degree b).
+fn bernstein_mul(f: &[Dd], g: &[Dd]) -> Vec<Dd> {
+    let (a, b) = (f.len() - 1, g.len() - 1);
+    let mut out = vec![Dd::ZERO; a + b + 1];
+    for (i, fi) in f.iter().enumerate() {
+        for (j, gj) in g.iter().enumerate() {
+            let w = binom(a, i) * binom(b, j);
+            // g's coefficients are plain doubles here (the linear factors λ − z)
+            out[i + j] = out[i + j].add(fi.mul_f(gj.to_f64()).mul_f(w).div_f(binom(a + b, i + j)));
+        }
+    }
+    out
+}
+
+/// Degree elevation of a Bernstein polynomial by `by` degrees (convex combinations: stable).
+fn bernstein_elevate(c: &[Dd], by: usize) -> Vec<Dd> {
+    let mut c = c.to_vec();
+    for _ in 0..by {
+        let d = c.len() - 1;
+        let mut e = vec![Dd::ZERO; d + 2];
+        e[0] = c[0];
+        e[d + 1] = c[d];
+        for i in 1..=d {
+            let w = i as f64 / (d + 1) as f64;
+            e[i] = c[i - 1].mul_f(w).add(c[i].mul_f(1.0 - w));
+        }
+        c = e;
+    }
     c
 }
 
-/// Two-point Hermite interpolation in λ ∈ [0, 1]: the polynomial of degree 2K−1 with the given
-/// Taylor coefficients (derivative/k!) at both ends. The coefficients at λ = 0 are read off; the
-/// K upper ones solve B c = r with B_kj = C(j, k), a small integer matrix that stays well
-/// conditioned, followed by one step of iterative refinement.
-fn hermite(t0: &[f64], t1: &[f64]) -> Option<Vec<f64>> {
-    let k_len = t0.len();
-    let deg = 2 * k_len;
-    let mut c = vec![0.0; deg];
-    c[..k_len].copy_from_slice(t0);
-    // r_k = t1_k − Σ_{j<K} C(j,k) c_j : the part of the end condition the upper coefficients carry.
-    let mut mat = vec![0.0; k_len * k_len];
-    for k in 0..k_len {
-        for (col, j) in (k_len..deg).enumerate() {
-            mat[k * k_len + col] = binom(j, k);
+/// Value and λ-derivative of a Bernstein polynomial at λ (plain de Casteljau, used only while
+/// building via-point corrections).
+fn bernstein_value_slope(c: &[Dd], lam: f64) -> (f64, f64) {
+    let mut b: Vec<f64> = c.iter().map(|v| v.to_f64()).collect();
+    let d = b.len() - 1;
+    if d == 0 {
+        return (b[0], 0.0);
+    }
+    for r in 1..d {
+        for i in 0..=d - r {
+            b[i] = b[i] * (1.0 - lam) + b[i + 1] * lam;
         }
     }
-    let residual = |c: &[f64]| -> Vec<f64> {
-        (0..k_len)
-            .map(|k| {
-                let mut acc = t1[k];
-                for j in k..deg {
-                    acc -= binom(j, k) * c[j];
-                }
-                acc
-            })
-            .collect()
-    };
-    for _ in 0..2 {
-        let mut r = residual(&c);
-        let mut a = mat.clone();
-        if !solve_dense(&mut a, &mut r, k_len) {
-            return None;
-        }
-        for (col, j) in (k_len..deg).enumerate() {
-            c[j] += r[col];
+    let slope = d as f64 * (b[1] - b[0]);
+    (b[0] * (1.0 - lam) + b[1] * lam, slope)
+}
+
+/// Adds to `p` (Bernstein, degree 2K−1) the correction w(λ)·q(λ), w = λ^K (1−λ)^K, that makes
+/// the polynomial pass through every via point (and match its velocity when given) without
+/// touching the K boundary conditions at either end. q is the (confluent) Hermite interpolant of
+/// the residuals divided by w, built in Newton form and converted to Bernstein form.
+fn add_vias(p: Vec<Dd>, k_len: usize, nodes: &[(f64, f64, Option<f64>)]) -> Vec<Dd> {
+    // nodes: (λ_j, value target relative to origin, λ-slope target)
+    let mut z: Vec<f64> = Vec::new();
+    let mut vals: Vec<(f64, Option<f64>)> = Vec::new();
+    let kf = k_len as f64;
+    for &(lam, target, slope) in nodes {
+        let (v, dv) = bernstein_value_slope(&p, lam);
+        let w = (lam * (1.0 - lam)).powi(k_len as i32);
+        let r = (target - v) / w;
+        // (w q)' = w' q + w q' with w'/w = K (1 − 2λ)/(λ(1 − λ))
+        let rs = slope.map(|s| (s - dv) / w - r * kf * (1.0 - 2.0 * lam) / (lam * (1.0 - lam)));
+        vals.push((r, rs));
+        z.push(lam);
+        if rs.is_some() {
+            z.push(lam);
         }
     }
-    Some(c)
+    let m = z.len();
+    if m == 0 {
+        return p;
+    }
+    // confluent divided differences: table[i] starts as the value at z_i
+    let mut nodes_vals: Vec<f64> = Vec::new();
+    let mut slopes: Vec<Option<f64>> = Vec::new();
+    for &(r, rs) in &vals {
+        nodes_vals.push(r);
+        slopes.push(None);
+        if let Some(s) = rs {
+            nodes_vals.push(r);
+            slopes.push(Some(s));
+        }
+    }
+    let mut dd = nodes_vals.clone();
+    let mut coef = vec![dd[0]];
+    for level in 1..m {
+        for i in (level..m).rev() {
+            let h = z[i] - z[i - level];
+            dd[i] = if h == 0.0 { slopes[i].unwrap_or(0.0) } else { (dd[i] - dd[i - 1]) / h };
+        }
+        coef.push(dd[level]);
+    }
+    // Newton form → Bernstein: accumulate basis products Π (λ − z_j), each degree-elevated to m − 1
+    let mut q = vec![Dd::ZERO; m];
+    let mut basis = vec![Dd::from(1.0)];
+    for (k, &a) in coef.iter().enumerate() {
+        let up = bernstein_elevate(&basis, m - 1 - (basis.len() - 1));
+        for (qi, bi) in q.iter_mut().zip(&up) {
+            *qi = qi.add(bi.mul_f(a));
+        }
+        if k + 1 < m {
+            basis = bernstein_mul(&basis, &[Dd::from(-z[k]), Dd::from(1.0 - z[k])]);
+        }
+    }
+    // w·q in degree m − 1 + 2K: w = B^{2K}_K / C(2K, K)
+    let deg = m - 1 + 2 * k_len;
+    let mut out = bernstein_elevate(&p, m);
+    for (i, qi) in q.iter().enumerate() {
+        let c = binom(m - 1, i) / binom(deg, i + k_len);
+        out[i + k_len] = out[i + k_len].add(qi.mul_f(c));
+    }
+    let _ = deg;
+    out
 }
 
 impl Plan {
     /// Plans CP_n from `start` to `goal` (extended states) in `duration` seconds. The boundary
     /// CP_n derivatives up to 2n+1 come from the reverse map (Eqs. 22, 26, 28).
     pub fn new(maps: &mut Generic, start: &[f64], goal: &[f64], duration: f64) -> Result<Plan> {
+        Plan::with_vias(maps, start, goal, duration, &[])
+    }
+
+    /// Like [`Plan::new`], through via points (time, CP_n position, optional velocity). The plan
+    /// stays one polynomial, of degree 4n+3 plus one per via condition, so its jet is continuous
+    /// to every order at the via points.
+    pub fn with_vias(maps: &mut Generic, start: &[f64], goal: &[f64], duration: f64, vias: &[Via]) -> Result<Plan> {
         let n = maps.n();
         check_input("plan.start", n, start, state_len(n))?;
         check_input("plan.goal", n, goal, state_len(n))?;
@@ -124,6 +287,24 @@ impl Plan {
                 field: "plan.duration".into(),
                 message: format!("must be a positive number of seconds, got {duration}"),
             });
+        }
+        let mut prev_t = 0.0;
+        for (j, v) in vias.iter().enumerate() {
+            if !(v.t.is_finite() && v.t > prev_t && v.t < duration) {
+                return Err(XynrError::InvalidParameter {
+                    field: format!("plan.via[{j}].t"),
+                    message: format!(
+                        "must lie strictly between the previous via time (or 0) = {prev_t} and plan.duration = {duration}, in increasing order; got {}",
+                        v.t
+                    ),
+                });
+            }
+            prev_t = v.t;
+            let mut vals = vec![v.cp[0], v.cp[1]];
+            vals.extend(v.velocity.into_iter().flatten());
+            if !vals.iter().all(|x| x.is_finite()) {
+                return Err(XynrError::InvalidParameter { field: format!("plan.via[{j}]"), message: "cp and cp_velocity must be finite numbers".into() });
+            }
         }
         let sigma: Vec<f64> = maps.lrap_of_state(start)?.iter().map(|z| if *z < 0.0 { -1.0 } else { 1.0 }).collect();
         let goal_sigma: Vec<f64> = maps.lrap_of_state(goal)?.iter().map(|z| if *z < 0.0 { -1.0 } else { 1.0 }).collect();
@@ -141,44 +322,60 @@ impl Plan {
         let (sx, sy) = maps.state_to_flat(start)?;
         let (gx, gy) = maps.state_to_flat(goal)?;
         let len = state_jet_len(n);
-        let mut coef: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        let origin = [sx[0], sy[0]];
+        let overflow = || XynrError::InvalidParameter {
+            field: "plan.duration".into(),
+            message: format!(
+                "the boundary conditions over {duration} s give a polynomial that overflows f64; use a longer duration or boundary states of physical size"
+            ),
+        };
+        let mut ctrl: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        let mut dctrl: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
         for (axis, (s, g)) in [(&sx, &gx), (&sy, &gy)].into_iter().enumerate() {
-            // derivative d^k/dt^k = T^-k d^k/dλ^k: Taylor coefficients in λ are T^k x^[k] / k!
+            // d^k/dt^k = T^-k d^k/dλ^k: Taylor coefficients in λ are T^k x^[k] / k!
             let mut scale = 1.0;
-            let mut t0 = vec![0.0; len];
-            let mut t1 = vec![0.0; len];
+            let mut t0 = vec![Dd::ZERO; len];
+            let mut t1 = vec![Dd::ZERO; len];
             for k in 0..len {
                 if k > 0 {
                     scale *= duration / k as f64;
-                }
-                t0[k] = s[k] * scale;
-                t1[k] = g[k] * scale;
-            }
-            coef[axis] = hermite(&t0, &t1).ok_or_else(|| XynrError::Overflow { what: "planner boundary system" })?;
-        }
-        // dcoef[axis][k * deg + j]: coefficient of λ^j in d^k/dt^k (zero-padded past the degree)
-        let deg = coef[0].len();
-        let dcoef = [0, 1].map(|axis| {
-            let c = &coef[axis];
-            let mut d = vec![0.0; (2 * n + 3) * deg];
-            for k in 0..2 * n + 3 {
-                let tk = duration.powi(k as i32);
-                for j in k..deg {
-                    let falling: f64 = (0..k).map(|i| (j - i) as f64).product();
-                    d[k * deg + j - k] = c[j] * falling / tk;
+                    t0[k] = Dd::from(s[k]).mul_f(scale);
+                    t1[k] = Dd::from(g[k]).mul_f(scale);
+                } else {
+                    // the goal relative to the origin, exactly
+                    t1[0] = Dd::two_sum(g[0], -s[0]);
                 }
             }
-            d
-        });
-        if !coef.iter().chain(&dcoef).flatten().all(|v| v.is_finite()) {
-            return Err(XynrError::InvalidParameter {
-                field: "plan.duration".into(),
-                message: format!(
-                    "the boundary conditions over {duration} s give a polynomial that overflows f64; use a longer duration or boundary states of physical size"
-                ),
-            });
+            let mut b = hermite_bernstein(&t0, &t1);
+            let nodes: Vec<(f64, f64, Option<f64>)> = vias
+                .iter()
+                .map(|v| (v.t / duration, v.cp[axis] - origin[axis], v.velocity.map(|vel| vel[axis] * duration)))
+                .collect();
+            b = add_vias(b, len, &nodes);
+            let d = b.len() - 1;
+            let orders = 2 * n + 3;
+            let mut rows = vec![0.0; orders * (d + 1)];
+            let mut diff = b.clone();
+            let mut fac = 1.0;
+            for k in 0..orders.min(d + 1) {
+                if k > 0 {
+                    // Δ^k b, and the factor d!/(d−k)!/T^k
+                    for i in 0..=d - k {
+                        diff[i] = diff[i + 1].sub(diff[i]);
+                    }
+                    fac *= (d - k + 1) as f64 / duration;
+                }
+                for i in 0..=d - k {
+                    rows[k * (d + 1) + i] = diff[i].mul_f(fac).to_f64() * binom(d - k, i);
+                }
+            }
+            ctrl[axis] = b.iter().map(|v| v.to_f64()).collect();
+            dctrl[axis] = rows;
         }
-        Ok(Plan { n, duration, coef, sigma, dcoef })
+        if !ctrl.iter().chain(&dctrl).flatten().all(|v| v.is_finite()) {
+            return Err(overflow());
+        }
+        Ok(Plan { n, duration, origin, ctrl, sigma, dctrl, vias: vias.to_vec() })
     }
 
     /// Number of passive links.
@@ -193,20 +390,36 @@ impl Plan {
     pub fn sigma(&self) -> &[f64] {
         &self.sigma
     }
-    /// Polynomial coefficients in λ for axis 0 (x) or 1 (y).
-    pub fn coefficients(&self, axis: usize) -> &[f64] {
-        &self.coef[axis]
+    /// CP_n at t = 0; the control points are relative to it.
+    pub fn origin(&self) -> [f64; 2] {
+        self.origin
+    }
+    /// Bernstein control points in λ = t/T of CP_n − origin, for axis 0 (x) or 1 (y).
+    pub fn control_points(&self, axis: usize) -> &[f64] {
+        &self.ctrl[axis]
+    }
+    /// Polynomial degree in λ (4n+3 plus one per via condition).
+    pub fn degree(&self) -> usize {
+        self.ctrl[0].len() - 1
+    }
+    /// The via points the plan passes through.
+    pub fn vias(&self) -> &[Via] {
+        &self.vias
     }
 
-    /// CP_n derivatives of orders 0..=2n+2 at time t (clamped to [0, T]); Horner per order.
+    /// CP_n derivatives of orders 0..=2n+2 at time t (clamped to [0, T]).
     pub fn jet_at(&self, t: f64, cx: &mut [f64], cy: &mut [f64]) {
         let lam = (t / self.duration).clamp(0.0, 1.0);
-        let deg = self.coef[0].len();
+        let lam = if lam.is_nan() { 0.0 } else { lam };
+        let stride = self.ctrl[0].len();
+        let d = stride - 1;
         let orders = cx.len().min(cy.len()).min(2 * self.n + 3);
         for (axis, out) in [cx, cy].into_iter().enumerate() {
-            for (k, (o, row)) in out.iter_mut().zip(self.dcoef[axis].chunks_exact(deg)).enumerate().take(orders) {
-                // row k holds deg − k live coefficients
-                *o = row[..deg - k].iter().rev().fold(0.0, |acc, &c| acc * lam + c);
+            for (k, o) in out.iter_mut().enumerate().take(orders) {
+                *o = if k > d { 0.0 } else { bernstein_eval(&self.dctrl[axis][k * stride..k * stride + d - k + 1], lam) };
+            }
+            if orders > 0 {
+                out[0] += self.origin[axis];
             }
         }
     }
@@ -214,18 +427,17 @@ impl Plan {
     /// The open-loop input u(t) of Eq. (40): CP_n^[2n+2](t).
     pub fn u_at(&self, t: f64) -> [f64; 2] {
         let k = 2 * self.n + 3;
-        let mut cx = [0.0; 32];
-        let mut cy = [0.0; 32];
-        self.jet_at(t, &mut cx[..k], &mut cy[..k]);
+        let (mut cx, mut cy) = (vec![0.0; k], vec![0.0; k]);
+        self.jet_at(t, &mut cx, &mut cy);
         [cx[k - 1], cy[k - 1]]
     }
 
     /// Nominal state, controller states and LRAP accelerations at time t (flat map of the plan).
     pub fn reference_at(&self, maps: &mut dyn FlatMaps, t: f64, out: &mut FlatOutput) -> Result<()> {
         let k = 2 * self.n + 3;
-        let mut cx = [0.0; 32];
-        let mut cy = [0.0; 32];
-        self.jet_at(t, &mut cx[..k], &mut cy[..k]);
+        let mut cx = vec![0.0; k];
+        let mut cy = vec![0.0; k];
+        self.jet_at(t, &mut cx, &mut cy);
         maps.flat_map_into(&self.sigma, &cx[..k], &cy[..k], out)
     }
 
@@ -311,7 +523,7 @@ impl Plan {
     /// A_i(t) · A_i(lo), computed from the links outside i only.
     fn bisect_lrap(&self, maps: &mut Generic, i: usize, mut lo: f64, mut hi: f64) -> Result<f64> {
         let k = 2 * self.n + 3;
-        let (mut cx, mut cy) = ([0.0; 32], [0.0; 32]);
+        let (mut cx, mut cy) = (vec![0.0; k], vec![0.0; k]);
         let mut a_at = |t: f64, maps: &mut Generic| -> Option<[f64; 2]> {
             self.jet_at(t, &mut cx[..k], &mut cy[..k]);
             maps.lrap_vector(&self.sigma, &cx[..k], &cy[..k], i).ok()

@@ -604,8 +604,8 @@ proptest! {
             prop_assert_eq!(plan.n(), n);
             check("Plan::duration", &[plan.duration()])?;
             check("Plan::sigma", plan.sigma())?;
-            check("Plan::coefficients(x)", plan.coefficients(0))?;
-            check("Plan::coefficients(y)", plan.coefficients(1))
+            check("Plan::control_points(x)", plan.control_points(0))?;
+            check("Plan::control_points(y)", plan.control_points(1))
         })?;
     }
 
@@ -1416,7 +1416,7 @@ fn regression_plan_new_overflow() {
     let goal = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0];
     let mut start = goal;
     start[0] = f64::MAX;
-    assert_finite_or_err(Plan::new(&mut gm, &start, &goal, 0.05), |p| p.coefficients(0).to_vec());
+    assert_finite_or_err(Plan::new(&mut gm, &start, &goal, 0.05), |p| p.control_points(0).to_vec());
     assert_finite_or_err(Plan::new(&mut gm, &goal, &goal, 1e-300), |p| {
         let mut v = p.u_at(0.0).to_vec();
         v.extend(p.coefficients(0));
