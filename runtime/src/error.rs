@@ -91,6 +91,13 @@ pub enum XynrError {
     #[error("plan infeasible: {quantity} of link {link} reaches zero at t = {time:.6} s (value {value:.3e}); {hint}")]
     PlanSingular { quantity: &'static str, link: usize, time: f64, value: f64, hint: String },
 
+    /// The nominal plan breaks a `[plan.limits]` bound: which, where it first crosses, and its peak.
+    #[error(
+        "plan violates plan.limits.{limit}: {quantity} {relation} the bound {bound} from t = {first:.6} s, reaching {value:.6e} at t = {time:.6} s; \
+         use a longer plan.duration (or duration = \"shortest\"), or relax plan.limits.{limit}"
+    )]
+    LimitViolated { limit: &'static str, quantity: String, first: f64, time: f64, value: f64, bound: f64, relation: &'static str },
+
     /// The closed-loop simulation stopped because the state neared a singularity.
     #[error("simulation stopped at t = {time:.6} s: {source}")]
     SimulationStopped { time: f64, source: Box<XynrError> },

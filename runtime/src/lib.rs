@@ -7,6 +7,7 @@ pub mod maps;
 pub mod generic;
 pub mod specialised;
 pub mod planner;
+pub mod limits;
 pub mod simulate;
 pub mod scenario;
 pub mod run;

@@ -143,7 +143,40 @@ fn check(sc: &Scenario) -> Result<()> {
             println!("  lambda{}{} = {}", i + 1, j + 1, r.lambda(i, j));
         }
     }
-    let (_, feas) = run::plan(sc)?;
+    if let Some(s) = &sc.shortest {
+        println!(
+            "shortest duration T* = {:.6} s ({} plans checked; T = {:.6} s fails: {})",
+            s.duration, s.plans_checked, s.infeasible_below, s.reason_below
+        );
+        if let Some(a) = s.usage.first() {
+            println!("  active limit: plan.limits.{} ({} = {:.6} of the bound {}) at t = {:.4} s", a.channel.limit, a.channel.quantity, a.value, a.channel.bound, a.time);
+        }
+    }
+    let mut maps = runtime::Generic::new(&sc.robot)?;
+    let mut lc = runtime::limits::LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
+    let (plan, feas, usage) = runtime::limits::plan_and_check(&mut maps, &mut lc, &sc.start, &sc.goal, sc.duration, &sc.vias)?;
+    println!("plan: degree {} in t/T, {} via point(s)", plan.degree(), plan.vias().len());
+    for v in plan.vias() {
+        let (mut cx, mut cy) = (vec![0.0; 2], vec![0.0; 2]);
+        plan.jet_at(v.t, &mut cx, &mut cy);
+        println!("  via t = {} s: cp = ({:.9}, {:.9}), velocity ({:.6}, {:.6})", v.t, cx[0], cy[0], cx[1], cy[1]);
+    }
+    if !usage.is_empty() {
+        println!("limits met (sampled, peaks refined, crossings bisected); peak use of each bound:");
+        for u in &usage {
+            let rel = if u.channel.lower { "min" } else { "max" };
+            let cmp = if u.channel.lower { ">=" } else { "<=" };
+            println!(
+                "  plan.limits.{:<11} {rel} {:<14} = {:>11.6} ({cmp} {}): {:>5.1} % of the bound used, at t = {:.4} s",
+                u.channel.limit,
+                u.channel.quantity,
+                u.value,
+                u.channel.bound,
+                100.0 * u.usage,
+                u.time
+            );
+        }
+    }
     println!("plan feasible over {} s ({} samples, zero crossings bracketed and refined):", sc.duration, feas.samples);
     for (i, (v, t)) in feas.min_lrap.iter().enumerate() {
         println!("  min |zeta_{}^(0)| = {v:.6} at t = {t:.4} s", i + 1);

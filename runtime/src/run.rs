@@ -49,8 +49,9 @@ pub fn csv_header(n: usize) -> String {
 /// Plans the scenario and checks feasibility (no simulation).
 pub fn plan(sc: &Scenario) -> Result<(Plan, Feasibility)> {
     let mut maps = Generic::new(&sc.robot)?;
-    let plan = Plan::new(&mut maps, &sc.start, &sc.goal, sc.duration)?;
-    let feas = plan.check_feasible(&mut maps)?;
+    // through the via points, with every [plan.limits] bound checked along the whole plan
+    let mut limits = crate::limits::LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
+    let (plan, feas, _) = crate::limits::plan_and_check(&mut maps, &mut limits, &sc.start, &sc.goal, sc.duration, &sc.vias)?;
     Ok((plan, feas))
 }
 

@@ -5,6 +5,8 @@ use crate::base::{Base, BaseKind, Elbow};
 use crate::error::{Result, XynrError};
 use crate::maps::state_len;
 use crate::robot::{PassiveLink, Robot};
+use crate::limits::{shortest_duration, LimitCheck, Limits, Shortest};
+use crate::planner::Via;
 use crate::simulate::StopLimits;
 use serde::Deserialize;
 
@@ -77,11 +79,80 @@ struct RawState {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPlan {
-    duration: f64,
+    duration: RawDuration,
+    /// Upper end of the search when duration = "shortest" (s).
+    #[serde(default)]
+    max_duration: Option<f64>,
     start: RawState,
     goal: RawState,
     zeta_start: Vec<f64>,
     zeta_goal: Vec<f64>,
+    #[serde(default)]
+    limits: Option<RawLimits>,
+    #[serde(default)]
+    via: Vec<RawVia>,
+}
+
+/// `duration = 10.0` or `duration = "shortest"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum RawDuration {
+    Seconds(f64),
+    Word(String),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLimits {
+    accel: Option<f64>,
+    base_speed: Option<f64>,
+    joint_speed: Option<[f64; 2]>,
+    joint_accel: Option<[f64; 2]>,
+    force: Option<f64>,
+    zeta_margin: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawVia {
+    t: f64,
+    cp: [f64; 2],
+    #[serde(default)]
+    cp_velocity: Option<[f64; 2]>,
+}
+
+/// Parses `[plan.limits]`: every bound positive and finite.
+fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
+    let Some(r) = raw else { return Ok(Limits::default()) };
+    let one = |name: &str, v: Option<f64>| -> Result<Option<f64>> { v.map(|x| positive(&format!("plan.limits.{name}"), x)).transpose() };
+    let two = |name: &str, v: Option<[f64; 2]>| -> Result<Option<[f64; 2]>> {
+        v.map(|[a, b]| Ok([positive(&format!("plan.limits.{name}[0]"), a)?, positive(&format!("plan.limits.{name}[1]"), b)?])).transpose()
+    };
+    Ok(Limits {
+        accel: one("accel", r.accel)?,
+        base_speed: one("base_speed", r.base_speed)?,
+        joint_speed: two("joint_speed", r.joint_speed)?,
+        joint_accel: two("joint_accel", r.joint_accel)?,
+        force: one("force", r.force)?,
+        zeta_margin: one("zeta_margin", r.zeta_margin)?,
+    })
+}
+
+/// Parses `[[plan.via]]`: finite times and points (the planner checks their order and range).
+fn plan_vias(raw: &[RawVia]) -> Result<Vec<Via>> {
+    raw.iter()
+        .enumerate()
+        .map(|(j, v)| {
+            let f = |name: &str| format!("plan.via[{j}].{name}");
+            let t = positive(&f("t"), v.t)?;
+            let cp = [finite(&f("cp[0]"), v.cp[0])?, finite(&f("cp[1]"), v.cp[1])?];
+            let velocity = match v.cp_velocity {
+                Some([a, b]) => Some([finite(&f("cp_velocity[0]"), a)?, finite(&f("cp_velocity[1]"), b)?]),
+                None => None,
+            };
+            Ok(Via { t, cp, velocity })
+        })
+        .collect()
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -126,6 +197,12 @@ pub struct Scenario {
     pub robot: Robot,
     pub base: Base,
     pub duration: f64,
+    /// `[plan.limits]`, checked along the whole plan.
+    pub plan_limits: Limits,
+    /// `[[plan.via]]` points the plan passes through.
+    pub vias: Vec<Via>,
+    /// When `plan.duration = "shortest"`: the search that chose `duration`.
+    pub shortest: Option<Shortest>,
     /// Joint limits of the actuated base, when given.
     pub joint_limits: Option<[[f64; 2]; 2]>,
     /// Extended start and goal states (q, q̇, ζ^(0..2n−1)).
@@ -310,7 +387,18 @@ impl Scenario {
         let links = raw.robot.passive.iter().enumerate().map(|(k, p)| passive_link(k, p)).collect::<Result<Vec<_>>>()?;
         let robot = Robot::new(links, g0)?;
         let base = base(&raw.robot.base)?;
-        let duration = positive("plan.duration", raw.plan.duration)?;
+        let plan_limits = plan_limits(&raw.plan.limits)?;
+        let vias = plan_vias(&raw.plan.via)?;
+        let fixed = match &raw.plan.duration {
+            RawDuration::Seconds(t) => {
+                if raw.plan.max_duration.is_some() {
+                    return Err(invalid("plan.max_duration", "only applies with duration = \"shortest\"; remove it or set duration = \"shortest\""));
+                }
+                Some(positive("plan.duration", *t)?)
+            }
+            RawDuration::Word(w) if w == "shortest" => None,
+            RawDuration::Word(w) => return Err(invalid("plan.duration", format!("must be a number of seconds or \"shortest\", got \"{w}\""))),
+        };
         check_len("plan.zeta_start", &raw.plan.zeta_start, 2 * n, n, "zeta_n^(0..2n-1)")?;
         check_len("plan.zeta_goal", &raw.plan.zeta_goal, 2 * n, n, "zeta_n^(0..2n-1)")?;
         if raw.plan.zeta_start[0] == 0.0 || raw.plan.zeta_goal[0] == 0.0 {
@@ -335,6 +423,16 @@ impl Scenario {
         for (field, s) in [("plan.start", &start), ("plan.goal", &goal)] {
             reachable(&base, joint_limits, field, [s[0], s[1]])?;
         }
+        let (duration, shortest) = match fixed {
+            Some(t) => (t, None),
+            None => {
+                let max = positive("plan.max_duration", raw.plan.max_duration.unwrap_or(100.0))?;
+                let mut maps = crate::generic::Generic::new(&robot)?;
+                let mut check = LimitCheck::new(&robot, &base, &plan_limits)?;
+                let s = shortest_duration(&mut maps, &mut check, &start, &goal, &vias, max)?;
+                (s.duration, Some(s))
+            }
+        };
         let track = raw.track.clone().unwrap_or(RawTrack { start: None, zeta: None, poles: None, zeta_reset: None });
         let zeta0 = match &track.zeta {
             Some(z) => {
@@ -398,6 +496,9 @@ impl Scenario {
             base,
             joint_limits,
             duration,
+            plan_limits,
+            vias,
+            shortest,
             start,
             goal,
             track_start,

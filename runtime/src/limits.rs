@@ -1,0 +1,429 @@
+//! Actuator and safety limits of a plan (`[plan.limits]`), checked continuously by sampling,
+//! refining every near-binding peak and bisecting to the first crossing; and the search for the
+//! shortest duration that meets them all (`plan.duration = "shortest"`).
+
+use crate::base::Base;
+use crate::error::{Result, XynrError};
+use crate::force::CartesianForce;
+use crate::generic::Generic;
+use crate::maps::FlatOutput;
+use crate::planner::{Plan, Via};
+use crate::plant::ChainPlant;
+use crate::robot::Robot;
+
+/// Bounds on the nominal plan; each is optional.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Limits {
+    /// max |a|, a = (ẍ0, ÿ0 + g0) (m/s²).
+    pub accel: Option<f64>,
+    /// max |(ẋ0, ẏ0)| (m/s).
+    pub base_speed: Option<f64>,
+    /// max |q̇1|, |q̇2| of the actuated joints (rad/s or m/s).
+    pub joint_speed: Option<[f64; 2]>,
+    /// max |q̈1|, |q̈2| of the actuated joints.
+    pub joint_accel: Option<[f64; 2]>,
+    /// max |F| of Eq. (3) (N).
+    pub force: Option<f64>,
+    /// min |ζ_i^(0)| for every link (m/s²).
+    pub zeta_margin: Option<f64>,
+}
+
+/// One scalar limit: its name in `[plan.limits]`, the quantity it bounds and the bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    pub limit: &'static str,
+    pub quantity: String,
+    pub bound: f64,
+    /// A lower bound (zeta_margin) rather than an upper one.
+    pub lower: bool,
+}
+
+/// The peak usage of one limit along a feasible plan: value / bound (bound / value for the
+/// margin), 1 meaning the limit is just met.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Usage {
+    pub channel: Channel,
+    /// Peak usage and the time it occurs.
+    pub usage: f64,
+    pub time: f64,
+    /// The quantity's value there.
+    pub value: f64,
+}
+
+/// What the shortest-duration search found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shortest {
+    /// T*, the smallest feasible duration found (s).
+    pub duration: f64,
+    /// The largest infeasible duration below it that the bisection kept (s).
+    pub infeasible_below: f64,
+    /// Why that duration fails (the error's message).
+    pub reason_below: String,
+    /// Number of plans the scan and the bisection checked.
+    pub plans_checked: usize,
+    /// Every limit's peak usage at T*, the active one first.
+    pub usage: Vec<Usage>,
+}
+
+impl Limits {
+    /// True when no bound is given.
+    pub fn is_empty(&self) -> bool {
+        *self == Limits::default()
+    }
+
+    /// The scalar channels, in a fixed order.
+    pub fn channels(&self, n: usize) -> Vec<Channel> {
+        let mut c = Vec::new();
+        let up = |limit, quantity: &str, bound| Channel { limit, quantity: quantity.to_string(), bound, lower: false };
+        if let Some(b) = self.accel {
+            c.push(up("accel", "|a|", b));
+        }
+        if let Some(b) = self.base_speed {
+            c.push(up("base_speed", "|(dx0, dy0)|", b));
+        }
+        if let Some([b1, b2]) = self.joint_speed {
+            c.push(up("joint_speed", "|dq1|", b1));
+            c.push(up("joint_speed", "|dq2|", b2));
+        }
+        if let Some([b1, b2]) = self.joint_accel {
+            c.push(up("joint_accel", "|ddq1|", b1));
+            c.push(up("joint_accel", "|ddq2|", b2));
+        }
+        if let Some(b) = self.force {
+            c.push(up("force", "|F|", b));
+        }
+        if let Some(b) = self.zeta_margin {
+            for i in 1..=n {
+                c.push(Channel { limit: "zeta_margin", quantity: format!("|zeta_{i}^(0)|"), bound: b, lower: true });
+            }
+        }
+        c
+    }
+}
+
+/// Everything needed to evaluate the limited quantities along a plan.
+pub struct LimitCheck<'a> {
+    base: &'a Base,
+    force: CartesianForce,
+    channels: Vec<Channel>,
+    out: FlatOutput,
+    n: usize,
+}
+
+impl<'a> LimitCheck<'a> {
+    /// Prepares the check of `limits` for `robot` on `base`.
+    pub fn new(robot: &Robot, base: &'a Base, limits: &Limits) -> Result<Self> {
+        let n = robot.n();
+        Ok(LimitCheck { base, force: CartesianForce::new(ChainPlant::from_robot(robot), None)?, channels: limits.channels(n), out: FlatOutput::new(n), n })
+    }
+
+    /// The channels this check evaluates.
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+
+    /// Usage (value / bound, or bound / value for a margin) and value of every channel at t.
+    fn usage_at(&mut self, plan: &Plan, maps: &mut Generic, t: f64, usage: &mut [f64], values: &mut [f64]) -> Result<()> {
+        let n = self.n;
+        plan.reference_at(maps, t, &mut self.out)?;
+        let o = &self.out;
+        let p = [o.q[0], o.q[1]];
+        let pd = [o.qd[0], o.qd[1]];
+        let needs_joints = self.channels.iter().any(|c| c.limit.starts_with("joint"));
+        let (mut qd, mut qdd) = ([0.0; 2], [0.0; 2]);
+        if needs_joints {
+            let q = self.base.inverse(p)?;
+            qd = self.base.inverse_velocity(q, pd)?;
+            qdd = self.base.inverse_acceleration(q, qd, o.base_acc)?;
+        }
+        let mut f = [0.0; 2];
+        if self.channels.iter().any(|c| c.limit == "force") {
+            let (theta, thd) = (o.q[2..2 + n].to_vec(), o.qd[2..2 + n].to_vec());
+            let a = o.a;
+            f = self.force.force(&theta, &thd, a)?;
+        }
+        let o = &self.out;
+        let mut zi = 0;
+        for (k, c) in self.channels.iter().enumerate() {
+            let v = match (c.limit, c.quantity.as_str()) {
+                ("accel", _) => o.a[0].hypot(o.a[1]),
+                ("base_speed", _) => pd[0].hypot(pd[1]),
+                ("joint_speed", "|dq1|") => qd[0].abs(),
+                ("joint_speed", _) => qd[1].abs(),
+                ("joint_accel", "|ddq1|") => qdd[0].abs(),
+                ("joint_accel", _) => qdd[1].abs(),
+                ("force", _) => f[0].hypot(f[1]),
+                _ => {
+                    zi += 1;
+                    o.lrap[zi - 1].abs()
+                }
+            };
+            values[k] = v;
+            usage[k] = if c.lower { c.bound / v } else { v / c.bound };
+            if usage[k].is_nan() {
+                return Err(XynrError::Overflow { what: "plan limit usage" });
+            }
+        }
+        Ok(())
+    }
+
+    fn one(&mut self, plan: &Plan, maps: &mut Generic, t: f64, k: usize) -> (f64, f64) {
+        let m = self.channels.len();
+        let (mut u, mut v) = (vec![0.0; m], vec![0.0; m]);
+        match self.usage_at(plan, maps, t, &mut u, &mut v) {
+            Ok(()) => (u[k], v[k]),
+            // a singular point inside a bracket counts as a violation there
+            Err(_) => (f64::INFINITY, f64::NAN),
+        }
+    }
+
+    /// Checks every limit along the whole plan. Samples (as the ζ check does), refines each
+    /// sampled peak above 90 % of its bound by golden-section search over its two neighbouring
+    /// intervals, and when a peak exceeds the bound bisects to the first crossing (to 1e-10 s).
+    /// Returns each limit's peak usage, or [`XynrError::LimitViolated`] at the earliest violation.
+    pub fn check(&mut self, plan: &Plan, maps: &mut Generic) -> Result<Vec<Usage>> {
+        let m = self.channels.len();
+        if m == 0 {
+            return Ok(Vec::new());
+        }
+        let big_t = plan.duration();
+        let samples = ((big_t * 400.0) as usize).clamp(2000, 200_000);
+        let dt = big_t / samples as f64;
+        let mut u = vec![vec![0.0; m]; samples + 1];
+        let mut vals = vec![0.0; m];
+        for (s, row) in u.iter_mut().enumerate() {
+            let t = if s == samples { big_t } else { s as f64 * dt };
+            self.usage_at(plan, maps, t, row, &mut vals).map_err(|e| at_time(e, t))?;
+        }
+        let time = |s: usize| if s >= samples { big_t } else { s as f64 * dt };
+        let mut peaks: Vec<Usage> = Vec::with_capacity(m);
+        let mut first_violation: Option<XynrError> = None;
+        let mut first_time = f64::INFINITY;
+        for k in 0..m {
+            let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
+            for s in 0..=samples {
+                let here = u[s][k];
+                let left = if s > 0 { u[s - 1][k] } else { f64::NEG_INFINITY };
+                let right = if s < samples { u[s + 1][k] } else { f64::NEG_INFINITY };
+                if !(here >= left && here >= right) {
+                    continue;
+                }
+                let (mut tp, mut up) = (time(s), here);
+                if here > 0.9 {
+                    let (lo, hi) = (time(s.saturating_sub(1)), time(s + 1));
+                    let (t_ref, u_ref) = self.golden_max(plan, maps, k, lo, hi);
+                    if u_ref > up {
+                        (tp, up) = (t_ref, u_ref);
+                    }
+                }
+                if up > best.0 {
+                    best = (up, tp, self.one(plan, maps, tp, k).1);
+                }
+                if up > 1.0 {
+                    // first crossing of the bound before this peak: from the last sample at or below it
+                    let mut j = ((tp / dt).floor() as usize).min(samples);
+                    while j > 0 && u[j][k] > 1.0 {
+                        j -= 1;
+                    }
+                    let first = if u[j][k] > 1.0 { time(j) } else { self.bisect(plan, maps, k, time(j), tp) };
+                    if first < first_time {
+                        first_time = first;
+                        let value = self.one(plan, maps, tp, k).1;
+                        let c = &self.channels[k];
+                        first_violation = Some(XynrError::LimitViolated {
+                            limit: c.limit,
+                            quantity: c.quantity.clone(),
+                            first,
+                            time: tp,
+                            value,
+                            bound: c.bound,
+                            relation: if c.lower { "falls below" } else { "exceeds" },
+                        });
+                    }
+                    break;
+                }
+            }
+            peaks.push(Usage { channel: self.channels[k].clone(), usage: best.0, time: best.1, value: best.2 });
+        }
+        if let Some(e) = first_violation {
+            return Err(e);
+        }
+        peaks.sort_by(|a, b| b.usage.total_cmp(&a.usage));
+        Ok(peaks)
+    }
+
+    /// Maximum of channel k's usage on [lo, hi] by golden-section search (60 steps).
+    fn golden_max(&mut self, plan: &Plan, maps: &mut Generic, k: usize, mut lo: f64, mut hi: f64) -> (f64, f64) {
+        let r = 0.5 * (5f64.sqrt() - 1.0);
+        let mut x1 = hi - r * (hi - lo);
+        let mut x2 = lo + r * (hi - lo);
+        let mut f1 = self.one(plan, maps, x1, k).0;
+        let mut f2 = self.one(plan, maps, x2, k).0;
+        for _ in 0..60 {
+            if hi - lo < 1e-12 * plan.duration().max(1.0) {
+                break;
+            }
+            if f1 >= f2 {
+                hi = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = hi - r * (hi - lo);
+                f1 = self.one(plan, maps, x1, k).0;
+            } else {
+                lo = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = lo + r * (hi - lo);
+                f2 = self.one(plan, maps, x2, k).0;
+            }
+        }
+        if f1 >= f2 {
+            (x1, f1)
+        } else {
+            (x2, f2)
+        }
+    }
+
+    /// First time in [lo, hi] where channel k's usage exceeds 1 (usage(lo) ≤ 1 < usage(hi)).
+    fn bisect(&mut self, plan: &Plan, maps: &mut Generic, k: usize, mut lo: f64, mut hi: f64) -> f64 {
+        while hi - lo > 1e-10 {
+            let mid = 0.5 * (lo + hi);
+            if self.one(plan, maps, mid, k).0 > 1.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+}
+
+fn at_time(e: XynrError, time: f64) -> XynrError {
+    match e {
+        XynrError::LrapSingular { link, value } => XynrError::PlanSingular {
+            quantity: "LRAP acceleration zeta^(0)",
+            link,
+            time,
+            value,
+            hint: "use a larger |zeta_n^(0)| at the ends (same sign at both), or a longer duration".into(),
+        },
+        XynrError::Unreachable { x, y, reason } => XynrError::Unreachable { x, y, reason: format!("{reason} (on the plan at t = {time:.6} s)") },
+        other => other,
+    }
+}
+
+/// Plans, checks feasibility (ζ, orthogonal links) and every limit for duration T.
+pub fn plan_and_check(
+    maps: &mut Generic,
+    check: &mut LimitCheck,
+    start: &[f64],
+    goal: &[f64],
+    duration: f64,
+    vias: &[Via],
+) -> Result<(Plan, crate::planner::Feasibility, Vec<Usage>)> {
+    let plan = Plan::with_vias(maps, start, goal, duration, vias)?;
+    let feas = plan.check_feasible(maps)?;
+    let usage = check.check(&plan, maps)?;
+    Ok((plan, feas, usage))
+}
+
+/// The smallest duration T ≤ `max_duration` whose plan is feasible and meets every limit.
+///
+/// Feasibility need not be monotone in T (a slower plan can swing the links further), so the
+/// search does not bisect blindly from one guess: it scans a geometric grid upwards (ratio 1.1)
+/// from `max_duration`/1000 (or just past the last via point) and stops at the first feasible
+/// grid point, then bisects between it and the infeasible grid point below to 1e-6 relative,
+/// keeping an infeasible–feasible bracket throughout. When the lowest grid point is already
+/// feasible the scan continues downwards until a duration fails.
+pub fn shortest_duration(
+    maps: &mut Generic,
+    check: &mut LimitCheck,
+    start: &[f64],
+    goal: &[f64],
+    vias: &[Via],
+    max_duration: f64,
+) -> Result<Shortest> {
+    if check.channels().is_empty() {
+        return Err(XynrError::InvalidParameter {
+            field: "plan.duration".into(),
+            message: "\"shortest\" needs at least one bound in [plan.limits] (accel, base_speed, joint_speed, joint_accel, force or zeta_margin); without one a plan can be arbitrarily fast".into(),
+        });
+    }
+    let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
+    let floor = (max_duration * 1e-3).max(last_via * (1.0 + 1e-6)).max(1e-3);
+    let mut checked = 0usize;
+    let mut try_t = |t: f64, checked: &mut usize| -> std::result::Result<Vec<Usage>, XynrError> {
+        *checked += 1;
+        plan_and_check(maps, check, start, goal, t, vias).map(|r| r.2)
+    };
+    let ratio = 1.1f64;
+    // upward scan
+    let mut below: Option<(f64, String)> = None;
+    let mut t = floor;
+    let mut found: Option<(f64, Vec<Usage>)> = None;
+    let mut last_err = String::new();
+    loop {
+        let t_now = t.min(max_duration);
+        match try_t(t_now, &mut checked) {
+            Ok(u) => {
+                found = Some((t_now, u));
+                break;
+            }
+            Err(e) => {
+                last_err = e.to_string();
+                below = Some((t_now, last_err.clone()));
+            }
+        }
+        if t_now >= max_duration {
+            break;
+        }
+        t *= ratio;
+    }
+    let (mut hi, mut hi_usage) = match found {
+        Some(f) => f,
+        None => {
+            return Err(XynrError::InvalidParameter {
+                field: "plan.max_duration".into(),
+                message: format!("no duration up to {max_duration} s meets every limit; at {max_duration} s: {last_err}; raise max_duration or relax [plan.limits]"),
+            })
+        }
+    };
+    let (mut lo, mut lo_reason) = match below {
+        Some(b) => b,
+        None => {
+            // the lowest grid point is feasible: go down until a duration fails
+            let mut t = hi;
+            loop {
+                let next = t / ratio;
+                if next < 1e-4 {
+                    return Err(XynrError::InvalidParameter {
+                        field: "plan.limits".into(),
+                        message: format!("the plan meets every limit down to T = {t:.3e} s; the bounds do not bind, so tighten them or give a fixed duration"),
+                    });
+                }
+                match try_t(next, &mut checked) {
+                    Ok(u) => {
+                        hi = next;
+                        hi_usage = u;
+                        t = next;
+                    }
+                    Err(e) => break (next, e.to_string()),
+                }
+            }
+        }
+    };
+    while hi - lo > 1e-6 * hi {
+        let mid = 0.5 * (lo + hi);
+        match try_t(mid, &mut checked) {
+            Ok(u) => {
+                hi = mid;
+                hi_usage = u;
+            }
+            Err(e) => {
+                lo = mid;
+                lo_reason = e.to_string();
+            }
+        }
+    }
+    Ok(Shortest { duration: hi, infeasible_below: lo, reason_below: lo_reason, plans_checked: checked, usage: hi_usage })
+}
