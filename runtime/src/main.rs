@@ -159,7 +159,7 @@ fn check(sc: &Scenario) -> Result<()> {
     for v in plan.vias() {
         let (mut cx, mut cy) = (vec![0.0; 2], vec![0.0; 2]);
         plan.jet_at(v.t, &mut cx, &mut cy);
-        println!("  via t = {} s: cp = ({:.9}, {:.9}), velocity ({:.6}, {:.6})", v.t, cx[0], cy[0], cx[1], cy[1]);
+        println!("  via t = {} s: cp = ({:.9}, {:.9}), velocity ({:.6}, {:.6})", v.t, cx[0], cy[0], cx[1] + 0.0, cy[1] + 0.0);
     }
     if !usage.is_empty() {
         println!("limits met (sampled, peaks refined, crossings bisected); peak use of each bound:");
