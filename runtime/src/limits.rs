@@ -167,6 +167,14 @@ impl<'a> LimitCheck<'a> {
         Ok(())
     }
 
+    /// Usage and value of every channel at time t (for figures; `check` is what decides).
+    pub fn usage_at_time(&mut self, plan: &Plan, maps: &mut Generic, t: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+        let m = self.channels.len();
+        let (mut u, mut v) = (vec![0.0; m], vec![0.0; m]);
+        self.usage_at(plan, maps, t, &mut u, &mut v)?;
+        Ok((u, v))
+    }
+
     fn one(&mut self, plan: &Plan, maps: &mut Generic, t: f64, k: usize) -> (f64, f64) {
         let m = self.channels.len();
         let (mut u, mut v) = (vec![0.0; m], vec![0.0; m]);

@@ -7,6 +7,7 @@ pub mod figures;
 pub mod geometry;
 pub mod gif;
 pub mod html;
+pub mod margins;
 pub mod plot;
 pub mod strobe;
 pub mod trace;
@@ -21,7 +22,7 @@ pub use html::write_index;
 pub use trace::Trace;
 
 /// Drawing steps per run (each time figure, each stroboscopic view, the animation), for progress bars.
-pub const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 1;
+pub const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 2;
 
 /// The font family name every figure uses; DejaVu Sans, embedded, registered once.
 pub fn register_font() {
@@ -51,7 +52,7 @@ pub struct RunReport {
 
 /// Every file name drawn into `DIR/NAME/` (PNGs then the GIF).
 pub fn file_names() -> Vec<&'static str> {
-    figures::TIME_FIGURES.iter().map(|f| f.0).chain(strobe::STROBE_FIGURES.iter().map(|f| f.0)).chain([gif::GIF_FILE]).collect()
+    figures::TIME_FIGURES.iter().map(|f| f.0).chain(strobe::STROBE_FIGURES.iter().map(|f| f.0)).chain([margins::MARGIN_FIGURE.0, gif::GIF_FILE]).collect()
 }
 
 /// Draws every figure and the animation of a run whose CSV is at `csv` into `out_dir/NAME/`.
@@ -79,6 +80,9 @@ pub fn render_run(sc: &Scenario, csv: &Path, out_dir: &Path, summary: &Summary, 
         figs.push((format!("{}/{file}", sc.name), caption.to_string()));
         progress(file);
     }
+    margins::draw_margins(sc, &dir).with_context(|| format!("{}/{}", sc.name, margins::MARGIN_FIGURE.0))?;
+    figs.push((format!("{}/{}", sc.name, margins::MARGIN_FIGURE.0), margins::MARGIN_FIGURE.1.to_string()));
+    progress(margins::MARGIN_FIGURE.0);
     let frames = gif::draw_gif(&tr, &geo, &sc.name, &dir).with_context(|| format!("{}/{}", sc.name, gif::GIF_FILE))?;
     progress(gif::GIF_FILE);
     Ok(RunReport {
