@@ -213,7 +213,9 @@ impl<'a> LimitCheck<'a> {
                 let here = u[s][k];
                 let left = if s > 0 { u[s - 1][k] } else { f64::NEG_INFINITY };
                 let right = if s < samples { u[s + 1][k] } else { f64::NEG_INFINITY };
-                if !(here >= left && here >= right) {
+                // a peak, or the first sample of a plateau (refining every plateau sample would
+                // cost a golden-section search each while ζ sits at rest)
+                if !(here >= right && (here > left || s == 0)) {
                     continue;
                 }
                 let (mut tp, mut up) = (time(s), here);

@@ -1419,8 +1419,8 @@ fn regression_plan_new_overflow() {
     assert_finite_or_err(Plan::new(&mut gm, &start, &goal, 0.05), |p| p.control_points(0).to_vec());
     assert_finite_or_err(Plan::new(&mut gm, &goal, &goal, 1e-300), |p| {
         let mut v = p.u_at(0.0).to_vec();
-        v.extend(p.coefficients(0));
-        v.extend(p.coefficients(1));
+        v.extend(p.control_points(0));
+        v.extend(p.control_points(1));
         v
     });
 }
