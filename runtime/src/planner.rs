@@ -414,9 +414,28 @@ impl Plan {
         let stride = self.ctrl[0].len();
         let d = stride - 1;
         let orders = cx.len().min(cy.len()).min(2 * self.n + 3);
+        // The Volk–Schumaker form of bernstein_eval, inlined: the ratio and the powers of the
+        // larger weight are shared by every order and both axes (this runs at every RK4 stage).
+        let upper = lam > 0.5;
+        let (w, ratio) = if upper { (lam, (1.0 - lam) / lam) } else { (1.0 - lam, lam / (1.0 - lam)) };
+        let live = orders.min(d + 1);
+        // w^(d − k) for the highest live order, then one multiplication per lower order
+        let top = w.powi((d + 1 - live) as i32);
         for (axis, out) in [cx, cy].into_iter().enumerate() {
-            for (k, o) in out.iter_mut().enumerate().take(orders) {
-                *o = if k > d { 0.0 } else { bernstein_eval(&self.dctrl[axis][k * stride..k * stride + d - k + 1], lam) };
+            let mut pw = top;
+            for k in (0..orders).rev() {
+                if k > d {
+                    out[k] = 0.0;
+                    continue;
+                }
+                let row = &self.dctrl[axis][k * stride..k * stride + d - k + 1];
+                let acc = if upper {
+                    row[1..].iter().fold(row[0], |acc, &c| acc.mul_add(ratio, c))
+                } else {
+                    row[..d - k].iter().rev().fold(row[d - k], |acc, &c| acc.mul_add(ratio, c))
+                };
+                out[k] = acc * pw;
+                pw *= w;
             }
             if orders > 0 {
                 out[0] += self.origin[axis];
