@@ -120,11 +120,11 @@ pub fn bernstein_eval(c: &[f64], lam: f64) -> f64 {
     if lam <= 0.5 {
         let mu = 1.0 - lam;
         let s = lam / mu;
-        let acc = c[..d].iter().rev().fold(c[d], |acc, &ci| acc.mul_add(s, ci));
+        let acc = c[..d].iter().rev().fold(c[d], |acc, &ci| acc * s + ci);
         acc * mu.powi(d as i32)
     } else {
         let s = (1.0 - lam) / lam;
-        let acc = c[1..].iter().fold(c[0], |acc, &ci| acc.mul_add(s, ci));
+        let acc = c[1..].iter().fold(c[0], |acc, &ci| acc * s + ci);
         acc * lam.powi(d as i32)
     }
 }
@@ -430,9 +430,9 @@ impl Plan {
                 }
                 let row = &self.dctrl[axis][k * stride..k * stride + d - k + 1];
                 let acc = if upper {
-                    row[1..].iter().fold(row[0], |acc, &c| acc.mul_add(ratio, c))
+                    row[1..].iter().fold(row[0], |acc, &c| acc * ratio + c)
                 } else {
-                    row[..d - k].iter().rev().fold(row[d - k], |acc, &c| acc.mul_add(ratio, c))
+                    row[..d - k].iter().rev().fold(row[d - k], |acc, &c| acc * ratio + c)
                 };
                 out[k] = acc * pw;
                 pw *= w;
