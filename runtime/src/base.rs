@@ -15,6 +15,7 @@
 //! helps by choosing the 2π-representative (and, for RP, the sign) closest to a previous solution.
 
 use crate::error::{Result, XynrError};
+use nalgebra::{Matrix2, Vector2};
 use std::f64::consts::{PI, TAU};
 
 /// Which of the two inverse-kinematics branches to use.
@@ -50,8 +51,8 @@ pub struct Base {
 }
 
 /// Rejects a matrix with a non-finite entry (overflowing products of huge joint values).
-fn finite_mat(what: &'static str, m: [[f64; 2]; 2]) -> Result<[[f64; 2]; 2]> {
-    if m.iter().flatten().all(|v| v.is_finite()) {
+fn finite_mat(what: &'static str, m: Matrix2<f64>) -> Result<Matrix2<f64>> {
+    if m.iter().all(|v| v.is_finite()) {
         Ok(m)
     } else {
         Err(XynrError::Overflow { what })
@@ -87,8 +88,13 @@ fn unwrap_near(a: f64, reference: f64) -> f64 {
     a + TAU * ((reference - a) / TAU).round()
 }
 
-fn matvec(m: [[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
-    [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]]
+/// A point or rate that must come out finite, back to the array form of the public API.
+fn finite_out(what: &'static str, v: Vector2<f64>) -> Result<[f64; 2]> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(v.into())
+    } else {
+        Err(XynrError::Overflow { what })
+    }
 }
 
 impl Base {
@@ -149,38 +155,37 @@ impl Base {
             }
             BaseKind::PP => q,
         };
-        let p = [o0 + p[0], o1 + p[1]];
-        finite2("base point", p).map_err(|_| XynrError::Overflow { what: "base forward kinematics" })?;
-        Ok(p)
+        finite_out("base forward kinematics", Vector2::new(o0, o1) + Vector2::from(p))
     }
 
-    /// Jacobian J = d(x0, y0)/d(q1, q2), row-major [[dx/dq1, dx/dq2], [dy/dq1, dy/dq2]].
-    pub fn jacobian(&self, q: [f64; 2]) -> Result<[[f64; 2]; 2]> {
+    /// Jacobian J = d(x0, y0)/d(q1, q2) = [[dx/dq1, dx/dq2], [dy/dq1, dy/dq2]].
+    pub fn jacobian(&self, q: [f64; 2]) -> Result<Matrix2<f64>> {
         finite2("base joints q", q)?;
         finite_mat("base Jacobian", self.jacobian_raw(q))
     }
 
-    fn jacobian_raw(&self, q: [f64; 2]) -> [[f64; 2]; 2] {
+    fn jacobian_raw(&self, q: [f64; 2]) -> Matrix2<f64> {
+        // Matrix2::new takes its entries row by row.
         match self.kind {
             BaseKind::RR { a1, a2, .. } => {
                 let (s1, c1) = q[0].sin_cos();
                 let (s12, c12) = (q[0] + q[1]).sin_cos();
-                [[-a1 * s1 - a2 * s12, -a2 * s12], [a1 * c1 + a2 * c12, a2 * c12]]
+                Matrix2::new(-a1 * s1 - a2 * s12, -a2 * s12, a1 * c1 + a2 * c12, a2 * c12)
             }
             BaseKind::RP => {
                 let (s1, c1) = q[0].sin_cos();
-                [[-q[1] * s1, c1], [q[1] * c1, s1]]
+                Matrix2::new(-q[1] * s1, c1, q[1] * c1, s1)
             }
             BaseKind::PR { a, .. } => {
                 let (s2, c2) = q[1].sin_cos();
-                [[1.0, -a * s2], [0.0, a * c2]]
+                Matrix2::new(1.0, -a * s2, 0.0, a * c2)
             }
-            BaseKind::PP => [[1.0, 0.0], [0.0, 1.0]],
+            BaseKind::PP => Matrix2::identity(),
         }
     }
 
     /// Time derivative J' of the Jacobian along joint velocity qd.
-    pub fn jacobian_dot(&self, q: [f64; 2], qd: [f64; 2]) -> Result<[[f64; 2]; 2]> {
+    pub fn jacobian_dot(&self, q: [f64; 2], qd: [f64; 2]) -> Result<Matrix2<f64>> {
         finite2("base joints q", q)?;
         finite2("base joint rates qd", qd)?;
         finite_mat("base Jacobian derivative", match self.kind {
@@ -188,47 +193,45 @@ impl Base {
                 let (s1, c1) = q[0].sin_cos();
                 let (s12, c12) = (q[0] + q[1]).sin_cos();
                 let w12 = qd[0] + qd[1];
-                [
-                    [-a1 * c1 * qd[0] - a2 * c12 * w12, -a2 * c12 * w12],
-                    [-a1 * s1 * qd[0] - a2 * s12 * w12, -a2 * s12 * w12],
-                ]
+                Matrix2::new(
+                    -a1 * c1 * qd[0] - a2 * c12 * w12,
+                    -a2 * c12 * w12,
+                    -a1 * s1 * qd[0] - a2 * s12 * w12,
+                    -a2 * s12 * w12,
+                )
             }
             BaseKind::RP => {
                 let (s1, c1) = q[0].sin_cos();
-                [[-qd[1] * s1 - q[1] * c1 * qd[0], -s1 * qd[0]], [qd[1] * c1 - q[1] * s1 * qd[0], c1 * qd[0]]]
+                Matrix2::new(-qd[1] * s1 - q[1] * c1 * qd[0], -s1 * qd[0], qd[1] * c1 - q[1] * s1 * qd[0], c1 * qd[0])
             }
             BaseKind::PR { a, .. } => {
                 let (s2, c2) = q[1].sin_cos();
-                [[0.0, -a * c2 * qd[1]], [0.0, -a * s2 * qd[1]]]
+                Matrix2::new(0.0, -a * c2 * qd[1], 0.0, -a * s2 * qd[1])
             }
-            BaseKind::PP => [[0.0, 0.0], [0.0, 0.0]],
+            BaseKind::PP => Matrix2::zeros(),
         })
     }
 
     /// Base velocity (xd0, yd0) = J(q) qd.
     pub fn forward_velocity(&self, q: [f64; 2], qd: [f64; 2]) -> Result<[f64; 2]> {
         finite2("base joint rates qd", qd)?;
-        let v = matvec(self.jacobian(q)?, qd);
-        finite2("base velocity", v).map_err(|_| XynrError::Overflow { what: "base forward velocity" })?;
-        Ok(v)
+        finite_out("base forward velocity", self.jacobian(q)? * Vector2::from(qd))
     }
 
     /// Base acceleration (xdd0, ydd0) = J(q) qdd + J'(q, qd) qd.
     pub fn forward_acceleration(&self, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> Result<[f64; 2]> {
         finite2("base joint accelerations qdd", qdd)?;
-        let a = matvec(self.jacobian(q)?, qdd);
-        let b = matvec(self.jacobian_dot(q, qd)?, qd);
-        let acc = [a[0] + b[0], a[1] + b[1]];
-        finite2("base acceleration", acc).map_err(|_| XynrError::Overflow { what: "base forward acceleration" })?;
-        Ok(acc)
+        let acc = self.jacobian(q)? * Vector2::from(qdd) + self.jacobian_dot(q, qd)? * Vector2::from(qd);
+        finite_out("base forward acceleration", acc)
     }
 
     /// Solves J(q) x = v, or reports the kinematic singularity.
-    fn solve_jacobian(&self, q: [f64; 2], v: [f64; 2]) -> Result<[f64; 2]> {
+    fn solve_jacobian(&self, q: [f64; 2], v: Vector2<f64>) -> Result<[f64; 2]> {
         let j = self.jacobian(q)?;
-        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-        let c1 = j[0][0].hypot(j[1][0]);
-        let c2 = j[0][1].hypot(j[1][1]);
+        let det = j.determinant();
+        // Column norms with hypot, which does not overflow where the squares would.
+        let c1 = j[(0, 0)].hypot(j[(1, 0)]);
+        let c2 = j[(0, 1)].hypot(j[(1, 1)]);
         if !(det.abs() > SINGULAR_TOL * c1 * c2) {
             let hint = match self.kind {
                 BaseKind::RR { .. } => format!(
@@ -244,22 +247,22 @@ impl Base {
             };
             return Err(XynrError::KinematicSingularity { kind: self.kind_name(), det, hint });
         }
-        let x = [(j[1][1] * v[0] - j[0][1] * v[1]) / det, (j[0][0] * v[1] - j[1][0] * v[0]) / det];
-        finite2("joint rates", x).map_err(|_| XynrError::Overflow { what: "base inverse differential kinematics" })?;
-        Ok(x)
+        // Cramer's rule with the determinant just checked: adj(J) v / det.
+        let adj = Matrix2::new(j[(1, 1)], -j[(0, 1)], -j[(1, 0)], j[(0, 0)]);
+        finite_out("base inverse differential kinematics", adj * v / det)
     }
 
     /// Joint rates qd with J(q) qd = pd.
     pub fn inverse_velocity(&self, q: [f64; 2], pd: [f64; 2]) -> Result<[f64; 2]> {
         finite2("base velocity", pd)?;
-        self.solve_jacobian(q, pd)
+        self.solve_jacobian(q, Vector2::from(pd))
     }
 
     /// Joint accelerations qdd with J(q) qdd + J'(q, qd) qd = pdd.
     pub fn inverse_acceleration(&self, q: [f64; 2], qd: [f64; 2], pdd: [f64; 2]) -> Result<[f64; 2]> {
         finite2("base acceleration", pdd)?;
-        let b = matvec(self.jacobian_dot(q, qd)?, qd);
-        self.solve_jacobian(q, [pdd[0] - b[0], pdd[1] - b[1]])
+        let b = self.jacobian_dot(q, qd)? * Vector2::from(qd);
+        self.solve_jacobian(q, Vector2::from(pdd) - b)
     }
 
     /// Joint values placing the first passive joint at p, on the configured branch. Angles are

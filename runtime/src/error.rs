@@ -61,10 +61,10 @@ pub enum XynrError {
 
     /// A matrix that physics says is symmetric positive definite failed its Cholesky factorisation.
     #[error(
-        "{what}: matrix is not positive definite (pivot {pivot:.3e} at row {row}); \
+        "{what}: matrix is not positive definite (the Cholesky pivot of row {row} is not positive and finite); \
          check that every mass and inertia is positive and the state is finite"
     )]
-    NotPositiveDefinite { what: &'static str, row: usize, pivot: f64 },
+    NotPositiveDefinite { what: &'static str, row: usize },
 
     /// The adaptive integrator needed a step smaller than its minimum.
     #[error(

@@ -19,36 +19,46 @@
 //! tau = J(q)^T F (virtual work), which is exact under this simplification.
 
 use crate::base::Base;
+use crate::eq10::Eq10;
 use crate::error::{Result, XynrError};
-use crate::plant::{check_finite, check_len, cholesky_factor, cholesky_substitute, ChainPlant};
+use crate::plant::{check_finite, check_len, ChainPlant};
+use nalgebra::{Dyn, Matrix2, OMatrix, Vector2, U3};
 
 /// Evaluator of Eq. (3) with preallocated work space.
 #[derive(Debug, Clone)]
 pub struct CartesianForce {
     plant: ChainPlant,
     /// Cartesian mass matrix D_T0 of the actuated links (Eq. 2), constant; zero when absent.
-    base_mass: [[f64; 2]; 2],
-    du: Vec<f64>,
-    /// Three right-hand sides solved against D_u: the two columns of D_au^T and N_u + g_u.
-    rhs: [Vec<f64>; 3],
+    base_mass: Matrix2<f64>,
+    /// The terms of Eq. (10) at the current state (the same assembly as the plant's).
+    eq: Eq10,
+    /// Three right-hand sides solved against D_u, as columns: the two columns of D_au^T and N_u + g_u.
+    rhs: OMatrix<f64, Dyn, U3>,
 }
 
 impl CartesianForce {
     /// Builds the evaluator for the chain `plant` with an optional constant, symmetric,
-    /// positive semi-definite Cartesian mass matrix of the actuated links.
+    /// positive semi-definite Cartesian mass matrix of the actuated links (row-major).
     pub fn new(plant: ChainPlant, base_mass: Option<[[f64; 2]; 2]>) -> Result<Self> {
         let bm = base_mass.unwrap_or([[0.0; 2]; 2]);
-        check_finite("base mass matrix", &[bm[0][0], bm[0][1], bm[1][0], bm[1][1]])?;
-        let sym_ok = (bm[0][1] - bm[1][0]).abs() <= 1e-12 * (bm[0][0].abs() + bm[1][1].abs()).max(f64::MIN_POSITIVE);
-        let psd_ok = bm[0][0] >= 0.0 && bm[1][1] >= 0.0 && bm[0][0] * bm[1][1] - bm[0][1] * bm[1][0] >= -1e-12 * (bm[0][0] * bm[1][1]).abs();
-        if !(sym_ok && psd_ok) && bm != [[0.0; 2]; 2] {
+        check_finite("base mass matrix", bm.as_flattened())?;
+        let bm = Matrix2::new(bm[0][0], bm[0][1], bm[1][0], bm[1][1]);
+        let sym_ok = (bm[(0, 1)] - bm[(1, 0)]).abs() <= 1e-12 * (bm[(0, 0)].abs() + bm[(1, 1)].abs()).max(f64::MIN_POSITIVE);
+        let psd_ok = bm[(0, 0)] >= 0.0 && bm[(1, 1)] >= 0.0 && bm.determinant() >= -1e-12 * (bm[(0, 0)] * bm[(1, 1)]).abs();
+        if !(sym_ok && psd_ok) && bm != Matrix2::zeros() {
             return Err(XynrError::InvalidParameter {
                 field: "base mass matrix".into(),
-                message: format!("must be symmetric positive semi-definite (a kinetic-energy matrix), got {bm:?}"),
+                message: format!(
+                    "must be symmetric positive semi-definite (a kinetic-energy matrix), got [[{}, {}], [{}, {}]]",
+                    bm[(0, 0)],
+                    bm[(0, 1)],
+                    bm[(1, 0)],
+                    bm[(1, 1)]
+                ),
             });
         }
         let n = plant.n();
-        Ok(CartesianForce { plant, base_mass: bm, du: vec![0.0; n * n], rhs: std::array::from_fn(|_| vec![0.0; n]) })
+        Ok(CartesianForce { plant, base_mass: bm, eq: Eq10::new(n), rhs: OMatrix::<f64, Dyn, U3>::zeros(n) })
     }
 
     /// The chain this evaluator belongs to.
@@ -67,55 +77,31 @@ impl CartesianForce {
         check_finite("a", &a)?;
         let g0 = self.plant.g0();
         let total_mass = self.plant.total_mass();
-        self.plant.mass_matrix(theta, &mut self.du)?;
-        let (mut na, ga) = ([0.0; 2], [0.0, g0 * total_mass]);
-        for i in 0..n {
-            let (si, ci) = theta[i].sin_cos();
-            let s_i = self.plant.first_moment(i);
-            // D_au^T rows: column i of D_au is S_i (-s_i, c_i).
-            self.rhs[0][i] = -s_i * si;
-            self.rhs[1][i] = s_i * ci;
-            let mut nu = 0.0;
-            for k in 0..n {
-                nu += self.plant.m_const(i, k) * (theta[i] - theta[k]).sin() * theta_dot[k] * theta_dot[k];
-            }
-            self.rhs[2][i] = nu + g0 * s_i * ci;
-            na[0] -= s_i * theta_dot[i] * theta_dot[i] * ci;
-            na[1] -= s_i * theta_dot[i] * theta_dot[i] * si;
-        }
-        // One factorisation, three solves: rhs[0], rhs[1] become the columns of
-        // V = D_u^{-1} D_au^T and rhs[2] becomes w = D_u^{-1} (N_u + g_u). The products D_au V
-        // and D_au w need D_au itself, which is recomputed from theta below (cheaper than storing it).
-        cholesky_factor("passive-chain mass matrix", &mut self.du, n)?;
-        for r in self.rhs.iter_mut() {
-            cholesky_substitute(&self.du, r, n);
-        }
-        let mut dau_w = [0.0; 2];
-        let mut dau_v = [[0.0; 2]; 2];
+        let coef = self.plant.coefficients();
+        let eq = &mut self.eq;
+        eq.assemble(coef, g0, theta, theta_dot)?;
+        // N_a = -sum_j S_j thd_j^2 (cos th_j, sin th_j), g_a = (0, g0 sum_k m_k).
+        let mut na = Vector2::zeros();
         for j in 0..n {
-            let (sj, cj) = theta[j].sin_cos();
-            let s_j = self.plant.first_moment(j);
-            let col = [-s_j * sj, s_j * cj];
-            for r in 0..2 {
-                dau_w[r] += col[r] * self.rhs[2][j];
-                for c in 0..2 {
-                    dau_v[r][c] += col[r] * self.rhs[c][j];
-                }
-            }
+            let w = coef.s[j] * theta_dot[j] * theta_dot[j];
+            na -= Vector2::new(w * eq.cos[j], w * eq.sin[j]);
         }
-        let xdd = [a[0], a[1] - g0];
-        let bm = self.base_mass;
-        let mut f = [0.0; 2];
-        for r in 0..2 {
-            let mut acc = 0.0;
-            for c in 0..2 {
-                let da = bm[r][c] + if r == c { total_mass } else { 0.0 };
-                acc += (da - dau_v[r][c]) * xdd[c];
-            }
-            f[r] = na[r] + ga[r] - dau_w[r] + acc;
+        let ga = Vector2::new(0.0, g0 * total_mass);
+        // One factorisation, three solves: columns 0, 1 become V = D_u^{-1} D_au^T and
+        // column 2 becomes w = D_u^{-1} (N_u + g_u).
+        self.rhs.fixed_columns_mut::<2>(0).copy_from(&eq.dau_t);
+        for i in 0..n {
+            self.rhs[(i, 2)] = eq.nu[i] + eq.gu[i];
         }
-        check_finite("Cartesian force", &f).map_err(|_| XynrError::Overflow { what: "Cartesian force" })?;
-        Ok(f)
+        eq.solve("passive-chain mass matrix", &mut self.rhs)?;
+        let dau_v: Matrix2<f64> = eq.dau_t.tr_mul(&self.rhs.fixed_columns::<2>(0));
+        let dau_w: Vector2<f64> = eq.dau_t.tr_mul(&self.rhs.column(2));
+        // D_a = D_T0 + (sum_k m_k) I_2, and the reduced mass D_a - D_au D_u^{-1} D_au^T.
+        let da = self.base_mass + Matrix2::from_diagonal_element(total_mass);
+        let xdd = Vector2::new(a[0], a[1] - g0);
+        let f = na + ga - dau_w + (da - dau_v) * xdd;
+        check_finite("Cartesian force", f.as_slice()).map_err(|_| XynrError::Overflow { what: "Cartesian force" })?;
+        Ok(f.into())
     }
 }
 
@@ -134,10 +120,9 @@ pub fn cartesian_force(
 /// (exact when the actuated links are massless apart from a lumped Cartesian mass, see module docs).
 pub fn joint_torques(base: &Base, q: [f64; 2], force: [f64; 2]) -> Result<[f64; 2]> {
     check_finite("Cartesian force", &force)?;
-    let j = base.jacobian(q)?;
-    let tau = [j[0][0] * force[0] + j[1][0] * force[1], j[0][1] * force[0] + j[1][1] * force[1]];
-    check_finite("joint torques", &tau).map_err(|_| XynrError::Overflow { what: "joint torques" })?;
-    Ok(tau)
+    let tau = base.jacobian(q)?.tr_mul(&Vector2::from(force));
+    check_finite("joint torques", tau.as_slice()).map_err(|_| XynrError::Overflow { what: "joint torques" })?;
+    Ok(tau.into())
 }
 
 #[cfg(test)]

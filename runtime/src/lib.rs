@@ -13,6 +13,7 @@ pub mod run;
 pub mod bench;
 pub mod paper;
 pub mod plant;
+pub mod eq10;
 pub mod integrate;
 pub mod base;
 pub mod force;

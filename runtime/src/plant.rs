@@ -6,18 +6,18 @@
 //! does not assume the centre-of-percussion hinge: Eq. (10) holds for any chain, so a plant
 //! that relied on the hinge could not expose a controller that silently relies on it too.
 //!
-//! Eq. (10), for i = 1..n:
-//!   sum_k [ M_ik (c_ik thdd_k + s_ik thd_k^2) + m_k l_ik (c_i (ydd0 + g0) - s_i xdd0) ] = 0,
-//! with l_jk of Eq. (5) and M_jk of Eq. (7). The matrix [M_ik c_ik] is the kinetic-energy matrix
-//! of the chain with the base held still, hence symmetric positive definite; we factor it with
-//! a hand-written Cholesky decomposition into buffers allocated once in the constructor.
+//! The terms of Eq. (10) are assembled by [`crate::eq10::Eq10::assemble`] (shared with the
+//! Eq. (3) force and the tests) and solved for θ̈ with nalgebra's Cholesky factorisation of the
+//! symmetric positive definite D_u, in buffers allocated once in the constructor.
 //!
 //! Full simulation state (length 2n + 4):
 //!   s = (x0, y0, th_1..th_n, xd0, yd0, thd_1..thd_n),
 //! driven by the base acceleration (xdd0, ydd0) — the true acceleration, *not* a = (xdd0, ydd0 + g0).
 
+use crate::eq10::{Coefficients, Eq10};
 use crate::error::{Result, XynrError};
 use crate::robot::{PassiveLink, Robot};
+use nalgebra::DVectorViewMut;
 
 /// Plant of the passive chain, Eq. (10), with preallocated work space.
 #[derive(Debug, Clone)]
@@ -31,24 +31,10 @@ pub struct ChainPlant {
     /// so indices line up with the links.
     spacing: Vec<f64>,
     g0: f64,
-    /// Constant part M_jk of Eq. (7), n x n row-major.
-    m_const: Vec<f64>,
-    /// S_j = sum_k m_k l_jk: the first moment of the links from joint j onward about joint j.
-    first_moment: Vec<f64>,
-    /// Work space for the n x n matrix [M_ik c_ik] and its Cholesky factor.
-    work_a: Vec<f64>,
-    /// (sin θ_i, cos θ_i) scratch for one evaluation.
-    work_sc: Vec<(f64, f64)>,
-}
-
-/// l_jk of Eq. (5) with 0-based j, k.
-fn l_jk(spacing: &[f64], com: &[f64], j: usize, k: usize) -> f64 {
-    use std::cmp::Ordering::*;
-    match j.cmp(&k) {
-        Less => spacing[j],
-        Equal => com[j],
-        Greater => 0.0,
-    }
+    /// M_jk of Eq. (7) and S_j = sum_k m_k l_jk.
+    coef: Coefficients,
+    /// Work space: the terms of Eq. (10) at the current state, and D_u's Cholesky factor.
+    eq: Eq10,
 }
 
 fn check_positive(field: String, value: f64) -> Result<()> {
@@ -70,58 +56,6 @@ pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
         Some(index) => Err(XynrError::NonFinite { what, index, value: values[index] }),
         None => Ok(()),
     }
-}
-
-/// In-place Cholesky factorisation A = L L^T of an SPD matrix (n x n row-major; the lower
-/// triangle is read and overwritten by L). Hand-written because the crate is dependency-free;
-/// n is small (<= ~10), so the O(n^3) textbook loop is the fastest choice anyway.
-pub(crate) fn cholesky_factor(what: &'static str, a: &mut [f64], n: usize) -> Result<()> {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        // A pivot that is not clearly positive means the matrix is not SPD (bad data or NaN).
-        if !(d > 0.0) || !d.is_finite() {
-            return Err(XynrError::NotPositiveDefinite { what, row: j, pivot: d });
-        }
-        let ljj = d.sqrt();
-        a[j * n + j] = ljj;
-        for i in (j + 1)..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / ljj;
-        }
-    }
-    Ok(())
-}
-
-/// Solves L L^T x = b in place, with L from [`cholesky_factor`].
-pub(crate) fn cholesky_substitute(l: &[f64], b: &mut [f64], n: usize) {
-    // Forward substitution L y = b, then back substitution L^T x = y.
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in (i + 1)..n {
-            s -= l[k * n + i] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-}
-
-/// Factor-and-solve of the SPD system A x = b (A is overwritten by its factor, b by x).
-pub(crate) fn cholesky_solve(what: &'static str, a: &mut [f64], b: &mut [f64], n: usize) -> Result<()> {
-    cholesky_factor(what, a, n)?;
-    cholesky_substitute(a, b, n);
-    Ok(())
 }
 
 impl ChainPlant {
@@ -157,7 +91,7 @@ impl ChainPlant {
             spacing[k] = if s.is_finite() { s } else { 0.0 };
         }
         let plant = Self::build(links, spacing, g0);
-        if !plant.m_const.iter().chain(&plant.first_moment).all(|v| v.is_finite()) || !plant.total_mass().is_finite() {
+        if !plant.coef.m.iter().chain(plant.coef.s.iter()).all(|v| v.is_finite()) || !plant.total_mass().is_finite() {
             return Err(XynrError::InvalidParameter {
                 field: "plant.links".into(),
                 message: "the inertia coefficients M_jk of Eq. (7) overflow; masses and lengths must be of physical size".into(),
@@ -174,25 +108,17 @@ impl ChainPlant {
 
     fn build(links: &[PassiveLink], spacing: Vec<f64>, g0: f64) -> Self {
         let n = links.len();
-        let mass: Vec<f64> = links.iter().map(|l| l.mass).collect();
-        let com: Vec<f64> = links.iter().map(|l| l.com).collect();
-        let inertia: Vec<f64> = links.iter().map(|l| l.inertia).collect();
-        // Eq. (7): M_jk = delta_jk I_j + sum_l m_l l_jl l_kl.
-        let mut m_const = vec![0.0; n * n];
-        // Filled for j <= k and mirrored, so the matrix is symmetric to the last bit.
-        for j in 0..n {
-            for k in j..n {
-                let mut s = if j == k { inertia[j] } else { 0.0 };
-                for l in 0..n {
-                    s += mass[l] * l_jk(&spacing, &com, j, l) * l_jk(&spacing, &com, k, l);
-                }
-                m_const[j * n + k] = s;
-                m_const[k * n + j] = s;
-            }
+        let coef = Coefficients::new(links, &spacing);
+        ChainPlant {
+            n,
+            mass: links.iter().map(|l| l.mass).collect(),
+            com: links.iter().map(|l| l.com).collect(),
+            inertia: links.iter().map(|l| l.inertia).collect(),
+            spacing,
+            g0,
+            coef,
+            eq: Eq10::new(n),
         }
-        let first_moment: Vec<f64> =
-            (0..n).map(|j| (0..n).map(|k| mass[k] * l_jk(&spacing, &com, j, k)).sum()).collect();
-        ChainPlant { n, mass, com, inertia, spacing, g0, m_const, first_moment, work_a: vec![0.0; n * n], work_sc: vec![(0.0, 0.0); n] }
     }
 
     /// Number of passive links n.
@@ -211,61 +137,43 @@ impl ChainPlant {
     pub fn total_mass(&self) -> f64 {
         self.mass.iter().sum()
     }
+    /// The coefficients M_jk (Eq. 7) and S_j of Eq. (10), as [`Eq10::assemble`] takes them.
+    pub fn coefficients(&self) -> &Coefficients {
+        &self.coef
+    }
     /// Constant inertia coefficient M_jk of Eq. (7) (0-based; 0 when out of range).
     pub fn m_const(&self, j: usize, k: usize) -> f64 {
         if j < self.n && k < self.n {
-            self.m_const[j * self.n + k]
+            self.coef.m[(j, k)]
         } else {
             0.0
         }
     }
     /// S_j = sum_k m_k l_jk (0-based; 0 when out of range): multiplies the base acceleration in Eq. (10).
     pub fn first_moment(&self, j: usize) -> f64 {
-        self.first_moment.get(j).copied().unwrap_or(0.0)
+        self.coef.s.get(j).copied().unwrap_or(0.0)
     }
 
-    /// Writes the passive-link mass matrix D_u = [M_ik cos(th_i - th_k)] (n x n row-major) into `out`.
+    /// Writes the passive-link mass matrix D_u = [M_ik cos(th_i - th_k)] (n x n row-major) into
+    /// `out`, from the same [`Eq10::assemble`] the solver uses. Allocates its own work space
+    /// (it takes `&self`); the simulation path is [`ChainPlant::theta_ddot`], which does not.
     pub fn mass_matrix(&self, theta: &[f64], out: &mut [f64]) -> Result<()> {
         let n = self.n;
         check_len("theta", n, theta.len())?;
         check_len("mass matrix output", n * n, out.len())?;
         check_finite("theta", theta)?;
-        self.fill_mass_matrix(theta, out);
-        check_finite("mass matrix", out).map_err(|_| XynrError::Overflow { what: "mass matrix (angle differences overflow)" })
-    }
-
-    fn fill_mass_matrix(&self, theta: &[f64], out: &mut [f64]) {
-        let n = self.n;
+        let mut eq = Eq10::new(n);
+        eq.assemble(&self.coef, self.g0, theta, &vec![0.0; n])?;
         for i in 0..n {
             for k in 0..n {
-                out[i * n + k] = self.m_const[i * n + k] * (theta[i] - theta[k]).cos();
+                out[i * n + k] = eq.du[(i, k)];
             }
         }
+        check_finite("mass matrix", out).map_err(|_| XynrError::Overflow { what: "mass matrix" })
     }
 
-    /// D_u and the right-hand side of Eq. (10) from one sin/cos per link: c_ik and s_ik come
-    /// from the angle-difference identities instead of n² calls to cos and sin.
-    fn fill_system(&mut self, theta: &[f64], theta_dot: &[f64], base_acc: [f64; 2], a: &mut [f64], rhs: &mut [f64]) {
-        let n = self.n;
-        let [xdd0, ydd0] = base_acc;
-        let sc = &mut self.work_sc;
-        for i in 0..n {
-            sc[i] = theta[i].sin_cos();
-        }
-        for i in 0..n {
-            let (si, ci) = sc[i];
-            let mut r = -self.first_moment[i] * (ci * (ydd0 + self.g0) - si * xdd0);
-            for k in 0..n {
-                let (sk, ck) = sc[k];
-                let m = self.m_const[i * n + k];
-                a[i * n + k] = m * (ci * ck + si * sk);
-                r -= m * (si * ck - ci * sk) * theta_dot[k] * theta_dot[k];
-            }
-            rhs[i] = r;
-        }
-    }
-
-    /// Passive joint accelerations thdd from Eq. (10) for base acceleration (xdd0, ydd0).
+    /// Passive joint accelerations thdd from Eq. (10) for base acceleration (xdd0, ydd0):
+    /// D_u thdd = -(N_u + g_u + D_au^T (xdd0, ydd0)), solved by Cholesky. Never allocates.
     pub fn theta_ddot(&mut self, theta: &[f64], theta_dot: &[f64], base_acc: [f64; 2], out: &mut [f64]) -> Result<()> {
         let n = self.n;
         check_len("theta", n, theta.len())?;
@@ -274,12 +182,13 @@ impl ChainPlant {
         check_finite("theta", theta)?;
         check_finite("theta_dot", theta_dot)?;
         check_finite("base_acc", &base_acc)?;
-        let mut a = std::mem::take(&mut self.work_a);
-        // Mass matrix and the right-hand side: everything in Eq. (10) that does not multiply thdd.
-        self.fill_system(theta, theta_dot, base_acc, &mut a, out);
-        let solved = cholesky_solve("passive-chain mass matrix", &mut a, out, n);
-        self.work_a = a;
-        solved?;
+        let [xdd0, ydd0] = base_acc;
+        let eq = &mut self.eq;
+        eq.assemble(&self.coef, self.g0, theta, theta_dot)?;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = -(eq.nu[i] + eq.gu[i] + eq.dau_t[(i, 0)] * xdd0 + eq.dau_t[(i, 1)] * ydd0);
+        }
+        eq.solve("passive-chain mass matrix", &mut DVectorViewMut::from_slice(out, n))?;
         if out.iter().any(|v| !v.is_finite()) {
             return Err(XynrError::Overflow { what: "passive joint accelerations" });
         }
@@ -449,6 +358,9 @@ mod tests {
         }
     }
 
+    /// The solver's own path: `Eq10::assemble` then `Eq10::solve` (nalgebra's Cholesky). D_u is
+    /// symmetric to the last bit, every pivot is positive (solve is Ok), the solution satisfies
+    /// D_u x = b, and x^T D_u x > 0; `mass_matrix` returns the same D_u.
     #[test]
     fn mass_matrix_is_symmetric_positive_definite() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -456,17 +368,38 @@ mod tests {
             let robot = Robot::new(random_links(&mut rng, n), 9.81).unwrap();
             let plant = ChainPlant::from_robot(&robot);
             let th: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let thd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+            let mut eq = Eq10::new(n);
+            eq.assemble(plant.coefficients(), plant.g0(), &th, &thd).unwrap();
+            let du = eq.du.clone();
+            assert_eq!(du, du.transpose(), "D_u not symmetric");
             let mut m = vec![0.0; n * n];
             plant.mass_matrix(&th, &mut m).unwrap();
-            for i in 0..n {
-                for k in 0..n {
-                    assert_eq!(m[i * n + k], m[k * n + i], "D_u not symmetric at ({i},{k})");
-                    assert_eq!(plant.m_const(i, k), plant.m_const(k, i));
-                }
-            }
-            let mut b = vec![1.0; n];
-            cholesky_solve("test", &mut m, &mut b, n).unwrap();
+            assert_eq!(m.as_slice(), du.as_slice(), "mass_matrix differs from the solver's D_u");
+            let b = nalgebra::DVector::from_fn(n, |i, _| rng.gen_range(-1.0..1.0) + i as f64);
+            let mut x = b.clone();
+            eq.solve("test", &mut x).unwrap();
+            approx::assert_relative_eq!(&du * &x, b, epsilon = 1e-12, max_relative = 1e-12);
+            assert!(x.dot(&(&du * &x)) > 0.0);
         }
+    }
+
+    /// An indefinite matrix is refused, naming the first failing row, and leaves b alone.
+    #[test]
+    fn indefinite_matrix_is_an_error() {
+        let mut eq = Eq10::new(3);
+        eq.du = nalgebra::DMatrix::from_row_slice(3, 3, &[2.0, 0.0, 0.0, 0.0, 1.0, 2.0, 0.0, 2.0, 1.0]);
+        let mut b = nalgebra::DVector::from_element(3, 1.0);
+        let err = eq.solve("test matrix", &mut b).unwrap_err();
+        assert_eq!(err, XynrError::NotPositiveDefinite { what: "test matrix", row: 2 });
+        assert_eq!(b, nalgebra::DVector::from_element(3, 1.0));
+        // The buffer survives the failure: the next assembly and solve work.
+        let plant = ChainPlant::from_robot(&Robot::paper(9.81));
+        let mut eq = Eq10::new(2);
+        eq.du = nalgebra::DMatrix::from_element(2, 2, f64::NAN);
+        assert!(eq.solve("nan", &mut nalgebra::DVector::from_element(2, 1.0)).is_err());
+        eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]).unwrap();
+        assert!(eq.solve("paper", &mut nalgebra::DVector::from_element(2, 1.0)).is_ok());
     }
 
     /// With the CP hinge, Eq. (7) gives M_ii / S_i = l_i and M_ij / S_i = l_j for i > j (Eq. 12).

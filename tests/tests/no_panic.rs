@@ -948,10 +948,10 @@ base_test!(base_forward, |b, q, qd, qdd, p, pd, pdd, prev| {
     ok_or_err(b.forward(q), |v| check("Base::forward", &v))?;
 });
 base_test!(base_jacobian, |b, q, qd, qdd, p, pd, pdd, prev| {
-    ok_or_err(b.jacobian(q), |j| check("Base::jacobian", j.as_flattened()))?;
+    ok_or_err(b.jacobian(q), |j| check("Base::jacobian", j.as_slice()))?;
 });
 base_test!(base_jacobian_dot, |b, q, qd, qdd, p, pd, pdd, prev| {
-    ok_or_err(b.jacobian_dot(q, qd), |j| check("Base::jacobian_dot", j.as_flattened()))?;
+    ok_or_err(b.jacobian_dot(q, qd), |j| check("Base::jacobian_dot", j.as_slice()))?;
 });
 base_test!(base_forward_velocity, |b, q, qd, qdd, p, pd, pdd, prev| {
     ok_or_err(b.forward_velocity(q, qd), |v| check("Base::forward_velocity", &v))?;
@@ -1431,10 +1431,10 @@ fn regression_plan_new_overflow() {
 fn regression_base_rates_overflow() {
     let rp = Base::new(BaseKind::RP).unwrap();
     assert_finite_or_err(rp.forward_acceleration([0.0, 0.0], [1e300, 1e8], [0.0, 0.0]), |v| v.to_vec());
-    assert_finite_or_err(rp.jacobian_dot([0.0, 1e300], [1e300, 0.0]), |j| j.as_flattened().to_vec());
+    assert_finite_or_err(rp.jacobian_dot([0.0, 1e300], [1e300, 0.0]), |j| j.as_slice().to_vec());
     let rr = Base::new(BaseKind::RR { a1: 0.2, a2: 8.5, elbow: Elbow::Left }).unwrap();
     assert_finite_or_err(rr.forward_velocity([-1.44, 1.99], [f64::MAX, 0.0]), |v| v.to_vec());
-    assert_finite_or_err(rr.jacobian([-f64::MAX, -1e292]), |j| j.as_flattened().to_vec());
+    assert_finite_or_err(rr.jacobian([-f64::MAX, -1e292]), |j| j.as_slice().to_vec());
 }
 
 /// Base::inverse used to return NaN for huge RR arms (the law of cosines squares them) and ∞
