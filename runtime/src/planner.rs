@@ -5,6 +5,7 @@ use crate::error::{Result, XynrError};
 use crate::generic::Generic;
 use crate::maps::{check_input, state_jet_len, state_len, FlatOutput};
 use crate::specialised::FlatMaps;
+use nalgebra::{DMatrix, DVector};
 
 /// A planned flat-output trajectory: one polynomial per axis in normalised time λ = t/T.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,38 +33,6 @@ pub struct Feasibility {
     pub samples: usize,
 }
 
-/// Solves the dense system `a x = b` (row-major, size m) by Gaussian elimination with partial
-/// pivoting; `a` and `b` are overwritten. Returns false if a pivot vanishes.
-fn solve_dense(a: &mut [f64], b: &mut [f64], m: usize) -> bool {
-    for col in 0..m {
-        let piv = (col..m).max_by(|&i, &j| a[i * m + col].abs().total_cmp(&a[j * m + col].abs())).unwrap_or(col);
-        if a[piv * m + col].abs() < 1e-300 {
-            return false;
-        }
-        if piv != col {
-            for k in 0..m {
-                a.swap(piv * m + k, col * m + k);
-            }
-            b.swap(piv, col);
-        }
-        for row in col + 1..m {
-            let f = a[row * m + col] / a[col * m + col];
-            for k in col..m {
-                a[row * m + k] -= f * a[col * m + k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    for col in (0..m).rev() {
-        let mut acc = b[col];
-        for k in col + 1..m {
-            acc -= a[col * m + k] * b[k];
-        }
-        b[col] = acc / a[col * m + col];
-    }
-    true
-}
-
 fn binom(j: usize, k: usize) -> f64 {
     let mut c = 1.0;
     for i in 0..k {
@@ -75,36 +44,18 @@ fn binom(j: usize, k: usize) -> f64 {
 /// Two-point Hermite interpolation in λ ∈ [0, 1]: the polynomial of degree 2K−1 with the given
 /// Taylor coefficients (derivative/k!) at both ends. The coefficients at λ = 0 are read off; the
 /// K upper ones solve B c = r with B_kj = C(j, k), a small integer matrix that stays well
-/// conditioned, followed by one step of iterative refinement.
+/// conditioned, by nalgebra's LU with partial pivoting, followed by one step of iterative
+/// refinement (the factorisation is reused).
 fn hermite(t0: &[f64], t1: &[f64]) -> Option<Vec<f64>> {
     let k_len = t0.len();
     let deg = 2 * k_len;
     let mut c = vec![0.0; deg];
     c[..k_len].copy_from_slice(t0);
-    // r_k = t1_k − Σ_{j<K} C(j,k) c_j : the part of the end condition the upper coefficients carry.
-    let mut mat = vec![0.0; k_len * k_len];
-    for k in 0..k_len {
-        for (col, j) in (k_len..deg).enumerate() {
-            mat[k * k_len + col] = binom(j, k);
-        }
-    }
-    let residual = |c: &[f64]| -> Vec<f64> {
-        (0..k_len)
-            .map(|k| {
-                let mut acc = t1[k];
-                for j in k..deg {
-                    acc -= binom(j, k) * c[j];
-                }
-                acc
-            })
-            .collect()
-    };
+    let lu = DMatrix::from_fn(k_len, k_len, |k, col| binom(k_len + col, k)).lu();
+    // r_k = t1_k − Σ_j C(j,k) c_j : the part of the end condition the upper coefficients still miss.
+    let residual = |c: &[f64]| DVector::from_fn(k_len, |k, _| (k..deg).fold(t1[k], |acc, j| acc - binom(j, k) * c[j]));
     for _ in 0..2 {
-        let mut r = residual(&c);
-        let mut a = mat.clone();
-        if !solve_dense(&mut a, &mut r, k_len) {
-            return None;
-        }
+        let r = lu.solve(&residual(&c))?;
         for (col, j) in (k_len..deg).enumerate() {
             c[j] += r[col];
         }
@@ -394,4 +345,31 @@ pub fn gains_from_poles(poles: &[f64], k: usize) -> Result<Vec<f64>> {
         });
     }
     Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// The interpolant takes the given Taylor coefficients at λ = 0 and λ = 1, for every K the
+    /// planner uses (n = 1..6 gives K = 2n + 2 = 4..14).
+    #[test]
+    fn hermite_meets_both_end_conditions() {
+        for k_len in 4..=14 {
+            let t0: Vec<f64> = (0..k_len).map(|k| (0.7 * k as f64).sin()).collect();
+            let t1: Vec<f64> = (0..k_len).map(|k| 1.0 + (1.3 * k as f64).cos()).collect();
+            let c = hermite(&t0, &t1).unwrap();
+            assert_eq!(c.len(), 2 * k_len);
+            assert_eq!(&c[..k_len], &t0[..]);
+            for (k, want) in t1.iter().enumerate() {
+                // Taylor coefficient k at λ = 1: Σ_j C(j, k) c_j. The upper coefficients grow
+                // large and cancel, so the check itself rounds at about ε Σ_j |C(j, k) c_j|:
+                // that sum sets the tolerance.
+                let got: f64 = (k..2 * k_len).map(|j| binom(j, k) * c[j]).sum();
+                let scale: f64 = (k..2 * k_len).map(|j| (binom(j, k) * c[j]).abs()).sum();
+                assert_relative_eq!(got, *want, epsilon = 64.0 * f64::EPSILON * scale, max_relative = 0.0);
+            }
+        }
+    }
 }
