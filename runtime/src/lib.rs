@@ -9,8 +9,11 @@ pub mod specialised;
 pub mod planner;
 pub mod simulate;
 pub mod scenario;
+#[cfg(feature = "cli")]
 pub mod run;
+#[cfg(feature = "cli")]
 pub mod bench;
+#[cfg(feature = "cli")]
 pub mod paper;
 pub mod plant;
 pub mod eq10;
@@ -22,4 +25,5 @@ pub use error::{Result, XynrError};
 pub use robot::{PassiveLink, Robot};
 pub use generic::Generic;
 pub use maps::{ControlOutput, FlatOutput};
+#[cfg(feature = "cli")]
 pub mod report;
