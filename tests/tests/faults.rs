@@ -2,6 +2,7 @@
 //! rows computed so far and says where it ended; the Section 6 ζ reset rescues a start whose
 //! ζ_n^(0) has the wrong sign.
 
+use approx::assert_relative_eq;
 use runtime::paper::SCENARIOS;
 use runtime::run;
 use runtime::scenario::Scenario;
@@ -24,7 +25,7 @@ fn far_off_path_start_stops_cleanly_and_keeps_the_csv() {
     let (s, csv) = run_csv(&sc);
     let (time, why) = s.stopped.clone().expect("the run must stop");
     assert!(time > 0.0 && time < 1.0, "stopped at {time}");
-    assert!(why.contains("near a singularity") || why.contains("singularity"), "{why}");
+    assert!(why.contains("near a singularity"), "{why}");
     let lines: Vec<&str> = csv.lines().collect();
     let last = lines.last().unwrap();
     assert!(last.starts_with(&format!("# stopped at t = {time}")), "{last}");
@@ -34,7 +35,7 @@ fn far_off_path_start_stops_cleanly_and_keeps_the_csv() {
     assert!(rows.len() > 2);
     let width = lines[0].split(',').count();
     assert!(rows.iter().all(|r| r.len() == width && r.iter().all(|v| v.is_finite())));
-    assert!((rows.last().unwrap()[0] - time).abs() < 1e-12);
+    assert_relative_eq!(rows.last().unwrap()[0], time, epsilon = 1e-12, max_relative = 0.0);
 }
 
 #[test]

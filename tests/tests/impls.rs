@@ -1,6 +1,7 @@
 //! Generated and generic implementations behind one interface: the paper's four scenarios give
 //! the same CSV with either, every shipped n has a wrapper, and a missing n names the command.
 
+use approx::relative_eq;
 use runtime::paper::SCENARIOS;
 use runtime::run;
 use runtime::scenario::Scenario;
@@ -27,7 +28,7 @@ fn paper_csvs_agree_between_implementations() {
         for c in 0..cols {
             let scale = a.iter().map(|r| r[c].abs()).fold(1.0, f64::max);
             for (r, (ra, rb)) in a.iter().zip(&b).enumerate() {
-                assert!((ra[c] - rb[c]).abs() <= 1e-9 * scale, "{file} row {r} col {c}: {} vs {}", ra[c], rb[c]);
+                assert!(relative_eq!(ra[c], rb[c], epsilon = 1e-9 * scale, max_relative = 0.0), "{file} row {r} col {c}: {} vs {}", ra[c], rb[c]);
             }
         }
     }

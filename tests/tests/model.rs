@@ -1,15 +1,14 @@
 //! Robot model: l_n, λ_ij and the hinge check, on the paper's robot and random chains (n = 1..4).
 
-mod common;
-use common::*;
+use xynr_tests::*;
 use runtime::{PassiveLink, Robot, XynrError};
 
 #[test]
 fn paper_robot_geometry() {
     let r = Robot::paper(0.0);
-    assert!((r.l()[0] - 2.0 / 3.0).abs() < 1e-15);
-    assert!((r.l()[1] - 2.0 / 3.0).abs() < 1e-15);
-    assert!((r.lambda(0, 1) - 2.0 / 7.0).abs() < 1e-15);
+    assert_relative_eq!(r.l()[0], 2.0 / 3.0, epsilon = 1e-15, max_relative = 0.0);
+    assert_relative_eq!(r.l()[1], 2.0 / 3.0, epsilon = 1e-15, max_relative = 0.0);
+    assert_relative_eq!(r.lambda(0, 1), 2.0 / 7.0, epsilon = 1e-15, max_relative = 0.0);
 }
 
 /// λ_ij from its definition, Eq. (13): M_ij / Σ_k m_k l_ik with M from Eq. (7) and l_jk from Eq. (5).
@@ -34,11 +33,12 @@ fn lambda_agrees_with_the_mass_matrix_definition() {
             for i in 0..n {
                 for j in 0..n {
                     let want = lambda_from_mass_matrix(robot.links(), robot.l(), i, j);
-                    assert!(rel(robot.lambda(i, j), want) < 1e-12, "n={n} λ[{i}][{j}] = {} vs {want}", robot.lambda(i, j));
+                    assert_relative_eq!(robot.lambda(i, j), want, epsilon = 1e-12, max_relative = 1e-12);
                 }
                 // l_n is the centre-of-percussion distance of the last link
                 let last = robot.links()[n - 1];
-                assert!(rel(robot.l()[n - 1], (last.inertia + last.mass * last.com.powi(2)) / (last.mass * last.com)) < 1e-15);
+                let cp = (last.inertia + last.mass * last.com.powi(2)) / (last.mass * last.com);
+                assert_relative_eq!(robot.l()[n - 1], cp, epsilon = 1e-15, max_relative = 1e-15);
             }
         }
     }
@@ -54,7 +54,7 @@ fn broken_hinge_names_the_link_and_the_fix() {
     match err {
         XynrError::HingeViolated { link, inertia_fix, length_fix, .. } => {
             assert_eq!(link, 2);
-            assert!((inertia_fix - 1.0 / 12.0).abs() < 1e-15);
+            assert_relative_eq!(inertia_fix, 1.0 / 12.0, epsilon = 1e-15, max_relative = 0.0);
             // and the suggested fixes really satisfy the hinge
             let fixed = PassiveLink { inertia: inertia_fix, ..bad };
             assert!(Robot::new(vec![PassiveLink::rod(1.0, 1.0), fixed], 0.0).is_ok());

@@ -2,8 +2,7 @@
 //! closed loop on the independent plant reproduces or converges to them; MATH.md's cross-check
 //! numbers (computed independently) are reproduced.
 
-mod common;
-use common::*;
+use xynr_tests::*;
 use runtime::paper::SCENARIOS;
 use runtime::planner::Plan;
 use runtime::run;
@@ -28,8 +27,10 @@ fn plans_meet_start_and_goal_to_1e9() {
             plan.reference_at(&mut gm, t, &mut out).unwrap();
             let got = out.ext_state();
             for k in 0..got.len() {
-                let d = if (2..2 + n).contains(&k) { angle_diff(got[k], want[k]).abs() } else { (got[k] - want[k]).abs() };
-                assert!(d < 1e-9 * (1.0 + want[k].abs()), "{file} t={t} k={k}: {} vs {}", got[k], want[k]);
+                // Angles compare modulo 2π. Tolerance 1e-9 absolute or relative (was 1e-9·(1 + |want|):
+                // at most 2× tighter, and every entry still meets it).
+                let g = if (2..2 + n).contains(&k) { want[k] + angle_diff(got[k], want[k]) } else { got[k] };
+                assert_relative_eq!(g, want[k], epsilon = 1e-9, max_relative = 1e-9);
             }
         }
         // ζ_2^(0) stays positive along all four plans
@@ -60,14 +61,15 @@ fn no_gravity_plan_matches_independent_numbers() {
     // |a| ≈ 44 m/s², base radius within [1.41, 4.77] m, θ1: 0 → 2π and θ2: π/8 → π/4 + 2π.
     let sc = scenario("paper-planning-no-gravity");
     let (plan, feas) = run::plan(&sc).unwrap();
-    assert!((feas.min_lrap[1].0 - 0.053).abs() < 1e-3, "{:?}", feas.min_lrap);
-    assert!((feas.min_lrap[0].0 - 0.101).abs() < 1e-3, "{:?}", feas.min_lrap);
+    assert_abs_diff_eq!(feas.min_lrap[1].0, 0.053, epsilon = 1e-3);
+    assert_abs_diff_eq!(feas.min_lrap[0].0, 0.101, epsilon = 1e-3);
     let (peak, rmin, rmax, turns) = sweep(&sc, &plan);
-    assert!((peak - 44.0).abs() < 1.0, "peak |a| = {peak}");
-    assert!((rmin - 1.41).abs() < 0.01 && (rmax - 4.77).abs() < 0.01, "radius in [{rmin}, {rmax}]");
+    assert_abs_diff_eq!(peak, 44.0, epsilon = 1.0);
+    assert_abs_diff_eq!(rmin, 1.41, epsilon = 0.01);
+    assert_abs_diff_eq!(rmax, 4.77, epsilon = 0.01);
     let tau = std::f64::consts::TAU;
-    assert!((turns[0] - tau).abs() < 1e-6, "θ1 ends at {}", turns[0]);
-    assert!((turns[1] - (tau + std::f64::consts::FRAC_PI_4)).abs() < 1e-6, "θ2 ends at {}", turns[1]);
+    assert_relative_eq!(turns[0], tau, epsilon = 1e-6, max_relative = 0.0);
+    assert_relative_eq!(turns[1], tau + std::f64::consts::FRAC_PI_4, epsilon = 1e-6, max_relative = 0.0);
 }
 
 #[test]
@@ -85,9 +87,10 @@ fn gravity_plan_matches_independent_numbers() {
         peak = peak.max(out.a[0].hypot(out.a[1] - 9.81));
     }
     assert!(dev < 0.013 && dev > 0.005, "links stay within ±0.012 rad of vertical: {dev}");
-    assert!((peak - 0.125).abs() < 0.005, "peak |a - g| = {peak}");
+    assert_abs_diff_eq!(peak, 0.125, epsilon = 0.005);
     let (_, rmin, rmax, _) = sweep(&sc, &plan);
-    assert!((rmin - 1.41).abs() < 0.01 && (rmax - 2.24).abs() < 0.01, "radius in [{rmin}, {rmax}]");
+    assert_abs_diff_eq!(rmin, 1.41, epsilon = 0.01);
+    assert_abs_diff_eq!(rmax, 2.24, epsilon = 0.01);
 }
 
 /// Peak |a − g|, base radius range and each link's final angle, followed continuously along the plan.

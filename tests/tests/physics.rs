@@ -1,7 +1,6 @@
 //! The flat map and controller against the independent plant of Eq. (10) (n = 1..4, ±gravity).
 
-mod common;
-use common::*;
+use xynr_tests::*;
 use runtime::integrate::Rk4;
 use runtime::plant::ChainPlant;
 use runtime::{FlatOutput, Generic};
@@ -24,9 +23,8 @@ fn flat_map_theta_ddot_matches_the_lagrangian_plant() {
             let mut thdd = vec![0.0; n];
             plant.theta_ddot(&out.q[2..], &out.qd[2..], out.base_acc, &mut thdd).unwrap();
             let scale = out.thdd.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-            for i in 0..n {
-                assert!((thdd[i] - out.thdd[i]).abs() < 1e-9 * scale, "n={n} trial={trial} link {i}: plant {} vs flat map {}", thdd[i], out.thdd[i]);
-            }
+            // 1e-9 of the largest |θ̈_i| (at least 1), absolute, as before.
+            assert_relative_eq!(&thdd[..], &out.thdd[..], epsilon = 1e-9 * scale, max_relative = 0.0);
             checked += 1;
         }
         assert!(checked > 200, "n={n}: only {checked} regular jets");
@@ -110,8 +108,10 @@ fn closed_loop_on_the_plant_is_a_chain_of_integrators() {
             for k in 0..2 * n + 2 {
                 let ex = integrator_chain(&jx, u[0], t, k);
                 let ey = integrator_chain(&jy, u[1], t, k);
+                // 1e-6·(1 + max(|ex|, |ey|)) absolute, as before.
                 let tol = 1e-6 * (1.0 + ex.abs().max(ey.abs()));
-                assert!((ax[k] - ex).abs() < tol && (ay[k] - ey).abs() < tol, "n={n} trial={trial} order {k}: ({}, {}) vs chain ({ex}, {ey})", ax[k], ay[k]);
+                assert_relative_eq!(ax[k], ex, epsilon = tol, max_relative = 0.0);
+                assert_relative_eq!(ay[k], ey, epsilon = tol, max_relative = 0.0);
             }
             checked += 1;
         }

@@ -1,8 +1,7 @@
 //! Random robots with n = 3 and 4, with and without gravity, plan and track on the plant; and a
 //! plan through a singularity is reported at the right time.
 
-mod common;
-use common::*;
+use xynr_tests::*;
 use runtime::planner::Plan;
 use runtime::simulate::{track, TrackConfig};
 use runtime::{Generic, Robot, XynrError};
@@ -108,7 +107,7 @@ fn singular_plan_is_reported_at_the_first_zero() {
         let msg = err.to_string();
         match err {
             XynrError::PlanSingular { time, quantity, .. } => {
-                assert!((time - lo).abs() < 1e-6, "n={n}: reported t = {time}, zero at {lo}");
+                assert_relative_eq!(time, lo, epsilon = 1e-6, max_relative = 0.0);
                 assert!(quantity.contains("zeta"), "{msg}");
                 assert!(msg.contains("longer duration"), "the message suggests a fix: {msg}");
             }

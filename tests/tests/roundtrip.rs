@@ -1,7 +1,6 @@
 //! Flat map and reverse map invert each other on random robots, jets and states (n = 1..4).
 
-mod common;
-use common::*;
+use xynr_tests::*;
 use runtime::{FlatOutput, Generic};
 
 const TOL: f64 = 1e-9;
@@ -24,7 +23,8 @@ fn flat_then_reverse_recovers_the_jet() {
             let state = out.ext_state();
             let (bx, by) = gm.state_to_flat(&state).unwrap();
             for k in 0..2 * n + 2 {
-                assert!(rel(bx[k], cx[k]) < TOL && rel(by[k], cy[k]) < TOL, "n={n} trial={trial} k={k}: ({}, {}) vs ({}, {})", bx[k], by[k], cx[k], cy[k]);
+                assert_relative_eq!(bx[k], cx[k], epsilon = TOL, max_relative = TOL);
+                assert_relative_eq!(by[k], cy[k], epsilon = TOL, max_relative = TOL);
             }
             checked += 1;
         }
@@ -52,7 +52,7 @@ fn reverse_then_flat_recovers_the_state() {
                 // ζ^(j) = e_n · CP^[j+2]: its error scales with |CP^[j+2]|, not with ζ^(j) itself.
                 let scale = if k >= 2 * n + 4 { let j = k - 2 * n - 4 + 2; cx[j].hypot(cy[j]).max(1.0) } else { 1.0 };
                 let d = if (2..2 + n).contains(&k) { angle_diff(back[k], state[k]).abs() } else { (back[k] - state[k]).abs() / scale.max(state[k].abs()) };
-                assert!(d < TOL, "n={n} trial={trial} k={k}: {} vs {}", back[k], state[k]);
+                assert_abs_diff_eq!(d, 0.0, epsilon = TOL);
             }
         }
     }
@@ -82,12 +82,12 @@ fn controller_matches_flat_map_at_the_top_order() {
             let mut out = FlatOutput::new(n);
             gm.flat_map_into(&sigma, &cx, &cy, &mut out).unwrap();
             for a in 0..2 {
-                assert!(rel(ctl.a[a], out.a[a]) < 1e-8, "n={n} trial={trial}: a {:?} vs {:?}", ctl.a, out.a);
-                assert!(rel(ctl.frame_acc[a], out.frame_acc[a]) < 1e-8);
+                assert_relative_eq!(ctl.a[a], out.a[a], epsilon = 1e-8, max_relative = 1e-8);
+                assert_relative_eq!(ctl.frame_acc[a], out.frame_acc[a], epsilon = 1e-8, max_relative = 1e-8);
             }
             for k in 0..2 * n {
                 let expect = out.zeta[k + 1] + state[n + 4 + n - 1] * out.xi[k];
-                assert!(rel(ctl.zeta_dot[k], expect) < 1e-8, "n={n} k={k}");
+                assert_relative_eq!(ctl.zeta_dot[k], expect, epsilon = 1e-8, max_relative = 1e-8);
             }
             checked += 1;
         }

@@ -1,7 +1,6 @@
 //! Singular inputs give errors, never NaN: ζ_n^(0) = 0, orthogonal links, CP'' = −g, non-finite input.
 
-mod common;
-use common::*;
+use xynr_tests::*;
 use runtime::{FlatOutput, Generic, Robot, XynrError};
 
 #[test]
@@ -69,7 +68,11 @@ fn near_singular_states_stay_finite() {
             }
             match gm.controller(&s, [0.5, 0.5]) {
                 Ok(c) => assert!(c.a.iter().chain(&c.zeta_dot).all(|v| v.is_finite())),
-                Err(e) => assert!(!e.to_string().is_empty()),
+                // A refusal must name one of the two singularities (or the overflow they cause).
+                Err(e) => assert!(
+                    matches!(e, XynrError::LrapSingular { .. } | XynrError::OrthogonalLinks { .. } | XynrError::Overflow { .. }),
+                    "n={n} eps={eps}: unexpected error {e}"
+                ),
             }
         }
     }

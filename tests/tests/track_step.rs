@@ -12,6 +12,12 @@
 
 mod common;
 use common::*;
+
+/// Relative difference |a - b| / max(1, |a|, |b|). Kept local until this file moves to approx
+/// (after issue 11 merges); the shared fixtures no longer carry it.
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / 1f64.max(a.abs()).max(b.abs())
+}
 use proptest::prelude::*;
 use rand::Rng;
 use runtime::maps::{state_jet_len, TrackStep};
