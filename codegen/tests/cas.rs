@@ -150,6 +150,6 @@ fn dt_of_quotient_is_linear_and_exact() {
         fact *= (k + 1) as f64;
         let exact = q[k + 1] * fact;
         let got = vals[dk.0 as usize];
-        assert!((got - exact).abs() <= 1e-12 * exact.abs().max(1.0), "order {}: {got} vs {exact}", k + 1);
+        assert!(approx::relative_eq!(got, exact, epsilon = 1e-12, max_relative = 1e-12), "order {}: {got} vs {exact}", k + 1);
     }
 }

@@ -109,7 +109,8 @@ proptest! {
             for k in 0..=ORDER {
                 let got = v[ds[k].0 as usize];
                 let exact = w[k] * fact(k);
-                prop_assert!((got - exact).abs() <= 1e-9 * (1.0 + exact.abs()),
+                // 1e-9 absolute or relative (was 1e-9 (1 + |exact|): at most 2x tighter).
+                prop_assert!(approx::relative_eq!(got, exact, epsilon = 1e-9, max_relative = 1e-9),
                     "{}: order {k}: symbolic {got} vs jets {exact}", EXPRS[e]);
             }
         }

@@ -4,6 +4,7 @@
 
 use codegen::eval::eval_function;
 use codegen::model::{build, flat_map_by_dt, FnKind, Input};
+use approx::relative_eq;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -40,9 +41,10 @@ fn inputs<'a>(c: &'a Case, state: &'a [f64], u: [f64; 2]) -> impl Fn(Input) -> f
     }
 }
 
-fn close(a: f64, b: f64, what: &str) {
-    assert!((a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs())), "{what}: {a} vs {b}");
-}
+
+
+/// 1e-9 absolute or relative (was 1e-9 (1 + max(|a|, |b|)): at most 2x tighter).
+const TOL: f64 = 1e-9;
 
 #[test]
 fn flat_map_and_reverse_map_roundtrip() {
@@ -64,34 +66,34 @@ fn flat_map_and_reverse_map_roundtrip() {
             if let Some(dt) = &dt {
                 let v = eval_function(dt, FnKind::FlatMap, &inputs(&c, &[], [0.0; 2]));
                 for (k, &x) in v.iter().enumerate() {
-                    close(x, fm[k], &format!("n={n} dt route output {k}"));
+                    assert!(relative_eq!(x, fm[k], epsilon = TOL, max_relative = TOL), "n={n} dt route output {k}: {} vs {}", x, fm[k]);
                 }
             }
             let mut state: Vec<f64> = q.iter().chain(qd).copied().collect();
             state.extend_from_slice(&zeta[..2 * n]);
             let s2f = eval_function(&m, FnKind::StateToFlat, &inputs(&c, &state, [0.0; 2]));
             for k in 0..2 * n + 2 {
-                close(s2f[k], c.cx[k], &format!("n={n} cx[{k}]"));
-                close(s2f[2 * n + 2 + k], c.cy[k], &format!("n={n} cy[{k}]"));
+                assert!(relative_eq!(s2f[k], c.cx[k], epsilon = TOL, max_relative = TOL), "n={n} cx[{k}]: {} vs {}", s2f[k], c.cx[k]);
+                assert!(relative_eq!(s2f[2 * n + 2 + k], c.cy[k], epsilon = TOL, max_relative = TOL), "n={n} cy[{k}]: {} vs {}", s2f[2 * n + 2 + k], c.cy[k]);
             }
             let u = [c.cx[2 * n + 2], c.cy[2 * n + 2]];
             let ctl = eval_function(&m, FnKind::Controller, &inputs(&c, &state, u));
-            close(ctl[0], a[0], &format!("n={n} a_x"));
-            close(ctl[1], a[1], &format!("n={n} a_y"));
-            close(ctl[2], frame[0], &format!("n={n} f"));
-            close(ctl[3], frame[1], &format!("n={n} g"));
+            assert!(relative_eq!(ctl[0], a[0], epsilon = TOL, max_relative = TOL), "n={n} a_x: {} vs {}", ctl[0], a[0]);
+            assert!(relative_eq!(ctl[1], a[1], epsilon = TOL, max_relative = TOL), "n={n} a_y: {} vs {}", ctl[1], a[1]);
+            assert!(relative_eq!(ctl[2], frame[0], epsilon = TOL, max_relative = TOL), "n={n} f: {} vs {}", ctl[2], frame[0]);
+            assert!(relative_eq!(ctl[3], frame[1], epsilon = TOL, max_relative = TOL), "n={n} g: {} vs {}", ctl[3], frame[1]);
             let gv = eval_function(&m, FnKind::G, &inputs(&c, &state, u));
-            close(gv[0], frame[1], "g");
+            assert!(relative_eq!(gv[0], frame[1], epsilon = TOL, max_relative = TOL), "g: {} vs {}", gv[0], frame[1]);
             // ζ̇^(k) along the flat trajectory: ζ^(k) = e_n·CP^[k+2] => ζ̇^(k) = ζ^(k+1) + θ̇_n ξ^(k).
             let xi = &fm[zeta_at + 2 * n + 1..zeta_at + 4 * n + 2];
             let thd_n = qd[n + 1];
             for k in 1..2 * n {
-                close(ctl[4 + k], zeta[k + 1] + thd_n * xi[k], &format!("n={n} zeta_dot[{k}]"));
+                assert!(relative_eq!(ctl[4 + k], zeta[k + 1] + thd_n * xi[k], epsilon = TOL, max_relative = TOL), "n={n} zeta_dot[{k}]: {} vs {}", ctl[4 + k], zeta[k + 1] + thd_n * xi[k]);
             }
             let guards = eval_function(&m, FnKind::SingularGuards, &inputs(&c, &state, u));
             let lrap = &fm[zeta_at + 4 * n + 2..];
             for i in 0..n {
-                close(guards[i], lrap[i], &format!("n={n} lrap[{i}]"));
+                assert!(relative_eq!(guards[i], lrap[i], epsilon = TOL, max_relative = TOL), "n={n} lrap[{i}]: {} vs {}", guards[i], lrap[i]);
             }
         }
     }

@@ -389,6 +389,9 @@ fn wrap_pi(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    // Tolerances: `close` was |a - b| <= tol (1 + |b|) per component; epsilon = max_relative =
+    // tol is the same bound up to a factor of at most 2 (tighter), met by every case.
+    use approx::{assert_abs_diff_eq, assert_relative_eq};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -424,9 +427,6 @@ mod tests {
         }
     }
 
-    fn close(a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
-        (a[0] - b[0]).abs() <= tol * (1.0 + b[0].abs()) && (a[1] - b[1]).abs() <= tol * (1.0 + b[1].abs())
-    }
 
     #[test]
     fn position_velocity_acceleration_round_trips() {
@@ -435,16 +435,18 @@ mod tests {
             for _ in 0..200 {
                 let p = random_reachable(&base, &mut rng);
                 let q = base.inverse(p).unwrap();
-                assert!(close(base.forward(q).unwrap(), p, 1e-12), "{base:?}: forward(inverse({p:?})) = {:?}", base.forward(q));
+                assert_relative_eq!(&base.forward(q).unwrap()[..], &p[..], epsilon = 1e-12, max_relative = 1e-12);
                 let pd = [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0)];
                 let pdd = [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0)];
                 let qd = base.inverse_velocity(q, pd).unwrap();
-                assert!(close(base.forward_velocity(q, qd).unwrap(), pd, 1e-10), "{base:?} velocity");
+                assert_relative_eq!(&base.forward_velocity(q, qd).unwrap()[..], &pd[..], epsilon = 1e-10, max_relative = 1e-10);
                 let qdd = base.inverse_acceleration(q, qd, pdd).unwrap();
-                assert!(close(base.forward_acceleration(q, qd, qdd).unwrap(), pdd, 1e-10), "{base:?} acceleration");
+                assert_relative_eq!(&base.forward_acceleration(q, qd, qdd).unwrap()[..], &pdd[..], epsilon = 1e-10, max_relative = 1e-10);
                 // And the other way: joint jet -> Cartesian jet -> joint jet.
                 let [q2, qd2, qdd2] = base.inverse_jet(p, pd, pdd, Some(q)).unwrap();
-                assert!(close(q2, q, 1e-12) && close(qd2, qd, 1e-10) && close(qdd2, qdd, 1e-10));
+                assert_relative_eq!(&q2[..], &q[..], epsilon = 1e-12, max_relative = 1e-12);
+                assert_relative_eq!(&qd2[..], &qd[..], epsilon = 1e-10, max_relative = 1e-10);
+                assert_relative_eq!(&qdd2[..], &qdd[..], epsilon = 1e-10, max_relative = 1e-10);
             }
         }
     }
@@ -464,8 +466,8 @@ mod tests {
                 let (pm, p0, pp) = (base.forward(path(-h)).unwrap(), base.forward(q0).unwrap(), base.forward(path(h)).unwrap());
                 let vel_fd = [(pp[0] - pm[0]) / (2.0 * h), (pp[1] - pm[1]) / (2.0 * h)];
                 let acc_fd = [(pp[0] - 2.0 * p0[0] + pm[0]) / (h * h), (pp[1] - 2.0 * p0[1] + pm[1]) / (h * h)];
-                assert!(close(base.forward_velocity(q0, v).unwrap(), vel_fd, 1e-7), "{base:?}");
-                assert!(close(base.forward_acceleration(q0, v, w).unwrap(), acc_fd, 1e-5), "{base:?}");
+                assert_relative_eq!(&base.forward_velocity(q0, v).unwrap()[..], &vel_fd[..], epsilon = 1e-7, max_relative = 1e-7);
+                assert_relative_eq!(&base.forward_acceleration(q0, v, w).unwrap()[..], &acc_fd[..], epsilon = 1e-5, max_relative = 1e-5);
             }
         }
     }
@@ -478,7 +480,7 @@ mod tests {
         let qr = right.inverse(p).unwrap();
         let ql = left.inverse(p).unwrap();
         assert!(qr[1] > 0.0 && ql[1] < 0.0);
-        assert!((qr[1] + ql[1]).abs() < 1e-12);
+        assert_relative_eq!(qr[1], -ql[1], epsilon = 1e-12, max_relative = 0.0);
         // Right arm: the elbow lies clockwise of the shoulder->point direction.
         let elbow = [3.5 * qr[0].cos(), 3.5 * qr[0].sin()];
         assert!(p[0] * elbow[1] - p[1] * elbow[0] < 0.0);
@@ -500,7 +502,7 @@ mod tests {
         assert!(matches!(pr.inverse([0.0, 1.5]), Err(XynrError::Unreachable { .. })));
         // Boundary points invert; their Jacobian is singular and says so.
         let q = rr.inverse([6.0, 0.0]).unwrap();
-        assert!(close(rr.forward(q).unwrap(), [6.0, 0.0], 1e-12));
+        assert_relative_eq!(&rr.forward(q).unwrap()[..], &[6.0, 0.0][..], epsilon = 1e-12, max_relative = 1e-12);
         assert!(matches!(rr.inverse_velocity(q, [0.0, 1.0]), Err(XynrError::KinematicSingularity { .. })));
         let rp = Base::new(BaseKind::RP).unwrap();
         assert!(matches!(rp.inverse_velocity([0.3, 0.0], [1.0, 0.0]), Err(XynrError::KinematicSingularity { .. })));
@@ -525,24 +527,24 @@ mod tests {
         for k in 1..=steps {
             let phi = 4.0 * PI * k as f64 / steps as f64;
             let next = rr.inverse_near([3.0 * phi.cos(), 3.0 * phi.sin()], q).unwrap();
-            assert!((next[0] - q[0]).abs() < 0.1 && (next[1] - q[1]).abs() < 0.1);
+            assert_abs_diff_eq!(&next[..], &q[..], epsilon = 0.1);
             q = next;
         }
-        assert!((q[0] - q_start[0] - 4.0 * PI).abs() < 1e-9);
+        assert_relative_eq!(q[0], q_start[0] + 4.0 * PI, epsilon = 1e-9, max_relative = 0.0);
         // RP straight through the origin: q1 stays put and the extension changes sign.
         let rp = Base::new(BaseKind::RP).unwrap();
         let mut q = rp.inverse([1.0, 1.0]).unwrap();
         for k in 1..=20 {
             let s = 1.0 - 0.1 * k as f64;
             let next = rp.inverse_near([s, s], q).unwrap();
-            assert!((next[0] - PI / 4.0).abs() < 1e-12, "{next:?}");
-            assert!((next[1] - s * 2f64.sqrt()).abs() < 1e-12);
+            assert_relative_eq!(next[0], PI / 4.0, epsilon = 1e-12, max_relative = 0.0);
+            assert_relative_eq!(next[1], s * 2f64.sqrt(), epsilon = 1e-12, max_relative = 0.0);
             q = next;
         }
         // PR continuity in q2 across the wrap.
         let pr = Base::new(BaseKind::PR { a: 1.0, elbow: Elbow::Left }).unwrap();
         let q = pr.inverse_near([0.0, -0.1], [0.0, 3.0 * PI]).unwrap();
-        assert!((q[1] - 3.0 * PI).abs() < 0.2, "{q:?}");
-        assert!(close(pr.forward(q).unwrap(), [0.0, -0.1], 1e-12));
+        assert_abs_diff_eq!(q[1], 3.0 * PI, epsilon = 0.2);
+        assert_relative_eq!(&pr.forward(q).unwrap()[..], &[0.0, -0.1][..], epsilon = 1e-12, max_relative = 1e-12);
     }
 }

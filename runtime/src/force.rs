@@ -129,6 +129,7 @@ pub fn joint_torques(base: &Base, q: [f64; 2], force: [f64; 2]) -> Result<[f64; 
 mod tests {
     use super::*;
     use crate::base::{BaseKind, Elbow};
+    use approx::assert_relative_eq;
     use crate::robot::{PassiveLink, Robot};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -171,9 +172,8 @@ mod tests {
                     expect[0] += links[k].mass * acc[0];
                     expect[1] += links[k].mass * (acc[1] + g0);
                 }
-                for r in 0..2 {
-                    assert!((f[r] - expect[r]).abs() < 1e-10 * (1.0 + expect[r].abs()), "n={n} g0={g0}: {f:?} vs {expect:?}");
-                }
+                // 1e-10 absolute or relative (was 1e-10 (1 + |expect|): at most 2x tighter).
+                assert_relative_eq!(&f[..], &expect[..], epsilon = 1e-10, max_relative = 1e-10);
                 // The free function agrees with the struct.
                 let f2 = cartesian_force(&plant, Some(bm), &th, &thd, a).unwrap();
                 assert_eq!(f, f2);
@@ -188,7 +188,7 @@ mod tests {
         let plant = ChainPlant::from_robot(&robot);
         let th = [-std::f64::consts::FRAC_PI_2; 2];
         let f = cartesian_force(&plant, None, &th, &[0.0, 0.0], [0.0, 9.81]).unwrap();
-        assert!(f[0].abs() < 1e-12 && (f[1] - 2.0 * 9.81).abs() < 1e-12, "{f:?}");
+        assert_relative_eq!(&f[..], &[0.0, 2.0 * 9.81][..], epsilon = 1e-12, max_relative = 0.0);
     }
 
     /// tau = J^T F equals the power balance tau . qd = F . pd for any joint velocity.
@@ -209,7 +209,7 @@ mod tests {
                 let tau = joint_torques(&base, q, f).unwrap();
                 let pd = base.forward_velocity(q, qd).unwrap();
                 let (p_joint, p_cart) = (tau[0] * qd[0] + tau[1] * qd[1], f[0] * pd[0] + f[1] * pd[1]);
-                assert!((p_joint - p_cart).abs() < 1e-12 * (1.0 + p_cart.abs()));
+                assert_relative_eq!(p_joint, p_cart, epsilon = 1e-12, max_relative = 1e-12);
             }
         }
     }

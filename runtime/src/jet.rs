@@ -146,12 +146,11 @@ pub fn taylor_to_derivs(t: &[f64], out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    // 1e-12 absolute or relative; `close` was |a - b| <= 1e-12 (1 + |b|), at most 2x looser.
+    use approx::assert_relative_eq;
 
     /// Taylor coefficients of a function given by closure derivatives at 0 are checked against
     /// closed forms: exp, 1/(1-t), sqrt(1+t), sin/cos of a quadratic angle, atan2 on a circle.
-    fn close(a: f64, b: f64) -> bool {
-        (a - b).abs() <= 1e-12 * (1.0 + b.abs())
-    }
 
     #[test]
     fn product_and_quotient_of_geometric_series() {
@@ -164,8 +163,8 @@ mod tests {
         let mut p = [0.0; 8];
         mul_into(&geo, &geo, &mut p);
         for k in 0..8 {
-            assert!(close(q[k], 1.0));
-            assert!(close(p[k], (k + 1) as f64));
+            assert_relative_eq!(q[k], 1.0, epsilon = 1e-12, max_relative = 1e-12);
+            assert_relative_eq!(p[k], (k + 1) as f64, epsilon = 1e-12, max_relative = 1e-12);
         }
     }
 
@@ -177,7 +176,7 @@ mod tests {
         // binomial(1/2, k)
         let mut b = 1.0;
         for k in 0..6 {
-            assert!(close(s[k], b), "k={k}: {} vs {b}", s[k]);
+            assert_relative_eq!(s[k], b, epsilon = 1e-12, max_relative = 1e-12);
             b *= (0.5 - k as f64) / (k as f64 + 1.0);
         }
     }
@@ -192,8 +191,8 @@ mod tests {
         for k in 0..7 {
             let phase = 0.3 + k as f64 * std::f64::consts::FRAC_PI_2;
             let scale = 2f64.powi(k as i32) / factorial(k);
-            assert!(close(s[k], phase.sin() * scale));
-            assert!(close(c[k], phase.cos() * scale));
+            assert_relative_eq!(s[k], phase.sin() * scale, epsilon = 1e-12, max_relative = 1e-12);
+            assert_relative_eq!(c[k], phase.cos() * scale, epsilon = 1e-12, max_relative = 1e-12);
         }
     }
 
@@ -210,7 +209,7 @@ mod tests {
         let (mut out, mut r) = ([0.0; 6], [0.0; 6]);
         atan2_into(&ys, &xs, &mut out, &mut r);
         for k in 0..6 {
-            assert!(close(out[k], th[k]), "k={k}: {} vs {}", out[k], th[k]);
+            assert_relative_eq!(out[k], th[k], epsilon = 1e-12, max_relative = 1e-12);
         }
     }
 

@@ -275,6 +275,7 @@ impl ChainPlant {
 mod tests {
     use super::*;
     use crate::integrate::{Dopri5, Dopri5Options};
+    use approx::{assert_abs_diff_eq, assert_relative_eq, relative_eq};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -352,7 +353,7 @@ mod tests {
                         moment += term + links[k].inertia * thdd[k];
                         scale += term.abs() + (links[k].inertia * thdd[k]).abs();
                     }
-                    assert!(moment.abs() <= 1e-11 * scale.max(1.0), "n={n} i={i}: moment {moment}, scale {scale}");
+                    assert_abs_diff_eq!(moment, 0.0, epsilon = 1e-11 * scale.max(1.0));
                 }
             }
         }
@@ -414,7 +415,7 @@ mod tests {
                 for j in 0..n {
                     let ratio = plant.m_const(i, j) / plant.first_moment(i);
                     let expect = robot.lambda(i, j);
-                    assert!((ratio - expect).abs() < 1e-12 * expect.abs().max(1.0), "({i},{j}): {ratio} vs {expect}");
+                    assert_relative_eq!(ratio, expect, epsilon = 1e-12, max_relative = 1e-12);
                 }
             }
         }
@@ -445,7 +446,7 @@ mod tests {
                 let (s, c) = th[i].sin_cos();
                 let cross = c * acc[1] - s * acc[0];
                 let norm = acc[0].hypot(acc[1]);
-                assert!(cross.abs() < 1e-10 * norm.max(1.0), "n={n} i={i}: cross {cross}, |acc| {norm}");
+                assert_abs_diff_eq!(cross, 0.0, epsilon = 1e-10 * norm.max(1.0));
             }
         }
     }
@@ -466,10 +467,8 @@ mod tests {
             let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
             plant.theta_ddot(&th, &thd, a0, &mut u).unwrap();
             plant.theta_ddot(&th, &thd, a1, &mut v).unwrap();
-            assert!((v[0] - u[0] + dperp / robot.l()[0]).abs() < 1e-10);
-            for k in 1..n {
-                assert!((v[k] - u[k]).abs() < 1e-10, "link {k} moved: {} vs {}", v[k], u[k]);
-            }
+            assert_relative_eq!(v[0], u[0] - dperp / robot.l()[0], epsilon = 1e-10, max_relative = 0.0);
+            assert_relative_eq!(&v[1..], &u[1..], epsilon = 1e-10, max_relative = 0.0);
         }
     }
 
@@ -498,8 +497,8 @@ mod tests {
                 let mut dp = Dopri5::new(dim, opts).unwrap();
                 let stats = dp.integrate(|_t, s, ds| plant.derivative(s, [0.0, 0.0], ds), 0.0, &mut y, 5.0).unwrap();
                 let e1 = plant.energy(&y).unwrap();
-                let drift = (e1 - e0).abs() / scale;
-                assert!(drift < 1e-8, "n={n} g0={g0}: relative energy drift {drift:.3e} ({stats:?})");
+                // Drift below 1e-8 of the energy scale.
+                assert!(relative_eq!(e1, e0, epsilon = 1e-8 * scale, max_relative = 0.0), "n={n} g0={g0}: energy {e0} -> {e1}, scale {scale} ({stats:?})");
                 assert_eq!(y[0], 0.3);
                 assert_eq!(y[1], -0.2);
             }
@@ -521,11 +520,11 @@ mod tests {
         // After a quarter period the pendulum passes the bottom; after a full one it is back.
         dp.integrate(|_t, s, ds| plant.derivative(s, [0.0, 0.0], ds), 0.0, &mut y, 0.25 * period).unwrap();
         let dev = y[2] + std::f64::consts::FRAC_PI_2;
-        assert!(dev.abs() < 1e-9 * 1e3 * amp, "quarter period: deviation {dev:e}");
-        assert!((y[5] + amp * omega).abs() < 1e-6 * amp * omega, "quarter period: rate {} vs {}", y[5], -amp * omega);
+        assert_abs_diff_eq!(dev, 0.0, epsilon = 1e-9 * 1e3 * amp);
+        assert_relative_eq!(y[5], -amp * omega, epsilon = 0.0, max_relative = 1e-6);
         dp.integrate(|_t, s, ds| plant.derivative(s, [0.0, 0.0], ds), 0.25 * period, &mut y, period).unwrap();
         let dev = y[2] + std::f64::consts::FRAC_PI_2;
-        assert!((dev - amp).abs() < 1e-6 * amp, "full period: {dev:e} vs {amp:e}");
+        assert_relative_eq!(dev, amp, epsilon = 0.0, max_relative = 1e-6);
     }
 
     /// An accelerating base in zero gravity is, for the chain, the same as gravity of the
@@ -542,9 +541,7 @@ mod tests {
         let (mut u, mut v) = ([0.0; 3], [0.0; 3]);
         with_g.theta_ddot(&th, &thd, [0.0, 0.0], &mut u).unwrap();
         without.theta_ddot(&th, &thd, [0.0, 9.81], &mut v).unwrap();
-        for k in 0..3 {
-            assert!((u[k] - v[k]).abs() < 1e-12);
-        }
+        assert_relative_eq!(&u[..], &v[..], epsilon = 1e-12, max_relative = 0.0);
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Figures, animation and report: `xynr run` on a coarse paper scenario draws every file, each decodes and is not blank.
 
+use approx::assert_relative_eq;
 use runtime::report::{self, figures, geometry::Geometry, gif, plot, strobe, Trace};
 use runtime::scenario::Scenario;
 use std::fs::File;
@@ -148,7 +149,7 @@ fn arm_geometry_ends_at_the_flat_output() {
     for i in (0..tr.len()).step_by(97) {
         let pose = geo.pose(i).unwrap();
         let tip = pose.passive[sc.n()];
-        assert!((tip[0] - cx[i]).abs() < 1e-9 && (tip[1] - cy[i]).abs() < 1e-9, "row {i}: tip {tip:?} vs CP ({}, {})", cx[i], cy[i]);
+        assert_relative_eq!(&tip[..], &[cx[i], cy[i]][..], epsilon = 1e-9, max_relative = 0.0);
         // the actuated links run from the base origin to the first passive joint
         assert_eq!(pose.actuated[0], sc.base.origin());
         let end = pose.actuated[pose.actuated.len() - 1];
@@ -156,7 +157,7 @@ fn arm_geometry_ends_at_the_flat_output() {
         // and the joint values reproduce that point
         let q = [tr.col("q1").unwrap()[i], tr.col("q2").unwrap()[i]];
         let p = sc.base.forward(q).unwrap();
-        assert!((p[0] - x0[i]).abs() < 1e-9 && (p[1] - y0[i]).abs() < 1e-9);
+        assert_relative_eq!(&p[..], &[x0[i], y0[i]][..], epsilon = 1e-9, max_relative = 0.0);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -39,7 +39,7 @@ fn plans_meet_start_and_goal_to_1e9() {
 }
 
 #[test]
-fn closed_loops_reproduce_or_converge() {
+fn tracking_runs_reproduce_or_converge() {
     for (file, text) in SCENARIOS {
         let sc = Scenario::parse(file, text).unwrap();
         let mut csv = Vec::new();

@@ -51,7 +51,7 @@ fn integrator_chain(jet0: &[f64], u: f64, t: f64, order: usize) -> f64 {
 }
 
 #[test]
-fn closed_loop_on_the_plant_is_a_chain_of_integrators() {
+fn plant_in_closed_loop_is_a_chain_of_integrators() {
     let mut r = rng(11);
     for n in [2usize, 3] {
         let mut checked = 0;
