@@ -102,12 +102,30 @@ impl Eq10 {
         self.nu.len()
     }
 
+    /// The fields are public (tests read and set them): a buffer resized to another n is an
+    /// error here rather than a panic in the loops.
+    fn check_shapes(&self) -> Result<()> {
+        let n = self.n();
+        let rows = [("D_u rows", self.du.nrows()), ("D_u columns", self.du.ncols()), ("g_u", self.gu.len()), ("D_au^T rows", self.dau_t.nrows())];
+        let rows = rows.into_iter().chain([("sin", self.sin.len()), ("cos", self.cos.len())]);
+        for (what, got) in rows {
+            if got != n {
+                return Err(XynrError::DimensionMismatch { what, expected: n, got });
+            }
+        }
+        Ok(())
+    }
+
     /// Fills every term of Eq. (10) for the chain `c` under gravity `g0` at (θ, θ̇). One
     /// `sin_cos` per link: c_ik and s_ik come from the angle-difference identities, which keep
     /// D_u exactly symmetric and N_u's s_ik exactly antisymmetric. Checks lengths only (no
     /// finiteness: the callers check their own inputs and outputs); never allocates.
     pub fn assemble(&mut self, c: &Coefficients, g0: f64, theta: &[f64], theta_dot: &[f64]) -> Result<()> {
         let n = self.n();
+        self.check_shapes()?;
+        if c.m.shape() != (n, n) {
+            return Err(XynrError::DimensionMismatch { what: "Eq. (10) coefficients M", expected: n, got: c.m.nrows() });
+        }
         for (what, got) in [("Eq. (10) coefficients", c.n()), ("theta", theta.len()), ("theta_dot", theta_dot.len())] {
             if got != n {
                 return Err(XynrError::DimensionMismatch { what, expected: n, got });
@@ -159,6 +177,7 @@ impl Eq10 {
     /// (BENCHMARKS.md). Both are the same nalgebra algorithm and give the same L.
     pub fn solve<C: Dim, S: StorageMut<f64, Dyn, C>>(&mut self, what: &'static str, b: &mut Matrix<f64, Dyn, C, S>) -> Result<()> {
         let n = self.n();
+        self.check_shapes()?;
         if b.nrows() != n {
             return Err(XynrError::DimensionMismatch { what, expected: n, got: b.nrows() });
         }

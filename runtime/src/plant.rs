@@ -401,6 +401,10 @@ mod tests {
         assert!(eq.solve("nan", &mut nalgebra::DVector::from_element(2, 1.0)).is_err());
         eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]).unwrap();
         assert!(eq.solve("paper", &mut nalgebra::DVector::from_element(2, 1.0)).is_ok());
+        // A buffer of the wrong size is an error, not a panic.
+        eq.du = nalgebra::DMatrix::zeros(3, 3);
+        assert!(matches!(eq.solve("resized", &mut nalgebra::DVector::from_element(2, 1.0)), Err(XynrError::DimensionMismatch { .. })));
+        assert!(matches!(eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]), Err(XynrError::DimensionMismatch { .. })));
     }
 
     /// With the CP hinge, Eq. (7) gives M_ii / S_i = l_i and M_ij / S_i = l_j for i > j (Eq. 12).
