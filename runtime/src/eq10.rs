@@ -103,17 +103,29 @@ impl Eq10 {
     }
 
     /// The fields are public (tests read and set them): a buffer resized to another n is an
-    /// error here rather than a panic in the loops.
+    /// error here rather than a panic in the loops. Plain comparisons on the hot path; the error
+    /// is built only when one fails.
     fn check_shapes(&self) -> Result<()> {
         let n = self.n();
-        let rows = [("D_u rows", self.du.nrows()), ("D_u columns", self.du.ncols()), ("g_u", self.gu.len()), ("D_au^T rows", self.dau_t.nrows())];
-        let rows = rows.into_iter().chain([("sin", self.sin.len()), ("cos", self.cos.len())]);
-        for (what, got) in rows {
-            if got != n {
-                return Err(XynrError::DimensionMismatch { what, expected: n, got });
-            }
+        let ok = self.du.nrows() == n
+            && self.du.ncols() == n
+            && self.gu.len() == n
+            && self.dau_t.nrows() == n
+            && self.sin.len() == n
+            && self.cos.len() == n;
+        if ok {
+            Ok(())
+        } else {
+            Err(self.shape_error())
         }
-        Ok(())
+    }
+
+    #[cold]
+    fn shape_error(&self) -> XynrError {
+        let n = self.n();
+        let sizes = [("D_u rows", self.du.nrows()), ("D_u columns", self.du.ncols()), ("g_u", self.gu.len()), ("D_au^T rows", self.dau_t.nrows()), ("sin", self.sin.len()), ("cos", self.cos.len())];
+        let (what, got) = sizes.into_iter().find(|&(_, got)| got != n).unwrap_or(("Eq. (10) buffers", n));
+        XynrError::DimensionMismatch { what, expected: n, got }
     }
 
     /// Fills every term of Eq. (10) for the chain `c` under gravity `g0` at (θ, θ̇). One
@@ -126,11 +138,20 @@ impl Eq10 {
         if c.m.shape() != (n, n) {
             return Err(XynrError::DimensionMismatch { what: "Eq. (10) coefficients M", expected: n, got: c.m.nrows() });
         }
-        for (what, got) in [("Eq. (10) coefficients", c.n()), ("theta", theta.len()), ("theta_dot", theta_dot.len())] {
-            if got != n {
-                return Err(XynrError::DimensionMismatch { what, expected: n, got });
-            }
+        if c.n() != n || theta.len() != n || theta_dot.len() != n {
+            let (what, got) = if c.n() != n { ("Eq. (10) coefficients", c.n()) } else if theta.len() != n { ("theta", theta.len()) } else { ("theta_dot", theta_dot.len()) };
+            return Err(XynrError::DimensionMismatch { what, expected: n, got });
         }
+        self.fill(c, g0, theta, theta_dot);
+        Ok(())
+    }
+
+    /// [`Eq10::assemble`] without its shape checks, for the plant and the force: they own their
+    /// buffers (built by [`Eq10::new`] for their n, never resized) and check the state's lengths
+    /// first, so on the hot path the checks would only repeat (about 4% of the closed loop's
+    /// instructions, BENCHMARKS.md).
+    pub(crate) fn fill(&mut self, c: &Coefficients, g0: f64, theta: &[f64], theta_dot: &[f64]) {
+        let n = self.n();
         // Plain column-major slices of the right length: the loops below then index without
         // bounds checks, which nalgebra's (row, column) indexing would repeat per entry.
         let m = &c.m.as_slice()[..n * n];
@@ -164,7 +185,6 @@ impl Eq10 {
                 nu[k] -= ms * theta_dot[i] * theta_dot[i];
             }
         }
-        Ok(())
     }
 
     /// Factors D_u = L Lᵀ with nalgebra's Cholesky and solves D_u X = B for every column of
@@ -181,7 +201,13 @@ impl Eq10 {
         if b.nrows() != n {
             return Err(XynrError::DimensionMismatch { what, expected: n, got: b.nrows() });
         }
-        let bad = match n {
+        self.factor_solve(what, b)
+    }
+
+    /// [`Eq10::solve`] without its shape checks, for the owners of the buffers (see [`Eq10::fill`]);
+    /// `b` must have n rows.
+    pub(crate) fn factor_solve<C: Dim, S: StorageMut<f64, Dyn, C>>(&mut self, what: &'static str, b: &mut Matrix<f64, Dyn, C, S>) -> Result<()> {
+        let bad = match self.n() {
             1 => solve_fixed::<1, C, S>(&mut self.du, b),
             2 => solve_fixed::<2, C, S>(&mut self.du, b),
             3 => solve_fixed::<3, C, S>(&mut self.du, b),

@@ -79,7 +79,8 @@ impl CartesianForce {
         let total_mass = self.plant.total_mass();
         let coef = self.plant.coefficients();
         let eq = &mut self.eq;
-        eq.assemble(coef, g0, theta, theta_dot)?;
+        // Lengths checked above; `eq` and `rhs` were built for this n and are never resized.
+        eq.fill(coef, g0, theta, theta_dot);
         // N_a = -sum_j S_j thd_j^2 (cos th_j, sin th_j), g_a = (0, g0 sum_k m_k).
         let mut na = Vector2::zeros();
         for j in 0..n {
@@ -93,7 +94,7 @@ impl CartesianForce {
         for i in 0..n {
             self.rhs[(i, 2)] = eq.nu[i] + eq.gu[i];
         }
-        eq.solve("passive-chain mass matrix", &mut self.rhs)?;
+        eq.factor_solve("passive-chain mass matrix", &mut self.rhs)?;
         let dau_v: Matrix2<f64> = eq.dau_t.tr_mul(&self.rhs.fixed_columns::<2>(0));
         let dau_w: Vector2<f64> = eq.dau_t.tr_mul(&self.rhs.column(2));
         // D_a = D_T0 + (sum_k m_k) I_2, and the reduced mass D_a - D_au D_u^{-1} D_au^T.

@@ -184,11 +184,12 @@ impl ChainPlant {
         check_finite("base_acc", &base_acc)?;
         let [xdd0, ydd0] = base_acc;
         let eq = &mut self.eq;
-        eq.assemble(&self.coef, self.g0, theta, theta_dot)?;
+        // Lengths checked above; `eq` was built for this n and is never resized.
+        eq.fill(&self.coef, self.g0, theta, theta_dot);
         for (i, o) in out.iter_mut().enumerate() {
             *o = -(eq.nu[i] + eq.gu[i] + eq.dau_t[(i, 0)] * xdd0 + eq.dau_t[(i, 1)] * ydd0);
         }
-        eq.solve("passive-chain mass matrix", &mut DVectorViewMut::from_slice(out, n))?;
+        eq.factor_solve("passive-chain mass matrix", &mut DVectorViewMut::from_slice(out, n))?;
         if out.iter().any(|v| !v.is_finite()) {
             return Err(XynrError::Overflow { what: "passive joint accelerations" });
         }
