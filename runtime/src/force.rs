@@ -83,8 +83,8 @@ impl CartesianForce {
         eq.fill(coef, g0, theta, theta_dot);
         // N_a = -sum_j S_j thd_j^2 (cos th_j, sin th_j), g_a = (0, g0 sum_k m_k).
         let mut na = Vector2::zeros();
-        for j in 0..n {
-            let w = coef.s[j] * theta_dot[j] * theta_dot[j];
+        for (j, thd) in theta_dot.iter().enumerate() {
+            let w = coef.s[j] * thd * thd;
             na -= Vector2::new(w * eq.cos[j], w * eq.sin[j]);
         }
         let ga = Vector2::new(0.0, g0 * total_mass);
