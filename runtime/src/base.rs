@@ -15,6 +15,7 @@
 //! helps by choosing the 2π-representative (and, for RP, the sign) closest to a previous solution.
 
 use crate::error::{Result, XynrError};
+use nalgebra::{Matrix2, Vector2};
 use std::f64::consts::{PI, TAU};
 
 /// Which of the two inverse-kinematics branches to use.
@@ -50,8 +51,8 @@ pub struct Base {
 }
 
 /// Rejects a matrix with a non-finite entry (overflowing products of huge joint values).
-fn finite_mat(what: &'static str, m: [[f64; 2]; 2]) -> Result<[[f64; 2]; 2]> {
-    if m.iter().flatten().all(|v| v.is_finite()) {
+fn finite_mat(what: &'static str, m: Matrix2<f64>) -> Result<Matrix2<f64>> {
+    if m.iter().all(|v| v.is_finite()) {
         Ok(m)
     } else {
         Err(XynrError::Overflow { what })
@@ -87,8 +88,13 @@ fn unwrap_near(a: f64, reference: f64) -> f64 {
     a + TAU * ((reference - a) / TAU).round()
 }
 
-fn matvec(m: [[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
-    [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]]
+/// A point or rate that must come out finite, back to the array form of the public API.
+fn finite_out(what: &'static str, v: Vector2<f64>) -> Result<[f64; 2]> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(v.into())
+    } else {
+        Err(XynrError::Overflow { what })
+    }
 }
 
 impl Base {
@@ -149,38 +155,37 @@ impl Base {
             }
             BaseKind::PP => q,
         };
-        let p = [o0 + p[0], o1 + p[1]];
-        finite2("base point", p).map_err(|_| XynrError::Overflow { what: "base forward kinematics" })?;
-        Ok(p)
+        finite_out("base forward kinematics", Vector2::new(o0, o1) + Vector2::from(p))
     }
 
-    /// Jacobian J = d(x0, y0)/d(q1, q2), row-major [[dx/dq1, dx/dq2], [dy/dq1, dy/dq2]].
-    pub fn jacobian(&self, q: [f64; 2]) -> Result<[[f64; 2]; 2]> {
+    /// Jacobian J = d(x0, y0)/d(q1, q2) = [[dx/dq1, dx/dq2], [dy/dq1, dy/dq2]].
+    pub fn jacobian(&self, q: [f64; 2]) -> Result<Matrix2<f64>> {
         finite2("base joints q", q)?;
         finite_mat("base Jacobian", self.jacobian_raw(q))
     }
 
-    fn jacobian_raw(&self, q: [f64; 2]) -> [[f64; 2]; 2] {
+    fn jacobian_raw(&self, q: [f64; 2]) -> Matrix2<f64> {
+        // Matrix2::new takes its entries row by row.
         match self.kind {
             BaseKind::RR { a1, a2, .. } => {
                 let (s1, c1) = q[0].sin_cos();
                 let (s12, c12) = (q[0] + q[1]).sin_cos();
-                [[-a1 * s1 - a2 * s12, -a2 * s12], [a1 * c1 + a2 * c12, a2 * c12]]
+                Matrix2::new(-a1 * s1 - a2 * s12, -a2 * s12, a1 * c1 + a2 * c12, a2 * c12)
             }
             BaseKind::RP => {
                 let (s1, c1) = q[0].sin_cos();
-                [[-q[1] * s1, c1], [q[1] * c1, s1]]
+                Matrix2::new(-q[1] * s1, c1, q[1] * c1, s1)
             }
             BaseKind::PR { a, .. } => {
                 let (s2, c2) = q[1].sin_cos();
-                [[1.0, -a * s2], [0.0, a * c2]]
+                Matrix2::new(1.0, -a * s2, 0.0, a * c2)
             }
-            BaseKind::PP => [[1.0, 0.0], [0.0, 1.0]],
+            BaseKind::PP => Matrix2::identity(),
         }
     }
 
     /// Time derivative J' of the Jacobian along joint velocity qd.
-    pub fn jacobian_dot(&self, q: [f64; 2], qd: [f64; 2]) -> Result<[[f64; 2]; 2]> {
+    pub fn jacobian_dot(&self, q: [f64; 2], qd: [f64; 2]) -> Result<Matrix2<f64>> {
         finite2("base joints q", q)?;
         finite2("base joint rates qd", qd)?;
         finite_mat("base Jacobian derivative", match self.kind {
@@ -188,47 +193,45 @@ impl Base {
                 let (s1, c1) = q[0].sin_cos();
                 let (s12, c12) = (q[0] + q[1]).sin_cos();
                 let w12 = qd[0] + qd[1];
-                [
-                    [-a1 * c1 * qd[0] - a2 * c12 * w12, -a2 * c12 * w12],
-                    [-a1 * s1 * qd[0] - a2 * s12 * w12, -a2 * s12 * w12],
-                ]
+                Matrix2::new(
+                    -a1 * c1 * qd[0] - a2 * c12 * w12,
+                    -a2 * c12 * w12,
+                    -a1 * s1 * qd[0] - a2 * s12 * w12,
+                    -a2 * s12 * w12,
+                )
             }
             BaseKind::RP => {
                 let (s1, c1) = q[0].sin_cos();
-                [[-qd[1] * s1 - q[1] * c1 * qd[0], -s1 * qd[0]], [qd[1] * c1 - q[1] * s1 * qd[0], c1 * qd[0]]]
+                Matrix2::new(-qd[1] * s1 - q[1] * c1 * qd[0], -s1 * qd[0], qd[1] * c1 - q[1] * s1 * qd[0], c1 * qd[0])
             }
             BaseKind::PR { a, .. } => {
                 let (s2, c2) = q[1].sin_cos();
-                [[0.0, -a * c2 * qd[1]], [0.0, -a * s2 * qd[1]]]
+                Matrix2::new(0.0, -a * c2 * qd[1], 0.0, -a * s2 * qd[1])
             }
-            BaseKind::PP => [[0.0, 0.0], [0.0, 0.0]],
+            BaseKind::PP => Matrix2::zeros(),
         })
     }
 
     /// Base velocity (xd0, yd0) = J(q) qd.
     pub fn forward_velocity(&self, q: [f64; 2], qd: [f64; 2]) -> Result<[f64; 2]> {
         finite2("base joint rates qd", qd)?;
-        let v = matvec(self.jacobian(q)?, qd);
-        finite2("base velocity", v).map_err(|_| XynrError::Overflow { what: "base forward velocity" })?;
-        Ok(v)
+        finite_out("base forward velocity", self.jacobian(q)? * Vector2::from(qd))
     }
 
     /// Base acceleration (xdd0, ydd0) = J(q) qdd + J'(q, qd) qd.
     pub fn forward_acceleration(&self, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> Result<[f64; 2]> {
         finite2("base joint accelerations qdd", qdd)?;
-        let a = matvec(self.jacobian(q)?, qdd);
-        let b = matvec(self.jacobian_dot(q, qd)?, qd);
-        let acc = [a[0] + b[0], a[1] + b[1]];
-        finite2("base acceleration", acc).map_err(|_| XynrError::Overflow { what: "base forward acceleration" })?;
-        Ok(acc)
+        let acc = self.jacobian(q)? * Vector2::from(qdd) + self.jacobian_dot(q, qd)? * Vector2::from(qd);
+        finite_out("base forward acceleration", acc)
     }
 
     /// Solves J(q) x = v, or reports the kinematic singularity.
-    fn solve_jacobian(&self, q: [f64; 2], v: [f64; 2]) -> Result<[f64; 2]> {
+    fn solve_jacobian(&self, q: [f64; 2], v: Vector2<f64>) -> Result<[f64; 2]> {
         let j = self.jacobian(q)?;
-        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-        let c1 = j[0][0].hypot(j[1][0]);
-        let c2 = j[0][1].hypot(j[1][1]);
+        let det = j.determinant();
+        // Column norms with hypot, which does not overflow where the squares would.
+        let c1 = j[(0, 0)].hypot(j[(1, 0)]);
+        let c2 = j[(0, 1)].hypot(j[(1, 1)]);
         if !(det.abs() > SINGULAR_TOL * c1 * c2) {
             let hint = match self.kind {
                 BaseKind::RR { .. } => format!(
@@ -244,22 +247,22 @@ impl Base {
             };
             return Err(XynrError::KinematicSingularity { kind: self.kind_name(), det, hint });
         }
-        let x = [(j[1][1] * v[0] - j[0][1] * v[1]) / det, (j[0][0] * v[1] - j[1][0] * v[0]) / det];
-        finite2("joint rates", x).map_err(|_| XynrError::Overflow { what: "base inverse differential kinematics" })?;
-        Ok(x)
+        // Cramer's rule with the determinant just checked: adj(J) v / det.
+        let adj = Matrix2::new(j[(1, 1)], -j[(0, 1)], -j[(1, 0)], j[(0, 0)]);
+        finite_out("base inverse differential kinematics", adj * v / det)
     }
 
     /// Joint rates qd with J(q) qd = pd.
     pub fn inverse_velocity(&self, q: [f64; 2], pd: [f64; 2]) -> Result<[f64; 2]> {
         finite2("base velocity", pd)?;
-        self.solve_jacobian(q, pd)
+        self.solve_jacobian(q, Vector2::from(pd))
     }
 
     /// Joint accelerations qdd with J(q) qdd + J'(q, qd) qd = pdd.
     pub fn inverse_acceleration(&self, q: [f64; 2], qd: [f64; 2], pdd: [f64; 2]) -> Result<[f64; 2]> {
         finite2("base acceleration", pdd)?;
-        let b = matvec(self.jacobian_dot(q, qd)?, qd);
-        self.solve_jacobian(q, [pdd[0] - b[0], pdd[1] - b[1]])
+        let b = self.jacobian_dot(q, qd)? * Vector2::from(qd);
+        self.solve_jacobian(q, Vector2::from(pdd) - b)
     }
 
     /// Joint values placing the first passive joint at p, on the configured branch. Angles are
@@ -386,6 +389,9 @@ fn wrap_pi(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    // Tolerances: `close` was |a - b| <= tol (1 + |b|) per component; epsilon = max_relative =
+    // tol is the same bound up to a factor of at most 2 (tighter), met by every case.
+    use approx::{assert_abs_diff_eq, assert_relative_eq};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -421,9 +427,6 @@ mod tests {
         }
     }
 
-    fn close(a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
-        (a[0] - b[0]).abs() <= tol * (1.0 + b[0].abs()) && (a[1] - b[1]).abs() <= tol * (1.0 + b[1].abs())
-    }
 
     #[test]
     fn position_velocity_acceleration_round_trips() {
@@ -432,16 +435,18 @@ mod tests {
             for _ in 0..200 {
                 let p = random_reachable(&base, &mut rng);
                 let q = base.inverse(p).unwrap();
-                assert!(close(base.forward(q).unwrap(), p, 1e-12), "{base:?}: forward(inverse({p:?})) = {:?}", base.forward(q));
+                assert_relative_eq!(&base.forward(q).unwrap()[..], &p[..], epsilon = 1e-12, max_relative = 1e-12);
                 let pd = [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0)];
                 let pdd = [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0)];
                 let qd = base.inverse_velocity(q, pd).unwrap();
-                assert!(close(base.forward_velocity(q, qd).unwrap(), pd, 1e-10), "{base:?} velocity");
+                assert_relative_eq!(&base.forward_velocity(q, qd).unwrap()[..], &pd[..], epsilon = 1e-10, max_relative = 1e-10);
                 let qdd = base.inverse_acceleration(q, qd, pdd).unwrap();
-                assert!(close(base.forward_acceleration(q, qd, qdd).unwrap(), pdd, 1e-10), "{base:?} acceleration");
+                assert_relative_eq!(&base.forward_acceleration(q, qd, qdd).unwrap()[..], &pdd[..], epsilon = 1e-10, max_relative = 1e-10);
                 // And the other way: joint jet -> Cartesian jet -> joint jet.
                 let [q2, qd2, qdd2] = base.inverse_jet(p, pd, pdd, Some(q)).unwrap();
-                assert!(close(q2, q, 1e-12) && close(qd2, qd, 1e-10) && close(qdd2, qdd, 1e-10));
+                assert_relative_eq!(&q2[..], &q[..], epsilon = 1e-12, max_relative = 1e-12);
+                assert_relative_eq!(&qd2[..], &qd[..], epsilon = 1e-10, max_relative = 1e-10);
+                assert_relative_eq!(&qdd2[..], &qdd[..], epsilon = 1e-10, max_relative = 1e-10);
             }
         }
     }
@@ -461,8 +466,8 @@ mod tests {
                 let (pm, p0, pp) = (base.forward(path(-h)).unwrap(), base.forward(q0).unwrap(), base.forward(path(h)).unwrap());
                 let vel_fd = [(pp[0] - pm[0]) / (2.0 * h), (pp[1] - pm[1]) / (2.0 * h)];
                 let acc_fd = [(pp[0] - 2.0 * p0[0] + pm[0]) / (h * h), (pp[1] - 2.0 * p0[1] + pm[1]) / (h * h)];
-                assert!(close(base.forward_velocity(q0, v).unwrap(), vel_fd, 1e-7), "{base:?}");
-                assert!(close(base.forward_acceleration(q0, v, w).unwrap(), acc_fd, 1e-5), "{base:?}");
+                assert_relative_eq!(&base.forward_velocity(q0, v).unwrap()[..], &vel_fd[..], epsilon = 1e-7, max_relative = 1e-7);
+                assert_relative_eq!(&base.forward_acceleration(q0, v, w).unwrap()[..], &acc_fd[..], epsilon = 1e-5, max_relative = 1e-5);
             }
         }
     }
@@ -475,7 +480,7 @@ mod tests {
         let qr = right.inverse(p).unwrap();
         let ql = left.inverse(p).unwrap();
         assert!(qr[1] > 0.0 && ql[1] < 0.0);
-        assert!((qr[1] + ql[1]).abs() < 1e-12);
+        assert_relative_eq!(qr[1], -ql[1], epsilon = 1e-12, max_relative = 0.0);
         // Right arm: the elbow lies clockwise of the shoulder->point direction.
         let elbow = [3.5 * qr[0].cos(), 3.5 * qr[0].sin()];
         assert!(p[0] * elbow[1] - p[1] * elbow[0] < 0.0);
@@ -497,7 +502,7 @@ mod tests {
         assert!(matches!(pr.inverse([0.0, 1.5]), Err(XynrError::Unreachable { .. })));
         // Boundary points invert; their Jacobian is singular and says so.
         let q = rr.inverse([6.0, 0.0]).unwrap();
-        assert!(close(rr.forward(q).unwrap(), [6.0, 0.0], 1e-12));
+        assert_relative_eq!(&rr.forward(q).unwrap()[..], &[6.0, 0.0][..], epsilon = 1e-12, max_relative = 1e-12);
         assert!(matches!(rr.inverse_velocity(q, [0.0, 1.0]), Err(XynrError::KinematicSingularity { .. })));
         let rp = Base::new(BaseKind::RP).unwrap();
         assert!(matches!(rp.inverse_velocity([0.3, 0.0], [1.0, 0.0]), Err(XynrError::KinematicSingularity { .. })));
@@ -522,24 +527,24 @@ mod tests {
         for k in 1..=steps {
             let phi = 4.0 * PI * k as f64 / steps as f64;
             let next = rr.inverse_near([3.0 * phi.cos(), 3.0 * phi.sin()], q).unwrap();
-            assert!((next[0] - q[0]).abs() < 0.1 && (next[1] - q[1]).abs() < 0.1);
+            assert_abs_diff_eq!(&next[..], &q[..], epsilon = 0.1);
             q = next;
         }
-        assert!((q[0] - q_start[0] - 4.0 * PI).abs() < 1e-9);
+        assert_relative_eq!(q[0], q_start[0] + 4.0 * PI, epsilon = 1e-9, max_relative = 0.0);
         // RP straight through the origin: q1 stays put and the extension changes sign.
         let rp = Base::new(BaseKind::RP).unwrap();
         let mut q = rp.inverse([1.0, 1.0]).unwrap();
         for k in 1..=20 {
             let s = 1.0 - 0.1 * k as f64;
             let next = rp.inverse_near([s, s], q).unwrap();
-            assert!((next[0] - PI / 4.0).abs() < 1e-12, "{next:?}");
-            assert!((next[1] - s * 2f64.sqrt()).abs() < 1e-12);
+            assert_relative_eq!(next[0], PI / 4.0, epsilon = 1e-12, max_relative = 0.0);
+            assert_relative_eq!(next[1], s * 2f64.sqrt(), epsilon = 1e-12, max_relative = 0.0);
             q = next;
         }
         // PR continuity in q2 across the wrap.
         let pr = Base::new(BaseKind::PR { a: 1.0, elbow: Elbow::Left }).unwrap();
         let q = pr.inverse_near([0.0, -0.1], [0.0, 3.0 * PI]).unwrap();
-        assert!((q[1] - 3.0 * PI).abs() < 0.2, "{q:?}");
-        assert!(close(pr.forward(q).unwrap(), [0.0, -0.1], 1e-12));
+        assert_abs_diff_eq!(q[1], 3.0 * PI, epsilon = 0.2);
+        assert_relative_eq!(&pr.forward(q).unwrap()[..], &[0.0, -0.1][..], epsilon = 1e-12, max_relative = 1e-12);
     }
 }

@@ -10,10 +10,14 @@ pub mod planner;
 pub mod limits;
 pub mod simulate;
 pub mod scenario;
+#[cfg(feature = "cli")]
 pub mod run;
+#[cfg(feature = "cli")]
 pub mod bench;
+#[cfg(feature = "cli")]
 pub mod paper;
 pub mod plant;
+pub mod eq10;
 pub mod integrate;
 pub mod dop853;
 pub mod base;
@@ -23,4 +27,5 @@ pub use error::{Result, XynrError};
 pub use robot::{PassiveLink, Robot};
 pub use generic::Generic;
 pub use maps::{ControlOutput, FlatOutput};
+#[cfg(feature = "cli")]
 pub mod report;
