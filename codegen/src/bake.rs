@@ -64,10 +64,11 @@ pub fn bake(model: &mut Model, robot: &Baked) {
         }
     }
     for f in &mut model.functions {
-        let roots: Vec<_> = f.outputs.iter().map(|o| o.expr).collect();
+        let roots: Vec<_> = f.outputs.iter().map(|o| o.expr).chain(f.guards.iter().map(|g| g.expr)).collect();
         let new = subst(&mut model.g, &roots, &map);
-        for (o, e) in f.outputs.iter_mut().zip(new) {
-            o.expr = e;
+        let exprs = f.outputs.iter_mut().map(|o| &mut o.expr).chain(f.guards.iter_mut().map(|g| &mut g.expr));
+        for (o, e) in exprs.zip(new) {
+            *o = e;
         }
     }
 }

@@ -9,7 +9,7 @@ use quote::{format_ident, quote};
 
 use crate::expr::val;
 use crate::lower::{lower, Lowered, Op, L};
-use crate::model::{FnKind, Input, Model};
+use crate::model::{FnKind, GuardKind, GuardSpec, Input, Model};
 
 /// Errors of the emitter. Every one of them is a bug in the generator, not in its input.
 #[derive(Debug, thiserror::Error)]
@@ -37,18 +37,30 @@ fn lit_f64(x: f64) -> TokenStream {
     }
 }
 
-fn input_ident(i: Input) -> Ident {
+/// The local an input is bound to: the paper's names, 1-based links (`th2`, `dth2`, `zeta0`,
+/// `l1`, `lam12`, `cx3`, `ux`, `rx4`, `gain4`).
+fn input_ident(i: Input, n: usize) -> Ident {
     match i {
-        Input::L(a) => format_ident!("l{}", a),
-        Input::Lambda(a, b) => format_ident!("lam{}_{}", a, b),
+        Input::L(a) => format_ident!("l{}", a + 1),
+        Input::Lambda(a, b) => format_ident!("lam{}{}", a + 1, b + 1),
         Input::G0 => format_ident!("g0"),
-        Input::Sigma(a) => format_ident!("sigma{}", a),
+        Input::Sigma(a) => format_ident!("sigma{}", a + 1),
         Input::Cx(k) => format_ident!("cx{}", k),
         Input::Cy(k) => format_ident!("cy{}", k),
-        Input::State(k) => format_ident!("s{}", k),
-        Input::U(k) => format_ident!("u{}", k),
-        Input::Ref(a, k) => format_ident!("r{}_{}", a, k),
-        Input::Gain(k) => format_ident!("k{}", k),
+        Input::State(k) => match k {
+            0 => format_ident!("x0"),
+            1 => format_ident!("y0"),
+            _ if k < n + 2 => format_ident!("th{}", k - 1),
+            _ if k == n + 2 => format_ident!("dx0"),
+            _ if k == n + 3 => format_ident!("dy0"),
+            _ if k < 2 * n + 4 => format_ident!("dth{}", k - n - 3),
+            _ => format_ident!("zeta{}", k - 2 * n - 4),
+        },
+        Input::U(0) => format_ident!("ux"),
+        Input::U(_) => format_ident!("uy"),
+        Input::Ref(0, k) => format_ident!("rx{}", k),
+        Input::Ref(_, k) => format_ident!("ry{}", k),
+        Input::Gain(k) => format_ident!("gain{}", k),
     }
 }
 
@@ -108,15 +120,26 @@ fn input_param(i: Input) -> &'static str {
     }
 }
 
-/// The statements of a lowered function body, and the parameters it reads.
-fn body(lw: &Lowered) -> (Vec<TokenStream>, HashSet<&'static str>) {
+/// The statement that returns the guard's error when |`v`| is not above its threshold.
+fn guard_check(g: &GuardSpec, v: TokenStream) -> TokenStream {
+    let link = lit_usize(g.link);
+    match g.kind {
+        GuardKind::Lrap => quote!(if !(#v.abs() > ZETA_EPS) { return Err(Guard::Lrap { link: #link, value: #v }); }),
+        GuardKind::Orthogonal => quote!(if !(#v.abs() > COS_EPS) { return Err(Guard::Orthogonal { link: #link, cos: #v }); }),
+    }
+}
+
+/// The statements of a lowered function body with its guards in line, and the parameters it
+/// reads. Guard k is tested right after its value's `let` (and after guard k − 1, so that the
+/// first failing guard in list order is the one reported), before anything divides by it.
+fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, HashSet<&'static str>) {
     let mut used = HashSet::new();
-    let ids = let_names(lw);
+    let ids = let_names(lw, n);
     let name = |i: L| -> TokenStream {
         match lw.ops[i as usize] {
             Op::Const(b) => lit_f64(val(b)),
             Op::Input(inp) => {
-                let id = input_ident(inp);
+                let id = input_ident(inp, n);
                 quote!(#id)
             }
             _ => {
@@ -140,80 +163,89 @@ fn body(lw: &Lowered) -> (Vec<TokenStream>, HashSet<&'static str>) {
         }
     }
     let mut stmts = Vec::new();
+    let mut next_guard = 0;
     for (i, op) in lw.ops.iter().enumerate() {
         let i = i as L;
         let t = ids[i as usize].clone();
         let s = match *op {
-            Op::Const(_) => continue,
+            Op::Const(_) => None,
             Op::Input(inp) => {
                 used.insert(input_param(inp));
-                let id = input_ident(inp);
+                let id = input_ident(inp, n);
                 let src = input_source(inp);
-                quote!(let #id = #src;)
+                Some(quote!(let #id = #src;))
             }
             Op::Add(a, b) => {
                 let (a, b) = (name(a), name(b));
-                quote!(let #t = #a + #b;)
+                Some(quote!(let #t = #a + #b;))
             }
             Op::Sub(a, b) => {
                 let (a, b) = (name(a), name(b));
-                quote!(let #t = #a - #b;)
+                Some(quote!(let #t = #a - #b;))
             }
             Op::Neg(a) => {
                 let a = name(a);
-                quote!(let #t = -#a;)
+                Some(quote!(let #t = -#a;))
             }
             Op::Mul(a, b) => {
                 let (a, b) = (name(a), name(b));
-                quote!(let #t = #a * #b;)
+                Some(quote!(let #t = #a * #b;))
             }
             Op::Div(a, b) => {
                 let (a, b) = (name(a), name(b));
-                quote!(let #t = #a / #b;)
+                Some(quote!(let #t = #a / #b;))
             }
             Op::Recip(a) => {
                 let a = name(a);
-                quote!(let #t = 1.0 / #a;)
+                Some(quote!(let #t = 1.0 / #a;))
             }
             Op::Sqrt(a) => {
                 let a = name(a);
-                quote!(let #t = #a.sqrt();)
+                Some(quote!(let #t = #a.sqrt();))
             }
             Op::Sin(a) | Op::Cos(a) => match (sin_of.get(&a), cos_of.get(&a)) {
                 (Some(&ts), Some(&tc)) => {
                     if i != ts.min(tc) {
-                        continue;
-                    }
+                        None
+                    } else {
                     let (ts, tc) = (&ids[ts as usize], &ids[tc as usize]);
                     let a = name(a);
-                    quote!(let (#ts, #tc) = #a.sin_cos();)
+                    Some(quote!(let (#ts, #tc) = #a.sin_cos();))
+                    }
                 }
                 _ => {
                     let a = name(a);
                     if matches!(op, Op::Sin(_)) {
-                        quote!(let #t = #a.sin();)
+                        Some(quote!(let #t = #a.sin();))
                     } else {
-                        quote!(let #t = #a.cos();)
+                        Some(quote!(let #t = #a.cos();))
                     }
                 }
             },
             Op::Atan2(y, x) => {
                 let (y, x) = (name(y), name(x));
-                quote!(let #t = #y.atan2(#x);)
+                Some(quote!(let #t = #y.atan2(#x);))
             }
         };
-        stmts.push(s);
+        stmts.extend(s);
+        while next_guard < guards.len() && lw.guards[next_guard] <= i {
+            stmts.push(guard_check(&guards[next_guard], name(lw.guards[next_guard])));
+            next_guard += 1;
+        }
+    }
+    for (g, &v) in guards.iter().zip(&lw.guards).skip(next_guard) {
+        stmts.push(guard_check(g, name(v)));
     }
     (stmts, used)
 }
 
 /// Names of the `let`s: t0, t1, ... in emission order (inputs keep their own names).
-fn let_names(lw: &Lowered) -> Vec<Ident> {
+fn let_names(lw: &Lowered, n: usize) -> Vec<Ident> {
     let mut k: usize = 0;
     lw.ops
         .iter()
         .map(|op| match op {
-            Op::Input(i) => input_ident(*i),
+            Op::Input(i) => input_ident(*i, n),
             Op::Const(_) => format_ident!("unused_const"),
             _ => {
                 k += 1;
@@ -229,77 +261,75 @@ fn signature(kind: FnKind, n: usize) -> (String, TokenStream) {
     let k1 = lit_usize(2 * n + 3);
     let k0 = lit_usize(2 * n + 2);
     let ns = lit_usize(4 * n + 4);
+    let m = module_type(n);
+    let state_guards = "# Errors\n\
+         The first guard that fails, tested where its value is computed: links i, i+1 orthogonal\n\
+         ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),\n\
+         then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).\n\
+         Nothing is written on error.";
     match kind {
         FnKind::FlatMap => (
             format!(
-                "Flat map: the CP_{n} jet to everything (ALGORITHM.md, flat map).\n\n\
+                "Flat map (ALGORITHM.md; MATH.md Eq. 20 for the LRAP recursion): the CP_{n} jet to q, q̇,\n\
+                 the base acceleration (Eq. 3's input), θ̈, ζ_n^(k) and ξ_n^(k) (Eq. 28) and the LRAP\n\
+                 accelerations ζ_i^(0) = σ_i |A_i|.\n\n\
                  # Inputs\n\
                  - `p`: robot parameters.\n\
                  - `sigma[i]`: branch sign σ_(i+1) = ±1 of link i+1 (ζ_i = σ_i |A_i|).\n\
                  - `cx[k]`, `cy[k]`: k-th time derivatives x_n^[k], y_n^[k] of CP_{n}, k = 0..={}.\n\n\
                  # Outputs\n\
-                 - `out`: see [`FlatMapOut`]. Divides by |A_i| = |`out.lrap[i]`|: when one is zero\n  the outputs are not finite; check `out.lrap` afterwards.",
+                 - `out`: see [`FlatMapOut`], written only on success.\n\n\
+                 # Errors\n\
+                 [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose\n\
+                 |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).",
                 2 * n + 2
             ),
-            quote!(pub fn flat_map(p: &Params, sigma: &[f64; #nn], cx: &[f64; #k1], cy: &[f64; #k1], out: &mut FlatMapOut)),
+            quote!(pub fn flat_map(p: &Params, sigma: &[f64; #nn], cx: &[f64; #k1], cy: &[f64; #k1], out: FlatMapOut<'_, #m>) -> Result<(), Guard>),
         ),
         FnKind::StateToFlat => (
             format!(
-                "Reverse map: the extended state to the CP_{n} jet up to order {}.\n\n\
+                "Reverse map (Eqs. 22, 26, 28): the extended state to the CP_{n} jet up to order {}.\n\n\
                  # Inputs\n\
                  - `p`: robot parameters.\n\
                  - `state`: {STATE_DOC}\n\n\
                  # Outputs\n\
-                 - `cx[k]`, `cy[k]`: x_n^[k], y_n^[k], k = 0..={}.\n\n\
-                 Divides by the pivots of [`singular_guards`]; check them first.",
+                 - `cx[k]`, `cy[k]`: x_n^[k], y_n^[k], k = 0..={}.\n\n{state_guards}",
                 2 * n + 1,
                 2 * n + 1
             ),
-            quote!(pub fn state_to_flat(p: &Params, state: &[f64; #ns], cx: &mut [f64; #k0], cy: &mut [f64; #k0])),
+            quote!(pub fn state_to_flat(p: &Params, state: &[f64; #ns], cx: &mut [f64; #k0], cy: &mut [f64; #k0]) -> Result<(), Guard>),
         ),
         FnKind::F => (
             format!(
                 "The inverse function f of Eq. (33): ¹ẍ0, the base acceleration along link 1.\n\n\
                  # Inputs\n- `p`: robot parameters.\n- `state`: {STATE_DOC}\n\n\
-                 # Output\n- ¹ẍ0 (m/s²). Divides by the pivots of [`singular_guards`]."
+                 # Output\n- ¹ẍ0 (m/s²).\n\n{state_guards}"
             ),
-            quote!(pub fn f(p: &Params, state: &[f64; #ns]) -> f64),
+            quote!(pub fn f(p: &Params, state: &[f64; #ns]) -> Result<f64, Guard>),
         ),
         FnKind::G => (
             format!(
                 "The inverse function g of Eq. (33): ¹ÿ0, the base acceleration across link 1.\n\n\
                  # Inputs\n- `p`: robot parameters.\n- `state`: {STATE_DOC}\n\
                  - `u`: the new input (u_x, u_y) = CP_{n}^[{}].\n\n\
-                 # Output\n- ¹ÿ0 (m/s²). Divides by every guard of [`singular_guards`].",
+                 # Output\n- ¹ÿ0 (m/s²).\n\n{state_guards}",
                 2 * n + 2
             ),
-            quote!(pub fn g(p: &Params, state: &[f64; #ns], u: &[f64; 2]) -> f64),
+            quote!(pub fn g(p: &Params, state: &[f64; #ns], u: &[f64; 2]) -> Result<f64, Guard>),
         ),
         FnKind::Controller => (
             format!(
-                "One fused step of the linearizing controller (Eq. 33).\n\n\
+                "One fused step of the linearizing controller (Eq. 33): a = R(θ_1)·(f, g) and ζ̇.\n\n\
                  # Inputs\n- `p`: robot parameters.\n- `state`: {STATE_DOC}\n\
                  - `u`: the new input (u_x, u_y) = CP_{n}^[{}].\n\n\
-                 # Outputs\n- `out`: see [`ControllerOut`]. Divides by every guard of [`singular_guards`].",
+                 # Outputs\n- `out`: see [`ControllerOut`].\n\n{state_guards}",
                 2 * n + 2
             ),
-            quote!(pub fn controller(p: &Params, state: &[f64; #ns], u: &[f64; 2], out: &mut ControllerOut)),
-        ),
-        FnKind::SingularGuards => (
-            format!(
-                "The denominators of the state-based functions, to check before calling them.\n\n\
-                 # Inputs\n- `p`: robot parameters.\n- `state`: {STATE_DOC}\n\n\
-                 # Outputs\n- `out`: see [`Guards`]. `state_to_flat` and `f` divide by the pivots;\n  \
-                 `g` and `controller` divide by the pivots and by every `lrap` value. Check the\n  \
-                 pivots first: `lrap[i]` for i < {} is computed with them."
-                ,
-                n - 1
-            ),
-            quote!(pub fn singular_guards(p: &Params, state: &[f64; #ns], out: &mut Guards)),
+            quote!(pub fn controller(p: &Params, state: &[f64; #ns], u: &[f64; 2], out: ControllerOut<'_, #m>) -> Result<(), Guard>),
         ),
         FnKind::TrackStep => (
             format!(
-                "One closed-loop right-hand side: [`state_to_flat`], the tracking law and\n\
+                "One closed-loop right-hand side: [`state_to_flat`], the tracking law (Eqs. 41–42) and\n\
                  [`controller`] fused, so the angles' sin/cos and the reverse map's Taylor chain are\n\
                  computed once.\n\n\
                  # Inputs\n- `p`: robot parameters.\n- `state`: {STATE_DOC}\n\
@@ -307,15 +337,19 @@ fn signature(kind: FnKind, n: usize) -> (String, TokenStream) {
                  - `gains[j]`: the tracking-law gains, j = 0..={}.\n\n\
                  # Outputs\n- `out`: see [`TrackOut`]: `cp` = `state_to_flat(state)`,\n  \
                  `u[axis]` = `reference[axis][{}]` + Σ_j `gains[j]`·(`reference[axis][j]` − `cp[axis][j]`),\n  \
-                 then what `controller(p, state, u)` returns. Divides by every guard of\n  \
-                 [`singular_guards`].",
+                 then what `controller(p, state, u)` returns.\n\n{state_guards}",
                 2 * n + 2,
                 2 * n + 1,
                 2 * n + 2
             ),
-            quote!(pub fn track_step(p: &Params, state: &[f64; #ns], reference: &[[f64; #k1]; 2], gains: &[f64; #k0], out: &mut TrackOut)),
+            quote!(pub fn track_step(p: &Params, state: &[f64; #ns], reference: [&[f64; #k1]; 2], gains: &[f64; #k0], out: TrackOut<'_, #m>) -> Result<(), Guard>),
         ),
     }
+}
+
+/// The unit type of module `nN` that implements `generated::Module`: `N1`, `N2`, ...
+fn module_type(n: usize) -> Ident {
+    format_ident!("N{}", n)
 }
 
 const STATE_DOC: &str = "the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].";
@@ -323,7 +357,7 @@ const STATE_DOC: &str = "the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ�
 fn params_names(kind: FnKind) -> &'static [&'static str] {
     match kind {
         FnKind::FlatMap => &["p", "sigma", "cx", "cy"],
-        FnKind::StateToFlat | FnKind::F | FnKind::SingularGuards => &["p", "state"],
+        FnKind::StateToFlat | FnKind::F => &["p", "state"],
         FnKind::G | FnKind::Controller => &["p", "state", "u"],
         FnKind::TrackStep => &["p", "state", "reference", "gains"],
     }
@@ -333,7 +367,7 @@ fn params_names(kind: FnKind) -> &'static [&'static str] {
 pub fn function_tokens(model: &Model, kind: FnKind) -> (TokenStream, Lowered) {
     let f = model.functions.iter().find(|f| f.kind == kind).expect("function");
     let lw = lower(model, f);
-    let (stmts, used) = body(&lw);
+    let (stmts, used) = body(&lw, &f.guards, model.n);
     let mut unused = Vec::new();
     for &p in params_names(kind) {
         if !used.contains(p) {
@@ -341,14 +375,14 @@ pub fn function_tokens(model: &Model, kind: FnKind) -> (TokenStream, Lowered) {
             unused.push(quote!(let _ = #id;));
         }
     }
-    let ids = let_names(&lw);
+    let ids = let_names(&lw, model.n);
     let mut assigns = Vec::new();
     let mut ret = None;
     for (o, &l) in f.outputs.iter().zip(&lw.outputs) {
         let v = match lw.ops[l as usize] {
             Op::Const(b) => lit_f64(val(b)),
             Op::Input(i) => {
-                let id = input_ident(i);
+                let id = input_ident(i, model.n);
                 quote!(#id)
             }
             _ => {
@@ -384,7 +418,10 @@ pub fn function_tokens(model: &Model, kind: FnKind) -> (TokenStream, Lowered) {
         let l = format!(" {l}");
         quote!(#[doc = #l])
     });
-    let tail = ret.unwrap_or_default();
+    let tail = match ret {
+        Some(v) => quote!(Ok(#v)),
+        None => quote!(Ok(())),
+    };
     let ts = quote! {
         #(#docs)*
         #[inline(never)]
@@ -410,13 +447,9 @@ fn doc_attrs(text: &str, inner: bool) -> TokenStream {
     quote!(#(#lines)*)
 }
 
-/// The type definitions of module `nN`.
+/// The type definitions of module `nN` and its `Module` implementation.
 fn types(n: usize) -> TokenStream {
     let nn = lit_usize(n);
-    let np2 = lit_usize(n + 2);
-    let nz = lit_usize(2 * n + 1);
-    let n2 = lit_usize(2 * n);
-    let nm1 = lit_usize(n - 1);
     let d = |s: &str| doc_attrs(s, false);
     let (d_params, d_l, d_lam, d_g0) = (
         d("Robot parameters (from `runtime::Robot`: `l()`, `lambda(i, j)`, gravity)."),
@@ -424,44 +457,21 @@ fn types(n: usize) -> TokenStream {
         d("λ_ij (m); only `lambda[i][j]` with i < j is read."),
         d("Gravity in the plane of motion, g0 = 9.81 cos ψ (m/s²)."),
     );
-    let fm = [
-        d("Outputs of [`flat_map`]."),
-        d("Configuration q = (x0, y0, θ_1..θ_n); θ_i = atan2(s_i, c_i) in (−π, π]."),
-        d("Velocity q̇ = (ẋ0, ẏ0, θ̇_1..θ̇_n)."),
-        d("Base acceleration (ẍ0, ÿ0)."),
-        d("Acceleration input with gravity folded in, a = (ẍ0, ÿ0 + g0)."),
-        d("a in the frame of link 1: (¹ẍ0, ¹ÿ0) = (f, g)."),
-        d("Passive accelerations θ̈_1..θ̈_n."),
-        d("Controller states ζ_n^(0..2n) (Eq. 28); ζ_n^(2n) = c_n u_x + s_n u_y."),
-        d("ξ_n^(0..2n) (Eq. 28); `xi[0]` = 0."),
-        d("LRAP accelerations ζ_i^(0) = σ_i |A_i|, i = 1..n."),
-    ];
-    let [fm0, fm1, fm2, fm3, fm4, fm5, fm6, fm7, fm8, fm9] = fm;
-    let co = [
-        d("Outputs of [`controller`]."),
-        d("Base acceleration input a = (a_x, a_y) = R(θ_1)·(f, g) = (ẍ0, ÿ0 + g0)."),
-        d("(¹ẍ0, ¹ÿ0) = (f, g)."),
-        d("Derivative of the controller state ζ_n^(0..2n−1) (Eq. 33)."),
-    ];
-    let [co0, co1, co2, co3] = co;
-    let gu = [
-        d("Denominators returned by [`singular_guards`]; all must be away from zero."),
-        d("LRAP accelerations ζ_i^(0), i = 1..n (`lrap[n−1]` is the state's ζ_n^(0))."),
-        d("Pivots (λ_{i,i+1} − l_{i+1})·cos(θ_i − θ_{i+1}), i = 1..n−1."),
-    ];
-    let [gu0, gu1, gu2] = gu;
-    let k0 = lit_usize(2 * n + 2);
-    let tr = [
-        d("Outputs of [`track_step`]."),
-        d("The actual CP_n derivatives 0..=2n+1 (`state_to_flat`), x then y."),
-        d("The new input (u_x, u_y) of the tracking law."),
-        d("Base acceleration input a = (a_x, a_y) = (ẍ0, ÿ0 + g0), as [`ControllerOut::a`]."),
-        d("(¹ẍ0, ¹ÿ0) = (f, g)."),
-        d("Derivative of the controller state ζ_n^(0..2n−1) (Eq. 33)."),
-    ];
-    let [tr0, tr1, tr2, tr3, tr4, tr5] = tr;
     let dn = d("Number of passive links of this module.");
+    let m = module_type(n);
+    let dm = d(&format!(
+        "This module as a [`Module`]: `generated::for_each_module!` lists it, and\n\
+         `runtime::specialised::Generated<{m}>` wraps it."
+    ));
+    let arr = |k: usize| {
+        let k = lit_usize(k);
+        quote!([f64; #k])
+    };
+    let (q, z, zd, k1, k0, st) = (arr(n + 2), arr(2 * n + 1), arr(2 * n), arr(2 * n + 3), arr(2 * n + 2), arr(4 * n + 4));
+    // COS_EPS only guards pairs of links.
+    let cos_eps = if n >= 2 { quote!(COS_EPS,) } else { quote!() };
     quote! {
+        use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, #cos_eps ZETA_EPS};
         #dn
         pub const N: usize = #nn;
         #d_params
@@ -474,59 +484,46 @@ fn types(n: usize) -> TokenStream {
             #d_g0
             pub g0: f64,
         }
-        #fm0
-        #[derive(Clone, Copy, Debug, PartialEq, Default)]
-        pub struct FlatMapOut {
-            #fm1
-            pub q: [f64; #np2],
-            #fm2
-            pub qd: [f64; #np2],
-            #fm3
-            pub base_acc: [f64; 2],
-            #fm4
-            pub a: [f64; 2],
-            #fm5
-            pub frame_acc: [f64; 2],
-            #fm6
-            pub thdd: [f64; #nn],
-            #fm7
-            pub zeta: [f64; #nz],
-            #fm8
-            pub xi: [f64; #nz],
-            #fm9
-            pub lrap: [f64; #nn],
-        }
-        #co0
-        #[derive(Clone, Copy, Debug, PartialEq, Default)]
-        pub struct ControllerOut {
-            #co1
-            pub a: [f64; 2],
-            #co2
-            pub frame_acc: [f64; 2],
-            #co3
-            pub zeta_dot: [f64; #n2],
-        }
-        #gu0
-        #[derive(Clone, Copy, Debug, PartialEq, Default)]
-        pub struct Guards {
-            #gu1
-            pub lrap: [f64; #nn],
-            #gu2
-            pub pivot: [f64; #nm1],
-        }
-        #tr0
-        #[derive(Clone, Copy, Debug, PartialEq, Default)]
-        pub struct TrackOut {
-            #tr1
-            pub cp: [[f64; #k0]; 2],
-            #tr2
-            pub u: [f64; 2],
-            #tr3
-            pub a: [f64; 2],
-            #tr4
-            pub frame_acc: [f64; 2],
-            #tr5
-            pub zeta_dot: [f64; #n2],
+        #dm
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+        pub struct #m;
+        impl Module for #m {
+            const N: usize = #nn;
+            type Params = Params;
+            type Links = [f64; #nn];
+            type Q = #q;
+            type Zeta = #z;
+            type ZetaDot = #zd;
+            type FlatJet = #k1;
+            type StateJet = #k0;
+            type State = #st;
+            fn params(l: &[f64; #nn], lambda: &dyn Fn(usize, usize) -> f64, g0: f64) -> Params {
+                Params { l: *l, lambda: core::array::from_fn(|i| core::array::from_fn(|j| lambda(i, j))), g0 }
+            }
+            #[inline]
+            fn flat_map(p: &Params, sigma: &[f64; #nn], cx: &#k1, cy: &#k1, out: FlatMapOut<'_, Self>) -> Result<(), Guard> {
+                flat_map(p, sigma, cx, cy, out)
+            }
+            #[inline]
+            fn state_to_flat(p: &Params, state: &#st, cx: &mut #k0, cy: &mut #k0) -> Result<(), Guard> {
+                state_to_flat(p, state, cx, cy)
+            }
+            #[inline]
+            fn f(p: &Params, state: &#st) -> Result<f64, Guard> {
+                f(p, state)
+            }
+            #[inline]
+            fn g(p: &Params, state: &#st, u: &[f64; 2]) -> Result<f64, Guard> {
+                g(p, state, u)
+            }
+            #[inline]
+            fn controller(p: &Params, state: &#st, u: &[f64; 2], out: ControllerOut<'_, Self>) -> Result<(), Guard> {
+                controller(p, state, u, out)
+            }
+            #[inline]
+            fn track_step(p: &Params, state: &#st, reference: [&#k1; 2], gains: &#k0, out: TrackOut<'_, Self>) -> Result<(), Guard> {
+                track_step(p, state, reference, gains, out)
+            }
         }
     }
 }
@@ -599,11 +596,14 @@ pub fn module_source_with(model: &Model, cmd: &str, note: &str) -> Result<(Strin
     Ok((format!("// @generated by `{cmd}`. Do not edit by hand.\n{text}"), stats))
 }
 
-/// The formatted source of `generated/src/lib.rs` listing the shipped modules.
+/// The formatted source of `generated/src/lib.rs`: the contract, the shipped modules, `SHIPPED`
+/// and the registry macro `for_each_module!`.
 pub fn lib_source(shipped: &[usize]) -> Result<String, EmitError> {
     let header = doc_attrs(
         "Straight-line controllers emitted by `cargo run -p codegen -- --n N`, one module per\n\
-         number of passive links. Do not edit by hand: `codegen` rewrites this file too.",
+         number of passive links, each implementing [`Module`] (the hand-written `contract.rs`).\n\
+         Do not edit by hand: `codegen` rewrites this file too, listing every emitted module in\n\
+         [`SHIPPED`] and [`for_each_module!`], so a new n plugs in everywhere with no hand edit.",
         true,
     );
     let mods = shipped.iter().map(|&n| {
@@ -612,11 +612,37 @@ pub fn lib_source(shipped: &[usize]) -> Result<String, EmitError> {
     });
     let list = shipped.iter().map(|&n| lit_usize(n));
     let d = doc_attrs("The numbers of passive links n with a shipped module `nN`.", false);
+    let dm = doc_attrs(
+        "Invokes `$callback!(n, module, Type)` once per shipped module, in increasing n: for\n\
+         example `(3, n3, generated::n3::N3)`. `n` is a literal, `module` an ident and `Type` a\n\
+         type implementing [`Module`]. Dispatch, tests and benchmarks that loop over modules\n\
+         expand from this macro, so they follow the emitted modules without a hand edit.\n\n\
+         ```\n\
+         macro_rules! count { ($n:literal, $m:ident, $t:ty) => { assert_eq!(<$t as generated::Module>::N, $n); }; }\n\
+         generated::for_each_module!(count);\n\
+         ```",
+        false,
+    );
+    let calls = shipped.iter().map(|&n| {
+        let m = format_ident!("n{}", n);
+        let t = module_type(n);
+        let nl = lit_usize(n);
+        quote!($callback!(#nl, #m, $crate::#m::#t);)
+    });
     let file = quote! {
         #header
+        mod contract;
+        pub use contract::*;
         #(#mods)*
         #d
         pub const SHIPPED: &[usize] = &[#(#list),*];
+        #dm
+        #[macro_export]
+        macro_rules! for_each_module {
+            ($callback:ident) => {
+                #(#calls)*
+            };
+        }
     };
     let parsed: syn::File = syn::parse2(file).map_err(|source| EmitError::Parse { n: 0, source })?;
     Ok(format!("// @generated by `cargo run -p codegen -- --n N`. Do not edit by hand.\n{}", prettyplease::unparse(&parsed)))

@@ -1,6 +1,6 @@
 //! The file layer of the generator (the only library module that touches the filesystem):
 //! `generate(n, Mode::Check | Mode::Write)` in the rust-analyzer style, writing or checking
-//! `nN.rs` and the `lib.rs` that lists the shipped modules.
+//! `nN.rs` and the `lib.rs` that lists the shipped modules; finding the workspace at run time.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -83,10 +83,46 @@ pub fn write_baked(dir: &Path, e: &Emitted, name: &str) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// `generated/src` of this workspace.
-pub fn default_dir() -> PathBuf {
-    let codegen = Path::new(env!("CARGO_MANIFEST_DIR"));
-    codegen.parent().unwrap_or(codegen).join("generated").join("src")
+/// The hand-written contract (`generated/src/contract.rs`) that every module implements; written
+/// next to the modules when an `--out` directory has none, so that it is a complete `src/`.
+pub const CONTRACT: &str = include_str!("../../generated/src/contract.rs");
+
+/// `generated/src` of the workspace found at run time (never the path this binary was built
+/// in, which another checkout sharing a `CARGO_TARGET_DIR` may have built): the
+/// `CARGO_MANIFEST_DIR` that cargo sets for `cargo run`/`cargo test` of `codegen`, else the first
+/// directory from the current one up whose `Cargo.toml` is a workspace with `generated/src`.
+pub fn default_dir() -> Result<PathBuf> {
+    let is_ws = |d: &Path| {
+        d.join("generated").join("src").is_dir()
+            && std::fs::read_to_string(d.join("Cargo.toml")).is_ok_and(|t| t.contains("[workspace]"))
+    };
+    if let Some(m) = std::env::var_os("CARGO_MANIFEST_DIR") {
+        let m = PathBuf::from(m);
+        if let Some(ws) = m.ancestors().find(|d| is_ws(d)) {
+            return Ok(ws.join("generated").join("src"));
+        }
+    }
+    let cwd = std::env::current_dir().context("cannot read the current directory")?;
+    match cwd.ancestors().find(|d| is_ws(d)) {
+        Some(ws) => Ok(ws.join("generated").join("src")),
+        None => bail!(
+            "no xynr workspace (a Cargo.toml with [workspace] next to generated/src) in {} or above; \
+             run from inside the workspace or pass --out DIR",
+            cwd.display()
+        ),
+    }
+}
+
+/// The modules `lib.rs` in `dir` lists (`pub mod nK;`), sorted; empty when there is no lib.rs.
+pub fn listed_modules(dir: &Path) -> Result<Vec<usize>> {
+    let path = dir.join("lib.rs");
+    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(Vec::new()) };
+    let mut v: Vec<usize> = text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod n")?.strip_suffix(';')?.parse().ok())
+        .collect();
+    v.sort_unstable();
+    Ok(v)
 }
 
 /// The modules `nK.rs` present in `dir`, sorted.
@@ -127,6 +163,10 @@ fn sync(path: &Path, want: &str, mode: Mode, fix: &str) -> Result<()> {
 pub fn sync_module(dir: &Path, e: &Emitted, mode: Mode) -> Result<()> {
     if mode == Mode::Write {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let contract = dir.join("contract.rs");
+        if !contract.exists() {
+            std::fs::write(&contract, CONTRACT).with_context(|| format!("cannot write {}", contract.display()))?;
+        }
     }
     sync(&dir.join(format!("n{}.rs", e.n)), &e.source, mode, &command(e.n))?;
     let mut shipped = present_modules(dir)?;
@@ -135,11 +175,17 @@ pub fn sync_module(dir: &Path, e: &Emitted, mode: Mode) -> Result<()> {
         shipped.sort_unstable();
     }
     let lib = lib_source(&shipped)?;
-    sync(&dir.join("lib.rs"), &lib, mode, &command(e.n))
+    sync(&dir.join("lib.rs"), &lib, mode, &command_all(&shipped))
 }
 
 /// Emits module `n` into `generated/src`, or checks that the committed files are fresh.
 pub fn generate(n: usize, mode: Mode) -> Result<()> {
     let e = emit(n)?;
-    sync_module(&default_dir(), &e, mode)
+    sync_module(&default_dir()?, &e, mode)
+}
+
+/// The command that regenerates every module `lib.rs` lists.
+pub fn command_all(ns: &[usize]) -> String {
+    let list: Vec<String> = ns.iter().map(|n| n.to_string()).collect();
+    format!("cargo run -p codegen -- --n {}", list.join(" "))
 }

@@ -70,6 +70,8 @@ pub struct Lowered {
     pub ops: Vec<Op>,
     /// One lowered value per output of the function.
     pub outputs: Vec<L>,
+    /// One lowered value per in-line guard of the function (`Function::guards` order).
+    pub guards: Vec<L>,
 }
 
 struct Lower<'a> {
@@ -203,7 +205,7 @@ impl Lower<'_> {
 
 /// Lowers function `f` of `model`.
 pub fn lower(model: &Model, f: &Function) -> Lowered {
-    let roots: Vec<ExprId> = f.outputs.iter().map(|o| o.expr).collect();
+    let roots: Vec<ExprId> = f.outputs.iter().map(|o| o.expr).chain(f.guards.iter().map(|g| g.expr)).collect();
     let live = model.g.reachable(&roots);
     let mut divisor_uses = HashMap::new();
     for &x in &live {
@@ -223,8 +225,9 @@ pub fn lower(model: &Model, f: &Function) -> Lowered {
         let l = lw.node(x);
         lw.of.insert(x, l);
     }
-    let outputs: Vec<L> = roots.iter().map(|r| lw.of[r]).collect();
-    prune(Lowered { ops: lw.ops, outputs })
+    let mut outputs: Vec<L> = roots.iter().map(|r| lw.of[r]).collect();
+    let guards = outputs.split_off(f.outputs.len());
+    prune(Lowered { ops: lw.ops, outputs, guards })
 }
 
 fn operands(op: &Op) -> Vec<L> {
@@ -238,7 +241,7 @@ fn operands(op: &Op) -> Vec<L> {
 /// Removes operations no output depends on, renumbering the rest in order.
 fn prune(lw: Lowered) -> Lowered {
     let mut live = vec![false; lw.ops.len()];
-    for &o in &lw.outputs {
+    for &o in lw.outputs.iter().chain(&lw.guards) {
         live[o as usize] = true;
     }
     for i in (0..lw.ops.len()).rev() {
@@ -272,7 +275,8 @@ fn prune(lw: Lowered) -> Lowered {
         ops.push(new);
     }
     let outputs = lw.outputs.iter().map(|&o| map[o as usize]).collect();
-    Lowered { ops, outputs }
+    let guards = lw.guards.iter().map(|&o| map[o as usize]).collect();
+    Lowered { ops, outputs, guards }
 }
 
 impl Lowered {

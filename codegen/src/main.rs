@@ -1,5 +1,6 @@
 //! `cargo run -p codegen -- --n N [--out DIR] [--check] [--stats] [--dt-route]`: emits
-//! `generated/src/nN.rs` and updates `generated/src/lib.rs`.
+//! `generated/src/nN.rs` and updates `generated/src/lib.rs`; `--check` alone checks every module
+//! `lib.rs` lists. The workspace is found at run time (see `codegen::files::default_dir`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -8,7 +9,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use codegen::emit::FnStats;
 use codegen::bake::Baked;
-use codegen::files::{check_n, default_dir, emit, emit_baked, sync_module, write_baked, Mode};
+use codegen::files::{check_n, default_dir, emit, emit_baked, listed_modules, sync_module, write_baked, Mode};
 use codegen::lower::lower;
 use codegen::model::flat_map_by_dt;
 
@@ -16,10 +17,12 @@ use codegen::model::flat_map_by_dt;
 #[derive(Parser, Debug)]
 #[command(name = "codegen", version)]
 struct Cli {
-    /// Numbers of passive links to emit (1..=8), e.g. `--n 3` or `--n 1 2 3 4`.
-    #[arg(long = "n", required = true, num_args = 1..)]
+    /// Numbers of passive links to emit (1..=8), e.g. `--n 3` or `--n 1 2 3 4`; with `--check`
+    /// and no `--n`, every module that lib.rs lists.
+    #[arg(long = "n", num_args = 1..)]
     n: Vec<usize>,
-    /// Output directory (default: generated/src of this workspace).
+    /// Output directory (default: generated/src of the workspace found at run time, from cargo's
+    /// CARGO_MANIFEST_DIR or by walking up from the current directory).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Do not write; exit non-zero when the files on disk differ from what would be emitted.
@@ -65,11 +68,24 @@ fn print_stats(n: usize, stats: &[FnStats], seconds: f64, bytes: usize, arena: u
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn run(mut cli: Cli) -> Result<()> {
     for &n in &cli.n {
         check_n(n)?;
     }
-    let dir = cli.out.clone().unwrap_or_else(default_dir);
+    let dir = match cli.out.clone() {
+        Some(d) => d,
+        None => default_dir()?,
+    };
+    if cli.n.is_empty() {
+        if !cli.check || cli.bake.is_some() {
+            anyhow::bail!("--n N is required (e.g. `--n 3`), except with --check alone, which checks every module lib.rs lists");
+        }
+        cli.n = listed_modules(&dir)?;
+        if cli.n.is_empty() {
+            anyhow::bail!("{} lists no modules nN; emit one with `cargo run -p codegen -- --n N`", dir.join("lib.rs").display());
+        }
+        eprintln!("codegen: checking n = {:?} (the modules {} lists)", cli.n, dir.join("lib.rs").display());
+    }
     if let Some(path) = &cli.bake {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
         let name: String = path

@@ -1,5 +1,6 @@
 //! The XYnR model for a given n: the expressions of the four functions of docs/ALGORITHM.md
-//! (`flat_map`, `state_to_flat`, `f`/`g`/`controller`) plus `singular_guards`, with the robot
+//! (`flat_map`, `state_to_flat`, `f`/`g`/`controller`, the fused `track_step`) and the in-line
+//! guards of each (the denominators it tests before dividing by them), with the robot
 //! parameters l_i, λ_ij (i < j), g0 and the branch signs σ_i as symbolic inputs.
 //!
 //! Route chosen: the Taylor-coefficient recurrences, run symbolically (`jet::Jet`, a vector of
@@ -61,6 +62,27 @@ pub struct Output {
     pub expr: ExprId,
 }
 
+/// Which denominator a guard tests (see `generated::Guard`).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum GuardKind {
+    /// An LRAP acceleration: |A_i| in the flat map, ζ_i^(0) in the state-based functions.
+    Lrap,
+    /// cos(θ_i − θ_{i+1}), the factor of the pivot (λ_{i,i+1} − l_{i+1})·cos(θ_i − θ_{i+1}).
+    Orthogonal,
+}
+
+/// One in-line guard: the emitted function returns `Err` when |`expr`| is not above the
+/// threshold. Guards are tested in list order, each as soon as its value is computed.
+#[derive(Clone, Copy, Debug)]
+pub struct GuardSpec {
+    /// Which denominator.
+    pub kind: GuardKind,
+    /// 1-based link number (for `Orthogonal`, the inner link of the pair).
+    pub link: usize,
+    /// The tested value.
+    pub expr: ExprId,
+}
+
 /// The functions emitted for one n.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
 pub enum FnKind {
@@ -74,23 +96,13 @@ pub enum FnKind {
     G,
     /// The fused controller step.
     Controller,
-    /// Denominators to check before calling the state-based functions.
-    SingularGuards,
     /// One closed-loop right-hand side: reverse map, tracking law and controller fused.
     TrackStep,
 }
 
 impl FnKind {
     /// All kinds, in emission order.
-    pub const ALL: [FnKind; 7] = [
-        FnKind::FlatMap,
-        FnKind::StateToFlat,
-        FnKind::F,
-        FnKind::G,
-        FnKind::Controller,
-        FnKind::SingularGuards,
-        FnKind::TrackStep,
-    ];
+    pub const ALL: [FnKind; 6] = [FnKind::FlatMap, FnKind::StateToFlat, FnKind::F, FnKind::G, FnKind::Controller, FnKind::TrackStep];
 
     /// The Rust name.
     pub fn name(self) -> &'static str {
@@ -100,7 +112,6 @@ impl FnKind {
             FnKind::F => "f",
             FnKind::G => "g",
             FnKind::Controller => "controller",
-            FnKind::SingularGuards => "singular_guards",
             FnKind::TrackStep => "track_step",
         }
     }
@@ -113,6 +124,8 @@ pub struct Function {
     pub kind: FnKind,
     /// Its outputs in slot order.
     pub outputs: Vec<Output>,
+    /// The denominators it tests in line, in test order.
+    pub guards: Vec<GuardSpec>,
 }
 
 /// The graph, the inputs by symbol, and the functions for one n.
@@ -196,6 +209,7 @@ fn flat_map(b: &mut B) -> Function {
     let mut ey: Vec<Jet> = vec![Vec::new(); n];
     let mut lrap = vec![b.g.num(0.0); n];
     let (mut ax, mut ay) = (anx.clone(), any.clone());
+    let mut guards = Vec::new();
     for i in (0..n).rev() {
         let ord = 2 * (i + 1);
         let sx = jet::mul(&mut b.g, &ax, &ax, ord);
@@ -203,6 +217,7 @@ fn flat_map(b: &mut B) -> Function {
         let s = jet::add(&mut b.g, &sx, &sy);
         let sigma = b.input(Input::Sigma(i));
         let r0 = b.g.sqrt(s[0]);
+        guards.push(GuardSpec { kind: GuardKind::Lrap, link: i + 1, expr: r0 });
         let z0 = b.g.mul(sigma, r0);
         let z = jet::sqrt_with(&mut b.g, &s, z0, ord);
         ex[i] = jet::div(&mut b.g, &ax, &z, ord);
@@ -296,7 +311,7 @@ fn flat_map(b: &mut B) -> Function {
     for (i, &z) in lrap.iter().enumerate() {
         outs.push(out("lrap", Some(i), z));
     }
-    Function { kind: FnKind::FlatMap, outputs: outs }
+    Function { kind: FnKind::FlatMap, outputs: outs, guards }
 }
 
 /// The reverse-map schedule of ALGORITHM.md on symbolic Taylor coefficients.
@@ -400,11 +415,17 @@ fn state_functions(b: &mut B) -> Vec<Function> {
         r.c.push(vec![c0, c1]);
         r.s.push(vec![s0, s1]);
     }
+    // Guards, in the generic implementation's order: the cosines of adjacent links (before the
+    // pivots that contain them), the state's ζ_n^(0), then ζ_i^(0) = e_{i,0}·[A_i]_0 for i < n
+    // (after the order-2 round below, before anything of higher order divides by them).
+    let mut guards = Vec::new();
     for i in 0..n.saturating_sub(1) {
         let w = b.lam_l(i, i + 1);
         let cd = dot(&mut b.g, (r.c[i][0], r.s[i][0]), (r.c[i + 1][0], r.s[i + 1][0]));
+        guards.push(GuardSpec { kind: GuardKind::Orthogonal, link: i + 1, expr: cd });
         r.pivot.push(b.g.mul(w, cd));
     }
+    guards.push(GuardSpec { kind: GuardKind::Lrap, link: n, expr: zeta(0) });
     r.z_next(b, zeta(1), 1);
     // θ̈_1 / 2 is the free parameter T of the controller's last order.
     let tsym = b.g.sym("T");
@@ -421,6 +442,13 @@ fn state_functions(b: &mut B) -> Vec<Function> {
         for j in (1..n).rev() {
             if p <= 2 * (j + 1) {
                 r.solve(b, j - 1, p - 2);
+            }
+        }
+        if p == 2 {
+            for i in 0..n - 1 {
+                let (ax, ay) = r.a_coef(b, i, 0);
+                let z = dot(&mut b.g, (r.c[i][0], r.s[i][0]), (ax, ay));
+                guards.push(GuardSpec { kind: GuardKind::Lrap, link: i + 1, expr: z });
             }
         }
         let zp = if p == 2 * n { zeta_top } else { zeta(p) };
@@ -454,7 +482,7 @@ fn state_functions(b: &mut B) -> Vec<Function> {
         cys.push(out("cy", Some(k), y));
     }
     cxs.extend(cys);
-    let s2f = Function { kind: FnKind::StateToFlat, outputs: cxs };
+    let s2f = Function { kind: FnKind::StateToFlat, outputs: cxs, guards: guards.clone() };
 
     // a = z e_n − Σ_j l_j e_j'' at t = 0; f = e_1·a, g = e_1^⊥·a.
     let mut itx = vec![];
@@ -489,8 +517,8 @@ fn state_functions(b: &mut B) -> Vec<Function> {
     // not see because it never distributes products over sums), so T = 0 there is exact.
     let fv = subst(&mut b.g, &[f_t], &BTreeMap::from([(ts, zero)]))[0];
     let gv = subst(&mut b.g, &[g_t], &BTreeMap::from([(ts, tstar)]))[0];
-    let f_fn = Function { kind: FnKind::F, outputs: vec![out("", None, fv)] };
-    let g_fn = Function { kind: FnKind::G, outputs: vec![out("", None, gv)] };
+    let f_fn = Function { kind: FnKind::F, outputs: vec![out("", None, fv)], guards: guards.clone() };
+    let g_fn = Function { kind: FnKind::G, outputs: vec![out("", None, gv)], guards: guards.clone() };
     let mut outs = Vec::new();
     let p1 = b.g.mul(c1, fv);
     let p2 = b.g.mul(s1, gv);
@@ -510,25 +538,10 @@ fn state_functions(b: &mut B) -> Vec<Function> {
         let t = b.g.mul(thd_n, xk);
         outs.push(out("zeta_dot", Some(k), b.g.add(next, t)));
     }
-    let ctl = Function { kind: FnKind::Controller, outputs: outs };
+    let ctl = Function { kind: FnKind::Controller, outputs: outs, guards: guards.clone() };
 
-    // Guards: ζ_i^(0) = e_{i,0}·[A_i]_0 (ζ_n^(0) is the state's), pivots (λ−l) cos(θ_i − θ_{i+1}).
-    let mut outs = Vec::new();
-    for i in 0..n {
-        let z = if i == n - 1 {
-            zeta(0)
-        } else {
-            let (ax, ay) = r.a_coef(b, i, 0);
-            dot(&mut b.g, (r.c[i][0], r.s[i][0]), (ax, ay))
-        };
-        outs.push(out("lrap", Some(i), z));
-    }
-    for i in 0..n.saturating_sub(1) {
-        outs.push(out("pivot", Some(i), r.pivot[i]));
-    }
-    let guards = Function { kind: FnKind::SingularGuards, outputs: outs };
     let track = track_step(b, &s2f, &ctl, ux, uy);
-    vec![s2f, f_fn, g_fn, ctl, guards, track]
+    vec![s2f, f_fn, g_fn, ctl, track]
 }
 
 /// The fused closed-loop step: cp = state_to_flat(state), the tracking law
@@ -559,7 +572,7 @@ fn track_step(b: &mut B, s2f: &Function, ctl: &Function, ux: ExprId, uy: ExprId)
     for (o, &e) in ctl.outputs.iter().zip(&subbed) {
         outs.push(out(o.field, o.index, e));
     }
-    Function { kind: FnKind::TrackStep, outputs: outs }
+    Function { kind: FnKind::TrackStep, outputs: outs, guards: ctl.guards.clone() }
 }
 
 /// Builds the model for `n` passive links.
@@ -643,6 +656,6 @@ pub fn flat_map_by_dt(n: usize) -> Model {
     let y0dd = d.d(&mut b.g, y0d);
     outs.push(out("base_acc", Some(0), x0dd));
     outs.push(out("base_acc", Some(1), y0dd));
-    let functions = vec![Function { kind: FnKind::FlatMap, outputs: outs }];
+    let functions = vec![Function { kind: FnKind::FlatMap, outputs: outs, guards: Vec::new() }];
     Model { n, g: b.g, inputs: b.inputs, functions }
 }

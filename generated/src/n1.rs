@@ -8,6 +8,7 @@
 //! Inputs and outputs are plain time derivatives, not Taylor coefficients.
 #![allow(clippy::all, clippy::pedantic, clippy::nursery)]
 #![allow(unused_parens)]
+use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, ZETA_EPS};
 /// Number of passive links of this module.
 pub const N: usize = 1;
 /// Robot parameters (from `runtime::Robot`: `l()`, `lambda(i, j)`, gravity).
@@ -20,61 +21,77 @@ pub struct Params {
     /// Gravity in the plane of motion, g0 = 9.81 cos ψ (m/s²).
     pub g0: f64,
 }
-/// Outputs of [`flat_map`].
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct FlatMapOut {
-    /// Configuration q = (x0, y0, θ_1..θ_n); θ_i = atan2(s_i, c_i) in (−π, π].
-    pub q: [f64; 3],
-    /// Velocity q̇ = (ẋ0, ẏ0, θ̇_1..θ̇_n).
-    pub qd: [f64; 3],
-    /// Base acceleration (ẍ0, ÿ0).
-    pub base_acc: [f64; 2],
-    /// Acceleration input with gravity folded in, a = (ẍ0, ÿ0 + g0).
-    pub a: [f64; 2],
-    /// a in the frame of link 1: (¹ẍ0, ¹ÿ0) = (f, g).
-    pub frame_acc: [f64; 2],
-    /// Passive accelerations θ̈_1..θ̈_n.
-    pub thdd: [f64; 1],
-    /// Controller states ζ_n^(0..2n) (Eq. 28); ζ_n^(2n) = c_n u_x + s_n u_y.
-    pub zeta: [f64; 3],
-    /// ξ_n^(0..2n) (Eq. 28); `xi[0]` = 0.
-    pub xi: [f64; 3],
-    /// LRAP accelerations ζ_i^(0) = σ_i |A_i|, i = 1..n.
-    pub lrap: [f64; 1],
+/// This module as a [`Module`]: `generated::for_each_module!` lists it, and
+/// `runtime::specialised::Generated<N1>` wraps it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct N1;
+impl Module for N1 {
+    const N: usize = 1;
+    type Params = Params;
+    type Links = [f64; 1];
+    type Q = [f64; 3];
+    type Zeta = [f64; 3];
+    type ZetaDot = [f64; 2];
+    type FlatJet = [f64; 5];
+    type StateJet = [f64; 4];
+    type State = [f64; 8];
+    fn params(l: &[f64; 1], lambda: &dyn Fn(usize, usize) -> f64, g0: f64) -> Params {
+        Params {
+            l: *l,
+            lambda: core::array::from_fn(|i| core::array::from_fn(|j| lambda(i, j))),
+            g0,
+        }
+    }
+    #[inline]
+    fn flat_map(
+        p: &Params,
+        sigma: &[f64; 1],
+        cx: &[f64; 5],
+        cy: &[f64; 5],
+        out: FlatMapOut<'_, Self>,
+    ) -> Result<(), Guard> {
+        flat_map(p, sigma, cx, cy, out)
+    }
+    #[inline]
+    fn state_to_flat(
+        p: &Params,
+        state: &[f64; 8],
+        cx: &mut [f64; 4],
+        cy: &mut [f64; 4],
+    ) -> Result<(), Guard> {
+        state_to_flat(p, state, cx, cy)
+    }
+    #[inline]
+    fn f(p: &Params, state: &[f64; 8]) -> Result<f64, Guard> {
+        f(p, state)
+    }
+    #[inline]
+    fn g(p: &Params, state: &[f64; 8], u: &[f64; 2]) -> Result<f64, Guard> {
+        g(p, state, u)
+    }
+    #[inline]
+    fn controller(
+        p: &Params,
+        state: &[f64; 8],
+        u: &[f64; 2],
+        out: ControllerOut<'_, Self>,
+    ) -> Result<(), Guard> {
+        controller(p, state, u, out)
+    }
+    #[inline]
+    fn track_step(
+        p: &Params,
+        state: &[f64; 8],
+        reference: [&[f64; 5]; 2],
+        gains: &[f64; 4],
+        out: TrackOut<'_, Self>,
+    ) -> Result<(), Guard> {
+        track_step(p, state, reference, gains, out)
+    }
 }
-/// Outputs of [`controller`].
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct ControllerOut {
-    /// Base acceleration input a = (a_x, a_y) = R(θ_1)·(f, g) = (ẍ0, ÿ0 + g0).
-    pub a: [f64; 2],
-    /// (¹ẍ0, ¹ÿ0) = (f, g).
-    pub frame_acc: [f64; 2],
-    /// Derivative of the controller state ζ_n^(0..2n−1) (Eq. 33).
-    pub zeta_dot: [f64; 2],
-}
-/// Denominators returned by [`singular_guards`]; all must be away from zero.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct Guards {
-    /// LRAP accelerations ζ_i^(0), i = 1..n (`lrap[n−1]` is the state's ζ_n^(0)).
-    pub lrap: [f64; 1],
-    /// Pivots (λ_{i,i+1} − l_{i+1})·cos(θ_i − θ_{i+1}), i = 1..n−1.
-    pub pivot: [f64; 0],
-}
-/// Outputs of [`track_step`].
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct TrackOut {
-    /// The actual CP_n derivatives 0..=2n+1 (`state_to_flat`), x then y.
-    pub cp: [[f64; 4]; 2],
-    /// The new input (u_x, u_y) of the tracking law.
-    pub u: [f64; 2],
-    /// Base acceleration input a = (a_x, a_y) = (ẍ0, ÿ0 + g0), as [`ControllerOut::a`].
-    pub a: [f64; 2],
-    /// (¹ẍ0, ¹ÿ0) = (f, g).
-    pub frame_acc: [f64; 2],
-    /// Derivative of the controller state ζ_n^(0..2n−1) (Eq. 33).
-    pub zeta_dot: [f64; 2],
-}
-/// Flat map: the CP_1 jet to everything (ALGORITHM.md, flat map).
+/// Flat map (ALGORITHM.md; MATH.md Eq. 20 for the LRAP recursion): the CP_1 jet to q, q̇,
+/// the base acceleration (Eq. 3's input), θ̈, ζ_n^(k) and ξ_n^(k) (Eq. 28) and the LRAP
+/// accelerations ζ_i^(0) = σ_i |A_i|.
 ///
 /// # Inputs
 /// - `p`: robot parameters.
@@ -82,16 +99,19 @@ pub struct TrackOut {
 /// - `cx[k]`, `cy[k]`: k-th time derivatives x_n^[k], y_n^[k] of CP_1, k = 0..=4.
 ///
 /// # Outputs
-/// - `out`: see [`FlatMapOut`]. Divides by |A_i| = |`out.lrap[i]`|: when one is zero
-///   the outputs are not finite; check `out.lrap` afterwards.
+/// - `out`: see [`FlatMapOut`], written only on success.
+///
+/// # Errors
+/// [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose
+/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).
 #[inline(never)]
 pub fn flat_map(
     p: &Params,
     sigma: &[f64; 1],
     cx: &[f64; 5],
     cy: &[f64; 5],
-    out: &mut FlatMapOut,
-) {
+    out: FlatMapOut<'_, N1>,
+) -> Result<(), Guard> {
     let g0 = p.g0;
     let cx0 = cx[0];
     let cx1 = cx[1];
@@ -116,9 +136,12 @@ pub fn flat_map(
     let t10 = t2 * 2.0;
     let t11 = t6 * 2.0;
     let t12 = t10 + t11;
-    let sigma0 = sigma[0];
+    let sigma1 = sigma[0];
     let t13 = t9.sqrt();
-    let t14 = sigma0 * t13;
+    if !(t13.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap { link: 1, value: t13 });
+    }
+    let t14 = sigma1 * t13;
     let t15 = 1.0 / t14;
     let t16 = t12 * t15;
     let t17 = t16 * t16;
@@ -154,17 +177,17 @@ pub fn flat_map(
     let t47 = 0.5 * t43;
     let t48 = t46 - t47;
     let t49 = t15 * t48;
-    let l0 = p.l[0];
-    let t50 = t24 * l0;
-    let t51 = t37 * l0;
+    let l1 = p.l[0];
+    let t50 = t24 * l1;
+    let t51 = t37 * l1;
     let t52 = cx0 - t50;
     let t53 = cy0 - t51;
-    let t54 = t28 * l0;
-    let t55 = t41 * l0;
+    let t54 = t28 * l1;
+    let t55 = t41 * l1;
     let t56 = cx1 - t54;
     let t57 = cy1 - t55;
-    let t58 = t36 * l0;
-    let t59 = t49 * l0;
+    let t58 = t36 * l1;
+    let t59 = t49 * l1;
     let t60 = cx2 * 0.5;
     let t61 = t60 - t58;
     let t62 = cy2 * 0.5;
@@ -221,8 +244,9 @@ pub fn flat_map(
     out.xi[1] = t92;
     out.xi[2] = t95;
     out.lrap[0] = t14;
+    Ok(())
 }
-/// Reverse map: the extended state to the CP_1 jet up to order 3.
+/// Reverse map (Eqs. 22, 26, 28): the extended state to the CP_1 jet up to order 3.
 ///
 /// # Inputs
 /// - `p`: robot parameters.
@@ -231,43 +255,53 @@ pub fn flat_map(
 /// # Outputs
 /// - `cx[k]`, `cy[k]`: x_n^[k], y_n^[k], k = 0..=3.
 ///
-/// Divides by the pivots of [`singular_guards`]; check them first.
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
 #[inline(never)]
 pub fn state_to_flat(
     p: &Params,
     state: &[f64; 8],
     cx: &mut [f64; 4],
     cy: &mut [f64; 4],
-) {
+) -> Result<(), Guard> {
     let g0 = p.g0;
-    let l0 = p.l[0];
-    let s0 = state[0];
-    let s1 = state[1];
-    let s2 = state[2];
-    let s3 = state[3];
-    let s4 = state[4];
-    let s5 = state[5];
-    let s6 = state[6];
-    let s7 = state[7];
-    let (t1, t0) = s2.sin_cos();
-    let t2 = l0 * t0;
-    let t3 = l0 * t1;
-    let t4 = s0 + t2;
-    let t5 = s1 + t3;
-    let t6 = l0 * s5;
+    let l1 = p.l[0];
+    let x0 = state[0];
+    let y0 = state[1];
+    let th1 = state[2];
+    let dx0 = state[3];
+    let dy0 = state[4];
+    let dth1 = state[5];
+    let zeta0 = state[6];
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 1,
+            value: zeta0,
+        });
+    }
+    let zeta1 = state[7];
+    let (t1, t0) = th1.sin_cos();
+    let t2 = l1 * t0;
+    let t3 = l1 * t1;
+    let t4 = x0 + t2;
+    let t5 = y0 + t3;
+    let t6 = l1 * dth1;
     let t7 = t1 * t6;
     let t8 = t0 * t6;
-    let t9 = s3 - t7;
-    let t10 = s4 + t8;
-    let t11 = s6 * t0;
-    let t12 = s6 * t1;
+    let t9 = dx0 - t7;
+    let t10 = dy0 + t8;
+    let t11 = zeta0 * t0;
+    let t12 = zeta0 * t1;
     let t13 = t12 - g0;
-    let t14 = s5 * s6;
+    let t14 = dth1 * zeta0;
     let t15 = t1 * t14;
-    let t16 = s7 * t0;
+    let t16 = zeta1 * t0;
     let t17 = t16 - t15;
     let t18 = t0 * t14;
-    let t19 = s7 * t1;
+    let t19 = zeta1 * t1;
     let t20 = t18 + t19;
     cx[0] = t4;
     cx[1] = t9;
@@ -277,6 +311,7 @@ pub fn state_to_flat(
     cy[1] = t10;
     cy[2] = t13;
     cy[3] = t20;
+    Ok(())
 }
 /// The inverse function f of Eq. (33): ¹ẍ0, the base acceleration along link 1.
 ///
@@ -285,18 +320,30 @@ pub fn state_to_flat(
 /// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
 ///
 /// # Output
-/// - ¹ẍ0 (m/s²). Divides by the pivots of [`singular_guards`].
+/// - ¹ẍ0 (m/s²).
+///
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
 #[inline(never)]
-pub fn f(p: &Params, state: &[f64; 8]) -> f64 {
-    let l0 = p.l[0];
-    let s2 = state[2];
-    let s5 = state[5];
-    let s6 = state[6];
-    let (t1, t0) = s2.sin_cos();
-    let t2 = s6 * t0;
-    let t3 = s6 * t1;
-    let t4 = s5 * s5;
-    let t5 = l0 * t4;
+pub fn f(p: &Params, state: &[f64; 8]) -> Result<f64, Guard> {
+    let l1 = p.l[0];
+    let th1 = state[2];
+    let dth1 = state[5];
+    let zeta0 = state[6];
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 1,
+            value: zeta0,
+        });
+    }
+    let (t1, t0) = th1.sin_cos();
+    let t2 = zeta0 * t0;
+    let t3 = zeta0 * t1;
+    let t4 = dth1 * dth1;
+    let t5 = l1 * t4;
     let t6 = t0 * t5;
     let t7 = t1 * t5;
     let t8 = t2 + t6;
@@ -304,7 +351,7 @@ pub fn f(p: &Params, state: &[f64; 8]) -> f64 {
     let t10 = t0 * t8;
     let t11 = t1 * t9;
     let t12 = t10 + t11;
-    t12
+    Ok(t12)
 }
 /// The inverse function g of Eq. (33): ¹ÿ0, the base acceleration across link 1.
 ///
@@ -314,32 +361,44 @@ pub fn f(p: &Params, state: &[f64; 8]) -> f64 {
 /// - `u`: the new input (u_x, u_y) = CP_1^[4].
 ///
 /// # Output
-/// - ¹ÿ0 (m/s²). Divides by every guard of [`singular_guards`].
+/// - ¹ÿ0 (m/s²).
+///
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
 #[inline(never)]
-pub fn g(p: &Params, state: &[f64; 8], u: &[f64; 2]) -> f64 {
-    let l0 = p.l[0];
-    let s2 = state[2];
-    let s5 = state[5];
-    let s6 = state[6];
-    let s7 = state[7];
-    let (t1, t0) = s2.sin_cos();
-    let u0 = u[0];
-    let u1 = u[1];
-    let t2 = t1 * u0;
-    let t3 = t0 * u1;
-    let t4 = s5 * s5;
+pub fn g(p: &Params, state: &[f64; 8], u: &[f64; 2]) -> Result<f64, Guard> {
+    let l1 = p.l[0];
+    let th1 = state[2];
+    let dth1 = state[5];
+    let zeta0 = state[6];
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 1,
+            value: zeta0,
+        });
+    }
+    let zeta1 = state[7];
+    let (t1, t0) = th1.sin_cos();
+    let ux = u[0];
+    let uy = u[1];
+    let t2 = t1 * ux;
+    let t3 = t0 * uy;
+    let t4 = dth1 * dth1;
     let t5 = t0 * t4;
     let t6 = t1 * t4;
-    let t7 = s6 * t0;
-    let t8 = s6 * t1;
+    let t7 = zeta0 * t0;
+    let t8 = zeta0 * t1;
     let t9 = t1 * t1;
-    let t10 = s5 * t9;
+    let t10 = dth1 * t9;
     let t11 = t0 * t0;
-    let t12 = s5 * t11;
+    let t12 = dth1 * t11;
     let t13 = t10 + t12;
-    let t14 = s7 * t13;
+    let t14 = zeta1 * t13;
     let t15 = t9 + t11;
-    let t16 = s6 * t15;
+    let t16 = zeta0 * t15;
     let t17 = t3 - t2;
     let t18 = t14 * 2.0;
     let t19 = t17 - t18;
@@ -353,8 +412,8 @@ pub fn g(p: &Params, state: &[f64; 8], u: &[f64; 2]) -> f64 {
     let t27 = t22 * 0.5;
     let t28 = t6 * 0.5;
     let t29 = t27 - t28;
-    let t30 = l0 * t26;
-    let t31 = l0 * t29;
+    let t30 = l1 * t26;
+    let t31 = l1 * t29;
     let t32 = 2.0 * t30;
     let t33 = t7 - t32;
     let t34 = 2.0 * t31;
@@ -362,9 +421,9 @@ pub fn g(p: &Params, state: &[f64; 8], u: &[f64; 2]) -> f64 {
     let t36 = t1 * t33;
     let t37 = t0 * t35;
     let t38 = t37 - t36;
-    t38
+    Ok(t38)
 }
-/// One fused step of the linearizing controller (Eq. 33).
+/// One fused step of the linearizing controller (Eq. 33): a = R(θ_1)·(f, g) and ζ̇.
 ///
 /// # Inputs
 /// - `p`: robot parameters.
@@ -372,39 +431,56 @@ pub fn g(p: &Params, state: &[f64; 8], u: &[f64; 2]) -> f64 {
 /// - `u`: the new input (u_x, u_y) = CP_1^[4].
 ///
 /// # Outputs
-/// - `out`: see [`ControllerOut`]. Divides by every guard of [`singular_guards`].
+/// - `out`: see [`ControllerOut`].
+///
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
 #[inline(never)]
-pub fn controller(p: &Params, state: &[f64; 8], u: &[f64; 2], out: &mut ControllerOut) {
-    let l0 = p.l[0];
-    let s2 = state[2];
-    let s5 = state[5];
-    let s6 = state[6];
-    let s7 = state[7];
-    let (t1, t0) = s2.sin_cos();
-    let u0 = u[0];
-    let u1 = u[1];
-    let t2 = t0 * u0;
-    let t3 = t1 * u1;
-    let t4 = t1 * u0;
-    let t5 = t0 * u1;
-    let t6 = s5 * s5;
+pub fn controller(
+    p: &Params,
+    state: &[f64; 8],
+    u: &[f64; 2],
+    out: ControllerOut<'_, N1>,
+) -> Result<(), Guard> {
+    let l1 = p.l[0];
+    let th1 = state[2];
+    let dth1 = state[5];
+    let zeta0 = state[6];
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 1,
+            value: zeta0,
+        });
+    }
+    let zeta1 = state[7];
+    let (t1, t0) = th1.sin_cos();
+    let ux = u[0];
+    let uy = u[1];
+    let t2 = t0 * ux;
+    let t3 = t1 * uy;
+    let t4 = t1 * ux;
+    let t5 = t0 * uy;
+    let t6 = dth1 * dth1;
     let t7 = t0 * t6;
     let t8 = t1 * t6;
-    let t9 = s6 * t0;
-    let t10 = s6 * t1;
+    let t9 = zeta0 * t0;
+    let t10 = zeta0 * t1;
     let t11 = t1 * t1;
-    let t12 = s5 * t11;
+    let t12 = dth1 * t11;
     let t13 = t0 * t0;
-    let t14 = s5 * t13;
+    let t14 = dth1 * t13;
     let t15 = t12 + t14;
-    let t16 = s7 * t15;
+    let t16 = zeta1 * t15;
     let t17 = t11 + t13;
-    let t18 = s6 * t17;
+    let t18 = zeta0 * t17;
     let t19 = t5 - t4;
     let t20 = t16 * 2.0;
     let t21 = t19 - t20;
     let t22 = t21 / t18;
-    let t23 = l0 * t6;
+    let t23 = l1 * t6;
     let t24 = t0 * t23;
     let t25 = t1 * t23;
     let t26 = t9 + t24;
@@ -421,8 +497,8 @@ pub fn controller(p: &Params, state: &[f64; 8], u: &[f64; 2], out: &mut Controll
     let t37 = t32 * 0.5;
     let t38 = t8 * 0.5;
     let t39 = t37 - t38;
-    let t40 = l0 * t36;
-    let t41 = l0 * t39;
+    let t40 = l1 * t36;
+    let t41 = l1 * t39;
     let t42 = 2.0 * t40;
     let t43 = t9 - t42;
     let t44 = 2.0 * t41;
@@ -436,7 +512,7 @@ pub fn controller(p: &Params, state: &[f64; 8], u: &[f64; 2], out: &mut Controll
     let t52 = t1 * t30;
     let t53 = t0 * t48;
     let t54 = t52 + t53;
-    let t55 = s5 * s6;
+    let t55 = dth1 * zeta0;
     let t56 = t15 * t55;
     let t57 = t2 + t3;
     let t58 = t56 + t57;
@@ -444,26 +520,11 @@ pub fn controller(p: &Params, state: &[f64; 8], u: &[f64; 2], out: &mut Controll
     out.a[1] = t54;
     out.frame_acc[0] = t30;
     out.frame_acc[1] = t48;
-    out.zeta_dot[0] = s7;
+    out.zeta_dot[0] = zeta1;
     out.zeta_dot[1] = t58;
+    Ok(())
 }
-/// The denominators of the state-based functions, to check before calling them.
-///
-/// # Inputs
-/// - `p`: robot parameters.
-/// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
-///
-/// # Outputs
-/// - `out`: see [`Guards`]. `state_to_flat` and `f` divide by the pivots;
-///   `g` and `controller` divide by the pivots and by every `lrap` value. Check the
-///   pivots first: `lrap[i]` for i < 0 is computed with them.
-#[inline(never)]
-pub fn singular_guards(p: &Params, state: &[f64; 8], out: &mut Guards) {
-    let _ = p;
-    let s6 = state[6];
-    out.lrap[0] = s6;
-}
-/// One closed-loop right-hand side: [`state_to_flat`], the tracking law and
+/// One closed-loop right-hand side: [`state_to_flat`], the tracking law (Eqs. 41–42) and
 /// [`controller`] fused, so the angles' sin/cos and the reverse map's Taylor chain are
 /// computed once.
 ///
@@ -476,58 +537,69 @@ pub fn singular_guards(p: &Params, state: &[f64; 8], out: &mut Guards) {
 /// # Outputs
 /// - `out`: see [`TrackOut`]: `cp` = `state_to_flat(state)`,
 ///   `u[axis]` = `reference[axis][4]` + Σ_j `gains[j]`·(`reference[axis][j]` − `cp[axis][j]`),
-///   then what `controller(p, state, u)` returns. Divides by every guard of
-///   [`singular_guards`].
+///   then what `controller(p, state, u)` returns.
+///
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
 #[inline(never)]
 pub fn track_step(
     p: &Params,
     state: &[f64; 8],
-    reference: &[[f64; 5]; 2],
+    reference: [&[f64; 5]; 2],
     gains: &[f64; 4],
-    out: &mut TrackOut,
-) {
+    out: TrackOut<'_, N1>,
+) -> Result<(), Guard> {
     let g0 = p.g0;
-    let l0 = p.l[0];
-    let s0 = state[0];
-    let s1 = state[1];
-    let s2 = state[2];
-    let s3 = state[3];
-    let s4 = state[4];
-    let s5 = state[5];
-    let s6 = state[6];
-    let s7 = state[7];
-    let (t1, t0) = s2.sin_cos();
-    let t2 = s5 * s5;
+    let l1 = p.l[0];
+    let x0 = state[0];
+    let y0 = state[1];
+    let th1 = state[2];
+    let dx0 = state[3];
+    let dy0 = state[4];
+    let dth1 = state[5];
+    let zeta0 = state[6];
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 1,
+            value: zeta0,
+        });
+    }
+    let zeta1 = state[7];
+    let (t1, t0) = th1.sin_cos();
+    let t2 = dth1 * dth1;
     let t3 = t0 * t2;
     let t4 = t1 * t2;
-    let t5 = l0 * t0;
-    let t6 = l0 * t1;
-    let t7 = s0 + t5;
-    let t8 = s1 + t6;
-    let t9 = l0 * s5;
+    let t5 = l1 * t0;
+    let t6 = l1 * t1;
+    let t7 = x0 + t5;
+    let t8 = y0 + t6;
+    let t9 = l1 * dth1;
     let t10 = t1 * t9;
     let t11 = t0 * t9;
-    let t12 = s3 - t10;
-    let t13 = s4 + t11;
-    let t14 = s6 * t0;
-    let t15 = s6 * t1;
+    let t12 = dx0 - t10;
+    let t13 = dy0 + t11;
+    let t14 = zeta0 * t0;
+    let t15 = zeta0 * t1;
     let t16 = t15 - g0;
-    let t17 = s5 * s6;
+    let t17 = dth1 * zeta0;
     let t18 = t1 * t17;
-    let t19 = s7 * t0;
+    let t19 = zeta1 * t0;
     let t20 = t19 - t18;
     let t21 = t0 * t17;
-    let t22 = s7 * t1;
+    let t22 = zeta1 * t1;
     let t23 = t21 + t22;
     let t24 = t1 * t1;
-    let t25 = s5 * t24;
+    let t25 = dth1 * t24;
     let t26 = t0 * t0;
-    let t27 = s5 * t26;
+    let t27 = dth1 * t26;
     let t28 = t25 + t27;
-    let t29 = s7 * t28;
+    let t29 = zeta1 * t28;
     let t30 = t24 + t26;
-    let t31 = s6 * t30;
-    let t32 = l0 * t2;
+    let t31 = zeta0 * t30;
+    let t32 = l1 * t2;
     let t33 = t0 * t32;
     let t34 = t1 * t32;
     let t35 = t14 + t33;
@@ -538,48 +610,48 @@ pub fn track_step(
     let t40 = t0 * t39;
     let t41 = t1 * t39;
     let t42 = t17 * t28;
-    let k0 = gains[0];
-    let k1 = gains[1];
-    let k2 = gains[2];
-    let k3 = gains[3];
-    let r0_4 = reference[0][4];
-    let r0_0 = reference[0][0];
-    let t43 = r0_0 - s0;
+    let gain0 = gains[0];
+    let gain1 = gains[1];
+    let gain2 = gains[2];
+    let gain3 = gains[3];
+    let rx4 = reference[0][4];
+    let rx0 = reference[0][0];
+    let t43 = rx0 - x0;
     let t44 = t43 - t5;
-    let t45 = k0 * t44;
-    let r0_1 = reference[0][1];
-    let t46 = t10 + r0_1;
-    let t47 = t46 - s3;
-    let t48 = k1 * t47;
-    let r0_2 = reference[0][2];
-    let t49 = r0_2 - t14;
-    let t50 = k2 * t49;
-    let r0_3 = reference[0][3];
-    let t51 = t18 + r0_3;
+    let t45 = gain0 * t44;
+    let rx1 = reference[0][1];
+    let t46 = t10 + rx1;
+    let t47 = t46 - dx0;
+    let t48 = gain1 * t47;
+    let rx2 = reference[0][2];
+    let t49 = rx2 - t14;
+    let t50 = gain2 * t49;
+    let rx3 = reference[0][3];
+    let t51 = t18 + rx3;
     let t52 = t51 - t19;
-    let t53 = k3 * t52;
-    let t54 = r0_4 + t45;
+    let t53 = gain3 * t52;
+    let t54 = rx4 + t45;
     let t55 = t48 + t54;
     let t56 = t50 + t55;
     let t57 = t53 + t56;
-    let r1_4 = reference[1][4];
-    let r1_0 = reference[1][0];
-    let t58 = r1_0 - s1;
+    let ry4 = reference[1][4];
+    let ry0 = reference[1][0];
+    let t58 = ry0 - y0;
     let t59 = t58 - t6;
-    let t60 = k0 * t59;
-    let r1_1 = reference[1][1];
-    let t61 = r1_1 - s4;
+    let t60 = gain0 * t59;
+    let ry1 = reference[1][1];
+    let t61 = ry1 - dy0;
     let t62 = t61 - t11;
-    let t63 = k1 * t62;
-    let r1_2 = reference[1][2];
-    let t64 = g0 + r1_2;
+    let t63 = gain1 * t62;
+    let ry2 = reference[1][2];
+    let t64 = g0 + ry2;
     let t65 = t64 - t15;
-    let t66 = k2 * t65;
-    let r1_3 = reference[1][3];
-    let t67 = r1_3 - t21;
+    let t66 = gain2 * t65;
+    let ry3 = reference[1][3];
+    let t67 = ry3 - t21;
     let t68 = t67 - t22;
-    let t69 = k3 * t68;
-    let t70 = r1_4 + t60;
+    let t69 = gain3 * t68;
+    let t70 = ry4 + t60;
     let t71 = t63 + t70;
     let t72 = t66 + t71;
     let t73 = t69 + t72;
@@ -600,8 +672,8 @@ pub fn track_step(
     let t88 = t83 * 0.5;
     let t89 = t4 * 0.5;
     let t90 = t88 - t89;
-    let t91 = l0 * t87;
-    let t92 = l0 * t90;
+    let t91 = l1 * t87;
+    let t92 = l1 * t90;
     let t93 = 2.0 * t91;
     let t94 = t14 - t93;
     let t95 = 2.0 * t92;
@@ -629,6 +701,7 @@ pub fn track_step(
     out.a[1] = t103;
     out.frame_acc[0] = t39;
     out.frame_acc[1] = t99;
-    out.zeta_dot[0] = s7;
+    out.zeta_dot[0] = zeta1;
     out.zeta_dot[1] = t105;
+    Ok(())
 }

@@ -8,6 +8,7 @@
 //! Inputs and outputs are plain time derivatives, not Taylor coefficients.
 #![allow(clippy::all, clippy::pedantic, clippy::nursery)]
 #![allow(unused_parens)]
+use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
 /// Number of passive links of this module.
 pub const N: usize = 2;
 /// Robot parameters (from `runtime::Robot`: `l()`, `lambda(i, j)`, gravity).
@@ -20,61 +21,77 @@ pub struct Params {
     /// Gravity in the plane of motion, g0 = 9.81 cos ψ (m/s²).
     pub g0: f64,
 }
-/// Outputs of [`flat_map`].
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct FlatMapOut {
-    /// Configuration q = (x0, y0, θ_1..θ_n); θ_i = atan2(s_i, c_i) in (−π, π].
-    pub q: [f64; 4],
-    /// Velocity q̇ = (ẋ0, ẏ0, θ̇_1..θ̇_n).
-    pub qd: [f64; 4],
-    /// Base acceleration (ẍ0, ÿ0).
-    pub base_acc: [f64; 2],
-    /// Acceleration input with gravity folded in, a = (ẍ0, ÿ0 + g0).
-    pub a: [f64; 2],
-    /// a in the frame of link 1: (¹ẍ0, ¹ÿ0) = (f, g).
-    pub frame_acc: [f64; 2],
-    /// Passive accelerations θ̈_1..θ̈_n.
-    pub thdd: [f64; 2],
-    /// Controller states ζ_n^(0..2n) (Eq. 28); ζ_n^(2n) = c_n u_x + s_n u_y.
-    pub zeta: [f64; 5],
-    /// ξ_n^(0..2n) (Eq. 28); `xi[0]` = 0.
-    pub xi: [f64; 5],
-    /// LRAP accelerations ζ_i^(0) = σ_i |A_i|, i = 1..n.
-    pub lrap: [f64; 2],
+/// This module as a [`Module`]: `generated::for_each_module!` lists it, and
+/// `runtime::specialised::Generated<N2>` wraps it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct N2;
+impl Module for N2 {
+    const N: usize = 2;
+    type Params = Params;
+    type Links = [f64; 2];
+    type Q = [f64; 4];
+    type Zeta = [f64; 5];
+    type ZetaDot = [f64; 4];
+    type FlatJet = [f64; 7];
+    type StateJet = [f64; 6];
+    type State = [f64; 12];
+    fn params(l: &[f64; 2], lambda: &dyn Fn(usize, usize) -> f64, g0: f64) -> Params {
+        Params {
+            l: *l,
+            lambda: core::array::from_fn(|i| core::array::from_fn(|j| lambda(i, j))),
+            g0,
+        }
+    }
+    #[inline]
+    fn flat_map(
+        p: &Params,
+        sigma: &[f64; 2],
+        cx: &[f64; 7],
+        cy: &[f64; 7],
+        out: FlatMapOut<'_, Self>,
+    ) -> Result<(), Guard> {
+        flat_map(p, sigma, cx, cy, out)
+    }
+    #[inline]
+    fn state_to_flat(
+        p: &Params,
+        state: &[f64; 12],
+        cx: &mut [f64; 6],
+        cy: &mut [f64; 6],
+    ) -> Result<(), Guard> {
+        state_to_flat(p, state, cx, cy)
+    }
+    #[inline]
+    fn f(p: &Params, state: &[f64; 12]) -> Result<f64, Guard> {
+        f(p, state)
+    }
+    #[inline]
+    fn g(p: &Params, state: &[f64; 12], u: &[f64; 2]) -> Result<f64, Guard> {
+        g(p, state, u)
+    }
+    #[inline]
+    fn controller(
+        p: &Params,
+        state: &[f64; 12],
+        u: &[f64; 2],
+        out: ControllerOut<'_, Self>,
+    ) -> Result<(), Guard> {
+        controller(p, state, u, out)
+    }
+    #[inline]
+    fn track_step(
+        p: &Params,
+        state: &[f64; 12],
+        reference: [&[f64; 7]; 2],
+        gains: &[f64; 6],
+        out: TrackOut<'_, Self>,
+    ) -> Result<(), Guard> {
+        track_step(p, state, reference, gains, out)
+    }
 }
-/// Outputs of [`controller`].
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct ControllerOut {
-    /// Base acceleration input a = (a_x, a_y) = R(θ_1)·(f, g) = (ẍ0, ÿ0 + g0).
-    pub a: [f64; 2],
-    /// (¹ẍ0, ¹ÿ0) = (f, g).
-    pub frame_acc: [f64; 2],
-    /// Derivative of the controller state ζ_n^(0..2n−1) (Eq. 33).
-    pub zeta_dot: [f64; 4],
-}
-/// Denominators returned by [`singular_guards`]; all must be away from zero.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct Guards {
-    /// LRAP accelerations ζ_i^(0), i = 1..n (`lrap[n−1]` is the state's ζ_n^(0)).
-    pub lrap: [f64; 2],
-    /// Pivots (λ_{i,i+1} − l_{i+1})·cos(θ_i − θ_{i+1}), i = 1..n−1.
-    pub pivot: [f64; 1],
-}
-/// Outputs of [`track_step`].
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct TrackOut {
-    /// The actual CP_n derivatives 0..=2n+1 (`state_to_flat`), x then y.
-    pub cp: [[f64; 6]; 2],
-    /// The new input (u_x, u_y) of the tracking law.
-    pub u: [f64; 2],
-    /// Base acceleration input a = (a_x, a_y) = (ẍ0, ÿ0 + g0), as [`ControllerOut::a`].
-    pub a: [f64; 2],
-    /// (¹ẍ0, ¹ÿ0) = (f, g).
-    pub frame_acc: [f64; 2],
-    /// Derivative of the controller state ζ_n^(0..2n−1) (Eq. 33).
-    pub zeta_dot: [f64; 4],
-}
-/// Flat map: the CP_2 jet to everything (ALGORITHM.md, flat map).
+/// Flat map (ALGORITHM.md; MATH.md Eq. 20 for the LRAP recursion): the CP_2 jet to q, q̇,
+/// the base acceleration (Eq. 3's input), θ̈, ζ_n^(k) and ξ_n^(k) (Eq. 28) and the LRAP
+/// accelerations ζ_i^(0) = σ_i |A_i|.
 ///
 /// # Inputs
 /// - `p`: robot parameters.
@@ -82,16 +99,19 @@ pub struct TrackOut {
 /// - `cx[k]`, `cy[k]`: k-th time derivatives x_n^[k], y_n^[k] of CP_2, k = 0..=6.
 ///
 /// # Outputs
-/// - `out`: see [`FlatMapOut`]. Divides by |A_i| = |`out.lrap[i]`|: when one is zero
-///   the outputs are not finite; check `out.lrap` afterwards.
+/// - `out`: see [`FlatMapOut`], written only on success.
+///
+/// # Errors
+/// [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose
+/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).
 #[inline(never)]
 pub fn flat_map(
     p: &Params,
     sigma: &[f64; 2],
     cx: &[f64; 7],
     cy: &[f64; 7],
-    out: &mut FlatMapOut,
-) {
+    out: FlatMapOut<'_, N2>,
+) -> Result<(), Guard> {
     let g0 = p.g0;
     let cx0 = cx[0];
     let cx1 = cx[1];
@@ -130,9 +150,12 @@ pub fn flat_map(
     let t20 = t2 * 2.0;
     let t21 = t11 * 2.0;
     let t22 = t20 + t21;
-    let sigma1 = sigma[1];
+    let sigma2 = sigma[1];
     let t23 = t19.sqrt();
-    let t24 = sigma1 * t23;
+    if !(t23.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap { link: 2, value: t23 });
+    }
+    let t24 = sigma2 * t23;
     let t25 = 1.0 / t24;
     let t26 = t22 * t25;
     let t27 = t26 * t26;
@@ -245,9 +268,9 @@ pub fn flat_map(
     let t134 = 0.5 * t126;
     let t135 = t133 - t134;
     let t136 = t25 * t135;
-    let lam0_1 = p.lambda[0][1];
-    let l1 = p.l[1];
-    let t137 = lam0_1 - l1;
+    let lam12 = p.lambda[0][1];
+    let l2 = p.l[1];
+    let t137 = lam12 - l2;
     let t138 = t73 * t137;
     let t139 = 2.0 * t138;
     let t140 = cx2 + t139;
@@ -278,9 +301,15 @@ pub fn flat_map(
     let t165 = 2.0 * t157;
     let t166 = 2.0 * t161;
     let t167 = t165 + t166;
-    let sigma0 = sigma[0];
+    let sigma1 = sigma[0];
     let t168 = t164.sqrt();
-    let t169 = sigma0 * t168;
+    if !(t168.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 1,
+            value: t168,
+        });
+    }
+    let t169 = sigma1 * t168;
     let t170 = 1.0 / t169;
     let t171 = t167 * t170;
     let t172 = t171 * t171;
@@ -316,27 +345,27 @@ pub fn flat_map(
     let t202 = 0.5 * t199;
     let t203 = t201 - t202;
     let t204 = t170 * t203;
-    let l0 = p.l[0];
-    let t205 = t181 * l0;
-    let t206 = t193 * l0;
-    let t207 = t61 * l1;
-    let t208 = t99 * l1;
+    let l1 = p.l[0];
+    let t205 = t181 * l1;
+    let t206 = t193 * l1;
+    let t207 = t61 * l2;
+    let t208 = t99 * l2;
     let t209 = cx0 - t205;
     let t210 = t209 - t207;
     let t211 = cy0 - t206;
     let t212 = t211 - t208;
-    let t213 = t185 * l0;
-    let t214 = t197 * l0;
-    let t215 = t65 * l1;
-    let t216 = t103 * l1;
+    let t213 = t185 * l1;
+    let t214 = t197 * l1;
+    let t215 = t65 * l2;
+    let t216 = t103 * l2;
     let t217 = cx1 - t213;
     let t218 = t217 - t215;
     let t219 = cy1 - t214;
     let t220 = t219 - t216;
-    let t221 = t192 * l0;
-    let t222 = t204 * l0;
-    let t223 = t73 * l1;
-    let t224 = t111 * l1;
+    let t221 = t192 * l1;
+    let t222 = t204 * l1;
+    let t223 = t73 * l2;
+    let t224 = t111 * l2;
     let t225 = cx2 * 0.5;
     let t226 = t225 - t221;
     let t227 = t226 - t223;
@@ -424,8 +453,9 @@ pub fn flat_map(
     out.xi[4] = t283;
     out.lrap[0] = t169;
     out.lrap[1] = t24;
+    Ok(())
 }
-/// Reverse map: the extended state to the CP_2 jet up to order 5.
+/// Reverse map (Eqs. 22, 26, 28): the extended state to the CP_2 jet up to order 5.
 ///
 /// # Inputs
 /// - `p`: robot parameters.
@@ -434,42 +464,58 @@ pub fn flat_map(
 /// # Outputs
 /// - `cx[k]`, `cy[k]`: x_n^[k], y_n^[k], k = 0..=5.
 ///
-/// Divides by the pivots of [`singular_guards`]; check them first.
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
 #[inline(never)]
 pub fn state_to_flat(
     p: &Params,
     state: &[f64; 12],
     cx: &mut [f64; 6],
     cy: &mut [f64; 6],
-) {
+) -> Result<(), Guard> {
     let g0 = p.g0;
-    let lam0_1 = p.lambda[0][1];
-    let l1 = p.l[1];
-    let t0 = lam0_1 - l1;
-    let l0 = p.l[0];
-    let s0 = state[0];
-    let s1 = state[1];
-    let s2 = state[2];
-    let s3 = state[3];
-    let s4 = state[4];
-    let s5 = state[5];
-    let s6 = state[6];
-    let s7 = state[7];
-    let s8 = state[8];
-    let s9 = state[9];
-    let s10 = state[10];
-    let s11 = state[11];
-    let (t2, t1) = s2.sin_cos();
-    let (t4, t3) = s3.sin_cos();
+    let lam12 = p.lambda[0][1];
+    let l2 = p.l[1];
+    let t0 = lam12 - l2;
+    let l1 = p.l[0];
+    let x0 = state[0];
+    let y0 = state[1];
+    let th1 = state[2];
+    let th2 = state[3];
+    let dx0 = state[4];
+    let dy0 = state[5];
+    let dth1 = state[6];
+    let dth2 = state[7];
+    let zeta0 = state[8];
+    let zeta1 = state[9];
+    let zeta2 = state[10];
+    let zeta3 = state[11];
+    let (t2, t1) = th1.sin_cos();
+    let (t4, t3) = th2.sin_cos();
     let t5 = t1 * t3;
     let t6 = t2 * t4;
     let t7 = t5 + t6;
+    if !(t7.abs() > COS_EPS) {
+        return Err(Guard::Orthogonal {
+            link: 1,
+            cos: t7,
+        });
+    }
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 2,
+            value: zeta0,
+        });
+    }
     let t8 = t0 * t7;
-    let t9 = s7 * s7;
+    let t9 = dth2 * dth2;
     let t10 = t3 * t9;
     let t11 = t4 * t9;
-    let t12 = s8 * t3;
-    let t13 = s8 * t4;
+    let t12 = zeta0 * t3;
+    let t13 = zeta0 * t4;
     let t14 = t0 * t9;
     let t15 = t3 * t14;
     let t16 = t4 * t14;
@@ -489,129 +535,136 @@ pub fn state_to_flat(
     let t30 = -t29;
     let t31 = t25 * 0.5;
     let t32 = t30 - t31;
-    let t33 = t3 * t28;
-    let t34 = t4 * t32;
-    let t35 = t33 + t34;
-    let t36 = s8 * t35;
-    let t37 = s10 * 0.5;
-    let t38 = t37 - t36;
-    let t39 = s7 * t32;
-    let t40 = s7 * t28;
-    let t41 = s7 * t3;
-    let t42 = t23 * t41;
-    let t43 = s7 * t4;
-    let t44 = t23 * t43;
-    let t45 = t42 * 0.3333333333333333;
-    let t46 = t39 * 0.3333333333333333;
-    let t47 = t45 - t46;
-    let t48 = t40 * 0.3333333333333333;
-    let t49 = t44 * 0.3333333333333333;
-    let t50 = t48 + t49;
-    let t51 = s7 * s8;
-    let t52 = t4 * t51;
-    let t53 = s9 * t3;
-    let t54 = t53 - t52;
-    let t55 = t3 * t51;
-    let t56 = s9 * t4;
-    let t57 = t55 + t56;
-    let t58 = t0 * t47;
-    let t59 = t0 * t50;
-    let t60 = t58 * 6.0;
-    let t61 = t53 + t60;
-    let t62 = t61 - t52;
-    let t63 = t59 * 6.0;
-    let t64 = t57 + t63;
-    let t65 = t2 * t62;
-    let t66 = t1 * t64;
-    let t67 = t0 * t28;
-    let t68 = t0 * t32;
-    let t69 = t67 * 2.0;
-    let t70 = t12 + t69;
-    let t71 = t68 * 2.0;
-    let t72 = t13 + t71;
-    let t73 = s6 * t1;
-    let t74 = t70 * t73;
-    let t75 = s6 * t2;
-    let t76 = t72 * t75;
-    let t77 = t66 - t65;
-    let t78 = t77 - t74;
-    let t79 = t78 - t76;
-    let t80 = t22 * t79;
-    let t81 = t4 * t80;
-    let t82 = t3 * t80;
-    let t83 = t81 * 0.16666666666666666;
-    let t84 = t45 + t83;
-    let t85 = t84 - t46;
-    let t86 = t82 * 0.16666666666666666;
-    let t87 = t50 - t86;
-    let t88 = t3 * t85;
-    let t89 = t4 * t87;
-    let t90 = t88 + t89;
-    let t91 = s8 * t90;
-    let t92 = s9 * t35;
-    let t93 = s11 * 0.16666666666666666;
-    let t94 = t93 - t91;
-    let t95 = t94 - t92;
-    let t96 = s8 * t28;
-    let t97 = s7 * s9;
-    let t98 = t4 * t97;
-    let t99 = t3 * t38;
-    let t100 = t96 + t99;
-    let t101 = t100 - t98;
-    let t102 = s8 * t32;
-    let t103 = t3 * t97;
-    let t104 = t4 * t38;
-    let t105 = t102 + t103;
-    let t106 = t104 + t105;
-    let t107 = l0 * t1;
-    let t108 = l0 * t2;
-    let t109 = l1 * t3;
-    let t110 = l1 * t4;
-    let t111 = s0 + t107;
-    let t112 = t109 + t111;
-    let t113 = s1 + t108;
-    let t114 = t110 + t113;
-    let t115 = l0 * s6;
-    let t116 = t2 * t115;
-    let t117 = t1 * t115;
-    let t118 = l1 * s7;
-    let t119 = t4 * t118;
-    let t120 = t3 * t118;
-    let t121 = s4 - t116;
-    let t122 = t121 - t119;
-    let t123 = s5 + t117;
-    let t124 = t120 + t123;
-    let t125 = t13 - g0;
-    let t126 = 2.0 * t101;
-    let t127 = 2.0 * t106;
-    let t128 = s8 * t85;
-    let t129 = s9 * t28;
-    let t130 = t38 * t43;
-    let t131 = t3 * t95;
-    let t132 = t128 + t129;
-    let t133 = t131 + t132;
-    let t134 = t133 - t130;
-    let t135 = s8 * t87;
-    let t136 = s9 * t32;
-    let t137 = t38 * t41;
-    let t138 = t4 * t95;
-    let t139 = t135 + t136;
-    let t140 = t137 + t139;
-    let t141 = t138 + t140;
-    let t142 = 6.0 * t134;
-    let t143 = 6.0 * t141;
-    cx[0] = t112;
-    cx[1] = t122;
+    let t33 = t0 * t28;
+    let t34 = t0 * t32;
+    let t35 = t33 * 2.0;
+    let t36 = t12 + t35;
+    let t37 = t34 * 2.0;
+    let t38 = t13 + t37;
+    let t39 = t1 * t36;
+    let t40 = t2 * t38;
+    let t41 = t39 + t40;
+    if !(t41.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap { link: 1, value: t41 });
+    }
+    let t42 = t3 * t28;
+    let t43 = t4 * t32;
+    let t44 = t42 + t43;
+    let t45 = zeta0 * t44;
+    let t46 = zeta2 * 0.5;
+    let t47 = t46 - t45;
+    let t48 = dth2 * t32;
+    let t49 = dth2 * t28;
+    let t50 = dth2 * t3;
+    let t51 = t23 * t50;
+    let t52 = dth2 * t4;
+    let t53 = t23 * t52;
+    let t54 = t51 * 0.3333333333333333;
+    let t55 = t48 * 0.3333333333333333;
+    let t56 = t54 - t55;
+    let t57 = t49 * 0.3333333333333333;
+    let t58 = t53 * 0.3333333333333333;
+    let t59 = t57 + t58;
+    let t60 = dth2 * zeta0;
+    let t61 = t4 * t60;
+    let t62 = zeta1 * t3;
+    let t63 = t62 - t61;
+    let t64 = t3 * t60;
+    let t65 = zeta1 * t4;
+    let t66 = t64 + t65;
+    let t67 = t0 * t56;
+    let t68 = t0 * t59;
+    let t69 = t67 * 6.0;
+    let t70 = t62 + t69;
+    let t71 = t70 - t61;
+    let t72 = t68 * 6.0;
+    let t73 = t66 + t72;
+    let t74 = t2 * t71;
+    let t75 = t1 * t73;
+    let t76 = dth1 * t1;
+    let t77 = t36 * t76;
+    let t78 = dth1 * t2;
+    let t79 = t38 * t78;
+    let t80 = t75 - t74;
+    let t81 = t80 - t77;
+    let t82 = t81 - t79;
+    let t83 = t22 * t82;
+    let t84 = t4 * t83;
+    let t85 = t3 * t83;
+    let t86 = t84 * 0.16666666666666666;
+    let t87 = t54 + t86;
+    let t88 = t87 - t55;
+    let t89 = t85 * 0.16666666666666666;
+    let t90 = t59 - t89;
+    let t91 = t3 * t88;
+    let t92 = t4 * t90;
+    let t93 = t91 + t92;
+    let t94 = zeta0 * t93;
+    let t95 = zeta1 * t44;
+    let t96 = zeta3 * 0.16666666666666666;
+    let t97 = t96 - t94;
+    let t98 = t97 - t95;
+    let t99 = zeta0 * t28;
+    let t100 = dth2 * zeta1;
+    let t101 = t4 * t100;
+    let t102 = t3 * t47;
+    let t103 = t99 + t102;
+    let t104 = t103 - t101;
+    let t105 = zeta0 * t32;
+    let t106 = t3 * t100;
+    let t107 = t4 * t47;
+    let t108 = t105 + t106;
+    let t109 = t107 + t108;
+    let t110 = l1 * t1;
+    let t111 = l1 * t2;
+    let t112 = l2 * t3;
+    let t113 = l2 * t4;
+    let t114 = x0 + t110;
+    let t115 = t112 + t114;
+    let t116 = y0 + t111;
+    let t117 = t113 + t116;
+    let t118 = l1 * dth1;
+    let t119 = t2 * t118;
+    let t120 = t1 * t118;
+    let t121 = l2 * dth2;
+    let t122 = t4 * t121;
+    let t123 = t3 * t121;
+    let t124 = dx0 - t119;
+    let t125 = t124 - t122;
+    let t126 = dy0 + t120;
+    let t127 = t123 + t126;
+    let t128 = t13 - g0;
+    let t129 = 2.0 * t104;
+    let t130 = 2.0 * t109;
+    let t131 = zeta0 * t88;
+    let t132 = zeta1 * t28;
+    let t133 = t47 * t52;
+    let t134 = t3 * t98;
+    let t135 = t131 + t132;
+    let t136 = t134 + t135;
+    let t137 = t136 - t133;
+    let t138 = zeta0 * t90;
+    let t139 = zeta1 * t32;
+    let t140 = t47 * t50;
+    let t141 = t4 * t98;
+    let t142 = t138 + t139;
+    let t143 = t140 + t142;
+    let t144 = t141 + t143;
+    let t145 = 6.0 * t137;
+    let t146 = 6.0 * t144;
+    cx[0] = t115;
+    cx[1] = t125;
     cx[2] = t12;
-    cx[3] = t54;
-    cx[4] = t126;
-    cx[5] = t142;
-    cy[0] = t114;
-    cy[1] = t124;
-    cy[2] = t125;
-    cy[3] = t57;
-    cy[4] = t127;
-    cy[5] = t143;
+    cx[3] = t63;
+    cx[4] = t129;
+    cx[5] = t145;
+    cy[0] = t117;
+    cy[1] = t127;
+    cy[2] = t128;
+    cy[3] = t66;
+    cy[4] = t130;
+    cy[5] = t146;
+    Ok(())
 }
 /// The inverse function f of Eq. (33): ¹ẍ0, the base acceleration along link 1.
 ///
@@ -620,637 +673,47 @@ pub fn state_to_flat(
 /// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
 ///
 /// # Output
-/// - ¹ẍ0 (m/s²). Divides by the pivots of [`singular_guards`].
+/// - ¹ẍ0 (m/s²).
+///
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
 #[inline(never)]
-pub fn f(p: &Params, state: &[f64; 12]) -> f64 {
-    let lam0_1 = p.lambda[0][1];
-    let l1 = p.l[1];
-    let t0 = lam0_1 - l1;
-    let l0 = p.l[0];
-    let s2 = state[2];
-    let s3 = state[3];
-    let s6 = state[6];
-    let s7 = state[7];
-    let s8 = state[8];
-    let (t2, t1) = s2.sin_cos();
-    let (t4, t3) = s3.sin_cos();
+pub fn f(p: &Params, state: &[f64; 12]) -> Result<f64, Guard> {
+    let lam12 = p.lambda[0][1];
+    let l2 = p.l[1];
+    let t0 = lam12 - l2;
+    let l1 = p.l[0];
+    let th1 = state[2];
+    let th2 = state[3];
+    let dth1 = state[6];
+    let dth2 = state[7];
+    let zeta0 = state[8];
+    let (t2, t1) = th1.sin_cos();
+    let (t4, t3) = th2.sin_cos();
     let t5 = t1 * t3;
     let t6 = t2 * t4;
     let t7 = t5 + t6;
+    if !(t7.abs() > COS_EPS) {
+        return Err(Guard::Orthogonal {
+            link: 1,
+            cos: t7,
+        });
+    }
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 2,
+            value: zeta0,
+        });
+    }
     let t8 = t0 * t7;
-    let t9 = s7 * s7;
+    let t9 = dth2 * dth2;
     let t10 = t3 * t9;
     let t11 = t4 * t9;
-    let t12 = s8 * t3;
-    let t13 = s8 * t4;
-    let t14 = t0 * t9;
-    let t15 = t3 * t14;
-    let t16 = t4 * t14;
-    let t17 = t12 - t15;
-    let t18 = t13 - t16;
-    let t19 = t2 * t17;
-    let t20 = t1 * t18;
-    let t21 = t20 - t19;
-    let t22 = t21 / t8;
-    let t23 = t4 * t22;
-    let t24 = t3 * t22;
-    let t25 = t23 * 0.5;
-    let t26 = t10 * 0.5;
-    let t27 = t25 - t26;
-    let t28 = t11 * 0.5;
-    let t29 = -t28;
-    let t30 = t24 * 0.5;
-    let t31 = t29 - t30;
-    let t32 = l1 * t27;
-    let t33 = l1 * t31;
-    let t34 = s6 * s6;
-    let t35 = l0 * t34;
-    let t36 = t1 * t35;
-    let t37 = t2 * t35;
-    let t38 = t12 + t36;
-    let t39 = t32 * 2.0;
-    let t40 = t38 - t39;
-    let t41 = t13 + t37;
-    let t42 = t33 * 2.0;
-    let t43 = t41 - t42;
-    let t44 = t1 * t40;
-    let t45 = t2 * t43;
-    let t46 = t44 + t45;
-    t46
-}
-/// The inverse function g of Eq. (33): ¹ÿ0, the base acceleration across link 1.
-///
-/// # Inputs
-/// - `p`: robot parameters.
-/// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
-/// - `u`: the new input (u_x, u_y) = CP_2^[6].
-///
-/// # Output
-/// - ¹ÿ0 (m/s²). Divides by every guard of [`singular_guards`].
-#[inline(never)]
-pub fn g(p: &Params, state: &[f64; 12], u: &[f64; 2]) -> f64 {
-    let lam0_1 = p.lambda[0][1];
-    let l1 = p.l[1];
-    let t0 = lam0_1 - l1;
-    let l0 = p.l[0];
-    let s2 = state[2];
-    let s3 = state[3];
-    let s6 = state[6];
-    let s7 = state[7];
-    let s8 = state[8];
-    let s9 = state[9];
-    let s10 = state[10];
-    let s11 = state[11];
-    let (t2, t1) = s2.sin_cos();
-    let (t4, t3) = s3.sin_cos();
-    let t5 = t1 * t3;
-    let t6 = t2 * t4;
-    let t7 = t5 + t6;
-    let t8 = t0 * t7;
-    let u0 = u[0];
-    let u1 = u[1];
-    let t9 = t4 * u0;
-    let t10 = t3 * u1;
-    let t11 = s6 * s6;
-    let t12 = t1 * t11;
-    let t13 = t2 * t11;
-    let t14 = s7 * s7;
-    let t15 = t3 * t14;
-    let t16 = t4 * t14;
-    let t17 = s8 * t3;
-    let t18 = s8 * t4;
-    let t19 = t0 * t14;
-    let t20 = t3 * t19;
-    let t21 = t4 * t19;
-    let t22 = t17 - t20;
-    let t23 = t18 - t21;
-    let t24 = t2 * t22;
-    let t25 = t1 * t23;
-    let t26 = t25 - t24;
-    let t27 = 1.0 / t8;
-    let t28 = t26 * t27;
-    let t29 = t4 * t28;
-    let t30 = t3 * t28;
-    let t31 = t29 * 0.5;
-    let t32 = t15 * 0.5;
-    let t33 = t31 - t32;
-    let t34 = t16 * 0.5;
-    let t35 = -t34;
-    let t36 = t30 * 0.5;
-    let t37 = t35 - t36;
-    let t38 = t3 * t33;
-    let t39 = t4 * t37;
-    let t40 = t38 + t39;
-    let t41 = s8 * t40;
-    let t42 = s10 * 0.5;
-    let t43 = t42 - t41;
-    let t44 = s7 * t37;
-    let t45 = s7 * t33;
-    let t46 = s7 * t3;
-    let t47 = t28 * t46;
-    let t48 = s7 * t4;
-    let t49 = t28 * t48;
-    let t50 = t47 * 0.3333333333333333;
-    let t51 = t44 * 0.3333333333333333;
-    let t52 = t50 - t51;
-    let t53 = t45 * 0.3333333333333333;
-    let t54 = t49 * 0.3333333333333333;
-    let t55 = t53 + t54;
-    let t56 = s7 * s8;
-    let t57 = t4 * t56;
-    let t58 = s9 * t3;
-    let t59 = t3 * t56;
-    let t60 = s9 * t4;
-    let t61 = t0 * t52;
-    let t62 = t0 * t55;
-    let t63 = t61 * 6.0;
-    let t64 = t58 + t63;
-    let t65 = t64 - t57;
-    let t66 = t59 + t60;
-    let t67 = t62 * 6.0;
-    let t68 = t66 + t67;
-    let t69 = t2 * t65;
-    let t70 = t1 * t68;
-    let t71 = t0 * t33;
-    let t72 = t0 * t37;
-    let t73 = t71 * 2.0;
-    let t74 = t17 + t73;
-    let t75 = t72 * 2.0;
-    let t76 = t18 + t75;
-    let t77 = s6 * t1;
-    let t78 = t74 * t77;
-    let t79 = s6 * t2;
-    let t80 = t76 * t79;
-    let t81 = t70 - t69;
-    let t82 = t81 - t78;
-    let t83 = t82 - t80;
-    let t84 = t27 * t83;
-    let t85 = t4 * t84;
-    let t86 = t3 * t84;
-    let t87 = t85 * 0.16666666666666666;
-    let t88 = t50 + t87;
-    let t89 = t88 - t51;
-    let t90 = t86 * 0.16666666666666666;
-    let t91 = t55 - t90;
-    let t92 = t3 * t89;
-    let t93 = t4 * t91;
-    let t94 = t92 + t93;
-    let t95 = s8 * t94;
-    let t96 = s9 * t40;
-    let t97 = s11 * 0.16666666666666666;
-    let t98 = t97 - t95;
-    let t99 = t98 - t96;
-    let t100 = s7 * t91;
-    let t101 = s7 * t89;
-    let t102 = t28 * t37;
-    let t103 = t28 * t33;
-    let t104 = t46 * t84;
-    let t105 = t48 * t84;
-    let t106 = t102 * 0.25;
-    let t107 = t104 * 0.125;
-    let t108 = t106 + t107;
-    let t109 = t100 * 0.25;
-    let t110 = t108 - t109;
-    let t111 = t101 * 0.25;
-    let t112 = t105 * 0.125;
-    let t113 = t111 + t112;
-    let t114 = t103 * 0.25;
-    let t115 = t113 - t114;
-    let t116 = s8 * t33;
-    let t117 = s7 * s9;
-    let t118 = t4 * t117;
-    let t119 = t3 * t43;
-    let t120 = s8 * t37;
-    let t121 = t3 * t117;
-    let t122 = t4 * t43;
-    let t123 = t0 * t110;
-    let t124 = t0 * t115;
-    let t125 = t116 + t119;
-    let t126 = t123 * 12.0;
-    let t127 = t125 + t126;
-    let t128 = t127 - t118;
-    let t129 = t120 + t121;
-    let t130 = t122 + t129;
-    let t131 = t124 * 12.0;
-    let t132 = t130 + t131;
-    let t133 = t2 * t128;
-    let t134 = t1 * t132;
-    let t135 = t0 * t89;
-    let t136 = t0 * t91;
-    let t137 = 6.0 * t135;
-    let t138 = t58 + t137;
-    let t139 = t138 - t57;
-    let t140 = 6.0 * t136;
-    let t141 = t66 + t140;
-    let t142 = t77 * t139;
-    let t143 = t79 * t141;
-    let t144 = l1 * t33;
-    let t145 = l1 * t37;
-    let t146 = t4 * t89;
-    let t147 = t3 * t91;
-    let t148 = t147 - t146;
-    let t149 = s9 * t148;
-    let t150 = t4 * t33;
-    let t151 = t3 * t37;
-    let t152 = t151 - t150;
-    let t153 = t43 * t152;
-    let t154 = t4 * t4;
-    let t155 = s7 * t154;
-    let t156 = t3 * t3;
-    let t157 = s7 * t156;
-    let t158 = t155 + t157;
-    let t159 = t99 * t158;
-    let t160 = t1 * t74;
-    let t161 = t2 * t76;
-    let t162 = -t160;
-    let t163 = t162 - t161;
-    let t164 = t27 * t163;
-    let t165 = t154 * t164;
-    let t166 = t156 * t164;
-    let t167 = t165 * 0.08333333333333333;
-    let t168 = -t167;
-    let t169 = t166 * 0.08333333333333333;
-    let t170 = t168 - t169;
-    let t171 = s8 * t170;
-    let t172 = t13 * t74;
-    let t173 = t12 * t76;
-    let t174 = 0.5 * t172;
-    let t175 = t134 + t174;
-    let t176 = t175 - t133;
-    let t177 = t176 - t142;
-    let t178 = t177 - t143;
-    let t179 = 0.5 * t173;
-    let t180 = t178 - t179;
-    let t181 = t27 * t180;
-    let t182 = t4 * t181;
-    let t183 = t3 * t181;
-    let t184 = 0.08333333333333333 * t182;
-    let t185 = t108 + t184;
-    let t186 = t185 - t109;
-    let t187 = 0.08333333333333333 * t183;
-    let t188 = t115 - t187;
-    let t189 = t4 * t186;
-    let t190 = t3 * t188;
-    let t191 = t190 - t189;
-    let t192 = s8 * t191;
-    let t193 = t10 - t9;
-    let t194 = t149 * 24.0;
-    let t195 = t193 - t194;
-    let t196 = t153 * 24.0;
-    let t197 = t195 - t196;
-    let t198 = t159 * 24.0;
-    let t199 = t197 - t198;
-    let t200 = t192 * 24.0;
-    let t201 = t199 - t200;
-    let t202 = t201 / t171;
-    let t203 = t2 * t202;
-    let t204 = t1 * t202;
-    let t205 = t12 * 0.5;
-    let t206 = -t205;
-    let t207 = t203 * 0.041666666666666664;
-    let t208 = t206 - t207;
-    let t209 = t204 * 0.041666666666666664;
-    let t210 = t13 * 0.5;
-    let t211 = t209 - t210;
-    let t212 = l0 * t208;
-    let t213 = l0 * t211;
-    let t214 = 2.0 * t144;
-    let t215 = t17 - t214;
-    let t216 = 2.0 * t212;
-    let t217 = t215 - t216;
-    let t218 = 2.0 * t145;
-    let t219 = t18 - t218;
-    let t220 = 2.0 * t213;
-    let t221 = t219 - t220;
-    let t222 = t2 * t217;
-    let t223 = t1 * t221;
-    let t224 = t223 - t222;
-    t224
-}
-/// One fused step of the linearizing controller (Eq. 33).
-///
-/// # Inputs
-/// - `p`: robot parameters.
-/// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
-/// - `u`: the new input (u_x, u_y) = CP_2^[6].
-///
-/// # Outputs
-/// - `out`: see [`ControllerOut`]. Divides by every guard of [`singular_guards`].
-#[inline(never)]
-pub fn controller(p: &Params, state: &[f64; 12], u: &[f64; 2], out: &mut ControllerOut) {
-    let lam0_1 = p.lambda[0][1];
-    let l1 = p.l[1];
-    let t0 = lam0_1 - l1;
-    let l0 = p.l[0];
-    let s2 = state[2];
-    let s3 = state[3];
-    let s6 = state[6];
-    let s7 = state[7];
-    let s8 = state[8];
-    let s9 = state[9];
-    let s10 = state[10];
-    let s11 = state[11];
-    let (t2, t1) = s2.sin_cos();
-    let (t4, t3) = s3.sin_cos();
-    let t5 = t1 * t3;
-    let t6 = t2 * t4;
-    let t7 = t5 + t6;
-    let t8 = t0 * t7;
-    let u0 = u[0];
-    let u1 = u[1];
-    let t9 = t3 * u0;
-    let t10 = t4 * u1;
-    let t11 = t4 * u0;
-    let t12 = t3 * u1;
-    let t13 = s6 * s6;
-    let t14 = t1 * t13;
-    let t15 = t2 * t13;
-    let t16 = s7 * s7;
-    let t17 = t3 * t16;
-    let t18 = t4 * t16;
-    let t19 = s8 * t3;
-    let t20 = s8 * t4;
-    let t21 = t0 * t16;
-    let t22 = t3 * t21;
-    let t23 = t4 * t21;
-    let t24 = t19 - t22;
-    let t25 = t20 - t23;
-    let t26 = t2 * t24;
-    let t27 = t1 * t25;
-    let t28 = t27 - t26;
-    let t29 = 1.0 / t8;
-    let t30 = t28 * t29;
-    let t31 = t4 * t30;
-    let t32 = t3 * t30;
-    let t33 = t31 * 0.5;
-    let t34 = t17 * 0.5;
-    let t35 = t33 - t34;
-    let t36 = t18 * 0.5;
-    let t37 = -t36;
-    let t38 = t32 * 0.5;
-    let t39 = t37 - t38;
-    let t40 = t3 * t35;
-    let t41 = t4 * t39;
-    let t42 = t40 + t41;
-    let t43 = s8 * t42;
-    let t44 = s10 * 0.5;
-    let t45 = t44 - t43;
-    let t46 = s7 * t39;
-    let t47 = s7 * t35;
-    let t48 = s7 * t3;
-    let t49 = t30 * t48;
-    let t50 = s7 * t4;
-    let t51 = t30 * t50;
-    let t52 = t49 * 0.3333333333333333;
-    let t53 = t46 * 0.3333333333333333;
-    let t54 = t52 - t53;
-    let t55 = t47 * 0.3333333333333333;
-    let t56 = t51 * 0.3333333333333333;
-    let t57 = t55 + t56;
-    let t58 = s7 * s8;
-    let t59 = t4 * t58;
-    let t60 = s9 * t3;
-    let t61 = t3 * t58;
-    let t62 = s9 * t4;
-    let t63 = t0 * t54;
-    let t64 = t0 * t57;
-    let t65 = t63 * 6.0;
-    let t66 = t60 + t65;
-    let t67 = t66 - t59;
-    let t68 = t61 + t62;
-    let t69 = t64 * 6.0;
-    let t70 = t68 + t69;
-    let t71 = t2 * t67;
-    let t72 = t1 * t70;
-    let t73 = t0 * t35;
-    let t74 = t0 * t39;
-    let t75 = t73 * 2.0;
-    let t76 = t19 + t75;
-    let t77 = t74 * 2.0;
-    let t78 = t20 + t77;
-    let t79 = s6 * t1;
-    let t80 = t76 * t79;
-    let t81 = s6 * t2;
-    let t82 = t78 * t81;
-    let t83 = t72 - t71;
-    let t84 = t83 - t80;
-    let t85 = t84 - t82;
-    let t86 = t29 * t85;
-    let t87 = t4 * t86;
-    let t88 = t3 * t86;
-    let t89 = t87 * 0.16666666666666666;
-    let t90 = t52 + t89;
-    let t91 = t90 - t53;
-    let t92 = t88 * 0.16666666666666666;
-    let t93 = t57 - t92;
-    let t94 = t3 * t91;
-    let t95 = t4 * t93;
-    let t96 = t94 + t95;
-    let t97 = s8 * t96;
-    let t98 = s9 * t42;
-    let t99 = s11 * 0.16666666666666666;
-    let t100 = t99 - t97;
-    let t101 = t100 - t98;
-    let t102 = s7 * t93;
-    let t103 = s7 * t91;
-    let t104 = t30 * t39;
-    let t105 = t30 * t35;
-    let t106 = t48 * t86;
-    let t107 = t50 * t86;
-    let t108 = t104 * 0.25;
-    let t109 = t106 * 0.125;
-    let t110 = t108 + t109;
-    let t111 = t102 * 0.25;
-    let t112 = t110 - t111;
-    let t113 = t103 * 0.25;
-    let t114 = t107 * 0.125;
-    let t115 = t113 + t114;
-    let t116 = t105 * 0.25;
-    let t117 = t115 - t116;
-    let t118 = s8 * t35;
-    let t119 = s7 * s9;
-    let t120 = t4 * t119;
-    let t121 = t3 * t45;
-    let t122 = s8 * t39;
-    let t123 = t3 * t119;
-    let t124 = t4 * t45;
-    let t125 = t0 * t112;
-    let t126 = t0 * t117;
-    let t127 = t118 + t121;
-    let t128 = t125 * 12.0;
-    let t129 = t127 + t128;
-    let t130 = t129 - t120;
-    let t131 = t122 + t123;
-    let t132 = t124 + t131;
-    let t133 = t126 * 12.0;
-    let t134 = t132 + t133;
-    let t135 = t2 * t130;
-    let t136 = t1 * t134;
-    let t137 = t0 * t91;
-    let t138 = t0 * t93;
-    let t139 = 6.0 * t137;
-    let t140 = t60 + t139;
-    let t141 = t140 - t59;
-    let t142 = 6.0 * t138;
-    let t143 = t68 + t142;
-    let t144 = t79 * t141;
-    let t145 = t81 * t143;
-    let t146 = l1 * t35;
-    let t147 = l1 * t39;
-    let t148 = t4 * t91;
-    let t149 = t3 * t93;
-    let t150 = t149 - t148;
-    let t151 = s9 * t150;
-    let t152 = t4 * t35;
-    let t153 = t3 * t39;
-    let t154 = t153 - t152;
-    let t155 = t45 * t154;
-    let t156 = t4 * t4;
-    let t157 = s7 * t156;
-    let t158 = t3 * t3;
-    let t159 = s7 * t158;
-    let t160 = t157 + t159;
-    let t161 = t101 * t160;
-    let t162 = t1 * t76;
-    let t163 = t2 * t78;
-    let t164 = -t162;
-    let t165 = t164 - t163;
-    let t166 = t29 * t165;
-    let t167 = t156 * t166;
-    let t168 = t158 * t166;
-    let t169 = t167 * 0.08333333333333333;
-    let t170 = -t169;
-    let t171 = t168 * 0.08333333333333333;
-    let t172 = t170 - t171;
-    let t173 = s8 * t172;
-    let t174 = t15 * t76;
-    let t175 = t14 * t78;
-    let t176 = 0.5 * t174;
-    let t177 = t136 + t176;
-    let t178 = t177 - t135;
-    let t179 = t178 - t144;
-    let t180 = t179 - t145;
-    let t181 = 0.5 * t175;
-    let t182 = t180 - t181;
-    let t183 = t29 * t182;
-    let t184 = t4 * t183;
-    let t185 = t3 * t183;
-    let t186 = 0.08333333333333333 * t184;
-    let t187 = t110 + t186;
-    let t188 = t187 - t111;
-    let t189 = 0.08333333333333333 * t185;
-    let t190 = t117 - t189;
-    let t191 = t4 * t188;
-    let t192 = t3 * t190;
-    let t193 = t192 - t191;
-    let t194 = s8 * t193;
-    let t195 = t12 - t11;
-    let t196 = t151 * 24.0;
-    let t197 = t195 - t196;
-    let t198 = t155 * 24.0;
-    let t199 = t197 - t198;
-    let t200 = t161 * 24.0;
-    let t201 = t199 - t200;
-    let t202 = t194 * 24.0;
-    let t203 = t201 - t202;
-    let t204 = t203 / t173;
-    let t205 = l0 * t13;
-    let t206 = t1 * t205;
-    let t207 = t2 * t205;
-    let t208 = t19 + t206;
-    let t209 = 2.0 * t146;
-    let t210 = t208 - t209;
-    let t211 = t20 + t207;
-    let t212 = 2.0 * t147;
-    let t213 = t211 - t212;
-    let t214 = t1 * t210;
-    let t215 = t2 * t213;
-    let t216 = t214 + t215;
-    let t217 = t2 * t204;
-    let t218 = t1 * t204;
-    let t219 = t14 * 0.5;
-    let t220 = -t219;
-    let t221 = t217 * 0.041666666666666664;
-    let t222 = t220 - t221;
-    let t223 = t218 * 0.041666666666666664;
-    let t224 = t15 * 0.5;
-    let t225 = t223 - t224;
-    let t226 = l0 * t222;
-    let t227 = l0 * t225;
-    let t228 = t19 - t209;
-    let t229 = 2.0 * t226;
-    let t230 = t228 - t229;
-    let t231 = t20 - t212;
-    let t232 = 2.0 * t227;
-    let t233 = t231 - t232;
-    let t234 = t2 * t230;
-    let t235 = t1 * t233;
-    let t236 = t235 - t234;
-    let t237 = t1 * t216;
-    let t238 = t2 * t236;
-    let t239 = t237 - t238;
-    let t240 = t2 * t216;
-    let t241 = t1 * t236;
-    let t242 = t240 + t241;
-    let t243 = t58 * t160;
-    let t244 = s10 + t243;
-    let t245 = s8 * t154;
-    let t246 = s9 * t160;
-    let t247 = 2.0 * t245;
-    let t248 = 2.0 * t246;
-    let t249 = t247 + t248;
-    let t250 = s7 * t249;
-    let t251 = s11 + t250;
-    let t252 = s8 * t150;
-    let t253 = s9 * t154;
-    let t254 = t45 * t160;
-    let t255 = 6.0 * t252;
-    let t256 = 6.0 * t253;
-    let t257 = t255 + t256;
-    let t258 = 6.0 * t254;
-    let t259 = t257 + t258;
-    let t260 = s7 * t259;
-    let t261 = t9 + t10;
-    let t262 = t260 + t261;
-    out.a[0] = t239;
-    out.a[1] = t242;
-    out.frame_acc[0] = t216;
-    out.frame_acc[1] = t236;
-    out.zeta_dot[0] = s9;
-    out.zeta_dot[1] = t244;
-    out.zeta_dot[2] = t251;
-    out.zeta_dot[3] = t262;
-}
-/// The denominators of the state-based functions, to check before calling them.
-///
-/// # Inputs
-/// - `p`: robot parameters.
-/// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
-///
-/// # Outputs
-/// - `out`: see [`Guards`]. `state_to_flat` and `f` divide by the pivots;
-///   `g` and `controller` divide by the pivots and by every `lrap` value. Check the
-///   pivots first: `lrap[i]` for i < 1 is computed with them.
-#[inline(never)]
-pub fn singular_guards(p: &Params, state: &[f64; 12], out: &mut Guards) {
-    let lam0_1 = p.lambda[0][1];
-    let l1 = p.l[1];
-    let t0 = lam0_1 - l1;
-    let s2 = state[2];
-    let s3 = state[3];
-    let s7 = state[7];
-    let s8 = state[8];
-    let (t2, t1) = s2.sin_cos();
-    let (t4, t3) = s3.sin_cos();
-    let t5 = t1 * t3;
-    let t6 = t2 * t4;
-    let t7 = t5 + t6;
-    let t8 = t0 * t7;
-    let t9 = s7 * s7;
-    let t10 = t3 * t9;
-    let t11 = t4 * t9;
-    let t12 = s8 * t3;
-    let t13 = s8 * t4;
+    let t12 = zeta0 * t3;
+    let t13 = zeta0 * t4;
     let t14 = t0 * t9;
     let t15 = t3 * t14;
     let t16 = t4 * t14;
@@ -1278,11 +741,620 @@ pub fn singular_guards(p: &Params, state: &[f64; 12], out: &mut Guards) {
     let t38 = t1 * t35;
     let t39 = t2 * t37;
     let t40 = t38 + t39;
-    out.lrap[0] = t40;
-    out.lrap[1] = s8;
-    out.pivot[0] = t8;
+    if !(t40.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap { link: 1, value: t40 });
+    }
+    let t41 = l2 * t27;
+    let t42 = l2 * t31;
+    let t43 = dth1 * dth1;
+    let t44 = l1 * t43;
+    let t45 = t1 * t44;
+    let t46 = t2 * t44;
+    let t47 = t12 + t45;
+    let t48 = 2.0 * t41;
+    let t49 = t47 - t48;
+    let t50 = t13 + t46;
+    let t51 = 2.0 * t42;
+    let t52 = t50 - t51;
+    let t53 = t1 * t49;
+    let t54 = t2 * t52;
+    let t55 = t53 + t54;
+    Ok(t55)
 }
-/// One closed-loop right-hand side: [`state_to_flat`], the tracking law and
+/// The inverse function g of Eq. (33): ¹ÿ0, the base acceleration across link 1.
+///
+/// # Inputs
+/// - `p`: robot parameters.
+/// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
+/// - `u`: the new input (u_x, u_y) = CP_2^[6].
+///
+/// # Output
+/// - ¹ÿ0 (m/s²).
+///
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
+#[inline(never)]
+pub fn g(p: &Params, state: &[f64; 12], u: &[f64; 2]) -> Result<f64, Guard> {
+    let lam12 = p.lambda[0][1];
+    let l2 = p.l[1];
+    let t0 = lam12 - l2;
+    let l1 = p.l[0];
+    let th1 = state[2];
+    let th2 = state[3];
+    let dth1 = state[6];
+    let dth2 = state[7];
+    let zeta0 = state[8];
+    let zeta1 = state[9];
+    let zeta2 = state[10];
+    let zeta3 = state[11];
+    let (t2, t1) = th1.sin_cos();
+    let (t4, t3) = th2.sin_cos();
+    let t5 = t1 * t3;
+    let t6 = t2 * t4;
+    let t7 = t5 + t6;
+    if !(t7.abs() > COS_EPS) {
+        return Err(Guard::Orthogonal {
+            link: 1,
+            cos: t7,
+        });
+    }
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 2,
+            value: zeta0,
+        });
+    }
+    let t8 = t0 * t7;
+    let ux = u[0];
+    let uy = u[1];
+    let t9 = t4 * ux;
+    let t10 = t3 * uy;
+    let t11 = dth1 * dth1;
+    let t12 = t1 * t11;
+    let t13 = t2 * t11;
+    let t14 = dth2 * dth2;
+    let t15 = t3 * t14;
+    let t16 = t4 * t14;
+    let t17 = zeta0 * t3;
+    let t18 = zeta0 * t4;
+    let t19 = t0 * t14;
+    let t20 = t3 * t19;
+    let t21 = t4 * t19;
+    let t22 = t17 - t20;
+    let t23 = t18 - t21;
+    let t24 = t2 * t22;
+    let t25 = t1 * t23;
+    let t26 = t25 - t24;
+    let t27 = 1.0 / t8;
+    let t28 = t26 * t27;
+    let t29 = t4 * t28;
+    let t30 = t3 * t28;
+    let t31 = t29 * 0.5;
+    let t32 = t15 * 0.5;
+    let t33 = t31 - t32;
+    let t34 = t16 * 0.5;
+    let t35 = -t34;
+    let t36 = t30 * 0.5;
+    let t37 = t35 - t36;
+    let t38 = t0 * t33;
+    let t39 = t0 * t37;
+    let t40 = t38 * 2.0;
+    let t41 = t17 + t40;
+    let t42 = t39 * 2.0;
+    let t43 = t18 + t42;
+    let t44 = t1 * t41;
+    let t45 = t2 * t43;
+    let t46 = t44 + t45;
+    if !(t46.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap { link: 1, value: t46 });
+    }
+    let t47 = t3 * t33;
+    let t48 = t4 * t37;
+    let t49 = t47 + t48;
+    let t50 = zeta0 * t49;
+    let t51 = zeta2 * 0.5;
+    let t52 = t51 - t50;
+    let t53 = dth2 * t37;
+    let t54 = dth2 * t33;
+    let t55 = dth2 * t3;
+    let t56 = t28 * t55;
+    let t57 = dth2 * t4;
+    let t58 = t28 * t57;
+    let t59 = t56 * 0.3333333333333333;
+    let t60 = t53 * 0.3333333333333333;
+    let t61 = t59 - t60;
+    let t62 = t54 * 0.3333333333333333;
+    let t63 = t58 * 0.3333333333333333;
+    let t64 = t62 + t63;
+    let t65 = dth2 * zeta0;
+    let t66 = t4 * t65;
+    let t67 = zeta1 * t3;
+    let t68 = t3 * t65;
+    let t69 = zeta1 * t4;
+    let t70 = t0 * t61;
+    let t71 = t0 * t64;
+    let t72 = t70 * 6.0;
+    let t73 = t67 + t72;
+    let t74 = t73 - t66;
+    let t75 = t68 + t69;
+    let t76 = t71 * 6.0;
+    let t77 = t75 + t76;
+    let t78 = t2 * t74;
+    let t79 = t1 * t77;
+    let t80 = dth1 * t1;
+    let t81 = t41 * t80;
+    let t82 = dth1 * t2;
+    let t83 = t43 * t82;
+    let t84 = t79 - t78;
+    let t85 = t84 - t81;
+    let t86 = t85 - t83;
+    let t87 = t27 * t86;
+    let t88 = t4 * t87;
+    let t89 = t3 * t87;
+    let t90 = t88 * 0.16666666666666666;
+    let t91 = t59 + t90;
+    let t92 = t91 - t60;
+    let t93 = t89 * 0.16666666666666666;
+    let t94 = t64 - t93;
+    let t95 = t3 * t92;
+    let t96 = t4 * t94;
+    let t97 = t95 + t96;
+    let t98 = zeta0 * t97;
+    let t99 = zeta1 * t49;
+    let t100 = zeta3 * 0.16666666666666666;
+    let t101 = t100 - t98;
+    let t102 = t101 - t99;
+    let t103 = dth2 * t94;
+    let t104 = dth2 * t92;
+    let t105 = t28 * t37;
+    let t106 = t28 * t33;
+    let t107 = t55 * t87;
+    let t108 = t57 * t87;
+    let t109 = t105 * 0.25;
+    let t110 = t107 * 0.125;
+    let t111 = t109 + t110;
+    let t112 = t103 * 0.25;
+    let t113 = t111 - t112;
+    let t114 = t104 * 0.25;
+    let t115 = t108 * 0.125;
+    let t116 = t114 + t115;
+    let t117 = t106 * 0.25;
+    let t118 = t116 - t117;
+    let t119 = zeta0 * t33;
+    let t120 = dth2 * zeta1;
+    let t121 = t4 * t120;
+    let t122 = t3 * t52;
+    let t123 = zeta0 * t37;
+    let t124 = t3 * t120;
+    let t125 = t4 * t52;
+    let t126 = t0 * t113;
+    let t127 = t0 * t118;
+    let t128 = t119 + t122;
+    let t129 = t126 * 12.0;
+    let t130 = t128 + t129;
+    let t131 = t130 - t121;
+    let t132 = t123 + t124;
+    let t133 = t125 + t132;
+    let t134 = t127 * 12.0;
+    let t135 = t133 + t134;
+    let t136 = t2 * t131;
+    let t137 = t1 * t135;
+    let t138 = t0 * t92;
+    let t139 = t0 * t94;
+    let t140 = 6.0 * t138;
+    let t141 = t67 + t140;
+    let t142 = t141 - t66;
+    let t143 = 6.0 * t139;
+    let t144 = t75 + t143;
+    let t145 = t80 * t142;
+    let t146 = t82 * t144;
+    let t147 = l2 * t33;
+    let t148 = l2 * t37;
+    let t149 = t4 * t92;
+    let t150 = t3 * t94;
+    let t151 = t150 - t149;
+    let t152 = zeta1 * t151;
+    let t153 = t4 * t33;
+    let t154 = t3 * t37;
+    let t155 = t154 - t153;
+    let t156 = t52 * t155;
+    let t157 = t4 * t4;
+    let t158 = dth2 * t157;
+    let t159 = t3 * t3;
+    let t160 = dth2 * t159;
+    let t161 = t158 + t160;
+    let t162 = t102 * t161;
+    let t163 = -t44;
+    let t164 = t163 - t45;
+    let t165 = t27 * t164;
+    let t166 = t157 * t165;
+    let t167 = t159 * t165;
+    let t168 = t166 * 0.08333333333333333;
+    let t169 = -t168;
+    let t170 = t167 * 0.08333333333333333;
+    let t171 = t169 - t170;
+    let t172 = zeta0 * t171;
+    let t173 = t13 * t41;
+    let t174 = t12 * t43;
+    let t175 = 0.5 * t173;
+    let t176 = t137 + t175;
+    let t177 = t176 - t136;
+    let t178 = t177 - t145;
+    let t179 = t178 - t146;
+    let t180 = 0.5 * t174;
+    let t181 = t179 - t180;
+    let t182 = t27 * t181;
+    let t183 = t4 * t182;
+    let t184 = t3 * t182;
+    let t185 = 0.08333333333333333 * t183;
+    let t186 = t111 + t185;
+    let t187 = t186 - t112;
+    let t188 = 0.08333333333333333 * t184;
+    let t189 = t118 - t188;
+    let t190 = t4 * t187;
+    let t191 = t3 * t189;
+    let t192 = t191 - t190;
+    let t193 = zeta0 * t192;
+    let t194 = t10 - t9;
+    let t195 = t152 * 24.0;
+    let t196 = t194 - t195;
+    let t197 = t156 * 24.0;
+    let t198 = t196 - t197;
+    let t199 = t162 * 24.0;
+    let t200 = t198 - t199;
+    let t201 = t193 * 24.0;
+    let t202 = t200 - t201;
+    let t203 = t202 / t172;
+    let t204 = t2 * t203;
+    let t205 = t1 * t203;
+    let t206 = t12 * 0.5;
+    let t207 = -t206;
+    let t208 = t204 * 0.041666666666666664;
+    let t209 = t207 - t208;
+    let t210 = t205 * 0.041666666666666664;
+    let t211 = t13 * 0.5;
+    let t212 = t210 - t211;
+    let t213 = l1 * t209;
+    let t214 = l1 * t212;
+    let t215 = 2.0 * t147;
+    let t216 = t17 - t215;
+    let t217 = 2.0 * t213;
+    let t218 = t216 - t217;
+    let t219 = 2.0 * t148;
+    let t220 = t18 - t219;
+    let t221 = 2.0 * t214;
+    let t222 = t220 - t221;
+    let t223 = t2 * t218;
+    let t224 = t1 * t222;
+    let t225 = t224 - t223;
+    Ok(t225)
+}
+/// One fused step of the linearizing controller (Eq. 33): a = R(θ_1)·(f, g) and ζ̇.
+///
+/// # Inputs
+/// - `p`: robot parameters.
+/// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
+/// - `u`: the new input (u_x, u_y) = CP_2^[6].
+///
+/// # Outputs
+/// - `out`: see [`ControllerOut`].
+///
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
+#[inline(never)]
+pub fn controller(
+    p: &Params,
+    state: &[f64; 12],
+    u: &[f64; 2],
+    out: ControllerOut<'_, N2>,
+) -> Result<(), Guard> {
+    let lam12 = p.lambda[0][1];
+    let l2 = p.l[1];
+    let t0 = lam12 - l2;
+    let l1 = p.l[0];
+    let th1 = state[2];
+    let th2 = state[3];
+    let dth1 = state[6];
+    let dth2 = state[7];
+    let zeta0 = state[8];
+    let zeta1 = state[9];
+    let zeta2 = state[10];
+    let zeta3 = state[11];
+    let (t2, t1) = th1.sin_cos();
+    let (t4, t3) = th2.sin_cos();
+    let t5 = t1 * t3;
+    let t6 = t2 * t4;
+    let t7 = t5 + t6;
+    if !(t7.abs() > COS_EPS) {
+        return Err(Guard::Orthogonal {
+            link: 1,
+            cos: t7,
+        });
+    }
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 2,
+            value: zeta0,
+        });
+    }
+    let t8 = t0 * t7;
+    let ux = u[0];
+    let uy = u[1];
+    let t9 = t3 * ux;
+    let t10 = t4 * uy;
+    let t11 = t4 * ux;
+    let t12 = t3 * uy;
+    let t13 = dth1 * dth1;
+    let t14 = t1 * t13;
+    let t15 = t2 * t13;
+    let t16 = dth2 * dth2;
+    let t17 = t3 * t16;
+    let t18 = t4 * t16;
+    let t19 = zeta0 * t3;
+    let t20 = zeta0 * t4;
+    let t21 = t0 * t16;
+    let t22 = t3 * t21;
+    let t23 = t4 * t21;
+    let t24 = t19 - t22;
+    let t25 = t20 - t23;
+    let t26 = t2 * t24;
+    let t27 = t1 * t25;
+    let t28 = t27 - t26;
+    let t29 = 1.0 / t8;
+    let t30 = t28 * t29;
+    let t31 = t4 * t30;
+    let t32 = t3 * t30;
+    let t33 = t31 * 0.5;
+    let t34 = t17 * 0.5;
+    let t35 = t33 - t34;
+    let t36 = t18 * 0.5;
+    let t37 = -t36;
+    let t38 = t32 * 0.5;
+    let t39 = t37 - t38;
+    let t40 = t0 * t35;
+    let t41 = t0 * t39;
+    let t42 = t40 * 2.0;
+    let t43 = t19 + t42;
+    let t44 = t41 * 2.0;
+    let t45 = t20 + t44;
+    let t46 = t1 * t43;
+    let t47 = t2 * t45;
+    let t48 = t46 + t47;
+    if !(t48.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap { link: 1, value: t48 });
+    }
+    let t49 = t3 * t35;
+    let t50 = t4 * t39;
+    let t51 = t49 + t50;
+    let t52 = zeta0 * t51;
+    let t53 = zeta2 * 0.5;
+    let t54 = t53 - t52;
+    let t55 = dth2 * t39;
+    let t56 = dth2 * t35;
+    let t57 = dth2 * t3;
+    let t58 = t30 * t57;
+    let t59 = dth2 * t4;
+    let t60 = t30 * t59;
+    let t61 = t58 * 0.3333333333333333;
+    let t62 = t55 * 0.3333333333333333;
+    let t63 = t61 - t62;
+    let t64 = t56 * 0.3333333333333333;
+    let t65 = t60 * 0.3333333333333333;
+    let t66 = t64 + t65;
+    let t67 = dth2 * zeta0;
+    let t68 = t4 * t67;
+    let t69 = zeta1 * t3;
+    let t70 = t3 * t67;
+    let t71 = zeta1 * t4;
+    let t72 = t0 * t63;
+    let t73 = t0 * t66;
+    let t74 = t72 * 6.0;
+    let t75 = t69 + t74;
+    let t76 = t75 - t68;
+    let t77 = t70 + t71;
+    let t78 = t73 * 6.0;
+    let t79 = t77 + t78;
+    let t80 = t2 * t76;
+    let t81 = t1 * t79;
+    let t82 = dth1 * t1;
+    let t83 = t43 * t82;
+    let t84 = dth1 * t2;
+    let t85 = t45 * t84;
+    let t86 = t81 - t80;
+    let t87 = t86 - t83;
+    let t88 = t87 - t85;
+    let t89 = t29 * t88;
+    let t90 = t4 * t89;
+    let t91 = t3 * t89;
+    let t92 = t90 * 0.16666666666666666;
+    let t93 = t61 + t92;
+    let t94 = t93 - t62;
+    let t95 = t91 * 0.16666666666666666;
+    let t96 = t66 - t95;
+    let t97 = t3 * t94;
+    let t98 = t4 * t96;
+    let t99 = t97 + t98;
+    let t100 = zeta0 * t99;
+    let t101 = zeta1 * t51;
+    let t102 = zeta3 * 0.16666666666666666;
+    let t103 = t102 - t100;
+    let t104 = t103 - t101;
+    let t105 = dth2 * t96;
+    let t106 = dth2 * t94;
+    let t107 = t30 * t39;
+    let t108 = t30 * t35;
+    let t109 = t57 * t89;
+    let t110 = t59 * t89;
+    let t111 = t107 * 0.25;
+    let t112 = t109 * 0.125;
+    let t113 = t111 + t112;
+    let t114 = t105 * 0.25;
+    let t115 = t113 - t114;
+    let t116 = t106 * 0.25;
+    let t117 = t110 * 0.125;
+    let t118 = t116 + t117;
+    let t119 = t108 * 0.25;
+    let t120 = t118 - t119;
+    let t121 = zeta0 * t35;
+    let t122 = dth2 * zeta1;
+    let t123 = t4 * t122;
+    let t124 = t3 * t54;
+    let t125 = zeta0 * t39;
+    let t126 = t3 * t122;
+    let t127 = t4 * t54;
+    let t128 = t0 * t115;
+    let t129 = t0 * t120;
+    let t130 = t121 + t124;
+    let t131 = t128 * 12.0;
+    let t132 = t130 + t131;
+    let t133 = t132 - t123;
+    let t134 = t125 + t126;
+    let t135 = t127 + t134;
+    let t136 = t129 * 12.0;
+    let t137 = t135 + t136;
+    let t138 = t2 * t133;
+    let t139 = t1 * t137;
+    let t140 = t0 * t94;
+    let t141 = t0 * t96;
+    let t142 = 6.0 * t140;
+    let t143 = t69 + t142;
+    let t144 = t143 - t68;
+    let t145 = 6.0 * t141;
+    let t146 = t77 + t145;
+    let t147 = t82 * t144;
+    let t148 = t84 * t146;
+    let t149 = l2 * t35;
+    let t150 = l2 * t39;
+    let t151 = t4 * t94;
+    let t152 = t3 * t96;
+    let t153 = t152 - t151;
+    let t154 = zeta1 * t153;
+    let t155 = t4 * t35;
+    let t156 = t3 * t39;
+    let t157 = t156 - t155;
+    let t158 = t54 * t157;
+    let t159 = t4 * t4;
+    let t160 = dth2 * t159;
+    let t161 = t3 * t3;
+    let t162 = dth2 * t161;
+    let t163 = t160 + t162;
+    let t164 = t104 * t163;
+    let t165 = -t46;
+    let t166 = t165 - t47;
+    let t167 = t29 * t166;
+    let t168 = t159 * t167;
+    let t169 = t161 * t167;
+    let t170 = t168 * 0.08333333333333333;
+    let t171 = -t170;
+    let t172 = t169 * 0.08333333333333333;
+    let t173 = t171 - t172;
+    let t174 = zeta0 * t173;
+    let t175 = t15 * t43;
+    let t176 = t14 * t45;
+    let t177 = 0.5 * t175;
+    let t178 = t139 + t177;
+    let t179 = t178 - t138;
+    let t180 = t179 - t147;
+    let t181 = t180 - t148;
+    let t182 = 0.5 * t176;
+    let t183 = t181 - t182;
+    let t184 = t29 * t183;
+    let t185 = t4 * t184;
+    let t186 = t3 * t184;
+    let t187 = 0.08333333333333333 * t185;
+    let t188 = t113 + t187;
+    let t189 = t188 - t114;
+    let t190 = 0.08333333333333333 * t186;
+    let t191 = t120 - t190;
+    let t192 = t4 * t189;
+    let t193 = t3 * t191;
+    let t194 = t193 - t192;
+    let t195 = zeta0 * t194;
+    let t196 = t12 - t11;
+    let t197 = t154 * 24.0;
+    let t198 = t196 - t197;
+    let t199 = t158 * 24.0;
+    let t200 = t198 - t199;
+    let t201 = t164 * 24.0;
+    let t202 = t200 - t201;
+    let t203 = t195 * 24.0;
+    let t204 = t202 - t203;
+    let t205 = t204 / t174;
+    let t206 = l1 * t13;
+    let t207 = t1 * t206;
+    let t208 = t2 * t206;
+    let t209 = t19 + t207;
+    let t210 = 2.0 * t149;
+    let t211 = t209 - t210;
+    let t212 = t20 + t208;
+    let t213 = 2.0 * t150;
+    let t214 = t212 - t213;
+    let t215 = t1 * t211;
+    let t216 = t2 * t214;
+    let t217 = t215 + t216;
+    let t218 = t2 * t205;
+    let t219 = t1 * t205;
+    let t220 = t14 * 0.5;
+    let t221 = -t220;
+    let t222 = t218 * 0.041666666666666664;
+    let t223 = t221 - t222;
+    let t224 = t219 * 0.041666666666666664;
+    let t225 = t15 * 0.5;
+    let t226 = t224 - t225;
+    let t227 = l1 * t223;
+    let t228 = l1 * t226;
+    let t229 = t19 - t210;
+    let t230 = 2.0 * t227;
+    let t231 = t229 - t230;
+    let t232 = t20 - t213;
+    let t233 = 2.0 * t228;
+    let t234 = t232 - t233;
+    let t235 = t2 * t231;
+    let t236 = t1 * t234;
+    let t237 = t236 - t235;
+    let t238 = t1 * t217;
+    let t239 = t2 * t237;
+    let t240 = t238 - t239;
+    let t241 = t2 * t217;
+    let t242 = t1 * t237;
+    let t243 = t241 + t242;
+    let t244 = t67 * t163;
+    let t245 = zeta2 + t244;
+    let t246 = zeta0 * t157;
+    let t247 = zeta1 * t163;
+    let t248 = 2.0 * t246;
+    let t249 = 2.0 * t247;
+    let t250 = t248 + t249;
+    let t251 = dth2 * t250;
+    let t252 = zeta3 + t251;
+    let t253 = zeta0 * t153;
+    let t254 = zeta1 * t157;
+    let t255 = t54 * t163;
+    let t256 = 6.0 * t253;
+    let t257 = 6.0 * t254;
+    let t258 = t256 + t257;
+    let t259 = 6.0 * t255;
+    let t260 = t258 + t259;
+    let t261 = dth2 * t260;
+    let t262 = t9 + t10;
+    let t263 = t261 + t262;
+    out.a[0] = t240;
+    out.a[1] = t243;
+    out.frame_acc[0] = t217;
+    out.frame_acc[1] = t237;
+    out.zeta_dot[0] = zeta1;
+    out.zeta_dot[1] = t245;
+    out.zeta_dot[2] = t252;
+    out.zeta_dot[3] = t263;
+    Ok(())
+}
+/// One closed-loop right-hand side: [`state_to_flat`], the tracking law (Eqs. 41–42) and
 /// [`controller`] fused, so the angles' sin/cos and the reverse map's Taylor chain are
 /// computed once.
 ///
@@ -1295,47 +1367,64 @@ pub fn singular_guards(p: &Params, state: &[f64; 12], out: &mut Guards) {
 /// # Outputs
 /// - `out`: see [`TrackOut`]: `cp` = `state_to_flat(state)`,
 ///   `u[axis]` = `reference[axis][6]` + Σ_j `gains[j]`·(`reference[axis][j]` − `cp[axis][j]`),
-///   then what `controller(p, state, u)` returns. Divides by every guard of
-///   [`singular_guards`].
+///   then what `controller(p, state, u)` returns.
+///
+/// # Errors
+/// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
+/// Nothing is written on error.
 #[inline(never)]
 pub fn track_step(
     p: &Params,
     state: &[f64; 12],
-    reference: &[[f64; 7]; 2],
+    reference: [&[f64; 7]; 2],
     gains: &[f64; 6],
-    out: &mut TrackOut,
-) {
+    out: TrackOut<'_, N2>,
+) -> Result<(), Guard> {
     let g0 = p.g0;
-    let lam0_1 = p.lambda[0][1];
-    let l1 = p.l[1];
-    let t0 = lam0_1 - l1;
-    let l0 = p.l[0];
-    let s0 = state[0];
-    let s1 = state[1];
-    let s2 = state[2];
-    let s3 = state[3];
-    let s4 = state[4];
-    let s5 = state[5];
-    let s6 = state[6];
-    let s7 = state[7];
-    let s8 = state[8];
-    let s9 = state[9];
-    let s10 = state[10];
-    let s11 = state[11];
-    let (t2, t1) = s2.sin_cos();
-    let (t4, t3) = s3.sin_cos();
+    let lam12 = p.lambda[0][1];
+    let l2 = p.l[1];
+    let t0 = lam12 - l2;
+    let l1 = p.l[0];
+    let x0 = state[0];
+    let y0 = state[1];
+    let th1 = state[2];
+    let th2 = state[3];
+    let dx0 = state[4];
+    let dy0 = state[5];
+    let dth1 = state[6];
+    let dth2 = state[7];
+    let zeta0 = state[8];
+    let zeta1 = state[9];
+    let zeta2 = state[10];
+    let zeta3 = state[11];
+    let (t2, t1) = th1.sin_cos();
+    let (t4, t3) = th2.sin_cos();
     let t5 = t1 * t3;
     let t6 = t2 * t4;
     let t7 = t5 + t6;
+    if !(t7.abs() > COS_EPS) {
+        return Err(Guard::Orthogonal {
+            link: 1,
+            cos: t7,
+        });
+    }
+    if !(zeta0.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap {
+            link: 2,
+            value: zeta0,
+        });
+    }
     let t8 = t0 * t7;
-    let t9 = s6 * s6;
+    let t9 = dth1 * dth1;
     let t10 = t1 * t9;
     let t11 = t2 * t9;
-    let t12 = s7 * s7;
+    let t12 = dth2 * dth2;
     let t13 = t3 * t12;
     let t14 = t4 * t12;
-    let t15 = s8 * t3;
-    let t16 = s8 * t4;
+    let t15 = zeta0 * t3;
+    let t16 = zeta0 * t4;
     let t17 = t0 * t12;
     let t18 = t3 * t17;
     let t19 = t4 * t17;
@@ -1355,359 +1444,364 @@ pub fn track_step(
     let t33 = -t32;
     let t34 = t28 * 0.5;
     let t35 = t33 - t34;
-    let t36 = t3 * t31;
-    let t37 = t4 * t35;
-    let t38 = t36 + t37;
-    let t39 = s8 * t38;
-    let t40 = s10 * 0.5;
-    let t41 = t40 - t39;
-    let t42 = s7 * t35;
-    let t43 = s7 * t31;
-    let t44 = s7 * t3;
-    let t45 = t26 * t44;
-    let t46 = s7 * t4;
-    let t47 = t26 * t46;
-    let t48 = t45 * 0.3333333333333333;
-    let t49 = t42 * 0.3333333333333333;
-    let t50 = t48 - t49;
-    let t51 = t43 * 0.3333333333333333;
-    let t52 = t47 * 0.3333333333333333;
-    let t53 = t51 + t52;
-    let t54 = s7 * s8;
-    let t55 = t4 * t54;
-    let t56 = s9 * t3;
-    let t57 = t56 - t55;
-    let t58 = t3 * t54;
-    let t59 = s9 * t4;
-    let t60 = t58 + t59;
-    let t61 = t0 * t50;
-    let t62 = t0 * t53;
-    let t63 = t61 * 6.0;
-    let t64 = t56 + t63;
-    let t65 = t64 - t55;
-    let t66 = t62 * 6.0;
-    let t67 = t60 + t66;
-    let t68 = t2 * t65;
-    let t69 = t1 * t67;
-    let t70 = t0 * t31;
-    let t71 = t0 * t35;
-    let t72 = t70 * 2.0;
-    let t73 = t15 + t72;
-    let t74 = t71 * 2.0;
-    let t75 = t16 + t74;
-    let t76 = s6 * t1;
-    let t77 = t73 * t76;
-    let t78 = s6 * t2;
-    let t79 = t75 * t78;
-    let t80 = t69 - t68;
-    let t81 = t80 - t77;
-    let t82 = t81 - t79;
-    let t83 = t25 * t82;
-    let t84 = t4 * t83;
-    let t85 = t3 * t83;
-    let t86 = t84 * 0.16666666666666666;
-    let t87 = t48 + t86;
-    let t88 = t87 - t49;
-    let t89 = t85 * 0.16666666666666666;
-    let t90 = t53 - t89;
-    let t91 = t3 * t88;
-    let t92 = t4 * t90;
-    let t93 = t91 + t92;
-    let t94 = s8 * t93;
-    let t95 = s9 * t38;
-    let t96 = s11 * 0.16666666666666666;
-    let t97 = t96 - t94;
-    let t98 = t97 - t95;
-    let t99 = s7 * t90;
-    let t100 = s7 * t88;
-    let t101 = t26 * t35;
-    let t102 = t26 * t31;
-    let t103 = t44 * t83;
-    let t104 = t46 * t83;
-    let t105 = t101 * 0.25;
-    let t106 = t103 * 0.125;
-    let t107 = t105 + t106;
-    let t108 = t99 * 0.25;
-    let t109 = t107 - t108;
-    let t110 = t100 * 0.25;
-    let t111 = t104 * 0.125;
-    let t112 = t110 + t111;
-    let t113 = t102 * 0.25;
-    let t114 = t112 - t113;
-    let t115 = s8 * t31;
-    let t116 = s7 * s9;
-    let t117 = t4 * t116;
-    let t118 = t3 * t41;
-    let t119 = t115 + t118;
-    let t120 = t119 - t117;
-    let t121 = s8 * t35;
-    let t122 = t3 * t116;
-    let t123 = t4 * t41;
-    let t124 = t121 + t122;
-    let t125 = t123 + t124;
-    let t126 = t0 * t109;
-    let t127 = t0 * t114;
-    let t128 = t126 * 12.0;
-    let t129 = t119 + t128;
-    let t130 = t129 - t117;
-    let t131 = t127 * 12.0;
-    let t132 = t125 + t131;
-    let t133 = t2 * t130;
-    let t134 = t1 * t132;
-    let t135 = t0 * t88;
-    let t136 = t0 * t90;
-    let t137 = 6.0 * t135;
-    let t138 = t56 + t137;
-    let t139 = t138 - t55;
-    let t140 = 6.0 * t136;
-    let t141 = t60 + t140;
-    let t142 = t76 * t139;
-    let t143 = t78 * t141;
-    let t144 = l0 * t1;
-    let t145 = l0 * t2;
-    let t146 = l1 * t3;
-    let t147 = l1 * t4;
-    let t148 = s0 + t144;
-    let t149 = t146 + t148;
-    let t150 = s1 + t145;
-    let t151 = t147 + t150;
-    let t152 = l0 * s6;
-    let t153 = t2 * t152;
-    let t154 = t1 * t152;
-    let t155 = l1 * s7;
-    let t156 = t4 * t155;
-    let t157 = t3 * t155;
-    let t158 = s4 - t153;
-    let t159 = t158 - t156;
-    let t160 = s5 + t154;
-    let t161 = t157 + t160;
-    let t162 = t16 - g0;
-    let t163 = 2.0 * t120;
-    let t164 = 2.0 * t125;
-    let t165 = s8 * t88;
-    let t166 = s9 * t31;
-    let t167 = t41 * t46;
-    let t168 = t3 * t98;
-    let t169 = t165 + t166;
-    let t170 = t168 + t169;
-    let t171 = t170 - t167;
-    let t172 = s8 * t90;
-    let t173 = s9 * t35;
-    let t174 = t41 * t44;
-    let t175 = t4 * t98;
-    let t176 = t172 + t173;
-    let t177 = t174 + t176;
-    let t178 = t175 + t177;
-    let t179 = 6.0 * t171;
-    let t180 = 6.0 * t178;
-    let t181 = l1 * t31;
-    let t182 = l1 * t35;
-    let t183 = t4 * t88;
-    let t184 = t3 * t90;
-    let t185 = t184 - t183;
-    let t186 = s9 * t185;
-    let t187 = t4 * t31;
-    let t188 = t3 * t35;
-    let t189 = t188 - t187;
-    let t190 = t41 * t189;
-    let t191 = t4 * t4;
-    let t192 = s7 * t191;
-    let t193 = t3 * t3;
-    let t194 = s7 * t193;
-    let t195 = t192 + t194;
-    let t196 = t98 * t195;
-    let t197 = t1 * t73;
-    let t198 = t2 * t75;
-    let t199 = -t197;
-    let t200 = t199 - t198;
-    let t201 = t25 * t200;
-    let t202 = t191 * t201;
-    let t203 = t193 * t201;
-    let t204 = t202 * 0.08333333333333333;
-    let t205 = -t204;
-    let t206 = t203 * 0.08333333333333333;
-    let t207 = t205 - t206;
-    let t208 = s8 * t207;
-    let t209 = t11 * t73;
-    let t210 = t10 * t75;
-    let t211 = 0.5 * t209;
-    let t212 = t134 + t211;
-    let t213 = t212 - t133;
-    let t214 = t213 - t142;
-    let t215 = t214 - t143;
-    let t216 = 0.5 * t210;
-    let t217 = t215 - t216;
-    let t218 = t25 * t217;
-    let t219 = t4 * t218;
-    let t220 = t3 * t218;
-    let t221 = 0.08333333333333333 * t219;
-    let t222 = t107 + t221;
-    let t223 = t222 - t108;
-    let t224 = 0.08333333333333333 * t220;
-    let t225 = t114 - t224;
-    let t226 = t4 * t223;
-    let t227 = t3 * t225;
-    let t228 = t227 - t226;
-    let t229 = s8 * t228;
-    let t230 = l0 * t9;
-    let t231 = t1 * t230;
-    let t232 = t2 * t230;
-    let t233 = t15 + t231;
-    let t234 = 2.0 * t181;
-    let t235 = t233 - t234;
-    let t236 = t16 + t232;
-    let t237 = 2.0 * t182;
-    let t238 = t236 - t237;
-    let t239 = t1 * t235;
-    let t240 = t2 * t238;
-    let t241 = t239 + t240;
-    let t242 = t1 * t241;
-    let t243 = t2 * t241;
-    let t244 = t54 * t195;
-    let t245 = s10 + t244;
-    let t246 = s8 * t189;
-    let t247 = s9 * t195;
-    let t248 = 2.0 * t246;
+    let t36 = t0 * t31;
+    let t37 = t0 * t35;
+    let t38 = t36 * 2.0;
+    let t39 = t15 + t38;
+    let t40 = t37 * 2.0;
+    let t41 = t16 + t40;
+    let t42 = t1 * t39;
+    let t43 = t2 * t41;
+    let t44 = t42 + t43;
+    if !(t44.abs() > ZETA_EPS) {
+        return Err(Guard::Lrap { link: 1, value: t44 });
+    }
+    let t45 = t3 * t31;
+    let t46 = t4 * t35;
+    let t47 = t45 + t46;
+    let t48 = zeta0 * t47;
+    let t49 = zeta2 * 0.5;
+    let t50 = t49 - t48;
+    let t51 = dth2 * t35;
+    let t52 = dth2 * t31;
+    let t53 = dth2 * t3;
+    let t54 = t26 * t53;
+    let t55 = dth2 * t4;
+    let t56 = t26 * t55;
+    let t57 = t54 * 0.3333333333333333;
+    let t58 = t51 * 0.3333333333333333;
+    let t59 = t57 - t58;
+    let t60 = t52 * 0.3333333333333333;
+    let t61 = t56 * 0.3333333333333333;
+    let t62 = t60 + t61;
+    let t63 = dth2 * zeta0;
+    let t64 = t4 * t63;
+    let t65 = zeta1 * t3;
+    let t66 = t65 - t64;
+    let t67 = t3 * t63;
+    let t68 = zeta1 * t4;
+    let t69 = t67 + t68;
+    let t70 = t0 * t59;
+    let t71 = t0 * t62;
+    let t72 = t70 * 6.0;
+    let t73 = t65 + t72;
+    let t74 = t73 - t64;
+    let t75 = t71 * 6.0;
+    let t76 = t69 + t75;
+    let t77 = t2 * t74;
+    let t78 = t1 * t76;
+    let t79 = dth1 * t1;
+    let t80 = t39 * t79;
+    let t81 = dth1 * t2;
+    let t82 = t41 * t81;
+    let t83 = t78 - t77;
+    let t84 = t83 - t80;
+    let t85 = t84 - t82;
+    let t86 = t25 * t85;
+    let t87 = t4 * t86;
+    let t88 = t3 * t86;
+    let t89 = t87 * 0.16666666666666666;
+    let t90 = t57 + t89;
+    let t91 = t90 - t58;
+    let t92 = t88 * 0.16666666666666666;
+    let t93 = t62 - t92;
+    let t94 = t3 * t91;
+    let t95 = t4 * t93;
+    let t96 = t94 + t95;
+    let t97 = zeta0 * t96;
+    let t98 = zeta1 * t47;
+    let t99 = zeta3 * 0.16666666666666666;
+    let t100 = t99 - t97;
+    let t101 = t100 - t98;
+    let t102 = dth2 * t93;
+    let t103 = dth2 * t91;
+    let t104 = t26 * t35;
+    let t105 = t26 * t31;
+    let t106 = t53 * t86;
+    let t107 = t55 * t86;
+    let t108 = t104 * 0.25;
+    let t109 = t106 * 0.125;
+    let t110 = t108 + t109;
+    let t111 = t102 * 0.25;
+    let t112 = t110 - t111;
+    let t113 = t103 * 0.25;
+    let t114 = t107 * 0.125;
+    let t115 = t113 + t114;
+    let t116 = t105 * 0.25;
+    let t117 = t115 - t116;
+    let t118 = zeta0 * t31;
+    let t119 = dth2 * zeta1;
+    let t120 = t4 * t119;
+    let t121 = t3 * t50;
+    let t122 = t118 + t121;
+    let t123 = t122 - t120;
+    let t124 = zeta0 * t35;
+    let t125 = t3 * t119;
+    let t126 = t4 * t50;
+    let t127 = t124 + t125;
+    let t128 = t126 + t127;
+    let t129 = t0 * t112;
+    let t130 = t0 * t117;
+    let t131 = t129 * 12.0;
+    let t132 = t122 + t131;
+    let t133 = t132 - t120;
+    let t134 = t130 * 12.0;
+    let t135 = t128 + t134;
+    let t136 = t2 * t133;
+    let t137 = t1 * t135;
+    let t138 = t0 * t91;
+    let t139 = t0 * t93;
+    let t140 = 6.0 * t138;
+    let t141 = t65 + t140;
+    let t142 = t141 - t64;
+    let t143 = 6.0 * t139;
+    let t144 = t69 + t143;
+    let t145 = t79 * t142;
+    let t146 = t81 * t144;
+    let t147 = l1 * t1;
+    let t148 = l1 * t2;
+    let t149 = l2 * t3;
+    let t150 = l2 * t4;
+    let t151 = x0 + t147;
+    let t152 = t149 + t151;
+    let t153 = y0 + t148;
+    let t154 = t150 + t153;
+    let t155 = l1 * dth1;
+    let t156 = t2 * t155;
+    let t157 = t1 * t155;
+    let t158 = l2 * dth2;
+    let t159 = t4 * t158;
+    let t160 = t3 * t158;
+    let t161 = dx0 - t156;
+    let t162 = t161 - t159;
+    let t163 = dy0 + t157;
+    let t164 = t160 + t163;
+    let t165 = t16 - g0;
+    let t166 = 2.0 * t123;
+    let t167 = 2.0 * t128;
+    let t168 = zeta0 * t91;
+    let t169 = zeta1 * t31;
+    let t170 = t50 * t55;
+    let t171 = t3 * t101;
+    let t172 = t168 + t169;
+    let t173 = t171 + t172;
+    let t174 = t173 - t170;
+    let t175 = zeta0 * t93;
+    let t176 = zeta1 * t35;
+    let t177 = t50 * t53;
+    let t178 = t4 * t101;
+    let t179 = t175 + t176;
+    let t180 = t177 + t179;
+    let t181 = t178 + t180;
+    let t182 = 6.0 * t174;
+    let t183 = 6.0 * t181;
+    let t184 = l2 * t31;
+    let t185 = l2 * t35;
+    let t186 = t4 * t91;
+    let t187 = t3 * t93;
+    let t188 = t187 - t186;
+    let t189 = zeta1 * t188;
+    let t190 = t4 * t31;
+    let t191 = t3 * t35;
+    let t192 = t191 - t190;
+    let t193 = t50 * t192;
+    let t194 = t4 * t4;
+    let t195 = dth2 * t194;
+    let t196 = t3 * t3;
+    let t197 = dth2 * t196;
+    let t198 = t195 + t197;
+    let t199 = t101 * t198;
+    let t200 = -t42;
+    let t201 = t200 - t43;
+    let t202 = t25 * t201;
+    let t203 = t194 * t202;
+    let t204 = t196 * t202;
+    let t205 = t203 * 0.08333333333333333;
+    let t206 = -t205;
+    let t207 = t204 * 0.08333333333333333;
+    let t208 = t206 - t207;
+    let t209 = zeta0 * t208;
+    let t210 = t11 * t39;
+    let t211 = t10 * t41;
+    let t212 = 0.5 * t210;
+    let t213 = t137 + t212;
+    let t214 = t213 - t136;
+    let t215 = t214 - t145;
+    let t216 = t215 - t146;
+    let t217 = 0.5 * t211;
+    let t218 = t216 - t217;
+    let t219 = t25 * t218;
+    let t220 = t4 * t219;
+    let t221 = t3 * t219;
+    let t222 = 0.08333333333333333 * t220;
+    let t223 = t110 + t222;
+    let t224 = t223 - t111;
+    let t225 = 0.08333333333333333 * t221;
+    let t226 = t117 - t225;
+    let t227 = t4 * t224;
+    let t228 = t3 * t226;
+    let t229 = t228 - t227;
+    let t230 = zeta0 * t229;
+    let t231 = l1 * t9;
+    let t232 = t1 * t231;
+    let t233 = t2 * t231;
+    let t234 = t15 + t232;
+    let t235 = 2.0 * t184;
+    let t236 = t234 - t235;
+    let t237 = t16 + t233;
+    let t238 = 2.0 * t185;
+    let t239 = t237 - t238;
+    let t240 = t1 * t236;
+    let t241 = t2 * t239;
+    let t242 = t240 + t241;
+    let t243 = t1 * t242;
+    let t244 = t2 * t242;
+    let t245 = t63 * t198;
+    let t246 = zeta2 + t245;
+    let t247 = zeta0 * t192;
+    let t248 = zeta1 * t198;
     let t249 = 2.0 * t247;
-    let t250 = t248 + t249;
-    let t251 = s7 * t250;
-    let t252 = s11 + t251;
-    let t253 = s8 * t185;
-    let t254 = s9 * t189;
-    let t255 = t41 * t195;
-    let t256 = 6.0 * t253;
+    let t250 = 2.0 * t248;
+    let t251 = t249 + t250;
+    let t252 = dth2 * t251;
+    let t253 = zeta3 + t252;
+    let t254 = zeta0 * t188;
+    let t255 = zeta1 * t192;
+    let t256 = t50 * t198;
     let t257 = 6.0 * t254;
-    let t258 = t256 + t257;
-    let t259 = 6.0 * t255;
-    let t260 = t258 + t259;
-    let t261 = s7 * t260;
-    let k0 = gains[0];
-    let k1 = gains[1];
-    let k2 = gains[2];
-    let k3 = gains[3];
-    let k4 = gains[4];
-    let k5 = gains[5];
-    let r0_6 = reference[0][6];
-    let r0_0 = reference[0][0];
-    let t262 = r0_0 - s0;
-    let t263 = t262 - t144;
-    let t264 = t263 - t146;
-    let t265 = k0 * t264;
-    let r0_1 = reference[0][1];
-    let t266 = t153 + t156;
-    let t267 = r0_1 + t266;
-    let t268 = t267 - s4;
-    let t269 = k1 * t268;
-    let r0_2 = reference[0][2];
-    let t270 = r0_2 - t15;
-    let t271 = k2 * t270;
-    let r0_3 = reference[0][3];
-    let t272 = t55 + r0_3;
-    let t273 = t272 - t56;
-    let t274 = k3 * t273;
-    let r0_4 = reference[0][4];
-    let t275 = r0_4 - t163;
-    let t276 = k4 * t275;
-    let r0_5 = reference[0][5];
-    let t277 = r0_5 - t179;
-    let t278 = k5 * t277;
-    let t279 = r0_6 + t265;
-    let t280 = t269 + t279;
-    let t281 = t271 + t280;
-    let t282 = t274 + t281;
-    let t283 = t276 + t282;
-    let t284 = t278 + t283;
-    let r1_6 = reference[1][6];
-    let r1_0 = reference[1][0];
-    let t285 = r1_0 - s1;
-    let t286 = t285 - t145;
-    let t287 = t286 - t147;
-    let t288 = k0 * t287;
-    let r1_1 = reference[1][1];
-    let t289 = r1_1 - s5;
-    let t290 = t289 - t154;
+    let t258 = 6.0 * t255;
+    let t259 = t257 + t258;
+    let t260 = 6.0 * t256;
+    let t261 = t259 + t260;
+    let t262 = dth2 * t261;
+    let gain0 = gains[0];
+    let gain1 = gains[1];
+    let gain2 = gains[2];
+    let gain3 = gains[3];
+    let gain4 = gains[4];
+    let gain5 = gains[5];
+    let rx6 = reference[0][6];
+    let rx0 = reference[0][0];
+    let t263 = rx0 - x0;
+    let t264 = t263 - t147;
+    let t265 = t264 - t149;
+    let t266 = gain0 * t265;
+    let rx1 = reference[0][1];
+    let t267 = t156 + t159;
+    let t268 = rx1 + t267;
+    let t269 = t268 - dx0;
+    let t270 = gain1 * t269;
+    let rx2 = reference[0][2];
+    let t271 = rx2 - t15;
+    let t272 = gain2 * t271;
+    let rx3 = reference[0][3];
+    let t273 = t64 + rx3;
+    let t274 = t273 - t65;
+    let t275 = gain3 * t274;
+    let rx4 = reference[0][4];
+    let t276 = rx4 - t166;
+    let t277 = gain4 * t276;
+    let rx5 = reference[0][5];
+    let t278 = rx5 - t182;
+    let t279 = gain5 * t278;
+    let t280 = rx6 + t266;
+    let t281 = t270 + t280;
+    let t282 = t272 + t281;
+    let t283 = t275 + t282;
+    let t284 = t277 + t283;
+    let t285 = t279 + t284;
+    let ry6 = reference[1][6];
+    let ry0 = reference[1][0];
+    let t286 = ry0 - y0;
+    let t287 = t286 - t148;
+    let t288 = t287 - t150;
+    let t289 = gain0 * t288;
+    let ry1 = reference[1][1];
+    let t290 = ry1 - dy0;
     let t291 = t290 - t157;
-    let t292 = k1 * t291;
-    let r1_2 = reference[1][2];
-    let t293 = g0 + r1_2;
-    let t294 = t293 - t16;
-    let t295 = k2 * t294;
-    let r1_3 = reference[1][3];
-    let t296 = r1_3 - t58;
-    let t297 = t296 - t59;
-    let t298 = k3 * t297;
-    let r1_4 = reference[1][4];
-    let t299 = r1_4 - t164;
-    let t300 = k4 * t299;
-    let r1_5 = reference[1][5];
-    let t301 = r1_5 - t180;
-    let t302 = k5 * t301;
-    let t303 = r1_6 + t288;
-    let t304 = t292 + t303;
-    let t305 = t295 + t304;
-    let t306 = t298 + t305;
-    let t307 = t300 + t306;
-    let t308 = t302 + t307;
-    let t309 = t3 * t284;
-    let t310 = t4 * t308;
-    let t311 = t4 * t284;
-    let t312 = t3 * t308;
-    let t313 = t186 * 24.0;
-    let t314 = t312 - t313;
-    let t315 = t190 * 24.0;
-    let t316 = t314 - t315;
-    let t317 = t196 * 24.0;
-    let t318 = t316 - t317;
-    let t319 = t229 * 24.0;
-    let t320 = t318 - t319;
-    let t321 = t320 - t311;
-    let t322 = t321 / t208;
-    let t323 = t2 * t322;
-    let t324 = t1 * t322;
-    let t325 = t10 * 0.5;
-    let t326 = -t325;
-    let t327 = t323 * 0.041666666666666664;
-    let t328 = t326 - t327;
-    let t329 = t324 * 0.041666666666666664;
-    let t330 = t11 * 0.5;
-    let t331 = t329 - t330;
-    let t332 = l0 * t328;
-    let t333 = l0 * t331;
-    let t334 = t15 - t234;
-    let t335 = 2.0 * t332;
-    let t336 = t334 - t335;
-    let t337 = t16 - t237;
-    let t338 = 2.0 * t333;
-    let t339 = t337 - t338;
-    let t340 = t2 * t336;
-    let t341 = t1 * t339;
-    let t342 = t341 - t340;
-    let t343 = t2 * t342;
-    let t344 = t242 - t343;
-    let t345 = t1 * t342;
-    let t346 = t243 + t345;
-    let t347 = t261 + t309;
-    let t348 = t310 + t347;
-    out.cp[0][0] = t149;
-    out.cp[0][1] = t159;
+    let t292 = t291 - t160;
+    let t293 = gain1 * t292;
+    let ry2 = reference[1][2];
+    let t294 = g0 + ry2;
+    let t295 = t294 - t16;
+    let t296 = gain2 * t295;
+    let ry3 = reference[1][3];
+    let t297 = ry3 - t67;
+    let t298 = t297 - t68;
+    let t299 = gain3 * t298;
+    let ry4 = reference[1][4];
+    let t300 = ry4 - t167;
+    let t301 = gain4 * t300;
+    let ry5 = reference[1][5];
+    let t302 = ry5 - t183;
+    let t303 = gain5 * t302;
+    let t304 = ry6 + t289;
+    let t305 = t293 + t304;
+    let t306 = t296 + t305;
+    let t307 = t299 + t306;
+    let t308 = t301 + t307;
+    let t309 = t303 + t308;
+    let t310 = t3 * t285;
+    let t311 = t4 * t309;
+    let t312 = t4 * t285;
+    let t313 = t3 * t309;
+    let t314 = t189 * 24.0;
+    let t315 = t313 - t314;
+    let t316 = t193 * 24.0;
+    let t317 = t315 - t316;
+    let t318 = t199 * 24.0;
+    let t319 = t317 - t318;
+    let t320 = t230 * 24.0;
+    let t321 = t319 - t320;
+    let t322 = t321 - t312;
+    let t323 = t322 / t209;
+    let t324 = t2 * t323;
+    let t325 = t1 * t323;
+    let t326 = t10 * 0.5;
+    let t327 = -t326;
+    let t328 = t324 * 0.041666666666666664;
+    let t329 = t327 - t328;
+    let t330 = t325 * 0.041666666666666664;
+    let t331 = t11 * 0.5;
+    let t332 = t330 - t331;
+    let t333 = l1 * t329;
+    let t334 = l1 * t332;
+    let t335 = t15 - t235;
+    let t336 = 2.0 * t333;
+    let t337 = t335 - t336;
+    let t338 = t16 - t238;
+    let t339 = 2.0 * t334;
+    let t340 = t338 - t339;
+    let t341 = t2 * t337;
+    let t342 = t1 * t340;
+    let t343 = t342 - t341;
+    let t344 = t2 * t343;
+    let t345 = t243 - t344;
+    let t346 = t1 * t343;
+    let t347 = t244 + t346;
+    let t348 = t262 + t310;
+    let t349 = t311 + t348;
+    out.cp[0][0] = t152;
+    out.cp[0][1] = t162;
     out.cp[0][2] = t15;
-    out.cp[0][3] = t57;
-    out.cp[0][4] = t163;
-    out.cp[0][5] = t179;
-    out.cp[1][0] = t151;
-    out.cp[1][1] = t161;
-    out.cp[1][2] = t162;
-    out.cp[1][3] = t60;
-    out.cp[1][4] = t164;
-    out.cp[1][5] = t180;
-    out.u[0] = t284;
-    out.u[1] = t308;
-    out.a[0] = t344;
-    out.a[1] = t346;
-    out.frame_acc[0] = t241;
-    out.frame_acc[1] = t342;
-    out.zeta_dot[0] = s9;
-    out.zeta_dot[1] = t245;
-    out.zeta_dot[2] = t252;
-    out.zeta_dot[3] = t348;
+    out.cp[0][3] = t66;
+    out.cp[0][4] = t166;
+    out.cp[0][5] = t182;
+    out.cp[1][0] = t154;
+    out.cp[1][1] = t164;
+    out.cp[1][2] = t165;
+    out.cp[1][3] = t69;
+    out.cp[1][4] = t167;
+    out.cp[1][5] = t183;
+    out.u[0] = t285;
+    out.u[1] = t309;
+    out.a[0] = t345;
+    out.a[1] = t347;
+    out.frame_acc[0] = t242;
+    out.frame_acc[1] = t343;
+    out.zeta_dot[0] = zeta1;
+    out.zeta_dot[1] = t246;
+    out.zeta_dot[2] = t253;
+    out.zeta_dot[3] = t349;
+    Ok(())
 }

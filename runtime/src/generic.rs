@@ -10,9 +10,10 @@ use crate::maps::{check_input, check_output, flat_jet_len, state_jet_len, state_
 use crate::robot::Robot;
 
 /// |ζ_i^(0)| below this (m/s²) is treated as the dynamic singularity: the link angle is undefined.
-pub const ZETA_EPS: f64 = 1e-9;
+/// The emitted modules test the same constant in line.
+pub const ZETA_EPS: f64 = generated::ZETA_EPS;
 /// |cos(θ_i − θ_{i+1})| below this is treated as the configuration singularity.
-pub const COS_EPS: f64 = 1e-9;
+pub const COS_EPS: f64 = generated::COS_EPS;
 
 /// Generic maps with their workspace. One per robot; `&mut self` because the workspace is reused.
 #[derive(Debug, Clone)]
@@ -115,9 +116,7 @@ impl Generic {
         check_input("cx", n, cx, flat_jet_len(n))?;
         check_input("cy", n, cy, flat_jet_len(n))?;
         check_input("sigma", n, sigma, n)?;
-        if out.q.len() != n + 2 || out.qd.len() != n + 2 || out.thdd.len() != n || out.zeta.len() != 2 * n + 1 || out.xi.len() != 2 * n + 1 || out.lrap.len() != n {
-            return Err(XynrError::WrongLength { what: "flat map output (use FlatOutput::new(n))", n, expected: n, got: out.lrap.len() });
-        }
+        out.check_shape(n)?;
         self.lrap_chain(sigma, cx, cy, 0, &mut out.lrap)?;
         let w = self.w;
         // Angles and their rates from the unit vectors (atan2 recurrence, order 2).

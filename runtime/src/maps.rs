@@ -22,6 +22,9 @@ pub const fn state_jet_len(n: usize) -> usize {
     2 * n + 2
 }
 
+/// The names of [`FlatOutput`]'s vector fields in the order their lengths are checked.
+pub const FLAT_FIELDS: [&str; 6] = ["FlatOutput.q", "FlatOutput.qd", "FlatOutput.thdd", "FlatOutput.zeta", "FlatOutput.xi", "FlatOutput.lrap"];
+
 /// Everything the flat map returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlatOutput {
@@ -59,6 +62,17 @@ impl FlatOutput {
             xi: vec![0.0; 2 * n + 1],
             lrap: vec![0.0; n],
         }
+    }
+
+    /// `WrongLength` naming the first field (in [`FLAT_FIELDS`] order) not sized for n links.
+    pub fn check_shape(&self, n: usize) -> Result<()> {
+        let fields = [(&self.q, n + 2), (&self.qd, n + 2), (&self.thdd, n), (&self.zeta, 2 * n + 1), (&self.xi, 2 * n + 1), (&self.lrap, n)];
+        for (what, (v, expected)) in FLAT_FIELDS.iter().zip(fields) {
+            if v.len() != expected {
+                return Err(XynrError::WrongLength { what, n, expected, got: v.len() });
+            }
+        }
+        Ok(())
     }
 
     /// The extended state (q, q̇, ζ^(0..2n-1)) this output describes.

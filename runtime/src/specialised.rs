@@ -1,10 +1,13 @@
 //! One interface over the generic maps and the generated straight-line modules, chosen by n at
-//! run time. The wrappers check shapes, finiteness and the denominators the emitter exports
-//! before calling generated code, so a generated function never divides by zero unguarded.
+//! run time. [`Generated<M>`] wraps any emitted module: it checks lengths and input finiteness,
+//! the emitted code tests each denominator where it computes it (returning a `Guard`), and the
+//! outputs are written straight into the caller's buffers and checked for overflow.
+
+use generated::{Arr, ControllerOut, FlatMapOut, Guard, Module, TrackOut};
 
 use crate::error::{Result, XynrError};
-use crate::generic::{Generic, COS_EPS, ZETA_EPS};
-use crate::maps::{check_input, check_output, flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput, TrackStep};
+use crate::generic::Generic;
+use crate::maps::{check_input, check_output, flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
 use crate::robot::Robot;
 
 /// The flat maps and controller, whichever implementation provides them.
@@ -140,200 +143,156 @@ impl FlatMaps for Generic {
     }
 }
 
-/// Checks the exported denominators: pivots first (the inner LRAPs are computed with them).
-fn check_guards(lrap: &[f64], pivot: &[f64], dl: &[f64]) -> Result<()> {
-    for (i, (&p, &d)) in pivot.iter().zip(dl).enumerate() {
-        let cos = p / d;
-        if !(cos.abs() > COS_EPS) {
-            return Err(XynrError::OrthogonalLinks { link: i + 1, cos });
-        }
+/// The library error for a guard an emitted function reported.
+fn guard_error(g: Guard) -> XynrError {
+    match g {
+        Guard::Lrap { link, value } => XynrError::LrapSingular { link, value },
+        Guard::Orthogonal { link, cos } => XynrError::OrthogonalLinks { link, cos },
     }
-    let n = lrap.len();
-    if !(lrap[n - 1].abs() > ZETA_EPS) {
-        return Err(XynrError::LrapSingular { link: n, value: lrap[n - 1] });
-    }
-    for (i, &v) in lrap.iter().enumerate() {
-        if !(v.abs() > ZETA_EPS) {
-            return Err(XynrError::LrapSingular { link: i + 1, value: v });
-        }
-    }
-    Ok(())
 }
 
-macro_rules! generated_wrapper {
-    ($name:ident, $module:ident, $n:literal) => {
-        /// Wrapper around the generated module for this n.
-        #[derive(Debug, Clone)]
-        pub struct $name {
-            p: generated::$module::Params,
-            /// λ_{i,i+1} − l_{i+1}, to turn a pivot back into a cosine for error messages.
-            dl: [f64; $n],
-            /// The last state whose guards passed: a control step calls the reverse map and
-            /// the controller on the same state, and the guards need not run twice.
-            checked: Option<[f64; 4 * $n + 4]>,
-        }
-
-        impl $name {
-            /// Parameters from a validated robot.
-            pub fn new(robot: &Robot) -> Result<Self> {
-                if robot.n() != $n {
-                    return Err(XynrError::WrongLength { what: "passive links", n: robot.n(), expected: $n, got: robot.n() });
-                }
-                // Reuse the generic constructor's parameter checks (pivot λ ≠ l).
-                Generic::new(robot)?;
-                let mut p = generated::$module::Params { l: [0.0; $n], lambda: [[0.0; $n]; $n], g0: robot.g0() };
-                let mut dl = [0.0; $n];
-                for i in 0..$n {
-                    p.l[i] = robot.l()[i];
-                    for j in 0..$n {
-                        p.lambda[i][j] = robot.lambda(i, j);
-                    }
-                    if i + 1 < $n {
-                        dl[i] = robot.lambda(i, i + 1) - robot.l()[i + 1];
-                    }
-                }
-                Ok($name { p, dl, checked: None })
-            }
-
-            fn state(&mut self, state: &[f64]) -> Result<[f64; 4 * $n + 4]> {
-                check_input("state", $n, state, state_len($n))?;
-                let s: [f64; 4 * $n + 4] = state.try_into().map_err(|_| XynrError::WrongLength { what: "state", n: $n, expected: state_len($n), got: state.len() })?;
-                if self.checked.as_ref() != Some(&s) {
-                    let mut g = generated::$module::Guards::default();
-                    generated::$module::singular_guards(&self.p, &s, &mut g);
-                    check_guards(&g.lrap, &g.pivot, &self.dl[..$n - 1])?;
-                    self.checked = Some(s);
-                }
-                Ok(s)
-            }
-        }
-
-        impl FlatMaps for $name {
-            fn n(&self) -> usize {
-                $n
-            }
-            fn kind(&self) -> &'static str {
-                "generated"
-            }
-            fn flat_map_into(&mut self, sigma: &[f64], cx: &[f64], cy: &[f64], out: &mut FlatOutput) -> Result<()> {
-                check_input("cx", $n, cx, flat_jet_len($n))?;
-                check_input("cy", $n, cy, flat_jet_len($n))?;
-                check_input("sigma", $n, sigma, $n)?;
-                let mut sg = [1.0; $n];
-                for i in 0..$n {
-                    sg[i] = if sigma[i] < 0.0 { -1.0 } else { 1.0 };
-                }
-                let jx: [f64; 2 * $n + 3] = cx.try_into().map_err(|_| XynrError::Overflow { what: "cx" })?;
-                let jy: [f64; 2 * $n + 3] = cy.try_into().map_err(|_| XynrError::Overflow { what: "cy" })?;
-                let mut o = generated::$module::FlatMapOut::default();
-                generated::$module::flat_map(&self.p, &sg, &jx, &jy, &mut o);
-                // The flat map divides by |A_i|, known only inside: check it afterwards, from
-                // the outermost link in, as the generic code does.
-                for i in (0..$n).rev() {
-                    if !(o.lrap[i].abs() > ZETA_EPS) {
-                        return Err(XynrError::LrapSingular { link: i + 1, value: o.lrap[i].abs() });
-                    }
-                }
-                if out.q.len() != $n + 2 || out.zeta.len() != 2 * $n + 1 {
-                    return Err(XynrError::WrongLength { what: "flat map output", n: $n, expected: $n, got: out.lrap.len() });
-                }
-                out.q.copy_from_slice(&o.q);
-                out.qd.copy_from_slice(&o.qd);
-                out.base_acc = o.base_acc;
-                out.a = o.a;
-                out.frame_acc = o.frame_acc;
-                out.thdd.copy_from_slice(&o.thdd);
-                out.zeta.copy_from_slice(&o.zeta);
-                out.xi.copy_from_slice(&o.xi);
-                out.lrap.copy_from_slice(&o.lrap);
-                for v in [&out.q, &out.qd, &out.thdd, &out.zeta, &out.xi, &out.lrap] {
-                    check_output("flat map", v)?;
-                }
-                check_output("flat map", &out.base_acc)?;
-                check_output("flat map", &out.frame_acc)?;
-                check_output("flat map", &out.a)
-            }
-            fn state_to_flat_into(&mut self, state: &[f64], cx: &mut [f64], cy: &mut [f64]) -> Result<()> {
-                let s = self.state(state)?;
-                let len = state_jet_len($n);
-                if cx.len() != len || cy.len() != len {
-                    return Err(XynrError::WrongLength { what: "cx/cy", n: $n, expected: len, got: cx.len().min(cy.len()) });
-                }
-                let mut jx = [0.0; 2 * $n + 2];
-                let mut jy = [0.0; 2 * $n + 2];
-                generated::$module::state_to_flat(&self.p, &s, &mut jx, &mut jy);
-                cx.copy_from_slice(&jx);
-                cy.copy_from_slice(&jy);
-                check_output("reverse map", cx)?;
-                check_output("reverse map", cy)
-            }
-            fn controller_into(&mut self, state: &[f64], u: [f64; 2], out: &mut ControlOutput) -> Result<()> {
-                let s = self.state(state)?;
-                check_input("u", $n, &u, 2)?;
-                if out.zeta_dot.len() != 2 * $n {
-                    return Err(XynrError::WrongLength { what: "zeta_dot", n: $n, expected: 2 * $n, got: out.zeta_dot.len() });
-                }
-                let mut o = generated::$module::ControllerOut::default();
-                generated::$module::controller(&self.p, &s, &u, &mut o);
-                out.a = o.a;
-                out.frame_acc = o.frame_acc;
-                out.zeta_dot.copy_from_slice(&o.zeta_dot);
-                check_output("controller", &out.a)?;
-                check_output("controller", &out.frame_acc)?;
-                check_output("controller", &out.zeta_dot)
-            }
-            fn f(&mut self, state: &[f64]) -> Result<f64> {
-                let s = self.state(state)?;
-                let v = generated::$module::f(&self.p, &s);
-                check_output("f", &[v])?;
-                Ok(v)
-            }
-            fn g(&mut self, state: &[f64], u: [f64; 2]) -> Result<f64> {
-                let s = self.state(state)?;
-                check_input("u", $n, &u, 2)?;
-                let v = generated::$module::g(&self.p, &s, &u);
-                check_output("g", &[v])?;
-                Ok(v)
-            }
-            fn track_step_into(&mut self, state: &[f64], reference: [&[f64]; 2], gains: &[f64], out: &mut TrackStep) -> Result<()> {
-                // The checks of state_to_flat_into, then controller_into, in the same order.
-                check_track_shapes($n, reference, gains, out)?;
-                let s = self.state(state)?;
-                let r: [[f64; 2 * $n + 3]; 2] = [
-                    reference[0].try_into().map_err(|_| XynrError::Overflow { what: "reference" })?,
-                    reference[1].try_into().map_err(|_| XynrError::Overflow { what: "reference" })?,
-                ];
-                let k: [f64; 2 * $n + 2] = gains.try_into().map_err(|_| XynrError::Overflow { what: "gains" })?;
-                let mut o = generated::$module::TrackOut::default();
-                generated::$module::track_step(&self.p, &s, &r, &k, &mut o);
-                out.cp[0].copy_from_slice(&o.cp[0]);
-                out.cp[1].copy_from_slice(&o.cp[1]);
-                check_output("reverse map", &out.cp[0])?;
-                check_output("reverse map", &out.cp[1])?;
-                out.u = o.u;
-                check_input("u", $n, &out.u, 2)?;
-                out.a = o.a;
-                out.frame_acc = o.frame_acc;
-                out.zeta_dot.copy_from_slice(&o.zeta_dot);
-                check_output("controller", &out.a)?;
-                check_output("controller", &out.frame_acc)?;
-                check_output("controller", &out.zeta_dot)
-            }
-        }
-    };
+/// A length- and finiteness-checked input viewed as the module's array (no copy).
+fn input<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A> {
+    check_input(what, n, v, A::LEN)?;
+    A::from_ref(v).ok_or(XynrError::WrongLength { what, n, expected: A::LEN, got: v.len() })
 }
 
-generated_wrapper!(Generated1, n1, 1);
-generated_wrapper!(Generated2, n2, 2);
-generated_wrapper!(Generated3, n3, 3);
-generated_wrapper!(Generated4, n4, 4);
+/// A length-checked output buffer viewed as the module's array (no copy).
+fn output<'a, A: Arr>(what: &'static str, n: usize, v: &'a mut [f64]) -> Result<&'a mut A> {
+    let got = v.len();
+    A::from_mut(v).ok_or(XynrError::WrongLength { what, n, expected: A::LEN, got })
+}
 
+/// The wrapper around one emitted module `M` (any n that `codegen` emitted): checks lengths and
+/// input finiteness once, lets the emitted function test its own denominators in line and write
+/// straight into the caller's buffers, then checks the outputs for overflow in one pass.
+#[derive(Debug, Clone, Copy)]
+pub struct Generated<M: Module> {
+    p: M::Params,
+}
+
+impl<M: Module> Generated<M> {
+    /// Parameters from a validated robot with `M::N` passive links.
+    pub fn new(robot: &Robot) -> Result<Self> {
+        let n = robot.n();
+        if n != M::N {
+            return Err(XynrError::WrongLength { what: "passive links", n, expected: M::N, got: n });
+        }
+        // Reuse the generic constructor's parameter checks (pivot λ ≠ l).
+        Generic::new(robot)?;
+        let l = M::Links::from_ref(robot.l()).ok_or(XynrError::WrongLength { what: "link spacings", n, expected: M::N, got: robot.l().len() })?;
+        Ok(Generated { p: M::params(l, &|i, j| robot.lambda(i, j), robot.g0()) })
+    }
+
+    /// The emitted module's parameters (to call its raw functions directly).
+    pub fn params(&self) -> &M::Params {
+        &self.p
+    }
+}
+
+impl<M: Module> FlatMaps for Generated<M> {
+    fn n(&self) -> usize {
+        M::N
+    }
+    fn kind(&self) -> &'static str {
+        "generated"
+    }
+    fn flat_map_into(&mut self, sigma: &[f64], cx: &[f64], cy: &[f64], out: &mut FlatOutput) -> Result<()> {
+        let n = M::N;
+        let jx = input::<M::FlatJet>("cx", n, cx)?;
+        let jy = input::<M::FlatJet>("cy", n, cy)?;
+        check_input("sigma", n, sigma, n)?;
+        let mut sg = M::Links::zeroed();
+        for (d, &s) in sg.as_mut().iter_mut().zip(sigma) {
+            *d = if s < 0.0 { -1.0 } else { 1.0 };
+        }
+        let FlatOutput { q, qd, base_acc, a, frame_acc, thdd, zeta, xi, lrap } = out;
+        let view = FlatMapOut {
+            q: output(FLAT_FIELDS[0], n, q)?,
+            qd: output(FLAT_FIELDS[1], n, qd)?,
+            thdd: output(FLAT_FIELDS[2], n, thdd)?,
+            zeta: output(FLAT_FIELDS[3], n, zeta)?,
+            xi: output(FLAT_FIELDS[4], n, xi)?,
+            lrap: output(FLAT_FIELDS[5], n, lrap)?,
+            base_acc,
+            a,
+            frame_acc,
+        };
+        M::flat_map(&self.p, &sg, jx, jy, view).map_err(guard_error)?;
+        for v in [&out.q[..], &out.qd, &out.thdd, &out.zeta, &out.xi, &out.lrap, &out.a, &out.base_acc, &out.frame_acc] {
+            check_output("flat map", v)?;
+        }
+        Ok(())
+    }
+    fn state_to_flat_into(&mut self, state: &[f64], cx: &mut [f64], cy: &mut [f64]) -> Result<()> {
+        let n = M::N;
+        let len = state_jet_len(n);
+        if cx.len() != len || cy.len() != len {
+            return Err(XynrError::WrongLength { what: "cx/cy", n, expected: len, got: cx.len().min(cy.len()) });
+        }
+        let s = input::<M::State>("state", n, state)?;
+        M::state_to_flat(&self.p, s, output("cx", n, cx)?, output("cy", n, cy)?).map_err(guard_error)?;
+        check_output("reverse map", cx)?;
+        check_output("reverse map", cy)
+    }
+    fn controller_into(&mut self, state: &[f64], u: [f64; 2], out: &mut ControlOutput) -> Result<()> {
+        let n = M::N;
+        check_input("u", n, &u, 2)?;
+        let zeta_dot = output("zeta_dot", n, &mut out.zeta_dot)?;
+        let s = input::<M::State>("state", n, state)?;
+        M::controller(&self.p, s, &u, ControllerOut { a: &mut out.a, frame_acc: &mut out.frame_acc, zeta_dot }).map_err(guard_error)?;
+        check_output("controller", &out.a)?;
+        check_output("controller", &out.frame_acc)?;
+        check_output("controller", &out.zeta_dot)
+    }
+    fn f(&mut self, state: &[f64]) -> Result<f64> {
+        let s = input::<M::State>("state", M::N, state)?;
+        let v = M::f(&self.p, s).map_err(guard_error)?;
+        check_output("f", &[v])?;
+        Ok(v)
+    }
+    fn g(&mut self, state: &[f64], u: [f64; 2]) -> Result<f64> {
+        check_input("u", M::N, &u, 2)?;
+        let s = input::<M::State>("state", M::N, state)?;
+        let v = M::g(&self.p, s, &u).map_err(guard_error)?;
+        check_output("g", &[v])?;
+        Ok(v)
+    }
+    fn track_step_into(&mut self, state: &[f64], reference: [&[f64]; 2], gains: &[f64], out: &mut TrackStep) -> Result<()> {
+        // The checks of state_to_flat_into, then controller_into, in the same order.
+        let n = M::N;
+        check_track_shapes(n, reference, gains, out)?;
+        let s = input::<M::State>("state", n, state)?;
+        let r = [output_ref::<M::FlatJet>("reference", n, reference[0])?, output_ref::<M::FlatJet>("reference", n, reference[1])?];
+        let k = output_ref::<M::StateJet>("gains", n, gains)?;
+        let TrackStep { cp: [cx, cy], u, a, frame_acc, zeta_dot } = out;
+        let view = TrackOut { cp: [output("cx/cy", n, cx)?, output("cx/cy", n, cy)?], u, a, frame_acc, zeta_dot: output("zeta_dot", n, zeta_dot)? };
+        M::track_step(&self.p, s, r, k, view).map_err(guard_error)?;
+        check_output("reverse map", &out.cp[0])?;
+        check_output("reverse map", &out.cp[1])?;
+        check_input("u", n, &out.u, 2)?;
+        check_output("controller", &out.a)?;
+        check_output("controller", &out.frame_acc)?;
+        check_output("controller", &out.zeta_dot)
+    }
+}
+
+/// A length-checked input viewed as the module's array, without the finiteness check (the
+/// tracking law's non-finite reference or gains show up as a non-finite u, as in the generic route).
+fn output_ref<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A> {
+    A::from_ref(v).ok_or(XynrError::WrongLength { what, n, expected: A::LEN, got: v.len() })
+}
+
+/// The wrapper for `robot.n()` if `codegen` emitted that module: expands from
+/// `generated::for_each_module!`, so every module in `generated/src/lib.rs` is dispatched.
 fn build_generated(robot: &Robot) -> Result<Option<Box<dyn FlatMaps>>> {
-    Ok(match robot.n() {
-        1 => Some(Box::new(Generated1::new(robot)?)),
-        2 => Some(Box::new(Generated2::new(robot)?)),
-        3 => Some(Box::new(Generated3::new(robot)?)),
-        4 => Some(Box::new(Generated4::new(robot)?)),
-        _ => None,
-    })
+    macro_rules! arm {
+        ($n:literal, $m:ident, $t:ty) => {
+            if robot.n() == $n {
+                return Ok(Some(Box::new(Generated::<$t>::new(robot)?)));
+            }
+        };
+    }
+    generated::for_each_module!(arm);
+    Ok(None)
 }
