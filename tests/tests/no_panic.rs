@@ -33,12 +33,13 @@ use proptest::test_runner::{RngSeed, TestCaseError};
 use runtime::base::{Base, BaseKind, Elbow};
 use runtime::force::{cartesian_force, joint_torques, CartesianForce};
 use runtime::integrate::{Dopri5, Dopri5Options, Rk4};
-use runtime::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
+use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
+use runtime::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput, TrackStep};
 use runtime::planner::{gains_from_poles, Plan};
 use runtime::plant::ChainPlant;
 use runtime::scenario::Scenario;
 use runtime::simulate::{track, Sample, StopLimits, TrackConfig, MAX_STEPS};
-use runtime::specialised::{select, Impl};
+use runtime::specialised::{select, shipped, Impl};
 use runtime::{jet, run, Generic, PassiveLink, Robot, XynrError};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -262,7 +263,7 @@ fn which_impl() -> BoxedStrategy<Impl> {
     prop::sample::select(vec![Impl::Generated, Impl::Generic, Impl::Auto]).boxed()
 }
 
-/// Everything the map tests need, for n = 1..=4.
+/// Everything the map tests need, for n = 1..=6 (every shipped module).
 #[derive(Debug, Clone)]
 struct MapCase {
     n: usize,
@@ -277,7 +278,7 @@ struct MapCase {
 }
 
 fn map_case() -> BoxedStrategy<MapCase> {
-    (1usize..=4, gravity())
+    (1usize..=6, gravity())
         .prop_flat_map(|(n, g0)| {
             (links(n), state(n), jet_near(n, g0), sigma(n), pair(finite()), 0..n + 1)
                 .prop_map(move |(links, state, (cx, cy), sigma, u, link)| MapCase { n, links, g0, state, cx, cy, sigma, u, link })
@@ -419,7 +420,7 @@ map_test!(generic_lrap_vector, 2000, |c, robot| {
 
 // ================================================================== FlatMaps (generated wrappers)
 
-/// Runs `$body` with the maps for every implementation choice (Generated is the point: n = 1..4
+/// Runs `$body` with the maps for every implementation choice (Generated is the point: n = 1..6
 /// all have a generated module).
 macro_rules! flatmaps_test {
     ($name:ident, $cases:expr, |$c:ident, $m:ident| $body:block) => {
@@ -463,18 +464,32 @@ flatmaps_test!(flatmaps_g, 2500, |c, m| {
     ok_or_err(m.g(&c.state, c.u), |v| check("FlatMaps::g", &[v]))?;
 });
 
+flatmaps_test!(flatmaps_track_step_into, 2500, |c, m| {
+    // the flat-map jets double as the reference (orders 0..=2n+2) and the gains (0..=2n+1)
+    let mut out = TrackStep::new(c.n);
+    let gains = &c.cx[..state_jet_len(c.n)];
+    ok_or_err(m.track_step_into(&c.state, [&c.cx, &c.cy], gains, &mut out), |()| {
+        check("FlatMaps::track_step_into cp x", &out.cp[0])?;
+        check("FlatMaps::track_step_into cp y", &out.cp[1])?;
+        check("FlatMaps::track_step_into u", &out.u)?;
+        check("FlatMaps::track_step_into a", &out.a)?;
+        check("FlatMaps::track_step_into frame_acc", &out.frame_acc)?;
+        check("FlatMaps::track_step_into zeta_dot", &out.zeta_dot)
+    })?;
+});
+
 proptest! {
     #![proptest_config(cfg(500))]
 
     /// Wrong lengths are errors, never panics or out-of-bounds reads (generated code has fixed-size arrays).
     #[test]
-    fn flatmaps_wrong_shapes(n in 1usize..=5, which in which_impl(), len in 0usize..24, v in finite()) {
+    fn flatmaps_wrong_shapes(n in 1usize..=7, which in which_impl(), len in 0usize..32, v in finite(), field in 0usize..6, delta in prop::sample::select(vec![-1isize, 1])) {
         let robot = Robot::new(vec![PassiveLink::rod(1.0, 1.0); n], 9.81).unwrap();
         let mut m = match select(&robot, which) {
             Ok(m) => m,
             Err(e) => {
-                // only n = 5 has no generated module
-                prop_assert!(n == 5 && which == Impl::Generated, "{e}");
+                // only an n without an emitted module fails, and only when generated is forced
+                prop_assert!(!shipped().contains(&n) && which == Impl::Generated, "{e}");
                 return check_err(&e);
             }
         };
@@ -487,23 +502,88 @@ proptest! {
         let _ = m.controller_into(&x, [v, v], &mut ctl);
         let _ = m.f(&x);
         let _ = m.g(&x, [v, v]);
-        // an output sized for fewer links is WrongLength, for every implementation
-        let mut small = FlatOutput::new(n - 1);
-        let r = m.flat_map_into(&vec![1.0; n], &vec![0.5; flat_jet_len(n)], &vec![0.5; flat_jet_len(n)], &mut small);
-        prop_assert!(r.is_err(), "{}: flat_map_into accepted a FlatOutput for {} links", m.kind(), n - 1);
+        let mut ts = TrackStep { zeta_dot: vec![0.0; len], cp: [vec![0.0; len], vec![0.0; len]], ..TrackStep::new(n) };
+        let _ = m.track_step_into(&x, [&x, &x], &x, &mut ts);
+        // Every output buffer one entry too long or too short is WrongLength, for every
+        // implementation, on otherwise regular inputs.
+        let resize = |v: &mut Vec<f64>| v.resize((v.len() as isize + delta).max(0) as usize, 0.0);
+        let regular = |s: &mut Vec<f64>| s[2 * n + 4] = 1.0;
+        let wrong = |r: runtime::Result<()>, what: &str| -> TestResult {
+            prop_assert!(matches!(r, Err(XynrError::WrongLength { .. })), "{}: {what} of the wrong length gave {r:?}", m_kind(which));
+            Ok(())
+        };
+        let mut jet = vec![0.0; flat_jet_len(n)];
+        jet[2] = 1.0;
+        let mut out = FlatOutput::new(n);
+        match field {
+            0 => resize(&mut out.q),
+            1 => resize(&mut out.qd),
+            2 => resize(&mut out.thdd),
+            3 => resize(&mut out.zeta),
+            4 => resize(&mut out.xi),
+            _ => resize(&mut out.lrap),
+        }
+        wrong(m.flat_map_into(&vec![1.0; n], &jet, &jet, &mut out), "a FlatOutput field")?;
+        let mut s = vec![0.0; state_len(n)];
+        regular(&mut s);
+        let k = state_jet_len(n);
+        let (mut a, mut b) = (vec![0.0; k], vec![0.0; k]);
+        if field % 2 == 0 { resize(&mut a) } else { resize(&mut b) }
+        wrong(m.state_to_flat_into(&s, &mut a, &mut b), "cx/cy")?;
+        let mut ctl = ControlOutput::new(n);
+        resize(&mut ctl.zeta_dot);
+        wrong(m.controller_into(&s, [0.1, 0.2], &mut ctl), "zeta_dot")?;
+        let mut ts = TrackStep::new(n);
+        match field % 3 {
+            0 => resize(&mut ts.cp[0]),
+            1 => resize(&mut ts.cp[1]),
+            _ => resize(&mut ts.zeta_dot),
+        }
+        let gains = vec![1.0; k];
+        wrong(m.track_step_into(&s, [&jet, &jet], &gains, &mut ts), "a TrackStep field")?;
+    }
+}
+
+fn m_kind(which: Impl) -> &'static str {
+    match which {
+        Impl::Generic => "generic",
+        Impl::Generated => "generated",
+        Impl::Auto => "auto",
     }
 }
 
 // ================================================================== raw generated functions
 
+/// The emitted functions themselves, for module M: no panic on any finite input (parameters
+/// included). An `Ok` may still carry overflowed values for huge inputs; the wrappers report
+/// those as `Overflow` (tested above).
+#[allow(clippy::too_many_arguments)]
+fn raw_generated<M: Module>(l: &[f64], lam: &[f64], g0: f64, s: &[f64], jx: &[f64], jy: &[f64], sg: &[f64], u: [f64; 2]) {
+    let n = M::N;
+    let p = M::params(M::Links::from_ref(l).unwrap(), &|i, j| lam[i * n + j], g0);
+    let s = M::State::from_ref(s).unwrap();
+    let (jx, jy) = (M::FlatJet::from_ref(jx).unwrap(), M::FlatJet::from_ref(jy).unwrap());
+    let sg = M::Links::from_ref(sg).unwrap();
+    let mut fo = FlatMapBuf::<M>::default();
+    let _ = M::flat_map(&p, sg, jx, jy, fo.out());
+    let (mut cx, mut cy) = (M::StateJet::zeroed(), M::StateJet::zeroed());
+    let _ = M::state_to_flat(&p, s, &mut cx, &mut cy);
+    let _ = M::f(&p, s);
+    let _ = M::g(&p, s, &u);
+    let mut co = ControllerBuf::<M>::default();
+    let _ = M::controller(&p, s, &u, co.out());
+    let gains = M::StateJet::from_ref(&jx.as_ref()[..2 * n + 2]).unwrap();
+    let mut tr = TrackBuf::<M>::default();
+    let _ = M::track_step(&p, s, [jx, jy], gains, tr.out());
+}
+
+/// One proptest per emitted module, expanded from the registry.
 macro_rules! raw_generated {
-    ($name:ident, $module:ident, $n:literal) => {
+    ($n:literal, $m:ident, $t:ty) => {
         proptest! {
             #![proptest_config(cfg(500))]
-            /// The straight-line functions themselves: no panic on any finite input (they may
-            /// return NaN by design; the wrappers above must not let it out).
             #[test]
-            fn $name(
+            fn $m(
                 l in prop::collection::vec(finite(), $n),
                 lam in prop::collection::vec(finite(), $n * $n),
                 g0 in finite(),
@@ -513,35 +593,17 @@ macro_rules! raw_generated {
                 sg in prop::collection::vec(finite(), $n),
                 u in pair(finite()),
             ) {
-                use generated::$module as g;
-                let mut p = g::Params { l: l.clone().try_into().unwrap(), lambda: [[0.0; $n]; $n], g0 };
-                for i in 0..$n {
-                    for j in 0..$n {
-                        p.lambda[i][j] = lam[i * $n + j];
-                    }
-                }
-                let s: [f64; 4 * $n + 4] = s.try_into().unwrap();
-                let jx: [f64; 2 * $n + 3] = jx.try_into().unwrap();
-                let jy: [f64; 2 * $n + 3] = jy.try_into().unwrap();
-                let sg: [f64; $n] = sg.try_into().unwrap();
-                let mut fo = g::FlatMapOut::default();
-                g::flat_map(&p, &sg, &jx, &jy, &mut fo);
-                let (mut cx, mut cy) = ([0.0; 2 * $n + 2], [0.0; 2 * $n + 2]);
-                g::state_to_flat(&p, &s, &mut cx, &mut cy);
-                let _ = g::f(&p, &s);
-                let _ = g::g(&p, &s, &u);
-                let mut co = g::ControllerOut::default();
-                g::controller(&p, &s, &u, &mut co);
-                let mut gd = g::Guards::default();
-                g::singular_guards(&p, &s, &mut gd);
+                raw_generated::<$t>(&l, &lam, g0, &s, &jx, &jy, &sg, u);
             }
         }
     };
 }
-raw_generated!(raw_generated_n1, n1, 1);
-raw_generated!(raw_generated_n2, n2, 2);
-raw_generated!(raw_generated_n3, n3, 3);
-raw_generated!(raw_generated_n4, n4, 4);
+
+/// The raw generated functions, one test per module (`raw::n1`, `raw::n2`, ...).
+mod raw {
+    use super::*;
+    generated::for_each_module!(raw_generated);
+}
 
 // ================================================================== jets (low-level, no Result)
 

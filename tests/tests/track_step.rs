@@ -175,13 +175,8 @@ fn errors_match_the_sequential_route() {
     }
 }
 
-#[test]
-fn every_shipped_module_is_compared() {
-    assert_eq!(generated::SHIPPED, &[1, 2, 3, 4]);
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(500))]
     #[test]
-    fn fused_equals_sequential(seed in any::<u64>(), n in 1usize..=4) { check(seed, n); }
+    fn fused_equals_sequential(seed in any::<u64>(), n in prop::sample::select(generated::SHIPPED)) { check(seed, n); }
 }
