@@ -1,104 +1,111 @@
 //! The emitted code computes what the expression DAG says: the f64 interpreter of the model and
-//! the compiled generated modules agree on random inputs (up to rounding: lowering reorders sums
-//! and multiplies by shared reciprocals).
+//! the compiled generated modules agree on random regular inputs (up to rounding: lowering
+//! reorders sums and multiplies by shared reciprocals), for every module `for_each_module!`
+//! lists; and each in-line guard fires, naming its link, exactly when the interpreter's value of
+//! that guard's expression is at or below the threshold.
 
-// The macro below is instantiated for n = 1 too, where its loops over link pairs are empty.
-#![allow(clippy::reversed_empty_ranges)]
-
+use approx::relative_eq;
 use codegen::eval::eval_function;
 use codegen::model::{build, FnKind, Input};
+use generated::{Arr, ControllerBuf, FlatMapBuf, Guard, Module, TrackBuf};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// 1e-11 relative to max(1, |a|, |b|): both sides evaluate the same DAG, in a different order
+/// of a few operations per node.
 fn close(a: f64, b: f64, what: &str) {
-    assert!((a - b).abs() <= 1e-11 * (1.0 + a.abs().max(b.abs())), "{what}: emitted {a} vs evaluator {b}");
+    assert!(relative_eq!(a, b, epsilon = 1e-11, max_relative = 1e-11), "{what}: emitted {a} vs evaluator {b}");
 }
 
-macro_rules! check {
-    ($test:ident, $m:ident, $n:expr) => {
-        #[test]
-        fn $test() {
-            use generated::$m as m;
-            const N: usize = $n;
-            let model = build(N);
-            let mut r = ChaCha8Rng::seed_from_u64(N as u64);
-            for _ in 0..50 {
-                let mut p = m::Params::default();
-                p.g0 = if r.gen_bool(0.5) { 9.81 } else { 0.0 };
-                for i in 0..N {
-                    p.l[i] = r.gen_range(0.5..1.5);
-                    for j in 0..N {
-                        p.lambda[i][j] = r.gen_range(0.1..0.45);
-                    }
-                }
-                let sigma: [f64; N] = std::array::from_fn(|_| if r.gen_bool(0.3) { -1.0 } else { 1.0 });
-                let mut cx: [f64; 2 * N + 3] = std::array::from_fn(|_| r.gen_range(-1.0..1.0));
-                let cy: [f64; 2 * N + 3] = std::array::from_fn(|_| r.gen_range(-1.0..1.0));
-                cx[2] += 3.0;
-                let mut st: [f64; 4 * N + 4] = std::array::from_fn(|_| r.gen_range(-1.0..1.0));
-                st[2 * N + 4] = 2.0;
-                for i in 1..N {
-                    st[2 + i] = st[1 + i] + r.gen_range(-0.5..0.5);
-                }
-                let u = [r.gen_range(-1.0..1.0), r.gen_range(-1.0..1.0)];
-                let reference: [[f64; 2 * N + 3]; 2] = std::array::from_fn(|_| std::array::from_fn(|_| r.gen_range(-1.0..1.0)));
-                let gains: [f64; 2 * N + 2] = std::array::from_fn(|_| r.gen_range(0.0..3.0));
-                let inp = |i: Input| match i {
-                    Input::L(a) => p.l[a],
-                    Input::Lambda(a, b) => p.lambda[a][b],
-                    Input::G0 => p.g0,
-                    Input::Sigma(a) => sigma[a],
-                    Input::Cx(k) => cx[k],
-                    Input::Cy(k) => cy[k],
-                    Input::State(k) => st[k],
-                    Input::U(k) => u[k],
-                    Input::Ref(a, k) => reference[a][k],
-                    Input::Gain(k) => gains[k],
-                };
-                let mut fm = m::FlatMapOut::default();
-                m::flat_map(&p, &sigma, &cx, &cy, &mut fm);
-                let got: Vec<f64> = [&fm.q[..], &fm.qd, &fm.base_acc, &fm.a, &fm.frame_acc, &fm.thdd, &fm.zeta, &fm.xi, &fm.lrap].concat();
-                let want = eval_function(&model, FnKind::FlatMap, &inp);
-                assert_eq!(got.len(), want.len());
-                for (k, (a, b)) in got.iter().zip(&want).enumerate() {
-                    close(*a, *b, &format!("n={N} flat_map output {k}"));
-                }
-                let (mut gx, mut gy) = ([0.0; 2 * N + 2], [0.0; 2 * N + 2]);
-                m::state_to_flat(&p, &st, &mut gx, &mut gy);
-                let want = eval_function(&model, FnKind::StateToFlat, &inp);
-                for (k, (a, b)) in gx.iter().chain(&gy).zip(&want).enumerate() {
-                    close(*a, *b, &format!("n={N} state_to_flat output {k}"));
-                }
-                close(m::f(&p, &st), eval_function(&model, FnKind::F, &inp)[0], "f");
-                close(m::g(&p, &st, &u), eval_function(&model, FnKind::G, &inp)[0], "g");
-                let mut co = m::ControllerOut::default();
-                m::controller(&p, &st, &u, &mut co);
-                let got: Vec<f64> = [&co.a[..], &co.frame_acc, &co.zeta_dot].concat();
-                let want = eval_function(&model, FnKind::Controller, &inp);
-                for (k, (a, b)) in got.iter().zip(&want).enumerate() {
-                    close(*a, *b, &format!("n={N} controller output {k}"));
-                }
-                let mut tr = m::TrackOut::default();
-                m::track_step(&p, &st, &reference, &gains, &mut tr);
-                let got: Vec<f64> = [&tr.cp[0][..], &tr.cp[1], &tr.u, &tr.a, &tr.frame_acc, &tr.zeta_dot].concat();
-                let want = eval_function(&model, FnKind::TrackStep, &inp);
-                assert_eq!(got.len(), want.len());
-                for (k, (a, b)) in got.iter().zip(&want).enumerate() {
-                    close(*a, *b, &format!("n={N} track_step output {k}"));
-                }
-                let mut gu = m::Guards::default();
-                m::singular_guards(&p, &st, &mut gu);
-                let got: Vec<f64> = [&gu.lrap[..], &gu.pivot].concat();
-                let want = eval_function(&model, FnKind::SingularGuards, &inp);
-                for (k, (a, b)) in got.iter().zip(&want).enumerate() {
-                    close(*a, *b, &format!("n={N} singular_guards output {k}"));
-                }
+fn close_all(got: &[f64], want: &[f64], what: &str) {
+    assert_eq!(got.len(), want.len(), "{what}: output count");
+    for (k, (a, b)) in got.iter().zip(want).enumerate() {
+        close(*a, *b, &format!("{what} output {k}"));
+    }
+}
+
+fn check<M: Module>() {
+    let n = M::N;
+    let model = build(n);
+    let mut r = ChaCha8Rng::seed_from_u64(n as u64);
+    for _ in 0..50 {
+        let g0 = if r.gen_bool(0.5) { 9.81 } else { 0.0 };
+        let l: Vec<f64> = (0..n).map(|_| r.gen_range(0.5..1.5)).collect();
+        let lam: Vec<f64> = (0..n * n).map(|_| r.gen_range(0.1..0.45)).collect();
+        let p = M::params(M::Links::from_ref(&l).unwrap(), &|i, j| lam[i * n + j], g0);
+        let sigma: Vec<f64> = (0..n).map(|_| if r.gen_bool(0.3) { -1.0 } else { 1.0 }).collect();
+        let mut cx: Vec<f64> = (0..2 * n + 3).map(|_| r.gen_range(-1.0..1.0)).collect();
+        let cy: Vec<f64> = (0..2 * n + 3).map(|_| r.gen_range(-1.0..1.0)).collect();
+        cx[2] += 3.0;
+        let mut st: Vec<f64> = (0..4 * n + 4).map(|_| r.gen_range(-1.0..1.0)).collect();
+        st[2 * n + 4] = 2.0;
+        for i in 1..n {
+            st[2 + i] = st[1 + i] + r.gen_range(-0.5..0.5);
+        }
+        let u = [r.gen_range(-1.0..1.0), r.gen_range(-1.0..1.0)];
+        let reference: [Vec<f64>; 2] = std::array::from_fn(|_| (0..2 * n + 3).map(|_| r.gen_range(-1.0..1.0)).collect());
+        let gains: Vec<f64> = (0..2 * n + 2).map(|_| r.gen_range(0.0..3.0)).collect();
+        let inp = |i: Input| match i {
+            Input::L(a) => l[a],
+            Input::Lambda(a, b) => lam[a * n + b],
+            Input::G0 => g0,
+            Input::Sigma(a) => sigma[a],
+            Input::Cx(k) => cx[k],
+            Input::Cy(k) => cy[k],
+            Input::State(k) => st[k],
+            Input::U(k) => u[k],
+            Input::Ref(a, k) => reference[a][k],
+            Input::Gain(k) => gains[k],
+        };
+        let arr = |v: &[f64]| -> M::FlatJet { *M::FlatJet::from_ref(v).unwrap() };
+        let s = *M::State::from_ref(&st).unwrap();
+        let mut fm = FlatMapBuf::<M>::default();
+        M::flat_map(&p, M::Links::from_ref(&sigma).unwrap(), &arr(&cx), &arr(&cy), fm.out()).unwrap();
+        let got: Vec<f64> = [fm.q.as_ref(), fm.qd.as_ref(), &fm.base_acc, &fm.a, &fm.frame_acc, fm.thdd.as_ref(), fm.zeta.as_ref(), fm.xi.as_ref(), fm.lrap.as_ref()].concat();
+        close_all(&got, &eval_function(&model, FnKind::FlatMap, &inp), &format!("n={n} flat_map"));
+        let (mut gx, mut gy) = (M::StateJet::zeroed(), M::StateJet::zeroed());
+        M::state_to_flat(&p, &s, &mut gx, &mut gy).unwrap();
+        close_all(&[gx.as_ref(), gy.as_ref()].concat(), &eval_function(&model, FnKind::StateToFlat, &inp), &format!("n={n} state_to_flat"));
+        close(M::f(&p, &s).unwrap(), eval_function(&model, FnKind::F, &inp)[0], "f");
+        close(M::g(&p, &s, &u).unwrap(), eval_function(&model, FnKind::G, &inp)[0], "g");
+        let mut co = ControllerBuf::<M>::default();
+        M::controller(&p, &s, &u, co.out()).unwrap();
+        close_all(&[&co.a[..], &co.frame_acc, co.zeta_dot.as_ref()].concat(), &eval_function(&model, FnKind::Controller, &inp), &format!("n={n} controller"));
+        let mut tr = TrackBuf::<M>::default();
+        let gk = *M::StateJet::from_ref(&gains).unwrap();
+        M::track_step(&p, &s, [&arr(&reference[0]), &arr(&reference[1])], &gk, tr.out()).unwrap();
+        let got: Vec<f64> = [tr.cp[0].as_ref(), tr.cp[1].as_ref(), &tr.u, &tr.a, &tr.frame_acc, tr.zeta_dot.as_ref()].concat();
+        close_all(&got, &eval_function(&model, FnKind::TrackStep, &inp), &format!("n={n} track_step"));
+
+        // Each state guard, driven to zero alone, is the one reported (the interpreter's
+        // ζ_n^(0) and cos(θ_i − θ_{i+1}) are inputs or simple functions of them).
+        let mut z = st.clone();
+        z[2 * n + 4] = 0.0;
+        let zs = *M::State::from_ref(&z).unwrap();
+        assert_eq!(M::f(&p, &zs), Err(Guard::Lrap { link: n, value: 0.0 }), "n={n}: ζ_n^(0) = 0");
+        for i in 0..n.saturating_sub(1) {
+            let mut o = st.clone();
+            o[3 + i] = o[2 + i] + std::f64::consts::FRAC_PI_2;
+            let os = *M::State::from_ref(&o).unwrap();
+            match M::controller(&p, &os, &u, ControllerBuf::<M>::default().out()) {
+                Err(Guard::Orthogonal { link, cos }) => assert!(link == i + 1 && cos.abs() < 1e-15, "n={n}: link {link}, cos {cos}"),
+                other => panic!("n={n}: links {} and {} orthogonal gave {other:?}", i + 1, i + 2),
             }
+        }
+    }
+}
+
+macro_rules! check_module {
+    ($n:literal, $m:ident, $t:ty) => {
+        #[test]
+        fn $m() {
+            check::<$t>();
         }
     };
 }
 
-check!(emitted_n1_matches_evaluator, n1, 1);
-check!(emitted_n2_matches_evaluator, n2, 2);
-check!(emitted_n3_matches_evaluator, n3, 3);
-check!(emitted_n4_matches_evaluator, n4, 4);
+/// One test per emitted module (`n1`, `n2`, ...), expanded from the registry.
+mod emitted_matches_evaluator {
+    use super::*;
+    generated::for_each_module!(check_module);
+}
