@@ -1,9 +1,11 @@
-//! Time per call of the generated functions against the generic implementation:
-//! `cargo run --release -p codegen --example bench`.
+//! Time per call of the raw generated functions (the emitted code itself, guards included)
+//! against the generic implementation, for every module `generated::for_each_module!` lists:
+//! `cargo run --release -p codegen --example bench`. `xynr bench` adds the checked wrapper.
 
 use std::hint::black_box;
 use std::time::Instant;
 
+use generated::{Arr, ControllerBuf, FlatMapBuf, Module};
 use runtime::{ControlOutput, FlatOutput, Generic, PassiveLink, Robot};
 
 fn time<F: FnMut()>(mut f: F) -> f64 {
@@ -18,52 +20,44 @@ fn time<F: FnMut()>(mut f: F) -> f64 {
     t.elapsed().as_secs_f64() * 1e9 / reps as f64
 }
 
-macro_rules! bench {
-    ($m:ident, $n:expr) => {{
-        use generated::$m as m;
-        const N: usize = $n;
-        let links = (0..N).map(|_| PassiveLink { mass: 1.0, com: 0.5, inertia: 1.0 / 12.0, spacing: None }).collect();
-        let robot = Robot::new(links, 9.81).unwrap();
-        let mut gm = Generic::new(&robot).unwrap();
-        let mut p = m::Params::default();
-        p.g0 = robot.g0();
-        for i in 0..N {
-            p.l[i] = robot.l()[i];
-            for j in 0..N {
-                p.lambda[i][j] = robot.lambda(i, j);
-            }
-        }
-        let cx: [f64; 2 * N + 3] = std::array::from_fn(|k| if k == 2 { 1.5 } else { 0.1 * k as f64 });
-        let cy: [f64; 2 * N + 3] = std::array::from_fn(|k| 0.05 * k as f64);
-        let sigma = [1.0; N];
-        let mut fo = FlatOutput::new(N);
-        gm.flat_map_into(&sigma, &cx, &cy, &mut fo).unwrap();
-        let st: [f64; 4 * N + 4] = fo.ext_state().try_into().unwrap();
-        let u = [0.1, -0.2];
-        let mut out = m::FlatMapOut::default();
-        let gen_fm = time(|| m::flat_map(black_box(&p), &sigma, black_box(&cx), &cy, &mut out));
-        let gen_fm_out = out;
-        let gen_fm_check = black_box(gen_fm_out.q[0]);
-        let _ = gen_fm_check;
-        let generic_fm = time(|| gm.flat_map_into(&sigma, black_box(&cx), &cy, &mut fo).unwrap());
-        let (mut bx, mut by) = ([0.0; 2 * N + 2], [0.0; 2 * N + 2]);
-        let gen_rev = time(|| m::state_to_flat(black_box(&p), black_box(&st), &mut bx, &mut by));
-        let generic_rev = time(|| gm.state_to_flat_into(black_box(&st), &mut bx, &mut by).unwrap());
-        let mut co = m::ControllerOut::default();
-        let gen_ctl = time(|| m::controller(black_box(&p), black_box(&st), &u, &mut co));
-        let mut go = ControlOutput::new(N);
-        let generic_ctl = time(|| gm.controller_into(black_box(&st), u, &mut go).unwrap());
-        println!(
-            "| {N} | {gen_fm:.0} | {generic_fm:.0} | {gen_rev:.0} | {generic_rev:.0} | {gen_ctl:.0} | {generic_ctl:.0} |"
-        );
-    }};
+fn bench<M: Module>() {
+    let n = M::N;
+    let links = (0..n).map(|_| PassiveLink { mass: 1.0, com: 0.5, inertia: 1.0 / 12.0, spacing: None }).collect();
+    let robot = Robot::new(links, 9.81).unwrap();
+    let mut gm = Generic::new(&robot).unwrap();
+    let p = M::params(M::Links::from_ref(robot.l()).unwrap(), &|i, j| robot.lambda(i, j), robot.g0());
+    let cx: Vec<f64> = (0..2 * n + 3).map(|k| if k == 2 { 1.5 } else { 0.1 * k as f64 }).collect();
+    let cy: Vec<f64> = (0..2 * n + 3).map(|k| 0.05 * k as f64).collect();
+    let sigma = vec![1.0; n];
+    let mut fo = FlatOutput::new(n);
+    gm.flat_map_into(&sigma, &cx, &cy, &mut fo).unwrap();
+    let st = *M::State::from_ref(&fo.ext_state()).unwrap();
+    let (jx, jy) = (*M::FlatJet::from_ref(&cx).unwrap(), *M::FlatJet::from_ref(&cy).unwrap());
+    let sg = *M::Links::from_ref(&sigma).unwrap();
+    let u = [0.1, -0.2];
+    let mut out = FlatMapBuf::<M>::default();
+    let gen_fm = time(|| black_box(M::flat_map(black_box(&p), &sg, black_box(&jx), &jy, out.out())).unwrap());
+    let generic_fm = time(|| gm.flat_map_into(&sigma, black_box(&cx), &cy, &mut fo).unwrap());
+    let (mut bx, mut by) = (M::StateJet::zeroed(), M::StateJet::zeroed());
+    let gen_rev = time(|| M::state_to_flat(black_box(&p), black_box(&st), &mut bx, &mut by).unwrap());
+    let (mut vx, mut vy) = (vec![0.0; 2 * n + 2], vec![0.0; 2 * n + 2]);
+    let s = st.as_ref().to_vec();
+    let generic_rev = time(|| gm.state_to_flat_into(black_box(&s), &mut vx, &mut vy).unwrap());
+    let mut co = ControllerBuf::<M>::default();
+    let gen_ctl = time(|| M::controller(black_box(&p), black_box(&st), &u, co.out()).unwrap());
+    let mut go = ControlOutput::new(n);
+    let generic_ctl = time(|| gm.controller_into(black_box(&s), u, &mut go).unwrap());
+    println!("| {n} | {gen_fm:.0} | {generic_fm:.0} | {gen_rev:.0} | {generic_rev:.0} | {gen_ctl:.0} | {generic_ctl:.0} |");
+}
+
+macro_rules! bench_module {
+    ($n:literal, $m:ident, $t:ty) => {
+        bench::<$t>();
+    };
 }
 
 fn main() {
     println!("| n | flat_map generated (ns) | generic | state_to_flat generated | generic | controller generated | generic |");
     println!("|---|---|---|---|---|---|---|");
-    bench!(n1, 1);
-    bench!(n2, 2);
-    bench!(n3, 3);
-    bench!(n4, 4);
+    generated::for_each_module!(bench_module);
 }

@@ -131,8 +131,14 @@ fn measure_compile(
     source: &str,
     reps: usize,
 ) -> Result<(f64, usize)> {
-    let file = dir.join(format!("n{n}.rs"));
-    std::fs::write(&file, source).with_context(|| format!("cannot write {}", file.display()))?;
+    // A crate of the module and the contract it implements (lib.rs as codegen emits it, one module).
+    let src = dir.join(format!("crate{n}"));
+    std::fs::create_dir_all(&src).with_context(|| format!("cannot create {}", src.display()))?;
+    std::fs::write(src.join("contract.rs"), codegen::files::CONTRACT)?;
+    std::fs::write(src.join(format!("n{n}.rs")), source)?;
+    let file = src.join("lib.rs");
+    std::fs::write(&file, format!("mod contract;\npub use contract::*;\npub mod n{n};\n"))
+        .with_context(|| format!("cannot write {}", file.display()))?;
     let out = dir.join(format!("libn{n}.rlib"));
     let mut best = f64::INFINITY;
     let mut runs = 0;
@@ -233,7 +239,7 @@ fn tables(rows: &[Row]) -> String {
     let _ = writeln!(
         s,
         "| n | emission | tree nodes (no sharing) | arena nodes (built) | DAG nodes (simplified) | lets (after CSE) \
-         | flat_map | (mature tools) | state_to_flat | f | g | controller | singular_guards | total ops | file size | rustc -O3 |"
+         | flat_map | (mature tools) | state_to_flat | f | g | controller | track_step | total ops | file size | rustc -O3 |"
     );
     let _ = writeln!(
         s,
@@ -257,7 +263,7 @@ fn tables(rows: &[Row]) -> String {
             r.ops(FnKind::F),
             r.ops(FnKind::G),
             r.ops(FnKind::Controller),
-            r.ops(FnKind::SingularGuards),
+            r.ops(FnKind::TrackStep),
             r.total_ops(),
             r.bytes,
             c

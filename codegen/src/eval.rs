@@ -37,11 +37,28 @@ pub fn eval_function(
     kind: crate::model::FnKind,
     input: &dyn Fn(crate::model::Input) -> f64,
 ) -> Vec<f64> {
+    eval_parts(model, kind, input).0
+}
+
+/// Values of the in-line guards of function `kind` (in `Function::guards` order).
+pub fn eval_guards(
+    model: &crate::model::Model,
+    kind: crate::model::FnKind,
+    input: &dyn Fn(crate::model::Input) -> f64,
+) -> Vec<f64> {
+    eval_parts(model, kind, input).1
+}
+
+fn eval_parts(
+    model: &crate::model::Model,
+    kind: crate::model::FnKind,
+    input: &dyn Fn(crate::model::Input) -> f64,
+) -> (Vec<f64>, Vec<f64>) {
     let g = &model.g;
     let syms: Vec<f64> = (0..g.num_syms())
         .map(|s| model.inputs.get(&crate::expr::SymId(s as u32)).map_or(f64::NAN, |&i| input(i)))
         .collect();
     let v = eval_all(g, &syms);
     let f = model.functions.iter().find(|f| f.kind == kind).expect("function kind");
-    f.outputs.iter().map(|o| v[o.expr.0 as usize]).collect()
+    (f.outputs.iter().map(|o| v[o.expr.0 as usize]).collect(), f.guards.iter().map(|o| v[o.expr.0 as usize]).collect())
 }

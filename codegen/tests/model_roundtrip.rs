@@ -2,8 +2,8 @@
 //! state_to_flat inverts flat_map, and the controller fed u = CP^[2n+2] reproduces the flat
 //! map's base acceleration (closed loop: CP^[2n+2] = u exactly).
 
-use codegen::eval::eval_function;
-use codegen::model::{build, flat_map_by_dt, FnKind, Input};
+use codegen::eval::{eval_function, eval_guards};
+use codegen::model::{build, flat_map_by_dt, FnKind, GuardKind, Input};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -88,11 +88,18 @@ fn flat_map_and_reverse_map_roundtrip() {
             for k in 1..2 * n {
                 close(ctl[4 + k], zeta[k + 1] + thd_n * xi[k], &format!("n={n} zeta_dot[{k}]"));
             }
-            let guards = eval_function(&m, FnKind::SingularGuards, &inputs(&c, &state, u));
+            // The state functions' in-line LRAP guards are the flat map's LRAP accelerations.
+            let values = eval_guards(&m, FnKind::Controller, &inputs(&c, &state, u));
             let lrap = &fm[zeta_at + 4 * n + 2..];
-            for i in 0..n {
-                close(guards[i], lrap[i], &format!("n={n} lrap[{i}]"));
+            let spec = &m.functions.iter().find(|f| f.kind == FnKind::Controller).unwrap().guards;
+            let mut seen = 0;
+            for (g, v) in spec.iter().zip(&values) {
+                if g.kind == GuardKind::Lrap {
+                    close(*v, lrap[g.link - 1], &format!("n={n} lrap guard of link {}", g.link));
+                    seen += 1;
+                }
             }
+            assert_eq!(seen, n);
         }
     }
 }

@@ -1,16 +1,17 @@
-//! Criterion benchmarks: generic against generated for flat_map, state_to_flat, f, g and the
-//! fused controller step, n = 1..4, on the same deterministic robots and regular states.
-//! Run with `cargo bench -p runtime --bench maps`.
+//! Criterion benchmarks: generic against checked generated for flat_map, state_to_flat, f, g,
+//! the fused controller step and the closed-loop `track_step`, for every shipped n (the modules
+//! `generated::for_each_module!` lists), on the same deterministic robots and regular states.
+//! Run with `cargo bench -p runtime --bench maps`; `xynr bench` adds the raw emitted functions.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use runtime::bench::inputs;
-use runtime::maps::state_jet_len;
-use runtime::specialised::{select, Impl};
+use runtime::maps::{state_jet_len, TrackStep};
+use runtime::specialised::{select, shipped, Impl};
 use runtime::{ControlOutput, FlatOutput};
 use std::hint::black_box;
 
 fn maps(c: &mut Criterion) {
-    for n in 1..=4 {
+    for &n in shipped() {
         let inp = inputs(n, 16, 0x5eed + n as u64).expect("benchmark inputs");
         for (label, which) in [("generic", Impl::Generic), ("generated", Impl::Generated)] {
             let mut m = select(&inp.robot, which).expect("shipped n");
@@ -44,6 +45,15 @@ fn maps(c: &mut Criterion) {
                 b.iter(|| {
                     for s in &inp.states {
                         m.controller_into(black_box(s), black_box([0.1, -0.2]), &mut co).unwrap();
+                    }
+                })
+            });
+            let mut ts = TrackStep::new(n);
+            let r = [&inp.reference[0][..], &inp.reference[1][..]];
+            g.bench_function(BenchmarkId::new("track_step", label), |b| {
+                b.iter(|| {
+                    for s in &inp.states {
+                        m.track_step_into(black_box(s), r, &inp.gains, &mut ts).unwrap();
                     }
                 })
             });

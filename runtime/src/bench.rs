@@ -1,28 +1,38 @@
-//! `xynr bench`: generic against generated, per function and n, timed interleaved in one run
-//! so that machine noise hits both sides alike; plus the closed loop's simulated-time rate.
-//! The criterion benchmarks in `runtime/benches/` measure the same pairs with statistics.
+//! `xynr bench`: per function and n (every module `generated::for_each_module!` lists), three
+//! columns timed interleaved in one run so that machine noise hits them alike: the generic
+//! implementation, the checked generated one (`Generated<M>` behind `dyn FlatMaps`: lengths,
+//! input finiteness, in-line guards, output overflow check) and the raw emitted function (its
+//! in-line guards included, no wrapper); plus the closed loop's simulated-time rate. The
+//! criterion benchmarks in `runtime/benches/` measure the same with statistics.
+
+use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
 
 use crate::error::Result;
-use crate::maps::{state_jet_len, ControlOutput, FlatOutput};
+use crate::maps::{state_jet_len, ControlOutput, FlatOutput, TrackStep};
 use crate::paper::SCENARIOS;
 use crate::planner::Plan;
 use crate::robot::{PassiveLink, Robot};
 use crate::scenario::Scenario;
 use crate::simulate::{track, TrackConfig};
-use crate::specialised::{select, FlatMaps, Impl};
+use crate::specialised::{select, FlatMaps, Generated, Impl};
 use crate::Generic;
 use std::hint::black_box;
 use std::time::Instant;
 
 /// The functions compared.
-pub const FUNCTIONS: [&str; 5] = ["flat_map", "state_to_flat", "f", "g", "controller"];
+pub const FUNCTIONS: [&str; 6] = ["flat_map", "state_to_flat", "f", "g", "controller", "track_step"];
 
-/// Deterministic inputs for n links: a robot with unequal links and `count` regular states and jets.
+/// Deterministic inputs for n links: a robot with unequal links and `count` regular states and
+/// jets, plus a tracking reference and gains for `track_step`.
 pub struct Inputs {
     pub robot: Robot,
     pub states: Vec<Vec<f64>>,
     pub jets: Vec<(Vec<f64>, Vec<f64>)>,
     pub sigma: Vec<f64>,
+    /// Reference CP_n derivatives 0..=2n+2 per axis (the first jet).
+    pub reference: [Vec<f64>; 2],
+    /// Tracking-law gains, 2n + 2 of them.
+    pub gains: Vec<f64>,
 }
 
 /// A small linear congruential generator: the benchmark inputs must not depend on a crate.
@@ -65,7 +75,9 @@ pub fn inputs(n: usize, count: usize, seed: u64) -> Result<Inputs> {
             jets.push((cx, cy));
         }
     }
-    Ok(Inputs { robot, states, jets, sigma })
+    let reference = [jets[0].0.clone(), jets[0].1.clone()];
+    let gains = (0..state_jet_len(n)).map(|j| 1.0 + j as f64).collect();
+    Ok(Inputs { robot, states, jets, sigma, reference, gains })
 }
 
 /// Mean ns per call of `function` over all inputs, `reps` passes.
@@ -111,7 +123,7 @@ fn time_one(m: &mut dyn FlatMaps, inp: &Inputs, function: &str, reps: usize) -> 
                 }
             }
         }
-        _ => {
+        "controller" => {
             for _ in 0..reps {
                 for s in &inp.states {
                     let _ = m.controller_into(black_box(s), black_box(u), &mut co);
@@ -119,8 +131,106 @@ fn time_one(m: &mut dyn FlatMaps, inp: &Inputs, function: &str, reps: usize) -> 
                 }
             }
         }
+        _ => {
+            let mut ts = TrackStep::new(n);
+            let r = [&inp.reference[0][..], &inp.reference[1][..]];
+            for _ in 0..reps {
+                for s in &inp.states {
+                    let _ = m.track_step_into(black_box(s), black_box(r), black_box(&inp.gains), &mut ts);
+                    black_box(&ts);
+                }
+            }
+        }
     }
     t.elapsed().as_secs_f64() * 1e9 / calls as f64
+}
+
+/// The raw emitted functions of module M on the same inputs (converted to its arrays first).
+struct Raw<M: Module> {
+    p: M::Params,
+    states: Vec<M::State>,
+    jets: Vec<(M::FlatJet, M::FlatJet)>,
+    sigma: M::Links,
+    reference: [M::FlatJet; 2],
+    gains: M::StateJet,
+}
+
+impl<M: Module> Raw<M> {
+    fn new(inp: &Inputs) -> Result<Self> {
+        let bad = || crate::XynrError::WrongLength { what: "benchmark inputs", n: inp.robot.n(), expected: M::N, got: inp.robot.n() };
+        let g = Generated::<M>::new(&inp.robot)?;
+        let arr = |v: &[f64]| M::FlatJet::from_ref(v).copied().ok_or_else(bad);
+        Ok(Raw {
+            p: *g.params(),
+            states: inp.states.iter().map(|s| M::State::from_ref(s).copied().ok_or_else(bad)).collect::<Result<_>>()?,
+            jets: inp.jets.iter().map(|(x, y)| Ok((arr(x)?, arr(y)?))).collect::<Result<_>>()?,
+            sigma: M::Links::from_ref(&inp.sigma).copied().ok_or_else(bad)?,
+            reference: [arr(&inp.reference[0])?, arr(&inp.reference[1])?],
+            gains: M::StateJet::from_ref(&inp.gains).copied().ok_or_else(bad)?,
+        })
+    }
+
+    /// Mean ns per call of the raw `function`, `reps` passes.
+    fn time(&self, function: &str, reps: usize) -> f64 {
+        let calls = reps * self.states.len();
+        let p = &self.p;
+        let u = [0.1, -0.2];
+        let t = Instant::now();
+        match function {
+            "flat_map" => {
+                let mut o = FlatMapBuf::<M>::default();
+                for _ in 0..reps {
+                    for (cx, cy) in &self.jets {
+                        let _ = black_box(M::flat_map(p, black_box(&self.sigma), black_box(cx), black_box(cy), o.out()));
+                        black_box(&o);
+                    }
+                }
+            }
+            "state_to_flat" => {
+                let (mut x, mut y) = (M::StateJet::zeroed(), M::StateJet::zeroed());
+                for _ in 0..reps {
+                    for s in &self.states {
+                        let _ = black_box(M::state_to_flat(p, black_box(s), &mut x, &mut y));
+                        black_box(&x);
+                    }
+                }
+            }
+            "f" => {
+                for _ in 0..reps {
+                    for s in &self.states {
+                        black_box(M::f(p, black_box(s)).ok());
+                    }
+                }
+            }
+            "g" => {
+                for _ in 0..reps {
+                    for s in &self.states {
+                        black_box(M::g(p, black_box(s), black_box(&u)).ok());
+                    }
+                }
+            }
+            "controller" => {
+                let mut o = ControllerBuf::<M>::default();
+                for _ in 0..reps {
+                    for s in &self.states {
+                        let _ = black_box(M::controller(p, black_box(s), black_box(&u), o.out()));
+                        black_box(&o);
+                    }
+                }
+            }
+            _ => {
+                let mut o = TrackBuf::<M>::default();
+                let r = [&self.reference[0], &self.reference[1]];
+                for _ in 0..reps {
+                    for s in &self.states {
+                        let _ = black_box(M::track_step(p, black_box(s), black_box(r), black_box(&self.gains), o.out()));
+                        black_box(&o);
+                    }
+                }
+            }
+        }
+        t.elapsed().as_secs_f64() * 1e9 / calls as f64
+    }
 }
 
 /// One result line.
@@ -128,47 +238,67 @@ fn time_one(m: &mut dyn FlatMaps, inp: &Inputs, function: &str, reps: usize) -> 
 pub struct PairResult {
     pub function: &'static str,
     pub n: usize,
+    /// The generic implementation, through `dyn FlatMaps`.
     pub generic_ns: f64,
+    /// The checked generated implementation, `Generated<M>` through `dyn FlatMaps`.
     pub generated_ns: f64,
+    /// The raw emitted function (in-line guards included, no wrapper).
+    pub raw_ns: f64,
 }
 
 impl PairResult {
-    /// `bench FUNCTION n=N generic_ns=X generated_ns=Y speedup=Z`
+    /// `bench FUNCTION n=N generic_ns=X generated_ns=Y raw_ns=Z speedup=X/Y check_overhead=Y/Z-1`
     pub fn line(&self) -> String {
         format!(
-            "bench {} n={} generic_ns={:.1} generated_ns={:.1} speedup={:.2}",
+            "bench {} n={} generic_ns={:.1} generated_ns={:.1} raw_ns={:.1} speedup={:.2} check_overhead={:+.0}%",
             self.function,
             self.n,
             self.generic_ns,
             self.generated_ns,
-            self.generic_ns / self.generated_ns
+            self.raw_ns,
+            self.generic_ns / self.generated_ns,
+            100.0 * (self.generated_ns / self.raw_ns - 1.0)
         )
     }
 }
 
-/// Times every pair: rounds alternate generic and generated, and the fastest round of each side
-/// is kept (the minimum is the least noisy estimate of the cost on a shared machine).
-pub fn pairs(quick: bool, mut report: impl FnMut(&PairResult)) -> Result<Vec<PairResult>> {
+/// Times every function of module M: rounds alternate generic, checked and raw, and the fastest
+/// round of each is kept (the minimum is the least noisy estimate of the cost on a shared machine).
+fn module_rows<M: Module>(quick: bool, report: &mut dyn FnMut(&PairResult)) -> Result<Vec<PairResult>> {
     let (rounds, budget_ns) = if quick { (5, 2e6) } else { (15, 2e7) };
+    let n = M::N;
+    let inp = inputs(n, 32, 0x5eed + n as u64)?;
+    let mut generic = select(&inp.robot, Impl::Generic)?;
+    let mut gen: Box<dyn FlatMaps> = Box::new(Generated::<M>::new(&inp.robot)?);
+    let raw = Raw::<M>::new(&inp)?;
     let mut results = Vec::new();
-    for n in 1..=4 {
-        let inp = inputs(n, 32, 0x5eed + n as u64)?;
-        let mut generic = select(&inp.robot, Impl::Generic)?;
-        let mut gen = select(&inp.robot, Impl::Generated)?;
-        for function in FUNCTIONS {
-            // calibrate repetitions so one round takes about `budget_ns` on the slower side
-            let probe = time_one(generic.as_mut(), &inp, function, 1).max(1.0);
-            let reps = ((budget_ns / (probe * inp.states.len() as f64)) as usize).max(1);
-            let (mut best_a, mut best_b) = (f64::INFINITY, f64::INFINITY);
-            for _ in 0..rounds {
-                best_a = best_a.min(time_one(generic.as_mut(), &inp, function, reps));
-                best_b = best_b.min(time_one(gen.as_mut(), &inp, function, reps));
-            }
-            let r = PairResult { function, n, generic_ns: best_a, generated_ns: best_b };
-            report(&r);
-            results.push(r);
+    for function in FUNCTIONS {
+        // calibrate repetitions so one round takes about `budget_ns` on the slower side
+        let probe = time_one(generic.as_mut(), &inp, function, 1).max(1.0);
+        let reps = ((budget_ns / (probe * inp.states.len() as f64)) as usize).max(1);
+        let (mut best_a, mut best_b, mut best_c) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        for _ in 0..rounds {
+            best_a = best_a.min(time_one(generic.as_mut(), &inp, function, reps));
+            best_b = best_b.min(time_one(gen.as_mut(), &inp, function, reps));
+            best_c = best_c.min(raw.time(function, reps));
         }
+        let r = PairResult { function, n, generic_ns: best_a, generated_ns: best_b, raw_ns: best_c };
+        report(&r);
+        results.push(r);
     }
+    Ok(results)
+}
+
+/// Times every function for every module `generated::for_each_module!` lists (n = 1..6 as
+/// shipped, and any n emitted since).
+pub fn pairs(quick: bool, mut report: impl FnMut(&PairResult)) -> Result<Vec<PairResult>> {
+    let mut results = Vec::new();
+    macro_rules! run {
+        ($n:literal, $m:ident, $t:ty) => {
+            results.extend(module_rows::<$t>(quick, &mut report)?);
+        };
+    }
+    generated::for_each_module!(run);
     Ok(results)
 }
 
