@@ -9,8 +9,10 @@ pub mod n1;
 pub mod n2;
 pub mod n3;
 pub mod n4;
+pub mod n5;
+pub mod n6;
 /// The numbers of passive links n with a shipped module `nN`.
-pub const SHIPPED: &[usize] = &[1, 2, 3, 4];
+pub const SHIPPED: &[usize] = &[1, 2, 3, 4, 5, 6];
 /// Invokes `$callback!(n, module, Type)` once per shipped module, in increasing n: for
 /// example `(3, n3, generated::n3::N3)`. `n` is a literal, `module` an ident and `Type` a
 /// type implementing [`Module`]. Dispatch, tests and benchmarks that loop over modules
@@ -25,5 +27,6 @@ macro_rules! for_each_module {
     ($callback:ident) => {
         $callback ! (1, n1, $crate::n1::N1); $callback ! (2, n2, $crate::n2::N2);
         $callback ! (3, n3, $crate::n3::N3); $callback ! (4, n4, $crate::n4::N4);
+        $callback ! (5, n5, $crate::n5::N5); $callback ! (6, n6, $crate::n6::N6);
     };
 }

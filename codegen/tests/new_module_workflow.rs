@@ -1,0 +1,136 @@
+//! The card's workflow for an n that is not committed, end to end, in a temporary copy of the
+//! workspace: emit it (`codegen --n N`, found the workspace at run time from the copy), build
+//! the `xynr` binary there, run a scenario with `--impl generated` (which must pick the new
+//! module up with no hand edit) and with `--impl generic`, and compare the two CSVs.
+//!
+//! Cost, kept affordable for CI (2 cores): the generator is this test's own `codegen` binary
+//! (the copy's sources are identical; it is run from inside the copy, so the copy's
+//! `generated/src` is found by the run-time walk up to its workspace `Cargo.toml`). Only the
+//! `xynr` binary is built, in release, in the target directory `runtime/tests/readme.rs`
+//! already builds the README's commands in, so the registry dependencies compiled there are
+//! reused by whichever of the two tests runs first and only the copy's `generated` and `runtime`
+//! crates are compiled here. (`cargo test` runs test binaries one at a time, so the two never
+//! build at once; cargo's lock serialises anything else.) The scenario is short: 2 s at
+//! dt = 2 ms. The test prints the time of each step.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name();
+        if [".git", "target", "out"].iter().any(|x| name == *x) {
+            continue;
+        }
+        let (src, dst) = (e.path(), to.join(&name));
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&src, &dst);
+        } else {
+            std::fs::copy(&src, &dst).unwrap();
+        }
+    }
+}
+
+/// A rest-to-rest scenario for `n` upright rods with gravity (every ζ_i^(0) = g0 at the ends).
+fn scenario(n: usize) -> String {
+    let up = vec!["1.5707963267948966"; n].join(", ");
+    let mut zeta = vec!["0.0"; 2 * n];
+    zeta[0] = "9.81";
+    let zeta = zeta.join(", ");
+    let mut s = format!(
+        "name = \"workflow-n{n}\"\n[robot]\ngravity = 9.81\nbase = {{ kind = \"RR\", links = [3.5, 2.5], elbow = \"right\" }}\n"
+    );
+    for _ in 0..n {
+        s.push_str("[[robot.passive]]\nrod = 1.0\n");
+    }
+    s.push_str(&format!(
+        "[plan]\nduration = 2.0\nstart = {{ x0 = 1.0, y0 = 1.0, theta = [{up}] }}\ngoal = {{ x0 = 1.2, y0 = 1.0, theta = [{up}] }}\n\
+         zeta_start = [{zeta}]\nzeta_goal = [{zeta}]\n[track]\npoles = [-2.0]\n[sim]\ndt = 0.002\n"
+    ));
+    s
+}
+
+fn run(cmd: &mut Command, what: &str) -> String {
+    let t = Instant::now();
+    let o = cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    eprintln!("workflow: {what}: {:.1} s", t.elapsed().as_secs_f64());
+    assert!(o.status.success(), "{what} failed\n--- stdout ---\n{}\n--- stderr ---\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
+    let rows = lines.filter(|l| !l.starts_with('#')).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    (header, rows)
+}
+
+#[test]
+fn a_new_n_works_everywhere_with_no_hand_edit() {
+    let t0 = Instant::now();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf();
+    let n = generated::SHIPPED.iter().max().unwrap() + 1;
+    assert!(n <= codegen::files::MAX_N);
+    assert!(!root.join(format!("generated/src/n{n}.rs")).exists(), "n = {n} is committed; the workflow needs a new n");
+    let copy: PathBuf = std::env::temp_dir().join(format!("xynr-workflow-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&copy);
+    copy_dir(&root, &copy);
+
+    // 1. Emit, from inside the copy (no CARGO_MANIFEST_DIR: the walk up finds the copy).
+    run(
+        Command::new(env!("CARGO_BIN_EXE_codegen")).args(["--n", &n.to_string()]).env_remove("CARGO_MANIFEST_DIR").current_dir(copy.join("runtime")),
+        &format!("codegen --n {n}"),
+    );
+    let lib = std::fs::read_to_string(copy.join("generated/src/lib.rs")).unwrap();
+    assert!(lib.contains(&format!("pub mod n{n};")), "{lib}");
+    assert!(!root.join(format!("generated/src/n{n}.rs")).exists(), "codegen wrote into the original checkout");
+
+    // 2. Build xynr in the copy (release, the README test's target directory).
+    let target = std::env::temp_dir().join("xynr-readme-target");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = run(
+        Command::new(&cargo)
+            .args(["build", "--release", "-p", "runtime", "--bin", "xynr", "--message-format=json-render-diagnostics"])
+            .env("CARGO_TARGET_DIR", &target)
+            .current_dir(&copy),
+        "cargo build --release -p runtime --bin xynr (in the copy)",
+    );
+    let exe = out
+        .lines()
+        .filter(|l| l.contains("\"reason\":\"compiler-artifact\"") && l.contains("\"executable\":\""))
+        .filter_map(|l| l.split("\"executable\":\"").nth(1)?.split('"').next().map(PathBuf::from))
+        .find(|p| p.file_stem().is_some_and(|s| s == "xynr"))
+        .expect("cargo reports the xynr executable");
+
+    // 3. Run the scenario with each implementation; --impl generated must find module n.
+    std::fs::write(copy.join("workflow.toml"), scenario(n)).unwrap();
+    for which in ["generated", "generic"] {
+        let stdout = run(
+            Command::new(&exe).args(["run", "workflow.toml", "--no-plots", "--impl", which, "--out", &format!("out-{which}")]).current_dir(&copy),
+            &format!("xynr run --impl {which} (n = {n})"),
+        );
+        assert!(stdout.contains(&format!("| workflow-n{n} | {n} |")) && stdout.contains("| ok |"), "{stdout}");
+    }
+
+    // 4. The two agree. The states and the flat output to 1e-6 of each column's scale; every
+    // column, u included, to 1e-3: the gains of 2n + 2 poles at −2 reach ~1e6 for n = 7, so the
+    // tracking law multiplies the two implementations' ~1e-15 rounding differences by that much
+    // at every step (measured at n = 5 over 10 s: 5e-7 of u's scale, 2e-9 on the states).
+    let (h, a) = csv(&copy.join(format!("out-generated/workflow-n{n}.csv")));
+    let (_, b) = csv(&copy.join(format!("out-generic/workflow-n{n}.csv")));
+    assert_eq!(a.len(), b.len());
+    assert!(a.len() > 900);
+    for (c, name) in h.iter().enumerate() {
+        let scale = b.iter().map(|r| r[c].abs()).fold(1.0, f64::max);
+        let tol = if name.starts_with('u') || name.starts_with("zeta") || name.starts_with('a') || name.starts_with('f') { 1e-3 } else { 1e-6 };
+        for (k, (ra, rb)) in a.iter().zip(&b).enumerate() {
+            assert!((ra[c] - rb[c]).abs() <= tol * scale, "column {name}, row {k}: generated {} vs generic {}", ra[c], rb[c]);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&copy);
+    eprintln!("workflow: total {:.1} s", t0.elapsed().as_secs_f64());
+}
