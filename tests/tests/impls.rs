@@ -35,7 +35,7 @@ fn paper_csvs_agree_between_implementations() {
 
 #[test]
 fn every_shipped_n_has_a_wrapper_and_others_name_the_codegen_command() {
-    for n in 1..=6 {
+    for n in 1..=8 {
         let robot = Robot::new(vec![PassiveLink::rod(1.0, 1.0); n], 0.0).unwrap();
         let got = select(&robot, Impl::Generated);
         if shipped().contains(&n) {
