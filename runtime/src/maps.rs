@@ -154,6 +154,14 @@ pub fn all_finite(v: &[f64]) -> bool {
     v.iter().map(|x| x - x).sum::<f64>() == 0.0
 }
 
+/// Σ (x − x) over `v`: 0 when every value is finite, NaN otherwise. Summing the residues of
+/// several slices and testing the total once checks them all with one branch.
+#[inline]
+#[allow(clippy::eq_op)] // x - x is the point
+pub fn finite_residue(v: &[f64]) -> f64 {
+    v.iter().map(|x| x - x).sum::<f64>()
+}
+
 /// Returns `Overflow` when any value is non-finite (outputs must never carry NaN).
 pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
     if all_finite(v) {

@@ -7,7 +7,7 @@ use generated::{Arr, ControllerOut, FlatMapOut, Guard, Module, TrackOut};
 
 use crate::error::{Result, XynrError};
 use crate::generic::Generic;
-use crate::maps::{check_input, check_output, flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
+use crate::maps::{check_input, check_output, finite_residue, flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
 use crate::robot::Robot;
 
 /// The flat maps and controller, whichever implementation provides them.
@@ -199,9 +199,14 @@ impl<M: Module> FlatMaps for Generated<M> {
     }
     fn flat_map_into(&mut self, sigma: &[f64], cx: &[f64], cy: &[f64], out: &mut FlatOutput) -> Result<()> {
         let n = M::N;
-        let jx = input::<M::FlatJet>("cx", n, cx)?;
-        let jy = input::<M::FlatJet>("cy", n, cy)?;
-        check_input("sigma", n, sigma, n)?;
+        // One branch for the three inputs' lengths and finiteness; the per-input checks (in the
+        // generic implementation's order) only run to name what failed.
+        let (Some(jx), Some(jy)) = (M::FlatJet::from_ref(cx), M::FlatJet::from_ref(cy)) else {
+            return Err(first_input_error(n, sigma, cx, cy));
+        };
+        if sigma.len() != n || !(finite_residue(cx) + finite_residue(cy) + finite_residue(sigma) == 0.0) {
+            return Err(first_input_error(n, sigma, cx, cy));
+        }
         let mut sg = M::Links::zeroed();
         for (d, &s) in sg.as_mut().iter_mut().zip(sigma) {
             *d = if s < 0.0 { -1.0 } else { 1.0 };
@@ -219,10 +224,12 @@ impl<M: Module> FlatMaps for Generated<M> {
             frame_acc,
         };
         M::flat_map(&self.p, &sg, jx, jy, view).map_err(guard_error)?;
-        for v in [&out.q[..], &out.qd, &out.thdd, &out.zeta, &out.xi, &out.lrap, &out.a, &out.base_acc, &out.frame_acc] {
-            check_output("flat map", v)?;
+        let r = [&out.q[..], &out.qd, &out.thdd, &out.zeta, &out.xi, &out.lrap, &out.a, &out.base_acc, &out.frame_acc].iter().map(|v| finite_residue(v)).sum::<f64>();
+        if r == 0.0 {
+            Ok(())
+        } else {
+            Err(XynrError::Overflow { what: "flat map" })
         }
-        Ok(())
     }
     fn state_to_flat_into(&mut self, state: &[f64], cx: &mut [f64], cy: &mut [f64]) -> Result<()> {
         let n = M::N;
@@ -232,8 +239,11 @@ impl<M: Module> FlatMaps for Generated<M> {
         }
         let s = input::<M::State>("state", n, state)?;
         M::state_to_flat(&self.p, s, output("cx", n, cx)?, output("cy", n, cy)?).map_err(guard_error)?;
-        check_output("reverse map", cx)?;
-        check_output("reverse map", cy)
+        if finite_residue(cx) + finite_residue(cy) == 0.0 {
+            Ok(())
+        } else {
+            Err(XynrError::Overflow { what: "reverse map" })
+        }
     }
     fn controller_into(&mut self, state: &[f64], u: [f64; 2], out: &mut ControlOutput) -> Result<()> {
         let n = M::N;
@@ -241,9 +251,11 @@ impl<M: Module> FlatMaps for Generated<M> {
         let zeta_dot = output("zeta_dot", n, &mut out.zeta_dot)?;
         let s = input::<M::State>("state", n, state)?;
         M::controller(&self.p, s, &u, ControllerOut { a: &mut out.a, frame_acc: &mut out.frame_acc, zeta_dot }).map_err(guard_error)?;
-        check_output("controller", &out.a)?;
-        check_output("controller", &out.frame_acc)?;
-        check_output("controller", &out.zeta_dot)
+        if finite_residue(&out.a) + finite_residue(&out.frame_acc) + finite_residue(&out.zeta_dot) == 0.0 {
+            Ok(())
+        } else {
+            Err(XynrError::Overflow { what: "controller" })
+        }
     }
     fn f(&mut self, state: &[f64]) -> Result<f64> {
         let s = input::<M::State>("state", M::N, state)?;
@@ -268,6 +280,11 @@ impl<M: Module> FlatMaps for Generated<M> {
         let TrackStep { cp: [cx, cy], u, a, frame_acc, zeta_dot } = out;
         let view = TrackOut { cp: [output("cx/cy", n, cx)?, output("cx/cy", n, cy)?], u, a, frame_acc, zeta_dot: output("zeta_dot", n, zeta_dot)? };
         M::track_step(&self.p, s, r, k, view).map_err(guard_error)?;
+        let all = [&out.cp[0][..], &out.cp[1], &out.u, &out.a, &out.frame_acc, &out.zeta_dot].iter().map(|v| finite_residue(v)).sum::<f64>();
+        if all == 0.0 {
+            return Ok(());
+        }
+        // Name what overflowed, in the sequential route's order.
         check_output("reverse map", &out.cp[0])?;
         check_output("reverse map", &out.cp[1])?;
         check_input("u", n, &out.u, 2)?;
@@ -275,6 +292,13 @@ impl<M: Module> FlatMaps for Generated<M> {
         check_output("controller", &out.frame_acc)?;
         check_output("controller", &out.zeta_dot)
     }
+}
+
+/// The flat map's input error, in the generic implementation's order (cx, cy, sigma).
+#[cold]
+fn first_input_error(n: usize, sigma: &[f64], cx: &[f64], cy: &[f64]) -> XynrError {
+    let r = check_input("cx", n, cx, flat_jet_len(n)).and_then(|()| check_input("cy", n, cy, flat_jet_len(n))).and_then(|()| check_input("sigma", n, sigma, n));
+    r.err().unwrap_or(XynrError::Overflow { what: "flat map input" })
 }
 
 /// A length-checked input viewed as the module's array, without the finiteness check (the
