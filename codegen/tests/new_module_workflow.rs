@@ -9,9 +9,13 @@
 //! `xynr` binary is built, in release, in the target directory `runtime/tests/readme.rs`
 //! already builds the README's commands in, so the registry dependencies compiled there are
 //! reused by whichever of the two tests runs first and only the copy's `generated` and `runtime`
-//! crates are compiled here. (`cargo test` runs test binaries one at a time, so the two never
-//! build at once; cargo's lock serialises anything else.) The scenario is short: 2 s at
-//! dt = 2 ms. The test prints the time of each step.
+//! crates are compiled here, at low optimisation (`--config` for those two packages only).
+//! (`cargo test` runs test binaries one at a time, so the two never build at once; cargo's lock
+//! serialises anything else. Other checkouts on the same machine may re-link the shared
+//! `release/xynr` between this test's build and its run: then `--impl generated` fails loudly,
+//! never passes wrongly.) The scenario is short: 2 s at dt = 2 ms. The test prints the time of
+//! each step. Measured on the 2-core machine: about 200 s when the release dependencies are
+//! built here first (a cost the README test otherwise pays), about 11 s of CPU once they are.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -76,7 +80,11 @@ fn a_new_n_works_everywhere_with_no_hand_edit() {
     let n = generated::SHIPPED.iter().max().unwrap() + 1;
     assert!(n <= codegen::files::MAX_N);
     assert!(!root.join(format!("generated/src/n{n}.rs")).exists(), "n = {n} is committed; the workflow needs a new n");
-    let copy: PathBuf = std::env::temp_dir().join(format!("xynr-workflow-{}", std::process::id()));
+    // One copy path per checkout: a rerun then rebuilds incrementally instead of piling up
+    // artifacts in the shared target directory, and two checkouts never share a copy.
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    std::hash::Hash::hash(&root, &mut h);
+    let copy: PathBuf = std::env::temp_dir().join(format!("xynr-workflow-{:016x}", std::hash::Hasher::finish(&h)));
     let _ = std::fs::remove_dir_all(&copy);
     copy_dir(&root, &copy);
 
@@ -95,6 +103,11 @@ fn a_new_n_works_everywhere_with_no_hand_edit() {
     let out = run(
         Command::new(&cargo)
             .args(["build", "--release", "-p", "runtime", "--bin", "xynr", "--message-format=json-render-diagnostics"])
+            // Only the copy's own crates change profile (the registry dependencies keep their
+            // release builds): the test checks behaviour, not speed, and this cuts the copy's
+            // build from ~45 s to ~11 s of CPU on the 2-core machine.
+            .args(["--config", "profile.release.package.runtime.opt-level=0"])
+            .args(["--config", "profile.release.package.generated.opt-level=1"])
             .env("CARGO_TARGET_DIR", &target)
             .current_dir(&copy),
         "cargo build --release -p runtime --bin xynr (in the copy)",
@@ -131,6 +144,5 @@ fn a_new_n_works_everywhere_with_no_hand_edit() {
             assert!((ra[c] - rb[c]).abs() <= tol * scale, "column {name}, row {k}: generated {} vs generic {}", ra[c], rb[c]);
         }
     }
-    let _ = std::fs::remove_dir_all(&copy);
     eprintln!("workflow: total {:.1} s", t0.elapsed().as_secs_f64());
 }
