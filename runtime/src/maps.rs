@@ -145,21 +145,22 @@ pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> 
     Err(XynrError::NonFinite { what, index, value })
 }
 
-/// True when every value is finite, in one branch-free pass: x − x is 0 for a finite x and NaN
-/// for ±inf or NaN, so the sum is 0 exactly when all are finite. This runs on every call of
-/// every map, where a per-element branch costs as much as a small generated function.
+/// True when every value is finite, in one branch-free pass over the bits: a value is infinite
+/// or NaN exactly when its exponent bits are all ones. The flags are OR-ed, which (unlike a
+/// floating-point sum, whose additions LLVM may not reorder) vectorises and has no latency
+/// chain. This runs on every call of every map, where a per-element branch or a chain of
+/// dependent additions costs as much as a small generated function.
 #[inline]
-#[allow(clippy::eq_op)] // x - x is the point: 0 for finite x, NaN otherwise
 pub fn all_finite(v: &[f64]) -> bool {
-    v.iter().map(|x| x - x).sum::<f64>() == 0.0
+    nonfinite_flags(v) == 0
 }
 
-/// Σ (x − x) over `v`: 0 when every value is finite, NaN otherwise. Summing the residues of
-/// several slices and testing the total once checks them all with one branch.
+/// Non-zero when some value of `v` is infinite or NaN. OR-ing the flags of several slices and
+/// testing the result once checks them all with one branch.
 #[inline]
-#[allow(clippy::eq_op)] // x - x is the point
-pub fn finite_residue(v: &[f64]) -> f64 {
-    v.iter().map(|x| x - x).sum::<f64>()
+pub fn nonfinite_flags(v: &[f64]) -> u64 {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    v.iter().fold(0, |acc, x| acc | u64::from(x.to_bits() & EXP == EXP))
 }
 
 /// Returns `Overflow` when any value is non-finite (outputs must never carry NaN).

@@ -7,7 +7,7 @@ use generated::{Arr, ControllerOut, FlatMapOut, Guard, Module, TrackOut};
 
 use crate::error::{Result, XynrError};
 use crate::generic::Generic;
-use crate::maps::{check_input, check_output, finite_residue, flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
+use crate::maps::{check_input, check_output, nonfinite_flags, flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
 use crate::robot::Robot;
 
 /// The flat maps and controller, whichever implementation provides them.
@@ -204,7 +204,7 @@ impl<M: Module> FlatMaps for Generated<M> {
         let (Some(jx), Some(jy)) = (M::FlatJet::from_ref(cx), M::FlatJet::from_ref(cy)) else {
             return Err(first_input_error(n, sigma, cx, cy));
         };
-        if sigma.len() != n || !(finite_residue(cx) + finite_residue(cy) + finite_residue(sigma) == 0.0) {
+        if sigma.len() != n || nonfinite_flags(cx) | nonfinite_flags(cy) | nonfinite_flags(sigma) != 0 {
             return Err(first_input_error(n, sigma, cx, cy));
         }
         let mut sg = M::Links::zeroed();
@@ -224,8 +224,8 @@ impl<M: Module> FlatMaps for Generated<M> {
             frame_acc,
         };
         M::flat_map(&self.p, &sg, jx, jy, view).map_err(guard_error)?;
-        let r = [&out.q[..], &out.qd, &out.thdd, &out.zeta, &out.xi, &out.lrap, &out.a, &out.base_acc, &out.frame_acc].iter().map(|v| finite_residue(v)).sum::<f64>();
-        if r == 0.0 {
+        let r = [&out.q[..], &out.qd, &out.thdd, &out.zeta, &out.xi, &out.lrap, &out.a, &out.base_acc, &out.frame_acc].iter().fold(0, |acc, v| acc | nonfinite_flags(v));
+        if r == 0 {
             Ok(())
         } else {
             Err(XynrError::Overflow { what: "flat map" })
@@ -239,7 +239,7 @@ impl<M: Module> FlatMaps for Generated<M> {
         }
         let s = input::<M::State>("state", n, state)?;
         M::state_to_flat(&self.p, s, output("cx", n, cx)?, output("cy", n, cy)?).map_err(guard_error)?;
-        if finite_residue(cx) + finite_residue(cy) == 0.0 {
+        if nonfinite_flags(cx) | nonfinite_flags(cy) == 0 {
             Ok(())
         } else {
             Err(XynrError::Overflow { what: "reverse map" })
@@ -251,7 +251,7 @@ impl<M: Module> FlatMaps for Generated<M> {
         let zeta_dot = output("zeta_dot", n, &mut out.zeta_dot)?;
         let s = input::<M::State>("state", n, state)?;
         M::controller(&self.p, s, &u, ControllerOut { a: &mut out.a, frame_acc: &mut out.frame_acc, zeta_dot }).map_err(guard_error)?;
-        if finite_residue(&out.a) + finite_residue(&out.frame_acc) + finite_residue(&out.zeta_dot) == 0.0 {
+        if nonfinite_flags(&out.a) | nonfinite_flags(&out.frame_acc) | nonfinite_flags(&out.zeta_dot) == 0 {
             Ok(())
         } else {
             Err(XynrError::Overflow { what: "controller" })
@@ -280,8 +280,8 @@ impl<M: Module> FlatMaps for Generated<M> {
         let TrackStep { cp: [cx, cy], u, a, frame_acc, zeta_dot } = out;
         let view = TrackOut { cp: [output("cx/cy", n, cx)?, output("cx/cy", n, cy)?], u, a, frame_acc, zeta_dot: output("zeta_dot", n, zeta_dot)? };
         M::track_step(&self.p, s, r, k, view).map_err(guard_error)?;
-        let all = [&out.cp[0][..], &out.cp[1], &out.u, &out.a, &out.frame_acc, &out.zeta_dot].iter().map(|v| finite_residue(v)).sum::<f64>();
-        if all == 0.0 {
+        let all = [&out.cp[0][..], &out.cp[1], &out.u, &out.a, &out.frame_acc, &out.zeta_dot].iter().fold(0, |acc, v| acc | nonfinite_flags(v));
+        if all == 0 {
             return Ok(());
         }
         // Name what overflowed, in the sequential route's order.
