@@ -151,10 +151,20 @@ fn guard_error(g: Guard) -> XynrError {
     }
 }
 
+/// Non-zero when some entry of the fixed-size array is not finite (the length is a constant
+/// here, so the check unrolls into straight-line vector code with no loop).
+#[inline]
+fn flags<A: Arr>(a: &A) -> u64 {
+    nonfinite_flags(a.as_ref())
+}
+
 /// A length- and finiteness-checked input viewed as the module's array (no copy).
+#[inline]
 fn input<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A> {
-    check_input(what, n, v, A::LEN)?;
-    A::from_ref(v).ok_or(XynrError::WrongLength { what, n, expected: A::LEN, got: v.len() })
+    match A::from_ref(v) {
+        Some(a) if flags(a) == 0 => Ok(a),
+        _ => Err(check_input(what, n, v, A::LEN).err().unwrap_or(XynrError::Overflow { what })),
+    }
 }
 
 /// A length-checked output buffer viewed as the module's array (no copy).
@@ -201,30 +211,26 @@ impl<M: Module> FlatMaps for Generated<M> {
         let n = M::N;
         // One branch for the three inputs' lengths and finiteness; the per-input checks (in the
         // generic implementation's order) only run to name what failed.
-        let (Some(jx), Some(jy)) = (M::FlatJet::from_ref(cx), M::FlatJet::from_ref(cy)) else {
+        let (Some(jx), Some(jy), Some(sig)) = (M::FlatJet::from_ref(cx), M::FlatJet::from_ref(cy), M::Links::from_ref(sigma)) else {
             return Err(first_input_error(n, sigma, cx, cy));
         };
-        if sigma.len() != n || nonfinite_flags(cx) | nonfinite_flags(cy) | nonfinite_flags(sigma) != 0 {
+        if flags(jx) | flags(jy) | flags(sig) != 0 {
             return Err(first_input_error(n, sigma, cx, cy));
         }
         let mut sg = M::Links::zeroed();
-        for (d, &s) in sg.as_mut().iter_mut().zip(sigma) {
+        for (d, &s) in sg.as_mut().iter_mut().zip(sig.as_ref()) {
             *d = if s < 0.0 { -1.0 } else { 1.0 };
         }
         let FlatOutput { q, qd, base_acc, a, frame_acc, thdd, zeta, xi, lrap } = out;
-        let view = FlatMapOut {
-            q: output(FLAT_FIELDS[0], n, q)?,
-            qd: output(FLAT_FIELDS[1], n, qd)?,
-            thdd: output(FLAT_FIELDS[2], n, thdd)?,
-            zeta: output(FLAT_FIELDS[3], n, zeta)?,
-            xi: output(FLAT_FIELDS[4], n, xi)?,
-            lrap: output(FLAT_FIELDS[5], n, lrap)?,
-            base_acc,
-            a,
-            frame_acc,
-        };
+        let q: &mut M::Q = output(FLAT_FIELDS[0], n, q)?;
+        let qd: &mut M::Q = output(FLAT_FIELDS[1], n, qd)?;
+        let thdd: &mut M::Links = output(FLAT_FIELDS[2], n, thdd)?;
+        let zeta: &mut M::Zeta = output(FLAT_FIELDS[3], n, zeta)?;
+        let xi: &mut M::Zeta = output(FLAT_FIELDS[4], n, xi)?;
+        let lrap: &mut M::Links = output(FLAT_FIELDS[5], n, lrap)?;
+        let view = FlatMapOut { q: &mut *q, qd: &mut *qd, thdd: &mut *thdd, zeta: &mut *zeta, xi: &mut *xi, lrap: &mut *lrap, base_acc: &mut *base_acc, a: &mut *a, frame_acc: &mut *frame_acc };
         M::flat_map(&self.p, &sg, jx, jy, view).map_err(guard_error)?;
-        let r = [&out.q[..], &out.qd, &out.thdd, &out.zeta, &out.xi, &out.lrap, &out.a, &out.base_acc, &out.frame_acc].iter().fold(0, |acc, v| acc | nonfinite_flags(v));
+        let r = flags(q) | flags(qd) | flags(thdd) | flags(zeta) | flags(xi) | flags(lrap) | flags(a) | flags(base_acc) | flags(frame_acc);
         if r == 0 {
             Ok(())
         } else {
@@ -238,8 +244,9 @@ impl<M: Module> FlatMaps for Generated<M> {
             return Err(XynrError::WrongLength { what: "cx/cy", n, expected: len, got: cx.len().min(cy.len()) });
         }
         let s = input::<M::State>("state", n, state)?;
-        M::state_to_flat(&self.p, s, output("cx", n, cx)?, output("cy", n, cy)?).map_err(guard_error)?;
-        if nonfinite_flags(cx) | nonfinite_flags(cy) == 0 {
+        let (x, y): (&mut M::StateJet, &mut M::StateJet) = (output("cx", n, cx)?, output("cy", n, cy)?);
+        M::state_to_flat(&self.p, s, &mut *x, &mut *y).map_err(guard_error)?;
+        if flags(x) | flags(y) == 0 {
             Ok(())
         } else {
             Err(XynrError::Overflow { what: "reverse map" })
@@ -248,10 +255,10 @@ impl<M: Module> FlatMaps for Generated<M> {
     fn controller_into(&mut self, state: &[f64], u: [f64; 2], out: &mut ControlOutput) -> Result<()> {
         let n = M::N;
         check_input("u", n, &u, 2)?;
-        let zeta_dot = output("zeta_dot", n, &mut out.zeta_dot)?;
+        let zeta_dot: &mut M::ZetaDot = output("zeta_dot", n, &mut out.zeta_dot)?;
         let s = input::<M::State>("state", n, state)?;
-        M::controller(&self.p, s, &u, ControllerOut { a: &mut out.a, frame_acc: &mut out.frame_acc, zeta_dot }).map_err(guard_error)?;
-        if nonfinite_flags(&out.a) | nonfinite_flags(&out.frame_acc) | nonfinite_flags(&out.zeta_dot) == 0 {
+        M::controller(&self.p, s, &u, ControllerOut { a: &mut out.a, frame_acc: &mut out.frame_acc, zeta_dot: &mut *zeta_dot }).map_err(guard_error)?;
+        if flags(&out.a) | flags(&out.frame_acc) | flags(zeta_dot) == 0 {
             Ok(())
         } else {
             Err(XynrError::Overflow { what: "controller" })
@@ -278,10 +285,11 @@ impl<M: Module> FlatMaps for Generated<M> {
         let r = [output_ref::<M::FlatJet>("reference", n, reference[0])?, output_ref::<M::FlatJet>("reference", n, reference[1])?];
         let k = output_ref::<M::StateJet>("gains", n, gains)?;
         let TrackStep { cp: [cx, cy], u, a, frame_acc, zeta_dot } = out;
-        let view = TrackOut { cp: [output("cx/cy", n, cx)?, output("cx/cy", n, cy)?], u, a, frame_acc, zeta_dot: output("zeta_dot", n, zeta_dot)? };
+        let (x, y): (&mut M::StateJet, &mut M::StateJet) = (output("cx/cy", n, cx)?, output("cx/cy", n, cy)?);
+        let zd: &mut M::ZetaDot = output("zeta_dot", n, zeta_dot)?;
+        let view = TrackOut { cp: [&mut *x, &mut *y], u: &mut *u, a: &mut *a, frame_acc: &mut *frame_acc, zeta_dot: &mut *zd };
         M::track_step(&self.p, s, r, k, view).map_err(guard_error)?;
-        let all = [&out.cp[0][..], &out.cp[1], &out.u, &out.a, &out.frame_acc, &out.zeta_dot].iter().fold(0, |acc, v| acc | nonfinite_flags(v));
-        if all == 0 {
+        if flags(x) | flags(y) | flags(u) | flags(a) | flags(frame_acc) | flags(zd) == 0 {
             return Ok(());
         }
         // Name what overflowed, in the sequential route's order.
