@@ -126,12 +126,14 @@ fn bad_invocations_fail_cleanly() {
 fn generated_impl_for_an_unshipped_n_names_the_codegen_command() {
     let d = tmpdir("impl");
     let up = "1.5707963267948966";
+    // the first n without an emitted module
+    let n = generated::SHIPPED.iter().max().unwrap() + 1;
     let mut text = String::from("name = \"five\"\n[robot]\ngravity = 9.81\nbase = { kind = \"PP\" }\n");
-    for _ in 0..5 {
+    for _ in 0..n {
         text.push_str("[[robot.passive]]\nrod = 1.0\n");
     }
-    let theta = vec![up; 5].join(", ");
-    let zeta = std::iter::once("9.81").chain(std::iter::repeat("0.0").take(9)).collect::<Vec<_>>().join(", ");
+    let theta = vec![up; n].join(", ");
+    let zeta = std::iter::once("9.81").chain(std::iter::repeat("0.0").take(2 * n - 1)).collect::<Vec<_>>().join(", ");
     text.push_str(&format!(
         "[plan]\nduration = 4.0\nstart = {{ x0 = 0.0, y0 = 0.0, theta = [{theta}] }}\ngoal = {{ x0 = 0.2, y0 = 0.0, theta = [{theta}] }}\nzeta_start = [{zeta}]\nzeta_goal = [{zeta}]\n[sim]\ndt = 0.01\n"
     ));
@@ -140,7 +142,7 @@ fn generated_impl_for_an_unshipped_n_names_the_codegen_command() {
     let out = xynr().args(["run", file.to_str().unwrap(), "--out", d.join("o").to_str().unwrap(), "--no-plots", "--impl", "generated"]).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("cargo run -p codegen -- --n 5"), "{err}");
+    assert!(err.contains(&format!("cargo run -p codegen -- --n {n}")), "{err}");
     // and the generic implementation runs it
     let ok = xynr().args(["run", file.to_str().unwrap(), "--out", d.join("o").to_str().unwrap(), "--no-plots", "--impl", "generic"]).output().unwrap();
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
