@@ -6,16 +6,16 @@
 //! Cost, kept affordable for CI (2 cores): the generator is this test's own `codegen` binary
 //! (the copy's sources are identical; it is run from inside the copy, so the copy's
 //! `generated/src` is found by the run-time walk up to its workspace `Cargo.toml`). Only the
-//! `xynr` binary is built, in release, in the target directory `runtime/tests/readme.rs`
-//! already builds the README's commands in, so the registry dependencies compiled there are
-//! reused by whichever of the two tests runs first and only the copy's `generated` and `runtime`
-//! crates are compiled here, at low optimisation (`--config` for those two packages only).
-//! (`cargo test` runs test binaries one at a time, so the two never build at once; cargo's lock
-//! serialises anything else. Other checkouts on the same machine may re-link the shared
-//! `release/xynr` between this test's build and its run: then `--impl generated` fails loudly,
-//! never passes wrongly.) The scenario is short: 2 s at dt = 2 ms. The test prints the time of
-//! each step. Measured on the 2-core machine: about 200 s when the release dependencies are
-//! built here first (a cost the README test otherwise pays), about 11 s of CPU once they are.
+//! `xynr` binary is built, in release with the copy's own crates at low optimisation (`--config`
+//! for `runtime` and `generated` only; the registry dependencies keep their release builds), in
+//! a target directory of this checkout (`CARGO_TARGET_TMPDIR/workflow-target`, kept between
+//! runs, so a rerun only recompiles the copy's crates). Not a directory shared with other
+//! checkouts: cargo hashes path crates by their path relative to the workspace, so every checkout
+//! of this workspace (and the copy) maps to the same artifact names there, and concurrent
+//! checkouts overwrite each other's `generated` and `xynr`. The scenario is short: 2 s at
+//! dt = 2 ms. The test prints the time of each step. Measured on the 2-core machine: about
+//! 200 s when the release dependencies are built (first run on a clean clone, as in CI), about
+//! 11 s of CPU for a rerun.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -97,8 +97,8 @@ fn a_new_n_works_everywhere_with_no_hand_edit() {
     assert!(lib.contains(&format!("pub mod n{n};")), "{lib}");
     assert!(!root.join(format!("generated/src/n{n}.rs")).exists(), "codegen wrote into the original checkout");
 
-    // 2. Build xynr in the copy (release, the README test's target directory).
-    let target = std::env::temp_dir().join("xynr-readme-target");
+    // 2. Build xynr in the copy (release, this checkout's workflow target directory).
+    let target = Path::new(env!("CARGO_TARGET_TMPDIR")).join("workflow-target");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = run(
         Command::new(&cargo)

@@ -29,7 +29,7 @@ pub struct Inputs {
     pub states: Vec<Vec<f64>>,
     pub jets: Vec<(Vec<f64>, Vec<f64>)>,
     pub sigma: Vec<f64>,
-    /// Reference CP_n derivatives 0..=2n+2 per axis (the first jet).
+    /// Reference CP_n derivatives 0..=2n+2 per axis (the first jet; zeros when `count` is 0).
     pub reference: [Vec<f64>; 2],
     /// Tracking-law gains, 2n + 2 of them.
     pub gains: Vec<f64>,
@@ -75,7 +75,10 @@ pub fn inputs(n: usize, count: usize, seed: u64) -> Result<Inputs> {
             jets.push((cx, cy));
         }
     }
-    let reference = [jets[0].0.clone(), jets[0].1.clone()];
+    let reference = match jets.first() {
+        Some((x, y)) => [x.clone(), y.clone()],
+        None => [vec![0.0; 2 * n + 3], vec![0.0; 2 * n + 3]],
+    };
     let gains = (0..state_jet_len(n)).map(|j| 1.0 + j as f64).collect();
     Ok(Inputs { robot, states, jets, sigma, reference, gains })
 }
