@@ -13,9 +13,9 @@
 //! checkouts: cargo hashes path crates by their path relative to the workspace, so every checkout
 //! of this workspace (and the copy) maps to the same artifact names there, and concurrent
 //! checkouts overwrite each other's `generated` and `xynr`. The scenario is short: 2 s at
-//! dt = 2 ms. The test prints the time of each step. Measured on the 2-core machine: about
-//! 200 s when the release dependencies are built (first run on a clean clone, as in CI), about
-//! 11 s of CPU for a rerun.
+//! dt = 2 ms. The test prints the time of each step. Measured on the 2-core machine at load 6:
+//! 155 s when the release dependencies are built (first run on a clean clone, as in CI), 22 s
+//! (12.6 s of CPU) for a rerun.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
