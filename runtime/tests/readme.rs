@@ -30,8 +30,11 @@ fn every_readme_command_runs() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").canonicalize().unwrap();
     let cmds = readme_commands();
     assert!(cmds.len() >= 10, "found only {cmds:?}");
-    // A separate target directory: the outer `cargo test` may hold the lock on its own.
-    let target = std::env::temp_dir().join("xynr-readme-target");
+    // A separate target directory: the outer `cargo test` may hold the lock on its own. One per
+    // checkout (inside its target directory), not one per machine: cargo names path crates by
+    // their path relative to the workspace, so checkouts sharing a directory overwrite each
+    // other's `generated` and `runtime` there, and a stale one can even look fresh.
+    let target = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("readme-target");
     for cmd in cmds {
         let args: Vec<&str> = cmd.split_whitespace().collect();
         if args[0] == "cp" {
