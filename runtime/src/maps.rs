@@ -22,6 +22,9 @@ pub const fn state_jet_len(n: usize) -> usize {
     2 * n + 2
 }
 
+/// The names of [`FlatOutput`]'s vector fields in the order their lengths are checked.
+pub const FLAT_FIELDS: [&str; 6] = ["FlatOutput.q", "FlatOutput.qd", "FlatOutput.thdd", "FlatOutput.zeta", "FlatOutput.xi", "FlatOutput.lrap"];
+
 /// Everything the flat map returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlatOutput {
@@ -59,6 +62,17 @@ impl FlatOutput {
             xi: vec![0.0; 2 * n + 1],
             lrap: vec![0.0; n],
         }
+    }
+
+    /// `WrongLength` naming the first field (in [`FLAT_FIELDS`] order) not sized for n links.
+    pub fn check_shape(&self, n: usize) -> Result<()> {
+        let fields = [(&self.q, n + 2), (&self.qd, n + 2), (&self.thdd, n), (&self.zeta, 2 * n + 1), (&self.xi, 2 * n + 1), (&self.lrap, n)];
+        for (what, (v, expected)) in FLAT_FIELDS.iter().zip(fields) {
+            if v.len() != expected {
+                return Err(XynrError::WrongLength { what, n, expected, got: v.len() });
+            }
+        }
+        Ok(())
     }
 
     /// The extended state (q, q̇, ζ^(0..2n-1)) this output describes.
@@ -131,13 +145,22 @@ pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> 
     Err(XynrError::NonFinite { what, index, value })
 }
 
-/// True when every value is finite, in one branch-free pass: x − x is 0 for a finite x and NaN
-/// for ±inf or NaN, so the sum is 0 exactly when all are finite. This runs on every call of
-/// every map, where a per-element branch costs as much as a small generated function.
+/// True when every value is finite, in one branch-free pass over the bits: a value is infinite
+/// or NaN exactly when its exponent bits are all ones. The flags are OR-ed, which (unlike a
+/// floating-point sum, whose additions LLVM may not reorder) vectorises and has no latency
+/// chain. This runs on every call of every map, where a per-element branch or a chain of
+/// dependent additions costs as much as a small generated function.
 #[inline]
-#[allow(clippy::eq_op)] // x - x is the point: 0 for finite x, NaN otherwise
 pub fn all_finite(v: &[f64]) -> bool {
-    v.iter().map(|x| x - x).sum::<f64>() == 0.0
+    nonfinite_flags(v) == 0
+}
+
+/// Non-zero when some value of `v` is infinite or NaN. OR-ing the flags of several slices and
+/// testing the result once checks them all with one branch.
+#[inline]
+pub fn nonfinite_flags(v: &[f64]) -> u64 {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    v.iter().fold(0, |acc, x| acc | u64::from(x.to_bits() & EXP == EXP))
 }
 
 /// Returns `Overflow` when any value is non-finite (outputs must never carry NaN).

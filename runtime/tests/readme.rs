@@ -61,12 +61,17 @@ fn every_readme_command_runs() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").canonicalize().unwrap();
     let cmds = readme_commands(&root);
     assert!(cmds.len() >= 10, "found only {cmds:?}");
-    // A fixed path (not per process) so that repeated runs reuse the build below.
-    let copy = std::env::temp_dir().join("xynr-readme-workspace");
+    // The copy and its target directory live in this checkout's target directory, not in a
+    // machine-wide temp path: cargo names path crates by their path relative to the workspace,
+    // so checkouts sharing a directory overwrite each other's `generated` and `runtime` there,
+    // and a stale one can even look fresh. The target directory is the one the new-module
+    // workflow test (codegen/tests/new_module_workflow.rs) builds in too, so CI compiles the
+    // release dependencies once for both; it also keeps the outer `cargo test`'s lock free.
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let copy = tmp.join("readme-workspace");
     let _ = fs::remove_dir_all(&copy);
     copy_tree(&root, &copy);
-    // A separate target directory: the outer `cargo test` may hold the lock on its own.
-    let target = std::env::temp_dir().join("xynr-readme-target");
+    let target = tmp.join("copies-target");
     for cmd in cmds {
         let args: Vec<&str> = cmd.split_whitespace().collect();
         if args[0] == "cp" {
