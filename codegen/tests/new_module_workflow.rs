@@ -44,6 +44,11 @@ fn scenario(n: usize) -> String {
     let mut zeta = vec!["0.0"; 2 * n];
     zeta[0] = "9.81";
     let zeta = zeta.join(", ");
+    // Fixed-step RK4 (`method = "rk4"`): this test checks the generator pipeline and
+    // generated = generic through the CLI, not the integrator. Under the adaptive default an
+    // n = 7 run spends its step budget on the rounding noise of the n = 7 maps (u agrees between
+    // the implementations only to ~1e-3, see below), which the error estimate cannot tell from
+    // truncation error: a known limit of the adaptive method, stated in the README.
     let mut s = format!(
         "name = \"workflow-n{n}\"\n[robot]\ngravity = 9.81\nbase = {{ kind = \"RR\", links = [3.5, 2.5], elbow = \"right\" }}\n"
     );
@@ -52,7 +57,7 @@ fn scenario(n: usize) -> String {
     }
     s.push_str(&format!(
         "[plan]\nduration = 2.0\nstart = {{ x0 = 1.0, y0 = 1.0, theta = [{up}] }}\ngoal = {{ x0 = 1.2, y0 = 1.0, theta = [{up}] }}\n\
-         zeta_start = [{zeta}]\nzeta_goal = [{zeta}]\n[track]\npoles = [-2.0]\n[sim]\ndt = 0.002\n"
+         zeta_start = [{zeta}]\nzeta_goal = [{zeta}]\n[track]\npoles = [-2.0]\n[sim]\ndt = 0.002\nmethod = \"rk4\"\n"
     ));
     s
 }
