@@ -13,14 +13,14 @@ use rand_chacha::ChaCha8Rng;
 
 /// 1e-11 relative to max(1, |a|, |b|): both sides evaluate the same DAG, in a different order
 /// of a few operations per node.
-fn close(a: f64, b: f64, what: &str) {
+fn near(a: f64, b: f64, what: &str) {
     assert!(relative_eq!(a, b, epsilon = 1e-11, max_relative = 1e-11), "{what}: emitted {a} vs evaluator {b}");
 }
 
-fn close_all(got: &[f64], want: &[f64], what: &str) {
+fn near_all(got: &[f64], want: &[f64], what: &str) {
     assert_eq!(got.len(), want.len(), "{what}: output count");
     for (k, (a, b)) in got.iter().zip(want).enumerate() {
-        close(*a, *b, &format!("{what} output {k}"));
+        near(*a, *b, &format!("{what} output {k}"));
     }
 }
 
@@ -62,20 +62,20 @@ fn check<M: Module>() {
         let mut fm = FlatMapBuf::<M>::default();
         M::flat_map(&p, M::Links::from_ref(&sigma).unwrap(), &arr(&cx), &arr(&cy), fm.out()).unwrap();
         let got: Vec<f64> = [fm.q.as_ref(), fm.qd.as_ref(), &fm.base_acc, &fm.a, &fm.frame_acc, fm.thdd.as_ref(), fm.zeta.as_ref(), fm.xi.as_ref(), fm.lrap.as_ref()].concat();
-        close_all(&got, &eval_function(&model, FnKind::FlatMap, &inp), &format!("n={n} flat_map"));
+        near_all(&got, &eval_function(&model, FnKind::FlatMap, &inp), &format!("n={n} flat_map"));
         let (mut gx, mut gy) = (M::StateJet::zeroed(), M::StateJet::zeroed());
         M::state_to_flat(&p, &s, &mut gx, &mut gy).unwrap();
-        close_all(&[gx.as_ref(), gy.as_ref()].concat(), &eval_function(&model, FnKind::StateToFlat, &inp), &format!("n={n} state_to_flat"));
-        close(M::f(&p, &s).unwrap(), eval_function(&model, FnKind::F, &inp)[0], "f");
-        close(M::g(&p, &s, &u).unwrap(), eval_function(&model, FnKind::G, &inp)[0], "g");
+        near_all(&[gx.as_ref(), gy.as_ref()].concat(), &eval_function(&model, FnKind::StateToFlat, &inp), &format!("n={n} state_to_flat"));
+        near(M::f(&p, &s).unwrap(), eval_function(&model, FnKind::F, &inp)[0], "f");
+        near(M::g(&p, &s, &u).unwrap(), eval_function(&model, FnKind::G, &inp)[0], "g");
         let mut co = ControllerBuf::<M>::default();
         M::controller(&p, &s, &u, co.out()).unwrap();
-        close_all(&[&co.a[..], &co.frame_acc, co.zeta_dot.as_ref()].concat(), &eval_function(&model, FnKind::Controller, &inp), &format!("n={n} controller"));
+        near_all(&[&co.a[..], &co.frame_acc, co.zeta_dot.as_ref()].concat(), &eval_function(&model, FnKind::Controller, &inp), &format!("n={n} controller"));
         let mut tr = TrackBuf::<M>::default();
         let gk = *M::StateJet::from_ref(&gains).unwrap();
         M::track_step(&p, &s, [&arr(&reference[0]), &arr(&reference[1])], &gk, tr.out()).unwrap();
         let got: Vec<f64> = [tr.cp[0].as_ref(), tr.cp[1].as_ref(), &tr.u, &tr.a, &tr.frame_acc, tr.zeta_dot.as_ref()].concat();
-        close_all(&got, &eval_function(&model, FnKind::TrackStep, &inp), &format!("n={n} track_step"));
+        near_all(&got, &eval_function(&model, FnKind::TrackStep, &inp), &format!("n={n} track_step"));
 
         // Each state guard, driven to zero alone, is the one reported (the interpreter's
         // ζ_n^(0) and cos(θ_i − θ_{i+1}) are inputs or simple functions of them).

@@ -12,8 +12,8 @@
 //! runs, so a rerun only recompiles the copy's crates). Not a directory shared with other
 //! checkouts: cargo hashes path crates by their path relative to the workspace, so every checkout
 //! of this workspace (and the copy) maps to the same artifact names there, and concurrent
-//! checkouts overwrite each other's `generated` and `xynr`. The scenario is short: 2 s at
-//! dt = 2 ms. The test prints the time of each step. Measured on the 2-core machine at load 6:
+//! checkouts overwrite each other's `generated` and `xynr`. The scenario is 10 s at dt = 2 ms
+//! (RK4; why in `scenario`). The test prints the time of each step. Measured on the 2-core machine at load 6:
 //! 155 s when the release dependencies are built (first run on a clean clone, as in CI), 22 s
 //! (12.6 s of CPU) for a rerun.
 
@@ -44,11 +44,13 @@ fn scenario(n: usize) -> String {
     let mut zeta = vec!["0.0"; 2 * n];
     zeta[0] = "9.81";
     let zeta = zeta.join(", ");
-    // Fixed-step RK4 (`method = "rk4"`): this test checks the generator pipeline and
-    // generated = generic through the CLI, not the integrator. Under the adaptive default an
-    // n = 7 run spends its step budget on the rounding noise of the n = 7 maps (u agrees between
-    // the implementations only to ~1e-3, see below), which the error estimate cannot tell from
-    // truncation error: a known limit of the adaptive method, stated in the README.
+    // 10 s, not less: a rest-to-rest plan of degree 4(n+1)−1 = 31 needs u = CP^[16] ~ T^−16;
+    // over 2 s the nominal itself asks for |a| ≈ 4e4 m/s² at the start, and the runs diverged
+    // (generated and generic alike, so a CSV comparison alone did not notice). Over 10 s the
+    // nominal stays within 0.01 m/s² of g. Fixed-step RK4 (`method = "rk4"`): this test checks
+    // the generator pipeline and generated = generic through the CLI, not the integrator, and
+    // at n = 7 the adaptive default spends most of its steps on the maps' rounding noise (u
+    // agrees between the implementations only to ~1e-3, see below): 50 s instead of 0.5 s.
     let mut s = format!(
         "name = \"workflow-n{n}\"\n[robot]\ngravity = 9.81\nbase = {{ kind = \"RR\", links = [3.5, 2.5], elbow = \"right\" }}\n"
     );
@@ -56,7 +58,7 @@ fn scenario(n: usize) -> String {
         s.push_str("[[robot.passive]]\nrod = 1.0\n");
     }
     s.push_str(&format!(
-        "[plan]\nduration = 2.0\nstart = {{ x0 = 1.0, y0 = 1.0, theta = [{up}] }}\ngoal = {{ x0 = 1.2, y0 = 1.0, theta = [{up}] }}\n\
+        "[plan]\nduration = 10.0\nstart = {{ x0 = 1.0, y0 = 1.0, theta = [{up}] }}\ngoal = {{ x0 = 1.2, y0 = 1.0, theta = [{up}] }}\n\
          zeta_start = [{zeta}]\nzeta_goal = [{zeta}]\n[track]\npoles = [-2.0]\n[sim]\ndt = 0.002\nmethod = \"rk4\"\n"
     ));
     s

@@ -62,14 +62,14 @@ fn maps(c: &mut Criterion) {
     }
 }
 
-fn closed_loop(c: &mut Criterion) {
+fn tracking_rate(c: &mut Criterion) {
     let mut g = c.benchmark_group("closed_loop");
     g.sample_size(10);
     for (label, which) in [("generic", Impl::Generic), ("generated", Impl::Generated)] {
-        g.bench_function(BenchmarkId::new("paper_tracking_10s", label), |b| b.iter(|| runtime::bench::closed_loop(which).unwrap()));
+        g.bench_function(BenchmarkId::new("paper_tracking_10s", label), |b| b.iter(|| runtime::bench::tracking_rate(which).unwrap()));
     }
     g.finish();
 }
 
-criterion_group!(benches, maps, closed_loop);
+criterion_group!(benches, maps, tracking_rate);
 criterion_main!(benches);

@@ -309,12 +309,12 @@ pub fn pairs(quick: bool, mut report: impl FnMut(&PairResult)) -> Result<Vec<Pai
 /// Simulated seconds per wall-clock second of the paper's no-gravity tracking scenario
 /// (controller + independent plant, default adaptive integration with its rows at every 1 ms
 /// from the dense output, no CSV written).
-pub fn closed_loop(which: Impl) -> Result<f64> {
-    closed_loop_with(which, Method::default())
+pub fn tracking_rate(which: Impl) -> Result<f64> {
+    tracking_rate_with(which, Method::default())
 }
 
 /// [`closed_loop`] with a given integrator (`xynr bench` times RK4 at 1 ms next to the default).
-pub fn closed_loop_with(which: Impl, method: Method) -> Result<f64> {
+pub fn tracking_rate_with(which: Impl, method: Method) -> Result<f64> {
     let (file, text) = SCENARIOS[1];
     let sc = Scenario::parse(file, text)?;
     let mut maps = Generic::new(&sc.robot)?;

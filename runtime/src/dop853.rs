@@ -61,6 +61,13 @@ const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
 /// Stages of one step (the FSAL stage f(t + h, y_new) is stage 12).
 const STAGES: usize = 12;
+/// Noise floor of the error estimate: after a rejection, a retry at r times the step whose
+/// estimate fell by less than r^NOISE_ORDER (an 8th-order truncation error falls like r^8, the
+/// right-hand side's rounding noise like r) is taken to measure noise, not truncation error.
+const NOISE_ORDER: i32 = 4;
+/// Largest estimate (in tolerances) accepted as noise: beyond it the step is rejected as usual,
+/// so a step far outside the asymptotic range (a first trial much too large) is never taken.
+const NOISE_ACCEPT_MAX: f64 = 1e4;
 
 /// Tolerances and limits of [`Dop853`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,6 +94,9 @@ pub struct Dop853Stats {
     pub accepted: usize,
     pub rejected: usize,
     pub evaluations: usize,
+    /// Accepted steps whose error estimate was above the tolerance but at the noise floor (see
+    /// [`Dop853::step`]); the closed loop's error-dynamics residual still judges the result.
+    pub noise_limited: usize,
 }
 
 /// One-step-at-a-time DOP853: [`Dop853::start`] at (t0, y0), then [`Dop853::step`] advances by
@@ -324,6 +334,8 @@ impl Dop853 {
         }
         self.dense_ready = false;
         let mut h = self.h_next;
+        // (step, estimate) of the last rejected trial of this call, for the noise-floor test.
+        let mut rejected: Option<(f64, f64)> = None;
         loop {
             let remaining = t_max - self.t;
             let (h_try, last) = if h >= remaining * (1.0 - 1e-12) { (remaining, true) } else { (h, false) };
@@ -345,7 +357,16 @@ impl Dop853 {
                     f64::INFINITY
                 }
             };
-            if err <= 1.0 {
+            // The noise floor: for a large n the maps' rounding noise (terms of size (2n)! that
+            // cancel) makes the estimate of the noisiest components fall only like h, so shrinking
+            // the step to meet rtol would take millions of steps and meet it only by luck. When a
+            // retry shows that behaviour, the step is accepted at its current size; whether the
+            // run is still accurate is for the self-check (the error-dynamics residual) to say.
+            let noise = match rejected {
+                Some((h_prev, e_prev)) => err <= NOISE_ACCEPT_MAX && err > e_prev * (h_try / h_prev).powi(NOISE_ORDER),
+                None => false,
+            };
+            if err <= 1.0 || noise {
                 // FSAL stage f(t + h, y_new): needed by the next step and by the dense output.
                 let t_new = if last { t_max } else { self.t + h_try };
                 let (head, tail) = self.k.split_at_mut(12);
@@ -369,6 +390,13 @@ impl Dop853 {
                 self.stats.accepted += 1;
                 let fac = if err == 0.0 { FAC_MAX } else { (SAFETY * err.powf(-1.0 / 8.0)).clamp(FAC_MIN, FAC_MAX) };
                 let fac = if self.last_rejected { fac.min(1.0) } else { fac };
+                // At the noise floor keep the step: shrinking buys nothing, growing re-rejects.
+                let fac = if noise && err > 1.0 {
+                    self.stats.noise_limited += 1;
+                    1.0
+                } else {
+                    fac
+                };
                 std::mem::swap(&mut self.y_old, &mut self.y);
                 self.y.copy_from_slice(&self.y_new);
                 self.t_old = self.t;
@@ -387,6 +415,7 @@ impl Dop853 {
                 self.last_failure = if err.is_finite() { Some(format!("the error estimate is {err:.3e} times the tolerance")) } else { self.last_failure.take() };
             }
             let fac = if err.is_finite() { (SAFETY * err.powf(-1.0 / 8.0)).clamp(FAC_MIN, 1.0) } else { 0.25 };
+            rejected = if err.is_finite() { Some((h_try, err)) } else { None };
             h = h_try * fac;
         }
     }
@@ -493,7 +522,46 @@ mod tests {
             }
         }
         assert_eq!(dp.t(), 10.0, "lands on the end exactly");
+        // A smooth problem is resolved to its tolerance: the noise floor never applies.
+        assert_eq!(dp.stats().noise_limited, 0, "tol {tol:e}");
         (worst, dp.stats().accepted)
+    }
+
+    /// y' = −y plus a deterministic rounding-like noise of relative size `eps` (a hash of the
+    /// bits of t and y): a right-hand side that is exact only to `eps`, like the n ≥ 5 maps.
+    fn noisy(eps: f64) -> impl FnMut(f64, &[f64], &mut [f64]) -> Result<()> {
+        move |t: f64, y: &[f64], dy: &mut [f64]| {
+            let bits = t.to_bits() ^ y[0].to_bits().rotate_left(17);
+            let u = (bits.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            dy[0] = -y[0] * (1.0 + eps * u);
+            Ok(())
+        }
+    }
+
+    /// Steps to integrate the noisy decay over [0, 1] at rtol = atol = 1e-10, and the final error.
+    fn run_noisy(eps: f64) -> (usize, usize, f64) {
+        let mut dp = Dop853::new(1, Dop853Options { rtol: 1e-10, atol: 1e-10, ..Default::default() }).unwrap();
+        let mut f = noisy(eps);
+        dp.start(&mut f, 0.0, &[1.0], 1.0).unwrap();
+        while dp.t() < 1.0 {
+            dp.step(&mut f, 1.0).unwrap();
+        }
+        (dp.stats().accepted, dp.stats().noise_limited, (dp.y()[0] - (-1.0f64).exp()).abs())
+    }
+
+    #[test]
+    fn a_noisy_right_hand_side_is_stepped_at_its_noise_floor_not_shrunk_without_end() {
+        // Noise below the tolerance: ordinary control, nothing noise-limited.
+        let (steps, limited, err) = run_noisy(1e-14);
+        assert_eq!(limited, 0);
+        assert!(err < 1e-9, "error {err:e} over {steps} steps");
+        // Noise 1e3 times the tolerance: without the floor the step would shrink until h·1e-7
+        // met 1e-10, about 1e3 steps per unit time at best, and rejections without end at worst.
+        let (steps, limited, err) = run_noisy(1e-7);
+        assert!(limited > 0, "the noise floor was never detected ({steps} steps)");
+        assert!(steps < 200, "{steps} steps for a unit decay");
+        // The result is as accurate as the noise allows (its mean is zero), not garbage.
+        assert!(err < 1e-7, "error {err:e}");
     }
 
     #[test]

@@ -244,8 +244,8 @@ fn main_inner() -> Result<()> {
             // best of three, the two integrators interleaved so that machine load hits both alike
             let (mut adaptive, mut rk4) = (0f64, 0f64);
             for _ in 0..3 {
-                adaptive = adaptive.max(runtime::bench::closed_loop(Impl::Auto)?);
-                rk4 = rk4.max(runtime::bench::closed_loop_with(Impl::Auto, runtime::simulate::Method::Rk4)?);
+                adaptive = adaptive.max(runtime::bench::tracking_rate(Impl::Auto)?);
+                rk4 = rk4.max(runtime::bench::tracking_rate_with(Impl::Auto, runtime::simulate::Method::Rk4)?);
             }
             println!("bench closed_loop n=2 method=adaptive sim_seconds_per_wall_second={adaptive:.0}");
             println!("bench closed_loop n=2 method=rk4 dt=0.001 sim_seconds_per_wall_second={rk4:.0}");

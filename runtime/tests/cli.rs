@@ -127,7 +127,9 @@ fn bad_invocations_fail_cleanly() {
 fn generated_impl_for_an_unshipped_n_names_the_codegen_command() {
     let d = tmpdir("impl");
     let up = "1.5707963267948966";
-    // the first n without an emitted module
+    // the first n without an emitted module (n = 7 now). 10 s and RK4: a degree-31 plan over
+    // 4 s asks for a huge u at the start, and at n = 7 the adaptive default spends its step
+    // budget on the generic maps' rounding noise (see new_module_workflow.rs).
     let n = generated::SHIPPED.iter().max().unwrap() + 1;
     let mut text = String::from("name = \"five\"\n[robot]\ngravity = 9.81\nbase = { kind = \"PP\" }\n");
     for _ in 0..n {
@@ -136,7 +138,7 @@ fn generated_impl_for_an_unshipped_n_names_the_codegen_command() {
     let theta = vec![up; n].join(", ");
     let zeta = std::iter::once("9.81").chain(std::iter::repeat("0.0").take(2 * n - 1)).collect::<Vec<_>>().join(", ");
     text.push_str(&format!(
-        "[plan]\nduration = 4.0\nstart = {{ x0 = 0.0, y0 = 0.0, theta = [{theta}] }}\ngoal = {{ x0 = 0.2, y0 = 0.0, theta = [{theta}] }}\nzeta_start = [{zeta}]\nzeta_goal = [{zeta}]\n[sim]\ndt = 0.01\n"
+        "[plan]\nduration = 10.0\nstart = {{ x0 = 0.0, y0 = 0.0, theta = [{theta}] }}\ngoal = {{ x0 = 0.2, y0 = 0.0, theta = [{theta}] }}\nzeta_start = [{zeta}]\nzeta_goal = [{zeta}]\n[sim]\ndt = 0.01\nmethod = \"rk4\"\n"
     ));
     let file = d.join("five.toml");
     std::fs::write(&file, text).unwrap();

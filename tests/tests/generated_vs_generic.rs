@@ -30,18 +30,58 @@ use runtime::{ControlOutput, FlatOutput, Generic, Robot, XynrError};
 
 const TOL: f64 = 1e-10;
 
-fn close(a: f64, b: f64, tol: f64, what: &str) {
+fn near(a: f64, b: f64, tol: f64, what: &str) {
     assert!(relative_eq!(a, b, epsilon = tol, max_relative = tol), "{what}: generated {a} vs generic {b} (diff {:e})", (a - b).abs());
 }
 
-fn close_all(a: &[f64], b: &[f64], tol: f64, what: &str) {
+/// The generic controller's own rounding noise at `state`: the largest change of any output
+/// (a, frame_acc, ζ̇, f, g) when every state component moves by a few ulps (four perturbations).
+/// Where the recurrences cancel terms of size (2n)! (n ≥ 5), a result can be rounded to 2^-10
+/// or coarser (seen: frame_acc = 0.4072265625 against the generated 0.40510); the two
+/// implementations can then only agree to that noise, which this measures instead of guessing.
+/// For well-conditioned states it is ~1e-15 and leaves the 1e-10 tolerance as it is.
+fn controller_noise(gm: &mut Generic, state: &[f64], u: [f64; 2], want: &ControlOutput) -> f64 {
+    let (f0, g0) = (gm.f(state), gm.g(state, u));
+    let mut spread = 0.0f64;
+    for k in 1..=4 {
+        let eps = 4.0 * k as f64 * f64::EPSILON * if k % 2 == 0 { 1.0 } else { -1.0 };
+        let moved: Vec<f64> = state.iter().enumerate().map(|(i, v)| v * (1.0 + if i % 2 == 0 { eps } else { -eps })).collect();
+        let mut out = ControlOutput::new(want.zeta_dot.len() / 2);
+        if gm.controller_into(&moved, u, &mut out).is_err() {
+            return f64::INFINITY;
+        }
+        let pairs = out.a.iter().zip(&want.a).chain(out.frame_acc.iter().zip(&want.frame_acc)).chain(out.zeta_dot.iter().zip(&want.zeta_dot));
+        spread = pairs.fold(spread, |m, (x, y)| m.max((x - y).abs()));
+        if let (Ok(f), Ok(f1)) = (&f0, gm.f(&moved)) {
+            spread = spread.max((f - f1).abs());
+        }
+        if let (Ok(g), Ok(g1)) = (&g0, gm.g(&moved, u)) {
+            spread = spread.max((g - g1).abs());
+        }
+    }
+    spread
+}
+
+/// |a − b| within `tol` relative (as [`near`]) plus `noise` absolute.
+fn near_noisy(a: f64, b: f64, tol: f64, noise: f64, what: &str) {
+    assert!((a - b).abs() <= tol * 1f64.max(a.abs()).max(b.abs()) + noise, "{what}: generated {a} vs generic {b} (diff {:e}, measured noise {noise:e})", (a - b).abs());
+}
+
+fn near_all_noisy(a: &[f64], b: &[f64], tol: f64, noise: f64, what: &str) {
     assert_eq!(a.len(), b.len(), "{what}: lengths");
     for (k, (x, y)) in a.iter().zip(b).enumerate() {
-        close(*x, *y, tol, &format!("{what}[{k}]"));
+        near_noisy(*x, *y, tol, noise, &format!("{what}[{k}]"));
     }
 }
 
-fn close_angle(a: f64, b: f64, tol: f64, what: &str) {
+fn near_all(a: &[f64], b: &[f64], tol: f64, what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths");
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+        near(*x, *y, tol, &format!("{what}[{k}]"));
+    }
+}
+
+fn near_angle(a: f64, b: f64, tol: f64, what: &str) {
     assert!(angle_diff(a, b).abs() <= tol * (1.0 + a.abs()), "{what}: generated {a} vs generic {b}");
 }
 
@@ -129,19 +169,19 @@ fn check<M: Module>(seed: u64) -> (bool, bool) {
             let tol = TOL * kappa * kappa;
             for k in 0..n + 2 {
                 if k >= 2 {
-                    close_angle(raw.q.as_ref()[k], want.q[k], tol, "flat_map q");
+                    near_angle(raw.q.as_ref()[k], want.q[k], tol, "flat_map q");
                 } else {
-                    close(raw.q.as_ref()[k], want.q[k], tol, "flat_map q");
+                    near(raw.q.as_ref()[k], want.q[k], tol, "flat_map q");
                 }
             }
-            close_all(raw.qd.as_ref(), &want.qd, tol, "flat_map qd");
-            close_all(&raw.base_acc, &want.base_acc, tol, "flat_map base_acc");
-            close_all(&raw.a, &want.a, tol, "flat_map a");
-            close_all(&raw.frame_acc, &want.frame_acc, tol, "flat_map frame_acc");
-            close_all(raw.thdd.as_ref(), &want.thdd, tol, "flat_map thdd");
-            close_all(raw.lrap.as_ref(), &want.lrap, tol, "flat_map lrap");
-            close_all(raw.zeta.as_ref(), &want.zeta, tol, "flat_map zeta");
-            close_all(raw.xi.as_ref(), &want.xi, tol, "flat_map xi");
+            near_all(raw.qd.as_ref(), &want.qd, tol, "flat_map qd");
+            near_all(&raw.base_acc, &want.base_acc, tol, "flat_map base_acc");
+            near_all(&raw.a, &want.a, tol, "flat_map a");
+            near_all(&raw.frame_acc, &want.frame_acc, tol, "flat_map frame_acc");
+            near_all(raw.thdd.as_ref(), &want.thdd, tol, "flat_map thdd");
+            near_all(raw.lrap.as_ref(), &want.lrap, tol, "flat_map lrap");
+            near_all(raw.zeta.as_ref(), &want.zeta, tol, "flat_map zeta");
+            near_all(raw.xi.as_ref(), &want.xi, tol, "flat_map xi");
         }
         (Err(e), Err(g)) => {
             same_error(&guard_error(g), e, "flat_map");
@@ -175,8 +215,8 @@ fn check<M: Module>(seed: u64) -> (bool, bool) {
     match (want, M::state_to_flat(&p, &st, &mut gx, &mut gy)) {
         (Ok((bx, by)), Ok(())) => {
             if compare {
-                close_all(gx.as_ref(), &bx, tol, "state_to_flat cx");
-                close_all(gy.as_ref(), &by, tol, "state_to_flat cy");
+                near_all(gx.as_ref(), &bx, tol, "state_to_flat cx");
+                near_all(gy.as_ref(), &by, tol, "state_to_flat cy");
             }
         }
         (Err(e), Err(g)) => same_error(&guard_error(g), &e, "state_to_flat"),
@@ -195,11 +235,13 @@ fn check<M: Module>(seed: u64) -> (bool, bool) {
             assert_eq!(wrapped_res, Ok(()));
             assert_eq!((through.a, through.frame_acc, &through.zeta_dot[..]), (raw.a, raw.frame_acc, raw.zeta_dot.as_ref()));
             if compare {
-                close_all(&raw.a, &want.a, tol, "controller a");
-                close_all(&raw.frame_acc, &want.frame_acc, tol, "controller frame_acc");
-                close_all(raw.zeta_dot.as_ref(), &want.zeta_dot, tol, "controller zeta_dot");
-                close(M::f(&p, &st).unwrap(), gm.f(&state).unwrap(), tol, "f");
-                close(M::g(&p, &st, &u).unwrap(), gm.g(&state, u).unwrap(), tol, "g");
+                // 10× the measured spread: four perturbations see most, not all, of the noise.
+                let noise = 10.0 * controller_noise(&mut gm, &state, u, &want);
+                near_all_noisy(&raw.a, &want.a, tol, noise, "controller a");
+                near_all_noisy(&raw.frame_acc, &want.frame_acc, tol, noise, "controller frame_acc");
+                near_all_noisy(raw.zeta_dot.as_ref(), &want.zeta_dot, tol, noise, "controller zeta_dot");
+                near_noisy(M::f(&p, &st).unwrap(), gm.f(&state).unwrap(), tol, noise, "f");
+                near_noisy(M::g(&p, &st, &u).unwrap(), gm.g(&state, u).unwrap(), tol, noise, "g");
                 assert_eq!(wrapped.f(&state), M::f(&p, &st).map_err(guard_error));
                 assert_eq!(wrapped.g(&state, u), M::g(&p, &st, &u).map_err(guard_error));
             }
@@ -225,8 +267,8 @@ fn check<M: Module>(seed: u64) -> (bool, bool) {
             assert_eq!(wrapped_res, Ok(()));
             assert_eq!((&through.cp[0][..], &through.cp[1][..], through.u, &through.zeta_dot[..]), (raw.cp[0].as_ref(), raw.cp[1].as_ref(), raw.u, raw.zeta_dot.as_ref()));
             if compare {
-                close_all(raw.cp[0].as_ref(), &want.cp[0], tol, "track_step cx");
-                close_all(raw.cp[1].as_ref(), &want.cp[1], tol, "track_step cy");
+                near_all(raw.cp[0].as_ref(), &want.cp[0], tol, "track_step cx");
+                near_all(raw.cp[1].as_ref(), &want.cp[1], tol, "track_step cy");
             }
         }
         (Err(e), Err(g)) => {

@@ -13,11 +13,6 @@
 mod common;
 use common::*;
 
-/// Relative difference |a - b| / max(1, |a|, |b|). Kept local until this file moves to approx
-/// (after issue 11 merges); the shared fixtures no longer carry it.
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / 1f64.max(a.abs()).max(b.abs())
-}
 use proptest::prelude::*;
 use rand::Rng;
 use runtime::maps::{state_jet_len, TrackStep};
@@ -68,7 +63,7 @@ fn assert_close(got: &TrackStep, want: &TrackStep, tol: f64, u_slack: f64, what:
     for (k, (a, b)) in g.iter().zip(&w).enumerate() {
         let slack = if k >= first_u { u_slack } else { 0.0 };
         let ok = (a - b).abs() <= tol * 1f64.max(a.abs()).max(b.abs()) + slack;
-        assert!(ok, "{what}: output {k}: fused {a} vs sequential {b} (rel {:e}, slack {slack:e})", rel(*a, *b));
+        assert!(ok, "{what}: output {k}: fused {a} vs sequential {b} (diff {:e}, slack {slack:e})", (a - b).abs());
     }
 }
 
