@@ -310,13 +310,7 @@ impl<'a> LimitCheck<'a> {
 
 fn at_time(e: XynrError, time: f64) -> XynrError {
     match e {
-        XynrError::LrapSingular { link, value } => XynrError::PlanSingular {
-            quantity: "LRAP acceleration zeta^(0)",
-            link,
-            time,
-            value,
-            hint: "use a larger |zeta_n^(0)| at the ends (same sign at both), or a longer duration".into(),
-        },
+        e @ XynrError::LrapSingular { .. } => crate::planner::singular_at(e, time),
         XynrError::Unreachable { x, y, reason } => XynrError::Unreachable { x, y, reason: format!("{reason} (on the plan at t = {time:.6} s)") },
         other => other,
     }

@@ -574,16 +574,22 @@ impl Plan {
     }
 
     fn singular_from(&self, e: XynrError, time: f64) -> XynrError {
-        match e {
-            XynrError::LrapSingular { link, value } => XynrError::PlanSingular {
-                quantity: "LRAP acceleration zeta^(0)",
-                link,
-                time,
-                value,
-                hint: "use a larger |zeta_n^(0)| at the ends (same sign at both), or a longer duration".into(),
-            },
-            other => other,
-        }
+        singular_at(e, time)
+    }
+}
+
+/// A singular LRAP acceleration met on the plan at `time`, as the plan error that names it and
+/// says what to change; other errors pass through.
+pub(crate) fn singular_at(e: XynrError, time: f64) -> XynrError {
+    match e {
+        XynrError::LrapSingular { link, value } => XynrError::PlanSingular {
+            quantity: "LRAP acceleration zeta^(0)",
+            link,
+            time,
+            value,
+            hint: "use a larger |zeta_n^(0)| at the ends (same sign at both), or a longer duration".into(),
+        },
+        other => other,
     }
 }
 
