@@ -1,7 +1,7 @@
 //! Property test: the symbolic d/dt agrees with the runtime's jet arithmetic. Along random
 //! polynomial paths x(t), y(t), the k-th symbolic time derivative of expressions built from every
 //! node kind (quotients, sqrt, sin, cos, atan2, powers), evaluated at t = 0, equals k! times the
-//! k-th Taylor coefficient computed by `runtime::jet`.
+//! k-th Taylor coefficient computed by `runtime::maps::jet`.
 
 use std::collections::BTreeMap;
 
@@ -10,7 +10,7 @@ use codegen::eval::eval_all;
 use codegen::expr::Graph;
 use codegen::sexpr::parse;
 use proptest::prelude::*;
-use runtime::jet;
+use runtime::maps::jet;
 
 const ORDER: usize = 6;
 
@@ -31,7 +31,7 @@ fn fact(k: usize) -> f64 {
     (1..=k).fold(1.0, |a, i| a * i as f64)
 }
 
-/// The Taylor jets of the test expressions, computed with runtime::jet.
+/// The Taylor jets of the test expressions, computed with runtime::maps::jet.
 fn jets(x: &[f64], y: &[f64]) -> Vec<Vec<f64>> {
     let len = ORDER + 1;
     let mut out = Vec::new();

@@ -4,9 +4,9 @@
 //! Run with `cargo bench -p runtime --bench maps`; `xynr bench` adds the raw emitted functions.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use runtime::bench::inputs;
+use runtime::app::bench::inputs;
 use runtime::maps::{state_jet_len, TrackStep};
-use runtime::specialised::{select, shipped, Impl};
+use runtime::maps::specialised::{select, shipped, Impl};
 use runtime::{ControlOutput, FlatOutput};
 use std::hint::black_box;
 
@@ -66,7 +66,7 @@ fn tracking_rate(c: &mut Criterion) {
     let mut g = c.benchmark_group("closed_loop");
     g.sample_size(10);
     for (label, which) in [("generic", Impl::Generic), ("generated", Impl::Generated)] {
-        g.bench_function(BenchmarkId::new("paper_tracking_10s", label), |b| b.iter(|| runtime::bench::tracking_rate(which).unwrap()));
+        g.bench_function(BenchmarkId::new("paper_tracking_10s", label), |b| b.iter(|| runtime::app::bench::tracking_rate(which).unwrap()));
     }
     g.finish();
 }

@@ -1,31 +1,22 @@
 //! xynr runtime: the numerics for planar XYnR robots (model, flat maps, controller, plant).
+//!
+//! The modules are layered; each uses only those listed before it:
+//! - [`error`], [`validate`]: the error vocabulary and the input checks every layer shares;
+//! - [`model`]: the robot, its base kinematics, Eq. (10) and the independent plant;
+//! - [`maps`]: the flat map and its inverses (jets, the generic code, the generated wrapper);
+//! - [`plan`]: rest-to-rest plans, their feasibility and their limits;
+//! - [`sim`]: the integrators and the closed loop;
+//! - [`app`]: the scenario file and, behind the `cli` feature, the `xynr` commands.
 
 pub mod error;
-pub mod robot;
-pub mod jet;
+pub mod validate;
+pub mod model;
 pub mod maps;
-pub mod generic;
-pub mod specialised;
-pub mod planner;
-pub mod limits;
-pub mod simulate;
-pub mod scenario;
-#[cfg(feature = "cli")]
-pub mod run;
-#[cfg(feature = "cli")]
-pub mod bench;
-#[cfg(feature = "cli")]
-pub mod paper;
-pub mod plant;
-pub mod eq10;
-pub mod integrate;
-pub mod dop853;
-pub mod base;
-pub mod force;
+pub mod plan;
+pub mod sim;
+pub mod app;
 
 pub use error::{Result, XynrError};
-pub use robot::{PassiveLink, Robot};
-pub use generic::Generic;
+pub use model::robot::{PassiveLink, Robot};
+pub use maps::generic::Generic;
 pub use maps::{ControlOutput, FlatOutput};
-#[cfg(feature = "cli")]
-pub mod report;

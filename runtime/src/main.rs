@@ -3,10 +3,10 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use runtime::report;
-use runtime::run::{self, summary_table, Summary};
-use runtime::scenario::Scenario;
-use runtime::specialised::Impl;
+use runtime::app::report;
+use runtime::app::run::{self, summary_table, Summary};
+use runtime::app::scenario::Scenario;
+use runtime::maps::specialised::Impl;
 use std::fs::{self, File};
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -98,7 +98,7 @@ fn implementation(arg: Option<ImplArg>) -> Impl {
 /// truncates an earlier CSV of the same name.
 fn run_one(sc: &Scenario, which: Impl, out: &Path) -> Result<Summary> {
     // Scenario::parse already refused such names; this guards the path itself.
-    runtime::scenario::check_name(&sc.name)?;
+    runtime::app::scenario::check_name(&sc.name)?;
     let path = out.join(format!("{}.csv", sc.name));
     let tmp = out.join(format!(".{}.csv.partial", sc.name));
     let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
@@ -172,8 +172,8 @@ fn check(sc: &Scenario) -> Result<()> {
         }
     }
     let mut maps = runtime::Generic::new(&sc.robot)?;
-    let mut lc = runtime::limits::LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
-    let (plan, feas, usage) = runtime::limits::plan_and_check(&mut maps, &mut lc, &sc.start, &sc.goal, sc.duration, &sc.vias)?;
+    let mut lc = runtime::plan::limits::LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
+    let (plan, feas, usage) = runtime::plan::limits::plan_and_check(&mut maps, &mut lc, &sc.start, &sc.goal, sc.duration, &sc.vias)?;
     println!("plan: degree {} in t/T, {} via point(s)", plan.degree(), plan.vias().len());
     for v in plan.vias() {
         let (mut cx, mut cy) = (vec![0.0; 2], vec![0.0; 2]);
@@ -212,8 +212,8 @@ fn main_inner() -> Result<()> {
         Cmd::Paper { opts: RunOpts { out, no_plots, implementation: imp } } => {
             prepare_out(&out)?;
             let mut rows = Vec::new();
-            let (pb, mut reports) = (progress(runtime::paper::SCENARIOS.len(), !no_plots), Vec::new());
-            for (file, text) in runtime::paper::SCENARIOS {
+            let (pb, mut reports) = (progress(runtime::app::paper::SCENARIOS.len(), !no_plots), Vec::new());
+            for (file, text) in runtime::app::paper::SCENARIOS {
                 let sc = Scenario::parse(file, text)?;
                 let s = run_and_draw(&sc, implementation(imp), &out, !no_plots, &pb, &mut reports)?;
                 if let Some((t, why)) = &s.stopped {
@@ -240,18 +240,18 @@ fn main_inner() -> Result<()> {
             check(&sc)?;
         }
         Cmd::Bench { quick, plot } => {
-            runtime::bench::pairs(quick, |r| println!("{}", r.line()))?;
+            runtime::app::bench::pairs(quick, |r| println!("{}", r.line()))?;
             // best of three, the two integrators interleaved so that machine load hits both alike
             let (mut adaptive, mut rk4) = (0f64, 0f64);
             for _ in 0..3 {
-                adaptive = adaptive.max(runtime::bench::tracking_rate(Impl::Auto)?);
-                rk4 = rk4.max(runtime::bench::tracking_rate_with(Impl::Auto, runtime::simulate::Method::Rk4)?);
+                adaptive = adaptive.max(runtime::app::bench::tracking_rate(Impl::Auto)?);
+                rk4 = rk4.max(runtime::app::bench::tracking_rate_with(Impl::Auto, runtime::sim::simulate::Method::Rk4)?);
             }
             println!("bench closed_loop n=2 method=adaptive sim_seconds_per_wall_second={adaptive:.0}");
             println!("bench closed_loop n=2 method=rk4 dt=0.001 sim_seconds_per_wall_second={rk4:.0}");
-            let wp = runtime::bench::integrate(quick, |r| println!("{}", r.line()))?;
+            let wp = runtime::app::bench::integrate(quick, |r| println!("{}", r.line()))?;
             if let Some(path) = plot {
-                runtime::bench::work_precision_plot(&wp, &path).with_context(|| format!("cannot draw {}", path.display()))?;
+                runtime::app::bench::work_precision_plot(&wp, &path).with_context(|| format!("cannot draw {}", path.display()))?;
                 eprintln!("wrote {}", path.display());
             }
         }

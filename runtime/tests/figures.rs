@@ -1,8 +1,8 @@
 //! Figures, animation and report: `xynr run` on a coarse paper scenario draws every file, each decodes and is not blank.
 
 use approx::assert_relative_eq;
-use runtime::report::{self, figures, geometry::Geometry, gif, plot, strobe, Trace};
-use runtime::scenario::Scenario;
+use runtime::app::report::{self, figures, geometry::Geometry, gif, plot, strobe, Trace};
+use runtime::app::scenario::Scenario;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -17,7 +17,7 @@ fn temp_dir(tag: &str) -> PathBuf {
 
 /// The paper's gravity tracking scenario with a coarse step (fast) written to `dir`.
 fn coarse_scenario(dir: &Path) -> (PathBuf, Scenario) {
-    let (file, text) = runtime::paper::SCENARIOS[3];
+    let (file, text) = runtime::app::paper::SCENARIOS[3];
     assert!(text.contains("dt = 0.001"), "{file} no longer sets dt = 0.001");
     let text = text.replace("dt = 0.001", "dt = 0.01");
     let path = dir.join(file);
@@ -165,7 +165,7 @@ fn arm_geometry_ends_at_the_flat_output() {
 #[test]
 fn a_run_that_stops_early_is_still_drawn_and_reported() {
     let dir = temp_dir("stop");
-    let (file, text) = runtime::paper::SCENARIOS[1];
+    let (file, text) = runtime::app::paper::SCENARIOS[1];
     let from = "theta = [0.0, 0.39269908169872414] }\npoles = [-2.0]";
     assert!(text.contains(from), "{file} changed its tracking start");
     let text = text.replace(from, "theta = [0.0, 1.2] }\npoles = [-4.0]");

@@ -3,9 +3,9 @@
 //! that do not (RK4 at 1 ms on the same plan, degenerate rods).
 
 use approx::assert_relative_eq;
-use runtime::run::{self, Summary, RESIDUAL_TOLERANCE};
-use runtime::scenario::Scenario;
-use runtime::specialised::Impl;
+use runtime::app::run::{self, Summary, RESIDUAL_TOLERANCE};
+use runtime::app::scenario::Scenario;
+use runtime::maps::specialised::Impl;
 
 /// n = 3, no gravity, unequal links, aligned rest-to-rest, ζ_3^(0) = 0.05 at the ends, dt = 1 ms,
 /// default [sim] settings; min ζ_3^(0) ≈ 0.0155 along the plan.
@@ -38,7 +38,7 @@ fn scenario_is_the_near_singular_n3_plan() {
     assert_eq!(sc.n(), 3);
     assert_eq!(sc.robot.g0(), 0.0);
     assert_eq!(sc.dt, 1e-3);
-    assert_eq!(sc.method, runtime::simulate::Method::default());
+    assert_eq!(sc.method, runtime::sim::simulate::Method::default());
     let (_, feas) = run::plan(&sc).unwrap();
     assert!(feas.min_lrap[2].0 < 0.02 && feas.min_lrap[2].0 > 0.01, "{:?}", feas.min_lrap);
 }
@@ -87,7 +87,7 @@ fn off_path_run_completes_and_follows_the_designed_error_dynamics() {
 #[test]
 fn rk4_at_one_millisecond_is_flagged_inaccurate_on_the_same_plan() {
     let (s, _, _) = run_text(&N3.replace("dt = 0.001 ", "dt = 0.001\nmethod = \"rk4\" "));
-    assert_eq!(s.method, runtime::simulate::Method::Rk4);
+    assert_eq!(s.method, runtime::sim::simulate::Method::Rk4);
     assert!(s.residual > RESIDUAL_TOLERANCE, "{s:?}");
     assert_eq!(s.status(), "inaccurate");
     let hint = s.hint().unwrap();

@@ -2,10 +2,10 @@
 //! rows computed so far and says where it ended; the Section 6 ζ reset rescues a start whose
 //! ζ_n^(0) has the wrong sign.
 
-use runtime::paper::SCENARIOS;
-use runtime::run;
-use runtime::scenario::Scenario;
-use runtime::specialised::Impl;
+use runtime::app::paper::SCENARIOS;
+use runtime::app::run;
+use runtime::app::scenario::Scenario;
+use runtime::maps::specialised::Impl;
 
 fn tracking(edit: impl Fn(&str) -> String) -> Scenario {
     let (file, text) = SCENARIOS[1];

@@ -24,7 +24,7 @@ use common::*;
 use generated::{Arr, ControllerBuf, FlatMapBuf, Guard, Module, TrackBuf};
 use proptest::prelude::*;
 use rand::Rng;
-use runtime::specialised::{FlatMaps, Generated};
+use runtime::maps::specialised::{FlatMaps, Generated};
 use runtime::maps::TrackStep;
 use runtime::{ControlOutput, FlatOutput, Generic, Robot, XynrError};
 

@@ -2,10 +2,10 @@
 //! the same CSV with either, every shipped n has a wrapper, and a missing n names the command.
 
 use approx::relative_eq;
-use runtime::paper::SCENARIOS;
-use runtime::run;
-use runtime::scenario::Scenario;
-use runtime::specialised::{select, shipped, Impl};
+use runtime::app::paper::SCENARIOS;
+use runtime::app::run;
+use runtime::app::scenario::Scenario;
+use runtime::maps::specialised::{select, shipped, Impl};
 use runtime::{PassiveLink, Robot};
 
 fn csv(sc: &Scenario, which: Impl) -> Vec<Vec<f64>> {

@@ -30,17 +30,19 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestCaseError};
-use runtime::base::{Base, BaseKind, Elbow};
-use runtime::force::{cartesian_force, joint_torques, CartesianForce};
-use runtime::integrate::{Dopri5, Dopri5Options, Rk4};
+use runtime::model::base::{Base, BaseKind, Elbow};
+use runtime::model::force::{cartesian_force, joint_torques, CartesianForce};
+use runtime::sim::integrate::{Dopri5, Dopri5Options, Rk4};
 use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
 use runtime::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput, TrackStep};
-use runtime::planner::{gains_from_poles, Plan};
-use runtime::plant::ChainPlant;
-use runtime::scenario::Scenario;
-use runtime::simulate::{track, Sample, StopLimits, TrackConfig, MAX_STEPS};
-use runtime::specialised::{select, shipped, Impl};
-use runtime::{jet, run, Generic, PassiveLink, Robot, XynrError};
+use runtime::plan::planner::{gains_from_poles, Plan};
+use runtime::model::plant::ChainPlant;
+use runtime::app::scenario::Scenario;
+use runtime::sim::simulate::{track, Sample, StopLimits, TrackConfig, MAX_STEPS};
+use runtime::maps::specialised::{select, shipped, Impl};
+use runtime::app::run;
+use runtime::maps::jet;
+use runtime::{Generic, PassiveLink, Robot, XynrError};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// The shipped scenario whose mutations feed `Scenario::parse` and `run::run`.
@@ -1344,7 +1346,7 @@ proptest! {
 
     #[test]
     fn bench_inputs(n in 0usize..=5, count in 0usize..4, seed in any::<u64>()) {
-        ok_or_err(runtime::bench::inputs(n, count, seed), |inp| {
+        ok_or_err(runtime::app::bench::inputs(n, count, seed), |inp| {
             prop_assert_eq!(inp.states.len(), count);
             for s in &inp.states {
                 check("bench::inputs state", s)?;

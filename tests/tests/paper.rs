@@ -3,11 +3,11 @@
 //! numbers (computed independently) are reproduced.
 
 use xynr_tests::*;
-use runtime::paper::SCENARIOS;
-use runtime::planner::Plan;
-use runtime::run;
-use runtime::scenario::Scenario;
-use runtime::specialised::Impl;
+use runtime::app::paper::SCENARIOS;
+use runtime::plan::planner::Plan;
+use runtime::app::run;
+use runtime::app::scenario::Scenario;
+use runtime::maps::specialised::Impl;
 use runtime::{FlatOutput, Generic};
 
 fn scenario(name: &str) -> Scenario {

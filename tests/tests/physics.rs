@@ -1,8 +1,8 @@
 //! The flat map and controller against the independent plant of Eq. (10) (n = 1..4, ±gravity).
 
 use xynr_tests::*;
-use runtime::integrate::Rk4;
-use runtime::plant::ChainPlant;
+use runtime::sim::integrate::Rk4;
+use runtime::model::plant::ChainPlant;
 use runtime::{FlatOutput, Generic};
 
 #[test]

@@ -3,9 +3,9 @@
 //! with a continuous jet, and infeasible requests name the limit and the time.
 
 use approx::assert_relative_eq;
-use runtime::limits::{plan_and_check, LimitCheck, Limits};
-use runtime::planner::{Plan, Via};
-use runtime::scenario::Scenario;
+use runtime::plan::limits::{plan_and_check, LimitCheck, Limits};
+use runtime::plan::planner::{Plan, Via};
+use runtime::app::scenario::Scenario;
 use runtime::{FlatOutput, Generic, XynrError};
 
 const SHORTEST: &str = include_str!("../../scenarios/limits-shortest.toml");
@@ -96,7 +96,7 @@ fn infeasible_requests_name_the_limit_and_time() {
     assert!(msg.contains("plan.duration") && msg.contains("[plan.limits]"), "{msg}");
     let text = SHORTEST.replace("duration = \"shortest\"\nmax_duration = 30.0", "duration = 2.0");
     let sc = Scenario::parse("s.toml", &text).unwrap();
-    let msg = runtime::run::plan(&sc).unwrap_err().to_string();
+    let msg = runtime::app::run::plan(&sc).unwrap_err().to_string();
     assert!(msg.contains("plan.limits.") && msg.contains("t = "), "{msg}");
     let msg = Scenario::parse("s.toml", &SHORTEST.replace("accel = 12.0", "accel = -1.0")).unwrap_err().to_string();
     assert!(msg.contains("plan.limits.accel"), "{msg}");
@@ -108,7 +108,7 @@ fn infeasible_requests_name_the_limit_and_time() {
 fn via_points_interpolated_with_continuous_jet() {
     let sc = Scenario::parse("via-points.toml", VIA).unwrap();
     assert_eq!(sc.vias.len(), 2);
-    let (plan, _) = runtime::run::plan(&sc).unwrap();
+    let (plan, _) = runtime::app::run::plan(&sc).unwrap();
     let n = sc.n();
     let k = 2 * n + 3;
     let mut gm = Generic::new(&sc.robot).unwrap();

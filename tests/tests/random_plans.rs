@@ -2,8 +2,8 @@
 //! plan through a singularity is reported at the right time.
 
 use xynr_tests::*;
-use runtime::planner::Plan;
-use runtime::simulate::{track, Method, TrackConfig};
+use runtime::plan::planner::Plan;
+use runtime::sim::simulate::{track, Method, TrackConfig};
 use runtime::{Generic, Robot, XynrError};
 
 fn rest(n: usize, x0: f64, y0: f64, theta: &[f64], zeta0: f64) -> Vec<f64> {

@@ -16,8 +16,8 @@ use common::*;
 use proptest::prelude::*;
 use rand::Rng;
 use runtime::maps::{state_jet_len, TrackStep};
-use runtime::planner::gains_from_poles;
-use runtime::specialised::{select, FlatMaps, Impl};
+use runtime::plan::planner::gains_from_poles;
+use runtime::maps::specialised::{select, FlatMaps, Impl};
 use runtime::{ControlOutput, Generic, XynrError};
 
 /// The sequential route: reverse map, tracking law, controller.

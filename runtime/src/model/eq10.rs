@@ -15,7 +15,7 @@
 //! of the flat maps and the controller (which share no code with this module).
 
 use crate::error::{Result, XynrError};
-use crate::robot::PassiveLink;
+use crate::model::robot::PassiveLink;
 use nalgebra::{Cholesky, DMatrix, DVector, Dim, Dyn, Matrix, OMatrix, SMatrix, SVector, StorageMut, U2};
 
 /// l_jk of Eq. (5) with 0-based j, k: l_j (the joint spacing) for j < k, d_j for j = k, 0 for j > k.

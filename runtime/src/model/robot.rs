@@ -1,6 +1,7 @@
 //! The passive chain's physical data and the derived hinge geometry l_i and lambda_ij (MATH.md).
 
 use crate::error::{Result, XynrError};
+use crate::validate::check_positive;
 
 /// Relative tolerance of the centre-of-percussion hinge check. Scenario files carry values such
 /// as 0.6666666666666666, which are exact to ~1e-16; 1e-9 accepts them and rejects real mistakes.
@@ -51,16 +52,6 @@ pub struct Robot {
     /// n x n row-major: lambda_ij for i < j, l_i on the diagonal, l_j below (Eq. 12, 13).
     lambda: Vec<f64>,
     g0: f64,
-}
-
-fn check_positive(field: String, value: f64) -> Result<()> {
-    if !value.is_finite() {
-        return Err(XynrError::InvalidParameter { field, message: format!("must be a finite number, got {value}") });
-    }
-    if value <= 0.0 {
-        return Err(XynrError::InvalidParameter { field, message: format!("must be positive, got {value}") });
-    }
-    Ok(())
 }
 
 impl Robot {

@@ -1,9 +1,9 @@
 //! Where the arm is at one CSV row: passive joints up to CP_n, and the actuated links from the base origin.
 
 use super::trace::Trace;
-use crate::base::{Base, BaseKind};
-use crate::plant::ChainPlant;
-use crate::robot::Robot;
+use crate::model::base::{Base, BaseKind};
+use crate::model::plant::ChainPlant;
+use crate::model::robot::Robot;
 use anyhow::{anyhow, Result};
 
 /// The arm at one instant.

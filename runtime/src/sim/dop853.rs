@@ -15,7 +15,7 @@
 //! err = |h|·‖e5‖² / sqrt(N·(‖e5‖² + 0.01‖e3‖²)), exponent 1/8.
 
 use crate::error::{Result, XynrError};
-use crate::plant::{check_finite, check_len};
+use crate::validate::{check_finite, check_len};
 
 /// Nodes c_i of the 12 stages, the FSAL stage and the 3 dense-output stages.
 pub(crate) const C: [f64; 16] = [0.0, 0.05260015195876773, 0.0789002279381516, 0.1183503419072274, 0.2816496580927726, 0.3333333333333333, 0.25, 0.3076923076923077, 0.6512820512820513, 0.6, 0.8571428571428571, 1.0, 1.0, 0.1, 0.2, 0.7777777777777778];

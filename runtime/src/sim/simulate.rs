@@ -11,14 +11,14 @@
 //! modelled error is what the integration got wrong ([`Sample::model_error`]). (Integrating it
 //! alongside would double the integrated state for no gain in the check.)
 
-use crate::dop853::{Dop853, Dop853Options};
+use crate::sim::dop853::{Dop853, Dop853Options};
 use crate::error::{Result, XynrError};
-use crate::integrate::Rk4;
+use crate::sim::integrate::Rk4;
 use crate::maps::{state_jet_len, FlatOutput, TrackStep};
-use crate::planner::{gains_from_poles, Plan};
-use crate::plant::ChainPlant;
-use crate::robot::Robot;
-use crate::specialised::{select, FlatMaps, Impl};
+use crate::plan::planner::{gains_from_poles, Plan};
+use crate::model::plant::ChainPlant;
+use crate::model::robot::Robot;
+use crate::maps::specialised::{select, FlatMaps, Impl};
 
 /// When the closed loop counts as "near a singularity" and stops, rather than feed a motor
 /// command that grows without bound. Checked on the actual state at every step.
@@ -290,7 +290,7 @@ impl ErrorModel {
 
 /// Stops the loop near a singularity: small LRAP accelerations, near-orthogonal links, or a
 /// runaway command.
-fn check_limits(watch: &mut crate::generic::Generic, lrap: &mut [f64], y: &[f64], a: [f64; 2], lim: &StopLimits) -> Result<()> {
+fn check_limits(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: &[f64], a: [f64; 2], lim: &StopLimits) -> Result<()> {
     let n = watch.n();
     for i in 0..n.saturating_sub(1) {
         let cos = (y[2 + i] - y[3 + i]).cos();
@@ -313,7 +313,7 @@ fn check_limits(watch: &mut crate::generic::Generic, lrap: &mut [f64], y: &[f64]
 
 /// What the state looks like when the step size collapses: the smallest LRAP acceleration and
 /// the smallest pivot |cos(θ_i − θ_{i+1})|, the two denominators that blow the dynamics up.
-fn collapse_cause(watch: &mut crate::generic::Generic, lrap: &mut [f64], y: &[f64]) -> String {
+fn collapse_cause(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: &[f64]) -> String {
     let n = watch.n();
     let mut parts = Vec::new();
     if watch.lrap_of_state_into(&y[..4 * n + 4], lrap).is_ok() {
@@ -430,7 +430,7 @@ pub fn track(
         first: true,
     };
     // The singularity watch uses the generic maps: they report every LRAP acceleration.
-    let mut watch = crate::generic::Generic::new(robot)?;
+    let mut watch = crate::maps::generic::Generic::new(robot)?;
     let steps_f = (plan.duration() / cfg.dt).round().max(1.0);
     if !(steps_f <= MAX_STEPS) {
         return Err(XynrError::InvalidParameter {
@@ -469,7 +469,7 @@ enum Event {
 struct Ctx<'a, 'p> {
     lp: Loop<'p>,
     log: Logger,
-    watch: crate::generic::Generic,
+    watch: crate::maps::generic::Generic,
     lrap: Vec<f64>,
     cfg: &'a TrackConfig,
     dy: Vec<f64>,

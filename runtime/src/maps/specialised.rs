@@ -6,9 +6,9 @@
 use generated::{Arr, ControllerOut, FlatMapOut, Guard, Module, TrackOut};
 
 use crate::error::{Result, XynrError};
-use crate::generic::Generic;
+use crate::maps::generic::Generic;
 use crate::maps::{check_input, check_output, nonfinite_flags, flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// The flat maps and controller, whichever implementation provides them.
 pub trait FlatMaps: Send {

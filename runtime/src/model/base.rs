@@ -80,7 +80,7 @@ fn positive(field: &str, v: f64) -> Result<()> {
 }
 
 fn finite2(what: &'static str, v: [f64; 2]) -> Result<()> {
-    crate::plant::check_finite(what, &v)
+    crate::validate::check_finite(what, &v)
 }
 
 /// The representative of angle `a` (mod 2π) closest to `reference`.

@@ -6,7 +6,7 @@
 //! does not assume the centre-of-percussion hinge: Eq. (10) holds for any chain, so a plant
 //! that relied on the hinge could not expose a controller that silently relies on it too.
 //!
-//! The terms of Eq. (10) are assembled by [`crate::eq10::Eq10::assemble`] (shared with the
+//! The terms of Eq. (10) are assembled by [`crate::model::eq10::Eq10::assemble`] (shared with the
 //! Eq. (3) force and the tests) and solved for θ̈ with nalgebra's Cholesky factorisation of the
 //! symmetric positive definite D_u, in buffers allocated once in the constructor.
 //!
@@ -14,9 +14,10 @@
 //!   s = (x0, y0, th_1..th_n, xd0, yd0, thd_1..thd_n),
 //! driven by the base acceleration (xdd0, ydd0) — the true acceleration, *not* a = (xdd0, ydd0 + g0).
 
-use crate::eq10::{Coefficients, Eq10};
+use crate::model::eq10::{Coefficients, Eq10};
 use crate::error::{Result, XynrError};
-use crate::robot::{PassiveLink, Robot};
+use crate::validate::{check_finite, check_len, check_positive};
+use crate::model::robot::{PassiveLink, Robot};
 use nalgebra::DVectorViewMut;
 
 /// Plant of the passive chain, Eq. (10), with preallocated work space.
@@ -35,27 +36,6 @@ pub struct ChainPlant {
     coef: Coefficients,
     /// Work space: the terms of Eq. (10) at the current state, and D_u's Cholesky factor.
     eq: Eq10,
-}
-
-fn check_positive(field: String, value: f64) -> Result<()> {
-    if !value.is_finite() || value <= 0.0 {
-        return Err(XynrError::InvalidParameter { field, message: format!("must be a positive finite number, got {value}") });
-    }
-    Ok(())
-}
-
-pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
-    if expected != got {
-        return Err(XynrError::DimensionMismatch { what, expected, got });
-    }
-    Ok(())
-}
-
-pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(XynrError::NonFinite { what, index, value: values[index] }),
-        None => Ok(()),
-    }
 }
 
 impl ChainPlant {
@@ -275,7 +255,7 @@ impl ChainPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrate::{Dopri5, Dopri5Options};
+    use crate::sim::integrate::{Dopri5, Dopri5Options};
     use approx::{assert_abs_diff_eq, assert_relative_eq, relative_eq};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;

@@ -2,9 +2,9 @@
 //! plan (1 = at the bound), and the LRAP accelerations |ζ_i^(0)| with the margin they must keep.
 
 use super::plot::{draw_panels, Line, Panel, COLORS};
-use crate::generic::Generic;
-use crate::limits::LimitCheck;
-use crate::scenario::Scenario;
+use crate::maps::generic::Generic;
+use crate::plan::limits::LimitCheck;
+use crate::app::scenario::Scenario;
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -16,7 +16,7 @@ const POINTS: usize = 600;
 
 /// Draws `DIR/margins.png` for scenario `sc` (re-plans it: the figure shows the nominal plan).
 pub fn draw_margins(sc: &Scenario, dir: &Path) -> Result<()> {
-    let (plan, _) = crate::run::plan(sc)?;
+    let (plan, _) = crate::app::run::plan(sc)?;
     let mut maps = Generic::new(&sc.robot)?;
     let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
     let t: Vec<f64> = (0..=POINTS).map(|i| sc.duration * i as f64 / POINTS as f64).collect();

@@ -18,10 +18,11 @@
 //! terms and gravity of a real RR/RP/PR arm are not modelled. Joint torques are then
 //! tau = J(q)^T F (virtual work), which is exact under this simplification.
 
-use crate::base::Base;
-use crate::eq10::Eq10;
+use crate::model::base::Base;
+use crate::model::eq10::Eq10;
 use crate::error::{Result, XynrError};
-use crate::plant::{check_finite, check_len, ChainPlant};
+use crate::model::plant::ChainPlant;
+use crate::validate::{check_finite, check_len};
 use nalgebra::{Dyn, Matrix2, OMatrix, Vector2, U3};
 
 /// Evaluator of Eq. (3) with preallocated work space.
@@ -129,9 +130,9 @@ pub fn joint_torques(base: &Base, q: [f64; 2], force: [f64; 2]) -> Result<[f64; 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::base::{BaseKind, Elbow};
+    use crate::model::base::{BaseKind, Elbow};
     use approx::assert_relative_eq;
-    use crate::robot::{PassiveLink, Robot};
+    use crate::model::robot::{PassiveLink, Robot};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

@@ -53,7 +53,7 @@ fn summary_row(r: &RunReport) -> String {
         m.final_error,
         m.peak_a,
         m.residual,
-        escape(&crate::run::deviation_text(&m.deviation)),
+        escape(&crate::app::run::deviation_text(&m.deviation)),
         id = escape(&r.name),
         name = escape(&r.name)
     )
@@ -133,7 +133,7 @@ pub fn write_index(out_dir: &Path, reports: &[RunReport]) -> Result<PathBuf> {
     let mut kept = Vec::new();
     for name in names {
         // only names this program could have written (the manifest may have been edited)
-        if crate::scenario::check_name(&name).is_err() {
+        if crate::app::scenario::check_name(&name).is_err() {
             continue;
         }
         let dir = out_dir.join(&name);

@@ -2,14 +2,14 @@
 //! refining every near-binding peak and bisecting to the first crossing; and the search for the
 //! shortest duration that meets them all (`plan.duration = "shortest"`).
 
-use crate::base::Base;
+use crate::model::base::Base;
 use crate::error::{Result, XynrError};
-use crate::force::CartesianForce;
-use crate::generic::Generic;
+use crate::model::force::CartesianForce;
+use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
-use crate::planner::{Plan, Via};
-use crate::plant::ChainPlant;
-use crate::robot::Robot;
+use crate::plan::planner::{Plan, Via};
+use crate::model::plant::ChainPlant;
+use crate::model::robot::Robot;
 
 /// Bounds on the nominal plan; each is optional.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -310,7 +310,7 @@ impl<'a> LimitCheck<'a> {
 
 fn at_time(e: XynrError, time: f64) -> XynrError {
     match e {
-        e @ XynrError::LrapSingular { .. } => crate::planner::singular_at(e, time),
+        e @ XynrError::LrapSingular { .. } => crate::plan::planner::singular_at(e, time),
         XynrError::Unreachable { x, y, reason } => XynrError::Unreachable { x, y, reason: format!("{reason} (on the plan at t = {time:.6} s)") },
         other => other,
     }
@@ -324,7 +324,7 @@ pub fn plan_and_check(
     goal: &[f64],
     duration: f64,
     vias: &[Via],
-) -> Result<(Plan, crate::planner::Feasibility, Vec<Usage>)> {
+) -> Result<(Plan, crate::plan::planner::Feasibility, Vec<Usage>)> {
     let plan = Plan::with_vias(maps, start, goal, duration, vias)?;
     let feas = plan.check_feasible(maps)?;
     let usage = check.check(&plan, maps)?;

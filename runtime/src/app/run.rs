@@ -4,13 +4,13 @@
 //! and why.
 
 use crate::error::{Result, XynrError};
-use crate::force::CartesianForce;
-use crate::generic::Generic;
-use crate::planner::{Feasibility, Plan};
-use crate::plant::ChainPlant;
-use crate::scenario::Scenario;
-use crate::simulate::{track, Method, Sample, TrackConfig};
-use crate::specialised::Impl;
+use crate::model::force::CartesianForce;
+use crate::maps::generic::Generic;
+use crate::plan::planner::{Feasibility, Plan};
+use crate::model::plant::ChainPlant;
+use crate::app::scenario::Scenario;
+use crate::sim::simulate::{track, Method, Sample, TrackConfig};
+use crate::maps::specialised::Impl;
 use std::io::Write;
 
 /// What a run reports.
@@ -111,8 +111,8 @@ pub fn csv_header(n: usize) -> String {
 pub fn plan(sc: &Scenario) -> Result<(Plan, Feasibility)> {
     let mut maps = Generic::new(&sc.robot)?;
     // through the via points, with every [plan.limits] bound checked along the whole plan
-    let mut limits = crate::limits::LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
-    let (plan, feas, _) = crate::limits::plan_and_check(&mut maps, &mut limits, &sc.start, &sc.goal, sc.duration, &sc.vias)?;
+    let mut limits = crate::plan::limits::LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
+    let (plan, feas, _) = crate::plan::limits::plan_and_check(&mut maps, &mut limits, &sc.start, &sc.goal, sc.duration, &sc.vias)?;
     Ok((plan, feas))
 }
 

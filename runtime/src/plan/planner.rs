@@ -2,9 +2,9 @@
 //! feasibility along the whole trajectory (every LRAP acceleration, every adjacent link pair).
 
 use crate::error::{Result, XynrError};
-use crate::generic::Generic;
+use crate::maps::generic::Generic;
 use crate::maps::{check_input, state_jet_len, state_len, FlatOutput};
-use crate::specialised::FlatMaps;
+use crate::maps::specialised::FlatMaps;
 
 /// A via point: CP_n passes through `cp` at time `t` (s), with velocity `velocity` when given.
 #[derive(Debug, Clone, Copy, PartialEq)]

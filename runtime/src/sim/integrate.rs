@@ -9,7 +9,7 @@
 //! half-updated state behind).
 
 use crate::error::{Result, XynrError};
-use crate::plant::{check_finite, check_len};
+use crate::validate::{check_finite, check_len};
 
 /// Classical fourth-order Runge–Kutta with fixed step.
 #[derive(Debug, Clone)]

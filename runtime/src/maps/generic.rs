@@ -5,9 +5,9 @@
 //! once in [`Generic::new`], and no call allocates. The algorithm is `docs/ALGORITHM.md`.
 
 use crate::error::{Result, XynrError};
-use crate::jet;
+use crate::maps::jet;
 use crate::maps::{check_input, check_output, flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
-use crate::robot::Robot;
+use crate::model::robot::Robot;
 
 /// |ζ_i^(0)| below this (m/s²) is treated as the dynamic singularity: the link angle is undefined.
 /// The emitted modules test the same constant in line.

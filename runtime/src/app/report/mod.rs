@@ -12,8 +12,8 @@ pub mod plot;
 pub mod strobe;
 pub mod trace;
 
-use crate::run::Summary;
-use crate::scenario::Scenario;
+use crate::app::run::Summary;
+use crate::app::scenario::Scenario;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use std::sync::Once;

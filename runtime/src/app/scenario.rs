@@ -1,13 +1,13 @@
 //! Scenario files (TOML): parsing with unknown keys rejected, and validation of every field
 //! before anything runs. Errors name the field (`robot.passive[1].inertia`) and what would fix it.
 
-use crate::base::{Base, BaseKind, Elbow};
+use crate::model::base::{Base, BaseKind, Elbow};
 use crate::error::{Result, XynrError};
 use crate::maps::state_len;
-use crate::robot::{PassiveLink, Robot};
-use crate::limits::{shortest_duration, LimitCheck, Limits, Shortest};
-use crate::planner::Via;
-use crate::simulate::{Method, StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
+use crate::model::robot::{PassiveLink, Robot};
+use crate::plan::limits::{shortest_duration, LimitCheck, Limits, Shortest};
+use crate::plan::planner::Via;
+use crate::sim::simulate::{Method, StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
 use serde::Deserialize;
 
 #[derive(Debug, Clone, Deserialize)]
@@ -424,7 +424,7 @@ impl Scenario {
         let g0 = match (raw.robot.gravity, raw.robot.tilt) {
             (Some(_), Some(_)) => return Err(invalid("robot.tilt", "give either gravity or tilt, not both")),
             (Some(g), None) => finite("robot.gravity", g)?,
-            (None, Some(psi)) => crate::robot::gravity_from_tilt(finite("robot.tilt", psi)?),
+            (None, Some(psi)) => crate::model::robot::gravity_from_tilt(finite("robot.tilt", psi)?),
             (None, None) => return Err(invalid("robot.gravity", "missing; give g0 in m/s^2 (0 for a horizontal plane) or tilt in rad")),
         };
         let links = raw.robot.passive.iter().enumerate().map(|(k, p)| passive_link(k, p)).collect::<Result<Vec<_>>>()?;
@@ -470,7 +470,7 @@ impl Scenario {
             Some(t) => (t, None),
             None => {
                 let max = positive("plan.max_duration", raw.plan.max_duration.unwrap_or(100.0))?;
-                let mut maps = crate::generic::Generic::new(&robot)?;
+                let mut maps = crate::maps::generic::Generic::new(&robot)?;
                 let mut check = LimitCheck::new(&robot, &base, &plan_limits)?;
                 let s = shortest_duration(&mut maps, &mut check, &start, &goal, &vias, max)?;
                 (s.duration, Some(s))
@@ -525,8 +525,8 @@ impl Scenario {
         if dt > duration {
             return Err(invalid("sim.dt", format!("must not exceed plan.duration = {duration}, got {dt}")));
         }
-        if duration / dt > crate::simulate::MAX_STEPS {
-            return Err(invalid("sim.dt", format!("{:e} steps over plan.duration = {duration} s is more than {:e}; use a larger dt", duration / dt, crate::simulate::MAX_STEPS)));
+        if duration / dt > crate::sim::simulate::MAX_STEPS {
+            return Err(invalid("sim.dt", format!("{:e} steps over plan.duration = {duration} s is more than {:e}; use a larger dt", duration / dt, crate::sim::simulate::MAX_STEPS)));
         }
         let method = match sim.method.as_deref() {
             None | Some("adaptive") => {

@@ -10,12 +10,12 @@ use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
 
 use crate::error::Result;
 use crate::maps::{state_jet_len, ControlOutput, FlatOutput, TrackStep};
-use crate::paper::SCENARIOS;
-use crate::planner::Plan;
-use crate::robot::{PassiveLink, Robot};
-use crate::scenario::Scenario;
-use crate::simulate::{track, Method, TrackConfig};
-use crate::specialised::{select, FlatMaps, Generated, Impl};
+use crate::app::paper::SCENARIOS;
+use crate::plan::planner::Plan;
+use crate::model::robot::{PassiveLink, Robot};
+use crate::app::scenario::Scenario;
+use crate::sim::simulate::{track, Method, TrackConfig};
+use crate::maps::specialised::{select, FlatMaps, Generated, Impl};
 use crate::Generic;
 use std::hint::black_box;
 use std::time::Instant;
@@ -332,7 +332,7 @@ pub fn tracking_rate_with(which: Impl, method: Method) -> Result<f64> {
 /// The near-singular n = 3 scenario of the integrator tests (`scenarios/n3-low-zeta.toml`).
 pub const N3_LOW_ZETA: (&str, &str) = (
     "n3-low-zeta.toml",
-    include_str!("../../scenarios/n3-low-zeta.toml"),
+    include_str!("../../../scenarios/n3-low-zeta.toml"),
 );
 
 /// One work–precision point.
@@ -473,7 +473,7 @@ pub fn work_precision_plot(
     path: &std::path::Path,
 ) -> anyhow::Result<()> {
     use plotters::prelude::*;
-    crate::report::register_font();
+    crate::app::report::register_font();
     let mut scenarios: Vec<&str> = results.iter().map(|r| r.scenario.as_str()).collect();
     scenarios.dedup();
     let (w, h) = (1200u32, 520u32);
@@ -515,7 +515,7 @@ pub fn work_precision_plot(
                 .label_style(("sans-serif", 14))
                 .draw()?;
             for (k, method) in ["rk4", "adaptive"].iter().enumerate() {
-                let color = crate::report::plot::COLORS[k];
+                let color = crate::app::report::plot::COLORS[k];
                 let mut line: Vec<(f64, f64, f64)> = pts
                     .iter()
                     .filter(|r| r.method == *method)
@@ -558,5 +558,5 @@ pub fn work_precision_plot(
         }
         root.present()?;
     }
-    crate::report::plot::save_png(path, (w, h), &rgb)
+    crate::app::report::plot::save_png(path, (w, h), &rgb)
 }

@@ -1,0 +1,13 @@
+//! The application layer: the scenario file (part of the lean library, since reading a
+//! scenario needs only serde/toml) and, behind the `cli` feature, the `xynr` commands with
+//! their plotting and progress crates.
+
+pub mod scenario;
+#[cfg(feature = "cli")]
+pub mod run;
+#[cfg(feature = "cli")]
+pub mod bench;
+#[cfg(feature = "cli")]
+pub mod paper;
+#[cfg(feature = "cli")]
+pub mod report;

@@ -1,0 +1,6 @@
+//! Simulation: the integrators (DOP853 for the closed loop, RK4, the plant tests' Dopri5) and
+//! the closed loop that runs a plan through the controller and the plant.
+
+pub mod integrate;
+pub mod dop853;
+pub mod simulate;
