@@ -91,6 +91,8 @@ fn every_figure_is_drawn_decodes_and_has_ink() {
             assert!(got > 500, "{file} panel {p}: only {got} inked pixels in the plot area");
         }
     }
+    // the margin figure: no [plan.limits] here, so one panel (the LRAP accelerations)
+    assert_margin_ink(&run_dir.join(report::margins::MARGIN_FIGURE.0), 1);
     // stroboscopic views
     for (file, _) in strobe::STROBE_FIGURES {
         let (w, h, px) = decode_png(&run_dir.join(file));
@@ -132,6 +134,32 @@ fn every_figure_is_drawn_decodes_and_has_ink() {
     }
     assert!(html.contains("paper-tracking-gravity") && html.contains("poles = [-2.0]"), "index.html lacks the scenario text");
     assert!(html.contains("&quot;RR&quot;"), "the scenario text is not HTML-escaped");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Checks that a margin figure has `panels` panels, each with data drawn inside its axes.
+fn assert_margin_ink(path: &Path, panels: usize) {
+    let (w, h, px) = decode_png(path);
+    assert_eq!((w, h), (plot::WIDTH, plot::figure_height(panels)), "{}", path.display());
+    for p in 0..panels as u32 {
+        let top = plot::TITLE_HEIGHT + p * plot::PANEL_HEIGHT;
+        let area = (140, top + 20, w - 40, top + plot::PANEL_HEIGHT - 60);
+        let got = ink(w, &px, area);
+        assert!(got > 500, "{} panel {p}: only {got} inked pixels in the plot area", path.display());
+    }
+}
+
+/// margins.png of a scenario with limits: the usage panel (one curve per bound, crossing the
+/// plot as the plan speeds up and slows down) and the ζ panel both carry ink.
+#[test]
+fn the_margin_figure_draws_every_limit_and_the_zeta_margins() {
+    let dir = temp_dir("margins");
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/limits-shortest.toml");
+    let sc = Scenario::parse(file, &std::fs::read_to_string(file).unwrap()).unwrap();
+    assert!(sc.plan_limits.accel.is_some() && sc.plan_limits.zeta_margin.is_some(), "{file} lost its limits");
+    report::register_font();
+    report::margins::draw_margins(&sc, &dir).unwrap();
+    assert_margin_ink(&dir.join(report::margins::MARGIN_FIGURE.0), 2);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
