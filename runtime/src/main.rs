@@ -92,14 +92,14 @@ fn implementation(arg: Option<ImplArg>) -> Impl {
     }
 }
 
-/// Runs one scenario into `out/NAME.csv`. The rows go to a temporary file in the same directory
-/// that is renamed into place only once the run has finished (a stopped run has finished: its
-/// rows are results), so a run that fails (infeasible plan, bad robot, an I/O error) never
-/// truncates an earlier CSV of the same name.
-fn run_one(sc: &Scenario, which: Impl, out: &Path) -> Result<Summary> {
+/// Runs one scenario into `out/NAME.csv`, or `out/NAME.stopped.csv` when the simulation stops
+/// early ([`run::output_name`]); returns the summary and the name its outputs go under. The rows
+/// go to a temporary file in the same directory that is renamed into place only once the run
+/// has finished, so a run that fails (infeasible plan, bad robot, an I/O error) never truncates
+/// an earlier CSV, and a run that stops keeps its rows without replacing an earlier run's.
+fn run_one(sc: &Scenario, which: Impl, out: &Path) -> Result<(Summary, String)> {
     // Scenario::parse already refused such names; this guards the path itself.
     runtime::app::scenario::check_name(&sc.name)?;
-    let path = out.join(format!("{}.csv", sc.name));
     let tmp = out.join(format!(".{}.csv.partial", sc.name));
     let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
     let mut w = BufWriter::new(file);
@@ -112,9 +112,15 @@ fn run_one(sc: &Scenario, which: Impl, out: &Path) -> Result<Summary> {
             return Err(e);
         }
     };
+    let stem = run::output_name(&sc.name, summary.stopped.is_some());
+    let path = out.join(format!("{stem}.csv"));
     fs::rename(&tmp, &path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
-    eprintln!("wrote {} ({} rows)", path.display(), summary.rows);
-    Ok(summary)
+    if summary.stopped.is_some() {
+        eprintln!("wrote {} ({} rows of a stopped run; {}, if any, is left as it was)", path.display(), summary.rows, out.join(format!("{}.csv", sc.name)).display());
+    } else {
+        eprintln!("wrote {} ({} rows)", path.display(), summary.rows);
+    }
+    Ok((summary, stem))
 }
 
 /// A progress bar on stderr over `runs` runs (one step each, plus each figure when drawing); hidden when stderr is no terminal.
@@ -128,12 +134,16 @@ fn progress(runs: usize, plots: bool) -> ProgressBar {
 /// Runs one scenario under the bar, then draws its figures into out/NAME/ unless `plots` is false.
 fn run_and_draw(sc: &Scenario, which: Impl, out: &Path, plots: bool, pb: &ProgressBar, reports: &mut Vec<report::RunReport>) -> Result<Summary> {
     pb.set_message(format!("running {}", sc.name));
-    let s = pb.suspend(|| run_one(sc, which, out))?;
+    let (s, stem) = pb.suspend(|| run_one(sc, which, out))?;
     pb.inc(1);
     if plots {
-        let csv = out.join(format!("{}.csv", sc.name));
-        let r = report::render_run(sc, &csv, out, &s, &mut |f| {
-            pb.set_message(format!("{}/{f}", sc.name));
+        let csv = out.join(format!("{stem}.csv"));
+        // a stopped run is drawn under its own name, beside (not over) an earlier run's figures
+        let named = Scenario { name: stem.clone(), ..sc.clone() };
+        let mut shown = s.clone();
+        shown.name = stem.clone();
+        let r = report::render_run(&named, &csv, out, &shown, &mut |f| {
+            pb.set_message(format!("{stem}/{f}"));
             pb.inc(1);
         })?;
         reports.push(r);
@@ -217,7 +227,7 @@ fn main_inner() -> Result<()> {
                 let sc = Scenario::parse(file, text)?;
                 let s = run_and_draw(&sc, implementation(imp), &out, !no_plots, &pb, &mut reports)?;
                 if let Some((t, why)) = &s.stopped {
-                    eprintln!("warning: {} stopped at t = {t} s: {why}; its CSV keeps every row up to then", sc.name);
+                    eprintln!("warning: {} stopped at t = {t} s: {why}; {}/{}.csv keeps every row up to then", sc.name, out.display(), run::output_name(&sc.name, true));
                 }
                 rows.push(s);
             }
@@ -232,7 +242,7 @@ fn main_inner() -> Result<()> {
             finish_report(&out, &reports, &pb)?;
             print!("{}", summary_table(&[s.clone()]));
             if let Some((t, why)) = &s.stopped {
-                bail!("{} stopped at t = {t} s: {why}; {}/{}.csv keeps every row up to then", sc.name, out.display(), sc.name);
+                bail!("{} stopped at t = {t} s: {why}; {}/{}.csv keeps every row up to then", sc.name, out.display(), run::output_name(&sc.name, true));
             }
         }
         Cmd::Check { file } => {

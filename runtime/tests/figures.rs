@@ -190,25 +190,42 @@ fn arm_geometry_ends_at_the_flat_output() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A run that stops early keeps its rows and figures under `NAME.stopped` and leaves the
+/// earlier finished run of the same scenario (its CSV, figures and index entry) as it was.
 #[test]
-fn a_run_that_stops_early_is_still_drawn_and_reported() {
+fn a_run_that_stops_early_is_drawn_beside_the_earlier_run_not_over_it() {
     let dir = temp_dir("stop");
     let (file, text) = runtime::app::paper::SCENARIOS[1];
+    let sc = Scenario::parse(file, &text.replace("dt = 0.001", "dt = 0.01")).unwrap();
+    let out = dir.join("out");
+    // first a finished run of the scenario (coarse rows: fast)
+    let good = dir.join("good.toml");
+    std::fs::write(&good, text.replace("dt = 0.001", "dt = 0.01")).unwrap();
+    xynr(&["run", good.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let csv = out.join(format!("{}.csv", sc.name));
+    let fig = out.join(&sc.name).join(figures::TIME_FIGURES[0].0);
+    let (csv_before, fig_before) = (std::fs::read(&csv).unwrap(), std::fs::read(&fig).unwrap());
+    // then the same scenario from a start it cannot hold
     let from = "theta = [0.0, 0.39269908169872414] }\npoles = [-2.0]";
     assert!(text.contains(from), "{file} changed its tracking start");
-    let text = text.replace(from, "theta = [0.0, 1.2] }\npoles = [-4.0]");
     let scen = dir.join(file);
-    std::fs::write(&scen, &text).unwrap();
-    let sc = Scenario::parse(file, &text).unwrap();
-    let out = dir.join("out");
+    std::fs::write(&scen, text.replace(from, "theta = [0.0, 1.2] }\npoles = [-4.0]")).unwrap();
     let res = Command::new(env!("CARGO_BIN_EXE_xynr")).args(["run", scen.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
     assert!(!res.status.success(), "a stopped run must exit non-zero");
-    let tr = Trace::read(&out.join(format!("{}.csv", sc.name))).unwrap();
+    let stem = runtime::app::run::output_name(&sc.name, true);
+    let stderr = String::from_utf8_lossy(&res.stderr);
+    assert!(stderr.contains(&format!("{stem}.csv keeps every row")), "{stderr}");
+    let tr = Trace::read(&out.join(format!("{stem}.csv"))).unwrap();
     assert!(tr.stopped.is_some() && tr.len() > 2);
     for file in report::file_names() {
-        assert!(out.join(&sc.name).join(file).is_file(), "{file} was not drawn for the stopped run");
+        assert!(out.join(&stem).join(file).is_file(), "{file} was not drawn for the stopped run");
     }
+    assert!(std::fs::read(&csv).unwrap() == csv_before, "the stopped run changed the earlier {}", csv.display());
+    assert!(std::fs::read(&fig).unwrap() == fig_before, "the stopped run redrew the earlier {}", fig.display());
+    assert!(Trace::read(&csv).unwrap().stopped.is_none());
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(html.contains("stopped at t = "), "index.html does not say the run stopped");
+    assert!(html.contains(&format!("{}/{}", sc.name, figures::TIME_FIGURES[0].0)), "index.html lost the earlier run");
+    assert!(html.contains(&format!("{stem}/{}", figures::TIME_FIGURES[0].0)), "index.html lacks the stopped run");
     let _ = std::fs::remove_dir_all(&dir);
 }

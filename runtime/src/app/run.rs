@@ -91,6 +91,17 @@ impl Summary {
     }
 }
 
+/// What a stopped run's outputs are named after: `NAME.stopped` (CSV `NAME.stopped.csv`, figures
+/// in `NAME.stopped/`), so that a run that stops never replaces the files of an earlier run of
+/// the same scenario. A finished run ("ok" or "inaccurate") is named `NAME`.
+pub fn output_name(name: &str, stopped: bool) -> String {
+    if stopped {
+        format!("{name}.stopped")
+    } else {
+        name.to_string()
+    }
+}
+
 /// The CSV header for n links (the interface other tools read; see the README).
 pub fn csv_header(n: usize) -> String {
     let mut h: Vec<String> = vec!["t".into(), "x0".into(), "y0".into()];
