@@ -129,6 +129,40 @@ pub fn bernstein_eval(c: &[f64], lam: f64) -> f64 {
     }
 }
 
+/// The jet of [`Plan::jet_at`] for degree `d` and `orders` derivative orders: the Volk–Schumaker
+/// form of [`bernstein_eval`], inlined, with the ratio and the powers of the larger weight shared
+/// by every order and both axes. Always inlined, so that constant `d` and `orders` unroll it.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn jet_kernel(dctrl: &[Vec<f64>; 2], origin: [f64; 2], duration: f64, d: usize, orders: usize, t: f64, cx: &mut [f64], cy: &mut [f64]) {
+    let lam = (t / duration).clamp(0.0, 1.0);
+    let lam = if lam.is_nan() { 0.0 } else { lam };
+    let stride = d + 1;
+    let upper = lam > 0.5;
+    let (w, ratio) = if upper { (lam, (1.0 - lam) / lam) } else { (1.0 - lam, lam / (1.0 - lam)) };
+    let live = orders.min(d + 1);
+    // w^(d − k) for the highest live order, then one multiplication per lower order
+    let top = w.powi((d + 1 - live) as i32);
+    for (axis, out) in [cx, cy].into_iter().enumerate() {
+        let out = &mut out[..orders];
+        let rows = &dctrl[axis][..orders.min(d + 1) * stride];
+        let mut pw = top;
+        for k in (0..orders).rev() {
+            if k > d {
+                out[k] = 0.0;
+                continue;
+            }
+            let row = &rows[k * stride..k * stride + d - k + 1];
+            let acc = if upper { row[1..].iter().fold(row[0], |acc, &c| acc * ratio + c) } else { row[..d - k].iter().rev().fold(row[d - k], |acc, &c| acc * ratio + c) };
+            out[k] = acc * pw;
+            pw *= w;
+        }
+        if orders > 0 {
+            out[0] += origin[axis];
+        }
+    }
+}
+
 /// Two-point Hermite interpolation in λ ∈ [0, 1]: Bernstein control points (degree 2K−1) of the
 /// polynomial with Taylor coefficients `t0` at λ = 0 and `t1` at λ = 1 (K each). With
 /// d = 2K−1, p^(k)(0) = d!/(d−k)! Δ^k b_0, so b_i = Σ_{j≤i} C(i,j)/C(d,j) t0_j for i < K, and the
@@ -409,38 +443,22 @@ impl Plan {
 
     /// CP_n derivatives of orders 0..=2n+2 at time t (clamped to [0, T]).
     pub fn jet_at(&self, t: f64, cx: &mut [f64], cy: &mut [f64]) {
-        let lam = (t / self.duration).clamp(0.0, 1.0);
-        let lam = if lam.is_nan() { 0.0 } else { lam };
-        let stride = self.ctrl[0].len();
-        let d = stride - 1;
+        let d = self.ctrl[0].len() - 1;
         let orders = cx.len().min(cy.len()).min(2 * self.n + 3);
-        // The Volk–Schumaker form of bernstein_eval, inlined: the ratio and the powers of the
-        // larger weight are shared by every order and both axes (this runs at every RK4 stage).
-        let upper = lam > 0.5;
-        let (w, ratio) = if upper { (lam, (1.0 - lam) / lam) } else { (1.0 - lam, lam / (1.0 - lam)) };
-        let live = orders.min(d + 1);
-        // w^(d − k) for the highest live order, then one multiplication per lower order
-        let top = w.powi((d + 1 - live) as i32);
-        for (axis, out) in [cx, cy].into_iter().enumerate() {
-            let mut pw = top;
-            for k in (0..orders).rev() {
-                if k > d {
-                    out[k] = 0.0;
-                    continue;
+        // The closed loop asks for the full jet of a plan without via points (degree 4n + 3,
+        // 2n + 3 orders) at every integrator stage and row. With both sizes known at compile
+        // time the folds below unroll completely (about half the instructions of the loops over
+        // run-time lengths, the same operations in the same order, so bit for bit the same
+        // result); any other size takes the general path.
+        macro_rules! fixed {
+            ($(($n:literal, $d:literal, $o:literal)),*) => {
+                match (d, orders) {
+                    $(($d, $o) => jet_kernel(&self.dctrl, self.origin, self.duration, $d, $o, t, cx, cy),)*
+                    _ => jet_kernel(&self.dctrl, self.origin, self.duration, d, orders, t, cx, cy),
                 }
-                let row = &self.dctrl[axis][k * stride..k * stride + d - k + 1];
-                let acc = if upper {
-                    row[1..].iter().fold(row[0], |acc, &c| acc * ratio + c)
-                } else {
-                    row[..d - k].iter().rev().fold(row[d - k], |acc, &c| acc * ratio + c)
-                };
-                out[k] = acc * pw;
-                pw *= w;
-            }
-            if orders > 0 {
-                out[0] += self.origin[axis];
-            }
+            };
         }
+        fixed!((1, 7, 5), (2, 11, 7), (3, 15, 9), (4, 19, 11), (5, 23, 13), (6, 27, 15))
     }
 
     /// The open-loop input u(t) of Eq. (40): CP_n^[2n+2](t).
@@ -631,4 +649,53 @@ pub fn gains_from_poles(poles: &[f64], k: usize) -> Result<Vec<f64>> {
         });
     }
     Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::robot::{PassiveLink, Robot};
+
+    /// The general path of the kernel, out of line so its sizes are never constants.
+    #[inline(never)]
+    fn general(plan: &Plan, t: f64, cx: &mut [f64], cy: &mut [f64]) {
+        let d = std::hint::black_box(plan.ctrl[0].len() - 1);
+        let orders = std::hint::black_box(cx.len().min(cy.len()).min(2 * plan.n + 3));
+        jet_kernel(&plan.dctrl, plan.origin, plan.duration, d, orders, t, cx, cy)
+    }
+
+    fn rest(n: usize, x0: f64, theta: f64, zeta0: f64) -> Vec<f64> {
+        let mut s = vec![0.0; 4 * n + 4];
+        (s[0], s[1]) = (x0, 1.0);
+        s[2..2 + n].iter_mut().for_each(|v| *v = theta);
+        s[2 * n + 4] = zeta0;
+        s
+    }
+
+    /// The unrolled sizes (n = 1..6 without via points) give bit for bit the general path's jet,
+    /// on both sides of λ = 1/2, at the ends and for fewer orders than the full jet.
+    #[test]
+    fn the_unrolled_jet_is_the_general_one_bit_for_bit() {
+        for n in 1..=7usize {
+            let links = (0..n).map(|i| PassiveLink { mass: 1.0 + 0.1 * i as f64, com: 0.15, inertia: 0.0075, spacing: None }).collect();
+            let robot = Robot::new(links, 9.81).unwrap();
+            let mut maps = Generic::new(&robot).unwrap();
+            let up = std::f64::consts::FRAC_PI_2;
+            let plan = Plan::new(&mut maps, &rest(n, 1.0, up, 9.81), &rest(n, 1.3, up, 9.81), 10.0).unwrap();
+            assert_eq!(plan.degree(), 4 * n + 3);
+            let k = 2 * n + 3;
+            for i in 0..=200 {
+                let t = -0.5 + 11.0 * i as f64 / 200.0;
+                for orders in [k, 3] {
+                    let (mut cx, mut cy) = (vec![f64::NAN; orders], vec![f64::NAN; orders]);
+                    let (mut gx, mut gy) = (vec![f64::NAN; orders], vec![f64::NAN; orders]);
+                    plan.jet_at(t, &mut cx, &mut cy);
+                    general(&plan, t, &mut gx, &mut gy);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!((bits(&cx), bits(&cy)), (bits(&gx), bits(&gy)), "n = {n}, t = {t}, orders {orders}");
+                    assert!(cx.iter().chain(&cy).all(|v| v.is_finite()));
+                }
+            }
+        }
+    }
 }
