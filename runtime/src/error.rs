@@ -28,9 +28,10 @@ pub enum XynrError {
         length_fix: f64,
     },
 
-    /// Input slices have the wrong length for this robot.
-    #[error("{what}: expected {expected} values for n = {n} passive links, got {got}")]
-    WrongLength { what: &'static str, n: usize, expected: usize, got: usize },
+    /// A slice has the wrong length: for this robot's n passive links (`n` is `Some`), or for a
+    /// routine that only knows its own size (an integrator, a plant state, a matrix).
+    #[error("{what}: expected {expected} values{}, got {got}", for_links(*.n))]
+    WrongLength { what: &'static str, n: Option<usize>, expected: usize, got: usize },
 
     /// An input value is NaN or infinite.
     #[error("{what}[{index}] is not finite ({value}); every input must be a finite number")]
@@ -54,10 +55,6 @@ pub enum XynrError {
     /// A computation produced a non-finite number despite finite inputs (overflow).
     #[error("numerical overflow while computing {what}; the inputs are too large to be physical")]
     Overflow { what: &'static str },
-
-    /// A slice handed to a generic routine (integrator, plant state) has the wrong length.
-    #[error("{what}: expected {expected} values, got {got}")]
-    DimensionMismatch { what: &'static str, expected: usize, got: usize },
 
     /// A matrix that physics says is symmetric positive definite failed its Cholesky factorisation.
     #[error(
@@ -118,12 +115,21 @@ pub enum XynrError {
     /// The closed-loop simulation stopped because the state neared a singularity.
     #[error("simulation stopped at t = {time:.6} s: {source}")]
     SimulationStopped { time: f64, source: Box<XynrError> },
+    /// Reading or writing an output or input failed (the operating system's message is kept as
+    /// text so the error stays `Clone` and comparable).
+    #[error("{what}: cannot {action}: {message}")]
+    Io { what: String, action: &'static str, message: String },
     /// A scenario file is not valid TOML or has the wrong shape (unknown key, wrong type).
     #[error("{file}: {message}")]
     Scenario { file: String, message: String },
     /// The commanded base acceleration ran away (the state is near a singularity).
     #[error("commanded |a| = {value:.3e} m/s^2 exceeds the limit {limit:.3e} m/s^2: the state is near a singularity (start closer to the path, use slower poles, or raise sim.max_accel)")]
     AccelerationLimit { value: f64, limit: f64 },
+}
+
+/// The robot-size part of a [`XynrError::WrongLength`] message.
+fn for_links(n: Option<usize>) -> String {
+    n.map(|n| format!(" for n = {n} passive links")).unwrap_or_default()
 }
 
 /// Library result alias.

@@ -17,7 +17,7 @@ pub fn check_positive(field: String, value: f64) -> Result<()> {
 /// A slice handed to a generic routine (integrator, plant state) must have `expected` values.
 pub fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
     if expected != got {
-        return Err(XynrError::DimensionMismatch { what, expected, got });
+        return Err(XynrError::WrongLength { what, expected, got, n: None });
     }
     Ok(())
 }
@@ -30,6 +30,84 @@ pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
     }
 }
 
+// Slices handed to the flat maps: lengths for n links, finiteness on every call.
+
+/// Checks a slice length and that every entry is finite.
+pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Result<()> {
+    if v.len() != expected {
+        return Err(XynrError::WrongLength { what, n: Some(n), expected, got: v.len() });
+    }
+    if all_finite(v) {
+        return Ok(());
+    }
+    let (index, &value) = v.iter().enumerate().find(|(_, x)| !x.is_finite()).unwrap_or((0, &f64::NAN));
+    Err(XynrError::NonFinite { what, index, value })
+}
+
+/// True when every value is finite, in one branch-free pass over the bits: a value is infinite
+/// or NaN exactly when its exponent bits are all ones. The flags are OR-ed, which (unlike a
+/// floating-point sum, whose additions LLVM may not reorder) vectorises and has no latency
+/// chain. This runs on every call of every map, where a per-element branch or a chain of
+/// dependent additions costs as much as a small generated function.
+#[inline]
+pub fn all_finite(v: &[f64]) -> bool {
+    nonfinite_flags(v) == 0
+}
+
+/// Non-zero when some value of `v` is infinite or NaN. OR-ing the flags of several slices and
+/// testing the result once checks them all with one branch.
+#[inline]
+pub fn nonfinite_flags(v: &[f64]) -> u64 {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    v.iter().fold(0, |acc, x| acc | u64::from(x.to_bits() & EXP == EXP))
+}
+
+/// Returns `Overflow` when any value is non-finite (outputs must never carry NaN).
+pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
+    if all_finite(v) {
+        Ok(())
+    } else {
+        Err(XynrError::Overflow { what })
+    }
+}
+
+// Scenario fields: the error names the field as written in the TOML file.
+
+/// An `InvalidParameter` error for a scenario field.
+pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrError {
+    XynrError::InvalidParameter { field: field.into(), message: message.into() }
+}
+
+/// A scenario field must be a finite number.
+pub fn field_finite(field: &str, v: f64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(invalid(field, format!("must be a finite number, got {v}")))
+    }
+}
+
+/// A scenario field must be finite and positive.
+pub fn field_positive(field: &str, v: f64) -> Result<f64> {
+    field_finite(field, v)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(field, format!("must be positive, got {v}")))
+    }
+}
+
+/// A scenario list must have `want` finite entries; `what` says what they are.
+pub fn field_len(field: &str, v: &[f64], want: usize, n: usize, what: &str) -> Result<()> {
+    if v.len() != want {
+        return Err(invalid(field, format!("needs {want} values ({what}) for n = {n} passive links, got {}", v.len())));
+    }
+    for (i, &x) in v.iter().enumerate() {
+        field_finite(&format!("{field}[{i}]"), x)?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -39,7 +117,7 @@ mod tests {
         assert!(matches!(check_positive("robot.passive[0].mass".into(), 0.0), Err(XynrError::InvalidParameter { field, .. }) if field == "robot.passive[0].mass"));
         assert!(matches!(check_positive("m".into(), f64::NAN), Err(XynrError::InvalidParameter { message, .. }) if message.contains("finite")));
         assert!(check_positive("m".into(), 1e-300).is_ok());
-        assert_eq!(check_len("state", 3, 4), Err(XynrError::DimensionMismatch { what: "state", expected: 3, got: 4 }));
+        assert_eq!(check_len("state", 3, 4), Err(XynrError::WrongLength { what: "state", expected: 3, got: 4, n: None }));
         assert!(check_len("state", 3, 3).is_ok());
         assert!(matches!(check_finite("theta", &[0.0, f64::INFINITY, f64::NAN]), Err(XynrError::NonFinite { what: "theta", index: 1, .. })));
         assert!(check_finite("theta", &[0.0, -1.0]).is_ok());

@@ -161,7 +161,7 @@ struct Raw<M: Module> {
 
 impl<M: Module> Raw<M> {
     fn new(inp: &Inputs) -> Result<Self> {
-        let bad = || crate::XynrError::WrongLength { what: "benchmark inputs", n: inp.robot.n(), expected: M::N, got: inp.robot.n() };
+        let bad = || crate::XynrError::WrongLength { what: "benchmark inputs", n: Some(inp.robot.n()), expected: M::N, got: inp.robot.n() };
         let g = Generated::<M>::new(&inp.robot)?;
         let arr = |v: &[f64]| M::FlatJet::from_ref(v).copied().ok_or_else(bad);
         Ok(Raw {

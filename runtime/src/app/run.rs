@@ -128,7 +128,7 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
             plan.sigma()[i] * feas.min_lrap[i].0
         })
         .collect();
-    let io = |e: std::io::Error| XynrError::InvalidParameter { field: "output".into(), message: format!("cannot write the CSV: {e}") };
+    let io = |e: std::io::Error| XynrError::Io { what: "the run's CSV".into(), action: "write", message: e.to_string() };
     writeln!(csv, "{}", csv_header(n)).map_err(io)?;
     let mut force = CartesianForce::new(ChainPlant::from_robot(&sc.robot), None)?;
     let cfg = TrackConfig { zeta_reset: sc.zeta_reset, implementation, limits: sc.limits, method: sc.method, ..TrackConfig::new(sc.dt, sc.poles.clone()) };

@@ -3,6 +3,7 @@
 
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::error::{Result, XynrError};
+use crate::validate::{field_finite, field_len, field_positive, invalid};
 use crate::maps::state_len;
 use crate::model::robot::{PassiveLink, Robot};
 use crate::plan::limits::{shortest_duration, LimitCheck, Limits, Shortest};
@@ -124,9 +125,9 @@ struct RawVia {
 /// Parses `[plan.limits]`: every bound positive and finite.
 fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
     let Some(r) = raw else { return Ok(Limits::default()) };
-    let one = |name: &str, v: Option<f64>| -> Result<Option<f64>> { v.map(|x| positive(&format!("plan.limits.{name}"), x)).transpose() };
+    let one = |name: &str, v: Option<f64>| -> Result<Option<f64>> { v.map(|x| field_positive(&format!("plan.limits.{name}"), x)).transpose() };
     let two = |name: &str, v: Option<[f64; 2]>| -> Result<Option<[f64; 2]>> {
-        v.map(|[a, b]| Ok([positive(&format!("plan.limits.{name}[0]"), a)?, positive(&format!("plan.limits.{name}[1]"), b)?])).transpose()
+        v.map(|[a, b]| Ok([field_positive(&format!("plan.limits.{name}[0]"), a)?, field_positive(&format!("plan.limits.{name}[1]"), b)?])).transpose()
     };
     Ok(Limits {
         accel: one("accel", r.accel)?,
@@ -144,10 +145,10 @@ fn plan_vias(raw: &[RawVia]) -> Result<Vec<Via>> {
         .enumerate()
         .map(|(j, v)| {
             let f = |name: &str| format!("plan.via[{j}].{name}");
-            let t = positive(&f("t"), v.t)?;
-            let cp = [finite(&f("cp[0]"), v.cp[0])?, finite(&f("cp[1]"), v.cp[1])?];
+            let t = field_positive(&f("t"), v.t)?;
+            let cp = [field_finite(&f("cp[0]"), v.cp[0])?, field_finite(&f("cp[1]"), v.cp[1])?];
             let velocity = match v.cp_velocity {
-                Some([a, b]) => Some([finite(&f("cp_velocity[0]"), a)?, finite(&f("cp_velocity[1]"), b)?]),
+                Some([a, b]) => Some([field_finite(&f("cp_velocity[0]"), a)?, field_finite(&f("cp_velocity[1]"), b)?]),
                 None => None,
             };
             Ok(Via { t, cp, velocity })
@@ -234,37 +235,6 @@ pub struct Scenario {
     pub source: String,
 }
 
-fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrError {
-    XynrError::InvalidParameter { field: field.into(), message: message.into() }
-}
-
-fn finite(field: &str, v: f64) -> Result<f64> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(invalid(field, format!("must be a finite number, got {v}")))
-    }
-}
-
-fn positive(field: &str, v: f64) -> Result<f64> {
-    finite(field, v)?;
-    if v > 0.0 {
-        Ok(v)
-    } else {
-        Err(invalid(field, format!("must be positive, got {v}")))
-    }
-}
-
-fn check_len(field: &str, v: &[f64], want: usize, n: usize, what: &str) -> Result<()> {
-    if v.len() != want {
-        return Err(invalid(field, format!("needs {want} values ({what}) for n = {n} passive links, got {}", v.len())));
-    }
-    for (i, &x) in v.iter().enumerate() {
-        finite(&format!("{field}[{i}]"), x)?;
-    }
-    Ok(())
-}
-
 /// Shortest length a passive link may have (m). Below it the link is not a pendulum any integrator
 /// can follow at the output rate: its swing time sqrt(l/|a|) at |a| = 10 m/s² is under 0.3 ms, so
 /// the closed loop's angle dynamics run orders of magnitude faster than the plan (a rod of 1e-12 m
@@ -285,30 +255,30 @@ fn long_enough(field: &str, v: f64) -> Result<f64> {
 fn passive_link(k: usize, p: &RawPassive) -> Result<PassiveLink> {
     let f = |name: &str| format!("robot.passive[{k}].{name}");
     if let Some(rod) = p.rod {
-        positive(&f("rod"), rod)?;
+        field_positive(&f("rod"), rod)?;
         long_enough(&f("rod"), rod)?;
         for (name, v) in [("com", p.com), ("inertia", p.inertia)] {
             if v.is_some() {
                 return Err(invalid(f(name), "a rod fixes com = L/2 and inertia = m L^2/12; remove this key or the `rod` shorthand"));
             }
         }
-        let mass = positive(&f("mass"), p.mass.unwrap_or(1.0))?;
+        let mass = field_positive(&f("mass"), p.mass.unwrap_or(1.0))?;
         let mut link = PassiveLink::rod(rod, mass);
         if let Some(l) = p.length {
-            link.spacing = Some(positive(&f("length"), l)?);
+            link.spacing = Some(field_positive(&f("length"), l)?);
         }
         return Ok(link);
     }
     let need = |name: &str, v: Option<f64>| -> Result<f64> {
         let v = v.ok_or_else(|| invalid(f(name), "missing; give mass, com and inertia, or the shorthand `rod = LENGTH`"))?;
-        positive(&f(name), v)
+        field_positive(&f(name), v)
     };
     let mass = need("mass", p.mass)?;
     let com = long_enough(&f("com"), need("com", p.com)?)?;
     let inertia = need("inertia", p.inertia)?;
     let spacing = match p.length {
         Some(l) => {
-            let l = positive(&f("length"), l)?;
+            let l = field_positive(&f("length"), l)?;
             if l <= com {
                 return Err(invalid(f("com"), format!("must be shorter than the joint spacing length = {l}, got {com}")));
             }
@@ -330,7 +300,7 @@ fn base(raw: &RawBase) -> Result<Base> {
             return Err(invalid("robot.base.links", format!("a {} base needs {want} link lengths, got {}", raw.kind, raw.links.len())));
         }
         for (i, &v) in raw.links.iter().enumerate() {
-            positive(&format!("robot.base.links[{i}]"), v)?;
+            field_positive(&format!("robot.base.links[{i}]"), v)?;
         }
         Ok(raw.links.clone())
     };
@@ -351,8 +321,8 @@ fn base(raw: &RawBase) -> Result<Base> {
         other => return Err(invalid("robot.base.kind", format!("must be one of RR, RP, PR, PP, got \"{other}\""))),
     };
     let origin = raw.origin.unwrap_or([0.0, 0.0]);
-    finite("robot.base.origin[0]", origin[0])?;
-    finite("robot.base.origin[1]", origin[1])?;
+    field_finite("robot.base.origin[0]", origin[0])?;
+    field_finite("robot.base.origin[1]", origin[1])?;
     Base::with_origin(kind, origin).map_err(|e| invalid("robot.base", e.to_string()))
 }
 
@@ -375,14 +345,14 @@ fn reachable(base: &Base, limits: Option<[[f64; 2]; 2]>, field: &str, p: [f64; 2
 }
 
 fn ext_state(field: &str, s: &RawState, zeta: &[f64], n: usize) -> Result<Vec<f64>> {
-    finite(&format!("{field}.x0"), s.x0)?;
-    finite(&format!("{field}.y0"), s.y0)?;
-    finite(&format!("{field}.dx0"), s.dx0)?;
-    finite(&format!("{field}.dy0"), s.dy0)?;
-    check_len(&format!("{field}.theta"), &s.theta, n, n, "one angle per passive link")?;
+    field_finite(&format!("{field}.x0"), s.x0)?;
+    field_finite(&format!("{field}.y0"), s.y0)?;
+    field_finite(&format!("{field}.dx0"), s.dx0)?;
+    field_finite(&format!("{field}.dy0"), s.dy0)?;
+    field_len(&format!("{field}.theta"), &s.theta, n, n, "one angle per passive link")?;
     let zero = vec![0.0; n];
     let dth = s.dtheta.as_ref().unwrap_or(&zero);
-    check_len(&format!("{field}.dtheta"), dth, n, n, "one rate per passive link")?;
+    field_len(&format!("{field}.dtheta"), dth, n, n, "one rate per passive link")?;
     let mut v = Vec::with_capacity(state_len(n));
     v.extend([s.x0, s.y0]);
     v.extend(&s.theta);
@@ -423,8 +393,8 @@ impl Scenario {
         }
         let g0 = match (raw.robot.gravity, raw.robot.tilt) {
             (Some(_), Some(_)) => return Err(invalid("robot.tilt", "give either gravity or tilt, not both")),
-            (Some(g), None) => finite("robot.gravity", g)?,
-            (None, Some(psi)) => crate::model::robot::gravity_from_tilt(finite("robot.tilt", psi)?),
+            (Some(g), None) => field_finite("robot.gravity", g)?,
+            (None, Some(psi)) => crate::model::robot::gravity_from_tilt(field_finite("robot.tilt", psi)?),
             (None, None) => return Err(invalid("robot.gravity", "missing; give g0 in m/s^2 (0 for a horizontal plane) or tilt in rad")),
         };
         let links = raw.robot.passive.iter().enumerate().map(|(k, p)| passive_link(k, p)).collect::<Result<Vec<_>>>()?;
@@ -437,13 +407,13 @@ impl Scenario {
                 if raw.plan.max_duration.is_some() {
                     return Err(invalid("plan.max_duration", "only applies with duration = \"shortest\"; remove it or set duration = \"shortest\""));
                 }
-                Some(positive("plan.duration", *t)?)
+                Some(field_positive("plan.duration", *t)?)
             }
             RawDuration::Word(w) if w == "shortest" => None,
             RawDuration::Word(w) => return Err(invalid("plan.duration", format!("must be a number of seconds or \"shortest\", got \"{w}\""))),
         };
-        check_len("plan.zeta_start", &raw.plan.zeta_start, 2 * n, n, "zeta_n^(0..2n-1)")?;
-        check_len("plan.zeta_goal", &raw.plan.zeta_goal, 2 * n, n, "zeta_n^(0..2n-1)")?;
+        field_len("plan.zeta_start", &raw.plan.zeta_start, 2 * n, n, "zeta_n^(0..2n-1)")?;
+        field_len("plan.zeta_goal", &raw.plan.zeta_goal, 2 * n, n, "zeta_n^(0..2n-1)")?;
         if raw.plan.zeta_start[0] == 0.0 || raw.plan.zeta_goal[0] == 0.0 {
             let f = if raw.plan.zeta_start[0] == 0.0 { "plan.zeta_start[0]" } else { "plan.zeta_goal[0]" };
             return Err(invalid(f, "zeta_n^(0) = 0 is the dynamic singularity; use a nonzero value (rest with gravity: g0 for links pointing up)"));
@@ -453,8 +423,8 @@ impl Scenario {
         let joint_limits = match raw.robot.base.limits {
             Some(lim) => {
                 for (j, [lo, hi]) in lim.iter().enumerate() {
-                    finite(&format!("robot.base.limits[{j}][0]"), *lo)?;
-                    finite(&format!("robot.base.limits[{j}][1]"), *hi)?;
+                    field_finite(&format!("robot.base.limits[{j}][0]"), *lo)?;
+                    field_finite(&format!("robot.base.limits[{j}][1]"), *hi)?;
                     if lo >= hi {
                         return Err(invalid(format!("robot.base.limits[{j}]"), format!("needs min < max, got [{lo}, {hi}]")));
                     }
@@ -469,7 +439,7 @@ impl Scenario {
         let (duration, shortest) = match fixed {
             Some(t) => (t, None),
             None => {
-                let max = positive("plan.max_duration", raw.plan.max_duration.unwrap_or(100.0))?;
+                let max = field_positive("plan.max_duration", raw.plan.max_duration.unwrap_or(100.0))?;
                 let mut maps = crate::maps::generic::Generic::new(&robot)?;
                 let mut check = LimitCheck::new(&robot, &base, &plan_limits)?;
                 let s = shortest_duration(&mut maps, &mut check, &start, &goal, &vias, max)?;
@@ -479,7 +449,7 @@ impl Scenario {
         let track = raw.track.clone().unwrap_or(RawTrack { start: None, zeta: None, poles: None, zeta_reset: None });
         let zeta0 = match &track.zeta {
             Some(z) => {
-                check_len("track.zeta", z, 2 * n, n, "zeta_n^(0..2n-1)")?;
+                field_len("track.zeta", z, 2 * n, n, "zeta_n^(0..2n-1)")?;
                 z.clone()
             }
             None => raw.plan.zeta_start.clone(),
@@ -500,28 +470,28 @@ impl Scenario {
         }
         for (i, &p) in poles.iter().enumerate() {
             let f = format!("track.poles[{i}]");
-            finite(&f, p)?;
+            field_finite(&f, p)?;
             if p >= 0.0 {
                 return Err(invalid(f, format!("must be strictly negative (left half-plane), got {p}")));
             }
         }
         let zeta_reset = match track.zeta_reset {
-            Some(z) => Some(positive("track.zeta_reset", z)?),
+            Some(z) => Some(field_positive("track.zeta_reset", z)?),
             None => None,
         };
         let sim = raw.sim.clone().unwrap_or(RawSim { dt: None, csv_every: None, stop_zeta: None, stop_cos: None, max_accel: None, method: None, rtol: None, atol: None });
         let d = StopLimits::default();
         let limits = StopLimits {
-            zeta_min: positive("sim.stop_zeta", sim.stop_zeta.unwrap_or(d.zeta_min))?,
-            cos_min: positive("sim.stop_cos", sim.stop_cos.unwrap_or(d.cos_min))?,
-            accel_max: positive("sim.max_accel", sim.max_accel.unwrap_or(d.accel_max))?,
+            zeta_min: field_positive("sim.stop_zeta", sim.stop_zeta.unwrap_or(d.zeta_min))?,
+            cos_min: field_positive("sim.stop_cos", sim.stop_cos.unwrap_or(d.cos_min))?,
+            accel_max: field_positive("sim.max_accel", sim.max_accel.unwrap_or(d.accel_max))?,
         };
         if let Some(z) = zeta_reset {
             if z <= limits.zeta_min {
                 return Err(invalid("track.zeta_reset", format!("must exceed sim.stop_zeta = {} or the reset never acts before the stop", limits.zeta_min)));
             }
         }
-        let dt = positive("sim.dt", sim.dt.unwrap_or(1e-3))?;
+        let dt = field_positive("sim.dt", sim.dt.unwrap_or(1e-3))?;
         if dt > duration {
             return Err(invalid("sim.dt", format!("must not exceed plan.duration = {duration}, got {dt}")));
         }
@@ -533,7 +503,7 @@ impl Scenario {
                 let rtol = sim.rtol.unwrap_or(DEFAULT_RTOL);
                 let atol = sim.atol.unwrap_or(DEFAULT_ATOL);
                 for (f, v) in [("sim.rtol", rtol), ("sim.atol", atol)] {
-                    finite(f, v)?;
+                    field_finite(f, v)?;
                     if !(1e-15..=1e-2).contains(&v) {
                         return Err(invalid(f, format!("must be between 1e-15 (below that rounding dominates) and 1e-2, got {v:e}; the default is {:e}", if f == "sim.rtol" { DEFAULT_RTOL } else { DEFAULT_ATOL })));
                     }

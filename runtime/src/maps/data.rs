@@ -69,7 +69,7 @@ impl FlatOutput {
         let fields = [(&self.q, n + 2), (&self.qd, n + 2), (&self.thdd, n), (&self.zeta, 2 * n + 1), (&self.xi, 2 * n + 1), (&self.lrap, n)];
         for (what, (v, expected)) in FLAT_FIELDS.iter().zip(fields) {
             if v.len() != expected {
-                return Err(XynrError::WrongLength { what, n, expected, got: v.len() });
+                return Err(XynrError::WrongLength { what, n: Some(n), expected, got: v.len() });
             }
         }
         Ok(())
@@ -133,41 +133,4 @@ impl TrackStep {
     }
 }
 
-/// Checks a slice length and that every entry is finite.
-pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Result<()> {
-    if v.len() != expected {
-        return Err(XynrError::WrongLength { what, n, expected, got: v.len() });
-    }
-    if all_finite(v) {
-        return Ok(());
-    }
-    let (index, &value) = v.iter().enumerate().find(|(_, x)| !x.is_finite()).unwrap_or((0, &f64::NAN));
-    Err(XynrError::NonFinite { what, index, value })
-}
 
-/// True when every value is finite, in one branch-free pass over the bits: a value is infinite
-/// or NaN exactly when its exponent bits are all ones. The flags are OR-ed, which (unlike a
-/// floating-point sum, whose additions LLVM may not reorder) vectorises and has no latency
-/// chain. This runs on every call of every map, where a per-element branch or a chain of
-/// dependent additions costs as much as a small generated function.
-#[inline]
-pub fn all_finite(v: &[f64]) -> bool {
-    nonfinite_flags(v) == 0
-}
-
-/// Non-zero when some value of `v` is infinite or NaN. OR-ing the flags of several slices and
-/// testing the result once checks them all with one branch.
-#[inline]
-pub fn nonfinite_flags(v: &[f64]) -> u64 {
-    const EXP: u64 = 0x7ff0_0000_0000_0000;
-    v.iter().fold(0, |acc, x| acc | u64::from(x.to_bits() & EXP == EXP))
-}
-
-/// Returns `Overflow` when any value is non-finite (outputs must never carry NaN).
-pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
-    if all_finite(v) {
-        Ok(())
-    } else {
-        Err(XynrError::Overflow { what })
-    }
-}

@@ -6,7 +6,8 @@
 
 use crate::error::{Result, XynrError};
 use crate::maps::jet;
-use crate::maps::{check_input, check_output, flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
+use crate::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
+use crate::validate::{check_input, check_output};
 use crate::model::robot::Robot;
 
 /// |ζ_i^(0)| below this (m/s²) is treated as the dynamic singularity: the link angle is undefined.
@@ -172,7 +173,7 @@ impl Generic {
         check_input("cy", n, cy, flat_jet_len(n))?;
         check_input("sigma", n, sigma, n)?;
         if link >= n {
-            return Err(XynrError::WrongLength { what: "link index", n, expected: n, got: link + 1 });
+            return Err(XynrError::WrongLength { what: "link index", n: Some(n), expected: n, got: link + 1 });
         }
         let mut lrap = std::mem::take(&mut self.lrap);
         let res = self.lrap_chain(sigma, cx, cy, link + 1, &mut lrap);
@@ -378,7 +379,7 @@ impl Generic {
         let n = self.n;
         let len = state_jet_len(n);
         if cx.len() != len || cy.len() != len {
-            return Err(XynrError::WrongLength { what: "cx/cy", n, expected: len, got: cx.len().min(cy.len()) });
+            return Err(XynrError::WrongLength { what: "cx/cy", n: Some(n), expected: len, got: cx.len().min(cy.len()) });
         }
         self.load_state(state)?;
         self.taylor_schedule(state, false);
@@ -424,7 +425,7 @@ impl Generic {
     /// schedule runs: ζ_i^(0) = e_i · A_i(0) needs θ̈_{i+1..n} and nothing of higher order.
     pub fn lrap_of_state_into(&mut self, state: &[f64], out: &mut [f64]) -> Result<()> {
         if out.len() != self.n {
-            return Err(XynrError::WrongLength { what: "LRAP output", n: self.n, expected: self.n, got: out.len() });
+            return Err(XynrError::WrongLength { what: "LRAP output", n: Some(self.n), expected: self.n, got: out.len() });
         }
         self.load_state(state)?;
         self.order2_round();
@@ -505,7 +506,7 @@ impl Generic {
         let n = self.n;
         check_input("u", n, &u, 2)?;
         if out.zeta_dot.len() != 2 * n {
-            return Err(XynrError::WrongLength { what: "zeta_dot", n, expected: 2 * n, got: out.zeta_dot.len() });
+            return Err(XynrError::WrongLength { what: "zeta_dot", n: Some(n), expected: 2 * n, got: out.zeta_dot.len() });
         }
         self.load_state(state)?;
         self.taylor_schedule(state, true);

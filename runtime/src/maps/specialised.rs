@@ -7,7 +7,8 @@ use generated::{Arr, ControllerOut, FlatMapOut, Guard, Module, TrackOut};
 
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
-use crate::maps::{check_input, check_output, nonfinite_flags, flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
+use crate::maps::{flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
+use crate::validate::{check_input, check_output, nonfinite_flags};
 use crate::model::robot::Robot;
 
 /// The flat maps and controller, whichever implementation provides them.
@@ -67,18 +68,18 @@ fn tracking_law(reference: [&[f64]; 2], gains: &[f64], cp: &[Vec<f64>; 2]) -> [f
 fn check_track_shapes(n: usize, reference: [&[f64]; 2], gains: &[f64], out: &TrackStep) -> Result<()> {
     for r in reference {
         if r.len() != flat_jet_len(n) {
-            return Err(XynrError::WrongLength { what: "reference", n, expected: flat_jet_len(n), got: r.len() });
+            return Err(XynrError::WrongLength { what: "reference", n: Some(n), expected: flat_jet_len(n), got: r.len() });
         }
     }
     if gains.len() != state_jet_len(n) {
-        return Err(XynrError::WrongLength { what: "gains", n, expected: state_jet_len(n), got: gains.len() });
+        return Err(XynrError::WrongLength { what: "gains", n: Some(n), expected: state_jet_len(n), got: gains.len() });
     }
     let len = state_jet_len(n);
     if out.cp[0].len() != len || out.cp[1].len() != len {
-        return Err(XynrError::WrongLength { what: "cx/cy", n, expected: len, got: out.cp[0].len().min(out.cp[1].len()) });
+        return Err(XynrError::WrongLength { what: "cx/cy", n: Some(n), expected: len, got: out.cp[0].len().min(out.cp[1].len()) });
     }
     if out.zeta_dot.len() != 2 * n {
-        return Err(XynrError::WrongLength { what: "zeta_dot", n, expected: 2 * n, got: out.zeta_dot.len() });
+        return Err(XynrError::WrongLength { what: "zeta_dot", n: Some(n), expected: 2 * n, got: out.zeta_dot.len() });
     }
     Ok(())
 }
@@ -170,7 +171,7 @@ fn input<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A
 /// A length-checked output buffer viewed as the module's array (no copy).
 fn output<'a, A: Arr>(what: &'static str, n: usize, v: &'a mut [f64]) -> Result<&'a mut A> {
     let got = v.len();
-    A::from_mut(v).ok_or(XynrError::WrongLength { what, n, expected: A::LEN, got })
+    A::from_mut(v).ok_or(XynrError::WrongLength { what, n: Some(n), expected: A::LEN, got })
 }
 
 /// The wrapper around one emitted module `M` (any n that `codegen` emitted): checks lengths and
@@ -186,11 +187,11 @@ impl<M: Module> Generated<M> {
     pub fn new(robot: &Robot) -> Result<Self> {
         let n = robot.n();
         if n != M::N {
-            return Err(XynrError::WrongLength { what: "passive links", n, expected: M::N, got: n });
+            return Err(XynrError::WrongLength { what: "passive links", n: Some(n), expected: M::N, got: n });
         }
         // Reuse the generic constructor's parameter checks (pivot λ ≠ l).
         Generic::new(robot)?;
-        let l = M::Links::from_ref(robot.l()).ok_or(XynrError::WrongLength { what: "link spacings", n, expected: M::N, got: robot.l().len() })?;
+        let l = M::Links::from_ref(robot.l()).ok_or(XynrError::WrongLength { what: "link spacings", n: Some(n), expected: M::N, got: robot.l().len() })?;
         Ok(Generated { p: M::params(l, &|i, j| robot.lambda(i, j), robot.g0()) })
     }
 
@@ -241,7 +242,7 @@ impl<M: Module> FlatMaps for Generated<M> {
         let n = M::N;
         let len = state_jet_len(n);
         if cx.len() != len || cy.len() != len {
-            return Err(XynrError::WrongLength { what: "cx/cy", n, expected: len, got: cx.len().min(cy.len()) });
+            return Err(XynrError::WrongLength { what: "cx/cy", n: Some(n), expected: len, got: cx.len().min(cy.len()) });
         }
         let s = input::<M::State>("state", n, state)?;
         let (x, y): (&mut M::StateJet, &mut M::StateJet) = (output("cx", n, cx)?, output("cy", n, cy)?);
@@ -312,7 +313,7 @@ fn first_input_error(n: usize, sigma: &[f64], cx: &[f64], cy: &[f64]) -> XynrErr
 /// A length-checked input viewed as the module's array, without the finiteness check (the
 /// tracking law's non-finite reference or gains show up as a non-finite u, as in the generic route).
 fn output_ref<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A> {
-    A::from_ref(v).ok_or(XynrError::WrongLength { what, n, expected: A::LEN, got: v.len() })
+    A::from_ref(v).ok_or(XynrError::WrongLength { what, n: Some(n), expected: A::LEN, got: v.len() })
 }
 
 /// The wrapper for `robot.n()` if `codegen` emitted that module: expands from

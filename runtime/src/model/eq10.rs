@@ -125,7 +125,7 @@ impl Eq10 {
         let n = self.n();
         let sizes = [("D_u rows", self.du.nrows()), ("D_u columns", self.du.ncols()), ("g_u", self.gu.len()), ("D_au^T rows", self.dau_t.nrows()), ("sin", self.sin.len()), ("cos", self.cos.len())];
         let (what, got) = sizes.into_iter().find(|&(_, got)| got != n).unwrap_or(("Eq. (10) buffers", n));
-        XynrError::DimensionMismatch { what, expected: n, got }
+        XynrError::WrongLength { what, expected: n, got, n: None }
     }
 
     /// Fills every term of Eq. (10) for the chain `c` under gravity `g0` at (θ, θ̇). One
@@ -136,11 +136,11 @@ impl Eq10 {
         let n = self.n();
         self.check_shapes()?;
         if c.m.shape() != (n, n) {
-            return Err(XynrError::DimensionMismatch { what: "Eq. (10) coefficients M", expected: n, got: c.m.nrows() });
+            return Err(XynrError::WrongLength { what: "Eq. (10) coefficients M", expected: n, got: c.m.nrows(), n: None });
         }
         if c.n() != n || theta.len() != n || theta_dot.len() != n {
             let (what, got) = if c.n() != n { ("Eq. (10) coefficients", c.n()) } else if theta.len() != n { ("theta", theta.len()) } else { ("theta_dot", theta_dot.len()) };
-            return Err(XynrError::DimensionMismatch { what, expected: n, got });
+            return Err(XynrError::WrongLength { what, expected: n, got, n: None });
         }
         self.fill(c, g0, theta, theta_dot);
         Ok(())
@@ -199,7 +199,7 @@ impl Eq10 {
         let n = self.n();
         self.check_shapes()?;
         if b.nrows() != n {
-            return Err(XynrError::DimensionMismatch { what, expected: n, got: b.nrows() });
+            return Err(XynrError::WrongLength { what, expected: n, got: b.nrows(), n: None });
         }
         self.factor_solve(what, b)
     }

@@ -53,7 +53,7 @@ impl ChainPlant {
             });
         }
         if spacings.len() != n && spacings.len() + 1 != n {
-            return Err(XynrError::WrongLength { what: "plant spacings", n, expected: n - 1, got: spacings.len() });
+            return Err(XynrError::WrongLength { what: "plant spacings", n: Some(n), expected: n - 1, got: spacings.len() });
         }
         if !g0.is_finite() {
             return Err(XynrError::InvalidParameter { field: "plant.g0".into(), message: format!("must be finite, got {g0}") });
@@ -384,8 +384,8 @@ mod tests {
         assert!(eq.solve("paper", &mut nalgebra::DVector::from_element(2, 1.0)).is_ok());
         // A buffer of the wrong size is an error, not a panic.
         eq.du = nalgebra::DMatrix::zeros(3, 3);
-        assert!(matches!(eq.solve("resized", &mut nalgebra::DVector::from_element(2, 1.0)), Err(XynrError::DimensionMismatch { .. })));
-        assert!(matches!(eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]), Err(XynrError::DimensionMismatch { .. })));
+        assert!(matches!(eq.solve("resized", &mut nalgebra::DVector::from_element(2, 1.0)), Err(XynrError::WrongLength { .. })));
+        assert!(matches!(eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]), Err(XynrError::WrongLength { .. })));
     }
 
     /// With the CP hinge, Eq. (7) gives M_ii / S_i = l_i and M_ij / S_i = l_j for i > j (Eq. 12).
@@ -536,7 +536,7 @@ mod tests {
         let mut out = [0.0; 2];
         assert!(matches!(
             plant.theta_ddot(&[0.0], &[0.0, 0.0], [0.0, 0.0], &mut out),
-            Err(XynrError::DimensionMismatch { .. })
+            Err(XynrError::WrongLength { .. })
         ));
         assert!(matches!(
             plant.theta_ddot(&[0.0, f64::NAN], &[0.0, 0.0], [0.0, 0.0], &mut out),

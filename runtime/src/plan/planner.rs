@@ -3,7 +3,8 @@
 
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
-use crate::maps::{check_input, state_jet_len, state_len, FlatOutput};
+use crate::maps::{state_jet_len, state_len, FlatOutput};
+use crate::validate::check_input;
 use crate::maps::specialised::FlatMaps;
 
 /// A via point: CP_n passes through `cp` at time `t` (s), with velocity `velocity` when given.

@@ -245,7 +245,7 @@ impl ErrorModel {
             a[(k - 1) * k + j] = -w;
         }
         let phi = expm(&a.iter().map(|v| v * h).collect::<Vec<_>>(), k);
-        if !crate::maps::all_finite(&phi) {
+        if !crate::validate::all_finite(&phi) {
             return Err(XynrError::InvalidParameter {
                 field: "track.poles".into(),
                 message: format!("the error dynamics' exp(A·dt) overflows at dt = {h} s: the poles are too fast to be followed on this output grid; use slower poles or a smaller sim.dt"),
@@ -368,7 +368,7 @@ impl Logger {
         s.a_ref = self.nominal.a;
         self.model.advance_to(t);
         s.model_error = self.model.position();
-        crate::maps::check_output("error-dynamics model", &s.model_error)?;
+        crate::validate::check_output("error-dynamics model", &s.model_error)?;
         sink(s)
     }
 }
@@ -393,7 +393,7 @@ pub fn track(
     if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
         return Err(XynrError::InvalidParameter { field: "sim.dt".into(), message: format!("must be a positive step in seconds, got {}", cfg.dt) });
     }
-    crate::maps::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
+    crate::validate::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
     let k = state_jet_len(n);
     let gains = gains_from_poles(&cfg.poles, k)?;
     let maps = select(robot, cfg.implementation)?;
