@@ -3,6 +3,7 @@
 //! that stops early keeps every row computed before the stop and ends with a line saying where
 //! and why.
 
+use crate::model::state::Layout;
 use crate::error::{Result, XynrError};
 use crate::model::force::CartesianForce;
 use crate::maps::generic::Generic;
@@ -180,15 +181,15 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
         }
         .map_err(|e| XynrError::InvalidParameter { field: "robot.base".into(), message: format!("the base point leaves the workspace at t = {}: {e}", s.t) })?;
         q_prev = Some(q);
-        let f = force.force(&s.plant[2..2 + n], &s.plant[n + 4..2 * n + 4], s.a)?;
+        let f = force.force(&s.plant[Layout::new(n).theta()], &s.plant[Layout::new(n).theta_dot()], s.a)?;
         line.clear();
         let mut push = |v: f64| {
             use std::fmt::Write as _;
             let _ = write!(line, "{v:?},");
         };
         push(s.t);
-        s.plant.iter().take(n + 2).for_each(|&v| push(v));
-        s.plant.iter().skip(n + 2).for_each(|&v| push(v));
+        s.plant[Layout::new(n).q()].iter().for_each(|&v| push(v));
+        s.plant[Layout::new(n).qd()].iter().for_each(|&v| push(v));
         push(s.a[0]);
         push(s.a[1]);
         push(s.u[0]);

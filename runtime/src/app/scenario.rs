@@ -1,6 +1,7 @@
 //! Scenario files (TOML): parsing with unknown keys rejected, and validation of every field
 //! before anything runs. Errors name the field (`robot.passive[1].inertia`) and what would fix it.
 
+use crate::model::state::Layout;
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::error::{Result, XynrError};
 use crate::validate::{field_finite, field_len, field_positive, invalid};
@@ -458,7 +459,7 @@ impl Scenario {
             Some(s) => ext_state("track.start", s, &zeta0, n)?,
             None => {
                 let mut s = start.clone();
-                s[2 * n + 4..].copy_from_slice(&zeta0);
+                s[Layout::new(n).zeta()].copy_from_slice(&zeta0);
                 s
             }
         };

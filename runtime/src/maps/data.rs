@@ -5,11 +5,12 @@
 //!   The flat map reads orders 0..=2n+2; the reverse map writes orders 0..=2n+1.
 //! - Extended state (length 4n + 4): `[x0, y0, θ1..θn, ẋ0, ẏ0, θ̇1..θ̇n, ζ_n^(0)..ζ_n^(2n-1)]`.
 
+use crate::model::state::Layout;
 use crate::error::{Result, XynrError};
 
-/// Length of the extended state for n passive links.
+/// Length of the extended state for n passive links (see [`Layout`] for its parts).
 pub const fn state_len(n: usize) -> usize {
-    4 * n + 4
+    Layout::new(n).extended_len()
 }
 
 /// Number of CP_n derivatives the flat map reads (orders 0..=2n+2).
@@ -78,9 +79,10 @@ impl FlatOutput {
     /// The extended state (q, q̇, ζ^(0..2n-1)) this output describes.
     pub fn ext_state_into(&self, out: &mut [f64]) {
         let n = self.thdd.len();
-        out[..n + 2].copy_from_slice(&self.q);
-        out[n + 2..2 * n + 4].copy_from_slice(&self.qd);
-        out[2 * n + 4..].copy_from_slice(&self.zeta[..2 * n]);
+        let l = Layout::new(n);
+        out[l.q()].copy_from_slice(&self.q);
+        out[l.qd()].copy_from_slice(&self.qd);
+        out[l.zeta()].copy_from_slice(&self.zeta[..2 * n]);
     }
 
     /// Allocating twin of [`FlatOutput::ext_state_into`].

@@ -4,6 +4,7 @@
 //! benchmarked against, so it is written to be fast: every buffer lives in a workspace built
 //! once in [`Generic::new`], and no call allocates. The algorithm is `docs/ALGORITHM.md`.
 
+use crate::model::state::Layout;
 use crate::error::{Result, XynrError};
 use crate::maps::jet;
 use crate::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
@@ -246,8 +247,8 @@ impl Generic {
         let w = self.w;
         for j in 0..n {
             let b = j * w;
-            self.th[b] = state[2 + j];
-            self.th[b + 1] = state[n + 4 + j];
+            self.th[b] = state[Layout::new(n).theta_at(j + 1)];
+            self.th[b + 1] = state[Layout::new(n).theta_dot_at(j + 1)];
             let (s0, c0) = self.th[b].sin_cos();
             self.s[b] = s0;
             self.c[b] = c0;
@@ -261,11 +262,11 @@ impl Generic {
                 return Err(XynrError::OrthogonalLinks { link: i + 1, cos });
             }
         }
-        self.z[0] = state[2 * n + 4];
+        self.z[0] = state[Layout::new(n).zeta_at(0)];
         if !(self.z[0].abs() > ZETA_EPS) {
             return Err(XynrError::LrapSingular { link: n, value: self.z[0] });
         }
-        self.z[1] = self.z_coeff(1, state[2 * n + 5]);
+        self.z[1] = self.z_coeff(1, state[Layout::new(n).zeta_at(1)]);
         Ok(())
     }
 
@@ -342,7 +343,7 @@ impl Generic {
                 self.c[2] = c2;
             }
             if p < 2 * n {
-                self.z[p] = self.z_coeff(p, state[2 * n + 4 + p]);
+                self.z[p] = self.z_coeff(p, state[Layout::new(n).zeta_at(p)]);
             }
         }
         // LRAP accelerations at t = 0: ζ_i^(0) = e_{i,0} · [A_i]_0.
@@ -385,7 +386,8 @@ impl Generic {
         self.taylor_schedule(state, false);
         self.check_lrap()?;
         let w = self.w;
-        let (mut x0, mut y0, mut x1, mut y1) = (state[0], state[1], state[n + 2], state[n + 3]);
+        let bv = Layout::new(n).base_velocity();
+        let (mut x0, mut y0, mut x1, mut y1) = (state[Layout::BASE], state[Layout::BASE + 1], state[bv], state[bv + 1]);
         for j in 0..n {
             x0 += self.l[j] * self.c[j * w];
             y0 += self.l[j] * self.s[j * w];
@@ -538,9 +540,9 @@ impl Generic {
         let (c1, s1) = (self.c[0], self.s[0]);
         out.frame_acc = [c1 * ax + s1 * ay, -s1 * ax + c1 * ay];
         // ζ̇^(k) = ζ^(k+1) + θ̇_n ξ^(k), ζ^(2n) = e_n · u.
-        let thd_n = state[n + 4 + n - 1];
+        let thd_n = state[Layout::new(n).theta_dot_at(n)];
         for k in 0..2 * n {
-            let next = if k + 1 < 2 * n { state[2 * n + 4 + k + 1] } else { cn * u[0] + sn * u[1] };
+            let next = if k + 1 < 2 * n { state[Layout::new(n).zeta_at(k + 1)] } else { cn * u[0] + sn * u[1] };
             let xik = if k == 0 { 0.0 } else { self.xi(k) };
             out.zeta_dot[k] = next + thd_n * xik;
         }

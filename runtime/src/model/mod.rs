@@ -6,3 +6,4 @@ pub mod base;
 pub mod eq10;
 pub mod plant;
 pub mod force;
+pub mod state;

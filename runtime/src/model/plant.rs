@@ -14,6 +14,7 @@
 //!   s = (x0, y0, th_1..th_n, xd0, yd0, thd_1..thd_n),
 //! driven by the base acceleration (xdd0, ydd0) — the true acceleration, *not* a = (xdd0, ydd0 + g0).
 
+use crate::model::state::Layout;
 use crate::model::eq10::{Coefficients, Eq10};
 use crate::error::{Result, XynrError};
 use crate::validate::{check_finite, check_len, check_positive};
@@ -107,7 +108,7 @@ impl ChainPlant {
     }
     /// Length 2n + 4 of the full simulation state.
     pub fn state_dim(&self) -> usize {
-        2 * self.n + 4
+        Layout::new(self.n).plant_len()
     }
     /// Gravity g0 used by the plant.
     pub fn g0(&self) -> f64 {
@@ -183,8 +184,8 @@ impl ChainPlant {
         check_len("plant state", dim, state.len())?;
         check_len("plant state derivative", dim, ds.len())?;
         check_finite("plant state", state)?;
-        let (q, qd) = state.split_at(n + 2);
-        let (dq, dqd) = ds.split_at_mut(n + 2);
+        let (q, qd) = state.split_at(Layout::new(n).q_len());
+        let (dq, dqd) = ds.split_at_mut(Layout::new(n).q_len());
         dq.copy_from_slice(qd);
         dqd[0] = base_acc[0];
         dqd[1] = base_acc[1];
@@ -200,12 +201,13 @@ impl ChainPlant {
         check_len("plant state", self.state_dim(), state.len())?;
         check_finite("plant state", state)?;
         // Only heights enter U (Eq. 8), so the x coordinate of the joints is not tracked.
-        let mut py = state[1];
-        let (mut vx, mut vy) = (state[n + 2], state[n + 3]);
+        let v = Layout::new(n).view(state)?;
+        let mut py = v.base()[1];
+        let [mut vx, mut vy] = v.base_velocity();
         let (mut t, mut u) = (0.0, 0.0);
         for k in 0..n {
-            let th = state[2 + k];
-            let thd = state[n + 4 + k];
+            let th = v.theta()[k];
+            let thd = v.theta_dot()[k];
             let (s, c) = th.sin_cos();
             let d = self.com[k];
             let ry = py + d * s;

@@ -2,6 +2,7 @@
 //! refining every near-binding peak and bisecting to the first crossing; and the search for the
 //! shortest duration that meets them all (`plan.duration = "shortest"`).
 
+use crate::model::state::Layout;
 use crate::model::base::Base;
 use crate::error::{Result, XynrError};
 use crate::model::force::CartesianForce;
@@ -138,7 +139,7 @@ impl<'a> LimitCheck<'a> {
         }
         let mut f = [0.0; 2];
         if self.channels.iter().any(|c| c.limit == "force") {
-            let (theta, thd) = (o.q[2..2 + n].to_vec(), o.qd[2..2 + n].to_vec());
+            let (theta, thd) = (o.q[Layout::new(n).theta()].to_vec(), o.qd[Layout::new(n).theta()].to_vec());
             let a = o.a;
             f = self.force.force(&theta, &thd, a)?;
         }

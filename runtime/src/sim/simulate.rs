@@ -11,6 +11,7 @@
 //! modelled error is what the integration got wrong ([`Sample::model_error`]). (Integrating it
 //! alongside would double the integrated state for no gain in the check.)
 
+use crate::model::state::Layout;
 use crate::sim::dop853::{Dop853, Dop853Options};
 use crate::error::{Result, XynrError};
 use crate::sim::integrate::Rk4;
@@ -156,7 +157,7 @@ impl Loop<'_> {
             self.refj_t = t;
         }
         self.maps.track_step_into(y, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
-        let np = 2 * n + 4;
+        let np = Layout::new(n).plant_len();
         let (u, a) = (self.step.u, self.step.a);
         self.plant.derivative(&y[..np], [a[0], a[1] - self.g0], &mut dy[..np])?;
         dy[np..].copy_from_slice(&self.step.zeta_dot);
@@ -298,7 +299,7 @@ fn check_limits(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: 
             return Err(XynrError::OrthogonalLinks { link: i + 1, cos });
         }
     }
-    watch.lrap_of_state_into(&y[..4 * n + 4], lrap)?;
+    watch.lrap_of_state_into(&y[..Layout::new(n).extended_len()], lrap)?;
     for (i, &z) in lrap.iter().enumerate().rev() {
         if z.abs() < lim.zeta_min {
             return Err(XynrError::LrapSingular { link: i + 1, value: z });
@@ -316,7 +317,7 @@ fn check_limits(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: 
 fn collapse_cause(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: &[f64]) -> String {
     let n = watch.n();
     let mut parts = Vec::new();
-    if watch.lrap_of_state_into(&y[..4 * n + 4], lrap).is_ok() {
+    if watch.lrap_of_state_into(&y[..Layout::new(n).extended_len()], lrap).is_ok() {
         if let Some((i, z)) = lrap.iter().enumerate().min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
             parts.push(format!("smallest LRAP acceleration zeta_{}^(0) = {z:.3e} m/s^2", i + 1));
         }
@@ -357,8 +358,8 @@ impl Logger {
         }
         self.first = false;
         s.t = t;
-        s.plant.copy_from_slice(&y[..2 * n + 4]);
-        s.zeta.copy_from_slice(&y[2 * n + 4..]);
+        s.plant.copy_from_slice(&y[Layout::new(n).plant()]);
+        s.zeta.copy_from_slice(&y[Layout::new(n).zeta()]);
         s.a = a;
         s.u = u;
         s.cp = [lp.step.cp[0][0], lp.step.cp[1][0]];
@@ -415,13 +416,13 @@ pub fn track(
         nominal: FlatOutput::new(n),
         sample: Sample {
             t: 0.0,
-            plant: vec![0.0; 2 * n + 4],
+            plant: vec![0.0; Layout::new(n).plant_len()],
             zeta: vec![0.0; 2 * n],
             a: [0.0; 2],
             u: [0.0; 2],
             cp: [0.0; 2],
             cp_ref: [0.0; 2],
-            q_ref: vec![0.0; n + 2],
+            q_ref: vec![0.0; Layout::new(n).q_len()],
             zeta_ref: vec![0.0; 2 * n],
             lrap_ref: vec![0.0; n],
             a_ref: [0.0; 2],
@@ -495,7 +496,7 @@ impl Ctx<'_, '_> {
             Err(e) => return Some(Event::Stop(e)),
         };
         if let Some(th) = self.cfg.zeta_reset {
-            if y[2 * self.lp.n + 4].abs() < th {
+            if y[Layout::new(self.lp.n).zeta_at(0)].abs() < th {
                 return Some(Event::Reset);
             }
         }
@@ -515,7 +516,7 @@ impl Ctx<'_, '_> {
         lp.plan.jet_at(t, rx, ry);
         lp.refj_t = t;
         self.log.refmaps.flat_map_into(lp.plan.sigma(), &lp.refj[0], &lp.refj[1], &mut self.log.nominal)?;
-        y[2 * lp.n + 4] = reset_value(self.log.nominal.zeta[0], th);
+        y[Layout::new(lp.n).zeta_at(0)] = reset_value(self.log.nominal.zeta[0], th);
         lp.rhs(t, y, &mut self.dy)?;
         // the model continues to t, then restarts from the new actual error jet
         self.log.model.advance_to(t);
@@ -535,7 +536,7 @@ impl Ctx<'_, '_> {
             rk.step_with_first(|tt, yy, dd| lp.rhs(tt, yy, dd).map(|_| ()), t, &mut y, &dy0, t1 - t)
                 .map_err(|e| XynrError::SimulationStopped { time: t, source: Box::new(e) })?;
             if let Some(th) = self.cfg.zeta_reset {
-                if y[2 * self.lp.n + 4].abs() < th {
+                if y[Layout::new(self.lp.n).zeta_at(0)].abs() < th {
                     self.apply_reset(t1, &mut y).map_err(stop)?;
                 }
             }
@@ -596,7 +597,7 @@ impl Ctx<'_, '_> {
             // last good one.
             let t_new = dp.t();
             let mut end_event: Option<Event> = match self.cfg.zeta_reset {
-                Some(th) if dp.y()[2 * self.lp.n + 4].abs() < th => Some(Event::Reset),
+                Some(th) if dp.y()[Layout::new(self.lp.n).zeta_at(0)].abs() < th => Some(Event::Reset),
                 _ => check_limits(&mut self.watch, &mut self.lrap, dp.y(), self.lp.step.a, &self.cfg.limits).err().map(Event::Stop),
             };
             let mut t_ok = t_start;
