@@ -165,7 +165,8 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
         if let Some(d) = &mut summary.deviation {
             d.base = d.base.max((s.plant[0] - s.q_ref[0]).hypot(s.plant[1] - s.q_ref[1]));
             for i in 0..n {
-                d.angle = d.angle.max((s.plant[2 + i] - s.q_ref[2 + i]).abs());
+                let k = Layout::new(n).theta_at(i + 1);
+                d.angle = d.angle.max((s.plant[k] - s.q_ref[k]).abs());
             }
             d.accel = d.accel.max((s.a[0] - s.a_ref[0]).hypot(s.a[1] - s.a_ref[1]));
         }

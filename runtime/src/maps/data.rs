@@ -53,8 +53,8 @@ impl FlatOutput {
     /// Zeroed output sized for n links.
     pub fn new(n: usize) -> Self {
         FlatOutput {
-            q: vec![0.0; n + 2],
-            qd: vec![0.0; n + 2],
+            q: vec![0.0; Layout::new(n).q_len()],
+            qd: vec![0.0; Layout::new(n).q_len()],
             base_acc: [0.0; 2],
             a: [0.0; 2],
             frame_acc: [0.0; 2],

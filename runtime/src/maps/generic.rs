@@ -125,8 +125,8 @@ impl Generic {
         for i in 0..n {
             let (s, c) = (&self.s[i * w..i * w + 3], &self.c[i * w..i * w + 3]);
             jet::atan2_into(s, c, &mut self.th[i * w..i * w + 3], &mut self.tmp[..3]);
-            out.q[2 + i] = self.th[i * w];
-            out.qd[2 + i] = self.th[i * w + 1];
+            out.q[Layout::new(n).theta_at(i + 1)] = self.th[i * w];
+            out.qd[Layout::new(n).theta_at(i + 1)] = self.th[i * w + 1];
             out.thdd[i] = 2.0 * self.th[i * w + 2];
         }
         // Base point: x0 = CP − Σ l_j e_j and two derivatives.

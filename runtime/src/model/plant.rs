@@ -189,7 +189,9 @@ impl ChainPlant {
         dq.copy_from_slice(qd);
         dqd[0] = base_acc[0];
         dqd[1] = base_acc[1];
-        self.theta_ddot(&q[2..], &qd[2..], base_acc, &mut dqd[2..])
+        // q and q̇ share one layout: the base pair, then the angles (or their rates).
+        let th = Layout::new(n).theta();
+        self.theta_ddot(&q[th.clone()], &qd[th.clone()], base_acc, &mut dqd[th])
     }
 
     /// Kinetic and potential energy (T, U) of the passive links, written directly from the
@@ -471,8 +473,8 @@ mod tests {
                 y[0] = 0.3;
                 y[1] = -0.2;
                 for k in 0..n {
-                    y[2 + k] = rng.gen_range(-3.0..3.0);
-                    y[n + 4 + k] = rng.gen_range(-1.5..1.5);
+                    y[Layout::new(n).theta_at(k + 1)] = rng.gen_range(-3.0..3.0);
+                    y[Layout::new(n).theta_dot_at(k + 1)] = rng.gen_range(-1.5..1.5);
                 }
                 let e0 = plant.energy(&y).unwrap();
                 // Energy scale: kinetic energy plus the largest potential swing, so the relative

@@ -1,6 +1,7 @@
 //! Rest-to-rest and general planning: the degree 4(n+1)−1 polynomial for CP_n (Eq. 40) and its
 //! feasibility along the whole trajectory (every LRAP acceleration, every adjacent link pair).
 
+use crate::model::state::Layout;
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::{state_jet_len, state_len, FlatOutput};
@@ -482,18 +483,20 @@ impl Plan {
                 // branch hides the sign, so compare directions of consecutive samples.
                 // Outermost link first: once ζ_n^(0) nears zero the inner links are undefined.
                 for i in (0..n).rev() {
-                    let dot = (out.q[2 + i] - prev.q[2 + i]).cos();
+                    let k = Layout::new(n).theta_at(i + 1);
+                    let dot = (out.q[k] - prev.q[k]).cos();
                     if dot < 0.0 {
                         let time = self.bisect_lrap(maps, i, t - dt, t)?;
                         return Err(self.lrap_error(i, time));
                     }
                 }
                 for i in 0..n.saturating_sub(1) {
-                    let c0 = (prev.q[2 + i] - prev.q[3 + i]).cos();
-                    let c1 = (out.q[2 + i] - out.q[3 + i]).cos();
+                    let k = Layout::new(n).theta_at(i + 1);
+                    let c0 = (prev.q[k] - prev.q[k + 1]).cos();
+                    let c1 = (out.q[k] - out.q[k + 1]).cos();
                     if c0 * c1 <= 0.0 {
                         let sign = c0.signum();
-                        let time = self.bisect(maps, t - dt, t, |o, _| sign * (o.q[2 + i] - o.q[3 + i]).cos(), 0.0);
+                        let time = self.bisect(maps, t - dt, t, |o, _| sign * (o.q[k] - o.q[k + 1]).cos(), 0.0);
                         return Err(XynrError::PlanSingular {
                             quantity: "cos(theta_i - theta_{i+1}) (adjacent links orthogonal)",
                             link: i + 1,
@@ -510,7 +513,8 @@ impl Plan {
                 }
             }
             for (i, mc) in min_cos.iter_mut().enumerate() {
-                let c = (out.q[2 + i] - out.q[3 + i]).cos().abs();
+                let k = Layout::new(n).theta_at(i + 1);
+                let c = (out.q[k] - out.q[k + 1]).cos().abs();
                 if c < mc.0 {
                     *mc = (c, t);
                 }

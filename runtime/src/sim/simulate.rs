@@ -294,7 +294,8 @@ impl ErrorModel {
 fn check_limits(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: &[f64], a: [f64; 2], lim: &StopLimits) -> Result<()> {
     let n = watch.n();
     for i in 0..n.saturating_sub(1) {
-        let cos = (y[2 + i] - y[3 + i]).cos();
+        let k = Layout::new(n).theta_at(i + 1);
+        let cos = (y[k] - y[k + 1]).cos();
         if cos.abs() < lim.cos_min {
             return Err(XynrError::OrthogonalLinks { link: i + 1, cos });
         }
@@ -324,7 +325,7 @@ fn collapse_cause(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y
     } else {
         parts.push("the LRAP accelerations cannot be evaluated (some zeta_i^(0) is zero)".into());
     }
-    if let Some((i, c)) = (0..n.saturating_sub(1)).map(|i| (i, (y[2 + i] - y[3 + i]).cos())).min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
+    if let Some((i, c)) = (0..n.saturating_sub(1)).map(|i| (i, (y[Layout::new(n).theta_at(i + 1)] - y[Layout::new(n).theta_at(i + 2)]).cos())).min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
         parts.push(format!("smallest pivot cos(theta_{} - theta_{}) = {c:.3e}", i + 1, i + 2));
     }
     parts.join(", ")
