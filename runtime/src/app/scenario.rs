@@ -497,7 +497,7 @@ impl Scenario {
             return Err(invalid("sim.dt", format!("must not exceed plan.duration = {duration}, got {dt}")));
         }
         if duration / dt > crate::sim::simulate::MAX_STEPS {
-            return Err(invalid("sim.dt", format!("{:e} steps over plan.duration = {duration} s is more than {:e}; use a larger dt", duration / dt, crate::sim::simulate::MAX_STEPS)));
+            return Err(invalid("sim.dt", format!("{:e} steps over plan.duration = {duration:e} s is more than {:e}; use a larger dt or a shorter plan.duration", duration / dt, crate::sim::simulate::MAX_STEPS)));
         }
         let method = match sim.method.as_deref() {
             None | Some("adaptive") => {
