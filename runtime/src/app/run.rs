@@ -3,6 +3,7 @@
 //! that stops early keeps every row computed before the stop and ends with a line saying where
 //! and why.
 
+use crate::model::state::Layout;
 use crate::error::{Result, XynrError};
 use crate::model::force::CartesianForce;
 use crate::maps::generic::Generic;
@@ -139,7 +140,7 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
             plan.sigma()[i] * feas.min_lrap[i].0
         })
         .collect();
-    let io = |e: std::io::Error| XynrError::InvalidParameter { field: "output".into(), message: format!("cannot write the CSV: {e}") };
+    let io = |e: std::io::Error| XynrError::Io { what: "the run's CSV".into(), action: "write", message: e.to_string() };
     writeln!(csv, "{}", csv_header(n)).map_err(io)?;
     let mut force = CartesianForce::new(ChainPlant::from_robot(&sc.robot), None)?;
     let cfg = TrackConfig { zeta_reset: sc.zeta_reset, implementation, limits: sc.limits, method: sc.method, ..TrackConfig::new(sc.dt, sc.poles.clone()) };
@@ -175,7 +176,8 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
         if let Some(d) = &mut summary.deviation {
             d.base = d.base.max((s.plant[0] - s.q_ref[0]).hypot(s.plant[1] - s.q_ref[1]));
             for i in 0..n {
-                d.angle = d.angle.max((s.plant[2 + i] - s.q_ref[2 + i]).abs());
+                let k = Layout::new(n).theta_at(i + 1);
+                d.angle = d.angle.max((s.plant[k] - s.q_ref[k]).abs());
             }
             d.accel = d.accel.max((s.a[0] - s.a_ref[0]).hypot(s.a[1] - s.a_ref[1]));
         }
@@ -191,15 +193,15 @@ pub fn run(sc: &Scenario, implementation: Impl, csv: &mut dyn Write) -> Result<S
         }
         .map_err(|e| XynrError::InvalidParameter { field: "robot.base".into(), message: format!("the base point leaves the workspace at t = {}: {e}", s.t) })?;
         q_prev = Some(q);
-        let f = force.force(&s.plant[2..2 + n], &s.plant[n + 4..2 * n + 4], s.a)?;
+        let f = force.force(&s.plant[Layout::new(n).theta()], &s.plant[Layout::new(n).theta_dot()], s.a)?;
         line.clear();
         let mut push = |v: f64| {
             use std::fmt::Write as _;
             let _ = write!(line, "{v:?},");
         };
         push(s.t);
-        s.plant.iter().take(n + 2).for_each(|&v| push(v));
-        s.plant.iter().skip(n + 2).for_each(|&v| push(v));
+        s.plant[Layout::new(n).q()].iter().for_each(|&v| push(v));
+        s.plant[Layout::new(n).qd()].iter().for_each(|&v| push(v));
         push(s.a[0]);
         push(s.a[1]);
         push(s.u[0]);

@@ -14,6 +14,7 @@
 //!   s = (x0, y0, th_1..th_n, xd0, yd0, thd_1..thd_n),
 //! driven by the base acceleration (xdd0, ydd0) — the true acceleration, *not* a = (xdd0, ydd0 + g0).
 
+use crate::model::state::Layout;
 use crate::model::eq10::{Coefficients, Eq10};
 use crate::error::{Result, XynrError};
 use crate::validate::{check_finite, check_len, check_positive};
@@ -53,7 +54,7 @@ impl ChainPlant {
             });
         }
         if spacings.len() != n && spacings.len() + 1 != n {
-            return Err(XynrError::WrongLength { what: "plant spacings", n, expected: n - 1, got: spacings.len() });
+            return Err(XynrError::WrongLength { what: "plant spacings", n: Some(n), expected: n - 1, got: spacings.len() });
         }
         if !g0.is_finite() {
             return Err(XynrError::InvalidParameter { field: "plant.g0".into(), message: format!("must be finite, got {g0}") });
@@ -107,7 +108,7 @@ impl ChainPlant {
     }
     /// Length 2n + 4 of the full simulation state.
     pub fn state_dim(&self) -> usize {
-        2 * self.n + 4
+        Layout::new(self.n).plant_len()
     }
     /// Gravity g0 used by the plant.
     pub fn g0(&self) -> f64 {
@@ -183,12 +184,14 @@ impl ChainPlant {
         check_len("plant state", dim, state.len())?;
         check_len("plant state derivative", dim, ds.len())?;
         check_finite("plant state", state)?;
-        let (q, qd) = state.split_at(n + 2);
-        let (dq, dqd) = ds.split_at_mut(n + 2);
+        let (q, qd) = state.split_at(Layout::new(n).q_len());
+        let (dq, dqd) = ds.split_at_mut(Layout::new(n).q_len());
         dq.copy_from_slice(qd);
         dqd[0] = base_acc[0];
         dqd[1] = base_acc[1];
-        self.theta_ddot(&q[2..], &qd[2..], base_acc, &mut dqd[2..])
+        // q and q̇ share one layout: the base pair, then the angles (or their rates).
+        let th = Layout::new(n).theta();
+        self.theta_ddot(&q[th.clone()], &qd[th.clone()], base_acc, &mut dqd[th])
     }
 
     /// Kinetic and potential energy (T, U) of the passive links, written directly from the
@@ -200,12 +203,13 @@ impl ChainPlant {
         check_len("plant state", self.state_dim(), state.len())?;
         check_finite("plant state", state)?;
         // Only heights enter U (Eq. 8), so the x coordinate of the joints is not tracked.
-        let mut py = state[1];
-        let (mut vx, mut vy) = (state[n + 2], state[n + 3]);
+        let v = Layout::new(n).view(state)?;
+        let mut py = v.base()[1];
+        let [mut vx, mut vy] = v.base_velocity();
         let (mut t, mut u) = (0.0, 0.0);
         for k in 0..n {
-            let th = state[2 + k];
-            let thd = state[n + 4 + k];
+            let th = v.theta()[k];
+            let thd = v.theta_dot()[k];
             let (s, c) = th.sin_cos();
             let d = self.com[k];
             let ry = py + d * s;
@@ -384,8 +388,8 @@ mod tests {
         assert!(eq.solve("paper", &mut nalgebra::DVector::from_element(2, 1.0)).is_ok());
         // A buffer of the wrong size is an error, not a panic.
         eq.du = nalgebra::DMatrix::zeros(3, 3);
-        assert!(matches!(eq.solve("resized", &mut nalgebra::DVector::from_element(2, 1.0)), Err(XynrError::DimensionMismatch { .. })));
-        assert!(matches!(eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]), Err(XynrError::DimensionMismatch { .. })));
+        assert!(matches!(eq.solve("resized", &mut nalgebra::DVector::from_element(2, 1.0)), Err(XynrError::WrongLength { .. })));
+        assert!(matches!(eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]), Err(XynrError::WrongLength { .. })));
     }
 
     /// With the CP hinge, Eq. (7) gives M_ii / S_i = l_i and M_ij / S_i = l_j for i > j (Eq. 12).
@@ -469,8 +473,8 @@ mod tests {
                 y[0] = 0.3;
                 y[1] = -0.2;
                 for k in 0..n {
-                    y[2 + k] = rng.gen_range(-3.0..3.0);
-                    y[n + 4 + k] = rng.gen_range(-1.5..1.5);
+                    y[Layout::new(n).theta_at(k + 1)] = rng.gen_range(-3.0..3.0);
+                    y[Layout::new(n).theta_dot_at(k + 1)] = rng.gen_range(-1.5..1.5);
                 }
                 let e0 = plant.energy(&y).unwrap();
                 // Energy scale: kinetic energy plus the largest potential swing, so the relative
@@ -536,7 +540,7 @@ mod tests {
         let mut out = [0.0; 2];
         assert!(matches!(
             plant.theta_ddot(&[0.0], &[0.0, 0.0], [0.0, 0.0], &mut out),
-            Err(XynrError::DimensionMismatch { .. })
+            Err(XynrError::WrongLength { .. })
         ));
         assert!(matches!(
             plant.theta_ddot(&[0.0, f64::NAN], &[0.0, 0.0], [0.0, 0.0], &mut out),

@@ -11,6 +11,7 @@
 //! modelled error is what the integration got wrong ([`Sample::model_error`]). (Integrating it
 //! alongside would double the integrated state for no gain in the check.)
 
+use crate::model::state::Layout;
 use crate::sim::dop853::{Dop853, Dop853Options};
 use crate::error::{Result, XynrError};
 use crate::sim::integrate::Rk4;
@@ -156,7 +157,7 @@ impl Loop<'_> {
             self.refj_t = t;
         }
         self.maps.track_step_into(y, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
-        let np = 2 * n + 4;
+        let np = Layout::new(n).plant_len();
         let (u, a) = (self.step.u, self.step.a);
         self.plant.derivative(&y[..np], [a[0], a[1] - self.g0], &mut dy[..np])?;
         dy[np..].copy_from_slice(&self.step.zeta_dot);
@@ -245,7 +246,7 @@ impl ErrorModel {
             a[(k - 1) * k + j] = -w;
         }
         let phi = expm(&a.iter().map(|v| v * h).collect::<Vec<_>>(), k);
-        if !crate::maps::all_finite(&phi) {
+        if !crate::validate::all_finite(&phi) {
             return Err(XynrError::InvalidParameter {
                 field: "track.poles".into(),
                 message: format!("the error dynamics' exp(A·dt) overflows at dt = {h} s: the poles are too fast to be followed on this output grid; use slower poles or a smaller sim.dt"),
@@ -293,12 +294,13 @@ impl ErrorModel {
 fn check_limits(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: &[f64], a: [f64; 2], lim: &StopLimits) -> Result<()> {
     let n = watch.n();
     for i in 0..n.saturating_sub(1) {
-        let cos = (y[2 + i] - y[3 + i]).cos();
+        let k = Layout::new(n).theta_at(i + 1);
+        let cos = (y[k] - y[k + 1]).cos();
         if cos.abs() < lim.cos_min {
             return Err(XynrError::OrthogonalLinks { link: i + 1, cos });
         }
     }
-    watch.lrap_of_state_into(&y[..4 * n + 4], lrap)?;
+    watch.lrap_of_state_into(&y[..Layout::new(n).extended_len()], lrap)?;
     for (i, &z) in lrap.iter().enumerate().rev() {
         if z.abs() < lim.zeta_min {
             return Err(XynrError::LrapSingular { link: i + 1, value: z });
@@ -316,14 +318,14 @@ fn check_limits(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: 
 fn collapse_cause(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: &[f64]) -> String {
     let n = watch.n();
     let mut parts = Vec::new();
-    if watch.lrap_of_state_into(&y[..4 * n + 4], lrap).is_ok() {
+    if watch.lrap_of_state_into(&y[..Layout::new(n).extended_len()], lrap).is_ok() {
         if let Some((i, z)) = lrap.iter().enumerate().min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
             parts.push(format!("smallest LRAP acceleration zeta_{}^(0) = {z:.3e} m/s^2", i + 1));
         }
     } else {
         parts.push("the LRAP accelerations cannot be evaluated (some zeta_i^(0) is zero)".into());
     }
-    if let Some((i, c)) = (0..n.saturating_sub(1)).map(|i| (i, (y[2 + i] - y[3 + i]).cos())).min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
+    if let Some((i, c)) = (0..n.saturating_sub(1)).map(|i| (i, (y[Layout::new(n).theta_at(i + 1)] - y[Layout::new(n).theta_at(i + 2)]).cos())).min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
         parts.push(format!("smallest pivot cos(theta_{} - theta_{}) = {c:.3e}", i + 1, i + 2));
     }
     parts.join(", ")
@@ -357,8 +359,8 @@ impl Logger {
         }
         self.first = false;
         s.t = t;
-        s.plant.copy_from_slice(&y[..2 * n + 4]);
-        s.zeta.copy_from_slice(&y[2 * n + 4..]);
+        s.plant.copy_from_slice(&y[Layout::new(n).plant()]);
+        s.zeta.copy_from_slice(&y[Layout::new(n).zeta()]);
         s.a = a;
         s.u = u;
         s.cp = [lp.step.cp[0][0], lp.step.cp[1][0]];
@@ -368,7 +370,7 @@ impl Logger {
         s.a_ref = self.nominal.a;
         self.model.advance_to(t);
         s.model_error = self.model.position();
-        crate::maps::check_output("error-dynamics model", &s.model_error)?;
+        crate::validate::check_output("error-dynamics model", &s.model_error)?;
         sink(s)
     }
 }
@@ -393,7 +395,7 @@ pub fn track(
     if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
         return Err(XynrError::InvalidParameter { field: "sim.dt".into(), message: format!("must be a positive step in seconds, got {}", cfg.dt) });
     }
-    crate::maps::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
+    crate::validate::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
     let k = state_jet_len(n);
     let gains = gains_from_poles(&cfg.poles, k)?;
     let maps = select(robot, cfg.implementation)?;
@@ -415,13 +417,13 @@ pub fn track(
         nominal: FlatOutput::new(n),
         sample: Sample {
             t: 0.0,
-            plant: vec![0.0; 2 * n + 4],
+            plant: vec![0.0; Layout::new(n).plant_len()],
             zeta: vec![0.0; 2 * n],
             a: [0.0; 2],
             u: [0.0; 2],
             cp: [0.0; 2],
             cp_ref: [0.0; 2],
-            q_ref: vec![0.0; n + 2],
+            q_ref: vec![0.0; Layout::new(n).q_len()],
             zeta_ref: vec![0.0; 2 * n],
             lrap_ref: vec![0.0; n],
             a_ref: [0.0; 2],
@@ -495,7 +497,7 @@ impl Ctx<'_, '_> {
             Err(e) => return Some(Event::Stop(e)),
         };
         if let Some(th) = self.cfg.zeta_reset {
-            if y[2 * self.lp.n + 4].abs() < th {
+            if y[Layout::new(self.lp.n).zeta_at(0)].abs() < th {
                 return Some(Event::Reset);
             }
         }
@@ -515,7 +517,7 @@ impl Ctx<'_, '_> {
         lp.plan.jet_at(t, rx, ry);
         lp.refj_t = t;
         self.log.refmaps.flat_map_into(lp.plan.sigma(), &lp.refj[0], &lp.refj[1], &mut self.log.nominal)?;
-        y[2 * lp.n + 4] = reset_value(self.log.nominal.zeta[0], th);
+        y[Layout::new(lp.n).zeta_at(0)] = reset_value(self.log.nominal.zeta[0], th);
         lp.rhs(t, y, &mut self.dy)?;
         // the model continues to t, then restarts from the new actual error jet
         self.log.model.advance_to(t);
@@ -535,7 +537,7 @@ impl Ctx<'_, '_> {
             rk.step_with_first(|tt, yy, dd| lp.rhs(tt, yy, dd).map(|_| ()), t, &mut y, &dy0, t1 - t)
                 .map_err(|e| XynrError::SimulationStopped { time: t, source: Box::new(e) })?;
             if let Some(th) = self.cfg.zeta_reset {
-                if y[2 * self.lp.n + 4].abs() < th {
+                if y[Layout::new(self.lp.n).zeta_at(0)].abs() < th {
                     self.apply_reset(t1, &mut y).map_err(stop)?;
                 }
             }
@@ -596,7 +598,7 @@ impl Ctx<'_, '_> {
             // last good one.
             let t_new = dp.t();
             let mut end_event: Option<Event> = match self.cfg.zeta_reset {
-                Some(th) if dp.y()[2 * self.lp.n + 4].abs() < th => Some(Event::Reset),
+                Some(th) if dp.y()[Layout::new(self.lp.n).zeta_at(0)].abs() < th => Some(Event::Reset),
                 _ => check_limits(&mut self.watch, &mut self.lrap, dp.y(), self.lp.step.a, &self.cfg.limits).err().map(Event::Stop),
             };
             let mut t_ok = t_start;
