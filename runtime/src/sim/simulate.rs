@@ -144,7 +144,23 @@ struct Loop<'a> {
     refj_t: f64,
 }
 
-impl Loop<'_> {
+impl<'a> Loop<'a> {
+    fn new(robot: &Robot, plan: &'a Plan, gains: Vec<f64>, implementation: Impl) -> Result<Self> {
+        let n = robot.n();
+        let k = state_jet_len(n);
+        Ok(Loop {
+            plan,
+            maps: select(robot, implementation)?,
+            step: TrackStep::new(n),
+            plant: ChainPlant::from_robot(robot),
+            gains,
+            g0: robot.g0(),
+            n,
+            refj: [vec![0.0; k + 1], vec![0.0; k + 1]],
+            refj_t: f64::NAN,
+        })
+    }
+
     /// u = CP_d^[2n+2] + Σ w_j (CP_d^[j] − CP^[j]) per axis, and the controller's output, in
     /// one fused call of the maps (reverse map, tracking law, controller).
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
@@ -180,6 +196,29 @@ impl Loop<'_> {
     fn error_jet(&self) -> [Vec<f64>; 2] {
         let k = self.gains.len();
         [0, 1].map(|axis| (0..k).map(|j| self.refj[axis][j] - self.step.cp[axis][j]).collect())
+    }
+}
+
+/// The closed loop's right-hand side on its own (tracking law, controller and plant, as
+/// [`track`] integrates it) without the rows, the watch or the self-check: for running other
+/// integrators on the same problem (`cargo run --release -p runtime --example integrators`).
+pub struct ClosedLoopRhs<'a> {
+    lp: Loop<'a>,
+}
+
+impl<'a> ClosedLoopRhs<'a> {
+    /// The right-hand side of `track` for this robot, plan, poles and implementation.
+    pub fn new(robot: &Robot, plan: &'a Plan, poles: &[f64], implementation: Impl) -> Result<Self> {
+        let gains = gains_from_poles(poles, state_jet_len(robot.n()))?;
+        Ok(ClosedLoopRhs { lp: Loop::new(robot, plan, gains, implementation)? })
+    }
+
+    /// dy = f(t, y) for the extended state (plant 2n + 4, controller 2n); `Err` where the maps
+    /// are singular.
+    pub fn eval(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
+        crate::validate::check_len("closed-loop state", 4 * self.lp.n + 4, y.len())?;
+        crate::validate::check_len("closed-loop derivative", 4 * self.lp.n + 4, dy.len())?;
+        self.lp.rhs(t, y, dy).map(|_| ())
     }
 }
 
@@ -398,18 +437,7 @@ pub fn track(
     crate::validate::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
     let k = state_jet_len(n);
     let gains = gains_from_poles(&cfg.poles, k)?;
-    let maps = select(robot, cfg.implementation)?;
-    let mut lp = Loop {
-        plan,
-        maps,
-        step: TrackStep::new(n),
-        plant: ChainPlant::from_robot(robot),
-        gains,
-        g0: robot.g0(),
-        n,
-        refj: [vec![0.0; k + 1], vec![0.0; k + 1]],
-        refj_t: f64::NAN,
-    };
+    let mut lp = Loop::new(robot, plan, gains, cfg.implementation)?;
     let h_grid = plan.duration() / ((plan.duration() / cfg.dt).round().max(1.0));
     let mut log = Logger {
         model: ErrorModel::new(&lp.gains, h_grid)?,
