@@ -60,6 +60,24 @@ enum Cmd {
         /// The scenario TOML file.
         file: PathBuf,
     },
+    /// Sweep model mismatch, noise, lag, delay, sampling and pushes on a tracking scenario and
+    /// score how often the controller still converges (out/NAME-robust.csv, figures, index.html).
+    Robust {
+        /// The scenario TOML file (needs a [track] section; a [robust] table may set the ranges).
+        file: PathBuf,
+        /// Fewer values and repetitions (5 values, 3 noise repetitions, 1 push pattern).
+        #[arg(long)]
+        quick: bool,
+        /// Output directory.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Worker threads (0: one per core). The results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Seed of the noise draws and push patterns.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Time generated against generic per function and n (interleaved), and the closed loop.
     Bench {
         /// A shorter run (under 30 s on two cores).
@@ -206,6 +224,42 @@ fn check(sc: &Scenario) -> Result<()> {
     Ok(())
 }
 
+/// `xynr robust`: the sweep, its CSV (temporary file renamed into place once every trial has
+/// run, so a failed sweep leaves an earlier CSV alone), the figures, the index section, and the
+/// score lines on stdout.
+fn robust(file: &Path, quick: bool, out: &Path, threads: usize, seed: u64) -> Result<()> {
+    use runtime::app::robust as rb;
+    let sc = load(file)?;
+    let spec = rb::Spec::for_scenario(&sc, quick)?;
+    let plan = rb::prepare(&sc)?;
+    prepare_out(out)?;
+    runtime::app::scenario::check_name(&sc.name)?;
+    let trials = rb::trials(&sc, &spec, seed);
+    let pb = ProgressBar::new((trials.len() + rb::Criterion::ALL.len()) as u64);
+    pb.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}").expect("valid template"));
+    pb.set_message(format!("{} trials of {}", trials.len(), sc.name));
+    let outcomes = rb::sweep(&sc, &plan, &spec, &trials, threads, &|| pb.inc(1))?;
+    let entry = format!("{}-robust", sc.name);
+    let path = out.join(format!("{entry}.csv"));
+    let tmp = out.join(format!(".{entry}.csv.partial"));
+    fs::write(&tmp, rb::csv(&outcomes)).with_context(|| format!("cannot write {}", tmp.display()))?;
+    fs::rename(&tmp, &path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
+    let figures = report::robust::draw_all(out, &entry, &sc.name, &outcomes, &spec, &mut |f| {
+        pb.set_message(f.to_string());
+        pb.inc(1);
+    })?;
+    let scores = rb::scores(&outcomes);
+    let command = format!("xynr robust {}{} --seed {seed}", file.display(), if quick { " --quick" } else { "" });
+    let section = report::robust::section(&sc.name, &command, &format!("{entry}.csv"), &scores, &spec, &figures);
+    let index = report::html::write_robust_index(out, &entry, &section)?;
+    pb.finish_and_clear();
+    eprintln!("wrote {} ({} trials), the figures in {}/{entry}/ and {}", path.display(), outcomes.len(), out.display(), index.display());
+    for line in rb::score_lines(&scores) {
+        println!("{line}");
+    }
+    Ok(())
+}
+
 fn main_inner() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
@@ -237,8 +291,12 @@ fn main_inner() -> Result<()> {
         }
         Cmd::Check { file } => {
             let sc = load(&file)?;
+            if sc.robust.is_some() {
+                runtime::app::robust::Spec::for_scenario(&sc, false)?;
+            }
             check(&sc)?;
         }
+        Cmd::Robust { file, quick, out, threads, seed } => robust(&file, quick, &out, threads, seed)?,
         Cmd::Bench { quick, plot } => {
             runtime::app::bench::pairs(quick, |r| println!("{}", r.line()))?;
             // best of three, the two integrators interleaved so that machine load hits both alike

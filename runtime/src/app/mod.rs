@@ -11,3 +11,5 @@ pub mod bench;
 pub mod paper;
 #[cfg(feature = "cli")]
 pub mod report;
+#[cfg(feature = "cli")]
+pub mod robust;

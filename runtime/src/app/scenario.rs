@@ -22,6 +22,9 @@ struct RawScenario {
     track: Option<RawTrack>,
     #[serde(default)]
     sim: Option<RawSim>,
+    /// `[robust]`: the sweep settings of `xynr robust`, validated by `app::robust`.
+    #[serde(default)]
+    robust: Option<toml::Table>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -232,6 +235,10 @@ pub struct Scenario {
     pub limits: StopLimits,
     /// The file's text, kept so reports can show what produced them.
     pub source: String,
+    /// The `[robust]` table as written (`xynr robust` and `xynr check` validate it).
+    pub robust: Option<toml::Table>,
+    /// True when the file has a `[track]` section (`xynr robust` needs one).
+    pub has_track: bool,
 }
 
 fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrError {
@@ -476,6 +483,7 @@ impl Scenario {
                 (s.duration, Some(s))
             }
         };
+        let has_track = raw.track.is_some();
         let track = raw.track.clone().unwrap_or(RawTrack { start: None, zeta: None, poles: None, zeta_reset: None });
         let zeta0 = match &track.zeta {
             Some(z) => {
@@ -577,6 +585,8 @@ impl Scenario {
             csv_every,
             limits,
             source: text.to_string(),
+            robust: raw.robust,
+            has_track,
         })
     }
 

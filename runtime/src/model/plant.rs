@@ -155,6 +155,20 @@ impl ChainPlant {
     /// Passive joint accelerations thdd from Eq. (10) for base acceleration (xdd0, ydd0):
     /// D_u thdd = -(N_u + g_u + D_au^T (xdd0, ydd0)), solved by Cholesky. Never allocates.
     pub fn theta_ddot(&mut self, theta: &[f64], theta_dot: &[f64], base_acc: [f64; 2], out: &mut [f64]) -> Result<()> {
+        self.theta_ddot_with(theta, theta_dot, base_acc, None, out)
+    }
+
+    /// [`ChainPlant::theta_ddot`] with a generalized force Q on the passive coordinates θ on the
+    /// right-hand side of Eq. (10): D_u thdd = Q - (N_u + g_u + D_au^T (xdd0, ydd0)). Q_i is the
+    /// virtual work per δθ_i (N m): a torque τ at joint j (between links j−1 and j) is Q_j = τ,
+    /// Q_{j−1} = −τ. Used by the robustness sweep's pushes (`sim::perturb`).
+    pub fn theta_ddot_forced(&mut self, theta: &[f64], theta_dot: &[f64], base_acc: [f64; 2], force: &[f64], out: &mut [f64]) -> Result<()> {
+        check_len("generalized force", self.n, force.len())?;
+        check_finite("generalized force", force)?;
+        self.theta_ddot_with(theta, theta_dot, base_acc, Some(force), out)
+    }
+
+    fn theta_ddot_with(&mut self, theta: &[f64], theta_dot: &[f64], base_acc: [f64; 2], force: Option<&[f64]>, out: &mut [f64]) -> Result<()> {
         let n = self.n;
         check_len("theta", n, theta.len())?;
         check_len("theta_dot", n, theta_dot.len())?;
@@ -169,6 +183,10 @@ impl ChainPlant {
         for (i, o) in out.iter_mut().enumerate() {
             *o = -(eq.nu[i] + eq.gu[i] + eq.dau_t[(i, 0)] * xdd0 + eq.dau_t[(i, 1)] * ydd0);
         }
+        if let Some(q) = force {
+            // added after the unforced sum, so a zero force changes no bit of the result
+            out.iter_mut().zip(q).for_each(|(o, q)| *o += q);
+        }
         eq.factor_solve("passive-chain mass matrix", &mut DVectorViewMut::from_slice(out, n))?;
         if out.iter().any(|v| !v.is_finite()) {
             return Err(XynrError::Overflow { what: "passive joint accelerations" });
@@ -178,6 +196,18 @@ impl ChainPlant {
 
     /// Time derivative of the full state s = (x0, y0, th, xd0, yd0, thd) under base acceleration (xdd0, ydd0).
     pub fn derivative(&mut self, state: &[f64], base_acc: [f64; 2], ds: &mut [f64]) -> Result<()> {
+        self.derivative_with(state, base_acc, None, ds)
+    }
+
+    /// [`ChainPlant::derivative`] with the generalized force `force` on θ (see
+    /// [`ChainPlant::theta_ddot_forced`]).
+    pub fn derivative_forced(&mut self, state: &[f64], base_acc: [f64; 2], force: &[f64], ds: &mut [f64]) -> Result<()> {
+        check_len("generalized force", self.n, force.len())?;
+        check_finite("generalized force", force)?;
+        self.derivative_with(state, base_acc, Some(force), ds)
+    }
+
+    fn derivative_with(&mut self, state: &[f64], base_acc: [f64; 2], force: Option<&[f64]>, ds: &mut [f64]) -> Result<()> {
         let n = self.n;
         let dim = self.state_dim();
         check_len("plant state", dim, state.len())?;
@@ -188,7 +218,7 @@ impl ChainPlant {
         dq.copy_from_slice(qd);
         dqd[0] = base_acc[0];
         dqd[1] = base_acc[1];
-        self.theta_ddot(&q[2..], &qd[2..], base_acc, &mut dqd[2..])
+        self.theta_ddot_with(&q[2..], &qd[2..], base_acc, force, &mut dqd[2..])
     }
 
     /// Kinetic and potential energy (T, U) of the passive links, written directly from the

@@ -4,3 +4,6 @@
 pub mod integrate;
 pub mod dop853;
 pub mod simulate;
+
+/// The perturbed closed loop of `xynr robust` (a child of [`simulate`], re-exported here).
+pub use simulate::perturb;

@@ -20,6 +20,11 @@ use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
 use crate::maps::specialised::{select, FlatMaps, Impl};
 
+// A child module, so the perturbed loop can reach `Loop` without widening its visibility.
+#[path = "perturb.rs"]
+pub mod perturb;
+use perturb::{Perturbation, Signal};
+
 /// When the closed loop counts as "near a singularity" and stops, rather than feed a motor
 /// command that grows without bound. Checked on the actual state at every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -141,12 +146,17 @@ struct Loop<'a> {
     refj: [Vec<f64>; 2],
     /// Time `refj` was evaluated at: RK4 asks for t + h/2 twice and the logging for t again.
     refj_t: f64,
+    /// The perturbed signal path of `xynr robust` ([`perturb`]); `None` on the nominal loop.
+    signal: Option<Box<Signal>>,
 }
 
 impl Loop<'_> {
     /// u = CP_d^[2n+2] + Σ w_j (CP_d^[j] − CP^[j]) per axis, and the controller's output, in
     /// one fused call of the maps (reverse map, tracking law, controller).
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
+        if self.signal.is_some() {
+            return self.rhs_perturbed(t, y, dy);
+        }
         let n = self.n;
         // Same time up to rounding: RK4's last stage lands on t + h, which the next step calls
         // (s + 1)·h; the two differ by an ulp at most, far below any step.
@@ -171,7 +181,8 @@ impl Loop<'_> {
             self.plan.jet_at(t, rx, ry);
             self.refj_t = t;
         }
-        self.maps.track_step_into(y, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
+        // the true state (a lagging actuator's two states follow it)
+        self.maps.track_step_into(&y[..4 * self.n + 4], [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
         Ok((self.step.u, self.step.a))
     }
 
@@ -358,7 +369,7 @@ impl Logger {
         self.first = false;
         s.t = t;
         s.plant.copy_from_slice(&y[..2 * n + 4]);
-        s.zeta.copy_from_slice(&y[2 * n + 4..]);
+        s.zeta.copy_from_slice(&y[2 * n + 4..4 * n + 4]);
         s.a = a;
         s.u = u;
         s.cp = [lp.step.cp[0][0], lp.step.cp[1][0]];
@@ -382,14 +393,29 @@ fn reset_value(nominal_zeta0: f64, threshold: f64) -> f64 {
 /// calling `sink` at every multiple of `cfg.dt` from t = 0 to t = T. On a singularity it stops
 /// with [`XynrError::SimulationStopped`] at that time (located inside the step for the adaptive
 /// method); every sample before it has reached `sink`. Returns the number of samples.
-pub fn track(
+pub fn track(robot: &Robot, plan: &Plan, start: &[f64], cfg: &TrackConfig, sink: impl FnMut(&Sample) -> Result<()>) -> Result<usize> {
+    track_with(robot, plan, start, cfg, None, sink)
+}
+
+/// [`track`] with the simulated plant and the signal path perturbed as `perturbation` says
+/// (see [`perturb`]); the controller keeps `robot`. The samples report the true state and the
+/// controller's output on it. Needs the adaptive method (the perturbed loop restarts the
+/// integrator at the signal's jumps).
+pub fn track_with(
     robot: &Robot,
     plan: &Plan,
     start: &[f64],
     cfg: &TrackConfig,
+    perturbation: Option<&Perturbation>,
     mut sink: impl FnMut(&Sample) -> Result<()>,
 ) -> Result<usize> {
     let n = robot.n();
+    if let Some(p) = perturbation {
+        p.validate(n)?;
+        if cfg.method == Method::Rk4 {
+            return Err(XynrError::InvalidParameter { field: "sim.method".into(), message: "a perturbed closed loop needs method = \"adaptive\" (it restarts the integrator at each sample and noise draw); remove method = \"rk4\"".into() });
+        }
+    }
     if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
         return Err(XynrError::InvalidParameter { field: "sim.dt".into(), message: format!("must be a positive step in seconds, got {}", cfg.dt) });
     }
@@ -401,12 +427,16 @@ pub fn track(
         plan,
         maps,
         step: TrackStep::new(n),
-        plant: ChainPlant::from_robot(robot),
+        plant: match perturbation {
+            Some(p) => p.plant(robot)?,
+            None => ChainPlant::from_robot(robot),
+        },
         gains,
         g0: robot.g0(),
         n,
         refj: [vec![0.0; k + 1], vec![0.0; k + 1]],
         refj_t: f64::NAN,
+        signal: perturbation.map(|p| Box::new(Signal::new(p, n, cfg.dt))),
     };
     let h_grid = plan.duration() / ((plan.duration() / cfg.dt).round().max(1.0));
     let mut log = Logger {
@@ -441,9 +471,10 @@ pub fn track(
     let steps = steps_f as usize;
     let grid = |s: usize| if s == steps { plan.duration() } else { s as f64 * (plan.duration() / steps as f64) };
     // integrated state: plant and controller ζ
-    let y = start.to_vec();
-    let mut dy = vec![0.0; y.len()];
+    let mut y = start.to_vec();
     let stop0 = |e: XynrError| XynrError::SimulationStopped { time: 0.0, source: Box::new(e) };
+    lp.start_signal(&mut y).map_err(stop0)?;
+    let mut dy = vec![0.0; y.len()];
     let (u, a) = lp.rhs(0.0, &y, &mut dy).map_err(stop0)?;
     log.model.reset(0.0, lp.error_jet());
     let mut lrap_buf = vec![0.0; n];
@@ -556,7 +587,8 @@ impl Ctx<'_, '_> {
         sink: &mut dyn FnMut(&Sample) -> Result<()>,
     ) -> Result<()> {
         let t_end = grid(steps);
-        let opts = Dop853Options { rtol, atol, min_step: 1e-12 * t_end.max(1.0), max_step: f64::INFINITY };
+        let max_step = self.lp.signal.as_ref().map_or(f64::INFINITY, |s| s.max_step());
+        let opts = Dop853Options { rtol, atol, min_step: 1e-12 * t_end.max(1.0), max_step };
         let mut dp = Dop853::new(y.len(), opts)?;
         let mut yc = y.clone();
         {
@@ -564,6 +596,7 @@ impl Ctx<'_, '_> {
             dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), 0.0, &y, t_end)
                 .map_err(|e| XynrError::SimulationStopped { time: 0.0, source: Box::new(e) })?;
         }
+        self.record(&dp);
         let mut next = 1usize;
         // A smooth closed loop needs about one step per output row or fewer (1.6 per row on the
         // near-singular n = 3 plan); far more means a motion the plan does not have.
@@ -578,9 +611,11 @@ impl Ctx<'_, '_> {
                 return Err(XynrError::SimulationStopped { time: t, source: Box::new(XynrError::StepBudget { steps: taken, per_row: STEP_BUDGET_PER_ROW, cause }) });
             }
             let t_start = dp.t();
+            // a perturbed signal jumps at its breaks: the step lands on the next one
+            let t_stop = self.lp.signal.as_ref().map_or(t_end, |s| s.next_break(t_start).min(t_end));
             let r = {
                 let lp = &mut self.lp;
-                dp.step(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_end)
+                dp.step(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_stop)
             };
             if let Err(e) = r {
                 let cause = collapse_cause(&mut self.watch, &mut self.lrap, dp.y());
@@ -590,6 +625,7 @@ impl Ctx<'_, '_> {
                 };
                 return Err(XynrError::SimulationStopped { time: t_start, source: Box::new(source) });
             }
+            self.record(&dp);
             // The step's end first, with the integrator's own last right-hand side (FSAL: it was
             // at (t, y) and left the command in lp.step); then the grid times inside the step in
             // order, each from the dense output. The first failing point is bisected against the
@@ -637,6 +673,16 @@ impl Ctx<'_, '_> {
             }
             next = s;
             match event {
+                None if t_stop < t_end && dp.t() == t_stop => {
+                    // a break of the perturbed signal: its next sample or draw, then a restart
+                    yc.copy_from_slice(dp.y());
+                    self.lp.signal_break(t_stop, &yc).map_err(|e| XynrError::SimulationStopped { time: t_stop, source: Box::new(e) })?;
+                    prior += dp.stats().accepted + dp.stats().rejected;
+                    let lp = &mut self.lp;
+                    dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_stop, &yc, t_end - t_stop)
+                        .map_err(|e| XynrError::SimulationStopped { time: t_stop, source: Box::new(e) })?;
+                    self.record(&dp);
+                }
                 None => {}
                 Some((t_ev, Event::Stop(e))) => return Err(XynrError::SimulationStopped { time: t_ev, source: Box::new(e) }),
                 Some((t_ev, Event::Reset)) => {
@@ -655,6 +701,13 @@ impl Ctx<'_, '_> {
             }
         }
         Ok(())
+    }
+
+    /// Hands the integrator's current point to the perturbed signal's delay history.
+    fn record(&mut self, dp: &Dop853) {
+        if let Some(s) = self.lp.signal.as_deref_mut() {
+            s.record(dp.t(), dp.y(), dp.f_current());
+        }
     }
 
     /// Bisects the dense output between `lo` (no event) and `hi` (event `ev`) to the first time of

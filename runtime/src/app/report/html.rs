@@ -22,7 +22,7 @@ pub fn escape(s: &str) -> String {
 }
 
 /// Escapes a relative path for an href/src attribute (spaces and reserved characters percent-encoded).
-fn href(path: &str) -> String {
+pub(crate) fn href(path: &str) -> String {
     let mut out = String::new();
     for b in path.bytes() {
         match b {
@@ -84,8 +84,9 @@ fn section(r: &RunReport) -> String {
     s
 }
 
-/// The page from each run's (summary row, section) HTML, in order.
-fn assemble(parts: &[(String, String)]) -> String {
+/// The page from each run's (summary row, section) HTML, in order, then the robustness sweeps'
+/// sections under one "Robustness" heading.
+fn assemble(parts: &[(String, String)], robust: &[String]) -> String {
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>xynr report</title>\n<style>\n\
 body{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;color:#222}\n\
@@ -93,18 +94,24 @@ table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:
 figure{margin:1.5em 0}img{max-width:100%;border:1px solid #eee}figcaption{font-size:90%;color:#555}\n\
 pre{background:#f6f6f6;padding:1em;overflow-x:auto}\n</style>\n</head>\n<body>\n<h1>xynr report</h1>\n",
     );
-    s.push_str("<h2>Summary</h2>\n");
-    s.push_str(TABLE_HEAD);
-    parts.iter().for_each(|(row, _)| s.push_str(row));
-    s.push_str("</table>\n");
+    if !parts.is_empty() || robust.is_empty() {
+        s.push_str("<h2>Summary</h2>\n");
+        s.push_str(TABLE_HEAD);
+        parts.iter().for_each(|(row, _)| s.push_str(row));
+        s.push_str("</table>\n");
+    }
     parts.iter().for_each(|(_, sec)| s.push_str(sec));
+    if !robust.is_empty() {
+        s.push_str("<h2 id=\"robustness\">Robustness</h2>\n");
+        robust.iter().for_each(|sec| s.push_str(sec));
+    }
     s.push_str("</body>\n</html>\n");
     s
 }
 
 /// The page's HTML text for `reports` alone.
 pub fn index_html(reports: &[RunReport]) -> String {
-    assemble(&reports.iter().map(|r| (summary_row(r), section(r))).collect::<Vec<_>>())
+    assemble(&reports.iter().map(|r| (summary_row(r), section(r))).collect::<Vec<_>>(), &[])
 }
 
 /// Each run keeps its row and section next to its figures, and `DIR/.xynr-runs` lists the runs
@@ -113,6 +120,9 @@ pub fn index_html(reports: &[RunReport]) -> String {
 const ROW_FILE: &str = "index-row.html";
 const SECTION_FILE: &str = "index-section.html";
 const MANIFEST: &str = ".xynr-runs";
+/// A robustness sweep keeps its section in `DIR/NAME-robust/` under this name, listed in the
+/// same manifest, so runs and sweeps join one page in either order.
+const ROBUST_FILE: &str = "index-robust.html";
 
 /// Writes `out_dir/index.html` for `reports` plus every earlier run in `out_dir` whose figures
 /// are still there (a run of the same name replaces its earlier entry); returns its path.
@@ -122,14 +132,30 @@ pub fn write_index(out_dir: &Path, reports: &[RunReport]) -> Result<PathBuf> {
         std::fs::write(dir.join(ROW_FILE), summary_row(r)).with_context(|| format!("cannot write {}", dir.join(ROW_FILE).display()))?;
         std::fs::write(dir.join(SECTION_FILE), section(r)).with_context(|| format!("cannot write {}", dir.join(SECTION_FILE).display()))?;
     }
+    rebuild(out_dir, &reports.iter().map(|r| r.name.clone()).collect::<Vec<_>>())
+}
+
+/// Writes a robustness sweep's `section` (HTML) into `out_dir/entry/` and rebuilds
+/// `out_dir/index.html` with it beside every earlier run and sweep; returns the page's path.
+pub fn write_robust_index(out_dir: &Path, entry: &str, section: &str) -> Result<PathBuf> {
+    crate::app::scenario::check_name(entry)?;
+    let dir = out_dir.join(entry);
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    std::fs::write(dir.join(ROBUST_FILE), section).with_context(|| format!("cannot write {}", dir.join(ROBUST_FILE).display()))?;
+    rebuild(out_dir, &[entry.to_string()])
+}
+
+/// The page from the manifest plus `added` (names of entries just written).
+fn rebuild(out_dir: &Path, added: &[String]) -> Result<PathBuf> {
     let manifest = out_dir.join(MANIFEST);
     let mut names: Vec<String> = std::fs::read_to_string(&manifest).unwrap_or_default().lines().map(str::to_string).filter(|l| !l.is_empty()).collect();
-    for r in reports {
-        if !names.contains(&r.name) {
-            names.push(r.name.clone());
+    for name in added {
+        if !names.contains(name) {
+            names.push(name.clone());
         }
     }
     let mut parts = Vec::new();
+    let mut robust = Vec::new();
     let mut kept = Vec::new();
     for name in names {
         // only names this program could have written (the manifest may have been edited)
@@ -140,11 +166,14 @@ pub fn write_index(out_dir: &Path, reports: &[RunReport]) -> Result<PathBuf> {
         if let (Ok(row), Ok(sec)) = (std::fs::read_to_string(dir.join(ROW_FILE)), std::fs::read_to_string(dir.join(SECTION_FILE))) {
             parts.push((row, sec));
             kept.push(name);
+        } else if let Ok(sec) = std::fs::read_to_string(dir.join(ROBUST_FILE)) {
+            robust.push(sec);
+            kept.push(name);
         }
     }
     std::fs::write(&manifest, kept.join("\n") + "\n").with_context(|| format!("cannot write {}", manifest.display()))?;
     let path = out_dir.join("index.html");
-    std::fs::write(&path, assemble(&parts)).with_context(|| format!("cannot write {}", path.display()))?;
+    std::fs::write(&path, assemble(&parts, &robust)).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(path)
 }
 

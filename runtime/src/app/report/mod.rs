@@ -9,6 +9,7 @@ pub mod gif;
 pub mod html;
 pub mod margins;
 pub mod plot;
+pub mod robust;
 pub mod strobe;
 pub mod trace;
 

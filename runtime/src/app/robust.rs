@@ -1,0 +1,587 @@
+//! `xynr robust`: how the tracking controller holds up when the simulated plant and the signal
+//! path differ from its model. Six criteria, each swept over a range (the DFKI double-pendulum
+//! robustness leaderboard's scheme): model mismatch, measurement noise, actuator lag, delay,
+//! sampled-data control, torque pushes. Each trial runs the scenario's closed loop through
+//! [`crate::sim::simulate::track_with`] with one [`Perturbation`]; the controller always keeps the
+//! scenario's nominal robot.
+//!
+//! A trial succeeds when the run completes (no singularity stop, no numerical failure) and the
+//! final CP error is below the threshold. A value of a criterion succeeds when more than half of
+//! its repetitions do (one repetition except for noise and pushes); a criterion's score is the
+//! fraction of its values that succeed, and the overall score is the mean of the six.
+//!
+//! Trials are independent and run in parallel (rayon). Every random choice comes from
+//! [`splitmix64`] of the `--seed` and the trial's criterion and repetition index, never from a
+//! generator shared between trials, so the results are the same for any thread count. The
+//! repetitions of a criterion share their random numbers across its values (common random
+//! numbers: repetition r sees the same noise sequence, or the same pulse pattern, scaled by the
+//! value), so a curve over the values shows the effect of the value and not of the draw.
+
+use crate::app::scenario::Scenario;
+use crate::error::XynrError;
+use crate::model::plant::ChainPlant;
+use crate::plan::planner::Plan;
+use crate::sim::perturb::{splitmix64, unit, Perturbation, Pulse};
+use crate::sim::simulate::{track_with, Method, TrackConfig};
+use anyhow::{bail, Context, Result};
+use serde::Deserialize;
+
+/// The six criteria, in the order of the CSV and the score lines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Criterion {
+    /// Plant link data and hinge positions differ from the controller's.
+    Model,
+    /// Gaussian noise on the measured plant state.
+    Noise,
+    /// First-order lag between the commanded and the applied base acceleration.
+    Lag,
+    /// The controller sees the state late.
+    Delay,
+    /// The controller runs at a fixed period with zero-order hold.
+    Sampling,
+    /// Gaussian torque pulses on the passive joints.
+    Pushes,
+}
+
+impl Criterion {
+    pub const ALL: [Criterion; 6] = [Criterion::Model, Criterion::Noise, Criterion::Lag, Criterion::Delay, Criterion::Sampling, Criterion::Pushes];
+
+    /// Name in the CSV, the score lines and the figure's file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Criterion::Model => "model",
+            Criterion::Noise => "noise",
+            Criterion::Lag => "lag",
+            Criterion::Delay => "delay",
+            Criterion::Sampling => "sampling",
+            Criterion::Pushes => "pushes",
+        }
+    }
+
+    /// What the swept value is, with its unit (axis labels and the HTML).
+    pub fn value_label(self) -> &'static str {
+        match self {
+            Criterion::Model => "factor on m, d, I; hinge offset / joint spacing",
+            Criterion::Noise => "noise σ (m, rad, m/s, rad/s)",
+            Criterion::Lag => "actuator time constant τ (s)",
+            Criterion::Delay => "delay d (s)",
+            Criterion::Sampling => "controller period h (s)",
+            Criterion::Pushes => "peak torque / reference torque",
+        }
+    }
+}
+
+/// The sweep's settings: defaults, `--quick`, and the scenario's `[robust]` table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spec {
+    /// A trial succeeds when its final CP error is below this (m).
+    pub threshold: f64,
+    /// Values per range (every criterion).
+    pub points: usize,
+    /// Factor ranges of each link's mass, centre-of-mass distance and inertia.
+    pub mass: [f64; 2],
+    pub com: [f64; 2],
+    pub inertia: [f64; 2],
+    /// Hinge offset from the centre of percussion, as a fraction of the joint spacing.
+    pub hinge: [f64; 2],
+    /// Noise σ range and repetitions per level.
+    pub noise: [f64; 2],
+    pub noise_repetitions: usize,
+    /// Actuator time constant range (s).
+    pub lag: [f64; 2],
+    /// Delay range (s).
+    pub delay: [f64; 2],
+    /// Controller period range (s).
+    pub period: [f64; 2],
+    /// Push amplitude range (relative to the reference torque) and repetitions per level.
+    pub push: [f64; 2],
+    pub push_repetitions: usize,
+}
+
+impl Spec {
+    /// The defaults: 21 values per range, 10 noise and 3 push repetitions; `quick`: 5 values,
+    /// 3 noise repetitions, 1 push pattern.
+    pub fn defaults(quick: bool) -> Spec {
+        Spec {
+            threshold: 0.01,
+            points: if quick { 5 } else { 21 },
+            mass: [0.75, 1.25],
+            com: [0.75, 1.25],
+            inertia: [0.75, 1.25],
+            hinge: [-0.05, 0.05],
+            noise: [0.0, 0.01],
+            noise_repetitions: if quick { 3 } else { 10 },
+            lag: [0.0, 0.05],
+            delay: [0.0, 0.04],
+            period: [0.001, 0.02],
+            push: [0.0, 0.5],
+            push_repetitions: if quick { 1 } else { 3 },
+        }
+    }
+
+    /// The defaults overridden by the scenario's `[robust]` table; errors name the field.
+    pub fn for_scenario(sc: &Scenario, quick: bool) -> crate::error::Result<Spec> {
+        let mut s = Spec::defaults(quick);
+        let Some(table) = &sc.robust else { return Ok(s) };
+        let raw: RawRobust = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| XynrError::InvalidParameter {
+            field: "robust".into(),
+            message: format!("{}; the keys are threshold, points, quick_points, mass, com, inertia, hinge, noise, noise_repetitions, lag, delay, period, push, push_repetitions", e.message().trim()),
+        })?;
+        let inv = |field: &str, message: String| XynrError::InvalidParameter { field: format!("robust.{field}"), message };
+        if let Some(t) = raw.threshold {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(inv("threshold", format!("must be a positive distance in m (default 0.01), got {t}")));
+            }
+            s.threshold = t;
+        }
+        let points = if quick { raw.quick_points.or(raw.points.map(|p| p.min(5))) } else { raw.points };
+        if let Some(p) = points {
+            if p == 0 || p > 1001 {
+                return Err(inv(if quick { "quick_points" } else { "points" }, format!("must be 1..=1001 values per range, got {p}")));
+            }
+            s.points = p;
+        }
+        for (name, v, dst, min) in [
+            ("mass", raw.mass, &mut s.mass, 1e-9),
+            ("com", raw.com, &mut s.com, 1e-9),
+            ("inertia", raw.inertia, &mut s.inertia, 1e-9),
+            ("hinge", raw.hinge, &mut s.hinge, -0.9),
+            ("noise", raw.noise, &mut s.noise, 0.0),
+            ("lag", raw.lag, &mut s.lag, 0.0),
+            ("delay", raw.delay, &mut s.delay, 0.0),
+            ("period", raw.period, &mut s.period, 0.0),
+            ("push", raw.push, &mut s.push, f64::NEG_INFINITY),
+        ] {
+            if let Some([lo, hi]) = v {
+                if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                    return Err(inv(name, format!("needs [low, high] with finite low <= high, got [{lo}, {hi}]")));
+                }
+                if lo < min {
+                    return Err(inv(name, format!("the low end must be at least {min} (a factor must stay positive, a hinge offset above -0.9 of the spacing, a time or σ non-negative), got {lo}")));
+                }
+                *dst = [lo, hi];
+            }
+        }
+        for (name, v, dst) in [("noise_repetitions", raw.noise_repetitions, &mut s.noise_repetitions), ("push_repetitions", raw.push_repetitions, &mut s.push_repetitions)] {
+            if let Some(r) = v {
+                if r == 0 || r > 1000 {
+                    return Err(inv(name, format!("must be 1..=1000 repetitions, got {r}")));
+                }
+                *dst = r;
+            }
+        }
+        Ok(s)
+    }
+
+    /// The `points` values of a range, evenly spaced, ends included.
+    pub fn values(&self, [lo, hi]: [f64; 2]) -> Vec<f64> {
+        let m = self.points;
+        if m == 1 || lo == hi {
+            return vec![lo];
+        }
+        (0..m).map(|k| if k + 1 == m { hi } else { lo + (hi - lo) * (k as f64 / (m - 1) as f64) }).collect()
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRobust {
+    threshold: Option<f64>,
+    points: Option<usize>,
+    quick_points: Option<usize>,
+    mass: Option<[f64; 2]>,
+    com: Option<[f64; 2]>,
+    inertia: Option<[f64; 2]>,
+    hinge: Option<[f64; 2]>,
+    noise: Option<[f64; 2]>,
+    noise_repetitions: Option<usize>,
+    lag: Option<[f64; 2]>,
+    delay: Option<[f64; 2]>,
+    period: Option<[f64; 2]>,
+    push: Option<[f64; 2]>,
+    push_repetitions: Option<usize>,
+}
+
+/// One trial of the sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trial {
+    pub criterion: Criterion,
+    /// What is varied: `link1.mass`, `hinge2`, `sigma`, `tau`, `delay`, `period`, `amplitude`.
+    pub parameter: String,
+    pub value: f64,
+    pub repetition: usize,
+    /// The trial's random seed (noise draws, pulse pattern).
+    pub seed: u64,
+}
+
+/// What one trial gave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    pub trial: Trial,
+    pub success: bool,
+    /// |CP_ref − CP| at the last sample and its maximum over the run (m); NaN when no sample.
+    pub final_error: f64,
+    pub max_error: f64,
+    /// Why the run ended early (stop or failure), or `None` when it completed.
+    pub stop: Option<String>,
+}
+
+impl Outcome {
+    /// The CSV's stop_reason: "completed" or the reason.
+    pub fn stop_reason(&self) -> &str {
+        self.stop.as_deref().unwrap_or("completed")
+    }
+}
+
+/// The seed of repetition `rep` of criterion `c` under the sweep seed `seed`.
+pub fn trial_seed(seed: u64, c: Criterion, rep: usize) -> u64 {
+    splitmix64(seed ^ splitmix64(((c as u64) << 32) ^ rep as u64))
+}
+
+/// Every trial of the sweep, in the CSV's order.
+pub fn trials(sc: &Scenario, spec: &Spec, seed: u64) -> Vec<Trial> {
+    let mut v = Vec::new();
+    let mut add = |c: Criterion, parameter: String, values: &[f64], reps: usize| {
+        for &value in values {
+            for r in 0..reps {
+                v.push(Trial { criterion: c, parameter: parameter.clone(), value, repetition: r, seed: trial_seed(seed, c, r) });
+            }
+        }
+    };
+    let n = sc.n();
+    for i in 1..=n {
+        for (name, range) in [("mass", spec.mass), ("com", spec.com), ("inertia", spec.inertia)] {
+            add(Criterion::Model, format!("link{i}.{name}"), &spec.values(range), 1);
+        }
+    }
+    // hinge j + 1 sits on link j at l_j: links 1..n-1 carry one (the last link carries none)
+    for j in 1..n {
+        add(Criterion::Model, format!("hinge{}", j + 1), &spec.values(spec.hinge), 1);
+    }
+    add(Criterion::Noise, "sigma".into(), &spec.values(spec.noise), spec.noise_repetitions);
+    add(Criterion::Lag, "tau".into(), &spec.values(spec.lag), 1);
+    add(Criterion::Delay, "delay".into(), &spec.values(spec.delay), 1);
+    add(Criterion::Sampling, "period".into(), &spec.values(spec.period), 1);
+    add(Criterion::Pushes, "amplitude".into(), &spec.values(spec.push), spec.push_repetitions);
+    v
+}
+
+/// The reference torque of joint j for the pushes: the gravity torque g0 S_j of the links it
+/// carries held horizontal (S_j = Σ_k m_k l_jk), or without gravity M_jj · 1 rad/s² (the torque
+/// that gives the links beyond it, alone, an angular acceleration of 1 rad/s²).
+pub fn reference_torque(plant: &ChainPlant, j: usize) -> f64 {
+    if plant.g0() != 0.0 {
+        plant.g0().abs() * plant.first_moment(j)
+    } else {
+        plant.m_const(j, j)
+    }
+}
+
+/// The pulse pattern of a pushes trial: three pulses per joint, width (FWHM) uniform in
+/// [0.5, 1] s, random sign, centres uniform in [1 s, T − 4 s] (so the last one has settled by
+/// the end) and at least 1 s apart on each joint; amplitude `value` × the joint's reference
+/// torque.
+pub fn pulses(sc: &Scenario, value: f64, seed: u64) -> crate::error::Result<Vec<Pulse>> {
+    let (lo, hi) = (1.0, sc.duration - 4.0);
+    if hi - lo < 2.0 {
+        return Err(XynrError::InvalidParameter {
+            field: "plan.duration".into(),
+            message: format!("the pushes criterion places three pulses 1 s apart in [1 s, T - 4 s] and needs T >= 7 s, got T = {} s", sc.duration),
+        });
+    }
+    let plant = ChainPlant::from_robot(&sc.robot);
+    let mut h = seed;
+    let mut next = || {
+        h = splitmix64(h);
+        unit(h)
+    };
+    let mut out = Vec::new();
+    for j in 0..sc.n() {
+        let mut centres: Vec<f64> = Vec::new();
+        // rejection sampling; 3 centres 1 s apart fit easily in a window of at least 2 s
+        let mut tries = 0;
+        while centres.len() < 3 {
+            tries += 1;
+            let c = lo + (hi - lo) * next();
+            if centres.iter().all(|&d| (c - d).abs() >= 1.0) {
+                centres.push(c);
+            } else if tries > 10_000 {
+                // the window is exactly 2 s wide: take the evenly spaced pattern
+                centres = vec![lo, lo + 1.0, lo + 2.0];
+            }
+        }
+        for c in centres {
+            let width = 0.5 + 0.5 * next();
+            let sign = if next() < 0.5 { -1.0 } else { 1.0 };
+            out.push(Pulse { joint: j, centre: c, width, amplitude: sign * value * reference_torque(&plant, j) });
+        }
+    }
+    Ok(out)
+}
+
+/// The perturbation of one trial.
+pub fn perturbation(sc: &Scenario, trial: &Trial) -> crate::error::Result<Perturbation> {
+    let mut p = Perturbation::default();
+    let v = trial.value;
+    match trial.criterion {
+        Criterion::Model => {
+            let mut links = sc.robot.links().to_vec();
+            let mut spacing = sc.robot.l().to_vec();
+            let bad = || XynrError::InvalidParameter { field: "robust".into(), message: format!("unknown model parameter {}", trial.parameter) };
+            if let Some(rest) = trial.parameter.strip_prefix("hinge") {
+                let j: usize = rest.parse().map_err(|_| bad())?;
+                // hinge j sits at l_{j-1} on link j-1 (1-based): moved by value × that spacing
+                let k = j.checked_sub(2).filter(|&k| k + 1 < links.len()).ok_or_else(bad)?;
+                spacing[k] *= 1.0 + v;
+            } else {
+                let (link, what) = trial.parameter.strip_prefix("link").and_then(|r| r.split_once('.')).ok_or_else(bad)?;
+                let i: usize = link.parse().map_err(|_| bad())?;
+                let l = links.get_mut(i.wrapping_sub(1)).ok_or_else(bad)?;
+                match what {
+                    "mass" => l.mass *= v,
+                    "com" => l.com *= v,
+                    "inertia" => l.inertia *= v,
+                    _ => return Err(bad()),
+                }
+            }
+            p.plant = Some((links, spacing));
+        }
+        Criterion::Noise => {
+            p.noise_sigma = v;
+            p.noise_seed = trial.seed;
+        }
+        Criterion::Lag => p.lag = v,
+        Criterion::Delay => p.delay = v,
+        Criterion::Sampling => p.period = v,
+        Criterion::Pushes => {
+            if v != 0.0 {
+                p.pushes = pulses(sc, v, trial.seed)?;
+            }
+        }
+    }
+    Ok(p)
+}
+
+/// The closed-loop settings of the scenario (as `xynr run` uses them).
+pub fn track_config(sc: &Scenario) -> TrackConfig {
+    TrackConfig { zeta_reset: sc.zeta_reset, limits: sc.limits, method: sc.method, ..TrackConfig::new(sc.dt, sc.poles.clone()) }
+}
+
+/// Runs one trial. Never panics and never fails: a numerical failure, a stop, or even a panic
+/// inside the loop is a failed trial with its reason.
+pub fn run_trial(sc: &Scenario, plan: &Plan, cfg: &TrackConfig, spec: &Spec, trial: &Trial) -> Outcome {
+    let run = || -> (f64, f64, Option<String>) {
+        let p = match perturbation(sc, trial) {
+            Ok(p) => p,
+            Err(e) => return (f64::NAN, f64::NAN, Some(format!("perturbation not built: {e}"))),
+        };
+        let (mut last, mut max) = (f64::NAN, 0.0f64);
+        let r = track_with(&sc.robot, plan, &sc.track_start, cfg, Some(&p), |s| {
+            let e = (s.cp_ref[0] - s.cp[0]).hypot(s.cp_ref[1] - s.cp[1]);
+            last = e;
+            max = if e.is_nan() { f64::NAN } else { max.max(e) };
+            Ok(())
+        });
+        let stop = match r {
+            Ok(_) => None,
+            Err(XynrError::SimulationStopped { time, source }) => Some(format!("stopped at t = {time:.4} s: {source}")),
+            Err(e) => Some(format!("failed: {e}")),
+        };
+        (last, if last.is_nan() && max == 0.0 { f64::NAN } else { max }, stop)
+    };
+    let (final_error, max_error, stop) = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)) {
+        Ok(v) => v,
+        Err(payload) => {
+            let what = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_else(|| "unknown".into());
+            (f64::NAN, f64::NAN, Some(format!("panicked: {what}")))
+        }
+    };
+    let success = stop.is_none() && final_error < spec.threshold;
+    Outcome { trial: trial.clone(), success, final_error, max_error, stop }
+}
+
+/// Plans the scenario once for every trial; refuses a scenario without `[track]` or under RK4.
+pub fn prepare(sc: &Scenario) -> Result<Plan> {
+    if !sc.has_track {
+        bail!("{}: xynr robust needs a [track] section (the tracking start and poles the sweep perturbs); add one, e.g. [track] with start = {{ ... }} and poles = [-2.0]", sc.name);
+    }
+    if sc.method == Method::Rk4 {
+        bail!("{}: sim.method = \"rk4\": xynr robust restarts the integrator at each sample and noise draw and needs the adaptive method; remove sim.method", sc.name);
+    }
+    let (plan, _) = crate::app::run::plan(sc).with_context(|| format!("scenario {}", sc.name))?;
+    Ok(plan)
+}
+
+/// Runs every trial on `threads` threads (0: rayon's default), calling `progress` after each.
+/// The outcomes are in the order of `trials`, whatever the thread count.
+pub fn sweep(sc: &Scenario, plan: &Plan, spec: &Spec, trials: &[Trial], threads: usize, progress: &(dyn Fn() + Sync)) -> Result<Vec<Outcome>> {
+    use rayon::prelude::*;
+    let cfg = track_config(sc);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the sweep's threads")?;
+    Ok(pool.install(|| {
+        trials
+            .par_iter()
+            .map(|t| {
+                let o = run_trial(sc, plan, &cfg, spec, t);
+                progress();
+                o
+            })
+            .collect()
+    }))
+}
+
+/// One criterion's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Score {
+    pub criterion: Criterion,
+    /// Fraction of its values (parameter, value) that succeed.
+    pub score: f64,
+    pub trials: usize,
+    pub values: usize,
+}
+
+/// The score of each criterion (a value succeeds when more than half its repetitions do).
+pub fn scores(outcomes: &[Outcome]) -> Vec<Score> {
+    Criterion::ALL
+        .iter()
+        .map(|&c| {
+            let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.trial.criterion == c).collect();
+            // (parameter, value) groups in order of appearance
+            let mut groups: Vec<(&str, f64, usize, usize)> = Vec::new();
+            for o in &mine {
+                match groups.iter_mut().find(|g| g.0 == o.trial.parameter && g.1 == o.trial.value) {
+                    Some(g) => {
+                        g.2 += 1;
+                        g.3 += o.success as usize;
+                    }
+                    None => groups.push((&o.trial.parameter, o.trial.value, 1, o.success as usize)),
+                }
+            }
+            let passed = groups.iter().filter(|g| 2 * g.3 > g.2).count();
+            let score = if groups.is_empty() { 0.0 } else { passed as f64 / groups.len() as f64 };
+            Score { criterion: c, score, trials: mine.len(), values: groups.len() }
+        })
+        .collect()
+}
+
+/// The overall score: the mean of the criteria's scores.
+pub fn overall(scores: &[Score]) -> f64 {
+    scores.iter().map(|s| s.score).sum::<f64>() / scores.len().max(1) as f64
+}
+
+/// The stdout lines: one per criterion and the overall score.
+pub fn score_lines(scores: &[Score]) -> Vec<String> {
+    let mut v: Vec<String> = scores.iter().map(|s| format!("robust criterion={} score={:.3} trials={}", s.criterion.name(), s.score, s.trials)).collect();
+    v.push(format!("robust overall score={:.3}", overall(scores)));
+    v
+}
+
+/// The CSV header of `NAME-robust.csv`.
+pub const CSV_HEADER: &str = "criterion,parameter,value,repetition,success,final_error,max_error,stop_reason";
+
+/// The CSV text: one row per trial, the stop reason quoted.
+pub fn csv(outcomes: &[Outcome]) -> String {
+    let mut s = String::from(CSV_HEADER);
+    s.push('\n');
+    for o in outcomes {
+        let t = &o.trial;
+        s.push_str(&format!(
+            "{},{},{:?},{},{},{:e},{:e},\"{}\"\n",
+            t.criterion.name(),
+            t.parameter,
+            t.value,
+            t.repetition,
+            o.success,
+            o.final_error,
+            o.max_error,
+            o.stop_reason().replace('"', "\"\"").replace('\n', " ")
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GRAVITY: &str = include_str!("../../../scenarios/paper-tracking-gravity.toml");
+
+    #[test]
+    fn values_span_the_range_with_the_nominal_inside() {
+        let s = Spec::defaults(false);
+        let v = s.values(s.mass);
+        assert_eq!(v.len(), 21);
+        assert_eq!(v[0], 0.75);
+        assert_eq!(v[10], 1.0);
+        assert_eq!(v[20], 1.25);
+        let q = Spec::defaults(true);
+        assert!(q.values(q.mass).contains(&1.0));
+        assert_eq!(q.values(q.noise)[0], 0.0);
+    }
+
+    #[test]
+    fn robust_table_overrides_and_errors_name_the_field() {
+        let with = |t: &str| Scenario::parse("t", &format!("{GRAVITY}\n[robust]\n{t}\n"));
+        let sc = with("threshold = 0.02\nnoise = [0.0, 0.1]\npoints = 7").unwrap();
+        let s = Spec::for_scenario(&sc, false).unwrap();
+        assert_eq!((s.threshold, s.noise, s.points), (0.02, [0.0, 0.1], 7));
+        assert_eq!(Spec::for_scenario(&sc, true).unwrap().points, 5);
+        for (bad, field) in [("threshold = -1.0", "robust.threshold"), ("mass = [1.2, 0.8]", "robust.mass"), ("mass = [-0.5, 1.0]", "robust.mass"), ("noise_repetitions = 0", "robust.noise_repetitions"), ("sigma = 3", "robust")] {
+            let e = Spec::for_scenario(&with(bad).unwrap(), false).unwrap_err().to_string();
+            assert!(e.contains(field), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn trials_cover_every_criterion_and_seeds_follow_the_repetition() {
+        let sc = Scenario::parse("t", GRAVITY).unwrap();
+        let spec = Spec::defaults(false);
+        let t = trials(&sc, &spec, 1);
+        // n = 2: 2 links x 3 parameters + 1 hinge, 21 values; noise 21 x 10; lag, delay, sampling 21; pushes 21 x 3
+        assert_eq!(t.len(), 7 * 21 + 210 + 3 * 21 + 63);
+        let noise: Vec<&Trial> = t.iter().filter(|x| x.criterion == Criterion::Noise).collect();
+        assert_eq!(noise[0].seed, noise[10].seed, "repetition 0 of two levels shares its draws");
+        assert_ne!(noise[0].seed, noise[1].seed);
+        assert_ne!(trials(&sc, &spec, 2)[0].seed, t[0].seed);
+    }
+
+    #[test]
+    fn pulses_respect_width_spacing_and_window() {
+        let sc = Scenario::parse("t", GRAVITY).unwrap();
+        let p = pulses(&sc, 0.3, 42).unwrap();
+        assert_eq!(p.len(), 6);
+        let plant = ChainPlant::from_robot(&sc.robot);
+        for j in 0..2 {
+            let mine: Vec<&Pulse> = p.iter().filter(|q| q.joint == j).collect();
+            assert_eq!(mine.len(), 3);
+            for a in &mine {
+                assert!((0.5..=1.0).contains(&a.width) && (1.0..=6.0).contains(&a.centre));
+                approx::assert_relative_eq!(a.amplitude.abs(), 0.3 * reference_torque(&plant, j), max_relative = 1e-15);
+                for b in &mine {
+                    assert!(std::ptr::eq(*a, *b) || (a.centre - b.centre).abs() >= 1.0);
+                }
+            }
+        }
+        // the gravity torque of the paper's chain about joint 1: g (m1 d1 + m2 l1) = 9.81 (0.5 + 2/3)
+        approx::assert_relative_eq!(reference_torque(&plant, 0), 9.81 * (0.5 + 2.0 / 3.0), max_relative = 1e-12);
+    }
+
+    /// A perturbation that wrecks the loop is a failed trial with its reason, not a crash.
+    #[test]
+    fn a_broken_trial_is_reported_as_failed() {
+        let sc = Scenario::parse("t", &GRAVITY.replace("dt = 0.001", "dt = 0.01")).unwrap();
+        let plan = prepare(&sc).unwrap();
+        let spec = Spec::defaults(true);
+        let cfg = track_config(&sc);
+        // pushes 50 times the gravity torque throw the chain over: a singularity stop
+        let t = Trial { criterion: Criterion::Pushes, parameter: "amplitude".into(), value: 50.0, repetition: 0, seed: 3 };
+        let o = run_trial(&sc, &plan, &cfg, &spec, &t);
+        assert!(!o.success);
+        assert!(o.stop.as_deref().is_some_and(|r| r.starts_with("stopped at t = ")), "{o:?}");
+        // a plant the model cannot build (a massless link) fails before the loop, with the field
+        let t = Trial { criterion: Criterion::Model, parameter: "link2.mass".into(), value: 0.0, repetition: 0, seed: 3 };
+        let o = run_trial(&sc, &plan, &cfg, &spec, &t);
+        assert!(!o.success && o.final_error.is_nan());
+        assert!(o.stop_reason().contains("plant.links[1].mass"), "{o:?}");
+    }
+}

@@ -1,0 +1,491 @@
+//! The perturbed closed loop of `xynr robust`: the controller keeps the nominal model while the
+//! simulated plant and the signal path between them are perturbed (model mismatch, measurement
+//! noise, actuator lag, delay, sampled-data control with zero-order hold, torque pushes).
+//!
+//! [`Perturbation`] says what is perturbed; [`track_with`](super::track_with) runs the closed
+//! loop of [`super`] with it. The hooks in the loop are an `Option` that is `None` on the
+//! unperturbed path (one branch per right-hand side), and each hook at its zero perturbation is
+//! the identity operation by construction (no noise is no addition, no lag is no filter state,
+//! no delay reads the current state, no pushes call the unforced plant, a plant from factors of
+//! one is the same plant), so a zero perturbation reproduces the nominal run bit for bit.
+//!
+//! How the non-smooth loops are integrated, and so how their error is controlled:
+//! - **sampled data** (period h): the controller runs at t_k = k h on the measured state, and
+//!   its output (the base acceleration command and ζ̇) is held until t_{k+1}; the controller's
+//!   ζ therefore advances by forward Euler, as in a digital implementation. The integrator stops
+//!   exactly at every t_k and restarts there, so DOP853's error control holds on each smooth
+//!   segment and no stage straddles a jump.
+//! - **noise**: one Gaussian draw per interval (the sampling period, else `sim.dt`), held over
+//!   it (band-limited measurement noise); the integrator restarts at each interval as above.
+//!   The draws are a counter-based hash of (seed, interval, component): no generator state, so
+//!   restarts, rejected steps and bisection never change them.
+//! - **delay** d: the controller sees the plant state at t − d, read from a history of the
+//!   accepted steps (cubic Hermite from each step's end state and derivative, 4th order; before
+//!   t = 0 the initial state). The step is capped at d so every stage's t − d lies in the stored
+//!   history, and the integrator restarts at t = d, where the delayed signal has its kink.
+//! - **lag** τ: the applied base acceleration a_app is two more states, ȧ_app = (a_cmd − a_app)/τ,
+//!   starting at the first command; smooth, so no restarts.
+//! - **pushes**: Gaussian torque pulses enter Eq. (10) as a generalized force (smooth); the
+//!   step is capped at a quarter of the narrowest pulse so no pulse is stepped over.
+//! - **model mismatch**: the plant is built from other link data; nothing else changes.
+
+use super::Loop;
+use crate::error::{Result, XynrError};
+use crate::model::plant::ChainPlant;
+use crate::model::robot::{PassiveLink, Robot};
+
+/// One Gaussian torque pulse on a passive joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pulse {
+    /// Joint index j (0-based): the joint between link j−1 (the actuated arm for j = 0) and link j.
+    pub joint: usize,
+    /// Centre (s).
+    pub centre: f64,
+    /// Full width at half maximum (s).
+    pub width: f64,
+    /// Peak torque (N m), signed.
+    pub amplitude: f64,
+}
+
+impl Pulse {
+    /// The torque at t: amplitude · exp(−4 ln 2 ((t − centre)/width)²).
+    pub fn torque(&self, t: f64) -> f64 {
+        let x = (t - self.centre) / self.width;
+        self.amplitude * (-4.0 * std::f64::consts::LN_2 * x * x).exp()
+    }
+}
+
+/// What is perturbed in one closed-loop run. `Perturbation::default()` perturbs nothing.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Perturbation {
+    /// The simulated plant's links and joint spacings (l_1..l_{n−1}, an n-th entry ignored), when
+    /// they differ from the controller's robot. The hinge need not be at the centre of
+    /// percussion: Eq. (10) holds for any spacing.
+    pub plant: Option<(Vec<PassiveLink>, Vec<f64>)>,
+    /// Standard deviation of the measurement noise added to every plant state component
+    /// (x0, y0 in m, θ in rad, ẋ0, ẏ0 in m/s, θ̇ in rad/s); 0 is none.
+    pub noise_sigma: f64,
+    /// Seed of the noise draws.
+    pub noise_seed: u64,
+    /// Interval over which one draw is held (s): the sampling period when set, else `sim.dt`.
+    /// 0 lets [`track_with`](super::track_with) choose.
+    pub noise_interval: f64,
+    /// Time constant of the actuator's first-order lag (s); 0 is none.
+    pub lag: f64,
+    /// The controller sees the plant state this late (s); 0 is none.
+    pub delay: f64,
+    /// Sampling period of the controller with zero-order hold (s); 0 is continuous.
+    pub period: f64,
+    /// Torque pulses on the passive joints.
+    pub pushes: Vec<Pulse>,
+}
+
+impl Perturbation {
+    /// Checks the values (finite, non-negative, pulses on existing joints, plant of n links).
+    pub fn validate(&self, n: usize) -> Result<()> {
+        let bad = |field: &str, message: String| XynrError::InvalidParameter { field: format!("perturbation.{field}"), message };
+        for (field, v) in [("noise_sigma", self.noise_sigma), ("noise_interval", self.noise_interval), ("lag", self.lag), ("delay", self.delay), ("period", self.period)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(field, format!("must be a finite number >= 0 (0 = no perturbation), got {v}")));
+            }
+        }
+        for (k, p) in self.pushes.iter().enumerate() {
+            if p.joint >= n {
+                return Err(bad(&format!("pushes[{k}].joint"), format!("there are {n} passive joints (0..{}), got {}", n - 1, p.joint)));
+            }
+            if !(p.width.is_finite() && p.width > 0.0 && p.centre.is_finite() && p.amplitude.is_finite()) {
+                return Err(bad(&format!("pushes[{k}]"), format!("needs a finite centre and amplitude and a positive width, got {p:?}")));
+            }
+        }
+        if let Some((links, _)) = &self.plant {
+            if links.len() != n {
+                return Err(bad("plant", format!("the simulated plant needs the controller's n = {n} links, got {}", links.len())));
+            }
+        }
+        Ok(())
+    }
+
+    /// The simulated plant: the perturbed one, or the robot's own.
+    pub fn plant(&self, robot: &Robot) -> Result<ChainPlant> {
+        match &self.plant {
+            Some((links, spacings)) => ChainPlant::new(links, spacings, robot.g0()),
+            None => Ok(ChainPlant::from_robot(robot)),
+        }
+    }
+}
+
+/// splitmix64: a fast, well-mixed 64-bit hash (Steele, Lea and Flood 2014); the sweep derives
+/// every seed and draw from it, so results depend on the seed and the indices only.
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A uniform number in (0, 1) from a hash value (53 bits, never 0 or 1).
+pub fn unit(h: u64) -> f64 {
+    ((h >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+}
+
+/// A standard Gaussian draw for (seed, index, component), by Box–Muller on two hashed uniforms.
+pub fn gauss(seed: u64, index: u64, component: u64) -> f64 {
+    let h = splitmix64(seed ^ splitmix64(index ^ splitmix64(component.wrapping_add(0x5EED))));
+    let (u1, u2) = (unit(h), unit(splitmix64(h)));
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The signal path's run-time state: held samples, noise, history, lag and pulse buffers.
+#[derive(Debug)]
+pub(super) struct Signal {
+    p: Perturbation,
+    /// Plant state length 2n + 4 and plant + controller length 4n + 4.
+    np: usize,
+    nz: usize,
+    /// The measured state handed to the controller (plant part perturbed, ζ exact).
+    meas: Vec<f64>,
+    /// Noise: interval, index of the current one and its draws (length 2n + 4).
+    noise_h: f64,
+    noise_k: u64,
+    noise: Vec<f64>,
+    /// Sampled data: index of the current sample and the held (a, ζ̇).
+    sample_k: u64,
+    held_a: [f64; 2],
+    held_zdot: Vec<f64>,
+    /// Delay history: times, plant states and their derivatives (2n + 4 each) of accepted points.
+    hist_t: Vec<f64>,
+    hist_y: Vec<f64>,
+    hist_f: Vec<f64>,
+    /// Generalized force buffer for the pushes.
+    force: Vec<f64>,
+}
+
+impl Signal {
+    /// The signal path of `p` for n links on an output grid of step `dt`.
+    pub(super) fn new(p: &Perturbation, n: usize, dt: f64) -> Self {
+        let np = 2 * n + 4;
+        let mut p = p.clone();
+        // a pulse of zero amplitude is no pulse (and so caps no step)
+        p.pushes.retain(|q| q.amplitude != 0.0);
+        let noise_h = if p.noise_interval > 0.0 {
+            p.noise_interval
+        } else if p.period > 0.0 {
+            p.period
+        } else {
+            dt
+        };
+        Signal {
+            np,
+            nz: 4 * n + 4,
+            meas: vec![0.0; 4 * n + 4],
+            noise_h,
+            noise_k: 0,
+            noise: vec![0.0; np],
+            sample_k: 0,
+            held_a: [0.0; 2],
+            held_zdot: vec![0.0; 2 * n],
+            hist_t: Vec::new(),
+            hist_y: Vec::new(),
+            hist_f: Vec::new(),
+            force: vec![0.0; n],
+            p,
+        }
+    }
+
+    /// The largest step the integrator may take (see the module doc).
+    pub(super) fn max_step(&self) -> f64 {
+        let mut h = f64::INFINITY;
+        if self.p.delay > 0.0 {
+            h = h.min(self.p.delay);
+        }
+        for q in &self.p.pushes {
+            h = h.min(0.25 * q.width);
+        }
+        h
+    }
+
+    /// The next time after the current segment's start at which the loop's right-hand side
+    /// jumps: the next sample, the next noise draw, or t = d for a delay; infinite when none.
+    pub(super) fn next_break(&self, t: f64) -> f64 {
+        let mut b = f64::INFINITY;
+        if self.p.period > 0.0 {
+            b = b.min((self.sample_k + 1) as f64 * self.p.period);
+        }
+        if self.p.noise_sigma > 0.0 {
+            b = b.min((self.noise_k + 1) as f64 * self.noise_h);
+        }
+        if self.p.delay > 0.0 && t < self.p.delay {
+            b = b.min(self.p.delay);
+        }
+        b
+    }
+
+    fn draw_noise(&mut self) {
+        let (seed, k) = (self.p.noise_seed, self.noise_k);
+        self.noise.iter_mut().enumerate().for_each(|(i, z)| *z = gauss(seed, k, i as u64));
+    }
+
+    /// Records an accepted point (t, y, f) of the delay history (plant part only).
+    pub(super) fn record(&mut self, t: f64, y: &[f64], f: &[f64]) {
+        if self.p.delay > 0.0 {
+            let np = self.np;
+            // old points nobody will read again go (the reader looks back d from t ≥ this t)
+            let keep_from = self.hist_t.partition_point(|&s| s < t - 2.0 * self.p.delay).saturating_sub(2);
+            if keep_from > 4096 {
+                self.hist_t.drain(..keep_from);
+                self.hist_y.drain(..keep_from * np);
+                self.hist_f.drain(..keep_from * np);
+            }
+            if self.hist_t.len() == 1 && self.hist_t[0] == t {
+                // the start point, recorded before the integrator had its derivative: set it now
+                self.hist_f.copy_from_slice(&f[..np]);
+                return;
+            }
+            self.hist_t.push(t);
+            self.hist_y.extend_from_slice(&y[..np]);
+            self.hist_f.extend_from_slice(&f[..np]);
+        }
+    }
+
+    /// The plant state at time s from the history into `out` (cubic Hermite on the step that
+    /// holds s; the first point before it, the last point after it).
+    fn delayed(&self, s: f64, out: &mut [f64]) {
+        let np = self.np;
+        let m = self.hist_t.len();
+        let i = self.hist_t.partition_point(|&ti| ti <= s);
+        if i == 0 || i == m {
+            let j = if i == 0 { 0 } else { m - 1 };
+            out.copy_from_slice(&self.hist_y[j * np..(j + 1) * np]);
+            return;
+        }
+        let (t0, t1) = (self.hist_t[i - 1], self.hist_t[i]);
+        let h = t1 - t0;
+        let x = (s - t0) / h;
+        let (h00, h10, h01, h11) = ((1.0 + 2.0 * x) * (1.0 - x) * (1.0 - x), x * (1.0 - x) * (1.0 - x), x * x * (3.0 - 2.0 * x), x * x * (x - 1.0));
+        let (y0, y1) = (&self.hist_y[(i - 1) * np..i * np], &self.hist_y[i * np..(i + 1) * np]);
+        let (f0, f1) = (&self.hist_f[(i - 1) * np..i * np], &self.hist_f[i * np..(i + 1) * np]);
+        for c in 0..np {
+            out[c] = h00 * y0[c] + h10 * h * f0[c] + h01 * y1[c] + h11 * h * f1[c];
+        }
+    }
+
+    /// Fills `self.meas` with what the controller sees at t: the plant state (d late), plus the
+    /// held noise draw, and the controller's own ζ exactly.
+    fn measure(&mut self, t: f64, y: &[f64]) {
+        let (np, nz) = (self.np, self.nz);
+        let mut meas = std::mem::take(&mut self.meas);
+        if self.p.delay > 0.0 {
+            self.delayed(t - self.p.delay, &mut meas[..np]);
+        } else {
+            meas[..np].copy_from_slice(&y[..np]);
+        }
+        meas[np..nz].copy_from_slice(&y[np..nz]);
+        if self.p.noise_sigma > 0.0 {
+            let s = self.p.noise_sigma;
+            meas[..np].iter_mut().zip(&self.noise).for_each(|(m, z)| *m += s * z);
+        }
+        self.meas = meas;
+    }
+
+    /// The pushes' generalized force at t into `self.force`: a joint torque τ_j acts on link j
+    /// (+τ) and on link j − 1 (−τ); at joint 0 the reaction goes to the actuated arm, whose
+    /// motion the base acceleration prescribes.
+    fn push_force(&mut self, t: f64) {
+        self.force.iter_mut().for_each(|f| *f = 0.0);
+        for q in &self.p.pushes {
+            let tau = q.torque(t);
+            self.force[q.joint] += tau;
+            if q.joint > 0 {
+                self.force[q.joint - 1] -= tau;
+            }
+        }
+    }
+}
+
+impl Loop<'_> {
+    /// The controller's output on the measured state at t: (u, a_cmd), ζ̇ in `self.step`.
+    fn control_measured(&mut self, sig: &mut Signal, t: f64, y: &[f64]) -> Result<([f64; 2], [f64; 2])> {
+        if (t - self.refj_t).abs() > 8.0 * f64::EPSILON * t.abs() || self.refj_t.is_nan() {
+            let [rx, ry] = &mut self.refj;
+            self.plan.jet_at(t, rx, ry);
+            self.refj_t = t;
+        }
+        sig.measure(t, y);
+        self.maps.track_step_into(&sig.meas, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
+        Ok((self.step.u, self.step.a))
+    }
+
+    /// Starts the signal path at t = 0 from `y` (plant and controller, extended by the lag's
+    /// states, which it sets to the first command): the first noise draw, the first sample, the
+    /// history's first point.
+    pub(super) fn start_signal(&mut self, y: &mut Vec<f64>) -> Result<()> {
+        let Some(mut sig) = self.signal.take() else { return Ok(()) };
+        let r = (|| {
+            let nz = sig.nz;
+            if sig.p.noise_sigma > 0.0 {
+                sig.draw_noise();
+            }
+            if sig.p.delay > 0.0 {
+                // the initial function: the start state, held before t = 0; the derivative at
+                // t = 0 comes with the integrator's first evaluation (see Signal::record)
+                let f = vec![0.0; sig.np];
+                sig.record(0.0, y, &f);
+            }
+            let (_, a) = self.control_measured(&mut sig, 0.0, y)?;
+            sig.held_a = a;
+            sig.held_zdot.copy_from_slice(&self.step.zeta_dot);
+            y.truncate(nz);
+            if sig.p.lag > 0.0 {
+                y.extend_from_slice(&a);
+            }
+            Ok(())
+        })();
+        self.signal = Some(sig);
+        r
+    }
+
+    /// At a break time t (see [`Signal::next_break`]) with state y: the next noise draw and the
+    /// next sample of the controller, whichever is due.
+    pub(super) fn signal_break(&mut self, t: f64, y: &[f64]) -> Result<()> {
+        let Some(mut sig) = self.signal.take() else { return Ok(()) };
+        let r = (|| {
+            if sig.p.noise_sigma > 0.0 && t >= (sig.noise_k + 1) as f64 * sig.noise_h {
+                sig.noise_k += 1;
+                sig.draw_noise();
+            }
+            if sig.p.period > 0.0 && t >= (sig.sample_k + 1) as f64 * sig.p.period {
+                sig.sample_k += 1;
+                let (_, a) = self.control_measured(&mut sig, t, y)?;
+                sig.held_a = a;
+                sig.held_zdot.copy_from_slice(&self.step.zeta_dot);
+            }
+            Ok(())
+        })();
+        self.signal = Some(sig);
+        r
+    }
+
+    /// The perturbed right-hand side: controller on the measured (or held) signal, actuator lag,
+    /// and the simulated plant with the pushes' generalized force.
+    pub(super) fn rhs_perturbed(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
+        let Some(mut sig) = self.signal.take() else { return Err(XynrError::InvalidParameter { field: "perturbation".into(), message: "no signal path".into() }) };
+        let r = self.rhs_signal(&mut sig, t, y, dy);
+        self.signal = Some(sig);
+        r
+    }
+
+    fn rhs_signal(&mut self, sig: &mut Signal, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
+        let (np, nz) = (sig.np, sig.nz);
+        let (u, a_cmd) = if sig.p.period > 0.0 {
+            dy[np..nz].copy_from_slice(&sig.held_zdot);
+            (self.step.u, sig.held_a)
+        } else {
+            let r = self.control_measured(sig, t, y)?;
+            dy[np..nz].copy_from_slice(&self.step.zeta_dot);
+            r
+        };
+        let a = if sig.p.lag > 0.0 {
+            let a_app = [y[nz], y[nz + 1]];
+            for i in 0..2 {
+                dy[nz + i] = (a_cmd[i] - a_app[i]) / sig.p.lag;
+            }
+            a_app
+        } else {
+            a_cmd
+        };
+        let base_acc = [a[0], a[1] - self.g0];
+        if sig.p.pushes.is_empty() {
+            self.plant.derivative(&y[..np], base_acc, &mut dy[..np])?;
+        } else {
+            sig.push_force(t);
+            self.plant.derivative_forced(&y[..np], base_acc, &sig.force, &mut dy[..np])?;
+        }
+        Ok((u, a))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::scenario::Scenario;
+    use crate::sim::simulate::{track, track_with, Sample, TrackConfig};
+
+    fn scenario(text: &str) -> (Scenario, crate::plan::planner::Plan, TrackConfig) {
+        let sc = Scenario::parse("test", text).unwrap();
+        let mut maps = crate::maps::generic::Generic::new(&sc.robot).unwrap();
+        let plan = crate::plan::planner::Plan::new(&mut maps, &sc.start, &sc.goal, sc.duration).unwrap();
+        let cfg = TrackConfig { limits: sc.limits, method: sc.method, ..TrackConfig::new(sc.dt, sc.poles.clone()) };
+        (sc, plan, cfg)
+    }
+
+    fn samples(sc: &Scenario, plan: &crate::plan::planner::Plan, cfg: &TrackConfig, p: Option<&Perturbation>) -> std::result::Result<Vec<Sample>, XynrError> {
+        let mut v = Vec::new();
+        track_with(&sc.robot, plan, &sc.track_start, cfg, p, |s| {
+            v.push(s.clone());
+            Ok(())
+        })?;
+        Ok(v)
+    }
+
+    const GRAVITY: &str = include_str!("../../../scenarios/paper-tracking-gravity.toml");
+
+    /// Every hook at its zero perturbation, on the perturbed path, gives the nominal run bit for bit.
+    #[test]
+    fn zero_perturbations_reproduce_the_nominal_loop_exactly() {
+        let (sc, plan, cfg) = scenario(&GRAVITY.replace("dt = 0.001", "dt = 0.01"));
+        let mut nominal = Vec::new();
+        track(&sc.robot, &plan, &sc.track_start, &cfg, |s| {
+            nominal.push(s.clone());
+            Ok(())
+        })
+        .unwrap();
+        let links = sc.robot.links().to_vec();
+        let zero_pulse = Pulse { joint: 1, centre: 3.0, width: 0.7, amplitude: 0.0 };
+        let cases = [
+            Perturbation::default(),
+            Perturbation { plant: Some((links.clone(), sc.robot.l().to_vec())), ..Perturbation::default() },
+            Perturbation { noise_sigma: 0.0, noise_seed: 99, ..Perturbation::default() },
+            Perturbation { pushes: vec![zero_pulse], ..Perturbation::default() },
+        ];
+        for p in &cases {
+            let got = samples(&sc, &plan, &cfg, Some(p)).unwrap();
+            assert_eq!(got.len(), nominal.len());
+            assert!(got == nominal, "{p:?} changed the run");
+        }
+        // and a real perturbation does change it
+        let p = Perturbation { lag: 0.01, ..Perturbation::default() };
+        let got = samples(&sc, &plan, &cfg, Some(&p)).unwrap();
+        assert!(got != nominal);
+    }
+
+    #[test]
+    fn draws_are_standard_gaussian_and_depend_on_their_indices_only() {
+        let n = 20000;
+        let z: Vec<f64> = (0..n).map(|k| gauss(7, k, 3)).collect();
+        let mean = z.iter().sum::<f64>() / n as f64;
+        let var = z.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64;
+        // 4 standard errors of the mean and of the variance
+        assert!(mean.abs() < 4.0 / (n as f64).sqrt(), "mean {mean}");
+        assert!((var - 1.0).abs() < 4.0 * (2.0 / n as f64).sqrt(), "variance {var}");
+        assert_eq!(gauss(7, 5, 3), gauss(7, 5, 3));
+        assert_ne!(gauss(7, 5, 3), gauss(8, 5, 3));
+        assert_ne!(gauss(7, 5, 3), gauss(7, 5, 2));
+    }
+
+    #[test]
+    fn pulse_has_its_width_at_half_maximum() {
+        let p = Pulse { joint: 0, centre: 2.0, width: 0.8, amplitude: 3.0 };
+        approx::assert_relative_eq!(p.torque(2.0), 3.0);
+        approx::assert_relative_eq!(p.torque(2.4), 1.5, max_relative = 1e-12);
+        approx::assert_relative_eq!(p.torque(1.6), 1.5, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn bad_perturbations_name_their_field() {
+        let mut p = Perturbation { delay: -1.0, ..Perturbation::default() };
+        assert!(p.validate(2).unwrap_err().to_string().contains("perturbation.delay"));
+        p.delay = 0.0;
+        p.pushes.push(Pulse { joint: 2, centre: 1.0, width: 1.0, amplitude: 1.0 });
+        assert!(p.validate(2).unwrap_err().to_string().contains("pushes[0].joint"));
+    }
+}
