@@ -109,12 +109,12 @@ impl Spec {
             com: [0.75, 1.25],
             inertia: [0.75, 1.25],
             hinge: [-0.05, 0.05],
-            noise: [0.0, 0.01],
+            noise: [0.0, 0.002],
             noise_repetitions: if quick { 3 } else { 10 },
             lag: [0.0, 0.05],
             delay: [0.0, 0.04],
             period: [0.001, 0.02],
-            push: [0.0, 0.5],
+            push: [0.0, 0.1],
             push_repetitions: if quick { 1 } else { 3 },
         }
     }

@@ -6,3 +6,5 @@ pub mod base;
 pub mod eq10;
 pub mod plant;
 pub mod force;
+#[cfg(test)]
+mod lagrange_check;

@@ -135,6 +135,7 @@ pub fn draw_criterion(path: &Path, title: &str, c: Criterion, outcomes: &[&Outco
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK.mix(0.5))
                 .label_font(("sans-serif", 14 * S))
+                .legend_area_size(34 * S)
                 .margin(8 * S)
                 .draw()
                 .map_err(err)?;
