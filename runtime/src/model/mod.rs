@@ -6,5 +6,6 @@ pub mod base;
 pub mod eq10;
 pub mod plant;
 pub mod force;
+pub mod state;
 #[cfg(test)]
 mod lagrange_check;
