@@ -220,3 +220,61 @@ fn run_adds_to_an_existing_index() {
     assert!(again.contains("id=\"second\""));
     assert!(again.contains("error-dynamics residual"));
 }
+
+/// A small robustness sweep (coarse step, two values per range): the gravity tracking scenario.
+fn small_robust(extra: &str) -> String {
+    include_str!("../../scenarios/paper-tracking-gravity.toml").replace("dt = 0.001", "dt = 0.01")
+        + "\n[robust]\npoints = 2\nquick_points = 2\nnoise_repetitions = 2\npush_repetitions = 1\n"
+        + extra
+}
+
+/// `xynr robust` writes the same CSV for one and two threads, its figures and score lines, and
+/// joins an index.html that already holds a run.
+#[test]
+fn robust_is_thread_independent_and_joins_the_index() {
+    let d = tmpdir("robust");
+    let file = d.join("s.toml");
+    std::fs::write(&file, small_robust("")).unwrap();
+    let o = d.join("o");
+    // a run first: the sweep must add to its page, not replace it
+    let run = xynr().args(["run", file.to_str().unwrap(), "--out", o.to_str().unwrap()]).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let mut csvs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = xynr().args(["robust", file.to_str().unwrap(), "--out", o.to_str().unwrap(), "--threads", threads, "--seed", "7"]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        let lines: Vec<&str> = stdout.lines().collect();
+        assert_eq!(lines.len(), 7, "{stdout}");
+        for (line, c) in lines.iter().zip(["model", "noise", "lag", "delay", "sampling", "pushes"]) {
+            assert!(line.starts_with(&format!("robust criterion={c} score=")) && line.contains(" trials="), "{line}");
+        }
+        assert!(lines[6].starts_with("robust overall score="), "{stdout}");
+        csvs.push(std::fs::read_to_string(o.join("paper-tracking-gravity-robust.csv")).unwrap());
+    }
+    assert_eq!(csvs[0], csvs[1], "the CSV depends on the thread count");
+    let rows: Vec<&str> = csvs[0].lines().collect();
+    assert_eq!(rows[0], "criterion,parameter,value,repetition,success,final_error,max_error,stop_reason");
+    // n = 2: 7 model parameters, noise 2 x 2, lag, delay, sampling, pushes: 2 values each
+    assert_eq!(rows.len() - 1, 7 * 2 + 4 + 2 + 2 + 2 + 2);
+    for c in ["model", "noise", "lag", "delay", "sampling", "pushes"] {
+        let png = o.join(format!("paper-tracking-gravity-robust/{c}.png"));
+        assert!(std::fs::metadata(&png).map(|m| m.len() > 1000).unwrap_or(false), "{} missing", png.display());
+    }
+    let html = std::fs::read_to_string(o.join("index.html")).unwrap();
+    assert!(html.contains("<h2 id=\"robustness\">Robustness</h2>") && html.contains("paper-tracking-gravity-robust/noise.png"), "no robustness section");
+    assert!(html.contains("paper-tracking-gravity/error.png"), "the earlier run left the page");
+    // a failing sweep (a bad [robust] value) leaves the earlier CSV as it was
+    std::fs::write(&file, small_robust("threshold = -1.0\n")).unwrap();
+    let bad = xynr().args(["robust", file.to_str().unwrap(), "--out", o.to_str().unwrap()]).output().unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("robust.threshold") && !err.contains("panicked"), "{err}");
+    assert_eq!(std::fs::read_to_string(o.join("paper-tracking-gravity-robust.csv")).unwrap(), csvs[0]);
+    // a scenario without [track] is refused with what to add
+    let planning = include_str!("../../scenarios/paper-planning-gravity.toml").replace("[track]\npoles = [-2.0]\n", "");
+    assert!(!planning.contains("[track]"));
+    std::fs::write(&file, planning).unwrap();
+    let no_track = xynr().args(["robust", file.to_str().unwrap(), "--out", o.to_str().unwrap()]).output().unwrap();
+    assert!(!no_track.status.success() && String::from_utf8_lossy(&no_track.stderr).contains("[track]"));
+}

@@ -566,6 +566,45 @@ mod tests {
         approx::assert_relative_eq!(reference_torque(&plant, 0), 9.81 * (0.5 + 2.0 / 3.0), max_relative = 1e-12);
     }
 
+    /// Every criterion at its zero perturbation (factor 1, offset 0, σ 0, τ 0, d 0, h 0,
+    /// amplitude 0) goes through the perturbed loop and gives the nominal run's errors to the bit.
+    #[test]
+    fn every_criterion_at_zero_reproduces_the_nominal_run() {
+        let sc = Scenario::parse("t", &GRAVITY.replace("dt = 0.001", "dt = 0.01")).unwrap();
+        let plan = prepare(&sc).unwrap();
+        let cfg = track_config(&sc);
+        let spec = Spec::defaults(true);
+        let (mut last, mut max) = (0.0, 0.0f64);
+        crate::sim::simulate::track(&sc.robot, &plan, &sc.track_start, &cfg, |s| {
+            last = (s.cp_ref[0] - s.cp[0]).hypot(s.cp_ref[1] - s.cp[1]);
+            max = max.max(last);
+            Ok(())
+        })
+        .unwrap();
+        let zero = |c: Criterion, parameter: &str, value: f64| Trial { criterion: c, parameter: parameter.into(), value, repetition: 0, seed: 5 };
+        let cases = [
+            zero(Criterion::Model, "link1.mass", 1.0),
+            zero(Criterion::Model, "link2.com", 1.0),
+            zero(Criterion::Model, "link1.inertia", 1.0),
+            zero(Criterion::Model, "hinge2", 0.0),
+            zero(Criterion::Noise, "sigma", 0.0),
+            zero(Criterion::Lag, "tau", 0.0),
+            zero(Criterion::Delay, "delay", 0.0),
+            zero(Criterion::Sampling, "period", 0.0),
+            zero(Criterion::Pushes, "amplitude", 0.0),
+        ];
+        for t in &cases {
+            let o = run_trial(&sc, &plan, &cfg, &spec, t);
+            assert!(o.success && o.stop.is_none(), "{o:?}");
+            assert_eq!((o.final_error.to_bits(), o.max_error.to_bits()), (last.to_bits(), max.to_bits()), "{t:?}");
+        }
+        // the smallest nonzero value of each moves the final error
+        for t in [zero(Criterion::Model, "hinge2", 0.01), zero(Criterion::Noise, "sigma", 1e-5), zero(Criterion::Lag, "tau", 1e-3), zero(Criterion::Delay, "delay", 1e-3), zero(Criterion::Sampling, "period", 1e-3), zero(Criterion::Pushes, "amplitude", 1e-3)] {
+            let o = run_trial(&sc, &plan, &cfg, &spec, &t);
+            assert_ne!(o.final_error, last, "{t:?}");
+        }
+    }
+
     /// A perturbation that wrecks the loop is a failed trial with its reason, not a crash.
     #[test]
     fn a_broken_trial_is_reported_as_failed() {

@@ -64,11 +64,13 @@ impl Chain {
 
     /// θ̈ from the Euler–Lagrange equations with generalized force q and base acceleration a0:
     /// H θ̈ = q + ∂L/∂θ − (∂²L/∂θ̇∂θ) θ̇ − (∂²L/∂θ̇∂v0) a0 with H = ∂²L/∂θ̇², all by central
-    /// differences (exact for H up to rounding: L is quadratic in θ̇ and v0).
+    /// differences of L. L is quadratic in (θ̇, v0), so differences along those take a unit step
+    /// and are exact up to rounding; along θ the step is 1e-5 (truncation ~1e-10, rounding
+    /// ~1e-10 of L's scale).
     fn theta_ddot(&self, th: &[f64], thd: &[f64], v0: [f64; 2], a0: [f64; 2], q: &[f64]) -> Vec<f64> {
         let n = th.len();
-        let h = 1e-4;
-        // L at (θ + a e_i·h..., θ̇ + ..., v0 + ...): one closure over shifted copies
+        let (h, w) = (1e-5, 1.0);
+        // L with θ, θ̇, v0 shifted by the listed (index, amount) pairs
         let l_at = |dth: &[(usize, f64)], dthd: &[(usize, f64)], dv: &[(usize, f64)]| {
             let (mut a, mut b, mut c) = (th.to_vec(), thd.to_vec(), v0);
             dth.iter().for_each(|&(i, s)| a[i] += s);
@@ -76,17 +78,22 @@ impl Chain {
             dv.iter().for_each(|&(i, s)| c[i] += s);
             self.lagrangian(&a, &b, c)
         };
-        let mixed = |f: &dyn Fn(f64, f64) -> f64| (f(h, h) - f(h, -h) - f(-h, h) + f(-h, -h)) / (4.0 * h * h);
+        // ∂²f/∂x∂y by the four-point formula with steps hx, hy
+        let mixed = |f: &dyn Fn(f64, f64) -> f64, hx: f64, hy: f64| (f(hx, hy) - f(hx, -hy) - f(-hx, hy) + f(-hx, -hy)) / (4.0 * hx * hy);
         let mut hm = vec![vec![0.0; n]; n];
         let mut rhs = q.to_vec();
         for i in 0..n {
             for j in 0..n {
-                hm[i][j] = mixed(&|a, b| l_at(&[], &[(i, a), (j, b)], &[]));
-                let bij = mixed(&|a, b| l_at(&[(j, b)], &[(i, a)], &[]));
+                hm[i][j] = if i == j {
+                    (l_at(&[], &[(i, w)], &[]) - 2.0 * l_at(&[], &[], &[]) + l_at(&[], &[(i, -w)], &[])) / (w * w)
+                } else {
+                    mixed(&|a, b| l_at(&[], &[(i, a), (j, b)], &[]), w, w)
+                };
+                let bij = mixed(&|a, b| l_at(&[(j, b)], &[(i, a)], &[]), w, h);
                 rhs[i] -= bij * thd[j];
             }
             for c in 0..2 {
-                let cic = mixed(&|a, b| l_at(&[], &[(i, a)], &[(c, b)]));
+                let cic = mixed(&|a, b| l_at(&[], &[(i, a)], &[(c, b)]), w, w);
                 rhs[i] -= cic * a0[c];
             }
             rhs[i] += (l_at(&[(i, h)], &[], &[]) - l_at(&[(i, -h)], &[], &[])) / (2.0 * h);
@@ -136,7 +143,7 @@ fn off_cp_plant_matches_the_euler_lagrange_equations_of_its_energies() {
             plant.theta_ddot_forced(&th, &thd, a0, &q, &mut got).unwrap();
             let scale = want.iter().fold(1.0f64, |m, v| m.max(v.abs()));
             for i in 0..n {
-                // finite differences of L at h = 1e-4: truncation ~1e-8, rounding ~1e-9 of the scale
+                // differences along θ at 1e-5: ~1e-10 of L's scale each, amplified by D_u's conditioning
                 assert_relative_eq!(got[i], want[i], epsilon = 1e-6 * scale, max_relative = 0.0);
             }
             // the unforced call is the forced one at Q = 0, to the bit
