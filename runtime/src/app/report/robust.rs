@@ -66,6 +66,15 @@ fn y_range(ps: &[Panel], threshold: f64) -> (f64, f64) {
     (lo, if hi > lo { hi } else { lo * 10.0 })
 }
 
+/// An x tick: as many decimals as the plotted span needs for ticks a twentieth of it apart
+/// (plotters puts them at 1, 2 or 5 times a power of ten), trailing zeros dropped.
+fn value_tick(v: f64, span: f64) -> String {
+    let d = (-(span / 20.0).log10()).ceil().clamp(0.0, 12.0) as usize;
+    let s = format!("{v:.d$}");
+    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+    if s == "-0" { "0".into() } else { s }
+}
+
 /// Draws the figure of criterion `c` into `path`.
 pub fn draw_criterion(path: &Path, title: &str, c: Criterion, outcomes: &[&Outcome], threshold: f64) -> Result<()> {
     super::register_font();
@@ -102,7 +111,7 @@ pub fn draw_criterion(path: &Path, title: &str, c: Criterion, outcomes: &[&Outco
                 .axis_style(ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: S })
                 .bold_line_style(ShapeStyle { color: BLACK.mix(0.15), filled: false, stroke_width: S / 2 + S % 2 })
                 .light_line_style(WHITE.mix(0.0))
-                .x_label_formatter(&|v| super::plot::tick(*v, x0, x1))
+                .x_label_formatter(&|v| value_tick(*v, x1 - x0))
                 .y_label_formatter(&|v| format!("{v:.0e}"))
                 .draw()
                 .map_err(err)?;
