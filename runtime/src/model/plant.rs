@@ -169,6 +169,8 @@ impl ChainPlant {
         self.theta_ddot_with(theta, theta_dot, base_acc, Some(force), out)
     }
 
+    // inlined into both callers, so the unforced path compiles as before the forced variant existed
+    #[inline(always)]
     fn theta_ddot_with(&mut self, theta: &[f64], theta_dot: &[f64], base_acc: [f64; 2], force: Option<&[f64]>, out: &mut [f64]) -> Result<()> {
         let n = self.n;
         check_len("theta", n, theta.len())?;
@@ -208,6 +210,7 @@ impl ChainPlant {
         self.derivative_with(state, base_acc, Some(force), ds)
     }
 
+    #[inline(always)]
     fn derivative_with(&mut self, state: &[f64], base_acc: [f64; 2], force: Option<&[f64]>, ds: &mut [f64]) -> Result<()> {
         let n = self.n;
         let dim = self.state_dim();
