@@ -134,9 +134,16 @@ fn log_range(lines: &[Line]) -> (f64, f64) {
 /// The plot-area corner whose legend-sized box covers the fewest data points.
 /// `to_frac` maps a data point to (x, y) fractions of the plot area, y measured upwards.
 fn legend_corner(lines: &[Line], to_frac: impl Fn(f64, f64) -> (f64, f64)) -> SeriesLabelPosition {
-    // the legend box: about 210 px by 22 px an entry on a plot area about 820 x 240 px
     let entries = lines.iter().filter(|l| !l.label.is_empty()).count();
-    let (bw, bh) = (0.2, ((entries as f64 * 22.0 + 14.0) / 240.0).min(1.0));
+    let fracs: Vec<(f64, f64)> = lines.iter().flat_map(|l| l.t.iter().zip(&l.y).map(|(&t, &y)| to_frac(t, y))).collect();
+    least_covered_corner(entries, 240.0, &fracs)
+}
+
+/// The corner for a legend of `entries` lines on a plot area about `height_px` tall (820 px
+/// wide) that covers the fewest of the points `fracs` (fractions of the area, y upwards).
+pub(super) fn least_covered_corner(entries: usize, height_px: f64, fracs: &[(f64, f64)]) -> SeriesLabelPosition {
+    // the legend box: about 210 px wide and 22 px an entry
+    let (bw, bh) = (0.2, ((entries as f64 * 22.0 + 14.0) / height_px).min(1.0));
     let corners = [
         (SeriesLabelPosition::UpperRight, 1.0 - bw, 1.0 - bh),
         (SeriesLabelPosition::UpperLeft, 0.0, 1.0 - bh),
@@ -145,15 +152,7 @@ fn legend_corner(lines: &[Line], to_frac: impl Fn(f64, f64) -> (f64, f64)) -> Se
     ];
     let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
     for (pos, x0, y0) in corners {
-        let mut hits = 0;
-        for l in lines {
-            for (&t, &y) in l.t.iter().zip(&l.y) {
-                let (fx, fy) = to_frac(t, y);
-                if fx >= x0 - 0.02 && fx <= x0 + bw + 0.02 && fy >= y0 - 0.04 && fy <= y0 + bh + 0.04 {
-                    hits += 1;
-                }
-            }
-        }
+        let hits = fracs.iter().filter(|&&(fx, fy)| fx >= x0 - 0.02 && fx <= x0 + bw + 0.02 && fy >= y0 - 0.04 && fy <= y0 + bh + 0.04).count();
         if hits < best.0 {
             best = (hits, pos);
         }

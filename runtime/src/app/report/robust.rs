@@ -138,9 +138,19 @@ pub fn draw_criterion(path: &Path, title: &str, c: Criterion, outcomes: &[&Outco
                     .draw_series(pts.iter().filter(|q| !q.2).map(|&(x, e, _)| Cross::new((x, place(e)), 5 * S, ShapeStyle { color: color.to_rgba(), filled: false, stroke_width: 2 * S })))
                     .map_err(err)?;
             }
+            // the legend goes where it hides the fewest points (the threshold line counts too)
+            let (llo, lhi) = (ylo.log10(), yhi.log10());
+            let mut fracs: Vec<(f64, f64)> = (0..=20).map(|i| (f64::from(i) / 20.0, (threshold.log10() - llo) / (lhi - llo))).collect();
+            for (_, pts) in &p.series {
+                fracs.extend(pts.iter().map(|&(x, e, _)| {
+                    let e = if e.is_finite() && e > 0.0 { e.clamp(ylo, yhi) } else { yhi };
+                    ((x - x0) / (x1 - x0), (e.log10() - llo) / (lhi - llo))
+                }));
+            }
+            let corner = super::plot::least_covered_corner(p.series.len() + 1, f64::from(PANEL - 60), &fracs);
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
+                .position(corner)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK.mix(0.5))
                 .label_font(("sans-serif", 14 * S))
