@@ -24,6 +24,9 @@ struct RawScenario {
     track: Option<RawTrack>,
     #[serde(default)]
     sim: Option<RawSim>,
+    /// `[robust]`: the sweep settings of `xynr robust`, validated by `app::robust`.
+    #[serde(default)]
+    robust: Option<toml::Table>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -234,6 +237,10 @@ pub struct Scenario {
     pub limits: StopLimits,
     /// The file's text, kept so reports can show what produced them.
     pub source: String,
+    /// The `[robust]` table as written (`xynr robust` and `xynr check` validate it).
+    pub robust: Option<toml::Table>,
+    /// True when the file has a `[track]` section (`xynr robust` needs one).
+    pub has_track: bool,
 }
 
 /// Shortest length a passive link may have (m). Below it the link is not a pendulum any integrator
@@ -447,6 +454,7 @@ impl Scenario {
                 (s.duration, Some(s))
             }
         };
+        let has_track = raw.track.is_some();
         let track = raw.track.clone().unwrap_or(RawTrack { start: None, zeta: None, poles: None, zeta_reset: None });
         let zeta0 = match &track.zeta {
             Some(z) => {
@@ -548,6 +556,8 @@ impl Scenario {
             csv_every,
             limits,
             source: text.to_string(),
+            robust: raw.robust,
+            has_track,
         })
     }
 

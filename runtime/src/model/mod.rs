@@ -7,3 +7,5 @@ pub mod eq10;
 pub mod plant;
 pub mod force;
 pub mod state;
+#[cfg(test)]
+mod lagrange_check;
