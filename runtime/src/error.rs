@@ -79,12 +79,9 @@ pub enum XynrError {
     StepSizeCollapsed { h: f64, h_min: f64, cause: String, last_failure: String },
 
     /// The closed loop's adaptive integrator used up its step budget: the motion is far faster
-    /// than the plan's.
-    #[error(
-        "the adaptive integrator took {steps} steps ({per_row} per output row allowed) to get here; {cause}. \
-         Likely cause: a motion far faster than the plan (degenerate link lengths, or a zeta_i^(0) near zero); \
-         check the robot, raise sim.stop_zeta, or loosen sim.rtol"
-    )]
+    /// than the plan's, or (n ≥ 7) the tracking law is below f64 resolution; `cause` says which
+    /// is likely and what to do.
+    #[error("the adaptive integrator took {steps} steps ({per_row} per output row allowed) to get here; {cause}")]
     StepBudget { steps: usize, per_row: f64, cause: String },
 
     /// The adaptive integrator hit its step budget before reaching the end time.

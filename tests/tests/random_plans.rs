@@ -21,11 +21,10 @@ fn plan_and_track(robot: &Robot, start: &[f64], goal: &[f64], duration: f64, dt:
     let mut gm = Generic::new(robot).unwrap();
     let plan = Plan::new(&mut gm, start, goal, duration).unwrap();
     plan.check_feasible(&mut gm).unwrap();
-    // Fixed-step RK4 at the given dt: these runs check the physics of random n = 3, 4 robots, and
-    // under the adaptive default the n = 4 robots exhaust the step budget (100 steps per row)
-    // while far from any singularity (ζ_4^(0) ≈ 9.8, links aligned): an open issue of the
-    // adaptive method for n = 4, see the issue-10 report.
-    let cfg = TrackConfig { method: Method::Rk4, ..TrackConfig::new(dt, vec![-3.0]) };
+    // The adaptive default with rows every dt (it once exhausted its step budget on the n = 4
+    // robots; since the noise floor of dop853.rs it completes them in a few hundred steps).
+    let cfg = TrackConfig::new(dt, vec![-3.0]);
+    assert_eq!(cfg.method, Method::default());
     let mut on_path = 0.0f64;
     track(robot, &plan, start, &cfg, |s| {
         on_path = on_path.max((s.cp[0] - s.cp_ref[0]).hypot(s.cp[1] - s.cp_ref[1]));

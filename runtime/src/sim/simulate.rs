@@ -382,6 +382,19 @@ fn collapse_cause(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y
     parts.join(", ")
 }
 
+/// The likely cause of an exhausted step budget. Up to n = 6 a motion far faster than the plan.
+/// From n = 7 on, the tracking law itself: its gains w_j (up to 9e6 for 16 poles at −2) make u
+/// depend so strongly on the state that one unit in the last place of θ_1 moves u by 8e-4 of its
+/// scale at n = 7 and 1e-2 at n = 8 (`examples/tracking_noise.rs`, BENCHMARKS.md "Large n"): the
+/// stages of one step see commands that differ by that much, and no step size resolves it.
+fn budget_hint(n: usize) -> &'static str {
+    if n >= 7 {
+        "Likely cause: with 7 or more passive links the tracking law is below f64 resolution (one unit in the last place of an angle moves u by about 1e-3 of its scale at n = 7, 1e-2 at n = 8), so the step control chases rounding, not the motion; method = \"rk4\" completes such a run and its self-check reports how far it is off"
+    } else {
+        "Likely cause: a motion far faster than the plan (degenerate link lengths, or a zeta_i^(0) near zero); check the robot, raise sim.stop_zeta, or loosen sim.rtol"
+    }
+}
+
 fn unwrap_near(angle: f64, prev: f64) -> f64 {
     let tau = std::f64::consts::TAU;
     angle + ((prev - angle) / tau).round() * tau
@@ -649,7 +662,7 @@ impl Ctx<'_, '_> {
             let taken = prior + dp.stats().accepted + dp.stats().rejected;
             if taken as f64 > budget {
                 let t = dp.t();
-                let cause = collapse_cause(&mut self.watch, &mut self.lrap, dp.y());
+                let cause = format!("{}. {}", collapse_cause(&mut self.watch, &mut self.lrap, dp.y()), budget_hint(self.lp.n));
                 return Err(XynrError::SimulationStopped { time: t, source: Box::new(XynrError::StepBudget { steps: taken, per_row: STEP_BUDGET_PER_ROW, cause }) });
             }
             let t_start = dp.t();
