@@ -49,8 +49,9 @@ fn scenario(n: usize) -> String {
     // (generated and generic alike, so a CSV comparison alone did not notice). Over 10 s the
     // nominal stays within 0.01 m/s² of g. Fixed-step RK4 (`method = "rk4"`): this test checks
     // the generator pipeline and generated = generic through the CLI, not the integrator, and
-    // at n = 7 the adaptive default spends most of its steps on the maps' rounding noise (u
-    // agrees between the implementations only to ~1e-3, see below): 50 s instead of 0.5 s.
+    // at n = 7 the adaptive default exhausts its step budget: one unit in the last place of an
+    // angle moves u by ~1e-3 of its scale (BENCHMARKS.md, "Large n"; u agrees between the
+    // implementations only to ~1e-3, see below), and the step control chases that rounding.
     let mut s = format!(
         "name = \"workflow-n{n}\"\n[robot]\ngravity = 9.81\nbase = {{ kind = \"RR\", links = [3.5, 2.5], elbow = \"right\" }}\n"
     );
