@@ -124,8 +124,8 @@ fn input_param(i: Input) -> &'static str {
 fn guard_check(g: &GuardSpec, v: TokenStream) -> TokenStream {
     let link = lit_usize(g.link);
     match g.kind {
-        GuardKind::Lrap => quote!(if !(#v.abs() > ZETA_EPS) { return Err(Guard::Lrap { link: #link, value: #v }); }),
-        GuardKind::Orthogonal => quote!(if !(#v.abs() > COS_EPS) { return Err(Guard::Orthogonal { link: #link, cos: #v }); }),
+        GuardKind::Lrap => quote!(if !(math::abs(#v) > ZETA_EPS) { return Err(Guard::Lrap { link: #link, value: #v }); }),
+        GuardKind::Orthogonal => quote!(if !(math::abs(#v) > COS_EPS) { return Err(Guard::Orthogonal { link: #link, cos: #v }); }),
     }
 }
 
@@ -201,7 +201,7 @@ fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, Hash
             }
             Op::Sqrt(a) => {
                 let a = name(a);
-                Some(quote!(let #t = #a.sqrt();))
+                Some(quote!(let #t = math::sqrt(#a);))
             }
             Op::Sin(a) | Op::Cos(a) => match (sin_of.get(&a), cos_of.get(&a)) {
                 (Some(&ts), Some(&tc)) => {
@@ -210,21 +210,21 @@ fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, Hash
                     } else {
                     let (ts, tc) = (&ids[ts as usize], &ids[tc as usize]);
                     let a = name(a);
-                    Some(quote!(let (#ts, #tc) = #a.sin_cos();))
+                    Some(quote!(let (#ts, #tc) = math::sin_cos(#a);))
                     }
                 }
                 _ => {
                     let a = name(a);
                     if matches!(op, Op::Sin(_)) {
-                        Some(quote!(let #t = #a.sin();))
+                        Some(quote!(let #t = math::sin(#a);))
                     } else {
-                        Some(quote!(let #t = #a.cos();))
+                        Some(quote!(let #t = math::cos(#a);))
                     }
                 }
             },
             Op::Atan2(y, x) => {
                 let (y, x) = (name(y), name(x));
-                Some(quote!(let #t = #y.atan2(#x);))
+                Some(quote!(let #t = math::atan2(#y, #x);))
             }
         };
         stmts.extend(s);
@@ -471,7 +471,7 @@ fn types(n: usize) -> TokenStream {
     // COS_EPS only guards pairs of links.
     let cos_eps = if n >= 2 { quote!(COS_EPS,) } else { quote!() };
     quote! {
-        use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, #cos_eps ZETA_EPS};
+        use crate::{math, ControllerOut, FlatMapOut, Guard, Module, TrackOut, #cos_eps ZETA_EPS};
         #dn
         pub const N: usize = #nn;
         #d_params
@@ -603,7 +603,10 @@ pub fn lib_source(shipped: &[usize]) -> Result<String, EmitError> {
         "Straight-line controllers emitted by `cargo run -p codegen -- --n N`, one module per\n\
          number of passive links, each implementing [`Module`] (the hand-written `contract.rs`).\n\
          Do not edit by hand: `codegen` rewrites this file too, listing every emitted module in\n\
-         [`SHIPPED`] and [`for_each_module!`], so a new n plugs in everywhere with no hand edit.",
+         [`SHIPPED`] and [`for_each_module!`], so a new n plugs in everywhere with no hand edit.\n\n\
+         `#![no_std]`: the emitted code allocates nothing and calls sqrt, sin, cos and atan2\n\
+         through [`math`], std's with the default `std` feature and the `libm` crate's without it\n\
+         (`cargo build -p generated --no-default-features`).",
         true,
     );
     let mods = shipped.iter().map(|&n| {
@@ -631,6 +634,10 @@ pub fn lib_source(shipped: &[usize]) -> Result<String, EmitError> {
     });
     let file = quote! {
         #header
+        #![no_std]
+        // std only for the `std` feature's transcendentals and `impl std::error::Error for Guard`.
+        #[cfg(feature = "std")]
+        extern crate std;
         mod contract;
         pub use contract::*;
         #(#mods)*

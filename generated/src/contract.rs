@@ -1,8 +1,66 @@
 //! The contract every emitted module `nN` implements ([`Module`]), the guard error the emitted
 //! functions return, and the output views they write through. The one hand-written file of this
 //! crate: `codegen` emits the modules and `lib.rs` (with [`crate::for_each_module!`]) against it.
+//! Also [`math`], the one place that chooses std's or `libm`'s transcendentals for the
+//! `#![no_std]` crate.
 
-use core::fmt::Debug;
+use core::fmt::{self, Debug, Display};
+
+/// The floating-point functions the emitted code calls, by feature: std's (the platform's libm,
+/// exactly the calls `f64::sqrt` etc. make) with the default `std` feature, the `libm` crate's
+/// without it (`no_std` firmware). One shim, not a `cfg` in every emitted line, so that the
+/// emitted files are the same for both builds and the freshness check covers both.
+/// (`abs` too: `f64::abs` is in `core` only since Rust 1.85, after this workspace's MSRV.)
+pub mod math {
+    /// |x|.
+    #[inline(always)]
+    pub fn abs(x: f64) -> f64 {
+        #[cfg(feature = "std")]
+        return x.abs();
+        #[cfg(not(feature = "std"))]
+        return libm::fabs(x);
+    }
+    /// √x (NaN for x < 0).
+    #[inline(always)]
+    pub fn sqrt(x: f64) -> f64 {
+        #[cfg(feature = "std")]
+        return x.sqrt();
+        #[cfg(not(feature = "std"))]
+        return libm::sqrt(x);
+    }
+    /// sin x.
+    #[inline(always)]
+    pub fn sin(x: f64) -> f64 {
+        #[cfg(feature = "std")]
+        return x.sin();
+        #[cfg(not(feature = "std"))]
+        return libm::sin(x);
+    }
+    /// cos x.
+    #[inline(always)]
+    pub fn cos(x: f64) -> f64 {
+        #[cfg(feature = "std")]
+        return x.cos();
+        #[cfg(not(feature = "std"))]
+        return libm::cos(x);
+    }
+    /// (sin x, cos x).
+    #[inline(always)]
+    pub fn sin_cos(x: f64) -> (f64, f64) {
+        #[cfg(feature = "std")]
+        return x.sin_cos();
+        #[cfg(not(feature = "std"))]
+        return libm::sincos(x);
+    }
+    /// atan2(y, x) in (−π, π].
+    #[inline(always)]
+    pub fn atan2(y: f64, x: f64) -> f64 {
+        #[cfg(feature = "std")]
+        return y.atan2(x);
+        #[cfg(not(feature = "std"))]
+        return libm::atan2(y, x);
+    }
+}
 
 /// An LRAP acceleration |ζ_i^(0)| (or |A_i| in the flat map) at or below this is singular.
 pub const ZETA_EPS: f64 = 1e-9;
@@ -31,6 +89,21 @@ pub enum Guard {
         cos: f64,
     },
 }
+
+impl Display for Guard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Guard::Lrap { link, value } => write!(f, "LRAP acceleration of link {link} is singular (|{value:e}| <= {ZETA_EPS:e})"),
+            Guard::Orthogonal { link, cos } => {
+                write!(f, "links {link} and {} are orthogonal (|cos| = |{cos:e}| <= {COS_EPS:e})", link + 1)
+            }
+        }
+    }
+}
+
+/// Only with `std`: `core::error::Error` is stable from Rust 1.81, after this workspace's MSRV.
+#[cfg(feature = "std")]
+impl std::error::Error for Guard {}
 
 /// A fixed-length array of f64: every input and output of the emitted functions is one.
 pub trait Arr: Copy + Debug + PartialEq + Send + Sync + 'static + AsRef<[f64]> + AsMut<[f64]> {

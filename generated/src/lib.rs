@@ -3,6 +3,13 @@
 //! number of passive links, each implementing [`Module`] (the hand-written `contract.rs`).
 //! Do not edit by hand: `codegen` rewrites this file too, listing every emitted module in
 //! [`SHIPPED`] and [`for_each_module!`], so a new n plugs in everywhere with no hand edit.
+//!
+//! `#![no_std]`: the emitted code allocates nothing and calls sqrt, sin, cos and atan2
+//! through [`math`], std's with the default `std` feature and the `libm` crate's without it
+//! (`cargo build -p generated --no-default-features`).
+#![no_std]
+#[cfg(feature = "std")]
+extern crate std;
 mod contract;
 pub use contract::*;
 pub mod n1;

@@ -8,7 +8,7 @@
 //! Inputs and outputs are plain time derivatives, not Taylor coefficients.
 #![allow(clippy::all, clippy::pedantic, clippy::nursery)]
 #![allow(unused_parens)]
-use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, ZETA_EPS};
+use crate::{math, ControllerOut, FlatMapOut, Guard, Module, TrackOut, ZETA_EPS};
 /// Number of passive links of this module.
 pub const N: usize = 1;
 /// Robot parameters (from `runtime::Robot`: `l()`, `lambda(i, j)`, gravity).
@@ -137,8 +137,8 @@ pub fn flat_map(
     let t11 = t6 * 2.0;
     let t12 = t10 + t11;
     let sigma1 = sigma[0];
-    let t13 = t9.sqrt();
-    if !(t13.abs() > ZETA_EPS) {
+    let t13 = math::sqrt(t9);
+    if !(math::abs(t13) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t13 });
     }
     let t14 = sigma1 * t13;
@@ -192,7 +192,7 @@ pub fn flat_map(
     let t61 = t60 - t58;
     let t62 = cy2 * 0.5;
     let t63 = t62 - t59;
-    let t64 = t37.atan2(t24);
+    let t64 = math::atan2(t37, t24);
     let t65 = t24 * t41;
     let t66 = t28 * t37;
     let t67 = t65 - t66;
@@ -276,14 +276,14 @@ pub fn state_to_flat(
     let dy0 = state[4];
     let dth1 = state[5];
     let zeta0 = state[6];
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: zeta0,
         });
     }
     let zeta1 = state[7];
-    let (t1, t0) = th1.sin_cos();
+    let (t1, t0) = math::sin_cos(th1);
     let t2 = l1 * t0;
     let t3 = l1 * t1;
     let t4 = x0 + t2;
@@ -333,13 +333,13 @@ pub fn f(p: &Params, state: &[f64; 8]) -> Result<f64, Guard> {
     let th1 = state[2];
     let dth1 = state[5];
     let zeta0 = state[6];
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: zeta0,
         });
     }
-    let (t1, t0) = th1.sin_cos();
+    let (t1, t0) = math::sin_cos(th1);
     let t2 = zeta0 * t0;
     let t3 = zeta0 * t1;
     let t4 = dth1 * dth1;
@@ -374,14 +374,14 @@ pub fn g(p: &Params, state: &[f64; 8], u: &[f64; 2]) -> Result<f64, Guard> {
     let th1 = state[2];
     let dth1 = state[5];
     let zeta0 = state[6];
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: zeta0,
         });
     }
     let zeta1 = state[7];
-    let (t1, t0) = th1.sin_cos();
+    let (t1, t0) = math::sin_cos(th1);
     let ux = u[0];
     let uy = u[1];
     let t2 = t1 * ux;
@@ -449,14 +449,14 @@ pub fn controller(
     let th1 = state[2];
     let dth1 = state[5];
     let zeta0 = state[6];
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: zeta0,
         });
     }
     let zeta1 = state[7];
-    let (t1, t0) = th1.sin_cos();
+    let (t1, t0) = math::sin_cos(th1);
     let ux = u[0];
     let uy = u[1];
     let t2 = t0 * ux;
@@ -561,14 +561,14 @@ pub fn track_step(
     let dy0 = state[4];
     let dth1 = state[5];
     let zeta0 = state[6];
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: zeta0,
         });
     }
     let zeta1 = state[7];
-    let (t1, t0) = th1.sin_cos();
+    let (t1, t0) = math::sin_cos(th1);
     let t2 = dth1 * dth1;
     let t3 = t0 * t2;
     let t4 = t1 * t2;

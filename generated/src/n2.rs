@@ -8,7 +8,7 @@
 //! Inputs and outputs are plain time derivatives, not Taylor coefficients.
 #![allow(clippy::all, clippy::pedantic, clippy::nursery)]
 #![allow(unused_parens)]
-use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
+use crate::{math, ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
 /// Number of passive links of this module.
 pub const N: usize = 2;
 /// Robot parameters (from `runtime::Robot`: `l()`, `lambda(i, j)`, gravity).
@@ -151,8 +151,8 @@ pub fn flat_map(
     let t21 = t11 * 2.0;
     let t22 = t20 + t21;
     let sigma2 = sigma[1];
-    let t23 = t19.sqrt();
-    if !(t23.abs() > ZETA_EPS) {
+    let t23 = math::sqrt(t19);
+    if !(math::abs(t23) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 2, value: t23 });
     }
     let t24 = sigma2 * t23;
@@ -302,8 +302,8 @@ pub fn flat_map(
     let t166 = 2.0 * t161;
     let t167 = t165 + t166;
     let sigma1 = sigma[0];
-    let t168 = t164.sqrt();
-    if !(t168.abs() > ZETA_EPS) {
+    let t168 = math::sqrt(t164);
+    if !(math::abs(t168) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t168,
@@ -372,7 +372,7 @@ pub fn flat_map(
     let t228 = cy2 * 0.5;
     let t229 = t228 - t222;
     let t230 = t229 - t224;
-    let t231 = t193.atan2(t181);
+    let t231 = math::atan2(t193, t181);
     let t232 = t181 * t197;
     let t233 = t185 * t193;
     let t234 = t232 - t233;
@@ -381,7 +381,7 @@ pub fn flat_map(
     let t237 = 2.0 * t235;
     let t238 = 2.0 * t236;
     let t239 = t237 - t238;
-    let t240 = t99.atan2(t61);
+    let t240 = math::atan2(t99, t61);
     let t241 = t61 * t103;
     let t242 = t65 * t99;
     let t243 = t241 - t242;
@@ -493,18 +493,18 @@ pub fn state_to_flat(
     let zeta1 = state[9];
     let zeta2 = state[10];
     let zeta3 = state[11];
-    let (t2, t1) = th1.sin_cos();
-    let (t4, t3) = th2.sin_cos();
+    let (t2, t1) = math::sin_cos(th1);
+    let (t4, t3) = math::sin_cos(th2);
     let t5 = t1 * t3;
     let t6 = t2 * t4;
     let t7 = t5 + t6;
-    if !(t7.abs() > COS_EPS) {
+    if !(math::abs(t7) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t7,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: zeta0,
@@ -544,7 +544,7 @@ pub fn state_to_flat(
     let t39 = t1 * t36;
     let t40 = t2 * t38;
     let t41 = t39 + t40;
-    if !(t41.abs() > ZETA_EPS) {
+    if !(math::abs(t41) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t41 });
     }
     let t42 = t3 * t28;
@@ -691,18 +691,18 @@ pub fn f(p: &Params, state: &[f64; 12]) -> Result<f64, Guard> {
     let dth1 = state[6];
     let dth2 = state[7];
     let zeta0 = state[8];
-    let (t2, t1) = th1.sin_cos();
-    let (t4, t3) = th2.sin_cos();
+    let (t2, t1) = math::sin_cos(th1);
+    let (t4, t3) = math::sin_cos(th2);
     let t5 = t1 * t3;
     let t6 = t2 * t4;
     let t7 = t5 + t6;
-    if !(t7.abs() > COS_EPS) {
+    if !(math::abs(t7) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t7,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: zeta0,
@@ -741,7 +741,7 @@ pub fn f(p: &Params, state: &[f64; 12]) -> Result<f64, Guard> {
     let t38 = t1 * t35;
     let t39 = t2 * t37;
     let t40 = t38 + t39;
-    if !(t40.abs() > ZETA_EPS) {
+    if !(math::abs(t40) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t40 });
     }
     let t41 = l2 * t27;
@@ -790,18 +790,18 @@ pub fn g(p: &Params, state: &[f64; 12], u: &[f64; 2]) -> Result<f64, Guard> {
     let zeta1 = state[9];
     let zeta2 = state[10];
     let zeta3 = state[11];
-    let (t2, t1) = th1.sin_cos();
-    let (t4, t3) = th2.sin_cos();
+    let (t2, t1) = math::sin_cos(th1);
+    let (t4, t3) = math::sin_cos(th2);
     let t5 = t1 * t3;
     let t6 = t2 * t4;
     let t7 = t5 + t6;
-    if !(t7.abs() > COS_EPS) {
+    if !(math::abs(t7) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t7,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: zeta0,
@@ -848,7 +848,7 @@ pub fn g(p: &Params, state: &[f64; 12], u: &[f64; 2]) -> Result<f64, Guard> {
     let t44 = t1 * t41;
     let t45 = t2 * t43;
     let t46 = t44 + t45;
-    if !(t46.abs() > ZETA_EPS) {
+    if !(math::abs(t46) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t46 });
     }
     let t47 = t3 * t33;
@@ -1066,18 +1066,18 @@ pub fn controller(
     let zeta1 = state[9];
     let zeta2 = state[10];
     let zeta3 = state[11];
-    let (t2, t1) = th1.sin_cos();
-    let (t4, t3) = th2.sin_cos();
+    let (t2, t1) = math::sin_cos(th1);
+    let (t4, t3) = math::sin_cos(th2);
     let t5 = t1 * t3;
     let t6 = t2 * t4;
     let t7 = t5 + t6;
-    if !(t7.abs() > COS_EPS) {
+    if !(math::abs(t7) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t7,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: zeta0,
@@ -1126,7 +1126,7 @@ pub fn controller(
     let t46 = t1 * t43;
     let t47 = t2 * t45;
     let t48 = t46 + t47;
-    if !(t48.abs() > ZETA_EPS) {
+    if !(math::abs(t48) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t48 });
     }
     let t49 = t3 * t35;
@@ -1399,18 +1399,18 @@ pub fn track_step(
     let zeta1 = state[9];
     let zeta2 = state[10];
     let zeta3 = state[11];
-    let (t2, t1) = th1.sin_cos();
-    let (t4, t3) = th2.sin_cos();
+    let (t2, t1) = math::sin_cos(th1);
+    let (t4, t3) = math::sin_cos(th2);
     let t5 = t1 * t3;
     let t6 = t2 * t4;
     let t7 = t5 + t6;
-    if !(t7.abs() > COS_EPS) {
+    if !(math::abs(t7) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t7,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: zeta0,
@@ -1453,7 +1453,7 @@ pub fn track_step(
     let t42 = t1 * t39;
     let t43 = t2 * t41;
     let t44 = t42 + t43;
-    if !(t44.abs() > ZETA_EPS) {
+    if !(math::abs(t44) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t44 });
     }
     let t45 = t3 * t31;

@@ -8,7 +8,7 @@
 //! Inputs and outputs are plain time derivatives, not Taylor coefficients.
 #![allow(clippy::all, clippy::pedantic, clippy::nursery)]
 #![allow(unused_parens)]
-use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
+use crate::{math, ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
 /// Number of passive links of this module.
 pub const N: usize = 3;
 /// Robot parameters (from `runtime::Robot`: `l()`, `lambda(i, j)`, gravity).
@@ -169,8 +169,8 @@ pub fn flat_map(
     let t35 = t18 * 2.0;
     let t36 = t34 + t35;
     let sigma3 = sigma[2];
-    let t37 = t33.sqrt();
-    if !(t37.abs() > ZETA_EPS) {
+    let t37 = math::sqrt(t33);
+    if !(math::abs(t37) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 3, value: t37 });
     }
     let t38 = sigma3 * t37;
@@ -459,8 +459,8 @@ pub fn flat_map(
     let t319 = 2.0 * t309;
     let t320 = t318 + t319;
     let sigma2 = sigma[1];
-    let t321 = t317.sqrt();
-    if !(t321.abs() > ZETA_EPS) {
+    let t321 = math::sqrt(t317);
+    if !(math::abs(t321) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t321,
@@ -629,8 +629,8 @@ pub fn flat_map(
     let t479 = 2.0 * t474;
     let t480 = t478 + t479;
     let sigma1 = sigma[0];
-    let t481 = t477.sqrt();
-    if !(t481.abs() > ZETA_EPS) {
+    let t481 = math::sqrt(t477);
+    if !(math::abs(t481) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t481,
@@ -711,7 +711,7 @@ pub fn flat_map(
     let t553 = t552 - t543;
     let t554 = t553 - t545;
     let t555 = t554 - t547;
-    let t556 = t506.atan2(t494);
+    let t556 = math::atan2(t506, t494);
     let t557 = t494 * t510;
     let t558 = t498 * t506;
     let t559 = t557 - t558;
@@ -720,7 +720,7 @@ pub fn flat_map(
     let t562 = 2.0 * t560;
     let t563 = 2.0 * t561;
     let t564 = t562 - t563;
-    let t565 = t396.atan2(t361);
+    let t565 = math::atan2(t396, t361);
     let t566 = t361 * t400;
     let t567 = t365 * t396;
     let t568 = t566 - t567;
@@ -729,7 +729,7 @@ pub fn flat_map(
     let t571 = 2.0 * t569;
     let t572 = 2.0 * t570;
     let t573 = t571 - t572;
-    let t574 = t193.atan2(t118);
+    let t574 = math::atan2(t193, t118);
     let t575 = t118 * t197;
     let t576 = t122 * t193;
     let t577 = t575 - t576;
@@ -870,13 +870,13 @@ pub fn state_to_flat(
     let zeta3 = state[13];
     let zeta4 = state[14];
     let zeta5 = state[15];
-    let (t4, t3) = th1.sin_cos();
-    let (t6, t5) = th2.sin_cos();
-    let (t8, t7) = th3.sin_cos();
+    let (t4, t3) = math::sin_cos(th1);
+    let (t6, t5) = math::sin_cos(th2);
+    let (t8, t7) = math::sin_cos(th3);
     let t9 = t3 * t5;
     let t10 = t4 * t6;
     let t11 = t9 + t10;
-    if !(t11.abs() > COS_EPS) {
+    if !(math::abs(t11) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t11,
@@ -886,13 +886,13 @@ pub fn state_to_flat(
     let t13 = t5 * t7;
     let t14 = t6 * t8;
     let t15 = t13 + t14;
-    if !(t15.abs() > COS_EPS) {
+    if !(math::abs(t15) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t15,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: zeta0,
@@ -960,7 +960,7 @@ pub fn state_to_flat(
     let t75 = t3 * t72;
     let t76 = t4 * t74;
     let t77 = t75 + t76;
-    if !(t77.abs() > ZETA_EPS) {
+    if !(math::abs(t77) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t77 });
     }
     let t78 = t0 * t36;
@@ -972,7 +972,7 @@ pub fn state_to_flat(
     let t84 = t5 * t81;
     let t85 = t6 * t83;
     let t86 = t84 + t85;
-    if !(t86.abs() > ZETA_EPS) {
+    if !(math::abs(t86) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 2, value: t86 });
     }
     let t87 = t7 * t36;
@@ -1353,13 +1353,13 @@ pub fn f(p: &Params, state: &[f64; 16]) -> Result<f64, Guard> {
     let dth2 = state[8];
     let dth3 = state[9];
     let zeta0 = state[10];
-    let (t4, t3) = th1.sin_cos();
-    let (t6, t5) = th2.sin_cos();
-    let (t8, t7) = th3.sin_cos();
+    let (t4, t3) = math::sin_cos(th1);
+    let (t6, t5) = math::sin_cos(th2);
+    let (t8, t7) = math::sin_cos(th3);
     let t9 = t3 * t5;
     let t10 = t4 * t6;
     let t11 = t9 + t10;
-    if !(t11.abs() > COS_EPS) {
+    if !(math::abs(t11) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t11,
@@ -1369,13 +1369,13 @@ pub fn f(p: &Params, state: &[f64; 16]) -> Result<f64, Guard> {
     let t13 = t5 * t7;
     let t14 = t6 * t8;
     let t15 = t13 + t14;
-    if !(t15.abs() > COS_EPS) {
+    if !(math::abs(t15) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t15,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: zeta0,
@@ -1441,7 +1441,7 @@ pub fn f(p: &Params, state: &[f64; 16]) -> Result<f64, Guard> {
     let t73 = t3 * t70;
     let t74 = t4 * t72;
     let t75 = t73 + t74;
-    if !(t75.abs() > ZETA_EPS) {
+    if !(math::abs(t75) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t75 });
     }
     let t76 = t0 * t35;
@@ -1453,7 +1453,7 @@ pub fn f(p: &Params, state: &[f64; 16]) -> Result<f64, Guard> {
     let t82 = t5 * t79;
     let t83 = t6 * t81;
     let t84 = t82 + t83;
-    if !(t84.abs() > ZETA_EPS) {
+    if !(math::abs(t84) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 2, value: t84 });
     }
     let t85 = l2 * t62;
@@ -1517,13 +1517,13 @@ pub fn g(p: &Params, state: &[f64; 16], u: &[f64; 2]) -> Result<f64, Guard> {
     let zeta3 = state[13];
     let zeta4 = state[14];
     let zeta5 = state[15];
-    let (t4, t3) = th1.sin_cos();
-    let (t6, t5) = th2.sin_cos();
-    let (t8, t7) = th3.sin_cos();
+    let (t4, t3) = math::sin_cos(th1);
+    let (t6, t5) = math::sin_cos(th2);
+    let (t8, t7) = math::sin_cos(th3);
     let t9 = t3 * t5;
     let t10 = t4 * t6;
     let t11 = t9 + t10;
-    if !(t11.abs() > COS_EPS) {
+    if !(math::abs(t11) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t11,
@@ -1533,13 +1533,13 @@ pub fn g(p: &Params, state: &[f64; 16], u: &[f64; 2]) -> Result<f64, Guard> {
     let t13 = t5 * t7;
     let t14 = t6 * t8;
     let t15 = t13 + t14;
-    if !(t15.abs() > COS_EPS) {
+    if !(math::abs(t15) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t15,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: zeta0,
@@ -1614,7 +1614,7 @@ pub fn g(p: &Params, state: &[f64; 16], u: &[f64; 2]) -> Result<f64, Guard> {
     let t80 = t3 * t77;
     let t81 = t4 * t79;
     let t82 = t80 + t81;
-    if !(t82.abs() > ZETA_EPS) {
+    if !(math::abs(t82) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t82 });
     }
     let t83 = t0 * t41;
@@ -1626,7 +1626,7 @@ pub fn g(p: &Params, state: &[f64; 16], u: &[f64; 2]) -> Result<f64, Guard> {
     let t89 = t5 * t86;
     let t90 = t6 * t88;
     let t91 = t89 + t90;
-    if !(t91.abs() > ZETA_EPS) {
+    if !(math::abs(t91) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 2, value: t91 });
     }
     let t92 = t7 * t41;
@@ -2154,13 +2154,13 @@ pub fn controller(
     let zeta3 = state[13];
     let zeta4 = state[14];
     let zeta5 = state[15];
-    let (t4, t3) = th1.sin_cos();
-    let (t6, t5) = th2.sin_cos();
-    let (t8, t7) = th3.sin_cos();
+    let (t4, t3) = math::sin_cos(th1);
+    let (t6, t5) = math::sin_cos(th2);
+    let (t8, t7) = math::sin_cos(th3);
     let t9 = t3 * t5;
     let t10 = t4 * t6;
     let t11 = t9 + t10;
-    if !(t11.abs() > COS_EPS) {
+    if !(math::abs(t11) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t11,
@@ -2170,13 +2170,13 @@ pub fn controller(
     let t13 = t5 * t7;
     let t14 = t6 * t8;
     let t15 = t13 + t14;
-    if !(t15.abs() > COS_EPS) {
+    if !(math::abs(t15) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t15,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: zeta0,
@@ -2253,7 +2253,7 @@ pub fn controller(
     let t82 = t3 * t79;
     let t83 = t4 * t81;
     let t84 = t82 + t83;
-    if !(t84.abs() > ZETA_EPS) {
+    if !(math::abs(t84) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t84 });
     }
     let t85 = t0 * t43;
@@ -2265,7 +2265,7 @@ pub fn controller(
     let t91 = t5 * t88;
     let t92 = t6 * t90;
     let t93 = t91 + t92;
-    if !(t93.abs() > ZETA_EPS) {
+    if !(math::abs(t93) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 2, value: t93 });
     }
     let t94 = t7 * t43;
@@ -2881,13 +2881,13 @@ pub fn track_step(
     let zeta3 = state[13];
     let zeta4 = state[14];
     let zeta5 = state[15];
-    let (t4, t3) = th1.sin_cos();
-    let (t6, t5) = th2.sin_cos();
-    let (t8, t7) = th3.sin_cos();
+    let (t4, t3) = math::sin_cos(th1);
+    let (t6, t5) = math::sin_cos(th2);
+    let (t8, t7) = math::sin_cos(th3);
     let t9 = t3 * t5;
     let t10 = t4 * t6;
     let t11 = t9 + t10;
-    if !(t11.abs() > COS_EPS) {
+    if !(math::abs(t11) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t11,
@@ -2897,13 +2897,13 @@ pub fn track_step(
     let t13 = t5 * t7;
     let t14 = t6 * t8;
     let t15 = t13 + t14;
-    if !(t15.abs() > COS_EPS) {
+    if !(math::abs(t15) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t15,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: zeta0,
@@ -2974,7 +2974,7 @@ pub fn track_step(
     let t78 = t3 * t75;
     let t79 = t4 * t77;
     let t80 = t78 + t79;
-    if !(t80.abs() > ZETA_EPS) {
+    if !(math::abs(t80) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 1, value: t80 });
     }
     let t81 = t0 * t39;
@@ -2986,7 +2986,7 @@ pub fn track_step(
     let t87 = t5 * t84;
     let t88 = t6 * t86;
     let t89 = t87 + t88;
-    if !(t89.abs() > ZETA_EPS) {
+    if !(math::abs(t89) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 2, value: t89 });
     }
     let t90 = t7 * t39;

@@ -8,7 +8,7 @@
 //! Inputs and outputs are plain time derivatives, not Taylor coefficients.
 #![allow(clippy::all, clippy::pedantic, clippy::nursery)]
 #![allow(unused_parens)]
-use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
+use crate::{math, ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
 /// Number of passive links of this module.
 pub const N: usize = 4;
 /// Robot parameters (from `runtime::Robot`: `l()`, `lambda(i, j)`, gravity).
@@ -191,8 +191,8 @@ pub fn flat_map(
     let t53 = t27 * 2.0;
     let t54 = t52 + t53;
     let sigma4 = sigma[3];
-    let t55 = t51.sqrt();
-    if !(t55.abs() > ZETA_EPS) {
+    let t55 = math::sqrt(t51);
+    if !(math::abs(t55) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 4, value: t55 });
     }
     let t56 = sigma4 * t55;
@@ -662,8 +662,8 @@ pub fn flat_map(
     let t518 = 2.0 * t501;
     let t519 = t517 + t518;
     let sigma3 = sigma[2];
-    let t520 = t516.sqrt();
-    if !(t520.abs() > ZETA_EPS) {
+    let t520 = math::sqrt(t516);
+    if !(math::abs(t520) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t520,
@@ -977,8 +977,8 @@ pub fn flat_map(
     let t823 = 2.0 * t813;
     let t824 = t822 + t823;
     let sigma2 = sigma[1];
-    let t825 = t821.sqrt();
-    if !(t825.abs() > ZETA_EPS) {
+    let t825 = math::sqrt(t821);
+    if !(math::abs(t825) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t825,
@@ -1167,8 +1167,8 @@ pub fn flat_map(
     let t1002 = 2.0 * t997;
     let t1003 = t1001 + t1002;
     let sigma1 = sigma[0];
-    let t1004 = t1000.sqrt();
-    if !(t1004.abs() > ZETA_EPS) {
+    let t1004 = math::sqrt(t1000);
+    if !(math::abs(t1004) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t1004,
@@ -1261,7 +1261,7 @@ pub fn flat_map(
     let t1088 = t1087 - t1076;
     let t1089 = t1088 - t1078;
     let t1090 = t1089 - t1080;
-    let t1091 = t1029.atan2(t1017);
+    let t1091 = math::atan2(t1029, t1017);
     let t1092 = t1017 * t1033;
     let t1093 = t1021 * t1029;
     let t1094 = t1092 - t1093;
@@ -1270,7 +1270,7 @@ pub fn flat_map(
     let t1097 = 2.0 * t1095;
     let t1098 = 2.0 * t1096;
     let t1099 = t1097 - t1098;
-    let t1100 = t900.atan2(t865);
+    let t1100 = math::atan2(t900, t865);
     let t1101 = t865 * t904;
     let t1102 = t869 * t900;
     let t1103 = t1101 - t1102;
@@ -1279,7 +1279,7 @@ pub fn flat_map(
     let t1106 = 2.0 * t1104;
     let t1107 = 2.0 * t1105;
     let t1108 = t1106 - t1107;
-    let t1109 = t671.atan2(t601);
+    let t1109 = math::atan2(t671, t601);
     let t1110 = t601 * t675;
     let t1111 = t605 * t671;
     let t1112 = t1110 - t1111;
@@ -1288,7 +1288,7 @@ pub fn flat_map(
     let t1115 = 2.0 * t1113;
     let t1116 = 2.0 * t1114;
     let t1117 = t1115 - t1116;
-    let t1118 = t317.atan2(t193);
+    let t1118 = math::atan2(t317, t193);
     let t1119 = t193 * t321;
     let t1120 = t197 * t317;
     let t1121 = t1119 - t1120;
@@ -1460,14 +1460,14 @@ pub fn state_to_flat(
     let zeta5 = state[17];
     let zeta6 = state[18];
     let zeta7 = state[19];
-    let (t7, t6) = th1.sin_cos();
-    let (t9, t8) = th2.sin_cos();
-    let (t11, t10) = th3.sin_cos();
-    let (t13, t12) = th4.sin_cos();
+    let (t7, t6) = math::sin_cos(th1);
+    let (t9, t8) = math::sin_cos(th2);
+    let (t11, t10) = math::sin_cos(th3);
+    let (t13, t12) = math::sin_cos(th4);
     let t14 = t6 * t8;
     let t15 = t7 * t9;
     let t16 = t14 + t15;
-    if !(t16.abs() > COS_EPS) {
+    if !(math::abs(t16) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t16,
@@ -1477,7 +1477,7 @@ pub fn state_to_flat(
     let t18 = t8 * t10;
     let t19 = t9 * t11;
     let t20 = t18 + t19;
-    if !(t20.abs() > COS_EPS) {
+    if !(math::abs(t20) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t20,
@@ -1487,13 +1487,13 @@ pub fn state_to_flat(
     let t22 = t10 * t12;
     let t23 = t11 * t13;
     let t24 = t22 + t23;
-    if !(t24.abs() > COS_EPS) {
+    if !(math::abs(t24) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t24,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: zeta0,
@@ -1595,7 +1595,7 @@ pub fn state_to_flat(
     let t118 = t6 * t115;
     let t119 = t7 * t117;
     let t120 = t118 + t119;
-    if !(t120.abs() > ZETA_EPS) {
+    if !(math::abs(t120) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t120,
@@ -1610,7 +1610,7 @@ pub fn state_to_flat(
     let t127 = t8 * t124;
     let t128 = t9 * t126;
     let t129 = t127 + t128;
-    if !(t129.abs() > ZETA_EPS) {
+    if !(math::abs(t129) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t129,
@@ -1625,7 +1625,7 @@ pub fn state_to_flat(
     let t136 = t10 * t133;
     let t137 = t11 * t135;
     let t138 = t136 + t137;
-    if !(t138.abs() > ZETA_EPS) {
+    if !(math::abs(t138) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t138,
@@ -2439,14 +2439,14 @@ pub fn f(p: &Params, state: &[f64; 20]) -> Result<f64, Guard> {
     let dth3 = state[10];
     let dth4 = state[11];
     let zeta0 = state[12];
-    let (t7, t6) = th1.sin_cos();
-    let (t9, t8) = th2.sin_cos();
-    let (t11, t10) = th3.sin_cos();
-    let (t13, t12) = th4.sin_cos();
+    let (t7, t6) = math::sin_cos(th1);
+    let (t9, t8) = math::sin_cos(th2);
+    let (t11, t10) = math::sin_cos(th3);
+    let (t13, t12) = math::sin_cos(th4);
     let t14 = t6 * t8;
     let t15 = t7 * t9;
     let t16 = t14 + t15;
-    if !(t16.abs() > COS_EPS) {
+    if !(math::abs(t16) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t16,
@@ -2456,7 +2456,7 @@ pub fn f(p: &Params, state: &[f64; 20]) -> Result<f64, Guard> {
     let t18 = t8 * t10;
     let t19 = t9 * t11;
     let t20 = t18 + t19;
-    if !(t20.abs() > COS_EPS) {
+    if !(math::abs(t20) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t20,
@@ -2466,13 +2466,13 @@ pub fn f(p: &Params, state: &[f64; 20]) -> Result<f64, Guard> {
     let t22 = t10 * t12;
     let t23 = t11 * t13;
     let t24 = t22 + t23;
-    if !(t24.abs() > COS_EPS) {
+    if !(math::abs(t24) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t24,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: zeta0,
@@ -2571,7 +2571,7 @@ pub fn f(p: &Params, state: &[f64; 20]) -> Result<f64, Guard> {
     let t115 = t6 * t112;
     let t116 = t7 * t114;
     let t117 = t115 + t116;
-    if !(t117.abs() > ZETA_EPS) {
+    if !(math::abs(t117) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t117,
@@ -2586,7 +2586,7 @@ pub fn f(p: &Params, state: &[f64; 20]) -> Result<f64, Guard> {
     let t124 = t8 * t121;
     let t125 = t9 * t123;
     let t126 = t124 + t125;
-    if !(t126.abs() > ZETA_EPS) {
+    if !(math::abs(t126) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t126,
@@ -2601,7 +2601,7 @@ pub fn f(p: &Params, state: &[f64; 20]) -> Result<f64, Guard> {
     let t133 = t10 * t130;
     let t134 = t11 * t132;
     let t135 = t133 + t134;
-    if !(t135.abs() > ZETA_EPS) {
+    if !(math::abs(t135) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t135,
@@ -2685,14 +2685,14 @@ pub fn g(p: &Params, state: &[f64; 20], u: &[f64; 2]) -> Result<f64, Guard> {
     let zeta5 = state[17];
     let zeta6 = state[18];
     let zeta7 = state[19];
-    let (t7, t6) = th1.sin_cos();
-    let (t9, t8) = th2.sin_cos();
-    let (t11, t10) = th3.sin_cos();
-    let (t13, t12) = th4.sin_cos();
+    let (t7, t6) = math::sin_cos(th1);
+    let (t9, t8) = math::sin_cos(th2);
+    let (t11, t10) = math::sin_cos(th3);
+    let (t13, t12) = math::sin_cos(th4);
     let t14 = t6 * t8;
     let t15 = t7 * t9;
     let t16 = t14 + t15;
-    if !(t16.abs() > COS_EPS) {
+    if !(math::abs(t16) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t16,
@@ -2702,7 +2702,7 @@ pub fn g(p: &Params, state: &[f64; 20], u: &[f64; 2]) -> Result<f64, Guard> {
     let t18 = t8 * t10;
     let t19 = t9 * t11;
     let t20 = t18 + t19;
-    if !(t20.abs() > COS_EPS) {
+    if !(math::abs(t20) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t20,
@@ -2712,13 +2712,13 @@ pub fn g(p: &Params, state: &[f64; 20], u: &[f64; 2]) -> Result<f64, Guard> {
     let t22 = t10 * t12;
     let t23 = t11 * t13;
     let t24 = t22 + t23;
-    if !(t24.abs() > COS_EPS) {
+    if !(math::abs(t24) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t24,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: zeta0,
@@ -2827,7 +2827,7 @@ pub fn g(p: &Params, state: &[f64; 20], u: &[f64; 2]) -> Result<f64, Guard> {
     let t123 = t6 * t120;
     let t124 = t7 * t122;
     let t125 = t123 + t124;
-    if !(t125.abs() > ZETA_EPS) {
+    if !(math::abs(t125) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t125,
@@ -2842,7 +2842,7 @@ pub fn g(p: &Params, state: &[f64; 20], u: &[f64; 2]) -> Result<f64, Guard> {
     let t132 = t8 * t129;
     let t133 = t9 * t131;
     let t134 = t132 + t133;
-    if !(t134.abs() > ZETA_EPS) {
+    if !(math::abs(t134) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t134,
@@ -2857,7 +2857,7 @@ pub fn g(p: &Params, state: &[f64; 20], u: &[f64; 2]) -> Result<f64, Guard> {
     let t141 = t10 * t138;
     let t142 = t11 * t140;
     let t143 = t141 + t142;
-    if !(t143.abs() > ZETA_EPS) {
+    if !(math::abs(t143) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t143,
@@ -3922,14 +3922,14 @@ pub fn controller(
     let zeta5 = state[17];
     let zeta6 = state[18];
     let zeta7 = state[19];
-    let (t7, t6) = th1.sin_cos();
-    let (t9, t8) = th2.sin_cos();
-    let (t11, t10) = th3.sin_cos();
-    let (t13, t12) = th4.sin_cos();
+    let (t7, t6) = math::sin_cos(th1);
+    let (t9, t8) = math::sin_cos(th2);
+    let (t11, t10) = math::sin_cos(th3);
+    let (t13, t12) = math::sin_cos(th4);
     let t14 = t6 * t8;
     let t15 = t7 * t9;
     let t16 = t14 + t15;
-    if !(t16.abs() > COS_EPS) {
+    if !(math::abs(t16) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t16,
@@ -3939,7 +3939,7 @@ pub fn controller(
     let t18 = t8 * t10;
     let t19 = t9 * t11;
     let t20 = t18 + t19;
-    if !(t20.abs() > COS_EPS) {
+    if !(math::abs(t20) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t20,
@@ -3949,13 +3949,13 @@ pub fn controller(
     let t22 = t10 * t12;
     let t23 = t11 * t13;
     let t24 = t22 + t23;
-    if !(t24.abs() > COS_EPS) {
+    if !(math::abs(t24) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t24,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: zeta0,
@@ -4066,7 +4066,7 @@ pub fn controller(
     let t125 = t6 * t122;
     let t126 = t7 * t124;
     let t127 = t125 + t126;
-    if !(t127.abs() > ZETA_EPS) {
+    if !(math::abs(t127) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t127,
@@ -4081,7 +4081,7 @@ pub fn controller(
     let t134 = t8 * t131;
     let t135 = t9 * t133;
     let t136 = t134 + t135;
-    if !(t136.abs() > ZETA_EPS) {
+    if !(math::abs(t136) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t136,
@@ -4096,7 +4096,7 @@ pub fn controller(
     let t143 = t10 * t140;
     let t144 = t11 * t142;
     let t145 = t143 + t144;
-    if !(t145.abs() > ZETA_EPS) {
+    if !(math::abs(t145) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t145,
@@ -5294,14 +5294,14 @@ pub fn track_step(
     let zeta5 = state[17];
     let zeta6 = state[18];
     let zeta7 = state[19];
-    let (t7, t6) = th1.sin_cos();
-    let (t9, t8) = th2.sin_cos();
-    let (t11, t10) = th3.sin_cos();
-    let (t13, t12) = th4.sin_cos();
+    let (t7, t6) = math::sin_cos(th1);
+    let (t9, t8) = math::sin_cos(th2);
+    let (t11, t10) = math::sin_cos(th3);
+    let (t13, t12) = math::sin_cos(th4);
     let t14 = t6 * t8;
     let t15 = t7 * t9;
     let t16 = t14 + t15;
-    if !(t16.abs() > COS_EPS) {
+    if !(math::abs(t16) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t16,
@@ -5311,7 +5311,7 @@ pub fn track_step(
     let t18 = t8 * t10;
     let t19 = t9 * t11;
     let t20 = t18 + t19;
-    if !(t20.abs() > COS_EPS) {
+    if !(math::abs(t20) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t20,
@@ -5321,13 +5321,13 @@ pub fn track_step(
     let t22 = t10 * t12;
     let t23 = t11 * t13;
     let t24 = t22 + t23;
-    if !(t24.abs() > COS_EPS) {
+    if !(math::abs(t24) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t24,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: zeta0,
@@ -5432,7 +5432,7 @@ pub fn track_step(
     let t121 = t6 * t118;
     let t122 = t7 * t120;
     let t123 = t121 + t122;
-    if !(t123.abs() > ZETA_EPS) {
+    if !(math::abs(t123) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t123,
@@ -5447,7 +5447,7 @@ pub fn track_step(
     let t130 = t8 * t127;
     let t131 = t9 * t129;
     let t132 = t130 + t131;
-    if !(t132.abs() > ZETA_EPS) {
+    if !(math::abs(t132) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t132,
@@ -5462,7 +5462,7 @@ pub fn track_step(
     let t139 = t10 * t136;
     let t140 = t11 * t138;
     let t141 = t139 + t140;
-    if !(t141.abs() > ZETA_EPS) {
+    if !(math::abs(t141) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t141,

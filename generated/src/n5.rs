@@ -8,7 +8,7 @@
 //! Inputs and outputs are plain time derivatives, not Taylor coefficients.
 #![allow(clippy::all, clippy::pedantic, clippy::nursery)]
 #![allow(unused_parens)]
-use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
+use crate::{math, ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
 /// Number of passive links of this module.
 pub const N: usize = 5;
 /// Robot parameters (from `runtime::Robot`: `l()`, `lambda(i, j)`, gravity).
@@ -217,8 +217,8 @@ pub fn flat_map(
     let t75 = t38 * 2.0;
     let t76 = t74 + t75;
     let sigma5 = sigma[4];
-    let t77 = t73.sqrt();
-    if !(t77.abs() > ZETA_EPS) {
+    let t77 = math::sqrt(t73);
+    if !(math::abs(t77) > ZETA_EPS) {
         return Err(Guard::Lrap { link: 5, value: t77 });
     }
     let t78 = sigma5 * t77;
@@ -911,8 +911,8 @@ pub fn flat_map(
     let t763 = 2.0 * t737;
     let t764 = t762 + t763;
     let sigma4 = sigma[3];
-    let t765 = t761.sqrt();
-    if !(t765.abs() > ZETA_EPS) {
+    let t765 = math::sqrt(t761);
+    if !(math::abs(t765) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t765,
@@ -1413,8 +1413,8 @@ pub fn flat_map(
     let t1255 = 2.0 * t1238;
     let t1256 = t1254 + t1255;
     let sigma3 = sigma[2];
-    let t1257 = t1253.sqrt();
-    if !(t1257.abs() > ZETA_EPS) {
+    let t1257 = math::sqrt(t1253);
+    if !(math::abs(t1257) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t1257,
@@ -1760,8 +1760,8 @@ pub fn flat_map(
     let t1591 = 2.0 * t1581;
     let t1592 = t1590 + t1591;
     let sigma2 = sigma[1];
-    let t1593 = t1589.sqrt();
-    if !(t1593.abs() > ZETA_EPS) {
+    let t1593 = math::sqrt(t1589);
+    if !(math::abs(t1593) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t1593,
@@ -1970,8 +1970,8 @@ pub fn flat_map(
     let t1789 = 2.0 * t1784;
     let t1790 = t1788 + t1789;
     let sigma1 = sigma[0];
-    let t1791 = t1787.sqrt();
-    if !(t1791.abs() > ZETA_EPS) {
+    let t1791 = math::sqrt(t1787);
+    if !(math::abs(t1791) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t1791,
@@ -2076,7 +2076,7 @@ pub fn flat_map(
     let t1887 = t1886 - t1873;
     let t1888 = t1887 - t1875;
     let t1889 = t1888 - t1877;
-    let t1890 = t1816.atan2(t1804);
+    let t1890 = math::atan2(t1816, t1804);
     let t1891 = t1804 * t1820;
     let t1892 = t1808 * t1816;
     let t1893 = t1891 - t1892;
@@ -2085,7 +2085,7 @@ pub fn flat_map(
     let t1896 = 2.0 * t1894;
     let t1897 = 2.0 * t1895;
     let t1898 = t1896 - t1897;
-    let t1899 = t1668.atan2(t1633);
+    let t1899 = math::atan2(t1668, t1633);
     let t1900 = t1633 * t1672;
     let t1901 = t1637 * t1668;
     let t1902 = t1900 - t1901;
@@ -2094,7 +2094,7 @@ pub fn flat_map(
     let t1905 = 2.0 * t1903;
     let t1906 = 2.0 * t1904;
     let t1907 = t1905 - t1906;
-    let t1908 = t1408.atan2(t1338);
+    let t1908 = math::atan2(t1408, t1338);
     let t1909 = t1338 * t1412;
     let t1910 = t1342 * t1408;
     let t1911 = t1909 - t1910;
@@ -2103,7 +2103,7 @@ pub fn flat_map(
     let t1914 = 2.0 * t1912;
     let t1915 = 2.0 * t1913;
     let t1916 = t1914 - t1915;
-    let t1917 = t1018.atan2(t901);
+    let t1917 = math::atan2(t1018, t901);
     let t1918 = t901 * t1022;
     let t1919 = t905 * t1018;
     let t1920 = t1918 - t1919;
@@ -2112,7 +2112,7 @@ pub fn flat_map(
     let t1923 = 2.0 * t1921;
     let t1924 = 2.0 * t1922;
     let t1925 = t1923 - t1924;
-    let t1926 = t471.atan2(t286);
+    let t1926 = math::atan2(t471, t286);
     let t1927 = t286 * t475;
     let t1928 = t290 * t471;
     let t1929 = t1927 - t1928;
@@ -2317,15 +2317,15 @@ pub fn state_to_flat(
     let zeta7 = state[21];
     let zeta8 = state[22];
     let zeta9 = state[23];
-    let (t11, t10) = th1.sin_cos();
-    let (t13, t12) = th2.sin_cos();
-    let (t15, t14) = th3.sin_cos();
-    let (t17, t16) = th4.sin_cos();
-    let (t19, t18) = th5.sin_cos();
+    let (t11, t10) = math::sin_cos(th1);
+    let (t13, t12) = math::sin_cos(th2);
+    let (t15, t14) = math::sin_cos(th3);
+    let (t17, t16) = math::sin_cos(th4);
+    let (t19, t18) = math::sin_cos(th5);
     let t20 = t10 * t12;
     let t21 = t11 * t13;
     let t22 = t20 + t21;
-    if !(t22.abs() > COS_EPS) {
+    if !(math::abs(t22) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t22,
@@ -2335,7 +2335,7 @@ pub fn state_to_flat(
     let t24 = t12 * t14;
     let t25 = t13 * t15;
     let t26 = t24 + t25;
-    if !(t26.abs() > COS_EPS) {
+    if !(math::abs(t26) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t26,
@@ -2345,7 +2345,7 @@ pub fn state_to_flat(
     let t28 = t14 * t16;
     let t29 = t15 * t17;
     let t30 = t28 + t29;
-    if !(t30.abs() > COS_EPS) {
+    if !(math::abs(t30) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t30,
@@ -2355,13 +2355,13 @@ pub fn state_to_flat(
     let t32 = t16 * t18;
     let t33 = t17 * t19;
     let t34 = t32 + t33;
-    if !(t34.abs() > COS_EPS) {
+    if !(math::abs(t34) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t34,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: zeta0,
@@ -2503,7 +2503,7 @@ pub fn state_to_flat(
     let t168 = t10 * t165;
     let t169 = t11 * t167;
     let t170 = t168 + t169;
-    if !(t170.abs() > ZETA_EPS) {
+    if !(math::abs(t170) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t170,
@@ -2518,7 +2518,7 @@ pub fn state_to_flat(
     let t177 = t12 * t174;
     let t178 = t13 * t176;
     let t179 = t177 + t178;
-    if !(t179.abs() > ZETA_EPS) {
+    if !(math::abs(t179) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t179,
@@ -2533,7 +2533,7 @@ pub fn state_to_flat(
     let t186 = t14 * t183;
     let t187 = t15 * t185;
     let t188 = t186 + t187;
-    if !(t188.abs() > ZETA_EPS) {
+    if !(math::abs(t188) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t188,
@@ -2548,7 +2548,7 @@ pub fn state_to_flat(
     let t195 = t16 * t192;
     let t196 = t17 * t194;
     let t197 = t195 + t196;
-    if !(t197.abs() > ZETA_EPS) {
+    if !(math::abs(t197) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t197,
@@ -4044,15 +4044,15 @@ pub fn f(p: &Params, state: &[f64; 24]) -> Result<f64, Guard> {
     let dth4 = state[12];
     let dth5 = state[13];
     let zeta0 = state[14];
-    let (t11, t10) = th1.sin_cos();
-    let (t13, t12) = th2.sin_cos();
-    let (t15, t14) = th3.sin_cos();
-    let (t17, t16) = th4.sin_cos();
-    let (t19, t18) = th5.sin_cos();
+    let (t11, t10) = math::sin_cos(th1);
+    let (t13, t12) = math::sin_cos(th2);
+    let (t15, t14) = math::sin_cos(th3);
+    let (t17, t16) = math::sin_cos(th4);
+    let (t19, t18) = math::sin_cos(th5);
     let t20 = t10 * t12;
     let t21 = t11 * t13;
     let t22 = t20 + t21;
-    if !(t22.abs() > COS_EPS) {
+    if !(math::abs(t22) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t22,
@@ -4062,7 +4062,7 @@ pub fn f(p: &Params, state: &[f64; 24]) -> Result<f64, Guard> {
     let t24 = t12 * t14;
     let t25 = t13 * t15;
     let t26 = t24 + t25;
-    if !(t26.abs() > COS_EPS) {
+    if !(math::abs(t26) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t26,
@@ -4072,7 +4072,7 @@ pub fn f(p: &Params, state: &[f64; 24]) -> Result<f64, Guard> {
     let t28 = t14 * t16;
     let t29 = t15 * t17;
     let t30 = t28 + t29;
-    if !(t30.abs() > COS_EPS) {
+    if !(math::abs(t30) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t30,
@@ -4082,13 +4082,13 @@ pub fn f(p: &Params, state: &[f64; 24]) -> Result<f64, Guard> {
     let t32 = t16 * t18;
     let t33 = t17 * t19;
     let t34 = t32 + t33;
-    if !(t34.abs() > COS_EPS) {
+    if !(math::abs(t34) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t34,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: zeta0,
@@ -4226,7 +4226,7 @@ pub fn f(p: &Params, state: &[f64; 24]) -> Result<f64, Guard> {
     let t164 = t10 * t161;
     let t165 = t11 * t163;
     let t166 = t164 + t165;
-    if !(t166.abs() > ZETA_EPS) {
+    if !(math::abs(t166) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t166,
@@ -4241,7 +4241,7 @@ pub fn f(p: &Params, state: &[f64; 24]) -> Result<f64, Guard> {
     let t173 = t12 * t170;
     let t174 = t13 * t172;
     let t175 = t173 + t174;
-    if !(t175.abs() > ZETA_EPS) {
+    if !(math::abs(t175) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t175,
@@ -4256,7 +4256,7 @@ pub fn f(p: &Params, state: &[f64; 24]) -> Result<f64, Guard> {
     let t182 = t14 * t179;
     let t183 = t15 * t181;
     let t184 = t182 + t183;
-    if !(t184.abs() > ZETA_EPS) {
+    if !(math::abs(t184) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t184,
@@ -4271,7 +4271,7 @@ pub fn f(p: &Params, state: &[f64; 24]) -> Result<f64, Guard> {
     let t191 = t16 * t188;
     let t192 = t17 * t190;
     let t193 = t191 + t192;
-    if !(t193.abs() > ZETA_EPS) {
+    if !(math::abs(t193) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t193,
@@ -4374,15 +4374,15 @@ pub fn g(p: &Params, state: &[f64; 24], u: &[f64; 2]) -> Result<f64, Guard> {
     let zeta7 = state[21];
     let zeta8 = state[22];
     let zeta9 = state[23];
-    let (t11, t10) = th1.sin_cos();
-    let (t13, t12) = th2.sin_cos();
-    let (t15, t14) = th3.sin_cos();
-    let (t17, t16) = th4.sin_cos();
-    let (t19, t18) = th5.sin_cos();
+    let (t11, t10) = math::sin_cos(th1);
+    let (t13, t12) = math::sin_cos(th2);
+    let (t15, t14) = math::sin_cos(th3);
+    let (t17, t16) = math::sin_cos(th4);
+    let (t19, t18) = math::sin_cos(th5);
     let t20 = t10 * t12;
     let t21 = t11 * t13;
     let t22 = t20 + t21;
-    if !(t22.abs() > COS_EPS) {
+    if !(math::abs(t22) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t22,
@@ -4392,7 +4392,7 @@ pub fn g(p: &Params, state: &[f64; 24], u: &[f64; 2]) -> Result<f64, Guard> {
     let t24 = t12 * t14;
     let t25 = t13 * t15;
     let t26 = t24 + t25;
-    if !(t26.abs() > COS_EPS) {
+    if !(math::abs(t26) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t26,
@@ -4402,7 +4402,7 @@ pub fn g(p: &Params, state: &[f64; 24], u: &[f64; 2]) -> Result<f64, Guard> {
     let t28 = t14 * t16;
     let t29 = t15 * t17;
     let t30 = t28 + t29;
-    if !(t30.abs() > COS_EPS) {
+    if !(math::abs(t30) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t30,
@@ -4412,13 +4412,13 @@ pub fn g(p: &Params, state: &[f64; 24], u: &[f64; 2]) -> Result<f64, Guard> {
     let t32 = t16 * t18;
     let t33 = t17 * t19;
     let t34 = t32 + t33;
-    if !(t34.abs() > COS_EPS) {
+    if !(math::abs(t34) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t34,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: zeta0,
@@ -4567,7 +4567,7 @@ pub fn g(p: &Params, state: &[f64; 24], u: &[f64; 2]) -> Result<f64, Guard> {
     let t173 = t10 * t170;
     let t174 = t11 * t172;
     let t175 = t173 + t174;
-    if !(t175.abs() > ZETA_EPS) {
+    if !(math::abs(t175) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t175,
@@ -4582,7 +4582,7 @@ pub fn g(p: &Params, state: &[f64; 24], u: &[f64; 2]) -> Result<f64, Guard> {
     let t182 = t12 * t179;
     let t183 = t13 * t181;
     let t184 = t182 + t183;
-    if !(t184.abs() > ZETA_EPS) {
+    if !(math::abs(t184) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t184,
@@ -4597,7 +4597,7 @@ pub fn g(p: &Params, state: &[f64; 24], u: &[f64; 2]) -> Result<f64, Guard> {
     let t191 = t14 * t188;
     let t192 = t15 * t190;
     let t193 = t191 + t192;
-    if !(t193.abs() > ZETA_EPS) {
+    if !(math::abs(t193) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t193,
@@ -4612,7 +4612,7 @@ pub fn g(p: &Params, state: &[f64; 24], u: &[f64; 2]) -> Result<f64, Guard> {
     let t200 = t16 * t197;
     let t201 = t17 * t199;
     let t202 = t200 + t201;
-    if !(t202.abs() > ZETA_EPS) {
+    if !(math::abs(t202) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t202,
@@ -6491,15 +6491,15 @@ pub fn controller(
     let zeta7 = state[21];
     let zeta8 = state[22];
     let zeta9 = state[23];
-    let (t11, t10) = th1.sin_cos();
-    let (t13, t12) = th2.sin_cos();
-    let (t15, t14) = th3.sin_cos();
-    let (t17, t16) = th4.sin_cos();
-    let (t19, t18) = th5.sin_cos();
+    let (t11, t10) = math::sin_cos(th1);
+    let (t13, t12) = math::sin_cos(th2);
+    let (t15, t14) = math::sin_cos(th3);
+    let (t17, t16) = math::sin_cos(th4);
+    let (t19, t18) = math::sin_cos(th5);
     let t20 = t10 * t12;
     let t21 = t11 * t13;
     let t22 = t20 + t21;
-    if !(t22.abs() > COS_EPS) {
+    if !(math::abs(t22) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t22,
@@ -6509,7 +6509,7 @@ pub fn controller(
     let t24 = t12 * t14;
     let t25 = t13 * t15;
     let t26 = t24 + t25;
-    if !(t26.abs() > COS_EPS) {
+    if !(math::abs(t26) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t26,
@@ -6519,7 +6519,7 @@ pub fn controller(
     let t28 = t14 * t16;
     let t29 = t15 * t17;
     let t30 = t28 + t29;
-    if !(t30.abs() > COS_EPS) {
+    if !(math::abs(t30) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t30,
@@ -6529,13 +6529,13 @@ pub fn controller(
     let t32 = t16 * t18;
     let t33 = t17 * t19;
     let t34 = t32 + t33;
-    if !(t34.abs() > COS_EPS) {
+    if !(math::abs(t34) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t34,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: zeta0,
@@ -6686,7 +6686,7 @@ pub fn controller(
     let t175 = t10 * t172;
     let t176 = t11 * t174;
     let t177 = t175 + t176;
-    if !(t177.abs() > ZETA_EPS) {
+    if !(math::abs(t177) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t177,
@@ -6701,7 +6701,7 @@ pub fn controller(
     let t184 = t12 * t181;
     let t185 = t13 * t183;
     let t186 = t184 + t185;
-    if !(t186.abs() > ZETA_EPS) {
+    if !(math::abs(t186) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t186,
@@ -6716,7 +6716,7 @@ pub fn controller(
     let t193 = t14 * t190;
     let t194 = t15 * t192;
     let t195 = t193 + t194;
-    if !(t195.abs() > ZETA_EPS) {
+    if !(math::abs(t195) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t195,
@@ -6731,7 +6731,7 @@ pub fn controller(
     let t202 = t16 * t199;
     let t203 = t17 * t201;
     let t204 = t202 + t203;
-    if !(t204.abs() > ZETA_EPS) {
+    if !(math::abs(t204) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t204,
@@ -8800,15 +8800,15 @@ pub fn track_step(
     let zeta7 = state[21];
     let zeta8 = state[22];
     let zeta9 = state[23];
-    let (t11, t10) = th1.sin_cos();
-    let (t13, t12) = th2.sin_cos();
-    let (t15, t14) = th3.sin_cos();
-    let (t17, t16) = th4.sin_cos();
-    let (t19, t18) = th5.sin_cos();
+    let (t11, t10) = math::sin_cos(th1);
+    let (t13, t12) = math::sin_cos(th2);
+    let (t15, t14) = math::sin_cos(th3);
+    let (t17, t16) = math::sin_cos(th4);
+    let (t19, t18) = math::sin_cos(th5);
     let t20 = t10 * t12;
     let t21 = t11 * t13;
     let t22 = t20 + t21;
-    if !(t22.abs() > COS_EPS) {
+    if !(math::abs(t22) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t22,
@@ -8818,7 +8818,7 @@ pub fn track_step(
     let t24 = t12 * t14;
     let t25 = t13 * t15;
     let t26 = t24 + t25;
-    if !(t26.abs() > COS_EPS) {
+    if !(math::abs(t26) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t26,
@@ -8828,7 +8828,7 @@ pub fn track_step(
     let t28 = t14 * t16;
     let t29 = t15 * t17;
     let t30 = t28 + t29;
-    if !(t30.abs() > COS_EPS) {
+    if !(math::abs(t30) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t30,
@@ -8838,13 +8838,13 @@ pub fn track_step(
     let t32 = t16 * t18;
     let t33 = t17 * t19;
     let t34 = t32 + t33;
-    if !(t34.abs() > COS_EPS) {
+    if !(math::abs(t34) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t34,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: zeta0,
@@ -8989,7 +8989,7 @@ pub fn track_step(
     let t171 = t10 * t168;
     let t172 = t11 * t170;
     let t173 = t171 + t172;
-    if !(t173.abs() > ZETA_EPS) {
+    if !(math::abs(t173) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t173,
@@ -9004,7 +9004,7 @@ pub fn track_step(
     let t180 = t12 * t177;
     let t181 = t13 * t179;
     let t182 = t180 + t181;
-    if !(t182.abs() > ZETA_EPS) {
+    if !(math::abs(t182) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t182,
@@ -9019,7 +9019,7 @@ pub fn track_step(
     let t189 = t14 * t186;
     let t190 = t15 * t188;
     let t191 = t189 + t190;
-    if !(t191.abs() > ZETA_EPS) {
+    if !(math::abs(t191) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t191,
@@ -9034,7 +9034,7 @@ pub fn track_step(
     let t198 = t16 * t195;
     let t199 = t17 * t197;
     let t200 = t198 + t199;
-    if !(t200.abs() > ZETA_EPS) {
+    if !(math::abs(t200) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t200,

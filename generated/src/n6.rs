@@ -8,7 +8,7 @@
 //! Inputs and outputs are plain time derivatives, not Taylor coefficients.
 #![allow(clippy::all, clippy::pedantic, clippy::nursery)]
 #![allow(unused_parens)]
-use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
+use crate::{math, ControllerOut, FlatMapOut, Guard, Module, TrackOut, COS_EPS, ZETA_EPS};
 /// Number of passive links of this module.
 pub const N: usize = 6;
 /// Robot parameters (from `runtime::Robot`: `l()`, `lambda(i, j)`, gravity).
@@ -247,8 +247,8 @@ pub fn flat_map(
     let t101 = t51 * 2.0;
     let t102 = t100 + t101;
     let sigma6 = sigma[5];
-    let t103 = t99.sqrt();
-    if !(t103.abs() > ZETA_EPS) {
+    let t103 = math::sqrt(t99);
+    if !(math::abs(t103) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 6,
             value: t103,
@@ -1209,8 +1209,8 @@ pub fn flat_map(
     let t1054 = 2.0 * t1017;
     let t1055 = t1053 + t1054;
     let sigma5 = sigma[4];
-    let t1056 = t1052.sqrt();
-    if !(t1056.abs() > ZETA_EPS) {
+    let t1056 = math::sqrt(t1052);
+    if !(math::abs(t1056) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: t1056,
@@ -1940,8 +1940,8 @@ pub fn flat_map(
     let t1775 = 2.0 * t1749;
     let t1776 = t1774 + t1775;
     let sigma4 = sigma[3];
-    let t1777 = t1773.sqrt();
-    if !(t1777.abs() > ZETA_EPS) {
+    let t1777 = math::sqrt(t1773);
+    if !(math::abs(t1777) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t1777,
@@ -2486,8 +2486,8 @@ pub fn flat_map(
     let t2310 = 2.0 * t2293;
     let t2311 = t2309 + t2310;
     let sigma3 = sigma[2];
-    let t2312 = t2308.sqrt();
-    if !(t2312.abs() > ZETA_EPS) {
+    let t2312 = math::sqrt(t2308);
+    if !(math::abs(t2312) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t2312,
@@ -2865,8 +2865,8 @@ pub fn flat_map(
     let t2677 = 2.0 * t2667;
     let t2678 = t2676 + t2677;
     let sigma2 = sigma[1];
-    let t2679 = t2675.sqrt();
-    if !(t2679.abs() > ZETA_EPS) {
+    let t2679 = math::sqrt(t2675);
+    if !(math::abs(t2679) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t2679,
@@ -3095,8 +3095,8 @@ pub fn flat_map(
     let t2894 = 2.0 * t2889;
     let t2895 = t2893 + t2894;
     let sigma1 = sigma[0];
-    let t2896 = t2892.sqrt();
-    if !(t2896.abs() > ZETA_EPS) {
+    let t2896 = math::sqrt(t2892);
+    if !(math::abs(t2896) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t2896,
@@ -3213,7 +3213,7 @@ pub fn flat_map(
     let t3004 = t3003 - t2988;
     let t3005 = t3004 - t2990;
     let t3006 = t3005 - t2992;
-    let t3007 = t2921.atan2(t2909);
+    let t3007 = math::atan2(t2921, t2909);
     let t3008 = t2909 * t2925;
     let t3009 = t2913 * t2921;
     let t3010 = t3008 - t3009;
@@ -3222,7 +3222,7 @@ pub fn flat_map(
     let t3013 = 2.0 * t3011;
     let t3014 = 2.0 * t3012;
     let t3015 = t3013 - t3014;
-    let t3016 = t2754.atan2(t2719);
+    let t3016 = math::atan2(t2754, t2719);
     let t3017 = t2719 * t2758;
     let t3018 = t2723 * t2754;
     let t3019 = t3017 - t3018;
@@ -3231,7 +3231,7 @@ pub fn flat_map(
     let t3022 = 2.0 * t3020;
     let t3023 = 2.0 * t3021;
     let t3024 = t3022 - t3023;
-    let t3025 = t2463.atan2(t2393);
+    let t3025 = math::atan2(t2463, t2393);
     let t3026 = t2393 * t2467;
     let t3027 = t2397 * t2463;
     let t3028 = t3026 - t3027;
@@ -3240,7 +3240,7 @@ pub fn flat_map(
     let t3031 = 2.0 * t3029;
     let t3032 = 2.0 * t3030;
     let t3033 = t3031 - t3032;
-    let t3034 = t2030.atan2(t1913);
+    let t3034 = math::atan2(t2030, t1913);
     let t3035 = t1913 * t2034;
     let t3036 = t1917 * t2030;
     let t3037 = t3035 - t3036;
@@ -3249,7 +3249,7 @@ pub fn flat_map(
     let t3040 = 2.0 * t3038;
     let t3041 = 2.0 * t3039;
     let t3042 = t3040 - t3041;
-    let t3043 = t1437.atan2(t1261);
+    let t3043 = math::atan2(t1437, t1261);
     let t3044 = t1261 * t1441;
     let t3045 = t1265 * t1437;
     let t3046 = t3044 - t3045;
@@ -3258,7 +3258,7 @@ pub fn flat_map(
     let t3049 = 2.0 * t3047;
     let t3050 = 2.0 * t3048;
     let t3051 = t3049 - t3050;
-    let t3052 = t655.atan2(t397);
+    let t3052 = math::atan2(t655, t397);
     let t3053 = t397 * t659;
     let t3054 = t401 * t655;
     let t3055 = t3053 - t3054;
@@ -3498,16 +3498,16 @@ pub fn state_to_flat(
     let zeta9 = state[25];
     let zeta10 = state[26];
     let zeta11 = state[27];
-    let (t16, t15) = th1.sin_cos();
-    let (t18, t17) = th2.sin_cos();
-    let (t20, t19) = th3.sin_cos();
-    let (t22, t21) = th4.sin_cos();
-    let (t24, t23) = th5.sin_cos();
-    let (t26, t25) = th6.sin_cos();
+    let (t16, t15) = math::sin_cos(th1);
+    let (t18, t17) = math::sin_cos(th2);
+    let (t20, t19) = math::sin_cos(th3);
+    let (t22, t21) = math::sin_cos(th4);
+    let (t24, t23) = math::sin_cos(th5);
+    let (t26, t25) = math::sin_cos(th6);
     let t27 = t15 * t17;
     let t28 = t16 * t18;
     let t29 = t27 + t28;
-    if !(t29.abs() > COS_EPS) {
+    if !(math::abs(t29) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t29,
@@ -3517,7 +3517,7 @@ pub fn state_to_flat(
     let t31 = t17 * t19;
     let t32 = t18 * t20;
     let t33 = t31 + t32;
-    if !(t33.abs() > COS_EPS) {
+    if !(math::abs(t33) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t33,
@@ -3527,7 +3527,7 @@ pub fn state_to_flat(
     let t35 = t19 * t21;
     let t36 = t20 * t22;
     let t37 = t35 + t36;
-    if !(t37.abs() > COS_EPS) {
+    if !(math::abs(t37) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t37,
@@ -3537,7 +3537,7 @@ pub fn state_to_flat(
     let t39 = t21 * t23;
     let t40 = t22 * t24;
     let t41 = t39 + t40;
-    if !(t41.abs() > COS_EPS) {
+    if !(math::abs(t41) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t41,
@@ -3547,13 +3547,13 @@ pub fn state_to_flat(
     let t43 = t23 * t25;
     let t44 = t24 * t26;
     let t45 = t43 + t44;
-    if !(t45.abs() > COS_EPS) {
+    if !(math::abs(t45) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 5,
             cos: t45,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 6,
             value: zeta0,
@@ -3741,7 +3741,7 @@ pub fn state_to_flat(
     let t225 = t15 * t222;
     let t226 = t16 * t224;
     let t227 = t225 + t226;
-    if !(t227.abs() > ZETA_EPS) {
+    if !(math::abs(t227) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t227,
@@ -3756,7 +3756,7 @@ pub fn state_to_flat(
     let t234 = t17 * t231;
     let t235 = t18 * t233;
     let t236 = t234 + t235;
-    if !(t236.abs() > ZETA_EPS) {
+    if !(math::abs(t236) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t236,
@@ -3771,7 +3771,7 @@ pub fn state_to_flat(
     let t243 = t19 * t240;
     let t244 = t20 * t242;
     let t245 = t243 + t244;
-    if !(t245.abs() > ZETA_EPS) {
+    if !(math::abs(t245) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t245,
@@ -3786,7 +3786,7 @@ pub fn state_to_flat(
     let t252 = t21 * t249;
     let t253 = t22 * t251;
     let t254 = t252 + t253;
-    if !(t254.abs() > ZETA_EPS) {
+    if !(math::abs(t254) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t254,
@@ -3801,7 +3801,7 @@ pub fn state_to_flat(
     let t261 = t23 * t258;
     let t262 = t24 * t260;
     let t263 = t261 + t262;
-    if !(t263.abs() > ZETA_EPS) {
+    if !(math::abs(t263) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: t263,
@@ -6287,16 +6287,16 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let dth5 = state[14];
     let dth6 = state[15];
     let zeta0 = state[16];
-    let (t16, t15) = th1.sin_cos();
-    let (t18, t17) = th2.sin_cos();
-    let (t20, t19) = th3.sin_cos();
-    let (t22, t21) = th4.sin_cos();
-    let (t24, t23) = th5.sin_cos();
-    let (t26, t25) = th6.sin_cos();
+    let (t16, t15) = math::sin_cos(th1);
+    let (t18, t17) = math::sin_cos(th2);
+    let (t20, t19) = math::sin_cos(th3);
+    let (t22, t21) = math::sin_cos(th4);
+    let (t24, t23) = math::sin_cos(th5);
+    let (t26, t25) = math::sin_cos(th6);
     let t27 = t15 * t17;
     let t28 = t16 * t18;
     let t29 = t27 + t28;
-    if !(t29.abs() > COS_EPS) {
+    if !(math::abs(t29) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t29,
@@ -6306,7 +6306,7 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let t31 = t17 * t19;
     let t32 = t18 * t20;
     let t33 = t31 + t32;
-    if !(t33.abs() > COS_EPS) {
+    if !(math::abs(t33) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t33,
@@ -6316,7 +6316,7 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let t35 = t19 * t21;
     let t36 = t20 * t22;
     let t37 = t35 + t36;
-    if !(t37.abs() > COS_EPS) {
+    if !(math::abs(t37) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t37,
@@ -6326,7 +6326,7 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let t39 = t21 * t23;
     let t40 = t22 * t24;
     let t41 = t39 + t40;
-    if !(t41.abs() > COS_EPS) {
+    if !(math::abs(t41) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t41,
@@ -6336,13 +6336,13 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let t43 = t23 * t25;
     let t44 = t24 * t26;
     let t45 = t43 + t44;
-    if !(t45.abs() > COS_EPS) {
+    if !(math::abs(t45) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 5,
             cos: t45,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 6,
             value: zeta0,
@@ -6525,7 +6525,7 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let t220 = t15 * t217;
     let t221 = t16 * t219;
     let t222 = t220 + t221;
-    if !(t222.abs() > ZETA_EPS) {
+    if !(math::abs(t222) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t222,
@@ -6540,7 +6540,7 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let t229 = t17 * t226;
     let t230 = t18 * t228;
     let t231 = t229 + t230;
-    if !(t231.abs() > ZETA_EPS) {
+    if !(math::abs(t231) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t231,
@@ -6555,7 +6555,7 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let t238 = t19 * t235;
     let t239 = t20 * t237;
     let t240 = t238 + t239;
-    if !(t240.abs() > ZETA_EPS) {
+    if !(math::abs(t240) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t240,
@@ -6570,7 +6570,7 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let t247 = t21 * t244;
     let t248 = t22 * t246;
     let t249 = t247 + t248;
-    if !(t249.abs() > ZETA_EPS) {
+    if !(math::abs(t249) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t249,
@@ -6585,7 +6585,7 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
     let t256 = t23 * t253;
     let t257 = t24 * t255;
     let t258 = t256 + t257;
-    if !(t258.abs() > ZETA_EPS) {
+    if !(math::abs(t258) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: t258,
@@ -6709,16 +6709,16 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let zeta9 = state[25];
     let zeta10 = state[26];
     let zeta11 = state[27];
-    let (t16, t15) = th1.sin_cos();
-    let (t18, t17) = th2.sin_cos();
-    let (t20, t19) = th3.sin_cos();
-    let (t22, t21) = th4.sin_cos();
-    let (t24, t23) = th5.sin_cos();
-    let (t26, t25) = th6.sin_cos();
+    let (t16, t15) = math::sin_cos(th1);
+    let (t18, t17) = math::sin_cos(th2);
+    let (t20, t19) = math::sin_cos(th3);
+    let (t22, t21) = math::sin_cos(th4);
+    let (t24, t23) = math::sin_cos(th5);
+    let (t26, t25) = math::sin_cos(th6);
     let t27 = t15 * t17;
     let t28 = t16 * t18;
     let t29 = t27 + t28;
-    if !(t29.abs() > COS_EPS) {
+    if !(math::abs(t29) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t29,
@@ -6728,7 +6728,7 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let t31 = t17 * t19;
     let t32 = t18 * t20;
     let t33 = t31 + t32;
-    if !(t33.abs() > COS_EPS) {
+    if !(math::abs(t33) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t33,
@@ -6738,7 +6738,7 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let t35 = t19 * t21;
     let t36 = t20 * t22;
     let t37 = t35 + t36;
-    if !(t37.abs() > COS_EPS) {
+    if !(math::abs(t37) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t37,
@@ -6748,7 +6748,7 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let t39 = t21 * t23;
     let t40 = t22 * t24;
     let t41 = t39 + t40;
-    if !(t41.abs() > COS_EPS) {
+    if !(math::abs(t41) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t41,
@@ -6758,13 +6758,13 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let t43 = t23 * t25;
     let t44 = t24 * t26;
     let t45 = t43 + t44;
-    if !(t45.abs() > COS_EPS) {
+    if !(math::abs(t45) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 5,
             cos: t45,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 6,
             value: zeta0,
@@ -6959,7 +6959,7 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let t230 = t15 * t227;
     let t231 = t16 * t229;
     let t232 = t230 + t231;
-    if !(t232.abs() > ZETA_EPS) {
+    if !(math::abs(t232) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t232,
@@ -6974,7 +6974,7 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let t239 = t17 * t236;
     let t240 = t18 * t238;
     let t241 = t239 + t240;
-    if !(t241.abs() > ZETA_EPS) {
+    if !(math::abs(t241) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t241,
@@ -6989,7 +6989,7 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let t248 = t19 * t245;
     let t249 = t20 * t247;
     let t250 = t248 + t249;
-    if !(t250.abs() > ZETA_EPS) {
+    if !(math::abs(t250) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t250,
@@ -7004,7 +7004,7 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let t257 = t21 * t254;
     let t258 = t22 * t256;
     let t259 = t257 + t258;
-    if !(t259.abs() > ZETA_EPS) {
+    if !(math::abs(t259) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t259,
@@ -7019,7 +7019,7 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
     let t266 = t23 * t263;
     let t267 = t24 * t265;
     let t268 = t266 + t267;
-    if !(t268.abs() > ZETA_EPS) {
+    if !(math::abs(t268) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: t268,
@@ -10048,16 +10048,16 @@ pub fn controller(
     let zeta9 = state[25];
     let zeta10 = state[26];
     let zeta11 = state[27];
-    let (t16, t15) = th1.sin_cos();
-    let (t18, t17) = th2.sin_cos();
-    let (t20, t19) = th3.sin_cos();
-    let (t22, t21) = th4.sin_cos();
-    let (t24, t23) = th5.sin_cos();
-    let (t26, t25) = th6.sin_cos();
+    let (t16, t15) = math::sin_cos(th1);
+    let (t18, t17) = math::sin_cos(th2);
+    let (t20, t19) = math::sin_cos(th3);
+    let (t22, t21) = math::sin_cos(th4);
+    let (t24, t23) = math::sin_cos(th5);
+    let (t26, t25) = math::sin_cos(th6);
     let t27 = t15 * t17;
     let t28 = t16 * t18;
     let t29 = t27 + t28;
-    if !(t29.abs() > COS_EPS) {
+    if !(math::abs(t29) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t29,
@@ -10067,7 +10067,7 @@ pub fn controller(
     let t31 = t17 * t19;
     let t32 = t18 * t20;
     let t33 = t31 + t32;
-    if !(t33.abs() > COS_EPS) {
+    if !(math::abs(t33) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t33,
@@ -10077,7 +10077,7 @@ pub fn controller(
     let t35 = t19 * t21;
     let t36 = t20 * t22;
     let t37 = t35 + t36;
-    if !(t37.abs() > COS_EPS) {
+    if !(math::abs(t37) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t37,
@@ -10087,7 +10087,7 @@ pub fn controller(
     let t39 = t21 * t23;
     let t40 = t22 * t24;
     let t41 = t39 + t40;
-    if !(t41.abs() > COS_EPS) {
+    if !(math::abs(t41) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t41,
@@ -10097,13 +10097,13 @@ pub fn controller(
     let t43 = t23 * t25;
     let t44 = t24 * t26;
     let t45 = t43 + t44;
-    if !(t45.abs() > COS_EPS) {
+    if !(math::abs(t45) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 5,
             cos: t45,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 6,
             value: zeta0,
@@ -10300,7 +10300,7 @@ pub fn controller(
     let t232 = t15 * t229;
     let t233 = t16 * t231;
     let t234 = t232 + t233;
-    if !(t234.abs() > ZETA_EPS) {
+    if !(math::abs(t234) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t234,
@@ -10315,7 +10315,7 @@ pub fn controller(
     let t241 = t17 * t238;
     let t242 = t18 * t240;
     let t243 = t241 + t242;
-    if !(t243.abs() > ZETA_EPS) {
+    if !(math::abs(t243) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t243,
@@ -10330,7 +10330,7 @@ pub fn controller(
     let t250 = t19 * t247;
     let t251 = t20 * t249;
     let t252 = t250 + t251;
-    if !(t252.abs() > ZETA_EPS) {
+    if !(math::abs(t252) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t252,
@@ -10345,7 +10345,7 @@ pub fn controller(
     let t259 = t21 * t256;
     let t260 = t22 * t258;
     let t261 = t259 + t260;
-    if !(t261.abs() > ZETA_EPS) {
+    if !(math::abs(t261) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t261,
@@ -10360,7 +10360,7 @@ pub fn controller(
     let t268 = t23 * t265;
     let t269 = t24 * t267;
     let t270 = t268 + t269;
-    if !(t270.abs() > ZETA_EPS) {
+    if !(math::abs(t270) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: t270,
@@ -13648,16 +13648,16 @@ pub fn track_step(
     let zeta9 = state[25];
     let zeta10 = state[26];
     let zeta11 = state[27];
-    let (t16, t15) = th1.sin_cos();
-    let (t18, t17) = th2.sin_cos();
-    let (t20, t19) = th3.sin_cos();
-    let (t22, t21) = th4.sin_cos();
-    let (t24, t23) = th5.sin_cos();
-    let (t26, t25) = th6.sin_cos();
+    let (t16, t15) = math::sin_cos(th1);
+    let (t18, t17) = math::sin_cos(th2);
+    let (t20, t19) = math::sin_cos(th3);
+    let (t22, t21) = math::sin_cos(th4);
+    let (t24, t23) = math::sin_cos(th5);
+    let (t26, t25) = math::sin_cos(th6);
     let t27 = t15 * t17;
     let t28 = t16 * t18;
     let t29 = t27 + t28;
-    if !(t29.abs() > COS_EPS) {
+    if !(math::abs(t29) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 1,
             cos: t29,
@@ -13667,7 +13667,7 @@ pub fn track_step(
     let t31 = t17 * t19;
     let t32 = t18 * t20;
     let t33 = t31 + t32;
-    if !(t33.abs() > COS_EPS) {
+    if !(math::abs(t33) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 2,
             cos: t33,
@@ -13677,7 +13677,7 @@ pub fn track_step(
     let t35 = t19 * t21;
     let t36 = t20 * t22;
     let t37 = t35 + t36;
-    if !(t37.abs() > COS_EPS) {
+    if !(math::abs(t37) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 3,
             cos: t37,
@@ -13687,7 +13687,7 @@ pub fn track_step(
     let t39 = t21 * t23;
     let t40 = t22 * t24;
     let t41 = t39 + t40;
-    if !(t41.abs() > COS_EPS) {
+    if !(math::abs(t41) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 4,
             cos: t41,
@@ -13697,13 +13697,13 @@ pub fn track_step(
     let t43 = t23 * t25;
     let t44 = t24 * t26;
     let t45 = t43 + t44;
-    if !(t45.abs() > COS_EPS) {
+    if !(math::abs(t45) > COS_EPS) {
         return Err(Guard::Orthogonal {
             link: 5,
             cos: t45,
         });
     }
-    if !(zeta0.abs() > ZETA_EPS) {
+    if !(math::abs(zeta0) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 6,
             value: zeta0,
@@ -13894,7 +13894,7 @@ pub fn track_step(
     let t228 = t15 * t225;
     let t229 = t16 * t227;
     let t230 = t228 + t229;
-    if !(t230.abs() > ZETA_EPS) {
+    if !(math::abs(t230) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 1,
             value: t230,
@@ -13909,7 +13909,7 @@ pub fn track_step(
     let t237 = t17 * t234;
     let t238 = t18 * t236;
     let t239 = t237 + t238;
-    if !(t239.abs() > ZETA_EPS) {
+    if !(math::abs(t239) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 2,
             value: t239,
@@ -13924,7 +13924,7 @@ pub fn track_step(
     let t246 = t19 * t243;
     let t247 = t20 * t245;
     let t248 = t246 + t247;
-    if !(t248.abs() > ZETA_EPS) {
+    if !(math::abs(t248) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 3,
             value: t248,
@@ -13939,7 +13939,7 @@ pub fn track_step(
     let t255 = t21 * t252;
     let t256 = t22 * t254;
     let t257 = t255 + t256;
-    if !(t257.abs() > ZETA_EPS) {
+    if !(math::abs(t257) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 4,
             value: t257,
@@ -13954,7 +13954,7 @@ pub fn track_step(
     let t264 = t23 * t261;
     let t265 = t24 * t263;
     let t266 = t264 + t265;
-    if !(t266.abs() > ZETA_EPS) {
+    if !(math::abs(t266) > ZETA_EPS) {
         return Err(Guard::Lrap {
             link: 5,
             value: t266,
