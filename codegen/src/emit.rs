@@ -8,7 +8,7 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
 use crate::expr::val;
-use crate::lower::{lower, Lowered, Op, L};
+use crate::lower::{lower, Lowered, Op, Step, L};
 use crate::model::{FnKind, GuardKind, GuardSpec, Input, Model};
 
 /// Errors of the emitter. Every one of them is a bug in the generator, not in its input.
@@ -39,7 +39,7 @@ fn lit_f64(x: f64) -> TokenStream {
 
 /// The local an input is bound to: the paper's names, 1-based links (`th2`, `dth2`, `zeta0`,
 /// `l1`, `lam12`, `cx3`, `ux`, `rx4`, `gain4`).
-fn input_ident(i: Input, n: usize) -> Ident {
+pub(crate) fn input_ident(i: Input, n: usize) -> Ident {
     match i {
         Input::L(a) => format_ident!("l{}", a + 1),
         Input::Lambda(a, b) => format_ident!("lam{}{}", a + 1, b + 1),
@@ -130,8 +130,7 @@ fn guard_check(g: &GuardSpec, v: TokenStream) -> TokenStream {
 }
 
 /// The statements of a lowered function body with its guards in line, and the parameters it
-/// reads. Guard k is tested right after its value's `let` (and after guard k − 1, so that the
-/// first failing guard in list order is the one reported), before anything divides by it.
+/// reads, in the order of [`Lowered::schedule`].
 fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, HashSet<&'static str>) {
     let mut used = HashSet::new();
     let ids = let_names(lw, n);
@@ -163,9 +162,15 @@ fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, Hash
         }
     }
     let mut stmts = Vec::new();
-    let mut next_guard = 0;
-    for (i, op) in lw.ops.iter().enumerate() {
-        let i = i as L;
+    for step in lw.schedule() {
+        let i = match step {
+            Step::Op(i) => i,
+            Step::Guard(k) => {
+                stmts.push(guard_check(&guards[k], name(lw.guards[k])));
+                continue;
+            }
+        };
+        let op = &lw.ops[i as usize];
         let t = ids[i as usize].clone();
         let s = match *op {
             Op::Const(_) => None,
@@ -228,13 +233,6 @@ fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, Hash
             }
         };
         stmts.extend(s);
-        while next_guard < guards.len() && lw.guards[next_guard] <= i {
-            stmts.push(guard_check(&guards[next_guard], name(lw.guards[next_guard])));
-            next_guard += 1;
-        }
-    }
-    for (g, &v) in guards.iter().zip(&lw.guards).skip(next_guard) {
-        stmts.push(guard_check(g, name(v)));
     }
     (stmts, used)
 }

@@ -189,3 +189,50 @@ pub fn command_all(ns: &[usize]) -> String {
     let list: Vec<String> = ns.iter().map(|n| n.to_string()).collect();
     format!("cargo run -p codegen -- --n {}", list.join(" "))
 }
+
+/// Builds module `n` and emits its C pair (pure: no filesystem access).
+pub fn emit_c(n: usize) -> Result<crate::emit_c::CModule> {
+    check_n(n)?;
+    Ok(crate::emit_c::c_module(&build(n)))
+}
+
+/// `generated/c` of the workspace found at run time (next to [`default_dir`]'s `generated/src`).
+pub fn default_c_dir() -> Result<PathBuf> {
+    let src = default_dir()?;
+    Ok(src.parent().map_or_else(|| PathBuf::from("c"), |g| g.join("c")))
+}
+
+/// The modules with an `xynr_nK.h` or `xynr_nK.c` in `dir`, sorted (what a bare `--lang c --check`
+/// checks: the C files have no index like lib.rs).
+pub fn present_c_modules(dir: &Path) -> Result<Vec<usize>> {
+    let mut v = Vec::new();
+    if !dir.exists() {
+        return Ok(v);
+    }
+    for e in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
+        let name = e?.file_name().to_string_lossy().into_owned();
+        let k = name.strip_prefix("xynr_n").and_then(|s| s.strip_suffix(".c").or_else(|| s.strip_suffix(".h")));
+        if let Some(k) = k.and_then(|s| s.parse().ok()) {
+            v.push(k);
+        }
+    }
+    v.sort_unstable();
+    v.dedup();
+    Ok(v)
+}
+
+/// Writes or checks `dir/xynr_nN.h` and `dir/xynr_nN.c`.
+pub fn sync_c(dir: &Path, c: &crate::emit_c::CModule, mode: Mode) -> Result<()> {
+    if mode == Mode::Write {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let fix = crate::emit_c::command(c.n);
+    sync(&dir.join(c.header_name()), &c.header, mode, &fix)?;
+    sync(&dir.join(c.source_name()), &c.source, mode, &fix)
+}
+
+/// Emits the C pair of module `n` into `generated/c`, or checks that the committed files are fresh.
+pub fn generate_c(n: usize, mode: Mode) -> Result<()> {
+    let c = emit_c(n)?;
+    sync_c(&default_c_dir()?, &c, mode)
+}

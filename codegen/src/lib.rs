@@ -1,6 +1,6 @@
 //! xynr code generator: a small hand-written computer algebra system (hash-consed DAG, memoised
 //! derivatives, substitution, evaluator), the XYnR model built on it, and the emitter of
-//! straight-line Rust for `generated/`.
+//! straight-line Rust for `generated/` and of the same programs as C (`emit_c`).
 
 pub mod deriv;
 pub mod eval;
@@ -9,6 +9,7 @@ pub mod sexpr;
 pub mod jet;
 pub mod model;
 pub mod emit;
+pub mod emit_c;
 pub mod lower;
 pub mod files;
 

@@ -279,7 +279,34 @@ fn prune(lw: Lowered) -> Lowered {
     Lowered { ops, outputs, guards }
 }
 
+/// One step of an emitted body: compute an operation, or test a guard.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Step {
+    /// Operation `L` (its `let` or C declaration).
+    Op(L),
+    /// Guard `k` of `Lowered::guards` (`Function::guards` order).
+    Guard(usize),
+}
+
 impl Lowered {
+    /// The emission order both emitters (Rust and C) follow, so that their guards sit in the same
+    /// places: the operations in id order, and guard k right after the operation that computes
+    /// its value and after guard k − 1 (so the first failing guard in list order is the one
+    /// reported), before anything divides by it.
+    pub fn schedule(&self) -> Vec<Step> {
+        let mut steps = Vec::with_capacity(self.ops.len() + self.guards.len());
+        let mut next = 0;
+        for i in 0..self.ops.len() as L {
+            steps.push(Step::Op(i));
+            while next < self.guards.len() && self.guards[next] <= i {
+                steps.push(Step::Guard(next));
+                next += 1;
+            }
+        }
+        steps.extend((next..self.guards.len()).map(Step::Guard));
+        steps
+    }
+
     /// Operation counts (a sin and a cos of the same angle count as one sin_cos).
     pub fn counts(&self) -> Counts {
         let mut c = Counts::default();

@@ -1,6 +1,7 @@
-//! `cargo run -p codegen -- --n N [--out DIR] [--check] [--stats] [--dt-route]`: emits
-//! `generated/src/nN.rs` and updates `generated/src/lib.rs`; `--check` alone checks every module
-//! `lib.rs` lists. The workspace is found at run time (see `codegen::files::default_dir`).
+//! `cargo run -p codegen -- --n N [--lang rust|c] [--out DIR] [--check] [--stats] [--dt-route]`:
+//! emits `generated/src/nN.rs` and updates `generated/src/lib.rs` (or, with `--lang c`,
+//! `generated/c/xynr_nN.h` and `.c`); `--check` alone checks every module `lib.rs` lists (or every
+//! C pair present). The workspace is found at run time (see `codegen::files::default_dir`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -9,9 +10,21 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use codegen::emit::FnStats;
 use codegen::bake::Baked;
-use codegen::files::{check_n, default_dir, emit, emit_baked, listed_modules, sync_module, write_baked, Mode};
+use codegen::files::{
+    check_n, default_c_dir, default_dir, emit, emit_baked, emit_c, listed_modules, present_c_modules, sync_c, sync_module,
+    write_baked, Mode,
+};
 use codegen::lower::lower;
 use codegen::model::flat_map_by_dt;
+
+/// The language to emit.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum Lang {
+    /// `nN.rs` and `lib.rs` in generated/src.
+    Rust,
+    /// `xynr_nN.h` and `xynr_nN.c` (C99) in generated/c, from the same lowered program.
+    C,
+}
 
 /// Hand-written CAS and code generator for XYnR controllers.
 #[derive(Parser, Debug)]
@@ -21,6 +34,9 @@ struct Cli {
     /// and no `--n`, every module that lib.rs lists.
     #[arg(long = "n", num_args = 1..)]
     n: Vec<usize>,
+    /// What to emit: Rust modules (generated/src) or C files (generated/c).
+    #[arg(long, value_enum, default_value = "rust")]
+    lang: Lang,
     /// Output directory (default: generated/src of the workspace found at run time, from cargo's
     /// CARGO_MANIFEST_DIR or by walking up from the current directory).
     #[arg(long)]
@@ -68,9 +84,52 @@ fn print_stats(n: usize, stats: &[FnStats], seconds: f64, bytes: usize, arena: u
     }
 }
 
+/// `--lang c`: writes or checks `xynr_nN.h` and `xynr_nN.c` per n.
+fn run_c(mut cli: Cli) -> Result<()> {
+    if cli.bake.is_some() || cli.stats || cli.dt_route {
+        anyhow::bail!("--bake, --stats and --dt-route apply to the Rust emission only (drop --lang c)");
+    }
+    let dir = match cli.out.clone() {
+        Some(d) => d,
+        None => default_c_dir()?,
+    };
+    if cli.n.is_empty() {
+        if !cli.check {
+            anyhow::bail!("--n N is required (e.g. `--n 3 --lang c`), except with --check alone, which checks every C pair present");
+        }
+        cli.n = present_c_modules(&dir)?;
+        if cli.n.is_empty() {
+            anyhow::bail!("{} has no xynr_nN.h/.c; emit one with `cargo run -p codegen -- --n N --lang c`", dir.display());
+        }
+        eprintln!("codegen: checking the C files of n = {:?} (present in {})", cli.n, dir.display());
+    }
+    let mode = if cli.check { Mode::Check } else { Mode::Write };
+    let mut failed = Vec::new();
+    for &n in &cli.n {
+        eprintln!("codegen: n = {n}: building the model, lowering, emitting C ...");
+        let c = emit_c(n)?;
+        match sync_c(&dir, &c, mode) {
+            Ok(()) if mode == Mode::Write => eprintln!("codegen: wrote {} and {}", dir.join(c.header_name()).display(), dir.join(c.source_name()).display()),
+            Ok(()) => {}
+            Err(err) if mode == Mode::Check => {
+                eprintln!("codegen: {err:#}");
+                failed.push(n);
+            }
+            Err(err) => return Err(err).with_context(|| format!("writing the C files of n = {n} into {}", dir.display())),
+        }
+    }
+    if !failed.is_empty() {
+        anyhow::bail!("stale C files for n = {failed:?}");
+    }
+    Ok(())
+}
+
 fn run(mut cli: Cli) -> Result<()> {
     for &n in &cli.n {
         check_n(n)?;
+    }
+    if cli.lang == Lang::C {
+        return run_c(cli);
     }
     let dir = match cli.out.clone() {
         Some(d) => d,
