@@ -1,0 +1,173 @@
+//! `cargo run --release -p codegen --example c_bench [-- --quick]`: the emitted C (generated/c,
+//! compiled by `$CC`/`cc` at `-O3`, CasADi's setting in MATH.md) against the raw emitted Rust
+//! (release) for the flat map, the controller and the fused closed-loop step, on the inputs
+//! `xynr bench` uses (`runtime::bench::inputs`: 32 regular states of one robot per n), next to
+//! the CasADi figures BENCHMARKS.md quotes. Rounds alternate C and Rust and the fastest of each
+//! is kept, as in `xynr bench`. The C is timed inside the harness `codegen::emit_c` emits (one
+//! process per round; the clock runs around the calls only). Prints a Markdown table.
+
+use std::hint::black_box;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use codegen::emit_c::harness_source;
+use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
+use runtime::bench::{inputs, Inputs};
+use runtime::specialised::Generated;
+
+/// CasADi-generated C for the flat map, gcc -O3, ns per call (MATH.md, as BENCHMARKS.md quotes it).
+const CASADI_FLAT_MAP: [(usize, f64); 5] = [(2, 108.0), (3, 348.0), (4, 1227.0), (5, 4770.0), (6, 22401.0)];
+
+const FUNCTIONS: [&str; 3] = ["flat_map", "controller", "track_step"];
+
+fn build(cc: &str, dir: &Path) -> Result<PathBuf> {
+    let cdir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated/c").canonicalize()?;
+    std::fs::create_dir_all(dir)?;
+    let harness = dir.join("harness.c");
+    std::fs::write(&harness, harness_source(generated::SHIPPED))?;
+    let exe = dir.join("harness");
+    let mut cmd = Command::new(cc);
+    cmd.args(["-std=c99", "-O3", "-Wall", "-Wextra", "-pedantic", "-I"]).arg(&cdir).arg(&harness);
+    for &n in generated::SHIPPED {
+        cmd.arg(cdir.join(format!("xynr_n{n}.c")));
+    }
+    let o = cmd.arg("-o").arg(&exe).arg("-lm").output().with_context(|| format!("cannot run {cc}"))?;
+    if !o.status.success() {
+        bail!("{cc} failed:\n{}", String::from_utf8_lossy(&o.stderr));
+    }
+    Ok(exe)
+}
+
+/// The harness records of `function` for these inputs (parameters, then the function's inputs).
+fn records(inp: &Inputs, function: &str) -> String {
+    let n = inp.robot.n();
+    let mut head: Vec<f64> = inp.robot.l().to_vec();
+    head.extend((0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| inp.robot.lambda(i, j)));
+    head.push(inp.robot.g0());
+    let u = [0.1, -0.2];
+    let mut s = String::new();
+    for (k, state) in inp.states.iter().enumerate() {
+        let rest: Vec<f64> = match function {
+            "flat_map" => [&inp.sigma[..], &inp.jets[k].0, &inp.jets[k].1].concat(),
+            "controller" => [&state[..], &u].concat(),
+            _ => [&state[..], &inp.reference[0], &inp.reference[1], &inp.gains].concat(),
+        };
+        let line: Vec<String> = head.iter().chain(&rest).map(|x| format!("{x:?}")).collect();
+        s.push_str(&line.join(" "));
+        s.push('\n');
+    }
+    s
+}
+
+/// Mean ns per call of the C `function` over the records, `reps` passes (one harness run).
+fn time_c(exe: &Path, n: usize, function: &str, reps: usize, recs: &str, count: usize) -> Result<f64> {
+    let mut child = Command::new(exe).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn()?;
+    let input = format!("{n} {function} {reps} {count}\n{recs}");
+    child.stdin.take().context("stdin")?.write_all(input.as_bytes())?;
+    let o = child.wait_with_output()?;
+    if !o.status.success() {
+        bail!("harness failed for n = {n} {function}");
+    }
+    Ok(String::from_utf8_lossy(&o.stdout).trim().parse()?)
+}
+
+/// Mean ns per call of the raw emitted Rust `function`, `reps` passes over the inputs.
+fn time_rust<M: Module>(inp: &Inputs, function: &str, reps: usize) -> f64 {
+    let p = *Generated::<M>::new(&inp.robot).expect("robot").params();
+    let arr = |v: &[f64]| *M::FlatJet::from_ref(v).expect("length");
+    let states: Vec<M::State> = inp.states.iter().map(|s| *M::State::from_ref(s).expect("length")).collect();
+    let jets: Vec<(M::FlatJet, M::FlatJet)> = inp.jets.iter().map(|(x, y)| (arr(x), arr(y))).collect();
+    let sigma = *M::Links::from_ref(&inp.sigma).expect("length");
+    let reference = [arr(&inp.reference[0]), arr(&inp.reference[1])];
+    let gains = *M::StateJet::from_ref(&inp.gains).expect("length");
+    let u = [0.1, -0.2];
+    let t = Instant::now();
+    match function {
+        "flat_map" => {
+            let mut o = FlatMapBuf::<M>::default();
+            for _ in 0..reps {
+                for (cx, cy) in &jets {
+                    let _ = black_box(M::flat_map(&p, black_box(&sigma), black_box(cx), black_box(cy), o.out()));
+                    black_box(&o);
+                }
+            }
+        }
+        "controller" => {
+            let mut o = ControllerBuf::<M>::default();
+            for _ in 0..reps {
+                for s in &states {
+                    let _ = black_box(M::controller(&p, black_box(s), black_box(&u), o.out()));
+                    black_box(&o);
+                }
+            }
+        }
+        _ => {
+            let mut o = TrackBuf::<M>::default();
+            let r = [&reference[0], &reference[1]];
+            for _ in 0..reps {
+                for s in &states {
+                    let _ = black_box(M::track_step(&p, black_box(s), black_box(r), black_box(&gains), o.out()));
+                    black_box(&o);
+                }
+            }
+        }
+    }
+    t.elapsed().as_secs_f64() * 1e9 / (reps * states.len()) as f64
+}
+
+struct Row {
+    function: &'static str,
+    n: usize,
+    rust: f64,
+    c: f64,
+}
+
+fn module_rows<M: Module>(exe: &Path, quick: bool, rows: &mut Vec<Row>) -> Result<()> {
+    let (rounds, budget_ns) = if quick { (3, 2e6) } else { (15, 2e7) };
+    let n = M::N;
+    let inp = inputs(n, 32, 0x5eed + n as u64)?;
+    for function in FUNCTIONS {
+        let recs = records(&inp, function);
+        let count = inp.states.len();
+        let probe = time_rust::<M>(&inp, function, 10).max(1.0);
+        let reps = ((budget_ns / (probe * count as f64)) as usize).max(1);
+        let (mut rust, mut c) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..rounds {
+            rust = rust.min(time_rust::<M>(&inp, function, reps));
+            c = c.min(time_c(exe, n, function, reps, &recs, count)?);
+        }
+        eprintln!("c_bench {function} n={n} rust_raw_ns={rust:.1} c_ns={c:.1}");
+        rows.push(Row { function, n, rust, c });
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let cc = std::env::var("CC").ok().filter(|s| !s.is_empty()).unwrap_or_else(|| "cc".into());
+    let dir = std::env::temp_dir().join(format!("xynr-c-bench-{}", std::process::id()));
+    let t = Instant::now();
+    let exe = build(&cc, &dir)?;
+    eprintln!("c_bench: compiled generated/c with {cc} -O3 in {:.1} s", t.elapsed().as_secs_f64());
+    let mut rows = Vec::new();
+    macro_rules! run {
+        ($n:literal, $m:ident, $t:ty) => {
+            module_rows::<$t>(&exe, quick, &mut rows)?;
+        };
+    }
+    generated::for_each_module!(run);
+    let _ = std::fs::remove_dir_all(&dir);
+    println!("| function | n | raw Rust (ns) | C, {cc} -O3 (ns) | C / Rust | CasADi C, gcc -O3 (ns, MATH.md) |");
+    println!("|---|---|---|---|---|---|");
+    for r in &rows {
+        let casadi = match CASADI_FLAT_MAP.iter().find(|(k, _)| *k == r.n) {
+            Some((_, v)) if r.function == "flat_map" => format!("{v:.0}"),
+            _ => "–".into(),
+        };
+        println!("| `{}` | {} | {:.1} | {:.1} | {:.2} | {casadi} |", r.function, r.n, r.rust, r.c, r.c / r.rust);
+    }
+    Ok(())
+}
