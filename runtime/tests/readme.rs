@@ -1,13 +1,31 @@
 //! Keeps the README true: every `cargo run` line in its shell blocks is run here and must
-//! succeed, and every `cp SRC DST` line's source must exist afterwards. The commands run in a
-//! temporary copy of the workspace, never in the source tree: several of them write (`xynr paper`
-//! into out/, `codegen --n 3` into generated/src/), and a test must not change the repository.
-//! The copy's generated/src/ must still equal the committed one after the codegen commands.
-//! (`cargo test --workspace` itself is what runs this file, so it is not re-run.)
+//! succeed, and every `cp SRC DST` line's source must exist afterwards. The C lines too: the
+//! README's ```c block is written to `example.c`, and its `cc ...` and `./example` lines are run
+//! (`cc` replaced by `$CC` when set; skipped, saying so, when there is no C compiler). The
+//! commands run in a temporary copy of the workspace, never in the source tree: several of them
+//! write (`xynr paper` into out/, `codegen --n 3` into generated/src/, `--lang c` into
+//! generated/c/), and a test must not change the repository. The copy's generated/src/ and
+//! generated/c/ must still equal the committed ones after the codegen commands.
+//! (`cargo test --workspace` itself is what runs this file, and `cargo build -p generated
+//! --no-default-features` is a line of .ci/run, so neither is re-run.)
 
 use std::fs;
 use std::path::Path;
 use std::process::Command;
+
+/// The README's one ```c block (the C example).
+fn readme_c_example(root: &Path) -> String {
+    let text = fs::read_to_string(root.join("README.md")).unwrap();
+    let start = text.find("```c\n").expect("README has a ```c block") + 5;
+    let len = text[start..].find("```").unwrap();
+    text[start..start + len].to_string()
+}
+
+/// The C compiler: `$CC` or `cc`, if it runs.
+fn c_compiler() -> Option<String> {
+    let cc = std::env::var("CC").ok().filter(|s| !s.is_empty()).unwrap_or_else(|| "cc".into());
+    Command::new(&cc).arg("--version").output().ok().filter(|o| o.status.success()).map(|_| cc)
+}
 
 fn readme_commands(root: &Path) -> Vec<String> {
     let text = fs::read_to_string(root.join("README.md")).unwrap();
@@ -19,7 +37,7 @@ fn readme_commands(root: &Path) -> Vec<String> {
             in_sh = t == "```sh";
             continue;
         }
-        if in_sh && (t.starts_with("cargo run") || t.starts_with("cp ")) {
+        if in_sh && (t.starts_with("cargo run") || t.starts_with("cp ") || t.starts_with("cc ") || t.starts_with("./")) {
             let cmd = t.split(" #").next().unwrap().trim().to_string();
             cmds.push(cmd);
         }
@@ -72,10 +90,34 @@ fn every_readme_command_runs() {
     let _ = fs::remove_dir_all(&copy);
     copy_tree(&root, &copy);
     let target = tmp.join("copies-target");
+    fs::write(copy.join("example.c"), readme_c_example(&root)).unwrap();
+    let cc = c_compiler();
+    let mut ran_c = 0;
     for cmd in cmds {
         let args: Vec<&str> = cmd.split_whitespace().collect();
         if args[0] == "cp" {
             assert!(copy.join(args[1]).is_file(), "README copies {}, which the commands before it did not produce", args[1]);
+            continue;
+        }
+        if args[0] == "cc" || args[0].starts_with("./") {
+            let Some(cc) = &cc else {
+                println!("SKIPPED (no C compiler: $CC or cc): {cmd}");
+                continue;
+            };
+            let program = if args[0] == "cc" { cc.clone() } else { copy.join(args[0]).display().to_string() };
+            let out = Command::new(&program).args(&args[1..]).current_dir(&copy).output().unwrap();
+            assert!(
+                out.status.success(),
+                "README command failed: {cmd}\n--- stdout ---\n{}\n--- stderr ---\n{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+            // The example prints what the README says it prints.
+            if args[0].starts_with("./") {
+                let said = String::from_utf8_lossy(&out.stdout).trim().to_string();
+                assert!(fs::read_to_string(root.join("README.md")).unwrap().contains(&format!("It prints `{said}`")), "the README does not say the example prints `{said}`");
+            }
+            ran_c += 1;
             continue;
         }
         let out = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
@@ -90,11 +132,15 @@ fn every_readme_command_runs() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    // The README's codegen commands rewrote generated/src/ in the copy: byte for byte the committed files.
-    let (ours, theirs) = (contents(&root.join("generated/src")), contents(&copy.join("generated/src")));
-    assert_eq!(ours.iter().map(|(n, _)| n).collect::<Vec<_>>(), theirs.iter().map(|(n, _)| n).collect::<Vec<_>>());
-    for ((name, a), (_, b)) in ours.iter().zip(&theirs) {
-        assert!(a == b, "generated/src/{name} differs after the README's codegen commands: the committed file is stale");
+    assert!(cc.is_none() || ran_c >= 2, "the README's cc and ./example lines were not found");
+    // The README's codegen commands rewrote generated/src/ and generated/c/ in the copy: byte for
+    // byte the committed files.
+    for dir in ["generated/src", "generated/c"] {
+        let (ours, theirs) = (contents(&root.join(dir)), contents(&copy.join(dir)));
+        assert_eq!(ours.iter().map(|(n, _)| n).collect::<Vec<_>>(), theirs.iter().map(|(n, _)| n).collect::<Vec<_>>());
+        for ((name, a), (_, b)) in ours.iter().zip(&theirs) {
+            assert!(a == b, "{dir}/{name} differs after the README's codegen commands: the committed file is stale");
+        }
     }
     let _ = fs::remove_dir_all(&copy);
 }
