@@ -153,6 +153,9 @@ fn measure_compile(
                 "lib",
                 "-C",
                 "opt-level=3",
+                // contract.rs's `math` shim: std's functions, as `generated`'s default feature.
+                "--cfg",
+                "feature=\"std\"",
             ])
             .arg(&file)
             .arg("-o")
