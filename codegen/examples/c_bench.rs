@@ -5,6 +5,7 @@
 //! the CasADi figures BENCHMARKS.md quotes. Rounds alternate C and Rust and the fastest of each
 //! is kept, as in `xynr bench`. The C is timed inside the harness `codegen::emit_c` emits (one
 //! process per round; the clock runs around the calls only). Prints a Markdown table.
+//! `$CFLAGS` (split at whitespace) is appended to the compiler's flags, e.g. `-fno-math-errno`.
 
 use std::hint::black_box;
 use std::io::Write;
@@ -34,6 +35,8 @@ fn build(cc: &str, dir: &Path) -> Result<PathBuf> {
     for &n in generated::SHIPPED {
         cmd.arg(cdir.join(format!("xynr_n{n}.c")));
     }
+    let extra = std::env::var("CFLAGS").unwrap_or_default();
+    cmd.args(extra.split_whitespace());
     let o = cmd.arg("-o").arg(&exe).arg("-lm").output().with_context(|| format!("cannot run {cc}"))?;
     if !o.status.success() {
         bail!("{cc} failed:\n{}", String::from_utf8_lossy(&o.stderr));
