@@ -563,17 +563,17 @@ static void params_n{n}(const double *r, {m}_params *p)
             let mut decl = String::new();
             let mut off = String::from("off0");
             for (nm, len) in &ins {
-                let _ = write!(decl, "    const double *{nm} = r + {off};\n");
+                let _ = writeln!(decl, "const double *{nm} = r + {off};");
                 off = format!("{off} + {len}");
             }
             let args: Vec<&str> = ins.iter().map(|x| x.0).collect();
             let (out_decl, out_arg, prints) = match kind {
                 FnKind::StateToFlat => (
-                    format!("    double cx_out[{0}], cy_out[{0}];\n", 2 * n + 2),
+                    format!("double cx_out[{0}], cy_out[{0}];\n", 2 * n + 2),
                     "cx_out, cy_out".to_string(),
                     format!("print_doubles(cx_out, {0}); print_doubles(cy_out, {0});", 2 * n + 2),
                 ),
-                FnKind::F | FnKind::G => ("    double value;\n".into(), "&value".into(), "print_doubles(&value, 1);".into()),
+                FnKind::F | FnKind::G => ("double value;\n".into(), "&value".into(), "print_doubles(&value, 1);".into()),
                 _ => {
                     let ty = match kind {
                         FnKind::FlatMap => "flat_map_out",
@@ -584,10 +584,13 @@ static void params_n{n}(const double *r, {m}_params *p)
                         .iter()
                         .map(|(f, len)| if *f == "cp" { format!("print_doubles(&o.cp[0][0], {len});") } else { format!("print_doubles(o.{f}, {len});") })
                         .collect();
-                    (format!("    {m}_{ty} o;\n"), "&o".into(), pr.join(" "))
+                    (format!("{m}_{ty} o;\n"), "&o".into(), pr.join(" "))
                 }
             };
             let call = format!("{m}_{name}(&ps[c], {}, {out_arg})", args.join(", "));
+            // The record's input pointers and the output buffers, at the two loops' depths.
+            let indent = |k: usize| -> String { format!("{decl}{out_decl}").lines().map(|l| format!("{:k$}{l}\n", "")).collect() };
+            let (locals12, locals16) = (indent(12), indent(16));
             let _ = write!(
                 s,
                 r#"
@@ -605,7 +608,7 @@ static int run_n{n}_{name}(long reps, long count)
         for (c = 0; c < count; c++) {{
             const double *r = all + {rl} * c;
             const long off0 = {};
-{decl}{out_decl}            int st = {call};
+{locals12}            int st = {call};
             printf("%d", st);
             if (st == 0) {{ {prints} }}
             printf("\n");
@@ -616,7 +619,7 @@ static int run_n{n}_{name}(long reps, long count)
             for (c = 0; c < count; c++) {{
                 const double *r = all + {rl} * c;
                 const long off0 = {};
-{decl}{out_decl}                sink += {call};
+{locals16}                sink += {call};
             }}
         }}
         t1 = now_ns();

@@ -1,6 +1,7 @@
 //! The file layer of the generator (the only library module that touches the filesystem):
 //! `generate(n, Mode::Check | Mode::Write)` in the rust-analyzer style, writing or checking
-//! `nN.rs` and the `lib.rs` that lists the shipped modules; finding the workspace at run time.
+//! `nN.rs` and the `lib.rs` that lists the shipped modules, and `generate_c` for the C pair
+//! `generated/c/xynr_nN.{h,c}`; finding the workspace at run time.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
