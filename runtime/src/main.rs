@@ -3,10 +3,10 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use runtime::report;
-use runtime::run::{self, summary_table, Summary};
-use runtime::scenario::Scenario;
-use runtime::specialised::Impl;
+use runtime::app::report;
+use runtime::app::run::{self, summary_table, Summary};
+use runtime::app::scenario::Scenario;
+use runtime::maps::specialised::Impl;
 use std::fs::{self, File};
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -60,6 +60,24 @@ enum Cmd {
         /// The scenario TOML file.
         file: PathBuf,
     },
+    /// Sweep model mismatch, noise, lag, delay, sampling and pushes on a tracking scenario and
+    /// score how often the controller still converges (out/NAME-robust.csv, figures, index.html).
+    Robust {
+        /// The scenario TOML file (needs a [track] section; a [robust] table may set the ranges).
+        file: PathBuf,
+        /// Fewer values and repetitions (5 values, 3 noise repetitions, 1 push pattern).
+        #[arg(long)]
+        quick: bool,
+        /// Output directory.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Worker threads (0: one per core). The results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Seed of the noise draws and push patterns.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Time generated against generic per function and n (interleaved), and the closed loop.
     Bench {
         /// A shorter run (under 30 s on two cores).
@@ -98,7 +116,7 @@ fn implementation(arg: Option<ImplArg>) -> Impl {
 /// truncates an earlier CSV of the same name.
 fn run_one(sc: &Scenario, which: Impl, out: &Path) -> Result<Summary> {
     // Scenario::parse already refused such names; this guards the path itself.
-    runtime::scenario::check_name(&sc.name)?;
+    runtime::app::scenario::check_name(&sc.name)?;
     let path = out.join(format!("{}.csv", sc.name));
     let tmp = out.join(format!(".{}.csv.partial", sc.name));
     let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
@@ -172,8 +190,8 @@ fn check(sc: &Scenario) -> Result<()> {
         }
     }
     let mut maps = runtime::Generic::new(&sc.robot)?;
-    let mut lc = runtime::limits::LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
-    let (plan, feas, usage) = runtime::limits::plan_and_check(&mut maps, &mut lc, &sc.start, &sc.goal, sc.duration, &sc.vias)?;
+    let mut lc = runtime::plan::limits::LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
+    let (plan, feas, usage) = runtime::plan::limits::plan_and_check(&mut maps, &mut lc, &sc.start, &sc.goal, sc.duration, &sc.vias)?;
     println!("plan: degree {} in t/T, {} via point(s)", plan.degree(), plan.vias().len());
     for v in plan.vias() {
         let (mut cx, mut cy) = (vec![0.0; 2], vec![0.0; 2]);
@@ -206,14 +224,50 @@ fn check(sc: &Scenario) -> Result<()> {
     Ok(())
 }
 
+/// `xynr robust`: the sweep, its CSV (temporary file renamed into place once every trial has
+/// run, so a failed sweep leaves an earlier CSV alone), the figures, the index section, and the
+/// score lines on stdout.
+fn robust(file: &Path, quick: bool, out: &Path, threads: usize, seed: u64) -> Result<()> {
+    use runtime::app::robust as rb;
+    let sc = load(file)?;
+    let spec = rb::Spec::for_scenario(&sc, quick)?;
+    let plan = rb::prepare(&sc)?;
+    prepare_out(out)?;
+    runtime::app::scenario::check_name(&sc.name)?;
+    let trials = rb::trials(&sc, &spec, seed);
+    let pb = ProgressBar::new((trials.len() + rb::Criterion::ALL.len()) as u64);
+    pb.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}").expect("valid template"));
+    pb.set_message(format!("{} trials of {}", trials.len(), sc.name));
+    let outcomes = rb::sweep(&sc, &plan, &spec, &trials, threads, &|| pb.inc(1))?;
+    let entry = format!("{}-robust", sc.name);
+    let path = out.join(format!("{entry}.csv"));
+    let tmp = out.join(format!(".{entry}.csv.partial"));
+    fs::write(&tmp, rb::csv(&outcomes)).with_context(|| format!("cannot write {}", tmp.display()))?;
+    fs::rename(&tmp, &path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
+    let figures = report::robust::draw_all(out, &entry, &sc.name, &outcomes, &spec, &mut |f| {
+        pb.set_message(f.to_string());
+        pb.inc(1);
+    })?;
+    let scores = rb::scores(&outcomes);
+    let command = format!("xynr robust {}{} --seed {seed}", file.display(), if quick { " --quick" } else { "" });
+    let section = report::robust::section(&sc.name, &command, &format!("{entry}.csv"), &scores, &spec, &figures);
+    let index = report::html::write_robust_index(out, &entry, &section)?;
+    pb.finish_and_clear();
+    eprintln!("wrote {} ({} trials), the figures in {}/{entry}/ and {}", path.display(), outcomes.len(), out.display(), index.display());
+    for line in rb::score_lines(&scores) {
+        println!("{line}");
+    }
+    Ok(())
+}
+
 fn main_inner() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
         Cmd::Paper { opts: RunOpts { out, no_plots, implementation: imp } } => {
             prepare_out(&out)?;
             let mut rows = Vec::new();
-            let (pb, mut reports) = (progress(runtime::paper::SCENARIOS.len(), !no_plots), Vec::new());
-            for (file, text) in runtime::paper::SCENARIOS {
+            let (pb, mut reports) = (progress(runtime::app::paper::SCENARIOS.len(), !no_plots), Vec::new());
+            for (file, text) in runtime::app::paper::SCENARIOS {
                 let sc = Scenario::parse(file, text)?;
                 let s = run_and_draw(&sc, implementation(imp), &out, !no_plots, &pb, &mut reports)?;
                 if let Some((t, why)) = &s.stopped {
@@ -237,21 +291,25 @@ fn main_inner() -> Result<()> {
         }
         Cmd::Check { file } => {
             let sc = load(&file)?;
+            if sc.robust.is_some() {
+                runtime::app::robust::Spec::for_scenario(&sc, false)?;
+            }
             check(&sc)?;
         }
+        Cmd::Robust { file, quick, out, threads, seed } => robust(&file, quick, &out, threads, seed)?,
         Cmd::Bench { quick, plot } => {
-            runtime::bench::pairs(quick, |r| println!("{}", r.line()))?;
+            runtime::app::bench::pairs(quick, |r| println!("{}", r.line()))?;
             // best of three, the two integrators interleaved so that machine load hits both alike
             let (mut adaptive, mut rk4) = (0f64, 0f64);
             for _ in 0..3 {
-                adaptive = adaptive.max(runtime::bench::tracking_rate(Impl::Auto)?);
-                rk4 = rk4.max(runtime::bench::tracking_rate_with(Impl::Auto, runtime::simulate::Method::Rk4)?);
+                adaptive = adaptive.max(runtime::app::bench::tracking_rate(Impl::Auto)?);
+                rk4 = rk4.max(runtime::app::bench::tracking_rate_with(Impl::Auto, runtime::sim::simulate::Method::Rk4)?);
             }
             println!("bench closed_loop n=2 method=adaptive sim_seconds_per_wall_second={adaptive:.0}");
             println!("bench closed_loop n=2 method=rk4 dt=0.001 sim_seconds_per_wall_second={rk4:.0}");
-            let wp = runtime::bench::integrate(quick, |r| println!("{}", r.line()))?;
+            let wp = runtime::app::bench::integrate(quick, |r| println!("{}", r.line()))?;
             if let Some(path) = plot {
-                runtime::bench::work_precision_plot(&wp, &path).with_context(|| format!("cannot draw {}", path.display()))?;
+                runtime::app::bench::work_precision_plot(&wp, &path).with_context(|| format!("cannot draw {}", path.display()))?;
                 eprintln!("wrote {}", path.display());
             }
         }

@@ -6,7 +6,7 @@
 //! does not assume the centre-of-percussion hinge: Eq. (10) holds for any chain, so a plant
 //! that relied on the hinge could not expose a controller that silently relies on it too.
 //!
-//! The terms of Eq. (10) are assembled by [`crate::eq10::Eq10::assemble`] (shared with the
+//! The terms of Eq. (10) are assembled by [`crate::model::eq10::Eq10::assemble`] (shared with the
 //! Eq. (3) force and the tests) and solved for θ̈ with nalgebra's Cholesky factorisation of the
 //! symmetric positive definite D_u, in buffers allocated once in the constructor.
 //!
@@ -14,9 +14,11 @@
 //!   s = (x0, y0, th_1..th_n, xd0, yd0, thd_1..thd_n),
 //! driven by the base acceleration (xdd0, ydd0) — the true acceleration, *not* a = (xdd0, ydd0 + g0).
 
-use crate::eq10::{Coefficients, Eq10};
+use crate::model::state::Layout;
+use crate::model::eq10::{Coefficients, Eq10};
 use crate::error::{Result, XynrError};
-use crate::robot::{PassiveLink, Robot};
+use crate::validate::{check_finite, check_len, check_positive};
+use crate::model::robot::{PassiveLink, Robot};
 use nalgebra::DVectorViewMut;
 
 /// Plant of the passive chain, Eq. (10), with preallocated work space.
@@ -37,27 +39,6 @@ pub struct ChainPlant {
     eq: Eq10,
 }
 
-fn check_positive(field: String, value: f64) -> Result<()> {
-    if !value.is_finite() || value <= 0.0 {
-        return Err(XynrError::InvalidParameter { field, message: format!("must be a positive finite number, got {value}") });
-    }
-    Ok(())
-}
-
-pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
-    if expected != got {
-        return Err(XynrError::DimensionMismatch { what, expected, got });
-    }
-    Ok(())
-}
-
-pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(XynrError::NonFinite { what, index, value: values[index] }),
-        None => Ok(()),
-    }
-}
-
 impl ChainPlant {
     /// Builds the plant from link data, joint spacings and gravity g0 (m/s^2, may be 0).
     ///
@@ -73,7 +54,7 @@ impl ChainPlant {
             });
         }
         if spacings.len() != n && spacings.len() + 1 != n {
-            return Err(XynrError::WrongLength { what: "plant spacings", n, expected: n - 1, got: spacings.len() });
+            return Err(XynrError::WrongLength { what: "plant spacings", n: Some(n), expected: n - 1, got: spacings.len() });
         }
         if !g0.is_finite() {
             return Err(XynrError::InvalidParameter { field: "plant.g0".into(), message: format!("must be finite, got {g0}") });
@@ -127,7 +108,7 @@ impl ChainPlant {
     }
     /// Length 2n + 4 of the full simulation state.
     pub fn state_dim(&self) -> usize {
-        2 * self.n + 4
+        Layout::new(self.n).plant_len()
     }
     /// Gravity g0 used by the plant.
     pub fn g0(&self) -> f64 {
@@ -175,6 +156,22 @@ impl ChainPlant {
     /// Passive joint accelerations thdd from Eq. (10) for base acceleration (xdd0, ydd0):
     /// D_u thdd = -(N_u + g_u + D_au^T (xdd0, ydd0)), solved by Cholesky. Never allocates.
     pub fn theta_ddot(&mut self, theta: &[f64], theta_dot: &[f64], base_acc: [f64; 2], out: &mut [f64]) -> Result<()> {
+        self.theta_ddot_with(theta, theta_dot, base_acc, None, out)
+    }
+
+    /// [`ChainPlant::theta_ddot`] with a generalized force Q on the passive coordinates θ on the
+    /// right-hand side of Eq. (10): D_u thdd = Q - (N_u + g_u + D_au^T (xdd0, ydd0)). Q_i is the
+    /// virtual work per δθ_i (N m): a torque τ at joint j (between links j−1 and j) is Q_j = τ,
+    /// Q_{j−1} = −τ. Used by the robustness sweep's pushes (`sim::perturb`).
+    pub fn theta_ddot_forced(&mut self, theta: &[f64], theta_dot: &[f64], base_acc: [f64; 2], force: &[f64], out: &mut [f64]) -> Result<()> {
+        check_len("generalized force", self.n, force.len())?;
+        check_finite("generalized force", force)?;
+        self.theta_ddot_with(theta, theta_dot, base_acc, Some(force), out)
+    }
+
+    // inlined into both callers, so the unforced path compiles as before the forced variant existed
+    #[inline(always)]
+    fn theta_ddot_with(&mut self, theta: &[f64], theta_dot: &[f64], base_acc: [f64; 2], force: Option<&[f64]>, out: &mut [f64]) -> Result<()> {
         let n = self.n;
         check_len("theta", n, theta.len())?;
         check_len("theta_dot", n, theta_dot.len())?;
@@ -189,6 +186,10 @@ impl ChainPlant {
         for (i, o) in out.iter_mut().enumerate() {
             *o = -(eq.nu[i] + eq.gu[i] + eq.dau_t[(i, 0)] * xdd0 + eq.dau_t[(i, 1)] * ydd0);
         }
+        if let Some(q) = force {
+            // added after the unforced sum, so a zero force changes no bit of the result
+            out.iter_mut().zip(q).for_each(|(o, q)| *o += q);
+        }
         eq.factor_solve("passive-chain mass matrix", &mut DVectorViewMut::from_slice(out, n))?;
         if out.iter().any(|v| !v.is_finite()) {
             return Err(XynrError::Overflow { what: "passive joint accelerations" });
@@ -198,17 +199,32 @@ impl ChainPlant {
 
     /// Time derivative of the full state s = (x0, y0, th, xd0, yd0, thd) under base acceleration (xdd0, ydd0).
     pub fn derivative(&mut self, state: &[f64], base_acc: [f64; 2], ds: &mut [f64]) -> Result<()> {
+        self.derivative_with(state, base_acc, None, ds)
+    }
+
+    /// [`ChainPlant::derivative`] with the generalized force `force` on θ (see
+    /// [`ChainPlant::theta_ddot_forced`]).
+    pub fn derivative_forced(&mut self, state: &[f64], base_acc: [f64; 2], force: &[f64], ds: &mut [f64]) -> Result<()> {
+        check_len("generalized force", self.n, force.len())?;
+        check_finite("generalized force", force)?;
+        self.derivative_with(state, base_acc, Some(force), ds)
+    }
+
+    #[inline(always)]
+    fn derivative_with(&mut self, state: &[f64], base_acc: [f64; 2], force: Option<&[f64]>, ds: &mut [f64]) -> Result<()> {
         let n = self.n;
         let dim = self.state_dim();
         check_len("plant state", dim, state.len())?;
         check_len("plant state derivative", dim, ds.len())?;
         check_finite("plant state", state)?;
-        let (q, qd) = state.split_at(n + 2);
-        let (dq, dqd) = ds.split_at_mut(n + 2);
+        let (q, qd) = state.split_at(Layout::new(n).q_len());
+        let (dq, dqd) = ds.split_at_mut(Layout::new(n).q_len());
         dq.copy_from_slice(qd);
         dqd[0] = base_acc[0];
         dqd[1] = base_acc[1];
-        self.theta_ddot(&q[2..], &qd[2..], base_acc, &mut dqd[2..])
+        // q and q̇ share one layout: the base pair, then the angles (or their rates).
+        let th = Layout::new(n).theta();
+        self.theta_ddot_with(&q[th.clone()], &qd[th.clone()], base_acc, force, &mut dqd[th])
     }
 
     /// Kinetic and potential energy (T, U) of the passive links, written directly from the
@@ -220,12 +236,13 @@ impl ChainPlant {
         check_len("plant state", self.state_dim(), state.len())?;
         check_finite("plant state", state)?;
         // Only heights enter U (Eq. 8), so the x coordinate of the joints is not tracked.
-        let mut py = state[1];
-        let (mut vx, mut vy) = (state[n + 2], state[n + 3]);
+        let v = Layout::new(n).view(state)?;
+        let mut py = v.base()[1];
+        let [mut vx, mut vy] = v.base_velocity();
         let (mut t, mut u) = (0.0, 0.0);
         for k in 0..n {
-            let th = state[2 + k];
-            let thd = state[n + 4 + k];
+            let th = v.theta()[k];
+            let thd = v.theta_dot()[k];
             let (s, c) = th.sin_cos();
             let d = self.com[k];
             let ry = py + d * s;
@@ -275,7 +292,7 @@ impl ChainPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrate::{Dopri5, Dopri5Options};
+    use crate::sim::integrate::{Dopri5, Dopri5Options};
     use approx::{assert_abs_diff_eq, assert_relative_eq, relative_eq};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -404,8 +421,8 @@ mod tests {
         assert!(eq.solve("paper", &mut nalgebra::DVector::from_element(2, 1.0)).is_ok());
         // A buffer of the wrong size is an error, not a panic.
         eq.du = nalgebra::DMatrix::zeros(3, 3);
-        assert!(matches!(eq.solve("resized", &mut nalgebra::DVector::from_element(2, 1.0)), Err(XynrError::DimensionMismatch { .. })));
-        assert!(matches!(eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]), Err(XynrError::DimensionMismatch { .. })));
+        assert!(matches!(eq.solve("resized", &mut nalgebra::DVector::from_element(2, 1.0)), Err(XynrError::WrongLength { .. })));
+        assert!(matches!(eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]), Err(XynrError::WrongLength { .. })));
     }
 
     /// With the CP hinge, Eq. (7) gives M_ii / S_i = l_i and M_ij / S_i = l_j for i > j (Eq. 12).
@@ -489,8 +506,8 @@ mod tests {
                 y[0] = 0.3;
                 y[1] = -0.2;
                 for k in 0..n {
-                    y[2 + k] = rng.gen_range(-3.0..3.0);
-                    y[n + 4 + k] = rng.gen_range(-1.5..1.5);
+                    y[Layout::new(n).theta_at(k + 1)] = rng.gen_range(-3.0..3.0);
+                    y[Layout::new(n).theta_dot_at(k + 1)] = rng.gen_range(-1.5..1.5);
                 }
                 let e0 = plant.energy(&y).unwrap();
                 // Energy scale: kinetic energy plus the largest potential swing, so the relative
@@ -556,7 +573,7 @@ mod tests {
         let mut out = [0.0; 2];
         assert!(matches!(
             plant.theta_ddot(&[0.0], &[0.0, 0.0], [0.0, 0.0], &mut out),
-            Err(XynrError::DimensionMismatch { .. })
+            Err(XynrError::WrongLength { .. })
         ));
         assert!(matches!(
             plant.theta_ddot(&[0.0, f64::NAN], &[0.0, 0.0], [0.0, 0.0], &mut out),

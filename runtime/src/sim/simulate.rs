@@ -11,14 +11,20 @@
 //! modelled error is what the integration got wrong ([`Sample::model_error`]). (Integrating it
 //! alongside would double the integrated state for no gain in the check.)
 
-use crate::dop853::{Dop853, Dop853Options};
+use crate::model::state::Layout;
+use crate::sim::dop853::{Dop853, Dop853Options};
 use crate::error::{Result, XynrError};
-use crate::integrate::Rk4;
+use crate::sim::integrate::Rk4;
 use crate::maps::{state_jet_len, FlatOutput, TrackStep};
-use crate::planner::{gains_from_poles, Plan};
-use crate::plant::ChainPlant;
-use crate::robot::Robot;
-use crate::specialised::{select, FlatMaps, Impl};
+use crate::plan::planner::{gains_from_poles, Plan};
+use crate::model::plant::ChainPlant;
+use crate::model::robot::Robot;
+use crate::maps::specialised::{select, FlatMaps, Impl};
+
+// A child module, so the perturbed loop can reach `Loop` without widening its visibility.
+#[path = "perturb.rs"]
+pub mod perturb;
+use perturb::{Perturbation, Signal};
 
 /// When the closed loop counts as "near a singularity" and stops, rather than feed a motor
 /// command that grows without bound. Checked on the actual state at every step.
@@ -141,12 +147,17 @@ struct Loop<'a> {
     refj: [Vec<f64>; 2],
     /// Time `refj` was evaluated at: RK4 asks for t + h/2 twice and the logging for t again.
     refj_t: f64,
+    /// The perturbed signal path of `xynr robust` ([`perturb`]); `None` on the nominal loop.
+    signal: Option<Box<Signal>>,
 }
 
 impl Loop<'_> {
     /// u = CP_d^[2n+2] + Σ w_j (CP_d^[j] − CP^[j]) per axis, and the controller's output, in
     /// one fused call of the maps (reverse map, tracking law, controller).
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
+        if self.signal.is_some() {
+            return self.rhs_perturbed(t, y, dy);
+        }
         let n = self.n;
         // Same time up to rounding: RK4's last stage lands on t + h, which the next step calls
         // (s + 1)·h; the two differ by an ulp at most, far below any step.
@@ -156,7 +167,7 @@ impl Loop<'_> {
             self.refj_t = t;
         }
         self.maps.track_step_into(y, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
-        let np = 2 * n + 4;
+        let np = Layout::new(n).plant_len();
         let (u, a) = (self.step.u, self.step.a);
         self.plant.derivative(&y[..np], [a[0], a[1] - self.g0], &mut dy[..np])?;
         dy[np..].copy_from_slice(&self.step.zeta_dot);
@@ -171,7 +182,8 @@ impl Loop<'_> {
             self.plan.jet_at(t, rx, ry);
             self.refj_t = t;
         }
-        self.maps.track_step_into(y, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
+        // the true state (a lagging actuator's two states follow it)
+        self.maps.track_step_into(&y[..4 * self.n + 4], [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
         Ok((self.step.u, self.step.a))
     }
 
@@ -245,7 +257,7 @@ impl ErrorModel {
             a[(k - 1) * k + j] = -w;
         }
         let phi = expm(&a.iter().map(|v| v * h).collect::<Vec<_>>(), k);
-        if !crate::maps::all_finite(&phi) {
+        if !crate::validate::all_finite(&phi) {
             return Err(XynrError::InvalidParameter {
                 field: "track.poles".into(),
                 message: format!("the error dynamics' exp(A·dt) overflows at dt = {h} s: the poles are too fast to be followed on this output grid; use slower poles or a smaller sim.dt"),
@@ -290,15 +302,16 @@ impl ErrorModel {
 
 /// Stops the loop near a singularity: small LRAP accelerations, near-orthogonal links, or a
 /// runaway command.
-fn check_limits(watch: &mut crate::generic::Generic, lrap: &mut [f64], y: &[f64], a: [f64; 2], lim: &StopLimits) -> Result<()> {
+fn check_limits(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: &[f64], a: [f64; 2], lim: &StopLimits) -> Result<()> {
     let n = watch.n();
     for i in 0..n.saturating_sub(1) {
-        let cos = (y[2 + i] - y[3 + i]).cos();
+        let k = Layout::new(n).theta_at(i + 1);
+        let cos = (y[k] - y[k + 1]).cos();
         if cos.abs() < lim.cos_min {
             return Err(XynrError::OrthogonalLinks { link: i + 1, cos });
         }
     }
-    watch.lrap_of_state_into(&y[..4 * n + 4], lrap)?;
+    watch.lrap_of_state_into(&y[..Layout::new(n).extended_len()], lrap)?;
     for (i, &z) in lrap.iter().enumerate().rev() {
         if z.abs() < lim.zeta_min {
             return Err(XynrError::LrapSingular { link: i + 1, value: z });
@@ -313,17 +326,17 @@ fn check_limits(watch: &mut crate::generic::Generic, lrap: &mut [f64], y: &[f64]
 
 /// What the state looks like when the step size collapses: the smallest LRAP acceleration and
 /// the smallest pivot |cos(θ_i − θ_{i+1})|, the two denominators that blow the dynamics up.
-fn collapse_cause(watch: &mut crate::generic::Generic, lrap: &mut [f64], y: &[f64]) -> String {
+fn collapse_cause(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: &[f64]) -> String {
     let n = watch.n();
     let mut parts = Vec::new();
-    if watch.lrap_of_state_into(&y[..4 * n + 4], lrap).is_ok() {
+    if watch.lrap_of_state_into(&y[..Layout::new(n).extended_len()], lrap).is_ok() {
         if let Some((i, z)) = lrap.iter().enumerate().min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
             parts.push(format!("smallest LRAP acceleration zeta_{}^(0) = {z:.3e} m/s^2", i + 1));
         }
     } else {
         parts.push("the LRAP accelerations cannot be evaluated (some zeta_i^(0) is zero)".into());
     }
-    if let Some((i, c)) = (0..n.saturating_sub(1)).map(|i| (i, (y[2 + i] - y[3 + i]).cos())).min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
+    if let Some((i, c)) = (0..n.saturating_sub(1)).map(|i| (i, (y[Layout::new(n).theta_at(i + 1)] - y[Layout::new(n).theta_at(i + 2)]).cos())).min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
         parts.push(format!("smallest pivot cos(theta_{} - theta_{}) = {c:.3e}", i + 1, i + 2));
     }
     parts.join(", ")
@@ -357,8 +370,8 @@ impl Logger {
         }
         self.first = false;
         s.t = t;
-        s.plant.copy_from_slice(&y[..2 * n + 4]);
-        s.zeta.copy_from_slice(&y[2 * n + 4..]);
+        s.plant.copy_from_slice(&y[Layout::new(n).plant()]);
+        s.zeta.copy_from_slice(&y[Layout::new(n).zeta()]);
         s.a = a;
         s.u = u;
         s.cp = [lp.step.cp[0][0], lp.step.cp[1][0]];
@@ -368,7 +381,7 @@ impl Logger {
         s.a_ref = self.nominal.a;
         self.model.advance_to(t);
         s.model_error = self.model.position();
-        crate::maps::check_output("error-dynamics model", &s.model_error)?;
+        crate::validate::check_output("error-dynamics model", &s.model_error)?;
         sink(s)
     }
 }
@@ -382,18 +395,33 @@ fn reset_value(nominal_zeta0: f64, threshold: f64) -> f64 {
 /// calling `sink` at every multiple of `cfg.dt` from t = 0 to t = T. On a singularity it stops
 /// with [`XynrError::SimulationStopped`] at that time (located inside the step for the adaptive
 /// method); every sample before it has reached `sink`. Returns the number of samples.
-pub fn track(
+pub fn track(robot: &Robot, plan: &Plan, start: &[f64], cfg: &TrackConfig, sink: impl FnMut(&Sample) -> Result<()>) -> Result<usize> {
+    track_with(robot, plan, start, cfg, None, sink)
+}
+
+/// [`track`] with the simulated plant and the signal path perturbed as `perturbation` says
+/// (see [`perturb`]); the controller keeps `robot`. The samples report the true state and the
+/// controller's output on it. Needs the adaptive method (the perturbed loop restarts the
+/// integrator at the signal's jumps).
+pub fn track_with(
     robot: &Robot,
     plan: &Plan,
     start: &[f64],
     cfg: &TrackConfig,
+    perturbation: Option<&Perturbation>,
     mut sink: impl FnMut(&Sample) -> Result<()>,
 ) -> Result<usize> {
     let n = robot.n();
+    if let Some(p) = perturbation {
+        p.validate(n)?;
+        if cfg.method == Method::Rk4 {
+            return Err(XynrError::InvalidParameter { field: "sim.method".into(), message: "a perturbed closed loop needs method = \"adaptive\" (it restarts the integrator at each sample and noise draw); remove method = \"rk4\"".into() });
+        }
+    }
     if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
         return Err(XynrError::InvalidParameter { field: "sim.dt".into(), message: format!("must be a positive step in seconds, got {}", cfg.dt) });
     }
-    crate::maps::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
+    crate::validate::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
     let k = state_jet_len(n);
     let gains = gains_from_poles(&cfg.poles, k)?;
     let maps = select(robot, cfg.implementation)?;
@@ -401,12 +429,16 @@ pub fn track(
         plan,
         maps,
         step: TrackStep::new(n),
-        plant: ChainPlant::from_robot(robot),
+        plant: match perturbation {
+            Some(p) => p.plant(robot)?,
+            None => ChainPlant::from_robot(robot),
+        },
         gains,
         g0: robot.g0(),
         n,
         refj: [vec![0.0; k + 1], vec![0.0; k + 1]],
         refj_t: f64::NAN,
+        signal: perturbation.map(|p| Box::new(Signal::new(p, n, cfg.dt))),
     };
     let h_grid = plan.duration() / ((plan.duration() / cfg.dt).round().max(1.0));
     let mut log = Logger {
@@ -415,13 +447,13 @@ pub fn track(
         nominal: FlatOutput::new(n),
         sample: Sample {
             t: 0.0,
-            plant: vec![0.0; 2 * n + 4],
+            plant: vec![0.0; Layout::new(n).plant_len()],
             zeta: vec![0.0; 2 * n],
             a: [0.0; 2],
             u: [0.0; 2],
             cp: [0.0; 2],
             cp_ref: [0.0; 2],
-            q_ref: vec![0.0; n + 2],
+            q_ref: vec![0.0; Layout::new(n).q_len()],
             zeta_ref: vec![0.0; 2 * n],
             lrap_ref: vec![0.0; n],
             a_ref: [0.0; 2],
@@ -430,7 +462,7 @@ pub fn track(
         first: true,
     };
     // The singularity watch uses the generic maps: they report every LRAP acceleration.
-    let mut watch = crate::generic::Generic::new(robot)?;
+    let mut watch = crate::maps::generic::Generic::new(robot)?;
     let steps_f = (plan.duration() / cfg.dt).round().max(1.0);
     if !(steps_f <= MAX_STEPS) {
         return Err(XynrError::InvalidParameter {
@@ -441,9 +473,10 @@ pub fn track(
     let steps = steps_f as usize;
     let grid = |s: usize| if s == steps { plan.duration() } else { s as f64 * (plan.duration() / steps as f64) };
     // integrated state: plant and controller ζ
-    let y = start.to_vec();
-    let mut dy = vec![0.0; y.len()];
+    let mut y = start.to_vec();
     let stop0 = |e: XynrError| XynrError::SimulationStopped { time: 0.0, source: Box::new(e) };
+    lp.start_signal(&mut y).map_err(stop0)?;
+    let mut dy = vec![0.0; y.len()];
     let (u, a) = lp.rhs(0.0, &y, &mut dy).map_err(stop0)?;
     log.model.reset(0.0, lp.error_jet());
     let mut lrap_buf = vec![0.0; n];
@@ -469,7 +502,7 @@ enum Event {
 struct Ctx<'a, 'p> {
     lp: Loop<'p>,
     log: Logger,
-    watch: crate::generic::Generic,
+    watch: crate::maps::generic::Generic,
     lrap: Vec<f64>,
     cfg: &'a TrackConfig,
     dy: Vec<f64>,
@@ -495,7 +528,7 @@ impl Ctx<'_, '_> {
             Err(e) => return Some(Event::Stop(e)),
         };
         if let Some(th) = self.cfg.zeta_reset {
-            if y[2 * self.lp.n + 4].abs() < th {
+            if y[Layout::new(self.lp.n).zeta_at(0)].abs() < th {
                 return Some(Event::Reset);
             }
         }
@@ -515,7 +548,7 @@ impl Ctx<'_, '_> {
         lp.plan.jet_at(t, rx, ry);
         lp.refj_t = t;
         self.log.refmaps.flat_map_into(lp.plan.sigma(), &lp.refj[0], &lp.refj[1], &mut self.log.nominal)?;
-        y[2 * lp.n + 4] = reset_value(self.log.nominal.zeta[0], th);
+        y[Layout::new(lp.n).zeta_at(0)] = reset_value(self.log.nominal.zeta[0], th);
         lp.rhs(t, y, &mut self.dy)?;
         // the model continues to t, then restarts from the new actual error jet
         self.log.model.advance_to(t);
@@ -535,7 +568,7 @@ impl Ctx<'_, '_> {
             rk.step_with_first(|tt, yy, dd| lp.rhs(tt, yy, dd).map(|_| ()), t, &mut y, &dy0, t1 - t)
                 .map_err(|e| XynrError::SimulationStopped { time: t, source: Box::new(e) })?;
             if let Some(th) = self.cfg.zeta_reset {
-                if y[2 * self.lp.n + 4].abs() < th {
+                if y[Layout::new(self.lp.n).zeta_at(0)].abs() < th {
                     self.apply_reset(t1, &mut y).map_err(stop)?;
                 }
             }
@@ -556,7 +589,8 @@ impl Ctx<'_, '_> {
         sink: &mut dyn FnMut(&Sample) -> Result<()>,
     ) -> Result<()> {
         let t_end = grid(steps);
-        let opts = Dop853Options { rtol, atol, min_step: 1e-12 * t_end.max(1.0), max_step: f64::INFINITY };
+        let max_step = self.lp.signal.as_ref().map_or(f64::INFINITY, |s| s.max_step());
+        let opts = Dop853Options { rtol, atol, min_step: 1e-12 * t_end.max(1.0), max_step };
         let mut dp = Dop853::new(y.len(), opts)?;
         let mut yc = y.clone();
         {
@@ -564,6 +598,7 @@ impl Ctx<'_, '_> {
             dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), 0.0, &y, t_end)
                 .map_err(|e| XynrError::SimulationStopped { time: 0.0, source: Box::new(e) })?;
         }
+        self.record(&dp);
         let mut next = 1usize;
         // A smooth closed loop needs about one step per output row or fewer (1.6 per row on the
         // near-singular n = 3 plan); far more means a motion the plan does not have.
@@ -578,9 +613,11 @@ impl Ctx<'_, '_> {
                 return Err(XynrError::SimulationStopped { time: t, source: Box::new(XynrError::StepBudget { steps: taken, per_row: STEP_BUDGET_PER_ROW, cause }) });
             }
             let t_start = dp.t();
+            // a perturbed signal jumps at its breaks: the step lands on the next one
+            let t_stop = self.lp.signal.as_ref().map_or(t_end, |s| s.next_break(t_start).min(t_end));
             let r = {
                 let lp = &mut self.lp;
-                dp.step(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_end)
+                dp.step(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_stop)
             };
             if let Err(e) = r {
                 let cause = collapse_cause(&mut self.watch, &mut self.lrap, dp.y());
@@ -590,13 +627,14 @@ impl Ctx<'_, '_> {
                 };
                 return Err(XynrError::SimulationStopped { time: t_start, source: Box::new(source) });
             }
+            self.record(&dp);
             // The step's end first, with the integrator's own last right-hand side (FSAL: it was
             // at (t, y) and left the command in lp.step); then the grid times inside the step in
             // order, each from the dense output. The first failing point is bisected against the
             // last good one.
             let t_new = dp.t();
             let mut end_event: Option<Event> = match self.cfg.zeta_reset {
-                Some(th) if dp.y()[2 * self.lp.n + 4].abs() < th => Some(Event::Reset),
+                Some(th) if dp.y()[Layout::new(self.lp.n).zeta_at(0)].abs() < th => Some(Event::Reset),
                 _ => check_limits(&mut self.watch, &mut self.lrap, dp.y(), self.lp.step.a, &self.cfg.limits).err().map(Event::Stop),
             };
             let mut t_ok = t_start;
@@ -637,6 +675,16 @@ impl Ctx<'_, '_> {
             }
             next = s;
             match event {
+                None if t_stop < t_end && dp.t() == t_stop => {
+                    // a break of the perturbed signal: its next sample or draw, then a restart
+                    yc.copy_from_slice(dp.y());
+                    self.lp.signal_break(t_stop, &yc).map_err(|e| XynrError::SimulationStopped { time: t_stop, source: Box::new(e) })?;
+                    prior += dp.stats().accepted + dp.stats().rejected;
+                    let lp = &mut self.lp;
+                    dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_stop, &yc, t_end - t_stop)
+                        .map_err(|e| XynrError::SimulationStopped { time: t_stop, source: Box::new(e) })?;
+                    self.record(&dp);
+                }
                 None => {}
                 Some((t_ev, Event::Stop(e))) => return Err(XynrError::SimulationStopped { time: t_ev, source: Box::new(e) }),
                 Some((t_ev, Event::Reset)) => {
@@ -655,6 +703,13 @@ impl Ctx<'_, '_> {
             }
         }
         Ok(())
+    }
+
+    /// Hands the integrator's current point to the perturbed signal's delay history.
+    fn record(&mut self, dp: &Dop853) {
+        if let Some(s) = self.lp.signal.as_deref_mut() {
+            s.record(dp.t(), dp.y(), dp.f_current());
+        }
     }
 
     /// Bisects the dense output between `lo` (no event) and `hi` (event `ev`) to the first time of
