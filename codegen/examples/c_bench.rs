@@ -1,7 +1,7 @@
 //! `cargo run --release -p codegen --example c_bench [-- --quick]`: the emitted C (generated/c,
 //! compiled by `$CC`/`cc` at `-O3`, CasADi's setting in MATH.md) against the raw emitted Rust
 //! (release) for the flat map, the controller and the fused closed-loop step, on the inputs
-//! `xynr bench` uses (`runtime::bench::inputs`: 32 regular states of one robot per n), next to
+//! `xynr bench` uses (`runtime::app::bench::inputs`: 32 regular states of one robot per n), next to
 //! the CasADi figures BENCHMARKS.md quotes. Rounds alternate C and Rust and the fastest of each
 //! is kept, as in `xynr bench`. The C is timed inside the harness `codegen::emit_c` emits (one
 //! process per round; the clock runs around the calls only). Prints a Markdown table.
@@ -16,8 +16,8 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use codegen::emit_c::harness_source;
 use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
-use runtime::bench::{inputs, Inputs};
-use runtime::specialised::Generated;
+use runtime::app::bench::{inputs, Inputs};
+use runtime::maps::specialised::Generated;
 
 /// CasADi-generated C for the flat map, gcc -O3, ns per call (MATH.md, as BENCHMARKS.md quotes it).
 const CASADI_FLAT_MAP: [(usize, f64); 5] = [(2, 108.0), (3, 348.0), (4, 1227.0), (5, 4770.0), (6, 22401.0)];

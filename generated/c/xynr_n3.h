@@ -14,7 +14,7 @@
  * [x0, y0, th_1..th_n, dx0, dy0, dth_1..dth_n, zeta_n^(0)..zeta_n^(2n-1)].
  * Every function returns XYNR_N3_OK (0) or the code of the first guard that failed, and writes its
  * outputs only on success. Inputs are not checked: pass finite numbers, and check the outputs
- * for overflow (Rust's runtime::specialised::Generated does both around the same functions).
+ * for overflow (Rust's runtime::maps::specialised::Generated does both around the same functions).
  * Bit-equal to the Rust module where the C compiler does not contract a*b+c into an FMA (gcc's
  * default under -std=c99; avoid -ffast-math and -ffp-contract=fast).
  */

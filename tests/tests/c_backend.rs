@@ -26,7 +26,7 @@ use codegen::emit_c::{harness_source, output_len, record_len, status_code};
 use codegen::model::{FnKind, GuardKind};
 use generated::{Arr, ControllerBuf, FlatMapBuf, Guard, Module, TrackBuf};
 use rand::Rng;
-use runtime::specialised::Generated;
+use runtime::maps::specialised::Generated;
 use xynr_tests::{random_jet, random_robot, random_state, rng, TestRng};
 
 const CASES: u64 = 1000;
