@@ -8,7 +8,7 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
 use crate::expr::val;
-use crate::lower::{lower, Lowered, Op, L};
+use crate::lower::{lower, Lowered, Op, Step, L};
 use crate::model::{FnKind, GuardKind, GuardSpec, Input, Model};
 
 /// Errors of the emitter. Every one of them is a bug in the generator, not in its input.
@@ -39,7 +39,7 @@ fn lit_f64(x: f64) -> TokenStream {
 
 /// The local an input is bound to: the paper's names, 1-based links (`th2`, `dth2`, `zeta0`,
 /// `l1`, `lam12`, `cx3`, `ux`, `rx4`, `gain4`).
-fn input_ident(i: Input, n: usize) -> Ident {
+pub(crate) fn input_ident(i: Input, n: usize) -> Ident {
     match i {
         Input::L(a) => format_ident!("l{}", a + 1),
         Input::Lambda(a, b) => format_ident!("lam{}{}", a + 1, b + 1),
@@ -124,14 +124,13 @@ fn input_param(i: Input) -> &'static str {
 fn guard_check(g: &GuardSpec, v: TokenStream) -> TokenStream {
     let link = lit_usize(g.link);
     match g.kind {
-        GuardKind::Lrap => quote!(if !(#v.abs() > ZETA_EPS) { return Err(Guard::Lrap { link: #link, value: #v }); }),
-        GuardKind::Orthogonal => quote!(if !(#v.abs() > COS_EPS) { return Err(Guard::Orthogonal { link: #link, cos: #v }); }),
+        GuardKind::Lrap => quote!(if !(math::abs(#v) > ZETA_EPS) { return Err(Guard::Lrap { link: #link, value: #v }); }),
+        GuardKind::Orthogonal => quote!(if !(math::abs(#v) > COS_EPS) { return Err(Guard::Orthogonal { link: #link, cos: #v }); }),
     }
 }
 
 /// The statements of a lowered function body with its guards in line, and the parameters it
-/// reads. Guard k is tested right after its value's `let` (and after guard k − 1, so that the
-/// first failing guard in list order is the one reported), before anything divides by it.
+/// reads, in the order of [`Lowered::schedule`].
 fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, HashSet<&'static str>) {
     let mut used = HashSet::new();
     let ids = let_names(lw, n);
@@ -163,9 +162,15 @@ fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, Hash
         }
     }
     let mut stmts = Vec::new();
-    let mut next_guard = 0;
-    for (i, op) in lw.ops.iter().enumerate() {
-        let i = i as L;
+    for step in lw.schedule() {
+        let i = match step {
+            Step::Op(i) => i,
+            Step::Guard(k) => {
+                stmts.push(guard_check(&guards[k], name(lw.guards[k])));
+                continue;
+            }
+        };
+        let op = &lw.ops[i as usize];
         let t = ids[i as usize].clone();
         let s = match *op {
             Op::Const(_) => None,
@@ -201,7 +206,7 @@ fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, Hash
             }
             Op::Sqrt(a) => {
                 let a = name(a);
-                Some(quote!(let #t = #a.sqrt();))
+                Some(quote!(let #t = math::sqrt(#a);))
             }
             Op::Sin(a) | Op::Cos(a) => match (sin_of.get(&a), cos_of.get(&a)) {
                 (Some(&ts), Some(&tc)) => {
@@ -210,31 +215,24 @@ fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, Hash
                     } else {
                     let (ts, tc) = (&ids[ts as usize], &ids[tc as usize]);
                     let a = name(a);
-                    Some(quote!(let (#ts, #tc) = #a.sin_cos();))
+                    Some(quote!(let (#ts, #tc) = math::sin_cos(#a);))
                     }
                 }
                 _ => {
                     let a = name(a);
                     if matches!(op, Op::Sin(_)) {
-                        Some(quote!(let #t = #a.sin();))
+                        Some(quote!(let #t = math::sin(#a);))
                     } else {
-                        Some(quote!(let #t = #a.cos();))
+                        Some(quote!(let #t = math::cos(#a);))
                     }
                 }
             },
             Op::Atan2(y, x) => {
                 let (y, x) = (name(y), name(x));
-                Some(quote!(let #t = #y.atan2(#x);))
+                Some(quote!(let #t = math::atan2(#y, #x);))
             }
         };
         stmts.extend(s);
-        while next_guard < guards.len() && lw.guards[next_guard] <= i {
-            stmts.push(guard_check(&guards[next_guard], name(lw.guards[next_guard])));
-            next_guard += 1;
-        }
-    }
-    for (g, &v) in guards.iter().zip(&lw.guards).skip(next_guard) {
-        stmts.push(guard_check(g, name(v)));
     }
     (stmts, used)
 }
@@ -471,7 +469,7 @@ fn types(n: usize) -> TokenStream {
     // COS_EPS only guards pairs of links.
     let cos_eps = if n >= 2 { quote!(COS_EPS,) } else { quote!() };
     quote! {
-        use crate::{ControllerOut, FlatMapOut, Guard, Module, TrackOut, #cos_eps ZETA_EPS};
+        use crate::{math, ControllerOut, FlatMapOut, Guard, Module, TrackOut, #cos_eps ZETA_EPS};
         #dn
         pub const N: usize = #nn;
         #d_params
@@ -603,7 +601,10 @@ pub fn lib_source(shipped: &[usize]) -> Result<String, EmitError> {
         "Straight-line controllers emitted by `cargo run -p codegen -- --n N`, one module per\n\
          number of passive links, each implementing [`Module`] (the hand-written `contract.rs`).\n\
          Do not edit by hand: `codegen` rewrites this file too, listing every emitted module in\n\
-         [`SHIPPED`] and [`for_each_module!`], so a new n plugs in everywhere with no hand edit.",
+         [`SHIPPED`] and [`for_each_module!`], so a new n plugs in everywhere with no hand edit.\n\n\
+         `#![no_std]`: the emitted code allocates nothing and calls sqrt, sin, cos and atan2\n\
+         through [`math`], std's with the default `std` feature and the `libm` crate's without it\n\
+         (`cargo build -p generated --no-default-features`).",
         true,
     );
     let mods = shipped.iter().map(|&n| {
@@ -631,6 +632,10 @@ pub fn lib_source(shipped: &[usize]) -> Result<String, EmitError> {
     });
     let file = quote! {
         #header
+        #![no_std]
+        // std only for the `std` feature's transcendentals and `impl std::error::Error for Guard`.
+        #[cfg(feature = "std")]
+        extern crate std;
         mod contract;
         pub use contract::*;
         #(#mods)*
