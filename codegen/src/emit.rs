@@ -147,20 +147,8 @@ fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, Hash
             }
         }
     };
-    // sin and cos of one angle: one `sin_cos` at the first of the two.
-    let mut sin_of = std::collections::HashMap::new();
-    let mut cos_of = std::collections::HashMap::new();
-    for (i, op) in lw.ops.iter().enumerate() {
-        match op {
-            Op::Sin(a) => {
-                sin_of.insert(*a, i as L);
-            }
-            Op::Cos(a) => {
-                cos_of.insert(*a, i as L);
-            }
-            _ => {}
-        }
-    }
+    // sin and cos of one angle: declared together at the first of the two.
+    let pairs = lw.sin_cos_pairs();
     let mut stmts = Vec::new();
     for step in lw.schedule() {
         let i = match step {
@@ -208,8 +196,8 @@ fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, Hash
                 let a = name(a);
                 Some(quote!(let #t = math::sqrt(#a);))
             }
-            Op::Sin(a) | Op::Cos(a) => match (sin_of.get(&a), cos_of.get(&a)) {
-                (Some(&ts), Some(&tc)) => {
+            Op::Sin(a) | Op::Cos(a) => match pairs.get(&a).copied() {
+                Some((ts, tc)) => {
                     if i != ts.min(tc) {
                         None
                     } else {

@@ -218,21 +218,8 @@ fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> Stri
             _ => names[i as usize].clone(),
         }
     };
-    // sin and cos of one angle: both declared at the first of the two (C compilers fuse them
-    // into one sincos call, as Rust's `sin_cos`).
-    let mut sin_of = std::collections::HashMap::new();
-    let mut cos_of = std::collections::HashMap::new();
-    for (i, op) in lw.ops.iter().enumerate() {
-        match op {
-            Op::Sin(a) => {
-                sin_of.insert(*a, i as L);
-            }
-            Op::Cos(a) => {
-                cos_of.insert(*a, i as L);
-            }
-            _ => {}
-        }
-    }
+    // sin and cos of one angle: declared together at the first of the two.
+    let pairs = lw.sin_cos_pairs();
     let mut used = std::collections::HashSet::new();
     let mut s = String::new();
     for step in lw.schedule() {
@@ -263,9 +250,9 @@ fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> Stri
             Op::Div(a, b) => format!("const double {t} = {} / {};", name(a), name(b)),
             Op::Recip(a) => format!("const double {t} = 1.0 / {};", name(a)),
             Op::Sqrt(a) => format!("const double {t} = sqrt({});", name(a)),
-            Op::Sin(a) | Op::Cos(a) => match (sin_of.get(&a), cos_of.get(&a)) {
-                (Some(&ts), Some(&tc)) if i != ts.min(tc) => continue,
-                (Some(&ts), Some(&tc)) => {
+            Op::Sin(a) | Op::Cos(a) => match pairs.get(&a).copied() {
+                Some((ts, tc)) if i != ts.min(tc) => continue,
+                Some((ts, tc)) => {
                     let x = name(a);
                     format!(
                         "const double {} = sin({x});\n    const double {} = cos({x});",

@@ -289,6 +289,25 @@ pub enum Step {
 }
 
 impl Lowered {
+    /// For each angle whose sine and cosine are both computed, the ids of the two operations
+    /// (sin, cos). Both emitters declare the pair together at the first of the two ids (Rust's
+    /// `sin_cos`, and in C two calls the compiler fuses into one `sincos`).
+    pub fn sin_cos_pairs(&self) -> std::collections::HashMap<L, (L, L)> {
+        let (mut sin_of, mut cos_of) = (std::collections::HashMap::new(), std::collections::HashMap::new());
+        for (i, op) in self.ops.iter().enumerate() {
+            match op {
+                Op::Sin(a) => {
+                    sin_of.insert(*a, i as L);
+                }
+                Op::Cos(a) => {
+                    cos_of.insert(*a, i as L);
+                }
+                _ => {}
+            }
+        }
+        sin_of.into_iter().filter_map(|(a, ts)| cos_of.get(&a).map(|&tc| (a, (ts, tc)))).collect()
+    }
+
     /// The emission order both emitters (Rust and C) follow, so that their guards sit in the same
     /// places: the operations in id order, and guard k right after the operation that computes
     /// its value and after guard k − 1 (so the first failing guard in list order is the one
