@@ -50,6 +50,25 @@ pub fn random_state(rng: &mut TestRng, n: usize) -> Vec<f64> {
     s
 }
 
+/// A random extended state that is often close to a singularity: with probability 1/4 pushed
+/// near (not onto) a dynamic singularity (ζ_n^(0) of 0.02..0.2), and with probability 1/4 near a
+/// configuration singularity (two adjacent links within 0.05..0.3 rad of orthogonal, a small
+/// pivot). The comparisons of implementations draw from it so that conditioning is exercised.
+pub fn near_singular_state(rng: &mut TestRng, n: usize) -> Vec<f64> {
+    let mut s = random_state(rng, n);
+    if rng.gen_bool(0.25) {
+        let z = rng.gen_range(0.02..0.2);
+        s[2 * n + 4] = s[2 * n + 4].signum() * z;
+    }
+    if n >= 2 && rng.gen_bool(0.25) {
+        let i = rng.gen_range(0..n - 1);
+        let d = rng.gen_range(0.05..0.3);
+        let side = if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+        s[3 + i] = s[2 + i] + side * (std::f64::consts::FRAC_PI_2 - d);
+    }
+    s
+}
+
 /// A random CP_n jet of orders 0..=2n+2 whose acceleration is away from -g.
 pub fn random_jet(rng: &mut TestRng, n: usize, g0: f64) -> (Vec<f64>, Vec<f64>) {
     let len = 2 * n + 3;

@@ -27,7 +27,7 @@ use codegen::model::{FnKind, GuardKind};
 use generated::{Arr, ControllerBuf, FlatMapBuf, Guard, Module, TrackBuf};
 use rand::Rng;
 use runtime::maps::specialised::Generated;
-use xynr_tests::{random_jet, random_robot, random_state, rng, TestRng};
+use xynr_tests::{near_singular_state, random_jet, random_robot, rng, TestRng};
 
 const CASES: u64 = 1000;
 const TOL: f64 = 1e-10;
@@ -98,17 +98,7 @@ fn arr<A: Arr>(v: &[f64]) -> A {
 /// quarter with two adjacent links near orthogonal), plus 5% exactly at ζ_n^(0) = 0 and 5% at
 /// exactly orthogonal links, so that every guard kind fires.
 fn state_for(r: &mut TestRng, n: usize) -> Vec<f64> {
-    let mut s = random_state(r, n);
-    if r.gen_bool(0.25) {
-        let z = r.gen_range(0.02..0.2);
-        s[2 * n + 4] = s[2 * n + 4].signum() * z;
-    }
-    if n >= 2 && r.gen_bool(0.25) {
-        let i = r.gen_range(0..n - 1);
-        let d = r.gen_range(0.05..0.3);
-        let side = if r.gen_bool(0.5) { 1.0 } else { -1.0 };
-        s[3 + i] = s[2 + i] + side * (std::f64::consts::FRAC_PI_2 - d);
-    }
+    let mut s = near_singular_state(r, n);
     if r.gen_bool(0.05) {
         s[2 * n + 4] = 0.0;
     }

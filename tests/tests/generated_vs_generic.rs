@@ -113,23 +113,6 @@ fn arr<A: Arr>(v: &[f64]) -> A {
     *A::from_ref(v).expect("length")
 }
 
-/// A random state; with probability 1/4 pushed near (not onto) a dynamic singularity (small
-/// ζ_n^(0)), and with probability 1/4 near a configuration singularity (two adjacent links
-/// within 0.05..0.3 rad of orthogonal, a small pivot).
-fn state_for(r: &mut TestRng, n: usize) -> Vec<f64> {
-    let mut s = random_state(r, n);
-    if r.gen_bool(0.25) {
-        let z = r.gen_range(0.02..0.2);
-        s[2 * n + 4] = s[2 * n + 4].signum() * z;
-    }
-    if n >= 2 && r.gen_bool(0.25) {
-        let i = r.gen_range(0..n - 1);
-        let d = r.gen_range(0.05..0.3);
-        let side = if r.gen_bool(0.5) { 1.0 } else { -1.0 };
-        s[3 + i] = s[2 + i] + side * (std::f64::consts::FRAC_PI_2 - d);
-    }
-    s
-}
 
 /// Compares one random case for module M; returns whether the flat map and the controller were
 /// compared value by value.
@@ -191,7 +174,7 @@ fn check<M: Module>(seed: u64) -> (bool, bool) {
     }
 
     // State-based functions.
-    let state = state_for(&mut r, n);
+    let state = near_singular_state(&mut r, n);
     let st: M::State = arr(&state);
     let u = [r.gen_range(-2.0..2.0), r.gen_range(-2.0..2.0)];
     let k0 = 2 * n + 2;
