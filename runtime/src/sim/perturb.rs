@@ -32,6 +32,7 @@
 use super::Loop;
 use crate::error::{Result, XynrError};
 use crate::model::plant::ChainPlant;
+use crate::model::state::Layout;
 use crate::model::robot::{PassiveLink, Robot};
 
 /// One Gaussian torque pulse on a passive joint.
@@ -163,7 +164,7 @@ pub(super) struct Signal {
 impl Signal {
     /// The signal path of `p` for n links on an output grid of step `dt`.
     pub(super) fn new(p: &Perturbation, n: usize, dt: f64) -> Self {
-        let np = 2 * n + 4;
+        let (np, nz) = (Layout::new(n).plant_len(), Layout::new(n).extended_len());
         let mut p = p.clone();
         // a pulse of zero amplitude is no pulse (and so caps no step)
         p.pushes.retain(|q| q.amplitude != 0.0);
@@ -176,8 +177,8 @@ impl Signal {
         };
         Signal {
             np,
-            nz: 4 * n + 4,
-            meas: vec![0.0; 4 * n + 4],
+            nz,
+            meas: vec![0.0; nz],
             noise_h,
             noise_k: 0,
             noise: vec![0.0; np],
@@ -305,11 +306,7 @@ impl Signal {
 impl Loop<'_> {
     /// The controller's output on the measured state at t: (u, a_cmd), ζ̇ in `self.step`.
     fn control_measured(&mut self, sig: &mut Signal, t: f64, y: &[f64]) -> Result<([f64; 2], [f64; 2])> {
-        if (t - self.refj_t).abs() > 8.0 * f64::EPSILON * t.abs() || self.refj_t.is_nan() {
-            let [rx, ry] = &mut self.refj;
-            self.plan.jet_at(t, rx, ry);
-            self.refj_t = t;
-        }
+        self.reference_at(t);
         sig.measure(t, y);
         self.maps.track_step_into(&sig.meas, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
         Ok((self.step.u, self.step.a))

@@ -152,14 +152,15 @@ struct Loop<'a> {
 }
 
 impl<'a> Loop<'a> {
-    fn new(robot: &Robot, plan: &'a Plan, gains: Vec<f64>, implementation: Impl) -> Result<Self> {
+    /// The loop of `robot`'s controller on `plant` (the robot's own, or a perturbed one).
+    fn new(robot: &Robot, plant: ChainPlant, plan: &'a Plan, gains: Vec<f64>, implementation: Impl) -> Result<Self> {
         let n = robot.n();
         let k = state_jet_len(n);
         Ok(Loop {
             plan,
             maps: select(robot, implementation)?,
             step: TrackStep::new(n),
-            plant: ChainPlant::from_robot(robot),
+            plant,
             gains,
             g0: robot.g0(),
             n,
@@ -176,13 +177,7 @@ impl<'a> Loop<'a> {
             return self.rhs_perturbed(t, y, dy);
         }
         let n = self.n;
-        // Same time up to rounding: RK4's last stage lands on t + h, which the next step calls
-        // (s + 1)·h; the two differ by an ulp at most, far below any step.
-        if (t - self.refj_t).abs() > 8.0 * f64::EPSILON * t.abs() || self.refj_t.is_nan() {
-            let [rx, ry] = &mut self.refj;
-            self.plan.jet_at(t, rx, ry);
-            self.refj_t = t;
-        }
+        self.reference_at(t);
         self.maps.track_step_into(y, [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
         let np = Layout::new(n).plant_len();
         let (u, a) = (self.step.u, self.step.a);
@@ -194,14 +189,26 @@ impl<'a> Loop<'a> {
     /// What a logged row needs from (t, y): the reverse map, u and the command, without the
     /// plant's derivative (the row does not step).
     fn outputs(&mut self, t: f64, y: &[f64]) -> Result<([f64; 2], [f64; 2])> {
-        if (t - self.refj_t).abs() > 8.0 * f64::EPSILON * t.abs() || self.refj_t.is_nan() {
-            let [rx, ry] = &mut self.refj;
-            self.plan.jet_at(t, rx, ry);
-            self.refj_t = t;
-        }
+        self.reference_at(t);
         // the true state (a lagging actuator's two states follow it)
-        self.maps.track_step_into(&y[..4 * self.n + 4], [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
+        self.maps.track_step_into(&y[..Layout::new(self.n).extended_len()], [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
         Ok((self.step.u, self.step.a))
+    }
+
+    /// The plan's jet at t into `refj`, unless it already holds the jet at t. Same time up to
+    /// rounding counts: RK4's last stage lands on t + h, which the next step calls (s + 1)·h; the
+    /// two differ by an ulp at most, far below any step.
+    fn reference_at(&mut self, t: f64) {
+        if (t - self.refj_t).abs() > 8.0 * f64::EPSILON * t.abs() || self.refj_t.is_nan() {
+            self.load_reference(t);
+        }
+    }
+
+    /// The plan's jet at t into `refj`, unconditionally.
+    fn load_reference(&mut self, t: f64) {
+        let [rx, ry] = &mut self.refj;
+        self.plan.jet_at(t, rx, ry);
+        self.refj_t = t;
     }
 
     /// The actual error jet CP_ref^(j) − CP^(j), j < K, of the last right-hand side.
@@ -222,14 +229,15 @@ impl<'a> ClosedLoopRhs<'a> {
     /// The right-hand side of `track` for this robot, plan, poles and implementation.
     pub fn new(robot: &Robot, plan: &'a Plan, poles: &[f64], implementation: Impl) -> Result<Self> {
         let gains = gains_from_poles(poles, state_jet_len(robot.n()))?;
-        Ok(ClosedLoopRhs { lp: Loop::new(robot, plan, gains, implementation)? })
+        Ok(ClosedLoopRhs { lp: Loop::new(robot, ChainPlant::from_robot(robot), plan, gains, implementation)? })
     }
 
     /// dy = f(t, y) for the extended state (plant 2n + 4, controller 2n); `Err` where the maps
     /// are singular.
     pub fn eval(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
-        crate::validate::check_len("closed-loop state", 4 * self.lp.n + 4, y.len())?;
-        crate::validate::check_len("closed-loop derivative", 4 * self.lp.n + 4, dy.len())?;
+        let len = Layout::new(self.lp.n).extended_len();
+        crate::validate::check_len("closed-loop state", len, y.len())?;
+        crate::validate::check_len("closed-loop derivative", len, dy.len())?;
         self.lp.rhs(t, y, dy).map(|_| ())
     }
 }
@@ -477,22 +485,12 @@ pub fn track_with(
     crate::validate::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
     let k = state_jet_len(n);
     let gains = gains_from_poles(&cfg.poles, k)?;
-    let maps = select(robot, cfg.implementation)?;
-    let mut lp = Loop {
-        plan,
-        maps,
-        step: TrackStep::new(n),
-        plant: match perturbation {
-            Some(p) => p.plant(robot)?,
-            None => ChainPlant::from_robot(robot),
-        },
-        gains,
-        g0: robot.g0(),
-        n,
-        refj: [vec![0.0; k + 1], vec![0.0; k + 1]],
-        refj_t: f64::NAN,
-        signal: perturbation.map(|p| Box::new(Signal::new(p, n, cfg.dt))),
+    let plant = match perturbation {
+        Some(p) => p.plant(robot)?,
+        None => ChainPlant::from_robot(robot),
     };
+    let mut lp = Loop::new(robot, plant, plan, gains, cfg.implementation)?;
+    lp.signal = perturbation.map(|p| Box::new(Signal::new(p, n, cfg.dt)));
     let h_grid = plan.duration() / ((plan.duration() / cfg.dt).round().max(1.0));
     let mut log = Logger {
         model: ErrorModel::new(&lp.gains, h_grid)?,
@@ -597,9 +595,7 @@ impl Ctx<'_, '_> {
     fn apply_reset(&mut self, t: f64, y: &mut [f64]) -> Result<()> {
         let th = self.cfg.zeta_reset.unwrap_or(0.0);
         let lp = &mut self.lp;
-        let [rx, ry] = &mut lp.refj;
-        lp.plan.jet_at(t, rx, ry);
-        lp.refj_t = t;
+        lp.load_reference(t);
         self.log.refmaps.flat_map_into(lp.plan.sigma(), &lp.refj[0], &lp.refj[1], &mut self.log.nominal)?;
         y[Layout::new(lp.n).zeta_at(0)] = reset_value(self.log.nominal.zeta[0], th);
         lp.rhs(t, y, &mut self.dy)?;
