@@ -7,7 +7,6 @@
 //! process per round; the clock runs around the calls only). Prints a Markdown table.
 //! `$CFLAGS` (split at whitespace) is appended to the compiler's flags, e.g. `-fno-math-errno`.
 
-use std::hint::black_box;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -15,9 +14,8 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use codegen::emit_c::harness_source;
-use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
-use runtime::app::bench::{inputs, Inputs};
-use runtime::maps::specialised::Generated;
+use generated::Module;
+use runtime::app::bench::{inputs, Inputs, Raw};
 
 /// CasADi-generated C for the flat map, gcc -O3, ns per call (MATH.md, as BENCHMARKS.md quotes it).
 const CASADI_FLAT_MAP: [(usize, f64); 5] = [(2, 108.0), (3, 348.0), (4, 1227.0), (5, 4770.0), (6, 22401.0)];
@@ -77,50 +75,6 @@ fn time_c(exe: &Path, n: usize, function: &str, reps: usize, recs: &str, count: 
     Ok(String::from_utf8_lossy(&o.stdout).trim().parse()?)
 }
 
-/// Mean ns per call of the raw emitted Rust `function`, `reps` passes over the inputs.
-fn time_rust<M: Module>(inp: &Inputs, function: &str, reps: usize) -> f64 {
-    let p = *Generated::<M>::new(&inp.robot).expect("robot").params();
-    let arr = |v: &[f64]| *M::FlatJet::from_ref(v).expect("length");
-    let states: Vec<M::State> = inp.states.iter().map(|s| *M::State::from_ref(s).expect("length")).collect();
-    let jets: Vec<(M::FlatJet, M::FlatJet)> = inp.jets.iter().map(|(x, y)| (arr(x), arr(y))).collect();
-    let sigma = *M::Links::from_ref(&inp.sigma).expect("length");
-    let reference = [arr(&inp.reference[0]), arr(&inp.reference[1])];
-    let gains = *M::StateJet::from_ref(&inp.gains).expect("length");
-    let u = [0.1, -0.2];
-    let t = Instant::now();
-    match function {
-        "flat_map" => {
-            let mut o = FlatMapBuf::<M>::default();
-            for _ in 0..reps {
-                for (cx, cy) in &jets {
-                    let _ = black_box(M::flat_map(&p, black_box(&sigma), black_box(cx), black_box(cy), o.out()));
-                    black_box(&o);
-                }
-            }
-        }
-        "controller" => {
-            let mut o = ControllerBuf::<M>::default();
-            for _ in 0..reps {
-                for s in &states {
-                    let _ = black_box(M::controller(&p, black_box(s), black_box(&u), o.out()));
-                    black_box(&o);
-                }
-            }
-        }
-        _ => {
-            let mut o = TrackBuf::<M>::default();
-            let r = [&reference[0], &reference[1]];
-            for _ in 0..reps {
-                for s in &states {
-                    let _ = black_box(M::track_step(&p, black_box(s), black_box(r), black_box(&gains), o.out()));
-                    black_box(&o);
-                }
-            }
-        }
-    }
-    t.elapsed().as_secs_f64() * 1e9 / (reps * states.len()) as f64
-}
-
 struct Row {
     function: &'static str,
     n: usize,
@@ -132,14 +86,15 @@ fn module_rows<M: Module>(exe: &Path, quick: bool, rows: &mut Vec<Row>) -> Resul
     let (rounds, budget_ns) = if quick { (3, 2e6) } else { (15, 2e7) };
     let n = M::N;
     let inp = inputs(n, 32, 0x5eed + n as u64)?;
+    let raw = Raw::<M>::new(&inp)?;
     for function in FUNCTIONS {
         let recs = records(&inp, function);
         let count = inp.states.len();
-        let probe = time_rust::<M>(&inp, function, 10).max(1.0);
+        let probe = raw.time(function, 10).max(1.0);
         let reps = ((budget_ns / (probe * count as f64)) as usize).max(1);
         let (mut rust, mut c) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..rounds {
-            rust = rust.min(time_rust::<M>(&inp, function, reps));
+            rust = rust.min(raw.time(function, reps));
             c = c.min(time_c(exe, n, function, reps, &recs, count)?);
         }
         eprintln!("c_bench {function} n={n} rust_raw_ns={rust:.1} c_ns={c:.1}");

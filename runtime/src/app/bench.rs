@@ -150,7 +150,9 @@ fn time_one(m: &mut dyn FlatMaps, inp: &Inputs, function: &str, reps: usize) -> 
 }
 
 /// The raw emitted functions of module M on the same inputs (converted to its arrays first).
-struct Raw<M: Module> {
+/// Public so that other timings of the raw functions (the C comparison,
+/// `codegen/examples/c_bench.rs`) measure exactly this loop.
+pub struct Raw<M: Module> {
     p: M::Params,
     states: Vec<M::State>,
     jets: Vec<(M::FlatJet, M::FlatJet)>,
@@ -160,7 +162,8 @@ struct Raw<M: Module> {
 }
 
 impl<M: Module> Raw<M> {
-    fn new(inp: &Inputs) -> Result<Self> {
+    /// M's arrays of `inp`; `WrongLength` when `inp` is not for M's n.
+    pub fn new(inp: &Inputs) -> Result<Self> {
         let bad = || crate::XynrError::WrongLength { what: "benchmark inputs", n: Some(inp.robot.n()), expected: M::N, got: inp.robot.n() };
         let g = Generated::<M>::new(&inp.robot)?;
         let arr = |v: &[f64]| M::FlatJet::from_ref(v).copied().ok_or_else(bad);
@@ -174,8 +177,9 @@ impl<M: Module> Raw<M> {
         })
     }
 
-    /// Mean ns per call of the raw `function`, `reps` passes.
-    fn time(&self, function: &str, reps: usize) -> f64 {
+    /// Mean ns per call of the raw `function` (`flat_map`, `state_to_flat`, `f`, `g`,
+    /// `controller`, anything else `track_step`), `reps` passes over the states or jets.
+    pub fn time(&self, function: &str, reps: usize) -> f64 {
         let calls = reps * self.states.len();
         let p = &self.p;
         let u = [0.1, -0.2];
