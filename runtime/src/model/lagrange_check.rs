@@ -1,8 +1,8 @@
 //! Tests of the plant for hinges off the centre of percussion (the robustness sweep's mismatched
 //! plants) against an independent route: the Lagrangian L = T − U written directly from the
 //! links' centre-of-mass positions and velocities, the Euler–Lagrange equations
-//! d/dt ∂L/∂θ̇ − ∂L/∂θ = Q evaluated by finite differences of that scalar L, and solved by a
-//! Gaussian elimination of its own. Nothing here calls Eq. (10)'s assembly or its Cholesky solve.
+//! d/dt ∂L/∂θ̇ − ∂L/∂θ = Q evaluated by finite differences of that scalar L, and solved by
+//! nalgebra's LU. Nothing here calls Eq. (10)'s assembly or its Cholesky solve.
 
 use crate::model::plant::ChainPlant;
 use crate::model::robot::PassiveLink;
@@ -102,26 +102,13 @@ impl Chain {
     }
 }
 
-/// Gaussian elimination with partial pivoting (n ≤ 4 here).
-fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+/// Solves H x = b with nalgebra's LU with partial pivoting: a different factorisation from the
+/// plant's Cholesky of D_u, on a matrix assembled independently, so the routes share no step.
+fn solve(a: Vec<Vec<f64>>, b: Vec<f64>) -> Vec<f64> {
     let n = b.len();
-    for col in 0..n {
-        let p = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs())).unwrap();
-        a.swap(col, p);
-        b.swap(col, p);
-        for r in col + 1..n {
-            let f = a[r][col] / a[col][col];
-            for c in col..n {
-                a[r][c] -= f * a[col][c];
-            }
-            b[r] -= f * b[col];
-        }
-    }
-    let mut x = vec![0.0; n];
-    for r in (0..n).rev() {
-        x[r] = (b[r] - (r + 1..n).map(|c| a[r][c] * x[c]).sum::<f64>()) / a[r][r];
-    }
-    x
+    let m = nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]);
+    let x = m.lu().solve(&nalgebra::DVector::from_vec(b)).expect("the Euler-Lagrange mass matrix of a physical chain is regular");
+    x.as_slice().to_vec()
 }
 
 #[test]
