@@ -37,11 +37,12 @@ pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> 
     if v.len() != expected {
         return Err(XynrError::WrongLength { what, n: Some(n), expected, got: v.len() });
     }
+    // the branch-free pass on every call; the search for the culprit only when one exists
     if all_finite(v) {
-        return Ok(());
+        Ok(())
+    } else {
+        check_finite(what, v)
     }
-    let (index, &value) = v.iter().enumerate().find(|(_, x)| !x.is_finite()).unwrap_or((0, &f64::NAN));
-    Err(XynrError::NonFinite { what, index, value })
 }
 
 /// True when every value is finite, in one branch-free pass over the bits: a value is infinite
