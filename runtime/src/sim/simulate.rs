@@ -19,6 +19,7 @@ use crate::maps::{state_jet_len, FlatOutput, TrackStep};
 use crate::plan::planner::{gains_from_poles, Plan};
 use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
+use nalgebra::{DMatrix, DVector};
 use crate::maps::specialised::{select, FlatMaps, Impl};
 
 // A child module, so the perturbed loop can reach `Loop` without widening its visibility.
@@ -242,82 +243,62 @@ impl<'a> ClosedLoopRhs<'a> {
     }
 }
 
-/// exp(M) of a k×k row-major matrix by scaling and squaring a degree-20 Taylor sum: with
-/// ‖M/2^s‖₁ ≤ 1/2 the truncation is below 1e-25, far under rounding.
-fn expm(m: &[f64], k: usize) -> Vec<f64> {
-    let norm = (0..k).map(|j| (0..k).map(|i| m[i * k + j].abs()).sum::<f64>()).fold(0.0, f64::max);
-    if !norm.is_finite() {
-        // the caller checks the result: a non-finite exponential is refused, never used
-        return vec![f64::NAN; k * k];
-    }
-    let s = if norm > 0.5 { (norm / 0.5).log2().ceil() as i32 } else { 0 };
-    let scale = 0.5f64.powi(s);
-    let b: Vec<f64> = m.iter().map(|v| v * scale).collect();
-    let mul = |x: &[f64], y: &[f64]| -> Vec<f64> {
-        let mut z = vec![0.0; k * k];
-        for i in 0..k {
-            for l in 0..k {
-                let xil = x[i * k + l];
-                if xil != 0.0 {
-                    for j in 0..k {
-                        z[i * k + j] += xil * y[l * k + j];
-                    }
-                }
-            }
-        }
-        z
-    };
-    let mut sum: Vec<f64> = (0..k * k).map(|i| if i % (k + 1) == 0 { 1.0 } else { 0.0 }).collect();
-    let mut term = sum.clone();
-    for d in 1..=20 {
-        term = mul(&term, &b);
-        term.iter_mut().for_each(|v| *v /= d as f64);
-        sum.iter_mut().zip(&term).for_each(|(a, t)| *a += t);
-    }
-    for _ in 0..s {
-        sum = mul(&sum, &sum);
-    }
-    sum
-}
-
 /// The designed error dynamics e^(K) + Σ_j w_j e^(j) = 0 per axis, solved in closed form along
 /// the output grid.
+///
+/// The state is the error jet in scaled derivatives ẽ_j = e^(j)/ω^j, with ω = |w_0|^(1/K) the
+/// geometric mean of the poles' magnitudes, so that ẽ' = ω Ã ẽ with Ã the companion matrix of
+/// the monic polynomial whose roots are the poles divided by ω. In plain derivatives the companion
+/// matrix holds the gains themselves, 4.1e11 for 26 poles at −2 and 1e33 at −20, and its
+/// exponential is rounding noise in f64 (the residual came out as 1e95 m); scaled, its entries
+/// are binomial-sized (C(26, 13) = 1e7 at most for a repeated pole) whatever the poles' speed.
 struct ErrorModel {
     k: usize,
-    /// Companion matrix A (row-major): e' = A e for e = (e, ė, …, e^(K−1)).
-    a: Vec<f64>,
-    /// exp(A·h) for the grid step h.
-    phi: Vec<f64>,
+    /// ω: e^(j) = ω^j ẽ_j.
+    omega: f64,
+    /// ω Ã: ẽ' = (ω Ã) ẽ.
+    a: DMatrix<f64>,
+    /// exp(ω Ã h) for the grid step h.
+    phi: DMatrix<f64>,
     h: f64,
     t: f64,
-    e: [Vec<f64>; 2],
-    scratch: Vec<f64>,
+    /// Scaled error jets ẽ, one per axis.
+    e: [DVector<f64>; 2],
+    scratch: DVector<f64>,
 }
 
 impl ErrorModel {
     fn new(gains: &[f64], h: f64) -> Result<Self> {
         let k = gains.len();
-        let mut a = vec![0.0; k * k];
+        let omega = gains[0].abs().powf(1.0 / k as f64);
+        let mut a = DMatrix::zeros(k, k);
         for i in 0..k - 1 {
-            a[i * k + i + 1] = 1.0;
+            a[(i, i + 1)] = omega;
         }
         for (j, w) in gains.iter().enumerate() {
-            a[(k - 1) * k + j] = -w;
+            // ω · w_j / ω^(K−j), as a product of powers that stay in range
+            a[(k - 1, j)] = -omega * w / omega.powi((k - j) as i32);
         }
-        let phi = expm(&a.iter().map(|v| v * h).collect::<Vec<_>>(), k);
-        if !crate::validate::all_finite(&phi) {
+        let phi = (&a * h).exp();
+        if !crate::validate::all_finite(phi.as_slice()) || !omega.is_finite() || omega <= 0.0 {
             return Err(XynrError::InvalidParameter {
                 field: "track.poles".into(),
                 message: format!("the error dynamics' exp(A·dt) overflows at dt = {h} s: the poles are too fast to be followed on this output grid; use slower poles or a smaller sim.dt"),
             });
         }
-        Ok(ErrorModel { k, a, phi, h, t: 0.0, e: [vec![0.0; k], vec![0.0; k]], scratch: vec![0.0; k] })
+        Ok(ErrorModel { k, omega, a, phi, h, t: 0.0, e: [DVector::zeros(k), DVector::zeros(k)], scratch: DVector::zeros(k) })
     }
 
-    /// Restarts the model from the actual error jet at t.
+    /// Restarts the model from the actual error jet e^(j), j < K, at t.
     fn reset(&mut self, t: f64, e: [Vec<f64>; 2]) {
         self.t = t;
-        self.e = e;
+        for (scaled, plain) in self.e.iter_mut().zip(&e) {
+            let mut w = 1.0;
+            for j in 0..self.k {
+                scaled[j] = plain[j] / w;
+                w *= self.omega;
+            }
+        }
     }
 
     /// Advances to t (≥ the model's time): one grid step with the stored exp(A·h), any other
@@ -327,22 +308,21 @@ impl ErrorModel {
         if tau == 0.0 {
             return;
         }
-        let k = self.k;
         let own;
         let phi = if (tau - self.h).abs() <= 1e-9 * self.h {
             &self.phi
         } else {
-            own = expm(&self.a.iter().map(|v| v * tau).collect::<Vec<_>>(), k);
+            own = (&self.a * tau).exp();
             &own
         };
         for e in &mut self.e {
-            self.scratch.iter_mut().zip(phi.chunks_exact(k)).for_each(|(o, row)| *o = row.iter().zip(e.iter()).map(|(p, v)| p * v).sum());
-            e.copy_from_slice(&self.scratch);
+            phi.mul_to(e, &mut self.scratch);
+            e.copy_from(&self.scratch);
         }
         self.t = t;
     }
 
-    /// Modelled CP error (x, y).
+    /// Modelled CP error (x, y): ẽ_0 = e.
     fn position(&self) -> [f64; 2] {
         [self.e[0][0], self.e[1][0]]
     }
