@@ -231,6 +231,33 @@ fn check(sc: &Scenario) -> Result<()> {
     for (i, (v, t)) in feas.min_cos.iter().enumerate() {
         println!("  min |cos(theta{} - theta{})| = {v:.6} at t = {t:.4} s", i + 1, i + 2);
     }
+    rounding_floor(sc, &plan)
+}
+
+/// `xynr check`'s last lines: the closed loop's rounding amplification with the scenario's
+/// poles and with faster ones, and a warning when it leaves no room for the run's self-check.
+fn rounding_floor(sc: &Scenario, plan: &runtime::plan::planner::Plan) -> Result<()> {
+    use runtime::sim::amplification::ulp_amplification;
+    let amp = ulp_amplification(&sc.robot, plan, &sc.poles)?;
+    println!(
+        "rounding floor (track.poles): one ulp of {} at t = {:.4} s moves CP_n by up to {:.3e} m in the exact closed loop",
+        amp.component, amp.time, amp.deviation
+    );
+    let faster: Vec<String> = [2.5, 5.0, 10.0]
+        .iter()
+        .map(|f| {
+            let poles: Vec<f64> = sc.poles.iter().map(|p| p * f).collect();
+            ulp_amplification(&sc.robot, plan, &poles).map(|a| format!("x{f}: {:.3e} m", a.deviation))
+        })
+        .collect::<runtime::Result<_>>()?;
+    println!("  with the poles scaled {}", faster.join(", "));
+    if amp.deviation * 100.0 > runtime::app::run::RESIDUAL_TOLERANCE {
+        println!(
+            "  warning: above {:.0e} m; a run collects 10-100 times this, so it cannot be expected to meet its {:.0e} m self-check: use faster poles, with a sim.dt that resolves them (BENCHMARKS.md, \"Large n\")",
+            runtime::app::run::RESIDUAL_TOLERANCE / 100.0,
+            runtime::app::run::RESIDUAL_TOLERANCE
+        );
+    }
     Ok(())
 }
 

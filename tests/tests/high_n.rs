@@ -1,15 +1,23 @@
 //! Issue 14's large-n case (rods of 0.3 m, gravity, links aligned, a 0.3 m move in 10 s) at
-//! n = 8 and 12: the plan is right (plan_precision.rs), the closed loop is not, and the run must
-//! say so instead of reporting "ok"; and the measured reason, the f64 floor of the tracking law.
+//! n = 8 and 12: the plan is right (plan_precision.rs); with poles at −2 the closed loop amplifies
+//! rounding beyond any tolerance and the run says so instead of reporting "ok"; with poles at −20
+//! it holds the plan within 1e-6 m; and the rounding floor that predicts which, checked against
+//! the plant.
 
 use runtime::app::run::{run, RESIDUAL_TOLERANCE};
 use runtime::app::scenario::Scenario;
 use runtime::maps::specialised::{select, Impl};
 use runtime::maps::{FlatOutput, TrackStep};
 use runtime::plan::planner::gains_from_poles;
+use runtime::sim::amplification::ulp_amplification;
 
 /// The scenario file of issue 14's robot with n rods; `sim` is the `[sim]` table's body.
 fn rods(n: usize, sim: &str) -> Scenario {
+    rods_with(n, "", sim)
+}
+
+/// The same with a `[track]` table body.
+fn rods_with(n: usize, track: &str, sim: &str) -> Scenario {
     let th = vec![format!("{:?}", std::f64::consts::FRAC_PI_2); n].join(", ");
     let mut zeta = vec!["0.0"; 2 * n];
     zeta[0] = "9.81";
@@ -18,13 +26,13 @@ fn rods(n: usize, sim: &str) -> Scenario {
     let text = format!(
         "name = \"rods{n}\"\n[robot]\ngravity = 9.81\nbase = {{ kind = \"RR\", links = [3.5, 2.5], elbow = \"right\" }}\n{links}\
          [plan]\nduration = 10.0\nstart = {{ x0 = 1.0, y0 = 1.0, theta = [{th}] }}\ngoal = {{ x0 = 1.3, y0 = 1.0, theta = [{th}] }}\n\
-         zeta_start = [{zeta}]\nzeta_goal = [{zeta}]\n[sim]\n{sim}\n"
+         zeta_start = [{zeta}]\nzeta_goal = [{zeta}]\n[track]\n{track}\n[sim]\n{sim}\n"
     );
     Scenario::parse(&format!("rods{n}.toml"), &text).unwrap()
 }
 
-/// The on-path runs leave their plan by far more than 1e-6 m (the issue's target, not met), and
-/// the summary says "inaccurate" with its residual, never "ok". Fixed-step RK4 at 10 ms keeps
+/// With poles at −2 the on-path runs leave their plan by far more than 1e-6 m, and the summary
+/// says "inaccurate" with its residual, never "ok". Fixed-step RK4 at 10 ms keeps
 /// the runs to a fraction of a second; the adaptive default stops at its step budget instead
 /// (BENCHMARKS.md, "Large n").
 #[test]
@@ -76,5 +84,69 @@ fn one_ulp_of_the_state_moves_u_by_a_large_fraction_of_its_scale_at_n_8_and_12()
             moved = moved.max((step.u[0] - u0[0]).hypot(step.u[1] - u0[1]));
         }
         assert!(moved > floor * scale, "n = {n}: one ulp of theta_1 moves u by {:.2e} of its scale", moved / scale);
+    }
+}
+
+/// Issue 14's target: up to n = 12 an on-path gravity run stays within 1e-6 m of its plan. It
+/// does once the poles are faster than the chain (−20; `xynr check` prints the rounding floor
+/// that says so) and RK4's 2 ms resolve them: CP error, base deviation and self-check residual
+/// all below 1e-6 m, status "ok". Measured: CP error 8.4e-10 m (n = 8) and 9.9e-10 m (n = 12),
+/// base 7.7e-9 and 2.4e-8 m (BENCHMARKS.md, "Large n").
+#[test]
+fn with_poles_at_minus_20_the_on_path_runs_at_n_8_and_12_hold_their_plan_within_1e_6_m() {
+    for n in [8usize, 12] {
+        let sc = rods_with(n, "poles = [-20.0]", "dt = 0.002\nmethod = \"rk4\"");
+        assert!(sc.on_path);
+        let s = run(&sc, Impl::Auto, &mut std::io::sink()).unwrap();
+        let dev = s.deviation.unwrap();
+        assert_eq!(s.status(), "ok", "n = {n}: residual {:.3e} m, stopped {:?}", s.residual, s.stopped);
+        assert!(s.max_error < 1e-6, "n = {n}: CP error {:.3e} m", s.max_error);
+        assert!(dev.base < 1e-6, "n = {n}: base {:.3e} m off the nominal", dev.base);
+        assert!(dev.angle < 1e-6, "n = {n}: angles {:.3e} rad off the nominal", dev.angle);
+        assert!(s.residual <= RESIDUAL_TOLERANCE);
+    }
+}
+
+/// The rounding floor separates the two cases above: one ulp of one state component moves CP_n
+/// of the exact closed loop by more than a kilometre at n = 12 with poles at −2 (1.5e8 m) and
+/// by 1.2 % of the tolerance at n = 8 (6e-2 m is the figure there), and by less than 1e-10 m at −20.
+#[test]
+fn the_rounding_floor_is_huge_with_poles_at_minus_2_and_negligible_at_minus_20() {
+    for (n, slow_above) in [(8usize, 1e-3), (12, 1e3)] {
+        let sc = rods(n, "dt = 0.01");
+        let (plan, _) = runtime::app::run::plan(&sc).unwrap();
+        let slow = ulp_amplification(&sc.robot, &plan, &[-2.0]).unwrap();
+        let fast = ulp_amplification(&sc.robot, &plan, &[-20.0]).unwrap();
+        assert!(slow.deviation > slow_above, "n = {n}: poles at -2: {slow:?}");
+        assert!(fast.deviation < 1e-10, "n = {n}: poles at -20: {fast:?}");
+    }
+}
+
+/// The linear prediction behind the floor, held against the independent plant: start the n = 3
+/// and n = 4 closed loops on the plan except for one component moved by a small amount (large
+/// against rounding, small enough to stay linear), simulate with the adaptive default, and
+/// compare the largest CP error with the prediction. Measured: they agree to 1e-4 relative (e.g.
+/// θ_2 of n = 3 moved by 1e-6 rad: 4.4773e-3 m simulated, 4.4768e-3 m predicted); the test
+/// allows 1 %, since the rows are 10 ms apart and the prediction's grid 50 ms.
+#[test]
+fn the_predicted_response_to_a_start_perturbation_matches_the_simulated_plant() {
+    use runtime::sim::amplification::{component_name, start_response};
+    use runtime::sim::simulate::{track, TrackConfig};
+    for (n, comp, size) in [(3usize, 3usize, 1e-6), (3, 2, 1e-6), (4, 4 + 4 + 2, 1e-5), (4, 2 * 4 + 4 + 3, 1e-3)] {
+        let sc = rods(n, "dt = 0.01");
+        let (plan, _) = runtime::app::run::plan(&sc).unwrap();
+        let predicted = start_response(&sc.robot, &plan, &[-2.0], comp, size).unwrap();
+        let mut start = sc.track_start.clone();
+        start[comp] += size;
+        let mut worst = 0.0f64;
+        track(&sc.robot, &plan, &start, &TrackConfig::new(0.01, vec![-2.0]), |s| {
+            worst = worst.max((s.cp[0] - s.cp_ref[0]).hypot(s.cp[1] - s.cp_ref[1]));
+            Ok(())
+        })
+        .unwrap();
+        let name = component_name(n, comp);
+        eprintln!("n = {n}, {name} + {size:e}: simulated {worst:.4e} m, predicted {predicted:.4e} m");
+        assert!(worst > 1e3 * 1e-12, "n = {n}, {name}: the perturbation is lost in rounding ({worst:.3e} m)");
+        assert!((worst - predicted).abs() <= 0.01 * predicted, "n = {n}, {name} moved by {size:e}: simulated {worst:.4e} m, predicted {predicted:.4e} m");
     }
 }

@@ -79,7 +79,9 @@ impl Summary {
             ),
             Method::Rk4 => "use sim.method = \"adaptive\" (the default), or a smaller sim.dt with csv_every to keep the CSV size".to_string(),
         };
-        Some(format!("error-dynamics residual {:.3e} m exceeds {RESIDUAL_TOLERANCE:e} m: the simulated CP error does not follow the designed error dynamics; {fix}", self.residual))
+        // from n = 7 on, rounding amplified by slow poles is the likelier cause (BENCHMARKS.md, "Large n")
+        let floor = if self.n >= 7 { "; with 7 or more links first see `xynr check`'s rounding floor, and use faster track.poles if it is above 1e-8 m" } else { "" };
+        Some(format!("error-dynamics residual {:.3e} m exceeds {RESIDUAL_TOLERANCE:e} m: the simulated CP error does not follow the designed error dynamics; {fix}{floor}", self.residual))
     }
 
     /// The `#` footer line of the CSV with the self-check figures.

@@ -4,6 +4,8 @@
 pub mod integrate;
 pub mod dop853;
 pub mod simulate;
+pub mod error_model;
+pub mod amplification;
 
 /// The perturbed closed loop of `xynr robust` (a child of [`simulate`], re-exported here).
 pub use simulate::perturb;

@@ -19,7 +19,7 @@ use crate::maps::{state_jet_len, FlatOutput, TrackStep};
 use crate::plan::planner::{gains_from_poles, Plan};
 use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
-use nalgebra::{DMatrix, DVector};
+use crate::sim::error_model::ErrorModel;
 use crate::maps::specialised::{select, FlatMaps, Impl};
 
 // A child module, so the perturbed loop can reach `Loop` without widening its visibility.
@@ -243,91 +243,6 @@ impl<'a> ClosedLoopRhs<'a> {
     }
 }
 
-/// The designed error dynamics e^(K) + Σ_j w_j e^(j) = 0 per axis, solved in closed form along
-/// the output grid.
-///
-/// The state is the error jet in scaled derivatives ẽ_j = e^(j)/ω^j, with ω = |w_0|^(1/K) the
-/// geometric mean of the poles' magnitudes, so that ẽ' = ω Ã ẽ with Ã the companion matrix of
-/// the monic polynomial whose roots are the poles divided by ω. In plain derivatives the companion
-/// matrix holds the gains themselves, 4.1e11 for 26 poles at −2 and 1e33 at −20, and its
-/// exponential is rounding noise in f64 (the residual came out as 1e95 m); scaled, its entries
-/// are binomial-sized (C(26, 13) = 1e7 at most for a repeated pole) whatever the poles' speed.
-struct ErrorModel {
-    k: usize,
-    /// ω: e^(j) = ω^j ẽ_j.
-    omega: f64,
-    /// ω Ã: ẽ' = (ω Ã) ẽ.
-    a: DMatrix<f64>,
-    /// exp(ω Ã h) for the grid step h.
-    phi: DMatrix<f64>,
-    h: f64,
-    t: f64,
-    /// Scaled error jets ẽ, one per axis.
-    e: [DVector<f64>; 2],
-    scratch: DVector<f64>,
-}
-
-impl ErrorModel {
-    fn new(gains: &[f64], h: f64) -> Result<Self> {
-        let k = gains.len();
-        let omega = gains[0].abs().powf(1.0 / k as f64);
-        let mut a = DMatrix::zeros(k, k);
-        for i in 0..k - 1 {
-            a[(i, i + 1)] = omega;
-        }
-        for (j, w) in gains.iter().enumerate() {
-            // ω · w_j / ω^(K−j), as a product of powers that stay in range
-            a[(k - 1, j)] = -omega * w / omega.powi((k - j) as i32);
-        }
-        let phi = (&a * h).exp();
-        if !crate::validate::all_finite(phi.as_slice()) || !omega.is_finite() || omega <= 0.0 {
-            return Err(XynrError::InvalidParameter {
-                field: "track.poles".into(),
-                message: format!("the error dynamics' exp(A·dt) overflows at dt = {h} s: the poles are too fast to be followed on this output grid; use slower poles or a smaller sim.dt"),
-            });
-        }
-        Ok(ErrorModel { k, omega, a, phi, h, t: 0.0, e: [DVector::zeros(k), DVector::zeros(k)], scratch: DVector::zeros(k) })
-    }
-
-    /// Restarts the model from the actual error jet e^(j), j < K, at t.
-    fn reset(&mut self, t: f64, e: [Vec<f64>; 2]) {
-        self.t = t;
-        for (scaled, plain) in self.e.iter_mut().zip(&e) {
-            let mut w = 1.0;
-            for j in 0..self.k {
-                scaled[j] = plain[j] / w;
-                w *= self.omega;
-            }
-        }
-    }
-
-    /// Advances to t (≥ the model's time): one grid step with the stored exp(A·h), any other
-    /// span with its own exponential.
-    fn advance_to(&mut self, t: f64) {
-        let tau = t - self.t;
-        if tau == 0.0 {
-            return;
-        }
-        let own;
-        let phi = if (tau - self.h).abs() <= 1e-9 * self.h {
-            &self.phi
-        } else {
-            own = (&self.a * tau).exp();
-            &own
-        };
-        for e in &mut self.e {
-            phi.mul_to(e, &mut self.scratch);
-            e.copy_from(&self.scratch);
-        }
-        self.t = t;
-    }
-
-    /// Modelled CP error (x, y): ẽ_0 = e.
-    fn position(&self) -> [f64; 2] {
-        [self.e[0][0], self.e[1][0]]
-    }
-}
-
 /// Stops the loop near a singularity: small LRAP accelerations, near-orthogonal links, or a
 /// runaway command.
 fn check_limits(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y: &[f64], a: [f64; 2], lim: &StopLimits) -> Result<()> {
@@ -377,7 +292,7 @@ fn collapse_cause(watch: &mut crate::maps::generic::Generic, lrap: &mut [f64], y
 /// stages of one step see commands that differ by that much, and no step size resolves it.
 fn budget_hint(n: usize) -> &'static str {
     if n >= 7 {
-        "Likely cause: with 7 or more passive links the tracking law is below f64 resolution (one unit in the last place of an angle moves u by about 1e-3 of its scale at n = 7, 1e-2 at n = 8), so the step control chases rounding, not the motion; method = \"rk4\" completes such a run and its self-check reports how far it is off"
+        "Likely cause: with 7 or more passive links an f64 state does not determine the command u to this tolerance (with poles at -2 one unit in the last place of an angle moves u by about 1e-3 of its scale at n = 7, 1e-2 at n = 8), so the step control chases rounding, not the motion; use method = \"rk4\" with a sim.dt that resolves the poles, and poles fast enough that `xynr check`'s rounding floor is below 1e-8 m (-20 for a chain of 0.3 m rods at n = 8 to 12, with dt = 0.002)"
     } else {
         "Likely cause: a motion far faster than the plan (degenerate link lengths, or a zeta_i^(0) near zero); check the robot, raise sim.stop_zeta, or loosen sim.rtol"
     }

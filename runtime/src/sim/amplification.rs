@@ -1,0 +1,171 @@
+//! How far the exact closed loop strays from its plan after one unit in the last place of one
+//! state component: the floor that rounding sets on every run, and how the poles move it.
+//!
+//! The closed loop makes the CP error e follow the designed linear dynamics (Eq. 27 with the
+//! gains of `track.poles`), so a perturbation δy of the extended state at time t₀ becomes the
+//! error jet E = −J δy (J the Jacobian of the reverse map, state → CP jet) and then
+//! e(t) = [exp(A(t − t₀)) E]₀. For a chain of n links J spans many orders of magnitude: its
+//! order-j rows grow like the chain's frequencies to the power j. With poles slower than those
+//! frequencies the dynamics amplify those high-order entries on their way to e: at n = 12 with 26
+//! poles at −2, one ulp of one state component (2.2e-16 relative) is predicted to move CP_n by
+//! 1.5e8 m, so no run in any finite precision can hold its plan. With poles at −20 the same ulp
+//! moves it by 3e-12 m, and the f64 run stays within 1e-9 m (BENCHMARKS.md, "Large n").
+//!
+//! J comes from central differences of the generic reverse map at a relative step of 1e-6 of each
+//! component's scale. The result is a linear estimate. It is not a bound: a run collects rounding
+//! at every step, and its error is typically 10 to 100 times the one-ulp figure.
+
+use crate::error::{Result, XynrError};
+use crate::maps::generic::Generic;
+use crate::maps::{state_jet_len, FlatOutput};
+use crate::model::robot::Robot;
+use crate::model::state::Layout;
+use crate::plan::planner::{gains_from_poles, Plan};
+use crate::sim::error_model::ErrorModel;
+
+/// Times along the plan at which the nominal state is perturbed (both ends included).
+const SAMPLE_TIMES: usize = 9;
+/// Points of the response grid over one plan duration after each perturbation.
+const RESPONSE_GRID: usize = 200;
+/// Central-difference step, relative to each component's scale along the plan.
+const FD_STEP: f64 = 1e-6;
+
+/// The largest predicted CP deviation from one ulp of one state component.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Amplification {
+    /// max over components, perturbation times and the following plan duration of |e(t)| (m).
+    pub deviation: f64,
+    /// The component that gives it, named as in the CSV header (`theta_1`, `zeta_n^(3)`, …).
+    pub component: String,
+    /// When that perturbation was applied (s).
+    pub time: f64,
+}
+
+/// The name of extended-state component `i` for n links.
+pub fn component_name(n: usize, i: usize) -> String {
+    let lay = Layout::new(n);
+    match i {
+        0 => "x0".into(),
+        1 => "y0".into(),
+        _ if lay.theta().contains(&i) => format!("theta_{}", i - lay.theta().start + 1),
+        _ if i == lay.base_velocity() => "xd0".into(),
+        _ if i == lay.base_velocity() + 1 => "yd0".into(),
+        _ if lay.theta_dot().contains(&i) => format!("thetad_{}", i - lay.theta_dot().start + 1),
+        _ => format!("zeta_n^({})", i - lay.zeta().start),
+    }
+}
+
+/// The linear response of the designed error dynamics to perturbations of the nominal state.
+struct Probe {
+    n: usize,
+    k: usize,
+    h: f64,
+    model: ErrorModel,
+    maps: Generic,
+    plus: [Vec<f64>; 2],
+    minus: [Vec<f64>; 2],
+}
+
+impl Probe {
+    fn new(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Self> {
+        let n = robot.n();
+        let k = state_jet_len(n);
+        let gains = gains_from_poles(poles, k)?;
+        let h = plan.duration() / RESPONSE_GRID as f64;
+        let model = ErrorModel::new(&gains, h)?;
+        Ok(Probe { n, k, h, model, maps: Generic::new(robot)?, plus: [vec![0.0; k], vec![0.0; k]], minus: [vec![0.0; k], vec![0.0; k]] })
+    }
+
+    /// The nominal extended state at t.
+    fn nominal(&mut self, plan: &Plan, t: f64) -> Result<Vec<f64>> {
+        let lay = Layout::new(self.n);
+        let mut out = FlatOutput::new(self.n);
+        plan.reference_at(&mut self.maps, t, &mut out)?;
+        let mut y = vec![0.0; lay.extended_len()];
+        y[lay.q()].copy_from_slice(&out.q);
+        y[lay.qd()].copy_from_slice(&out.qd);
+        y[lay.zeta()].copy_from_slice(&out.zeta[..2 * self.n]);
+        Ok(y)
+    }
+
+    /// max over one plan duration of |e(t)| after component `i` of `y` moves by `size`; `scale`
+    /// sets the central-difference step.
+    fn response(&mut self, y: &[f64], i: usize, size: f64, scale: f64) -> Result<f64> {
+        let step = FD_STEP * scale;
+        let mut yp = y.to_vec();
+        yp[i] += step;
+        let [px, py] = &mut self.plus;
+        self.maps.state_to_flat_into(&yp, px, py)?;
+        yp[i] = y[i] - step;
+        let [mx, my] = &mut self.minus;
+        self.maps.state_to_flat_into(&yp, mx, my)?;
+        let (plus, minus, k) = (&self.plus, &self.minus, self.k);
+        // e = CP_ref − CP: the reverse map's change with the opposite sign
+        let jet = [0, 1].map(|a| (0..k).map(|j| -(plus[a][j] - minus[a][j]) / (2.0 * step) * size).collect::<Vec<f64>>());
+        self.model.reset(0.0, jet);
+        let mut worst = 0.0f64;
+        for g in 1..=RESPONSE_GRID {
+            self.model.advance_to(g as f64 * self.h);
+            let [ex, ey] = self.model.position();
+            let d = ex.hypot(ey);
+            if !d.is_finite() {
+                return Err(XynrError::InvalidParameter {
+                    field: "track.poles".into(),
+                    message: format!("the error dynamics overflow when following a perturbation of {}: the poles are too slow or too fast for this chain", component_name(self.n, i)),
+                });
+            }
+            worst = worst.max(d);
+        }
+        Ok(worst)
+    }
+}
+
+/// The rounding amplification of the closed loop with `poles` on `plan` (see the module text).
+pub fn ulp_amplification(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Amplification> {
+    let mut probe = Probe::new(robot, plan, poles)?;
+    let n = robot.n();
+    // the nominal extended states at the sample times, and each component's scale along them
+    let states = (0..SAMPLE_TIMES)
+        .map(|s| {
+            let t = plan.duration() * s as f64 / (SAMPLE_TIMES - 1) as f64;
+            probe.nominal(plan, t).map(|y| (t, y))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let scale: Vec<f64> = (0..Layout::new(n).extended_len()).map(|i| states.iter().fold(0.0f64, |m, (_, y)| m.max(y[i].abs()))).collect();
+    let mut best = Amplification { deviation: 0.0, component: component_name(n, 0), time: 0.0 };
+    for (t0, y) in &states {
+        for (i, &s) in scale.iter().enumerate() {
+            // a component that is zero along the whole plan has no rounding of its own to carry
+            if s == 0.0 {
+                continue;
+            }
+            // one ulp: f64::EPSILON relative to the component's scale
+            let d = probe.response(y, i, f64::EPSILON * s, s)?;
+            if d > best.deviation {
+                best = Amplification { deviation: d, component: component_name(n, i), time: *t0 };
+            }
+        }
+    }
+    Ok(best)
+}
+
+/// The predicted max |CP error| over one plan duration when the closed loop starts on the plan
+/// except for component `i` of the extended state, moved by `size`: the linear model that
+/// [`ulp_amplification`] evaluates, exposed so that tests can hold it against a simulation.
+pub fn start_response(robot: &Robot, plan: &Plan, poles: &[f64], i: usize, size: f64) -> Result<f64> {
+    let mut probe = Probe::new(robot, plan, poles)?;
+    let y = probe.nominal(plan, 0.0)?;
+    let scale = y[i].abs().max(size.abs());
+    probe.response(&y, i, size, scale)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn component_names_follow_the_extended_state_layout() {
+        let names: Vec<String> = (0..Layout::new(2).extended_len()).map(|i| component_name(2, i)).collect();
+        assert_eq!(names, ["x0", "y0", "theta_1", "theta_2", "xd0", "yd0", "thetad_1", "thetad_2", "zeta_n^(0)", "zeta_n^(1)", "zeta_n^(2)", "zeta_n^(3)"]);
+    }
+}
