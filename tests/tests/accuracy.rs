@@ -137,6 +137,10 @@ fn method_and_tolerances_are_validated_by_field() {
         ("rtol = 0.5", "sim.rtol"),
         ("atol = -1.0", "sim.atol"),
         ("method = \"rk4\"\nrtol = 1e-8", "sim.rtol"),
+        ("cp_tol = 0.5", "sim.cp_tol"),
+        ("cp_tol = -1e-8", "sim.cp_tol"),
+        ("cp_tol = nan", "sim.cp_tol"),
+        ("method = \"rk4\"\ncp_tol = 1e-8", "sim.cp_tol"),
     ] {
         let text = N3.replace("[sim]", &format!("[sim]\n{edit}"));
         let e = Scenario::parse("n3.toml", &text).unwrap_err().to_string();

@@ -150,3 +150,20 @@ fn the_predicted_response_to_a_start_perturbation_matches_the_simulated_plant() 
         assert!((worst - predicted).abs() <= 0.01 * predicted, "n = {n}, {name} moved by {size:e}: simulated {worst:.4e} m, predicted {predicted:.4e} m");
     }
 }
+
+/// The adaptive default from n = 7 on controls its error on the CP (`sim.cp_tol`, 1e-8 m by
+/// default there): with poles at −20 it holds the n = 8 and 12 on-path runs within 1e-6 m as
+/// RK4 does above. Without it the step control chases the rounding of the high controller
+/// states and stops at its step budget (BENCHMARKS.md, "Large n"). Measured: CP error 3.4e-11 m
+/// at n = 12 in 5 s.
+#[test]
+fn the_adaptive_default_with_cp_error_control_holds_the_n_8_and_12_runs() {
+    for n in [8usize, 12] {
+        let sc = rods_with(n, "poles = [-20.0]", "dt = 0.01");
+        assert!(matches!(sc.method, runtime::sim::simulate::Method::Adaptive { cp_tol, .. } if cp_tol == 1e-8), "{:?}", sc.method);
+        let s = run(&sc, Impl::Auto, &mut std::io::sink()).unwrap();
+        let dev = s.deviation.unwrap();
+        assert_eq!(s.status(), "ok", "n = {n}: residual {:.3e} m, stopped {:?}", s.residual, s.stopped);
+        assert!(s.max_error < 1e-6 && dev.base < 1e-6 && dev.angle < 1e-6, "n = {n}: CP {:.3e} m, base {:.3e} m, angles {:.3e} rad", s.max_error, dev.base, dev.angle);
+    }
+}

@@ -415,6 +415,7 @@ pub fn integrate(
             Method::Adaptive {
                 rtol: ref_rtol,
                 atol: 1e-2 * ref_rtol,
+                cp_tol: 0.0,
             },
         )?;
         if !ok {
@@ -435,6 +436,7 @@ pub fn integrate(
                 Method::Adaptive {
                     rtol: r,
                     atol: 1e-2 * r,
+                    cp_tol: 0.0,
                 },
                 1e-3,
                 r,

@@ -200,6 +200,20 @@ struct RawSim {
     rtol: Option<f64>,
     #[serde(default)]
     atol: Option<f64>,
+    /// Error control on the CP (m) of the adaptive method; 0 turns it off.
+    #[serde(default)]
+    cp_tol: Option<f64>,
+}
+
+/// `sim.cp_tol` when the file gives none: 1e-8 m from n = 7 on, where the adaptive method needs
+/// it (BENCHMARKS.md, "Large n"), and off below, where the per-component tolerances alone serve
+/// and the paper's runs keep the figures the README shows.
+pub fn default_cp_tol(n: usize) -> f64 {
+    if n >= 7 {
+        1e-8
+    } else {
+        0.0
+    }
 }
 
 /// A validated scenario, ready to plan and run.
@@ -488,7 +502,7 @@ impl Scenario {
             Some(z) => Some(field_positive("track.zeta_reset", z)?),
             None => None,
         };
-        let sim = raw.sim.clone().unwrap_or(RawSim { dt: None, csv_every: None, stop_zeta: None, stop_cos: None, max_accel: None, method: None, rtol: None, atol: None });
+        let sim = raw.sim.clone().unwrap_or(RawSim { dt: None, csv_every: None, stop_zeta: None, stop_cos: None, max_accel: None, method: None, rtol: None, atol: None, cp_tol: None });
         let d = StopLimits::default();
         let limits = StopLimits {
             zeta_min: field_positive("sim.stop_zeta", sim.stop_zeta.unwrap_or(d.zeta_min))?,
@@ -517,10 +531,15 @@ impl Scenario {
                         return Err(invalid(f, format!("must be between 1e-15 (below that rounding dominates) and 1e-2, got {v:e}; the default is {:e}", if f == "sim.rtol" { DEFAULT_RTOL } else { DEFAULT_ATOL })));
                     }
                 }
-                Method::Adaptive { rtol, atol }
+                let cp_tol = sim.cp_tol.unwrap_or(default_cp_tol(n));
+                field_finite("sim.cp_tol", cp_tol)?;
+                if cp_tol != 0.0 && !(1e-14..=1e-3).contains(&cp_tol) {
+                    return Err(invalid("sim.cp_tol", format!("must be 0 (off) or between 1e-14 and 1e-3 m, got {cp_tol:e}; the default is {:e} m for n = {n}", default_cp_tol(n))));
+                }
+                Method::Adaptive { rtol, atol, cp_tol }
             }
             Some("rk4") => {
-                for (f, v) in [("sim.rtol", sim.rtol), ("sim.atol", sim.atol)] {
+                for (f, v) in [("sim.rtol", sim.rtol), ("sim.atol", sim.atol), ("sim.cp_tol", sim.cp_tol)] {
                     if v.is_some() {
                         return Err(invalid(f, "only applies to method = \"adaptive\"; remove it, or remove method = \"rk4\""));
                     }

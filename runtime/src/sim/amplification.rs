@@ -149,6 +149,25 @@ pub fn ulp_amplification(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Am
     Ok(best)
 }
 
+/// For each extended-state component: the largest predicted CP deviation (m) per unit
+/// perturbation of it, over the sample times along the plan.
+pub fn sensitivities(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Vec<f64>> {
+    let mut probe = Probe::new(robot, plan, poles)?;
+    let len = Layout::new(robot.n()).extended_len();
+    let states = (0..SAMPLE_TIMES)
+        .map(|s| probe.nominal(plan, plan.duration() * s as f64 / (SAMPLE_TIMES - 1) as f64))
+        .collect::<Result<Vec<_>>>()?;
+    let scale: Vec<f64> = (0..len).map(|i| states.iter().fold(0.0f64, |m, y| m.max(y[i].abs())).max(1e-3)).collect();
+    let mut out = vec![0.0f64; len];
+    for y in &states {
+        for i in 0..len {
+            let size = FD_STEP * scale[i];
+            out[i] = out[i].max(probe.response(y, i, size, scale[i])? / size);
+        }
+    }
+    Ok(out)
+}
+
 /// The predicted max |CP error| over one plan duration when the closed loop starts on the plan
 /// except for component `i` of the extended state, moved by `size`: the linear model that
 /// [`ulp_amplification`] evaluates, exposed so that tests can hold it against a simulation.

@@ -128,6 +128,8 @@ pub struct Dop853 {
     /// Why the last rejected trial failed (for the step-floor error).
     last_failure: Option<String>,
     stats: Dop853Stats,
+    /// Per-component floor under the error scale ([`Dop853::set_floor`]).
+    floor: Option<Vec<f64>>,
 }
 
 impl Dop853 {
@@ -165,6 +167,7 @@ impl Dop853 {
             last_rejected: false,
             last_failure: None,
             stats: Dop853Stats::default(),
+            floor: None,
         })
     }
 
@@ -198,8 +201,20 @@ impl Dop853 {
     }
 
     fn wscale(&self, i: usize, a: f64, b: f64) -> f64 {
-        let _ = i;
-        self.opts.atol + self.opts.rtol * a.abs().max(b.abs())
+        let s = self.opts.atol + self.opts.rtol * a.abs().max(b.abs());
+        match &self.floor {
+            Some(f) => s.max(f[i]),
+            None => s,
+        }
+    }
+
+    /// A per-component floor under the error scale atol + rtol·|y_i|.
+    pub fn set_floor(&mut self, floor: Option<Vec<f64>>) -> Result<()> {
+        if let Some(f) = &floor {
+            crate::validate::check_len("DOP853 error-scale floor", self.dim, f.len())?;
+        }
+        self.floor = floor;
+        Ok(())
     }
 
     /// (Re)starts at (t0, y0): evaluates f there and picks a first step (Hairer's heuristic, order 8).
@@ -547,6 +562,36 @@ mod tests {
             dp.step(&mut f, 1.0).unwrap();
         }
         (dp.stats().accepted, dp.stats().noise_limited, (dp.y()[0] - (-1.0f64).exp()).abs())
+    }
+
+    /// A second, noisy component beside the smooth oscillator: with a floor under its error
+    /// scale (what `sim.cp_tol` sets for a component the CP does not feel) it stops driving the
+    /// step, and the smooth components keep their accuracy; without it every step is sized to
+    /// the noise. Returns (accepted steps, max error of the oscillator at the end).
+    fn run_with_noisy_passenger(floor: Option<Vec<f64>>) -> (usize, f64) {
+        let mut dp = Dop853::new(3, Dop853Options { rtol: 1e-10, atol: 1e-12, ..Default::default() }).unwrap();
+        dp.set_floor(floor).unwrap();
+        let mut noise = noisy(1e-6);
+        let mut f = |t: f64, y: &[f64], dy: &mut [f64]| -> Result<()> {
+            osc(t, &y[..2], &mut dy[..2])?;
+            noise(t, &y[2..], &mut dy[2..])
+        };
+        dp.start(&mut f, 0.0, &[1.0, 0.0, 1.0], 10.0).unwrap();
+        while dp.t() < 10.0 {
+            dp.step(&mut f, 10.0).unwrap();
+        }
+        let y = dp.y();
+        (dp.stats().accepted, (y[0] - 10f64.cos()).abs().max((y[1] + 10f64.sin()).abs()))
+    }
+
+    #[test]
+    fn a_floor_under_one_components_error_scale_frees_the_step_from_its_noise() {
+        let (free, err_free) = run_with_noisy_passenger(Some(vec![0.0, 0.0, 1e-3]));
+        let (bound, _) = run_with_noisy_passenger(None);
+        assert!(err_free < 1e-8, "the oscillator keeps its tolerance: {err_free:e}");
+        assert!(bound > 100 * free, "the noisy component sized the steps: {bound} steps without the floor, {free} with it");
+        let mut dp = Dop853::new(3, Dop853Options::default()).unwrap();
+        assert!(dp.set_floor(Some(vec![0.0; 2])).is_err(), "a floor of the wrong length is refused");
     }
 
     #[test]

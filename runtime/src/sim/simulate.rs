@@ -63,13 +63,18 @@ pub enum Method {
     /// Fixed-step classical RK4 with step `dt` (`sim.method = "rk4"`).
     Rk4,
     /// DOP853 with step-size control; rows at multiples of `dt` from its dense output
-    /// (`sim.method = "adaptive"`, the default).
-    Adaptive { rtol: f64, atol: f64 },
+    /// (`sim.method = "adaptive"`, the default). `cp_tol` (m, 0 = off) is error control on the
+    /// CP: component i's local error is also accepted up to cp_tol / D_i, where D_i (m per
+    /// unit) is how far a unit perturbation of it moves CP_n in the designed closed loop
+    /// ([`crate::sim::amplification::sensitivities`]). Components whose errors the loop does not
+    /// carry to the CP (the high controller states at n ≥ 7, whose rate u an f64 state fixes
+    /// only to 1e-3 of its scale) then stop shrinking the step to their rounding.
+    Adaptive { rtol: f64, atol: f64, cp_tol: f64 },
 }
 
 impl Default for Method {
     fn default() -> Self {
-        Method::Adaptive { rtol: DEFAULT_RTOL, atol: DEFAULT_ATOL }
+        Method::Adaptive { rtol: DEFAULT_RTOL, atol: DEFAULT_ATOL, cp_tol: 0.0 }
     }
 }
 
@@ -428,10 +433,10 @@ pub fn track_with(
     let mut lrap_buf = vec![0.0; n];
     log.emit(&lp, 0.0, &y, u, a, &mut sink).map_err(stop0)?;
     check_limits(&mut watch, &mut lrap_buf, &y, a, &cfg.limits).map_err(stop0)?;
-    let mut ctx = Ctx { lp, log, watch, lrap: lrap_buf, cfg, dy };
+    let mut ctx = Ctx { lp, log, watch, lrap: lrap_buf, cfg, dy, robot };
     match cfg.method {
         Method::Rk4 => ctx.run_rk4(y, steps, &grid, &mut sink)?,
-        Method::Adaptive { rtol, atol } => ctx.run_adaptive(y, steps, &grid, rtol, atol, &mut sink)?,
+        Method::Adaptive { rtol, atol, cp_tol } => ctx.run_adaptive(y, steps, &grid, [rtol, atol, cp_tol], &mut sink)?,
     }
     Ok(steps + 1)
 }
@@ -452,6 +457,7 @@ struct Ctx<'a, 'p> {
     lrap: Vec<f64>,
     cfg: &'a TrackConfig,
     dy: Vec<f64>,
+    robot: &'a Robot,
 }
 
 impl Ctx<'_, '_> {
@@ -528,14 +534,18 @@ impl Ctx<'_, '_> {
         y: Vec<f64>,
         steps: usize,
         grid: &dyn Fn(usize) -> f64,
-        rtol: f64,
-        atol: f64,
+        [rtol, atol, cp_tol]: [f64; 3],
         sink: &mut dyn FnMut(&Sample) -> Result<()>,
     ) -> Result<()> {
         let t_end = grid(steps);
         let max_step = self.lp.signal.as_ref().map_or(f64::INFINITY, |s| s.max_step());
         let opts = Dop853Options { rtol, atol, min_step: 1e-12 * t_end.max(1.0), max_step };
         let mut dp = Dop853::new(y.len(), opts)?;
+        if cp_tol > 0.0 {
+            let sens = crate::sim::amplification::sensitivities(self.robot, self.lp.plan, &self.cfg.poles)?;
+            // a component the CP does not feel at all gets no floor beyond f64's range
+            dp.set_floor(Some(sens.iter().map(|d| (cp_tol / d).min(f64::MAX)).collect()))?;
+        }
         let mut yc = y.clone();
         {
             let lp = &mut self.lp;
