@@ -127,10 +127,9 @@ fn bad_invocations_fail_cleanly() {
 fn generated_impl_for_an_unshipped_n_names_the_codegen_command() {
     let d = tmpdir("impl");
     let up = "1.5707963267948966";
-    // the first n without an emitted module (n = 7 now). 10 s and RK4: a degree-31 plan over
-    // 4 s asks for a huge u at the start, and at n = 7 the adaptive default exhausts its step
-    // budget (at t = 5.0 s here): the tracking law is below f64 resolution there, one unit in
-    // the last place of an angle moving u by ~1e-3 of its scale (BENCHMARKS.md, "Large n").
+    // the first n without an emitted module (n = 7 now). 10 s and RK4 at 10 ms keep the run
+    // short: with poles at -2 no method holds an n = 7 plan to 1e-6 m anyway, since the closed
+    // loop's rounding floor is above it (BENCHMARKS.md, "Large n"); this test is about --impl.
     let n = generated::SHIPPED.iter().max().unwrap() + 1;
     let mut text = String::from("name = \"five\"\n[robot]\ngravity = 9.81\nbase = { kind = \"PP\" }\n");
     for _ in 0..n {

@@ -55,8 +55,9 @@ fn on_path_runs_at_n_8_and_12_are_flagged_not_ok() {
 /// Why: on the exact nominal state the tracking law must return u = u_ref, but a state held in
 /// f64 does not determine u at these n. Moving θ_1 by one unit in its last place changes u by
 /// 1.2 % of u's scale at n = 8 and by 56 times its scale at n = 12 (the gains w_j of 18 and 26
-/// poles at −2 reach 7.6e7 and 4.1e11), so no integrator in f64 state coordinates can track
-/// these plans; `cargo run --release -p runtime --example tracking_noise` prints the table.
+/// poles at −2 reach 7.6e7 and 4.1e11). That noise alone does not decide a run (at −20 the
+/// gains are larger still and the runs hold); the rounding floor below does.
+/// `cargo run --release -p runtime --example tracking_noise` prints the table.
 #[test]
 fn one_ulp_of_the_state_moves_u_by_a_large_fraction_of_its_scale_at_n_8_and_12() {
     for (n, floor) in [(8usize, 1e-3), (12, 1.0)] {
