@@ -152,6 +152,8 @@ pub(super) struct Signal {
     /// Sampled data: index of the current sample and the held (a, ζ̇).
     sample_k: u64,
     held_a: [f64; 2],
+    /// The u of the held sample, logged with it.
+    held_u: [f64; 2],
     held_zdot: Vec<f64>,
     /// Delay history: times, plant states and their derivatives (2n + 4 each) of accepted points.
     hist_t: Vec<f64>,
@@ -184,6 +186,7 @@ impl Signal {
             noise: vec![0.0; np],
             sample_k: 0,
             held_a: [0.0; 2],
+            held_u: [0.0; 2],
             held_zdot: vec![0.0; 2 * n],
             hist_t: Vec::new(),
             hist_y: Vec::new(),
@@ -328,8 +331,8 @@ impl Loop<'_> {
                 let f = vec![0.0; sig.np];
                 sig.record(0.0, y, &f);
             }
-            let (_, a) = self.control_measured(&mut sig, 0.0, y)?;
-            sig.held_a = a;
+            let (u, a) = self.control_measured(&mut sig, 0.0, y)?;
+            (sig.held_u, sig.held_a) = (u, a);
             sig.held_zdot.copy_from_slice(&self.step.zeta_dot);
             y.truncate(nz);
             if sig.p.lag > 0.0 {
@@ -352,8 +355,8 @@ impl Loop<'_> {
             }
             if sig.p.period > 0.0 && t >= (sig.sample_k + 1) as f64 * sig.p.period {
                 sig.sample_k += 1;
-                let (_, a) = self.control_measured(&mut sig, t, y)?;
-                sig.held_a = a;
+                let (u, a) = self.control_measured(&mut sig, t, y)?;
+                (sig.held_u, sig.held_a) = (u, a);
                 sig.held_zdot.copy_from_slice(&self.step.zeta_dot);
             }
             Ok(())
@@ -375,7 +378,7 @@ impl Loop<'_> {
         let (np, nz) = (sig.np, sig.nz);
         let (u, a_cmd) = if sig.p.period > 0.0 {
             dy[np..nz].copy_from_slice(&sig.held_zdot);
-            (self.step.u, sig.held_a)
+            (sig.held_u, sig.held_a)
         } else {
             let r = self.control_measured(sig, t, y)?;
             dy[np..nz].copy_from_slice(&self.step.zeta_dot);
@@ -453,6 +456,23 @@ mod tests {
         let p = Perturbation { lag: 0.01, ..Perturbation::default() };
         let got = samples(&sc, &plan, &cfg, Some(&p)).unwrap();
         assert!(got != nominal);
+    }
+
+    /// The logged command is the applied one. A sampled controller (period 50 ms, rows every
+    /// 10 ms) holds a between samples, so rows inside one period carry the same a and u, and
+    /// the first row after a sample instant a new one (the adaptive rows used to log the
+    /// controller's output on the true state instead, which changes at every row).
+    #[test]
+    fn rows_log_the_command_the_plant_gets() {
+        let (sc, plan, cfg) = scenario(&GRAVITY.replace("dt = 0.001", "dt = 0.01"));
+        // (a perturbed loop is always adaptive: it restarts at every sample)
+        let held = samples(&sc, &plan, &cfg, Some(&Perturbation { period: 0.05, ..Perturbation::default() })).unwrap();
+        for (i, w) in held.windows(2).enumerate().take(400) {
+            // rows i and i + 1 share a sample unless row i sits on a sample instant: a row at a
+            // break logs the command held up to it (the left limit), the next row the new one
+            let same = i == 0 || i % 5 != 0;
+            assert_eq!(w[0].a == w[1].a && w[0].u == w[1].u, same, "rows at t = {} and {}: a {:?} then {:?}", w[0].t, w[1].t, w[0].a, w[1].a);
+        }
     }
 
     #[test]

@@ -155,6 +155,13 @@ struct Loop<'a> {
     refj_t: f64,
     /// The perturbed signal path of `xynr robust` ([`perturb`]); `None` on the nominal loop.
     signal: Option<Box<Signal>>,
+    /// The command a = (ẍ0, ÿ0 + g0) the last right-hand side applied to the plant: the
+    /// controller's output on the nominal loop, the held or lagged one on a perturbed loop.
+    applied: [f64; 2],
+    /// A derivative buffer for the rows of a perturbed loop, which go through its right-hand side.
+    row_dy: Vec<f64>,
+    /// (u, a) of the last [`Loop::outputs`]: what a row logs.
+    row: ([f64; 2], [f64; 2]),
 }
 
 impl<'a> Loop<'a> {
@@ -173,6 +180,9 @@ impl<'a> Loop<'a> {
             refj: [vec![0.0; k + 1], vec![0.0; k + 1]],
             refj_t: f64::NAN,
             signal: None,
+            applied: [0.0; 2],
+            row_dy: Vec::new(),
+            row: ([0.0; 2], [0.0; 2]),
         })
     }
 
@@ -180,7 +190,9 @@ impl<'a> Loop<'a> {
     /// one fused call of the maps (reverse map, tracking law, controller).
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
         if self.signal.is_some() {
-            return self.rhs_perturbed(t, y, dy);
+            let (u, a) = self.rhs_perturbed(t, y, dy)?;
+            self.applied = a;
+            return Ok((u, a));
         }
         let n = self.n;
         self.reference_at(t);
@@ -189,16 +201,29 @@ impl<'a> Loop<'a> {
         let (u, a) = (self.step.u, self.step.a);
         self.plant.derivative(&y[..np], [a[0], a[1] - self.g0], &mut dy[..np])?;
         dy[np..].copy_from_slice(&self.step.zeta_dot);
+        self.applied = a;
         Ok((u, a))
     }
 
     /// What a logged row needs from (t, y): the reverse map, u and the command, without the
-    /// plant's derivative (the row does not step).
+    /// plant's derivative on the nominal loop (the row does not step). A perturbed loop's row
+    /// goes through its right-hand side, so that the logged and checked command is the one the
+    /// plant gets (held, delayed, noisy or lagged), not the controller's on the true state.
     fn outputs(&mut self, t: f64, y: &[f64]) -> Result<([f64; 2], [f64; 2])> {
+        let applied = if self.signal.is_some() {
+            let mut dy = std::mem::take(&mut self.row_dy);
+            dy.resize(y.len(), 0.0);
+            let r = self.rhs(t, y, &mut dy);
+            self.row_dy = dy;
+            Some(r?)
+        } else {
+            None
+        };
         self.reference_at(t);
-        // the true state (a lagging actuator's two states follow it)
+        // the true state (a lagging actuator's two states follow it): the row's CP jet
         self.maps.track_step_into(&y[..Layout::new(self.n).extended_len()], [&self.refj[0], &self.refj[1]], &self.gains, &mut self.step)?;
-        Ok((self.step.u, self.step.a))
+        self.row = applied.unwrap_or((self.step.u, self.step.a));
+        Ok(self.row)
     }
 
     /// The plan's jet at t into `refj`, unless it already holds the jet at t. Same time up to
@@ -429,6 +454,8 @@ pub fn track_with(
     lp.start_signal(&mut y).map_err(stop0)?;
     let mut dy = vec![0.0; y.len()];
     let (u, a) = lp.rhs(0.0, &y, &mut dy).map_err(stop0)?;
+    // dy is RK4's first stage; the row and the model start from the true state's CP jet
+    let (u, a) = if lp.signal.is_some() { lp.outputs(0.0, &y).map_err(stop0)? } else { (u, a) };
     log.model.reset(0.0, lp.error_jet());
     let mut lrap_buf = vec![0.0; n];
     log.emit(&lp, 0.0, &y, u, a, &mut sink).map_err(stop0)?;
@@ -589,7 +616,7 @@ impl Ctx<'_, '_> {
             let t_new = dp.t();
             let mut end_event: Option<Event> = match self.cfg.zeta_reset {
                 Some(th) if dp.y()[Layout::new(self.lp.n).zeta_at(0)].abs() < th => Some(Event::Reset),
-                _ => check_limits(&mut self.watch, &mut self.lrap, dp.y(), self.lp.step.a, &self.cfg.limits).err().map(Event::Stop),
+                _ => check_limits(&mut self.watch, &mut self.lrap, dp.y(), self.lp.applied, &self.cfg.limits).err().map(Event::Stop),
             };
             let mut t_ok = t_start;
             let mut s = next;
@@ -610,7 +637,7 @@ impl Ctx<'_, '_> {
                 match found {
                     None => {
                         if is_grid {
-                            let (u, a) = (self.lp.step.u, self.lp.step.a);
+                            let (u, a) = self.lp.row;
                             self.log.emit(&self.lp, tc, &yc, u, a, sink).map_err(|e| XynrError::SimulationStopped { time: tc, source: Box::new(e) })?;
                             s += 1;
                             t_ok = tc;
