@@ -6,6 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use runtime::app::report;
 use runtime::app::run::{self, summary_table, Summary};
 use runtime::app::scenario::Scenario;
+use runtime::app::staged::Staged;
 use runtime::maps::specialised::Impl;
 use std::fs::{self, File};
 use std::io::BufWriter;
@@ -118,21 +119,15 @@ fn implementation(arg: Option<ImplArg>) -> Impl {
 fn run_one(sc: &Scenario, which: Impl, out: &Path) -> Result<(Summary, String)> {
     // Scenario::parse already refused such names; this guards the path itself.
     runtime::app::scenario::check_name(&sc.name)?;
-    let tmp = out.join(format!(".{}.csv.partial", sc.name));
-    let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    let tmp = Staged::new(out, &format!("{}.csv", sc.name));
+    let file = File::create(tmp.path()).with_context(|| format!("cannot create {}", tmp.path().display()))?;
     let mut w = BufWriter::new(file);
     let result = run::run(sc, which, &mut w).with_context(|| format!("scenario {}", sc.name));
     drop(w);
-    let summary = match result {
-        Ok(s) => s,
-        Err(e) => {
-            let _ = fs::remove_file(&tmp);
-            return Err(e);
-        }
-    };
+    let summary = result?;
     let stem = run::output_name(&sc.name, summary.stopped.is_some());
     let path = out.join(format!("{stem}.csv"));
-    fs::rename(&tmp, &path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
+    tmp.commit(&path)?;
     if summary.stopped.is_some() {
         eprintln!("wrote {} ({} rows of a stopped run; {}, if any, is left as it was)", path.display(), summary.rows, out.join(format!("{}.csv", sc.name)).display());
     } else {
@@ -278,9 +273,9 @@ fn robust(file: &Path, quick: bool, out: &Path, threads: usize, seed: u64) -> Re
     let outcomes = rb::sweep(&sc, &plan, &spec, &trials, threads, &|| pb.inc(1))?;
     let entry = format!("{}-robust", sc.name);
     let path = out.join(format!("{entry}.csv"));
-    let tmp = out.join(format!(".{entry}.csv.partial"));
-    fs::write(&tmp, rb::csv(&outcomes)).with_context(|| format!("cannot write {}", tmp.display()))?;
-    fs::rename(&tmp, &path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
+    let tmp = Staged::new(out, &format!("{entry}.csv"));
+    fs::write(tmp.path(), rb::csv(&outcomes)).with_context(|| format!("cannot write {}", tmp.path().display()))?;
+    tmp.commit(&path)?;
     let figures = report::robust::draw_all(out, &entry, &sc.name, &outcomes, &spec, &mut |f| {
         pb.set_message(f.to_string());
         pb.inc(1);

@@ -13,3 +13,5 @@ pub mod paper;
 pub mod report;
 #[cfg(feature = "cli")]
 pub mod robust;
+#[cfg(feature = "cli")]
+pub mod staged;

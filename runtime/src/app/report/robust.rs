@@ -4,6 +4,7 @@
 
 use super::plot::{downsample, save_png, COLORS, SUPERSAMPLE, WIDTH};
 use crate::app::robust::{overall, Criterion, Outcome, Score, Spec};
+use crate::app::staged::Staged;
 use anyhow::{anyhow, Context, Result};
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -183,9 +184,9 @@ pub fn draw_all(out_dir: &Path, entry: &str, name: &str, outcomes: &[Outcome], s
         let rel = figure_path(entry, c);
         let title = format!("{name}: robustness to {} (circles succeed, crosses fail)", c.name());
         // drawn to a temporary name and renamed, so a failed drawing leaves the earlier figure
-        let tmp = dir.join(format!(".{}.png.partial", c.name()));
-        draw_criterion(&tmp, &title, c, &mine, spec.threshold).with_context(|| rel.clone())?;
-        std::fs::rename(&tmp, out_dir.join(&rel)).with_context(|| format!("cannot move {} into place", tmp.display()))?;
+        let tmp = Staged::new(&dir, &format!("{}.png", c.name()));
+        draw_criterion(tmp.path(), &title, c, &mine, spec.threshold).with_context(|| rel.clone())?;
+        tmp.commit(&out_dir.join(&rel))?;
         progress(&rel);
         v.push((rel, c));
     }
