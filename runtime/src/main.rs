@@ -231,9 +231,17 @@ fn check(sc: &Scenario) -> Result<()> {
 
 /// `xynr check`'s last lines: the closed loop's rounding amplification with the scenario's
 /// poles and with faster ones, and a warning when it leaves no room for the run's self-check.
+/// A floor that cannot be computed (the error dynamics overflow, or a perturbed state is
+/// singular) is reported as such: the plan itself was checked above.
 fn rounding_floor(sc: &Scenario, plan: &runtime::plan::planner::Plan) -> Result<()> {
     use runtime::sim::amplification::ulp_amplification;
-    let amp = ulp_amplification(&sc.robot, plan, &sc.poles)?;
+    let amp = match ulp_amplification(&sc.robot, plan, &sc.poles) {
+        Ok(a) => a,
+        Err(e) => {
+            println!("rounding floor (track.poles): not computed: {e}");
+            return Ok(());
+        }
+    };
     println!(
         "rounding floor (track.poles): one ulp of {} at t = {:.4} s moves CP_n by up to {:.3e} m in the exact closed loop",
         amp.component, amp.time, amp.deviation
@@ -242,9 +250,12 @@ fn rounding_floor(sc: &Scenario, plan: &runtime::plan::planner::Plan) -> Result<
         .iter()
         .map(|f| {
             let poles: Vec<f64> = sc.poles.iter().map(|p| p * f).collect();
-            ulp_amplification(&sc.robot, plan, &poles).map(|a| format!("x{f}: {:.3e} m", a.deviation))
+            match ulp_amplification(&sc.robot, plan, &poles) {
+                Ok(a) => format!("x{f}: {:.3e} m", a.deviation),
+                Err(_) => format!("x{f}: not computed (the error dynamics overflow)"),
+            }
         })
-        .collect::<runtime::Result<_>>()?;
+        .collect();
     println!("  with the poles scaled {}", faster.join(", "));
     if amp.deviation * 100.0 > runtime::app::run::RESIDUAL_TOLERANCE {
         println!(

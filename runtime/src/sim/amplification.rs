@@ -25,8 +25,10 @@ use crate::sim::error_model::ErrorModel;
 
 /// Times along the plan at which the nominal state is perturbed (both ends included).
 const SAMPLE_TIMES: usize = 9;
-/// Points of the response grid over one plan duration after each perturbation.
+/// Points of the response grid at least (over the horizon, below).
 const RESPONSE_GRID: usize = 200;
+/// Grid steps per time constant 1/|p| of the fastest pole: the transient peaks at (K−1)/|p|.
+const STEPS_PER_TIME_CONSTANT: f64 = 4.0;
 /// Central-difference step, relative to each component's scale along the plan.
 const FD_STEP: f64 = 1e-6;
 
@@ -60,6 +62,10 @@ struct Probe {
     n: usize,
     k: usize,
     h: f64,
+    /// Grid points of the response: to the horizon, which is the plan duration or, when the
+    /// error dynamics have died out before it, (K + 30)/|p|_min (t^(K−1) e^(pt) has fallen by
+    /// 1e-8 from its peak there).
+    points: usize,
     model: ErrorModel,
     maps: Generic,
     plus: [Vec<f64>; 2],
@@ -71,9 +77,12 @@ impl Probe {
         let n = robot.n();
         let k = state_jet_len(n);
         let gains = gains_from_poles(poles, k)?;
-        let h = plan.duration() / RESPONSE_GRID as f64;
+        let (slow, fast) = poles.iter().fold((f64::INFINITY, 0.0f64), |(s, f), p| (s.min(p.abs()), f.max(p.abs())));
+        let horizon = plan.duration().min((k as f64 + 30.0) / slow);
+        let h = (horizon / RESPONSE_GRID as f64).min(1.0 / (STEPS_PER_TIME_CONSTANT * fast));
+        let points = ((horizon / h).ceil() as usize).clamp(RESPONSE_GRID, 100 * RESPONSE_GRID);
         let model = ErrorModel::new(&gains, h)?;
-        Ok(Probe { n, k, h, model, maps: Generic::new(robot)?, plus: [vec![0.0; k], vec![0.0; k]], minus: [vec![0.0; k], vec![0.0; k]] })
+        Ok(Probe { n, k, h, points, model, maps: Generic::new(robot)?, plus: [vec![0.0; k], vec![0.0; k]], minus: [vec![0.0; k], vec![0.0; k]] })
     }
 
     /// The nominal extended state at t.
@@ -88,7 +97,7 @@ impl Probe {
         Ok(y)
     }
 
-    /// max over one plan duration of |e(t)| after component `i` of `y` moves by `size`; `scale`
+    /// max over the horizon of |e(t)| after component `i` of `y` moves by `size`; `scale`
     /// sets the central-difference step.
     fn response(&mut self, y: &[f64], i: usize, size: f64, scale: f64) -> Result<f64> {
         let step = FD_STEP * scale;
@@ -102,9 +111,10 @@ impl Probe {
         let (plus, minus, k) = (&self.plus, &self.minus, self.k);
         // e = CP_ref − CP: the reverse map's change with the opposite sign
         let jet = [0, 1].map(|a| (0..k).map(|j| -(plus[a][j] - minus[a][j]) / (2.0 * step) * size).collect::<Vec<f64>>());
+        // the perturbation's own CP error at t = 0 counts too
+        let mut worst = jet[0][0].hypot(jet[1][0]);
         self.model.reset(0.0, jet);
-        let mut worst = 0.0f64;
-        for g in 1..=RESPONSE_GRID {
+        for g in 1..=self.points {
             self.model.advance_to(g as f64 * self.h);
             let [ex, ey] = self.model.position();
             let d = ex.hypot(ey);
@@ -168,7 +178,7 @@ pub fn sensitivities(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Vec<f6
     Ok(out)
 }
 
-/// The predicted max |CP error| over one plan duration when the closed loop starts on the plan
+/// The predicted max |CP error| (over the horizon of [`ulp_amplification`]) when the closed loop starts on the plan
 /// except for component `i` of the extended state, moved by `size`: the linear model that
 /// [`ulp_amplification`] evaluates, exposed so that tests can hold it against a simulation.
 pub fn start_response(robot: &Robot, plan: &Plan, poles: &[f64], i: usize, size: f64) -> Result<f64> {
