@@ -155,8 +155,8 @@ fn the_predicted_response_to_a_start_perturbation_matches_the_simulated_plant() 
 /// The adaptive default from n = 7 on controls its error on the CP (`sim.cp_tol`, 1e-8 m by
 /// default there): with poles at −20 it holds the n = 8 and 12 on-path runs within 1e-6 m as
 /// RK4 does above. Without it the step control chases the rounding of the high controller
-/// states and stops at its step budget (BENCHMARKS.md, "Large n"). Measured: CP error 3.4e-11 m
-/// at n = 12 in 5 s.
+/// states and stops at its step budget (BENCHMARKS.md, "Large n"). Measured: CP error 3.0e-11 m
+/// at n = 12 in 3.3 s.
 #[test]
 fn the_adaptive_default_with_cp_error_control_holds_the_n_8_and_12_runs() {
     for n in [8usize, 12] {
