@@ -1,7 +1,7 @@
 //! How far the exact closed loop strays from its plan after one unit in the last place of one
 //! state component: the floor that rounding sets on every run, and how the poles move it.
 //!
-//! The closed loop makes the CP error e follow the designed linear dynamics (Eq. 27 with the
+//! The closed loop makes the CP error e follow the designed linear dynamics (Eqs. 41–42 with the
 //! gains of `track.poles`), so a perturbation δy of the extended state at time t₀ becomes the
 //! error jet E = −J δy (J the Jacobian of the reverse map, state → CP jet) and then
 //! e(t) = [exp(A(t − t₀)) E]₀. For a chain of n links J spans many orders of magnitude: its
@@ -35,9 +35,10 @@ const FD_STEP: f64 = 1e-6;
 /// The largest predicted CP deviation from one ulp of one state component.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Amplification {
-    /// max over components, perturbation times and the following plan duration of |e(t)| (m).
+    /// max over components, perturbation times and the response horizon of |e(t)| (m).
     pub deviation: f64,
-    /// The component that gives it, named as in the CSV header (`theta_1`, `zeta_n^(3)`, …).
+    /// The component that gives it: `x0`, `y0`, `theta_i`, `xd0`, `yd0`, `thetad_i` or
+    /// `zeta_n^(k)` (the CSV's x0 … th_i … dth_i … zeta_k), from [`component_name`].
     pub component: String,
     /// When that perturbation was applied (s).
     pub time: f64,
