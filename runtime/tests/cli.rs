@@ -278,3 +278,24 @@ fn robust_is_thread_independent_and_joins_the_index() {
     let no_track = xynr().args(["robust", file.to_str().unwrap(), "--out", o.to_str().unwrap()]).output().unwrap();
     assert!(!no_track.status.success() && String::from_utf8_lossy(&no_track.stderr).contains("[track]"));
 }
+
+/// `xynr check` ends with the closed loop's rounding floor: for issue 14's twelve rods with the
+/// scenario's poles at −20 it is far below the self-check's tolerance and no warning follows;
+/// with the same plan at −2 it is above a kilometre and the warning names the fix.
+#[test]
+fn check_prints_the_rounding_floor_and_warns_when_the_poles_are_too_slow() {
+    let d = tmpdir("floor");
+    let fast = include_str!("../../scenarios/twelve-rods-gravity.toml");
+    for (poles, warned) in [("-20.0", false), ("-2.0", true)] {
+        let file = d.join(format!("rods{poles}.toml"));
+        std::fs::write(&file, fast.replace("poles = [-20.0]", &format!("poles = [{poles}]"))).unwrap();
+        let out = xynr().args(["check", file.to_str().unwrap()]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let floor = stdout.lines().find(|l| l.starts_with("rounding floor (track.poles): one ulp of ")).unwrap_or_else(|| panic!("{stdout}"));
+        let metres: f64 = floor.split("by up to ").nth(1).and_then(|r| r.split(' ').next()).and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("{floor}"));
+        assert!(if warned { metres > 1e3 } else { metres < 1e-10 }, "poles {poles}: {floor}");
+        assert!(stdout.contains("  with the poles scaled x2.5: "), "{stdout}");
+        assert_eq!(stdout.contains("warning: above 1e-8 m") && stdout.contains("use faster poles"), warned, "poles {poles}: {stdout}");
+    }
+}
