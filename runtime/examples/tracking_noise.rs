@@ -8,7 +8,10 @@
 //! (state → CP jet) amplified by the gains w_j of the tracking law u = u_ref + Σ w_j (CP_ref^(j) −
 //! CP^(j)): no integrator is involved, so it is a floor that no step size or tolerance can go below.
 //! The last column moves the nominal state's θ_1 by one unit in its last place (2.2e-16 rad near
-//! π/2) and prints the change of u: how well a state stored in f64 determines u at all.
+//! π/2) and prints the change of u: how well a state stored in f64 determines u at all. The
+//! last column is the rounding floor `xynr check` prints: how far one ulp of one state component
+//! moves CP_n in the exact closed loop, which is what decides whether a run can hold its plan
+//! (BENCHMARKS.md, "Large n").
 use runtime::maps::specialised::{select, Impl};
 use runtime::maps::{FlatOutput, TrackStep};
 use runtime::plan::planner::{gains_from_poles, Plan};
@@ -26,8 +29,8 @@ fn rest(n: usize) -> [Vec<f64>; 2] {
 }
 
 fn main() -> runtime::Result<()> {
-    println!("| n | impl | largest gain w_j | max |u_ref| (m/s^(2n+2)) | max |u − u_ref| | relative | max |Δu| for θ_1 ± 1 ulp, relative |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| n | impl | largest gain w_j | max |u_ref| (m/s^(2n+2)) | max |u − u_ref| | relative | max |Δu| for θ_1 ± 1 ulp, relative | rounding floor (m) |");
+    println!("|---|---|---|---|---|---|---|---|");
     for n in 2..=12usize {
         // a uniform rod of 0.3 m: centre of mass at 0.15 m, inertia m·L²/12 about it
         let links = (0..n).map(|_| PassiveLink { mass: 1.0, com: 0.15, inertia: 0.09 / 12.0, spacing: None }).collect();
@@ -37,6 +40,7 @@ fn main() -> runtime::Result<()> {
         let k = 2 * n + 2;
         let gains = gains_from_poles(&[-2.0], k)?;
         let w_max = gains.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+        let floor = runtime::sim::amplification::ulp_amplification(&robot, &plan, &[-2.0])?.deviation;
         let imps: &[(Impl, &str)] = if n <= 6 { &[(Impl::Generated, "generated"), (Impl::Generic, "generic")] } else { &[(Impl::Generic, "generic")] };
         for &(imp, name) in imps {
             let mut maps = select(&robot, imp)?;
@@ -59,7 +63,7 @@ fn main() -> runtime::Result<()> {
                 maps.track_step_into(&y, [&rx, &ry], &gains, &mut step)?;
                 ulp = ulp.max((step.u[0] - u0[0]).hypot(step.u[1] - u0[1]));
             }
-            println!("| {n} | {name} | {w_max:.2e} | {u_ref:.3e} | {noise:.3e} | {:.1e} | {:.1e} |", noise / u_ref, ulp / u_ref);
+            println!("| {n} | {name} | {w_max:.2e} | {u_ref:.3e} | {noise:.3e} | {:.1e} | {:.1e} | {floor:.1e} |", noise / u_ref, ulp / u_ref);
         }
     }
     Ok(())
