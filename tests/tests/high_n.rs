@@ -168,3 +168,18 @@ fn the_adaptive_default_with_cp_error_control_holds_the_n_8_and_12_runs() {
         assert!(s.max_error < 1e-6 && dev.base < 1e-6 && dev.angle < 1e-6, "n = {n}: CP {:.3e} m, base {:.3e} m, angles {:.3e} rad", s.max_error, dev.base, dev.angle);
     }
 }
+
+/// Below n = 7 `sim.cp_tol` is off by default, and fast poles need it too: n = 3 with poles at
+/// −20 stops at its step budget with a hint that names it, and finishes "ok" with it. Measured:
+/// stopped at t = 0.54 s; with cp_tol = 1e-8, CP error 4.0e-12 m.
+#[test]
+fn fast_poles_below_n_7_need_cp_tol_and_the_stop_says_so() {
+    let sc = rods_with(3, "poles = [-20.0]", "dt = 0.01");
+    let s = run(&sc, Impl::Auto, &mut std::io::sink()).unwrap();
+    let (_, why) = s.stopped.clone().unwrap_or_else(|| panic!("the default now finishes ({:.3e} m): update this test and the README", s.max_error));
+    assert!(why.contains("sim.cp_tol = 1e-8"), "{why}");
+    let sc = rods_with(3, "poles = [-20.0]", "dt = 0.01\ncp_tol = 1e-8");
+    let s = run(&sc, Impl::Auto, &mut std::io::sink()).unwrap();
+    assert_eq!(s.status(), "ok", "{:?}", s.stopped);
+    assert!(s.max_error < 1e-10, "CP error {:.3e} m", s.max_error);
+}
