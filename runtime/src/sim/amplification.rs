@@ -98,6 +98,19 @@ impl Probe {
         Ok(y)
     }
 
+    /// The nominal extended states at the sample times (with the times), and each component's
+    /// scale: its largest magnitude along them.
+    fn samples(&mut self, plan: &Plan) -> Result<(Vec<(f64, Vec<f64>)>, Vec<f64>)> {
+        let states = (0..SAMPLE_TIMES)
+            .map(|s| {
+                let t = plan.duration() * s as f64 / (SAMPLE_TIMES - 1) as f64;
+                self.nominal(plan, t).map(|y| (t, y))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let scale = (0..Layout::new(self.n).extended_len()).map(|i| states.iter().fold(0.0f64, |m, (_, y)| m.max(y[i].abs()))).collect();
+        Ok((states, scale))
+    }
+
     /// max over the horizon of |e(t)| after component `i` of `y` moves by `size`; `scale`
     /// sets the central-difference step.
     fn response(&mut self, y: &[f64], i: usize, size: f64, scale: f64) -> Result<f64> {
@@ -135,14 +148,7 @@ impl Probe {
 pub fn ulp_amplification(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Amplification> {
     let mut probe = Probe::new(robot, plan, poles)?;
     let n = robot.n();
-    // the nominal extended states at the sample times, and each component's scale along them
-    let states = (0..SAMPLE_TIMES)
-        .map(|s| {
-            let t = plan.duration() * s as f64 / (SAMPLE_TIMES - 1) as f64;
-            probe.nominal(plan, t).map(|y| (t, y))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let scale: Vec<f64> = (0..Layout::new(n).extended_len()).map(|i| states.iter().fold(0.0f64, |m, (_, y)| m.max(y[i].abs()))).collect();
+    let (states, scale) = probe.samples(plan)?;
     let mut best = Amplification { deviation: 0.0, component: component_name(n, 0), time: 0.0 };
     for (t0, y) in &states {
         for (i, &s) in scale.iter().enumerate() {
@@ -164,13 +170,12 @@ pub fn ulp_amplification(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Am
 /// perturbation of it, over the sample times along the plan.
 pub fn sensitivities(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Vec<f64>> {
     let mut probe = Probe::new(robot, plan, poles)?;
-    let len = Layout::new(robot.n()).extended_len();
-    let states = (0..SAMPLE_TIMES)
-        .map(|s| probe.nominal(plan, plan.duration() * s as f64 / (SAMPLE_TIMES - 1) as f64))
-        .collect::<Result<Vec<_>>>()?;
-    let scale: Vec<f64> = (0..len).map(|i| states.iter().fold(0.0f64, |m, y| m.max(y[i].abs())).max(1e-3)).collect();
+    let (states, scale) = probe.samples(plan)?;
+    // a floor for the difference step of components that are (nearly) zero along the plan
+    let scale: Vec<f64> = scale.iter().map(|s| s.max(1e-3)).collect();
+    let len = scale.len();
     let mut out = vec![0.0f64; len];
-    for y in &states {
+    for (_, y) in &states {
         for i in 0..len {
             let size = FD_STEP * scale[i];
             out[i] = out[i].max(probe.response(y, i, size, scale[i])? / size);
