@@ -108,9 +108,9 @@ fn with_poles_at_minus_20_the_on_path_runs_at_n_8_and_12_hold_their_plan_within_
     }
 }
 
-/// The rounding floor separates the two cases above: one ulp of one state component moves CP_n
-/// of the exact closed loop by more than a kilometre at n = 12 with poles at −2 (1.5e8 m) and
-/// by 1.2 % of the tolerance at n = 8 (6e-2 m is the figure there), and by less than 1e-10 m at −20.
+/// The rounding floor separates the two cases above: with poles at −2, one ulp of one state
+/// component moves CP_n of the exact closed loop by more than 1 mm at n = 8 (measured 6.2e-2 m)
+/// and by more than a kilometre at n = 12 (1.5e8 m); at −20, by less than 1e-10 m.
 #[test]
 fn the_rounding_floor_is_huge_with_poles_at_minus_2_and_negligible_at_minus_20() {
     for (n, slow_above) in [(8usize, 1e-3), (12, 1e3)] {
