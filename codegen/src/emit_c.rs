@@ -450,8 +450,11 @@ const char *{m}_status_name(int status)
     }
 }
 
+/// Named argument lengths, in the harness's record order.
+type Lens = Vec<(&'static str, usize)>;
+
 /// Input and output lengths of one function for n links, in the harness's record order.
-fn io_lens(kind: FnKind, n: usize) -> (Vec<(&'static str, usize)>, Vec<(&'static str, usize)>) {
+fn io_lens(kind: FnKind, n: usize) -> (Lens, Lens) {
     let (k1, k0, ns) = (2 * n + 3, 2 * n + 2, 4 * n + 4);
     match kind {
         FnKind::FlatMap => (

@@ -42,9 +42,7 @@ fn bad_arguments_give_clear_errors() {
     assert!(e.contains("too large"), "{e}");
     let m = emit(1).unwrap();
     let bad = std::path::Path::new("/proc/xynr-codegen-unwritable");
-    let e = codegen::files::sync_module(bad, &m, Mode::Write)
-        .err()
-        .expect("unwritable dir is rejected");
+    let e = codegen::files::sync_module(bad, &m, Mode::Write).expect_err("unwritable dir is rejected");
     assert!(format!("{e:#}").contains("cannot"), "{e:#}");
 }
 

@@ -39,8 +39,11 @@ impl Rhs for Loop<'_> {
 
 /// The restricted three-body problem with the Arenstorf orbit's initial values.
 struct Arenstorf;
-const MU: f64 = 0.012277471;
+const MU: f64 = 0.012_277_471;
+// The published digits (Hairer, Nørsett & Wanner), kept as printed rather than rounded to f64.
+#[allow(clippy::excessive_precision)]
 const ARENSTORF_Y0: [f64; 4] = [0.994, 0.0, 0.0, -2.001_585_106_379_082_522_405_378_622_24];
+#[allow(clippy::excessive_precision)]
 const ARENSTORF_T: f64 = 17.065_216_560_157_962_558_891_720_624_9;
 impl Rhs for Arenstorf {
     fn eval(&self, _t: f64, y: &[f64], dy: &mut [f64]) -> runtime::Result<()> {
@@ -137,6 +140,7 @@ fn ours<R: Rhs>(rhs: &R, y0: &[f64], t_end: f64, dx: f64, rtol: f64, atol: f64) 
 /// Dop853 aborts "the problem seems to become stiff" on both closed-loop problems at every rtol
 /// here, printed by `stiff_check`). `dense`: output every dx from its dense output, else the
 /// step ends only (`OutputType::Sparse`), whose last point is y(t_end) itself.
+#[allow(clippy::too_many_arguments)] // one argument per column of the comparison table
 fn crate_run<R: Rhs>(rhs: &R, y0: &[f64], t_end: f64, dx: f64, rtol: f64, atol: f64, dopri5: bool, dense: bool) -> Run {
     let sys = Counted {
         rhs,

@@ -69,9 +69,9 @@ fn reached(code: &str, roots: &HashMap<String, usize>) -> Vec<(String, usize)> {
                 continue;
             }
             let rest = &line[i + "crate::".len()..];
-            if rest.starts_with('{') {
+            if let Some(grouped) = rest.strip_prefix('{') {
                 // a grouped import: each of its first components
-                let group = rest[1..].split('}').next().unwrap_or_default();
+                let group = grouped.split('}').next().unwrap_or_default();
                 for part in group.split(',') {
                     let name = part.trim().split("::").next().unwrap_or_default().to_string();
                     if let Some(l) = layer_of(&name).or_else(|| roots.get(&name).copied()) {

@@ -103,7 +103,7 @@ fn no_gravity_plan_matches_independent_numbers() {
     let (plan, feas) = (&r.plan, &r.feasibility);
     assert_abs_diff_eq!(feas.min_lrap[1].0, 0.053, epsilon = 1e-3);
     assert_abs_diff_eq!(feas.min_lrap[0].0, 0.101, epsilon = 1e-3);
-    let (peak, rmin, rmax, turns) = sweep(&sc, &plan);
+    let (peak, rmin, rmax, turns) = sweep(&sc, plan);
     assert_abs_diff_eq!(peak, 44.0, epsilon = 1.0);
     assert_abs_diff_eq!(rmin, 1.41, epsilon = 0.01);
     assert_abs_diff_eq!(rmax, 4.77, epsilon = 0.01);

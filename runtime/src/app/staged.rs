@@ -317,7 +317,7 @@ mod tests {
         let dest = d.path().join("run.csv");
         fs::write(&dest, "earlier").unwrap();
         let s = Staged::new(d.path(), "run.csv").unwrap();
-        (&*s.file()).write_all(b"half").unwrap();
+        s.file().write_all(b"half").unwrap();
         assert!(s.path().file_name().unwrap().to_str().unwrap().starts_with(".run.csv."));
         drop(s);
         assert_eq!(fs::read_to_string(&dest).unwrap(), "earlier");
@@ -334,8 +334,8 @@ mod tests {
         let a = Staged::new(d.path(), "x.csv").unwrap();
         let b = Staged::new(d.path(), "x.csv").unwrap();
         assert_ne!(a.path(), b.path());
-        (&*a.file()).write_all(b"a").unwrap();
-        (&*b.file()).write_all(b"b").unwrap();
+        a.file().write_all(b"a").unwrap();
+        b.file().write_all(b"b").unwrap();
         a.commit(&d.path().join("x.csv")).unwrap();
         b.commit(&d.path().join("x.csv")).unwrap();
         assert_eq!(fs::read_to_string(d.path().join("x.csv")).unwrap(), "b");

@@ -203,7 +203,7 @@ fn input<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A
 /// A length-checked output buffer viewed as the module's array (no copy).
 fn output<'a, A: Arr>(what: &'static str, n: usize, v: &'a mut [f64]) -> Result<&'a mut A> {
     let got = v.len();
-    A::from_mut(v).ok_or_else(|| XynrError::WrongLength {
+    A::from_mut(v).ok_or(XynrError::WrongLength {
         what,
         n: Some(n),
         expected: A::LEN,
@@ -432,7 +432,7 @@ fn first_input_error(n: usize, sigma: &[f64], cx: &[f64], cy: &[f64]) -> XynrErr
 /// A length-checked input viewed as the module's array, without the finiteness check (the
 /// tracking law's non-finite reference or gains show up as a non-finite u, as in the generic route).
 fn output_ref<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A> {
-    A::from_ref(v).ok_or_else(|| XynrError::WrongLength {
+    A::from_ref(v).ok_or(XynrError::WrongLength {
         what,
         n: Some(n),
         expected: A::LEN,

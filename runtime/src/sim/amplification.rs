@@ -25,6 +25,10 @@ use crate::sim::error_model::ErrorModel;
 
 /// Times along the plan at which the nominal state is perturbed (both ends included).
 const SAMPLE_TIMES: usize = 9;
+
+/// A sample time with the nominal extended state there.
+type TimedState = (f64, Vec<f64>);
+
 /// Points of the response grid at least (over the horizon, below).
 const RESPONSE_GRID: usize = 200;
 /// Grid steps per time constant 1/|p| of the fastest pole: the transient peaks at (K−1)/|p|.
@@ -115,7 +119,7 @@ impl Probe {
 
     /// The nominal extended states at the sample times (with the times), and each component's
     /// scale: its largest magnitude along them.
-    fn samples(&mut self, plan: &Plan) -> Result<(Vec<(f64, Vec<f64>)>, Vec<f64>)> {
+    fn samples(&mut self, plan: &Plan) -> Result<(Vec<TimedState>, Vec<f64>)> {
         let states = (0..SAMPLE_TIMES)
             .map(|s| {
                 let t = plan.duration() * s as f64 / (SAMPLE_TIMES - 1) as f64;

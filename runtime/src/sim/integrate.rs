@@ -234,7 +234,7 @@ fn check_options(o: &Dopri5Options) -> Result<()> {
             message,
         })
     };
-    if !(o.rtol.is_finite() && o.rtol >= 0.0) || !(o.atol.is_finite() && o.atol >= 0.0) || o.rtol + o.atol <= 0.0 {
+    if !(o.rtol.is_finite() && o.rtol >= 0.0 && o.atol.is_finite() && o.atol >= 0.0) || o.rtol + o.atol <= 0.0 {
         return bad(
             "rtol/atol",
             format!(
@@ -562,8 +562,8 @@ mod tests {
     fn dp5_has_order_five() {
         let e = std::f64::consts::E;
         let (c, s) = (1f64.cos(), 1f64.sin());
-        let cases: [(fn(f64, &[f64], &mut [f64]) -> Result<()>, Vec<f64>, Vec<f64>); 2] =
-            [(exp_rhs, vec![1.0], vec![e]), (osc_rhs, vec![1.0, 0.0], vec![c, -s])];
+        type Case = (fn(f64, &[f64], &mut [f64]) -> Result<()>, Vec<f64>, Vec<f64>);
+        let cases: [Case; 2] = [(exp_rhs, vec![1.0], vec![e]), (osc_rhs, vec![1.0, 0.0], vec![c, -s])];
         for (rhs, y0, exact) in cases.iter() {
             let e1 = dp_fixed_error(*rhs, y0, exact, 8);
             let e2 = dp_fixed_error(*rhs, y0, exact, 16);

@@ -54,7 +54,7 @@ pub fn main(args: Args) -> Result<()> {
     let outcomes = rb::sweep(&resolved, &spec, &trials, threads, &|| pb.inc(1))?;
     let path = out.join(format!("{entry}.csv"));
     let csv = Staged::new(&out, &format!("{entry}.csv"))?;
-    (&*csv.file())
+    csv.file()
         .write_all(rb::csv(&outcomes).as_bytes())
         .with_context(|| format!("cannot write {}", csv.path().display()))?;
     let dir = StagedDir::new(&out, &entry)?;

@@ -14,11 +14,14 @@ const S: u32 = SUPERSAMPLE;
 const PANEL: u32 = 340;
 const TITLE: u32 = 44;
 
+/// One trial of a series: (value, final error, success).
+type Point = (f64, f64, bool);
+
 /// One panel: its series share the x axis (the perturbed value).
 struct Panel {
     x_label: String,
     /// (label, points (value, final error, success)).
-    series: Vec<(String, Vec<(f64, f64, bool)>)>,
+    series: Vec<(String, Vec<Point>)>,
 }
 
 /// The panels of one criterion: the model criterion has one for the factors on m, d, I and one
