@@ -12,8 +12,8 @@ use runtime::maps::{FlatOutput, TrackStep};
 use runtime::plan::planner::gains_from_poles;
 use runtime::sim::amplification::ulp_amplification;
 
-/// The scenario file of `scenarios/twelve-rods-gravity.toml`'s robot with n rods and no `[track]` table (so with
-/// `track.poles = "auto"`); `sim` is the `[sim]` table's body.
+/// The scenario file of `scenarios/twelve-rods-gravity.toml`'s robot with n rods and no `[track]`
+/// table (so with `track.poles = "auto"`); `sim` is the `[sim]` table's body.
 fn rods(n: usize, sim: &str) -> Scenario {
     rods_with(n, "", sim)
 }
