@@ -18,6 +18,7 @@ pub mod robust;
 #[cfg(feature = "cli")]
 pub mod run;
 pub mod scenario;
+pub mod scenario_optimize;
 #[cfg(feature = "cli")]
 pub mod solve_line;
 #[cfg(feature = "cli")]

@@ -3,33 +3,67 @@
 //! settings. Every command plans here, once; the run, the report and the sweeps take the result.
 //!
 //! [`resolve`] runs its stages in order, each reading the scenario and what the stages before it
-//! chose: the duration, the plan, the tracking settings. A stage that changes the plan (such as
-//! an optimisation) goes between the plan and the tracking settings, and a setting chosen from
-//! the plan (such as poles picked for it) goes in [`tracking`].
+//! chose: the duration, the plan, the optimisation (`[plan.optimize]`, which replaces the plan
+//! by the optimised one and keeps the minimal plan beside it), the tracking settings. A setting
+//! chosen from the plan (such as poles picked for it) goes in [`tracking`].
 
 use crate::app::scenario::{check_grid, PlanDuration, Scenario};
 use crate::error::Result;
 use crate::maps::generic::Generic;
 use crate::maps::specialised::Impl;
 use crate::plan::limits::{plan_and_check, shortest_duration, LimitCheck, Shortest, Usage};
+use crate::plan::optimize::{optimize, shortest_optimized, OptimizeSpec, Progress, SolveStats};
 use crate::plan::planner::{Feasibility, Plan};
 use crate::sim::simulate::{Method, TrackConfig};
+use std::time::Duration;
 
 /// A scenario with its plan: everything a run, a report or a sweep needs.
 #[derive(Debug, Clone)]
 pub struct Resolved {
     /// The scenario as parsed.
     pub scenario: Scenario,
-    /// The plan through the via points, over the resolved duration ([`Plan::duration`]).
+    /// The plan through the via points, over the resolved duration ([`Plan::duration`]): the
+    /// optimised plan when `[plan.optimize]` asks for one, else the minimal plan.
     pub plan: Plan,
     /// Its feasibility: the smallest |ζ_i^(0)| and |cos(θ_i − θ_{i+1})| along it.
     pub feasibility: Feasibility,
     /// Peak use of each `[plan.limits]` bound along it (empty without limits).
     pub usage: Vec<Usage>,
-    /// When `plan.duration = "shortest"`: the search that chose the duration.
+    /// When `plan.duration = "shortest"`: the search over minimal plans (with `[plan.optimize]`
+    /// its T* is the minimal plan's, and [`Optimization::shortest`] has the optimised one).
     pub shortest: Option<Shortest>,
+    /// What the optimisation stage did; `None` without `[plan.optimize]` (or with extra = 0).
+    pub optimization: Option<Optimization>,
     /// How the closed loop tracks the plan.
     pub tracking: Tracking,
+}
+
+/// The optimisation stage's result: the plan it started from and how the solve went.
+#[derive(Debug, Clone)]
+pub struct Optimization {
+    /// `[plan.optimize]` as parsed.
+    pub spec: OptimizeSpec,
+    /// The minimal plan over the same duration as [`Resolved::plan`].
+    pub minimal: Plan,
+    /// The free coefficients (x's then y's) of the optimised plan.
+    pub coefficients: Vec<f64>,
+    /// Costs, evaluations, time, status and active limits of the solve at the final duration.
+    pub stats: SolveStats,
+    /// When `plan.duration = "shortest"`: the search over optimised plans.
+    pub shortest: Option<OptimizedShortest>,
+}
+
+/// The time-optimal search over optimised plans (beside [`Resolved::shortest`], the minimal one).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizedShortest {
+    /// T*: the smallest duration at which the optimiser met every limit (s).
+    pub duration: f64,
+    /// The largest duration below it where it met none, and why.
+    pub infeasible_below: f64,
+    pub reason_below: String,
+    /// Durations tried, and the whole search's time.
+    pub tried: usize,
+    pub time: Duration,
 }
 
 /// The tracking settings of the closed loop, as resolved for the plan.
@@ -69,13 +103,30 @@ impl Resolved {
 }
 
 /// Resolves `sc`: the duration, the plan (checked for feasibility and against every limit along
-/// its whole length), the tracking settings.
+/// its whole length), the optimisation, the tracking settings.
 pub fn resolve(sc: &Scenario) -> Result<Resolved> {
+    resolve_with(sc, &mut |_| {})
+}
+
+/// [`resolve`], reporting the optimiser's progress to `progress` (the commands' progress line).
+pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Result<Resolved> {
     let mut maps = Generic::new(&sc.robot)?;
     let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
     let (duration, shortest) = duration(sc, &mut maps, &mut check)?;
     check_grid(duration, sc.dt)?;
-    let (plan, feasibility, usage) = plan_and_check(&mut maps, &mut check, &sc.start, &sc.goal, duration, &sc.vias)?;
+    let (plan, feasibility, usage, optimization) = match sc.optimize.filter(|o| o.extra > 0) {
+        None => {
+            let (plan, feasibility, usage) =
+                plan_and_check(&mut maps, &mut check, &sc.start, &sc.goal, duration, &sc.vias)?;
+            (plan, feasibility, usage, None)
+        }
+        Some(spec) => {
+            let (plan, o) = optimized(sc, &mut maps, &spec, duration, shortest.as_ref(), progress)?;
+            check_grid(plan.duration(), sc.dt)?;
+            let feasibility = plan.check_feasible(&mut maps)?;
+            (plan, feasibility, o.stats.usage.clone(), Some(o))
+        }
+    };
     let tracking = tracking(sc, &plan);
     Ok(Resolved {
         scenario: sc.clone(),
@@ -83,8 +134,59 @@ pub fn resolve(sc: &Scenario) -> Result<Resolved> {
         feasibility,
         usage,
         shortest,
+        optimization,
         tracking,
     })
+}
+
+/// The optimisation stage: the plan of `spec` over `duration`, or with `duration = "shortest"`
+/// the time-optimal one, searched down from the minimal plan's T* (`minimal_shortest`). The
+/// optimiser returns only plans that pass the continuous limit check.
+fn optimized(
+    sc: &Scenario,
+    maps: &mut Generic,
+    spec: &OptimizeSpec,
+    duration: f64,
+    minimal_shortest: Option<&Shortest>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Plan, Optimization)> {
+    let (o, shortest) = match minimal_shortest {
+        None => {
+            let minimal = Plan::with_vias(maps, &sc.start, &sc.goal, duration, &sc.vias)?;
+            let o = optimize(&sc.robot, &sc.base, maps, &minimal, &sc.plan_limits, spec, progress)?;
+            (o, None)
+        }
+        Some(s) => {
+            let r = shortest_optimized(
+                &sc.robot,
+                &sc.base,
+                maps,
+                &sc.start,
+                &sc.goal,
+                &sc.vias,
+                &sc.plan_limits,
+                spec,
+                s.duration,
+                progress,
+            )?;
+            let search = OptimizedShortest {
+                duration: r.duration,
+                infeasible_below: r.infeasible_below,
+                reason_below: r.reason_below,
+                tried: r.tried,
+                time: r.time,
+            };
+            (r.optimized, Some(search))
+        }
+    };
+    let optimization = Optimization {
+        spec: *spec,
+        minimal: o.minimal,
+        coefficients: o.coefficients,
+        stats: o.stats,
+        shortest,
+    };
+    Ok((o.plan, optimization))
 }
 
 /// The plan's duration: the given one, or the result of the shortest-duration search.

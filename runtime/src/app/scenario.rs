@@ -8,6 +8,7 @@ use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
 use crate::plan::limits::Limits;
+use crate::plan::optimize::OptimizeSpec;
 use crate::plan::planner::Via;
 use crate::sim::simulate::{Method, StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
 use crate::validate::{field_finite, field_len, field_positive, invalid};
@@ -97,6 +98,9 @@ struct RawPlan {
     limits: Option<RawLimits>,
     #[serde(default)]
     via: Vec<RawVia>,
+    /// `[plan.optimize]`, read key by key by [`crate::app::scenario_optimize`].
+    #[serde(default)]
+    optimize: Option<toml::Table>,
 }
 
 /// `duration = 10.0` or `duration = "shortest"`.
@@ -279,6 +283,9 @@ pub struct Scenario {
     pub plan_limits: Limits,
     /// `[[plan.via]]` points the plan passes through.
     pub vias: Vec<Via>,
+    /// `[plan.optimize]`: the cost and free coefficients the optimiser chooses the plan by
+    /// ([`crate::app::resolve`]); `None` keeps the minimal plan.
+    pub optimize: Option<OptimizeSpec>,
     /// Joint limits of the actuated base, when given.
     pub joint_limits: Option<[[f64; 2]; 2]>,
     /// Extended start and goal states (q, q̇, ζ^(0..2n−1)).
@@ -578,6 +585,12 @@ impl Scenario {
         let base = base(&raw.robot.base)?;
         let plan_limits = plan_limits(&raw.plan.limits)?;
         let vias = plan_vias(&raw.plan.via)?;
+        let optimize = raw
+            .plan
+            .optimize
+            .as_ref()
+            .map(crate::app::scenario_optimize::parse)
+            .transpose()?;
         let duration = match &raw.plan.duration {
             RawDuration::Seconds(t) => {
                 if raw.plan.max_duration.is_some() {
@@ -786,6 +799,7 @@ impl Scenario {
             duration,
             plan_limits,
             vias,
+            optimize,
             start,
             goal,
             track_start,
@@ -806,5 +820,11 @@ impl Scenario {
     /// Number of passive links.
     pub fn n(&self) -> usize {
         self.robot.n()
+    }
+
+    /// True when `[plan.optimize]` asks for free coefficients (`extra` > 0), so that the plan
+    /// is optimised rather than the minimal one.
+    pub fn optimizes(&self) -> bool {
+        self.optimize.is_some_and(|o| o.extra > 0)
     }
 }

@@ -1,12 +1,13 @@
 //! The progress line on stderr while a plan optimisation runs: evaluations, the cost reached
 //! relative to the minimal plan, the duration being tried (shortest-duration search) and the
-//! time so far.
+//! time so far (of the whole search, when it is one).
 //!
 //! A solve that finishes within [`QUIET_FOR`] prints nothing (most n = 2 solves take well under
 //! a second, and a line that flashes for a frame only clutters the output); after that the line
 //! appears and is redrawn at most every [`REDRAW_EVERY`], so formatting it costs the solver
 //! nothing measurable. Like the run bar, it is hidden when stderr is not a terminal.
 
+use crate::plan::optimize::Progress;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::time::{Duration, Instant};
 
@@ -15,21 +16,8 @@ pub const QUIET_FOR: Duration = Duration::from_millis(300);
 /// The shortest interval between two redraws of the message.
 pub const REDRAW_EVERY: Duration = Duration::from_millis(50);
 
-/// Where one solve is, as the optimiser reports it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SolveState {
-    /// Cost evaluations so far.
-    pub evaluations: usize,
-    /// Current cost over the minimal plan's.
-    pub ratio: f64,
-    /// Time since the solve started.
-    pub elapsed: Duration,
-    /// The duration being tried when searching the shortest one (s).
-    pub duration: Option<f64>,
-}
-
 /// The text of the line for `s` (what [`SolveLine`] shows).
-pub fn message(label: &str, s: &SolveState) -> String {
+pub fn message(label: &str, s: &Progress) -> String {
     let at = match s.duration {
         Some(t) => format!(" at T = {t:.4} s"),
         None => String::new(),
@@ -52,6 +40,9 @@ pub struct SolveLine {
     bar: Option<ProgressBar>,
     target: Option<ProgressDrawTarget>,
     last: Option<Instant>,
+    /// When the line was made: a shortest-duration search is many solves, each reporting its
+    /// own elapsed time, and the line shows (and waits [`QUIET_FOR`] on) the whole search's.
+    created: Instant,
 }
 
 impl SolveLine {
@@ -67,11 +58,16 @@ impl SolveLine {
             bar: None,
             target: Some(target),
             last: None,
+            created: Instant::now(),
         }
     }
 
     /// Takes the optimiser's report; shows or redraws the line when it is due.
-    pub fn update(&mut self, s: &SolveState) {
+    pub fn update(&mut self, s: &Progress) {
+        let s = &Progress {
+            elapsed: s.elapsed.max(self.created.elapsed()),
+            ..*s
+        };
         if s.elapsed < QUIET_FOR {
             return;
         }
@@ -155,8 +151,8 @@ mod tests {
         }
     }
 
-    fn state(evaluations: usize, ms: u64, duration: Option<f64>) -> SolveState {
-        SolveState {
+    fn state(evaluations: usize, ms: u64, duration: Option<f64>) -> Progress {
+        Progress {
             evaluations,
             ratio: 0.5123,
             elapsed: Duration::from_millis(ms),
@@ -194,7 +190,7 @@ mod tests {
 
     #[test]
     fn an_infeasible_start_is_named() {
-        let s = SolveState {
+        let s = Progress {
             ratio: f64::INFINITY,
             ..state(3, 400, None)
         };

@@ -149,6 +149,22 @@ enum Kind {
     Zeta(usize),
 }
 
+impl Kind {
+    /// The scenario field of the limit this constraint imposes, for errors.
+    fn field(&self, limits: &Limits) -> String {
+        match self {
+            Kind::Accel => "plan.limits.accel".into(),
+            Kind::BaseSpeed => "plan.limits.base_speed".into(),
+            Kind::Force => "plan.limits.force".into(),
+            Kind::Zeta(_) if limits.zeta_margin.is_some() => "plan.limits.zeta_margin".into(),
+            Kind::Zeta(i) => format!(
+                "the default singularity margin (|zeta_{}^(0)| >= {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest; set plan.limits.zeta_margin to choose it)",
+                i + 1
+            ),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Bound {
     kind: Kind,
@@ -508,13 +524,24 @@ fn optimize_from(
         evaluations += evals;
         x = xs;
         let e = problem.eval(&x);
-        let worst = e.cons.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        let (k, worst) = e
+            .cons
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |m, (k, v)| if v > m.1 { (k, v) } else { m });
         if !e.ok || worst > 1e-6 {
+            let nb = problem.bounds.len().max(1);
+            let failing = problem
+                .bounds
+                .get(k % nb)
+                .map(|b| (b.kind.field(limits), problem.nodes[k / nb].t));
             return Err(infeasible(
                 limits,
                 &status,
                 worst,
                 duration.unwrap_or(minimal.duration()),
+                failing.filter(|_| e.ok),
             ));
         }
         let plan = family.plan(&x)?;
@@ -561,12 +588,27 @@ fn optimize_from(
     })
 }
 
-fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64) -> XynrError {
+/// The error of a solve that ends outside the limits; `failing` is the limit of the worst
+/// constraint and its time (none when the solver ended on a singular member of the family).
+fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing: Option<(String, f64)>) -> XynrError {
+    let (field, which) = match failing {
+        Some((f, t)) => (
+            if f.starts_with("plan.limits.") {
+                f.clone()
+            } else {
+                "plan.limits".to_string()
+            },
+            format!("{f} cannot be met (worst at t = {t:.4} s, {worst:.3e} of its squared bound above it)"),
+        ),
+        None => (
+            "plan.limits".to_string(),
+            "the solver ended on a singular member of the family".to_string(),
+        ),
+    };
     XynrError::InvalidParameter {
-        field: "plan.limits".into(),
+        field,
         message: format!(
-            "no plan of the optimiser's family over {duration} s meets every limit ({limits_list}): SLSQP ended with {status}, worst constraint at {:.3e} of its squared bound above it; relax the limits, give a longer duration, or raise plan.optimize.extra",
-            worst,
+            "no plan of the optimiser's family over {duration} s meets every limit ({limits_list}): {which}; SLSQP ended with {status}; relax the limits, give a longer duration, or raise plan.optimize.extra",
             limits_list = limit_names(limits)
         ),
     }
@@ -603,6 +645,8 @@ fn solve(
     let m = problem.m();
     let cache: RefCell<Eval> = RefCell::new(Eval::default());
     let evals = RefCell::new(0usize);
+    // the last two costs evaluated, for the tolerance a stopped solve reached
+    let last = RefCell::new([f64::NAN; 2]);
     let prob = RefCell::new(problem);
     let progress = RefCell::new(progress);
     let get = |x: &[f64]| {
@@ -610,6 +654,10 @@ fn solve(
         if c.x.as_slice() != x {
             *c = prob.borrow_mut().eval(x);
             *evals.borrow_mut() += 1;
+            if c.ok {
+                let mut l = last.borrow_mut();
+                *l = [l[1], c.cost];
+            }
             let ratio = c.cost;
             let mut report = progress.borrow_mut();
             (*report)(&Progress {
@@ -662,13 +710,22 @@ fn solve(
     };
     let out = slsqp::minimize(objective, x0, &bounds, &cons, (), spec.max_evals, Some(tol));
     let n_evals = *evals.borrow();
+    let [a, b] = *last.borrow();
+    let reached = if ((a - b) / b).is_finite() {
+        format!(
+            "; its last two evaluations changed the cost by {:.1e} relative",
+            ((a - b) / b).abs()
+        )
+    } else {
+        String::new()
+    };
     match out {
         Ok((status, x, _)) => {
             let s = format!("{status:?}");
             let warn = matches!(status, slsqp::SuccessStatus::MaxEvalReached | slsqp::SuccessStatus::MaxTimeReached)
                 .then(|| {
                     format!(
-                        "SLSQP stopped at its evaluation budget ({} evaluations) before the relative cost tolerance {:e}; the plan meets every limit but may not be optimal",
+                        "SLSQP stopped at its evaluation budget ({} evaluations) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
                         spec.max_evals, spec.ftol
                     )
                 });
@@ -677,7 +734,7 @@ fn solve(
         Err((status, x, _)) => {
             let s = format!("{status:?}");
             let warn = Some(format!(
-                "SLSQP ended with {s} before the relative cost tolerance {:e}; the plan meets every limit but may not be optimal",
+                "SLSQP ended with {s} before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal",
                 spec.ftol
             ));
             (s, x, warn, n_evals)

@@ -1,8 +1,10 @@
-//! `xynr check`: validate a scenario, print its derived geometry and its plan's feasibility and
-//! limit use, and the rounding floor of its closed loop; no simulation.
+//! `xynr check`: validate a scenario, print its derived geometry, its plan's optimisation,
+//! feasibility and limit use, and the rounding floor of its closed loop; no simulation.
 
-use super::load;
-use crate::app::resolve::{resolve, Resolved};
+use super::{load, resolve_line};
+use crate::app::resolve::{Optimization, Resolved};
+use crate::plan::limits::Usage;
+use crate::plan::optimize::DEFAULT_ZETA_FRACTION;
 use anyhow::Result;
 use std::path::PathBuf;
 
@@ -18,7 +20,7 @@ pub fn main(args: Args) -> Result<()> {
     let sc = load(&args.file)?;
     crate::app::robust::validate(&sc)?;
     geometry(&sc);
-    let resolved = resolve(&sc)?;
+    let resolved = resolve_line(&sc)?;
     plan(&resolved);
     super::floor::print(&resolved);
     Ok(())
@@ -48,8 +50,13 @@ fn plan(resolved: &Resolved) {
         ..
     } = resolved;
     if let Some(s) = shortest {
+        let whose = if resolved.optimization.is_some() {
+            " of the minimal plan"
+        } else {
+            ""
+        };
         println!(
-            "shortest duration T* = {:.6} s ({} plans checked; T = {:.6} s fails: {})",
+            "shortest duration{whose} T* = {:.6} s ({} plans checked; T = {:.6} s fails: {})",
             s.duration, s.plans_checked, s.infeasible_below, s.reason_below
         );
         if let Some(a) = s.usage.first() {
@@ -58,6 +65,11 @@ fn plan(resolved: &Resolved) {
                 a.channel.limit, a.channel.quantity, a.value, a.channel.bound, a.time
             );
         }
+    }
+    match (&resolved.optimization, resolved.scenario.optimize) {
+        (Some(o), _) => optimization(o, shortest.as_ref().map(|s| s.duration)),
+        (None, Some(_)) => println!("plan.optimize.extra = 0: the minimal plan, not optimised"),
+        (None, None) => {}
     }
     println!(
         "plan: degree {} in t/T, {} via point(s)",
@@ -79,17 +91,7 @@ fn plan(resolved: &Resolved) {
     if !usage.is_empty() {
         println!("limits met (sampled, peaks refined, crossings bisected); peak use of each bound:");
         for u in usage {
-            let rel = if u.channel.lower { "min" } else { "max" };
-            let cmp = if u.channel.lower { ">=" } else { "<=" };
-            println!(
-                "  plan.limits.{:<11} {rel} {:<14} = {:>11.6} ({cmp} {}): {:>5.1} % of the bound used, at t = {:.4} s",
-                u.channel.limit,
-                u.channel.quantity,
-                u.value,
-                u.channel.bound,
-                100.0 * u.usage,
-                u.time
-            );
+            println!("  {}", usage_text(u));
         }
     }
     println!(
@@ -110,4 +112,73 @@ fn plan(resolved: &Resolved) {
     for (i, (v, t)) in feas.min_cos.iter().enumerate() {
         println!("  min |cos(theta{} - theta{})| = {v:.6} at t = {t:.4} s", i + 1, i + 2);
     }
+}
+
+/// The optimisation: the time-optimal search, the costs and their ratio, the solve's effort and
+/// status (a warning when it stopped short of its tolerance), the limits it ended against.
+fn optimization(o: &Optimization, minimal_shortest: Option<f64>) {
+    let st = &o.stats;
+    if let (Some(s), Some(t_min)) = (&o.shortest, minimal_shortest) {
+        println!(
+            "shortest duration of the optimised plans T* = {:.6} s beside the minimal plan's {t_min:.6} s ({:.4} of it; {} durations optimised in {:.2} s; T = {:.6} s fails: {})",
+            s.duration,
+            s.duration / t_min,
+            s.tried,
+            s.time.as_secs_f64(),
+            s.infeasible_below,
+            s.reason_below
+        );
+    }
+    println!(
+        "plan optimised (plan.optimize: cost = {}, extra = {} free coefficients per axis, over {} s):",
+        o.spec.cost.describe(),
+        o.spec.extra,
+        o.minimal.duration()
+    );
+    println!(
+        "  cost: minimal plan {:.6e}, optimised {:.6e}, ratio {:.4} ({} Gauss-Legendre nodes, estimated relative error {:.1e})",
+        st.minimal_cost, st.cost, st.ratio, st.quadrature_points, st.quadrature_error
+    );
+    let tail = if o.shortest.is_some() { " (at T*)" } else { "" };
+    println!(
+        "  solve{tail}: {} evaluations (cost and exact gradient) in {} round(s), {:.3} s; SLSQP {} (relative cost tolerance {:e}, at most {} evaluations); {} constraint points",
+        st.evaluations,
+        st.rounds,
+        st.time.as_secs_f64(),
+        st.status,
+        o.spec.ftol,
+        o.spec.max_evals,
+        st.constraint_points
+    );
+    match &st.warning {
+        Some(w) => println!("  warning: not converged: {w}"),
+        None => println!("  converged: the relative cost tolerance was met"),
+    }
+    if st.usage.is_empty() {
+        println!(
+            "  active limits: none ([plan.limits] bounds nothing; the optimiser kept every |zeta_i^(0)| above {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest)"
+        );
+    } else if st.active.is_empty() {
+        println!("  active limits: none (no bound is used to 99.9 % along the optimised plan)");
+    } else {
+        println!("  active limits (used to 99.9 % or more, by the continuous check):");
+        for u in &st.active {
+            println!("    {}", usage_text(u));
+        }
+    }
+}
+
+/// One limit's peak use: the limit, the quantity and its value against the bound, where.
+fn usage_text(u: &Usage) -> String {
+    let rel = if u.channel.lower { "min" } else { "max" };
+    let cmp = if u.channel.lower { ">=" } else { "<=" };
+    format!(
+        "plan.limits.{:<11} {rel} {:<14} = {:>11.6} ({cmp} {}): {:>5.1} % of the bound used, at t = {:.4} s",
+        u.channel.limit,
+        u.channel.quantity,
+        u.value,
+        u.channel.bound,
+        100.0 * u.usage,
+        u.time
+    )
 }

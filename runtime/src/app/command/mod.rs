@@ -1,6 +1,6 @@
 //! The `xynr` subcommands, one module each: its arguments (`Args`) and its `main`. The binary
 //! parses the command line and dispatches here; what the subcommands share (reading a scenario,
-//! preparing the output directory, the progress bar, the stopped-run message) is defined once
+//! preparing the output directory, the progress bar and the optimiser's progress line, the stopped-run message) is defined once
 //! below.
 
 pub mod bench;
@@ -21,6 +21,15 @@ use std::path::Path;
 pub fn load(file: &Path) -> Result<Scenario> {
     let text = fs::read_to_string(file).with_context(|| format!("cannot read scenario {}", file.display()))?;
     Ok(Scenario::parse(&file.display().to_string(), &text)?)
+}
+
+/// Resolves `sc` ([`crate::app::resolve`]) with the optimiser's progress line on stderr, shown
+/// only when a solve runs long and stderr is a terminal ([`crate::app::solve_line`]).
+pub fn resolve_line(sc: &Scenario) -> crate::error::Result<crate::app::resolve::Resolved> {
+    let mut line = crate::app::solve_line::SolveLine::new(&sc.name);
+    let resolved = crate::app::resolve::resolve_with(sc, &mut |p| line.update(p));
+    line.finish();
+    resolved
 }
 
 /// Creates the output directory and checks that it is writable before anything runs.

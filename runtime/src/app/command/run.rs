@@ -1,10 +1,10 @@
 //! `xynr run` and `xynr paper`: resolve scenarios, run them into CSVs, draw their figures and
 //! write the index page.
 
-use super::{load, prepare_out, progress_bar, stopped_message, ImplArg};
+use super::{load, prepare_out, progress_bar, resolve_line, stopped_message, ImplArg};
 use crate::app::publish::publish;
 use crate::app::report;
-use crate::app::resolve::{resolve, Resolved};
+use crate::app::resolve::{Optimization, Resolved};
 use crate::app::run::{self, summary_table, Summary};
 use crate::app::scenario::Scenario;
 use crate::app::staged::{self, Staged, StagedDir};
@@ -137,8 +137,11 @@ fn run_and_draw(
     }
     pb.set_message(format!("running {}", sc.name));
     let (resolved, (s, stem, csv)) = pb.suspend(|| -> Result<_> {
-        let resolved = resolve(sc).with_context(|| format!("scenario {}", sc.name))?;
+        let resolved = resolve_line(sc).with_context(|| format!("scenario {}", sc.name))?;
         run::check_csv_size(&resolved, max_csv_gb * 1e9)?;
+        if let Some(o) = &resolved.optimization {
+            eprintln!("{}: {}", sc.name, optimised_line(o));
+        }
         // what "auto" chose for track.poles and sim.cp_tol, beside the "wrote" lines
         for line in &resolved.tracking.auto {
             eprintln!("{}: {line}", sc.name);
@@ -188,4 +191,25 @@ fn run_and_draw(
         }
     });
     Ok(s)
+}
+
+/// What a run says about an optimised plan: the cost ratio, and the warning of a solve that
+/// stopped short of its tolerance.
+pub fn optimised_line(o: &Optimization) -> String {
+    let st = &o.stats;
+    let mut s = format!(
+        "the plan is optimised (cost = {}, extra = {}): cost {:.4} of the minimal plan's, {} evaluations in {:.2} s",
+        o.spec.cost.describe(),
+        o.spec.extra,
+        st.ratio,
+        st.evaluations,
+        st.time.as_secs_f64()
+    );
+    if let Some(sh) = &o.shortest {
+        s.push_str(&format!("; time-optimal T* = {:.6} s", sh.duration));
+    }
+    if let Some(w) = &st.warning {
+        s.push_str(&format!("; warning: not converged: {w}"));
+    }
+    s
 }
