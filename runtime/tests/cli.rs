@@ -182,6 +182,31 @@ fn broken() -> Vec<(&'static str, String, &'static str)> {
             "reaches zero at t = ",
         ),
         (
+            "unknown cost",
+            format!("{b}\n[plan.optimize]\ncost = \"jerk\"\n"),
+            "plan.optimize.cost: unknown cost \"jerk\"",
+        ),
+        (
+            "negative weight",
+            format!("{b}\n[plan.optimize]\ncost = {{ accel = 1.0, swing = -1.0 }}\n"),
+            "plan.optimize.cost.swing",
+        ),
+        (
+            "extra too large",
+            format!("{b}\n[plan.optimize]\ncost = \"accel\"\nextra = 99\n"),
+            "plan.optimize.extra",
+        ),
+        (
+            "optimize without cost",
+            format!("{b}\n[plan.optimize]\nextra = 4\n"),
+            "plan.optimize.cost: missing",
+        ),
+        (
+            "unknown optimize key",
+            format!("{b}\n[plan.optimize]\ncost = \"accel\"\nsolver = \"ipopt\"\n"),
+            "plan.optimize.solver",
+        ),
+        (
             "no passive links",
             b.split("[[robot.passive]]").next().unwrap().to_string() + &b[b.find("[plan]").unwrap()..],
             "robot.passive",
