@@ -588,3 +588,61 @@ fn check_prints_the_rounding_floor_and_warns_when_the_poles_are_too_slow() {
         );
     }
 }
+
+/// `xynr run` refuses before it integrates when the predicted rounding floor is above 1 m (the
+/// twelve rods with poles at −2: above a kilometre), naming the field, the floor and the fix,
+/// and leaves no CSV behind.
+#[test]
+fn run_refuses_a_closed_loop_whose_rounding_floor_is_hopeless() {
+    let d = tmpdir("hopeless");
+    let rods = include_str!("../../scenarios/twelve-rods-gravity.toml").replace("poles = [-20.0]", "poles = [-2.0]");
+    let file = d.join("slow.toml");
+    std::fs::write(&file, rods).unwrap();
+    let out_dir = d.join("out");
+    let out = xynr()
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--no-plots",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    for needle in ["track.poles", "rounding floor", "faster poles", "--ignore-floor"] {
+        assert!(err.contains(needle), "no {needle:?} in: {err}");
+    }
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(!out_dir.join("twelve-rods-gravity.csv").exists());
+}
+
+/// A stationary plan of 1e-4 s is rounding (|a| = 240 m/s² where 9.81 is exact): `check` and
+/// `run` refuse it and name `plan.duration` as the cause.
+#[test]
+fn a_plan_too_short_for_double_precision_is_refused_naming_its_duration() {
+    let d = tmpdir("tiny");
+    let grav = include_str!("../../scenarios/paper-tracking-gravity.toml");
+    let tiny = grav
+        .replace("duration = 10.0", "duration = 1e-4")
+        .replace("x0 = 2.0", "x0 = 1.0")
+        .replace("dt = 0.001", "dt = 1e-6");
+    let file = d.join("tiny.toml");
+    std::fs::write(&file, tiny).unwrap();
+    for cmd in ["check", "run"] {
+        let out_dir = d.join("out");
+        let mut c = xynr();
+        c.args([cmd, file.to_str().unwrap()]);
+        if cmd == "run" {
+            c.args(["--no-plots", "--out", out_dir.to_str().unwrap()]);
+        }
+        let out = c.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{cmd}: {err}");
+        assert!(
+            err.contains("plan.duration") && err.contains("too short"),
+            "{cmd}: {err}"
+        );
+    }
+}

@@ -14,6 +14,7 @@ use crate::maps::specialised::Impl;
 use crate::plan::limits::{plan_and_check, shortest_duration, LimitCheck, Shortest, Usage};
 use crate::plan::optimize::{optimize, shortest_optimized, OptimizeSpec, Progress, SolveStats};
 use crate::plan::planner::{Feasibility, Plan};
+use crate::plan::rounding::check_plan_floor;
 use crate::sim::simulate::{Method, TrackConfig};
 use std::time::Duration;
 
@@ -127,6 +128,10 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
             (plan, feasibility, o.stats.usage.clone(), Some(o))
         }
     };
+    // a plan made of rounding (too short a duration) is refused here, naming plan.duration;
+    // an optimised plan is judged by its minimal plan, the one the boundary data define
+    let minimal = optimization.as_ref().map_or(&plan, |o| &o.minimal);
+    check_plan_floor(&mut maps, minimal, &sc.start, &sc.goal, &sc.vias)?;
     let tracking = tracking(sc, &plan);
     Ok(Resolved {
         scenario: sc.clone(),

@@ -256,6 +256,32 @@ pub fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
     Ok(())
 }
 
+/// The predicted rounding floor (m) above which `xynr run` refuses to integrate: a run collects
+/// 10–100 times the floor ([`crate::sim::amplification`]), so above 1 m it cannot come within
+/// anything like its [`RESIDUAL_TOLERANCE`] of the plan, and the minutes it would take are lost.
+pub const HOPELESS_FLOOR: f64 = 1.0;
+
+/// Refuses, before the run, a closed loop whose predicted rounding floor (one ulp of one state
+/// component carried through the designed error dynamics) is above [`HOPELESS_FLOOR`], with
+/// the floor and the fix. A floor that cannot be computed refuses nothing: the run's own
+/// self-check still judges it.
+pub fn check_floor(resolved: &Resolved) -> Result<()> {
+    let poles = &resolved.tracking.poles;
+    let Ok(amp) = crate::sim::amplification::ulp_amplification(&resolved.scenario.robot, &resolved.plan, poles) else {
+        return Ok(());
+    };
+    if amp.deviation > HOPELESS_FLOOR {
+        return Err(XynrError::InvalidParameter {
+            field: "track.poles".into(),
+            message: format!(
+                "with poles {poles:?} the predicted rounding floor is {:.1e} m (one ulp of {} at t = {:.4} s moves CP_n that far in the exact closed loop), so the run cannot meet its {:.0e} m self-check: use faster poles with a sim.dt that resolves them (`xynr check` prints the floor for poles scaled x2.5, x5 and x10; track.poles = \"auto\" picks them), or run anyway with --ignore-floor",
+                amp.deviation, amp.component, amp.time, RESIDUAL_TOLERANCE
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Writes one row's values into `line` (cleared first), comma-separated, shortest round-trip form.
 fn csv_row(row: &Row, line: &mut String) {
     use std::fmt::Write as _;

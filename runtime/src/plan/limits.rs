@@ -224,7 +224,7 @@ impl<'a> LimitCheck<'a> {
             return Ok(Vec::new());
         }
         let big_t = plan.duration();
-        let samples = ((big_t * 400.0) as usize).clamp(2000, 200_000);
+        let samples = plan.scan_samples();
         let dt = big_t / samples as f64;
         let mut u = vec![vec![0.0; m]; samples + 1];
         let mut vals = vec![0.0; m];

@@ -1,5 +1,5 @@
-//! Planning: rest-to-rest flat-output plans, their feasibility and their actuator limits, and
-//! their export for firmware.
+//! Planning: rest-to-rest flat-output plans, their feasibility, their actuator limits and their
+//! rounding floor, and their export for firmware.
 
 pub mod export;
 pub mod family;
@@ -9,3 +9,4 @@ pub mod optimize;
 mod optimize_tests;
 pub mod planner;
 pub mod quadrature;
+pub mod rounding;

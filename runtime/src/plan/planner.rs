@@ -553,6 +553,18 @@ impl Plan {
     pub fn degree(&self) -> usize {
         self.ctrl[0].len() - 1
     }
+
+    /// How many equal steps the feasibility and limit scans sample the plan at: 400 per second
+    /// from 2000 up to 10 s, and for longer plans no more than 25 per degree of the polynomial
+    /// (at least 4000). The plan is a polynomial in λ = t/T, so what it does between two samples
+    /// depends on the spacing in λ, not in seconds: a 1000 s plan is a 10 s plan slowed down.
+    /// Sampling it 400 times a second spent 200 000 flat maps of n = 40 (minutes) on detail
+    /// that is not there. A polynomial of degree d changes sign at most d times, so 25 samples
+    /// per degree leave 25 per possible sign change, and a sampled dip is refined by bisection.
+    pub fn scan_samples(&self) -> usize {
+        let per_second = (self.duration * 400.0) as usize;
+        per_second.clamp(2000, (25 * self.degree()).max(4000))
+    }
     /// The via points the plan passes through.
     pub fn vias(&self) -> &[Via] {
         &self.vias
@@ -613,7 +625,7 @@ impl Plan {
     /// 1e-10 s, so the reported time is the first zero.
     pub fn check_feasible(&self, maps: &mut Generic) -> Result<Feasibility> {
         let n = self.n;
-        let samples = ((self.duration * 400.0) as usize).clamp(2000, 200_000);
+        let samples = self.scan_samples();
         let mut out = FlatOutput::new(n);
         let mut prev = FlatOutput::new(n);
         let mut min_lrap = vec![(f64::INFINITY, 0.0); n];

@@ -26,12 +26,23 @@ pub fn main(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// The largest n whose λ_ij `check` lists one by one.
+const LAMBDA_LIST_MAX_N: usize = 12;
+
 /// The robot's derived geometry: spacings l_i and the λ_ij.
 fn geometry(sc: &crate::app::scenario::Scenario) {
     let r = &sc.robot;
     println!("scenario {}: n = {}, g0 = {} m/s^2", sc.name, r.n(), r.g0());
     for (i, l) in r.l().iter().enumerate() {
         println!("  l{} = {l}", i + 1);
+    }
+    // n(n − 1)/2 of them: 780 at n = 40, more than anyone reads
+    if r.n() > LAMBDA_LIST_MAX_N {
+        println!(
+            "  lambda_ij: {} values, listed for n <= {LAMBDA_LIST_MAX_N}",
+            r.n() * (r.n() - 1) / 2
+        );
+        return;
     }
     for i in 0..r.n() {
         for j in i + 1..r.n() {

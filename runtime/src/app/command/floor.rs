@@ -13,7 +13,23 @@ pub fn print(resolved: &Resolved) {
     for line in &resolved.tracking.auto {
         println!("{line}");
     }
-    let amp = match ulp_amplification(&sc.robot, plan, poles) {
+    // every probe runs before anything is printed, so the spinner of a long probe (large n)
+    // never shares the terminal with the report
+    let probe = super::late::Spinner::new("probing the rounding floor");
+    let amp = ulp_amplification(&sc.robot, plan, poles);
+    let scaled: &[f64] = if amp.is_ok() { &[2.5, 5.0, 10.0] } else { &[] };
+    let faster: Vec<String> = scaled
+        .iter()
+        .map(|f| {
+            let poles: Vec<f64> = poles.iter().map(|p| p * f).collect();
+            match ulp_amplification(&sc.robot, plan, &poles) {
+                Ok(a) => format!("x{f}: {:.3e} m", a.deviation),
+                Err(_) => format!("x{f}: not computed (the error dynamics overflow)"),
+            }
+        })
+        .collect();
+    drop(probe);
+    let amp = match amp {
         Ok(a) => a,
         Err(e) => {
             println!("rounding floor (track.poles): not computed: {e}");
@@ -24,16 +40,6 @@ pub fn print(resolved: &Resolved) {
         "rounding floor (track.poles): one ulp of {} at t = {:.4} s moves CP_n by up to {:.3e} m in the exact closed loop",
         amp.component, amp.time, amp.deviation
     );
-    let faster: Vec<String> = [2.5, 5.0, 10.0]
-        .iter()
-        .map(|f| {
-            let poles: Vec<f64> = poles.iter().map(|p| p * f).collect();
-            match ulp_amplification(&sc.robot, plan, &poles) {
-                Ok(a) => format!("x{f}: {:.3e} m", a.deviation),
-                Err(_) => format!("x{f}: not computed (the error dynamics overflow)"),
-            }
-        })
-        .collect();
     println!("  with the poles scaled {}", faster.join(", "));
     if amp.deviation * 100.0 > RESIDUAL_TOLERANCE {
         println!(

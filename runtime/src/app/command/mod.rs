@@ -7,6 +7,7 @@ pub mod bench;
 pub mod check;
 pub mod export;
 pub mod floor;
+pub mod late;
 pub mod robust;
 pub mod run;
 
@@ -26,6 +27,12 @@ pub fn load(file: &Path) -> Result<Scenario> {
 /// Resolves `sc` ([`crate::app::resolve`]) with the optimiser's progress line on stderr, shown
 /// only when a solve runs long and stderr is a terminal ([`crate::app::solve_line`]).
 pub fn resolve_line(sc: &Scenario) -> crate::error::Result<crate::app::resolve::Resolved> {
+    // without an optimisation the long part is the scan of the plan (and, with "auto", the
+    // floor probes): a spinner names it once it takes more than a second
+    let _planning = sc
+        .optimize
+        .is_none()
+        .then(|| late::Spinner::new(&format!("planning {}", sc.name)));
     let mut line = crate::app::solve_line::SolveLine::new(&sc.name);
     let resolved = crate::app::resolve::resolve_with(sc, &mut |p| line.update(p));
     line.finish();

@@ -1,7 +1,7 @@
 //! `xynr run` and `xynr paper`: resolve scenarios, run them into CSVs, draw their figures and
 //! write the index page.
 
-use super::{load, prepare_out, progress_bar, resolve_line, stopped_message, ImplArg};
+use super::{late, load, prepare_out, progress_bar, resolve_line, stopped_message, ImplArg};
 use crate::app::publish::publish;
 use crate::app::report;
 use crate::app::resolve::{Optimization, Resolved};
@@ -30,6 +30,10 @@ pub struct RunOpts {
     /// prints the projection).
     #[arg(long, default_value_t = run::CSV_LIMIT_BYTES / 1e9)]
     pub max_csv_gb: f64,
+    /// Run even when the predicted rounding floor is above 1 m, where the run cannot pass its
+    /// self-check (`xynr check` prints the floor).
+    #[arg(long)]
+    pub ignore_floor: bool,
 }
 
 /// `xynr run FILE`.
@@ -84,7 +88,7 @@ fn run_all(scenarios: &[Scenario], opts: &RunOpts) -> Result<Vec<Summary>> {
     let pb = progress_bar(scenarios.len() * (1 + if plots { report::STEPS } else { 0 }));
     let (mut rows, mut reports) = (Vec::new(), Vec::new());
     for sc in scenarios {
-        rows.push(run_and_draw(sc, which, out, plots, opts.max_csv_gb, &pb, &mut reports)?);
+        rows.push(run_and_draw(sc, which, opts, &pb, &mut reports)?);
     }
     pb.finish_and_clear();
     // each run published its entry of the page with its CSV and figures
@@ -107,7 +111,8 @@ fn run_all(scenarios: &[Scenario], opts: &RunOpts) -> Result<Vec<Summary>> {
 fn run_one(resolved: &Resolved, which: Impl, out: &Path) -> Result<(Summary, String, Staged)> {
     let name = &resolved.scenario.name;
     let tmp = Staged::new(out, &format!("{name}.csv"))?;
-    let mut w = BufWriter::new(tmp.file());
+    // the bar counts the rows the run hands to the buffer; it shows once the run is long
+    let mut w = late::RowBar::new(BufWriter::new(tmp.file()), name, run::csv_rows(resolved));
     let result = run::run(resolved, which, &mut w).with_context(|| format!("scenario {name}"));
     let flushed = w.flush();
     drop(w);
@@ -122,12 +127,11 @@ fn run_one(resolved: &Resolved, which: Impl, out: &Path) -> Result<(Summary, Str
 fn run_and_draw(
     sc: &Scenario,
     which: Impl,
-    out: &Path,
-    plots: bool,
-    max_csv_gb: f64,
+    opts: &RunOpts,
     pb: &ProgressBar,
     reports: &mut Vec<report::RunReport>,
 ) -> Result<Summary> {
+    let (out, plots, max_csv_gb) = (opts.out.as_path(), !opts.no_plots, opts.max_csv_gb);
     if !(max_csv_gb.is_finite() && max_csv_gb > 0.0) {
         bail!("--max-csv-gb must be a positive number of GB, got {max_csv_gb}");
     }
@@ -139,6 +143,10 @@ fn run_and_draw(
     let (resolved, (s, stem, csv)) = pb.suspend(|| -> Result<_> {
         let resolved = resolve_line(sc).with_context(|| format!("scenario {}", sc.name))?;
         run::check_csv_size(&resolved, max_csv_gb * 1e9)?;
+        if !opts.ignore_floor {
+            let _probe = late::Spinner::new(&format!("{}: probing the rounding floor", sc.name));
+            run::check_floor(&resolved).with_context(|| format!("scenario {}", sc.name))?;
+        }
         if let Some(o) = &resolved.optimization {
             eprintln!("{}: {}", sc.name, optimised_line(o));
         }
