@@ -22,6 +22,7 @@ use crate::model::robot::Robot;
 use crate::model::state::Layout;
 use crate::plan::planner::{gains_from_poles, Plan};
 use crate::sim::error_model::ErrorModel;
+use nalgebra::{DMatrix, DVector};
 
 /// Times along the plan at which the nominal state is perturbed (both ends included).
 const SAMPLE_TIMES: usize = 9;
@@ -66,12 +67,14 @@ pub fn component_name(n: usize, i: usize) -> String {
 struct Probe {
     n: usize,
     k: usize,
-    h: f64,
     /// Grid points of the response: to the horizon, which is the plan duration or, when the
     /// error dynamics have died out before it, (K + 30)/|p|_min (t^(K−1) e^(pt) has fallen by
     /// 1e-8 from its peak there).
     points: usize,
     model: ErrorModel,
+    /// The CP error at each grid time as a linear map of the initial error jet
+    /// ([`ErrorModel::position_rows`]), computed at the first response.
+    rows: Option<DMatrix<f64>>,
     /// The tracking law's gains w_0..w_{K−1} (u = CP_ref^(K) + Σ_j w_j (CP_ref^(j) − CP^(j))).
     gains: Vec<f64>,
     maps: Generic,
@@ -95,9 +98,9 @@ impl Probe {
         Ok(Probe {
             n,
             k,
-            h,
             points,
             model,
+            rows: None,
             gains,
             maps: Generic::new(robot)?,
             plus: [vec![0.0; k], vec![0.0; k]],
@@ -136,27 +139,50 @@ impl Probe {
     /// sets the central-difference step.
     fn response(&mut self, y: &[f64], i: usize, size: f64, scale: f64) -> Result<f64> {
         let jet = self.error_jet(y, i, size, scale)?;
-        // the perturbation's own CP error at t = 0 counts too
-        let mut worst = jet[0][0].hypot(jet[1][0]);
-        self.model.reset(0.0, jet);
-        for g in 1..=self.points {
-            self.model.advance_to(g as f64 * self.h);
-            let [ex, ey] = self.model.position();
-            let d = ex.hypot(ey);
+        self.response_to(&jet, i)
+    }
+
+    /// max over the horizon of |e(t)| from the error jet `jet` of a perturbation of component `i`.
+    fn response_to(&mut self, jet: &[Vec<f64>; 2], i: usize) -> Result<f64> {
+        let rows = match self.rows.take() {
+            Some(r) => r,
+            None => self.model.position_rows(self.points).map_err(|_| self.overflow(i))?,
+        };
+        let (ex, ey) = (
+            &rows * DVector::from_column_slice(&jet[0]),
+            &rows * DVector::from_column_slice(&jet[1]),
+        );
+        self.rows = Some(rows);
+        // row 0 is the perturbation's own CP error at t = 0, which counts too
+        let mut worst = 0.0f64;
+        for (x, y) in ex.iter().zip(ey.iter()) {
+            let d = x.hypot(*y);
             if !d.is_finite() {
-                return Err(XynrError::InvalidParameter {
-                    field: "track.poles".into(),
-                    message: format!("the error dynamics overflow when following a perturbation of {}: the poles are too slow or too fast for this chain", component_name(self.n, i)),
-                });
+                return Err(self.overflow(i));
             }
             worst = worst.max(d);
         }
         Ok(worst)
     }
 
+    /// The error of a response to component `i` that overflows.
+    fn overflow(&self, i: usize) -> XynrError {
+        XynrError::InvalidParameter {
+            field: "track.poles".into(),
+            message: format!("the error dynamics overflow when following a perturbation of {}: the poles are too slow or too fast for this chain", component_name(self.n, i)),
+        }
+    }
+
     /// The error jet E = −J δy (per axis, orders 0..K−1) when component `i` of `y` moves by
     /// `size`; `scale` sets the central-difference step.
     fn error_jet(&mut self, y: &[f64], i: usize, size: f64, scale: f64) -> Result<[Vec<f64>; 2]> {
+        let unit = self.unit_error_jet(y, i, scale)?;
+        Ok(unit.map(|e| e.iter().map(|v| v * size).collect()))
+    }
+
+    /// The error jet per unit perturbation of component `i` (the central difference with a
+    /// step of FD_STEP · `scale`); [`Probe::error_jet`] scales it, after the same operations.
+    fn unit_error_jet(&mut self, y: &[f64], i: usize, scale: f64) -> Result<[Vec<f64>; 2]> {
         let step = FD_STEP * scale;
         let mut yp = y.to_vec();
         yp[i] += step;
@@ -169,7 +195,7 @@ impl Probe {
         // e = CP_ref − CP: the reverse map's change with the opposite sign
         let jet = [0, 1].map(|a| {
             (0..k)
-                .map(|j| -(plus[a][j] - minus[a][j]) / (2.0 * step) * size)
+                .map(|j| -(plus[a][j] - minus[a][j]) / (2.0 * step))
                 .collect::<Vec<f64>>()
         });
         Ok(jet)
@@ -178,32 +204,78 @@ impl Probe {
 
 /// The rounding amplification of the closed loop with `poles` on `plan` (see the module text).
 pub fn ulp_amplification(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Amplification> {
-    let mut probe = Probe::new(robot, plan, poles)?;
-    let n = robot.n();
-    let (states, scale) = probe.samples(plan)?;
-    let mut best = Amplification {
-        deviation: 0.0,
-        component: component_name(n, 0),
-        time: 0.0,
-    };
-    for (t0, y) in &states {
-        for (i, &s) in scale.iter().enumerate() {
-            // a component that is zero along the whole plan has no rounding of its own to carry
-            if s == 0.0 {
-                continue;
-            }
-            // one ulp: f64::EPSILON relative to the component's scale
-            let d = probe.response(y, i, f64::EPSILON * s, s)?;
-            if d > best.deviation {
-                best = Amplification {
-                    deviation: d,
-                    component: component_name(n, i),
-                    time: *t0,
-                };
+    Sensitivity::new(robot, plan, poles)?.ulp_amplification(robot, plan, poles)
+}
+
+/// The part of [`ulp_amplification`] that does not depend on the poles: the nominal states at
+/// the sample times and the error jet of a unit perturbation of each component there (two
+/// reverse maps each, most of the probe's time at large n: 2·9·164 of them at n = 40). Built
+/// once, it gives the floor for any number of pole sets (`xynr check` asks for four,
+/// `track.poles = "auto"` for a dozen) at the cost of the linear responses alone.
+pub struct Sensitivity {
+    n: usize,
+    states: Vec<TimedState>,
+    scale: Vec<f64>,
+    /// Per sample time and component: the unit error jet, or None for a component that is
+    /// zero along the whole plan (it has no rounding of its own to carry).
+    unit: Vec<Vec<Option<[Vec<f64>; 2]>>>,
+}
+
+impl Sensitivity {
+    /// The sensitivities of `plan`; `poles` only sizes the probe that computes them.
+    pub fn new(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Sensitivity> {
+        let mut probe = Probe::new(robot, plan, poles)?;
+        let (states, scale) = probe.samples(plan)?;
+        let unit = states
+            .iter()
+            .map(|(_, y)| {
+                scale
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &s)| {
+                        if s == 0.0 {
+                            Ok(None)
+                        } else {
+                            probe.unit_error_jet(y, i, s).map(Some)
+                        }
+                    })
+                    .collect::<Result<Vec<_>>>()
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Sensitivity {
+            n: robot.n(),
+            states,
+            scale,
+            unit,
+        })
+    }
+
+    /// [`ulp_amplification`] with `poles`, from the stored jets.
+    pub fn ulp_amplification(&self, robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Amplification> {
+        let mut probe = Probe::new(robot, plan, poles)?;
+        let mut best = Amplification {
+            deviation: 0.0,
+            component: component_name(self.n, 0),
+            time: 0.0,
+        };
+        for ((t0, _), unit) in self.states.iter().zip(&self.unit) {
+            for (i, (jet, &s)) in unit.iter().zip(&self.scale).enumerate() {
+                let Some(jet) = jet else { continue };
+                // one ulp: f64::EPSILON relative to the component's scale
+                let size = f64::EPSILON * s;
+                let scaled = [0, 1].map(|a| jet[a].iter().map(|v| v * size).collect());
+                let d = probe.response_to(&scaled, i)?;
+                if d > best.deviation {
+                    best = Amplification {
+                        deviation: d,
+                        component: component_name(self.n, i),
+                        time: *t0,
+                    };
+                }
             }
         }
+        Ok(best)
     }
-    Ok(best)
 }
 
 /// What one ulp of one state component does to the command u of the tracking law.

@@ -17,7 +17,7 @@
 use crate::error::Result;
 use crate::model::robot::Robot;
 use crate::plan::planner::Plan;
-use crate::sim::amplification::{u_noise, ulp_amplification};
+use crate::sim::amplification::{u_noise, Sensitivity};
 use crate::sim::simulate::STEP_BUDGET_PER_ROW;
 
 /// The rounding floor `track.poles = "auto"` keeps below (m): four orders under the self-check's
@@ -55,9 +55,13 @@ pub struct PoleChoice {
     pub reason: String,
 }
 
-/// The rounding floor with all poles at `p`, infinite where the error dynamics overflow.
-fn floor_at(robot: &Robot, plan: &Plan, p: f64) -> f64 {
-    ulp_amplification(robot, plan, &[p]).map_or(f64::INFINITY, |a| a.deviation)
+/// The rounding floor with all poles at `p`, infinite where the error dynamics overflow. The
+/// sensitivities `sens` are the plan's, computed once for every pole tried.
+fn floor_at(sens: &Result<Sensitivity>, robot: &Robot, plan: &Plan, p: f64) -> f64 {
+    sens.as_ref()
+        .ok()
+        .and_then(|s| s.ulp_amplification(robot, plan, &[p]).ok())
+        .map_or(f64::INFINITY, |a| a.deviation)
 }
 
 /// The fastest uniform pole the integrator follows at output step `dt` (`rk4`: fixed steps).
@@ -68,7 +72,8 @@ pub fn fastest_pole(dt: f64, rk4: bool) -> f64 {
 /// `track.poles = "auto"` for `plan` (see the module text). `dt` is `sim.dt`, `rk4` whether
 /// the run uses fixed RK4 steps.
 pub fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Result<PoleChoice> {
-    let nominal_floor = floor_at(robot, plan, NOMINAL_POLE);
+    let sens = Sensitivity::new(robot, plan, &[NOMINAL_POLE]);
+    let nominal_floor = floor_at(&sens, robot, plan, NOMINAL_POLE);
     if nominal_floor < FLOOR_BOUND {
         return Ok(PoleChoice {
             pole: NOMINAL_POLE,
@@ -94,7 +99,7 @@ pub fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Result<Pole
         if p < limit {
             break;
         }
-        let fl = floor_at(robot, plan, p);
+        let fl = floor_at(&sens, robot, plan, p);
         if fl < best.1 {
             best = (p, fl);
         }
@@ -118,7 +123,7 @@ pub fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Result<Pole
     // bisection in log |p|: keep a failing slow end and a passing fast end
     for _ in 0..BISECTIONS {
         let p = -(slow.0 * fast.0).sqrt();
-        let fl = floor_at(robot, plan, p);
+        let fl = floor_at(&sens, robot, plan, p);
         if fl < FLOOR_BOUND {
             fast = (p, fl);
         } else {
@@ -128,7 +133,7 @@ pub fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Result<Pole
     // two significant digits, rounded towards the faster (passing) side
     let mag = 10f64.powf(fast.0.abs().log10().floor() - 1.0);
     let rounded = -(fast.0.abs() / mag).ceil() * mag;
-    let fl = floor_at(robot, plan, rounded);
+    let fl = floor_at(&sens, robot, plan, rounded);
     if fl < FLOOR_BOUND && rounded >= limit {
         fast = (rounded, fl);
     }

@@ -92,6 +92,38 @@ impl ErrorModel {
         self.t = t;
     }
 
+    /// The CP error at the grid times 0, h, …, points·h as linear maps of the initial error jet:
+    /// row g holds r_g with e(g·h) = r_g · (e^(0), …, e^(K−1)), for either axis. The model is
+    /// linear, so the rows are computed once (r_{g+1} = r_g exp(ω Ã h), one vector-matrix
+    /// product a step) and each response to a new jet costs one matrix-vector product instead
+    /// of a K×K product per step: 80 times less at n = 40. A row that overflows is an error,
+    /// as a response that overflows is.
+    pub(crate) fn position_rows(&self, points: usize) -> Result<DMatrix<f64>> {
+        let k = self.k;
+        let mut rows = DMatrix::zeros(points + 1, k);
+        let mut r = DVector::zeros(k);
+        r[0] = 1.0;
+        let phi_t = self.phi.transpose();
+        let mut next = DVector::zeros(k);
+        for g in 0..=points {
+            // plain derivatives: e^(j) = ω^j ẽ_j, so ẽ_j = e^(j)/ω^j folds into the row
+            let mut w = 1.0;
+            for j in 0..k {
+                rows[(g, j)] = r[j] / w;
+                w *= self.omega;
+            }
+            phi_t.mul_to(&r, &mut next);
+            std::mem::swap(&mut r, &mut next);
+        }
+        if !crate::validate::all_finite(rows.as_slice()) {
+            return Err(XynrError::InvalidParameter {
+                field: "track.poles".into(),
+                message: "the error dynamics overflow over the probe's horizon: the poles are too slow or too fast for this chain".into(),
+            });
+        }
+        Ok(rows)
+    }
+
     /// Modelled CP error (x, y): ẽ_0 = e.
     pub(crate) fn position(&self) -> [f64; 2] {
         [self.e[0][0], self.e[1][0]]

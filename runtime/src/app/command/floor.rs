@@ -4,7 +4,7 @@
 
 use crate::app::resolve::Resolved;
 use crate::app::run::RESIDUAL_TOLERANCE;
-use crate::sim::amplification::ulp_amplification;
+use crate::sim::amplification::Sensitivity;
 
 /// Prints the report. A floor that cannot be computed (the error dynamics overflow, or a
 /// perturbed state is singular) is reported as such: the plan itself was checked before.
@@ -16,13 +16,22 @@ pub fn print(resolved: &Resolved) {
     // every probe runs before anything is printed, so the spinner of a long probe (large n)
     // never shares the terminal with the report
     let probe = super::late::Spinner::new("probing the rounding floor");
-    let amp = ulp_amplification(&sc.robot, plan, poles);
+    // one set of sensitivities serves the four pole sets
+    let sens = Sensitivity::new(&sc.robot, plan, poles);
+    let amp = sens
+        .as_ref()
+        .map_err(Clone::clone)
+        .and_then(|s| s.ulp_amplification(&sc.robot, plan, poles));
     let scaled: &[f64] = if amp.is_ok() { &[2.5, 5.0, 10.0] } else { &[] };
     let faster: Vec<String> = scaled
         .iter()
         .map(|f| {
             let poles: Vec<f64> = poles.iter().map(|p| p * f).collect();
-            match ulp_amplification(&sc.robot, plan, &poles) {
+            match sens
+                .as_ref()
+                .map_err(Clone::clone)
+                .and_then(|s| s.ulp_amplification(&sc.robot, plan, &poles))
+            {
                 Ok(a) => format!("x{f}: {:.3e} m", a.deviation),
                 Err(_) => format!("x{f}: not computed (the error dynamics overflow)"),
             }
