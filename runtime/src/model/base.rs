@@ -17,6 +17,7 @@
 use crate::error::{Result, XynrError};
 use crate::validate::{check_finite, check_output, field_positive};
 use nalgebra::{Matrix2, Vector2};
+use num_dual::DualNum;
 use std::f64::consts::{PI, TAU};
 
 /// Which of the two inverse-kinematics branches to use.
@@ -122,24 +123,29 @@ impl Base {
     /// Base point (x0, y0) of joint values q.
     pub fn forward(&self, q: [f64; 2]) -> Result<[f64; 2]> {
         finite2("base joints q", q)?;
+        finite_out("base forward kinematics", Vector2::from(self.forward_of(q)))
+    }
+
+    /// [`Base::forward`] in any scalar of the dual-number family, unchecked: the plan
+    /// optimiser pushes dual numbers through it for exact gradients of the joint limits.
+    pub fn forward_of<T: DualNum<f64> + Copy>(&self, q: [T; 2]) -> [T; 2] {
         let [o0, o1] = self.origin;
-        let p = match self.kind {
+        match self.kind {
             BaseKind::RR { a1, a2, .. } => {
                 let (s1, c1) = q[0].sin_cos();
                 let (s12, c12) = (q[0] + q[1]).sin_cos();
-                [a1 * c1 + a2 * c12, a1 * s1 + a2 * s12]
+                [c1 * a1 + c12 * a2 + o0, s1 * a1 + s12 * a2 + o1]
             }
             BaseKind::RP => {
                 let (s1, c1) = q[0].sin_cos();
-                [q[1] * c1, q[1] * s1]
+                [q[1] * c1 + o0, q[1] * s1 + o1]
             }
             BaseKind::PR { a, .. } => {
                 let (s2, c2) = q[1].sin_cos();
-                [q[0] + a * c2, a * s2]
+                [q[0] + c2 * a + o0, s2 * a + o1]
             }
-            BaseKind::PP => q,
-        };
-        finite_out("base forward kinematics", Vector2::new(o0, o1) + Vector2::from(p))
+            BaseKind::PP => [q[0] + o0, q[1] + o1],
+        }
     }
 
     /// Jacobian J = d(x0, y0)/d(q1, q2) = [[dx/dq1, dx/dq2], [dy/dq1, dy/dq2]].
@@ -149,22 +155,29 @@ impl Base {
     }
 
     fn jacobian_raw(&self, q: [f64; 2]) -> Matrix2<f64> {
+        let [[a, b], [c, d]] = self.jacobian_of(q);
         // Matrix2::new takes its entries row by row.
+        Matrix2::new(a, b, c, d)
+    }
+
+    /// The Jacobian's rows [[dx/dq1, dx/dq2], [dy/dq1, dy/dq2]] in any dual-number scalar.
+    pub fn jacobian_of<T: DualNum<f64> + Copy>(&self, q: [T; 2]) -> [[T; 2]; 2] {
+        let (zero, one) = (T::from(0.0), T::from(1.0));
         match self.kind {
             BaseKind::RR { a1, a2, .. } => {
                 let (s1, c1) = q[0].sin_cos();
                 let (s12, c12) = (q[0] + q[1]).sin_cos();
-                Matrix2::new(-a1 * s1 - a2 * s12, -a2 * s12, a1 * c1 + a2 * c12, a2 * c12)
+                [[-s1 * a1 - s12 * a2, -s12 * a2], [c1 * a1 + c12 * a2, c12 * a2]]
             }
             BaseKind::RP => {
                 let (s1, c1) = q[0].sin_cos();
-                Matrix2::new(-q[1] * s1, c1, q[1] * c1, s1)
+                [[-q[1] * s1, c1], [q[1] * c1, s1]]
             }
             BaseKind::PR { a, .. } => {
                 let (s2, c2) = q[1].sin_cos();
-                Matrix2::new(1.0, -a * s2, 0.0, a * c2)
+                [[one, -s2 * a], [zero, c2 * a]]
             }
-            BaseKind::PP => Matrix2::identity(),
+            BaseKind::PP => [[one, zero], [zero, one]],
         }
     }
 
@@ -172,36 +185,36 @@ impl Base {
     pub fn jacobian_dot(&self, q: [f64; 2], qd: [f64; 2]) -> Result<Matrix2<f64>> {
         finite2("base joints q", q)?;
         finite2("base joint rates qd", qd)?;
-        finite_mat(
-            "base Jacobian derivative",
-            match self.kind {
-                BaseKind::RR { a1, a2, .. } => {
-                    let (s1, c1) = q[0].sin_cos();
-                    let (s12, c12) = (q[0] + q[1]).sin_cos();
-                    let w12 = qd[0] + qd[1];
-                    Matrix2::new(
-                        -a1 * c1 * qd[0] - a2 * c12 * w12,
-                        -a2 * c12 * w12,
-                        -a1 * s1 * qd[0] - a2 * s12 * w12,
-                        -a2 * s12 * w12,
-                    )
-                }
-                BaseKind::RP => {
-                    let (s1, c1) = q[0].sin_cos();
-                    Matrix2::new(
-                        -qd[1] * s1 - q[1] * c1 * qd[0],
-                        -s1 * qd[0],
-                        qd[1] * c1 - q[1] * s1 * qd[0],
-                        c1 * qd[0],
-                    )
-                }
-                BaseKind::PR { a, .. } => {
-                    let (s2, c2) = q[1].sin_cos();
-                    Matrix2::new(0.0, -a * c2 * qd[1], 0.0, -a * s2 * qd[1])
-                }
-                BaseKind::PP => Matrix2::zeros(),
-            },
-        )
+        let [[a, b], [c, d]] = self.jacobian_dot_of(q, qd);
+        finite_mat("base Jacobian derivative", Matrix2::new(a, b, c, d))
+    }
+
+    /// [`Base::jacobian_dot`]'s rows in any dual-number scalar, unchecked.
+    pub fn jacobian_dot_of<T: DualNum<f64> + Copy>(&self, q: [T; 2], qd: [T; 2]) -> [[T; 2]; 2] {
+        let zero = T::from(0.0);
+        match self.kind {
+            BaseKind::RR { a1, a2, .. } => {
+                let (s1, c1) = q[0].sin_cos();
+                let (s12, c12) = (q[0] + q[1]).sin_cos();
+                let w12 = qd[0] + qd[1];
+                [
+                    [-c1 * a1 * qd[0] - c12 * a2 * w12, -c12 * a2 * w12],
+                    [-s1 * a1 * qd[0] - s12 * a2 * w12, -s12 * a2 * w12],
+                ]
+            }
+            BaseKind::RP => {
+                let (s1, c1) = q[0].sin_cos();
+                [
+                    [-qd[1] * s1 - q[1] * c1 * qd[0], -s1 * qd[0]],
+                    [qd[1] * c1 - q[1] * s1 * qd[0], c1 * qd[0]],
+                ]
+            }
+            BaseKind::PR { a, .. } => {
+                let (s2, c2) = q[1].sin_cos();
+                [[zero, -c2 * a * qd[1]], [zero, -s2 * a * qd[1]]]
+            }
+            BaseKind::PP => [[zero; 2]; 2],
+        }
     }
 
     /// Base velocity (xd0, yd0) = J(q) qd.
@@ -220,6 +233,14 @@ impl Base {
     /// Solves J(q) x = v, or reports the kinematic singularity.
     fn solve_jacobian(&self, q: [f64; 2], v: Vector2<f64>) -> Result<[f64; 2]> {
         let j = self.jacobian(q)?;
+        let det = self.regular_det(q, &j)?;
+        // Cramer's rule with the determinant just checked: adj(J) v / det.
+        let adj = Matrix2::new(j[(1, 1)], -j[(0, 1)], -j[(1, 0)], j[(0, 0)]);
+        finite_out("base inverse differential kinematics", adj * v / det)
+    }
+
+    /// det J(q), or the kinematic singularity error when J is singular relative to its columns.
+    fn regular_det(&self, q: [f64; 2], j: &Matrix2<f64>) -> Result<f64> {
         let det = j.determinant();
         // Column norms with hypot, which does not overflow where the squares would.
         let c1 = j[(0, 0)].hypot(j[(1, 0)]);
@@ -243,9 +264,38 @@ impl Base {
                 hint,
             });
         }
-        // Cramer's rule with the determinant just checked: adj(J) v / det.
-        let adj = Matrix2::new(j[(1, 1)], -j[(0, 1)], -j[(1, 0)], j[(0, 0)]);
-        finite_out("base inverse differential kinematics", adj * v / det)
+        Ok(det)
+    }
+
+    /// Joint rates and accelerations [q̇, q̈] along a base-point jet (p, ṗ, p̈) in any dual-number
+    /// scalar, with the derivative parts exact: the plan optimiser's joint limits and their
+    /// gradients. q is the configured branch's inverse at the real part, lifted by one Newton
+    /// step q + J⁻¹ (p − forward(q)); the step's real part is of rounding size, and its
+    /// derivative part is J⁻¹ times p's, exact because a dual number's derivative part enters
+    /// linearly. Unreachable points and singular Jacobians are errors, as in [`Base::inverse_jet`].
+    pub fn joint_rates_of<T: DualNum<f64> + Copy>(&self, p: [T; 2], pd: [T; 2], pdd: [T; 2]) -> Result<[[T; 2]; 2]> {
+        let re = |v: [T; 2]| [v[0].re(), v[1].re()];
+        let q0 = self.inverse(re(p))?;
+        let solve = |q: [T; 2], v: [T; 2]| -> Result<[T; 2]> {
+            let [[a, b], [c, d]] = self.jacobian_of(q);
+            self.regular_det(re(q), &Matrix2::new(a.re(), b.re(), c.re(), d.re()))?;
+            let det = a * d - b * c;
+            Ok([(d * v[0] - b * v[1]) / det, (a * v[1] - c * v[0]) / det])
+        };
+        let q = q0.map(T::from);
+        let f = self.forward_of(q);
+        let step = solve(q, [p[0] - f[0], p[1] - f[1]])?;
+        let q = [q[0] + step[0], q[1] + step[1]];
+        let qd = solve(q, pd)?;
+        let jd = self.jacobian_dot_of(q, qd);
+        let b = [
+            pdd[0] - (jd[0][0] * qd[0] + jd[0][1] * qd[1]),
+            pdd[1] - (jd[1][0] * qd[0] + jd[1][1] * qd[1]),
+        ];
+        let qdd = solve(q, b)?;
+        let out = [qd, qdd];
+        check_output("base joint rates", &out.map(re).concat())?;
+        Ok(out)
     }
 
     /// Joint rates qd with J(q) qd = pd.
@@ -539,6 +589,42 @@ mod tests {
                     epsilon = 1e-5,
                     max_relative = 1e-5
                 );
+            }
+        }
+    }
+
+    /// The dual-number joint rates equal inverse_jet's in f64, and their derivative parts along
+    /// a direction of the base-point jet equal central differences of inverse_jet.
+    #[test]
+    fn dual_joint_rates_match_inverse_jet_and_central_differences() {
+        use num_dual::Dual64;
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for base in all_bases() {
+            for _ in 0..20 {
+                let p = random_reachable(&base, &mut rng);
+                let r = |rng: &mut ChaCha8Rng| [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)];
+                let (pd, pdd) = (r(&mut rng), r(&mut rng));
+                let dir: [[f64; 2]; 3] = [r(&mut rng), r(&mut rng), r(&mut rng)];
+                let [_, qd, qdd] = base.inverse_jet(p, pd, pdd, None).unwrap();
+                let [qd2, qdd2] = base.joint_rates_of(p, pd, pdd).unwrap();
+                assert_relative_eq!(&qd2[..], &qd[..], epsilon = 1e-12, max_relative = 1e-12);
+                assert_relative_eq!(&qdd2[..], &qdd[..], epsilon = 1e-12, max_relative = 1e-12);
+                let dual = |v: [f64; 2], d: [f64; 2]| [Dual64::new(v[0], d[0]), Dual64::new(v[1], d[1])];
+                let [dqd, dqdd] = base
+                    .joint_rates_of(dual(p, dir[0]), dual(pd, dir[1]), dual(pdd, dir[2]))
+                    .unwrap();
+                let h = 1e-6;
+                let at = |s: f64| {
+                    let m = |v: [f64; 2], d: [f64; 2]| [v[0] + s * d[0], v[1] + s * d[1]];
+                    base.inverse_jet(m(p, dir[0]), m(pd, dir[1]), m(pdd, dir[2]), None)
+                        .unwrap()
+                };
+                let (up, dn) = (at(h), at(-h));
+                for k in 0..2 {
+                    let fd = [(up[1][k] - dn[1][k]) / (2.0 * h), (up[2][k] - dn[2][k]) / (2.0 * h)];
+                    assert_relative_eq!(dqd[k].eps, fd[0], epsilon = 1e-6, max_relative = 1e-6);
+                    assert_relative_eq!(dqdd[k].eps, fd[1], epsilon = 1e-6, max_relative = 1e-6);
+                }
             }
         }
     }

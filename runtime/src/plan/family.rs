@@ -101,6 +101,8 @@ pub struct NodeJets {
 /// What the costs and the limits read at one time of the nominal plan.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quantities<T> {
+    /// (x0, y0), the base point (the joint limits read it through the base's inverse kinematics).
+    pub base_pos: [T; 2],
     /// (ẍ0, ÿ0), the base acceleration.
     pub base_acc: [T; 2],
     /// (ẋ0, ẏ0).
@@ -207,6 +209,16 @@ impl Measure {
         r
     }
 
+    /// ė_j = (d/dt cos θ_j, d/dt sin θ_j) of every link, x then y per link, from the last
+    /// [`Measure::along`]: the swing cost's residuals (its integrand is their squared sum).
+    pub fn link_rates_along(&self, out: &mut [Dual64]) {
+        let jw = 2 * self.n + 3;
+        for j in 0..self.n {
+            out[2 * j] = self.dual.c[j * jw + 1];
+            out[2 * j + 1] = self.dual.s[j * jw + 1];
+        }
+    }
+
     fn eval<T: Scalar>(&self, w: &mut Work<T>, zeta: &mut [T]) -> Result<Quantities<T>> {
         let (n, jw) = (self.n, 2 * self.n + 3);
         let chain = Chain {
@@ -237,11 +249,14 @@ impl Measure {
         )?;
         zeta.copy_from_slice(&w.lrap);
         let (xt, yt) = (&w.buf[0], &w.buf[1]);
-        // x0 = CP − Σ l_j e_j: Taylor coefficients 1 and 2 give velocity and half the acceleration
-        let (mut vel, mut acc) = ([xt[1], yt[1]], [xt[2], yt[2]]);
+        // x0 = CP − Σ l_j e_j: Taylor coefficients 0, 1 and 2 give position, velocity and half the
+        // acceleration
+        let (mut pos, mut vel, mut acc) = ([xt[0], yt[0]], [xt[1], yt[1]], [xt[2], yt[2]]);
         let (mut swing, mut moment) = (T::zero(), [T::zero(); 2]);
         for j in 0..n {
             let (c1, s1, c2, s2) = (w.c[j * jw + 1], w.s[j * jw + 1], w.c[j * jw + 2], w.s[j * jw + 2]);
+            pos[0] -= w.c[j * jw] * self.l[j];
+            pos[1] -= w.s[j * jw] * self.l[j];
             vel[0] -= c1 * self.l[j];
             vel[1] -= s1 * self.l[j];
             acc[0] -= c2 * self.l[j];
@@ -259,6 +274,7 @@ impl Measure {
             base_acc[1] * self.mass + moment[1] + self.g0 * self.mass,
         ];
         let q = Quantities {
+            base_pos: pos,
             base_acc,
             base_vel: vel,
             swing,
@@ -276,6 +292,7 @@ impl Measure {
 fn finite<T: Scalar>(q: &Quantities<T>) -> bool {
     q.base_acc
         .iter()
+        .chain(&q.base_pos)
         .chain(&q.base_vel)
         .chain(&q.force)
         .chain(std::iter::once(&q.swing))

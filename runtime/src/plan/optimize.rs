@@ -11,6 +11,7 @@ use crate::plan::family::{Family, Measure, NodeJets, Quantities};
 use crate::plan::limits::{LimitCheck, Limits, Usage};
 use crate::plan::planner::{Plan, Via};
 use crate::plan::quadrature::{Quadrature, POINTS, SUBINTERVALS};
+use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
@@ -147,16 +148,22 @@ enum Kind {
     Force,
     /// |ζ_i^(0)| ≥ bound (link i, 0-based).
     Zeta(usize),
+    /// |q̇_k| and |q̈_k| of actuated joint k (0-based), through the base's inverse kinematics.
+    JointSpeed(usize),
+    JointAccel(usize),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Bound {
     kind: Kind,
     bound: f64,
+    /// Fraction of the squared bound kept free at the constraint points: [`MARGIN`] at first,
+    /// widened by a refinement round whose plan exceeded this bound between the points.
+    margin: f64,
 }
 
-/// Fraction of each bound the sampled constraints aim at, so that the continuous check between
-/// constraint points is met without a further round in most cases.
+/// Fraction of each squared bound the sampled constraints keep free at first, so that the
+/// continuous check between constraint points is met without a further round in most cases.
 const MARGIN: f64 = 1e-6;
 
 /// Without `zeta_margin` the optimiser still keeps every |ζ_i^(0)| above this fraction of the
@@ -165,53 +172,85 @@ const MARGIN: f64 = 1e-6;
 pub const DEFAULT_ZETA_FRACTION: f64 = 0.1;
 
 impl Bound {
-    fn value<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>, zeta: &[T], g0: f64) -> T {
+    /// g ≤ 0 at one node; `joints` holds [q̇, q̈] of the actuated joints when a joint limit is
+    /// among the bounds.
+    fn value<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>, zeta: &[T], joints: &[[T; 2]; 2], g0: f64) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
         let b2 = self.bound * self.bound;
         match self.kind {
-            Kind::Accel => sq([q.base_acc[0], q.base_acc[1] + g0]) / b2 - (1.0 - MARGIN),
-            Kind::BaseSpeed => sq(q.base_vel) / b2 - (1.0 - MARGIN),
-            Kind::Force => sq(q.force) / b2 - (1.0 - MARGIN),
-            Kind::Zeta(i) => -(zeta[i] * zeta[i]) / b2 + (1.0 + MARGIN),
+            Kind::Accel => sq([q.base_acc[0], q.base_acc[1] + g0]) / b2 - (1.0 - self.margin),
+            Kind::BaseSpeed => sq(q.base_vel) / b2 - (1.0 - self.margin),
+            Kind::Force => sq(q.force) / b2 - (1.0 - self.margin),
+            Kind::Zeta(i) => -(zeta[i] * zeta[i]) / b2 + (1.0 + self.margin),
+            Kind::JointSpeed(k) => joints[0][k] * joints[0][k] / b2 - (1.0 - self.margin),
+            Kind::JointAccel(k) => joints[1][k] * joints[1][k] / b2 - (1.0 - self.margin),
+        }
+    }
+
+    fn new(kind: Kind, bound: f64) -> Bound {
+        Bound {
+            kind,
+            bound,
+            margin: MARGIN,
+        }
+    }
+
+    fn is_joint(&self) -> bool {
+        matches!(self.kind, Kind::JointSpeed(_) | Kind::JointAccel(_))
+    }
+
+    /// Whether this bound is the channel (limit, quantity) of [`Limits::channels`].
+    fn is_channel(&self, limit: &str, quantity: &str) -> bool {
+        match self.kind {
+            Kind::Accel => limit == "accel",
+            Kind::BaseSpeed => limit == "base_speed",
+            Kind::Force => limit == "force",
+            Kind::Zeta(i) => limit == "zeta_margin" && quantity == format!("|zeta_{}^(0)|", i + 1),
+            Kind::JointSpeed(k) => limit == "joint_speed" && quantity == ["|dq1|", "|dq2|"][k],
+            Kind::JointAccel(k) => limit == "joint_accel" && quantity == ["|ddq1|", "|ddq2|"][k],
+        }
+    }
+
+    /// After the continuous check found this bound's quantity at `value` between constraint
+    /// points: keep free at the points twice the squared excess seen, so the next round's peak
+    /// between them stays inside.
+    fn widen(&mut self, value: f64) {
+        let r = (value / self.bound).abs();
+        let excess = if matches!(self.kind, Kind::Zeta(_)) {
+            1.0 / (r * r) - 1.0
+        } else {
+            r * r - 1.0
+        };
+        if excess.is_finite() && excess > 0.0 {
+            self.margin = (self.margin + 2.0 * excess).min(0.01);
         }
     }
 }
 
-/// The bounds of `limits` the optimiser imposes; joint limits are refused (their gradients need
-/// the base's second kinematic derivatives, not available yet).
-fn bounds(limits: &Limits, n: usize) -> Result<Vec<Bound>> {
-    if limits.joint_speed.is_some() || limits.joint_accel.is_some() {
-        return Err(XynrError::InvalidParameter {
-            field: "plan.limits".into(),
-            message: "joint_speed and joint_accel are not constraints of [plan.optimize] yet; bound the base instead (accel, base_speed, force, zeta_margin) or remove [plan.optimize]".into(),
-        });
-    }
+/// The bounds of `limits` the optimiser imposes, in the order of [`Limits::channels`].
+fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
     let mut b = Vec::new();
     if let Some(v) = limits.accel {
-        b.push(Bound {
-            kind: Kind::Accel,
-            bound: v,
-        });
+        b.push(Bound::new(Kind::Accel, v));
     }
     if let Some(v) = limits.base_speed {
-        b.push(Bound {
-            kind: Kind::BaseSpeed,
-            bound: v,
-        });
+        b.push(Bound::new(Kind::BaseSpeed, v));
+    }
+    for (joint, kind) in [
+        (limits.joint_speed, Kind::JointSpeed as fn(usize) -> Kind),
+        (limits.joint_accel, Kind::JointAccel),
+    ] {
+        if let Some(v) = joint {
+            b.extend((0..2).map(|k| Bound::new(kind(k), v[k])));
+        }
     }
     if let Some(v) = limits.force {
-        b.push(Bound {
-            kind: Kind::Force,
-            bound: v,
-        });
+        b.push(Bound::new(Kind::Force, v));
     }
     if let Some(v) = limits.zeta_margin {
-        b.extend((0..n).map(|i| Bound {
-            kind: Kind::Zeta(i),
-            bound: v,
-        }));
+        b.extend((0..n).map(|i| Bound::new(Kind::Zeta(i), v)));
     }
-    Ok(b)
+    b
 }
 
 /// The discretised problem: nodes (quadrature nodes, which carry weights, then extra constraint
@@ -222,6 +261,8 @@ struct Problem {
     nodes: Vec<NodeJets>,
     bounds: Vec<Bound>,
     measure: Measure,
+    /// The actuated base, for the joint limits (none when only the cost is evaluated).
+    base: Option<Base>,
     scale: f64,
 }
 
@@ -234,6 +275,8 @@ struct Eval {
     cons: Vec<f64>,
     cons_grad: Vec<Vec<f64>>,
     ok: bool,
+    /// Why not ok.
+    error: Option<XynrError>,
 }
 
 impl Problem {
@@ -252,6 +295,36 @@ impl Problem {
         Ok(j)
     }
 
+    /// The Gauss–Newton matrix of the cost at c: every cost is a weighted integral of squared
+    /// residuals r (the base acceleration, F, and each ė_j), and H = ∫ Σ w (∂r/∂c)ᵀ(∂r/∂c) dt.
+    /// The optimiser solves in z with c = L⁻ᵀ z (H = L Lᵀ), where the cost's curvature is about
+    /// the identity SLSQP's quasi-Newton matrix starts from.
+    fn gauss_newton(&mut self, c: &[f64]) -> Result<DMatrix<f64>> {
+        let dim = c.len();
+        let n = self.measure.n();
+        let w = self.weights;
+        let mut h = DMatrix::<f64>::zeros(dim, dim);
+        let mut zeta = vec![Dual64::from(0.0); n];
+        let mut rates = vec![Dual64::from(0.0); 2 * n];
+        let mut a = DMatrix::<f64>::zeros(4 + 2 * n, dim);
+        for (node, &qw) in self.nodes.iter().zip(&self.quad_weights) {
+            for dir in 0..dim {
+                let q = self.measure.along(node, c, dir, &mut zeta)?;
+                self.measure.link_rates_along(&mut rates);
+                let (sa, sf, ss) = (w.accel.sqrt(), w.force.sqrt(), w.swing.sqrt());
+                a[(0, dir)] = sa * q.base_acc[0].eps;
+                a[(1, dir)] = sa * q.base_acc[1].eps;
+                a[(2, dir)] = sf * q.force[0].eps;
+                a[(3, dir)] = sf * q.force[1].eps;
+                for (k, r) in rates.iter().enumerate() {
+                    a[(4 + k, dir)] = ss * r.eps;
+                }
+            }
+            h.gemm_tr(qw, &a, &a, 1.0);
+        }
+        Ok(h)
+    }
+
     /// Everything at c, with exact gradients: one dual pass per free coefficient.
     fn eval(&mut self, c: &[f64]) -> Eval {
         let dim = c.len();
@@ -263,16 +336,20 @@ impl Problem {
             cons: vec![0.0; m],
             cons_grad: vec![vec![0.0; dim]; m],
             ok: true,
+            error: None,
         };
         let g0 = self.measure.g0();
         let mut zeta = vec![Dual64::from(0.0); self.measure.n()];
+        let joint_base = self.base.filter(|_| self.bounds.iter().any(Bound::is_joint));
+        let mut joints = [[Dual64::from(0.0); 2]; 2];
         for (ni, node) in self.nodes.iter().enumerate() {
             let w = self.quad_weights.get(ni).copied().unwrap_or(0.0);
             for dir in 0..dim {
                 let q = match self.measure.along(node, c, dir, &mut zeta) {
                     Ok(q) => q,
-                    Err(_) => {
+                    Err(err) => {
                         e.ok = false;
+                        e.error = Some(err);
                         return e;
                     }
                 };
@@ -283,8 +360,18 @@ impl Problem {
                     }
                     e.grad[dir] += w * f.eps;
                 }
+                if let Some(base) = &joint_base {
+                    match base.joint_rates_of(q.base_pos, q.base_vel, q.base_acc) {
+                        Ok(j) => joints = j,
+                        Err(err) => {
+                            e.ok = false;
+                            e.error = Some(err);
+                            return e;
+                        }
+                    }
+                }
                 for (bi, b) in self.bounds.iter().enumerate() {
-                    let v = b.value(&q, &zeta, g0);
+                    let v = b.value(&q, &zeta, &joints, g0);
                     e.cons[ni * nb + bi] = v.re;
                     e.cons_grad[ni * nb + bi][dir] = v.eps;
                 }
@@ -317,6 +404,7 @@ pub fn cost_and_gradient_with(
         nodes: quad.nodes.iter().map(|&t| family.jets_at(t)).collect(),
         bounds: Vec::new(),
         measure: Measure::new(robot, family.minimal().sigma()),
+        base: None,
         scale: 1.0,
     };
     let e = problem.eval(c);
@@ -326,6 +414,33 @@ pub fn cost_and_gradient_with(
         });
     }
     Ok((e.cost, e.grad))
+}
+
+/// The sampled constraints g(c) ≤ 0 of `limits` at the default quadrature's nodes (each bound
+/// of [`Limits::channels`] at every node, node by node), and their exact Jacobian in the free
+/// coefficients: what SLSQP sees, exposed so the gradients can be checked.
+pub fn constraints_and_jacobian(
+    robot: &Robot,
+    base: &Base,
+    family: &Family,
+    limits: &Limits,
+    c: &[f64],
+) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+    let quad = Quadrature::default_for(family.minimal().duration());
+    let mut problem = Problem {
+        weights: CostWeights::default(),
+        quad_weights: quad.weights.clone(),
+        nodes: quad.nodes.iter().map(|&t| family.jets_at(t)).collect(),
+        bounds: bounds(limits, robot.n()),
+        measure: Measure::new(robot, family.minimal().sigma()),
+        base: Some(*base),
+        scale: 1.0,
+    };
+    let e = problem.eval(c);
+    match e.error {
+        Some(err) => Err(err),
+        None => Ok((e.cons, e.cons_grad)),
+    }
 }
 
 /// The same cost and gradient by the other forward-mode route: dual passes seeded on each of the
@@ -357,9 +472,9 @@ pub fn cost_and_gradient_by_jet(
             dirs: unit.clone(),
         };
         for (i, d) in node.dirs.iter().enumerate() {
-            for j in 0..k {
-                at.x[j] += c[i] * d[j];
-                at.y[j] += c[e + i] * d[j];
+            for ((x, y), dj) in at.x.iter_mut().zip(at.y.iter_mut()).zip(&d[..k]) {
+                *x += c[i] * dj;
+                *y += c[e + i] * dj;
             }
         }
         for dir in 0..2 * k {
@@ -468,7 +583,7 @@ fn optimize_from(
     let (quad, _) = choose_quadrature(robot, &family, spec.cost, &vec![0.0; family.dim()])?;
     let mut nodes: Vec<NodeJets> = quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
     let mut measure = Measure::new(robot, minimal.sigma());
-    let mut bounds = bounds(limits, n)?;
+    let mut bounds = bounds(limits, n);
     if limits.zeta_margin.is_none() {
         // the singularity guard: a fraction of the minimal plan's smallest |ζ_i^(0)|
         let mut zmin = vec![f64::INFINITY; n];
@@ -480,10 +595,11 @@ fn optimize_from(
                 *m = m.min(z.abs());
             }
         }
-        bounds.extend(zmin.iter().enumerate().map(|(i, z)| Bound {
-            kind: Kind::Zeta(i),
-            bound: DEFAULT_ZETA_FRACTION * z,
-        }));
+        bounds.extend(
+            zmin.iter()
+                .enumerate()
+                .map(|(i, z)| Bound::new(Kind::Zeta(i), DEFAULT_ZETA_FRACTION * z)),
+        );
     }
     let mut check = LimitCheck::new(robot, base, limits)?;
     let mut problem = Problem {
@@ -492,6 +608,7 @@ fn optimize_from(
         nodes: Vec::new(),
         bounds,
         measure,
+        base: Some(*base),
         scale: 1.0,
     };
     problem.nodes = std::mem::take(&mut nodes);
@@ -500,11 +617,36 @@ fn optimize_from(
     problem.scale = if minimal_cost > 0.0 { 1.0 / minimal_cost } else { 1.0 };
     let mut x = zero.clone();
     let mut evaluations = 0usize;
+    let coarse = Quadrature::default_for(minimal.duration());
+    if coarse.nodes.len() < quad.nodes.len() {
+        // the chosen rule is finer than the default: most of the way on the default rule (a
+        // quarter of the nodes or fewer), then on to the chosen one from there
+        let mut first = Problem {
+            quad_weights: coarse.weights.clone(),
+            nodes: coarse.nodes.iter().map(|&t| family.jets_at(t)).collect(),
+            bounds: problem.bounds.clone(),
+            measure: problem.measure.clone(),
+            ..problem
+        };
+        let t = preconditioner(&mut first, &zero)?;
+        let (_, xs, _, evals) = solve(&mut first, &t, &zero, spec, duration, start, progress);
+        evaluations += evals;
+        let e = first.eval(&xs);
+        if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
+            x = xs;
+        }
+        problem = Problem {
+            nodes: std::mem::take(&mut problem.nodes),
+            quad_weights: std::mem::take(&mut problem.quad_weights),
+            ..first
+        };
+    }
     let mut rounds = 0usize;
     let mut last_violation: Option<XynrError> = None;
     while rounds < 8 {
         rounds += 1;
-        let (status, xs, warn, evals) = solve(&mut problem, &x, spec, duration, start, progress);
+        let precondition = preconditioner(&mut problem, &x)?;
+        let (status, xs, warn, evals) = solve(&mut problem, &precondition, &x, spec, duration, start, progress);
         evaluations += evals;
         x = xs;
         let e = problem.eval(&x);
@@ -545,7 +687,16 @@ fn optimize_from(
                 });
             }
             Err((err, t)) if t.is_finite() => {
-                // the limit peaks between constraint points: constrain that time too
+                // the limit peaks between constraint points: constrain that time too, and keep
+                // more of its bound free at every point
+                if let XynrError::LimitViolated {
+                    limit, quantity, value, ..
+                } = &err
+                {
+                    for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
+                        b.widen(*value);
+                    }
+                }
                 problem.nodes.push(family.jets_at(t));
                 last_violation = Some(err);
             }
@@ -577,6 +728,8 @@ fn limit_names(limits: &Limits) -> String {
     for (name, on) in [
         ("accel", limits.accel.is_some()),
         ("base_speed", limits.base_speed.is_some()),
+        ("joint_speed", limits.joint_speed.is_some()),
+        ("joint_accel", limits.joint_accel.is_some()),
         ("force", limits.force.is_some()),
         ("zeta_margin", limits.zeta_margin.is_some()),
     ] {
@@ -590,9 +743,28 @@ fn limit_names(limits: &Limits) -> String {
     v.join(", ")
 }
 
-/// One SLSQP solve from `x0`: (status, x, warning, evaluations).
+/// The change of variables c = T z SLSQP works in: T = L⁻ᵀ for the scaled cost's Gauss–Newton
+/// matrix H = L Lᵀ at c0 (with a ridge of 1e-10 of its largest diagonal entry, so directions the
+/// cost does not see stay finite), or the identity when H is not positive definite.
+fn preconditioner(problem: &mut Problem, c0: &[f64]) -> Result<DMatrix<f64>> {
+    let dim = c0.len();
+    let mut h = problem.gauss_newton(c0)? * problem.scale;
+    let ridge = 1e-10 * h.diagonal().max();
+    for i in 0..dim {
+        h[(i, i)] += ridge;
+    }
+    Ok(h.cholesky()
+        .and_then(|ch| ch.l().transpose().try_inverse())
+        .filter(|t| t.iter().all(|v| v.is_finite()))
+        .unwrap_or_else(|| DMatrix::identity(dim, dim)))
+}
+
+/// One SLSQP solve from `x0`, in the variables z of c = T z (`t`): (status, x, warning,
+/// evaluations), x back in c.
+#[allow(clippy::too_many_arguments)]
 fn solve(
     problem: &mut Problem,
+    t: &DMatrix<f64>,
     x0: &[f64],
     spec: &OptimizeSpec,
     duration: Option<f64>,
@@ -605,10 +777,16 @@ fn solve(
     let evals = RefCell::new(0usize);
     let prob = RefCell::new(problem);
     let progress = RefCell::new(progress);
+    let to_c = |z: &[f64]| (t * DVector::from_column_slice(z)).as_slice().to_vec();
+    // gradients in z: Tᵀ times those in c
+    let to_z = |g: &mut Vec<f64>| *g = (t.tr_mul(&DVector::from_column_slice(g))).as_slice().to_vec();
     let get = |x: &[f64]| {
         let mut c = cache.borrow_mut();
         if c.x.as_slice() != x {
-            *c = prob.borrow_mut().eval(x);
+            *c = prob.borrow_mut().eval(&to_c(x));
+            c.x = x.to_vec();
+            to_z(&mut c.grad);
+            c.cons_grad.iter_mut().for_each(to_z);
             *evals.borrow_mut() += 1;
             let ratio = c.cost;
             let mut report = progress.borrow_mut();
@@ -660,7 +838,11 @@ fn solve(
         ftol_rel: spec.ftol,
         ..Default::default()
     };
-    let out = slsqp::minimize(objective, x0, &bounds, &cons, (), spec.max_evals, Some(tol));
+    let z0 = match t.clone().try_inverse() {
+        Some(inv) => (inv * DVector::from_column_slice(x0)).as_slice().to_vec(),
+        None => x0.to_vec(),
+    };
+    let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), spec.max_evals, Some(tol));
     let n_evals = *evals.borrow();
     match out {
         Ok((status, x, _)) => {
@@ -672,7 +854,7 @@ fn solve(
                         spec.max_evals, spec.ftol
                     )
                 });
-            (s, x, warn, n_evals)
+            (s, to_c(&x), warn, n_evals)
         }
         Err((status, x, _)) => {
             let s = format!("{status:?}");
@@ -680,7 +862,7 @@ fn solve(
                 "SLSQP ended with {s} before the relative cost tolerance {:e}; the plan meets every limit but may not be optimal",
                 spec.ftol
             ));
-            (s, x, warn, n_evals)
+            (s, to_c(&x), warn, n_evals)
         }
     }
 }

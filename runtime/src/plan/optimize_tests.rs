@@ -11,7 +11,7 @@ use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
 use crate::plan::family::{Family, Measure};
 use crate::plan::limits::{shortest_duration, LimitCheck, Limits};
-use crate::plan::optimize::{optimize, shortest_optimized, CostWeights, OptimizeSpec};
+use crate::plan::optimize::{constraints_and_jacobian, optimize, shortest_optimized, CostWeights, OptimizeSpec};
 use crate::plan::planner::{Plan, Via};
 use crate::FlatOutput;
 use approx::assert_relative_eq;
@@ -156,6 +156,8 @@ fn measured_quantities_match_the_flat_map_and_eq3() {
             let f = force.force(&out.q[th.clone()], &out.qd[th.clone()], out.a).unwrap();
             let swing: f64 = out.qd[th.clone()].iter().map(|w| w * w).sum();
             for (a, b) in [
+                (q.base_pos[0], out.q[0]),
+                (q.base_pos[1], out.q[1]),
                 (q.base_acc[0], out.base_acc[0]),
                 (q.base_acc[1], out.base_acc[1]),
                 (q.base_vel[0], out.qd[0]),
@@ -317,6 +319,161 @@ fn chosen_quadrature_meets_its_stated_error() {
             let a = cost_and_gradient_with(&case.robot, &family, w, &c, &q).unwrap().0;
             let b = cost_and_gradient_with(&case.robot, &family, w, &c, &fine).unwrap().0;
             assert_relative_eq!(a, b, max_relative = 10.0 * QUAD_TOL);
+        }
+    }
+}
+
+/// The bases the joint-limit tests use: the paper's RR arm, a PR slide (prismatic q1, rotational
+/// q2), an RP arm (rotational q1, prismatic q2) and the PP gantry; each reaches the paper's moves.
+fn bases() -> Vec<Base> {
+    vec![
+        rr(),
+        Base::new(BaseKind::PR {
+            a: 4.0,
+            elbow: Elbow::Right,
+        })
+        .unwrap(),
+        Base::new(BaseKind::RP).unwrap(),
+        Base::new(BaseKind::PP).unwrap(),
+    ]
+}
+
+/// Every limit at once, loose enough that the random members below are regular.
+fn all_limits() -> Limits {
+    Limits {
+        accel: Some(30.0),
+        base_speed: Some(2.0),
+        joint_speed: Some([1.5, 2.5]),
+        joint_accel: Some([4.0, 6.0]),
+        force: Some(80.0),
+        zeta_margin: Some(0.05),
+    }
+}
+
+/// The exact Jacobian of every sampled constraint (joint limits through each base kind's inverse
+/// kinematics included) equals central differences to 1e-6 of its row's largest entry.
+#[test]
+fn constraint_gradients_equal_central_differences() {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    let limits = all_limits();
+    for case in cases() {
+        let mut maps = Generic::new(&case.robot).unwrap();
+        let minimal = Plan::new(&mut maps, &case.start, &case.goal, case.duration).unwrap();
+        let family = Family::new(&minimal, 3).unwrap();
+        for base in bases() {
+            let c: Vec<f64> = (0..family.dim()).map(|_| rng.gen_range(-0.05..0.05)).collect();
+            let (g, jac) = constraints_and_jacobian(&case.robot, &base, &family, &limits, &c)
+                .unwrap_or_else(|e| panic!("{} {}: {e}", case.name, base.kind_name()));
+            assert_eq!(g.len(), jac.len());
+            // central differences at h and h/2, Richardson-extrapolated (error O(h⁴)): the joint
+            // accelerations of the no-gravity run vary fast enough that O(h²) alone is ~1e-6
+            let h = 1e-4;
+            let g_at = |c: &[f64]| {
+                constraints_and_jacobian(&case.robot, &base, &family, &limits, c)
+                    .unwrap()
+                    .0
+            };
+            for d in 0..family.dim() {
+                let central = |h: f64| -> Vec<f64> {
+                    let (mut up, mut dn) = (c.clone(), c.clone());
+                    up[d] += h;
+                    dn[d] -= h;
+                    let (gu, gd) = (g_at(&up), g_at(&dn));
+                    gu.iter().zip(&gd).map(|(u, d)| (u - d) / (2.0 * h)).collect()
+                };
+                let (d1, d2) = (central(h), central(0.5 * h));
+                for (k, row) in jac.iter().enumerate() {
+                    // each g is its squared quantity over its squared bound; rows at the rest
+                    // ends barely move, so they are held to 1e-6 of 1e-3 max(1, |g|) (rounding in
+                    // the differences is ~1e-11 |g|)
+                    let scale = row.iter().fold(1e-3 * g[k].abs().max(1.0), |m, v| m.max(v.abs()));
+                    let fd = (4.0 * d2[k] - d1[k]) / 3.0;
+                    assert!(
+                        (row[d] - fd).abs() <= 1e-6 * scale,
+                        "{} {}: constraint {k}, d{d}: exact {} vs central {fd} (g = {})",
+                        case.name,
+                        base.kind_name(),
+                        row[d],
+                        g[k]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// joint_speed and joint_accel are constraints of the optimisation: bound at 80 % of what the
+/// unconstrained optimum uses on a rotational (RR) and a prismatic-and-rotational (PR) base,
+/// the returned plan passes the continuous check, the joint limit is active, and the cost rises
+/// above the unconstrained optimum's (still below the minimal plan's).
+#[test]
+fn binding_joint_limits_are_active_and_hold_continuously() {
+    let case = &cases()[0];
+    let mut maps = Generic::new(&case.robot).unwrap();
+    let minimal = Plan::new(&mut maps, &case.start, &case.goal, case.duration).unwrap();
+    for base in &bases()[..2] {
+        let free = optimize(
+            &case.robot,
+            base,
+            &mut maps,
+            &minimal,
+            &Limits::default(),
+            &accel(4),
+            &mut |_| {},
+        )
+        .unwrap();
+        // what the free optimum asks of each joint (bounds of 1 make usage the value itself)
+        let probe = Limits {
+            joint_speed: Some([1.0, 1.0]),
+            joint_accel: Some([1.0, 1.0]),
+            ..Limits::default()
+        };
+        let mut u = [0.0f64; 4];
+        let mut probe_check = LimitCheck::new(&case.robot, base, &probe).unwrap();
+        for i in 0..=2000 {
+            let t = case.duration * i as f64 / 2000.0;
+            let (_, vals) = probe_check.usage_at_time(&free.plan, &mut maps, t).unwrap();
+            for (m, v) in u.iter_mut().zip(&vals) {
+                *m = m.max(*v);
+            }
+        }
+        for (name, limits) in [
+            (
+                "joint_speed",
+                Limits {
+                    joint_speed: Some([0.8 * u[0], 0.8 * u[1]]),
+                    ..Limits::default()
+                },
+            ),
+            (
+                "joint_accel",
+                Limits {
+                    joint_accel: Some([0.8 * u[2], 0.8 * u[3]]),
+                    ..Limits::default()
+                },
+            ),
+        ] {
+            let o = optimize(&case.robot, base, &mut maps, &minimal, &limits, &accel(4), &mut |_| {})
+                .unwrap_or_else(|e| panic!("{} {name}: {e}", base.kind_name()));
+            o.plan.check_feasible(&mut maps).unwrap();
+            let usage = LimitCheck::new(&case.robot, base, &limits)
+                .unwrap()
+                .check(&o.plan, &mut maps)
+                .unwrap();
+            assert!(usage.iter().all(|u| u.usage <= 1.0), "{usage:?}");
+            assert!(
+                o.stats.active.iter().any(|a| a.channel.limit == name),
+                "{} {name}: not active: {:?}",
+                base.kind_name(),
+                o.stats.usage
+            );
+            assert!(
+                o.stats.ratio > free.stats.ratio && o.stats.ratio < 1.0,
+                "{} {name}: ratio {} (free {})",
+                base.kind_name(),
+                o.stats.ratio,
+                free.stats.ratio
+            );
         }
     }
 }
