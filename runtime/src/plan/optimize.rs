@@ -16,8 +16,13 @@ use num_dual::{Dual64, DualNum};
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
-/// The largest `extra`: beyond it the Bernstein directions of degree up to 4n + 3 + extra start
-/// to lose digits in the double-precision jets of high order the flat map reads.
+/// The largest `extra`. The free directions λ^K (1−λ)^K B_i^(extra−1)(λ) grow more alike as extra
+/// rises: the condition number of their Gram matrix grows about 5.5× per step, to 2e10 at 12 and
+/// 1.5e13 at 16 (the accel cost's Gauss–Newton matrix 1e8 at 12, 4e10 at 16; BENCHMARKS.md,
+/// "Optimised plans"). Up to 12 the optimal coefficients keep about six significant digits and
+/// the preconditioner's Cholesky factor stays accurate, while the gain flattens (the paper's
+/// gravity move: accel ratio 0.4263 at 8, 0.4176 at 12); beyond, the digits go faster than the
+/// cost falls.
 pub const MAX_EXTRA: usize = 12;
 
 /// Weights of the cost terms: J = accel·∫|(ẍ0, ÿ0)|² dt + force·∫|F|² dt + swing·∫Σθ̇_i² dt.
