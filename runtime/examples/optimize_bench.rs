@@ -122,7 +122,7 @@ fn worst_usage(case: &Case, maps: &mut Generic, plan: &Plan, limits: &Limits) ->
                 let t = plan.duration() * i as f64 / 20_000.0;
                 let (u, v) = check.usage_at_time(plan, maps, t).unwrap();
                 for (k, c) in check.channels().iter().enumerate() {
-                    if worst.as_ref().is_none_or(|w| u[k] > w.usage) {
+                    if worst.as_ref().map_or(true, |w| u[k] > w.usage) {
                         worst = Some(Usage {
                             channel: c.clone(),
                             usage: u[k],

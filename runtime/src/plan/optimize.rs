@@ -165,6 +165,8 @@ impl Kind {
             Kind::Accel => "plan.limits.accel".into(),
             Kind::BaseSpeed => "plan.limits.base_speed".into(),
             Kind::Force => "plan.limits.force".into(),
+            Kind::JointSpeed(k) => format!("plan.limits.joint_speed[{k}]"),
+            Kind::JointAccel(k) => format!("plan.limits.joint_accel[{k}]"),
             Kind::Zeta(_) if limits.zeta_margin.is_some() => "plan.limits.zeta_margin".into(),
             Kind::Zeta(i) => format!(
                 "the default singularity margin (|zeta_{}^(0)| >= {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest; set plan.limits.zeta_margin to choose it)",
