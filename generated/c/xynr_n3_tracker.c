@@ -11,7 +11,10 @@ const char *xynr_n3_tracker_status_name(int status)
     case XYNR_N3_TRACKER_BAD_PERIOD: return "bad period";
     case XYNR_N3_TRACKER_BAD_GAINS: return "bad gains";
     case XYNR_N3_TRACKER_BAD_ZETA: return "bad zeta0";
-    default: return xynr_n3_status_name(status);
+    case XYNR_N3_TRACKER_BAD_SIGMA: return "bad sigma";
+    default:
+        if (status > XYNR_N3_TRACKER_BRANCH && status <= XYNR_N3_TRACKER_BRANCH + 3) return "link on the other branch than the plan";
+        return xynr_n3_status_name(status);
     }
 }
 
@@ -35,19 +38,35 @@ static void advance(double jet[8], double u, const double taylor[8])
     }
 }
 
-int xynr_n3_tracker_init(xynr_n3_tracker *tr, const xynr_n3_params *p, const xynr_plan *plan, const double gains[8], double period, const double zeta0[6])
+/* u = r^[K] + sum_j w_j (r^[j] - J^[j]): the tracking law (Eqs. 41-42) on one axis. */
+static double law(const double r[9], const double jet[8], const double w[8])
+{
+    double v = r[8];
+    int j;
+    for (j = 0; j < 8; j++) v += w[j] * (r[j] - jet[j]);
+    return v;
+}
+
+int xynr_n3_tracker_init(xynr_n3_tracker *tr, const xynr_n3_params *p, const xynr_plan *plan, const double sigma[3], const double gains[8], double period, const double zeta0[6])
 {
     int i;
+    const double half = 0.5 * period;
     if (xynr_plan_check(plan) != 0) return XYNR_N3_TRACKER_BAD_PLAN;
     if (plan->orders != 9) return XYNR_N3_TRACKER_BAD_PLAN_ORDERS;
     if (!(isfinite(period) && period > 0.0)) return XYNR_N3_TRACKER_BAD_PERIOD;
     if (!all_finite(gains, 8)) return XYNR_N3_TRACKER_BAD_GAINS;
     if (!all_finite(zeta0, 6)) return XYNR_N3_TRACKER_BAD_ZETA;
+    for (i = 0; i < 3; i++) {
+        if (!(sigma[i] == 1.0 || sigma[i] == -1.0)) return XYNR_N3_TRACKER_BAD_SIGMA;
+    }
     tr->params = *p;
     tr->plan = *plan;
+    tr->period = period;
+    for (i = 0; i < 3; i++) tr->sigma[i] = sigma[i];
     for (i = 0; i < 8; i++) {
         tr->gains[i] = gains[i];
         tr->taylor[i] = period / (double)(i + 1);
+        tr->half[i] = half / (double)(i + 1);
         tr->predicted[0][i] = 0.0;
         tr->predicted[1][i] = 0.0;
     }
@@ -61,10 +80,28 @@ int xynr_n3_tracker_init(xynr_n3_tracker *tr, const xynr_n3_params *p, const xyn
     return XYNR_N3_OK;
 }
 
+/* The law's command at t + tau predicted along the chain: the sample's reverse-map jet to->cp
+ * advanced by tau (factors[i] = tau / (i + 1)) under u, the law against the plan at t + tau
+ * (into law_u), and the flat map of that jet with law_u on top (into *fo). */
+static int predicted_command(const xynr_n3_tracker *tr, double t, double tau, const double factors[8], const xynr_n3_track_out *to, const double u[2], double law_u[2], xynr_n3_flat_map_out *fo)
+{
+    double ref[2][9], jet[2][9];
+    int axis, i;
+    xynr_plan_jet(&tr->plan, t + tau, ref[0], ref[1]);
+    for (axis = 0; axis < 2; axis++) {
+        for (i = 0; i < 8; i++) jet[axis][i] = to->cp[axis][i];
+        advance(jet[axis], u[axis], factors);
+        jet[axis][8] = law(ref[axis], jet[axis], tr->gains);
+        law_u[axis] = jet[axis][8];
+    }
+    return xynr_n3_flat_map(&tr->params, tr->sigma, jet[0], jet[1], fo);
+}
+
 static int try_step(xynr_n3_tracker *tr, double t, const double q[5], const double qd[5], xynr_n3_tracker_out *out)
 {
-    double state[16], ref[2][9], next[2][8];
+    double state[16], ref[2][9], next[2][8], a[2], u[2], a_mid[2], u_mid[2], u_end[2];
     xynr_n3_track_out to;
+    xynr_n3_flat_map_out fo;
     int i, k, axis, status;
     if (!(isfinite(t) && all_finite(q, 5) && all_finite(qd, 5))) return XYNR_N3_TRACKER_NONFINITE;
     /* the extended state: the measurement and this sample's zeta (from the prediction) */
@@ -84,15 +121,29 @@ static int try_step(xynr_n3_tracker *tr, double t, const double q[5], const doub
     xynr_plan_jet(&tr->plan, t, ref[0], ref[1]);
     status = xynr_n3_track_step(&tr->params, state, ref[0], ref[1], tr->gains, &to);
     if (status != XYNR_N3_OK) return status;
-    for (axis = 0; axis < 2; axis++) {
-        for (i = 0; i < 8; i++) next[axis][i] = to.cp[axis][i];
-        advance(next[axis], to.u[axis], tr->taylor);
+    /* the command: the period's mean of the law's, by Simpson's rule over t, t + h/2 and t + h,
+     * the last two predicted along the chain */
+    status = predicted_command(tr, t, 0.5 * tr->period, tr->half, &to, to.u, u_mid, &fo);
+    if (status != XYNR_N3_OK) return status;
+    /* the predicted link angles must point the measured way (half a period apart) */
+    for (i = 0; i < 3; i++) {
+        if (!(cos(fo.q[2 + i] - q[2 + i]) > 0.0)) return XYNR_N3_TRACKER_BRANCH + i + 1;
     }
-    if (!(all_finite(to.a, 2) && all_finite(to.u, 2) && all_finite(state + 2 * 5, 6) && all_finite(next[0], 8) && all_finite(next[1], 8)))
+    a_mid[0] = fo.a[0];
+    a_mid[1] = fo.a[1];
+    status = predicted_command(tr, t, tr->period, tr->taylor, &to, u_mid, u_end, &fo);
+    if (status != XYNR_N3_OK) return status;
+    for (axis = 0; axis < 2; axis++) {
+        a[axis] = (to.a[axis] + 4.0 * a_mid[axis] + fo.a[axis]) / 6.0;
+        u[axis] = (to.u[axis] + 4.0 * u_mid[axis] + u_end[axis]) / 6.0;
+        for (i = 0; i < 8; i++) next[axis][i] = to.cp[axis][i];
+        advance(next[axis], u[axis], tr->taylor);
+    }
+    if (!(all_finite(a, 2) && all_finite(u, 2) && all_finite(state + 2 * 5, 6) && all_finite(next[0], 8) && all_finite(next[1], 8)))
         return XYNR_N3_TRACKER_NONFINITE;
     for (axis = 0; axis < 2; axis++) {
-        tr->held.a[axis] = to.a[axis];
-        tr->held.u[axis] = to.u[axis];
+        tr->held.a[axis] = a[axis];
+        tr->held.u[axis] = u[axis];
         tr->held.cp_error[axis] = ref[axis][0] - to.cp[axis][0];
         for (i = 0; i < 8; i++) tr->predicted[axis][i] = next[axis][i];
     }

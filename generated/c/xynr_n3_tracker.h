@@ -9,17 +9,21 @@
  *
  * Each step evaluates the plan's jet at t, forms the extended state from the measured (q, qd)
  * and the compensator's zeta, and calls xynr_n3_track_step (reverse map, tracking law,
- * controller). The compensator: zeta_n^(k) = c_n x^[k+2] + s_n y^[k+2] (Eq. 28; plus s_n g0 at
- * k = 0, Eq. 26), and the
- * linearised loop is the chain CP^[2n+2] = u; each step predicts the CP jet one period ahead by
- * the chain's exact discretisation under the held u (its Taylor polynomial), and the next step
- * turns the prediction into zeta with the theta_n it measures.
+ * controller). The held command is the period's mean of the law's, by Simpson's rule:
+ * (a(t) + 4 a(t + h/2) + a(t + h)) / 6, where a(t + tau) is predicted: the CP jet advanced by tau
+ * along the linearised chain CP^[2n+2] = u, the law against the plan at t + tau, and
+ * xynr_n3_flat_map of that jet with the law's u on top (a command from the sample time alone
+ * is late by half a period, docs/firmware.md). The compensator: zeta_n^(k) = c_n x^[k+2] +
+ * s_n y^[k+2] (Eq. 28; plus s_n g0 at k = 0, Eq. 26); each step predicts the CP jet one period
+ * ahead by the chain's exact discretisation under the held (mean) u (its Taylor polynomial), and
+ * the next step turns the prediction into zeta with the theta_n it measures.
  *
  * Assumes: q and qd measured at t (the base position and velocity, the absolute link angles and
  * rates); step called every `period` seconds (the prediction spans one period); the command
  * out->a held by the actuators until the next step.
  * On a guard (the state is at a singularity of the linearising controller: the module's
- * LRAP_i / ORTHOGONAL_i codes) or a non-finite input or result (XYNR_N3_TRACKER_NONFINITE), the
+ * LRAP_i / ORTHOGONAL_i codes), a measured link on the other branch than the plan's sigma
+ * (XYNR_N3_TRACKER_BRANCH + i) or a non-finite input or result (XYNR_N3_TRACKER_NONFINITE), the
  * step returns that code, writes the last good command again (zeros before the first) and
  * advances the prediction one more period under the held u, so one bad sample is bridged; a
  * fault that persists is for the caller to handle (switch to a braking fallback).
@@ -41,11 +45,13 @@ extern "C" {
 #define XYNR_N3_TRACKER_BAD_PERIOD 203     /* init: period not a positive finite number */
 #define XYNR_N3_TRACKER_BAD_GAINS 204      /* init: a gain is not finite */
 #define XYNR_N3_TRACKER_BAD_ZETA 205       /* init: an initial zeta is not finite */
+#define XYNR_N3_TRACKER_BAD_SIGMA 206      /* init: a branch sign is not +1 or -1 */
+#define XYNR_N3_TRACKER_BRANCH 300         /* step, plus i: link i is on the other branch than the plan */
 
 /* What one step writes. */
 typedef struct {
     double a[2];        /* command (ddx0, ddy0 + g0), held until the next step; base acceleration (a[0], a[1] - g0) */
-    double u[2];        /* the tracking law's input CP^[2n+2] */
+    double u[2];        /* the tracking law's input CP^[2n+2] that a realises: its mean over the period */
     double cp_error[2]; /* CP_ref - CP at this sample (m) */
 } xynr_n3_tracker_out;
 
@@ -54,7 +60,10 @@ typedef struct {
     xynr_n3_params params;
     xynr_plan plan;                /* a copy; its rows must outlive the tracker */
     double gains[8];              /* w_0..w_{2n+1} of Eqs. (41-42) */
+    double sigma[3];               /* the plan's branch signs sigma_i */
+    double period;                 /* s */
     double taylor[8];             /* period / (i + 1): the Taylor step's Horner factors */
+    double half[8];               /* (period / 2) / (i + 1): the same to the period's midpoint */
     double zeta[6];               /* zeta_n^(0..2n-1) at the last good sample */
     double predicted[2][8];       /* the CP jet (orders 0..2n+1) predicted for the next sample */
     int have_prediction;
@@ -65,12 +74,13 @@ typedef struct {
 const char *xynr_n3_tracker_status_name(int status);
 
 /*
- * Sets up *tr for the robot *p along *plan (2n + 3 = 9 orders) with the gains w_0..w_{2n+1},
- * stepped every `period` seconds, its compensator starting at zeta0 = zeta_n^(0..2n-1) (the
- * plan's nominal values at t = 0 when the arm starts on the plan). Returns 0 or a BAD_* code
- * (checked in that order); *tr is usable only after 0.
+ * Sets up *tr for the robot *p along *plan (2n + 3 = 9 orders) with the plan's branch signs
+ * sigma (+1 or -1 per link, the sign of each LRAP acceleration along the plan; `xynr export`
+ * writes them) and the gains w_0..w_{2n+1}, stepped every `period` seconds, its compensator
+ * starting at zeta0 = zeta_n^(0..2n-1) (the plan's nominal values at t = 0 when the arm starts
+ * on the plan). Returns 0 or a BAD_* code (checked in that order); *tr is usable only after 0.
  */
-int xynr_n3_tracker_init(xynr_n3_tracker *tr, const xynr_n3_params *p, const xynr_plan *plan, const double gains[8], double period, const double zeta0[6]);
+int xynr_n3_tracker_init(xynr_n3_tracker *tr, const xynr_n3_params *p, const xynr_plan *plan, const double sigma[3], const double gains[8], double period, const double zeta0[6]);
 
 /*
  * One sample at time t (s) with the measured q = (x0, y0, th_1..th_n) and qd: writes *out and

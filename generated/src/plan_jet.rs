@@ -83,8 +83,8 @@ impl PlanJet<'_> {
             return;
         }
         let mut lam = t / self.duration;
-        // written so that NaN takes the first branch
-        if !(lam > 0.0) {
+        // NaN takes the first branch
+        if lam.is_nan() || lam <= 0.0 {
             lam = 0.0;
         }
         if lam > 1.0 {

@@ -3,28 +3,44 @@
 //! panic; `codegen`'s C twin (`xynr_nN_tracker.c`, from `codegen/src/emit_tracker.rs`) runs the
 //! same operations in the same order and gives the same bits.
 //!
+//! **The command: the period's mean.** The actuators hold the command for a whole period,
+//! while the continuous law's command moves; a command computed at the sample time is late by
+//! half a period on average, which leaves a tracking error of order h (7–33 times the
+//! continuous controller's final error on the paper's gravity run at 1–5 ms, and no
+//! convergence without gravity). So each step holds the period's mean of the command the
+//! continuous law would give, by Simpson's rule: (a(t) + 4 a(t + h/2) + a(t + h))/6. a(t) is the
+//! emitted `track_step`'s; a(t + τ) is predicted: the reverse map's CP_n jet J at t advanced by τ
+//! along the chain CP_n^[2n+2] = u (Eq. 32) (under the law's u at t to the midpoint, under the
+//! midpoint's u to the end), the law (Eqs. 41–42) on that jet against the plan at t + τ, and the
+//! flat map of the jet with that u on top, whose base acceleration is a(t + τ). The held value
+//! matches the mean of the continuous command to high order, so what is left is the hold itself
+//! (docs/firmware.md measures it against the exact mean).
+//!
 //! **The compensator update.** The controller states ζ_n^(0..2n−1) are not measured: the tracker
 //! carries them from sample to sample. Through Eq. (28) they are the CP_n derivatives of orders
 //! 2..2n+1 seen along link n, ζ_n^(k) = c_n x_n^[k+2] + s_n y_n^[k+2] (plus s_n g0 at k = 0,
-//! Eq. 26), and the linearised loop is
-//! the chain CP_n^[2n+2] = u (Eq. 32). So each step predicts the CP_n jet one period ahead by the
-//! exact discretisation of that chain under the held u (its Taylor polynomial, P_j = Σ_i
-//! J_{j+i} h^i/i! + u h^(K−j)/(K−j)!, K = 2n + 2, from the reverse map's jet J at this sample),
-//! and the next step turns the prediction into ζ with the θ_n it then measures. Integrating
-//! ζ̇ (Eq. 33) instead would need θ̇_n and ξ_n^(k) between samples, which the tracker does not
-//! see; forward Euler on the held ζ̇ drops O(h²) in every ζ^(k), where this rule is exact for
-//! the chain and errs only by the variation of u inside the period (O(h²) in the top order
-//! alone, less in the lower ones). `runtime`'s sampled-controller run (`xynr robust`'s
-//! sampling criterion) uses the same rule.
+//! Eq. 26), and the linearised loop is the chain CP_n^[2n+2] = u. So each step predicts the CP_n
+//! jet one period ahead by the exact discretisation of that chain under the held (mean) u (its
+//! Taylor polynomial, P_j = Σ_i J_{j+i} h^i/i! + u h^(K−j)/(K−j)!, K = 2n + 2), and the next step
+//! turns the prediction into ζ with the θ_n it then measures. Integrating ζ̇ (Eq. 33) instead
+//! would need θ̇_n and ξ_n^(k) between samples, which the tracker does not see.
+//! `runtime`'s sampled-controller run (`xynr robust`'s sampling criterion) uses the same rule
+//! (docs/firmware.md gives the measurements behind it).
+//!
+//! **The branch.** The flat map needs the signs σ_i of the LRAP accelerations ζ_i^(0), which a
+//! plan keeps from its start (they cannot change without crossing a singularity). A measured
+//! state on another branch cannot converge to the plan: the step reports it ([`Fault::Branch`])
+//! when a predicted link angle points away from the measured one.
 //!
 //! **Faults.** A guard of the emitted functions ([`Guard`]: the state is at a singularity of the
-//! linearising controller) or a non-finite input or result makes the step return
+//! linearising controller), a state off the plan's branch or a non-finite input or result makes
+//! the step return
 //! [`Fault`] and repeat the last good command (zero before the first), so the output stays
 //! finite; the prediction advances one more period under the held u, so that a transient fault
 //! (one bad measurement) is bridged. A fault that persists is the caller's to handle (switch to
 //! a braking fallback).
 
-use crate::contract::{math, Arr, Guard, Module, TrackBuf};
+use crate::contract::{math, Arr, FlatMapBuf, Guard, Module, TrackBuf};
 use crate::plan_jet::{PlanJet, PlanJetError};
 
 /// Why a [`Tracker::step`] did not produce a new command.
@@ -34,6 +50,12 @@ pub enum Fault {
     Guard(Guard),
     /// t, the measurement, or the command computed from them is not finite.
     NonFinite,
+    /// Link `link` (1-based) of the measured state is on the other branch than the plan's σ:
+    /// its LRAP acceleration points against the plan's sign, so the plan cannot be reached.
+    Branch {
+        /// 1-based link number.
+        link: usize,
+    },
 }
 
 /// Why [`Tracker::new`] refused its arguments (the field that is wrong).
@@ -54,6 +76,8 @@ pub enum TrackerInitError {
     Gains,
     /// An initial ζ is not finite.
     Zeta,
+    /// A branch sign σ_i is not +1 or −1.
+    Sigma,
 }
 
 impl core::fmt::Display for Fault {
@@ -61,6 +85,10 @@ impl core::fmt::Display for Fault {
         match self {
             Fault::Guard(g) => write!(f, "{g}"),
             Fault::NonFinite => f.write_str("t, the measurement or the command is not finite"),
+            Fault::Branch { link } => write!(
+                f,
+                "link {link} is on the other branch than the plan (its LRAP acceleration has the opposite sign)"
+            ),
         }
     }
 }
@@ -78,6 +106,7 @@ impl core::fmt::Display for TrackerInitError {
             TrackerInitError::Period => f.write_str("period: must be a positive finite number of seconds"),
             TrackerInitError::Gains => f.write_str("gains: must be finite"),
             TrackerInitError::Zeta => f.write_str("zeta0: must be finite"),
+            TrackerInitError::Sigma => f.write_str("sigma: each branch sign must be +1 or -1 (the plan's)"),
         }
     }
 }
@@ -88,7 +117,8 @@ pub struct TrackerOut {
     /// The command a = (ẍ0, ÿ0 + g0) to hold until the next step (the base acceleration is
     /// (a_x, a_y − g0)).
     pub a: [f64; 2],
-    /// The tracking law's input u = CP_n^[2n+2] (Eqs. 41–42).
+    /// The tracking law's input u = CP_n^[2n+2] (Eqs. 41–42) that the held command realises: its
+    /// mean over the period, by the same Simpson rule as `a`.
     pub u: [f64; 2],
     /// CP_ref − CP at this sample (m), x then y.
     pub cp_error: [f64; 2],
@@ -101,8 +131,14 @@ pub struct Tracker<'a, M: Module> {
     params: M::Params,
     plan: PlanJet<'a>,
     gains: M::StateJet,
+    /// The plan's branch signs σ_i.
+    sigma: M::Links,
+    /// The sampling period h (s).
+    period: f64,
     /// h/(i + 1), i = 0..K−1: the Horner factors of the Taylor step over one period.
     taylor: M::StateJet,
+    /// (h/2)/(i + 1): the same over half a period, to the midpoint.
+    half: M::StateJet,
     /// ζ_n^(0..2n−1) for the current sample.
     zeta: M::ZetaDot,
     /// The CP_n jet (orders 0..K−1) predicted for the next sample, x then y.
@@ -115,6 +151,11 @@ pub struct Tracker<'a, M: Module> {
     state: M::State,
     reference: [M::FlatJet; 2],
     buf: TrackBuf<M>,
+    /// Work space of the predicted commands: the plan's jet at t + τ, the predicted jet with the
+    /// law's u on top, and the flat map's outputs.
+    mid_reference: [M::FlatJet; 2],
+    mid: [M::FlatJet; 2],
+    flat: FlatMapBuf<M>,
 }
 
 fn all_finite(v: &[f64]) -> bool {
@@ -140,13 +181,38 @@ pub fn advance_chain(jet: &mut [f64], u: f64, taylor: &[f64]) {
     }
 }
 
+/// The tracking law of Eqs. (41–42) on one axis: u = r^[K] + Σ_j w_j (r^[j] − J^[j]), K =
+/// `gains.len()`, from the reference jet `r` (K + 1 orders) and the actual jet `jet` (K). The
+/// same sum in the same order as the emitted `track_step`'s; public so that `runtime`'s
+/// sampled-controller run forms its predicted u the same way. NaN when a slice is too short.
+pub fn tracking_law(reference: &[f64], jet: &[f64], gains: &[f64]) -> f64 {
+    let k = gains.len();
+    if reference.len() <= k || jet.len() < k {
+        return f64::NAN;
+    }
+    let mut v = reference[k];
+    for j in 0..k {
+        v += gains[j] * (reference[j] - jet[j]);
+    }
+    v
+}
+
+/// h/(i + 1) for i = 0..`out.len()`: the Horner factors of [`advance_chain`] over a step h.
+pub fn taylor_factors(h: f64, out: &mut [f64]) {
+    for (i, f) in out.iter_mut().enumerate() {
+        *f = h / (i + 1) as f64;
+    }
+}
+
 impl<'a, M: Module> Tracker<'a, M> {
-    /// A tracker for robot `params` along `plan` (2n + 3 orders) with the gains w_0..w_{2n+1} of
-    /// Eqs. (41–42), stepped every `period` seconds, its compensator starting at ζ = `zeta0`
-    /// (the plan's nominal ζ_n^(0..2n−1) at t = 0 when the arm starts on the plan).
+    /// A tracker for robot `params` along `plan` (2n + 3 orders, branch signs `sigma`, see
+    /// `runtime::plan::planner::Plan::sigma`) with the gains w_0..w_{2n+1} of Eqs. (41–42),
+    /// stepped every `period` seconds, its compensator starting at ζ = `zeta0` (the plan's
+    /// nominal ζ_n^(0..2n−1) at t = 0 when the arm starts on the plan).
     pub fn new(
         params: &M::Params,
         plan: PlanJet<'a>,
+        sigma: &M::Links,
         gains: &M::StateJet,
         period: f64,
         zeta0: &M::ZetaDot,
@@ -165,15 +231,20 @@ impl<'a, M: Module> Tracker<'a, M> {
         if !all_finite(zeta0.as_ref()) {
             return Err(TrackerInitError::Zeta);
         }
-        let mut taylor = M::StateJet::zeroed();
-        for (i, f) in taylor.as_mut().iter_mut().enumerate() {
-            *f = period / (i + 1) as f64;
+        if !sigma.as_ref().iter().all(|s| *s == 1.0 || *s == -1.0) {
+            return Err(TrackerInitError::Sigma);
         }
+        let (mut taylor, mut half) = (M::StateJet::zeroed(), M::StateJet::zeroed());
+        taylor_factors(period, taylor.as_mut());
+        taylor_factors(0.5 * period, half.as_mut());
         Ok(Tracker {
             params: *params,
             plan,
             gains: *gains,
+            sigma: *sigma,
+            period,
             taylor,
+            half,
             zeta: *zeta0,
             predicted: [M::StateJet::zeroed(); 2],
             have_prediction: false,
@@ -181,6 +252,9 @@ impl<'a, M: Module> Tracker<'a, M> {
             state: M::State::zeroed(),
             reference: [M::FlatJet::zeroed(); 2],
             buf: TrackBuf::default(),
+            mid_reference: [M::FlatJet::zeroed(); 2],
+            mid: [M::FlatJet::zeroed(); 2],
+            flat: FlatMapBuf::default(),
         })
     }
 
@@ -190,8 +264,9 @@ impl<'a, M: Module> Tracker<'a, M> {
     }
 
     /// One sample at time t (s) with the measured q = (x0, y0, θ_1..θ_n) and q̇: the plan's jet
-    /// at t, the reverse map, the tracking law and the controller (the emitted `track_step`),
-    /// then the prediction for the next sample, one period later. `out` always receives a
+    /// at t, the reverse map and the tracking law (the emitted `track_step`), the period's mean
+    /// command (Simpson's rule over the commands predicted at t + h/2 and t + h), then the
+    /// prediction for the next sample, one period later. `out` always receives a
     /// finite command: the new one, or on a [`Fault`] the last good one.
     pub fn step(&mut self, t: f64, q: &M::Q, qd: &M::Q, out: &mut TrackerOut) -> Result<(), Fault> {
         let r = self.try_step(t, q, qd, out);
@@ -240,24 +315,60 @@ impl<'a, M: Module> Tracker<'a, M> {
             self.buf.out(),
         )
         .map_err(Fault::Guard)?;
+        // the command: the period's mean of the law's, by Simpson's rule over t, t + h/2 and
+        // t + h, the last two predicted along the chain
+        let (a_k, u_k) = (self.buf.a, self.buf.u);
+        let u_mid = self.predicted_command(t, u_k, false).map_err(Fault::Guard)?;
+        // the predicted link angles must point the measured way (half a period apart)
+        for (i, (thm, th)) in self.flat.q.as_ref()[2..].iter().zip(&q[2..]).enumerate() {
+            let c = math::cos(thm - th);
+            if c.is_nan() || c <= 0.0 {
+                return Err(Fault::Branch { link: i + 1 });
+            }
+        }
+        let a_mid = self.flat.a;
+        let u_end = self.predicted_command(t, u_mid, true).map_err(Fault::Guard)?;
+        let a_end = self.flat.a;
+        let a = [0, 1].map(|i| (a_k[i] + 4.0 * a_mid[i] + a_end[i]) / 6.0);
+        let u = [0, 1].map(|i| (u_k[i] + 4.0 * u_mid[i] + u_end[i]) / 6.0);
         let b = &self.buf;
         let mut next = b.cp;
-        advance_chain(next[0].as_mut(), b.u[0], self.taylor.as_ref());
-        advance_chain(next[1].as_mut(), b.u[1], self.taylor.as_ref());
+        advance_chain(next[0].as_mut(), u[0], self.taylor.as_ref());
+        advance_chain(next[1].as_mut(), u[1], self.taylor.as_ref());
         let zeta = &self.state.as_ref()[2 * m..];
-        if !(all_finite(&b.a) && all_finite(&b.u) && all_finite(zeta) && next.iter().all(|j| all_finite(j.as_ref()))) {
+        if !(all_finite(&a) && all_finite(&u) && all_finite(zeta) && next.iter().all(|j| all_finite(j.as_ref()))) {
             return Err(Fault::NonFinite);
         }
         let cp_error = [0, 1].map(|axis| self.reference[axis].as_ref()[0] - b.cp[axis].as_ref()[0]);
-        self.held = TrackerOut {
-            a: b.a,
-            u: b.u,
-            cp_error,
-        };
+        self.held = TrackerOut { a, u, cp_error };
         self.zeta.as_mut().copy_from_slice(zeta);
         self.predicted = next;
         self.have_prediction = true;
         *out = self.held;
         Ok(())
+    }
+
+    /// The law's command at t + τ (τ = h/2, or h when `at_end`) predicted along the chain: this
+    /// sample's reverse-map jet advanced by τ under `u`, the law against the plan at t + τ, and
+    /// the flat map of that jet with the law's u on top (into `self.flat`). Returns that u.
+    fn predicted_command(&mut self, t: f64, u: [f64; 2], at_end: bool) -> Result<[f64; 2], Guard> {
+        let k = M::StateJet::LEN;
+        let (tau, factors) = if at_end {
+            (self.period, &self.taylor)
+        } else {
+            (0.5 * self.period, &self.half)
+        };
+        let [rx, ry] = &mut self.mid_reference;
+        self.plan.jet(t + tau, rx.as_mut(), ry.as_mut());
+        let mut law_u = [0.0; 2];
+        for (axis, lu) in law_u.iter_mut().enumerate() {
+            let jet = self.mid[axis].as_mut();
+            jet[..k].copy_from_slice(self.buf.cp[axis].as_ref());
+            advance_chain(&mut jet[..k], u[axis], factors.as_ref());
+            jet[k] = tracking_law(self.mid_reference[axis].as_ref(), &jet[..k], self.gains.as_ref());
+            *lu = jet[k];
+        }
+        M::flat_map(&self.params, &self.sigma, &self.mid[0], &self.mid[1], self.flat.out())?;
+        Ok(law_u)
     }
 }

@@ -8,8 +8,9 @@
 # Size: the tracker, the module's track_step and the plan's jet as a firmware link keeps them
 # (-ffunction-sections, --gc-sections from xynr_nN_tracker_init and _step); libm's sin, cos,
 # sqrt and atan2 are left unresolved and not counted. Stack: -fstack-usage of the deepest
-# chain, xynr_nN_tracker_step (with the try_step it inlines) plus the larger of its two callees
-# (xynr_nN_track_step, xynr_plan_jet); libm's frames are not counted. Time: host cc -O2, a
+# chain, xynr_nN_tracker_step (with the try_step it inlines) plus the deepest of its callees
+# (xynr_nN_track_step, xynr_plan_jet, or predicted_command with the larger of xynr_nN_flat_map
+# and xynr_plan_jet); libm's frames are not counted. Time: host cc -O2, a
 # tracker at rest on a constant plan, 200000 steps, restored from a copy before each step so that
 # every step takes the full path (the copy's own time is measured and subtracted).
 set -euo pipefail
@@ -36,7 +37,11 @@ for n in 1 2 3 4 5 6; do
     s_try=$(su "$d/xynr_n${n}_tracker.su" "try_step"); s_try=${s_try:-0}
     s_track=$(su "$d/xynr_n$n.su" "xynr_n${n}_track_step")
     s_jet=$(su "$d/xynr_plan.su" "xynr_plan_jet")
-    stack=$((s_step + s_try + (s_track > s_jet ? s_track : s_jet)))
+    s_flat=$(su "$d/xynr_n$n.su" "xynr_n${n}_flat_map")
+    s_pred=$(su "$d/xynr_n${n}_tracker.su" "predicted_command"); s_pred=${s_pred:-0}
+    pred=$((s_pred + (s_flat > s_jet ? s_flat : s_jet)))
+    deepest=$((s_track > s_jet ? s_track : s_jet)); deepest=$((pred > deepest ? pred : deepest))
+    stack=$((s_step + s_try + deepest))
     sed "s/@N@/$n/g" tests/firmware/tracker_time.c > "$d/time.c"
     cc -std=c99 -O2 -I "$C" "$d/time.c" "$C/xynr_n$n.c" "$C/xynr_n${n}_tracker.c" "$C/xynr_plan.c" -o "$d/time" -lm
     us=$("$d/time")

@@ -26,7 +26,7 @@ int main(void)
     xynr_n@N@_tracker tr, saved;
     xynr_n@N@_tracker_out out;
     xynr_plan plan;
-    double gains[K], zeta0[2 * NN], q[NN + 2], qd[NN + 2], binom = 1.0, sink = 0.0, t0, t_step, t_copy, cp_y = 1.0;
+    double gains[K], zeta0[2 * NN], sigma[NN], q[NN + 2], qd[NN + 2], binom = 1.0, sink = 0.0, t0, t_step, t_copy, cp_y = 1.0;
     int i, j, status = 0;
     for (i = 0; i < NN; i++) {
         p.l[i] = 2.0 / 3.0;
@@ -46,6 +46,7 @@ int main(void)
         binom = binom * (K - j) / (j + 1);
     }
     for (i = 0; i < 2 * NN; i++) zeta0[i] = i == 0 ? 9.81 : 0.0;
+    for (i = 0; i < NN; i++) sigma[i] = 1.0;
     plan.duration = 10.0;
     plan.origin[0] = 1.0;
     plan.origin[1] = cp_y;
@@ -53,7 +54,7 @@ int main(void)
     plan.orders = ORD;
     plan.rows[0] = rows[0];
     plan.rows[1] = rows[1];
-    if (xynr_n@N@_tracker_init(&tr, &p, &plan, gains, 0.001, zeta0) != 0) return 1;
+    if (xynr_n@N@_tracker_init(&tr, &p, &plan, sigma, gains, 0.001, zeta0) != 0) return 1;
     status |= xynr_n@N@_tracker_step(&tr, 0.0, q, qd, &out);
     saved = tr;
     t0 = seconds();

@@ -19,7 +19,7 @@ use std::ffi::c_int;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use generated::{Fault, Guard, Module, PlanJet, Tracker, TrackerOut};
+use generated::{Fault, Guard, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
 use runtime::app::scenario::Scenario;
 use runtime::model::plant::ChainPlant;
 use runtime::plan::planner::{gains_from_poles, Plan};
@@ -135,7 +135,8 @@ struct COut {
     cp_error: [f64; 2],
 }
 
-type InitFn = unsafe extern "C" fn(*mut f64, *const f64, *const CPlan, *const f64, f64, *const f64) -> c_int;
+type InitFn =
+    unsafe extern "C" fn(*mut f64, *const f64, *const CPlan, *const f64, *const f64, f64, *const f64) -> c_int;
 type StepFn = unsafe extern "C" fn(*mut f64, f64, *const f64, *const f64, *mut COut) -> c_int;
 
 /// The C return code of a Rust fault (the module's guard codes, the tracker's 200).
@@ -145,6 +146,7 @@ fn code(r: Result<(), Fault>) -> c_int {
         Err(Fault::Guard(Guard::Lrap { link, .. })) => link as c_int,
         Err(Fault::Guard(Guard::Orthogonal { link, .. })) => 100 + link as c_int,
         Err(Fault::NonFinite) => codegen::emit_tracker::NONFINITE,
+        Err(Fault::Branch { link }) => codegen::emit_tracker::BRANCH + link as c_int,
     }
 }
 
@@ -245,13 +247,25 @@ fn closed_loop<M: Module>(
     // the C struct, opaque here (a few hundred bytes for n = 3), in f64-aligned storage
     let mut ctr = vec![0.0f64; 4096];
     let cp = c_params(robot);
-    let status = unsafe { init(ctr.as_mut_ptr(), cp.as_ptr(), &cplan, gains.as_ptr(), h, zeta0.as_ptr()) };
+    let sigma = plan.sigma();
+    let status = unsafe {
+        init(
+            ctr.as_mut_ptr(),
+            cp.as_ptr(),
+            &cplan,
+            sigma.as_ptr(),
+            gains.as_ptr(),
+            h,
+            zeta0.as_ptr(),
+        )
+    };
     assert_eq!(status, 0, "xynr_n{n}_tracker_init");
     let l = <M::Links as generated::Arr>::from_ref(robot.l()).unwrap();
     let params = M::params(l, &|i, j| robot.lambda(i, j), robot.g0());
     let g = <M::StateJet as generated::Arr>::from_ref(&gains).unwrap();
     let z0 = <M::ZetaDot as generated::Arr>::from_ref(zeta0).unwrap();
-    let mut rtr = Tracker::<M>::new(&params, pj, g, h, z0).unwrap();
+    let sg = <M::Links as generated::Arr>::from_ref(sigma).unwrap();
+    let mut rtr = Tracker::<M>::new(&params, pj, sg, g, h, z0).unwrap();
 
     let t_end = plan.duration();
     let steps = (t_end / h).round() as usize;
@@ -361,9 +375,88 @@ fn plan_of(sc: &Scenario) -> Plan {
     runtime::app::resolve::resolve(sc).unwrap().plan
 }
 
+/// The best a zero-order hold can do, as a yardstick: at every sample the continuous loop
+/// (plant, law and compensator, Eq. 33) is integrated over the coming period from the plant's
+/// state and the continuous compensator's ζ, and the plant is driven by the exact period mean of
+/// its command, a = Δ(ẋ0, ẏ0)/h + (0, g0); ζ then takes the continuous loop's value. Returns the
+/// final CP error. No rule computed from one sample's measurement can know this mean better.
+fn held_mean_final_error<M: Module>(sc: &Scenario, plan: &Plan, h: f64) -> f64 {
+    let n = M::N;
+    let (np, nz, k) = (2 * n + 4, 4 * n + 4, 2 * n + 2);
+    let robot = &sc.robot;
+    let gains = gains_from_poles(&sc.poles, k).unwrap();
+    let l = <M::Links as generated::Arr>::from_ref(robot.l()).unwrap();
+    let params = M::params(l, &|i, j| robot.lambda(i, j), robot.g0());
+    let g = <M::StateJet as generated::Arr>::from_ref(&gains).unwrap();
+    let t_end = plan.duration();
+    let steps = (t_end / h).round() as usize;
+    let (mut plant, mut inner) = (ChainPlant::from_robot(robot), ChainPlant::from_robot(robot));
+    let held_opts = Dop853Options {
+        rtol: DEFAULT_RTOL,
+        atol: DEFAULT_ATOL,
+        min_step: 1e-12 * t_end,
+        max_step: f64::INFINITY,
+    };
+    let tight = Dop853Options {
+        rtol: 1e-12,
+        atol: 1e-14,
+        ..held_opts
+    };
+    let (mut dp, mut dc) = (Dop853::new(np, held_opts).unwrap(), Dop853::new(nz, tight).unwrap());
+    let mut y = sc.track_start.clone();
+    let mut buf = TrackBuf::<M>::default();
+    let (mut rx, mut ry) = (vec![0.0; k + 1], vec![0.0; k + 1]);
+    let mut step_at = |t: f64, yy: &[f64], buf: &mut TrackBuf<M>| {
+        plan.jet_at(t, &mut rx, &mut ry);
+        let state = <M::State as generated::Arr>::from_ref(yy).unwrap();
+        let refs = [&rx, &ry].map(|r| <M::FlatJet as generated::Arr>::from_ref(r).unwrap());
+        M::track_step(&params, state, refs, g, buf.out()).unwrap();
+        [rx[0] - buf.cp[0].as_ref()[0], ry[0] - buf.cp[1].as_ref()[0]]
+    };
+    let mut error = [0.0; 2];
+    for s in 0..=steps {
+        let t = s as f64 * h;
+        error = step_at(t, &y, &mut buf);
+        if s == steps {
+            break;
+        }
+        let t1 = ((s + 1) as f64 * h).min(t_end);
+        let mut fc = |tt: f64, yy: &[f64], dd: &mut [f64]| {
+            let mut b = TrackBuf::<M>::default();
+            step_at(tt, yy, &mut b);
+            inner.derivative(&yy[..np], [b.a[0], b.a[1] - robot.g0()], &mut dd[..np])?;
+            dd[np..].copy_from_slice(b.zeta_dot.as_ref());
+            Ok(())
+        };
+        dc.start(&mut fc, t, &y, t1 - t).unwrap();
+        while dc.t() < t1 {
+            dc.step(&mut fc, t1).unwrap();
+        }
+        let yc = dc.y().to_vec();
+        let a = [(yc[n + 2] - y[n + 2]) / (t1 - t), (yc[n + 3] - y[n + 3]) / (t1 - t)];
+        let mut f = |_t: f64, yy: &[f64], dd: &mut [f64]| plant.derivative(yy, a, dd);
+        dp.start(&mut f, t, &y[..np], t1 - t).unwrap();
+        while dp.t() < t1 {
+            dp.step(&mut f, t1).unwrap();
+        }
+        y[..np].copy_from_slice(dp.y());
+        y[np..].copy_from_slice(&yc[np..]);
+    }
+    final_error(error)
+}
+
+/// What a scenario's sampled runs must reach at t = T.
+#[derive(Clone, Copy)]
+enum Expect {
+    /// A final CP error within this factor of the continuous controller's.
+    Continuous(f64),
+    /// Within this factor of [`held_mean_final_error`]'s.
+    HeldMean(f64),
+}
+
 /// The runs of one scenario at both periods: C = Rust bit for bit, C = runtime to 1e-9, final
-/// error against the continuous controller's.
-fn check_scenario<M: Module>(lib: &libloading::Library, sc: &Scenario, converges_below: Option<f64>) -> Vec<String> {
+/// error against the continuous controller's (and the held mean's when that is the bound).
+fn check_scenario<M: Module>(lib: &libloading::Library, sc: &Scenario, expect: Expect) -> Vec<String> {
     let plan = plan_of(sc);
     let mut report = Vec::new();
     for h in [0.001, 0.005] {
@@ -389,17 +482,30 @@ fn check_scenario<M: Module>(lib: &libloading::Library, sc: &Scenario, converges
         );
         let ffi = final_error(run.last.cp_error);
         approx::assert_relative_eq!(ffi, sampled, max_relative = 1e-6, epsilon = 1e-12);
-        let line = format!(
+        let mut line = format!(
             "{} (n = {}) at h = {} ms: final CP error {ffi:.3e} m (continuous {continuous:.3e} m, ratio {:.2}); FFI = runtime within {worst:.1e}",
             sc.name,
             M::N,
             h * 1e3,
             ffi / continuous
         );
-        println!("{line}");
-        if let Some(bound) = converges_below {
-            assert!(ffi < bound, "{line}: does not converge below {bound} m");
+        match expect {
+            Expect::Continuous(factor) => {
+                assert!(
+                    ffi <= factor * continuous,
+                    "{line}: not within {factor} times the continuous controller's"
+                );
+            }
+            Expect::HeldMean(factor) => {
+                let mean = held_mean_final_error::<M>(sc, &plan, h);
+                line += &format!("; exact held mean {mean:.3e} m (ratio {:.2})", ffi / mean);
+                assert!(
+                    ffi <= factor * mean,
+                    "{line}: not within {factor} times the exact held mean's"
+                );
+            }
         }
+        println!("{line}");
         report.push(line);
     }
     report
@@ -413,14 +519,15 @@ fn the_c_tracker_drives_the_plant_like_the_runtime_and_the_rust_tracker() {
     };
     let lib_path = build_library(&cc);
     let lib = unsafe { libloading::Library::new(&lib_path) }.unwrap();
-    // 10 cm off the path at the start; under gravity the sampled loop ends within `xynr robust`'s
-    // 1 cm success threshold (n = 2: 0.05 mm at 1 ms, 0.23 mm at 5 ms; n = 3: 0.67 mm, 2.6 mm).
-    // Without gravity the plan's LRAP accelerations are 0.1 m/s², and the command held over one
-    // period already leaves centimetres (as in the sampling criterion): that run is compared, not
-    // bounded.
-    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-gravity"), Some(1e-2));
-    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-no-gravity"), None);
-    check_scenario::<generated::n3::N3>(&lib, &three_rods(), Some(1e-2));
+    // 10 cm off the path at the start. Under gravity the sampled loop ends within a factor 2 of
+    // the continuous controller at both periods (n = 2 and 3; measured 0.55 to 0.98 of it).
+    // Without gravity the plan's command is large and fast-turning (up to 44 m/s²), and any
+    // zero-order hold leaves an error of order h² times its rate of change: the bound is the exact
+    // period mean of the continuous command (2.4 and 79 times the continuous error at 1 and 5 ms),
+    // which the tracker must come within 25 % of.
+    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-gravity"), Expect::Continuous(2.0));
+    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-no-gravity"), Expect::HeldMean(1.25));
+    check_scenario::<generated::n3::N3>(&lib, &three_rods(), Expect::Continuous(2.0));
 }
 
 #[test]
@@ -457,10 +564,9 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
         bits(&run.outs[999]),
         "the loop resumes after the faults"
     );
-    // two held samples (10 ms) bridged, the loop ends as the clean run does
+    // two held samples (10 ms) bridged, the loop converges as the clean run does (the error left
+    // at T is the decaying transient's, which the bridged samples reshape, so only its size is
+    // compared)
     let (e, e0) = (final_error(run.last.cp_error), final_error(clean.last.cp_error));
-    assert!(
-        (e - e0).abs() < 0.1 * e0,
-        "final CP error {e:e} after the faults, {e0:e} without"
-    );
+    assert!(e <= 2.0 * e0, "final CP error {e:e} after the faults, {e0:e} without");
 }

@@ -83,8 +83,8 @@ impl Export<'_> {
         let pj = self.plan.plan_jet();
         format!(
             "Exported by `xynr export` (--lang {lang}) from scenario `{}`: n = {}, duration {} s, degree {} \
-             ({} derivative orders per axis), the robot's parameters, the gains w_0..w_{} and the plan's \
-             initial zeta_n^(0..{}). Regenerate rather than edit.",
+             ({} derivative orders per axis), its branch signs sigma, the robot's parameters, the gains \
+             w_0..w_{} and the plan's initial zeta_n^(0..{}). Regenerate rather than edit.",
             self.name,
             self.robot.n(),
             num(pj.duration),
@@ -126,6 +126,11 @@ impl Export<'_> {
             num(pj.origin[1]),
             pj.degree,
             pj.orders
+        );
+        let _ = writeln!(
+            s,
+            "/* The plan's branch signs sigma_i (the sign of each LRAP acceleration along it). */\nstatic const double xynr_plan_{id}_sigma[{n}] = {{{}}};\n",
+            list(self.plan.sigma())
         );
         let lambda: Vec<String> = self.lambda().iter().map(|r| format!("{{{}}}", list(r))).collect();
         let _ = writeln!(
@@ -175,6 +180,11 @@ impl Export<'_> {
             num(pj.origin[1]),
             pj.degree,
             pj.orders
+        );
+        let _ = writeln!(
+            s,
+            "/// The plan's branch signs σ_i (the sign of each LRAP acceleration along it).\npub const SIGMA: [f64; {n}] = [{}];",
+            list(self.plan.sigma())
         );
         let lambda: Vec<String> = self.lambda().iter().map(|r| format!("[{}]", list(r))).collect();
         let _ = writeln!(

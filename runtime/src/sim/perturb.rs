@@ -11,11 +11,13 @@
 //!
 //! How the non-smooth loops are integrated, and so how their error is controlled:
 //! - **sampled data** (period h): the controller runs at t_k = k h on the measured state, and
-//!   its command is held until t_{k+1}. Its ζ is the on-board tracker's (`generated::Tracker`,
-//!   whose doc gives the reasons): each sample predicts the CP_n jet one period ahead by the
-//!   exact discretisation of the chain CP_n^[2n+2] = u under the held u, and the next sample sets
-//!   ζ_n^(k) = c_n x^[k+2] + s_n y^[k+2] (+ s_n g0 at k = 0) from that prediction and the θ_n it
-//!   measures (Eqs. 26, 28);
+//!   its command is held until t_{k+1}. Command and ζ are the on-board tracker's
+//!   (`generated::Tracker`, whose doc gives the reasons): each sample holds the period's mean of
+//!   the law's command by Simpson's rule over t_k, t_k + h/2 and t_{k+1} (the last two from the
+//!   flat map of the CP_n jet advanced along the chain CP_n^[2n+2] = u, with the law's u there),
+//!   predicts the jet one period ahead by the exact discretisation of the chain under the mean
+//!   u, and the next sample sets ζ_n^(k) = c_n x^[k+2] + s_n y^[k+2] (+ s_n g0 at k = 0) from
+//!   that prediction and the θ_n it measures (Eqs. 26, 28);
 //!   between samples ζ is constant. So the firmware's tracker, driving the same plant, follows
 //!   this run (`tests/tests/tracker.rs`). The integrator stops exactly at every t_k and restarts
 //!   there, so DOP853's error control holds on each smooth segment and no stage straddles a jump.
@@ -35,6 +37,7 @@
 
 use super::Loop;
 use crate::error::{Result, XynrError};
+use crate::maps::FlatOutput;
 use crate::model::plant::ChainPlant;
 use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
@@ -183,15 +186,28 @@ pub(super) struct Signal {
     /// The u of the held sample, logged with it.
     held_u: [f64; 2],
     /// The CP_n jet (orders 0..2n+1, x then y) predicted for the next sample, once there is one,
-    /// and the Taylor step's factors h/(i + 1).
+    /// and the Taylor step's factors h/(i + 1) and (h/2)/(i + 1).
     predicted: Option<[Vec<f64>; 2]>,
     taylor: Vec<f64>,
+    half: Vec<f64>,
+    /// Work space of the predicted commands: the plan's jet, the predicted jet with the law's u
+    /// on top (x then y, 2n + 3 orders each) and its flat map.
+    mid_reference: [Vec<f64>; 2],
+    mid: [Vec<f64>; 2],
+    flat: FlatOutput,
     /// Delay history: times, plant states and their derivatives (2n + 4 each) of accepted points.
     hist_t: Vec<f64>,
     hist_y: Vec<f64>,
     hist_f: Vec<f64>,
     /// Generalized force buffer for the pushes.
     force: Vec<f64>,
+}
+
+/// h/(i + 1), i = 0..2n+1: the Horner factors of `generated::advance_chain` over a step h.
+fn factors(h: f64, n: usize) -> Vec<f64> {
+    let mut f = vec![0.0; 2 * n + 2];
+    generated::taylor_factors(h, &mut f);
+    f
 }
 
 impl Signal {
@@ -219,7 +235,11 @@ impl Signal {
             held_a: [0.0; 2],
             held_u: [0.0; 2],
             predicted: None,
-            taylor: (0..2 * n + 2).map(|i| p.period / (i + 1) as f64).collect(),
+            taylor: factors(p.period, n),
+            half: factors(0.5 * p.period, n),
+            mid_reference: [vec![0.0; 2 * n + 3], vec![0.0; 2 * n + 3]],
+            mid: [vec![0.0; 2 * n + 3], vec![0.0; 2 * n + 3]],
+            flat: FlatOutput::new(n),
             hist_t: Vec::new(),
             hist_y: Vec::new(),
             hist_f: Vec::new(),
@@ -360,8 +380,9 @@ impl Loop<'_> {
     }
 
     /// One sample of the sampled controller at t: ζ in `y` from the last prediction and the
-    /// measured θ_n (none before the first sample: `y` keeps its ζ), the controller's command,
-    /// held from now on, and the prediction for the next sample (see the module doc).
+    /// measured θ_n (none before the first sample: `y` keeps its ζ), the period's mean command,
+    /// held from now on, and the prediction for the next sample (see the
+    /// module doc).
     fn sample(&mut self, sig: &mut Signal, t: f64, y: &mut [f64]) -> Result<()> {
         let n = self.n;
         if let Some([px, py]) = sig.predicted.take() {
@@ -374,7 +395,31 @@ impl Loop<'_> {
                 y[Layout::new(n).zeta_at(k)] = c * px[k + 2] + s * py[k + 2];
             }
         }
-        let (u, a) = self.control_measured(sig, t, y)?;
+        let (u_k, a_k) = self.control_measured(sig, t, y)?;
+        // the period's mean of the law's command, by Simpson's rule over t, t + h/2 and t + h,
+        // the last two predicted along the chain
+        let h = sig.p.period;
+        let u_mid = self.predicted_command(sig, t + 0.5 * h, u_k, false)?;
+        // the predicted link angles must point the measured way (half a period apart), else the
+        // state is on another branch than the plan's σ and the flat map's command is not its own
+        for i in 0..n {
+            let th = Layout::new(n).theta_at(i + 1);
+            let c = (sig.flat.q[th] - sig.meas[th]).cos();
+            if c.is_nan() || c <= 0.0 {
+                return Err(XynrError::InvalidParameter {
+                    field: "perturbation.period".into(),
+                    message: format!(
+                        "link {} is now on the other branch than the plan (its LRAP acceleration has the opposite sign), so the sampled controller cannot follow the plan; use a shorter period",
+                        i + 1
+                    ),
+                });
+            }
+        }
+        let a_mid = sig.flat.a;
+        let u_end = self.predicted_command(sig, t + h, u_mid, true)?;
+        let a_end = sig.flat.a;
+        let a = [0, 1].map(|i| (a_k[i] + 4.0 * a_mid[i] + a_end[i]) / 6.0);
+        let u = [0, 1].map(|i| (u_k[i] + 4.0 * u_mid[i] + u_end[i]) / 6.0);
         (sig.held_u, sig.held_a) = (u, a);
         let mut next = self.step.cp.clone();
         for (jet, u) in next.iter_mut().zip(u) {
@@ -382,6 +427,29 @@ impl Loop<'_> {
         }
         sig.predicted = Some(next);
         Ok(())
+    }
+
+    /// The law's command at `t1` (= t + h/2, or t + h when `at_end`) predicted along the chain:
+    /// the last sample's CP_n jet advanced to `t1` under `u`, the law against the plan there, and
+    /// the flat map of that jet with the law's u on top (into `sig.flat`). Returns that u.
+    fn predicted_command(&mut self, sig: &mut Signal, t1: f64, u: [f64; 2], at_end: bool) -> Result<[f64; 2]> {
+        let k = 2 * self.n + 2;
+        let factors = if at_end { &sig.taylor } else { &sig.half };
+        {
+            let [rx, ry] = &mut sig.mid_reference;
+            self.plan.jet_at(t1, rx, ry);
+        }
+        let mut law_u = [0.0; 2];
+        for (axis, lu) in law_u.iter_mut().enumerate() {
+            let jet = &mut sig.mid[axis];
+            jet[..k].copy_from_slice(&self.step.cp[axis]);
+            generated::advance_chain(&mut jet[..k], u[axis], factors);
+            jet[k] = generated::tracking_law(&sig.mid_reference[axis], &jet[..k], &self.gains);
+            *lu = jet[k];
+        }
+        self.maps
+            .flat_map_into(self.plan.sigma(), &sig.mid[0], &sig.mid[1], &mut sig.flat)?;
+        Ok(law_u)
     }
 
     /// Starts the signal path at t = 0 from `y` (plant and controller, extended by the lag's
