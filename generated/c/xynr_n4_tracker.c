@@ -12,6 +12,7 @@ const char *xynr_n4_tracker_status_name(int status)
     case XYNR_N4_TRACKER_BAD_GAINS: return "bad gains";
     case XYNR_N4_TRACKER_BAD_ZETA: return "bad zeta0";
     case XYNR_N4_TRACKER_BAD_SIGMA: return "bad sigma";
+    case XYNR_N4_TRACKER_BAD_MASSES: return "bad masses";
     default:
         if (status > XYNR_N4_TRACKER_BRANCH && status <= XYNR_N4_TRACKER_BRANCH + 4) return "link on the other branch than the plan";
         return xynr_n4_status_name(status);
@@ -72,11 +73,63 @@ int xynr_n4_tracker_init(xynr_n4_tracker *tr, const xynr_n4_params *p, const xyn
     }
     for (i = 0; i < 8; i++) tr->zeta[i] = zeta0[i];
     tr->have_prediction = 0;
+    tr->have_masses = 0;
     for (i = 0; i < 2; i++) {
         tr->held.a[i] = 0.0;
         tr->held.u[i] = 0.0;
         tr->held.cp_error[i] = 0.0;
+        tr->held.force[i] = 0.0;
     }
+    return XYNR_N4_OK;
+}
+
+/* Eq. (3): F = D_T0 xdd + f_1, f_1 the force the passive chain needs at its first joint to move
+ * with base acceleration xdd at (th, thd), by the chain's recursion from its tip inward: the
+ * force at joint k is affine in that joint's acceleration, f_k = A_k p_k'' + b_k; link k's
+ * moment balance about its joint gives its angular acceleration and its Newton equation A_k,
+ * b_k (generated::Tracker's doc has the equations). O(n), no n x n solve. */
+static void eq3_force(const xynr_n4_masses *ms, double g0, const double th[4], const double thd[4], const double xdd[2], double f[2])
+{
+    double a00 = 0.0, a01 = 0.0, a11 = 0.0, b0 = 0.0, b1 = 0.0;
+    int k;
+    for (k = 4 - 1; k >= 0; k--) {
+        const double c = cos(th[k]), s = sin(th[k]);
+        const double w2 = thd[k] * thd[k];
+        const double mk = ms->m[k], dk = ms->d[k], lk = ms->spacing[k];
+        const double j = ms->inertia[k] + mk * dk * dk;
+        /* A e_perp and A e, e_perp = (-s, c) */
+        const double apx = c * a01 - s * a00, apy = c * a11 - s * a01;
+        const double aex = c * a00 + s * a01, aey = c * a01 + s * a11;
+        const double den = j + lk * lk * (c * apy - s * apx);
+        const double qx = lk * apx - mk * dk * s, qy = lk * apy + mk * dk * c;
+        /* the angular acceleration is -(q . p_k'' + beta0) / den */
+        const double beta0 = mk * dk * c * g0 - lk * lk * w2 * (c * aey - s * aex) + lk * (c * b1 - s * b0);
+        const double beta = -beta0 / den;
+        b0 += qx * beta - mk * dk * w2 * c - lk * w2 * aex;
+        b1 += qy * beta + mk * (g0 - dk * w2 * s) - lk * w2 * aey;
+        a00 = mk + a00 - qx * qx / den;
+        a01 -= qx * qy / den;
+        a11 = mk + a11 - qy * qy / den;
+    }
+    f[0] = ms->base_mass[0][0] * xdd[0] + ms->base_mass[0][1] * xdd[1] + a00 * xdd[0] + a01 * xdd[1] + b0;
+    f[1] = ms->base_mass[1][0] * xdd[0] + ms->base_mass[1][1] * xdd[1] + a01 * xdd[0] + a11 * xdd[1] + b1;
+}
+
+int xynr_n4_tracker_set_masses(xynr_n4_tracker *tr, const xynr_n4_masses *masses)
+{
+    int i, j;
+    for (i = 0; i < 4; i++) {
+        const int ok = isfinite(masses->m[i]) && masses->m[i] > 0.0 && isfinite(masses->spacing[i]) && masses->spacing[i] > 0.0
+            && isfinite(masses->d[i]) && isfinite(masses->inertia[i]) && masses->inertia[i] >= 0.0;
+        if (!ok) return XYNR_N4_TRACKER_BAD_MASSES;
+    }
+    for (i = 0; i < 2; i++) {
+        for (j = 0; j < 2; j++) {
+            if (!isfinite(masses->base_mass[i][j])) return XYNR_N4_TRACKER_BAD_MASSES;
+        }
+    }
+    tr->masses = *masses;
+    tr->have_masses = 1;
     return XYNR_N4_OK;
 }
 
@@ -99,7 +152,7 @@ static int predicted_command(const xynr_n4_tracker *tr, double t, double tau, co
 
 static int try_step(xynr_n4_tracker *tr, double t, const double q[6], const double qd[6], xynr_n4_tracker_out *out)
 {
-    double state[20], ref[2][11], next[2][10], a[2], u[2], a_mid[2], u_mid[2], u_end[2];
+    double state[20], ref[2][11], next[2][10], a[2], u[2], a_mid[2], u_mid[2], u_end[2], force[2];
     xynr_n4_track_out to;
     xynr_n4_flat_map_out fo;
     int i, k, axis, status;
@@ -141,7 +194,16 @@ static int try_step(xynr_n4_tracker *tr, double t, const double q[6], const doub
     }
     if (!(all_finite(a, 2) && all_finite(u, 2) && all_finite(state + 2 * 6, 8) && all_finite(next[0], 10) && all_finite(next[1], 10)))
         return XYNR_N4_TRACKER_NONFINITE;
+    if (tr->have_masses) {
+        const double xdd[2] = {a[0], a[1] - tr->params.g0};
+        eq3_force(&tr->masses, tr->params.g0, q + 2, qd + 2, xdd, force);
+        if (!all_finite(force, 2)) return XYNR_N4_TRACKER_NONFINITE;
+    } else {
+        force[0] = 0.0;
+        force[1] = 0.0;
+    }
     for (axis = 0; axis < 2; axis++) {
+        tr->held.force[axis] = force[axis];
         tr->held.a[axis] = a[axis];
         tr->held.u[axis] = u[axis];
         tr->held.cp_error[axis] = ref[axis][0] - to.cp[axis][0];

@@ -46,6 +46,7 @@ extern "C" {
 #define XYNR_N4_TRACKER_BAD_GAINS 204      /* init: a gain is not finite */
 #define XYNR_N4_TRACKER_BAD_ZETA 205       /* init: an initial zeta is not finite */
 #define XYNR_N4_TRACKER_BAD_SIGMA 206      /* init: a branch sign is not +1 or -1 */
+#define XYNR_N4_TRACKER_BAD_MASSES 207     /* set_masses: see xynr_n4_tracker_set_masses */
 #define XYNR_N4_TRACKER_BRANCH 300         /* step, plus i: link i is on the other branch than the plan */
 
 /* What one step writes. */
@@ -53,7 +54,18 @@ typedef struct {
     double a[2];        /* command (ddx0, ddy0 + g0), held until the next step; base acceleration (a[0], a[1] - g0) */
     double u[2];        /* the tracking law's input CP^[2n+2] that a realises: its mean over the period */
     double cp_error[2]; /* CP_ref - CP at this sample (m) */
+    double force[2];    /* Eq. (3): the Cartesian force on the first passive joint that gives a at the
+                         * measured state (N), at the sample; 0 unless set_masses gave the links */
 } xynr_n4_tracker_out;
+
+/* The link data the force output needs (the params hold only the hinge geometry). */
+typedef struct {
+    double m[4];            /* link masses (kg), positive */
+    double d[4];            /* joint to centre of mass along each link (m) */
+    double inertia[4];      /* moment of inertia about the centre of mass (kg m^2), >= 0 */
+    double spacing[4];      /* joint spacings l_1..l_{n-1} (m, the params' l); the n-th is not read */
+    double base_mass[2][2];  /* D_T0 of Eq. (2): the actuated links' Cartesian mass at the base (kg), 0 if none */
+} xynr_n4_masses;
 
 /* The tracker's state: set by xynr_n4_tracker_init, advanced by xynr_n4_tracker_step. */
 typedef struct {
@@ -68,6 +80,8 @@ typedef struct {
     double predicted[2][10];       /* the CP jet (orders 0..2n+1) predicted for the next sample */
     int have_prediction;
     xynr_n4_tracker_out held;      /* the last good output */
+    int have_masses;
+    xynr_n4_masses masses;         /* valid when have_masses */
 } xynr_n4_tracker;
 
 /* The name of a return code of the tracker or the module, a string literal. */
@@ -87,6 +101,13 @@ int xynr_n4_tracker_init(xynr_n4_tracker *tr, const xynr_n4_params *p, const xyn
  * returns 0, or on a fault writes the last good output and returns the fault's code.
  */
 int xynr_n4_tracker_step(xynr_n4_tracker *tr, double t, const double q[6], const double qd[6], xynr_n4_tracker_out *out);
+
+/*
+ * Turns on the force output (out->force) for the links *masses, after init: returns 0, or
+ * XYNR_N4_TRACKER_BAD_MASSES (the tracker is unchanged) unless every mass and spacing is
+ * positive, every inertia non-negative and every value finite.
+ */
+int xynr_n4_tracker_set_masses(xynr_n4_tracker *tr, const xynr_n4_masses *masses);
 
 #ifdef __cplusplus
 }

@@ -78,6 +78,8 @@ pub enum TrackerInitError {
     Zeta,
     /// A branch sign σ_i is not +1 or −1.
     Sigma,
+    /// A mass or spacing is not positive, an inertia is negative, or a value is not finite.
+    Masses,
 }
 
 impl core::fmt::Display for Fault {
@@ -107,6 +109,9 @@ impl core::fmt::Display for TrackerInitError {
             TrackerInitError::Gains => f.write_str("gains: must be finite"),
             TrackerInitError::Zeta => f.write_str("zeta0: must be finite"),
             TrackerInitError::Sigma => f.write_str("sigma: each branch sign must be +1 or -1 (the plan's)"),
+            TrackerInitError::Masses => {
+                f.write_str("masses: m and spacing must be positive, inertia non-negative, d and base_mass finite")
+            }
         }
     }
 }
@@ -122,6 +127,75 @@ pub struct TrackerOut {
     pub u: [f64; 2],
     /// CP_ref − CP at this sample (m), x then y.
     pub cp_error: [f64; 2],
+    /// The Cartesian force (F_x, F_y) of Eq. (3) on the first passive joint that gives the
+    /// held command at the measured state (N); zero unless [`Tracker::with_masses`] gave the
+    /// link data. It is the force at the sample: under a held acceleration the force needed
+    /// changes as the links move.
+    pub force: [f64; 2],
+}
+
+/// The link data the force output needs, beside the controller's parameters (which hold only
+/// the hinge geometry): per link the mass, the distance d from its joint to its centre of mass,
+/// its moment of inertia about the centre of mass, the joint spacings, and the Cartesian mass
+/// matrix D_T0 of the actuated links at the base point (Eq. 2; zero when they are massless).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Masses<M: Module> {
+    /// m_i (kg), positive.
+    pub m: M::Links,
+    /// d_i (m), finite.
+    pub d: M::Links,
+    /// I_i about the centre of mass (kg m²), non-negative.
+    pub inertia: M::Links,
+    /// Joint spacings l_1..l_{n−1} (m; the parameters' l, hinge at the centre of percussion);
+    /// the n-th is not read.
+    pub spacing: M::Links,
+    /// D_T0 (kg), row-major, finite.
+    pub base_mass: [[f64; 2]; 2],
+}
+
+/// The force of Eq. (3), F = D_T0 ẍ0 + f_1, where f_1 is the force the passive chain needs at
+/// its first joint to move with base acceleration ẍ0 = `xdd` at (θ, θ̇): the recursion of the
+/// chain from its tip inward, which carries the force at joint k as an affine function of that
+/// joint's acceleration, f_k = A_k p_k'' + b_k. Link k's moment balance about its joint,
+/// J_k θ̈_k + m_k d_k e_k^⊥·(p_k'' + g) + l_k e_k^⊥·f_{k+1} = 0 (J_k = I_k + m_k d_k²), with
+/// p_{k+1}'' = p_k'' + l_k (θ̈_k e_k^⊥ − θ̇_k² e_k), gives θ̈_k, and its Newton equation
+/// f_k = m_k (p_k'' + d_k (θ̈_k e_k^⊥ − θ̇_k² e_k) + g) + f_{k+1} then A_k, b_k. The same force as
+/// D_au D_u^{-1} eliminating θ̈ from Eq. (10), in O(n) operations and storage (no n × n solve,
+/// which the fixed-size `no_std` tracker has no room for).
+fn eq3_force<M: Module>(masses: &Masses<M>, g0: f64, th: &[f64], thd: &[f64], xdd: [f64; 2]) -> [f64; 2] {
+    let (m, d, inertia, l) = (
+        masses.m.as_ref(),
+        masses.d.as_ref(),
+        masses.inertia.as_ref(),
+        masses.spacing.as_ref(),
+    );
+    // A (symmetric 2 × 2) and b of the joint beyond the current link: none beyond link n
+    let (mut a00, mut a01, mut a11) = (0.0, 0.0, 0.0);
+    let (mut b0, mut b1) = (0.0, 0.0);
+    for k in (0..th.len().min(m.len())).rev() {
+        let (c, s) = (math::cos(th[k]), math::sin(th[k]));
+        let w2 = thd[k] * thd[k];
+        let (mk, dk, lk) = (m[k], d[k], l[k]);
+        let j = inertia[k] + mk * dk * dk;
+        // A e^⊥ and A e, e^⊥ = (−s, c)
+        let (apx, apy) = (c * a01 - s * a00, c * a11 - s * a01);
+        let (aex, aey) = (c * a00 + s * a01, c * a01 + s * a11);
+        let den = j + lk * lk * (c * apy - s * apx);
+        let (qx, qy) = (lk * apx - mk * dk * s, lk * apy + mk * dk * c);
+        // θ̈_k = −(q·p_k'' + β0)/den
+        let beta0 = mk * dk * c * g0 - lk * lk * w2 * (c * aey - s * aex) + lk * (c * b1 - s * b0);
+        let beta = -beta0 / den;
+        b0 += qx * beta - mk * dk * w2 * c - lk * w2 * aex;
+        b1 += qy * beta + mk * (g0 - dk * w2 * s) - lk * w2 * aey;
+        a00 = mk + a00 - qx * qx / den;
+        a01 -= qx * qy / den;
+        a11 = mk + a11 - qy * qy / den;
+    }
+    let bm = &masses.base_mass;
+    [
+        bm[0][0] * xdd[0] + bm[0][1] * xdd[1] + a00 * xdd[0] + a01 * xdd[1] + b0,
+        bm[1][0] * xdd[0] + bm[1][1] * xdd[1] + a01 * xdd[0] + a11 * xdd[1] + b1,
+    ]
 }
 
 /// The tracker for module `M`: robot parameters, plan, gains, period and the compensator's
@@ -147,6 +221,8 @@ pub struct Tracker<'a, M: Module> {
     have_prediction: bool,
     /// The last good output, repeated on a fault.
     held: TrackerOut,
+    /// The link data of the force output, when given.
+    masses: Option<Masses<M>>,
     /// Work space: the extended state, the plan's jet and the emitted step's outputs.
     state: M::State,
     reference: [M::FlatJet; 2],
@@ -255,7 +331,25 @@ impl<'a, M: Module> Tracker<'a, M> {
             mid_reference: [M::FlatJet::zeroed(); 2],
             mid: [M::FlatJet::zeroed(); 2],
             flat: FlatMapBuf::default(),
+            masses: None,
         })
+    }
+
+    /// The same tracker with the force output of Eq. (3) ([`TrackerOut::force`]) for the links
+    /// `masses`. Refused ([`TrackerInitError::Masses`]) unless every mass is positive, every
+    /// inertia non-negative, every spacing positive and all of them finite.
+    pub fn with_masses(mut self, masses: &Masses<M>) -> Result<Self, TrackerInitError> {
+        let positive = |v: &M::Links| v.as_ref().iter().all(|x| x.is_finite() && *x > 0.0);
+        let ok = positive(&masses.m)
+            && positive(&masses.spacing)
+            && all_finite(masses.d.as_ref())
+            && masses.inertia.as_ref().iter().all(|x| x.is_finite() && *x >= 0.0)
+            && masses.base_mass.iter().all(|r| all_finite(r));
+        if !ok {
+            return Err(TrackerInitError::Masses);
+        }
+        self.masses = Some(*masses);
+        Ok(self)
     }
 
     /// The compensator's ζ_n^(0..2n−1) at the last sample.
@@ -340,7 +434,20 @@ impl<'a, M: Module> Tracker<'a, M> {
             return Err(Fault::NonFinite);
         }
         let cp_error = [0, 1].map(|axis| self.reference[axis].as_ref()[0] - b.cp[axis].as_ref()[0]);
-        self.held = TrackerOut { a, u, cp_error };
+        let force = match &self.masses {
+            Some(ms) => eq3_force(
+                ms,
+                M::g0(&self.params),
+                &q[2..],
+                &qd[2..],
+                [a[0], a[1] - M::g0(&self.params)],
+            ),
+            None => [0.0; 2],
+        };
+        if !all_finite(&force) {
+            return Err(Fault::NonFinite);
+        }
+        self.held = TrackerOut { a, u, cp_error, force };
         self.zeta.as_mut().copy_from_slice(zeta);
         self.predicted = next;
         self.have_prediction = true;

@@ -5,12 +5,16 @@
 //! 1 ms and 5 ms, with its command held between samples, on the paper's two tracking scenarios
 //! (n = 2) and a three-rod version of the gravity one (n = 3). At every sample:
 //! - the Rust `generated::Tracker` on the same measurement gives the same bits (status, command,
-//!   u, CP error);
+//!   u, CP error, force);
 //! - the plant state equals the runtime's own sampled-controller run (`track_with` with
-//!   `Perturbation::period`, the same compensator rule in Rust) to 1e-9 of its scale.
+//!   `Perturbation::period`, the same compensator rule in Rust) to 1e-9 of its scale;
+//! - the force output equals the runtime's Eq. (3) (`CartesianForce`, a Cholesky solve of
+//!   Eq. (10)'s D_u) at the measured state and the held command to 1e-12 of |F|.
 //!
-//! The final CP error is printed beside the continuous controller's (`track`); under gravity
-//! it must be below 1 cm (the runs start 10 cm off the path). A guard fired mid-run (a measurement with two links
+//! The final CP error is printed beside the continuous controller's (`track`): under gravity it
+//! must be within a factor 2 of it, without gravity within 25 % of the exact period mean of the
+//! continuous command (the best a held command can do, computed here; docs/firmware.md). A guard
+//! fired mid-run (a measurement with two links
 //! at right angles, then a NaN) is reported with the module's code and the command repeats the
 //! last good one, finite; the loop recovers. Every tracker file of every shipped n compiles
 //! warning-free. Without a C compiler the test prints why and passes without comparing.
@@ -19,8 +23,9 @@ use std::ffi::c_int;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use generated::{Fault, Guard, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
+use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
 use runtime::app::scenario::Scenario;
+use runtime::model::force::CartesianForce;
 use runtime::model::plant::ChainPlant;
 use runtime::plan::planner::{gains_from_poles, Plan};
 use runtime::sim::dop853::{Dop853, Dop853Options};
@@ -133,11 +138,16 @@ struct COut {
     a: [f64; 2],
     u: [f64; 2],
     cp_error: [f64; 2],
+    force: [f64; 2],
 }
 
 type InitFn =
     unsafe extern "C" fn(*mut f64, *const f64, *const CPlan, *const f64, *const f64, f64, *const f64) -> c_int;
 type StepFn = unsafe extern "C" fn(*mut f64, f64, *const f64, *const f64, *mut COut) -> c_int;
+type MassesFn = unsafe extern "C" fn(*mut f64, *const f64) -> c_int;
+
+/// D_T0 of the tests' actuated links (kg): not zero, so that its term of Eq. (3) is checked.
+const BASE_MASS: [[f64; 2]; 2] = [[2.0, 0.3], [0.3, 1.5]];
 
 /// The C return code of a Rust fault (the module's guard codes, the tracker's 200).
 fn code(r: Result<(), Fault>) -> c_int {
@@ -150,8 +160,8 @@ fn code(r: Result<(), Fault>) -> c_int {
     }
 }
 
-fn bits(o: &TrackerOut) -> [u64; 6] {
-    let v = [o.a, o.u, o.cp_error].concat();
+fn bits(o: &TrackerOut) -> [u64; 8] {
+    let v = [o.a, o.u, o.cp_error, o.force].concat();
     std::array::from_fn(|i| v[i].to_bits())
 }
 
@@ -196,13 +206,26 @@ fn c_params(robot: &Robot) -> Vec<f64> {
     v
 }
 
+/// `xynr_nN_masses` as the C struct lays it out: m, d, inertia, spacing (n each), base_mass.
+fn c_masses(robot: &Robot) -> Vec<f64> {
+    let links = robot.links();
+    let mut v: Vec<f64> = links.iter().map(|k| k.mass).collect();
+    v.extend(links.iter().map(|k| k.com));
+    v.extend(links.iter().map(|k| k.inertia));
+    v.extend_from_slice(robot.l());
+    v.extend(BASE_MASS.as_flattened());
+    v
+}
+
 /// What one FFI closed-loop run logged: the plant state at every sample, the last output, and
-/// the faults (sample index, code, output).
+/// the faults (sample index, code, output); and the largest difference of the trackers' force
+/// from the runtime's Eq. (3) at the same state and command, relative to |F|.
 struct Run {
     plant: Vec<Vec<f64>>,
     outs: Vec<TrackerOut>,
     last: TrackerOut,
     faults: Vec<(usize, c_int, TrackerOut)>,
+    force_error: f64,
 }
 
 /// Which measurement to corrupt at a sample.
@@ -238,10 +261,15 @@ fn closed_loop<M: Module>(
         orders: pj.orders as c_int,
         rows: [pj.rows[0].as_ptr(), pj.rows[1].as_ptr()],
     };
-    let (init, step): (libloading::Symbol<InitFn>, libloading::Symbol<StepFn>) = unsafe {
+    let (init, step, set_masses): (
+        libloading::Symbol<InitFn>,
+        libloading::Symbol<StepFn>,
+        libloading::Symbol<MassesFn>,
+    ) = unsafe {
         (
             lib.get(format!("xynr_n{n}_tracker_init").as_bytes()).unwrap(),
             lib.get(format!("xynr_n{n}_tracker_step").as_bytes()).unwrap(),
+            lib.get(format!("xynr_n{n}_tracker_set_masses").as_bytes()).unwrap(),
         )
     };
     // the C struct, opaque here (a few hundred bytes for n = 3), in f64-aligned storage
@@ -260,12 +288,30 @@ fn closed_loop<M: Module>(
         )
     };
     assert_eq!(status, 0, "xynr_n{n}_tracker_init");
+    let cm = c_masses(robot);
+    assert_eq!(
+        unsafe { set_masses(ctr.as_mut_ptr(), cm.as_ptr()) },
+        0,
+        "xynr_n{n}_tracker_set_masses"
+    );
     let l = <M::Links as generated::Arr>::from_ref(robot.l()).unwrap();
     let params = M::params(l, &|i, j| robot.lambda(i, j), robot.g0());
     let g = <M::StateJet as generated::Arr>::from_ref(&gains).unwrap();
     let z0 = <M::ZetaDot as generated::Arr>::from_ref(zeta0).unwrap();
     let sg = <M::Links as generated::Arr>::from_ref(sigma).unwrap();
-    let mut rtr = Tracker::<M>::new(&params, pj, sg, g, h, z0).unwrap();
+    let links = |v: &[f64]| *<M::Links as generated::Arr>::from_ref(v).unwrap();
+    let masses = Masses::<M> {
+        m: links(&cm[..n]),
+        d: links(&cm[n..2 * n]),
+        inertia: links(&cm[2 * n..3 * n]),
+        spacing: links(robot.l()),
+        base_mass: BASE_MASS,
+    };
+    let mut rtr = Tracker::<M>::new(&params, pj, sg, g, h, z0)
+        .unwrap()
+        .with_masses(&masses)
+        .unwrap();
+    let mut eq3 = CartesianForce::new(ChainPlant::from_robot(robot), Some(BASE_MASS)).unwrap();
 
     let t_end = plan.duration();
     let steps = (t_end / h).round() as usize;
@@ -284,6 +330,7 @@ fn closed_loop<M: Module>(
         outs: Vec::new(),
         last: TrackerOut::default(),
         faults: Vec::new(),
+        force_error: 0.0,
     };
     for k in 0..=steps {
         let t = k as f64 * h;
@@ -303,6 +350,7 @@ fn closed_loop<M: Module>(
             a: cout.a,
             u: cout.u,
             cp_error: cout.cp_error,
+            force: cout.force,
         };
         assert_eq!(
             (cs, bits(&cout)),
@@ -312,6 +360,12 @@ fn closed_loop<M: Module>(
         assert!(bits(&cout).iter().all(|b| f64::from_bits(*b).is_finite()));
         if cs != 0 {
             run.faults.push((k, cs, cout));
+        } else {
+            // the runtime's Eq. (3) (Cholesky of D_u) at the measured state and the held command
+            let f = eq3.force(&q[2..], &qd[2..], cout.a).unwrap();
+            let scale = f[0].hypot(f[1]);
+            let d = (cout.force[0] - f[0]).hypot(cout.force[1] - f[1]) / scale;
+            run.force_error = run.force_error.max(d);
         }
         run.plant.push(y[..np].to_vec());
         run.last = cout;
@@ -480,14 +534,21 @@ fn check_scenario<M: Module>(lib: &libloading::Library, sc: &Scenario, expect: E
             "{} at h = {h}: the FFI run leaves the runtime's sampled run by {worst:e}",
             sc.name
         );
+        assert!(
+            run.force_error <= 1e-12,
+            "{} at h = {h}: the trackers' force leaves the runtime's Eq. (3) by {:e} of |F|",
+            sc.name,
+            run.force_error
+        );
         let ffi = final_error(run.last.cp_error);
         approx::assert_relative_eq!(ffi, sampled, max_relative = 1e-6, epsilon = 1e-12);
         let mut line = format!(
-            "{} (n = {}) at h = {} ms: final CP error {ffi:.3e} m (continuous {continuous:.3e} m, ratio {:.2}); FFI = runtime within {worst:.1e}",
+            "{} (n = {}) at h = {} ms: final CP error {ffi:.3e} m (continuous {continuous:.3e} m, ratio {:.2}); FFI = runtime within {worst:.1e}; force = Eq. (3) within {:.1e}",
             sc.name,
             M::N,
             h * 1e3,
-            ffi / continuous
+            ffi / continuous,
+            run.force_error
         );
         match expect {
             Expect::Continuous(factor) => {
