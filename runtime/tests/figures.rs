@@ -124,7 +124,26 @@ fn every_figure_is_drawn_decodes_and_has_ink() {
     assert!(frames > 1, "the GIF has {frames} frame(s)");
     assert_eq!(frames, gif::FRAMES);
 
+    // the minimal plan is not optimised: no comparison figure
+    assert!(!run_dir.join(report::compare::COMPARE_FIGURE.0).exists());
+
     // index.html: every src / href names a file that exists; every drawn file is linked
+    let (html, links) = index_links(&out);
+    for file in report::file_names() {
+        let rel = format!("{}/{file}", sc.name);
+        assert!(links.contains(&rel), "index.html does not show {rel}");
+    }
+    assert!(
+        html.contains("paper-tracking-gravity") && html.contains("poles = [-2.0]"),
+        "index.html lacks the scenario text"
+    );
+    assert!(html.contains("&quot;RR&quot;"), "the scenario text is not HTML-escaped");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The text of `out/index.html` and its links (src and href, page anchors left out), each
+/// checked to name a file that exists inside `out`.
+fn index_links(out: &Path) -> (String, Vec<String>) {
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     let mut links = Vec::new();
     for attr in ["src=\"", "href=\""] {
@@ -145,15 +164,46 @@ fn every_figure_is_drawn_decodes_and_has_ink() {
             "index.html links to {link}, which does not exist"
         );
     }
-    for file in report::file_names() {
-        let rel = format!("{}/{file}", sc.name);
-        assert!(links.contains(&rel), "index.html does not show {rel}");
-    }
-    assert!(
-        html.contains("paper-tracking-gravity") && html.contains("poles = [-2.0]"),
-        "index.html lacks the scenario text"
+    (html, links)
+}
+
+/// An optimised scenario's run draws `plan_compare.png` (the minimal and the optimised plan),
+/// with data in both halves, and index.html shows it through a link that resolves.
+#[test]
+fn an_optimised_run_draws_the_plan_comparison_and_links_it() {
+    let dir = temp_dir("compare");
+    let text = include_str!("../../scenarios/gravity-optimised.toml").replace("dt = 0.001", "dt = 0.01");
+    let scen = dir.join("gravity-optimised.toml");
+    std::fs::write(&scen, &text).unwrap();
+    let out = dir.join("out");
+    xynr(&["run", scen.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let (file, caption) = report::compare::COMPARE_FIGURE;
+    let rel = format!("gravity-optimised/{file}");
+    let (w, h, px) = decode_png(&out.join(&rel));
+    assert_eq!((w, h), report::compare::SIZE);
+    assert!(colours(&px) > 2, "{file} is blank");
+    let path = ink(
+        w,
+        &px,
+        (60, plot::TITLE_HEIGHT + 20, report::compare::PATH_WIDTH - 20, h - 60),
     );
-    assert!(html.contains("&quot;RR&quot;"), "the scenario text is not HTML-escaped");
+    let time = ink(
+        w,
+        &px,
+        (
+            report::compare::PATH_WIDTH + 140,
+            plot::TITLE_HEIGHT + 20,
+            w - 40,
+            h - 60,
+        ),
+    );
+    assert!(
+        path > 500 && time > 500,
+        "{file}: {path} and {time} inked pixels in the path and time panels"
+    );
+    let (html, links) = index_links(&out);
+    assert!(links.contains(&rel), "index.html does not show {rel}");
+    assert!(html.contains(caption), "index.html lacks the caption");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

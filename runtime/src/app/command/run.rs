@@ -81,7 +81,11 @@ pub fn paper(args: PaperArgs) -> Result<()> {
 fn run_all(scenarios: &[Scenario], opts: &RunOpts) -> Result<Vec<Summary>> {
     let (out, plots, which) = (&opts.out, !opts.no_plots, ImplArg::or_auto(opts.implementation));
     prepare_out(out)?;
-    let pb = progress_bar(scenarios.len() * (1 + if plots { report::STEPS } else { 0 }));
+    let steps: usize = scenarios
+        .iter()
+        .map(|sc| 1 + if plots { report::steps(sc) } else { 0 })
+        .sum();
+    let pb = progress_bar(steps);
     let (mut rows, mut reports) = (Vec::new(), Vec::new());
     for sc in scenarios {
         rows.push(run_and_draw(sc, which, out, plots, opts.max_csv_gb, &pb, &mut reports)?);

@@ -1,7 +1,7 @@
 //! Figures, animation and the static HTML report of runs, drawn in pure Rust (plotters, embedded DejaVu font).
 //!
-//! [`render_run`] reads a run's CSV back and draws the PNGs, `arm.gif` and the index entry of
-//! `DIR/NAME/` into a staged folder; [`html::rebuild`] writes `DIR/index.html` linking every
+//! [`render_run`] reads a run's CSV back and draws the PNGs (with `plan_compare.png` when the
+//! plan is optimised), `arm.gif` and the index entry of `DIR/NAME/` into a staged folder; [`html::rebuild`] writes `DIR/index.html` linking every
 //! run's summary, figures and scenario text.
 
 pub mod compare;
@@ -25,6 +25,11 @@ pub use trace::Trace;
 
 /// Drawing steps per run (each time figure, each stroboscopic view, the animation), for progress bars.
 pub const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 2;
+
+/// Drawing steps of a run of `sc`: [`STEPS`], and the plan comparison when the plan is optimised.
+pub fn steps(sc: &crate::app::scenario::Scenario) -> usize {
+    STEPS + usize::from(sc.optimizes())
+}
 
 /// The font family name every figure uses; DejaVu Sans, embedded, registered once.
 pub fn register_font() {
@@ -98,6 +103,21 @@ pub fn render_run(
         margins::MARGIN_FIGURE.1.to_string(),
     ));
     progress(margins::MARGIN_FIGURE.0);
+    if let Some(o) = &resolved.optimization {
+        // the minimal plan (dashed) beside the optimised one the run tracked (solid)
+        let file = compare::COMPARE_FIGURE.0;
+        compare::draw_plan_compare(
+            &sc.name,
+            &sc.robot,
+            &o.minimal,
+            &resolved.plan,
+            sc.plan_limits.accel,
+            dir,
+        )
+        .with_context(|| format!("{}/{file}", sc.name))?;
+        figs.push((format!("{}/{file}", sc.name), compare::COMPARE_FIGURE.1.to_string()));
+        progress(file);
+    }
     let frames = gif::draw_gif(&tr, &geo, &sc.name, dir).with_context(|| format!("{}/{}", sc.name, gif::GIF_FILE))?;
     progress(gif::GIF_FILE);
     let report = RunReport {
