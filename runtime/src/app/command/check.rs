@@ -156,7 +156,7 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>) {
     }
     if st.usage.is_empty() {
         println!(
-            "  active limits: none ([plan.limits] bounds nothing; the optimiser kept every |zeta_i^(0)| above {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest)"
+            "  active limits: none ([plan.limits] bounds nothing; at its constraint points the optimiser kept every |zeta_i^(0)| above {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest, and the feasibility check below gives the minimum along the whole plan)"
         );
     } else if st.active.is_empty() {
         println!("  active limits: none (no bound is used to 99.9 % along the optimised plan)");
