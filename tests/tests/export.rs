@@ -114,7 +114,7 @@ fn the_exported_c_header_reproduces_the_plan_jet() {
                 "#include <stdio.h>\n#include \"xynr_plan_{id}.h\"\n\
                  int main(void) {{\n    double t, cx[{k}], cy[{k}];\n    int i;\n\
                  if (xynr_plan_check(&xynr_plan_{id}) != 0) return 2;\n\
-                 (void)xynr_plan_{id}_params; (void)xynr_plan_{id}_gains; (void)xynr_plan_{id}_zeta0; (void)xynr_plan_{id}_sigma;\n\
+                 (void)xynr_plan_{id}_params; (void)xynr_plan_{id}_gains; (void)xynr_plan_{id}_zeta0; (void)xynr_plan_{id}_sigma; (void)xynr_plan_{id}_masses;\n\
                  while (scanf(\"%lf\", &t) == 1) {{\n        xynr_plan_jet(&xynr_plan_{id}, t, cx, cy);\n\
                  for (i = 0; i < {k}; i++) printf(\"%.17g \", cx[i]);\n\
                  for (i = 0; i < {k}; i++) printf(\"%.17g \", cy[i]);\n        printf(\"\\n\");\n    }}\n    return 0;\n}}\n",
@@ -201,6 +201,7 @@ fn the_exported_rust_module_holds_the_planner_bits() {
             );
         }
         assert_eq!(const_array(&text, "GAINS"), gains);
+        assert_eq!(const_array(&text, "SIGMA"), plan.sigma());
         let read = generated::PlanJet {
             rows: [&rows[0], &rows[1]],
             ..pj

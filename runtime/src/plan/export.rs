@@ -79,12 +79,22 @@ impl Export<'_> {
             .collect()
     }
 
+    /// The links' masses, centre-of-mass distances and inertias.
+    fn masses(&self) -> [Vec<f64>; 3] {
+        let links = self.robot.links();
+        [
+            links.iter().map(|k| k.mass).collect(),
+            links.iter().map(|k| k.com).collect(),
+            links.iter().map(|k| k.inertia).collect(),
+        ]
+    }
+
     fn banner(&self, lang: &str) -> String {
         let pj = self.plan.plan_jet();
         format!(
             "Exported by `xynr export` (--lang {lang}) from scenario `{}`: n = {}, duration {} s, degree {} \
-             ({} derivative orders per axis), its branch signs sigma, the robot's parameters, the gains \
-             w_0..w_{} and the plan's initial zeta_n^(0..{}). Regenerate rather than edit.",
+             ({} derivative orders per axis), its branch signs sigma, the robot's parameters and link \
+             masses, the gains w_0..w_{} and the plan's initial zeta_n^(0..{}). Regenerate rather than edit.",
             self.name,
             self.robot.n(),
             num(pj.duration),
@@ -105,7 +115,7 @@ impl Export<'_> {
         let mut s = String::new();
         let _ = writeln!(s, "/* {} */", self.banner("c"));
         let _ = writeln!(s, "#ifndef XYNR_PLAN_{up}_H\n#define XYNR_PLAN_{up}_H\n");
-        let _ = writeln!(s, "#include \"xynr_plan.h\"\n#include \"xynr_n{n}.h\"\n");
+        let _ = writeln!(s, "#include \"xynr_n{n}_tracker.h\"\n");
         let _ = writeln!(s, "#define XYNR_PLAN_{up}_N {n}\n");
         for (axis, r) in ["x", "y"].iter().zip(pj.rows) {
             let _ = writeln!(
@@ -139,6 +149,17 @@ impl Export<'_> {
             list(self.robot.l()),
             lambda.join(", "),
             num(self.robot.g0())
+        );
+        let [m, d, inertia] = self.masses();
+        let _ = writeln!(
+            s,
+            "/* The links for xynr_n{n}_tracker_set_masses (the force output, Eq. 3): m, d, I, spacings; \
+             D_T0 is zero (a scenario gives no mass of the actuated links). */\n\
+             static const xynr_n{n}_masses xynr_plan_{id}_masses = {{\n    {{{}}},\n    {{{}}},\n    {{{}}},\n    {{{}}},\n    {{{{0.0, 0.0}}, {{0.0, 0.0}}}}\n}};\n",
+            list(&m),
+            list(&d),
+            list(&inertia),
+            list(self.robot.l())
         );
         let _ = writeln!(
             s,
@@ -193,6 +214,18 @@ impl Export<'_> {
             list(self.robot.l()),
             lambda.join(", "),
             num(self.robot.g0())
+        );
+        let [m, d, inertia] = self.masses();
+        let _ = writeln!(
+            s,
+            "/// The links for `generated::Tracker::with_masses` (the force output, Eq. 3); D_T0 is zero\n\
+             /// (a scenario gives no mass of the actuated links).\n\
+             pub const MASSES: generated::Masses<generated::n{n}::N{n}> = generated::Masses {{\n    m: [{}],\n    d: [{}],\n    \
+             inertia: [{}],\n    spacing: [{}],\n    base_mass: [[0.0, 0.0], [0.0, 0.0]],\n}};",
+            list(&m),
+            list(&d),
+            list(&inertia),
+            list(self.robot.l())
         );
         let _ = writeln!(
             s,
