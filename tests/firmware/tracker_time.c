@@ -1,5 +1,6 @@
 /* Time per xynr_n@N@_tracker_step on the host (tests/firmware/tracker-size.sh substitutes @N@): a robot
- * at rest, all links up, on a plan that holds CP_n still; prints microseconds per step. */
+ * at rest, all links up, on a plan that holds CP_n still, with the force output on; prints
+ * microseconds per step. */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime under -std=c99 */
 #include <stdio.h>
 #include <time.h>
@@ -25,6 +26,7 @@ int main(void)
     xynr_n@N@_params p;
     xynr_n@N@_tracker tr, saved;
     xynr_n@N@_tracker_out out;
+    xynr_n@N@_masses ms;
     xynr_plan plan;
     double gains[K], zeta0[2 * NN], sigma[NN], q[NN + 2], qd[NN + 2], binom = 1.0, sink = 0.0, t0, t_step, t_copy, cp_y = 1.0;
     int i, j, status = 0;
@@ -55,6 +57,15 @@ int main(void)
     plan.rows[0] = rows[0];
     plan.rows[1] = rows[1];
     if (xynr_n@N@_tracker_init(&tr, &p, &plan, sigma, gains, 0.001, zeta0) != 0) return 1;
+    /* uniform rods of 1 kg: the force output is part of every timed step */
+    for (i = 0; i < NN; i++) {
+        ms.m[i] = 1.0;
+        ms.d[i] = 0.5;
+        ms.inertia[i] = 1.0 / 12.0;
+        ms.spacing[i] = p.l[i];
+    }
+    for (i = 0; i < 4; i++) ms.base_mass[i / 2][i % 2] = 0.0;
+    if (xynr_n@N@_tracker_set_masses(&tr, &ms) != 0) return 1;
     status |= xynr_n@N@_tracker_step(&tr, 0.0, q, qd, &out);
     saved = tr;
     t0 = seconds();
