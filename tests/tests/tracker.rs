@@ -14,8 +14,8 @@
 //! The final CP error is printed beside the continuous controller's (`track`): under gravity it
 //! must be within a factor 2 of it, without gravity within 25 % of the exact period mean of the
 //! continuous command (the best a held command can do, computed here; docs/firmware.md). A guard
-//! fired mid-run (a measurement with two links
-//! at right angles, then a NaN) is reported with the module's code and the command repeats the
+//! fired mid-run (a measurement with two links at right angles, then a NaN, later one with link
+//! 1 turned round, off the plan's branch) is reported with its code and the command repeats the
 //! last good one, finite; the loop recovers. Every tracker file of every shipped n compiles
 //! warning-free. Without a C compiler the test prints why and passes without comparing.
 
@@ -235,6 +235,8 @@ enum Corrupt {
     Orthogonal,
     /// θ_1 = NaN.
     Nan,
+    /// Link 1 measured the other way round (θ_1 + π): off the plan's branch.
+    Flip,
 }
 
 /// The closed loop: the C tracker (and the Rust one, compared bit for bit) at period `h` on the
@@ -338,6 +340,7 @@ fn closed_loop<M: Module>(
         match corrupt.iter().find(|c| c.0 == k).map(|c| c.1) {
             Some(Corrupt::Orthogonal) => q[3] = q[2] + std::f64::consts::FRAC_PI_2,
             Some(Corrupt::Nan) => q[2] = f64::NAN,
+            Some(Corrupt::Flip) => q[2] += std::f64::consts::PI,
             None => {}
         }
         let mut cout = COut::default();
@@ -608,15 +611,20 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
         &sc,
         &plan,
         h,
-        &[(1000, Corrupt::Orthogonal), (1001, Corrupt::Nan)],
+        &[(1000, Corrupt::Orthogonal), (1001, Corrupt::Nan), (1500, Corrupt::Flip)],
     );
     let codes: Vec<(usize, c_int)> = run.faults.iter().map(|f| (f.0, f.1)).collect();
-    assert_eq!(codes, [(1000, 101), (1001, codegen::emit_tracker::NONFINITE)]);
-    // the faulted samples repeat the command of sample 999
+    let branch_1 = codegen::emit_tracker::BRANCH + 1;
+    assert_eq!(
+        codes,
+        [(1000, 101), (1001, codegen::emit_tracker::NONFINITE), (1500, branch_1)]
+    );
+    // the faulted samples repeat the last good command (of sample 999, then of 1499)
     for f in &run.faults {
+        let last_good = if f.0 < 1500 { 999 } else { 1499 };
         assert_eq!(
             bits(&f.2),
-            bits(&run.outs[999]),
+            bits(&run.outs[last_good]),
             "a fault must repeat the last good command"
         );
     }
@@ -625,7 +633,7 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
         bits(&run.outs[999]),
         "the loop resumes after the faults"
     );
-    // two held samples (10 ms) bridged, the loop converges as the clean run does (the error left
+    // three held samples (15 ms) bridged, the loop converges as the clean run does (the error left
     // at T is the decaying transient's, which the bridged samples reshape, so only its size is
     // compared)
     let (e, e0) = (final_error(run.last.cp_error), final_error(clean.last.cp_error));
