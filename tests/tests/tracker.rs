@@ -639,3 +639,77 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
     let (e, e0) = (final_error(run.last.cp_error), final_error(clean.last.cp_error));
     assert!(e <= 2.0 * e0, "final CP error {e:e} after the faults, {e0:e} without");
 }
+
+#[test]
+fn bad_branch_signs_and_masses_are_refused_by_name() {
+    let Some(cc) = compiler() else {
+        println!("no C compiler (set CC): the refusal test did not run");
+        return;
+    };
+    let lib_path = build_library(&cc);
+    let lib = unsafe { libloading::Library::new(&lib_path) }.unwrap();
+    let sc = scenario("paper-tracking-gravity");
+    let plan = plan_of(&sc);
+    let robot = &sc.robot;
+    let (init, set_masses): (libloading::Symbol<InitFn>, libloading::Symbol<MassesFn>) = unsafe {
+        (
+            lib.get(b"xynr_n2_tracker_init").unwrap(),
+            lib.get(b"xynr_n2_tracker_set_masses").unwrap(),
+        )
+    };
+    let pj = plan.plan_jet();
+    let cplan = CPlan {
+        duration: pj.duration,
+        origin: pj.origin,
+        degree: pj.degree as c_int,
+        orders: pj.orders as c_int,
+        rows: [pj.rows[0].as_ptr(), pj.rows[1].as_ptr()],
+    };
+    let gains = gains_from_poles(&sc.poles, 6).unwrap();
+    let zeta0 = &sc.track_start[8..12];
+    let cp = c_params(robot);
+    let mut ctr = vec![0.0f64; 4096];
+    let mut c_init = |sigma: [f64; 2]| unsafe {
+        init(
+            ctr.as_mut_ptr(),
+            cp.as_ptr(),
+            &cplan,
+            sigma.as_ptr(),
+            gains.as_ptr(),
+            0.001,
+            zeta0.as_ptr(),
+        )
+    };
+    assert_eq!(c_init([1.0, 0.5]), codegen::emit_tracker::BAD_SIGMA);
+    assert_eq!(c_init([1.0, 1.0]), 0);
+    let params = generated::n2::N2::params(&[robot.l()[0], robot.l()[1]], &|i, j| robot.lambda(i, j), robot.g0());
+    let g = <[f64; 6] as generated::Arr>::from_ref(&gains).unwrap();
+    let z0 = <[f64; 4] as generated::Arr>::from_ref(zeta0).unwrap();
+    let r = Tracker::<generated::n2::N2>::new(&params, pj, &[1.0, 0.5], g, 0.001, z0);
+    let e = r.unwrap_err();
+    assert_eq!(e, generated::TrackerInitError::Sigma);
+    assert!(e.to_string().starts_with("sigma:"), "{e}");
+    let tr = Tracker::<generated::n2::N2>::new(&params, pj, &[1.0, 1.0], g, 0.001, z0).unwrap();
+    // each bad field in turn: a zero mass, a negative inertia, a NaN d, a zero spacing
+    let good = c_masses(robot);
+    for (slot, value) in [(0, 0.0), (4, -1.0), (2, f64::NAN), (7, 0.0)] {
+        let mut cm = good.clone();
+        cm[slot] = value;
+        assert_eq!(
+            unsafe { set_masses(ctr.as_mut_ptr(), cm.as_ptr()) },
+            codegen::emit_tracker::BAD_MASSES,
+            "slot {slot} = {value}"
+        );
+        let masses = Masses::<generated::n2::N2> {
+            m: [cm[0], cm[1]],
+            d: [cm[2], cm[3]],
+            inertia: [cm[4], cm[5]],
+            spacing: [cm[6], cm[7]],
+            base_mass: BASE_MASS,
+        };
+        let e = tr.with_masses(&masses).unwrap_err();
+        assert_eq!(e, generated::TrackerInitError::Masses);
+        assert!(e.to_string().starts_with("masses:"), "{e}");
+    }
+    assert_eq!(unsafe { set_masses(ctr.as_mut_ptr(), good.as_ptr()) }, 0);
+}
