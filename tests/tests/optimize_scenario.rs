@@ -156,7 +156,7 @@ fn the_run_tracks_the_optimised_plan_and_ends_ok() {
     assert!((row[col] - out.a[0]).abs() > 1e-3, "the minimal plan's reference");
 }
 
-/// `limits-shortest` without its joint_speed bound (not a constraint of the optimiser yet) and
+/// `limits-shortest` without its joint_speed bound (as scenarios/shortest-optimised.toml) and
 /// two free coefficients per axis.
 #[test]
 fn the_time_optimal_plan_is_faster_than_the_minimal_one() {

@@ -181,8 +181,10 @@ struct Bound {
     kind: Kind,
     bound: f64,
     /// Fraction of the squared bound kept free at the constraint points: [`MARGIN`] at first,
-    /// widened by a refinement round whose plan exceeded this bound between the points.
+    /// widened by a refinement round whose plan exceeded this bound between the points again.
     margin: f64,
+    /// Refinement rounds that found this bound exceeded between the points.
+    exceeded: usize,
 }
 
 /// Fraction of each squared bound the sampled constraints keep free at first, so that the
@@ -215,6 +217,7 @@ impl Bound {
             kind,
             bound,
             margin: MARGIN,
+            exceeded: 0,
         }
     }
 
@@ -235,17 +238,20 @@ impl Bound {
     }
 
     /// After the continuous check found this bound's quantity at `value` between constraint
-    /// points: keep free at the points twice the squared excess seen, so the next round's peak
-    /// between them stays inside.
+    /// points. The first time, the new constraint point at that time is the remedy; from the
+    /// second on (the peak moved to another gap), the points also keep the squared excess seen
+    /// free, so the next round's peaks between them stay inside. Widening at once would cost
+    /// optimality where the bound is what limits the cost (a time-optimal T*).
     fn widen(&mut self, value: f64) {
+        self.exceeded += 1;
         let r = (value / self.bound).abs();
         let excess = if matches!(self.kind, Kind::Zeta(_)) {
             1.0 / (r * r) - 1.0
         } else {
             r * r - 1.0
         };
-        if excess.is_finite() && excess > 0.0 {
-            self.margin = (self.margin + 2.0 * excess).min(0.01);
+        if self.exceeded >= 2 && excess.is_finite() && excess > 0.0 {
+            self.margin = (self.margin + excess).min(0.01);
         }
     }
 }
