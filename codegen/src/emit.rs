@@ -271,7 +271,9 @@ fn signature(kind: FnKind, n: usize) -> (String, TokenStream) {
                  - `out`: see [`FlatMapOut`], written only on success.\n\n\
                  # Errors\n\
                  [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose\n\
-                 |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).",
+                 |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed); then [`Guard::Overflow`]\n\
+                 when an output is not finite (only the outputs whose overflow no other tested output\n\
+                 implies are tested, on the values before they are stored).",
                 2 * n + 2
             ),
             quote!(pub fn flat_map(p: &Params, sigma: &[f64; #nn], cx: &[f64; #k1], cy: &[f64; #k1], out: FlatMapOut<'_, #m>) -> Result<(), Guard>),
@@ -403,6 +405,14 @@ pub fn function_tokens(model: &Model, kind: FnKind) -> (TokenStream, Lowered) {
         };
         assigns.push(quote!(#place = #v;));
     }
+    let overflow = if kind.tests_outputs() {
+        overflow_test(&crate::overflow::checks(&lw), |l| {
+            let id = &ids[l as usize];
+            quote!(#id)
+        })
+    } else {
+        quote!()
+    };
     let (doc, sig) = signature(kind, model.n);
     let docs = doc.lines().map(|l| {
         let l = format!(" {l}");
@@ -418,11 +428,36 @@ pub fn function_tokens(model: &Model, kind: FnKind) -> (TokenStream, Lowered) {
         #sig {
             #(#unused)*
             #(#stmts)*
+            #overflow
             #(#assigns)*
             #tail
         }
     };
     (ts, lw)
+}
+
+/// `if !(Σ (v − v) == 0.0) { return Err(Guard::Overflow); }` over the values `crate::overflow`
+/// chose: v − v is +0 for finite v and NaN otherwise, and a NaN term makes the sum NaN. The sum
+/// is a balanced tree, so its additions do not wait on each other.
+fn overflow_test(values: &[L], name: impl Fn(L) -> TokenStream + Copy) -> TokenStream {
+    fn tree(v: &[L], name: impl Fn(L) -> TokenStream + Copy) -> TokenStream {
+        match v {
+            [x] => {
+                let x = name(*x);
+                quote!(math::zero_if_finite(#x))
+            }
+            _ => {
+                let (a, b) = v.split_at(v.len() / 2);
+                let (a, b) = (tree(a, name), tree(b, name));
+                quote!((#a + #b))
+            }
+        }
+    }
+    if values.is_empty() {
+        return quote!();
+    }
+    let sum = tree(values, name);
+    quote!(if !(#sum == 0.0) { return Err(Guard::Overflow); })
 }
 
 fn doc_attrs(text: &str, inner: bool) -> TokenStream {

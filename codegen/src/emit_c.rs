@@ -19,6 +19,10 @@ pub const COS_EPS: f64 = 1e-9;
 /// Return code of an Orthogonal guard of link i: this plus i (Lrap guards return i itself).
 pub const ORTHOGONAL_BASE: i32 = 100;
 
+/// Return code of a flat map whose outputs overflowed (`generated::Guard::Overflow`); the
+/// on-board tracker's non-finite code has the same value and meaning.
+pub const OVERFLOW: i32 = 200;
+
 /// The command that makes the C files of module `n` (written into `generated/c/`).
 pub fn command(n: usize) -> String {
     format!("cargo run -p codegen -- --n {n} --lang c")
@@ -161,7 +165,8 @@ fn doc(kind: FnKind, n: usize) -> String {
             r#"Flat map: the CP_{n} jet cx[k], cy[k] (k-th time derivatives, k = 0..{k1}) and the branch
              signs sigma[i] = +-1 to q, qd, the base acceleration, thdd, zeta_n^(k), xi_n^(k) and the LRAP
              accelerations (see the out struct). Returns LRAP_i for the first link, from the outermost
-             in, whose |A_i| <= ZETA_EPS. Nothing is written on error."#
+             in, whose |A_i| <= ZETA_EPS, then OVERFLOW when an output is not finite (tested before
+             anything is stored). Nothing is written on error."#
         ),
         FnKind::StateToFlat => format!(
             "Reverse map (Eqs. 22, 26, 28): the extended state to the CP_{n} jet, cx[k], cy[k], k = 0..{k0}.\n{state_guards}"
@@ -270,6 +275,17 @@ fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> Stri
         };
         let _ = writeln!(s, "    {line}");
     }
+    if kind.tests_outputs() {
+        let checks = crate::overflow::checks(lw);
+        if !checks.is_empty() {
+            let _ = writeln!(
+                s,
+                "    if (!({} == 0.0)) return {}_OVERFLOW;",
+                zero_sum(&checks, &|l| names[l as usize].clone()),
+                upper(n)
+            );
+        }
+    }
     for (o, &l) in f.outputs.iter().zip(&lw.outputs) {
         let v = name(l);
         let i = o.index.unwrap_or(0);
@@ -289,6 +305,20 @@ fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> Stri
         .collect();
     let _ = writeln!(s, "    return {}_OK;", upper(n));
     format!("{unused}{s}")
+}
+
+/// Σ (v − v) as a balanced tree, the same test as the Rust emitter's (`emit::overflow_test`).
+fn zero_sum(values: &[L], name: &dyn Fn(L) -> String) -> String {
+    match values {
+        [x] => {
+            let x = name(*x);
+            format!("({x} - {x})")
+        }
+        _ => {
+            let (a, b) = values.split_at(values.len() / 2);
+            format!("({} + {})", zero_sum(a, name), zero_sum(b, name))
+        }
+    }
 }
 
 /// Emits `xynr_nN.h` and `xynr_nN.c` for `model` (the pure part of `codegen --lang c`).
@@ -315,8 +345,9 @@ pub fn c_module(model: &Model) -> CModule {
  * outputs are plain time derivatives; the extended state is
  * [x0, y0, th_1..th_n, dx0, dy0, dth_1..dth_n, zeta_n^(0)..zeta_n^(2n-1)].
  * Every function returns {u}_OK (0) or the code of the first guard that failed, and writes its
- * outputs only on success. Inputs are not checked: pass finite numbers, and check the outputs
- * for overflow (Rust's runtime::maps::specialised::Generated does both around the same functions).
+ * outputs only on success. Inputs are not checked: pass finite numbers. The flat map tests its
+ * outputs for overflow ({u}_OVERFLOW); check the other functions' outputs yourself (Rust's
+ * runtime::maps::specialised::Generated does both around the same functions).
  * Bit-equal to the Rust module where the C compiler does not contract a*b+c into an FMA (gcc's
  * default under -std=c99; avoid -ffast-math and -ffp-contract=fast).
  */
@@ -339,6 +370,7 @@ extern "C" {{
 
 /* Return codes: 0, or the guard that failed (LRAP_i = i, ORTHOGONAL_i = {ORTHOGONAL_BASE} + i). */
 #define {u}_OK 0
+#define {u}_OVERFLOW {OVERFLOW} /* flat map only: an output is not finite (nothing is written) */
 "#,
         lit(ZETA_EPS),
         lit(COS_EPS)
@@ -417,6 +449,7 @@ const char *{m}_status_name(int status)
 {{
     switch (status) {{
     case {u}_OK: return "ok";
+    case {u}_OVERFLOW: return "overflow";
 "#
     );
     for i in 1..=n {

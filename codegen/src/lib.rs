@@ -12,6 +12,7 @@ pub mod files;
 pub mod jet;
 pub mod lower;
 pub mod model;
+pub mod overflow;
 pub mod sexpr;
 
 pub use files::{generate, Mode};

@@ -111,6 +111,15 @@ impl FnKind {
         FnKind::TrackStep,
     ];
 
+    /// Whether the emitted function tests its own outputs for overflow (`Guard::Overflow`,
+    /// [`crate::overflow`]). The flat map does: it is the call a planner makes per sample, and
+    /// the test on the values in registers is what lets the checked call run at the raw one's
+    /// speed. The state-based functions leave it to their callers (the on-board tracker and
+    /// `runtime`'s wrapper test what they read back).
+    pub fn tests_outputs(self) -> bool {
+        self == FnKind::FlatMap
+    }
+
     /// The Rust name.
     pub fn name(self) -> &'static str {
         match self {

@@ -8,6 +8,7 @@ const char *xynr_n1_status_name(int status)
 {
     switch (status) {
     case XYNR_N1_OK: return "ok";
+    case XYNR_N1_OVERFLOW: return "overflow";
     case XYNR_N1_LRAP_1: return "lrap 1";
     default: return "unknown";
     }
@@ -125,6 +126,7 @@ int xynr_n1_flat_map(const xynr_n1_params *p, const double sigma[1], const doubl
     const double t93 = cx4 * t37;
     const double t94 = cy4 * t24;
     const double t95 = t94 - t93;
+    if (!(((((t14 - t14) + ((t52 - t52) + (t53 - t53))) + (((t56 - t56) + (t57 - t57)) + ((t64 - t64) + (t67 - t67)))) + ((((t72 - t72) + (t73 - t73)) + ((t79 - t79) + (t83 - t83))) + (((t86 - t86) + (t89 - t89)) + ((t92 - t92) + (t95 - t95))))) == 0.0)) return XYNR_N1_OVERFLOW;
     out->q[0] = t52;
     out->q[1] = t53;
     out->q[2] = t64;

@@ -8,6 +8,7 @@ const char *xynr_n2_status_name(int status)
 {
     switch (status) {
     case XYNR_N2_OK: return "ok";
+    case XYNR_N2_OVERFLOW: return "overflow";
     case XYNR_N2_LRAP_1: return "lrap 1";
     case XYNR_N2_LRAP_2: return "lrap 2";
     case XYNR_N2_ORTHOGONAL_1: return "orthogonal 1-2";
@@ -323,6 +324,7 @@ int xynr_n2_flat_map(const xynr_n2_params *p, const double sigma[2], const doubl
     const double t281 = cx6 * t99;
     const double t282 = cy6 * t61;
     const double t283 = t282 - t281;
+    if (!((((((t24 - t24) + (t169 - t169)) + ((t210 - t210) + ((t212 - t212) + (t218 - t218)))) + (((t220 - t220) + ((t231 - t231) + (t234 - t234))) + ((t239 - t239) + ((t240 - t240) + (t243 - t243))))) + ((((t248 - t248) + ((t249 - t249) + (t255 - t255))) + ((t259 - t259) + ((t262 - t262) + (t265 - t265)))) + (((t268 - t268) + ((t271 - t271) + (t274 - t274))) + ((t277 - t277) + ((t280 - t280) + (t283 - t283)))))) == 0.0)) return XYNR_N2_OVERFLOW;
     out->q[0] = t210;
     out->q[1] = t212;
     out->q[2] = t231;

@@ -8,6 +8,7 @@ const char *xynr_n3_status_name(int status)
 {
     switch (status) {
     case XYNR_N3_OK: return "ok";
+    case XYNR_N3_OVERFLOW: return "overflow";
     case XYNR_N3_LRAP_1: return "lrap 1";
     case XYNR_N3_LRAP_2: return "lrap 2";
     case XYNR_N3_LRAP_3: return "lrap 3";
@@ -680,6 +681,7 @@ int xynr_n3_flat_map(const xynr_n3_params *p, const double sigma[3], const doubl
     const double t627 = cx8 * t193;
     const double t628 = cy8 * t118;
     const double t629 = t628 - t627;
+    if (!((((((t38 - t38) + ((t322 - t322) + (t482 - t482))) + (((t526 - t526) + (t529 - t529)) + ((t538 - t538) + (t541 - t541)))) + ((((t556 - t556) + (t559 - t559)) + ((t564 - t564) + (t565 - t565))) + (((t568 - t568) + (t573 - t573)) + ((t574 - t574) + (t577 - t577))))) + (((((t582 - t582) + (t583 - t583)) + ((t589 - t589) + (t593 - t593))) + (((t596 - t596) + (t599 - t599)) + ((t602 - t602) + (t605 - t605)))) + ((((t608 - t608) + (t611 - t611)) + ((t614 - t614) + (t617 - t617))) + (((t620 - t620) + (t623 - t623)) + ((t626 - t626) + (t629 - t629)))))) == 0.0)) return XYNR_N3_OVERFLOW;
     out->q[0] = t526;
     out->q[1] = t529;
     out->q[2] = t556;

@@ -13,8 +13,9 @@
  * outputs are plain time derivatives; the extended state is
  * [x0, y0, th_1..th_n, dx0, dy0, dth_1..dth_n, zeta_n^(0)..zeta_n^(2n-1)].
  * Every function returns XYNR_N3_OK (0) or the code of the first guard that failed, and writes its
- * outputs only on success. Inputs are not checked: pass finite numbers, and check the outputs
- * for overflow (Rust's runtime::maps::specialised::Generated does both around the same functions).
+ * outputs only on success. Inputs are not checked: pass finite numbers. The flat map tests its
+ * outputs for overflow (XYNR_N3_OVERFLOW); check the other functions' outputs yourself (Rust's
+ * runtime::maps::specialised::Generated does both around the same functions).
  * Bit-equal to the Rust module where the C compiler does not contract a*b+c into an FMA (gcc's
  * default under -std=c99; avoid -ffast-math and -ffp-contract=fast).
  */
@@ -37,6 +38,7 @@ extern "C" {
 
 /* Return codes: 0, or the guard that failed (LRAP_i = i, ORTHOGONAL_i = 100 + i). */
 #define XYNR_N3_OK 0
+#define XYNR_N3_OVERFLOW 200 /* flat map only: an output is not finite (nothing is written) */
 #define XYNR_N3_LRAP_1 1 /* |zeta_1^(0)| (|A_1| in the flat map) <= ZETA_EPS */
 #define XYNR_N3_LRAP_2 2 /* |zeta_2^(0)| (|A_2| in the flat map) <= ZETA_EPS */
 #define XYNR_N3_LRAP_3 3 /* |zeta_3^(0)| (|A_3| in the flat map) <= ZETA_EPS */
@@ -86,7 +88,8 @@ const char *xynr_n3_status_name(int status);
  * Flat map: the CP_3 jet cx[k], cy[k] (k-th time derivatives, k = 0..8) and the branch
  * signs sigma[i] = +-1 to q, qd, the base acceleration, thdd, zeta_n^(k), xi_n^(k) and the LRAP
  * accelerations (see the out struct). Returns LRAP_i for the first link, from the outermost
- * in, whose |A_i| <= ZETA_EPS. Nothing is written on error.
+ * in, whose |A_i| <= ZETA_EPS, then OVERFLOW when an output is not finite (tested before
+ * anything is stored). Nothing is written on error.
  */
 int xynr_n3_flat_map(const xynr_n3_params *p, const double sigma[3], const double cx[9], const double cy[9], xynr_n3_flat_map_out *out);
 

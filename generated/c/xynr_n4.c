@@ -8,6 +8,7 @@ const char *xynr_n4_status_name(int status)
 {
     switch (status) {
     case XYNR_N4_OK: return "ok";
+    case XYNR_N4_OVERFLOW: return "overflow";
     case XYNR_N4_LRAP_1: return "lrap 1";
     case XYNR_N4_LRAP_2: return "lrap 2";
     case XYNR_N4_LRAP_3: return "lrap 3";
@@ -1248,6 +1249,7 @@ int xynr_n4_flat_map(const xynr_n4_params *p, const double sigma[4], const doubl
     const double t1183 = cx10 * t317;
     const double t1184 = cy10 * t193;
     const double t1185 = t1184 - t1183;
+    if (!(((((((t56 - t56) + (t521 - t521)) + ((t826 - t826) + (t1005 - t1005))) + (((t1052 - t1052) + (t1056 - t1056)) + ((t1068 - t1068) + ((t1072 - t1072) + (t1091 - t1091))))) + ((((t1094 - t1094) + (t1099 - t1099)) + ((t1100 - t1100) + ((t1103 - t1103) + (t1108 - t1108)))) + (((t1109 - t1109) + (t1112 - t1112)) + ((t1117 - t1117) + ((t1118 - t1118) + (t1121 - t1121)))))) + (((((t1126 - t1126) + (t1127 - t1127)) + ((t1133 - t1133) + ((t1137 - t1137) + (t1140 - t1140)))) + (((t1143 - t1143) + (t1146 - t1146)) + ((t1149 - t1149) + ((t1152 - t1152) + (t1155 - t1155))))) + ((((t1158 - t1158) + (t1161 - t1161)) + ((t1164 - t1164) + ((t1167 - t1167) + (t1170 - t1170)))) + (((t1173 - t1173) + (t1176 - t1176)) + ((t1179 - t1179) + ((t1182 - t1182) + (t1185 - t1185))))))) == 0.0)) return XYNR_N4_OVERFLOW;
     out->q[0] = t1052;
     out->q[1] = t1056;
     out->q[2] = t1091;

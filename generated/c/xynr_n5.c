@@ -8,6 +8,7 @@ const char *xynr_n5_status_name(int status)
 {
     switch (status) {
     case XYNR_N5_OK: return "ok";
+    case XYNR_N5_OVERFLOW: return "overflow";
     case XYNR_N5_LRAP_1: return "lrap 1";
     case XYNR_N5_LRAP_2: return "lrap 2";
     case XYNR_N5_LRAP_3: return "lrap 3";
@@ -2081,6 +2082,7 @@ int xynr_n5_flat_map(const xynr_n5_params *p, const double sigma[5], const doubl
     const double t2003 = cx12 * t471;
     const double t2004 = cy12 * t286;
     const double t2005 = t2004 - t2003;
+    if (!(((((((t78 - t78) + (t766 - t766)) + ((t1258 - t1258) + ((t1594 - t1594) + (t1792 - t1792)))) + (((t1842 - t1842) + ((t1847 - t1847) + (t1862 - t1862))) + ((t1867 - t1867) + ((t1890 - t1890) + (t1893 - t1893))))) + ((((t1898 - t1898) + ((t1899 - t1899) + (t1902 - t1902))) + ((t1907 - t1907) + ((t1908 - t1908) + (t1911 - t1911)))) + (((t1916 - t1916) + ((t1917 - t1917) + (t1920 - t1920))) + ((t1925 - t1925) + ((t1926 - t1926) + (t1929 - t1929)))))) + (((((t1934 - t1934) + ((t1935 - t1935) + (t1941 - t1941))) + ((t1945 - t1945) + ((t1948 - t1948) + (t1951 - t1951)))) + (((t1954 - t1954) + ((t1957 - t1957) + (t1960 - t1960))) + ((t1963 - t1963) + ((t1966 - t1966) + (t1969 - t1969))))) + ((((t1972 - t1972) + ((t1975 - t1975) + (t1978 - t1978))) + ((t1981 - t1981) + ((t1984 - t1984) + (t1987 - t1987)))) + (((t1990 - t1990) + ((t1993 - t1993) + (t1996 - t1996))) + ((t1999 - t1999) + ((t2002 - t2002) + (t2005 - t2005))))))) == 0.0)) return XYNR_N5_OVERFLOW;
     out->q[0] = t1842;
     out->q[1] = t1847;
     out->q[2] = t1890;

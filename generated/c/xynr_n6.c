@@ -8,6 +8,7 @@ const char *xynr_n6_status_name(int status)
 {
     switch (status) {
     case XYNR_N6_OK: return "ok";
+    case XYNR_N6_OVERFLOW: return "overflow";
     case XYNR_N6_LRAP_1: return "lrap 1";
     case XYNR_N6_LRAP_2: return "lrap 2";
     case XYNR_N6_LRAP_3: return "lrap 3";
@@ -3233,6 +3234,7 @@ int xynr_n6_flat_map(const xynr_n6_params *p, const double sigma[6], const doubl
     const double t3141 = cx14 * t655;
     const double t3142 = cy14 * t397;
     const double t3143 = t3142 - t3141;
+    if (!(((((((t104 - t104) + ((t1057 - t1057) + (t1778 - t1778))) + ((t2313 - t2313) + ((t2680 - t2680) + (t2897 - t2897)))) + (((t2950 - t2950) + ((t2956 - t2956) + (t2974 - t2974))) + (((t2980 - t2980) + (t3007 - t3007)) + ((t3010 - t3010) + (t3015 - t3015))))) + ((((t3016 - t3016) + ((t3019 - t3019) + (t3024 - t3024))) + (((t3025 - t3025) + (t3028 - t3028)) + ((t3033 - t3033) + (t3034 - t3034)))) + (((t3037 - t3037) + ((t3042 - t3042) + (t3043 - t3043))) + (((t3046 - t3046) + (t3051 - t3051)) + ((t3052 - t3052) + (t3055 - t3055)))))) + (((((t3060 - t3060) + ((t3061 - t3061) + (t3067 - t3067))) + (((t3071 - t3071) + (t3074 - t3074)) + ((t3077 - t3077) + (t3080 - t3080)))) + (((t3083 - t3083) + ((t3086 - t3086) + (t3089 - t3089))) + (((t3092 - t3092) + (t3095 - t3095)) + ((t3098 - t3098) + (t3101 - t3101))))) + ((((t3104 - t3104) + ((t3107 - t3107) + (t3110 - t3110))) + (((t3113 - t3113) + (t3116 - t3116)) + ((t3119 - t3119) + (t3122 - t3122)))) + (((t3125 - t3125) + ((t3128 - t3128) + (t3131 - t3131))) + (((t3134 - t3134) + (t3137 - t3137)) + ((t3140 - t3140) + (t3143 - t3143))))))) == 0.0)) return XYNR_N6_OVERFLOW;
     out->q[0] = t2950;
     out->q[1] = t2956;
     out->q[2] = t3007;

@@ -52,6 +52,14 @@ pub mod math {
         #[cfg(not(feature = "std"))]
         return libm::sincos(x);
     }
+    /// x − x: +0 for finite x, NaN for ±∞ and NaN. A sum of these is +0 exactly when every term's
+    /// x is finite (the emitted flat map's output test: one subtraction and one addition per
+    /// value, on values still in registers).
+    #[inline(always)]
+    #[allow(clippy::eq_op)]
+    pub fn zero_if_finite(x: f64) -> f64 {
+        x - x
+    }
     /// atan2(y, x) in (−π, π].
     #[inline(always)]
     pub fn atan2(y: f64, x: f64) -> f64 {
@@ -67,8 +75,9 @@ pub const ZETA_EPS: f64 = 1e-9;
 /// A |cos(θ_i − θ_{i+1})| at or below this is singular (adjacent links orthogonal).
 pub const COS_EPS: f64 = 1e-9;
 
-/// Which denominator an emitted function found at (or numerically at) zero. Each is tested where
-/// it is computed, before anything divides by it; the function returns at the first that fails.
+/// Why an emitted function stopped: a denominator it found at (or numerically at) zero, each
+/// tested where it is computed, before anything divides by it (the function returns at the first
+/// that fails); or, for the flat map, an output that overflowed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Guard {
     /// The LRAP acceleration of link `link` (1-based): in the flat map |A_i| ≤ [`ZETA_EPS`]
@@ -88,6 +97,9 @@ pub enum Guard {
         /// cos(θ_i − θ_{i+1}).
         cos: f64,
     },
+    /// An output of [`Module::flat_map`] is not finite although its inputs are: the jet is too
+    /// large, or a denominator just above its guard made a quotient overflow. Nothing is written.
+    Overflow,
 }
 
 impl Display for Guard {
@@ -104,6 +116,7 @@ impl Display for Guard {
                     link + 1
                 )
             }
+            Guard::Overflow => f.write_str("an output overflowed (not finite)"),
         }
     }
 }
@@ -142,7 +155,8 @@ impl<const K: usize> Arr for [f64; K] {
 /// coefficients; extended state `[x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)]`).
 /// Every function tests its denominators in line and returns the first [`Guard`] that fails;
 /// it never panics and never allocates. Finite inputs far from a singularity can still
-/// overflow: callers check the outputs for finiteness.
+/// overflow: the flat map tests its outputs itself ([`Guard::Overflow`]); callers of the other
+/// functions check their outputs for finiteness.
 pub trait Module: Copy + Default + Debug + Send + Sync + 'static {
     /// Number of passive links.
     const N: usize;

@@ -106,7 +106,9 @@ impl Module for N1 {
 ///
 /// # Errors
 /// [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose
-/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).
+/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed); then [`Guard::Overflow`]
+/// when an output is not finite (only the outputs whose overflow no other tested output
+/// implies are tested, on the values before they are stored).
 #[inline(never)]
 pub fn flat_map(
     p: &Params,
@@ -227,6 +229,17 @@ pub fn flat_map(
     let t93 = cx4 * t37;
     let t94 = cy4 * t24;
     let t95 = t94 - t93;
+    if !((((math::zero_if_finite(t14)
+        + (math::zero_if_finite(t52) + math::zero_if_finite(t53)))
+        + ((math::zero_if_finite(t56) + math::zero_if_finite(t57))
+            + (math::zero_if_finite(t64) + math::zero_if_finite(t67))))
+        + (((math::zero_if_finite(t72) + math::zero_if_finite(t73))
+            + (math::zero_if_finite(t79) + math::zero_if_finite(t83)))
+            + ((math::zero_if_finite(t86) + math::zero_if_finite(t89))
+                + (math::zero_if_finite(t92) + math::zero_if_finite(t95))))) == 0.0)
+    {
+        return Err(Guard::Overflow);
+    }
     out.q[0] = t52;
     out.q[1] = t53;
     out.q[2] = t64;

@@ -106,7 +106,9 @@ impl Module for N2 {
 ///
 /// # Errors
 /// [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose
-/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).
+/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed); then [`Guard::Overflow`]
+/// when an output is not finite (only the outputs whose overflow no other tested output
+/// implies are tested, on the values before they are stored).
 #[inline(never)]
 pub fn flat_map(
     p: &Params,
@@ -428,6 +430,25 @@ pub fn flat_map(
     let t281 = cx6 * t99;
     let t282 = cy6 * t61;
     let t283 = t282 - t281;
+    if !(((((math::zero_if_finite(t24) + math::zero_if_finite(t169))
+        + (math::zero_if_finite(t210)
+            + (math::zero_if_finite(t212) + math::zero_if_finite(t218))))
+        + ((math::zero_if_finite(t220)
+            + (math::zero_if_finite(t231) + math::zero_if_finite(t234)))
+            + (math::zero_if_finite(t239)
+                + (math::zero_if_finite(t240) + math::zero_if_finite(t243)))))
+        + (((math::zero_if_finite(t248)
+            + (math::zero_if_finite(t249) + math::zero_if_finite(t255)))
+            + (math::zero_if_finite(t259)
+                + (math::zero_if_finite(t262) + math::zero_if_finite(t265))))
+            + ((math::zero_if_finite(t268)
+                + (math::zero_if_finite(t271) + math::zero_if_finite(t274)))
+                + (math::zero_if_finite(t277)
+                    + (math::zero_if_finite(t280) + math::zero_if_finite(t283))))))
+        == 0.0)
+    {
+        return Err(Guard::Overflow);
+    }
     out.q[0] = t210;
     out.q[1] = t212;
     out.q[2] = t231;

@@ -106,7 +106,9 @@ impl Module for N3 {
 ///
 /// # Errors
 /// [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose
-/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).
+/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed); then [`Guard::Overflow`]
+/// when an output is not finite (only the outputs whose overflow no other tested output
+/// implies are tested, on the values before they are stored).
 #[inline(never)]
 pub fn flat_map(
     p: &Params,
@@ -788,6 +790,26 @@ pub fn flat_map(
     let t627 = cx8 * t193;
     let t628 = cy8 * t118;
     let t629 = t628 - t627;
+    if !(((((math::zero_if_finite(t38)
+        + (math::zero_if_finite(t322) + math::zero_if_finite(t482)))
+        + ((math::zero_if_finite(t526) + math::zero_if_finite(t529))
+            + (math::zero_if_finite(t538) + math::zero_if_finite(t541))))
+        + (((math::zero_if_finite(t556) + math::zero_if_finite(t559))
+            + (math::zero_if_finite(t564) + math::zero_if_finite(t565)))
+            + ((math::zero_if_finite(t568) + math::zero_if_finite(t573))
+                + (math::zero_if_finite(t574) + math::zero_if_finite(t577)))))
+        + ((((math::zero_if_finite(t582) + math::zero_if_finite(t583))
+            + (math::zero_if_finite(t589) + math::zero_if_finite(t593)))
+            + ((math::zero_if_finite(t596) + math::zero_if_finite(t599))
+                + (math::zero_if_finite(t602) + math::zero_if_finite(t605))))
+            + (((math::zero_if_finite(t608) + math::zero_if_finite(t611))
+                + (math::zero_if_finite(t614) + math::zero_if_finite(t617)))
+                + ((math::zero_if_finite(t620) + math::zero_if_finite(t623))
+                    + (math::zero_if_finite(t626) + math::zero_if_finite(t629))))))
+        == 0.0)
+    {
+        return Err(Guard::Overflow);
+    }
     out.q[0] = t526;
     out.q[1] = t529;
     out.q[2] = t556;

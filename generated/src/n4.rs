@@ -106,7 +106,9 @@ impl Module for N4 {
 ///
 /// # Errors
 /// [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose
-/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).
+/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed); then [`Guard::Overflow`]
+/// when an output is not finite (only the outputs whose overflow no other tested output
+/// implies are tested, on the values before they are stored).
 #[inline(never)]
 pub fn flat_map(
     p: &Params,
@@ -1359,6 +1361,33 @@ pub fn flat_map(
     let t1183 = cx10 * t317;
     let t1184 = cy10 * t193;
     let t1185 = t1184 - t1183;
+    if !((((((math::zero_if_finite(t56) + math::zero_if_finite(t521))
+        + (math::zero_if_finite(t826) + math::zero_if_finite(t1005)))
+        + ((math::zero_if_finite(t1052) + math::zero_if_finite(t1056))
+            + (math::zero_if_finite(t1068)
+                + (math::zero_if_finite(t1072) + math::zero_if_finite(t1091)))))
+        + (((math::zero_if_finite(t1094) + math::zero_if_finite(t1099))
+            + (math::zero_if_finite(t1100)
+                + (math::zero_if_finite(t1103) + math::zero_if_finite(t1108))))
+            + ((math::zero_if_finite(t1109) + math::zero_if_finite(t1112))
+                + (math::zero_if_finite(t1117)
+                    + (math::zero_if_finite(t1118) + math::zero_if_finite(t1121))))))
+        + ((((math::zero_if_finite(t1126) + math::zero_if_finite(t1127))
+            + (math::zero_if_finite(t1133)
+                + (math::zero_if_finite(t1137) + math::zero_if_finite(t1140))))
+            + ((math::zero_if_finite(t1143) + math::zero_if_finite(t1146))
+                + (math::zero_if_finite(t1149)
+                    + (math::zero_if_finite(t1152) + math::zero_if_finite(t1155)))))
+            + (((math::zero_if_finite(t1158) + math::zero_if_finite(t1161))
+                + (math::zero_if_finite(t1164)
+                    + (math::zero_if_finite(t1167) + math::zero_if_finite(t1170))))
+                + ((math::zero_if_finite(t1173) + math::zero_if_finite(t1176))
+                    + (math::zero_if_finite(t1179)
+                        + (math::zero_if_finite(t1182)
+                            + math::zero_if_finite(t1185))))))) == 0.0)
+    {
+        return Err(Guard::Overflow);
+    }
     out.q[0] = t1052;
     out.q[1] = t1056;
     out.q[2] = t1091;

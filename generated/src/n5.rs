@@ -106,7 +106,9 @@ impl Module for N5 {
 ///
 /// # Errors
 /// [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose
-/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).
+/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed); then [`Guard::Overflow`]
+/// when an output is not finite (only the outputs whose overflow no other tested output
+/// implies are tested, on the values before they are stored).
 #[inline(never)]
 pub fn flat_map(
     p: &Params,
@@ -2195,6 +2197,41 @@ pub fn flat_map(
     let t2003 = cx12 * t471;
     let t2004 = cy12 * t286;
     let t2005 = t2004 - t2003;
+    if !((((((math::zero_if_finite(t78) + math::zero_if_finite(t766))
+        + (math::zero_if_finite(t1258)
+            + (math::zero_if_finite(t1594) + math::zero_if_finite(t1792))))
+        + ((math::zero_if_finite(t1842)
+            + (math::zero_if_finite(t1847) + math::zero_if_finite(t1862)))
+            + (math::zero_if_finite(t1867)
+                + (math::zero_if_finite(t1890) + math::zero_if_finite(t1893)))))
+        + (((math::zero_if_finite(t1898)
+            + (math::zero_if_finite(t1899) + math::zero_if_finite(t1902)))
+            + (math::zero_if_finite(t1907)
+                + (math::zero_if_finite(t1908) + math::zero_if_finite(t1911))))
+            + ((math::zero_if_finite(t1916)
+                + (math::zero_if_finite(t1917) + math::zero_if_finite(t1920)))
+                + (math::zero_if_finite(t1925)
+                    + (math::zero_if_finite(t1926) + math::zero_if_finite(t1929))))))
+        + ((((math::zero_if_finite(t1934)
+            + (math::zero_if_finite(t1935) + math::zero_if_finite(t1941)))
+            + (math::zero_if_finite(t1945)
+                + (math::zero_if_finite(t1948) + math::zero_if_finite(t1951))))
+            + ((math::zero_if_finite(t1954)
+                + (math::zero_if_finite(t1957) + math::zero_if_finite(t1960)))
+                + (math::zero_if_finite(t1963)
+                    + (math::zero_if_finite(t1966) + math::zero_if_finite(t1969)))))
+            + (((math::zero_if_finite(t1972)
+                + (math::zero_if_finite(t1975) + math::zero_if_finite(t1978)))
+                + (math::zero_if_finite(t1981)
+                    + (math::zero_if_finite(t1984) + math::zero_if_finite(t1987))))
+                + ((math::zero_if_finite(t1990)
+                    + (math::zero_if_finite(t1993) + math::zero_if_finite(t1996)))
+                    + (math::zero_if_finite(t1999)
+                        + (math::zero_if_finite(t2002)
+                            + math::zero_if_finite(t2005))))))) == 0.0)
+    {
+        return Err(Guard::Overflow);
+    }
     out.q[0] = t1842;
     out.q[1] = t1847;
     out.q[2] = t1890;

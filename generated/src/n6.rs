@@ -106,7 +106,9 @@ impl Module for N6 {
 ///
 /// # Errors
 /// [`Guard::Lrap`] with `value` = |A_i| for the first link, from the outermost in, whose
-/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed).
+/// |A_i| ≤ [`ZETA_EPS`] (tested before e_i = A_i / ζ_i is formed); then [`Guard::Overflow`]
+/// when an output is not finite (only the outputs whose overflow no other tested output
+/// implies are tested, on the values before they are stored).
 #[inline(never)]
 pub fn flat_map(
     p: &Params,
@@ -3353,6 +3355,42 @@ pub fn flat_map(
     let t3141 = cx14 * t655;
     let t3142 = cy14 * t397;
     let t3143 = t3142 - t3141;
+    if !((((((math::zero_if_finite(t104)
+        + (math::zero_if_finite(t1057) + math::zero_if_finite(t1778)))
+        + (math::zero_if_finite(t2313)
+            + (math::zero_if_finite(t2680) + math::zero_if_finite(t2897))))
+        + ((math::zero_if_finite(t2950)
+            + (math::zero_if_finite(t2956) + math::zero_if_finite(t2974)))
+            + ((math::zero_if_finite(t2980) + math::zero_if_finite(t3007))
+                + (math::zero_if_finite(t3010) + math::zero_if_finite(t3015)))))
+        + (((math::zero_if_finite(t3016)
+            + (math::zero_if_finite(t3019) + math::zero_if_finite(t3024)))
+            + ((math::zero_if_finite(t3025) + math::zero_if_finite(t3028))
+                + (math::zero_if_finite(t3033) + math::zero_if_finite(t3034))))
+            + ((math::zero_if_finite(t3037)
+                + (math::zero_if_finite(t3042) + math::zero_if_finite(t3043)))
+                + ((math::zero_if_finite(t3046) + math::zero_if_finite(t3051))
+                    + (math::zero_if_finite(t3052) + math::zero_if_finite(t3055))))))
+        + ((((math::zero_if_finite(t3060)
+            + (math::zero_if_finite(t3061) + math::zero_if_finite(t3067)))
+            + ((math::zero_if_finite(t3071) + math::zero_if_finite(t3074))
+                + (math::zero_if_finite(t3077) + math::zero_if_finite(t3080))))
+            + ((math::zero_if_finite(t3083)
+                + (math::zero_if_finite(t3086) + math::zero_if_finite(t3089)))
+                + ((math::zero_if_finite(t3092) + math::zero_if_finite(t3095))
+                    + (math::zero_if_finite(t3098) + math::zero_if_finite(t3101)))))
+            + (((math::zero_if_finite(t3104)
+                + (math::zero_if_finite(t3107) + math::zero_if_finite(t3110)))
+                + ((math::zero_if_finite(t3113) + math::zero_if_finite(t3116))
+                    + (math::zero_if_finite(t3119) + math::zero_if_finite(t3122))))
+                + ((math::zero_if_finite(t3125)
+                    + (math::zero_if_finite(t3128) + math::zero_if_finite(t3131)))
+                    + ((math::zero_if_finite(t3134) + math::zero_if_finite(t3137))
+                        + (math::zero_if_finite(t3140)
+                            + math::zero_if_finite(t3143))))))) == 0.0)
+    {
+        return Err(Guard::Overflow);
+    }
     out.q[0] = t2950;
     out.q[1] = t2956;
     out.q[2] = t3007;

@@ -22,7 +22,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use codegen::emit_c::{harness_source, output_len, record_len, status_code};
+use codegen::emit_c::{harness_source, output_len, record_len, status_code, OVERFLOW};
 use codegen::model::{FnKind, GuardKind};
 use generated::{Arr, ControllerBuf, FlatMapBuf, Guard, Module, TrackBuf};
 use rand::Rng;
@@ -116,6 +116,7 @@ fn code(r: Result<(), Guard>) -> i32 {
         Ok(()) => 0,
         Err(Guard::Lrap { link, .. }) => status_code(GuardKind::Lrap, link),
         Err(Guard::Orthogonal { link, .. }) => status_code(GuardKind::Orthogonal, link),
+        Err(Guard::Overflow) => OVERFLOW,
     }
 }
 
@@ -177,6 +178,12 @@ fn batches<M: Module>() -> Vec<Batch> {
                 cy[k] = 0.0;
             }
             cy[2] = -g0;
+        } else if r.gen_bool(0.05) {
+            // The top derivative (u, which no guard reads) at the top of the f64 range: ζ_n^(2n) =
+            // c_n u_x + s_n u_y and ξ_n^(2n) overflow unless e_n is on an axis, and the flat map's
+            // own output test returns OVERFLOW in both languages.
+            cx[2 * n + 2] = f64::MAX;
+            cy[2 * n + 2] = f64::MAX;
         }
         let sigma: Vec<f64> = (0..n).map(|_| if r.gen_bool(0.3) { -1.0 } else { 1.0 }).collect();
         let state = state_for(&mut r, n);
@@ -327,7 +334,7 @@ fn c_equals_rust_on_random_states() {
 
     let (mut values, mut identical, mut worst) = (0usize, 0usize, 0.0f64);
     for b in &all {
-        let mut fired = [0usize; 2];
+        let mut fired = [0usize; 3];
         for (i, (status, want)) in b.want.iter().enumerate() {
             let line = lines
                 .next()
@@ -337,10 +344,14 @@ fn c_equals_rust_on_random_states() {
             let what = format!("n = {} {} case {i}", b.n, b.kind.name());
             assert_eq!(
                 got_status, *status,
-                "{what}: C returned status {got_status}, Rust {status} (0 = ok, i = LRAP_i, 100 + i = ORTHOGONAL_i)"
+                "{what}: C returned status {got_status}, Rust {status} (0 = ok, i = LRAP_i, 100 + i = ORTHOGONAL_i, 200 = OVERFLOW)"
             );
             if *status != 0 {
-                fired[usize::from(*status > 100)] += 1;
+                fired[if *status == OVERFLOW {
+                    2
+                } else {
+                    usize::from(*status > 100)
+                }] += 1;
                 assert!(it.next().is_none(), "{what}: C printed outputs after a guard");
                 continue;
             }
@@ -378,9 +389,11 @@ fn c_equals_rust_on_random_states() {
             }
         } else {
             assert!(
-                fired[0] > 0,
-                "n = {} flat_map: no LRAP guard fired in {CASES} cases",
-                b.n
+                fired[0] > 0 && fired[2] > 0,
+                "n = {} flat_map: LRAP fired {} times, OVERFLOW {} times in {CASES} cases",
+                b.n,
+                fired[0],
+                fired[2]
             );
         }
     }

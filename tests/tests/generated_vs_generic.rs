@@ -122,6 +122,7 @@ fn guard_error(g: Guard) -> XynrError {
     match g {
         Guard::Lrap { link, value } => XynrError::LrapSingular { link, value },
         Guard::Orthogonal { link, cos } => XynrError::OrthogonalLinks { link, cos },
+        Guard::Overflow => XynrError::Overflow { what: "flat map" },
     }
 }
 

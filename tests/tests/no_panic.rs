@@ -660,8 +660,9 @@ fn m_kind(which: Impl) -> &'static str {
 // ================================================================== raw generated functions
 
 /// The emitted functions themselves, for module M: no panic on any finite input (parameters
-/// included). An `Ok` may still carry overflowed values for huge inputs; the wrappers report
-/// those as `Overflow` (tested above).
+/// included). The flat map tests its own outputs, so its `Ok` carries finite values only, for
+/// any finite input; the other functions' `Ok` may still carry overflowed values for huge
+/// inputs, which the wrappers report as `Overflow` (tested above).
 #[allow(clippy::too_many_arguments)]
 fn raw_generated<M: Module>(
     l: &[f64],
@@ -679,7 +680,21 @@ fn raw_generated<M: Module>(
     let (jx, jy) = (M::FlatJet::from_ref(jx).unwrap(), M::FlatJet::from_ref(jy).unwrap());
     let sg = M::Links::from_ref(sg).unwrap();
     let mut fo = FlatMapBuf::<M>::default();
-    let _ = M::flat_map(&p, sg, jx, jy, fo.out());
+    if M::flat_map(&p, sg, jx, jy, fo.out()).is_ok() {
+        let v = [
+            fo.q.as_ref(),
+            fo.qd.as_ref(),
+            &fo.base_acc,
+            &fo.a,
+            &fo.frame_acc,
+            fo.thdd.as_ref(),
+            fo.zeta.as_ref(),
+            fo.xi.as_ref(),
+            fo.lrap.as_ref(),
+        ]
+        .concat();
+        assert!(all_finite(&v), "n = {n}: the flat map returned Ok with {v:?}");
+    }
     let (mut cx, mut cy) = (M::StateJet::zeroed(), M::StateJet::zeroed());
     let _ = M::state_to_flat(&p, s, &mut cx, &mut cy);
     let _ = M::f(&p, s);

@@ -144,6 +144,8 @@ fn code(r: Result<(), Fault>) -> c_int {
         Ok(()) => 0,
         Err(Fault::Guard(Guard::Lrap { link, .. })) => link as c_int,
         Err(Fault::Guard(Guard::Orthogonal { link, .. })) => 100 + link as c_int,
+        // the module's flat map only; the tracker's step never calls it
+        Err(Fault::Guard(Guard::Overflow)) => codegen::emit_c::OVERFLOW,
         Err(Fault::NonFinite) => codegen::emit_tracker::NONFINITE,
     }
 }

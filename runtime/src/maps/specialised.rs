@@ -7,7 +7,7 @@ use generated::{Arr, ControllerOut, FlatMapOut, Guard, Module, TrackOut};
 
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
-use crate::maps::{flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
+use crate::maps::{flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep};
 use crate::model::robot::Robot;
 use crate::validate::{check_input, check_output, nonfinite_flags};
 
@@ -179,6 +179,7 @@ fn guard_error(g: Guard) -> XynrError {
     match g {
         Guard::Lrap { link, value } => XynrError::LrapSingular { link, value },
         Guard::Orthogonal { link, cos } => XynrError::OrthogonalLinks { link, cos },
+        Guard::Overflow => XynrError::Overflow { what: "flat map" },
     }
 }
 
@@ -275,6 +276,7 @@ impl<M: Module> FlatMaps for Generated<M> {
         for (d, &s) in sg.as_mut().iter_mut().zip(sig.as_ref()) {
             *d = if s < 0.0 { -1.0 } else { 1.0 };
         }
+        // One branch for the six buffers' lengths too; `check_shape` names the first wrong one.
         let FlatOutput {
             q,
             qd,
@@ -286,38 +288,30 @@ impl<M: Module> FlatMaps for Generated<M> {
             xi,
             lrap,
         } = out;
-        let q: &mut M::Q = output(FLAT_FIELDS[0], n, q)?;
-        let qd: &mut M::Q = output(FLAT_FIELDS[1], n, qd)?;
-        let thdd: &mut M::Links = output(FLAT_FIELDS[2], n, thdd)?;
-        let zeta: &mut M::Zeta = output(FLAT_FIELDS[3], n, zeta)?;
-        let xi: &mut M::Zeta = output(FLAT_FIELDS[4], n, xi)?;
-        let lrap: &mut M::Links = output(FLAT_FIELDS[5], n, lrap)?;
-        let view = FlatMapOut {
-            q: &mut *q,
-            qd: &mut *qd,
-            thdd: &mut *thdd,
-            zeta: &mut *zeta,
-            xi: &mut *xi,
-            lrap: &mut *lrap,
-            base_acc: &mut *base_acc,
-            a: &mut *a,
-            frame_acc: &mut *frame_acc,
+        let (Some(q), Some(qd), Some(thdd), Some(zeta), Some(xi), Some(lrap)) = (
+            M::Q::from_mut(q),
+            M::Q::from_mut(qd),
+            M::Links::from_mut(thdd),
+            M::Zeta::from_mut(zeta),
+            M::Zeta::from_mut(xi),
+            M::Links::from_mut(lrap),
+        ) else {
+            return Err(flat_output_error(n, out));
         };
-        M::flat_map(&self.p, &sg, jx, jy, view).map_err(guard_error)?;
-        let r = flags(q)
-            | flags(qd)
-            | flags(thdd)
-            | flags(zeta)
-            | flags(xi)
-            | flags(lrap)
-            | flags(a)
-            | flags(base_acc)
-            | flags(frame_acc);
-        if r == 0 {
-            Ok(())
-        } else {
-            Err(XynrError::Overflow { what: "flat map" })
-        }
+        // The emitted flat map tests its outputs for overflow itself (`Guard::Overflow`), on the
+        // values before it stores them: reading the stores back here cost more than the test.
+        let view = FlatMapOut {
+            q,
+            qd,
+            thdd,
+            zeta,
+            xi,
+            lrap,
+            base_acc,
+            a,
+            frame_acc,
+        };
+        M::flat_map(&self.p, &sg, jx, jy, view).map_err(guard_error)
     }
     fn state_to_flat_into(&mut self, state: &[f64], cx: &mut [f64], cy: &mut [f64]) -> Result<()> {
         let n = M::N;
@@ -427,6 +421,14 @@ fn first_input_error(n: usize, sigma: &[f64], cx: &[f64], cy: &[f64]) -> XynrErr
         .and_then(|()| check_input("cy", n, cy, flat_jet_len(n)))
         .and_then(|()| check_input("sigma", n, sigma, n));
     r.err().unwrap_or(XynrError::Overflow { what: "flat map input" })
+}
+
+/// The flat map's output-length error (`FlatOutput::check_shape` names the first wrong buffer).
+#[cold]
+fn flat_output_error(n: usize, out: &FlatOutput) -> XynrError {
+    out.check_shape(n).err().unwrap_or(XynrError::Overflow {
+        what: "flat map output",
+    })
 }
 
 /// A length-checked input viewed as the module's array, without the finiteness check (the
