@@ -11,7 +11,11 @@ const char *xynr_n2_tracker_status_name(int status)
     case XYNR_N2_TRACKER_BAD_PERIOD: return "bad period";
     case XYNR_N2_TRACKER_BAD_GAINS: return "bad gains";
     case XYNR_N2_TRACKER_BAD_ZETA: return "bad zeta0";
-    default: return xynr_n2_status_name(status);
+    case XYNR_N2_TRACKER_BAD_SIGMA: return "bad sigma";
+    case XYNR_N2_TRACKER_BAD_MASSES: return "bad masses";
+    default:
+        if (status > XYNR_N2_TRACKER_BRANCH && status <= XYNR_N2_TRACKER_BRANCH + 2) return "link on the other branch than the plan";
+        return xynr_n2_status_name(status);
     }
 }
 
@@ -35,36 +39,122 @@ static void advance(double jet[6], double u, const double taylor[6])
     }
 }
 
-int xynr_n2_tracker_init(xynr_n2_tracker *tr, const xynr_n2_params *p, const xynr_plan *plan, const double gains[6], double period, const double zeta0[4])
+/* u = r^[K] + sum_j w_j (r^[j] - J^[j]): the tracking law (Eqs. 41-42) on one axis. */
+static double law(const double r[7], const double jet[6], const double w[6])
+{
+    double v = r[6];
+    int j;
+    for (j = 0; j < 6; j++) v += w[j] * (r[j] - jet[j]);
+    return v;
+}
+
+int xynr_n2_tracker_init(xynr_n2_tracker *tr, const xynr_n2_params *p, const xynr_plan *plan, const double sigma[2], const double gains[6], double period, const double zeta0[4])
 {
     int i;
+    const double half = 0.5 * period;
     if (xynr_plan_check(plan) != 0) return XYNR_N2_TRACKER_BAD_PLAN;
     if (plan->orders != 7) return XYNR_N2_TRACKER_BAD_PLAN_ORDERS;
     if (!(isfinite(period) && period > 0.0)) return XYNR_N2_TRACKER_BAD_PERIOD;
     if (!all_finite(gains, 6)) return XYNR_N2_TRACKER_BAD_GAINS;
     if (!all_finite(zeta0, 4)) return XYNR_N2_TRACKER_BAD_ZETA;
+    for (i = 0; i < 2; i++) {
+        if (!(sigma[i] == 1.0 || sigma[i] == -1.0)) return XYNR_N2_TRACKER_BAD_SIGMA;
+    }
     tr->params = *p;
     tr->plan = *plan;
+    tr->period = period;
+    for (i = 0; i < 2; i++) tr->sigma[i] = sigma[i];
     for (i = 0; i < 6; i++) {
         tr->gains[i] = gains[i];
         tr->taylor[i] = period / (double)(i + 1);
+        tr->half[i] = half / (double)(i + 1);
         tr->predicted[0][i] = 0.0;
         tr->predicted[1][i] = 0.0;
     }
     for (i = 0; i < 4; i++) tr->zeta[i] = zeta0[i];
     tr->have_prediction = 0;
+    tr->have_masses = 0;
     for (i = 0; i < 2; i++) {
         tr->held.a[i] = 0.0;
         tr->held.u[i] = 0.0;
         tr->held.cp_error[i] = 0.0;
+        tr->held.force[i] = 0.0;
     }
     return XYNR_N2_OK;
 }
 
+/* Eq. (3): F = D_T0 xdd + f_1, f_1 the force the passive chain needs at its first joint to move
+ * with base acceleration xdd at (th, thd), by the chain's recursion from its tip inward: the
+ * force at joint k is affine in that joint's acceleration, f_k = A_k p_k'' + b_k; link k's
+ * moment balance about its joint gives its angular acceleration and its Newton equation A_k,
+ * b_k (generated::Tracker's doc has the equations). O(n), no n x n solve. */
+static void eq3_force(const xynr_n2_masses *ms, double g0, const double th[2], const double thd[2], const double xdd[2], double f[2])
+{
+    double a00 = 0.0, a01 = 0.0, a11 = 0.0, b0 = 0.0, b1 = 0.0;
+    int k;
+    for (k = 2 - 1; k >= 0; k--) {
+        const double c = cos(th[k]), s = sin(th[k]);
+        const double w2 = thd[k] * thd[k];
+        const double mk = ms->m[k], dk = ms->d[k], lk = ms->spacing[k];
+        const double j = ms->inertia[k] + mk * dk * dk;
+        /* A e_perp and A e, e_perp = (-s, c) */
+        const double apx = c * a01 - s * a00, apy = c * a11 - s * a01;
+        const double aex = c * a00 + s * a01, aey = c * a01 + s * a11;
+        const double den = j + lk * lk * (c * apy - s * apx);
+        const double qx = lk * apx - mk * dk * s, qy = lk * apy + mk * dk * c;
+        /* the angular acceleration is -(q . p_k'' + beta0) / den */
+        const double beta0 = mk * dk * c * g0 - lk * lk * w2 * (c * aey - s * aex) + lk * (c * b1 - s * b0);
+        const double beta = -beta0 / den;
+        b0 += qx * beta - mk * dk * w2 * c - lk * w2 * aex;
+        b1 += qy * beta + mk * (g0 - dk * w2 * s) - lk * w2 * aey;
+        a00 = mk + a00 - qx * qx / den;
+        a01 -= qx * qy / den;
+        a11 = mk + a11 - qy * qy / den;
+    }
+    f[0] = ms->base_mass[0][0] * xdd[0] + ms->base_mass[0][1] * xdd[1] + a00 * xdd[0] + a01 * xdd[1] + b0;
+    f[1] = ms->base_mass[1][0] * xdd[0] + ms->base_mass[1][1] * xdd[1] + a01 * xdd[0] + a11 * xdd[1] + b1;
+}
+
+int xynr_n2_tracker_set_masses(xynr_n2_tracker *tr, const xynr_n2_masses *masses)
+{
+    int i, j;
+    for (i = 0; i < 2; i++) {
+        const int ok = isfinite(masses->m[i]) && masses->m[i] > 0.0 && isfinite(masses->spacing[i]) && masses->spacing[i] > 0.0
+            && isfinite(masses->d[i]) && isfinite(masses->inertia[i]) && masses->inertia[i] >= 0.0;
+        if (!ok) return XYNR_N2_TRACKER_BAD_MASSES;
+    }
+    for (i = 0; i < 2; i++) {
+        for (j = 0; j < 2; j++) {
+            if (!isfinite(masses->base_mass[i][j])) return XYNR_N2_TRACKER_BAD_MASSES;
+        }
+    }
+    tr->masses = *masses;
+    tr->have_masses = 1;
+    return XYNR_N2_OK;
+}
+
+/* The law's command at t + tau predicted along the chain: the sample's reverse-map jet to->cp
+ * advanced by tau (factors[i] = tau / (i + 1)) under u, the law against the plan at t + tau
+ * (into law_u), and the flat map of that jet with law_u on top (into *fo). */
+static int predicted_command(const xynr_n2_tracker *tr, double t, double tau, const double factors[6], const xynr_n2_track_out *to, const double u[2], double law_u[2], xynr_n2_flat_map_out *fo)
+{
+    double ref[2][7], jet[2][7];
+    int axis, i;
+    xynr_plan_jet(&tr->plan, t + tau, ref[0], ref[1]);
+    for (axis = 0; axis < 2; axis++) {
+        for (i = 0; i < 6; i++) jet[axis][i] = to->cp[axis][i];
+        advance(jet[axis], u[axis], factors);
+        jet[axis][6] = law(ref[axis], jet[axis], tr->gains);
+        law_u[axis] = jet[axis][6];
+    }
+    return xynr_n2_flat_map(&tr->params, tr->sigma, jet[0], jet[1], fo);
+}
+
 static int try_step(xynr_n2_tracker *tr, double t, const double q[4], const double qd[4], xynr_n2_tracker_out *out)
 {
-    double state[12], ref[2][7], next[2][6];
+    double state[12], ref[2][7], next[2][6], a[2], u[2], a_mid[2], u_mid[2], u_end[2], force[2];
     xynr_n2_track_out to;
+    xynr_n2_flat_map_out fo;
     int i, k, axis, status;
     if (!(isfinite(t) && all_finite(q, 4) && all_finite(qd, 4))) return XYNR_N2_TRACKER_NONFINITE;
     /* the extended state: the measurement and this sample's zeta (from the prediction) */
@@ -84,15 +174,38 @@ static int try_step(xynr_n2_tracker *tr, double t, const double q[4], const doub
     xynr_plan_jet(&tr->plan, t, ref[0], ref[1]);
     status = xynr_n2_track_step(&tr->params, state, ref[0], ref[1], tr->gains, &to);
     if (status != XYNR_N2_OK) return status;
-    for (axis = 0; axis < 2; axis++) {
-        for (i = 0; i < 6; i++) next[axis][i] = to.cp[axis][i];
-        advance(next[axis], to.u[axis], tr->taylor);
+    /* the command: the period's mean of the law's, by Simpson's rule over t, t + h/2 and t + h,
+     * the last two predicted along the chain */
+    status = predicted_command(tr, t, 0.5 * tr->period, tr->half, &to, to.u, u_mid, &fo);
+    if (status != XYNR_N2_OK) return status;
+    /* the predicted link angles must point the measured way (half a period apart) */
+    for (i = 0; i < 2; i++) {
+        if (!(cos(fo.q[2 + i] - q[2 + i]) > 0.0)) return XYNR_N2_TRACKER_BRANCH + i + 1;
     }
-    if (!(all_finite(to.a, 2) && all_finite(to.u, 2) && all_finite(state + 2 * 4, 4) && all_finite(next[0], 6) && all_finite(next[1], 6)))
-        return XYNR_N2_TRACKER_NONFINITE;
+    a_mid[0] = fo.a[0];
+    a_mid[1] = fo.a[1];
+    status = predicted_command(tr, t, tr->period, tr->taylor, &to, u_mid, u_end, &fo);
+    if (status != XYNR_N2_OK) return status;
     for (axis = 0; axis < 2; axis++) {
-        tr->held.a[axis] = to.a[axis];
-        tr->held.u[axis] = to.u[axis];
+        a[axis] = (to.a[axis] + 4.0 * a_mid[axis] + fo.a[axis]) / 6.0;
+        u[axis] = (to.u[axis] + 4.0 * u_mid[axis] + u_end[axis]) / 6.0;
+        for (i = 0; i < 6; i++) next[axis][i] = to.cp[axis][i];
+        advance(next[axis], u[axis], tr->taylor);
+    }
+    if (!(all_finite(a, 2) && all_finite(u, 2) && all_finite(state + 2 * 4, 4) && all_finite(next[0], 6) && all_finite(next[1], 6)))
+        return XYNR_N2_TRACKER_NONFINITE;
+    if (tr->have_masses) {
+        const double xdd[2] = {a[0], a[1] - tr->params.g0};
+        eq3_force(&tr->masses, tr->params.g0, q + 2, qd + 2, xdd, force);
+        if (!all_finite(force, 2)) return XYNR_N2_TRACKER_NONFINITE;
+    } else {
+        force[0] = 0.0;
+        force[1] = 0.0;
+    }
+    for (axis = 0; axis < 2; axis++) {
+        tr->held.force[axis] = force[axis];
+        tr->held.a[axis] = a[axis];
+        tr->held.u[axis] = u[axis];
         tr->held.cp_error[axis] = ref[axis][0] - to.cp[axis][0];
         for (i = 0; i < 6; i++) tr->predicted[axis][i] = next[axis][i];
     }
