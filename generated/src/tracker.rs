@@ -6,8 +6,8 @@
 //! **The command: the period's mean.** The actuators hold the command for a whole period,
 //! while the continuous law's command moves; a command computed at the sample time is late by
 //! half a period on average, which leaves a tracking error of order h (7–33 times the
-//! continuous controller's final error on the paper's gravity run at 1–5 ms, and no
-//! convergence without gravity). So each step holds the period's mean of the command the
+//! continuous controller's final error on the paper's gravity run at 1–5 ms, 1.3–13 cm left
+//! without gravity). So each step holds the period's mean of the command the
 //! continuous law would give, by Simpson's rule: (a(t) + 4 a(t + h/2) + a(t + h))/6. a(t) is the
 //! emitted `track_step`'s; a(t + τ) is predicted: the reverse map's CP_n jet J at t advanced by τ
 //! along the chain CP_n^[2n+2] = u (Eq. 32) (under the law's u at t to the midpoint, under the
