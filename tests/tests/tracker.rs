@@ -14,8 +14,8 @@
 //! The final CP error is printed beside the continuous controller's (`track`): under gravity it
 //! must be within a factor 2 of it, without gravity within 25 % of the exact period mean of the
 //! continuous command (the best a held command can do, computed here; docs/firmware.md). A guard
-//! fired mid-run (a measurement with two links
-//! at right angles, then a NaN) is reported with the module's code and the command repeats the
+//! fired mid-run (a measurement with two links at right angles, then a NaN, later one with link
+//! 1 turned round, off the plan's branch) is reported with its code and the command repeats the
 //! last good one, finite; the loop recovers. Every tracker file of every shipped n compiles
 //! warning-free. Without a C compiler the test prints why and passes without comparing.
 
@@ -237,6 +237,8 @@ enum Corrupt {
     Orthogonal,
     /// θ_1 = NaN.
     Nan,
+    /// Link 1 measured the other way round (θ_1 + π): off the plan's branch.
+    Flip,
 }
 
 /// The closed loop: the C tracker (and the Rust one, compared bit for bit) at period `h` on the
@@ -340,6 +342,7 @@ fn closed_loop<M: Module>(
         match corrupt.iter().find(|c| c.0 == k).map(|c| c.1) {
             Some(Corrupt::Orthogonal) => q[3] = q[2] + std::f64::consts::FRAC_PI_2,
             Some(Corrupt::Nan) => q[2] = f64::NAN,
+            Some(Corrupt::Flip) => q[2] += std::f64::consts::PI,
             None => {}
         }
         let mut cout = COut::default();
@@ -610,15 +613,20 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
         &sc,
         &plan,
         h,
-        &[(1000, Corrupt::Orthogonal), (1001, Corrupt::Nan)],
+        &[(1000, Corrupt::Orthogonal), (1001, Corrupt::Nan), (1500, Corrupt::Flip)],
     );
     let codes: Vec<(usize, c_int)> = run.faults.iter().map(|f| (f.0, f.1)).collect();
-    assert_eq!(codes, [(1000, 101), (1001, codegen::emit_tracker::NONFINITE)]);
-    // the faulted samples repeat the command of sample 999
+    let branch_1 = codegen::emit_tracker::BRANCH + 1;
+    assert_eq!(
+        codes,
+        [(1000, 101), (1001, codegen::emit_tracker::NONFINITE), (1500, branch_1)]
+    );
+    // the faulted samples repeat the last good command (of sample 999, then of 1499)
     for f in &run.faults {
+        let last_good = if f.0 < 1500 { 999 } else { 1499 };
         assert_eq!(
             bits(&f.2),
-            bits(&run.outs[999]),
+            bits(&run.outs[last_good]),
             "a fault must repeat the last good command"
         );
     }
@@ -627,9 +635,83 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
         bits(&run.outs[999]),
         "the loop resumes after the faults"
     );
-    // two held samples (10 ms) bridged, the loop converges as the clean run does (the error left
+    // three held samples (15 ms) bridged, the loop converges as the clean run does (the error left
     // at T is the decaying transient's, which the bridged samples reshape, so only its size is
     // compared)
     let (e, e0) = (final_error(run.last.cp_error), final_error(clean.last.cp_error));
     assert!(e <= 2.0 * e0, "final CP error {e:e} after the faults, {e0:e} without");
+}
+
+#[test]
+fn bad_branch_signs_and_masses_are_refused_by_name() {
+    let Some(cc) = compiler() else {
+        println!("no C compiler (set CC): the refusal test did not run");
+        return;
+    };
+    let lib_path = build_library(&cc);
+    let lib = unsafe { libloading::Library::new(&lib_path) }.unwrap();
+    let sc = scenario("paper-tracking-gravity");
+    let plan = plan_of(&sc);
+    let robot = &sc.robot;
+    let (init, set_masses): (libloading::Symbol<InitFn>, libloading::Symbol<MassesFn>) = unsafe {
+        (
+            lib.get(b"xynr_n2_tracker_init").unwrap(),
+            lib.get(b"xynr_n2_tracker_set_masses").unwrap(),
+        )
+    };
+    let pj = plan.plan_jet();
+    let cplan = CPlan {
+        duration: pj.duration,
+        origin: pj.origin,
+        degree: pj.degree as c_int,
+        orders: pj.orders as c_int,
+        rows: [pj.rows[0].as_ptr(), pj.rows[1].as_ptr()],
+    };
+    let gains = gains_from_poles(&sc.poles, 6).unwrap();
+    let zeta0 = &sc.track_start[8..12];
+    let cp = c_params(robot);
+    let mut ctr = vec![0.0f64; 4096];
+    let mut c_init = |sigma: [f64; 2]| unsafe {
+        init(
+            ctr.as_mut_ptr(),
+            cp.as_ptr(),
+            &cplan,
+            sigma.as_ptr(),
+            gains.as_ptr(),
+            0.001,
+            zeta0.as_ptr(),
+        )
+    };
+    assert_eq!(c_init([1.0, 0.5]), codegen::emit_tracker::BAD_SIGMA);
+    assert_eq!(c_init([1.0, 1.0]), 0);
+    let params = generated::n2::N2::params(&[robot.l()[0], robot.l()[1]], &|i, j| robot.lambda(i, j), robot.g0());
+    let g = <[f64; 6] as generated::Arr>::from_ref(&gains).unwrap();
+    let z0 = <[f64; 4] as generated::Arr>::from_ref(zeta0).unwrap();
+    let r = Tracker::<generated::n2::N2>::new(&params, pj, &[1.0, 0.5], g, 0.001, z0);
+    let e = r.unwrap_err();
+    assert_eq!(e, generated::TrackerInitError::Sigma);
+    assert!(e.to_string().starts_with("sigma:"), "{e}");
+    let tr = Tracker::<generated::n2::N2>::new(&params, pj, &[1.0, 1.0], g, 0.001, z0).unwrap();
+    // each bad field in turn: a zero mass, a negative inertia, a NaN d, a zero spacing
+    let good = c_masses(robot);
+    for (slot, value) in [(0, 0.0), (4, -1.0), (2, f64::NAN), (7, 0.0)] {
+        let mut cm = good.clone();
+        cm[slot] = value;
+        assert_eq!(
+            unsafe { set_masses(ctr.as_mut_ptr(), cm.as_ptr()) },
+            codegen::emit_tracker::BAD_MASSES,
+            "slot {slot} = {value}"
+        );
+        let masses = Masses::<generated::n2::N2> {
+            m: [cm[0], cm[1]],
+            d: [cm[2], cm[3]],
+            inertia: [cm[4], cm[5]],
+            spacing: [cm[6], cm[7]],
+            base_mass: BASE_MASS,
+        };
+        let e = tr.with_masses(&masses).unwrap_err();
+        assert_eq!(e, generated::TrackerInitError::Masses);
+        assert!(e.to_string().starts_with("masses:"), "{e}");
+    }
+    assert_eq!(unsafe { set_masses(ctr.as_mut_ptr(), good.as_ptr()) }, 0);
 }
