@@ -34,8 +34,10 @@ impl CTracker {
     }
 }
 
-/// Return code of a non-finite input or result of a tracker step (guards keep the module's codes).
-pub const NONFINITE: i32 = 200;
+/// Return code of a non-finite input or result of a tracker step (guards keep the module's
+/// codes). The flat map's [`OVERFLOW`](crate::emit_c::OVERFLOW), which the step's predicted
+/// commands pass on, is the same code on purpose: both say a result is not finite.
+pub const NONFINITE: i32 = crate::emit_c::OVERFLOW;
 /// Return codes of `xynr_nN_tracker_init`: the plan is malformed, holds the wrong number of
 /// orders, the period, a gain or an initial ζ is bad.
 pub const BAD_PLAN: i32 = 201;
@@ -222,7 +224,8 @@ const HEADER: &str = r#"/*
  * out->a held by the actuators until the next step.
  * On a guard (the state is at a singularity of the linearising controller: the module's
  * LRAP_i / ORTHOGONAL_i codes), a measured link on the other branch than the plan's sigma
- * (XYNR_N@N@_TRACKER_BRANCH + i) or a non-finite input or result (XYNR_N@N@_TRACKER_NONFINITE), the
+ * (XYNR_N@N@_TRACKER_BRANCH + i) or a non-finite input or result (XYNR_N@N@_TRACKER_NONFINITE,
+ * the same code as the flat map's XYNR_N@N@_OVERFLOW, which the step passes on), the
  * step returns that code, writes the last good command again (zeros before the first) and
  * advances the prediction one more period under the held u, so one bad sample is bridged; a
  * fault that persists is for the caller to handle (switch to a braking fallback).

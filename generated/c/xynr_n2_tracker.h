@@ -23,7 +23,8 @@
  * out->a held by the actuators until the next step.
  * On a guard (the state is at a singularity of the linearising controller: the module's
  * LRAP_i / ORTHOGONAL_i codes), a measured link on the other branch than the plan's sigma
- * (XYNR_N2_TRACKER_BRANCH + i) or a non-finite input or result (XYNR_N2_TRACKER_NONFINITE), the
+ * (XYNR_N2_TRACKER_BRANCH + i) or a non-finite input or result (XYNR_N2_TRACKER_NONFINITE,
+ * the same code as the flat map's XYNR_N2_OVERFLOW, which the step passes on), the
  * step returns that code, writes the last good command again (zeros before the first) and
  * advances the prediction one more period under the held u, so one bad sample is bridged; a
  * fault that persists is for the caller to handle (switch to a braking fallback).

@@ -33,7 +33,8 @@
 //! when a predicted link angle points away from the measured one.
 //!
 //! **Faults.** A guard of the emitted functions ([`Guard`]: the state is at a singularity of the
-//! linearising controller), a state off the plan's branch or a non-finite input or result makes
+//! linearising controller, or the flat map's output overflowed), a state off the plan's branch
+//! or a non-finite input or result makes
 //! the step return
 //! [`Fault`] and repeat the last good command (zero before the first), so the output stays
 //! finite; the prediction advances one more period under the held u, so that a transient fault

@@ -155,7 +155,8 @@ fn code(r: Result<(), Fault>) -> c_int {
         Ok(()) => 0,
         Err(Fault::Guard(Guard::Lrap { link, .. })) => link as c_int,
         Err(Fault::Guard(Guard::Orthogonal { link, .. })) => 100 + link as c_int,
-        // the module's flat map only; the tracker's step never calls it
+        // the flat map's own overflow test, passed on from the step's predicted commands (the
+        // same code as the tracker's NONFINITE)
         Err(Fault::Guard(Guard::Overflow)) => codegen::emit_c::OVERFLOW,
         Err(Fault::NonFinite) => codegen::emit_tracker::NONFINITE,
         Err(Fault::Branch { link }) => codegen::emit_tracker::BRANCH + link as c_int,
