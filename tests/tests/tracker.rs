@@ -5,13 +5,17 @@
 //! 1 ms and 5 ms, with its command held between samples, on the paper's two tracking scenarios
 //! (n = 2) and a three-rod version of the gravity one (n = 3). At every sample:
 //! - the Rust `generated::Tracker` on the same measurement gives the same bits (status, command,
-//!   u, CP error);
+//!   u, CP error, force);
 //! - the plant state equals the runtime's own sampled-controller run (`track_with` with
-//!   `Perturbation::period`, the same compensator rule in Rust) to 1e-9 of its scale.
+//!   `Perturbation::period`, the same compensator rule in Rust) to 1e-9 of its scale;
+//! - the force output equals the runtime's Eq. (3) (`CartesianForce`, a Cholesky solve of
+//!   Eq. (10)'s D_u) at the measured state and the held command to 1e-12 of |F|.
 //!
-//! The final CP error is printed beside the continuous controller's (`track`); under gravity
-//! it must be below 1 cm (the runs start 10 cm off the path). A guard fired mid-run (a measurement with two links
-//! at right angles, then a NaN) is reported with the module's code and the command repeats the
+//! The final CP error is printed beside the continuous controller's (`track`): under gravity it
+//! must be within a factor 2 of it, without gravity within 25 % of the exact period mean of the
+//! continuous command (the best a held command can do, computed here; docs/firmware.md). A guard
+//! fired mid-run (a measurement with two links at right angles, then a NaN, later one with link
+//! 1 turned round, off the plan's branch) is reported with its code and the command repeats the
 //! last good one, finite; the loop recovers. Every tracker file of every shipped n compiles
 //! warning-free. Without a C compiler the test prints why and passes without comparing.
 
@@ -19,8 +23,9 @@ use std::ffi::c_int;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use generated::{Fault, Guard, Module, PlanJet, Tracker, TrackerOut};
+use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
 use runtime::app::scenario::Scenario;
+use runtime::model::force::CartesianForce;
 use runtime::model::plant::ChainPlant;
 use runtime::plan::planner::{gains_from_poles, Plan};
 use runtime::sim::dop853::{Dop853, Dop853Options};
@@ -133,10 +138,16 @@ struct COut {
     a: [f64; 2],
     u: [f64; 2],
     cp_error: [f64; 2],
+    force: [f64; 2],
 }
 
-type InitFn = unsafe extern "C" fn(*mut f64, *const f64, *const CPlan, *const f64, f64, *const f64) -> c_int;
+type InitFn =
+    unsafe extern "C" fn(*mut f64, *const f64, *const CPlan, *const f64, *const f64, f64, *const f64) -> c_int;
 type StepFn = unsafe extern "C" fn(*mut f64, f64, *const f64, *const f64, *mut COut) -> c_int;
+type MassesFn = unsafe extern "C" fn(*mut f64, *const f64) -> c_int;
+
+/// D_T0 of the tests' actuated links (kg): not zero, so that its term of Eq. (3) is checked.
+const BASE_MASS: [[f64; 2]; 2] = [[2.0, 0.3], [0.3, 1.5]];
 
 /// The C return code of a Rust fault (the module's guard codes, the tracker's 200).
 fn code(r: Result<(), Fault>) -> c_int {
@@ -144,12 +155,16 @@ fn code(r: Result<(), Fault>) -> c_int {
         Ok(()) => 0,
         Err(Fault::Guard(Guard::Lrap { link, .. })) => link as c_int,
         Err(Fault::Guard(Guard::Orthogonal { link, .. })) => 100 + link as c_int,
+        // the flat map's own overflow test, passed on from the step's predicted commands (the
+        // same code as the tracker's NONFINITE)
+        Err(Fault::Guard(Guard::Overflow)) => codegen::emit_c::OVERFLOW,
         Err(Fault::NonFinite) => codegen::emit_tracker::NONFINITE,
+        Err(Fault::Branch { link }) => codegen::emit_tracker::BRANCH + link as c_int,
     }
 }
 
-fn bits(o: &TrackerOut) -> [u64; 6] {
-    let v = [o.a, o.u, o.cp_error].concat();
+fn bits(o: &TrackerOut) -> [u64; 8] {
+    let v = [o.a, o.u, o.cp_error, o.force].concat();
     std::array::from_fn(|i| v[i].to_bits())
 }
 
@@ -194,13 +209,26 @@ fn c_params(robot: &Robot) -> Vec<f64> {
     v
 }
 
+/// `xynr_nN_masses` as the C struct lays it out: m, d, inertia, spacing (n each), base_mass.
+fn c_masses(robot: &Robot) -> Vec<f64> {
+    let links = robot.links();
+    let mut v: Vec<f64> = links.iter().map(|k| k.mass).collect();
+    v.extend(links.iter().map(|k| k.com));
+    v.extend(links.iter().map(|k| k.inertia));
+    v.extend_from_slice(robot.l());
+    v.extend(BASE_MASS.as_flattened());
+    v
+}
+
 /// What one FFI closed-loop run logged: the plant state at every sample, the last output, and
-/// the faults (sample index, code, output).
+/// the faults (sample index, code, output); and the largest difference of the trackers' force
+/// from the runtime's Eq. (3) at the same state and command, relative to |F|.
 struct Run {
     plant: Vec<Vec<f64>>,
     outs: Vec<TrackerOut>,
     last: TrackerOut,
     faults: Vec<(usize, c_int, TrackerOut)>,
+    force_error: f64,
 }
 
 /// Which measurement to corrupt at a sample.
@@ -210,6 +238,8 @@ enum Corrupt {
     Orthogonal,
     /// θ_1 = NaN.
     Nan,
+    /// Link 1 measured the other way round (θ_1 + π): off the plan's branch.
+    Flip,
 }
 
 /// The closed loop: the C tracker (and the Rust one, compared bit for bit) at period `h` on the
@@ -236,22 +266,57 @@ fn closed_loop<M: Module>(
         orders: pj.orders as c_int,
         rows: [pj.rows[0].as_ptr(), pj.rows[1].as_ptr()],
     };
-    let (init, step): (libloading::Symbol<InitFn>, libloading::Symbol<StepFn>) = unsafe {
+    let (init, step, set_masses): (
+        libloading::Symbol<InitFn>,
+        libloading::Symbol<StepFn>,
+        libloading::Symbol<MassesFn>,
+    ) = unsafe {
         (
             lib.get(format!("xynr_n{n}_tracker_init").as_bytes()).unwrap(),
             lib.get(format!("xynr_n{n}_tracker_step").as_bytes()).unwrap(),
+            lib.get(format!("xynr_n{n}_tracker_set_masses").as_bytes()).unwrap(),
         )
     };
     // the C struct, opaque here (a few hundred bytes for n = 3), in f64-aligned storage
     let mut ctr = vec![0.0f64; 4096];
     let cp = c_params(robot);
-    let status = unsafe { init(ctr.as_mut_ptr(), cp.as_ptr(), &cplan, gains.as_ptr(), h, zeta0.as_ptr()) };
+    let sigma = plan.sigma();
+    let status = unsafe {
+        init(
+            ctr.as_mut_ptr(),
+            cp.as_ptr(),
+            &cplan,
+            sigma.as_ptr(),
+            gains.as_ptr(),
+            h,
+            zeta0.as_ptr(),
+        )
+    };
     assert_eq!(status, 0, "xynr_n{n}_tracker_init");
+    let cm = c_masses(robot);
+    assert_eq!(
+        unsafe { set_masses(ctr.as_mut_ptr(), cm.as_ptr()) },
+        0,
+        "xynr_n{n}_tracker_set_masses"
+    );
     let l = <M::Links as generated::Arr>::from_ref(robot.l()).unwrap();
     let params = M::params(l, &|i, j| robot.lambda(i, j), robot.g0());
     let g = <M::StateJet as generated::Arr>::from_ref(&gains).unwrap();
     let z0 = <M::ZetaDot as generated::Arr>::from_ref(zeta0).unwrap();
-    let mut rtr = Tracker::<M>::new(&params, pj, g, h, z0).unwrap();
+    let sg = <M::Links as generated::Arr>::from_ref(sigma).unwrap();
+    let links = |v: &[f64]| *<M::Links as generated::Arr>::from_ref(v).unwrap();
+    let masses = Masses::<M> {
+        m: links(&cm[..n]),
+        d: links(&cm[n..2 * n]),
+        inertia: links(&cm[2 * n..3 * n]),
+        spacing: links(robot.l()),
+        base_mass: BASE_MASS,
+    };
+    let mut rtr = Tracker::<M>::new(&params, pj, sg, g, h, z0)
+        .unwrap()
+        .with_masses(&masses)
+        .unwrap();
+    let mut eq3 = CartesianForce::new(ChainPlant::from_robot(robot), Some(BASE_MASS)).unwrap();
 
     let t_end = plan.duration();
     let steps = (t_end / h).round() as usize;
@@ -270,6 +335,7 @@ fn closed_loop<M: Module>(
         outs: Vec::new(),
         last: TrackerOut::default(),
         faults: Vec::new(),
+        force_error: 0.0,
     };
     for k in 0..=steps {
         let t = k as f64 * h;
@@ -277,6 +343,7 @@ fn closed_loop<M: Module>(
         match corrupt.iter().find(|c| c.0 == k).map(|c| c.1) {
             Some(Corrupt::Orthogonal) => q[3] = q[2] + std::f64::consts::FRAC_PI_2,
             Some(Corrupt::Nan) => q[2] = f64::NAN,
+            Some(Corrupt::Flip) => q[2] += std::f64::consts::PI,
             None => {}
         }
         let mut cout = COut::default();
@@ -289,6 +356,7 @@ fn closed_loop<M: Module>(
             a: cout.a,
             u: cout.u,
             cp_error: cout.cp_error,
+            force: cout.force,
         };
         assert_eq!(
             (cs, bits(&cout)),
@@ -298,6 +366,12 @@ fn closed_loop<M: Module>(
         assert!(bits(&cout).iter().all(|b| f64::from_bits(*b).is_finite()));
         if cs != 0 {
             run.faults.push((k, cs, cout));
+        } else {
+            // the runtime's Eq. (3) (Cholesky of D_u) at the measured state and the held command
+            let f = eq3.force(&q[2..], &qd[2..], cout.a).unwrap();
+            let scale = f[0].hypot(f[1]);
+            let d = (cout.force[0] - f[0]).hypot(cout.force[1] - f[1]) / scale;
+            run.force_error = run.force_error.max(d);
         }
         run.plant.push(y[..np].to_vec());
         run.last = cout;
@@ -361,9 +435,88 @@ fn plan_of(sc: &Scenario) -> Plan {
     runtime::app::resolve::resolve(sc).unwrap().plan
 }
 
+/// The best a zero-order hold can do, as a yardstick: at every sample the continuous loop
+/// (plant, law and compensator, Eq. 33) is integrated over the coming period from the plant's
+/// state and the continuous compensator's ζ, and the plant is driven by the exact period mean of
+/// its command, a = Δ(ẋ0, ẏ0)/h + (0, g0); ζ then takes the continuous loop's value. Returns the
+/// final CP error. No rule computed from one sample's measurement can know this mean better.
+fn held_mean_final_error<M: Module>(sc: &Scenario, plan: &Plan, h: f64) -> f64 {
+    let n = M::N;
+    let (np, nz, k) = (2 * n + 4, 4 * n + 4, 2 * n + 2);
+    let robot = &sc.robot;
+    let gains = gains_from_poles(&sc.poles, k).unwrap();
+    let l = <M::Links as generated::Arr>::from_ref(robot.l()).unwrap();
+    let params = M::params(l, &|i, j| robot.lambda(i, j), robot.g0());
+    let g = <M::StateJet as generated::Arr>::from_ref(&gains).unwrap();
+    let t_end = plan.duration();
+    let steps = (t_end / h).round() as usize;
+    let (mut plant, mut inner) = (ChainPlant::from_robot(robot), ChainPlant::from_robot(robot));
+    let held_opts = Dop853Options {
+        rtol: DEFAULT_RTOL,
+        atol: DEFAULT_ATOL,
+        min_step: 1e-12 * t_end,
+        max_step: f64::INFINITY,
+    };
+    let tight = Dop853Options {
+        rtol: 1e-12,
+        atol: 1e-14,
+        ..held_opts
+    };
+    let (mut dp, mut dc) = (Dop853::new(np, held_opts).unwrap(), Dop853::new(nz, tight).unwrap());
+    let mut y = sc.track_start.clone();
+    let mut buf = TrackBuf::<M>::default();
+    let (mut rx, mut ry) = (vec![0.0; k + 1], vec![0.0; k + 1]);
+    let mut step_at = |t: f64, yy: &[f64], buf: &mut TrackBuf<M>| {
+        plan.jet_at(t, &mut rx, &mut ry);
+        let state = <M::State as generated::Arr>::from_ref(yy).unwrap();
+        let refs = [&rx, &ry].map(|r| <M::FlatJet as generated::Arr>::from_ref(r).unwrap());
+        M::track_step(&params, state, refs, g, buf.out()).unwrap();
+        [rx[0] - buf.cp[0].as_ref()[0], ry[0] - buf.cp[1].as_ref()[0]]
+    };
+    let mut error = [0.0; 2];
+    for s in 0..=steps {
+        let t = s as f64 * h;
+        error = step_at(t, &y, &mut buf);
+        if s == steps {
+            break;
+        }
+        let t1 = ((s + 1) as f64 * h).min(t_end);
+        let mut fc = |tt: f64, yy: &[f64], dd: &mut [f64]| {
+            let mut b = TrackBuf::<M>::default();
+            step_at(tt, yy, &mut b);
+            inner.derivative(&yy[..np], [b.a[0], b.a[1] - robot.g0()], &mut dd[..np])?;
+            dd[np..].copy_from_slice(b.zeta_dot.as_ref());
+            Ok(())
+        };
+        dc.start(&mut fc, t, &y, t1 - t).unwrap();
+        while dc.t() < t1 {
+            dc.step(&mut fc, t1).unwrap();
+        }
+        let yc = dc.y().to_vec();
+        let a = [(yc[n + 2] - y[n + 2]) / (t1 - t), (yc[n + 3] - y[n + 3]) / (t1 - t)];
+        let mut f = |_t: f64, yy: &[f64], dd: &mut [f64]| plant.derivative(yy, a, dd);
+        dp.start(&mut f, t, &y[..np], t1 - t).unwrap();
+        while dp.t() < t1 {
+            dp.step(&mut f, t1).unwrap();
+        }
+        y[..np].copy_from_slice(dp.y());
+        y[np..].copy_from_slice(&yc[np..]);
+    }
+    final_error(error)
+}
+
+/// What a scenario's sampled runs must reach at t = T.
+#[derive(Clone, Copy)]
+enum Expect {
+    /// A final CP error within this factor of the continuous controller's.
+    Continuous(f64),
+    /// Within this factor of [`held_mean_final_error`]'s.
+    HeldMean(f64),
+}
+
 /// The runs of one scenario at both periods: C = Rust bit for bit, C = runtime to 1e-9, final
-/// error against the continuous controller's.
-fn check_scenario<M: Module>(lib: &libloading::Library, sc: &Scenario, converges_below: Option<f64>) -> Vec<String> {
+/// error against the continuous controller's (and the held mean's when that is the bound).
+fn check_scenario<M: Module>(lib: &libloading::Library, sc: &Scenario, expect: Expect) -> Vec<String> {
     let plan = plan_of(sc);
     let mut report = Vec::new();
     for h in [0.001, 0.005] {
@@ -387,19 +540,39 @@ fn check_scenario<M: Module>(lib: &libloading::Library, sc: &Scenario, converges
             "{} at h = {h}: the FFI run leaves the runtime's sampled run by {worst:e}",
             sc.name
         );
+        assert!(
+            run.force_error <= 1e-12,
+            "{} at h = {h}: the trackers' force leaves the runtime's Eq. (3) by {:e} of |F|",
+            sc.name,
+            run.force_error
+        );
         let ffi = final_error(run.last.cp_error);
         approx::assert_relative_eq!(ffi, sampled, max_relative = 1e-6, epsilon = 1e-12);
-        let line = format!(
-            "{} (n = {}) at h = {} ms: final CP error {ffi:.3e} m (continuous {continuous:.3e} m, ratio {:.2}); FFI = runtime within {worst:.1e}",
+        let mut line = format!(
+            "{} (n = {}) at h = {} ms: final CP error {ffi:.3e} m (continuous {continuous:.3e} m, ratio {:.2}); FFI = runtime within {worst:.1e}; force = Eq. (3) within {:.1e}",
             sc.name,
             M::N,
             h * 1e3,
-            ffi / continuous
+            ffi / continuous,
+            run.force_error
         );
-        println!("{line}");
-        if let Some(bound) = converges_below {
-            assert!(ffi < bound, "{line}: does not converge below {bound} m");
+        match expect {
+            Expect::Continuous(factor) => {
+                assert!(
+                    ffi <= factor * continuous,
+                    "{line}: not within {factor} times the continuous controller's"
+                );
+            }
+            Expect::HeldMean(factor) => {
+                let mean = held_mean_final_error::<M>(sc, &plan, h);
+                line += &format!("; exact held mean {mean:.3e} m (ratio {:.2})", ffi / mean);
+                assert!(
+                    ffi <= factor * mean,
+                    "{line}: not within {factor} times the exact held mean's"
+                );
+            }
         }
+        println!("{line}");
         report.push(line);
     }
     report
@@ -413,14 +586,15 @@ fn the_c_tracker_drives_the_plant_like_the_runtime_and_the_rust_tracker() {
     };
     let lib_path = build_library(&cc);
     let lib = unsafe { libloading::Library::new(&lib_path) }.unwrap();
-    // 10 cm off the path at the start; under gravity the sampled loop ends within `xynr robust`'s
-    // 1 cm success threshold (n = 2: 0.05 mm at 1 ms, 0.23 mm at 5 ms; n = 3: 0.67 mm, 2.6 mm).
-    // Without gravity the plan's LRAP accelerations are 0.1 m/s², and the command held over one
-    // period already leaves centimetres (as in the sampling criterion): that run is compared, not
-    // bounded.
-    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-gravity"), Some(1e-2));
-    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-no-gravity"), None);
-    check_scenario::<generated::n3::N3>(&lib, &three_rods(), Some(1e-2));
+    // 10 cm off the path at the start. Under gravity the sampled loop ends within a factor 2 of
+    // the continuous controller at both periods (n = 2 and 3; measured 0.55 to 0.98 of it).
+    // Without gravity the plan's command is large and fast-turning (up to 44 m/s²), and any
+    // zero-order hold leaves an error of order h² times its rate of change: the bound is the exact
+    // period mean of the continuous command (2.4 and 79 times the continuous error at 1 and 5 ms),
+    // which the tracker must come within 25 % of.
+    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-gravity"), Expect::Continuous(2.0));
+    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-no-gravity"), Expect::HeldMean(1.25));
+    check_scenario::<generated::n3::N3>(&lib, &three_rods(), Expect::Continuous(2.0));
 }
 
 #[test]
@@ -440,15 +614,20 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
         &sc,
         &plan,
         h,
-        &[(1000, Corrupt::Orthogonal), (1001, Corrupt::Nan)],
+        &[(1000, Corrupt::Orthogonal), (1001, Corrupt::Nan), (1500, Corrupt::Flip)],
     );
     let codes: Vec<(usize, c_int)> = run.faults.iter().map(|f| (f.0, f.1)).collect();
-    assert_eq!(codes, [(1000, 101), (1001, codegen::emit_tracker::NONFINITE)]);
-    // the faulted samples repeat the command of sample 999
+    let branch_1 = codegen::emit_tracker::BRANCH + 1;
+    assert_eq!(
+        codes,
+        [(1000, 101), (1001, codegen::emit_tracker::NONFINITE), (1500, branch_1)]
+    );
+    // the faulted samples repeat the last good command (of sample 999, then of 1499)
     for f in &run.faults {
+        let last_good = if f.0 < 1500 { 999 } else { 1499 };
         assert_eq!(
             bits(&f.2),
-            bits(&run.outs[999]),
+            bits(&run.outs[last_good]),
             "a fault must repeat the last good command"
         );
     }
@@ -457,10 +636,83 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
         bits(&run.outs[999]),
         "the loop resumes after the faults"
     );
-    // two held samples (10 ms) bridged, the loop ends as the clean run does
+    // three held samples (15 ms) bridged, the loop converges as the clean run does (the error left
+    // at T is the decaying transient's, which the bridged samples reshape, so only its size is
+    // compared)
     let (e, e0) = (final_error(run.last.cp_error), final_error(clean.last.cp_error));
-    assert!(
-        (e - e0).abs() < 0.1 * e0,
-        "final CP error {e:e} after the faults, {e0:e} without"
-    );
+    assert!(e <= 2.0 * e0, "final CP error {e:e} after the faults, {e0:e} without");
+}
+
+#[test]
+fn bad_branch_signs_and_masses_are_refused_by_name() {
+    let Some(cc) = compiler() else {
+        println!("no C compiler (set CC): the refusal test did not run");
+        return;
+    };
+    let lib_path = build_library(&cc);
+    let lib = unsafe { libloading::Library::new(&lib_path) }.unwrap();
+    let sc = scenario("paper-tracking-gravity");
+    let plan = plan_of(&sc);
+    let robot = &sc.robot;
+    let (init, set_masses): (libloading::Symbol<InitFn>, libloading::Symbol<MassesFn>) = unsafe {
+        (
+            lib.get(b"xynr_n2_tracker_init").unwrap(),
+            lib.get(b"xynr_n2_tracker_set_masses").unwrap(),
+        )
+    };
+    let pj = plan.plan_jet();
+    let cplan = CPlan {
+        duration: pj.duration,
+        origin: pj.origin,
+        degree: pj.degree as c_int,
+        orders: pj.orders as c_int,
+        rows: [pj.rows[0].as_ptr(), pj.rows[1].as_ptr()],
+    };
+    let gains = gains_from_poles(&sc.poles, 6).unwrap();
+    let zeta0 = &sc.track_start[8..12];
+    let cp = c_params(robot);
+    let mut ctr = vec![0.0f64; 4096];
+    let mut c_init = |sigma: [f64; 2]| unsafe {
+        init(
+            ctr.as_mut_ptr(),
+            cp.as_ptr(),
+            &cplan,
+            sigma.as_ptr(),
+            gains.as_ptr(),
+            0.001,
+            zeta0.as_ptr(),
+        )
+    };
+    assert_eq!(c_init([1.0, 0.5]), codegen::emit_tracker::BAD_SIGMA);
+    assert_eq!(c_init([1.0, 1.0]), 0);
+    let params = generated::n2::N2::params(&[robot.l()[0], robot.l()[1]], &|i, j| robot.lambda(i, j), robot.g0());
+    let g = <[f64; 6] as generated::Arr>::from_ref(&gains).unwrap();
+    let z0 = <[f64; 4] as generated::Arr>::from_ref(zeta0).unwrap();
+    let r = Tracker::<generated::n2::N2>::new(&params, pj, &[1.0, 0.5], g, 0.001, z0);
+    let e = r.unwrap_err();
+    assert_eq!(e, generated::TrackerInitError::Sigma);
+    assert!(e.to_string().starts_with("sigma:"), "{e}");
+    let tr = Tracker::<generated::n2::N2>::new(&params, pj, &[1.0, 1.0], g, 0.001, z0).unwrap();
+    // each bad field in turn: a zero mass, a negative inertia, a NaN d, a zero spacing
+    let good = c_masses(robot);
+    for (slot, value) in [(0, 0.0), (4, -1.0), (2, f64::NAN), (7, 0.0)] {
+        let mut cm = good.clone();
+        cm[slot] = value;
+        assert_eq!(
+            unsafe { set_masses(ctr.as_mut_ptr(), cm.as_ptr()) },
+            codegen::emit_tracker::BAD_MASSES,
+            "slot {slot} = {value}"
+        );
+        let masses = Masses::<generated::n2::N2> {
+            m: [cm[0], cm[1]],
+            d: [cm[2], cm[3]],
+            inertia: [cm[4], cm[5]],
+            spacing: [cm[6], cm[7]],
+            base_mass: BASE_MASS,
+        };
+        let e = tr.with_masses(&masses).unwrap_err();
+        assert_eq!(e, generated::TrackerInitError::Masses);
+        assert!(e.to_string().starts_with("masses:"), "{e}");
+    }
+    assert_eq!(unsafe { set_masses(ctr.as_mut_ptr(), good.as_ptr()) }, 0);
 }
