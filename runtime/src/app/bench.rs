@@ -8,6 +8,7 @@
 
 use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
 
+use crate::app::casadi::{library_path, CasadiFlatMap};
 use crate::app::paper::SCENARIOS;
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::scenario::Scenario;
@@ -292,12 +293,15 @@ pub struct PairResult {
     pub generated_ns: f64,
     /// The raw emitted function (in-line guards included, no wrapper).
     pub raw_ns: f64,
+    /// CasADi's generated C for the same map (`flat_map` only, with `--casadi DIR`).
+    pub casadi_ns: Option<f64>,
 }
 
 impl PairResult {
-    /// `bench FUNCTION n=N generic_ns=X generated_ns=Y raw_ns=Z speedup=X/Y check_overhead=Y/Z-1`
+    /// `bench FUNCTION n=N generic_ns=X generated_ns=Y raw_ns=Z speedup=X/Y check_overhead=Y/Z-1`,
+    /// then ` casadi_ns=C casadi_over_checked=C/Y` when CasADi was timed.
     pub fn line(&self) -> String {
-        format!(
+        let mut s = format!(
             "bench {} n={} generic_ns={:.1} generated_ns={:.1} raw_ns={:.1} speedup={:.2} check_overhead={:+.0}%",
             self.function,
             self.n,
@@ -306,29 +310,63 @@ impl PairResult {
             self.raw_ns,
             self.generic_ns / self.generated_ns,
             100.0 * (self.generated_ns / self.raw_ns - 1.0)
-        )
+        );
+        if let Some(c) = self.casadi_ns {
+            s += &format!(" casadi_ns={c:.1} casadi_over_checked={:.2}", c / self.generated_ns);
+        }
+        s
     }
 }
 
-/// Times every function of module M: rounds alternate generic, checked and raw, and the fastest
-/// round of each is kept (the minimum is the least noisy estimate of the cost on a shared machine).
-fn module_rows<M: Module>(quick: bool, report: &mut dyn FnMut(&PairResult)) -> Result<Vec<PairResult>> {
+/// Times every function of module M: rounds alternate generic, checked and raw (and for the flat
+/// map CasADi's, when `casadi` names the directory of its libraries), and the fastest round of
+/// each is kept (the minimum is the least noisy estimate of the cost on a shared machine).
+fn module_rows<M: Module>(
+    quick: bool,
+    casadi: Option<&std::path::Path>,
+    report: &mut dyn FnMut(&PairResult),
+) -> anyhow::Result<Vec<PairResult>> {
     let (rounds, budget_ns) = if quick { (5, 2e6) } else { (15, 2e7) };
     let n = M::N;
     let inp = inputs(n, 32, 0x5eed + n as u64)?;
     let mut generic = select(&inp.robot, Impl::Generic)?;
     let mut gen: Box<dyn FlatMaps> = Box::new(Generated::<M>::new(&inp.robot)?);
     let raw = Raw::<M>::new(&inp)?;
+    let mut cas = match casadi {
+        Some(dir) if library_path(dir, n).is_file() => {
+            let mut c = CasadiFlatMap::load(dir, n)?;
+            let p = c.compare(&inp)?;
+            Some((c, p))
+        }
+        Some(dir) => {
+            eprintln!(
+                "bench: no CasADi flat map for n = {n} ({} not found)",
+                library_path(dir, n).display()
+            );
+            None
+        }
+        None => None,
+    };
     let mut results = Vec::new();
     for function in FUNCTIONS {
         // calibrate repetitions so one round takes about `budget_ns` on the slower side
         let probe = time_one(generic.as_mut(), &inp, function, 1).max(1.0);
         let reps = ((budget_ns / (probe * inp.states.len() as f64)) as usize).max(1);
         let (mut best_a, mut best_b, mut best_c) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        let mut best_d = None;
+        // CasADi's own repetitions, calibrated like the others' (it is ×50 slower at n = 6)
+        let cas_reps = cas.as_mut().map(|(c, p)| {
+            let probe = c.time(p, &inp, 1).max(1.0);
+            ((budget_ns / (probe * inp.jets.len() as f64)) as usize).max(1)
+        });
         for _ in 0..rounds {
             best_a = best_a.min(time_one(generic.as_mut(), &inp, function, reps));
             best_b = best_b.min(time_one(gen.as_mut(), &inp, function, reps));
             best_c = best_c.min(raw.time(function, reps));
+            if let (Some((c, p)), Some(k), "flat_map") = (cas.as_mut(), cas_reps, function) {
+                let d = c.time(p, &inp, k);
+                best_d = Some(best_d.map_or(d, |b: f64| b.min(d)));
+            }
         }
         let r = PairResult {
             function,
@@ -336,6 +374,7 @@ fn module_rows<M: Module>(quick: bool, report: &mut dyn FnMut(&PairResult)) -> R
             generic_ns: best_a,
             generated_ns: best_b,
             raw_ns: best_c,
+            casadi_ns: best_d,
         };
         report(&r);
         results.push(r);
@@ -344,12 +383,17 @@ fn module_rows<M: Module>(quick: bool, report: &mut dyn FnMut(&PairResult)) -> R
 }
 
 /// Times every function for every module `generated::for_each_module!` lists (n = 1..6 as
-/// shipped, and any n emitted since).
-pub fn pairs(quick: bool, mut report: impl FnMut(&PairResult)) -> Result<Vec<PairResult>> {
+/// shipped, and any n emitted since); with `casadi`, CasADi's flat map from that directory too
+/// (`python/bench/casadi_flat_map.py` builds it; [`crate::app::casadi`]).
+pub fn pairs(
+    quick: bool,
+    casadi: Option<&std::path::Path>,
+    mut report: impl FnMut(&PairResult),
+) -> anyhow::Result<Vec<PairResult>> {
     let mut results = Vec::new();
     macro_rules! run {
         ($n:literal, $m:ident, $t:ty) => {
-            results.extend(module_rows::<$t>(quick, &mut report)?);
+            results.extend(module_rows::<$t>(quick, casadi, &mut report)?);
         };
     }
     generated::for_each_module!(run);

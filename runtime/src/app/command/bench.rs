@@ -16,12 +16,27 @@ pub struct Args {
     /// Also draw the integrators' work–precision diagram into this PNG.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Also time CasADi's generated C for the flat map, from the libraries in this directory
+    /// (`python3 python/bench/casadi_flat_map.py --out DIR` builds them), in the same rounds.
+    #[arg(long, value_name = "DIR")]
+    pub casadi: Option<PathBuf>,
+    /// Only the per-function table (no closed loop, no work–precision).
+    #[arg(long)]
+    pub maps_only: bool,
 }
 
 /// Runs every benchmark and prints one `bench ...` line per measurement.
 pub fn main(args: Args) -> Result<()> {
-    let Args { quick, plot } = args;
-    bench::pairs(quick, |r| println!("{}", r.line()))?;
+    let Args {
+        quick,
+        plot,
+        casadi,
+        maps_only,
+    } = args;
+    bench::pairs(quick, casadi.as_deref(), |r| println!("{}", r.line()))?;
+    if maps_only {
+        return Ok(());
+    }
     // best of three, the two integrators interleaved so that machine load hits both alike
     let (mut adaptive, mut rk4) = (0f64, 0f64);
     for _ in 0..3 {

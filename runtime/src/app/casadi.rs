@@ -1,0 +1,177 @@
+//! CasADi's flat map as a third contestant of `xynr bench --casadi DIR`: the shared libraries
+//! `python/bench/casadi_flat_map.py` builds (CasADi's generated C, `cc -O3`), loaded with
+//! `libloading` and timed in the same rounds as xynr's checked and raw flat maps. Before it is
+//! timed, its outputs are compared with xynr's on every benchmark input, so the time is that of
+//! the same map.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, ensure, Context, Result};
+
+use crate::app::bench::Inputs;
+use crate::maps::specialised::{select, Impl};
+use crate::maps::FlatOutput;
+use std::hint::black_box;
+use std::time::Instant;
+
+/// `int f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem)`.
+type EvalFn = unsafe extern "C" fn(*const *const f64, *const *mut f64, *mut i64, *mut f64, i32) -> i32;
+/// `int f_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, casadi_int* sz_w)`.
+type WorkFn = unsafe extern "C" fn(*mut i64, *mut i64, *mut i64, *mut i64) -> i32;
+/// `casadi_int f_n_in(void)` and `f_n_out`.
+type CountFn = unsafe extern "C" fn() -> i64;
+
+/// CasADi's outputs, in the order of the script's `Function`: q, q̇, a, θ̈, LRAP ζ_i^(0).
+const OUTPUTS: [&str; 5] = ["q", "qd", "a", "thdd", "lrap"];
+
+/// One loaded `flat_map_nN` with its work arrays.
+pub struct CasadiFlatMap {
+    n: usize,
+    eval: EvalFn,
+    /// Scratch the generated function needs (sizes from its `_work`).
+    iw: Vec<i64>,
+    w: Vec<f64>,
+    arg_len: usize,
+    res_len: usize,
+    /// Keeps `eval` valid; dropped last.
+    _lib: libloading::Library,
+}
+
+/// The library the script writes for n links.
+pub fn library_path(dir: &Path, n: usize) -> PathBuf {
+    dir.join(format!("libcasadi_flat_map_n{n}.so"))
+}
+
+impl CasadiFlatMap {
+    /// Loads `DIR/libcasadi_flat_map_nN.so`; an error says which file or symbol is missing.
+    pub fn load(dir: &Path, n: usize) -> Result<Self> {
+        let path = library_path(dir, n);
+        ensure!(
+            path.is_file(),
+            "{} not found: build it with `python3 python/bench/casadi_flat_map.py --out {} --n {n}`",
+            path.display(),
+            dir.display()
+        );
+        let name = format!("flat_map_n{n}");
+        // SAFETY: the library is CasADi's generated C, which runs no code when loaded; the
+        // symbols are read with the signatures CasADi's code generator documents, and
+        // `_int_size` is checked before anything passes a casadi_int.
+        unsafe {
+            let lib = libloading::Library::new(&path).with_context(|| format!("cannot load {}", path.display()))?;
+            let sym = |s: &str| format!("{s}\0").into_bytes();
+            let int_size: libloading::Symbol<unsafe extern "C" fn() -> i32> = lib
+                .get(&sym(&format!("casadi_{name}_casadi_int_size")))
+                .with_context(|| format!("{}: not a CasADi library for n = {n}", path.display()))?;
+            ensure!(int_size() == 8, "{}: casadi_int is not 64-bit", path.display());
+            let eval: EvalFn = *lib.get::<EvalFn>(&sym(&name))?;
+            let work: WorkFn = *lib.get::<WorkFn>(&sym(&format!("{name}_work")))?;
+            let n_in: CountFn = *lib.get::<CountFn>(&sym(&format!("{name}_n_in")))?;
+            let n_out: CountFn = *lib.get::<CountFn>(&sym(&format!("{name}_n_out")))?;
+            ensure!(
+                n_in() == 4 && n_out() == OUTPUTS.len() as i64,
+                "{}: expected 4 inputs and 5 outputs",
+                path.display()
+            );
+            let (mut a, mut r, mut i, mut w) = (0i64, 0i64, 0i64, 0i64);
+            ensure!(
+                work(&mut a, &mut r, &mut i, &mut w) == 0,
+                "{}: _work failed",
+                path.display()
+            );
+            Ok(CasadiFlatMap {
+                n,
+                eval,
+                iw: vec![0; i.max(0) as usize],
+                w: vec![0.0; w.max(0) as usize],
+                arg_len: (a.max(4)) as usize,
+                res_len: (r.max(5)) as usize,
+                _lib: lib,
+            })
+        }
+    }
+
+    /// One call: p = [l, λ row-major, g0], σ, the jets; writes q, q̇, a, θ̈, LRAP ζ_i^(0).
+    fn call(&mut self, p: &[f64], sigma: &[f64], cx: &[f64], cy: &[f64], out: &mut [Vec<f64>; 5]) -> i32 {
+        let mut arg = [std::ptr::null::<f64>(); 8];
+        let mut res = [std::ptr::null_mut::<f64>(); 8];
+        arg[..4].copy_from_slice(&[p.as_ptr(), sigma.as_ptr(), cx.as_ptr(), cy.as_ptr()]);
+        for (r, o) in res.iter_mut().zip(out.iter_mut()) {
+            *r = o.as_mut_ptr();
+        }
+        // SAFETY: every input and output has the length the script's Function declares
+        // (checked in `compare`), and iw, w have the sizes `_work` asked for.
+        unsafe { (self.eval)(arg.as_ptr(), res.as_ptr(), self.iw.as_mut_ptr(), self.w.as_mut_ptr(), 0) }
+    }
+
+    fn buffers(&self) -> [Vec<f64>; 5] {
+        let n = self.n;
+        [
+            vec![0.0; n + 2],
+            vec![0.0; n + 2],
+            vec![0.0; 2],
+            vec![0.0; n],
+            vec![0.0; n],
+        ]
+    }
+
+    /// Checks CasADi's map against xynr's (the generic implementation) on every benchmark jet,
+    /// to a relative 1e-8 (CasADi's expressions round differently), and returns the parameter
+    /// vector the timing passes.
+    pub fn compare(&mut self, inp: &Inputs) -> Result<Vec<f64>> {
+        let n = self.n;
+        ensure!(
+            inp.robot.n() == n,
+            "CasADi library for n = {n}, inputs for n = {}",
+            inp.robot.n()
+        );
+        ensure!(
+            self.arg_len <= 8 && self.res_len <= 8,
+            "CasADi function wants more than 8 arguments"
+        );
+        let r = &inp.robot;
+        let mut p: Vec<f64> = r.l().to_vec();
+        p.extend(
+            (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| r.lambda(i, j)),
+        );
+        p.push(r.g0());
+        let mut gm = select(r, Impl::Generic)?;
+        let mut fo = FlatOutput::new(n);
+        let mut out = self.buffers();
+        for (k, (cx, cy)) in inp.jets.iter().enumerate() {
+            gm.flat_map_into(&inp.sigma, cx, cy, &mut fo)?;
+            let status = self.call(&p, &inp.sigma, cx, cy, &mut out);
+            ensure!(status == 0, "CasADi flat map n = {n} returned {status} on jet {k}");
+            let want: [&[f64]; 5] = [&fo.q, &fo.qd, &fo.a, &fo.thdd, &fo.lrap];
+            for ((name, got), want) in OUTPUTS.iter().zip(&out).zip(want) {
+                for (i, (g, w)) in got.iter().zip(want).enumerate() {
+                    let d = (g - w).abs() / 1f64.max(w.abs());
+                    if !(d <= 1e-8) {
+                        bail!("CasADi flat map n = {n}, jet {k}: {name}[{i}] = {g:e}, xynr {w:e}: not the same map");
+                    }
+                }
+            }
+        }
+        Ok(p)
+    }
+
+    /// Mean ns per call over the benchmark jets, `reps` passes (the loop of `Raw::time`).
+    pub fn time(&mut self, p: &[f64], inp: &Inputs, reps: usize) -> f64 {
+        let mut out = self.buffers();
+        let t = Instant::now();
+        for _ in 0..reps {
+            for (cx, cy) in &inp.jets {
+                black_box(self.call(
+                    black_box(p),
+                    black_box(&inp.sigma),
+                    black_box(cx),
+                    black_box(cy),
+                    &mut out,
+                ));
+                black_box(&out);
+            }
+        }
+        t.elapsed().as_secs_f64() * 1e9 / (reps * inp.jets.len()) as f64
+    }
+}
