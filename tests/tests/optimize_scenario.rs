@@ -2,11 +2,12 @@
 //! minimal one; it meets every boundary condition and via point to 1e-10, costs less than the
 //! minimal plan (measured independently of the optimiser's quadrature), meets every limit by a
 //! fresh continuous check, and is the plan the closed loop runs, which ends ok. The time-optimal
-//! search beats the minimal plan's T*. Without the section (or with extra = 0) the plans are
-//! bit for bit the minimal ones.
+//! search beats the minimal plan's T*. A solve cut short says so; the progress hook sees every
+//! evaluation. Without the section (or with extra = 0) the plans are bit for bit the minimal
+//! ones.
 
 use runtime::app::paper::SCENARIOS;
-use runtime::app::resolve::{resolve, Resolved};
+use runtime::app::resolve::{resolve, resolve_with, Resolved};
 use runtime::app::run;
 use runtime::app::scenario::Scenario;
 use runtime::maps::specialised::Impl;
@@ -198,4 +199,45 @@ fn without_the_section_the_plans_stay_bit_for_bit() {
         }
         assert_eq!(zero.feasibility, r.feasibility);
     }
+}
+
+/// The progress hook sees every evaluation of the solve, in order, ending at the returned cost;
+/// a scenario without [plan.optimize] reports nothing.
+#[test]
+fn progress_reports_each_evaluation_and_only_when_optimising() {
+    let sc = Scenario::parse("s.toml", OPTIMISED).unwrap();
+    let mut seen = Vec::new();
+    let r = resolve_with(&sc, &mut |p| seen.push(*p)).unwrap();
+    let st = &r.optimization.as_ref().unwrap().stats;
+    assert_eq!(st.rounds, 1);
+    assert_eq!(seen.len(), st.evaluations);
+    assert!(seen
+        .iter()
+        .enumerate()
+        .all(|(k, p)| p.evaluations == k + 1 && p.duration.is_none()));
+    assert!(seen.windows(2).all(|w| w[0].elapsed <= w[1].elapsed));
+    let best = seen.iter().map(|p| p.ratio).fold(f64::INFINITY, f64::min);
+    assert!((best / st.ratio - 1.0).abs() < 1e-9, "{best} vs {}", st.ratio);
+    let (file, text) = SCENARIOS[2];
+    let mut calls = 0;
+    resolve_with(&Scenario::parse(file, text).unwrap(), &mut |_| calls += 1).unwrap();
+    assert_eq!(calls, 0);
+}
+
+/// A solve cut short by `max_evaluations` keeps its plan only with a warning that says it may not
+/// be optimal and names the tolerance it did not reach: never a silent "converged".
+#[test]
+fn a_solve_cut_short_says_so() {
+    let text = OPTIMISED.replace("extra = 4 ", "extra = 4\nmax_evaluations = 3 ");
+    let r = resolved(&text);
+    let st = &r.optimization.as_ref().unwrap().stats;
+    assert_eq!(st.status, "MaxEvalReached");
+    let w = st.warning.as_deref().expect("a warning");
+    assert!(
+        w.contains("may not be optimal") && w.contains("1e-10") && w.contains("max_evaluations"),
+        "{w}"
+    );
+    // what it kept still meets the boundary states
+    let mut maps = Generic::new(&r.scenario.robot).unwrap();
+    assert_state(&r.plan, &mut maps, r.duration(), &r.scenario.goal);
 }
