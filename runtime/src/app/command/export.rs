@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
-use super::load;
-use crate::app::resolve::{resolve, Resolved};
+use super::{load, resolve_line};
+use crate::app::resolve::Resolved;
 use crate::maps::state_jet_len;
 use crate::model::state::Layout;
 use crate::plan::export::Export;
@@ -38,7 +38,7 @@ pub struct Args {
 
 /// Resolves the scenario (its plan checked for feasibility, as `xynr run` does) and writes it.
 pub fn main(args: Args) -> Result<()> {
-    let resolved = resolve(&load(&args.file)?)?;
+    let resolved = resolve_line(&load(&args.file)?)?;
     let path = export(&resolved, args.lang, &args.out)?;
     println!("wrote {}", path.display());
     Ok(())
