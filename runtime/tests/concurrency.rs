@@ -68,10 +68,10 @@ fn leftovers(out: &Path) -> Vec<String> {
         .collect()
 }
 
-/// How often the eight runs are repeated: each run draws its 14 figures (about a second of CPU),
-/// so this keeps the test under half a minute on two cores; without the lock and the rebuild
-/// from disk, four runs lost entries in two of six repeats.
-const REPEATS: usize = 5;
+/// How often the eight runs are repeated: each run draws its 14 figures of 101 rows, so twenty
+/// repeats take about 40 s on two cores; without the lock and the rebuild from disk, four runs
+/// lost entries in two of six repeats.
+const REPEATS: usize = 20;
 
 /// Eight runs of different names into one folder, [`REPEATS`] times: each time every run
 /// succeeds, and index.html and the manifest list all eight.
