@@ -7,6 +7,35 @@
 //! - [`plan`]: rest-to-rest plans, their feasibility and their limits;
 //! - [`sim`]: the integrators and the closed loop;
 //! - [`app`]: the scenario file and, behind the `cli` feature, the `xynr` commands.
+//!
+//! What most programs need is re-exported here: a [`Robot`] of [`PassiveLink`]s, the
+//! [`Generic`] maps for any n, a [`Plan`] and the closed loop [`track`] with its
+//! [`TrackConfig`]. Plan a rest-to-rest move of the paper's no-gravity robot and track it from
+//! 14 cm off the path:
+//!
+//! ```
+//! use runtime::{track, Generic, PassiveLink, Plan, Robot, TrackConfig};
+//! use std::f64::consts::PI;
+//!
+//! let robot = Robot::new(vec![PassiveLink::rod(1.0, 1.0), PassiveLink::rod(1.0, 1.0)], 0.0)?;
+//! // extended states (x0, y0, θ1, θ2, ẋ0, ẏ0, θ̇1, θ̇2, ζ^(0..3)), at rest with ζ_2^(0) = 0.1
+//! let start = [1.0, 1.0, 0.0, PI / 8.0, 0.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0];
+//! let goal = [1.0, 2.0, 0.0, PI / 4.0, 0.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0];
+//! let mut maps = Generic::new(&robot)?;
+//! let plan = Plan::new(&mut maps, &start, &goal, 10.0)?;
+//! assert!(plan.check_feasible(&mut maps)?.min_lrap.iter().all(|(z, _)| *z > 0.05));
+//!
+//! let mut actual = start;
+//! (actual[0], actual[1]) = (0.9, 1.1);
+//! let mut error = f64::INFINITY;
+//! track(&robot, &plan, &actual, &TrackConfig::new(1e-2, vec![-2.0]), |s| {
+//!     error = (s.cp_ref[0] - s.cp[0]).hypot(s.cp_ref[1] - s.cp[1]);
+//!     Ok(())
+//! })?;
+//! // the designed error dynamics have brought 14 cm down to well under a millimetre
+//! assert!(error < 1e-3, "{error}");
+//! # Ok::<(), runtime::XynrError>(())
+//! ```
 
 pub mod app;
 pub mod error;
@@ -20,3 +49,5 @@ pub use error::{Result, XynrError};
 pub use maps::generic::Generic;
 pub use maps::{ControlOutput, FlatOutput};
 pub use model::robot::{PassiveLink, Robot};
+pub use plan::planner::Plan;
+pub use sim::simulate::{track, TrackConfig};

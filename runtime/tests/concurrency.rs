@@ -68,10 +68,10 @@ fn leftovers(out: &Path) -> Vec<String> {
         .collect()
 }
 
-/// How often the eight runs are repeated: each run draws its 14 figures of 101 rows, so twenty
-/// repeats take about 40 s on two cores; without the lock and the rebuild from disk, four runs
-/// lost entries in two of six repeats.
-const REPEATS: usize = 20;
+/// How often the eight runs are repeated: each run draws its 14 figures of 101 rows, about 3 s
+/// a repeat on two cores, so fifteen keep the test under a minute (twenty took 66 s); without
+/// the lock and the rebuild from disk, four runs lost entries in two of six repeats.
+const REPEATS: usize = 15;
 
 /// Eight runs of different names into one folder, [`REPEATS`] times: each time every run
 /// succeeds, and index.html and the manifest list all eight.
