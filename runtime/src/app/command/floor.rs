@@ -18,20 +18,18 @@ pub fn print(resolved: &Resolved) {
     let probe = super::late::Spinner::new("probing the rounding floor");
     // one set of sensitivities serves the four pole sets
     let sens = Sensitivity::new(&sc.robot, plan, poles);
-    let amp = sens
-        .as_ref()
-        .map_err(Clone::clone)
-        .and_then(|s| s.ulp_amplification(&sc.robot, plan, poles));
+    let floor = |poles: &[f64]| {
+        sens.as_ref()
+            .map_err(Clone::clone)
+            .and_then(|s| s.ulp_amplification(&sc.robot, plan, poles))
+    };
+    let amp = floor(poles);
     let scaled: &[f64] = if amp.is_ok() { &[2.5, 5.0, 10.0] } else { &[] };
     let faster: Vec<String> = scaled
         .iter()
         .map(|f| {
             let poles: Vec<f64> = poles.iter().map(|p| p * f).collect();
-            match sens
-                .as_ref()
-                .map_err(Clone::clone)
-                .and_then(|s| s.ulp_amplification(&sc.robot, plan, &poles))
-            {
+            match floor(&poles) {
                 Ok(a) => format!("x{f}: {:.3e} m", a.deviation),
                 Err(_) => format!("x{f}: not computed (the error dynamics overflow)"),
             }
