@@ -14,7 +14,8 @@
 //! (BENCHMARKS.md, "Large n").
 use runtime::maps::specialised::{select, Impl};
 use runtime::maps::{FlatOutput, TrackStep};
-use runtime::plan::planner::{gains_from_poles, Plan};
+use runtime::plan::planner::Plan;
+use runtime::sim::gains::gains_from_poles;
 use runtime::{Generic, PassiveLink, Robot};
 
 fn rest(n: usize) -> [Vec<f64>; 2] {

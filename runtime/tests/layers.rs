@@ -1,7 +1,9 @@
-//! The library's layers hold: no production module imports from a layer above its own. The
-//! layers, lowest first: error and validate, model, maps, plan, sim, app. Each module's layer is
-//! the first component of its path under src/; what `lib.rs` re-exports at the root counts as
-//! the layer it comes from. Test code (`#[cfg(test)]` modules, inline or mounted) may reach up.
+//! The library's layers hold: no module imports from a layer above its own. The layers, lowest
+//! first: error and validate, model, maps, plan, sim, app. Each module's layer is the first
+//! component of its path under src/; what `lib.rs` re-exports at the root counts as the layer it
+//! comes from. Unit tests (`#[cfg(test)]` modules, inline or mounted) are held to their file's
+//! layer too: a test that needs a higher layer (an integrator to check the plant, a scenario
+//! file to build a run) belongs in the test crate, which sits above them all.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -34,25 +36,6 @@ fn root_names(lib: &str) -> HashMap<String, usize> {
         }
     }
     names
-}
-
-/// The production text of a file: everything before its `#[cfg(test)]` module.
-fn production(text: &str) -> &str {
-    match text.find("#[cfg(test)]\nmod ") {
-        Some(i) => &text[..i],
-        None => text,
-    }
-}
-
-/// Files a parent mounts only under `#[cfg(test)]` (`#[cfg(test)] mod lagrange_check;`).
-fn test_only_modules(dir: &Path, text: &str) -> Vec<PathBuf> {
-    let lines: Vec<&str> = text.lines().map(str::trim).collect();
-    lines
-        .windows(2)
-        .filter(|w| w[0] == "#[cfg(test)]")
-        .filter_map(|w| w[1].strip_prefix("mod ").and_then(|m| m.strip_suffix(';')))
-        .map(|m| dir.join(format!("{m}.rs")))
-        .collect()
 }
 
 /// Every `crate::NAME` a line of code reaches, as (NAME, layer); comments are skipped.
@@ -106,13 +89,6 @@ fn violations(src: &Path) -> Vec<String> {
     let mut files = Vec::new();
     rust_files(src, &mut files);
     files.sort();
-    let mut skip = Vec::new();
-    for f in &files {
-        skip.extend(test_only_modules(
-            f.parent().unwrap(),
-            &std::fs::read_to_string(f).unwrap(),
-        ));
-    }
     let mut found = Vec::new();
     for f in &files {
         let rel = f.strip_prefix(src).unwrap();
@@ -120,11 +96,8 @@ fn violations(src: &Path) -> Vec<String> {
         let Some(own) = layer_of(top.trim_end_matches(".rs")) else {
             continue; // lib.rs and main.rs sit above every layer
         };
-        if skip.contains(f) {
-            continue;
-        }
         let text = std::fs::read_to_string(f).unwrap();
-        for (name, layer) in reached(production(&text), &roots) {
+        for (name, layer) in reached(&text, &roots) {
             if layer > own {
                 found.push(format!(
                     "{} (layer {}) reaches crate::{name} (layer {})",
@@ -139,26 +112,21 @@ fn violations(src: &Path) -> Vec<String> {
 }
 
 #[test]
-fn no_production_module_imports_from_a_higher_layer() {
+fn no_module_imports_from_a_higher_layer_not_even_its_tests() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let found = violations(&src);
     assert!(found.is_empty(), "layer violations:\n{}", found.join("\n"));
 }
 
-/// The checker sees imports, grouped imports, inline paths and root re-exports, and leaves
-/// comments and test modules alone.
+/// The checker sees imports, grouped imports, inline paths, root re-exports and test modules,
+/// and leaves comments alone.
 #[test]
 fn the_checker_catches_what_it_should() {
     let roots = root_names("pub use maps::generic::Generic;\npub use model::robot::{PassiveLink, Robot};\n");
     assert_eq!(roots.get("Robot"), Some(&1));
     assert_eq!(roots.get("Generic"), Some(&2));
     let code = "use crate::sim::simulate::Method;\nuse crate::{app::run, model::base};\n// crate::app in a comment\nlet g = crate::Generic::new(r);\nlet m = crate::plan::limits::X;\n#[cfg(test)]\nmod tests {\n    use crate::app::scenario::Scenario;\n}\n";
-    let got: Vec<(String, usize)> = reached(production(code), &roots);
+    let got: Vec<(String, usize)> = reached(code, &roots);
     let names: Vec<&str> = got.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(names, ["sim", "app", "model", "Generic", "plan"]);
-    let lines = "#[cfg(test)]\nmod lagrange_check;\npub mod plant;\n";
-    assert_eq!(
-        test_only_modules(Path::new("m"), lines),
-        [Path::new("m").join("lagrange_check.rs")]
-    );
+    assert_eq!(names, ["sim", "app", "model", "Generic", "plan", "app"]);
 }

@@ -1,10 +1,13 @@
 //! Shared test fixtures for the cross-crate tests: random robots, states and jets from a seeded
-//! generator, angle differences and the well-conditioned filter. Comparisons use `approx`
-//! (re-exported here) with explicit `epsilon` (absolute) and `max_relative` tolerances.
+//! generator, angle differences, the well-conditioned filter, and the plant tests' integrator
+//! ([`dopri5`]). Comparisons use `approx` (re-exported here) with explicit `epsilon` (absolute)
+//! and `max_relative` tolerances.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use runtime::{PassiveLink, Robot};
+
+pub mod dopri5;
 
 pub use approx::{assert_abs_diff_eq, assert_relative_eq, relative_eq};
 pub use rand::SeedableRng;
@@ -14,9 +17,10 @@ pub fn rng(seed: u64) -> TestRng {
     ChaCha8Rng::seed_from_u64(seed)
 }
 
-/// A random chain of n links hinged at centres of percussion (spacing derived from the hinge).
-pub fn random_robot(rng: &mut TestRng, n: usize, g0: f64) -> Robot {
-    let links = (0..n)
+/// Random links of physical size: mass 0.3..3, centre of mass 0.2..0.8 from the hinge, inertia
+/// about the centre of mass 0.1..1.5 times m·d²; the hinge of the next link left unset.
+pub fn random_links(rng: &mut TestRng, n: usize) -> Vec<PassiveLink> {
+    (0..n)
         .map(|_| {
             let mass = rng.gen_range(0.3..3.0);
             let com = rng.gen_range(0.2..0.8);
@@ -28,8 +32,12 @@ pub fn random_robot(rng: &mut TestRng, n: usize, g0: f64) -> Robot {
                 spacing: None,
             }
         })
-        .collect();
-    Robot::new(links, g0).expect("random links are valid")
+        .collect()
+}
+
+/// A random chain of n links hinged at centres of percussion (spacing derived from the hinge).
+pub fn random_robot(rng: &mut TestRng, n: usize, g0: f64) -> Robot {
+    Robot::new(random_links(rng, n), g0).expect("random links are valid")
 }
 
 /// A random extended state with no adjacent link pair near orthogonal and ζ_n^(0) away from 0.

@@ -13,7 +13,8 @@ use std::process::{Command, Stdio};
 use rand::Rng;
 use runtime::app::scenario::Scenario;
 use runtime::plan::export::{ident, Export};
-use runtime::plan::planner::{gains_from_poles, Plan};
+use runtime::plan::planner::Plan;
+use runtime::sim::gains::gains_from_poles;
 
 const TIMES: usize = 1000;
 

@@ -9,8 +9,8 @@ use runtime::app::run::{run, RESIDUAL_TOLERANCE};
 use runtime::app::scenario::Scenario;
 use runtime::maps::specialised::{select, Impl};
 use runtime::maps::{FlatOutput, TrackStep};
-use runtime::plan::planner::gains_from_poles;
 use runtime::sim::amplification::ulp_amplification;
+use runtime::sim::gains::gains_from_poles;
 
 /// The scenario file of `scenarios/twelve-rods-gravity.toml`'s robot with n rods and no `[track]`
 /// table (so with `track.poles = "auto"`); `sim` is the `[sim]` table's body.

@@ -40,11 +40,13 @@ use runtime::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatO
 use runtime::model::base::{Base, BaseKind, Elbow};
 use runtime::model::force::{cartesian_force, joint_torques, CartesianForce};
 use runtime::model::plant::ChainPlant;
-use runtime::plan::planner::{gains_from_poles, Plan};
-use runtime::sim::integrate::{Dopri5, Dopri5Options, Rk4};
+use runtime::plan::planner::Plan;
+use runtime::sim::gains::gains_from_poles;
+use runtime::sim::rk4::Rk4;
 use runtime::sim::simulate::{track, Sample, StopLimits, TrackConfig, MAX_STEPS};
 use runtime::{Generic, PassiveLink, Robot, XynrError};
 use std::f64::consts::{FRAC_PI_2, PI};
+use xynr_tests::dopri5::{Dopri5, Dopri5Options};
 
 /// The shipped scenario whose mutations feed `Scenario::parse` and `run::run`.
 const SCENARIO: &str = include_str!("../../scenarios/paper-tracking-no-gravity.toml");
@@ -1057,10 +1059,7 @@ proptest! {
         ok_or_err(dp.step(linear_rhs(c, w), t0, &mut y, h), |err| check("Dopri5::step", &[err]).and_then(|()| check("Dopri5::step state", &y)))?;
         check("Dopri5 state after step (kept on error)", &y)?;
         let mut y = y0.clone();
-        ok_or_err(dp.integrate(linear_rhs(c, w), t0, &mut y, t1), |st| {
-            check("Dopri5::integrate last_step", &[st.last_step])?;
-            check("Dopri5::integrate", &y)
-        })?;
+        ok_or_err(dp.integrate(linear_rhs(c, w), t0, &mut y, t1), |_| check("Dopri5::integrate", &y))?;
         check("Dopri5 state after integrate (kept on error)", &y)?;
         ok_or_err(dp.set_options(opts), |()| Ok(()))?;
     }

@@ -17,7 +17,7 @@ use proptest::prelude::*;
 use rand::Rng;
 use runtime::maps::specialised::{select, FlatMaps, Impl};
 use runtime::maps::{state_jet_len, TrackStep};
-use runtime::plan::planner::gains_from_poles;
+use runtime::sim::gains::gains_from_poles;
 use runtime::{ControlOutput, Generic, XynrError};
 
 /// The sequential route: reverse map, tracking law, controller.

@@ -27,8 +27,9 @@ use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, Tracke
 use runtime::app::scenario::Scenario;
 use runtime::model::force::CartesianForce;
 use runtime::model::plant::ChainPlant;
-use runtime::plan::planner::{gains_from_poles, Plan};
+use runtime::plan::planner::Plan;
 use runtime::sim::dop853::{Dop853, Dop853Options};
+use runtime::sim::gains::gains_from_poles;
 use runtime::sim::perturb::Perturbation;
 use runtime::sim::simulate::{track, track_with, TrackConfig, DEFAULT_ATOL, DEFAULT_RTOL};
 use runtime::Robot;

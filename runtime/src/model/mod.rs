@@ -4,8 +4,6 @@
 pub mod base;
 pub mod eq10;
 pub mod force;
-#[cfg(test)]
-mod lagrange_check;
 pub mod plant;
 pub mod robot;
 pub mod state;

@@ -332,8 +332,7 @@ impl ChainPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::integrate::{Dopri5, Dopri5Options};
-    use approx::{assert_abs_diff_eq, assert_relative_eq, relative_eq};
+    use approx::{assert_abs_diff_eq, assert_relative_eq};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -551,95 +550,6 @@ mod tests {
             assert_relative_eq!(v[0], u[0] - dperp / robot.l()[0], epsilon = 1e-10, max_relative = 0.0);
             assert_relative_eq!(&v[1..], &u[1..], epsilon = 1e-10, max_relative = 0.0);
         }
-    }
-
-    #[test]
-    fn energy_is_conserved_with_a_fixed_base() {
-        let mut rng = ChaCha8Rng::seed_from_u64(42);
-        for n in 1..=4 {
-            for &g0 in &[9.81, 0.0] {
-                let robot = Robot::new(random_links(&mut rng, n), g0).unwrap();
-                let mut plant = ChainPlant::from_robot(&robot);
-                let dim = plant.state_dim();
-                let mut y = vec![0.0; dim];
-                y[0] = 0.3;
-                y[1] = -0.2;
-                for k in 0..n {
-                    y[Layout::new(n).theta_at(k + 1)] = rng.gen_range(-3.0..3.0);
-                    y[Layout::new(n).theta_dot_at(k + 1)] = rng.gen_range(-1.5..1.5);
-                }
-                let e0 = plant.energy(&y).unwrap();
-                // Energy scale: kinetic energy plus the largest potential swing, so the relative
-                // drift is meaningful even when T + U happens to be near zero.
-                let (t0, _) = plant.kinetic_potential(&y).unwrap();
-                let reach: f64 = robot.l().iter().sum();
-                let scale = t0 + g0 * plant.total_mass() * reach;
-                let opts = Dopri5Options {
-                    rtol: 1e-12,
-                    atol: 1e-12,
-                    ..Dopri5Options::default()
-                };
-                let mut dp = Dopri5::new(dim, opts).unwrap();
-                let stats = dp
-                    .integrate(|_t, s, ds| plant.derivative(s, [0.0, 0.0], ds), 0.0, &mut y, 5.0)
-                    .unwrap();
-                let e1 = plant.energy(&y).unwrap();
-                // Drift below 1e-8 of the energy scale.
-                assert!(
-                    relative_eq!(e1, e0, epsilon = 1e-8 * scale, max_relative = 0.0),
-                    "n={n} g0={g0}: energy {e0} -> {e1}, scale {scale} ({stats:?})"
-                );
-                assert_eq!(y[0], 0.3);
-                assert_eq!(y[1], -0.2);
-            }
-        }
-    }
-
-    /// Small-amplitude period of a single compound pendulum: omega = sqrt(m g d / (I + m d^2)).
-    #[test]
-    fn single_pendulum_small_amplitude_frequency() {
-        let link = PassiveLink {
-            mass: 1.3,
-            com: 0.4,
-            inertia: 0.05,
-            spacing: None,
-        };
-        let g0 = 9.81;
-        let mut plant = ChainPlant::new(&[link], &[], g0).unwrap();
-        let omega = (link.mass * g0 * link.com / (link.inertia + link.mass * link.com * link.com)).sqrt();
-        let amp = 1e-4;
-        // Hanging straight down is theta = -pi/2; start displaced and at rest.
-        let mut y = vec![0.0, 0.0, -std::f64::consts::FRAC_PI_2 + amp, 0.0, 0.0, 0.0];
-        let mut dp = Dopri5::new(
-            6,
-            Dopri5Options {
-                rtol: 1e-12,
-                atol: 1e-14,
-                ..Dopri5Options::default()
-            },
-        )
-        .unwrap();
-        let period = 2.0 * std::f64::consts::PI / omega;
-        // After a quarter period the pendulum passes the bottom; after a full one it is back.
-        dp.integrate(
-            |_t, s, ds| plant.derivative(s, [0.0, 0.0], ds),
-            0.0,
-            &mut y,
-            0.25 * period,
-        )
-        .unwrap();
-        let dev = y[2] + std::f64::consts::FRAC_PI_2;
-        assert_abs_diff_eq!(dev, 0.0, epsilon = 1e-9 * 1e3 * amp);
-        assert_relative_eq!(y[5], -amp * omega, epsilon = 0.0, max_relative = 1e-6);
-        dp.integrate(
-            |_t, s, ds| plant.derivative(s, [0.0, 0.0], ds),
-            0.25 * period,
-            &mut y,
-            period,
-        )
-        .unwrap();
-        let dev = y[2] + std::f64::consts::FRAC_PI_2;
-        assert_relative_eq!(dev, amp, epsilon = 0.0, max_relative = 1e-6);
     }
 
     /// An accelerating base in zero gravity is, for the chain, the same as gravity of the

@@ -767,47 +767,6 @@ pub(crate) fn singular_at(e: XynrError, time: f64) -> XynrError {
     }
 }
 
-/// Gains w_0..w_{K−1} of s^K + Σ w_j s^j = Π (s − p_i) for real poles (Eqs. 41, 42).
-pub fn gains_from_poles(poles: &[f64], k: usize) -> Result<Vec<f64>> {
-    let poles: Vec<f64> = match poles.len() {
-        1 => vec![poles[0]; k],
-        m if m == k => poles.to_vec(),
-        m => {
-            return Err(XynrError::InvalidParameter {
-                field: "track.poles".into(),
-                message: format!("give one pole for all {k} or exactly {k} poles, got {m}"),
-            })
-        }
-    };
-    for (i, &p) in poles.iter().enumerate() {
-        if !(p.is_finite() && p < 0.0) {
-            return Err(XynrError::InvalidParameter {
-                field: format!("track.poles[{i}]"),
-                message: format!("must be strictly negative (left half-plane) for a stable tracking law, got {p}"),
-            });
-        }
-    }
-    // Multiply out Π (s − p): coefficients low to high, leading 1.
-    let mut c = vec![1.0];
-    for &p in &poles {
-        let mut next = vec![0.0; c.len() + 1];
-        for (j, &cj) in c.iter().enumerate() {
-            next[j + 1] += cj;
-            next[j] -= p * cj;
-        }
-        c = next;
-    }
-    c.truncate(k);
-    if !c.iter().all(|v| v.is_finite()) {
-        return Err(XynrError::InvalidParameter {
-            field: "track.poles".into(),
-            message: "the gains overflow (the product of the poles exceeds f64); use poles of moderate magnitude"
-                .into(),
-        });
-    }
-    Ok(c)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

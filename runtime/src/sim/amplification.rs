@@ -20,8 +20,9 @@ use crate::maps::generic::Generic;
 use crate::maps::{state_jet_len, FlatOutput};
 use crate::model::robot::Robot;
 use crate::model::state::Layout;
-use crate::plan::planner::{gains_from_poles, Plan};
+use crate::plan::planner::Plan;
 use crate::sim::error_model::ErrorModel;
+use crate::sim::gains::gains_from_poles;
 use nalgebra::{DMatrix, DVector};
 
 /// Times along the plan at which the nominal state is perturbed (both ends included).

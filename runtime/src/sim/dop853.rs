@@ -15,6 +15,7 @@
 //! err = |h|·‖e5‖² / sqrt(N·(‖e5‖² + 0.01‖e3‖²)), exponent 1/8.
 
 use crate::error::{Result, XynrError};
+use crate::sim::dop_shared::{initial_step, ErrorScale, Start, Stats};
 use crate::validate::{check_finite, check_len};
 
 /// Nodes c_i of the 12 stages, the FSAL stage and the 3 dense-output stages.
@@ -437,15 +438,13 @@ impl Default for Dop853Options {
     }
 }
 
-/// Counters since the last [`Dop853::start`].
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Dop853Stats {
-    pub accepted: usize,
-    pub rejected: usize,
-    pub evaluations: usize,
-    /// Accepted steps whose error estimate was above the tolerance but at the noise floor (see
-    /// [`Dop853::step`]); the closed loop's error-dynamics residual still judges the result.
-    pub noise_limited: usize,
+/// The weights of the error norm: the tolerances, under the floor of [`Dop853::set_floor`].
+fn error_scale<'a>(opts: &Dop853Options, floor: &'a Option<Vec<f64>>) -> ErrorScale<'a> {
+    ErrorScale {
+        rtol: opts.rtol,
+        atol: opts.atol,
+        floor: floor.as_deref(),
+    }
 }
 
 /// One-step-at-a-time DOP853: [`Dop853::start`] at (t0, y0), then [`Dop853::step`] advances by
@@ -476,7 +475,7 @@ pub struct Dop853 {
     last_rejected: bool,
     /// Why the last rejected trial failed (for the step-floor error).
     last_failure: Option<String>,
-    stats: Dop853Stats,
+    stats: Stats,
     /// Per-component floor under the error scale ([`Dop853::set_floor`]).
     floor: Option<Vec<f64>>,
 }
@@ -521,7 +520,7 @@ impl Dop853 {
             started: false,
             last_rejected: false,
             last_failure: None,
-            stats: Dop853Stats::default(),
+            stats: Stats::default(),
             floor: None,
         })
     }
@@ -551,16 +550,12 @@ impl Dop853 {
         self.h_last
     }
     /// Counters since the last start.
-    pub fn stats(&self) -> Dop853Stats {
+    pub fn stats(&self) -> Stats {
         self.stats
     }
 
     fn wscale(&self, i: usize, a: f64, b: f64) -> f64 {
-        let s = self.opts.atol + self.opts.rtol * a.abs().max(b.abs());
-        match &self.floor {
-            Some(f) => s.max(f[i]),
-            None => s,
-        }
+        error_scale(&self.opts, &self.floor).at(i, a, b)
     }
 
     /// A per-component floor under the error scale atol + rtol·|y_i|.
@@ -590,7 +585,7 @@ impl Dop853 {
         self.y.copy_from_slice(y0);
         self.t = t0;
         self.t_old = t0;
-        self.stats = Dop853Stats::default();
+        self.stats = Stats::default();
         self.fsal_pending = false;
         self.dense_ready = false;
         self.last_rejected = false;
@@ -598,43 +593,17 @@ impl Dop853 {
         f(t0, y0, &mut self.k[0])?;
         self.stats.evaluations += 1;
         check_finite("DOP853 derivative at the start", &self.k[0])?;
-        // Hairer's starting step: sizes of y, f and a difference estimate of f'.
-        let n = self.dim.max(1) as f64;
-        let (mut d0, mut d1) = (0.0, 0.0);
-        for i in 0..self.dim {
-            let sc = self.wscale(i, y0[i], y0[i]);
-            d0 += (y0[i] / sc).powi(2);
-            d1 += (self.k[0][i] / sc).powi(2);
-        }
-        let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
-        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
-        h0 = h0.min(span.abs()).min(self.opts.max_step).max(1e-14);
-        for i in 0..self.dim {
-            self.ys[i] = y0[i] + h0 * self.k[0][i];
-        }
-        let mut k1 = std::mem::take(&mut self.k[1]);
-        let r = f(t0 + h0, &self.ys, &mut k1);
-        self.stats.evaluations += 1;
-        let mut d2 = 0.0;
-        for i in 0..self.dim {
-            let sc = self.wscale(i, y0[i], y0[i]);
-            d2 += ((k1[i] - self.k[0][i]) / (sc * h0)).powi(2);
-        }
-        self.k[1] = k1;
-        let d2 = if r.is_ok() { (d2 / n).sqrt() } else { f64::INFINITY };
-        let dm = d1.max(d2);
-        let h1 = if !dm.is_finite() {
-            h0 * 1e-3
-        } else if dm <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / dm).powf(1.0 / 8.0)
+        let scale = error_scale(&self.opts, &self.floor);
+        let (k0, rest) = self.k.split_at_mut(1);
+        let at = Start {
+            t0,
+            y0,
+            f0: &k0[0],
+            span: span.abs(),
         };
-        self.h_next = (100.0 * h0)
-            .min(h1)
-            .min(span.abs())
-            .min(self.opts.max_step)
-            .max(self.opts.min_step);
+        let steps = (self.opts.min_step, self.opts.max_step);
+        let scratch = (&mut self.ys[..], &mut rest[0][..]);
+        self.h_next = initial_step(f, at, &scale, 8, steps, scratch, &mut self.stats);
         self.started = true;
         Ok(())
     }

@@ -18,13 +18,14 @@ use crate::model::base::unwrap_near;
 use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
 use crate::model::state::Layout;
-use crate::plan::planner::{gains_from_poles, Plan};
+use crate::plan::planner::Plan;
 use crate::sim::dop853::{Dop853, Dop853Options};
 use crate::sim::error_model::ErrorModel;
-use crate::sim::integrate::Rk4;
+use crate::sim::gains::gains_from_poles;
+use crate::sim::rk4::Rk4;
 
-// A child module, so the perturbed loop can reach `Loop` without widening its visibility.
-#[path = "perturb.rs"]
+// A child module (simulate/perturb.rs), so the perturbed loop can reach `Loop` without widening
+// its visibility.
 pub mod perturb;
 use perturb::{Perturbation, Signal};
 

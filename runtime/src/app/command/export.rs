@@ -12,7 +12,7 @@ use crate::app::resolve::Resolved;
 use crate::maps::state_jet_len;
 use crate::model::state::Layout;
 use crate::plan::export::Export;
-use crate::plan::planner::gains_from_poles;
+use crate::sim::gains::gains_from_poles;
 
 /// The language of the export.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -1,136 +1,13 @@
-//! ODE integrators for simulating the plant: fixed-step classical RK4 and adaptive Dormand–Prince 5(4).
+//! Adaptive Dormand–Prince 5(4), the plant tests' integrator: an independent method (neither
+//! the closed loop's DOP853 nor its RK4) for the energy and period checks of the plant. It shares
+//! the error weights, the counters and the starting step with DOP853 (`runtime::sim::dop_shared`).
 //!
-//! Both work on a generic right-hand side `f(t, y, dy) -> Result<()>` that writes dy/dt into
-//! `dy`, so the plant, a closed loop with a controller, or a test equation plug in alike. All
-//! stage buffers are allocated in the constructor: a step never allocates, which matters when
-//! a closed-loop simulation calls the integrator once per control sample.
-//!
-//! On any error the state `y` holds the last accepted value (a failing step never leaves a
-//! half-updated state behind).
+//! It works on a right-hand side `f(t, y, dy) -> Result<()>` that writes dy/dt into `dy`; stage
+//! buffers are allocated in the constructor. On any error `y` holds the last accepted value.
 
-use crate::error::{Result, XynrError};
-use crate::validate::{check_finite, check_len};
-
-/// Classical fourth-order Runge–Kutta with fixed step.
-#[derive(Debug, Clone)]
-pub struct Rk4 {
-    dim: usize,
-    k1: Vec<f64>,
-    k2: Vec<f64>,
-    k3: Vec<f64>,
-    k4: Vec<f64>,
-    tmp: Vec<f64>,
-}
-
-fn check_time(what: &'static str, t: f64) -> Result<()> {
-    if t.is_finite() {
-        Ok(())
-    } else {
-        Err(XynrError::NonFinite {
-            what,
-            index: 0,
-            value: t,
-        })
-    }
-}
-
-impl Rk4 {
-    /// An RK4 stepper for states of length `dim`.
-    pub fn new(dim: usize) -> Self {
-        Rk4 {
-            dim,
-            k1: vec![0.0; dim],
-            k2: vec![0.0; dim],
-            k3: vec![0.0; dim],
-            k4: vec![0.0; dim],
-            tmp: vec![0.0; dim],
-        }
-    }
-
-    /// State dimension.
-    pub fn dim(&self) -> usize {
-        self.dim
-    }
-
-    /// One step of size `h` from (t, y); `y` is overwritten with the state at t + h.
-    pub fn step<F>(&mut self, mut f: F, t: f64, y: &mut [f64], h: f64) -> Result<()>
-    where
-        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
-    {
-        check_len("RK4 state", self.dim, y.len())?;
-        let mut k1 = std::mem::take(&mut self.k1);
-        let first = f(t, y, &mut k1);
-        self.k1 = k1;
-        first?;
-        self.finish_step(f, t, y, h)
-    }
-
-    /// Like [`Rk4::step`] with the first stage f(t, y) already known (`dy0`), as when the caller
-    /// has just evaluated it for logging: saves one of the four evaluations.
-    pub fn step_with_first<F>(&mut self, f: F, t: f64, y: &mut [f64], dy0: &[f64], h: f64) -> Result<()>
-    where
-        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
-    {
-        check_len("RK4 state", self.dim, y.len())?;
-        check_len("RK4 first stage", self.dim, dy0.len())?;
-        self.k1.copy_from_slice(dy0);
-        self.finish_step(f, t, y, h)
-    }
-
-    /// Stages 2..4 and the update, with `k1` set.
-    fn finish_step<F>(&mut self, mut f: F, t: f64, y: &mut [f64], h: f64) -> Result<()>
-    where
-        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
-    {
-        check_time("RK4 time", t)?;
-        check_time("RK4 step size", h)?;
-        check_finite("RK4 state", y)?;
-        check_finite("RK4 first stage", &self.k1)?;
-        let n = self.dim;
-        for i in 0..n {
-            self.tmp[i] = y[i] + 0.5 * h * self.k1[i];
-        }
-        f(t + 0.5 * h, &self.tmp, &mut self.k2)?;
-        for i in 0..n {
-            self.tmp[i] = y[i] + 0.5 * h * self.k2[i];
-        }
-        f(t + 0.5 * h, &self.tmp, &mut self.k3)?;
-        for i in 0..n {
-            self.tmp[i] = y[i] + h * self.k3[i];
-        }
-        f(t + h, &self.tmp, &mut self.k4)?;
-        for i in 0..n {
-            self.tmp[i] = y[i] + h / 6.0 * (self.k1[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
-        }
-        if self.tmp.iter().any(|v| !v.is_finite()) {
-            return Err(XynrError::Overflow { what: "RK4 step" });
-        }
-        y.copy_from_slice(&self.tmp);
-        Ok(())
-    }
-
-    /// `steps` equal steps from t0 to t1 (lands on t1 up to rounding of the step sum).
-    pub fn integrate<F>(&mut self, mut f: F, t0: f64, y: &mut [f64], t1: f64, steps: usize) -> Result<()>
-    where
-        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
-    {
-        if steps == 0 {
-            return Err(XynrError::InvalidParameter {
-                field: "RK4 steps".into(),
-                message: "must be at least 1".into(),
-            });
-        }
-        check_time("RK4 start time", t0)?;
-        check_time("RK4 end time", t1)?;
-        let h = (t1 - t0) / steps as f64;
-        for s in 0..steps {
-            // t from the step index, not by accumulation, so the last stage times are exact.
-            let t = t0 + s as f64 * h;
-            self.step(&mut f, t, y, h)?;
-        }
-        Ok(())
-    }
-}
+use runtime::sim::dop_shared::{initial_step, ErrorScale, Start, Stats};
+use runtime::validate::{check_finite, check_len};
+use runtime::{Result, XynrError};
 
 /// Tolerances and limits of [`Dopri5`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -160,19 +37,6 @@ impl Default for Dopri5Options {
             max_steps: 1_000_000,
         }
     }
-}
-
-/// Counters of one `integrate` call.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Stats {
-    /// Accepted steps.
-    pub accepted: usize,
-    /// Rejected steps (error too large or non-finite trial).
-    pub rejected: usize,
-    /// Right-hand-side evaluations.
-    pub evaluations: usize,
-    /// Size of the last accepted step.
-    pub last_step: f64,
 }
 
 /// Adaptive Dormand–Prince 5(4) integrator (5th-order solution, embedded 4th-order error
@@ -296,15 +160,20 @@ impl Dopri5 {
         self.h_hint = None;
     }
 
-    /// Weighted RMS norm used for error control: each component is scaled by atol + rtol * |y|.
-    fn wrms(&self, v: &[f64], y: &[f64], y2: &[f64]) -> f64 {
-        let n = self.dim.max(1) as f64;
-        let mut s = 0.0;
-        for i in 0..self.dim {
-            let sc = self.opts.atol + self.opts.rtol * y[i].abs().max(y2[i].abs());
-            let r = v[i] / sc;
-            s += r * r;
+    /// The weights of the error norm (no floor: the plant tests need none).
+    fn scale(&self) -> ErrorScale<'static> {
+        ErrorScale {
+            rtol: self.opts.rtol,
+            atol: self.opts.atol,
+            floor: None,
         }
+    }
+
+    /// Weighted RMS norm used for error control: each component is scaled by atol + rtol·|y|.
+    fn wrms(&self, v: &[f64], y: &[f64], y2: &[f64]) -> f64 {
+        let scale = self.scale();
+        let n = self.dim.max(1) as f64;
+        let s: f64 = (0..self.dim).map(|i| (v[i] / scale.at(i, y[i], y2[i])).powi(2)).sum();
         (s / n).sqrt()
     }
 
@@ -365,8 +234,8 @@ impl Dopri5 {
         F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
     {
         check_len("DP5 state", self.dim, y.len())?;
-        check_time("DP5 time", t)?;
-        check_time("DP5 step size", h)?;
+        check_finite("DP5 time", &[t])?;
+        check_finite("DP5 step size", &[h])?;
         check_finite("DP5 state", y)?;
         let mut k1 = std::mem::take(&mut self.k[0]);
         let r = f(t, y, &mut k1);
@@ -381,46 +250,6 @@ impl Dopri5 {
         Ok(err)
     }
 
-    /// Hairer's starting step: based on the size of y, f(t0, y0) and a finite-difference
-    /// estimate of the second derivative. Uses k[1] and y_stage as scratch.
-    fn initial_step<F>(&mut self, f: &mut F, t0: f64, y: &[f64], dir: f64, span: f64, stats: &mut Stats) -> Result<f64>
-    where
-        F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
-    {
-        let n = self.dim;
-        let zeros_like = |v: &[f64], this: &Self| this.wrms(v, y, y);
-        let d0 = zeros_like(y, self);
-        let d1 = zeros_like(&self.k[0], self);
-        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
-        h0 = h0.min(span).min(self.opts.max_step);
-        for i in 0..n {
-            self.y_stage[i] = y[i] + dir * h0 * self.k[0][i];
-        }
-        let mut k2 = std::mem::take(&mut self.k[1]);
-        let r = f(t0 + dir * h0, &self.y_stage, &mut k2);
-        stats.evaluations += 1;
-        for i in 0..n {
-            // Reuse y_stage for the difference of derivatives.
-            self.y_stage[i] = (k2[i] - self.k[0][i]) / h0;
-        }
-        self.k[1] = k2;
-        r?;
-        let d2 = self.wrms(&self.y_stage, y, y);
-        let dm = d1.max(d2);
-        let h1 = if !dm.is_finite() {
-            h0 * 1e-3
-        } else if dm <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / dm).powf(0.2)
-        };
-        Ok((100.0 * h0)
-            .min(h1)
-            .min(span)
-            .min(self.opts.max_step)
-            .max(self.opts.min_step))
-    }
-
     /// Integrates from (t0, y) to t1 with error control; on success `y` holds the state at
     /// exactly t1 (the last step is shortened to land on it). t1 < t0 integrates backwards.
     pub fn integrate<F>(&mut self, mut f: F, t0: f64, y: &mut [f64], t1: f64) -> Result<Stats>
@@ -428,15 +257,14 @@ impl Dopri5 {
         F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
     {
         check_len("DP5 state", self.dim, y.len())?;
-        check_time("DP5 start time", t0)?;
-        check_time("DP5 end time", t1)?;
+        check_finite("DP5 start time", &[t0])?;
+        check_finite("DP5 end time", &[t1])?;
         check_finite("DP5 initial state", y)?;
         let mut stats = Stats::default();
         if t1 == t0 {
             return Ok(stats);
         }
         let dir = if t1 > t0 { 1.0 } else { -1.0 };
-        let span = (t1 - t0).abs();
         let n = self.dim;
 
         // k1 = f(t0, y0); afterwards FSAL keeps k1 = f at the current accepted point.
@@ -450,7 +278,19 @@ impl Dopri5 {
         let mut h = match (self.h_hint, self.opts.initial_step) {
             (Some(h), _) => h,
             (None, Some(h)) => h,
-            (None, None) => self.initial_step(&mut f, t0, y, dir, span, &mut stats)?,
+            (None, None) => {
+                let scale = self.scale();
+                let [k1, k2, ..] = &mut self.k;
+                let at = Start {
+                    t0,
+                    y0: y,
+                    f0: k1,
+                    span: t1 - t0,
+                };
+                let steps = (self.opts.min_step, self.opts.max_step);
+                let scratch = (&mut self.y_stage[..], &mut k2[..]);
+                initial_step(&mut f, at, &scale, 5, steps, scratch, &mut stats)
+            }
         };
         h = h.min(self.opts.max_step);
         let mut t = t0;
@@ -488,7 +328,6 @@ impl Dopri5 {
             stats.evaluations += 6;
             if err <= 1.0 {
                 stats.accepted += 1;
-                stats.last_step = h_try;
                 y.copy_from_slice(&self.y_new);
                 // FSAL: the last stage is f at the new point.
                 self.k.swap(0, 6);
@@ -548,12 +387,6 @@ mod tests {
         }
         y.iter().zip(exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
     }
-    fn rk4_fixed_error(rhs: fn(f64, &[f64], &mut [f64]) -> Result<()>, y0: &[f64], exact: &[f64], steps: usize) -> f64 {
-        let mut rk = Rk4::new(y0.len());
-        let mut y = y0.to_vec();
-        rk.integrate(rhs, 0.0, &mut y, 1.0, steps).unwrap();
-        y.iter().zip(exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
-    }
     fn observed_order(e_coarse: f64, e_fine: f64) -> f64 {
         (e_coarse / e_fine).log2()
     }
@@ -573,22 +406,6 @@ mod tests {
                 (4.6..5.6).contains(&p1) && (4.6..5.6).contains(&p2),
                 "orders {p1} {p2} (errors {e1:e} {e2:e} {e3:e})"
             );
-        }
-    }
-
-    #[test]
-    fn rk4_has_order_four() {
-        let e = std::f64::consts::E;
-        let (c, s) = (1f64.cos(), 1f64.sin());
-        for (rhs, y0, exact) in [
-            (exp_rhs as fn(f64, &[f64], &mut [f64]) -> Result<()>, vec![1.0], vec![e]),
-            (osc_rhs, vec![1.0, 0.0], vec![c, -s]),
-        ] {
-            let e1 = rk4_fixed_error(rhs, &y0, &exact, 10);
-            let e2 = rk4_fixed_error(rhs, &y0, &exact, 20);
-            let e3 = rk4_fixed_error(rhs, &y0, &exact, 40);
-            let (p1, p2) = (observed_order(e1, e2), observed_order(e2, e3));
-            assert!((3.7..4.3).contains(&p1) && (3.7..4.3).contains(&p2), "orders {p1} {p2}");
         }
     }
 
@@ -730,8 +547,6 @@ mod tests {
             }
         )
         .is_err());
-        assert!(Rk4::new(1).step(exp_rhs, 0.0, &mut [1.0], f64::NAN).is_err());
-        assert!(Rk4::new(1).integrate(exp_rhs, 0.0, &mut [1.0], 1.0, 0).is_err());
     }
 
     #[test]

@@ -1,17 +1,19 @@
-//! Tests of the plant for hinges off the centre of percussion (the robustness sweep's mismatched
-//! plants) against an independent route: the Lagrangian L = T − U written directly from the
-//! links' centre-of-mass positions and velocities, the Euler–Lagrange equations
-//! d/dt ∂L/∂θ̇ − ∂L/∂θ = Q evaluated by finite differences of that scalar L, and solved by
-//! nalgebra's LU. Nothing here calls Eq. (10)'s assembly or its Cholesky solve.
+//! The independent plant over time and off the centre of percussion. Off it (the robustness
+//! sweep's mismatched plants), Eq. (10)'s θ̈ is checked against a route that shares no step with
+//! it: the Lagrangian L = T − U written directly from the links' centre-of-mass positions and
+//! velocities, the Euler–Lagrange equations d/dt ∂L/∂θ̇ − ∂L/∂θ = Q evaluated by finite differences
+//! of that scalar L, and solved by nalgebra's LU. Over time, with the base held still, the plant
+//! conserves that energy (at and off the centre of percussion) and swings a pendulum at its
+//! period, integrated by the test crate's own Dormand–Prince 5(4), not the closed loop's DOP853.
 
-use crate::model::plant::ChainPlant;
-use crate::model::robot::PassiveLink;
-use crate::sim::dop853::{Dop853, Dop853Options};
-use approx::assert_relative_eq;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::Rng;
+use runtime::model::plant::ChainPlant;
+use runtime::model::state::Layout;
+use runtime::{PassiveLink, Robot};
+use xynr_tests::dopri5::{Dopri5, Dopri5Options};
+use xynr_tests::*;
 
-/// An off-CP chain: links, joint spacings (l_1..l_{n−1}) and gravity.
+/// A chain hinged anywhere: links, joint spacings (l_1..l_{n−1}) and gravity.
 struct Chain {
     links: Vec<PassiveLink>,
     spacing: Vec<f64>,
@@ -21,26 +23,24 @@ struct Chain {
 impl Chain {
     /// Random links of physical size, each next hinge placed anywhere from 1.2 to 2.5 times the
     /// centre-of-mass distance: almost never at the centre of percussion.
-    fn random(rng: &mut ChaCha8Rng, n: usize, g0: f64) -> Chain {
-        let links: Vec<PassiveLink> = (0..n)
-            .map(|_| {
-                let mass = rng.gen_range(0.3..3.0);
-                let com = rng.gen_range(0.2..0.8);
-                let inertia = mass * com * com * rng.gen_range(0.05..0.6);
-                PassiveLink {
-                    mass,
-                    com,
-                    inertia,
-                    spacing: None,
-                }
-            })
-            .collect();
+    fn random(rng: &mut TestRng, n: usize, g0: f64) -> Chain {
+        let links = random_links(rng, n);
         let spacing = links
             .iter()
             .take(n - 1)
             .map(|l| l.com * rng.gen_range(1.2..2.5))
             .collect();
         Chain { links, spacing, g0 }
+    }
+
+    /// The same links hinged at the centres of percussion, as a [`Robot`] places them.
+    fn at_centres_of_percussion(robot: &Robot) -> Chain {
+        let n = robot.links().len();
+        Chain {
+            links: robot.links().to_vec(),
+            spacing: robot.l()[..n - 1].to_vec(),
+            g0: robot.g0(),
+        }
     }
 
     /// L = T − U from the centres of mass: r_k = p0 + Σ_{j<k} l_j e_j + d_k e_k, and its velocity
@@ -127,7 +127,7 @@ fn solve(a: Vec<Vec<f64>>, b: Vec<f64>) -> Vec<f64> {
 
 #[test]
 fn off_cp_plant_matches_the_euler_lagrange_equations_of_its_energies() {
-    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let mut rng = rng(13);
     for n in 1..=4 {
         for trial in 0..12 {
             let g0 = if trial % 2 == 0 { 9.81 } else { 0.0 };
@@ -160,42 +160,91 @@ fn off_cp_plant_matches_the_euler_lagrange_equations_of_its_energies() {
 }
 
 #[test]
-fn off_cp_plant_conserves_the_energy_of_its_links_with_the_base_still() {
-    let mut rng = ChaCha8Rng::seed_from_u64(31);
+fn the_plant_conserves_the_energy_of_its_links_with_the_base_still() {
+    let mut rng = rng(31);
     for n in 1..=4 {
         for &g0 in &[9.81, 0.0] {
-            let chain = Chain::random(&mut rng, n, g0);
-            let mut plant = ChainPlant::new(&chain.links, &chain.spacing, g0).unwrap();
-            let dim = 2 * n + 4;
-            let mut y = vec![0.0; dim];
-            for k in 0..n {
-                y[2 + k] = rng.gen_range(-3.0..3.0);
-                y[n + 4 + k] = rng.gen_range(-1.5..1.5);
-            }
-            let energy = |y: &[f64]| {
-                let (t, u) = chain.energies(&y[2..2 + n], &y[n + 4..], [0.0, 0.0]);
-                (t + u, t)
-            };
-            let (e0, t0) = energy(&y);
-            let reach: f64 = chain.spacing.iter().sum::<f64>() + chain.links[n - 1].com;
-            let scale = t0 + g0 * chain.links.iter().map(|l| l.mass).sum::<f64>() * reach;
-            let mut dp = Dop853::new(
-                dim,
-                Dop853Options {
+            let robot = random_robot(&mut rng, n, g0);
+            for chain in [Chain::at_centres_of_percussion(&robot), Chain::random(&mut rng, n, g0)] {
+                let mut plant = ChainPlant::new(&chain.links, &chain.spacing, g0).unwrap();
+                let at = Layout::new(n);
+                let mut y = vec![0.0; at.plant_len()];
+                (y[0], y[1]) = (0.3, -0.2);
+                for k in 1..=n {
+                    y[at.theta_at(k)] = rng.gen_range(-3.0..3.0);
+                    y[at.theta_dot_at(k)] = rng.gen_range(-1.5..1.5);
+                }
+                let energy = |y: &[f64]| chain.energies(&y[at.theta()], &y[at.theta_dot()], [0.0, 0.0]);
+                let (t0, u0) = energy(&y);
+                let e0 = t0 + u0;
+                // the plant's own energy agrees; it counts heights from y0 = 0, not from the base
+                let mass: f64 = chain.links.iter().map(|l| l.mass).sum();
+                let lift = mass * g0 * y[1];
+                let e_plant = plant.energy(&y).unwrap();
+                assert_relative_eq!(e_plant, e0 + lift, epsilon = 1e-12 * (t0 + u0.abs() + lift.abs()));
+                // Energy scale: kinetic energy plus the largest potential swing, so the relative
+                // drift is meaningful even when T + U happens to be near zero.
+                let reach: f64 = chain.spacing.iter().sum::<f64>() + chain.links[n - 1].com;
+                let scale = t0 + g0 * mass * reach;
+                let opts = Dopri5Options {
                     rtol: 1e-12,
-                    atol: 1e-13,
-                    ..Dop853Options::default()
-                },
-            )
-            .unwrap();
-            let mut f = |_t: f64, s: &[f64], ds: &mut [f64]| plant.derivative(s, [0.0, 0.0], ds);
-            dp.start(&mut f, 0.0, &y, 5.0).unwrap();
-            while dp.t() < 5.0 {
-                dp.step(&mut f, 5.0).unwrap();
+                    atol: 1e-12,
+                    ..Dopri5Options::default()
+                };
+                let mut dp = Dopri5::new(y.len(), opts).unwrap();
+                let stats = dp
+                    .integrate(|_t, s, ds| plant.derivative(s, [0.0, 0.0], ds), 0.0, &mut y, 5.0)
+                    .unwrap();
+                let (t1, u1) = energy(&y);
+                assert!(
+                    relative_eq!(t1 + u1, e0, epsilon = 1e-8 * scale, max_relative = 0.0),
+                    "n={n} g0={g0}: energy {e0} -> {}, scale {scale} ({stats:?})",
+                    t1 + u1
+                );
+                assert_eq!((y[0], y[1]), (0.3, -0.2), "the base stays where it is");
             }
-            y.copy_from_slice(dp.y());
-            let (e1, _) = energy(&y);
-            assert_relative_eq!(e1, e0, epsilon = 1e-9 * scale, max_relative = 0.0);
         }
     }
+}
+
+/// Small-amplitude period of a single compound pendulum: omega = sqrt(m g d / (I + m d^2)).
+#[test]
+fn single_pendulum_small_amplitude_frequency() {
+    let link = PassiveLink {
+        mass: 1.3,
+        com: 0.4,
+        inertia: 0.05,
+        spacing: None,
+    };
+    let g0 = 9.81;
+    let mut plant = ChainPlant::new(&[link], &[], g0).unwrap();
+    let omega = (link.mass * g0 * link.com / (link.inertia + link.mass * link.com * link.com)).sqrt();
+    let amp = 1e-4;
+    // Hanging straight down is theta = -pi/2; start displaced and at rest.
+    let mut y = vec![0.0, 0.0, -std::f64::consts::FRAC_PI_2 + amp, 0.0, 0.0, 0.0];
+    let mut dp = Dopri5::new(
+        6,
+        Dopri5Options {
+            rtol: 1e-12,
+            atol: 1e-14,
+            ..Dopri5Options::default()
+        },
+    )
+    .unwrap();
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let mut swing = |y: &mut [f64], t0: f64, t1: f64| {
+        dp.integrate(|_t, s, ds| plant.derivative(s, [0.0, 0.0], ds), t0, y, t1)
+            .unwrap()
+    };
+    // After a quarter period the pendulum passes the bottom; after a full one it is back.
+    swing(&mut y, 0.0, 0.25 * period);
+    assert_abs_diff_eq!(y[2] + std::f64::consts::FRAC_PI_2, 0.0, epsilon = 1e-9 * 1e3 * amp);
+    assert_relative_eq!(y[5], -amp * omega, epsilon = 0.0, max_relative = 1e-6);
+    swing(&mut y, 0.25 * period, period);
+    assert_relative_eq!(
+        y[2] + std::f64::consts::FRAC_PI_2,
+        amp,
+        epsilon = 0.0,
+        max_relative = 1e-6
+    );
 }

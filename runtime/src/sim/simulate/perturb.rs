@@ -557,46 +557,49 @@ impl Loop<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::app::scenario::Scenario;
+    use crate::maps::generic::Generic;
+    use crate::plan::planner::Plan;
     use crate::sim::simulate::{track, track_with, Sample, TrackConfig};
+    use std::f64::consts::FRAC_PI_2;
 
-    fn scenario(text: &str) -> (Scenario, crate::plan::planner::Plan, TrackConfig) {
-        let r = crate::app::resolve::resolve(&Scenario::parse("test", text).unwrap()).unwrap();
-        let cfg = TrackConfig {
-            limits: r.scenario.limits,
-            method: r.tracking.method,
-            ..TrackConfig::new(r.scenario.dt, r.tracking.poles.clone())
+    /// The paper's tracking run with gravity (scenarios/paper-tracking-gravity.toml: its robot,
+    /// its 1 m move in 10 s, its start 10 cm off the path, poles at −2) on a 10 ms grid.
+    fn paper_tracking() -> (Robot, Plan, Vec<f64>, TrackConfig) {
+        let robot = Robot::paper(9.81);
+        let at_rest = |x0: f64| {
+            let mut s = vec![0.0; Layout::new(2).extended_len()];
+            s[..4].copy_from_slice(&[x0, 1.0, FRAC_PI_2, FRAC_PI_2]);
+            s[Layout::new(2).zeta_at(0)] = 9.81;
+            s
         };
-        (r.scenario, r.plan, cfg)
+        let plan = Plan::new(&mut Generic::new(&robot).unwrap(), &at_rest(1.0), &at_rest(2.0), 10.0).unwrap();
+        (robot, plan, at_rest(0.9), TrackConfig::new(0.01, vec![-2.0]))
     }
 
     fn samples(
-        sc: &Scenario,
-        plan: &crate::plan::planner::Plan,
-        cfg: &TrackConfig,
+        (robot, plan, start, cfg): &(Robot, Plan, Vec<f64>, TrackConfig),
         p: Option<&Perturbation>,
     ) -> std::result::Result<Vec<Sample>, XynrError> {
         let mut v = Vec::new();
-        track_with(&sc.robot, plan, &sc.track_start, cfg, p, |s| {
+        track_with(robot, plan, start, cfg, p, |s| {
             v.push(s.clone());
             Ok(())
         })?;
         Ok(v)
     }
 
-    const GRAVITY: &str = include_str!("../../../scenarios/paper-tracking-gravity.toml");
-
     /// Every hook at its zero perturbation, on the perturbed path, gives the nominal run bit for bit.
     #[test]
     fn zero_perturbations_reproduce_the_nominal_loop_exactly() {
-        let (sc, plan, cfg) = scenario(&GRAVITY.replace("dt = 0.001", "dt = 0.01"));
+        let run = paper_tracking();
+        let (robot, plan, start, cfg) = &run;
         let mut nominal = Vec::new();
-        track(&sc.robot, &plan, &sc.track_start, &cfg, |s| {
+        track(robot, plan, start, cfg, |s| {
             nominal.push(s.clone());
             Ok(())
         })
         .unwrap();
-        let links = sc.robot.links().to_vec();
+        let links = robot.links().to_vec();
         let zero_pulse = Pulse {
             joint: 1,
             centre: 3.0,
@@ -606,7 +609,7 @@ mod tests {
         let cases = [
             Perturbation::default(),
             Perturbation {
-                plant: Some((links.clone(), sc.robot.l().to_vec())),
+                plant: Some((links.clone(), robot.l().to_vec())),
                 ..Perturbation::default()
             },
             Perturbation {
@@ -620,7 +623,7 @@ mod tests {
             },
         ];
         for p in &cases {
-            let got = samples(&sc, &plan, &cfg, Some(p)).unwrap();
+            let got = samples(&run, Some(p)).unwrap();
             assert_eq!(got.len(), nominal.len());
             assert!(got == nominal, "{p:?} changed the run");
         }
@@ -629,7 +632,7 @@ mod tests {
             lag: 0.01,
             ..Perturbation::default()
         };
-        let got = samples(&sc, &plan, &cfg, Some(&p)).unwrap();
+        let got = samples(&run, Some(&p)).unwrap();
         assert!(got != nominal);
     }
 
@@ -639,12 +642,9 @@ mod tests {
     /// controller's output on the true state instead, which changes at every row).
     #[test]
     fn rows_log_the_command_the_plant_gets() {
-        let (sc, plan, cfg) = scenario(&GRAVITY.replace("dt = 0.001", "dt = 0.01"));
         // (a perturbed loop is always adaptive: it restarts at every sample)
         let held = samples(
-            &sc,
-            &plan,
-            &cfg,
+            &paper_tracking(),
             Some(&Perturbation {
                 period: 0.05,
                 ..Perturbation::default()
