@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use runtime::app::scenario::Scenario;
 use runtime::XynrError as E;
+use runtime::{MapError, PlanError};
 
 /// What `xynr check` reports, as data.
 #[pyclass(module = "xynr", get_all, frozen)]
@@ -61,10 +62,8 @@ pub fn check(py: Python<'_>, sc: &Scenario) -> PyResult<Check> {
             }
             // the plan's own failures are the answer; anything else is bad input
             Err(
-                e @ (E::PlanSingular { .. }
-                | E::LimitViolated { .. }
-                | E::LrapSingular { .. }
-                | E::OrthogonalLinks { .. }),
+                e @ (E::Plan(PlanError::PlanSingular { .. } | PlanError::LimitViolated { .. })
+                | E::Map(MapError::LrapSingular { .. } | MapError::OrthogonalLinks { .. })),
             ) => Ok(Err(e.to_string())),
             Err(e) => Err(to_py(e)),
         })

@@ -54,38 +54,43 @@ create_exception!(
 /// The Python exception for a runtime error, carrying its message.
 pub fn to_py(e: E) -> PyErr {
     let msg = e.to_string();
+    raise_as(&e, msg)
+}
+
+/// An exception of `e`'s class with the message `msg`. The class follows the error's layer; the
+/// map layer splits into singularities and numerical failures, and a malformed scenario file
+/// (a file-layer error) is bad input. Every variant is listed so that a new one needs a class.
+fn raise_as(e: &E, msg: String) -> PyErr {
+    use runtime::{FileError as F, InputError as I, MapError as M, PlanError as P, SimError as S};
     match e {
-        E::InvalidParameter { .. }
-        | E::HingeViolated { .. }
-        | E::WrongLength { .. }
-        | E::NonFinite { .. }
-        | E::Scenario { .. } => InputError::new_err(msg),
-        E::LrapSingular { .. }
-        | E::OrthogonalLinks { .. }
-        | E::PlanSingular { .. }
-        | E::Unreachable { .. }
-        | E::KinematicSingularity { .. } => SingularityError::new_err(msg),
-        E::LimitViolated { .. } => LimitError::new_err(msg),
-        E::StepSizeUnderflow { .. }
-        | E::StepSizeCollapsed { .. }
-        | E::StepBudget { .. }
-        | E::TooManySteps { .. }
-        | E::SimulationStopped { .. }
-        | E::AccelerationLimit { .. } => SimulationError::new_err(msg),
-        E::Overflow { .. } | E::NotPositiveDefinite { .. } => NumericalError::new_err(msg),
-        E::Io { .. } => FileError::new_err(msg),
+        E::Input(
+            I::InvalidParameter { .. } | I::HingeViolated { .. } | I::WrongLength { .. } | I::NonFinite { .. },
+        )
+        | E::File(F::Scenario { .. }) => InputError::new_err(msg),
+        E::Map(
+            M::LrapSingular { .. } | M::OrthogonalLinks { .. } | M::Unreachable { .. } | M::KinematicSingularity { .. },
+        )
+        | E::Plan(P::PlanSingular { .. }) => SingularityError::new_err(msg),
+        E::Plan(P::LimitViolated { .. }) => LimitError::new_err(msg),
+        E::Sim(
+            S::StepSizeUnderflow { .. }
+            | S::StepSizeCollapsed { .. }
+            | S::StepBudget { .. }
+            | S::TooManySteps { .. }
+            | S::SimulationStopped { .. }
+            | S::AccelerationLimit { .. },
+        ) => SimulationError::new_err(msg),
+        E::Map(M::Overflow { .. } | M::NotPositiveDefinite { .. }) => NumericalError::new_err(msg),
+        E::File(F::Io { .. } | F::Stream { .. }) => FileError::new_err(msg),
     }
 }
 
 /// An `anyhow` error from the application layer (`xynr robust`): the class of the runtime error
-/// at its root when there is one, with the whole context chain as the message.
+/// at its root when there is one, with the whole context chain as the message (each cause once).
 pub fn anyhow_to_py(e: anyhow::Error) -> PyErr {
-    let msg = format!("{e:#}");
+    let msg = runtime::chain_message(e.chain());
     match e.chain().find_map(|c| c.downcast_ref::<E>()) {
-        Some(root) => {
-            let class = to_py(root.clone());
-            Python::attach(|py| PyErr::from_type(class.get_type(py), msg))
-        }
+        Some(root) => raise_as(root, msg),
         None => XynrError::new_err(msg),
     }
 }

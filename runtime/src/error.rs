@@ -1,11 +1,40 @@
-//! The library's error type: every failure names the quantity, the link or time, and a fix.
+//! The library's errors, one thiserror enum per layer joined under [`XynrError`] by `#[from]`;
+//! every failure names the quantity, the link or time, and a fix.
+//!
+//! The layers follow the code's: [`InputError`] (a field or an array is wrong), [`MapError`] (a
+//! map of the model is undefined or breaks down at a state), [`PlanError`] (a planned motion is
+//! infeasible), [`SimError`] (an integrator or the closed loop failed) and [`FileError`] (a file
+//! or stream could not be read, written or parsed). A function whose failures all lie in one layer
+//! may return that layer's error; `?` lifts it into [`XynrError`].
 
+use std::path::PathBuf;
 use thiserror::Error;
 
-/// Errors returned by the `runtime` library. Variants carry the numbers involved so a caller
-/// can report or recover without parsing the message.
-#[derive(Debug, Error, Clone, PartialEq)]
+/// Errors returned by the `runtime` library: one variant per layer, each displayed (and
+/// `source()`d) exactly as the layer's error it wraps.
+#[derive(Debug, Error, PartialEq)]
 pub enum XynrError {
+    /// A field, a robot's data or an array is wrong.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// A map of the model is undefined or breaks down at the given state.
+    #[error(transparent)]
+    Map(#[from] MapError),
+    /// A planned motion is infeasible.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// An integrator or the closed loop failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A file or stream could not be read, written or parsed.
+    #[error(transparent)]
+    File(#[from] FileError),
+}
+
+/// Bad input: the variants carry the field and the numbers involved so a caller can report or
+/// recover without parsing the message.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum InputError {
     /// A physical parameter is out of range (non-finite, non-positive, or inconsistent).
     #[error("{field}: {message}")]
     InvalidParameter { field: String, message: String },
@@ -45,7 +74,12 @@ pub enum XynrError {
         index: usize,
         value: f64,
     },
+}
 
+/// A map of the model (the base's kinematics, the flat map and its inverses, Eq. (10)'s mass
+/// matrix) is undefined or breaks down at the given state.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum MapError {
     /// An LRAP acceleration zeta_i^(0) vanishes (dynamic singularity, paper Eq. 36-39).
     #[error(
         "dynamic singularity: LRAP acceleration zeta_{link}^(0) = {value:.3e} is (near) zero; \
@@ -72,6 +106,47 @@ pub enum XynrError {
     )]
     NotPositiveDefinite { what: &'static str, row: usize },
 
+    /// The actuated base cannot place the first passive joint at the requested point.
+    #[error("base point ({x}, {y}) is unreachable: {reason}")]
+    Unreachable { x: f64, y: f64, reason: String },
+
+    /// The actuated base's Jacobian is (nearly) singular, so joint rates are undefined.
+    #[error("{kind} base at a kinematic singularity (Jacobian determinant {det:.3e}): {hint}")]
+    KinematicSingularity { kind: &'static str, det: f64, hint: String },
+}
+
+/// A planned motion is infeasible: it meets a singularity or breaks a `[plan.limits]` bound.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PlanError {
+    /// A planned trajectory passes through a singularity (LRAP acceleration zero or orthogonal links).
+    #[error("plan infeasible: {quantity} of link {link} reaches zero at t = {time:.6} s (value {value:.3e}); {hint}")]
+    PlanSingular {
+        quantity: &'static str,
+        link: usize,
+        time: f64,
+        value: f64,
+        hint: String,
+    },
+
+    /// The nominal plan breaks a `[plan.limits]` bound: which, where it first crosses, and its peak.
+    #[error(
+        "plan violates plan.limits.{limit}: {quantity} {relation} the bound {bound} from t = {first:.6} s, reaching {value:.6e} at t = {time:.6} s; \
+         use a longer plan.duration (or duration = \"shortest\"), or relax plan.limits.{limit}"
+    )]
+    LimitViolated {
+        limit: &'static str,
+        quantity: String,
+        first: f64,
+        time: f64,
+        value: f64,
+        bound: f64,
+        relation: &'static str,
+    },
+}
+
+/// An integrator or the closed loop failed, or the closed loop stopped near a singularity.
+#[derive(Debug, Error, PartialEq)]
+pub enum SimError {
     /// The adaptive integrator needed a step smaller than its minimum.
     #[error(
         "integration failed at t = {t}: step size {h:.3e} fell below the minimum {h_min:.3e} ({reason}); \
@@ -105,61 +180,162 @@ pub enum XynrError {
     )]
     TooManySteps { t: f64, t1: f64, steps: usize },
 
-    /// The actuated base cannot place the first passive joint at the requested point.
-    #[error("base point ({x}, {y}) is unreachable: {reason}")]
-    Unreachable { x: f64, y: f64, reason: String },
+    /// The commanded base acceleration ran away (the state is near a singularity).
+    #[error("commanded |a| = {value:.3e} m/s^2 exceeds the limit {limit:.3e} m/s^2: the state is near a singularity (start closer to the path, use slower poles, or raise sim.max_accel)")]
+    AccelerationLimit { value: f64, limit: f64 },
 
-    /// The actuated base's Jacobian is (nearly) singular, so joint rates are undefined.
-    #[error("{kind} base at a kinematic singularity (Jacobian determinant {det:.3e}): {hint}")]
-    KinematicSingularity { kind: &'static str, det: f64, hint: String },
-    /// A planned trajectory passes through a singularity (LRAP acceleration zero or orthogonal links).
-    #[error("plan infeasible: {quantity} of link {link} reaches zero at t = {time:.6} s (value {value:.3e}); {hint}")]
-    PlanSingular {
-        quantity: &'static str,
-        link: usize,
-        time: f64,
-        value: f64,
-        hint: String,
-    },
-
-    /// The nominal plan breaks a `[plan.limits]` bound: which, where it first crosses, and its peak.
-    #[error(
-        "plan violates plan.limits.{limit}: {quantity} {relation} the bound {bound} from t = {first:.6} s, reaching {value:.6e} at t = {time:.6} s; \
-         use a longer plan.duration (or duration = \"shortest\"), or relax plan.limits.{limit}"
-    )]
-    LimitViolated {
-        limit: &'static str,
-        quantity: String,
-        first: f64,
-        time: f64,
-        value: f64,
-        bound: f64,
-        relation: &'static str,
-    },
-
-    /// The closed-loop simulation stopped because the state neared a singularity.
+    /// The closed-loop simulation stopped because the state neared a singularity; `source` is
+    /// what the loop met there (any layer's error).
     #[error("simulation stopped at t = {time:.6} s: {source}")]
     SimulationStopped { time: f64, source: Box<XynrError> },
-    /// Reading or writing an output or input failed (the operating system's message is kept as
-    /// text so the error stays `Clone` and comparable).
-    #[error("{what}: cannot {action}: {message}")]
+}
+
+/// A file or stream could not be read, written or parsed. The operating system's error is kept
+/// whole, as the `source()`, so a caller can test its kind.
+#[derive(Debug, Error)]
+pub enum FileError {
+    /// Reading or writing the file at `path` failed.
+    #[error("{}: cannot {action}: {source}", path.display())]
     Io {
-        what: String,
+        path: PathBuf,
         action: &'static str,
-        message: String,
+        source: std::io::Error,
+    },
+    /// Writing to a stream the library was handed (it has no path) failed; `what` names it.
+    #[error("{what}: cannot {action}: {source}")]
+    Stream {
+        what: &'static str,
+        action: &'static str,
+        source: std::io::Error,
     },
     /// A scenario file is not valid TOML or has the wrong shape (unknown key, wrong type).
     #[error("{file}: {message}")]
     Scenario { file: String, message: String },
-    /// The commanded base acceleration ran away (the state is near a singularity).
-    #[error("commanded |a| = {value:.3e} m/s^2 exceeds the limit {limit:.3e} m/s^2: the state is near a singularity (start closer to the path, use slower poles, or raise sim.max_accel)")]
-    AccelerationLimit { value: f64, limit: f64 },
 }
 
-/// The robot-size part of a [`XynrError::WrongLength`] message.
+/// Two I/O errors are equal when they name the same file or stream and action and their
+/// operating-system errors have the same kind and message (`std::io::Error` has no `==`: its
+/// custom payloads need not be comparable).
+impl PartialEq for FileError {
+    fn eq(&self, other: &Self) -> bool {
+        let same_io = |a: &std::io::Error, b: &std::io::Error| a.kind() == b.kind() && a.to_string() == b.to_string();
+        match (self, other) {
+            (
+                FileError::Io { path, action, source },
+                FileError::Io {
+                    path: p,
+                    action: a,
+                    source: s,
+                },
+            ) => path == p && action == a && same_io(source, s),
+            (
+                FileError::Stream { what, action, source },
+                FileError::Stream {
+                    what: w,
+                    action: a,
+                    source: s,
+                },
+            ) => what == w && action == a && same_io(source, s),
+            (FileError::Scenario { file, message }, FileError::Scenario { file: f, message: m }) => {
+                file == f && message == m
+            }
+            _ => false,
+        }
+    }
+}
+
+/// The robot-size part of an [`InputError::WrongLength`] message.
 fn for_links(n: Option<usize>) -> String {
     n.map(|n| format!(" for n = {n} passive links")).unwrap_or_default()
 }
 
 /// Library result alias.
 pub type Result<T> = std::result::Result<T, XynrError>;
+
+/// The message of an error and its `source()` chain joined by ": ", leaving out a cause whose
+/// text its parent already ends with (the layers quote their cause: an I/O error, the reason a
+/// simulation stopped), so that no cause is printed twice.
+pub fn chain_message<'a>(chain: impl IntoIterator<Item = &'a (dyn std::error::Error + 'static)>) -> String {
+    let mut out = String::new();
+    let mut last = String::new();
+    for e in chain {
+        let text = e.to_string();
+        if last.ends_with(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+        last = text;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    #[test]
+    fn io_error_keeps_the_os_error_and_the_path_as_source_and_message() {
+        let e: XynrError = FileError::Io {
+            path: PathBuf::from("/no/such/dir/run.csv"),
+            action: "write",
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        }
+        .into();
+        assert_eq!(e.to_string(), "/no/such/dir/run.csv: cannot write: no such file");
+        let io = e
+            .source()
+            .and_then(|s| s.downcast_ref::<std::io::Error>())
+            .expect("io source");
+        assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
+        assert_eq!(
+            chain_message(std::iter::successors(Some(&e as &dyn std::error::Error), |e| (*e).source())),
+            e.to_string()
+        );
+    }
+
+    #[test]
+    fn a_stopped_simulation_has_its_cause_as_source_through_the_layers() {
+        let cause: XynrError = MapError::LrapSingular { link: 2, value: 1e-9 }.into();
+        let e: XynrError = SimError::SimulationStopped {
+            time: 1.5,
+            source: Box::new(cause),
+        }
+        .into();
+        assert!(
+            e.to_string()
+                .starts_with("simulation stopped at t = 1.500000 s: dynamic singularity"),
+            "{e}"
+        );
+        // the cause is held boxed (the type is recursive), so `source()` is the box
+        let src = e
+            .source()
+            .and_then(|s| s.downcast_ref::<Box<XynrError>>())
+            .expect("cause");
+        assert!(matches!(**src, XynrError::Map(MapError::LrapSingular { link: 2, .. })));
+        let chain: Vec<&dyn std::error::Error> =
+            std::iter::successors(Some(&e as &dyn std::error::Error), |e| (*e).source()).collect();
+        assert_eq!(chain.len(), 2);
+        assert_eq!(chain_message(chain), e.to_string());
+    }
+
+    #[test]
+    fn chain_message_keeps_causes_not_already_quoted() {
+        /// A context that names its cause only through `source()`.
+        #[derive(Debug, Error)]
+        #[error("scenario a.toml")]
+        struct Context(#[source] XynrError);
+        let e = Context(
+            InputError::InvalidParameter {
+                field: "plan.duration".into(),
+                message: "must be positive".into(),
+            }
+            .into(),
+        );
+        let chain = std::iter::successors(Some(&e as &dyn std::error::Error), |e| (*e).source());
+        assert_eq!(chain_message(chain), "scenario a.toml: plan.duration: must be positive");
+    }
+}

@@ -45,7 +45,7 @@ pub mod plan;
 pub mod sim;
 pub mod validate;
 
-pub use error::{Result, XynrError};
+pub use error::{chain_message, FileError, InputError, MapError, PlanError, Result, SimError, XynrError};
 pub use maps::generic::Generic;
 pub use maps::{ControlOutput, FlatOutput};
 pub use model::robot::{PassiveLink, Robot};

@@ -45,8 +45,8 @@ fn main() {
         Cmd::Bench(a) => bench::main(a),
     });
     if let Err(e) = result {
-        // one clear line (causes joined), never a backtrace
-        let msg = e.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ");
+        // one clear line (causes joined, each once), never a backtrace
+        let msg = runtime::chain_message(e.chain());
         eprintln!("error: {msg}");
         std::process::exit(1);
     }

@@ -1,17 +1,19 @@
 //! The input checks every layer shares: finiteness, lengths and positivity, each failing with
 //! an error that names the quantity.
 
+use crate::error::{InputError, MapError};
 use crate::error::{Result, XynrError};
 
 /// A slice handed to a generic routine (integrator, plant state) must have `expected` values.
 pub fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
     if expected != got {
-        return Err(XynrError::WrongLength {
+        return Err(InputError::WrongLength {
             what,
             expected,
             got,
             n: None,
-        });
+        }
+        .into());
     }
     Ok(())
 }
@@ -19,11 +21,12 @@ pub fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> 
 /// Every value must be finite; the error names the first that is not, with its index.
 pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(XynrError::NonFinite {
+        Some(index) => Err(InputError::NonFinite {
             what,
             index,
             value: values[index],
-        }),
+        }
+        .into()),
         None => Ok(()),
     }
 }
@@ -33,12 +36,13 @@ pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
 /// Checks a slice length and that every entry is finite.
 pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Result<()> {
     if v.len() != expected {
-        return Err(XynrError::WrongLength {
+        return Err(InputError::WrongLength {
             what,
             n: Some(n),
             expected,
             got: v.len(),
-        });
+        }
+        .into());
     }
     // the branch-free pass on every call; the search for the culprit only when one exists
     if all_finite(v) {
@@ -80,7 +84,7 @@ pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
     if all_finite(v) {
         Ok(())
     } else {
-        Err(XynrError::Overflow { what })
+        Err(MapError::Overflow { what }.into())
     }
 }
 
@@ -88,10 +92,11 @@ pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
 
 /// An `InvalidParameter` error for a scenario field.
 pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrError {
-    XynrError::InvalidParameter {
+    InputError::InvalidParameter {
         field: field.into(),
         message: message.into(),
     }
+    .into()
 }
 
 /// A scenario field must be a finite number.
@@ -137,29 +142,30 @@ mod tests {
     #[test]
     fn each_check_names_what_failed() {
         assert!(
-            matches!(field_positive("robot.passive[0].mass", 0.0), Err(XynrError::InvalidParameter { field, .. }) if field == "robot.passive[0].mass")
+            matches!(field_positive("robot.passive[0].mass", 0.0), Err(XynrError::Input(InputError::InvalidParameter { field, .. })) if field == "robot.passive[0].mass")
         );
         assert!(
-            matches!(field_positive("m", f64::NAN), Err(XynrError::InvalidParameter { message, .. }) if message.contains("finite"))
+            matches!(field_positive("m", f64::NAN), Err(XynrError::Input(InputError::InvalidParameter { message, .. })) if message.contains("finite"))
         );
         assert!(field_positive("m", 1e-300).is_ok());
         assert_eq!(
             check_len("state", 3, 4),
-            Err(XynrError::WrongLength {
+            Err(InputError::WrongLength {
                 what: "state",
                 expected: 3,
                 got: 4,
                 n: None
-            })
+            }
+            .into())
         );
         assert!(check_len("state", 3, 3).is_ok());
         assert!(matches!(
             check_finite("theta", &[0.0, f64::INFINITY, f64::NAN]),
-            Err(XynrError::NonFinite {
+            Err(XynrError::Input(InputError::NonFinite {
                 what: "theta",
                 index: 1,
                 ..
-            })
+            }))
         ));
         assert!(check_finite("theta", &[0.0, -1.0]).is_ok());
     }

@@ -26,6 +26,7 @@ use proptest::prelude::*;
 use rand::Rng;
 use runtime::maps::specialised::{FlatMaps, Generated};
 use runtime::maps::TrackStep;
+use runtime::MapError;
 use runtime::{ControlOutput, FlatOutput, Generic, Robot, XynrError};
 
 const TOL: f64 = 1e-10;
@@ -109,10 +110,14 @@ fn near_angle(a: f64, b: f64, tol: f64, what: &str) {
 /// (both are tiny near a singularity and computed in a different order).
 fn same_error(got: &XynrError, want: &XynrError, what: &str) {
     let ok = match (got, want) {
-        (XynrError::LrapSingular { link: a, value: x }, XynrError::LrapSingular { link: b, value: y })
-        | (XynrError::OrthogonalLinks { link: a, cos: x }, XynrError::OrthogonalLinks { link: b, cos: y }) => {
-            a == b && relative_eq!(*x, *y, epsilon = 1e-12, max_relative = 1e-6)
-        }
+        (
+            XynrError::Map(MapError::LrapSingular { link: a, value: x }),
+            XynrError::Map(MapError::LrapSingular { link: b, value: y }),
+        )
+        | (
+            XynrError::Map(MapError::OrthogonalLinks { link: a, cos: x }),
+            XynrError::Map(MapError::OrthogonalLinks { link: b, cos: y }),
+        ) => a == b && relative_eq!(*x, *y, epsilon = 1e-12, max_relative = 1e-6),
         (a, b) => a == b,
     };
     assert!(ok, "{what}: generated {got:?} vs generic {want:?}");
@@ -120,9 +125,9 @@ fn same_error(got: &XynrError, want: &XynrError, what: &str) {
 
 fn guard_error(g: Guard) -> XynrError {
     match g {
-        Guard::Lrap { link, value } => XynrError::LrapSingular { link, value },
-        Guard::Orthogonal { link, cos } => XynrError::OrthogonalLinks { link, cos },
-        Guard::Overflow => XynrError::Overflow { what: "flat map" },
+        Guard::Lrap { link, value } => MapError::LrapSingular { link, value }.into(),
+        Guard::Orthogonal { link, cos } => MapError::OrthogonalLinks { link, cos }.into(),
+        Guard::Overflow => MapError::Overflow { what: "flat map" }.into(),
     }
 }
 
@@ -346,10 +351,13 @@ fn singular_inputs_give_the_generic_errors<M: Module>() {
             "track_step",
         );
         if n >= 2 && (s[3] - s[2] - std::f64::consts::FRAC_PI_2).abs() < 1e-15 {
-            assert!(matches!(want, XynrError::OrthogonalLinks { link: 1, .. }), "{want:?}");
+            assert!(
+                matches!(want, XynrError::Map(MapError::OrthogonalLinks { link: 1, .. })),
+                "{want:?}"
+            );
         } else {
             assert!(
-                matches!(want, XynrError::LrapSingular { link, .. } if link == n),
+                matches!(want, XynrError::Map(MapError::LrapSingular { link, .. }) if link == n),
                 "{want:?}"
             );
         }
@@ -364,7 +372,7 @@ fn singular_inputs_give_the_generic_errors<M: Module>() {
     let (mut a, mut b) = (FlatOutput::new(n), FlatOutput::new(n));
     let want = gm.flat_map_into(&sigma, &cx, &cy, &mut a).unwrap_err();
     assert!(
-        matches!(want, XynrError::LrapSingular { link, .. } if link == n),
+        matches!(want, XynrError::Map(MapError::LrapSingular { link, .. }) if link == n),
         "{want:?}"
     );
     same_error(

@@ -43,6 +43,7 @@ use runtime::model::plant::ChainPlant;
 use runtime::plan::planner::{gains_from_poles, Plan};
 use runtime::sim::integrate::{Dopri5, Dopri5Options, Rk4};
 use runtime::sim::simulate::{track, Sample, StopLimits, TrackConfig, MAX_STEPS};
+use runtime::InputError;
 use runtime::{Generic, PassiveLink, Robot, XynrError};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -614,7 +615,7 @@ proptest! {
         let resize = |v: &mut Vec<f64>| v.resize((v.len() as isize + delta).max(0) as usize, 0.0);
         let regular = |s: &mut Vec<f64>| s[2 * n + 4] = 1.0;
         let wrong = |r: runtime::Result<()>, what: &str| -> TestResult {
-            prop_assert!(matches!(r, Err(XynrError::WrongLength { .. })), "{}: {what} of the wrong length gave {r:?}", m_kind(which));
+            prop_assert!(matches!(r, Err(XynrError::Input(InputError::WrongLength { .. }))), "{}: {what} of the wrong length gave {r:?}", m_kind(which));
             Ok(())
         };
         let mut jet = vec![0.0; flat_jet_len(n)];
@@ -1723,7 +1724,7 @@ fn regression_generic_flat_map_into_small_output() {
     let jet = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
     assert!(matches!(
         gm.flat_map_into(&[1.0, 1.0], &jet, &jet, &mut small),
-        Err(XynrError::WrongLength { .. })
+        Err(XynrError::Input(InputError::WrongLength { .. }))
     ));
 }
 

@@ -5,6 +5,7 @@
 use runtime::app::resolve::resolve;
 use runtime::app::scenario::Scenario;
 use runtime::plan::optimize::MAX_EXTRA;
+use runtime::InputError;
 use runtime::XynrError;
 
 const OPTIMISED: &str = include_str!("../../scenarios/gravity-optimised.toml");
@@ -24,7 +25,7 @@ fn with_section(section: &str) -> String {
 /// The field and message of the error that parsing `section` gives.
 fn parse_error(section: &str) -> (String, String) {
     match Scenario::parse("s.toml", &with_section(section)) {
-        Err(XynrError::InvalidParameter { field, message }) => (field, message),
+        Err(XynrError::Input(InputError::InvalidParameter { field, message })) => (field, message),
         Err(e) => panic!("{section}: expected a field error, got {e}"),
         Ok(_) => panic!("{section}: accepted"),
     }

@@ -7,6 +7,7 @@ use runtime::app::resolve::resolve;
 use runtime::app::scenario::Scenario;
 use runtime::plan::limits::{plan_and_check, LimitCheck, Limits};
 use runtime::plan::planner::{Plan, Via};
+use runtime::PlanError;
 use runtime::{FlatOutput, Generic, XynrError};
 
 const SHORTEST: &str = include_str!("../../scenarios/limits-shortest.toml");
@@ -62,13 +63,13 @@ fn accel_peak_between_samples_is_found_and_crossing_bisected() {
     };
     let mut check = LimitCheck::new(&sc.robot, &sc.base, &tight).unwrap();
     match check.check(&plan, &mut gm).unwrap_err() {
-        XynrError::LimitViolated {
+        XynrError::Plan(PlanError::LimitViolated {
             limit,
             first,
             time,
             value,
             ..
-        } => {
+        }) => {
             assert_eq!(limit, "accel");
             assert!(
                 value > bound && first <= time,
@@ -98,7 +99,7 @@ fn accel_peak_between_samples_is_found_and_crossing_bisected() {
     .unwrap();
     let err = check.check(&plan, &mut gm).unwrap_err();
     let msg = err.to_string();
-    let XynrError::LimitViolated { first, .. } = err else {
+    let XynrError::Plan(PlanError::LimitViolated { first, .. }) = err else {
         panic!("wrong error {msg}")
     };
     assert!(
@@ -135,7 +136,7 @@ fn shortest_duration_is_minimal() {
     );
     for t in [0.98 * s.duration, s.infeasible_below] {
         match plan_and_check(&mut gm, &mut check, &sc.start, &sc.goal, t, &[]) {
-            Err(XynrError::LimitViolated { limit, .. }) => assert_eq!(limit, usage[0].channel.limit),
+            Err(XynrError::Plan(PlanError::LimitViolated { limit, .. })) => assert_eq!(limit, usage[0].channel.limit),
             Err(e) => panic!("T = {t}: wrong error {e}"),
             Ok(_) => panic!("T = {t} < T* = {} meets every limit", s.duration),
         }

@@ -3,6 +3,7 @@
 
 use runtime::plan::planner::Plan;
 use runtime::sim::simulate::{track, Method, TrackConfig};
+use runtime::PlanError;
 use runtime::{Generic, Robot, XynrError};
 use xynr_tests::*;
 
@@ -109,7 +110,7 @@ fn singular_plan_is_reported_at_the_first_zero() {
         let err = plan.check_feasible(&mut gm).unwrap_err();
         let msg = err.to_string();
         match err {
-            XynrError::PlanSingular { time, quantity, .. } => {
+            XynrError::Plan(PlanError::PlanSingular { time, quantity, .. }) => {
                 assert_relative_eq!(time, lo, epsilon = 1e-6, max_relative = 0.0);
                 assert!(quantity.contains("zeta"), "{msg}");
                 assert!(msg.contains("longer duration"), "the message suggests a fix: {msg}");

@@ -1,6 +1,7 @@
 //! Singular inputs give errors, never NaN: ζ_n^(0) = 0, orthogonal links, CP'' = −g, non-finite input.
 
 use runtime::{FlatOutput, Generic, Robot, XynrError};
+use runtime::{InputError, MapError};
 use xynr_tests::*;
 
 #[test]
@@ -11,10 +12,10 @@ fn zero_zeta_is_a_dynamic_singularity() {
         let mut gm = Generic::new(&robot).unwrap();
         let mut s = random_state(&mut r, n);
         s[2 * n + 4] = 0.0;
-        assert!(matches!(gm.state_to_flat(&s), Err(XynrError::LrapSingular { link, .. }) if link == n));
+        assert!(matches!(gm.state_to_flat(&s), Err(XynrError::Map(MapError::LrapSingular { link, .. })) if link == n));
         assert!(matches!(
             gm.controller(&s, [1.0, 1.0]),
-            Err(XynrError::LrapSingular { .. })
+            Err(XynrError::Map(MapError::LrapSingular { .. }))
         ));
     }
 }
@@ -28,7 +29,10 @@ fn orthogonal_links_are_a_configuration_singularity() {
         let mut s = random_state(&mut r, n);
         s[3] = s[2] + std::f64::consts::FRAC_PI_2;
         let err = gm.controller(&s, [0.0, 0.0]).unwrap_err();
-        assert!(matches!(err, XynrError::OrthogonalLinks { link: 1, .. }), "{err}");
+        assert!(
+            matches!(err, XynrError::Map(MapError::OrthogonalLinks { link: 1, .. })),
+            "{err}"
+        );
         assert!(gm.state_to_flat(&s).is_err());
     }
 }
@@ -44,7 +48,10 @@ fn free_fall_flat_output_is_singular() {
     let err = gm
         .flat_map_into(&[1.0, 1.0], &cx, &cy, &mut FlatOutput::new(2))
         .unwrap_err();
-    assert!(matches!(err, XynrError::LrapSingular { link: 2, .. }), "{err}");
+    assert!(
+        matches!(err, XynrError::Map(MapError::LrapSingular { link: 2, .. })),
+        "{err}"
+    );
 }
 
 #[test]
@@ -55,12 +62,15 @@ fn non_finite_and_wrong_length_inputs_are_errors() {
     s[4] = f64::NAN;
     assert!(matches!(
         gm.controller(&s, [0.0, 0.0]),
-        Err(XynrError::NonFinite { index: 4, .. })
+        Err(XynrError::Input(InputError::NonFinite { index: 4, .. }))
     ));
-    assert!(matches!(gm.state_to_flat(&s[..10]), Err(XynrError::WrongLength { .. })));
+    assert!(matches!(
+        gm.state_to_flat(&s[..10]),
+        Err(XynrError::Input(InputError::WrongLength { .. }))
+    ));
     assert!(matches!(
         gm.flat_map(&[0.0; 7], &[0.0; 6]),
-        Err(XynrError::WrongLength { .. })
+        Err(XynrError::Input(InputError::WrongLength { .. }))
     ));
 }
 
@@ -83,7 +93,9 @@ fn near_singular_states_stay_finite() {
                 Err(e) => assert!(
                     matches!(
                         e,
-                        XynrError::LrapSingular { .. } | XynrError::OrthogonalLinks { .. } | XynrError::Overflow { .. }
+                        XynrError::Map(MapError::LrapSingular { .. })
+                            | XynrError::Map(MapError::OrthogonalLinks { .. })
+                            | XynrError::Map(MapError::Overflow { .. })
                     ),
                     "n={n} eps={eps}: unexpected error {e}"
                 ),

@@ -12,6 +12,7 @@
 
 mod common;
 use common::*;
+use runtime::InputError;
 
 use proptest::prelude::*;
 use rand::Rng;
@@ -192,7 +193,7 @@ fn errors_match_the_sequential_route() {
             let got = fused(m.as_mut(), &c.state, [&bad, reference[1]], &c.gains);
             let want = sequential(m.as_mut(), &c.state, [&bad, reference[1]], &c.gains);
             assert!(
-                matches!(got, Err(XynrError::NonFinite { what: "u", .. })),
+                matches!(got, Err(XynrError::Input(InputError::NonFinite { what: "u", .. }))),
                 "n = {n}: {got:?}"
             );
             // (Debug text: the error carries the NaN, and NaN != NaN.)
@@ -213,11 +214,11 @@ fn errors_match_the_sequential_route() {
             // Wrong lengths.
             assert!(matches!(
                 fused(m.as_mut(), &c.state, [&c.reference[0][1..], reference[1]], &c.gains),
-                Err(XynrError::WrongLength { what: "reference", .. })
+                Err(XynrError::Input(InputError::WrongLength { what: "reference", .. }))
             ));
             assert!(matches!(
                 fused(m.as_mut(), &c.state, reference, &c.gains[1..]),
-                Err(XynrError::WrongLength { what: "gains", .. })
+                Err(XynrError::Input(InputError::WrongLength { what: "gains", .. }))
             ));
             let mut out = TrackStep::new(n + 1);
             assert!(m.track_step_into(&c.state, reference, &c.gains, &mut out).is_err());

@@ -6,6 +6,7 @@
 //! integrators' work–precision (error against a tight reference, against wall time).
 //! The criterion benchmarks in `runtime/benches/` measure the same with statistics.
 
+use crate::error::InputError;
 use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
 
 use crate::app::casadi::{library_path, CasadiFlatMap};
@@ -180,11 +181,14 @@ pub struct Raw<M: Module> {
 impl<M: Module> Raw<M> {
     /// M's arrays of `inp`; `WrongLength` when `inp` is not for M's n.
     pub fn new(inp: &Inputs) -> Result<Self> {
-        let bad = || crate::XynrError::WrongLength {
-            what: "benchmark inputs",
-            n: Some(inp.robot.n()),
-            expected: M::N,
-            got: inp.robot.n(),
+        let bad = || {
+            InputError::WrongLength {
+                what: "benchmark inputs",
+                n: Some(inp.robot.n()),
+                expected: M::N,
+                got: inp.robot.n(),
+            }
+            .into()
         };
         let g = Generated::<M>::new(&inp.robot)?;
         let arr = |v: &[f64]| M::FlatJet::from_ref(v).copied().ok_or_else(bad);
@@ -499,10 +503,11 @@ pub fn integrate(quick: bool, mut report: impl FnMut(&IntegrateResult)) -> Resul
             },
         )?;
         if !ok {
-            return Err(crate::XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "bench integrate".into(),
                 message: format!("the reference run of {file} stopped"),
-            });
+            }
+            .into());
         }
         let dts: &[f64] = if quick {
             &[2e-3, 1e-3, 2.5e-4]

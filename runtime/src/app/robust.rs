@@ -20,6 +20,7 @@
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::scenario::Scenario;
 use crate::error::XynrError;
+use crate::error::{InputError, SimError};
 use crate::maps::specialised::Impl;
 use crate::model::plant::ChainPlant;
 use crate::sim::perturb::{splitmix64, unit, Perturbation, Pulse};
@@ -131,13 +132,16 @@ impl Spec {
     pub fn for_scenario(sc: &Scenario, quick: bool) -> crate::error::Result<Spec> {
         let mut s = Spec::defaults(quick);
         let Some(table) = &sc.robust else { return Ok(s) };
-        let raw: RawRobust = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| XynrError::InvalidParameter {
+        let raw: RawRobust = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| InputError::InvalidParameter {
             field: "robust".into(),
             message: format!("{}; the keys are threshold, points, quick_points, mass, com, inertia, hinge, noise, noise_repetitions, lag, delay, period, push, push_repetitions", e.message().trim()),
         })?;
-        let inv = |field: &str, message: String| XynrError::InvalidParameter {
-            field: format!("robust.{field}"),
-            message,
+        let inv = |field: &str, message: String| {
+            InputError::InvalidParameter {
+                field: format!("robust.{field}"),
+                message,
+            }
+            .into()
         };
         if let Some(t) = raw.threshold {
             if !(t.is_finite() && t > 0.0) {
@@ -337,13 +341,14 @@ pub fn pulses(resolved: &Resolved, value: f64, seed: u64) -> crate::error::Resul
     let (sc, duration) = (&resolved.scenario, resolved.duration());
     let (lo, hi) = (1.0, duration - 4.0);
     if hi - lo < 2.0 {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "plan.duration".into(),
             message: format!(
                 "the pushes criterion places three pulses 1 s apart in [1 s, T - 4 s] and needs T >= 7 s, got T = {} s",
                 duration
             ),
-        });
+        }
+        .into());
     }
     let plant = ChainPlant::from_robot(&sc.robot);
     let mut h = seed;
@@ -389,9 +394,12 @@ pub fn perturbation(resolved: &Resolved, trial: &Trial) -> crate::error::Result<
         Criterion::Model => {
             let mut links = sc.robot.links().to_vec();
             let mut spacing = sc.robot.l().to_vec();
-            let bad = || XynrError::InvalidParameter {
-                field: "robust".into(),
-                message: format!("unknown model parameter {}", trial.parameter),
+            let bad = || {
+                InputError::InvalidParameter {
+                    field: "robust".into(),
+                    message: format!("unknown model parameter {}", trial.parameter),
+                }
+                .into()
             };
             if let Some(rest) = trial.parameter.strip_prefix("hinge") {
                 let j: usize = rest.parse().map_err(|_| bad())?;
@@ -449,7 +457,9 @@ pub fn run_trial(resolved: &Resolved, cfg: &TrackConfig, spec: &Spec, trial: &Tr
         });
         let stop = match r {
             Ok(_) => None,
-            Err(XynrError::SimulationStopped { time, source }) => Some(format!("stopped at t = {time:.4} s: {source}")),
+            Err(XynrError::Sim(SimError::SimulationStopped { time, source })) => {
+                Some(format!("stopped at t = {time:.4} s: {source}"))
+            }
             Err(e) => Some(format!("failed: {e}")),
         };
         (last, if last.is_nan() && max == 0.0 { f64::NAN } else { max }, stop)

@@ -4,6 +4,7 @@
 //! and why.
 
 use crate::app::resolve::Resolved;
+use crate::error::{FileError, InputError, SimError};
 use crate::error::{Result, XynrError};
 use crate::maps::specialised::Impl;
 use crate::model::force::CartesianForce;
@@ -241,7 +242,7 @@ pub fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
     let sc = &resolved.scenario;
     let bytes = projected_csv_bytes(resolved);
     if bytes > limit {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "sim.dt".into(),
             message: format!(
                 "the CSV would hold {} rows, about {:.1} GB, above the {:.1} GB bound: raise sim.csv_every (now {}) to write every k-th step, or a larger sim.dt (now {:e} s); or raise the bound with --max-csv-gb",
@@ -251,7 +252,7 @@ pub fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
                 sc.csv_every,
                 sc.dt
             ),
-        });
+        }.into());
     }
     Ok(())
 }
@@ -271,13 +272,13 @@ pub fn check_floor(resolved: &Resolved) -> Result<()> {
         return Ok(());
     };
     if amp.deviation > HOPELESS_FLOOR {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "track.poles".into(),
             message: format!(
                 "with poles {poles:?} the predicted rounding floor is {:.1e} m (one ulp of {} at t = {:.4} s moves CP_n that far in the exact closed loop), so the run cannot meet its {:.0e} m self-check: use faster poles with a sim.dt that resolves them (`xynr check` prints the floor for poles scaled x2.5, x5 and x10; track.poles = \"auto\" picks them), or run anyway with --ignore-floor",
                 amp.deviation, amp.component, amp.time, RESIDUAL_TOLERANCE
             ),
-        });
+        }.into());
     }
     Ok(())
 }
@@ -305,10 +306,10 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
             plan.sigma()[i] * feas.min_lrap[i].0
         })
         .collect();
-    let io = |e: std::io::Error| XynrError::Io {
-        what: "the run's CSV".into(),
+    let io = |source: std::io::Error| FileError::Stream {
+        what: "the run's CSV",
         action: "write",
-        message: e.to_string(),
+        source,
     };
     writeln!(csv, "{}", csv_header(n)).map_err(io)?;
     let mut force = CartesianForce::new(ChainPlant::from_robot(&sc.robot), None)?;
@@ -360,7 +361,7 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
             Some(prev) => sc.base.inverse_near(p, prev),
             None => sc.base.inverse(p),
         }
-        .map_err(|e| XynrError::InvalidParameter {
+        .map_err(|e| InputError::InvalidParameter {
             field: "robot.base".into(),
             message: format!("the base point leaves the workspace at t = {}: {e}", s.t),
         })?;
@@ -381,7 +382,7 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
     }
     match result {
         Ok(_) => writeln!(csv, "{}", summary.footer()).map_err(io)?,
-        Err(XynrError::SimulationStopped { time, source }) => {
+        Err(XynrError::Sim(SimError::SimulationStopped { time, source })) => {
             summary.stopped = Some((time, source.to_string()));
             writeln!(csv, "{}", summary.footer()).map_err(io)?;
             writeln!(csv, "# stopped at t = {time}: {source}").map_err(io)?;

@@ -2,7 +2,8 @@
 //! before anything runs. Errors name the field (`robot.passive[1].inertia`) and what would fix it.
 //! Parsing never plans: [`crate::app::resolve`] turns a parsed scenario into its plan.
 
-use crate::error::{Result, XynrError};
+use crate::error::FileError;
+use crate::error::Result;
 use crate::maps::state_len;
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::{PassiveLink, Robot};
@@ -551,7 +552,7 @@ impl Scenario {
                 }
                 None => (0, 0),
             };
-            XynrError::Scenario {
+            FileError::Scenario {
                 file: format!("{file}, line {line}, column {col}"),
                 message: e.message().trim().replace('\n', " "),
             }

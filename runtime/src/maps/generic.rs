@@ -4,7 +4,8 @@
 //! benchmarked against, so it is written to be fast: every buffer lives in a workspace built
 //! once in [`Generic::new`], and no call allocates. The algorithm is `docs/ALGORITHM.md`.
 
-use crate::error::{Result, XynrError};
+use crate::error::Result;
+use crate::error::{InputError, MapError};
 use crate::maps::jet::{self, Scalar};
 use crate::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
 use crate::model::robot::Robot;
@@ -59,7 +60,7 @@ impl Generic {
         for i in 0..n.saturating_sub(1) {
             let d = dl[i * n + i + 1];
             if d.abs() <= 1e-12 * robot.l()[i + 1] {
-                return Err(XynrError::InvalidParameter {
+                return Err(InputError::InvalidParameter {
                     field: format!("robot.passive[{}]", i + 1),
                     message: format!(
                         "lambda_{},{} equals l_{} ({}); the LRAP recursion has no pivot, change this link's mass or centre of mass",
@@ -68,7 +69,7 @@ impl Generic {
                         i + 2,
                         robot.l()[i + 1]
                     ),
-                });
+                }.into());
             }
         }
         let w = 2 * n + 3;
@@ -174,12 +175,13 @@ impl Generic {
         check_input("cy", n, cy, flat_jet_len(n))?;
         check_input("sigma", n, sigma, n)?;
         if link >= n {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "link index",
                 n: Some(n),
                 expected: n,
                 got: link + 1,
-            });
+            }
+            .into());
         }
         let mut lrap = std::mem::take(&mut self.lrap);
         let res = self.lrap_chain(sigma, cx, cy, link + 1, &mut lrap);
@@ -240,15 +242,16 @@ impl Generic {
         for i in 0..n.saturating_sub(1) {
             let cos = self.c[i * w] * self.c[(i + 1) * w] + self.s[i * w] * self.s[(i + 1) * w];
             if !(cos.abs() > COS_EPS) {
-                return Err(XynrError::OrthogonalLinks { link: i + 1, cos });
+                return Err(MapError::OrthogonalLinks { link: i + 1, cos }.into());
             }
         }
         self.z[0] = state[Layout::new(n).zeta_at(0)];
         if !(self.z[0].abs() > ZETA_EPS) {
-            return Err(XynrError::LrapSingular {
+            return Err(MapError::LrapSingular {
                 link: n,
                 value: self.z[0],
-            });
+            }
+            .into());
         }
         self.z[1] = self.z_coeff(1, state[Layout::new(n).zeta_at(1)]);
         Ok(())
@@ -364,12 +367,13 @@ impl Generic {
         let n = self.n;
         let len = state_jet_len(n);
         if cx.len() != len || cy.len() != len {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "cx/cy",
                 n: Some(n),
                 expected: len,
                 got: cx.len().min(cy.len()),
-            });
+            }
+            .into());
         }
         self.load_state(state)?;
         self.taylor_schedule(state, false);
@@ -416,12 +420,13 @@ impl Generic {
     /// schedule runs: ζ_i^(0) = e_i · A_i(0) needs θ̈_{i+1..n} and nothing of higher order.
     pub fn lrap_of_state_into(&mut self, state: &[f64], out: &mut [f64]) -> Result<()> {
         if out.len() != self.n {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "LRAP output",
                 n: Some(self.n),
                 expected: self.n,
                 got: out.len(),
-            });
+            }
+            .into());
         }
         self.load_state(state)?;
         self.order2_round();
@@ -452,7 +457,7 @@ impl Generic {
     fn check_lrap(&self) -> Result<()> {
         for (i, &v) in self.lrap.iter().enumerate() {
             if !(v.abs() > ZETA_EPS) {
-                return Err(XynrError::LrapSingular { link: i + 1, value: v });
+                return Err(MapError::LrapSingular { link: i + 1, value: v }.into());
             }
         }
         Ok(())
@@ -502,12 +507,13 @@ impl Generic {
         let n = self.n;
         check_input("u", n, &u, 2)?;
         if out.zeta_dot.len() != 2 * n {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "zeta_dot",
                 n: Some(n),
                 expected: 2 * n,
                 got: out.zeta_dot.len(),
-            });
+            }
+            .into());
         }
         self.load_state(state)?;
         self.taylor_schedule(state, true);
@@ -623,10 +629,11 @@ impl Chain<'_> {
             }
             let mag = ws.sq[0].re().sqrt();
             if !(mag > ZETA_EPS) {
-                return Err(XynrError::LrapSingular {
+                return Err(MapError::LrapSingular {
                     link: i + 1,
                     value: mag,
-                });
+                }
+                .into());
             }
             jet::sqrt_into(&ws.sq[..len], &mut ws.zj[..len]);
             let sg = if sigma[i] < 0.0 { -1.0 } else { 1.0 };

@@ -3,6 +3,7 @@
 //! the emitted code tests each denominator where it computes it (returning a `Guard`), and the
 //! outputs are written straight into the caller's buffers and checked for overflow.
 
+use crate::error::{InputError, MapError};
 use generated::{Arr, ControllerOut, FlatMapOut, Guard, Module, TrackOut};
 
 use crate::error::{Result, XynrError};
@@ -78,38 +79,42 @@ fn tracking_law(reference: [&[f64]; 2], gains: &[f64], cp: &[Vec<f64>; 2]) -> [f
 fn check_track_shapes(n: usize, reference: [&[f64]; 2], gains: &[f64], out: &TrackStep) -> Result<()> {
     for r in reference {
         if r.len() != flat_jet_len(n) {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "reference",
                 n: Some(n),
                 expected: flat_jet_len(n),
                 got: r.len(),
-            });
+            }
+            .into());
         }
     }
     if gains.len() != state_jet_len(n) {
-        return Err(XynrError::WrongLength {
+        return Err(InputError::WrongLength {
             what: "gains",
             n: Some(n),
             expected: state_jet_len(n),
             got: gains.len(),
-        });
+        }
+        .into());
     }
     let len = state_jet_len(n);
     if out.cp[0].len() != len || out.cp[1].len() != len {
-        return Err(XynrError::WrongLength {
+        return Err(InputError::WrongLength {
             what: "cx/cy",
             n: Some(n),
             expected: len,
             got: out.cp[0].len().min(out.cp[1].len()),
-        });
+        }
+        .into());
     }
     if out.zeta_dot.len() != 2 * n {
-        return Err(XynrError::WrongLength {
+        return Err(InputError::WrongLength {
             what: "zeta_dot",
             n: Some(n),
             expected: 2 * n,
             got: out.zeta_dot.len(),
-        });
+        }
+        .into());
     }
     Ok(())
 }
@@ -139,13 +144,13 @@ pub fn select(robot: &Robot, which: Impl) -> Result<Box<dyn FlatMaps>> {
         Impl::Generated | Impl::Auto => match build_generated(robot)? {
             Some(g) => Ok(g),
             None if which == Impl::Auto => generic(),
-            None => Err(XynrError::InvalidParameter {
+            None => Err(InputError::InvalidParameter {
                 field: "impl".into(),
                 message: format!(
                     "no generated module for n = {n} (shipped: {:?}); run `cargo run -p codegen -- --n {n}` and rebuild, or use --impl generic",
                     shipped()
                 ),
-            }),
+            }.into()),
         },
     }
 }
@@ -177,9 +182,9 @@ impl FlatMaps for Generic {
 /// The library error for a guard an emitted function reported.
 fn guard_error(g: Guard) -> XynrError {
     match g {
-        Guard::Lrap { link, value } => XynrError::LrapSingular { link, value },
-        Guard::Orthogonal { link, cos } => XynrError::OrthogonalLinks { link, cos },
-        Guard::Overflow => XynrError::Overflow { what: "flat map" },
+        Guard::Lrap { link, value } => MapError::LrapSingular { link, value }.into(),
+        Guard::Orthogonal { link, cos } => MapError::OrthogonalLinks { link, cos }.into(),
+        Guard::Overflow => MapError::Overflow { what: "flat map" }.into(),
     }
 }
 
@@ -197,19 +202,22 @@ fn input<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A
         Some(a) if flags(a) == 0 => Ok(a),
         _ => Err(check_input(what, n, v, A::LEN)
             .err()
-            .unwrap_or(XynrError::Overflow { what })),
+            .unwrap_or(MapError::Overflow { what }.into())),
     }
 }
 
 /// A length-checked output buffer viewed as the module's array (no copy).
 fn output<'a, A: Arr>(what: &'static str, n: usize, v: &'a mut [f64]) -> Result<&'a mut A> {
     let got = v.len();
-    A::from_mut(v).ok_or(XynrError::WrongLength {
-        what,
-        n: Some(n),
-        expected: A::LEN,
-        got,
-    })
+    A::from_mut(v).ok_or(
+        InputError::WrongLength {
+            what,
+            n: Some(n),
+            expected: A::LEN,
+            got,
+        }
+        .into(),
+    )
 }
 
 /// The wrapper around one emitted module `M` (any n that `codegen` emitted): checks lengths and
@@ -225,16 +233,17 @@ impl<M: Module> Generated<M> {
     pub fn new(robot: &Robot) -> Result<Self> {
         let n = robot.n();
         if n != M::N {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "passive links",
                 n: Some(n),
                 expected: M::N,
                 got: n,
-            });
+            }
+            .into());
         }
         // Reuse the generic constructor's parameter checks (pivot λ ≠ l).
         Generic::new(robot)?;
-        let l = M::Links::from_ref(robot.l()).ok_or(XynrError::WrongLength {
+        let l = M::Links::from_ref(robot.l()).ok_or(InputError::WrongLength {
             what: "link spacings",
             n: Some(n),
             expected: M::N,
@@ -317,12 +326,13 @@ impl<M: Module> FlatMaps for Generated<M> {
         let n = M::N;
         let len = state_jet_len(n);
         if cx.len() != len || cy.len() != len {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "cx/cy",
                 n: Some(n),
                 expected: len,
                 got: cx.len().min(cy.len()),
-            });
+            }
+            .into());
         }
         let s = input::<M::State>("state", n, state)?;
         let (x, y): (&mut M::StateJet, &mut M::StateJet) = (output("cx", n, cx)?, output("cy", n, cy)?);
@@ -330,7 +340,7 @@ impl<M: Module> FlatMaps for Generated<M> {
         if flags(x) | flags(y) == 0 {
             Ok(())
         } else {
-            Err(XynrError::Overflow { what: "reverse map" })
+            Err(MapError::Overflow { what: "reverse map" }.into())
         }
     }
     fn controller_into(&mut self, state: &[f64], u: [f64; 2], out: &mut ControlOutput) -> Result<()> {
@@ -352,7 +362,7 @@ impl<M: Module> FlatMaps for Generated<M> {
         if flags(&out.a) | flags(&out.frame_acc) | flags(zeta_dot) == 0 {
             Ok(())
         } else {
-            Err(XynrError::Overflow { what: "controller" })
+            Err(MapError::Overflow { what: "controller" }.into())
         }
     }
     fn f(&mut self, state: &[f64]) -> Result<f64> {
@@ -420,26 +430,32 @@ fn first_input_error(n: usize, sigma: &[f64], cx: &[f64], cy: &[f64]) -> XynrErr
     let r = check_input("cx", n, cx, flat_jet_len(n))
         .and_then(|()| check_input("cy", n, cy, flat_jet_len(n)))
         .and_then(|()| check_input("sigma", n, sigma, n));
-    r.err().unwrap_or(XynrError::Overflow { what: "flat map input" })
+    r.err().unwrap_or(MapError::Overflow { what: "flat map input" }.into())
 }
 
 /// The flat map's output-length error (`FlatOutput::check_shape` names the first wrong buffer).
 #[cold]
 fn flat_output_error(n: usize, out: &FlatOutput) -> XynrError {
-    out.check_shape(n).err().unwrap_or(XynrError::Overflow {
-        what: "flat map output",
-    })
+    out.check_shape(n).err().unwrap_or(
+        MapError::Overflow {
+            what: "flat map output",
+        }
+        .into(),
+    )
 }
 
 /// A length-checked input viewed as the module's array, without the finiteness check (the
 /// tracking law's non-finite reference or gains show up as a non-finite u, as in the generic route).
 fn output_ref<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A> {
-    A::from_ref(v).ok_or(XynrError::WrongLength {
-        what,
-        n: Some(n),
-        expected: A::LEN,
-        got: v.len(),
-    })
+    A::from_ref(v).ok_or(
+        InputError::WrongLength {
+            what,
+            n: Some(n),
+            expected: A::LEN,
+            got: v.len(),
+        }
+        .into(),
+    )
 }
 
 /// The wrapper for `robot.n()` if `codegen` emitted that module: expands from

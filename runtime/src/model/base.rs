@@ -14,7 +14,8 @@
 //! Keeping joint angles continuous along a trajectory is the caller's job; [`Base::inverse_near`]
 //! helps by choosing the 2π-representative (and, for RP, the sign) closest to a previous solution.
 
-use crate::error::{Result, XynrError};
+use crate::error::MapError;
+use crate::error::Result;
 use crate::validate::{check_finite, check_output, field_positive};
 use nalgebra::{Matrix2, Vector2};
 use num_dual::DualNum;
@@ -258,11 +259,12 @@ impl Base {
                 ),
                 BaseKind::PP => "unexpected".into(),
             };
-            return Err(XynrError::KinematicSingularity {
+            return Err(MapError::KinematicSingularity {
                 kind: self.kind_name(),
                 det,
                 hint,
-            });
+            }
+            .into());
         }
         Ok(det)
     }
@@ -330,10 +332,13 @@ impl Base {
         finite2("base point", p)?;
         let x = p[0] - self.origin[0];
         let y = p[1] - self.origin[1];
-        let unreachable = |reason: String| XynrError::Unreachable {
-            x: p[0],
-            y: p[1],
-            reason,
+        let unreachable = |reason: String| {
+            MapError::Unreachable {
+                x: p[0],
+                y: p[1],
+                reason,
+            }
+            .into()
         };
         match self.kind {
             BaseKind::RR { a1, a2, elbow } => {
@@ -445,6 +450,7 @@ fn wrap_pi(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::XynrError;
     // Tolerances: `close` was |a - b| <= tol (1 + |b|) per component; epsilon = max_relative =
     // tol is the same bound up to a factor of at most 2 (tighter), met by every case.
     use approx::{assert_abs_diff_eq, assert_relative_eq};
@@ -663,7 +669,7 @@ mod tests {
         .unwrap();
         for p in [[7.0, 0.0], [0.5, 0.0]] {
             match rr.inverse(p) {
-                Err(e @ XynrError::Unreachable { .. }) => {
+                Err(e @ XynrError::Map(MapError::Unreachable { .. })) => {
                     let msg = e.to_string();
                     assert!(
                         msg.contains("annulus") && msg.contains("r = ") && msg.contains("6"),
@@ -678,7 +684,10 @@ mod tests {
             elbow: Elbow::Right,
         })
         .unwrap();
-        assert!(matches!(pr.inverse([0.0, 1.5]), Err(XynrError::Unreachable { .. })));
+        assert!(matches!(
+            pr.inverse([0.0, 1.5]),
+            Err(XynrError::Map(MapError::Unreachable { .. }))
+        ));
         // Boundary points invert; their Jacobian is singular and says so.
         let q = rr.inverse([6.0, 0.0]).unwrap();
         assert_relative_eq!(
@@ -689,16 +698,16 @@ mod tests {
         );
         assert!(matches!(
             rr.inverse_velocity(q, [0.0, 1.0]),
-            Err(XynrError::KinematicSingularity { .. })
+            Err(XynrError::Map(MapError::KinematicSingularity { .. }))
         ));
         let rp = Base::new(BaseKind::RP).unwrap();
         assert!(matches!(
             rp.inverse_velocity([0.3, 0.0], [1.0, 0.0]),
-            Err(XynrError::KinematicSingularity { .. })
+            Err(XynrError::Map(MapError::KinematicSingularity { .. }))
         ));
         assert!(matches!(
             pr.inverse_velocity([0.0, PI / 2.0], [1.0, 0.0]),
-            Err(XynrError::KinematicSingularity { .. })
+            Err(XynrError::Map(MapError::KinematicSingularity { .. }))
         ));
         // Non-finite input and bad geometry.
         assert!(rr.inverse([f64::NAN, 0.0]).is_err());

@@ -14,6 +14,7 @@
 //! Lagrangian terms, valid for any chain, so the plant built on them stays an independent check
 //! of the flat maps and the controller (which share no code with this module).
 
+use crate::error::{InputError, MapError};
 use crate::error::{Result, XynrError};
 use crate::model::robot::PassiveLink;
 use nalgebra::{Cholesky, DMatrix, DVector, Dim, Dyn, Matrix, OMatrix, SMatrix, SVector, StorageMut, U2};
@@ -141,12 +142,13 @@ impl Eq10 {
             .into_iter()
             .find(|&(_, got)| got != n)
             .unwrap_or(("Eq. (10) buffers", n));
-        XynrError::WrongLength {
+        InputError::WrongLength {
             what,
             expected: n,
             got,
             n: None,
         }
+        .into()
     }
 
     /// Fills every term of Eq. (10) for the chain `c` under gravity `g0` at (θ, θ̇). One
@@ -157,12 +159,13 @@ impl Eq10 {
         let n = self.n();
         self.check_shapes()?;
         if c.m.shape() != (n, n) {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "Eq. (10) coefficients M",
                 expected: n,
                 got: c.m.nrows(),
                 n: None,
-            });
+            }
+            .into());
         }
         if c.n() != n || theta.len() != n || theta_dot.len() != n {
             let (what, got) = if c.n() != n {
@@ -172,12 +175,13 @@ impl Eq10 {
             } else {
                 ("theta_dot", theta_dot.len())
             };
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what,
                 expected: n,
                 got,
                 n: None,
-            });
+            }
+            .into());
         }
         self.fill(c, g0, theta, theta_dot);
         Ok(())
@@ -240,12 +244,13 @@ impl Eq10 {
         let n = self.n();
         self.check_shapes()?;
         if b.nrows() != n {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what,
                 expected: n,
                 got: b.nrows(),
                 n: None,
-            });
+            }
+            .into());
         }
         self.factor_solve(what, b)
     }
@@ -265,7 +270,7 @@ impl Eq10 {
             _ => solve_dynamic(&mut self.du, b),
         };
         match bad {
-            Some(row) => Err(XynrError::NotPositiveDefinite { what, row }),
+            Some(row) => Err(MapError::NotPositiveDefinite { what, row }.into()),
             None => Ok(()),
         }
     }

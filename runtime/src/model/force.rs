@@ -18,7 +18,8 @@
 //! terms and gravity of a real RR/RP/PR arm are not modelled. Joint torques are then
 //! tau = J(q)^T F (virtual work), which is exact under this simplification.
 
-use crate::error::{Result, XynrError};
+use crate::error::Result;
+use crate::error::{InputError, MapError};
 use crate::model::base::Base;
 use crate::model::eq10::Eq10;
 use crate::model::plant::ChainPlant;
@@ -49,7 +50,7 @@ impl CartesianForce {
         let psd_ok =
             bm[(0, 0)] >= 0.0 && bm[(1, 1)] >= 0.0 && bm.determinant() >= -1e-12 * (bm[(0, 0)] * bm[(1, 1)]).abs();
         if !(sym_ok && psd_ok) && bm != Matrix2::zeros() {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "base mass matrix".into(),
                 message: format!(
                     "must be symmetric positive semi-definite (a kinetic-energy matrix), got [[{}, {}], [{}, {}]]",
@@ -58,7 +59,8 @@ impl CartesianForce {
                     bm[(1, 0)],
                     bm[(1, 1)]
                 ),
-            });
+            }
+            .into());
         }
         let n = plant.n();
         Ok(CartesianForce {
@@ -109,7 +111,7 @@ impl CartesianForce {
         let da = self.base_mass + Matrix2::from_diagonal_element(total_mass);
         let xdd = Vector2::new(a[0], a[1] - g0);
         let f = na + ga - dau_w + (da - dau_v) * xdd;
-        check_finite("Cartesian force", f.as_slice()).map_err(|_| XynrError::Overflow {
+        check_finite("Cartesian force", f.as_slice()).map_err(|_| MapError::Overflow {
             what: "Cartesian force",
         })?;
         Ok(f.into())
@@ -132,7 +134,7 @@ pub fn cartesian_force(
 pub fn joint_torques(base: &Base, q: [f64; 2], force: [f64; 2]) -> Result<[f64; 2]> {
     check_finite("Cartesian force", &force)?;
     let tau = base.jacobian(q)?.tr_mul(&Vector2::from(force));
-    check_finite("joint torques", tau.as_slice()).map_err(|_| XynrError::Overflow { what: "joint torques" })?;
+    check_finite("joint torques", tau.as_slice()).map_err(|_| MapError::Overflow { what: "joint torques" })?;
     Ok(tau.into())
 }
 

@@ -14,7 +14,8 @@
 //!   s = (x0, y0, th_1..th_n, xd0, yd0, thd_1..thd_n),
 //! driven by the base acceleration (xdd0, ydd0) — the true acceleration, *not* a = (xdd0, ydd0 + g0).
 
-use crate::error::{Result, XynrError};
+use crate::error::Result;
+use crate::error::{InputError, MapError};
 use crate::model::eq10::{Coefficients, Eq10};
 use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
@@ -48,24 +49,27 @@ impl ChainPlant {
     pub fn new(links: &[PassiveLink], spacings: &[f64], g0: f64) -> Result<Self> {
         let n = links.len();
         if n == 0 {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "plant.links".into(),
                 message: "needs at least one passive link (n >= 1)".into(),
-            });
+            }
+            .into());
         }
         if spacings.len() != n && spacings.len() + 1 != n {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "plant spacings",
                 n: Some(n),
                 expected: n - 1,
                 got: spacings.len(),
-            });
+            }
+            .into());
         }
         if !g0.is_finite() {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "plant.g0".into(),
                 message: format!("must be finite, got {g0}"),
-            });
+            }
+            .into());
         }
         for (k, link) in links.iter().enumerate() {
             field_positive(&format!("plant.links[{k}].mass"), link.mass)?;
@@ -81,12 +85,13 @@ impl ChainPlant {
         }
         let plant = Self::build(links, spacing, g0);
         if !plant.coef.m.iter().chain(plant.coef.s.iter()).all(|v| v.is_finite()) || !plant.total_mass().is_finite() {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "plant.links".into(),
                 message:
                     "the inertia coefficients M_jk of Eq. (7) overflow; masses and lengths must be of physical size"
                         .into(),
-            });
+            }
+            .into());
         }
         Ok(plant)
     }
@@ -160,7 +165,7 @@ impl ChainPlant {
                 out[i * n + k] = eq.du[(i, k)];
             }
         }
-        check_finite("mass matrix", out).map_err(|_| XynrError::Overflow { what: "mass matrix" })
+        check_finite("mass matrix", out).map_err(|_| MapError::Overflow { what: "mass matrix" }.into())
     }
 
     /// Passive joint accelerations thdd from Eq. (10) for base acceleration (xdd0, ydd0):
@@ -216,9 +221,10 @@ impl ChainPlant {
         }
         eq.factor_solve("passive-chain mass matrix", &mut DVectorViewMut::from_slice(out, n))?;
         if out.iter().any(|v| !v.is_finite()) {
-            return Err(XynrError::Overflow {
+            return Err(MapError::Overflow {
                 what: "passive joint accelerations",
-            });
+            }
+            .into());
         }
         Ok(())
     }
@@ -293,7 +299,7 @@ impl ChainPlant {
             vy += l * c * thd;
         }
         if !(t.is_finite() && u.is_finite()) {
-            return Err(XynrError::Overflow { what: "chain energy" });
+            return Err(MapError::Overflow { what: "chain energy" }.into());
         }
         Ok((t, u))
     }
@@ -322,9 +328,10 @@ impl ChainPlant {
         if out.iter().flatten().all(|v| v.is_finite()) {
             Ok(())
         } else {
-            Err(XynrError::Overflow {
+            Err(MapError::Overflow {
                 what: "joint positions",
-            })
+            }
+            .into())
         }
     }
 }
@@ -332,6 +339,7 @@ impl ChainPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::XynrError;
     use crate::sim::integrate::{Dopri5, Dopri5Options};
     use approx::{assert_abs_diff_eq, assert_relative_eq, relative_eq};
     use rand::{Rng, SeedableRng};
@@ -457,10 +465,11 @@ mod tests {
         let err = eq.solve("test matrix", &mut b).unwrap_err();
         assert_eq!(
             err,
-            XynrError::NotPositiveDefinite {
+            MapError::NotPositiveDefinite {
                 what: "test matrix",
                 row: 2
             }
+            .into()
         );
         assert_eq!(b, nalgebra::DVector::from_element(3, 1.0));
         // The buffer survives the failure: the next assembly and solve work.
@@ -475,11 +484,11 @@ mod tests {
         eq.du = nalgebra::DMatrix::zeros(3, 3);
         assert!(matches!(
             eq.solve("resized", &mut nalgebra::DVector::from_element(2, 1.0)),
-            Err(XynrError::WrongLength { .. })
+            Err(XynrError::Input(InputError::WrongLength { .. }))
         ));
         assert!(matches!(
             eq.assemble(plant.coefficients(), 9.81, &[0.1, 0.2], &[0.0, 0.0]),
-            Err(XynrError::WrongLength { .. })
+            Err(XynrError::Input(InputError::WrongLength { .. }))
         ));
     }
 
@@ -666,11 +675,11 @@ mod tests {
         let mut out = [0.0; 2];
         assert!(matches!(
             plant.theta_ddot(&[0.0], &[0.0, 0.0], [0.0, 0.0], &mut out),
-            Err(XynrError::WrongLength { .. })
+            Err(XynrError::Input(InputError::WrongLength { .. }))
         ));
         assert!(matches!(
             plant.theta_ddot(&[0.0, f64::NAN], &[0.0, 0.0], [0.0, 0.0], &mut out),
-            Err(XynrError::NonFinite { .. })
+            Err(XynrError::Input(InputError::NonFinite { .. }))
         ));
         let mut ds = [0.0; 8];
         assert!(plant.derivative(&[0.0; 7], [0.0, 0.0], &mut ds).is_err());

@@ -1,6 +1,7 @@
 //! The passive chain's physical data and the derived hinge geometry l_i and lambda_ij (Eqs. 12-13, docs/math.md).
 
-use crate::error::{Result, XynrError};
+use crate::error::InputError;
+use crate::error::Result;
 use crate::validate::field_positive;
 
 /// Relative tolerance of the centre-of-percussion hinge check. Scenario files carry values such
@@ -59,16 +60,18 @@ impl Robot {
     pub fn new(links: Vec<PassiveLink>, g0: f64) -> Result<Self> {
         let n = links.len();
         if n == 0 {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "robot.passive".into(),
                 message: "needs at least one passive link (n >= 1)".into(),
-            });
+            }
+            .into());
         }
         if !g0.is_finite() {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "robot.gravity".into(),
                 message: format!("must be a finite number, got {g0}"),
-            });
+            }
+            .into());
         }
         let mut l = Vec::with_capacity(n);
         for (k, link) in links.iter().enumerate() {
@@ -81,26 +84,28 @@ impl Robot {
                 Some(s) => {
                     field_positive(&format!("robot.passive[{k}].length"), s)?;
                     if s <= link.com {
-                        return Err(XynrError::InvalidParameter {
+                        return Err(InputError::InvalidParameter {
                             field: format!("robot.passive[{k}].com"),
                             message: format!(
                                 "the centre of mass ({}) must lie closer to the joint than the joint spacing ({s})",
                                 link.com
                             ),
-                        });
+                        }
+                        .into());
                     }
                     let lhs = link.inertia + link.mass * link.com * link.com;
                     let rhs = link.mass * link.com * s;
                     let rel = (lhs - rhs).abs() / lhs.abs().max(rhs.abs());
                     if rel > HINGE_REL_TOL {
-                        return Err(XynrError::HingeViolated {
+                        return Err(InputError::HingeViolated {
                             link: k + 1,
                             lhs,
                             rhs,
                             rel,
                             inertia_fix: link.mass * link.com * (s - link.com),
                             length_fix: cp,
-                        });
+                        }
+                        .into());
                     }
                     s
                 }
@@ -137,28 +142,30 @@ impl Robot {
         let total_mass: f64 = links.iter().map(|k| k.mass).sum();
         let max_inertia = links.iter().map(|k| k.inertia).fold(0.0f64, f64::max);
         if !(max_inertia + total_mass * longest * longest).is_finite() {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "robot.passive".into(),
                 message: "the chain's inertia coefficients overflow f64; masses, lengths and inertias must be of physical size".into(),
-            });
+            }.into());
         }
         // Extreme link data (m d^2 overflowing, subnormal masses) can pass the checks above and
         // still give non-finite geometry: reject it here rather than hand NaN to the maps.
         for (k, &lk) in l.iter().enumerate() {
             if !(lk.is_finite() && lk > 0.0) {
-                return Err(XynrError::InvalidParameter {
+                return Err(InputError::InvalidParameter {
                     field: format!("robot.passive[{k}]"),
                     message: format!(
                         "the derived joint spacing is {lk}; mass, com and inertia must be of physical size"
                     ),
-                });
+                }
+                .into());
             }
         }
         if let Some(i) = lambda.iter().position(|v| !v.is_finite()) {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: format!("robot.passive[{}]", i / n),
                 message: "the derived lambda is not finite; mass, com and inertia must be of physical size".into(),
-            });
+            }
+            .into());
         }
         Ok(Robot { links, l, lambda, g0 })
     }

@@ -7,7 +7,8 @@
 //! vectors goes through [`Layout`] (index arithmetic, free on the hot path) or through the
 //! checked views [`StateView`] and [`StateViewMut`].
 
-use crate::error::{Result, XynrError};
+use crate::error::InputError;
+use crate::error::Result;
 use core::ops::Range;
 
 /// Offsets of the named parts for n passive links.
@@ -95,12 +96,13 @@ impl Layout {
         if len == self.plant_len() || len == self.extended_len() {
             Ok(())
         } else {
-            Err(XynrError::WrongLength {
+            Err(InputError::WrongLength {
                 what: "state (plant 2n+4 or extended 4n+4)",
                 n: Some(self.n),
                 expected: self.extended_len(),
                 got: len,
-            })
+            }
+            .into())
         }
     }
 }
@@ -194,12 +196,13 @@ mod tests {
         let e = l.view(&[0.0; 11]).unwrap_err();
         assert_eq!(
             e,
-            XynrError::WrongLength {
+            InputError::WrongLength {
                 what: "state (plant 2n+4 or extended 4n+4)",
                 n: Some(3),
                 expected: 16,
                 got: 11
             }
+            .into()
         );
         let mut s = vec![0.0; 16];
         l.view_mut(&mut s).unwrap().zeta_mut().copy_from_slice(&[1.0; 6]);

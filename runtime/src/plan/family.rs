@@ -3,7 +3,8 @@
 //! quantities the costs integrate and the limits bound, with exact gradients in the free
 //! coefficients (forward-mode dual numbers pushed through the maps' own LRAP chain).
 
-use crate::error::{Result, XynrError};
+use crate::error::MapError;
+use crate::error::Result;
 use crate::maps::generic::{Chain, ChainScratch};
 use crate::maps::jet::Scalar;
 use crate::model::plant::ChainPlant;
@@ -281,9 +282,10 @@ impl Measure {
             force,
         };
         if !(finite(&q) && zeta.iter().all(|z| z.re().is_finite())) {
-            return Err(XynrError::Overflow {
+            return Err(MapError::Overflow {
                 what: "optimiser quantities",
-            });
+            }
+            .into());
         }
         Ok(q)
     }

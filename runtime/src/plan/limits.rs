@@ -2,6 +2,7 @@
 //! refining every near-binding peak and bisecting to the first crossing; and the search for the
 //! shortest duration that meets them all (`plan.duration = "shortest"`).
 
+use crate::error::{InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
@@ -188,9 +189,10 @@ impl<'a> LimitCheck<'a> {
             values[k] = v;
             usage[k] = if c.lower { c.bound / v } else { v / c.bound };
             if usage[k].is_nan() {
-                return Err(XynrError::Overflow {
+                return Err(MapError::Overflow {
                     what: "plan limit usage",
-                });
+                }
+                .into());
             }
         }
         Ok(())
@@ -274,15 +276,18 @@ impl<'a> LimitCheck<'a> {
                         first_time = first;
                         let value = self.one(plan, maps, tp, k).1;
                         let c = &self.channels[k];
-                        first_violation = Some(XynrError::LimitViolated {
-                            limit: c.limit,
-                            quantity: c.quantity.clone(),
-                            first,
-                            time: tp,
-                            value,
-                            bound: c.bound,
-                            relation: if c.lower { "falls below" } else { "exceeds" },
-                        });
+                        first_violation = Some(
+                            PlanError::LimitViolated {
+                                limit: c.limit,
+                                quantity: c.quantity.clone(),
+                                first,
+                                time: tp,
+                                value,
+                                bound: c.bound,
+                                relation: if c.lower { "falls below" } else { "exceeds" },
+                            }
+                            .into(),
+                        );
                     }
                     break;
                 }
@@ -349,12 +354,13 @@ impl<'a> LimitCheck<'a> {
 
 fn at_time(e: XynrError, time: f64) -> XynrError {
     match e {
-        e @ XynrError::LrapSingular { .. } => crate::plan::planner::singular_at(e, time),
-        XynrError::Unreachable { x, y, reason } => XynrError::Unreachable {
+        e @ XynrError::Map(MapError::LrapSingular { .. }) => crate::plan::planner::singular_at(e, time),
+        XynrError::Map(MapError::Unreachable { x, y, reason }) => MapError::Unreachable {
             x,
             y,
             reason: format!("{reason} (on the plan at t = {time:.6} s)"),
-        },
+        }
+        .into(),
         other => other,
     }
 }
@@ -391,10 +397,10 @@ pub fn shortest_duration(
     max_duration: f64,
 ) -> Result<Shortest> {
     if check.channels().is_empty() {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "plan.duration".into(),
             message: "\"shortest\" needs at least one bound in [plan.limits] (accel, base_speed, joint_speed, joint_accel, force or zeta_margin); without one a plan can be arbitrarily fast".into(),
-        });
+        }.into());
     }
     let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
     let floor = (max_duration * 1e-3).max(last_via * (1.0 + 1e-6)).max(1e-3);
@@ -429,10 +435,10 @@ pub fn shortest_duration(
     let (mut hi, mut hi_usage) = match found {
         Some(f) => f,
         None => {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "plan.max_duration".into(),
                 message: format!("no duration up to {max_duration} s meets every limit; at {max_duration} s: {last_err}; raise max_duration or relax [plan.limits]"),
-            })
+            }.into())
         }
     };
     let (mut lo, mut lo_reason) = match below {
@@ -443,10 +449,10 @@ pub fn shortest_duration(
             loop {
                 let next = t / ratio;
                 if next < 1e-4 {
-                    return Err(XynrError::InvalidParameter {
+                    return Err(InputError::InvalidParameter {
                         field: "plan.limits".into(),
                         message: format!("the plan meets every limit down to T = {t:.3e} s; the bounds do not bind, so tighten them or give a fixed duration"),
-                    });
+                    }.into());
                 }
                 match try_t(next, &mut checked) {
                     Ok(u) => {

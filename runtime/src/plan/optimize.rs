@@ -3,6 +3,7 @@
 //! under every `[plan.limits]` bound, with exact gradients; the returned plan passes the same
 //! continuous limit check as any other plan.
 
+use crate::error::{InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::model::base::Base;
@@ -296,7 +297,7 @@ struct Problem {
 }
 
 /// Cost, constraints and their gradients at one point.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 struct Eval {
     x: Vec<f64>,
     cost: f64,
@@ -438,9 +439,10 @@ pub fn cost_and_gradient_with(
     };
     let e = problem.eval(c);
     if !e.ok {
-        return Err(XynrError::Overflow {
+        return Err(MapError::Overflow {
             what: "optimiser cost (a singular member of the family)",
-        });
+        }
+        .into());
     }
     Ok((e.cost, e.grad))
 }
@@ -560,8 +562,8 @@ fn verify(
     check: &mut LimitCheck,
 ) -> std::result::Result<Vec<Usage>, (XynrError, f64)> {
     let time_of = |e: &XynrError| match e {
-        XynrError::LimitViolated { time, .. } => Some(*time),
-        XynrError::PlanSingular { time, .. } => Some(*time),
+        XynrError::Plan(PlanError::LimitViolated { time, .. }) => Some(*time),
+        XynrError::Plan(PlanError::PlanSingular { time, .. }) => Some(*time),
         _ => None,
     };
     plan.check_feasible(maps)
@@ -602,10 +604,11 @@ fn optimize_from(
 ) -> Result<Optimized> {
     let start = Instant::now();
     if spec.extra == 0 || spec.extra > MAX_EXTRA {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "plan.optimize.extra".into(),
             message: format!("must be an integer from 1 to {MAX_EXTRA}, got {}", spec.extra),
-        });
+        }
+        .into());
     }
     let n = robot.n();
     let family = Family::new(minimal, spec.extra)?;
@@ -729,9 +732,9 @@ fn optimize_from(
             Err((err, t)) if t.is_finite() => {
                 // the limit peaks between constraint points: constrain that time too, and keep
                 // more of its bound free at every point
-                if let XynrError::LimitViolated {
+                if let XynrError::Plan(PlanError::LimitViolated {
                     limit, quantity, value, ..
-                } = &err
+                }) = &err
                 {
                     for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
                         b.widen(*value);
@@ -743,13 +746,13 @@ fn optimize_from(
             Err((err, _)) => return Err(err),
         }
     }
-    Err(XynrError::InvalidParameter {
+    Err(InputError::InvalidParameter {
         field: "plan.optimize".into(),
         message: format!(
             "the optimised plan still violates a limit between constraint points after {rounds} rounds ({}); relax [plan.limits] or lower extra",
             last_violation.map(|e| e.to_string()).unwrap_or_default()
         ),
-    })
+    }.into())
 }
 
 /// The error of a solve that ends outside the limits; `failing` is the limit of the worst
@@ -769,13 +772,13 @@ fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing:
             "the solver ended on a singular member of the family".to_string(),
         ),
     };
-    XynrError::InvalidParameter {
+    InputError::InvalidParameter {
         field,
         message: format!(
             "no plan of the optimiser's family over {duration} s meets every limit ({limits_list}): {which}; SLSQP ended with {status}; relax the limits, give a longer duration, or raise plan.optimize.extra",
             limits_list = limit_names(limits)
         ),
-    }
+    }.into()
 }
 
 fn limit_names(limits: &Limits) -> String {
@@ -981,12 +984,12 @@ pub fn shortest_optimized(
     let (mut lo, mut reason) = loop {
         let t = hi * 0.9;
         if t <= last_via * (1.0 + 1e-6) || t < 1e-3 * minimal_shortest {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "plan.limits".into(),
                 message: format!(
                     "the optimiser meets every limit down to T = {hi:.4e} s; the bounds do not bind the optimised plans, so tighten them or give a fixed duration"
                 ),
-            });
+            }.into());
         }
         match attempt(t, maps, progress) {
             Ok(o) => {

@@ -1,6 +1,7 @@
 //! Rest-to-rest and general planning: the degree 4(n+1)−1 polynomial for CP_n (Eq. 40) and its
 //! feasibility along the whole trajectory (every LRAP acceleration, every adjacent link pair).
 
+use crate::error::{InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::specialised::FlatMaps;
@@ -363,9 +364,10 @@ impl Plan {
             derivative_rows(&b, orders, self.duration)
         });
         if !ctrl.iter().chain(&dctrl).flatten().all(|v| v.is_finite()) {
-            return Err(XynrError::Overflow {
+            return Err(MapError::Overflow {
                 what: "optimised plan coefficients",
-            });
+            }
+            .into());
         }
         Ok(Plan {
             ctrl,
@@ -424,30 +426,32 @@ impl Plan {
         check_input("plan.start", n, start, state_len(n))?;
         check_input("plan.goal", n, goal, state_len(n))?;
         if !(duration.is_finite() && duration > 0.0) {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "plan.duration".into(),
                 message: format!("must be a positive number of seconds, got {duration}"),
-            });
+            }
+            .into());
         }
         let mut prev_t = 0.0;
         for (j, v) in vias.iter().enumerate() {
             if !(v.t.is_finite() && v.t > prev_t && v.t < duration) {
-                return Err(XynrError::InvalidParameter {
+                return Err(InputError::InvalidParameter {
                     field: format!("plan.via[{j}].t"),
                     message: format!(
                         "must lie strictly between the previous via time (or 0) = {prev_t} and plan.duration = {duration}, in increasing order; got {}",
                         v.t
                     ),
-                });
+                }.into());
             }
             prev_t = v.t;
             let mut vals = vec![v.cp[0], v.cp[1]];
             vals.extend(v.velocity.into_iter().flatten());
             if !vals.iter().all(|x| x.is_finite()) {
-                return Err(XynrError::InvalidParameter {
+                return Err(InputError::InvalidParameter {
                     field: format!("plan.via[{j}]"),
                     message: "cp and cp_velocity must be finite numbers".into(),
-                });
+                }
+                .into());
             }
         }
         let sigma: Vec<f64> = maps
@@ -462,13 +466,13 @@ impl Plan {
             .collect();
         for i in 0..n {
             if sigma[i] != goal_sigma[i] {
-                return Err(XynrError::PlanSingular {
+                return Err(PlanError::PlanSingular {
                     quantity: "LRAP acceleration zeta^(0)",
                     link: i + 1,
                     time: duration,
                     value: 0.0,
                     hint: "it has opposite signs at start and goal, so it must cross zero; choose boundary zeta of the same sign".into(),
-                });
+                }.into());
             }
         }
         let (sx, sy) = maps.state_to_flat(start)?;
@@ -476,12 +480,12 @@ impl Plan {
         let len = state_jet_len(n);
         let origin = [sx[0], sy[0]];
         let overflow = || {
-            XynrError::InvalidParameter {
+            InputError::InvalidParameter {
             field: "plan.duration".into(),
             message: format!(
                 "the boundary conditions over {duration} s give a polynomial that overflows f64; use a longer duration or boundary states of physical size"
             ),
-        }
+        }.into()
         };
         let mut ctrl: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
         let mut dctrl: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
@@ -655,13 +659,14 @@ impl Plan {
                     if c0 * c1 <= 0.0 {
                         let sign = c0.signum();
                         let time = self.bisect(maps, t - dt, t, |o, _| sign * (o.q[k] - o.q[k + 1]).cos(), 0.0);
-                        return Err(XynrError::PlanSingular {
+                        return Err(PlanError::PlanSingular {
                             quantity: "cos(theta_i - theta_{i+1}) (adjacent links orthogonal)",
                             link: i + 1,
                             time,
                             value: 0.0,
                             hint: "a longer duration or different boundary zeta changes how fast the links fold".into(),
-                        });
+                        }
+                        .into());
                     }
                 }
             }
@@ -721,7 +726,7 @@ impl Plan {
             self.jet_at(t, &mut cx[..k], &mut cy[..k]);
             maps.lrap_vector(&self.sigma, &cx[..k], &cy[..k], i).ok()
         };
-        let a0 = a_at(lo, maps).ok_or(XynrError::Overflow { what: "LRAP bracket" })?;
+        let a0 = a_at(lo, maps).ok_or(MapError::Overflow { what: "LRAP bracket" })?;
         while hi - lo > 1e-10 {
             let mid = 0.5 * (lo + hi);
             let v = match a_at(mid, maps) {
@@ -738,13 +743,14 @@ impl Plan {
     }
 
     fn lrap_error(&self, i: usize, time: f64) -> XynrError {
-        XynrError::PlanSingular {
+        PlanError::PlanSingular {
             quantity: "LRAP acceleration zeta^(0)",
             link: i + 1,
             time,
             value: 0.0,
             hint: "use a larger |zeta_n^(0)| at the ends (same sign at both), or a longer duration".into(),
         }
+        .into()
     }
 
     fn singular_from(&self, e: XynrError, time: f64) -> XynrError {
@@ -756,13 +762,14 @@ impl Plan {
 /// says what to change; other errors pass through.
 pub(crate) fn singular_at(e: XynrError, time: f64) -> XynrError {
     match e {
-        XynrError::LrapSingular { link, value } => XynrError::PlanSingular {
+        XynrError::Map(MapError::LrapSingular { link, value }) => PlanError::PlanSingular {
             quantity: "LRAP acceleration zeta^(0)",
             link,
             time,
             value,
             hint: "use a larger |zeta_n^(0)| at the ends (same sign at both), or a longer duration".into(),
-        },
+        }
+        .into(),
         other => other,
     }
 }
@@ -773,18 +780,20 @@ pub fn gains_from_poles(poles: &[f64], k: usize) -> Result<Vec<f64>> {
         1 => vec![poles[0]; k],
         m if m == k => poles.to_vec(),
         m => {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "track.poles".into(),
                 message: format!("give one pole for all {k} or exactly {k} poles, got {m}"),
-            })
+            }
+            .into())
         }
     };
     for (i, &p) in poles.iter().enumerate() {
         if !(p.is_finite() && p < 0.0) {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: format!("track.poles[{i}]"),
                 message: format!("must be strictly negative (left half-plane) for a stable tracking law, got {p}"),
-            });
+            }
+            .into());
         }
     }
     // Multiply out Π (s − p): coefficients low to high, leading 1.
@@ -799,11 +808,12 @@ pub fn gains_from_poles(poles: &[f64], k: usize) -> Result<Vec<f64>> {
     }
     c.truncate(k);
     if !c.iter().all(|v| v.is_finite()) {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "track.poles".into(),
             message: "the gains overflow (the product of the poles exceeds f64); use poles of moderate magnitude"
                 .into(),
-        });
+        }
+        .into());
     }
     Ok(c)
 }

@@ -5,7 +5,8 @@
 //! stationary 1e-4 s plan of the paper's robot asks for |a| = 240 m/s² where 9.81 is exact.
 //! The same perturbation is harmless at any duration the double precision can carry.
 
-use crate::error::{Result, XynrError};
+use crate::error::InputError;
+use crate::error::Result;
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
 use crate::plan::planner::{Plan, Via};
@@ -62,7 +63,7 @@ pub fn check_plan_floor(maps: &mut Generic, plan: &Plan, start: &[f64], goal: &[
     };
     if f.deviation > PLAN_FLOOR_REL * f.peak.max(1.0) {
         let n = plan.n();
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "plan.duration".into(),
             message: format!(
                 "{} s is too short for double precision: one ulp of the start and goal states moves the plan's base acceleration by {:.2e} m/s^2 (its peak is {:.2e} m/s^2), because their rounding enters the input u = CP_n^({}) divided by T^{}; use a longer plan.duration",
@@ -72,7 +73,7 @@ pub fn check_plan_floor(maps: &mut Generic, plan: &Plan, start: &[f64], goal: &[
                 2 * n + 2,
                 2 * n + 2
             ),
-        });
+        }.into());
     }
     Ok(())
 }

@@ -15,6 +15,7 @@
 //! component's scale. The result is a linear estimate. It is not a bound: a run collects rounding
 //! at every step, and its error is typically 10 to 100 times the one-ulp figure.
 
+use crate::error::InputError;
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::{state_jet_len, FlatOutput};
@@ -167,10 +168,10 @@ impl Probe {
 
     /// The error of a response to component `i` that overflows.
     fn overflow(&self, i: usize) -> XynrError {
-        XynrError::InvalidParameter {
+        InputError::InvalidParameter {
             field: "track.poles".into(),
             message: format!("the error dynamics overflow when following a perturbation of {}: the poles are too slow or too fast for this chain", component_name(self.n, i)),
-        }
+        }.into()
     }
 
     /// The error jet E = −J δy (per axis, orders 0..K−1) when component `i` of `y` moves by

@@ -14,7 +14,8 @@
 //! tables as SciPy's `dop853_coefficients.py`). Error norm and step control as in DOP853:
 //! err = |h|·‖e5‖² / sqrt(N·(‖e5‖² + 0.01‖e3‖²)), exponent 1/8.
 
-use crate::error::{Result, XynrError};
+use crate::error::Result;
+use crate::error::{InputError, SimError};
 use crate::validate::{check_finite, check_len};
 
 /// Nodes c_i of the 12 stages, the FSAL stage and the 3 dense-output stages.
@@ -486,19 +487,21 @@ impl Dop853 {
     pub fn new(dim: usize, opts: Dop853Options) -> Result<Self> {
         let ok = |v: f64| v.is_finite() && v >= 0.0;
         if !(ok(opts.rtol) && ok(opts.atol) && opts.rtol + opts.atol > 0.0) {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "sim.rtol/sim.atol".into(),
                 message: format!(
                     "tolerances must be finite, non-negative and not both zero, got rtol = {}, atol = {}",
                     opts.rtol, opts.atol
                 ),
-            });
+            }
+            .into());
         }
         if !(opts.min_step >= 0.0 && opts.max_step > 0.0) {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "DOP853 step limits".into(),
                 message: "min_step must be >= 0 and max_step > 0".into(),
-            });
+            }
+            .into());
         }
         let v = || vec![0.0; dim];
         Ok(Dop853 {
@@ -581,11 +584,12 @@ impl Dop853 {
         check_len("DOP853 state", self.dim, y0.len())?;
         check_finite("DOP853 initial state", y0)?;
         if !t0.is_finite() {
-            return Err(XynrError::NonFinite {
+            return Err(InputError::NonFinite {
                 what: "DOP853 start time",
                 index: 0,
                 value: t0,
-            });
+            }
+            .into());
         }
         self.y.copy_from_slice(y0);
         self.t = t0;
@@ -704,10 +708,11 @@ impl Dop853 {
         F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
     {
         if !self.started {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "DOP853".into(),
                 message: "call start before step".into(),
-            });
+            }
+            .into());
         }
         if self.fsal_pending {
             self.k.swap(0, 12);
@@ -730,12 +735,13 @@ impl Dop853 {
                     .last_failure
                     .clone()
                     .unwrap_or_else(|| "the error estimate stays above the tolerance".into());
-                return Err(XynrError::StepSizeUnderflow {
+                return Err(SimError::StepSizeUnderflow {
                     t: self.t,
                     h: h_try,
                     h_min: floor,
                     reason,
-                });
+                }
+                .into());
             }
             let trial = self.attempt(f, h_try);
             self.stats.evaluations += STAGES - 1;
@@ -885,10 +891,11 @@ impl Dop853 {
             return Ok(());
         }
         if !self.fsal_pending {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "DOP853".into(),
                 message: "no accepted step to interpolate".into(),
-            });
+            }
+            .into());
         }
         if !self.dense_ready {
             self.prepare_dense(f)?;
@@ -908,6 +915,7 @@ impl Dop853 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::{MapError, XynrError};
     use approx::assert_relative_eq;
 
     fn osc(_t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
@@ -1085,7 +1093,7 @@ mod tests {
         // The right-hand side refuses t > 1 (as the closed loop refuses a singular state).
         let mut f = |t: f64, y: &[f64], dy: &mut [f64]| -> Result<()> {
             if t > 1.0 {
-                return Err(XynrError::LrapSingular { link: 3, value: 0.0 });
+                return Err(MapError::LrapSingular { link: 3, value: 0.0 }.into());
             }
             osc(t, y, dy)
         };
@@ -1099,7 +1107,7 @@ mod tests {
             }
         }
         match last {
-            Err(XynrError::StepSizeUnderflow { t, reason, .. }) => {
+            Err(XynrError::Sim(SimError::StepSizeUnderflow { t, reason, .. })) => {
                 assert!(t <= 1.0 && t > 1.0 - 1e-9, "stopped at {t}");
                 assert!(reason.contains("zeta_3"), "{reason}");
             }

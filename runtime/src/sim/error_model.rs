@@ -1,7 +1,8 @@
 //! The closed loop's designed error dynamics as a linear model: the run's self-check compares the
 //! simulated CP error with it, and the rounding-amplification estimate propagates jets through it.
 
-use crate::error::{Result, XynrError};
+use crate::error::InputError;
+use crate::error::Result;
 use nalgebra::{DMatrix, DVector};
 
 /// The designed error dynamics e^(K) + Σ_j w_j e^(j) = 0 per axis, solved in closed form along
@@ -42,10 +43,10 @@ impl ErrorModel {
         }
         let phi = (&a * h).exp();
         if !crate::validate::all_finite(phi.as_slice()) || !omega.is_finite() || omega <= 0.0 {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "track.poles".into(),
                 message: format!("the error dynamics' exp(A·dt) overflows at dt = {h} s: the poles are too fast to be followed on this output grid; use slower poles or a smaller sim.dt"),
-            });
+            }.into());
         }
         Ok(ErrorModel {
             k,
@@ -116,10 +117,10 @@ impl ErrorModel {
             std::mem::swap(&mut r, &mut next);
         }
         if !crate::validate::all_finite(rows.as_slice()) {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "track.poles".into(),
                 message: "the error dynamics overflow over the probe's horizon: the poles are too slow or too fast for this chain".into(),
-            });
+            }.into());
         }
         Ok(rows)
     }

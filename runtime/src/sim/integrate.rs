@@ -8,7 +8,8 @@
 //! On any error the state `y` holds the last accepted value (a failing step never leaves a
 //! half-updated state behind).
 
-use crate::error::{Result, XynrError};
+use crate::error::Result;
+use crate::error::{InputError, MapError, SimError};
 use crate::validate::{check_finite, check_len};
 
 /// Classical fourth-order Runge–Kutta with fixed step.
@@ -26,11 +27,12 @@ fn check_time(what: &'static str, t: f64) -> Result<()> {
     if t.is_finite() {
         Ok(())
     } else {
-        Err(XynrError::NonFinite {
+        Err(InputError::NonFinite {
             what,
             index: 0,
             value: t,
-        })
+        }
+        .into())
     }
 }
 
@@ -103,7 +105,7 @@ impl Rk4 {
             self.tmp[i] = y[i] + h / 6.0 * (self.k1[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
         }
         if self.tmp.iter().any(|v| !v.is_finite()) {
-            return Err(XynrError::Overflow { what: "RK4 step" });
+            return Err(MapError::Overflow { what: "RK4 step" }.into());
         }
         y.copy_from_slice(&self.tmp);
         Ok(())
@@ -115,10 +117,11 @@ impl Rk4 {
         F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
     {
         if steps == 0 {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "RK4 steps".into(),
                 message: "must be at least 1".into(),
-            });
+            }
+            .into());
         }
         check_time("RK4 start time", t0)?;
         check_time("RK4 end time", t1)?;
@@ -229,10 +232,11 @@ const FAC_MAX: f64 = 5.0;
 
 fn check_options(o: &Dopri5Options) -> Result<()> {
     let bad = |field: &str, message: String| {
-        Err(XynrError::InvalidParameter {
+        Err(InputError::InvalidParameter {
             field: format!("dopri5.{field}"),
             message,
-        })
+        }
+        .into())
     };
     if !(o.rtol.is_finite() && o.rtol >= 0.0 && o.atol.is_finite() && o.atol >= 0.0) || o.rtol + o.atol <= 0.0 {
         return bad(
@@ -375,7 +379,7 @@ impl Dopri5 {
         check_finite("DP5 derivative", &self.k[0])?;
         let err = self.attempt(&mut f, t, y, h)?;
         if !err.is_finite() {
-            return Err(XynrError::Overflow { what: "DP5 step" });
+            return Err(MapError::Overflow { what: "DP5 step" }.into());
         }
         y.copy_from_slice(&self.y_new);
         Ok(err)
@@ -457,11 +461,12 @@ impl Dopri5 {
         let mut last_rejected = false;
         loop {
             if stats.accepted + stats.rejected >= self.opts.max_steps {
-                return Err(XynrError::TooManySteps {
+                return Err(SimError::TooManySteps {
                     t,
                     t1,
                     steps: stats.accepted + stats.rejected,
-                });
+                }
+                .into());
             }
             let remaining = (t1 - t).abs();
             // Land exactly on t1: take the remainder if it is within this step (or barely past
@@ -473,7 +478,7 @@ impl Dopri5 {
             };
             let h_floor = self.opts.min_step.max(16.0 * f64::EPSILON * t.abs());
             if !last && h_try < h_floor {
-                return Err(XynrError::StepSizeUnderflow {
+                return Err(SimError::StepSizeUnderflow {
                     t,
                     h: h_try,
                     h_min: h_floor,
@@ -482,7 +487,8 @@ impl Dopri5 {
                     } else {
                         "step size collapsed".into()
                     },
-                });
+                }
+                .into());
             }
             let err = self.attempt(&mut f, t, y, dir * h_try)?;
             stats.evaluations += 6;
@@ -527,6 +533,7 @@ impl Dopri5 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::XynrError;
 
     fn exp_rhs(_t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
         dy[0] = y[0];
@@ -690,7 +697,8 @@ mod tests {
         assert!(
             matches!(
                 r,
-                Err(XynrError::StepSizeUnderflow { .. }) | Err(XynrError::TooManySteps { .. })
+                Err(XynrError::Sim(SimError::StepSizeUnderflow { .. }))
+                    | Err(XynrError::Sim(SimError::TooManySteps { .. }))
             ),
             "{r:?}"
         );
@@ -712,12 +720,12 @@ mod tests {
         // Errors from the right-hand side propagate unchanged.
         let mut y = [1.0];
         let r = dp.integrate(
-            |_t, _y, _dy| Err(XynrError::Overflow { what: "test" }),
+            |_t, _y, _dy| Err(MapError::Overflow { what: "test" }.into()),
             0.0,
             &mut y,
             1.0,
         );
-        assert_eq!(r, Err(XynrError::Overflow { what: "test" }));
+        assert_eq!(r, Err(MapError::Overflow { what: "test" }.into()));
         // Bad arguments.
         assert!(dp.integrate(exp_rhs, 0.0, &mut [1.0, 2.0], 1.0).is_err());
         assert!(dp.integrate(exp_rhs, 0.0, &mut [f64::NAN], 1.0).is_err());
@@ -748,6 +756,6 @@ mod tests {
         .unwrap();
         let mut y = [1.0, 0.0];
         let r = dp.integrate(osc_rhs, 0.0, &mut y, 100.0);
-        assert!(matches!(r, Err(XynrError::TooManySteps { .. })), "{r:?}");
+        assert!(matches!(r, Err(XynrError::Sim(SimError::TooManySteps { .. }))), "{r:?}");
     }
 }

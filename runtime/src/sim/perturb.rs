@@ -36,7 +36,8 @@
 //! - **model mismatch**: the plant is built from other link data; nothing else changes.
 
 use super::Loop;
-use crate::error::{Result, XynrError};
+use crate::error::InputError;
+use crate::error::Result;
 use crate::maps::FlatOutput;
 use crate::model::plant::ChainPlant;
 use crate::model::robot::{PassiveLink, Robot};
@@ -91,9 +92,12 @@ pub struct Perturbation {
 impl Perturbation {
     /// Checks the values (finite, non-negative, pulses on existing joints, plant of n links).
     pub fn validate(&self, n: usize) -> Result<()> {
-        let bad = |field: &str, message: String| XynrError::InvalidParameter {
-            field: format!("perturbation.{field}"),
-            message,
+        let bad = |field: &str, message: String| {
+            InputError::InvalidParameter {
+                field: format!("perturbation.{field}"),
+                message,
+            }
+            .into()
         };
         for (field, v) in [
             ("noise_sigma", self.noise_sigma),
@@ -406,13 +410,13 @@ impl Loop<'_> {
             let th = Layout::new(n).theta_at(i + 1);
             let c = (sig.flat.q[th] - sig.meas[th]).cos();
             if c.is_nan() || c <= 0.0 {
-                return Err(XynrError::InvalidParameter {
+                return Err(InputError::InvalidParameter {
                     field: "perturbation.period".into(),
                     message: format!(
                         "link {} is now on the other branch than the plan (its LRAP acceleration has the opposite sign), so the sampled controller cannot follow the plan; use a shorter period",
                         i + 1
                     ),
-                });
+                }.into());
             }
         }
         let a_mid = sig.flat.a;
@@ -512,10 +516,11 @@ impl Loop<'_> {
     /// and the simulated plant with the pushes' generalized force.
     pub(super) fn rhs_perturbed(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
         let Some(mut sig) = self.signal.take() else {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "perturbation".into(),
                 message: "no signal path".into(),
-            });
+            }
+            .into());
         };
         let r = self.rhs_signal(&mut sig, t, y, dy);
         self.signal = Some(sig);
@@ -558,6 +563,7 @@ impl Loop<'_> {
 mod tests {
     use super::*;
     use crate::app::scenario::Scenario;
+    use crate::error::XynrError;
     use crate::sim::simulate::{track, track_with, Sample, TrackConfig};
 
     fn scenario(text: &str) -> (Scenario, crate::plan::planner::Plan, TrackConfig) {

@@ -11,6 +11,7 @@
 //! modelled error is what the integration got wrong ([`Sample::model_error`]). (Integrating it
 //! alongside would double the integrated state for no gain in the check.)
 
+use crate::error::{InputError, MapError, SimError};
 use crate::error::{Result, XynrError};
 use crate::maps::specialised::{select, FlatMaps, Impl};
 use crate::maps::{state_jet_len, FlatOutput, TrackStep};
@@ -310,21 +311,22 @@ fn check_limits(
         let k = Layout::new(n).theta_at(i + 1);
         let cos = (y[k] - y[k + 1]).cos();
         if cos.abs() < lim.cos_min {
-            return Err(XynrError::OrthogonalLinks { link: i + 1, cos });
+            return Err(MapError::OrthogonalLinks { link: i + 1, cos }.into());
         }
     }
     watch.lrap_of_state_into(&y[..Layout::new(n).extended_len()], lrap)?;
     for (i, &z) in lrap.iter().enumerate().rev() {
         if z.abs() < lim.zeta_min {
-            return Err(XynrError::LrapSingular { link: i + 1, value: z });
+            return Err(MapError::LrapSingular { link: i + 1, value: z }.into());
         }
     }
     let mag = a[0].hypot(a[1]);
     if !(mag <= lim.accel_max) {
-        return Err(XynrError::AccelerationLimit {
+        return Err(SimError::AccelerationLimit {
             value: mag,
             limit: lim.accel_max,
-        });
+        }
+        .into());
     }
     Ok(())
 }
@@ -462,14 +464,15 @@ pub fn track_with(
     if let Some(p) = perturbation {
         p.validate(n)?;
         if cfg.method == Method::Rk4 {
-            return Err(XynrError::InvalidParameter { field: "sim.method".into(), message: "a perturbed closed loop needs method = \"adaptive\" (it restarts the integrator at each sample and noise draw); remove method = \"rk4\"".into() });
+            return Err(InputError::InvalidParameter { field: "sim.method".into(), message: "a perturbed closed loop needs method = \"adaptive\" (it restarts the integrator at each sample and noise draw); remove method = \"rk4\"".into() }.into());
         }
     }
     if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "sim.dt".into(),
             message: format!("must be a positive step in seconds, got {}", cfg.dt),
-        });
+        }
+        .into());
     }
     crate::validate::check_input("closed-loop start state", n, start, crate::maps::state_len(n))?;
     let k = state_jet_len(n);
@@ -505,14 +508,15 @@ pub fn track_with(
     let mut watch = crate::maps::generic::Generic::new(robot)?;
     let steps_f = (plan.duration() / cfg.dt).round().max(1.0);
     if !(steps_f <= MAX_STEPS) {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "sim.dt".into(),
             message: format!(
                 "{steps_f:e} steps of {} s over {} s is more than {MAX_STEPS:e}; use a larger dt or a shorter duration",
                 cfg.dt,
                 plan.duration()
             ),
-        });
+        }
+        .into());
     }
     let steps = steps_f as usize;
     let grid = |s: usize| {
@@ -524,7 +528,7 @@ pub fn track_with(
     };
     // integrated state: plant and controller ζ
     let mut y = start.to_vec();
-    let stop0 = |e: XynrError| XynrError::SimulationStopped {
+    let stop0 = |e: XynrError| SimError::SimulationStopped {
         time: 0.0,
         source: Box::new(e),
     };
@@ -608,10 +612,13 @@ impl Ctx<'_, '_> {
             return if mag <= lim.accel_max {
                 None
             } else {
-                Some(Event::Stop(XynrError::AccelerationLimit {
-                    value: mag,
-                    limit: lim.accel_max,
-                }))
+                Some(Event::Stop(
+                    SimError::AccelerationLimit {
+                        value: mag,
+                        limit: lim.accel_max,
+                    }
+                    .into(),
+                ))
             };
         }
         check_limits(&mut self.watch, &mut self.lrap, y, a, &self.cfg.limits)
@@ -646,7 +653,7 @@ impl Ctx<'_, '_> {
         let mut dy0 = self.dy.clone();
         for s in 0..steps {
             let (t, t1) = (grid(s), grid(s + 1));
-            let stop = |e: XynrError| XynrError::SimulationStopped {
+            let stop = |e: XynrError| SimError::SimulationStopped {
                 time: t1,
                 source: Box::new(e),
             };
@@ -654,7 +661,7 @@ impl Ctx<'_, '_> {
             dy0.copy_from_slice(&self.dy);
             let lp = &mut self.lp;
             rk.step_with_first(|tt, yy, dd| lp.rhs(tt, yy, dd).map(|_| ()), t, &mut y, &dy0, t1 - t)
-                .map_err(|e| XynrError::SimulationStopped {
+                .map_err(|e| SimError::SimulationStopped {
                     time: t,
                     source: Box::new(e),
                 })?;
@@ -700,7 +707,7 @@ impl Ctx<'_, '_> {
         {
             let lp = &mut self.lp;
             dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), 0.0, &y, t_end)
-                .map_err(|e| XynrError::SimulationStopped {
+                .map_err(|e| SimError::SimulationStopped {
                     time: 0.0,
                     source: Box::new(e),
                 })?;
@@ -721,14 +728,18 @@ impl Ctx<'_, '_> {
                     collapse_cause(&mut self.watch, &mut self.lrap, dp.y()),
                     budget_hint(self.lp.n)
                 );
-                return Err(XynrError::SimulationStopped {
+                return Err(SimError::SimulationStopped {
                     time: t,
-                    source: Box::new(XynrError::StepBudget {
-                        steps: taken,
-                        per_row: STEP_BUDGET_PER_ROW,
-                        cause,
-                    }),
-                });
+                    source: Box::new(
+                        SimError::StepBudget {
+                            steps: taken,
+                            per_row: STEP_BUDGET_PER_ROW,
+                            cause,
+                        }
+                        .into(),
+                    ),
+                }
+                .into());
             }
             let t_start = dp.t();
             // a perturbed signal jumps at its breaks: the step lands on the next one
@@ -744,18 +755,22 @@ impl Ctx<'_, '_> {
             if let Err(e) = r {
                 let cause = collapse_cause(&mut self.watch, &mut self.lrap, dp.y());
                 let source = match e {
-                    XynrError::StepSizeUnderflow { h, h_min, reason, .. } => XynrError::StepSizeCollapsed {
-                        h,
-                        h_min,
-                        cause,
-                        last_failure: reason,
-                    },
+                    XynrError::Sim(SimError::StepSizeUnderflow { h, h_min, reason, .. }) => {
+                        SimError::StepSizeCollapsed {
+                            h,
+                            h_min,
+                            cause,
+                            last_failure: reason,
+                        }
+                        .into()
+                    }
                     other => other,
                 };
-                return Err(XynrError::SimulationStopped {
+                return Err(SimError::SimulationStopped {
                     time: t_start,
                     source: Box::new(source),
-                });
+                }
+                .into());
             }
             self.record(&dp);
             // The step's end first, with the integrator's own last right-hand side (FSAL: it was
@@ -787,7 +802,7 @@ impl Ctx<'_, '_> {
                 {
                     let lp = &mut self.lp;
                     dp.dense(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), tc, &mut yc)
-                        .map_err(|e| XynrError::SimulationStopped {
+                        .map_err(|e| SimError::SimulationStopped {
                             time: t_start,
                             source: Box::new(e),
                         })?;
@@ -804,7 +819,7 @@ impl Ctx<'_, '_> {
                             let (u, a) = self.lp.row;
                             self.log
                                 .emit(&self.lp, tc, &yc, u, a, sink)
-                                .map_err(|e| XynrError::SimulationStopped {
+                                .map_err(|e| SimError::SimulationStopped {
                                     time: tc,
                                     source: Box::new(e),
                                 })?;
@@ -830,7 +845,7 @@ impl Ctx<'_, '_> {
                     yc.copy_from_slice(dp.y());
                     self.lp
                         .signal_break(t_stop, &mut yc)
-                        .map_err(|e| XynrError::SimulationStopped {
+                        .map_err(|e| SimError::SimulationStopped {
                             time: t_stop,
                             source: Box::new(e),
                         })?;
@@ -842,7 +857,7 @@ impl Ctx<'_, '_> {
                         &yc,
                         t_end - t_stop,
                     )
-                    .map_err(|e| XynrError::SimulationStopped {
+                    .map_err(|e| SimError::SimulationStopped {
                         time: t_stop,
                         source: Box::new(e),
                     })?;
@@ -850,25 +865,26 @@ impl Ctx<'_, '_> {
                 }
                 None => {}
                 Some((t_ev, Event::Stop(e))) => {
-                    return Err(XynrError::SimulationStopped {
+                    return Err(SimError::SimulationStopped {
                         time: t_ev,
                         source: Box::new(e),
-                    })
+                    }
+                    .into())
                 }
                 Some((t_ev, Event::Reset)) => {
                     // a discontinuity: restart the integrator after it, so no stage straddles it
                     self.apply_reset(t_ev, &mut yc)
-                        .map_err(|e| XynrError::SimulationStopped {
+                        .map_err(|e| SimError::SimulationStopped {
                             time: t_ev,
                             source: Box::new(e),
                         })?;
                     if next <= steps && grid(next) <= t_ev {
-                        let (u, a) = self.eval(t_ev, &yc).map_err(|e| XynrError::SimulationStopped {
+                        let (u, a) = self.eval(t_ev, &yc).map_err(|e| SimError::SimulationStopped {
                             time: t_ev,
                             source: Box::new(e),
                         })?;
                         self.log.emit(&self.lp, grid(next), &yc, u, a, sink).map_err(|e| {
-                            XynrError::SimulationStopped {
+                            SimError::SimulationStopped {
                                 time: t_ev,
                                 source: Box::new(e),
                             }
@@ -878,7 +894,7 @@ impl Ctx<'_, '_> {
                     prior += dp.stats().accepted + dp.stats().rejected;
                     let lp = &mut self.lp;
                     dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_ev, &yc, t_end - t_ev)
-                        .map_err(|e| XynrError::SimulationStopped {
+                        .map_err(|e| SimError::SimulationStopped {
                             time: t_ev,
                             source: Box::new(e),
                         })?;
@@ -915,7 +931,7 @@ impl Ctx<'_, '_> {
             {
                 let lp = &mut self.lp;
                 dp.dense(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), mid, &mut ym)
-                    .map_err(|e| XynrError::SimulationStopped {
+                    .map_err(|e| SimError::SimulationStopped {
                         time: lo,
                         source: Box::new(e),
                     })?;

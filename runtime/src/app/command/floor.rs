@@ -18,10 +18,10 @@ pub fn print(resolved: &Resolved) {
     let probe = super::late::Spinner::new("probing the rounding floor");
     // one set of sensitivities serves the four pole sets
     let sens = Sensitivity::new(&sc.robot, plan, poles);
-    let floor = |poles: &[f64]| {
-        sens.as_ref()
-            .map_err(Clone::clone)
-            .and_then(|s| s.ulp_amplification(&sc.robot, plan, poles))
+    // the error is only shown, so each pole set gets its message rather than a copy of the error
+    let floor = |poles: &[f64]| match &sens {
+        Ok(s) => s.ulp_amplification(&sc.robot, plan, poles).map_err(|e| e.to_string()),
+        Err(e) => Err(e.to_string()),
     };
     let amp = floor(poles);
     let scaled: &[f64] = if amp.is_ok() { &[2.5, 5.0, 10.0] } else { &[] };
