@@ -156,13 +156,8 @@ fn batches<M: Module>() -> Vec<Batch> {
         let g0 = if r.gen_bool(0.5) { 0.0 } else { 9.81 };
         let robot = random_robot(&mut r, n, g0);
         let p = *Generated::<M>::new(&robot).unwrap().params();
-        let mut head: Vec<f64> = robot.l().to_vec();
-        head.extend(
-            (0..n)
-                .flat_map(|i| (0..n).map(move |j| (i, j)))
-                .map(|(i, j)| robot.lambda(i, j)),
-        );
-        head.push(robot.g0());
+        // the harness reads the parameters as the params struct lays them out
+        let head = robot.param_vector();
         let rec = |parts: &[&[f64]]| -> Vec<f64> {
             head.iter()
                 .chain(parts.iter().flat_map(|p| p.iter()))

@@ -9,6 +9,7 @@
 use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
 
 use crate::app::casadi::{library_path, CasadiFlatMap};
+use crate::app::emitted_c::CFlatMap;
 use crate::app::paper::SCENARIOS;
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::scenario::Scenario;
@@ -206,6 +207,33 @@ impl<M: Module> Raw<M> {
         })
     }
 
+    /// The raw flat map's outputs on every jet, each flattened in the order of the emitted C's out
+    /// struct (q, q̇, base acceleration, a, frame acceleration, θ̈, ζ_n^(k), ξ_n^(k), LRAP
+    /// accelerations); an error names the jet whose guard fired.
+    pub fn flat_map_outputs(&self) -> anyhow::Result<Vec<Vec<f64>>> {
+        self.jets
+            .iter()
+            .enumerate()
+            .map(|(j, (cx, cy))| {
+                let mut o = FlatMapBuf::<M>::default();
+                M::flat_map(&self.p, &self.sigma, cx, cy, o.out())
+                    .map_err(|g| anyhow::anyhow!("raw flat map n = {}, jet {j}: {g:?}", M::N))?;
+                Ok([
+                    o.q.as_ref(),
+                    o.qd.as_ref(),
+                    &o.base_acc,
+                    &o.a,
+                    &o.frame_acc,
+                    o.thdd.as_ref(),
+                    o.zeta.as_ref(),
+                    o.xi.as_ref(),
+                    o.lrap.as_ref(),
+                ]
+                .concat())
+            })
+            .collect()
+    }
+
     /// Mean ns per call of the raw `function` (`flat_map`, `state_to_flat`, `f`, `g`,
     /// `controller`, anything else `track_step`), `reps` passes over the states or jets.
     pub fn time(&self, function: &str, reps: usize) -> f64 {
@@ -293,13 +321,16 @@ pub struct PairResult {
     pub generated_ns: f64,
     /// The raw emitted function (in-line guards included, no wrapper).
     pub raw_ns: f64,
+    /// The emitted C (`generated/c`, `cc -O3`; `flat_map` only, with `--c`).
+    pub c_ns: Option<f64>,
     /// CasADi's generated C for the same map (`flat_map` only, with `--casadi DIR`).
     pub casadi_ns: Option<f64>,
 }
 
 impl PairResult {
     /// `bench FUNCTION n=N generic_ns=X generated_ns=Y raw_ns=Z speedup=X/Y check_overhead=Y/Z-1`,
-    /// then ` casadi_ns=C casadi_over_checked=C/Y` when CasADi was timed.
+    /// then ` c_ns=C c_over_raw=C/Z` when the emitted C was timed and
+    /// ` casadi_ns=D casadi_over_checked=D/Y` when CasADi was.
     pub fn line(&self) -> String {
         let mut s = format!(
             "bench {} n={} generic_ns={:.1} generated_ns={:.1} raw_ns={:.1} speedup={:.2} check_overhead={:+.0}%",
@@ -311,6 +342,9 @@ impl PairResult {
             self.generic_ns / self.generated_ns,
             100.0 * (self.generated_ns / self.raw_ns - 1.0)
         );
+        if let Some(c) = self.c_ns {
+            s += &format!(" c_ns={c:.1} c_over_raw={:.2}", c / self.raw_ns);
+        }
         if let Some(c) = self.casadi_ns {
             s += &format!(" casadi_ns={c:.1} casadi_over_checked={:.2}", c / self.generated_ns);
         }
@@ -318,21 +352,54 @@ impl PairResult {
     }
 }
 
+/// What `xynr bench` times besides xynr's own three columns (flat map only).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Contestants<'a> {
+    /// CasADi's flat maps from this directory (`python/bench/casadi_flat_map.py` builds them).
+    pub casadi: Option<&'a std::path::Path>,
+    /// The emitted C (`generated/c/xynr_nN.c`), compiled at bench time.
+    pub c: bool,
+}
+
+/// The fastest of `rounds` timings (each a mean over one round's calls).
+#[derive(Clone, Copy)]
+struct Best(f64);
+impl Best {
+    fn add(&mut self, t: f64) {
+        self.0 = self.0.min(t);
+    }
+}
+impl Default for Best {
+    fn default() -> Self {
+        Best(f64::INFINITY)
+    }
+}
+
 /// Times every function of module M: rounds alternate generic, checked and raw (and for the flat
-/// map CasADi's, when `casadi` names the directory of its libraries), and the fastest round of
-/// each is kept (the minimum is the least noisy estimate of the cost on a shared machine).
+/// map the emitted C's and CasADi's, when asked for), and the fastest round of each is kept: the
+/// minimum is the least noisy estimate of the cost on a shared machine, and many short rounds
+/// make it likely that some round of every column ran without being preempted. Checked and raw
+/// swap places every round, so that neither always runs right after the generic code.
 fn module_rows<M: Module>(
     quick: bool,
-    casadi: Option<&std::path::Path>,
+    with: Contestants,
     report: &mut dyn FnMut(&PairResult),
 ) -> anyhow::Result<Vec<PairResult>> {
-    let (rounds, budget_ns) = if quick { (5, 2e6) } else { (15, 2e7) };
+    let (rounds, budget_ns) = if quick { (40, 2.5e5) } else { (200, 1e6) };
     let n = M::N;
     let inp = inputs(n, 32, 0x5eed + n as u64)?;
     let mut generic = select(&inp.robot, Impl::Generic)?;
     let mut gen: Box<dyn FlatMaps> = Box::new(Generated::<M>::new(&inp.robot)?);
     let raw = Raw::<M>::new(&inp)?;
-    let mut cas = match casadi {
+    let c = if with.c {
+        let (c, line) = CFlatMap::build(&inp)?;
+        c.compare(&inp, &raw.flat_map_outputs()?)?;
+        eprintln!("bench: n = {n}: emitted C compiled with `{line}`, bit-identical to the Rust on every jet");
+        Some(c)
+    } else {
+        None
+    };
+    let mut cas = match with.casadi {
         Some(dir) if library_path(dir, n).is_file() => {
             let mut c = CasadiFlatMap::load(dir, n)?;
             let p = c.compare(&inp)?;
@@ -349,32 +416,40 @@ fn module_rows<M: Module>(
     };
     let mut results = Vec::new();
     for function in FUNCTIONS {
+        let flat = function == "flat_map";
         // calibrate repetitions so one round takes about `budget_ns` on the slower side
         let probe = time_one(generic.as_mut(), &inp, function, 1).max(1.0);
         let reps = ((budget_ns / (probe * inp.states.len() as f64)) as usize).max(1);
-        let (mut best_a, mut best_b, mut best_c) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
-        let mut best_d = None;
+        let (mut a, mut b, mut r, mut cc, mut d) = <(Best, Best, Best, Best, Best)>::default();
         // CasADi's own repetitions, calibrated like the others' (it is ×50 slower at n = 6)
-        let cas_reps = cas.as_mut().map(|(c, p)| {
+        let cas_reps = cas.as_mut().filter(|_| flat).map(|(c, p)| {
             let probe = c.time(p, &inp, 1).max(1.0);
             ((budget_ns / (probe * inp.jets.len() as f64)) as usize).max(1)
         });
-        for _ in 0..rounds {
-            best_a = best_a.min(time_one(generic.as_mut(), &inp, function, reps));
-            best_b = best_b.min(time_one(gen.as_mut(), &inp, function, reps));
-            best_c = best_c.min(raw.time(function, reps));
-            if let (Some((c, p)), Some(k), "flat_map") = (cas.as_mut(), cas_reps, function) {
-                let d = c.time(p, &inp, k);
-                best_d = Some(best_d.map_or(d, |b: f64| b.min(d)));
+        for round in 0..rounds {
+            a.add(time_one(generic.as_mut(), &inp, function, reps));
+            if round % 2 == 0 {
+                b.add(time_one(gen.as_mut(), &inp, function, reps));
+                r.add(raw.time(function, reps));
+            } else {
+                r.add(raw.time(function, reps));
+                b.add(time_one(gen.as_mut(), &inp, function, reps));
+            }
+            if let (Some(c), true) = (&c, flat) {
+                cc.add(c.time(&inp, reps));
+            }
+            if let (Some((c, p)), Some(k)) = (cas.as_mut(), cas_reps) {
+                d.add(c.time(p, &inp, k));
             }
         }
         let r = PairResult {
             function,
             n,
-            generic_ns: best_a,
-            generated_ns: best_b,
-            raw_ns: best_c,
-            casadi_ns: best_d,
+            generic_ns: a.0,
+            generated_ns: b.0,
+            raw_ns: r.0,
+            c_ns: (c.is_some() && flat).then_some(cc.0),
+            casadi_ns: cas_reps.map(|_| d.0),
         };
         report(&r);
         results.push(r);
@@ -383,17 +458,13 @@ fn module_rows<M: Module>(
 }
 
 /// Times every function for every module `generated::for_each_module!` lists (n = 1..6 as
-/// shipped, and any n emitted since); with `casadi`, CasADi's flat map from that directory too
-/// (`python/bench/casadi_flat_map.py` builds it; [`crate::app::casadi`]).
-pub fn pairs(
-    quick: bool,
-    casadi: Option<&std::path::Path>,
-    mut report: impl FnMut(&PairResult),
-) -> anyhow::Result<Vec<PairResult>> {
+/// shipped, and any n emitted since), with the flat map's other contestants `with` names
+/// ([`crate::app::emitted_c`], [`crate::app::casadi`]).
+pub fn pairs(quick: bool, with: Contestants, mut report: impl FnMut(&PairResult)) -> anyhow::Result<Vec<PairResult>> {
     let mut results = Vec::new();
     macro_rules! run {
         ($n:literal, $m:ident, $t:ty) => {
-            results.extend(module_rows::<$t>(quick, casadi, &mut report)?);
+            results.extend(module_rows::<$t>(quick, with, &mut report)?);
         };
     }
     generated::for_each_module!(run);

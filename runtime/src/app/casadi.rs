@@ -1,6 +1,6 @@
-//! CasADi's flat map as a third contestant of `xynr bench --casadi DIR`: the shared libraries
-//! `python/bench/casadi_flat_map.py` builds (CasADi's generated C, `cc -O3`), loaded with
-//! `libloading` and timed in the same rounds as xynr's checked and raw flat maps. Before it is
+//! CasADi's flat map as a contestant of `xynr bench --casadi DIR`: the shared libraries
+//! `python/bench/casadi_flat_map.py` builds (CasADi's generated C, `cc -O3`), loaded through
+//! [`crate::app::native`] and timed in the same rounds as xynr's checked and raw flat maps. Before it is
 //! timed, its outputs are compared with xynr's on every benchmark input, so the time is that of
 //! the same map.
 
@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, ensure, Context, Result};
 
 use crate::app::bench::Inputs;
+use crate::app::native::Library;
 use crate::maps::specialised::{select, Impl};
 use crate::maps::FlatOutput;
 use std::hint::black_box;
@@ -34,7 +35,7 @@ pub struct CasadiFlatMap {
     arg_len: usize,
     res_len: usize,
     /// Keeps `eval` valid; dropped last.
-    _lib: libloading::Library,
+    _lib: Library,
 }
 
 /// The library the script writes for n links.
@@ -57,16 +58,15 @@ impl CasadiFlatMap {
         // symbols are read with the signatures CasADi's code generator documents, and
         // `_int_size` is checked before anything passes a casadi_int.
         unsafe {
-            let lib = libloading::Library::new(&path).with_context(|| format!("cannot load {}", path.display()))?;
-            let sym = |s: &str| format!("{s}\0").into_bytes();
-            let int_size: libloading::Symbol<unsafe extern "C" fn() -> i32> = lib
-                .get(&sym(&format!("casadi_{name}_casadi_int_size")))
+            let lib = Library::open(&path)?;
+            let int_size: unsafe extern "C" fn() -> i32 = lib
+                .get(&format!("casadi_{name}_casadi_int_size"))
                 .with_context(|| format!("{}: not a CasADi library for n = {n}", path.display()))?;
             ensure!(int_size() == 8, "{}: casadi_int is not 64-bit", path.display());
-            let eval: EvalFn = *lib.get::<EvalFn>(&sym(&name))?;
-            let work: WorkFn = *lib.get::<WorkFn>(&sym(&format!("{name}_work")))?;
-            let n_in: CountFn = *lib.get::<CountFn>(&sym(&format!("{name}_n_in")))?;
-            let n_out: CountFn = *lib.get::<CountFn>(&sym(&format!("{name}_n_out")))?;
+            let eval: EvalFn = lib.get(&name)?;
+            let work: WorkFn = lib.get(&format!("{name}_work"))?;
+            let n_in: CountFn = lib.get(&format!("{name}_n_in"))?;
+            let n_out: CountFn = lib.get(&format!("{name}_n_out"))?;
             ensure!(
                 n_in() == 4 && n_out() == OUTPUTS.len() as i64,
                 "{}: expected 4 inputs and 5 outputs",
@@ -128,15 +128,8 @@ impl CasadiFlatMap {
             self.arg_len <= 8 && self.res_len <= 8,
             "CasADi function wants more than 8 arguments"
         );
-        let r = &inp.robot;
-        let mut p: Vec<f64> = r.l().to_vec();
-        p.extend(
-            (0..n)
-                .flat_map(|i| (0..n).map(move |j| (i, j)))
-                .map(|(i, j)| r.lambda(i, j)),
-        );
-        p.push(r.g0());
-        let mut gm = select(r, Impl::Generic)?;
+        let p = inp.robot.param_vector();
+        let mut gm = select(&inp.robot, Impl::Generic)?;
         let mut fo = FlatOutput::new(n);
         let mut out = self.buffers();
         for (k, (cx, cy)) in inp.jets.iter().enumerate() {

@@ -9,6 +9,10 @@ pub mod casadi;
 #[cfg(feature = "cli")]
 pub mod command;
 #[cfg(feature = "cli")]
+pub mod emitted_c;
+#[cfg(feature = "cli")]
+pub mod native;
+#[cfg(feature = "cli")]
 pub mod paper;
 #[cfg(feature = "cli")]
 pub mod publish;

@@ -189,6 +189,12 @@ impl Robot {
     pub fn g0(&self) -> f64 {
         self.g0
     }
+    /// The parameters as one vector, [l_1..l_n, λ_ij row-major (n × n), g0]: the memory layout of
+    /// the emitted C's `xynr_nN_params` struct, and the parameter input of the CasADi flat map
+    /// `python/bench/casadi_flat_map.py` builds.
+    pub fn param_vector(&self) -> Vec<f64> {
+        [&self.l[..], &self.lambda[..], &[self.g0]].concat()
+    }
     /// Same chain with another gravity.
     pub fn with_gravity(&self, g0: f64) -> Result<Self> {
         Robot::new(self.links.clone(), g0)

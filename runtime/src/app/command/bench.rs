@@ -20,6 +20,10 @@ pub struct Args {
     /// (`python3 python/bench/casadi_flat_map.py --out DIR` builds them), in the same rounds.
     #[arg(long, value_name = "DIR")]
     pub casadi: Option<PathBuf>,
+    /// Also time the emitted C flat map (`generated/c/xynr_nN.c`, compiled with `$CC` or `cc`
+    /// at `-std=c99 -O3` into the target directory), checked bit for bit against the Rust first.
+    #[arg(long)]
+    pub c: bool,
     /// Only the per-function table (no closed loop, no work–precision).
     #[arg(long)]
     pub maps_only: bool,
@@ -31,9 +35,14 @@ pub fn main(args: Args) -> Result<()> {
         quick,
         plot,
         casadi,
+        c,
         maps_only,
     } = args;
-    bench::pairs(quick, casadi.as_deref(), |r| println!("{}", r.line()))?;
+    let with = bench::Contestants {
+        casadi: casadi.as_deref(),
+        c,
+    };
+    bench::pairs(quick, with, |r| println!("{}", r.line()))?;
     if maps_only {
         return Ok(());
     }

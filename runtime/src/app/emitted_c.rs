@@ -1,0 +1,140 @@
+//! The emitted C flat map as a contestant of `xynr bench --c`: `generated/c/xynr_nN.c` compiled
+//! by the system C compiler at bench time (`cc -std=c99 -O3 -fPIC -shared`, into the target
+//! directory), loaded through [`crate::app::native`], checked to return the raw Rust module's
+//! outputs bit for bit on every benchmark jet, and timed in the same rounds as the checked and
+//! raw Rust flat maps.
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, ensure, Context, Result};
+
+use crate::app::bench::Inputs;
+use crate::app::native::{compile_shared, Library};
+
+/// `int xynr_nN_flat_map(const xynr_nN_params *p, const double sigma[n], const double cx[2n+3],
+/// const double cy[2n+3], xynr_nN_flat_map_out *out)`. The params struct is n + n² + 1 doubles
+/// ([`crate::Robot::param_vector`]'s layout) and the out struct 8n + 12 doubles (q, q̇, the base
+/// acceleration, a, the frame acceleration, θ̈, ζ_n^(k), ξ_n^(k), the LRAP accelerations), so
+/// both pass as pointers to f64 arrays.
+type FlatMapFn = unsafe extern "C" fn(*const f64, *const f64, *const f64, *const f64, *mut f64) -> i32;
+
+/// The committed C source for n links (the path of this checkout, fixed at build time).
+pub fn source_path(n: usize) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../generated/c")
+        .join(format!("xynr_n{n}.c"))
+}
+
+/// Where the libraries go: `bench-c/` beside the running binary (target/release/ for
+/// `cargo run --release`), so they stay inside the target directory.
+fn library_dir() -> Result<PathBuf> {
+    let exe = std::env::current_exe().context("cannot find the running binary's directory")?;
+    Ok(exe.parent().unwrap_or(Path::new(".")).join("bench-c"))
+}
+
+/// Length of the emitted C's out struct, in doubles.
+pub fn output_len(n: usize) -> usize {
+    8 * n + 12
+}
+
+/// One compiled and loaded `xynr_nN_flat_map`, with the benchmark robot's parameters.
+pub struct CFlatMap {
+    n: usize,
+    flat_map: FlatMapFn,
+    params: Vec<f64>,
+    /// Keeps `flat_map` valid.
+    _lib: Library,
+}
+
+impl CFlatMap {
+    /// Compiles `generated/c/xynr_nN.c` into `bench-c/libxynr_nN.so` and loads it for the
+    /// benchmark robot of `inp`. Returns the map and the compiler's command line.
+    pub fn build(inp: &Inputs) -> Result<(Self, String)> {
+        let n = inp.robot.n();
+        let src = source_path(n);
+        ensure!(
+            src.is_file(),
+            "{} not found: emit it with `cargo run -p codegen -- --n {n} --lang c`",
+            src.display()
+        );
+        let src = src.canonicalize().unwrap_or(src);
+        let lib_path = library_dir()?.join(format!("libxynr_n{n}.so"));
+        let line = compile_shared(&src, &lib_path)?;
+        // SAFETY: the library is the project's emitted C (no initialisers), and the symbol is read
+        // with the signature of its header (see `FlatMapFn`); `compare` checks the outputs
+        // before anything is timed.
+        let (lib, flat_map) = unsafe {
+            let lib = Library::open(&lib_path)?;
+            let f: FlatMapFn = lib.get(&format!("xynr_n{n}_flat_map"))?;
+            (lib, f)
+        };
+        let map = CFlatMap {
+            n,
+            flat_map,
+            params: inp.robot.param_vector(),
+            _lib: lib,
+        };
+        Ok((map, line))
+    }
+
+    /// One call; returns the C status (0 = ok).
+    fn call(&self, sigma: &[f64], cx: &[f64], cy: &[f64], out: &mut [f64]) -> i32 {
+        // SAFETY: `compare` has checked that every input and the output have the lengths the C
+        // declares for n (and the output buffer of `time` is allocated for n too).
+        unsafe {
+            (self.flat_map)(
+                self.params.as_ptr(),
+                sigma.as_ptr(),
+                cx.as_ptr(),
+                cy.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        }
+    }
+
+    /// Checks the C against `want` (the raw Rust flat map's outputs per jet, in the C out
+    /// struct's order: [`crate::app::bench::Raw::flat_map_outputs`]) bit for bit: both are the
+    /// same lowered program, so any difference is a bug or a compiler that contracts a·b + c.
+    pub fn compare(&self, inp: &Inputs, want: &[Vec<f64>]) -> Result<()> {
+        let n = self.n;
+        let k = 2 * n + 3;
+        ensure!(
+            inp.robot.n() == n && inp.sigma.len() == n && want.len() == inp.jets.len(),
+            "emitted C for n = {n}, inputs for n = {}",
+            inp.robot.n()
+        );
+        let mut out = vec![0.0; output_len(n)];
+        for (j, ((cx, cy), want)) in inp.jets.iter().zip(want).enumerate() {
+            ensure!(
+                cx.len() == k && cy.len() == k && want.len() == out.len(),
+                "jet {j} of n = {n} has the wrong length"
+            );
+            let status = self.call(&inp.sigma, cx, cy, &mut out);
+            ensure!(status == 0, "emitted C flat map n = {n} returned {status} on jet {j}");
+            if let Some(i) = (0..out.len()).find(|&i| out[i].to_bits() != want[i].to_bits()) {
+                bail!(
+                    "emitted C flat map n = {n}, jet {j}: output {i} is {:e}, the Rust module's {:e}: not bit-identical \
+                     (is $CFLAGS contracting a*b+c into an FMA, e.g. -ffp-contract=fast or -ffast-math?)",
+                    out[i],
+                    want[i]
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Mean ns per call over the benchmark jets, `reps` passes (the loop of `Raw::time`).
+    pub fn time(&self, inp: &Inputs, reps: usize) -> f64 {
+        let mut out = vec![0.0; output_len(self.n)];
+        let t = Instant::now();
+        for _ in 0..reps {
+            for (cx, cy) in &inp.jets {
+                black_box(self.call(black_box(&inp.sigma), black_box(cx), black_box(cy), &mut out));
+                black_box(&out);
+            }
+        }
+        t.elapsed().as_secs_f64() * 1e9 / (reps * inp.jets.len()) as f64
+    }
+}
