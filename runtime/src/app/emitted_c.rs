@@ -138,3 +138,34 @@ impl CFlatMap {
         t.elapsed().as_secs_f64() * 1e9 / (reps * inp.jets.len()) as f64
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::bench::{inputs, Raw};
+
+    /// The C of n = 1 and 2 compiles, loads and returns the Rust module's outputs bit for bit;
+    /// one flipped bit in what it is compared with is reported with the output's index.
+    #[test]
+    fn the_emitted_c_equals_the_rust_bit_for_bit() {
+        let cc = crate::app::native::c_compiler();
+        if std::process::Command::new(&cc).arg("--version").output().is_err() {
+            println!("SKIPPED: no C compiler ({cc})");
+            return;
+        }
+        fn check<M: generated::Module>() {
+            let inp = inputs(M::N, 8, 7).unwrap();
+            let raw = Raw::<M>::new(&inp).unwrap();
+            let mut want = raw.flat_map_outputs().unwrap();
+            let (c, line) = CFlatMap::build(&inp).unwrap();
+            assert!(line.contains("-std=c99 -O3"), "{line}");
+            c.compare(&inp, &want).unwrap();
+            assert!(c.time(&inp, 1) > 0.0);
+            want[3][5] = f64::from_bits(want[3][5].to_bits() ^ 1);
+            let e = format!("{:#}", c.compare(&inp, &want).unwrap_err());
+            assert!(e.contains("jet 3: output 5") && e.contains("not bit-identical"), "{e}");
+        }
+        check::<generated::n1::N1>();
+        check::<generated::n2::N2>();
+    }
+}

@@ -35,7 +35,11 @@ fn flags() -> Vec<String> {
 /// renamed into place, so a failed compile leaves an earlier library as it was, and a process
 /// that has the earlier one loaded keeps it.
 pub fn compile_shared(src: &Path, out: &Path) -> Result<String> {
-    let cc = c_compiler();
+    compile_shared_with(&c_compiler(), src, out)
+}
+
+/// [`compile_shared`] with the compiler `cc`.
+fn compile_shared_with(cc: &str, src: &Path, out: &Path) -> Result<String> {
     let dir = out.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let tmp = tempfile::Builder::new()
@@ -44,7 +48,7 @@ pub fn compile_shared(src: &Path, out: &Path) -> Result<String> {
         .tempfile_in(dir)
         .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
     let flags = flags();
-    let o = Command::new(&cc)
+    let o = Command::new(cc)
         .args(&flags)
         .arg("-o")
         .arg(tmp.path())
@@ -103,5 +107,51 @@ impl Library {
     /// The file it was loaded from.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_compiler_is_named_and_leaves_no_library() {
+        let dir = tempfile::tempdir().unwrap();
+        let src = dir.path().join("x.c");
+        std::fs::write(&src, "int x(void) { return 1; }\n").unwrap();
+        let out = dir.path().join("libx.so");
+        let e = compile_shared_with("/nonexistent/xynr-cc", &src, &out).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("no C compiler") && msg.contains("$CC"), "{msg}");
+        assert!(!out.exists());
+        // nothing half-written is left behind either
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_failed_compile_keeps_the_earlier_library() {
+        let cc = c_compiler();
+        if Command::new(&cc).arg("--version").output().is_err() {
+            println!("SKIPPED: no C compiler ({cc})");
+            return;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let (good, bad) = (dir.path().join("good.c"), dir.path().join("bad.c"));
+        std::fs::write(&good, "int xynr_answer(void) { return 42; }\n").unwrap();
+        std::fs::write(&bad, "int xynr_answer(void) { return }\n").unwrap();
+        let out = dir.path().join("libanswer.so");
+        compile_shared_with(&cc, &good, &out).unwrap();
+        let before = std::fs::read(&out).unwrap();
+        let e = compile_shared_with(&cc, &bad, &out).unwrap_err();
+        assert!(format!("{e:#}").contains("failed"), "{e:#}");
+        assert_eq!(std::fs::read(&out).unwrap(), before);
+        // SAFETY: the library was compiled above from one function without initialisers.
+        unsafe {
+            let lib = Library::open(&out).unwrap();
+            let f: unsafe extern "C" fn() -> i32 = lib.get("xynr_answer").unwrap();
+            assert_eq!(f(), 42);
+            let e = lib.get::<unsafe extern "C" fn() -> i32>("xynr_question").err().unwrap();
+            assert!(format!("{e:#}").contains("no symbol xynr_question"), "{e:#}");
+        }
     }
 }
