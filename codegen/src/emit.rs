@@ -8,7 +8,7 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
 use crate::expr::val;
-use crate::lower::{lower, Lowered, Op, Step, L};
+use crate::lower::{lower, Lowered, Op, Step, ValueId};
 use crate::model::{FnKind, GuardKind, GuardSpec, Input, Model};
 
 /// Errors of the emitter. Every one of them is a bug in the generator, not in its input.
@@ -138,7 +138,7 @@ fn guard_check(g: &GuardSpec, v: TokenStream) -> TokenStream {
 fn body(lw: &Lowered, guards: &[GuardSpec], n: usize) -> (Vec<TokenStream>, HashSet<&'static str>) {
     let mut used = HashSet::new();
     let ids = let_names(lw, n);
-    let name = |i: L| -> TokenStream {
+    let name = |i: ValueId| -> TokenStream {
         match lw.ops[i as usize] {
             Op::Const(b) => lit_f64(val(b)),
             Op::Input(inp) => {
@@ -356,7 +356,7 @@ fn params_names(kind: FnKind) -> &'static [&'static str] {
 }
 
 /// The tokens of one function and its lowering.
-pub fn function_tokens(model: &Model, kind: FnKind) -> (TokenStream, Lowered) {
+fn function_tokens(model: &Model, kind: FnKind) -> (TokenStream, Lowered) {
     let f = model.functions.iter().find(|f| f.kind == kind).expect("function");
     let lw = lower(model, f);
     let (stmts, used) = body(&lw, &f.guards, model.n);
@@ -439,8 +439,8 @@ pub fn function_tokens(model: &Model, kind: FnKind) -> (TokenStream, Lowered) {
 /// `if !(Σ (v − v) == 0.0) { return Err(Guard::Overflow); }` over the values `crate::overflow`
 /// chose: v − v is +0 for finite v and NaN otherwise, and a NaN term makes the sum NaN. The sum
 /// is a balanced tree, so its additions do not wait on each other.
-fn overflow_test(values: &[L], name: impl Fn(L) -> TokenStream + Copy) -> TokenStream {
-    fn tree(v: &[L], name: impl Fn(L) -> TokenStream + Copy) -> TokenStream {
+fn overflow_test(values: &[ValueId], name: impl Fn(ValueId) -> TokenStream + Copy) -> TokenStream {
+    fn tree(v: &[ValueId], name: impl Fn(ValueId) -> TokenStream + Copy) -> TokenStream {
         match v {
             [x] => {
                 let x = name(*x);

@@ -7,7 +7,7 @@
 use std::fmt::Write as _;
 
 use crate::expr::val;
-use crate::lower::{lower, Lowered, Op, Step, L};
+use crate::lower::{lower, Lowered, Op, Step, ValueId};
 use crate::model::{FnKind, GuardKind, GuardSpec, Input, Model};
 
 /// |ζ_i^(0)| (or |A_i|) at or below this is singular: `generated::ZETA_EPS`, which a codegen test
@@ -17,7 +17,7 @@ pub const ZETA_EPS: f64 = 1e-9;
 pub const COS_EPS: f64 = 1e-9;
 
 /// Return code of an Orthogonal guard of link i: this plus i (Lrap guards return i itself).
-pub const ORTHOGONAL_BASE: i32 = 100;
+const ORTHOGONAL_BASE: i32 = 100;
 
 /// Return code of a flat map whose outputs overflowed (`generated::Guard::Overflow`); the
 /// on-board tracker's non-finite code has the same value and meaning.
@@ -217,7 +217,7 @@ fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> Stri
             }
         })
         .collect();
-    let name = |i: L| -> String {
+    let name = |i: ValueId| -> String {
         match lw.ops[i as usize] {
             Op::Const(b) => lit(val(b)),
             _ => names[i as usize].clone(),
@@ -308,7 +308,7 @@ fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> Stri
 }
 
 /// Σ (v − v) as a balanced tree, the same test as the Rust emitter's (`emit::overflow_test`).
-fn zero_sum(values: &[L], name: &dyn Fn(L) -> String) -> String {
+fn zero_sum(values: &[ValueId], name: &dyn Fn(ValueId) -> String) -> String {
     match values {
         [x] => {
             let x = name(*x);

@@ -24,14 +24,6 @@ pub fn eval_all(g: &Graph, syms: &[f64]) -> Vec<f64> {
     v
 }
 
-/// Value of one expression given a lookup from symbol name to value (missing names are 0).
-pub fn eval_named(g: &Graph, e: ExprId, lookup: &dyn Fn(&str) -> f64) -> f64 {
-    let syms: Vec<f64> = (0..g.num_syms())
-        .map(|s| lookup(g.sym_name(crate::expr::SymId(s as u32))))
-        .collect();
-    eval_all(g, &syms)[e.0 as usize]
-}
-
 /// Values of the outputs of function `kind` of `model`, with inputs from `input`.
 pub fn eval_function(
     model: &crate::model::Model,

@@ -178,7 +178,7 @@ impl Graph {
     }
 
     /// `constant + Σ coef·x` over `items`, flattened and collected.
-    pub fn lin_const(&mut self, constant: f64, items: &[(ExprId, f64)]) -> ExprId {
+    fn lin_const(&mut self, constant: f64, items: &[(ExprId, f64)]) -> ExprId {
         // c·(a + b) alone stays a scaled sum (one multiplication, and the sum stays shared)
         // instead of being distributed into c·a + c·b; inside a larger sum it is a term.
         if let [(x, s)] = *items {
@@ -259,7 +259,7 @@ impl Graph {
     }
 
     /// `(coefficient, rest)` with `e = coefficient·rest` and `rest` not a scaled term.
-    pub fn split_coef(&self, e: ExprId) -> (f64, Option<ExprId>) {
+    fn split_coef(&self, e: ExprId) -> (f64, Option<ExprId>) {
         match self.node(e) {
             Node::Const(b) => (val(*b), None),
             Node::Add { constant, terms } if val(*constant) == 0.0 && terms.len() == 1 => {

@@ -102,7 +102,7 @@ pub const CONTRACT: &str = include_str!("../../generated/src/contract.rs");
 
 /// The hand-written files `lib.rs` declares beside the modules (the contract, the plan's jet and
 /// the tracker over any module), written into an `--out` directory that lacks them.
-pub const HAND_WRITTEN: [(&str, &str); 3] = [
+const HAND_WRITTEN: [(&str, &str); 3] = [
     ("contract.rs", CONTRACT),
     ("plan_jet.rs", include_str!("../../generated/src/plan_jet.rs")),
     ("tracker.rs", include_str!("../../generated/src/tracker.rs")),

@@ -9,10 +9,10 @@ pub mod emit_tracker;
 pub mod eval;
 pub mod expr;
 pub mod files;
-pub mod jet;
+mod jet;
 pub mod lower;
 pub mod model;
-pub mod overflow;
+mod overflow;
 pub mod sexpr;
 
 pub use files::{generate, Mode};

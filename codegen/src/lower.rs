@@ -9,8 +9,8 @@ use std::collections::HashMap;
 use crate::expr::{bits, val, ExprId, Graph, Node};
 use crate::model::{Function, Input, Model};
 
-/// Index of a lowered operation.
-pub type L = u32;
+/// Id of a lowered value: the index, in `Lowered::ops`, of the operation that computes it.
+pub type ValueId = u32;
 
 /// A lowered operation.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
@@ -20,25 +20,25 @@ pub enum Op {
     /// A constant (f64 bits).
     Const(u64),
     /// `a + b`.
-    Add(L, L),
+    Add(ValueId, ValueId),
     /// `a − b`.
-    Sub(L, L),
+    Sub(ValueId, ValueId),
     /// `−a`.
-    Neg(L),
+    Neg(ValueId),
     /// `a · b`.
-    Mul(L, L),
+    Mul(ValueId, ValueId),
     /// `a / b`.
-    Div(L, L),
+    Div(ValueId, ValueId),
     /// `1 / a`.
-    Recip(L),
+    Recip(ValueId),
     /// `sqrt(a)`.
-    Sqrt(L),
+    Sqrt(ValueId),
     /// `sin(a)`.
-    Sin(L),
+    Sin(ValueId),
     /// `cos(a)`.
-    Cos(L),
+    Cos(ValueId),
     /// `atan2(y, x)`.
-    Atan2(L, L),
+    Atan2(ValueId, ValueId),
 }
 
 /// Operation counts of a lowered function.
@@ -69,22 +69,22 @@ pub struct Lowered {
     /// The operations; operands always precede their users.
     pub ops: Vec<Op>,
     /// One lowered value per output of the function.
-    pub outputs: Vec<L>,
+    pub outputs: Vec<ValueId>,
     /// One lowered value per in-line guard of the function (`Function::guards` order).
-    pub guards: Vec<L>,
+    pub guards: Vec<ValueId>,
 }
 
 struct Lower<'a> {
     g: &'a Graph,
     inputs: &'a std::collections::BTreeMap<crate::expr::SymId, Input>,
     ops: Vec<Op>,
-    index: HashMap<Op, L>,
-    of: HashMap<ExprId, L>,
+    index: HashMap<Op, ValueId>,
+    of: HashMap<ExprId, ValueId>,
     divisor_uses: HashMap<ExprId, usize>,
 }
 
 impl Lower<'_> {
-    fn op(&mut self, op: Op) -> L {
+    fn op(&mut self, op: Op) -> ValueId {
         let op = match op {
             Op::Add(a, b) if a > b => Op::Add(b, a),
             Op::Mul(a, b) if a > b => Op::Mul(b, a),
@@ -93,17 +93,17 @@ impl Lower<'_> {
         if let Some(&l) = self.index.get(&op) {
             return l;
         }
-        let l = self.ops.len() as L;
+        let l = self.ops.len() as ValueId;
         self.ops.push(op);
         self.index.insert(op, l);
         l
     }
 
-    fn konst(&mut self, x: f64) -> L {
+    fn konst(&mut self, x: f64) -> ValueId {
         self.op(Op::Const(bits(x)))
     }
 
-    fn pow(&mut self, x: L, e: u32) -> L {
+    fn pow(&mut self, x: ValueId, e: u32) -> ValueId {
         match e {
             1 => x,
             _ if e & 1 == 0 => {
@@ -117,7 +117,7 @@ impl Lower<'_> {
         }
     }
 
-    fn node(&mut self, x: ExprId) -> L {
+    fn node(&mut self, x: ExprId) -> ValueId {
         let g = self.g;
         match g.node(x) {
             Node::Sym(s) => {
@@ -132,7 +132,7 @@ impl Lower<'_> {
                 // Positive terms first so that the fold starts without a negation.
                 let mut order: Vec<(ExprId, f64)> = terms.iter().map(|&(t, k)| (t, val(k))).collect();
                 order.sort_by_key(|&(t, k)| (k < 0.0, t));
-                let mut acc: Option<L> = None;
+                let mut acc: Option<ValueId> = None;
                 for (t, k) in order {
                     let tv = self.of[&t];
                     let mag = if k.abs() == 1.0 {
@@ -161,7 +161,7 @@ impl Lower<'_> {
                 }
             }
             Node::Mul(fs) => {
-                let mut acc: Option<L> = None;
+                let mut acc: Option<ValueId> = None;
                 for &(f, e) in fs {
                     let fv = self.of[&f];
                     let p = self.pow(fv, e);
@@ -231,7 +231,7 @@ pub fn lower(model: &Model, f: &Function) -> Lowered {
         let l = lw.node(x);
         lw.of.insert(x, l);
     }
-    let mut outputs: Vec<L> = roots.iter().map(|r| lw.of[r]).collect();
+    let mut outputs: Vec<ValueId> = roots.iter().map(|r| lw.of[r]).collect();
     let guards = outputs.split_off(f.outputs.len());
     prune(Lowered {
         ops: lw.ops,
@@ -240,7 +240,7 @@ pub fn lower(model: &Model, f: &Function) -> Lowered {
     })
 }
 
-fn operands(op: &Op) -> Vec<L> {
+fn operands(op: &Op) -> Vec<ValueId> {
     match *op {
         Op::Input(_) | Op::Const(_) => vec![],
         Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) | Op::Atan2(a, b) => vec![a, b],
@@ -267,7 +267,7 @@ fn prune(lw: Lowered) -> Lowered {
         if !live[i] {
             continue;
         }
-        let m = |a: L| map[a as usize];
+        let m = |a: ValueId| map[a as usize];
         let new = match *op {
             Op::Add(a, b) => Op::Add(m(a), m(b)),
             Op::Sub(a, b) => Op::Sub(m(a), m(b)),
@@ -281,7 +281,7 @@ fn prune(lw: Lowered) -> Lowered {
             Op::Cos(a) => Op::Cos(m(a)),
             o => o,
         };
-        map[i] = ops.len() as L;
+        map[i] = ops.len() as ValueId;
         ops.push(new);
     }
     let outputs = lw.outputs.iter().map(|&o| map[o as usize]).collect();
@@ -292,8 +292,8 @@ fn prune(lw: Lowered) -> Lowered {
 /// One step of an emitted body: compute an operation, or test a guard.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Step {
-    /// Operation `L` (its `let` or C declaration).
-    Op(L),
+    /// Compute the value of this id (its `let` or C declaration).
+    Op(ValueId),
     /// Guard `k` of `Lowered::guards` (`Function::guards` order).
     Guard(usize),
 }
@@ -302,15 +302,15 @@ impl Lowered {
     /// For each angle whose sine and cosine are both computed, the ids of the two operations
     /// (sin, cos). Both emitters declare the pair together at the first of the two ids (Rust's
     /// `sin_cos`, and in C two calls the compiler fuses into one `sincos`).
-    pub fn sin_cos_pairs(&self) -> std::collections::HashMap<L, (L, L)> {
+    pub fn sin_cos_pairs(&self) -> std::collections::HashMap<ValueId, (ValueId, ValueId)> {
         let (mut sin_of, mut cos_of) = (std::collections::HashMap::new(), std::collections::HashMap::new());
         for (i, op) in self.ops.iter().enumerate() {
             match op {
                 Op::Sin(a) => {
-                    sin_of.insert(*a, i as L);
+                    sin_of.insert(*a, i as ValueId);
                 }
                 Op::Cos(a) => {
-                    cos_of.insert(*a, i as L);
+                    cos_of.insert(*a, i as ValueId);
                 }
                 _ => {}
             }
@@ -328,7 +328,7 @@ impl Lowered {
     pub fn schedule(&self) -> Vec<Step> {
         let mut steps = Vec::with_capacity(self.ops.len() + self.guards.len());
         let mut next = 0;
-        for i in 0..self.ops.len() as L {
+        for i in 0..self.ops.len() as ValueId {
             steps.push(Step::Op(i));
             while next < self.guards.len() && self.guards[next] <= i {
                 steps.push(Step::Guard(next));

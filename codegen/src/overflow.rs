@@ -16,10 +16,10 @@
 
 use std::collections::BTreeSet;
 
-use crate::lower::{Lowered, Op, L};
+use crate::lower::{Lowered, Op, ValueId};
 
 /// Whether a non-finite operand always makes `op` non-finite, per operand.
-fn propagating(op: &Op) -> Vec<L> {
+fn propagating(op: &Op) -> Vec<ValueId> {
     match *op {
         Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) => vec![a, b],
         Op::Neg(a) | Op::Sqrt(a) | Op::Sin(a) | Op::Cos(a) | Op::Div(a, _) => vec![a],
@@ -45,17 +45,17 @@ fn may_overflow(lw: &Lowered) -> Vec<bool> {
 /// The outputs to test, distinct, in increasing operation order: those that can overflow and
 /// reach no other such output along propagating edges (see the module's argument). Empty when
 /// no output can overflow.
-pub fn checks(lw: &Lowered) -> Vec<L> {
+pub fn checks(lw: &Lowered) -> Vec<ValueId> {
     let m = may_overflow(lw);
-    let outs: BTreeSet<L> = lw.outputs.iter().copied().filter(|&o| m[o as usize]).collect();
+    let outs: BTreeSet<ValueId> = lw.outputs.iter().copied().filter(|&o| m[o as usize]).collect();
     // users[a]: the operations a propagates into
-    let mut users: Vec<Vec<L>> = vec![Vec::new(); lw.ops.len()];
+    let mut users: Vec<Vec<ValueId>> = vec![Vec::new(); lw.ops.len()];
     for (i, op) in lw.ops.iter().enumerate() {
         for a in propagating(op) {
-            users[a as usize].push(i as L);
+            users[a as usize].push(i as ValueId);
         }
     }
-    let reaches_other = |o: L| -> bool {
+    let reaches_other = |o: ValueId| -> bool {
         let mut seen = vec![false; lw.ops.len()];
         let mut stack = users[o as usize].clone();
         while let Some(x) = stack.pop() {
@@ -77,7 +77,7 @@ mod tests {
     use super::*;
     use crate::model::{FnKind, Input};
 
-    fn lw(ops: Vec<Op>, outputs: Vec<L>) -> Lowered {
+    fn lw(ops: Vec<Op>, outputs: Vec<ValueId>) -> Lowered {
         Lowered {
             ops,
             outputs,
