@@ -7,7 +7,7 @@
 
 use runtime::sim::dop_shared::{initial_step, ErrorScale, Start, Stats};
 use runtime::validate::{check_finite, check_len};
-use runtime::{Result, XynrError};
+use runtime::{InputError, MapError, Result, SimError};
 
 /// Tolerances and limits of [`Dopri5`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,10 +93,11 @@ const FAC_MAX: f64 = 5.0;
 
 fn check_options(o: &Dopri5Options) -> Result<()> {
     let bad = |field: &str, message: String| {
-        Err(XynrError::InvalidParameter {
+        Err(InputError::InvalidParameter {
             field: format!("dopri5.{field}"),
             message,
-        })
+        }
+        .into())
     };
     if !(o.rtol.is_finite() && o.rtol >= 0.0 && o.atol.is_finite() && o.atol >= 0.0) || o.rtol + o.atol <= 0.0 {
         return bad(
@@ -244,7 +245,7 @@ impl Dopri5 {
         check_finite("DP5 derivative", &self.k[0])?;
         let err = self.attempt(&mut f, t, y, h)?;
         if !err.is_finite() {
-            return Err(XynrError::Overflow { what: "DP5 step" });
+            return Err(MapError::Overflow { what: "DP5 step" }.into());
         }
         y.copy_from_slice(&self.y_new);
         Ok(err)
@@ -297,11 +298,12 @@ impl Dopri5 {
         let mut last_rejected = false;
         loop {
             if stats.accepted + stats.rejected >= self.opts.max_steps {
-                return Err(XynrError::TooManySteps {
+                return Err(SimError::TooManySteps {
                     t,
                     t1,
                     steps: stats.accepted + stats.rejected,
-                });
+                }
+                .into());
             }
             let remaining = (t1 - t).abs();
             // Land exactly on t1: take the remainder if it is within this step (or barely past
@@ -313,7 +315,7 @@ impl Dopri5 {
             };
             let h_floor = self.opts.min_step.max(16.0 * f64::EPSILON * t.abs());
             if !last && h_try < h_floor {
-                return Err(XynrError::StepSizeUnderflow {
+                return Err(SimError::StepSizeUnderflow {
                     t,
                     h: h_try,
                     h_min: h_floor,
@@ -322,7 +324,8 @@ impl Dopri5 {
                     } else {
                         "step size collapsed".into()
                     },
-                });
+                }
+                .into());
             }
             let err = self.attempt(&mut f, t, y, dir * h_try)?;
             stats.evaluations += 6;
@@ -366,6 +369,7 @@ impl Dopri5 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use runtime::XynrError;
 
     fn exp_rhs(_t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
         dy[0] = y[0];
@@ -507,7 +511,8 @@ mod tests {
         assert!(
             matches!(
                 r,
-                Err(XynrError::StepSizeUnderflow { .. }) | Err(XynrError::TooManySteps { .. })
+                Err(XynrError::Sim(SimError::StepSizeUnderflow { .. }))
+                    | Err(XynrError::Sim(SimError::TooManySteps { .. }))
             ),
             "{r:?}"
         );
@@ -529,12 +534,12 @@ mod tests {
         // Errors from the right-hand side propagate unchanged.
         let mut y = [1.0];
         let r = dp.integrate(
-            |_t, _y, _dy| Err(XynrError::Overflow { what: "test" }),
+            |_t, _y, _dy| Err(MapError::Overflow { what: "test" }.into()),
             0.0,
             &mut y,
             1.0,
         );
-        assert_eq!(r, Err(XynrError::Overflow { what: "test" }));
+        assert_eq!(r, Err(MapError::Overflow { what: "test" }.into()));
         // Bad arguments.
         assert!(dp.integrate(exp_rhs, 0.0, &mut [1.0, 2.0], 1.0).is_err());
         assert!(dp.integrate(exp_rhs, 0.0, &mut [f64::NAN], 1.0).is_err());
@@ -563,6 +568,6 @@ mod tests {
         .unwrap();
         let mut y = [1.0, 0.0];
         let r = dp.integrate(osc_rhs, 0.0, &mut y, 100.0);
-        assert!(matches!(r, Err(XynrError::TooManySteps { .. })), "{r:?}");
+        assert!(matches!(r, Err(XynrError::Sim(SimError::TooManySteps { .. }))), "{r:?}");
     }
 }

@@ -44,6 +44,7 @@ use runtime::plan::planner::Plan;
 use runtime::sim::gains::gains_from_poles;
 use runtime::sim::rk4::Rk4;
 use runtime::sim::simulate::{track, Sample, StopLimits, TrackConfig, MAX_STEPS};
+use runtime::InputError;
 use runtime::{Generic, PassiveLink, Robot, XynrError};
 use std::f64::consts::{FRAC_PI_2, PI};
 use xynr_tests::dopri5::{Dopri5, Dopri5Options};
@@ -616,7 +617,7 @@ proptest! {
         let resize = |v: &mut Vec<f64>| v.resize((v.len() as isize + delta).max(0) as usize, 0.0);
         let regular = |s: &mut Vec<f64>| s[2 * n + 4] = 1.0;
         let wrong = |r: runtime::Result<()>, what: &str| -> TestResult {
-            prop_assert!(matches!(r, Err(XynrError::WrongLength { .. })), "{}: {what} of the wrong length gave {r:?}", m_kind(which));
+            prop_assert!(matches!(r, Err(XynrError::Input(InputError::WrongLength { .. }))), "{}: {what} of the wrong length gave {r:?}", m_kind(which));
             Ok(())
         };
         let mut jet = vec![0.0; flat_jet_len(n)];
@@ -1722,7 +1723,7 @@ fn regression_generic_flat_map_into_small_output() {
     let jet = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
     assert!(matches!(
         gm.flat_map_into(&[1.0, 1.0], &jet, &jet, &mut small),
-        Err(XynrError::WrongLength { .. })
+        Err(XynrError::Input(InputError::WrongLength { .. }))
     ));
 }
 

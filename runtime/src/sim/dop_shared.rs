@@ -154,7 +154,7 @@ mod tests {
         let mut f = |t: f64, _y: &[f64], dy: &mut [f64]| {
             dy[0] = 1.0;
             if t > 0.0 {
-                Err(crate::error::XynrError::Overflow { what: "probe" })
+                Err(crate::error::MapError::Overflow { what: "probe" }.into())
             } else {
                 Ok(())
             }

@@ -1,7 +1,7 @@
 //! The tracking law's gains from its poles: the coefficients of the error dynamics
 //! e^(K) + Σ w_j e^(j) = 0 that the dynamic feedback imposes on the CP error (Eqs. 41, 42).
 
-use crate::error::{Result, XynrError};
+use crate::error::{InputError, Result};
 
 /// Gains w_0..w_{K−1} of s^K + Σ w_j s^j = Π (s − p_i) for real poles (Eqs. 41, 42).
 pub fn gains_from_poles(poles: &[f64], k: usize) -> Result<Vec<f64>> {
@@ -9,18 +9,20 @@ pub fn gains_from_poles(poles: &[f64], k: usize) -> Result<Vec<f64>> {
         1 => vec![poles[0]; k],
         m if m == k => poles.to_vec(),
         m => {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "track.poles".into(),
                 message: format!("give one pole for all {k} or exactly {k} poles, got {m}"),
-            })
+            }
+            .into())
         }
     };
     for (i, &p) in poles.iter().enumerate() {
         if !(p.is_finite() && p < 0.0) {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: format!("track.poles[{i}]"),
                 message: format!("must be strictly negative (left half-plane) for a stable tracking law, got {p}"),
-            });
+            }
+            .into());
         }
     }
     // Multiply out Π (s − p): coefficients low to high, leading 1.
@@ -35,11 +37,12 @@ pub fn gains_from_poles(poles: &[f64], k: usize) -> Result<Vec<f64>> {
     }
     c.truncate(k);
     if !c.iter().all(|v| v.is_finite()) {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "track.poles".into(),
             message: "the gains overflow (the product of the poles exceeds f64); use poles of moderate magnitude"
                 .into(),
-        });
+        }
+        .into());
     }
     Ok(c)
 }
@@ -47,6 +50,7 @@ pub fn gains_from_poles(poles: &[f64], k: usize) -> Result<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::XynrError;
 
     #[test]
     fn gains_are_the_coefficients_of_the_pole_polynomial() {
@@ -59,7 +63,7 @@ mod tests {
     #[test]
     fn bad_poles_name_the_field() {
         let field = |r: Result<Vec<f64>>| match r {
-            Err(XynrError::InvalidParameter { field, .. }) => field,
+            Err(XynrError::Input(InputError::InvalidParameter { field, .. })) => field,
             other => panic!("expected an error, got {other:?}"),
         };
         assert_eq!(field(gains_from_poles(&[-1.0, -2.0], 3)), "track.poles");

@@ -8,7 +8,7 @@
 //! On any error the state `y` holds the last accepted value (a failing step never leaves a
 //! half-updated state behind).
 
-use crate::error::{Result, XynrError};
+use crate::error::{InputError, MapError, Result};
 use crate::validate::{check_finite, check_len};
 
 /// Classical fourth-order Runge–Kutta with fixed step.
@@ -96,7 +96,7 @@ impl Rk4 {
             self.tmp[i] = y[i] + h / 6.0 * (self.k1[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
         }
         if self.tmp.iter().any(|v| !v.is_finite()) {
-            return Err(XynrError::Overflow { what: "RK4 step" });
+            return Err(MapError::Overflow { what: "RK4 step" }.into());
         }
         y.copy_from_slice(&self.tmp);
         Ok(())
@@ -108,10 +108,11 @@ impl Rk4 {
         F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
     {
         if steps == 0 {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "RK4 steps".into(),
                 message: "must be at least 1".into(),
-            });
+            }
+            .into());
         }
         check_time("RK4 start time", t0)?;
         check_time("RK4 end time", t1)?;
@@ -170,8 +171,13 @@ mod tests {
         assert!(Rk4::new(1).step(exp_rhs, 0.0, &mut [1.0, 2.0], 0.1).is_err());
         // a right-hand side that fails leaves the state as it was
         let mut y = [1.0];
-        let r = Rk4::new(1).step(|_, _, _| Err(XynrError::Overflow { what: "test" }), 0.0, &mut y, 0.1);
-        assert_eq!(r, Err(XynrError::Overflow { what: "test" }));
+        let r = Rk4::new(1).step(
+            |_, _, _| Err(MapError::Overflow { what: "test" }.into()),
+            0.0,
+            &mut y,
+            0.1,
+        );
+        assert_eq!(r, Err(MapError::Overflow { what: "test" }.into()));
         assert_eq!(y, [1.0]);
     }
 }
