@@ -1,12 +1,22 @@
 """The XYnR flat map in CasADi, code-generated to C and compiled, for `xynr bench --casadi DIR`.
 
 Not part of CI: it needs `pip install casadi` and a C compiler. For each n it builds the flat map
-the way a symbolic tool does, by differentiating expressions in time (the total derivative
-D f = (df/dc) c' over the CP_n jet c, CasADi's `jtimes`), with the LRAP recursion of
-docs/ALGORITHM.md ("Flat map"; Eq. 20: A_i = A_n + sum_{j>i} (lambda_ij - l_j) e_j'',
-zeta_i = sigma_i |A_i|, e_i = A_i / zeta_i), lets CasADi eliminate common subexpressions, emits
-C with `Function.generate` and compiles it with `cc -O3 -shared -fPIC` (gcc -O3 was the setting
-of the reference figures in docs/math.md) into DIR/libcasadi_flat_map_nN.so.
+with the LRAP recursion of docs/ALGORITHM.md ("Flat map"; Eq. 20: A_i = A_n + sum_{j>i}
+(lambda_ij - l_j) e_j'', zeta_i = sigma_i |A_i|, e_i = A_i / zeta_i), lets CasADi eliminate common
+subexpressions, emits C with `Function.generate` and compiles it with `cc -O3 -shared -fPIC`
+(gcc -O3 was the setting of the reference figures in docs/math.md), in one of two formulations
+of the time derivatives:
+
+    jtimes   (DIR/libcasadi_flat_map_nN.so) the way a symbolic tool differentiates: the total
+             time derivative D f = (df/dc) c' over the CP_n jet c (CasADi's forward-mode
+             `jtimes`), applied twice per link and nested through the recursion, with CasADi's
+             `cse` after each application. Each nesting multiplies the expression by about 4:
+             45,870 instructions at n = 5, 187,921 at n = 6 (built in 4 min; gcc -O3 then needs
+             far longer than the n = 5's 1.5 min).
+    leibniz  (DIR/libcasadi_leibniz_flat_map_nN.so) the derivatives of r = |A| and e = A / r
+             written out by hand as Leibniz recurrences (from r^2 = A.A and e r = A), the
+             Taylor-mode arithmetic xynr's own generator does: polynomial in n (3,256
+             instructions at n = 6), and the harder opponent.
 
 The CasADi function `flat_map_nN` has xynr's inputs and a subset of its outputs, so the
 comparison favours CasADi:
@@ -14,9 +24,10 @@ comparison favours CasADi:
     inputs:  p = [l_1..l_n, lambda (row-major n x n), g0], sigma (n), cx, cy (2n+3 each)
     outputs: q (n+2), qd (n+2), a = (xdd0, ydd0 + g0), thdd (n), lrap (n)
 
-(xynr's flat map also returns zeta_n^(0..2n) and xi_n^(0..2n)).
+(xynr's flat map also returns zeta_n^(0..2n) and xi_n^(0..2n)). `xynr bench` checks both
+against xynr's map on every benchmark jet before timing them.
 
-    python3 python/bench/casadi_flat_map.py --out target/casadi --n 1 2 3 4 5 6
+    python3 python/bench/casadi_flat_map.py --out target/casadi --n 1 2 3 4 5 6 --formulation leibniz
     cargo run --release -p runtime -- bench --casadi target/casadi
 """
 
@@ -27,12 +38,15 @@ import pathlib
 import subprocess
 import sys
 import time
+from math import comb
 
 import casadi as ca
 
+FORMULATIONS = {"jtimes": "casadi_flat_map", "leibniz": "casadi_leibniz_flat_map"}
 
-def flat_map(n: int) -> ca.Function:
-    """CasADi's flat map for n passive links (see the module docstring for its inputs and outputs)."""
+
+def symbols(n: int):
+    """The inputs (see the module docstring) and the parameters read from p."""
     k1 = 2 * n + 3
     p = ca.SX.sym("p", n + n * n + 1)
     sigma = ca.SX.sym("sigma", n)
@@ -41,6 +55,41 @@ def flat_map(n: int) -> ca.Function:
     l = [p[i] for i in range(n)]
     lam = [[p[n + i * n + j] for j in range(n)] for i in range(n)]
     g0 = p[n + n * n]
+    return p, sigma, cx, cy, l, lam, g0
+
+
+def function(n: int, inputs, e0, e1, e2, zeta) -> ca.Function:
+    """The CasADi Function from e_i and its first two time derivatives (2-vectors) and zeta_i."""
+    p, sigma, cx, cy, l, lam, g0 = inputs
+    x0 = cx[0] - sum(l[i] * e0[i][0] for i in range(n))
+    y0 = cy[0] - sum(l[i] * e0[i][1] for i in range(n))
+    dx0 = cx[1] - sum(l[i] * e1[i][0] for i in range(n))
+    dy0 = cy[1] - sum(l[i] * e1[i][1] for i in range(n))
+    ddx0 = cx[2] - sum(l[i] * e2[i][0] for i in range(n))
+    ddy0 = cy[2] - sum(l[i] * e2[i][1] for i in range(n))
+    theta = [ca.atan2(e0[i][1], e0[i][0]) for i in range(n)]
+    dtheta = [e0[i][0] * e1[i][1] - e0[i][1] * e1[i][0] for i in range(n)]
+    ddtheta = [e0[i][0] * e2[i][1] - e0[i][1] * e2[i][0] for i in range(n)]
+    return ca.Function(
+        f"flat_map_n{n}",
+        [p, sigma, cx, cy],
+        [
+            ca.vertcat(x0, y0, *theta),
+            ca.vertcat(dx0, dy0, *dtheta),
+            ca.vertcat(ddx0, ddy0 + g0),
+            ca.vertcat(*ddtheta),
+            ca.vertcat(*zeta),
+        ],
+        ["p", "sigma", "cx", "cy"],
+        ["q", "qd", "a", "thdd", "lrap"],
+        {"cse": True},
+    )
+
+
+def flat_map_jtimes(n: int) -> ca.Function:
+    """Time derivatives by nested forward-mode differentiation along the jet."""
+    inputs = symbols(n)
+    p, sigma, cx, cy, l, lam, g0 = inputs
     c = ca.vertcat(cx, cy)
     # c' : each derivative's derivative is the next one; the top order's is not needed (no
     # output reaches it: the base acceleration is the highest, order 2n+2)
@@ -48,60 +97,92 @@ def flat_map(n: int) -> ca.Function:
     dc = ca.vertcat(cx[1:], zero, cy[1:], zero)
 
     def d(f):
-        """The total time derivative of f."""
-        return ca.jtimes(f, c, dc)
+        """The total time derivative of f, its common subexpressions merged at once."""
+        return ca.cse(ca.jtimes(f, c, dc))
 
     an = ca.vertcat(cx[2], cy[2] + g0)
-    e = [None] * n
-    zeta = [None] * n
+    e0, e1, e2, zeta = [None] * n, [None] * n, [None] * n, [None] * n
     ai = an
     for i in range(n - 1, -1, -1):
-        z = sigma[i] * ca.sqrt(ca.dot(ai, ai))
-        zeta[i] = z
-        e[i] = ai / z
+        zeta[i] = sigma[i] * ca.sqrt(ca.dot(ai, ai))
+        e0[i] = ai / zeta[i]
+        e1[i] = d(e0[i])
+        e2[i] = d(e1[i])
         if i == 0:
             break
         ai = an
         for j in range(i, n):
-            ai = ai + (lam[i - 1][j] - l[j]) * d(d(e[j]))
-    x0 = cx[0] - sum(l[i] * e[i][0] for i in range(n))
-    y0 = cy[0] - sum(l[i] * e[i][1] for i in range(n))
-    dx0, dy0 = d(x0), d(y0)
-    theta = [ca.atan2(e[i][1], e[i][0]) for i in range(n)]
-    de = [d(e[i]) for i in range(n)]
-    dtheta = [e[i][0] * de[i][1] - e[i][1] * de[i][0] for i in range(n)]
-    dde = [d(de[i]) for i in range(n)]
-    ddtheta = [e[i][0] * dde[i][1] - e[i][1] * dde[i][0] for i in range(n)]
-    q = ca.vertcat(x0, y0, *theta)
-    qd = ca.vertcat(dx0, dy0, *dtheta)
-    a = ca.vertcat(d(dx0), d(dy0) + g0)
-    return ca.Function(
-        f"flat_map_n{n}",
-        [p, sigma, cx, cy],
-        [q, qd, a, ca.vertcat(*ddtheta), ca.vertcat(*zeta)],
-        ["p", "sigma", "cx", "cy"],
-        ["q", "qd", "a", "thdd", "lrap"],
-        {"cse": True},
-    )
+            ai = ai + (lam[i - 1][j] - l[j]) * e2[j]
+        ai = ca.cse(ai)
+    return function(n, inputs, e0, e1, e2, zeta)
+
+
+def normalise(a):
+    """r = |A| and the derivatives 0..K of e = A / r from A's (a[k] = A^(k)), by the Leibniz
+    rule: (r^2)^(k) = sum_j C(k,j) A^(j).A^(k-j) = sum_j C(k,j) r^(j) r^(k-j) gives r^(k), and
+    A^(k) = sum_j C(k,j) e^(j) r^(k-j) gives e^(k)."""
+    big_k = len(a) - 1
+    s = [sum(comb(k, j) * ca.dot(a[j], a[k - j]) for j in range(k + 1)) for k in range(big_k + 1)]
+    r = [ca.sqrt(s[0])]
+    for k in range(1, big_k + 1):
+        r.append((s[k] - sum(comb(k, j) * r[j] * r[k - j] for j in range(1, k))) / (2 * r[0]))
+    e = []
+    for k in range(big_k + 1):
+        e.append((a[k] - sum((comb(k, j) * r[k - j]) * e[j] for j in range(k))) / r[0])
+    return r[0], e
+
+
+def flat_map_leibniz(n: int) -> ca.Function:
+    """Time derivatives by the Leibniz recurrences of |A| and A / |A| (Taylor-mode by hand)."""
+    inputs = symbols(n)
+    p, sigma, cx, cy, l, lam, g0 = inputs
+    # A_n^(k) = CP_n^(k+2) + (0, g0) at k = 0, for k = 0..2n
+    an = [ca.vertcat(cx[k + 2], cy[k + 2] + (g0 if k == 0 else 0)) for k in range(2 * n + 1)]
+    e = [None] * n
+    zeta = [None] * n
+    a = an
+    for i in range(n - 1, -1, -1):
+        # the orders of e_i that A_{i-1} needs (the outputs need 0..2)
+        r, ei = normalise(a[: 2 * i + 3])
+        zeta[i] = sigma[i] * r
+        e[i] = [sigma[i] * v for v in ei]
+        if i == 0:
+            break
+        a = [an[k] + sum((lam[i - 1][j] - l[j]) * e[j][k + 2] for j in range(i, n)) for k in range(2 * i + 1)]
+    return function(n, inputs, [v[0] for v in e], [v[1] for v in e], [v[2] for v in e], zeta)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True, type=pathlib.Path, help="directory for the .c and .so files")
     ap.add_argument("--n", type=int, nargs="+", default=[1, 2, 3, 4, 5, 6])
+    ap.add_argument(
+        "--formulation", choices=sorted(FORMULATIONS), nargs="+", default=["jtimes", "leibniz"],
+        help="how the time derivatives are formed (both by default)",
+    )
     ap.add_argument("--cc", default="cc")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    for n in args.n:
-        t = time.perf_counter()
-        f = flat_map(n)
-        name = f"flat_map_n{n}"
-        src = args.out / f"casadi_{name}.c"
-        f.generate(str(src.name), {"with_header": False})
-        pathlib.Path(src.name).replace(src)
-        lib = args.out / f"libcasadi_{name}.so"
-        subprocess.run([args.cc, "-O3", "-shared", "-fPIC", "-o", str(lib), str(src), "-lm"], check=True)
-        print(f"casadi n = {n}: {f.n_instructions()} instructions, {time.perf_counter() - t:.1f} s -> {lib}")
+    build = {"jtimes": flat_map_jtimes, "leibniz": flat_map_leibniz}
+    for form in args.formulation:
+        for n in args.n:
+            t = time.perf_counter()
+            f = build[form](n)
+            stem = f"{FORMULATIONS[form]}_n{n}"
+            src = args.out / f"{stem}.c"
+            f.generate(src.name, {"with_header": False})
+            pathlib.Path(src.name).replace(src)
+            built = time.perf_counter() - t
+            # compiled under a temporary name: a failed or interrupted compile keeps the old library
+            lib = args.out / f"lib{stem}.so"
+            tmp = args.out / f".lib{stem}.so.tmp"
+            subprocess.run([args.cc, "-O3", "-shared", "-fPIC", "-o", str(tmp), str(src), "-lm"], check=True)
+            tmp.replace(lib)
+            print(
+                f"casadi {form} n = {n}: {f.n_instructions()} instructions, built in {built:.1f} s, "
+                f"compiled in {time.perf_counter() - t - built:.1f} s -> {lib}",
+                flush=True,
+            )
     return 0
 
 

@@ -8,7 +8,7 @@
 
 use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
 
-use crate::app::casadi::{library_path, CasadiFlatMap};
+use crate::app::casadi::{library_path, CasadiFlatMap, Formulation};
 use crate::app::emitted_c::CFlatMap;
 use crate::app::paper::SCENARIOS;
 use crate::app::resolve::{resolve, Resolved};
@@ -323,14 +323,15 @@ pub struct PairResult {
     pub raw_ns: f64,
     /// The emitted C (`generated/c`, `cc -O3`; `flat_map` only, with `--c`).
     pub c_ns: Option<f64>,
-    /// CasADi's generated C for the same map (`flat_map` only, with `--casadi DIR`).
-    pub casadi_ns: Option<f64>,
+    /// CasADi's generated C for the same map, per formulation found (`flat_map` only, with
+    /// `--casadi DIR`).
+    pub casadi_ns: Vec<(Formulation, f64)>,
 }
 
 impl PairResult {
     /// `bench FUNCTION n=N generic_ns=X generated_ns=Y raw_ns=Z speedup=X/Y check_overhead=Y/Z-1`,
     /// then ` c_ns=C c_over_raw=C/Z` when the emitted C was timed and
-    /// ` casadi_ns=D casadi_over_checked=D/Y` when CasADi was.
+    /// ` casadi_F_ns=D casadi_F_over_checked=D/Y` for each CasADi formulation F timed.
     pub fn line(&self) -> String {
         let mut s = format!(
             "bench {} n={} generic_ns={:.1} generated_ns={:.1} raw_ns={:.1} speedup={:.2} check_overhead={:+.0}%",
@@ -345,8 +346,12 @@ impl PairResult {
         if let Some(c) = self.c_ns {
             s += &format!(" c_ns={c:.1} c_over_raw={:.2}", c / self.raw_ns);
         }
-        if let Some(c) = self.casadi_ns {
-            s += &format!(" casadi_ns={c:.1} casadi_over_checked={:.2}", c / self.generated_ns);
+        for (f, c) in &self.casadi_ns {
+            let f = f.name();
+            s += &format!(
+                " casadi_{f}_ns={c:.1} casadi_{f}_over_checked={:.2}",
+                c / self.generated_ns
+            );
         }
         s
     }
@@ -399,33 +404,40 @@ fn module_rows<M: Module>(
     } else {
         None
     };
-    let mut cas = match with.casadi {
-        Some(dir) if library_path(dir, n).is_file() => {
-            let mut c = CasadiFlatMap::load(dir, n)?;
+    let mut cas = Vec::new();
+    for form in Formulation::ALL {
+        let Some(dir) = with.casadi else { break };
+        let path = library_path(dir, form, n);
+        if path.is_file() {
+            let mut c = CasadiFlatMap::load(dir, form, n)?;
             let p = c.compare(&inp)?;
-            Some((c, p))
-        }
-        Some(dir) => {
+            cas.push((form, c, p));
+        } else {
             eprintln!(
-                "bench: no CasADi flat map for n = {n} ({} not found)",
-                library_path(dir, n).display()
+                "bench: no CasADi ({}) flat map for n = {n} ({} not found)",
+                form.name(),
+                path.display()
             );
-            None
         }
-        None => None,
-    };
+    }
     let mut results = Vec::new();
     for function in FUNCTIONS {
         let flat = function == "flat_map";
         // calibrate repetitions so one round takes about `budget_ns` on the slower side
         let probe = time_one(generic.as_mut(), &inp, function, 1).max(1.0);
         let reps = ((budget_ns / (probe * inp.states.len() as f64)) as usize).max(1);
-        let (mut a, mut b, mut r, mut cc, mut d) = <(Best, Best, Best, Best, Best)>::default();
-        // CasADi's own repetitions, calibrated like the others' (it is ×50 slower at n = 6)
-        let cas_reps = cas.as_mut().filter(|_| flat).map(|(c, p)| {
-            let probe = c.time(p, &inp, 1).max(1.0);
-            ((budget_ns / (probe * inp.jets.len() as f64)) as usize).max(1)
-        });
+        let (mut a, mut b, mut r, mut cc) = <(Best, Best, Best, Best)>::default();
+        // CasADi's own repetitions, calibrated like the others' (the jtimes formulation is ×30
+        // slower at n = 5)
+        let cas_reps: Vec<usize> = cas
+            .iter_mut()
+            .filter(|_| flat)
+            .map(|(_, c, p)| {
+                let probe = c.time(p, &inp, 1).max(1.0);
+                ((budget_ns / (probe * inp.jets.len() as f64)) as usize).max(1)
+            })
+            .collect();
+        let mut d = vec![Best::default(); cas_reps.len()];
         for round in 0..rounds {
             a.add(time_one(generic.as_mut(), &inp, function, reps));
             if round % 2 == 0 {
@@ -438,7 +450,7 @@ fn module_rows<M: Module>(
             if let (Some(c), true) = (&c, flat) {
                 cc.add(c.time(&inp, reps));
             }
-            if let (Some((c, p)), Some(k)) = (cas.as_mut(), cas_reps) {
+            for (((_, c, p), &k), d) in cas.iter_mut().zip(&cas_reps).zip(&mut d) {
                 d.add(c.time(p, &inp, k));
             }
         }
@@ -449,7 +461,7 @@ fn module_rows<M: Module>(
             generated_ns: b.0,
             raw_ns: r.0,
             c_ns: (c.is_some() && flat).then_some(cc.0),
-            casadi_ns: cas_reps.map(|_| d.0),
+            casadi_ns: cas.iter().zip(&d).map(|((f, _, _), d)| (*f, d.0)).collect(),
         };
         report(&r);
         results.push(r);

@@ -28,6 +28,7 @@ const OUTPUTS: [&str; 5] = ["q", "qd", "a", "thdd", "lrap"];
 /// One loaded `flat_map_nN` with its work arrays.
 pub struct CasadiFlatMap {
     n: usize,
+    form: Formulation,
     eval: EvalFn,
     /// Scratch the generated function needs (sizes from its `_work`).
     iw: Vec<i64>,
@@ -38,20 +39,47 @@ pub struct CasadiFlatMap {
     _lib: Library,
 }
 
-/// The library the script writes for n links.
-pub fn library_path(dir: &Path, n: usize) -> PathBuf {
-    dir.join(format!("libcasadi_flat_map_n{n}.so"))
+/// How the script forms the time derivatives (its `--formulation`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Formulation {
+    /// Nested forward-mode differentiation along the jet (`jtimes`), as a symbolic tool does.
+    Jtimes,
+    /// The Leibniz recurrences of |A| and A / |A| written out (Taylor mode by hand).
+    Leibniz,
+}
+
+impl Formulation {
+    /// Both, in the order `xynr bench` prints them.
+    pub const ALL: [Formulation; 2] = [Formulation::Jtimes, Formulation::Leibniz];
+
+    /// The script's name for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Jtimes => "jtimes",
+            Formulation::Leibniz => "leibniz",
+        }
+    }
+}
+
+/// The library the script writes for n links in formulation `f`.
+pub fn library_path(dir: &Path, f: Formulation, n: usize) -> PathBuf {
+    match f {
+        Formulation::Jtimes => dir.join(format!("libcasadi_flat_map_n{n}.so")),
+        Formulation::Leibniz => dir.join(format!("libcasadi_leibniz_flat_map_n{n}.so")),
+    }
 }
 
 impl CasadiFlatMap {
-    /// Loads `DIR/libcasadi_flat_map_nN.so`; an error says which file or symbol is missing.
-    pub fn load(dir: &Path, n: usize) -> Result<Self> {
-        let path = library_path(dir, n);
+    /// Loads the library of `form` for n links from `dir`; an error says which file or symbol
+    /// is missing.
+    pub fn load(dir: &Path, form: Formulation, n: usize) -> Result<Self> {
+        let path = library_path(dir, form, n);
         ensure!(
             path.is_file(),
-            "{} not found: build it with `python3 python/bench/casadi_flat_map.py --out {} --n {n}`",
+            "{} not found: build it with `python3 python/bench/casadi_flat_map.py --out {} --n {n} --formulation {}`",
             path.display(),
-            dir.display()
+            dir.display(),
+            form.name()
         );
         let name = format!("flat_map_n{n}");
         // SAFETY: the library is CasADi's generated C, which runs no code when loaded; the
@@ -59,8 +87,14 @@ impl CasadiFlatMap {
         // `_int_size` is checked before anything passes a casadi_int.
         unsafe {
             let lib = Library::open(&path)?;
+            // CasADi names this one after the C file's stem, the library's name without lib, .so
+            let stem = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("")
+                .trim_start_matches("lib");
             let int_size: unsafe extern "C" fn() -> i32 = lib
-                .get(&format!("casadi_{name}_casadi_int_size"))
+                .get(&format!("{stem}_casadi_int_size"))
                 .with_context(|| format!("{}: not a CasADi library for n = {n}", path.display()))?;
             ensure!(int_size() == 8, "{}: casadi_int is not 64-bit", path.display());
             let eval: EvalFn = lib.get(&name)?;
@@ -80,6 +114,7 @@ impl CasadiFlatMap {
             );
             Ok(CasadiFlatMap {
                 n,
+                form,
                 eval,
                 iw: vec![0; i.max(0) as usize],
                 w: vec![0.0; w.max(0) as usize],
@@ -135,13 +170,17 @@ impl CasadiFlatMap {
         for (k, (cx, cy)) in inp.jets.iter().enumerate() {
             gm.flat_map_into(&inp.sigma, cx, cy, &mut fo)?;
             let status = self.call(&p, &inp.sigma, cx, cy, &mut out);
-            ensure!(status == 0, "CasADi flat map n = {n} returned {status} on jet {k}");
+            let form = self.form.name();
+            ensure!(
+                status == 0,
+                "CasADi ({form}) flat map n = {n} returned {status} on jet {k}"
+            );
             let want: [&[f64]; 5] = [&fo.q, &fo.qd, &fo.a, &fo.thdd, &fo.lrap];
             for ((name, got), want) in OUTPUTS.iter().zip(&out).zip(want) {
                 for (i, (g, w)) in got.iter().zip(want).enumerate() {
                     let d = (g - w).abs() / 1f64.max(w.abs());
                     if !(d <= 1e-8) {
-                        bail!("CasADi flat map n = {n}, jet {k}: {name}[{i}] = {g:e}, xynr {w:e}: not the same map");
+                        bail!("CasADi ({form}) flat map n = {n}, jet {k}: {name}[{i}] = {g:e}, xynr {w:e}: not the same map");
                     }
                 }
             }
