@@ -486,7 +486,7 @@ fn types(n: usize) -> TokenStream {
     let m = module_type(n);
     let dm = d(&format!(
         "This module as a [`Module`]: `generated::for_each_module!` lists it, and\n\
-         `runtime::maps::specialised::Generated<{m}>` wraps it."
+         `runtime::Generated<{m}>` wraps it."
     ));
     let arr = |k: usize| {
         let k = lit_usize(k);

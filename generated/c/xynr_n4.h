@@ -15,7 +15,7 @@
  * Every function returns XYNR_N4_OK (0) or the code of the first guard that failed, and writes its
  * outputs only on success. Inputs are not checked: pass finite numbers. The flat map tests its
  * outputs for overflow (XYNR_N4_OVERFLOW); check the other functions' outputs yourself (Rust's
- * runtime::maps::specialised::Generated does both around the same functions).
+ * runtime::Generated does both around the same functions).
  * Bit-equal to the Rust module where the C compiler does not contract a*b+c into an FMA (gcc's
  * default under -std=c99; avoid -ffast-math and -ffp-contract=fast).
  */

@@ -22,7 +22,7 @@ pub struct Params {
     pub g0: f64,
 }
 /// This module as a [`Module`]: `generated::for_each_module!` lists it, and
-/// `runtime::maps::specialised::Generated<N3>` wraps it.
+/// `runtime::Generated<N3>` wraps it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct N3;
 impl Module for N3 {

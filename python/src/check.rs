@@ -4,7 +4,7 @@
 use crate::errors::to_py;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use runtime::app::scenario::Scenario;
+use runtime::app::Scenario;
 use runtime::XynrError as E;
 
 /// What `xynr check` reports, as data.
@@ -54,9 +54,9 @@ impl Check {
 /// and builds the Python objects afterwards.
 pub fn check(py: Python<'_>, sc: &Scenario) -> PyResult<Check> {
     let found = py.detach(|| {
-        crate::errors::guard(|| match runtime::app::resolve::resolve(sc) {
+        crate::errors::guard(|| match runtime::app::resolve(sc) {
             Ok(r) => {
-                let floor = runtime::sim::amplification::ulp_amplification(&sc.robot, &r.plan, &r.tracking.poles);
+                let floor = runtime::sim::ulp_amplification(&sc.robot, &r.plan, &r.tracking.poles);
                 Ok(Ok((r, floor)))
             }
             // the plan's own failures are the answer; anything else is bad input
@@ -73,7 +73,7 @@ pub fn check(py: Python<'_>, sc: &Scenario) -> PyResult<Check> {
         feasible: false,
         reason: None,
         duration: match sc.duration {
-            runtime::app::scenario::PlanDuration::Seconds(s) => Some(s),
+            runtime::app::PlanDuration::Seconds(s) => Some(s),
             _ => None,
         },
         degree: None,

@@ -23,6 +23,6 @@ fn _xynr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<check::Check>()?;
     m.add_class::<robust::Robust>()?;
     // the n with a generated module (the maps use the generic code for any other n)
-    m.add("SHIPPED", runtime::maps::specialised::shipped().to_vec())?;
+    m.add("SHIPPED", runtime::maps::shipped().to_vec())?;
     Ok(())
 }

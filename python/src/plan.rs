@@ -7,16 +7,16 @@ use crate::errors::{guard, to_py};
 use numpy::{AllowTypeChange, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use runtime::maps::specialised::{select, Impl};
 use runtime::maps::{flat_jet_len, FlatOutput};
-use runtime::model::force::CartesianForce;
-use runtime::model::plant::ChainPlant;
-use runtime::model::state::Layout;
+use runtime::maps::{select, Impl};
+use runtime::model::CartesianForce;
+use runtime::model::ChainPlant;
+use runtime::model::Layout;
 
 /// A feasible plan of CP_n from the start to the goal (Bernstein polynomial in t/T).
 #[pyclass(module = "xynr", frozen)]
 pub struct Plan {
-    pub plan: runtime::plan::planner::Plan,
+    pub plan: runtime::plan::Plan,
     pub robot: runtime::Robot,
 }
 

@@ -6,8 +6,8 @@ use crate::errors::{guard, input, to_py};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use runtime::maps::specialised::{select, FlatMaps, Impl};
 use runtime::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
+use runtime::maps::{select, FlatMaps, Impl};
 use std::sync::Mutex;
 
 /// Parses the `impl` argument: "auto" (generated where shipped), "generated" or "generic".

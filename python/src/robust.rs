@@ -6,7 +6,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use runtime::app::robust as rb;
-use runtime::app::scenario::Scenario;
+use runtime::app::Scenario;
 
 /// The sweep's outcome.
 #[pyclass(module = "xynr", frozen)]

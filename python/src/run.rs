@@ -5,9 +5,9 @@ use crate::errors::{guard, input, to_py, SimulationError};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use runtime::app::run::Summary;
-use runtime::app::scenario::Scenario;
-use runtime::maps::specialised::Impl;
+use runtime::app::Scenario;
+use runtime::app::Summary;
+use runtime::maps::Impl;
 
 /// A run of a scenario on the independent plant.
 #[pyclass(module = "xynr", frozen)]
@@ -44,8 +44,8 @@ pub fn run(py: Python<'_>, sc: &Scenario, which: Impl) -> PyResult<Run> {
     let (summary, bytes) = py.detach(|| {
         guard(|| {
             let mut buf = Vec::new();
-            let resolved = runtime::app::resolve::resolve(sc).map_err(to_py)?;
-            let s = runtime::app::run::run(&resolved, which, &mut buf).map_err(to_py)?;
+            let resolved = runtime::app::resolve(sc).map_err(to_py)?;
+            let s = runtime::app::run(&resolved, which, &mut buf).map_err(to_py)?;
             Ok((s, buf))
         })
     })?;

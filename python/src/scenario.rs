@@ -10,12 +10,12 @@ use crate::robust::{robust, Robust};
 use crate::run::{run, Run};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use runtime::maps::specialised::Impl;
+use runtime::maps::Impl;
 
 /// A scenario: robot, plan, tracking and simulation settings, every field validated.
 #[pyclass(module = "xynr", frozen)]
 pub struct Scenario {
-    sc: runtime::app::scenario::Scenario,
+    sc: runtime::app::Scenario,
     /// The file name errors are reported under.
     file: String,
 }
@@ -24,7 +24,7 @@ pub struct Scenario {
 fn parse(py: Python<'_>, file: String, text: String) -> PyResult<Scenario> {
     py.detach(|| {
         guard(|| {
-            let sc = runtime::app::scenario::Scenario::parse(&file, &text).map_err(to_py)?;
+            let sc = runtime::app::Scenario::parse(&file, &text).map_err(to_py)?;
             Ok(Scenario { sc, file })
         })
     })
@@ -100,7 +100,7 @@ impl Scenario {
     #[getter]
     fn duration(&self) -> Option<f64> {
         match self.sc.duration {
-            runtime::app::scenario::PlanDuration::Seconds(s) => Some(s),
+            runtime::app::PlanDuration::Seconds(s) => Some(s),
             _ => None,
         }
     }
@@ -137,7 +137,7 @@ impl Scenario {
     /// Plans the motion (through the via points, every [plan.limits] bound checked);
     /// raises SingularityError or LimitError when the plan is infeasible.
     fn plan(&self, py: Python<'_>) -> PyResult<Plan> {
-        let r = py.detach(|| guard(|| runtime::app::resolve::resolve(&self.sc).map_err(to_py)))?;
+        let r = py.detach(|| guard(|| runtime::app::resolve(&self.sc).map_err(to_py)))?;
         Ok(Plan {
             plan: r.plan,
             robot: self.sc.robot.clone(),

@@ -5,7 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use runtime::app::bench::inputs;
-use runtime::maps::specialised::{select, shipped, Impl};
+use runtime::maps::{select, shipped, Impl};
 use runtime::maps::{state_jet_len, TrackStep};
 use runtime::{ControlOutput, FlatOutput};
 use std::hint::black_box;

@@ -5,11 +5,11 @@
 //! `cargo run --release -p runtime --example auto_defaults -- [N ...]` runs only those rod counts.
 
 use runtime::app::paper::SCENARIOS;
-use runtime::app::resolve::resolve;
-use runtime::app::run::run;
-use runtime::app::scenario::Scenario;
-use runtime::maps::specialised::Impl;
-use runtime::sim::simulate::Method;
+use runtime::app::resolve;
+use runtime::app::run;
+use runtime::app::Scenario;
+use runtime::maps::Impl;
+use runtime::sim::Method;
 use std::time::Instant;
 
 /// The rods of the twelve-rods scenario, n of them; `track` is the `[track]` table or "".

@@ -16,10 +16,10 @@
 use nalgebra::DVector;
 use ode_solvers::dop_shared::OutputType;
 use ode_solvers::{Dop853 as OdeDop853, Dopri5 as OdeDopri5, System};
-use runtime::app::scenario::Scenario;
-use runtime::maps::specialised::Impl;
-use runtime::sim::dop853::{Dop853, Dop853Options};
-use runtime::sim::simulate::ClosedLoopRhs;
+use runtime::app::Scenario;
+use runtime::maps::Impl;
+use runtime::sim::ClosedLoopRhs;
+use runtime::sim::{Dop853, Dop853Options};
 use std::cell::{Cell, RefCell};
 use std::time::Instant;
 
@@ -340,7 +340,7 @@ fn main() -> runtime::Result<()> {
     let paper = runtime::app::paper::SCENARIOS[1];
     let mut notes = Vec::new();
     for ((file, text), ref_rtol) in [(paper, 1e-13), (runtime::app::bench::N3_LOW_ZETA, 1e-12)] {
-        let resolved = runtime::app::resolve::resolve(&Scenario::parse(file, text)?)?;
+        let resolved = runtime::app::resolve(&Scenario::parse(file, text)?)?;
         let (sc, plan, duration) = (&resolved.scenario, &resolved.plan, resolved.duration());
         let rhs = Loop(RefCell::new(ClosedLoopRhs::new(
             &sc.robot,

@@ -8,16 +8,15 @@
 
 use nalgebra::DMatrix;
 use num_dual::Dual64;
-use runtime::model::base::{Base, BaseKind, Elbow};
-use runtime::model::state::Layout;
-use runtime::plan::family::{Family, Measure, NodeJets};
-use runtime::plan::limits::{shortest_duration, LimitCheck, Limits, Usage};
-use runtime::plan::optimize::{
-    choose_quadrature, cost_and_gradient, cost_and_gradient_by_jet, optimize, shortest_optimized, CostWeights,
-    OptimizeSpec, Optimized, MAX_EXTRA,
+use runtime::model::{Base, BaseKind, Elbow, Layout};
+use runtime::plan::internals::{
+    choose_quadrature, cost_and_gradient, cost_and_gradient_by_jet, cost_and_gradient_with, Family, Measure, NodeJets,
+    Quadrature,
 };
-use runtime::plan::planner::Plan;
-use runtime::plan::quadrature::Quadrature;
+use runtime::plan::{
+    optimize, shortest_duration, shortest_optimized, CostWeights, LimitCheck, Limits, OptimizeSpec, Optimized, Plan,
+    Usage, MAX_EXTRA,
+};
 use runtime::{Generic, PassiveLink, Robot};
 use std::time::Instant;
 
@@ -390,7 +389,7 @@ fn solvers() {
 /// The cost on the rule the optimiser chooses for the minimal plan.
 fn cost_and_gradient_with_rule(case: &Case, family: &Family, weights: CostWeights, c: &[f64]) -> f64 {
     let (quad, _) = choose_quadrature(&case.robot, family, weights, &vec![0.0; c.len()]).unwrap();
-    runtime::plan::optimize::cost_and_gradient_with(&case.robot, family, weights, c, &quad)
+    cost_and_gradient_with(&case.robot, family, weights, c, &quad)
         .unwrap()
         .0
 }

@@ -2,8 +2,8 @@
 //! off-path start on the independent plant, and print the final error.
 //! Run with `cargo run --release -p runtime --example quickstart`.
 
-use runtime::plan::planner::Plan;
-use runtime::sim::simulate::{track, TrackConfig};
+use runtime::plan::Plan;
+use runtime::sim::{track, TrackConfig};
 use runtime::{Generic, PassiveLink, Robot};
 use std::f64::consts::PI;
 

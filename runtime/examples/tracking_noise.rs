@@ -12,9 +12,9 @@
 //! last column is the rounding floor `xynr check` prints: how far one ulp of one state component
 //! moves CP_n in the exact closed loop, which is what decides whether a run can hold its plan
 //! (BENCHMARKS.md, "Large n").
-use runtime::maps::specialised::{select, Impl};
+use runtime::maps::{select, Impl};
 use runtime::maps::{FlatOutput, TrackStep};
-use runtime::plan::planner::{gains_from_poles, Plan};
+use runtime::plan::{gains_from_poles, Plan};
 use runtime::{Generic, PassiveLink, Robot};
 
 fn rest(n: usize) -> [Vec<f64>; 2] {
@@ -47,7 +47,7 @@ fn main() -> runtime::Result<()> {
         let k = 2 * n + 2;
         let gains = gains_from_poles(&[-2.0], k)?;
         let w_max = gains.iter().fold(0.0f64, |m, w| m.max(w.abs()));
-        let floor = runtime::sim::amplification::ulp_amplification(&robot, &plan, &[-2.0])?.deviation;
+        let floor = runtime::sim::ulp_amplification(&robot, &plan, &[-2.0])?.deviation;
         let imps: &[(Impl, &str)] = if n <= 6 {
             &[(Impl::Generated, "generated"), (Impl::Generic, "generic")]
         } else {

@@ -7,8 +7,8 @@
 
 use generated::Module;
 use runtime::app::bench::{inputs, Raw};
-use runtime::maps::specialised::{FlatMaps, Generated};
 use runtime::maps::{state_jet_len, ControlOutput, FlatOutput, TrackStep};
+use runtime::maps::{FlatMaps, Generated};
 use std::hint::black_box;
 
 fn run<M: Module>(function: &str, checked: bool, calls: usize, rounds: usize) -> anyhow::Result<()> {

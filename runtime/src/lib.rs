@@ -1,17 +1,19 @@
 //! xynr runtime: the numerics for planar XYnR robots (model, flat maps, controller, plant).
 //!
 //! The modules are layered; each uses only those listed before it:
-//! - [`error`], [`validate`]: the error vocabulary and the input checks every layer shares;
+//! - [`error`] and the input checks every layer shares;
 //! - [`model`]: the robot, its base kinematics, Eq. (10) and the independent plant;
 //! - [`maps`]: the flat map and its inverses (jets, the generic code, the generated wrapper);
-//! - [`plan`]: rest-to-rest plans, their feasibility and their limits;
+//! - [`plan`]: rest-to-rest plans, their feasibility, their limits and their optimisation;
 //! - [`sim`]: the integrators and the closed loop;
 //! - [`app`]: the scenario file and, behind the `cli` feature, the `xynr` commands.
 //!
-//! What most programs need is re-exported here: a [`Robot`] of [`PassiveLink`]s, the
-//! [`Generic`] maps for any n, a [`Plan`] and the closed loop [`track`] with its
-//! [`TrackConfig`]. Plan a rest-to-rest move of the paper's no-gravity robot and track it from
-//! 14 cm off the path:
+//! Each layer is a namespace (`runtime::plan::Plan`, `runtime::sim::track`); the files inside
+//! it are private. What most programs need is re-exported here: a [`Robot`] of
+//! [`PassiveLink`]s, the [`Generic`] maps for any n or the [`Generated`] ones behind the
+//! [`FlatMaps`] trait ([`select`] picks), a [`Plan`] and the closed loop [`track`] with its
+//! [`TrackConfig`], and a [`Scenario`] file [`resolve`]d into what its runs use. Plan a
+//! rest-to-rest move of the paper's no-gravity robot and track it from 14 cm off the path:
 //!
 //! ```
 //! use runtime::{track, Generic, PassiveLink, Plan, Robot, TrackConfig};
@@ -43,11 +45,11 @@ pub mod maps;
 pub mod model;
 pub mod plan;
 pub mod sim;
-pub mod validate;
+pub(crate) mod validate;
 
+pub use app::{resolve, Scenario};
 pub use error::{Result, XynrError};
-pub use maps::generic::Generic;
-pub use maps::{ControlOutput, FlatOutput};
-pub use model::robot::{PassiveLink, Robot};
-pub use plan::planner::Plan;
-pub use sim::simulate::{track, TrackConfig};
+pub use maps::{select, ControlOutput, FlatMaps, FlatOutput, Generated, Generic, Impl};
+pub use model::{PassiveLink, Robot};
+pub use plan::Plan;
+pub use sim::{track, TrackConfig};

@@ -36,7 +36,7 @@ enum Cmd {
 fn main() {
     let cli = Cli::parse();
     // an interrupted command removes what it had not yet published
-    let result = runtime::app::staged::remove_on_interrupt().and_then(|()| match cli.cmd {
+    let result = runtime::app::remove_on_interrupt().and_then(|()| match cli.cmd {
         Cmd::Paper(a) => run::paper(a),
         Cmd::Run(a) => run::main(a),
         Cmd::Check(a) => check::main(a),

@@ -1,8 +1,8 @@
 //! Figures, animation and report: `xynr run` on a coarse paper scenario draws every file, each decodes and is not blank.
 
 use approx::assert_relative_eq;
-use runtime::app::report::{self, figures, geometry::Geometry, gif, plot, strobe, Trace};
-use runtime::app::scenario::Scenario;
+use runtime::app::report::{self, figures, gif, plot, strobe, Geometry, Trace};
+use runtime::app::Scenario;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -235,7 +235,7 @@ fn the_margin_figure_draws_every_limit_and_the_zeta_margins() {
         "{file} lost its limits"
     );
     report::register_font();
-    report::margins::draw_margins(&runtime::app::resolve::resolve(&sc).unwrap(), &dir).unwrap();
+    report::margins::draw_margins(&runtime::app::resolve(&sc).unwrap(), &dir).unwrap();
     assert_margin_ink(&dir.join(report::margins::MARGIN_FIGURE.0), 2);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -306,7 +306,7 @@ fn a_run_that_stops_early_is_drawn_beside_the_earlier_run_not_over_it() {
         .output()
         .unwrap();
     assert!(!res.status.success(), "a stopped run must exit non-zero");
-    let stem = runtime::app::run::output_name(&sc.name, true);
+    let stem = runtime::app::output_name(&sc.name, true);
     let stderr = String::from_utf8_lossy(&res.stderr);
     assert!(stderr.contains(&format!("{stem}.csv keeps every row")), "{stderr}");
     let tr = Trace::read(&out.join(format!("{stem}.csv"))).unwrap();
@@ -350,7 +350,7 @@ fn a_run_that_stops_early_is_drawn_beside_the_earlier_run_not_over_it() {
 #[test]
 fn the_plan_comparison_draws_both_plans_in_every_panel() {
     use runtime::app::report::compare::{draw_plan_compare, COMPARE_FIGURE, PATH_WIDTH, SIZE};
-    use runtime::plan::planner::Plan;
+    use runtime::plan::Plan;
     let dir = temp_dir("compare");
     let robot = runtime::Robot::paper(9.81);
     let mut maps = runtime::Generic::new(&robot).unwrap();

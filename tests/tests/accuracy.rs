@@ -3,10 +3,10 @@
 //! that do not (RK4 at 1 ms on the same plan, degenerate rods).
 
 use approx::assert_relative_eq;
-use runtime::app::resolve::resolve;
-use runtime::app::run::{self, Summary, RESIDUAL_TOLERANCE};
-use runtime::app::scenario::Scenario;
-use runtime::maps::specialised::Impl;
+use runtime::app::resolve;
+use runtime::app::Scenario;
+use runtime::app::{self, Summary, RESIDUAL_TOLERANCE};
+use runtime::maps::Impl;
 
 /// n = 3, no gravity, unequal links, aligned rest-to-rest, ζ_3^(0) = 0.05 at the ends, dt = 1 ms,
 /// default [sim] settings; min ζ_3^(0) ≈ 0.0155 along the plan.
@@ -15,7 +15,7 @@ const N3: &str = include_str!("../../scenarios/n3-low-zeta.toml");
 fn run_text(text: &str) -> (Summary, Vec<String>, Vec<Vec<f64>>) {
     let sc = Scenario::parse("n3.toml", text).unwrap();
     let mut buf = Vec::new();
-    let s = run::run(&resolve(&sc).unwrap(), Impl::Auto, &mut buf).unwrap();
+    let s = app::run(&resolve(&sc).unwrap(), Impl::Auto, &mut buf).unwrap();
     let text = String::from_utf8(buf).unwrap();
     let mut lines = text.lines();
     let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
@@ -49,7 +49,7 @@ fn scenario_is_the_near_singular_n3_plan() {
     assert_eq!(sc.robot.g0(), 0.0);
     assert_eq!(sc.dt, 1e-3);
     let r = resolve(&sc).unwrap();
-    assert_eq!(r.tracking.method, runtime::sim::simulate::Method::default());
+    assert_eq!(r.tracking.method, runtime::sim::Method::default());
     let feas = &r.feasibility;
     assert!(
         feas.min_lrap[2].0 < 0.02 && feas.min_lrap[2].0 > 0.01,
@@ -120,7 +120,7 @@ fn off_path_run_completes_and_follows_the_designed_error_dynamics() {
 #[test]
 fn rk4_at_one_millisecond_is_flagged_inaccurate_on_the_same_plan() {
     let (s, _, _) = run_text(&N3.replace("dt = 0.001 ", "dt = 0.001\nmethod = \"rk4\" "));
-    assert_eq!(s.method, runtime::sim::simulate::Method::Rk4);
+    assert_eq!(s.method, runtime::sim::Method::Rk4);
     assert!(s.residual > RESIDUAL_TOLERANCE, "{s:?}");
     assert_eq!(s.status(), "inaccurate");
     let hint = s.hint().unwrap();
@@ -140,7 +140,7 @@ fn degenerate_rods_are_not_ok() {
         }
         Ok(sc) => {
             let mut buf = Vec::new();
-            let s = run::run(&resolve(&sc).unwrap(), Impl::Auto, &mut buf).unwrap();
+            let s = app::run(&resolve(&sc).unwrap(), Impl::Auto, &mut buf).unwrap();
             assert_ne!(s.status(), "ok", "{s:?}");
             let csv = String::from_utf8(buf).unwrap();
             assert!(
@@ -156,7 +156,7 @@ fn degenerate_rods_are_not_ok() {
 fn csv_footer_carries_the_self_check() {
     let sc = Scenario::parse("n3.toml", &off_path().replace("dt = 0.001", "dt = 0.01")).unwrap();
     let mut buf = Vec::new();
-    let s = run::run(&resolve(&sc).unwrap(), Impl::Auto, &mut buf).unwrap();
+    let s = app::run(&resolve(&sc).unwrap(), Impl::Auto, &mut buf).unwrap();
     let csv = String::from_utf8(buf).unwrap();
     let footer = csv.lines().last().unwrap();
     assert_eq!(footer, s.footer());
@@ -166,7 +166,7 @@ fn csv_footer_carries_the_self_check() {
     );
     let on = Scenario::parse("n3.toml", &N3.replace("dt = 0.001", "dt = 0.01")).unwrap();
     let mut buf = Vec::new();
-    run::run(&resolve(&on).unwrap(), Impl::Auto, &mut buf).unwrap();
+    app::run(&resolve(&on).unwrap(), Impl::Auto, &mut buf).unwrap();
     assert!(String::from_utf8(buf)
         .unwrap()
         .lines()

@@ -26,7 +26,7 @@ use codegen::emit_c::{harness_source, output_len, record_len, status_code, OVERF
 use codegen::model::{FnKind, GuardKind};
 use generated::{Arr, ControllerBuf, FlatMapBuf, Guard, Module, TrackBuf};
 use rand::Rng;
-use runtime::maps::specialised::Generated;
+use runtime::maps::Generated;
 use xynr_tests::{near_singular_state, random_jet, random_robot, rng, TestRng};
 
 const CASES: u64 = 1000;

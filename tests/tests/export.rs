@@ -11,9 +11,9 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 
 use rand::Rng;
-use runtime::app::scenario::Scenario;
-use runtime::plan::export::{ident, Export};
-use runtime::plan::planner::{gains_from_poles, Plan};
+use runtime::app::Scenario;
+use runtime::plan::{gains_from_poles, Plan};
+use runtime::plan::{ident, Export};
 
 const TIMES: usize = 1000;
 
@@ -23,7 +23,7 @@ fn scenario(name: &str) -> Scenario {
 }
 
 fn plan_of(sc: &Scenario) -> Plan {
-    runtime::app::resolve::resolve(sc).unwrap().plan
+    runtime::app::resolve(sc).unwrap().plan
 }
 
 /// 1000 random times in [0, T] and the two ends.
@@ -100,7 +100,7 @@ fn the_exported_c_header_reproduces_the_plan_jet() {
     for name in ["paper-tracking-gravity", "via-points", "n3-low-zeta"] {
         let sc = scenario(name);
         // what `xynr export SCENARIO --lang c --out DIR` runs
-        let resolved = runtime::app::resolve::resolve(&sc).unwrap();
+        let resolved = runtime::app::resolve(&sc).unwrap();
         let written =
             runtime::app::command::export::export(&resolved, runtime::app::command::export::Lang::C, &dir).unwrap();
         assert_eq!(written, dir.join(format!("xynr_plan_{}.h", ident(&sc.name))));

@@ -2,20 +2,20 @@
 //! rows computed so far and says where it ended; the Section 6 ζ reset rescues a start whose
 //! ζ_n^(0) has the wrong sign.
 
+use runtime::app;
 use runtime::app::paper::SCENARIOS;
-use runtime::app::resolve::resolve;
-use runtime::app::run;
-use runtime::app::scenario::Scenario;
-use runtime::maps::specialised::Impl;
+use runtime::app::resolve;
+use runtime::app::Scenario;
+use runtime::maps::Impl;
 
 fn tracking(edit: impl Fn(&str) -> String) -> Scenario {
     let (file, text) = SCENARIOS[1];
     Scenario::parse(file, &edit(text)).unwrap()
 }
 
-fn run_csv(sc: &Scenario) -> (run::Summary, String) {
+fn run_csv(sc: &Scenario) -> (app::Summary, String) {
     let mut buf = Vec::new();
-    let s = run::run(&resolve(sc).unwrap(), Impl::Auto, &mut buf).unwrap();
+    let s = app::run(&resolve(sc).unwrap(), Impl::Auto, &mut buf).unwrap();
     (s, String::from_utf8(buf).unwrap())
 }
 

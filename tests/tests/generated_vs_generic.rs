@@ -24,8 +24,8 @@ use common::*;
 use generated::{Arr, ControllerBuf, FlatMapBuf, Guard, Module, TrackBuf};
 use proptest::prelude::*;
 use rand::Rng;
-use runtime::maps::specialised::{FlatMaps, Generated};
 use runtime::maps::TrackStep;
+use runtime::maps::{FlatMaps, Generated};
 use runtime::{ControlOutput, FlatOutput, Generic, Robot, XynrError};
 
 const TOL: f64 = 1e-10;

@@ -4,13 +4,13 @@
 //! it holds the plan within 1e-6 m; and the rounding floor that predicts which, checked against
 //! the plant.
 
-use runtime::app::resolve::resolve;
-use runtime::app::run::{run, RESIDUAL_TOLERANCE};
-use runtime::app::scenario::Scenario;
-use runtime::maps::specialised::{select, Impl};
+use runtime::app::resolve;
+use runtime::app::Scenario;
+use runtime::app::{run, RESIDUAL_TOLERANCE};
+use runtime::maps::{select, Impl};
 use runtime::maps::{FlatOutput, TrackStep};
-use runtime::plan::planner::gains_from_poles;
-use runtime::sim::amplification::ulp_amplification;
+use runtime::plan::gains_from_poles;
+use runtime::sim::ulp_amplification;
 
 /// The scenario file of `scenarios/twelve-rods-gravity.toml`'s robot with n rods and no `[track]`
 /// table (so with `track.poles = "auto"`); `sim` is the `[sim]` table's body.
@@ -165,8 +165,8 @@ fn the_rounding_floor_is_huge_with_poles_at_minus_2_and_negligible_at_minus_20()
 /// allows 1 %, since the rows are 10 ms apart and the prediction's grid 50 ms.
 #[test]
 fn the_predicted_response_to_a_start_perturbation_matches_the_simulated_plant() {
-    use runtime::sim::amplification::{component_name, start_response};
-    use runtime::sim::simulate::{track, TrackConfig};
+    use runtime::sim::{component_name, start_response};
+    use runtime::sim::{track, TrackConfig};
     for (n, comp, size) in [
         (3usize, 3usize, 1e-6),
         (3, 2, 1e-6),
@@ -211,7 +211,7 @@ fn under_the_defaults_with_no_track_table_the_n_8_and_12_runs_end_ok() {
         assert!(!sc.has_track && sc.poles_auto && sc.cp_tol_auto);
         let r = resolve(&sc).unwrap();
         assert!(
-            matches!(r.tracking.method, runtime::sim::simulate::Method::Adaptive { cp_tol, .. } if cp_tol == 1e-8),
+            matches!(r.tracking.method, runtime::sim::Method::Adaptive { cp_tol, .. } if cp_tol == 1e-8),
             "{:?}",
             r.tracking.method
         );
@@ -263,7 +263,7 @@ fn fast_poles_below_n_7_need_cp_tol_and_auto_turns_it_on() {
     let sc = rods_with(3, "poles = [-20.0]", "dt = 0.01");
     let r = resolve(&sc).unwrap();
     assert!(
-        matches!(r.tracking.method, runtime::sim::simulate::Method::Adaptive { cp_tol, .. } if cp_tol == 1e-8),
+        matches!(r.tracking.method, runtime::sim::Method::Adaptive { cp_tol, .. } if cp_tol == 1e-8),
         "{:?}",
         r.tracking.method
     );

@@ -2,16 +2,16 @@
 //! the same CSV with either, every shipped n has a wrapper, and a missing n names the command.
 
 use approx::relative_eq;
+use runtime::app;
 use runtime::app::paper::SCENARIOS;
-use runtime::app::resolve::resolve;
-use runtime::app::run;
-use runtime::app::scenario::Scenario;
-use runtime::maps::specialised::{select, shipped, Impl};
+use runtime::app::resolve;
+use runtime::app::Scenario;
+use runtime::maps::{select, shipped, Impl};
 use runtime::{PassiveLink, Robot};
 
 fn csv(sc: &Scenario, which: Impl) -> Vec<Vec<f64>> {
     let mut buf = Vec::new();
-    run::run(&resolve(sc).unwrap(), which, &mut buf).unwrap();
+    app::run(&resolve(sc).unwrap(), which, &mut buf).unwrap();
     String::from_utf8(buf)
         .unwrap()
         .lines()

@@ -4,7 +4,7 @@
 //! P_i'' = CP_n'' + Σ_{j>i} (λ_ij − l_j) e_j'', gives them along their links for every n.
 
 use rand::Rng;
-use runtime::model::plant::ChainPlant;
+use runtime::model::ChainPlant;
 use runtime::Robot;
 use xynr_tests::*;
 

@@ -2,8 +2,8 @@
 //! Cholesky solve, fixed-size for n <= 4 and dynamic above) and the Eq. (3) force, counted by a
 //! global allocator wrapper after one warm-up call.
 
-use runtime::model::force::CartesianForce;
-use runtime::model::plant::ChainPlant;
+use runtime::model::CartesianForce;
+use runtime::model::ChainPlant;
 use runtime::{PassiveLink, Robot};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -19,7 +19,7 @@
 //! gains_from_poles, Plan::new (huge boundary values, duration 1e-300) and the Base kinematics
 //! (jacobian, jacobian_dot, forward_velocity / forward_acceleration, inverse / inverse_near); the
 //! panics of jet::div_into on empty jets and of Generic::flat_map_into on a too-small FlatOutput
-//! (now WrongLength); Summary::initial_error = NaN from run::run when no sample ran; and the
+//! (now WrongLength); Summary::initial_error = NaN from app::run when no sample ran; and the
 //! practical hang of a huge duration/dt ratio (now a sim.dt error past 1e8 steps, from both
 //! Scenario::parse and simulate::track).
 //!
@@ -31,22 +31,22 @@
 use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
 use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestCaseError};
-use runtime::app::resolve::resolve;
-use runtime::app::run;
-use runtime::app::scenario::{PlanDuration, Scenario};
+use runtime::app;
+use runtime::app::resolve;
+use runtime::app::{PlanDuration, Scenario};
 use runtime::maps::jet;
-use runtime::maps::specialised::{select, shipped, Impl};
 use runtime::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput, TrackStep};
-use runtime::model::base::{Base, BaseKind, Elbow};
-use runtime::model::force::{cartesian_force, joint_torques, CartesianForce};
-use runtime::model::plant::ChainPlant;
-use runtime::plan::planner::{gains_from_poles, Plan};
-use runtime::sim::integrate::{Dopri5, Dopri5Options, Rk4};
-use runtime::sim::simulate::{track, Sample, StopLimits, TrackConfig, MAX_STEPS};
+use runtime::maps::{select, shipped, Impl};
+use runtime::model::ChainPlant;
+use runtime::model::{cartesian_force, joint_torques, CartesianForce};
+use runtime::model::{Base, BaseKind, Elbow};
+use runtime::plan::{gains_from_poles, Plan};
+use runtime::sim::{track, Sample, StopLimits, TrackConfig, MAX_STEPS};
+use runtime::sim::{Dopri5, Dopri5Options, Rk4};
 use runtime::{Generic, PassiveLink, Robot, XynrError};
 use std::f64::consts::{FRAC_PI_2, PI};
 
-/// The shipped scenario whose mutations feed `Scenario::parse` and `run::run`.
+/// The shipped scenario whose mutations feed `Scenario::parse` and `app::run`.
 const SCENARIO: &str = include_str!("../../scenarios/paper-tracking-no-gravity.toml");
 
 type TestResult = Result<(), TestCaseError>;
@@ -1509,7 +1509,7 @@ fn run_mutated_scenario() {
             return Ok(false);
         }
         let mut csv = Vec::new();
-        match resolve(&sc).and_then(|r| run::run(&r, which, &mut csv)) {
+        match resolve(&sc).and_then(|r| app::run(&r, which, &mut csv)) {
             Ok(s) => {
                 check("Summary", &[s.max_error, s.final_error, s.initial_error, s.peak_a])?;
                 check("Summary.min_lrap", &s.min_lrap)?;
@@ -1520,7 +1520,7 @@ fn run_mutated_scenario() {
                 let text = String::from_utf8(csv).unwrap();
                 let mut lines = text.lines();
                 let header = lines.next().unwrap();
-                prop_assert_eq!(header, run::csv_header(sc.n()));
+                prop_assert_eq!(header, app::csv_header(sc.n()));
                 let width = header.split(',').count();
                 let mut rows = 0;
                 for l in lines.filter(|l| !l.starts_with('#')) {
@@ -1531,7 +1531,7 @@ fn run_mutated_scenario() {
                 }
                 prop_assert_eq!(rows, s.rows);
                 let simulated = s.rows > 0;
-                let _ = run::summary_table(&[s]);
+                let _ = app::summary_table(&[s]);
                 return Ok(simulated);
             }
             Err(e) => check_err(&e)?,
@@ -1831,7 +1831,7 @@ fn regression_scenario_parse_robot_overflow() {
     assert_finite_or_err(Scenario::parse("tiny-mass.toml", &text), |sc| sc.robot.l().to_vec());
 }
 
-/// run::run used to return Ok with Summary::initial_error = NaN when the loop stopped before its
+/// app::run used to return Ok with Summary::initial_error = NaN when the loop stopped before its
 /// first sample (track start with orthogonal links: the first reverse map fails at t = 0).
 /// Scenario::parse now refuses that start up front, naming track.start.theta.
 #[test]
@@ -1850,7 +1850,7 @@ fn regression_run_initial_error_nan() {
         Ok(sc) => sc,
     };
     let mut csv = Vec::new();
-    let s = run::run(&resolve(&sc).unwrap(), Impl::Auto, &mut csv).unwrap();
+    let s = app::run(&resolve(&sc).unwrap(), Impl::Auto, &mut csv).unwrap();
     assert!(s.stopped.is_some(), "{s:?}");
     assert_eq!(s.rows, 0, "{s:?}");
     assert!(

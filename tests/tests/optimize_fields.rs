@@ -2,9 +2,9 @@
 //! valid (an unknown cost, a bad weight, extra out of range, no cost, an unknown key, a bad
 //! tolerance), and a set of limits no plan of the family can meet names the limit.
 
-use runtime::app::resolve::resolve;
-use runtime::app::scenario::Scenario;
-use runtime::plan::optimize::MAX_EXTRA;
+use runtime::app::resolve;
+use runtime::app::Scenario;
+use runtime::plan::MAX_EXTRA;
 use runtime::XynrError;
 
 const OPTIMISED: &str = include_str!("../../scenarios/gravity-optimised.toml");

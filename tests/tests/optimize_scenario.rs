@@ -6,13 +6,13 @@
 //! evaluation. Without the section (or with extra = 0) the plans are bit for bit the minimal
 //! ones.
 
+use runtime::app;
 use runtime::app::paper::SCENARIOS;
-use runtime::app::resolve::{resolve, resolve_with, Resolved};
-use runtime::app::run;
-use runtime::app::scenario::Scenario;
-use runtime::maps::specialised::Impl;
-use runtime::plan::limits::LimitCheck;
-use runtime::plan::planner::Plan;
+use runtime::app::Scenario;
+use runtime::app::{resolve, resolve_with, Resolved};
+use runtime::maps::Impl;
+use runtime::plan::LimitCheck;
+use runtime::plan::Plan;
 use runtime::{FlatOutput, Generic};
 
 const OPTIMISED: &str = include_str!("../../scenarios/gravity-optimised.toml");
@@ -125,7 +125,7 @@ fn via_points_hold_and_every_limit_holds_continuously() {
 fn the_run_tracks_the_optimised_plan_and_ends_ok() {
     let r = resolved(OPTIMISED);
     let mut csv = Vec::new();
-    let s = run::run(&r, Impl::Auto, &mut csv).unwrap();
+    let s = app::run(&r, Impl::Auto, &mut csv).unwrap();
     assert!(s.stopped.is_none() && s.hint().is_none(), "{s:?}");
     assert_eq!(s.status(), "ok");
     let csv = String::from_utf8(csv).unwrap();

@@ -2,12 +2,12 @@
 //! closed loop on the independent plant reproduces or converges to them; the independently
 //! computed reference figures of docs/math.md are reproduced.
 
+use runtime::app;
 use runtime::app::paper::SCENARIOS;
-use runtime::app::resolve::resolve;
-use runtime::app::run;
-use runtime::app::scenario::Scenario;
-use runtime::maps::specialised::Impl;
-use runtime::plan::planner::Plan;
+use runtime::app::resolve;
+use runtime::app::Scenario;
+use runtime::maps::Impl;
+use runtime::plan::Plan;
 use runtime::{FlatOutput, Generic};
 use xynr_tests::*;
 
@@ -49,7 +49,7 @@ fn tracking_runs_reproduce_or_converge() {
     for (file, text) in SCENARIOS {
         let sc = Scenario::parse(file, text).unwrap();
         let mut csv = Vec::new();
-        let s = run::run(&resolve(&sc).unwrap(), Impl::Auto, &mut csv).unwrap();
+        let s = app::run(&resolve(&sc).unwrap(), Impl::Auto, &mut csv).unwrap();
         assert!(s.stopped.is_none(), "{file}: {:?}", s.stopped);
         assert_eq!(s.rows, 10001, "{file}: one row per step including t = 0 and t = T");
         assert_eq!(s.status(), "ok", "{file}: {:?}", s.hint());

@@ -1,7 +1,7 @@
 //! The flat map and controller against the independent plant of Eq. (10) (n = 1..4, ±gravity).
 
-use runtime::model::plant::ChainPlant;
-use runtime::sim::integrate::Rk4;
+use runtime::model::ChainPlant;
+use runtime::sim::Rk4;
 use runtime::{FlatOutput, Generic};
 use xynr_tests::*;
 

@@ -3,10 +3,10 @@
 //! with a continuous jet, and infeasible requests name the limit and the time.
 
 use approx::assert_relative_eq;
-use runtime::app::resolve::resolve;
-use runtime::app::scenario::Scenario;
-use runtime::plan::limits::{plan_and_check, LimitCheck, Limits};
-use runtime::plan::planner::{Plan, Via};
+use runtime::app::resolve;
+use runtime::app::Scenario;
+use runtime::plan::{plan_and_check, LimitCheck, Limits};
+use runtime::plan::{Plan, Via};
 use runtime::{FlatOutput, Generic, XynrError};
 
 const SHORTEST: &str = include_str!("../../scenarios/limits-shortest.toml");

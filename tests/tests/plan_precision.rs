@@ -8,9 +8,9 @@ use common::*;
 use num_bigint::BigInt;
 use num_rational::BigRational;
 use num_traits::{One, ToPrimitive, Zero};
-use runtime::maps::specialised::Impl;
-use runtime::plan::planner::Plan;
-use runtime::sim::simulate::{track, TrackConfig};
+use runtime::maps::Impl;
+use runtime::plan::Plan;
+use runtime::sim::{track, TrackConfig};
 use runtime::{Generic, PassiveLink, Robot};
 use std::f64::consts::FRAC_PI_2;
 

@@ -1,8 +1,8 @@
 //! Random robots with n = 3 and 4, with and without gravity, plan and track on the plant; and a
 //! plan through a singularity is reported at the right time.
 
-use runtime::plan::planner::Plan;
-use runtime::sim::simulate::{track, Method, TrackConfig};
+use runtime::plan::Plan;
+use runtime::sim::{track, Method, TrackConfig};
 use runtime::{Generic, Robot, XynrError};
 use xynr_tests::*;
 

@@ -15,9 +15,9 @@ use common::*;
 
 use proptest::prelude::*;
 use rand::Rng;
-use runtime::maps::specialised::{select, FlatMaps, Impl};
+use runtime::maps::{select, FlatMaps, Impl};
 use runtime::maps::{state_jet_len, TrackStep};
-use runtime::plan::planner::gains_from_poles;
+use runtime::plan::gains_from_poles;
 use runtime::{ControlOutput, Generic, XynrError};
 
 /// The sequential route: reverse map, tracking law, controller.

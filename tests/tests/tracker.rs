@@ -24,13 +24,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
-use runtime::app::scenario::Scenario;
-use runtime::model::force::CartesianForce;
-use runtime::model::plant::ChainPlant;
-use runtime::plan::planner::{gains_from_poles, Plan};
-use runtime::sim::dop853::{Dop853, Dop853Options};
-use runtime::sim::perturb::Perturbation;
-use runtime::sim::simulate::{track, track_with, TrackConfig, DEFAULT_ATOL, DEFAULT_RTOL};
+use runtime::app::Scenario;
+use runtime::model::CartesianForce;
+use runtime::model::ChainPlant;
+use runtime::plan::{gains_from_poles, Plan};
+use runtime::sim::Perturbation;
+use runtime::sim::{track, track_with, TrackConfig, DEFAULT_ATOL, DEFAULT_RTOL};
+use runtime::sim::{Dop853, Dop853Options};
 use runtime::Robot;
 
 const FLAGS: [&str; 7] = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fPIC"];
@@ -432,7 +432,7 @@ fn runtime_runs(sc: &Scenario, plan: &Plan, h: f64) -> (f64, Vec<Vec<f64>>, f64)
 }
 
 fn plan_of(sc: &Scenario) -> Plan {
-    runtime::app::resolve::resolve(sc).unwrap().plan
+    runtime::app::resolve(sc).unwrap().plan
 }
 
 /// The best a zero-order hold can do, as a yardstick: at every sample the continuous loop

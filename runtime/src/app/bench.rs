@@ -13,7 +13,7 @@ use crate::app::paper::SCENARIOS;
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::scenario::Scenario;
 use crate::error::Result;
-use crate::maps::specialised::{select, FlatMaps, Generated, Impl};
+use crate::maps::{select, FlatMaps, Generated, Impl};
 use crate::maps::{state_jet_len, ControlOutput, FlatOutput, TrackStep};
 use crate::model::robot::{PassiveLink, Robot};
 use crate::sim::simulate::{track, Method, TrackConfig};

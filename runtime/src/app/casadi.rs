@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, ensure, Context, Result};
 
 use crate::app::bench::Inputs;
-use crate::maps::specialised::{select, Impl};
 use crate::maps::FlatOutput;
+use crate::maps::{select, Impl};
 use std::hint::black_box;
 use std::time::Instant;
 

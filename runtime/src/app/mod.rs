@@ -1,27 +1,39 @@
 //! The application layer: the scenario file and its resolution into a plan (part of the lean
 //! library, since reading a scenario needs only serde/toml) and, behind the `cli` feature, the
-//! `xynr` commands ([`command`]) with their plotting and progress crates.
+//! runs, the reports and the `xynr` commands ([`command`]) with their plotting and progress
+//! crates.
+//!
+//! The namespaces whose name says what their items are stay public: [`paper`] (the embedded
+//! scenarios), [`robust`] (the robustness sweep), [`bench`] (the benchmark inputs),
+//! [`report`] (one module per figure) and [`command`] (one module per subcommand).
 
 #[cfg(feature = "cli")]
 pub mod bench;
 #[cfg(feature = "cli")]
-pub mod casadi;
+pub(crate) mod casadi;
 #[cfg(feature = "cli")]
 pub mod command;
 #[cfg(feature = "cli")]
 pub mod paper;
 #[cfg(feature = "cli")]
-pub mod publish;
+pub(crate) mod publish;
 #[cfg(feature = "cli")]
 pub mod report;
-pub mod resolve;
+pub(crate) mod resolve;
 #[cfg(feature = "cli")]
 pub mod robust;
 #[cfg(feature = "cli")]
-pub mod run;
-pub mod scenario;
-pub mod scenario_optimize;
+pub(crate) mod run;
+pub(crate) mod scenario;
+pub(crate) mod scenario_optimize;
 #[cfg(feature = "cli")]
-pub mod solve_line;
+pub(crate) mod solve_line;
 #[cfg(feature = "cli")]
-pub mod staged;
+pub(crate) mod staged;
+
+pub use resolve::{resolve, resolve_with, Optimization, OptimizedShortest, Resolved, Tracking};
+#[cfg(feature = "cli")]
+pub use run::{csv_header, output_name, run, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE};
+pub use scenario::{PlanDuration, Scenario};
+#[cfg(feature = "cli")]
+pub use staged::remove_on_interrupt;

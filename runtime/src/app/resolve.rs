@@ -10,7 +10,7 @@
 use crate::app::scenario::{check_grid, PlanDuration, Scenario};
 use crate::error::Result;
 use crate::maps::generic::Generic;
-use crate::maps::specialised::Impl;
+use crate::maps::Impl;
 use crate::plan::limits::{plan_and_check, shortest_duration, LimitCheck, Shortest, Usage};
 use crate::plan::optimize::{optimize, shortest_optimized, OptimizeSpec, Progress, SolveStats};
 use crate::plan::planner::{Feasibility, Plan};

@@ -20,7 +20,7 @@
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::scenario::Scenario;
 use crate::error::XynrError;
-use crate::maps::specialised::Impl;
+use crate::maps::Impl;
 use crate::model::plant::ChainPlant;
 use crate::sim::perturb::{splitmix64, unit, Perturbation, Pulse};
 use crate::sim::simulate::{track_with, Method, TrackConfig};

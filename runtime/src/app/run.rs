@@ -5,7 +5,7 @@
 
 use crate::app::resolve::Resolved;
 use crate::error::{Result, XynrError};
-use crate::maps::specialised::Impl;
+use crate::maps::Impl;
 use crate::model::force::CartesianForce;
 use crate::model::plant::ChainPlant;
 use crate::model::state::Layout;

@@ -87,7 +87,8 @@ impl SolveLine {
     }
 
     /// Whether the line has been shown.
-    pub fn shown(&self) -> bool {
+    #[cfg(test)]
+    fn shown(&self) -> bool {
         self.bar.is_some()
     }
 

@@ -135,7 +135,7 @@ impl ControlOutput {
 }
 
 /// What one closed-loop right-hand side needs: the actual CP_n jet, the tracking law's new
-/// input and the controller's output for it ([`crate::maps::specialised::FlatMaps::track_step_into`]).
+/// input and the controller's output for it ([`crate::maps::FlatMaps::track_step_into`]).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TrackStep {
     /// Actual CP_n derivatives 0..=2n+1 (the reverse map), x then y.

@@ -1,9 +1,16 @@
-//! The flat map and its inverses f and g: the data types they share ([`data`]), Taylor jets,
-//! the generic implementation for any n and the wrapper around the generated modules.
+//! The flat map and its inverses f and g, behind one trait: the data types they share, Taylor
+//! jets ([`jet`]), the generic implementation for any n, the wrapper around the generated
+//! modules, and the run-time choice between them.
 
-pub mod data;
-pub mod generic;
+mod choice;
+mod data;
+mod flat_maps;
+mod generated;
+pub(crate) mod generic;
 pub mod jet;
-pub mod specialised;
 
-pub use data::*;
+pub use choice::{select, shipped, Impl};
+pub use data::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
+pub use flat_maps::FlatMaps;
+pub use generated::Generated;
+pub use generic::{Generic, COS_EPS, ZETA_EPS};

@@ -232,7 +232,8 @@ impl Eq10 {
     /// For n <= 4 the factorisation runs on a fixed-size copy (`SMatrix<f64, N, N>`), which the
     /// compiler unrolls; the dynamic `DMatrix` path costs about 3x the instructions at n = 2
     /// (BENCHMARKS.md). Both are the same nalgebra algorithm and give the same L.
-    pub fn solve<C: Dim, S: StorageMut<f64, Dyn, C>>(
+    #[cfg(test)]
+    pub(crate) fn solve<C: Dim, S: StorageMut<f64, Dyn, C>>(
         &mut self,
         what: &'static str,
         b: &mut Matrix<f64, Dyn, C, S>,

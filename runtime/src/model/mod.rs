@@ -1,11 +1,20 @@
 //! The physical model: the robot's links, the base's kinematics, Eq. (10)'s mass matrix, the
 //! plant built from it and the Eq. (3) force. Nothing here knows about flatness.
+//!
+//! The independent plant [`ChainPlant`] and the force are public on purpose: they are what the
+//! physics tests check the flat maps and the closed loop against.
 
-pub mod base;
-pub mod eq10;
-pub mod force;
+pub(crate) mod base;
+pub(crate) mod eq10;
+pub(crate) mod force;
 #[cfg(test)]
 mod lagrange_check;
-pub mod plant;
-pub mod robot;
-pub mod state;
+pub(crate) mod plant;
+pub(crate) mod robot;
+pub(crate) mod state;
+
+pub use base::{Base, BaseKind, Elbow};
+pub use force::{cartesian_force, joint_torques, CartesianForce};
+pub use plant::ChainPlant;
+pub use robot::{gravity_from_tilt, PassiveLink, Robot};
+pub use state::{Layout, StateView, StateViewMut};

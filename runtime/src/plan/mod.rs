@@ -1,12 +1,30 @@
 //! Planning: rest-to-rest flat-output plans, their feasibility, their actuator limits and their
-//! rounding floor, and their export for firmware.
+//! rounding floor, the optimised plans, and their export for firmware.
 
-pub mod export;
-pub mod family;
-pub mod limits;
-pub mod optimize;
+pub(crate) mod export;
+pub(crate) mod family;
+pub(crate) mod limits;
+pub(crate) mod optimize;
 #[cfg(test)]
 mod optimize_tests;
-pub mod planner;
-pub mod quadrature;
-pub mod rounding;
+pub(crate) mod planner;
+pub(crate) mod quadrature;
+pub(crate) mod rounding;
+
+pub use export::{ident, Export};
+pub use limits::{plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Shortest, Usage};
+pub use optimize::{
+    optimize, shortest_optimized, CostWeights, OptimizeSpec, Optimized, Progress, ShortestOptimized, SolveStats,
+    MAX_EXTRA,
+};
+pub use planner::{gains_from_poles, Feasibility, Plan, Via};
+pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
+
+/// The optimiser's inner parts (the plan family, the quadrature, the gradient routes), public
+/// only so that `examples/optimize_bench.rs` can time the routes against one another; a program
+/// plans through [`optimize`] and [`shortest_optimized`].
+pub mod internals {
+    pub use super::family::{Family, Measure, NodeJets};
+    pub use super::optimize::{choose_quadrature, cost_and_gradient, cost_and_gradient_by_jet, cost_and_gradient_with};
+    pub use super::quadrature::Quadrature;
+}

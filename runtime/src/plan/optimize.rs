@@ -447,8 +447,9 @@ pub fn cost_and_gradient_with(
 
 /// The sampled constraints g(c) ≤ 0 of `limits` at the default quadrature's nodes (each bound
 /// of [`Limits::channels`] at every node, node by node), and their exact Jacobian in the free
-/// coefficients: what SLSQP sees, exposed so the gradients can be checked.
-pub fn constraints_and_jacobian(
+/// coefficients: what SLSQP sees, exposed to the tests so the gradients can be checked.
+#[cfg(test)]
+pub(crate) fn constraints_and_jacobian(
     robot: &Robot,
     base: &Base,
     family: &Family,

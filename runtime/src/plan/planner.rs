@@ -3,7 +3,7 @@
 
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
-use crate::maps::specialised::FlatMaps;
+use crate::maps::FlatMaps;
 use crate::maps::{state_jet_len, state_len, FlatOutput};
 use crate::model::state::Layout;
 use crate::validate::check_input;
@@ -37,7 +37,7 @@ pub struct Plan {
     sigma: Vec<f64>,
     /// Per axis and derivative order k = 0..=2n+2: Bernstein coefficients (degree d − k) of
     /// d^k/dt^k, pre-multiplied by the binomials C(d − k, i) for the O(d) evaluation in
-    /// [`bernstein_eval`]. Flat, row k at k·(d+1), zero-padded.
+    /// `bernstein_eval`. Flat, row k at k·(d+1), zero-padded.
     dctrl: [Vec<f64>; 2],
     vias: Vec<Via>,
 }
@@ -118,8 +118,10 @@ fn binom(j: usize, k: usize) -> f64 {
 /// p(λ) = Σ c_i λ^i (1−λ)^(d−i), where `c` already holds C(d, i)·b_i (the Volk–Schumaker form
 /// of a Bernstein polynomial): Horner in λ/(1−λ) for λ ≤ 1/2 and in (1−λ)/λ above, so the ratio
 /// never exceeds 1. Its rounding error is bounded like de Casteljau's, at O(d) instead of O(d²).
-/// At λ = 0 and λ = 1 it returns the end control point exactly.
-pub fn bernstein_eval(c: &[f64], lam: f64) -> f64 {
+/// At λ = 0 and λ = 1 it returns the end control point exactly. The reference form of
+/// `jet_kernel`, which inlines it; the tests check it against the direct sum.
+#[cfg(test)]
+fn bernstein_eval(c: &[f64], lam: f64) -> f64 {
     let d = match c.len() {
         0 => return 0.0,
         1 => return c[0],
@@ -138,7 +140,7 @@ pub fn bernstein_eval(c: &[f64], lam: f64) -> f64 {
 }
 
 /// The jet of [`Plan::jet_at`] for degree `d` and `orders` derivative orders: the Volk–Schumaker
-/// form of [`bernstein_eval`], inlined, with the ratio and the powers of the larger weight shared
+/// form of `bernstein_eval`, inlined, with the ratio and the powers of the larger weight shared
 /// by every order and both axes. Always inlined, so that constant `d` and `orders` unroll it.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -819,6 +821,24 @@ mod tests {
         let d = std::hint::black_box(plan.ctrl[0].len() - 1);
         let orders = std::hint::black_box(cx.len().min(cy.len()).min(2 * plan.n + 3));
         jet_kernel(&plan.dctrl, plan.origin, plan.duration, d, orders, t, cx, cy)
+    }
+
+    /// The Horner form equals the direct sum Σ c_i λ^i (1−λ)^(d−i) on both halves, and returns
+    /// the end control points exactly.
+    #[test]
+    fn bernstein_eval_is_the_direct_sum() {
+        let c = [0.3, -1.2, 2.5, 0.7, -0.4, 1.9];
+        let d = c.len() - 1;
+        for lam in [0.0, 0.1, 0.37, 0.5, 0.63, 0.9, 1.0] {
+            let direct: f64 = c
+                .iter()
+                .enumerate()
+                .map(|(i, ci)| ci * f64::powi(lam, i as i32) * f64::powi(1.0 - lam, (d - i) as i32))
+                .sum();
+            approx::assert_relative_eq!(bernstein_eval(&c, lam), direct, epsilon = 1e-14, max_relative = 1e-13);
+        }
+        assert_eq!(bernstein_eval(&c, 0.0), c[0]);
+        assert_eq!(bernstein_eval(&c, 1.0), c[d]);
     }
 
     fn rest(n: usize, x0: f64, theta: f64, zeta0: f64) -> Vec<f64> {

@@ -12,7 +12,7 @@
 //! alongside would double the integrated state for no gain in the check.)
 
 use crate::error::{Result, XynrError};
-use crate::maps::specialised::{select, FlatMaps, Impl};
+use crate::maps::{select, FlatMaps, Impl};
 use crate::maps::{state_jet_len, FlatOutput, TrackStep};
 use crate::model::base::unwrap_near;
 use crate::model::plant::ChainPlant;

@@ -2,7 +2,7 @@
 //! rate under both integrators, and the integrators' work–precision.
 
 use crate::app::bench;
-use crate::maps::specialised::Impl;
+use crate::maps::Impl;
 use crate::sim::simulate::Method;
 use anyhow::{Context, Result};
 use std::path::PathBuf;

@@ -12,7 +12,7 @@ pub mod robust;
 pub mod run;
 
 use crate::app::scenario::Scenario;
-use crate::maps::specialised::Impl;
+use crate::maps::Impl;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fs;

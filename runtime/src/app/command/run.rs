@@ -8,7 +8,7 @@ use crate::app::resolve::{Optimization, Resolved};
 use crate::app::run::{self, summary_table, Summary};
 use crate::app::scenario::Scenario;
 use crate::app::staged::{self, Staged, StagedDir};
-use crate::maps::specialised::Impl;
+use crate::maps::Impl;
 use anyhow::{bail, Context, Result};
 use indicatif::ProgressBar;
 use std::io::{BufWriter, Write};

@@ -127,14 +127,6 @@ pre{background:#f6f6f6;padding:1em;overflow-x:auto}\n</style>\n</head>\n<body>\n
     s
 }
 
-/// The page's HTML text for `reports` alone.
-pub fn index_html(reports: &[RunReport]) -> String {
-    assemble(
-        &reports.iter().map(|r| (summary_row(r), section(r))).collect::<Vec<_>>(),
-        &[],
-    )
-}
-
 /// Each run keeps its row and section next to its figures, and `DIR/.xynr-runs` lists the runs
 /// in the order they first appeared, so a later `xynr run` into the same directory adds its run
 /// to the page instead of replacing it.

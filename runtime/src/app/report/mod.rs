@@ -6,14 +6,14 @@
 
 pub mod compare;
 pub mod figures;
-pub mod geometry;
+pub(crate) mod geometry;
 pub mod gif;
-pub mod html;
+pub(crate) mod html;
 pub mod margins;
 pub mod plot;
-pub mod robust;
+pub(crate) mod robust;
 pub mod strobe;
-pub mod trace;
+pub(crate) mod trace;
 
 use crate::app::resolve::Resolved;
 use crate::app::run::Summary;
@@ -21,6 +21,7 @@ use anyhow::{Context, Result};
 use std::path::Path;
 use std::sync::Once;
 
+pub use geometry::Geometry;
 pub use trace::Trace;
 
 /// Drawing steps per run (each time figure, each stroboscopic view, the animation), for progress bars.
