@@ -48,7 +48,7 @@ pub mod sim;
 pub(crate) mod validate;
 
 pub use app::{resolve, Scenario};
-pub use error::{Result, XynrError};
+pub use error::{chain_message, FileError, InputError, MapError, PlanError, Result, SimError, XynrError};
 pub use maps::{select, ControlOutput, FlatMaps, FlatOutput, Generated, Generic, Impl};
 pub use model::{PassiveLink, Robot};
 pub use plan::Plan;

@@ -1,7 +1,7 @@
 //! The run-time choice of implementation: the generated module where `codegen` emitted one for
 //! the robot's n, the generic jets otherwise, or either on request.
 
-use crate::error::{Result, XynrError};
+use crate::error::{InputError, Result};
 use crate::maps::generated::Generated;
 use crate::maps::generic::Generic;
 use crate::maps::FlatMaps;
@@ -32,13 +32,13 @@ pub fn select(robot: &Robot, which: Impl) -> Result<Box<dyn FlatMaps>> {
         Impl::Generated | Impl::Auto => match build_generated(robot)? {
             Some(g) => Ok(g),
             None if which == Impl::Auto => generic(),
-            None => Err(XynrError::InvalidParameter {
+            None => Err(InputError::InvalidParameter {
                 field: "impl".into(),
                 message: format!(
                     "no generated module for n = {n} (shipped: {:?}); run `cargo run -p codegen -- --n {n}` and rebuild, or use --impl generic",
                     shipped()
                 ),
-            }),
+            }.into()),
         },
     }
 }

@@ -3,7 +3,7 @@
 //! generated straight-line module through [`Generated`](super::Generated)), with the closed-loop
 //! step every implementation shares.
 
-use crate::error::{Result, XynrError};
+use crate::error::{InputError, Result};
 use crate::maps::generic::Generic;
 use crate::maps::{flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep};
 
@@ -74,38 +74,42 @@ fn tracking_law(reference: [&[f64]; 2], gains: &[f64], cp: &[Vec<f64>; 2]) -> [f
 pub(super) fn check_track_shapes(n: usize, reference: [&[f64]; 2], gains: &[f64], out: &TrackStep) -> Result<()> {
     for r in reference {
         if r.len() != flat_jet_len(n) {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "reference",
                 n: Some(n),
                 expected: flat_jet_len(n),
                 got: r.len(),
-            });
+            }
+            .into());
         }
     }
     if gains.len() != state_jet_len(n) {
-        return Err(XynrError::WrongLength {
+        return Err(InputError::WrongLength {
             what: "gains",
             n: Some(n),
             expected: state_jet_len(n),
             got: gains.len(),
-        });
+        }
+        .into());
     }
     let len = state_jet_len(n);
     if out.cp[0].len() != len || out.cp[1].len() != len {
-        return Err(XynrError::WrongLength {
+        return Err(InputError::WrongLength {
             what: "cx/cy",
             n: Some(n),
             expected: len,
             got: out.cp[0].len().min(out.cp[1].len()),
-        });
+        }
+        .into());
     }
     if out.zeta_dot.len() != 2 * n {
-        return Err(XynrError::WrongLength {
+        return Err(InputError::WrongLength {
             what: "zeta_dot",
             n: Some(n),
             expected: 2 * n,
             got: out.zeta_dot.len(),
-        });
+        }
+        .into());
     }
     Ok(())
 }
