@@ -36,7 +36,7 @@ enum Cmd {
 fn main() {
     let cli = Cli::parse();
     // an interrupted command removes what it had not yet published
-    let result = runtime::app::staged::remove_on_interrupt().and_then(|()| match cli.cmd {
+    let result = runtime::app::remove_on_interrupt().and_then(|()| match cli.cmd {
         Cmd::Paper(a) => run::paper(a),
         Cmd::Run(a) => run::main(a),
         Cmd::Check(a) => check::main(a),
@@ -45,8 +45,8 @@ fn main() {
         Cmd::Bench(a) => bench::main(a),
     });
     if let Err(e) = result {
-        // one clear line (causes joined), never a backtrace
-        let msg = e.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ");
+        // one clear line (causes joined, each once), never a backtrace
+        let msg = runtime::chain_message(e.chain());
         eprintln!("error: {msg}");
         std::process::exit(1);
     }

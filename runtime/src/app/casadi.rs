@@ -10,8 +10,8 @@ use anyhow::{bail, ensure, Context, Result};
 
 use crate::app::bench::Inputs;
 use crate::app::native::Library;
-use crate::maps::specialised::{select, Impl};
 use crate::maps::FlatOutput;
+use crate::maps::{select, Impl};
 use std::hint::black_box;
 use std::time::Instant;
 
