@@ -5,8 +5,8 @@
 //! It works on a right-hand side `f(t, y, dy) -> Result<()>` that writes dy/dt into `dy`; stage
 //! buffers are allocated in the constructor. On any error `y` holds the last accepted value.
 
+use runtime::sim::dop_shared::{check_finite, check_len};
 use runtime::sim::dop_shared::{initial_step, ErrorScale, Start, Stats};
-use runtime::validate::{check_finite, check_len};
 use runtime::{InputError, MapError, Result, SimError};
 
 /// Tolerances and limits of [`Dopri5`].

@@ -7,8 +7,7 @@
 //! period, integrated by the test crate's own Dormand–Prince 5(4), not the closed loop's DOP853.
 
 use rand::Rng;
-use runtime::model::plant::ChainPlant;
-use runtime::model::state::Layout;
+use runtime::model::{ChainPlant, Layout};
 use runtime::{PassiveLink, Robot};
 use xynr_tests::dopri5::{Dopri5, Dopri5Options};
 use xynr_tests::*;

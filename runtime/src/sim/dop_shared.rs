@@ -3,6 +3,8 @@
 //! that checks the plant in the test crate uses the same ones, so the two cannot drift apart.
 
 use crate::error::Result;
+/// The argument checks both integrators make (the library's own, re-exported for the test crate).
+pub use crate::validate::{check_finite, check_len};
 
 /// Counters of an integration since its start.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -13,7 +13,7 @@
 
 use crate::error::{InputError, MapError, SimError};
 use crate::error::{Result, XynrError};
-use crate::maps::specialised::{select, FlatMaps, Impl};
+use crate::maps::{select, FlatMaps, Impl};
 use crate::maps::{state_jet_len, FlatOutput, TrackStep};
 use crate::model::base::unwrap_near;
 use crate::model::plant::ChainPlant;
