@@ -39,6 +39,10 @@
 //! # Ok::<(), runtime::XynrError>(())
 //! ```
 
+// The facade's rule: an item is `pub` only if a user can name it through a public path; what
+// the crate alone uses is `pub(crate)` (or private), so the dead-code lint sees it.
+#![warn(unreachable_pub)]
+
 pub mod app;
 pub mod error;
 pub mod maps;

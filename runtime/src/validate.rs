@@ -5,7 +5,7 @@ use crate::error::{InputError, MapError};
 use crate::error::{Result, XynrError};
 
 /// A slice handed to a generic routine (integrator, plant state) must have `expected` values.
-pub fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
     if expected != got {
         return Err(InputError::WrongLength {
             what,
@@ -19,7 +19,7 @@ pub fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> 
 }
 
 /// Every value must be finite; the error names the first that is not, with its index.
-pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
+pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(InputError::NonFinite {
             what,
@@ -34,7 +34,7 @@ pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
 // Slices handed to the flat maps: lengths for n links, finiteness on every call.
 
 /// Checks a slice length and that every entry is finite.
-pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Result<()> {
+pub(crate) fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Result<()> {
     if v.len() != expected {
         return Err(InputError::WrongLength {
             what,
@@ -58,7 +58,7 @@ pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> 
 /// chain. This runs on every call of every map, where a per-element branch or a chain of
 /// dependent additions costs as much as a small generated function.
 #[inline]
-pub fn all_finite(v: &[f64]) -> bool {
+pub(crate) fn all_finite(v: &[f64]) -> bool {
     nonfinite_flags(v) == 0
 }
 
@@ -72,7 +72,7 @@ pub fn all_finite(v: &[f64]) -> bool {
 /// exponent with all ones instead makes LLVM emit 32-bit compares and shuffles to build 64-bit
 /// masks, three times the instructions (BENCHMARKS.md, "Checked calls").
 #[inline]
-pub fn nonfinite_flags(v: &[f64]) -> u64 {
+pub(crate) fn nonfinite_flags(v: &[f64]) -> u64 {
     const EXP: u64 = 0x7ff0_0000_0000_0000;
     const EXP_ULP: u64 = 0x0010_0000_0000_0000;
     const SIGN: u64 = 0x8000_0000_0000_0000;
@@ -80,7 +80,7 @@ pub fn nonfinite_flags(v: &[f64]) -> u64 {
 }
 
 /// Returns `Overflow` when any value is non-finite (outputs must never carry NaN).
-pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
+pub(crate) fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
     if all_finite(v) {
         Ok(())
     } else {
@@ -91,7 +91,7 @@ pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
 // Scenario fields: the error names the field as written in the TOML file.
 
 /// An `InvalidParameter` error for a scenario field.
-pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrError {
+pub(crate) fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrError {
     InputError::InvalidParameter {
         field: field.into(),
         message: message.into(),
@@ -100,7 +100,7 @@ pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrErro
 }
 
 /// A scenario field must be a finite number.
-pub fn field_finite(field: &str, v: f64) -> Result<f64> {
+pub(crate) fn field_finite(field: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -109,7 +109,7 @@ pub fn field_finite(field: &str, v: f64) -> Result<f64> {
 }
 
 /// A scenario field must be finite and positive.
-pub fn field_positive(field: &str, v: f64) -> Result<f64> {
+pub(crate) fn field_positive(field: &str, v: f64) -> Result<f64> {
     field_finite(field, v)?;
     if v > 0.0 {
         Ok(v)
@@ -119,7 +119,7 @@ pub fn field_positive(field: &str, v: f64) -> Result<f64> {
 }
 
 /// A scenario list must have `want` finite entries; `what` says what they are.
-pub fn field_len(field: &str, v: &[f64], want: usize, n: usize, what: &str) -> Result<()> {
+pub(crate) fn field_len(field: &str, v: &[f64], want: usize, n: usize, what: &str) -> Result<()> {
     if v.len() != want {
         return Err(invalid(
             field,

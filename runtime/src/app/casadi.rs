@@ -26,7 +26,7 @@ type CountFn = unsafe extern "C" fn() -> i64;
 const OUTPUTS: [&str; 5] = ["q", "qd", "a", "thdd", "lrap"];
 
 /// One loaded `flat_map_nN` with its work arrays.
-pub struct CasadiFlatMap {
+pub(crate) struct CasadiFlatMap {
     n: usize,
     eval: EvalFn,
     /// Scratch the generated function needs (sizes from its `_work`).
@@ -39,13 +39,13 @@ pub struct CasadiFlatMap {
 }
 
 /// The library the script writes for n links.
-pub fn library_path(dir: &Path, n: usize) -> PathBuf {
+pub(crate) fn library_path(dir: &Path, n: usize) -> PathBuf {
     dir.join(format!("libcasadi_flat_map_n{n}.so"))
 }
 
 impl CasadiFlatMap {
     /// Loads `DIR/libcasadi_flat_map_nN.so`; an error says which file or symbol is missing.
-    pub fn load(dir: &Path, n: usize) -> Result<Self> {
+    pub(crate) fn load(dir: &Path, n: usize) -> Result<Self> {
         let path = library_path(dir, n);
         ensure!(
             path.is_file(),
@@ -117,7 +117,7 @@ impl CasadiFlatMap {
     /// Checks CasADi's map against xynr's (the generic implementation) on every benchmark jet,
     /// to a relative 1e-8 (CasADi's expressions round differently), and returns the parameter
     /// vector the timing passes.
-    pub fn compare(&mut self, inp: &Inputs) -> Result<Vec<f64>> {
+    pub(crate) fn compare(&mut self, inp: &Inputs) -> Result<Vec<f64>> {
         let n = self.n;
         ensure!(
             inp.robot.n() == n,
@@ -150,7 +150,7 @@ impl CasadiFlatMap {
     }
 
     /// Mean ns per call over the benchmark jets, `reps` passes (the loop of `Raw::time`).
-    pub fn time(&mut self, p: &[f64], inp: &Inputs, reps: usize) -> f64 {
+    pub(crate) fn time(&mut self, p: &[f64], inp: &Inputs, reps: usize) -> f64 {
         let mut out = self.buffers();
         let t = Instant::now();
         for _ in 0..reps {

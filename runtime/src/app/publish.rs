@@ -10,7 +10,11 @@ use std::path::{Path, PathBuf};
 
 /// Renames each staged file to `out/NAME` and, when given, moves the staged folder's files
 /// into `out/FOLDER/` and rebuilds `out/index.html`, whose path it then returns.
-pub fn publish(out: &Path, files: Vec<(Staged, String)>, folder: Option<(StagedDir, &str)>) -> Result<Option<PathBuf>> {
+pub(crate) fn publish(
+    out: &Path,
+    files: Vec<(Staged, String)>,
+    folder: Option<(StagedDir, &str)>,
+) -> Result<Option<PathBuf>> {
     let _turn = Publish::begin(out)?;
     for (staged, name) in files {
         staged.commit(&out.join(name))?;

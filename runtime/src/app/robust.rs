@@ -274,7 +274,7 @@ impl Outcome {
 }
 
 /// The seed of repetition `rep` of criterion `c` under the sweep seed `seed`.
-pub fn trial_seed(seed: u64, c: Criterion, rep: usize) -> u64 {
+fn trial_seed(seed: u64, c: Criterion, rep: usize) -> u64 {
     splitmix64(seed ^ splitmix64(((c as u64) << 32) ^ rep as u64))
 }
 
@@ -325,7 +325,7 @@ pub fn trials(sc: &Scenario, spec: &Spec, seed: u64) -> Vec<Trial> {
 /// The reference torque of joint j for the pushes: the gravity torque g0 S_j of the links it
 /// carries held horizontal (S_j = Σ_k m_k l_jk), or without gravity M_jj · 1 rad/s² (the torque
 /// that gives the links beyond it, alone, an angular acceleration of 1 rad/s²).
-pub fn reference_torque(plant: &ChainPlant, j: usize) -> f64 {
+fn reference_torque(plant: &ChainPlant, j: usize) -> f64 {
     if plant.g0() != 0.0 {
         plant.g0().abs() * plant.first_moment(j)
     } else {
@@ -441,7 +441,7 @@ pub fn perturbation(resolved: &Resolved, trial: &Trial) -> crate::error::Result<
 
 /// Runs one trial. Never panics and never fails: a numerical failure, a stop, or even a panic
 /// inside the loop is a failed trial with its reason.
-pub fn run_trial(resolved: &Resolved, cfg: &TrackConfig, spec: &Spec, trial: &Trial) -> Outcome {
+fn run_trial(resolved: &Resolved, cfg: &TrackConfig, spec: &Spec, trial: &Trial) -> Outcome {
     let (sc, plan) = (&resolved.scenario, &resolved.plan);
     let run = || -> (f64, f64, Option<String>) {
         let p = match perturbation(resolved, trial) {
@@ -518,7 +518,7 @@ pub fn prepare(sc: &Scenario) -> Result<Resolved> {
 
 /// Most worker threads anyone may ask for: beyond this a `--threads` value is a mistake, not a
 /// machine (the sweep uses at most one per core anyway, see [`worker_threads`]).
-pub const MAX_THREADS: usize = 1024;
+const MAX_THREADS: usize = 1024;
 
 /// The worker threads for `trials` trials when `--threads` asks for `asked` (0: one per core):
 /// never more than the machine's cores or the trials, so that an absurd request cannot start
@@ -631,7 +631,7 @@ pub fn score_lines(scores: &[Score]) -> Vec<String> {
 }
 
 /// The CSV header of `NAME-robust.csv`.
-pub const CSV_HEADER: &str = "criterion,parameter,value,repetition,success,final_error,max_error,stop_reason";
+const CSV_HEADER: &str = "criterion,parameter,value,repetition,success,final_error,max_error,stop_reason";
 
 /// An error figure for the CSV: empty when there is none (never "NaN" or "inf").
 fn cell(v: f64) -> String {

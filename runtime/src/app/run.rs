@@ -218,13 +218,13 @@ pub fn csv_header(n: usize) -> String {
 
 /// The bound on a run's projected CSV size unless raised (`xynr run --max-csv-gb`), in bytes:
 /// 1 GB, a thousand times the paper's runs, so only a dt far finer than the output needs hits it.
-pub const CSV_LIMIT_BYTES: f64 = 1e9;
+pub(crate) const CSV_LIMIT_BYTES: f64 = 1e9;
 
 /// Bytes per CSV field as written (`{:?}` of an f64 and its comma): 19.2 on the paper's runs.
 const BYTES_PER_FIELD: f64 = 20.0;
 
 /// The rows a run of `resolved` writes when it finishes: every `sim.csv_every`-th step and the last.
-pub fn csv_rows(resolved: &Resolved) -> u64 {
+pub(crate) fn csv_rows(resolved: &Resolved) -> u64 {
     let sc = &resolved.scenario;
     let steps = (resolved.duration() / sc.dt).round().max(1.0) as u64;
     let every = sc.csv_every as u64;
@@ -232,13 +232,13 @@ pub fn csv_rows(resolved: &Resolved) -> u64 {
 }
 
 /// The projected size of a finished run's CSV (bytes): rows × columns × bytes per field.
-pub fn projected_csv_bytes(resolved: &Resolved) -> f64 {
+pub(crate) fn projected_csv_bytes(resolved: &Resolved) -> f64 {
     let columns = csv_header(resolved.n()).split(',').count() as f64;
     csv_rows(resolved) as f64 * columns * BYTES_PER_FIELD
 }
 
 /// Refuses, before the run, a CSV projected above `limit` bytes, naming the fields that set it.
-pub fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
+pub(crate) fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
     let sc = &resolved.scenario;
     let bytes = projected_csv_bytes(resolved);
     if bytes > limit {
@@ -260,13 +260,13 @@ pub fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
 /// The predicted rounding floor (m) above which `xynr run` refuses to integrate: a run collects
 /// 10–100 times the floor ([`crate::sim::amplification`]), so above 1 m it cannot come within
 /// anything like its [`RESIDUAL_TOLERANCE`] of the plan, and the minutes it would take are lost.
-pub const HOPELESS_FLOOR: f64 = 1.0;
+const HOPELESS_FLOOR: f64 = 1.0;
 
 /// Refuses, before the run, a closed loop whose predicted rounding floor (one ulp of one state
 /// component carried through the designed error dynamics) is above [`HOPELESS_FLOOR`], with
 /// the floor and the fix. A floor that cannot be computed refuses nothing: the run's own
 /// self-check still judges it.
-pub fn check_floor(resolved: &Resolved) -> Result<()> {
+pub(crate) fn check_floor(resolved: &Resolved) -> Result<()> {
     let poles = &resolved.tracking.poles;
     let Ok(amp) = crate::sim::amplification::ulp_amplification(&resolved.scenario.robot, &resolved.plan, poles) else {
         return Ok(());
@@ -394,7 +394,7 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
 }
 
 /// "base, angle, accel" deviation figures, or "– (off path)".
-pub fn deviation_text(d: &Option<Deviation>) -> String {
+pub(crate) fn deviation_text(d: &Option<Deviation>) -> String {
     match d {
         Some(d) => format!("{:.2e}, {:.2e}, {:.2e}", d.base, d.angle, d.accel),
         None => "– (starts off path)".to_string(),

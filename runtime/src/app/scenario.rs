@@ -258,7 +258,7 @@ pub enum PlanDuration {
 /// Refuses an output grid `dt` coarser than the plan or with more than
 /// [`crate::sim::simulate::MAX_STEPS`] steps over it. Parsing checks a fixed duration; resolving
 /// checks the duration the shortest search chose.
-pub fn check_grid(duration: f64, dt: f64) -> Result<()> {
+pub(crate) fn check_grid(duration: f64, dt: f64) -> Result<()> {
     if dt > duration {
         return Err(invalid(
             "sim.dt",
@@ -325,7 +325,7 @@ pub struct Scenario {
 /// the closed loop's angle dynamics run orders of magnitude faster than the plan (a rod of 1e-12 m
 /// swings in 0.3 µs), and the flat output CP_n sits on the joint to within the rounding of the base
 /// coordinates.
-pub const MIN_LINK_LENGTH: f64 = 1e-6;
+const MIN_LINK_LENGTH: f64 = 1e-6;
 
 fn long_enough(field: &str, v: f64) -> Result<f64> {
     if v < MIN_LINK_LENGTH {
@@ -493,7 +493,7 @@ fn ext_state(field: &str, s: &RawState, zeta: &[f64], n: usize) -> Result<Vec<f6
 
 /// A scenario name names files under the output directory (NAME.csv, NAME/): one plain path
 /// component, so it can never reach outside `--out` (no `..`, no separators, not absolute).
-pub fn check_name(name: &str) -> Result<()> {
+pub(crate) fn check_name(name: &str) -> Result<()> {
     let mut parts = std::path::Path::new(name).components();
     let plain = matches!(
         (parts.next(), parts.next()),
@@ -506,7 +506,7 @@ pub fn check_name(name: &str) -> Result<()> {
 }
 
 /// Slowest pole accepted (1/s): a time constant of a million seconds.
-pub const MIN_POLE_SPEED: f64 = 1e-6;
+const MIN_POLE_SPEED: f64 = 1e-6;
 
 /// Refuses a tracking start at (or within the stop limits of) a singularity, where the closed
 /// loop would stop at t = 0: ζ_n^(0) = 0 (the dynamic singularity) or adjacent links at right

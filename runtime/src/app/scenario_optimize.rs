@@ -13,27 +13,27 @@ use crate::validate::invalid;
 use toml::{Table, Value};
 
 /// The keys of `[plan.optimize]`.
-pub const KEYS: [&str; 4] = ["cost", "extra", "tolerance", "max_evaluations"];
+const KEYS: [&str; 4] = ["cost", "extra", "tolerance", "max_evaluations"];
 
 /// The cost terms a weight table may name.
-pub const COSTS: [&str; 3] = ["accel", "force", "swing"];
+const COSTS: [&str; 3] = ["accel", "force", "swing"];
 
 /// `extra` when the section does not give it: four free coefficients per axis, which halve the
 /// base's acceleration effort of the paper's gravity plan (docs/optimisation.md).
-pub const DEFAULT_EXTRA: usize = 4;
+const DEFAULT_EXTRA: usize = 4;
 
 /// Range of `tolerance` (SLSQP's relative tolerance on the cost): below 1e-16 it asks for more
 /// than double precision holds, above 1e-2 the "optimum" is a rough guess.
-pub const TOLERANCE_RANGE: (f64, f64) = (1e-16, 1e-2);
+const TOLERANCE_RANGE: (f64, f64) = (1e-16, 1e-2);
 
 /// Most `max_evaluations` accepted (each evaluation is a dual pass over every quadrature node).
-pub const MAX_EVALUATIONS: i64 = 1_000_000;
+const MAX_EVALUATIONS: i64 = 1_000_000;
 
 const COST_HELP: &str =
     "use \"accel\", \"force\", \"swing\" or a table of non-negative weights such as { accel = 1.0, swing = 10.0 }";
 
 /// Parses `[plan.optimize]` (the table as written) into what the optimiser is asked for.
-pub fn parse(table: &Table) -> Result<OptimizeSpec> {
+pub(crate) fn parse(table: &Table) -> Result<OptimizeSpec> {
     if let Some(key) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
         return Err(invalid(
             format!("plan.optimize.{key}"),

@@ -12,12 +12,12 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::time::{Duration, Instant};
 
 /// How long a solve runs before its line appears.
-pub const QUIET_FOR: Duration = Duration::from_millis(300);
+const QUIET_FOR: Duration = Duration::from_millis(300);
 /// The shortest interval between two redraws of the message.
-pub const REDRAW_EVERY: Duration = Duration::from_millis(50);
+const REDRAW_EVERY: Duration = Duration::from_millis(50);
 
 /// The text of the line for `s` (what [`SolveLine`] shows).
-pub fn message(label: &str, s: &Progress) -> String {
+pub(crate) fn message(label: &str, s: &Progress) -> String {
     let at = match s.duration {
         Some(t) => format!(" at T = {t:.4} s"),
         None => String::new(),
@@ -35,7 +35,7 @@ pub fn message(label: &str, s: &Progress) -> String {
 }
 
 /// A spinner line on stderr for one optimisation (or one shortest-duration search).
-pub struct SolveLine {
+pub(crate) struct SolveLine {
     label: String,
     bar: Option<ProgressBar>,
     target: Option<ProgressDrawTarget>,
@@ -47,12 +47,12 @@ pub struct SolveLine {
 
 impl SolveLine {
     /// A line for the scenario `label`, drawn on stderr.
-    pub fn new(label: &str) -> SolveLine {
+    pub(crate) fn new(label: &str) -> SolveLine {
         SolveLine::with_target(label, ProgressDrawTarget::stderr())
     }
 
     /// The same, drawn on `target` (tests draw into a recording terminal).
-    pub fn with_target(label: &str, target: ProgressDrawTarget) -> SolveLine {
+    fn with_target(label: &str, target: ProgressDrawTarget) -> SolveLine {
         SolveLine {
             label: label.to_string(),
             bar: None,
@@ -63,7 +63,7 @@ impl SolveLine {
     }
 
     /// Takes the optimiser's report; shows or redraws the line when it is due.
-    pub fn update(&mut self, s: &Progress) {
+    pub(crate) fn update(&mut self, s: &Progress) {
         let s = &Progress {
             elapsed: s.elapsed.max(self.created.elapsed()),
             ..*s
@@ -93,7 +93,7 @@ impl SolveLine {
     }
 
     /// Removes the line (the caller prints the solve's result in its place).
-    pub fn finish(mut self) {
+    pub(crate) fn finish(mut self) {
         if let Some(bar) = self.bar.take() {
             bar.finish_and_clear();
         }

@@ -44,7 +44,7 @@ const SUFFIX: &str = ".partial";
 /// through [`Staged::file`], then [`Staged::commit`] it to its destination in `dir`. Dropped
 /// without a commit (an error, a panic) or interrupted, it removes itself.
 #[derive(Debug)]
-pub struct Staged {
+pub(crate) struct Staged {
     tmp: Option<tempfile::NamedTempFile>,
     path: PathBuf,
 }
@@ -52,7 +52,7 @@ pub struct Staged {
 impl Staged {
     /// Creates the temporary file for `name` in `dir` (hidden, so no listing mistakes it for a
     /// result; created exclusively, so it can never be a link planted in advance).
-    pub fn new(dir: &Path, name: &str) -> Result<Self> {
+    pub(crate) fn new(dir: &Path, name: &str) -> Result<Self> {
         let mut list = live();
         let prefix = prefix(name);
         let mut builder = tempfile::Builder::new();
@@ -70,19 +70,19 @@ impl Staged {
     }
 
     /// Where the data is being written (for messages and for readers of the unfinished file).
-    pub fn path(&self) -> &Path {
+    pub(crate) fn path(&self) -> &Path {
         &self.path
     }
 
     /// The open file to write.
-    pub fn file(&self) -> &File {
+    pub(crate) fn file(&self) -> &File {
         self.tmp.as_ref().expect("present until commit").as_file()
     }
 
     /// Moves the finished file to `dest` (a rename in the same directory: a reader sees the old
     /// file or the new one, never half of it, and a symbolic link at `dest` is replaced, not
     /// followed).
-    pub fn commit(mut self, dest: &Path) -> Result<()> {
+    pub(crate) fn commit(mut self, dest: &Path) -> Result<()> {
         let tmp = self.tmp.take().expect("present until commit");
         // under the list's lock, so that an interrupt sees the file either staged or committed
         let mut list = live();
@@ -103,7 +103,7 @@ impl Drop for Staged {
 
 /// Writes `dest` through a [`Staged`] file in its directory: `write` fills it, and the file is
 /// renamed into place only if `write` and the flush succeed.
-pub fn write_file(dest: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+pub(crate) fn write_file(dest: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
     let (dir, name) = split(dest)?;
     let tmp = Staged::new(dir, name)?;
     let mut w = BufWriter::new(tmp.file());
@@ -114,7 +114,7 @@ pub fn write_file(dest: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>)
 }
 
 /// Writes `bytes` to `dest` through a [`Staged`] file.
-pub fn write_bytes(dest: &Path, bytes: &[u8]) -> Result<()> {
+pub(crate) fn write_bytes(dest: &Path, bytes: &[u8]) -> Result<()> {
     write_file(dest, |w| Ok(w.write_all(bytes)?))
 }
 
@@ -135,13 +135,13 @@ fn split(dest: &Path) -> Result<(&Path, &str)> {
 /// whose files [`StagedDir::commit_into`] moves into the real folder. Dropped or interrupted
 /// before that, it removes itself with whatever it holds.
 #[derive(Debug)]
-pub struct StagedDir {
+pub(crate) struct StagedDir {
     tmp: Option<tempfile::TempDir>,
     path: PathBuf,
 }
 
 impl StagedDir {
-    pub fn new(dir: &Path, name: &str) -> Result<Self> {
+    pub(crate) fn new(dir: &Path, name: &str) -> Result<Self> {
         let mut list = live();
         let tmp = tempfile::Builder::new()
             .prefix(&prefix(name))
@@ -153,13 +153,13 @@ impl StagedDir {
         Ok(StagedDir { tmp: Some(tmp), path })
     }
 
-    pub fn path(&self) -> &Path {
+    pub(crate) fn path(&self) -> &Path {
         &self.path
     }
 
     /// Renames every file of the staged folder into `dest` (a real folder, see [`real_dir`]),
     /// replacing files of the same names, then removes the staged folder.
-    pub fn commit_into(mut self, dest: &Path) -> Result<()> {
+    pub(crate) fn commit_into(mut self, dest: &Path) -> Result<()> {
         let mut names: Vec<_> = fs::read_dir(&self.path)
             .with_context(|| format!("cannot list {}", self.path.display()))?
             .map(|e| e.map(|e| e.file_name()))
@@ -185,7 +185,7 @@ impl Drop for StagedDir {
 
 /// The folder `parent/name`, created if missing; refused when it is a symbolic link or not a
 /// folder, so that no output is ever written through a link out of the output directory.
-pub fn real_dir(parent: &Path, name: &str) -> Result<PathBuf> {
+pub(crate) fn real_dir(parent: &Path, name: &str) -> Result<PathBuf> {
     let dir = parent.join(name);
     for attempt in 0..2 {
         match fs::symlink_metadata(&dir) {
@@ -212,7 +212,7 @@ pub fn real_dir(parent: &Path, name: &str) -> Result<PathBuf> {
 
 /// Refuses, before any work, an output folder `parent/name` that [`real_dir`] would refuse
 /// at publication (a symbolic link, or not a folder); creates nothing.
-pub fn check_dir(parent: &Path, name: &str) -> Result<()> {
+pub(crate) fn check_dir(parent: &Path, name: &str) -> Result<()> {
     match fs::symlink_metadata(parent.join(name)) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         _ => real_dir(parent, name).map(drop),
@@ -222,14 +222,14 @@ pub fn check_dir(parent: &Path, name: &str) -> Result<()> {
 /// The right to publish into one output directory: an advisory lock on the directory (so that
 /// concurrent `xynr` processes publish one at a time) and the process's commit guard (so that
 /// an interrupt waits until the publication is complete). Released when dropped.
-pub struct Publish {
+pub(crate) struct Publish {
     _lock: File,
     _commit: MutexGuard<'static, ()>,
 }
 
 impl Publish {
     /// Waits for the lock on `out` (held by another process only while it publishes: milliseconds).
-    pub fn begin(out: &Path) -> Result<Self> {
+    pub(crate) fn begin(out: &Path) -> Result<Self> {
         let lock = lock_file(out)?;
         fs4::fs_std::FileExt::lock_exclusive(&lock)
             .with_context(|| format!("cannot lock the output directory {}", out.display()))?;

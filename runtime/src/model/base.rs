@@ -65,7 +65,7 @@ fn finite_joints(q: [f64; 2]) -> Result<[f64; 2]> {
 
 /// Relative threshold on |det J| / (|J col 1| |J col 2|) = |sin(angle between the columns)|
 /// below which the Jacobian counts as singular: joint rates would exceed 1e10 x the Cartesian ones.
-pub const SINGULAR_TOL: f64 = 1e-10;
+const SINGULAR_TOL: f64 = 1e-10;
 
 fn finite2(what: &'static str, v: [f64; 2]) -> Result<()> {
     check_finite(what, &v)
@@ -129,7 +129,7 @@ impl Base {
 
     /// [`Base::forward`] in any scalar of the dual-number family, unchecked: the plan
     /// optimiser pushes dual numbers through it for exact gradients of the joint limits.
-    pub fn forward_of<T: DualNum<f64> + Copy>(&self, q: [T; 2]) -> [T; 2] {
+    fn forward_of<T: DualNum<f64> + Copy>(&self, q: [T; 2]) -> [T; 2] {
         let [o0, o1] = self.origin;
         match self.kind {
             BaseKind::RR { a1, a2, .. } => {
@@ -162,7 +162,7 @@ impl Base {
     }
 
     /// The Jacobian's rows [[dx/dq1, dx/dq2], [dy/dq1, dy/dq2]] in any dual-number scalar.
-    pub fn jacobian_of<T: DualNum<f64> + Copy>(&self, q: [T; 2]) -> [[T; 2]; 2] {
+    fn jacobian_of<T: DualNum<f64> + Copy>(&self, q: [T; 2]) -> [[T; 2]; 2] {
         let (zero, one) = (T::from(0.0), T::from(1.0));
         match self.kind {
             BaseKind::RR { a1, a2, .. } => {
@@ -191,7 +191,7 @@ impl Base {
     }
 
     /// [`Base::jacobian_dot`]'s rows in any dual-number scalar, unchecked.
-    pub fn jacobian_dot_of<T: DualNum<f64> + Copy>(&self, q: [T; 2], qd: [T; 2]) -> [[T; 2]; 2] {
+    fn jacobian_dot_of<T: DualNum<f64> + Copy>(&self, q: [T; 2], qd: [T; 2]) -> [[T; 2]; 2] {
         let zero = T::from(0.0);
         match self.kind {
             BaseKind::RR { a1, a2, .. } => {

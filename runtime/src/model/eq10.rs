@@ -76,7 +76,7 @@ impl Coefficients {
 /// The terms of Eq. (10) at one passive state (θ, θ̇), in buffers allocated once:
 /// D_u θ̈ + N_u + g_u + D_auᵀ (ẍ0, ÿ0) = 0.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Eq10 {
+pub(crate) struct Eq10 {
     /// D_u = [M_ik cos(θ_i − θ_k)], n × n. After [`Eq10::solve`] it holds the Cholesky factor
     /// (lower triangle) instead, until the next [`Eq10::assemble`].
     pub du: DMatrix<f64>,
@@ -93,7 +93,7 @@ pub struct Eq10 {
 
 impl Eq10 {
     /// Zeroed buffers for n links.
-    pub fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize) -> Self {
         Eq10 {
             du: DMatrix::zeros(n, n),
             nu: DVector::zeros(n),
@@ -105,7 +105,7 @@ impl Eq10 {
     }
 
     /// Number of links n.
-    pub fn n(&self) -> usize {
+    pub(crate) fn n(&self) -> usize {
         self.nu.len()
     }
 
@@ -155,7 +155,7 @@ impl Eq10 {
     /// `sin_cos` per link: c_ik and s_ik come from the angle-difference identities, which keep
     /// D_u exactly symmetric and N_u's s_ik exactly antisymmetric. Checks lengths only (no
     /// finiteness: the callers check their own inputs and outputs); never allocates.
-    pub fn assemble(&mut self, c: &Coefficients, g0: f64, theta: &[f64], theta_dot: &[f64]) -> Result<()> {
+    pub(crate) fn assemble(&mut self, c: &Coefficients, g0: f64, theta: &[f64], theta_dot: &[f64]) -> Result<()> {
         let n = self.n();
         self.check_shapes()?;
         if c.m.shape() != (n, n) {

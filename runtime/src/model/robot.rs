@@ -6,7 +6,7 @@ use crate::validate::field_positive;
 
 /// Relative tolerance of the centre-of-percussion hinge check. Scenario files carry values such
 /// as 0.6666666666666666, which are exact to ~1e-16; 1e-9 accepts them and rejects real mistakes.
-pub const HINGE_REL_TOL: f64 = 1e-9;
+const HINGE_REL_TOL: f64 = 1e-9;
 
 /// Physical data of one passive link.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -195,7 +195,7 @@ const MARGIN: f64 = 1e-6;
 /// Without `zeta_margin` the optimiser still keeps every |ζ_i^(0)| above this fraction of the
 /// minimal plan's smallest value: a cost alone (swing, for one) would otherwise drive a link's
 /// LRAP acceleration towards the singularity.
-pub const DEFAULT_ZETA_FRACTION: f64 = 0.1;
+pub(crate) const DEFAULT_ZETA_FRACTION: f64 = 0.1;
 
 impl Bound {
     /// g ≤ 0 at one node; `joints` holds [q̇, q̈] of the actuated joints when a joint limit is
@@ -524,7 +524,7 @@ pub fn cost_and_gradient_by_jet(
 }
 
 /// Relative accuracy the cost quadrature is chosen for.
-pub const QUAD_TOL: f64 = 1e-9;
+pub(crate) const QUAD_TOL: f64 = 1e-9;
 
 /// The composite Gauss–Legendre rule (8 points) for the family's member `c`: subintervals
 /// doubled from 16 until two successive rules agree on the cost to [`QUAD_TOL`] (at most 1024).

@@ -11,9 +11,9 @@
 use nalgebra::{DMatrix, SymmetricEigen};
 
 /// Points per subinterval of the default rule.
-pub const POINTS: usize = 8;
+pub(crate) const POINTS: usize = 8;
 /// Subintervals of the default rule.
-pub const SUBINTERVALS: usize = 16;
+pub(crate) const SUBINTERVALS: usize = 16;
 
 /// Nodes (times, s) and weights (s) of a composite rule on [0, T].
 #[derive(Debug, Clone, PartialEq)]
@@ -25,7 +25,7 @@ pub struct Quadrature {
 /// Gauss–Legendre nodes and weights on [−1, 1] by Golub–Welsch: the nodes are the eigenvalues of
 /// the Jacobi matrix of the Legendre recurrence (off-diagonal k/√(4k² − 1)), each weight is 2
 /// times the squared first component of its unit eigenvector. Sorted by node.
-pub fn gauss_legendre(points: usize) -> (Vec<f64>, Vec<f64>) {
+fn gauss_legendre(points: usize) -> (Vec<f64>, Vec<f64>) {
     let mut j = DMatrix::<f64>::zeros(points, points);
     for k in 1..points {
         let b = k as f64 / ((4 * k * k - 1) as f64).sqrt();

@@ -17,7 +17,7 @@ const SAMPLES: usize = 200;
 /// The largest change of the nominal base acceleration one ulp may cause, relative to the
 /// larger of the plan's peak |a| and 1 m/s², before the plan is refused as rounding. Any plan
 /// the closed loop can track to its 1e-6 m self-check is many orders of magnitude below.
-pub const PLAN_FLOOR_REL: f64 = 1e-6;
+const PLAN_FLOOR_REL: f64 = 1e-6;
 
 /// What one ulp of every boundary state component does to the nominal.
 #[derive(Debug, Clone, Copy, PartialEq)]

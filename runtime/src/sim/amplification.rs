@@ -213,7 +213,7 @@ pub fn ulp_amplification(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Am
 /// reverse maps each, most of the probe's time at large n: 2·9·164 of them at n = 40). Built
 /// once, it gives the floor for any number of pole sets (`xynr check` asks for four,
 /// `track.poles = "auto"` for a dozen) at the cost of the linear responses alone.
-pub struct Sensitivity {
+pub(crate) struct Sensitivity {
     n: usize,
     states: Vec<TimedState>,
     scale: Vec<f64>,
@@ -224,7 +224,7 @@ pub struct Sensitivity {
 
 impl Sensitivity {
     /// The sensitivities of `plan`; `poles` only sizes the probe that computes them.
-    pub fn new(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Sensitivity> {
+    pub(crate) fn new(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Sensitivity> {
         let mut probe = Probe::new(robot, plan, poles)?;
         let (states, scale) = probe.samples(plan)?;
         let unit = states
@@ -252,7 +252,7 @@ impl Sensitivity {
     }
 
     /// [`ulp_amplification`] with `poles`, from the stored jets.
-    pub fn ulp_amplification(&self, robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Amplification> {
+    pub(crate) fn ulp_amplification(&self, robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Amplification> {
         let mut probe = Probe::new(robot, plan, poles)?;
         let mut best = Amplification {
             deviation: 0.0,
@@ -281,7 +281,7 @@ impl Sensitivity {
 
 /// What one ulp of one state component does to the command u of the tracking law.
 #[derive(Debug, Clone, PartialEq)]
-pub struct UNoise {
+pub(crate) struct UNoise {
     /// max over components, sample times and both axes of |δu| = |Σ_j w_j E_j| (m/s^(2n+2)),
     /// with E = −J δy the error jet of one ulp δy: u's rounding noise, to first order.
     pub noise: f64,
@@ -292,7 +292,7 @@ pub struct UNoise {
 
 /// u's predicted rounding noise with `poles` on `plan` (see [`UNoise`]): the same Jacobian as
 /// [`ulp_amplification`], through the gains instead of the error dynamics.
-pub fn u_noise(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<UNoise> {
+pub(crate) fn u_noise(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<UNoise> {
     let mut probe = Probe::new(robot, plan, poles)?;
     let n = robot.n();
     let last = Layout::new(n).zeta().end - 1;
@@ -318,7 +318,7 @@ pub fn u_noise(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<UNoise> {
 
 /// For each extended-state component: the largest predicted CP deviation (m) per unit
 /// perturbation of it, over the sample times along the plan.
-pub fn sensitivities(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Vec<f64>> {
+pub(crate) fn sensitivities(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Vec<f64>> {
     let mut probe = Probe::new(robot, plan, poles)?;
     let (states, scale) = probe.samples(plan)?;
     // a floor for the difference step of components that are (nearly) zero along the plan

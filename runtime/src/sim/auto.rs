@@ -22,20 +22,20 @@ use crate::sim::simulate::STEP_BUDGET_PER_ROW;
 
 /// The rounding floor `track.poles = "auto"` keeps below (m): four orders under the self-check's
 /// 1e-6 m, for the 10–100 times the one-ulp figure that a run collects.
-pub const FLOOR_BOUND: f64 = 1e-10;
+const FLOOR_BOUND: f64 = 1e-10;
 /// The nominal uniform pole (the paper's −2), kept where its floor allows.
-pub const NOMINAL_POLE: f64 = -2.0;
+pub(crate) const NOMINAL_POLE: f64 = -2.0;
 /// RK4 at step dt follows a pole p to the self-check's accuracy while |p|·dt ≤ this (the n = 8
 /// and 12 runs at −20: dt = 5 ms, |p|·dt = 0.1, end "ok"; dt = 10 ms, 0.2, does not).
-pub const RK4_POLE_DT: f64 = 0.1;
+const RK4_POLE_DT: f64 = 0.1;
 /// The adaptive method resolves a pole p with steps of about 1/|p| (DOP853 is stable to about
 /// |h p| = 6 on the negative real axis; its error control asks for less), so its budget of
 /// [`STEP_BUDGET_PER_ROW`] steps per row holds poles up to |p|·dt of about this.
-pub const ADAPTIVE_POLE_DT: f64 = STEP_BUDGET_PER_ROW / 10.0;
+const ADAPTIVE_POLE_DT: f64 = STEP_BUDGET_PER_ROW / 10.0;
 /// The run collects about this many times the one-ulp figures (BENCHMARKS.md, "Large n").
-pub const RUN_COLLECTS: f64 = 100.0;
+const RUN_COLLECTS: f64 = 100.0;
 /// cp_tol when `"auto"` turns it on (m): the self-check's 1e-6 m over [`RUN_COLLECTS`].
-pub const AUTO_CP_TOL: f64 = 1e-8;
+const AUTO_CP_TOL: f64 = 1e-8;
 
 /// Scale factors of the nominal pole tried first; bisection refines between neighbours.
 const LADDER: [f64; 9] = [1.5, 2.5, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0];
@@ -44,7 +44,7 @@ const BISECTIONS: usize = 4;
 
 /// The poles `"auto"` chose, and why.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PoleChoice {
+pub(crate) struct PoleChoice {
     /// The uniform pole (s⁻¹, negative).
     pub pole: f64,
     /// Its rounding floor (m).
@@ -65,13 +65,13 @@ fn floor_at(sens: &Result<Sensitivity>, robot: &Robot, plan: &Plan, p: f64) -> f
 }
 
 /// The fastest uniform pole the integrator follows at output step `dt` (`rk4`: fixed steps).
-pub fn fastest_pole(dt: f64, rk4: bool) -> f64 {
+fn fastest_pole(dt: f64, rk4: bool) -> f64 {
     -(if rk4 { RK4_POLE_DT } else { ADAPTIVE_POLE_DT }) / dt
 }
 
 /// `track.poles = "auto"` for `plan` (see the module text). `dt` is `sim.dt`, `rk4` whether
 /// the run uses fixed RK4 steps.
-pub fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Result<PoleChoice> {
+pub(crate) fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Result<PoleChoice> {
     let sens = Sensitivity::new(robot, plan, &[NOMINAL_POLE]);
     let nominal_floor = floor_at(&sens, robot, plan, NOMINAL_POLE);
     if nominal_floor < FLOOR_BOUND {
@@ -150,7 +150,7 @@ pub fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Result<Pole
 
 /// `sim.cp_tol = "auto"`, and why.
 #[derive(Debug, Clone, PartialEq)]
-pub struct CpTolChoice {
+pub(crate) struct CpTolChoice {
     /// 0 (off) or [`AUTO_CP_TOL`].
     pub cp_tol: f64,
     /// The predicted noise of u over one row, [`RUN_COLLECTS`] × one ulp's δu × dt.
@@ -163,7 +163,14 @@ pub struct CpTolChoice {
 
 /// `sim.cp_tol = "auto"` for the adaptive method with `rtol`, `atol` and rows every `dt`
 /// (see the module text).
-pub fn auto_cp_tol(robot: &Robot, plan: &Plan, poles: &[f64], dt: f64, rtol: f64, atol: f64) -> Result<CpTolChoice> {
+pub(crate) fn auto_cp_tol(
+    robot: &Robot,
+    plan: &Plan,
+    poles: &[f64],
+    dt: f64,
+    rtol: f64,
+    atol: f64,
+) -> Result<CpTolChoice> {
     let u = u_noise(robot, plan, poles)?;
     let noise = RUN_COLLECTS * u.noise * dt;
     let tolerance = atol + rtol * u.rate_scale;

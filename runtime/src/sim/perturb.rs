@@ -152,7 +152,7 @@ impl Perturbation {
 
 /// splitmix64: a fast, well-mixed 64-bit hash (Steele, Lea and Flood 2014); the sweep derives
 /// every seed and draw from it, so results depend on the seed and the indices only.
-pub fn splitmix64(x: u64) -> u64 {
+pub(crate) fn splitmix64(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -160,12 +160,12 @@ pub fn splitmix64(x: u64) -> u64 {
 }
 
 /// A uniform number in (0, 1) from a hash value (53 bits, never 0 or 1).
-pub fn unit(h: u64) -> f64 {
+pub(crate) fn unit(h: u64) -> f64 {
     ((h >> 11) as f64 + 0.5) / (1u64 << 53) as f64
 }
 
 /// A standard Gaussian draw for (seed, index, component), by Box–Muller on two hashed uniforms.
-pub fn gauss(seed: u64, index: u64, component: u64) -> f64 {
+fn gauss(seed: u64, index: u64, component: u64) -> f64 {
     let h = splitmix64(seed ^ splitmix64(index ^ splitmix64(component.wrapping_add(0x5EED))));
     let (u1, u2) = (unit(h), unit(splitmix64(h)));
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()

@@ -26,7 +26,7 @@ use crate::sim::integrate::Rk4;
 
 // A child module, so the perturbed loop can reach `Loop` without widening its visibility.
 #[path = "perturb.rs"]
-pub mod perturb;
+pub(crate) mod perturb;
 use perturb::{Perturbation, Signal};
 
 /// When the closed loop counts as "near a singularity" and stops, rather than feed a motor
@@ -55,7 +55,7 @@ impl Default for StopLimits {
 pub const MAX_STEPS: f64 = 1e8;
 
 /// The adaptive method's step budget per output row (`sim.dt`); see [`XynrError::StepBudget`].
-pub const STEP_BUDGET_PER_ROW: f64 = 100.0;
+pub(crate) const STEP_BUDGET_PER_ROW: f64 = 100.0;
 
 /// Default relative tolerance of the adaptive integrator (`sim.rtol`): see docs/simulation.md
 /// and BENCHMARKS.md for the measurements that set it.

@@ -10,7 +10,7 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 /// How long work runs before its progress appears.
-pub const DELAY: Duration = Duration::from_secs(1);
+const DELAY: Duration = Duration::from_secs(1);
 
 /// A spinner with the stage's name and its elapsed time, shown after [`DELAY`]; cleared when
 /// dropped. A watcher thread shows it, since the stage itself (a library call) reports nothing.

@@ -207,7 +207,7 @@ fn run_and_draw(
 
 /// What a run says about an optimised plan: the cost ratio, and the warning of a solve that
 /// stopped short of its tolerance.
-pub fn optimised_line(o: &Optimization) -> String {
+fn optimised_line(o: &Optimization) -> String {
     let st = &o.stats;
     let mut s = format!(
         "the plan is optimised (cost = {}, extra = {}): cost {:.4} of the minimal plan's, {} evaluations in {:.2} s",

@@ -23,7 +23,7 @@ const POINTS: usize = 600;
 
 /// Width of the CP-path panel and of the time panels beside it (pixels).
 pub const PATH_WIDTH: u32 = 560;
-pub const TIME_WIDTH: u32 = 840;
+const TIME_WIDTH: u32 = 840;
 /// Size of the figure: the path on the left, |a|(t) above the link angles on the right.
 pub const SIZE: (u32, u32) = (PATH_WIDTH + TIME_WIDTH, TITLE_HEIGHT + 2 * PANEL_HEIGHT);
 

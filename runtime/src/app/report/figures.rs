@@ -6,7 +6,7 @@ use anyhow::Result;
 use std::path::Path;
 
 /// Most points drawn per curve (the CSV has one row per step; 10001 for the paper's runs).
-pub const MAX_POINTS: usize = 1200;
+const MAX_POINTS: usize = 1200;
 
 /// File name and caption of each time plot, in drawing order.
 pub const TIME_FIGURES: [(&str, &str); 8] = [

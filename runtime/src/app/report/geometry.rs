@@ -91,7 +91,7 @@ impl<'a> Geometry<'a> {
 }
 
 /// Axis-aligned bounds of points, grown to the aspect ratio `w / h` of the plot area and padded.
-pub fn fit_bounds(points: impl IntoIterator<Item = [f64; 2]>, w: f64, h: f64) -> ((f64, f64), (f64, f64)) {
+pub(crate) fn fit_bounds(points: impl IntoIterator<Item = [f64; 2]>, w: f64, h: f64) -> ((f64, f64), (f64, f64)) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for p in points {
         if p[0].is_finite() && p[1].is_finite() {

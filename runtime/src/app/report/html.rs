@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Escapes text for HTML element content and attribute values.
-pub fn escape(s: &str) -> String {
+pub(crate) fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
         match c {
@@ -138,13 +138,13 @@ const MANIFEST: &str = ".xynr-runs";
 const ROBUST_FILE: &str = "index-robust.html";
 
 /// Writes run `r`'s index row and section into `dir`, the (staged) folder of its figures.
-pub fn stage_run_entry(dir: &Path, r: &RunReport) -> Result<()> {
+pub(crate) fn stage_run_entry(dir: &Path, r: &RunReport) -> Result<()> {
     write_bytes(&dir.join(ROW_FILE), summary_row(r).as_bytes())?;
     write_bytes(&dir.join(SECTION_FILE), section(r).as_bytes())
 }
 
 /// Writes a robustness sweep's `section` (HTML) into `dir`, the (staged) folder of its figures.
-pub fn stage_robust_entry(dir: &Path, section: &str) -> Result<()> {
+pub(crate) fn stage_robust_entry(dir: &Path, section: &str) -> Result<()> {
     write_bytes(&dir.join(ROBUST_FILE), section.as_bytes())
 }
 
@@ -152,7 +152,7 @@ pub fn stage_robust_entry(dir: &Path, section: &str) -> Result<()> {
 /// that holds a row and section (a run) or a robustness section, the manifest's entries first
 /// in their order, then any others by name, so that no entry whose files exist is ever left
 /// out. Call it under [`crate::app::staged::Publish`], so that concurrent runs take turns.
-pub fn rebuild(out_dir: &Path) -> Result<PathBuf> {
+pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     let manifest = out_dir.join(MANIFEST);
     let mut names: Vec<String> = std::fs::read_to_string(&manifest)
         .unwrap_or_default()

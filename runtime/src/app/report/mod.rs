@@ -25,7 +25,7 @@ pub use geometry::Geometry;
 pub use trace::Trace;
 
 /// Drawing steps per run (each time figure, each stroboscopic view, the animation), for progress bars.
-pub const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 2;
+const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 2;
 
 /// Drawing steps of a run of `sc`: [`STEPS`], and the plan comparison when the plan is optimised.
 pub fn steps(sc: &crate::app::scenario::Scenario) -> usize {

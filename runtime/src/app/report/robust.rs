@@ -99,7 +99,7 @@ fn value_tick(v: f64, span: f64) -> String {
 }
 
 /// Draws the figure of criterion `c` into `path`.
-pub fn draw_criterion(path: &Path, title: &str, c: Criterion, outcomes: &[&Outcome], threshold: f64) -> Result<()> {
+fn draw_criterion(path: &Path, title: &str, c: Criterion, outcomes: &[&Outcome], threshold: f64) -> Result<()> {
     super::register_font();
     let ps = panels(c, outcomes);
     let size = (WIDTH, TITLE + PANEL * ps.len().max(1) as u32);
@@ -253,13 +253,13 @@ pub fn draw_criterion(path: &Path, title: &str, c: Criterion, outcomes: &[&Outco
 }
 
 /// The figure file of criterion `c` relative to the output directory.
-pub fn figure_path(entry: &str, c: Criterion) -> String {
+fn figure_path(entry: &str, c: Criterion) -> String {
     format!("{entry}/{}.png", c.name())
 }
 
 /// Draws every criterion's figure into `dir` (the staged folder published as `DIR/entry/`);
 /// returns the (relative path, criterion) list in order, calling `progress` after each.
-pub fn draw_all(
+pub(crate) fn draw_all(
     dir: &Path,
     entry: &str,
     name: &str,
@@ -285,7 +285,7 @@ pub fn draw_all(
 }
 
 /// The sweep's section of index.html: scores, settings, data link and figures.
-pub fn section(
+pub(crate) fn section(
     name: &str,
     command: &str,
     csv: &str,

@@ -12,7 +12,7 @@ use std::path::Path;
 /// Stroboscopic figure size (pixels).
 pub const STROBE_SIZE: (u32, u32) = (800, 840);
 /// Number of snapshots (even time steps from start to end, both included).
-pub const SNAPSHOTS: usize = 21;
+const SNAPSHOTS: usize = 21;
 
 /// File name and caption of the two views.
 pub const STROBE_FIGURES: [(&str, &str); 2] = [
