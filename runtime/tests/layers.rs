@@ -19,17 +19,25 @@ fn layer_of(module: &str) -> Option<usize> {
     LAYERS.iter().position(|l| l.contains(&module))
 }
 
-/// The layer of each name `lib.rs` re-exports at the crate root (`pub use maps::generic::Generic;`).
+/// The layer of each name `lib.rs` re-exports at the crate root (`pub use maps::Generic;`,
+/// `pub use model::{PassiveLink, Robot};`, a group that rustfmt wrapped over several lines too).
 fn root_names(lib: &str) -> HashMap<String, usize> {
     let mut names = HashMap::new();
-    for line in lib.lines().map(str::trim) {
-        let Some(path) = line.strip_prefix("pub use ").and_then(|l| l.strip_suffix(';')) else {
+    let code: String = lib
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.starts_with("//"))
+        .collect::<Vec<_>>()
+        .join(" ");
+    for statement in code.split(';').map(str::trim) {
+        let Some(path) = statement.strip_prefix("pub use ") else {
             continue;
         };
+        let path: String = path.split_whitespace().collect();
         let module = path.split("::").next().unwrap_or_default();
         let Some(layer) = layer_of(module) else { continue };
         let last = path.rsplit("::").next().unwrap_or_default();
-        for name in last.trim_matches(['{', '}']).split(',').map(str::trim) {
+        for name in last.trim_matches(['{', '}']).split(',').filter(|s| !s.is_empty()) {
             names.insert(name.to_string(), layer);
         }
     }
@@ -149,9 +157,12 @@ fn no_production_module_imports_from_a_higher_layer() {
 /// comments and test modules alone.
 #[test]
 fn the_checker_catches_what_it_should() {
-    let roots = root_names("pub use maps::generic::Generic;\npub use model::robot::{PassiveLink, Robot};\n");
+    let roots = root_names(
+        "pub use maps::Generic;\npub use model::{PassiveLink, Robot};\npub use sim::{\n    track,\n    TrackConfig,\n};\n",
+    );
     assert_eq!(roots.get("Robot"), Some(&1));
     assert_eq!(roots.get("Generic"), Some(&2));
+    assert_eq!(roots.get("TrackConfig"), Some(&4));
     let code = "use crate::sim::simulate::Method;\nuse crate::{app::run, model::base};\n// crate::app in a comment\nlet g = crate::Generic::new(r);\nlet m = crate::plan::limits::X;\n#[cfg(test)]\nmod tests {\n    use crate::app::scenario::Scenario;\n}\n";
     let got: Vec<(String, usize)> = reached(production(code), &roots);
     let names: Vec<&str> = got.iter().map(|(n, _)| n.as_str()).collect();
