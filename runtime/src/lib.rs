@@ -38,6 +38,24 @@
 //! assert!(error < 1e-3, "{error}");
 //! # Ok::<(), runtime::XynrError>(())
 //! ```
+//!
+//! A scenario file goes the same way: [`Scenario::parse`] reads and validates it, [`resolve`]
+//! plans it once (the duration, the plan, the tracking settings), and with the `cli` feature
+//! [`app::run`] writes the CSV and checks the run against its designed error dynamics:
+//!
+//! ```
+//! # #[cfg(feature = "cli")] {
+//! use runtime::{app, resolve, Impl, Scenario};
+//!
+//! let (file, text) = app::paper::SCENARIOS[3]; // paper-tracking-gravity, 10 cm off the path
+//! let resolved = resolve(&Scenario::parse(file, text)?)?;
+//! let summary = app::run(&resolved, Impl::Auto, &mut std::io::sink())?;
+//! assert!(summary.stopped.is_none());
+//! assert!(summary.residual < app::RESIDUAL_TOLERANCE, "{}", summary.residual);
+//! assert!(summary.final_error < 1e-4, "{}", summary.final_error);
+//! # }
+//! # Ok::<(), runtime::XynrError>(())
+//! ```
 
 // The facade's rule: an item is `pub` only if a user can name it through a public path; what
 // the crate alone uses is `pub(crate)` (or private), so the dead-code lint sees it.
