@@ -51,8 +51,9 @@ create_exception!(
     "A bug in xynr (a Rust panic, caught before it reached Python); please report it with the input that caused it."
 );
 
-/// The Python exception for a runtime error, carrying its message.
-pub fn to_py(e: E) -> PyErr {
+/// The Python exception for a runtime error (of any layer), carrying its message.
+pub fn to_py(e: impl Into<E>) -> PyErr {
+    let e = e.into();
     let msg = e.to_string();
     raise_as(&e, msg)
 }

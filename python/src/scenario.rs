@@ -2,7 +2,7 @@
 //! four things the CLI does with one: check, plan, run and the robustness sweep.
 
 use crate::check::{check, Check};
-use crate::errors::{guard, input, to_py, FileError};
+use crate::errors::{guard, input, to_py};
 use crate::overrides;
 use crate::plan::Plan;
 use crate::robot::{parse_impl, Robot};
@@ -35,9 +35,13 @@ impl Scenario {
     /// Reads and validates a scenario file (the format `xynr run` reads; see the README).
     #[staticmethod]
     fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Scenario> {
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| FileError::new_err(format!("{}: cannot read: {e}", path.display())))?;
-        parse(py, path.display().to_string(), text)
+        let file = path.display().to_string();
+        py.detach(|| {
+            guard(|| {
+                let sc = runtime::app::scenario::Scenario::from_file(&path).map_err(to_py)?;
+                Ok(Scenario { sc, file })
+            })
+        })
     }
 
     /// Validates a scenario given as TOML text; `name` is what error messages call it.

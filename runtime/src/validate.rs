@@ -1,32 +1,35 @@
 //! The input checks every layer shares: finiteness, lengths and positivity, each failing with
-//! an error that names the quantity.
+//! an error that names the quantity. The input checks return the input layer's error
+//! ([`InputError`]); `?` lifts it into [`XynrError`] where a caller's other failures lie in other
+//! layers.
 
 use crate::error::{InputError, MapError};
 use crate::error::{Result, XynrError};
 
+/// The result of an input check.
+type Checked<T> = std::result::Result<T, InputError>;
+
 /// A slice handed to a generic routine (integrator, plant state) must have `expected` values.
-pub fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
+pub fn check_len(what: &'static str, expected: usize, got: usize) -> Checked<()> {
     if expected != got {
         return Err(InputError::WrongLength {
             what,
             expected,
             got,
             n: None,
-        }
-        .into());
+        });
     }
     Ok(())
 }
 
 /// Every value must be finite; the error names the first that is not, with its index.
-pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
+pub fn check_finite(what: &'static str, values: &[f64]) -> Checked<()> {
     match values.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(InputError::NonFinite {
             what,
             index,
             value: values[index],
-        }
-        .into()),
+        }),
         None => Ok(()),
     }
 }
@@ -34,15 +37,14 @@ pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
 // Slices handed to the flat maps: lengths for n links, finiteness on every call.
 
 /// Checks a slice length and that every entry is finite.
-pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Result<()> {
+pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Checked<()> {
     if v.len() != expected {
         return Err(InputError::WrongLength {
             what,
             n: Some(n),
             expected,
             got: v.len(),
-        }
-        .into());
+        });
     }
     // the branch-free pass on every call; the search for the culprit only when one exists
     if all_finite(v) {
@@ -92,36 +94,40 @@ pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
 
 /// An `InvalidParameter` error for a scenario field.
 pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrError {
+    invalid_field(field, message).into()
+}
+
+/// [`invalid`]'s error before it is lifted into [`XynrError`].
+fn invalid_field(field: impl Into<String>, message: impl Into<String>) -> InputError {
     InputError::InvalidParameter {
         field: field.into(),
         message: message.into(),
     }
-    .into()
 }
 
 /// A scenario field must be a finite number.
-pub fn field_finite(field: &str, v: f64) -> Result<f64> {
+pub fn field_finite(field: &str, v: f64) -> Checked<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(invalid(field, format!("must be a finite number, got {v}")))
+        Err(invalid_field(field, format!("must be a finite number, got {v}")))
     }
 }
 
 /// A scenario field must be finite and positive.
-pub fn field_positive(field: &str, v: f64) -> Result<f64> {
+pub fn field_positive(field: &str, v: f64) -> Checked<f64> {
     field_finite(field, v)?;
     if v > 0.0 {
         Ok(v)
     } else {
-        Err(invalid(field, format!("must be positive, got {v}")))
+        Err(invalid_field(field, format!("must be positive, got {v}")))
     }
 }
 
 /// A scenario list must have `want` finite entries; `what` says what they are.
-pub fn field_len(field: &str, v: &[f64], want: usize, n: usize, what: &str) -> Result<()> {
+pub fn field_len(field: &str, v: &[f64], want: usize, n: usize, what: &str) -> Checked<()> {
     if v.len() != want {
-        return Err(invalid(
+        return Err(invalid_field(
             field,
             format!(
                 "needs {want} values ({what}) for n = {n} passive links, got {}",
@@ -142,10 +148,10 @@ mod tests {
     #[test]
     fn each_check_names_what_failed() {
         assert!(
-            matches!(field_positive("robot.passive[0].mass", 0.0), Err(XynrError::Input(InputError::InvalidParameter { field, .. })) if field == "robot.passive[0].mass")
+            matches!(field_positive("robot.passive[0].mass", 0.0), Err(InputError::InvalidParameter { field, .. }) if field == "robot.passive[0].mass")
         );
         assert!(
-            matches!(field_positive("m", f64::NAN), Err(XynrError::Input(InputError::InvalidParameter { message, .. })) if message.contains("finite"))
+            matches!(field_positive("m", f64::NAN), Err(InputError::InvalidParameter { message, .. }) if message.contains("finite"))
         );
         assert!(field_positive("m", 1e-300).is_ok());
         assert_eq!(
@@ -155,17 +161,16 @@ mod tests {
                 expected: 3,
                 got: 4,
                 n: None
-            }
-            .into())
+            })
         );
         assert!(check_len("state", 3, 3).is_ok());
         assert!(matches!(
             check_finite("theta", &[0.0, f64::INFINITY, f64::NAN]),
-            Err(XynrError::Input(InputError::NonFinite {
+            Err(InputError::NonFinite {
                 what: "theta",
                 index: 1,
                 ..
-            }))
+            })
         ));
         assert!(check_finite("theta", &[0.0, -1.0]).is_ok());
     }

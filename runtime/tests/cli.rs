@@ -250,7 +250,10 @@ fn bad_invocations_fail_cleanly() {
         .output()
         .unwrap();
     assert_eq!(missing.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&missing.stderr).contains("cannot read scenario"));
+    let said = String::from_utf8_lossy(&missing.stderr);
+    // the path, what failed and the operating system's reason, once
+    assert!(said.contains("nope.toml: cannot read: No such file"), "{said}");
+    assert_eq!(said.matches("No such file").count(), 1, "{said}");
     // an output "directory" that is a file cannot be created or written
     let blocker = d.join("file");
     std::fs::write(&blocker, "x").unwrap();

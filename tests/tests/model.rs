@@ -1,7 +1,7 @@
 //! Robot model: l_n, λ_ij and the hinge check, on the paper's robot and random chains (n = 1..4).
 
 use runtime::InputError;
-use runtime::{PassiveLink, Robot, XynrError};
+use runtime::{PassiveLink, Robot};
 use xynr_tests::*;
 
 #[test]
@@ -61,12 +61,12 @@ fn broken_hinge_names_the_link_and_the_fix() {
     let msg = err.to_string();
     assert!(msg.contains("robot.passive[1]"), "{msg}");
     match err {
-        XynrError::Input(InputError::HingeViolated {
+        InputError::HingeViolated {
             link,
             inertia_fix,
             length_fix,
             ..
-        }) => {
+        } => {
             assert_eq!(link, 2);
             assert_relative_eq!(inertia_fix, 1.0 / 12.0, epsilon = 1e-15, max_relative = 0.0);
             // and the suggested fixes really satisfy the hinge

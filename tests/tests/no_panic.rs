@@ -418,12 +418,12 @@ proptest! {
             Ok(r) => {
                 prop_assert_eq!(r.n(), links.len());
                 prop_assert!(robot_finite(&r), "Robot::new: non-finite geometry in an Ok: l = {:?}", r.l());
-                ok_or_err(r.with_gravity(g1), |r2| {
+                ok_or_err(r.with_gravity(g1).map_err(Into::into), |r2| {
                     prop_assert!(robot_finite(&r2));
                     Ok(())
                 })?;
             }
-            Err(e) => check_err(&e)?,
+            Err(e) => check_err(&e.into())?,
         }
     }
 }
@@ -1596,7 +1596,7 @@ fn regression_robot_new_overflow() {
         }],
         0.0,
     );
-    assert_finite_or_err(r, |r| r.l().to_vec());
+    assert_finite_or_err(r.map_err(Into::into), |r| r.l().to_vec());
 }
 
 /// ChainPlant::new used to accept link data whose M_jk = m d² overflows (com 9.4e154), and

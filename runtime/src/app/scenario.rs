@@ -14,6 +14,7 @@ use crate::plan::planner::Via;
 use crate::sim::simulate::{Method, StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
 use crate::validate::{field_finite, field_len, field_positive, invalid};
 use serde::Deserialize;
+use std::path::Path;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -136,7 +137,8 @@ struct RawVia {
 fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
     let Some(r) = raw else { return Ok(Limits::default()) };
     let one = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
-        v.map(|x| field_positive(&format!("plan.limits.{name}"), x)).transpose()
+        Ok(v.map(|x| field_positive(&format!("plan.limits.{name}"), x))
+            .transpose()?)
     };
     let two = |name: &str, v: Option<[f64; 2]>| -> Result<Option<[f64; 2]>> {
         v.map(|[a, b]| {
@@ -364,7 +366,7 @@ fn passive_link(k: usize, p: &RawPassive) -> Result<PassiveLink> {
                 "missing; give mass, com and inertia, or the shorthand `rod = LENGTH`",
             )
         })?;
-        field_positive(&f(name), v)
+        Ok(field_positive(&f(name), v)?)
     };
     let mass = need("mass", p.mass)?;
     let com = long_enough(&f("com"), need("com", p.com)?)?;
@@ -538,6 +540,17 @@ fn singular_start(s: &[f64], n: usize, limits: &StopLimits, own_start: bool, own
 }
 
 impl Scenario {
+    /// Reads and validates the scenario file at `path`, which names it in error messages. A file
+    /// that cannot be read is a [`FileError::Io`] holding the path and the operating system's error.
+    pub fn from_file(path: &Path) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
+            path: path.to_path_buf(),
+            action: "read",
+            source,
+        })?;
+        Scenario::parse(&path.display().to_string(), &text)
+    }
+
     /// Parses and validates a scenario. `file` names it in error messages.
     pub fn parse(file: &str, text: &str) -> Result<Scenario> {
         let raw: RawScenario = toml::from_str(text).map_err(|e| {

@@ -202,7 +202,7 @@ fn input<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A
         Some(a) if flags(a) == 0 => Ok(a),
         _ => Err(check_input(what, n, v, A::LEN)
             .err()
-            .unwrap_or(MapError::Overflow { what }.into())),
+            .map_or(MapError::Overflow { what }.into(), Into::into)),
     }
 }
 
@@ -430,7 +430,8 @@ fn first_input_error(n: usize, sigma: &[f64], cx: &[f64], cy: &[f64]) -> XynrErr
     let r = check_input("cx", n, cx, flat_jet_len(n))
         .and_then(|()| check_input("cy", n, cy, flat_jet_len(n)))
         .and_then(|()| check_input("sigma", n, sigma, n));
-    r.err().unwrap_or(MapError::Overflow { what: "flat map input" }.into())
+    r.err()
+        .map_or(MapError::Overflow { what: "flat map input" }.into(), Into::into)
 }
 
 /// The flat map's output-length error (`FlatOutput::check_shape` names the first wrong buffer).

@@ -68,7 +68,7 @@ fn finite_joints(q: [f64; 2]) -> Result<[f64; 2]> {
 pub const SINGULAR_TOL: f64 = 1e-10;
 
 fn finite2(what: &'static str, v: [f64; 2]) -> Result<()> {
-    check_finite(what, &v)
+    Ok(check_finite(what, &v)?)
 }
 
 /// The representative of angle `a` (mod 2π) closest to `reference`.

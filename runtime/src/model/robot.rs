@@ -1,7 +1,6 @@
 //! The passive chain's physical data and the derived hinge geometry l_i and lambda_ij (Eqs. 12-13, docs/math.md).
 
 use crate::error::InputError;
-use crate::error::Result;
 use crate::validate::field_positive;
 
 /// Relative tolerance of the centre-of-percussion hinge check. Scenario files carry values such
@@ -57,21 +56,19 @@ pub struct Robot {
 
 impl Robot {
     /// Validates the links (finite, positive, hinged at centres of percussion) and derives l, lambda.
-    pub fn new(links: Vec<PassiveLink>, g0: f64) -> Result<Self> {
+    pub fn new(links: Vec<PassiveLink>, g0: f64) -> std::result::Result<Self, InputError> {
         let n = links.len();
         if n == 0 {
             return Err(InputError::InvalidParameter {
                 field: "robot.passive".into(),
                 message: "needs at least one passive link (n >= 1)".into(),
-            }
-            .into());
+            });
         }
         if !g0.is_finite() {
             return Err(InputError::InvalidParameter {
                 field: "robot.gravity".into(),
                 message: format!("must be a finite number, got {g0}"),
-            }
-            .into());
+            });
         }
         let mut l = Vec::with_capacity(n);
         for (k, link) in links.iter().enumerate() {
@@ -90,8 +87,7 @@ impl Robot {
                                 "the centre of mass ({}) must lie closer to the joint than the joint spacing ({s})",
                                 link.com
                             ),
-                        }
-                        .into());
+                        });
                     }
                     let lhs = link.inertia + link.mass * link.com * link.com;
                     let rhs = link.mass * link.com * s;
@@ -104,8 +100,7 @@ impl Robot {
                             rel,
                             inertia_fix: link.mass * link.com * (s - link.com),
                             length_fix: cp,
-                        }
-                        .into());
+                        });
                     }
                     s
                 }
@@ -145,7 +140,7 @@ impl Robot {
             return Err(InputError::InvalidParameter {
                 field: "robot.passive".into(),
                 message: "the chain's inertia coefficients overflow f64; masses, lengths and inertias must be of physical size".into(),
-            }.into());
+            });
         }
         // Extreme link data (m d^2 overflowing, subnormal masses) can pass the checks above and
         // still give non-finite geometry: reject it here rather than hand NaN to the maps.
@@ -156,16 +151,14 @@ impl Robot {
                     message: format!(
                         "the derived joint spacing is {lk}; mass, com and inertia must be of physical size"
                     ),
-                }
-                .into());
+                });
             }
         }
         if let Some(i) = lambda.iter().position(|v| !v.is_finite()) {
             return Err(InputError::InvalidParameter {
                 field: format!("robot.passive[{}]", i / n),
                 message: "the derived lambda is not finite; mass, com and inertia must be of physical size".into(),
-            }
-            .into());
+            });
         }
         Ok(Robot { links, l, lambda, g0 })
     }
@@ -203,7 +196,7 @@ impl Robot {
         [&self.l[..], &self.lambda[..], &[self.g0]].concat()
     }
     /// Same chain with another gravity.
-    pub fn with_gravity(&self, g0: f64) -> Result<Self> {
+    pub fn with_gravity(&self, g0: f64) -> std::result::Result<Self, InputError> {
         Robot::new(self.links.clone(), g0)
     }
 }

@@ -8,7 +8,6 @@
 //! checked views [`StateView`] and [`StateViewMut`].
 
 use crate::error::InputError;
-use crate::error::Result;
 use core::ops::Range;
 
 /// Offsets of the named parts for n passive links.
@@ -81,18 +80,18 @@ impl Layout {
     }
 
     /// A checked view of a plant state (length 2n + 4) or an extended state (length 4n + 4).
-    pub fn view(self, s: &[f64]) -> Result<StateView<'_>> {
+    pub fn view(self, s: &[f64]) -> std::result::Result<StateView<'_>, InputError> {
         self.check(s.len())?;
         Ok(StateView { layout: self, s })
     }
 
     /// Mutable twin of [`Layout::view`].
-    pub fn view_mut(self, s: &mut [f64]) -> Result<StateViewMut<'_>> {
+    pub fn view_mut(self, s: &mut [f64]) -> std::result::Result<StateViewMut<'_>, InputError> {
         self.check(s.len())?;
         Ok(StateViewMut { layout: self, s })
     }
 
-    fn check(self, len: usize) -> Result<()> {
+    fn check(self, len: usize) -> std::result::Result<(), InputError> {
         if len == self.plant_len() || len == self.extended_len() {
             Ok(())
         } else {
@@ -101,8 +100,7 @@ impl Layout {
                 n: Some(self.n),
                 expected: self.extended_len(),
                 got: len,
-            }
-            .into())
+            })
         }
     }
 }
@@ -202,7 +200,6 @@ mod tests {
                 expected: 16,
                 got: 11
             }
-            .into()
         );
         let mut s = vec![0.0; 16];
         l.view_mut(&mut s).unwrap().zeta_mut().copy_from_slice(&[1.0; 6]);

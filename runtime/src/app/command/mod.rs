@@ -20,8 +20,7 @@ use std::path::Path;
 
 /// Reads and validates the scenario file `file`.
 pub fn load(file: &Path) -> Result<Scenario> {
-    let text = fs::read_to_string(file).with_context(|| format!("cannot read scenario {}", file.display()))?;
-    Ok(Scenario::parse(&file.display().to_string(), &text)?)
+    Ok(Scenario::from_file(file)?)
 }
 
 /// Resolves `sc` ([`crate::app::resolve`]) with the optimiser's progress line on stderr, shown
