@@ -38,7 +38,7 @@ impl Scenario {
         let file = path.display().to_string();
         py.detach(|| {
             guard(|| {
-                let sc = runtime::app::scenario::Scenario::from_file(&path).map_err(to_py)?;
+                let sc = runtime::Scenario::from_file(&path).map_err(to_py)?;
                 Ok(Scenario { sc, file })
             })
         })
