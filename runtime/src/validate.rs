@@ -10,7 +10,7 @@ use crate::error::{Result, XynrError};
 type Checked<T> = std::result::Result<T, InputError>;
 
 /// A slice handed to a generic routine (integrator, plant state) must have `expected` values.
-pub fn check_len(what: &'static str, expected: usize, got: usize) -> Checked<()> {
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Checked<()> {
     if expected != got {
         return Err(InputError::WrongLength {
             what,
@@ -23,7 +23,7 @@ pub fn check_len(what: &'static str, expected: usize, got: usize) -> Checked<()>
 }
 
 /// Every value must be finite; the error names the first that is not, with its index.
-pub fn check_finite(what: &'static str, values: &[f64]) -> Checked<()> {
+pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Checked<()> {
     match values.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(InputError::NonFinite {
             what,
@@ -37,7 +37,7 @@ pub fn check_finite(what: &'static str, values: &[f64]) -> Checked<()> {
 // Slices handed to the flat maps: lengths for n links, finiteness on every call.
 
 /// Checks a slice length and that every entry is finite.
-pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Checked<()> {
+pub(crate) fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Checked<()> {
     if v.len() != expected {
         return Err(InputError::WrongLength {
             what,
@@ -60,7 +60,7 @@ pub fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> 
 /// chain. This runs on every call of every map, where a per-element branch or a chain of
 /// dependent additions costs as much as a small generated function.
 #[inline]
-pub fn all_finite(v: &[f64]) -> bool {
+pub(crate) fn all_finite(v: &[f64]) -> bool {
     nonfinite_flags(v) == 0
 }
 
@@ -74,7 +74,7 @@ pub fn all_finite(v: &[f64]) -> bool {
 /// exponent with all ones instead makes LLVM emit 32-bit compares and shuffles to build 64-bit
 /// masks, three times the instructions (BENCHMARKS.md, "Checked calls").
 #[inline]
-pub fn nonfinite_flags(v: &[f64]) -> u64 {
+pub(crate) fn nonfinite_flags(v: &[f64]) -> u64 {
     const EXP: u64 = 0x7ff0_0000_0000_0000;
     const EXP_ULP: u64 = 0x0010_0000_0000_0000;
     const SIGN: u64 = 0x8000_0000_0000_0000;
@@ -82,7 +82,7 @@ pub fn nonfinite_flags(v: &[f64]) -> u64 {
 }
 
 /// Returns `Overflow` when any value is non-finite (outputs must never carry NaN).
-pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
+pub(crate) fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
     if all_finite(v) {
         Ok(())
     } else {
@@ -93,7 +93,7 @@ pub fn check_output(what: &'static str, v: &[f64]) -> Result<()> {
 // Scenario fields: the error names the field as written in the TOML file.
 
 /// An `InvalidParameter` error for a scenario field.
-pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrError {
+pub(crate) fn invalid(field: impl Into<String>, message: impl Into<String>) -> XynrError {
     invalid_field(field, message).into()
 }
 
@@ -106,7 +106,7 @@ fn invalid_field(field: impl Into<String>, message: impl Into<String>) -> InputE
 }
 
 /// A scenario field must be a finite number.
-pub fn field_finite(field: &str, v: f64) -> Checked<f64> {
+pub(crate) fn field_finite(field: &str, v: f64) -> Checked<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -115,7 +115,7 @@ pub fn field_finite(field: &str, v: f64) -> Checked<f64> {
 }
 
 /// A scenario field must be finite and positive.
-pub fn field_positive(field: &str, v: f64) -> Checked<f64> {
+pub(crate) fn field_positive(field: &str, v: f64) -> Checked<f64> {
     field_finite(field, v)?;
     if v > 0.0 {
         Ok(v)
@@ -125,7 +125,7 @@ pub fn field_positive(field: &str, v: f64) -> Checked<f64> {
 }
 
 /// A scenario list must have `want` finite entries; `what` says what they are.
-pub fn field_len(field: &str, v: &[f64], want: usize, n: usize, what: &str) -> Checked<()> {
+pub(crate) fn field_len(field: &str, v: &[f64], want: usize, n: usize, what: &str) -> Checked<()> {
     if v.len() != want {
         return Err(invalid_field(
             field,
