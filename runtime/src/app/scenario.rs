@@ -14,6 +14,7 @@ use crate::plan::planner::Via;
 use crate::sim::simulate::{Method, StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
 use crate::validate::{field_finite, field_len, field_positive, invalid};
 use serde::Deserialize;
+use std::path::Path;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -136,7 +137,8 @@ struct RawVia {
 fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
     let Some(r) = raw else { return Ok(Limits::default()) };
     let one = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
-        v.map(|x| field_positive(&format!("plan.limits.{name}"), x)).transpose()
+        Ok(v.map(|x| field_positive(&format!("plan.limits.{name}"), x))
+            .transpose()?)
     };
     let two = |name: &str, v: Option<[f64; 2]>| -> Result<Option<[f64; 2]>> {
         v.map(|[a, b]| {
@@ -258,7 +260,7 @@ pub enum PlanDuration {
 /// Refuses an output grid `dt` coarser than the plan or with more than
 /// [`crate::sim::simulate::MAX_STEPS`] steps over it. Parsing checks a fixed duration; resolving
 /// checks the duration the shortest search chose.
-pub fn check_grid(duration: f64, dt: f64) -> Result<()> {
+pub(crate) fn check_grid(duration: f64, dt: f64) -> Result<()> {
     if dt > duration {
         return Err(invalid(
             "sim.dt",
@@ -325,7 +327,7 @@ pub struct Scenario {
 /// the closed loop's angle dynamics run orders of magnitude faster than the plan (a rod of 1e-12 m
 /// swings in 0.3 µs), and the flat output CP_n sits on the joint to within the rounding of the base
 /// coordinates.
-pub const MIN_LINK_LENGTH: f64 = 1e-6;
+const MIN_LINK_LENGTH: f64 = 1e-6;
 
 fn long_enough(field: &str, v: f64) -> Result<f64> {
     if v < MIN_LINK_LENGTH {
@@ -364,7 +366,7 @@ fn passive_link(k: usize, p: &RawPassive) -> Result<PassiveLink> {
                 "missing; give mass, com and inertia, or the shorthand `rod = LENGTH`",
             )
         })?;
-        field_positive(&f(name), v)
+        Ok(field_positive(&f(name), v)?)
     };
     let mass = need("mass", p.mass)?;
     let com = long_enough(&f("com"), need("com", p.com)?)?;
@@ -493,7 +495,7 @@ fn ext_state(field: &str, s: &RawState, zeta: &[f64], n: usize) -> Result<Vec<f6
 
 /// A scenario name names files under the output directory (NAME.csv, NAME/): one plain path
 /// component, so it can never reach outside `--out` (no `..`, no separators, not absolute).
-pub fn check_name(name: &str) -> Result<()> {
+pub(crate) fn check_name(name: &str) -> Result<()> {
     let mut parts = std::path::Path::new(name).components();
     let plain = matches!(
         (parts.next(), parts.next()),
@@ -506,7 +508,7 @@ pub fn check_name(name: &str) -> Result<()> {
 }
 
 /// Slowest pole accepted (1/s): a time constant of a million seconds.
-pub const MIN_POLE_SPEED: f64 = 1e-6;
+const MIN_POLE_SPEED: f64 = 1e-6;
 
 /// Refuses a tracking start at (or within the stop limits of) a singularity, where the closed
 /// loop would stop at t = 0: ζ_n^(0) = 0 (the dynamic singularity) or adjacent links at right
@@ -538,6 +540,17 @@ fn singular_start(s: &[f64], n: usize, limits: &StopLimits, own_start: bool, own
 }
 
 impl Scenario {
+    /// Reads and validates the scenario file at `path`, which names it in error messages. A file
+    /// that cannot be read is a [`FileError::Io`] holding the path and the operating system's error.
+    pub fn from_file(path: &Path) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
+            path: path.to_path_buf(),
+            action: "read",
+            source,
+        })?;
+        Scenario::parse(&path.display().to_string(), &text)
+    }
+
     /// Parses and validates a scenario. `file` names it in error messages.
     pub fn parse(file: &str, text: &str) -> Result<Scenario> {
         let raw: RawScenario = toml::from_str(text).map_err(|e| {

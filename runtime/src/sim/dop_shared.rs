@@ -3,8 +3,18 @@
 //! that checks the plant in the test crate uses the same ones, so the two cannot drift apart.
 
 use crate::error::Result;
-/// The argument checks both integrators make (the library's own, re-exported for the test crate).
-pub use crate::validate::{check_finite, check_len};
+
+/// A slice handed to an integrator has the length of its state (the library's check, for the
+/// test crate's integrator).
+pub fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
+    Ok(crate::validate::check_len(what, expected, got)?)
+}
+
+/// Every value handed to an integrator is finite (the library's check, for the test crate's
+/// integrator).
+pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
+    Ok(crate::validate::check_finite(what, values)?)
+}
 
 /// Counters of an integration since its start.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -24,7 +24,7 @@ pub struct Rk4 {
 
 /// A time or a step size must be finite; the error names it.
 fn check_time(what: &'static str, t: f64) -> Result<()> {
-    check_finite(what, &[t])
+    Ok(check_finite(what, &[t])?)
 }
 
 impl Rk4 {
