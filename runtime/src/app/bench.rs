@@ -475,7 +475,7 @@ fn module_rows<M: Module>(
 
 /// Times every function for every module `generated::for_each_module!` lists (n = 1..6 as
 /// shipped, and any n emitted since), with the flat map's other contestants `with` names
-/// ([`crate::app::emitted_c`], [`crate::app::casadi`]).
+/// ([`crate::app::emitted_c`], `crate::app::casadi`).
 pub fn pairs(quick: bool, with: Contestants, mut report: impl FnMut(&PairResult)) -> anyhow::Result<Vec<PairResult>> {
     let mut results = Vec::new();
     macro_rules! run {

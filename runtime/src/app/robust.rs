@@ -11,7 +11,7 @@
 //! fraction of its values that succeed, and the overall score is the mean of the six.
 //!
 //! Trials are independent and run in parallel (rayon). Every random choice comes from
-//! [`splitmix64`] of the `--seed` and the trial's criterion and repetition index, never from a
+//! `splitmix64` of the `--seed` and the trial's criterion and repetition index, never from a
 //! generator shared between trials, so the results are the same for any thread count. The
 //! repetitions of a criterion share their random numbers across its values (common random
 //! numbers: repetition r sees the same noise sequence, or the same pulse pattern, scaled by the
@@ -522,7 +522,7 @@ const MAX_THREADS: usize = 1024;
 
 /// The worker threads for `trials` trials when `--threads` asks for `asked` (0: one per core):
 /// never more than the machine's cores or the trials, so that an absurd request cannot start
-/// thousands of threads; above [`MAX_THREADS`] it is refused.
+/// thousands of threads; above `MAX_THREADS` it is refused.
 pub fn worker_threads(asked: usize, trials: usize) -> Result<usize> {
     if asked > MAX_THREADS {
         bail!("--threads {asked} is more than {MAX_THREADS}: the sweep runs at most one thread per core ({} here); give --threads 0 for that, or a smaller number", cores());

@@ -133,7 +133,7 @@ impl ChainPlant {
     pub fn total_mass(&self) -> f64 {
         self.mass.iter().sum()
     }
-    /// The coefficients M_jk (Eq. 7) and S_j of Eq. (10), as [`Eq10::assemble`] takes them.
+    /// The coefficients M_jk (Eq. 7) and S_j of Eq. (10), as `Eq10::assemble` takes them.
     pub fn coefficients(&self) -> &Coefficients {
         &self.coef
     }
@@ -151,7 +151,7 @@ impl ChainPlant {
     }
 
     /// Writes the passive-link mass matrix D_u = [M_ik cos(th_i - th_k)] (n x n row-major) into
-    /// `out`, from the same [`Eq10::assemble`] the solver uses. Allocates its own work space
+    /// `out`, from the same `Eq10::assemble` the solver uses. Allocates its own work space
     /// (it takes `&self`); the simulation path is [`ChainPlant::theta_ddot`], which does not.
     pub fn mass_matrix(&self, theta: &[f64], out: &mut [f64]) -> Result<()> {
         let n = self.n;

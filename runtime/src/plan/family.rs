@@ -139,7 +139,7 @@ impl<T: Scalar> Work<T> {
     }
 }
 
-/// Evaluates [`Quantities`] and the LRAP accelerations ζ_i^(0) from a CP_n jet, in `f64` or
+/// Evaluates `Quantities` and the LRAP accelerations ζ_i^(0) from a CP_n jet, in `f64` or
 /// along one direction of the free coefficients (dual numbers).
 #[derive(Debug, Clone)]
 pub struct Measure {

@@ -527,7 +527,7 @@ pub fn cost_and_gradient_by_jet(
 pub(crate) const QUAD_TOL: f64 = 1e-9;
 
 /// The composite Gauss–Legendre rule (8 points) for the family's member `c`: subintervals
-/// doubled from 16 until two successive rules agree on the cost to [`QUAD_TOL`] (at most 1024).
+/// doubled from 16 until two successive rules agree on the cost to `QUAD_TOL` (at most 1024).
 /// Returns the rule and its estimated relative error |J_S − J_2S| / |J_2S| (the finer rule is
 /// the estimate's reference; the coarser one is returned, so the figure bounds its error).
 pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c: &[f64]) -> Result<(Quadrature, f64)> {

@@ -55,7 +55,7 @@ pub fn plan_floor(maps: &mut Generic, plan: &Plan, start: &[f64], goal: &[f64], 
     (deviation.is_finite() && peak.is_finite()).then_some(PlanFloor { deviation, peak })
 }
 
-/// Refuses a plan whose nominal is rounding ([`PLAN_FLOOR_REL`]), naming `plan.duration` as the
+/// Refuses a plan whose nominal is rounding (`PLAN_FLOOR_REL`), naming `plan.duration` as the
 /// cause and how the rounding grows with it.
 pub fn check_plan_floor(maps: &mut Generic, plan: &Plan, start: &[f64], goal: &[f64], vias: &[Via]) -> Result<()> {
     let Some(f) = plan_floor(maps, plan, start, goal, vias) else {

@@ -72,7 +72,7 @@ pub enum Method {
     /// (`sim.method = "adaptive"`, the default). `cp_tol` (m, 0 = off) is error control on the
     /// CP: component i's local error is also accepted up to cp_tol / D_i, where D_i (m per
     /// unit) is how far a unit perturbation of it moves CP_n in the designed closed loop
-    /// ([`crate::sim::amplification::sensitivities`]). Components whose errors the loop does not
+    /// (`crate::sim::amplification::sensitivities`). Components whose errors the loop does not
     /// carry to the CP (the high controller states at n ≥ 7, whose rate u an f64 state fixes
     /// only to 1e-3 of its scale) then stop shrinking the step to their rounding.
     Adaptive { rtol: f64, atol: f64, cp_tol: f64 },
@@ -449,7 +449,7 @@ pub fn track(
 }
 
 /// [`track`] with the simulated plant and the signal path perturbed as `perturbation` says
-/// (see [`perturb`]); the controller keeps `robot`. The samples report the true state and the
+/// (see `perturb`); the controller keeps `robot`. The samples report the true state and the
 /// controller's output on it. Needs the adaptive method (the perturbed loop restarts the
 /// integrator at the signal's jumps).
 pub fn track_with(

@@ -1,6 +1,6 @@
 //! `xynr export SCENARIO --lang c|rust --out DIR`: the scenario's nominal plan, robot parameters,
 //! gains and initial ζ as `DIR/xynr_plan_NAME.h` or `DIR/xynr_plan_NAME.rs`
-//! ([`crate::plan::export`]), for the on-board tracker (docs/firmware.md).
+//! (`crate::plan::export`), for the on-board tracker (docs/firmware.md).
 
 use std::fs;
 use std::path::{Path, PathBuf};

@@ -1,6 +1,6 @@
 //! Progress for work that turns out to be long: a spinner over one stage of `check` or `run`
 //! (planning, the rounding-floor probe) and a bar over a run's CSV rows, each drawn on stderr
-//! only once its work has taken more than [`DELAY`], so quick commands print nothing extra.
+//! only once its work has taken more than `DELAY`, so quick commands print nothing extra.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{self, Write};
@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 /// How long work runs before its progress appears.
 const DELAY: Duration = Duration::from_secs(1);
 
-/// A spinner with the stage's name and its elapsed time, shown after [`DELAY`]; cleared when
+/// A spinner with the stage's name and its elapsed time, shown after `DELAY`; cleared when
 /// dropped. A watcher thread shows it, since the stage itself (a library call) reports nothing.
 pub struct Spinner {
     bar: ProgressBar,
@@ -46,7 +46,7 @@ impl Drop for Spinner {
 }
 
 /// A writer around a run's CSV that counts the rows passing through it and, once the run has
-/// taken more than [`DELAY`], shows a bar of them against the rows the run will write.
+/// taken more than `DELAY`, shows a bar of them against the rows the run will write.
 pub struct RowBar<W: Write> {
     inner: W,
     bar: ProgressBar,

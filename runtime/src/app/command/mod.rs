@@ -24,7 +24,7 @@ pub fn load(file: &Path) -> Result<Scenario> {
 }
 
 /// Resolves `sc` ([`crate::app::resolve`]) with the optimiser's progress line on stderr, shown
-/// only when a solve runs long and stderr is a terminal ([`crate::app::solve_line`]).
+/// only when a solve runs long and stderr is a terminal (`crate::app::solve_line`).
 pub fn resolve_line(sc: &Scenario) -> crate::error::Result<crate::app::resolve::Resolved> {
     // without an optimisation the long part is the scan of the plan (and, with "auto", the
     // floor probes): a spinner names it once it takes more than a second

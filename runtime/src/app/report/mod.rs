@@ -1,7 +1,7 @@
 //! Figures, animation and the static HTML report of runs, drawn in pure Rust (plotters, embedded DejaVu font).
 //!
 //! [`render_run`] reads a run's CSV back and draws the PNGs (with `plan_compare.png` when the
-//! plan is optimised), `arm.gif` and the index entry of `DIR/NAME/` into a staged folder; [`html::rebuild`] writes `DIR/index.html` linking every
+//! plan is optimised), `arm.gif` and the index entry of `DIR/NAME/` into a staged folder; `html::rebuild` writes `DIR/index.html` linking every
 //! run's summary, figures and scenario text.
 
 pub mod compare;
@@ -27,7 +27,7 @@ pub use trace::Trace;
 /// Drawing steps per run (each time figure, each stroboscopic view, the animation), for progress bars.
 const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 2;
 
-/// Drawing steps of a run of `sc`: [`STEPS`], and the plan comparison when the plan is optimised.
+/// Drawing steps of a run of `sc`: `STEPS`, and the plan comparison when the plan is optimised.
 pub fn steps(sc: &crate::app::scenario::Scenario) -> usize {
     STEPS + usize::from(sc.optimizes())
 }
