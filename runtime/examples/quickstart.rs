@@ -2,9 +2,7 @@
 //! off-path start on the independent plant, and print the final error.
 //! Run with `cargo run --release -p runtime --example quickstart`.
 
-use runtime::plan::Plan;
-use runtime::sim::{track, TrackConfig};
-use runtime::{Generic, PassiveLink, Robot};
+use runtime::{track, Generic, PassiveLink, Plan, Robot, TrackConfig};
 use std::f64::consts::PI;
 
 fn main() -> Result<(), runtime::XynrError> {
