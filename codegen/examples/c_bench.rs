@@ -6,6 +6,8 @@
 //! is kept, as in `xynr bench`. The C is timed inside the harness `codegen::emit_c` emits (one
 //! process per round; the clock runs around the calls only). Prints a Markdown table.
 //! `$CFLAGS` (split at whitespace) is appended to the compiler's flags, e.g. `-fno-math-errno`.
+//! `--rounds N` sets the number of rounds (15, or 3 with `--quick`); `--baseline DIR` also times
+//! the C files in DIR (an older emitter's output) in the same rounds, for a before/after table.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -22,10 +24,10 @@ const CASADI_FLAT_MAP: [(usize, f64); 5] = [(2, 108.0), (3, 348.0), (4, 1227.0),
 
 const FUNCTIONS: [&str; 3] = ["flat_map", "controller", "track_step"];
 
-fn build(cc: &str, dir: &Path) -> Result<PathBuf> {
-    let cdir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../generated/c")
-        .canonicalize()?;
+fn build(cc: &str, cdir: &Path, dir: &Path) -> Result<PathBuf> {
+    let cdir = cdir
+        .canonicalize()
+        .with_context(|| format!("no C directory {}", cdir.display()))?;
     std::fs::create_dir_all(dir)?;
     let harness = dir.join("harness.c");
     std::fs::write(&harness, harness_source(generated::SHIPPED))?;
@@ -93,10 +95,18 @@ struct Row {
     n: usize,
     rust: f64,
     c: f64,
+    /// The baseline C's time, with `--baseline`.
+    base: Option<f64>,
 }
 
-fn module_rows<M: Module>(exe: &Path, quick: bool, rows: &mut Vec<Row>) -> Result<()> {
-    let (rounds, budget_ns) = if quick { (3, 2e6) } else { (15, 2e7) };
+fn module_rows<M: Module>(
+    exe: &Path,
+    base: Option<&Path>,
+    quick: bool,
+    rounds: usize,
+    rows: &mut Vec<Row>,
+) -> Result<()> {
+    let budget_ns = if quick { 2e6 } else { 2e7 };
     let n = M::N;
     let inp = inputs(n, 32, 0x5eed + n as u64)?;
     let raw = Raw::<M>::new(&inp)?;
@@ -105,47 +115,87 @@ fn module_rows<M: Module>(exe: &Path, quick: bool, rows: &mut Vec<Row>) -> Resul
         let count = inp.states.len();
         let probe = raw.time(function, 10).max(1.0);
         let reps = ((budget_ns / (probe * count as f64)) as usize).max(1);
-        let (mut rust, mut c) = (f64::INFINITY, f64::INFINITY);
+        let (mut rust, mut c, mut b) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
         for _ in 0..rounds {
             rust = rust.min(raw.time(function, reps));
             c = c.min(time_c(exe, n, function, reps, &recs, count)?);
+            if let Some(base) = base {
+                b = b.min(time_c(base, n, function, reps, &recs, count)?);
+            }
         }
-        eprintln!("c_bench {function} n={n} rust_raw_ns={rust:.1} c_ns={c:.1}");
-        rows.push(Row { function, n, rust, c });
+        eprintln!("c_bench {function} n={n} rust_raw_ns={rust:.1} c_ns={c:.1} baseline_c_ns={b:.1}");
+        let base = base.map(|_| b);
+        rows.push(Row {
+            function,
+            n,
+            rust,
+            c,
+            base,
+        });
     }
     Ok(())
 }
 
 fn main() -> Result<()> {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let value = |flag: &str| args.iter().position(|a| a == flag).and_then(|i| args.get(i + 1));
+    let rounds = match value("--rounds") {
+        Some(r) => r
+            .parse()
+            .with_context(|| format!("--rounds {r}: expected a positive count"))?,
+        None if quick => 3,
+        None => 15,
+    };
+    if rounds == 0 {
+        bail!("--rounds 0: expected a positive count");
+    }
+    let cdir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated/c");
     let cc = std::env::var("CC")
         .ok()
         .filter(|s| !s.is_empty())
         .unwrap_or_else(|| "cc".into());
     let dir = std::env::temp_dir().join(format!("xynr-c-bench-{}", std::process::id()));
     let t = Instant::now();
-    let exe = build(&cc, &dir)?;
+    let exe = build(&cc, &cdir, &dir)?;
+    let base = match value("--baseline") {
+        Some(d) => Some(build(&cc, Path::new(d), &dir.join("baseline"))?),
+        None => None,
+    };
     eprintln!(
-        "c_bench: compiled generated/c with {cc} -O3 in {:.1} s",
+        "c_bench: compiled generated/c{} with {cc} -O3 in {:.1} s",
+        if base.is_some() { " and the baseline" } else { "" },
         t.elapsed().as_secs_f64()
     );
     let mut rows = Vec::new();
     macro_rules! run {
         ($n:literal, $m:ident, $t:ty) => {
-            module_rows::<$t>(&exe, quick, &mut rows)?;
+            module_rows::<$t>(&exe, base.as_deref(), quick, rounds, &mut rows)?;
         };
     }
     generated::for_each_module!(run);
     let _ = std::fs::remove_dir_all(&dir);
-    println!("| function | n | raw Rust (ns) | C, {cc} -O3 (ns) | C / Rust | CasADi C, gcc -O3 (ns, docs/math.md) |");
-    println!("|---|---|---|---|---|---|");
+    let with_base = rows.iter().any(|r| r.base.is_some());
+    let (bh, bs) = if with_base {
+        (" baseline C (ns) | baseline C / Rust |", "---|---|")
+    } else {
+        ("", "")
+    };
+    println!(
+        "| function | n | raw Rust (ns) | C, {cc} -O3 (ns) | C / Rust |{bh} CasADi C, gcc -O3 (ns, docs/math.md) |"
+    );
+    println!("|---|---|---|---|---|{bs}---|");
     for r in &rows {
         let casadi = match CASADI_FLAT_MAP.iter().find(|(k, _)| *k == r.n) {
             Some((_, v)) if r.function == "flat_map" => format!("{v:.0}"),
             _ => "–".into(),
         };
+        let base = match r.base {
+            Some(b) => format!(" {b:.1} | {:.2} |", b / r.rust),
+            None => String::new(),
+        };
         println!(
-            "| `{}` | {} | {:.1} | {:.1} | {:.2} | {casadi} |",
+            "| `{}` | {} | {:.1} | {:.1} | {:.2} |{base} {casadi} |",
             r.function,
             r.n,
             r.rust,

@@ -7,8 +7,9 @@
 use std::fmt::Write as _;
 
 use crate::expr::val;
-use crate::lower::{lower, Lowered, Op, Step, ValueId};
+use crate::lower::{lower, Lowered, Op, ValueId};
 use crate::model::{FnKind, GuardKind, GuardSpec, Input, Model};
+use crate::pair::{Make, Paired, PairedStep};
 
 /// |ζ_i^(0)| (or |A_i|) at or below this is singular: `generated::ZETA_EPS`, which a codegen test
 /// holds equal to this.
@@ -199,18 +200,60 @@ fn doc(kind: FnKind, n: usize) -> String {
     s
 }
 
-/// The body of one function: declarations and guard tests in [`Lowered::schedule`] order, then
-/// the stores into the caller's buffers (only reached on success), then `return OK`.
+/// The input pairs whose lanes seed the axis pairing of `kind` ([`Paired::new`]): the flat
+/// map's `cx[k]`, `cy[k]`. The other functions stay scalar: their C already runs at the Rust's
+/// speed (BENCHMARKS.md, "The emitted C against the emitted Rust").
+fn axis_seeds(kind: FnKind, n: usize) -> Vec<(Input, Input)> {
+    match kind {
+        FnKind::FlatMap => (0..2 * n + 3).map(|k| (Input::Cx(k), Input::Cy(k))).collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// The two-lane type and its operations, before the functions of `xynr_nN.c`: GCC's vector
+/// extension (one SSE2 register, lane-wise IEEE operations) where the compiler has it, and a
+/// plain C99 struct otherwise (`-DXYNR_PORTABLE` selects it anywhere). Both compute every lane
+/// as the scalar operation would, so the results do not depend on the choice.
+const V2_PRELUDE: &str = r#"
+/* Two-lane values: the flat map's x and y axes, computed side by side. */
+#if defined(__GNUC__) && !defined(XYNR_PORTABLE)
+typedef double xynr_v2 __attribute__((vector_size(16)));
+#define XYNR_V2(x, y) ((xynr_v2){(x), (y)})
+#define XYNR_LANE(v, i) ((v)[i])
+#define XYNR_ADD(a, b) ((a) + (b))
+#define XYNR_SUB(a, b) ((a) - (b))
+#define XYNR_MUL(a, b) ((a) * (b))
+#define XYNR_DIV(a, b) ((a) / (b))
+#define XYNR_NEG(a) (-(a))
+#else
+typedef struct { double lane[2]; } xynr_v2;
+static inline xynr_v2 xynr_v2_of(double x, double y) { xynr_v2 r; r.lane[0] = x; r.lane[1] = y; return r; }
+#define XYNR_V2(x, y) xynr_v2_of((x), (y))
+#define XYNR_LANE(v, i) ((v).lane[i])
+#define XYNR_ADD(a, b) xynr_v2_of((a).lane[0] + (b).lane[0], (a).lane[1] + (b).lane[1])
+#define XYNR_SUB(a, b) xynr_v2_of((a).lane[0] - (b).lane[0], (a).lane[1] - (b).lane[1])
+#define XYNR_MUL(a, b) xynr_v2_of((a).lane[0] * (b).lane[0], (a).lane[1] * (b).lane[1])
+#define XYNR_DIV(a, b) xynr_v2_of((a).lane[0] / (b).lane[0], (a).lane[1] / (b).lane[1])
+#define XYNR_NEG(a) xynr_v2_of(-(a).lane[0], -(a).lane[1])
+#endif
+"#;
+
+/// The body of one function: declarations, two-lane operations and guard tests in
+/// [`Paired::schedule`] order, then the stores into the caller's buffers (only reached on
+/// success), then `return OK`.
 fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> String {
     let n = model.n;
     let f = model.functions.iter().find(|f| f.kind == kind).expect("function");
+    let paired = Paired::new(lw, &axis_seeds(kind, n));
     let mut k = 0usize;
     let names: Vec<String> = lw
         .ops
         .iter()
-        .map(|op| match op {
-            Op::Input(i) => input_name(*i, n),
+        .enumerate()
+        .map(|(i, op)| match op {
+            Op::Input(inp) => input_name(*inp, n),
             Op::Const(_) => String::new(),
+            _ if paired.home[i].is_some() => String::new(),
             _ => {
                 k += 1;
                 format!("t{}", k - 1)
@@ -218,18 +261,20 @@ fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> Stri
         })
         .collect();
     let name = |i: ValueId| -> String {
-        match lw.ops[i as usize] {
-            Op::Const(b) => lit(val(b)),
+        match (lw.ops[i as usize], paired.home[i as usize]) {
+            (Op::Const(b), _) => lit(val(b)),
+            (_, Some((w, lane))) => format!("XYNR_LANE(v{w}, {lane})"),
             _ => names[i as usize].clone(),
         }
     };
     // sin and cos of one angle: declared together at the first of the two.
     let pairs = lw.sin_cos_pairs();
     let mut used = std::collections::HashSet::new();
+    let mut made = vec![false; paired.vectors.len()];
     let mut s = String::new();
-    for step in lw.schedule() {
+    for step in paired.schedule(lw) {
         let i = match step {
-            Step::Guard(g) => {
+            PairedStep::Guard(g) => {
                 let spec = &guards[g];
                 let eps = match spec.kind {
                     GuardKind::Lrap => format!("{}_ZETA_EPS", upper(n)),
@@ -243,7 +288,31 @@ fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> Stri
                 );
                 continue;
             }
-            Step::Op(i) => i,
+            PairedStep::Lanes(w) => {
+                let v = paired.vectors[w as usize];
+                // Packed operands are made from their scalars on first use.
+                for a in v.args {
+                    let p = paired.vectors[a as usize];
+                    if p.make == Make::Pack && !made[a as usize] {
+                        made[a as usize] = true;
+                        let _ = writeln!(s, "    const xynr_v2 v{a} = XYNR_V2({}, {});", name(p.x), name(p.y));
+                    }
+                }
+                let [a, b] = v.args;
+                let e = match lw.ops[v.x as usize] {
+                    Op::Add(..) => format!("XYNR_ADD(v{a}, v{b})"),
+                    Op::Sub(..) => format!("XYNR_SUB(v{a}, v{b})"),
+                    Op::Mul(..) => format!("XYNR_MUL(v{a}, v{b})"),
+                    Op::Div(..) => format!("XYNR_DIV(v{a}, v{b})"),
+                    Op::Neg(_) => format!("XYNR_NEG(v{a})"),
+                    Op::Recip(_) => format!("XYNR_DIV(XYNR_V2(1.0, 1.0), v{a})"),
+                    op => unreachable!("generator bug: {op:?} is not a two-lane operation"),
+                };
+                made[w as usize] = true;
+                let _ = writeln!(s, "    const xynr_v2 v{w} = {e};");
+                continue;
+            }
+            PairedStep::Scalar(i) => i,
         };
         let t = &names[i as usize];
         let line = match lw.ops[i as usize] {
@@ -281,7 +350,7 @@ fn body(model: &Model, kind: FnKind, lw: &Lowered, guards: &[GuardSpec]) -> Stri
             let _ = writeln!(
                 s,
                 "    if (!({} == 0.0)) return {}_OVERFLOW;",
-                zero_sum(&checks, &|l| names[l as usize].clone()),
+                zero_sum(&checks, &name),
                 upper(n)
             );
         }
@@ -349,7 +418,10 @@ pub fn c_module(model: &Model) -> CModule {
  * outputs for overflow ({u}_OVERFLOW); check the other functions' outputs yourself (Rust's
  * runtime::maps::specialised::Generated does both around the same functions).
  * Bit-equal to the Rust module where the C compiler does not contract a*b+c into an FMA (gcc's
- * default under -std=c99; avoid -ffast-math and -ffp-contract=fast).
+ * default under -std=c99; avoid -ffast-math and -ffp-contract=fast). The flat map computes its x
+ * and y axes side by side in two-lane values: GCC's vector extension where the compiler is GCC
+ * or Clang (packed SSE2 on x86-64), a plain C99 struct otherwise or with -DXYNR_PORTABLE; each
+ * lane performs the scalar operation, so the results are the same either way.
  */
 #ifndef {u}_H
 #define {u}_H
@@ -444,7 +516,7 @@ const char *{m}_status_name(int status);
 #include "{m}.h"
 
 #include <math.h>
-
+{V2_PRELUDE}
 const char *{m}_status_name(int status)
 {{
     switch (status) {{

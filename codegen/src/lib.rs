@@ -13,6 +13,7 @@ mod jet;
 pub mod lower;
 pub mod model;
 mod overflow;
+mod pair;
 pub mod sexpr;
 
 pub use files::{generate, Mode};

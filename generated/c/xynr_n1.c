@@ -4,6 +4,28 @@
 
 #include <math.h>
 
+/* Two-lane values: the flat map's x and y axes, computed side by side. */
+#if defined(__GNUC__) && !defined(XYNR_PORTABLE)
+typedef double xynr_v2 __attribute__((vector_size(16)));
+#define XYNR_V2(x, y) ((xynr_v2){(x), (y)})
+#define XYNR_LANE(v, i) ((v)[i])
+#define XYNR_ADD(a, b) ((a) + (b))
+#define XYNR_SUB(a, b) ((a) - (b))
+#define XYNR_MUL(a, b) ((a) * (b))
+#define XYNR_DIV(a, b) ((a) / (b))
+#define XYNR_NEG(a) (-(a))
+#else
+typedef struct { double lane[2]; } xynr_v2;
+static inline xynr_v2 xynr_v2_of(double x, double y) { xynr_v2 r; r.lane[0] = x; r.lane[1] = y; return r; }
+#define XYNR_V2(x, y) xynr_v2_of((x), (y))
+#define XYNR_LANE(v, i) ((v).lane[i])
+#define XYNR_ADD(a, b) xynr_v2_of((a).lane[0] + (b).lane[0], (a).lane[1] + (b).lane[1])
+#define XYNR_SUB(a, b) xynr_v2_of((a).lane[0] - (b).lane[0], (a).lane[1] - (b).lane[1])
+#define XYNR_MUL(a, b) xynr_v2_of((a).lane[0] * (b).lane[0], (a).lane[1] * (b).lane[1])
+#define XYNR_DIV(a, b) xynr_v2_of((a).lane[0] / (b).lane[0], (a).lane[1] / (b).lane[1])
+#define XYNR_NEG(a) xynr_v2_of(-(a).lane[0], -(a).lane[1])
+#endif
+
 const char *xynr_n1_status_name(int status)
 {
     switch (status) {
@@ -28,125 +50,106 @@ int xynr_n1_flat_map(const xynr_n1_params *p, const double sigma[1], const doubl
     const double cy3 = cy[3];
     const double cy4 = cy[4];
     const double t0 = g0 + cy2;
-    const double t1 = cx2 * cx2;
-    const double t2 = cx2 * cx3;
-    const double t3 = cx2 * cx4;
-    const double t4 = cx3 * cx3;
-    const double t5 = t0 * t0;
-    const double t6 = cy3 * t0;
-    const double t7 = cy4 * t0;
-    const double t8 = cy3 * cy3;
-    const double t9 = t1 + t5;
-    const double t10 = t2 * 2.0;
-    const double t11 = t6 * 2.0;
-    const double t12 = t10 + t11;
+    const xynr_v2 v5 = XYNR_V2(cx2, t0);
+    const xynr_v2 v52 = XYNR_MUL(v5, v5);
+    const xynr_v2 v3 = XYNR_V2(cx3, cy3);
+    const xynr_v2 v6 = XYNR_MUL(v5, v3);
+    const xynr_v2 v4 = XYNR_V2(cx4, cy4);
+    const xynr_v2 v7 = XYNR_MUL(v5, v4);
+    const xynr_v2 v8 = XYNR_MUL(v3, v3);
+    const double t1 = XYNR_LANE(v52, 0) + XYNR_LANE(v52, 1);
+    const xynr_v2 v9 = XYNR_V2(2.0, 2.0);
+    const xynr_v2 v10 = XYNR_MUL(v6, v9);
+    const double t2 = XYNR_LANE(v10, 0) + XYNR_LANE(v10, 1);
     const double sigma1 = sigma[0];
-    const double t13 = sqrt(t9);
-    if (!(fabs(t13) > XYNR_N1_ZETA_EPS)) return XYNR_N1_LRAP_1;
-    const double t14 = sigma1 * t13;
-    const double t15 = 1.0 / t14;
-    const double t16 = t12 * t15;
-    const double t17 = t16 * t16;
-    const double t18 = t3 + t4;
-    const double t19 = t7 + t18;
-    const double t20 = t8 + t19;
-    const double t21 = t17 * 0.25;
-    const double t22 = t20 - t21;
-    const double t23 = t15 * t22;
-    const double t24 = cx2 * t15;
-    const double t25 = t16 * t24;
-    const double t26 = t25 * 0.5;
-    const double t27 = cx3 - t26;
-    const double t28 = t15 * t27;
-    const double t29 = t16 * t28;
-    const double t30 = t23 * t24;
-    const double t31 = cx4 * 0.5;
-    const double t32 = 0.5 * t29;
-    const double t33 = t31 - t32;
-    const double t34 = 0.5 * t30;
-    const double t35 = t33 - t34;
-    const double t36 = t15 * t35;
-    const double t37 = t0 * t15;
-    const double t38 = t16 * t37;
-    const double t39 = 0.5 * t38;
-    const double t40 = cy3 - t39;
-    const double t41 = t15 * t40;
-    const double t42 = t16 * t41;
-    const double t43 = t23 * t37;
-    const double t44 = cy4 * 0.5;
-    const double t45 = 0.5 * t42;
-    const double t46 = t44 - t45;
-    const double t47 = 0.5 * t43;
-    const double t48 = t46 - t47;
-    const double t49 = t15 * t48;
+    const double t3 = sqrt(t1);
+    if (!(fabs(t3) > XYNR_N1_ZETA_EPS)) return XYNR_N1_LRAP_1;
+    const double t4 = sigma1 * t3;
+    const double t5 = 1.0 / t4;
+    const double t6 = t2 * t5;
+    const double t7 = t6 * t6;
+    const double t8 = XYNR_LANE(v7, 0) + XYNR_LANE(v8, 0);
+    const double t9 = XYNR_LANE(v7, 1) + t8;
+    const double t10 = XYNR_LANE(v8, 1) + t9;
+    const double t11 = t7 * 0.25;
+    const double t12 = t10 - t11;
+    const double t13 = t5 * t12;
+    const xynr_v2 v11 = XYNR_V2(t5, t5);
+    const xynr_v2 v12 = XYNR_MUL(v5, v11);
+    const xynr_v2 v13 = XYNR_V2(t6, t6);
+    const xynr_v2 v14 = XYNR_MUL(v13, v12);
+    const xynr_v2 v15 = XYNR_V2(0.5, 0.5);
+    const xynr_v2 v16 = XYNR_MUL(v14, v15);
+    const xynr_v2 v17 = XYNR_SUB(v3, v16);
+    const xynr_v2 v18 = XYNR_MUL(v11, v17);
+    const xynr_v2 v19 = XYNR_MUL(v13, v18);
+    const xynr_v2 v20 = XYNR_V2(t13, t13);
+    const xynr_v2 v21 = XYNR_MUL(v20, v12);
+    const xynr_v2 v22 = XYNR_MUL(v4, v15);
+    const xynr_v2 v23 = XYNR_MUL(v15, v19);
+    const xynr_v2 v24 = XYNR_SUB(v22, v23);
+    const xynr_v2 v25 = XYNR_MUL(v15, v21);
+    const xynr_v2 v26 = XYNR_SUB(v24, v25);
+    const xynr_v2 v27 = XYNR_MUL(v11, v26);
     const double l1 = p->l[0];
-    const double t50 = t24 * l1;
-    const double t51 = t37 * l1;
-    const double t52 = cx0 - t50;
-    const double t53 = cy0 - t51;
-    const double t54 = t28 * l1;
-    const double t55 = t41 * l1;
-    const double t56 = cx1 - t54;
-    const double t57 = cy1 - t55;
-    const double t58 = t36 * l1;
-    const double t59 = t49 * l1;
-    const double t60 = cx2 * 0.5;
-    const double t61 = t60 - t58;
-    const double t62 = cy2 * 0.5;
-    const double t63 = t62 - t59;
-    const double t64 = atan2(t37, t24);
-    const double t65 = t24 * t41;
-    const double t66 = t28 * t37;
-    const double t67 = t65 - t66;
-    const double t68 = t24 * t49;
-    const double t69 = t36 * t37;
-    const double t70 = 2.0 * t68;
-    const double t71 = 2.0 * t69;
-    const double t72 = t70 - t71;
-    const double t73 = 2.0 * t61;
-    const double t74 = 2.0 * t63;
-    const double t75 = g0 + t74;
-    const double t76 = t24 * t61;
-    const double t77 = t37 * t75;
-    const double t78 = 2.0 * t76;
-    const double t79 = t77 + t78;
-    const double t80 = t37 * t61;
-    const double t81 = t24 * t75;
-    const double t82 = 2.0 * t80;
-    const double t83 = t81 - t82;
-    const double t84 = cx3 * t24;
-    const double t85 = cy3 * t37;
-    const double t86 = t84 + t85;
-    const double t87 = cx4 * t24;
-    const double t88 = cy4 * t37;
-    const double t89 = t87 + t88;
-    const double t90 = cx3 * t37;
-    const double t91 = cy3 * t24;
-    const double t92 = t91 - t90;
-    const double t93 = cx4 * t37;
-    const double t94 = cy4 * t24;
-    const double t95 = t94 - t93;
-    if (!(((((t14 - t14) + ((t52 - t52) + (t53 - t53))) + (((t56 - t56) + (t57 - t57)) + ((t64 - t64) + (t67 - t67)))) + ((((t72 - t72) + (t73 - t73)) + ((t79 - t79) + (t83 - t83))) + (((t86 - t86) + (t89 - t89)) + ((t92 - t92) + (t95 - t95))))) == 0.0)) return XYNR_N1_OVERFLOW;
-    out->q[0] = t52;
-    out->q[1] = t53;
-    out->q[2] = t64;
-    out->qd[0] = t56;
-    out->qd[1] = t57;
-    out->qd[2] = t67;
-    out->base_acc[0] = t73;
-    out->base_acc[1] = t74;
-    out->a[0] = t73;
-    out->a[1] = t75;
-    out->frame_acc[0] = t79;
-    out->frame_acc[1] = t83;
-    out->thdd[0] = t72;
-    out->zeta[0] = t14;
-    out->zeta[1] = t86;
-    out->zeta[2] = t89;
+    const xynr_v2 v28 = XYNR_V2(l1, l1);
+    const xynr_v2 v29 = XYNR_MUL(v12, v28);
+    const xynr_v2 v0 = XYNR_V2(cx0, cy0);
+    const xynr_v2 v30 = XYNR_SUB(v0, v29);
+    const xynr_v2 v31 = XYNR_MUL(v18, v28);
+    const xynr_v2 v1 = XYNR_V2(cx1, cy1);
+    const xynr_v2 v32 = XYNR_SUB(v1, v31);
+    const xynr_v2 v33 = XYNR_MUL(v27, v28);
+    const xynr_v2 v2 = XYNR_V2(cx2, cy2);
+    const xynr_v2 v34 = XYNR_MUL(v2, v15);
+    const xynr_v2 v35 = XYNR_SUB(v34, v33);
+    const double t14 = atan2(XYNR_LANE(v12, 1), XYNR_LANE(v12, 0));
+    const xynr_v2 v36 = XYNR_V2(XYNR_LANE(v18, 1), XYNR_LANE(v18, 0));
+    const xynr_v2 v37 = XYNR_MUL(v12, v36);
+    const double t15 = XYNR_LANE(v37, 0) - XYNR_LANE(v37, 1);
+    const xynr_v2 v38 = XYNR_V2(XYNR_LANE(v27, 1), XYNR_LANE(v27, 0));
+    const xynr_v2 v39 = XYNR_MUL(v12, v38);
+    const xynr_v2 v40 = XYNR_MUL(v9, v39);
+    const double t16 = XYNR_LANE(v40, 0) - XYNR_LANE(v40, 1);
+    const xynr_v2 v41 = XYNR_MUL(v9, v35);
+    const double t17 = g0 + XYNR_LANE(v41, 1);
+    const xynr_v2 v42 = XYNR_V2(XYNR_LANE(v35, 0), XYNR_LANE(v35, 0));
+    const xynr_v2 v43 = XYNR_MUL(v12, v42);
+    const xynr_v2 v45 = XYNR_V2(t17, t17);
+    const xynr_v2 v46 = XYNR_MUL(v12, v45);
+    const xynr_v2 v44 = XYNR_MUL(v9, v43);
+    const double t18 = XYNR_LANE(v46, 1) + XYNR_LANE(v44, 0);
+    const double t19 = XYNR_LANE(v46, 0) - XYNR_LANE(v44, 1);
+    const xynr_v2 v47 = XYNR_MUL(v3, v12);
+    const double t20 = XYNR_LANE(v47, 0) + XYNR_LANE(v47, 1);
+    const xynr_v2 v48 = XYNR_MUL(v4, v12);
+    const double t21 = XYNR_LANE(v48, 0) + XYNR_LANE(v48, 1);
+    const xynr_v2 v49 = XYNR_V2(XYNR_LANE(v12, 1), XYNR_LANE(v12, 0));
+    const xynr_v2 v50 = XYNR_MUL(v3, v49);
+    const double t22 = XYNR_LANE(v50, 1) - XYNR_LANE(v50, 0);
+    const xynr_v2 v51 = XYNR_MUL(v4, v49);
+    const double t23 = XYNR_LANE(v51, 1) - XYNR_LANE(v51, 0);
+    if (!(((((t4 - t4) + ((XYNR_LANE(v30, 0) - XYNR_LANE(v30, 0)) + (XYNR_LANE(v30, 1) - XYNR_LANE(v30, 1)))) + (((XYNR_LANE(v32, 0) - XYNR_LANE(v32, 0)) + (XYNR_LANE(v32, 1) - XYNR_LANE(v32, 1))) + ((t14 - t14) + (t15 - t15)))) + ((((t16 - t16) + (XYNR_LANE(v41, 0) - XYNR_LANE(v41, 0))) + ((t18 - t18) + (t19 - t19))) + (((t20 - t20) + (t21 - t21)) + ((t22 - t22) + (t23 - t23))))) == 0.0)) return XYNR_N1_OVERFLOW;
+    out->q[0] = XYNR_LANE(v30, 0);
+    out->q[1] = XYNR_LANE(v30, 1);
+    out->q[2] = t14;
+    out->qd[0] = XYNR_LANE(v32, 0);
+    out->qd[1] = XYNR_LANE(v32, 1);
+    out->qd[2] = t15;
+    out->base_acc[0] = XYNR_LANE(v41, 0);
+    out->base_acc[1] = XYNR_LANE(v41, 1);
+    out->a[0] = XYNR_LANE(v41, 0);
+    out->a[1] = t17;
+    out->frame_acc[0] = t18;
+    out->frame_acc[1] = t19;
+    out->thdd[0] = t16;
+    out->zeta[0] = t4;
+    out->zeta[1] = t20;
+    out->zeta[2] = t21;
     out->xi[0] = 0.0;
-    out->xi[1] = t92;
-    out->xi[2] = t95;
-    out->lrap[0] = t14;
+    out->xi[1] = t22;
+    out->xi[2] = t23;
+    out->lrap[0] = t4;
     return XYNR_N1_OK;
 }
 

@@ -17,7 +17,10 @@
  * outputs for overflow (XYNR_N4_OVERFLOW); check the other functions' outputs yourself (Rust's
  * runtime::maps::specialised::Generated does both around the same functions).
  * Bit-equal to the Rust module where the C compiler does not contract a*b+c into an FMA (gcc's
- * default under -std=c99; avoid -ffast-math and -ffp-contract=fast).
+ * default under -std=c99; avoid -ffast-math and -ffp-contract=fast). The flat map computes its x
+ * and y axes side by side in two-lane values: GCC's vector extension where the compiler is GCC
+ * or Clang (packed SSE2 on x86-64), a plain C99 struct otherwise or with -DXYNR_PORTABLE; each
+ * lane performs the scalar operation, so the results are the same either way.
  */
 #ifndef XYNR_N4_H
 #define XYNR_N4_H

@@ -16,6 +16,8 @@
 //! calls C makes. What 1e-10 leaves room for is a platform where they are not (another libm,
 //! one ulp apart, amplified by the maps' conditioning near singularities); an algebraic
 //! difference would show at 1e-3 or worse. The test prints how many values were bit-identical.
+//! The flat map, written with two-lane values (GCC's vector extension), is compiled a second time
+//! with `-DXYNR_PORTABLE` (the plain C99 fallback) for n = 1..3 and must be bit-identical there.
 //! Without a C compiler the test prints why and passes without comparing (CI has one).
 
 use std::io::Write;
@@ -48,9 +50,9 @@ fn compiler() -> Option<String> {
     ok.then_some(cc)
 }
 
-/// Compiles every shipped module's C file (concurrently: 2 cores, n = 6 takes ~3.5 s) and the
-/// harness, and links them; returns the harness binary.
-fn build_harness(cc: &str, dir: &Path) -> PathBuf {
+/// Compiles the C files of modules `ns` (concurrently: 2 cores, n = 6 takes ~3.5 s) with `FLAGS`
+/// and `extra`, and the harness, and links them; returns the harness binary.
+fn build_harness(cc: &str, dir: &Path, ns: &[usize], extra: &[&str]) -> PathBuf {
     let cdir = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../generated/c")
         .canonicalize()
@@ -58,10 +60,11 @@ fn build_harness(cc: &str, dir: &Path) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
     let mut jobs = Vec::new();
     let mut objs = Vec::new();
-    for &n in generated::SHIPPED {
+    for &n in ns {
         let obj = dir.join(format!("xynr_n{n}.o"));
         let child = Command::new(cc)
             .args(FLAGS)
+            .args(extra)
             .arg("-c")
             .arg(cdir.join(format!("xynr_n{n}.c")))
             .arg("-o")
@@ -76,12 +79,12 @@ fn build_harness(cc: &str, dir: &Path) -> PathBuf {
         let o = child.wait_with_output().unwrap();
         assert!(
             o.status.success(),
-            "xynr_n{n}.c does not compile cleanly with {cc} {FLAGS:?}:\n{}",
+            "xynr_n{n}.c does not compile cleanly with {cc} {FLAGS:?} {extra:?}:\n{}",
             String::from_utf8_lossy(&o.stderr)
         );
     }
     let harness = dir.join("harness.c");
-    std::fs::write(&harness, harness_source(generated::SHIPPED)).unwrap();
+    std::fs::write(&harness, harness_source(ns)).unwrap();
     let exe = dir.join("harness");
     let o = Command::new(cc)
         .args(FLAGS)
@@ -292,7 +295,12 @@ fn c_equals_rust_on_random_states() {
         return;
     };
     let t = std::time::Instant::now();
-    let exe = build_harness(&cc, &Path::new(env!("CARGO_TARGET_TMPDIR")).join("c-backend"));
+    let exe = build_harness(
+        &cc,
+        &Path::new(env!("CARGO_TARGET_TMPDIR")).join("c-backend"),
+        generated::SHIPPED,
+        &[],
+    );
     println!(
         "compiled generated/c and the harness with {cc} in {:.1} s",
         t.elapsed().as_secs_f64()
@@ -305,8 +313,38 @@ fn c_equals_rust_on_random_states() {
         };
     }
     generated::for_each_module!(collect);
+    let (values, identical, worst) = compare(&exe, &all.iter().collect::<Vec<_>>());
+    println!(
+        "C = Rust on {CASES} cases x 6 functions x n = {:?}: {values} output values, {identical} bit-identical, worst relative difference {worst:e}",
+        generated::SHIPPED
+    );
+
+    // The plain C99 two-lane fallback (what a compiler without GCC's vector extension gets) on
+    // the flat map, the one function written with two-lane values; n = 1..3 keep it cheap.
+    let small: Vec<usize> = generated::SHIPPED.iter().copied().filter(|&n| n <= 3).collect();
+    let exe = build_harness(
+        &cc,
+        &Path::new(env!("CARGO_TARGET_TMPDIR")).join("c-backend-portable"),
+        &small,
+        &["-DXYNR_PORTABLE"],
+    );
+    let flat: Vec<&Batch> = all
+        .iter()
+        .filter(|b| b.kind == FnKind::FlatMap && small.contains(&b.n))
+        .collect();
+    let (values, identical, _) = compare(&exe, &flat);
+    assert_eq!(
+        identical, values,
+        "the -DXYNR_PORTABLE flat map is not bit-identical to the Rust"
+    );
+    println!("-DXYNR_PORTABLE: the flat map for n = {small:?}: {values} output values, all bit-identical");
+}
+
+/// Runs the harness `exe` on `all` and checks every status and output against the Rust's;
+/// returns (outputs compared, bit-identical ones, worst relative difference).
+fn compare(exe: &Path, all: &[&Batch]) -> (usize, usize, f64) {
     let mut input = String::new();
-    for b in &all {
+    for b in all {
         input.push_str(&format!("{} {} 0 {}\n", b.n, b.kind.name(), b.records.len()));
         for r in &b.records {
             let line: Vec<String> = r.iter().map(|x| format!("{x:?}")).collect();
@@ -314,7 +352,7 @@ fn c_equals_rust_on_random_states() {
             input.push('\n');
         }
     }
-    let mut child = Command::new(&exe)
+    let mut child = Command::new(exe)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -333,7 +371,7 @@ fn c_equals_rust_on_random_states() {
     let mut lines = text.lines();
 
     let (mut values, mut identical, mut worst) = (0usize, 0usize, 0.0f64);
-    for b in &all {
+    for b in all {
         let mut fired = [0usize; 3];
         for (i, (status, want)) in b.want.iter().enumerate() {
             let line = lines
@@ -398,8 +436,5 @@ fn c_equals_rust_on_random_states() {
         }
     }
     assert!(lines.next().is_none(), "harness printed more lines than records");
-    println!(
-        "C = Rust on {CASES} cases x 6 functions x n = {:?}: {values} output values, {identical} bit-identical, worst relative difference {worst:e}",
-        generated::SHIPPED
-    );
+    (values, identical, worst)
 }
