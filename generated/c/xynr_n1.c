@@ -16,14 +16,13 @@ typedef double xynr_v2 __attribute__((vector_size(16)));
 #define XYNR_NEG(a) (-(a))
 #else
 typedef struct { double lane[2]; } xynr_v2;
-static inline xynr_v2 xynr_v2_of(double x, double y) { xynr_v2 r; r.lane[0] = x; r.lane[1] = y; return r; }
-#define XYNR_V2(x, y) xynr_v2_of((x), (y))
+#define XYNR_V2(x, y) ((xynr_v2){{(x), (y)}})
 #define XYNR_LANE(v, i) ((v).lane[i])
-#define XYNR_ADD(a, b) xynr_v2_of((a).lane[0] + (b).lane[0], (a).lane[1] + (b).lane[1])
-#define XYNR_SUB(a, b) xynr_v2_of((a).lane[0] - (b).lane[0], (a).lane[1] - (b).lane[1])
-#define XYNR_MUL(a, b) xynr_v2_of((a).lane[0] * (b).lane[0], (a).lane[1] * (b).lane[1])
-#define XYNR_DIV(a, b) xynr_v2_of((a).lane[0] / (b).lane[0], (a).lane[1] / (b).lane[1])
-#define XYNR_NEG(a) xynr_v2_of(-(a).lane[0], -(a).lane[1])
+#define XYNR_ADD(a, b) XYNR_V2((a).lane[0] + (b).lane[0], (a).lane[1] + (b).lane[1])
+#define XYNR_SUB(a, b) XYNR_V2((a).lane[0] - (b).lane[0], (a).lane[1] - (b).lane[1])
+#define XYNR_MUL(a, b) XYNR_V2((a).lane[0] * (b).lane[0], (a).lane[1] * (b).lane[1])
+#define XYNR_DIV(a, b) XYNR_V2((a).lane[0] / (b).lane[0], (a).lane[1] / (b).lane[1])
+#define XYNR_NEG(a) XYNR_V2(-(a).lane[0], -(a).lane[1])
 #endif
 
 const char *xynr_n1_status_name(int status)
