@@ -2,7 +2,7 @@
 //! four things the CLI does with one: check, plan, run and the robustness sweep.
 
 use crate::check::{check, Check};
-use crate::errors::{guard, input, to_py, FileError};
+use crate::errors::{guard, input, to_py};
 use crate::overrides;
 use crate::plan::Plan;
 use crate::robot::{parse_impl, Robot};
@@ -10,12 +10,12 @@ use crate::robust::{robust, Robust};
 use crate::run::{run, Run};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use runtime::maps::specialised::Impl;
+use runtime::maps::Impl;
 
 /// A scenario: robot, plan, tracking and simulation settings, every field validated.
 #[pyclass(module = "xynr", frozen)]
 pub struct Scenario {
-    sc: runtime::app::scenario::Scenario,
+    sc: runtime::app::Scenario,
     /// The file name errors are reported under.
     file: String,
 }
@@ -24,7 +24,7 @@ pub struct Scenario {
 fn parse(py: Python<'_>, file: String, text: String) -> PyResult<Scenario> {
     py.detach(|| {
         guard(|| {
-            let sc = runtime::app::scenario::Scenario::parse(&file, &text).map_err(to_py)?;
+            let sc = runtime::app::Scenario::parse(&file, &text).map_err(to_py)?;
             Ok(Scenario { sc, file })
         })
     })
@@ -35,9 +35,13 @@ impl Scenario {
     /// Reads and validates a scenario file (the format `xynr run` reads; see the README).
     #[staticmethod]
     fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Scenario> {
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| FileError::new_err(format!("{}: cannot read: {e}", path.display())))?;
-        parse(py, path.display().to_string(), text)
+        let file = path.display().to_string();
+        py.detach(|| {
+            guard(|| {
+                let sc = runtime::Scenario::from_file(&path).map_err(to_py)?;
+                Ok(Scenario { sc, file })
+            })
+        })
     }
 
     /// Validates a scenario given as TOML text; `name` is what error messages call it.
@@ -100,7 +104,7 @@ impl Scenario {
     #[getter]
     fn duration(&self) -> Option<f64> {
         match self.sc.duration {
-            runtime::app::scenario::PlanDuration::Seconds(s) => Some(s),
+            runtime::app::PlanDuration::Seconds(s) => Some(s),
             _ => None,
         }
     }
@@ -137,7 +141,7 @@ impl Scenario {
     /// Plans the motion (through the via points, every [plan.limits] bound checked);
     /// raises SingularityError or LimitError when the plan is infeasible.
     fn plan(&self, py: Python<'_>) -> PyResult<Plan> {
-        let r = py.detach(|| guard(|| runtime::app::resolve::resolve(&self.sc).map_err(to_py)))?;
+        let r = py.detach(|| guard(|| runtime::app::resolve(&self.sc).map_err(to_py)))?;
         Ok(Plan {
             plan: r.plan,
             robot: self.sc.robot.clone(),

@@ -1,6 +1,7 @@
 //! Robot model: l_n, λ_ij and the hinge check, on the paper's robot and random chains (n = 1..4).
 
-use runtime::{PassiveLink, Robot, XynrError};
+use runtime::InputError;
+use runtime::{PassiveLink, Robot};
 use xynr_tests::*;
 
 #[test]
@@ -60,7 +61,7 @@ fn broken_hinge_names_the_link_and_the_fix() {
     let msg = err.to_string();
     assert!(msg.contains("robot.passive[1]"), "{msg}");
     match err {
-        XynrError::HingeViolated {
+        InputError::HingeViolated {
             link,
             inertia_fix,
             length_fix,

@@ -6,14 +6,16 @@
 //! integrators' work–precision (error against a tight reference, against wall time).
 //! The criterion benchmarks in `runtime/benches/` measure the same with statistics.
 
+use crate::error::InputError;
 use generated::{Arr, ControllerBuf, FlatMapBuf, Module, TrackBuf};
 
-use crate::app::casadi::{library_path, CasadiFlatMap};
+use crate::app::casadi::{library_path, CasadiFlatMap, Formulation};
+use crate::app::emitted_c::CFlatMap;
 use crate::app::paper::SCENARIOS;
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::scenario::Scenario;
 use crate::error::Result;
-use crate::maps::specialised::{select, FlatMaps, Generated, Impl};
+use crate::maps::{select, FlatMaps, Generated, Impl};
 use crate::maps::{state_jet_len, ControlOutput, FlatOutput, TrackStep};
 use crate::model::robot::{PassiveLink, Robot};
 use crate::sim::simulate::{track, Method, TrackConfig};
@@ -180,11 +182,14 @@ pub struct Raw<M: Module> {
 impl<M: Module> Raw<M> {
     /// M's arrays of `inp`; `WrongLength` when `inp` is not for M's n.
     pub fn new(inp: &Inputs) -> Result<Self> {
-        let bad = || crate::XynrError::WrongLength {
-            what: "benchmark inputs",
-            n: Some(inp.robot.n()),
-            expected: M::N,
-            got: inp.robot.n(),
+        let bad = || {
+            InputError::WrongLength {
+                what: "benchmark inputs",
+                n: Some(inp.robot.n()),
+                expected: M::N,
+                got: inp.robot.n(),
+            }
+            .into()
         };
         let g = Generated::<M>::new(&inp.robot)?;
         let arr = |v: &[f64]| M::FlatJet::from_ref(v).copied().ok_or_else(bad);
@@ -204,6 +209,33 @@ impl<M: Module> Raw<M> {
             reference: [arr(&inp.reference[0])?, arr(&inp.reference[1])?],
             gains: M::StateJet::from_ref(&inp.gains).copied().ok_or_else(bad)?,
         })
+    }
+
+    /// The raw flat map's outputs on every jet, each flattened in the order of the emitted C's out
+    /// struct (q, q̇, base acceleration, a, frame acceleration, θ̈, ζ_n^(k), ξ_n^(k), LRAP
+    /// accelerations); an error names the jet whose guard fired.
+    pub fn flat_map_outputs(&self) -> anyhow::Result<Vec<Vec<f64>>> {
+        self.jets
+            .iter()
+            .enumerate()
+            .map(|(j, (cx, cy))| {
+                let mut o = FlatMapBuf::<M>::default();
+                M::flat_map(&self.p, &self.sigma, cx, cy, o.out())
+                    .map_err(|g| anyhow::anyhow!("raw flat map n = {}, jet {j}: {g:?}", M::N))?;
+                Ok([
+                    o.q.as_ref(),
+                    o.qd.as_ref(),
+                    &o.base_acc,
+                    &o.a,
+                    &o.frame_acc,
+                    o.thdd.as_ref(),
+                    o.zeta.as_ref(),
+                    o.xi.as_ref(),
+                    o.lrap.as_ref(),
+                ]
+                .concat())
+            })
+            .collect()
     }
 
     /// Mean ns per call of the raw `function` (`flat_map`, `state_to_flat`, `f`, `g`,
@@ -293,13 +325,17 @@ pub struct PairResult {
     pub generated_ns: f64,
     /// The raw emitted function (in-line guards included, no wrapper).
     pub raw_ns: f64,
-    /// CasADi's generated C for the same map (`flat_map` only, with `--casadi DIR`).
-    pub casadi_ns: Option<f64>,
+    /// The emitted C (`generated/c`, `cc -O3`; `flat_map` only, with `--c`).
+    pub c_ns: Option<f64>,
+    /// CasADi's generated C for the same map, per formulation found (`flat_map` only, with
+    /// `--casadi DIR`).
+    pub casadi_ns: Vec<(Formulation, f64)>,
 }
 
 impl PairResult {
     /// `bench FUNCTION n=N generic_ns=X generated_ns=Y raw_ns=Z speedup=X/Y check_overhead=Y/Z-1`,
-    /// then ` casadi_ns=C casadi_over_checked=C/Y` when CasADi was timed.
+    /// then ` c_ns=C c_over_raw=C/Z` when the emitted C was timed and
+    /// ` casadi_F_ns=D casadi_F_over_checked=D/Y` for each CasADi formulation F timed.
     pub fn line(&self) -> String {
         let mut s = format!(
             "bench {} n={} generic_ns={:.1} generated_ns={:.1} raw_ns={:.1} speedup={:.2} check_overhead={:+.0}%",
@@ -311,70 +347,125 @@ impl PairResult {
             self.generic_ns / self.generated_ns,
             100.0 * (self.generated_ns / self.raw_ns - 1.0)
         );
-        if let Some(c) = self.casadi_ns {
-            s += &format!(" casadi_ns={c:.1} casadi_over_checked={:.2}", c / self.generated_ns);
+        if let Some(c) = self.c_ns {
+            s += &format!(" c_ns={c:.1} c_over_raw={:.2}", c / self.raw_ns);
+        }
+        for (f, c) in &self.casadi_ns {
+            let f = f.name();
+            s += &format!(
+                " casadi_{f}_ns={c:.1} casadi_{f}_over_checked={:.2}",
+                c / self.generated_ns
+            );
         }
         s
     }
 }
 
+/// What `xynr bench` times besides xynr's own three columns (flat map only).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Contestants<'a> {
+    /// CasADi's flat maps from this directory (`python/bench/casadi_flat_map.py` builds them).
+    pub casadi: Option<&'a std::path::Path>,
+    /// The emitted C (`generated/c/xynr_nN.c`), compiled at bench time.
+    pub c: bool,
+}
+
+/// The fastest of `rounds` timings (each a mean over one round's calls).
+#[derive(Clone, Copy)]
+struct Best(f64);
+impl Best {
+    fn add(&mut self, t: f64) {
+        self.0 = self.0.min(t);
+    }
+}
+impl Default for Best {
+    fn default() -> Self {
+        Best(f64::INFINITY)
+    }
+}
+
 /// Times every function of module M: rounds alternate generic, checked and raw (and for the flat
-/// map CasADi's, when `casadi` names the directory of its libraries), and the fastest round of
-/// each is kept (the minimum is the least noisy estimate of the cost on a shared machine).
+/// map the emitted C's and CasADi's, when asked for), and the fastest round of each is kept: the
+/// minimum is the least noisy estimate of the cost on a shared machine, and many short rounds
+/// make it likely that some round of every column ran without being preempted. Checked and raw
+/// swap places every round, so that neither always runs right after the generic code.
 fn module_rows<M: Module>(
     quick: bool,
-    casadi: Option<&std::path::Path>,
+    with: Contestants,
     report: &mut dyn FnMut(&PairResult),
 ) -> anyhow::Result<Vec<PairResult>> {
-    let (rounds, budget_ns) = if quick { (5, 2e6) } else { (15, 2e7) };
+    let (rounds, budget_ns) = if quick { (40, 2.5e5) } else { (200, 1e6) };
     let n = M::N;
     let inp = inputs(n, 32, 0x5eed + n as u64)?;
     let mut generic = select(&inp.robot, Impl::Generic)?;
     let mut gen: Box<dyn FlatMaps> = Box::new(Generated::<M>::new(&inp.robot)?);
     let raw = Raw::<M>::new(&inp)?;
-    let mut cas = match casadi {
-        Some(dir) if library_path(dir, n).is_file() => {
-            let mut c = CasadiFlatMap::load(dir, n)?;
-            let p = c.compare(&inp)?;
-            Some((c, p))
-        }
-        Some(dir) => {
-            eprintln!(
-                "bench: no CasADi flat map for n = {n} ({} not found)",
-                library_path(dir, n).display()
-            );
-            None
-        }
-        None => None,
+    let c = if with.c {
+        let (c, line) = CFlatMap::build(&inp)?;
+        c.compare(&inp, &raw.flat_map_outputs()?)?;
+        eprintln!("bench: n = {n}: emitted C compiled with `{line}`, bit-identical to the Rust on every jet");
+        Some(c)
+    } else {
+        None
     };
+    let mut cas = Vec::new();
+    for form in Formulation::ALL {
+        let Some(dir) = with.casadi else { break };
+        let path = library_path(dir, form, n);
+        if path.is_file() {
+            let mut c = CasadiFlatMap::load(dir, form, n)?;
+            let p = c.compare(&inp)?;
+            cas.push((form, c, p));
+        } else {
+            eprintln!(
+                "bench: no CasADi ({}) flat map for n = {n} ({} not found)",
+                form.name(),
+                path.display()
+            );
+        }
+    }
     let mut results = Vec::new();
     for function in FUNCTIONS {
+        let flat = function == "flat_map";
         // calibrate repetitions so one round takes about `budget_ns` on the slower side
         let probe = time_one(generic.as_mut(), &inp, function, 1).max(1.0);
         let reps = ((budget_ns / (probe * inp.states.len() as f64)) as usize).max(1);
-        let (mut best_a, mut best_b, mut best_c) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
-        let mut best_d = None;
-        // CasADi's own repetitions, calibrated like the others' (it is ×50 slower at n = 6)
-        let cas_reps = cas.as_mut().map(|(c, p)| {
-            let probe = c.time(p, &inp, 1).max(1.0);
-            ((budget_ns / (probe * inp.jets.len() as f64)) as usize).max(1)
-        });
-        for _ in 0..rounds {
-            best_a = best_a.min(time_one(generic.as_mut(), &inp, function, reps));
-            best_b = best_b.min(time_one(gen.as_mut(), &inp, function, reps));
-            best_c = best_c.min(raw.time(function, reps));
-            if let (Some((c, p)), Some(k), "flat_map") = (cas.as_mut(), cas_reps, function) {
-                let d = c.time(p, &inp, k);
-                best_d = Some(best_d.map_or(d, |b: f64| b.min(d)));
+        let (mut a, mut b, mut r, mut cc) = <(Best, Best, Best, Best)>::default();
+        // CasADi's own repetitions, calibrated like the others' (the jtimes formulation is ×30
+        // slower at n = 5)
+        let cas_reps: Vec<usize> = cas
+            .iter_mut()
+            .filter(|_| flat)
+            .map(|(_, c, p)| {
+                let probe = c.time(p, &inp, 1).max(1.0);
+                ((budget_ns / (probe * inp.jets.len() as f64)) as usize).max(1)
+            })
+            .collect();
+        let mut d = vec![Best::default(); cas_reps.len()];
+        for round in 0..rounds {
+            a.add(time_one(generic.as_mut(), &inp, function, reps));
+            if round % 2 == 0 {
+                b.add(time_one(gen.as_mut(), &inp, function, reps));
+                r.add(raw.time(function, reps));
+            } else {
+                r.add(raw.time(function, reps));
+                b.add(time_one(gen.as_mut(), &inp, function, reps));
+            }
+            if let (Some(c), true) = (&c, flat) {
+                cc.add(c.time(&inp, reps));
+            }
+            for (((_, c, p), &k), d) in cas.iter_mut().zip(&cas_reps).zip(&mut d) {
+                d.add(c.time(p, &inp, k));
             }
         }
         let r = PairResult {
             function,
             n,
-            generic_ns: best_a,
-            generated_ns: best_b,
-            raw_ns: best_c,
-            casadi_ns: best_d,
+            generic_ns: a.0,
+            generated_ns: b.0,
+            raw_ns: r.0,
+            c_ns: (c.is_some() && flat).then_some(cc.0),
+            casadi_ns: cas.iter().zip(&d).map(|((f, _, _), d)| (*f, d.0)).collect(),
         };
         report(&r);
         results.push(r);
@@ -383,17 +474,13 @@ fn module_rows<M: Module>(
 }
 
 /// Times every function for every module `generated::for_each_module!` lists (n = 1..6 as
-/// shipped, and any n emitted since); with `casadi`, CasADi's flat map from that directory too
-/// (`python/bench/casadi_flat_map.py` builds it; [`crate::app::casadi`]).
-pub fn pairs(
-    quick: bool,
-    casadi: Option<&std::path::Path>,
-    mut report: impl FnMut(&PairResult),
-) -> anyhow::Result<Vec<PairResult>> {
+/// shipped, and any n emitted since), with the flat map's other contestants `with` names
+/// ([`crate::app::emitted_c`], [`crate::app::casadi`]).
+pub fn pairs(quick: bool, with: Contestants, mut report: impl FnMut(&PairResult)) -> anyhow::Result<Vec<PairResult>> {
     let mut results = Vec::new();
     macro_rules! run {
         ($n:literal, $m:ident, $t:ty) => {
-            results.extend(module_rows::<$t>(quick, casadi, &mut report)?);
+            results.extend(module_rows::<$t>(quick, with, &mut report)?);
         };
     }
     generated::for_each_module!(run);
@@ -499,10 +586,11 @@ pub fn integrate(quick: bool, mut report: impl FnMut(&IntegrateResult)) -> Resul
             },
         )?;
         if !ok {
-            return Err(crate::XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "bench integrate".into(),
                 message: format!("the reference run of {file} stopped"),
-            });
+            }
+            .into());
         }
         let dts: &[f64] = if quick {
             &[2e-3, 1e-3, 2.5e-4]

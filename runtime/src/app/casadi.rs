@@ -1,6 +1,6 @@
-//! CasADi's flat map as a third contestant of `xynr bench --casadi DIR`: the shared libraries
-//! `python/bench/casadi_flat_map.py` builds (CasADi's generated C, `cc -O3`), loaded with
-//! `libloading` and timed in the same rounds as xynr's checked and raw flat maps. Before it is
+//! CasADi's flat map as a contestant of `xynr bench --casadi DIR`: the shared libraries
+//! `python/bench/casadi_flat_map.py` builds (CasADi's generated C, `cc -O3`), loaded through
+//! [`crate::app::native`] and timed in the same rounds as xynr's checked and raw flat maps. Before it is
 //! timed, its outputs are compared with xynr's on every benchmark input, so the time is that of
 //! the same map.
 
@@ -9,8 +9,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, ensure, Context, Result};
 
 use crate::app::bench::Inputs;
-use crate::maps::specialised::{select, Impl};
+use crate::app::native::Library;
 use crate::maps::FlatOutput;
+use crate::maps::{select, Impl};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -25,8 +26,9 @@ type CountFn = unsafe extern "C" fn() -> i64;
 const OUTPUTS: [&str; 5] = ["q", "qd", "a", "thdd", "lrap"];
 
 /// One loaded `flat_map_nN` with its work arrays.
-pub struct CasadiFlatMap {
+pub(crate) struct CasadiFlatMap {
     n: usize,
+    form: Formulation,
     eval: EvalFn,
     /// Scratch the generated function needs (sizes from its `_work`).
     iw: Vec<i64>,
@@ -34,39 +36,71 @@ pub struct CasadiFlatMap {
     arg_len: usize,
     res_len: usize,
     /// Keeps `eval` valid; dropped last.
-    _lib: libloading::Library,
+    _lib: Library,
 }
 
-/// The library the script writes for n links.
-pub fn library_path(dir: &Path, n: usize) -> PathBuf {
-    dir.join(format!("libcasadi_flat_map_n{n}.so"))
+/// How the script forms the time derivatives (its `--formulation`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Formulation {
+    /// Nested forward-mode differentiation along the jet (`jtimes`), as a symbolic tool does.
+    Jtimes,
+    /// The Leibniz recurrences of |A| and A / |A| written out (Taylor mode by hand).
+    Leibniz,
+}
+
+impl Formulation {
+    /// Both, in the order `xynr bench` prints them.
+    pub const ALL: [Formulation; 2] = [Formulation::Jtimes, Formulation::Leibniz];
+
+    /// The script's name for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Jtimes => "jtimes",
+            Formulation::Leibniz => "leibniz",
+        }
+    }
+}
+
+/// The library the script writes for n links in formulation `f`.
+pub(crate) fn library_path(dir: &Path, f: Formulation, n: usize) -> PathBuf {
+    match f {
+        Formulation::Jtimes => dir.join(format!("libcasadi_flat_map_n{n}.so")),
+        Formulation::Leibniz => dir.join(format!("libcasadi_leibniz_flat_map_n{n}.so")),
+    }
 }
 
 impl CasadiFlatMap {
-    /// Loads `DIR/libcasadi_flat_map_nN.so`; an error says which file or symbol is missing.
-    pub fn load(dir: &Path, n: usize) -> Result<Self> {
-        let path = library_path(dir, n);
+    /// Loads the library of `form` for n links from `dir`; an error says which file or symbol
+    /// is missing.
+    pub(crate) fn load(dir: &Path, form: Formulation, n: usize) -> Result<Self> {
+        let path = library_path(dir, form, n);
         ensure!(
             path.is_file(),
-            "{} not found: build it with `python3 python/bench/casadi_flat_map.py --out {} --n {n}`",
+            "{} not found: build it with `python3 python/bench/casadi_flat_map.py --out {} --n {n} --formulation {}`",
             path.display(),
-            dir.display()
+            dir.display(),
+            form.name()
         );
         let name = format!("flat_map_n{n}");
         // SAFETY: the library is CasADi's generated C, which runs no code when loaded; the
         // symbols are read with the signatures CasADi's code generator documents, and
         // `_int_size` is checked before anything passes a casadi_int.
         unsafe {
-            let lib = libloading::Library::new(&path).with_context(|| format!("cannot load {}", path.display()))?;
-            let sym = |s: &str| format!("{s}\0").into_bytes();
-            let int_size: libloading::Symbol<unsafe extern "C" fn() -> i32> = lib
-                .get(&sym(&format!("casadi_{name}_casadi_int_size")))
+            let lib = Library::open(&path)?;
+            // CasADi names this one after the C file's stem, the library's name without lib, .so
+            let stem = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("")
+                .trim_start_matches("lib");
+            let int_size: unsafe extern "C" fn() -> i32 = lib
+                .get(&format!("{stem}_casadi_int_size"))
                 .with_context(|| format!("{}: not a CasADi library for n = {n}", path.display()))?;
             ensure!(int_size() == 8, "{}: casadi_int is not 64-bit", path.display());
-            let eval: EvalFn = *lib.get::<EvalFn>(&sym(&name))?;
-            let work: WorkFn = *lib.get::<WorkFn>(&sym(&format!("{name}_work")))?;
-            let n_in: CountFn = *lib.get::<CountFn>(&sym(&format!("{name}_n_in")))?;
-            let n_out: CountFn = *lib.get::<CountFn>(&sym(&format!("{name}_n_out")))?;
+            let eval: EvalFn = lib.get(&name)?;
+            let work: WorkFn = lib.get(&format!("{name}_work"))?;
+            let n_in: CountFn = lib.get(&format!("{name}_n_in"))?;
+            let n_out: CountFn = lib.get(&format!("{name}_n_out"))?;
             ensure!(
                 n_in() == 4 && n_out() == OUTPUTS.len() as i64,
                 "{}: expected 4 inputs and 5 outputs",
@@ -80,6 +114,7 @@ impl CasadiFlatMap {
             );
             Ok(CasadiFlatMap {
                 n,
+                form,
                 eval,
                 iw: vec![0; i.max(0) as usize],
                 w: vec![0.0; w.max(0) as usize],
@@ -117,7 +152,7 @@ impl CasadiFlatMap {
     /// Checks CasADi's map against xynr's (the generic implementation) on every benchmark jet,
     /// to a relative 1e-8 (CasADi's expressions round differently), and returns the parameter
     /// vector the timing passes.
-    pub fn compare(&mut self, inp: &Inputs) -> Result<Vec<f64>> {
+    pub(crate) fn compare(&mut self, inp: &Inputs) -> Result<Vec<f64>> {
         let n = self.n;
         ensure!(
             inp.robot.n() == n,
@@ -128,27 +163,24 @@ impl CasadiFlatMap {
             self.arg_len <= 8 && self.res_len <= 8,
             "CasADi function wants more than 8 arguments"
         );
-        let r = &inp.robot;
-        let mut p: Vec<f64> = r.l().to_vec();
-        p.extend(
-            (0..n)
-                .flat_map(|i| (0..n).map(move |j| (i, j)))
-                .map(|(i, j)| r.lambda(i, j)),
-        );
-        p.push(r.g0());
-        let mut gm = select(r, Impl::Generic)?;
+        let p = inp.robot.param_vector();
+        let mut gm = select(&inp.robot, Impl::Generic)?;
         let mut fo = FlatOutput::new(n);
         let mut out = self.buffers();
         for (k, (cx, cy)) in inp.jets.iter().enumerate() {
             gm.flat_map_into(&inp.sigma, cx, cy, &mut fo)?;
             let status = self.call(&p, &inp.sigma, cx, cy, &mut out);
-            ensure!(status == 0, "CasADi flat map n = {n} returned {status} on jet {k}");
+            let form = self.form.name();
+            ensure!(
+                status == 0,
+                "CasADi ({form}) flat map n = {n} returned {status} on jet {k}"
+            );
             let want: [&[f64]; 5] = [&fo.q, &fo.qd, &fo.a, &fo.thdd, &fo.lrap];
             for ((name, got), want) in OUTPUTS.iter().zip(&out).zip(want) {
                 for (i, (g, w)) in got.iter().zip(want).enumerate() {
                     let d = (g - w).abs() / 1f64.max(w.abs());
                     if !(d <= 1e-8) {
-                        bail!("CasADi flat map n = {n}, jet {k}: {name}[{i}] = {g:e}, xynr {w:e}: not the same map");
+                        bail!("CasADi ({form}) flat map n = {n}, jet {k}: {name}[{i}] = {g:e}, xynr {w:e}: not the same map");
                     }
                 }
             }
@@ -157,7 +189,7 @@ impl CasadiFlatMap {
     }
 
     /// Mean ns per call over the benchmark jets, `reps` passes (the loop of `Raw::time`).
-    pub fn time(&mut self, p: &[f64], inp: &Inputs, reps: usize) -> f64 {
+    pub(crate) fn time(&mut self, p: &[f64], inp: &Inputs, reps: usize) -> f64 {
         let mut out = self.buffers();
         let t = Instant::now();
         for _ in 0..reps {

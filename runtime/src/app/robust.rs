@@ -20,7 +20,8 @@
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::scenario::Scenario;
 use crate::error::XynrError;
-use crate::maps::specialised::Impl;
+use crate::error::{InputError, SimError};
+use crate::maps::Impl;
 use crate::model::plant::ChainPlant;
 use crate::sim::perturb::{splitmix64, unit, Perturbation, Pulse};
 use crate::sim::simulate::{track_with, Method, TrackConfig};
@@ -131,13 +132,16 @@ impl Spec {
     pub fn for_scenario(sc: &Scenario, quick: bool) -> crate::error::Result<Spec> {
         let mut s = Spec::defaults(quick);
         let Some(table) = &sc.robust else { return Ok(s) };
-        let raw: RawRobust = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| XynrError::InvalidParameter {
+        let raw: RawRobust = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| InputError::InvalidParameter {
             field: "robust".into(),
             message: format!("{}; the keys are threshold, points, quick_points, mass, com, inertia, hinge, noise, noise_repetitions, lag, delay, period, push, push_repetitions", e.message().trim()),
         })?;
-        let inv = |field: &str, message: String| XynrError::InvalidParameter {
-            field: format!("robust.{field}"),
-            message,
+        let inv = |field: &str, message: String| {
+            InputError::InvalidParameter {
+                field: format!("robust.{field}"),
+                message,
+            }
+            .into()
         };
         if let Some(t) = raw.threshold {
             if !(t.is_finite() && t > 0.0) {
@@ -270,7 +274,7 @@ impl Outcome {
 }
 
 /// The seed of repetition `rep` of criterion `c` under the sweep seed `seed`.
-pub fn trial_seed(seed: u64, c: Criterion, rep: usize) -> u64 {
+fn trial_seed(seed: u64, c: Criterion, rep: usize) -> u64 {
     splitmix64(seed ^ splitmix64(((c as u64) << 32) ^ rep as u64))
 }
 
@@ -321,7 +325,7 @@ pub fn trials(sc: &Scenario, spec: &Spec, seed: u64) -> Vec<Trial> {
 /// The reference torque of joint j for the pushes: the gravity torque g0 S_j of the links it
 /// carries held horizontal (S_j = Σ_k m_k l_jk), or without gravity M_jj · 1 rad/s² (the torque
 /// that gives the links beyond it, alone, an angular acceleration of 1 rad/s²).
-pub fn reference_torque(plant: &ChainPlant, j: usize) -> f64 {
+fn reference_torque(plant: &ChainPlant, j: usize) -> f64 {
     if plant.g0() != 0.0 {
         plant.g0().abs() * plant.first_moment(j)
     } else {
@@ -337,13 +341,14 @@ pub fn pulses(resolved: &Resolved, value: f64, seed: u64) -> crate::error::Resul
     let (sc, duration) = (&resolved.scenario, resolved.duration());
     let (lo, hi) = (1.0, duration - 4.0);
     if hi - lo < 2.0 {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "plan.duration".into(),
             message: format!(
                 "the pushes criterion places three pulses 1 s apart in [1 s, T - 4 s] and needs T >= 7 s, got T = {} s",
                 duration
             ),
-        });
+        }
+        .into());
     }
     let plant = ChainPlant::from_robot(&sc.robot);
     let mut h = seed;
@@ -389,9 +394,12 @@ pub fn perturbation(resolved: &Resolved, trial: &Trial) -> crate::error::Result<
         Criterion::Model => {
             let mut links = sc.robot.links().to_vec();
             let mut spacing = sc.robot.l().to_vec();
-            let bad = || XynrError::InvalidParameter {
-                field: "robust".into(),
-                message: format!("unknown model parameter {}", trial.parameter),
+            let bad = || {
+                InputError::InvalidParameter {
+                    field: "robust".into(),
+                    message: format!("unknown model parameter {}", trial.parameter),
+                }
+                .into()
             };
             if let Some(rest) = trial.parameter.strip_prefix("hinge") {
                 let j: usize = rest.parse().map_err(|_| bad())?;
@@ -433,7 +441,7 @@ pub fn perturbation(resolved: &Resolved, trial: &Trial) -> crate::error::Result<
 
 /// Runs one trial. Never panics and never fails: a numerical failure, a stop, or even a panic
 /// inside the loop is a failed trial with its reason.
-pub fn run_trial(resolved: &Resolved, cfg: &TrackConfig, spec: &Spec, trial: &Trial) -> Outcome {
+fn run_trial(resolved: &Resolved, cfg: &TrackConfig, spec: &Spec, trial: &Trial) -> Outcome {
     let (sc, plan) = (&resolved.scenario, &resolved.plan);
     let run = || -> (f64, f64, Option<String>) {
         let p = match perturbation(resolved, trial) {
@@ -449,7 +457,9 @@ pub fn run_trial(resolved: &Resolved, cfg: &TrackConfig, spec: &Spec, trial: &Tr
         });
         let stop = match r {
             Ok(_) => None,
-            Err(XynrError::SimulationStopped { time, source }) => Some(format!("stopped at t = {time:.4} s: {source}")),
+            Err(XynrError::Sim(SimError::SimulationStopped { time, source })) => {
+                Some(format!("stopped at t = {time:.4} s: {source}"))
+            }
             Err(e) => Some(format!("failed: {e}")),
         };
         (last, if last.is_nan() && max == 0.0 { f64::NAN } else { max }, stop)
@@ -508,7 +518,7 @@ pub fn prepare(sc: &Scenario) -> Result<Resolved> {
 
 /// Most worker threads anyone may ask for: beyond this a `--threads` value is a mistake, not a
 /// machine (the sweep uses at most one per core anyway, see [`worker_threads`]).
-pub const MAX_THREADS: usize = 1024;
+const MAX_THREADS: usize = 1024;
 
 /// The worker threads for `trials` trials when `--threads` asks for `asked` (0: one per core):
 /// never more than the machine's cores or the trials, so that an absurd request cannot start
@@ -621,7 +631,7 @@ pub fn score_lines(scores: &[Score]) -> Vec<String> {
 }
 
 /// The CSV header of `NAME-robust.csv`.
-pub const CSV_HEADER: &str = "criterion,parameter,value,repetition,success,final_error,max_error,stop_reason";
+const CSV_HEADER: &str = "criterion,parameter,value,repetition,success,final_error,max_error,stop_reason";
 
 /// An error figure for the CSV: empty when there is none (never "NaN" or "inf").
 fn cell(v: f64) -> String {

@@ -4,8 +4,9 @@
 //! and why.
 
 use crate::app::resolve::Resolved;
+use crate::error::{FileError, InputError, SimError};
 use crate::error::{Result, XynrError};
-use crate::maps::specialised::Impl;
+use crate::maps::Impl;
 use crate::model::force::CartesianForce;
 use crate::model::plant::ChainPlant;
 use crate::model::state::Layout;
@@ -217,13 +218,13 @@ pub fn csv_header(n: usize) -> String {
 
 /// The bound on a run's projected CSV size unless raised (`xynr run --max-csv-gb`), in bytes:
 /// 1 GB, a thousand times the paper's runs, so only a dt far finer than the output needs hits it.
-pub const CSV_LIMIT_BYTES: f64 = 1e9;
+pub(crate) const CSV_LIMIT_BYTES: f64 = 1e9;
 
 /// Bytes per CSV field as written (`{:?}` of an f64 and its comma): 19.2 on the paper's runs.
 const BYTES_PER_FIELD: f64 = 20.0;
 
 /// The rows a run of `resolved` writes when it finishes: every `sim.csv_every`-th step and the last.
-pub fn csv_rows(resolved: &Resolved) -> u64 {
+pub(crate) fn csv_rows(resolved: &Resolved) -> u64 {
     let sc = &resolved.scenario;
     let steps = (resolved.duration() / sc.dt).round().max(1.0) as u64;
     let every = sc.csv_every as u64;
@@ -231,17 +232,17 @@ pub fn csv_rows(resolved: &Resolved) -> u64 {
 }
 
 /// The projected size of a finished run's CSV (bytes): rows × columns × bytes per field.
-pub fn projected_csv_bytes(resolved: &Resolved) -> f64 {
+pub(crate) fn projected_csv_bytes(resolved: &Resolved) -> f64 {
     let columns = csv_header(resolved.n()).split(',').count() as f64;
     csv_rows(resolved) as f64 * columns * BYTES_PER_FIELD
 }
 
 /// Refuses, before the run, a CSV projected above `limit` bytes, naming the fields that set it.
-pub fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
+pub(crate) fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
     let sc = &resolved.scenario;
     let bytes = projected_csv_bytes(resolved);
     if bytes > limit {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "sim.dt".into(),
             message: format!(
                 "the CSV would hold {} rows, about {:.1} GB, above the {:.1} GB bound: raise sim.csv_every (now {}) to write every k-th step, or a larger sim.dt (now {:e} s); or raise the bound with --max-csv-gb",
@@ -251,7 +252,7 @@ pub fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
                 sc.csv_every,
                 sc.dt
             ),
-        });
+        }.into());
     }
     Ok(())
 }
@@ -259,25 +260,25 @@ pub fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
 /// The predicted rounding floor (m) above which `xynr run` refuses to integrate: a run collects
 /// 10–100 times the floor ([`crate::sim::amplification`]), so above 1 m it cannot come within
 /// anything like its [`RESIDUAL_TOLERANCE`] of the plan, and the minutes it would take are lost.
-pub const HOPELESS_FLOOR: f64 = 1.0;
+const HOPELESS_FLOOR: f64 = 1.0;
 
 /// Refuses, before the run, a closed loop whose predicted rounding floor (one ulp of one state
 /// component carried through the designed error dynamics) is above [`HOPELESS_FLOOR`], with
 /// the floor and the fix. A floor that cannot be computed refuses nothing: the run's own
 /// self-check still judges it.
-pub fn check_floor(resolved: &Resolved) -> Result<()> {
+pub(crate) fn check_floor(resolved: &Resolved) -> Result<()> {
     let poles = &resolved.tracking.poles;
     let Ok(amp) = crate::sim::amplification::ulp_amplification(&resolved.scenario.robot, &resolved.plan, poles) else {
         return Ok(());
     };
     if amp.deviation > HOPELESS_FLOOR {
-        return Err(XynrError::InvalidParameter {
+        return Err(InputError::InvalidParameter {
             field: "track.poles".into(),
             message: format!(
                 "with poles {poles:?} the predicted rounding floor is {:.1e} m (one ulp of {} at t = {:.4} s moves CP_n that far in the exact closed loop), so the run cannot meet its {:.0e} m self-check: use faster poles with a sim.dt that resolves them (`xynr check` prints the floor for poles scaled x2.5, x5 and x10; track.poles = \"auto\" picks them), or run anyway with --ignore-floor",
                 amp.deviation, amp.component, amp.time, RESIDUAL_TOLERANCE
             ),
-        });
+        }.into());
     }
     Ok(())
 }
@@ -305,10 +306,10 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
             plan.sigma()[i] * feas.min_lrap[i].0
         })
         .collect();
-    let io = |e: std::io::Error| XynrError::Io {
-        what: "the run's CSV".into(),
+    let io = |source: std::io::Error| FileError::Stream {
+        what: "the run's CSV",
         action: "write",
-        message: e.to_string(),
+        source,
     };
     writeln!(csv, "{}", csv_header(n)).map_err(io)?;
     let mut force = CartesianForce::new(ChainPlant::from_robot(&sc.robot), None)?;
@@ -360,7 +361,7 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
             Some(prev) => sc.base.inverse_near(p, prev),
             None => sc.base.inverse(p),
         }
-        .map_err(|e| XynrError::InvalidParameter {
+        .map_err(|e| InputError::InvalidParameter {
             field: "robot.base".into(),
             message: format!("the base point leaves the workspace at t = {}: {e}", s.t),
         })?;
@@ -381,7 +382,7 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
     }
     match result {
         Ok(_) => writeln!(csv, "{}", summary.footer()).map_err(io)?,
-        Err(XynrError::SimulationStopped { time, source }) => {
+        Err(XynrError::Sim(SimError::SimulationStopped { time, source })) => {
             summary.stopped = Some((time, source.to_string()));
             writeln!(csv, "{}", summary.footer()).map_err(io)?;
             writeln!(csv, "# stopped at t = {time}: {source}").map_err(io)?;
@@ -393,7 +394,7 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
 }
 
 /// "base, angle, accel" deviation figures, or "– (off path)".
-pub fn deviation_text(d: &Option<Deviation>) -> String {
+pub(crate) fn deviation_text(d: &Option<Deviation>) -> String {
     match d {
         Some(d) => format!("{:.2e}, {:.2e}, {:.2e}", d.base, d.angle, d.accel),
         None => "– (starts off path)".to_string(),

@@ -14,6 +14,7 @@
 //! Lagrangian terms, valid for any chain, so the plant built on them stays an independent check
 //! of the flat maps and the controller (which share no code with this module).
 
+use crate::error::{InputError, MapError};
 use crate::error::{Result, XynrError};
 use crate::model::robot::PassiveLink;
 use nalgebra::{Cholesky, DMatrix, DVector, Dim, Dyn, Matrix, OMatrix, SMatrix, SVector, StorageMut, U2};
@@ -75,7 +76,7 @@ impl Coefficients {
 /// The terms of Eq. (10) at one passive state (θ, θ̇), in buffers allocated once:
 /// D_u θ̈ + N_u + g_u + D_auᵀ (ẍ0, ÿ0) = 0.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Eq10 {
+pub(crate) struct Eq10 {
     /// D_u = [M_ik cos(θ_i − θ_k)], n × n. After [`Eq10::solve`] it holds the Cholesky factor
     /// (lower triangle) instead, until the next [`Eq10::assemble`].
     pub du: DMatrix<f64>,
@@ -92,7 +93,7 @@ pub struct Eq10 {
 
 impl Eq10 {
     /// Zeroed buffers for n links.
-    pub fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize) -> Self {
         Eq10 {
             du: DMatrix::zeros(n, n),
             nu: DVector::zeros(n),
@@ -104,7 +105,7 @@ impl Eq10 {
     }
 
     /// Number of links n.
-    pub fn n(&self) -> usize {
+    pub(crate) fn n(&self) -> usize {
         self.nu.len()
     }
 
@@ -141,28 +142,30 @@ impl Eq10 {
             .into_iter()
             .find(|&(_, got)| got != n)
             .unwrap_or(("Eq. (10) buffers", n));
-        XynrError::WrongLength {
+        InputError::WrongLength {
             what,
             expected: n,
             got,
             n: None,
         }
+        .into()
     }
 
     /// Fills every term of Eq. (10) for the chain `c` under gravity `g0` at (θ, θ̇). One
     /// `sin_cos` per link: c_ik and s_ik come from the angle-difference identities, which keep
     /// D_u exactly symmetric and N_u's s_ik exactly antisymmetric. Checks lengths only (no
     /// finiteness: the callers check their own inputs and outputs); never allocates.
-    pub fn assemble(&mut self, c: &Coefficients, g0: f64, theta: &[f64], theta_dot: &[f64]) -> Result<()> {
+    pub(crate) fn assemble(&mut self, c: &Coefficients, g0: f64, theta: &[f64], theta_dot: &[f64]) -> Result<()> {
         let n = self.n();
         self.check_shapes()?;
         if c.m.shape() != (n, n) {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what: "Eq. (10) coefficients M",
                 expected: n,
                 got: c.m.nrows(),
                 n: None,
-            });
+            }
+            .into());
         }
         if c.n() != n || theta.len() != n || theta_dot.len() != n {
             let (what, got) = if c.n() != n {
@@ -172,12 +175,13 @@ impl Eq10 {
             } else {
                 ("theta_dot", theta_dot.len())
             };
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what,
                 expected: n,
                 got,
                 n: None,
-            });
+            }
+            .into());
         }
         self.fill(c, g0, theta, theta_dot);
         Ok(())
@@ -232,7 +236,8 @@ impl Eq10 {
     /// For n <= 4 the factorisation runs on a fixed-size copy (`SMatrix<f64, N, N>`), which the
     /// compiler unrolls; the dynamic `DMatrix` path costs about 3x the instructions at n = 2
     /// (BENCHMARKS.md). Both are the same nalgebra algorithm and give the same L.
-    pub fn solve<C: Dim, S: StorageMut<f64, Dyn, C>>(
+    #[cfg(test)]
+    pub(crate) fn solve<C: Dim, S: StorageMut<f64, Dyn, C>>(
         &mut self,
         what: &'static str,
         b: &mut Matrix<f64, Dyn, C, S>,
@@ -240,12 +245,13 @@ impl Eq10 {
         let n = self.n();
         self.check_shapes()?;
         if b.nrows() != n {
-            return Err(XynrError::WrongLength {
+            return Err(InputError::WrongLength {
                 what,
                 expected: n,
                 got: b.nrows(),
                 n: None,
-            });
+            }
+            .into());
         }
         self.factor_solve(what, b)
     }
@@ -265,7 +271,7 @@ impl Eq10 {
             _ => solve_dynamic(&mut self.du, b),
         };
         match bad {
-            Some(row) => Err(XynrError::NotPositiveDefinite { what, row }),
+            Some(row) => Err(MapError::NotPositiveDefinite { what, row }.into()),
             None => Ok(()),
         }
     }

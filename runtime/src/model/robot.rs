@@ -1,11 +1,11 @@
 //! The passive chain's physical data and the derived hinge geometry l_i and lambda_ij (Eqs. 12-13, docs/math.md).
 
-use crate::error::{Result, XynrError};
+use crate::error::InputError;
 use crate::validate::field_positive;
 
 /// Relative tolerance of the centre-of-percussion hinge check. Scenario files carry values such
 /// as 0.6666666666666666, which are exact to ~1e-16; 1e-9 accepts them and rejects real mistakes.
-pub const HINGE_REL_TOL: f64 = 1e-9;
+const HINGE_REL_TOL: f64 = 1e-9;
 
 /// Physical data of one passive link.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,16 +56,16 @@ pub struct Robot {
 
 impl Robot {
     /// Validates the links (finite, positive, hinged at centres of percussion) and derives l, lambda.
-    pub fn new(links: Vec<PassiveLink>, g0: f64) -> Result<Self> {
+    pub fn new(links: Vec<PassiveLink>, g0: f64) -> std::result::Result<Self, InputError> {
         let n = links.len();
         if n == 0 {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "robot.passive".into(),
                 message: "needs at least one passive link (n >= 1)".into(),
             });
         }
         if !g0.is_finite() {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "robot.gravity".into(),
                 message: format!("must be a finite number, got {g0}"),
             });
@@ -81,7 +81,7 @@ impl Robot {
                 Some(s) => {
                     field_positive(&format!("robot.passive[{k}].length"), s)?;
                     if s <= link.com {
-                        return Err(XynrError::InvalidParameter {
+                        return Err(InputError::InvalidParameter {
                             field: format!("robot.passive[{k}].com"),
                             message: format!(
                                 "the centre of mass ({}) must lie closer to the joint than the joint spacing ({s})",
@@ -93,7 +93,7 @@ impl Robot {
                     let rhs = link.mass * link.com * s;
                     let rel = (lhs - rhs).abs() / lhs.abs().max(rhs.abs());
                     if rel > HINGE_REL_TOL {
-                        return Err(XynrError::HingeViolated {
+                        return Err(InputError::HingeViolated {
                             link: k + 1,
                             lhs,
                             rhs,
@@ -137,7 +137,7 @@ impl Robot {
         let total_mass: f64 = links.iter().map(|k| k.mass).sum();
         let max_inertia = links.iter().map(|k| k.inertia).fold(0.0f64, f64::max);
         if !(max_inertia + total_mass * longest * longest).is_finite() {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "robot.passive".into(),
                 message: "the chain's inertia coefficients overflow f64; masses, lengths and inertias must be of physical size".into(),
             });
@@ -146,7 +146,7 @@ impl Robot {
         // still give non-finite geometry: reject it here rather than hand NaN to the maps.
         for (k, &lk) in l.iter().enumerate() {
             if !(lk.is_finite() && lk > 0.0) {
-                return Err(XynrError::InvalidParameter {
+                return Err(InputError::InvalidParameter {
                     field: format!("robot.passive[{k}]"),
                     message: format!(
                         "the derived joint spacing is {lk}; mass, com and inertia must be of physical size"
@@ -155,7 +155,7 @@ impl Robot {
             }
         }
         if let Some(i) = lambda.iter().position(|v| !v.is_finite()) {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: format!("robot.passive[{}]", i / n),
                 message: "the derived lambda is not finite; mass, com and inertia must be of physical size".into(),
             });
@@ -189,8 +189,14 @@ impl Robot {
     pub fn g0(&self) -> f64 {
         self.g0
     }
+    /// The parameters as one vector, [l_1..l_n, λ_ij row-major (n × n), g0]: the memory layout of
+    /// the emitted C's `xynr_nN_params` struct, and the parameter input of the CasADi flat map
+    /// `python/bench/casadi_flat_map.py` builds.
+    pub fn param_vector(&self) -> Vec<f64> {
+        [&self.l[..], &self.lambda[..], &[self.g0]].concat()
+    }
     /// Same chain with another gravity.
-    pub fn with_gravity(&self, g0: f64) -> Result<Self> {
+    pub fn with_gravity(&self, g0: f64) -> std::result::Result<Self, InputError> {
         Robot::new(self.links.clone(), g0)
     }
 }

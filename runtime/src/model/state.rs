@@ -7,7 +7,7 @@
 //! vectors goes through [`Layout`] (index arithmetic, free on the hot path) or through the
 //! checked views [`StateView`] and [`StateViewMut`].
 
-use crate::error::{Result, XynrError};
+use crate::error::InputError;
 use core::ops::Range;
 
 /// Offsets of the named parts for n passive links.
@@ -80,22 +80,22 @@ impl Layout {
     }
 
     /// A checked view of a plant state (length 2n + 4) or an extended state (length 4n + 4).
-    pub fn view(self, s: &[f64]) -> Result<StateView<'_>> {
+    pub fn view(self, s: &[f64]) -> std::result::Result<StateView<'_>, InputError> {
         self.check(s.len())?;
         Ok(StateView { layout: self, s })
     }
 
     /// Mutable twin of [`Layout::view`].
-    pub fn view_mut(self, s: &mut [f64]) -> Result<StateViewMut<'_>> {
+    pub fn view_mut(self, s: &mut [f64]) -> std::result::Result<StateViewMut<'_>, InputError> {
         self.check(s.len())?;
         Ok(StateViewMut { layout: self, s })
     }
 
-    fn check(self, len: usize) -> Result<()> {
+    fn check(self, len: usize) -> std::result::Result<(), InputError> {
         if len == self.plant_len() || len == self.extended_len() {
             Ok(())
         } else {
-            Err(XynrError::WrongLength {
+            Err(InputError::WrongLength {
                 what: "state (plant 2n+4 or extended 4n+4)",
                 n: Some(self.n),
                 expected: self.extended_len(),
@@ -194,7 +194,7 @@ mod tests {
         let e = l.view(&[0.0; 11]).unwrap_err();
         assert_eq!(
             e,
-            XynrError::WrongLength {
+            InputError::WrongLength {
                 what: "state (plant 2n+4 or extended 4n+4)",
                 n: Some(3),
                 expected: 16,

@@ -36,7 +36,8 @@
 //! - **model mismatch**: the plant is built from other link data; nothing else changes.
 
 use super::Loop;
-use crate::error::{Result, XynrError};
+use crate::error::InputError;
+use crate::error::Result;
 use crate::maps::FlatOutput;
 use crate::model::plant::ChainPlant;
 use crate::model::robot::{PassiveLink, Robot};
@@ -91,9 +92,12 @@ pub struct Perturbation {
 impl Perturbation {
     /// Checks the values (finite, non-negative, pulses on existing joints, plant of n links).
     pub fn validate(&self, n: usize) -> Result<()> {
-        let bad = |field: &str, message: String| XynrError::InvalidParameter {
-            field: format!("perturbation.{field}"),
-            message,
+        let bad = |field: &str, message: String| {
+            InputError::InvalidParameter {
+                field: format!("perturbation.{field}"),
+                message,
+            }
+            .into()
         };
         for (field, v) in [
             ("noise_sigma", self.noise_sigma),
@@ -148,7 +152,7 @@ impl Perturbation {
 
 /// splitmix64: a fast, well-mixed 64-bit hash (Steele, Lea and Flood 2014); the sweep derives
 /// every seed and draw from it, so results depend on the seed and the indices only.
-pub fn splitmix64(x: u64) -> u64 {
+pub(crate) fn splitmix64(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -156,12 +160,12 @@ pub fn splitmix64(x: u64) -> u64 {
 }
 
 /// A uniform number in (0, 1) from a hash value (53 bits, never 0 or 1).
-pub fn unit(h: u64) -> f64 {
+pub(crate) fn unit(h: u64) -> f64 {
     ((h >> 11) as f64 + 0.5) / (1u64 << 53) as f64
 }
 
 /// A standard Gaussian draw for (seed, index, component), by Box–Muller on two hashed uniforms.
-pub fn gauss(seed: u64, index: u64, component: u64) -> f64 {
+fn gauss(seed: u64, index: u64, component: u64) -> f64 {
     let h = splitmix64(seed ^ splitmix64(index ^ splitmix64(component.wrapping_add(0x5EED))));
     let (u1, u2) = (unit(h), unit(splitmix64(h)));
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
@@ -406,13 +410,13 @@ impl Loop<'_> {
             let th = Layout::new(n).theta_at(i + 1);
             let c = (sig.flat.q[th] - sig.meas[th]).cos();
             if c.is_nan() || c <= 0.0 {
-                return Err(XynrError::InvalidParameter {
+                return Err(InputError::InvalidParameter {
                     field: "perturbation.period".into(),
                     message: format!(
                         "link {} is now on the other branch than the plan (its LRAP acceleration has the opposite sign), so the sampled controller cannot follow the plan; use a shorter period",
                         i + 1
                     ),
-                });
+                }.into());
             }
         }
         let a_mid = sig.flat.a;
@@ -512,10 +516,11 @@ impl Loop<'_> {
     /// and the simulated plant with the pushes' generalized force.
     pub(super) fn rhs_perturbed(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<([f64; 2], [f64; 2])> {
         let Some(mut sig) = self.signal.take() else {
-            return Err(XynrError::InvalidParameter {
+            return Err(InputError::InvalidParameter {
                 field: "perturbation".into(),
                 message: "no signal path".into(),
-            });
+            }
+            .into());
         };
         let r = self.rhs_signal(&mut sig, t, y, dy);
         self.signal = Some(sig);
@@ -558,6 +563,7 @@ impl Loop<'_> {
 mod tests {
     use super::*;
     use crate::app::scenario::Scenario;
+    use crate::error::XynrError;
     use crate::sim::simulate::{track, track_with, Sample, TrackConfig};
 
     fn scenario(text: &str) -> (Scenario, crate::plan::planner::Plan, TrackConfig) {

@@ -12,7 +12,7 @@ pub mod robust;
 pub mod run;
 
 use crate::app::scenario::Scenario;
-use crate::maps::specialised::Impl;
+use crate::maps::Impl;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fs;
@@ -20,8 +20,7 @@ use std::path::Path;
 
 /// Reads and validates the scenario file `file`.
 pub fn load(file: &Path) -> Result<Scenario> {
-    let text = fs::read_to_string(file).with_context(|| format!("cannot read scenario {}", file.display()))?;
-    Ok(Scenario::parse(&file.display().to_string(), &text)?)
+    Ok(Scenario::from_file(file)?)
 }
 
 /// Resolves `sc` ([`crate::app::resolve`]) with the optimiser's progress line on stderr, shown

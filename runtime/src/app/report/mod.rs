@@ -6,14 +6,14 @@
 
 pub mod compare;
 pub mod figures;
-pub mod geometry;
+pub(crate) mod geometry;
 pub mod gif;
-pub mod html;
+pub(crate) mod html;
 pub mod margins;
 pub mod plot;
-pub mod robust;
+pub(crate) mod robust;
 pub mod strobe;
-pub mod trace;
+pub(crate) mod trace;
 
 use crate::app::resolve::Resolved;
 use crate::app::run::Summary;
@@ -21,10 +21,11 @@ use anyhow::{Context, Result};
 use std::path::Path;
 use std::sync::Once;
 
+pub use geometry::Geometry;
 pub use trace::Trace;
 
 /// Drawing steps per run (each time figure, each stroboscopic view, the animation), for progress bars.
-pub const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 2;
+const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 2;
 
 /// Drawing steps of a run of `sc`: [`STEPS`], and the plan comparison when the plan is optimised.
 pub fn steps(sc: &crate::app::scenario::Scenario) -> usize {
