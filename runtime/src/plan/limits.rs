@@ -219,7 +219,7 @@ impl<'a> LimitCheck<'a> {
     /// Checks every limit along the whole plan. Samples (as the ζ check does), refines each
     /// sampled peak above 90 % of its bound by golden-section search over its two neighbouring
     /// intervals, and when a peak exceeds the bound bisects to the first crossing (to 1e-10 s).
-    /// Returns each limit's peak usage, or [`XynrError::LimitViolated`] at the earliest violation.
+    /// Returns each limit's peak usage, or [`PlanError::LimitViolated`](crate::PlanError::LimitViolated) at the earliest violation.
     pub fn check(&mut self, plan: &Plan, maps: &mut Generic) -> Result<Vec<Usage>> {
         let m = self.channels.len();
         if m == 0 {

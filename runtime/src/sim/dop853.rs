@@ -702,7 +702,7 @@ impl Dop853 {
     /// Advances by one accepted step, never past `t_max` (it lands on `t_max` exactly when the
     /// remaining span is within one step). Rejected trials (error too large, a non-finite stage,
     /// or a right-hand side error) shrink the step; below the floor it fails with
-    /// [`XynrError::StepSizeUnderflow`] and the state stays at the last accepted point.
+    /// [`SimError::StepSizeUnderflow`](crate::SimError::StepSizeUnderflow) and the state stays at the last accepted point.
     pub fn step<F>(&mut self, f: &mut F, t_max: f64) -> Result<()>
     where
         F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,

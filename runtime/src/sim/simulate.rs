@@ -54,7 +54,7 @@ impl Default for StopLimits {
 /// The most fixed steps one closed-loop run may take (a run of 1e8 RK4 steps is already hours).
 pub const MAX_STEPS: f64 = 1e8;
 
-/// The adaptive method's step budget per output row (`sim.dt`); see [`XynrError::StepBudget`].
+/// The adaptive method's step budget per output row (`sim.dt`); see [`SimError::StepBudget`](crate::SimError::StepBudget).
 pub(crate) const STEP_BUDGET_PER_ROW: f64 = 100.0;
 
 /// Default relative tolerance of the adaptive integrator (`sim.rtol`): see docs/simulation.md
@@ -436,7 +436,7 @@ fn reset_value(nominal_zeta0: f64, threshold: f64) -> f64 {
 
 /// Runs the closed loop from `start` (plant state 2n+4 and controller state 2n) over the plan,
 /// calling `sink` at every multiple of `cfg.dt` from t = 0 to t = T. On a singularity it stops
-/// with [`XynrError::SimulationStopped`] at that time (located inside the step for the adaptive
+/// with [`SimError::SimulationStopped`](crate::SimError::SimulationStopped) at that time (located inside the step for the adaptive
 /// method); every sample before it has reached `sink`. Returns the number of samples.
 pub fn track(
     robot: &Robot,
