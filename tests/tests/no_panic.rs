@@ -375,8 +375,8 @@ fn check(what: &str, v: &[f64]) -> TestResult {
     Ok(())
 }
 
-/// The error's message must render (Display must not panic either) and say something.
-fn check_err(e: &XynrError) -> TestResult {
+/// The error's message (of any layer) must render (Display must not panic either) and say something.
+fn check_err(e: &dyn std::error::Error) -> TestResult {
     prop_assert!(!e.to_string().is_empty());
     Ok(())
 }
@@ -423,7 +423,7 @@ proptest! {
                     Ok(())
                 })?;
             }
-            Err(e) => check_err(&e.into())?,
+            Err(e) => check_err(&e)?,
         }
     }
 }

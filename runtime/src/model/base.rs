@@ -14,8 +14,8 @@
 //! Keeping joint angles continuous along a trajectory is the caller's job; [`Base::inverse_near`]
 //! helps by choosing the 2π-representative (and, for RP, the sign) closest to a previous solution.
 
-use crate::error::MapError;
 use crate::error::Result;
+use crate::error::{InputError, MapError};
 use crate::validate::{check_finite, check_output, field_positive};
 use nalgebra::{Matrix2, Vector2};
 use num_dual::DualNum;
@@ -67,8 +67,8 @@ fn finite_joints(q: [f64; 2]) -> Result<[f64; 2]> {
 /// below which the Jacobian counts as singular: joint rates would exceed 1e10 x the Cartesian ones.
 const SINGULAR_TOL: f64 = 1e-10;
 
-fn finite2(what: &'static str, v: [f64; 2]) -> Result<()> {
-    Ok(check_finite(what, &v)?)
+fn finite2(what: &'static str, v: [f64; 2]) -> std::result::Result<(), InputError> {
+    check_finite(what, &v)
 }
 
 /// The representative of angle `a` (mod 2π) closest to `reference`.
@@ -83,12 +83,12 @@ fn finite_out(what: &'static str, v: Vector2<f64>) -> Result<[f64; 2]> {
 
 impl Base {
     /// A base with its shoulder / slide origin at (0, 0).
-    pub fn new(kind: BaseKind) -> Result<Self> {
+    pub fn new(kind: BaseKind) -> std::result::Result<Self, InputError> {
         Self::with_origin(kind, [0.0, 0.0])
     }
 
     /// A base with its shoulder / slide origin at `origin`.
-    pub fn with_origin(kind: BaseKind, origin: [f64; 2]) -> Result<Self> {
+    pub fn with_origin(kind: BaseKind, origin: [f64; 2]) -> std::result::Result<Self, InputError> {
         match kind {
             BaseKind::RR { a1, a2, .. } => {
                 field_positive("base.a1", a1)?;
