@@ -107,7 +107,7 @@ fn input_source(i: Input) -> TokenStream {
 }
 
 /// The parameter a given input comes from.
-fn input_param(i: Input) -> &'static str {
+pub(crate) fn input_param(i: Input) -> &'static str {
     match i {
         Input::L(_) | Input::Lambda(..) | Input::G0 => "p",
         Input::Sigma(_) => "sigma",

@@ -38,25 +38,28 @@ pub fn status_code(kind: GuardKind, link: usize) -> i32 {
     }
 }
 
-/// The emitted pair of one module.
+/// An emitted header and source pair: one module's functions (`xynr_nN`) or its on-board
+/// tracker (`xynr_nN_tracker`, [`crate::emit_tracker::c_tracker`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct CModule {
     /// Number of passive links.
     pub n: usize,
-    /// `xynr_nN.h`.
+    /// The file names without extension: `xynr_nN` or `xynr_nN_tracker`.
+    pub stem: String,
+    /// `STEM.h`.
     pub header: String,
-    /// `xynr_nN.c`.
+    /// `STEM.c`.
     pub source: String,
 }
 
 impl CModule {
     /// The header's file name.
     pub fn header_name(&self) -> String {
-        format!("xynr_n{}.h", self.n)
+        format!("{}.h", self.stem)
     }
     /// The source's file name.
     pub fn source_name(&self) -> String {
-        format!("xynr_n{}.c", self.n)
+        format!("{}.c", self.stem)
     }
 }
 
@@ -99,17 +102,13 @@ fn input_source(i: Input) -> String {
     }
 }
 
+/// The parameter an input comes from: the Rust's, but for the reference, which C passes as two
+/// arrays.
 fn input_param(i: Input) -> &'static str {
     match i {
-        Input::L(_) | Input::Lambda(..) | Input::G0 => "p",
-        Input::Sigma(_) => "sigma",
-        Input::Cx(_) => "cx",
-        Input::Cy(_) => "cy",
-        Input::State(_) => "state",
-        Input::U(_) => "u",
         Input::Ref(0, _) => "ref_x",
         Input::Ref(..) => "ref_y",
-        Input::Gain(_) => "gains",
+        _ => crate::emit::input_param(i),
     }
 }
 
@@ -549,6 +548,7 @@ const char *{m}_status_name(int status)
     h.push_str(&format!("\n#ifdef __cplusplus\n}}\n#endif\n\n#endif /* {u}_H */\n"));
     CModule {
         n,
+        stem: m,
         header: h,
         source: c,
     }

@@ -7,32 +7,12 @@
 //! Templates rather than a lowered program: what differs between n is only the array sizes and
 //! the names; the arithmetic that depends on n is the module's own `track_step`.
 
+use crate::emit_c::CModule;
+
 /// The plan header's file name (one for every n).
 pub const PLAN_HEADER: &str = "xynr_plan.h";
 /// The plan source's file name.
 pub const PLAN_SOURCE: &str = "xynr_plan.c";
-
-/// The tracker pair of one module.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct CTracker {
-    /// Number of passive links.
-    pub n: usize,
-    /// `xynr_nN_tracker.h`.
-    pub header: String,
-    /// `xynr_nN_tracker.c`.
-    pub source: String,
-}
-
-impl CTracker {
-    /// The header's file name.
-    pub fn header_name(&self) -> String {
-        format!("xynr_n{}_tracker.h", self.n)
-    }
-    /// The source's file name.
-    pub fn source_name(&self) -> String {
-        format!("xynr_n{}_tracker.c", self.n)
-    }
-}
 
 /// Return code of a non-finite input or result of a tracker step (guards keep the module's
 /// codes). The flat map's [`OVERFLOW`](crate::emit_c::OVERFLOW), which the step's predicted
@@ -549,9 +529,10 @@ int xynr_n@N@_tracker_step(xynr_n@N@_tracker *tr, double t, const double q[@Q@],
 "#;
 
 /// The tracker pair of module `n` (the module's own `xynr_nN.h` is included, not repeated).
-pub fn c_tracker(n: usize) -> CTracker {
-    CTracker {
+pub fn c_tracker(n: usize) -> CModule {
+    CModule {
         n,
+        stem: format!("xynr_n{n}_tracker"),
         header: tracker_banner(n) + &fill(HEADER, n),
         source: tracker_banner(n) + &fill(SOURCE, n),
     }
