@@ -1,12 +1,13 @@
 //! Shared test fixtures for the cross-crate tests: random robots, states and jets from a seeded
-//! generator, angle differences, the well-conditioned filter, and the plant tests' integrator
-//! ([`dopri5`]). Comparisons use `approx` (re-exported here) with explicit `epsilon` (absolute)
+//! generator, angle differences, the well-conditioned filter, the plant tests' integrator
+//! ([`dopri5`]) and the C compiler of the tests that build the committed C ([`c`]). Comparisons use `approx` (re-exported here) with explicit `epsilon` (absolute)
 //! and `max_relative` tolerances.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use runtime::{PassiveLink, Robot};
 
+pub mod c;
 pub mod dopri5;
 
 pub use approx::{assert_abs_diff_eq, assert_relative_eq, relative_eq};

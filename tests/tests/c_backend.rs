@@ -29,60 +29,18 @@ use codegen::model::{FnKind, GuardKind};
 use generated::{Arr, ControllerBuf, FlatMapBuf, Guard, Module, TrackBuf};
 use rand::Rng;
 use runtime::maps::Generated;
+use xynr_tests::c::{c_dir, compile, compiler, FLAGS};
 use xynr_tests::{near_singular_state, random_jet, random_robot, rng, TestRng};
 
 const CASES: u64 = 1000;
 const TOL: f64 = 1e-10;
-const FLAGS: [&str; 6] = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"];
-
-/// The C compiler: `$CC` or `cc`, if it runs.
-fn compiler() -> Option<String> {
-    let cc = std::env::var("CC")
-        .ok()
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "cc".into());
-    let ok = Command::new(&cc)
-        .arg("--version")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    ok.then_some(cc)
-}
-
-/// Compiles the C files of modules `ns` (concurrently: 2 cores, n = 6 takes ~3.5 s) with `FLAGS`
-/// and `extra`, and the harness, and links them; returns the harness binary.
+/// Compiles the C files of modules `ns` with `FLAGS` and `extra`, and the harness, and links
+/// them; returns the harness binary.
 fn build_harness(cc: &str, dir: &Path, ns: &[usize], extra: &[&str]) -> PathBuf {
-    let cdir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../generated/c")
-        .canonicalize()
-        .unwrap();
+    let cdir = c_dir();
     std::fs::create_dir_all(dir).unwrap();
-    let mut jobs = Vec::new();
-    let mut objs = Vec::new();
-    for &n in ns {
-        let obj = dir.join(format!("xynr_n{n}.o"));
-        let child = Command::new(cc)
-            .args(FLAGS)
-            .args(extra)
-            .arg("-c")
-            .arg(cdir.join(format!("xynr_n{n}.c")))
-            .arg("-o")
-            .arg(&obj)
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        jobs.push((n, child));
-        objs.push(obj);
-    }
-    for (n, child) in jobs {
-        let o = child.wait_with_output().unwrap();
-        assert!(
-            o.status.success(),
-            "xynr_n{n}.c does not compile cleanly with {cc} {FLAGS:?} {extra:?}:\n{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    }
+    let files: Vec<String> = ns.iter().map(|n| format!("xynr_n{n}.c")).collect();
+    let objs = compile(cc, dir, &files, extra);
     let harness = dir.join("harness.c");
     std::fs::write(&harness, harness_source(ns)).unwrap();
     let exe = dir.join("harness");

@@ -15,6 +15,7 @@ use runtime::app::Scenario;
 use runtime::plan::Plan;
 use runtime::plan::{ident, Export};
 use runtime::sim::gains_from_poles;
+use xynr_tests::c::{c_dir, compiler, FLAGS};
 
 const TIMES: usize = 1000;
 
@@ -76,20 +77,6 @@ fn assert_jets(plan: &Plan, times: &[f64], got: &[Vec<f64>], what: &str) {
     );
 }
 
-fn compiler() -> Option<String> {
-    let cc = std::env::var("CC")
-        .ok()
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "cc".into());
-    let ok = Command::new(&cc)
-        .arg("--version")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    ok.then_some(cc)
-}
-
 #[test]
 fn the_exported_c_header_reproduces_the_plan_jet() {
     let Some(cc) = compiler() else {
@@ -107,7 +94,7 @@ fn the_exported_c_header_reproduces_the_plan_jet() {
         assert_eq!(written, dir.join(format!("xynr_plan_{}.h", ident(&sc.name))));
         let plan = plan_of(&sc);
         let id = ident(&sc.name);
-        let cdir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated/c");
+        let cdir = c_dir();
         let main = dir.join(format!("{id}.c"));
         std::fs::write(
             &main,
@@ -125,7 +112,8 @@ fn the_exported_c_header_reproduces_the_plan_jet() {
         .unwrap();
         let exe = dir.join(&id);
         let o = Command::new(&cc)
-            .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-I"])
+            .args(FLAGS)
+            .arg("-I")
             .arg(&cdir)
             .arg("-I")
             .arg(&dir)

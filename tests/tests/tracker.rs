@@ -21,7 +21,7 @@
 
 use std::ffi::c_int;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
 use runtime::app::Scenario;
@@ -33,60 +33,7 @@ use runtime::sim::Perturbation;
 use runtime::sim::{track, track_with, TrackConfig, DEFAULT_ATOL, DEFAULT_RTOL};
 use runtime::sim::{Dop853, Dop853Options};
 use runtime::Robot;
-
-const FLAGS: [&str; 7] = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fPIC"];
-
-fn compiler() -> Option<String> {
-    let cc = std::env::var("CC")
-        .ok()
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "cc".into());
-    let ok = Command::new(&cc)
-        .arg("--version")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    ok.then_some(cc)
-}
-
-fn c_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../generated/c")
-        .canonicalize()
-        .unwrap()
-}
-
-/// Compiles `files` of generated/c (two at a time: 2 cores) into objects in `dir`.
-fn compile(cc: &str, dir: &Path, files: &[String]) -> Vec<PathBuf> {
-    let mut objs = Vec::new();
-    for chunk in files.chunks(2) {
-        let mut jobs = Vec::new();
-        for f in chunk {
-            let obj = dir.join(f.replace(".c", ".o"));
-            let child = Command::new(cc)
-                .args(FLAGS)
-                .arg("-c")
-                .arg(c_dir().join(f))
-                .arg("-o")
-                .arg(&obj)
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap();
-            jobs.push((f, child));
-            objs.push(obj);
-        }
-        for (f, child) in jobs {
-            let o = child.wait_with_output().unwrap();
-            assert!(
-                o.status.success(),
-                "{f} does not compile cleanly with {cc} {FLAGS:?}:\n{}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
-    }
-    objs
-}
+use xynr_tests::c::{compile, compiler};
 
 /// The shared library of the trackers for n = 2 and 3 (and, compiled only, every shipped n's
 /// tracker file: they must all be warning-free).
@@ -98,13 +45,13 @@ fn build_library(cc: &str) -> PathBuf {
         .filter(|n| !matches!(n, 2 | 3))
         .map(|n| format!("xynr_n{n}_tracker.c"))
         .collect();
-    compile(cc, &dir, &others);
+    compile(cc, &dir, &others, &["-fPIC"]);
     let mut files = vec!["xynr_plan.c".to_string()];
     for n in [2, 3] {
         files.push(format!("xynr_n{n}.c"));
         files.push(format!("xynr_n{n}_tracker.c"));
     }
-    let objs = compile(cc, &dir, &files);
+    let objs = compile(cc, &dir, &files, &["-fPIC"]);
     let lib = dir.join("libxynr_tracker.so");
     let o = Command::new(cc)
         .arg("-shared")

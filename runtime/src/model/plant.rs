@@ -362,6 +362,14 @@ mod tests {
             .collect()
     }
 
+    /// A random motion of n links: angles in (−3, 3) rad, rates in (−2, 2) rad/s and a base
+    /// acceleration in (−5, 5)² m/s².
+    fn random_motion(rng: &mut ChaCha8Rng, n: usize) -> (Vec<f64>, Vec<f64>, [f64; 2]) {
+        let th = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
+        let thd = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+        (th, thd, [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0)])
+    }
+
     /// Absolute acceleration of the centre of mass of link k and the position of joint i,
     /// from direct differentiation of the chain geometry (not from Eq. 10).
     fn com_accel(plant: &ChainPlant, th: &[f64], thd: &[f64], thdd: &[f64], a0: [f64; 2], k: usize) -> [f64; 2] {
@@ -405,9 +413,7 @@ mod tests {
                 let spacings: Vec<f64> = links.iter().map(|l| l.com * rng.gen_range(1.2..2.5)).collect();
                 let g0 = if trial % 2 == 0 { 9.81 } else { 0.0 };
                 let mut plant = ChainPlant::new(&links, &spacings, g0).unwrap();
-                let th: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
-                let thd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
-                let a0 = [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0)];
+                let (th, thd, a0) = random_motion(&mut rng, n);
                 let mut thdd = vec![0.0; n];
                 plant.theta_ddot(&th, &thd, a0, &mut thdd).unwrap();
                 for i in 0..n {
@@ -438,8 +444,7 @@ mod tests {
         for n in 1..=6 {
             let robot = Robot::new(random_links(&mut rng, n), 9.81).unwrap();
             let plant = ChainPlant::from_robot(&robot);
-            let th: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
-            let thd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+            let (th, thd, _) = random_motion(&mut rng, n);
             let mut eq = Eq10::new(n);
             eq.assemble(plant.coefficients(), plant.g0(), &th, &thd).unwrap();
             let du = eq.du.clone();
@@ -518,9 +523,7 @@ mod tests {
             let robot = Robot::new(random_links(&mut rng, n), 9.81).unwrap();
             let mut plant = ChainPlant::from_robot(&robot);
             let l = robot.l();
-            let th: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
-            let thd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
-            let a0 = [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0)];
+            let (th, thd, a0) = random_motion(&mut rng, n);
             let mut thdd = vec![0.0; n];
             plant.theta_ddot(&th, &thd, a0, &mut thdd).unwrap();
             for i in 0..n {
@@ -547,9 +550,7 @@ mod tests {
         for n in 1..=5 {
             let robot = Robot::new(random_links(&mut rng, n), 9.81).unwrap();
             let mut plant = ChainPlant::from_robot(&robot);
-            let th: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
-            let thd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
-            let a0 = [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0)];
+            let (th, thd, a0) = random_motion(&mut rng, n);
             let (s1, c1) = th[0].sin_cos();
             let dperp = 1.7;
             let a1 = [a0[0] - s1 * dperp, a0[1] + c1 * dperp];

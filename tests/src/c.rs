@@ -1,0 +1,64 @@
+//! The system C compiler for the tests that compile the committed C (`generated/c/`): finding
+//! it, the strict flags every such test holds the C to, and compiling files into objects.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+/// The flags every compile of the committed C uses: C99, optimised, every warning an error.
+pub const FLAGS: [&str; 6] = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"];
+
+/// The C compiler: `$CC` or `cc`, if it runs (without one the C tests print why and pass).
+pub fn compiler() -> Option<String> {
+    let cc = std::env::var("CC")
+        .ok()
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "cc".into());
+    let ok = Command::new(&cc)
+        .arg("--version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    ok.then_some(cc)
+}
+
+/// The committed C: `generated/c/`.
+pub fn c_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../generated/c")
+        .canonicalize()
+        .expect("generated/c exists")
+}
+
+/// Compiles `files` of `generated/c/` with [`FLAGS`] and `extra` into objects in `dir`, two at
+/// a time (the machines have two cores); every file must compile warning-free.
+pub fn compile(cc: &str, dir: &Path, files: &[String], extra: &[&str]) -> Vec<PathBuf> {
+    let mut objs = Vec::new();
+    for chunk in files.chunks(2) {
+        let mut jobs = Vec::new();
+        for f in chunk {
+            let obj = dir.join(f.replace(".c", ".o"));
+            let child = Command::new(cc)
+                .args(FLAGS)
+                .args(extra)
+                .arg("-c")
+                .arg(c_dir().join(f))
+                .arg("-o")
+                .arg(&obj)
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("the C compiler starts");
+            jobs.push((f, child));
+            objs.push(obj);
+        }
+        for (f, child) in jobs {
+            let o = child.wait_with_output().expect("the C compiler finishes");
+            assert!(
+                o.status.success(),
+                "{f} does not compile cleanly with {cc} {FLAGS:?} {extra:?}:\n{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    }
+    objs
+}
