@@ -54,7 +54,7 @@ impl Default for StopLimits {
 /// The most fixed steps one closed-loop run may take (a run of 1e8 RK4 steps is already hours).
 pub const MAX_STEPS: f64 = 1e8;
 
-/// The adaptive method's step budget per output row (`sim.dt`); see [`XynrError::StepBudget`].
+/// The adaptive method's step budget per output row (`sim.dt`); see [`SimError::StepBudget`](crate::SimError::StepBudget).
 pub(crate) const STEP_BUDGET_PER_ROW: f64 = 100.0;
 
 /// Default relative tolerance of the adaptive integrator (`sim.rtol`): see docs/simulation.md
@@ -72,7 +72,7 @@ pub enum Method {
     /// (`sim.method = "adaptive"`, the default). `cp_tol` (m, 0 = off) is error control on the
     /// CP: component i's local error is also accepted up to cp_tol / D_i, where D_i (m per
     /// unit) is how far a unit perturbation of it moves CP_n in the designed closed loop
-    /// ([`crate::sim::amplification::sensitivities`]). Components whose errors the loop does not
+    /// (`crate::sim::amplification::sensitivities`). Components whose errors the loop does not
     /// carry to the CP (the high controller states at n ≥ 7, whose rate u an f64 state fixes
     /// only to 1e-3 of its scale) then stop shrinking the step to their rounding.
     Adaptive { rtol: f64, atol: f64, cp_tol: f64 },
@@ -436,7 +436,7 @@ fn reset_value(nominal_zeta0: f64, threshold: f64) -> f64 {
 
 /// Runs the closed loop from `start` (plant state 2n+4 and controller state 2n) over the plan,
 /// calling `sink` at every multiple of `cfg.dt` from t = 0 to t = T. On a singularity it stops
-/// with [`XynrError::SimulationStopped`] at that time (located inside the step for the adaptive
+/// with [`SimError::SimulationStopped`](crate::SimError::SimulationStopped) at that time (located inside the step for the adaptive
 /// method); every sample before it has reached `sink`. Returns the number of samples.
 pub fn track(
     robot: &Robot,
@@ -449,7 +449,7 @@ pub fn track(
 }
 
 /// [`track`] with the simulated plant and the signal path perturbed as `perturbation` says
-/// (see [`perturb`]); the controller keeps `robot`. The samples report the true state and the
+/// (see `perturb`); the controller keeps `robot`. The samples report the true state and the
 /// controller's output on it. Needs the adaptive method (the perturbed loop restarts the
 /// integrator at the signal's jumps).
 pub fn track_with(
