@@ -1,8 +1,11 @@
 //! The C backend: `xynr_nN.h` and `xynr_nN.c` (C99, `double` only, no allocation, no global
-//! state) from the same lowered program as `nN.rs` ([`crate::lower::lower`] and its
-//! [`Lowered::schedule`]), so the C performs the Rust's operations in the Rust's order with the
-//! guards in the same places. Also the test/benchmark harness that drives them (emitted on
-//! demand, never committed). Pure: strings in, strings out; only `files.rs` writes them.
+//! state) from the same lowered program as `nN.rs` ([`crate::lower::lower`]), so the C performs
+//! the Rust's operations on the same operands and tests the same guards in the same order. The
+//! flat map's x and y axes run side by side in two-lane values (`pair.rs`), which reorders
+//! independent operations and changes no result; the other functions follow the Rust's order
+//! ([`crate::lower::Lowered::schedule`]). Also the test/benchmark harness that drives them
+//! (emitted on demand, never committed). Pure: strings in, strings out; only `files.rs` writes
+//! them.
 
 use std::fmt::Write as _;
 
@@ -401,7 +404,8 @@ pub fn c_module(model: &Model) -> CModule {
 /*
  * Straight-line XYnR functions for n = {n} passive links, in C99: double only, no allocation,
  * no global state, no I/O. Emitted from the same lowered program as generated/src/n{n}.rs: the
- * same operations in the same order, with the same guards in the same places.
+ * same operations on the same operands, with the same guards tested in the same order (the flat
+ * map runs independent operations in another order, see below; no result changes).
  *
  * Regenerate:  {cmd}              (writes generated/c/{m}.h and .c)
  *              {cmd} --out DIR    (anywhere else)

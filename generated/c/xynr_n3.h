@@ -2,7 +2,8 @@
 /*
  * Straight-line XYnR functions for n = 3 passive links, in C99: double only, no allocation,
  * no global state, no I/O. Emitted from the same lowered program as generated/src/n3.rs: the
- * same operations in the same order, with the same guards in the same places.
+ * same operations on the same operands, with the same guards tested in the same order (the flat
+ * map runs independent operations in another order, see below; no result changes).
  *
  * Regenerate:  cargo run -p codegen -- --n 3 --lang c              (writes generated/c/xynr_n3.h and .c)
  *              cargo run -p codegen -- --n 3 --lang c --out DIR    (anywhere else)
