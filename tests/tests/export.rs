@@ -12,8 +12,9 @@ use std::process::{Command, Stdio};
 
 use rand::Rng;
 use runtime::app::Scenario;
-use runtime::plan::{gains_from_poles, Plan};
+use runtime::plan::Plan;
 use runtime::plan::{ident, Export};
+use runtime::sim::gains_from_poles;
 
 const TIMES: usize = 1000;
 

@@ -9,7 +9,7 @@ use runtime::app::Scenario;
 use runtime::app::{run, RESIDUAL_TOLERANCE};
 use runtime::maps::{select, Impl};
 use runtime::maps::{FlatOutput, TrackStep};
-use runtime::plan::gains_from_poles;
+use runtime::sim::gains_from_poles;
 use runtime::sim::ulp_amplification;
 
 /// The scenario file of `scenarios/twelve-rods-gravity.toml`'s robot with n rods and no `[track]`

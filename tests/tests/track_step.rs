@@ -18,7 +18,7 @@ use proptest::prelude::*;
 use rand::Rng;
 use runtime::maps::{select, FlatMaps, Impl};
 use runtime::maps::{state_jet_len, TrackStep};
-use runtime::plan::gains_from_poles;
+use runtime::sim::gains_from_poles;
 use runtime::{ControlOutput, Generic, XynrError};
 
 /// The sequential route: reverse map, tracking law, controller.

@@ -27,7 +27,8 @@ use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, Tracke
 use runtime::app::Scenario;
 use runtime::model::CartesianForce;
 use runtime::model::ChainPlant;
-use runtime::plan::{gains_from_poles, Plan};
+use runtime::plan::Plan;
+use runtime::sim::gains_from_poles;
 use runtime::sim::Perturbation;
 use runtime::sim::{track, track_with, TrackConfig, DEFAULT_ATOL, DEFAULT_RTOL};
 use runtime::sim::{Dop853, Dop853Options};

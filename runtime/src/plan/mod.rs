@@ -17,7 +17,7 @@ pub use optimize::{
     optimize, shortest_optimized, CostWeights, OptimizeSpec, Optimized, Progress, ShortestOptimized, SolveStats,
     MAX_EXTRA,
 };
-pub use planner::{gains_from_poles, Feasibility, Plan, Via};
+pub use planner::{Feasibility, Plan, Via};
 pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
 
 /// The optimiser's inner parts (the plan family, the quadrature, the gradient routes), public
