@@ -40,12 +40,14 @@ use runtime::maps::{select, shipped, Impl};
 use runtime::model::ChainPlant;
 use runtime::model::{cartesian_force, joint_torques, CartesianForce};
 use runtime::model::{Base, BaseKind, Elbow};
-use runtime::plan::{gains_from_poles, Plan};
+use runtime::plan::Plan;
+use runtime::sim::gains_from_poles;
+use runtime::sim::Rk4;
 use runtime::sim::{track, Sample, StopLimits, TrackConfig, MAX_STEPS};
-use runtime::sim::{Dopri5, Dopri5Options, Rk4};
 use runtime::InputError;
 use runtime::{Generic, PassiveLink, Robot, XynrError};
 use std::f64::consts::{FRAC_PI_2, PI};
+use xynr_tests::dopri5::{Dopri5, Dopri5Options};
 
 /// The shipped scenario whose mutations feed `Scenario::parse` and `app::run`.
 const SCENARIO: &str = include_str!("../../scenarios/paper-tracking-no-gravity.toml");
@@ -1058,10 +1060,7 @@ proptest! {
         ok_or_err(dp.step(linear_rhs(c, w), t0, &mut y, h), |err| check("Dopri5::step", &[err]).and_then(|()| check("Dopri5::step state", &y)))?;
         check("Dopri5 state after step (kept on error)", &y)?;
         let mut y = y0.clone();
-        ok_or_err(dp.integrate(linear_rhs(c, w), t0, &mut y, t1), |st| {
-            check("Dopri5::integrate last_step", &[st.last_step])?;
-            check("Dopri5::integrate", &y)
-        })?;
+        ok_or_err(dp.integrate(linear_rhs(c, w), t0, &mut y, t1), |_| check("Dopri5::integrate", &y))?;
         check("Dopri5 state after integrate (kept on error)", &y)?;
         ok_or_err(dp.set_options(opts), |()| Ok(()))?;
     }

@@ -7,8 +7,6 @@
 pub(crate) mod base;
 pub(crate) mod eq10;
 pub(crate) mod force;
-#[cfg(test)]
-mod lagrange_check;
 pub(crate) mod plant;
 pub(crate) mod robot;
 pub(crate) mod state;
