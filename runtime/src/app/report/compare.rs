@@ -2,8 +2,8 @@
 //! by side (CP_n path, |a|(t), link angles), drawn from the two resolved plans, never re-planned.
 
 use super::geometry::fit_bounds;
-use super::plot::err;
 use super::plot::{downsample, draw_panel, save_png, Line, Panel, COLORS, PANEL_HEIGHT, SUPERSAMPLE, TITLE_HEIGHT};
+use super::plot::{err, house_mesh};
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
 use crate::model::robot::Robot;
@@ -189,23 +189,9 @@ fn draw_path(area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>, plan
         .y_label_area_size(70 * S)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
-    chart
-        .configure_mesh()
+    house_mesh(&mut chart.configure_mesh())
         .x_desc("CP x (m)")
         .y_desc("CP y (m)")
-        .axis_desc_style(("sans-serif", 18 * S))
-        .label_style(("sans-serif", 15 * S))
-        .axis_style(ShapeStyle {
-            color: BLACK.to_rgba(),
-            filled: false,
-            stroke_width: S,
-        })
-        .bold_line_style(ShapeStyle {
-            color: BLACK.mix(0.15),
-            filled: false,
-            stroke_width: S / 2 + S % 2,
-        })
-        .light_line_style(WHITE.mix(0.0))
         .set_all_tick_mark_size(5 * S)
         .x_label_formatter(&|v| super::plot::tick(*v, x0, x1))
         .y_label_formatter(&|v| super::plot::tick(*v, y0, y1))

@@ -1,6 +1,7 @@
 //! Stacked time-series panels (linear or log y) drawn with plotters into a PNG, shared by every time plot.
 
 use anyhow::{anyhow, Result};
+use plotters::chart::MeshStyle;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -290,6 +291,26 @@ pub fn downsample(rgb: &[u8], big: (u32, u32), k: u32) -> Vec<u8> {
 
 const S: u32 = SUPERSAMPLE;
 
+/// The house style of a chart's mesh (the run's panels, the robustness and the comparison
+/// figures): label sizes, a black axis, faint bold grid lines and no light ones.
+pub(super) fn house_mesh<'m, 'a, 'b, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB> {
+    mesh.axis_desc_style(("sans-serif", 18 * S))
+        .label_style(("sans-serif", 15 * S))
+        .axis_style(ShapeStyle {
+            color: BLACK.to_rgba(),
+            filled: false,
+            stroke_width: S,
+        })
+        .bold_line_style(ShapeStyle {
+            color: BLACK.mix(0.15),
+            filled: false,
+            stroke_width: S / 2 + S % 2,
+        })
+        .light_line_style(WHITE.mix(0.0))
+}
+
 fn draw_panels_into(
     rgb: &mut [u8],
     size: (u32, u32),
@@ -329,26 +350,12 @@ pub fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, x_range: (f64, f
     if p.log {
         let (lo, hi) = log_range(&p.lines);
         let mut chart = builder.build_cartesian_2d(x0..x1, (lo..hi).log_scale()).map_err(err)?;
-        chart
-            .configure_mesh()
+        house_mesh(&mut chart.configure_mesh())
             .x_desc("t (s)")
             .y_desc(p.y_label.as_str())
-            .axis_desc_style(("sans-serif", 18 * S))
-            .label_style(("sans-serif", 15 * S))
-            .axis_style(ShapeStyle {
-                color: BLACK.to_rgba(),
-                filled: false,
-                stroke_width: S,
-            })
-            .bold_line_style(ShapeStyle {
-                color: BLACK.mix(0.15),
-                filled: false,
-                stroke_width: S / 2 + S % 2,
-            })
             .set_all_tick_mark_size(5 * S)
             .x_label_formatter(&|v| tick(*v, x0, x1))
             .y_label_formatter(&|v| format!("{v:.0e}"))
-            .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(err)?;
         let (llo, lhi) = (lo.log10(), hi.log10());
@@ -360,26 +367,12 @@ pub fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, x_range: (f64, f
         let (lo, hi) = linear_range(&p.lines, p.zero_line);
         let yspan = hi - lo;
         let mut chart = builder.build_cartesian_2d(x0..x1, lo..hi).map_err(err)?;
-        chart
-            .configure_mesh()
+        house_mesh(&mut chart.configure_mesh())
             .x_desc("t (s)")
             .y_desc(p.y_label.as_str())
-            .axis_desc_style(("sans-serif", 18 * S))
-            .label_style(("sans-serif", 15 * S))
-            .axis_style(ShapeStyle {
-                color: BLACK.to_rgba(),
-                filled: false,
-                stroke_width: S,
-            })
-            .bold_line_style(ShapeStyle {
-                color: BLACK.mix(0.15),
-                filled: false,
-                stroke_width: S / 2 + S % 2,
-            })
             .set_all_tick_mark_size(5 * S)
             .x_label_formatter(&|v| tick(*v, x0, x1))
             .y_label_formatter(&|v| tick(*v, lo, hi))
-            .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(err)?;
         if p.zero_line {

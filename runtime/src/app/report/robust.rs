@@ -2,7 +2,7 @@
 //! final CP error of every trial against the perturbed value on a log scale, with the success
 //! threshold as a dashed line, successes as filled circles and failures as crosses.
 
-use super::plot::{downsample, err, save_png, COLORS, SUPERSAMPLE, WIDTH};
+use super::plot::{downsample, err, house_mesh, save_png, COLORS, SUPERSAMPLE, WIDTH};
 use crate::app::robust::{overall, Criterion, Outcome, Score, Spec};
 use anyhow::{Context, Result};
 use plotters::prelude::*;
@@ -134,23 +134,9 @@ fn draw_criterion(path: &Path, title: &str, c: Criterion, outcomes: &[&Outcome],
                 .y_label_area_size(96 * S)
                 .build_cartesian_2d(x0..x1, (ylo..yhi).log_scale())
                 .map_err(err)?;
-            chart
-                .configure_mesh()
+            house_mesh(&mut chart.configure_mesh())
                 .x_desc(p.x_label.as_str())
                 .y_desc("final CP error (m)")
-                .axis_desc_style(("sans-serif", 18 * S))
-                .label_style(("sans-serif", 15 * S))
-                .axis_style(ShapeStyle {
-                    color: BLACK.to_rgba(),
-                    filled: false,
-                    stroke_width: S,
-                })
-                .bold_line_style(ShapeStyle {
-                    color: BLACK.mix(0.15),
-                    filled: false,
-                    stroke_width: S / 2 + S % 2,
-                })
-                .light_line_style(WHITE.mix(0.0))
                 .x_label_formatter(&|v| value_tick(*v, x1 - x0))
                 .y_label_formatter(&|v| format!("{v:.0e}"))
                 .draw()
