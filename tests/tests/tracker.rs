@@ -79,6 +79,19 @@ struct CPlan {
     rows: [*const f64; 2],
 }
 
+impl CPlan {
+    /// The C view of a plan jet (its rows stay where they are).
+    fn of(pj: &PlanJet<'_>) -> CPlan {
+        CPlan {
+            duration: pj.duration,
+            origin: pj.origin,
+            degree: pj.degree as c_int,
+            orders: pj.orders as c_int,
+            rows: [pj.rows[0].as_ptr(), pj.rows[1].as_ptr()],
+        }
+    }
+}
+
 /// `xynr_nN_tracker_out`.
 #[repr(C)]
 #[derive(Clone, Copy, Default)]
@@ -158,6 +171,19 @@ fn c_params(robot: &Robot) -> Vec<f64> {
 }
 
 /// `xynr_nN_masses` as the C struct lays it out: m, d, inertia, spacing (n each), base_mass.
+/// The Rust tracker's masses from the C record of [`c_masses`] (m, d, I, spacings, each n long).
+fn rust_masses<M: Module>(cm: &[f64]) -> Masses<M> {
+    let n = M::N;
+    let links = |v: &[f64]| *<M::Links as generated::Arr>::from_ref(v).unwrap();
+    Masses::<M> {
+        m: links(&cm[..n]),
+        d: links(&cm[n..2 * n]),
+        inertia: links(&cm[2 * n..3 * n]),
+        spacing: links(&cm[3 * n..4 * n]),
+        base_mass: BASE_MASS,
+    }
+}
+
 fn c_masses(robot: &Robot) -> Vec<f64> {
     let links = robot.links();
     let mut v: Vec<f64> = links.iter().map(|k| k.mass).collect();
@@ -207,13 +233,7 @@ fn closed_loop<M: Module>(
     let gains = gains_from_poles(&sc.poles, 2 * n + 2).unwrap();
     let zeta0 = &sc.track_start[np..nz];
     let pj: PlanJet<'_> = plan.plan_jet();
-    let cplan = CPlan {
-        duration: pj.duration,
-        origin: pj.origin,
-        degree: pj.degree as c_int,
-        orders: pj.orders as c_int,
-        rows: [pj.rows[0].as_ptr(), pj.rows[1].as_ptr()],
-    };
+    let cplan = CPlan::of(&pj);
     let (init, step, set_masses): (
         libloading::Symbol<InitFn>,
         libloading::Symbol<StepFn>,
@@ -252,14 +272,7 @@ fn closed_loop<M: Module>(
     let g = <M::StateJet as generated::Arr>::from_ref(&gains).unwrap();
     let z0 = <M::ZetaDot as generated::Arr>::from_ref(zeta0).unwrap();
     let sg = <M::Links as generated::Arr>::from_ref(sigma).unwrap();
-    let links = |v: &[f64]| *<M::Links as generated::Arr>::from_ref(v).unwrap();
-    let masses = Masses::<M> {
-        m: links(&cm[..n]),
-        d: links(&cm[n..2 * n]),
-        inertia: links(&cm[2 * n..3 * n]),
-        spacing: links(robot.l()),
-        base_mass: BASE_MASS,
-    };
+    let masses = rust_masses::<M>(&cm);
     let mut rtr = Tracker::<M>::new(&params, pj, sg, g, h, z0)
         .unwrap()
         .with_masses(&masses)
@@ -609,13 +622,7 @@ fn bad_branch_signs_and_masses_are_refused_by_name() {
         )
     };
     let pj = plan.plan_jet();
-    let cplan = CPlan {
-        duration: pj.duration,
-        origin: pj.origin,
-        degree: pj.degree as c_int,
-        orders: pj.orders as c_int,
-        rows: [pj.rows[0].as_ptr(), pj.rows[1].as_ptr()],
-    };
+    let cplan = CPlan::of(&pj);
     let gains = gains_from_poles(&sc.poles, 6).unwrap();
     let zeta0 = &sc.track_start[8..12];
     let cp = c_params(robot);
@@ -651,13 +658,7 @@ fn bad_branch_signs_and_masses_are_refused_by_name() {
             codegen::emit_tracker::BAD_MASSES,
             "slot {slot} = {value}"
         );
-        let masses = Masses::<generated::n2::N2> {
-            m: [cm[0], cm[1]],
-            d: [cm[2], cm[3]],
-            inertia: [cm[4], cm[5]],
-            spacing: [cm[6], cm[7]],
-            base_mass: BASE_MASS,
-        };
+        let masses = rust_masses::<generated::n2::N2>(&cm);
         let e = tr.with_masses(&masses).unwrap_err();
         assert_eq!(e, generated::TrackerInitError::Masses);
         assert!(e.to_string().starts_with("masses:"), "{e}");
