@@ -321,6 +321,22 @@ impl<M: Module> FlatMapBuf<M> {
             lrap: &mut self.lrap,
         }
     }
+
+    /// Every output, in the order of the fields here and of the emitted C's
+    /// `xynr_nN_flat_map_out` (`.concat()` gives the C struct's doubles).
+    pub fn fields(&self) -> [&[f64]; 9] {
+        [
+            self.q.as_ref(),
+            self.qd.as_ref(),
+            &self.base_acc,
+            &self.a,
+            &self.frame_acc,
+            self.thdd.as_ref(),
+            self.zeta.as_ref(),
+            self.xi.as_ref(),
+            self.lrap.as_ref(),
+        ]
+    }
 }
 
 /// Owned storage for a [`ControllerOut`].

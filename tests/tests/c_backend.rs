@@ -196,18 +196,7 @@ fn batches<M: Module>() -> Vec<Batch> {
                 FnKind::FlatMap => {
                     let mut o = FlatMapBuf::<M>::default();
                     let res = M::flat_map(&p, &arr(&sigma), &arr(&cx), &arr(&cy), o.out());
-                    let v = [
-                        o.q.as_ref(),
-                        o.qd.as_ref(),
-                        &o.base_acc,
-                        &o.a,
-                        &o.frame_acc,
-                        o.thdd.as_ref(),
-                        o.zeta.as_ref(),
-                        o.xi.as_ref(),
-                        o.lrap.as_ref(),
-                    ]
-                    .concat();
+                    let v = o.fields().concat();
                     (rec(&[&sigma, &cx, &cy]), res, v)
                 }
                 FnKind::StateToFlat => {

@@ -684,18 +684,7 @@ fn raw_generated<M: Module>(
     let sg = M::Links::from_ref(sg).unwrap();
     let mut fo = FlatMapBuf::<M>::default();
     if M::flat_map(&p, sg, jx, jy, fo.out()).is_ok() {
-        let v = [
-            fo.q.as_ref(),
-            fo.qd.as_ref(),
-            &fo.base_acc,
-            &fo.a,
-            &fo.frame_acc,
-            fo.thdd.as_ref(),
-            fo.zeta.as_ref(),
-            fo.xi.as_ref(),
-            fo.lrap.as_ref(),
-        ]
-        .concat();
+        let v = fo.fields().concat();
         assert!(all_finite(&v), "n = {n}: the flat map returned Ok with {v:?}");
     }
     let (mut cx, mut cy) = (M::StateJet::zeroed(), M::StateJet::zeroed());

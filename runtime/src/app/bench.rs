@@ -222,18 +222,7 @@ impl<M: Module> Raw<M> {
                 let mut o = FlatMapBuf::<M>::default();
                 M::flat_map(&self.p, &self.sigma, cx, cy, o.out())
                     .map_err(|g| anyhow::anyhow!("raw flat map n = {}, jet {j}: {g:?}", M::N))?;
-                Ok([
-                    o.q.as_ref(),
-                    o.qd.as_ref(),
-                    &o.base_acc,
-                    &o.a,
-                    &o.frame_acc,
-                    o.thdd.as_ref(),
-                    o.zeta.as_ref(),
-                    o.xi.as_ref(),
-                    o.lrap.as_ref(),
-                ]
-                .concat())
+                Ok(o.fields().concat())
             })
             .collect()
     }
