@@ -6,7 +6,7 @@
 
 use runtime::app::resolve;
 use runtime::app::Scenario;
-use runtime::app::{run, RESIDUAL_TOLERANCE};
+use runtime::app::{run, Summary, RESIDUAL_TOLERANCE};
 use runtime::maps::{select, Impl};
 use runtime::maps::{FlatOutput, TrackStep};
 use runtime::sim::gains_from_poles;
@@ -112,6 +112,27 @@ fn one_ulp_of_the_state_moves_u_by_a_large_fraction_of_its_scale_at_n_8_and_12()
     }
 }
 
+/// An on-path run that holds its plan: "ok" (its residual within the tolerance), and the CP, the
+/// base and the angles within 1e-6 of the nominal.
+fn holds_its_plan(n: usize, s: &Summary) {
+    let dev = s.deviation.unwrap();
+    assert_eq!(
+        s.status(),
+        "ok",
+        "n = {n}: residual {:.3e} m, stopped {:?}",
+        s.residual,
+        s.stopped
+    );
+    assert!(s.residual <= RESIDUAL_TOLERANCE);
+    assert!(
+        s.max_error < 1e-6 && dev.base < 1e-6 && dev.angle < 1e-6,
+        "n = {n}: CP {:.3e} m, base {:.3e} m, angles {:.3e} rad",
+        s.max_error,
+        dev.base,
+        dev.angle
+    );
+}
+
 /// The large-n target: up to n = 12 an on-path gravity run stays within 1e-6 m of its plan. It
 /// does once the poles are faster than the chain (−20; `xynr check` prints the rounding floor
 /// that says so) and RK4's 2 ms resolve them: CP error, base deviation and self-check residual
@@ -122,23 +143,10 @@ fn with_poles_at_minus_20_the_on_path_runs_at_n_8_and_12_hold_their_plan_within_
     for n in [8usize, 12] {
         let sc = rods_with(n, "poles = [-20.0]", "dt = 0.002\nmethod = \"rk4\"");
         assert!(sc.on_path);
-        let s = run(&resolve(&sc).unwrap(), Impl::Auto, &mut std::io::sink()).unwrap();
-        let dev = s.deviation.unwrap();
-        assert_eq!(
-            s.status(),
-            "ok",
-            "n = {n}: residual {:.3e} m, stopped {:?}",
-            s.residual,
-            s.stopped
+        holds_its_plan(
+            n,
+            &run(&resolve(&sc).unwrap(), Impl::Auto, &mut std::io::sink()).unwrap(),
         );
-        assert!(s.max_error < 1e-6, "n = {n}: CP error {:.3e} m", s.max_error);
-        assert!(dev.base < 1e-6, "n = {n}: base {:.3e} m off the nominal", dev.base);
-        assert!(
-            dev.angle < 1e-6,
-            "n = {n}: angles {:.3e} rad off the nominal",
-            dev.angle
-        );
-        assert!(s.residual <= RESIDUAL_TOLERANCE);
     }
 }
 
@@ -226,22 +234,7 @@ fn under_the_defaults_with_no_track_table_the_n_8_and_12_runs_end_ok() {
             "{:?}",
             r.tracking.auto
         );
-        let s = run(&r, Impl::Auto, &mut std::io::sink()).unwrap();
-        let dev = s.deviation.unwrap();
-        assert_eq!(
-            s.status(),
-            "ok",
-            "n = {n}: residual {:.3e} m, stopped {:?}",
-            s.residual,
-            s.stopped
-        );
-        assert!(
-            s.max_error < 1e-6 && dev.base < 1e-6 && dev.angle < 1e-6,
-            "n = {n}: CP {:.3e} m, base {:.3e} m, angles {:.3e} rad",
-            s.max_error,
-            dev.base,
-            dev.angle
-        );
+        holds_its_plan(n, &run(&r, Impl::Auto, &mut std::io::sink()).unwrap());
     }
 }
 
