@@ -22,6 +22,7 @@
 use std::ffi::c_int;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 
 use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
 use runtime::app::Scenario;
@@ -67,6 +68,18 @@ fn build_library(cc: &str) -> PathBuf {
         String::from_utf8_lossy(&o.stderr)
     );
     lib
+}
+
+/// The trackers' shared library, built and loaded once per test process (the tests run at once
+/// and would otherwise compile into the same folder together); `None`, said on stdout, without a
+/// C compiler.
+fn library(what: &str) -> Option<&'static libloading::Library> {
+    static LIB: OnceLock<Option<libloading::Library>> = OnceLock::new();
+    let lib = LIB.get_or_init(|| compiler().map(|cc| unsafe { libloading::Library::new(build_library(&cc)) }.unwrap()));
+    if lib.is_none() {
+        println!("no C compiler (set CC): {what} did not run");
+    }
+    lib.as_ref()
 }
 
 /// `xynr_plan` of xynr_plan.h.
@@ -541,37 +554,31 @@ fn check_scenario<M: Module>(lib: &libloading::Library, sc: &Scenario, expect: E
 
 #[test]
 fn the_c_tracker_drives_the_plant_like_the_runtime_and_the_rust_tracker() {
-    let Some(cc) = compiler() else {
-        println!("no C compiler (set CC): the closed-loop FFI test did not run");
+    let Some(lib) = library("the closed-loop FFI test") else {
         return;
     };
-    let lib_path = build_library(&cc);
-    let lib = unsafe { libloading::Library::new(&lib_path) }.unwrap();
     // 10 cm off the path at the start. Under gravity the sampled loop ends within a factor 2 of
     // the continuous controller at both periods (n = 2 and 3; measured 0.55 to 0.98 of it).
     // Without gravity the plan's command is large and fast-turning (up to 44 m/s²), and any
     // zero-order hold leaves an error of order h² times its rate of change: the bound is the exact
     // period mean of the continuous command (2.4 and 79 times the continuous error at 1 and 5 ms),
     // which the tracker must come within 25 % of.
-    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-gravity"), Expect::Continuous(2.0));
-    check_scenario::<generated::n2::N2>(&lib, &scenario("paper-tracking-no-gravity"), Expect::HeldMean(1.25));
-    check_scenario::<generated::n3::N3>(&lib, &three_rods(), Expect::Continuous(2.0));
+    check_scenario::<generated::n2::N2>(lib, &scenario("paper-tracking-gravity"), Expect::Continuous(2.0));
+    check_scenario::<generated::n2::N2>(lib, &scenario("paper-tracking-no-gravity"), Expect::HeldMean(1.25));
+    check_scenario::<generated::n3::N3>(lib, &three_rods(), Expect::Continuous(2.0));
 }
 
 #[test]
 fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
-    let Some(cc) = compiler() else {
-        println!("no C compiler (set CC): the guard test did not run");
+    let Some(lib) = library("the guard test") else {
         return;
     };
-    let lib_path = build_library(&cc);
-    let lib = unsafe { libloading::Library::new(&lib_path) }.unwrap();
     let sc = scenario("paper-tracking-gravity");
     let plan = plan_of(&sc);
     let h = 0.005;
-    let clean = closed_loop::<generated::n2::N2>(&lib, &sc, &plan, h, &[]);
+    let clean = closed_loop::<generated::n2::N2>(lib, &sc, &plan, h, &[]);
     let run = closed_loop::<generated::n2::N2>(
-        &lib,
+        lib,
         &sc,
         &plan,
         h,
@@ -606,12 +613,9 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
 
 #[test]
 fn bad_branch_signs_and_masses_are_refused_by_name() {
-    let Some(cc) = compiler() else {
-        println!("no C compiler (set CC): the refusal test did not run");
+    let Some(lib) = library("the refusal test") else {
         return;
     };
-    let lib_path = build_library(&cc);
-    let lib = unsafe { libloading::Library::new(&lib_path) }.unwrap();
     let sc = scenario("paper-tracking-gravity");
     let plan = plan_of(&sc);
     let robot = &sc.robot;
