@@ -99,38 +99,13 @@ pub fn draw_scene(area: &DrawingArea<BitMapBackend<'_>, Shift>, sc: &Scene<'_>) 
         .map_err(err)?;
     for (pose, s) in &sc.poses {
         if sc.with_arm {
-            let c = actuated_color(*s);
             let pts: Vec<(f64, f64)> = pose.actuated.iter().map(|p| (p[0], p[1])).collect();
-            chart
-                .draw_series(LineSeries::new(
-                    pts.clone(),
-                    ShapeStyle {
-                        color: c.to_rgba(),
-                        filled: false,
-                        stroke_width: w + w / 2,
-                    },
-                ))
-                .map_err(err)?;
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, w + w / 2, c.filled())))
-                .map_err(err)?;
+            draw_chain(&mut chart, &pts, pts.len(), actuated_color(*s), w)?;
         }
         let c = passive_color(*s);
         let pts: Vec<(f64, f64)> = pose.passive.iter().map(|p| (p[0], p[1])).collect();
-        chart
-            .draw_series(LineSeries::new(
-                pts.clone(),
-                ShapeStyle {
-                    color: c.to_rgba(),
-                    filled: false,
-                    stroke_width: w + w / 2,
-                },
-            ))
-            .map_err(err)?;
-        let joints = &pts[..pts.len() - 1];
-        chart
-            .draw_series(joints.iter().map(|&p| Circle::new(p, w + w / 2, c.filled())))
-            .map_err(err)?;
+        // the tip is drawn as a ring below, not as a filled joint
+        draw_chain(&mut chart, &pts, pts.len() - 1, c, w)?;
         let tip = pts[pts.len() - 1];
         chart
             .draw_series(std::iter::once(Circle::new(
@@ -154,6 +129,30 @@ pub fn draw_scene(area: &DrawingArea<BitMapBackend<'_>, Shift>, sc: &Scene<'_>) 
             )))
             .map_err(err)?;
     }
+    Ok(())
+}
+
+/// One link chain of a pose: the polyline through `pts` and a filled dot on each of its first `joints` points.
+fn draw_chain(
+    chart: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pts: &[(f64, f64)],
+    joints: usize,
+    c: RGBColor,
+    w: u32,
+) -> Result<()> {
+    chart
+        .draw_series(LineSeries::new(
+            pts.iter().copied(),
+            ShapeStyle {
+                color: c.to_rgba(),
+                filled: false,
+                stroke_width: w + w / 2,
+            },
+        ))
+        .map_err(err)?;
+    chart
+        .draw_series(pts[..joints].iter().map(|&p| Circle::new(p, w + w / 2, c.filled())))
+        .map_err(err)?;
     Ok(())
 }
 
