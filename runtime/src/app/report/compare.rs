@@ -3,7 +3,7 @@
 
 use super::geometry::fit_bounds;
 use super::plot::{downsample, draw_panel, save_png, Line, Panel, COLORS, PANEL_HEIGHT, SUPERSAMPLE, TITLE_HEIGHT};
-use super::plot::{err, house_mesh};
+use super::plot::{err, house_legend, house_mesh};
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
 use crate::model::robot::Robot;
@@ -230,14 +230,8 @@ fn draw_path(area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>, plan
     chart
         .draw_series(ends.iter().map(|p| Circle::new((p[0], p[1]), 5 * S, BLACK.filled())))
         .map_err(err)?;
-    chart
-        .configure_series_labels()
+    house_legend(&mut chart.configure_series_labels())
         .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.5))
-        .label_font(("sans-serif", 16 * S))
-        .legend_area_size(34 * S)
-        .margin(10 * S)
         .draw()
         .map_err(err)?;
     Ok(())

@@ -1,7 +1,7 @@
 //! Stacked time-series panels (linear or log y) drawn with plotters into a PNG, shared by every time plot.
 
 use anyhow::{anyhow, Result};
-use plotters::chart::MeshStyle;
+use plotters::chart::{MeshStyle, SeriesLabelStyle};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -222,14 +222,8 @@ where
             }
         }
     }
-    chart
-        .configure_series_labels()
+    house_legend(&mut chart.configure_series_labels())
         .position(legend)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.5))
-        .label_font(("sans-serif", 16 * S))
-        .legend_area_size(34 * S)
-        .margin(10 * S)
         .draw()
         .map_err(err)?;
     Ok(())
@@ -309,6 +303,19 @@ pub(super) fn house_mesh<'m, 'a, 'b, X: Ranged, Y: Ranged, DB: DrawingBackend>(
             stroke_width: S / 2 + S % 2,
         })
         .light_line_style(WHITE.mix(0.0))
+}
+
+/// The house style of a chart's legend box (the run's panels and the comparison figure): a
+/// translucent white box with a grey border, the label font and the swatch width.
+pub(super) fn house_legend<'m, 'a, 'b, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    labels: &'m mut SeriesLabelStyle<'a, 'b, DB, CT>,
+) -> &'m mut SeriesLabelStyle<'a, 'b, DB, CT> {
+    labels
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.5))
+        .label_font(("sans-serif", 16 * S))
+        .legend_area_size(34 * S)
+        .margin(10 * S)
 }
 
 fn draw_panels_into(
