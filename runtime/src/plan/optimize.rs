@@ -758,6 +758,21 @@ fn optimize_from(
 
 /// The error of a solve that ends outside the limits; `failing` is the limit of the worst
 /// constraint and its time (none when the solver ended on a singular member of the family).
+/// What the optimiser gets for one function at a point: its value (gradient into `g` if asked),
+/// or, when the cached member was singular, `fallback` with a zero gradient.
+fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f64) -> f64 {
+    match (ok, g) {
+        (true, Some(g)) => g.copy_from_slice(grad),
+        (false, Some(g)) => g.fill(0.0),
+        (_, None) => {}
+    }
+    if ok {
+        value
+    } else {
+        fallback
+    }
+}
+
 fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing: Option<(String, f64)>) -> XynrError {
     let (field, which) = match failing {
         Some((f, t)) => (
@@ -866,17 +881,8 @@ fn solve(
     let objective = |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
         get(x);
         let c = cache.borrow();
-        if !c.ok {
-            // a singular member: a large cost sends the line search back
-            if let Some(g) = g {
-                g.iter_mut().for_each(|v| *v = 0.0);
-            }
-            return 1e30;
-        }
-        if let Some(g) = g {
-            g.copy_from_slice(&c.grad);
-        }
-        c.cost
+        // a singular member: a large cost sends the line search back
+        reply(c.ok, c.cost, &c.grad, g, 1e30)
     };
     let cons: Vec<_> = (0..m)
         .map(|k| {
@@ -885,16 +891,8 @@ fn solve(
             move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
                 get(x);
                 let c = cache.borrow();
-                if !c.ok {
-                    if let Some(g) = g {
-                        g.iter_mut().for_each(|v| *v = 0.0);
-                    }
-                    return 1.0;
-                }
-                if let Some(g) = g {
-                    g.copy_from_slice(&c.cons_grad[k]);
-                }
-                c.cons[k]
+                // a singular member: a violated constraint
+                reply(c.ok, c.cons[k], &c.cons_grad[k], g, 1.0)
             }
         })
         .collect();
