@@ -36,8 +36,8 @@ pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Checked<()> {
 
 // Slices handed to the flat maps: lengths for n links, finiteness on every call.
 
-/// Checks a slice length and that every entry is finite.
-pub(crate) fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Checked<()> {
+/// A slice sized by the number of links n must have `expected` values (the error names n).
+pub(crate) fn check_len_for(what: &'static str, n: usize, v: &[f64], expected: usize) -> Checked<()> {
     if v.len() != expected {
         return Err(InputError::WrongLength {
             what,
@@ -46,6 +46,12 @@ pub(crate) fn check_input(what: &'static str, n: usize, v: &[f64], expected: usi
             got: v.len(),
         });
     }
+    Ok(())
+}
+
+/// Checks a slice length and that every entry is finite.
+pub(crate) fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Checked<()> {
+    check_len_for(what, n, v, expected)?;
     // the branch-free pass on every call; the search for the culprit only when one exists
     if all_finite(v) {
         Ok(())

@@ -5,9 +5,9 @@
 //!   The flat map reads orders 0..=2n+2; the reverse map writes orders 0..=2n+1.
 //! - Extended state (length 4n + 4): `[x0, y0, θ1..θn, ẋ0, ẏ0, θ̇1..θ̇n, ζ_n^(0)..ζ_n^(2n-1)]`.
 
-use crate::error::InputError;
 use crate::error::Result;
 use crate::model::state::Layout;
+use crate::validate::check_len_for;
 
 /// Length of the extended state for n passive links (see [`Layout`] for its parts).
 pub const fn state_len(n: usize) -> usize {
@@ -84,15 +84,7 @@ impl FlatOutput {
             (&self.lrap, n),
         ];
         for (what, (v, expected)) in FLAT_FIELDS.iter().zip(fields) {
-            if v.len() != expected {
-                return Err(InputError::WrongLength {
-                    what,
-                    n: Some(n),
-                    expected,
-                    got: v.len(),
-                }
-                .into());
-            }
+            check_len_for(what, n, v, expected)?;
         }
         Ok(())
     }
