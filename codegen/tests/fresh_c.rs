@@ -74,21 +74,19 @@ fn lang_c_write_and_check() {
     for f in ["xynr_n1.h", "xynr_n1.c", "xynr_n2.h", "xynr_n2.c"] {
         assert!(tmp.join(f).is_file(), "{f} not written");
     }
-    let o = codegen()
-        .args(["--lang", "c", "--check", "--out"])
-        .arg(&tmp)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success() && err.contains("n = [1, 2]"), "{err}");
+    let check = || {
+        let o = codegen()
+            .args(["--lang", "c", "--check", "--out"])
+            .arg(&tmp)
+            .output()
+            .unwrap();
+        (o.status.success(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let (ok, err) = check();
+    assert!(ok && err.contains("n = [1, 2]"), "{err}");
     std::fs::write(tmp.join("xynr_n2.c"), "/* stale */\n").unwrap();
-    let o = codegen()
-        .args(["--lang", "c", "--check", "--out"])
-        .arg(&tmp)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "{err}");
+    let (ok, err) = check();
+    assert!(!ok, "{err}");
     assert!(
         err.contains("xynr_n2.c is stale") && err.contains("cargo run -p codegen -- --n 2 --lang c"),
         "{err}"
