@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use crate::model::robot::Robot;
+use crate::model::robot::{PassiveLink, Robot};
 use crate::plan::planner::Plan;
 
 /// Everything one export writes.
@@ -61,6 +61,26 @@ fn list(v: &[f64]) -> String {
     s
 }
 
+/// The plan's and the robot's numbers as source literals (lists comma-separated, no brackets).
+struct Literals {
+    /// T.
+    duration: String,
+    /// The plan's origin, x and y.
+    ox: String,
+    oy: String,
+    /// The branch signs σ_i.
+    sigma: String,
+    /// The link lengths (also the spacings of the mass record).
+    l: String,
+    /// The rows of the lambda matrix, each in the language's brackets.
+    lambda: String,
+    g0: String,
+    /// The links' masses, centre-of-mass distances and inertias.
+    m: String,
+    d: String,
+    inertia: String,
+}
+
 impl Export<'_> {
     /// The file name for `lang` ("c" or "rust").
     pub fn file_name(&self, lang: &str) -> String {
@@ -79,14 +99,30 @@ impl Export<'_> {
             .collect()
     }
 
-    /// The links' masses, centre-of-mass distances and inertias.
-    fn masses(&self) -> [Vec<f64>; 3] {
+    /// The numbers both files carry, in source form, formatted here once so that the C header and
+    /// the Rust module cannot drift apart; `row` is the language's pair of brackets around each
+    /// row of the lambda matrix.
+    fn literals(&self, row: (&str, &str)) -> Literals {
+        let pj = self.plan.plan_jet();
         let links = self.robot.links();
-        [
-            links.iter().map(|k| k.mass).collect(),
-            links.iter().map(|k| k.com).collect(),
-            links.iter().map(|k| k.inertia).collect(),
-        ]
+        let of = |f: fn(&PassiveLink) -> f64| list(&links.iter().map(f).collect::<Vec<_>>());
+        let lambda: Vec<String> = self
+            .lambda()
+            .iter()
+            .map(|r| format!("{}{}{}", row.0, list(r), row.1))
+            .collect();
+        Literals {
+            duration: num(pj.duration),
+            ox: num(pj.origin[0]),
+            oy: num(pj.origin[1]),
+            sigma: list(self.plan.sigma()),
+            l: list(self.robot.l()),
+            lambda: lambda.join(", "),
+            g0: num(self.robot.g0()),
+            m: of(|k| k.mass),
+            d: of(|k| k.com),
+            inertia: of(|k| k.inertia),
+        }
     }
 
     fn banner(&self, lang: &str) -> String {
@@ -128,38 +164,36 @@ impl Export<'_> {
             s,
             "/* Pass &xynr_plan_{id} to xynr_n{n}_tracker_init (it copies the struct; the rows stay here). */"
         );
+        let Literals {
+            duration,
+            ox,
+            oy,
+            sigma,
+            l,
+            lambda,
+            g0,
+            m,
+            d,
+            inertia,
+        } = self.literals(("{", "}"));
+        let (degree, orders) = (pj.degree, pj.orders);
         let _ = writeln!(
             s,
-            "static const xynr_plan xynr_plan_{id} = {{\n    {}, {{{}, {}}}, {}, {},\n    {{xynr_plan_{id}_rows_x, xynr_plan_{id}_rows_y}}\n}};\n",
-            num(pj.duration),
-            num(pj.origin[0]),
-            num(pj.origin[1]),
-            pj.degree,
-            pj.orders
+            "static const xynr_plan xynr_plan_{id} = {{\n    {duration}, {{{ox}, {oy}}}, {degree}, {orders},\n    {{xynr_plan_{id}_rows_x, xynr_plan_{id}_rows_y}}\n}};\n"
         );
         let _ = writeln!(
             s,
-            "/* The plan's branch signs sigma_i (the sign of each LRAP acceleration along it). */\nstatic const double xynr_plan_{id}_sigma[{n}] = {{{}}};\n",
-            list(self.plan.sigma())
+            "/* The plan's branch signs sigma_i (the sign of each LRAP acceleration along it). */\nstatic const double xynr_plan_{id}_sigma[{n}] = {{{sigma}}};\n"
         );
-        let lambda: Vec<String> = self.lambda().iter().map(|r| format!("{{{}}}", list(r))).collect();
         let _ = writeln!(
             s,
-            "static const xynr_n{n}_params xynr_plan_{id}_params = {{\n    {{{}}},\n    {{{}}},\n    {}\n}};\n",
-            list(self.robot.l()),
-            lambda.join(", "),
-            num(self.robot.g0())
+            "static const xynr_n{n}_params xynr_plan_{id}_params = {{\n    {{{l}}},\n    {{{lambda}}},\n    {g0}\n}};\n"
         );
-        let [m, d, inertia] = self.masses();
         let _ = writeln!(
             s,
             "/* The links for xynr_n{n}_tracker_set_masses (the force output, Eq. 3): m, d, I, spacings; \
              D_T0 is zero (a scenario gives no mass of the actuated links). */\n\
-             static const xynr_n{n}_masses xynr_plan_{id}_masses = {{\n    {{{}}},\n    {{{}}},\n    {{{}}},\n    {{{}}},\n    {{{{0.0, 0.0}}, {{0.0, 0.0}}}}\n}};\n",
-            list(&m),
-            list(&d),
-            list(&inertia),
-            list(self.robot.l())
+             static const xynr_n{n}_masses xynr_plan_{id}_masses = {{\n    {{{m}}},\n    {{{d}}},\n    {{{inertia}}},\n    {{{l}}},\n    {{{{0.0, 0.0}}, {{0.0, 0.0}}}}\n}};\n"
         );
         let _ = writeln!(
             s,
@@ -193,39 +227,37 @@ impl Export<'_> {
                 list(&r[..len])
             );
         }
+        let Literals {
+            duration,
+            ox,
+            oy,
+            sigma,
+            l,
+            lambda,
+            g0,
+            m,
+            d,
+            inertia,
+        } = self.literals(("[", "]"));
+        let (degree, orders) = (pj.degree, pj.orders);
         let _ = writeln!(
             s,
-            "/// The plan, for `generated::Tracker::new`.\npub const PLAN: generated::PlanJet<'static> = generated::PlanJet {{\n    duration: {},\n    origin: [{}, {}],\n    degree: {},\n    orders: {},\n    rows: [&ROWS_X, &ROWS_Y],\n}};",
-            num(pj.duration),
-            num(pj.origin[0]),
-            num(pj.origin[1]),
-            pj.degree,
-            pj.orders
+            "/// The plan, for `generated::Tracker::new`.\npub const PLAN: generated::PlanJet<'static> = generated::PlanJet {{\n    duration: {duration},\n    origin: [{ox}, {oy}],\n    degree: {degree},\n    orders: {orders},\n    rows: [&ROWS_X, &ROWS_Y],\n}};"
         );
         let _ = writeln!(
             s,
-            "/// The plan's branch signs σ_i (the sign of each LRAP acceleration along it).\npub const SIGMA: [f64; {n}] = [{}];",
-            list(self.plan.sigma())
+            "/// The plan's branch signs σ_i (the sign of each LRAP acceleration along it).\npub const SIGMA: [f64; {n}] = [{sigma}];"
         );
-        let lambda: Vec<String> = self.lambda().iter().map(|r| format!("[{}]", list(r))).collect();
         let _ = writeln!(
             s,
-            "/// The robot's parameters.\npub const PARAMS: generated::n{n}::Params = generated::n{n}::Params {{\n    l: [{}],\n    lambda: [{}],\n    g0: {},\n}};",
-            list(self.robot.l()),
-            lambda.join(", "),
-            num(self.robot.g0())
+            "/// The robot's parameters.\npub const PARAMS: generated::n{n}::Params = generated::n{n}::Params {{\n    l: [{l}],\n    lambda: [{lambda}],\n    g0: {g0},\n}};"
         );
-        let [m, d, inertia] = self.masses();
         let _ = writeln!(
             s,
             "/// The links for `generated::Tracker::with_masses` (the force output, Eq. 3); D_T0 is zero\n\
              /// (a scenario gives no mass of the actuated links).\n\
-             pub const MASSES: generated::Masses<generated::n{n}::N{n}> = generated::Masses {{\n    m: [{}],\n    d: [{}],\n    \
-             inertia: [{}],\n    spacing: [{}],\n    base_mass: [[0.0, 0.0], [0.0, 0.0]],\n}};",
-            list(&m),
-            list(&d),
-            list(&inertia),
-            list(self.robot.l())
+             pub const MASSES: generated::Masses<generated::n{n}::N{n}> = generated::Masses {{\n    m: [{m}],\n    d: [{d}],\n    \
+             inertia: [{inertia}],\n    spacing: [{l}],\n    base_mass: [[0.0, 0.0], [0.0, 0.0]],\n}};"
         );
         let _ = writeln!(
             s,
