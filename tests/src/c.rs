@@ -1,6 +1,7 @@
 //! The system C compiler for the tests that compile the committed C (`generated/c/`): finding
-//! it, the strict flags every such test holds the C to, and compiling files into objects.
+//! it, the strict flags every such test holds the C to, compiling files into objects and linking.
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
@@ -61,4 +62,18 @@ pub fn compile(cc: &str, dir: &Path, files: &[String], extra: &[&str]) -> Vec<Pa
         }
     }
     objs
+}
+
+/// Builds `out` from `args` (whatever the caller links: `-I` folders, sources, objects,
+/// `-shared`) with [`FLAGS`] and libm; `what` says what failed to build in the panic message.
+pub fn link<A: AsRef<OsStr>>(cc: &str, args: impl IntoIterator<Item = A>, out: &Path, what: &str) {
+    let o = Command::new(cc)
+        .args(FLAGS)
+        .args(args)
+        .arg("-o")
+        .arg(out)
+        .arg("-lm")
+        .output()
+        .expect("the C compiler starts");
+    assert!(o.status.success(), "{what}:\n{}", String::from_utf8_lossy(&o.stderr));
 }

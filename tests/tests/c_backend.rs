@@ -29,7 +29,7 @@ use codegen::model::{FnKind, GuardKind};
 use generated::{Arr, ControllerBuf, FlatMapBuf, Guard, Module, TrackBuf};
 use rand::Rng;
 use runtime::maps::Generated;
-use xynr_tests::c::{c_dir, compile, compiler, FLAGS};
+use xynr_tests::c::{c_dir, compile, compiler, link};
 use xynr_tests::{near_singular_state, random_jet, random_robot, rng, TestRng};
 
 const CASES: u64 = 1000;
@@ -44,22 +44,9 @@ fn build_harness(cc: &str, dir: &Path, ns: &[usize], extra: &[&str]) -> PathBuf 
     let harness = dir.join("harness.c");
     std::fs::write(&harness, harness_source(ns)).unwrap();
     let exe = dir.join("harness");
-    let o = Command::new(cc)
-        .args(FLAGS)
-        .arg("-I")
-        .arg(&cdir)
-        .arg(&harness)
-        .args(&objs)
-        .arg("-o")
-        .arg(&exe)
-        .arg("-lm")
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "the harness does not build:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let mut args = vec![PathBuf::from("-I"), cdir, harness];
+    args.extend(objs);
+    link(cc, &args, &exe, "the harness does not build");
     exe
 }
 

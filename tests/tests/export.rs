@@ -15,7 +15,7 @@ use runtime::app::Scenario;
 use runtime::plan::Plan;
 use runtime::plan::{ident, Export};
 use runtime::sim::gains_from_poles;
-use xynr_tests::c::{c_dir, compiler, FLAGS};
+use xynr_tests::c::{c_dir, compiler, link};
 
 const TIMES: usize = 1000;
 
@@ -111,23 +111,13 @@ fn the_exported_c_header_reproduces_the_plan_jet() {
         )
         .unwrap();
         let exe = dir.join(&id);
-        let o = Command::new(&cc)
-            .args(FLAGS)
-            .arg("-I")
-            .arg(&cdir)
-            .arg("-I")
-            .arg(&dir)
-            .arg(&main)
-            .arg(cdir.join("xynr_plan.c"))
-            .arg("-o")
-            .arg(&exe)
-            .arg("-lm")
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "{name}: the exported header does not compile:\n{}",
-            String::from_utf8_lossy(&o.stderr)
+        let plan_c = cdir.join("xynr_plan.c");
+        let args = [Path::new("-I"), &cdir, Path::new("-I"), &dir, &main, &plan_c];
+        link(
+            &cc,
+            args,
+            &exe,
+            &format!("{name}: the exported header does not compile"),
         );
         let ts = times(plan.duration());
         let mut child = Command::new(&exe)

@@ -21,7 +21,6 @@
 
 use std::ffi::c_int;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
@@ -34,7 +33,7 @@ use runtime::sim::Perturbation;
 use runtime::sim::{track, track_with, TrackConfig, DEFAULT_ATOL, DEFAULT_RTOL};
 use runtime::sim::{Dop853, Dop853Options};
 use runtime::Robot;
-use xynr_tests::c::{compile, compiler};
+use xynr_tests::c::{compile, compiler, link};
 
 /// The shared library of the trackers for n = 2 and 3 (and, compiled only, every shipped n's
 /// tracker file: they must all be warning-free).
@@ -54,19 +53,9 @@ fn build_library(cc: &str) -> PathBuf {
     }
     let objs = compile(cc, &dir, &files, &["-fPIC"]);
     let lib = dir.join("libxynr_tracker.so");
-    let o = Command::new(cc)
-        .arg("-shared")
-        .args(&objs)
-        .arg("-o")
-        .arg(&lib)
-        .arg("-lm")
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "linking failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let mut args = vec![PathBuf::from("-shared")];
+    args.extend(objs);
+    link(cc, &args, &lib, "linking failed");
     lib
 }
 
@@ -409,6 +398,15 @@ fn plan_of(sc: &Scenario) -> Plan {
     runtime::app::resolve(sc).unwrap().plan
 }
 
+/// The trackers' library with the paper's tracking scenario under gravity and its plan, which
+/// the guard and the refusal tests both drive (`None` without a C compiler, as [`library`]).
+fn gravity_case(what: &str) -> Option<(&'static libloading::Library, Scenario, Plan)> {
+    let lib = library(what)?;
+    let sc = scenario("paper-tracking-gravity");
+    let plan = plan_of(&sc);
+    Some((lib, sc, plan))
+}
+
 /// The best a zero-order hold can do, as a yardstick: at every sample the continuous loop
 /// (plant, law and compensator, Eq. 33) is integrated over the coming period from the plant's
 /// state and the continuous compensator's ζ, and the plant is driven by the exact period mean of
@@ -570,11 +568,9 @@ fn the_c_tracker_drives_the_plant_like_the_runtime_and_the_rust_tracker() {
 
 #[test]
 fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
-    let Some(lib) = library("the guard test") else {
+    let Some((lib, sc, plan)) = gravity_case("the guard test") else {
         return;
     };
-    let sc = scenario("paper-tracking-gravity");
-    let plan = plan_of(&sc);
     let h = 0.005;
     let clean = closed_loop::<generated::n2::N2>(lib, &sc, &plan, h, &[]);
     let run = closed_loop::<generated::n2::N2>(
@@ -613,11 +609,9 @@ fn a_guard_mid_run_is_reported_and_the_command_stays_finite() {
 
 #[test]
 fn bad_branch_signs_and_masses_are_refused_by_name() {
-    let Some(lib) = library("the refusal test") else {
+    let Some((lib, sc, plan)) = gravity_case("the refusal test") else {
         return;
     };
-    let sc = scenario("paper-tracking-gravity");
-    let plan = plan_of(&sc);
     let robot = &sc.robot;
     let (init, set_masses): (libloading::Symbol<InitFn>, libloading::Symbol<MassesFn>) = unsafe {
         (
