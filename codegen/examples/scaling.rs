@@ -258,22 +258,12 @@ fn tables(rows: &[Row]) -> String {
 
 fn breakdown(rows: &[Row]) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "| n | function | add | mul | div | sqrt | trig | ops |");
+    let _ = writeln!(s, "| n | function | {} |", Counts::COLUMNS.join(" | "));
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     for r in rows {
         for (k, c) in &r.per_fn {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                r.n,
-                k.name(),
-                c.add,
-                c.mul,
-                c.div,
-                c.sqrt,
-                c.trig,
-                c.total()
-            );
+            let cells: Vec<String> = c.columns().iter().map(|v| v.to_string()).collect();
+            let _ = writeln!(s, "| {} | {} | {} |", r.n, k.name(), cells.join(" | "));
         }
     }
     s

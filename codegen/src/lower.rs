@@ -57,9 +57,17 @@ pub struct Counts {
 }
 
 impl Counts {
+    /// The headings of [`Counts::columns`], for the tables that print them.
+    pub const COLUMNS: [&'static str; 6] = ["add", "mul", "div", "sqrt", "trig", "ops"];
+
     /// Total arithmetic operations.
     pub fn total(&self) -> usize {
         self.add + self.mul + self.div + self.sqrt + self.trig
+    }
+
+    /// The counts in table order: add, mul, div, sqrt, trig and their total.
+    pub fn columns(&self) -> [usize; 6] {
+        [self.add, self.mul, self.div, self.sqrt, self.trig, self.total()]
     }
 }
 

@@ -14,7 +14,7 @@ use codegen::files::{
     check_n, default_c_dir, default_dir, emit, emit_baked, emit_c, listed_modules, present_c_modules, sync_c,
     sync_module, write_baked, Mode,
 };
-use codegen::lower::lower;
+use codegen::lower::{lower, Counts};
 use codegen::model::flat_map_by_dt;
 
 /// The language to emit.
@@ -58,25 +58,31 @@ struct Cli {
 
 fn print_stats(n: usize, stats: &[FnStats], seconds: f64, bytes: usize, arena: usize) {
     println!("n = {n}: emitted in {seconds:.3} s, {bytes} bytes, {arena} arena nodes");
+    // the operation columns' widths, add to ops
+    let ops = |cells: &[String]| -> String {
+        cells
+            .iter()
+            .zip([7, 7, 5, 5, 5, 7])
+            .map(|(c, w)| format!(" {c:>w$}"))
+            .collect()
+    };
     println!(
-        "  {:<16} {:>12} {:>9} {:>7} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}",
-        "function", "tree nodes", "DAG nodes", "lets", "add", "mul", "div", "sqrt", "trig", "ops"
+        "  {:<16} {:>12} {:>9} {:>7}{}",
+        "function",
+        "tree nodes",
+        "DAG nodes",
+        "lets",
+        ops(&Counts::COLUMNS.map(String::from))
     );
     println!("  {:<16} {:>12} {:>9} {:>7}", "", "(no sharing)", "(hashcons)", "(CSE)");
     for s in stats {
-        let c = s.counts;
         println!(
-            "  {:<16} {:>12.3e} {:>9} {:>7} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}",
+            "  {:<16} {:>12.3e} {:>9} {:>7}{}",
             s.kind.name(),
             s.tree_nodes,
             s.dag_nodes,
             s.lets,
-            c.add,
-            c.mul,
-            c.div,
-            c.sqrt,
-            c.trig,
-            c.total()
+            ops(&s.counts.columns().map(|v| v.to_string()))
         );
     }
 }
