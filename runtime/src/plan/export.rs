@@ -164,36 +164,28 @@ impl Export<'_> {
             s,
             "/* Pass &xynr_plan_{id} to xynr_n{n}_tracker_init (it copies the struct; the rows stay here). */"
         );
-        let Literals {
-            duration,
-            ox,
-            oy,
-            sigma,
-            l,
-            lambda,
-            g0,
-            m,
-            d,
-            inertia,
-        } = self.literals(("{", "}"));
-        let (degree, orders) = (pj.degree, pj.orders);
+        let v = self.literals(("{", "}"));
         let _ = writeln!(
             s,
-            "static const xynr_plan xynr_plan_{id} = {{\n    {duration}, {{{ox}, {oy}}}, {degree}, {orders},\n    {{xynr_plan_{id}_rows_x, xynr_plan_{id}_rows_y}}\n}};\n"
+            "static const xynr_plan xynr_plan_{id} = {{\n    {}, {{{}, {}}}, {}, {},\n    {{xynr_plan_{id}_rows_x, xynr_plan_{id}_rows_y}}\n}};\n",
+            v.duration, v.ox, v.oy, pj.degree, pj.orders
         );
         let _ = writeln!(
             s,
-            "/* The plan's branch signs sigma_i (the sign of each LRAP acceleration along it). */\nstatic const double xynr_plan_{id}_sigma[{n}] = {{{sigma}}};\n"
+            "/* The plan's branch signs sigma_i (the sign of each LRAP acceleration along it). */\nstatic const double xynr_plan_{id}_sigma[{n}] = {{{}}};\n",
+            v.sigma
         );
         let _ = writeln!(
             s,
-            "static const xynr_n{n}_params xynr_plan_{id}_params = {{\n    {{{l}}},\n    {{{lambda}}},\n    {g0}\n}};\n"
+            "static const xynr_n{n}_params xynr_plan_{id}_params = {{\n    {{{}}},\n    {{{}}},\n    {}\n}};\n",
+            v.l, v.lambda, v.g0
         );
         let _ = writeln!(
             s,
             "/* The links for xynr_n{n}_tracker_set_masses (the force output, Eq. 3): m, d, I, spacings; \
              D_T0 is zero (a scenario gives no mass of the actuated links). */\n\
-             static const xynr_n{n}_masses xynr_plan_{id}_masses = {{\n    {{{m}}},\n    {{{d}}},\n    {{{inertia}}},\n    {{{l}}},\n    {{{{0.0, 0.0}}, {{0.0, 0.0}}}}\n}};\n"
+             static const xynr_n{n}_masses xynr_plan_{id}_masses = {{\n    {{{}}},\n    {{{}}},\n    {{{}}},\n    {{{}}},\n    {{{{0.0, 0.0}}, {{0.0, 0.0}}}}\n}};\n",
+            v.m, v.d, v.inertia, v.l
         );
         let _ = writeln!(
             s,
@@ -227,37 +219,29 @@ impl Export<'_> {
                 list(&r[..len])
             );
         }
-        let Literals {
-            duration,
-            ox,
-            oy,
-            sigma,
-            l,
-            lambda,
-            g0,
-            m,
-            d,
-            inertia,
-        } = self.literals(("[", "]"));
-        let (degree, orders) = (pj.degree, pj.orders);
+        let v = self.literals(("[", "]"));
         let _ = writeln!(
             s,
-            "/// The plan, for `generated::Tracker::new`.\npub const PLAN: generated::PlanJet<'static> = generated::PlanJet {{\n    duration: {duration},\n    origin: [{ox}, {oy}],\n    degree: {degree},\n    orders: {orders},\n    rows: [&ROWS_X, &ROWS_Y],\n}};"
+            "/// The plan, for `generated::Tracker::new`.\npub const PLAN: generated::PlanJet<'static> = generated::PlanJet {{\n    duration: {},\n    origin: [{}, {}],\n    degree: {},\n    orders: {},\n    rows: [&ROWS_X, &ROWS_Y],\n}};",
+            v.duration, v.ox, v.oy, pj.degree, pj.orders
         );
         let _ = writeln!(
             s,
-            "/// The plan's branch signs σ_i (the sign of each LRAP acceleration along it).\npub const SIGMA: [f64; {n}] = [{sigma}];"
+            "/// The plan's branch signs σ_i (the sign of each LRAP acceleration along it).\npub const SIGMA: [f64; {n}] = [{}];",
+            v.sigma
         );
         let _ = writeln!(
             s,
-            "/// The robot's parameters.\npub const PARAMS: generated::n{n}::Params = generated::n{n}::Params {{\n    l: [{l}],\n    lambda: [{lambda}],\n    g0: {g0},\n}};"
+            "/// The robot's parameters.\npub const PARAMS: generated::n{n}::Params = generated::n{n}::Params {{\n    l: [{}],\n    lambda: [{}],\n    g0: {},\n}};",
+            v.l, v.lambda, v.g0
         );
         let _ = writeln!(
             s,
             "/// The links for `generated::Tracker::with_masses` (the force output, Eq. 3); D_T0 is zero\n\
              /// (a scenario gives no mass of the actuated links).\n\
-             pub const MASSES: generated::Masses<generated::n{n}::N{n}> = generated::Masses {{\n    m: [{m}],\n    d: [{d}],\n    \
-             inertia: [{inertia}],\n    spacing: [{l}],\n    base_mass: [[0.0, 0.0], [0.0, 0.0]],\n}};"
+             pub const MASSES: generated::Masses<generated::n{n}::N{n}> = generated::Masses {{\n    m: [{}],\n    d: [{}],\n    \
+             inertia: [{}],\n    spacing: [{}],\n    base_mass: [[0.0, 0.0], [0.0, 0.0]],\n}};",
+            v.m, v.d, v.inertia, v.l
         );
         let _ = writeln!(
             s,
