@@ -49,6 +49,20 @@ pub(crate) fn check_len_for(what: &'static str, n: usize, v: &[f64], expected: u
     Ok(())
 }
 
+/// Checks the two axes of a jet pair (x and y) against one length sized by n; the error
+/// reports the shorter of the two.
+pub(crate) fn check_axis_pair(what: &'static str, n: usize, x: &[f64], y: &[f64], expected: usize) -> Checked<()> {
+    if x.len() != expected || y.len() != expected {
+        return Err(InputError::WrongLength {
+            what,
+            n: Some(n),
+            expected,
+            got: x.len().min(y.len()),
+        });
+    }
+    Ok(())
+}
+
 /// Checks a slice length and that every entry is finite.
 pub(crate) fn check_input(what: &'static str, n: usize, v: &[f64], expected: usize) -> Checked<()> {
     check_len_for(what, n, v, expected)?;

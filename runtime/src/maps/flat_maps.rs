@@ -6,6 +6,7 @@
 use crate::error::{InputError, Result};
 use crate::maps::generic::Generic;
 use crate::maps::{flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep};
+use crate::validate::{check_axis_pair, check_len_for};
 
 /// The flat maps and controller, whichever implementation provides them.
 pub trait FlatMaps: Send {
@@ -93,24 +94,8 @@ pub(super) fn check_track_shapes(n: usize, reference: [&[f64]; 2], gains: &[f64]
         .into());
     }
     let len = state_jet_len(n);
-    if out.cp[0].len() != len || out.cp[1].len() != len {
-        return Err(InputError::WrongLength {
-            what: "cx/cy",
-            n: Some(n),
-            expected: len,
-            got: out.cp[0].len().min(out.cp[1].len()),
-        }
-        .into());
-    }
-    if out.zeta_dot.len() != 2 * n {
-        return Err(InputError::WrongLength {
-            what: "zeta_dot",
-            n: Some(n),
-            expected: 2 * n,
-            got: out.zeta_dot.len(),
-        }
-        .into());
-    }
+    check_axis_pair("cx/cy", n, &out.cp[0], &out.cp[1], len)?;
+    check_len_for("zeta_dot", n, &out.zeta_dot, 2 * n)?;
     Ok(())
 }
 

@@ -10,7 +10,7 @@ use crate::maps::flat_maps::check_track_shapes;
 use crate::maps::generic::Generic;
 use crate::maps::{flat_jet_len, state_jet_len, ControlOutput, FlatMaps, FlatOutput, TrackStep};
 use crate::model::robot::Robot;
-use crate::validate::{check_input, check_output, nonfinite_flags};
+use crate::validate::{check_axis_pair, check_input, check_output, nonfinite_flags};
 
 /// The library error for a guard an emitted function reported.
 fn guard_error(g: Guard) -> XynrError {
@@ -158,15 +158,7 @@ impl<M: Module> FlatMaps for Generated<M> {
     fn state_to_flat_into(&mut self, state: &[f64], cx: &mut [f64], cy: &mut [f64]) -> Result<()> {
         let n = M::N;
         let len = state_jet_len(n);
-        if cx.len() != len || cy.len() != len {
-            return Err(InputError::WrongLength {
-                what: "cx/cy",
-                n: Some(n),
-                expected: len,
-                got: cx.len().min(cy.len()),
-            }
-            .into());
-        }
+        check_axis_pair("cx/cy", n, cx, cy, len)?;
         let s = input::<M::State>("state", n, state)?;
         let (x, y): (&mut M::StateJet, &mut M::StateJet) = (output("cx", n, cx)?, output("cy", n, cy)?);
         M::state_to_flat(&self.p, s, &mut *x, &mut *y).map_err(guard_error)?;

@@ -10,7 +10,7 @@ use crate::maps::jet::{self, Scalar};
 use crate::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
 use crate::model::robot::Robot;
 use crate::model::state::Layout;
-use crate::validate::{check_input, check_output};
+use crate::validate::{check_axis_pair, check_input, check_len_for, check_output};
 
 /// |ζ_i^(0)| below this (m/s²) is treated as the dynamic singularity: the link angle is undefined.
 /// The emitted modules test the same constant in line.
@@ -366,15 +366,7 @@ impl Generic {
     pub fn state_to_flat_into(&mut self, state: &[f64], cx: &mut [f64], cy: &mut [f64]) -> Result<()> {
         let n = self.n;
         let len = state_jet_len(n);
-        if cx.len() != len || cy.len() != len {
-            return Err(InputError::WrongLength {
-                what: "cx/cy",
-                n: Some(n),
-                expected: len,
-                got: cx.len().min(cy.len()),
-            }
-            .into());
-        }
+        check_axis_pair("cx/cy", n, cx, cy, len)?;
         self.load_state(state)?;
         self.taylor_schedule(state, false);
         self.check_lrap()?;
@@ -506,15 +498,7 @@ impl Generic {
     pub fn controller_into(&mut self, state: &[f64], u: [f64; 2], out: &mut ControlOutput) -> Result<()> {
         let n = self.n;
         check_input("u", n, &u, 2)?;
-        if out.zeta_dot.len() != 2 * n {
-            return Err(InputError::WrongLength {
-                what: "zeta_dot",
-                n: Some(n),
-                expected: 2 * n,
-                got: out.zeta_dot.len(),
-            }
-            .into());
-        }
+        check_len_for("zeta_dot", n, &out.zeta_dot, 2 * n)?;
         self.load_state(state)?;
         self.taylor_schedule(state, true);
         self.check_lrap()?;
