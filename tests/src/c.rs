@@ -8,12 +8,10 @@ use std::process::{Command, Stdio};
 /// The flags every compile of the committed C uses: C99, optimised, every warning an error.
 pub const FLAGS: [&str; 6] = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"];
 
-/// The C compiler: `$CC` or `cc`, if it runs (without one the C tests print why and pass).
+/// The C compiler the runtime builds with ([`runtime::app::native::c_compiler`]: `$CC` or
+/// `cc`), if it runs (without one the C tests print why and pass).
 pub fn compiler() -> Option<String> {
-    let cc = std::env::var("CC")
-        .ok()
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "cc".into());
+    let cc = runtime::app::native::c_compiler();
     let ok = Command::new(&cc)
         .arg("--version")
         .stdout(Stdio::null())
