@@ -17,12 +17,12 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use codegen::emit_c::harness_source;
 use generated::Module;
-use runtime::app::bench::{inputs, Inputs, Raw};
+use runtime::app::bench::{inputs, Function, Inputs, Raw};
 
 /// CasADi-generated C for the flat map, gcc -O3, ns per call (docs/math.md's reference figures, as BENCHMARKS.md quotes them).
 const CASADI_FLAT_MAP: [(usize, f64); 5] = [(2, 108.0), (3, 348.0), (4, 1227.0), (5, 4770.0), (6, 22401.0)];
 
-const FUNCTIONS: [&str; 3] = ["flat_map", "controller", "track_step"];
+const FUNCTIONS: [Function; 3] = [Function::FlatMap, Function::Controller, Function::TrackStep];
 
 fn build(cc: &str, cdir: &Path, dir: &Path) -> Result<PathBuf> {
     let cdir = cdir
@@ -54,7 +54,7 @@ fn build(cc: &str, cdir: &Path, dir: &Path) -> Result<PathBuf> {
 }
 
 /// The harness records of `function` for these inputs (parameters, then the function's inputs).
-fn records(inp: &Inputs, function: &str) -> String {
+fn records(inp: &Inputs, function: Function) -> Result<String> {
     let n = inp.robot.n();
     let mut head: Vec<f64> = inp.robot.l().to_vec();
     head.extend(
@@ -67,19 +67,20 @@ fn records(inp: &Inputs, function: &str) -> String {
     let mut s = String::new();
     for (k, state) in inp.states.iter().enumerate() {
         let rest: Vec<f64> = match function {
-            "flat_map" => [&inp.sigma[..], &inp.jets[k].0, &inp.jets[k].1].concat(),
-            "controller" => [&state[..], &u].concat(),
-            _ => [&state[..], &inp.reference[0], &inp.reference[1], &inp.gains].concat(),
+            Function::FlatMap => [&inp.sigma[..], &inp.jets[k].0, &inp.jets[k].1].concat(),
+            Function::Controller => [&state[..], &u].concat(),
+            Function::TrackStep => [&state[..], &inp.reference[0], &inp.reference[1], &inp.gains].concat(),
+            other => bail!("the C harness does not time {other}"),
         };
         let line: Vec<String> = head.iter().chain(&rest).map(|x| format!("{x:?}")).collect();
         s.push_str(&line.join(" "));
         s.push('\n');
     }
-    s
+    Ok(s)
 }
 
 /// Mean ns per call of the C `function` over the records, `reps` passes (one harness run).
-fn time_c(exe: &Path, n: usize, function: &str, reps: usize, recs: &str, count: usize) -> Result<f64> {
+fn time_c(exe: &Path, n: usize, function: Function, reps: usize, recs: &str, count: usize) -> Result<f64> {
     let mut child = Command::new(exe).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn()?;
     let input = format!("{n} {function} {reps} {count}\n{recs}");
     child.stdin.take().context("stdin")?.write_all(input.as_bytes())?;
@@ -91,7 +92,7 @@ fn time_c(exe: &Path, n: usize, function: &str, reps: usize, recs: &str, count: 
 }
 
 struct Row {
-    function: &'static str,
+    function: Function,
     n: usize,
     rust: f64,
     c: f64,
@@ -111,7 +112,7 @@ fn module_rows<M: Module>(
     let inp = inputs(n, 32, 0x5eed + n as u64)?;
     let raw = Raw::<M>::new(&inp)?;
     for function in FUNCTIONS {
-        let recs = records(&inp, function);
+        let recs = records(&inp, function)?;
         let count = inp.states.len();
         let probe = raw.time(function, 10).max(1.0);
         let reps = ((budget_ns / (probe * count as f64)) as usize).max(1);
@@ -187,7 +188,7 @@ fn main() -> Result<()> {
     println!("|---|---|---|---|---|{bs}---|");
     for r in &rows {
         let casadi = match CASADI_FLAT_MAP.iter().find(|(k, _)| *k == r.n) {
-            Some((_, v)) if r.function == "flat_map" => format!("{v:.0}"),
+            Some((_, v)) if r.function == Function::FlatMap => format!("{v:.0}"),
             _ => "–".into(),
         };
         let base = match r.base {

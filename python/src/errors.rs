@@ -51,7 +51,8 @@ create_exception!(
     "A bug in xynr (a Rust panic, caught before it reached Python); please report it with the input that caused it."
 );
 
-/// The Python exception for a runtime error (of any layer), carrying its message.
+/// The Python exception for a runtime error (of any layer), carrying its message: the one
+/// converter, since every library function the package calls returns `runtime::Result`.
 pub fn to_py(e: impl Into<E>) -> PyErr {
     let e = e.into();
     let msg = e.to_string();
@@ -83,16 +84,6 @@ fn raise_as(e: &E, msg: String) -> PyErr {
         ) => SimulationError::new_err(msg),
         E::Map(M::Overflow { .. } | M::NotPositiveDefinite { .. }) => NumericalError::new_err(msg),
         E::File(F::Io { .. } | F::Stream { .. }) => FileError::new_err(msg),
-    }
-}
-
-/// An `anyhow` error from the application layer (`xynr robust`): the class of the runtime error
-/// at its root when there is one, with the whole context chain as the message (each cause once).
-pub fn anyhow_to_py(e: anyhow::Error) -> PyErr {
-    let msg = runtime::chain_message(e.chain());
-    match e.chain().find_map(|c| c.downcast_ref::<E>()) {
-        Some(root) => raise_as(root, msg),
-        None => XynrError::new_err(msg),
     }
 }
 

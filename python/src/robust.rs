@@ -1,7 +1,7 @@
 //! `xynr.Robust`: the robustness sweep of `xynr robust` (model errors, noise, delays, pulses):
 //! its trial table as numpy arrays and each criterion's score.
 
-use crate::errors::{anyhow_to_py, guard, to_py};
+use crate::errors::{guard, to_py};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -24,9 +24,9 @@ pub fn robust(py: Python<'_>, sc: &Scenario, quick: bool, seed: u64, threads: us
     py.detach(|| {
         guard(|| {
             let spec = rb::Spec::for_scenario(sc, quick).map_err(to_py)?;
-            let resolved = rb::prepare(sc).map_err(anyhow_to_py)?;
+            let resolved = rb::prepare(sc).map_err(to_py)?;
             let trials = rb::trials(sc, &spec, seed);
-            let outcomes = rb::sweep(&resolved, &spec, &trials, threads, &|| {}).map_err(anyhow_to_py)?;
+            let outcomes = rb::sweep(&resolved, &spec, &trials, threads, &|| {}).map_err(to_py)?;
             let scores = rb::scores(&outcomes);
             let csv = rb::csv(&outcomes);
             Ok(Robust { outcomes, scores, csv })
@@ -47,7 +47,7 @@ impl Robust {
         let floats = |f: &dyn Fn(&rb::Outcome) -> f64| PyArray1::from_vec(py, self.outcomes.iter().map(f).collect());
         let d = PyDict::new(py);
         d.set_item("criterion", strings(&|o| o.trial.criterion.name().to_string())?)?;
-        d.set_item("parameter", strings(&|o| o.trial.parameter.clone())?)?;
+        d.set_item("parameter", strings(&|o| o.trial.parameter.to_string())?)?;
         d.set_item("value", floats(&|o| o.trial.value))?;
         d.set_item(
             "repetition",

@@ -1,5 +1,6 @@
 //! The system C compiler for the tests that compile the committed C (`generated/c/`): finding
-//! it, the strict flags every such test holds the C to, compiling files into objects and linking.
+//! it, the strict flags every such test holds the C to, compiling files into objects, linking,
+//! and building and loading a shared library that a test calls through FFI.
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
@@ -74,4 +75,16 @@ pub fn link<A: AsRef<OsStr>>(cc: &str, args: impl IntoIterator<Item = A>, out: &
         .output()
         .expect("the C compiler starts");
     assert!(o.status.success(), "{what}:\n{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Compiles `files` of `generated/c/` (position-independent, with [`FLAGS`]) into the shared
+/// library `dir/name` and loads it. Loading runs no code: the committed C has no initialisers.
+pub fn shared_library(cc: &str, dir: &Path, files: &[String], name: &str) -> libloading::Library {
+    let objs = compile(cc, dir, files, &["-fPIC"]);
+    let lib = dir.join(name);
+    let mut args = vec![PathBuf::from("-shared")];
+    args.extend(objs);
+    link(cc, &args, &lib, &format!("{name} does not link"));
+    // SAFETY: the library is the project's committed C, which runs nothing when loaded
+    unsafe { libloading::Library::new(&lib) }.unwrap_or_else(|e| panic!("cannot load {}: {e}", lib.display()))
 }

@@ -20,7 +20,7 @@
 //! warning-free. Without a C compiler the test prints why and passes without comparing.
 
 use std::ffi::c_int;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
@@ -33,11 +33,11 @@ use runtime::sim::Perturbation;
 use runtime::sim::{track, track_with, TrackConfig, DEFAULT_ATOL, DEFAULT_RTOL};
 use runtime::sim::{Dop853, Dop853Options};
 use runtime::Robot;
-use xynr_tests::c::{compile, compiler, link};
+use xynr_tests::c::{compile, compiler, shared_library};
 
-/// The shared library of the trackers for n = 2 and 3 (and, compiled only, every shipped n's
-/// tracker file: they must all be warning-free).
-fn build_library(cc: &str) -> PathBuf {
+/// The shared library of the trackers for n = 2 and 3, loaded (and, compiled only, every
+/// shipped n's tracker file: they must all be warning-free).
+fn build_library(cc: &str) -> libloading::Library {
     let dir = std::env::temp_dir().join(format!("xynr-tracker-ffi-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let others: Vec<String> = generated::SHIPPED
@@ -51,12 +51,7 @@ fn build_library(cc: &str) -> PathBuf {
         files.push(format!("xynr_n{n}.c"));
         files.push(format!("xynr_n{n}_tracker.c"));
     }
-    let objs = compile(cc, &dir, &files, &["-fPIC"]);
-    let lib = dir.join("libxynr_tracker.so");
-    let mut args = vec![PathBuf::from("-shared")];
-    args.extend(objs);
-    link(cc, &args, &lib, "linking failed");
-    lib
+    shared_library(cc, &dir, &files, "libxynr_tracker.so")
 }
 
 /// The trackers' shared library, built and loaded once per test process (the tests run at once
@@ -64,7 +59,7 @@ fn build_library(cc: &str) -> PathBuf {
 /// C compiler.
 fn library(what: &str) -> Option<&'static libloading::Library> {
     static LIB: OnceLock<Option<libloading::Library>> = OnceLock::new();
-    let lib = LIB.get_or_init(|| compiler().map(|cc| unsafe { libloading::Library::new(build_library(&cc)) }.unwrap()));
+    let lib = LIB.get_or_init(|| compiler().map(|cc| build_library(&cc)));
     if lib.is_none() {
         println!("no C compiler (set CC): {what} did not run");
     }

@@ -4,23 +4,17 @@
 //! crates.
 //!
 //! The namespaces whose name says what their items are stay public: [`paper`] (the embedded
-//! scenarios), [`robust`] (the robustness sweep), [`bench`] (the benchmark inputs),
+//! scenarios), [`robust`] (the robustness sweep), [`bench`] (the benchmarks' measurements),
 //! [`report`] (one module per figure) and [`command`] (one module per subcommand).
 
 #[cfg(feature = "cli")]
 pub mod bench;
 #[cfg(feature = "cli")]
-pub(crate) mod casadi;
-#[cfg(feature = "cli")]
 pub mod command;
-#[cfg(feature = "cli")]
-pub mod emitted_c;
 #[cfg(feature = "cli")]
 pub mod native;
 #[cfg(feature = "cli")]
 pub mod paper;
-#[cfg(feature = "cli")]
-pub(crate) mod publish;
 #[cfg(feature = "cli")]
 pub mod report;
 pub(crate) mod resolve;
@@ -30,14 +24,10 @@ pub mod robust;
 pub(crate) mod run;
 pub(crate) mod scenario;
 pub(crate) mod scenario_optimize;
-#[cfg(feature = "cli")]
-pub(crate) mod solve_line;
-#[cfg(feature = "cli")]
-pub(crate) mod staged;
 
+#[cfg(feature = "cli")]
+pub use command::staged::remove_on_interrupt;
 pub use resolve::{resolve, resolve_with, Optimization, OptimizedShortest, Resolved, Tracking};
 #[cfg(feature = "cli")]
 pub use run::{csv_header, output_name, run, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE};
 pub use scenario::{PlanDuration, Scenario};
-#[cfg(feature = "cli")]
-pub use staged::remove_on_interrupt;

@@ -1,6 +1,6 @@
 //! Native code that `xynr bench` loads next to its own: the system C compiler building a shared
 //! library, and one loader for shared libraries whose errors name the file and the symbol. The
-//! emitted C (`--c`, [`crate::app::emitted_c`]) and CasADi's C (`--casadi`, `crate::app::casadi`)
+//! emitted C (`--c`, `crate::app::bench::emitted_c`) and CasADi's C (`--casadi`, `crate::app::bench::casadi`)
 //! both go through it.
 
 use std::path::{Path, PathBuf};

@@ -20,12 +20,11 @@
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::scenario::Scenario;
 use crate::error::XynrError;
-use crate::error::{InputError, SimError};
+use crate::error::{FileError, InputError, SimError};
 use crate::maps::Impl;
 use crate::model::plant::ChainPlant;
 use crate::sim::perturb::{splitmix64, unit, Perturbation, Pulse};
 use crate::sim::simulate::{track_with, Method, TrackConfig};
-use anyhow::{bail, Context, Result};
 use serde::Deserialize;
 
 /// The six criteria, in the order of the CSV and the score lines.
@@ -241,12 +240,68 @@ struct RawRobust {
     push_repetitions: Option<usize>,
 }
 
+/// A link's quantity that the model criterion scales.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinkQuantity {
+    Mass,
+    Com,
+    Inertia,
+}
+
+impl LinkQuantity {
+    /// In the CSV's order.
+    pub const ALL: [LinkQuantity; 3] = [LinkQuantity::Mass, LinkQuantity::Com, LinkQuantity::Inertia];
+
+    /// Its name in the CSV and in `[robust]` (`mass`, `com`, `inertia`).
+    pub fn name(self) -> &'static str {
+        match self {
+            LinkQuantity::Mass => "mass",
+            LinkQuantity::Com => "com",
+            LinkQuantity::Inertia => "inertia",
+        }
+    }
+}
+
+/// What one trial varies. `Display` gives the CSV's `parameter` text (`link1.mass`, `hinge2`,
+/// `sigma`, `tau`, `delay`, `period`, `amplitude`); links and hinges are numbered from 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Parameter {
+    /// A quantity of link `link` (1-based), scaled by the trial's value.
+    Link { link: usize, quantity: LinkQuantity },
+    /// Hinge `j` (2..=n, on link j − 1), moved by the trial's value × that link's spacing.
+    Hinge(usize),
+    /// The noise's standard deviation.
+    Sigma,
+    /// The actuator lag.
+    Tau,
+    /// The measurement delay.
+    Delay,
+    /// The sampling period.
+    Period,
+    /// The pushes' amplitude.
+    Amplitude,
+}
+
+impl std::fmt::Display for Parameter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Parameter::Link { link, quantity } => write!(f, "link{link}.{}", quantity.name()),
+            Parameter::Hinge(j) => write!(f, "hinge{j}"),
+            Parameter::Sigma => f.write_str("sigma"),
+            Parameter::Tau => f.write_str("tau"),
+            Parameter::Delay => f.write_str("delay"),
+            Parameter::Period => f.write_str("period"),
+            Parameter::Amplitude => f.write_str("amplitude"),
+        }
+    }
+}
+
 /// One trial of the sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trial {
     pub criterion: Criterion,
-    /// What is varied: `link1.mass`, `hinge2`, `sigma`, `tau`, `delay`, `period`, `amplitude`.
-    pub parameter: String,
+    /// What is varied.
+    pub parameter: Parameter,
     pub value: f64,
     pub repetition: usize,
     /// The trial's random seed (noise draws, pulse pattern).
@@ -281,12 +336,12 @@ fn trial_seed(seed: u64, c: Criterion, rep: usize) -> u64 {
 /// Every trial of the sweep, in the CSV's order.
 pub fn trials(sc: &Scenario, spec: &Spec, seed: u64) -> Vec<Trial> {
     let mut v = Vec::new();
-    let mut add = |c: Criterion, parameter: String, values: &[f64], reps: usize| {
+    let mut add = |c: Criterion, parameter: Parameter, values: &[f64], reps: usize| {
         for &value in values {
             for r in 0..reps {
                 v.push(Trial {
                     criterion: c,
-                    parameter: parameter.clone(),
+                    parameter,
                     value,
                     repetition: r,
                     seed: trial_seed(seed, c, r),
@@ -296,26 +351,31 @@ pub fn trials(sc: &Scenario, spec: &Spec, seed: u64) -> Vec<Trial> {
     };
     let n = sc.n();
     for i in 1..=n {
-        for (name, range) in [("mass", spec.mass), ("com", spec.com), ("inertia", spec.inertia)] {
-            add(Criterion::Model, format!("link{i}.{name}"), &spec.values(range), 1);
+        for (quantity, range) in LinkQuantity::ALL.into_iter().zip([spec.mass, spec.com, spec.inertia]) {
+            add(
+                Criterion::Model,
+                Parameter::Link { link: i, quantity },
+                &spec.values(range),
+                1,
+            );
         }
     }
     // hinge j + 1 sits on link j at l_j: links 1..n-1 carry one (the last link carries none)
     for j in 1..n {
-        add(Criterion::Model, format!("hinge{}", j + 1), &spec.values(spec.hinge), 1);
+        add(Criterion::Model, Parameter::Hinge(j + 1), &spec.values(spec.hinge), 1);
     }
     add(
         Criterion::Noise,
-        "sigma".into(),
+        Parameter::Sigma,
         &spec.values(spec.noise),
         spec.noise_repetitions,
     );
-    add(Criterion::Lag, "tau".into(), &spec.values(spec.lag), 1);
-    add(Criterion::Delay, "delay".into(), &spec.values(spec.delay), 1);
-    add(Criterion::Sampling, "period".into(), &spec.values(spec.period), 1);
+    add(Criterion::Lag, Parameter::Tau, &spec.values(spec.lag), 1);
+    add(Criterion::Delay, Parameter::Delay, &spec.values(spec.delay), 1);
+    add(Criterion::Sampling, Parameter::Period, &spec.values(spec.period), 1);
     add(
         Criterion::Pushes,
-        "amplitude".into(),
+        Parameter::Amplitude,
         &spec.values(spec.push),
         spec.push_repetitions,
     );
@@ -394,32 +454,32 @@ pub fn perturbation(resolved: &Resolved, trial: &Trial) -> crate::error::Result<
         Criterion::Model => {
             let mut links = sc.robot.links().to_vec();
             let mut spacing = sc.robot.l().to_vec();
+            let n = links.len();
             let bad = || {
                 InputError::InvalidParameter {
                     field: "robust".into(),
-                    message: format!("unknown model parameter {}", trial.parameter),
+                    message: format!(
+                        "model parameter {} is not one of this {n}-link robot's",
+                        trial.parameter
+                    ),
                 }
                 .into()
             };
-            if let Some(rest) = trial.parameter.strip_prefix("hinge") {
-                let j: usize = rest.parse().map_err(|_| bad())?;
-                // hinge j sits at l_{j-1} on link j-1 (1-based): moved by value × that spacing
-                let k = j.checked_sub(2).filter(|&k| k + 1 < links.len()).ok_or_else(bad)?;
-                spacing[k] *= 1.0 + v;
-            } else {
-                let (link, what) = trial
-                    .parameter
-                    .strip_prefix("link")
-                    .and_then(|r| r.split_once('.'))
-                    .ok_or_else(bad)?;
-                let i: usize = link.parse().map_err(|_| bad())?;
-                let l = links.get_mut(i.wrapping_sub(1)).ok_or_else(bad)?;
-                match what {
-                    "mass" => l.mass *= v,
-                    "com" => l.com *= v,
-                    "inertia" => l.inertia *= v,
-                    _ => return Err(bad()),
+            match trial.parameter {
+                Parameter::Hinge(j) => {
+                    // hinge j sits at l_{j-1} on link j-1 (1-based): moved by value × that spacing
+                    let k = j.checked_sub(2).filter(|&k| k + 1 < links.len()).ok_or_else(bad)?;
+                    spacing[k] *= 1.0 + v;
                 }
+                Parameter::Link { link, quantity } => {
+                    let l = links.get_mut(link.wrapping_sub(1)).ok_or_else(bad)?;
+                    match quantity {
+                        LinkQuantity::Mass => l.mass *= v,
+                        LinkQuantity::Com => l.com *= v,
+                        LinkQuantity::Inertia => l.inertia *= v,
+                    }
+                }
+                _ => return Err(bad()),
             }
             p.plant = Some((links, spacing));
         }
@@ -505,27 +565,40 @@ pub fn validate(sc: &Scenario) -> crate::error::Result<()> {
 }
 
 /// Resolves the scenario once for every trial; refuses a scenario without `[track]` or under RK4.
-pub fn prepare(sc: &Scenario) -> Result<Resolved> {
+pub fn prepare(sc: &Scenario) -> crate::error::Result<Resolved> {
     if !sc.has_track {
-        bail!("{}: xynr robust needs a [track] section (the tracking start and poles the sweep perturbs); add one, e.g. [track] with start = {{ ... }} and poles = [-2.0]", sc.name);
+        return Err(InputError::InvalidParameter {
+            field: "track".into(),
+            message: "the robustness sweep needs a [track] section (the tracking start and poles it perturbs); add one, e.g. [track] with start = { ... } and poles = [-2.0]".into(),
+        }
+        .into());
     }
-    let resolved = resolve(sc).with_context(|| format!("scenario {}", sc.name))?;
+    let resolved = resolve(sc)?;
     if resolved.tracking.method == Method::Rk4 {
-        bail!("{}: sim.method = \"rk4\": xynr robust restarts the integrator at each sample and noise draw and needs the adaptive method; remove sim.method", sc.name);
+        return Err(InputError::InvalidParameter {
+            field: "sim.method".into(),
+            message: "\"rk4\": the robustness sweep restarts the integrator at each sample and noise draw and needs the adaptive method; remove sim.method".into(),
+        }
+        .into());
     }
     Ok(resolved)
 }
 
-/// Most worker threads anyone may ask for: beyond this a `--threads` value is a mistake, not a
+/// Most worker threads anyone may ask for: beyond this a thread count is a mistake, not a
 /// machine (the sweep uses at most one per core anyway, see [`worker_threads`]).
 const MAX_THREADS: usize = 1024;
 
-/// The worker threads for `trials` trials when `--threads` asks for `asked` (0: one per core):
+/// The worker threads for `trials` trials when the caller asks for `asked` (0: one per core):
 /// never more than the machine's cores or the trials, so that an absurd request cannot start
-/// thousands of threads; above `MAX_THREADS` it is refused.
-pub fn worker_threads(asked: usize, trials: usize) -> Result<usize> {
+/// thousands of threads; above `MAX_THREADS` it is refused (the CLI names its `--threads` in
+/// the error's context, Python its `threads` argument).
+pub fn worker_threads(asked: usize, trials: usize) -> crate::error::Result<usize> {
     if asked > MAX_THREADS {
-        bail!("--threads {asked} is more than {MAX_THREADS}: the sweep runs at most one thread per core ({} here); give --threads 0 for that, or a smaller number", cores());
+        return Err(InputError::InvalidParameter {
+            field: "threads".into(),
+            message: format!("{asked} is more than {MAX_THREADS}: the sweep runs at most one thread per core ({} here); ask for 0 for that, or a smaller number", cores()),
+        }
+        .into());
     }
     let want = if asked == 0 { cores() } else { asked };
     Ok(want.min(cores()).min(trials).max(1))
@@ -543,13 +616,17 @@ pub fn sweep(
     trials: &[Trial],
     threads: usize,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<Outcome>> {
+) -> crate::error::Result<Vec<Outcome>> {
     use rayon::prelude::*;
     let cfg = resolved.track_config(Impl::Auto);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(worker_threads(threads, trials.len())?)
         .build()
-        .context("cannot start the sweep's threads")?;
+        .map_err(|e| FileError::Stream {
+            what: "the sweep's worker threads",
+            action: "start",
+            source: std::io::Error::other(e),
+        })?;
     Ok(pool.install(|| {
         trials
             .par_iter()
@@ -579,7 +656,7 @@ pub fn scores(outcomes: &[Outcome]) -> Vec<Score> {
         .map(|&c| {
             let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.trial.criterion == c).collect();
             // (parameter, value) groups in order of appearance
-            let mut groups: Vec<(&str, f64, usize, usize)> = Vec::new();
+            let mut groups: Vec<(Parameter, f64, usize, usize)> = Vec::new();
             for o in &mine {
                 match groups
                     .iter_mut()
@@ -589,7 +666,7 @@ pub fn scores(outcomes: &[Outcome]) -> Vec<Score> {
                         g.2 += 1;
                         g.3 += o.success as usize;
                     }
-                    None => groups.push((&o.trial.parameter, o.trial.value, 1, o.success as usize)),
+                    None => groups.push((o.trial.parameter, o.trial.value, 1, o.success as usize)),
                 }
             }
             let passed = groups.iter().filter(|g| 2 * g.3 > g.2).count();
@@ -761,23 +838,44 @@ mod tests {
             Ok(())
         })
         .unwrap();
-        let zero = |c: Criterion, parameter: &str, value: f64| Trial {
+        let zero = |c: Criterion, parameter: Parameter, value: f64| Trial {
             criterion: c,
-            parameter: parameter.into(),
+            parameter,
             value,
             repetition: 0,
             seed: 5,
         };
         let cases = [
-            zero(Criterion::Model, "link1.mass", 1.0),
-            zero(Criterion::Model, "link2.com", 1.0),
-            zero(Criterion::Model, "link1.inertia", 1.0),
-            zero(Criterion::Model, "hinge2", 0.0),
-            zero(Criterion::Noise, "sigma", 0.0),
-            zero(Criterion::Lag, "tau", 0.0),
-            zero(Criterion::Delay, "delay", 0.0),
-            zero(Criterion::Sampling, "period", 0.0),
-            zero(Criterion::Pushes, "amplitude", 0.0),
+            zero(
+                Criterion::Model,
+                Parameter::Link {
+                    link: 1,
+                    quantity: LinkQuantity::Mass,
+                },
+                1.0,
+            ),
+            zero(
+                Criterion::Model,
+                Parameter::Link {
+                    link: 2,
+                    quantity: LinkQuantity::Com,
+                },
+                1.0,
+            ),
+            zero(
+                Criterion::Model,
+                Parameter::Link {
+                    link: 1,
+                    quantity: LinkQuantity::Inertia,
+                },
+                1.0,
+            ),
+            zero(Criterion::Model, Parameter::Hinge(2), 0.0),
+            zero(Criterion::Noise, Parameter::Sigma, 0.0),
+            zero(Criterion::Lag, Parameter::Tau, 0.0),
+            zero(Criterion::Delay, Parameter::Delay, 0.0),
+            zero(Criterion::Sampling, Parameter::Period, 0.0),
+            zero(Criterion::Pushes, Parameter::Amplitude, 0.0),
         ];
         for t in &cases {
             let o = run_trial(&r, &cfg, &spec, t);
@@ -790,12 +888,12 @@ mod tests {
         }
         // the smallest nonzero value of each moves the final error
         for t in [
-            zero(Criterion::Model, "hinge2", 0.01),
-            zero(Criterion::Noise, "sigma", 1e-5),
-            zero(Criterion::Lag, "tau", 1e-3),
-            zero(Criterion::Delay, "delay", 1e-3),
-            zero(Criterion::Sampling, "period", 1e-3),
-            zero(Criterion::Pushes, "amplitude", 1e-3),
+            zero(Criterion::Model, Parameter::Hinge(2), 0.01),
+            zero(Criterion::Noise, Parameter::Sigma, 1e-5),
+            zero(Criterion::Lag, Parameter::Tau, 1e-3),
+            zero(Criterion::Delay, Parameter::Delay, 1e-3),
+            zero(Criterion::Sampling, Parameter::Period, 1e-3),
+            zero(Criterion::Pushes, Parameter::Amplitude, 1e-3),
         ] {
             let o = run_trial(&r, &cfg, &spec, &t);
             assert_ne!(o.final_error, last, "{t:?}");
@@ -812,7 +910,7 @@ mod tests {
         // pushes 50 times the gravity torque throw the chain over: a singularity stop
         let t = Trial {
             criterion: Criterion::Pushes,
-            parameter: "amplitude".into(),
+            parameter: Parameter::Amplitude,
             value: 50.0,
             repetition: 0,
             seed: 3,
@@ -826,7 +924,10 @@ mod tests {
         // a plant the model cannot build (a massless link) fails before the loop, with the field
         let t = Trial {
             criterion: Criterion::Model,
-            parameter: "link2.mass".into(),
+            parameter: Parameter::Link {
+                link: 2,
+                quantity: LinkQuantity::Mass,
+            },
             value: 0.0,
             repetition: 0,
             seed: 3,
@@ -840,11 +941,11 @@ mod tests {
         assert!(row.lines().nth(1).unwrap().contains(",false,,,\""), "{row}");
     }
 
-    /// An absurd --threads is refused with the fix; any other is capped at the cores and trials.
+    /// An absurd thread count is refused with the fix; any other is capped at the cores and trials.
     #[test]
     fn threads_are_bounded() {
         let e = worker_threads(100_000, 70).unwrap_err().to_string();
-        assert!(e.contains("--threads 100000") && e.contains("--threads 0"), "{e}");
+        assert!(e.contains("threads: 100000") && e.contains("ask for 0"), "{e}");
         let cores = std::thread::available_parallelism().unwrap().get();
         assert_eq!(worker_threads(1024, 70).unwrap(), cores.min(70));
         assert_eq!(worker_threads(0, 1).unwrap(), 1);

@@ -216,7 +216,7 @@ pub fn csv_header(n: usize) -> String {
     COLUMNS.iter().flat_map(|c| (c.names)(n)).collect::<Vec<_>>().join(",")
 }
 
-/// The bound on a run's projected CSV size unless raised (`xynr run --max-csv-gb`), in bytes:
+/// The bound on a run's projected CSV size unless raised (the CLI's `--max-csv-gb`), in bytes:
 /// 1 GB, a thousand times the paper's runs, so only a dt far finer than the output needs hits it.
 pub(crate) const CSV_LIMIT_BYTES: f64 = 1e9;
 
@@ -237,7 +237,8 @@ pub(crate) fn projected_csv_bytes(resolved: &Resolved) -> f64 {
     csv_rows(resolved) as f64 * columns * BYTES_PER_FIELD
 }
 
-/// Refuses, before the run, a CSV projected above `limit` bytes, naming the fields that set it.
+/// Refuses, before the run, a CSV projected above `limit` bytes, naming the fields that set it
+/// (the caller names its own way to raise `limit`).
 pub(crate) fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
     let sc = &resolved.scenario;
     let bytes = projected_csv_bytes(resolved);
@@ -245,7 +246,7 @@ pub(crate) fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
         return Err(InputError::InvalidParameter {
             field: "sim.dt".into(),
             message: format!(
-                "the CSV would hold {} rows, about {:.1} GB, above the {:.1} GB bound: raise sim.csv_every (now {}) to write every k-th step, or a larger sim.dt (now {:e} s); or raise the bound with --max-csv-gb",
+                "the CSV would hold {} rows, about {:.1} GB, above the {:.1} GB bound: raise sim.csv_every (now {}) to write every k-th step, or a larger sim.dt (now {:e} s); or raise the bound",
                 csv_rows(resolved),
                 bytes / 1e9,
                 limit / 1e9,
@@ -264,8 +265,8 @@ const HOPELESS_FLOOR: f64 = 1.0;
 
 /// Refuses, before the run, a closed loop whose predicted rounding floor (one ulp of one state
 /// component carried through the designed error dynamics) is above [`HOPELESS_FLOOR`], with
-/// the floor and the fix. A floor that cannot be computed refuses nothing: the run's own
-/// self-check still judges it.
+/// the floor and the fix (the caller names its own way to skip the check). A floor that cannot
+/// be computed refuses nothing: the run's own self-check still judges it.
 pub(crate) fn check_floor(resolved: &Resolved) -> Result<()> {
     let poles = &resolved.tracking.poles;
     let Ok(amp) = crate::sim::amplification::ulp_amplification(&resolved.scenario.robot, &resolved.plan, poles) else {
@@ -275,7 +276,7 @@ pub(crate) fn check_floor(resolved: &Resolved) -> Result<()> {
         return Err(InputError::InvalidParameter {
             field: "track.poles".into(),
             message: format!(
-                "with poles {poles:?} the predicted rounding floor is {:.1e} m (one ulp of {} at t = {:.4} s moves CP_n that far in the exact closed loop), so the run cannot meet its {:.0e} m self-check: use faster poles with a sim.dt that resolves them (`xynr check` prints the floor for poles scaled x2.5, x5 and x10; track.poles = \"auto\" picks them), or run anyway with --ignore-floor",
+                "with poles {poles:?} the predicted rounding floor is {:.1e} m (one ulp of {} at t = {:.4} s moves CP_n that far in the exact closed loop), so the run cannot meet its {:.0e} m self-check: use faster poles with a sim.dt that resolves them (`xynr check` prints the floor for poles scaled x2.5, x5 and x10; track.poles = \"auto\" picks them), or run without this check",
                 amp.deviation, amp.component, amp.time, RESIDUAL_TOLERANCE
             ),
         }.into());

@@ -2,9 +2,9 @@
 //! the robot's n, the generic jets otherwise, or either on request.
 
 use crate::error::{InputError, Result};
+use crate::maps::flat_maps::FlatMaps;
 use crate::maps::generated::Generated;
 use crate::maps::generic::Generic;
-use crate::maps::FlatMaps;
 use crate::model::robot::Robot;
 
 /// Which implementation to use.

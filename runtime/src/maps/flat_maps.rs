@@ -4,8 +4,8 @@
 //! step every implementation shares.
 
 use crate::error::{InputError, Result};
+use crate::maps::data::{flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep};
 use crate::maps::generic::Generic;
-use crate::maps::{flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep};
 use crate::validate::{check_axis_pair, check_len_for};
 
 /// The flat maps and controller, whichever implementation provides them.

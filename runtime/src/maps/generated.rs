@@ -6,14 +6,15 @@
 use generated::{Arr, ControllerOut, FlatMapOut, Guard, Module, TrackOut};
 
 use crate::error::{InputError, MapError, Result, XynrError};
+use crate::maps::data::{flat_jet_len, state_jet_len, ControlOutput, FlatOutput, TrackStep};
 use crate::maps::flat_maps::check_track_shapes;
+use crate::maps::flat_maps::FlatMaps;
 use crate::maps::generic::Generic;
-use crate::maps::{flat_jet_len, state_jet_len, ControlOutput, FlatMaps, FlatOutput, TrackStep};
 use crate::model::robot::Robot;
 use crate::validate::{check_axis_pair, check_input, check_output, nonfinite_flags};
 
 /// The library error for a guard an emitted function reported.
-fn guard_error(g: Guard) -> XynrError {
+pub(crate) fn guard_error(g: Guard) -> XynrError {
     match g {
         Guard::Lrap { link, value } => MapError::LrapSingular { link, value }.into(),
         Guard::Orthogonal { link, cos } => MapError::OrthogonalLinks { link, cos }.into(),

@@ -6,8 +6,8 @@
 
 use crate::error::Result;
 use crate::error::{InputError, MapError};
+use crate::maps::data::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
 use crate::maps::jet::{self, Scalar};
-use crate::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput};
 use crate::model::robot::Robot;
 use crate::model::state::Layout;
 use crate::validate::{check_axis_pair, check_input, check_len_for, check_output};

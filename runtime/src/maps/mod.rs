@@ -12,5 +12,6 @@ pub mod jet;
 pub use choice::{select, shipped, Impl};
 pub use data::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
 pub use flat_maps::FlatMaps;
+pub(crate) use generated::guard_error;
 pub use generated::Generated;
 pub use generic::{Generic, COS_EPS, ZETA_EPS};

@@ -2,6 +2,8 @@
 //! rate under both integrators, and the integrators' work–precision.
 
 use crate::app::bench;
+use crate::app::bench::per_function::{self, Report};
+use crate::app::report::work_precision;
 use crate::maps::Impl;
 use crate::sim::simulate::Method;
 use anyhow::{Context, Result};
@@ -39,11 +41,15 @@ pub fn main(args: Args) -> Result<()> {
         c,
         maps_only,
     } = args;
-    let with = bench::Contestants {
+    let with = per_function::Contestants {
         casadi: casadi.as_deref(),
         c,
     };
-    bench::pairs(quick, with, |r| println!("{}", r.line()))?;
+    // the rows are the output; the notes on the contestants go to stderr
+    per_function::pairs(quick, with, |r| match r {
+        Report::Row(r) => println!("{}", r.line()),
+        Report::Note(note) => eprintln!("{note}"),
+    })?;
     if maps_only {
         return Ok(());
     }
@@ -55,9 +61,9 @@ pub fn main(args: Args) -> Result<()> {
     }
     println!("bench closed_loop n=2 method=adaptive sim_seconds_per_wall_second={adaptive:.0}");
     println!("bench closed_loop n=2 method=rk4 dt=0.001 sim_seconds_per_wall_second={rk4:.0}");
-    let wp = bench::integrate(quick, |r| println!("{}", r.line()))?;
+    let wp = bench::work_precision::integrate(quick, |r| println!("{}", r.line()))?;
     if let Some(path) = plot {
-        bench::work_precision_plot(&wp, &path).with_context(|| format!("cannot draw {}", path.display()))?;
+        work_precision::draw(&wp, &path).with_context(|| format!("cannot draw {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
     Ok(())

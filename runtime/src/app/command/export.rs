@@ -78,6 +78,6 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
         );
     }
     // a unique staged name renamed into place (never a fixed name another run could share)
-    crate::app::staged::write_bytes(&dest, text.as_bytes())?;
+    crate::app::command::staged::write_bytes(&dest, text.as_bytes())?;
     Ok(dest)
 }

@@ -1,15 +1,20 @@
 //! The `xynr` subcommands, one module each: its arguments (`Args`) and its `main`. The binary
 //! parses the command line and dispatches here; what the subcommands share (reading a scenario,
 //! preparing the output directory, the progress bar and the optimiser's progress line, the stopped-run message) is defined once
-//! below.
+//! below, and the plumbing they share beside them: [`late`] (the spinner), `staged` (files and
+//! folders written under a temporary name and moved into place when complete), `publish` and
+//! `solve_line` (the optimiser's progress line).
 
 pub mod bench;
 pub mod check;
 pub mod export;
 pub mod floor;
 pub mod late;
+pub(crate) mod publish;
 pub mod robust;
 pub mod run;
+pub(crate) mod solve_line;
+pub(crate) mod staged;
 
 use crate::app::scenario::Scenario;
 use crate::maps::Impl;
@@ -24,7 +29,7 @@ pub fn load(file: &Path) -> Result<Scenario> {
 }
 
 /// Resolves `sc` ([`crate::app::resolve`]) with the optimiser's progress line on stderr, shown
-/// only when a solve runs long and stderr is a terminal (`crate::app::solve_line`).
+/// only when a solve runs long and stderr is a terminal (`crate::app::command::solve_line`).
 pub fn resolve_line(sc: &Scenario) -> crate::error::Result<crate::app::resolve::Resolved> {
     // without an optimisation the long part is the scan of the plan (and, with "auto", the
     // floor probes): a spinner names it once it takes more than a second
@@ -32,7 +37,7 @@ pub fn resolve_line(sc: &Scenario) -> crate::error::Result<crate::app::resolve::
         .optimize
         .is_none()
         .then(|| late::Spinner::new(&format!("planning {}", sc.name)));
-    let mut line = crate::app::solve_line::SolveLine::new(&sc.name);
+    let mut line = crate::app::command::solve_line::SolveLine::new(&sc.name);
     let resolved = crate::app::resolve::resolve_with(sc, &mut |p| line.update(p));
     line.finish();
     resolved
@@ -42,7 +47,7 @@ pub fn resolve_line(sc: &Scenario) -> crate::error::Result<crate::app::resolve::
 pub fn prepare_out(out: &Path) -> Result<()> {
     fs::create_dir_all(out).with_context(|| format!("cannot create output directory {}", out.display()))?;
     // a staged file, created exclusively (never through a link) and removed again
-    crate::app::staged::Staged::new(out, "xynr-write-test")
+    crate::app::command::staged::Staged::new(out, "xynr-write-test")
         .with_context(|| format!("output directory {} is not writable", out.display()))?;
     Ok(())
 }

@@ -3,10 +3,10 @@
 //! leaves an earlier one's files alone), and the score lines on stdout.
 
 use super::{load, prepare_out, progress_bar};
-use crate::app::publish::publish;
+use crate::app::command::publish::publish;
+use crate::app::command::staged::{self, Staged, StagedDir};
 use crate::app::report;
 use crate::app::robust as rb;
-use crate::app::staged::{self, Staged, StagedDir};
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::PathBuf;
@@ -43,15 +43,16 @@ pub fn main(args: Args) -> Result<()> {
     rb::validate(&sc)?;
     let spec = rb::Spec::for_scenario(&sc, quick)?;
     // refused before the sweep rather than after it
-    rb::worker_threads(threads, 1)?;
-    let resolved = rb::prepare(&sc)?;
+    let threads_flag = || format!("--threads {threads} (--threads 0 runs one thread per core)");
+    rb::worker_threads(threads, 1).with_context(threads_flag)?;
+    let resolved = rb::prepare(&sc).with_context(|| format!("scenario {}", sc.name))?;
     prepare_out(&out)?;
     let trials = rb::trials(&sc, &spec, seed);
     let pb = progress_bar(trials.len() + rb::Criterion::ALL.len());
     pb.set_message(format!("{} trials of {}", trials.len(), sc.name));
     let entry = format!("{}-robust", sc.name);
     staged::check_dir(&out, &entry)?;
-    let outcomes = rb::sweep(&resolved, &spec, &trials, threads, &|| pb.inc(1))?;
+    let outcomes = rb::sweep(&resolved, &spec, &trials, threads, &|| pb.inc(1)).with_context(threads_flag)?;
     let path = out.join(format!("{entry}.csv"));
     let csv = Staged::new(&out, &format!("{entry}.csv"))?;
     csv.file()

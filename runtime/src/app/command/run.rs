@@ -2,12 +2,12 @@
 //! write the index page.
 
 use super::{late, load, prepare_out, progress_bar, resolve_line, stopped_message, ImplArg};
-use crate::app::publish::publish;
+use crate::app::command::publish::publish;
+use crate::app::command::staged::{self, Staged, StagedDir};
 use crate::app::report;
 use crate::app::resolve::{Optimization, Resolved};
 use crate::app::run::{self, summary_table, Summary};
 use crate::app::scenario::Scenario;
-use crate::app::staged::{self, Staged, StagedDir};
 use crate::maps::Impl;
 use anyhow::{bail, Context, Result};
 use indicatif::ProgressBar;
@@ -146,10 +146,12 @@ fn run_and_draw(
     pb.set_message(format!("running {}", sc.name));
     let (resolved, (s, stem, csv)) = pb.suspend(|| -> Result<_> {
         let resolved = resolve_line(sc).with_context(|| format!("scenario {}", sc.name))?;
-        run::check_csv_size(&resolved, max_csv_gb * 1e9)?;
+        run::check_csv_size(&resolved, max_csv_gb * 1e9)
+            .with_context(|| format!("scenario {} (--max-csv-gb raises the bound)", sc.name))?;
         if !opts.ignore_floor {
             let _probe = late::Spinner::new(&format!("{}: probing the rounding floor", sc.name));
-            run::check_floor(&resolved).with_context(|| format!("scenario {}", sc.name))?;
+            run::check_floor(&resolved)
+                .with_context(|| format!("scenario {} (--ignore-floor runs without this check)", sc.name))?;
         }
         if let Some(o) = &resolved.optimization {
             eprintln!("{}: {}", sc.name, optimised_line(o));

@@ -41,7 +41,7 @@ pub fn draw_gif(tr: &Trace, geo: &Geometry<'_>, name: &str, dir: &Path) -> Resul
     let delay = ((1000.0 * span / rows.len().max(1) as f64).round() as u32).clamp(40, 250);
     let path = dir.join(GIF_FILE);
     // under a temporary name, renamed into place once complete (no reader sees half an animation)
-    let tmp = crate::app::staged::Staged::new(dir, GIF_FILE)?;
+    let tmp = crate::app::command::staged::Staged::new(dir, GIF_FILE)?;
     let file = std::io::BufWriter::new(tmp.file());
     let palette = palette();
     let mut enc = ::gif::Encoder::new(file, w as u16, h as u16, &palette).map_err(err)?;

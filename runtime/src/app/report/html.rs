@@ -1,7 +1,7 @@
 //! `DIR/index.html`: one static page (no server, no script) with every run's summary, figures, animation and scenario text.
 
 use super::RunReport;
-use crate::app::staged::write_bytes;
+use crate::app::command::staged::write_bytes;
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -151,7 +151,7 @@ pub(crate) fn stage_robust_entry(dir: &Path, section: &str) -> Result<()> {
 /// Rebuilds `out_dir/index.html` and its manifest from what is on disk: every entry folder
 /// that holds a row and section (a run) or a robustness section, the manifest's entries first
 /// in their order, then any others by name, so that no entry whose files exist is ever left
-/// out. Call it under [`crate::app::staged::Publish`], so that concurrent runs take turns.
+/// out. Call it under [`crate::app::command::staged::Publish`], so that concurrent runs take turns.
 pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     let manifest = out_dir.join(MANIFEST);
     let mut names: Vec<String> = std::fs::read_to_string(&manifest)

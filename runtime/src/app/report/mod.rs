@@ -14,6 +14,7 @@ pub mod plot;
 pub(crate) mod robust;
 pub mod strobe;
 pub(crate) mod trace;
+pub(crate) mod work_precision;
 
 use crate::app::resolve::Resolved;
 use crate::app::run::Summary;

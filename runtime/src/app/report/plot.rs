@@ -232,7 +232,7 @@ where
 /// Writes RGB8 pixels as a PNG (the png crate; no image library), under a temporary name renamed
 /// into place once complete, so that an index never links a 0-byte or half-written figure.
 pub fn save_png(path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> Result<()> {
-    crate::app::staged::write_file(path, |file| {
+    crate::app::command::staged::write_file(path, |file| {
         let mut enc = png::Encoder::new(file, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);

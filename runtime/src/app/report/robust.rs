@@ -3,7 +3,7 @@
 //! threshold as a dashed line, successes as filled circles and failures as crosses.
 
 use super::plot::{downsample, err, house_mesh, save_png, COLORS, SUPERSAMPLE, WIDTH};
-use crate::app::robust::{overall, Criterion, Outcome, Score, Spec};
+use crate::app::robust::{overall, Criterion, Outcome, Parameter, Score, Spec};
 use anyhow::{Context, Result};
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -42,12 +42,12 @@ fn panels(c: Criterion, outcomes: &[&Outcome]) -> Vec<Panel> {
     for o in outcomes {
         let t = &o.trial;
         let panel = match c {
-            Criterion::Model if t.parameter.starts_with("hinge") => &mut hinge,
+            Criterion::Model if matches!(t.parameter, Parameter::Hinge(_)) => &mut hinge,
             Criterion::Model => &mut factor,
             _ => &mut single,
         };
         let label = if c == Criterion::Model {
-            t.parameter.clone()
+            t.parameter.to_string()
         } else {
             format!("repetition {}", t.repetition + 1)
         };

@@ -3,8 +3,8 @@
 //! so that concurrent runs take turns, an interrupt never lands between two of the steps, and
 //! the page always lists the files beside it.
 
+use crate::app::command::staged::{real_dir, Publish, Staged, StagedDir};
 use crate::app::report::html;
-use crate::app::staged::{real_dir, Publish, Staged, StagedDir};
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 

@@ -1,19 +1,18 @@
 //! CasADi's flat map as a contestant of `xynr bench --casadi DIR`: the shared libraries
 //! `python/bench/casadi_flat_map.py` builds (CasADi's generated C, `cc -O3`), loaded through
 //! [`crate::app::native`] and timed in the same rounds as xynr's checked and raw flat maps. Before it is
-//! timed, its outputs are compared with xynr's on every benchmark input, so the time is that of
-//! the same map.
+//! timed, its outputs are compared with xynr's on every benchmark input ([`Contestant::check`]),
+//! so the time is that of the same map.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, ensure, Context, Result};
 
-use crate::app::bench::Inputs;
+use crate::app::bench::contestant::Contestant;
+use crate::app::bench::inputs::Inputs;
 use crate::app::native::Library;
 use crate::maps::FlatOutput;
 use crate::maps::{select, Impl};
-use std::hint::black_box;
-use std::time::Instant;
 
 /// `int f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem)`.
 type EvalFn = unsafe extern "C" fn(*const *const f64, *const *mut f64, *mut i64, *mut f64, i32) -> i32;
@@ -33,8 +32,10 @@ pub(crate) struct CasadiFlatMap {
     /// Scratch the generated function needs (sizes from its `_work`).
     iw: Vec<i64>,
     w: Vec<f64>,
-    arg_len: usize,
-    res_len: usize,
+    /// p = [l, λ row-major, g0] of the robot `check` was given (empty before).
+    params: Vec<f64>,
+    /// The outputs the calls write: q, q̇, a, θ̈, LRAP ζ_i^(0) ([`CasadiFlatMap::buffers`]).
+    out: [Vec<f64>; 5],
     /// Keeps `eval` valid; dropped last.
     _lib: Library,
 }
@@ -112,34 +113,26 @@ impl CasadiFlatMap {
                 "{}: _work failed",
                 path.display()
             );
+            ensure!(
+                a <= 8 && r <= 8,
+                "{}: the CasADi function wants more than 8 argument or result slots",
+                path.display()
+            );
             Ok(CasadiFlatMap {
                 n,
                 form,
                 eval,
                 iw: vec![0; i.max(0) as usize],
                 w: vec![0.0; w.max(0) as usize],
-                arg_len: (a.max(4)) as usize,
-                res_len: (r.max(5)) as usize,
+                params: Vec::new(),
+                out: Self::buffers(n),
                 _lib: lib,
             })
         }
     }
 
-    /// One call: p = [l, λ row-major, g0], σ, the jets; writes q, q̇, a, θ̈, LRAP ζ_i^(0).
-    fn call(&mut self, p: &[f64], sigma: &[f64], cx: &[f64], cy: &[f64], out: &mut [Vec<f64>; 5]) -> i32 {
-        let mut arg = [std::ptr::null::<f64>(); 8];
-        let mut res = [std::ptr::null_mut::<f64>(); 8];
-        arg[..4].copy_from_slice(&[p.as_ptr(), sigma.as_ptr(), cx.as_ptr(), cy.as_ptr()]);
-        for (r, o) in res.iter_mut().zip(out.iter_mut()) {
-            *r = o.as_mut_ptr();
-        }
-        // SAFETY: every input and output has the length the script's Function declares
-        // (checked in `compare`), and iw, w have the sizes `_work` asked for.
-        unsafe { (self.eval)(arg.as_ptr(), res.as_ptr(), self.iw.as_mut_ptr(), self.w.as_mut_ptr(), 0) }
-    }
-
-    fn buffers(&self) -> [Vec<f64>; 5] {
-        let n = self.n;
+    /// The output buffers for n links, of the lengths the script's `Function` declares.
+    fn buffers(n: usize) -> [Vec<f64>; 5] {
         [
             vec![0.0; n + 2],
             vec![0.0; n + 2],
@@ -148,35 +141,38 @@ impl CasadiFlatMap {
             vec![0.0; n],
         ]
     }
+}
 
-    /// Checks CasADi's map against xynr's (the generic implementation) on every benchmark jet,
-    /// to a relative 1e-8 (CasADi's expressions round differently), and returns the parameter
-    /// vector the timing passes.
-    pub(crate) fn compare(&mut self, inp: &Inputs) -> Result<Vec<f64>> {
+// SAFETY: `check` tests σ and every jet against the lengths the script's `Function` declares for
+// n; the outputs are allocated for n at `load`, and iw, w have the sizes `_work` asked for.
+unsafe impl Contestant for CasadiFlatMap {
+    /// Against xynr's generic implementation, to a relative 1e-8 (CasADi's expressions round
+    /// differently); keeps the robot's parameter vector for the timed calls.
+    fn check(&mut self, inp: &Inputs) -> Result<()> {
         let n = self.n;
+        let form = self.form.name();
         ensure!(
-            inp.robot.n() == n,
+            inp.robot.n() == n && inp.sigma.len() == n,
             "CasADi library for n = {n}, inputs for n = {}",
             inp.robot.n()
         );
-        ensure!(
-            self.arg_len <= 8 && self.res_len <= 8,
-            "CasADi function wants more than 8 arguments"
-        );
-        let p = inp.robot.param_vector();
+        self.params = inp.robot.param_vector();
         let mut gm = select(&inp.robot, Impl::Generic)?;
         let mut fo = FlatOutput::new(n);
-        let mut out = self.buffers();
         for (k, (cx, cy)) in inp.jets.iter().enumerate() {
+            ensure!(
+                cx.len() == 2 * n + 3 && cy.len() == 2 * n + 3,
+                "jet {k} of n = {n} has the wrong length"
+            );
             gm.flat_map_into(&inp.sigma, cx, cy, &mut fo)?;
-            let status = self.call(&p, &inp.sigma, cx, cy, &mut out);
-            let form = self.form.name();
+            // SAFETY: σ and this jet have the lengths just checked
+            let status = unsafe { self.call_unchecked(&inp.sigma, cx, cy) };
             ensure!(
                 status == 0,
                 "CasADi ({form}) flat map n = {n} returned {status} on jet {k}"
             );
             let want: [&[f64]; 5] = [&fo.q, &fo.qd, &fo.a, &fo.thdd, &fo.lrap];
-            for ((name, got), want) in OUTPUTS.iter().zip(&out).zip(want) {
+            for ((name, got), want) in OUTPUTS.iter().zip(&self.out).zip(want) {
                 for (i, (g, w)) in got.iter().zip(want).enumerate() {
                     let d = (g - w).abs() / 1f64.max(w.abs());
                     if !(d <= 1e-8) {
@@ -185,25 +181,18 @@ impl CasadiFlatMap {
                 }
             }
         }
-        Ok(p)
+        Ok(())
     }
 
-    /// Mean ns per call over the benchmark jets, `reps` passes (the loop of `Raw::time`).
-    pub(crate) fn time(&mut self, p: &[f64], inp: &Inputs, reps: usize) -> f64 {
-        let mut out = self.buffers();
-        let t = Instant::now();
-        for _ in 0..reps {
-            for (cx, cy) in &inp.jets {
-                black_box(self.call(
-                    black_box(p),
-                    black_box(&inp.sigma),
-                    black_box(cx),
-                    black_box(cy),
-                    &mut out,
-                ));
-                black_box(&out);
-            }
+    unsafe fn call_unchecked(&mut self, sigma: &[f64], cx: &[f64], cy: &[f64]) -> i32 {
+        let mut arg = [std::ptr::null::<f64>(); 8];
+        let mut res = [std::ptr::null_mut::<f64>(); 8];
+        arg[..4].copy_from_slice(&[self.params.as_ptr(), sigma.as_ptr(), cx.as_ptr(), cy.as_ptr()]);
+        for (r, o) in res.iter_mut().zip(self.out.iter_mut()) {
+            *r = o.as_mut_ptr();
         }
-        t.elapsed().as_secs_f64() * 1e9 / (reps * inp.jets.len()) as f64
+        // SAFETY: the caller passes inputs `check` accepted (which also set the parameters for
+        // this robot); the outputs and iw, w were sized at `load`
+        unsafe { (self.eval)(arg.as_ptr(), res.as_ptr(), self.iw.as_mut_ptr(), self.w.as_mut_ptr(), 0) }
     }
 }

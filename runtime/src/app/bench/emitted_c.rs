@@ -1,16 +1,15 @@
 //! The emitted C flat map as a contestant of `xynr bench --c`: `generated/c/xynr_nN.c` compiled
 //! by the system C compiler at bench time (`cc -std=c99 -O3 -fPIC -shared`, into the target
 //! directory), loaded through [`crate::app::native`], checked to return the raw Rust module's
-//! outputs bit for bit on every benchmark jet, and timed in the same rounds as the checked and
-//! raw Rust flat maps.
+//! outputs bit for bit on every benchmark jet ([`Contestant::check`]), and timed in the same
+//! rounds as the checked and raw Rust flat maps.
 
-use std::hint::black_box;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use anyhow::{bail, ensure, Context, Result};
 
-use crate::app::bench::Inputs;
+use crate::app::bench::contestant::Contestant;
+use crate::app::bench::inputs::Inputs;
 use crate::app::native::{compile_shared, Library};
 
 /// `int xynr_nN_flat_map(const xynr_nN_params *p, const double sigma[n], const double cx[2n+3],
@@ -21,7 +20,7 @@ use crate::app::native::{compile_shared, Library};
 type FlatMapFn = unsafe extern "C" fn(*const f64, *const f64, *const f64, *const f64, *mut f64) -> i32;
 
 /// The committed C source for n links (the path of this checkout, fixed at build time).
-pub fn source_path(n: usize) -> PathBuf {
+pub(crate) fn source_path(n: usize) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../generated/c")
         .join(format!("xynr_n{n}.c"))
@@ -35,23 +34,30 @@ fn library_dir() -> Result<PathBuf> {
 }
 
 /// Length of the emitted C's out struct, in doubles.
-pub fn output_len(n: usize) -> usize {
+pub(crate) fn output_len(n: usize) -> usize {
     8 * n + 12
 }
 
-/// One compiled and loaded `xynr_nN_flat_map`, with the benchmark robot's parameters.
-pub struct CFlatMap {
+/// One compiled and loaded `xynr_nN_flat_map`, with the benchmark robot's parameters and the
+/// outputs it must return.
+pub(crate) struct CFlatMap {
     n: usize,
     flat_map: FlatMapFn,
     params: Vec<f64>,
+    /// The raw Rust flat map's outputs per jet, in the C out struct's order.
+    expected: Vec<Vec<f64>>,
+    /// The out struct the calls write, [`output_len`] doubles.
+    out: Vec<f64>,
     /// Keeps `flat_map` valid.
     _lib: Library,
 }
 
 impl CFlatMap {
     /// Compiles `generated/c/xynr_nN.c` into `bench-c/libxynr_nN.so` and loads it for the
-    /// benchmark robot of `inp`. Returns the map and the compiler's command line.
-    pub fn build(inp: &Inputs) -> Result<(Self, String)> {
+    /// benchmark robot of `inp`, to return `expected` (the raw Rust flat map's outputs per jet,
+    /// in the C out struct's order: [`crate::app::bench::raw::Raw::flat_map_outputs`]). Returns
+    /// the map and the compiler's command line.
+    pub(crate) fn build(inp: &Inputs, expected: Vec<Vec<f64>>) -> Result<(Self, String)> {
         let n = inp.robot.n();
         let src = source_path(n);
         ensure!(
@@ -63,8 +69,8 @@ impl CFlatMap {
         let lib_path = library_dir()?.join(format!("libxynr_n{n}.so"));
         let line = compile_shared(&src, &lib_path)?;
         // SAFETY: the library is the project's emitted C (no initialisers), and the symbol is read
-        // with the signature of its header (see `FlatMapFn`); `compare` checks the outputs
-        // before anything is timed.
+        // with the signature of its header (see `FlatMapFn`); it is called only through
+        // `Contestant`, whose `check` tests every length first.
         let (lib, flat_map) = unsafe {
             let lib = Library::open(&lib_path)?;
             let f: FlatMapFn = lib.get(&format!("xynr_n{n}_flat_map"))?;
@@ -74,45 +80,36 @@ impl CFlatMap {
             n,
             flat_map,
             params: inp.robot.param_vector(),
+            expected,
+            out: vec![0.0; output_len(n)],
             _lib: lib,
         };
         Ok((map, line))
     }
+}
 
-    /// One call; returns the C status (0 = ok).
-    fn call(&self, sigma: &[f64], cx: &[f64], cy: &[f64], out: &mut [f64]) -> i32 {
-        // SAFETY: `compare` has checked that every input and the output have the lengths the C
-        // declares for n (and the output buffer of `time` is allocated for n too).
-        unsafe {
-            (self.flat_map)(
-                self.params.as_ptr(),
-                sigma.as_ptr(),
-                cx.as_ptr(),
-                cy.as_ptr(),
-                out.as_mut_ptr(),
-            )
-        }
-    }
-
-    /// Checks the C against `want` (the raw Rust flat map's outputs per jet, in the C out
-    /// struct's order: [`crate::app::bench::Raw::flat_map_outputs`]) bit for bit: both are the
-    /// same lowered program, so any difference is a bug or a compiler that contracts a·b + c.
-    pub fn compare(&self, inp: &Inputs, want: &[Vec<f64>]) -> Result<()> {
+// SAFETY: `check` tests the lengths of σ, of every jet and of the expected outputs against
+// those the C declares for n (the parameters and the out struct are sized for n at `build`).
+unsafe impl Contestant for CFlatMap {
+    /// Bit for bit: both are the same lowered program, so any difference is a bug or a compiler
+    /// that contracts a·b + c.
+    fn check(&mut self, inp: &Inputs) -> Result<()> {
         let n = self.n;
         let k = 2 * n + 3;
         ensure!(
-            inp.robot.n() == n && inp.sigma.len() == n && want.len() == inp.jets.len(),
+            inp.robot.n() == n && inp.sigma.len() == n && self.expected.len() == inp.jets.len(),
             "emitted C for n = {n}, inputs for n = {}",
             inp.robot.n()
         );
-        let mut out = vec![0.0; output_len(n)];
-        for (j, ((cx, cy), want)) in inp.jets.iter().zip(want).enumerate() {
+        for (j, (cx, cy)) in inp.jets.iter().enumerate() {
             ensure!(
-                cx.len() == k && cy.len() == k && want.len() == out.len(),
+                cx.len() == k && cy.len() == k && self.expected[j].len() == self.out.len(),
                 "jet {j} of n = {n} has the wrong length"
             );
-            let status = self.call(&inp.sigma, cx, cy, &mut out);
+            // SAFETY: the lengths were checked just above
+            let status = unsafe { self.call_unchecked(&inp.sigma, cx, cy) };
             ensure!(status == 0, "emitted C flat map n = {n} returned {status} on jet {j}");
+            let (out, want) = (&self.out, &self.expected[j]);
             if let Some(i) = (0..out.len()).find(|&i| out[i].to_bits() != want[i].to_bits()) {
                 bail!(
                     "emitted C flat map n = {n}, jet {j}: output {i} is {:e}, the Rust module's {:e}: not bit-identical \
@@ -125,27 +122,31 @@ impl CFlatMap {
         Ok(())
     }
 
-    /// Mean ns per call over the benchmark jets, `reps` passes (the loop of `Raw::time`).
-    pub fn time(&self, inp: &Inputs, reps: usize) -> f64 {
-        let mut out = vec![0.0; output_len(self.n)];
-        let t = Instant::now();
-        for _ in 0..reps {
-            for (cx, cy) in &inp.jets {
-                black_box(self.call(black_box(&inp.sigma), black_box(cx), black_box(cy), &mut out));
-                black_box(&out);
-            }
+    unsafe fn call_unchecked(&mut self, sigma: &[f64], cx: &[f64], cy: &[f64]) -> i32 {
+        // SAFETY: the caller passes inputs `check` accepted: σ of n, jets of 2n + 3, and the out
+        // struct was allocated for n
+        unsafe {
+            (self.flat_map)(
+                self.params.as_ptr(),
+                sigma.as_ptr(),
+                cx.as_ptr(),
+                cy.as_ptr(),
+                self.out.as_mut_ptr(),
+            )
         }
-        t.elapsed().as_secs_f64() * 1e9 / (reps * inp.jets.len()) as f64
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::app::bench::{inputs, Raw};
+    use crate::app::bench::contestant::Verified;
+    use crate::app::bench::inputs::inputs;
+    use crate::app::bench::raw::Raw;
 
     /// The C of n = 1 and 2 compiles, loads and returns the Rust module's outputs bit for bit;
-    /// one flipped bit in what it is compared with is reported with the output's index.
+    /// one flipped bit in what it is compared with is reported with the output's index, and a
+    /// jet of the wrong length is refused.
     #[test]
     fn the_emitted_c_equals_the_rust_bit_for_bit() {
         let cc = crate::app::native::c_compiler();
@@ -156,14 +157,21 @@ mod tests {
         fn check<M: generated::Module>() {
             let inp = inputs(M::N, 8, 7).unwrap();
             let raw = Raw::<M>::new(&inp).unwrap();
-            let mut want = raw.flat_map_outputs().unwrap();
-            let (c, line) = CFlatMap::build(&inp).unwrap();
+            let (c, line) = CFlatMap::build(&inp, raw.flat_map_outputs().unwrap()).unwrap();
             assert!(line.contains("-std=c99 -O3"), "{line}");
-            c.compare(&inp, &want).unwrap();
-            assert!(c.time(&inp, 1) > 0.0);
-            want[3][5] = f64::from_bits(want[3][5].to_bits() ^ 1);
-            let e = format!("{:#}", c.compare(&inp, &want).unwrap_err());
+            let mut v = Verified::verify(c, &inp).unwrap();
+            assert!(v.time(1) > 0.0);
+            let mut c = v.into_inner();
+            let want = &mut c.expected[3][5];
+            *want = f64::from_bits(want.to_bits() ^ 1);
+            let e = format!("{:#}", Verified::verify(c, &inp).err().unwrap());
             assert!(e.contains("jet 3: output 5") && e.contains("not bit-identical"), "{e}");
+            // inputs of another length are refused before the C is called
+            let (c, _) = CFlatMap::build(&inp, raw.flat_map_outputs().unwrap()).unwrap();
+            let mut short = inputs(M::N, 8, 7).unwrap();
+            short.jets[2].0.pop();
+            let e = format!("{:#}", Verified::verify(c, &short).err().unwrap());
+            assert!(e.contains("jet 2 of n = ") && e.contains("wrong length"), "{e}");
         }
         check::<generated::n1::N1>();
         check::<generated::n2::N2>();
