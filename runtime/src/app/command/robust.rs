@@ -68,7 +68,17 @@ pub fn main(args: Args) -> Result<()> {
         file.display(),
         if quick { " --quick" } else { "" }
     );
-    let section = report::robust::section(&sc.name, &command, &format!("{entry}.csv"), &scores, &spec, &figures);
+    report::robust_view::write_robust_view(dir.path(), &sc.name, &command, &outcomes, &scores, &spec)?;
+    let view = format!("{entry}/{}", report::view::VIEW_FILE);
+    let section = report::robust::section(
+        &sc.name,
+        &command,
+        &format!("{entry}.csv"),
+        &scores,
+        &spec,
+        &figures,
+        &view,
+    );
     report::html::stage_robust_entry(dir.path(), &section)?;
     let index = out.join("index.html");
     publish(&out, vec![(csv, format!("{entry}.csv"))], Some((dir, entry.as_str())))?;

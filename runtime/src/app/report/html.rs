@@ -1,4 +1,5 @@
-//! `DIR/index.html`: one static page (no server, no script) with every run's summary, figures, animation and scenario text.
+//! `DIR/index.html`: one static page (no server, no script) with every run's summary, figures,
+//! animation and scenario text, linking each run's interactive view and the comparison page.
 
 use super::RunReport;
 use crate::app::staged::write_bytes;
@@ -84,6 +85,13 @@ fn section(r: &RunReport) -> String {
     );
     let _ = writeln!(
         s,
+        "<p>Interactive: <a href=\"{}\">{}</a> (scrub the motion; every plot follows the cursor; {:.0} kB, opens from file://).</p>",
+        href(&r.view),
+        escape(&r.view),
+        r.view_bytes as f64 / 1e3
+    );
+    let _ = writeln!(
+        s,
         "<figure><img src=\"{}\" alt=\"animation of {}\"><figcaption>The whole arm over the run ({} frames): CP<sub>n</sub> planned (dashed) and actual (red).</figcaption></figure>",
         href(&r.animation),
         escape(&r.name),
@@ -104,7 +112,7 @@ fn section(r: &RunReport) -> String {
 
 /// The page from each run's (summary row, section) HTML, in order, then the robustness sweeps'
 /// sections under one "Robustness" heading.
-fn assemble(parts: &[(String, String)], robust: &[String]) -> String {
+fn assemble(parts: &[(String, String)], robust: &[String], compare: bool) -> String {
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>xynr report</title>\n<style>\n\
 body{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;color:#222}\n\
@@ -117,6 +125,14 @@ pre{background:#f6f6f6;padding:1em;overflow-x:auto}\n</style>\n</head>\n<body>\n
         s.push_str(TABLE_HEAD);
         parts.iter().for_each(|(row, _)| s.push_str(row));
         s.push_str("</table>\n");
+    }
+    if compare {
+        let _ = writeln!(
+            s,
+            "<p>Compare: <a href=\"{}\">{}</a> overlays any two of these runs on the same axes and timeline.</p>",
+            super::view::COMPARE_FILE,
+            super::view::COMPARE_FILE
+        );
     }
     parts.iter().for_each(|(_, sec)| s.push_str(sec));
     if !robust.is_empty() {
@@ -171,6 +187,7 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     found.sort();
     names.extend(found);
     let mut parts = Vec::new();
+    let mut run_dirs = Vec::new();
     let mut robust = Vec::new();
     let mut kept = Vec::new();
     for name in names {
@@ -187,6 +204,7 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
             std::fs::read_to_string(dir.join(SECTION_FILE)),
         ) {
             parts.push((row, sec));
+            run_dirs.push(dir);
             kept.push(name);
         } else if let Ok(sec) = std::fs::read_to_string(dir.join(ROBUST_FILE)) {
             robust.push(sec);
@@ -194,8 +212,14 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
         }
     }
     write_bytes(&manifest, (kept.join("\n") + "\n").as_bytes())?;
+    // the comparison page carries every run's data, read back from the runs' own pages
+    let dirs: Vec<&Path> = run_dirs.iter().map(PathBuf::as_path).collect();
+    let compare = super::view::compare_page(&dirs);
+    if let Some(c) = &compare {
+        write_bytes(&out_dir.join(super::view::COMPARE_FILE), c.as_bytes())?;
+    }
     let path = out_dir.join("index.html");
-    write_bytes(&path, assemble(&parts, &robust).as_bytes())?;
+    write_bytes(&path, assemble(&parts, &robust, compare.is_some()).as_bytes())?;
     Ok(path)
 }
 

@@ -1,19 +1,24 @@
 //! Figures, animation and the static HTML report of runs, drawn in pure Rust (plotters, embedded DejaVu font).
 //!
 //! [`render_run`] reads a run's CSV back and draws the PNGs (with `plan_compare.png` when the
-//! plan is optimised), `arm.gif` and the index entry of `DIR/NAME/` into a staged folder; `html::rebuild` writes `DIR/index.html` linking every
-//! run's summary, figures and scenario text.
+//! plan is optimised), `arm.gif`, the interactive `view.html` and the index entry of `DIR/NAME/`
+//! into a staged folder; `html::rebuild` writes `DIR/index.html` linking every run's summary,
+//! figures, interactive view and scenario text, and `DIR/compare.html` overlaying any two runs.
 
 pub mod compare;
 pub mod figures;
 pub(crate) mod geometry;
 pub mod gif;
 pub(crate) mod html;
+pub(crate) mod json;
 pub mod margins;
 pub mod plot;
 pub(crate) mod robust;
+pub(crate) mod robust_view;
 pub mod strobe;
+pub mod thin;
 pub(crate) mod trace;
+pub mod view;
 
 use crate::app::resolve::Resolved;
 use crate::app::run::Summary;
@@ -24,8 +29,9 @@ use std::sync::Once;
 pub use geometry::Geometry;
 pub use trace::Trace;
 
-/// Drawing steps per run (each time figure, each stroboscopic view, the animation), for progress bars.
-const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 2;
+/// Drawing steps per run (each time figure, each stroboscopic view, the margins, the animation
+/// and the interactive view), for progress bars.
+const STEPS: usize = figures::TIME_FIGURES.len() + strobe::STROBE_FIGURES.len() + 3;
 
 /// Drawing steps of a run of `sc`: `STEPS`, and the plan comparison when the plan is optimised.
 pub fn steps(sc: &crate::app::scenario::Scenario) -> usize {
@@ -56,6 +62,9 @@ pub struct RunReport {
     pub frames: usize,
     /// Relative path of the run's CSV.
     pub csv: String,
+    /// Relative path of the interactive view and its size in bytes.
+    pub view: String,
+    pub view_bytes: usize,
 }
 
 /// Every file name drawn into `DIR/NAME/` (PNGs then the GIF).
@@ -121,6 +130,9 @@ pub fn render_run(
     }
     let frames = gif::draw_gif(&tr, &geo, &sc.name, dir).with_context(|| format!("{}/{}", sc.name, gif::GIF_FILE))?;
     progress(gif::GIF_FILE);
+    let view_bytes =
+        view::write_view(resolved, &tr, summary, dir).with_context(|| format!("{}/{}", sc.name, view::VIEW_FILE))?;
+    progress(view::VIEW_FILE);
     let report = RunReport {
         name: sc.name.clone(),
         description: sc.description.clone(),
@@ -130,6 +142,8 @@ pub fn render_run(
         animation: format!("{}/{}", sc.name, gif::GIF_FILE),
         frames,
         csv: csv_name.to_string(),
+        view: format!("{}/{}", sc.name, view::VIEW_FILE),
+        view_bytes,
     };
     html::stage_run_entry(dir, &report)?;
     Ok(report)

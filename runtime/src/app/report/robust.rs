@@ -270,7 +270,8 @@ pub(crate) fn draw_all(
     Ok(v)
 }
 
-/// The sweep's section of index.html: scores, settings, data link and figures.
+/// The sweep's section of index.html: scores, settings, data and interactive-view links (`view`
+/// relative to the output directory) and figures.
 pub(crate) fn section(
     name: &str,
     command: &str,
@@ -278,6 +279,7 @@ pub(crate) fn section(
     scores: &[Score],
     spec: &Spec,
     figures: &[(String, Criterion)],
+    view: &str,
 ) -> String {
     use super::html::{escape, href};
     let mut s = String::new();
@@ -308,9 +310,11 @@ pub(crate) fn section(
     );
     let _ = writeln!(
         s,
-        "<p>Data: <a href=\"{}\">{}</a> (one row per trial).</p>",
+        "<p>Data: <a href=\"{}\">{}</a> (one row per trial). Interactive: <a href=\"{}\">{}</a> (hover a trial for its parameters).</p>",
         href(csv),
-        escape(csv)
+        escape(csv),
+        href(view),
+        escape(view)
     );
     for (path, c) in figures {
         let cap = format!("{}: final CP error against {}", c.name(), c.value_label());
