@@ -64,6 +64,13 @@
     g.setTransform(r, 0, 0, r, 0, 0);
     return g;
   }
+  // a tick label with the decimals its step needs
+  function tickText(v, step) {
+    var d = Math.max(0, Math.min(10, -Math.floor(Math.log10(step) + 1e-9)));
+    if (Math.abs(v) >= 1e5 || (v !== 0 && Math.abs(v) < 1e-4)) return v.toExponential(1);
+    return v.toFixed(d);
+  }
+  function tickStep(t) { return t.length > 1 ? t[1] - t[0] : 1; }
   // "nice" tick values covering [lo, hi]
   function ticks(lo, hi, count) {
     var span = hi - lo;
@@ -187,11 +194,12 @@
       g.fillRect(0, 0, arm.w, arm.h);
       // grid, metres
       g.strokeStyle = "#eee"; g.fillStyle = "#888"; g.lineWidth = 1; g.font = "11px sans-serif";
-      ticks(M.wx[0], M.wx[1], 8).forEach(function (x) {
-        g.beginPath(); g.moveTo(M.x(x), 0); g.lineTo(M.x(x), arm.h); g.stroke(); g.fillText(fmt(x), M.x(x) + 2, arm.h - 4);
+      var tx = ticks(M.wx[0], M.wx[1], 8), ty = ticks(M.wy[0], M.wy[1], 8);
+      tx.forEach(function (x) {
+        g.beginPath(); g.moveTo(M.x(x), 0); g.lineTo(M.x(x), arm.h); g.stroke(); g.fillText(tickText(x, tickStep(tx)), M.x(x) + 2, arm.h - 4);
       });
-      ticks(M.wy[0], M.wy[1], 8).forEach(function (y) {
-        g.beginPath(); g.moveTo(0, M.y(y)); g.lineTo(arm.w, M.y(y)); g.stroke(); g.fillText(fmt(y), 2, M.y(y) - 2);
+      ty.forEach(function (y) {
+        g.beginPath(); g.moveTo(0, M.y(y)); g.lineTo(arm.w, M.y(y)); g.stroke(); g.fillText(tickText(y, tickStep(ty)), 2, M.y(y) - 2);
       });
       S.state = [];
       S.shown.forEach(function (r, ri) {
@@ -331,9 +339,10 @@
       g.font = "11px sans-serif"; g.lineWidth = 1;
       g.strokeStyle = "#eee"; g.fillStyle = "#555"; g.textAlign = "right";
       var yt = P.log ? (function () { var a = []; for (var e = Math.log10(lo); e <= Math.log10(hi) + 1e-9; e++) a.push(Math.pow(10, e)); return a; })() : ticks(lo, hi, 5);
-      yt.forEach(function (v) { var y = fy(v); g.beginPath(); g.moveTo(PAD.l, y); g.lineTo(w - PAD.r, y); g.stroke(); g.fillText(P.log ? v.toExponential(0) : fmt(v), PAD.l - 4, y + 4); });
+      yt.forEach(function (v) { var y = fy(v); g.beginPath(); g.moveTo(PAD.l, y); g.lineTo(w - PAD.r, y); g.stroke(); g.fillText(P.log ? v.toExponential(0) : tickText(v, tickStep(yt)), PAD.l - 4, y + 4); });
       g.textAlign = "center";
-      ticks(0, T, 10).forEach(function (t) { var x = fx(t); g.beginPath(); g.moveTo(x, PAD.t); g.lineTo(x, PAD.t + ph); g.stroke(); g.fillText(fmt(t), x, h - 6); });
+      var xt = ticks(0, T, 10);
+      xt.forEach(function (t) { var x = fx(t); g.beginPath(); g.moveTo(x, PAD.t); g.lineTo(x, PAD.t + ph); g.stroke(); g.fillText(tickText(t, tickStep(xt)), x, h - 6); });
       g.textAlign = "left";
       g.strokeStyle = "#999"; g.strokeRect(PAD.l, PAD.t, pw, ph);
       // series
@@ -362,10 +371,27 @@
       g.restore(); g.setLineDash([]); g.globalAlpha = 1;
       P.dirty = false;
     }
+    var eager = false;
+    function later() {
+      if (S.pending) return;
+      S.pending = setTimeout(function () {
+        S.pending = null;
+        var P = S.plots.filter(function (q) { return q.dirty; })[0];
+        if (!P) return;
+        eager = true; drawPlot(P); eager = false;
+        later();
+      }, 0);
+    }
     function drawPlot(P) {
       var w = Math.max(320, plotBox.clientWidth - 4), h = 170;
       if (P.w !== w || P.h !== h) { P.w = w; P.h = h; P.g = setupCanvas(P.canvas, w, h); P.dirty = true; }
-      if (P.dirty) drawStatic(P);
+      if (P.dirty) {
+        // plots below the window are drawn a moment later, one per task, so the page answers
+        // the slider and the keys as soon as what is on screen is drawn
+        var top = P.canvas.getBoundingClientRect().top;
+        if (!eager && (top > window.innerHeight || top + P.h < 0)) { later(); return; }
+        drawStatic(P);
+      }
       var g = P.g, r = window.devicePixelRatio || 1;
       g.setTransform(1, 0, 0, 1, 0, 0); g.drawImage(P.layer, 0, 0); g.setTransform(r, 0, 0, r, 0, 0);
       var a = P.map.area, tc = S.hover === null ? S.t : S.hover;
@@ -389,9 +415,10 @@
       P.readout.innerHTML = "";
       P.readout.appendChild(el("span", { class: "rt", text: (S.hover === null ? "at t = " : "hover t = ") + tc.toFixed(4) + " s:" }));
       order.forEach(function (k) {
-        var r0 = rows[k], txt = k + " = " + (r0.actual !== undefined ? fmt(r0.actual) : "");
-        if (r0.nominal !== undefined) txt += r0.actual !== undefined ? " (nominal " + fmt(r0.nominal) + ")" : "nominal " + fmt(r0.nominal);
-        if (r0.bound !== undefined) txt += fmt(r0.bound);
+        var r0 = rows[k], txt;
+        if (r0.actual !== undefined) txt = k + " = " + fmt(r0.actual) + (r0.nominal !== undefined ? " (nominal " + fmt(r0.nominal) + ")" : "");
+        else if (r0.nominal !== undefined) txt = k + " nominal = " + fmt(r0.nominal);
+        else txt = k + " = " + fmt(r0.bound);
         var sp = el("span", { text: txt });
         sp.style.color = COLORS[r0.color % COLORS.length];
         P.readout.appendChild(sp);
@@ -437,12 +464,15 @@
       else if (ev.key === "End") { seek(tEnd()); ev.preventDefault(); }
     }, true);
 
+    // sizes from the window's width (a taller window changes nothing: each plot redraws only
+    // when its width changes)
     function layout() {
       var aw = Math.max(300, Math.min(armBox.clientWidth || 480, 640));
-      arm.w = aw; arm.h = Math.round(aw * 0.85);
-      arm.g = setupCanvas(armCanvas, arm.w, arm.h);
+      if (aw !== arm.w || !arm.g) {
+        arm.w = aw; arm.h = Math.round(aw * 0.85);
+        arm.g = setupCanvas(armCanvas, arm.w, arm.h);
+      }
       arm.map = armBounds();
-      S.plots.forEach(function (P) { P.w = 0; });
       slider.max = String(tEnd());
       slider.step = "any";
     }
@@ -477,15 +507,18 @@
       show([all[0]]);
     }
     window.addEventListener("resize", function () { layout(); render(); });
+    window.addEventListener("scroll", function () { if (S.plots.some(function (q) { return q.dirty; })) render(); });
 
     return {
       state: function () {
         return {
           mode: mode, t: S.t, playing: S.playing, speed: S.speed, end: tEnd(),
+          // every plot drawn (those below the window are drawn just after the page is ready)
+          complete: S.plots.every(function (q) { return !q.dirty; }),
           runs: S.state,
           arm: docRect(armCanvas),
           plots: S.plots.map(function (P) {
-            var b = docRect(P.canvas), a = P.map.area;
+            var b = docRect(P.canvas), a = [PAD.l, PAD.t, P.w - PAD.l - PAD.r, P.h - PAD.t - PAD.b];
             return {
               id: P.id, title: P.title, log: P.log,
               area: { x: b.x + a[0], y: b.y + a[1], w: a[2], h: a[3] },
@@ -551,7 +584,8 @@
         g.font = "11px sans-serif"; g.strokeStyle = "#eee"; g.fillStyle = "#555"; g.textAlign = "right";
         for (var e = Math.log10(lo); e <= Math.log10(hi) + 1e-9; e++) { var y = fy(Math.pow(10, e)); g.beginPath(); g.moveTo(PAD.l, y); g.lineTo(W - PAD.r, y); g.stroke(); g.fillText(Math.pow(10, e).toExponential(0), PAD.l - 4, y + 4); }
         g.textAlign = "center";
-        ticks(x0, x1, 8).forEach(function (v) { var x = fx(v); g.beginPath(); g.moveTo(x, PAD.t); g.lineTo(x, PAD.t + ph); g.stroke(); g.fillText(fmt(v), x, H - PAD.b + 14); });
+        var xt = ticks(x0, x1, 8);
+        xt.forEach(function (v) { var x = fx(v); g.beginPath(); g.moveTo(x, PAD.t); g.lineTo(x, PAD.t + ph); g.stroke(); g.fillText(tickText(v, tickStep(xt)), x, H - PAD.b + 14); });
         g.fillText("final CP error (m), log scale", PAD.l + pw / 2, H - 4);
         g.strokeStyle = "#999"; g.strokeRect(PAD.l, PAD.t, pw, ph);
         g.setLineDash([8, 5]); g.strokeStyle = "#000"; g.beginPath(); g.moveTo(PAD.l, fy(d.threshold)); g.lineTo(W - PAD.r, fy(d.threshold)); g.stroke(); g.setLineDash([]);
@@ -619,6 +653,7 @@
     throw e;
   }
   view.ready = true;
+  // the script's own time from parsing the data to the first drawing (ms)
   view.startMs = performance.now() - t0;
   window.xynrView = view;
 })();
