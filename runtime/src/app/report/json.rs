@@ -122,7 +122,8 @@ mod tests {
         assert_eq!(short(0.5), "0.5");
         assert_eq!(short(1.0 / 3.0), "0.3333333");
         assert_eq!(short(1.234567891e-13), "1.234568e-13");
-        assert_eq!(short(-12345678.0), "-1.234568e7");
+        assert_eq!(short(-12345678.0), "-12345680");
+        assert_eq!(short(-1.2345678e17), "-1.234568e17");
         assert_eq!(short(0.0), "0");
         let v = 2.718281828459045_f64;
         assert!((short(v).parse::<f64>().unwrap() - v).abs() < 1e-6 * v);

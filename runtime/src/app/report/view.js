@@ -338,7 +338,8 @@
       // grid and axes
       g.font = "11px sans-serif"; g.lineWidth = 1;
       g.strokeStyle = "#eee"; g.fillStyle = "#555"; g.textAlign = "right";
-      var yt = P.log ? (function () { var a = []; for (var e = Math.log10(lo); e <= Math.log10(hi) + 1e-9; e++) a.push(Math.pow(10, e)); return a; })() : ticks(lo, hi, 5);
+      // log scale: a line per decade, at most six of them labelled
+      var yt = P.log ? (function () { var a = [], e0 = Math.log10(lo), e1 = Math.log10(hi), k = Math.ceil((e1 - e0) / 6); for (var e = e0; e <= e1 + 1e-9; e += k) a.push(Math.pow(10, Math.round(e))); return a; })() : ticks(lo, hi, 5);
       yt.forEach(function (v) { var y = fy(v); g.beginPath(); g.moveTo(PAD.l, y); g.lineTo(w - PAD.r, y); g.stroke(); g.fillText(P.log ? v.toExponential(0) : tickText(v, tickStep(yt)), PAD.l - 4, y + 4); });
       g.textAlign = "center";
       var xt = ticks(0, T, 10);
