@@ -1,9 +1,10 @@
 //! The physical model: the robot's links, the base's kinematics, Eq. (10)'s mass matrix, the
-//! plant built from it and the Eq. (3) force. Nothing here knows about flatness.
+//! plant built from it, the Eq. (3) force and the actuated arm's dynamics with the joint torques. Nothing here knows about flatness.
 //!
 //! The independent plant [`ChainPlant`] and the force are public on purpose: they are what the
 //! physics tests check the flat maps and the closed loop against.
 
+pub(crate) mod arm;
 pub(crate) mod base;
 pub(crate) mod eq10;
 pub(crate) mod force;
@@ -11,6 +12,7 @@ pub(crate) mod plant;
 pub(crate) mod robot;
 pub(crate) mod state;
 
+pub use arm::{ArmDynamics, ArmInertia, ArmLink};
 pub use base::{Base, BaseKind, Elbow};
 pub use force::{cartesian_force, joint_torques, CartesianForce};
 pub use plant::ChainPlant;

@@ -1,0 +1,339 @@
+//! The whole robot's joint torques (arm with mass plus passive chain) against an independent
+//! model of the same robot: a generic planar multibody, each body given only by where its
+//! centre of mass is and how it is turned as functions of the generalised coordinates
+//! x = (q1, q2, θ1..θn), written here from the geometry and sharing no code with the runtime.
+//!
+//! Its equations of motion are Lagrange's, in d'Alembert's form: with r_b(x), φ_b(x) a body's
+//! centre of mass and angle,
+//!   M(x) = Σ_b m_b J_bᵀ J_b + I_b j_b j_bᵀ,   h(x, ẋ) = Σ_b J_bᵀ m_b (r̈_b⁰ + g0 ŷ) + j_b I_b φ̈_b⁰,
+//! where J_b = ∂r_b/∂x and j_b = ∂φ_b/∂x are forward-mode derivatives (exact), and r̈_b⁰, φ̈_b⁰ the
+//! accelerations at ẍ = 0, the second derivative of r_b(x + s ẋ) in s (exact, second-order
+//! dual numbers). The torques follow from M ẍ + h = (τ, 0): q̈ from the base point's own
+//! kinematics, θ̈ from the passive rows, τ from the actuated ones.
+
+use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
+use num_dual::{Dual2_64, Dual64, DualNum};
+use rand::Rng;
+use runtime::model::{ArmDynamics, ArmInertia, ArmLink, Base, BaseKind, ChainPlant, Elbow};
+use xynr_tests::*;
+
+/// One rigid body of the planar multibody: mass and inertia about its centre of mass.
+#[derive(Clone, Copy)]
+struct Body {
+    mass: f64,
+    inertia: f64,
+}
+
+/// The test's own description of the robot: the base's geometry, the arm's bodies (empty for a
+/// massless arm) and the chain's links.
+struct Model {
+    kind: BaseKind,
+    origin: [f64; 2],
+    /// (mass, com, inertia) of the two actuated links, when they have mass.
+    arm: Option<[(f64, f64, f64); 2]>,
+    /// (mass, com, inertia) of the passive links and the joint spacings l_1..l_n.
+    chain: Vec<(f64, f64, f64)>,
+    spacing: Vec<f64>,
+    g0: f64,
+}
+
+fn e<T: DualNum<f64> + Copy>(a: T) -> [T; 2] {
+    [a.cos(), a.sin()]
+}
+
+impl Model {
+    fn n(&self) -> usize {
+        self.chain.len()
+    }
+
+    /// The base point of the first passive joint.
+    fn base_point<T: DualNum<f64> + Copy>(&self, q: [T; 2]) -> [T; 2] {
+        let o = self.origin;
+        let p = match self.kind {
+            BaseKind::RR { a1, a2, .. } => {
+                let (u, v) = (e(q[0]), e(q[0] + q[1]));
+                [u[0] * a1 + v[0] * a2, u[1] * a1 + v[1] * a2]
+            }
+            BaseKind::RP => {
+                let u = e(q[0]);
+                [u[0] * q[1], u[1] * q[1]]
+            }
+            BaseKind::PR { a, .. } => {
+                let u = e(q[1]);
+                [q[0] + u[0] * a, u[1] * a]
+            }
+            BaseKind::PP => q,
+        };
+        [p[0] + o[0], p[1] + o[1]]
+    }
+
+    /// Every body's (mass, inertia) and (x, y, φ) at coordinates x.
+    fn bodies<T: DualNum<f64> + Copy>(&self, x: &[T]) -> Vec<(Body, [T; 3])> {
+        let q = [x[0], x[1]];
+        let o = self.origin.map(T::from);
+        let zero = T::from(0.0);
+        let mut out = Vec::new();
+        if let Some([(m1, c1, i1), (m2, c2, i2)]) = self.arm {
+            let b = |mass, inertia| Body { mass, inertia };
+            match self.kind {
+                BaseKind::RR { a1, .. } => {
+                    let (u, v) = (e(q[0]), e(q[0] + q[1]));
+                    out.push((b(m1, i1), [o[0] + u[0] * c1, o[1] + u[1] * c1, q[0]]));
+                    out.push((
+                        b(m2, i2),
+                        [o[0] + u[0] * a1 + v[0] * c2, o[1] + u[1] * a1 + v[1] * c2, q[0] + q[1]],
+                    ));
+                }
+                BaseKind::RP => {
+                    let u = e(q[0]);
+                    out.push((b(m1, i1), [o[0] + u[0] * c1, o[1] + u[1] * c1, q[0]]));
+                    let p = self.base_point(q);
+                    out.push((b(m2, 0.0), [p[0], p[1], q[0]]));
+                }
+                BaseKind::PR { .. } => {
+                    out.push((b(m1, 0.0), [o[0] + q[0], o[1], zero]));
+                    let v = e(q[1]);
+                    out.push((b(m2, i2), [o[0] + q[0] + v[0] * c2, o[1] + v[1] * c2, q[1]]));
+                }
+                BaseKind::PP => {
+                    out.push((b(m1, 0.0), [o[0] + q[0], o[1], zero]));
+                    out.push((b(m2, 0.0), [o[0] + q[0], o[1] + q[1], zero]));
+                }
+            }
+        }
+        // the chain: link k's centre of mass is p + Σ_{j<k} l_j e_j + d_k e_k
+        let mut joint = self.base_point(q);
+        for (k, &(mass, com, inertia)) in self.chain.iter().enumerate() {
+            let th = x[2 + k];
+            let u = e(th);
+            out.push((
+                Body { mass, inertia },
+                [joint[0] + u[0] * com, joint[1] + u[1] * com, th],
+            ));
+            joint = [joint[0] + u[0] * self.spacing[k], joint[1] + u[1] * self.spacing[k]];
+        }
+        out
+    }
+
+    /// M(x) and h(x, ẋ) of the module docs.
+    fn equations(&self, x: &[f64], xd: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
+        let dim = x.len();
+        let nb = self.bodies(x).len();
+        // Jacobian columns: one forward-mode pass per coordinate
+        let mut jac = vec![vec![[0.0; 3]; dim]; nb];
+        for i in 0..dim {
+            let xi: Vec<Dual64> = (0..dim)
+                .map(|k| Dual64::new(x[k], if k == i { 1.0 } else { 0.0 }))
+                .collect();
+            for (b, (_, pose)) in self.bodies(&xi).iter().enumerate() {
+                jac[b][i] = pose.map(|v| v.eps);
+            }
+        }
+        // accelerations at ẍ = 0: d²/ds² of the pose along x + s ẋ
+        let path: Vec<Dual2_64> = (0..dim).map(|k| Dual2_64::new(x[k], xd[k], 0.0)).collect();
+        let acc0: Vec<[f64; 3]> = self.bodies(&path).iter().map(|(_, p)| p.map(|v| v.v2)).collect();
+        let mut m = DMatrix::zeros(dim, dim);
+        let mut h = DVector::zeros(dim);
+        for (b, (body, _)) in self.bodies(x).iter().enumerate() {
+            let w = [body.mass, body.mass, body.inertia];
+            let load = [acc0[b][0], acc0[b][1] + self.g0, acc0[b][2]];
+            for i in 0..dim {
+                for c in 0..3 {
+                    h[i] += jac[b][i][c] * w[c] * load[c];
+                    for k in 0..dim {
+                        m[(i, k)] += jac[b][i][c] * w[c] * jac[b][k][c];
+                    }
+                }
+            }
+        }
+        (m, h)
+    }
+
+    /// τ for joints (q, q̇), chain (θ, θ̇) and base acceleration a = (ẍ0, ÿ0 + g0).
+    fn torques(&self, q: [f64; 2], qd: [f64; 2], th: &[f64], thd: &[f64], a: [f64; 2]) -> Vector2<f64> {
+        let n = self.n();
+        // q̈ from p̈ = J q̈ + (J̇ q̇) with J and J̇ q̇ from the base point's own derivatives
+        let mut jp = Matrix2::zeros();
+        for i in 0..2 {
+            let qi = [0, 1].map(|k| Dual64::new(q[k], if k == i { 1.0 } else { 0.0 }));
+            let p = self.base_point(qi);
+            jp[(0, i)] = p[0].eps;
+            jp[(1, i)] = p[1].eps;
+        }
+        let p2 = self.base_point([0, 1].map(|k| Dual2_64::new(q[k], qd[k], 0.0)));
+        let pdd = Vector2::new(a[0], a[1] - self.g0);
+        let qdd = jp.lu().solve(&(pdd - Vector2::new(p2[0].v2, p2[1].v2))).unwrap();
+        let x: Vec<f64> = q.iter().chain(th).copied().collect();
+        let xd: Vec<f64> = qd.iter().chain(thd).copied().collect();
+        let (m, h) = self.equations(&x, &xd);
+        // passive rows: M_θθ θ̈ = −h_θ − M_θq q̈
+        let mtt = m.view((2, 2), (n, n)).into_owned();
+        let rhs = -h.rows(2, n) - m.view((2, 0), (n, 2)) * qdd;
+        let thdd = mtt.cholesky().unwrap().solve(&rhs);
+        let tau = m.view((0, 0), (2, 2)) * qdd + m.view((0, 2), (2, n)) * &thdd + h.rows(0, 2);
+        Vector2::new(tau[0], tau[1])
+    }
+}
+
+/// A random base of each kind with a random origin.
+fn random_base(rng: &mut TestRng, kind: usize) -> Base {
+    let elbow = if rng.gen_bool(0.5) { Elbow::Left } else { Elbow::Right };
+    let kind = match kind {
+        0 => BaseKind::RR {
+            a1: rng.gen_range(0.5..3.0),
+            a2: rng.gen_range(0.5..3.0),
+            elbow,
+        },
+        1 => BaseKind::RP,
+        2 => BaseKind::PR {
+            a: rng.gen_range(0.5..2.0),
+            elbow,
+        },
+        _ => BaseKind::PP,
+    };
+    Base::with_origin(kind, [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)]).unwrap()
+}
+
+/// Random (mass, com, inertia) for the two links of `kind` (P links: mass only).
+fn random_arm(rng: &mut TestRng, kind: BaseKind) -> [(f64, f64, f64); 2] {
+    let mut r = |len: Option<f64>| {
+        let mass = rng.gen_range(0.5..5.0);
+        match len {
+            Some(len) => {
+                let com = rng.gen_range(0.0..len);
+                (mass, com, mass * len * len * rng.gen_range(0.0..0.2))
+            }
+            None => (mass, 0.0, 0.0),
+        }
+    };
+    match kind {
+        BaseKind::RR { a1, a2, .. } => [r(Some(a1)), r(Some(a2))],
+        BaseKind::RP => [r(Some(1.5)), r(None)],
+        BaseKind::PR { a, .. } => [r(None), r(Some(a))],
+        BaseKind::PP => [r(None), r(None)],
+    }
+}
+
+fn arm_links(kind: BaseKind, arm: [(f64, f64, f64); 2]) -> [ArmLink; 2] {
+    let revolute = match kind {
+        BaseKind::RR { .. } => [true, true],
+        BaseKind::RP => [true, false],
+        BaseKind::PR { .. } => [false, true],
+        BaseKind::PP => [false, false],
+    };
+    [0, 1].map(|j| {
+        let (mass, com, inertia) = arm[j];
+        if revolute[j] {
+            ArmLink::Revolute { mass, com, inertia }
+        } else {
+            ArmLink::Prismatic { mass }
+        }
+    })
+}
+
+/// Joints q away from the base's singular set.
+fn random_joints(rng: &mut TestRng, kind: BaseKind) -> [f64; 2] {
+    match kind {
+        BaseKind::RR { .. } => [rng.gen_range(-3.0..3.0), rng.gen_range(0.3..2.8) * rng_sign(rng)],
+        BaseKind::RP => [rng.gen_range(-3.0..3.0), rng.gen_range(0.3..3.0)],
+        BaseKind::PR { .. } => [rng.gen_range(-2.0..2.0), rng.gen_range(-1.2..1.2)],
+        BaseKind::PP => [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0)],
+    }
+}
+
+fn rng_sign(rng: &mut TestRng) -> f64 {
+    if rng.gen_bool(0.5) {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
+const KINDS: [&str; 4] = ["RR", "RP", "PR", "PP"];
+
+/// τ = M_a q̈ + C q̇ + G + Jᵀ F_chain equals the independent multibody's torques, for the four
+/// base kinds, n = 1..4, with and without gravity, with and without arm masses.
+#[test]
+fn torques_match_the_independent_whole_robot_model() {
+    let mut rng = rng(30);
+    let mut worst = [0.0f64; 4];
+    for (k, name) in KINDS.iter().enumerate() {
+        for n in 1..=4 {
+            for trial in 0..25 {
+                let g0 = if trial % 2 == 0 { 9.81 } else { 0.0 };
+                let base = random_base(&mut rng, k);
+                let robot = random_robot(&mut rng, n, g0);
+                let massless = trial % 5 == 4;
+                let arm = random_arm(&mut rng, base.kind());
+                let inertia = (!massless).then(|| ArmInertia::new(base.kind(), arm_links(base.kind(), arm)).unwrap());
+                let model = Model {
+                    kind: base.kind(),
+                    origin: base.origin(),
+                    arm: (!massless).then_some(arm),
+                    chain: robot.links().iter().map(|l| (l.mass, l.com, l.inertia)).collect(),
+                    spacing: robot.l().to_vec(),
+                    g0,
+                };
+                let q = random_joints(&mut rng, base.kind());
+                let qd = [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0)];
+                let th: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
+                let thd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+                let a = [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0) + g0];
+                let mut dynamics = ArmDynamics::new(base, inertia, ChainPlant::from_robot(&robot)).unwrap();
+                let got = Vector2::from(dynamics.torques(q, qd, &th, &thd, a).unwrap());
+                let want = model.torques(q, qd, &th, &thd, a);
+                let rel = (got - want).amax() / want.amax();
+                worst[k] = worst[k].max(rel);
+                assert!(
+                    rel <= 1e-9,
+                    "{name}, n = {n}, trial {trial}: tau {got:?} vs independent {want:?} (relative {rel:.2e})"
+                );
+                // and the whole robot's mass matrix and bias forces, which the export is checked against
+                let x: Vec<f64> = q.iter().chain(&th).copied().collect();
+                let xd: Vec<f64> = qd.iter().chain(&thd).copied().collect();
+                let (m, h) = model.equations(&x, &xd);
+                let got_m = dynamics.mass_matrix(q, &th).unwrap();
+                let got_h = dynamics.bias(q, qd, &th, &thd).unwrap();
+                assert!((&got_m - &m).amax() <= 1e-12 * m.amax(), "{name}, n = {n}: mass matrix");
+                assert!(
+                    (&got_h - &h).amax() <= 1e-11 * h.amax().max(1.0),
+                    "{name}, n = {n}: bias forces"
+                );
+            }
+        }
+    }
+    println!(
+        "largest relative torque difference: RR {:.1e}, RP {:.1e}, PR {:.1e}, PP {:.1e}",
+        worst[0], worst[1], worst[2], worst[3]
+    );
+}
+
+/// At rest with the base held still (a = (0, g0)), the torques are the static load: the test
+/// model's gravity forces on the actuated joints.
+#[test]
+fn static_load_is_the_weight_of_arm_and_chain() {
+    let mut rng = rng(31);
+    for k in 0..4 {
+        let base = random_base(&mut rng, k);
+        let robot = random_robot(&mut rng, 2, 9.81);
+        let arm = random_arm(&mut rng, base.kind());
+        let inertia = ArmInertia::new(base.kind(), arm_links(base.kind(), arm)).unwrap();
+        let mut dynamics = ArmDynamics::new(base, Some(inertia), ChainPlant::from_robot(&robot)).unwrap();
+        let q = random_joints(&mut rng, base.kind());
+        // the chain hangs straight down
+        let th = [-std::f64::consts::FRAC_PI_2; 2];
+        let got = dynamics.static_torques(q, &th).unwrap();
+        // virtual work of gravity: Σ m g0 ∂y/∂q over all bodies, from the test's model
+        let model = Model {
+            kind: base.kind(),
+            origin: base.origin(),
+            arm: Some(arm),
+            chain: robot.links().iter().map(|l| (l.mass, l.com, l.inertia)).collect(),
+            spacing: robot.l().to_vec(),
+            g0: 9.81,
+        };
+        let (_, h) = model.equations(&[q[0], q[1], th[0], th[1]], &[0.0; 4]);
+        assert_relative_eq!(got[0], h[0], epsilon = 1e-10, max_relative = 1e-10);
+        assert_relative_eq!(got[1], h[1], epsilon = 1e-10, max_relative = 1e-10);
+    }
+}
