@@ -49,7 +49,7 @@ fn run_writes_the_csv_interface() {
     for col in [
         "t", "x0", "y0", "th1", "th2", "dx0", "dy0", "dth1", "dth2", "ax", "ay", "ux", "uy", "zeta0", "zeta1", "zeta2",
         "zeta3", "cpx", "cpy", "cpx_ref", "cpy_ref", "ex", "ey", "x0_ref", "y0_ref", "th1_ref", "th2_ref", "lrap1",
-        "lrap2", "q1", "q2", "fx", "fy",
+        "lrap2", "q1", "q2", "fx", "fy", "tau1", "tau2", "tau1_ref", "tau2_ref",
     ] {
         assert!(header.contains(&col), "missing column {col}");
     }

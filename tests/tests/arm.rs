@@ -337,3 +337,100 @@ fn static_load_is_the_weight_of_arm_and_chain() {
         assert_relative_eq!(got[1], h[1], epsilon = 1e-10, max_relative = 1e-10);
     }
 }
+
+/// A CSV's rows as (header, rows of numbers).
+fn parse_csv(csv: &[u8]) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = String::from_utf8(csv.to_vec()).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn run_csv(sc: &runtime::Scenario) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut csv = Vec::new();
+    let summary = runtime::app::run(&runtime::resolve(sc).unwrap(), runtime::Impl::Auto, &mut csv).unwrap();
+    assert_eq!(summary.status(), "ok", "{:?}", summary.hint());
+    parse_csv(&csv)
+}
+
+/// Without arm masses the CSV's tau1, tau2 are Jᵀ (fx, fy) of the row, bit for bit; on the path
+/// the nominal torques are the actual ones.
+#[test]
+fn csv_torques_of_a_massless_arm_are_jt_f() {
+    let (file, text) = runtime::app::paper::SCENARIOS
+        .iter()
+        .find(|(f, _)| f.starts_with("paper-planning-gravity"))
+        .unwrap();
+    let sc = runtime::Scenario::parse(file, &text.replace("dt = 0.001", "dt = 0.01")).unwrap();
+    assert!(sc.arm.is_none());
+    let (header, rows) = run_csv(&sc);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let tail = &header[header.len() - 4..];
+    assert_eq!(tail, ["tau1", "tau2", "tau1_ref", "tau2_ref"]);
+    for r in &rows {
+        let q = [r[col("q1")], r[col("q2")]];
+        let tau = runtime::model::joint_torques(&sc.base, q, [r[col("fx")], r[col("fy")]]).unwrap();
+        assert_eq!(tau[0].to_bits(), r[col("tau1")].to_bits());
+        assert_eq!(tau[1].to_bits(), r[col("tau2")].to_bits());
+        for k in 1..=2 {
+            let (a, b) = (r[col(&format!("tau{k}"))], r[col(&format!("tau{k}_ref"))]);
+            // the plant follows the plan to the integration's accuracy (about 1e-9 here)
+            assert_relative_eq!(a, b, epsilon = 1e-7, max_relative = 1e-7);
+        }
+    }
+}
+
+/// With arm masses (scenarios/arm-rr-gravity.toml) every row's tau1, tau2 equal the independent
+/// whole-robot model's torques at that row's state and command; off the path the actual torques
+/// converge to the nominal ones.
+#[test]
+fn csv_torques_of_a_massive_arm_match_the_independent_model() {
+    let text = include_str!("../../scenarios/arm-rr-gravity.toml").replace("dt = 0.001", "dt = 0.01");
+    let sc = runtime::Scenario::parse("arm-rr-gravity.toml", &text).unwrap();
+    let arm = sc.arm.expect("the scenario gives the arm's masses");
+    let [ArmLink::Revolute {
+        mass: m1,
+        com: c1,
+        inertia: i1,
+    }, ArmLink::Revolute {
+        mass: m2,
+        com: c2,
+        inertia: i2,
+    }] = arm.links()
+    else {
+        panic!("an RR arm has two revolute links")
+    };
+    let n = sc.robot.n();
+    let model = Model {
+        kind: sc.base.kind(),
+        origin: sc.base.origin(),
+        arm: Some([(m1, c1, i1), (m2, c2, i2)]),
+        chain: sc.robot.links().iter().map(|l| (l.mass, l.com, l.inertia)).collect(),
+        spacing: sc.robot.l().to_vec(),
+        g0: sc.robot.g0(),
+    };
+    let (header, rows) = run_csv(&sc);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let mut worst = 0.0f64;
+    for r in &rows {
+        let q = [r[col("q1")], r[col("q2")]];
+        let pd = [r[col("dx0")], r[col("dy0")]];
+        let qd = sc.base.inverse_velocity(q, pd).unwrap();
+        let th: Vec<f64> = (1..=n).map(|i| r[col(&format!("th{i}"))]).collect();
+        let thd: Vec<f64> = (1..=n).map(|i| r[col(&format!("dth{i}"))]).collect();
+        let want = model.torques(q, qd, &th, &thd, [r[col("ax")], r[col("ay")]]);
+        let got = Vector2::new(r[col("tau1")], r[col("tau2")]);
+        let rel = (got - want).amax() / want.amax();
+        worst = worst.max(rel);
+        assert!(rel <= 1e-9, "t = {}: {got:?} vs {want:?}", r[0]);
+    }
+    let last = rows.last().unwrap();
+    for k in 1..=2 {
+        let (a, b) = (last[col(&format!("tau{k}"))], last[col(&format!("tau{k}_ref"))]);
+        assert_relative_eq!(a, b, max_relative = 1e-3);
+    }
+    println!("largest relative difference of the CSV's torques: {worst:.1e}");
+}

@@ -29,6 +29,7 @@ pub mod robust;
 #[cfg(feature = "cli")]
 pub(crate) mod run;
 pub(crate) mod scenario;
+pub(crate) mod scenario_arm;
 pub(crate) mod scenario_optimize;
 #[cfg(feature = "cli")]
 pub(crate) mod solve_line;

@@ -7,6 +7,8 @@ use crate::app::resolve::Resolved;
 use crate::error::{FileError, InputError, SimError};
 use crate::error::{Result, XynrError};
 use crate::maps::Impl;
+use crate::maps::{select, FlatOutput};
+use crate::model::arm::ArmDynamics;
 use crate::model::force::CartesianForce;
 use crate::model::plant::ChainPlant;
 use crate::model::state::Layout;
@@ -115,14 +117,16 @@ pub fn output_name(name: &str, stopped: bool) -> String {
     }
 }
 
-/// One row's values beside the sample they come from: the CP error, the base joints and the
-/// force the base applies.
+/// One row's values beside the sample they come from: the CP error, the base joints, the
+/// force the base applies and the joint torques, actual and nominal.
 struct Row<'a> {
     s: &'a Sample,
     n: usize,
     e: [f64; 2],
     q: [f64; 2],
     f: [f64; 2],
+    tau: [f64; 2],
+    tau_ref: [f64; 2],
 }
 
 /// One group of CSV columns: its names for n links and its values in a row.
@@ -148,7 +152,7 @@ fn zeta_names(suffix: &str, n: usize) -> Vec<String> {
 
 /// The CSV's columns in order: the header and every row are made from this table alone (the
 /// interface other tools read; see docs/csv.md).
-const COLUMNS: [Columns; 15] = [
+const COLUMNS: [Columns; 17] = [
     Columns {
         names: |_| fixed(["t"]),
         values: |r| std::slice::from_ref(&r.s.t),
@@ -208,6 +212,14 @@ const COLUMNS: [Columns; 15] = [
     Columns {
         names: |_| fixed(["fx", "fy"]),
         values: |r| &r.f,
+    },
+    Columns {
+        names: |_| fixed(["tau1", "tau2"]),
+        values: |r| &r.tau,
+    },
+    Columns {
+        names: |_| fixed(["tau1_ref", "tau2_ref"]),
+        values: |r| &r.tau_ref,
     },
 ];
 
@@ -313,6 +325,11 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
     };
     writeln!(csv, "{}", csv_header(n)).map_err(io)?;
     let mut force = CartesianForce::new(ChainPlant::from_robot(&sc.robot), None)?;
+    // the joint torques: actual at the plant's state, nominal along the plan's flat map
+    let mut dynamics = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot))?;
+    let mut maps = select(&sc.robot, implementation)?;
+    let mut nominal = FlatOutput::new(n);
+    let mut q_ref_prev: Option<[f64; 2]> = None;
     let cfg = resolved.track_config(implementation);
     let mut summary = Summary {
         name: sc.name.clone(),
@@ -371,7 +388,40 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
             &s.plant[Layout::new(n).theta_dot()],
             s.a,
         )?;
-        csv_row(&Row { s, n, e, q, f }, &mut line);
+        let layout = Layout::new(n);
+        let pd = [s.plant[layout.qd().start], s.plant[layout.qd().start + 1]];
+        let qd = match sc.arm {
+            Some(_) => sc
+                .base
+                .inverse_velocity(q, pd)
+                .map_err(|e| InputError::InvalidParameter {
+                    field: "robot.base".into(),
+                    message: format!("the base passes a kinematic singularity at t = {}: {e}", s.t),
+                })?,
+            // a massless arm's torques do not read the joint rates
+            None => [0.0; 2],
+        };
+        let tau = dynamics.torques_with_force(q, qd, s.a, f)?;
+        plan.reference_at(maps.as_mut(), s.t, &mut nominal)?;
+        let (q_ref, tau_ref) = dynamics
+            .torques_at(&nominal.q, &nominal.qd, nominal.a, q_ref_prev.or(Some(q)))
+            .map_err(|e| InputError::InvalidParameter {
+                field: "robot.base".into(),
+                message: format!("the planned base point leaves the workspace at t = {}: {e}", s.t),
+            })?;
+        q_ref_prev = Some(q_ref);
+        csv_row(
+            &Row {
+                s,
+                n,
+                e,
+                q,
+                f,
+                tau,
+                tau_ref,
+            },
+            &mut line,
+        );
         writeln!(csv, "{line}").map_err(io)?;
         summary.rows += 1;
         Ok(())

@@ -2,9 +2,11 @@
 //! before anything runs. Errors name the field (`robot.passive[1].inertia`) and what would fix it.
 //! Parsing never plans: [`crate::app::resolve`] turns a parsed scenario into its plan.
 
+use crate::app::scenario_arm::RawArmJoint;
 use crate::error::FileError;
 use crate::error::Result;
 use crate::maps::state_len;
+use crate::model::arm::ArmInertia;
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
@@ -59,6 +61,11 @@ struct RawBase {
     /// Joint limits [[q1_min, q1_max], [q2_min, q2_max]] (m for prismatic, rad for revolute).
     #[serde(default)]
     limits: Option<[[f64; 2]; 2]>,
+    /// The actuated links' inertia ([`crate::app::scenario_arm`]).
+    #[serde(default)]
+    joint1: Option<RawArmJoint>,
+    #[serde(default)]
+    joint2: Option<RawArmJoint>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -280,6 +287,9 @@ pub struct Scenario {
     pub description: Option<String>,
     pub robot: Robot,
     pub base: Base,
+    /// The actuated links' inertia (`[robot.base.joint1]`, `[robot.base.joint2]`); `None`: a
+    /// massless arm.
+    pub arm: Option<ArmInertia>,
     /// `plan.duration` as written: seconds, or the shortest search's upper end.
     pub duration: PlanDuration,
     /// `[plan.limits]`, checked along the whole plan.
@@ -597,6 +607,7 @@ impl Scenario {
             .collect::<Result<Vec<_>>>()?;
         let robot = Robot::new(links, g0)?;
         let base = base(&raw.robot.base)?;
+        let arm = crate::app::scenario_arm::parse(base.kind(), [&raw.robot.base.joint1, &raw.robot.base.joint2])?;
         let plan_limits = plan_limits(&raw.plan.limits)?;
         let vias = plan_vias(&raw.plan.via)?;
         let optimize = raw
@@ -809,6 +820,7 @@ impl Scenario {
             description: raw.description,
             robot,
             base,
+            arm,
             joint_limits,
             duration,
             plan_limits,

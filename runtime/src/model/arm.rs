@@ -288,6 +288,33 @@ impl ArmDynamics {
         Ok(tau.into())
     }
 
+    /// Joints and torques at a robot state given in the chain's coordinates: `state_q` =
+    /// (x0, y0, θ1..θn), `state_qd` its rates, `a` = (ẍ0, ÿ0 + g0). The joints come from the
+    /// base's inverse kinematics, continuous with `joints_prev` when given (as the CSV's q1, q2).
+    pub fn torques_at(
+        &mut self,
+        state_q: &[f64],
+        state_qd: &[f64],
+        a: [f64; 2],
+        joints_prev: Option<[f64; 2]>,
+    ) -> Result<([f64; 2], [f64; 2])> {
+        let n = self.plant().n();
+        check_len("state q", n + 2, state_q.len())?;
+        check_len("state qd", n + 2, state_qd.len())?;
+        let p = [state_q[0], state_q[1]];
+        let q = match joints_prev {
+            Some(prev) => self.base.inverse_near(p, prev)?,
+            None => self.base.inverse(p)?,
+        };
+        let qd = match self.inertia {
+            Some(_) => self.base.inverse_velocity(q, [state_qd[0], state_qd[1]])?,
+            // a massless arm's torques do not read q̇ (and need no regular Jacobian for it)
+            None => [0.0; 2],
+        };
+        let tau = self.torques(q, qd, &state_q[2..], &state_qd[2..], a)?;
+        Ok((q, tau))
+    }
+
     /// The static load of the whole robot at rest with the chain hanging still at θ (a = (0, g0)
     /// and no motion): the arm's gravity plus Jᵀ F_chain.
     pub fn static_torques(&mut self, q: [f64; 2], theta: &[f64]) -> Result<[f64; 2]> {

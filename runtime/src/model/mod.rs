@@ -6,6 +6,7 @@
 
 pub(crate) mod arm;
 pub(crate) mod base;
+pub mod describe;
 pub(crate) mod eq10;
 pub(crate) mod force;
 pub(crate) mod plant;

@@ -1,6 +1,7 @@
-//! `xynr export SCENARIO --lang c|rust --out DIR`: the scenario's nominal plan, robot parameters,
-//! gains and initial ζ as `DIR/xynr_plan_NAME.h` or `DIR/xynr_plan_NAME.rs`
-//! (`crate::plan::export`), for the on-board tracker (docs/firmware.md).
+//! `xynr export SCENARIO --lang c|rust|mjcf|urdf --out DIR`: the scenario's nominal plan, robot
+//! parameters, gains and initial ζ as `DIR/xynr_plan_NAME.h` or `DIR/xynr_plan_NAME.rs`
+//! (`crate::plan::export`), for the on-board tracker (docs/firmware.md); or the whole robot as
+//! `DIR/NAME.xml` (MuJoCo) or `DIR/NAME.urdf` (`crate::model::describe`).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -10,6 +11,7 @@ use anyhow::{bail, Context, Result};
 use super::{load, resolve_line};
 use crate::app::resolve::Resolved;
 use crate::maps::state_jet_len;
+use crate::model::describe::Description;
 use crate::model::state::Layout;
 use crate::plan::export::Export;
 use crate::sim::gains::gains_from_poles;
@@ -21,6 +23,10 @@ pub enum Lang {
     C,
     /// A Rust module of `const` items for `generated::Tracker::new`.
     Rust,
+    /// The whole robot as a MuJoCo model (`NAME.xml`: arm with inertia, passive chain, motors).
+    Mjcf,
+    /// The whole robot as URDF (`NAME.urdf`).
+    Urdf,
 }
 
 /// `xynr export FILE --lang c|rust --out DIR`.
@@ -28,9 +34,14 @@ pub enum Lang {
 pub struct Args {
     /// The scenario TOML file.
     pub file: PathBuf,
-    /// c (a header for xynr_nN_tracker) or rust (a const module for generated::Tracker).
+    /// c (a header for xynr_nN_tracker), rust (a const module for generated::Tracker), or the
+    /// whole robot as mjcf (MuJoCo) or urdf.
     #[arg(long, value_enum, default_value = "c")]
     pub lang: Lang,
+    /// mjcf/urdf only: move every passive hinge this far (m) along its link from the centre of
+    /// percussion, to model a real hinge (the controller still assumes the ideal one).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub hinge_offset: f64,
     /// Output directory.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
@@ -39,7 +50,11 @@ pub struct Args {
 /// Resolves the scenario (its plan checked for feasibility, as `xynr run` does) and writes it.
 pub fn main(args: Args) -> Result<()> {
     let resolved = resolve_line(&load(&args.file)?)?;
-    let path = export(&resolved, args.lang, &args.out)?;
+    let path = match args.lang {
+        Lang::Mjcf | Lang::Urdf => export_robot(&resolved, args.lang, args.hinge_offset, &args.out)?,
+        _ if args.hinge_offset != 0.0 => bail!("--hinge-offset applies to --lang mjcf or urdf only"),
+        _ => export(&resolved, args.lang, &args.out)?,
+    };
     println!("wrote {}", path.display());
     Ok(())
 }
@@ -68,9 +83,48 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
     let (text, name) = match lang {
         Lang::C => (e.c_header(), e.file_name("c")),
         Lang::Rust => (e.rust_module(), e.file_name("rust")),
+        Lang::Mjcf | Lang::Urdf => return export_robot(resolved, lang, 0.0, out),
     };
+    write_staged(out, &name, &text)
+}
+
+/// Writes the whole robot of `resolved` as MJCF (`NAME.xml`) or URDF (`NAME.urdf`) into `out`,
+/// with every passive hinge moved by `hinge_offset` (m) from its centre of percussion.
+pub fn export_robot(resolved: &Resolved, lang: Lang, hinge_offset: f64, out: &Path) -> Result<PathBuf> {
+    let sc = &resolved.scenario;
+    let Some(arm) = &sc.arm else {
+        bail!(
+            "scenario {}: the exported robot needs the arm's masses (a simulator has no massless bodies): give robot.base.joint1.mass and robot.base.joint2.mass (with com and inertia for a revolute joint)",
+            sc.name
+        );
+    };
+    let shortest = sc.robot.l()[..sc.robot.n() - 1]
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    if !hinge_offset.is_finite() || hinge_offset <= -shortest {
+        bail!("--hinge-offset {hinge_offset}: must be a finite distance (m) above minus the shortest joint spacing ({shortest} m)");
+    }
+    let d = Description {
+        name: &sc.name,
+        robot: &sc.robot,
+        base: &sc.base,
+        arm,
+        joint_limits: sc.joint_limits,
+        torque_limits: None,
+        hinge_offset,
+    };
+    let (text, name) = match lang {
+        Lang::Urdf => (d.urdf(), format!("{}.urdf", sc.name)),
+        _ => (d.mjcf(), format!("{}.xml", sc.name)),
+    };
+    write_staged(out, &name, &text)
+}
+
+/// Writes `text` as `out/name`, staged beside it and renamed into place.
+fn write_staged(out: &Path, name: &str, text: &str) -> Result<PathBuf> {
     fs::create_dir_all(out).with_context(|| format!("cannot create output directory {}", out.display()))?;
-    let dest = out.join(&name);
+    let dest = out.join(name);
     if fs::symlink_metadata(&dest).is_ok_and(|m| m.file_type().is_symlink()) {
         bail!(
             "{} is a symbolic link: refusing to write through it; remove it or choose another --out",
