@@ -10,6 +10,7 @@ mod robot;
 mod robust;
 mod run;
 mod scenario;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -22,6 +23,9 @@ fn _xynr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<run::Run>()?;
     m.add_class::<check::Check>()?;
     m.add_class::<robust::Robust>()?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_points, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_run, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_csv, m)?)?;
     // the n with a generated module (the maps use the generic code for any other n)
     m.add("SHIPPED", runtime::maps::shipped().to_vec())?;
     Ok(())

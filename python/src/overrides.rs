@@ -1,9 +1,10 @@
 //! Field overrides from Python (`Scenario.replace`): Python values become TOML values at a
 //! dotted path of the scenario's table, which the runtime then parses and validates afresh.
 
-use crate::errors::input;
+use crate::errors::{input, to_py};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use runtime::app::fields;
 use toml::{Table, Value};
 
 /// A Python value as TOML: bool, int, float, str, sequences (lists, tuples, numpy arrays) and dicts.
@@ -64,71 +65,20 @@ pub fn value(v: &Bound<'_, PyAny>, like: Option<&Value>, path: &str) -> PyResult
     )))
 }
 
-/// Every dotted path to a value in `t` (tables are descended, arrays are leaves).
-fn leaves(t: &Table, prefix: &str, out: &mut Vec<String>) {
-    for (k, v) in t {
-        let p = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
-        if let Value::Table(sub) = v {
-            leaves(sub, &p, out);
-        }
-        out.push(p);
-    }
-}
-
-/// The dotted path a key names: itself when it has a dot (`"sim.dt"`; `__` counts as a dot, for
-/// keyword arguments), otherwise the one path in the table that ends in it (`duration` is
-/// `plan.duration`).
+/// The dotted path a key names (`runtime::app::fields::resolve`, the one `xynr sweep --vary`
+/// uses): itself when it has a dot or an index (`__` counts as a dot, for keyword arguments),
+/// otherwise the one path in the table that ends in it (`duration` is `plan.duration`).
 pub fn resolve(t: &Table, key: &str) -> PyResult<String> {
-    let key = key.replace("__", ".");
-    if key.contains('.') {
-        return Ok(key);
-    }
-    let mut all = Vec::new();
-    leaves(t, "", &mut all);
-    let hits: Vec<&String> = all
-        .iter()
-        .filter(|p| p.as_str() == key || p.ends_with(&format!(".{key}")))
-        .collect();
-    match hits.as_slice() {
-        [one] => Ok((*one).clone()),
-        [] => Err(input(format!(
-            "{key}: no such field in the scenario; give its dotted path (for example \"sim.dt\" or \"track.poles\"), \
-             in a dict or with __ for the dot (sim__dt=0.01)"
-        ))),
-        many => Err(input(format!(
-            "{key}: ambiguous, the scenario has {}; give the dotted path",
-            many.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
-        ))),
-    }
+    fields::resolve(t, key).map_err(to_py)
 }
 
 /// Sets `path` in `t` to the Python value `v`, creating tables on the way; `None` removes the field.
 pub fn set(t: &mut Table, path: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
-    let parts: Vec<&str> = path.split('.').collect();
-    let (last, tables) = parts.split_last().expect("split yields at least one part");
-    let mut cur = t;
-    for (i, p) in tables.iter().enumerate() {
-        let entry = cur.entry(p.to_string()).or_insert_with(|| Value::Table(Table::new()));
-        cur = match entry {
-            Value::Table(sub) => sub,
-            _ => {
-                return Err(input(format!(
-                    "{path}: {} is not a table, so it has no field {}",
-                    parts[..=i].join("."),
-                    parts[i + 1]
-                )))
-            }
-        };
-    }
-    if v.is_none() {
-        cur.remove(*last);
-        return Ok(());
-    }
-    let new = value(v, cur.get(*last), path)?;
-    cur.insert(last.to_string(), new);
-    Ok(())
+    let new = if v.is_none() {
+        None
+    } else {
+        let old = fields::get(t, path).map_err(to_py)?;
+        Some(value(v, old, path)?)
+    };
+    fields::set(t, path, new).map_err(to_py)
 }

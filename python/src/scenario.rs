@@ -30,6 +30,13 @@ fn parse(py: Python<'_>, file: String, text: String) -> PyResult<Scenario> {
     })
 }
 
+impl Scenario {
+    /// The parsed scenario and the file name its errors name (for `xynr.sweep`).
+    pub(crate) fn parts(&self) -> (&runtime::app::Scenario, &str) {
+        (&self.sc, &self.file)
+    }
+}
+
 #[pymethods]
 impl Scenario {
     /// Reads and validates a scenario file (the format `xynr run` reads; see the README).
@@ -161,6 +168,13 @@ impl Scenario {
     #[pyo3(signature = (quick = true, seed = 1, threads = 0))]
     fn robust(&self, py: Python<'_>, quick: bool, seed: u64, threads: usize) -> PyResult<Robust> {
         robust(py, &self.sc, quick, seed, threads)
+    }
+
+    /// Pickles by the TOML text and the file name (executors send scenarios to other processes).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+        let me = slf.get();
+        let make = slf.get_type().getattr("from_toml")?;
+        Ok((make, (me.sc.source.clone(), me.file.clone())))
     }
 
     fn __repr__(&self) -> String {

@@ -23,6 +23,7 @@ from ._xynr import (
     XynrError,
 )
 from ._flatsys import flatsys
+from ._sweep import SweepTable, sweep, sweep_csv
 
 __all__ = [
     "SHIPPED",
@@ -39,6 +40,9 @@ __all__ = [
     "Run",
     "Scenario",
     "SingularityError",
+    "SweepTable",
     "XynrError",
     "flatsys",
+    "sweep",
+    "sweep_csv",
 ]

@@ -2,7 +2,7 @@
 //! arguments and dispatches; each subcommand is a module of `runtime::app::command`.
 
 use clap::{Parser, Subcommand};
-use runtime::app::command::{bench, check, export, robust, run};
+use runtime::app::command::{bench, check, export, robust, run, sweep};
 
 #[derive(Parser)]
 #[command(
@@ -29,6 +29,11 @@ enum Cmd {
     /// Write the scenario's nominal plan, robot parameters, gains and initial zeta for the
     /// on-board tracker: DIR/xynr_plan_NAME.h (C) or DIR/xynr_plan_NAME.rs (Rust const module).
     Export(export::Args),
+    /// Run a grid of scenario variants (--vary FIELD=SPEC ...) into one table
+    /// (out/NAME-sweep.csv) with a figure; --shard K/N runs every N-th point.
+    Sweep(sweep::Args),
+    /// Join the tables of a sweep's shards (`xynr sweep --shard K/N`) into the whole sweep's.
+    Merge(sweep::MergeArgs),
     /// Time generated against generic per function and n (interleaved), and the closed loop.
     Bench(bench::Args),
 }
@@ -43,6 +48,8 @@ fn main() {
         Cmd::Robust(a) => robust::main(a),
         Cmd::Export(a) => export::main(a),
         Cmd::Bench(a) => bench::main(a),
+        Cmd::Sweep(a) => sweep::main(a),
+        Cmd::Merge(a) => sweep::merge(a),
     });
     if let Err(e) = result {
         // one clear line (causes joined, each once), never a backtrace

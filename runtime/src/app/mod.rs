@@ -15,6 +15,7 @@ pub(crate) mod casadi;
 pub mod command;
 #[cfg(feature = "cli")]
 pub mod emitted_c;
+pub mod fields;
 #[cfg(feature = "cli")]
 pub mod native;
 #[cfg(feature = "cli")]
@@ -34,6 +35,8 @@ pub(crate) mod scenario_optimize;
 pub(crate) mod solve_line;
 #[cfg(feature = "cli")]
 pub(crate) mod staged;
+#[cfg(feature = "cli")]
+pub mod sweep;
 
 pub use resolve::{resolve, resolve_with, Optimization, OptimizedShortest, Resolved, Tracking};
 #[cfg(feature = "cli")]

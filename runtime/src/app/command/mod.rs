@@ -10,6 +10,7 @@ pub mod floor;
 pub mod late;
 pub mod robust;
 pub mod run;
+pub mod sweep;
 
 use crate::app::scenario::Scenario;
 use crate::maps::Impl;

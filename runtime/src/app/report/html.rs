@@ -103,8 +103,8 @@ fn section(r: &RunReport) -> String {
 }
 
 /// The page from each run's (summary row, section) HTML, in order, then the robustness sweeps'
-/// sections under one "Robustness" heading.
-fn assemble(parts: &[(String, String)], robust: &[String]) -> String {
+/// sections under one "Robustness" heading and the parameter sweeps' under "Sweeps".
+fn assemble(parts: &[(String, String)], robust: &[String], sweeps: &[String]) -> String {
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>xynr report</title>\n<style>\n\
 body{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;color:#222}\n\
@@ -112,7 +112,7 @@ table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:
 figure{margin:1.5em 0}img{max-width:100%;border:1px solid #eee}figcaption{font-size:90%;color:#555}\n\
 pre{background:#f6f6f6;padding:1em;overflow-x:auto}\n</style>\n</head>\n<body>\n<h1>xynr report</h1>\n",
     );
-    if !parts.is_empty() || robust.is_empty() {
+    if !parts.is_empty() || (robust.is_empty() && sweeps.is_empty()) {
         s.push_str("<h2>Summary</h2>\n");
         s.push_str(TABLE_HEAD);
         parts.iter().for_each(|(row, _)| s.push_str(row));
@@ -122,6 +122,10 @@ pre{background:#f6f6f6;padding:1em;overflow-x:auto}\n</style>\n</head>\n<body>\n
     if !robust.is_empty() {
         s.push_str("<h2 id=\"robustness\">Robustness</h2>\n");
         robust.iter().for_each(|sec| s.push_str(sec));
+    }
+    if !sweeps.is_empty() {
+        s.push_str("<h2 id=\"sweeps\">Sweeps</h2>\n");
+        sweeps.iter().for_each(|sec| s.push_str(sec));
     }
     s.push_str("</body>\n</html>\n");
     s
@@ -136,6 +140,8 @@ const MANIFEST: &str = ".xynr-runs";
 /// A robustness sweep keeps its section in `DIR/NAME-robust/` under this name, listed in the
 /// same manifest, so runs and sweeps join one page in either order.
 const ROBUST_FILE: &str = "index-robust.html";
+/// A parameter sweep keeps its section in `DIR/NAME-sweep/` under this name, in the same manifest.
+const SWEEP_FILE: &str = "index-sweep.html";
 
 /// Writes run `r`'s index row and section into `dir`, the (staged) folder of its figures.
 pub(crate) fn stage_run_entry(dir: &Path, r: &RunReport) -> Result<()> {
@@ -146,6 +152,11 @@ pub(crate) fn stage_run_entry(dir: &Path, r: &RunReport) -> Result<()> {
 /// Writes a robustness sweep's `section` (HTML) into `dir`, the (staged) folder of its figures.
 pub(crate) fn stage_robust_entry(dir: &Path, section: &str) -> Result<()> {
     write_bytes(&dir.join(ROBUST_FILE), section.as_bytes())
+}
+
+/// Writes a parameter sweep's `section` (HTML) into `dir`, the (staged) folder of its figure.
+pub(crate) fn stage_sweep_entry(dir: &Path, section: &str) -> Result<()> {
+    write_bytes(&dir.join(SWEEP_FILE), section.as_bytes())
 }
 
 /// Rebuilds `out_dir/index.html` and its manifest from what is on disk: every entry folder
@@ -172,6 +183,7 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     names.extend(found);
     let mut parts = Vec::new();
     let mut robust = Vec::new();
+    let mut sweeps = Vec::new();
     let mut kept = Vec::new();
     for name in names {
         // only names this program could have written (the manifest may have been edited)
@@ -191,11 +203,14 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
         } else if let Ok(sec) = std::fs::read_to_string(dir.join(ROBUST_FILE)) {
             robust.push(sec);
             kept.push(name);
+        } else if let Ok(sec) = std::fs::read_to_string(dir.join(SWEEP_FILE)) {
+            sweeps.push(sec);
+            kept.push(name);
         }
     }
     write_bytes(&manifest, (kept.join("\n") + "\n").as_bytes())?;
     let path = out_dir.join("index.html");
-    write_bytes(&path, assemble(&parts, &robust).as_bytes())?;
+    write_bytes(&path, assemble(&parts, &robust, &sweeps).as_bytes())?;
     Ok(path)
 }
 

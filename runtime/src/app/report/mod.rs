@@ -13,6 +13,7 @@ pub mod margins;
 pub mod plot;
 pub(crate) mod robust;
 pub mod strobe;
+pub(crate) mod sweep;
 pub(crate) mod trace;
 
 use crate::app::resolve::Resolved;

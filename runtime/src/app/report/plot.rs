@@ -247,10 +247,21 @@ pub fn save_png(path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> Result<()> {
 
 /// Draws stacked panels sharing the time axis `x_range` (s) into a PNG at `path`.
 pub fn draw_panels(path: &Path, title: &str, x_range: (f64, f64), panels: &[Panel]) -> Result<()> {
+    draw_panels_against(path, title, "t (s)", x_range, panels)
+}
+
+/// [`draw_panels`] against another x axis than time, labelled `x_label` (a sweep's field).
+pub fn draw_panels_against(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    x_range: (f64, f64),
+    panels: &[Panel],
+) -> Result<()> {
     let size = (WIDTH, figure_height(panels.len()));
     let big = (size.0 * S, size.1 * S);
     let mut rgb = vec![255u8; (big.0 * big.1 * 3) as usize];
-    draw_panels_into(&mut rgb, big, title, x_range, panels)?;
+    draw_panels_into(&mut rgb, big, title, x_label, x_range, panels)?;
     save_png(path, size, &downsample(&rgb, big, S))
 }
 
@@ -322,6 +333,7 @@ fn draw_panels_into(
     rgb: &mut [u8],
     size: (u32, u32),
     title: &str,
+    x_label: &str,
     x_range: (f64, f64),
     panels: &[Panel],
 ) -> Result<()> {
@@ -336,7 +348,7 @@ fn draw_panels_into(
     .map_err(err)?;
     let areas = body.split_evenly((panels.len().max(1), 1));
     for (area, p) in areas.iter().zip(panels) {
-        draw_panel(area, x_range, p)?;
+        draw_panel_against(area, x_label, x_range, p)?;
     }
     root.present().map_err(err)?;
     Ok(())
@@ -344,6 +356,16 @@ fn draw_panels_into(
 
 /// Draws one panel against the time axis `x_range` (s) into `area` (supersampled pixels).
 pub fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, x_range: (f64, f64), p: &Panel) -> Result<()> {
+    draw_panel_against(area, "t (s)", x_range, p)
+}
+
+/// [`draw_panel`] against the x axis `x_label`.
+fn draw_panel_against(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    x_label: &str,
+    x_range: (f64, f64),
+    p: &Panel,
+) -> Result<()> {
     let (x0, x1) = x_range;
     let xspan = x1 - x0;
     let mut builder = ChartBuilder::on(area);
@@ -358,7 +380,7 @@ pub fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, x_range: (f64, f
         let (lo, hi) = log_range(&p.lines);
         let mut chart = builder.build_cartesian_2d(x0..x1, (lo..hi).log_scale()).map_err(err)?;
         house_mesh(&mut chart.configure_mesh())
-            .x_desc("t (s)")
+            .x_desc(x_label)
             .y_desc(p.y_label.as_str())
             .set_all_tick_mark_size(5 * S)
             .x_label_formatter(&|v| tick(*v, x0, x1))
@@ -375,7 +397,7 @@ pub fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, x_range: (f64, f
         let yspan = hi - lo;
         let mut chart = builder.build_cartesian_2d(x0..x1, lo..hi).map_err(err)?;
         house_mesh(&mut chart.configure_mesh())
-            .x_desc("t (s)")
+            .x_desc(x_label)
             .y_desc(p.y_label.as_str())
             .set_all_tick_mark_size(5 * S)
             .x_label_formatter(&|v| tick(*v, x0, x1))
