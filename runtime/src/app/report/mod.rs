@@ -16,6 +16,7 @@ pub mod plot;
 pub(crate) mod robust;
 pub(crate) mod robust_view;
 pub mod strobe;
+pub(crate) mod sweep;
 pub mod thin;
 pub(crate) mod trace;
 pub mod view;
