@@ -481,11 +481,17 @@ fn sources(src: &Path) -> BTreeMap<String, String> {
         .collect()
 }
 
-/// The one loop left, named with its reason: the closed loop's `Loop` (sim/simulate.rs) keeps
-/// its perturbed-signal methods in an `impl Loop` block of its child perturb.rs, which imports
-/// the type from its parent. Splitting `Loop` into a file of its own that both import removes
-/// it; the test then fails until the entry is deleted, so the list cannot go stale.
-const KNOWN_LOOPS: [&str; 1] = ["sim/simulate.rs -> sim/simulate/perturb.rs -> sim/simulate.rs"];
+/// The loops left, each named with its reason; the test fails when one goes away and its entry
+/// stays, so the list cannot go stale.
+/// - The closed loop's `Loop` (sim/simulate.rs) keeps its perturbed-signal methods in an
+///   `impl Loop` block of its child perturb.rs, which imports the type from its parent;
+///   splitting `Loop` into a file of its own that both import removes it.
+/// - The index page (report/html.rs) links the compare page of report/view.rs, which escapes
+///   its title with html.rs's `escape`; moving `escape` (and the file names) to a leaf removes it.
+const KNOWN_LOOPS: [&str; 2] = [
+    "app/report/html.rs -> app/report/view.rs -> app/report/html.rs",
+    "sim/simulate.rs -> sim/simulate/perturb.rs -> sim/simulate.rs",
+];
 
 #[test]
 fn no_two_files_of_a_layer_import_each_other() {

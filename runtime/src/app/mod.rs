@@ -11,6 +11,7 @@
 pub mod bench;
 #[cfg(feature = "cli")]
 pub mod command;
+pub mod fields;
 #[cfg(feature = "cli")]
 pub mod native;
 #[cfg(feature = "cli")]
@@ -23,7 +24,10 @@ pub mod robust;
 #[cfg(feature = "cli")]
 pub(crate) mod run;
 pub(crate) mod scenario;
+pub(crate) mod scenario_arm;
 pub(crate) mod scenario_optimize;
+#[cfg(feature = "cli")]
+pub mod sweep;
 
 #[cfg(feature = "cli")]
 pub use command::staged::remove_on_interrupt;

@@ -15,6 +15,7 @@ pub mod robust;
 pub mod run;
 pub(crate) mod solve_line;
 pub(crate) mod staged;
+pub mod sweep;
 
 use crate::app::scenario::Scenario;
 use crate::maps::Impl;
