@@ -4,7 +4,7 @@
 //! crates.
 //!
 //! The namespaces whose name says what their items are stay public: [`paper`] (the embedded
-//! scenarios), [`robust`] (the robustness sweep), [`bench`] (the benchmarks' measurements),
+//! scenarios), [`robust`] (the robustness sweep), [`mod@bench`] (the benchmarks' measurements),
 //! [`report`] (one module per figure) and [`command`] (one module per subcommand).
 
 #[cfg(feature = "cli")]

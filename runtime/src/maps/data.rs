@@ -134,7 +134,7 @@ impl ControlOutput {
 pub struct TrackStep {
     /// Actual CP_n derivatives 0..=2n+1 (the reverse map), x then y.
     pub cp: [Vec<f64>; 2],
-    /// New input u = CP_d^[2n+2] + Σ_j w_j (CP_d^[j] − CP^[j]) per axis.
+    /// New input u = CP_d^[2n+2] + Σ_j w_j (CP_d^\[j\] − CP^\[j\]) per axis.
     pub u: [f64; 2],
     /// (a_x, a_y) = (ẍ0, ÿ0 + g0) to apply.
     pub a: [f64; 2],

@@ -1,6 +1,6 @@
 //! Truncated Taylor series ("jets") with exact recurrences: the arithmetic of the generic maps.
 //!
-//! A jet of order K is the slice `a[0..=K]` of normalised Taylor coefficients a_k = h^[k](0)/k!.
+//! A jet of order K is the slice `a[0..=K]` of normalised Taylor coefficients a_k = h^\[k\](0)/k!.
 //! Every recurrence below computes coefficient k from coefficients <= k of its inputs and < k of
 //! its output, so the same functions serve whole-jet evaluation and the order-by-order Taylor
 //! mode of the reverse map. No allocation: callers pass output slices.
@@ -131,7 +131,7 @@ pub fn factorial(k: usize) -> f64 {
     f
 }
 
-/// Convert plain derivatives h^[k] to Taylor coefficients h^[k]/k!, in place.
+/// Convert plain derivatives h^\[k\] to Taylor coefficients h^\[k\]/k!, in place.
 pub fn derivs_to_taylor<T: Scalar>(d: &[T], out: &mut [T]) {
     let mut f = 1.0;
     for k in 0..out.len() {

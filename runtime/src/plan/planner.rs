@@ -608,7 +608,7 @@ impl Plan {
         fixed!((1, 7, 5), (2, 11, 7), (3, 15, 9), (4, 19, 11), (5, 23, 13), (6, 27, 15))
     }
 
-    /// The open-loop input u(t) of Eq. (40): CP_n^[2n+2](t).
+    /// The open-loop input u(t) of Eq. (40): CP_n^\[2n+2\](t).
     pub fn u_at(&self, t: f64) -> [f64; 2] {
         let k = 2 * self.n + 3;
         let (mut cx, mut cy) = (vec![0.0; k], vec![0.0; k]);

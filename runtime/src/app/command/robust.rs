@@ -14,7 +14,7 @@ use std::path::PathBuf;
 /// `xynr robust FILE`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The scenario TOML file (needs a [track] section; a [robust] table may set the ranges).
+    /// The scenario TOML file (needs a `[track]` section; a `[robust]` table may set the ranges).
     pub file: PathBuf,
     /// Fewer values and repetitions (5 values, 3 noise repetitions, 1 push pattern).
     #[arg(long)]

@@ -19,7 +19,7 @@ pub struct Args {
     /// The base scenario TOML file.
     pub file: PathBuf,
     /// A field and its values: FIELD=SPEC, FIELD a dotted path (plan.duration, track.poles,
-    /// robot.passive[1].rod), SPEC a:b:k (k evenly spaced values), [v1, v2, ...] or
+    /// `robot.passive[1].rod`), SPEC a:b:k (k evenly spaced values), `[v1, v2, ...]` or
     /// random(a, b, k, seed). Several --vary make a grid.
     #[arg(long, required = true)]
     pub vary: Vec<String>,
