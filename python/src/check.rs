@@ -36,6 +36,14 @@ pub struct Check {
     /// not be computed (see rounding_floor_error).
     rounding_floor: Option<Py<PyDict>>,
     rounding_floor_error: Option<String>,
+    /// The poles the closed loop runs with: the file's, or those track.poles = "auto" chose for
+    /// the plan (None when infeasible).
+    poles: Option<Vec<f64>>,
+    /// The adaptive method's CP tolerance (m) the run uses, sim.cp_tol = "auto" chosen; 0 when
+    /// off, None under method = "rk4" or when infeasible.
+    cp_tol: Option<f64>,
+    /// What "auto" chose for track.poles and sim.cp_tol and why, one line each.
+    auto: Vec<String>,
 }
 
 #[pymethods]
@@ -83,6 +91,9 @@ pub fn check(py: Python<'_>, sc: &Scenario) -> PyResult<Check> {
         shortest: None,
         rounding_floor: None,
         rounding_floor_error: None,
+        poles: None,
+        cp_tol: None,
+        auto: vec![],
     };
     match found {
         Err(reason) => c.reason = Some(reason),
@@ -90,6 +101,12 @@ pub fn check(py: Python<'_>, sc: &Scenario) -> PyResult<Check> {
             c.feasible = true;
             c.duration = Some(r.duration());
             c.degree = Some(r.plan.degree());
+            c.poles = Some(r.tracking.poles.clone());
+            c.cp_tol = match r.tracking.method {
+                runtime::sim::Method::Adaptive { cp_tol, .. } => Some(cp_tol),
+                runtime::sim::Method::Rk4 => None,
+            };
+            c.auto = r.tracking.auto.clone();
             if let Some(s) = &r.shortest {
                 let d = PyDict::new(py);
                 d.set_item("duration", s.duration)?;

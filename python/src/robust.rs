@@ -1,7 +1,7 @@
 //! `xynr.Robust`: the robustness sweep of `xynr robust` (model errors, noise, delays, pulses):
 //! its trial table as numpy arrays and each criterion's score.
 
-use crate::errors::{anyhow_to_py, guard, to_py};
+use crate::errors::{anyhow_to_py, guard};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -23,7 +23,7 @@ pub struct Robust {
 pub fn robust(py: Python<'_>, sc: &Scenario, quick: bool, seed: u64, threads: usize) -> PyResult<Robust> {
     py.detach(|| {
         guard(|| {
-            let spec = rb::Spec::for_scenario(sc, quick).map_err(to_py)?;
+            let spec = rb::Spec::for_scenario(sc, quick);
             let resolved = rb::prepare(sc).map_err(anyhow_to_py)?;
             let trials = rb::trials(sc, &spec, seed);
             let outcomes = rb::sweep(&resolved, &spec, &trials, threads, &|| {}).map_err(anyhow_to_py)?;

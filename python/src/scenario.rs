@@ -109,10 +109,11 @@ impl Scenario {
         }
     }
 
-    /// The closed loop's poles.
+    /// The closed loop's poles as the file gives them; None for track.poles = "auto" (the
+    /// default; then `check().poles` are the ones chosen for the plan).
     #[getter]
-    fn poles(&self) -> Vec<f64> {
-        self.sc.poles.clone()
+    fn poles(&self) -> Option<Vec<f64>> {
+        self.sc.poles.given().map(<[f64]>::to_vec)
     }
 
     /// The output grid (s).

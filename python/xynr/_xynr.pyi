@@ -75,6 +75,9 @@ class Check:
     shortest: Optional[Dict[str, Any]]
     rounding_floor: Optional[Dict[str, Any]]
     rounding_floor_error: Optional[str]
+    poles: Optional[List[float]]
+    cp_tol: Optional[float]
+    auto: List[str]
 
 class Plan:
     """A feasible rest-to-rest plan of CP_n."""
@@ -153,7 +156,7 @@ class Scenario:
     @property
     def duration(self) -> Optional[float]: ...
     @property
-    def poles(self) -> List[float]: ...
+    def poles(self) -> Optional[List[float]]: ...
     @property
     def dt(self) -> float: ...
     @property

@@ -158,9 +158,10 @@ fn const_array(text: &str, name: &str) -> Vec<f64> {
 fn the_exported_rust_module_holds_the_planner_bits() {
     for name in ["paper-tracking-gravity", "via-points"] {
         let sc = scenario(name);
-        let plan = plan_of(&sc);
+        let resolved = runtime::app::resolve(&sc).unwrap();
+        let plan = resolved.plan;
         let n = sc.robot.n();
-        let gains = gains_from_poles(&sc.poles, 2 * n + 2).unwrap();
+        let gains = gains_from_poles(&resolved.tracking.poles, 2 * n + 2).unwrap();
         let text = Export {
             name: &sc.name,
             robot: &sc.robot,

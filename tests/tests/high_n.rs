@@ -5,8 +5,8 @@
 //! the plant.
 
 use runtime::app::resolve;
-use runtime::app::Scenario;
 use runtime::app::{run, Summary, RESIDUAL_TOLERANCE};
+use runtime::app::{CpTol, Integrator, Poles, Scenario};
 use runtime::maps::{select, Impl};
 use runtime::maps::{FlatOutput, TrackStep};
 use runtime::sim::gains_from_poles;
@@ -216,7 +216,14 @@ fn the_predicted_response_to_a_start_perturbation_matches_the_simulated_plant() 
 fn under_the_defaults_with_no_track_table_the_n_8_and_12_runs_end_ok() {
     for n in [8usize, 12] {
         let sc = rods(n, "dt = 0.01");
-        assert!(!sc.has_track && sc.poles_auto && sc.cp_tol_auto);
+        assert!(!sc.has_track && sc.poles == Poles::Auto);
+        assert!(matches!(
+            sc.method,
+            Integrator::Adaptive {
+                cp_tol: CpTol::Auto,
+                ..
+            }
+        ));
         let r = resolve(&sc).unwrap();
         assert!(
             matches!(r.tracking.method, runtime::sim::Method::Adaptive { cp_tol, .. } if cp_tol == 1e-8),

@@ -1338,7 +1338,9 @@ fn check_scenario(sc: &Scenario) -> TestResult {
     check("Scenario::parse start", &sc.start)?;
     check("Scenario::parse goal", &sc.goal)?;
     check("Scenario::parse track_start", &sc.track_start)?;
-    check("Scenario::parse poles", &sc.poles)?;
+    if let Some(p) = sc.poles.given() {
+        check("Scenario::parse poles", p)?;
+    }
     let n = sc.n();
     prop_assert_eq!(sc.start.len(), state_len(n));
     prop_assert_eq!(sc.goal.len(), state_len(n));

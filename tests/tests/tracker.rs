@@ -131,6 +131,11 @@ fn bits(o: &TrackerOut) -> [u64; 8] {
     std::array::from_fn(|i| v[i].to_bits())
 }
 
+/// The poles a test scenario gives (each of them sets `track.poles`).
+fn given_poles(sc: &Scenario) -> &[f64] {
+    sc.poles.given().expect("the tracker tests' scenarios give track.poles")
+}
+
 fn scenario(name: &str) -> Scenario {
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../scenarios/{name}.toml")))
         .unwrap();
@@ -232,7 +237,7 @@ fn closed_loop<M: Module>(
     let n = M::N;
     let (np, nz) = (2 * n + 4, 4 * n + 4);
     let robot = &sc.robot;
-    let gains = gains_from_poles(&sc.poles, 2 * n + 2).unwrap();
+    let gains = gains_from_poles(given_poles(sc), 2 * n + 2).unwrap();
     let zeta0 = &sc.track_start[np..nz];
     let pj: PlanJet<'_> = plan.plan_jet();
     let cplan = CPlan::of(&pj);
@@ -366,7 +371,7 @@ fn final_error(e: [f64; 2]) -> f64 {
 fn runtime_runs(sc: &Scenario, plan: &Plan, h: f64) -> (f64, Vec<Vec<f64>>, f64) {
     let cfg = TrackConfig {
         limits: sc.limits,
-        ..TrackConfig::new(sc.dt, sc.poles.clone())
+        ..TrackConfig::new(sc.dt, given_poles(sc).to_vec())
     };
     let mut last = None;
     track(&sc.robot, plan, &sc.track_start, &cfg, |s| {
@@ -377,7 +382,7 @@ fn runtime_runs(sc: &Scenario, plan: &Plan, h: f64) -> (f64, Vec<Vec<f64>>, f64)
     let continuous = final_error(last.unwrap());
     let cfg = TrackConfig {
         limits: sc.limits,
-        ..TrackConfig::new(h, sc.poles.clone())
+        ..TrackConfig::new(h, given_poles(sc).to_vec())
     };
     let p = Perturbation {
         period: h,
@@ -416,7 +421,7 @@ fn held_mean_final_error<M: Module>(sc: &Scenario, plan: &Plan, h: f64) -> f64 {
     let n = M::N;
     let (np, nz, k) = (2 * n + 4, 4 * n + 4, 2 * n + 2);
     let robot = &sc.robot;
-    let gains = gains_from_poles(&sc.poles, k).unwrap();
+    let gains = gains_from_poles(given_poles(sc), k).unwrap();
     let l = <M::Links as generated::Arr>::from_ref(robot.l()).unwrap();
     let params = M::params(l, &|i, j| robot.lambda(i, j), robot.g0());
     let g = <M::StateJet as generated::Arr>::from_ref(&gains).unwrap();
@@ -621,7 +626,7 @@ fn bad_branch_signs_and_masses_are_refused_by_name() {
     };
     let pj = plan.plan_jet();
     let cplan = CPlan::of(&pj);
-    let gains = gains_from_poles(&sc.poles, 6).unwrap();
+    let gains = gains_from_poles(given_poles(&sc), 6).unwrap();
     let zeta0 = &sc.track_start[8..12];
     let cp = c_params(robot);
     let mut ctr = vec![0.0f64; 4096];

@@ -30,6 +30,7 @@ pub mod robust;
 pub(crate) mod run;
 pub(crate) mod scenario;
 pub(crate) mod scenario_optimize;
+pub mod scenario_robust;
 #[cfg(feature = "cli")]
 pub(crate) mod solve_line;
 #[cfg(feature = "cli")]
@@ -38,6 +39,6 @@ pub(crate) mod staged;
 pub use resolve::{resolve, resolve_with, Optimization, OptimizedShortest, Resolved, Tracking};
 #[cfg(feature = "cli")]
 pub use run::{csv_header, output_name, run, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE};
-pub use scenario::{PlanDuration, Scenario};
+pub use scenario::{CpTol, Integrator, PlanDuration, Poles, Scenario};
 #[cfg(feature = "cli")]
 pub use staged::remove_on_interrupt;

@@ -7,7 +7,7 @@
 //! by the optimised one and keeps the minimal plan beside it), the tracking settings. A setting
 //! chosen from the plan (such as poles picked for it) goes in [`tracking`].
 
-use crate::app::scenario::{check_grid, PlanDuration, Scenario};
+use crate::app::scenario::{check_grid, CpTol, Integrator, PlanDuration, Poles, Scenario};
 use crate::error::Result;
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
@@ -207,37 +207,42 @@ fn duration(sc: &Scenario, maps: &mut Generic, check: &mut LimitCheck) -> Result
 
 /// The tracking settings: the scenario's poles and integrator as written, with `"auto"`
 /// (the default for both) chosen for `plan` ([`crate::sim::auto`]). Where the analysis fails
-/// the nominal −2 and cp_tol off stay, with a line that says why.
+/// the nominal −2 and cp_tol off stand in, with a line that says why.
 fn tracking(sc: &Scenario, plan: &Plan) -> Tracking {
-    use crate::sim::auto::{auto_cp_tol, auto_poles};
-    let mut t = Tracking {
-        poles: sc.poles.clone(),
-        method: sc.method,
-        auto: Vec::new(),
+    use crate::sim::auto::{auto_cp_tol, auto_poles, NOMINAL_POLE};
+    let mut auto = Vec::new();
+    let poles = match &sc.poles {
+        Poles::Given(p) => p.clone(),
+        Poles::Auto => match auto_poles(&sc.robot, plan, sc.dt, sc.method == Integrator::Rk4) {
+            Ok(c) => {
+                auto.push(c.reason);
+                vec![c.pole]
+            }
+            Err(e) => {
+                auto.push(format!("track.poles = auto: {NOMINAL_POLE} (not computed: {e})"));
+                vec![NOMINAL_POLE]
+            }
+        },
     };
-    if sc.poles_auto {
-        match auto_poles(&sc.robot, plan, sc.dt, sc.method == Method::Rk4) {
-            Ok(c) => {
-                t.poles = vec![c.pole];
-                t.auto.push(c.reason);
-            }
-            Err(e) => t
-                .auto
-                .push(format!("track.poles = auto: {} (not computed: {e})", t.poles[0])),
+    let method = match sc.method {
+        Integrator::Rk4 => Method::Rk4,
+        Integrator::Adaptive { rtol, atol, cp_tol } => {
+            let cp_tol = match cp_tol {
+                CpTol::Given(v) => v,
+                CpTol::Off => 0.0,
+                CpTol::Auto => match auto_cp_tol(&sc.robot, plan, &poles, sc.dt, rtol, atol) {
+                    Ok(c) => {
+                        auto.push(c.reason);
+                        c.cp_tol
+                    }
+                    Err(e) => {
+                        auto.push(format!("sim.cp_tol = auto: off (not computed: {e})"));
+                        0.0
+                    }
+                },
+            };
+            Method::Adaptive { rtol, atol, cp_tol }
         }
-    }
-    if let (true, Method::Adaptive { rtol, atol, .. }) = (sc.cp_tol_auto, sc.method) {
-        match auto_cp_tol(&sc.robot, plan, &t.poles, sc.dt, rtol, atol) {
-            Ok(c) => {
-                t.method = Method::Adaptive {
-                    rtol,
-                    atol,
-                    cp_tol: c.cp_tol,
-                };
-                t.auto.push(c.reason);
-            }
-            Err(e) => t.auto.push(format!("sim.cp_tol = auto: off (not computed: {e})")),
-        }
-    }
-    t
+    };
+    Tracking { poles, method, auto }
 }

@@ -26,7 +26,6 @@ use crate::model::plant::ChainPlant;
 use crate::sim::perturb::{splitmix64, unit, Perturbation, Pulse};
 use crate::sim::simulate::{track_with, Method, TrackConfig};
 use anyhow::{bail, Context, Result};
-use serde::Deserialize;
 
 /// The six criteria, in the order of the CSV and the score lines.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -80,166 +79,7 @@ impl Criterion {
     }
 }
 
-/// The sweep's settings: defaults, `--quick`, and the scenario's `[robust]` table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Spec {
-    /// A trial succeeds when its final CP error is below this (m).
-    pub threshold: f64,
-    /// Values per range (every criterion).
-    pub points: usize,
-    /// Factor ranges of each link's mass, centre-of-mass distance and inertia.
-    pub mass: [f64; 2],
-    pub com: [f64; 2],
-    pub inertia: [f64; 2],
-    /// Hinge offset from the centre of percussion, as a fraction of the joint spacing.
-    pub hinge: [f64; 2],
-    /// Noise σ range and repetitions per level.
-    pub noise: [f64; 2],
-    pub noise_repetitions: usize,
-    /// Actuator time constant range (s).
-    pub lag: [f64; 2],
-    /// Delay range (s).
-    pub delay: [f64; 2],
-    /// Controller period range (s).
-    pub period: [f64; 2],
-    /// Push amplitude range (relative to the reference torque) and repetitions per level.
-    pub push: [f64; 2],
-    pub push_repetitions: usize,
-}
-
-impl Spec {
-    /// The defaults: 21 values per range, 10 noise and 3 push repetitions; `quick`: 5 values,
-    /// 3 noise repetitions, 1 push pattern.
-    pub fn defaults(quick: bool) -> Spec {
-        Spec {
-            threshold: 0.01,
-            points: if quick { 5 } else { 21 },
-            mass: [0.75, 1.25],
-            com: [0.75, 1.25],
-            inertia: [0.75, 1.25],
-            hinge: [-0.05, 0.05],
-            noise: [0.0, 0.002],
-            noise_repetitions: if quick { 3 } else { 10 },
-            lag: [0.0, 0.05],
-            delay: [0.0, 0.04],
-            period: [0.001, 0.02],
-            push: [0.0, 0.1],
-            push_repetitions: if quick { 1 } else { 3 },
-        }
-    }
-
-    /// The defaults overridden by the scenario's `[robust]` table; errors name the field.
-    pub fn for_scenario(sc: &Scenario, quick: bool) -> crate::error::Result<Spec> {
-        let mut s = Spec::defaults(quick);
-        let Some(table) = &sc.robust else { return Ok(s) };
-        let raw: RawRobust = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| InputError::InvalidParameter {
-            field: "robust".into(),
-            message: format!("{}; the keys are threshold, points, quick_points, mass, com, inertia, hinge, noise, noise_repetitions, lag, delay, period, push, push_repetitions", e.message().trim()),
-        })?;
-        let inv = |field: &str, message: String| {
-            InputError::InvalidParameter {
-                field: format!("robust.{field}"),
-                message,
-            }
-            .into()
-        };
-        if let Some(t) = raw.threshold {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(inv(
-                    "threshold",
-                    format!("must be a positive distance in m (default 0.01), got {t}"),
-                ));
-            }
-            s.threshold = t;
-        }
-        let points = if quick {
-            raw.quick_points.or(raw.points.map(|p| p.min(5)))
-        } else {
-            raw.points
-        };
-        if let Some(p) = points {
-            if p == 0 || p > 1001 {
-                return Err(inv(
-                    if quick { "quick_points" } else { "points" },
-                    format!("must be 1..=1001 values per range, got {p}"),
-                ));
-            }
-            s.points = p;
-        }
-        for (name, v, dst, min) in [
-            ("mass", raw.mass, &mut s.mass, 1e-9),
-            ("com", raw.com, &mut s.com, 1e-9),
-            ("inertia", raw.inertia, &mut s.inertia, 1e-9),
-            ("hinge", raw.hinge, &mut s.hinge, -0.9),
-            ("noise", raw.noise, &mut s.noise, 0.0),
-            ("lag", raw.lag, &mut s.lag, 0.0),
-            ("delay", raw.delay, &mut s.delay, 0.0),
-            ("period", raw.period, &mut s.period, 0.0),
-            ("push", raw.push, &mut s.push, f64::NEG_INFINITY),
-        ] {
-            if let Some([lo, hi]) = v {
-                if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                    return Err(inv(
-                        name,
-                        format!("needs [low, high] with finite low <= high, got [{lo}, {hi}]"),
-                    ));
-                }
-                if lo < min {
-                    return Err(inv(name, format!("the low end must be at least {min} (a factor must stay positive, a hinge offset above -0.9 of the spacing, a time or σ non-negative), got {lo}")));
-                }
-                *dst = [lo, hi];
-            }
-        }
-        for (name, v, dst) in [
-            ("noise_repetitions", raw.noise_repetitions, &mut s.noise_repetitions),
-            ("push_repetitions", raw.push_repetitions, &mut s.push_repetitions),
-        ] {
-            if let Some(r) = v {
-                if r == 0 || r > 1000 {
-                    return Err(inv(name, format!("must be 1..=1000 repetitions, got {r}")));
-                }
-                *dst = r;
-            }
-        }
-        Ok(s)
-    }
-
-    /// The `points` values of a range, evenly spaced, ends included.
-    pub fn values(&self, [lo, hi]: [f64; 2]) -> Vec<f64> {
-        let m = self.points;
-        if m == 1 || lo == hi {
-            return vec![lo];
-        }
-        (0..m)
-            .map(|k| {
-                if k + 1 == m {
-                    hi
-                } else {
-                    lo + (hi - lo) * (k as f64 / (m - 1) as f64)
-                }
-            })
-            .collect()
-    }
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRobust {
-    threshold: Option<f64>,
-    points: Option<usize>,
-    quick_points: Option<usize>,
-    mass: Option<[f64; 2]>,
-    com: Option<[f64; 2]>,
-    inertia: Option<[f64; 2]>,
-    hinge: Option<[f64; 2]>,
-    noise: Option<[f64; 2]>,
-    noise_repetitions: Option<usize>,
-    lag: Option<[f64; 2]>,
-    delay: Option<[f64; 2]>,
-    period: Option<[f64; 2]>,
-    push: Option<[f64; 2]>,
-    push_repetitions: Option<usize>,
-}
+pub use crate::app::scenario_robust::Spec;
 
 /// One trial of the sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -493,17 +333,6 @@ fn run_trial(resolved: &Resolved, cfg: &TrackConfig, spec: &Spec, trial: &Trial)
     }
 }
 
-/// Validates a scenario's `[robust]` table, if any, as every command that reads the scenario
-/// does: both the full sweep's settings and `--quick`'s, so that `check`, `run`, `robust` and
-/// `robust --quick` accept and refuse the same files.
-pub fn validate(sc: &Scenario) -> crate::error::Result<()> {
-    if sc.robust.is_some() {
-        Spec::for_scenario(sc, false)?;
-        Spec::for_scenario(sc, true)?;
-    }
-    Ok(())
-}
-
 /// Resolves the scenario once for every trial; refuses a scenario without `[track]` or under RK4.
 pub fn prepare(sc: &Scenario) -> Result<Resolved> {
     if !sc.has_track {
@@ -686,19 +515,12 @@ mod tests {
     fn robust_table_overrides_and_errors_name_the_field() {
         let with = |t: &str| Scenario::parse("t", &format!("{GRAVITY}\n[robust]\n{t}\n"));
         let sc = with("threshold = 0.02\nnoise = [0.0, 0.1]\npoints = 7").unwrap();
-        let s = Spec::for_scenario(&sc, false).unwrap();
+        let s = Spec::for_scenario(&sc, false);
         assert_eq!((s.threshold, s.noise, s.points), (0.02, [0.0, 0.1], 7));
-        assert_eq!(Spec::for_scenario(&sc, true).unwrap().points, 5);
-        for (bad, field) in [
-            ("threshold = -1.0", "robust.threshold"),
-            ("mass = [1.2, 0.8]", "robust.mass"),
-            ("mass = [-0.5, 1.0]", "robust.mass"),
-            ("noise_repetitions = 0", "robust.noise_repetitions"),
-            ("sigma = 3", "robust"),
-        ] {
-            let e = Spec::for_scenario(&with(bad).unwrap(), false).unwrap_err().to_string();
-            assert!(e.contains(field), "{bad}: {e}");
-        }
+        assert_eq!(Spec::for_scenario(&sc, true).points, 5);
+        let quick = with("points = 7\nquick_points = 2").unwrap();
+        assert_eq!(Spec::for_scenario(&quick, true).points, 2);
+        // the bad tables themselves are refused by the parse (tests/tests/robust_table.rs)
     }
 
     #[test]

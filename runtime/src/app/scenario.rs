@@ -2,6 +2,7 @@
 //! before anything runs. Errors name the field (`robot.passive[1].inertia`) and what would fix it.
 //! Parsing never plans: [`crate::app::resolve`] turns a parsed scenario into its plan.
 
+use crate::app::scenario_robust::RobustTable;
 use crate::error::FileError;
 use crate::error::Result;
 use crate::maps::state_len;
@@ -11,7 +12,7 @@ use crate::model::state::Layout;
 use crate::plan::limits::Limits;
 use crate::plan::optimize::OptimizeSpec;
 use crate::plan::planner::Via;
-use crate::sim::simulate::{Method, StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
+use crate::sim::simulate::{StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
 use crate::validate::{field_finite, field_len, field_positive, invalid};
 use serde::Deserialize;
 use std::path::Path;
@@ -28,7 +29,7 @@ struct RawScenario {
     track: Option<RawTrack>,
     #[serde(default)]
     sim: Option<RawSim>,
-    /// `[robust]`: the sweep settings of `xynr robust`, validated by `app::robust`.
+    /// `[robust]`: the sweep settings of `xynr robust`, read by [`crate::app::scenario_robust`].
     #[serde(default)]
     robust: Option<toml::Table>,
 }
@@ -179,7 +180,7 @@ fn plan_vias(raw: &[RawVia]) -> Result<Vec<Via>> {
         .collect()
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTrack {
     #[serde(default)]
@@ -195,7 +196,7 @@ struct RawTrack {
     zeta_reset: Option<f64>,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSim {
     #[serde(default)]
@@ -273,7 +274,49 @@ pub(crate) fn check_grid(duration: f64, dt: f64) -> Result<()> {
     Ok(())
 }
 
-/// A validated scenario, ready to resolve ([`crate::app::resolve`]) and run.
+/// `track.poles` as written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Poles {
+    /// `"auto"` (the default): [`crate::app::resolve`] chooses a uniform pole for the plan
+    /// ([`crate::sim::auto`]); [`crate::app::Tracking::poles`] holds it.
+    Auto,
+    /// One pole for all 2n + 2, or exactly 2n + 2; each strictly negative.
+    Given(Vec<f64>),
+}
+
+impl Poles {
+    /// The poles the file gives; `None` for `"auto"`.
+    pub fn given(&self) -> Option<&[f64]> {
+        match self {
+            Poles::Auto => None,
+            Poles::Given(p) => Some(p),
+        }
+    }
+}
+
+/// `sim.cp_tol` as written: the adaptive method's error control on the CP.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CpTol {
+    /// `"auto"` (the default): chosen with the poles when resolving ([`crate::sim::auto`]).
+    Auto,
+    /// `0`: off.
+    Off,
+    /// A tolerance on the CP (m), from 1e-14 to 1e-3.
+    Given(f64),
+}
+
+/// `sim.method` as written, with its tolerances. [`crate::app::Tracking::method`] is the
+/// integrator the run uses, with `cp_tol` chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integrator {
+    /// `method = "rk4"`: fixed steps of `sim.dt`.
+    Rk4,
+    /// `method = "adaptive"` (the default): DOP853 at `sim.rtol` and `sim.atol`.
+    Adaptive { rtol: f64, atol: f64, cp_tol: CpTol },
+}
+
+/// A validated scenario, ready to resolve ([`crate::app::resolve`]) and run. It holds the
+/// settings as the file gives them: what `"auto"` chooses lives in [`crate::app::Resolved`].
 #[derive(Debug, Clone)]
 pub struct Scenario {
     pub name: String,
@@ -296,13 +339,14 @@ pub struct Scenario {
     pub goal: Vec<f64>,
     /// Actual start of the closed loop: plant state and controller state (length 4n+4).
     pub track_start: Vec<f64>,
-    pub poles: Vec<f64>,
+    /// `track.poles`: given, or `"auto"`.
+    pub poles: Poles,
     pub zeta_reset: Option<f64>,
     /// Output grid (s), and the fixed step of `method = "rk4"`.
     pub dt: f64,
     pub csv_every: usize,
-    /// Integrator of the closed loop.
-    pub method: Method,
+    /// `sim.method` with its tolerances.
+    pub method: Integrator,
     /// True when the closed loop starts on the plan (no `track.start`, no `track.zeta`, or
     /// ones equal to the plan's start): such runs also report their deviation from the nominal.
     pub on_path: bool,
@@ -310,16 +354,10 @@ pub struct Scenario {
     pub limits: StopLimits,
     /// The file's text, kept so reports can show what produced them.
     pub source: String,
-    /// The `[robust]` table as written (`xynr robust` and `xynr check` validate it).
-    pub robust: Option<toml::Table>,
+    /// The `[robust]` table, checked ([`crate::app::scenario_robust`]).
+    pub robust: Option<RobustTable>,
     /// True when the file has a `[track]` section (`xynr robust` needs one).
     pub has_track: bool,
-    /// `track.poles = "auto"` (the file gives no poles): [`crate::app::resolve`] chooses them
-    /// for the plan; until then `poles` holds the nominal −2.
-    pub poles_auto: bool,
-    /// `sim.cp_tol = "auto"` (the adaptive method, and the file gives no cp_tol): resolved with
-    /// the poles; until then `method`'s cp_tol is 0 (off).
-    pub cp_tol_auto: bool,
 }
 
 /// Shortest length a passive link may have (m). Below it the link is not a pendulum any integrator
@@ -539,6 +577,247 @@ fn singular_start(s: &[f64], n: usize, limits: &StopLimits, own_start: bool, own
     Ok(())
 }
 
+/// A TOML syntax or type error on one line: file, line, column and message (toml's own Display
+/// spans several lines).
+fn syntax_error(file: &str, text: &str, e: &toml::de::Error) -> crate::error::XynrError {
+    let (line, col) = match e.span() {
+        Some(sp) => {
+            let before = &text[..sp.start.min(text.len())];
+            (
+                before.matches('\n').count() + 1,
+                before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1,
+            )
+        }
+        None => (0, 0),
+    };
+    FileError::Scenario {
+        file: format!("{file}, line {line}, column {col}"),
+        message: e.message().trim().replace('\n', " "),
+    }
+    .into()
+}
+
+/// `[robot]`: the passive chain with its gravity, and the actuated base.
+fn robot_section(raw: &RawRobot) -> Result<(Robot, Base)> {
+    if raw.passive.is_empty() {
+        return Err(invalid(
+            "robot.passive",
+            "needs at least one [[robot.passive]] table (n >= 1)",
+        ));
+    }
+    let g0 = match (raw.gravity, raw.tilt) {
+        (Some(_), Some(_)) => return Err(invalid("robot.tilt", "give either gravity or tilt, not both")),
+        (Some(g), None) => field_finite("robot.gravity", g)?,
+        (None, Some(psi)) => crate::model::robot::gravity_from_tilt(field_finite("robot.tilt", psi)?),
+        (None, None) => {
+            return Err(invalid(
+                "robot.gravity",
+                "missing; give g0 in m/s^2 (0 for a horizontal plane) or tilt in rad",
+            ))
+        }
+    };
+    let links = raw
+        .passive
+        .iter()
+        .enumerate()
+        .map(|(k, p)| passive_link(k, p))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((Robot::new(links, g0)?, base(&raw.base)?))
+}
+
+/// `robot.base.limits`: finite, each with min < max.
+fn joint_limits(raw: Option<[[f64; 2]; 2]>) -> Result<Option<[[f64; 2]; 2]>> {
+    let Some(lim) = raw else { return Ok(None) };
+    for (j, [lo, hi]) in lim.iter().enumerate() {
+        field_finite(&format!("robot.base.limits[{j}][0]"), *lo)?;
+        field_finite(&format!("robot.base.limits[{j}][1]"), *hi)?;
+        if lo >= hi {
+            return Err(invalid(
+                format!("robot.base.limits[{j}]"),
+                format!("needs min < max, got [{lo}, {hi}]"),
+            ));
+        }
+    }
+    Ok(Some(lim))
+}
+
+/// `plan.duration` (with `plan.max_duration` for `"shortest"`).
+fn plan_duration(raw: &RawPlan) -> Result<PlanDuration> {
+    match &raw.duration {
+        RawDuration::Seconds(t) => {
+            if raw.max_duration.is_some() {
+                return Err(invalid(
+                    "plan.max_duration",
+                    "only applies with duration = \"shortest\"; remove it or set duration = \"shortest\"",
+                ));
+            }
+            Ok(PlanDuration::Seconds(field_positive("plan.duration", *t)?))
+        }
+        RawDuration::Word(w) if w == "shortest" => Ok(PlanDuration::Shortest {
+            max: field_positive("plan.max_duration", raw.max_duration.unwrap_or(100.0))?,
+        }),
+        RawDuration::Word(w) => Err(invalid(
+            "plan.duration",
+            format!("must be a number of seconds or \"shortest\", got \"{w}\""),
+        )),
+    }
+}
+
+/// `plan.start`, `plan.goal` with `plan.zeta_start`, `plan.zeta_goal`: the extended boundary
+/// states, away from the dynamic singularity.
+fn plan_states(raw: &RawPlan, n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+    field_len("plan.zeta_start", &raw.zeta_start, 2 * n, n, "zeta_n^(0..2n-1)")?;
+    field_len("plan.zeta_goal", &raw.zeta_goal, 2 * n, n, "zeta_n^(0..2n-1)")?;
+    if raw.zeta_start[0] == 0.0 || raw.zeta_goal[0] == 0.0 {
+        let f = if raw.zeta_start[0] == 0.0 {
+            "plan.zeta_start[0]"
+        } else {
+            "plan.zeta_goal[0]"
+        };
+        return Err(invalid(f, "zeta_n^(0) = 0 is the dynamic singularity; use a nonzero value (rest with gravity: g0 for links pointing up)"));
+    }
+    Ok((
+        ext_state("plan.start", &raw.start, &raw.zeta_start, n)?,
+        ext_state("plan.goal", &raw.goal, &raw.zeta_goal, n)?,
+    ))
+}
+
+/// `track.start` and `track.zeta`: the closed loop's start, by default the plan's (`start`, with
+/// `zeta_start`).
+fn track_start(raw: &RawTrack, zeta_start: &[f64], start: &[f64], n: usize) -> Result<Vec<f64>> {
+    let zeta0 = match &raw.zeta {
+        Some(z) => {
+            field_len("track.zeta", z, 2 * n, n, "zeta_n^(0..2n-1)")?;
+            z.as_slice()
+        }
+        None => zeta_start,
+    };
+    match &raw.start {
+        Some(s) => ext_state("track.start", s, zeta0, n),
+        None => {
+            let mut s = start.to_vec();
+            s[Layout::new(n).zeta()].copy_from_slice(zeta0);
+            Ok(s)
+        }
+    }
+}
+
+/// `track.poles`: `"auto"` (the default), one pole, or 2n + 2; each strictly negative and not
+/// too slow.
+fn track_poles(raw: Option<&NumbersOrAuto>, n: usize) -> Result<Poles> {
+    let poles = match raw {
+        None => return Ok(Poles::Auto),
+        Some(NumbersOrAuto::Word(w)) if w == "auto" => return Ok(Poles::Auto),
+        Some(NumbersOrAuto::Word(w)) => {
+            return Err(invalid(
+                "track.poles",
+                format!("must be a list of poles or \"auto\" (the default), got \"{w}\""),
+            ))
+        }
+        Some(NumbersOrAuto::List(v)) => v,
+    };
+    let k = 2 * n + 2;
+    if poles.len() != 1 && poles.len() != k {
+        return Err(invalid(
+            "track.poles",
+            format!(
+                "give one pole for all {k} or exactly {k} poles for n = {n}, got {}",
+                poles.len()
+            ),
+        ));
+    }
+    for (i, &p) in poles.iter().enumerate() {
+        let f = format!("track.poles[{i}]");
+        field_finite(&f, p)?;
+        if p >= 0.0 {
+            return Err(invalid(
+                f,
+                format!("must be strictly negative (left half-plane), got {p}"),
+            ));
+        }
+        if p > -MIN_POLE_SPEED {
+            return Err(invalid(
+                f,
+                format!("{p:e} is too slow: an error decaying with a time constant of {:.1e} s never converges within a run, and the error dynamics' coefficients (products of 2n+2 poles) underflow; use a pole of magnitude at least {MIN_POLE_SPEED:e} (the default is -2)", -1.0 / p),
+            ));
+        }
+    }
+    Ok(Poles::Given(poles.clone()))
+}
+
+/// `[sim]` as checked.
+struct SimSection {
+    dt: f64,
+    csv_every: usize,
+    limits: StopLimits,
+    method: Integrator,
+}
+
+/// `[sim]`: the output grid, the stop limits and the integrator.
+fn sim_section(raw: &RawSim) -> Result<SimSection> {
+    let d = StopLimits::default();
+    let limits = StopLimits {
+        zeta_min: field_positive("sim.stop_zeta", raw.stop_zeta.unwrap_or(d.zeta_min))?,
+        cos_min: field_positive("sim.stop_cos", raw.stop_cos.unwrap_or(d.cos_min))?,
+        accel_max: field_positive("sim.max_accel", raw.max_accel.unwrap_or(d.accel_max))?,
+    };
+    let dt = field_positive("sim.dt", raw.dt.unwrap_or(1e-3))?;
+    let method = sim_method(raw)?;
+    let csv_every = raw.csv_every.unwrap_or(1);
+    if csv_every == 0 {
+        return Err(invalid("sim.csv_every", "must be at least 1"));
+    }
+    Ok(SimSection {
+        dt,
+        csv_every,
+        limits,
+        method,
+    })
+}
+
+/// `sim.method` with `sim.rtol`, `sim.atol` and `sim.cp_tol` (the adaptive method's alone).
+fn sim_method(raw: &RawSim) -> Result<Integrator> {
+    match raw.method.as_deref() {
+        None | Some("adaptive") => {
+            let rtol = raw.rtol.unwrap_or(DEFAULT_RTOL);
+            let atol = raw.atol.unwrap_or(DEFAULT_ATOL);
+            for (f, v) in [("sim.rtol", rtol), ("sim.atol", atol)] {
+                field_finite(f, v)?;
+                if !(1e-15..=1e-2).contains(&v) {
+                    return Err(invalid(f, format!("must be between 1e-15 (below that rounding dominates) and 1e-2, got {v:e}; the default is {:e}", if f == "sim.rtol" { DEFAULT_RTOL } else { DEFAULT_ATOL })));
+                }
+            }
+            let cp_tol = match raw.cp_tol {
+                None | Some(NumberOrAuto::Word(AutoWord::Auto)) => CpTol::Auto,
+                Some(NumberOrAuto::Number(v)) => {
+                    field_finite("sim.cp_tol", v)?;
+                    if v == 0.0 {
+                        CpTol::Off
+                    } else if (1e-14..=1e-3).contains(&v) {
+                        CpTol::Given(v)
+                    } else {
+                        return Err(invalid("sim.cp_tol", format!("must be 0 (off), \"auto\" (the default) or between 1e-14 and 1e-3 m, got {v:e}")));
+                    }
+                }
+            };
+            Ok(Integrator::Adaptive { rtol, atol, cp_tol })
+        }
+        Some("rk4") => {
+            for (f, v) in [
+                ("sim.rtol", raw.rtol.is_some()),
+                ("sim.atol", raw.atol.is_some()),
+                ("sim.cp_tol", raw.cp_tol.is_some()),
+            ] {
+                if v {
+                    return Err(invalid(f, "only applies to method = \"adaptive\"; remove it, or remove method = \"rk4\""));
+                }
+            }
+            Ok(Integrator::Rk4)
+        }
+        Some(other) => Err(invalid("sim.method", format!("must be \"adaptive\" (DOP853 with error control, the default) or \"rk4\" (fixed step dt), got \"{other}\""))),
+    }
+}
+
 impl Scenario {
     /// Reads and validates the scenario file at `path`, which names it in error messages. A file
     /// that cannot be read is a [`FileError::Io`] holding the path and the operating system's error.
@@ -551,52 +830,14 @@ impl Scenario {
         Scenario::parse(&path.display().to_string(), &text)
     }
 
-    /// Parses and validates a scenario. `file` names it in error messages.
+    /// Parses and validates a scenario. `file` names it in error messages. Each section has its
+    /// own function; the checks between sections (reachability, the grid, a singular start)
+    /// follow once every section is read.
     pub fn parse(file: &str, text: &str) -> Result<Scenario> {
-        let raw: RawScenario = toml::from_str(text).map_err(|e| {
-            // One line: file, line, column and message (toml's own Display spans several lines).
-            let (line, col) = match e.span() {
-                Some(sp) => {
-                    let before = &text[..sp.start.min(text.len())];
-                    (
-                        before.matches('\n').count() + 1,
-                        before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1,
-                    )
-                }
-                None => (0, 0),
-            };
-            FileError::Scenario {
-                file: format!("{file}, line {line}, column {col}"),
-                message: e.message().trim().replace('\n', " "),
-            }
-        })?;
+        let raw: RawScenario = toml::from_str(text).map_err(|e| syntax_error(file, text, &e))?;
         let n = raw.robot.passive.len();
-        if n == 0 {
-            return Err(invalid(
-                "robot.passive",
-                "needs at least one [[robot.passive]] table (n >= 1)",
-            ));
-        }
-        let g0 = match (raw.robot.gravity, raw.robot.tilt) {
-            (Some(_), Some(_)) => return Err(invalid("robot.tilt", "give either gravity or tilt, not both")),
-            (Some(g), None) => field_finite("robot.gravity", g)?,
-            (None, Some(psi)) => crate::model::robot::gravity_from_tilt(field_finite("robot.tilt", psi)?),
-            (None, None) => {
-                return Err(invalid(
-                    "robot.gravity",
-                    "missing; give g0 in m/s^2 (0 for a horizontal plane) or tilt in rad",
-                ))
-            }
-        };
-        let links = raw
-            .robot
-            .passive
-            .iter()
-            .enumerate()
-            .map(|(k, p)| passive_link(k, p))
-            .collect::<Result<Vec<_>>>()?;
-        let robot = Robot::new(links, g0)?;
-        let base = base(&raw.robot.base)?;
+        let (robot, base) = robot_section(&raw.robot)?;
+        let joint_limits = joint_limits(raw.robot.base.limits)?;
         let plan_limits = plan_limits(&raw.plan.limits)?;
         let vias = plan_vias(&raw.plan.via)?;
         let optimize = raw
@@ -605,206 +846,51 @@ impl Scenario {
             .as_ref()
             .map(crate::app::scenario_optimize::parse)
             .transpose()?;
-        let duration = match &raw.plan.duration {
-            RawDuration::Seconds(t) => {
-                if raw.plan.max_duration.is_some() {
-                    return Err(invalid(
-                        "plan.max_duration",
-                        "only applies with duration = \"shortest\"; remove it or set duration = \"shortest\"",
-                    ));
-                }
-                PlanDuration::Seconds(field_positive("plan.duration", *t)?)
-            }
-            RawDuration::Word(w) if w == "shortest" => PlanDuration::Shortest {
-                max: field_positive("plan.max_duration", raw.plan.max_duration.unwrap_or(100.0))?,
-            },
-            RawDuration::Word(w) => {
-                return Err(invalid(
-                    "plan.duration",
-                    format!("must be a number of seconds or \"shortest\", got \"{w}\""),
-                ))
-            }
-        };
-        field_len("plan.zeta_start", &raw.plan.zeta_start, 2 * n, n, "zeta_n^(0..2n-1)")?;
-        field_len("plan.zeta_goal", &raw.plan.zeta_goal, 2 * n, n, "zeta_n^(0..2n-1)")?;
-        if raw.plan.zeta_start[0] == 0.0 || raw.plan.zeta_goal[0] == 0.0 {
-            let f = if raw.plan.zeta_start[0] == 0.0 {
-                "plan.zeta_start[0]"
-            } else {
-                "plan.zeta_goal[0]"
-            };
-            return Err(invalid(f, "zeta_n^(0) = 0 is the dynamic singularity; use a nonzero value (rest with gravity: g0 for links pointing up)"));
-        }
-        let start = ext_state("plan.start", &raw.plan.start, &raw.plan.zeta_start, n)?;
-        let goal = ext_state("plan.goal", &raw.plan.goal, &raw.plan.zeta_goal, n)?;
-        let joint_limits = match raw.robot.base.limits {
-            Some(lim) => {
-                for (j, [lo, hi]) in lim.iter().enumerate() {
-                    field_finite(&format!("robot.base.limits[{j}][0]"), *lo)?;
-                    field_finite(&format!("robot.base.limits[{j}][1]"), *hi)?;
-                    if lo >= hi {
-                        return Err(invalid(
-                            format!("robot.base.limits[{j}]"),
-                            format!("needs min < max, got [{lo}, {hi}]"),
-                        ));
-                    }
-                }
-                Some(lim)
-            }
-            None => None,
-        };
+        let duration = plan_duration(&raw.plan)?;
+        let (start, goal) = plan_states(&raw.plan, n)?;
         for (field, s) in [("plan.start", &start), ("plan.goal", &goal)] {
             reachable(&base, joint_limits, field, [s[0], s[1]])?;
         }
         let has_track = raw.track.is_some();
-        let track = raw.track.clone().unwrap_or(RawTrack {
-            start: None,
-            zeta: None,
-            poles: None,
-            zeta_reset: None,
-        });
-        let zeta0 = match &track.zeta {
-            Some(z) => {
-                field_len("track.zeta", z, 2 * n, n, "zeta_n^(0..2n-1)")?;
-                z.clone()
-            }
-            None => raw.plan.zeta_start.clone(),
-        };
-        let track_start = match &track.start {
-            Some(s) => ext_state("track.start", s, &zeta0, n)?,
-            None => {
-                let mut s = start.clone();
-                s[Layout::new(n).zeta()].copy_from_slice(&zeta0);
-                s
-            }
-        };
+        let track = raw.track.unwrap_or_default();
+        let track_start = track_start(&track, &raw.plan.zeta_start, &start, n)?;
         reachable(&base, joint_limits, "track.start", [track_start[0], track_start[1]])?;
-        let poles_auto = match &track.poles {
-            None => true,
-            Some(NumbersOrAuto::Word(w)) if w == "auto" => true,
-            Some(NumbersOrAuto::Word(w)) => {
-                return Err(invalid(
-                    "track.poles",
-                    format!("must be a list of poles or \"auto\" (the default), got \"{w}\""),
-                ))
-            }
-            Some(NumbersOrAuto::List(_)) => false,
-        };
-        // "auto" is resolved for the plan (app::resolve); the nominal -2 until then
-        let poles = match &track.poles {
-            Some(NumbersOrAuto::List(v)) => v.clone(),
-            _ => vec![crate::sim::auto::NOMINAL_POLE],
-        };
-        let k = 2 * n + 2;
-        if poles.len() != 1 && poles.len() != k {
-            return Err(invalid(
-                "track.poles",
-                format!(
-                    "give one pole for all {k} or exactly {k} poles for n = {n}, got {}",
-                    poles.len()
-                ),
-            ));
-        }
-        for (i, &p) in poles.iter().enumerate() {
-            let f = format!("track.poles[{i}]");
-            field_finite(&f, p)?;
-            if p >= 0.0 {
-                return Err(invalid(
-                    f,
-                    format!("must be strictly negative (left half-plane), got {p}"),
-                ));
-            }
-            if p > -MIN_POLE_SPEED {
-                return Err(invalid(
-                    f,
-                    format!("{p:e} is too slow: an error decaying with a time constant of {:.1e} s never converges within a run, and the error dynamics' coefficients (products of 2n+2 poles) underflow; use a pole of magnitude at least {MIN_POLE_SPEED:e} (the default is -2)", -1.0 / p),
-                ));
-            }
-        }
-        let zeta_reset = match track.zeta_reset {
-            Some(z) => Some(field_positive("track.zeta_reset", z)?),
-            None => None,
-        };
-        let sim = raw.sim.clone().unwrap_or(RawSim {
-            dt: None,
-            csv_every: None,
-            stop_zeta: None,
-            stop_cos: None,
-            max_accel: None,
-            method: None,
-            rtol: None,
-            atol: None,
-            cp_tol: None,
-        });
-        let d = StopLimits::default();
-        let limits = StopLimits {
-            zeta_min: field_positive("sim.stop_zeta", sim.stop_zeta.unwrap_or(d.zeta_min))?,
-            cos_min: field_positive("sim.stop_cos", sim.stop_cos.unwrap_or(d.cos_min))?,
-            accel_max: field_positive("sim.max_accel", sim.max_accel.unwrap_or(d.accel_max))?,
-        };
+        let poles = track_poles(track.poles.as_ref(), n)?;
+        let zeta_reset = track
+            .zeta_reset
+            .map(|z| field_positive("track.zeta_reset", z))
+            .transpose()?;
+        let sim = sim_section(&raw.sim.unwrap_or_default())?;
         if let Some(z) = zeta_reset {
-            if z <= limits.zeta_min {
+            if z <= sim.limits.zeta_min {
                 return Err(invalid(
                     "track.zeta_reset",
                     format!(
                         "must exceed sim.stop_zeta = {} or the reset never acts before the stop",
-                        limits.zeta_min
+                        sim.limits.zeta_min
                     ),
                 ));
             }
         }
-        let dt = field_positive("sim.dt", sim.dt.unwrap_or(1e-3))?;
         if let PlanDuration::Seconds(t) = duration {
-            check_grid(t, dt)?;
+            check_grid(t, sim.dt)?;
         }
-        let mut cp_tol_auto = false;
-        let method = match sim.method.as_deref() {
-            None | Some("adaptive") => {
-                let rtol = sim.rtol.unwrap_or(DEFAULT_RTOL);
-                let atol = sim.atol.unwrap_or(DEFAULT_ATOL);
-                for (f, v) in [("sim.rtol", rtol), ("sim.atol", atol)] {
-                    field_finite(f, v)?;
-                    if !(1e-15..=1e-2).contains(&v) {
-                        return Err(invalid(f, format!("must be between 1e-15 (below that rounding dominates) and 1e-2, got {v:e}; the default is {:e}", if f == "sim.rtol" { DEFAULT_RTOL } else { DEFAULT_ATOL })));
-                    }
-                }
-                let cp_tol = match sim.cp_tol {
-                    None | Some(NumberOrAuto::Word(AutoWord::Auto)) => {
-                        cp_tol_auto = true;
-                        0.0
-                    }
-                    Some(NumberOrAuto::Number(v)) => v,
-                };
-                field_finite("sim.cp_tol", cp_tol)?;
-                if cp_tol != 0.0 && !(1e-14..=1e-3).contains(&cp_tol) {
-                    return Err(invalid("sim.cp_tol", format!("must be 0 (off), \"auto\" (the default) or between 1e-14 and 1e-3 m, got {cp_tol:e}")));
-                }
-                Method::Adaptive { rtol, atol, cp_tol }
-            }
-            Some("rk4") => {
-                for (f, v) in [
-                    ("sim.rtol", sim.rtol.is_some()),
-                    ("sim.atol", sim.atol.is_some()),
-                    ("sim.cp_tol", sim.cp_tol.is_some()),
-                ] {
-                    if v {
-                        return Err(invalid(f, "only applies to method = \"adaptive\"; remove it, or remove method = \"rk4\""));
-                    }
-                }
-                Method::Rk4
-            }
-            Some(other) => return Err(invalid("sim.method", format!("must be \"adaptive\" (DOP853 with error control, the default) or \"rk4\" (fixed step dt), got \"{other}\""))),
-        };
-        singular_start(&track_start, n, &limits, track.start.is_some(), track.zeta.is_some())?;
-        let csv_every = sim.csv_every.unwrap_or(1);
-        if csv_every == 0 {
-            return Err(invalid("sim.csv_every", "must be at least 1"));
-        }
+        singular_start(
+            &track_start,
+            n,
+            &sim.limits,
+            track.start.is_some(),
+            track.zeta.is_some(),
+        )?;
         check_name(&raw.name)?;
-        let on_path = track_start == start;
-        let sc = Scenario {
-            on_path,
-            method,
+        let robust = raw
+            .robust
+            .as_ref()
+            .map(crate::app::scenario_robust::parse)
+            .transpose()?;
+        Ok(Scenario {
+            on_path: track_start == start,
+            method: sim.method,
             name: raw.name,
             description: raw.description,
             robot,
@@ -819,16 +905,13 @@ impl Scenario {
             track_start,
             poles,
             zeta_reset,
-            dt,
-            csv_every,
-            limits,
+            dt: sim.dt,
+            csv_every: sim.csv_every,
+            limits: sim.limits,
             source: text.to_string(),
-            robust: raw.robust,
+            robust,
             has_track,
-            poles_auto,
-            cp_tol_auto,
-        };
-        Ok(sc)
+        })
     }
 
     /// Number of passive links.

@@ -15,10 +15,9 @@ pub struct Args {
     pub file: PathBuf,
 }
 
-/// Validates the scenario (and its `[robust]` table), resolves it and prints what was found.
+/// Validates the scenario, resolves it and prints what was found.
 pub fn main(args: Args) -> Result<()> {
     let sc = load(&args.file)?;
-    crate::app::robust::validate(&sc)?;
     geometry(&sc);
     let resolved = resolve_line(&sc)?;
     plan(&resolved);

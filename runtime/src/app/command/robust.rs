@@ -40,8 +40,7 @@ pub fn main(args: Args) -> Result<()> {
         seed,
     } = args;
     let sc = load(&file)?;
-    rb::validate(&sc)?;
-    let spec = rb::Spec::for_scenario(&sc, quick)?;
+    let spec = rb::Spec::for_scenario(&sc, quick);
     // refused before the sweep rather than after it
     rb::worker_threads(threads, 1)?;
     let resolved = rb::prepare(&sc)?;

@@ -55,7 +55,6 @@ pub struct PaperArgs {
 /// Runs one scenario file; an error when it stops early (its rows are kept).
 pub fn main(args: Args) -> Result<()> {
     let sc = load(&args.file)?;
-    crate::app::robust::validate(&sc)?;
     let rows = run_all(std::slice::from_ref(&sc), &args.opts)?;
     print!("{}", summary_table(&rows));
     if let Some((t, why)) = &rows[0].stopped {
