@@ -15,6 +15,7 @@ pub(crate) mod casadi;
 pub mod command;
 #[cfg(feature = "cli")]
 pub mod emitted_c;
+pub mod fields;
 #[cfg(feature = "cli")]
 pub mod native;
 #[cfg(feature = "cli")]
@@ -29,12 +30,15 @@ pub mod robust;
 #[cfg(feature = "cli")]
 pub(crate) mod run;
 pub(crate) mod scenario;
+pub(crate) mod scenario_arm;
 pub(crate) mod scenario_optimize;
 pub mod scenario_robust;
 #[cfg(feature = "cli")]
 pub(crate) mod solve_line;
 #[cfg(feature = "cli")]
 pub(crate) mod staged;
+#[cfg(feature = "cli")]
+pub mod sweep;
 
 pub use resolve::{resolve, resolve_with, Optimization, OptimizedShortest, Resolved, Tracking};
 #[cfg(feature = "cli")]

@@ -2,10 +2,12 @@
 //! before anything runs. Errors name the field (`robot.passive[1].inertia`) and what would fix it.
 //! Parsing never plans: [`crate::app::resolve`] turns a parsed scenario into its plan.
 
+use crate::app::scenario_arm::RawArmJoint;
 use crate::app::scenario_robust::RobustTable;
 use crate::error::FileError;
 use crate::error::Result;
 use crate::maps::state_len;
+use crate::model::arm::ArmInertia;
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
@@ -60,6 +62,11 @@ struct RawBase {
     /// Joint limits [[q1_min, q1_max], [q2_min, q2_max]] (m for prismatic, rad for revolute).
     #[serde(default)]
     limits: Option<[[f64; 2]; 2]>,
+    /// The actuated links' inertia ([`crate::app::scenario_arm`]).
+    #[serde(default)]
+    joint1: Option<RawArmJoint>,
+    #[serde(default)]
+    joint2: Option<RawArmJoint>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -323,6 +330,9 @@ pub struct Scenario {
     pub description: Option<String>,
     pub robot: Robot,
     pub base: Base,
+    /// The actuated links' inertia (`[robot.base.joint1]`, `[robot.base.joint2]`); `None`: a
+    /// massless arm.
+    pub arm: Option<ArmInertia>,
     /// `plan.duration` as written: seconds, or the shortest search's upper end.
     pub duration: PlanDuration,
     /// `[plan.limits]`, checked along the whole plan.
@@ -837,6 +847,7 @@ impl Scenario {
         let raw: RawScenario = toml::from_str(text).map_err(|e| syntax_error(file, text, &e))?;
         let n = raw.robot.passive.len();
         let (robot, base) = robot_section(&raw.robot)?;
+        let arm = crate::app::scenario_arm::parse(base.kind(), [&raw.robot.base.joint1, &raw.robot.base.joint2])?;
         let joint_limits = joint_limits(raw.robot.base.limits)?;
         let plan_limits = plan_limits(&raw.plan.limits)?;
         let vias = plan_vias(&raw.plan.via)?;
@@ -895,6 +906,7 @@ impl Scenario {
             description: raw.description,
             robot,
             base,
+            arm,
             joint_limits,
             duration,
             plan_limits,
