@@ -97,8 +97,8 @@ class Page:
         self.page.on("request", lambda r: r.url.startswith("file://") or self.problems.append(f"network: {r.url}"))
         self.page.goto(pathlib.Path(path).resolve().as_uri())
         self.page.wait_for_function("window.xynrView && window.xynrView.ready")
-        # from navigation start to the first drawing done (ms)
-        self.ready_ms = self.page.evaluate("performance.now()")
+        # from navigation start to the first drawing done (ms), as the page measured it
+        self.ready_ms = self.page.evaluate("window.xynrView.readyAt")
         self.page.wait_for_function("window.xynrView.state().complete !== false")
 
     def state(self):

@@ -115,7 +115,7 @@ mod tests {
 
     #[test]
     fn numbers_round_trip_or_round_to_seven_digits() {
-        for v in [0.1, 1.0 / 3.0, 1e-300, -2.5e17, 6.283185307179586, 0.0] {
+        for v in [0.1, 1.0 / 3.0, 1e-300, -2.5e17, std::f64::consts::TAU, 0.0] {
             assert_eq!(exact(v).parse::<f64>().unwrap(), v);
         }
         assert_eq!(exact(f64::NAN), "null");
@@ -125,7 +125,7 @@ mod tests {
         assert_eq!(short(-12345678.0), "-12345680");
         assert_eq!(short(-1.2345678e17), "-1.234568e17");
         assert_eq!(short(0.0), "0");
-        let v = 2.718281828459045_f64;
+        let v = std::f64::consts::E;
         assert!((short(v).parse::<f64>().unwrap() - v).abs() < 1e-6 * v);
     }
 

@@ -387,10 +387,10 @@
       var w = Math.max(320, plotBox.clientWidth - 4), h = 170;
       if (P.w !== w || P.h !== h) { P.w = w; P.h = h; P.g = setupCanvas(P.canvas, w, h); P.dirty = true; }
       if (P.dirty) {
-        // plots below the window are drawn a moment later, one per task, so the page answers
-        // the slider and the keys as soon as what is on screen is drawn
+        // when the page opens (and for plots below the window) the curves are drawn a moment
+        // later, one plot per task, so the page answers the slider and the keys at once
         var top = P.canvas.getBoundingClientRect().top;
-        if (!eager && (top > window.innerHeight || top + P.h < 0)) { later(); return; }
+        if (!eager && (S.booting || top > window.innerHeight || top + P.h < 0)) { later(); return; }
         drawStatic(P);
       }
       var g = P.g, r = window.devicePixelRatio || 1;
@@ -490,7 +490,9 @@
       makePlots();
       layout();
       S.t = Math.min(S.t, tEnd());
+      S.booting = true;
       render();
+      S.booting = false;
     }
     if (mode === "compare") {
       var selA = el("select", { id: "runA" }), selB = el("select", { id: "runB" });
@@ -653,6 +655,8 @@
     app.appendChild(el("p", { class: "error", text: "The view could not start: " + e }));
     throw e;
   }
+  // from the start of navigation to the first drawing done (ms): the time to interactive
+  view.readyAt = performance.now();
   view.ready = true;
   // the script's own time from parsing the data to the first drawing (ms)
   view.startMs = performance.now() - t0;
