@@ -376,7 +376,7 @@ mod tests {
         let html = page("t", "run", &format!("{RUN_OPEN}{{\"name\":\"a\"}}{CLOSE}"));
         assert_eq!(data_of(&html), Some("{\"name\":\"a\"}"));
         assert_eq!(data_of("<html></html>"), None);
-        // the script's own text never ends the data block early
-        assert!(!JS.contains(RUN_OPEN) && !CSS.contains(CLOSE));
+        // the script's own text never ends the data block or its own element early
+        assert!(!JS.contains(RUN_OPEN) && !JS.contains("</script") && !CSS.contains("</style"));
     }
 }
