@@ -1,6 +1,7 @@
 //! The `xynr._xynr` extension module: Python classes over the runtime (conversion only; the
 //! numerics stay in `runtime`). The package `xynr` (xynr/__init__.py) re-exports it.
 
+mod arm;
 mod check;
 mod convert;
 mod errors;
@@ -22,6 +23,7 @@ fn _xynr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<run::Run>()?;
     m.add_class::<check::Check>()?;
     m.add_class::<robust::Robust>()?;
+    m.add_class::<arm::WholeRobot>()?;
     // the n with a generated module (the maps use the generic code for any other n)
     m.add("SHIPPED", runtime::maps::shipped().to_vec())?;
     Ok(())

@@ -1,6 +1,6 @@
 //! `xynr.Plan`: a scenario's rest-to-rest plan, sampled on numpy time grids (the CP_n jet and
 //! its flat map: the nominal state, base acceleration, controller states, LRAP accelerations and
-//! the force on the first passive joint).
+//! the force on the first passive joint and the joint torques).
 
 use crate::convert::{array, dict, Column};
 use crate::errors::{guard, to_py};
@@ -9,15 +9,18 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use runtime::maps::{flat_jet_len, FlatOutput};
 use runtime::maps::{select, Impl};
-use runtime::model::CartesianForce;
 use runtime::model::ChainPlant;
 use runtime::model::Layout;
+use runtime::model::{ArmDynamics, CartesianForce};
 
 /// A feasible plan of CP_n from the start to the goal (Bernstein polynomial in t/T).
 #[pyclass(module = "xynr", frozen)]
 pub struct Plan {
     pub plan: runtime::plan::Plan,
     pub robot: runtime::Robot,
+    /// The base and the arm's inertia, for the joint torques.
+    pub base: runtime::model::Base,
+    pub arm: Option<runtime::model::ArmInertia>,
 }
 
 #[pymethods]
@@ -50,7 +53,9 @@ impl Plan {
     /// [0, T]). Returns a dict of arrays with t's shape in front: `t`, `cp` (2, 2n+3: the CP_n
     /// jet, x then y, derivatives 0..2n+2), `q` and `qd` (n+2: x0, y0, theta_1..n), `a` (2: the
     /// base acceleration plus gravity), `zeta` (2n+1: zeta_n^(0..2n)), `lrap` (n:
-    /// zeta_1^(0)..zeta_n^(0)) and `force` (2: the force on the first passive joint, N).
+    /// zeta_1^(0)..zeta_n^(0)), `force` (2: the force on the first passive joint, N) and `tau`
+    /// (2: the joint torques of the whole robot, N m for R joints and N for P joints; the
+    /// joints follow the base's inverse kinematics continuously in the order of the times).
     fn sample<'py>(
         &self,
         py: Python<'py>,
@@ -71,6 +76,9 @@ impl Plan {
             guard(|| {
                 let mut maps = select(&self.robot, Impl::Auto).map_err(to_py)?;
                 let mut force = CartesianForce::new(ChainPlant::from_robot(&self.robot), None).map_err(to_py)?;
+                let mut dynamics =
+                    ArmDynamics::new(self.base, self.arm, ChainPlant::from_robot(&self.robot)).map_err(to_py)?;
+                let mut joints: Option<[f64; 2]> = None;
                 let layout = Layout::new(n);
                 let mut c = [
                     Column::new("cp", &[2, k], rows),
@@ -80,6 +88,7 @@ impl Plan {
                     Column::new("zeta", &[2 * n + 1], rows),
                     Column::new("lrap", &[n], rows),
                     Column::new("force", &[2], rows),
+                    Column::new("tau", &[2], rows),
                 ];
                 let (mut cx, mut cy) = (vec![0.0; k], vec![0.0; k]);
                 let mut out = FlatOutput::new(n);
@@ -98,6 +107,9 @@ impl Plan {
                     c[4].data.extend(&out.zeta);
                     c[5].data.extend(&out.lrap);
                     c[6].data.extend(f);
+                    let (q, tau) = dynamics.torques_at(&out.q, &out.qd, out.a, joints).map_err(to_py)?;
+                    joints = Some(q);
+                    c[7].data.extend(tau);
                 }
                 Ok(c)
             })

@@ -30,6 +30,13 @@ fn parse(py: Python<'_>, file: String, text: String) -> PyResult<Scenario> {
     })
 }
 
+impl Scenario {
+    /// The validated scenario.
+    pub(crate) fn inner(&self) -> &runtime::app::Scenario {
+        &self.sc
+    }
+}
+
 #[pymethods]
 impl Scenario {
     /// Reads and validates a scenario file (the format `xynr run` reads; see the README).
@@ -145,6 +152,8 @@ impl Scenario {
         Ok(Plan {
             plan: r.plan,
             robot: self.sc.robot.clone(),
+            base: self.sc.base,
+            arm: self.sc.arm,
         })
     }
 

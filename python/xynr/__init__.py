@@ -20,6 +20,7 @@ from ._xynr import (
     Run,
     Scenario,
     SingularityError,
+    WholeRobot,
     XynrError,
 )
 from ._flatsys import flatsys
@@ -39,6 +40,7 @@ __all__ = [
     "Run",
     "Scenario",
     "SingularityError",
+    "WholeRobot",
     "XynrError",
     "flatsys",
 ]

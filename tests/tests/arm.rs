@@ -434,3 +434,127 @@ fn csv_torques_of_a_massive_arm_match_the_independent_model() {
     }
     println!("largest relative difference of the CSV's torques: {worst:.1e}");
 }
+
+/// Bad arm data in the scenario file: each error names the field and says what to give.
+#[test]
+fn bad_arm_fields_name_the_field() {
+    let text = include_str!("../../scenarios/arm-rr-gravity.toml");
+    let j1 = "joint1 = { mass = 20.0, com = 1.75, inertia = 20.416666666666668 }";
+    let j2 = "joint2 = { mass = 10.0, com = 1.25, inertia = 5.208333333333333 }";
+    let err = |from: &str, to: &str| {
+        assert!(text.contains(from));
+        runtime::Scenario::parse("arm.toml", &text.replace(from, to))
+            .unwrap_err()
+            .to_string()
+    };
+    let cases = [
+        (
+            j1,
+            "joint1 = { mass = -20.0, com = 1.75, inertia = 20.0 }",
+            "robot.base.joint1.mass: must be a positive",
+        ),
+        (
+            j1,
+            "joint1 = { mass = 0.0, com = 1.75, inertia = 20.0 }",
+            "robot.base.joint1.mass: must be a positive",
+        ),
+        (
+            j1,
+            "joint1 = { mass = nan, com = 1.75, inertia = 20.0 }",
+            "robot.base.joint1.mass",
+        ),
+        (
+            j2,
+            "joint2 = { mass = 10.0, com = 2.6, inertia = 5.0 }",
+            "robot.base.joint2.com: the centre of mass 2.6 m is off the link",
+        ),
+        (
+            j2,
+            "joint2 = { mass = 10.0, com = -0.1, inertia = 5.0 }",
+            "robot.base.joint2.com",
+        ),
+        (
+            j2,
+            "joint2 = { mass = 10.0, com = 1.25, inertia = -1.0 }",
+            "robot.base.joint2.inertia: must be a finite, non-negative",
+        ),
+        (
+            j2,
+            "joint2 = { mass = 10.0, com = 1.25 }",
+            "robot.base.joint2.inertia: is missing",
+        ),
+        (
+            j2,
+            "joint2 = { com = 1.25, inertia = 5.0 }",
+            "robot.base.joint2.mass: is missing",
+        ),
+        (j2, "", "robot.base.joint2: is missing while robot.base.joint1 is given"),
+        (
+            j2,
+            "joint2 = { mass = 10.0, com = 1.25, inertia = 5.0, length = 1.0 }",
+            "length",
+        ),
+    ];
+    for (from, to, want) in cases {
+        let e = err(from, to);
+        assert!(e.contains(want), "{to}: {e}");
+    }
+    // a prismatic joint given an inertia (PR: joint 1 is the slide)
+    let pr = text
+        .replace("kind = \"RR\"", "kind = \"PR\"")
+        .replace("links = [3.5, 2.5]", "links = [2.5]")
+        .replace(j2, "joint2 = { mass = 10.0, com = 1.25, inertia = 5.0 }");
+    let e = runtime::Scenario::parse("arm.toml", &pr).unwrap_err().to_string();
+    assert!(e.contains("robot.base.joint1.inertia: joint 1 is prismatic"), "{e}");
+    let pr_ok = pr.replace(j1, "joint1 = { mass = 20.0 }");
+    assert!(runtime::Scenario::parse("arm.toml", &pr_ok).unwrap().arm.is_some());
+}
+
+/// The MJCF and URDF hold every body with its inertia, the joint ranges and the motors; the
+/// hinge offset moves each passive hinge along its link and nothing else.
+#[test]
+fn descriptions_hold_the_robot() {
+    use runtime::model::describe::Description;
+    let text = include_str!("../../scenarios/arm-rr-gravity.toml").replace(
+        "elbow = \"right\"",
+        "elbow = \"right\"\nlimits = [[-3.0, 3.0], [0.1, 3.0]]",
+    );
+    let sc = runtime::Scenario::parse("arm.toml", &text).unwrap();
+    let d = |hinge_offset| Description {
+        name: &sc.name,
+        robot: &sc.robot,
+        base: &sc.base,
+        arm: sc.arm.as_ref().unwrap(),
+        joint_limits: sc.joint_limits,
+        torque_limits: Some([500.0, 200.0]),
+        hinge_offset,
+    };
+    let mjcf = d(0.0).mjcf();
+    for want in [
+        "<body name=\"arm1\" pos=\"0.0 0 0.0\">",
+        "<joint name=\"q2\" type=\"hinge\" axis=\"0 -1 0\" range=\"0.1 3.0\"/>",
+        "<inertial pos=\"1.75 0 0.0\" mass=\"20.0\" diaginertia=\"1e-6 20.416666666666668",
+        "<body name=\"link2\" pos=\"0.6666666666666666 0 0.0\">",
+        "<motor name=\"tau1\" joint=\"q1\" gear=\"1\" ctrlrange=\"-500.0 500.0\"/>",
+        "gravity=\"0 0 -9.81\"",
+    ] {
+        assert!(mjcf.contains(want), "{want}\n{mjcf}");
+    }
+    let moved = d(0.003).mjcf();
+    assert!(
+        moved.contains("<body name=\"link2\" pos=\"0.6696666666666666 0 0.0\">"),
+        "{moved}"
+    );
+    let diff = mjcf.lines().zip(moved.lines()).filter(|(a, b)| a != b).count();
+    // the hinge's position and the drawn length of link 1 change, nothing else
+    assert_eq!(diff, 2, "{moved}");
+    let urdf = d(0.0).urdf();
+    for want in [
+        "<joint name=\"q1\" type=\"revolute\">",
+        "<limit lower=\"0.1\" upper=\"3.0\" effort=\"200.0\" velocity=\"0\"/>",
+        "<joint name=\"theta2\" type=\"continuous\">",
+        "<mass value=\"10.0\"/>",
+    ] {
+        assert!(urdf.contains(want), "{want}\n{urdf}");
+    }
+}

@@ -1,0 +1,121 @@
+//! `xynr.WholeRobot`: a scenario's whole robot (arm with its inertia and the passive chain) for
+//! its joint torques, its equations of motion and its MuJoCo / URDF description.
+
+use crate::convert::array;
+use crate::errors::{guard, input, to_py};
+use crate::scenario::Scenario;
+use pyo3::prelude::*;
+use runtime::model::describe::Description;
+use runtime::model::{ArmDynamics, ArmInertia, ChainPlant};
+
+/// The whole robot of a scenario in the coordinates x = (q1, q2, theta_1..theta_n): the base
+/// joints and the absolute angles of the passive links.
+#[pyclass(module = "xynr")]
+pub struct WholeRobot {
+    dynamics: ArmDynamics,
+    arm: Option<ArmInertia>,
+    sc: runtime::app::Scenario,
+}
+
+fn fixed2(what: &str, v: &[f64]) -> PyResult<[f64; 2]> {
+    <[f64; 2]>::try_from(v).map_err(|_| input(format!("{what}: expected 2 values, got {}", v.len())))
+}
+
+#[pymethods]
+impl WholeRobot {
+    /// The whole robot of `scenario` (its `[robot.base.joint1]`, `[robot.base.joint2]` masses;
+    /// without them the arm is massless).
+    #[new]
+    fn new(scenario: PyRef<'_, Scenario>) -> PyResult<WholeRobot> {
+        let sc = scenario.inner().clone();
+        let dynamics = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot)).map_err(to_py)?;
+        Ok(WholeRobot {
+            dynamics,
+            arm: sc.arm,
+            sc,
+        })
+    }
+
+    /// Number of passive links n.
+    #[getter]
+    fn n(&self) -> usize {
+        self.sc.robot.n()
+    }
+
+    /// True when the arm's masses are given.
+    #[getter]
+    fn has_arm_masses(&self) -> bool {
+        self.arm.is_some()
+    }
+
+    /// The (n+2) x (n+2) mass matrix at joints `q` (2) and passive angles `theta` (n).
+    fn mass_matrix<'py>(&mut self, py: Python<'py>, q: Vec<f64>, theta: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+        let q = fixed2("q", &q)?;
+        let m = guard(|| self.dynamics.mass_matrix(q, &theta).map_err(to_py))?;
+        let d = m.nrows();
+        // nalgebra is column-major; the matrix is symmetric, but transpose for the row-major copy
+        array(py, &[], &[d, d], m.transpose().as_slice().to_vec())
+    }
+
+    /// The bias forces C(x, xd) xd + G(x) (n+2): the equations of motion at zero acceleration,
+    /// what MuJoCo calls `qfrc_bias`.
+    fn bias<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: Vec<f64>,
+        qd: Vec<f64>,
+        theta: Vec<f64>,
+        theta_dot: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, qd) = (fixed2("q", &q)?, fixed2("qd", &qd)?);
+        let b = guard(|| self.dynamics.bias(q, qd, &theta, &theta_dot).map_err(to_py))?;
+        array(py, &[], &[b.len()], b.as_slice().to_vec())
+    }
+
+    /// The joint torques (N m for R joints, N for P joints) giving the base acceleration `a` =
+    /// (ax, ay) = (xdd0, ydd0 + g0) at joints (q, qd) with the chain at (theta, theta_dot).
+    fn torques(
+        &mut self,
+        q: Vec<f64>,
+        qd: Vec<f64>,
+        theta: Vec<f64>,
+        theta_dot: Vec<f64>,
+        a: Vec<f64>,
+    ) -> PyResult<[f64; 2]> {
+        let (q, qd, a) = (fixed2("q", &q)?, fixed2("qd", &qd)?, fixed2("a", &a)?);
+        guard(|| self.dynamics.torques(q, qd, &theta, &theta_dot, a).map_err(to_py))
+    }
+
+    /// The MuJoCo model (MJCF text) of the robot, every passive hinge moved `hinge_offset` m
+    /// along its link from the centre of percussion.
+    #[pyo3(signature = (hinge_offset = 0.0))]
+    fn mjcf(&self, hinge_offset: f64) -> PyResult<String> {
+        Ok(self.description(hinge_offset)?.mjcf())
+    }
+
+    /// The robot as URDF text (see `mjcf`).
+    #[pyo3(signature = (hinge_offset = 0.0))]
+    fn urdf(&self, hinge_offset: f64) -> PyResult<String> {
+        Ok(self.description(hinge_offset)?.urdf())
+    }
+}
+
+impl WholeRobot {
+    fn description(&self, hinge_offset: f64) -> PyResult<Description<'_>> {
+        let arm = self.arm.as_ref().ok_or_else(|| {
+            input("the exported robot needs the arm's masses: give robot.base.joint1.mass and robot.base.joint2.mass (with com and inertia for a revolute joint)")
+        })?;
+        if !hinge_offset.is_finite() {
+            return Err(input(format!("hinge_offset must be finite, got {hinge_offset}")));
+        }
+        Ok(Description {
+            name: &self.sc.name,
+            robot: &self.sc.robot,
+            base: &self.sc.base,
+            arm,
+            joint_limits: self.sc.joint_limits,
+            torque_limits: None,
+            hinge_offset,
+        })
+    }
+}
