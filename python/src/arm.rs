@@ -27,7 +27,7 @@ impl WholeRobot {
     /// without them the arm is massless).
     #[new]
     fn new(scenario: PyRef<'_, Scenario>) -> PyResult<WholeRobot> {
-        let sc = scenario.inner().clone();
+        let sc = scenario.parts().0.clone();
         let dynamics = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot)).map_err(to_py)?;
         Ok(WholeRobot {
             dynamics,

@@ -31,9 +31,9 @@ fn parse(py: Python<'_>, file: String, text: String) -> PyResult<Scenario> {
 }
 
 impl Scenario {
-    /// The validated scenario.
-    pub(crate) fn inner(&self) -> &runtime::app::Scenario {
-        &self.sc
+    /// The parsed scenario and the file name its errors name (for `xynr.sweep`).
+    pub(crate) fn parts(&self) -> (&runtime::app::Scenario, &str) {
+        (&self.sc, &self.file)
     }
 }
 
@@ -170,6 +170,13 @@ impl Scenario {
     #[pyo3(signature = (quick = true, seed = 1, threads = 0))]
     fn robust(&self, py: Python<'_>, quick: bool, seed: u64, threads: usize) -> PyResult<Robust> {
         robust(py, &self.sc, quick, seed, threads)
+    }
+
+    /// Pickles by the TOML text and the file name (executors send scenarios to other processes).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+        let me = slf.get();
+        let make = slf.get_type().getattr("from_toml")?;
+        Ok((make, (me.sc.source.clone(), me.file.clone())))
     }
 
     fn __repr__(&self) -> String {

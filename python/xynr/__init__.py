@@ -24,6 +24,7 @@ from ._xynr import (
     XynrError,
 )
 from ._flatsys import flatsys
+from ._sweep import SweepTable, sweep, sweep_csv
 
 __all__ = [
     "SHIPPED",
@@ -40,7 +41,10 @@ __all__ = [
     "Run",
     "Scenario",
     "SingularityError",
+    "SweepTable",
     "WholeRobot",
     "XynrError",
     "flatsys",
+    "sweep",
+    "sweep_csv",
 ]
