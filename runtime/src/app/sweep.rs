@@ -265,8 +265,11 @@ impl Sweep {
             s.push('=');
             s.push_str(&v.values.iter().map(value_text).collect::<Vec<_>>().join(";"));
         }
+        // the robustness settings count only when the points are scored
         let o = &self.options;
-        s.push_str(&format!("\0robust={} quick={} seed={}", o.robust, o.quick, o.seed));
+        if o.robust {
+            s.push_str(&format!("\0robust quick={} seed={}", o.quick, o.seed));
+        }
         format!("{:016x}", fnv1a(s.as_bytes()))
     }
 

@@ -222,9 +222,10 @@ fn write_outputs(out: &Path, name: &str, text: &str, command: &str) -> Result<()
     }
     let counts: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
     eprintln!(
-        "wrote {} ({} points: {}), the figure in {}/{entry}/ and {}",
+        "wrote {} ({} point{}: {}), the figure in {}/{entry}/ and {}",
         out.join(&csv_name).display(),
         table.rows.len(),
+        if table.rows.len() == 1 { "" } else { "s" },
         if counts.is_empty() {
             "none in this shard".to_string()
         } else {
