@@ -183,7 +183,9 @@ def test_paper_page(browser, paper_out, shots, name):
         r = p.state()["runs"][0]
         row = rows[r["row"]]
         assert row[0] == r["t"], (target, row[0], r["t"])
-        frame_dt = frame_dt or (rows[6][0] - rows[0][0])
+        # frames are every k-th row, k the smallest stride giving at most 2000 (docs/figures.md)
+        stride = -(-len(rows) // 1999)
+        frame_dt = frame_dt or (rows[stride][0] - rows[0][0])
         assert abs(r["t"] - target) <= frame_dt / 2 + 1e-12, (target, r["t"])
         cfg = r["config"]
         assert [cfg["x0"], cfg["y0"], cfg["q1"], cfg["q2"]] == [row[col[c]] for c in ("x0", "y0", "q1", "q2")]
