@@ -39,6 +39,7 @@ use runtime::maps::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatO
 use runtime::maps::{select, shipped, Impl};
 use runtime::model::ChainPlant;
 use runtime::model::{cartesian_force, joint_torques, CartesianForce};
+use runtime::model::{ArmDynamics, ArmInertia, ArmLink};
 use runtime::model::{Base, BaseKind, Elbow};
 use runtime::plan::Plan;
 use runtime::sim::gains_from_poles;
@@ -1207,6 +1208,65 @@ proptest! {
         ok_or_err(cartesian_force(&plant, bm, &th, &thd, a), |f| check("cartesian_force", &f))?;
         if let Ok(base) = Base::with_origin(kind, origin) {
             ok_or_err(joint_torques(&base, q, f), |t| check("joint_torques", &t))?;
+        }
+    }
+}
+
+// ================================================================== arm dynamics
+
+/// An arm link's centre of mass: on a short link often, anything finite otherwise.
+fn arm_com() -> BoxedStrategy<f64> {
+    prop_oneof![finite(), 0.0f64..1.0].boxed()
+}
+
+proptest! {
+    #![proptest_config(cfg(2000))]
+
+    #[test]
+    fn arm_dynamics_any(
+        (links, th, thd) in (1usize..=4).prop_flat_map(|n| (links(n), mostly_sane(n, -3.0, 3.0), mostly_sane(n, -2.0, 2.0))),
+        g0 in gravity(),
+        a in pair(finite()),
+        arm in ((positive(), arm_com(), positive()), (positive(), arm_com(), positive())),
+        (kind, origin, q, qd, _qdd, p, pd, _pdd, prev) in base_case(),
+    ) {
+        let Some(robot) = build_robot(links, g0) else { return Ok(()) };
+        let Ok(base) = Base::with_origin(kind, origin) else { return Ok(()) };
+        let revolute = match kind {
+            BaseKind::RR { .. } => [true, true],
+            BaseKind::RP => [true, false],
+            BaseKind::PR { .. } => [false, true],
+            BaseKind::PP => [false, false],
+        };
+        let arm = [arm.0, arm.1];
+        let arm_links = [0, 1].map(|j| {
+            let (mass, com, inertia) = arm[j];
+            if revolute[j] { ArmLink::Revolute { mass, com, inertia } } else { ArmLink::Prismatic { mass } }
+        });
+        let inertia = match ArmInertia::new(kind, arm_links) {
+            Ok(i) => Some(i),
+            Err(e) => {
+                check_err(&e)?;
+                None
+            }
+        };
+        let n = robot.n();
+        let state_q: Vec<f64> = p.iter().chain(&th).copied().collect();
+        let state_qd: Vec<f64> = pd.iter().chain(&thd).copied().collect();
+        for arm in [None, inertia] {
+            let mut d = ArmDynamics::new(base, arm, ChainPlant::from_robot(&robot)).unwrap();
+            prop_assert_eq!(d.plant().n(), n);
+            ok_or_err(d.torques(q, qd, &th, &thd, a), |t| check("ArmDynamics::torques", &t))?;
+            ok_or_err(d.static_torques(q, &th), |t| check("ArmDynamics::static_torques", &t))?;
+            ok_or_err(d.mass_matrix(q, &th), |m| check("ArmDynamics::mass_matrix", m.as_slice()))?;
+            ok_or_err(d.bias(q, qd, &th, &thd), |b| check("ArmDynamics::bias", b.as_slice()))?;
+            ok_or_err(d.torques_at(&state_q, &state_qd, a, prev), |(q, t)| {
+                check("ArmDynamics::torques_at joints", &q)?;
+                check("ArmDynamics::torques_at", &t)
+            })?;
+            // wrong lengths are errors, not panics
+            prop_assert!(d.torques(q, qd, &th[1..], &thd, a).is_err());
+            prop_assert!(d.torques_at(&state_q[1..], &state_qd, a, prev).is_err());
         }
     }
 }
