@@ -265,8 +265,11 @@ impl Sweep {
             s.push('=');
             s.push_str(&v.values.iter().map(value_text).collect::<Vec<_>>().join(";"));
         }
+        // the robustness settings count only when the points are scored
         let o = &self.options;
-        s.push_str(&format!("\0robust={} quick={} seed={}", o.robust, o.quick, o.seed));
+        if o.robust {
+            s.push_str(&format!("\0robust quick={} seed={}", o.quick, o.seed));
+        }
         format!("{:016x}", fnv1a(s.as_bytes()))
     }
 
@@ -409,7 +412,6 @@ impl Row {
 /// Checks, plans, runs (and with `robust`, scores) one scenario into `row`.
 fn run_scenario(file: &str, text: &str, options: &Options, row: &mut Outcome) -> Result<()> {
     let sc = Scenario::parse(file, text)?;
-    rb::validate(&sc)?;
     // with --robust, planned once for the run and the trials (prepare also refuses RK4)
     let resolved = if options.robust {
         rb::prepare(&sc)?
@@ -435,7 +437,7 @@ fn run_scenario(file: &str, text: &str, options: &Options, row: &mut Outcome) ->
         row.error = h;
     }
     if options.robust {
-        let spec = rb::Spec::for_scenario(&sc, options.quick)?;
+        let spec = rb::Spec::for_scenario(&sc, options.quick);
         let trials = rb::trials(&sc, &spec, options.seed);
         let outcomes = rb::sweep(&resolved, &spec, &trials, 1, &|| {})?;
         row.outputs[7] = rb::overall(&rb::scores(&outcomes));
