@@ -71,3 +71,15 @@ def test_bad_vary_is_refused_by_name(tmp_path):
             assert words in str(e), (vary, str(e))
         else:
             raise AssertionError(f"{vary} was accepted")
+
+
+def test_replace_takes_the_sweeps_paths(tmp_path):
+    # Scenario.replace and --vary share one path syntax, indices included
+    sc = xynr.Scenario.from_file(str(short_scenario(tmp_path)))
+    assert "rod = 1.25" in sc.replace({"robot.passive[1].rod": 1.25}).to_toml()
+    try:
+        sc.replace({"robot.passive[7].rod": 1.0})
+    except xynr.InputError as e:
+        assert "robot.passive has 2 elements, so there is no [7]" in str(e)
+    else:
+        raise AssertionError("an index past the links was accepted")
