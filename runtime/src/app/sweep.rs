@@ -186,6 +186,10 @@ impl Sweep {
             if values.is_empty() {
                 bail!("--vary {key}={spec}: SPEC gives no values");
             }
+            // as the field's kind (2:4:3 for an integer field is 2, 3, 4), so the table shows
+            // the values the points' scenarios hold
+            let old = fields::get(&table, &field).map_err(|e| anyhow!("--vary {key}={spec}: {e}"))?;
+            let values = values.into_iter().map(|v| fields::adapt(v, old)).collect();
             out.push(Vary { field, spec, values });
         }
         let points = out.iter().try_fold(1usize, |p, v| p.checked_mul(v.values.len()));
@@ -661,6 +665,28 @@ mod tests {
             let e = spec_values(bad).unwrap_err();
             assert!(e.contains(why), "{bad}: {e}");
         }
+    }
+
+    #[test]
+    fn values_take_the_kind_of_the_field() {
+        let text = include_str!("../../../scenarios/gravity-optimised.toml");
+        let o = Options {
+            robust: false,
+            quick: false,
+            seed: 1,
+        };
+        let vary = ["plan.optimize.extra=2:4:3".to_string(), "duration=[8, 9.5]".to_string()];
+        let sw = Sweep::new("g.toml", text, &vary, o, 100).unwrap();
+        assert_eq!(sw.len(), 6);
+        assert_eq!(sw.vary[0].values, [2, 3, 4].map(Value::Integer));
+        assert_eq!(sw.vary[1].field, "plan.duration");
+        assert_eq!(sw.vary[1].values, [8.0, 9.5].map(Value::Float));
+        // the first field slowest
+        assert_eq!(sw.point(1), [&Value::Integer(2), &Value::Float(9.5)]);
+        assert_eq!(sw.shard(2, 4), [1, 5]);
+        assert!(sw.point_text(5).unwrap().contains("extra = 4"));
+        let e = Sweep::new("g.toml", text, &[vary[0].clone(), vary[0].clone()], o, 100).unwrap_err();
+        assert!(e.to_string().contains("already varied"), "{e}");
     }
 
     #[test]
