@@ -20,6 +20,7 @@ from ._xynr import (
     Run,
     Scenario,
     SingularityError,
+    WholeRobot,
     XynrError,
 )
 from ._flatsys import flatsys
@@ -41,6 +42,7 @@ __all__ = [
     "Scenario",
     "SingularityError",
     "SweepTable",
+    "WholeRobot",
     "XynrError",
     "flatsys",
     "sweep",

@@ -75,6 +75,9 @@ class Check:
     shortest: Optional[Dict[str, Any]]
     rounding_floor: Optional[Dict[str, Any]]
     rounding_floor_error: Optional[str]
+    poles: Optional[List[float]]
+    cp_tol: Optional[float]
+    auto: List[str]
 
 class Plan:
     """A feasible rest-to-rest plan of CP_n."""
@@ -88,7 +91,24 @@ class Plan:
     @property
     def sigma(self) -> List[float]: ...
     def sample(self, t: ArrayLike) -> Dict[str, Array]:
-        """Times -> dict: t, cp, q, qd, a, zeta, lrap, force."""
+        """Times -> dict: t, cp, q, qd, a, zeta, lrap, force, tau."""
+
+class WholeRobot:
+    """A scenario's whole robot (arm with its inertia and passive chain), coordinates
+    (q1, q2, theta_1..theta_n)."""
+
+    def __init__(self, scenario: Scenario) -> None: ...
+    @property
+    def n(self) -> int: ...
+    @property
+    def has_arm_masses(self) -> bool: ...
+    def mass_matrix(self, q: ArrayLike, theta: ArrayLike) -> Array: ...
+    def bias(self, q: ArrayLike, qd: ArrayLike, theta: ArrayLike, theta_dot: ArrayLike) -> Array: ...
+    def torques(
+        self, q: ArrayLike, qd: ArrayLike, theta: ArrayLike, theta_dot: ArrayLike, a: ArrayLike
+    ) -> Tuple[float, float]: ...
+    def mjcf(self, hinge_offset: float = 0.0) -> str: ...
+    def urdf(self, hinge_offset: float = 0.0) -> str: ...
 
 class Run:
     """A closed-loop run on the independent plant."""
@@ -153,7 +173,7 @@ class Scenario:
     @property
     def duration(self) -> Optional[float]: ...
     @property
-    def poles(self) -> List[float]: ...
+    def poles(self) -> Optional[List[float]]: ...
     @property
     def dt(self) -> float: ...
     @property

@@ -26,6 +26,7 @@ pub(crate) mod run;
 pub(crate) mod scenario;
 pub(crate) mod scenario_arm;
 pub(crate) mod scenario_optimize;
+pub mod scenario_robust;
 #[cfg(feature = "cli")]
 pub mod sweep;
 
@@ -34,4 +35,4 @@ pub use command::staged::remove_on_interrupt;
 pub use resolve::{resolve, resolve_with, Optimization, OptimizedShortest, Resolved, Tracking};
 #[cfg(feature = "cli")]
 pub use run::{csv_header, output_name, run, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE};
-pub use scenario::{PlanDuration, Scenario};
+pub use scenario::{CpTol, Integrator, PlanDuration, Poles, Scenario};
