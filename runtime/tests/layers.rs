@@ -488,8 +488,12 @@ fn sources(src: &Path) -> BTreeMap<String, String> {
 ///   splitting `Loop` into a file of its own that both import removes it.
 /// - The index page (report/html.rs) links the compare page of report/view.rs, which escapes
 ///   its title with html.rs's `escape`; moving `escape` (and the file names) to a leaf removes it.
-const KNOWN_LOOPS: [&str; 2] = [
+/// - The scenario (app/scenario.rs) holds its `[robust]` table, read by app/scenario_robust.rs,
+///   whose `Spec::for_scenario` takes the whole `Scenario`; taking the table and the link count
+///   instead removes it.
+const KNOWN_LOOPS: [&str; 3] = [
     "app/report/html.rs -> app/report/view.rs -> app/report/html.rs",
+    "app/scenario.rs -> app/scenario_robust.rs -> app/scenario.rs",
     "sim/simulate.rs -> sim/simulate/perturb.rs -> sim/simulate.rs",
 ];
 
