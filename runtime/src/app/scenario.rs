@@ -285,7 +285,7 @@ pub(crate) fn check_grid(duration: f64, dt: f64) -> Result<()> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Poles {
     /// `"auto"` (the default): [`crate::app::resolve`] chooses a uniform pole for the plan
-    /// ([`crate::sim::auto`]); [`crate::app::Tracking::poles`] holds it.
+    /// (`crate::sim::auto`); [`crate::app::Tracking::poles`] holds it.
     Auto,
     /// One pole for all 2n + 2, or exactly 2n + 2; each strictly negative.
     Given(Vec<f64>),
@@ -304,7 +304,7 @@ impl Poles {
 /// `sim.cp_tol` as written: the adaptive method's error control on the CP.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CpTol {
-    /// `"auto"` (the default): chosen with the poles when resolving ([`crate::sim::auto`]).
+    /// `"auto"` (the default): chosen with the poles when resolving (`crate::sim::auto`).
     Auto,
     /// `0`: off.
     Off,
