@@ -62,7 +62,9 @@ pub fn check(py: Python<'_>, sc: &Scenario) -> PyResult<Check> {
             }
             // the plan's own failures are the answer; anything else is bad input
             Err(
-                e @ (E::Plan(PlanError::PlanSingular { .. } | PlanError::LimitViolated { .. })
+                e @ (E::Plan(
+                    PlanError::PlanSingular { .. } | PlanError::LimitViolated { .. } | PlanError::RangeViolated { .. },
+                )
                 | E::Map(MapError::LrapSingular { .. } | MapError::OrthogonalLinks { .. })),
             ) => Ok(Err(e.to_string())),
             Err(e) => Err(to_py(e)),

@@ -142,6 +142,22 @@ pub enum PlanError {
         bound: f64,
         relation: &'static str,
     },
+
+    /// The nominal plan takes a joint outside its range (`robot.base.limits[j]`): where it
+    /// first leaves it, and how far it goes.
+    #[error(
+        "plan leaves {field} = [{min}, {max}]: {joint} leaves the range at t = {first:.6} s and reaches {value:.6} at t = {time:.6} s; \
+         widen {field}, or change the plan (its start, goal, via points or duration) so that the base stays where both joints are in range"
+    )]
+    RangeViolated {
+        field: String,
+        joint: String,
+        min: f64,
+        max: f64,
+        first: f64,
+        time: f64,
+        value: f64,
+    },
 }
 
 /// An integrator or the closed loop failed, or the closed loop stopped near a singularity.

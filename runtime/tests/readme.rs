@@ -11,6 +11,14 @@
 //! still equal the committed ones after the codegen commands.
 //! (`cargo test --workspace` itself is what runs this file, and `cargo build -p generated
 //! --no-default-features` is a line of .ci/run, so neither is re-run.)
+//!
+//! The quoted outputs are kept true the same way: every ```text block must follow a comment
+//! `<!-- output: ARGS -->` naming the `xynr` command whose output it shows (`ARGS` as after
+//! `cargo run --release -p runtime --`; `| replace "A" "B"` clauses run it on a copy of its
+//! scenario with A replaced by B; `file PATH` quotes a file the commands before it wrote). The
+//! commands run in order, in a temporary folder holding a copy of scenarios/, with this test
+//! build's `xynr` (optimised like the release one), stdout and stderr together; the block must
+//! appear in what the command printed, with wall-clock timings masked.
 
 use std::fs;
 use std::path::Path;
@@ -77,6 +85,7 @@ fn commands(text: &str) -> Vec<String> {
             in_sh = t == "```sh";
             continue;
         }
+
         if in_sh && (t.starts_with("cargo run") || t.starts_with("cp ") || t.starts_with("cc ") || t.starts_with("./"))
         {
             let cmd = t.split(" #").next().unwrap().trim().to_string();
@@ -84,6 +93,159 @@ fn commands(text: &str) -> Vec<String> {
         }
     }
     cmds
+}
+
+/// One quoted output: the document, the line of its ```text block, the marker's words and the
+/// block's text.
+struct Quoted {
+    doc: String,
+    line: usize,
+    marker: String,
+    text: String,
+}
+
+/// The ```text blocks of a document with the `<!-- output: ... -->` marker before each (the last
+/// non-blank line above the block); a block without one is an error naming it.
+fn quoted_outputs(doc: &str, text: &str) -> Vec<Quoted> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut found = Vec::new();
+    let mut i = 0;
+    while i < lines.len() {
+        if lines[i].trim() != "```text" {
+            i += 1;
+            continue;
+        }
+        let above = lines[..i]
+            .iter()
+            .rev()
+            .find(|l| !l.trim().is_empty())
+            .map_or("", |l| l.trim());
+        let marker = above
+            .strip_prefix("<!-- output:")
+            .and_then(|m| m.strip_suffix("-->"))
+            .unwrap_or_else(|| {
+                panic!(
+                    "{doc}:{}: a ```text block must follow `<!-- output: ARGS -->`, the xynr command whose output it quotes",
+                    i + 1
+                )
+            })
+            .trim()
+            .to_string();
+        let len = lines[i + 1..].iter().position(|l| l.trim() == "```").unwrap();
+        found.push(Quoted {
+            doc: doc.to_string(),
+            line: i + 1,
+            marker,
+            text: lines[i + 1..i + 1 + len].join("\n"),
+        });
+        i += len + 2;
+    }
+    found
+}
+
+/// Wall-clock timings masked: the number in "in 0.06 s" and "round(s), 0.037 s".
+fn mask_timings(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    'scan: while !rest.is_empty() {
+        for prefix in ["in ", "round(s), "] {
+            if let Some(after) = rest.strip_prefix(prefix) {
+                let digits = after
+                    .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+                    .unwrap_or(after.len());
+                if digits > 0 && after[digits..].starts_with(" s") {
+                    out.push_str(prefix);
+                    out.push_str("<time>");
+                    rest = &after[digits..];
+                    continue 'scan;
+                }
+            }
+        }
+        let c = rest.chars().next().unwrap();
+        out.push(c);
+        rest = &rest[c.len_utf8()..];
+    }
+    out
+}
+
+/// The marker's command split into words, each `"..."` one word (with `\n` a line break).
+fn words(marker: &str) -> Vec<String> {
+    let mut v = Vec::new();
+    let mut chars = marker.chars().peekable();
+    while let Some(&c) = chars.peek() {
+        if c == ' ' {
+            chars.next();
+        } else if c == '"' {
+            chars.next();
+            let mut w = String::new();
+            while let Some(c) = chars.next() {
+                match c {
+                    '"' => break,
+                    '\\' if chars.peek() == Some(&'n') => {
+                        chars.next();
+                        w.push('\n');
+                    }
+                    c => w.push(c),
+                }
+            }
+            v.push(w);
+        } else {
+            let mut w = String::new();
+            while let Some(&c) = chars.peek() {
+                if c == ' ' {
+                    break;
+                }
+                w.push(c);
+                chars.next();
+            }
+            v.push(w);
+        }
+    }
+    v
+}
+
+/// What the marker's command prints (stdout and stderr in the order written), run in `dir` with
+/// the release binary `xynr`; or the file it names.
+fn marked_output(marker: &str, xynr: &Path, dir: &Path, k: usize) -> String {
+    let w = words(marker);
+    if w[0] == "file" {
+        return fs::read_to_string(dir.join(&w[1])).unwrap_or_else(|e| panic!("{}: {e}", w[1]));
+    }
+    let split = w.iter().position(|x| x == "|").unwrap_or(w.len());
+    let mut args = w[..split].to_vec();
+    let mut edits = w[split..].chunks(4);
+    let mut edited = None;
+    for e in edits.by_ref() {
+        assert!(
+            e.len() == 4 && e[0] == "|" && e[1] == "replace",
+            "bad edit in {marker:?}"
+        );
+        let file = args
+            .iter()
+            .position(|a| a.ends_with(".toml"))
+            .expect("a scenario to edit");
+        let text = edited
+            .take()
+            .unwrap_or_else(|| fs::read_to_string(dir.join(&args[file])).unwrap());
+        assert!(text.contains(&e[2]), "{marker:?}: {:?} is not in {}", e[2], args[file]);
+        edited = Some(text.replace(&e[2], &e[3]));
+    }
+    if let Some(text) = edited {
+        let file = args.iter().position(|a| a.ends_with(".toml")).unwrap();
+        let copy = format!("quoted-{k}.toml");
+        fs::write(dir.join(&copy), text).unwrap();
+        args[file] = copy;
+    }
+    let log = dir.join(format!("quoted-{k}.log"));
+    let f = fs::File::create(&log).unwrap();
+    Command::new(xynr)
+        .args(&args)
+        .current_dir(dir)
+        .stdout(f.try_clone().unwrap())
+        .stderr(f)
+        .status()
+        .unwrap();
+    fs::read_to_string(&log).unwrap()
 }
 
 /// Every document's commands in order, each distinct command once (where it first appears).
@@ -226,6 +388,7 @@ fn every_documented_command_runs() {
         cc.is_none() || ran_c >= 2,
         "the cc and ./example lines of {c_doc} were not found"
     );
+
     // The documented codegen commands rewrote generated/src/ and generated/c/ in the copy: byte for
     // byte the committed files.
     for dir in ["generated/src", "generated/c"] {
@@ -242,4 +405,57 @@ fn every_documented_command_runs() {
         }
     }
     let _ = fs::remove_dir_all(&copy);
+}
+
+#[test]
+fn every_quoted_output_is_what_its_command_prints() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").canonicalize().unwrap();
+    let docs = documents(&root);
+    let quoted: Vec<Quoted> = docs
+        .iter()
+        .flat_map(|(name, text)| quoted_outputs(name, text))
+        .collect();
+    assert!(quoted.len() >= 10, "found only {} quoted outputs", quoted.len());
+    let dir = tempfile::tempdir().unwrap();
+    copy_tree(&root.join("scenarios"), &dir.path().join("scenarios"));
+    let xynr = Path::new(env!("CARGO_BIN_EXE_xynr"));
+    let mut stale = Vec::new();
+    for (k, q) in quoted.iter().enumerate() {
+        let started = std::time::Instant::now();
+        let got = marked_output(&q.marker, xynr, dir.path(), k);
+        if !mask_timings(&got).contains(&mask_timings(&q.text)) {
+            stale.push(format!(
+                "{}:{}: the block is not what `xynr {}` prints, which is:\n{got}",
+                q.doc, q.line, q.marker
+            ));
+        }
+        println!(
+            "{:7.1} s  {}: xynr {}",
+            started.elapsed().as_secs_f64(),
+            q.doc,
+            q.marker
+        );
+    }
+    assert!(stale.is_empty(), "{}", stale.join("\n\n"));
+}
+
+/// A heading typed inside a ```sh block renders as one of its commands' comments and drops out
+/// of the page's outline.
+#[test]
+fn no_heading_sits_inside_a_shell_block() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").canonicalize().unwrap();
+    for (name, text) in documents(&root) {
+        let mut in_sh = false;
+        for (k, line) in text.lines().enumerate() {
+            if line.trim().starts_with("```") {
+                in_sh = line.trim() == "```sh";
+            } else {
+                assert!(
+                    !(in_sh && line.starts_with("## ")),
+                    "{name}:{}: a heading inside a ```sh block: {line:?}",
+                    k + 1
+                );
+            }
+        }
+    }
 }

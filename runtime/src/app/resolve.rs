@@ -8,7 +8,7 @@
 //! chosen from the plan (such as poles picked for it) goes in [`tracking`].
 
 use crate::app::scenario::{check_grid, PlanDuration, Scenario};
-use crate::error::Result;
+use crate::error::{InputError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
 use crate::plan::limits::{plan_and_check, shortest_duration, LimitCheck, Shortest, Usage};
@@ -113,7 +113,23 @@ pub fn resolve(sc: &Scenario) -> Result<Resolved> {
 pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Result<Resolved> {
     let mut maps = Generic::new(&sc.robot)?;
     let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
-    let (duration, shortest) = duration(sc, &mut maps, &mut check)?;
+    let optimizing = sc.optimize.is_some_and(|o| o.extra > 0);
+    let mut minimal_failure = None;
+    let (duration, shortest) = match duration(sc, &mut maps, &mut check) {
+        Ok(found) => found,
+        // no minimal plan meets the limits: the optimiser's family may, so its search starts at
+        // max_duration; the minimal plan's failure goes into the error if the family fails too
+        Err(e) => match (&sc.duration, &e) {
+            (PlanDuration::Shortest { max }, XynrError::Input(InputError::InvalidParameter { field, .. }))
+                if optimizing && field == "plan.max_duration" =>
+            {
+                let max = *max;
+                minimal_failure = Some(e);
+                (max, None)
+            }
+            _ => return Err(e),
+        },
+    };
     check_grid(duration, sc.dt)?;
     let (plan, feasibility, usage, optimization) = match sc.optimize.filter(|o| o.extra > 0) {
         None => {
@@ -122,7 +138,18 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
             (plan, feasibility, usage, None)
         }
         Some(spec) => {
-            let (plan, o) = optimized(sc, &mut maps, &spec, duration, shortest.as_ref(), progress)?;
+            let search_from = match (&shortest, &minimal_failure) {
+                (Some(s), _) => Some(s.duration),
+                (None, Some(_)) => Some(duration),
+                (None, None) => None,
+            };
+            let (plan, o) =
+                optimized(sc, &mut maps, &spec, duration, search_from, progress).map_err(
+                    |e| match minimal_failure {
+                        Some(m) => past_the_minimal(duration, m, e),
+                        None => e,
+                    },
+                )?;
             check_grid(plan.duration(), sc.dt)?;
             let feasibility = plan.check_feasible(&mut maps)?;
             (plan, feasibility, o.stats.usage.clone(), Some(o))
@@ -144,18 +171,31 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
     })
 }
 
+/// The error when neither the minimal plans up to `max` s nor the optimiser's family at `max` s
+/// meet the limits: what was tried, both ways.
+fn past_the_minimal(max: f64, minimal: XynrError, optimised: XynrError) -> XynrError {
+    InputError::InvalidParameter {
+        field: "plan.max_duration".into(),
+        message: format!(
+            "no duration up to {max} s meets every limit: the minimal plans fail at every duration the search tried ({minimal}), and the optimiser's family fails at {max} s ({optimised}); raise max_duration, relax [plan.limits] or raise plan.optimize.extra"
+        ),
+    }
+    .into()
+}
+
 /// The optimisation stage: the plan of `spec` over `duration`, or with `duration = "shortest"`
-/// the time-optimal one, searched down from the minimal plan's T* (`minimal_shortest`). The
-/// optimiser returns only plans that pass the continuous limit check.
+/// the time-optimal one, searched down from `search_from`: the minimal plan's T*, or
+/// max_duration when no minimal plan meets the limits. The optimiser returns only plans that
+/// pass the continuous limit check.
 fn optimized(
     sc: &Scenario,
     maps: &mut Generic,
     spec: &OptimizeSpec,
     duration: f64,
-    minimal_shortest: Option<&Shortest>,
+    search_from: Option<f64>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, Optimization)> {
-    let (o, shortest) = match minimal_shortest {
+    let (o, shortest) = match search_from {
         None => {
             let minimal = Plan::with_vias(maps, &sc.start, &sc.goal, duration, &sc.vias)?;
             let o = optimize(&sc.robot, &sc.base, maps, &minimal, &sc.plan_limits, spec, progress)?;
@@ -171,7 +211,7 @@ fn optimized(
                 &sc.vias,
                 &sc.plan_limits,
                 spec,
-                s.duration,
+                s,
                 progress,
             )?;
             let search = OptimizedShortest {

@@ -223,6 +223,36 @@ pub(crate) const CSV_LIMIT_BYTES: f64 = 1e9;
 /// Bytes per CSV field as written (`{:?}` of an f64 and its comma): 19.2 on the paper's runs.
 const BYTES_PER_FIELD: f64 = 20.0;
 
+/// Where the CSV's rows fall: at t = k·h for the step h = T/N, N = round(T/dt) (the closed
+/// loop's output grid, which ends exactly at T), every `csv_every`-th of them and T. This is a
+/// multiple of dt only when T is one; `xynr check` says which. Returns (h, N).
+pub(crate) fn row_grid(resolved: &Resolved) -> (f64, u64) {
+    let steps = (resolved.duration() / resolved.scenario.dt).round().max(1.0);
+    (resolved.duration() / steps, steps as u64)
+}
+
+/// Where the rows fall, for `xynr check`: "rows at t = k * h s" and, when h is not sim.dt (T is
+/// no multiple of it, as a shortest duration T* rarely is), why.
+pub(crate) fn rows_text(resolved: &Resolved) -> String {
+    let sc = &resolved.scenario;
+    let (h, steps) = row_grid(resolved);
+    let k = if sc.csv_every > 1 {
+        format!("{} * k", sc.csv_every)
+    } else {
+        "k".to_string()
+    };
+    // T/N and dt alike to rounding: T is a multiple of dt
+    if (h - sc.dt).abs() <= 1e-12 * sc.dt {
+        format!("rows at t = {k} * sim.dt = {k} * {h} s and t = T")
+    } else {
+        format!(
+            "rows at t = {k} * {h:e} s and t = T: T = {} s is not a multiple of sim.dt = {}, so the {steps} steps are T/{steps} long",
+            resolved.duration(),
+            sc.dt
+        )
+    }
+}
+
 /// The rows a run of `resolved` writes when it finishes: every `sim.csv_every`-th step and the last.
 pub(crate) fn csv_rows(resolved: &Resolved) -> u64 {
     let sc = &resolved.scenario;

@@ -156,6 +156,8 @@ fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
         joint_accel: two("joint_accel", r.joint_accel)?,
         force: one("force", r.force)?,
         zeta_margin: one("zeta_margin", r.zeta_margin)?,
+        // robot.base.limits, set once the robot is read
+        joint_range: None,
     })
 }
 
@@ -282,7 +284,7 @@ pub struct Scenario {
     pub base: Base,
     /// `plan.duration` as written: seconds, or the shortest search's upper end.
     pub duration: PlanDuration,
-    /// `[plan.limits]`, checked along the whole plan.
+    /// `[plan.limits]` and the joints' ranges (`robot.base.limits`), checked along the whole plan.
     pub plan_limits: Limits,
     /// `[[plan.via]]` points the plan passes through.
     pub vias: Vec<Via>,
@@ -504,8 +506,39 @@ pub(crate) fn check_name(name: &str) -> Result<()> {
     if !plain || name.contains(['/', '\\']) || name.starts_with('.') {
         return Err(invalid("name", format!("{name:?} cannot name a file in the output directory: use letters, digits, '-' or '_' (no path separators, no leading '.')")));
     }
+    // the suffixes xynr adds to a name for other outputs of the same scenario: a name that
+    // already ends in one would share its files with another scenario's sweep or stopped run
+    let lower = name.to_lowercase();
+    if let Some(suffix) = RESERVED_SUFFIXES.iter().find(|x| lower.ends_with(*x)) {
+        return Err(invalid(
+            "name",
+            format!(
+                "{name:?} ends in {suffix:?}, the suffix xynr gives the outputs of {}; choose a name without it",
+                if *suffix == "-robust" {
+                    "`xynr robust NAME`"
+                } else {
+                    "a stopped run of NAME"
+                }
+            ),
+        ));
+    }
+    if name.len() > MAX_NAME_BYTES {
+        return Err(invalid(
+            "name",
+            format!("is {} bytes long; at most {MAX_NAME_BYTES} bytes, so that every file named after it (such as the staged .NAME-robust.csv.XXXXXX.partial or xynr_plan_NAME.h) stays within the 255 bytes a file name may have", name.len()),
+        ));
+    }
     Ok(())
 }
+
+/// The suffixes other outputs of a scenario add to its name: `NAME-robust.csv` and
+/// `NAME-robust/` (`xynr robust`), `NAME.stopped.csv` and `NAME.stopped/` (a stopped run).
+pub(crate) const RESERVED_SUFFIXES: [&str; 2] = ["-robust", ".stopped"];
+
+/// The longest scenario name (bytes): 255, the longest file name of common file systems, less
+/// the longest addition xynr makes to it (29 bytes: the staged export `.xynr_plan_NAME.rs.XXXXXX.partial`),
+/// with room to spare.
+pub(crate) const MAX_NAME_BYTES: usize = 200;
 
 /// Slowest pole accepted (1/s): a time constant of a million seconds.
 const MIN_POLE_SPEED: f64 = 1e-6;
@@ -811,7 +844,10 @@ impl Scenario {
             base,
             joint_limits,
             duration,
-            plan_limits,
+            plan_limits: Limits {
+                joint_range: joint_limits,
+                ..plan_limits
+            },
             vias,
             optimize,
             start,

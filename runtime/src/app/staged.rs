@@ -280,7 +280,13 @@ pub fn remove_on_interrupt() -> Result<()> {
                         let _ = fs::remove_file(p);
                     }
                 }
-                eprintln!("interrupted: removed the unfinished outputs; earlier outputs are as they were");
+                // a command that had staged nothing (`check`, or a run still planning) says so
+                // rather than claim a cleanup
+                if list.is_empty() {
+                    eprintln!("interrupted: no output had been started; earlier outputs are as they were");
+                } else {
+                    eprintln!("interrupted: removed the unfinished outputs; earlier outputs are as they were");
+                }
                 std::process::exit(128 + sig);
             }
         })

@@ -276,6 +276,12 @@ impl Base {
     /// derivative part is J⁻¹ times p's, exact because a dual number's derivative part enters
     /// linearly. Unreachable points and singular Jacobians are errors, as in [`Base::inverse_jet`].
     pub fn joint_rates_of<T: DualNum<f64> + Copy>(&self, p: [T; 2], pd: [T; 2], pdd: [T; 2]) -> Result<[[T; 2]; 2]> {
+        self.joints_of(p, pd, pdd).map(|[_, qd, qdd]| [qd, qdd])
+    }
+
+    /// [`Base::joint_rates_of`] with the joints themselves first: [q, q̇, q̈], q's derivative part
+    /// exact too (the optimiser's joint ranges).
+    pub fn joints_of<T: DualNum<f64> + Copy>(&self, p: [T; 2], pd: [T; 2], pdd: [T; 2]) -> Result<[[T; 2]; 3]> {
         let re = |v: [T; 2]| [v[0].re(), v[1].re()];
         let q0 = self.inverse(re(p))?;
         let solve = |q: [T; 2], v: [T; 2]| -> Result<[T; 2]> {
@@ -295,7 +301,7 @@ impl Base {
             pdd[1] - (jd[1][0] * qd[0] + jd[1][1] * qd[1]),
         ];
         let qdd = solve(q, b)?;
-        let out = [qd, qdd];
+        let out = [q, qd, qdd];
         check_output("base joint rates", &out.map(re).concat())?;
         Ok(out)
     }

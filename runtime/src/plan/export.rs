@@ -45,6 +45,17 @@ pub fn ident(name: &str) -> String {
     s
 }
 
+/// The scenario an export was made from, read from its banner (`... from scenario `NAME`: n =
+/// ...`), or `None` when `text` does not open with one.
+pub fn exported_from(text: &str) -> Option<&str> {
+    const FROM: &str = "from scenario `";
+    let start = text.find("Exported by `xynr export`")?;
+    let rest = &text[start..];
+    let at = rest.find(FROM)? + FROM.len();
+    let len = rest[at..].find("`: n = ")?;
+    Some(&rest[at..at + len])
+}
+
 /// Shortest round-trip decimal of a finite f64 (valid in C and Rust: `9.81`, `1e-9`, `-0.5`).
 fn num(x: f64) -> String {
     format!("{x:?}")
@@ -126,6 +137,7 @@ impl Export<'_> {
     }
 
     fn banner(&self, lang: &str) -> String {
+        // `exported_from` reads the scenario's name back from the text up to "`: n = "
         let pj = self.plan.plan_jet();
         format!(
             "Exported by `xynr export` (--lang {lang}) from scenario `{}`: n = {}, duration {} s, degree {} \

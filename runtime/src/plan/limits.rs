@@ -1,6 +1,7 @@
-//! Actuator and safety limits of a plan (`[plan.limits]`), checked continuously by sampling,
-//! refining every near-binding peak and bisecting to the first crossing; and the search for the
-//! shortest duration that meets them all (`plan.duration = "shortest"`).
+//! Actuator and safety limits of a plan (`[plan.limits]`, and the joints' ranges
+//! `robot.base.limits`), checked continuously by sampling, refining every near-binding peak and
+//! bisecting to the first crossing; and the search for the shortest duration that meets them all
+//! (`plan.duration = "shortest"`).
 
 use crate::error::{InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
@@ -28,6 +29,9 @@ pub struct Limits {
     pub force: Option<f64>,
     /// min |ζ_i^(0)| for every link (m/s²).
     pub zeta_margin: Option<f64>,
+    /// [min, max] of q1 and q2, the actuated joints (`robot.base.limits`): the joints' ranges,
+    /// held along the plan like the bounds above.
+    pub joint_range: Option<[[f64; 2]; 2]>,
 }
 
 /// One scalar limit: its name in `[plan.limits]`, the quantity it bounds and the bound.
@@ -38,7 +42,39 @@ pub struct Channel {
     pub bound: f64,
     /// A lower bound (zeta_margin) rather than an upper one.
     pub lower: bool,
+    /// A joint's range [min, max] (`robot.base.limits[j]`, quantity `q1` or `q2`): the usage is
+    /// the distance from the range's middle over its half-width, 1 at either end; `bound` is
+    /// the end nearer the peak.
+    pub range: Option<[f64; 2]>,
 }
+
+impl Channel {
+    /// The scenario field that sets this bound: `plan.limits.accel`, `robot.base.limits[0]`, ...
+    pub fn field(&self) -> String {
+        match self.range {
+            Some(_) => format!("{}[{}]", RANGE_LIMIT, self.joint()),
+            None => format!("plan.limits.{}", self.limit),
+        }
+    }
+
+    /// The joint (0 or 1) of a range channel or a joint speed/acceleration channel.
+    fn joint(&self) -> usize {
+        usize::from(self.quantity.contains('2'))
+    }
+
+    /// Usage of the quantity at value `v`: v / bound, bound / v for a margin, and for a range
+    /// |2v − min − max| / (max − min).
+    fn usage(&self, v: f64) -> f64 {
+        match self.range {
+            Some([lo, hi]) => (2.0 * v - lo - hi).abs() / (hi - lo),
+            None if self.lower => self.bound / v,
+            None => v / self.bound,
+        }
+    }
+}
+
+/// The `limit` of the joint-range channels: the field `robot.base.limits` they come from.
+pub const RANGE_LIMIT: &str = "robot.base.limits";
 
 /// The peak usage of one limit along a feasible plan: value / bound (bound / value for the
 /// margin), 1 meaning the limit is just met.
@@ -81,6 +117,7 @@ impl Limits {
             quantity: quantity.to_string(),
             bound,
             lower: false,
+            range: None,
         };
         if let Some(b) = self.accel {
             c.push(up("accel", "|a|", b));
@@ -106,8 +143,18 @@ impl Limits {
                     quantity: format!("|zeta_{i}^(0)|"),
                     bound: b,
                     lower: true,
+                    range: None,
                 });
             }
+        }
+        for (j, r) in self.joint_range.into_iter().flatten().enumerate() {
+            c.push(Channel {
+                limit: RANGE_LIMIT,
+                quantity: format!("q{}", j + 1),
+                bound: r[1],
+                lower: false,
+                range: Some(r),
+            });
         }
         c
     }
@@ -154,10 +201,13 @@ impl<'a> LimitCheck<'a> {
         let o = &self.out;
         let p = [o.q[0], o.q[1]];
         let pd = [o.qd[0], o.qd[1]];
-        let needs_joints = self.channels.iter().any(|c| c.limit.starts_with("joint"));
-        let (mut qd, mut qdd) = ([0.0; 2], [0.0; 2]);
-        if needs_joints {
-            let q = self.base.inverse(p)?;
+        let needs_rates = self.channels.iter().any(|c| c.limit.starts_with("joint"));
+        let needs_q = needs_rates || self.channels.iter().any(|c| c.range.is_some());
+        let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        if needs_q {
+            q = self.base.inverse(p)?;
+        }
+        if needs_rates {
             qd = self.base.inverse_velocity(q, pd)?;
             qdd = self.base.inverse_acceleration(q, qd, o.base_acc)?;
         }
@@ -181,13 +231,14 @@ impl<'a> LimitCheck<'a> {
                 ("joint_accel", "|ddq1|") => qdd[0].abs(),
                 ("joint_accel", _) => qdd[1].abs(),
                 ("force", _) => f[0].hypot(f[1]),
+                (RANGE_LIMIT, _) => q[c.joint()],
                 _ => {
                     zi += 1;
                     o.lrap[zi - 1].abs()
                 }
             };
             values[k] = v;
-            usage[k] = if c.lower { c.bound / v } else { v / c.bound };
+            usage[k] = c.usage(v);
             if usage[k].is_nan() {
                 return Err(MapError::Overflow {
                     what: "plan limit usage",
@@ -276,8 +327,18 @@ impl<'a> LimitCheck<'a> {
                         first_time = first;
                         let value = self.one(plan, maps, tp, k).1;
                         let c = &self.channels[k];
-                        first_violation = Some(
-                            PlanError::LimitViolated {
+                        first_violation = Some(match c.range {
+                            Some([min, max]) => PlanError::RangeViolated {
+                                field: c.field(),
+                                joint: c.quantity.clone(),
+                                min,
+                                max,
+                                first,
+                                time: tp,
+                                value,
+                            }
+                            .into(),
+                            None => PlanError::LimitViolated {
                                 limit: c.limit,
                                 quantity: c.quantity.clone(),
                                 first,
@@ -287,13 +348,17 @@ impl<'a> LimitCheck<'a> {
                                 relation: if c.lower { "falls below" } else { "exceeds" },
                             }
                             .into(),
-                        );
+                        });
                     }
                     break;
                 }
             }
+            let mut channel = self.channels[k].clone();
+            if let Some([lo, _]) = channel.range.filter(|[lo, hi]| best.2 < 0.5 * (lo + hi)) {
+                channel.bound = lo;
+            }
             peaks.push(Usage {
-                channel: self.channels[k].clone(),
+                channel,
                 usage: best.0,
                 time: best.1,
                 value: best.2,
@@ -396,7 +461,8 @@ pub fn shortest_duration(
     vias: &[Via],
     max_duration: f64,
 ) -> Result<Shortest> {
-    if check.channels().is_empty() {
+    // the joints' ranges bound where the base goes, not how fast: they cannot set a shortest time
+    if check.channels().iter().all(|c| c.range.is_some()) {
         return Err(InputError::InvalidParameter {
             field: "plan.duration".into(),
             message: "\"shortest\" needs at least one bound in [plan.limits] (accel, base_speed, joint_speed, joint_accel, force or zeta_margin); without one a plan can be arbitrarily fast".into(),

@@ -11,8 +11,8 @@ pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
 
-pub use export::{ident, Export};
-pub use limits::{plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Shortest, Usage};
+pub use export::{exported_from, ident, Export};
+pub use limits::{plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Shortest, Usage, RANGE_LIMIT};
 pub use optimize::{
     optimize, shortest_optimized, CostWeights, OptimizeSpec, Optimized, Progress, ShortestOptimized, SolveStats,
     MAX_EXTRA,

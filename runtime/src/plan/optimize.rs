@@ -9,9 +9,9 @@ use crate::maps::generic::Generic;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
 use crate::plan::family::{Family, Measure, NodeJets, Quantities};
-use crate::plan::limits::{LimitCheck, Limits, Usage};
+use crate::plan::limits::{LimitCheck, Limits, Usage, RANGE_LIMIT};
 use crate::plan::planner::{Plan, Via};
-use crate::plan::quadrature::{Quadrature, POINTS, SUBINTERVALS};
+use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use std::cell::RefCell;
@@ -56,10 +56,32 @@ impl CostWeights {
         match terms.as_slice() {
             [(name, w)] if *w == 1.0 => name.to_string(),
             _ => {
-                let inner: Vec<String> = terms.iter().map(|(n, w)| format!("{n} = {w}")).collect();
+                // 1e300 as written, not as its 301 decimal digits
+                let num = |w: f64| match w.abs() {
+                    a if (1e-4..1e6).contains(&a) => format!("{w}"),
+                    _ => format!("{w:e}"),
+                };
+                let inner: Vec<String> = terms.iter().map(|(n, w)| format!("{n} = {}", num(*w))).collect();
                 format!("{{ {} }}", inner.join(", "))
             }
         }
+    }
+
+    /// These weights over the largest one, and the largest: the same optimum, every weight at
+    /// most 1.
+    fn normalised(&self) -> (CostWeights, f64) {
+        let top = self.accel.max(self.force).max(self.swing);
+        if !(top > 0.0) || !top.is_finite() {
+            return (*self, 1.0);
+        }
+        (
+            CostWeights {
+                accel: self.accel / top,
+                force: self.force / top,
+                swing: self.swing / top,
+            },
+            top,
+        )
     }
 
     fn integrand<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>) -> T {
@@ -157,6 +179,8 @@ enum Kind {
     /// |q̇_k| and |q̈_k| of actuated joint k (0-based), through the base's inverse kinematics.
     JointSpeed(usize),
     JointAccel(usize),
+    /// q_k in [min, max] (`robot.base.limits[k]`), as ((2 q_k − min − max) / (max − min))² ≤ 1.
+    Range(usize, [f64; 2]),
 }
 
 impl Kind {
@@ -168,6 +192,7 @@ impl Kind {
             Kind::Force => "plan.limits.force".into(),
             Kind::JointSpeed(k) => format!("plan.limits.joint_speed[{k}]"),
             Kind::JointAccel(k) => format!("plan.limits.joint_accel[{k}]"),
+            Kind::Range(k, _) => format!("{RANGE_LIMIT}[{k}]"),
             Kind::Zeta(_) if limits.zeta_margin.is_some() => "plan.limits.zeta_margin".into(),
             Kind::Zeta(i) => format!(
                 "the default singularity margin (|zeta_{}^(0)| >= {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest; set plan.limits.zeta_margin to choose it)",
@@ -198,9 +223,9 @@ const MARGIN: f64 = 1e-6;
 pub(crate) const DEFAULT_ZETA_FRACTION: f64 = 0.1;
 
 impl Bound {
-    /// g ≤ 0 at one node; `joints` holds [q̇, q̈] of the actuated joints when a joint limit is
-    /// among the bounds.
-    fn value<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>, zeta: &[T], joints: &[[T; 2]; 2], g0: f64) -> T {
+    /// g ≤ 0 at one node; `joints` holds [q, q̇, q̈] of the actuated joints when a joint limit or
+    /// range is among the bounds.
+    fn value<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>, zeta: &[T], joints: &[[T; 2]; 3], g0: f64) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
         let b2 = self.bound * self.bound;
         match self.kind {
@@ -208,8 +233,12 @@ impl Bound {
             Kind::BaseSpeed => sq(q.base_vel) / b2 - (1.0 - self.margin),
             Kind::Force => sq(q.force) / b2 - (1.0 - self.margin),
             Kind::Zeta(i) => -(zeta[i] * zeta[i]) / b2 + (1.0 + self.margin),
-            Kind::JointSpeed(k) => joints[0][k] * joints[0][k] / b2 - (1.0 - self.margin),
-            Kind::JointAccel(k) => joints[1][k] * joints[1][k] / b2 - (1.0 - self.margin),
+            Kind::JointSpeed(k) => joints[1][k] * joints[1][k] / b2 - (1.0 - self.margin),
+            Kind::JointAccel(k) => joints[2][k] * joints[2][k] / b2 - (1.0 - self.margin),
+            Kind::Range(k, [lo, hi]) => {
+                let u = (joints[0][k] * 2.0 - (lo + hi)) / (hi - lo);
+                u * u - (1.0 - self.margin)
+            }
         }
     }
 
@@ -223,7 +252,7 @@ impl Bound {
     }
 
     fn is_joint(&self) -> bool {
-        matches!(self.kind, Kind::JointSpeed(_) | Kind::JointAccel(_))
+        matches!(self.kind, Kind::JointSpeed(_) | Kind::JointAccel(_) | Kind::Range(..))
     }
 
     /// Whether this bound is the channel (limit, quantity) of [`Limits::channels`].
@@ -235,6 +264,7 @@ impl Bound {
             Kind::Zeta(i) => limit == "zeta_margin" && quantity == format!("|zeta_{}^(0)|", i + 1),
             Kind::JointSpeed(k) => limit == "joint_speed" && quantity == ["|dq1|", "|dq2|"][k],
             Kind::JointAccel(k) => limit == "joint_accel" && quantity == ["|ddq1|", "|ddq2|"][k],
+            Kind::Range(k, _) => limit == RANGE_LIMIT && quantity == ["q1", "q2"][k],
         }
     }
 
@@ -245,7 +275,11 @@ impl Bound {
     /// optimality where the bound is what limits the cost (a time-optimal T*).
     fn widen(&mut self, value: f64) {
         self.exceeded += 1;
-        let r = (value / self.bound).abs();
+        let r = match self.kind {
+            Kind::Range(_, [lo, hi]) => (2.0 * value - lo - hi) / (hi - lo),
+            _ => value / self.bound,
+        }
+        .abs();
         let excess = if matches!(self.kind, Kind::Zeta(_)) {
             1.0 / (r * r) - 1.0
         } else {
@@ -279,6 +313,9 @@ fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
     }
     if let Some(v) = limits.zeta_margin {
         b.extend((0..n).map(|i| Bound::new(Kind::Zeta(i), v)));
+    }
+    if let Some(r) = limits.joint_range {
+        b.extend((0..2).map(|k| Bound::new(Kind::Range(k, r[k]), 1.0)));
     }
     b
 }
@@ -371,7 +408,7 @@ impl Problem {
         let g0 = self.measure.g0();
         let mut zeta = vec![Dual64::from(0.0); self.measure.n()];
         let joint_base = self.base.filter(|_| self.bounds.iter().any(Bound::is_joint));
-        let mut joints = [[Dual64::from(0.0); 2]; 2];
+        let mut joints = [[Dual64::from(0.0); 2]; 3];
         for (ni, node) in self.nodes.iter().enumerate() {
             let w = self.quad_weights.get(ni).copied().unwrap_or(0.0);
             for dir in 0..dim {
@@ -391,7 +428,7 @@ impl Problem {
                     e.grad[dir] += w * f.eps;
                 }
                 if let Some(base) = &joint_base {
-                    match base.joint_rates_of(q.base_pos, q.base_vel, q.base_acc) {
+                    match base.joints_of(q.base_pos, q.base_vel, q.base_acc) {
                         Ok(j) => joints = j,
                         Err(err) => {
                             e.ok = false;
@@ -527,7 +564,8 @@ pub fn cost_and_gradient_by_jet(
 pub(crate) const QUAD_TOL: f64 = 1e-9;
 
 /// The composite Gauss–Legendre rule (8 points) for the family's member `c`: subintervals
-/// doubled from 16 until two successive rules agree on the cost to `QUAD_TOL` (at most 1024).
+/// doubled from 16 until two successive rules agree on the cost to `QUAD_TOL` (at most
+/// `MAX_SUBINTERVALS`, compared with twice as many).
 /// Returns the rule and its estimated relative error |J_S − J_2S| / |J_2S| (the finer rule is
 /// the estimate's reference; the coarser one is returned, so the figure bounds its error).
 pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c: &[f64]) -> Result<(Quadrature, f64)> {
@@ -548,7 +586,7 @@ pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c
         let fine = Quadrature::new(duration, 2 * s, POINTS);
         let jf = cost(&fine)?;
         let err = if jf == 0.0 { 0.0 } else { ((j - jf) / jf).abs() };
-        if err <= QUAD_TOL || 2 * s >= 1024 {
+        if err <= QUAD_TOL || s >= MAX_SUBINTERVALS {
             return Ok((q, err));
         }
         (q, j, s) = (fine, jf, 2 * s);
@@ -564,6 +602,7 @@ fn verify(
 ) -> std::result::Result<Vec<Usage>, (XynrError, f64)> {
     let time_of = |e: &XynrError| match e {
         XynrError::Plan(PlanError::LimitViolated { time, .. }) => Some(*time),
+        XynrError::Plan(PlanError::RangeViolated { time, .. }) => Some(*time),
         XynrError::Plan(PlanError::PlanSingular { time, .. }) => Some(*time),
         _ => None,
     };
@@ -612,8 +651,19 @@ fn optimize_from(
         .into());
     }
     let n = robot.n();
+    if limits.zeta_margin.is_none() {
+        // the default singularity guard is a fraction of the minimal plan's smallest |ζ_i^(0)|:
+        // where the minimal plan reaches a singularity there is no guard, and no solve can help
+        minimal
+            .check_feasible(maps)
+            .map_err(|e| hopeless(minimal.duration(), e))?;
+    }
+    // the solve works with the weights over the largest one (the optimum depends only on their
+    // ratios), so that no weight near the float limit overflows a cost, a gradient or SLSQP's
+    // quasi-Newton update; the costs reported are scaled back and must be finite
+    let (weights, top) = spec.cost.normalised();
     let family = Family::new(minimal, spec.extra)?;
-    let (quad, _) = choose_quadrature(robot, &family, spec.cost, &vec![0.0; family.dim()])?;
+    let (quad, _) = choose_quadrature(robot, &family, weights, &vec![0.0; family.dim()])?;
     let mut nodes: Vec<NodeJets> = quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
     let mut measure = Measure::new(robot, minimal.sigma());
     let mut bounds = bounds(limits, n);
@@ -636,7 +686,7 @@ fn optimize_from(
     }
     let mut check = LimitCheck::new(robot, base, limits)?;
     let mut problem = Problem {
-        weights: spec.cost,
+        weights,
         quad_weights: quad.weights.clone(),
         nodes: Vec::new(),
         bounds,
@@ -646,8 +696,19 @@ fn optimize_from(
     };
     problem.nodes = std::mem::take(&mut nodes);
     let zero = vec![0.0; family.dim()];
-    let minimal_cost = problem.cost(&zero)?;
-    problem.scale = if minimal_cost > 0.0 { 1.0 / minimal_cost } else { 1.0 };
+    let unit_cost = problem.cost(&zero)?;
+    let minimal_cost = unit_cost * top;
+    if !minimal_cost.is_finite() {
+        return Err(InputError::InvalidParameter {
+            field: "plan.optimize.cost".into(),
+            message: format!(
+                "the minimal plan's cost {} overflows a double ({unit_cost:.3e} times the largest weight {top:e}); lower the weights: only their ratios matter to the optimum",
+                spec.cost.describe()
+            ),
+        }
+        .into());
+    }
+    problem.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
     let mut x = zero.clone();
     let mut evaluations = 0usize;
     let coarse = Quadrature::default_for(minimal.duration());
@@ -662,7 +723,16 @@ fn optimize_from(
             ..problem
         };
         let t = preconditioner(&mut first, &zero)?;
-        let (_, xs, _, evals) = solve(&mut first, &t, &zero, spec, duration, start, progress);
+        let (_, xs, _, evals) = solve(
+            &mut first,
+            &t,
+            &zero,
+            spec,
+            (0, spec.max_evals),
+            duration,
+            start,
+            progress,
+        );
         evaluations += evals;
         let e = first.eval(&xs);
         if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
@@ -677,9 +747,29 @@ fn optimize_from(
     let mut rounds = 0usize;
     let mut last_violation: Option<XynrError> = None;
     while rounds < 8 {
+        let left = spec.max_evals.saturating_sub(evaluations);
         rounds += 1;
-        let precondition = preconditioner(&mut problem, &x)?;
-        let (status, xs, warn, evals) = solve(&mut problem, &precondition, &x, spec, duration, start, progress);
+        let (status, xs, warn, evals) = if left == 0 {
+            // the budget is spent: the last point is kept if it meets every limit, else the
+            // budget is what stopped the optimisation (below)
+            let warn = format!(
+                "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
+                spec.max_evals, spec.ftol
+            );
+            ("MaxEvalReached".to_string(), x.clone(), Some(warn), 0)
+        } else {
+            let precondition = preconditioner(&mut problem, &x)?;
+            solve(
+                &mut problem,
+                &precondition,
+                &x,
+                spec,
+                (evaluations, left),
+                duration,
+                start,
+                progress,
+            )
+        };
         evaluations += evals;
         x = xs;
         let e = problem.eval(&x);
@@ -695,6 +785,18 @@ fn optimize_from(
                 .bounds
                 .get(k % nb)
                 .map(|b| (b.kind.field(limits), problem.nodes[k / nb].t));
+            if status == "MaxEvalReached" {
+                // the budget stopped the solve, not the limits: the family may still meet them
+                let why = failing
+                    .filter(|_| e.ok)
+                    .map(|(f, t)| format!("{f} still exceeded at t = {t:.4} s"))
+                    .unwrap_or_else(|| "on a singular member of the family".into());
+                return Err(budget_spent(
+                    spec,
+                    rounds,
+                    &format!("before it found a plan meeting every limit ({why})"),
+                ));
+            }
             return Err(infeasible(
                 limits,
                 &status,
@@ -706,8 +808,8 @@ fn optimize_from(
         let plan = family.plan(&x)?;
         match verify(&plan, maps, &mut check) {
             Ok(usage) => {
-                let cost = problem.cost(&x)?;
-                let (_, quadrature_error) = choose_quadrature(robot, &family, spec.cost, &x)?;
+                let cost = problem.cost(&x)? * top;
+                let (_, quadrature_error) = choose_quadrature(robot, &family, weights, &x)?;
                 let active = usage.iter().filter(|u| u.usage >= 0.999).cloned().collect();
                 return Ok(Optimized {
                     minimal: minimal.clone(),
@@ -733,12 +835,18 @@ fn optimize_from(
             Err((err, t)) if t.is_finite() => {
                 // the limit peaks between constraint points: constrain that time too, and keep
                 // more of its bound free at every point
-                if let XynrError::Plan(PlanError::LimitViolated {
-                    limit, quantity, value, ..
-                }) = &err
-                {
+                let seen = match &err {
+                    XynrError::Plan(PlanError::LimitViolated {
+                        limit, quantity, value, ..
+                    }) => Some((*limit, quantity, *value)),
+                    XynrError::Plan(PlanError::RangeViolated { joint, value, .. }) => {
+                        Some((RANGE_LIMIT, joint, *value))
+                    }
+                    _ => None,
+                };
+                if let Some((limit, quantity, value)) = seen {
                     for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
-                        b.widen(*value);
+                        b.widen(value);
                     }
                 }
                 problem.nodes.push(family.jets_at(t));
@@ -754,6 +862,29 @@ fn optimize_from(
             last_violation.map(|e| e.to_string()).unwrap_or_default()
         ),
     }.into())
+}
+
+/// The error of a duration at which the minimal plan is singular and no zeta_margin is set.
+fn hopeless(duration: f64, e: XynrError) -> XynrError {
+    InputError::InvalidParameter {
+        field: "plan.duration".into(),
+        message: format!(
+            "the minimal plan over {duration} s is infeasible ({e}), so the optimiser has no singularity margin to keep (a fraction of the minimal plan's smallest |zeta_i^(0)|) and no solve is started; use a longer plan.duration, or set plan.limits.zeta_margin for the optimiser to keep"
+        ),
+    }
+    .into()
+}
+
+/// The error of an optimisation whose evaluation budget ran out `when`, after `rounds` rounds.
+fn budget_spent(spec: &OptimizeSpec, rounds: usize, when: &str) -> XynrError {
+    InputError::InvalidParameter {
+        field: "plan.optimize.max_evaluations".into(),
+        message: format!(
+            "SLSQP stopped at the evaluation budget of {} evaluations (over all rounds; {rounds} round(s) run) {when}; raise plan.optimize.max_evaluations",
+            spec.max_evals
+        ),
+    }
+    .into()
 }
 
 /// The error of a solve that ends outside the limits; `failing` is the limit of the worst
@@ -776,7 +907,7 @@ fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f6
 fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing: Option<(String, f64)>) -> XynrError {
     let (field, which) = match failing {
         Some((f, t)) => (
-            if f.starts_with("plan.limits.") {
+            if f.starts_with("plan.limits.") || f.starts_with(RANGE_LIMIT) {
                 f.clone()
             } else {
                 "plan.limits".to_string()
@@ -806,6 +937,7 @@ fn limit_names(limits: &Limits) -> String {
         ("joint_accel", limits.joint_accel.is_some()),
         ("force", limits.force.is_some()),
         ("zeta_margin", limits.zeta_margin.is_some()),
+        ("robot.base.limits", limits.joint_range.is_some()),
     ] {
         if on {
             v.push(name);
@@ -841,6 +973,7 @@ fn solve(
     t: &DMatrix<f64>,
     x0: &[f64],
     spec: &OptimizeSpec,
+    (done, budget): (usize, usize),
     duration: Option<f64>,
     start: Instant,
     progress: &mut dyn FnMut(&Progress),
@@ -871,7 +1004,7 @@ fn solve(
             let ratio = c.cost;
             let mut report = progress.borrow_mut();
             (*report)(&Progress {
-                evaluations: *evals.borrow(),
+                evaluations: done + *evals.borrow(),
                 ratio,
                 elapsed: start.elapsed(),
                 duration,
@@ -905,7 +1038,7 @@ fn solve(
         Some(inv) => (inv * DVector::from_column_slice(x0)).as_slice().to_vec(),
         None => x0.to_vec(),
     };
-    let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), spec.max_evals, Some(tol));
+    let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), budget.max(1), Some(tol));
     let n_evals = *evals.borrow();
     let [a, b] = *last.borrow();
     let reached = if ((a - b) / b).is_finite() {
@@ -922,7 +1055,7 @@ fn solve(
             let warn = matches!(status, slsqp::SuccessStatus::MaxEvalReached | slsqp::SuccessStatus::MaxTimeReached)
                 .then(|| {
                     format!(
-                        "SLSQP stopped at its evaluation budget ({} evaluations) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
+                        "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
                         spec.max_evals, spec.ftol
                     )
                 });

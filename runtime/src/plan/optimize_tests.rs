@@ -347,6 +347,7 @@ fn all_limits() -> Limits {
         joint_accel: Some([4.0, 6.0]),
         force: Some(80.0),
         zeta_margin: Some(0.05),
+        joint_range: None,
     }
 }
 

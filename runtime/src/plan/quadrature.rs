@@ -6,7 +6,9 @@
 //! accelerations, forces and link rates of a polynomial plan through the flat map) are analytic
 //! away from the singularities its constraints keep the plan from, but a plan whose LRAP
 //! accelerations dip close to zero has sharp peaks; so the optimiser doubles S from 16 until two
-//! rules agree to 1e-9 relative (`optimize::choose_quadrature`) and reports the figure.
+//! rules agree to 1e-9 relative or S reaches its cap of 512 (4096 nodes), and reports the figure
+//! (`optimize::choose_quadrature`). A rule stopped at the cap is reported as such, with the
+//! error it reached: a short plan (0.1 s of the paper's robot) or n = 6 without gravity reach it.
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
@@ -14,6 +16,9 @@ use nalgebra::{DMatrix, SymmetricEigen};
 pub(crate) const POINTS: usize = 8;
 /// Subintervals of the default rule.
 pub(crate) const SUBINTERVALS: usize = 16;
+/// Most subintervals of a chosen rule: 4096 nodes, each a dual pass of the flat map per cost
+/// evaluation. A rule that has not met its tolerance by then stops here, and says so.
+pub(crate) const MAX_SUBINTERVALS: usize = 512;
 
 /// Nodes (times, s) and weights (s) of a composite rule on [0, T].
 #[derive(Debug, Clone, PartialEq)]

@@ -3,7 +3,10 @@
 //! derivative divided by T^k, so at a tiny duration the rounding of the start and goal states
 //! (cos(π/2) is 6e-17, not 0) grows like T^-(2n+2) in the input and becomes the plan: a
 //! stationary 1e-4 s plan of the paper's robot asks for |a| = 240 m/s² where 9.81 is exact.
-//! The same perturbation is harmless at any duration the double precision can carry.
+//! At a huge duration the other end binds: the boundary derivatives enter the polynomial
+//! multiplied by T^k, so one ulp of a zero derivative (in its own units) outweighs a plan whose
+//! accelerations fall like T^-2. The same perturbation is harmless at any duration the double
+//! precision can carry.
 
 use crate::error::InputError;
 use crate::error::Result;
@@ -61,19 +64,39 @@ pub fn check_plan_floor(maps: &mut Generic, plan: &Plan, start: &[f64], goal: &[
     let Some(f) = plan_floor(maps, plan, start, goal, vias) else {
         return Ok(());
     };
-    if f.deviation > PLAN_FLOOR_REL * f.peak.max(1.0) {
+    let relative = |f: &PlanFloor| f.deviation / f.peak.max(1.0);
+    if relative(&f) > PLAN_FLOOR_REL {
         let n = plan.n();
-        return Err(InputError::InvalidParameter {
-            field: "plan.duration".into(),
-            message: format!(
+        // which way the duration must go: the floor at twice the duration says whether the
+        // rounding falls with T (a short plan) or grows with it (a long one)
+        let doubled = Plan::with_vias(maps, start, goal, 2.0 * plan.duration(), vias)
+            .ok()
+            .and_then(|p| plan_floor(maps, &p, start, goal, vias));
+        let too_long = doubled.is_some_and(|d| relative(&d) > relative(&f));
+        let message = if too_long {
+            format!(
+                "{} s is too long for double precision: one ulp of the start and goal states moves the plan's base acceleration by {:.2e} m/s^2 (its peak is {:.2e} m/s^2), because the rounding of their derivatives enters the plan multiplied by powers of T up to T^{} (at twice the duration it moves it by {:.2e}); use a shorter plan.duration",
+                plan.duration(),
+                f.deviation,
+                f.peak,
+                2 * n + 1,
+                doubled.map_or(f64::NAN, |d| d.deviation)
+            )
+        } else {
+            format!(
                 "{} s is too short for double precision: one ulp of the start and goal states moves the plan's base acceleration by {:.2e} m/s^2 (its peak is {:.2e} m/s^2), because their rounding enters the input u = CP_n^({}) divided by T^{}; use a longer plan.duration",
                 plan.duration(),
                 f.deviation,
                 f.peak,
                 2 * n + 2,
                 2 * n + 2
-            ),
-        }.into());
+            )
+        };
+        return Err(InputError::InvalidParameter {
+            field: "plan.duration".into(),
+            message,
+        }
+        .into());
     }
     Ok(())
 }

@@ -72,8 +72,12 @@ fn plan(resolved: &Resolved) {
         );
         if let Some(a) = s.usage.first() {
             println!(
-                "  active limit: plan.limits.{} ({} = {:.6} of the bound {}) at t = {:.4} s",
-                a.channel.limit, a.channel.quantity, a.value, a.channel.bound, a.time
+                "  active limit: {} ({} = {:.6} of the bound {}) at t = {:.4} s",
+                a.channel.field(),
+                a.channel.quantity,
+                a.value,
+                a.channel.bound,
+                a.time
             );
         }
     }
@@ -112,6 +116,7 @@ fn plan(resolved: &Resolved) {
         crate::app::run::projected_csv_bytes(resolved) / 1e6,
         crate::app::run::CSV_LIMIT_BYTES / 1e9
     );
+    println!("  {}", crate::app::run::rows_text(resolved));
     println!(
         "plan feasible over {} s ({} samples, zero crossings bracketed and refined):",
         resolved.duration(),
@@ -129,6 +134,16 @@ fn plan(resolved: &Resolved) {
 /// status (a warning when it stopped short of its tolerance), the limits it ended against.
 fn optimization(o: &Optimization, minimal_shortest: Option<f64>) {
     let st = &o.stats;
+    if let (Some(s), None) = (&o.shortest, minimal_shortest) {
+        println!(
+            "shortest duration of the optimised plans T* = {:.6} s (no minimal plan up to plan.max_duration meets every limit, so the search started there; {} durations optimised in {:.2} s; T = {:.6} s fails: {})",
+            s.duration,
+            s.tried,
+            s.time.as_secs_f64(),
+            s.infeasible_below,
+            s.reason_below
+        );
+    }
     if let (Some(s), Some(t_min)) = (&o.shortest, minimal_shortest) {
         println!(
             "shortest duration of the optimised plans T* = {:.6} s beside the minimal plan's {t_min:.6} s ({:.4} of it; {} durations optimised in {:.2} s; T = {:.6} s fails: {})",
@@ -152,7 +167,7 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>) {
     );
     let tail = if o.shortest.is_some() { " (at T*)" } else { "" };
     println!(
-        "  solve{tail}: {} evaluations (cost and exact gradient) in {} round(s), {:.3} s; SLSQP {} (relative cost tolerance {:e}, at most {} evaluations); {} constraint points",
+        "  solve{tail}: {} evaluations (cost and exact gradient) in {} round(s), {:.3} s; SLSQP {} (relative cost tolerance {:e}, at most {} evaluations over all rounds); {} constraint points",
         st.evaluations,
         st.rounds,
         st.time.as_secs_f64(),
@@ -161,9 +176,16 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>) {
         o.spec.max_evals,
         st.constraint_points
     );
-    match &st.warning {
-        Some(w) => println!("  warning: not converged: {w}"),
-        None => println!("  converged: the relative cost tolerance was met"),
+    let capped = quadrature_capped(o);
+    match (&st.warning, &capped) {
+        (Some(w), _) => println!("  warning: not converged: {w}"),
+        (None, None) => println!("  converged: the relative cost tolerance was met"),
+        (None, Some(_)) => println!(
+            "  converged: SLSQP met the relative cost tolerance on the capped rule's cost (not the integral's, see below)"
+        ),
+    }
+    if let Some(c) = capped {
+        println!("  warning: {c}");
     }
     if st.usage.is_empty() {
         println!(
@@ -179,8 +201,32 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>) {
     }
 }
 
+/// When the cost quadrature stopped at its cap before its tolerance: what it reached, what that
+/// means for the figures above and how to avoid it. Shared by `xynr run`'s line.
+pub(crate) fn quadrature_capped(o: &Optimization) -> Option<String> {
+    use crate::plan::optimize::QUAD_TOL;
+    use crate::plan::quadrature::{MAX_SUBINTERVALS, POINTS};
+    let e = o.stats.quadrature_error;
+    (e > QUAD_TOL).then(|| {
+        format!(
+            "the cost quadrature stopped at its cap of {} nodes ({MAX_SUBINTERVALS} subintervals of {POINTS} Gauss-Legendre points) with an estimated relative error of {e:.1e}, above the {QUAD_TOL:e} it doubles for, so the costs and their ratio are good to about {e:.0e}; the integrand peaks sharply (a short plan, or |zeta_i^(0)| dipping low): a longer plan.duration or a larger plan.limits.zeta_margin avoids it",
+            MAX_SUBINTERVALS * POINTS
+        )
+    })
+}
+
 /// One limit's peak use: the limit, the quantity and its value against the bound, where.
 fn usage_text(u: &Usage) -> String {
+    if let Some([lo, hi]) = u.channel.range {
+        return format!(
+            "{:<20} {:<18} = {:>11.6} (in [{lo}, {hi}]): {:>5.1} % of the half-range used, at t = {:.4} s",
+            u.channel.field(),
+            u.channel.quantity,
+            u.value,
+            100.0 * u.usage,
+            u.time
+        );
+    }
     let rel = if u.channel.lower { "min" } else { "max" };
     let cmp = if u.channel.lower { ">=" } else { "<=" };
     format!(

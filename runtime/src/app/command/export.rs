@@ -51,8 +51,16 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
     let sc = &resolved.scenario;
     let n = sc.robot.n();
     if !generated::SHIPPED.contains(&n) {
+        let how = match lang {
+            Lang::C => format!(
+                "emit one with `cargo run -p codegen -- --n {n}` and rebuild, and the C tracker the header is for with `cargo run -p codegen -- --n {n} --lang c`"
+            ),
+            Lang::Rust => format!(
+                "emit one with `cargo run -p codegen -- --n {n}` (it writes generated/src/n{n}.rs, the module generated::Tracker uses) and rebuild"
+            ),
+        };
         bail!(
-            "scenario {}: n = {n} has no emitted module (shipped: {:?}); emit one with `cargo run -p codegen -- --n {n}` and `--lang c`",
+            "scenario {}: n = {n} has no emitted module (shipped: {:?}); {how}",
             sc.name,
             generated::SHIPPED
         );
@@ -77,7 +85,31 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
             dest.display()
         );
     }
+    refuse_other_scenarios_file(&dest, &sc.name)?;
     // a unique staged name renamed into place (never a fixed name another run could share)
     crate::app::staged::write_bytes(&dest, text.as_bytes())?;
     Ok(dest)
+}
+
+/// Several scenario names map to one file name (`arm-v1`, `arm v1` and `arm_v1` all export to
+/// `xynr_plan_arm_v1.h`: the name must become a C and Rust identifier). An existing export of
+/// another scenario at `dest` is therefore refused rather than replaced; the banner every export
+/// opens with names its scenario. A file without that banner was not written by `xynr export`
+/// from a scenario, and is replaced as before.
+fn refuse_other_scenarios_file(dest: &Path, name: &str) -> Result<()> {
+    let Ok(text) = fs::read(dest) else {
+        return Ok(());
+    };
+    let head = String::from_utf8_lossy(&text[..text.len().min(4096)]).into_owned();
+    let Some(other) = crate::plan::export::exported_from(&head) else {
+        return Ok(());
+    };
+    if other != name {
+        bail!(
+            "{} holds the export of scenario `{other}`, and scenario `{name}` exports to the same file (both names become the identifier `{}`): refusing to replace it; rename one of the scenarios, or export into another --out",
+            dest.display(),
+            crate::plan::export::ident(name)
+        );
+    }
+    Ok(())
 }

@@ -223,5 +223,8 @@ fn optimised_line(o: &Optimization) -> String {
     if let Some(w) = &st.warning {
         s.push_str(&format!("; warning: not converged: {w}"));
     }
+    if let Some(c) = super::check::quadrature_capped(o) {
+        s.push_str(&format!("; warning: {c}"));
+    }
     s
 }

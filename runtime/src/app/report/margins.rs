@@ -53,7 +53,7 @@ pub fn draw_margins(resolved: &Resolved, dir: &Path) -> Result<()> {
             .zip(usage)
             .enumerate()
             .map(|(k, (c, y))| Line {
-                label: format!("{} {}", c.limit, c.quantity),
+                label: format!("{} {}", c.field(), c.quantity),
                 t: t.clone(),
                 y,
                 color: COLORS[k % COLORS.len()],
