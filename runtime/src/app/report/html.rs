@@ -1,4 +1,5 @@
-//! `DIR/index.html`: one static page (no server, no script) with every run's summary, figures, animation and scenario text.
+//! `DIR/index.html`: one static page (no server, no script) with every run's summary, figures,
+//! animation and scenario text, linking each run's interactive view and the comparison page.
 
 use super::RunReport;
 use crate::app::staged::write_bytes;
@@ -84,6 +85,13 @@ fn section(r: &RunReport) -> String {
     );
     let _ = writeln!(
         s,
+        "<p>Interactive: <a href=\"{}\">{}</a> (scrub the motion; every plot follows the cursor; {:.0} kB, opens from file://).</p>",
+        href(&r.view),
+        escape(&r.view),
+        r.view_bytes as f64 / 1e3
+    );
+    let _ = writeln!(
+        s,
         "<figure><img src=\"{}\" alt=\"animation of {}\"><figcaption>The whole arm over the run ({} frames): CP<sub>n</sub> planned (dashed) and actual (red).</figcaption></figure>",
         href(&r.animation),
         escape(&r.name),
@@ -103,8 +111,9 @@ fn section(r: &RunReport) -> String {
 }
 
 /// The page from each run's (summary row, section) HTML, in order, then the robustness sweeps'
-/// sections under one "Robustness" heading.
-fn assemble(parts: &[(String, String)], robust: &[String]) -> String {
+/// sections under one "Robustness" heading and the parameter sweeps' under "Sweeps"; with
+/// `compare`, a link to the comparison page.
+fn assemble(parts: &[(String, String)], robust: &[String], sweeps: &[String], compare: bool) -> String {
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>xynr report</title>\n<style>\n\
 body{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;color:#222}\n\
@@ -112,16 +121,28 @@ table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:
 figure{margin:1.5em 0}img{max-width:100%;border:1px solid #eee}figcaption{font-size:90%;color:#555}\n\
 pre{background:#f6f6f6;padding:1em;overflow-x:auto}\n</style>\n</head>\n<body>\n<h1>xynr report</h1>\n",
     );
-    if !parts.is_empty() || robust.is_empty() {
+    if !parts.is_empty() || (robust.is_empty() && sweeps.is_empty()) {
         s.push_str("<h2>Summary</h2>\n");
         s.push_str(TABLE_HEAD);
         parts.iter().for_each(|(row, _)| s.push_str(row));
         s.push_str("</table>\n");
     }
+    if compare {
+        let _ = writeln!(
+            s,
+            "<p>Compare: <a href=\"{}\">{}</a> overlays any two of these runs on the same axes and timeline.</p>",
+            super::view::COMPARE_FILE,
+            super::view::COMPARE_FILE
+        );
+    }
     parts.iter().for_each(|(_, sec)| s.push_str(sec));
     if !robust.is_empty() {
         s.push_str("<h2 id=\"robustness\">Robustness</h2>\n");
         robust.iter().for_each(|sec| s.push_str(sec));
+    }
+    if !sweeps.is_empty() {
+        s.push_str("<h2 id=\"sweeps\">Sweeps</h2>\n");
+        sweeps.iter().for_each(|sec| s.push_str(sec));
     }
     s.push_str("</body>\n</html>\n");
     s
@@ -136,6 +157,8 @@ const MANIFEST: &str = ".xynr-runs";
 /// A robustness sweep keeps its section in `DIR/NAME-robust/` under this name, listed in the
 /// same manifest, so runs and sweeps join one page in either order.
 const ROBUST_FILE: &str = "index-robust.html";
+/// A parameter sweep keeps its section in `DIR/NAME-sweep/` under this name, in the same manifest.
+const SWEEP_FILE: &str = "index-sweep.html";
 
 /// Writes run `r`'s index row and section into `dir`, the (staged) folder of its figures.
 pub(crate) fn stage_run_entry(dir: &Path, r: &RunReport) -> Result<()> {
@@ -146,6 +169,11 @@ pub(crate) fn stage_run_entry(dir: &Path, r: &RunReport) -> Result<()> {
 /// Writes a robustness sweep's `section` (HTML) into `dir`, the (staged) folder of its figures.
 pub(crate) fn stage_robust_entry(dir: &Path, section: &str) -> Result<()> {
     write_bytes(&dir.join(ROBUST_FILE), section.as_bytes())
+}
+
+/// Writes a parameter sweep's `section` (HTML) into `dir`, the (staged) folder of its figure.
+pub(crate) fn stage_sweep_entry(dir: &Path, section: &str) -> Result<()> {
+    write_bytes(&dir.join(SWEEP_FILE), section.as_bytes())
 }
 
 /// Rebuilds `out_dir/index.html` and its manifest from what is on disk: every entry folder
@@ -171,7 +199,9 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     found.sort();
     names.extend(found);
     let mut parts = Vec::new();
+    let mut run_dirs = Vec::new();
     let mut robust = Vec::new();
+    let mut sweeps = Vec::new();
     let mut kept = Vec::new();
     for name in names {
         // only names this program could have written (the manifest may have been edited)
@@ -187,15 +217,25 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
             std::fs::read_to_string(dir.join(SECTION_FILE)),
         ) {
             parts.push((row, sec));
+            run_dirs.push(dir);
             kept.push(name);
         } else if let Ok(sec) = std::fs::read_to_string(dir.join(ROBUST_FILE)) {
             robust.push(sec);
             kept.push(name);
+        } else if let Ok(sec) = std::fs::read_to_string(dir.join(SWEEP_FILE)) {
+            sweeps.push(sec);
+            kept.push(name);
         }
     }
     write_bytes(&manifest, (kept.join("\n") + "\n").as_bytes())?;
+    // the comparison page carries every run's data, read back from the runs' own pages
+    let dirs: Vec<&Path> = run_dirs.iter().map(PathBuf::as_path).collect();
+    let compare = super::view::compare_page(&dirs);
+    if let Some(c) = &compare {
+        write_bytes(&out_dir.join(super::view::COMPARE_FILE), c.as_bytes())?;
+    }
     let path = out_dir.join("index.html");
-    write_bytes(&path, assemble(&parts, &robust).as_bytes())?;
+    write_bytes(&path, assemble(&parts, &robust, &sweeps, compare.is_some()).as_bytes())?;
     Ok(path)
 }
 
