@@ -134,8 +134,8 @@ fn a_name_too_long_for_a_file_name_is_refused_by_check_with_the_limit() {
     assert!(said.contains("name: is 300 bytes long; at most 200 bytes"), "{said}");
 }
 
-/// `X-robust` would write the files of `xynr robust X`, and `foo.stopped` those of a stopped run
-/// of `foo`: both names are refused, naming the suffix.
+/// `X-robust` would write the files of `xynr robust X`, `Z-sweep` those of `xynr sweep Z`, and
+/// `foo.stopped` those of a stopped run of `foo`: such names are refused, naming the suffix.
 #[test]
 fn names_ending_in_the_suffixes_of_sweeps_and_stopped_runs_are_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -143,6 +143,7 @@ fn names_ending_in_the_suffixes_of_sweeps_and_stopped_runs_are_refused() {
         ("X-robust", "\"-robust\""),
         ("foo.stopped", "\".stopped\""),
         ("Y-ROBUST", "\"-robust\""),
+        ("Z-sweep", "\"-sweep\""),
     ] {
         let f = write(
             dir.path(),

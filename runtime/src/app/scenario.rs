@@ -519,16 +519,11 @@ pub(crate) fn check_name(name: &str) -> Result<()> {
     // the suffixes xynr adds to a name for other outputs of the same scenario: a name that
     // already ends in one would share its files with another scenario's sweep or stopped run
     let lower = name.to_lowercase();
-    if let Some(suffix) = RESERVED_SUFFIXES.iter().find(|x| lower.ends_with(*x)) {
+    if let Some((suffix, whose)) = RESERVED_SUFFIXES.iter().find(|x| lower.ends_with(x.0)) {
         return Err(invalid(
             "name",
             format!(
-                "{name:?} ends in {suffix:?}, the suffix xynr gives the outputs of {}; choose a name without it",
-                if *suffix == "-robust" {
-                    "`xynr robust NAME`"
-                } else {
-                    "a stopped run of NAME"
-                }
+                "{name:?} ends in {suffix:?}, the suffix xynr gives the outputs of {whose}; choose a name without it"
             ),
         ));
     }
@@ -541,9 +536,14 @@ pub(crate) fn check_name(name: &str) -> Result<()> {
     Ok(())
 }
 
-/// The suffixes other outputs of a scenario add to its name: `NAME-robust.csv` and
-/// `NAME-robust/` (`xynr robust`), `NAME.stopped.csv` and `NAME.stopped/` (a stopped run).
-pub(crate) const RESERVED_SUFFIXES: [&str; 2] = ["-robust", ".stopped"];
+/// The suffixes other outputs of a scenario add to its name, and whose outputs they are:
+/// `NAME-robust.csv` and `NAME-robust/` (`xynr robust`), `NAME-sweep.csv` (`xynr sweep`),
+/// `NAME.stopped.csv` and `NAME.stopped/` (a stopped run).
+pub(crate) const RESERVED_SUFFIXES: [(&str, &str); 3] = [
+    ("-robust", "`xynr robust NAME`"),
+    ("-sweep", "`xynr sweep NAME`"),
+    (".stopped", "a stopped run of NAME"),
+];
 
 /// The longest scenario name (bytes): 255, the longest file name of common file systems, less
 /// the longest addition xynr makes to it (29 bytes: the staged export `.xynr_plan_NAME.rs.XXXXXX.partial`),

@@ -65,12 +65,13 @@ pub fn main(args: Args) -> Result<()> {
 pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
     let sc = &resolved.scenario;
     let n = sc.robot.n();
-    if !generated::SHIPPED.contains(&n) {
+    // the robot descriptions (mjcf, urdf) need no emitted module
+    if matches!(lang, Lang::C | Lang::Rust) && !generated::SHIPPED.contains(&n) {
         let how = match lang {
             Lang::C => format!(
                 "emit one with `cargo run -p codegen -- --n {n}` and rebuild, and the C tracker the header is for with `cargo run -p codegen -- --n {n} --lang c`"
             ),
-            Lang::Rust => format!(
+            _ => format!(
                 "emit one with `cargo run -p codegen -- --n {n}` (it writes generated/src/n{n}.rs, the module generated::Tracker uses) and rebuild"
             ),
         };
@@ -93,6 +94,7 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
         Lang::Rust => (e.rust_module(), e.file_name("rust")),
         Lang::Mjcf | Lang::Urdf => return export_robot(resolved, lang, 0.0, out),
     };
+    refuse_other_scenarios_file(&out.join(&name), &sc.name)?;
     write_staged(out, &name, &text)
 }
 
@@ -139,7 +141,6 @@ fn write_staged(out: &Path, name: &str, text: &str) -> Result<PathBuf> {
             dest.display()
         );
     }
-    refuse_other_scenarios_file(&dest, &sc.name)?;
     // a unique staged name renamed into place (never a fixed name another run could share)
     crate::app::staged::write_bytes(&dest, text.as_bytes())?;
     Ok(dest)
