@@ -32,6 +32,7 @@ pub(crate) mod run;
 pub(crate) mod scenario;
 pub(crate) mod scenario_arm;
 pub(crate) mod scenario_optimize;
+pub mod scenario_robust;
 #[cfg(feature = "cli")]
 pub(crate) mod solve_line;
 #[cfg(feature = "cli")]
@@ -42,6 +43,6 @@ pub mod sweep;
 pub use resolve::{resolve, resolve_with, Optimization, OptimizedShortest, Resolved, Tracking};
 #[cfg(feature = "cli")]
 pub use run::{csv_header, output_name, run, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE};
-pub use scenario::{PlanDuration, Scenario};
+pub use scenario::{CpTol, Integrator, PlanDuration, Poles, Scenario};
 #[cfg(feature = "cli")]
 pub use staged::remove_on_interrupt;

@@ -85,7 +85,6 @@ fn bar(len: usize) -> ProgressBar {
 pub fn main(args: Args) -> Result<()> {
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let sc = load(&args.file)?;
-    rb::validate(&sc)?;
     let options = Options {
         robust: args.robust,
         quick: args.quick,
@@ -222,9 +221,10 @@ fn write_outputs(out: &Path, name: &str, text: &str, command: &str) -> Result<()
     }
     let counts: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
     eprintln!(
-        "wrote {} ({} points: {}), the figure in {}/{entry}/ and {}",
+        "wrote {} ({} point{}: {}), the figure in {}/{entry}/ and {}",
         out.join(&csv_name).display(),
         table.rows.len(),
+        if table.rows.len() == 1 { "" } else { "s" },
         if counts.is_empty() {
             "none in this shard".to_string()
         } else {
