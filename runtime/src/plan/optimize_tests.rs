@@ -454,7 +454,13 @@ fn binding_joint_limits_are_active_and_hold_continuously() {
                 },
             ),
         ] {
-            let o = optimize(&case.robot, base, &mut maps, &minimal, &limits, &accel(4), &mut |_| {})
+            // the budget covers every refinement round together: six rounds here need more
+            // than the default 1000 evaluations
+            let spec = OptimizeSpec {
+                max_evals: 10_000,
+                ..accel(4)
+            };
+            let o = optimize(&case.robot, base, &mut maps, &minimal, &limits, &spec, &mut |_| {})
                 .unwrap_or_else(|e| panic!("{} {name}: {e}", base.kind_name()));
             o.plan.check_feasible(&mut maps).unwrap();
             let usage = LimitCheck::new(&case.robot, base, &limits)
