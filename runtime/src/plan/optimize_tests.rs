@@ -347,6 +347,7 @@ fn all_limits() -> Limits {
         joint_accel: Some([4.0, 6.0]),
         force: Some(80.0),
         zeta_margin: Some(0.05),
+        joint_range: None,
     }
 }
 
@@ -453,7 +454,13 @@ fn binding_joint_limits_are_active_and_hold_continuously() {
                 },
             ),
         ] {
-            let o = optimize(&case.robot, base, &mut maps, &minimal, &limits, &accel(4), &mut |_| {})
+            // the budget covers every refinement round together: six rounds here need more
+            // than the default 1000 evaluations
+            let spec = OptimizeSpec {
+                max_evals: 10_000,
+                ..accel(4)
+            };
+            let o = optimize(&case.robot, base, &mut maps, &minimal, &limits, &spec, &mut |_| {})
                 .unwrap_or_else(|e| panic!("{} {name}: {e}", base.kind_name()));
             o.plan.check_feasible(&mut maps).unwrap();
             let usage = LimitCheck::new(&case.robot, base, &limits)
