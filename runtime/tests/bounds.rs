@@ -31,7 +31,7 @@ fn refused(args: &[&str], needles: &[&str]) {
 #[test]
 fn a_runaway_csv_is_refused_and_check_projects_it() {
     let d = tempfile::tempdir().unwrap();
-    // 1e-7 s over 10 s: 1e8 rows of 39 columns, about 78 GB
+    // 1e-7 s over 10 s: 1e8 rows of 43 columns, about 86 GB
     let f = write(d.path(), &BASE.replace("dt = 0.001", "dt = 1e-7"));
     let out = d.path().join("o");
     refused(
@@ -43,7 +43,7 @@ fn a_runaway_csv_is_refused_and_check_projects_it() {
     let o = xynr(&["check", ok.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(text.contains("CSV: 10001 rows of 39 columns, about 7.8 MB"), "{text}");
+    assert!(text.contains("CSV: 10001 rows of 43 columns, about 8.6 MB"), "{text}");
 }
 
 #[test]

@@ -176,6 +176,17 @@ pub(crate) fn stage_sweep_entry(dir: &Path, section: &str) -> Result<()> {
     write_bytes(&dir.join(SWEEP_FILE), section.as_bytes())
 }
 
+/// Whether `name` is a folder this program writes: a run's (a scenario name) or a sweep's
+/// (a scenario name with the `-robust` or `-sweep` suffix, which a scenario name itself may not
+/// end in).
+fn is_entry_name(name: &str) -> bool {
+    let scenario = name
+        .strip_suffix("-robust")
+        .or_else(|| name.strip_suffix("-sweep"))
+        .unwrap_or(name);
+    crate::app::scenario::check_name(scenario).is_ok()
+}
+
 /// Rebuilds `out_dir/index.html` and its manifest from what is on disk: every entry folder
 /// that holds a row and section (a run) or a robustness section, the manifest's entries first
 /// in their order, then any others by name, so that no entry whose files exist is ever left
@@ -205,7 +216,7 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     let mut kept = Vec::new();
     for name in names {
         // only names this program could have written (the manifest may have been edited)
-        if crate::app::scenario::check_name(&name).is_err() || kept.contains(&name) {
+        if !is_entry_name(&name) || kept.contains(&name) {
             continue;
         }
         let dir = out_dir.join(&name);
