@@ -14,6 +14,7 @@ const EXCEPTIONS: &[(&str, &str)] = &[
     ("app/run.rs", "run"),
     ("app/report/robust.rs", "draw_criterion"),
     ("app/report/figures.rs", "draw_time_figure"),
+    ("plan/optimize.rs", "optimize_from"),
 ];
 
 /// Every .rs file under `dir`, sorted.
