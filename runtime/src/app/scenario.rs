@@ -574,6 +574,16 @@ pub(crate) fn check_name(name: &str) -> Result<()> {
     Ok(())
 }
 
+/// [`check_name`] for the name of an output folder or file stem that xynr writes: a scenario's
+/// name, or one with a suffix of [`RESERVED_SUFFIXES`] added (a sweep's or a stopped run's).
+pub(crate) fn check_output_name(name: &str) -> Result<()> {
+    let scenario = RESERVED_SUFFIXES
+        .iter()
+        .find_map(|(suffix, _)| name.strip_suffix(suffix))
+        .unwrap_or(name);
+    check_name(scenario)
+}
+
 /// The suffixes other outputs of a scenario add to its name, and whose outputs they are:
 /// `NAME-robust.csv` and `NAME-robust/` (`xynr robust`), `NAME-sweep.csv` (`xynr sweep`),
 /// `NAME.stopped.csv` and `NAME.stopped/` (a stopped run).

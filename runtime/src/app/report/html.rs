@@ -176,15 +176,11 @@ pub(crate) fn stage_sweep_entry(dir: &Path, section: &str) -> Result<()> {
     write_bytes(&dir.join(SWEEP_FILE), section.as_bytes())
 }
 
-/// Whether `name` is a folder this program writes: a run's (a scenario name) or a sweep's
-/// (a scenario name with the `-robust` or `-sweep` suffix, which a scenario name itself may not
-/// end in).
+/// Whether `name` is a folder this program writes: a run's (a scenario name), a stopped run's
+/// or a sweep's (a scenario name with the suffix xynr adds, which a scenario name itself may
+/// not end in).
 fn is_entry_name(name: &str) -> bool {
-    let scenario = name
-        .strip_suffix("-robust")
-        .or_else(|| name.strip_suffix("-sweep"))
-        .unwrap_or(name);
-    crate::app::scenario::check_name(scenario).is_ok()
+    crate::app::scenario::check_output_name(name).is_ok()
 }
 
 /// Rebuilds `out_dir/index.html` and its manifest from what is on disk: every entry folder

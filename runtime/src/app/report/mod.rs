@@ -93,7 +93,8 @@ pub fn render_run(
 ) -> Result<RunReport> {
     register_font();
     let sc = &resolved.scenario;
-    crate::app::scenario::check_name(&sc.name)?;
+    // a stopped run is drawn under NAME.stopped
+    crate::app::scenario::check_output_name(&sc.name)?;
     let tr = Trace::read(csv)?;
     let t = tr.t();
     let x_range = (t[0], t[t.len() - 1].max(t[0] + resolved.duration()));
