@@ -176,13 +176,6 @@ pub(crate) fn stage_sweep_entry(dir: &Path, section: &str) -> Result<()> {
     write_bytes(&dir.join(SWEEP_FILE), section.as_bytes())
 }
 
-/// Whether `name` is a folder this program writes: a run's (a scenario name), a stopped run's
-/// or a sweep's (a scenario name with the suffix xynr adds, which a scenario name itself may
-/// not end in).
-fn is_entry_name(name: &str) -> bool {
-    crate::app::scenario::check_output_name(name).is_ok()
-}
-
 /// Rebuilds `out_dir/index.html` and its manifest from what is on disk: every entry folder
 /// that holds a row and section (a run) or a robustness section, the manifest's entries first
 /// in their order, then any others by name, so that no entry whose files exist is ever left
@@ -212,7 +205,8 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     let mut kept = Vec::new();
     for name in names {
         // only names this program could have written (the manifest may have been edited)
-        if !is_entry_name(&name) || kept.contains(&name) {
+        // (a run's, a stopped run's or a sweep's folder: a scenario name with xynr's suffix)
+        if crate::app::scenario::check_output_name(&name).is_err() || kept.contains(&name) {
             continue;
         }
         let dir = out_dir.join(&name);
