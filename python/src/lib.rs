@@ -30,5 +30,7 @@ fn _xynr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep_csv, m)?)?;
     // the n with a generated module (the maps use the generic code for any other n)
     m.add("SHIPPED", runtime::maps::shipped().to_vec())?;
+    // the sweep table's numeric outputs in column order, so Python never keeps its own copy
+    m.add("SWEEP_OUTPUTS", runtime::app::sweep::OUTPUTS.to_vec())?;
     Ok(())
 }

@@ -11,17 +11,8 @@ import numpy as np
 
 from . import _xynr
 
-#: The numeric outputs of each point, in the table's order.
-OUTPUTS = (
-    "max_error",
-    "final_error",
-    "residual",
-    "peak_a",
-    "min_zeta",
-    "t_star",
-    "cost",
-    "robust_score",
-)
+#: The numeric outputs of each point, in the table's order (the extension's, so the CLI's).
+OUTPUTS = tuple(_xynr.SWEEP_OUTPUTS)
 
 
 def _run_point(job):

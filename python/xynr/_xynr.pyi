@@ -11,6 +11,7 @@ Array = npt.NDArray[np.float64]
 Impl = Literal["auto", "generated", "generic"]
 
 SHIPPED: List[int]
+SWEEP_OUTPUTS: List[str]
 
 class XynrError(Exception):
     """Base class of every error xynr raises; the message names the field and a fix."""
