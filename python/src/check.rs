@@ -122,10 +122,10 @@ pub fn check(py: Python<'_>, sc: &Scenario) -> PyResult<Check> {
             c.samples = r.feasibility.samples;
             for u in r.usage {
                 let d = PyDict::new(py);
-                d.set_item("limit", u.channel.limit)?;
-                d.set_item("quantity", &u.channel.quantity)?;
+                d.set_item("limit", u.channel.limit())?;
+                d.set_item("quantity", u.channel.quantity.to_string())?;
                 d.set_item("bound", u.channel.bound)?;
-                d.set_item("lower", u.channel.lower)?;
+                d.set_item("lower", u.channel.lower())?;
                 d.set_item("usage", u.usage)?;
                 d.set_item("value", u.value)?;
                 d.set_item("time", u.time)?;

@@ -136,7 +136,7 @@ fn shortest_duration_is_minimal() {
     );
     for t in [0.98 * s.duration, s.infeasible_below] {
         match plan_and_check(&mut gm, &mut check, &sc.start, &sc.goal, t, &[]) {
-            Err(XynrError::Plan(PlanError::LimitViolated { limit, .. })) => assert_eq!(limit, usage[0].channel.limit),
+            Err(XynrError::Plan(PlanError::LimitViolated { limit, .. })) => assert_eq!(limit, usage[0].channel.limit()),
             Err(e) => panic!("T = {t}: wrong error {e}"),
             Ok(_) => panic!("T = {t} < T* = {} meets every limit", s.duration),
         }

@@ -11,7 +11,7 @@ use crate::model::arm::ArmInertia;
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
-use crate::plan::limits::Limits;
+use crate::plan::limits::{check_static_torque, Limits, TorqueLimit};
 use crate::plan::optimize::OptimizeSpec;
 use crate::plan::planner::Via;
 use crate::sim::simulate::{StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
@@ -129,6 +129,8 @@ struct RawLimits {
     joint_speed: Option<[f64; 2]>,
     joint_accel: Option<[f64; 2]>,
     force: Option<f64>,
+    /// [tau1_max, tau2_max]; read as a list so that a wrong length gets its own message.
+    torque: Option<Vec<f64>>,
     zeta_margin: Option<f64>,
 }
 
@@ -163,10 +165,30 @@ fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
         joint_speed: two("joint_speed", r.joint_speed)?,
         joint_accel: two("joint_accel", r.joint_accel)?,
         force: one("force", r.force)?,
+        torque: r.torque.as_deref().map(torque_limit).transpose()?,
         zeta_margin: one("zeta_margin", r.zeta_margin)?,
         // robot.base.limits, set once the robot is read
         joint_range: None,
     })
+}
+
+/// `plan.limits.torque`: two positive, finite bounds, one per actuated joint (the arm is set
+/// once the robot is read).
+fn torque_limit(v: &[f64]) -> Result<TorqueLimit> {
+    let [a, b] = v else {
+        return Err(invalid(
+            "plan.limits.torque",
+            format!(
+                "give two bounds [tau1_max, tau2_max], one per actuated joint (N m for a revolute joint, N for a prismatic one), got {} values",
+                v.len()
+            ),
+        ));
+    };
+    let max = [
+        field_positive("plan.limits.torque[0]", *a)?,
+        field_positive("plan.limits.torque[1]", *b)?,
+    ];
+    Ok(TorqueLimit { max, arm: None })
 }
 
 /// Parses `[[plan.via]]`: finite times and points (the planner checks their order and range).
@@ -905,6 +927,18 @@ impl Scenario {
         for (field, s) in [("plan.start", &start), ("plan.goal", &goal)] {
             reachable(&base, joint_limits, field, [s[0], s[1]])?;
         }
+        let plan_limits = Limits {
+            joint_range: joint_limits,
+            // the torques bounded are the whole robot's, arm included
+            torque: plan_limits.torque.map(|t| TorqueLimit { arm, ..t }),
+            ..plan_limits
+        };
+        check_static_torque(
+            &robot,
+            &base,
+            &plan_limits,
+            &[("plan.start", &start), ("plan.goal", &goal)],
+        )?;
         let has_track = raw.track.is_some();
         let track = raw.track.unwrap_or_default();
         let track_start = track_start(&track, &raw.plan.zeta_start, &start, n)?;
@@ -952,10 +986,7 @@ impl Scenario {
             arm,
             joint_limits,
             duration,
-            plan_limits: Limits {
-                joint_range: joint_limits,
-                ..plan_limits
-            },
+            plan_limits,
             vias,
             optimize,
             start,

@@ -7,8 +7,8 @@ use crate::error::{InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
-use crate::model::base::Base;
-use crate::model::force::CartesianForce;
+use crate::model::arm::{ArmDynamics, ArmInertia};
+use crate::model::base::{Base, BaseKind};
 use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
 use crate::model::state::Layout;
@@ -27,6 +27,8 @@ pub struct Limits {
     pub joint_accel: Option<[f64; 2]>,
     /// max |F| of Eq. (3) (N).
     pub force: Option<f64>,
+    /// max |τ1|, |τ2|, the whole robot's joint torques (N·m for an R joint, N for a P joint).
+    pub torque: Option<TorqueLimit>,
     /// min |ζ_i^(0)| for every link (m/s²).
     pub zeta_margin: Option<f64>,
     /// [min, max] of q1 and q2, the actuated joints (`robot.base.limits`): the joints' ranges,
@@ -34,14 +36,87 @@ pub struct Limits {
     pub joint_range: Option<[[f64; 2]; 2]>,
 }
 
-/// One scalar limit: its name in `[plan.limits]`, the quantity it bounds and the bound.
+/// `[plan.limits] torque`: the bounds on the joint torques, and the arm whose torques they are
+/// (its links' inertia, from `robot.base.joint1` and `joint2`). Without the arm's masses the
+/// torques are those of a massless arm, τ = Jᵀ F_chain, as in the CSV's `tau1, tau2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorqueLimit {
+    /// max |τ1|, |τ2|.
+    pub max: [f64; 2],
+    /// The actuated links' inertia; `None`: a massless arm.
+    pub arm: Option<ArmInertia>,
+}
+
+/// The quantity one scalar limit bounds. `Display` gives the text that errors, `xynr check`,
+/// Python and the figures show (`|a|`, `|dq1|`, `|zeta_2^(0)|`, `q1`, ...); joints and links
+/// are counted from 0 here and from 1 in that text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    /// |a|, a = (ẍ0, ÿ0 + g0).
+    Accel,
+    /// |(ẋ0, ẏ0)|.
+    BaseSpeed,
+    /// |q̇_k| of actuated joint k.
+    JointSpeed(usize),
+    /// |q̈_k| of actuated joint k.
+    JointAccel(usize),
+    /// |F| of Eq. (3).
+    Force,
+    /// |τ_k| of actuated joint k.
+    Torque(usize),
+    /// |ζ_i^(0)| of link i (a lower bound).
+    Zeta(usize),
+    /// q_k, held in its range `robot.base.limits[k]`.
+    Range(usize),
+}
+
+impl Quantity {
+    /// The name of the limit in `[plan.limits]` (`accel`, `joint_speed`, ...), or
+    /// [`RANGE_LIMIT`] for a joint's range.
+    pub fn limit(&self) -> &'static str {
+        match self {
+            Quantity::Accel => "accel",
+            Quantity::BaseSpeed => "base_speed",
+            Quantity::JointSpeed(_) => "joint_speed",
+            Quantity::JointAccel(_) => "joint_accel",
+            Quantity::Force => "force",
+            Quantity::Torque(_) => "torque",
+            Quantity::Zeta(_) => "zeta_margin",
+            Quantity::Range(_) => RANGE_LIMIT,
+        }
+    }
+
+    /// The actuated joint (0 or 1) of a per-joint quantity.
+    pub fn joint(&self) -> Option<usize> {
+        match *self {
+            Quantity::JointSpeed(k) | Quantity::JointAccel(k) | Quantity::Torque(k) | Quantity::Range(k) => Some(k),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Quantity {
+    /// Pads to the formatter's width like a `str` (`xynr check` aligns its columns on it).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let text = match self {
+            Quantity::Accel => "|a|".to_string(),
+            Quantity::BaseSpeed => "|(dx0, dy0)|".to_string(),
+            Quantity::JointSpeed(k) => format!("|dq{}|", k + 1),
+            Quantity::JointAccel(k) => format!("|ddq{}|", k + 1),
+            Quantity::Force => "|F|".to_string(),
+            Quantity::Torque(k) => format!("|tau{}|", k + 1),
+            Quantity::Zeta(i) => format!("|zeta_{}^(0)|", i + 1),
+            Quantity::Range(k) => format!("q{}", k + 1),
+        };
+        f.pad(&text)
+    }
+}
+
+/// One scalar limit: the quantity it bounds and the bound.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Channel {
-    pub limit: &'static str,
-    pub quantity: String,
+    pub quantity: Quantity,
     pub bound: f64,
-    /// A lower bound (zeta_margin) rather than an upper one.
-    pub lower: bool,
     /// A joint's range [min, max] (`robot.base.limits[j]`, quantity `q1` or `q2`): the usage is
     /// the distance from the range's middle over its half-width, 1 at either end; `bound` is
     /// the end nearer the peak.
@@ -49,17 +124,22 @@ pub struct Channel {
 }
 
 impl Channel {
-    /// The scenario field that sets this bound: `plan.limits.accel`, `robot.base.limits[0]`, ...
-    pub fn field(&self) -> String {
-        match self.range {
-            Some(_) => format!("{}[{}]", RANGE_LIMIT, self.joint()),
-            None => format!("plan.limits.{}", self.limit),
-        }
+    /// The name of its limit in `[plan.limits]`, or [`RANGE_LIMIT`] ([`Quantity::limit`]).
+    pub fn limit(&self) -> &'static str {
+        self.quantity.limit()
     }
 
-    /// The joint (0 or 1) of a range channel or a joint speed/acceleration channel.
-    fn joint(&self) -> usize {
-        usize::from(self.quantity.contains('2'))
+    /// A lower bound (zeta_margin) rather than an upper one.
+    pub fn lower(&self) -> bool {
+        matches!(self.quantity, Quantity::Zeta(_))
+    }
+
+    /// The scenario field that sets this bound: `plan.limits.accel`, `robot.base.limits[0]`, ...
+    pub fn field(&self) -> String {
+        match self.quantity {
+            Quantity::Range(k) => format!("{RANGE_LIMIT}[{k}]"),
+            q => format!("plan.limits.{}", q.limit()),
+        }
     }
 
     /// Usage of the quantity at value `v`: v / bound, bound / v for a margin, and for a range
@@ -67,7 +147,7 @@ impl Channel {
     fn usage(&self, v: f64) -> f64 {
         match self.range {
             Some([lo, hi]) => (2.0 * v - lo - hi).abs() / (hi - lo),
-            None if self.lower => self.bound / v,
+            None if self.lower() => self.bound / v,
             None => v / self.bound,
         }
     }
@@ -112,47 +192,42 @@ impl Limits {
     /// The scalar channels, in a fixed order.
     pub fn channels(&self, n: usize) -> Vec<Channel> {
         let mut c = Vec::new();
-        let up = |limit, quantity: &str, bound| Channel {
-            limit,
-            quantity: quantity.to_string(),
-            bound,
-            lower: false,
-            range: None,
+        let mut up = |quantity, bound| {
+            c.push(Channel {
+                quantity,
+                bound,
+                range: None,
+            })
         };
         if let Some(b) = self.accel {
-            c.push(up("accel", "|a|", b));
+            up(Quantity::Accel, b);
         }
         if let Some(b) = self.base_speed {
-            c.push(up("base_speed", "|(dx0, dy0)|", b));
+            up(Quantity::BaseSpeed, b);
         }
-        if let Some([b1, b2]) = self.joint_speed {
-            c.push(up("joint_speed", "|dq1|", b1));
-            c.push(up("joint_speed", "|dq2|", b2));
-        }
-        if let Some([b1, b2]) = self.joint_accel {
-            c.push(up("joint_accel", "|ddq1|", b1));
-            c.push(up("joint_accel", "|ddq2|", b2));
-        }
-        if let Some(b) = self.force {
-            c.push(up("force", "|F|", b));
-        }
-        if let Some(b) = self.zeta_margin {
-            for i in 1..=n {
-                c.push(Channel {
-                    limit: "zeta_margin",
-                    quantity: format!("|zeta_{i}^(0)|"),
-                    bound: b,
-                    lower: true,
-                    range: None,
-                });
+        for (bounds, quantity) in [
+            (self.joint_speed, Quantity::JointSpeed as fn(usize) -> Quantity),
+            (self.joint_accel, Quantity::JointAccel),
+        ] {
+            for (k, b) in bounds.into_iter().flatten().enumerate() {
+                up(quantity(k), b);
             }
         }
-        for (j, r) in self.joint_range.into_iter().flatten().enumerate() {
+        if let Some(b) = self.force {
+            up(Quantity::Force, b);
+        }
+        for (k, b) in self.torque.map(|t| t.max).into_iter().flatten().enumerate() {
+            up(Quantity::Torque(k), b);
+        }
+        if let Some(b) = self.zeta_margin {
+            for i in 0..n {
+                up(Quantity::Zeta(i), b);
+            }
+        }
+        for (k, r) in self.joint_range.into_iter().flatten().enumerate() {
             c.push(Channel {
-                limit: RANGE_LIMIT,
-                quantity: format!("q{}", j + 1),
+                quantity: Quantity::Range(k),
                 bound: r[1],
-                lower: false,
                 range: Some(r),
             });
         }
@@ -163,7 +238,8 @@ impl Limits {
 /// Everything needed to evaluate the limited quantities along a plan.
 pub struct LimitCheck<'a> {
     base: &'a Base,
-    force: CartesianForce,
+    /// The whole robot: the chain's reaction F of Eq. (3) and the joint torques.
+    dynamics: ArmDynamics,
     channels: Vec<Channel>,
     out: FlatOutput,
     n: usize,
@@ -173,9 +249,10 @@ impl<'a> LimitCheck<'a> {
     /// Prepares the check of `limits` for `robot` on `base`.
     pub fn new(robot: &Robot, base: &'a Base, limits: &Limits) -> Result<Self> {
         let n = robot.n();
+        let arm = limits.torque.and_then(|t| t.arm);
         Ok(LimitCheck {
             base,
-            force: CartesianForce::new(ChainPlant::from_robot(robot), None)?,
+            dynamics: ArmDynamics::new(*base, arm, ChainPlant::from_robot(robot))?,
             channels: limits.channels(n),
             out: FlatOutput::new(n),
             n,
@@ -201,8 +278,12 @@ impl<'a> LimitCheck<'a> {
         let o = &self.out;
         let p = [o.q[0], o.q[1]];
         let pd = [o.qd[0], o.qd[1]];
-        let needs_rates = self.channels.iter().any(|c| c.limit.starts_with("joint"));
-        let needs_q = needs_rates || self.channels.iter().any(|c| c.range.is_some());
+        let needs = |f: fn(&Quantity) -> bool| self.channels.iter().any(|c| f(&c.quantity));
+        let needs_torque = needs(|q| matches!(q, Quantity::Torque(_)));
+        let needs_force = needs_torque || needs(|q| *q == Quantity::Force);
+        let needs_rates = needs(|q| matches!(q, Quantity::JointSpeed(_) | Quantity::JointAccel(_)))
+            || (needs_torque && self.dynamics.inertia().is_some());
+        let needs_q = needs_rates || needs_torque || needs(|q| matches!(q, Quantity::Range(_)));
         let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
         if needs_q {
             q = self.base.inverse(p)?;
@@ -212,30 +293,24 @@ impl<'a> LimitCheck<'a> {
             qdd = self.base.inverse_acceleration(q, qd, o.base_acc)?;
         }
         let mut f = [0.0; 2];
-        if self.channels.iter().any(|c| c.limit == "force") {
-            let (theta, thd) = (
-                o.q[Layout::new(n).theta()].to_vec(),
-                o.qd[Layout::new(n).theta()].to_vec(),
-            );
-            let a = o.a;
-            f = self.force.force(&theta, &thd, a)?;
+        if needs_force {
+            let theta = Layout::new(n).theta();
+            f = self.dynamics.chain_force(&o.q[theta.clone()], &o.qd[theta], o.a)?;
         }
-        let o = &self.out;
-        let mut zi = 0;
+        let mut tau = [0.0; 2];
+        if needs_torque {
+            tau = self.dynamics.torques_with_force(q, qd, o.a, f)?;
+        }
         for (k, c) in self.channels.iter().enumerate() {
-            let v = match (c.limit, c.quantity.as_str()) {
-                ("accel", _) => o.a[0].hypot(o.a[1]),
-                ("base_speed", _) => pd[0].hypot(pd[1]),
-                ("joint_speed", "|dq1|") => qd[0].abs(),
-                ("joint_speed", _) => qd[1].abs(),
-                ("joint_accel", "|ddq1|") => qdd[0].abs(),
-                ("joint_accel", _) => qdd[1].abs(),
-                ("force", _) => f[0].hypot(f[1]),
-                (RANGE_LIMIT, _) => q[c.joint()],
-                _ => {
-                    zi += 1;
-                    o.lrap[zi - 1].abs()
-                }
+            let v = match c.quantity {
+                Quantity::Accel => o.a[0].hypot(o.a[1]),
+                Quantity::BaseSpeed => pd[0].hypot(pd[1]),
+                Quantity::JointSpeed(j) => qd[j].abs(),
+                Quantity::JointAccel(j) => qdd[j].abs(),
+                Quantity::Force => f[0].hypot(f[1]),
+                Quantity::Torque(j) => tau[j].abs(),
+                Quantity::Zeta(i) => o.lrap[i].abs(),
+                Quantity::Range(j) => q[j],
             };
             values[k] = v;
             usage[k] = c.usage(v);
@@ -330,7 +405,7 @@ impl<'a> LimitCheck<'a> {
                         first_violation = Some(match c.range {
                             Some([min, max]) => PlanError::RangeViolated {
                                 field: c.field(),
-                                joint: c.quantity.clone(),
+                                joint: c.quantity.to_string(),
                                 min,
                                 max,
                                 first,
@@ -339,13 +414,13 @@ impl<'a> LimitCheck<'a> {
                             }
                             .into(),
                             None => PlanError::LimitViolated {
-                                limit: c.limit,
-                                quantity: c.quantity.clone(),
+                                limit: c.limit(),
+                                quantity: c.quantity.to_string(),
                                 first,
                                 time: tp,
                                 value,
                                 bound: c.bound,
-                                relation: if c.lower { "falls below" } else { "exceeds" },
+                                relation: if c.lower() { "falls below" } else { "exceeds" },
                             }
                             .into(),
                         });
@@ -430,6 +505,64 @@ fn at_time(e: XynrError, time: f64) -> XynrError {
     }
 }
 
+/// Refuses torque bounds the arm cannot meet even at rest: at a boundary state at rest (every
+/// rate and every derivative ζ_n^(1..2n−1) zero) the arm holds the robot still before the plan
+/// starts and after it ends, against the arm's own weight and the chain's (`ArmDynamics::
+/// static_torques`), so a bound below that load fails at every duration and no search is
+/// worth starting. `boundaries` are the extended states with the field that sets each
+/// (`plan.start`, `plan.goal`); a moving boundary is left to the continuous check.
+pub fn check_static_torque(robot: &Robot, base: &Base, limits: &Limits, boundaries: &[(&str, &[f64])]) -> Result<()> {
+    let Some(torque) = limits.torque else {
+        return Ok(());
+    };
+    let layout = Layout::new(robot.n());
+    let mut dynamics = ArmDynamics::new(*base, torque.arm, ChainPlant::from_robot(robot))?;
+    for &(field, state) in boundaries {
+        let v = layout.view(state)?;
+        let at_rest = v.qd().iter().chain(v.zeta().iter().skip(1)).all(|&x| x == 0.0);
+        if !at_rest {
+            continue;
+        }
+        let q = base.inverse(v.base())?;
+        let load = dynamics.static_torques(q, v.theta())?;
+        for (k, (&tau, &max)) in load.iter().zip(&torque.max).enumerate() {
+            if tau.abs() > max {
+                let unit = joint_unit(base, k);
+                let arm = if torque.arm.is_some() {
+                    "the arm's links and the passive chain"
+                } else {
+                    "the passive chain (the arm is massless: robot.base.joint1 and joint2 give no masses)"
+                };
+                return Err(InputError::InvalidParameter {
+                    field: format!("plan.limits.torque[{k}]"),
+                    message: format!(
+                        "joint {} needs {:.6} {unit} to hold {field} at rest against gravity (the static load of {arm}), above the bound {max} {unit}; no plan can meet it, so raise plan.limits.torque[{k}] to at least that, or move {field}",
+                        k + 1,
+                        tau.abs()
+                    ),
+                }
+                .into());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The unit of joint k's torque: N·m at a revolute joint, N at a prismatic one.
+fn joint_unit(base: &Base, k: usize) -> &'static str {
+    let prismatic = match base.kind() {
+        BaseKind::RR { .. } => [false, false],
+        BaseKind::RP => [false, true],
+        BaseKind::PR { .. } => [true, false],
+        BaseKind::PP => [true, true],
+    };
+    if prismatic[k] {
+        "N"
+    } else {
+        "N m"
+    }
+}
+
 /// Plans, checks feasibility (ζ, orthogonal links) and every limit for duration T.
 pub fn plan_and_check(
     maps: &mut Generic,
@@ -465,7 +598,7 @@ pub fn shortest_duration(
     if check.channels().iter().all(|c| c.range.is_some()) {
         return Err(InputError::InvalidParameter {
             field: "plan.duration".into(),
-            message: "\"shortest\" needs at least one bound in [plan.limits] (accel, base_speed, joint_speed, joint_accel, force or zeta_margin); without one a plan can be arbitrarily fast".into(),
+            message: "\"shortest\" needs at least one bound in [plan.limits] (accel, base_speed, joint_speed, joint_accel, force, torque or zeta_margin); without one a plan can be arbitrarily fast".into(),
         }.into());
     }
     let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);

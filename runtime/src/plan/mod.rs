@@ -12,7 +12,10 @@ pub(crate) mod quadrature;
 pub(crate) mod rounding;
 
 pub use export::{exported_from, ident, Export};
-pub use limits::{plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Shortest, Usage, RANGE_LIMIT};
+pub use limits::{
+    check_static_torque, plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Quantity, Shortest,
+    TorqueLimit, Usage, RANGE_LIMIT,
+};
 pub use optimize::{
     optimize, shortest_optimized, CostWeights, OptimizeSpec, Optimized, Progress, ShortestOptimized, SolveStats,
     MAX_EXTRA,

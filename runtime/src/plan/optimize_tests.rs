@@ -346,6 +346,7 @@ fn all_limits() -> Limits {
         joint_speed: Some([1.5, 2.5]),
         joint_accel: Some([4.0, 6.0]),
         force: Some(80.0),
+        torque: None,
         zeta_margin: Some(0.05),
         joint_range: None,
     }
@@ -469,7 +470,7 @@ fn binding_joint_limits_are_active_and_hold_continuously() {
                 .unwrap();
             assert!(usage.iter().all(|u| u.usage <= 1.0), "{usage:?}");
             assert!(
-                o.stats.active.iter().any(|a| a.channel.limit == name),
+                o.stats.active.iter().any(|a| a.channel.limit() == name),
                 "{} {name}: not active: {:?}",
                 base.kind_name(),
                 o.stats.usage

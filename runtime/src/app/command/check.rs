@@ -226,11 +226,11 @@ fn usage_text(u: &Usage) -> String {
             u.time
         );
     }
-    let rel = if u.channel.lower { "min" } else { "max" };
-    let cmp = if u.channel.lower { ">=" } else { "<=" };
+    let rel = if u.channel.lower() { "min" } else { "max" };
+    let cmp = if u.channel.lower() { ">=" } else { "<=" };
     format!(
         "plan.limits.{:<11} {rel} {:<14} = {:>11.6} ({cmp} {}): {:>5.1} % of the bound used, at t = {:.4} s",
-        u.channel.limit,
+        u.channel.limit(),
         u.channel.quantity,
         u.value,
         u.channel.bound,

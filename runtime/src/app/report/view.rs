@@ -11,7 +11,7 @@ use crate::app::resolve::Resolved;
 use crate::app::run::Summary;
 use crate::maps::generic::Generic;
 use crate::model::base::BaseKind;
-use crate::plan::limits::LimitCheck;
+use crate::plan::limits::{LimitCheck, Quantity};
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -220,7 +220,7 @@ fn plots(resolved: &Resolved, tr: &Trace) -> Result<Vec<Plot>> {
 }
 
 /// Each `[plan.limits]` bound's use (1 = at the bound): along the nominal plan, and along the
-/// run where the CSV holds the quantity (|a| and the base speed). `None` without limits.
+/// run where the CSV holds the quantity (|a|, the base speed and the joint torques). `None` without limits.
 fn limit_plot(resolved: &Resolved, tr: &Trace) -> Result<Option<Plot>> {
     let sc = &resolved.scenario;
     let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
@@ -245,10 +245,14 @@ fn limit_plot(resolved: &Resolved, tr: &Trace) -> Result<Option<Plot>> {
     let c = Columns { tr };
     let mut p = Plot::new("limits", "use of each [plan.limits] bound (1 = at the bound)");
     for (k, (ch, y)) in channels.iter().zip(usage).enumerate() {
-        let name = format!("{} {}", ch.limit, ch.quantity);
-        let actual = match ch.limit {
-            "accel" => Some(c.map2("ax", "ay", |x, y| x.hypot(y) / ch.bound)?),
-            "base_speed" => Some(c.map2("dx0", "dy0", |x, y| x.hypot(y) / ch.bound)?),
+        let name = format!("{} {}", ch.limit(), ch.quantity);
+        let actual = match ch.quantity {
+            Quantity::Accel => Some(c.map2("ax", "ay", |x, y| x.hypot(y) / ch.bound)?),
+            Quantity::BaseSpeed => Some(c.map2("dx0", "dy0", |x, y| x.hypot(y) / ch.bound)?),
+            Quantity::Torque(j) => {
+                let col = format!("tau{}", j + 1);
+                Some(c.map2(&col, &col, |x, _| x.abs() / ch.bound)?)
+            }
             _ => None,
         };
         if let Some(a) = actual {
