@@ -38,6 +38,7 @@ use crate::model::force::{joint_torques, CartesianForce};
 use crate::model::plant::ChainPlant;
 use crate::validate::{check_finite, check_len, check_output};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
+use num_dual::DualNum;
 
 /// The inertia of one actuated link.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -201,6 +202,88 @@ impl ArmInertia {
             BaseKind::PR { .. } => Vector2::new(0.0, g0 * m2 * c2 * q[1].cos()),
             BaseKind::PP => Vector2::new(0.0, g0 * m2),
         }
+    }
+}
+
+impl ArmInertia {
+    /// M_a(q) q̈ + C(q, q̇) q̇ + G(q) in any dual-number scalar, with the formulas of
+    /// [`ArmInertia::mass_matrix`] and [`ArmInertia::bias`] (the tests hold the two to each
+    /// other): the arm's share of the joint torques for the optimiser's torque constraints and
+    /// cost, whose gradients the dual parts carry.
+    pub fn torques_of<T: DualNum<f64> + Copy>(
+        &self,
+        kind: BaseKind,
+        g0: f64,
+        q: [T; 2],
+        qd: [T; 2],
+        qdd: [T; 2],
+    ) -> [T; 2] {
+        let ((m1, c1, i1), (m2, c2, i2)) = (self.mci(0), self.mci(1));
+        let zero = T::from(0.0);
+        let (m, bias): ([[T; 2]; 2], [T; 2]) = match kind {
+            BaseKind::RR { a1, .. } => {
+                let (s2, c2q) = q[1].sin_cos();
+                let k = c2q * (m2 * a1 * c2);
+                let m22 = T::from(i2 + m2 * c2 * c2);
+                let m12 = k + m22;
+                let m11 = k * 2.0 + (i1 + m1 * c1 * c1 + i2 + m2 * c2 * c2 + m2 * a1 * a1);
+                let h = s2 * (m2 * a1 * c2);
+                let (c1q, c12) = (q[0].cos(), (q[0] + q[1]).cos());
+                let outer = c12 * (g0 * m2 * c2);
+                (
+                    [[m11, m12], [m12, m22]],
+                    [
+                        -h * (qd[0] * qd[1] * 2.0 + qd[1] * qd[1]) + c1q * (g0 * (m1 * c1 + m2 * a1)) + outer,
+                        h * qd[0] * qd[0] + outer,
+                    ],
+                )
+            }
+            BaseKind::RP => {
+                let (s1, c1q) = q[0].sin_cos();
+                (
+                    [[q[1] * q[1] * m2 + (i1 + m1 * c1 * c1), zero], [zero, T::from(m2)]],
+                    [
+                        q[1] * qd[0] * qd[1] * (2.0 * m2) + c1q * (q[1] * m2 + m1 * c1) * g0,
+                        -q[1] * qd[0] * qd[0] * m2 + s1 * (g0 * m2),
+                    ],
+                )
+            }
+            BaseKind::PR { .. } => {
+                let (s2, c2q) = q[1].sin_cos();
+                let m12 = -s2 * (m2 * c2);
+                (
+                    [[T::from(m1 + m2), m12], [m12, T::from(i2 + m2 * c2 * c2)]],
+                    [-c2q * qd[1] * qd[1] * (m2 * c2), c2q * (g0 * m2 * c2)],
+                )
+            }
+            BaseKind::PP => (
+                [[T::from(m1 + m2), zero], [zero, T::from(m2)]],
+                [zero, T::from(g0 * m2)],
+            ),
+        };
+        [0, 1].map(|r| m[r][0] * qdd[0] + m[r][1] * qdd[1] + bias[r])
+    }
+}
+
+/// The whole robot's joint torques M_a q̈ + C q̇ + G + Jᵀ F in any dual-number scalar, from the
+/// joints [q, q̇, q̈] (the base's inverse kinematics, [`Base::joints_of`]) and the chain's
+/// reaction `force` at the base point; without the arm's inertia, Jᵀ F. What
+/// [`ArmDynamics::torques_with_force`] computes in `f64`, with derivatives exact.
+pub fn whole_robot_torques_of<T: DualNum<f64> + Copy>(
+    base: &Base,
+    arm: Option<&ArmInertia>,
+    g0: f64,
+    joints: &[[T; 2]; 3],
+    force: [T; 2],
+) -> [T; 2] {
+    let [q, qd, qdd] = *joints;
+    let chain = base.transpose_jacobian_times(q, force);
+    match arm {
+        Some(arm) => {
+            let own = arm.torques_of(base.kind(), g0, q, qd, qdd);
+            [own[0] + chain[0], own[1] + chain[1]]
+        }
+        None => chain,
     }
 }
 
@@ -449,6 +532,88 @@ mod tests {
         let want = joint_torques(&base, q, f).unwrap();
         let got = dynamics.torques(q, [0.5, 0.5], &th, &thd, a).unwrap();
         assert_eq!(want.map(f64::to_bits), got.map(f64::to_bits));
+    }
+
+    /// The dual-number torques are the `f64` ones at the real part (all four kinds, random
+    /// arms and states), and their derivative parts are the torques' directional derivatives
+    /// (against central differences along a random direction of (q, q̇, q̈, F)).
+    #[test]
+    fn torques_of_match_the_f64_torques_and_their_derivatives() {
+        use num_dual::Dual64;
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(30);
+        let robot = Robot::paper(9.81);
+        let plant = ChainPlant::from_robot(&robot);
+        for trial in 0..200 {
+            let mut u = |lo: f64, hi: f64| rng.gen_range(lo..hi);
+            let (a1, a2) = (u(1.0, 3.0), u(0.5, 2.0));
+            let kind = match trial % 4 {
+                0 => BaseKind::RR {
+                    a1,
+                    a2,
+                    elbow: Elbow::Right,
+                },
+                1 => BaseKind::RP,
+                2 => BaseKind::PR {
+                    a: a2,
+                    elbow: Elbow::Left,
+                },
+                _ => BaseKind::PP,
+            };
+            let r = |m: f64, len: f64, u: &mut dyn FnMut(f64, f64) -> f64| ArmLink::Revolute {
+                mass: m,
+                com: u(0.0, len),
+                inertia: u(0.0, 1.0),
+            };
+            let (m1, m2) = (u(0.5, 5.0), u(0.5, 5.0));
+            let links = match kind {
+                BaseKind::RR { .. } => [r(m1, a1, &mut u), r(m2, a2, &mut u)],
+                BaseKind::RP => [r(m1, 2.0, &mut u), ArmLink::Prismatic { mass: m2 }],
+                BaseKind::PR { .. } => [ArmLink::Prismatic { mass: m1 }, r(m2, a2, &mut u)],
+                BaseKind::PP => [ArmLink::Prismatic { mass: m1 }, ArmLink::Prismatic { mass: m2 }],
+            };
+            let arm = ArmInertia::new(kind, links).unwrap();
+            let base = Base::new(kind).unwrap();
+            let x: Vec<f64> = (0..8).map(|_| u(-1.0, 1.0)).collect();
+            let dx: Vec<f64> = (0..8).map(|_| u(-1.0, 1.0)).collect();
+            // q2 of RP away from the axis
+            let at = |h: f64, k: usize| x[k] + h * dx[k] + if k == 1 { 1.5 } else { 0.0 };
+            let g0 = 9.81;
+            let dynamics = ArmDynamics::new(base, Some(arm), plant.clone()).unwrap();
+            for with_arm in [true, false] {
+                let arm_ref = with_arm.then_some(&arm);
+                let real = |h: f64| -> [f64; 2] {
+                    let j = [[at(h, 0), at(h, 1)], [at(h, 2), at(h, 3)], [at(h, 4), at(h, 5)]];
+                    whole_robot_torques_of(&base, arm_ref, g0, &j, [at(h, 6), at(h, 7)])
+                };
+                let (q, qd, qdd, f) = (
+                    [at(0.0, 0), at(0.0, 1)],
+                    [at(0.0, 2), at(0.0, 3)],
+                    [at(0.0, 4), at(0.0, 5)],
+                    [at(0.0, 6), at(0.0, 7)],
+                );
+                // the f64 route takes the base acceleration a = (J q̈ + J̇ q̇) + (0, g0)
+                let p_dd = base.forward_acceleration(q, qd, qdd).unwrap();
+                let want = match with_arm {
+                    true => dynamics.torques_with_force(q, qd, [p_dd[0], p_dd[1] + g0], f).unwrap(),
+                    false => joint_torques(&base, q, f).unwrap(),
+                };
+                let got = real(0.0);
+                for k in 0..2 {
+                    assert_relative_eq!(got[k], want[k], max_relative = 1e-12, epsilon = 1e-12);
+                }
+                let d = |k: usize| Dual64::new(at(0.0, k), dx[k]);
+                let j = [[d(0), d(1)], [d(2), d(3)], [d(4), d(5)]];
+                let dual = whole_robot_torques_of(&base, arm_ref, g0, &j, [d(6), d(7)]);
+                let h = 1e-6;
+                let (up, down) = (real(h), real(-h));
+                for k in 0..2 {
+                    assert_eq!(dual[k].re, got[k]);
+                    let fd = (up[k] - down[k]) / (2.0 * h);
+                    assert_relative_eq!(dual[k].eps, fd, max_relative = 1e-7, epsilon = 1e-7);
+                }
+            }
+        }
     }
 
     #[test]

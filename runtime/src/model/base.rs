@@ -161,6 +161,13 @@ impl Base {
         Matrix2::new(a, b, c, d)
     }
 
+    /// Jᵀ f in any dual-number scalar: the joint torques that balance the force f at the base
+    /// point (the optimiser's torque constraints and cost).
+    pub fn transpose_jacobian_times<T: DualNum<f64> + Copy>(&self, q: [T; 2], f: [T; 2]) -> [T; 2] {
+        let [[a, b], [c, d]] = self.jacobian_of(q);
+        [a * f[0] + c * f[1], b * f[0] + d * f[1]]
+    }
+
     /// The Jacobian's rows [[dx/dq1, dx/dq2], [dy/dq1, dy/dq2]] in any dual-number scalar.
     fn jacobian_of<T: DualNum<f64> + Copy>(&self, q: [T; 2]) -> [[T; 2]; 2] {
         let (zero, one) = (T::from(0.0), T::from(1.0));

@@ -13,7 +13,7 @@ pub(crate) mod plant;
 pub(crate) mod robot;
 pub(crate) mod state;
 
-pub use arm::{ArmDynamics, ArmInertia, ArmLink};
+pub use arm::{whole_robot_torques_of, ArmDynamics, ArmInertia, ArmLink};
 pub use base::{Base, BaseKind, Elbow};
 pub use force::{cartesian_force, joint_torques, CartesianForce};
 pub use plant::ChainPlant;

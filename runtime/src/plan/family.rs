@@ -7,6 +7,8 @@ use crate::error::MapError;
 use crate::error::Result;
 use crate::maps::generic::{Chain, ChainScratch};
 use crate::maps::jet::Scalar;
+use crate::model::arm::{whole_robot_torques_of, ArmInertia};
+use crate::model::base::Base;
 use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
 use crate::plan::planner::Plan;
@@ -112,6 +114,9 @@ pub struct Quantities<T> {
     pub swing: T,
     /// F of Eq. (3) on the nominal.
     pub force: [T; 2],
+    /// The whole robot's joint torques (τ1, τ2), when the measure has the arm
+    /// ([`Measure::with_torques`]); zero otherwise.
+    pub torque: [T; 2],
 }
 
 /// Work jets of one scalar type.
@@ -151,6 +156,8 @@ pub struct Measure {
     mass: f64,
     moments: Vec<f64>,
     sigma: Vec<f64>,
+    /// The base and the arm's inertia whose joint torques the quantities carry, if asked for.
+    torques: Option<(Base, Option<ArmInertia>)>,
     real: Work<f64>,
     dual: Work<Dual64>,
 }
@@ -174,9 +181,19 @@ impl Measure {
             mass: plant.total_mass(),
             moments: (0..n).map(|j| plant.first_moment(j)).collect(),
             sigma: sigma.to_vec(),
+            torques: None,
             real: Work::new(n),
             dual: Work::new(n),
         }
+    }
+
+    /// The same measure, with the joint torques of the whole robot on `base` with the arm's
+    /// inertia `arm` (`None`: a massless arm) in every [`Quantities`]: through the base's inverse
+    /// kinematics of the base point's jet, so a member of the family that crosses a kinematic
+    /// singularity is an error, as for the joint limits.
+    pub fn with_torques(mut self, base: Base, arm: Option<ArmInertia>) -> Measure {
+        self.torques = Some((base, arm));
+        self
     }
 
     /// Number of passive links.
@@ -274,12 +291,20 @@ impl Measure {
             base_acc[0] * self.mass + moment[0],
             base_acc[1] * self.mass + moment[1] + self.g0 * self.mass,
         ];
+        let torque = match &self.torques {
+            Some((base, arm)) => {
+                let joints = base.joints_of(pos, vel, base_acc)?;
+                whole_robot_torques_of(base, arm.as_ref(), self.g0, &joints, force)
+            }
+            None => [T::zero(); 2],
+        };
         let q = Quantities {
             base_pos: pos,
             base_acc,
             base_vel: vel,
             swing,
             force,
+            torque,
         };
         if !(finite(&q) && zeta.iter().all(|z| z.re().is_finite())) {
             return Err(MapError::Overflow {
@@ -297,6 +322,7 @@ fn finite<T: Scalar>(q: &Quantities<T>) -> bool {
         .chain(&q.base_pos)
         .chain(&q.base_vel)
         .chain(&q.force)
+        .chain(&q.torque)
         .chain(std::iter::once(&q.swing))
         .all(|v| v.re().is_finite())
 }

@@ -168,6 +168,14 @@ pub struct Usage {
     pub value: f64,
 }
 
+/// A plan that fails [`LimitCheck::check_channels`]: the error, and when a limit is exceeded,
+/// its quantity and the value at the peak.
+#[derive(Debug)]
+pub struct Violation {
+    pub error: XynrError,
+    pub exceeded: Option<(Quantity, f64)>,
+}
+
 /// What the shortest-duration search found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Shortest {
@@ -347,6 +355,12 @@ impl<'a> LimitCheck<'a> {
     /// intervals, and when a peak exceeds the bound bisects to the first crossing (to 1e-10 s).
     /// Returns each limit's peak usage, or [`PlanError::LimitViolated`](crate::PlanError::LimitViolated) at the earliest violation.
     pub fn check(&mut self, plan: &Plan, maps: &mut Generic) -> Result<Vec<Usage>> {
+        self.check_channels(plan, maps).map_err(|v| v.error)
+    }
+
+    /// [`LimitCheck::check`], saying on a violation which channel it was and its value at the
+    /// peak (the optimiser tightens that bound).
+    pub fn check_channels(&mut self, plan: &Plan, maps: &mut Generic) -> std::result::Result<Vec<Usage>, Violation> {
         let m = self.channels.len();
         if m == 0 {
             return Ok(Vec::new());
@@ -358,12 +372,14 @@ impl<'a> LimitCheck<'a> {
         let mut vals = vec![0.0; m];
         for (s, row) in u.iter_mut().enumerate() {
             let t = if s == samples { big_t } else { s as f64 * dt };
-            self.usage_at(plan, maps, t, row, &mut vals)
-                .map_err(|e| at_time(e, t))?;
+            self.usage_at(plan, maps, t, row, &mut vals).map_err(|e| Violation {
+                error: at_time(e, t),
+                exceeded: None,
+            })?;
         }
         let time = |s: usize| if s >= samples { big_t } else { s as f64 * dt };
         let mut peaks: Vec<Usage> = Vec::with_capacity(m);
-        let mut first_violation: Option<XynrError> = None;
+        let mut first_violation: Option<Violation> = None;
         let mut first_time = f64::INFINITY;
         for k in 0..m {
             let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
@@ -402,7 +418,7 @@ impl<'a> LimitCheck<'a> {
                         first_time = first;
                         let value = self.one(plan, maps, tp, k).1;
                         let c = &self.channels[k];
-                        first_violation = Some(match c.range {
+                        let error: XynrError = match c.range {
                             Some([min, max]) => PlanError::RangeViolated {
                                 field: c.field(),
                                 joint: c.quantity.to_string(),
@@ -423,6 +439,10 @@ impl<'a> LimitCheck<'a> {
                                 relation: if c.lower() { "falls below" } else { "exceeds" },
                             }
                             .into(),
+                        };
+                        first_violation = Some(Violation {
+                            error,
+                            exceeded: Some((c.quantity, value)),
                         });
                     }
                     break;

@@ -10,6 +10,8 @@ mod optimize_tests;
 pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
+#[cfg(test)]
+mod torque_tests;
 
 pub use export::{exported_from, ident, Export};
 pub use limits::{
