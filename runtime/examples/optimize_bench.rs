@@ -14,8 +14,7 @@ use runtime::plan::internals::{
     Quadrature,
 };
 use runtime::plan::{
-    optimize, shortest_duration, shortest_optimized, CostWeights, LimitCheck, Limits, OptimizeSpec, Optimized, Plan,
-    Usage, MAX_EXTRA,
+    shortest_duration, CostWeights, LimitCheck, Limits, OptimizeSpec, Optimized, Optimizer, Plan, Usage, MAX_EXTRA,
 };
 use runtime::{Generic, PassiveLink, Robot};
 use std::time::Instant;
@@ -105,7 +104,9 @@ fn timed<R>(reps: usize, mut f: impl FnMut() -> R) -> (f64, f64, R) {
 }
 
 fn solve(case: &Case, maps: &mut Generic, minimal: &Plan, limits: &Limits, spec: &OptimizeSpec) -> Optimized {
-    optimize(&case.robot, &base(), maps, minimal, limits, spec, &mut |_| {}).unwrap()
+    Optimizer::new(&case.robot, &base(), limits, spec, &mut |_| {})
+        .optimize(maps, minimal)
+        .unwrap()
 }
 
 /// Worst usage of every limit along a plan, by the continuous check (usage > 1 is a violation);
@@ -194,19 +195,10 @@ fn time_optimal() {
     for extra in [2, 4, 8] {
         let spec = OptimizeSpec::new(CostWeights::named("accel").unwrap(), extra);
         let (wall, cpu, s) = timed(1, || {
-            shortest_optimized(
-                &case.robot,
-                &b,
-                &mut maps,
-                &case.start,
-                &case.goal,
-                &[],
-                &limits,
-                &spec,
-                minimal.duration,
-                &mut |_| {},
-            )
-            .unwrap()
+            Optimizer::new(&case.robot, &b, &limits, &spec, &mut |_| {})
+                .shortest(&mut maps, &case.start, &case.goal, &[], minimal.duration)
+                .unwrap()
+                .1
         });
         println!(
             "| {extra} | {:.4} | {:.4} | {:.1} % | {} | {:.2} | {:.2} |",

@@ -40,7 +40,8 @@ pub(crate) mod staged;
 #[cfg(feature = "cli")]
 pub mod sweep;
 
-pub use resolve::{resolve, resolve_with, Optimization, OptimizedShortest, Resolved, Tracking};
+pub use crate::plan::optimize::OptimizedShortest;
+pub use resolve::{resolve, resolve_with, Optimization, Resolved, Tracking};
 #[cfg(feature = "cli")]
 pub use run::{csv_header, output_name, run, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE};
 pub use scenario::{CpTol, Integrator, PlanDuration, Poles, Scenario};

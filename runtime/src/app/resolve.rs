@@ -12,11 +12,10 @@ use crate::error::Result;
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
 use crate::plan::limits::{plan_and_check, shortest_duration, LimitCheck, Shortest, Usage};
-use crate::plan::optimize::{optimize, shortest_optimized, OptimizeSpec, Progress, SolveStats};
+use crate::plan::optimize::{OptimizeSpec, OptimizedShortest, Optimizer, Progress, SolveStats};
 use crate::plan::planner::{Feasibility, Plan};
 use crate::plan::rounding::check_plan_floor;
 use crate::sim::simulate::{Method, TrackConfig};
-use std::time::Duration;
 
 /// A scenario with its plan: everything a run, a report or a sweep needs.
 #[derive(Debug, Clone)]
@@ -52,19 +51,6 @@ pub struct Optimization {
     pub stats: SolveStats,
     /// When `plan.duration = "shortest"`: the search over optimised plans.
     pub shortest: Option<OptimizedShortest>,
-}
-
-/// The time-optimal search over optimised plans (beside [`Resolved::shortest`], the minimal one).
-#[derive(Debug, Clone, PartialEq)]
-pub struct OptimizedShortest {
-    /// T*: the smallest duration at which the optimiser met every limit (s).
-    pub duration: f64,
-    /// The largest duration below it where it met none, and why.
-    pub infeasible_below: f64,
-    pub reason_below: String,
-    /// Durations tried, and the whole search's time.
-    pub tried: usize,
-    pub time: Duration,
 }
 
 /// The tracking settings of the closed loop, as resolved for the plan.
@@ -155,33 +141,15 @@ fn optimized(
     minimal_shortest: Option<&Shortest>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, Optimization)> {
+    let mut optimizer = Optimizer::new(&sc.robot, &sc.base, &sc.plan_limits, spec, progress);
     let (o, shortest) = match minimal_shortest {
         None => {
             let minimal = Plan::with_vias(maps, &sc.start, &sc.goal, duration, &sc.vias)?;
-            let o = optimize(&sc.robot, &sc.base, maps, &minimal, &sc.plan_limits, spec, progress)?;
-            (o, None)
+            (optimizer.optimize(maps, &minimal)?, None)
         }
         Some(s) => {
-            let r = shortest_optimized(
-                &sc.robot,
-                &sc.base,
-                maps,
-                &sc.start,
-                &sc.goal,
-                &sc.vias,
-                &sc.plan_limits,
-                spec,
-                s.duration,
-                progress,
-            )?;
-            let search = OptimizedShortest {
-                duration: r.duration,
-                infeasible_below: r.infeasible_below,
-                reason_below: r.reason_below,
-                tried: r.tried,
-                time: r.time,
-            };
-            (r.optimized, Some(search))
+            let (o, search) = optimizer.shortest(maps, &sc.start, &sc.goal, &sc.vias, s.duration)?;
+            (o, Some(search))
         }
     };
     let optimization = Optimization {

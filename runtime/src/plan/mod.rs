@@ -14,15 +14,14 @@ pub(crate) mod rounding;
 pub use export::{ident, Export};
 pub use limits::{plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Shortest, Usage};
 pub use optimize::{
-    optimize, shortest_optimized, CostWeights, OptimizeSpec, Optimized, Progress, ShortestOptimized, SolveStats,
-    MAX_EXTRA,
+    CostWeights, OptimizeSpec, Optimized, OptimizedShortest, Optimizer, Progress, SolveStats, MAX_EXTRA,
 };
 pub use planner::{Feasibility, Plan, Via};
 pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
 
 /// The optimiser's inner parts (the plan family, the quadrature, the gradient routes), public
 /// only so that `examples/optimize_bench.rs` can time the routes against one another; a program
-/// plans through [`optimize`] and [`shortest_optimized`].
+/// plans through [`Optimizer`].
 pub mod internals {
     pub use super::family::{Family, Measure, NodeJets};
     pub use super::optimize::{choose_quadrature, cost_and_gradient, cost_and_gradient_by_jet, cost_and_gradient_with};

@@ -575,114 +575,341 @@ fn verify(
         })
 }
 
-/// Minimises `spec.cost` over the family of `minimal` (extra free coefficients per axis) under
-/// every bound of `limits`, and returns the optimised plan beside the minimal one. The result
-/// passes [`Plan::check_feasible`] and [`LimitCheck::check`]; when no member of the family meets
-/// the limits, or the solver cannot find one, it is an error.
-#[allow(clippy::too_many_arguments)]
-pub fn optimize(
-    robot: &Robot,
-    base: &Base,
-    maps: &mut Generic,
-    minimal: &Plan,
-    limits: &Limits,
-    spec: &OptimizeSpec,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<Optimized> {
-    optimize_from(robot, base, maps, minimal, limits, spec, None, progress)
+/// The optimiser: the robot and its base, the limits the plan must meet and what
+/// `[plan.optimize]` asks for, with the progress line its solves report to. [`Optimizer::optimize`]
+/// optimises a plan at its duration, [`Optimizer::shortest`] searches the shortest duration.
+pub struct Optimizer<'a> {
+    robot: &'a Robot,
+    base: &'a Base,
+    limits: &'a Limits,
+    spec: &'a OptimizeSpec,
+    progress: &'a mut dyn FnMut(&Progress),
 }
 
-#[allow(clippy::too_many_arguments)]
-fn optimize_from(
-    robot: &Robot,
-    base: &Base,
-    maps: &mut Generic,
-    minimal: &Plan,
-    limits: &Limits,
-    spec: &OptimizeSpec,
+/// What the time-optimal search found (the optimised plan at T* comes beside it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizedShortest {
+    /// T*: the smallest duration at which the optimiser met every limit (s).
+    pub duration: f64,
+    /// The largest duration below it where it met none, and why.
+    pub infeasible_below: f64,
+    pub reason_below: String,
+    /// Durations tried, and the whole search's time.
+    pub tried: usize,
+    pub time: Duration,
+}
+
+/// How one SLSQP solve ended.
+struct SolveOutcome {
+    /// SLSQP's status, e.g. "FtolReached".
+    status: String,
+    /// The last point, in the free coefficients c.
+    x: Vec<f64>,
+    /// Set when SLSQP stopped before its tolerance: what was reached.
+    warning: Option<String>,
+    /// Cost evaluations of this solve.
+    evaluations: usize,
+}
+
+/// One optimisation at one duration: the family of the minimal plan, the cost rule, and what
+/// its solves did so far.
+struct Attempt<'m> {
+    minimal: &'m Plan,
+    family: Family,
+    /// The chosen cost rule ([`choose_quadrature`]).
+    quad: Quadrature,
+    /// The duration the shortest search is trying, for the progress line and the errors.
     duration: Option<f64>,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<Optimized> {
-    let start = Instant::now();
-    if spec.extra == 0 || spec.extra > MAX_EXTRA {
-        return Err(InputError::InvalidParameter {
-            field: "plan.optimize.extra".into(),
-            message: format!("must be an integer from 1 to {MAX_EXTRA}, got {}", spec.extra),
-        }
-        .into());
+    start: Instant,
+    minimal_cost: f64,
+    evaluations: usize,
+}
+
+impl Attempt<'_> {
+    /// The duration the errors name: the one tried, else the minimal plan's.
+    fn duration(&self) -> f64 {
+        self.duration.unwrap_or(self.minimal.duration())
     }
-    let n = robot.n();
-    let family = Family::new(minimal, spec.extra)?;
-    let (quad, _) = choose_quadrature(robot, &family, spec.cost, &vec![0.0; family.dim()])?;
-    let mut nodes: Vec<NodeJets> = quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
-    let mut measure = Measure::new(robot, minimal.sigma());
-    let mut bounds = bounds(limits, n);
-    if limits.zeta_margin.is_none() {
-        // the singularity guard: a fraction of the minimal plan's smallest |ζ_i^(0)|
-        let mut zmin = vec![f64::INFINITY; n];
-        let mut zeta = vec![0.0; n];
-        let zero = vec![0.0; family.dim()];
-        for node in &nodes {
-            measure.real(node, &zero, &mut zeta)?;
-            for (m, z) in zmin.iter_mut().zip(&zeta) {
-                *m = m.min(z.abs());
+}
+
+/// What SLSQP's callbacks share during one solve: the problem, the cached evaluation (SLSQP asks
+/// for the cost and each constraint at the same point in turn), the counts and the progress line.
+struct SolveState<'s> {
+    problem: &'s mut Problem,
+    progress: &'s mut dyn FnMut(&Progress),
+    /// The change of variables c = T z.
+    t: &'s DMatrix<f64>,
+    cache: Eval,
+    evaluations: usize,
+    /// The last two costs evaluated, for the tolerance a stopped solve reached.
+    last: [f64; 2],
+    duration: Option<f64>,
+    start: Instant,
+}
+
+impl SolveState<'_> {
+    /// Evaluates everything at z (SLSQP's variables) unless the cache holds it, with the
+    /// gradients in z (Tᵀ times those in c), and reports progress.
+    fn at(&mut self, z: &[f64]) {
+        if self.cache.x.as_slice() == z {
+            return;
+        }
+        let t = self.t;
+        let to_z = |g: &mut Vec<f64>| *g = (t.tr_mul(&DVector::from_column_slice(g))).as_slice().to_vec();
+        self.cache = self.problem.eval(&to_c(t, z));
+        self.cache.x = z.to_vec();
+        to_z(&mut self.cache.grad);
+        self.cache.cons_grad.iter_mut().for_each(to_z);
+        self.evaluations += 1;
+        if self.cache.ok {
+            self.last = [self.last[1], self.cache.cost];
+        }
+        (self.progress)(&Progress {
+            evaluations: self.evaluations,
+            ratio: self.cache.cost,
+            elapsed: self.start.elapsed(),
+            duration: self.duration,
+        });
+    }
+
+    /// "; its last two evaluations changed the cost by … relative", when they are finite.
+    fn reached(&self) -> String {
+        let [a, b] = self.last;
+        if ((a - b) / b).is_finite() {
+            format!(
+                "; its last two evaluations changed the cost by {:.1e} relative",
+                ((a - b) / b).abs()
+            )
+        } else {
+            String::new()
+        }
+    }
+}
+
+/// c = T z.
+fn to_c(t: &DMatrix<f64>, z: &[f64]) -> Vec<f64> {
+    (t * DVector::from_column_slice(z)).as_slice().to_vec()
+}
+
+impl<'a> Optimizer<'a> {
+    /// The optimiser of `spec.cost` for `robot` on `base` under `limits`, reporting to `progress`.
+    pub fn new(
+        robot: &'a Robot,
+        base: &'a Base,
+        limits: &'a Limits,
+        spec: &'a OptimizeSpec,
+        progress: &'a mut dyn FnMut(&Progress),
+    ) -> Self {
+        Optimizer {
+            robot,
+            base,
+            limits,
+            spec,
+            progress,
+        }
+    }
+
+    /// Minimises `spec.cost` over the family of `minimal` (extra free coefficients per axis)
+    /// under every bound of `limits`, and returns the optimised plan beside the minimal one. The
+    /// result passes [`Plan::check_feasible`] and [`LimitCheck::check`]; when no member of the
+    /// family meets the limits, or the solver cannot find one, it is an error.
+    pub fn optimize(&mut self, maps: &mut Generic, minimal: &Plan) -> Result<Optimized> {
+        self.optimize_at(maps, minimal, None)
+    }
+
+    /// The smallest duration at which some free coefficients meet every limit, and the optimised
+    /// plan there: scans down from the minimal plan's T* (`minimal_shortest`, feasible with no
+    /// free terms) by factors 0.9 until the optimiser fails, then bisects to 1e-3 relative,
+    /// keeping a feasible–infeasible bracket. The plans run from `start` to `goal` through `vias`.
+    pub fn shortest(
+        &mut self,
+        maps: &mut Generic,
+        start: &[f64],
+        goal: &[f64],
+        vias: &[Via],
+        minimal_shortest: f64,
+    ) -> Result<(Optimized, OptimizedShortest)> {
+        let t0 = Instant::now();
+        let mut tried = 0usize;
+        let mut attempt = |this: &mut Self, maps: &mut Generic, t: f64| -> Result<Optimized> {
+            tried += 1;
+            let minimal = Plan::with_vias(maps, start, goal, t, vias)?;
+            this.optimize_at(maps, &minimal, Some(t))
+        };
+        let mut hi = minimal_shortest;
+        let mut best = attempt(self, maps, hi)?;
+        let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
+        let (mut lo, mut reason) = loop {
+            let t = hi * 0.9;
+            if t <= last_via * (1.0 + 1e-6) || t < 1e-3 * minimal_shortest {
+                return Err(InputError::InvalidParameter {
+                    field: "plan.limits".into(),
+                    message: format!(
+                        "the optimiser meets every limit down to T = {hi:.4e} s; the bounds do not bind the optimised plans, so tighten them or give a fixed duration"
+                    ),
+                }.into());
+            }
+            match attempt(self, maps, t) {
+                Ok(o) => {
+                    hi = t;
+                    best = o;
+                }
+                Err(e) => break (t, e.to_string()),
+            }
+        };
+        while hi - lo > 1e-3 * hi {
+            let mid = 0.5 * (lo + hi);
+            match attempt(self, maps, mid) {
+                Ok(o) => {
+                    hi = mid;
+                    best = o;
+                }
+                Err(e) => {
+                    lo = mid;
+                    reason = e.to_string();
+                }
             }
         }
-        bounds.extend(
-            zmin.iter()
-                .enumerate()
-                .map(|(i, z)| Bound::new(Kind::Zeta(i), DEFAULT_ZETA_FRACTION * z)),
-        );
+        let search = OptimizedShortest {
+            duration: hi,
+            infeasible_below: lo,
+            reason_below: reason,
+            tried,
+            time: t0.elapsed(),
+        };
+        Ok((best, search))
     }
-    let mut check = LimitCheck::new(robot, base, limits)?;
-    let mut problem = Problem {
-        weights: spec.cost,
-        quad_weights: quad.weights.clone(),
-        nodes: Vec::new(),
-        bounds,
-        measure,
-        base: Some(*base),
-        scale: 1.0,
-    };
-    problem.nodes = std::mem::take(&mut nodes);
-    let zero = vec![0.0; family.dim()];
-    let minimal_cost = problem.cost(&zero)?;
-    problem.scale = if minimal_cost > 0.0 { 1.0 / minimal_cost } else { 1.0 };
-    let mut x = zero.clone();
-    let mut evaluations = 0usize;
-    let coarse = Quadrature::default_for(minimal.duration());
-    if coarse.nodes.len() < quad.nodes.len() {
-        // the chosen rule is finer than the default: most of the way on the default rule (a
-        // quarter of the nodes or fewer), then on to the chosen one from there
+
+    /// [`Optimizer::optimize`]; `duration` is the one the shortest search tries (for the
+    /// progress line and the errors). Refinement rounds add the times where the continuous check
+    /// found a limit exceeded between constraint points, up to eight rounds.
+    fn optimize_at(&mut self, maps: &mut Generic, minimal: &Plan, duration: Option<f64>) -> Result<Optimized> {
+        let start = Instant::now();
+        let spec = self.spec;
+        if spec.extra == 0 || spec.extra > MAX_EXTRA {
+            return Err(InputError::InvalidParameter {
+                field: "plan.optimize.extra".into(),
+                message: format!("must be an integer from 1 to {MAX_EXTRA}, got {}", spec.extra),
+            }
+            .into());
+        }
+        let family = Family::new(minimal, spec.extra)?;
+        let (quad, _) = choose_quadrature(self.robot, &family, spec.cost, &vec![0.0; family.dim()])?;
+        let mut attempt = Attempt {
+            minimal,
+            family,
+            quad,
+            duration,
+            start,
+            minimal_cost: 0.0,
+            evaluations: 0,
+        };
+        let (problem, mut check) = self.problem(&mut attempt)?;
+        let (mut problem, mut x) = self.warm_start(problem, &mut attempt)?;
+        let mut last_violation: Option<XynrError> = None;
+        for round in 1..=8 {
+            let solved = self.round(&mut problem, &mut attempt, &x)?;
+            x = solved.x;
+            let plan = attempt.family.plan(&x)?;
+            match verify(&plan, maps, &mut check) {
+                Ok(usage) => {
+                    let (status, warning) = (solved.status, solved.warning);
+                    return self.finish(&mut problem, attempt, plan, x, round, (status, warning), usage);
+                }
+                Err((err, t)) if t.is_finite() => {
+                    // the limit peaks between constraint points: constrain that time too, and keep
+                    // more of its bound free at every point
+                    if let XynrError::Plan(PlanError::LimitViolated {
+                        limit, quantity, value, ..
+                    }) = &err
+                    {
+                        for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
+                            b.widen(*value);
+                        }
+                    }
+                    problem.nodes.push(attempt.family.jets_at(t));
+                    last_violation = Some(err);
+                }
+                Err((err, _)) => return Err(err),
+            }
+        }
+        Err(InputError::InvalidParameter {
+            field: "plan.optimize".into(),
+            message: format!(
+                "the optimised plan still violates a limit between constraint points after 8 rounds ({}); relax [plan.limits] or lower extra",
+                last_violation.map(|e| e.to_string()).unwrap_or_default()
+            ),
+        }.into())
+    }
+
+    /// The discretised problem at the chosen rule's nodes, with the cost scaled by the minimal
+    /// plan's (stored in `attempt`), and the continuous limit check a candidate must pass.
+    fn problem(&self, attempt: &mut Attempt) -> Result<(Problem, LimitCheck<'a>)> {
+        let (robot, base, limits) = (self.robot, self.base, self.limits);
+        let family = &attempt.family;
+        let nodes: Vec<NodeJets> = attempt.quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
+        let mut measure = Measure::new(robot, attempt.minimal.sigma());
+        let mut bounds = bounds(limits, robot.n());
+        if limits.zeta_margin.is_none() {
+            bounds.extend(singularity_guard(&mut measure, &nodes, family.dim())?);
+        }
+        let check = LimitCheck::new(robot, base, limits)?;
+        let mut problem = Problem {
+            weights: self.spec.cost,
+            quad_weights: attempt.quad.weights.clone(),
+            nodes,
+            bounds,
+            measure,
+            base: Some(*base),
+            scale: 1.0,
+        };
+        let minimal_cost = problem.cost(&vec![0.0; family.dim()])?;
+        problem.scale = if minimal_cost > 0.0 { 1.0 / minimal_cost } else { 1.0 };
+        attempt.minimal_cost = minimal_cost;
+        Ok((problem, check))
+    }
+
+    /// The starting point of the refinement rounds: when the chosen rule is finer than the
+    /// default (a quarter of the nodes or fewer), most of the way on the default rule, kept
+    /// when it meets the sampled constraints; else the minimal plan (c = 0). Returns the
+    /// problem to go on with (the default rule's solve leaves its bounds and measure to it).
+    fn warm_start(&mut self, mut problem: Problem, attempt: &mut Attempt) -> Result<(Problem, Vec<f64>)> {
+        let zero = vec![0.0; attempt.family.dim()];
+        let coarse = Quadrature::default_for(attempt.minimal.duration());
+        if coarse.nodes.len() >= attempt.quad.nodes.len() {
+            return Ok((problem, zero));
+        }
         let mut first = Problem {
             quad_weights: coarse.weights.clone(),
-            nodes: coarse.nodes.iter().map(|&t| family.jets_at(t)).collect(),
+            nodes: coarse.nodes.iter().map(|&t| attempt.family.jets_at(t)).collect(),
             bounds: problem.bounds.clone(),
             measure: problem.measure.clone(),
             ..problem
         };
         let t = preconditioner(&mut first, &zero)?;
-        let (_, xs, _, evals) = solve(&mut first, &t, &zero, spec, duration, start, progress);
-        evaluations += evals;
-        let e = first.eval(&xs);
-        if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
-            x = xs;
-        }
-        problem = Problem {
+        let solved = self.solve(&mut first, &t, &zero, attempt);
+        attempt.evaluations += solved.evaluations;
+        let e = first.eval(&solved.x);
+        let x = if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
+            solved.x
+        } else {
+            zero
+        };
+        let problem = Problem {
             nodes: std::mem::take(&mut problem.nodes),
             quad_weights: std::mem::take(&mut problem.quad_weights),
             ..first
         };
+        Ok((problem, x))
     }
-    let mut rounds = 0usize;
-    let mut last_violation: Option<XynrError> = None;
-    while rounds < 8 {
-        rounds += 1;
-        let precondition = preconditioner(&mut problem, &x)?;
-        let (status, xs, warn, evals) = solve(&mut problem, &precondition, &x, spec, duration, start, progress);
-        evaluations += evals;
-        x = xs;
-        let e = problem.eval(&x);
+
+    /// One refinement round: precondition at `x`, solve, and refuse a result that breaks the
+    /// sampled constraints (the family has no member meeting the limits there).
+    fn round(&mut self, problem: &mut Problem, attempt: &mut Attempt, x: &[f64]) -> Result<SolveOutcome> {
+        let precondition = preconditioner(problem, x)?;
+        let solved = self.solve(problem, &precondition, x, attempt);
+        attempt.evaluations += solved.evaluations;
+        let e = problem.eval(&solved.x);
         let (k, worst) = e
             .cons
             .iter()
@@ -694,70 +921,151 @@ fn optimize_from(
             let failing = problem
                 .bounds
                 .get(k % nb)
-                .map(|b| (b.kind.field(limits), problem.nodes[k / nb].t));
+                .map(|b| (b.kind.field(self.limits), problem.nodes[k / nb].t));
             return Err(infeasible(
-                limits,
-                &status,
+                self.limits,
+                &solved.status,
                 worst,
-                duration.unwrap_or(minimal.duration()),
+                attempt.duration(),
                 failing.filter(|_| e.ok),
             ));
         }
-        let plan = family.plan(&x)?;
-        match verify(&plan, maps, &mut check) {
-            Ok(usage) => {
-                let cost = problem.cost(&x)?;
-                let (_, quadrature_error) = choose_quadrature(robot, &family, spec.cost, &x)?;
-                let active = usage.iter().filter(|u| u.usage >= 0.999).cloned().collect();
-                return Ok(Optimized {
-                    minimal: minimal.clone(),
-                    plan,
-                    coefficients: x,
-                    stats: SolveStats {
-                        minimal_cost,
-                        cost,
-                        ratio: cost / minimal_cost,
-                        evaluations,
-                        rounds,
-                        time: start.elapsed(),
-                        constraint_points: problem.nodes.len(),
-                        quadrature_points: quad.nodes.len(),
-                        quadrature_error,
-                        status,
-                        warning: warn,
-                        active,
-                        usage,
-                    },
-                });
-            }
-            Err((err, t)) if t.is_finite() => {
-                // the limit peaks between constraint points: constrain that time too, and keep
-                // more of its bound free at every point
-                if let XynrError::Plan(PlanError::LimitViolated {
-                    limit, quantity, value, ..
-                }) = &err
-                {
-                    for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
-                        b.widen(*value);
-                    }
+        Ok(solved)
+    }
+
+    /// The optimised plan that passed the continuous check, with the statistics of its solve.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        problem: &mut Problem,
+        attempt: Attempt,
+        plan: Plan,
+        x: Vec<f64>,
+        rounds: usize,
+        (status, warning): (String, Option<String>),
+        usage: Vec<Usage>,
+    ) -> Result<Optimized> {
+        let cost = problem.cost(&x)?;
+        let (_, quadrature_error) = choose_quadrature(self.robot, &attempt.family, self.spec.cost, &x)?;
+        let active = usage.iter().filter(|u| u.usage >= 0.999).cloned().collect();
+        let minimal_cost = attempt.minimal_cost;
+        Ok(Optimized {
+            minimal: attempt.minimal.clone(),
+            plan,
+            coefficients: x,
+            stats: SolveStats {
+                minimal_cost,
+                cost,
+                ratio: cost / minimal_cost,
+                evaluations: attempt.evaluations,
+                rounds,
+                time: attempt.start.elapsed(),
+                constraint_points: problem.nodes.len(),
+                quadrature_points: attempt.quad.nodes.len(),
+                quadrature_error,
+                status,
+                warning,
+                active,
+                usage,
+            },
+        })
+    }
+
+    /// One SLSQP solve from `x0`, in the variables z of c = T z (`t`); the outcome's x is back
+    /// in c.
+    fn solve(&mut self, problem: &mut Problem, t: &DMatrix<f64>, x0: &[f64], attempt: &Attempt) -> SolveOutcome {
+        let spec = self.spec;
+        let (dim, m) = (x0.len(), problem.m());
+        let state = RefCell::new(SolveState {
+            problem,
+            progress: &mut *self.progress,
+            t,
+            cache: Eval::default(),
+            evaluations: 0,
+            last: [f64::NAN; 2],
+            duration: attempt.duration,
+            start: attempt.start,
+        });
+        let objective = |z: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
+            let s = &mut *state.borrow_mut();
+            s.at(z);
+            // a singular member: a large cost sends the line search back
+            reply(s.cache.ok, s.cache.cost, &s.cache.grad, g, 1e30)
+        };
+        let cons: Vec<_> = (0..m)
+            .map(|k| {
+                let state = &state;
+                move |z: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
+                    let s = &mut *state.borrow_mut();
+                    s.at(z);
+                    // a singular member: a violated constraint
+                    reply(s.cache.ok, s.cache.cons[k], &s.cache.cons_grad[k], g, 1.0)
                 }
-                problem.nodes.push(family.jets_at(t));
-                last_violation = Some(err);
+            })
+            .collect();
+        let bounds = vec![(-1e4, 1e4); dim];
+        let tol = slsqp::StopTols {
+            ftol_rel: spec.ftol,
+            ..Default::default()
+        };
+        let z0 = match t.clone().try_inverse() {
+            Some(inv) => (inv * DVector::from_column_slice(x0)).as_slice().to_vec(),
+            None => x0.to_vec(),
+        };
+        let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), spec.max_evals, Some(tol));
+        drop(cons);
+        let state = state.into_inner();
+        let reached = state.reached();
+        let (status, x, warning) = match out {
+            Ok((status, x, _)) => {
+                let s = format!("{status:?}");
+                let warn = matches!(status, slsqp::SuccessStatus::MaxEvalReached | slsqp::SuccessStatus::MaxTimeReached)
+                    .then(|| {
+                        format!(
+                            "SLSQP stopped at its evaluation budget ({} evaluations) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
+                            spec.max_evals, spec.ftol
+                        )
+                    });
+                (s, x, warn)
             }
-            Err((err, _)) => return Err(err),
+            Err((status, x, _)) => {
+                let s = format!("{status:?}");
+                let warn = Some(format!(
+                    "SLSQP ended with {s} before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal",
+                    spec.ftol
+                ));
+                (s, x, warn)
+            }
+        };
+        SolveOutcome {
+            status,
+            x: to_c(t, &x),
+            warning,
+            evaluations: state.evaluations,
         }
     }
-    Err(InputError::InvalidParameter {
-        field: "plan.optimize".into(),
-        message: format!(
-            "the optimised plan still violates a limit between constraint points after {rounds} rounds ({}); relax [plan.limits] or lower extra",
-            last_violation.map(|e| e.to_string()).unwrap_or_default()
-        ),
-    }.into())
 }
 
-/// The error of a solve that ends outside the limits; `failing` is the limit of the worst
-/// constraint and its time (none when the solver ended on a singular member of the family).
+/// Without `zeta_margin`, the bounds that keep every |ζ_i^(0)| above [`DEFAULT_ZETA_FRACTION`]
+/// of the minimal plan's smallest at `nodes` (the minimal plan is c = 0 of `dim` coefficients).
+fn singularity_guard(measure: &mut Measure, nodes: &[NodeJets], dim: usize) -> Result<Vec<Bound>> {
+    let n = measure.n();
+    let mut zmin = vec![f64::INFINITY; n];
+    let mut zeta = vec![0.0; n];
+    let zero = vec![0.0; dim];
+    for node in nodes {
+        measure.real(node, &zero, &mut zeta)?;
+        for (m, z) in zmin.iter_mut().zip(&zeta) {
+            *m = m.min(z.abs());
+        }
+    }
+    Ok(zmin
+        .iter()
+        .enumerate()
+        .map(|(i, z)| Bound::new(Kind::Zeta(i), DEFAULT_ZETA_FRACTION * z))
+        .collect())
+}
+
 /// What the optimiser gets for one function at a point: its value (gradient into `g` if asked),
 /// or, when the cached member was singular, `fallback` with a zero gradient.
 fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f64) -> f64 {
@@ -773,6 +1081,8 @@ fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f6
     }
 }
 
+/// The error of a solve that ends outside the limits; `failing` is the limit of the worst
+/// constraint and its time (none when the solver ended on a singular member of the family).
 fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing: Option<(String, f64)>) -> XynrError {
     let (field, which) = match failing {
         Some((f, t)) => (
@@ -831,192 +1141,4 @@ fn preconditioner(problem: &mut Problem, c0: &[f64]) -> Result<DMatrix<f64>> {
         .and_then(|ch| ch.l().transpose().try_inverse())
         .filter(|t| t.iter().all(|v| v.is_finite()))
         .unwrap_or_else(|| DMatrix::identity(dim, dim)))
-}
-
-/// One SLSQP solve from `x0`, in the variables z of c = T z (`t`): (status, x, warning,
-/// evaluations), x back in c.
-#[allow(clippy::too_many_arguments)]
-fn solve(
-    problem: &mut Problem,
-    t: &DMatrix<f64>,
-    x0: &[f64],
-    spec: &OptimizeSpec,
-    duration: Option<f64>,
-    start: Instant,
-    progress: &mut dyn FnMut(&Progress),
-) -> (String, Vec<f64>, Option<String>, usize) {
-    let dim = x0.len();
-    let m = problem.m();
-    let cache: RefCell<Eval> = RefCell::new(Eval::default());
-    let evals = RefCell::new(0usize);
-    // the last two costs evaluated, for the tolerance a stopped solve reached
-    let last = RefCell::new([f64::NAN; 2]);
-    let prob = RefCell::new(problem);
-    let progress = RefCell::new(progress);
-    let to_c = |z: &[f64]| (t * DVector::from_column_slice(z)).as_slice().to_vec();
-    // gradients in z: Tᵀ times those in c
-    let to_z = |g: &mut Vec<f64>| *g = (t.tr_mul(&DVector::from_column_slice(g))).as_slice().to_vec();
-    let get = |x: &[f64]| {
-        let mut c = cache.borrow_mut();
-        if c.x.as_slice() != x {
-            *c = prob.borrow_mut().eval(&to_c(x));
-            c.x = x.to_vec();
-            to_z(&mut c.grad);
-            c.cons_grad.iter_mut().for_each(to_z);
-            *evals.borrow_mut() += 1;
-            if c.ok {
-                let mut l = last.borrow_mut();
-                *l = [l[1], c.cost];
-            }
-            let ratio = c.cost;
-            let mut report = progress.borrow_mut();
-            (*report)(&Progress {
-                evaluations: *evals.borrow(),
-                ratio,
-                elapsed: start.elapsed(),
-                duration,
-            });
-        }
-    };
-    let objective = |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
-        get(x);
-        let c = cache.borrow();
-        // a singular member: a large cost sends the line search back
-        reply(c.ok, c.cost, &c.grad, g, 1e30)
-    };
-    let cons: Vec<_> = (0..m)
-        .map(|k| {
-            let get = &get;
-            let cache = &cache;
-            move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
-                get(x);
-                let c = cache.borrow();
-                // a singular member: a violated constraint
-                reply(c.ok, c.cons[k], &c.cons_grad[k], g, 1.0)
-            }
-        })
-        .collect();
-    let bounds = vec![(-1e4, 1e4); dim];
-    let tol = slsqp::StopTols {
-        ftol_rel: spec.ftol,
-        ..Default::default()
-    };
-    let z0 = match t.clone().try_inverse() {
-        Some(inv) => (inv * DVector::from_column_slice(x0)).as_slice().to_vec(),
-        None => x0.to_vec(),
-    };
-    let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), spec.max_evals, Some(tol));
-    let n_evals = *evals.borrow();
-    let [a, b] = *last.borrow();
-    let reached = if ((a - b) / b).is_finite() {
-        format!(
-            "; its last two evaluations changed the cost by {:.1e} relative",
-            ((a - b) / b).abs()
-        )
-    } else {
-        String::new()
-    };
-    match out {
-        Ok((status, x, _)) => {
-            let s = format!("{status:?}");
-            let warn = matches!(status, slsqp::SuccessStatus::MaxEvalReached | slsqp::SuccessStatus::MaxTimeReached)
-                .then(|| {
-                    format!(
-                        "SLSQP stopped at its evaluation budget ({} evaluations) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
-                        spec.max_evals, spec.ftol
-                    )
-                });
-            (s, to_c(&x), warn, n_evals)
-        }
-        Err((status, x, _)) => {
-            let s = format!("{status:?}");
-            let warn = Some(format!(
-                "SLSQP ended with {s} before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal",
-                spec.ftol
-            ));
-            (s, to_c(&x), warn, n_evals)
-        }
-    }
-}
-
-/// What the time-optimal search found.
-#[derive(Debug, Clone)]
-pub struct ShortestOptimized {
-    /// T*: the smallest duration at which the optimiser found a plan meeting every limit (s).
-    pub duration: f64,
-    /// The largest duration below it where it found none, and why.
-    pub infeasible_below: f64,
-    pub reason_below: String,
-    /// The optimised plan at T* (its `minimal` is the minimal plan at T*, which may violate the limits).
-    pub optimized: Optimized,
-    /// Durations tried.
-    pub tried: usize,
-    pub time: Duration,
-}
-
-/// The smallest duration at which some free coefficients meet every limit: scans down from the
-/// minimal plan's T* (`minimal_shortest`, feasible with no free terms) by factors 0.9 until the
-/// optimiser fails, then bisects to 1e-3 relative, keeping a feasible–infeasible bracket.
-#[allow(clippy::too_many_arguments)]
-pub fn shortest_optimized(
-    robot: &Robot,
-    base: &Base,
-    maps: &mut Generic,
-    start_state: &[f64],
-    goal: &[f64],
-    vias: &[Via],
-    limits: &Limits,
-    spec: &OptimizeSpec,
-    minimal_shortest: f64,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<ShortestOptimized> {
-    let t0 = Instant::now();
-    let mut tried = 0usize;
-    let mut attempt = |t: f64, maps: &mut Generic, progress: &mut dyn FnMut(&Progress)| -> Result<Optimized> {
-        tried += 1;
-        let minimal = Plan::with_vias(maps, start_state, goal, t, vias)?;
-        optimize_from(robot, base, maps, &minimal, limits, spec, Some(t), progress)
-    };
-    let mut hi = minimal_shortest;
-    let mut best = attempt(hi, maps, progress)?;
-    let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
-    let (mut lo, mut reason) = loop {
-        let t = hi * 0.9;
-        if t <= last_via * (1.0 + 1e-6) || t < 1e-3 * minimal_shortest {
-            return Err(InputError::InvalidParameter {
-                field: "plan.limits".into(),
-                message: format!(
-                    "the optimiser meets every limit down to T = {hi:.4e} s; the bounds do not bind the optimised plans, so tighten them or give a fixed duration"
-                ),
-            }.into());
-        }
-        match attempt(t, maps, progress) {
-            Ok(o) => {
-                hi = t;
-                best = o;
-            }
-            Err(e) => break (t, e.to_string()),
-        }
-    };
-    while hi - lo > 1e-3 * hi {
-        let mid = 0.5 * (lo + hi);
-        match attempt(mid, maps, progress) {
-            Ok(o) => {
-                hi = mid;
-                best = o;
-            }
-            Err(e) => {
-                lo = mid;
-                reason = e.to_string();
-            }
-        }
-    }
-    Ok(ShortestOptimized {
-        duration: hi,
-        infeasible_below: lo,
-        reason_below: reason,
-        optimized: best,
-        tried,
-        time: t0.elapsed(),
-    })
 }

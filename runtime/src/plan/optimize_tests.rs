@@ -11,7 +11,7 @@ use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
 use crate::plan::family::{Family, Measure};
 use crate::plan::limits::{shortest_duration, LimitCheck, Limits};
-use crate::plan::optimize::{constraints_and_jacobian, optimize, shortest_optimized, CostWeights, OptimizeSpec};
+use crate::plan::optimize::{constraints_and_jacobian, CostWeights, OptimizeSpec, Optimized, Optimizer};
 use crate::plan::planner::{Plan, Via};
 use crate::FlatOutput;
 use approx::assert_relative_eq;
@@ -19,6 +19,18 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 const UP: f64 = std::f64::consts::FRAC_PI_2;
+
+/// The optimiser's plan of `spec` over `minimal`'s duration, without a progress line.
+fn optimize(
+    robot: &Robot,
+    base: &Base,
+    maps: &mut Generic,
+    minimal: &Plan,
+    limits: &Limits,
+    spec: &OptimizeSpec,
+) -> crate::Result<Optimized> {
+    Optimizer::new(robot, base, limits, spec, &mut |_| {}).optimize(maps, minimal)
+}
 
 /// Extended rest state: base (x0, y0), link angles, ζ_n^(0) = zeta0.
 fn rest(n: usize, base: [f64; 2], theta: &[f64], zeta0: f64) -> Vec<f64> {
@@ -233,7 +245,7 @@ fn optimised_plans_cost_less_meet_every_limit_and_have_converged() {
             ..Limits::default()
         };
         let base = rr();
-        let o = optimize(&case.robot, &base, &mut maps, &minimal, &limits, &accel(4), &mut |_| {}).unwrap();
+        let o = optimize(&case.robot, &base, &mut maps, &minimal, &limits, &accel(4)).unwrap();
         assert!(o.stats.ratio < 0.95, "{}: ratio {}", case.name, o.stats.ratio);
         assert!(o.stats.warning.is_none(), "{}: {:?}", case.name, o.stats.warning);
         // the continuous check, again, independently of the optimiser's own
@@ -244,7 +256,7 @@ fn optimised_plans_cost_less_meet_every_limit_and_have_converged() {
             .unwrap();
         let mut tight = accel(4);
         tight.ftol = 1e-13;
-        let t = optimize(&case.robot, &base, &mut maps, &minimal, &limits, &tight, &mut |_| {}).unwrap();
+        let t = optimize(&case.robot, &base, &mut maps, &minimal, &limits, &tight).unwrap();
         assert!(
             (t.stats.cost - o.stats.cost).abs() < 1e-3 * o.stats.cost,
             "{}: {} vs {}",
@@ -272,28 +284,18 @@ fn time_optimal_beats_the_minimal_shortest_duration() {
     let mut check = LimitCheck::new(&case.robot, &base, &limits).unwrap();
     let minimal = shortest_duration(&mut maps, &mut check, &case.start, &case.goal, &[], 30.0).unwrap();
     let spec = accel(4);
-    let s = shortest_optimized(
-        &case.robot,
-        &base,
-        &mut maps,
-        &case.start,
-        &case.goal,
-        &[],
-        &limits,
-        &spec,
-        minimal.duration,
-        &mut |_| {},
-    )
-    .unwrap();
+    let (optimized, s) = Optimizer::new(&case.robot, &base, &limits, &spec, &mut |_| {})
+        .shortest(&mut maps, &case.start, &case.goal, &[], minimal.duration)
+        .unwrap();
     assert!(
         s.duration < 0.98 * minimal.duration,
         "{} vs {}",
         s.duration,
         minimal.duration
     );
-    check.check(&s.optimized.plan, &mut maps).unwrap();
+    check.check(&optimized.plan, &mut maps).unwrap();
     let below = Plan::new(&mut maps, &case.start, &case.goal, 0.98 * s.duration).unwrap();
-    assert!(optimize(&case.robot, &base, &mut maps, &below, &limits, &spec, &mut |_| {}).is_err());
+    assert!(optimize(&case.robot, &base, &mut maps, &below, &limits, &spec).is_err());
 }
 
 /// The cost quadrature's stated error bounds its actual one: against a rule with 4× the
@@ -412,16 +414,7 @@ fn binding_joint_limits_are_active_and_hold_continuously() {
     let mut maps = Generic::new(&case.robot).unwrap();
     let minimal = Plan::new(&mut maps, &case.start, &case.goal, case.duration).unwrap();
     for base in &bases()[..2] {
-        let free = optimize(
-            &case.robot,
-            base,
-            &mut maps,
-            &minimal,
-            &Limits::default(),
-            &accel(4),
-            &mut |_| {},
-        )
-        .unwrap();
+        let free = optimize(&case.robot, base, &mut maps, &minimal, &Limits::default(), &accel(4)).unwrap();
         // what the free optimum asks of each joint (bounds of 1 make usage the value itself)
         let probe = Limits {
             joint_speed: Some([1.0, 1.0]),
@@ -453,7 +446,7 @@ fn binding_joint_limits_are_active_and_hold_continuously() {
                 },
             ),
         ] {
-            let o = optimize(&case.robot, base, &mut maps, &minimal, &limits, &accel(4), &mut |_| {})
+            let o = optimize(&case.robot, base, &mut maps, &minimal, &limits, &accel(4))
                 .unwrap_or_else(|e| panic!("{} {name}: {e}", base.kind_name()));
             o.plan.check_feasible(&mut maps).unwrap();
             let usage = LimitCheck::new(&case.robot, base, &limits)
