@@ -153,6 +153,8 @@ impl Scenario {
         Ok(Plan {
             plan: r.plan,
             robot: self.sc.robot.clone(),
+            base: self.sc.base,
+            arm: self.sc.arm,
         })
     }
 
