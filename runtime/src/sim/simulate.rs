@@ -276,7 +276,7 @@ impl<'a> Loop<'a> {
 /// [`track`] integrates it; no perturbation) without the rows, the watch or the self-check: for running other
 /// integrators on the same problem (`cargo run --release -p runtime --example integrators`).
 pub struct ClosedLoopRhs<'a> {
-    lp: Loop<'a>,
+    control: Loop<'a>,
 }
 
 impl<'a> ClosedLoopRhs<'a> {
@@ -284,17 +284,17 @@ impl<'a> ClosedLoopRhs<'a> {
     pub fn new(robot: &Robot, plan: &'a Plan, poles: &[f64], implementation: Impl) -> Result<Self> {
         let gains = gains_from_poles(poles, state_jet_len(robot.n()))?;
         Ok(ClosedLoopRhs {
-            lp: Loop::new(robot, ChainPlant::from_robot(robot), plan, gains, implementation)?,
+            control: Loop::new(robot, ChainPlant::from_robot(robot), plan, gains, implementation)?,
         })
     }
 
     /// dy = f(t, y) for the extended state (plant 2n + 4, controller 2n); `Err` where the maps
     /// are singular.
     pub fn eval(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
-        let len = Layout::new(self.lp.n).extended_len();
+        let len = Layout::new(self.control.n).extended_len();
         crate::validate::check_len("closed-loop state", len, y.len())?;
         crate::validate::check_len("closed-loop derivative", len, dy.len())?;
-        self.lp.rhs(t, y, dy).map(|_| ())
+        self.control.rhs(t, y, dy).map(|_| ())
     }
 }
 
@@ -388,20 +388,24 @@ struct Logger {
 }
 
 impl Logger {
-    /// Fills the sample from the last right-hand side of `lp` (evaluated at (t, y)) and hands it on.
+    /// Fills the sample from the last right-hand side of `control` (evaluated at (t, y)) and hands it on.
     fn emit(
         &mut self,
-        lp: &Loop,
+        control: &Loop,
         t: f64,
         y: &[f64],
         u: [f64; 2],
         a: [f64; 2],
         sink: &mut dyn FnMut(&Sample) -> Result<()>,
     ) -> Result<()> {
-        let n = lp.n;
+        let n = control.n;
         // the loop just evaluated the plan's jet at t: the nominal state is its flat map
-        self.refmaps
-            .flat_map_into(lp.plan.sigma(), &lp.refj[0], &lp.refj[1], &mut self.nominal)?;
+        self.refmaps.flat_map_into(
+            control.plan.sigma(),
+            &control.refj[0],
+            &control.refj[1],
+            &mut self.nominal,
+        )?;
         let s = &mut self.sample;
         for i in 0..n + 2 {
             // angles continue the previous sample's turn (the first one the actual angles')
@@ -418,8 +422,8 @@ impl Logger {
         s.zeta.copy_from_slice(&y[Layout::new(n).zeta()]);
         s.a = a;
         s.u = u;
-        s.cp = [lp.step.cp[0][0], lp.step.cp[1][0]];
-        s.cp_ref = [lp.refj[0][0], lp.refj[1][0]];
+        s.cp = [control.step.cp[0][0], control.step.cp[1][0]];
+        s.cp_ref = [control.refj[0][0], control.refj[1][0]];
         s.zeta_ref.copy_from_slice(&self.nominal.zeta[..2 * n]);
         s.lrap_ref.copy_from_slice(&self.nominal.lrap);
         s.a_ref = self.nominal.a;
@@ -482,11 +486,11 @@ pub fn track_with(
         Some(p) => p.plant(robot)?,
         None => ChainPlant::from_robot(robot),
     };
-    let mut lp = Loop::new(robot, plant, plan, gains, cfg.implementation)?;
-    lp.signal = perturbation.map(|p| Box::new(Signal::new(p, n, cfg.dt)));
+    let mut control = Loop::new(robot, plant, plan, gains, cfg.implementation)?;
+    control.signal = perturbation.map(|p| Box::new(Signal::new(p, n, cfg.dt)));
     let h_grid = plan.duration() / ((plan.duration() / cfg.dt).round().max(1.0));
     let mut log = Logger {
-        model: ErrorModel::new(&lp.gains, h_grid)?,
+        model: ErrorModel::new(&control.gains, h_grid)?,
         refmaps: select(robot, cfg.implementation)?,
         nominal: FlatOutput::new(n),
         sample: Sample {
@@ -529,25 +533,21 @@ pub fn track_with(
     };
     // integrated state: plant and controller ζ
     let mut y = start.to_vec();
-    let stop0 = |e: XynrError| SimError::SimulationStopped {
-        time: 0.0,
-        source: Box::new(e),
-    };
-    lp.start_signal(&mut y).map_err(stop0)?;
+    control.start_signal(&mut y).map_err(stopped(0.0))?;
     let mut dy = vec![0.0; y.len()];
-    let (u, a) = lp.rhs(0.0, &y, &mut dy).map_err(stop0)?;
+    let (u, a) = control.rhs(0.0, &y, &mut dy).map_err(stopped(0.0))?;
     // dy is RK4's first stage; the row and the model start from the true state's CP jet
-    let (u, a) = if lp.signal.is_some() {
-        lp.outputs(0.0, &y).map_err(stop0)?
+    let (u, a) = if control.signal.is_some() {
+        control.outputs(0.0, &y).map_err(stopped(0.0))?
     } else {
         (u, a)
     };
-    log.model.reset(0.0, lp.error_jet());
+    log.model.reset(0.0, control.error_jet());
     let mut lrap_buf = vec![0.0; n];
-    log.emit(&lp, 0.0, &y, u, a, &mut sink).map_err(stop0)?;
-    check_limits(&mut watch, &mut lrap_buf, &y, a, &cfg.limits).map_err(stop0)?;
-    let mut ctx = Ctx {
-        lp,
+    log.emit(&control, 0.0, &y, u, a, &mut sink).map_err(stopped(0.0))?;
+    check_limits(&mut watch, &mut lrap_buf, &y, a, &cfg.limits).map_err(stopped(0.0))?;
+    let mut runner = Runner {
+        control,
         log,
         watch,
         lrap: lrap_buf,
@@ -556,9 +556,9 @@ pub fn track_with(
         robot,
     };
     match cfg.method {
-        Method::Rk4 => ctx.run_rk4(y, steps, &grid, &mut sink)?,
+        Method::Rk4 => runner.run_rk4(y, steps, &grid, &mut sink)?,
         Method::Adaptive { rtol, atol, cp_tol } => {
-            ctx.run_adaptive(y, steps, &grid, [rtol, atol, cp_tol], &mut sink)?
+            runner.run_adaptive(y, steps, &grid, [rtol, atol, cp_tol], &mut sink)?
         }
     }
     Ok(steps + 1)
@@ -572,10 +572,22 @@ enum Event {
     Stop(XynrError),
 }
 
+/// The error of a run stopped at `time` by `source`: every stop of the loop is reported so.
+fn stopped(time: f64) -> impl FnOnce(XynrError) -> XynrError {
+    move |source| {
+        SimError::SimulationStopped {
+            time,
+            source: Box::new(source),
+        }
+        .into()
+    }
+}
+
 /// The closed loop with its watch and logger, driven by one of the two integrators.
-struct Ctx<'a, 'p> {
-    lp: Loop<'p>,
+struct Runner<'a, 'p> {
+    control: Loop<'p>,
     log: Logger,
+    /// The singularity watch (the generic maps: they report every LRAP acceleration).
     watch: crate::maps::generic::Generic,
     lrap: Vec<f64>,
     cfg: &'a TrackConfig,
@@ -583,27 +595,39 @@ struct Ctx<'a, 'p> {
     robot: &'a Robot,
 }
 
-impl Ctx<'_, '_> {
+/// Where an adaptive run is: the integrator, the state at the last check point or row, and
+/// the output grid.
+struct AdaptiveRun<'g> {
+    integrator: Dop853,
+    /// The dense output at the point being checked or logged.
+    point: Vec<f64>,
+    /// The next grid row to log.
+    next: usize,
+    /// Steps taken before the last restart (a restart resets the integrator's counters).
+    prior: usize,
+    /// Grid rows 0..=steps at `grid(s)`, ending at `t_end`.
+    steps: usize,
+    grid: &'g dyn Fn(usize) -> f64,
+    t_end: f64,
+}
+
+impl Runner<'_, '_> {
     /// Right-hand side at (t, y) for logging and checks; `Err` when the state is singular.
     fn eval(&mut self, t: f64, y: &[f64]) -> Result<([f64; 2], [f64; 2])> {
-        self.lp.rhs(t, y, &mut self.dy)
-    }
-
-    /// The row outputs only (see [`Loop::outputs`]): for the adaptive method's checks and rows.
-    fn eval_outputs(&mut self, t: f64, y: &[f64]) -> Result<([f64; 2], [f64; 2])> {
-        self.lp.outputs(t, y)
+        self.control.rhs(t, y, &mut self.dy)
     }
 
     /// The checks of one point: ζ reset first (it acts before the stop threshold), then the stops.
     /// `full = false` checks only the command limit (and that the right-hand side exists): for
     /// rows inside a step whose end passed the full watch.
     fn event_at(&mut self, t: f64, y: &[f64], full: bool) -> Option<Event> {
-        let (_, a) = match self.eval_outputs(t, y) {
+        // the row outputs only (see [`Loop::outputs`])
+        let (_, a) = match self.control.outputs(t, y) {
             Ok(v) => v,
             Err(e) => return Some(Event::Stop(e)),
         };
         if let Some(th) = self.cfg.zeta_reset {
-            if y[Layout::new(self.lp.n).zeta_at(0)].abs() < th {
+            if y[Layout::new(self.control.n).zeta_at(0)].abs() < th {
                 return Some(Event::Reset);
             }
         }
@@ -630,16 +654,19 @@ impl Ctx<'_, '_> {
     /// Applies the ζ reset to `y` at t and restarts the error model from the new actual error jet.
     fn apply_reset(&mut self, t: f64, y: &mut [f64]) -> Result<()> {
         let th = self.cfg.zeta_reset.unwrap_or(0.0);
-        let lp = &mut self.lp;
-        lp.load_reference(t);
-        self.log
-            .refmaps
-            .flat_map_into(lp.plan.sigma(), &lp.refj[0], &lp.refj[1], &mut self.log.nominal)?;
-        y[Layout::new(lp.n).zeta_at(0)] = reset_value(self.log.nominal.zeta[0], th);
-        lp.rhs(t, y, &mut self.dy)?;
+        let control = &mut self.control;
+        control.load_reference(t);
+        self.log.refmaps.flat_map_into(
+            control.plan.sigma(),
+            &control.refj[0],
+            &control.refj[1],
+            &mut self.log.nominal,
+        )?;
+        y[Layout::new(control.n).zeta_at(0)] = reset_value(self.log.nominal.zeta[0], th);
+        control.rhs(t, y, &mut self.dy)?;
         // the model continues to t, then restarts from the new actual error jet
         self.log.model.advance_to(t);
-        self.log.model.reset(t, lp.error_jet());
+        self.log.model.reset(t, control.error_jet());
         Ok(())
     }
 
@@ -651,302 +678,304 @@ impl Ctx<'_, '_> {
         sink: &mut dyn FnMut(&Sample) -> Result<()>,
     ) -> Result<()> {
         let mut rk = Rk4::new(y.len());
-        let mut dy0 = self.dy.clone();
+        let mut first_stage = self.dy.clone();
         for s in 0..steps {
             let (t, t1) = (grid(s), grid(s + 1));
-            let stop = |e: XynrError| SimError::SimulationStopped {
-                time: t1,
-                source: Box::new(e),
-            };
             // the last evaluation (the check or the log at t) left f(t, y) in dy: RK4's first stage
-            dy0.copy_from_slice(&self.dy);
-            let lp = &mut self.lp;
-            rk.step_with_first(|tt, yy, dd| lp.rhs(tt, yy, dd).map(|_| ()), t, &mut y, &dy0, t1 - t)
-                .map_err(|e| SimError::SimulationStopped {
-                    time: t,
-                    source: Box::new(e),
-                })?;
+            first_stage.copy_from_slice(&self.dy);
+            let control = &mut self.control;
+            rk.step_with_first(
+                |tt, yy, dd| control.rhs(tt, yy, dd).map(|_| ()),
+                t,
+                &mut y,
+                &first_stage,
+                t1 - t,
+            )
+            .map_err(stopped(t))?;
             if let Some(th) = self.cfg.zeta_reset {
-                if y[Layout::new(self.lp.n).zeta_at(0)].abs() < th {
-                    self.apply_reset(t1, &mut y).map_err(stop)?;
+                if y[Layout::new(self.control.n).zeta_at(0)].abs() < th {
+                    self.apply_reset(t1, &mut y).map_err(stopped(t1))?;
                 }
             }
-            let (u, a) = self.eval(t1, &y).map_err(stop)?;
-            self.log.emit(&self.lp, t1, &y, u, a, sink).map_err(stop)?;
-            check_limits(&mut self.watch, &mut self.lrap, &y, a, &self.cfg.limits).map_err(stop)?;
+            let (u, a) = self.eval(t1, &y).map_err(stopped(t1))?;
+            self.log.emit(&self.control, t1, &y, u, a, sink).map_err(stopped(t1))?;
+            check_limits(&mut self.watch, &mut self.lrap, &y, a, &self.cfg.limits).map_err(stopped(t1))?;
         }
         Ok(())
     }
 
+    /// The adaptive method: steps of DOP853 (landing on the perturbed signal's breaks), the grid
+    /// rows inside each from its dense output, the first event located by bisection, then the
+    /// event's consequence (a stop, or a ζ reset and a restart).
     fn run_adaptive(
         &mut self,
         y: Vec<f64>,
         steps: usize,
         grid: &dyn Fn(usize) -> f64,
-        [rtol, atol, cp_tol]: [f64; 3],
+        tolerances: [f64; 3],
         sink: &mut dyn FnMut(&Sample) -> Result<()>,
     ) -> Result<()> {
+        let mut run = self.start_adaptive(y, steps, grid, tolerances)?;
+        // A smooth closed loop needs about one step per output row or fewer (1.6 per row on the
+        // near-singular n = 3 plan); far more means a motion the plan does not have.
+        let budget = STEP_BUDGET_PER_ROW * (steps as f64 + 10.0);
+        while run.next <= steps {
+            self.check_budget(&run, budget)?;
+            let t_start = run.integrator.t();
+            // a perturbed signal jumps at its breaks: the step lands on the next one
+            let t_stop = self
+                .control
+                .signal
+                .as_ref()
+                .map_or(run.t_end, |s| s.next_break(t_start).min(run.t_end));
+            self.step(&mut run.integrator, t_stop)?;
+            self.record(&run.integrator);
+            let event = self.rows_of_step(&mut run, t_start, sink)?;
+            self.after_step(&mut run, t_stop, event, sink)?;
+        }
+        Ok(())
+    }
+
+    /// The integrator for `[rtol, atol, cp_tol]` (with the CP error control's per-component
+    /// floors when cp_tol > 0), started at (0, y).
+    fn start_adaptive<'g>(
+        &mut self,
+        y: Vec<f64>,
+        steps: usize,
+        grid: &'g dyn Fn(usize) -> f64,
+        [rtol, atol, cp_tol]: [f64; 3],
+    ) -> Result<AdaptiveRun<'g>> {
         let t_end = grid(steps);
-        let max_step = self.lp.signal.as_ref().map_or(f64::INFINITY, |s| s.max_step());
+        let max_step = self.control.signal.as_ref().map_or(f64::INFINITY, |s| s.max_step());
         let opts = Dop853Options {
             rtol,
             atol,
             min_step: 1e-12 * t_end.max(1.0),
             max_step,
         };
-        let mut dp = Dop853::new(y.len(), opts)?;
+        let mut integrator = Dop853::new(y.len(), opts)?;
         if cp_tol > 0.0 {
-            let sens = crate::sim::amplification::sensitivities(self.robot, self.lp.plan, &self.cfg.poles)?;
+            let sens = crate::sim::amplification::sensitivities(self.robot, self.control.plan, &self.cfg.poles)?;
             // a component the CP does not feel at all gets no floor beyond f64's range
             let mut floor: Vec<f64> = sens.iter().map(|d| (cp_tol / d).min(f64::MAX)).collect();
             // a perturbed loop appends its own states (an actuator lag's filter) after the
             // extended state; the sensitivities do not cover them, so they keep the plain scale
             floor.resize(y.len(), 0.0);
-            dp.set_floor(Some(floor))?;
+            integrator.set_floor(Some(floor))?;
         }
-        let mut yc = y.clone();
-        {
-            let lp = &mut self.lp;
-            dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), 0.0, &y, t_end)
-                .map_err(|e| SimError::SimulationStopped {
-                    time: 0.0,
-                    source: Box::new(e),
-                })?;
+        let mut run = AdaptiveRun {
+            integrator,
+            point: y,
+            next: 1,
+            prior: 0,
+            steps,
+            grid,
+            t_end,
+        };
+        self.restart(&mut run, 0.0)?;
+        self.record(&run.integrator);
+        Ok(run)
+    }
+
+    /// (Re)starts the integrator at (t, `run.point`) towards the end: at the start, after a
+    /// break of the perturbed signal and after a ζ reset, so that no stage straddles a jump.
+    fn restart(&mut self, run: &mut AdaptiveRun, t: f64) -> Result<()> {
+        let stats = run.integrator.stats();
+        run.prior += stats.accepted + stats.rejected;
+        let control = &mut self.control;
+        run.integrator
+            .start(
+                &mut |t, y, dy| control.rhs(t, y, dy).map(|_| ()),
+                t,
+                &run.point,
+                run.t_end - t,
+            )
+            .map_err(stopped(t))
+    }
+
+    /// Refuses to go on past the step budget, naming the state's likely cause.
+    fn check_budget(&mut self, run: &AdaptiveRun, budget: f64) -> Result<()> {
+        let stats = run.integrator.stats();
+        let taken = run.prior + stats.accepted + stats.rejected;
+        if taken as f64 <= budget {
+            return Ok(());
         }
-        self.record(&dp);
-        let mut next = 1usize;
-        // A smooth closed loop needs about one step per output row or fewer (1.6 per row on the
-        // near-singular n = 3 plan); far more means a motion the plan does not have.
-        let budget = STEP_BUDGET_PER_ROW * (steps as f64 + 10.0);
-        // steps before the last restart (a restart resets the integrator's counters)
-        let mut prior = 0usize;
-        while next <= steps {
-            let taken = prior + dp.stats().accepted + dp.stats().rejected;
-            if taken as f64 > budget {
-                let t = dp.t();
-                let cause = format!(
-                    "{}. {}",
-                    collapse_cause(&mut self.watch, &mut self.lrap, dp.y()),
-                    budget_hint(self.lp.n)
-                );
-                return Err(SimError::SimulationStopped {
-                    time: t,
-                    source: Box::new(
-                        SimError::StepBudget {
-                            steps: taken,
-                            per_row: STEP_BUDGET_PER_ROW,
-                            cause,
-                        }
-                        .into(),
-                    ),
-                }
-                .into());
+        let cause = format!(
+            "{}. {}",
+            collapse_cause(&mut self.watch, &mut self.lrap, run.integrator.y()),
+            budget_hint(self.control.n)
+        );
+        let budget = SimError::StepBudget {
+            steps: taken,
+            per_row: STEP_BUDGET_PER_ROW,
+            cause,
+        };
+        Err(stopped(run.integrator.t())(budget.into()))
+    }
+
+    /// One step towards `t_stop`; a collapsed step size is reported with the state's likely cause.
+    fn step(&mut self, integrator: &mut Dop853, t_stop: f64) -> Result<()> {
+        let t_start = integrator.t();
+        let control = &mut self.control;
+        let Err(e) = integrator.step(&mut |t, y, dy| control.rhs(t, y, dy).map(|_| ()), t_stop) else {
+            return Ok(());
+        };
+        let cause = collapse_cause(&mut self.watch, &mut self.lrap, integrator.y());
+        let source = match e {
+            XynrError::Sim(SimError::StepSizeUnderflow { h, h_min, reason, .. }) => SimError::StepSizeCollapsed {
+                h,
+                h_min,
+                cause,
+                last_failure: reason,
             }
-            let t_start = dp.t();
-            // a perturbed signal jumps at its breaks: the step lands on the next one
-            let t_stop = self
-                .lp
-                .signal
-                .as_ref()
-                .map_or(t_end, |s| s.next_break(t_start).min(t_end));
-            let r = {
-                let lp = &mut self.lp;
-                dp.step(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_stop)
+            .into(),
+            other => other,
+        };
+        Err(stopped(t_start)(source))
+    }
+
+    /// The dense output at `t` into `out`; a right-hand side that fails stops the run at `at`.
+    fn dense(&mut self, integrator: &mut Dop853, t: f64, out: &mut [f64], at: f64) -> Result<()> {
+        let control = &mut self.control;
+        integrator
+            .dense(&mut |t, y, dy| control.rhs(t, y, dy).map(|_| ()), t, out)
+            .map_err(stopped(at))
+    }
+
+    /// The full watch at the step's end, with the integrator's own last right-hand side (FSAL:
+    /// it was at (t, y) and left the command in the loop).
+    fn end_event(&mut self, integrator: &Dop853) -> Option<Event> {
+        let y = integrator.y();
+        match self.cfg.zeta_reset {
+            Some(th) if y[Layout::new(self.control.n).zeta_at(0)].abs() < th => Some(Event::Reset),
+            _ => check_limits(
+                &mut self.watch,
+                &mut self.lrap,
+                y,
+                self.control.applied,
+                &self.cfg.limits,
+            )
+            .err()
+            .map(Event::Stop),
+        }
+    }
+
+    /// The rows of the step just taken: its end's watch first, then the grid times inside the
+    /// step in order, each from the dense output, logged while no event is found. The first
+    /// failing point is bisected against the last good one; returns that event and its time.
+    fn rows_of_step(
+        &mut self,
+        run: &mut AdaptiveRun,
+        t_start: f64,
+        sink: &mut dyn FnMut(&Sample) -> Result<()>,
+    ) -> Result<Option<(f64, Event)>> {
+        let t_new = run.integrator.t();
+        let mut end_event = self.end_event(&run.integrator);
+        let mut t_ok = t_start;
+        loop {
+            let s = run.next;
+            let (tc, is_grid) = if s <= run.steps && (run.grid)(s) <= t_new {
+                ((run.grid)(s), true)
+            } else {
+                (t_new, false)
             };
-            if let Err(e) = r {
-                let cause = collapse_cause(&mut self.watch, &mut self.lrap, dp.y());
-                let source = match e {
-                    XynrError::Sim(SimError::StepSizeUnderflow { h, h_min, reason, .. }) => {
-                        SimError::StepSizeCollapsed {
-                            h,
-                            h_min,
-                            cause,
-                            last_failure: reason,
-                        }
-                        .into()
-                    }
-                    other => other,
-                };
-                return Err(SimError::SimulationStopped {
-                    time: t_start,
-                    source: Box::new(source),
-                }
-                .into());
-            }
-            self.record(&dp);
-            // The step's end first, with the integrator's own last right-hand side (FSAL: it was
-            // at (t, y) and left the command in lp.step); then the grid times inside the step in
-            // order, each from the dense output. The first failing point is bisected against the
-            // last good one.
-            let t_new = dp.t();
-            let mut end_event: Option<Event> = match self.cfg.zeta_reset {
-                Some(th) if dp.y()[Layout::new(self.lp.n).zeta_at(0)].abs() < th => Some(Event::Reset),
-                _ => check_limits(
-                    &mut self.watch,
-                    &mut self.lrap,
-                    dp.y(),
-                    self.lp.applied,
-                    &self.cfg.limits,
-                )
-                .err()
-                .map(Event::Stop),
+            self.dense(&mut run.integrator, tc, &mut run.point, t_start)?;
+            let found = if is_grid {
+                let full = end_event.is_some();
+                self.event_at(tc, &run.point, full)
+            } else {
+                end_event.take()
             };
-            let mut t_ok = t_start;
-            let mut s = next;
-            let mut event = None;
-            loop {
-                let (tc, is_grid) = if s <= steps && grid(s) <= t_new {
-                    (grid(s), true)
-                } else {
-                    (t_new, false)
-                };
-                {
-                    let lp = &mut self.lp;
-                    dp.dense(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), tc, &mut yc)
-                        .map_err(|e| SimError::SimulationStopped {
-                            time: t_start,
-                            source: Box::new(e),
-                        })?;
-                }
-                let found = if is_grid {
-                    let full = end_event.is_some();
-                    self.event_at(tc, &yc, full)
-                } else {
-                    end_event.take()
-                };
-                match found {
-                    None => {
-                        if is_grid {
-                            let (u, a) = self.lp.row;
-                            self.log
-                                .emit(&self.lp, tc, &yc, u, a, sink)
-                                .map_err(|e| SimError::SimulationStopped {
-                                    time: tc,
-                                    source: Box::new(e),
-                                })?;
-                            s += 1;
-                            t_ok = tc;
-                            if tc == t_new {
-                                break;
-                            }
-                        } else {
-                            break;
-                        }
-                    }
-                    Some(ev) => {
-                        event = Some(self.locate(&mut dp, t_ok, tc, ev, &mut yc)?);
-                        break;
+            match found {
+                None if is_grid => {
+                    let (u, a) = self.control.row;
+                    self.log
+                        .emit(&self.control, tc, &run.point, u, a, sink)
+                        .map_err(stopped(tc))?;
+                    run.next += 1;
+                    t_ok = tc;
+                    if tc == t_new {
+                        return Ok(None);
                     }
                 }
+                None => return Ok(None),
+                Some(ev) => return self.locate(&mut run.integrator, t_ok, tc, ev, &mut run.point).map(Some),
             }
-            next = s;
-            match event {
-                None if t_stop < t_end && dp.t() == t_stop => {
-                    // a break of the perturbed signal: its next sample or draw, then a restart
-                    yc.copy_from_slice(dp.y());
-                    self.lp
-                        .signal_break(t_stop, &mut yc)
-                        .map_err(|e| SimError::SimulationStopped {
-                            time: t_stop,
-                            source: Box::new(e),
-                        })?;
-                    prior += dp.stats().accepted + dp.stats().rejected;
-                    let lp = &mut self.lp;
-                    dp.start(
-                        &mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()),
-                        t_stop,
-                        &yc,
-                        t_end - t_stop,
-                    )
-                    .map_err(|e| SimError::SimulationStopped {
-                        time: t_stop,
-                        source: Box::new(e),
-                    })?;
-                    self.record(&dp);
+        }
+    }
+
+    /// What follows a step's rows: at a break of the perturbed signal its next sample or draw and
+    /// a restart; at a stop the run's error; at a ζ reset the reset, the row at its time if one
+    /// falls there, and a restart after the discontinuity.
+    fn after_step(
+        &mut self,
+        run: &mut AdaptiveRun,
+        t_stop: f64,
+        event: Option<(f64, Event)>,
+        sink: &mut dyn FnMut(&Sample) -> Result<()>,
+    ) -> Result<()> {
+        match event {
+            None if t_stop < run.t_end && run.integrator.t() == t_stop => {
+                run.point.copy_from_slice(run.integrator.y());
+                self.control
+                    .signal_break(t_stop, &mut run.point)
+                    .map_err(stopped(t_stop))?;
+                self.restart(run, t_stop)?;
+                self.record(&run.integrator);
+            }
+            None => {}
+            Some((t, Event::Stop(e))) => return Err(stopped(t)(e)),
+            Some((t, Event::Reset)) => {
+                self.apply_reset(t, &mut run.point).map_err(stopped(t))?;
+                if run.next <= run.steps && (run.grid)(run.next) <= t {
+                    let (u, a) = self.eval(t, &run.point).map_err(stopped(t))?;
+                    let row = (run.grid)(run.next);
+                    self.log
+                        .emit(&self.control, row, &run.point, u, a, sink)
+                        .map_err(stopped(t))?;
+                    run.next += 1;
                 }
-                None => {}
-                Some((t_ev, Event::Stop(e))) => {
-                    return Err(SimError::SimulationStopped {
-                        time: t_ev,
-                        source: Box::new(e),
-                    }
-                    .into())
-                }
-                Some((t_ev, Event::Reset)) => {
-                    // a discontinuity: restart the integrator after it, so no stage straddles it
-                    self.apply_reset(t_ev, &mut yc)
-                        .map_err(|e| SimError::SimulationStopped {
-                            time: t_ev,
-                            source: Box::new(e),
-                        })?;
-                    if next <= steps && grid(next) <= t_ev {
-                        let (u, a) = self.eval(t_ev, &yc).map_err(|e| SimError::SimulationStopped {
-                            time: t_ev,
-                            source: Box::new(e),
-                        })?;
-                        self.log.emit(&self.lp, grid(next), &yc, u, a, sink).map_err(|e| {
-                            SimError::SimulationStopped {
-                                time: t_ev,
-                                source: Box::new(e),
-                            }
-                        })?;
-                        next += 1;
-                    }
-                    prior += dp.stats().accepted + dp.stats().rejected;
-                    let lp = &mut self.lp;
-                    dp.start(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), t_ev, &yc, t_end - t_ev)
-                        .map_err(|e| SimError::SimulationStopped {
-                            time: t_ev,
-                            source: Box::new(e),
-                        })?;
-                }
+                self.restart(run, t)?;
             }
         }
         Ok(())
     }
 
     /// Hands the integrator's current point to the perturbed signal's delay history.
-    fn record(&mut self, dp: &Dop853) {
-        if let Some(s) = self.lp.signal.as_deref_mut() {
-            s.record(dp.t(), dp.y(), dp.f_current());
+    fn record(&mut self, integrator: &Dop853) {
+        if let Some(s) = self.control.signal.as_deref_mut() {
+            s.record(integrator.t(), integrator.y(), integrator.f_current());
         }
     }
 
     /// Bisects the dense output between `lo` (no event) and `hi` (event `ev`) to the first time of
-    /// the event, to 1e-12 s relative; leaves the state at that time in `yc`.
+    /// the event, to 1e-12 s relative; leaves the state at that time in `point`.
     fn locate(
         &mut self,
-        dp: &mut Dop853,
+        integrator: &mut Dop853,
         mut lo: f64,
         mut hi: f64,
         mut ev: Event,
-        yc: &mut [f64],
+        point: &mut [f64],
     ) -> Result<(f64, Event)> {
-        let mut ym = yc.to_vec();
-        let mut y_hi = yc.to_vec();
+        let mut mid_point = point.to_vec();
+        let mut hi_point = point.to_vec();
         for _ in 0..80 {
             if hi - lo <= 1e-12 * hi.abs().max(1.0) {
                 break;
             }
             let mid = 0.5 * (lo + hi);
-            {
-                let lp = &mut self.lp;
-                dp.dense(&mut |t, yy, dd| lp.rhs(t, yy, dd).map(|_| ()), mid, &mut ym)
-                    .map_err(|e| SimError::SimulationStopped {
-                        time: lo,
-                        source: Box::new(e),
-                    })?;
-            }
-            match self.event_at(mid, &ym, true) {
+            self.dense(integrator, mid, &mut mid_point, lo)?;
+            match self.event_at(mid, &mid_point, true) {
                 None => lo = mid,
                 Some(e) => {
                     hi = mid;
                     ev = e;
-                    y_hi.copy_from_slice(&ym);
+                    hi_point.copy_from_slice(&mid_point);
                 }
             }
         }
-        yc.copy_from_slice(&y_hi);
+        point.copy_from_slice(&hi_point);
         Ok((hi, ev))
     }
 }
