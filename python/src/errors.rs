@@ -72,7 +72,7 @@ fn raise_as(e: &E, msg: String) -> PyErr {
             M::LrapSingular { .. } | M::OrthogonalLinks { .. } | M::Unreachable { .. } | M::KinematicSingularity { .. },
         )
         | E::Plan(P::PlanSingular { .. }) => SingularityError::new_err(msg),
-        E::Plan(P::LimitViolated { .. }) => LimitError::new_err(msg),
+        E::Plan(P::LimitViolated { .. } | P::RangeViolated { .. }) => LimitError::new_err(msg),
         E::Sim(
             S::StepSizeUnderflow { .. }
             | S::StepSizeCollapsed { .. }
@@ -86,8 +86,9 @@ fn raise_as(e: &E, msg: String) -> PyErr {
     }
 }
 
-/// An `anyhow` error from the application layer (`xynr robust`): the class of the runtime error
-/// at its root when there is one, with the whole context chain as the message (each cause once).
+/// An `anyhow` error from `app::sweep`, the one library module that still returns anyhow: the
+/// class of the runtime error at its root when there is one, with the whole context chain as
+/// the message (each cause once).
 pub fn anyhow_to_py(e: anyhow::Error) -> PyErr {
     let msg = runtime::chain_message(e.chain());
     match e.chain().find_map(|c| c.downcast_ref::<E>()) {

@@ -4,24 +4,18 @@
 //! crates.
 //!
 //! The namespaces whose name says what their items are stay public: [`paper`] (the embedded
-//! scenarios), [`robust`] (the robustness sweep), [`bench`] (the benchmark inputs),
+//! scenarios), [`robust`] (the robustness sweep), [`mod@bench`] (the benchmarks' measurements),
 //! [`report`] (one module per figure) and [`command`] (one module per subcommand).
 
 #[cfg(feature = "cli")]
 pub mod bench;
 #[cfg(feature = "cli")]
-pub(crate) mod casadi;
-#[cfg(feature = "cli")]
 pub mod command;
-#[cfg(feature = "cli")]
-pub mod emitted_c;
 pub mod fields;
 #[cfg(feature = "cli")]
 pub mod native;
 #[cfg(feature = "cli")]
 pub mod paper;
-#[cfg(feature = "cli")]
-pub(crate) mod publish;
 #[cfg(feature = "cli")]
 pub mod report;
 pub(crate) mod resolve;
@@ -34,16 +28,12 @@ pub(crate) mod scenario_arm;
 pub(crate) mod scenario_optimize;
 pub mod scenario_robust;
 #[cfg(feature = "cli")]
-pub(crate) mod solve_line;
-#[cfg(feature = "cli")]
-pub(crate) mod staged;
-#[cfg(feature = "cli")]
 pub mod sweep;
 
 pub use crate::plan::optimize::OptimizedShortest;
+#[cfg(feature = "cli")]
+pub use command::staged::remove_on_interrupt;
 pub use resolve::{resolve, resolve_with, Optimization, Resolved, Tracking};
 #[cfg(feature = "cli")]
 pub use run::{csv_header, output_name, run, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE};
 pub use scenario::{CpTol, Integrator, PlanDuration, Poles, Scenario};
-#[cfg(feature = "cli")]
-pub use staged::remove_on_interrupt;

@@ -228,12 +228,42 @@ pub fn csv_header(n: usize) -> String {
     COLUMNS.iter().flat_map(|c| (c.names)(n)).collect::<Vec<_>>().join(",")
 }
 
-/// The bound on a run's projected CSV size unless raised (`xynr run --max-csv-gb`), in bytes:
+/// The bound on a run's projected CSV size unless raised (the CLI's `--max-csv-gb`), in bytes:
 /// 1 GB, a thousand times the paper's runs, so only a dt far finer than the output needs hits it.
 pub(crate) const CSV_LIMIT_BYTES: f64 = 1e9;
 
 /// Bytes per CSV field as written (`{:?}` of an f64 and its comma): 19.2 on the paper's runs.
 const BYTES_PER_FIELD: f64 = 20.0;
+
+/// Where the CSV's rows fall: at t = k·h for the step h = T/N, N = round(T/dt) (the closed
+/// loop's output grid, which ends exactly at T), every `csv_every`-th of them and T. This is a
+/// multiple of dt only when T is one; `xynr check` says which. Returns (h, N).
+pub(crate) fn row_grid(resolved: &Resolved) -> (f64, u64) {
+    let steps = (resolved.duration() / resolved.scenario.dt).round().max(1.0);
+    (resolved.duration() / steps, steps as u64)
+}
+
+/// Where the rows fall, for `xynr check`: "rows at t = k * h s" and, when h is not sim.dt (T is
+/// no multiple of it, as a shortest duration T* rarely is), why.
+pub(crate) fn rows_text(resolved: &Resolved) -> String {
+    let sc = &resolved.scenario;
+    let (h, steps) = row_grid(resolved);
+    let k = if sc.csv_every > 1 {
+        format!("{} * k", sc.csv_every)
+    } else {
+        "k".to_string()
+    };
+    // T/N and dt alike to rounding: T is a multiple of dt
+    if (h - sc.dt).abs() <= 1e-12 * sc.dt {
+        format!("rows at t = {k} * sim.dt = {k} * {h} s and t = T")
+    } else {
+        format!(
+            "rows at t = {k} * {h:e} s and t = T: T = {} s is not a multiple of sim.dt = {}, so the {steps} steps are T/{steps} long",
+            resolved.duration(),
+            sc.dt
+        )
+    }
+}
 
 /// The rows a run of `resolved` writes when it finishes: every `sim.csv_every`-th step and the last.
 pub(crate) fn csv_rows(resolved: &Resolved) -> u64 {
@@ -249,7 +279,8 @@ pub(crate) fn projected_csv_bytes(resolved: &Resolved) -> f64 {
     csv_rows(resolved) as f64 * columns * BYTES_PER_FIELD
 }
 
-/// Refuses, before the run, a CSV projected above `limit` bytes, naming the fields that set it.
+/// Refuses, before the run, a CSV projected above `limit` bytes, naming the fields that set it
+/// (the caller names its own way to raise `limit`).
 pub(crate) fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
     let sc = &resolved.scenario;
     let bytes = projected_csv_bytes(resolved);
@@ -257,7 +288,7 @@ pub(crate) fn check_csv_size(resolved: &Resolved, limit: f64) -> Result<()> {
         return Err(InputError::InvalidParameter {
             field: "sim.dt".into(),
             message: format!(
-                "the CSV would hold {} rows, about {:.1} GB, above the {:.1} GB bound: raise sim.csv_every (now {}) to write every k-th step, or a larger sim.dt (now {:e} s); or raise the bound with --max-csv-gb",
+                "the CSV would hold {} rows, about {:.1} GB, above the {:.1} GB bound: raise sim.csv_every (now {}) to write every k-th step, or a larger sim.dt (now {:e} s); or raise the bound",
                 csv_rows(resolved),
                 bytes / 1e9,
                 limit / 1e9,
@@ -276,8 +307,8 @@ const HOPELESS_FLOOR: f64 = 1.0;
 
 /// Refuses, before the run, a closed loop whose predicted rounding floor (one ulp of one state
 /// component carried through the designed error dynamics) is above [`HOPELESS_FLOOR`], with
-/// the floor and the fix. A floor that cannot be computed refuses nothing: the run's own
-/// self-check still judges it.
+/// the floor and the fix (the caller names its own way to skip the check). A floor that cannot
+/// be computed refuses nothing: the run's own self-check still judges it.
 pub(crate) fn check_floor(resolved: &Resolved) -> Result<()> {
     let poles = &resolved.tracking.poles;
     let Ok(amp) = crate::sim::amplification::ulp_amplification(&resolved.scenario.robot, &resolved.plan, poles) else {
@@ -287,7 +318,7 @@ pub(crate) fn check_floor(resolved: &Resolved) -> Result<()> {
         return Err(InputError::InvalidParameter {
             field: "track.poles".into(),
             message: format!(
-                "with poles {poles:?} the predicted rounding floor is {:.1e} m (one ulp of {} at t = {:.4} s moves CP_n that far in the exact closed loop), so the run cannot meet its {:.0e} m self-check: use faster poles with a sim.dt that resolves them (`xynr check` prints the floor for poles scaled x2.5, x5 and x10; track.poles = \"auto\" picks them), or run anyway with --ignore-floor",
+                "with poles {poles:?} the predicted rounding floor is {:.1e} m (one ulp of {} at t = {:.4} s moves CP_n that far in the exact closed loop), so the run cannot meet its {:.0e} m self-check: use faster poles with a sim.dt that resolves them (`xynr check` prints the floor for poles scaled x2.5, x5 and x10; track.poles = \"auto\" picks them), or run without this check",
                 amp.deviation, amp.component, amp.time, RESIDUAL_TOLERANCE
             ),
         }.into());

@@ -164,6 +164,8 @@ fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
         joint_accel: two("joint_accel", r.joint_accel)?,
         force: one("force", r.force)?,
         zeta_margin: one("zeta_margin", r.zeta_margin)?,
+        // robot.base.limits, set once the robot is read
+        joint_range: None,
     })
 }
 
@@ -285,7 +287,7 @@ pub(crate) fn check_grid(duration: f64, dt: f64) -> Result<()> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Poles {
     /// `"auto"` (the default): [`crate::app::resolve`] chooses a uniform pole for the plan
-    /// ([`crate::sim::auto`]); [`crate::app::Tracking::poles`] holds it.
+    /// (`crate::sim::auto`); [`crate::app::Tracking::poles`] holds it.
     Auto,
     /// One pole for all 2n + 2, or exactly 2n + 2; each strictly negative.
     Given(Vec<f64>),
@@ -304,7 +306,7 @@ impl Poles {
 /// `sim.cp_tol` as written: the adaptive method's error control on the CP.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CpTol {
-    /// `"auto"` (the default): chosen with the poles when resolving ([`crate::sim::auto`]).
+    /// `"auto"` (the default): chosen with the poles when resolving (`crate::sim::auto`).
     Auto,
     /// `0`: off.
     Off,
@@ -335,7 +337,7 @@ pub struct Scenario {
     pub arm: Option<ArmInertia>,
     /// `plan.duration` as written: seconds, or the shortest search's upper end.
     pub duration: PlanDuration,
-    /// `[plan.limits]`, checked along the whole plan.
+    /// `[plan.limits]` and the joints' ranges (`robot.base.limits`), checked along the whole plan.
     pub plan_limits: Limits,
     /// `[[plan.via]]` points the plan passes through.
     pub vias: Vec<Via>,
@@ -552,8 +554,49 @@ pub(crate) fn check_name(name: &str) -> Result<()> {
     if !plain || name.contains(['/', '\\']) || name.starts_with('.') {
         return Err(invalid("name", format!("{name:?} cannot name a file in the output directory: use letters, digits, '-' or '_' (no path separators, no leading '.')")));
     }
+    // the suffixes xynr adds to a name for other outputs of the same scenario: a name that
+    // already ends in one would share its files with another scenario's sweep or stopped run
+    let lower = name.to_lowercase();
+    if let Some((suffix, whose)) = RESERVED_SUFFIXES.iter().find(|x| lower.ends_with(x.0)) {
+        return Err(invalid(
+            "name",
+            format!(
+                "{name:?} ends in {suffix:?}, the suffix xynr gives the outputs of {whose}; choose a name without it"
+            ),
+        ));
+    }
+    if name.len() > MAX_NAME_BYTES {
+        return Err(invalid(
+            "name",
+            format!("is {} bytes long; at most {MAX_NAME_BYTES} bytes, so that every file named after it (such as the staged .NAME-robust.csv.XXXXXX.partial or xynr_plan_NAME.h) stays within the 255 bytes a file name may have", name.len()),
+        ));
+    }
     Ok(())
 }
+
+/// [`check_name`] for the name of an output folder or file stem that xynr writes: a scenario's
+/// name, or one with a suffix of [`RESERVED_SUFFIXES`] added (a sweep's or a stopped run's).
+pub(crate) fn check_output_name(name: &str) -> Result<()> {
+    let scenario = RESERVED_SUFFIXES
+        .iter()
+        .find_map(|(suffix, _)| name.strip_suffix(suffix))
+        .unwrap_or(name);
+    check_name(scenario)
+}
+
+/// The suffixes other outputs of a scenario add to its name, and whose outputs they are:
+/// `NAME-robust.csv` and `NAME-robust/` (`xynr robust`), `NAME-sweep.csv` (`xynr sweep`),
+/// `NAME.stopped.csv` and `NAME.stopped/` (a stopped run).
+pub(crate) const RESERVED_SUFFIXES: [(&str, &str); 3] = [
+    ("-robust", "`xynr robust NAME`"),
+    ("-sweep", "`xynr sweep NAME`"),
+    (".stopped", "a stopped run of NAME"),
+];
+
+/// The longest scenario name (bytes): 255, the longest file name of common file systems, less
+/// the longest addition xynr makes to it (29 bytes: the staged export `.xynr_plan_NAME.rs.XXXXXX.partial`),
+/// with room to spare.
+pub(crate) const MAX_NAME_BYTES: usize = 200;
 
 /// Slowest pole accepted (1/s): a time constant of a million seconds.
 const MIN_POLE_SPEED: f64 = 1e-6;
@@ -909,7 +952,10 @@ impl Scenario {
             arm,
             joint_limits,
             duration,
-            plan_limits,
+            plan_limits: Limits {
+                joint_range: joint_limits,
+                ..plan_limits
+            },
             vias,
             optimize,
             start,

@@ -9,9 +9,9 @@ use crate::maps::generic::Generic;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
 use crate::plan::family::{Family, Measure, NodeJets, Quantities};
-use crate::plan::limits::{LimitCheck, Limits, Usage};
+use crate::plan::limits::{LimitCheck, Limits, Usage, RANGE_LIMIT};
 use crate::plan::planner::{Plan, Via};
-use crate::plan::quadrature::{Quadrature, POINTS, SUBINTERVALS};
+use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use std::cell::RefCell;
@@ -56,10 +56,32 @@ impl CostWeights {
         match terms.as_slice() {
             [(name, w)] if *w == 1.0 => name.to_string(),
             _ => {
-                let inner: Vec<String> = terms.iter().map(|(n, w)| format!("{n} = {w}")).collect();
+                // 1e300 as written, not as its 301 decimal digits
+                let num = |w: f64| match w.abs() {
+                    a if (1e-4..1e6).contains(&a) => format!("{w}"),
+                    _ => format!("{w:e}"),
+                };
+                let inner: Vec<String> = terms.iter().map(|(n, w)| format!("{n} = {}", num(*w))).collect();
                 format!("{{ {} }}", inner.join(", "))
             }
         }
+    }
+
+    /// These weights over the largest one, and the largest: the same optimum, every weight at
+    /// most 1.
+    fn normalised(&self) -> (CostWeights, f64) {
+        let top = self.accel.max(self.force).max(self.swing);
+        if !(top > 0.0) || !top.is_finite() {
+            return (*self, 1.0);
+        }
+        (
+            CostWeights {
+                accel: self.accel / top,
+                force: self.force / top,
+                swing: self.swing / top,
+            },
+            top,
+        )
     }
 
     fn integrand<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>) -> T {
@@ -157,6 +179,8 @@ enum Kind {
     /// |q̇_k| and |q̈_k| of actuated joint k (0-based), through the base's inverse kinematics.
     JointSpeed(usize),
     JointAccel(usize),
+    /// q_k in [min, max] (`robot.base.limits[k]`), as ((2 q_k − min − max) / (max − min))² ≤ 1.
+    Range(usize, [f64; 2]),
 }
 
 impl Kind {
@@ -168,6 +192,7 @@ impl Kind {
             Kind::Force => "plan.limits.force".into(),
             Kind::JointSpeed(k) => format!("plan.limits.joint_speed[{k}]"),
             Kind::JointAccel(k) => format!("plan.limits.joint_accel[{k}]"),
+            Kind::Range(k, _) => format!("{RANGE_LIMIT}[{k}]"),
             Kind::Zeta(_) if limits.zeta_margin.is_some() => "plan.limits.zeta_margin".into(),
             Kind::Zeta(i) => format!(
                 "the default singularity margin (|zeta_{}^(0)| >= {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest; set plan.limits.zeta_margin to choose it)",
@@ -198,9 +223,9 @@ const MARGIN: f64 = 1e-6;
 pub(crate) const DEFAULT_ZETA_FRACTION: f64 = 0.1;
 
 impl Bound {
-    /// g ≤ 0 at one node; `joints` holds [q̇, q̈] of the actuated joints when a joint limit is
-    /// among the bounds.
-    fn value<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>, zeta: &[T], joints: &[[T; 2]; 2], g0: f64) -> T {
+    /// g ≤ 0 at one node; `joints` holds [q, q̇, q̈] of the actuated joints when a joint limit or
+    /// range is among the bounds.
+    fn value<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>, zeta: &[T], joints: &[[T; 2]; 3], g0: f64) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
         let b2 = self.bound * self.bound;
         match self.kind {
@@ -208,8 +233,12 @@ impl Bound {
             Kind::BaseSpeed => sq(q.base_vel) / b2 - (1.0 - self.margin),
             Kind::Force => sq(q.force) / b2 - (1.0 - self.margin),
             Kind::Zeta(i) => -(zeta[i] * zeta[i]) / b2 + (1.0 + self.margin),
-            Kind::JointSpeed(k) => joints[0][k] * joints[0][k] / b2 - (1.0 - self.margin),
-            Kind::JointAccel(k) => joints[1][k] * joints[1][k] / b2 - (1.0 - self.margin),
+            Kind::JointSpeed(k) => joints[1][k] * joints[1][k] / b2 - (1.0 - self.margin),
+            Kind::JointAccel(k) => joints[2][k] * joints[2][k] / b2 - (1.0 - self.margin),
+            Kind::Range(k, [lo, hi]) => {
+                let u = (joints[0][k] * 2.0 - (lo + hi)) / (hi - lo);
+                u * u - (1.0 - self.margin)
+            }
         }
     }
 
@@ -223,7 +252,7 @@ impl Bound {
     }
 
     fn is_joint(&self) -> bool {
-        matches!(self.kind, Kind::JointSpeed(_) | Kind::JointAccel(_))
+        matches!(self.kind, Kind::JointSpeed(_) | Kind::JointAccel(_) | Kind::Range(..))
     }
 
     /// Whether this bound is the channel (limit, quantity) of [`Limits::channels`].
@@ -235,6 +264,7 @@ impl Bound {
             Kind::Zeta(i) => limit == "zeta_margin" && quantity == format!("|zeta_{}^(0)|", i + 1),
             Kind::JointSpeed(k) => limit == "joint_speed" && quantity == ["|dq1|", "|dq2|"][k],
             Kind::JointAccel(k) => limit == "joint_accel" && quantity == ["|ddq1|", "|ddq2|"][k],
+            Kind::Range(k, _) => limit == RANGE_LIMIT && quantity == ["q1", "q2"][k],
         }
     }
 
@@ -245,7 +275,11 @@ impl Bound {
     /// optimality where the bound is what limits the cost (a time-optimal T*).
     fn widen(&mut self, value: f64) {
         self.exceeded += 1;
-        let r = (value / self.bound).abs();
+        let r = match self.kind {
+            Kind::Range(_, [lo, hi]) => (2.0 * value - lo - hi) / (hi - lo),
+            _ => value / self.bound,
+        }
+        .abs();
         let excess = if matches!(self.kind, Kind::Zeta(_)) {
             1.0 / (r * r) - 1.0
         } else {
@@ -279,6 +313,9 @@ fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
     }
     if let Some(v) = limits.zeta_margin {
         b.extend((0..n).map(|i| Bound::new(Kind::Zeta(i), v)));
+    }
+    if let Some(r) = limits.joint_range {
+        b.extend((0..2).map(|k| Bound::new(Kind::Range(k, r[k]), 1.0)));
     }
     b
 }
@@ -371,7 +408,7 @@ impl Problem {
         let g0 = self.measure.g0();
         let mut zeta = vec![Dual64::from(0.0); self.measure.n()];
         let joint_base = self.base.filter(|_| self.bounds.iter().any(Bound::is_joint));
-        let mut joints = [[Dual64::from(0.0); 2]; 2];
+        let mut joints = [[Dual64::from(0.0); 2]; 3];
         for (ni, node) in self.nodes.iter().enumerate() {
             let w = self.quad_weights.get(ni).copied().unwrap_or(0.0);
             for dir in 0..dim {
@@ -391,7 +428,7 @@ impl Problem {
                     e.grad[dir] += w * f.eps;
                 }
                 if let Some(base) = &joint_base {
-                    match base.joint_rates_of(q.base_pos, q.base_vel, q.base_acc) {
+                    match base.joints_of(q.base_pos, q.base_vel, q.base_acc) {
                         Ok(j) => joints = j,
                         Err(err) => {
                             e.ok = false;
@@ -527,7 +564,8 @@ pub fn cost_and_gradient_by_jet(
 pub(crate) const QUAD_TOL: f64 = 1e-9;
 
 /// The composite Gauss–Legendre rule (8 points) for the family's member `c`: subintervals
-/// doubled from 16 until two successive rules agree on the cost to `QUAD_TOL` (at most 1024).
+/// doubled from 16 until two successive rules agree on the cost to `QUAD_TOL` (at most
+/// `MAX_SUBINTERVALS`, compared with twice as many).
 /// Returns the rule and its estimated relative error |J_S − J_2S| / |J_2S| (the finer rule is
 /// the estimate's reference; the coarser one is returned, so the figure bounds its error).
 pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c: &[f64]) -> Result<(Quadrature, f64)> {
@@ -548,7 +586,7 @@ pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c
         let fine = Quadrature::new(duration, 2 * s, POINTS);
         let jf = cost(&fine)?;
         let err = if jf == 0.0 { 0.0 } else { ((j - jf) / jf).abs() };
-        if err <= QUAD_TOL || 2 * s >= 1024 {
+        if err <= QUAD_TOL || s >= MAX_SUBINTERVALS {
             return Ok((q, err));
         }
         (q, j, s) = (fine, jf, 2 * s);
@@ -564,6 +602,7 @@ fn verify(
 ) -> std::result::Result<Vec<Usage>, (XynrError, f64)> {
     let time_of = |e: &XynrError| match e {
         XynrError::Plan(PlanError::LimitViolated { time, .. }) => Some(*time),
+        XynrError::Plan(PlanError::RangeViolated { time, .. }) => Some(*time),
         XynrError::Plan(PlanError::PlanSingular { time, .. }) => Some(*time),
         _ => None,
     };
@@ -618,6 +657,9 @@ struct Attempt<'m> {
     family: Family,
     /// The chosen cost rule ([`choose_quadrature`]).
     quad: Quadrature,
+    /// The cost's weights over the largest one, and the largest ([`CostWeights::normalised`]).
+    weights: CostWeights,
+    top: f64,
     /// The duration the shortest search is trying, for the progress line and the errors.
     duration: Option<f64>,
     start: Instant,
@@ -640,6 +682,8 @@ struct SolveState<'s> {
     /// The change of variables c = T z.
     t: &'s DMatrix<f64>,
     cache: Eval,
+    /// Evaluations of the attempt before this solve, and of this solve.
+    done: usize,
     evaluations: usize,
     /// The last two costs evaluated, for the tolerance a stopped solve reached.
     last: [f64; 2],
@@ -665,7 +709,7 @@ impl SolveState<'_> {
             self.last = [self.last[1], self.cache.cost];
         }
         (self.progress)(&Progress {
-            evaluations: self.evaluations,
+            evaluations: self.done + self.evaluations,
             ratio: self.cache.cost,
             elapsed: self.start.elapsed(),
             duration: self.duration,
@@ -718,16 +762,17 @@ impl<'a> Optimizer<'a> {
     }
 
     /// The smallest duration at which some free coefficients meet every limit, and the optimised
-    /// plan there: scans down from the minimal plan's T* (`minimal_shortest`, feasible with no
-    /// free terms) by factors 0.9 until the optimiser fails, then bisects to 1e-3 relative,
-    /// keeping a feasible–infeasible bracket. The plans run from `start` to `goal` through `vias`.
+    /// plan there: scans down from `search_from` (the minimal plan's T*, feasible with no free
+    /// terms, or max_duration when no minimal plan meets the limits; the optimiser must meet them
+    /// there) by factors 0.9 until the optimiser fails, then bisects to 1e-3 relative, keeping a
+    /// feasible–infeasible bracket. The plans run from `start` to `goal` through `vias`.
     pub fn shortest(
         &mut self,
         maps: &mut Generic,
         start: &[f64],
         goal: &[f64],
         vias: &[Via],
-        minimal_shortest: f64,
+        search_from: f64,
     ) -> Result<(Optimized, OptimizedShortest)> {
         let t0 = Instant::now();
         let mut tried = 0usize;
@@ -736,12 +781,12 @@ impl<'a> Optimizer<'a> {
             let minimal = Plan::with_vias(maps, start, goal, t, vias)?;
             this.optimize_at(maps, &minimal, Some(t))
         };
-        let mut hi = minimal_shortest;
+        let mut hi = search_from;
         let mut best = attempt(self, maps, hi)?;
         let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
         let (mut lo, mut reason) = loop {
             let t = hi * 0.9;
-            if t <= last_via * (1.0 + 1e-6) || t < 1e-3 * minimal_shortest {
+            if t <= last_via * (1.0 + 1e-6) || t < 1e-3 * search_from {
                 return Err(InputError::InvalidParameter {
                     field: "plan.limits".into(),
                     message: format!(
@@ -793,12 +838,25 @@ impl<'a> Optimizer<'a> {
             }
             .into());
         }
+        if self.limits.zeta_margin.is_none() {
+            // the default singularity guard is a fraction of the minimal plan's smallest |ζ_i^(0)|:
+            // where the minimal plan reaches a singularity there is no guard, and no solve can help
+            minimal
+                .check_feasible(maps)
+                .map_err(|e| hopeless(minimal.duration(), e))?;
+        }
+        // the solve works with the weights over the largest one (the optimum depends only on their
+        // ratios), so that no weight near the float limit overflows a cost, a gradient or SLSQP's
+        // quasi-Newton update; the costs reported are scaled back and must be finite
+        let (weights, top) = spec.cost.normalised();
         let family = Family::new(minimal, spec.extra)?;
-        let (quad, _) = choose_quadrature(self.robot, &family, spec.cost, &vec![0.0; family.dim()])?;
+        let (quad, _) = choose_quadrature(self.robot, &family, weights, &vec![0.0; family.dim()])?;
         let mut attempt = Attempt {
             minimal,
             family,
             quad,
+            weights,
+            top,
             duration,
             start,
             minimal_cost: 0.0,
@@ -808,7 +866,7 @@ impl<'a> Optimizer<'a> {
         let (mut problem, mut x) = self.warm_start(problem, &mut attempt)?;
         let mut last_violation: Option<XynrError> = None;
         for round in 1..=8 {
-            let solved = self.round(&mut problem, &mut attempt, &x)?;
+            let solved = self.round(&mut problem, &mut attempt, &x, round)?;
             x = solved.x;
             let plan = attempt.family.plan(&x)?;
             match verify(&plan, maps, &mut check) {
@@ -819,12 +877,18 @@ impl<'a> Optimizer<'a> {
                 Err((err, t)) if t.is_finite() => {
                     // the limit peaks between constraint points: constrain that time too, and keep
                     // more of its bound free at every point
-                    if let XynrError::Plan(PlanError::LimitViolated {
-                        limit, quantity, value, ..
-                    }) = &err
-                    {
+                    let seen = match &err {
+                        XynrError::Plan(PlanError::LimitViolated {
+                            limit, quantity, value, ..
+                        }) => Some((*limit, quantity, *value)),
+                        XynrError::Plan(PlanError::RangeViolated { joint, value, .. }) => {
+                            Some((RANGE_LIMIT, joint, *value))
+                        }
+                        _ => None,
+                    };
+                    if let Some((limit, quantity, value)) = seen {
                         for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
-                            b.widen(*value);
+                            b.widen(value);
                         }
                     }
                     problem.nodes.push(attempt.family.jets_at(t));
@@ -843,7 +907,8 @@ impl<'a> Optimizer<'a> {
     }
 
     /// The discretised problem at the chosen rule's nodes, with the cost scaled by the minimal
-    /// plan's (stored in `attempt`), and the continuous limit check a candidate must pass.
+    /// plan's (stored in `attempt`), and the continuous limit check a candidate must pass. The
+    /// minimal plan's cost under the given weights must be finite.
     fn problem(&self, attempt: &mut Attempt) -> Result<(Problem, LimitCheck<'a>)> {
         let (robot, base, limits) = (self.robot, self.base, self.limits);
         let family = &attempt.family;
@@ -855,7 +920,7 @@ impl<'a> Optimizer<'a> {
         }
         let check = LimitCheck::new(robot, base, limits)?;
         let mut problem = Problem {
-            weights: self.spec.cost,
+            weights: attempt.weights,
             quad_weights: attempt.quad.weights.clone(),
             nodes,
             bounds,
@@ -863,8 +928,20 @@ impl<'a> Optimizer<'a> {
             base: Some(*base),
             scale: 1.0,
         };
-        let minimal_cost = problem.cost(&vec![0.0; family.dim()])?;
-        problem.scale = if minimal_cost > 0.0 { 1.0 / minimal_cost } else { 1.0 };
+        let unit_cost = problem.cost(&vec![0.0; family.dim()])?;
+        let minimal_cost = unit_cost * attempt.top;
+        if !minimal_cost.is_finite() {
+            return Err(InputError::InvalidParameter {
+                field: "plan.optimize.cost".into(),
+                message: format!(
+                    "the minimal plan's cost {} overflows a double ({unit_cost:.3e} times the largest weight {:e}); lower the weights: only their ratios matter to the optimum",
+                    self.spec.cost.describe(),
+                    attempt.top
+                ),
+            }
+            .into());
+        }
+        problem.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
         attempt.minimal_cost = minimal_cost;
         Ok((problem, check))
     }
@@ -887,7 +964,7 @@ impl<'a> Optimizer<'a> {
             ..problem
         };
         let t = preconditioner(&mut first, &zero)?;
-        let solved = self.solve(&mut first, &t, &zero, attempt);
+        let solved = self.solve(&mut first, &t, &zero, attempt, (0, self.spec.max_evals));
         attempt.evaluations += solved.evaluations;
         let e = first.eval(&solved.x);
         let x = if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
@@ -903,11 +980,29 @@ impl<'a> Optimizer<'a> {
         Ok((problem, x))
     }
 
-    /// One refinement round: precondition at `x`, solve, and refuse a result that breaks the
-    /// sampled constraints (the family has no member meeting the limits there).
-    fn round(&mut self, problem: &mut Problem, attempt: &mut Attempt, x: &[f64]) -> Result<SolveOutcome> {
-        let precondition = preconditioner(problem, x)?;
-        let solved = self.solve(problem, &precondition, x, attempt);
+    /// Refinement round number `round`: precondition at `x` and solve with what is left of the
+    /// evaluation budget (which covers every round), and refuse a result that breaks the sampled
+    /// constraints: the family has no member meeting the limits there, or the budget ran out
+    /// before the solve found one.
+    fn round(&mut self, problem: &mut Problem, attempt: &mut Attempt, x: &[f64], round: usize) -> Result<SolveOutcome> {
+        let spec = self.spec;
+        let left = spec.max_evals.saturating_sub(attempt.evaluations);
+        let solved = if left == 0 {
+            // the budget is spent: the last point is kept if it meets every limit, else the
+            // budget is what stopped the optimisation (below)
+            SolveOutcome {
+                status: "MaxEvalReached".to_string(),
+                x: x.to_vec(),
+                warning: Some(format!(
+                    "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
+                    spec.max_evals, spec.ftol
+                )),
+                evaluations: 0,
+            }
+        } else {
+            let precondition = preconditioner(problem, x)?;
+            self.solve(problem, &precondition, x, attempt, (attempt.evaluations, left))
+        };
         attempt.evaluations += solved.evaluations;
         let e = problem.eval(&solved.x);
         let (k, worst) = e
@@ -922,6 +1017,18 @@ impl<'a> Optimizer<'a> {
                 .bounds
                 .get(k % nb)
                 .map(|b| (b.kind.field(self.limits), problem.nodes[k / nb].t));
+            if solved.status == "MaxEvalReached" {
+                // the budget stopped the solve, not the limits: the family may still meet them
+                let why = failing
+                    .filter(|_| e.ok)
+                    .map(|(f, t)| format!("{f} still exceeded at t = {t:.4} s"))
+                    .unwrap_or_else(|| "on a singular member of the family".into());
+                return Err(budget_spent(
+                    spec,
+                    round,
+                    &format!("before it found a plan meeting every limit ({why})"),
+                ));
+            }
             return Err(infeasible(
                 self.limits,
                 &solved.status,
@@ -945,8 +1052,8 @@ impl<'a> Optimizer<'a> {
         (status, warning): (String, Option<String>),
         usage: Vec<Usage>,
     ) -> Result<Optimized> {
-        let cost = problem.cost(&x)?;
-        let (_, quadrature_error) = choose_quadrature(self.robot, &attempt.family, self.spec.cost, &x)?;
+        let cost = problem.cost(&x)? * attempt.top;
+        let (_, quadrature_error) = choose_quadrature(self.robot, &attempt.family, attempt.weights, &x)?;
         let active = usage.iter().filter(|u| u.usage >= 0.999).cloned().collect();
         let minimal_cost = attempt.minimal_cost;
         Ok(Optimized {
@@ -971,9 +1078,17 @@ impl<'a> Optimizer<'a> {
         })
     }
 
-    /// One SLSQP solve from `x0`, in the variables z of c = T z (`t`); the outcome's x is back
-    /// in c.
-    fn solve(&mut self, problem: &mut Problem, t: &DMatrix<f64>, x0: &[f64], attempt: &Attempt) -> SolveOutcome {
+    /// One SLSQP solve from `x0`, in the variables z of c = T z (`t`), of at most `budget`
+    /// evaluations after the `done` ones of the attempt so far (for the progress line); the
+    /// outcome's x is back in c.
+    fn solve(
+        &mut self,
+        problem: &mut Problem,
+        t: &DMatrix<f64>,
+        x0: &[f64],
+        attempt: &Attempt,
+        (done, budget): (usize, usize),
+    ) -> SolveOutcome {
         let spec = self.spec;
         let (dim, m) = (x0.len(), problem.m());
         let state = RefCell::new(SolveState {
@@ -981,6 +1096,7 @@ impl<'a> Optimizer<'a> {
             progress: &mut *self.progress,
             t,
             cache: Eval::default(),
+            done,
             evaluations: 0,
             last: [f64::NAN; 2],
             duration: attempt.duration,
@@ -1012,7 +1128,7 @@ impl<'a> Optimizer<'a> {
             Some(inv) => (inv * DVector::from_column_slice(x0)).as_slice().to_vec(),
             None => x0.to_vec(),
         };
-        let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), spec.max_evals, Some(tol));
+        let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), budget.max(1), Some(tol));
         drop(cons);
         let state = state.into_inner();
         let reached = state.reached();
@@ -1022,7 +1138,7 @@ impl<'a> Optimizer<'a> {
                 let warn = matches!(status, slsqp::SuccessStatus::MaxEvalReached | slsqp::SuccessStatus::MaxTimeReached)
                     .then(|| {
                         format!(
-                            "SLSQP stopped at its evaluation budget ({} evaluations) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
+                            "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
                             spec.max_evals, spec.ftol
                         )
                     });
@@ -1066,6 +1182,29 @@ fn singularity_guard(measure: &mut Measure, nodes: &[NodeJets], dim: usize) -> R
         .collect())
 }
 
+/// The error of a duration at which the minimal plan is singular and no zeta_margin is set.
+fn hopeless(duration: f64, e: XynrError) -> XynrError {
+    InputError::InvalidParameter {
+        field: "plan.duration".into(),
+        message: format!(
+            "the minimal plan over {duration} s is infeasible ({e}), so the optimiser has no singularity margin to keep (a fraction of the minimal plan's smallest |zeta_i^(0)|) and no solve is started; use a longer plan.duration, or set plan.limits.zeta_margin for the optimiser to keep"
+        ),
+    }
+    .into()
+}
+
+/// The error of an optimisation whose evaluation budget ran out `when`, after `rounds` rounds.
+fn budget_spent(spec: &OptimizeSpec, rounds: usize, when: &str) -> XynrError {
+    InputError::InvalidParameter {
+        field: "plan.optimize.max_evaluations".into(),
+        message: format!(
+            "SLSQP stopped at the evaluation budget of {} evaluations (over all rounds; {rounds} round(s) run) {when}; raise plan.optimize.max_evaluations",
+            spec.max_evals
+        ),
+    }
+    .into()
+}
+
 /// What the optimiser gets for one function at a point: its value (gradient into `g` if asked),
 /// or, when the cached member was singular, `fallback` with a zero gradient.
 fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f64) -> f64 {
@@ -1086,7 +1225,7 @@ fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f6
 fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing: Option<(String, f64)>) -> XynrError {
     let (field, which) = match failing {
         Some((f, t)) => (
-            if f.starts_with("plan.limits.") {
+            if f.starts_with("plan.limits.") || f.starts_with(RANGE_LIMIT) {
                 f.clone()
             } else {
                 "plan.limits".to_string()
@@ -1116,6 +1255,7 @@ fn limit_names(limits: &Limits) -> String {
         ("joint_accel", limits.joint_accel.is_some()),
         ("force", limits.force.is_some()),
         ("zeta_margin", limits.zeta_margin.is_some()),
+        ("robot.base.limits", limits.joint_range.is_some()),
     ] {
         if on {
             v.push(name);

@@ -65,9 +65,18 @@ pub fn main(args: Args) -> Result<()> {
 pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
     let sc = &resolved.scenario;
     let n = sc.robot.n();
-    if !generated::SHIPPED.contains(&n) {
+    // the robot descriptions (mjcf, urdf) need no emitted module
+    if matches!(lang, Lang::C | Lang::Rust) && !generated::SHIPPED.contains(&n) {
+        let how = match lang {
+            Lang::C => format!(
+                "emit one with `cargo run -p codegen -- --n {n}` and rebuild, and the C tracker the header is for with `cargo run -p codegen -- --n {n} --lang c`"
+            ),
+            _ => format!(
+                "emit one with `cargo run -p codegen -- --n {n}` (it writes generated/src/n{n}.rs, the module generated::Tracker uses) and rebuild"
+            ),
+        };
         bail!(
-            "scenario {}: n = {n} has no emitted module (shipped: {:?}); emit one with `cargo run -p codegen -- --n {n}` and `--lang c`",
+            "scenario {}: n = {n} has no emitted module (shipped: {:?}); {how}",
             sc.name,
             generated::SHIPPED
         );
@@ -85,6 +94,7 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
         Lang::Rust => (e.rust_module(), e.file_name("rust")),
         Lang::Mjcf | Lang::Urdf => return export_robot(resolved, lang, 0.0, out),
     };
+    refuse_other_scenarios_file(&out.join(&name), &sc.name)?;
     write_staged(out, &name, &text)
 }
 
@@ -132,6 +142,29 @@ fn write_staged(out: &Path, name: &str, text: &str) -> Result<PathBuf> {
         );
     }
     // a unique staged name renamed into place (never a fixed name another run could share)
-    crate::app::staged::write_bytes(&dest, text.as_bytes())?;
+    crate::app::command::staged::write_bytes(&dest, text.as_bytes())?;
     Ok(dest)
+}
+
+/// Several scenario names map to one file name (`arm-v1`, `arm v1` and `arm_v1` all export to
+/// `xynr_plan_arm_v1.h`: the name must become a C and Rust identifier). An existing export of
+/// another scenario at `dest` is therefore refused rather than replaced; the banner every export
+/// opens with names its scenario. A file without that banner was not written by `xynr export`
+/// from a scenario, and is replaced as before.
+fn refuse_other_scenarios_file(dest: &Path, name: &str) -> Result<()> {
+    let Ok(text) = fs::read(dest) else {
+        return Ok(());
+    };
+    let head = String::from_utf8_lossy(&text[..text.len().min(4096)]).into_owned();
+    let Some(other) = crate::plan::export::exported_from(&head) else {
+        return Ok(());
+    };
+    if other != name {
+        bail!(
+            "{} holds the export of scenario `{other}`, and scenario `{name}` exports to the same file (both names become the identifier `{}`): refusing to replace it; rename one of the scenarios, or export into another --out",
+            dest.display(),
+            crate::plan::export::ident(name)
+        );
+    }
+    Ok(())
 }

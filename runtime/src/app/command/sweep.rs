@@ -3,10 +3,10 @@
 //! `--shard K/N` runs every N-th point for a batch scheduler, and `merge` joins the shards.
 
 use super::{load, prepare_out};
-use crate::app::publish::publish;
+use crate::app::command::publish::publish;
+use crate::app::command::staged::{self, Staged, StagedDir};
 use crate::app::report;
 use crate::app::robust as rb;
-use crate::app::staged::{self, Staged, StagedDir};
 use crate::app::sweep::{self as sw, Options, Sweep, Table2};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -19,7 +19,7 @@ pub struct Args {
     /// The base scenario TOML file.
     pub file: PathBuf,
     /// A field and its values: FIELD=SPEC, FIELD a dotted path (plan.duration, track.poles,
-    /// robot.passive[1].rod), SPEC a:b:k (k evenly spaced values), [v1, v2, ...] or
+    /// `robot.passive[1].rod`), SPEC a:b:k (k evenly spaced values), `[v1, v2, ...]` or
     /// random(a, b, k, seed). Several --vary make a grid.
     #[arg(long, required = true)]
     pub vary: Vec<String>,
@@ -94,7 +94,8 @@ pub fn main(args: Args) -> Result<()> {
     let sweep = Sweep::new(&file, &sc.source, &args.vary, options, args.max_points)?;
     let (k, n) = shard.unwrap_or((1, 1));
     let points = sweep.shard(k, n);
-    let threads = rb::worker_threads(args.threads, points.len())?;
+    let threads = rb::worker_threads(args.threads, points.len())
+        .with_context(|| format!("--threads {} (--threads 0 runs one thread per core)", args.threads))?;
     let out = &args.out;
     prepare_out(out)?;
     let entry = format!("{}-sweep", sweep.name);

@@ -2,7 +2,7 @@
 //! animation and scenario text, linking each run's interactive view and the comparison page.
 
 use super::RunReport;
-use crate::app::staged::write_bytes;
+use crate::app::command::staged::write_bytes;
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -179,7 +179,7 @@ pub(crate) fn stage_sweep_entry(dir: &Path, section: &str) -> Result<()> {
 /// Rebuilds `out_dir/index.html` and its manifest from what is on disk: every entry folder
 /// that holds a row and section (a run) or a robustness section, the manifest's entries first
 /// in their order, then any others by name, so that no entry whose files exist is ever left
-/// out. Call it under [`crate::app::staged::Publish`], so that concurrent runs take turns.
+/// out. Call it under [`crate::app::command::staged::Publish`], so that concurrent runs take turns.
 pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     let manifest = out_dir.join(MANIFEST);
     let mut names: Vec<String> = std::fs::read_to_string(&manifest)
@@ -205,7 +205,8 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     let mut kept = Vec::new();
     for name in names {
         // only names this program could have written (the manifest may have been edited)
-        if crate::app::scenario::check_name(&name).is_err() || kept.contains(&name) {
+        // (a run's, a stopped run's or a sweep's folder: a scenario name with xynr's suffix)
+        if crate::app::scenario::check_output_name(&name).is_err() || kept.contains(&name) {
             continue;
         }
         let dir = out_dir.join(&name);

@@ -4,8 +4,8 @@
 
 use super::json::{array, exact, string, Json};
 use super::view::{page, VIEW_FILE};
+use crate::app::command::staged::write_bytes;
 use crate::app::robust::{Outcome, Score, Spec};
-use crate::app::staged::write_bytes;
 use anyhow::Result;
 use std::path::Path;
 
@@ -24,7 +24,7 @@ fn data(name: &str, command: &str, outcomes: &[Outcome], scores: &[Score], spec:
         let t = &o.trial;
         Json::object()
             .field("criterion", string(t.criterion.name()))
-            .field("parameter", string(&t.parameter))
+            .field("parameter", string(&t.parameter.to_string()))
             .field("value", exact(t.value))
             .field("repetition", t.repetition.to_string())
             .field("seed", t.seed.to_string())

@@ -6,9 +6,9 @@
 use super::json::{array, exact, short, string, Json};
 use super::thin;
 use super::trace::Trace;
+use crate::app::command::staged::write_bytes;
 use crate::app::resolve::Resolved;
 use crate::app::run::Summary;
-use crate::app::staged::write_bytes;
 use crate::maps::generic::Generic;
 use crate::model::base::BaseKind;
 use crate::plan::limits::LimitCheck;
