@@ -29,7 +29,7 @@ create_exception!(
     xynr,
     LimitError,
     XynrError,
-    "The nominal plan breaks a [plan.limits] bound."
+    "The nominal plan breaks a [plan.limits] bound, or the plan optimiser finds no plan that meets them."
 );
 create_exception!(
     xynr,
@@ -72,7 +72,7 @@ fn raise_as(e: &E, msg: String) -> PyErr {
             M::LrapSingular { .. } | M::OrthogonalLinks { .. } | M::Unreachable { .. } | M::KinematicSingularity { .. },
         )
         | E::Plan(P::PlanSingular { .. }) => SingularityError::new_err(msg),
-        E::Plan(P::LimitViolated { .. } | P::RangeViolated { .. }) => LimitError::new_err(msg),
+        E::Plan(P::LimitViolated { .. } | P::RangeViolated { .. } | P::Infeasible { .. }) => LimitError::new_err(msg),
         E::Sim(
             S::StepSizeUnderflow { .. }
             | S::StepSizeCollapsed { .. }

@@ -71,6 +71,14 @@ def test_limit_error(root):
     assert not check.feasible and "plan.limits" in check.reason
 
 
+def test_optimiser_infeasible_is_a_limit_error(root):
+    # at rest with the links up the base accelerates at g0 = 9.81 whatever the free
+    # coefficients are, so the optimiser cannot meet accel = 9
+    sc = xynr.Scenario.from_file(root / "scenarios" / "gravity-optimised.toml")
+    with pytest.raises(xynr.LimitError, match="plan.limits.accel: no plan of the optimiser's family"):
+        sc.replace({"plan.limits.accel": 9.0}).plan()
+
+
 def test_simulation_error(root):
     # the near-singular n = 3 plan under RK4 at 1 ms fails its self-check (README)
     sc = xynr.Scenario.from_file(root / "scenarios" / "n3-low-zeta.toml").replace({"sim.method": "rk4"})

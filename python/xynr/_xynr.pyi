@@ -23,7 +23,7 @@ class SingularityError(XynrError):
     """A vanishing LRAP acceleration, orthogonal links, or an unreachable or singular base."""
 
 class LimitError(XynrError):
-    """The nominal plan breaks a [plan.limits] bound."""
+    """The nominal plan breaks a [plan.limits] bound, or the plan optimiser finds no plan that meets them."""
 
 class SimulationError(XynrError):
     """A run stopped early or failed its self-check (Run.raise_for_status), or an integrator failed."""

@@ -158,6 +158,12 @@ pub enum PlanError {
         time: f64,
         value: f64,
     },
+
+    /// The plan optimiser (`[plan.optimize]`) found no member of its family that meets the
+    /// limits: `field` is the limit that could not be met (or the section, when none is named),
+    /// and the message says what was tried and how to fix it.
+    #[error("{field}: {message}")]
+    Infeasible { field: String, message: String },
 }
 
 /// An integrator or the closed loop failed, or the closed loop stopped near a singularity.

@@ -6,6 +6,7 @@ use runtime::app::resolve;
 use runtime::app::Scenario;
 use runtime::plan::MAX_EXTRA;
 use runtime::InputError;
+use runtime::PlanError;
 use runtime::XynrError;
 
 const OPTIMISED: &str = include_str!("../../scenarios/gravity-optimised.toml");
@@ -128,12 +129,17 @@ fn unknown_keys_and_bad_solver_settings_are_named() {
 
 /// At rest with links up the base accelerates at |a| = g0 = 9.81 whatever the free coefficients
 /// are (they keep every boundary condition), so accel = 9 cannot be met: the error names that
-/// limit, not only the section.
+/// limit, not only the section, and it is a plan error (the limits cannot be met), not bad input.
 #[test]
 fn infeasible_limits_name_the_limit_that_cannot_be_met() {
     let text = OPTIMISED.replace("[plan.optimize]", "[plan.limits]\naccel = 9.0\n\n[plan.optimize]");
     let sc = Scenario::parse("s.toml", &text).unwrap();
-    let err = resolve(&sc).unwrap_err().to_string();
+    let e = resolve(&sc).unwrap_err();
+    assert!(
+        matches!(&e, XynrError::Plan(PlanError::Infeasible { field, .. }) if field == "plan.limits.accel"),
+        "{e:?}"
+    );
+    let err = e.to_string();
     assert!(err.starts_with("plan.limits.accel: "), "{err}");
     assert!(err.contains("cannot be met") && err.contains("relax"), "{err}");
 }

@@ -897,7 +897,7 @@ impl<'a> Optimizer<'a> {
                 Err((err, _)) => return Err(err),
             }
         }
-        Err(InputError::InvalidParameter {
+        Err(PlanError::Infeasible {
             field: "plan.optimize".into(),
             message: format!(
                 "the optimised plan still violates a limit between constraint points after 8 rounds ({}); relax [plan.limits] or lower extra",
@@ -1237,7 +1237,7 @@ fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing:
             "the solver ended on a singular member of the family".to_string(),
         ),
     };
-    InputError::InvalidParameter {
+    PlanError::Infeasible {
         field,
         message: format!(
             "no plan of the optimiser's family over {duration} s meets every limit ({limits_list}): {which}; SLSQP ended with {status}; relax the limits, give a longer duration, or raise plan.optimize.extra",
