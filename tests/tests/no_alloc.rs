@@ -1,9 +1,11 @@
 //! The hot paths allocate nothing per call: the plant's derivative (Eq. 10 assembly and its
-//! Cholesky solve, fixed-size for n <= 4 and dynamic above) and the Eq. (3) force, counted by a
-//! global allocator wrapper after one warm-up call.
+//! Cholesky solve, fixed-size for n <= 4 and dynamic above), the Eq. (3) force, and a DOP853
+//! step with its rejected trials and dense output, counted by a global allocator wrapper after
+//! one warm-up call.
 
 use runtime::model::CartesianForce;
 use runtime::model::ChainPlant;
+use runtime::sim::{Dop853, Dop853Options};
 use runtime::{PassiveLink, Robot};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -67,4 +69,45 @@ fn plant_and_force_do_not_allocate_per_call() {
         let mut m = vec![0.0; n * n];
         assert!(allocations(|| plant.mass_matrix(th, &mut m).unwrap()) > 0);
     }
+    dop853_steps_do_not_allocate();
+}
+
+/// DOP853 through a steep front (a forced oscillator whose forcing switches within ~0.03 s),
+/// where the step control rejects trials: neither the accepted steps, the rejected trials nor
+/// the dense output allocate. In the one test above: the counter is global.
+fn dop853_steps_do_not_allocate() {
+    let opts = Dop853Options {
+        rtol: 1e-10,
+        atol: 1e-12,
+        ..Dop853Options::default()
+    };
+    let mut dp = Dop853::new(2, opts).unwrap();
+    let mut f = |t: f64, y: &[f64], dy: &mut [f64]| -> runtime::Result<()> {
+        dy[0] = y[1];
+        dy[1] = -y[0] + 1e3 * (40.0 * (t - 1.0)).tanh();
+        Ok(())
+    };
+    dp.start(&mut f, 0.0, &[1.0, 0.0], 2.0).unwrap();
+    dp.step(&mut f, 2.0).unwrap();
+    let mut out = [0.0; 2];
+    dp.dense(&mut f, 0.5 * (dp.t_old() + dp.t()), &mut out).unwrap();
+    let before = dp.stats();
+    let count = allocations(|| {
+        while dp.t() < 2.0 {
+            dp.step(&mut f, 2.0).unwrap();
+            dp.dense(&mut f, 0.5 * (dp.t_old() + dp.t()), &mut out).unwrap();
+        }
+    });
+    let after = dp.stats();
+    assert!(
+        after.rejected > before.rejected,
+        "the front rejects trials: {before:?} -> {after:?}"
+    );
+    assert!(out.iter().all(|v| v.is_finite()));
+    assert_eq!(
+        count,
+        0,
+        "{count} allocations in {} steps",
+        after.accepted - before.accepted
+    );
 }

@@ -7,15 +7,17 @@
 //! (BENCHMARKS.md, work–precision). The dense output lets the CSV keep one row per multiple of
 //! `sim.dt` without clipping steps to the grid, and lets events (singularity watch, ζ reset) be
 //! located inside a step by bisection. Written here rather than taken from a crate because the
-//! right-hand side is fallible (a singular state is an error, not a NaN), a step must never
-//! allocate, and a failed stage must shrink the step instead of aborting it.
+//! right-hand side is fallible (a singular state is an error, not a NaN), a step must not
+//! allocate (the stages live in buffers made once, and a rejected trial keeps why as data,
+//! formatted only if the step gives up; tests/tests/no_alloc.rs counts accepted and rejected
+//! steps and the dense output), and a failed stage must shrink the step instead of aborting it.
 //!
 //! Coefficients (`dop853/tableau.rs`): Hairer, Nørsett & Wanner, "Solving ODEs I", II.10 and the DOP853 code (the same
 //! tables as SciPy's `dop853_coefficients.py`). Error norm and step control as in DOP853:
 //! err = |h|·‖e5‖² / sqrt(N·(‖e5‖² + 0.01‖e3‖²)), exponent 1/8.
 
 use crate::error::Result;
-use crate::error::{InputError, SimError};
+use crate::error::{InputError, SimError, XynrError};
 use crate::sim::dop_shared::{initial_step, ErrorScale, Start, Stats};
 use crate::validate::{check_finite, check_len};
 
@@ -42,6 +44,45 @@ const NOISE_ORDER: i32 = 4;
 /// Largest estimate (in tolerances) accepted as noise: beyond it the step is rejected as usual,
 /// so a step far outside the asymptotic range (a first trial much too large) is never taken.
 const NOISE_ACCEPT_MAX: f64 = 1e4;
+
+/// Why the last rejected trial failed, kept as data so that a rejection formats nothing: the
+/// text is written only into the error of a step that gives up.
+#[derive(Debug)]
+enum Failure {
+    /// A stage of the trial became non-finite.
+    NonFiniteStage,
+    /// The derivative at the accepted trial's end (the FSAL stage) is non-finite.
+    NonFiniteEnd,
+    /// The error estimate, in tolerances.
+    Estimate(f64),
+    /// The right-hand side failed (its own error, as it made it).
+    Rhs(XynrError),
+    /// A failure carried over by [`Clone`] (an error is not `Clone`; its text is).
+    Text(String),
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::NonFiniteStage => f.write_str("a stage became non-finite"),
+            Failure::NonFiniteEnd => f.write_str("the derivative at the step end is non-finite"),
+            Failure::Estimate(err) => write!(f, "the error estimate is {err:.3e} times the tolerance"),
+            Failure::Rhs(e) => write!(f, "{e}"),
+            Failure::Text(s) => f.write_str(s),
+        }
+    }
+}
+
+impl Clone for Failure {
+    fn clone(&self) -> Self {
+        match self {
+            Failure::NonFiniteStage => Failure::NonFiniteStage,
+            Failure::NonFiniteEnd => Failure::NonFiniteEnd,
+            Failure::Estimate(err) => Failure::Estimate(*err),
+            other => Failure::Text(other.to_string()),
+        }
+    }
+}
 
 /// Tolerances and limits of [`Dop853`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,7 +144,7 @@ pub struct Dop853 {
     started: bool,
     last_rejected: bool,
     /// Why the last rejected trial failed (for the step-floor error).
-    last_failure: Option<String>,
+    last_failure: Option<Failure>,
     stats: Stats,
     /// Per-component floor under the error scale ([`Dop853::set_floor`]).
     floor: Option<Vec<f64>>,
@@ -328,10 +369,10 @@ impl Dop853 {
             };
             let floor = self.opts.min_step.max(16.0 * f64::EPSILON * self.t.abs());
             if !(h_try > 0.0) || (!last && h_try < floor) {
-                let reason = self
-                    .last_failure
-                    .clone()
-                    .unwrap_or_else(|| "the error estimate stays above the tolerance".into());
+                let reason = self.last_failure.as_ref().map_or_else(
+                    || "the error estimate stays above the tolerance".into(),
+                    |f| f.to_string(),
+                );
                 return Err(SimError::StepSizeUnderflow {
                     t: self.t,
                     h: h_try,
@@ -345,11 +386,11 @@ impl Dop853 {
             let err = match trial {
                 Ok(e) if e.is_finite() => e,
                 Ok(_) => {
-                    self.last_failure = Some("a stage became non-finite".into());
+                    self.last_failure = Some(Failure::NonFiniteStage);
                     f64::INFINITY
                 }
                 Err(e) => {
-                    self.last_failure = Some(e.to_string());
+                    self.last_failure = Some(Failure::Rhs(e));
                     f64::INFINITY
                 }
             };
@@ -370,14 +411,14 @@ impl Dop853 {
                 let r = f(t_new, &self.y_new, &mut tail[0]);
                 self.stats.evaluations += 1;
                 if let Err(e) = r {
-                    self.last_failure = Some(e.to_string());
+                    self.last_failure = Some(Failure::Rhs(e));
                     self.stats.rejected += 1;
                     self.last_rejected = true;
                     h = h_try * 0.25;
                     continue;
                 }
                 if !self.k[12].iter().all(|v| v.is_finite()) {
-                    self.last_failure = Some("the derivative at the step end is non-finite".into());
+                    self.last_failure = Some(Failure::NonFiniteEnd);
                     self.stats.rejected += 1;
                     self.last_rejected = true;
                     h = h_try * 0.25;
@@ -417,7 +458,7 @@ impl Dop853 {
             self.last_rejected = true;
             if self.last_failure.is_none() || err.is_finite() {
                 self.last_failure = if err.is_finite() {
-                    Some(format!("the error estimate is {err:.3e} times the tolerance"))
+                    Some(Failure::Estimate(err))
                 } else {
                     self.last_failure.take()
                 };
