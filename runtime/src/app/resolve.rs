@@ -15,6 +15,7 @@ use crate::plan::limits::{plan_and_check, shortest_duration, LimitCheck, Shortes
 use crate::plan::optimize::{optimize, shortest_optimized, OptimizeSpec, Progress, SolveStats};
 use crate::plan::planner::{Feasibility, Plan};
 use crate::plan::rounding::check_plan_floor;
+use crate::sim::amplification::SharedSensitivity;
 use crate::sim::simulate::{Method, TrackConfig};
 use std::time::Duration;
 
@@ -77,6 +78,9 @@ pub struct Tracking {
     /// What `track.poles = "auto"` and `sim.cp_tol = "auto"` chose and why, one line each
     /// (empty when the file sets both); `xynr check` and `xynr run` print them.
     pub auto: Vec<String>,
+    /// The plan's rounding sensitivities, built once for the choices above and the floor
+    /// `xynr run` checks and `xynr check` reports.
+    pub(crate) sensitivity: SharedSensitivity,
 }
 
 impl Resolved {
@@ -251,9 +255,10 @@ fn duration(sc: &Scenario, maps: &mut Generic, check: &mut LimitCheck) -> Result
 fn tracking(sc: &Scenario, plan: &Plan) -> Tracking {
     use crate::sim::auto::{auto_cp_tol, auto_poles, NOMINAL_POLE};
     let mut auto = Vec::new();
+    let sensitivity = SharedSensitivity::default();
     let poles = match &sc.poles {
         Poles::Given(p) => p.clone(),
-        Poles::Auto => match auto_poles(&sc.robot, plan, sc.dt, sc.method == Integrator::Rk4) {
+        Poles::Auto => match auto_poles(&sensitivity, &sc.robot, plan, sc.dt, sc.method == Integrator::Rk4) {
             Ok(c) => {
                 auto.push(c.reason);
                 vec![c.pole]
@@ -270,7 +275,7 @@ fn tracking(sc: &Scenario, plan: &Plan) -> Tracking {
             let cp_tol = match cp_tol {
                 CpTol::Given(v) => v,
                 CpTol::Off => 0.0,
-                CpTol::Auto => match auto_cp_tol(&sc.robot, plan, &poles, sc.dt, rtol, atol) {
+                CpTol::Auto => match auto_cp_tol(&sensitivity, &sc.robot, plan, &poles, sc.dt, rtol, atol) {
                     Ok(c) => {
                         auto.push(c.reason);
                         c.cp_tol
@@ -284,5 +289,10 @@ fn tracking(sc: &Scenario, plan: &Plan) -> Tracking {
             Method::Adaptive { rtol, atol, cp_tol }
         }
     };
-    Tracking { poles, method, auto }
+    Tracking {
+        poles,
+        method,
+        auto,
+        sensitivity,
+    }
 }

@@ -25,6 +25,7 @@ use crate::plan::planner::Plan;
 use crate::sim::error_model::ErrorModel;
 use crate::sim::gains::gains_from_poles;
 use nalgebra::{DMatrix, DVector};
+use std::sync::{Arc, OnceLock};
 
 /// Times along the plan at which the nominal state is perturbed (both ends included).
 const SAMPLE_TIMES: usize = 9;
@@ -214,6 +215,7 @@ pub fn ulp_amplification(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<Am
 /// reverse maps each, most of the probe's time at large n: 2·9·164 of them at n = 40). Built
 /// once, it gives the floor for any number of pole sets (`xynr check` asks for four,
 /// `track.poles = "auto"` for a dozen) at the cost of the linear responses alone.
+#[derive(Debug)]
 pub(crate) struct Sensitivity {
     n: usize,
     states: Vec<TimedState>,
@@ -280,6 +282,42 @@ impl Sensitivity {
     }
 }
 
+/// A plan's [`Sensitivity`], built by the first caller that needs it and then shared: resolve's
+/// tracking stage holds one, so `track.poles = "auto"`, `sim.cp_tol = "auto"`, `xynr run`'s
+/// floor check and `xynr check`'s report use one set of error jets per command. It belongs to
+/// the plan it was resolved with. A failure is kept as its message, which is all its users show.
+#[derive(Clone, Default)]
+pub(crate) struct SharedSensitivity(Arc<OnceLock<std::result::Result<Sensitivity, String>>>);
+
+impl SharedSensitivity {
+    /// The sensitivities of `plan`, built now with a probe sized by `poles` unless they were
+    /// built before (the jets do not depend on the poles).
+    pub(crate) fn get(&self, robot: &Robot, plan: &Plan, poles: &[f64]) -> std::result::Result<&Sensitivity, &str> {
+        self.0
+            .get_or_init(|| Sensitivity::new(robot, plan, poles).map_err(|e| e.to_string()))
+            .as_ref()
+            .map_err(String::as_str)
+    }
+}
+
+/// A cache of what the plan determines: it takes no part in comparing resolved settings.
+impl PartialEq for SharedSensitivity {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for SharedSensitivity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let state = match self.0.get() {
+            None => "not built",
+            Some(Ok(_)) => "built",
+            Some(Err(_)) => "failed",
+        };
+        write!(f, "SharedSensitivity({state})")
+    }
+}
+
 /// What one ulp of one state component does to the command u of the tracking law.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct UNoise {
@@ -291,30 +329,29 @@ pub(crate) struct UNoise {
     pub rate_scale: f64,
 }
 
-/// u's predicted rounding noise with `poles` on `plan` (see [`UNoise`]): the same Jacobian as
-/// [`ulp_amplification`], through the gains instead of the error dynamics.
-pub(crate) fn u_noise(robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<UNoise> {
-    let mut probe = Probe::new(robot, plan, poles)?;
-    let n = robot.n();
-    let last = Layout::new(n).zeta().end - 1;
-    let (states, scale) = probe.samples(plan)?;
-    let mut noise = 0.0f64;
-    for (_, y) in &states {
-        for (i, &s) in scale.iter().enumerate() {
-            if s == 0.0 {
-                continue;
-            }
-            let jet = probe.error_jet(y, i, f64::EPSILON * s, s)?;
-            for e in &jet {
-                let du: f64 = probe.gains.iter().zip(e).map(|(w, e)| w * e).sum();
-                noise = noise.max(du.abs());
+impl Sensitivity {
+    /// u's predicted rounding noise with `poles` on the plan (see [`UNoise`]): the same
+    /// Jacobian as [`ulp_amplification`], through the gains instead of the error dynamics.
+    pub(crate) fn u_noise(&self, robot: &Robot, plan: &Plan, poles: &[f64]) -> Result<UNoise> {
+        let gains = Probe::new(robot, plan, poles)?.gains;
+        let last = Layout::new(self.n).zeta().end - 1;
+        let mut noise = 0.0f64;
+        for unit in &self.unit {
+            for (jet, &s) in unit.iter().zip(&self.scale) {
+                let Some(jet) = jet else { continue };
+                // one ulp of the component, as in the floor
+                let size = f64::EPSILON * s;
+                for e in jet {
+                    let du: f64 = gains.iter().zip(e).map(|(w, e)| w * (e * size)).sum();
+                    noise = noise.max(du.abs());
+                }
             }
         }
+        Ok(UNoise {
+            noise,
+            rate_scale: self.scale[last],
+        })
     }
-    Ok(UNoise {
-        noise,
-        rate_scale: scale[last],
-    })
 }
 
 /// For each extended-state component: the largest predicted CP deviation (m) per unit

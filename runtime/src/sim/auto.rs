@@ -17,7 +17,7 @@
 use crate::error::Result;
 use crate::model::robot::Robot;
 use crate::plan::planner::Plan;
-use crate::sim::amplification::{u_noise, Sensitivity};
+use crate::sim::amplification::{Sensitivity, SharedSensitivity};
 use crate::sim::simulate::STEP_BUDGET_PER_ROW;
 
 /// The rounding floor `track.poles = "auto"` keeps below (m): four orders under the self-check's
@@ -57,9 +57,8 @@ pub(crate) struct PoleChoice {
 
 /// The rounding floor with all poles at `p`, infinite where the error dynamics overflow. The
 /// sensitivities `sens` are the plan's, computed once for every pole tried.
-fn floor_at(sens: &Result<Sensitivity>, robot: &Robot, plan: &Plan, p: f64) -> f64 {
-    sens.as_ref()
-        .ok()
+fn floor_at(sens: std::result::Result<&Sensitivity, &str>, robot: &Robot, plan: &Plan, p: f64) -> f64 {
+    sens.ok()
         .and_then(|s| s.ulp_amplification(robot, plan, &[p]).ok())
         .map_or(f64::INFINITY, |a| a.deviation)
 }
@@ -69,11 +68,17 @@ fn fastest_pole(dt: f64, rk4: bool) -> f64 {
     -(if rk4 { RK4_POLE_DT } else { ADAPTIVE_POLE_DT }) / dt
 }
 
-/// `track.poles = "auto"` for `plan` (see the module text). `dt` is `sim.dt`, `rk4` whether
-/// the run uses fixed RK4 steps.
-pub(crate) fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Result<PoleChoice> {
-    let sens = Sensitivity::new(robot, plan, &[NOMINAL_POLE]);
-    let nominal_floor = floor_at(&sens, robot, plan, NOMINAL_POLE);
+/// `track.poles = "auto"` for `plan` (see the module text), from the plan's sensitivities
+/// `shared`. `dt` is `sim.dt`, `rk4` whether the run uses fixed RK4 steps.
+pub(crate) fn auto_poles(
+    shared: &SharedSensitivity,
+    robot: &Robot,
+    plan: &Plan,
+    dt: f64,
+    rk4: bool,
+) -> Result<PoleChoice> {
+    let sens = shared.get(robot, plan, &[NOMINAL_POLE]);
+    let nominal_floor = floor_at(sens, robot, plan, NOMINAL_POLE);
     if nominal_floor < FLOOR_BOUND {
         return Ok(PoleChoice {
             pole: NOMINAL_POLE,
@@ -99,7 +104,7 @@ pub(crate) fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Resu
         if p < limit {
             break;
         }
-        let fl = floor_at(&sens, robot, plan, p);
+        let fl = floor_at(sens, robot, plan, p);
         if fl < best.1 {
             best = (p, fl);
         }
@@ -123,7 +128,7 @@ pub(crate) fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Resu
     // bisection in log |p|: keep a failing slow end and a passing fast end
     for _ in 0..BISECTIONS {
         let p = -(slow.0 * fast.0).sqrt();
-        let fl = floor_at(&sens, robot, plan, p);
+        let fl = floor_at(sens, robot, plan, p);
         if fl < FLOOR_BOUND {
             fast = (p, fl);
         } else {
@@ -133,7 +138,7 @@ pub(crate) fn auto_poles(robot: &Robot, plan: &Plan, dt: f64, rk4: bool) -> Resu
     // two significant digits, rounded towards the faster (passing) side
     let mag = 10f64.powf(fast.0.abs().log10().floor() - 1.0);
     let rounded = -(fast.0.abs() / mag).ceil() * mag;
-    let fl = floor_at(&sens, robot, plan, rounded);
+    let fl = floor_at(sens, robot, plan, rounded);
     if fl < FLOOR_BOUND && rounded >= limit {
         fast = (rounded, fl);
     }
@@ -162,16 +167,19 @@ pub(crate) struct CpTolChoice {
 }
 
 /// `sim.cp_tol = "auto"` for the adaptive method with `rtol`, `atol` and rows every `dt`
-/// (see the module text).
+/// (see the module text), from the plan's sensitivities `shared`. A noise that cannot be
+/// predicted is its error's message, all resolve shows of it.
 pub(crate) fn auto_cp_tol(
+    shared: &SharedSensitivity,
     robot: &Robot,
     plan: &Plan,
     poles: &[f64],
     dt: f64,
     rtol: f64,
     atol: f64,
-) -> Result<CpTolChoice> {
-    let u = u_noise(robot, plan, poles)?;
+) -> std::result::Result<CpTolChoice, String> {
+    let sens = shared.get(robot, plan, poles)?;
+    let u = sens.u_noise(robot, plan, poles).map_err(|e| e.to_string())?;
     let noise = RUN_COLLECTS * u.noise * dt;
     let tolerance = atol + rtol * u.rate_scale;
     let on = noise >= tolerance || noise.is_nan();

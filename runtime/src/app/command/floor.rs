@@ -4,7 +4,6 @@
 
 use crate::app::resolve::Resolved;
 use crate::app::run::RESIDUAL_TOLERANCE;
-use crate::sim::amplification::Sensitivity;
 
 /// Prints the report. A floor that cannot be computed (the error dynamics overflow, or a
 /// perturbed state is singular) is reported as such: the plan itself was checked before.
@@ -16,10 +15,10 @@ pub fn print(resolved: &Resolved) {
     // every probe runs before anything is printed, so the spinner of a long probe (large n)
     // never shares the terminal with the report
     let probe = super::late::Spinner::new("probing the rounding floor");
-    // one set of sensitivities serves the four pole sets
-    let sens = Sensitivity::new(&sc.robot, plan, poles);
+    // one set of sensitivities, resolve's, serves the four pole sets (and served "auto")
+    let sens = resolved.tracking.sensitivity.get(&sc.robot, plan, poles);
     // the error is only shown, so each pole set gets its message rather than a copy of the error
-    let floor = |poles: &[f64]| match &sens {
+    let floor = |poles: &[f64]| match sens {
         Ok(s) => s.ulp_amplification(&sc.robot, plan, poles).map_err(|e| e.to_string()),
         Err(e) => Err(e.to_string()),
     };
