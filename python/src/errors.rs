@@ -35,7 +35,7 @@ create_exception!(
     xynr,
     SimulationError,
     XynrError,
-    "A closed-loop run stopped early (near a singularity, its step size collapsed, its step budget ran out or the commanded acceleration ran away) or failed its self-check: raised by Run.raise_for_status() and by any integrator failure."
+    "A closed-loop run stopped early (near a singularity, its base left its workspace, its step size collapsed, its step budget ran out or the commanded acceleration ran away) or failed its self-check: raised by Run.raise_for_status() and by any integrator failure."
 );
 create_exception!(
     xynr,
@@ -48,7 +48,7 @@ create_exception!(
     xynr,
     InternalError,
     XynrError,
-    "A bug in xynr (a Rust panic, caught before it reached Python); please report it with the input that caused it."
+    "A bug in xynr (a Rust panic, caught before it reached Python, or a state the library never leaves: a lock poisoned by an earlier panic, output it wrote and cannot read back); please report it with the input that caused it."
 );
 
 /// The Python exception for a runtime error (of any layer), carrying its message.
@@ -79,6 +79,7 @@ fn raise_as(e: &E, msg: String) -> PyErr {
             | S::StepBudget { .. }
             | S::TooManySteps { .. }
             | S::SimulationStopped { .. }
+            | S::BaseLeftWorkspace { .. }
             | S::AccelerationLimit { .. },
         ) => SimulationError::new_err(msg),
         E::Map(M::Overflow { .. } | M::NotPositiveDefinite { .. }) => NumericalError::new_err(msg),
@@ -100,6 +101,14 @@ pub fn anyhow_to_py(e: anyhow::Error) -> PyErr {
 /// A shape or type problem found while converting Python input (named by the argument).
 pub fn input(msg: impl Into<String>) -> PyErr {
     InputError::new_err(msg.into())
+}
+
+/// A state the extension never leaves unless xynr has a bug (a lock an earlier panic poisoned,
+/// a CSV it wrote that is not text): `InternalError`, never the caller's `InputError`.
+pub fn internal(msg: impl std::fmt::Display) -> PyErr {
+    InternalError::new_err(format!(
+        "internal error in xynr: {msg}; please report it with the input that caused it"
+    ))
 }
 
 /// Runs `f`, turning a panic into `InternalError` so that no Rust panic reaches Python.

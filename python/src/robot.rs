@@ -2,7 +2,7 @@
 //! arrays, through the generated module where one is shipped and the generic code otherwise.
 
 use crate::convert::{dict, Batch, Column};
-use crate::errors::{guard, input, to_py};
+use crate::errors::{guard, input, internal, to_py};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -24,6 +24,8 @@ pub fn parse_impl(s: &str) -> PyResult<Impl> {
 
 /// One passive link from a dict with the keys of a scenario's `[[robot.passive]]`: `mass`, `com`,
 /// `inertia` and optionally `length`, or the shorthand `rod` (a uniform rod, `mass` 1 by default).
+/// The dict is only read here; the link is built and checked by the scenario file's own
+/// constructor ([`runtime::model::LinkSpec`]), so both refuse the same links with the same message.
 fn link(k: usize, d: &Bound<'_, PyDict>) -> PyResult<runtime::PassiveLink> {
     let field = |name: &str| format!("links[{k}].{name}");
     for key in d.keys() {
@@ -44,29 +46,14 @@ fn link(k: usize, d: &Bound<'_, PyDict>) -> PyResult<runtime::PassiveLink> {
                 .map_err(|_| input(format!("{}: must be a number", field(name)))),
         }
     };
-    let spacing = get("length")?;
-    if let Some(rod) = get("rod")? {
-        if get("com")?.is_some() || get("inertia")?.is_some() {
-            return Err(input(format!(
-                "{}: a rod fixes com = L/2 and inertia = m L^2/12; remove com and inertia, or rod",
-                field("rod")
-            )));
-        }
-        let mut l = runtime::PassiveLink::rod(rod, get("mass")?.unwrap_or(1.0));
-        if spacing.is_some() {
-            l.spacing = spacing;
-        }
-        return Ok(l);
-    }
-    let need = |name: &str| -> PyResult<f64> {
-        get(name)?.ok_or_else(|| input(format!("{}: missing; give mass, com and inertia, or rod", field(name))))
+    let spec = runtime::model::LinkSpec {
+        mass: get("mass")?,
+        com: get("com")?,
+        inertia: get("inertia")?,
+        length: get("length")?,
+        rod: get("rod")?,
     };
-    Ok(runtime::PassiveLink {
-        mass: need("mass")?,
-        com: need("com")?,
-        inertia: need("inertia")?,
-        spacing,
-    })
+    spec.link(k).map_err(to_py)
 }
 
 /// A validated XYnR passive chain with its flat maps.
@@ -94,7 +81,7 @@ impl Robot {
         let mut maps = self
             .maps
             .lock()
-            .map_err(|_| input("Robot: its maps were poisoned by an earlier panic"))?;
+            .map_err(|_| internal("Robot: its maps were poisoned by an earlier panic"))?;
         let maps: &mut dyn FlatMaps = maps.as_mut();
         py.detach(|| guard(|| f(maps)))
     }
@@ -146,7 +133,11 @@ impl Robot {
     #[getter]
     #[pyo3(name = "impl")]
     fn implementation(&self) -> PyResult<&'static str> {
-        Ok(self.maps.lock().map_err(|_| input("Robot: poisoned"))?.kind())
+        Ok(self
+            .maps
+            .lock()
+            .map_err(|_| internal("Robot: its maps were poisoned by an earlier panic"))?
+            .kind())
     }
 
     /// l_1..l_n: the joint spacings; l_n is the last link's centre-of-percussion distance (m).

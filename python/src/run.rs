@@ -1,7 +1,7 @@
 //! `xynr.Run`: a finished (or stopped) closed-loop run: the CSV `xynr run` writes, its columns
 //! as numpy arrays, and the self-check figures (status, residual, deviation from the nominal).
 
-use crate::errors::{guard, input, to_py, SimulationError};
+use crate::errors::{guard, internal, to_py, SimulationError};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -20,37 +20,20 @@ pub struct Run {
     columns: Vec<Vec<f64>>,
 }
 
-/// Splits the CSV into its header and columns; every number is parsed back exactly (the rows
-/// are written with Rust's shortest round-trip formatting).
-fn columns(csv: &str) -> PyResult<(Vec<String>, Vec<Vec<f64>>)> {
-    let mut lines = csv.lines();
-    let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
-    let mut cols = vec![Vec::new(); header.len()];
-    for (i, line) in lines.take_while(|l| !l.starts_with('#')).enumerate() {
-        for (j, cell) in line.split(',').enumerate() {
-            let v: f64 = cell
-                .parse()
-                .map_err(|_| input(format!("the run's CSV row {i}, column {j}: not a number: {cell}")))?;
-            cols.get_mut(j)
-                .ok_or_else(|| input(format!("the run's CSV row {i} has more cells than the header")))?
-                .push(v);
-        }
-    }
-    Ok((header, cols))
-}
-
-/// Runs the scenario with the GIL released.
+/// Runs the scenario with the GIL released. The columns are the run's own numbers, from the
+/// table that writes the CSV's header and rows (`runtime::app::run_with_columns`), so they
+/// equal the CSV's cells without reading the text back.
 pub fn run(py: Python<'_>, sc: &Scenario, which: Impl) -> PyResult<Run> {
-    let (summary, bytes) = py.detach(|| {
+    let (summary, bytes, columns) = py.detach(|| {
         guard(|| {
-            let mut buf = Vec::new();
+            let (mut buf, mut columns) = (Vec::new(), Vec::new());
             let resolved = runtime::app::resolve(sc).map_err(to_py)?;
-            let s = runtime::app::run(&resolved, which, &mut buf).map_err(to_py)?;
-            Ok((s, buf))
+            let s = runtime::app::run_with_columns(&resolved, which, &mut buf, &mut columns).map_err(to_py)?;
+            Ok((s, buf, columns))
         })
     })?;
-    let csv = String::from_utf8(bytes).map_err(|e| input(format!("the run's CSV is not UTF-8: {e}")))?;
-    let (header, columns) = columns(&csv)?;
+    let csv = String::from_utf8(bytes).map_err(|e| internal(format!("the run's CSV is not UTF-8: {e}")))?;
+    let header = runtime::app::column_names(summary.n);
     Ok(Run {
         summary,
         csv,

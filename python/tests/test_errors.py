@@ -31,6 +31,17 @@ def test_input_error_robot_field():
         xynr.Robot([{"mass": 1.0, "com": 0.5, "inertia": 0.1, "length": 0.9}])
 
 
+def test_a_too_short_link_is_refused_as_the_scenario_file_refuses_it(root):
+    text = (root / "scenarios" / "paper-tracking-gravity.toml").read_text()
+    assert text.count("rod = 1.0") == 2
+    with pytest.raises(xynr.InputError) as from_file:
+        xynr.Scenario.from_toml(text.replace("rod = 1.0", "rod = 1e-9", 1))
+    with pytest.raises(xynr.InputError) as from_python:
+        xynr.Robot([{"rod": 1e-9}, {"rod": 1.0}])
+    assert str(from_python.value) == str(from_file.value)
+    assert str(from_python.value).startswith("robot.passive[0].rod: 1e-9 m is shorter than 1e-6 m")
+
+
 def test_input_error_array_shape_and_nan():
     r = xynr.Robot.paper()
     with pytest.raises(xynr.InputError, match=r"jet: expected an array of shape \(\.\.\., 2, 7\)"):
@@ -77,6 +88,23 @@ def test_simulation_error(root):
     run = sc.run()
     assert run.status == "inaccurate"
     with pytest.raises(xynr.SimulationError, match="error-dynamics residual .* exceeds"):
+        run.raise_for_status()
+
+
+def test_a_base_that_leaves_its_workspace_stops_the_run(root):
+    # the RR arm on a shoulder that barely reaches its plan, started with the links swung away:
+    # the tracker pulls the base out of its annulus within 0.05 s
+    lines = (root / "scenarios" / "arm-rr-gravity.toml").read_text().splitlines()
+    lines = [l for l in lines if not l.startswith("joint")]
+    text = "\n".join(lines).replace("links = [3.5, 2.5]", "links = [1.24, 1.0]")
+    text = text.replace("start = { x0 = 0.9, y0 = 1.0, theta = [1.5707963267948966, 1.5707963267948966] }",
+                        "start = { x0 = 1.5, y0 = 1.6, theta = [1.0, 2.0] }")
+    run = xynr.Scenario.from_toml(text).run()
+    assert run.status == "stopped"
+    t, why = run.stopped
+    assert why.startswith(f"robot.base: the base point leaves the workspace at t = {t}: base point (")
+    assert len(run["t"]) == len(run) and run["t"][-1] < t
+    with pytest.raises(xynr.SimulationError, match="leaves the workspace"):
         run.raise_for_status()
 
 

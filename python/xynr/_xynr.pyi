@@ -35,7 +35,7 @@ class FileError(XynrError):
     """A file could not be read or written."""
 
 class InternalError(XynrError):
-    """A bug in xynr (a Rust panic caught before it reached Python)."""
+    """A bug in xynr (a Rust panic caught before it reached Python, or a lock an earlier panic poisoned)."""
 
 class Robot:
     """A validated XYnR passive chain with its flat maps (generated module where shipped)."""

@@ -200,6 +200,17 @@ pub enum SimError {
     #[error("commanded |a| = {value:.3e} m/s^2 exceeds the limit {limit:.3e} m/s^2: the state is near a singularity (start closer to the path, use slower poles, or raise sim.max_accel)")]
     AccelerationLimit { value: f64, limit: f64 },
 
+    /// The closed loop carried the base out of its workspace, or through a kinematic
+    /// singularity, mid-run: the base's joints are undefined at the point where the loop (or,
+    /// for the nominal torques, the plan) put it at `time`. `what` says which; `source` is the
+    /// base's own error (the annulus or the rail it left, the singular Jacobian).
+    #[error("robot.base: {what} at t = {time}: {source}")]
+    BaseLeftWorkspace {
+        what: &'static str,
+        time: f64,
+        source: Box<XynrError>,
+    },
+
     /// The closed-loop simulation stopped because the state neared a singularity; `source` is
     /// what the loop met there (any layer's error).
     #[error("simulation stopped at t = {time:.6} s: {source}")]

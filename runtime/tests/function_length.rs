@@ -11,7 +11,7 @@ const MAX_LINES: usize = 120;
 /// docs/architecture.md gives.
 const EXCEPTIONS: &[(&str, &str)] = &[
     ("sim/dop853.rs", "step"),
-    ("app/run.rs", "run"),
+    ("app/run.rs", "run_rows"),
     ("app/report/robust.rs", "draw_criterion"),
     ("app/report/figures.rs", "draw_time_figure"),
     ("plan/optimize.rs", "optimize_from"),

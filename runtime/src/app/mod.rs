@@ -34,5 +34,7 @@ pub mod sweep;
 pub use command::staged::remove_on_interrupt;
 pub use resolve::{resolve, resolve_with, Optimization, OptimizedShortest, Resolved, Tracking};
 #[cfg(feature = "cli")]
-pub use run::{csv_header, output_name, run, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE};
+pub use run::{
+    column_names, csv_header, output_name, run, run_with_columns, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE,
+};
 pub use scenario::{CpTol, Integrator, PlanDuration, Poles, Scenario};

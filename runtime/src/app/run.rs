@@ -225,7 +225,12 @@ const COLUMNS: [Columns; 17] = [
 
 /// The CSV header for n links.
 pub fn csv_header(n: usize) -> String {
-    COLUMNS.iter().flat_map(|c| (c.names)(n)).collect::<Vec<_>>().join(",")
+    column_names(n).join(",")
+}
+
+/// The CSV's column names for n links, in order.
+pub fn column_names(n: usize) -> Vec<String> {
+    COLUMNS.iter().flat_map(|c| (c.names)(n)).collect()
 }
 
 /// The bound on a run's projected CSV size unless raised (the CLI's `--max-csv-gb`), in bytes:
@@ -310,8 +315,12 @@ const HOPELESS_FLOOR: f64 = 1.0;
 /// the floor and the fix (the caller names its own way to skip the check). A floor that cannot
 /// be computed refuses nothing: the run's own self-check still judges it.
 pub(crate) fn check_floor(resolved: &Resolved) -> Result<()> {
-    let poles = &resolved.tracking.poles;
-    let Ok(amp) = crate::sim::amplification::ulp_amplification(&resolved.scenario.robot, &resolved.plan, poles) else {
+    let (robot, plan, poles) = (&resolved.scenario.robot, &resolved.plan, &resolved.tracking.poles);
+    let sens = resolved.tracking.sensitivity.get(robot, plan, poles);
+    let Ok(amp) = sens
+        .map_err(|_| ())
+        .and_then(|s| s.ulp_amplification(robot, plan, poles).map_err(|_| ()))
+    else {
         return Ok(());
     };
     if amp.deviation > HOPELESS_FLOOR {
@@ -336,10 +345,47 @@ fn csv_row(row: &Row, line: &mut String) {
     line.pop();
 }
 
+/// The error of a row whose base joints are undefined at `time` (`what` says why): the loop
+/// stops there, with the base's own error as the cause.
+fn left_workspace(what: &'static str, time: f64) -> impl FnOnce(XynrError) -> XynrError {
+    move |source| {
+        SimError::BaseLeftWorkspace {
+            what,
+            time,
+            source: Box::new(source),
+        }
+        .into()
+    }
+}
+
 /// Runs the resolved scenario, writing CSV rows to `csv`. Returns the summary; a simulation that
 /// stops early is reported in `Summary::stopped` (and in the CSV), not as an `Err`, because its
 /// rows are valid results. Errors before the first row (bad data) are `Err`.
 pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Result<Summary> {
+    run_rows(resolved, implementation, csv, None)
+}
+
+/// [`run`], also appending each row's values to `columns`, one vector per CSV column in the
+/// order of [`column_names`] (created empty where missing): the numbers the rows hold, with no
+/// text to read back.
+pub fn run_with_columns(
+    resolved: &Resolved,
+    implementation: Impl,
+    csv: &mut dyn Write,
+    columns: &mut Vec<Vec<f64>>,
+) -> Result<Summary> {
+    columns.resize(column_names(resolved.n()).len(), Vec::new());
+    run_rows(resolved, implementation, csv, Some(columns))
+}
+
+/// [`run`] and [`run_with_columns`]: the closed loop, each row written to `csv` and, with
+/// `columns`, kept as numbers.
+fn run_rows(
+    resolved: &Resolved,
+    implementation: Impl,
+    csv: &mut dyn Write,
+    mut columns: Option<&mut Vec<Vec<f64>>>,
+) -> Result<Summary> {
     let sc = &resolved.scenario;
     let (plan, feas) = (&resolved.plan, &resolved.feasibility);
     let n = sc.n();
@@ -409,10 +455,7 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
             Some(prev) => sc.base.inverse_near(p, prev),
             None => sc.base.inverse(p),
         }
-        .map_err(|e| InputError::InvalidParameter {
-            field: "robot.base".into(),
-            message: format!("the base point leaves the workspace at t = {}: {e}", s.t),
-        })?;
+        .map_err(left_workspace("the base point leaves the workspace", s.t))?;
         q_prev = Some(q);
         let f = force.force(
             &s.plant[Layout::new(n).theta()],
@@ -425,10 +468,7 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
             Some(_) => sc
                 .base
                 .inverse_velocity(q, pd)
-                .map_err(|e| InputError::InvalidParameter {
-                    field: "robot.base".into(),
-                    message: format!("the base passes a kinematic singularity at t = {}: {e}", s.t),
-                })?,
+                .map_err(left_workspace("the base passes a kinematic singularity", s.t))?,
             // a massless arm's torques do not read the joint rates
             None => [0.0; 2],
         };
@@ -436,23 +476,22 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
         plan.reference_at(maps.as_mut(), s.t, &mut nominal)?;
         let (q_ref, tau_ref) = dynamics
             .torques_at(&nominal.q, &nominal.qd, nominal.a, q_ref_prev.or(Some(q)))
-            .map_err(|e| InputError::InvalidParameter {
-                field: "robot.base".into(),
-                message: format!("the planned base point leaves the workspace at t = {}: {e}", s.t),
-            })?;
+            .map_err(left_workspace("the planned base point leaves the workspace", s.t))?;
         q_ref_prev = Some(q_ref);
-        csv_row(
-            &Row {
-                s,
-                n,
-                e,
-                q,
-                f,
-                tau,
-                tau_ref,
-            },
-            &mut line,
-        );
+        let row = Row {
+            s,
+            n,
+            e,
+            q,
+            f,
+            tau,
+            tau_ref,
+        };
+        csv_row(&row, &mut line);
+        if let Some(columns) = columns.as_deref_mut() {
+            let values = COLUMNS.iter().flat_map(|c| (c.values)(&row));
+            columns.iter_mut().zip(values).for_each(|(c, v)| c.push(*v));
+        }
         writeln!(csv, "{line}").map_err(io)?;
         summary.rows += 1;
         Ok(())
@@ -518,4 +557,88 @@ pub fn summary_table(rows: &[Summary]) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::resolve::resolve;
+    use crate::app::scenario::Scenario;
+
+    /// The RR arm's scenario on a shoulder (1.24 m and 1 m links) whose reach, 2.24 m, barely
+    /// covers the plan, started with the links swung away from it: the tracker pulls the base
+    /// out of its annulus within 0.05 s.
+    fn leaving_the_workspace() -> Scenario {
+        let text: String = include_str!("../../../scenarios/arm-rr-gravity.toml")
+            .lines()
+            .filter(|l| !l.starts_with("joint"))
+            .map(|l| match l {
+                "links = [3.5, 2.5]" => "links = [1.24, 1.0]".to_string(),
+                l if l.starts_with("start = { x0 = 0.9") => {
+                    "start = { x0 = 1.5, y0 = 1.6, theta = [1.0, 2.0] }".to_string()
+                }
+                l => l.to_string(),
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        assert!(text.contains("links = [1.24, 1.0]") && text.contains("theta = [1.0, 2.0]"));
+        Scenario::parse("leaving.toml", &text).unwrap()
+    }
+
+    #[test]
+    fn a_base_that_leaves_its_workspace_stops_the_run_with_a_sim_error_naming_the_base() {
+        let sc = leaving_the_workspace();
+        let mut csv = Vec::new();
+        let s = run(&resolve(&sc).unwrap(), Impl::Auto, &mut csv).unwrap();
+        let (t, why) = s.stopped.expect("the run stops");
+        assert!(t > 0.0 && t < 0.1, "{t}");
+        assert!(
+            why.starts_with(&format!(
+                "robot.base: the base point leaves the workspace at t = {t}: base point ("
+            )),
+            "{why}"
+        );
+        assert!(why.contains("outside the reachable annulus"), "{why}");
+        // the rows before the stop are kept, and the error is the simulation layer's
+        let rows = String::from_utf8(csv)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .count();
+        assert!(rows > 10, "{rows}");
+        let cause = || sc.base.inverse([2.0, 1.5]).unwrap_err();
+        let e = left_workspace("the base point leaves the workspace", 0.25)(cause());
+        assert!(
+            matches!(&e, XynrError::Sim(SimError::BaseLeftWorkspace { time, source, .. }) if *time == 0.25 && **source == cause())
+        );
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "robot.base: the base point leaves the workspace at t = 0.25: {}",
+                cause()
+            )
+        );
+    }
+
+    #[test]
+    fn the_columns_are_the_rows_numbers() {
+        let sc = leaving_the_workspace();
+        let (mut csv, mut columns) = (Vec::new(), Vec::new());
+        let s = run_with_columns(&resolve(&sc).unwrap(), Impl::Auto, &mut csv, &mut columns).unwrap();
+        let text = String::from_utf8(csv).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next().unwrap(), csv_header(sc.n()));
+        assert_eq!(columns.len(), column_names(sc.n()).len());
+        let rows: Vec<&str> = lines.filter(|l| !l.starts_with('#')).collect();
+        assert_eq!(rows.len(), s.rows);
+        for (i, row) in rows.iter().enumerate() {
+            for (j, cell) in row.split(',').enumerate() {
+                assert_eq!(
+                    cell.parse::<f64>().unwrap().to_bits(),
+                    columns[j][i].to_bits(),
+                    "row {i}, column {j}"
+                );
+            }
+        }
+    }
 }

@@ -9,7 +9,7 @@ use crate::error::Result;
 use crate::maps::state_len;
 use crate::model::arm::ArmInertia;
 use crate::model::base::{Base, BaseKind, Elbow};
-use crate::model::robot::{PassiveLink, Robot};
+use crate::model::robot::{LinkSpec, PassiveLink, Robot};
 use crate::model::state::Layout;
 use crate::plan::limits::Limits;
 use crate::plan::optimize::OptimizeSpec;
@@ -372,74 +372,16 @@ pub struct Scenario {
     pub has_track: bool,
 }
 
-/// Shortest length a passive link may have (m). Below it the link is not a pendulum any integrator
-/// can follow at the output rate: its swing time sqrt(l/|a|) at |a| = 10 m/s² is under 0.3 ms, so
-/// the closed loop's angle dynamics run orders of magnitude faster than the plan (a rod of 1e-12 m
-/// swings in 0.3 µs), and the flat output CP_n sits on the joint to within the rounding of the base
-/// coordinates.
-const MIN_LINK_LENGTH: f64 = 1e-6;
-
-fn long_enough(field: &str, v: f64) -> Result<f64> {
-    if v < MIN_LINK_LENGTH {
-        return Err(invalid(
-            field,
-            format!("{v:e} m is shorter than {MIN_LINK_LENGTH:e} m: such a link swings faster than 0.3 ms (sqrt(l/|a|) at 10 m/s^2) and is not a physical pendulum the tracker can follow; use a length of at least {MIN_LINK_LENGTH:e} m"),
-        ));
-    }
-    Ok(v)
-}
-
+/// The link as written, for the one link constructor the Python `Robot` shares.
 fn passive_link(k: usize, p: &RawPassive) -> Result<PassiveLink> {
-    let f = |name: &str| format!("robot.passive[{k}].{name}");
-    if let Some(rod) = p.rod {
-        field_positive(&f("rod"), rod)?;
-        long_enough(&f("rod"), rod)?;
-        for (name, v) in [("com", p.com), ("inertia", p.inertia)] {
-            if v.is_some() {
-                return Err(invalid(
-                    f(name),
-                    "a rod fixes com = L/2 and inertia = m L^2/12; remove this key or the `rod` shorthand",
-                ));
-            }
-        }
-        let mass = field_positive(&f("mass"), p.mass.unwrap_or(1.0))?;
-        let mut link = PassiveLink::rod(rod, mass);
-        if let Some(l) = p.length {
-            link.spacing = Some(field_positive(&f("length"), l)?);
-        }
-        return Ok(link);
-    }
-    let need = |name: &str, v: Option<f64>| -> Result<f64> {
-        let v = v.ok_or_else(|| {
-            invalid(
-                f(name),
-                "missing; give mass, com and inertia, or the shorthand `rod = LENGTH`",
-            )
-        })?;
-        Ok(field_positive(&f(name), v)?)
+    let spec = LinkSpec {
+        mass: p.mass,
+        com: p.com,
+        inertia: p.inertia,
+        length: p.length,
+        rod: p.rod,
     };
-    let mass = need("mass", p.mass)?;
-    let com = long_enough(&f("com"), need("com", p.com)?)?;
-    let inertia = need("inertia", p.inertia)?;
-    let spacing = match p.length {
-        Some(l) => {
-            let l = field_positive(&f("length"), l)?;
-            if l <= com {
-                return Err(invalid(
-                    f("com"),
-                    format!("must be shorter than the joint spacing length = {l}, got {com}"),
-                ));
-            }
-            Some(l)
-        }
-        None => None,
-    };
-    Ok(PassiveLink {
-        mass,
-        com,
-        inertia,
-        spacing,
-    })
+    Ok(spec.link(k)?)
 }
 
 fn base(raw: &RawBase) -> Result<Base> {

@@ -17,5 +17,5 @@ pub use arm::{ArmDynamics, ArmInertia, ArmLink};
 pub use base::{Base, BaseKind, Elbow};
 pub use force::{cartesian_force, joint_torques, CartesianForce};
 pub use plant::ChainPlant;
-pub use robot::{gravity_from_tilt, PassiveLink, Robot};
+pub use robot::{gravity_from_tilt, LinkSpec, PassiveLink, Robot, MIN_LINK_LENGTH};
 pub use state::{Layout, StateView, StateViewMut};

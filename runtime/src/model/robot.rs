@@ -3,6 +3,17 @@
 use crate::error::InputError;
 use crate::validate::field_positive;
 
+/// Shortest uniform rod a passive link may be (m). Below it the link is not a pendulum any
+/// integrator can follow at the output rate: its swing time sqrt(l/|a|) at |a| = 10 m/s² is
+/// under 0.3 ms, so the closed loop's angle dynamics run orders of magnitude faster than the
+/// plan (a rod of 1e-12 m swings in 0.3 µs), and the flat output CP_n sits on the joint to
+/// within the rounding of the base coordinates.
+pub const MIN_LINK_LENGTH: f64 = 1e-6;
+
+/// Closest a link's centre of mass may lie to its joint (m): the shortest rod's, so that
+/// [`Robot::new`] refuses exactly the links a rod shorter than [`MIN_LINK_LENGTH`] would give.
+const MIN_COM: f64 = MIN_LINK_LENGTH / 2.0;
+
 /// Relative tolerance of the centre-of-percussion hinge check. Scenario files carry values such
 /// as 0.6666666666666666, which are exact to ~1e-16; 1e-9 accepts them and rejects real mistakes.
 const HINGE_REL_TOL: f64 = 1e-9;
@@ -38,6 +49,71 @@ impl PassiveLink {
     }
 }
 
+/// A passive link as a scenario's `[[robot.passive]]` entry or a Python `Robot`'s dict gives
+/// it: `mass`, `com`, `inertia` and optionally `length` (the joint spacing), or the shorthand
+/// `rod` (a uniform rod of that length, with `mass`, 1 kg unless given). The one constructor
+/// of both front ends, so that they refuse the same links with the same messages.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinkSpec {
+    pub mass: Option<f64>,
+    pub com: Option<f64>,
+    pub inertia: Option<f64>,
+    pub length: Option<f64>,
+    pub rod: Option<f64>,
+}
+
+impl LinkSpec {
+    /// Link `k` (0-based; errors name `robot.passive[k].FIELD`). Refuses what only the written
+    /// form shows: a missing field, a rod given with `com` or `inertia`, a rod that is not
+    /// positive or shorter than [`MIN_LINK_LENGTH`]. The values themselves are checked where
+    /// every link is, in [`Robot::new`].
+    pub fn link(&self, k: usize) -> Result<PassiveLink, InputError> {
+        let f = |name: &str| format!("robot.passive[{k}].{name}");
+        let invalid = |name: &str, message: String| InputError::InvalidParameter {
+            field: f(name),
+            message,
+        };
+        if let Some(rod) = self.rod {
+            field_positive(&f("rod"), rod)?;
+            if rod < MIN_LINK_LENGTH {
+                return Err(invalid("rod", too_short(rod, MIN_LINK_LENGTH, "a length")));
+            }
+            for (name, v) in [("com", self.com), ("inertia", self.inertia)] {
+                if v.is_some() {
+                    return Err(invalid(
+                        name,
+                        "a rod fixes com = L/2 and inertia = m L^2/12; remove this key or the `rod` shorthand".into(),
+                    ));
+                }
+            }
+            let mut link = PassiveLink::rod(rod, self.mass.unwrap_or(1.0));
+            if self.length.is_some() {
+                link.spacing = self.length;
+            }
+            return Ok(link);
+        }
+        let need = |name: &str, v: Option<f64>| {
+            v.ok_or_else(|| {
+                invalid(
+                    name,
+                    "missing; give mass, com and inertia, or the shorthand `rod = LENGTH`".into(),
+                )
+            })
+        };
+        Ok(PassiveLink {
+            mass: need("mass", self.mass)?,
+            com: need("com", self.com)?,
+            inertia: need("inertia", self.inertia)?,
+            spacing: self.length,
+        })
+    }
+}
+
+/// Why a length `v` under `min` is refused, and what to give instead (`what`).
+fn too_short(v: f64, min: f64, what: &str) -> String {
+    format!("{v:e} m is shorter than {min:e} m: such a link swings faster than 0.3 ms (sqrt(l/|a|) at 10 m/s^2) and is not a physical pendulum the tracker can follow; use {what} of at least {min:e} m")
+}
+
 /// g0 in the plane of motion for a plane tilted by `psi` from the vertical: 9.81 cos(psi).
 pub fn gravity_from_tilt(psi: f64) -> f64 {
     9.81 * psi.cos()
@@ -55,7 +131,8 @@ pub struct Robot {
 }
 
 impl Robot {
-    /// Validates the links (finite, positive, hinged at centres of percussion) and derives l, lambda.
+    /// Validates the links (finite, positive, the centre of mass at least half of
+    /// [`MIN_LINK_LENGTH`] from the joint, hinged at centres of percussion) and derives l, lambda.
     pub fn new(links: Vec<PassiveLink>, g0: f64) -> std::result::Result<Self, InputError> {
         let n = links.len();
         if n == 0 {
@@ -74,6 +151,12 @@ impl Robot {
         for (k, link) in links.iter().enumerate() {
             field_positive(&format!("robot.passive[{k}].mass"), link.mass)?;
             field_positive(&format!("robot.passive[{k}].com"), link.com)?;
+            if link.com < MIN_COM {
+                return Err(InputError::InvalidParameter {
+                    field: format!("robot.passive[{k}].com"),
+                    message: too_short(link.com, MIN_COM, "a centre of mass"),
+                });
+            }
             field_positive(&format!("robot.passive[{k}].inertia"), link.inertia)?;
             let cp = link.percussion_distance();
             let spacing = match link.spacing {
@@ -198,5 +281,79 @@ impl Robot {
     /// Same chain with another gravity.
     pub fn with_gravity(&self, g0: f64) -> std::result::Result<Self, InputError> {
         Robot::new(self.links.clone(), g0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn link(com: f64) -> PassiveLink {
+        PassiveLink {
+            mass: 1.0,
+            com,
+            inertia: com * com / 3.0,
+            spacing: None,
+        }
+    }
+
+    #[test]
+    fn robot_new_refuses_a_centre_of_mass_closer_than_the_shortest_rods() {
+        // the boundary is the shortest rod's own centre of mass, exactly
+        assert_eq!(PassiveLink::rod(MIN_LINK_LENGTH, 1.0).com, MIN_COM);
+        assert!(Robot::new(vec![PassiveLink::rod(MIN_LINK_LENGTH, 1.0)], 0.0).is_ok());
+        assert!(Robot::new(vec![link(MIN_COM)], 0.0).is_ok());
+        let e = Robot::new(vec![link(1.0), link(MIN_COM * 0.999)], 9.81).unwrap_err();
+        let InputError::InvalidParameter { field, message } = &e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(field, "robot.passive[1].com");
+        assert!(
+            message.contains("shorter than 5e-7 m") && message.contains("pendulum"),
+            "{e}"
+        );
+        // a link built directly (not from a written rod) is refused by the same rule
+        let rod = PassiveLink::rod(1e-9, 1.0);
+        assert!(Robot::new(vec![rod], 0.0)
+            .unwrap_err()
+            .to_string()
+            .starts_with("robot.passive[0].com: "));
+    }
+
+    #[test]
+    fn link_spec_names_the_field_that_was_written() {
+        let rod = |l: f64| LinkSpec {
+            rod: Some(l),
+            ..LinkSpec::default()
+        };
+        let e = rod(1e-9).link(2).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "robot.passive[2].rod: 1e-9 m is shorter than 1e-6 m: such a link swings faster than 0.3 ms (sqrt(l/|a|) at 10 m/s^2) and is not a physical pendulum the tracker can follow; use a length of at least 1e-6 m"
+        );
+        assert_eq!(rod(1.0).link(0).unwrap(), PassiveLink::rod(1.0, 1.0));
+        assert!(rod(-1.0)
+            .link(0)
+            .unwrap_err()
+            .to_string()
+            .contains("rod: must be positive"));
+        let both = LinkSpec {
+            com: Some(0.5),
+            ..rod(1.0)
+        };
+        assert!(both
+            .link(0)
+            .unwrap_err()
+            .to_string()
+            .starts_with("robot.passive[0].com: a rod fixes"));
+        let partial = LinkSpec {
+            mass: Some(1.0),
+            com: Some(0.5),
+            ..LinkSpec::default()
+        };
+        assert_eq!(
+            partial.link(1).unwrap_err().to_string(),
+            "robot.passive[1].inertia: missing; give mass, com and inertia, or the shorthand `rod = LENGTH`"
+        );
     }
 }
