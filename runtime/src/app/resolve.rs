@@ -185,7 +185,7 @@ fn optimized(
     search_from: Option<f64>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, Optimization)> {
-    let mut optimizer = Optimizer::new(&sc.robot, &sc.base, &sc.plan_limits, spec, progress);
+    let mut optimizer = Optimizer::new(&sc.robot, &sc.base, &sc.plan_limits, spec, progress).with_arm(sc.arm);
     let (o, shortest) = match search_from {
         None => {
             let minimal = Plan::with_vias(maps, &sc.start, &sc.goal, duration, &sc.vias)?;

@@ -16,7 +16,7 @@ use toml::{Table, Value};
 const KEYS: [&str; 4] = ["cost", "extra", "tolerance", "max_evaluations"];
 
 /// The cost terms a weight table may name.
-const COSTS: [&str; 3] = ["accel", "force", "swing"];
+const COSTS: [&str; 4] = ["accel", "force", "swing", "torque"];
 
 /// `extra` when the section does not give it: four free coefficients per axis, which halve the
 /// base's acceleration effort of the paper's gravity plan (docs/optimisation.md).
@@ -30,7 +30,7 @@ const TOLERANCE_RANGE: (f64, f64) = (1e-16, 1e-2);
 const MAX_EVALUATIONS: i64 = 1_000_000;
 
 const COST_HELP: &str =
-    "use \"accel\", \"force\", \"swing\" or a table of non-negative weights such as { accel = 1.0, swing = 10.0 }";
+    "use \"accel\", \"force\", \"swing\", \"torque\" or a table of non-negative weights such as { accel = 1.0, swing = 10.0 }";
 
 /// Parses `[plan.optimize]` (the table as written) into what the optimiser is asked for.
 pub(crate) fn parse(table: &Table) -> Result<OptimizeSpec> {
@@ -96,6 +96,7 @@ fn cost(v: &Value) -> Result<CostWeights> {
                     "accel" => &mut w.accel,
                     "force" => &mut w.force,
                     "swing" => &mut w.swing,
+                    "torque" => &mut w.torque,
                     _ => {
                         return Err(invalid(
                             field,
@@ -112,7 +113,7 @@ fn cost(v: &Value) -> Result<CostWeights> {
                 }
                 *slot = x;
             }
-            if w.accel + w.force + w.swing == 0.0 {
+            if w.accel + w.force + w.swing + w.torque == 0.0 {
                 return Err(invalid(
                     f,
                     format!("the weight table has no positive weight, so there is nothing to minimise; {COST_HELP}"),

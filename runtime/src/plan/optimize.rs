@@ -6,10 +6,11 @@
 use crate::error::{InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
+use crate::model::arm::ArmInertia;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
 use crate::plan::family::{Family, Measure, NodeJets, Quantities};
-use crate::plan::limits::{LimitCheck, Limits, Usage, RANGE_LIMIT};
+use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_LIMIT};
 use crate::plan::planner::{Plan, Via};
 use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
 use nalgebra::{DMatrix, DVector};
@@ -26,33 +27,41 @@ use std::time::{Duration, Instant};
 /// cost falls.
 pub const MAX_EXTRA: usize = 12;
 
-/// Weights of the cost terms: J = accel·∫|(ẍ0, ÿ0)|² dt + force·∫|F|² dt + swing·∫Σθ̇_i² dt.
+/// Weights of the cost terms: J = accel·∫|(ẍ0, ÿ0)|² dt + force·∫|F|² dt + swing·∫Σθ̇_i² dt
+/// + torque·∫|τ|² dt (τ the whole robot's joint torques, the paper's "torque minimization").
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CostWeights {
     pub accel: f64,
     pub force: f64,
     pub swing: f64,
+    pub torque: f64,
 }
 
 impl CostWeights {
-    /// The cost named `name` ("accel", "force" or "swing") with weight 1.
+    /// The cost named `name` ("accel", "force", "swing" or "torque") with weight 1.
     pub fn named(name: &str) -> Option<CostWeights> {
         let mut w = CostWeights::default();
         match name {
             "accel" => w.accel = 1.0,
             "force" => w.force = 1.0,
             "swing" => w.swing = 1.0,
+            "torque" => w.torque = 1.0,
             _ => return None,
         }
         Some(w)
     }
 
-    /// "accel", "force", "swing", or the weighted sum written as a table.
+    /// "accel", "force", "swing", "torque", or the weighted sum written as a table.
     pub fn describe(&self) -> String {
-        let terms: Vec<(&str, f64)> = [("accel", self.accel), ("force", self.force), ("swing", self.swing)]
-            .into_iter()
-            .filter(|t| t.1 != 0.0)
-            .collect();
+        let terms: Vec<(&str, f64)> = [
+            ("accel", self.accel),
+            ("force", self.force),
+            ("swing", self.swing),
+            ("torque", self.torque),
+        ]
+        .into_iter()
+        .filter(|t| t.1 != 0.0)
+        .collect();
         match terms.as_slice() {
             [(name, w)] if *w == 1.0 => name.to_string(),
             _ => {
@@ -70,7 +79,7 @@ impl CostWeights {
     /// These weights over the largest one, and the largest: the same optimum, every weight at
     /// most 1.
     fn normalised(&self) -> (CostWeights, f64) {
-        let top = self.accel.max(self.force).max(self.swing);
+        let top = self.accel.max(self.force).max(self.swing).max(self.torque);
         if !(top > 0.0) || !top.is_finite() {
             return (*self, 1.0);
         }
@@ -79,6 +88,7 @@ impl CostWeights {
                 accel: self.accel / top,
                 force: self.force / top,
                 swing: self.swing / top,
+                torque: self.torque / top,
             },
             top,
         )
@@ -86,7 +96,18 @@ impl CostWeights {
 
     fn integrand<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
-        sq(q.base_acc) * self.accel + sq(q.force) * self.force + q.swing * self.swing
+        let j = sq(q.base_acc) * self.accel + sq(q.force) * self.force + q.swing * self.swing;
+        // without a torque weight the sum is the three terms' alone, to the bit
+        if self.torque == 0.0 {
+            j
+        } else {
+            j + sq(q.torque) * self.torque
+        }
+    }
+
+    /// Whether the cost reads the joint torques (the measure must carry them).
+    pub(crate) fn needs_torques(&self) -> bool {
+        self.torque != 0.0
     }
 }
 
@@ -181,6 +202,8 @@ enum Kind {
     JointAccel(usize),
     /// q_k in [min, max] (`robot.base.limits[k]`), as ((2 q_k − min − max) / (max − min))² ≤ 1.
     Range(usize, [f64; 2]),
+    /// |τ_k| of actuated joint k, the whole robot's joint torque.
+    Torque(usize),
 }
 
 impl Kind {
@@ -193,6 +216,7 @@ impl Kind {
             Kind::JointSpeed(k) => format!("plan.limits.joint_speed[{k}]"),
             Kind::JointAccel(k) => format!("plan.limits.joint_accel[{k}]"),
             Kind::Range(k, _) => format!("{RANGE_LIMIT}[{k}]"),
+            Kind::Torque(k) => format!("plan.limits.torque[{k}]"),
             Kind::Zeta(_) if limits.zeta_margin.is_some() => "plan.limits.zeta_margin".into(),
             Kind::Zeta(i) => format!(
                 "the default singularity margin (|zeta_{}^(0)| >= {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest; set plan.limits.zeta_margin to choose it)",
@@ -239,6 +263,7 @@ impl Bound {
                 let u = (joints[0][k] * 2.0 - (lo + hi)) / (hi - lo);
                 u * u - (1.0 - self.margin)
             }
+            Kind::Torque(k) => q.torque[k] * q.torque[k] / b2 - (1.0 - self.margin),
         }
     }
 
@@ -255,16 +280,18 @@ impl Bound {
         matches!(self.kind, Kind::JointSpeed(_) | Kind::JointAccel(_) | Kind::Range(..))
     }
 
-    /// Whether this bound is the channel (limit, quantity) of [`Limits::channels`].
-    fn is_channel(&self, limit: &str, quantity: &str) -> bool {
+    /// The quantity of [`Limits::channels`] this bound holds (the default singularity guard's
+    /// are the ζ channels too).
+    fn quantity(&self) -> Quantity {
         match self.kind {
-            Kind::Accel => limit == "accel",
-            Kind::BaseSpeed => limit == "base_speed",
-            Kind::Force => limit == "force",
-            Kind::Zeta(i) => limit == "zeta_margin" && quantity == format!("|zeta_{}^(0)|", i + 1),
-            Kind::JointSpeed(k) => limit == "joint_speed" && quantity == ["|dq1|", "|dq2|"][k],
-            Kind::JointAccel(k) => limit == "joint_accel" && quantity == ["|ddq1|", "|ddq2|"][k],
-            Kind::Range(k, _) => limit == RANGE_LIMIT && quantity == ["q1", "q2"][k],
+            Kind::Accel => Quantity::Accel,
+            Kind::BaseSpeed => Quantity::BaseSpeed,
+            Kind::Force => Quantity::Force,
+            Kind::Zeta(i) => Quantity::Zeta(i),
+            Kind::JointSpeed(k) => Quantity::JointSpeed(k),
+            Kind::JointAccel(k) => Quantity::JointAccel(k),
+            Kind::Range(k, _) => Quantity::Range(k),
+            Kind::Torque(k) => Quantity::Torque(k),
         }
     }
 
@@ -310,6 +337,9 @@ fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
     }
     if let Some(v) = limits.force {
         b.push(Bound::new(Kind::Force, v));
+    }
+    if let Some(t) = limits.torque {
+        b.extend((0..2).map(|k| Bound::new(Kind::Torque(k), t.max[k])));
     }
     if let Some(v) = limits.zeta_margin {
         b.extend((0..n).map(|i| Bound::new(Kind::Zeta(i), v)));
@@ -373,7 +403,10 @@ impl Problem {
         let mut h = DMatrix::<f64>::zeros(dim, dim);
         let mut zeta = vec![Dual64::from(0.0); n];
         let mut rates = vec![Dual64::from(0.0); 2 * n];
-        let mut a = DMatrix::<f64>::zeros(4 + 2 * n, dim);
+        // the torque cost's two residuals only when it is weighted, so that the other costs'
+        // matrix is the same product, to the bit
+        let torque_rows = if w.torque != 0.0 { 2 } else { 0 };
+        let mut a = DMatrix::<f64>::zeros(4 + 2 * n + torque_rows, dim);
         for (node, &qw) in self.nodes.iter().zip(&self.quad_weights) {
             for dir in 0..dim {
                 let q = self.measure.along(node, c, dir, &mut zeta)?;
@@ -385,6 +418,11 @@ impl Problem {
                 a[(3, dir)] = sf * q.force[1].eps;
                 for (k, r) in rates.iter().enumerate() {
                     a[(4 + k, dir)] = ss * r.eps;
+                }
+                if torque_rows > 0 {
+                    let st = w.torque.sqrt();
+                    a[(4 + 2 * n, dir)] = st * q.torque[0].eps;
+                    a[(5 + 2 * n, dir)] = st * q.torque[1].eps;
                 }
             }
             h.gemm_tr(qw, &a, &a, 1.0);
@@ -501,7 +539,10 @@ pub(crate) fn constraints_and_jacobian(
         quad_weights: quad.weights.clone(),
         nodes: quad.nodes.iter().map(|&t| family.jets_at(t)).collect(),
         bounds: bounds(limits, robot.n()),
-        measure: Measure::new(robot, family.minimal().sigma()),
+        measure: match limits.torque {
+            Some(t) => Measure::new(robot, family.minimal().sigma()).with_torques(*base, t.arm),
+            None => Measure::new(robot, family.minimal().sigma()),
+        },
         base: Some(*base),
         scale: 1.0,
     };
@@ -509,6 +550,33 @@ pub(crate) fn constraints_and_jacobian(
     match e.error {
         Some(err) => Err(err),
         None => Ok((e.cons, e.cons_grad)),
+    }
+}
+
+/// The cost and its exact gradient, as [`cost_and_gradient`], with the joint torques of `base`
+/// and the arm's inertia `arm` in the measure (the torque cost), for the tests.
+#[cfg(test)]
+pub(crate) fn cost_and_gradient_with_torques(
+    robot: &Robot,
+    (base, arm): (Base, Option<ArmInertia>),
+    family: &Family,
+    weights: CostWeights,
+    c: &[f64],
+) -> Result<(f64, Vec<f64>)> {
+    let quad = Quadrature::default_for(family.minimal().duration());
+    let mut problem = Problem {
+        weights,
+        quad_weights: quad.weights.clone(),
+        nodes: quad.nodes.iter().map(|&t| family.jets_at(t)).collect(),
+        bounds: Vec::new(),
+        measure: Measure::new(robot, family.minimal().sigma()).with_torques(base, arm),
+        base: None,
+        scale: 1.0,
+    };
+    let e = problem.eval(c);
+    match e.error {
+        Some(err) => Err(err),
+        None => Ok((e.cost, e.grad)),
     }
 }
 
@@ -569,9 +637,19 @@ pub(crate) const QUAD_TOL: f64 = 1e-9;
 /// Returns the rule and its estimated relative error |J_S − J_2S| / |J_2S| (the finer rule is
 /// the estimate's reference; the coarser one is returned, so the figure bounds its error).
 pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c: &[f64]) -> Result<(Quadrature, f64)> {
+    quadrature_for(&mut Measure::new(robot, family.minimal().sigma()), family, weights, c)
+}
+
+/// [`choose_quadrature`] with the cost's quantities from `measure` (one that carries the joint
+/// torques, for the torque cost).
+fn quadrature_for(
+    measure: &mut Measure,
+    family: &Family,
+    weights: CostWeights,
+    c: &[f64],
+) -> Result<(Quadrature, f64)> {
     let duration = family.minimal().duration();
-    let mut measure = Measure::new(robot, family.minimal().sigma());
-    let mut zeta = vec![0.0; robot.n()];
+    let mut zeta = vec![0.0; measure.n()];
     let mut cost = |q: &Quadrature| -> Result<f64> {
         let mut j = 0.0;
         for (&t, &w) in q.nodes.iter().zip(&q.weights) {
@@ -594,24 +672,36 @@ pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c
 }
 
 /// Continuous check of a candidate: the plan's feasibility (ζ sign, orthogonal links) and every
-/// limit. On a violation, the time to add as a constraint point.
-fn verify(
-    plan: &Plan,
-    maps: &mut Generic,
-    check: &mut LimitCheck,
-) -> std::result::Result<Vec<Usage>, (XynrError, f64)> {
+/// limit. On a violation, the time to add as a constraint point, and the limit's quantity and
+/// value there when a limit was exceeded.
+fn verify(plan: &Plan, maps: &mut Generic, check: &mut LimitCheck) -> std::result::Result<Vec<Usage>, Box<Rejected>> {
     let time_of = |e: &XynrError| match e {
         XynrError::Plan(PlanError::LimitViolated { time, .. }) => Some(*time),
         XynrError::Plan(PlanError::RangeViolated { time, .. }) => Some(*time),
         XynrError::Plan(PlanError::PlanSingular { time, .. }) => Some(*time),
         _ => None,
     };
-    plan.check_feasible(maps)
-        .and_then(|_| check.check(plan, maps))
-        .map_err(|e| {
-            let t = time_of(&e).unwrap_or(f64::NAN);
-            (e, t)
-        })
+    let violation = match plan.check_feasible(maps) {
+        Ok(_) => match check.check_channels(plan, maps) {
+            Ok(usage) => return Ok(usage),
+            Err(v) => v,
+        },
+        Err(error) => Violation { error, exceeded: None },
+    };
+    Err(Box::new(Rejected {
+        time: time_of(&violation.error).unwrap_or(f64::NAN),
+        error: violation.error,
+        exceeded: violation.exceeded,
+    }))
+}
+
+/// A candidate the continuous check refused ([`verify`]).
+struct Rejected {
+    error: XynrError,
+    /// Where to add a constraint point (NaN when the error has no time).
+    time: f64,
+    /// The exceeded limit's quantity and its value at the peak.
+    exceeded: Option<(Quantity, f64)>,
 }
 
 /// The optimiser: the robot and its base, the limits the plan must meet and what
@@ -620,6 +710,9 @@ fn verify(
 pub struct Optimizer<'a> {
     robot: &'a Robot,
     base: &'a Base,
+    /// The arm's inertia for the joint torques the torque cost and bounds read (`None`: a
+    /// massless arm).
+    arm: Option<ArmInertia>,
     limits: &'a Limits,
     spec: &'a OptimizeSpec,
     progress: &'a mut dyn FnMut(&Progress),
@@ -737,6 +830,8 @@ fn to_c(t: &DMatrix<f64>, z: &[f64]) -> Vec<f64> {
 
 impl<'a> Optimizer<'a> {
     /// The optimiser of `spec.cost` for `robot` on `base` under `limits`, reporting to `progress`.
+    /// The joint torques are those of the arm `limits.torque` carries (massless without one);
+    /// [`Optimizer::with_arm`] gives the arm for a torque cost without torque bounds.
     pub fn new(
         robot: &'a Robot,
         base: &'a Base,
@@ -747,9 +842,29 @@ impl<'a> Optimizer<'a> {
         Optimizer {
             robot,
             base,
+            arm: limits.torque.and_then(|t| t.arm),
             limits,
             spec,
             progress,
+        }
+    }
+
+    /// The same optimiser with the arm's inertia `arm` (`None`: a massless arm) for the joint
+    /// torques. Give the arm the torque bounds carry, as a scenario's `[robot.base]` does for
+    /// both.
+    pub fn with_arm(mut self, arm: Option<ArmInertia>) -> Self {
+        self.arm = arm;
+        self
+    }
+
+    /// The measure of the family of a plan with branch signs `sigma`, carrying the joint torques
+    /// when a torque bound or the torque cost reads them.
+    fn measure(&self, sigma: &[f64]) -> Measure {
+        let measure = Measure::new(self.robot, sigma);
+        if self.limits.torque.is_some() || self.spec.cost.needs_torques() {
+            measure.with_torques(*self.base, self.arm)
+        } else {
+            measure
         }
     }
 
@@ -850,7 +965,12 @@ impl<'a> Optimizer<'a> {
         // quasi-Newton update; the costs reported are scaled back and must be finite
         let (weights, top) = spec.cost.normalised();
         let family = Family::new(minimal, spec.extra)?;
-        let (quad, _) = choose_quadrature(self.robot, &family, weights, &vec![0.0; family.dim()])?;
+        let (quad, _) = quadrature_for(
+            &mut self.measure(minimal.sigma()),
+            &family,
+            weights,
+            &vec![0.0; family.dim()],
+        )?;
         let mut attempt = Attempt {
             minimal,
             family,
@@ -874,27 +994,19 @@ impl<'a> Optimizer<'a> {
                     let (status, warning) = (solved.status, solved.warning);
                     return self.finish(&mut problem, attempt, plan, x, round, (status, warning), usage);
                 }
-                Err((err, t)) if t.is_finite() => {
+                Err(rejected) if rejected.time.is_finite() => {
+                    let Rejected { error, time, exceeded } = *rejected;
                     // the limit peaks between constraint points: constrain that time too, and keep
                     // more of its bound free at every point
-                    let seen = match &err {
-                        XynrError::Plan(PlanError::LimitViolated {
-                            limit, quantity, value, ..
-                        }) => Some((*limit, quantity, *value)),
-                        XynrError::Plan(PlanError::RangeViolated { joint, value, .. }) => {
-                            Some((RANGE_LIMIT, joint, *value))
-                        }
-                        _ => None,
-                    };
-                    if let Some((limit, quantity, value)) = seen {
-                        for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
+                    if let Some((quantity, value)) = exceeded {
+                        for b in problem.bounds.iter_mut().filter(|b| b.quantity() == quantity) {
                             b.widen(value);
                         }
                     }
-                    problem.nodes.push(attempt.family.jets_at(t));
-                    last_violation = Some(err);
+                    problem.nodes.push(attempt.family.jets_at(time));
+                    last_violation = Some(error);
                 }
-                Err((err, _)) => return Err(err),
+                Err(rejected) => return Err(rejected.error),
             }
         }
         Err(PlanError::Infeasible {
@@ -913,7 +1025,7 @@ impl<'a> Optimizer<'a> {
         let (robot, base, limits) = (self.robot, self.base, self.limits);
         let family = &attempt.family;
         let nodes: Vec<NodeJets> = attempt.quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
-        let mut measure = Measure::new(robot, attempt.minimal.sigma());
+        let mut measure = self.measure(attempt.minimal.sigma());
         let mut bounds = bounds(limits, robot.n());
         if limits.zeta_margin.is_none() {
             bounds.extend(singularity_guard(&mut measure, &nodes, family.dim())?);
@@ -1053,7 +1165,12 @@ impl<'a> Optimizer<'a> {
         usage: Vec<Usage>,
     ) -> Result<Optimized> {
         let cost = problem.cost(&x)? * attempt.top;
-        let (_, quadrature_error) = choose_quadrature(self.robot, &attempt.family, attempt.weights, &x)?;
+        let (_, quadrature_error) = quadrature_for(
+            &mut self.measure(attempt.minimal.sigma()),
+            &attempt.family,
+            attempt.weights,
+            &x,
+        )?;
         let active = usage.iter().filter(|u| u.usage >= 0.999).cloned().collect();
         let minimal_cost = attempt.minimal_cost;
         Ok(Optimized {
@@ -1254,6 +1371,7 @@ fn limit_names(limits: &Limits) -> String {
         ("joint_speed", limits.joint_speed.is_some()),
         ("joint_accel", limits.joint_accel.is_some()),
         ("force", limits.force.is_some()),
+        ("torque", limits.torque.is_some()),
         ("zeta_margin", limits.zeta_margin.is_some()),
         ("robot.base.limits", limits.joint_range.is_some()),
     ] {
