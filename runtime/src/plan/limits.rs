@@ -527,9 +527,9 @@ fn at_time(e: XynrError, time: f64) -> XynrError {
 
 /// Refuses torque bounds the arm cannot meet even at rest: at a boundary state at rest (every
 /// rate and every derivative ζ_n^(1..2n−1) zero) the arm holds the robot still before the plan
-/// starts and after it ends, against the arm's own weight and the chain's (`ArmDynamics::
-/// static_torques`), so a bound below that load fails at every duration and no search is
-/// worth starting. `boundaries` are the extended states with the field that sets each
+/// starts and after it ends, against the arm's own weight and the chain's
+/// ([`ArmDynamics::static_torques`]), so a bound below that load fails at every duration and no
+/// search is worth starting. `boundaries` are the extended states with the field that sets each
 /// (`plan.start`, `plan.goal`); a moving boundary is left to the continuous check.
 pub fn check_static_torque(robot: &Robot, base: &Base, limits: &Limits, boundaries: &[(&str, &[f64])]) -> Result<()> {
     let Some(torque) = limits.torque else {
