@@ -254,7 +254,7 @@ fn signature(kind: FnKind, n: usize) -> (String, TokenStream) {
     let m = module_type(n);
     let state_guards = "# Errors\n\
          The first guard that fails, tested where its value is computed: links i, i+1 orthogonal\n\
-         ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),\n\
+         ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),\n\
          then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).\n\
          Nothing is written on error.";
     match kind {
@@ -266,7 +266,7 @@ fn signature(kind: FnKind, n: usize) -> (String, TokenStream) {
                  # Inputs\n\
                  - `p`: robot parameters.\n\
                  - `sigma[i]`: branch sign σ_(i+1) = ±1 of link i+1 (ζ_i = σ_i |A_i|).\n\
-                 - `cx[k]`, `cy[k]`: k-th time derivatives x_n^[k], y_n^[k] of CP_{n}, k = 0..={}.\n\n\
+                 - `cx[k]`, `cy[k]`: k-th time derivatives x_n^\\[k\\], y_n^\\[k\\] of CP_{n}, k = 0..={}.\n\n\
                  # Outputs\n\
                  - `out`: see [`FlatMapOut`], written only on success.\n\n\
                  # Errors\n\
@@ -285,7 +285,7 @@ fn signature(kind: FnKind, n: usize) -> (String, TokenStream) {
                  - `p`: robot parameters.\n\
                  - `state`: {STATE_DOC}\n\n\
                  # Outputs\n\
-                 - `cx[k]`, `cy[k]`: x_n^[k], y_n^[k], k = 0..={}.\n\n{state_guards}",
+                 - `cx[k]`, `cy[k]`: x_n^\\[k\\], y_n^\\[k\\], k = 0..={}.\n\n{state_guards}",
                 2 * n + 1,
                 2 * n + 1
             ),
@@ -303,7 +303,7 @@ fn signature(kind: FnKind, n: usize) -> (String, TokenStream) {
             format!(
                 "The inverse function g of Eq. (33): ¹ÿ0, the base acceleration across link 1.\n\n\
                  # Inputs\n- `p`: robot parameters.\n- `state`: {STATE_DOC}\n\
-                 - `u`: the new input (u_x, u_y) = CP_{n}^[{}].\n\n\
+                 - `u`: the new input (u_x, u_y) = CP_{n}^\\[{}\\].\n\n\
                  # Output\n- ¹ÿ0 (m/s²).\n\n{state_guards}",
                 2 * n + 2
             ),
@@ -313,7 +313,7 @@ fn signature(kind: FnKind, n: usize) -> (String, TokenStream) {
             format!(
                 "One fused step of the linearizing controller (Eq. 33): a = R(θ_1)·(f, g) and ζ̇.\n\n\
                  # Inputs\n- `p`: robot parameters.\n- `state`: {STATE_DOC}\n\
-                 - `u`: the new input (u_x, u_y) = CP_{n}^[{}].\n\n\
+                 - `u`: the new input (u_x, u_y) = CP_{n}^\\[{}\\].\n\n\
                  # Outputs\n- `out`: see [`ControllerOut`].\n\n{state_guards}",
                 2 * n + 2
             ),

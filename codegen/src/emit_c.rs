@@ -605,13 +605,13 @@ fn io_lens(kind: FnKind, n: usize) -> (Lens, Lens) {
 }
 
 /// Number of doubles a harness record of `kind` reads for n links: the parameters
-/// (l[n], lambda[n][n] row by row, g0), then the inputs in prototype order.
+/// (`l[n]`, `lambda[n][n]` row by row, `g0`), then the inputs in prototype order.
 pub fn record_len(kind: FnKind, n: usize) -> usize {
     n + n * n + 1 + io_lens(kind, n).0.iter().map(|x| x.1).sum::<usize>()
 }
 
 /// Number of doubles the harness prints after a 0 status for `kind`: the outputs in struct
-/// field order (track_step's cp as cp[0] then cp[1]).
+/// field order (track_step's `cp` as `cp[0]` then `cp[1]`).
 pub fn output_len(kind: FnKind, n: usize) -> usize {
     io_lens(kind, n).1.iter().map(|x| x.1).sum()
 }

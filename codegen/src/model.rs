@@ -111,8 +111,8 @@ impl FnKind {
         FnKind::TrackStep,
     ];
 
-    /// Whether the emitted function tests its own outputs for overflow (`Guard::Overflow`,
-    /// [`crate::overflow`]). The flat map does: it is the call a planner makes per sample, and
+    /// Whether the emitted function tests its own outputs for overflow (`Guard::Overflow`, the
+    /// crate's `overflow` module). The flat map does: it is the call a planner makes per sample, and
     /// the test on the values in registers is what lets the checked call run at the raw one's
     /// speed. The state-based functions leave it to their callers (the on-board tracker and
     /// `runtime`'s wrapper test what they read back).

@@ -256,7 +256,7 @@ pub struct ControllerOut<'a, M: Module> {
 pub struct TrackOut<'a, M: Module> {
     /// The actual CP_n derivatives 0..=2n+1 (the reverse map), x then y.
     pub cp: [&'a mut M::StateJet; 2],
-    /// The new input u[axis] = reference[axis][2n+2] + Σ_j gains[j]·(reference[axis][j] − cp[axis][j]).
+    /// The new input `u[axis] = reference[axis][2n+2] + Σ_j gains[j]·(reference[axis][j] − cp[axis][j])`.
     pub u: &'a mut [f64; 2],
     /// Base acceleration input a = (ẍ0, ÿ0 + g0), as [`ControllerOut::a`].
     pub a: &'a mut [f64; 2],

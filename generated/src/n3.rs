@@ -99,7 +99,7 @@ impl Module for N3 {
 /// # Inputs
 /// - `p`: robot parameters.
 /// - `sigma[i]`: branch sign σ_(i+1) = ±1 of link i+1 (ζ_i = σ_i |A_i|).
-/// - `cx[k]`, `cy[k]`: k-th time derivatives x_n^[k], y_n^[k] of CP_3, k = 0..=8.
+/// - `cx[k]`, `cy[k]`: k-th time derivatives x_n^\[k\], y_n^\[k\] of CP_3, k = 0..=8.
 ///
 /// # Outputs
 /// - `out`: see [`FlatMapOut`], written only on success.
@@ -855,11 +855,11 @@ pub fn flat_map(
 /// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
 ///
 /// # Outputs
-/// - `cx[k]`, `cy[k]`: x_n^[k], y_n^[k], k = 0..=7.
+/// - `cx[k]`, `cy[k]`: x_n^\[k\], y_n^\[k\], k = 0..=7.
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]
@@ -1357,7 +1357,7 @@ pub fn state_to_flat(
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]
@@ -1509,14 +1509,14 @@ pub fn f(p: &Params, state: &[f64; 16]) -> Result<f64, Guard> {
 /// # Inputs
 /// - `p`: robot parameters.
 /// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
-/// - `u`: the new input (u_x, u_y) = CP_3^[8].
+/// - `u`: the new input (u_x, u_y) = CP_3^\[8\].
 ///
 /// # Output
 /// - ¹ÿ0 (m/s²).
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]
@@ -2141,14 +2141,14 @@ pub fn g(p: &Params, state: &[f64; 16], u: &[f64; 2]) -> Result<f64, Guard> {
 /// # Inputs
 /// - `p`: robot parameters.
 /// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
-/// - `u`: the new input (u_x, u_y) = CP_3^[8].
+/// - `u`: the new input (u_x, u_y) = CP_3^\[8\].
 ///
 /// # Outputs
 /// - `out`: see [`ControllerOut`].
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]
@@ -2869,7 +2869,7 @@ pub fn controller(
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]

@@ -99,7 +99,7 @@ impl Module for N6 {
 /// # Inputs
 /// - `p`: robot parameters.
 /// - `sigma[i]`: branch sign σ_(i+1) = ±1 of link i+1 (ζ_i = σ_i |A_i|).
-/// - `cx[k]`, `cy[k]`: k-th time derivatives x_n^[k], y_n^[k] of CP_6, k = 0..=14.
+/// - `cx[k]`, `cy[k]`: k-th time derivatives x_n^\[k\], y_n^\[k\] of CP_6, k = 0..=14.
 ///
 /// # Outputs
 /// - `out`: see [`FlatMapOut`], written only on success.
@@ -3460,11 +3460,11 @@ pub fn flat_map(
 /// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
 ///
 /// # Outputs
-/// - `cx[k]`, `cy[k]`: x_n^[k], y_n^[k], k = 0..=13.
+/// - `cx[k]`, `cy[k]`: x_n^\[k\], y_n^\[k\], k = 0..=13.
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]
@@ -6274,7 +6274,7 @@ pub fn state_to_flat(
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]
@@ -6678,14 +6678,14 @@ pub fn f(p: &Params, state: &[f64; 28]) -> Result<f64, Guard> {
 /// # Inputs
 /// - `p`: robot parameters.
 /// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
-/// - `u`: the new input (u_x, u_y) = CP_6^[14].
+/// - `u`: the new input (u_x, u_y) = CP_6^\[14\].
 ///
 /// # Output
 /// - ¹ÿ0 (m/s²).
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]
@@ -10012,14 +10012,14 @@ pub fn g(p: &Params, state: &[f64; 28], u: &[f64; 2]) -> Result<f64, Guard> {
 /// # Inputs
 /// - `p`: robot parameters.
 /// - `state`: the extended state [x0, y0, θ_1..θ_n, ẋ0, ẏ0, θ̇_1..θ̇_n, ζ_n^(0)..ζ_n^(2n−1)].
-/// - `u`: the new input (u_x, u_y) = CP_6^[14].
+/// - `u`: the new input (u_x, u_y) = CP_6^\[14\].
 ///
 /// # Outputs
 /// - `out`: see [`ControllerOut`].
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]
@@ -13613,7 +13613,7 @@ pub fn controller(
 ///
 /// # Errors
 /// The first guard that fails, tested where its value is computed: links i, i+1 orthogonal
-/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`COS_EPS`], the pivot of the reverse map),
+/// ([`Guard::Orthogonal`], |cos(θ_i − θ_{i+1})| ≤ [`crate::COS_EPS`], the pivot of the reverse map),
 /// then ζ_n^(0) and ζ_1^(0)..ζ_{n−1}^(0) ([`Guard::Lrap`], |ζ_i^(0)| ≤ [`ZETA_EPS`], Eqs. 36–39).
 /// Nothing is written on error.
 #[inline(never)]

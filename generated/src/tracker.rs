@@ -240,7 +240,7 @@ fn all_finite(v: &[f64]) -> bool {
 }
 
 /// P_j ← Σ_i P_{j+i} h^i/i! + u h^(K−j)/(K−j)! in place, K = `jet.len()`: the chain
-/// CP^[K] = u advanced by one period h under the held u, exactly (its Taylor polynomial, by
+/// CP^\[K\] = u advanced by one period h under the held u, exactly (its Taylor polynomial, by
 /// Horner with `taylor[i]` = h/(i + 1); ascending j reads only entries not yet overwritten).
 /// Public so that `runtime`'s sampled-controller run takes the same step. Does nothing when
 /// `taylor` is shorter than `jet`.
@@ -258,7 +258,7 @@ pub fn advance_chain(jet: &mut [f64], u: f64, taylor: &[f64]) {
     }
 }
 
-/// The tracking law of Eqs. (41–42) on one axis: u = r^[K] + Σ_j w_j (r^[j] − J^[j]), K =
+/// The tracking law of Eqs. (41–42) on one axis: u = r^\[K\] + Σ_j w_j (r^\[j\] − J^\[j\]), K =
 /// `gains.len()`, from the reference jet `r` (K + 1 orders) and the actual jet `jet` (K). The
 /// same sum in the same order as the emitted `track_step`'s; public so that `runtime`'s
 /// sampled-controller run forms its predicted u the same way. NaN when a slice is too short.
