@@ -65,7 +65,11 @@ fn raise_as(e: &E, msg: String) -> PyErr {
     use runtime::{FileError as F, InputError as I, MapError as M, PlanError as P, SimError as S};
     match e {
         E::Input(
-            I::InvalidParameter { .. } | I::HingeViolated { .. } | I::WrongLength { .. } | I::NonFinite { .. },
+            I::InvalidParameter { .. }
+            | I::HingeViolated { .. }
+            | I::WrongLength { .. }
+            | I::Sweep { .. }
+            | I::NonFinite { .. },
         )
         | E::File(F::Scenario { .. }) => InputError::new_err(msg),
         E::Map(
@@ -84,17 +88,6 @@ fn raise_as(e: &E, msg: String) -> PyErr {
         ) => SimulationError::new_err(msg),
         E::Map(M::Overflow { .. } | M::NotPositiveDefinite { .. }) => NumericalError::new_err(msg),
         E::File(F::Io { .. } | F::Stream { .. }) => FileError::new_err(msg),
-    }
-}
-
-/// An `anyhow` error from `app::sweep`, the one library module that still returns anyhow: the
-/// class of the runtime error at its root when there is one, with the whole context chain as
-/// the message (each cause once).
-pub fn anyhow_to_py(e: anyhow::Error) -> PyErr {
-    let msg = runtime::chain_message(e.chain());
-    match e.chain().find_map(|c| c.downcast_ref::<E>()) {
-        Some(root) => raise_as(root, msg),
-        None => XynrError::new_err(msg),
     }
 }
 

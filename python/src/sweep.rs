@@ -2,7 +2,7 @@
 //! the one `xynr sweep` uses (`runtime::app::sweep`), so the Python table formats to the CLI's
 //! byte for byte. The executor, the columns and the DataFrame are in xynr/_sweep.py.
 
-use crate::errors::{anyhow_to_py, guard, input};
+use crate::errors::{guard, input, to_py as error};
 use crate::overrides;
 use crate::scenario::Scenario;
 use pyo3::prelude::*;
@@ -84,7 +84,7 @@ pub fn sweep_points(
         }
     }
     let options = sw::Options { robust, quick, seed };
-    let sweep = sw::Sweep::with_values(file, sc, table, list, options, max_points).map_err(anyhow_to_py)?;
+    let sweep = sw::Sweep::with_values(file, sc, table, list, options, max_points).map_err(error)?;
     let mut points = Vec::with_capacity(sweep.len());
     for i in 0..sweep.len() {
         let values = sweep
@@ -92,7 +92,7 @@ pub fn sweep_points(
             .into_iter()
             .map(|v| to_py(py, v))
             .collect::<PyResult<Vec<_>>>()?;
-        points.push((i, values, sweep.point_text(i).map_err(anyhow_to_py)?));
+        points.push((i, values, sweep.point_text(i).map_err(error)?));
     }
     let fields = sweep.vary.iter().map(|v| v.field.clone()).collect();
     Ok((file.to_string(), sweep.title(), sweep.header(), fields, points))

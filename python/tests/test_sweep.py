@@ -73,6 +73,21 @@ def test_bad_vary_is_refused_by_name(tmp_path):
             raise AssertionError(f"{vary} was accepted")
 
 
+def test_a_bad_grid_is_an_input_error_naming_the_argument(tmp_path):
+    # the library names its arguments (the CLI spells them as --vary and --max-points)
+    sc = xynr.Scenario.from_file(str(short_scenario(tmp_path)))
+    for vary, start in [
+        ({"plan.duration": "5:6:20"}, "max_points: the grid has 20 points, more than the 10 allowed"),
+        ({"plan.nope": "1:2:2"}, "plan.nope=1:2:2: plan.nope is not a field"),
+    ]:
+        try:
+            xynr.sweep(sc, vary, max_points=10)
+        except xynr.InputError as e:
+            assert str(e).startswith(start), (vary, str(e))
+        else:
+            raise AssertionError(f"{vary} was accepted")
+
+
 def test_replace_takes_the_sweeps_paths(tmp_path):
     # Scenario.replace and --vary share one path syntax, indices included
     sc = xynr.Scenario.from_file(str(short_scenario(tmp_path)))

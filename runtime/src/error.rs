@@ -67,6 +67,11 @@ pub enum InputError {
         got: usize,
     },
 
+    /// A sweep's grid is wrong (`app::sweep`): `arg` names the argument that sets it, so that
+    /// each front end can spell it its own way (`xynr sweep` as its flag, Python as its keyword).
+    #[error("{arg}: {message}")]
+    Sweep { arg: SweepArg, message: String },
+
     /// An input value is NaN or infinite.
     #[error("{what}[{index}] is not finite ({value}); every input must be a finite number")]
     NonFinite {
@@ -268,6 +273,30 @@ impl PartialEq for FileError {
             }
             _ => false,
         }
+    }
+}
+
+/// The argument of a sweep an [`InputError::Sweep`] is about.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepArg {
+    /// One varied field, as given (`FIELD=SPEC`, or the field alone).
+    Varied(String),
+    /// The varied fields as a whole (none given).
+    Vary,
+    /// The largest number of points the grid may have.
+    MaxPoints,
+    /// The robustness score of each point.
+    Robust,
+}
+
+impl std::fmt::Display for SweepArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SweepArg::Varied(v) => v,
+            SweepArg::Vary => "vary",
+            SweepArg::MaxPoints => "max_points",
+            SweepArg::Robust => "robust",
+        })
     }
 }
 

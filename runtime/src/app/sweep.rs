@@ -12,10 +12,41 @@ use crate::app::fields;
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::robust as rb;
 use crate::app::scenario::Scenario;
+use crate::error::{FileError, InputError, SweepArg, XynrError};
 use crate::maps::Impl;
 use crate::sim::simulate::perturb::{splitmix64, unit};
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail};
 use toml::{Table, Value};
+
+/// The library's result: the grid and the points return [`crate::Result`], whose sweep errors
+/// ([`InputError::Sweep`]) name the argument, for `xynr sweep` to spell as its flag.
+type Result<T> = crate::Result<T>;
+
+/// A sweep error about `arg`.
+fn refused(arg: SweepArg, message: impl Into<String>) -> XynrError {
+    InputError::Sweep {
+        arg,
+        message: message.into(),
+    }
+    .into()
+}
+
+/// A sweep error about the varied field `key` with its SPEC `spec`.
+fn varied(key: &str, spec: &str, message: impl std::fmt::Display) -> XynrError {
+    refused(SweepArg::Varied(format!("{key}={spec}")), message.to_string())
+}
+
+/// The varied scenario's table written back as TOML (it was read from TOML, so this fails only
+/// on a value TOML cannot hold).
+fn toml_text(file: &str, t: &Table) -> Result<String> {
+    toml::to_string(t).map_err(|e| {
+        FileError::Scenario {
+            file: file.to_string(),
+            message: format!("cannot write the varied scenario: {e}"),
+        }
+        .into()
+    })
+}
 
 /// Most points a sweep runs unless `--max-points` raises it: beyond this a SPEC is more
 /// likely a typo (`0:10:1000` for `0:10:10`) than a study.
@@ -150,16 +181,23 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 impl Sweep {
     /// The sweep of the scenario `source` (named `file` in messages) over `vary` (each
     /// `FIELD=SPEC`), refusing an unknown field, an empty SPEC or a grid above `max_points`,
-    /// each naming the flag.
+    /// each an [`InputError::Sweep`] naming the argument.
     pub fn new(file: &str, source: &str, vary: &[String], options: Options, max_points: usize) -> Result<Sweep> {
         let base = Scenario::parse(file, source)?;
         let mut parsed = Vec::new();
-        let table: Table = source.parse().with_context(|| format!("{file}: not a TOML table"))?;
+        let table: Table = source.parse().map_err(|e: toml::de::Error| FileError::Scenario {
+            file: file.to_string(),
+            message: format!("not a TOML table: {}", e.message().trim()),
+        })?;
         for arg in vary {
-            let (field, spec) = arg
-                .split_once('=')
-                .ok_or_else(|| anyhow!("--vary {arg}: write FIELD=SPEC, for example --vary plan.duration=6:10:5"))?;
-            let values = spec_values(spec).map_err(|e| anyhow!("--vary {arg}: SPEC {spec:?}: {e}"))?;
+            let (field, spec) = arg.split_once('=').ok_or_else(|| {
+                refused(
+                    SweepArg::Varied(arg.clone()),
+                    "write FIELD=SPEC, for example plan.duration=6:10:5",
+                )
+            })?;
+            let values =
+                spec_values(spec).map_err(|e| refused(SweepArg::Varied(arg.clone()), format!("SPEC {spec:?}: {e}")))?;
             parsed.push((field.trim().to_string(), spec.trim().to_string(), values));
         }
         Sweep::with_values(file, &base, table, parsed, options, max_points)
@@ -175,33 +213,51 @@ impl Sweep {
         max_points: usize,
     ) -> Result<Sweep> {
         if vary.is_empty() {
-            bail!("--vary: give at least one FIELD=SPEC, for example --vary plan.duration=6:10:5");
+            return Err(refused(
+                SweepArg::Vary,
+                "give at least one FIELD=SPEC, for example plan.duration=6:10:5",
+            ));
         }
         let mut out: Vec<Vary> = Vec::new();
         for (key, spec, values) in vary {
-            let field = fields::resolve(&table, &key).map_err(|e| anyhow!("--vary {key}={spec}: {e}"))?;
+            let field = fields::resolve(&table, &key).map_err(|e| varied(&key, &spec, e))?;
             if out.iter().any(|v| v.field == field) {
-                bail!("--vary {key}={spec}: {field} is already varied; give each field once");
+                return Err(varied(
+                    &key,
+                    &spec,
+                    format!("{field} is already varied; give each field once"),
+                ));
             }
             if values.is_empty() {
-                bail!("--vary {key}={spec}: SPEC gives no values");
+                return Err(varied(&key, &spec, "SPEC gives no values"));
             }
             // as the field's kind (2:4:3 for an integer field is 2, 3, 4), so the table shows
             // the values the points' scenarios hold
-            let old = fields::get(&table, &field).map_err(|e| anyhow!("--vary {key}={spec}: {e}"))?;
+            let old = fields::get(&table, &field).map_err(|e| varied(&key, &spec, e))?;
             let values = values.into_iter().map(|v| fields::adapt(v, old)).collect();
             out.push(Vary { field, spec, values });
         }
         let points = out.iter().try_fold(1usize, |p, v| p.checked_mul(v.values.len()));
         match points {
             Some(p) if p <= max_points => {}
-            _ => bail!(
-                "--vary: the grid has {} points, more than the {max_points} allowed; raise --max-points if that is meant",
-                points.map_or("too many".to_string(), |p| p.to_string())
-            ),
+            _ => {
+                return Err(refused(
+                    SweepArg::MaxPoints,
+                    format!(
+                        "the grid has {} points, more than the {max_points} allowed; raise the limit if that is meant",
+                        points.map_or("too many".to_string(), |p| p.to_string())
+                    ),
+                ))
+            }
         }
         if options.robust && !base.has_track {
-            bail!("--robust: {} has no [track] section, which the robustness score perturbs; add one or leave out --robust", base.name);
+            return Err(refused(
+                SweepArg::Robust,
+                format!(
+                    "{} has no [track] section, which the robustness score perturbs; add one or leave out the score",
+                    base.name
+                ),
+            ));
         }
         let sweep = Sweep {
             file: file.to_string(),
@@ -215,18 +271,13 @@ impl Sweep {
         // a value the scenario's validation refuses is the point's row
         for v in &sweep.vary {
             let mut t = sweep.table.clone();
-            fields::set(&mut t, &v.field, Some(v.values[0].clone()))
-                .map_err(|e| anyhow!("--vary {}={}: {e}", v.field, v.spec))?;
-            let text = toml::to_string(&t).context("cannot write the varied scenario")?;
+            fields::set(&mut t, &v.field, Some(v.values[0].clone())).map_err(|e| varied(&v.field, &v.spec, e))?;
+            let text = toml_text(file, &t)?;
             if let Err(e) = Scenario::parse(file, &text) {
                 let msg = e.to_string();
                 if msg.contains("unknown field") {
-                    bail!(
-                        "--vary {}={}: {} is not a field of the scenario format ({msg})",
-                        v.field,
-                        v.spec,
-                        v.field
-                    );
+                    let why = format!("{} is not a field of the scenario format ({msg})", v.field);
+                    return Err(varied(&v.field, &v.spec, why));
                 }
             }
         }
@@ -312,9 +363,10 @@ impl Sweep {
     pub fn point_text(&self, i: usize) -> Result<String> {
         let mut t = self.table.clone();
         for (f, v) in self.vary.iter().zip(self.point(i)) {
-            fields::set(&mut t, &f.field, Some(v.clone())).map_err(|e| anyhow!("--vary {}: {e}", f.field))?;
+            fields::set(&mut t, &f.field, Some(v.clone()))
+                .map_err(|e| refused(SweepArg::Varied(f.field.clone()), e.to_string()))?;
         }
-        toml::to_string(&t).context("cannot write the varied scenario")
+        toml_text(&self.file, &t)
     }
 
     /// Runs point `i`: never fails, a point that does not plan or run is a row with its error.
@@ -322,7 +374,7 @@ impl Sweep {
         let values = self.point(i).into_iter().map(value_text).collect();
         let result = match self.point_text(i) {
             Ok(text) => run_text(&self.file, &text, &self.options),
-            Err(e) => Outcome::failed(crate::chain_message(e.chain())),
+            Err(e) => Outcome::failed(chain(&e)),
         };
         Row {
             point: i,
@@ -361,9 +413,14 @@ pub fn run_text(file: &str, text: &str, options: &Options) -> Outcome {
     let run = || run_scenario(file, text, options, &mut o);
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)) {
         Ok(Ok(())) => o,
-        Ok(Err(e)) => Outcome::failed(crate::chain_message(e.chain())),
+        Ok(Err(e)) => Outcome::failed(chain(&e)),
         Err(_) => Outcome::failed("internal error (a panic) while running this point; please report it".into()),
     }
+}
+
+/// An error's message with its causes, each once ([`crate::chain_message`]).
+fn chain(e: &XynrError) -> String {
+    crate::chain_message(std::iter::successors(Some(e as &dyn std::error::Error), |e| e.source()))
 }
 
 /// The numeric outputs of a row, in the table's order.
@@ -487,7 +544,7 @@ fn cells(line: &str) -> Vec<String> {
 
 impl Table2 {
     /// Parses a table's text; `what` names it in errors.
-    pub fn parse(text: &str, what: &str) -> Result<Table2> {
+    pub fn parse(text: &str, what: &str) -> anyhow::Result<Table2> {
         let mut lines = text.lines();
         let mut comments = Vec::new();
         let header = loop {
@@ -509,12 +566,12 @@ impl Table2 {
                 }
                 Ok((c, l.to_string()))
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect::<anyhow::Result<Vec<_>>>()?;
         Ok(Table2 { comments, header, rows })
     }
 
     /// The point count and fingerprint of the title line.
-    fn title(&self, what: &str) -> Result<(usize, String)> {
+    fn title(&self, what: &str) -> anyhow::Result<(usize, String)> {
         let t = &self.comments[0];
         let parse = || -> Option<(usize, String)> {
             let rest = t.strip_prefix("# xynr sweep of ")?;
@@ -565,14 +622,14 @@ pub fn table_text(title: &str, shard: Option<(usize, usize)>, header: &str, line
 
 /// Joins the shards' tables (`(name, text)`) into the whole sweep's, refusing tables of
 /// different sweeps (by the fingerprint), a missing or repeated shard or point.
-pub fn merge(tables: &[(String, String)]) -> Result<String> {
+pub fn merge(tables: &[(String, String)]) -> anyhow::Result<String> {
     let Some((first_name, _)) = tables.first() else {
         bail!("merge: give the shards' directories");
     };
     let parsed = tables
         .iter()
         .map(|(what, text)| Table2::parse(text, what))
-        .collect::<Result<Vec<_>>>()?;
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let (points, fp) = parsed[0].title(first_name)?;
     let mut shards: Vec<Option<&str>> = Vec::new();
     let mut n_shards = None;

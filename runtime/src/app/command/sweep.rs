@@ -8,7 +8,8 @@ use crate::app::command::staged::{self, Staged, StagedDir};
 use crate::app::report;
 use crate::app::robust as rb;
 use crate::app::sweep::{self as sw, Options, Sweep, Table2};
-use anyhow::{bail, Context, Result};
+use crate::error::{InputError, SweepArg, XynrError};
+use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -71,6 +72,21 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
     }
 }
 
+/// A sweep error with the flag that set what it is about: the library names its arguments
+/// ([`SweepArg`]), the command line spells them as `--vary FIELD=SPEC`, `--max-points` and
+/// `--robust`. Any other error (the scenario's own) is passed on as it is.
+fn flagged(e: XynrError) -> anyhow::Error {
+    match e {
+        XynrError::Input(InputError::Sweep { arg, message }) => match arg {
+            SweepArg::Varied(v) => anyhow!("--vary {v}: {message}"),
+            SweepArg::Vary => anyhow!("--vary: {message}"),
+            SweepArg::MaxPoints => anyhow!("--max-points: {message}"),
+            SweepArg::Robust => anyhow!("--robust: {message}"),
+        },
+        e => e.into(),
+    }
+}
+
 /// The bar over a sweep's points, with the time left.
 fn bar(len: usize) -> ProgressBar {
     let pb = ProgressBar::new(len as u64);
@@ -91,7 +107,7 @@ pub fn main(args: Args) -> Result<()> {
         seed: args.seed,
     };
     let file = args.file.display().to_string();
-    let sweep = Sweep::new(&file, &sc.source, &args.vary, options, args.max_points)?;
+    let sweep = Sweep::new(&file, &sc.source, &args.vary, options, args.max_points).map_err(flagged)?;
     let (k, n) = shard.unwrap_or((1, 1));
     let points = sweep.shard(k, n);
     let threads = rb::worker_threads(args.threads, points.len())
