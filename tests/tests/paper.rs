@@ -52,6 +52,15 @@ fn tracking_runs_reproduce_or_converge() {
         let s = app::run(&resolve(&sc).unwrap(), Impl::Auto, &mut csv).unwrap();
         assert!(s.stopped.is_none(), "{file}: {:?}", s.stopped);
         assert_eq!(s.rows, 10001, "{file}: one row per step including t = 0 and t = T");
+        // every field is the shortest round-trip text `{:?}` gives its value (the row writer
+        // does not go through core::fmt, and must write the same bytes)
+        let text = String::from_utf8(csv).unwrap();
+        for line in text.lines().skip(1).filter(|l| !l.starts_with('#')) {
+            for field in line.split(',') {
+                let v: f64 = field.parse().unwrap();
+                assert_eq!(format!("{v:?}"), field, "{file}: {line}");
+            }
+        }
         assert_eq!(s.status(), "ok", "{file}: {:?}", s.hint());
         // keep or improve the numbers of RK4 at dt = 1 ms (the fixed-step integration that was the default before DOP853): max CP error
         // of the on-path runs, final error of the off-path ones

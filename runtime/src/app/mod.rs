@@ -13,6 +13,8 @@ pub mod bench;
 pub mod command;
 pub mod fields;
 #[cfg(feature = "cli")]
+pub(crate) mod float_text;
+#[cfg(feature = "cli")]
 pub mod native;
 #[cfg(feature = "cli")]
 pub mod paper;

@@ -3,6 +3,7 @@
 //! that stops early keeps every row computed before the stop and ends with a line saying where
 //! and why.
 
+use crate::app::float_text::push_f64;
 use crate::app::resolve::Resolved;
 use crate::error::{FileError, InputError, SimError};
 use crate::error::{Result, XynrError};
@@ -326,14 +327,17 @@ pub(crate) fn check_floor(resolved: &Resolved) -> Result<()> {
     Ok(())
 }
 
-/// Writes one row's values into `line` (cleared first), comma-separated, shortest round-trip form.
+/// Writes one row's values into `line` (cleared first), comma-separated, shortest round-trip
+/// form, ending in a newline: each value exactly as `{v:?}` writes it, without `core::fmt`
+/// ([`push_f64`]).
 fn csv_row(row: &Row, line: &mut String) {
-    use std::fmt::Write as _;
     line.clear();
     for v in COLUMNS.iter().flat_map(|c| (c.values)(row)) {
-        let _ = write!(line, "{v:?},");
+        push_f64(line, *v);
+        line.push(',');
     }
     line.pop();
+    line.push('\n');
 }
 
 /// Runs the resolved scenario, writing CSV rows to `csv`. Returns the summary; a simulation that
@@ -453,7 +457,7 @@ pub fn run(resolved: &Resolved, implementation: Impl, csv: &mut dyn Write) -> Re
             },
             &mut line,
         );
-        writeln!(csv, "{line}").map_err(io)?;
+        csv.write_all(line.as_bytes()).map_err(io)?;
         summary.rows += 1;
         Ok(())
     });

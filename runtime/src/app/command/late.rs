@@ -88,7 +88,8 @@ impl<W: Write> Drop for RowBar<W> {
 impl<W: Write> Write for RowBar<W> {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
         let n = self.inner.write(buf)?;
-        let rows = buf[..n].iter().filter(|&&b| b == b'\n').count() as u64;
+        // memchr's vectorised count: a row is about 700 bytes with one newline
+        let rows = memchr::memchr_iter(b'\n', &buf[..n]).count() as u64;
         if rows > 0 {
             self.rows += rows;
             // the clock is read every 64 rows: a row costs microseconds, a second is plenty
