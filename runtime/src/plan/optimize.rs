@@ -614,165 +614,397 @@ fn verify(
         })
 }
 
-/// Minimises `spec.cost` over the family of `minimal` (extra free coefficients per axis) under
-/// every bound of `limits`, and returns the optimised plan beside the minimal one. The result
-/// passes [`Plan::check_feasible`] and [`LimitCheck::check`]; when no member of the family meets
-/// the limits, or the solver cannot find one, it is an error.
-#[allow(clippy::too_many_arguments)]
-pub fn optimize(
-    robot: &Robot,
-    base: &Base,
-    maps: &mut Generic,
-    minimal: &Plan,
-    limits: &Limits,
-    spec: &OptimizeSpec,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<Optimized> {
-    optimize_from(robot, base, maps, minimal, limits, spec, None, progress)
+/// The optimiser: the robot and its base, the limits the plan must meet and what
+/// `[plan.optimize]` asks for, with the progress line its solves report to. [`Optimizer::optimize`]
+/// optimises a plan at its duration, [`Optimizer::shortest`] searches the shortest duration.
+pub struct Optimizer<'a> {
+    robot: &'a Robot,
+    base: &'a Base,
+    limits: &'a Limits,
+    spec: &'a OptimizeSpec,
+    progress: &'a mut dyn FnMut(&Progress),
 }
 
-#[allow(clippy::too_many_arguments)]
-fn optimize_from(
-    robot: &Robot,
-    base: &Base,
-    maps: &mut Generic,
-    minimal: &Plan,
-    limits: &Limits,
-    spec: &OptimizeSpec,
+/// What the time-optimal search found (the optimised plan at T* comes beside it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizedShortest {
+    /// T*: the smallest duration at which the optimiser met every limit (s).
+    pub duration: f64,
+    /// The largest duration below it where it met none, and why.
+    pub infeasible_below: f64,
+    pub reason_below: String,
+    /// Durations tried, and the whole search's time.
+    pub tried: usize,
+    pub time: Duration,
+}
+
+/// How one SLSQP solve ended.
+struct SolveOutcome {
+    /// SLSQP's status, e.g. "FtolReached".
+    status: String,
+    /// The last point, in the free coefficients c.
+    x: Vec<f64>,
+    /// Set when SLSQP stopped before its tolerance: what was reached.
+    warning: Option<String>,
+    /// Cost evaluations of this solve.
+    evaluations: usize,
+}
+
+/// One optimisation at one duration: the family of the minimal plan, the cost rule, and what
+/// its solves did so far.
+struct Attempt<'m> {
+    minimal: &'m Plan,
+    family: Family,
+    /// The chosen cost rule ([`choose_quadrature`]).
+    quad: Quadrature,
+    /// The cost's weights over the largest one, and the largest ([`CostWeights::normalised`]).
+    weights: CostWeights,
+    top: f64,
+    /// The duration the shortest search is trying, for the progress line and the errors.
     duration: Option<f64>,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<Optimized> {
-    let start = Instant::now();
-    if spec.extra == 0 || spec.extra > MAX_EXTRA {
-        return Err(InputError::InvalidParameter {
-            field: "plan.optimize.extra".into(),
-            message: format!("must be an integer from 1 to {MAX_EXTRA}, got {}", spec.extra),
+    start: Instant,
+    minimal_cost: f64,
+    evaluations: usize,
+}
+
+impl Attempt<'_> {
+    /// The duration the errors name: the one tried, else the minimal plan's.
+    fn duration(&self) -> f64 {
+        self.duration.unwrap_or(self.minimal.duration())
+    }
+}
+
+/// What SLSQP's callbacks share during one solve: the problem, the cached evaluation (SLSQP asks
+/// for the cost and each constraint at the same point in turn), the counts and the progress line.
+struct SolveState<'s> {
+    problem: &'s mut Problem,
+    progress: &'s mut dyn FnMut(&Progress),
+    /// The change of variables c = T z.
+    t: &'s DMatrix<f64>,
+    cache: Eval,
+    /// Evaluations of the attempt before this solve, and of this solve.
+    done: usize,
+    evaluations: usize,
+    /// The last two costs evaluated, for the tolerance a stopped solve reached.
+    last: [f64; 2],
+    duration: Option<f64>,
+    start: Instant,
+}
+
+impl SolveState<'_> {
+    /// Evaluates everything at z (SLSQP's variables) unless the cache holds it, with the
+    /// gradients in z (Tᵀ times those in c), and reports progress.
+    fn at(&mut self, z: &[f64]) {
+        if self.cache.x.as_slice() == z {
+            return;
         }
-        .into());
+        let t = self.t;
+        let to_z = |g: &mut Vec<f64>| *g = (t.tr_mul(&DVector::from_column_slice(g))).as_slice().to_vec();
+        self.cache = self.problem.eval(&to_c(t, z));
+        self.cache.x = z.to_vec();
+        to_z(&mut self.cache.grad);
+        self.cache.cons_grad.iter_mut().for_each(to_z);
+        self.evaluations += 1;
+        if self.cache.ok {
+            self.last = [self.last[1], self.cache.cost];
+        }
+        (self.progress)(&Progress {
+            evaluations: self.done + self.evaluations,
+            ratio: self.cache.cost,
+            elapsed: self.start.elapsed(),
+            duration: self.duration,
+        });
     }
-    let n = robot.n();
-    if limits.zeta_margin.is_none() {
-        // the default singularity guard is a fraction of the minimal plan's smallest |ζ_i^(0)|:
-        // where the minimal plan reaches a singularity there is no guard, and no solve can help
-        minimal
-            .check_feasible(maps)
-            .map_err(|e| hopeless(minimal.duration(), e))?;
+
+    /// "; its last two evaluations changed the cost by … relative", when they are finite.
+    fn reached(&self) -> String {
+        let [a, b] = self.last;
+        if ((a - b) / b).is_finite() {
+            format!(
+                "; its last two evaluations changed the cost by {:.1e} relative",
+                ((a - b) / b).abs()
+            )
+        } else {
+            String::new()
+        }
     }
-    // the solve works with the weights over the largest one (the optimum depends only on their
-    // ratios), so that no weight near the float limit overflows a cost, a gradient or SLSQP's
-    // quasi-Newton update; the costs reported are scaled back and must be finite
-    let (weights, top) = spec.cost.normalised();
-    let family = Family::new(minimal, spec.extra)?;
-    let (quad, _) = choose_quadrature(robot, &family, weights, &vec![0.0; family.dim()])?;
-    let mut nodes: Vec<NodeJets> = quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
-    let mut measure = Measure::new(robot, minimal.sigma());
-    let mut bounds = bounds(limits, n);
-    if limits.zeta_margin.is_none() {
-        // the singularity guard: a fraction of the minimal plan's smallest |ζ_i^(0)|
-        let mut zmin = vec![f64::INFINITY; n];
-        let mut zeta = vec![0.0; n];
-        let zero = vec![0.0; family.dim()];
-        for node in &nodes {
-            measure.real(node, &zero, &mut zeta)?;
-            for (m, z) in zmin.iter_mut().zip(&zeta) {
-                *m = m.min(z.abs());
+}
+
+/// c = T z.
+fn to_c(t: &DMatrix<f64>, z: &[f64]) -> Vec<f64> {
+    (t * DVector::from_column_slice(z)).as_slice().to_vec()
+}
+
+impl<'a> Optimizer<'a> {
+    /// The optimiser of `spec.cost` for `robot` on `base` under `limits`, reporting to `progress`.
+    pub fn new(
+        robot: &'a Robot,
+        base: &'a Base,
+        limits: &'a Limits,
+        spec: &'a OptimizeSpec,
+        progress: &'a mut dyn FnMut(&Progress),
+    ) -> Self {
+        Optimizer {
+            robot,
+            base,
+            limits,
+            spec,
+            progress,
+        }
+    }
+
+    /// Minimises `spec.cost` over the family of `minimal` (extra free coefficients per axis)
+    /// under every bound of `limits`, and returns the optimised plan beside the minimal one. The
+    /// result passes [`Plan::check_feasible`] and [`LimitCheck::check`]; when no member of the
+    /// family meets the limits, or the solver cannot find one, it is an error.
+    pub fn optimize(&mut self, maps: &mut Generic, minimal: &Plan) -> Result<Optimized> {
+        self.optimize_at(maps, minimal, None)
+    }
+
+    /// The smallest duration at which some free coefficients meet every limit, and the optimised
+    /// plan there: scans down from `search_from` (the minimal plan's T*, feasible with no free
+    /// terms, or max_duration when no minimal plan meets the limits; the optimiser must meet them
+    /// there) by factors 0.9 until the optimiser fails, then bisects to 1e-3 relative, keeping a
+    /// feasible–infeasible bracket. The plans run from `start` to `goal` through `vias`.
+    pub fn shortest(
+        &mut self,
+        maps: &mut Generic,
+        start: &[f64],
+        goal: &[f64],
+        vias: &[Via],
+        search_from: f64,
+    ) -> Result<(Optimized, OptimizedShortest)> {
+        let t0 = Instant::now();
+        let mut tried = 0usize;
+        let mut attempt = |this: &mut Self, maps: &mut Generic, t: f64| -> Result<Optimized> {
+            tried += 1;
+            let minimal = Plan::with_vias(maps, start, goal, t, vias)?;
+            this.optimize_at(maps, &minimal, Some(t))
+        };
+        let mut hi = search_from;
+        let mut best = attempt(self, maps, hi)?;
+        let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
+        let (mut lo, mut reason) = loop {
+            let t = hi * 0.9;
+            if t <= last_via * (1.0 + 1e-6) || t < 1e-3 * search_from {
+                return Err(InputError::InvalidParameter {
+                    field: "plan.limits".into(),
+                    message: format!(
+                        "the optimiser meets every limit down to T = {hi:.4e} s; the bounds do not bind the optimised plans, so tighten them or give a fixed duration"
+                    ),
+                }.into());
+            }
+            match attempt(self, maps, t) {
+                Ok(o) => {
+                    hi = t;
+                    best = o;
+                }
+                Err(e) => break (t, e.to_string()),
+            }
+        };
+        while hi - lo > 1e-3 * hi {
+            let mid = 0.5 * (lo + hi);
+            match attempt(self, maps, mid) {
+                Ok(o) => {
+                    hi = mid;
+                    best = o;
+                }
+                Err(e) => {
+                    lo = mid;
+                    reason = e.to_string();
+                }
             }
         }
-        bounds.extend(
-            zmin.iter()
-                .enumerate()
-                .map(|(i, z)| Bound::new(Kind::Zeta(i), DEFAULT_ZETA_FRACTION * z)),
-        );
+        let search = OptimizedShortest {
+            duration: hi,
+            infeasible_below: lo,
+            reason_below: reason,
+            tried,
+            time: t0.elapsed(),
+        };
+        Ok((best, search))
     }
-    let mut check = LimitCheck::new(robot, base, limits)?;
-    let mut problem = Problem {
-        weights,
-        quad_weights: quad.weights.clone(),
-        nodes: Vec::new(),
-        bounds,
-        measure,
-        base: Some(*base),
-        scale: 1.0,
-    };
-    problem.nodes = std::mem::take(&mut nodes);
-    let zero = vec![0.0; family.dim()];
-    let unit_cost = problem.cost(&zero)?;
-    let minimal_cost = unit_cost * top;
-    if !minimal_cost.is_finite() {
-        return Err(InputError::InvalidParameter {
-            field: "plan.optimize.cost".into(),
-            message: format!(
-                "the minimal plan's cost {} overflows a double ({unit_cost:.3e} times the largest weight {top:e}); lower the weights: only their ratios matter to the optimum",
-                spec.cost.describe()
-            ),
+
+    /// [`Optimizer::optimize`]; `duration` is the one the shortest search tries (for the
+    /// progress line and the errors). Refinement rounds add the times where the continuous check
+    /// found a limit exceeded between constraint points, up to eight rounds.
+    fn optimize_at(&mut self, maps: &mut Generic, minimal: &Plan, duration: Option<f64>) -> Result<Optimized> {
+        let start = Instant::now();
+        let spec = self.spec;
+        if spec.extra == 0 || spec.extra > MAX_EXTRA {
+            return Err(InputError::InvalidParameter {
+                field: "plan.optimize.extra".into(),
+                message: format!("must be an integer from 1 to {MAX_EXTRA}, got {}", spec.extra),
+            }
+            .into());
         }
-        .into());
+        if self.limits.zeta_margin.is_none() {
+            // the default singularity guard is a fraction of the minimal plan's smallest |ζ_i^(0)|:
+            // where the minimal plan reaches a singularity there is no guard, and no solve can help
+            minimal
+                .check_feasible(maps)
+                .map_err(|e| hopeless(minimal.duration(), e))?;
+        }
+        // the solve works with the weights over the largest one (the optimum depends only on their
+        // ratios), so that no weight near the float limit overflows a cost, a gradient or SLSQP's
+        // quasi-Newton update; the costs reported are scaled back and must be finite
+        let (weights, top) = spec.cost.normalised();
+        let family = Family::new(minimal, spec.extra)?;
+        let (quad, _) = choose_quadrature(self.robot, &family, weights, &vec![0.0; family.dim()])?;
+        let mut attempt = Attempt {
+            minimal,
+            family,
+            quad,
+            weights,
+            top,
+            duration,
+            start,
+            minimal_cost: 0.0,
+            evaluations: 0,
+        };
+        let (problem, mut check) = self.problem(&mut attempt)?;
+        let (mut problem, mut x) = self.warm_start(problem, &mut attempt)?;
+        let mut last_violation: Option<XynrError> = None;
+        for round in 1..=8 {
+            let solved = self.round(&mut problem, &mut attempt, &x, round)?;
+            x = solved.x;
+            let plan = attempt.family.plan(&x)?;
+            match verify(&plan, maps, &mut check) {
+                Ok(usage) => {
+                    let (status, warning) = (solved.status, solved.warning);
+                    return self.finish(&mut problem, attempt, plan, x, round, (status, warning), usage);
+                }
+                Err((err, t)) if t.is_finite() => {
+                    // the limit peaks between constraint points: constrain that time too, and keep
+                    // more of its bound free at every point
+                    let seen = match &err {
+                        XynrError::Plan(PlanError::LimitViolated {
+                            limit, quantity, value, ..
+                        }) => Some((*limit, quantity, *value)),
+                        XynrError::Plan(PlanError::RangeViolated { joint, value, .. }) => {
+                            Some((RANGE_LIMIT, joint, *value))
+                        }
+                        _ => None,
+                    };
+                    if let Some((limit, quantity, value)) = seen {
+                        for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
+                            b.widen(value);
+                        }
+                    }
+                    problem.nodes.push(attempt.family.jets_at(t));
+                    last_violation = Some(err);
+                }
+                Err((err, _)) => return Err(err),
+            }
+        }
+        Err(PlanError::Infeasible {
+            field: "plan.optimize".into(),
+            message: format!(
+                "the optimised plan still violates a limit between constraint points after 8 rounds ({}); relax [plan.limits] or lower extra",
+                last_violation.map(|e| e.to_string()).unwrap_or_default()
+            ),
+        }.into())
     }
-    problem.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
-    let mut x = zero.clone();
-    let mut evaluations = 0usize;
-    let coarse = Quadrature::default_for(minimal.duration());
-    if coarse.nodes.len() < quad.nodes.len() {
-        // the chosen rule is finer than the default: most of the way on the default rule (a
-        // quarter of the nodes or fewer), then on to the chosen one from there
+
+    /// The discretised problem at the chosen rule's nodes, with the cost scaled by the minimal
+    /// plan's (stored in `attempt`), and the continuous limit check a candidate must pass. The
+    /// minimal plan's cost under the given weights must be finite.
+    fn problem(&self, attempt: &mut Attempt) -> Result<(Problem, LimitCheck<'a>)> {
+        let (robot, base, limits) = (self.robot, self.base, self.limits);
+        let family = &attempt.family;
+        let nodes: Vec<NodeJets> = attempt.quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
+        let mut measure = Measure::new(robot, attempt.minimal.sigma());
+        let mut bounds = bounds(limits, robot.n());
+        if limits.zeta_margin.is_none() {
+            bounds.extend(singularity_guard(&mut measure, &nodes, family.dim())?);
+        }
+        let check = LimitCheck::new(robot, base, limits)?;
+        let mut problem = Problem {
+            weights: attempt.weights,
+            quad_weights: attempt.quad.weights.clone(),
+            nodes,
+            bounds,
+            measure,
+            base: Some(*base),
+            scale: 1.0,
+        };
+        let unit_cost = problem.cost(&vec![0.0; family.dim()])?;
+        let minimal_cost = unit_cost * attempt.top;
+        if !minimal_cost.is_finite() {
+            return Err(InputError::InvalidParameter {
+                field: "plan.optimize.cost".into(),
+                message: format!(
+                    "the minimal plan's cost {} overflows a double ({unit_cost:.3e} times the largest weight {:e}); lower the weights: only their ratios matter to the optimum",
+                    self.spec.cost.describe(),
+                    attempt.top
+                ),
+            }
+            .into());
+        }
+        problem.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
+        attempt.minimal_cost = minimal_cost;
+        Ok((problem, check))
+    }
+
+    /// The starting point of the refinement rounds: when the chosen rule is finer than the
+    /// default (a quarter of the nodes or fewer), most of the way on the default rule, kept
+    /// when it meets the sampled constraints; else the minimal plan (c = 0). Returns the
+    /// problem to go on with (the default rule's solve leaves its bounds and measure to it).
+    fn warm_start(&mut self, mut problem: Problem, attempt: &mut Attempt) -> Result<(Problem, Vec<f64>)> {
+        let zero = vec![0.0; attempt.family.dim()];
+        let coarse = Quadrature::default_for(attempt.minimal.duration());
+        if coarse.nodes.len() >= attempt.quad.nodes.len() {
+            return Ok((problem, zero));
+        }
         let mut first = Problem {
             quad_weights: coarse.weights.clone(),
-            nodes: coarse.nodes.iter().map(|&t| family.jets_at(t)).collect(),
+            nodes: coarse.nodes.iter().map(|&t| attempt.family.jets_at(t)).collect(),
             bounds: problem.bounds.clone(),
             measure: problem.measure.clone(),
             ..problem
         };
         let t = preconditioner(&mut first, &zero)?;
-        let (_, xs, _, evals) = solve(
-            &mut first,
-            &t,
-            &zero,
-            spec,
-            (0, spec.max_evals),
-            duration,
-            start,
-            progress,
-        );
-        evaluations += evals;
-        let e = first.eval(&xs);
-        if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
-            x = xs;
-        }
-        problem = Problem {
+        let solved = self.solve(&mut first, &t, &zero, attempt, (0, self.spec.max_evals));
+        attempt.evaluations += solved.evaluations;
+        let e = first.eval(&solved.x);
+        let x = if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
+            solved.x
+        } else {
+            zero
+        };
+        let problem = Problem {
             nodes: std::mem::take(&mut problem.nodes),
             quad_weights: std::mem::take(&mut problem.quad_weights),
             ..first
         };
+        Ok((problem, x))
     }
-    let mut rounds = 0usize;
-    let mut last_violation: Option<XynrError> = None;
-    while rounds < 8 {
-        let left = spec.max_evals.saturating_sub(evaluations);
-        rounds += 1;
-        let (status, xs, warn, evals) = if left == 0 {
+
+    /// Refinement round number `round`: precondition at `x` and solve with what is left of the
+    /// evaluation budget (which covers every round), and refuse a result that breaks the sampled
+    /// constraints: the family has no member meeting the limits there, or the budget ran out
+    /// before the solve found one.
+    fn round(&mut self, problem: &mut Problem, attempt: &mut Attempt, x: &[f64], round: usize) -> Result<SolveOutcome> {
+        let spec = self.spec;
+        let left = spec.max_evals.saturating_sub(attempt.evaluations);
+        let solved = if left == 0 {
             // the budget is spent: the last point is kept if it meets every limit, else the
             // budget is what stopped the optimisation (below)
-            let warn = format!(
-                "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
-                spec.max_evals, spec.ftol
-            );
-            ("MaxEvalReached".to_string(), x.clone(), Some(warn), 0)
+            SolveOutcome {
+                status: "MaxEvalReached".to_string(),
+                x: x.to_vec(),
+                warning: Some(format!(
+                    "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
+                    spec.max_evals, spec.ftol
+                )),
+                evaluations: 0,
+            }
         } else {
-            let precondition = preconditioner(&mut problem, &x)?;
-            solve(
-                &mut problem,
-                &precondition,
-                &x,
-                spec,
-                (evaluations, left),
-                duration,
-                start,
-                progress,
-            )
+            let precondition = preconditioner(problem, x)?;
+            self.solve(problem, &precondition, x, attempt, (attempt.evaluations, left))
         };
-        evaluations += evals;
-        x = xs;
-        let e = problem.eval(&x);
+        attempt.evaluations += solved.evaluations;
+        let e = problem.eval(&solved.x);
         let (k, worst) = e
             .cons
             .iter()
@@ -784,8 +1016,8 @@ fn optimize_from(
             let failing = problem
                 .bounds
                 .get(k % nb)
-                .map(|b| (b.kind.field(limits), problem.nodes[k / nb].t));
-            if status == "MaxEvalReached" {
+                .map(|b| (b.kind.field(self.limits), problem.nodes[k / nb].t));
+            if solved.status == "MaxEvalReached" {
                 // the budget stopped the solve, not the limits: the family may still meet them
                 let why = failing
                     .filter(|_| e.ok)
@@ -793,75 +1025,161 @@ fn optimize_from(
                     .unwrap_or_else(|| "on a singular member of the family".into());
                 return Err(budget_spent(
                     spec,
-                    rounds,
+                    round,
                     &format!("before it found a plan meeting every limit ({why})"),
                 ));
             }
             return Err(infeasible(
-                limits,
-                &status,
+                self.limits,
+                &solved.status,
                 worst,
-                duration.unwrap_or(minimal.duration()),
+                attempt.duration(),
                 failing.filter(|_| e.ok),
             ));
         }
-        let plan = family.plan(&x)?;
-        match verify(&plan, maps, &mut check) {
-            Ok(usage) => {
-                let cost = problem.cost(&x)? * top;
-                let (_, quadrature_error) = choose_quadrature(robot, &family, weights, &x)?;
-                let active = usage.iter().filter(|u| u.usage >= 0.999).cloned().collect();
-                return Ok(Optimized {
-                    minimal: minimal.clone(),
-                    plan,
-                    coefficients: x,
-                    stats: SolveStats {
-                        minimal_cost,
-                        cost,
-                        ratio: cost / minimal_cost,
-                        evaluations,
-                        rounds,
-                        time: start.elapsed(),
-                        constraint_points: problem.nodes.len(),
-                        quadrature_points: quad.nodes.len(),
-                        quadrature_error,
-                        status,
-                        warning: warn,
-                        active,
-                        usage,
-                    },
-                });
-            }
-            Err((err, t)) if t.is_finite() => {
-                // the limit peaks between constraint points: constrain that time too, and keep
-                // more of its bound free at every point
-                let seen = match &err {
-                    XynrError::Plan(PlanError::LimitViolated {
-                        limit, quantity, value, ..
-                    }) => Some((*limit, quantity, *value)),
-                    XynrError::Plan(PlanError::RangeViolated { joint, value, .. }) => {
-                        Some((RANGE_LIMIT, joint, *value))
-                    }
-                    _ => None,
-                };
-                if let Some((limit, quantity, value)) = seen {
-                    for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
-                        b.widen(value);
-                    }
+        Ok(solved)
+    }
+
+    /// The optimised plan that passed the continuous check, with the statistics of its solve.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        problem: &mut Problem,
+        attempt: Attempt,
+        plan: Plan,
+        x: Vec<f64>,
+        rounds: usize,
+        (status, warning): (String, Option<String>),
+        usage: Vec<Usage>,
+    ) -> Result<Optimized> {
+        let cost = problem.cost(&x)? * attempt.top;
+        let (_, quadrature_error) = choose_quadrature(self.robot, &attempt.family, attempt.weights, &x)?;
+        let active = usage.iter().filter(|u| u.usage >= 0.999).cloned().collect();
+        let minimal_cost = attempt.minimal_cost;
+        Ok(Optimized {
+            minimal: attempt.minimal.clone(),
+            plan,
+            coefficients: x,
+            stats: SolveStats {
+                minimal_cost,
+                cost,
+                ratio: cost / minimal_cost,
+                evaluations: attempt.evaluations,
+                rounds,
+                time: attempt.start.elapsed(),
+                constraint_points: problem.nodes.len(),
+                quadrature_points: attempt.quad.nodes.len(),
+                quadrature_error,
+                status,
+                warning,
+                active,
+                usage,
+            },
+        })
+    }
+
+    /// One SLSQP solve from `x0`, in the variables z of c = T z (`t`), of at most `budget`
+    /// evaluations after the `done` ones of the attempt so far (for the progress line); the
+    /// outcome's x is back in c.
+    fn solve(
+        &mut self,
+        problem: &mut Problem,
+        t: &DMatrix<f64>,
+        x0: &[f64],
+        attempt: &Attempt,
+        (done, budget): (usize, usize),
+    ) -> SolveOutcome {
+        let spec = self.spec;
+        let (dim, m) = (x0.len(), problem.m());
+        let state = RefCell::new(SolveState {
+            problem,
+            progress: &mut *self.progress,
+            t,
+            cache: Eval::default(),
+            done,
+            evaluations: 0,
+            last: [f64::NAN; 2],
+            duration: attempt.duration,
+            start: attempt.start,
+        });
+        let objective = |z: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
+            let s = &mut *state.borrow_mut();
+            s.at(z);
+            // a singular member: a large cost sends the line search back
+            reply(s.cache.ok, s.cache.cost, &s.cache.grad, g, 1e30)
+        };
+        let cons: Vec<_> = (0..m)
+            .map(|k| {
+                let state = &state;
+                move |z: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
+                    let s = &mut *state.borrow_mut();
+                    s.at(z);
+                    // a singular member: a violated constraint
+                    reply(s.cache.ok, s.cache.cons[k], &s.cache.cons_grad[k], g, 1.0)
                 }
-                problem.nodes.push(family.jets_at(t));
-                last_violation = Some(err);
+            })
+            .collect();
+        let bounds = vec![(-1e4, 1e4); dim];
+        let tol = slsqp::StopTols {
+            ftol_rel: spec.ftol,
+            ..Default::default()
+        };
+        let z0 = match t.clone().try_inverse() {
+            Some(inv) => (inv * DVector::from_column_slice(x0)).as_slice().to_vec(),
+            None => x0.to_vec(),
+        };
+        let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), budget.max(1), Some(tol));
+        drop(cons);
+        let state = state.into_inner();
+        let reached = state.reached();
+        let (status, x, warning) = match out {
+            Ok((status, x, _)) => {
+                let s = format!("{status:?}");
+                let warn = matches!(status, slsqp::SuccessStatus::MaxEvalReached | slsqp::SuccessStatus::MaxTimeReached)
+                    .then(|| {
+                        format!(
+                            "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
+                            spec.max_evals, spec.ftol
+                        )
+                    });
+                (s, x, warn)
             }
-            Err((err, _)) => return Err(err),
+            Err((status, x, _)) => {
+                let s = format!("{status:?}");
+                let warn = Some(format!(
+                    "SLSQP ended with {s} before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal",
+                    spec.ftol
+                ));
+                (s, x, warn)
+            }
+        };
+        SolveOutcome {
+            status,
+            x: to_c(t, &x),
+            warning,
+            evaluations: state.evaluations,
         }
     }
-    Err(InputError::InvalidParameter {
-        field: "plan.optimize".into(),
-        message: format!(
-            "the optimised plan still violates a limit between constraint points after {rounds} rounds ({}); relax [plan.limits] or lower extra",
-            last_violation.map(|e| e.to_string()).unwrap_or_default()
-        ),
-    }.into())
+}
+
+/// Without `zeta_margin`, the bounds that keep every |ζ_i^(0)| above [`DEFAULT_ZETA_FRACTION`]
+/// of the minimal plan's smallest at `nodes` (the minimal plan is c = 0 of `dim` coefficients).
+fn singularity_guard(measure: &mut Measure, nodes: &[NodeJets], dim: usize) -> Result<Vec<Bound>> {
+    let n = measure.n();
+    let mut zmin = vec![f64::INFINITY; n];
+    let mut zeta = vec![0.0; n];
+    let zero = vec![0.0; dim];
+    for node in nodes {
+        measure.real(node, &zero, &mut zeta)?;
+        for (m, z) in zmin.iter_mut().zip(&zeta) {
+            *m = m.min(z.abs());
+        }
+    }
+    Ok(zmin
+        .iter()
+        .enumerate()
+        .map(|(i, z)| Bound::new(Kind::Zeta(i), DEFAULT_ZETA_FRACTION * z))
+        .collect())
 }
 
 /// The error of a duration at which the minimal plan is singular and no zeta_margin is set.
@@ -887,8 +1205,6 @@ fn budget_spent(spec: &OptimizeSpec, rounds: usize, when: &str) -> XynrError {
     .into()
 }
 
-/// The error of a solve that ends outside the limits; `failing` is the limit of the worst
-/// constraint and its time (none when the solver ended on a singular member of the family).
 /// What the optimiser gets for one function at a point: its value (gradient into `g` if asked),
 /// or, when the cached member was singular, `fallback` with a zero gradient.
 fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f64) -> f64 {
@@ -904,6 +1220,8 @@ fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f6
     }
 }
 
+/// The error of a solve that ends outside the limits; `failing` is the limit of the worst
+/// constraint and its time (none when the solver ended on a singular member of the family).
 fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing: Option<(String, f64)>) -> XynrError {
     let (field, which) = match failing {
         Some((f, t)) => (
@@ -919,7 +1237,7 @@ fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing:
             "the solver ended on a singular member of the family".to_string(),
         ),
     };
-    InputError::InvalidParameter {
+    PlanError::Infeasible {
         field,
         message: format!(
             "no plan of the optimiser's family over {duration} s meets every limit ({limits_list}): {which}; SLSQP ended with {status}; relax the limits, give a longer duration, or raise plan.optimize.extra",
@@ -963,193 +1281,4 @@ fn preconditioner(problem: &mut Problem, c0: &[f64]) -> Result<DMatrix<f64>> {
         .and_then(|ch| ch.l().transpose().try_inverse())
         .filter(|t| t.iter().all(|v| v.is_finite()))
         .unwrap_or_else(|| DMatrix::identity(dim, dim)))
-}
-
-/// One SLSQP solve from `x0`, in the variables z of c = T z (`t`): (status, x, warning,
-/// evaluations), x back in c.
-#[allow(clippy::too_many_arguments)]
-fn solve(
-    problem: &mut Problem,
-    t: &DMatrix<f64>,
-    x0: &[f64],
-    spec: &OptimizeSpec,
-    (done, budget): (usize, usize),
-    duration: Option<f64>,
-    start: Instant,
-    progress: &mut dyn FnMut(&Progress),
-) -> (String, Vec<f64>, Option<String>, usize) {
-    let dim = x0.len();
-    let m = problem.m();
-    let cache: RefCell<Eval> = RefCell::new(Eval::default());
-    let evals = RefCell::new(0usize);
-    // the last two costs evaluated, for the tolerance a stopped solve reached
-    let last = RefCell::new([f64::NAN; 2]);
-    let prob = RefCell::new(problem);
-    let progress = RefCell::new(progress);
-    let to_c = |z: &[f64]| (t * DVector::from_column_slice(z)).as_slice().to_vec();
-    // gradients in z: Tᵀ times those in c
-    let to_z = |g: &mut Vec<f64>| *g = (t.tr_mul(&DVector::from_column_slice(g))).as_slice().to_vec();
-    let get = |x: &[f64]| {
-        let mut c = cache.borrow_mut();
-        if c.x.as_slice() != x {
-            *c = prob.borrow_mut().eval(&to_c(x));
-            c.x = x.to_vec();
-            to_z(&mut c.grad);
-            c.cons_grad.iter_mut().for_each(to_z);
-            *evals.borrow_mut() += 1;
-            if c.ok {
-                let mut l = last.borrow_mut();
-                *l = [l[1], c.cost];
-            }
-            let ratio = c.cost;
-            let mut report = progress.borrow_mut();
-            (*report)(&Progress {
-                evaluations: done + *evals.borrow(),
-                ratio,
-                elapsed: start.elapsed(),
-                duration,
-            });
-        }
-    };
-    let objective = |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
-        get(x);
-        let c = cache.borrow();
-        // a singular member: a large cost sends the line search back
-        reply(c.ok, c.cost, &c.grad, g, 1e30)
-    };
-    let cons: Vec<_> = (0..m)
-        .map(|k| {
-            let get = &get;
-            let cache = &cache;
-            move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
-                get(x);
-                let c = cache.borrow();
-                // a singular member: a violated constraint
-                reply(c.ok, c.cons[k], &c.cons_grad[k], g, 1.0)
-            }
-        })
-        .collect();
-    let bounds = vec![(-1e4, 1e4); dim];
-    let tol = slsqp::StopTols {
-        ftol_rel: spec.ftol,
-        ..Default::default()
-    };
-    let z0 = match t.clone().try_inverse() {
-        Some(inv) => (inv * DVector::from_column_slice(x0)).as_slice().to_vec(),
-        None => x0.to_vec(),
-    };
-    let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), budget.max(1), Some(tol));
-    let n_evals = *evals.borrow();
-    let [a, b] = *last.borrow();
-    let reached = if ((a - b) / b).is_finite() {
-        format!(
-            "; its last two evaluations changed the cost by {:.1e} relative",
-            ((a - b) / b).abs()
-        )
-    } else {
-        String::new()
-    };
-    match out {
-        Ok((status, x, _)) => {
-            let s = format!("{status:?}");
-            let warn = matches!(status, slsqp::SuccessStatus::MaxEvalReached | slsqp::SuccessStatus::MaxTimeReached)
-                .then(|| {
-                    format!(
-                        "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
-                        spec.max_evals, spec.ftol
-                    )
-                });
-            (s, to_c(&x), warn, n_evals)
-        }
-        Err((status, x, _)) => {
-            let s = format!("{status:?}");
-            let warn = Some(format!(
-                "SLSQP ended with {s} before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal",
-                spec.ftol
-            ));
-            (s, to_c(&x), warn, n_evals)
-        }
-    }
-}
-
-/// What the time-optimal search found.
-#[derive(Debug, Clone)]
-pub struct ShortestOptimized {
-    /// T*: the smallest duration at which the optimiser found a plan meeting every limit (s).
-    pub duration: f64,
-    /// The largest duration below it where it found none, and why.
-    pub infeasible_below: f64,
-    pub reason_below: String,
-    /// The optimised plan at T* (its `minimal` is the minimal plan at T*, which may violate the limits).
-    pub optimized: Optimized,
-    /// Durations tried.
-    pub tried: usize,
-    pub time: Duration,
-}
-
-/// The smallest duration at which some free coefficients meet every limit: scans down from the
-/// minimal plan's T* (`minimal_shortest`, feasible with no free terms) by factors 0.9 until the
-/// optimiser fails, then bisects to 1e-3 relative, keeping a feasible–infeasible bracket.
-#[allow(clippy::too_many_arguments)]
-pub fn shortest_optimized(
-    robot: &Robot,
-    base: &Base,
-    maps: &mut Generic,
-    start_state: &[f64],
-    goal: &[f64],
-    vias: &[Via],
-    limits: &Limits,
-    spec: &OptimizeSpec,
-    minimal_shortest: f64,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<ShortestOptimized> {
-    let t0 = Instant::now();
-    let mut tried = 0usize;
-    let mut attempt = |t: f64, maps: &mut Generic, progress: &mut dyn FnMut(&Progress)| -> Result<Optimized> {
-        tried += 1;
-        let minimal = Plan::with_vias(maps, start_state, goal, t, vias)?;
-        optimize_from(robot, base, maps, &minimal, limits, spec, Some(t), progress)
-    };
-    let mut hi = minimal_shortest;
-    let mut best = attempt(hi, maps, progress)?;
-    let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
-    let (mut lo, mut reason) = loop {
-        let t = hi * 0.9;
-        if t <= last_via * (1.0 + 1e-6) || t < 1e-3 * minimal_shortest {
-            return Err(InputError::InvalidParameter {
-                field: "plan.limits".into(),
-                message: format!(
-                    "the optimiser meets every limit down to T = {hi:.4e} s; the bounds do not bind the optimised plans, so tighten them or give a fixed duration"
-                ),
-            }.into());
-        }
-        match attempt(t, maps, progress) {
-            Ok(o) => {
-                hi = t;
-                best = o;
-            }
-            Err(e) => break (t, e.to_string()),
-        }
-    };
-    while hi - lo > 1e-3 * hi {
-        let mid = 0.5 * (lo + hi);
-        match attempt(mid, maps, progress) {
-            Ok(o) => {
-                hi = mid;
-                best = o;
-            }
-            Err(e) => {
-                lo = mid;
-                reason = e.to_string();
-            }
-        }
-    }
-    Ok(ShortestOptimized {
-        duration: hi,
-        infeasible_below: lo,
-        reason_below: reason,
-        optimized: best,
-        tried,
-        time: t0.elapsed(),
-    })
 }
