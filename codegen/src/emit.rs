@@ -680,6 +680,8 @@ pub fn lib_source(shipped: &[usize]) -> Result<String, EmitError> {
         pub use contract::*;
         mod plan_jet;
         pub use plan_jet::*;
+        mod arm;
+        pub use arm::*;
         mod tracker;
         pub use tracker::*;
         #(#mods)*

@@ -100,11 +100,13 @@ pub fn write_baked(dir: &Path, e: &Emitted, name: &str) -> Result<PathBuf> {
 /// next to the modules when an `--out` directory has none, so that it is a complete `src/`.
 pub const CONTRACT: &str = include_str!("../../generated/src/contract.rs");
 
-/// The hand-written files `lib.rs` declares beside the modules (the contract, the plan's jet and
-/// the tracker over any module), written into an `--out` directory that lacks them.
-const HAND_WRITTEN: [(&str, &str); 3] = [
+/// The hand-written files `lib.rs` declares beside the modules (the contract, the plan's jet, the
+/// arm's computed torque and the tracker over any module), written into an `--out` directory
+/// that lacks them.
+const HAND_WRITTEN: [(&str, &str); 4] = [
     ("contract.rs", CONTRACT),
     ("plan_jet.rs", include_str!("../../generated/src/plan_jet.rs")),
+    ("arm.rs", include_str!("../../generated/src/arm.rs")),
     ("tracker.rs", include_str!("../../generated/src/tracker.rs")),
 ];
 

@@ -48,6 +48,8 @@ extern "C" {
 #define XYNR_N1_TRACKER_BAD_ZETA 205       /* init: an initial zeta is not finite */
 #define XYNR_N1_TRACKER_BAD_SIGMA 206      /* init: a branch sign is not +1 or -1 */
 #define XYNR_N1_TRACKER_BAD_MASSES 207     /* set_masses: see xynr_n1_tracker_set_masses */
+#define XYNR_N1_TRACKER_BAD_ARM 208        /* set_arm: see xynr_n1_tracker_set_arm */
+#define XYNR_N1_TRACKER_NO_ARM 209         /* step_joints: no arm was set */
 #define XYNR_N1_TRACKER_BRANCH 300         /* step, plus i: link i is on the other branch than the plan */
 
 /* What one step writes. */
@@ -57,7 +59,28 @@ typedef struct {
     double cp_error[2]; /* CP_ref - CP at this sample (m) */
     double force[2];    /* Eq. (3): the Cartesian force on the first passive joint that gives a at the
                          * measured state (N), at the sample; 0 unless set_masses gave the links */
+    double tau[2];      /* the whole robot's joint torques (N m for R joints, N for P joints) that give a
+                         * at the measured state, tau = M_a qdd + C qd + G + J' force, at the sample;
+                         * 0 unless set_arm gave the arm and the step was xynr_n1_tracker_step_joints */
 } xynr_n1_tracker_out;
+
+/* The actuated arm the torque output needs: which joints (kind), where the shoulder or slide
+ * frame sits, and the two bodies the joints move (body k is what joint k moves; a prismatic
+ * joint's body is a point mass, its com and inertia not read). The first passive joint is at
+ * RR: length[0] (cos q1, sin q1) + length[1] (cos(q1 + q2), sin(q1 + q2)); RP: q2 (cos q1, sin q1);
+ * PR: (q1 + length[1] cos q2, length[1] sin q2); PP: (q1, q2); each plus origin. */
+#define XYNR_N1_ARM_RR 1
+#define XYNR_N1_ARM_RP 2
+#define XYNR_N1_ARM_PR 3
+#define XYNR_N1_ARM_PP 4
+typedef struct {
+    int kind;           /* XYNR_N1_ARM_RR .. _PP */
+    double origin[2];   /* m */
+    double length[2];   /* RR: a1, a2; PR: {0, a}; not read otherwise (m) */
+    double mass[2];     /* kg, positive */
+    double com[2];      /* an R body's centre of mass along its link from its joint (m) */
+    double inertia[2];  /* an R body's inertia about its centre of mass (kg m^2), >= 0 */
+} xynr_n1_arm;
 
 /* The link data the force output needs (the params hold only the hinge geometry). */
 typedef struct {
@@ -83,6 +106,8 @@ typedef struct {
     xynr_n1_tracker_out held;      /* the last good output */
     int have_masses;
     xynr_n1_masses masses;         /* valid when have_masses */
+    int have_arm;
+    xynr_n1_arm arm;               /* valid when have_arm */
 } xynr_n1_tracker;
 
 /* The name of a return code of the tracker or the module, a string literal. */
@@ -109,6 +134,22 @@ int xynr_n1_tracker_step(xynr_n1_tracker *tr, double t, const double q[3], const
  * positive, every inertia non-negative and every value finite.
  */
 int xynr_n1_tracker_set_masses(xynr_n1_tracker *tr, const xynr_n1_masses *masses);
+
+/*
+ * Turns on the torque output (out->tau of xynr_n1_tracker_step_joints) for the actuated arm
+ * *arm, after set_masses with a zero base_mass (the arm's own inertia replaces the lumped D_T0):
+ * returns 0, or XYNR_N1_TRACKER_BAD_ARM (the tracker is unchanged) when the masses are missing
+ * or lumped, or unless the kind is one of XYNR_N1_ARM_*, every mass positive, every inertia
+ * non-negative, the lengths the kind reads positive and every value finite.
+ */
+int xynr_n1_tracker_set_arm(xynr_n1_tracker *tr, const xynr_n1_arm *arm);
+
+/*
+ * xynr_n1_tracker_step from the measured joints x = (q1, q2, th_1..th_n) and their rates xd:
+ * the base point and its velocity from the arm's kinematics, the step, and out->tau, the joint
+ * torques that give the command. Returns XYNR_N1_TRACKER_NO_ARM without set_arm.
+ */
+int xynr_n1_tracker_step_joints(xynr_n1_tracker *tr, double t, const double x[3], const double xd[3], xynr_n1_tracker_out *out);
 
 #ifdef __cplusplus
 }

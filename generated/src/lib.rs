@@ -14,6 +14,8 @@ mod contract;
 pub use contract::*;
 mod plan_jet;
 pub use plan_jet::*;
+mod arm;
+pub use arm::*;
 mod tracker;
 pub use tracker::*;
 #[rustfmt::skip]

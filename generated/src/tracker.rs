@@ -32,6 +32,13 @@
 //! state on another branch cannot converge to the plan: the step reports it ([`Fault::Branch`])
 //! when a predicted link angle points away from the measured one.
 //!
+//! **The torques.** A torque-controlled arm takes joint torques, not the base acceleration. With
+//! the links' masses ([`Tracker::with_masses`], no lumped D_T0) and the actuated arm
+//! ([`Tracker::with_arm`]), [`Tracker::step_joints`] takes the measured joints (q1, q2, θ) instead
+//! of the base point, places the base point by the arm's kinematics, steps, and returns in
+//! [`TrackerOut::tau`] the whole robot's computed torque for the held command at the measured
+//! state, τ = M_a q̈ + C q̇ + G + Jᵀ F ([`Arm::torques`]).
+//!
 //! **Faults.** A guard of the emitted functions ([`Guard`]: the state is at a singularity of the
 //! linearising controller, or the flat map's output overflowed), a state off the plan's branch
 //! or a non-finite input or result makes
@@ -41,6 +48,7 @@
 //! (one bad measurement) is bridged. A fault that persists is the caller's to handle (switch to
 //! a braking fallback).
 
+use crate::arm::Arm;
 use crate::contract::{math, Arr, FlatMapBuf, Guard, Module, TrackBuf};
 use crate::plan_jet::{PlanJet, PlanJetError};
 
@@ -57,6 +65,9 @@ pub enum Fault {
         /// 1-based link number.
         link: usize,
     },
+    /// [`Tracker::step_joints`] on a tracker without the arm ([`Tracker::with_arm`]): it cannot
+    /// place the base point from the joints.
+    NoArm,
 }
 
 /// Why [`Tracker::new`] refused its arguments (the field that is wrong).
@@ -81,6 +92,9 @@ pub enum TrackerInitError {
     Sigma,
     /// A mass or spacing is not positive, an inertia is negative, or a value is not finite.
     Masses,
+    /// The arm's data are not valid ([`Arm::is_valid`]), or the masses are missing or carry a
+    /// lumped D_T0 (the arm's own inertia replaces it).
+    Arm,
 }
 
 impl core::fmt::Display for Fault {
@@ -92,6 +106,9 @@ impl core::fmt::Display for Fault {
                 f,
                 "link {link} is on the other branch than the plan (its LRAP acceleration has the opposite sign)"
             ),
+            Fault::NoArm => {
+                f.write_str("step_joints needs the arm (with_arm): the base point is not known from the joints")
+            }
         }
     }
 }
@@ -113,6 +130,10 @@ impl core::fmt::Display for TrackerInitError {
             TrackerInitError::Masses => {
                 f.write_str("masses: m and spacing must be positive, inertia non-negative, d and base_mass finite")
             }
+            TrackerInitError::Arm => f.write_str(
+                "arm: masses must be positive, inertias non-negative, the kind's lengths positive and every value finite; \
+                 the links' masses must be given first (with_masses) with a zero base_mass",
+            ),
         }
     }
 }
@@ -133,6 +154,11 @@ pub struct TrackerOut {
     /// link data. It is the force at the sample: under a held acceleration the force needed
     /// changes as the links move.
     pub force: [f64; 2],
+    /// The joint torques (N m for R joints, N for P joints) of the whole robot that give the held
+    /// command at the measured state: τ = M_a q̈ + C q̇ + G + Jᵀ F ([`Arm::torques`], F the force
+    /// above), at the sample. Zero unless [`Tracker::with_arm`] gave the arm and the step was
+    /// [`Tracker::step_joints`]: the command of a torque-controlled arm.
+    pub tau: [f64; 2],
 }
 
 /// The link data the force output needs, beside the controller's parameters (which hold only
@@ -224,6 +250,8 @@ pub struct Tracker<'a, M: Module> {
     held: TrackerOut,
     /// The link data of the force output, when given.
     masses: Option<Masses<M>>,
+    /// The arm of the torque output, when given.
+    arm: Option<Arm>,
     /// Work space: the extended state, the plan's jet and the emitted step's outputs.
     state: M::State,
     reference: [M::FlatJet; 2],
@@ -333,6 +361,7 @@ impl<'a, M: Module> Tracker<'a, M> {
             mid: [M::FlatJet::zeroed(); 2],
             flat: FlatMapBuf::default(),
             masses: None,
+            arm: None,
         })
     }
 
@@ -346,10 +375,26 @@ impl<'a, M: Module> Tracker<'a, M> {
             && all_finite(masses.d.as_ref())
             && masses.inertia.as_ref().iter().all(|x| x.is_finite() && *x >= 0.0)
             && masses.base_mass.iter().all(|r| all_finite(r));
-        if !ok {
+        // with the arm given, its own inertia replaces the lumped D_T0
+        let lumped = self.arm.is_some() && masses.base_mass.iter().flatten().any(|x| *x != 0.0);
+        if !ok || lumped {
             return Err(TrackerInitError::Masses);
         }
         self.masses = Some(*masses);
+        Ok(self)
+    }
+
+    /// The same tracker with the torque output ([`TrackerOut::tau`]) for the actuated `arm`,
+    /// after [`Tracker::with_masses`] with a zero `base_mass` (the arm's own inertia replaces the
+    /// lumped D_T0). Refused ([`TrackerInitError::Arm`]) otherwise or unless [`Arm::is_valid`].
+    pub fn with_arm(mut self, arm: &Arm) -> Result<Self, TrackerInitError> {
+        let lumped = self
+            .masses
+            .map_or(true, |m| m.base_mass.iter().flatten().any(|x| *x != 0.0));
+        if lumped || !arm.is_valid() {
+            return Err(TrackerInitError::Arm);
+        }
+        self.arm = Some(*arm);
         Ok(self)
     }
 
@@ -364,7 +409,32 @@ impl<'a, M: Module> Tracker<'a, M> {
     /// prediction for the next sample, one period later. `out` always receives a
     /// finite command: the new one, or on a [`Fault`] the last good one.
     pub fn step(&mut self, t: f64, q: &M::Q, qd: &M::Q, out: &mut TrackerOut) -> Result<(), Fault> {
-        let r = self.try_step(t, q, qd, out);
+        let r = self.try_step(t, q, qd, None, out);
+        self.after(r, out)
+    }
+
+    /// [`Tracker::step`] from the measured joints x = (q1, q2, θ_1..θ_n) and their rates: the
+    /// base point and its velocity from the arm's kinematics ([`Arm::forward`]), then the step,
+    /// and the joint torques that give its command ([`TrackerOut::tau`]). Needs
+    /// [`Tracker::with_arm`] ([`Fault::NoArm`] without).
+    pub fn step_joints(&mut self, t: f64, x: &M::Q, xd: &M::Q, out: &mut TrackerOut) -> Result<(), Fault> {
+        let r = match self.arm {
+            None => Err(Fault::NoArm),
+            Some(arm) => {
+                let (mut q, mut qd) = (*x, *xd);
+                let joints = [x.as_ref()[0], x.as_ref()[1]];
+                let rates = [xd.as_ref()[0], xd.as_ref()[1]];
+                let (p, pd) = arm.forward(joints, rates);
+                q.as_mut()[..2].copy_from_slice(&p);
+                qd.as_mut()[..2].copy_from_slice(&pd);
+                self.try_step(t, &q, &qd, Some((joints, rates)), out)
+            }
+        };
+        self.after(r, out)
+    }
+
+    /// On a fault: the last good output again, and the prediction one period on.
+    fn after(&mut self, r: Result<(), Fault>, out: &mut TrackerOut) -> Result<(), Fault> {
         if r.is_err() {
             *out = self.held;
             if self.have_prediction {
@@ -376,7 +446,14 @@ impl<'a, M: Module> Tracker<'a, M> {
         r
     }
 
-    fn try_step(&mut self, t: f64, q: &M::Q, qd: &M::Q, out: &mut TrackerOut) -> Result<(), Fault> {
+    fn try_step(
+        &mut self,
+        t: f64,
+        q: &M::Q,
+        qd: &M::Q,
+        joints: Option<([f64; 2], [f64; 2])>,
+        out: &mut TrackerOut,
+    ) -> Result<(), Fault> {
         let n = M::N;
         let (q, qd) = (q.as_ref(), qd.as_ref());
         if !(t.is_finite() && all_finite(q) && all_finite(qd)) {
@@ -445,10 +522,23 @@ impl<'a, M: Module> Tracker<'a, M> {
             ),
             None => [0.0; 2],
         };
-        if !all_finite(&force) {
+        let tau = match (&self.arm, joints) {
+            (Some(arm), Some((qj, qdj))) => {
+                let g0 = M::g0(&self.params);
+                arm.torques(g0, qj, qdj, [a[0], a[1] - g0], force)
+            }
+            _ => [0.0; 2],
+        };
+        if !(all_finite(&force) && all_finite(&tau)) {
             return Err(Fault::NonFinite);
         }
-        self.held = TrackerOut { a, u, cp_error, force };
+        self.held = TrackerOut {
+            a,
+            u,
+            cp_error,
+            force,
+            tau,
+        };
         self.zeta.as_mut().copy_from_slice(zeta);
         self.predicted = next;
         self.have_prediction = true;

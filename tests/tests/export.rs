@@ -85,8 +85,14 @@ fn the_exported_c_header_reproduces_the_plan_jet() {
     };
     let dir = std::env::temp_dir().join(format!("xynr-export-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    for name in ["paper-tracking-gravity", "via-points", "n3-low-zeta"] {
+    for name in ["paper-tracking-gravity", "via-points", "n3-low-zeta", "arm-rr-gravity"] {
         let sc = scenario(name);
+        // a scenario with the arm's masses exports the arm for the torque output too
+        let arm = if sc.arm.is_some() {
+            format!("(void)xynr_plan_{}_arm; ", ident(&sc.name))
+        } else {
+            String::new()
+        };
         // what `xynr export SCENARIO --lang c --out DIR` runs
         let resolved = runtime::app::resolve(&sc).unwrap();
         let written =
@@ -102,7 +108,7 @@ fn the_exported_c_header_reproduces_the_plan_jet() {
                 "#include <stdio.h>\n#include \"xynr_plan_{id}.h\"\n\
                  int main(void) {{\n    double t, cx[{k}], cy[{k}];\n    int i;\n\
                  if (xynr_plan_check(&xynr_plan_{id}) != 0) return 2;\n\
-                 (void)xynr_plan_{id}_params; (void)xynr_plan_{id}_gains; (void)xynr_plan_{id}_zeta0; (void)xynr_plan_{id}_sigma; (void)xynr_plan_{id}_masses;\n\
+                 (void)xynr_plan_{id}_params; (void)xynr_plan_{id}_gains; (void)xynr_plan_{id}_zeta0; (void)xynr_plan_{id}_sigma; (void)xynr_plan_{id}_masses; {arm}\n\
                  while (scanf(\"%lf\", &t) == 1) {{\n        xynr_plan_jet(&xynr_plan_{id}, t, cx, cy);\n\
                  for (i = 0; i < {k}; i++) printf(\"%.17g \", cx[i]);\n\
                  for (i = 0; i < {k}; i++) printf(\"%.17g \", cy[i]);\n        printf(\"\\n\");\n    }}\n    return 0;\n}}\n",
@@ -156,7 +162,7 @@ fn const_array(text: &str, name: &str) -> Vec<f64> {
 
 #[test]
 fn the_exported_rust_module_holds_the_planner_bits() {
-    for name in ["paper-tracking-gravity", "via-points"] {
+    for name in ["paper-tracking-gravity", "via-points", "arm-rr-gravity"] {
         let sc = scenario(name);
         let resolved = runtime::app::resolve(&sc).unwrap();
         let plan = resolved.plan;
@@ -168,6 +174,7 @@ fn the_exported_rust_module_holds_the_planner_bits() {
             plan: &plan,
             gains: &gains,
             zeta0: &sc.start[2 * n + 4..],
+            arm: sc.arm.map(|a| a.on_board(&sc.base)),
         }
         .rust_module();
         let pj = plan.plan_jet();
@@ -182,6 +189,27 @@ fn the_exported_rust_module_holds_the_planner_bits() {
         }
         assert_eq!(const_array(&text, "GAINS"), gains);
         assert_eq!(const_array(&text, "SIGMA"), plan.sigma());
+        // the arm's data, for the torque output, exactly when the scenario gives its masses
+        match sc.arm.map(|a| a.on_board(&sc.base)) {
+            Some(arm) => {
+                let at = text.find("pub const ARM:").unwrap();
+                let field = |f: &str| -> Vec<f64> {
+                    let body = &text[at..];
+                    let open = body.find(&format!("    {f}: [")).unwrap() + f.len() + 7;
+                    let close = open + body[open..].find(']').unwrap();
+                    body[open..close]
+                        .split(',')
+                        .map(|v| v.trim().parse().unwrap())
+                        .collect()
+                };
+                assert!(text.contains("kind: generated::ArmKind::RR"), "{text}");
+                assert_eq!(field("mass"), arm.mass);
+                assert_eq!(field("com"), arm.com);
+                assert_eq!(field("inertia"), arm.inertia);
+                assert_eq!(field("length"), arm.length);
+            }
+            None => assert!(!text.contains("pub const ARM"), "{name}"),
+        }
         let read = generated::PlanJet {
             rows: [&rows[0], &rows[1]],
             ..pj

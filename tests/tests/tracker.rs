@@ -11,6 +11,12 @@
 //! - the force output equals the runtime's Eq. (3) (`CartesianForce`, a Cholesky solve of
 //!   Eq. (10)'s D_u) at the measured state and the held command to 1e-12 of |F|.
 //!
+//! Stepped from the measured joints (`step_joints`) with an arm of random masses on each base
+//! kind (RR, RP, PR, PP; n = 2 and 3), the C and the Rust tracker give the same bits again, and
+//! their torque output is the runtime's whole-robot computed torque (`ArmDynamics::torques`) at
+//! the measured state and the held command to 1e-12 of |τ|. A bad arm, a missing one and an arm
+//! over lumped base masses are refused by both.
+//!
 //! The final CP error is printed beside the continuous controller's (`track`): under gravity it
 //! must be within a factor 2 of it, without gravity within 25 % of the exact period mean of the
 //! continuous command (the best a held command can do, computed here; docs/firmware.md). A guard
@@ -24,9 +30,11 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use generated::{Fault, Guard, Masses, Module, PlanJet, TrackBuf, Tracker, TrackerOut};
+use rand::Rng;
 use runtime::app::Scenario;
 use runtime::model::CartesianForce;
 use runtime::model::ChainPlant;
+use runtime::model::{ArmDynamics, ArmInertia, ArmLink, Base, BaseKind, Elbow};
 use runtime::plan::Plan;
 use runtime::sim::gains_from_poles;
 use runtime::sim::Perturbation;
@@ -97,12 +105,27 @@ struct COut {
     u: [f64; 2],
     cp_error: [f64; 2],
     force: [f64; 2],
+    tau: [f64; 2],
+}
+
+impl COut {
+    fn out(&self) -> TrackerOut {
+        TrackerOut {
+            a: self.a,
+            u: self.u,
+            cp_error: self.cp_error,
+            force: self.force,
+            tau: self.tau,
+        }
+    }
 }
 
 type InitFn =
     unsafe extern "C" fn(*mut f64, *const f64, *const CPlan, *const f64, *const f64, f64, *const f64) -> c_int;
 type StepFn = unsafe extern "C" fn(*mut f64, f64, *const f64, *const f64, *mut COut) -> c_int;
 type MassesFn = unsafe extern "C" fn(*mut f64, *const f64) -> c_int;
+/// `xynr_nN_tracker_set_arm`: the arm is `generated::Arm`, laid out as `xynr_nN_arm`.
+type ArmFn = unsafe extern "C" fn(*mut f64, *const generated::Arm) -> c_int;
 
 /// D_T0 of the tests' actuated links (kg): not zero, so that its term of Eq. (3) is checked.
 const BASE_MASS: [[f64; 2]; 2] = [[2.0, 0.3], [0.3, 1.5]];
@@ -118,11 +141,12 @@ fn code(r: Result<(), Fault>) -> c_int {
         Err(Fault::Guard(Guard::Overflow)) => codegen::emit_c::OVERFLOW,
         Err(Fault::NonFinite) => codegen::emit_tracker::NONFINITE,
         Err(Fault::Branch { link }) => codegen::emit_tracker::BRANCH + link as c_int,
+        Err(Fault::NoArm) => codegen::emit_tracker::NO_ARM,
     }
 }
 
-fn bits(o: &TrackerOut) -> [u64; 8] {
-    let v = [o.a, o.u, o.cp_error, o.force].concat();
+fn bits(o: &TrackerOut) -> [u64; 10] {
+    let v = [o.a, o.u, o.cp_error, o.force, o.tau].concat();
     std::array::from_fn(|i| v[i].to_bits())
 }
 
@@ -315,12 +339,7 @@ fn closed_loop<M: Module>(
         let qa = <M::Q as generated::Arr>::from_ref(&q).unwrap();
         let qda = <M::Q as generated::Arr>::from_ref(&qd).unwrap();
         let rs = code(rtr.step(t, qa, qda, &mut rout));
-        let cout = TrackerOut {
-            a: cout.a,
-            u: cout.u,
-            cp_error: cout.cp_error,
-            force: cout.force,
-        };
+        let cout = cout.out();
         assert_eq!(
             (cs, bits(&cout)),
             (rs, bits(&rout)),
@@ -662,4 +681,313 @@ fn bad_branch_signs_and_masses_are_refused_by_name() {
         assert!(e.to_string().starts_with("masses:"), "{e}");
     }
     assert_eq!(unsafe { set_masses(ctr.as_mut_ptr(), good.as_ptr()) }, 0);
+}
+
+/// Random arm data for `kind`: an R body of 1..20 kg with its centre of mass on its link (RP's
+/// rotating link: within 2 m of the shoulder) and its inertia 0.1..5 kg m²; a P body of a fixed
+/// 5..12 kg.
+fn random_arm(kind: BaseKind, rng: &mut xynr_tests::TestRng) -> ArmInertia {
+    let mut r = |len: f64| ArmLink::Revolute {
+        mass: rng.gen_range(1.0..20.0),
+        com: rng.gen_range(0.0..len),
+        inertia: rng.gen_range(0.1..5.0),
+    };
+    let links = match kind {
+        BaseKind::RR { a1, a2, .. } => [r(a1), r(a2)],
+        BaseKind::RP => [r(2.0), ArmLink::Prismatic { mass: 7.0 }],
+        BaseKind::PR { a, .. } => [ArmLink::Prismatic { mass: 12.0 }, r(a)],
+        BaseKind::PP => [ArmLink::Prismatic { mass: 9.0 }, ArmLink::Prismatic { mass: 5.0 }],
+    };
+    ArmInertia::new(kind, links).unwrap()
+}
+
+/// The C and the Rust tracker's torque output along `samples` periods of `h` of the closed loop
+/// (the runtime's chain plant under the held command, as [`closed_loop`]), both stepped from the
+/// measured joints (`step_joints`; the joints from the base's inverse kinematics of the plant's
+/// base point): the same bits at every sample, and the torques those of the runtime's whole-robot
+/// model (`ArmDynamics::torques`: its Eq. (3) a Cholesky solve, its arm terms held to an
+/// independent Lagrangian by `tests/tests/arm.rs`) at the measured state and the held command.
+/// Returns the largest difference from the runtime's, relative to |τ|.
+fn torque_loop<M: Module>(
+    lib: &libloading::Library,
+    sc: &Scenario,
+    plan: &Plan,
+    base: Base,
+    arm: ArmInertia,
+    h: f64,
+    samples: usize,
+) -> f64 {
+    let n = M::N;
+    let (np, nz) = (2 * n + 4, 4 * n + 4);
+    let robot = &sc.robot;
+    let gains = gains_from_poles(given_poles(sc), 2 * n + 2).unwrap();
+    let zeta0 = &sc.track_start[np..nz];
+    let pj: PlanJet<'_> = plan.plan_jet();
+    let cplan = CPlan::of(&pj);
+    let sym = |name: &str| format!("xynr_n{n}_tracker_{name}");
+    let (init, step_joints, set_masses, set_arm): (
+        libloading::Symbol<InitFn>,
+        libloading::Symbol<StepFn>,
+        libloading::Symbol<MassesFn>,
+        libloading::Symbol<ArmFn>,
+    ) = unsafe {
+        (
+            lib.get(sym("init").as_bytes()).unwrap(),
+            lib.get(sym("step_joints").as_bytes()).unwrap(),
+            lib.get(sym("set_masses").as_bytes()).unwrap(),
+            lib.get(sym("set_arm").as_bytes()).unwrap(),
+        )
+    };
+    let mut ctr = vec![0.0f64; 4096];
+    let cp = c_params(robot);
+    let sigma = plan.sigma();
+    let on_board = arm.on_board(&base);
+    // the arm's own inertia replaces the lumped D_T0: zero here
+    let mut cm = c_masses(robot);
+    let len = cm.len();
+    cm[len - 4..].iter_mut().for_each(|v| *v = 0.0);
+    unsafe {
+        assert_eq!(
+            init(
+                ctr.as_mut_ptr(),
+                cp.as_ptr(),
+                &cplan,
+                sigma.as_ptr(),
+                gains.as_ptr(),
+                h,
+                zeta0.as_ptr()
+            ),
+            0
+        );
+        assert_eq!(set_masses(ctr.as_mut_ptr(), cm.as_ptr()), 0);
+        assert_eq!(set_arm(ctr.as_mut_ptr(), &on_board), 0, "{on_board:?}");
+    }
+    let l = <M::Links as generated::Arr>::from_ref(robot.l()).unwrap();
+    let params = M::params(l, &|i, j| robot.lambda(i, j), robot.g0());
+    let g = <M::StateJet as generated::Arr>::from_ref(&gains).unwrap();
+    let z0 = <M::ZetaDot as generated::Arr>::from_ref(zeta0).unwrap();
+    let sg = <M::Links as generated::Arr>::from_ref(sigma).unwrap();
+    let masses = Masses::<M> {
+        base_mass: [[0.0; 2]; 2],
+        ..rust_masses::<M>(&cm)
+    };
+    let mut rtr = Tracker::<M>::new(&params, pj, sg, g, h, z0)
+        .unwrap()
+        .with_masses(&masses)
+        .unwrap()
+        .with_arm(&on_board)
+        .unwrap();
+    let mut dynamics = ArmDynamics::new(base, Some(arm), ChainPlant::from_robot(robot)).unwrap();
+
+    let t_end = plan.duration();
+    let mut plant = ChainPlant::from_robot(robot);
+    let opts = Dop853Options {
+        rtol: DEFAULT_RTOL,
+        atol: DEFAULT_ATOL,
+        min_step: 1e-12 * t_end.max(1.0),
+        max_step: f64::INFINITY,
+    };
+    let mut dp = Dop853::new(nz, opts).unwrap();
+    let mut y = vec![0.0; nz];
+    y[..np].copy_from_slice(&sc.track_start[..np]);
+    let mut joints: Option<[f64; 2]> = None;
+    let mut worst = 0.0f64;
+    for k in 0..samples {
+        let t = k as f64 * h;
+        let p = [y[0], y[1]];
+        let q = match joints {
+            Some(prev) => base.inverse_near(p, prev).unwrap(),
+            None => base.inverse(p).unwrap(),
+        };
+        joints = Some(q);
+        let qd = base.inverse_velocity(q, [y[n + 2], y[n + 3]]).unwrap();
+        let x: Vec<f64> = q.iter().chain(&y[2..n + 2]).copied().collect();
+        let xd: Vec<f64> = qd.iter().chain(&y[n + 4..np]).copied().collect();
+        let mut cout = COut::default();
+        let cs = unsafe { step_joints(ctr.as_mut_ptr(), t, x.as_ptr(), xd.as_ptr(), &mut cout) };
+        let mut rout = TrackerOut::default();
+        let xa = <M::Q as generated::Arr>::from_ref(&x).unwrap();
+        let xda = <M::Q as generated::Arr>::from_ref(&xd).unwrap();
+        let rs = code(rtr.step_joints(t, xa, xda, &mut rout));
+        let cout = cout.out();
+        assert_eq!(
+            (cs, bits(&cout)),
+            (rs, bits(&rout)),
+            "{} n = {n}, t = {t}: C and Rust trackers differ",
+            base.kind_name()
+        );
+        assert_eq!(cs, 0, "{} n = {n}, t = {t}: the step faulted", base.kind_name());
+        let want = dynamics.torques(q, qd, &y[2..n + 2], &y[n + 4..np], cout.a).unwrap();
+        let d = (cout.tau[0] - want[0]).hypot(cout.tau[1] - want[1]) / want[0].hypot(want[1]);
+        worst = worst.max(d);
+        let base_acc = [cout.a[0], cout.a[1] - robot.g0()];
+        let mut f = |_t: f64, yy: &[f64], dd: &mut [f64]| {
+            plant.derivative(&yy[..np], base_acc, &mut dd[..np])?;
+            dd[np..].iter_mut().for_each(|d| *d = 0.0);
+            Ok(())
+        };
+        dp.start(&mut f, t, &y, t_end - t).unwrap();
+        while dp.t() < t + h {
+            dp.step(&mut f, t + h).unwrap();
+        }
+        y.copy_from_slice(dp.y());
+    }
+    worst
+}
+
+#[test]
+fn the_torque_output_is_the_whole_robots_computed_torque_in_c_and_rust() {
+    let Some((lib, sc2, plan2)) = gravity_case("the torque-output test") else {
+        return;
+    };
+    let sc3 = three_rods();
+    let plan3 = plan_of(&sc3);
+    let mut rng = xynr_tests::rng(30);
+    // the plans' base point stays near (0.9..2, 1): every base below reaches it away from a
+    // kinematic singularity
+    let bases = [
+        Base::new(BaseKind::RR {
+            a1: 3.5,
+            a2: 2.5,
+            elbow: Elbow::Right,
+        })
+        .unwrap(),
+        Base::with_origin(BaseKind::RP, [-0.5, -0.3]).unwrap(),
+        Base::with_origin(
+            BaseKind::PR {
+                a: 2.0,
+                elbow: Elbow::Right,
+            },
+            [0.2, 0.1],
+        )
+        .unwrap(),
+        Base::with_origin(BaseKind::PP, [0.3, -0.2]).unwrap(),
+    ];
+    for base in bases {
+        for _ in 0..3 {
+            let arm = random_arm(base.kind(), &mut rng);
+            // 2 s at 5 ms: the off-path start's transient, where the joints move most
+            let d2 = torque_loop::<generated::n2::N2>(lib, &sc2, &plan2, base, arm, 0.005, 400);
+            let d3 = torque_loop::<generated::n3::N3>(lib, &sc3, &plan3, base, arm, 0.005, 400);
+            println!(
+                "{}: C = Rust bit for bit; torques = the runtime's whole robot within {d2:.1e} (n = 2), {d3:.1e} (n = 3) of |tau|",
+                base.kind_name()
+            );
+            assert!(d2 <= 1e-12 && d3 <= 1e-12, "{}: {d2:e}, {d3:e}", base.kind_name());
+        }
+    }
+}
+
+#[test]
+fn a_bad_arm_and_a_missing_one_are_refused() {
+    let Some((lib, sc, plan)) = gravity_case("the arm refusal test") else {
+        return;
+    };
+    let robot = &sc.robot;
+    let (init, set_masses, set_arm, step_joints): (
+        libloading::Symbol<InitFn>,
+        libloading::Symbol<MassesFn>,
+        libloading::Symbol<ArmFn>,
+        libloading::Symbol<StepFn>,
+    ) = unsafe {
+        (
+            lib.get(b"xynr_n2_tracker_init").unwrap(),
+            lib.get(b"xynr_n2_tracker_set_masses").unwrap(),
+            lib.get(b"xynr_n2_tracker_set_arm").unwrap(),
+            lib.get(b"xynr_n2_tracker_step_joints").unwrap(),
+        )
+    };
+    let pj = plan.plan_jet();
+    let cplan = CPlan::of(&pj);
+    let gains = gains_from_poles(given_poles(&sc), 6).unwrap();
+    let zeta0 = &sc.track_start[8..12];
+    let cp = c_params(robot);
+    let mut ctr = vec![0.0f64; 4096];
+    let c_init = |ctr: &mut Vec<f64>| unsafe {
+        init(
+            ctr.as_mut_ptr(),
+            cp.as_ptr(),
+            &cplan,
+            plan.sigma().as_ptr(),
+            gains.as_ptr(),
+            0.001,
+            zeta0.as_ptr(),
+        )
+    };
+    assert_eq!(c_init(&mut ctr), 0);
+    let params = generated::n2::N2::params(&[robot.l()[0], robot.l()[1]], &|i, j| robot.lambda(i, j), robot.g0());
+    let g = <[f64; 6] as generated::Arr>::from_ref(&gains).unwrap();
+    let z0 = <[f64; 4] as generated::Arr>::from_ref(zeta0).unwrap();
+    let sg = <[f64; 2] as generated::Arr>::from_ref(plan.sigma()).unwrap();
+    let fresh = || Tracker::<generated::n2::N2>::new(&params, pj, sg, g, 0.001, z0).unwrap();
+    let base = Base::new(BaseKind::RR {
+        a1: 3.5,
+        a2: 2.5,
+        elbow: Elbow::Right,
+    })
+    .unwrap();
+    let good = random_arm(base.kind(), &mut xynr_tests::rng(31)).on_board(&base);
+    // no masses yet: refused; and step_joints without an arm says so, repeating the held output
+    assert_eq!(
+        unsafe { set_arm(ctr.as_mut_ptr(), &good) },
+        codegen::emit_tracker::BAD_ARM
+    );
+    assert_eq!(fresh().with_arm(&good).unwrap_err(), generated::TrackerInitError::Arm);
+    let x = [0.1, 1.5, std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2];
+    let mut cout = COut::default();
+    let cs = unsafe { step_joints(ctr.as_mut_ptr(), 0.0, x.as_ptr(), [0.0; 4].as_ptr(), &mut cout) };
+    let mut rout = TrackerOut::default();
+    let rs = code(fresh().step_joints(0.0, &x, &[0.0; 4], &mut rout));
+    assert_eq!((cs, rs), (codegen::emit_tracker::NO_ARM, codegen::emit_tracker::NO_ARM));
+    assert_eq!(bits(&cout.out()), bits(&TrackerOut::default()));
+    // lumped masses (a non-zero D_T0) with an arm: refused
+    let lumped = c_masses(robot);
+    assert_eq!(unsafe { set_masses(ctr.as_mut_ptr(), lumped.as_ptr()) }, 0);
+    assert_eq!(
+        unsafe { set_arm(ctr.as_mut_ptr(), &good) },
+        codegen::emit_tracker::BAD_ARM
+    );
+    let lumped_rust = fresh().with_masses(&rust_masses(&lumped)).unwrap();
+    let e = lumped_rust.with_arm(&good).unwrap_err();
+    assert!(e.to_string().starts_with("arm:"), "{e}");
+    // each bad value in turn, with massless-base masses
+    let mut cm = lumped.clone();
+    let len = cm.len();
+    cm[len - 4..].iter_mut().for_each(|v| *v = 0.0);
+    assert_eq!(c_init(&mut ctr), 0);
+    assert_eq!(unsafe { set_masses(ctr.as_mut_ptr(), cm.as_ptr()) }, 0);
+    let ok = fresh()
+        .with_masses(&Masses {
+            base_mass: [[0.0; 2]; 2],
+            ..rust_masses(&cm)
+        })
+        .unwrap();
+    let bad: [fn(&mut generated::Arm); 5] = [
+        |a| a.mass[0] = 0.0,
+        |a| a.mass[1] = f64::NAN,
+        |a| a.inertia[1] = -1.0,
+        |a| a.length[0] = 0.0,
+        |a| a.origin[1] = f64::INFINITY,
+    ];
+    for (i, spoil) in bad.iter().enumerate() {
+        let mut arm = good;
+        spoil(&mut arm);
+        assert_eq!(
+            unsafe { set_arm(ctr.as_mut_ptr(), &arm) },
+            codegen::emit_tracker::BAD_ARM,
+            "case {i}"
+        );
+        assert_eq!(
+            ok.with_arm(&arm).unwrap_err(),
+            generated::TrackerInitError::Arm,
+            "case {i}"
+        );
+    }
+    assert_eq!(unsafe { set_arm(ctr.as_mut_ptr(), &good) }, 0);
+    assert!(ok.with_arm(&good).is_ok());
+    // with the arm, masses with a lumped D_T0 are refused
+    assert_eq!(
+        unsafe { set_masses(ctr.as_mut_ptr(), lumped.as_ptr()) },
+        codegen::emit_tracker::BAD_MASSES
+    );
 }

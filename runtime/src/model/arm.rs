@@ -145,6 +145,27 @@ impl ArmInertia {
         self.links
     }
 
+    /// The arm as the on-board tracker takes it (`generated::Arm`, its torque output), on `base`:
+    /// kind, origin and lengths from the base, the bodies from these links (a prismatic joint's
+    /// body a point mass: com and inertia 0).
+    pub fn on_board(&self, base: &Base) -> generated::Arm {
+        let (kind, length) = match base.kind() {
+            BaseKind::RR { a1, a2, .. } => (generated::ArmKind::RR, [a1, a2]),
+            BaseKind::RP => (generated::ArmKind::RP, [0.0, 0.0]),
+            BaseKind::PR { a, .. } => (generated::ArmKind::PR, [0.0, a]),
+            BaseKind::PP => (generated::ArmKind::PP, [0.0, 0.0]),
+        };
+        let ((m1, c1, i1), (m2, c2, i2)) = (self.mci(0), self.mci(1));
+        generated::Arm {
+            kind,
+            origin: base.origin(),
+            length,
+            mass: [m1, m2],
+            com: [c1, c2],
+            inertia: [i1, i2],
+        }
+    }
+
     /// (mass, com, inertia) of link j; a prismatic link is a point mass (com 0, inertia 0).
     fn mci(&self, j: usize) -> (f64, f64, f64) {
         match self.links[j] {

@@ -24,6 +24,8 @@ pub struct Export<'a> {
     pub gains: &'a [f64],
     /// ζ_n^(0..2n−1) at the plan's start (the compensator's initial state on the plan).
     pub zeta0: &'a [f64],
+    /// The actuated arm for the tracker's torque output, when the scenario gives its masses.
+    pub arm: Option<generated::Arm>,
 }
 
 /// `name` as a C and Rust identifier: lower case, every other character `_`, a leading digit
@@ -136,18 +138,34 @@ impl Export<'_> {
         }
     }
 
+    /// The arm's numbers in source form: origin, length, mass, com, inertia (each a pair,
+    /// comma-separated), and the kind's name (RR, RP, PR, PP).
+    fn arm_literals(arm: &generated::Arm) -> (&'static str, [String; 5]) {
+        let kind = match arm.kind {
+            generated::ArmKind::RR => "RR",
+            generated::ArmKind::RP => "RP",
+            generated::ArmKind::PR => "PR",
+            generated::ArmKind::PP => "PP",
+        };
+        (
+            kind,
+            [arm.origin, arm.length, arm.mass, arm.com, arm.inertia].map(|v| list(&v)),
+        )
+    }
+
     fn banner(&self, lang: &str) -> String {
         // `exported_from` reads the scenario's name back from the text up to "`: n = "
         let pj = self.plan.plan_jet();
         format!(
             "Exported by `xynr export` (--lang {lang}) from scenario `{}`: n = {}, duration {} s, degree {} \
              ({} derivative orders per axis), its branch signs sigma, the robot's parameters and link \
-             masses, the gains w_0..w_{} and the plan's initial zeta_n^(0..{}). Regenerate rather than edit.",
+             masses{}, the gains w_0..w_{} and the plan's initial zeta_n^(0..{}). Regenerate rather than edit.",
             self.name,
             self.robot.n(),
             num(pj.duration),
             pj.degree,
             pj.orders,
+            if self.arm.is_some() { ", the actuated arm" } else { "" },
             2 * self.robot.n() + 1,
             2 * self.robot.n() - 1
         )
@@ -199,6 +217,17 @@ impl Export<'_> {
              static const xynr_n{n}_masses xynr_plan_{id}_masses = {{\n    {{{}}},\n    {{{}}},\n    {{{}}},\n    {{{}}},\n    {{{{0.0, 0.0}}, {{0.0, 0.0}}}}\n}};\n",
             v.m, v.d, v.inertia, v.l
         );
+        if let Some(arm) = &self.arm {
+            let (kind, [o, l, m, c, i]) = Self::arm_literals(arm);
+            let _ = writeln!(
+                s,
+                "/* The actuated arm for xynr_n{n}_tracker_set_arm (the torque output of \
+                 xynr_n{n}_tracker_step_joints; after set_masses): kind, origin, lengths, masses, \
+                 centres of mass, inertias. */\n\
+                 static const xynr_n{n}_arm xynr_plan_{id}_arm = {{\n    XYNR_N{n}_ARM_{kind},\n    \
+                 {{{o}}},\n    {{{l}}},\n    {{{m}}},\n    {{{c}}},\n    {{{i}}}\n}};\n"
+            );
+        }
         let _ = writeln!(
             s,
             "static const double xynr_plan_{id}_gains[{}] = {{{}}};\n",
@@ -255,6 +284,16 @@ impl Export<'_> {
              inertia: [{}],\n    spacing: [{}],\n    base_mass: [[0.0, 0.0], [0.0, 0.0]],\n}};",
             v.m, v.d, v.inertia, v.l
         );
+        if let Some(arm) = &self.arm {
+            let (kind, [o, l, m, c, i]) = Self::arm_literals(arm);
+            let _ = writeln!(
+                s,
+                "/// The actuated arm for `generated::Tracker::with_arm` (the torque output of `step_joints`;\n\
+                 /// after `with_masses`).\n\
+                 pub const ARM: generated::Arm = generated::Arm {{\n    kind: generated::ArmKind::{kind},\n    \
+                 origin: [{o}],\n    length: [{l}],\n    mass: [{m}],\n    com: [{c}],\n    inertia: [{i}],\n}};"
+            );
+        }
         let _ = writeln!(
             s,
             "/// The gains w_0..w_{}.\npub const GAINS: [f64; {}] = [{}];",

@@ -88,6 +88,7 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
         plan: &resolved.plan,
         gains: &gains,
         zeta0: &sc.start[Layout::new(n).zeta()],
+        arm: sc.arm.map(|a| a.on_board(&sc.base)),
     };
     let (text, name) = match lang {
         Lang::C => (e.c_header(), e.file_name("c")),
