@@ -247,9 +247,13 @@ typedef struct {
     double cp_error[2]; /* CP_ref - CP at this sample (m) */
     double force[2];    /* Eq. (3): the Cartesian force on the first passive joint that gives a at the
                          * measured state (N), at the sample; 0 unless set_masses gave the links */
-    double tau[2];      /* the whole robot's joint torques (N m for R joints, N for P joints) that give a
-                         * at the measured state, tau = M_a qdd + C qd + G + J' force, at the sample;
-                         * 0 unless set_arm gave the arm and the step was xynr_n@N@_tracker_step_joints */
+    double tau[2];      /* the joint torques to hold until the next step (N m for R joints, N for P
+                         * joints): the period's mean (Simpson's rule over t, t + h/2, t + h) of the whole
+                         * robot's tau = M_a qdd + C qd + G + J' F that give a along the predicted motion
+                         * (the base joints by their Taylor polynomial, the chain as the flat map of the
+                         * predicted CP jet); 0 unless set_arm gave the arm and the step was
+                         * xynr_n@N@_tracker_step_joints */
+    double tau_sample[2]; /* the same torques at the sample alone, for the measured state (force above) */
 } xynr_n@N@_tracker_out;
 
 /* The actuated arm the torque output needs: which joints (kind), where the shoulder or slide
@@ -430,6 +434,7 @@ int xynr_n@N@_tracker_init(xynr_n@N@_tracker *tr, const xynr_n@N@_params *p, con
         tr->held.cp_error[i] = 0.0;
         tr->held.force[i] = 0.0;
         tr->held.tau[i] = 0.0;
+        tr->held.tau_sample[i] = 0.0;
     }
     return XYNR_N@N@_OK;
 }
@@ -621,15 +626,28 @@ static void arm_terms(const xynr_n@N@_arm *arm, double g0, const double q[2], co
 
 /* tau = M_a qdd + C qd + G + J' f, qdd = J^-1 (pdd - J' qd) by Cramer's rule: the torques that
  * give the first passive joint the acceleration pdd while the chain pulls on it with f. */
-static void arm_torques(const xynr_n@N@_arm *arm, double g0, const double q[2], const double qd[2], const double pdd[2], const double f[2], double tau[2])
+/* qdd = J^-1 (pdd - J' qd) by Cramer's rule. */
+static void cramer(double j[2][2], const double jd_qd[2], const double pdd[2], double qdd[2])
 {
-    double j[2][2], jd_qd[2], m[3], bias[2], qdd[2], b0, b1, det;
-    arm_terms(arm, g0, q, qd, j, jd_qd, m, bias);
-    b0 = pdd[0] - jd_qd[0];
-    b1 = pdd[1] - jd_qd[1];
-    det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    const double b0 = pdd[0] - jd_qd[0], b1 = pdd[1] - jd_qd[1];
+    const double det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
     qdd[0] = (j[1][1] * b0 - j[0][1] * b1) / det;
     qdd[1] = (j[0][0] * b1 - j[1][0] * b0) / det;
+}
+
+/* The joint accelerations that give the first passive joint the acceleration pdd at (q, qd). */
+static void arm_joint_acceleration(const xynr_n@N@_arm *arm, const double q[2], const double qd[2], const double pdd[2], double qdd[2])
+{
+    double j[2][2], jd_qd[2], m[3], bias[2];
+    arm_terms(arm, 0.0, q, qd, j, jd_qd, m, bias);
+    cramer(j, jd_qd, pdd, qdd);
+}
+
+static void arm_torques(const xynr_n@N@_arm *arm, double g0, const double q[2], const double qd[2], const double pdd[2], const double f[2], double tau[2])
+{
+    double j[2][2], jd_qd[2], m[3], bias[2], qdd[2];
+    arm_terms(arm, g0, q, qd, j, jd_qd, m, bias);
+    cramer(j, jd_qd, pdd, qdd);
     tau[0] = m[0] * qdd[0] + m[1] * qdd[1] + bias[0] + (j[0][0] * f[0] + j[1][0] * f[1]);
     tau[1] = m[1] * qdd[0] + m[2] * qdd[1] + bias[1] + (j[0][1] * f[0] + j[1][1] * f[1]);
 }
@@ -651,11 +669,26 @@ static int predicted_command(const xynr_n@N@_tracker *tr, double t, double tau, 
     return xynr_n@N@_flat_map(&tr->params, tr->sigma, jet[0], jet[1], fo);
 }
 
+/* The torques at t + tau along the predicted motion: the base joints by their Taylor polynomial
+ * from (qj, qdj) under qdd, the chain at the predicted (q, qd) (its first two entries not read). */
+static void torques_ahead(const xynr_n@N@_tracker *tr, double tau, const double *qj, const double *qdj, const double qdd[2], const double q[@Q@], const double qd[@Q@], const double pdd[2], double out[2])
+{
+    double jq[2], jqd[2], f[2];
+    int i;
+    for (i = 0; i < 2; i++) {
+        jq[i] = qj[i] + qdj[i] * tau + 0.5 * qdd[i] * tau * tau;
+        jqd[i] = qdj[i] + qdd[i] * tau;
+    }
+    eq3_force(&tr->masses, tr->params.g0, q + 2, qd + 2, pdd, f);
+    arm_torques(&tr->arm, tr->params.g0, jq, jqd, pdd, f, out);
+}
+
 /* One step from the chain's q, qd; qj, qdj are the measured base joints and rates for the
  * torque output (0 for none). */
 static int try_step(xynr_n@N@_tracker *tr, double t, const double q[@Q@], const double qd[@Q@], const double *qj, const double *qdj, xynr_n@N@_tracker_out *out)
 {
-    double state[@S@], ref[2][@FJ@], next[2][@K@], a[2], u[2], a_mid[2], u_mid[2], u_end[2], force[2], tau[2];
+    double state[@S@], ref[2][@FJ@], next[2][@K@], a[2], u[2], a_mid[2], u_mid[2], u_end[2], force[2], tau[2], tau_sample[2];
+    double mid_q[@Q@], mid_qd[@Q@];
     xynr_n@N@_track_out to;
     xynr_n@N@_flat_map_out fo;
     int i, k, axis, status;
@@ -687,6 +720,10 @@ static int try_step(xynr_n@N@_tracker *tr, double t, const double q[@Q@], const 
     }
     a_mid[0] = fo.a[0];
     a_mid[1] = fo.a[1];
+    for (i = 0; i < @Q@; i++) {
+        mid_q[i] = fo.q[i];
+        mid_qd[i] = fo.qd[i];
+    }
     status = predicted_command(tr, t, tr->period, tr->taylor, &to, u_mid, u_end, &fo);
     if (status != XYNR_N@N@_OK) return status;
     for (axis = 0; axis < 2; axis++) {
@@ -704,17 +741,26 @@ static int try_step(xynr_n@N@_tracker *tr, double t, const double q[@Q@], const 
         force[0] = 0.0;
         force[1] = 0.0;
     }
-    if (tr->have_arm && qj != 0) {
+    if (tr->have_arm && tr->have_masses && qj != 0) {
         const double pdd[2] = {a[0], a[1] - tr->params.g0};
-        arm_torques(&tr->arm, tr->params.g0, qj, qdj, pdd, force, tau);
+        double qdd[2], mid[2], end[2];
+        arm_torques(&tr->arm, tr->params.g0, qj, qdj, pdd, force, tau_sample);
+        /* the torques at t + tau: joints by Taylor under the held command, chain predicted */
+        arm_joint_acceleration(&tr->arm, qj, qdj, pdd, qdd);
+        torques_ahead(tr, 0.5 * tr->period, qj, qdj, qdd, mid_q, mid_qd, pdd, mid);
+        torques_ahead(tr, tr->period, qj, qdj, qdd, fo.q, fo.qd, pdd, end);
+        for (i = 0; i < 2; i++) tau[i] = (tau_sample[i] + 4.0 * mid[i] + end[i]) / 6.0;
     } else {
-        tau[0] = 0.0;
-        tau[1] = 0.0;
+        for (i = 0; i < 2; i++) {
+            tau[i] = 0.0;
+            tau_sample[i] = 0.0;
+        }
     }
-    if (!(all_finite(force, 2) && all_finite(tau, 2))) return XYNR_N@N@_TRACKER_NONFINITE;
+    if (!(all_finite(force, 2) && all_finite(tau, 2) && all_finite(tau_sample, 2))) return XYNR_N@N@_TRACKER_NONFINITE;
     for (axis = 0; axis < 2; axis++) {
         tr->held.force[axis] = force[axis];
         tr->held.tau[axis] = tau[axis];
+        tr->held.tau_sample[axis] = tau_sample[axis];
         tr->held.a[axis] = a[axis];
         tr->held.u[axis] = u[axis];
         tr->held.cp_error[axis] = ref[axis][0] - to.cp[axis][0];

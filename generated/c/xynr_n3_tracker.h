@@ -59,9 +59,13 @@ typedef struct {
     double cp_error[2]; /* CP_ref - CP at this sample (m) */
     double force[2];    /* Eq. (3): the Cartesian force on the first passive joint that gives a at the
                          * measured state (N), at the sample; 0 unless set_masses gave the links */
-    double tau[2];      /* the whole robot's joint torques (N m for R joints, N for P joints) that give a
-                         * at the measured state, tau = M_a qdd + C qd + G + J' force, at the sample;
-                         * 0 unless set_arm gave the arm and the step was xynr_n3_tracker_step_joints */
+    double tau[2];      /* the joint torques to hold until the next step (N m for R joints, N for P
+                         * joints): the period's mean (Simpson's rule over t, t + h/2, t + h) of the whole
+                         * robot's tau = M_a qdd + C qd + G + J' F that give a along the predicted motion
+                         * (the base joints by their Taylor polynomial, the chain as the flat map of the
+                         * predicted CP jet); 0 unless set_arm gave the arm and the step was
+                         * xynr_n3_tracker_step_joints */
+    double tau_sample[2]; /* the same torques at the sample alone, for the measured state (force above) */
 } xynr_n3_tracker_out;
 
 /* The actuated arm the torque output needs: which joints (kind), where the shoulder or slide

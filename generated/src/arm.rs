@@ -103,6 +103,13 @@ impl Arm {
         )
     }
 
+    /// The joint accelerations q̈ = J⁻¹ (p̈ − J̇ q̇) that give the first passive joint the
+    /// acceleration `pdd` at joints (q, q̇).
+    pub fn joint_acceleration(&self, q: [f64; 2], qd: [f64; 2], pdd: [f64; 2]) -> [f64; 2] {
+        let Terms { j, jd_qd, .. } = self.terms(0.0, q, qd);
+        joint_acceleration(&j, jd_qd, pdd)
+    }
+
     fn terms(&self, g0: f64, q: [f64; 2], qd: [f64; 2]) -> Terms {
         let [m1, m2] = self.mass;
         let [r1, r2] = self.com;
@@ -170,12 +177,17 @@ impl Arm {
     /// Not finite at a kinematic singularity (det J = 0).
     pub fn torques(&self, g0: f64, q: [f64; 2], qd: [f64; 2], pdd: [f64; 2], f: [f64; 2]) -> [f64; 2] {
         let Terms { j, jd_qd, m, bias } = self.terms(g0, q, qd);
-        let (b0, b1) = (pdd[0] - jd_qd[0], pdd[1] - jd_qd[1]);
-        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-        let qdd = [(j[1][1] * b0 - j[0][1] * b1) / det, (j[0][0] * b1 - j[1][0] * b0) / det];
+        let qdd = joint_acceleration(&j, jd_qd, pdd);
         [
             m[0] * qdd[0] + m[1] * qdd[1] + bias[0] + (j[0][0] * f[0] + j[1][0] * f[1]),
             m[1] * qdd[0] + m[2] * qdd[1] + bias[1] + (j[0][1] * f[0] + j[1][1] * f[1]),
         ]
     }
+}
+
+/// q̈ = J⁻¹ (p̈ − J̇ q̇) by Cramer's rule.
+fn joint_acceleration(j: &[[f64; 2]; 2], jd_qd: [f64; 2], pdd: [f64; 2]) -> [f64; 2] {
+    let (b0, b1) = (pdd[0] - jd_qd[0], pdd[1] - jd_qd[1]);
+    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    [(j[1][1] * b0 - j[0][1] * b1) / det, (j[0][0] * b1 - j[1][0] * b0) / det]
 }

@@ -154,11 +154,15 @@ pub struct TrackerOut {
     /// link data. It is the force at the sample: under a held acceleration the force needed
     /// changes as the links move.
     pub force: [f64; 2],
-    /// The joint torques (N m for R joints, N for P joints) of the whole robot that give the held
-    /// command at the measured state: τ = M_a q̈ + C q̇ + G + Jᵀ F ([`Arm::torques`], F the force
-    /// above), at the sample. Zero unless [`Tracker::with_arm`] gave the arm and the step was
-    /// [`Tracker::step_joints`]: the command of a torque-controlled arm.
+    /// The joint torques (N m for R joints, N for P joints) to hold until the next step: the
+    /// period's mean (Simpson's rule over t, t + h/2, t + h) of the whole robot's torques
+    /// τ = M_a q̈ + C q̇ + G + Jᵀ F ([`Arm::torques`]) that give the held command along the
+    /// predicted motion (the base joints by their Taylor polynomial from the measured ones, the
+    /// chain as the flat map of the predicted CP jet). Zero unless [`Tracker::with_arm`] gave
+    /// the arm and the step was [`Tracker::step_joints`]: the command of a torque-controlled arm.
     pub tau: [f64; 2],
+    /// The same torques at the sample alone, for the measured state (the force above).
+    pub tau_sample: [f64; 2],
 }
 
 /// The link data the force output needs, beside the controller's parameters (which hold only
@@ -491,6 +495,7 @@ impl<'a, M: Module> Tracker<'a, M> {
         // t + h, the last two predicted along the chain
         let (a_k, u_k) = (self.buf.a, self.buf.u);
         let u_mid = self.predicted_command(t, u_k, false).map_err(Fault::Guard)?;
+        let mid_state = (self.flat.q, self.flat.qd);
         // the predicted link angles must point the measured way (half a period apart)
         for (i, (thm, th)) in self.flat.q.as_ref()[2..].iter().zip(&q[2..]).enumerate() {
             let c = math::cos(thm - th);
@@ -522,14 +527,27 @@ impl<'a, M: Module> Tracker<'a, M> {
             ),
             None => [0.0; 2],
         };
-        let tau = match (&self.arm, joints) {
-            (Some(arm), Some((qj, qdj))) => {
+        let (tau, tau_sample) = match (&self.arm, &self.masses, joints) {
+            (Some(arm), Some(ms), Some((qj, qdj))) => {
                 let g0 = M::g0(&self.params);
-                arm.torques(g0, qj, qdj, [a[0], a[1] - g0], force)
+                let pdd = [a[0], a[1] - g0];
+                let at_sample = arm.torques(g0, qj, qdj, pdd, force);
+                // the torques at t + τ: joints by Taylor under the held command, chain predicted
+                let qdd = arm.joint_acceleration(qj, qdj, pdd);
+                let ahead = |tau: f64, q: &M::Q, qd: &M::Q| {
+                    let jq = [0, 1].map(|i| qj[i] + qdj[i] * tau + 0.5 * qdd[i] * tau * tau);
+                    let jqd = [0, 1].map(|i| qdj[i] + qdd[i] * tau);
+                    let f = eq3_force(ms, g0, &q.as_ref()[2..], &qd.as_ref()[2..], pdd);
+                    arm.torques(g0, jq, jqd, pdd, f)
+                };
+                let mid = ahead(0.5 * self.period, &mid_state.0, &mid_state.1);
+                let end = ahead(self.period, &self.flat.q, &self.flat.qd);
+                let mean = [0, 1].map(|i| (at_sample[i] + 4.0 * mid[i] + end[i]) / 6.0);
+                (mean, at_sample)
             }
-            _ => [0.0; 2],
+            _ => ([0.0; 2], [0.0; 2]),
         };
-        if !(all_finite(&force) && all_finite(&tau)) {
+        if !(all_finite(&force) && all_finite(&tau) && all_finite(&tau_sample)) {
             return Err(Fault::NonFinite);
         }
         self.held = TrackerOut {
@@ -538,6 +556,7 @@ impl<'a, M: Module> Tracker<'a, M> {
             cp_error,
             force,
             tau,
+            tau_sample,
         };
         self.zeta.as_mut().copy_from_slice(zeta);
         self.predicted = next;

@@ -42,6 +42,12 @@ impl WholeRobot {
         self.sc.robot.n()
     }
 
+    /// The base's kind: "RR", "RP", "PR" or "PP" (joint 1 first; R revolute, P prismatic).
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.sc.base.kind_name()
+    }
+
     /// True when the arm's masses are given.
     #[getter]
     fn has_arm_masses(&self) -> bool {

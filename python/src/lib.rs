@@ -12,6 +12,7 @@ mod robust;
 mod run;
 mod scenario;
 mod sweep;
+mod tracker;
 
 use pyo3::prelude::*;
 
@@ -25,6 +26,7 @@ fn _xynr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<check::Check>()?;
     m.add_class::<robust::Robust>()?;
     m.add_class::<arm::WholeRobot>()?;
+    m.add_class::<tracker::Tracker>()?;
     m.add_function(wrap_pyfunction!(sweep::sweep_points, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_csv, m)?)?;

@@ -1,4 +1,5 @@
-"""The shell commands of docs/python.md (and the README's Python line) run and do what they say.
+"""The shell commands of docs/python.md (and the Python lines of the README and docs/real-arm.md)
+run and do what they say.
 
 `pip install ./python` lines are the CI step that installed the package this suite imports, so
 they are checked to be exactly that command, not run again; every `python ...` line is run with
@@ -29,6 +30,8 @@ def shell_lines(path):
 
 DOC_LINES = shell_lines(ROOT / "docs" / "python.md")
 README_LINES = [line for line in shell_lines(ROOT / "README.md") if line.startswith(("python ", "pip "))]
+# docs/real-arm.md's Python lines (its cargo lines are runtime/tests/readme.rs's)
+ARM_LINES = [line for line in shell_lines(ROOT / "docs" / "real-arm.md") if line.startswith("python ")]
 
 
 def test_readme_has_the_python_commands():
@@ -41,7 +44,7 @@ def test_docs_have_the_three_commands():
     assert any(c.startswith("python python/examples/paper.py") for c in DOC_LINES)
 
 
-@pytest.mark.parametrize("line", sorted(set(DOC_LINES + README_LINES)))
+@pytest.mark.parametrize("line", sorted(set(DOC_LINES + README_LINES + ARM_LINES)))
 def test_command(line, tmp_path):
     if line.startswith("pip install"):
         assert re.fullmatch(r'pip install (\./python|"\./python\[\w+\]")', line), line

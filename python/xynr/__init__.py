@@ -20,6 +20,7 @@ from ._xynr import (
     Run,
     Scenario,
     SingularityError,
+    Tracker,
     WholeRobot,
     XynrError,
 )
@@ -42,6 +43,7 @@ __all__ = [
     "Scenario",
     "SingularityError",
     "SweepTable",
+    "Tracker",
     "WholeRobot",
     "XynrError",
     "flatsys",

@@ -558,3 +558,56 @@ fn descriptions_hold_the_robot() {
         assert!(urdf.contains(want), "{want}\n{urdf}");
     }
 }
+
+/// `xynr export` of a scenario whose plan fails (here it breaks `[plan.limits] accel`) is refused
+/// for every language with the field that failed, and writes nothing; so are a prismatic
+/// carriage given a centre of mass and hinge offsets that are not finite or would put a hinge
+/// behind the one before it.
+#[test]
+fn exports_of_bad_scenarios_are_refused_by_name_and_write_nothing() {
+    use runtime::app::command::export::{main, Args, Lang};
+    let dir = std::env::temp_dir().join(format!("xynr-arm-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = include_str!("../../scenarios/arm-rr-gravity.toml");
+    let file = dir.join("arm.toml");
+    let out = dir.join("out");
+    let export = |body: &str, lang: Lang, hinge_offset: f64| {
+        std::fs::write(&file, body).unwrap();
+        let r = main(Args {
+            file: file.clone(),
+            lang,
+            hinge_offset,
+            out: out.clone(),
+        });
+        runtime::chain_message(r.unwrap_err().chain())
+    };
+    // |a| is g0 = 9.81 already at rest: a bound of 5 fails from t = 0
+    let failing = text.replace("[track]", "[plan.limits]\naccel = 5.0\n\n[track]");
+    for lang in [Lang::C, Lang::Rust, Lang::Mjcf, Lang::Urdf] {
+        let e = export(&failing, lang, 0.0);
+        assert!(e.contains("plan.limits.accel"), "{lang:?}: {e}");
+    }
+    let pr = text
+        .replace("kind = \"RR\"", "kind = \"PR\"")
+        .replace("links = [3.5, 2.5]", "links = [2.5]")
+        .replace(
+            "joint1 = { mass = 20.0, com = 1.75, inertia = 20.416666666666668 }",
+            "joint1 = { mass = 20.0, com = 0.5 }",
+        );
+    let e = export(&pr, Lang::Mjcf, 0.0);
+    assert!(e.contains("robot.base.joint1.com: joint 1 is prismatic"), "{e}");
+    for offset in [f64::NAN, f64::INFINITY, -0.7] {
+        let e = export(text, Lang::Mjcf, offset);
+        assert!(
+            e.contains("--hinge-offset") && e.contains("must be a finite distance"),
+            "{offset}: {e}"
+        );
+    }
+    let e = export(text, Lang::C, 0.001);
+    assert!(e.contains("--hinge-offset applies to --lang mjcf or urdf only"), "{e}");
+    assert!(
+        !out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(),
+        "a refused export wrote a file"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

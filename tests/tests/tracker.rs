@@ -106,6 +106,7 @@ struct COut {
     cp_error: [f64; 2],
     force: [f64; 2],
     tau: [f64; 2],
+    tau_sample: [f64; 2],
 }
 
 impl COut {
@@ -116,6 +117,7 @@ impl COut {
             cp_error: self.cp_error,
             force: self.force,
             tau: self.tau,
+            tau_sample: self.tau_sample,
         }
     }
 }
@@ -145,8 +147,8 @@ fn code(r: Result<(), Fault>) -> c_int {
     }
 }
 
-fn bits(o: &TrackerOut) -> [u64; 10] {
-    let v = [o.a, o.u, o.cp_error, o.force, o.tau].concat();
+fn bits(o: &TrackerOut) -> [u64; 12] {
+    let v = [o.a, o.u, o.cp_error, o.force, o.tau, o.tau_sample].concat();
     std::array::from_fn(|i| v[i].to_bits())
 }
 
@@ -818,8 +820,15 @@ fn torque_loop<M: Module>(
         );
         assert_eq!(cs, 0, "{} n = {n}, t = {t}: the step faulted", base.kind_name());
         let want = dynamics.torques(q, qd, &y[2..n + 2], &y[n + 4..np], cout.a).unwrap();
-        let d = (cout.tau[0] - want[0]).hypot(cout.tau[1] - want[1]) / want[0].hypot(want[1]);
+        let scale = want[0].hypot(want[1]);
+        let d = (cout.tau_sample[0] - want[0]).hypot(cout.tau_sample[1] - want[1]) / scale;
         worst = worst.max(d);
+        // the held torques are the period's mean along the motion: near the sample's, O(h) apart
+        let mean = (cout.tau[0] - want[0]).hypot(cout.tau[1] - want[1]) / scale;
+        assert!(
+            mean < 0.05,
+            "t = {t}: the period's mean torque is {mean:e} of |tau| away"
+        );
         let base_acc = [cout.a[0], cout.a[1] - robot.g0()];
         let mut f = |_t: f64, yy: &[f64], dd: &mut [f64]| {
             plant.derivative(&yy[..np], base_acc, &mut dd[..np])?;
