@@ -12,11 +12,11 @@ use crate::error::{InputError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
 use crate::plan::limits::{plan_and_check, shortest_duration, LimitCheck, Shortest, Usage};
-use crate::plan::optimize::{optimize, shortest_optimized, OptimizeSpec, Progress, SolveStats};
+use crate::plan::optimize::{OptimizeSpec, OptimizedShortest, Optimizer, Progress, SolveStats};
 use crate::plan::planner::{Feasibility, Plan};
 use crate::plan::rounding::check_plan_floor;
+use crate::sim::amplification::SharedSensitivity;
 use crate::sim::simulate::{Method, TrackConfig};
-use std::time::Duration;
 
 /// A scenario with its plan: everything a run, a report or a sweep needs.
 #[derive(Debug, Clone)]
@@ -54,19 +54,6 @@ pub struct Optimization {
     pub shortest: Option<OptimizedShortest>,
 }
 
-/// The time-optimal search over optimised plans (beside [`Resolved::shortest`], the minimal one).
-#[derive(Debug, Clone, PartialEq)]
-pub struct OptimizedShortest {
-    /// T*: the smallest duration at which the optimiser met every limit (s).
-    pub duration: f64,
-    /// The largest duration below it where it met none, and why.
-    pub infeasible_below: f64,
-    pub reason_below: String,
-    /// Durations tried, and the whole search's time.
-    pub tried: usize,
-    pub time: Duration,
-}
-
 /// The tracking settings of the closed loop, as resolved for the plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
@@ -77,6 +64,9 @@ pub struct Tracking {
     /// What `track.poles = "auto"` and `sim.cp_tol = "auto"` chose and why, one line each
     /// (empty when the file sets both); `xynr check` and `xynr run` print them.
     pub auto: Vec<String>,
+    /// The plan's rounding sensitivities, built once for the choices above and the floor
+    /// `xynr run` checks and `xynr check` reports.
+    pub(crate) sensitivity: SharedSensitivity,
 }
 
 impl Resolved {
@@ -195,33 +185,15 @@ fn optimized(
     search_from: Option<f64>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, Optimization)> {
+    let mut optimizer = Optimizer::new(&sc.robot, &sc.base, &sc.plan_limits, spec, progress);
     let (o, shortest) = match search_from {
         None => {
             let minimal = Plan::with_vias(maps, &sc.start, &sc.goal, duration, &sc.vias)?;
-            let o = optimize(&sc.robot, &sc.base, maps, &minimal, &sc.plan_limits, spec, progress)?;
-            (o, None)
+            (optimizer.optimize(maps, &minimal)?, None)
         }
         Some(s) => {
-            let r = shortest_optimized(
-                &sc.robot,
-                &sc.base,
-                maps,
-                &sc.start,
-                &sc.goal,
-                &sc.vias,
-                &sc.plan_limits,
-                spec,
-                s,
-                progress,
-            )?;
-            let search = OptimizedShortest {
-                duration: r.duration,
-                infeasible_below: r.infeasible_below,
-                reason_below: r.reason_below,
-                tried: r.tried,
-                time: r.time,
-            };
-            (r.optimized, Some(search))
+            let (o, search) = optimizer.shortest(maps, &sc.start, &sc.goal, &sc.vias, s)?;
+            (o, Some(search))
         }
     };
     let optimization = Optimization {
@@ -251,9 +223,10 @@ fn duration(sc: &Scenario, maps: &mut Generic, check: &mut LimitCheck) -> Result
 fn tracking(sc: &Scenario, plan: &Plan) -> Tracking {
     use crate::sim::auto::{auto_cp_tol, auto_poles, NOMINAL_POLE};
     let mut auto = Vec::new();
+    let sensitivity = SharedSensitivity::default();
     let poles = match &sc.poles {
         Poles::Given(p) => p.clone(),
-        Poles::Auto => match auto_poles(&sc.robot, plan, sc.dt, sc.method == Integrator::Rk4) {
+        Poles::Auto => match auto_poles(&sensitivity, &sc.robot, plan, sc.dt, sc.method == Integrator::Rk4) {
             Ok(c) => {
                 auto.push(c.reason);
                 vec![c.pole]
@@ -270,7 +243,7 @@ fn tracking(sc: &Scenario, plan: &Plan) -> Tracking {
             let cp_tol = match cp_tol {
                 CpTol::Given(v) => v,
                 CpTol::Off => 0.0,
-                CpTol::Auto => match auto_cp_tol(&sc.robot, plan, &poles, sc.dt, rtol, atol) {
+                CpTol::Auto => match auto_cp_tol(&sensitivity, &sc.robot, plan, &poles, sc.dt, rtol, atol) {
                     Ok(c) => {
                         auto.push(c.reason);
                         c.cp_tol
@@ -284,5 +257,10 @@ fn tracking(sc: &Scenario, plan: &Plan) -> Tracking {
             Method::Adaptive { rtol, atol, cp_tol }
         }
     };
-    Tracking { poles, method, auto }
+    Tracking {
+        poles,
+        method,
+        auto,
+        sensitivity,
+    }
 }
