@@ -3,6 +3,8 @@
 
 use clap::{Parser, Subcommand};
 use runtime::app::command::{bench, check, export, robust, run, sweep};
+use std::any::Any;
+use std::panic::{self, AssertUnwindSafe};
 
 #[derive(Parser)]
 #[command(
@@ -38,19 +40,45 @@ enum Cmd {
     Bench(bench::Args),
 }
 
+/// Whether a panic is `print!`'s on a closed stdout or stderr: a reader that went away
+/// (`xynr check FILE | head`). Rust ignores SIGPIPE, so the next print fails and panics.
+fn is_broken_pipe(payload: &(dyn Any + Send)) -> bool {
+    let msg = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied());
+    msg.is_some_and(|m| m.starts_with("failed printing to std") && m.contains("Broken pipe"))
+}
+
 fn main() {
     let cli = Cli::parse();
-    // an interrupted command removes what it had not yet published
-    let result = runtime::app::remove_on_interrupt().and_then(|()| match cli.cmd {
-        Cmd::Paper(a) => run::paper(a),
-        Cmd::Run(a) => run::main(a),
-        Cmd::Check(a) => check::main(a),
-        Cmd::Robust(a) => robust::main(a),
-        Cmd::Export(a) => export::main(a),
-        Cmd::Bench(a) => bench::main(a),
-        Cmd::Sweep(a) => sweep::main(a),
-        Cmd::Merge(a) => sweep::merge(a),
-    });
+    // A closed pipe ends the command quietly, as it ends any Unix tool, and not as a panic: the
+    // hook stays silent for it, and the unwinding still drops (removes) unpublished staging.
+    let default_hook = panic::take_hook();
+    panic::set_hook(Box::new(move |info| {
+        if !is_broken_pipe(info.payload()) {
+            default_hook(info)
+        }
+    }));
+    let outcome = panic::catch_unwind(AssertUnwindSafe(|| {
+        // an interrupted command removes what it had not yet published
+        runtime::app::remove_on_interrupt().and_then(|()| match cli.cmd {
+            Cmd::Paper(a) => run::paper(a),
+            Cmd::Run(a) => run::main(a),
+            Cmd::Check(a) => check::main(a),
+            Cmd::Robust(a) => robust::main(a),
+            Cmd::Export(a) => export::main(a),
+            Cmd::Bench(a) => bench::main(a),
+            Cmd::Sweep(a) => sweep::main(a),
+            Cmd::Merge(a) => sweep::merge(a),
+        })
+    }));
+    let result = match outcome {
+        Ok(result) => result,
+        // 141 = 128 + SIGPIPE, the status a shell shows for a tool its pipe's reader closed
+        Err(payload) if is_broken_pipe(&*payload) => std::process::exit(141),
+        Err(payload) => panic::resume_unwind(payload),
+    };
     if let Err(e) = result {
         // one clear line (causes joined, each once), never a backtrace
         let msg = runtime::chain_message(e.chain());

@@ -270,6 +270,28 @@ fn an_interrupted_check_claims_no_cleanup() {
     );
 }
 
+/// `xynr check FILE | head`: a reader that closes the pipe before the report is printed ends the
+/// command quietly with the status of a tool killed by SIGPIPE (141), never with a panic.
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_pipe_ends_check_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "s.toml", PLANNING);
+    let mut child = xynr()
+        .args(["check", f.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the only reader goes away at once, long before check has planned anything to print
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(!said.contains("panicked"), "{said}");
+    assert_eq!(o.status.code(), Some(141), "{said}");
+    assert!(said.is_empty(), "{said}");
+}
+
 /// n = 12 has no shipped module; the Rust export says how to emit the Rust one, not to use C.
 #[test]
 fn the_rust_export_of_an_unshipped_n_says_how_to_emit_the_rust_module() {

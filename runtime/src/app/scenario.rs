@@ -540,6 +540,7 @@ pub(crate) fn check_name(name: &str) -> Result<()> {
 
 /// [`check_name`] for the name of an output folder or file stem that xynr writes: a scenario's
 /// name, or one with a suffix of [`RESERVED_SUFFIXES`] added (a sweep's or a stopped run's).
+#[cfg(feature = "cli")] // only the report (cli) lists and writes output names
 pub(crate) fn check_output_name(name: &str) -> Result<()> {
     let scenario = RESERVED_SUFFIXES
         .iter()

@@ -12,6 +12,7 @@ pub mod jet;
 pub use choice::{select, shipped, Impl};
 pub use data::{flat_jet_len, state_jet_len, state_len, ControlOutput, FlatOutput, TrackStep, FLAT_FIELDS};
 pub use flat_maps::FlatMaps;
+#[cfg(feature = "cli")] // the bench (cli only) maps the generated code's guard errors itself
 pub(crate) use generated::guard_error;
 pub use generated::Generated;
 pub use generic::{Generic, COS_EPS, ZETA_EPS};
