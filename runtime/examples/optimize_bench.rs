@@ -212,6 +212,90 @@ fn time_optimal() {
     }
 }
 
+/// The slow cases the optimiser is timed on: the time-optimal search on the gravity move under
+/// accel ≤ 10.3 and zeta_margin = 5 (extra = 4 and 8) beside the minimal plan's own shortest
+/// search in the same run, with how many solves ended RoundoffLimited; the swing cost without a
+/// margin; the no-gravity move at extra = 8; and six rods without gravity.
+fn slow_cases() {
+    println!("\n## Slow cases (CPU s of this thread; the time-optimal rows beside the minimal plan's shortest search in the same run)\n");
+    let case = gravity();
+    let mut maps = Generic::new(&case.robot).unwrap();
+    let limits = Limits {
+        accel: Some(10.3),
+        zeta_margin: Some(5.0),
+        ..Limits::default()
+    };
+    let b = base();
+    let mut check = LimitCheck::new(&case.robot, &b, &limits).unwrap();
+    let (_, minimal_cpu, minimal) = timed(3, || {
+        shortest_duration(&mut maps, &mut check, &case.start, &case.goal, &[], 30.0).unwrap()
+    });
+    let minimal_cpu = minimal_cpu * 1e-3;
+    println!(
+        "minimal plan's shortest search: T* = {:.6} s, CPU {minimal_cpu:.3} s\n",
+        minimal.duration
+    );
+    println!("| extra | optimised T* (s) | vs 2.618 s | durations tried | solves | RoundoffLimited | search CPU (s) | / minimal search |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for extra in [4, 8] {
+        let spec = OptimizeSpec::new(CostWeights::named("accel").unwrap(), extra);
+        let (_, cpu, (s, statuses)) = timed(1, || {
+            let mut quiet = |_: &_| {};
+            let mut opt = Optimizer::new(&case.robot, &b, &limits, &spec, &mut quiet);
+            let s = opt
+                .shortest(&mut maps, &case.start, &case.goal, &[], minimal.duration)
+                .unwrap()
+                .1;
+            (s, opt.solve_statuses().to_vec())
+        });
+        let cpu = cpu * 1e-3;
+        println!(
+            "| {extra} | {:.6} | {:+.2} % | {} | {} | {} | {cpu:.2} | {:.1} × |",
+            s.duration,
+            100.0 * (s.duration / 2.618 - 1.0),
+            s.tried,
+            statuses.len(),
+            statuses.iter().filter(|s| *s == "RoundoffLimited").count(),
+            cpu / minimal_cpu
+        );
+    }
+    println!("\n| case | cost | extra | optimised / minimal | evaluations | solve CPU (s) |");
+    println!("|---|---|---|---|---|---|");
+    let swing = OptimizeSpec::new(CostWeights::named("swing").unwrap(), 4);
+    let accel8 = OptimizeSpec::new(CostWeights::named("accel").unwrap(), 8);
+    let accel4 = OptimizeSpec::new(CostWeights::named("accel").unwrap(), 4);
+    for (case, spec, cost) in [
+        (gravity(), swing, "swing"),
+        (no_gravity(), accel8, "accel"),
+        (six_rods_no_gravity(), accel4, "accel"),
+    ] {
+        let mut maps = Generic::new(&case.robot).unwrap();
+        let minimal = case.minimal(&mut maps);
+        let (_, cpu, o) = timed(1, || solve(&case, &mut maps, &minimal, &Limits::default(), &spec));
+        println!(
+            "| {} | {cost} | {} | {:.8} | {} | {:.3} |",
+            case.name,
+            spec.extra,
+            o.stats.ratio,
+            o.stats.evaluations,
+            cpu * 1e-3
+        );
+    }
+}
+
+/// Six rods of 1 m without gravity, fanned out (θ_i = i π/16) and moved 1 m along y with
+/// ζ_i^(0) = 0.1 at rest, as the paper's no-gravity move.
+fn six_rods_no_gravity() -> Case {
+    let n = 6;
+    let fan: Vec<f64> = (0..n).map(|i| i as f64 * std::f64::consts::PI / 16.0).collect();
+    Case {
+        name: "six rods, no gravity",
+        robot: Robot::new(vec![PassiveLink::rod(1.0, 1.0); n], 0.0).unwrap(),
+        start: rest(n, [1.0, 1.0], &fan, 0.1),
+        goal: rest(n, [1.0, 2.0], &fan, 0.1),
+    }
+}
+
 /// ∫ |(ẍ0, ÿ0)|² dt at nodes whose jets are already computed (the central-difference route).
 fn accel_cost(measure: &mut Measure, nodes: &[NodeJets], w: &[f64], c: &[f64]) -> f64 {
     let mut zeta = vec![0.0; measure.n()];
@@ -501,6 +585,9 @@ fn main() {
     }
     if run("time") {
         time_optimal();
+    }
+    if run("slow") {
+        slow_cases();
     }
     if run("gradient") {
         gradient_routes();

@@ -623,6 +623,8 @@ pub struct Optimizer<'a> {
     limits: &'a Limits,
     spec: &'a OptimizeSpec,
     progress: &'a mut dyn FnMut(&Progress),
+    /// How each SLSQP solve so far ended (for the benchmarks' RoundoffLimited counts).
+    statuses: Vec<String>,
 }
 
 /// What the time-optimal search found (the optimised plan at T* comes beside it).
@@ -750,7 +752,15 @@ impl<'a> Optimizer<'a> {
             limits,
             spec,
             progress,
+            statuses: Vec::new(),
         }
+    }
+
+    /// How each SLSQP solve of this optimiser ended so far ("FtolReached", "RoundoffLimited", ...),
+    /// in order: the warm starts', the refinement rounds' and, in a shortest search, every
+    /// duration's.
+    pub fn solve_statuses(&self) -> &[String] {
+        &self.statuses
     }
 
     /// Minimises `spec.cost` over the family of `minimal` (extra free coefficients per axis)
@@ -1153,6 +1163,7 @@ impl<'a> Optimizer<'a> {
                 (s, x, warn)
             }
         };
+        self.statuses.push(status.clone());
         SolveOutcome {
             status,
             x: to_c(t, &x),
