@@ -13,6 +13,8 @@ pub mod bench;
 pub mod command;
 pub mod fields;
 #[cfg(feature = "cli")]
+pub(crate) mod float_text;
+#[cfg(feature = "cli")]
 pub mod native;
 #[cfg(feature = "cli")]
 pub mod paper;
@@ -35,5 +37,7 @@ pub use crate::plan::optimize::OptimizedShortest;
 pub use command::staged::remove_on_interrupt;
 pub use resolve::{resolve, resolve_with, Optimization, Resolved, Tracking};
 #[cfg(feature = "cli")]
-pub use run::{csv_header, output_name, run, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE};
+pub use run::{
+    column_names, csv_header, output_name, run, run_with_columns, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE,
+};
 pub use scenario::{CpTol, Integrator, PlanDuration, Poles, Scenario};

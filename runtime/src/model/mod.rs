@@ -13,9 +13,9 @@ pub(crate) mod plant;
 pub(crate) mod robot;
 pub(crate) mod state;
 
-pub use arm::{ArmDynamics, ArmInertia, ArmLink};
+pub use arm::{whole_robot_torques_of, ArmDynamics, ArmInertia, ArmLink};
 pub use base::{Base, BaseKind, Elbow};
 pub use force::{cartesian_force, joint_torques, CartesianForce};
 pub use plant::ChainPlant;
-pub use robot::{gravity_from_tilt, PassiveLink, Robot};
+pub use robot::{gravity_from_tilt, LinkSpec, PassiveLink, Robot, MIN_LINK_LENGTH};
 pub use state::{Layout, StateView, StateViewMut};
