@@ -3,6 +3,7 @@
 //! that stops early keeps every row computed before the stop and ends with a line saying where
 //! and why.
 
+use crate::app::float_text::push_f64;
 use crate::app::resolve::Resolved;
 use crate::error::{FileError, InputError, SimError};
 use crate::error::{Result, XynrError};
@@ -335,14 +336,17 @@ pub(crate) fn check_floor(resolved: &Resolved) -> Result<()> {
     Ok(())
 }
 
-/// Writes one row's values into `line` (cleared first), comma-separated, shortest round-trip form.
+/// Writes one row's values into `line` (cleared first), comma-separated, shortest round-trip
+/// form, ending in a newline: each value exactly as `{v:?}` writes it, without `core::fmt`
+/// ([`push_f64`]).
 fn csv_row(row: &Row, line: &mut String) {
-    use std::fmt::Write as _;
     line.clear();
     for v in COLUMNS.iter().flat_map(|c| (c.values)(row)) {
-        let _ = write!(line, "{v:?},");
+        push_f64(line, *v);
+        line.push(',');
     }
     line.pop();
+    line.push('\n');
 }
 
 /// The error of a row whose base joints are undefined at `time` (`what` says why): the loop
@@ -492,7 +496,7 @@ fn run_rows(
             let values = COLUMNS.iter().flat_map(|c| (c.values)(&row));
             columns.iter_mut().zip(values).for_each(|(c, v)| c.push(*v));
         }
-        writeln!(csv, "{line}").map_err(io)?;
+        csv.write_all(line.as_bytes()).map_err(io)?;
         summary.rows += 1;
         Ok(())
     });

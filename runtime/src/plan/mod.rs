@@ -10,9 +10,14 @@ mod optimize_tests;
 pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
+#[cfg(test)]
+mod torque_tests;
 
 pub use export::{exported_from, ident, Export};
-pub use limits::{plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Shortest, Usage, RANGE_LIMIT};
+pub use limits::{
+    check_static_torque, plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Quantity, Shortest,
+    TorqueLimit, Usage, RANGE_LIMIT,
+};
 pub use optimize::{
     CostWeights, OptimizeSpec, Optimized, OptimizedShortest, Optimizer, Progress, SolveStats, MAX_EXTRA,
 };
