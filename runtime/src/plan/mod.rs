@@ -7,6 +7,9 @@ pub(crate) mod limits;
 pub(crate) mod optimize;
 #[cfg(test)]
 mod optimize_tests;
+pub(crate) mod path;
+#[cfg(test)]
+mod path_tests;
 pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;

@@ -57,17 +57,17 @@ pub struct Feasibility {
 /// Double-double number hi + lo (|lo| ≤ ulp(hi)/2): enough to form forward differences of
 /// order 2n+2 without the 2^k growth of double rounding.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Dd {
+pub(crate) struct Dd {
     hi: f64,
     lo: f64,
 }
 
 impl Dd {
-    const ZERO: Dd = Dd { hi: 0.0, lo: 0.0 };
-    fn from(x: f64) -> Dd {
+    pub(crate) const ZERO: Dd = Dd { hi: 0.0, lo: 0.0 };
+    pub(crate) fn from(x: f64) -> Dd {
         Dd { hi: x, lo: 0.0 }
     }
-    fn two_sum(a: f64, b: f64) -> Dd {
+    pub(crate) fn two_sum(a: f64, b: f64) -> Dd {
         let s = a + b;
         let bb = s - a;
         Dd {
@@ -75,7 +75,7 @@ impl Dd {
             lo: (a - (s - bb)) + (b - bb),
         }
     }
-    fn add(self, o: Dd) -> Dd {
+    pub(crate) fn add(self, o: Dd) -> Dd {
         let s = Dd::two_sum(self.hi, o.hi);
         let t = Dd::two_sum(self.lo, o.lo);
         let v = Dd::two_sum(s.hi, s.lo + t.hi);
@@ -87,10 +87,10 @@ impl Dd {
             lo: -self.lo,
         }
     }
-    fn sub(self, o: Dd) -> Dd {
+    pub(crate) fn sub(self, o: Dd) -> Dd {
         self.add(o.neg())
     }
-    fn mul_f(self, b: f64) -> Dd {
+    pub(crate) fn mul_f(self, b: f64) -> Dd {
         let p = self.hi * b;
         let e = self.hi.mul_add(b, -p);
         Dd::two_sum(p, e + self.lo * b)
@@ -103,12 +103,12 @@ impl Dd {
         let r = (self.hi - p - e + self.lo) / b;
         Dd::two_sum(q1, r)
     }
-    fn to_f64(self) -> f64 {
+    pub(crate) fn to_f64(self) -> f64 {
         self.hi + self.lo
     }
 }
 
-fn binom(j: usize, k: usize) -> f64 {
+pub(crate) fn binom(j: usize, k: usize) -> f64 {
     let mut c = 1.0;
     for i in 0..k {
         c = c * (j - i) as f64 / (i + 1) as f64;
@@ -195,7 +195,7 @@ fn jet_kernel(
 /// polynomial with Taylor coefficients `t0` at λ = 0 and `t1` at λ = 1 (K each). With
 /// d = 2K−1, p^(k)(0) = d!/(d−k)! Δ^k b_0, so b_i = Σ_{j≤i} C(i,j)/C(d,j) t0_j for i < K, and the
 /// mirror image from λ = 1: closed formulas, no linear system.
-fn hermite_bernstein(t0: &[Dd], t1: &[Dd]) -> Vec<Dd> {
+pub(crate) fn hermite_bernstein(t0: &[Dd], t1: &[Dd]) -> Vec<Dd> {
     let k_len = t0.len();
     let d = 2 * k_len - 1;
     let mut b = vec![Dd::ZERO; d + 1];
@@ -215,7 +215,7 @@ fn hermite_bernstein(t0: &[Dd], t1: &[Dd]) -> Vec<Dd> {
 }
 
 /// Bernstein coefficients of f·g from those of f (degree a) and g (degree b).
-fn bernstein_mul(f: &[Dd], g: &[Dd]) -> Vec<Dd> {
+pub(crate) fn bernstein_mul(f: &[Dd], g: &[Dd]) -> Vec<Dd> {
     let (a, b) = (f.len() - 1, g.len() - 1);
     let mut out = vec![Dd::ZERO; a + b + 1];
     for (i, fi) in f.iter().enumerate() {
@@ -368,6 +368,26 @@ impl Plan {
         if !ctrl.iter().chain(&dctrl).flatten().all(|v| v.is_finite()) {
             return Err(MapError::Overflow {
                 what: "optimised plan coefficients",
+            }
+            .into());
+        }
+        Ok(Plan {
+            ctrl,
+            dctrl,
+            ..self.clone()
+        })
+    }
+
+    /// Like [`Plan::with_control_points`], from control points held in double-double (the
+    /// composition P(s(t)) of a path and its timing law): the derivative rows are formed from
+    /// them before they are rounded, as [`Plan::with_vias`] does.
+    pub(crate) fn with_exact_control_points(&self, ctrl: [Vec<Dd>; 2]) -> Result<Plan> {
+        let orders = 2 * self.n + 3;
+        let dctrl = [0, 1].map(|a| derivative_rows(&ctrl[a], orders, self.duration));
+        let ctrl = [0, 1].map(|a| ctrl[a].iter().map(|v| v.to_f64()).collect::<Vec<f64>>());
+        if !ctrl.iter().chain(&dctrl).flatten().all(|v| v.is_finite()) {
+            return Err(MapError::Overflow {
+                what: "path plan coefficients",
             }
             .into());
         }
