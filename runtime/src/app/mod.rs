@@ -26,6 +26,7 @@ pub(crate) mod run;
 pub(crate) mod scenario;
 pub(crate) mod scenario_arm;
 pub(crate) mod scenario_optimize;
+pub(crate) mod scenario_path;
 pub mod scenario_robust;
 #[cfg(feature = "cli")]
 pub mod sweep;

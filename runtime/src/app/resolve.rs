@@ -11,8 +11,9 @@ use crate::app::scenario::{check_grid, CpTol, Integrator, PlanDuration, Poles, S
 use crate::error::{InputError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
-use crate::plan::limits::{plan_and_check, shortest_duration, LimitCheck, Shortest, Usage};
+use crate::plan::limits::{plan_and_check, shortest_duration, shortest_duration_of, LimitCheck, Shortest, Usage};
 use crate::plan::optimize::{optimize, shortest_optimized, OptimizeSpec, Progress, SolveStats};
+use crate::plan::path::{plan_along, PathPlan};
 use crate::plan::planner::{Feasibility, Plan};
 use crate::plan::rounding::check_plan_floor;
 use crate::sim::simulate::{Method, TrackConfig};
@@ -35,6 +36,8 @@ pub struct Resolved {
     pub shortest: Option<Shortest>,
     /// What the optimisation stage did; `None` without `[plan.optimize]` (or with extra = 0).
     pub optimization: Option<Optimization>,
+    /// With `[plan.path]`: the path and timing law [`Resolved::plan`] is composed of.
+    pub path: Option<PathPlan>,
     /// How the closed loop tracks the plan.
     pub tracking: Tracking,
 }
@@ -131,13 +134,22 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
         },
     };
     check_grid(duration, sc.dt)?;
-    let (plan, feasibility, usage, optimization) = match sc.optimize.filter(|o| o.extra > 0) {
-        None => {
+    let mut path = None;
+    let (plan, feasibility, usage, optimization) = match (sc.optimize.filter(|o| o.extra > 0), &sc.path) {
+        (None, Some(shape)) => {
+            let p = plan_along(&mut maps, &sc.start, &sc.goal, duration, shape)?;
+            let feasibility = p.plan.check_feasible(&mut maps)?;
+            let usage = check.check(&p.plan, &mut maps)?;
+            let plan = p.plan.clone();
+            path = Some(p);
+            (plan, feasibility, usage, None)
+        }
+        (None, None) => {
             let (plan, feasibility, usage) =
                 plan_and_check(&mut maps, &mut check, &sc.start, &sc.goal, duration, &sc.vias)?;
             (plan, feasibility, usage, None)
         }
-        Some(spec) => {
+        (Some(spec), _) => {
             let search_from = match (&shortest, &minimal_failure) {
                 (Some(s), _) => Some(s.duration),
                 (None, Some(_)) => Some(duration),
@@ -157,8 +169,13 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
     };
     // a plan made of rounding (too short a duration) is refused here, naming plan.duration;
     // an optimised plan is judged by its minimal plan, the one the boundary data define
-    let minimal = optimization.as_ref().map_or(&plan, |o| &o.minimal);
-    check_plan_floor(&mut maps, minimal, &sc.start, &sc.goal, &sc.vias)?;
+    // (a path plan by the minimal plan with its boundary data)
+    let minimal = match (&optimization, &path) {
+        (Some(o), _) => o.minimal.clone(),
+        (None, Some(_)) => Plan::new(&mut maps, &sc.start, &sc.goal, plan.duration())?,
+        (None, None) => plan.clone(),
+    };
+    check_plan_floor(&mut maps, &minimal, &sc.start, &sc.goal, &sc.vias)?;
     let tracking = tracking(sc, &plan);
     Ok(Resolved {
         scenario: sc.clone(),
@@ -167,6 +184,7 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
         usage,
         shortest,
         optimization,
+        path,
         tracking,
     })
 }
@@ -239,7 +257,13 @@ fn duration(sc: &Scenario, maps: &mut Generic, check: &mut LimitCheck) -> Result
     match sc.duration {
         PlanDuration::Seconds(t) => Ok((t, None)),
         PlanDuration::Shortest { max } => {
-            let s = shortest_duration(maps, check, &sc.start, &sc.goal, &sc.vias, max)?;
+            // along a path the search is over its timing laws: the time-optimal motion on it
+            let s = match &sc.path {
+                Some(shape) => shortest_duration_of(maps, check, 0.0, max, &mut |maps, t| {
+                    Ok(plan_along(maps, &sc.start, &sc.goal, t, shape)?.plan)
+                })?,
+                None => shortest_duration(maps, check, &sc.start, &sc.goal, &sc.vias, max)?,
+            };
             Ok((s.duration, Some(s)))
         }
     }

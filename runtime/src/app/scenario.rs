@@ -13,6 +13,7 @@ use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
 use crate::plan::limits::Limits;
 use crate::plan::optimize::OptimizeSpec;
+use crate::plan::path::PathShape;
 use crate::plan::planner::Via;
 use crate::sim::simulate::{StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
 use crate::validate::{field_finite, field_len, field_positive, invalid};
@@ -111,6 +112,9 @@ struct RawPlan {
     /// `[plan.optimize]`, read key by key by [`crate::app::scenario_optimize`].
     #[serde(default)]
     optimize: Option<toml::Table>,
+    /// `[plan.path]`, read key by key by [`crate::app::scenario_path`].
+    #[serde(default)]
+    path: Option<toml::Table>,
 }
 
 /// `duration = 10.0` or `duration = "shortest"`.
@@ -167,6 +171,25 @@ fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
         // robot.base.limits, set once the robot is read
         joint_range: None,
     })
+}
+
+/// `[plan.path]` fixes where CP_n goes and leaves only the timing free: via points (which fix
+/// positions at given times) and `[plan.optimize]`'s free coefficients on both axes (which would
+/// leave the path) do not combine with it.
+fn path_alone(vias: &[Via], optimize: Option<&OptimizeSpec>) -> Result<()> {
+    if !vias.is_empty() {
+        return Err(invalid(
+            "plan.via",
+            "[[plan.via]] cannot be combined with [plan.path]: the path already fixes where CP_n goes; put the via points' positions into plan.path.through instead, or remove [plan.path]",
+        ));
+    }
+    if optimize.is_some_and(|o| o.extra > 0) {
+        return Err(invalid(
+            "plan.optimize",
+            "[plan.optimize] cannot be combined with [plan.path] yet: its free coefficients move both axes and would leave the path; remove one of the two sections (or set plan.optimize.extra = 0)",
+        ));
+    }
+    Ok(())
 }
 
 /// Parses `[[plan.via]]`: finite times and points (the planner checks their order and range).
@@ -344,6 +367,9 @@ pub struct Scenario {
     /// `[plan.optimize]`: the cost and free coefficients the optimiser chooses the plan by
     /// ([`crate::app::resolve`]); `None` keeps the minimal plan.
     pub optimize: Option<OptimizeSpec>,
+    /// `[plan.path]`: the path CP_n follows, its timing chosen for it ([`crate::plan::path`]);
+    /// `None` plans both axes directly.
+    pub path: Option<PathShape>,
     /// Joint limits of the actuated base, when given.
     pub joint_limits: Option<[[f64; 2]; 2]>,
     /// Extended start and goal states (q, q̇, ζ^(0..2n−1)).
@@ -900,6 +926,15 @@ impl Scenario {
             .as_ref()
             .map(crate::app::scenario_optimize::parse)
             .transpose()?;
+        let path = raw
+            .plan
+            .path
+            .as_ref()
+            .map(crate::app::scenario_path::parse)
+            .transpose()?;
+        if path.is_some() {
+            path_alone(&vias, optimize.as_ref())?;
+        }
         let duration = plan_duration(&raw.plan)?;
         let (start, goal) = plan_states(&raw.plan, n)?;
         for (field, s) in [("plan.start", &start), ("plan.goal", &goal)] {
@@ -958,6 +993,7 @@ impl Scenario {
             },
             vias,
             optimize,
+            path,
             start,
             goal,
             track_start,

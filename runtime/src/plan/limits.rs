@@ -461,6 +461,21 @@ pub fn shortest_duration(
     vias: &[Via],
     max_duration: f64,
 ) -> Result<Shortest> {
+    let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
+    shortest_duration_of(maps, check, last_via, max_duration, &mut |maps, t| {
+        Plan::with_vias(maps, start, goal, t, vias)
+    })
+}
+
+/// [`shortest_duration`] over the plans `make(maps, T)` builds (the minimal plans through the
+/// via points, or the plans along a path of `[plan.path]`), searching above `after` s.
+pub fn shortest_duration_of(
+    maps: &mut Generic,
+    check: &mut LimitCheck,
+    after: f64,
+    max_duration: f64,
+    make: &mut dyn FnMut(&mut Generic, f64) -> Result<Plan>,
+) -> Result<Shortest> {
     // the joints' ranges bound where the base goes, not how fast: they cannot set a shortest time
     if check.channels().iter().all(|c| c.range.is_some()) {
         return Err(InputError::InvalidParameter {
@@ -468,12 +483,13 @@ pub fn shortest_duration(
             message: "\"shortest\" needs at least one bound in [plan.limits] (accel, base_speed, joint_speed, joint_accel, force or zeta_margin); without one a plan can be arbitrarily fast".into(),
         }.into());
     }
-    let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
-    let floor = (max_duration * 1e-3).max(last_via * (1.0 + 1e-6)).max(1e-3);
+    let floor = (max_duration * 1e-3).max(after * (1.0 + 1e-6)).max(1e-3);
     let mut checked = 0usize;
     let mut try_t = |t: f64, checked: &mut usize| -> std::result::Result<Vec<Usage>, XynrError> {
         *checked += 1;
-        plan_and_check(maps, check, start, goal, t, vias).map(|r| r.2)
+        let plan = make(maps, t)?;
+        plan.check_feasible(maps)?;
+        check.check(&plan, maps)
     };
     let ratio = 1.1f64;
     // upward scan

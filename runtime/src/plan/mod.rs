@@ -15,11 +15,14 @@ pub(crate) mod quadrature;
 pub(crate) mod rounding;
 
 pub use export::{exported_from, ident, Export};
-pub use limits::{plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Shortest, Usage, RANGE_LIMIT};
+pub use limits::{
+    plan_and_check, shortest_duration, shortest_duration_of, Channel, LimitCheck, Limits, Shortest, Usage, RANGE_LIMIT,
+};
 pub use optimize::{
     optimize, shortest_optimized, CostWeights, OptimizeSpec, Optimized, Progress, ShortestOptimized, SolveStats,
     MAX_EXTRA,
 };
+pub use path::{plan_along, PathPlan, PathShape, MAX_PATH_PLAN_DEGREE};
 pub use planner::{Feasibility, Plan, Via};
 pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
 

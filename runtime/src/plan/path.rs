@@ -31,7 +31,7 @@ pub const MAX_PATH_PLAN_DEGREE: usize = 120;
 
 /// How close (m) the first and last `through` points must be to the start's and goal's CP_n.
 /// The plan uses the states' own CP_n at the ends; the points only have to name them.
-pub const END_MATCH: f64 = 1e-6;
+pub(crate) const END_MATCH: f64 = 1e-6;
 
 /// Order-k terms with |c_k| T^k / k! (what they move CP_n over the plan) below this fraction of
 /// the path's length count as zero when the first nonzero derivative is sought.
@@ -72,6 +72,10 @@ impl PathPlan {
     /// Degree of s in t/T.
     pub fn timing_degree(&self) -> usize {
         self.timing.len() - 1
+    }
+    /// s at λ = t/T, λ clamped to [0, 1].
+    pub fn timing_at(&self, lam: f64) -> f64 {
+        bernstein_at(&self.timing, lam.clamp(0.0, 1.0))
     }
     /// P(s), s clamped to [0, 1] (de Casteljau).
     pub fn point(&self, s: f64) -> [f64; 2] {
@@ -534,9 +538,4 @@ fn through_points(p: &[[f64; 2]], origin: [f64; 2], goal: [f64; 2], goal_rel: [f
     rel[0] = [0.0; 2];
     rel[last] = goal_rel;
     Ok(rel)
-}
-
-/// The timing law's value at λ (for tests and the report).
-pub fn timing_at(timing: &[f64], lam: f64) -> f64 {
-    bernstein_at(timing, lam.clamp(0.0, 1.0))
 }

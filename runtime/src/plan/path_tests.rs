@@ -8,7 +8,7 @@ use crate::maps::generic::Generic;
 use crate::model::plant::ChainPlant;
 use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
-use crate::plan::path::{bell_partial, plan_along, timing_at, PathPlan, PathShape, MAX_PATH_PLAN_DEGREE};
+use crate::plan::path::{bell_partial, plan_along, PathPlan, PathShape, MAX_PATH_PLAN_DEGREE};
 use crate::plan::planner::Plan;
 use crate::FlatOutput;
 use rand::{Rng, SeedableRng};
@@ -192,6 +192,15 @@ fn a_line_plan_stays_on_the_line() {
     }
 }
 
+/// The Bernstein polynomial `b` at λ, by its direct sum.
+fn bernstein_value(b: &[f64], lam: f64) -> f64 {
+    let d = b.len() - 1;
+    b.iter()
+        .enumerate()
+        .map(|(i, v)| v * crate::plan::planner::binom(d, i) * lam.powi(i as i32) * (1.0 - lam).powi((d - i) as i32))
+        .sum()
+}
+
 /// Derivatives of order 0..k of the Bernstein polynomial `b` at λ, in λ.
 fn bernstein_derivatives(b: &[f64], lam: f64, orders: usize) -> Vec<f64> {
     let mut diff = b.to_vec();
@@ -206,7 +215,7 @@ fn bernstein_derivatives(b: &[f64], lam: f64, orders: usize) -> Vec<f64> {
             fac *= diff.len() as f64 - 1.0;
             diff = diff.windows(2).map(|w| w[1] - w[0]).collect();
         }
-        out.push(fac * timing_at(&diff, lam));
+        out.push(fac * bernstein_value(&diff, lam));
     }
     out
 }
@@ -342,10 +351,7 @@ fn a_timing_law_that_runs_backwards_is_refused() {
     let mut maps = Generic::new(&robot).unwrap();
     let p = plan_along(&mut maps, &fwd, &g, 10.0, &PathShape::Line).unwrap();
     for i in 0..1000 {
-        let (a, b) = (
-            timing_at(&p.timing, i as f64 / 1000.0),
-            timing_at(&p.timing, (i + 1) as f64 / 1000.0),
-        );
+        let (a, b) = (p.timing_at(i as f64 / 1000.0), p.timing_at((i + 1) as f64 / 1000.0));
         assert!(b >= a - 1e-15, "s decreases near lambda = {}", i as f64 / 1000.0);
     }
 }

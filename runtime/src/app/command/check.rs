@@ -90,6 +90,9 @@ fn plan(resolved: &Resolved) {
         plan.degree(),
         plan.vias().len()
     );
+    if let Some(p) = &resolved.path {
+        path_line(p);
+    }
     for v in plan.vias() {
         let (mut cx, mut cy) = (vec![0.0; 2], vec![0.0; 2]);
         plan.jet_at(v.t, &mut cx, &mut cy);
@@ -127,6 +130,25 @@ fn plan(resolved: &Resolved) {
     for (i, (v, t)) in feas.min_cos.iter().enumerate() {
         println!("  min |cos(theta{} - theta{})| = {v:.6} at t = {t:.4} s", i + 1, i + 2);
     }
+}
+
+/// `[plan.path]`: the path's degree, the timing law's, and what each end asked of them.
+fn path_line(p: &crate::plan::PathPlan) {
+    let shape = if p.path_degree() == 1 {
+        "a line".to_string()
+    } else {
+        format!("a Bezier curve of degree {} in s", p.path_degree())
+    };
+    let end = |o: Option<usize>| match o {
+        None => "at rest to every order".to_string(),
+        Some(r) => format!("first moves CP_n in its derivative of order {r}"),
+    };
+    println!(
+        "  along plan.path: {shape}, timing law s(t/T) of degree {} (ds/dt >= 0 checked); start {}, goal {}",
+        p.timing_degree(),
+        end(p.first_order[0]),
+        end(p.first_order[1])
+    );
 }
 
 /// The optimisation: the time-optimal search, the costs and their ratio, the solve's effort and
