@@ -158,6 +158,21 @@ pub enum PlanError {
         time: f64,
         value: f64,
     },
+
+    /// A link of the arm enters a keep-out zone (`plan.keep_out[i]`): which link, where it first
+    /// enters, and how deep it goes.
+    #[error(
+        "plan enters {field} ({zone}): {link} enters it at t = {first:.6} s and reaches {depth:.3e} m inside at t = {time:.6} s; \
+         move or shrink the zone, or change the plan (its path, start, goal or duration) so that the arm passes clear of it"
+    )]
+    KeepOut {
+        field: String,
+        zone: String,
+        link: String,
+        first: f64,
+        time: f64,
+        depth: f64,
+    },
 }
 
 /// An integrator or the closed loop failed, or the closed loop stopped near a singularity.

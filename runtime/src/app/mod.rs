@@ -25,6 +25,7 @@ pub mod robust;
 pub(crate) mod run;
 pub(crate) mod scenario;
 pub(crate) mod scenario_arm;
+pub(crate) mod scenario_keep_out;
 pub(crate) mod scenario_optimize;
 pub(crate) mod scenario_path;
 pub mod scenario_robust;

@@ -11,6 +11,7 @@ use crate::app::scenario::{check_grid, CpTol, Integrator, PlanDuration, Poles, S
 use crate::error::{InputError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
+use crate::plan::keep_out::{Approach, KeepOut};
 use crate::plan::limits::{plan_and_check, shortest_duration, shortest_duration_of, LimitCheck, Shortest, Usage};
 use crate::plan::optimize::{optimize, shortest_optimized, OptimizeSpec, Progress, SolveStats};
 use crate::plan::path::{plan_along, PathPlan};
@@ -38,6 +39,8 @@ pub struct Resolved {
     pub optimization: Option<Optimization>,
     /// With `[plan.path]`: the path and timing law [`Resolved::plan`] is composed of.
     pub path: Option<PathPlan>,
+    /// With `[[plan.keep_out]]`: each zone's closest approach along the plan (which stays clear).
+    pub keep_out: Vec<Approach>,
     /// How the closed loop tracks the plan.
     pub tracking: Tracking,
 }
@@ -176,6 +179,9 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
         (None, None) => plan.clone(),
     };
     check_plan_floor(&mut maps, &minimal, &sc.start, &sc.goal, &sc.vias)?;
+    // every plan, however chosen, is checked against the zones along its whole length (the
+    // optimiser does not yet take them as constraints: its plan is refused when it enters one)
+    let keep_out = KeepOut::new(&sc.robot, &sc.base, &sc.keep_out).check(&plan, &mut maps)?;
     let tracking = tracking(sc, &plan);
     Ok(Resolved {
         scenario: sc.clone(),
@@ -185,6 +191,7 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
         shortest,
         optimization,
         path,
+        keep_out,
         tracking,
     })
 }
@@ -258,10 +265,22 @@ fn duration(sc: &Scenario, maps: &mut Generic, check: &mut LimitCheck) -> Result
         PlanDuration::Seconds(t) => Ok((t, None)),
         PlanDuration::Shortest { max } => {
             // along a path the search is over its timing laws: the time-optimal motion on it
+            // and the keep-out zones are constraints of the search: a plan entering one fails
+            let zones = KeepOut::new(&sc.robot, &sc.base, &sc.keep_out);
             let s = match &sc.path {
                 Some(shape) => shortest_duration_of(maps, check, 0.0, max, &mut |maps, t| {
-                    Ok(plan_along(maps, &sc.start, &sc.goal, t, shape)?.plan)
+                    let plan = plan_along(maps, &sc.start, &sc.goal, t, shape)?.plan;
+                    zones.check(&plan, maps)?;
+                    Ok(plan)
                 })?,
+                None if !zones.is_empty() => {
+                    let last_via = sc.vias.iter().map(|v| v.t).fold(0.0, f64::max);
+                    shortest_duration_of(maps, check, last_via, max, &mut |maps, t| {
+                        let plan = Plan::with_vias(maps, &sc.start, &sc.goal, t, &sc.vias)?;
+                        zones.check(&plan, maps)?;
+                        Ok(plan)
+                    })?
+                }
                 None => shortest_duration(maps, check, &sc.start, &sc.goal, &sc.vias, max)?,
             };
             Ok((s.duration, Some(s)))

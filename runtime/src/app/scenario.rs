@@ -11,6 +11,7 @@ use crate::model::arm::ArmInertia;
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
+use crate::plan::keep_out::Zone;
 use crate::plan::limits::Limits;
 use crate::plan::optimize::OptimizeSpec;
 use crate::plan::path::PathShape;
@@ -115,6 +116,9 @@ struct RawPlan {
     /// `[plan.path]`, read key by key by [`crate::app::scenario_path`].
     #[serde(default)]
     path: Option<toml::Table>,
+    /// `[[plan.keep_out]]`, read key by key by [`crate::app::scenario_keep_out`].
+    #[serde(default)]
+    keep_out: Vec<toml::Table>,
 }
 
 /// `duration = 10.0` or `duration = "shortest"`.
@@ -370,6 +374,8 @@ pub struct Scenario {
     /// `[plan.path]`: the path CP_n follows, its timing chosen for it ([`crate::plan::path`]);
     /// `None` plans both axes directly.
     pub path: Option<PathShape>,
+    /// `[[plan.keep_out]]`: zones no link may enter along the plan ([`crate::plan::keep_out`]).
+    pub keep_out: Vec<Zone>,
     /// Joint limits of the actuated base, when given.
     pub joint_limits: Option<[[f64; 2]; 2]>,
     /// Extended start and goal states (q, q̇, ζ^(0..2n−1)).
@@ -935,6 +941,7 @@ impl Scenario {
         if path.is_some() {
             path_alone(&vias, optimize.as_ref())?;
         }
+        let keep_out = crate::app::scenario_keep_out::parse(&raw.plan.keep_out)?;
         let duration = plan_duration(&raw.plan)?;
         let (start, goal) = plan_states(&raw.plan, n)?;
         for (field, s) in [("plan.start", &start), ("plan.goal", &goal)] {
@@ -994,6 +1001,7 @@ impl Scenario {
             vias,
             optimize,
             path,
+            keep_out,
             start,
             goal,
             track_start,

@@ -3,6 +3,9 @@
 
 pub(crate) mod export;
 pub(crate) mod family;
+pub(crate) mod keep_out;
+#[cfg(test)]
+mod keep_out_tests;
 pub(crate) mod limits;
 pub(crate) mod optimize;
 #[cfg(test)]
@@ -15,6 +18,7 @@ pub(crate) mod quadrature;
 pub(crate) mod rounding;
 
 pub use export::{exported_from, ident, Export};
+pub use keep_out::{Approach, KeepOut, Link, Zone};
 pub use limits::{
     plan_and_check, shortest_duration, shortest_duration_of, Channel, LimitCheck, Limits, Shortest, Usage, RANGE_LIMIT,
 };

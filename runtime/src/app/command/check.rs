@@ -105,6 +105,12 @@ fn plan(resolved: &Resolved) {
             cy[1] + 0.0
         );
     }
+    for a in &resolved.keep_out {
+        println!(
+            "keep-out plan.keep_out[{}] ({}) clear (sampled, dips refined): closest approach {} at t = {:.4} s, {:.6} m away",
+            a.zone, resolved.scenario.keep_out[a.zone], a.link, a.time, a.clearance
+        );
+    }
     if !usage.is_empty() {
         println!("limits met (sampled, peaks refined, crossings bisected); peak use of each bound:");
         for u in usage {

@@ -4,6 +4,7 @@ use super::trace::Trace;
 use crate::model::base::{Base, BaseKind};
 use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
+use crate::plan::keep_out::Zone;
 use anyhow::{anyhow, Result};
 
 /// The arm at one instant.
@@ -22,6 +23,8 @@ pub struct Geometry<'a> {
     tip: f64,
     base: Base,
     cols: Vec<&'a [f64]>,
+    /// The scenario's keep-out zones, drawn by the views.
+    zones: Vec<Zone>,
 }
 
 impl<'a> Geometry<'a> {
@@ -40,7 +43,21 @@ impl<'a> Geometry<'a> {
             tip: robot.l()[n - 1],
             base: *base,
             cols,
+            zones: Vec::new(),
         })
+    }
+
+    /// The same, with the keep-out zones the views draw.
+    pub fn with_zones(self, zones: &[Zone]) -> Self {
+        Geometry {
+            zones: zones.to_vec(),
+            ..self
+        }
+    }
+
+    /// The keep-out zones.
+    pub fn zones(&self) -> &[Zone] {
+        &self.zones
     }
 
     /// The pose at row `i`.

@@ -2,7 +2,7 @@
 
 use super::geometry::{fit_bounds, Geometry};
 use super::plot::err;
-use super::strobe::{cp_paths, draw_scene, scene_points, Layer, Scene};
+use super::strobe::{cp_paths, draw_scene, scene_points, zone_outline, Layer, Scene};
 use super::trace::Trace;
 use anyhow::{Context, Result};
 use plotters::prelude::*;
@@ -33,7 +33,8 @@ pub fn draw_gif(tr: &Trace, geo: &Geometry<'_>, name: &str, dir: &Path) -> Resul
     let bounds = fit_bounds(
         scene_points(poses.iter(), true, &actual_all, &planned, rail)
             .into_iter()
-            .chain(std::iter::once(geo.origin())),
+            .chain(std::iter::once(geo.origin()))
+            .chain(zone_outline(geo.zones())),
         pw,
         ph,
     );
@@ -63,6 +64,7 @@ pub fn draw_gif(tr: &Trace, geo: &Geometry<'_>, name: &str, dir: &Path) -> Resul
             line_width: 2,
             layer: Layer::Background,
             scale: 1,
+            zones: geo.zones(),
         };
         draw_scene(&body, &scene)?;
         root.present().map_err(err)?;
@@ -98,6 +100,7 @@ pub fn draw_gif(tr: &Trace, geo: &Geometry<'_>, name: &str, dir: &Path) -> Resul
                     line_width: 2,
                     layer: Layer::Foreground,
                     scale: 1,
+                    zones: geo.zones(),
                 },
             )?;
             root.present().map_err(err)?;

@@ -3,6 +3,7 @@
 use super::geometry::{fit_bounds, Geometry, Pose};
 use super::plot::err;
 use super::trace::Trace;
+use crate::plan::keep_out::Zone;
 use anyhow::Result;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -67,6 +68,8 @@ pub struct Scene<'a> {
     pub layer: Layer,
     /// Pixel scale of margins (the supersampling factor).
     pub scale: u32,
+    /// Keep-out zones, shaded in the background.
+    pub zones: &'a [Zone],
 }
 
 /// Draws a scene (axes in metres, equal scale) into `area`.
@@ -196,6 +199,29 @@ fn draw_background(
             ))
             .map_err(err)?;
     }
+    for z in sc.zones {
+        let outline: Vec<(f64, f64)> = zone_outline(std::slice::from_ref(z)).map(|p| (p[0], p[1])).collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                outline.clone(),
+                RGBColor(214, 39, 40).mix(0.18),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                outline
+                    .iter()
+                    .copied()
+                    .chain(outline.first().copied())
+                    .collect::<Vec<_>>(),
+                ShapeStyle {
+                    color: RGBColor(214, 39, 40).mix(0.8),
+                    filled: false,
+                    stroke_width: w,
+                },
+            )))
+            .map_err(err)?;
+    }
     chart
         .draw_series(DashedLineSeries::new(
             sc.cp_planned.iter().copied(),
@@ -213,6 +239,19 @@ fn draw_background(
 
 /// A polyline in metres.
 pub type Path2 = Vec<(f64, f64)>;
+
+/// The outline of each zone in metres (a box's four corners, a circle as 72 points).
+pub fn zone_outline(zones: &[Zone]) -> impl Iterator<Item = [f64; 2]> + '_ {
+    zones.iter().flat_map(|z| match *z {
+        Zone::Box { min, max } => vec![min, [max[0], min[1]], max, [min[0], max[1]]],
+        Zone::Circle { center, radius } => (0..72)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 72.0;
+                [center[0] + radius * a.cos(), center[1] + radius * a.sin()]
+            })
+            .collect(),
+    })
+}
 
 /// CP_n paths (actual, planned) from the trace, decimated.
 pub fn cp_paths(tr: &Trace, max_points: usize) -> Result<(Path2, Path2)> {
@@ -271,7 +310,8 @@ pub fn draw_strobe(which: usize, tr: &Trace, geo: &Geometry<'_>, name: &str, dir
     let bounds = fit_bounds(
         scene_points(poses.iter().map(|p| &p.0), with_arm, &cp, &planned, rail)
             .into_iter()
-            .chain(with_arm.then(|| geo.origin())),
+            .chain(with_arm.then(|| geo.origin()))
+            .chain(zone_outline(geo.zones())),
         pw,
         ph,
     );
@@ -291,8 +331,13 @@ pub fn draw_strobe(which: usize, tr: &Trace, geo: &Geometry<'_>, name: &str, dir
         .map_err(err)?;
         let t = tr.t();
         let dt = (t[t.len() - 1] - t[0]) / (SNAPSHOTS - 1) as f64;
+        let zones = if geo.zones().is_empty() {
+            ""
+        } else {
+            "; keep-out zones shaded"
+        };
         let legend = format!(
-            "{} snapshots every {dt:.2} s, light → dark with time; CP_n actual red, planned dashed",
+            "{} snapshots every {dt:.2} s, light → dark with time; CP_n actual red, planned dashed{zones}",
             rows.len()
         );
         top.draw(&Text::new(
@@ -316,6 +361,7 @@ pub fn draw_strobe(which: usize, tr: &Trace, geo: &Geometry<'_>, name: &str, dir
                 line_width: 2 * k,
                 layer: Layer::All,
                 scale: k,
+                zones: geo.zones(),
             },
         )?;
         root.present().map_err(err)?;
