@@ -67,6 +67,11 @@ pub enum InputError {
         got: usize,
     },
 
+    /// A sweep's grid is wrong (`app::sweep`): `arg` names the argument that sets it, so that
+    /// each front end can spell it its own way (`xynr sweep` as its flag, Python as its keyword).
+    #[error("{arg}: {message}")]
+    Sweep { arg: SweepArg, message: String },
+
     /// An input value is NaN or infinite.
     #[error("{what}[{index}] is not finite ({value}); every input must be a finite number")]
     NonFinite {
@@ -173,6 +178,12 @@ pub enum PlanError {
         time: f64,
         depth: f64,
     },
+
+    /// The plan optimiser (`[plan.optimize]`) found no member of its family that meets the
+    /// limits: `field` is the limit that could not be met (or the section, when none is named),
+    /// and the message says what was tried and how to fix it.
+    #[error("{field}: {message}")]
+    Infeasible { field: String, message: String },
 }
 
 /// An integrator or the closed loop failed, or the closed loop stopped near a singularity.
@@ -214,6 +225,17 @@ pub enum SimError {
     /// The commanded base acceleration ran away (the state is near a singularity).
     #[error("commanded |a| = {value:.3e} m/s^2 exceeds the limit {limit:.3e} m/s^2: the state is near a singularity (start closer to the path, use slower poles, or raise sim.max_accel)")]
     AccelerationLimit { value: f64, limit: f64 },
+
+    /// The closed loop carried the base out of its workspace, or through a kinematic
+    /// singularity, mid-run: the base's joints are undefined at the point where the loop (or,
+    /// for the nominal torques, the plan) put it at `time`. `what` says which; `source` is the
+    /// base's own error (the annulus or the rail it left, the singular Jacobian).
+    #[error("robot.base: {what} at t = {time}: {source}")]
+    BaseLeftWorkspace {
+        what: &'static str,
+        time: f64,
+        source: Box<XynrError>,
+    },
 
     /// The closed-loop simulation stopped because the state neared a singularity; `source` is
     /// what the loop met there (any layer's error).
@@ -272,6 +294,30 @@ impl PartialEq for FileError {
             }
             _ => false,
         }
+    }
+}
+
+/// The argument of a sweep an [`InputError::Sweep`] is about.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepArg {
+    /// One varied field, as given (`FIELD=SPEC`, or the field alone).
+    Varied(String),
+    /// The varied fields as a whole (none given).
+    Vary,
+    /// The largest number of points the grid may have.
+    MaxPoints,
+    /// The robustness score of each point.
+    Robust,
+}
+
+impl std::fmt::Display for SweepArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SweepArg::Varied(v) => v,
+            SweepArg::Vary => "vary",
+            SweepArg::MaxPoints => "max_points",
+            SweepArg::Robust => "robust",
+        })
     }
 }
 

@@ -16,15 +16,17 @@ mod path_tests;
 pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
+#[cfg(test)]
+mod torque_tests;
 
 pub use export::{exported_from, ident, Export};
 pub use keep_out::{Approach, KeepOut, Link, Zone};
 pub use limits::{
-    plan_and_check, shortest_duration, shortest_duration_of, Channel, LimitCheck, Limits, Shortest, Usage, RANGE_LIMIT,
+    check_static_torque, plan_and_check, shortest_duration, shortest_duration_of, Channel, LimitCheck, Limits,
+    Quantity, Shortest, TorqueLimit, Usage, RANGE_LIMIT,
 };
 pub use optimize::{
-    optimize, shortest_optimized, CostWeights, OptimizeSpec, Optimized, Progress, ShortestOptimized, SolveStats,
-    MAX_EXTRA,
+    CostWeights, OptimizeSpec, Optimized, OptimizedShortest, Optimizer, Progress, SolveStats, MAX_EXTRA,
 };
 pub use path::{plan_along, PathPlan, PathShape, MAX_PATH_PLAN_DEGREE};
 pub use planner::{Feasibility, Plan, Via};
@@ -32,7 +34,7 @@ pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
 
 /// The optimiser's inner parts (the plan family, the quadrature, the gradient routes), public
 /// only so that `examples/optimize_bench.rs` can time the routes against one another; a program
-/// plans through [`optimize`] and [`shortest_optimized`].
+/// plans through [`Optimizer`].
 pub mod internals {
     pub use super::family::{Family, Measure, NodeJets};
     pub use super::optimize::{choose_quadrature, cost_and_gradient, cost_and_gradient_by_jet, cost_and_gradient_with};

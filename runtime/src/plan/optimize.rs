@@ -6,10 +6,11 @@
 use crate::error::{InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
+use crate::model::arm::ArmInertia;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
 use crate::plan::family::{Family, Measure, NodeJets, Quantities};
-use crate::plan::limits::{LimitCheck, Limits, Usage, RANGE_LIMIT};
+use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_LIMIT};
 use crate::plan::planner::{Plan, Via};
 use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
 use nalgebra::{DMatrix, DVector};
@@ -26,33 +27,41 @@ use std::time::{Duration, Instant};
 /// cost falls.
 pub const MAX_EXTRA: usize = 12;
 
-/// Weights of the cost terms: J = accel·∫|(ẍ0, ÿ0)|² dt + force·∫|F|² dt + swing·∫Σθ̇_i² dt.
+/// Weights of the cost terms: J = accel·∫|(ẍ0, ÿ0)|² dt + force·∫|F|² dt + swing·∫Σθ̇_i² dt
+/// + torque·∫|τ|² dt (τ the whole robot's joint torques, the paper's "torque minimization").
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CostWeights {
     pub accel: f64,
     pub force: f64,
     pub swing: f64,
+    pub torque: f64,
 }
 
 impl CostWeights {
-    /// The cost named `name` ("accel", "force" or "swing") with weight 1.
+    /// The cost named `name` ("accel", "force", "swing" or "torque") with weight 1.
     pub fn named(name: &str) -> Option<CostWeights> {
         let mut w = CostWeights::default();
         match name {
             "accel" => w.accel = 1.0,
             "force" => w.force = 1.0,
             "swing" => w.swing = 1.0,
+            "torque" => w.torque = 1.0,
             _ => return None,
         }
         Some(w)
     }
 
-    /// "accel", "force", "swing", or the weighted sum written as a table.
+    /// "accel", "force", "swing", "torque", or the weighted sum written as a table.
     pub fn describe(&self) -> String {
-        let terms: Vec<(&str, f64)> = [("accel", self.accel), ("force", self.force), ("swing", self.swing)]
-            .into_iter()
-            .filter(|t| t.1 != 0.0)
-            .collect();
+        let terms: Vec<(&str, f64)> = [
+            ("accel", self.accel),
+            ("force", self.force),
+            ("swing", self.swing),
+            ("torque", self.torque),
+        ]
+        .into_iter()
+        .filter(|t| t.1 != 0.0)
+        .collect();
         match terms.as_slice() {
             [(name, w)] if *w == 1.0 => name.to_string(),
             _ => {
@@ -70,7 +79,7 @@ impl CostWeights {
     /// These weights over the largest one, and the largest: the same optimum, every weight at
     /// most 1.
     fn normalised(&self) -> (CostWeights, f64) {
-        let top = self.accel.max(self.force).max(self.swing);
+        let top = self.accel.max(self.force).max(self.swing).max(self.torque);
         if !(top > 0.0) || !top.is_finite() {
             return (*self, 1.0);
         }
@@ -79,6 +88,7 @@ impl CostWeights {
                 accel: self.accel / top,
                 force: self.force / top,
                 swing: self.swing / top,
+                torque: self.torque / top,
             },
             top,
         )
@@ -86,7 +96,18 @@ impl CostWeights {
 
     fn integrand<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
-        sq(q.base_acc) * self.accel + sq(q.force) * self.force + q.swing * self.swing
+        let j = sq(q.base_acc) * self.accel + sq(q.force) * self.force + q.swing * self.swing;
+        // without a torque weight the sum is the three terms' alone, to the bit
+        if self.torque == 0.0 {
+            j
+        } else {
+            j + sq(q.torque) * self.torque
+        }
+    }
+
+    /// Whether the cost reads the joint torques (the measure must carry them).
+    pub(crate) fn needs_torques(&self) -> bool {
+        self.torque != 0.0
     }
 }
 
@@ -181,6 +202,8 @@ enum Kind {
     JointAccel(usize),
     /// q_k in [min, max] (`robot.base.limits[k]`), as ((2 q_k − min − max) / (max − min))² ≤ 1.
     Range(usize, [f64; 2]),
+    /// |τ_k| of actuated joint k, the whole robot's joint torque.
+    Torque(usize),
 }
 
 impl Kind {
@@ -193,6 +216,7 @@ impl Kind {
             Kind::JointSpeed(k) => format!("plan.limits.joint_speed[{k}]"),
             Kind::JointAccel(k) => format!("plan.limits.joint_accel[{k}]"),
             Kind::Range(k, _) => format!("{RANGE_LIMIT}[{k}]"),
+            Kind::Torque(k) => format!("plan.limits.torque[{k}]"),
             Kind::Zeta(_) if limits.zeta_margin.is_some() => "plan.limits.zeta_margin".into(),
             Kind::Zeta(i) => format!(
                 "the default singularity margin (|zeta_{}^(0)| >= {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest; set plan.limits.zeta_margin to choose it)",
@@ -239,6 +263,7 @@ impl Bound {
                 let u = (joints[0][k] * 2.0 - (lo + hi)) / (hi - lo);
                 u * u - (1.0 - self.margin)
             }
+            Kind::Torque(k) => q.torque[k] * q.torque[k] / b2 - (1.0 - self.margin),
         }
     }
 
@@ -255,16 +280,18 @@ impl Bound {
         matches!(self.kind, Kind::JointSpeed(_) | Kind::JointAccel(_) | Kind::Range(..))
     }
 
-    /// Whether this bound is the channel (limit, quantity) of [`Limits::channels`].
-    fn is_channel(&self, limit: &str, quantity: &str) -> bool {
+    /// The quantity of [`Limits::channels`] this bound holds (the default singularity guard's
+    /// are the ζ channels too).
+    fn quantity(&self) -> Quantity {
         match self.kind {
-            Kind::Accel => limit == "accel",
-            Kind::BaseSpeed => limit == "base_speed",
-            Kind::Force => limit == "force",
-            Kind::Zeta(i) => limit == "zeta_margin" && quantity == format!("|zeta_{}^(0)|", i + 1),
-            Kind::JointSpeed(k) => limit == "joint_speed" && quantity == ["|dq1|", "|dq2|"][k],
-            Kind::JointAccel(k) => limit == "joint_accel" && quantity == ["|ddq1|", "|ddq2|"][k],
-            Kind::Range(k, _) => limit == RANGE_LIMIT && quantity == ["q1", "q2"][k],
+            Kind::Accel => Quantity::Accel,
+            Kind::BaseSpeed => Quantity::BaseSpeed,
+            Kind::Force => Quantity::Force,
+            Kind::Zeta(i) => Quantity::Zeta(i),
+            Kind::JointSpeed(k) => Quantity::JointSpeed(k),
+            Kind::JointAccel(k) => Quantity::JointAccel(k),
+            Kind::Range(k, _) => Quantity::Range(k),
+            Kind::Torque(k) => Quantity::Torque(k),
         }
     }
 
@@ -310,6 +337,9 @@ fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
     }
     if let Some(v) = limits.force {
         b.push(Bound::new(Kind::Force, v));
+    }
+    if let Some(t) = limits.torque {
+        b.extend((0..2).map(|k| Bound::new(Kind::Torque(k), t.max[k])));
     }
     if let Some(v) = limits.zeta_margin {
         b.extend((0..n).map(|i| Bound::new(Kind::Zeta(i), v)));
@@ -373,7 +403,10 @@ impl Problem {
         let mut h = DMatrix::<f64>::zeros(dim, dim);
         let mut zeta = vec![Dual64::from(0.0); n];
         let mut rates = vec![Dual64::from(0.0); 2 * n];
-        let mut a = DMatrix::<f64>::zeros(4 + 2 * n, dim);
+        // the torque cost's two residuals only when it is weighted, so that the other costs'
+        // matrix is the same product, to the bit
+        let torque_rows = if w.torque != 0.0 { 2 } else { 0 };
+        let mut a = DMatrix::<f64>::zeros(4 + 2 * n + torque_rows, dim);
         for (node, &qw) in self.nodes.iter().zip(&self.quad_weights) {
             for dir in 0..dim {
                 let q = self.measure.along(node, c, dir, &mut zeta)?;
@@ -385,6 +418,11 @@ impl Problem {
                 a[(3, dir)] = sf * q.force[1].eps;
                 for (k, r) in rates.iter().enumerate() {
                     a[(4 + k, dir)] = ss * r.eps;
+                }
+                if torque_rows > 0 {
+                    let st = w.torque.sqrt();
+                    a[(4 + 2 * n, dir)] = st * q.torque[0].eps;
+                    a[(5 + 2 * n, dir)] = st * q.torque[1].eps;
                 }
             }
             h.gemm_tr(qw, &a, &a, 1.0);
@@ -501,7 +539,10 @@ pub(crate) fn constraints_and_jacobian(
         quad_weights: quad.weights.clone(),
         nodes: quad.nodes.iter().map(|&t| family.jets_at(t)).collect(),
         bounds: bounds(limits, robot.n()),
-        measure: Measure::new(robot, family.minimal().sigma()),
+        measure: match limits.torque {
+            Some(t) => Measure::new(robot, family.minimal().sigma()).with_torques(*base, t.arm),
+            None => Measure::new(robot, family.minimal().sigma()),
+        },
         base: Some(*base),
         scale: 1.0,
     };
@@ -509,6 +550,33 @@ pub(crate) fn constraints_and_jacobian(
     match e.error {
         Some(err) => Err(err),
         None => Ok((e.cons, e.cons_grad)),
+    }
+}
+
+/// The cost and its exact gradient, as [`cost_and_gradient`], with the joint torques of `base`
+/// and the arm's inertia `arm` in the measure (the torque cost), for the tests.
+#[cfg(test)]
+pub(crate) fn cost_and_gradient_with_torques(
+    robot: &Robot,
+    (base, arm): (Base, Option<ArmInertia>),
+    family: &Family,
+    weights: CostWeights,
+    c: &[f64],
+) -> Result<(f64, Vec<f64>)> {
+    let quad = Quadrature::default_for(family.minimal().duration());
+    let mut problem = Problem {
+        weights,
+        quad_weights: quad.weights.clone(),
+        nodes: quad.nodes.iter().map(|&t| family.jets_at(t)).collect(),
+        bounds: Vec::new(),
+        measure: Measure::new(robot, family.minimal().sigma()).with_torques(base, arm),
+        base: None,
+        scale: 1.0,
+    };
+    let e = problem.eval(c);
+    match e.error {
+        Some(err) => Err(err),
+        None => Ok((e.cost, e.grad)),
     }
 }
 
@@ -569,9 +637,19 @@ pub(crate) const QUAD_TOL: f64 = 1e-9;
 /// Returns the rule and its estimated relative error |J_S − J_2S| / |J_2S| (the finer rule is
 /// the estimate's reference; the coarser one is returned, so the figure bounds its error).
 pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c: &[f64]) -> Result<(Quadrature, f64)> {
+    quadrature_for(&mut Measure::new(robot, family.minimal().sigma()), family, weights, c)
+}
+
+/// [`choose_quadrature`] with the cost's quantities from `measure` (one that carries the joint
+/// torques, for the torque cost).
+fn quadrature_for(
+    measure: &mut Measure,
+    family: &Family,
+    weights: CostWeights,
+    c: &[f64],
+) -> Result<(Quadrature, f64)> {
     let duration = family.minimal().duration();
-    let mut measure = Measure::new(robot, family.minimal().sigma());
-    let mut zeta = vec![0.0; robot.n()];
+    let mut zeta = vec![0.0; measure.n()];
     let mut cost = |q: &Quadrature| -> Result<f64> {
         let mut j = 0.0;
         for (&t, &w) in q.nodes.iter().zip(&q.weights) {
@@ -594,185 +672,451 @@ pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c
 }
 
 /// Continuous check of a candidate: the plan's feasibility (ζ sign, orthogonal links) and every
-/// limit. On a violation, the time to add as a constraint point.
-fn verify(
-    plan: &Plan,
-    maps: &mut Generic,
-    check: &mut LimitCheck,
-) -> std::result::Result<Vec<Usage>, (XynrError, f64)> {
+/// limit. On a violation, the time to add as a constraint point, and the limit's quantity and
+/// value there when a limit was exceeded.
+fn verify(plan: &Plan, maps: &mut Generic, check: &mut LimitCheck) -> std::result::Result<Vec<Usage>, Box<Rejected>> {
     let time_of = |e: &XynrError| match e {
         XynrError::Plan(PlanError::LimitViolated { time, .. }) => Some(*time),
         XynrError::Plan(PlanError::RangeViolated { time, .. }) => Some(*time),
         XynrError::Plan(PlanError::PlanSingular { time, .. }) => Some(*time),
         _ => None,
     };
-    plan.check_feasible(maps)
-        .and_then(|_| check.check(plan, maps))
-        .map_err(|e| {
-            let t = time_of(&e).unwrap_or(f64::NAN);
-            (e, t)
-        })
+    let violation = match plan.check_feasible(maps) {
+        Ok(_) => match check.check_channels(plan, maps) {
+            Ok(usage) => return Ok(usage),
+            Err(v) => v,
+        },
+        Err(error) => Violation { error, exceeded: None },
+    };
+    Err(Box::new(Rejected {
+        time: time_of(&violation.error).unwrap_or(f64::NAN),
+        error: violation.error,
+        exceeded: violation.exceeded,
+    }))
 }
 
-/// Minimises `spec.cost` over the family of `minimal` (extra free coefficients per axis) under
-/// every bound of `limits`, and returns the optimised plan beside the minimal one. The result
-/// passes [`Plan::check_feasible`] and [`LimitCheck::check`]; when no member of the family meets
-/// the limits, or the solver cannot find one, it is an error.
-#[allow(clippy::too_many_arguments)]
-pub fn optimize(
-    robot: &Robot,
-    base: &Base,
-    maps: &mut Generic,
-    minimal: &Plan,
-    limits: &Limits,
-    spec: &OptimizeSpec,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<Optimized> {
-    optimize_from(robot, base, maps, minimal, limits, spec, None, progress)
+/// A candidate the continuous check refused ([`verify`]).
+struct Rejected {
+    error: XynrError,
+    /// Where to add a constraint point (NaN when the error has no time).
+    time: f64,
+    /// The exceeded limit's quantity and its value at the peak.
+    exceeded: Option<(Quantity, f64)>,
 }
 
-#[allow(clippy::too_many_arguments)]
-fn optimize_from(
-    robot: &Robot,
-    base: &Base,
-    maps: &mut Generic,
-    minimal: &Plan,
-    limits: &Limits,
-    spec: &OptimizeSpec,
+/// The optimiser: the robot and its base, the limits the plan must meet and what
+/// `[plan.optimize]` asks for, with the progress line its solves report to. [`Optimizer::optimize`]
+/// optimises a plan at its duration, [`Optimizer::shortest`] searches the shortest duration.
+pub struct Optimizer<'a> {
+    robot: &'a Robot,
+    base: &'a Base,
+    /// The arm's inertia for the joint torques the torque cost and bounds read (`None`: a
+    /// massless arm).
+    arm: Option<ArmInertia>,
+    limits: &'a Limits,
+    spec: &'a OptimizeSpec,
+    progress: &'a mut dyn FnMut(&Progress),
+}
+
+/// What the time-optimal search found (the optimised plan at T* comes beside it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizedShortest {
+    /// T*: the smallest duration at which the optimiser met every limit (s).
+    pub duration: f64,
+    /// The largest duration below it where it met none, and why.
+    pub infeasible_below: f64,
+    pub reason_below: String,
+    /// Durations tried, and the whole search's time.
+    pub tried: usize,
+    pub time: Duration,
+}
+
+/// How one SLSQP solve ended.
+struct SolveOutcome {
+    /// SLSQP's status, e.g. "FtolReached".
+    status: String,
+    /// The last point, in the free coefficients c.
+    x: Vec<f64>,
+    /// Set when SLSQP stopped before its tolerance: what was reached.
+    warning: Option<String>,
+    /// Cost evaluations of this solve.
+    evaluations: usize,
+}
+
+/// One optimisation at one duration: the family of the minimal plan, the cost rule, and what
+/// its solves did so far.
+struct Attempt<'m> {
+    minimal: &'m Plan,
+    family: Family,
+    /// The chosen cost rule ([`choose_quadrature`]).
+    quad: Quadrature,
+    /// The cost's weights over the largest one, and the largest ([`CostWeights::normalised`]).
+    weights: CostWeights,
+    top: f64,
+    /// The duration the shortest search is trying, for the progress line and the errors.
     duration: Option<f64>,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<Optimized> {
-    let start = Instant::now();
-    if spec.extra == 0 || spec.extra > MAX_EXTRA {
-        return Err(InputError::InvalidParameter {
-            field: "plan.optimize.extra".into(),
-            message: format!("must be an integer from 1 to {MAX_EXTRA}, got {}", spec.extra),
+    start: Instant,
+    minimal_cost: f64,
+    evaluations: usize,
+}
+
+impl Attempt<'_> {
+    /// The duration the errors name: the one tried, else the minimal plan's.
+    fn duration(&self) -> f64 {
+        self.duration.unwrap_or(self.minimal.duration())
+    }
+}
+
+/// What SLSQP's callbacks share during one solve: the problem, the cached evaluation (SLSQP asks
+/// for the cost and each constraint at the same point in turn), the counts and the progress line.
+struct SolveState<'s> {
+    problem: &'s mut Problem,
+    progress: &'s mut dyn FnMut(&Progress),
+    /// The change of variables c = T z.
+    t: &'s DMatrix<f64>,
+    cache: Eval,
+    /// Evaluations of the attempt before this solve, and of this solve.
+    done: usize,
+    evaluations: usize,
+    /// The last two costs evaluated, for the tolerance a stopped solve reached.
+    last: [f64; 2],
+    duration: Option<f64>,
+    start: Instant,
+}
+
+impl SolveState<'_> {
+    /// Evaluates everything at z (SLSQP's variables) unless the cache holds it, with the
+    /// gradients in z (Tᵀ times those in c), and reports progress.
+    fn at(&mut self, z: &[f64]) {
+        if self.cache.x.as_slice() == z {
+            return;
         }
-        .into());
+        let t = self.t;
+        let to_z = |g: &mut Vec<f64>| *g = (t.tr_mul(&DVector::from_column_slice(g))).as_slice().to_vec();
+        self.cache = self.problem.eval(&to_c(t, z));
+        self.cache.x = z.to_vec();
+        to_z(&mut self.cache.grad);
+        self.cache.cons_grad.iter_mut().for_each(to_z);
+        self.evaluations += 1;
+        if self.cache.ok {
+            self.last = [self.last[1], self.cache.cost];
+        }
+        (self.progress)(&Progress {
+            evaluations: self.done + self.evaluations,
+            ratio: self.cache.cost,
+            elapsed: self.start.elapsed(),
+            duration: self.duration,
+        });
     }
-    let n = robot.n();
-    if limits.zeta_margin.is_none() {
-        // the default singularity guard is a fraction of the minimal plan's smallest |ζ_i^(0)|:
-        // where the minimal plan reaches a singularity there is no guard, and no solve can help
-        minimal
-            .check_feasible(maps)
-            .map_err(|e| hopeless(minimal.duration(), e))?;
+
+    /// "; its last two evaluations changed the cost by … relative", when they are finite.
+    fn reached(&self) -> String {
+        let [a, b] = self.last;
+        if ((a - b) / b).is_finite() {
+            format!(
+                "; its last two evaluations changed the cost by {:.1e} relative",
+                ((a - b) / b).abs()
+            )
+        } else {
+            String::new()
+        }
     }
-    // the solve works with the weights over the largest one (the optimum depends only on their
-    // ratios), so that no weight near the float limit overflows a cost, a gradient or SLSQP's
-    // quasi-Newton update; the costs reported are scaled back and must be finite
-    let (weights, top) = spec.cost.normalised();
-    let family = Family::new(minimal, spec.extra)?;
-    let (quad, _) = choose_quadrature(robot, &family, weights, &vec![0.0; family.dim()])?;
-    let mut nodes: Vec<NodeJets> = quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
-    let mut measure = Measure::new(robot, minimal.sigma());
-    let mut bounds = bounds(limits, n);
-    if limits.zeta_margin.is_none() {
-        // the singularity guard: a fraction of the minimal plan's smallest |ζ_i^(0)|
-        let mut zmin = vec![f64::INFINITY; n];
-        let mut zeta = vec![0.0; n];
-        let zero = vec![0.0; family.dim()];
-        for node in &nodes {
-            measure.real(node, &zero, &mut zeta)?;
-            for (m, z) in zmin.iter_mut().zip(&zeta) {
-                *m = m.min(z.abs());
+}
+
+/// c = T z.
+fn to_c(t: &DMatrix<f64>, z: &[f64]) -> Vec<f64> {
+    (t * DVector::from_column_slice(z)).as_slice().to_vec()
+}
+
+impl<'a> Optimizer<'a> {
+    /// The optimiser of `spec.cost` for `robot` on `base` under `limits`, reporting to `progress`.
+    /// The joint torques are those of the arm `limits.torque` carries (massless without one);
+    /// [`Optimizer::with_arm`] gives the arm for a torque cost without torque bounds.
+    pub fn new(
+        robot: &'a Robot,
+        base: &'a Base,
+        limits: &'a Limits,
+        spec: &'a OptimizeSpec,
+        progress: &'a mut dyn FnMut(&Progress),
+    ) -> Self {
+        Optimizer {
+            robot,
+            base,
+            arm: limits.torque.and_then(|t| t.arm),
+            limits,
+            spec,
+            progress,
+        }
+    }
+
+    /// The same optimiser with the arm's inertia `arm` (`None`: a massless arm) for the joint
+    /// torques. Give the arm the torque bounds carry, as a scenario's `[robot.base]` does for
+    /// both.
+    pub fn with_arm(mut self, arm: Option<ArmInertia>) -> Self {
+        self.arm = arm;
+        self
+    }
+
+    /// The measure of the family of a plan with branch signs `sigma`, carrying the joint torques
+    /// when a torque bound or the torque cost reads them.
+    fn measure(&self, sigma: &[f64]) -> Measure {
+        let measure = Measure::new(self.robot, sigma);
+        if self.limits.torque.is_some() || self.spec.cost.needs_torques() {
+            measure.with_torques(*self.base, self.arm)
+        } else {
+            measure
+        }
+    }
+
+    /// Minimises `spec.cost` over the family of `minimal` (extra free coefficients per axis)
+    /// under every bound of `limits`, and returns the optimised plan beside the minimal one. The
+    /// result passes [`Plan::check_feasible`] and [`LimitCheck::check`]; when no member of the
+    /// family meets the limits, or the solver cannot find one, it is an error.
+    pub fn optimize(&mut self, maps: &mut Generic, minimal: &Plan) -> Result<Optimized> {
+        self.optimize_at(maps, minimal, None)
+    }
+
+    /// The smallest duration at which some free coefficients meet every limit, and the optimised
+    /// plan there: scans down from `search_from` (the minimal plan's T*, feasible with no free
+    /// terms, or max_duration when no minimal plan meets the limits; the optimiser must meet them
+    /// there) by factors 0.9 until the optimiser fails, then bisects to 1e-3 relative, keeping a
+    /// feasible–infeasible bracket. The plans run from `start` to `goal` through `vias`.
+    pub fn shortest(
+        &mut self,
+        maps: &mut Generic,
+        start: &[f64],
+        goal: &[f64],
+        vias: &[Via],
+        search_from: f64,
+    ) -> Result<(Optimized, OptimizedShortest)> {
+        let t0 = Instant::now();
+        let mut tried = 0usize;
+        let mut attempt = |this: &mut Self, maps: &mut Generic, t: f64| -> Result<Optimized> {
+            tried += 1;
+            let minimal = Plan::with_vias(maps, start, goal, t, vias)?;
+            this.optimize_at(maps, &minimal, Some(t))
+        };
+        let mut hi = search_from;
+        let mut best = attempt(self, maps, hi)?;
+        let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
+        let (mut lo, mut reason) = loop {
+            let t = hi * 0.9;
+            if t <= last_via * (1.0 + 1e-6) || t < 1e-3 * search_from {
+                return Err(InputError::InvalidParameter {
+                    field: "plan.limits".into(),
+                    message: format!(
+                        "the optimiser meets every limit down to T = {hi:.4e} s; the bounds do not bind the optimised plans, so tighten them or give a fixed duration"
+                    ),
+                }.into());
+            }
+            match attempt(self, maps, t) {
+                Ok(o) => {
+                    hi = t;
+                    best = o;
+                }
+                Err(e) => break (t, e.to_string()),
+            }
+        };
+        while hi - lo > 1e-3 * hi {
+            let mid = 0.5 * (lo + hi);
+            match attempt(self, maps, mid) {
+                Ok(o) => {
+                    hi = mid;
+                    best = o;
+                }
+                Err(e) => {
+                    lo = mid;
+                    reason = e.to_string();
+                }
             }
         }
-        bounds.extend(
-            zmin.iter()
-                .enumerate()
-                .map(|(i, z)| Bound::new(Kind::Zeta(i), DEFAULT_ZETA_FRACTION * z)),
-        );
+        let search = OptimizedShortest {
+            duration: hi,
+            infeasible_below: lo,
+            reason_below: reason,
+            tried,
+            time: t0.elapsed(),
+        };
+        Ok((best, search))
     }
-    let mut check = LimitCheck::new(robot, base, limits)?;
-    let mut problem = Problem {
-        weights,
-        quad_weights: quad.weights.clone(),
-        nodes: Vec::new(),
-        bounds,
-        measure,
-        base: Some(*base),
-        scale: 1.0,
-    };
-    problem.nodes = std::mem::take(&mut nodes);
-    let zero = vec![0.0; family.dim()];
-    let unit_cost = problem.cost(&zero)?;
-    let minimal_cost = unit_cost * top;
-    if !minimal_cost.is_finite() {
-        return Err(InputError::InvalidParameter {
-            field: "plan.optimize.cost".into(),
-            message: format!(
-                "the minimal plan's cost {} overflows a double ({unit_cost:.3e} times the largest weight {top:e}); lower the weights: only their ratios matter to the optimum",
-                spec.cost.describe()
-            ),
+
+    /// [`Optimizer::optimize`]; `duration` is the one the shortest search tries (for the
+    /// progress line and the errors). Refinement rounds add the times where the continuous check
+    /// found a limit exceeded between constraint points, up to eight rounds.
+    fn optimize_at(&mut self, maps: &mut Generic, minimal: &Plan, duration: Option<f64>) -> Result<Optimized> {
+        let start = Instant::now();
+        let spec = self.spec;
+        if spec.extra == 0 || spec.extra > MAX_EXTRA {
+            return Err(InputError::InvalidParameter {
+                field: "plan.optimize.extra".into(),
+                message: format!("must be an integer from 1 to {MAX_EXTRA}, got {}", spec.extra),
+            }
+            .into());
         }
-        .into());
+        if self.limits.zeta_margin.is_none() {
+            // the default singularity guard is a fraction of the minimal plan's smallest |ζ_i^(0)|:
+            // where the minimal plan reaches a singularity there is no guard, and no solve can help
+            minimal
+                .check_feasible(maps)
+                .map_err(|e| hopeless(minimal.duration(), e))?;
+        }
+        // the solve works with the weights over the largest one (the optimum depends only on their
+        // ratios), so that no weight near the float limit overflows a cost, a gradient or SLSQP's
+        // quasi-Newton update; the costs reported are scaled back and must be finite
+        let (weights, top) = spec.cost.normalised();
+        let family = Family::new(minimal, spec.extra)?;
+        let (quad, _) = quadrature_for(
+            &mut self.measure(minimal.sigma()),
+            &family,
+            weights,
+            &vec![0.0; family.dim()],
+        )?;
+        let mut attempt = Attempt {
+            minimal,
+            family,
+            quad,
+            weights,
+            top,
+            duration,
+            start,
+            minimal_cost: 0.0,
+            evaluations: 0,
+        };
+        let (problem, mut check) = self.problem(&mut attempt)?;
+        let (mut problem, mut x) = self.warm_start(problem, &mut attempt)?;
+        let mut last_violation: Option<XynrError> = None;
+        for round in 1..=8 {
+            let solved = self.round(&mut problem, &mut attempt, &x, round)?;
+            x = solved.x;
+            let plan = attempt.family.plan(&x)?;
+            match verify(&plan, maps, &mut check) {
+                Ok(usage) => {
+                    let (status, warning) = (solved.status, solved.warning);
+                    return self.finish(&mut problem, attempt, plan, x, round, (status, warning), usage);
+                }
+                Err(rejected) if rejected.time.is_finite() => {
+                    let Rejected { error, time, exceeded } = *rejected;
+                    // the limit peaks between constraint points: constrain that time too, and keep
+                    // more of its bound free at every point
+                    if let Some((quantity, value)) = exceeded {
+                        for b in problem.bounds.iter_mut().filter(|b| b.quantity() == quantity) {
+                            b.widen(value);
+                        }
+                    }
+                    problem.nodes.push(attempt.family.jets_at(time));
+                    last_violation = Some(error);
+                }
+                Err(rejected) => return Err(rejected.error),
+            }
+        }
+        Err(PlanError::Infeasible {
+            field: "plan.optimize".into(),
+            message: format!(
+                "the optimised plan still violates a limit between constraint points after 8 rounds ({}); relax [plan.limits] or lower extra",
+                last_violation.map(|e| e.to_string()).unwrap_or_default()
+            ),
+        }.into())
     }
-    problem.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
-    let mut x = zero.clone();
-    let mut evaluations = 0usize;
-    let coarse = Quadrature::default_for(minimal.duration());
-    if coarse.nodes.len() < quad.nodes.len() {
-        // the chosen rule is finer than the default: most of the way on the default rule (a
-        // quarter of the nodes or fewer), then on to the chosen one from there
+
+    /// The discretised problem at the chosen rule's nodes, with the cost scaled by the minimal
+    /// plan's (stored in `attempt`), and the continuous limit check a candidate must pass. The
+    /// minimal plan's cost under the given weights must be finite.
+    fn problem(&self, attempt: &mut Attempt) -> Result<(Problem, LimitCheck<'a>)> {
+        let (robot, base, limits) = (self.robot, self.base, self.limits);
+        let family = &attempt.family;
+        let nodes: Vec<NodeJets> = attempt.quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
+        let mut measure = self.measure(attempt.minimal.sigma());
+        let mut bounds = bounds(limits, robot.n());
+        if limits.zeta_margin.is_none() {
+            bounds.extend(singularity_guard(&mut measure, &nodes, family.dim())?);
+        }
+        let check = LimitCheck::new(robot, base, limits)?;
+        let mut problem = Problem {
+            weights: attempt.weights,
+            quad_weights: attempt.quad.weights.clone(),
+            nodes,
+            bounds,
+            measure,
+            base: Some(*base),
+            scale: 1.0,
+        };
+        let unit_cost = problem.cost(&vec![0.0; family.dim()])?;
+        let minimal_cost = unit_cost * attempt.top;
+        if !minimal_cost.is_finite() {
+            return Err(InputError::InvalidParameter {
+                field: "plan.optimize.cost".into(),
+                message: format!(
+                    "the minimal plan's cost {} overflows a double ({unit_cost:.3e} times the largest weight {:e}); lower the weights: only their ratios matter to the optimum",
+                    self.spec.cost.describe(),
+                    attempt.top
+                ),
+            }
+            .into());
+        }
+        problem.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
+        attempt.minimal_cost = minimal_cost;
+        Ok((problem, check))
+    }
+
+    /// The starting point of the refinement rounds: when the chosen rule is finer than the
+    /// default (a quarter of the nodes or fewer), most of the way on the default rule, kept
+    /// when it meets the sampled constraints; else the minimal plan (c = 0). Returns the
+    /// problem to go on with (the default rule's solve leaves its bounds and measure to it).
+    fn warm_start(&mut self, mut problem: Problem, attempt: &mut Attempt) -> Result<(Problem, Vec<f64>)> {
+        let zero = vec![0.0; attempt.family.dim()];
+        let coarse = Quadrature::default_for(attempt.minimal.duration());
+        if coarse.nodes.len() >= attempt.quad.nodes.len() {
+            return Ok((problem, zero));
+        }
         let mut first = Problem {
             quad_weights: coarse.weights.clone(),
-            nodes: coarse.nodes.iter().map(|&t| family.jets_at(t)).collect(),
+            nodes: coarse.nodes.iter().map(|&t| attempt.family.jets_at(t)).collect(),
             bounds: problem.bounds.clone(),
             measure: problem.measure.clone(),
             ..problem
         };
         let t = preconditioner(&mut first, &zero)?;
-        let (_, xs, _, evals) = solve(
-            &mut first,
-            &t,
-            &zero,
-            spec,
-            (0, spec.max_evals),
-            duration,
-            start,
-            progress,
-        );
-        evaluations += evals;
-        let e = first.eval(&xs);
-        if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
-            x = xs;
-        }
-        problem = Problem {
+        let solved = self.solve(&mut first, &t, &zero, attempt, (0, self.spec.max_evals));
+        attempt.evaluations += solved.evaluations;
+        let e = first.eval(&solved.x);
+        let x = if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
+            solved.x
+        } else {
+            zero
+        };
+        let problem = Problem {
             nodes: std::mem::take(&mut problem.nodes),
             quad_weights: std::mem::take(&mut problem.quad_weights),
             ..first
         };
+        Ok((problem, x))
     }
-    let mut rounds = 0usize;
-    let mut last_violation: Option<XynrError> = None;
-    while rounds < 8 {
-        let left = spec.max_evals.saturating_sub(evaluations);
-        rounds += 1;
-        let (status, xs, warn, evals) = if left == 0 {
+
+    /// Refinement round number `round`: precondition at `x` and solve with what is left of the
+    /// evaluation budget (which covers every round), and refuse a result that breaks the sampled
+    /// constraints: the family has no member meeting the limits there, or the budget ran out
+    /// before the solve found one.
+    fn round(&mut self, problem: &mut Problem, attempt: &mut Attempt, x: &[f64], round: usize) -> Result<SolveOutcome> {
+        let spec = self.spec;
+        let left = spec.max_evals.saturating_sub(attempt.evaluations);
+        let solved = if left == 0 {
             // the budget is spent: the last point is kept if it meets every limit, else the
             // budget is what stopped the optimisation (below)
-            let warn = format!(
-                "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
-                spec.max_evals, spec.ftol
-            );
-            ("MaxEvalReached".to_string(), x.clone(), Some(warn), 0)
+            SolveOutcome {
+                status: "MaxEvalReached".to_string(),
+                x: x.to_vec(),
+                warning: Some(format!(
+                    "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
+                    spec.max_evals, spec.ftol
+                )),
+                evaluations: 0,
+            }
         } else {
-            let precondition = preconditioner(&mut problem, &x)?;
-            solve(
-                &mut problem,
-                &precondition,
-                &x,
-                spec,
-                (evaluations, left),
-                duration,
-                start,
-                progress,
-            )
+            let precondition = preconditioner(problem, x)?;
+            self.solve(problem, &precondition, x, attempt, (attempt.evaluations, left))
         };
-        evaluations += evals;
-        x = xs;
-        let e = problem.eval(&x);
+        attempt.evaluations += solved.evaluations;
+        let e = problem.eval(&solved.x);
         let (k, worst) = e
             .cons
             .iter()
@@ -784,8 +1128,8 @@ fn optimize_from(
             let failing = problem
                 .bounds
                 .get(k % nb)
-                .map(|b| (b.kind.field(limits), problem.nodes[k / nb].t));
-            if status == "MaxEvalReached" {
+                .map(|b| (b.kind.field(self.limits), problem.nodes[k / nb].t));
+            if solved.status == "MaxEvalReached" {
                 // the budget stopped the solve, not the limits: the family may still meet them
                 let why = failing
                     .filter(|_| e.ok)
@@ -793,75 +1137,166 @@ fn optimize_from(
                     .unwrap_or_else(|| "on a singular member of the family".into());
                 return Err(budget_spent(
                     spec,
-                    rounds,
+                    round,
                     &format!("before it found a plan meeting every limit ({why})"),
                 ));
             }
             return Err(infeasible(
-                limits,
-                &status,
+                self.limits,
+                &solved.status,
                 worst,
-                duration.unwrap_or(minimal.duration()),
+                attempt.duration(),
                 failing.filter(|_| e.ok),
             ));
         }
-        let plan = family.plan(&x)?;
-        match verify(&plan, maps, &mut check) {
-            Ok(usage) => {
-                let cost = problem.cost(&x)? * top;
-                let (_, quadrature_error) = choose_quadrature(robot, &family, weights, &x)?;
-                let active = usage.iter().filter(|u| u.usage >= 0.999).cloned().collect();
-                return Ok(Optimized {
-                    minimal: minimal.clone(),
-                    plan,
-                    coefficients: x,
-                    stats: SolveStats {
-                        minimal_cost,
-                        cost,
-                        ratio: cost / minimal_cost,
-                        evaluations,
-                        rounds,
-                        time: start.elapsed(),
-                        constraint_points: problem.nodes.len(),
-                        quadrature_points: quad.nodes.len(),
-                        quadrature_error,
-                        status,
-                        warning: warn,
-                        active,
-                        usage,
-                    },
-                });
-            }
-            Err((err, t)) if t.is_finite() => {
-                // the limit peaks between constraint points: constrain that time too, and keep
-                // more of its bound free at every point
-                let seen = match &err {
-                    XynrError::Plan(PlanError::LimitViolated {
-                        limit, quantity, value, ..
-                    }) => Some((*limit, quantity, *value)),
-                    XynrError::Plan(PlanError::RangeViolated { joint, value, .. }) => {
-                        Some((RANGE_LIMIT, joint, *value))
-                    }
-                    _ => None,
-                };
-                if let Some((limit, quantity, value)) = seen {
-                    for b in problem.bounds.iter_mut().filter(|b| b.is_channel(limit, quantity)) {
-                        b.widen(value);
-                    }
+        Ok(solved)
+    }
+
+    /// The optimised plan that passed the continuous check, with the statistics of its solve.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        problem: &mut Problem,
+        attempt: Attempt,
+        plan: Plan,
+        x: Vec<f64>,
+        rounds: usize,
+        (status, warning): (String, Option<String>),
+        usage: Vec<Usage>,
+    ) -> Result<Optimized> {
+        let cost = problem.cost(&x)? * attempt.top;
+        let (_, quadrature_error) = quadrature_for(
+            &mut self.measure(attempt.minimal.sigma()),
+            &attempt.family,
+            attempt.weights,
+            &x,
+        )?;
+        let active = usage.iter().filter(|u| u.usage >= 0.999).cloned().collect();
+        let minimal_cost = attempt.minimal_cost;
+        Ok(Optimized {
+            minimal: attempt.minimal.clone(),
+            plan,
+            coefficients: x,
+            stats: SolveStats {
+                minimal_cost,
+                cost,
+                ratio: cost / minimal_cost,
+                evaluations: attempt.evaluations,
+                rounds,
+                time: attempt.start.elapsed(),
+                constraint_points: problem.nodes.len(),
+                quadrature_points: attempt.quad.nodes.len(),
+                quadrature_error,
+                status,
+                warning,
+                active,
+                usage,
+            },
+        })
+    }
+
+    /// One SLSQP solve from `x0`, in the variables z of c = T z (`t`), of at most `budget`
+    /// evaluations after the `done` ones of the attempt so far (for the progress line); the
+    /// outcome's x is back in c.
+    fn solve(
+        &mut self,
+        problem: &mut Problem,
+        t: &DMatrix<f64>,
+        x0: &[f64],
+        attempt: &Attempt,
+        (done, budget): (usize, usize),
+    ) -> SolveOutcome {
+        let spec = self.spec;
+        let (dim, m) = (x0.len(), problem.m());
+        let state = RefCell::new(SolveState {
+            problem,
+            progress: &mut *self.progress,
+            t,
+            cache: Eval::default(),
+            done,
+            evaluations: 0,
+            last: [f64::NAN; 2],
+            duration: attempt.duration,
+            start: attempt.start,
+        });
+        let objective = |z: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
+            let s = &mut *state.borrow_mut();
+            s.at(z);
+            // a singular member: a large cost sends the line search back
+            reply(s.cache.ok, s.cache.cost, &s.cache.grad, g, 1e30)
+        };
+        let cons: Vec<_> = (0..m)
+            .map(|k| {
+                let state = &state;
+                move |z: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
+                    let s = &mut *state.borrow_mut();
+                    s.at(z);
+                    // a singular member: a violated constraint
+                    reply(s.cache.ok, s.cache.cons[k], &s.cache.cons_grad[k], g, 1.0)
                 }
-                problem.nodes.push(family.jets_at(t));
-                last_violation = Some(err);
+            })
+            .collect();
+        let bounds = vec![(-1e4, 1e4); dim];
+        let tol = slsqp::StopTols {
+            ftol_rel: spec.ftol,
+            ..Default::default()
+        };
+        let z0 = match t.clone().try_inverse() {
+            Some(inv) => (inv * DVector::from_column_slice(x0)).as_slice().to_vec(),
+            None => x0.to_vec(),
+        };
+        let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), budget.max(1), Some(tol));
+        drop(cons);
+        let state = state.into_inner();
+        let reached = state.reached();
+        let (status, x, warning) = match out {
+            Ok((status, x, _)) => {
+                let s = format!("{status:?}");
+                let warn = matches!(status, slsqp::SuccessStatus::MaxEvalReached | slsqp::SuccessStatus::MaxTimeReached)
+                    .then(|| {
+                        format!(
+                            "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
+                            spec.max_evals, spec.ftol
+                        )
+                    });
+                (s, x, warn)
             }
-            Err((err, _)) => return Err(err),
+            Err((status, x, _)) => {
+                let s = format!("{status:?}");
+                let warn = Some(format!(
+                    "SLSQP ended with {s} before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal",
+                    spec.ftol
+                ));
+                (s, x, warn)
+            }
+        };
+        SolveOutcome {
+            status,
+            x: to_c(t, &x),
+            warning,
+            evaluations: state.evaluations,
         }
     }
-    Err(InputError::InvalidParameter {
-        field: "plan.optimize".into(),
-        message: format!(
-            "the optimised plan still violates a limit between constraint points after {rounds} rounds ({}); relax [plan.limits] or lower extra",
-            last_violation.map(|e| e.to_string()).unwrap_or_default()
-        ),
-    }.into())
+}
+
+/// Without `zeta_margin`, the bounds that keep every |ζ_i^(0)| above [`DEFAULT_ZETA_FRACTION`]
+/// of the minimal plan's smallest at `nodes` (the minimal plan is c = 0 of `dim` coefficients).
+fn singularity_guard(measure: &mut Measure, nodes: &[NodeJets], dim: usize) -> Result<Vec<Bound>> {
+    let n = measure.n();
+    let mut zmin = vec![f64::INFINITY; n];
+    let mut zeta = vec![0.0; n];
+    let zero = vec![0.0; dim];
+    for node in nodes {
+        measure.real(node, &zero, &mut zeta)?;
+        for (m, z) in zmin.iter_mut().zip(&zeta) {
+            *m = m.min(z.abs());
+        }
+    }
+    Ok(zmin
+        .iter()
+        .enumerate()
+        .map(|(i, z)| Bound::new(Kind::Zeta(i), DEFAULT_ZETA_FRACTION * z))
+        .collect())
 }
 
 /// The error of a duration at which the minimal plan is singular and no zeta_margin is set.
@@ -887,8 +1322,6 @@ fn budget_spent(spec: &OptimizeSpec, rounds: usize, when: &str) -> XynrError {
     .into()
 }
 
-/// The error of a solve that ends outside the limits; `failing` is the limit of the worst
-/// constraint and its time (none when the solver ended on a singular member of the family).
 /// What the optimiser gets for one function at a point: its value (gradient into `g` if asked),
 /// or, when the cached member was singular, `fallback` with a zero gradient.
 fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f64) -> f64 {
@@ -904,6 +1337,8 @@ fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f6
     }
 }
 
+/// The error of a solve that ends outside the limits; `failing` is the limit of the worst
+/// constraint and its time (none when the solver ended on a singular member of the family).
 fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing: Option<(String, f64)>) -> XynrError {
     let (field, which) = match failing {
         Some((f, t)) => (
@@ -919,7 +1354,7 @@ fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing:
             "the solver ended on a singular member of the family".to_string(),
         ),
     };
-    InputError::InvalidParameter {
+    PlanError::Infeasible {
         field,
         message: format!(
             "no plan of the optimiser's family over {duration} s meets every limit ({limits_list}): {which}; SLSQP ended with {status}; relax the limits, give a longer duration, or raise plan.optimize.extra",
@@ -936,6 +1371,7 @@ fn limit_names(limits: &Limits) -> String {
         ("joint_speed", limits.joint_speed.is_some()),
         ("joint_accel", limits.joint_accel.is_some()),
         ("force", limits.force.is_some()),
+        ("torque", limits.torque.is_some()),
         ("zeta_margin", limits.zeta_margin.is_some()),
         ("robot.base.limits", limits.joint_range.is_some()),
     ] {
@@ -963,193 +1399,4 @@ fn preconditioner(problem: &mut Problem, c0: &[f64]) -> Result<DMatrix<f64>> {
         .and_then(|ch| ch.l().transpose().try_inverse())
         .filter(|t| t.iter().all(|v| v.is_finite()))
         .unwrap_or_else(|| DMatrix::identity(dim, dim)))
-}
-
-/// One SLSQP solve from `x0`, in the variables z of c = T z (`t`): (status, x, warning,
-/// evaluations), x back in c.
-#[allow(clippy::too_many_arguments)]
-fn solve(
-    problem: &mut Problem,
-    t: &DMatrix<f64>,
-    x0: &[f64],
-    spec: &OptimizeSpec,
-    (done, budget): (usize, usize),
-    duration: Option<f64>,
-    start: Instant,
-    progress: &mut dyn FnMut(&Progress),
-) -> (String, Vec<f64>, Option<String>, usize) {
-    let dim = x0.len();
-    let m = problem.m();
-    let cache: RefCell<Eval> = RefCell::new(Eval::default());
-    let evals = RefCell::new(0usize);
-    // the last two costs evaluated, for the tolerance a stopped solve reached
-    let last = RefCell::new([f64::NAN; 2]);
-    let prob = RefCell::new(problem);
-    let progress = RefCell::new(progress);
-    let to_c = |z: &[f64]| (t * DVector::from_column_slice(z)).as_slice().to_vec();
-    // gradients in z: Tᵀ times those in c
-    let to_z = |g: &mut Vec<f64>| *g = (t.tr_mul(&DVector::from_column_slice(g))).as_slice().to_vec();
-    let get = |x: &[f64]| {
-        let mut c = cache.borrow_mut();
-        if c.x.as_slice() != x {
-            *c = prob.borrow_mut().eval(&to_c(x));
-            c.x = x.to_vec();
-            to_z(&mut c.grad);
-            c.cons_grad.iter_mut().for_each(to_z);
-            *evals.borrow_mut() += 1;
-            if c.ok {
-                let mut l = last.borrow_mut();
-                *l = [l[1], c.cost];
-            }
-            let ratio = c.cost;
-            let mut report = progress.borrow_mut();
-            (*report)(&Progress {
-                evaluations: done + *evals.borrow(),
-                ratio,
-                elapsed: start.elapsed(),
-                duration,
-            });
-        }
-    };
-    let objective = |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
-        get(x);
-        let c = cache.borrow();
-        // a singular member: a large cost sends the line search back
-        reply(c.ok, c.cost, &c.grad, g, 1e30)
-    };
-    let cons: Vec<_> = (0..m)
-        .map(|k| {
-            let get = &get;
-            let cache = &cache;
-            move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
-                get(x);
-                let c = cache.borrow();
-                // a singular member: a violated constraint
-                reply(c.ok, c.cons[k], &c.cons_grad[k], g, 1.0)
-            }
-        })
-        .collect();
-    let bounds = vec![(-1e4, 1e4); dim];
-    let tol = slsqp::StopTols {
-        ftol_rel: spec.ftol,
-        ..Default::default()
-    };
-    let z0 = match t.clone().try_inverse() {
-        Some(inv) => (inv * DVector::from_column_slice(x0)).as_slice().to_vec(),
-        None => x0.to_vec(),
-    };
-    let out = slsqp::minimize(objective, &z0, &bounds, &cons, (), budget.max(1), Some(tol));
-    let n_evals = *evals.borrow();
-    let [a, b] = *last.borrow();
-    let reached = if ((a - b) / b).is_finite() {
-        format!(
-            "; its last two evaluations changed the cost by {:.1e} relative",
-            ((a - b) / b).abs()
-        )
-    } else {
-        String::new()
-    };
-    match out {
-        Ok((status, x, _)) => {
-            let s = format!("{status:?}");
-            let warn = matches!(status, slsqp::SuccessStatus::MaxEvalReached | slsqp::SuccessStatus::MaxTimeReached)
-                .then(|| {
-                    format!(
-                        "SLSQP stopped at the evaluation budget (plan.optimize.max_evaluations = {}, over all rounds) before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal (raise plan.optimize.max_evaluations)",
-                        spec.max_evals, spec.ftol
-                    )
-                });
-            (s, to_c(&x), warn, n_evals)
-        }
-        Err((status, x, _)) => {
-            let s = format!("{status:?}");
-            let warn = Some(format!(
-                "SLSQP ended with {s} before the relative cost tolerance {:e}{reached}; the plan meets every limit but may not be optimal",
-                spec.ftol
-            ));
-            (s, to_c(&x), warn, n_evals)
-        }
-    }
-}
-
-/// What the time-optimal search found.
-#[derive(Debug, Clone)]
-pub struct ShortestOptimized {
-    /// T*: the smallest duration at which the optimiser found a plan meeting every limit (s).
-    pub duration: f64,
-    /// The largest duration below it where it found none, and why.
-    pub infeasible_below: f64,
-    pub reason_below: String,
-    /// The optimised plan at T* (its `minimal` is the minimal plan at T*, which may violate the limits).
-    pub optimized: Optimized,
-    /// Durations tried.
-    pub tried: usize,
-    pub time: Duration,
-}
-
-/// The smallest duration at which some free coefficients meet every limit: scans down from the
-/// minimal plan's T* (`minimal_shortest`, feasible with no free terms) by factors 0.9 until the
-/// optimiser fails, then bisects to 1e-3 relative, keeping a feasible–infeasible bracket.
-#[allow(clippy::too_many_arguments)]
-pub fn shortest_optimized(
-    robot: &Robot,
-    base: &Base,
-    maps: &mut Generic,
-    start_state: &[f64],
-    goal: &[f64],
-    vias: &[Via],
-    limits: &Limits,
-    spec: &OptimizeSpec,
-    minimal_shortest: f64,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<ShortestOptimized> {
-    let t0 = Instant::now();
-    let mut tried = 0usize;
-    let mut attempt = |t: f64, maps: &mut Generic, progress: &mut dyn FnMut(&Progress)| -> Result<Optimized> {
-        tried += 1;
-        let minimal = Plan::with_vias(maps, start_state, goal, t, vias)?;
-        optimize_from(robot, base, maps, &minimal, limits, spec, Some(t), progress)
-    };
-    let mut hi = minimal_shortest;
-    let mut best = attempt(hi, maps, progress)?;
-    let last_via = vias.iter().map(|v| v.t).fold(0.0, f64::max);
-    let (mut lo, mut reason) = loop {
-        let t = hi * 0.9;
-        if t <= last_via * (1.0 + 1e-6) || t < 1e-3 * minimal_shortest {
-            return Err(InputError::InvalidParameter {
-                field: "plan.limits".into(),
-                message: format!(
-                    "the optimiser meets every limit down to T = {hi:.4e} s; the bounds do not bind the optimised plans, so tighten them or give a fixed duration"
-                ),
-            }.into());
-        }
-        match attempt(t, maps, progress) {
-            Ok(o) => {
-                hi = t;
-                best = o;
-            }
-            Err(e) => break (t, e.to_string()),
-        }
-    };
-    while hi - lo > 1e-3 * hi {
-        let mid = 0.5 * (lo + hi);
-        match attempt(mid, maps, progress) {
-            Ok(o) => {
-                hi = mid;
-                best = o;
-            }
-            Err(e) => {
-                lo = mid;
-                reason = e.to_string();
-            }
-        }
-    }
-    Ok(ShortestOptimized {
-        duration: hi,
-        infeasible_below: lo,
-        reason_below: reason,
-        optimized: best,
-        tried,
-        time: t0.elapsed(),
-    })
 }
