@@ -76,7 +76,9 @@ fn raise_as(e: &E, msg: String) -> PyErr {
             M::LrapSingular { .. } | M::OrthogonalLinks { .. } | M::Unreachable { .. } | M::KinematicSingularity { .. },
         )
         | E::Plan(P::PlanSingular { .. }) => SingularityError::new_err(msg),
-        E::Plan(P::LimitViolated { .. } | P::RangeViolated { .. } | P::Infeasible { .. }) => LimitError::new_err(msg),
+        E::Plan(P::LimitViolated { .. } | P::RangeViolated { .. } | P::Infeasible { .. } | P::KeepOut { .. }) => {
+            LimitError::new_err(msg)
+        }
         E::Sim(
             S::StepSizeUnderflow { .. }
             | S::StepSizeCollapsed { .. }

@@ -236,7 +236,7 @@ impl KeepOut {
                 };
                 let zone = k / (pairs / self.zones.len());
                 let link = links[k % links.len()];
-                if best[zone].is_none_or(|b| c < b.clearance) {
+                if best[zone].map_or(true, |b| c < b.clearance) {
                     best[zone] = Some(Approach {
                         zone,
                         link,
@@ -255,7 +255,7 @@ impl KeepOut {
                     } else {
                         self.bisect(plan, maps, k, lo, t)?
                     };
-                    if entry.is_none_or(|e| first < e.0) {
+                    if entry.map_or(true, |e| first < e.0) {
                         *entry = Some((first, k, t, c));
                     }
                 }
