@@ -164,6 +164,21 @@ pub enum PlanError {
         value: f64,
     },
 
+    /// A link of the arm enters a keep-out zone (`plan.keep_out[i]`): which link, where it first
+    /// enters, and how deep it goes.
+    #[error(
+        "plan enters {field} ({zone}): {link} enters it at t = {first:.6} s and reaches {depth:.3e} m inside at t = {time:.6} s; \
+         move or shrink the zone, or change the plan (its path, start, goal or duration) so that the arm passes clear of it"
+    )]
+    KeepOut {
+        field: String,
+        zone: String,
+        link: String,
+        first: f64,
+        time: f64,
+        depth: f64,
+    },
+
     /// The plan optimiser (`[plan.optimize]`) found no member of its family that meets the
     /// limits: `field` is the limit that could not be met (or the section, when none is named),
     /// and the message says what was tried and how to fix it.

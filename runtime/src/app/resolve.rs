@@ -11,8 +11,10 @@ use crate::app::scenario::{check_grid, CpTol, Integrator, PlanDuration, Poles, S
 use crate::error::{InputError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
-use crate::plan::limits::{plan_and_check, shortest_duration, LimitCheck, Shortest, Usage};
+use crate::plan::keep_out::{Approach, KeepOut};
+use crate::plan::limits::{plan_and_check, shortest_duration, shortest_duration_of, LimitCheck, Shortest, Usage};
 use crate::plan::optimize::{OptimizeSpec, OptimizedShortest, Optimizer, Progress, SolveStats};
+use crate::plan::path::{plan_along, PathPlan};
 use crate::plan::planner::{Feasibility, Plan};
 use crate::plan::rounding::check_plan_floor;
 use crate::sim::amplification::SharedSensitivity;
@@ -35,6 +37,10 @@ pub struct Resolved {
     pub shortest: Option<Shortest>,
     /// What the optimisation stage did; `None` without `[plan.optimize]` (or with extra = 0).
     pub optimization: Option<Optimization>,
+    /// With `[plan.path]`: the path and timing law [`Resolved::plan`] is composed of.
+    pub path: Option<PathPlan>,
+    /// With `[[plan.keep_out]]`: each zone's closest approach along the plan (which stays clear).
+    pub keep_out: Vec<Approach>,
     /// How the closed loop tracks the plan.
     pub tracking: Tracking,
 }
@@ -121,13 +127,22 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
         },
     };
     check_grid(duration, sc.dt)?;
-    let (plan, feasibility, usage, optimization) = match sc.optimize.filter(|o| o.extra > 0) {
-        None => {
+    let mut path = None;
+    let (plan, feasibility, usage, optimization) = match (sc.optimize.filter(|o| o.extra > 0), &sc.path) {
+        (None, Some(shape)) => {
+            let p = plan_along(&mut maps, &sc.start, &sc.goal, duration, shape)?;
+            let feasibility = p.plan.check_feasible(&mut maps)?;
+            let usage = check.check(&p.plan, &mut maps)?;
+            let plan = p.plan.clone();
+            path = Some(p);
+            (plan, feasibility, usage, None)
+        }
+        (None, None) => {
             let (plan, feasibility, usage) =
                 plan_and_check(&mut maps, &mut check, &sc.start, &sc.goal, duration, &sc.vias)?;
             (plan, feasibility, usage, None)
         }
-        Some(spec) => {
+        (Some(spec), _) => {
             let search_from = match (&shortest, &minimal_failure) {
                 (Some(s), _) => Some(s.duration),
                 (None, Some(_)) => Some(duration),
@@ -147,8 +162,16 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
     };
     // a plan made of rounding (too short a duration) is refused here, naming plan.duration;
     // an optimised plan is judged by its minimal plan, the one the boundary data define
-    let minimal = optimization.as_ref().map_or(&plan, |o| &o.minimal);
-    check_plan_floor(&mut maps, minimal, &sc.start, &sc.goal, &sc.vias)?;
+    // (a path plan by the minimal plan with its boundary data)
+    let minimal = match (&optimization, &path) {
+        (Some(o), _) => o.minimal.clone(),
+        (None, Some(_)) => Plan::new(&mut maps, &sc.start, &sc.goal, plan.duration())?,
+        (None, None) => plan.clone(),
+    };
+    check_plan_floor(&mut maps, &minimal, &sc.start, &sc.goal, &sc.vias)?;
+    // every plan, however chosen, is checked against the zones along its whole length (the
+    // optimiser does not yet take them as constraints: its plan is refused when it enters one)
+    let keep_out = KeepOut::new(&sc.robot, &sc.base, &sc.keep_out).check(&plan, &mut maps)?;
     let tracking = tracking(sc, &plan);
     Ok(Resolved {
         scenario: sc.clone(),
@@ -157,6 +180,8 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
         usage,
         shortest,
         optimization,
+        path,
+        keep_out,
         tracking,
     })
 }
@@ -211,7 +236,25 @@ fn duration(sc: &Scenario, maps: &mut Generic, check: &mut LimitCheck) -> Result
     match sc.duration {
         PlanDuration::Seconds(t) => Ok((t, None)),
         PlanDuration::Shortest { max } => {
-            let s = shortest_duration(maps, check, &sc.start, &sc.goal, &sc.vias, max)?;
+            // along a path the search is over its timing laws: the time-optimal motion on it
+            // and the keep-out zones are constraints of the search: a plan entering one fails
+            let zones = KeepOut::new(&sc.robot, &sc.base, &sc.keep_out);
+            let s = match &sc.path {
+                Some(shape) => shortest_duration_of(maps, check, 0.0, max, &mut |maps, t| {
+                    let plan = plan_along(maps, &sc.start, &sc.goal, t, shape)?.plan;
+                    zones.check(&plan, maps)?;
+                    Ok(plan)
+                })?,
+                None if !zones.is_empty() => {
+                    let last_via = sc.vias.iter().map(|v| v.t).fold(0.0, f64::max);
+                    shortest_duration_of(maps, check, last_via, max, &mut |maps, t| {
+                        let plan = Plan::with_vias(maps, &sc.start, &sc.goal, t, &sc.vias)?;
+                        zones.check(&plan, maps)?;
+                        Ok(plan)
+                    })?
+                }
+                None => shortest_duration(maps, check, &sc.start, &sc.goal, &sc.vias, max)?,
+            };
             Ok((s.duration, Some(s)))
         }
     }

@@ -11,8 +11,10 @@ use crate::model::arm::ArmInertia;
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::{LinkSpec, PassiveLink, Robot};
 use crate::model::state::Layout;
+use crate::plan::keep_out::Zone;
 use crate::plan::limits::{check_static_torque, Limits, TorqueLimit};
 use crate::plan::optimize::OptimizeSpec;
+use crate::plan::path::PathShape;
 use crate::plan::planner::Via;
 use crate::sim::simulate::{StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
 use crate::validate::{field_finite, field_len, field_positive, invalid};
@@ -111,6 +113,12 @@ struct RawPlan {
     /// `[plan.optimize]`, read key by key by [`crate::app::scenario_optimize`].
     #[serde(default)]
     optimize: Option<toml::Table>,
+    /// `[plan.path]`, read key by key by [`crate::app::scenario_path`].
+    #[serde(default)]
+    path: Option<toml::Table>,
+    /// `[[plan.keep_out]]`, read key by key by [`crate::app::scenario_keep_out`].
+    #[serde(default)]
+    keep_out: Vec<toml::Table>,
 }
 
 /// `duration = 10.0` or `duration = "shortest"`.
@@ -170,6 +178,25 @@ fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
         // robot.base.limits, set once the robot is read
         joint_range: None,
     })
+}
+
+/// `[plan.path]` fixes where CP_n goes and leaves only the timing free: via points (which fix
+/// positions at given times) and `[plan.optimize]`'s free coefficients on both axes (which would
+/// leave the path) do not combine with it.
+fn path_alone(vias: &[Via], optimize: Option<&OptimizeSpec>) -> Result<()> {
+    if !vias.is_empty() {
+        return Err(invalid(
+            "plan.via",
+            "[[plan.via]] cannot be combined with [plan.path]: the path already fixes where CP_n goes; put the via points' positions into plan.path.through instead, or remove [plan.path]",
+        ));
+    }
+    if optimize.is_some_and(|o| o.extra > 0) {
+        return Err(invalid(
+            "plan.optimize",
+            "[plan.optimize] cannot be combined with [plan.path] yet: its free coefficients move both axes and would leave the path; remove one of the two sections (or set plan.optimize.extra = 0)",
+        ));
+    }
+    Ok(())
 }
 
 /// `plan.limits.torque`: two positive, finite bounds, one per actuated joint (the arm is set
@@ -366,6 +393,11 @@ pub struct Scenario {
     /// `[plan.optimize]`: the cost and free coefficients the optimiser chooses the plan by
     /// ([`crate::app::resolve`]); `None` keeps the minimal plan.
     pub optimize: Option<OptimizeSpec>,
+    /// `[plan.path]`: the path CP_n follows, its timing chosen for it ([`crate::plan::path`]);
+    /// `None` plans both axes directly.
+    pub path: Option<PathShape>,
+    /// `[[plan.keep_out]]`: zones no link may enter along the plan ([`crate::plan::keep_out`]).
+    pub keep_out: Vec<Zone>,
     /// Joint limits of the actuated base, when given.
     pub joint_limits: Option<[[f64; 2]; 2]>,
     /// Extended start and goal states (q, q̇, ζ^(0..2n−1)).
@@ -865,6 +897,16 @@ impl Scenario {
             .as_ref()
             .map(crate::app::scenario_optimize::parse)
             .transpose()?;
+        let path = raw
+            .plan
+            .path
+            .as_ref()
+            .map(crate::app::scenario_path::parse)
+            .transpose()?;
+        if path.is_some() {
+            path_alone(&vias, optimize.as_ref())?;
+        }
+        let keep_out = crate::app::scenario_keep_out::parse(&raw.plan.keep_out)?;
         let duration = plan_duration(&raw.plan)?;
         let (start, goal) = plan_states(&raw.plan, n)?;
         for (field, s) in [("plan.start", &start), ("plan.goal", &goal)] {
@@ -932,6 +974,8 @@ impl Scenario {
             plan_limits,
             vias,
             optimize,
+            path,
+            keep_out,
             start,
             goal,
             track_start,

@@ -3,10 +3,16 @@
 
 pub(crate) mod export;
 pub(crate) mod family;
+pub(crate) mod keep_out;
+#[cfg(test)]
+mod keep_out_tests;
 pub(crate) mod limits;
 pub(crate) mod optimize;
 #[cfg(test)]
 mod optimize_tests;
+pub(crate) mod path;
+#[cfg(test)]
+mod path_tests;
 pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
@@ -14,13 +20,15 @@ pub(crate) mod rounding;
 mod torque_tests;
 
 pub use export::{exported_from, ident, Export};
+pub use keep_out::{Approach, KeepOut, Link, Zone};
 pub use limits::{
-    check_static_torque, plan_and_check, shortest_duration, Channel, LimitCheck, Limits, Quantity, Shortest,
-    TorqueLimit, Usage, RANGE_LIMIT,
+    check_static_torque, plan_and_check, shortest_duration, shortest_duration_of, Channel, LimitCheck, Limits,
+    Quantity, Shortest, TorqueLimit, Usage, RANGE_LIMIT,
 };
 pub use optimize::{
     CostWeights, OptimizeSpec, Optimized, OptimizedShortest, Optimizer, Progress, SolveStats, MAX_EXTRA,
 };
+pub use path::{plan_along, PathPlan, PathShape, MAX_PATH_PLAN_DEGREE};
 pub use planner::{Feasibility, Plan, Via};
 pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
 
