@@ -23,7 +23,7 @@ pub struct Robust {
 pub fn robust(py: Python<'_>, sc: &Scenario, quick: bool, seed: u64, threads: usize) -> PyResult<Robust> {
     py.detach(|| {
         guard(|| {
-            let spec = rb::Spec::for_scenario(sc, quick);
+            let spec = rb::Spec::for_table(sc.robust.as_ref(), quick);
             let resolved = rb::prepare(sc).map_err(to_py)?;
             let trials = rb::trials(sc, &spec, seed);
             let outcomes = rb::sweep(&resolved, &spec, &trials, threads, &|| {}).map_err(to_py)?;

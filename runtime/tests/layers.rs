@@ -486,16 +486,7 @@ fn sources(src: &Path) -> BTreeMap<String, String> {
 /// - The closed loop's `Loop` (sim/simulate.rs) keeps its perturbed-signal methods in an
 ///   `impl Loop` block of its child perturb.rs, which imports the type from its parent;
 ///   splitting `Loop` into a file of its own that both import removes it.
-/// - The index page (report/html.rs) links the compare page of report/view.rs, which escapes
-///   its title with html.rs's `escape`; moving `escape` (and the file names) to a leaf removes it.
-/// - The scenario (app/scenario.rs) holds its `[robust]` table, read by app/scenario_robust.rs,
-///   whose `Spec::for_scenario` takes the whole `Scenario`; taking the table and the link count
-///   instead removes it.
-const KNOWN_LOOPS: [&str; 3] = [
-    "app/report/html.rs -> app/report/view.rs -> app/report/html.rs",
-    "app/scenario.rs -> app/scenario_robust.rs -> app/scenario.rs",
-    "sim/simulate.rs -> sim/simulate/perturb.rs -> sim/simulate.rs",
-];
+const KNOWN_LOOPS: [&str; 1] = ["sim/simulate.rs -> sim/simulate/perturb.rs -> sim/simulate.rs"];
 
 #[test]
 fn no_two_files_of_a_layer_import_each_other() {

@@ -592,11 +592,11 @@ mod tests {
     fn robust_table_overrides_and_errors_name_the_field() {
         let with = |t: &str| Scenario::parse("t", &format!("{GRAVITY}\n[robust]\n{t}\n"));
         let sc = with("threshold = 0.02\nnoise = [0.0, 0.1]\npoints = 7").unwrap();
-        let s = Spec::for_scenario(&sc, false);
+        let s = Spec::for_table(sc.robust.as_ref(), false);
         assert_eq!((s.threshold, s.noise, s.points), (0.02, [0.0, 0.1], 7));
-        assert_eq!(Spec::for_scenario(&sc, true).points, 5);
+        assert_eq!(Spec::for_table(sc.robust.as_ref(), true).points, 5);
         let quick = with("points = 7\nquick_points = 2").unwrap();
-        assert_eq!(Spec::for_scenario(&quick, true).points, 2);
+        assert_eq!(Spec::for_table(quick.robust.as_ref(), true).points, 2);
         // the bad tables themselves are refused by the parse (tests/tests/robust_table.rs)
     }
 

@@ -3,7 +3,6 @@
 //! library, Python and every command accept and refuse the same tables. The sweep itself is
 //! [`crate::app::robust`] (behind the `cli` feature); [`Spec`] is what it is given.
 
-use crate::app::scenario::Scenario;
 use crate::error::Result;
 use crate::validate::invalid;
 use serde::Deserialize;
@@ -56,11 +55,12 @@ impl Spec {
         }
     }
 
-    /// The defaults overridden by the scenario's `[robust]` table (checked when the scenario was
-    /// parsed, so nothing here can fail): `quick` takes `quick_points`, else `points` up to 5.
-    pub fn for_scenario(sc: &Scenario, quick: bool) -> Spec {
+    /// The defaults overridden by a scenario's `[robust]` table, `sc.robust.as_ref()` (checked
+    /// when the scenario was parsed, so nothing here can fail): `quick` takes `quick_points`,
+    /// else `points` up to 5.
+    pub fn for_table(table: Option<&RobustTable>, quick: bool) -> Spec {
         let mut s = Spec::defaults(quick);
-        let Some(r) = &sc.robust else { return s };
+        let Some(r) = table else { return s };
         if let Some(t) = r.threshold {
             s.threshold = t;
         }

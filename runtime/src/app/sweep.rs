@@ -498,7 +498,7 @@ fn run_scenario(file: &str, text: &str, options: &Options, row: &mut Outcome) ->
         row.error = h;
     }
     if options.robust {
-        let spec = rb::Spec::for_scenario(&sc, options.quick);
+        let spec = rb::Spec::for_table(sc.robust.as_ref(), options.quick);
         let trials = rb::trials(&sc, &spec, options.seed);
         let outcomes = rb::sweep(&resolved, &spec, &trials, 1, &|| {})?;
         row.outputs[7] = rb::overall(&rb::scores(&outcomes));

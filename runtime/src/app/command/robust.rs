@@ -40,7 +40,7 @@ pub fn main(args: Args) -> Result<()> {
         seed,
     } = args;
     let sc = load(&file)?;
-    let spec = rb::Spec::for_scenario(&sc, quick);
+    let spec = rb::Spec::for_table(sc.robust.as_ref(), quick);
     // refused before the sweep rather than after it
     let threads_flag = || format!("--threads {threads} (--threads 0 runs one thread per core)");
     rb::worker_threads(threads, 1).with_context(threads_flag)?;

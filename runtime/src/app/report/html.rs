@@ -1,41 +1,12 @@
 //! `DIR/index.html`: one static page (no server, no script) with every run's summary, figures,
 //! animation and scenario text, linking each run's interactive view and the comparison page.
 
+use super::text::{escape, href};
 use super::RunReport;
 use crate::app::command::staged::write_bytes;
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// Escapes text for HTML element content and attribute values.
-pub(crate) fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            _ => out.push(c),
-        }
-    }
-    out
-}
-
-/// Escapes a relative path for an href/src attribute (spaces and reserved characters percent-encoded).
-pub(crate) fn href(path: &str) -> String {
-    let mut out = String::new();
-    for b in path.bytes() {
-        match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'/' | b'~' => out.push(b as char),
-            _ => {
-                let _ = write!(out, "%{b:02X}");
-            }
-        }
-    }
-    out
-}
 
 const TABLE_HEAD: &str = "<table>\n<tr><th>scenario</th><th>n</th><th>max CP error (m)</th><th>final CP error (m)</th><th>min ζ<sub>i</sub><sup>(0)</sup> along plan (m/s²)</th><th>peak |a| (m/s²)</th><th>error-dynamics residual (m)</th><th>max deviation from nominal (base m, angle rad, accel m/s²)</th><th>status</th></tr>\n";
 
@@ -238,15 +209,4 @@ pub(crate) fn rebuild(out_dir: &Path) -> Result<PathBuf> {
     let path = out_dir.join("index.html");
     write_bytes(&path, assemble(&parts, &robust, &sweeps, compare.is_some()).as_bytes())?;
     Ok(path)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn escapes() {
-        assert_eq!(escape("<a href=\"x\">&'"), "&lt;a href=&quot;x&quot;&gt;&amp;&#39;");
-        assert_eq!(href("a b/c.png"), "a%20b/c.png");
-    }
 }

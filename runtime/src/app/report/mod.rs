@@ -17,6 +17,7 @@ pub(crate) mod robust;
 pub(crate) mod robust_view;
 pub mod strobe;
 pub(crate) mod sweep;
+pub(crate) mod text;
 pub mod thin;
 pub(crate) mod trace;
 pub mod view;

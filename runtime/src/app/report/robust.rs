@@ -281,7 +281,7 @@ pub(crate) fn section(
     figures: &[(String, Criterion)],
     view: &str,
 ) -> String {
-    use super::html::{escape, href};
+    use super::text::{escape, href};
     let mut s = String::new();
     let _ = writeln!(s, "<h3 id=\"robust-{0}\">{0}</h3>", escape(name));
     let _ = writeln!(

@@ -113,7 +113,7 @@ pub(crate) fn draw(dir: &Path, name: &str, t: &Table2, fields: &[String]) -> Res
 
 /// The sweep's section of index.html: the command, the status counts, the data link and the figure.
 pub(crate) fn section(name: &str, command: &str, csv: &str, t: &Table2, figure: Option<(&str, &str)>) -> String {
-    use super::html::{escape, href};
+    use super::text::{escape, href};
     let mut s = String::new();
     let _ = writeln!(s, "<h3 id=\"sweep-{0}\">{0}</h3>", escape(name));
     let _ = writeln!(s, "<p>Command: <code>{}</code>.</p>", escape(command));

@@ -337,7 +337,7 @@ pub(crate) fn run_data(resolved: &Resolved, tr: &Trace, summary: &Summary) -> Re
 pub(crate) fn page(title: &str, mode: &str, data: &str) -> String {
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width\">\n<title>{}</title>\n<style>\n{CSS}</style>\n</head>\n<body data-mode=\"{mode}\">\n<noscript>This page needs JavaScript; the PNG figures in index.html do not.</noscript>\n<div id=\"app\"></div>\n{data}\n<script>\n{JS}</script>\n</body>\n</html>\n",
-        super::html::escape(title)
+        super::text::escape(title)
     )
 }
 
