@@ -69,6 +69,7 @@ fn raise_as(e: &E, msg: String) -> PyErr {
             | I::HingeViolated { .. }
             | I::WrongLength { .. }
             | I::Sweep { .. }
+            | I::SweepTable(_)
             | I::NonFinite { .. },
         )
         | E::File(F::Scenario { .. }) => InputError::new_err(msg),

@@ -72,6 +72,11 @@ pub enum InputError {
     #[error("{arg}: {message}")]
     Sweep { arg: SweepArg, message: String },
 
+    /// A sweep's table that `xynr merge` cannot read or join (not a sweep table, a shard of
+    /// another sweep, a shard missing or repeated); the message names the table.
+    #[error("{0}")]
+    SweepTable(String),
+
     /// An input value is NaN or infinite.
     #[error("{what}[{index}] is not finite ({value}); every input must be a finite number")]
     NonFinite {

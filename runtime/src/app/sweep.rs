@@ -15,12 +15,17 @@ use crate::app::scenario::Scenario;
 use crate::error::{FileError, InputError, SweepArg, XynrError};
 use crate::maps::Impl;
 use crate::sim::simulate::perturb::{splitmix64, unit};
-use anyhow::{anyhow, bail};
 use toml::{Table, Value};
 
 /// The library's result: the grid and the points return [`crate::Result`], whose sweep errors
 /// ([`InputError::Sweep`]) name the argument, for `xynr sweep` to spell as its flag.
 type Result<T> = crate::Result<T>;
+
+/// A sweep table that cannot be read or joined ([`InputError::SweepTable`]); the message names
+/// the table (or `merge`) and says what to give instead.
+fn table_error(message: String) -> XynrError {
+    InputError::SweepTable(message).into()
+}
 
 /// A sweep error about `arg`.
 fn refused(arg: SweepArg, message: impl Into<String>) -> XynrError {
@@ -544,34 +549,42 @@ fn cells(line: &str) -> Vec<String> {
 
 impl Table2 {
     /// Parses a table's text; `what` names it in errors.
-    pub fn parse(text: &str, what: &str) -> anyhow::Result<Table2> {
+    pub fn parse(text: &str, what: &str) -> Result<Table2> {
         let mut lines = text.lines();
         let mut comments = Vec::new();
         let header = loop {
             match lines.next() {
                 Some(l) if l.starts_with('#') => comments.push(l.to_string()),
                 Some(l) => break cells(l),
-                None => bail!("{what}: no header line; is it a table of xynr sweep?"),
+                None => {
+                    return Err(table_error(format!(
+                        "{what}: no header line; is it a table of xynr sweep?"
+                    )))
+                }
             }
         };
         if header.first().map(String::as_str) != Some("point") || comments.is_empty() {
-            bail!("{what}: not a table of xynr sweep (its first line is not \"# xynr sweep of ...\" or its first column is not point)");
+            return Err(table_error(format!("{what}: not a table of xynr sweep (its first line is not \"# xynr sweep of ...\" or its first column is not point)")));
         }
         let rows = lines
             .filter(|l| !l.is_empty())
             .map(|l| {
                 let c = cells(l);
                 if c.len() != header.len() {
-                    bail!("{what}: a row has {} cells, the header {}: {l}", c.len(), header.len());
+                    return Err(table_error(format!(
+                        "{what}: a row has {} cells, the header {}: {l}",
+                        c.len(),
+                        header.len()
+                    )));
                 }
                 Ok((c, l.to_string()))
             })
-            .collect::<anyhow::Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>>>()?;
         Ok(Table2 { comments, header, rows })
     }
 
     /// The point count and fingerprint of the title line.
-    fn title(&self, what: &str) -> anyhow::Result<(usize, String)> {
+    fn title(&self, what: &str) -> Result<(usize, String)> {
         let t = &self.comments[0];
         let parse = || -> Option<(usize, String)> {
             let rest = t.strip_prefix("# xynr sweep of ")?;
@@ -580,7 +593,7 @@ impl Table2 {
             let fp = rest.split(';').next()?;
             Some((points.parse().ok()?, fp.to_string()))
         };
-        parse().ok_or_else(|| anyhow!("{what}: its first line is not a sweep title: {t}"))
+        parse().ok_or_else(|| table_error(format!("{what}: its first line is not a sweep title: {t}")))
     }
 
     /// The shard line of a sharded table, `(k, n)`; `None` for a whole sweep.
@@ -622,14 +635,14 @@ pub fn table_text(title: &str, shard: Option<(usize, usize)>, header: &str, line
 
 /// Joins the shards' tables (`(name, text)`) into the whole sweep's, refusing tables of
 /// different sweeps (by the fingerprint), a missing or repeated shard or point.
-pub fn merge(tables: &[(String, String)]) -> anyhow::Result<String> {
+pub fn merge(tables: &[(String, String)]) -> Result<String> {
     let Some((first_name, _)) = tables.first() else {
-        bail!("merge: give the shards' directories");
+        return Err(table_error("merge: give the shards' directories".to_string()));
     };
     let parsed = tables
         .iter()
         .map(|(what, text)| Table2::parse(text, what))
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .collect::<Result<Vec<_>>>()?;
     let (points, fp) = parsed[0].title(first_name)?;
     let mut shards: Vec<Option<&str>> = Vec::new();
     let mut n_shards = None;
@@ -637,7 +650,7 @@ pub fn merge(tables: &[(String, String)]) -> anyhow::Result<String> {
     for ((what, _), t) in tables.iter().zip(&parsed) {
         let (p, f) = t.title(what)?;
         if f != fp || p != points || t.header != parsed[0].header {
-            bail!("merge: {what} is a shard of another sweep (fingerprint {f}, {p} points) than {first_name} (fingerprint {fp}, {points} points): the scenario text, the --vary list or the options differ");
+            return Err(table_error(format!("merge: {what} is a shard of another sweep (fingerprint {f}, {p} points) than {first_name} (fingerprint {fp}, {points} points): the scenario text, the --vary list or the options differ")));
         }
         let (k, n) = t.shard().unwrap_or((1, 1));
         match n_shards {
@@ -645,14 +658,14 @@ pub fn merge(tables: &[(String, String)]) -> anyhow::Result<String> {
                 n_shards = Some(n);
                 shards = vec![None; n];
             }
-            Some(m) if m != n => bail!("merge: {what} is shard {k}/{n} but {first_name} is one of {m} shards; give the shards of one --shard K/N run"),
+            Some(m) if m != n => return Err(table_error(format!("merge: {what} is shard {k}/{n} but {first_name} is one of {m} shards; give the shards of one --shard K/N run"))),
             _ => {}
         }
         if !(1..=n).contains(&k) {
-            bail!("merge: {what} says it is shard {k}/{n}");
+            return Err(table_error(format!("merge: {what} says it is shard {k}/{n}")));
         }
         if let Some(other) = shards[k - 1] {
-            bail!("merge: {what} and {other} are both shard {k}/{n}");
+            return Err(table_error(format!("merge: {what} and {other} are both shard {k}/{n}")));
         }
         shards[k - 1] = Some(what);
         for (c, line) in &t.rows {
@@ -660,9 +673,9 @@ pub fn merge(tables: &[(String, String)]) -> anyhow::Result<String> {
                 .parse()
                 .ok()
                 .filter(|&i| i < points && i % n == k - 1)
-                .ok_or_else(|| anyhow!("merge: {what}: point {} is not a point of shard {k}/{n}", c[0]))?;
+                .ok_or_else(|| table_error(format!("merge: {what}: point {} is not a point of shard {k}/{n}", c[0])))?;
             if lines[i].replace(line.clone()).is_some() {
-                bail!("merge: {what}: point {i} appears twice");
+                return Err(table_error(format!("merge: {what}: point {i} appears twice")));
             }
         }
     }
@@ -672,14 +685,14 @@ pub fn merge(tables: &[(String, String)]) -> anyhow::Result<String> {
         .map(|k| format!("{k}/{n}"))
         .collect();
     if !missing.is_empty() {
-        bail!(
+        return Err(table_error(format!(
             "merge: shard {} missing; give every shard's directory",
             missing.join(", ")
-        );
+        )));
     }
     let incomplete: Vec<usize> = (0..points).filter(|&i| lines[i].is_none()).collect();
     if let Some(i) = incomplete.first() {
-        bail!("merge: {} of the {points} points have no row (the first is point {i}): a shard's table is incomplete; run that shard again", incomplete.len());
+        return Err(table_error(format!("merge: {} of the {points} points have no row (the first is point {i}): a shard's table is incomplete; run that shard again", incomplete.len())));
     }
     let lines: Vec<String> = lines.into_iter().flatten().collect();
     Ok(table_text(
