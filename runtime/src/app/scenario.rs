@@ -393,10 +393,10 @@ pub struct Scenario {
     /// `[plan.optimize]`: the cost and free coefficients the optimiser chooses the plan by
     /// ([`crate::app::resolve`]); `None` keeps the minimal plan.
     pub optimize: Option<OptimizeSpec>,
-    /// `[plan.path]`: the path CP_n follows, its timing chosen for it ([`crate::plan::path`]);
+    /// `[plan.path]`: the path CP_n follows, its timing chosen for it (`plan::path`);
     /// `None` plans both axes directly.
     pub path: Option<PathShape>,
-    /// `[[plan.keep_out]]`: zones no link may enter along the plan ([`crate::plan::keep_out`]).
+    /// `[[plan.keep_out]]`: zones no link may enter along the plan (`plan::keep_out`).
     pub keep_out: Vec<Zone>,
     /// Joint limits of the actuated base, when given.
     pub joint_limits: Option<[[f64; 2]; 2]>,

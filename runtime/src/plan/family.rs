@@ -188,7 +188,7 @@ impl Measure {
     }
 
     /// The same measure, with the joint torques of the whole robot on `base` with the arm's
-    /// inertia `arm` (`None`: a massless arm) in every [`Quantities`]: through the base's inverse
+    /// inertia `arm` (`None`: a massless arm) in every `Quantities`: through the base's inverse
     /// kinematics of the base point's jet, so a member of the family that crosses a kinematic
     /// singularity is an error, as for the joint limits.
     pub fn with_torques(mut self, base: Base, arm: Option<ArmInertia>) -> Measure {
