@@ -16,7 +16,8 @@ use crate::plan::limits::{plan_and_check, shortest_duration, shortest_duration_o
 use crate::plan::optimize::{OptimizeSpec, OptimizedShortest, Optimizer, Progress, SolveStats};
 use crate::plan::path::{plan_along, PathPlan};
 use crate::plan::planner::{Feasibility, Plan};
-use crate::plan::rounding::check_plan_floor;
+use crate::plan::rounding::{check_plan_floor, check_plan_floor_of};
+use crate::plan::timing_family::member_path_plan;
 use crate::sim::amplification::SharedSensitivity;
 use crate::sim::simulate::{Method, TrackConfig};
 
@@ -157,18 +158,33 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
                 )?;
             check_grid(plan.duration(), sc.dt)?;
             let feasibility = plan.check_feasible(&mut maps)?;
+            if let Some(shape) = &sc.path {
+                // the optimised timing law along the path, reported beside its plan
+                let lowest = plan_along(&mut maps, &sc.start, &sc.goal, plan.duration(), shape)?;
+                path = Some(member_path_plan(&lowest, spec.extra, &o.coefficients, plan.clone())?);
+            }
             (plan, feasibility, o.stats.usage.clone(), Some(o))
         }
     };
     // a plan made of rounding (too short a duration) is refused here, naming plan.duration;
-    // an optimised plan is judged by its minimal plan, the one the boundary data define
-    // (a path plan by the minimal plan with its boundary data)
-    let minimal = match (&optimization, &path) {
-        (Some(o), _) => o.minimal.clone(),
-        (None, Some(_)) => Plan::new(&mut maps, &sc.start, &sc.goal, plan.duration())?,
-        (None, None) => plan.clone(),
-    };
-    check_plan_floor(&mut maps, &minimal, &sc.start, &sc.goal, &sc.vias)?;
+    // an optimised plan is judged by its minimal plan, the one the boundary data define, and a
+    // path plan (optimised or not) by the path plan of the lowest-degree timing law, made again
+    // along the same path from the perturbed states
+    match &sc.path {
+        Some(shape) => {
+            let lowest = plan_along(&mut maps, &sc.start, &sc.goal, plan.duration(), shape)?.plan;
+            check_plan_floor_of(&mut maps, &lowest, &sc.start, &sc.goal, &mut |m, s, g, t| {
+                Ok(plan_along(m, s, g, t, shape)?.plan)
+            })?;
+        }
+        None => {
+            let minimal = match &optimization {
+                Some(o) => o.minimal.clone(),
+                None => plan.clone(),
+            };
+            check_plan_floor(&mut maps, &minimal, &sc.start, &sc.goal, &sc.vias)?;
+        }
+    }
     // every plan, however chosen, is checked against the zones along its whole length (the
     // optimiser does not yet take them as constraints: its plan is refused when it enters one)
     let keep_out = KeepOut::new(&sc.robot, &sc.base, &sc.keep_out).check(&plan, &mut maps)?;
@@ -211,9 +227,16 @@ fn optimized(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, Optimization)> {
     let mut optimizer = Optimizer::new(&sc.robot, &sc.base, &sc.plan_limits, spec, progress).with_arm(sc.arm);
+    if let Some(shape) = &sc.path {
+        // along a path the free coefficients are the timing law's
+        optimizer = optimizer.along_path(shape, &sc.start, &sc.goal);
+    }
     let (o, shortest) = match search_from {
         None => {
-            let minimal = Plan::with_vias(maps, &sc.start, &sc.goal, duration, &sc.vias)?;
+            let minimal = match &sc.path {
+                Some(shape) => plan_along(maps, &sc.start, &sc.goal, duration, shape)?.plan,
+                None => Plan::with_vias(maps, &sc.start, &sc.goal, duration, &sc.vias)?,
+            };
             (optimizer.optimize(maps, &minimal)?, None)
         }
         Some(s) => {

@@ -181,19 +181,13 @@ fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
 }
 
 /// `[plan.path]` fixes where CP_n goes and leaves only the timing free: via points (which fix
-/// positions at given times) and `[plan.optimize]`'s free coefficients on both axes (which would
-/// leave the path) do not combine with it.
-fn path_alone(vias: &[Via], optimize: Option<&OptimizeSpec>) -> Result<()> {
+/// positions at given times) do not combine with it. `[plan.optimize]` does: along a path its
+/// free coefficients are the timing law's (`plan::timing_family`).
+fn path_alone(vias: &[Via]) -> Result<()> {
     if !vias.is_empty() {
         return Err(invalid(
             "plan.via",
             "[[plan.via]] cannot be combined with [plan.path]: the path already fixes where CP_n goes; put the via points' positions into plan.path.through instead, or remove [plan.path]",
-        ));
-    }
-    if optimize.is_some_and(|o| o.extra > 0) {
-        return Err(invalid(
-            "plan.optimize",
-            "[plan.optimize] cannot be combined with [plan.path] yet: its free coefficients move both axes and would leave the path; remove one of the two sections (or set plan.optimize.extra = 0)",
         ));
     }
     Ok(())
@@ -904,7 +898,7 @@ impl Scenario {
             .map(crate::app::scenario_path::parse)
             .transpose()?;
         if path.is_some() {
-            path_alone(&vias, optimize.as_ref())?;
+            path_alone(&vias)?;
         }
         let keep_out = crate::app::scenario_keep_out::parse(&raw.plan.keep_out)?;
         let duration = plan_duration(&raw.plan)?;

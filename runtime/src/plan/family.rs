@@ -11,11 +11,16 @@ use crate::model::arm::{whole_robot_torques_of, ArmInertia};
 use crate::model::base::Base;
 use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
+use crate::plan::path::PathPlan;
 use crate::plan::planner::Plan;
+use crate::plan::timing_family::{compose_jet, TimingLaws};
 use num_dual::Dual64;
+use std::sync::Arc;
 
 /// The minimal plan and its free directions: plan(c) has Bernstein control points
-/// elevated(minimal) + Σ_i c_i φ_i on x (i < extra) and on y (i ≥ extra).
+/// elevated(minimal) + Σ_i c_i φ_i on x (i < extra) and on y (i ≥ extra). Along a given path
+/// ([`Family::along_path`]) the `extra` coefficients move the timing law instead
+/// (`plan::timing_family`), and the jets are those of s(t), composed with the path by the measure.
 #[derive(Debug, Clone)]
 pub struct Family {
     minimal: Plan,
@@ -24,6 +29,8 @@ pub struct Family {
     dirs: Vec<Vec<f64>>,
     /// Each direction as a plan of its own (on x, y zero), to evaluate its jet.
     dir_plans: Vec<Plan>,
+    /// Along a path: its timing laws, and the base law s₀ as an x-axis plan.
+    timing: Option<(TimingLaws, Plan)>,
 }
 
 impl Family {
@@ -41,7 +48,27 @@ impl Family {
             base,
             dirs,
             dir_plans,
+            timing: None,
         })
+    }
+
+    /// The timing-law family of the path plan `pp` with `extra` free coefficients (all on s(t):
+    /// the path stays fixed); its minimal plan is `pp`'s.
+    pub(crate) fn along_path(pp: &PathPlan, extra: usize) -> Result<Family> {
+        let (laws, base_plan, dir_plans) = TimingLaws::new(pp, extra)?;
+        Ok(Family {
+            minimal: pp.plan.clone(),
+            extra,
+            base: [Vec::new(), Vec::new()],
+            dirs: Vec::new(),
+            dir_plans,
+            timing: Some((laws, base_plan)),
+        })
+    }
+
+    /// Whether the free coefficients move the timing law along a fixed path.
+    pub fn is_timing(&self) -> bool {
+        self.timing.is_some()
     }
 
     /// The plan without free terms.
@@ -52,13 +79,21 @@ impl Family {
     pub fn extra(&self) -> usize {
         self.extra
     }
-    /// Number of free coefficients (both axes).
+    /// Number of free coefficients (both axes; along a path, the timing law's `extra`).
     pub fn dim(&self) -> usize {
-        2 * self.extra
+        if self.timing.is_some() {
+            self.extra
+        } else {
+            2 * self.extra
+        }
     }
 
-    /// The member with free coefficients `c` (x's first, then y's).
+    /// The member with free coefficients `c` (x's first, then y's; along a path, s's). A
+    /// timing law that runs backwards along the path is refused (`plan.optimize`).
     pub fn plan(&self, c: &[f64]) -> Result<Plan> {
+        if let Some((laws, _)) = &self.timing {
+            return laws.plan(c);
+        }
         let e = self.extra;
         let ctrl = [0, 1].map(|a| {
             let mut p = self.base[a].clone();
@@ -74,11 +109,21 @@ impl Family {
     }
 
     /// The jets at time t that [`Measure`] combines: the minimal plan's (x, y) and each
-    /// direction's (orders 0..=2n+2).
+    /// direction's (orders 0..=2n+2); along a path, s₀'s on x (y zero) and each direction's,
+    /// with the path the measure composes them with.
     pub fn jets_at(&self, t: f64) -> NodeJets {
         let k = 2 * self.minimal.n() + 3;
         let (mut x, mut y) = (vec![0.0; k], vec![0.0; k]);
-        self.minimal.jet_at(t, &mut x, &mut y);
+        let mut path = None;
+        match &self.timing {
+            Some((laws, base_plan)) => {
+                base_plan.jet_at(t, &mut x, &mut y);
+                x[0] -= self.minimal.origin()[0];
+                y.fill(0.0);
+                path = Some(laws.mono().clone());
+            }
+            None => self.minimal.jet_at(t, &mut x, &mut y),
+        }
         let mut dirs = Vec::with_capacity(self.extra);
         let (mut dx, mut dy) = (vec![0.0; k], vec![0.0; k]);
         let o = self.minimal.origin();
@@ -88,7 +133,7 @@ impl Family {
             dx[0] -= o[0];
             dirs.push(dx.clone());
         }
-        NodeJets { t, x, y, dirs }
+        NodeJets { t, x, y, dirs, path }
     }
 }
 
@@ -99,6 +144,9 @@ pub struct NodeJets {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub dirs: Vec<Vec<f64>>,
+    /// Along a path: P(s)'s monomial coefficients (absolute). Then `x` and `dirs` are jets of
+    /// the timing law s(t), and CP_n's jet is P composed with s = x + Σ c_i dirs_i.
+    pub path: Option<Arc<Vec<[f64; 2]>>>,
 }
 
 /// What the costs and the limits read at one time of the nominal plan.
@@ -328,8 +376,21 @@ fn finite<T: Scalar>(q: &Quantities<T>) -> bool {
 }
 
 /// Jets = minimal + Σ c_i direction_i, each entry made a scalar by `make(value, (axis, order))`.
+/// Along a path the sum is s's jet (all on "axis" 0), and CP_n's is P composed with it.
 fn fill<T: Scalar>(w: &mut Work<T>, node: &NodeJets, c: &[f64], make: impl Fn(f64, (usize, usize)) -> T) {
     let e = node.dirs.len();
+    if let Some(mono) = &node.path {
+        let [s, sig, tmp, ..] = &mut w.buf;
+        for k in 0..w.cx.len() {
+            let mut v = node.x[k];
+            for (i, d) in node.dirs.iter().enumerate() {
+                v += c[i] * d[k];
+            }
+            s[k] = make(v, (0, k));
+        }
+        compose_jet(mono, s, &mut w.cx, &mut w.cy, sig, tmp);
+        return;
+    }
     for (axis, (out, base)) in [(&mut w.cx, &node.x), (&mut w.cy, &node.y)].into_iter().enumerate() {
         for k in 0..out.len() {
             let mut v = base[k];

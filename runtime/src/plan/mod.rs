@@ -16,6 +16,9 @@ mod path_tests;
 pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
+pub(crate) mod timing_family;
+#[cfg(test)]
+mod timing_family_tests;
 #[cfg(test)]
 mod torque_tests;
 

@@ -11,6 +11,7 @@ use crate::model::base::Base;
 use crate::model::robot::Robot;
 use crate::plan::family::{Family, Measure, NodeJets, Quantities};
 use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_LIMIT};
+use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::{Plan, Via};
 use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
 use nalgebra::{DMatrix, DVector};
@@ -607,6 +608,7 @@ pub fn cost_and_gradient_by_jet(
             x: node.x.clone(),
             y: node.y.clone(),
             dirs: unit.clone(),
+            path: None,
         };
         for (i, d) in node.dirs.iter().enumerate() {
             for ((x, y), dj) in at.x.iter_mut().zip(at.y.iter_mut()).zip(&d[..k]) {
@@ -718,6 +720,8 @@ pub struct Optimizer<'a> {
     progress: &'a mut dyn FnMut(&Progress),
     /// How each SLSQP solve so far ended (for the benchmarks' RoundoffLimited counts).
     statuses: Vec<String>,
+    /// Along a given path (shape, start, goal): the free coefficients are the timing law's.
+    path: Option<(&'a PathShape, &'a [f64], &'a [f64])>,
 }
 
 /// What the time-optimal search found (the optimised plan at T* comes beside it).
@@ -849,6 +853,26 @@ impl<'a> Optimizer<'a> {
             spec,
             progress,
             statuses: Vec::new(),
+            path: None,
+        }
+    }
+
+    /// The same optimiser along the path `shape` from `start` to `goal`: its family is the
+    /// timing laws of that path (`plan::timing_family`), its minimal plans the path plans of
+    /// the lowest-degree law, and [`Optimizer::shortest`] is the time-optimal motion along it.
+    pub fn along_path(mut self, shape: &'a PathShape, start: &'a [f64], goal: &'a [f64]) -> Self {
+        self.path = Some((shape, start, goal));
+        self
+    }
+
+    /// The family of `minimal`: its free directions, or along a path its timing laws.
+    fn family(&self, maps: &mut Generic, minimal: &Plan) -> Result<Family> {
+        match self.path {
+            Some((shape, start, goal)) => Family::along_path(
+                &plan_along(maps, start, goal, minimal.duration(), shape)?,
+                self.spec.extra,
+            ),
+            None => Family::new(minimal, self.spec.extra),
         }
     }
 
@@ -903,7 +927,10 @@ impl<'a> Optimizer<'a> {
         let mut tried = 0usize;
         let mut attempt = |this: &mut Self, maps: &mut Generic, t: f64| -> Result<Optimized> {
             tried += 1;
-            let minimal = Plan::with_vias(maps, start, goal, t, vias)?;
+            let minimal = match this.path {
+                Some((shape, ..)) => plan_along(maps, start, goal, t, shape)?.plan,
+                None => Plan::with_vias(maps, start, goal, t, vias)?,
+            };
             this.optimize_at(maps, &minimal, Some(t))
         };
         let mut hi = search_from;
@@ -974,7 +1001,7 @@ impl<'a> Optimizer<'a> {
         // ratios), so that no weight near the float limit overflows a cost, a gradient or SLSQP's
         // quasi-Newton update; the costs reported are scaled back and must be finite
         let (weights, top) = spec.cost.normalised();
-        let family = Family::new(minimal, spec.extra)?;
+        let family = self.family(maps, minimal)?;
         let (quad, _) = quadrature_for(
             &mut self.measure(minimal.sigma()),
             &family,

@@ -62,6 +62,10 @@ pub struct PathPlan {
     /// The order of the first nonzero CP_n derivative at the start and at the goal (`None`: at
     /// rest to every order the state fixes).
     pub first_order: [Option<usize>; 2],
+    /// P's control points relative to the start's CP_n, and s(λ) unrounded: what the timing-law
+    /// family of `[plan.optimize]` composes its members from.
+    pub(crate) relative: Vec<[f64; 2]>,
+    pub(crate) timing_exact: Vec<Dd>,
 }
 
 impl PathPlan {
@@ -447,12 +451,29 @@ pub fn plan_along(
         .into());
     }
     let timing = timing_law(&e0, &e1, duration);
+    let plan = compose_checked(&minimal, &path, &timing, "plan.path")?;
+    Ok(PathPlan {
+        plan,
+        path: path.iter().map(|p| [p[0] + origin[0], p[1] + origin[1]]).collect(),
+        timing: timing.iter().map(|v| v.to_f64()).collect(),
+        first_order: [e0.first, e1.first],
+        relative: path,
+        timing_exact: timing,
+    })
+}
+
+/// The plan P(s(λ)) of the path `path` (control points relative to `like`'s origin) and the
+/// timing law `timing` (Bernstein in λ), carrying `like`'s duration, origin and branch signs.
+/// A law that runs backwards along the path (ds/dt < 0 somewhere, found by a certified Bernstein
+/// sign check) is refused naming `field`: xynr never follows a path backwards.
+pub(crate) fn compose_checked(like: &Plan, path: &[[f64; 2]], timing: &[Dd], field: &str) -> Result<Plan> {
+    let duration = like.duration();
     let timing_f: Vec<f64> = timing.iter().map(|v| v.to_f64()).collect();
     let rate: Vec<f64> = timing_f.windows(2).map(|w| w[1] - w[0]).collect();
     let peak = rate.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     if let Some(lam) = first_negative(&rate, 0.0, 1.0, 1e-13 * peak) {
         return Err(InputError::InvalidParameter {
-            field: "plan.path".into(),
+            field: field.into(),
             message: format!(
                 "the timing law runs backwards along the path (ds/dt < 0 from about t = {:.6} s): the boundary states' speeds along the path do not fit this duration; xynr refuses such a law rather than follow the path backwards, so change plan.duration, the path, or the boundary velocities",
                 lam * duration
@@ -460,14 +481,7 @@ pub fn plan_along(
         }
         .into());
     }
-    let ctrl = compose(&path, &timing);
-    let plan = minimal.with_exact_control_points(ctrl)?;
-    Ok(PathPlan {
-        plan,
-        path: path.iter().map(|p| [p[0] + origin[0], p[1] + origin[1]]).collect(),
-        timing: timing_f,
-        first_order: [e0.first, e1.first],
-    })
+    like.with_exact_control_points(compose(path, timing))
 }
 
 /// The timing law s(λ): Hermite in λ with s(0) = 0, s(1) = 1 and the ends' derivatives.

@@ -229,7 +229,7 @@ pub(crate) fn bernstein_mul(f: &[Dd], g: &[Dd]) -> Vec<Dd> {
 }
 
 /// Degree elevation of a Bernstein polynomial by `by` degrees (convex combinations: stable).
-fn bernstein_elevate(c: &[Dd], by: usize) -> Vec<Dd> {
+pub(crate) fn bernstein_elevate(c: &[Dd], by: usize) -> Vec<Dd> {
     let mut c = c.to_vec();
     for _ in 0..by {
         let d = c.len() - 1;

@@ -36,15 +36,33 @@ fn ulp_up(x: f64) -> f64 {
     x + x.abs().max(1.0) * f64::EPSILON
 }
 
+/// How a plan is made again from other boundary states over a duration: the minimal plan
+/// through the via points, or a path plan along its path.
+pub(crate) type Replan<'a> = dyn FnMut(&mut Generic, &[f64], &[f64], f64) -> Result<Plan> + 'a;
+
 /// Plans again from `start` and `goal` with every component moved by one ulp, and compares the
 /// two nominal base accelerations along `plan`. A perturbed plan that cannot be built or
 /// evaluated (singular at a sample) gives `None`: the plan's own checks judge it.
 pub fn plan_floor(maps: &mut Generic, plan: &Plan, start: &[f64], goal: &[f64], vias: &[Via]) -> Option<PlanFloor> {
+    plan_floor_of(maps, plan, start, goal, &mut |m, s, g, t| {
+        Plan::with_vias(m, s, g, t, vias)
+    })
+}
+
+/// [`plan_floor`] for a plan that `replan` makes from its boundary states (a path plan, whose
+/// perturbed twin is the path plan of the perturbed states, not the minimal plan).
+pub(crate) fn plan_floor_of(
+    maps: &mut Generic,
+    plan: &Plan,
+    start: &[f64],
+    goal: &[f64],
+    replan: &mut Replan,
+) -> Option<PlanFloor> {
     let (s, g): (Vec<f64>, Vec<f64>) = (
         start.iter().map(|&x| ulp_up(x)).collect(),
         goal.iter().map(|&x| ulp_up(x)).collect(),
     );
-    let other = Plan::with_vias(maps, &s, &g, plan.duration(), vias).ok()?;
+    let other = replan(maps, &s, &g, plan.duration()).ok()?;
     let n = plan.n();
     let (mut a, mut b) = (FlatOutput::new(n), FlatOutput::new(n));
     let (mut deviation, mut peak) = (0.0f64, 0.0f64);
@@ -61,7 +79,20 @@ pub fn plan_floor(maps: &mut Generic, plan: &Plan, start: &[f64], goal: &[f64], 
 /// Refuses a plan whose nominal is rounding (`PLAN_FLOOR_REL`), naming `plan.duration` as the
 /// cause and how the rounding grows with it.
 pub fn check_plan_floor(maps: &mut Generic, plan: &Plan, start: &[f64], goal: &[f64], vias: &[Via]) -> Result<()> {
-    let Some(f) = plan_floor(maps, plan, start, goal, vias) else {
+    check_plan_floor_of(maps, plan, start, goal, &mut |m, s, g, t| {
+        Plan::with_vias(m, s, g, t, vias)
+    })
+}
+
+/// [`check_plan_floor`] for a plan that `replan` makes from its boundary states.
+pub(crate) fn check_plan_floor_of(
+    maps: &mut Generic,
+    plan: &Plan,
+    start: &[f64],
+    goal: &[f64],
+    replan: &mut Replan,
+) -> Result<()> {
+    let Some(f) = plan_floor_of(maps, plan, start, goal, replan) else {
         return Ok(());
     };
     let relative = |f: &PlanFloor| f.deviation / f.peak.max(1.0);
@@ -69,9 +100,9 @@ pub fn check_plan_floor(maps: &mut Generic, plan: &Plan, start: &[f64], goal: &[
         let n = plan.n();
         // which way the duration must go: the floor at twice the duration says whether the
         // rounding falls with T (a short plan) or grows with it (a long one)
-        let doubled = Plan::with_vias(maps, start, goal, 2.0 * plan.duration(), vias)
+        let doubled = replan(maps, start, goal, 2.0 * plan.duration())
             .ok()
-            .and_then(|p| plan_floor(maps, &p, start, goal, vias));
+            .and_then(|p| plan_floor_of(maps, &p, start, goal, replan));
         let too_long = doubled.is_some_and(|d| relative(&d) > relative(&f));
         let message = if too_long {
             format!(

@@ -81,7 +81,7 @@ fn plan(resolved: &Resolved) {
         }
     }
     match (&resolved.optimization, resolved.scenario.optimize) {
-        (Some(o), _) => optimization(o, shortest.as_ref().map(|s| s.duration)),
+        (Some(o), _) => optimization(o, shortest.as_ref().map(|s| s.duration), resolved.path.is_some()),
         (None, Some(_)) => println!("plan.optimize.extra = 0: the minimal plan, not optimised"),
         (None, None) => {}
     }
@@ -159,7 +159,7 @@ fn path_line(p: &crate::plan::PathPlan) {
 
 /// The optimisation: the time-optimal search, the costs and their ratio, the solve's effort and
 /// status (a warning when it stopped short of its tolerance), the limits it ended against.
-fn optimization(o: &Optimization, minimal_shortest: Option<f64>) {
+fn optimization(o: &Optimization, minimal_shortest: Option<f64>, along_path: bool) {
     let st = &o.stats;
     if let (Some(s), None) = (&o.shortest, minimal_shortest) {
         println!(
@@ -173,8 +173,9 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>) {
     }
     if let (Some(s), Some(t_min)) = (&o.shortest, minimal_shortest) {
         println!(
-            "shortest duration of the optimised plans T* = {:.6} s beside the minimal plan's {t_min:.6} s ({:.4} of it; {} durations optimised in {:.2} s; T = {:.6} s fails: {})",
+            "shortest duration of the optimised plans T* = {:.6} s beside the {}'s {t_min:.6} s ({:.4} of it; {} durations optimised in {:.2} s; T = {:.6} s fails: {})",
             s.duration,
+            if along_path { "lowest-degree timing law" } else { "minimal plan" },
             s.duration / t_min,
             s.tried,
             s.time.as_secs_f64(),
@@ -182,14 +183,21 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>) {
             s.reason_below
         );
     }
+    // along a path the free coefficients are the timing law's, and the minimal plan is the
+    // path plan of the lowest-degree law
+    let (per, minimal) = if along_path {
+        ("of the timing law along plan.path", "lowest-degree timing law")
+    } else {
+        ("per axis", "minimal plan")
+    };
     println!(
-        "plan optimised (plan.optimize: cost = {}, extra = {} free coefficients per axis, over {} s):",
+        "plan optimised (plan.optimize: cost = {}, extra = {} free coefficients {per}, over {} s):",
         o.spec.cost.describe(),
         o.spec.extra,
         o.minimal.duration()
     );
     println!(
-        "  cost: minimal plan {:.6e}, optimised {:.6e}, ratio {:.4} ({} Gauss-Legendre nodes, estimated relative error {:.1e})",
+        "  cost: {minimal} {:.6e}, optimised {:.6e}, ratio {:.4} ({} Gauss-Legendre nodes, estimated relative error {:.1e})",
         st.minimal_cost, st.cost, st.ratio, st.quadrature_points, st.quadrature_error
     );
     let tail = if o.shortest.is_some() { " (at T*)" } else { "" };
