@@ -611,3 +611,147 @@ fn exports_of_bad_scenarios_are_refused_by_name_and_write_nothing() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The whole robot's forward dynamics under joint torques (the torque-held run's plant,
+/// `runtime::sim::forward_dynamics`) against the independent multibody: its (q̈, θ̈) solve the
+/// test model's M ẍ + h = (τ, 0), and the round trip through the inverse dynamics gives τ back
+/// (`ArmDynamics::torques` of the base acceleration p̈ = J q̈ + J̇ q̇ they make), to 1e-9
+/// relative, on random arms of the four kinds, n = 1..4, with and without gravity.
+#[test]
+fn forward_dynamics_solve_the_independent_model_and_invert_the_torques() {
+    let mut rng = rng(3030);
+    let (mut worst_model, mut worst_trip) = (0.0f64, 0.0f64);
+    for (k, name) in KINDS.iter().enumerate() {
+        for n in 1..=4 {
+            for trial in 0..20 {
+                let g0 = if trial % 2 == 0 { 9.81 } else { 0.0 };
+                let base = random_base(&mut rng, k);
+                let robot = random_robot(&mut rng, n, g0);
+                let arm = random_arm(&mut rng, base.kind());
+                let inertia = ArmInertia::new(base.kind(), arm_links(base.kind(), arm)).unwrap();
+                let model = Model {
+                    kind: base.kind(),
+                    origin: base.origin(),
+                    arm: Some(arm),
+                    chain: robot.links().iter().map(|l| (l.mass, l.com, l.inertia)).collect(),
+                    spacing: robot.l().to_vec(),
+                    g0,
+                };
+                let q = random_joints(&mut rng, base.kind());
+                let qd = [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0)];
+                let th: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
+                let thd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+                let tau = [rng.gen_range(-50.0..50.0), rng.gen_range(-50.0..50.0)];
+                let mut dynamics = ArmDynamics::new(base, Some(inertia), ChainPlant::from_robot(&robot)).unwrap();
+                let (qdd, thdd) = runtime::sim::forward_dynamics(&mut dynamics, q, qd, &th, &thd, tau).unwrap();
+                // the independent model's residual M ẍ + h − (τ, 0), against the size of its terms
+                let x: Vec<f64> = q.iter().chain(&th).copied().collect();
+                let xd: Vec<f64> = qd.iter().chain(&thd).copied().collect();
+                let (m, h) = model.equations(&x, &xd);
+                let xdd = DVector::from_iterator(n + 2, qdd.iter().chain(&thdd).copied());
+                let mut load = DVector::zeros(n + 2);
+                load[0] = tau[0];
+                load[1] = tau[1];
+                let scale = (&m * &xdd).amax().max(h.amax()).max(load.amax());
+                let residual = (&m * &xdd + &h - &load).amax() / scale;
+                worst_model = worst_model.max(residual);
+                assert!(
+                    residual <= 1e-9,
+                    "{name}, n = {n}, trial {trial}: residual {residual:.2e}"
+                );
+                // the round trip through the inverse dynamics
+                let pdd = base.forward_acceleration(q, qd, qdd).unwrap();
+                let back = dynamics.torques(q, qd, &th, &thd, [pdd[0], pdd[1] + g0]).unwrap();
+                let rel = (Vector2::from(back) - Vector2::from(tau)).amax() / Vector2::from(tau).amax();
+                worst_trip = worst_trip.max(rel);
+                assert!(
+                    rel <= 1e-9,
+                    "{name}, n = {n}, trial {trial}: tau {tau:?} back as {back:?}"
+                );
+            }
+        }
+    }
+    println!("largest relative residual {worst_model:.1e}, largest round-trip difference {worst_trip:.1e}");
+}
+
+/// With the torques at zero (and no damping in the model) the whole robot's forward dynamics
+/// conserve its energy, written from the independent model's bodies (½ ẋᵀ M ẋ and the bodies'
+/// heights): DOP853 over 2 s of free motion, on random arms of the four kinds, n = 1..3.
+#[test]
+fn free_whole_robot_conserves_the_independent_energy() {
+    use runtime::sim::{Dop853, Dop853Options};
+    let mut rng = rng(3031);
+    for (k, name) in KINDS.iter().enumerate() {
+        for n in 1..=3 {
+            let g0 = 9.81;
+            let base = random_base(&mut rng, k);
+            let robot = random_robot(&mut rng, n, g0);
+            let arm = random_arm(&mut rng, base.kind());
+            let inertia = ArmInertia::new(base.kind(), arm_links(base.kind(), arm)).unwrap();
+            let model = Model {
+                kind: base.kind(),
+                origin: base.origin(),
+                arm: Some(arm),
+                chain: robot.links().iter().map(|l| (l.mass, l.com, l.inertia)).collect(),
+                spacing: robot.l().to_vec(),
+                g0,
+            };
+            let energy = |y: &[f64]| {
+                let (x, xd) = y.split_at(n + 2);
+                let (m, _) = model.equations(x, xd);
+                let xd = DVector::from_column_slice(xd);
+                let kinetic = 0.5 * (xd.transpose() * &m * &xd)[0];
+                let potential: f64 = model.bodies(x).iter().map(|(b, pose)| b.mass * g0 * pose[1]).sum();
+                (kinetic, potential)
+            };
+            let mut dynamics = ArmDynamics::new(base, Some(inertia), ChainPlant::from_robot(&robot)).unwrap();
+            let mut f = |_t: f64, y: &[f64], dy: &mut [f64]| -> runtime::Result<()> {
+                let (x, xd) = y.split_at(n + 2);
+                let (qdd, thdd) = runtime::sim::forward_dynamics(
+                    &mut dynamics,
+                    [x[0], x[1]],
+                    [xd[0], xd[1]],
+                    &x[2..],
+                    &xd[2..],
+                    [0.0; 2],
+                )?;
+                dy[..n + 2].copy_from_slice(xd);
+                dy[n + 2..n + 4].copy_from_slice(&qdd);
+                dy[n + 4..].copy_from_slice(&thdd);
+                Ok(())
+            };
+            let q = random_joints(&mut rng, base.kind());
+            let mut y = vec![0.0; 2 * n + 4];
+            y[..2].copy_from_slice(&q);
+            for v in y[2..n + 2].iter_mut() {
+                *v = rng.gen_range(-3.0..3.0);
+            }
+            for v in y[n + 2..].iter_mut() {
+                *v = rng.gen_range(-1.0..1.0);
+            }
+            let (t0, u0) = energy(&y);
+            let opts = Dop853Options {
+                rtol: 1e-12,
+                atol: 1e-12,
+                ..Dop853Options::default()
+            };
+            let mut ode = Dop853::new(2 * n + 4, opts).unwrap();
+            ode.start(&mut f, 0.0, &y, 2.0).unwrap();
+            let mut worst = 0.0f64;
+            let mut steps = 0;
+            while ode.t() < 2.0 {
+                ode.step(&mut f, 2.0).unwrap();
+                let (t, u) = energy(ode.y());
+                // against the energy's moving parts: kinetic energy and the potential's swing
+                let scale = t0.max(t).max((u - u0).abs()).max(1e-3);
+                worst = worst.max(((t + u) - (t0 + u0)).abs() / scale);
+                steps += 1;
+            }
+            assert!(
+                worst <= 1e-8,
+                "{name}, n = {n}: energy drift {worst:.2e} over {steps} steps"
+            );
+            println!("{name}, n = {n}: energy drift {worst:.1e} over {steps} steps");
+        }
+    }
+}

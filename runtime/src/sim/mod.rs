@@ -1,6 +1,7 @@
 //! Simulation: the tracking law's gains, the integrators (DOP853 for the closed loop, fixed-step
 //! RK4) and the closed loop that runs a plan through the controller and the plant, with its
-//! perturbed variant for `xynr robust` and the rounding-floor analysis behind `sim.cp_tol`.
+//! perturbed variant for `xynr robust` (and its torque-held sampled run, `torque_hold`) and the
+//! rounding-floor analysis behind `sim.cp_tol`.
 
 pub(crate) mod amplification;
 pub(crate) mod auto;
@@ -11,6 +12,7 @@ pub(crate) mod error_model;
 pub(crate) mod gains;
 pub(crate) mod rk4;
 pub(crate) mod simulate;
+pub mod torque_hold;
 
 /// The perturbed closed loop of `xynr robust` (a child of `simulate`).
 pub(crate) use simulate::perturb;
@@ -24,3 +26,4 @@ pub use rk4::Rk4;
 pub use simulate::{
     track, track_with, ClosedLoopRhs, Method, Sample, StopLimits, TrackConfig, DEFAULT_ATOL, DEFAULT_RTOL, MAX_STEPS,
 };
+pub use torque_hold::{forward_dynamics, TorqueHold};

@@ -486,8 +486,18 @@ pub fn track_with(
         Some(p) => p.plant(robot)?,
         None => ChainPlant::from_robot(robot),
     };
+    let signal = match perturbation {
+        Some(p) => Some(Box::new(Signal::with_hold(
+            p,
+            n,
+            cfg.dt,
+            ChainPlant::from_robot(robot),
+            plant.clone(),
+        )?)),
+        None => None,
+    };
     let mut control = Loop::new(robot, plant, plan, gains, cfg.implementation)?;
-    control.signal = perturbation.map(|p| Box::new(Signal::new(p, n, cfg.dt)));
+    control.signal = signal;
     let h_grid = plan.duration() / ((plan.duration() / cfg.dt).round().max(1.0));
     let mut log = Logger {
         model: ErrorModel::new(&control.gains, h_grid)?,

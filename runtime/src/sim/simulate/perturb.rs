@@ -34,6 +34,10 @@
 //! - **pushes**: Gaussian torque pulses enter Eq. (10) as a generalized force (smooth); the
 //!   step is capped at a quarter of the narrowest pulse so no pulse is stepped over.
 //! - **model mismatch**: the plant is built from other link data; nothing else changes.
+//! - **torque hold** (with a sampling period): the samples hold the tracker's joint torques
+//!   instead of its base acceleration, and the plant is the whole robot, arm and chain, under
+//!   them ([`crate::sim::torque_hold`]); smooth between samples, so the restarts at the samples
+//!   are the only ones.
 
 use super::Loop;
 use crate::error::InputError;
@@ -42,6 +46,7 @@ use crate::maps::FlatOutput;
 use crate::model::plant::ChainPlant;
 use crate::model::robot::{PassiveLink, Robot};
 use crate::model::state::Layout;
+use crate::sim::torque_hold::{check_fits, Held, TorqueHold};
 
 /// One Gaussian torque pulse on a passive joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,6 +92,9 @@ pub struct Perturbation {
     pub period: f64,
     /// Torque pulses on the passive joints.
     pub pushes: Vec<Pulse>,
+    /// Hold the joint torques over each period (the whole robot as the plant) instead of the
+    /// base acceleration; needs `period` > 0.
+    pub torque_hold: Option<TorqueHold>,
 }
 
 impl Perturbation {
@@ -126,6 +134,9 @@ impl Perturbation {
                     format!("needs a finite centre and amplitude and a positive width, got {p:?}"),
                 ));
             }
+        }
+        if self.torque_hold.is_some() {
+            check_fits(self.period, self.lag, self.pushes.len())?;
         }
         if let Some((links, _)) = &self.plant {
             if links.len() != n {
@@ -205,6 +216,8 @@ pub(super) struct Signal {
     hist_f: Vec<f64>,
     /// Generalized force buffer for the pushes.
     force: Vec<f64>,
+    /// The torque hold's models and held torque, when the samples hold torques.
+    pub(super) hold: Option<Box<Held>>,
 }
 
 /// h/(i + 1), i = 0..2n+1: the Horner factors of `generated::advance_chain` over a step h.
@@ -248,8 +261,19 @@ impl Signal {
             hist_y: Vec::new(),
             hist_f: Vec::new(),
             force: vec![0.0; n],
+            hold: None,
             p,
         }
+    }
+
+    /// [`Signal::new`] with the torque hold of `p`, if any, on the controller's chain `model`
+    /// and the simulated chain `plant`.
+    pub(super) fn with_hold(p: &Perturbation, n: usize, dt: f64, model: ChainPlant, plant: ChainPlant) -> Result<Self> {
+        let mut sig = Signal::new(p, n, dt);
+        if let Some(hold) = &p.torque_hold {
+            sig.hold = Some(Box::new(Held::new(hold, model, plant)?));
+        }
+        Ok(sig)
     }
 
     /// The largest step the integrator may take (see the module doc).
@@ -420,11 +444,17 @@ impl Loop<'_> {
             }
         }
         let a_mid = sig.flat.a;
+        // the torque hold's predicted chain at t + h/2 (the flat map's, before the end's)
+        let mid_state = sig.hold.is_some().then(|| (sig.flat.q.clone(), sig.flat.qd.clone()));
         let u_end = self.predicted_command(sig, t + h, u_mid, true)?;
         let a_end = sig.flat.a;
         let a = [0, 1].map(|i| (a_k[i] + 4.0 * a_mid[i] + a_end[i]) / 6.0);
         let u = [0, 1].map(|i| (u_k[i] + 4.0 * u_mid[i] + u_end[i]) / 6.0);
         (sig.held_u, sig.held_a) = (u, a);
+        if let (Some(hold), Some((q_mid, qd_mid))) = (sig.hold.as_mut(), mid_state) {
+            let np = sig.np;
+            hold.set_mean_torque(&sig.meas[..np], a, (&q_mid, &qd_mid), (&sig.flat.q, &sig.flat.qd), h)?;
+        }
         let mut next = self.step.cp.clone();
         for (jet, u) in next.iter_mut().zip(u) {
             generated::advance_chain(jet, u, &sig.taylor);
@@ -547,6 +577,11 @@ impl Loop<'_> {
         } else {
             a_cmd
         };
+        if let Some(hold) = sig.hold.as_mut() {
+            // the whole robot under the held torque: the base acceleration is its outcome
+            let a = hold.derivative(&y[..np], &mut dy[..np])?;
+            return Ok((u, a));
+        }
         let base_acc = [a[0], a[1] - self.g0];
         if sig.p.pushes.is_empty() {
             self.plant.derivative(&y[..np], base_acc, &mut dy[..np])?;
