@@ -1,7 +1,9 @@
 //! `[plan.path]` wired through a scenario: a line is the minimal plan (bit for bit the same
 //! shortest duration), a curve's plan follows P(s(t)) and its time-optimal duration T* meets
 //! every limit while 0.98 T* does not, the closed loop runs it and ends ok, and the sections it
-//! does not combine with are refused naming the field.
+//! does not combine with are refused naming the field; with `[plan.optimize]` the free timing
+//! coefficients give the time-optimal motion along a path through three points around a box,
+//! which stays on the path, clears the box and meets every limit.
 
 use runtime::app;
 use runtime::app::{resolve, Resolved, Scenario};
@@ -11,6 +13,7 @@ use runtime::Generic;
 
 const SHORTEST: &str = include_str!("../../scenarios/limits-shortest.toml");
 const CURVE: &str = include_str!("../../scenarios/path-curve.toml");
+const AROUND: &str = include_str!("../../scenarios/path-around-box.toml");
 
 fn resolved(text: &str) -> Resolved {
     resolve(&Scenario::parse("s.toml", text).unwrap()).unwrap()
@@ -89,13 +92,43 @@ fn sections_a_path_does_not_combine_with_are_refused() {
         e.contains("plan.via") && e.contains("[plan.path]") && e.contains("through"),
         "{e}"
     );
-    let opt = format!("{CURVE}[plan.optimize]\ncost = \"accel\"\n");
-    let e = err(&opt);
-    assert!(e.contains("plan.optimize") && e.contains("[plan.path]"), "{e}");
     let off = CURVE.replace("[2.0, 2.3333333333333335]]", "[2.0, 2.4]]");
     let e = err(&off);
     assert!(
         e.contains("plan.path.through[2]") && e.contains("is not the goal's CP_n"),
         "{e}"
     );
+}
+
+#[test]
+fn the_optimised_timing_law_carries_the_load_around_the_box_along_the_path() {
+    let r = resolved(AROUND);
+    let p = r.path.as_ref().unwrap();
+    let o = r.optimization.as_ref().unwrap();
+    // the time-optimal law along the path is faster than the lowest-degree law's T*
+    let lowest = r.shortest.as_ref().unwrap().duration;
+    let t_star = o.shortest.as_ref().unwrap().duration;
+    assert!(t_star < 0.7 * lowest, "T* {t_star} vs {lowest}");
+    assert_eq!(r.duration(), t_star);
+    assert_eq!((p.path_degree(), p.timing_degree()), (4, 15));
+    // it stays on the path: CP_n(t) = P(s(t)) with the optimised law
+    let (mut cx, mut cy) = (vec![0.0; 7], vec![0.0; 7]);
+    for i in 0..=1000 {
+        let t = r.duration() * i as f64 / 1000.0;
+        r.plan.jet_at(t, &mut cx, &mut cy);
+        let want = p.point(p.timing_at(t / r.duration()));
+        assert!((cx[0] - want[0]).hypot(cy[0] - want[1]) < 1e-12, "t = {t}");
+    }
+    // every limit met continuously, the box cleared, one limit binding
+    assert!(r.usage.iter().all(|u| u.usage <= 1.0));
+    assert!(r.usage.iter().any(|u| u.usage > 0.999), "{:?}", r.usage);
+    assert!(
+        !r.keep_out.is_empty() && r.keep_out.iter().all(|a| a.clearance > 0.1),
+        "{:?}",
+        r.keep_out
+    );
+    // the closed loop runs it
+    let mut csv = Vec::new();
+    let s = app::run(&r, Impl::Auto, &mut csv).unwrap();
+    assert_eq!(s.status(), "ok", "{s:?}");
 }

@@ -60,10 +60,10 @@ fn plan(resolved: &Resolved) {
         ..
     } = resolved;
     if let Some(s) = shortest {
-        let whose = if resolved.optimization.is_some() {
-            " of the minimal plan"
-        } else {
-            ""
+        let whose = match (&resolved.optimization, &resolved.path) {
+            (Some(_), Some(_)) => " of the lowest-degree timing law",
+            (Some(_), None) => " of the minimal plan",
+            (None, _) => "",
         };
         println!(
             "shortest duration{whose} T* = {:.6} s ({} plans checked; T = {:.6} s fails: {})",
