@@ -1,7 +1,9 @@
 """xynr's on-board tracker closing the loop on MuJoCo: the whole robot (arm with its link masses,
 passive chain, gravity) exported as MJCF, and every period MuJoCo's joint state read, the tracker
 stepped, its joint torques written to MuJoCo's motors. Prints the CP_n tracking error beside
-xynr's own sampled run of the same scenario at the same period, and draws both.
+xynr's own sampled runs of the same scenario at the same period, and draws them: the torque-held
+run (the tracker's torques held over each period on xynr's whole robot, arm and chain: what
+MuJoCo's motors do) and the acceleration-held run (the command a held on the chain alone).
 
     python python/examples/mujoco_tracking.py [--scenario FILE] [--period 0.001]
         [--hinge-offset 0.0] [--out mujoco-tracking.png]
@@ -63,11 +65,12 @@ def closed_loop(scenario, period=0.001, hinge_offset=0.0):
     return times, errors, tracker.faults
 
 
-def compare(scenario, period=0.001, hinge_offset=0.0):
-    """MuJoCo's closed loop and xynr's own sampled run of the same scenario and hinges: a dict of
-    both error curves, their peaks and final values, and the tracker's fault count."""
+def compare(scenario, period=0.001, hinge_offset=0.0, hold="torque"):
+    """MuJoCo's closed loop and xynr's own sampled run of the same scenario and hinges, holding
+    `hold` ("torque", as MuJoCo's motors do, or "acceleration") over each period: a dict of both
+    error curves, their peaks and final values (MuJoCo's, xynr's), and the tracker's fault count."""
     t, e, faults = closed_loop(scenario, period, hinge_offset)
-    own = xynr.Tracker(scenario, period).sampled_run(hinge_offset)
+    own = xynr.Tracker(scenario, period).sampled_run(hinge_offset, hold=hold)
     return {
         "t": t,
         "mujoco": e,
@@ -92,10 +95,13 @@ def main(argv=None):
     if r["faults"]:
         print(f"the tracker faulted {r['faults']} times", file=sys.stderr)
         return 1
+    accel = xynr.Tracker(sc, args.period).sampled_run(args.hinge_offset, hold="acceleration")
+    a_err = accel["cp_error"]
     print(
         f"{sc.name}, period {args.period} s, hinge offset {args.hinge_offset} m: CP_n error "
         f"MuJoCo max {r['max'][0]:.3e} m, final {r['final'][0]:.3e} m; "
-        f"xynr's sampled run max {r['max'][1]:.3e} m, final {r['final'][1]:.3e} m"
+        f"xynr torque-held max {r['max'][1]:.3e} m, final {r['final'][1]:.3e} m; "
+        f"xynr acceleration-held max {a_err.max():.3e} m, final {a_err[-1]:.3e} m"
     )
 
     import matplotlib
@@ -106,7 +112,8 @@ def main(argv=None):
     tiny = np.finfo(float).tiny
     fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
     ax.semilogy(r["t"], r["mujoco"] + tiny, label="MuJoCo, xynr.Tracker torques", lw=1.5)
-    ax.semilogy(r["xynr_t"], r["xynr"] + tiny, "--", label="xynr's sampled run", lw=1.2)
+    ax.semilogy(r["xynr_t"], r["xynr"] + tiny, "--", label="xynr's torque-held sampled run", lw=1.2)
+    ax.semilogy(accel["t"], a_err + tiny, ":", label="xynr's acceleration-held sampled run", lw=1.2)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("CP_n tracking error (m)")
     ax.set_title(f"{sc.name}: period {args.period * 1e3:g} ms, hinge offset {args.hinge_offset * 1e3:g} mm")

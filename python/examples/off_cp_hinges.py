@@ -42,7 +42,8 @@ def table(sc, period, spacing):
     )
     print("|---|---|---|---|---|---|---|")
     for d in OFFSETS:
-        r = compare(sc, period, d)
+        # the acceleration hold, as `xynr robust`'s sampling criterion runs it
+        r = compare(sc, period, d, hold="acceleration")
         if r["faults"]:
             print(f"the tracker faulted {r['faults']} times at offset {d}", file=sys.stderr)
             return None

@@ -10,16 +10,17 @@ use generated::{Arm, Arr, Fault, Masses, Module, PlanJet, TrackerOut};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use runtime::model::Layout;
-use runtime::sim::{gains_from_poles, track_with, Perturbation};
+use runtime::sim::{gains_from_poles, track_with, Perturbation, TorqueHold};
+use self_cell::self_cell;
 
 /// One shipped module's tracker behind a uniform face (the module's array types become slices).
 trait OnBoard: Send + Sync {
     fn step_joints(&mut self, t: f64, x: &[f64], xd: &[f64], out: &mut TrackerOut) -> Result<(), Fault>;
 }
 
-impl<M: Module> OnBoard for generated::Tracker<'static, M>
+impl<M: Module> OnBoard for generated::Tracker<'_, M>
 where
-    generated::Tracker<'static, M>: Send + Sync,
+    for<'a> generated::Tracker<'a, M>: Send + Sync,
 {
     fn step_joints(&mut self, t: f64, x: &[f64], xd: &[f64], out: &mut TrackerOut) -> Result<(), Fault> {
         match (M::Q::from_ref(x), M::Q::from_ref(xd)) {
@@ -29,10 +30,23 @@ where
     }
 }
 
+/// The tracker behind a uniform face, borrowing its plan's coefficient rows.
+type Borrowing<'a> = Box<dyn OnBoard + 'a>;
+
+self_cell!(
+    /// The on-board tracker together with the plan's coefficient rows (x then y) it borrows: the
+    /// rows live exactly as long as the tracker, and go with it.
+    struct Owned {
+        owner: [Vec<f64>; 2],
+        #[covariant]
+        dependent: Borrowing,
+    }
+);
+
 /// What the tracker of module `M` is built from.
-struct Parts<'a> {
+struct Parts<'a, 'p> {
     sc: &'a runtime::app::Scenario,
-    plan: PlanJet<'static>,
+    plan: PlanJet<'p>,
     sigma: &'a [f64],
     gains: &'a [f64],
     period: f64,
@@ -40,9 +54,9 @@ struct Parts<'a> {
     arm: Arm,
 }
 
-fn build<M: Module>(p: &Parts<'_>) -> PyResult<Box<dyn OnBoard>>
+fn build<'p, M: Module>(p: &Parts<'_, 'p>) -> PyResult<Borrowing<'p>>
 where
-    generated::Tracker<'static, M>: Send + Sync,
+    for<'b> generated::Tracker<'b, M>: Send + Sync,
 {
     let robot = &p.sc.robot;
     let bad = |what: &str| input(format!("tracker: {what} do not fit the n = {} module", M::N));
@@ -76,7 +90,7 @@ where
 /// for P joints) to hold until the next.
 #[pyclass(module = "xynr")]
 pub struct Tracker {
-    inner: Box<dyn OnBoard>,
+    inner: Owned,
     sc: runtime::app::Scenario,
     resolved: runtime::app::Resolved,
     period: f64,
@@ -112,31 +126,34 @@ impl Tracker {
         }
         let resolved = py.detach(|| guard(|| runtime::app::resolve(&sc).map_err(to_py)))?;
         let gains = gains_from_poles(&resolved.tracking.poles, 2 * n + 2).map_err(to_py)?;
-        // the tracker keeps the plan's rows for its whole life: leaked once per tracker (a few
-        // kilobytes), which makes its plan `'static` like an exported one
+        // the tracker owns a copy of the plan's rows, which its on-board tracker borrows
         let pj = resolved.plan.plan_jet();
         let len = pj.orders * (pj.degree + 1);
-        let rows: [&'static [f64]; 2] =
-            [0, 1].map(|axis| &*Box::leak(pj.rows[axis][..len].to_vec().into_boxed_slice()));
-        let parts = Parts {
-            sc: &sc,
-            plan: PlanJet { rows, ..pj },
-            sigma: resolved.plan.sigma(),
-            gains: &gains,
-            period,
-            zeta0: &sc.track_start[Layout::new(n).zeta()],
-            arm: arm.on_board(&sc.base),
-        };
-        let mut inner = None;
-        macro_rules! pick {
-            ($n:literal, $m:ident, $t:ty) => {
-                if n == $n {
-                    inner = Some(build::<$t>(&parts)?);
-                }
+        let rows = [0, 1].map(|axis| pj.rows[axis][..len].to_vec());
+        let inner = Owned::try_new(rows, |rows| {
+            let parts = Parts {
+                sc: &sc,
+                plan: PlanJet {
+                    rows: [&rows[0], &rows[1]],
+                    ..pj
+                },
+                sigma: resolved.plan.sigma(),
+                gains: &gains,
+                period,
+                zeta0: &sc.track_start[Layout::new(n).zeta()],
+                arm: arm.on_board(&sc.base),
             };
-        }
-        generated::for_each_module!(pick);
-        let inner = inner.ok_or_else(|| input(format!("n = {n} has no emitted module")))?;
+            let mut inner = None;
+            macro_rules! pick {
+                ($n:literal, $m:ident, $t:ty) => {
+                    if n == $n {
+                        inner = Some(build::<$t>(&parts)?);
+                    }
+                };
+            }
+            generated::for_each_module!(pick);
+            inner.ok_or_else(|| input(format!("n = {n} has no emitted module")))
+        })?;
         Ok(Tracker {
             inner,
             sc,
@@ -180,7 +197,11 @@ impl Tracker {
             )));
         }
         let mut out = TrackerOut::default();
-        let r = guard(|| Ok(self.inner.step_joints(t, &q, &qd, &mut out)))?;
+        let r = guard(|| {
+            Ok(self
+                .inner
+                .with_dependent_mut(|_, t_| t_.step_joints(t, &q, &qd, &mut out)))
+        })?;
         if let Err(f) = r {
             self.faults += 1;
             self.last_fault = Some(format!("t = {t}: {f}"));
@@ -232,16 +253,31 @@ impl Tracker {
         Ok((x, xd))
     }
 
-    /// xynr's own sampled run of the scenario at this period: the same tracker rule driving
-    /// xynr's plant (Eq. 10) with the command held over each period (`xynr robust`'s sampling
-    /// criterion), every passive hinge moved `hinge_offset` m along its link as in
-    /// `WholeRobot.mjcf(hinge_offset)`. Returns {"t", "cp_error" (|CP_ref - CP|, m)} at every
-    /// sample; raises SimulationError when the run stops.
-    #[pyo3(signature = (hinge_offset = 0.0))]
-    fn sampled_run<'py>(&self, py: Python<'py>, hinge_offset: f64) -> PyResult<Bound<'py, PyDict>> {
+    /// xynr's own sampled run of the scenario at this period: the same tracker rule, every
+    /// passive hinge moved `hinge_offset` m along its link as in `WholeRobot.mjcf(hinge_offset)`,
+    /// with what is held over each period: `hold = "acceleration"` holds the command a on xynr's
+    /// plant (Eq. 10; `xynr robust`'s sampling criterion), `hold = "torque"` holds the tracker's
+    /// joint torques on the whole robot, arm and chain (as a torque-controlled arm, and MuJoCo's
+    /// motors, hold them). Returns {"t", "cp_error" (|CP_ref - CP|, m)} at every sample; raises
+    /// SimulationError when the run stops.
+    #[pyo3(signature = (hinge_offset = 0.0, hold = "acceleration"))]
+    fn sampled_run<'py>(&self, py: Python<'py>, hinge_offset: f64, hold: &str) -> PyResult<Bound<'py, PyDict>> {
         if !hinge_offset.is_finite() {
             return Err(input(format!("hinge_offset: must be finite, got {hinge_offset}")));
         }
+        let torque_hold = match hold {
+            "acceleration" => None,
+            // the constructor refused a scenario without the arm's masses
+            "torque" => self.sc.arm.map(|arm| TorqueHold {
+                base: self.sc.base,
+                arm,
+            }),
+            other => {
+                return Err(input(format!(
+                    "hold: must be \"acceleration\" or \"torque\", got {other:?}"
+                )))
+            }
+        };
         let robot = &self.sc.robot;
         let n = robot.n();
         let spacing: Vec<f64> = robot
@@ -253,6 +289,7 @@ impl Tracker {
         let p = Perturbation {
             period: self.period,
             plant: (hinge_offset != 0.0).then(|| (robot.links().to_vec(), spacing)),
+            torque_hold,
             ..Perturbation::default()
         };
         let mut cfg = self.resolved.track_config(runtime::maps::Impl::Auto);

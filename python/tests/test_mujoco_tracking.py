@@ -2,16 +2,13 @@
 tracking case from its off-path start, on RR and PR arms with real link masses, n = 2 and 3, at a
 1 ms period over the plan's whole 10 s. The CP_n error converges, and its peak, its value halfway
 and its final value are within a factor 1.5 of xynr's own sampled run of the same scenario at the
-same period; the final value on the RR arm within a factor 2.5.
+same period that holds what MuJoCo holds: the tracker's joint torques, over each period, on the
+whole robot (arm and chain; `Tracker.sampled_run(hold="torque")`).
 
-Why RR's final value gets more room: MuJoCo holds the torques over each period where xynr's run
-holds the acceleration, and under a held torque the acceleration drifts within the period as the
-arm turns. The tracker holds the period's mean torque, which keeps each period's velocity change
-to third order, but the position's is left to second, and at the end of the run (errors of 1e-5 m
-against a 0.1 m start) that is what remains. Measured on the RR arm, n = 2: the final error is
-1.19e-5 m against xynr's 7.08e-6 m (ratio 1.68; n = 3: 0.41), and with the same mean torques held
-over h/2 and h/4 instead of h the ratio falls to 1.17 and 1.04: the hold, not the model (PR, whose
-slide does not turn the arm, agrees to 0.5 %).
+Measured (docs/real-arm.md): MuJoCo's final error over the torque-held run's is 1.00000 (RR,
+n = 2), 1.00005 (RR, n = 3), and the peaks and halfway values agree to 1e-5. Against the
+acceleration-held run (the command a held on the chain alone) the RR final ratios are 1.68 and
+0.41: the difference between holding a torque and holding an acceleration, not the model.
 """
 
 import importlib.util
@@ -73,7 +70,7 @@ def example(root):
 @pytest.mark.parametrize("kind", ["RR", "PR"])
 @pytest.mark.parametrize("n", [2, 3])
 def test_mujoco_closed_loop_matches_xynrs_sampled_run(example, kind, n):
-    r = example.compare(gravity_case(kind, n), period=0.001)
+    r = example.compare(gravity_case(kind, n), period=0.001, hold="torque")
     assert r["faults"] == 0
     e = r["mujoco"]
     assert np.all(np.isfinite(e))
@@ -91,8 +88,13 @@ def test_mujoco_closed_loop_matches_xynrs_sampled_run(example, kind, n):
     assert len(r["xynr"]) == len(e)
     assert 1 / 1.5 <= m_max / x_max <= 1.5
     assert 1 / 1.5 <= half / x_half <= 1.5
-    room = 2.5 if kind == "RR" else 1.5
-    assert 1 / room <= m_final / x_final <= room
+    assert 1 / 1.5 <= m_final / x_final <= 1.5
+
+
+def test_sampled_run_names_a_bad_hold():
+    tracker = xynr.Tracker(gravity_case("RR", 2))
+    with pytest.raises(xynr.InputError, match='hold: must be "acceleration" or "torque"'):
+        tracker.sampled_run(hold="force")
 
 
 def test_tracker_refuses_a_massless_arm_and_bad_input(root):

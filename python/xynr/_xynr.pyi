@@ -136,8 +136,11 @@ class Tracker:
     @property
     def last_fault(self) -> Optional[str]: ...
     def start(self) -> Tuple[List[float], List[float]]: ...
-    def sampled_run(self, hinge_offset: float = 0.0) -> Dict[str, Array]:
-        """xynr's own sampled run at this period: t, cp_error (|CP_ref - CP|)."""
+    def sampled_run(
+        self, hinge_offset: float = 0.0, hold: Literal["acceleration", "torque"] = "acceleration"
+    ) -> Dict[str, Array]:
+        """xynr's own sampled run at this period, holding the command a ("acceleration") or the
+        tracker's joint torques on the whole robot ("torque"): t, cp_error (|CP_ref - CP|)."""
 
 class Run:
     """A closed-loop run on the independent plant."""
