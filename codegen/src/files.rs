@@ -258,7 +258,7 @@ pub fn present_c_modules(dir: &Path) -> Result<Vec<usize>> {
 }
 
 /// Writes or checks `dir/xynr_nN.h` and `dir/xynr_nN.c`, the module's tracker
-/// `xynr_nN_tracker.{h,c}` and the shared `xynr_plan.{h,c}`.
+/// `xynr_nN_tracker.{h,c}` and the shared `xynr_plan.{h,c}` and `xynr_arm.{h,c}`.
 pub fn sync_c(dir: &Path, c: &crate::emit_c::CModule, mode: Mode) -> Result<()> {
     if mode == Mode::Write {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -266,13 +266,16 @@ pub fn sync_c(dir: &Path, c: &crate::emit_c::CModule, mode: Mode) -> Result<()> 
     let fix = crate::emit_c::command(c.n);
     sync(&dir.join(c.header_name()), &c.header, mode, &fix)?;
     sync(&dir.join(c.source_name()), &c.source, mode, &fix)?;
-    // the module's tracker, and the plan's jet that every tracker shares
+    // the module's tracker, and the plan's jet and the arm's dynamics that every tracker shares
     let t = crate::emit_tracker::c_tracker(c.n);
     sync(&dir.join(t.header_name()), &t.header, mode, &fix)?;
     sync(&dir.join(t.source_name()), &t.source, mode, &fix)?;
+    use crate::emit_tracker::{arm_header, arm_source, ARM_HEADER, ARM_SOURCE};
     use crate::emit_tracker::{plan_header, plan_source, PLAN_HEADER, PLAN_SOURCE};
     sync(&dir.join(PLAN_HEADER), &plan_header(), mode, &fix)?;
-    sync(&dir.join(PLAN_SOURCE), &plan_source(), mode, &fix)
+    sync(&dir.join(PLAN_SOURCE), &plan_source(), mode, &fix)?;
+    sync(&dir.join(ARM_HEADER), &arm_header(), mode, &fix)?;
+    sync(&dir.join(ARM_SOURCE), &arm_source(), mode, &fix)
 }
 
 /// Emits the C pair of module `n` into `generated/c`, or checks that the committed files are fresh.

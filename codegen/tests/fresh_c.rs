@@ -49,6 +49,25 @@ fn c_emission_is_deterministic_and_shares_the_banner() {
     }
 }
 
+/// The arm's dynamics, which do not depend on n, are emitted once (`xynr_arm.{h,c}`, fresh with
+/// the rest) and included by every tracker, never repeated in one.
+#[test]
+fn arm_dynamics_are_emitted_once() {
+    let dir = default_c_dir().unwrap();
+    let arm = std::fs::read_to_string(dir.join(codegen::emit_tracker::ARM_SOURCE)).unwrap();
+    assert!(arm.contains("static void arm_terms(") && arm.contains("void xynr_arm_torques("));
+    for &n in generated::SHIPPED {
+        let t = codegen::emit_tracker::c_tracker(n);
+        assert!(t.header.contains("#include \"xynr_arm.h\""), "n = {n}");
+        for body in ["arm_terms(", "cramer(", "{\n    const double o0 = arm->origin[0]"] {
+            assert!(
+                !t.source.contains(body),
+                "n = {n}: the tracker repeats the arm's `{body}`"
+            );
+        }
+    }
+}
+
 #[test]
 fn c_thresholds_equal_the_rust_ones() {
     assert_eq!(codegen::emit_c::ZETA_EPS, generated::ZETA_EPS);

@@ -139,21 +139,6 @@ int xynr_n1_tracker_set_masses(xynr_n1_tracker *tr, const xynr_n1_masses *masses
     return XYNR_N1_OK;
 }
 
-static int arm_valid(const xynr_n1_arm *arm)
-{
-    int i, lengths;
-    if (arm->kind < XYNR_N1_ARM_RR || arm->kind > XYNR_N1_ARM_PP) return 0;
-    for (i = 0; i < 2; i++) {
-        const int ok = isfinite(arm->origin[i]) && isfinite(arm->length[i]) && isfinite(arm->mass[i]) && arm->mass[i] > 0.0
-            && isfinite(arm->com[i]) && isfinite(arm->inertia[i]) && arm->inertia[i] >= 0.0;
-        if (!ok) return 0;
-    }
-    lengths = 1;
-    if (arm->kind == XYNR_N1_ARM_RR) lengths = arm->length[0] > 0.0 && arm->length[1] > 0.0;
-    if (arm->kind == XYNR_N1_ARM_PR) lengths = arm->length[1] > 0.0;
-    return lengths;
-}
-
 int xynr_n1_tracker_set_arm(xynr_n1_tracker *tr, const xynr_n1_arm *arm)
 {
     int i, j;
@@ -163,142 +148,10 @@ int xynr_n1_tracker_set_arm(xynr_n1_tracker *tr, const xynr_n1_arm *arm)
             if (tr->masses.base_mass[i][j] != 0.0) return XYNR_N1_TRACKER_BAD_ARM;
         }
     }
-    if (!arm_valid(arm)) return XYNR_N1_TRACKER_BAD_ARM;
+    if (!xynr_arm_valid(arm)) return XYNR_N1_TRACKER_BAD_ARM;
     tr->arm = *arm;
     tr->have_arm = 1;
     return XYNR_N1_OK;
-}
-
-/* The first passive joint p(q) and its velocity J(q) qd. */
-static void arm_forward(const xynr_n1_arm *arm, const double q[2], const double qd[2], double p[2], double pd[2])
-{
-    const double o0 = arm->origin[0], o1 = arm->origin[1], a1 = arm->length[0], a2 = arm->length[1];
-    double j[2][2];
-    if (arm->kind == XYNR_N1_ARM_RR) {
-        const double s1 = sin(q[0]), c1 = cos(q[0]), s12 = sin(q[0] + q[1]), c12 = cos(q[0] + q[1]);
-        p[0] = a1 * c1 + a2 * c12 + o0;
-        p[1] = a1 * s1 + a2 * s12 + o1;
-        j[0][0] = -a1 * s1 - a2 * s12;
-        j[0][1] = -a2 * s12;
-        j[1][0] = a1 * c1 + a2 * c12;
-        j[1][1] = a2 * c12;
-    } else if (arm->kind == XYNR_N1_ARM_RP) {
-        const double s1 = sin(q[0]), c1 = cos(q[0]);
-        p[0] = q[1] * c1 + o0;
-        p[1] = q[1] * s1 + o1;
-        j[0][0] = -q[1] * s1;
-        j[0][1] = c1;
-        j[1][0] = q[1] * c1;
-        j[1][1] = s1;
-    } else if (arm->kind == XYNR_N1_ARM_PR) {
-        const double s2 = sin(q[1]), c2 = cos(q[1]);
-        p[0] = q[0] + a2 * c2 + o0;
-        p[1] = a2 * s2 + o1;
-        j[0][0] = 1.0;
-        j[0][1] = -a2 * s2;
-        j[1][0] = 0.0;
-        j[1][1] = a2 * c2;
-    } else {
-        p[0] = q[0] + o0;
-        p[1] = q[1] + o1;
-        j[0][0] = 1.0;
-        j[0][1] = 0.0;
-        j[1][0] = 0.0;
-        j[1][1] = 1.0;
-    }
-    pd[0] = j[0][0] * qd[0] + j[0][1] * qd[1];
-    pd[1] = j[1][0] * qd[0] + j[1][1] * qd[1];
-}
-
-/* The arm's J (row-major), J' qd, M_a (m11, m12, m22) and C qd + G at (q, qd) (generated::Arm's
- * doc has the formulas). */
-static void arm_terms(const xynr_n1_arm *arm, double g0, const double q[2], const double qd[2], double j[2][2], double jd_qd[2], double m[3], double bias[2])
-{
-    const double m1 = arm->mass[0], m2 = arm->mass[1], r1 = arm->com[0], r2 = arm->com[1];
-    const double i1 = arm->inertia[0], i2 = arm->inertia[1], a1 = arm->length[0], a2 = arm->length[1];
-    if (arm->kind == XYNR_N1_ARM_RR) {
-        const double s1 = sin(q[0]), c1 = cos(q[0]), s12 = sin(q[0] + q[1]), c12 = cos(q[0] + q[1]);
-        const double s2 = sin(q[1]), c2 = cos(q[1]);
-        const double w12 = qd[0] + qd[1];
-        const double k = m2 * a1 * r2 * c2, m22 = i2 + m2 * r2 * r2, h = m2 * a1 * r2 * s2, outer = g0 * m2 * r2 * c12;
-        j[0][0] = -a1 * s1 - a2 * s12;
-        j[0][1] = -a2 * s12;
-        j[1][0] = a1 * c1 + a2 * c12;
-        j[1][1] = a2 * c12;
-        jd_qd[0] = -a1 * c1 * qd[0] * qd[0] - a2 * c12 * w12 * w12;
-        jd_qd[1] = -a1 * s1 * qd[0] * qd[0] - a2 * s12 * w12 * w12;
-        m[0] = i1 + m1 * r1 * r1 + m22 + m2 * a1 * a1 + 2.0 * k;
-        m[1] = m22 + k;
-        m[2] = m22;
-        bias[0] = -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) + g0 * (m1 * r1 + m2 * a1) * c1 + outer;
-        bias[1] = h * qd[0] * qd[0] + outer;
-    } else if (arm->kind == XYNR_N1_ARM_RP) {
-        const double s1 = sin(q[0]), c1 = cos(q[0]);
-        j[0][0] = -q[1] * s1;
-        j[0][1] = c1;
-        j[1][0] = q[1] * c1;
-        j[1][1] = s1;
-        jd_qd[0] = -2.0 * s1 * qd[0] * qd[1] - q[1] * c1 * qd[0] * qd[0];
-        jd_qd[1] = 2.0 * c1 * qd[0] * qd[1] - q[1] * s1 * qd[0] * qd[0];
-        m[0] = i1 + m1 * r1 * r1 + m2 * q[1] * q[1];
-        m[1] = 0.0;
-        m[2] = m2;
-        bias[0] = 2.0 * m2 * q[1] * qd[0] * qd[1] + g0 * (m1 * r1 + m2 * q[1]) * c1;
-        bias[1] = -m2 * q[1] * qd[0] * qd[0] + g0 * m2 * s1;
-    } else if (arm->kind == XYNR_N1_ARM_PR) {
-        const double s2 = sin(q[1]), c2 = cos(q[1]);
-        j[0][0] = 1.0;
-        j[0][1] = -a2 * s2;
-        j[1][0] = 0.0;
-        j[1][1] = a2 * c2;
-        jd_qd[0] = -a2 * c2 * qd[1] * qd[1];
-        jd_qd[1] = -a2 * s2 * qd[1] * qd[1];
-        m[0] = m1 + m2;
-        m[1] = -m2 * r2 * s2;
-        m[2] = i2 + m2 * r2 * r2;
-        bias[0] = -m2 * r2 * c2 * qd[1] * qd[1];
-        bias[1] = g0 * m2 * r2 * c2;
-    } else {
-        j[0][0] = 1.0;
-        j[0][1] = 0.0;
-        j[1][0] = 0.0;
-        j[1][1] = 1.0;
-        jd_qd[0] = 0.0;
-        jd_qd[1] = 0.0;
-        m[0] = m1 + m2;
-        m[1] = 0.0;
-        m[2] = m2;
-        bias[0] = 0.0;
-        bias[1] = g0 * m2;
-    }
-}
-
-/* tau = M_a qdd + C qd + G + J' f, qdd = J^-1 (pdd - J' qd) by Cramer's rule: the torques that
- * give the first passive joint the acceleration pdd while the chain pulls on it with f. */
-/* qdd = J^-1 (pdd - J' qd) by Cramer's rule. */
-static void cramer(double j[2][2], const double jd_qd[2], const double pdd[2], double qdd[2])
-{
-    const double b0 = pdd[0] - jd_qd[0], b1 = pdd[1] - jd_qd[1];
-    const double det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-    qdd[0] = (j[1][1] * b0 - j[0][1] * b1) / det;
-    qdd[1] = (j[0][0] * b1 - j[1][0] * b0) / det;
-}
-
-/* The joint accelerations that give the first passive joint the acceleration pdd at (q, qd). */
-static void arm_joint_acceleration(const xynr_n1_arm *arm, const double q[2], const double qd[2], const double pdd[2], double qdd[2])
-{
-    double j[2][2], jd_qd[2], m[3], bias[2];
-    arm_terms(arm, 0.0, q, qd, j, jd_qd, m, bias);
-    cramer(j, jd_qd, pdd, qdd);
-}
-
-static void arm_torques(const xynr_n1_arm *arm, double g0, const double q[2], const double qd[2], const double pdd[2], const double f[2], double tau[2])
-{
-    double j[2][2], jd_qd[2], m[3], bias[2], qdd[2];
-    arm_terms(arm, g0, q, qd, j, jd_qd, m, bias);
-    cramer(j, jd_qd, pdd, qdd);
-    tau[0] = m[0] * qdd[0] + m[1] * qdd[1] + bias[0] + (j[0][0] * f[0] + j[1][0] * f[1]);
-    tau[1] = m[1] * qdd[0] + m[2] * qdd[1] + bias[1] + (j[0][1] * f[0] + j[1][1] * f[1]);
 }
 
 /* The law's command at t + tau predicted along the chain: the sample's reverse-map jet to->cp
@@ -329,7 +182,7 @@ static void torques_ahead(const xynr_n1_tracker *tr, double tau, const double *q
         jqd[i] = qdj[i] + qdd[i] * tau;
     }
     eq3_force(&tr->masses, tr->params.g0, q + 2, qd + 2, pdd, f);
-    arm_torques(&tr->arm, tr->params.g0, jq, jqd, pdd, f, out);
+    xynr_arm_torques(&tr->arm, tr->params.g0, jq, jqd, pdd, f, out);
 }
 
 /* One step from the chain's q, qd; qj, qdj are the measured base joints and rates for the
@@ -393,9 +246,9 @@ static int try_step(xynr_n1_tracker *tr, double t, const double q[3], const doub
     if (tr->have_arm && tr->have_masses && qj != 0) {
         const double pdd[2] = {a[0], a[1] - tr->params.g0};
         double qdd[2], mid[2], end[2];
-        arm_torques(&tr->arm, tr->params.g0, qj, qdj, pdd, force, tau_sample);
+        xynr_arm_torques(&tr->arm, tr->params.g0, qj, qdj, pdd, force, tau_sample);
         /* the torques at t + tau: joints by Taylor under the held command, chain predicted */
-        arm_joint_acceleration(&tr->arm, qj, qdj, pdd, qdd);
+        xynr_arm_joint_acceleration(&tr->arm, qj, qdj, pdd, qdd);
         torques_ahead(tr, 0.5 * tr->period, qj, qdj, qdd, mid_q, mid_qd, pdd, mid);
         torques_ahead(tr, tr->period, qj, qdj, qdd, fo.q, fo.qd, pdd, end);
         for (i = 0; i < 2; i++) tau[i] = (tau_sample[i] + 4.0 * mid[i] + end[i]) / 6.0;
@@ -448,6 +301,6 @@ int xynr_n1_tracker_step_joints(xynr_n1_tracker *tr, double t, const double x[3]
         q[i] = x[i];
         qd[i] = xd[i];
     }
-    arm_forward(&tr->arm, x, xd, q, qd);
+    xynr_arm_forward(&tr->arm, x, xd, q, qd);
     return finish(tr, try_step(tr, t, q, qd, x, xd, out), out);
 }

@@ -5,7 +5,8 @@
  * no global state; the tracker's state is this plain struct (put it in static memory).
  * Bit-equal to Rust's generated::Tracker<generated::n1::N1>.
  *
- * Compile: cc -std=c99 -O2 -c xynr_n1_tracker.c xynr_n1.c xynr_plan.c, and link with -lm.
+ * Compile: cc -std=c99 -O2 -c xynr_n1_tracker.c xynr_n1.c xynr_plan.c xynr_arm.c, and link
+ * with -lm.
  *
  * Each step evaluates the plan's jet at t, forms the extended state from the measured (q, qd)
  * and the compensator's zeta, and calls xynr_n1_track_step (reverse map, tracking law,
@@ -34,6 +35,7 @@
 
 #include "xynr_n1.h"
 #include "xynr_plan.h"
+#include "xynr_arm.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -68,23 +70,13 @@ typedef struct {
     double tau_sample[2]; /* the same torques at the sample alone, for the measured state (force above) */
 } xynr_n1_tracker_out;
 
-/* The actuated arm the torque output needs: which joints (kind), where the shoulder or slide
- * frame sits, and the two bodies the joints move (body k is what joint k moves; a prismatic
- * joint's body is a point mass, its com and inertia not read). The first passive joint is at
- * RR: length[0] (cos q1, sin q1) + length[1] (cos(q1 + q2), sin(q1 + q2)); RP: q2 (cos q1, sin q1);
- * PR: (q1 + length[1] cos q2, length[1] sin q2); PP: (q1, q2); each plus origin. */
-#define XYNR_N1_ARM_RR 1
-#define XYNR_N1_ARM_RP 2
-#define XYNR_N1_ARM_PR 3
-#define XYNR_N1_ARM_PP 4
-typedef struct {
-    int kind;           /* XYNR_N1_ARM_RR .. _PP */
-    double origin[2];   /* m */
-    double length[2];   /* RR: a1, a2; PR: {0, a}; not read otherwise (m) */
-    double mass[2];     /* kg, positive */
-    double com[2];      /* an R body's centre of mass along its link from its joint (m) */
-    double inertia[2];  /* an R body's inertia about its centre of mass (kg m^2), >= 0 */
-} xynr_n1_arm;
+/* The actuated arm the torque output needs (xynr_arm.h, shared by every n), under this
+ * module's names. */
+typedef xynr_arm xynr_n1_arm;
+#define XYNR_N1_ARM_RR XYNR_ARM_RR
+#define XYNR_N1_ARM_RP XYNR_ARM_RP
+#define XYNR_N1_ARM_PR XYNR_ARM_PR
+#define XYNR_N1_ARM_PP XYNR_ARM_PP
 
 /* The link data the force output needs (the params hold only the hinge geometry). */
 typedef struct {

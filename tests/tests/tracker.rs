@@ -1,5 +1,5 @@
 //! The whole on-board tracker in closed loop. The committed C (`generated/c/xynr_nN_tracker.c`,
-//! `xynr_nN.c`, `xynr_plan.c`) is compiled with the system C compiler under
+//! `xynr_nN.c`, `xynr_plan.c`, `xynr_arm.c`) is compiled with the system C compiler under
 //! `-std=c99 -O2 -Wall -Wextra -Werror -pedantic` into a shared library and called through FFI;
 //! it drives the runtime's independent plant (Eq. (10), DOP853 as in `xynr run`) at periods of
 //! 1 ms and 5 ms, with its command held between samples, on the paper's two tracking scenarios
@@ -54,7 +54,7 @@ fn build_library(cc: &str) -> libloading::Library {
         .map(|n| format!("xynr_n{n}_tracker.c"))
         .collect();
     compile(cc, &dir, &others, &["-fPIC"]);
-    let mut files = vec!["xynr_plan.c".to_string()];
+    let mut files = vec!["xynr_plan.c".to_string(), "xynr_arm.c".to_string()];
     for n in [2, 3] {
         files.push(format!("xynr_n{n}.c"));
         files.push(format!("xynr_n{n}_tracker.c"));
