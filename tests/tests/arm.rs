@@ -755,3 +755,92 @@ fn free_whole_robot_conserves_the_independent_energy() {
         }
     }
 }
+
+/// The torque-held sampled run (scenarios/arm-rr-gravity.toml at a 20 ms period, rows every
+/// 5 ms) holds one torque per period: the inverse dynamics of each row's motion (its state and
+/// the base acceleration the whole robot's forward dynamics gave it) are the same τ at every row
+/// of one period, to 1e-9, and another after each sample; the CP_n error converges (to 2 % of
+/// its start at this long period). And the hold's field errors: no period, a lag, pushes.
+#[test]
+fn torque_held_run_holds_one_torque_per_period() {
+    use runtime::sim::{track_with, Perturbation, Pulse, TorqueHold};
+    let text = include_str!("../../scenarios/arm-rr-gravity.toml").replace("dt = 0.001", "dt = 0.005");
+    let sc = runtime::Scenario::parse("arm-rr-gravity.toml", &text).unwrap();
+    let resolved = runtime::resolve(&sc).unwrap();
+    let mut cfg = resolved.track_config(runtime::Impl::Auto);
+    cfg.dt = 0.005;
+    let hold = TorqueHold {
+        base: sc.base,
+        arm: sc.arm.unwrap(),
+    };
+    let p = Perturbation {
+        period: 0.02,
+        torque_hold: Some(hold),
+        ..Perturbation::default()
+    };
+    let n = sc.n();
+    let mut dynamics = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot)).unwrap();
+    let mut rows: Vec<(f64, [f64; 2], f64)> = Vec::new();
+    let mut prev = None;
+    track_with(&sc.robot, &resolved.plan, &sc.track_start, &cfg, Some(&p), |s| {
+        let (q, tau) = dynamics.torques_at(&s.plant[..n + 2], &s.plant[n + 2..], s.a, prev)?;
+        prev = Some(q);
+        rows.push((s.t, tau, (s.cp_ref[0] - s.cp[0]).hypot(s.cp_ref[1] - s.cp[1])));
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(rows.len(), 2001);
+    let (mut same, mut changed) = (0, 0);
+    for (i, w) in rows.windows(2).enumerate() {
+        let (a, b) = (Vector2::from(w[0].1), Vector2::from(w[1].1));
+        let gap = (a - b).amax() / a.amax();
+        // a row on a sample instant logs the torque held up to it (the left limit): rows i and
+        // i + 1 share a period unless row i sits on a sample (every 4th row)
+        if i == 0 || i % 4 != 0 {
+            assert!(
+                gap <= 1e-9,
+                "rows at t = {} and {}: tau {a:?} then {b:?}",
+                w[0].0,
+                w[1].0
+            );
+            same += 1;
+        } else if gap > 1e-6 {
+            changed += 1;
+        }
+    }
+    assert!(
+        same > 1000 && changed > 400,
+        "{same} rows kept the torque, {changed} samples changed it"
+    );
+    // converges from the 10 cm start (measured: 2.1e-3 m at the end; a 20 ms torque hold leaves
+    // far more than the 1.2e-5 m of a 1 ms one, docs/real-arm.md)
+    let (first, last) = (rows[0].2, rows[rows.len() - 1].2);
+    let late = rows[rows.len() * 3 / 4..].iter().map(|r| r.2).fold(0.0, f64::max);
+    let mid = rows[rows.len() / 4..rows.len() / 2]
+        .iter()
+        .map(|r| r.2)
+        .fold(0.0, f64::max);
+    assert!(
+        last < 0.05 * first && late < mid,
+        "CP_n error {first} at the start, {last} at the end"
+    );
+
+    let err = |p: &Perturbation| p.validate(n).unwrap_err().to_string();
+    let no_period = Perturbation {
+        torque_hold: Some(hold),
+        ..Perturbation::default()
+    };
+    assert!(err(&no_period).contains("perturbation.period"));
+    let lag = Perturbation { lag: 0.01, ..p.clone() };
+    assert!(err(&lag).contains("perturbation.lag"));
+    let pushes = Perturbation {
+        pushes: vec![Pulse {
+            joint: 1,
+            centre: 1.0,
+            width: 0.1,
+            amplitude: 1.0,
+        }],
+        ..p.clone()
+    };
+    assert!(err(&pushes).contains("perturbation.pushes"));
+}
