@@ -74,7 +74,11 @@ fn raise_as(e: &E, msg: String) -> PyErr {
         )
         | E::File(F::Scenario { .. }) => InputError::new_err(msg),
         E::Map(
-            M::LrapSingular { .. } | M::OrthogonalLinks { .. } | M::Unreachable { .. } | M::KinematicSingularity { .. },
+            M::LrapSingular { .. }
+            | M::OrthogonalLinks { .. }
+            | M::Unreachable { .. }
+            | M::KinematicSingularity { .. }
+            | M::SerialSingularity { .. },
         )
         | E::Plan(P::PlanSingular { .. }) => SingularityError::new_err(msg),
         E::Plan(P::LimitViolated { .. } | P::RangeViolated { .. } | P::Infeasible { .. } | P::KeepOut { .. }) => {

@@ -123,6 +123,12 @@ pub enum MapError {
     /// The actuated base's Jacobian is (nearly) singular, so joint rates are undefined.
     #[error("{kind} base at a kinematic singularity (Jacobian determinant {det:.3e}): {hint}")]
     KinematicSingularity { kind: &'static str, det: f64, hint: String },
+
+    /// A serial base's Jacobian (or its orientation task) is (nearly) rank-deficient:
+    /// `sigma` is σ_min(J) / σ_max(J) (for the orientation task, its own measure), `joints` the
+    /// joint letters.
+    #[error("{joints} base at a kinematic singularity (sigma_min/sigma_max of its Jacobian {sigma:.3e}): {hint}")]
+    SerialSingularity { joints: String, sigma: f64, hint: String },
 }
 
 /// A planned motion is infeasible: it meets a singularity or breaks a `[plan.limits]` bound.

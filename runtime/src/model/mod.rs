@@ -11,6 +11,8 @@ pub(crate) mod eq10;
 pub(crate) mod force;
 pub(crate) mod plant;
 pub(crate) mod robot;
+pub(crate) mod serial;
+pub(crate) mod serial_dynamics;
 pub(crate) mod state;
 
 pub use arm::{whole_robot_torques_of, ArmDynamics, ArmInertia, ArmLink};
@@ -18,4 +20,6 @@ pub use base::{Base, BaseKind, Elbow};
 pub use force::{cartesian_force, joint_torques, CartesianForce};
 pub use plant::ChainPlant;
 pub use robot::{gravity_from_tilt, LinkSpec, PassiveLink, Robot, MIN_LINK_LENGTH};
+pub use serial::{default_axes, JointType, Redundancy, SerialBase, SerialJoint, SERIAL_SINGULAR_TOL};
+pub use serial_dynamics::{SerialDynamics, SerialInertia};
 pub use state::{Layout, StateView, StateViewMut};
