@@ -4,8 +4,8 @@ Not part of CI: it needs `pip install casadi` and a C compiler. For each n it bu
 with the LRAP recursion of docs/ALGORITHM.md ("Flat map"; Eq. 20: A_i = A_n + sum_{j>i}
 (lambda_ij - l_j) e_j'', zeta_i = sigma_i |A_i|, e_i = A_i / zeta_i), lets CasADi eliminate common
 subexpressions, emits C with `Function.generate` and compiles it with `cc -O3 -shared -fPIC`
-(gcc -O3 was the setting of the reference figures in docs/math.md), in one of two formulations
-of the time derivatives:
+(gcc -O3 was the setting of the reference figures in docs/math.md), in one of three
+formulations:
 
     jtimes   (DIR/libcasadi_flat_map_nN.so) the way a symbolic tool differentiates: the total
              time derivative D f = (df/dc) c' over the CP_n jet c (CasADi's forward-mode
@@ -17,17 +17,25 @@ of the time derivatives:
              written out by hand as Leibniz recurrences (from r^2 = A.A and e r = A), the
              Taylor-mode arithmetic xynr's own generator does: polynomial in n (3,256
              instructions at n = 6), and the harder opponent.
+    folded   (DIR/libcasadi_folded_flat_map_nN.so) jtimes as above, but with one robot's
+             l, lambda and g0 written as numbers, as a CasADi user with one robot writes them, so
+             that CasADi folds them into the code. The numbers are read from
+             ROBOTS/bench-nN.toml (`--robots`, default codegen/robots: the robot `xynr bench`
+             times for that n, in the format of `codegen --bake`; a runtime test keeps the files
+             equal to the bench's robots). The function has no p input.
 
 The CasADi function `flat_map_nN` has xynr's inputs and a subset of its outputs, so the
 comparison favours CasADi:
 
-    inputs:  p = [l_1..l_n, lambda (row-major n x n), g0], sigma (n), cx, cy (2n+3 each)
+    inputs:  p = [l_1..l_n, lambda (row-major n x n), g0] (not for folded), sigma (n),
+             cx, cy (2n+3 each)
     outputs: q (n+2), qd (n+2), a = (xdd0, ydd0 + g0), thdd (n), lrap (n)
 
 (xynr's flat map also returns zeta_n^(0..2n) and xi_n^(0..2n)). `xynr bench` checks both
 against xynr's map on every benchmark jet before timing them.
 
     python3 python/bench/casadi_flat_map.py --out target/casadi --n 1 2 3 4 5 6 --formulation leibniz
+    python3 python/bench/casadi_flat_map.py --out target/casadi --n 2 3 4 5 --formulation folded
     cargo run --release -p runtime -- bench --casadi target/casadi
 """
 
@@ -38,20 +46,46 @@ import pathlib
 import subprocess
 import sys
 import time
+import tomllib
 from math import comb
 
 import casadi as ca
 
-FORMULATIONS = {"jtimes": "casadi_flat_map", "leibniz": "casadi_leibniz_flat_map"}
+FORMULATIONS = {
+    "jtimes": "casadi_flat_map",
+    "leibniz": "casadi_leibniz_flat_map",
+    "folded": "casadi_folded_flat_map",
+}
+
+#: codegen/robots of this checkout: the bench's robots, one file per n
+ROBOTS = pathlib.Path(__file__).resolve().parents[2] / "codegen" / "robots"
 
 
-def symbols(n: int):
-    """The inputs (see the module docstring) and the parameters read from p."""
+def robot_numbers(path: pathlib.Path, n: int):
+    """l (n), lambda (n x n) and g0 from a `codegen --bake` file, checked for n links."""
+    with path.open("rb") as f:
+        r = tomllib.load(f)
+    l, lam, g0 = r.get("l"), r.get("lambda"), r.get("g0")
+    if not (isinstance(l, list) and len(l) == n):
+        raise SystemExit(f"{path}: l must hold {n} numbers")
+    if not (isinstance(lam, list) and len(lam) == n and all(isinstance(row, list) and len(row) == n for row in lam)):
+        raise SystemExit(f"{path}: lambda must be an {n} x {n} table")
+    if not isinstance(g0, (int, float)):
+        raise SystemExit(f"{path}: g0 must be a number")
+    return [float(v) for v in l], [[float(v) for v in row] for row in lam], float(g0)
+
+
+def symbols(n: int, numbers=None):
+    """The inputs (see the module docstring) and the parameters: read from p, or with
+    `numbers` = (l, lambda, g0) those numbers themselves and no p (None)."""
     k1 = 2 * n + 3
-    p = ca.SX.sym("p", n + n * n + 1)
     sigma = ca.SX.sym("sigma", n)
     cx = ca.SX.sym("cx", k1)
     cy = ca.SX.sym("cy", k1)
+    if numbers is not None:
+        l, lam, g0 = numbers
+        return None, sigma, cx, cy, l, lam, g0
+    p = ca.SX.sym("p", n + n * n + 1)
     l = [p[i] for i in range(n)]
     lam = [[p[n + i * n + j] for j in range(n)] for i in range(n)]
     g0 = p[n + n * n]
@@ -70,9 +104,10 @@ def function(n: int, inputs, e0, e1, e2, zeta) -> ca.Function:
     theta = [ca.atan2(e0[i][1], e0[i][0]) for i in range(n)]
     dtheta = [e0[i][0] * e1[i][1] - e0[i][1] * e1[i][0] for i in range(n)]
     ddtheta = [e0[i][0] * e2[i][1] - e0[i][1] * e2[i][0] for i in range(n)]
+    args, names = ([sigma, cx, cy], ["sigma", "cx", "cy"]) if p is None else ([p, sigma, cx, cy], ["p", "sigma", "cx", "cy"])
     return ca.Function(
         f"flat_map_n{n}",
-        [p, sigma, cx, cy],
+        args,
         [
             ca.vertcat(x0, y0, *theta),
             ca.vertcat(dx0, dy0, *dtheta),
@@ -80,15 +115,16 @@ def function(n: int, inputs, e0, e1, e2, zeta) -> ca.Function:
             ca.vertcat(*ddtheta),
             ca.vertcat(*zeta),
         ],
-        ["p", "sigma", "cx", "cy"],
+        names,
         ["q", "qd", "a", "thdd", "lrap"],
         {"cse": True},
     )
 
 
-def flat_map_jtimes(n: int) -> ca.Function:
-    """Time derivatives by nested forward-mode differentiation along the jet."""
-    inputs = symbols(n)
+def flat_map_jtimes(n: int, numbers=None) -> ca.Function:
+    """Time derivatives by nested forward-mode differentiation along the jet; with `numbers` =
+    (l, lambda, g0) those are constants CasADi folds (the folded formulation)."""
+    inputs = symbols(n, numbers)
     p, sigma, cx, cy, l, lam, g0 = inputs
     c = ca.vertcat(cx, cy)
     # c' : each derivative's derivative is the next one; the top order's is not needed (no
@@ -158,12 +194,20 @@ def main() -> int:
     ap.add_argument("--n", type=int, nargs="+", default=[1, 2, 3, 4, 5, 6])
     ap.add_argument(
         "--formulation", choices=sorted(FORMULATIONS), nargs="+", default=["jtimes", "leibniz"],
-        help="how the time derivatives are formed (both by default)",
+        help="how the map is formed (jtimes and leibniz by default; folded needs --robots' files)",
+    )
+    ap.add_argument(
+        "--robots", type=pathlib.Path, default=ROBOTS,
+        help="folded: the directory of bench-nN.toml (l, lambda, g0; default %(default)s)",
     )
     ap.add_argument("--cc", default="cc")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    build = {"jtimes": flat_map_jtimes, "leibniz": flat_map_leibniz}
+    build = {
+        "jtimes": flat_map_jtimes,
+        "leibniz": flat_map_leibniz,
+        "folded": lambda n: flat_map_jtimes(n, robot_numbers(args.robots / f"bench-n{n}.toml", n)),
+    }
     for form in args.formulation:
         for n in args.n:
             t = time.perf_counter()

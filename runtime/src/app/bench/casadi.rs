@@ -47,18 +47,28 @@ pub enum Formulation {
     Jtimes,
     /// The Leibniz recurrences of |A| and A / |A| written out (Taylor mode by hand).
     Leibniz,
+    /// Jtimes with one robot's l, λ, g0 written as numbers, which CasADi folds into the code
+    /// (the bench's robot, `codegen/robots/bench-nN.toml`); the function has no p input.
+    Folded,
 }
 
 impl Formulation {
-    /// Both, in the order `xynr bench` prints them.
-    pub const ALL: [Formulation; 2] = [Formulation::Jtimes, Formulation::Leibniz];
+    /// All three, in the order `xynr bench` prints them.
+    pub const ALL: [Formulation; 3] = [Formulation::Jtimes, Formulation::Leibniz, Formulation::Folded];
 
     /// The script's name for it.
     pub fn name(self) -> &'static str {
         match self {
             Formulation::Jtimes => "jtimes",
             Formulation::Leibniz => "leibniz",
+            Formulation::Folded => "folded",
         }
+    }
+
+    /// Whether the function takes the robot's parameters as its first input (p); the folded
+    /// one has them as constants.
+    fn takes_params(self) -> bool {
+        self != Formulation::Folded
     }
 }
 
@@ -67,6 +77,7 @@ pub(crate) fn library_path(dir: &Path, f: Formulation, n: usize) -> PathBuf {
     match f {
         Formulation::Jtimes => dir.join(format!("libcasadi_flat_map_n{n}.so")),
         Formulation::Leibniz => dir.join(format!("libcasadi_leibniz_flat_map_n{n}.so")),
+        Formulation::Folded => dir.join(format!("libcasadi_folded_flat_map_n{n}.so")),
     }
 }
 
@@ -102,9 +113,10 @@ impl CasadiFlatMap {
             let work: WorkFn = lib.get(&format!("{name}_work"))?;
             let n_in: CountFn = lib.get(&format!("{name}_n_in"))?;
             let n_out: CountFn = lib.get(&format!("{name}_n_out"))?;
+            let inputs = if form.takes_params() { 4 } else { 3 };
             ensure!(
-                n_in() == 4 && n_out() == OUTPUTS.len() as i64,
-                "{}: expected 4 inputs and 5 outputs",
+                n_in() == inputs && n_out() == OUTPUTS.len() as i64,
+                "{}: expected {inputs} inputs and 5 outputs",
                 path.display()
             );
             let (mut a, mut r, mut i, mut w) = (0i64, 0i64, 0i64, 0i64);
@@ -176,7 +188,12 @@ unsafe impl Contestant for CasadiFlatMap {
                 for (i, (g, w)) in got.iter().zip(want).enumerate() {
                     let d = (g - w).abs() / 1f64.max(w.abs());
                     if !(d <= 1e-8) {
-                        bail!("CasADi ({form}) flat map n = {n}, jet {k}: {name}[{i}] = {g:e}, xynr {w:e}: not the same map");
+                        let hint = if self.form.takes_params() {
+                            ""
+                        } else {
+                            " (built for another robot? the folded build must hold codegen/robots/bench-nN.toml's numbers)"
+                        };
+                        bail!("CasADi ({form}) flat map n = {n}, jet {k}: {name}[{i}] = {g:e}, xynr {w:e}: not the same map{hint}");
                     }
                 }
             }
@@ -187,7 +204,11 @@ unsafe impl Contestant for CasadiFlatMap {
     unsafe fn call_unchecked(&mut self, sigma: &[f64], cx: &[f64], cy: &[f64]) -> i32 {
         let mut arg = [std::ptr::null::<f64>(); 8];
         let mut res = [std::ptr::null_mut::<f64>(); 8];
-        arg[..4].copy_from_slice(&[self.params.as_ptr(), sigma.as_ptr(), cx.as_ptr(), cy.as_ptr()]);
+        if self.form.takes_params() {
+            arg[..4].copy_from_slice(&[self.params.as_ptr(), sigma.as_ptr(), cx.as_ptr(), cy.as_ptr()]);
+        } else {
+            arg[..3].copy_from_slice(&[sigma.as_ptr(), cx.as_ptr(), cy.as_ptr()]);
+        }
         for (r, o) in res.iter_mut().zip(self.out.iter_mut()) {
             *r = o.as_mut_ptr();
         }

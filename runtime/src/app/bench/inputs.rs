@@ -35,6 +35,12 @@ impl Lcg {
     }
 }
 
+/// The seed of `xynr bench`'s inputs for n links (its robot is the one the folded CasADi build
+/// and the codegen robot files under `codegen/robots/bench-nN.toml` hold as numbers).
+pub fn bench_seed(n: usize) -> u64 {
+    0x5eed + n as u64
+}
+
 /// Builds benchmark inputs: states come from the flat map of gentle random jets, so every one
 /// is regular (no singularity), as a control loop would see.
 pub fn inputs(n: usize, count: usize, seed: u64) -> Result<Inputs> {

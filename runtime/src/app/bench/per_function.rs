@@ -15,7 +15,7 @@ use crate::app::bench::casadi::{library_path, CasadiFlatMap, Formulation};
 use crate::app::bench::contestant::Verified;
 use crate::app::bench::emitted_c::CFlatMap;
 use crate::app::bench::function::Function;
-use crate::app::bench::inputs::{inputs, Inputs};
+use crate::app::bench::inputs::{bench_seed, inputs, Inputs};
 use crate::app::bench::raw::Raw;
 use crate::app::bench::timing::{per_call_ns, reps_for, Best};
 use crate::maps::{select, state_jet_len, ControlOutput, FlatMaps, FlatOutput, Generated, Impl, TrackStep};
@@ -158,7 +158,7 @@ fn module_rows<M: Module>(
 ) -> anyhow::Result<Vec<PairResult>> {
     let (rounds, budget_ns) = if quick { (40, 2.5e5) } else { (200, 1e6) };
     let n = M::N;
-    let inp = inputs(n, 32, 0x5eed + n as u64)?;
+    let inp = inputs(n, 32, bench_seed(n))?;
     let mut generic = select(&inp.robot, Impl::Generic)?;
     let mut gen: Box<dyn FlatMaps> = Box::new(Generated::<M>::new(&inp.robot)?);
     let raw = Raw::<M>::new(&inp)?;
