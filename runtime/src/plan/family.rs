@@ -227,6 +227,37 @@ impl Measure {
         r
     }
 
+    /// The same quantities with the duration scaled by `s` (T = s T0, `node`'s jets taken at
+    /// T0): a rest-to-rest member keeps its shape in λ = t/T, so the jet of order k scales by
+    /// s^-k. Each number carries its derivative along free coefficient `dir` (`dir` < the number
+    /// of free coefficients) or, for `dir` equal to it, along s: −k s^-k-1 times the order-k
+    /// entry, exact.
+    pub fn along_scaled(
+        &mut self,
+        node: &NodeJets,
+        c: &[f64],
+        s: f64,
+        dir: usize,
+        zeta: &mut [Dual64],
+    ) -> Result<Quantities<Dual64>> {
+        let e = node.dirs.len();
+        let mut work = std::mem::replace(&mut self.dual, Work::new(0));
+        fill(&mut work, node, c, |v, (axis, k)| {
+            let scale = s.powi(-(k as i32));
+            let eps = if dir == 2 * e {
+                -(k as f64) * v * scale / s
+            } else if dir / e == axis {
+                node.dirs[dir % e][k] * scale
+            } else {
+                0.0
+            };
+            Dual64::new(v * scale, eps)
+        });
+        let r = self.eval(&mut work, zeta);
+        self.dual = work;
+        r
+    }
+
     /// ė_j = (d/dt cos θ_j, d/dt sin θ_j) of every link, x then y per link, from the last
     /// [`Measure::along`]: the swing cost's residuals (its integrand is their squared sum).
     pub fn link_rates_along(&self, out: &mut [Dual64]) {

@@ -16,6 +16,7 @@ mod path_tests;
 pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
+pub(crate) mod time_optimal;
 #[cfg(test)]
 mod torque_tests;
 

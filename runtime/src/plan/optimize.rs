@@ -78,7 +78,7 @@ impl CostWeights {
 
     /// These weights over the largest one, and the largest: the same optimum, every weight at
     /// most 1.
-    fn normalised(&self) -> (CostWeights, f64) {
+    pub(super) fn normalised(&self) -> (CostWeights, f64) {
         let top = self.accel.max(self.force).max(self.swing).max(self.torque);
         if !(top > 0.0) || !top.is_finite() {
             return (*self, 1.0);
@@ -191,7 +191,7 @@ pub struct Optimized {
 
 /// One scalar constraint g(c) ≤ 0 at one time: a squared quantity against its squared bound.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Kind {
+pub(super) enum Kind {
     Accel,
     BaseSpeed,
     Force,
@@ -227,9 +227,9 @@ impl Kind {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Bound {
-    kind: Kind,
-    bound: f64,
+pub(super) struct Bound {
+    pub(super) kind: Kind,
+    pub(super) bound: f64,
     /// Fraction of the squared bound kept free at the constraint points: [`MARGIN`] at first,
     /// widened by a refinement round whose plan exceeded this bound between the points again.
     margin: f64,
@@ -249,7 +249,7 @@ pub(crate) const DEFAULT_ZETA_FRACTION: f64 = 0.1;
 impl Bound {
     /// g ≤ 0 at one node; `joints` holds [q, q̇, q̈] of the actuated joints when a joint limit or
     /// range is among the bounds.
-    fn value<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>, zeta: &[T], joints: &[[T; 2]; 3], g0: f64) -> T {
+    pub(super) fn value<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>, zeta: &[T], joints: &[[T; 2]; 3], g0: f64) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
         let b2 = self.bound * self.bound;
         match self.kind {
@@ -276,13 +276,13 @@ impl Bound {
         }
     }
 
-    fn is_joint(&self) -> bool {
+    pub(super) fn is_joint(&self) -> bool {
         matches!(self.kind, Kind::JointSpeed(_) | Kind::JointAccel(_) | Kind::Range(..))
     }
 
     /// The quantity of [`Limits::channels`] this bound holds (the default singularity guard's
     /// are the ζ channels too).
-    fn quantity(&self) -> Quantity {
+    pub(super) fn quantity(&self) -> Quantity {
         match self.kind {
             Kind::Accel => Quantity::Accel,
             Kind::BaseSpeed => Quantity::BaseSpeed,
@@ -300,7 +300,7 @@ impl Bound {
     /// second on (the peak moved to another gap), the points also keep the squared excess seen
     /// free, so the next round's peaks between them stay inside. Widening at once would cost
     /// optimality where the bound is what limits the cost (a time-optimal T*).
-    fn widen(&mut self, value: f64) {
+    pub(super) fn widen(&mut self, value: f64) {
         self.exceeded += 1;
         let r = match self.kind {
             Kind::Range(_, [lo, hi]) => (2.0 * value - lo - hi) / (hi - lo),
@@ -319,7 +319,7 @@ impl Bound {
 }
 
 /// The bounds of `limits` the optimiser imposes, in the order of [`Limits::channels`].
-fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
+pub(super) fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
     let mut b = Vec::new();
     if let Some(v) = limits.accel {
         b.push(Bound::new(Kind::Accel, v));
@@ -352,28 +352,51 @@ fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
 
 /// The discretised problem: nodes (quadrature nodes, which carry weights, then extra constraint
 /// times), the bounds imposed at every node, and the evaluation cache SLSQP's callbacks share.
-struct Problem {
-    weights: CostWeights,
-    quad_weights: Vec<f64>,
-    nodes: Vec<NodeJets>,
-    bounds: Vec<Bound>,
-    measure: Measure,
+pub(super) struct Problem {
+    pub(super) weights: CostWeights,
+    pub(super) quad_weights: Vec<f64>,
+    pub(super) nodes: Vec<NodeJets>,
+    pub(super) bounds: Vec<Bound>,
+    pub(super) measure: Measure,
     /// The actuated base, for the joint limits (none when only the cost is evaluated).
-    base: Option<Base>,
-    scale: f64,
+    pub(super) base: Option<Base>,
+    pub(super) scale: f64,
+}
+
+/// What one SLSQP solve works on: m scalar constraints g ≤ 0 and an objective, evaluated
+/// together with their exact gradients at a point of the solve's variables (before the change
+/// of variables of [`preconditioner`]).
+pub(super) trait Discretised {
+    fn m(&self) -> usize;
+    fn eval(&mut self, x: &[f64]) -> Eval;
+    /// When set, the solve returns the best point it evaluated whose constraints are all at
+    /// most this (SLSQP's own best point needs every constraint ≤ 0 exactly, which iterates
+    /// converging onto active constraints from either side may never reach).
+    fn feasibility_tolerance(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl Discretised for Problem {
+    fn m(&self) -> usize {
+        Problem::m(self)
+    }
+    fn eval(&mut self, x: &[f64]) -> Eval {
+        Problem::eval(self, x)
+    }
 }
 
 /// Cost, constraints and their gradients at one point.
 #[derive(Debug, Default)]
-struct Eval {
-    x: Vec<f64>,
-    cost: f64,
-    grad: Vec<f64>,
-    cons: Vec<f64>,
-    cons_grad: Vec<Vec<f64>>,
-    ok: bool,
+pub(super) struct Eval {
+    pub(super) x: Vec<f64>,
+    pub(super) cost: f64,
+    pub(super) grad: Vec<f64>,
+    pub(super) cons: Vec<f64>,
+    pub(super) cons_grad: Vec<Vec<f64>>,
+    pub(super) ok: bool,
     /// Why not ok.
-    error: Option<XynrError>,
+    pub(super) error: Option<XynrError>,
 }
 
 impl Problem {
@@ -382,7 +405,7 @@ impl Problem {
     }
 
     /// Cost J(c) (unscaled) without gradient, at the quadrature nodes only.
-    fn cost(&mut self, c: &[f64]) -> Result<f64> {
+    pub(super) fn cost(&mut self, c: &[f64]) -> Result<f64> {
         let mut zeta = vec![0.0; self.measure.n()];
         let mut j = 0.0;
         for (node, w) in self.nodes.iter().zip(&self.quad_weights) {
@@ -642,7 +665,7 @@ pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c
 
 /// [`choose_quadrature`] with the cost's quantities from `measure` (one that carries the joint
 /// torques, for the torque cost).
-fn quadrature_for(
+pub(super) fn quadrature_for(
     measure: &mut Measure,
     family: &Family,
     weights: CostWeights,
@@ -674,7 +697,11 @@ fn quadrature_for(
 /// Continuous check of a candidate: the plan's feasibility (ζ sign, orthogonal links) and every
 /// limit. On a violation, the time to add as a constraint point, and the limit's quantity and
 /// value there when a limit was exceeded.
-fn verify(plan: &Plan, maps: &mut Generic, check: &mut LimitCheck) -> std::result::Result<Vec<Usage>, Box<Rejected>> {
+pub(super) fn verify(
+    plan: &Plan,
+    maps: &mut Generic,
+    check: &mut LimitCheck,
+) -> std::result::Result<Vec<Usage>, Box<Rejected>> {
     let time_of = |e: &XynrError| match e {
         XynrError::Plan(PlanError::LimitViolated { time, .. }) => Some(*time),
         XynrError::Plan(PlanError::RangeViolated { time, .. }) => Some(*time),
@@ -696,25 +723,25 @@ fn verify(plan: &Plan, maps: &mut Generic, check: &mut LimitCheck) -> std::resul
 }
 
 /// A candidate the continuous check refused ([`verify`]).
-struct Rejected {
-    error: XynrError,
+pub(super) struct Rejected {
+    pub(super) error: XynrError,
     /// Where to add a constraint point (NaN when the error has no time).
-    time: f64,
+    pub(super) time: f64,
     /// The exceeded limit's quantity and its value at the peak.
-    exceeded: Option<(Quantity, f64)>,
+    pub(super) exceeded: Option<(Quantity, f64)>,
 }
 
 /// The optimiser: the robot and its base, the limits the plan must meet and what
 /// `[plan.optimize]` asks for, with the progress line its solves report to. [`Optimizer::optimize`]
 /// optimises a plan at its duration, [`Optimizer::shortest`] searches the shortest duration.
 pub struct Optimizer<'a> {
-    robot: &'a Robot,
-    base: &'a Base,
+    pub(super) robot: &'a Robot,
+    pub(super) base: &'a Base,
     /// The arm's inertia for the joint torques the torque cost and bounds read (`None`: a
     /// massless arm).
     arm: Option<ArmInertia>,
-    limits: &'a Limits,
-    spec: &'a OptimizeSpec,
+    pub(super) limits: &'a Limits,
+    pub(super) spec: &'a OptimizeSpec,
     progress: &'a mut dyn FnMut(&Progress),
     /// How each SLSQP solve so far ended (for the benchmarks' RoundoffLimited counts).
     statuses: Vec<String>,
@@ -734,32 +761,32 @@ pub struct OptimizedShortest {
 }
 
 /// How one SLSQP solve ended.
-struct SolveOutcome {
+pub(super) struct SolveOutcome {
     /// SLSQP's status, e.g. "FtolReached".
-    status: String,
+    pub(super) status: String,
     /// The last point, in the free coefficients c.
-    x: Vec<f64>,
+    pub(super) x: Vec<f64>,
     /// Set when SLSQP stopped before its tolerance: what was reached.
-    warning: Option<String>,
+    pub(super) warning: Option<String>,
     /// Cost evaluations of this solve.
-    evaluations: usize,
+    pub(super) evaluations: usize,
 }
 
 /// One optimisation at one duration: the family of the minimal plan, the cost rule, and what
 /// its solves did so far.
-struct Attempt<'m> {
-    minimal: &'m Plan,
-    family: Family,
+pub(super) struct Attempt<'m> {
+    pub(super) minimal: &'m Plan,
+    pub(super) family: Family,
     /// The chosen cost rule ([`choose_quadrature`]).
-    quad: Quadrature,
+    pub(super) quad: Quadrature,
     /// The cost's weights over the largest one, and the largest ([`CostWeights::normalised`]).
-    weights: CostWeights,
-    top: f64,
+    pub(super) weights: CostWeights,
+    pub(super) top: f64,
     /// The duration the shortest search is trying, for the progress line and the errors.
-    duration: Option<f64>,
-    start: Instant,
-    minimal_cost: f64,
-    evaluations: usize,
+    pub(super) duration: Option<f64>,
+    pub(super) start: Instant,
+    pub(super) minimal_cost: f64,
+    pub(super) evaluations: usize,
 }
 
 impl Attempt<'_> {
@@ -772,7 +799,7 @@ impl Attempt<'_> {
 /// What SLSQP's callbacks share during one solve: the problem, the cached evaluation (SLSQP asks
 /// for the cost and each constraint at the same point in turn), the counts and the progress line.
 struct SolveState<'s> {
-    problem: &'s mut Problem,
+    problem: &'s mut dyn Discretised,
     progress: &'s mut dyn FnMut(&Progress),
     /// The change of variables c = T z.
     t: &'s DMatrix<f64>,
@@ -782,6 +809,8 @@ struct SolveState<'s> {
     evaluations: usize,
     /// The last two costs evaluated, for the tolerance a stopped solve reached.
     last: [f64; 2],
+    /// The best point (in z) within [`Discretised::feasibility_tolerance`], and its cost.
+    best: Option<(Vec<f64>, f64)>,
     duration: Option<f64>,
     start: Instant,
 }
@@ -802,6 +831,12 @@ impl SolveState<'_> {
         self.evaluations += 1;
         if self.cache.ok {
             self.last = [self.last[1], self.cache.cost];
+            if let Some(tol) = self.problem.feasibility_tolerance() {
+                let worst = self.cache.cons.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+                if worst <= tol && self.best.as_ref().is_none_or(|b| self.cache.cost < b.1) {
+                    self.best = Some((z.to_vec(), self.cache.cost));
+                }
+            }
         }
         (self.progress)(&Progress {
             evaluations: self.done + self.evaluations,
@@ -869,7 +904,7 @@ impl<'a> Optimizer<'a> {
 
     /// The measure of the family of a plan with branch signs `sigma`, carrying the joint torques
     /// when a torque bound or the torque cost reads them.
-    fn measure(&self, sigma: &[f64]) -> Measure {
+    pub(super) fn measure(&self, sigma: &[f64]) -> Measure {
         let measure = Measure::new(self.robot, sigma);
         if self.limits.torque.is_some() || self.spec.cost.needs_torques() {
             measure.with_torques(*self.base, self.arm)
@@ -899,6 +934,11 @@ impl<'a> Optimizer<'a> {
         vias: &[Via],
         search_from: f64,
     ) -> Result<(Optimized, OptimizedShortest)> {
+        if vias.is_empty() {
+            if let Some(found) = self.time_optimal(maps, start, goal, search_from)? {
+                return Ok(found);
+            }
+        }
         let t0 = Instant::now();
         let mut tried = 0usize;
         let mut attempt = |this: &mut Self, maps: &mut Generic, t: f64| -> Result<Optimized> {
@@ -1031,7 +1071,7 @@ impl<'a> Optimizer<'a> {
     /// The discretised problem at the chosen rule's nodes, with the cost scaled by the minimal
     /// plan's (stored in `attempt`), and the continuous limit check a candidate must pass. The
     /// minimal plan's cost under the given weights must be finite.
-    fn problem(&self, attempt: &mut Attempt) -> Result<(Problem, LimitCheck<'a>)> {
+    pub(super) fn problem(&self, attempt: &mut Attempt) -> Result<(Problem, LimitCheck<'a>)> {
         let (robot, base, limits) = (self.robot, self.base, self.limits);
         let family = &attempt.family;
         let nodes: Vec<NodeJets> = attempt.quad.nodes.iter().map(|&t| family.jets_at(t)).collect();
@@ -1086,7 +1126,7 @@ impl<'a> Optimizer<'a> {
             ..problem
         };
         let t = preconditioner(&mut first, &zero)?;
-        let solved = self.solve(&mut first, &t, &zero, attempt, (0, self.spec.max_evals));
+        let solved = self.solve(&mut first, &t, &zero, attempt, (0, self.spec.max_evals), None);
         attempt.evaluations += solved.evaluations;
         let e = first.eval(&solved.x);
         let x = if e.ok && e.cons.iter().all(|&v| v <= 0.0) {
@@ -1123,7 +1163,7 @@ impl<'a> Optimizer<'a> {
             }
         } else {
             let precondition = preconditioner(problem, x)?;
-            self.solve(problem, &precondition, x, attempt, (attempt.evaluations, left))
+            self.solve(problem, &precondition, x, attempt, (attempt.evaluations, left), None)
         };
         attempt.evaluations += solved.evaluations;
         let e = problem.eval(&solved.x);
@@ -1164,7 +1204,7 @@ impl<'a> Optimizer<'a> {
 
     /// The optimised plan that passed the continuous check, with the statistics of its solve.
     #[allow(clippy::too_many_arguments)]
-    fn finish(
+    pub(super) fn finish(
         &self,
         problem: &mut Problem,
         attempt: Attempt,
@@ -1207,14 +1247,16 @@ impl<'a> Optimizer<'a> {
 
     /// One SLSQP solve from `x0`, in the variables z of c = T z (`t`), of at most `budget`
     /// evaluations after the `done` ones of the attempt so far (for the progress line); the
-    /// outcome's x is back in c.
-    fn solve(
+    /// outcome's x is back in c. `last` bounds the last variable in place of ±1e4 (the
+    /// time-optimal program's duration scale, which `t` leaves as it is).
+    pub(super) fn solve(
         &mut self,
-        problem: &mut Problem,
+        problem: &mut dyn Discretised,
         t: &DMatrix<f64>,
         x0: &[f64],
         attempt: &Attempt,
         (done, budget): (usize, usize),
+        last: Option<(f64, f64)>,
     ) -> SolveOutcome {
         let spec = self.spec;
         let (dim, m) = (x0.len(), problem.m());
@@ -1226,6 +1268,7 @@ impl<'a> Optimizer<'a> {
             done,
             evaluations: 0,
             last: [f64::NAN; 2],
+            best: None,
             duration: attempt.duration,
             start: attempt.start,
         });
@@ -1246,7 +1289,10 @@ impl<'a> Optimizer<'a> {
                 }
             })
             .collect();
-        let bounds = vec![(-1e4, 1e4); dim];
+        let mut bounds = vec![(-1e4, 1e4); dim];
+        if let (Some(b), Some(l)) = (last, bounds.last_mut()) {
+            *l = b;
+        }
         let tol = slsqp::StopTols {
             ftol_rel: spec.ftol,
             ..Default::default()
@@ -1259,6 +1305,7 @@ impl<'a> Optimizer<'a> {
         drop(cons);
         let state = state.into_inner();
         let reached = state.reached();
+        let best = state.best.clone();
         let (status, x, warning) = match out {
             Ok((status, x, _)) => {
                 let s = format!("{status:?}");
@@ -1283,7 +1330,7 @@ impl<'a> Optimizer<'a> {
         self.statuses.push(status.clone());
         SolveOutcome {
             status,
-            x: to_c(t, &x),
+            x: to_c(t, &best.map_or(x, |b| b.0)),
             warning,
             evaluations: state.evaluations,
         }
@@ -1292,7 +1339,7 @@ impl<'a> Optimizer<'a> {
 
 /// Without `zeta_margin`, the bounds that keep every |ζ_i^(0)| above [`DEFAULT_ZETA_FRACTION`]
 /// of the minimal plan's smallest at `nodes` (the minimal plan is c = 0 of `dim` coefficients).
-fn singularity_guard(measure: &mut Measure, nodes: &[NodeJets], dim: usize) -> Result<Vec<Bound>> {
+pub(super) fn singularity_guard(measure: &mut Measure, nodes: &[NodeJets], dim: usize) -> Result<Vec<Bound>> {
     let n = measure.n();
     let mut zmin = vec![f64::INFINITY; n];
     let mut zeta = vec![0.0; n];
@@ -1399,7 +1446,7 @@ fn limit_names(limits: &Limits) -> String {
 /// The change of variables c = T z SLSQP works in: T = L⁻ᵀ for the scaled cost's Gauss–Newton
 /// matrix H = L Lᵀ at c0 (with a ridge of 1e-10 of its largest diagonal entry, so directions the
 /// cost does not see stay finite), or the identity when H is not positive definite.
-fn preconditioner(problem: &mut Problem, c0: &[f64]) -> Result<DMatrix<f64>> {
+pub(super) fn preconditioner(problem: &mut Problem, c0: &[f64]) -> Result<DMatrix<f64>> {
     let dim = c0.len();
     let mut h = problem.gauss_newton(c0)? * problem.scale;
     let ridge = 1e-10 * h.diagonal().max();

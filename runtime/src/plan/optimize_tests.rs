@@ -478,3 +478,51 @@ fn binding_joint_limits_are_active_and_hold_continuously() {
         }
     }
 }
+
+/// The time-optimal program's scaled jets: a rest-to-rest member with free coefficients c over
+/// T = s T0, evaluated from the jets at T0, gives the quantities of the same member built over T
+/// (its own minimal plan and family), and the derivative along s equals central differences.
+#[test]
+fn scaled_jets_are_the_members_own_and_their_duration_gradient_is_exact() {
+    let mut rng = ChaCha8Rng::seed_from_u64(36);
+    for case in cases() {
+        let n = case.robot.n();
+        let mut maps = Generic::new(&case.robot).unwrap();
+        let t0 = 4.0;
+        let minimal0 = Plan::new(&mut maps, &case.start, &case.goal, t0).unwrap();
+        let family0 = Family::new(&minimal0, 3).unwrap();
+        let c: Vec<f64> = (0..family0.dim()).map(|_| rng.gen_range(-0.05..0.05)).collect();
+        let mut measure = Measure::new(&case.robot, minimal0.sigma());
+        let mut zeta = vec![num_dual::Dual64::from(0.0); n];
+        let mut zr = vec![0.0; n];
+        for s in [0.7, 1.3] {
+            let minimal = Plan::new(&mut maps, &case.start, &case.goal, s * t0).unwrap();
+            let family = Family::new(&minimal, 3).unwrap();
+            for lambda in [0.05, 0.31, 0.5, 0.77] {
+                let node0 = family0.jets_at(lambda * t0);
+                let q = measure.along_scaled(&node0, &c, s, family0.dim(), &mut zeta).unwrap();
+                let own = measure.real(&family.jets_at(lambda * s * t0), &c, &mut zr).unwrap();
+                for (a, b) in q.base_acc.iter().zip(&own.base_acc).chain(q.force.iter().zip(&own.force)) {
+                    assert_relative_eq!(a.re, *b, max_relative = 1e-9, epsilon = 1e-9);
+                }
+                for (a, b) in zeta.iter().zip(&zr) {
+                    assert_relative_eq!(a.re, *b, max_relative = 1e-9, epsilon = 1e-9);
+                }
+                // d/ds by central differences of the scaled evaluation
+                let h = 1e-6;
+                let at = |m: &mut Measure, s: f64| {
+                    let mut z = vec![num_dual::Dual64::from(0.0); n];
+                    let q = m.along_scaled(&node0, &c, s, 0, &mut z).unwrap();
+                    [q.base_acc[0].re, q.base_acc[1].re, q.force[0].re, z[0].re]
+                };
+                let (up, dn) = (at(&mut measure, s + h), at(&mut measure, s - h));
+                let dual = [q.base_acc[0].eps, q.base_acc[1].eps, q.force[0].eps, zeta[0].eps];
+                for k in 0..4 {
+                    let fd = (up[k] - dn[k]) / (2.0 * h);
+                    assert_relative_eq!(dual[k], fd, max_relative = 1e-5, epsilon = 1e-6);
+                }
+            }
+        }
+        eprintln!("{}: scaled jets checked", case.name);
+    }
+}
