@@ -31,6 +31,7 @@ pub(crate) mod scenario_keep_out;
 pub(crate) mod scenario_optimize;
 pub(crate) mod scenario_path;
 pub mod scenario_robust;
+pub(crate) mod scenario_serial;
 #[cfg(feature = "cli")]
 pub mod sweep;
 

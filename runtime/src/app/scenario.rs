@@ -4,12 +4,14 @@
 
 use crate::app::scenario_arm::RawArmJoint;
 use crate::app::scenario_robust::RobustTable;
-use crate::error::FileError;
+use crate::app::scenario_serial::{Parsed, RawJointList};
 use crate::error::Result;
+use crate::error::{FileError, XynrError};
 use crate::maps::state_len;
 use crate::model::arm::ArmInertia;
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::{LinkSpec, PassiveLink, Robot};
+use crate::model::serial::SerialBase;
 use crate::model::state::Layout;
 use crate::plan::keep_out::Zone;
 use crate::plan::limits::{check_static_torque, Limits, TorqueLimit};
@@ -54,7 +56,26 @@ struct RawRobot {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawBase {
-    kind: String,
+    /// One of the four two-joint kinds; or `joints` instead ([`crate::app::scenario_serial`]).
+    #[serde(default)]
+    kind: Option<String>,
+    /// The joint list, e.g. ["R", "R", "R"], with one `links` entry per joint, and its options.
+    #[serde(default)]
+    joints: Option<Vec<String>>,
+    #[serde(default)]
+    axes: Option<Vec<f64>>,
+    #[serde(default)]
+    q_min: Option<Vec<f64>>,
+    #[serde(default)]
+    q_max: Option<Vec<f64>>,
+    #[serde(default)]
+    redundancy: Option<String>,
+    #[serde(default)]
+    redundancy_gain: Option<f64>,
+    #[serde(default)]
+    phi: Option<f64>,
+    #[serde(default)]
+    q_start: Option<Vec<f64>>,
     #[serde(default)]
     links: Vec<f64>,
     #[serde(default)]
@@ -438,7 +459,9 @@ fn passive_link(k: usize, p: &RawPassive) -> Result<PassiveLink> {
     Ok(spec.link(k)?)
 }
 
-fn base(raw: &RawBase) -> Result<Base> {
+/// `[robot.base]`: one of the four kinds (`kind`, or a two-joint `joints` list), or a serial
+/// base of more joints.
+fn base(raw: &RawBase) -> Result<BaseSpec> {
     let elbow = match raw.elbow.as_deref() {
         None | Some("right") => Elbow::Right,
         Some("left") => Elbow::Left,
@@ -449,11 +472,68 @@ fn base(raw: &RawBase) -> Result<Base> {
             ))
         }
     };
+    let origin = raw.origin.unwrap_or([0.0, 0.0]);
+    field_finite("robot.base.origin[0]", origin[0])?;
+    field_finite("robot.base.origin[1]", origin[1])?;
+    let kind_name = match (&raw.kind, &raw.joints) {
+        (Some(_), Some(_)) => {
+            return Err(invalid(
+                "robot.base.kind",
+                "give either kind (RR, RP, PR, PP) or a joints list, not both",
+            ))
+        }
+        (None, None) => {
+            return Err(invalid(
+                "robot.base.kind",
+                "is missing: give kind (RR, RP, PR, PP) or a joints list such as [\"R\", \"R\", \"R\"]",
+            ))
+        }
+        (Some(kind), None) => kind.as_str(),
+        (None, Some(joints)) => {
+            if raw.limits.is_some() && (raw.q_min.is_some() || raw.q_max.is_some()) {
+                return Err(invalid(
+                    "robot.base.limits",
+                    "give either limits or q_min and q_max, not both",
+                ));
+            }
+            let list = RawJointList {
+                joints,
+                links: &raw.links,
+                axes: raw.axes.as_deref(),
+                q_min: raw.q_min.as_deref(),
+                q_max: raw.q_max.as_deref(),
+                redundancy: raw.redundancy.as_deref(),
+                redundancy_gain: raw.redundancy_gain,
+                phi: raw.phi,
+                q_start: raw.q_start.as_deref(),
+            };
+            return match crate::app::scenario_serial::parse(&list, elbow, origin)? {
+                Parsed::Kind(kind) => Base::with_origin(kind, origin)
+                    .map(BaseSpec::Two)
+                    .map_err(|e| invalid("robot.base", e.to_string())),
+                Parsed::Serial(serial) => Ok(BaseSpec::Serial(serial)),
+            };
+        }
+    };
+    for (field, given) in [
+        ("robot.base.axes", raw.axes.is_some()),
+        ("robot.base.redundancy", raw.redundancy.is_some()),
+        ("robot.base.redundancy_gain", raw.redundancy_gain.is_some()),
+        ("robot.base.phi", raw.phi.is_some()),
+        ("robot.base.q_start", raw.q_start.is_some()),
+    ] {
+        if given {
+            return Err(invalid(
+                field,
+                format!("a {kind_name} base is not redundant and has the default axes: this field is only read with a joints list of three or more joints"),
+            ));
+        }
+    }
     let links = |want: usize| -> Result<Vec<f64>> {
         if raw.links.len() != want {
             return Err(invalid(
                 "robot.base.links",
-                format!("a {} base needs {want} link lengths, got {}", raw.kind, raw.links.len()),
+                format!("a {kind_name} base needs {want} link lengths, got {}", raw.links.len()),
             ));
         }
         for (i, &v) in raw.links.iter().enumerate() {
@@ -461,7 +541,7 @@ fn base(raw: &RawBase) -> Result<Base> {
         }
         Ok(raw.links.clone())
     };
-    let kind = match raw.kind.as_str() {
+    let kind = match kind_name {
         "RR" => {
             let l = links(2)?;
             BaseKind::RR {
@@ -486,10 +566,17 @@ fn base(raw: &RawBase) -> Result<Base> {
             ))
         }
     };
-    let origin = raw.origin.unwrap_or([0.0, 0.0]);
-    field_finite("robot.base.origin[0]", origin[0])?;
-    field_finite("robot.base.origin[1]", origin[1])?;
-    Base::with_origin(kind, origin).map_err(|e| invalid("robot.base", e.to_string()))
+    Base::with_origin(kind, origin)
+        .map(BaseSpec::Two)
+        .map_err(|e| invalid("robot.base", e.to_string()))
+}
+
+/// What `[robot.base]` describes.
+enum BaseSpec {
+    /// One of the four two-joint kinds: every part of xynr takes it.
+    Two(Base),
+    /// Three or more joints: checked, then refused by the run ([`crate::app::scenario_serial`]).
+    Serial(SerialBase),
 }
 
 /// The base point must be inside the arm's workspace (the RR annulus, the PR strip) and, when
@@ -648,7 +735,7 @@ fn syntax_error(file: &str, text: &str, e: &toml::de::Error) -> crate::error::Xy
 }
 
 /// `[robot]`: the passive chain with its gravity, and the actuated base.
-fn robot_section(raw: &RawRobot) -> Result<(Robot, Base)> {
+fn robot_section(raw: &RawRobot) -> Result<(Robot, BaseSpec)> {
     if raw.passive.is_empty() {
         return Err(invalid(
             "robot.passive",
@@ -673,6 +760,31 @@ fn robot_section(raw: &RawRobot) -> Result<(Robot, Base)> {
         .map(|(k, p)| passive_link(k, p))
         .collect::<Result<Vec<_>>>()?;
     Ok((Robot::new(links, g0)?, base(&raw.base)?))
+}
+
+/// A base of three or more joints: the plan's and the closed loop's starts must be reachable
+/// (inside the joint ranges, at a regular pose); then the error that says what cannot take it.
+fn serial_starts(raw: &RawScenario, serial: &SerialBase) -> XynrError {
+    let check = || -> Result<()> {
+        let n = raw.robot.passive.len();
+        let (start, goal) = plan_states(&raw.plan, n)?;
+        let track = raw.track.clone().unwrap_or_default();
+        let track_start = track_start(&track, &raw.plan.zeta_start, &start, n)?;
+        let b = &raw.robot.base;
+        let guess = crate::app::scenario_serial::guess(serial, b.q_start.as_deref());
+        for (field, s) in [
+            ("plan.start", &start),
+            ("plan.goal", &goal),
+            ("track.start", &track_start),
+        ] {
+            crate::app::scenario_serial::start_joints(serial, b.phi, &guess, field, [s[0], s[1]])?;
+        }
+        Ok(())
+    };
+    match check() {
+        Err(e) => e,
+        Ok(()) => crate::app::scenario_serial::not_yet(serial),
+    }
 }
 
 /// `robot.base.limits`: finite, each with min < max.
@@ -886,9 +998,23 @@ impl Scenario {
     pub fn parse(file: &str, text: &str) -> Result<Scenario> {
         let raw: RawScenario = toml::from_str(text).map_err(|e| syntax_error(file, text, &e))?;
         let n = raw.robot.passive.len();
-        let (robot, base) = robot_section(&raw.robot)?;
+        let (robot, base) = match robot_section(&raw.robot)? {
+            (robot, BaseSpec::Two(base)) => (robot, base),
+            (_, BaseSpec::Serial(serial)) => return Err(serial_starts(&raw, &serial)),
+        };
         let arm = crate::app::scenario_arm::parse(base.kind(), [&raw.robot.base.joint1, &raw.robot.base.joint2])?;
-        let joint_limits = joint_limits(raw.robot.base.limits)?;
+        let joint_limits = match (&raw.robot.base.q_min, &raw.robot.base.q_max) {
+            (None, None) => joint_limits(raw.robot.base.limits)?,
+            (lo, hi) => {
+                if raw.robot.base.limits.is_some() {
+                    return Err(invalid(
+                        "robot.base.limits",
+                        "give either limits or q_min and q_max, not both",
+                    ));
+                }
+                crate::app::scenario_serial::limits(lo.as_deref(), hi.as_deref(), 2)?.map(|l| [l[0], l[1]])
+            }
+        };
         let plan_limits = plan_limits(&raw.plan.limits)?;
         let vias = plan_vias(&raw.plan.via)?;
         let optimize = raw

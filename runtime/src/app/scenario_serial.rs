@@ -1,0 +1,453 @@
+//! `[robot.base]` given as a joint list: `joints = ["R", "P", ...]` with one `links` entry per
+//! joint, optional `axes`, `q_min` / `q_max`, `redundancy` (with `redundancy_gain` and `phi`) and
+//! `q_start`. Two joints map exactly onto the four kinds RR, RP, PR, PP (the shorthands `kind =
+//! "RR"` and so on mean the same bases); more joints build a [`SerialBase`], checked here with
+//! the starts it must reach, which the run cannot take yet and refuses with a clear error.
+
+use crate::error::{Result, XynrError};
+use crate::model::base::{BaseKind, Elbow};
+use crate::model::serial::{default_axes, JointType, Redundancy, SerialBase, SerialJoint};
+use crate::validate::{field_finite, invalid};
+
+/// The joint-list fields of `[robot.base]` as written.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RawJointList<'a> {
+    pub joints: &'a [String],
+    pub links: &'a [f64],
+    pub axes: Option<&'a [f64]>,
+    pub q_min: Option<&'a [f64]>,
+    pub q_max: Option<&'a [f64]>,
+    pub redundancy: Option<&'a str>,
+    pub redundancy_gain: Option<f64>,
+    pub phi: Option<f64>,
+    pub q_start: Option<&'a [f64]>,
+}
+
+/// What a joint list describes.
+#[derive(Debug, Clone)]
+pub(crate) enum Parsed {
+    /// One of the four two-joint kinds, exactly as `kind = "..."` gives it.
+    Kind(BaseKind),
+    /// A base of three or more joints.
+    Serial(SerialBase),
+}
+
+/// The joint letters, each "R" or "P".
+fn letters(joints: &[String]) -> Result<Vec<JointType>> {
+    if joints.len() < 2 {
+        return Err(invalid(
+            "robot.base.joints",
+            format!(
+                "a base needs at least two actuated joints to place the base point in the plane, got {}; give e.g. [\"R\", \"R\"] or [\"R\", \"R\", \"R\"]",
+                joints.len()
+            ),
+        ));
+    }
+    joints
+        .iter()
+        .enumerate()
+        .map(|(k, s)| match s.as_str() {
+            "R" => Ok(JointType::Revolute),
+            "P" => Ok(JointType::Prismatic),
+            other => Err(invalid(
+                format!("robot.base.joints[{k}]"),
+                format!("unknown joint \"{other}\": each joint is \"R\" (revolute) or \"P\" (prismatic)"),
+            )),
+        })
+        .collect()
+}
+
+/// `robot.base.q_min` and `q_max`: both or neither, one finite value per joint, min < max.
+pub(crate) fn limits(q_min: Option<&[f64]>, q_max: Option<&[f64]>, m: usize) -> Result<Option<Vec<[f64; 2]>>> {
+    let (lo, hi) = match (q_min, q_max) {
+        (None, None) => return Ok(None),
+        (Some(lo), Some(hi)) => (lo, hi),
+        (Some(_), None) => return Err(invalid("robot.base.q_max", "is missing: give q_min and q_max together")),
+        (None, Some(_)) => return Err(invalid("robot.base.q_min", "is missing: give q_min and q_max together")),
+    };
+    for (name, v) in [("q_min", lo), ("q_max", hi)] {
+        if v.len() != m {
+            return Err(invalid(
+                format!("robot.base.{name}"),
+                format!("needs one value per joint ({m}; rad for R, m for P), got {}", v.len()),
+            ));
+        }
+        for (k, &x) in v.iter().enumerate() {
+            field_finite(&format!("robot.base.{name}[{k}]"), x)?;
+        }
+    }
+    lo.iter()
+        .zip(hi)
+        .enumerate()
+        .map(|(k, (&a, &b))| {
+            if a < b {
+                Ok([a, b])
+            } else {
+                Err(invalid(
+                    format!("robot.base.q_max[{k}]"),
+                    format!("joint {} needs q_min < q_max, got [{a}, {b}]", k + 1),
+                ))
+            }
+        })
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
+}
+
+/// The redundancy rule from `redundancy`, `redundancy_gain` and (for "orientation") `phi`.
+fn redundancy(raw: &RawJointList, m: usize) -> Result<Redundancy> {
+    let Some(name) = raw.redundancy else {
+        for (field, given) in [
+            ("robot.base.redundancy_gain", raw.redundancy_gain.is_some()),
+            ("robot.base.phi", raw.phi.is_some()),
+        ] {
+            if given {
+                return Err(invalid(
+                    field,
+                    "is only read with robot.base.redundancy: set it, or remove this field",
+                ));
+            }
+        }
+        return Ok(Redundancy::MinSpeed);
+    };
+    if m == 2 {
+        return Err(invalid(
+            "robot.base.redundancy",
+            format!("a two-joint base is not redundant: its joint rates follow from the base point alone, so remove redundancy = \"{name}\""),
+        ));
+    }
+    let gain = raw.redundancy_gain.unwrap_or(1.0);
+    if !(gain.is_finite() && gain >= 0.0) {
+        return Err(invalid(
+            "robot.base.redundancy_gain",
+            format!("must be a finite, non-negative rate (1/s), got {gain}"),
+        ));
+    }
+    let rule = match name {
+        "min_speed" => Redundancy::MinSpeed,
+        "joint_centre" => Redundancy::JointCentre { gain },
+        "orientation" => Redundancy::Orientation { gain },
+        other => {
+            return Err(invalid(
+                "robot.base.redundancy",
+                format!("must be \"min_speed\", \"joint_centre\" or \"orientation\", got \"{other}\""),
+            ))
+        }
+    };
+    match (rule, raw.phi) {
+        (Redundancy::Orientation { .. }, None) => Err(invalid(
+            "robot.base.phi",
+            "redundancy = \"orientation\" holds the end-link angle: give the angle to hold, phi (rad from the +x axis; 0 keeps the wrist level)",
+        )),
+        (Redundancy::Orientation { .. }, Some(phi)) => field_finite("robot.base.phi", phi).map(|_| rule).map_err(Into::into),
+        (_, Some(_)) => Err(invalid(
+            "robot.base.phi",
+            format!("is only read with redundancy = \"orientation\", not \"{name}\": remove it"),
+        )),
+        (_, None) => Ok(rule),
+    }
+}
+
+/// The two-joint kind a joint list with these links is, or the error saying which links fit.
+fn two_joint_kind(kinds: &[JointType], raw: &RawJointList, elbow: Elbow) -> Result<BaseKind> {
+    use JointType::{Prismatic as P, Revolute as R};
+    let l = raw.links;
+    let kind = match (kinds[0], kinds[1]) {
+        (R, R) if l[0] > 0.0 && l[1] > 0.0 => Some(BaseKind::RR {
+            a1: l[0],
+            a2: l[1],
+            elbow,
+        }),
+        (R, P) if l == [0.0, 0.0] => Some(BaseKind::RP),
+        (P, R) if l[0] == 0.0 && l[1] > 0.0 => Some(BaseKind::PR { a: l[1], elbow }),
+        (P, P) if l == [0.0, 0.0] => Some(BaseKind::PP),
+        _ => None,
+    };
+    kind.ok_or_else(|| {
+        invalid(
+            "robot.base.links",
+            format!(
+                "a two-joint base is one of the four kinds, whose links are RR [a1, a2] (both > 0), RP [0, 0], PR [0, a] (a > 0), PP [0, 0]; got {l:?} for {:?}",
+                raw.joints
+            ),
+        )
+    })
+}
+
+/// Checks a joint list: its letters, one link per joint, the axes, limits and redundancy rule.
+pub(crate) fn parse(raw: &RawJointList, elbow: Elbow, origin: [f64; 2]) -> Result<Parsed> {
+    let kinds = letters(raw.joints)?;
+    let m = kinds.len();
+    let name: String = kinds.iter().map(|k| k.letter()).collect();
+    if raw.links.len() != m {
+        return Err(invalid(
+            "robot.base.links",
+            format!(
+                "the {name} base needs one entry per joint ({m}): an R joint's link length (m, >= 0), a P joint's offset along its slide (m, usually 0); got {}",
+                raw.links.len()
+            ),
+        ));
+    }
+    for (k, &v) in raw.links.iter().enumerate() {
+        field_finite(&format!("robot.base.links[{k}]"), v)?;
+    }
+    let defaults = default_axes(&kinds);
+    let axes = match raw.axes {
+        None => defaults.clone(),
+        Some(a) if a.len() != m => {
+            return Err(invalid(
+                "robot.base.axes",
+                format!(
+                    "needs one angle per joint ({m}, rad; R joints' are not read), got {}",
+                    a.len()
+                ),
+            ))
+        }
+        Some(a) => a.to_vec(),
+    };
+    let rule = redundancy(raw, m)?;
+    if m == 2 {
+        if axes != defaults {
+            return Err(invalid(
+                "robot.base.axes",
+                format!("a two-joint base is one of the four kinds, whose slides have the default axes {defaults:?}; remove axes"),
+            ));
+        }
+        if raw.q_start.is_some() {
+            return Err(invalid(
+                "robot.base.q_start",
+                "a two-joint base's joints follow from the base point (robot.base.elbow picks the branch): remove q_start",
+            ));
+        }
+        return two_joint_kind(&kinds, raw, elbow).map(Parsed::Kind);
+    }
+    let joints = kinds
+        .iter()
+        .zip(raw.links)
+        .zip(&axes)
+        .map(|((k, &link), &axis)| match k {
+            JointType::Revolute => SerialJoint::revolute(link),
+            JointType::Prismatic => SerialJoint::prismatic(link, axis),
+        })
+        .collect();
+    let limits = limits(raw.q_min, raw.q_max, m)?;
+    let base = SerialBase::new(joints, origin, limits, rule)?;
+    if let Some(g) = raw.q_start {
+        if g.len() != m {
+            return Err(invalid(
+                "robot.base.q_start",
+                format!("needs one value per joint ({m}), got {}", g.len()),
+            ));
+        }
+        for (k, &v) in g.iter().enumerate() {
+            field_finite(&format!("robot.base.q_start[{k}]"), v)?;
+        }
+    }
+    Ok(Parsed::Serial(base))
+}
+
+/// The guess the start's joints are sought from: `q_start`, else the middle of the joint
+/// ranges, else 0.5 rad at every R joint and 0 at every P joint (a bent arm, away from the
+/// stretched singularity).
+pub(crate) fn guess(base: &SerialBase, q_start: Option<&[f64]>) -> Vec<f64> {
+    if let Some(g) = q_start {
+        return g.to_vec();
+    }
+    match base.limits() {
+        Some(l) => l.iter().map(|[lo, hi]| 0.5 * (lo + hi)).collect(),
+        None => base
+            .joints()
+            .iter()
+            .map(|j| if j.kind == JointType::Revolute { 0.5 } else { 0.0 })
+            .collect(),
+    }
+}
+
+/// The joints placing the base point at `p` (the end-link angle at `phi` under the orientation
+/// rule) nearest to `guess`, inside the joint ranges and at a regular pose; `field` names the
+/// state in the errors.
+pub(crate) fn start_joints(
+    base: &SerialBase,
+    phi: Option<f64>,
+    guess: &[f64],
+    field: &str,
+    p: [f64; 2],
+) -> Result<Vec<f64>> {
+    let q = base.inverse_near(p, phi, guess).map_err(|e| {
+        invalid(
+            format!("{field}.x0"),
+            format!("the {} base cannot reach ({}, {}): {e}", base.name(), p[0], p[1]),
+        )
+    })?;
+    if let Some((k, v, [lo, hi])) = base.outside_limits(&q) {
+        return Err(invalid(
+            format!("{field}.x0"),
+            format!(
+                "reaching ({}, {}) from robot.base.q_start's guess needs joint {} = {v:.6}, outside [q_min, q_max] = [{lo}, {hi}]; move the point or give a q_start nearer a solution inside the ranges",
+                p[0],
+                p[1],
+                k + 1
+            ),
+        ));
+    }
+    base.check_regular(&q)
+        .map_err(|e| invalid(format!("{field}.x0"), format!("at ({}, {}): {e}", p[0], p[1])))?;
+    Ok(q)
+}
+
+/// The error for a valid base of more than two joints: what cannot take it yet.
+pub(crate) fn not_yet(base: &SerialBase) -> XynrError {
+    invalid(
+        "robot.base.joints",
+        format!(
+            "the {} base ({} joints) is valid and reaches its starts, but xynr's runs, checks, CSV, figures and exports take two joints (RR, RP, PR, PP) so far; the library's serial model (runtime::model::SerialBase, SerialDynamics) takes it",
+            base.name(),
+            base.m()
+        ),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::app::scenario::Scenario;
+    use crate::model::base::BaseKind;
+
+    /// A scenario whose `[robot.base]` table is `base` (the paper's robot otherwise).
+    fn with_base(base: &str) -> String {
+        format!(
+            r#"
+name = "serial"
+[robot]
+gravity = 9.81
+[robot.base]
+{base}
+[[robot.passive]]
+rod = 0.4
+[[robot.passive]]
+rod = 0.4
+[plan]
+duration = 4.0
+start = {{ x0 = 0.6, y0 = 0.3, theta = [-1.5707963267948966, -1.5707963267948966] }}
+goal  = {{ x0 = 0.9, y0 = 0.2, theta = [-1.5707963267948966, -1.5707963267948966] }}
+zeta_start = [-9.81, 0.0, 0.0, 0.0]
+zeta_goal  = [-9.81, 0.0, 0.0, 0.0]
+[sim]
+dt = 0.01
+"#
+        )
+    }
+
+    fn err(base: &str) -> String {
+        Scenario::parse("serial.toml", &with_base(base))
+            .unwrap_err()
+            .to_string()
+    }
+
+    /// Two-joint lists are exactly the four kinds, limits from q_min / q_max.
+    #[test]
+    fn two_joint_lists_are_the_shorthands() {
+        let pairs = [
+            (
+                "joints = [\"R\", \"R\"]\nlinks = [0.7, 0.5]",
+                "kind = \"RR\"\nlinks = [0.7, 0.5]",
+            ),
+            ("joints = [\"R\", \"P\"]\nlinks = [0, 0]", "kind = \"RP\""),
+            (
+                "joints = [\"P\", \"R\"]\nlinks = [0.0, 0.5]\nelbow = \"left\"",
+                "kind = \"PR\"\nlinks = [0.5]\nelbow = \"left\"",
+            ),
+            ("joints = [\"P\", \"P\"]\nlinks = [0, 0]", "kind = \"PP\""),
+        ];
+        for (list, short) in pairs {
+            let a = Scenario::parse("a.toml", &with_base(list)).unwrap();
+            let b = Scenario::parse("b.toml", &with_base(short)).unwrap();
+            assert_eq!(a.base, b.base, "{list}");
+            assert_eq!(a.start, b.start);
+        }
+        let sc = Scenario::parse(
+            "l.toml",
+            &with_base("joints = [\"R\", \"R\"]\nlinks = [0.7, 0.5]\nq_min = [-3, -3]\nq_max = [3, 3]"),
+        )
+        .unwrap();
+        assert!(matches!(sc.base.kind(), BaseKind::RR { .. }));
+        assert_eq!(sc.joint_limits, Some([[-3.0, 3.0], [-3.0, 3.0]]));
+    }
+
+    /// Every bad joint list names its field and says what is valid.
+    #[test]
+    fn bad_joint_lists_name_the_field() {
+        let rrr = "joints = [\"R\", \"R\", \"R\"]\nlinks = [0.5, 0.4, 0.3]";
+        let cases: [(String, &str); 14] = [
+            (
+                "joints = []\nlinks = []".into(),
+                "robot.base.joints: a base needs at least two actuated joints",
+            ),
+            ("joints = [\"R\"]\nlinks = [0.5]".into(), "got 1"),
+            (
+                "joints = [\"R\", \"X\"]\nlinks = [0.5, 0.4]".into(),
+                "robot.base.joints[1]: unknown joint \"X\": each joint is \"R\" (revolute) or \"P\" (prismatic)",
+            ),
+            (
+                "joints = [\"R\", \"R\", \"R\"]\nlinks = [0.5, 0.4]".into(),
+                "robot.base.links: the RRR base needs one entry per joint (3)",
+            ),
+            (
+                "joints = [\"R\", \"R\"]\nlinks = [0.5, 0.4]\nredundancy = \"min_speed\"".into(),
+                "robot.base.redundancy: a two-joint base is not redundant",
+            ),
+            (
+                format!("{rrr}\nredundancy = \"orientation\""),
+                "robot.base.phi: redundancy = \"orientation\" holds the end-link angle",
+            ),
+            (
+                format!("{rrr}\nredundancy = \"fastest\""),
+                "robot.base.redundancy: must be \"min_speed\", \"joint_centre\" or \"orientation\"",
+            ),
+            (
+                format!("{rrr}\nredundancy = \"joint_centre\""),
+                "robot.base.redundancy: \"joint_centre\" pulls toward the middle",
+            ),
+            (
+                format!("{rrr}\nphi = 0.0"),
+                "robot.base.phi: is only read with robot.base.redundancy",
+            ),
+            (format!("{rrr}\nq_min = [-1, -1, -1]"), "robot.base.q_max: is missing"),
+            (
+                format!("{rrr}\nq_min = [-1, -1, -1]\nq_max = [1, 1]"),
+                "robot.base.q_max: needs one value per joint (3",
+            ),
+            // the start lies outside the workspace (reach 1.2 m, start at 0.67 m from a far origin)
+            (
+                format!("{rrr}\norigin = [3.0, 0.0]"),
+                "plan.start.x0: the RRR base cannot reach (0.6, 0.3)",
+            ),
+            // ... and outside the joint limits
+            (
+                format!("{rrr}\nq_min = [2.0, -3, -3]\nq_max = [3.0, 3, 3]\nq_start = [2.5, 0.5, 0.5]"),
+                "plan.start.x0: reaching (0.6, 0.3) from robot.base.q_start's guess needs joint 1",
+            ),
+            (
+                "kind = \"RR\"\njoints = [\"R\", \"R\"]\nlinks = [0.5, 0.4]".into(),
+                "robot.base.kind: give either kind",
+            ),
+        ];
+        for (base, want) in cases {
+            let msg = err(&base);
+            assert!(msg.contains(want), "{base}:\n got  {msg}\n want {want}");
+        }
+        assert!(err("joints = [\"R\", \"P\"]\nlinks = [0.5, 0]")
+            .contains("robot.base.links: a two-joint base is one of the four kinds"));
+    }
+
+    /// A valid redundant base reaches its starts and is then refused by name, not run.
+    #[test]
+    fn a_valid_redundant_base_is_refused_clearly() {
+        for base in [
+            "joints = [\"R\", \"R\", \"R\"]\nlinks = [0.5, 0.4, 0.3]\nredundancy = \"orientation\"\nphi = 0.0",
+            "joints = [\"P\", \"P\", \"R\"]\nlinks = [0, 0, 0.3]\nq_min = [-2, -2, -3]\nq_max = [2, 2, 3]\nredundancy = \"joint_centre\"",
+        ] {
+            let msg = err(base);
+            assert!(msg.starts_with("robot.base.joints: the "), "{msg}");
+            assert!(msg.contains("is valid and reaches its starts"), "{msg}");
+        }
+    }
+}
