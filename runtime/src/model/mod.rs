@@ -13,6 +13,7 @@ pub(crate) mod plant;
 pub(crate) mod robot;
 pub(crate) mod serial;
 pub(crate) mod serial_dynamics;
+pub(crate) mod serial_path;
 pub(crate) mod state;
 
 pub use arm::{whole_robot_torques_of, ArmDynamics, ArmInertia, ArmLink};
@@ -22,4 +23,5 @@ pub use plant::ChainPlant;
 pub use robot::{gravity_from_tilt, LinkSpec, PassiveLink, Robot, MIN_LINK_LENGTH};
 pub use serial::{default_axes, JointType, Redundancy, SerialBase, SerialJoint, SERIAL_SINGULAR_TOL};
 pub use serial_dynamics::{SerialDynamics, SerialInertia};
+pub use serial_path::{joint_trajectory, BaseMotion, JointSample};
 pub use state::{Layout, StateView, StateViewMut};
