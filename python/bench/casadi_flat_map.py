@@ -23,6 +23,9 @@ formulations:
              ROBOTS/bench-nN.toml (`--robots`, default codegen/robots: the robot `xynr bench`
              times for that n, in the format of `codegen --bake`; a runtime test keeps the files
              equal to the bench's robots). The function has no p input.
+    folded_leibniz (DIR/libcasadi_folded_leibniz_flat_map_nN.so) leibniz with the same numbers
+             folded in: the Taylor-mode recurrences and the robot's constants, the strongest
+             CasADi build of the four.
 
 The CasADi function `flat_map_nN` has xynr's inputs and a subset of its outputs, so the
 comparison favours CasADi:
@@ -35,7 +38,7 @@ comparison favours CasADi:
 against xynr's map on every benchmark jet before timing them.
 
     python3 python/bench/casadi_flat_map.py --out target/casadi --n 1 2 3 4 5 6 --formulation leibniz
-    python3 python/bench/casadi_flat_map.py --out target/casadi --n 2 3 4 5 --formulation folded
+    python3 python/bench/casadi_flat_map.py --out target/casadi --n 2 3 4 5 --formulation folded folded_leibniz
     cargo run --release -p runtime -- bench --casadi target/casadi
 """
 
@@ -55,6 +58,7 @@ FORMULATIONS = {
     "jtimes": "casadi_flat_map",
     "leibniz": "casadi_leibniz_flat_map",
     "folded": "casadi_folded_flat_map",
+    "folded_leibniz": "casadi_folded_leibniz_flat_map",
 }
 
 #: codegen/robots of this checkout: the bench's robots, one file per n
@@ -63,6 +67,8 @@ ROBOTS = pathlib.Path(__file__).resolve().parents[2] / "codegen" / "robots"
 
 def robot_numbers(path: pathlib.Path, n: int):
     """l (n), lambda (n x n) and g0 from a `codegen --bake` file, checked for n links."""
+    if not path.is_file():
+        raise SystemExit(f"{path} not found: the folded formulations need the robot's numbers (--robots DIR with bench-n{n}.toml)")
     with path.open("rb") as f:
         r = tomllib.load(f)
     l, lam, g0 = r.get("l"), r.get("lambda"), r.get("g0")
@@ -168,9 +174,10 @@ def normalise(a):
     return r[0], e
 
 
-def flat_map_leibniz(n: int) -> ca.Function:
-    """Time derivatives by the Leibniz recurrences of |A| and A / |A| (Taylor-mode by hand)."""
-    inputs = symbols(n)
+def flat_map_leibniz(n: int, numbers=None) -> ca.Function:
+    """Time derivatives by the Leibniz recurrences of |A| and A / |A| (Taylor-mode by hand); with
+    `numbers` = (l, lambda, g0) those are constants CasADi folds (folded_leibniz)."""
+    inputs = symbols(n, numbers)
     p, sigma, cx, cy, l, lam, g0 = inputs
     # A_n^(k) = CP_n^(k+2) + (0, g0) at k = 0, for k = 0..2n
     an = [ca.vertcat(cx[k + 2], cy[k + 2] + (g0 if k == 0 else 0)) for k in range(2 * n + 1)]
@@ -194,7 +201,7 @@ def main() -> int:
     ap.add_argument("--n", type=int, nargs="+", default=[1, 2, 3, 4, 5, 6])
     ap.add_argument(
         "--formulation", choices=sorted(FORMULATIONS), nargs="+", default=["jtimes", "leibniz"],
-        help="how the map is formed (jtimes and leibniz by default; folded needs --robots' files)",
+        help="how the map is formed (jtimes and leibniz by default; the folded ones read --robots' files)",
     )
     ap.add_argument(
         "--robots", type=pathlib.Path, default=ROBOTS,
@@ -207,6 +214,7 @@ def main() -> int:
         "jtimes": flat_map_jtimes,
         "leibniz": flat_map_leibniz,
         "folded": lambda n: flat_map_jtimes(n, robot_numbers(args.robots / f"bench-n{n}.toml", n)),
+        "folded_leibniz": lambda n: flat_map_leibniz(n, robot_numbers(args.robots / f"bench-n{n}.toml", n)),
     }
     for form in args.formulation:
         for n in args.n:

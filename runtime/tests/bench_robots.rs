@@ -26,7 +26,7 @@ fn robot_file(robot: &Robot, n: usize) -> String {
 fn the_robot_files_are_the_bench_robots() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../codegen/robots");
     let mut stale = String::new();
-    for n in 1..=5 {
+    for n in 1..=6 {
         let robot = inputs(n, 0, bench_seed(n)).unwrap().robot;
         let want = robot_file(&robot, n);
         let path = dir.join(format!("bench-n{n}.toml"));

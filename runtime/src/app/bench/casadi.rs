@@ -50,11 +50,18 @@ pub enum Formulation {
     /// Jtimes with one robot's l, λ, g0 written as numbers, which CasADi folds into the code
     /// (the bench's robot, `codegen/robots/bench-nN.toml`); the function has no p input.
     Folded,
+    /// Leibniz with the same numbers folded in: the strongest CasADi build.
+    FoldedLeibniz,
 }
 
 impl Formulation {
-    /// All three, in the order `xynr bench` prints them.
-    pub const ALL: [Formulation; 3] = [Formulation::Jtimes, Formulation::Leibniz, Formulation::Folded];
+    /// All four, in the order `xynr bench` prints them.
+    pub const ALL: [Formulation; 4] = [
+        Formulation::Jtimes,
+        Formulation::Leibniz,
+        Formulation::Folded,
+        Formulation::FoldedLeibniz,
+    ];
 
     /// The script's name for it.
     pub fn name(self) -> &'static str {
@@ -62,13 +69,14 @@ impl Formulation {
             Formulation::Jtimes => "jtimes",
             Formulation::Leibniz => "leibniz",
             Formulation::Folded => "folded",
+            Formulation::FoldedLeibniz => "folded_leibniz",
         }
     }
 
     /// Whether the function takes the robot's parameters as its first input (p); the folded
     /// one has them as constants.
     fn takes_params(self) -> bool {
-        self != Formulation::Folded
+        matches!(self, Formulation::Jtimes | Formulation::Leibniz)
     }
 }
 
@@ -78,6 +86,7 @@ pub(crate) fn library_path(dir: &Path, f: Formulation, n: usize) -> PathBuf {
         Formulation::Jtimes => dir.join(format!("libcasadi_flat_map_n{n}.so")),
         Formulation::Leibniz => dir.join(format!("libcasadi_leibniz_flat_map_n{n}.so")),
         Formulation::Folded => dir.join(format!("libcasadi_folded_flat_map_n{n}.so")),
+        Formulation::FoldedLeibniz => dir.join(format!("libcasadi_folded_leibniz_flat_map_n{n}.so")),
     }
 }
 

@@ -20,7 +20,7 @@ pub struct Args {
     pub plot: Option<PathBuf>,
     /// Also time CasADi's generated C for the flat map, from the libraries in this directory
     /// (`python3 python/bench/casadi_flat_map.py --out DIR` builds them; each formulation found,
-    /// jtimes, leibniz and folded), in the same rounds.
+    /// jtimes, leibniz, folded and folded_leibniz), in the same rounds.
     #[arg(long, value_name = "DIR")]
     pub casadi: Option<PathBuf>,
     /// Also time the emitted C flat map (`generated/c/xynr_nN.c`, compiled with `$CC` or `cc`
