@@ -34,7 +34,7 @@ comparison favours CasADi:
              cx, cy (2n+3 each)
     outputs: q (n+2), qd (n+2), a = (xdd0, ydd0 + g0), thdd (n), lrap (n)
 
-(xynr's flat map also returns zeta_n^(0..2n) and xi_n^(0..2n)). `xynr bench` checks both
+(xynr's flat map also returns zeta_n^(0..2n) and xi_n^(0..2n)). `xynr bench` checks each
 against xynr's map on every benchmark jet before timing them.
 
     python3 python/bench/casadi_flat_map.py --out target/casadi --n 1 2 3 4 5 6 --formulation leibniz
