@@ -4,7 +4,7 @@ Not part of CI: it needs `pip install casadi` and a C compiler. For each n it bu
 with the LRAP recursion of docs/ALGORITHM.md ("Flat map"; Eq. 20: A_i = A_n + sum_{j>i}
 (lambda_ij - l_j) e_j'', zeta_i = sigma_i |A_i|, e_i = A_i / zeta_i), lets CasADi eliminate common
 subexpressions, emits C with `Function.generate` and compiles it with `cc -O3 -shared -fPIC`
-(gcc -O3 was the setting of the reference figures in docs/math.md), in one of three
+(gcc -O3 was the setting of the reference figures in docs/math.md), in one of four
 formulations:
 
     jtimes   (DIR/libcasadi_flat_map_nN.so) the way a symbolic tool differentiates: the total
@@ -30,7 +30,7 @@ formulations:
 The CasADi function `flat_map_nN` has xynr's inputs and a subset of its outputs, so the
 comparison favours CasADi:
 
-    inputs:  p = [l_1..l_n, lambda (row-major n x n), g0] (not for folded), sigma (n),
+    inputs:  p = [l_1..l_n, lambda (row-major n x n), g0] (not for the folded ones), sigma (n),
              cx, cy (2n+3 each)
     outputs: q (n+2), qd (n+2), a = (xdd0, ydd0 + g0), thdd (n), lrap (n)
 
