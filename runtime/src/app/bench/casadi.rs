@@ -74,7 +74,7 @@ impl Formulation {
     }
 
     /// Whether the function takes the robot's parameters as its first input (p); the folded
-    /// one has them as constants.
+    /// ones have them as constants.
     fn takes_params(self) -> bool {
         matches!(self, Formulation::Jtimes | Formulation::Leibniz)
     }
