@@ -259,8 +259,8 @@ fn slow_cases() {
             cpu / minimal_cpu
         );
     }
-    println!("\n| case | cost | extra | optimised / minimal | evaluations | solve CPU (s) |");
-    println!("|---|---|---|---|---|---|");
+    println!("\n| case | cost | extra | optimised / minimal | evaluations | rounds | cost nodes | constraint points | solve CPU (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let swing = OptimizeSpec::new(CostWeights::named("swing").unwrap(), 4);
     let accel8 = OptimizeSpec::new(CostWeights::named("accel").unwrap(), 8);
     let accel4 = OptimizeSpec::new(CostWeights::named("accel").unwrap(), 4);
@@ -273,11 +273,14 @@ fn slow_cases() {
         let minimal = case.minimal(&mut maps);
         let (_, cpu, o) = timed(1, || solve(&case, &mut maps, &minimal, &Limits::default(), &spec));
         println!(
-            "| {} | {cost} | {} | {:.8} | {} | {:.3} |",
+            "| {} | {cost} | {} | {:.8} | {} | {} | {} | {} | {:.3} |",
             case.name,
             spec.extra,
             o.stats.ratio,
             o.stats.evaluations,
+            o.stats.rounds,
+            o.stats.quadrature_points,
+            o.stats.constraint_points,
             cpu * 1e-3
         );
     }

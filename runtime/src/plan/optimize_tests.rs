@@ -482,10 +482,13 @@ fn binding_joint_limits_are_active_and_hold_continuously() {
 /// The time-optimal program's scaled jets: a rest-to-rest member with free coefficients c over
 /// T = s T0, evaluated from the jets at T0, gives the quantities of the same member built over T
 /// (its own minimal plan and family), and the derivative along s equals central differences.
+/// The cases with gravity start and end at rest with ζ_n^(0) = g0 (CP_n at rest); the no-gravity
+/// case keeps ζ_n^(0) = 0.1 at its ends, a CP_n acceleration, so its plans change shape with T
+/// and the program leaves it to the bisection.
 #[test]
 fn scaled_jets_are_the_members_own_and_their_duration_gradient_is_exact() {
     let mut rng = ChaCha8Rng::seed_from_u64(36);
-    for case in cases() {
+    for case in cases().into_iter().filter(|c| c.robot.g0() != 0.0) {
         let n = case.robot.n();
         let mut maps = Generic::new(&case.robot).unwrap();
         let t0 = 4.0;

@@ -304,6 +304,17 @@ impl Optimizer<'_> {
         Ok(None)
     }
 
+    /// What a program's last solve that stopped short of its tolerance reached (its objective is
+    /// the duration: at T* the limits fix the plan, and its cost is only reported).
+    fn program_warning(&self, status: &str) -> Option<String> {
+        (!matches!(status, "FtolReached" | "XtolReached")).then(|| {
+            format!(
+                "the time-optimal program's last solve (objective T, relative tolerance {:e}) ended with {status}; T* is the shortest duration it reached with every sampled limit met, and its plan passed the continuous check",
+                self.spec.ftol
+            )
+        })
+    }
+
     /// The optimised plan and the search's summary from the program's certified solution `x` at
     /// the duration of `minimal`, after `rounds` rounds.
     fn certified(
@@ -338,7 +349,7 @@ impl Optimizer<'_> {
             plan,
             x[..dim].to_vec(),
             rounds,
-            (solved.status.clone(), solved.warning.clone()),
+            (solved.status.clone(), self.program_warning(&solved.status)),
             usage,
         )?;
         o.stats.constraint_points = program.nodes.len();
