@@ -30,6 +30,10 @@ const ROUNDS: usize = 24;
 /// bind and the bisection's error says so.
 const S_MIN: f64 = 0.02;
 
+/// The duration reported as failing is T* (1 − BELOW): the program's solution is a local minimum
+/// of T, so no member near it meets the sampled limits at any shorter duration.
+const BELOW: f64 = 1e-4;
+
 /// How far above zero a sampled constraint of the program may end (of its squared bound; the
 /// points keep [`MARGIN`](crate::plan::optimize) of it free, and the continuous check judges the plan).
 const FEASIBLE: f64 = 1e-9;
@@ -355,7 +359,7 @@ impl Optimizer<'_> {
         o.stats.constraint_points = program.nodes.len();
         let search = OptimizedShortest {
             duration,
-            infeasible_below: duration * (1.0 - 1e-3),
+            infeasible_below: duration * (1.0 - BELOW),
             reason_below: format!(
                 "below T* no member of the family near the time-optimal program's solution meets the sampled limits (T* is the program's local minimum of T, SLSQP {})",
                 solved.status
