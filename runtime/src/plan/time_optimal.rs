@@ -30,6 +30,10 @@ const ROUNDS: usize = 24;
 /// bind and the bisection's error says so.
 const S_MIN: f64 = 0.02;
 
+/// The duration reported as failing is T* (1 − BELOW): the program's solution is a local minimum
+/// of T, so no member near it meets the sampled limits at any shorter duration.
+const BELOW: f64 = 1e-4;
+
 /// How far above zero a sampled constraint of the program may end (of its squared bound; the
 /// points keep [`MARGIN`](crate::plan::optimize) of it free, and the continuous check judges the plan).
 const FEASIBLE: f64 = 1e-9;
@@ -304,6 +308,17 @@ impl Optimizer<'_> {
         Ok(None)
     }
 
+    /// What a program's last solve that stopped short of its tolerance reached (its objective is
+    /// the duration: at T* the limits fix the plan, and its cost is only reported).
+    fn program_warning(&self, status: &str) -> Option<String> {
+        (!matches!(status, "FtolReached" | "XtolReached")).then(|| {
+            format!(
+                "the time-optimal program's last solve (objective T, relative tolerance {:e}) ended with {status}; T* is the shortest duration it reached with every sampled limit met, and its plan passed the continuous check",
+                self.spec.ftol
+            )
+        })
+    }
+
     /// The optimised plan and the search's summary from the program's certified solution `x` at
     /// the duration of `minimal`, after `rounds` rounds.
     fn certified(
@@ -338,13 +353,13 @@ impl Optimizer<'_> {
             plan,
             x[..dim].to_vec(),
             rounds,
-            (solved.status.clone(), solved.warning.clone()),
+            (solved.status.clone(), self.program_warning(&solved.status)),
             usage,
         )?;
         o.stats.constraint_points = program.nodes.len();
         let search = OptimizedShortest {
             duration,
-            infeasible_below: duration * (1.0 - 1e-3),
+            infeasible_below: duration * (1.0 - BELOW),
             reason_below: format!(
                 "below T* no member of the family near the time-optimal program's solution meets the sampled limits (T* is the program's local minimum of T, SLSQP {})",
                 solved.status
