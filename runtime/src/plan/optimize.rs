@@ -958,7 +958,9 @@ impl<'a> Optimizer<'a> {
         vias: &[Via],
         search_from: f64,
     ) -> Result<(Optimized, OptimizedShortest)> {
-        if vias.is_empty() {
+        // the one-program search is over the minimal plan's family; along a path the family is
+        // the timing laws', searched by the bisection below
+        if vias.is_empty() && self.path.is_none() {
             if let Some(found) = self.time_optimal(maps, start, goal, search_from)? {
                 return Ok(found);
             }
