@@ -17,6 +17,10 @@ use std::time::Instant;
 
 const EXTRA: usize = 4;
 
+/// One plan of the table: its label, its path, and `[plan.optimize]` at the fixed duration and
+/// for the shortest search.
+type Variant = (String, Option<PathShape>, Option<OptimizeSpec>, Option<OptimizeSpec>);
+
 /// What the table reports of one resolved plan.
 struct Row {
     swing: f64,
@@ -128,7 +132,7 @@ fn main() {
         };
         let swing = OptimizeSpec::new(CostWeights::named("swing").unwrap(), EXTRA);
         let accel = OptimizeSpec::new(CostWeights::named("accel").unwrap(), EXTRA);
-        let variants: [(String, Option<PathShape>, Option<OptimizeSpec>, Option<OptimizeSpec>); 4] = [
+        let variants: [Variant; 4] = [
             ("minimal".into(), None, None, None),
             (
                 format!("{}, lowest-degree law", line.1),
