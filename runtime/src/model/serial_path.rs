@@ -328,4 +328,39 @@ mod tests {
         );
         assert!(msg.contains("between t = "), "{msg}");
     }
+
+    /// The joint-speed peaks of the two rules on one RRR motion (printed, docs/math.md), and
+    /// what joint_centre buys: its joints stay nearer the middle of their ranges.
+    #[test]
+    fn joint_centre_stays_nearer_the_middle_than_min_speed() {
+        let duration = 4.0;
+        let limits = vec![[-1.5, 2.5], [-0.5, 3.0], [-3.1, 0.6]];
+        let centre: Vec<f64> = limits.iter().map(|[lo, hi]| 0.5 * (lo + hi)).collect();
+        let mut report = Vec::new();
+        for rule in [Redundancy::MinSpeed, Redundancy::JointCentre { gain: 2.0 }] {
+            let base = rrr(Some(limits.clone()), rule);
+            let q0 = base.inverse_near([0.6, 0.2], None, &centre).unwrap();
+            let mut motion = |t: f64| Ok((out_and_back(t, duration), None));
+            let samples = joint_trajectory(&base, &q0, duration, 400, &mut motion).unwrap();
+            let peaks: Vec<f64> = (0..3)
+                .map(|j| samples.iter().map(|s| s.qd[j].abs()).fold(0.0, f64::max))
+                .collect();
+            let off: f64 = samples
+                .iter()
+                .map(|s| (0..3).map(|j| (s.q[j] - centre[j]).powi(2)).sum::<f64>().sqrt())
+                .sum::<f64>()
+                / samples.len() as f64;
+            println!(
+                "{}: peak |q̇| = {peaks:.4?} rad/s, mean distance from the centre {off:.4} rad",
+                rule.name()
+            );
+            report.push(off);
+        }
+        assert!(
+            report[1] < report[0],
+            "joint_centre {} vs min_speed {}",
+            report[1],
+            report[0]
+        );
+    }
 }
