@@ -282,7 +282,7 @@ pub(crate) fn start_joints(
         return Err(invalid(
             format!("{field}.x0"),
             format!(
-                "reaching ({}, {}) from robot.base.q_start's guess needs joint {} = {v:.6}, outside [q_min, q_max] = [{lo}, {hi}]; move the point or give a q_start nearer a solution inside the ranges",
+                "reaching ({}, {}) from the start guess (robot.base.q_start, else the middle of the ranges) needs joint {} = {v:.6}, outside [q_min, q_max] = [{lo}, {hi}]; move the point or give a q_start nearer a solution inside the ranges",
                 p[0],
                 p[1],
                 k + 1
@@ -423,7 +423,7 @@ dt = 0.01
             // ... and outside the joint limits
             (
                 format!("{rrr}\nq_min = [2.0, -3, -3]\nq_max = [3.0, 3, 3]\nq_start = [2.5, 0.5, 0.5]"),
-                "plan.start.x0: reaching (0.6, 0.3) from robot.base.q_start's guess needs joint 1",
+                "plan.start.x0: reaching (0.6, 0.3) from the start guess (robot.base.q_start, else the middle of the ranges) needs joint 1",
             ),
             (
                 "kind = \"RR\"\njoints = [\"R\", \"R\"]\nlinks = [0.5, 0.4]".into(),
