@@ -837,7 +837,7 @@ impl SolveState<'_> {
             self.last = [self.last[1], self.cache.cost];
             if let Some(tol) = self.problem.feasibility_tolerance() {
                 let worst = self.cache.cons.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
-                if worst <= tol && self.best.as_ref().is_none_or(|b| self.cache.cost < b.1) {
+                if worst <= tol && self.best.as_ref().map_or(true, |b| self.cache.cost < b.1) {
                     self.best = Some((z.to_vec(), self.cache.cost));
                 }
             }
