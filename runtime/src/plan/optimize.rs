@@ -250,7 +250,13 @@ pub(crate) const DEFAULT_ZETA_FRACTION: f64 = 0.1;
 impl Bound {
     /// g ≤ 0 at one node; `joints` holds [q, q̇, q̈] of the actuated joints when a joint limit or
     /// range is among the bounds.
-    pub(super) fn value<T: DualNum<f64> + Copy>(&self, q: &Quantities<T>, zeta: &[T], joints: &[[T; 2]; 3], g0: f64) -> T {
+    pub(super) fn value<T: DualNum<f64> + Copy>(
+        &self,
+        q: &Quantities<T>,
+        zeta: &[T],
+        joints: &[[T; 2]; 3],
+        g0: f64,
+    ) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
         let b2 = self.bound * self.bound;
         match self.kind {

@@ -505,7 +505,12 @@ fn scaled_jets_are_the_members_own_and_their_duration_gradient_is_exact() {
                 let node0 = family0.jets_at(lambda * t0);
                 let q = measure.along_scaled(&node0, &c, s, family0.dim(), &mut zeta).unwrap();
                 let own = measure.real(&family.jets_at(lambda * s * t0), &c, &mut zr).unwrap();
-                for (a, b) in q.base_acc.iter().zip(&own.base_acc).chain(q.force.iter().zip(&own.force)) {
+                for (a, b) in q
+                    .base_acc
+                    .iter()
+                    .zip(&own.base_acc)
+                    .chain(q.force.iter().zip(&own.force))
+                {
                     assert_relative_eq!(a.re, *b, max_relative = 1e-9, epsilon = 1e-9);
                 }
                 for (a, b) in zeta.iter().zip(&zr) {

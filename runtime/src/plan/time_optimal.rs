@@ -12,8 +12,8 @@ use crate::model::base::Base;
 use crate::plan::family::{Family, Measure, NodeJets};
 use crate::plan::limits::{LimitCheck, Usage};
 use crate::plan::optimize::{
-    bounds, preconditioner, quadrature_for, singularity_guard, verify, Attempt, Bound, Discretised, Eval,
-    OptimizedShortest, Optimized, Optimizer, Problem, Rejected, SolveOutcome, MAX_EXTRA,
+    bounds, preconditioner, quadrature_for, singularity_guard, verify, Attempt, Bound, Discretised, Eval, Optimized,
+    OptimizedShortest, Optimizer, Problem, Rejected, SolveOutcome, MAX_EXTRA,
 };
 use crate::plan::planner::Plan;
 use crate::plan::quadrature::{Quadrature, POINTS, SUBINTERVALS};
@@ -201,10 +201,8 @@ impl Optimizer<'_> {
             return Ok(None);
         }
         let t0 = search_from;
-        let (Ok(minimal0), Ok(twice)) = (
-            Plan::new(maps, start, goal, t0),
-            Plan::new(maps, start, goal, 2.0 * t0),
-        ) else {
+        let (Ok(minimal0), Ok(twice)) = (Plan::new(maps, start, goal, t0), Plan::new(maps, start, goal, 2.0 * t0))
+        else {
             return Ok(None);
         };
         if !scale_free(&minimal0, &twice) {
@@ -271,7 +269,14 @@ impl Optimizer<'_> {
             if left == 0 {
                 return Ok(None);
             }
-            let solved = self.solve(&mut problem, &t, &x, &attempt, (attempt.evaluations, left), Some((S_MIN, 10.0)));
+            let solved = self.solve(
+                &mut problem,
+                &t,
+                &x,
+                &attempt,
+                (attempt.evaluations, left),
+                Some((S_MIN, 10.0)),
+            );
             attempt.evaluations += solved.evaluations;
             x = solved.x.clone();
             let e = problem.eval(&x);
@@ -294,7 +299,14 @@ impl Optimizer<'_> {
                 Ok(usage) => {
                     let evaluations = attempt.evaluations;
                     return self
-                        .certified((&minimal, family, plan), x, (round, evaluations), (solved, usage), &problem, clock)
+                        .certified(
+                            (&minimal, family, plan),
+                            x,
+                            (round, evaluations),
+                            (solved, usage),
+                            &problem,
+                            clock,
+                        )
                         .map(Some);
                 }
                 Err(rejected) if rejected.time.is_finite() => {
