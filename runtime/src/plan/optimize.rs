@@ -952,10 +952,13 @@ impl<'a> Optimizer<'a> {
     }
 
     /// The smallest duration at which some free coefficients meet every limit, and the optimised
-    /// plan there: scans down from `search_from` (the minimal plan's T*, feasible with no free
-    /// terms, or max_duration when no minimal plan meets the limits; the optimiser must meet them
-    /// there) by factors 0.9 until the optimiser fails, then bisects to 1e-3 relative, keeping a
-    /// feasible–infeasible bracket. The plans run from `start` to `goal` through `vias`.
+    /// plan there. Without vias or a path, and when the plans keep their shape in t/T, the
+    /// time-optimal program of `plan::time_optimal` finds it from `search_from`. Otherwise (or
+    /// when that program reaches no certified plan) the search scans down from `search_from` (the
+    /// minimal plan's T*, feasible with no free terms, or max_duration when no minimal plan meets
+    /// the limits; the optimiser must meet them there) by factors 0.9 until the optimiser fails,
+    /// then bisects to 1e-3 relative, keeping a feasible–infeasible bracket. The plans run from
+    /// `start` to `goal` through `vias`.
     pub fn shortest(
         &mut self,
         maps: &mut Generic,
@@ -964,7 +967,9 @@ impl<'a> Optimizer<'a> {
         vias: &[Via],
         search_from: f64,
     ) -> Result<(Optimized, OptimizedShortest)> {
-        if vias.is_empty() {
+        // a rest-to-rest move in the free directions: the duration is a variable of one program
+        // (plan::time_optimal); along a path, through vias, or where it fails, the bisection
+        if vias.is_empty() && self.path.is_none() {
             if let Some(found) = self.time_optimal(maps, start, goal, search_from)? {
                 return Ok(found);
             }
