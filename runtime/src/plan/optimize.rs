@@ -762,10 +762,13 @@ pub struct Optimizer<'a> {
 pub struct OptimizedShortest {
     /// T*: the smallest duration at which the optimiser met every limit (s).
     pub duration: f64,
-    /// The largest duration below it where it met none, and why.
+    /// The largest duration below it where it met none, and why: the bisection's lower end, or
+    /// with the time-optimal program (`plan::time_optimal`) 1e-4 below T*, since no member near
+    /// the program's solution meets the sampled limits at a shorter duration.
     pub infeasible_below: f64,
     pub reason_below: String,
-    /// Durations tried, and the whole search's time.
+    /// Durations tried (the program's rounds: each builds and checks the plan over its T), and
+    /// the whole search's time.
     pub tried: usize,
     pub time: Duration,
 }
