@@ -12,8 +12,8 @@ use crate::model::base::Base;
 use crate::plan::family::{Family, Measure, NodeJets};
 use crate::plan::limits::{LimitCheck, Usage};
 use crate::plan::optimize::{
-    bounds, preconditioner, quadrature_for, singularity_guard, verify, Attempt, Bound, Discretised, Eval, Optimized,
-    OptimizedShortest, Optimizer, Problem, Rejected, SolveOutcome, MAX_EXTRA,
+    bounds, preconditioner, quadrature_for, singularity_guard, verify, Attempt, Bound, CostWeights, Discretised, Eval,
+    Optimized, OptimizedShortest, Optimizer, Problem, Rejected, SolveOutcome, MAX_EXTRA,
 };
 use crate::plan::planner::Plan;
 use crate::plan::quadrature::{Quadrature, POINTS, SUBINTERVALS};
@@ -222,24 +222,7 @@ impl Optimizer<'_> {
         if self.limits.zeta_margin.is_none() {
             bounds.extend(singularity_guard(&mut measure, &nodes, dim)?);
         }
-        // the variables are scaled as in the cost solves: c = L⁻ᵀ z for the cost's Gauss–Newton
-        // matrix at the minimal plan, and s as it is (about 1)
-        let (weights, top) = spec.cost.normalised();
-        let quad = Quadrature::default_for(t0);
-        let mut cost = Problem {
-            weights,
-            quad_weights: quad.weights.clone(),
-            nodes: quad.nodes.iter().map(|&t| family0.jets_at(t)).collect(),
-            bounds: Vec::new(),
-            measure: measure.clone(),
-            base: Some(*self.base),
-            scale: 1.0,
-        };
-        let unit_cost = cost.cost(&zero)?;
-        cost.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
-        let tc = preconditioner(&mut cost, &zero)?;
-        let mut t = DMatrix::<f64>::identity(dim + 1, dim + 1);
-        t.view_mut((0, 0), (dim, dim)).copy_from(&tc);
+        let (t, quad, weights, top) = self.scaling(&family0, &measure, t0)?;
         let scan: Vec<NodeJets> = (0..=SCAN)
             .map(|i| family0.jets_at(i as f64 / SCAN as f64 * t0))
             .collect();
@@ -318,6 +301,36 @@ impl Optimizer<'_> {
             }
         }
         Ok(None)
+    }
+
+    /// The program's variable scaling, as in the cost solves: c = L⁻ᵀ z for the cost's
+    /// Gauss–Newton matrix at the minimal plan, and s as it is (about 1); with the cost's
+    /// quadrature and normalised weights, which the attempt reports against.
+    fn scaling(
+        &self,
+        family0: &Family,
+        measure: &Measure,
+        t0: f64,
+    ) -> Result<(DMatrix<f64>, Quadrature, CostWeights, f64)> {
+        let dim = family0.dim();
+        let zero = vec![0.0; dim];
+        let (weights, top) = self.spec.cost.normalised();
+        let quad = Quadrature::default_for(t0);
+        let mut cost = Problem {
+            weights,
+            quad_weights: quad.weights.clone(),
+            nodes: quad.nodes.iter().map(|&t| family0.jets_at(t)).collect(),
+            bounds: Vec::new(),
+            measure: measure.clone(),
+            base: Some(*self.base),
+            scale: 1.0,
+        };
+        let unit_cost = cost.cost(&zero)?;
+        cost.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
+        let tc = preconditioner(&mut cost, &zero)?;
+        let mut t = DMatrix::<f64>::identity(dim + 1, dim + 1);
+        t.view_mut((0, 0), (dim, dim)).copy_from(&tc);
+        Ok((t, quad, weights, top))
     }
 
     /// What a program's last solve that stopped short of its tolerance reached (its objective is
