@@ -8,7 +8,6 @@ use crate::app::resolve::Resolved;
 use crate::error::{FileError, InputError, SimError};
 use crate::error::{Result, XynrError};
 use crate::maps::Impl;
-use crate::maps::{select, FlatOutput};
 use crate::model::arm::ArmDynamics;
 use crate::model::force::CartesianForce;
 use crate::model::plant::ChainPlant;
@@ -408,8 +407,6 @@ fn run_rows(
     let mut force = CartesianForce::new(ChainPlant::from_robot(&sc.robot), None)?;
     // the joint torques: actual at the plant's state, nominal along the plan's flat map
     let mut dynamics = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot))?;
-    let mut maps = select(&sc.robot, implementation)?;
-    let mut nominal = FlatOutput::new(n);
     let mut q_ref_prev: Option<[f64; 2]> = None;
     let cfg = resolved.track_config(implementation);
     let mut summary = Summary {
@@ -477,7 +474,8 @@ fn run_rows(
             None => [0.0; 2],
         };
         let tau = dynamics.torques_with_force(q, qd, s.a, f)?;
-        plan.reference_at(maps.as_mut(), s.t, &mut nominal)?;
+        // the logger's flat map of the plan at the row's time: computed once per row
+        let nominal = &s.nominal;
         let (q_ref, tau_ref) = dynamics
             .torques_at(&nominal.q, &nominal.qd, nominal.a, q_ref_prev.or(Some(q)))
             .map_err(left_workspace("the planned base point leaves the workspace", s.t))?;

@@ -152,6 +152,10 @@ pub struct Sample {
     pub lrap_ref: Vec<f64>,
     /// Nominal (a_x, a_y).
     pub a_ref: [f64; 2],
+    /// The nominal flat map at t as the maps return it (angles in (-π, π], the rates, the
+    /// base acceleration): what `q_ref`, `zeta_ref`, `lrap_ref` and `a_ref` are read from, kept
+    /// whole so that a row's nominal torques need no second flat map.
+    pub nominal: FlatOutput,
     /// The designed error dynamics' CP error (x, y) at t: what `cp_ref − cp` would be if the
     /// integration were exact.
     pub model_error: [f64; 2],
@@ -382,7 +386,6 @@ fn budget_hint(n: usize) -> &'static str {
 struct Logger {
     refmaps: Box<dyn FlatMaps>,
     model: ErrorModel,
-    nominal: FlatOutput,
     sample: Sample,
     first: bool,
 }
@@ -400,20 +403,16 @@ impl Logger {
     ) -> Result<()> {
         let n = control.n;
         // the loop just evaluated the plan's jet at t: the nominal state is its flat map
-        self.refmaps.flat_map_into(
-            control.plan.sigma(),
-            &control.refj[0],
-            &control.refj[1],
-            &mut self.nominal,
-        )?;
         let s = &mut self.sample;
+        self.refmaps
+            .flat_map_into(control.plan.sigma(), &control.refj[0], &control.refj[1], &mut s.nominal)?;
         for i in 0..n + 2 {
             // angles continue the previous sample's turn (the first one the actual angles')
             let prev = if self.first { y[i] } else { s.q_ref[i] };
             s.q_ref[i] = if i >= 2 {
-                unwrap_near(self.nominal.q[i], prev)
+                unwrap_near(s.nominal.q[i], prev)
             } else {
-                self.nominal.q[i]
+                s.nominal.q[i]
             };
         }
         self.first = false;
@@ -424,9 +423,9 @@ impl Logger {
         s.u = u;
         s.cp = [control.step.cp[0][0], control.step.cp[1][0]];
         s.cp_ref = [control.refj[0][0], control.refj[1][0]];
-        s.zeta_ref.copy_from_slice(&self.nominal.zeta[..2 * n]);
-        s.lrap_ref.copy_from_slice(&self.nominal.lrap);
-        s.a_ref = self.nominal.a;
+        s.zeta_ref.copy_from_slice(&s.nominal.zeta[..2 * n]);
+        s.lrap_ref.copy_from_slice(&s.nominal.lrap);
+        s.a_ref = s.nominal.a;
         self.model.advance_to(t);
         s.model_error = self.model.position();
         crate::validate::check_output("error-dynamics model", &s.model_error)?;
@@ -502,7 +501,6 @@ pub fn track_with(
     let mut log = Logger {
         model: ErrorModel::new(&control.gains, h_grid)?,
         refmaps: select(robot, cfg.implementation)?,
-        nominal: FlatOutput::new(n),
         sample: Sample {
             t: 0.0,
             plant: vec![0.0; Layout::new(n).plant_len()],
@@ -515,6 +513,7 @@ pub fn track_with(
             zeta_ref: vec![0.0; 2 * n],
             lrap_ref: vec![0.0; n],
             a_ref: [0.0; 2],
+            nominal: FlatOutput::new(n),
             model_error: [0.0; 2],
         },
         first: true,
@@ -670,9 +669,9 @@ impl Runner<'_, '_> {
             control.plan.sigma(),
             &control.refj[0],
             &control.refj[1],
-            &mut self.log.nominal,
+            &mut self.log.sample.nominal,
         )?;
-        y[Layout::new(control.n).zeta_at(0)] = reset_value(self.log.nominal.zeta[0], th);
+        y[Layout::new(control.n).zeta_at(0)] = reset_value(self.log.sample.nominal.zeta[0], th);
         control.rhs(t, y, &mut self.dy)?;
         // the model continues to t, then restarts from the new actual error jet
         self.log.model.advance_to(t);
