@@ -17,6 +17,7 @@
 //! numbers: repetition r sees the same noise sequence, or the same pulse pattern, scaled by the
 //! value), so a curve over the values shows the effect of the value and not of the draw.
 
+use crate::app::float_text::push_f64;
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::scenario::Scenario;
 use crate::error::XynrError;
@@ -554,11 +555,11 @@ pub fn csv(outcomes: &[Outcome]) -> String {
     s.push('\n');
     for o in outcomes {
         let t = &o.trial;
+        s.push_str(&format!("{},{},", t.criterion.name(), t.parameter));
+        // the perturbed value in `{:?}`'s text, without `core::fmt`'s float machinery
+        push_f64(&mut s, t.value);
         s.push_str(&format!(
-            "{},{},{:?},{},{},{},{},\"{}\"\n",
-            t.criterion.name(),
-            t.parameter,
-            t.value,
+            ",{},{},{},{},\"{}\"\n",
             t.repetition,
             o.success,
             cell(o.final_error),
@@ -761,6 +762,46 @@ mod tests {
         let row = csv(&[o]);
         assert!(!row.to_lowercase().contains("nan") && !row.contains("inf"), "{row}");
         assert!(row.lines().nth(1).unwrap().contains(",false,,,\""), "{row}");
+    }
+
+    /// The value column is `{:?}`'s text of the value, byte for byte, also where ryu's own
+    /// text differs (1e-5 <= |v| < 1e-4, exact ties): the CSV of before `push_f64`.
+    #[test]
+    fn csv_value_is_debug_text() {
+        let values = [
+            0.1,
+            -0.0,
+            1.23e-5,
+            9.99e-5,
+            1216432673889988.25,
+            1e16,
+            5e-324,
+            0.75,
+            1e300,
+            -2.5e-7,
+        ];
+        let outcomes: Vec<Outcome> = values
+            .iter()
+            .map(|&value| Outcome {
+                trial: Trial {
+                    criterion: Criterion::Model,
+                    parameter: Parameter::Hinge(1),
+                    value,
+                    repetition: 2,
+                    seed: 0,
+                },
+                success: true,
+                final_error: 1.5e-9,
+                max_error: 2.0,
+                stop: None,
+            })
+            .collect();
+        let text = csv(&outcomes);
+        for (line, v) in text.lines().skip(1).zip(values) {
+            let want = format!("model,hinge1,{v:?},2,true,1.5e-9,2e0,\"completed\"");
+            assert_eq!(line, want);
+        }
+        assert_eq!(text.lines().count(), values.len() + 1);
     }
 
     /// An absurd thread count is refused with the fix; any other is capped at the cores and trials.

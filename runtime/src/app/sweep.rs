@@ -9,6 +9,7 @@
 //! and the options, which `merge` compares.
 
 use crate::app::fields;
+use crate::app::float_text::push_f64;
 use crate::app::resolve::{resolve, Resolved};
 use crate::app::robust as rb;
 use crate::app::scenario::Scenario;
@@ -170,8 +171,12 @@ pub fn spec_values(spec: &str) -> std::result::Result<Vec<Value>, String> {
 /// A value as its TOML text (the table's cells, the Python columns).
 pub fn value_text(v: &Value) -> String {
     match v {
-        // shortest round trip, as TOML writes it
-        Value::Float(x) => format!("{x:?}"),
+        // shortest round trip, as TOML writes it: `{:?}`'s text, without `core::fmt`
+        Value::Float(x) => {
+            let mut s = String::new();
+            push_f64(&mut s, *x);
+            s
+        }
         v => v.to_string(),
     }
 }
@@ -706,6 +711,30 @@ pub fn merge(tables: &[(String, String)]) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A float cell is `{:?}`'s text byte for byte, also where ryu's own text differs
+    /// (1e-5 <= |v| < 1e-4, exact ties), and for the random values a SPEC draws.
+    #[test]
+    fn float_cells_are_debug_text() {
+        let mut values = vec![
+            0.1,
+            -0.0,
+            1.23e-5,
+            9.99e-5,
+            1216432673889988.25,
+            1e16,
+            5e-324,
+            0.75,
+            1e300,
+            6.0,
+        ];
+        for v in spec_values("random(-1e-4, 1e-4, 200, 3)").unwrap() {
+            values.push(v.as_float().unwrap());
+        }
+        for v in values {
+            assert_eq!(value_text(&Value::Float(v)), format!("{v:?}"));
+        }
+    }
 
     #[test]
     fn specs() {
