@@ -5,32 +5,13 @@
 
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
-use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::Robot;
-use crate::model::state::Layout;
 use crate::plan::keep_out::{segments, KeepOut, Zone};
 use crate::plan::planner::Plan;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const UP: f64 = std::f64::consts::FRAC_PI_2;
-
-fn rest(base: [f64; 2]) -> Vec<f64> {
-    let mut s = vec![0.0; 12];
-    (s[0], s[1]) = (base[0], base[1]);
-    (s[2], s[3]) = (UP, UP);
-    s[Layout::new(2).zeta_at(0)] = 9.81;
-    s
-}
-
-fn rr() -> Base {
-    Base::new(BaseKind::RR {
-        a1: 3.5,
-        a2: 2.5,
-        elbow: Elbow::Right,
-    })
-    .unwrap()
-}
+use super::fixtures::{rr, upright as rest};
 
 /// The paper's gravity move: the base 1 m sideways in 10 s, the links upright.
 fn setup() -> (Robot, Generic, Plan) {

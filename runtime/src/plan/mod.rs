@@ -3,6 +3,8 @@
 
 pub(crate) mod export;
 pub(crate) mod family;
+#[cfg(test)]
+mod fixtures;
 pub(crate) mod keep_out;
 #[cfg(test)]
 mod keep_out_tests;

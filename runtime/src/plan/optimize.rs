@@ -406,6 +406,39 @@ pub(super) struct Eval {
     pub(super) error: Option<XynrError>,
 }
 
+impl Eval {
+    /// Fills node `ni`'s constraint rows, value and derivative along direction `dir`, from the
+    /// node's quantities (and the actuated joints of `joint_base` when a bound needs them); false,
+    /// with the error kept, when the base cannot take the node's point.
+    pub(super) fn bounds_at(
+        &mut self,
+        bounds: &[Bound],
+        (q, zeta): (&Quantities<Dual64>, &[Dual64]),
+        joint_base: Option<&Base>,
+        g0: f64,
+        (ni, dir): (usize, usize),
+    ) -> bool {
+        let mut joints = [[Dual64::from(0.0); 2]; 3];
+        if let Some(base) = joint_base {
+            match base.joints_of(q.base_pos, q.base_vel, q.base_acc) {
+                Ok(j) => joints = j,
+                Err(err) => {
+                    self.ok = false;
+                    self.error = Some(err);
+                    return false;
+                }
+            }
+        }
+        let nb = bounds.len();
+        for (bi, b) in bounds.iter().enumerate() {
+            let v = b.value(q, zeta, &joints, g0);
+            self.cons[ni * nb + bi] = v.re;
+            self.cons_grad[ni * nb + bi][dir] = v.eps;
+        }
+        true
+    }
+}
+
 impl Problem {
     fn m(&self) -> usize {
         self.nodes.len() * self.bounds.len()
@@ -463,7 +496,7 @@ impl Problem {
     /// Everything at c, with exact gradients: one dual pass per free coefficient.
     fn eval(&mut self, c: &[f64]) -> Eval {
         let dim = c.len();
-        let (m, nb) = (self.m(), self.bounds.len());
+        let m = self.m();
         let mut e = Eval {
             x: c.to_vec(),
             cost: 0.0,
@@ -476,7 +509,6 @@ impl Problem {
         let g0 = self.measure.g0();
         let mut zeta = vec![Dual64::from(0.0); self.measure.n()];
         let joint_base = self.base.filter(|_| self.bounds.iter().any(Bound::is_joint));
-        let mut joints = [[Dual64::from(0.0); 2]; 3];
         for (ni, node) in self.nodes.iter().enumerate() {
             let w = self.quad_weights.get(ni).copied().unwrap_or(0.0);
             for dir in 0..dim {
@@ -495,20 +527,8 @@ impl Problem {
                     }
                     e.grad[dir] += w * f.eps;
                 }
-                if let Some(base) = &joint_base {
-                    match base.joints_of(q.base_pos, q.base_vel, q.base_acc) {
-                        Ok(j) => joints = j,
-                        Err(err) => {
-                            e.ok = false;
-                            e.error = Some(err);
-                            return e;
-                        }
-                    }
-                }
-                for (bi, b) in self.bounds.iter().enumerate() {
-                    let v = b.value(&q, &zeta, &joints, g0);
-                    e.cons[ni * nb + bi] = v.re;
-                    e.cons_grad[ni * nb + bi][dir] = v.eps;
+                if !e.bounds_at(&self.bounds, (&q, &zeta), joint_base.as_ref(), g0, (ni, dir)) {
+                    return e;
                 }
             }
         }

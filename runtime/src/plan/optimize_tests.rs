@@ -18,7 +18,7 @@ use approx::assert_relative_eq;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const UP: f64 = std::f64::consts::FRAC_PI_2;
+use super::fixtures::{rest_state as rest, rr, UP};
 
 /// The optimiser's plan of `spec` over `minimal`'s duration, without a progress line.
 fn optimize(
@@ -30,24 +30,6 @@ fn optimize(
     spec: &OptimizeSpec,
 ) -> crate::Result<Optimized> {
     Optimizer::new(robot, base, limits, spec, &mut |_| {}).optimize(maps, minimal)
-}
-
-/// Extended rest state: base (x0, y0), link angles, ζ_n^(0) = zeta0.
-fn rest(n: usize, base: [f64; 2], theta: &[f64], zeta0: f64) -> Vec<f64> {
-    let mut s = vec![0.0; 4 * n + 4];
-    (s[0], s[1]) = (base[0], base[1]);
-    s[2..2 + n].copy_from_slice(theta);
-    s[Layout::new(n).zeta_at(0)] = zeta0;
-    s
-}
-
-fn rr() -> Base {
-    Base::new(BaseKind::RR {
-        a1: 3.5,
-        a2: 2.5,
-        elbow: Elbow::Right,
-    })
-    .unwrap()
 }
 
 /// A planning case: robot, start, goal, duration.

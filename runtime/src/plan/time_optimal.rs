@@ -108,7 +108,7 @@ impl Discretised for TimeProblem {
     fn eval(&mut self, x: &[f64]) -> Eval {
         let dim = x.len() - 1;
         let (c, s) = (&x[..dim], x[dim]);
-        let (m, nb) = (self.m(), self.bounds.len());
+        let m = self.m();
         let mut e = Eval {
             x: x.to_vec(),
             cost: s,
@@ -122,7 +122,6 @@ impl Discretised for TimeProblem {
         let g0 = self.measure.g0();
         let mut zeta = vec![Dual64::from(0.0); self.measure.n()];
         let joint_base = Some(self.base).filter(|_| self.bounds.iter().any(Bound::is_joint));
-        let mut joints = [[Dual64::from(0.0); 2]; 3];
         for (ni, node) in self.nodes.iter().enumerate() {
             for dir in 0..=dim {
                 let q = match self.measure.along_scaled(node, c, s, dir, &mut zeta) {
@@ -133,20 +132,8 @@ impl Discretised for TimeProblem {
                         return e;
                     }
                 };
-                if let Some(base) = &joint_base {
-                    match base.joints_of(q.base_pos, q.base_vel, q.base_acc) {
-                        Ok(j) => joints = j,
-                        Err(err) => {
-                            e.ok = false;
-                            e.error = Some(err);
-                            return e;
-                        }
-                    }
-                }
-                for (bi, b) in self.bounds.iter().enumerate() {
-                    let v = b.value(&q, &zeta, &joints, g0);
-                    e.cons[ni * nb + bi] = v.re;
-                    e.cons_grad[ni * nb + bi][dir] = v.eps;
+                if !e.bounds_at(&self.bounds, (&q, &zeta), joint_base.as_ref(), g0, (ni, dir)) {
+                    return e;
                 }
             }
         }

@@ -5,9 +5,7 @@
 //! duration meets them with no timing law of the family (nor of a larger one).
 
 use crate::maps::generic::Generic;
-use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::Robot;
-use crate::model::state::Layout;
 use crate::plan::family::{Family, Measure};
 use crate::plan::limits::{shortest_duration_of, LimitCheck, Limits};
 use crate::plan::optimize::{constraints_and_jacobian, cost_and_gradient, CostWeights, OptimizeSpec, Optimizer};
@@ -19,25 +17,7 @@ use approx::assert_relative_eq;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const UP: f64 = std::f64::consts::FRAC_PI_2;
-
-/// Extended rest state of the paper's robot upright at `base` (ζ_2^(0) = g0).
-fn rest(base: [f64; 2]) -> Vec<f64> {
-    let mut s = vec![0.0; 12];
-    (s[0], s[1]) = (base[0], base[1]);
-    (s[2], s[3]) = (UP, UP);
-    s[Layout::new(2).zeta_at(0)] = 9.81;
-    s
-}
-
-fn rr() -> Base {
-    Base::new(BaseKind::RR {
-        a1: 3.5,
-        a2: 2.5,
-        elbow: Elbow::Right,
-    })
-    .unwrap()
-}
+use super::fixtures::{rr, upright as rest};
 
 /// The paper's gravity robot carried from (1, 1) to (2, 1) along a curve through a point below
 /// the line, and the limits of scenarios/path-curve.toml.

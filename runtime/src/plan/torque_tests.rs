@@ -8,7 +8,6 @@ use crate::model::arm::{ArmDynamics, ArmInertia, ArmLink};
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
-use crate::model::state::Layout;
 use crate::plan::family::{Family, Measure};
 use crate::plan::limits::{shortest_duration, LimitCheck, Limits, TorqueLimit};
 use crate::plan::optimize::{
@@ -21,15 +20,11 @@ use approx::assert_relative_eq;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const UP: f64 = std::f64::consts::FRAC_PI_2;
+use super::fixtures::{rest_state, UP};
 
 /// Extended rest state: base (x0, y0), link angles, ζ_n^(0) = g0.
 fn rest(n: usize, base: [f64; 2], theta: &[f64]) -> Vec<f64> {
-    let mut s = vec![0.0; 4 * n + 4];
-    (s[0], s[1]) = (base[0], base[1]);
-    s[2..2 + n].copy_from_slice(theta);
-    s[Layout::new(n).zeta_at(0)] = 9.81;
-    s
+    rest_state(n, base, theta, 9.81)
 }
 
 /// A base with its arm's inertia (`None`: massless) and a move from `start` to `goal`.
