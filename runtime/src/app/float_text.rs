@@ -195,6 +195,23 @@ fn push_exponential(out: &mut String, digits: &[u8], point: i32) {
     }
 }
 
+/// Values where ryu's own text and `{:?}`'s differ or are easy to get wrong (the 1e-5 <= |v| <
+/// 1e-4 band, an exact tie, -0.0, a subnormal, huge and tiny magnitudes): the writers that route
+/// cells through [`push_f64`] test their output against `format!("{v:?}")` on these.
+#[cfg(test)]
+pub(crate) const DEBUG_TEXT_CASES: [f64; 10] = [
+    0.1,
+    -0.0,
+    1.23e-5,
+    9.99e-5,
+    1_216_432_673_889_988.0 + 0.25,
+    1e16,
+    5e-324,
+    0.75,
+    1e300,
+    -2.5e-7,
+];
+
 #[cfg(test)]
 mod tests {
     use super::push_f64;

@@ -768,18 +768,7 @@ mod tests {
     /// text differs (1e-5 <= |v| < 1e-4, exact ties): the CSV of before `push_f64`.
     #[test]
     fn csv_value_is_debug_text() {
-        let values = [
-            0.1,
-            -0.0,
-            1.23e-5,
-            9.99e-5,
-            1_216_432_673_889_988.0 + 0.25,
-            1e16,
-            5e-324,
-            0.75,
-            1e300,
-            -2.5e-7,
-        ];
+        let values = crate::app::float_text::DEBUG_TEXT_CASES;
         let outcomes: Vec<Outcome> = values
             .iter()
             .map(|&value| Outcome {

@@ -716,18 +716,8 @@ mod tests {
     /// (1e-5 <= |v| < 1e-4, exact ties), and for the random values a SPEC draws.
     #[test]
     fn float_cells_are_debug_text() {
-        let mut values = vec![
-            0.1,
-            -0.0,
-            1.23e-5,
-            9.99e-5,
-            1_216_432_673_889_988.0 + 0.25,
-            1e16,
-            5e-324,
-            0.75,
-            1e300,
-            6.0,
-        ];
+        let mut values = crate::app::float_text::DEBUG_TEXT_CASES.to_vec();
+        values.push(6.0);
         for v in spec_values("random(-1e-4, 1e-4, 200, 3)").unwrap() {
             values.push(v.as_float().unwrap());
         }
