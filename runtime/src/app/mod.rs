@@ -32,6 +32,8 @@ pub(crate) mod scenario_optimize;
 pub(crate) mod scenario_path;
 pub mod scenario_robust;
 pub(crate) mod scenario_serial;
+#[cfg(test)]
+mod scenario_serial_tests;
 #[cfg(feature = "cli")]
 pub mod sweep;
 

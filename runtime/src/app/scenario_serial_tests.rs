@@ -1,0 +1,147 @@
+//! Tests of `[robot.base]`'s joint lists through the scenario parser: two-joint lists are the
+//! shorthands' bases, each bad list names its field, and a valid redundant base is refused clearly.
+//! (Its own file, beside scenario_serial.rs: it reads whole scenarios, and scenario.rs imports
+//! scenario_serial.rs.)
+
+use crate::app::scenario::Scenario;
+use crate::model::base::BaseKind;
+
+/// A scenario whose `[robot.base]` table is `base` (the paper's robot otherwise).
+fn with_base(base: &str) -> String {
+    format!(
+        r#"
+name = "serial"
+[robot]
+gravity = 9.81
+[robot.base]
+{base}
+[[robot.passive]]
+rod = 0.4
+[[robot.passive]]
+rod = 0.4
+[plan]
+duration = 4.0
+start = {{ x0 = 0.6, y0 = 0.3, theta = [-1.5707963267948966, -1.5707963267948966] }}
+goal  = {{ x0 = 0.9, y0 = 0.2, theta = [-1.5707963267948966, -1.5707963267948966] }}
+zeta_start = [-9.81, 0.0, 0.0, 0.0]
+zeta_goal  = [-9.81, 0.0, 0.0, 0.0]
+[sim]
+dt = 0.01
+"#
+    )
+}
+
+fn err(base: &str) -> String {
+    Scenario::parse("serial.toml", &with_base(base))
+        .unwrap_err()
+        .to_string()
+}
+
+/// Two-joint lists are exactly the four kinds, limits from q_min / q_max.
+#[test]
+fn two_joint_lists_are_the_shorthands() {
+    let pairs = [
+        (
+            "joints = [\"R\", \"R\"]\nlinks = [0.7, 0.5]",
+            "kind = \"RR\"\nlinks = [0.7, 0.5]",
+        ),
+        ("joints = [\"R\", \"P\"]\nlinks = [0, 0]", "kind = \"RP\""),
+        (
+            "joints = [\"P\", \"R\"]\nlinks = [0.0, 0.5]\nelbow = \"left\"",
+            "kind = \"PR\"\nlinks = [0.5]\nelbow = \"left\"",
+        ),
+        ("joints = [\"P\", \"P\"]\nlinks = [0, 0]", "kind = \"PP\""),
+    ];
+    for (list, short) in pairs {
+        let a = Scenario::parse("a.toml", &with_base(list)).unwrap();
+        let b = Scenario::parse("b.toml", &with_base(short)).unwrap();
+        assert_eq!(a.base, b.base, "{list}");
+        assert_eq!(a.start, b.start);
+    }
+    let sc = Scenario::parse(
+        "l.toml",
+        &with_base("joints = [\"R\", \"R\"]\nlinks = [0.7, 0.5]\nq_min = [-3, -3]\nq_max = [3, 3]"),
+    )
+    .unwrap();
+    assert!(matches!(sc.base.kind(), BaseKind::RR { .. }));
+    assert_eq!(sc.joint_limits, Some([[-3.0, 3.0], [-3.0, 3.0]]));
+}
+
+/// Every bad joint list names its field and says what is valid.
+#[test]
+fn bad_joint_lists_name_the_field() {
+    let rrr = "joints = [\"R\", \"R\", \"R\"]\nlinks = [0.5, 0.4, 0.3]";
+    let cases: [(String, &str); 14] = [
+        (
+            "joints = []\nlinks = []".into(),
+            "robot.base.joints: a base needs at least two actuated joints",
+        ),
+        ("joints = [\"R\"]\nlinks = [0.5]".into(), "got 1"),
+        (
+            "joints = [\"R\", \"X\"]\nlinks = [0.5, 0.4]".into(),
+            "robot.base.joints[1]: unknown joint \"X\": each joint is \"R\" (revolute) or \"P\" (prismatic)",
+        ),
+        (
+            "joints = [\"R\", \"R\", \"R\"]\nlinks = [0.5, 0.4]".into(),
+            "robot.base.links: the RRR base needs one entry per joint (3)",
+        ),
+        (
+            "joints = [\"R\", \"R\"]\nlinks = [0.5, 0.4]\nredundancy = \"min_speed\"".into(),
+            "robot.base.redundancy: a two-joint base is not redundant",
+        ),
+        (
+            format!("{rrr}\nredundancy = \"orientation\""),
+            "robot.base.phi: redundancy = \"orientation\" holds the end-link angle",
+        ),
+        (
+            format!("{rrr}\nredundancy = \"fastest\""),
+            "robot.base.redundancy: must be \"min_speed\", \"joint_centre\" or \"orientation\"",
+        ),
+        (
+            format!("{rrr}\nredundancy = \"joint_centre\""),
+            "robot.base.redundancy: \"joint_centre\" pulls toward the middle",
+        ),
+        (
+            format!("{rrr}\nphi = 0.0"),
+            "robot.base.phi: is only read with robot.base.redundancy",
+        ),
+        (format!("{rrr}\nq_min = [-1, -1, -1]"), "robot.base.q_max: is missing"),
+        (
+            format!("{rrr}\nq_min = [-1, -1, -1]\nq_max = [1, 1]"),
+            "robot.base.q_max: needs one value per joint (3",
+        ),
+        // the start lies outside the workspace (reach 1.2 m, start at 0.67 m from a far origin)
+        (
+            format!("{rrr}\norigin = [3.0, 0.0]"),
+            "plan.start.x0: the RRR base cannot reach (0.6, 0.3)",
+        ),
+        // ... and outside the joint limits
+        (
+            format!("{rrr}\nq_min = [2.0, -3, -3]\nq_max = [3.0, 3, 3]\nq_start = [2.5, 0.5, 0.5]"),
+            "plan.start.x0: reaching (0.6, 0.3) from the start guess (robot.base.q_start, else the middle of the ranges) needs joint 1",
+        ),
+        (
+            "kind = \"RR\"\njoints = [\"R\", \"R\"]\nlinks = [0.5, 0.4]".into(),
+            "robot.base.kind: give either kind",
+        ),
+    ];
+    for (base, want) in cases {
+        let msg = err(&base);
+        assert!(msg.contains(want), "{base}:\n got  {msg}\n want {want}");
+    }
+    assert!(err("joints = [\"R\", \"P\"]\nlinks = [0.5, 0]")
+        .contains("robot.base.links: a two-joint base is one of the four kinds"));
+}
+
+/// A valid redundant base reaches its starts and is then refused by name, not run.
+#[test]
+fn a_valid_redundant_base_is_refused_clearly() {
+    for base in [
+        "joints = [\"R\", \"R\", \"R\"]\nlinks = [0.5, 0.4, 0.3]\nredundancy = \"orientation\"\nphi = 0.0",
+        "joints = [\"P\", \"P\", \"R\"]\nlinks = [0, 0, 0.3]\nq_min = [-2, -2, -3]\nq_max = [2, 2, 3]\nredundancy = \"joint_centre\"",
+    ] {
+        let msg = err(base);
+        assert!(msg.starts_with("robot.base.joints: the "), "{msg}");
+        assert!(msg.contains("is valid and reaches its starts"), "{msg}");
+    }
+}
