@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 /// The minimal plan and its free directions: plan(c) has Bernstein control points
 /// elevated(minimal) + Σ_i c_i φ_i on x (i < extra) and on y (i ≥ extra). Along a given path
-/// ([`Family::along_path`]) the `extra` coefficients move the timing law instead
+/// (`Family::along_path`) the `extra` coefficients move the timing law instead
 /// (`plan::timing_family`), and the jets are those of s(t), composed with the path by the measure.
 #[derive(Debug, Clone)]
 pub struct Family {
