@@ -671,6 +671,23 @@ impl SerialBase {
     }
 }
 
+/// The unit tests' three-link RRR arm (links 0.5, 0.4, 0.3 m from the origin), with `limits`
+/// and `rule`.
+#[cfg(test)]
+pub(crate) fn test_rrr(limits: Option<Vec<[f64; 2]>>, rule: Redundancy) -> SerialBase {
+    SerialBase::new(
+        vec![
+            SerialJoint::revolute(0.5),
+            SerialJoint::revolute(0.4),
+            SerialJoint::revolute(0.3),
+        ],
+        [0.0, 0.0],
+        limits,
+        rule,
+    )
+    .unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -936,17 +953,7 @@ mod tests {
 
     #[test]
     fn singular_poses_and_bad_bases_are_errors() {
-        let rrr = SerialBase::new(
-            vec![
-                SerialJoint::revolute(0.5),
-                SerialJoint::revolute(0.4),
-                SerialJoint::revolute(0.3),
-            ],
-            [0.0, 0.0],
-            None,
-            Redundancy::MinSpeed,
-        )
-        .unwrap();
+        let rrr = test_rrr(None, Redundancy::MinSpeed);
         // stretched: every column perpendicular to the arm
         let e = rrr.rates(&[0.3, 0.0, 0.0], [1.0, 0.0], None).unwrap_err();
         assert!(matches!(e, XynrError::Map(MapError::SerialSingularity { .. })), "{e}");
@@ -1007,17 +1014,7 @@ mod tests {
                 }
             }
         }
-        let rrr = SerialBase::new(
-            vec![
-                SerialJoint::revolute(0.5),
-                SerialJoint::revolute(0.4),
-                SerialJoint::revolute(0.3),
-            ],
-            [0.0, 0.0],
-            None,
-            Redundancy::MinSpeed,
-        )
-        .unwrap();
+        let rrr = test_rrr(None, Redundancy::MinSpeed);
         let e = rrr.inverse_near([2.0, 0.0], None, &[0.1, 0.4, 0.4]).unwrap_err();
         assert!(matches!(e, XynrError::Map(MapError::Unreachable { .. })), "{e}");
     }

@@ -200,23 +200,11 @@ fn check_ranges(base: &SerialBase, samples: &[JointSample]) -> Result<()> {
 mod tests {
     use super::*;
     use crate::error::XynrError;
-    use crate::model::serial::{Redundancy, SerialJoint};
+    use crate::model::serial::Redundancy;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
 
-    fn rrr(limits: Option<Vec<[f64; 2]>>, rule: Redundancy) -> SerialBase {
-        SerialBase::new(
-            vec![
-                SerialJoint::revolute(0.5),
-                SerialJoint::revolute(0.4),
-                SerialJoint::revolute(0.3),
-            ],
-            [0.0, 0.0],
-            limits,
-            rule,
-        )
-        .unwrap()
-    }
+    use crate::model::serial::test_rrr as rrr;
 
     /// Out and back: p(t) = p0 + d sin²(π t / T), farthest at T/2.
     fn out_and_back(t: f64, duration: f64) -> [[f64; 2]; 3] {
