@@ -28,7 +28,8 @@ impl WholeRobot {
     #[new]
     fn new(scenario: PyRef<'_, Scenario>) -> PyResult<WholeRobot> {
         let sc = scenario.parts().0.clone();
-        let dynamics = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot)).map_err(to_py)?;
+        let base = *sc.base.two("WholeRobot").map_err(to_py)?;
+        let dynamics = ArmDynamics::new(base, sc.arm, ChainPlant::from_robot(&sc.robot)).map_err(to_py)?;
         Ok(WholeRobot {
             dynamics,
             arm: sc.arm,
@@ -44,8 +45,8 @@ impl WholeRobot {
 
     /// The base's kind: "RR", "RP", "PR" or "PP" (joint 1 first; R revolute, P prismatic).
     #[getter]
-    fn kind(&self) -> &'static str {
-        self.sc.base.kind_name()
+    fn kind(&self) -> String {
+        self.sc.base.name()
     }
 
     /// True when the arm's masses are given.
@@ -117,7 +118,7 @@ impl WholeRobot {
         Ok(Description {
             name: &self.sc.name,
             robot: &self.sc.robot,
-            base: &self.sc.base,
+            base: self.sc.base.two("WholeRobot").map_err(to_py)?,
             arm,
             joint_limits: self.sc.joint_limits,
             torque_limits: None,

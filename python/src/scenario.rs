@@ -153,7 +153,7 @@ impl Scenario {
         Ok(Plan {
             plan: r.plan,
             robot: self.sc.robot.clone(),
-            base: self.sc.base,
+            base: *self.sc.base.two("Scenario.plan()").map_err(to_py)?,
             arm: self.sc.arm,
         })
     }

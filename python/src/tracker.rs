@@ -124,6 +124,7 @@ impl Tracker {
                 generated::SHIPPED
             )));
         }
+        let base = *sc.base.two("the Tracker").map_err(to_py)?;
         let resolved = py.detach(|| guard(|| runtime::app::resolve(&sc).map_err(to_py)))?;
         let gains = gains_from_poles(&resolved.tracking.poles, 2 * n + 2).map_err(to_py)?;
         // the tracker owns a copy of the plan's rows, which its on-board tracker borrows
@@ -141,7 +142,7 @@ impl Tracker {
                 gains: &gains,
                 period,
                 zeta0: &sc.track_start[Layout::new(n).zeta()],
-                arm: arm.on_board(&sc.base),
+                arm: arm.on_board(&base),
             };
             let mut inner = None;
             macro_rules! pick {
@@ -245,7 +246,7 @@ impl Tracker {
     fn start(&self) -> PyResult<(Vec<f64>, Vec<f64>)> {
         let n = self.sc.robot.n();
         let s = &self.sc.track_start;
-        let base = &self.sc.base;
+        let base = self.sc.base.two("Tracker.start()").map_err(to_py)?;
         let q = base.inverse([s[0], s[1]]).map_err(to_py)?;
         let qd = base.inverse_velocity(q, [s[n + 2], s[n + 3]]).map_err(to_py)?;
         let x = q.iter().chain(&s[2..n + 2]).copied().collect();
@@ -268,10 +269,13 @@ impl Tracker {
         let torque_hold = match hold {
             "acceleration" => None,
             // the constructor refused a scenario without the arm's masses
-            "torque" => self.sc.arm.map(|arm| TorqueHold {
-                base: self.sc.base,
-                arm,
-            }),
+            "torque" => match self.sc.arm {
+                Some(arm) => Some(TorqueHold {
+                    base: *self.sc.base.two("Tracker.sampled_run").map_err(to_py)?,
+                    arm,
+                }),
+                None => None,
+            },
             other => {
                 return Err(input(format!(
                     "hold: must be \"acceleration\" or \"torque\", got {other:?}"

@@ -258,7 +258,7 @@ fn arm_geometry_ends_at_the_flat_output() {
         "--no-plots drew figures"
     );
     let tr = Trace::read(&out.join(format!("{}.csv", sc.name))).unwrap();
-    let geo = Geometry::new(&tr, &sc.robot, &sc.base).unwrap();
+    let geo = Geometry::new(&tr, &sc.robot, sc.base.two("test").unwrap()).unwrap();
     let (cx, cy, x0, y0) = (
         tr.col("cpx").unwrap(),
         tr.col("cpy").unwrap(),
@@ -275,7 +275,7 @@ fn arm_geometry_ends_at_the_flat_output() {
         assert_eq!(end, [x0[i], y0[i]]);
         // and the joint values reproduce that point
         let q = [tr.col("q1").unwrap()[i], tr.col("q2").unwrap()[i]];
-        let p = sc.base.forward(q).unwrap();
+        let p = sc.base.two("test").unwrap().forward(q).unwrap();
         assert_relative_eq!(&p[..], &[x0[i], y0[i]][..], epsilon = 1e-9, max_relative = 0.0);
     }
     let _ = std::fs::remove_dir_all(&dir);

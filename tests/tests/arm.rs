@@ -372,7 +372,7 @@ fn csv_torques_of_a_massless_arm_are_jt_f() {
     assert_eq!(tail, ["tau1", "tau2", "tau1_ref", "tau2_ref"]);
     for r in &rows {
         let q = [r[col("q1")], r[col("q2")]];
-        let tau = runtime::model::joint_torques(&sc.base, q, [r[col("fx")], r[col("fy")]]).unwrap();
+        let tau = runtime::model::joint_torques(sc.base.two("test").unwrap(), q, [r[col("fx")], r[col("fy")]]).unwrap();
         assert_eq!(tau[0].to_bits(), r[col("tau1")].to_bits());
         assert_eq!(tau[1].to_bits(), r[col("tau2")].to_bits());
         for k in 1..=2 {
@@ -405,7 +405,7 @@ fn csv_torques_of_a_massive_arm_match_the_independent_model() {
     };
     let n = sc.robot.n();
     let model = Model {
-        kind: sc.base.kind(),
+        kind: sc.base.two("test").unwrap().kind(),
         origin: sc.base.origin(),
         arm: Some([(m1, c1, i1), (m2, c2, i2)]),
         chain: sc.robot.links().iter().map(|l| (l.mass, l.com, l.inertia)).collect(),
@@ -418,7 +418,7 @@ fn csv_torques_of_a_massive_arm_match_the_independent_model() {
     for r in &rows {
         let q = [r[col("q1")], r[col("q2")]];
         let pd = [r[col("dx0")], r[col("dy0")]];
-        let qd = sc.base.inverse_velocity(q, pd).unwrap();
+        let qd = sc.base.two("test").unwrap().inverse_velocity(q, pd).unwrap();
         let th: Vec<f64> = (1..=n).map(|i| r[col(&format!("th{i}"))]).collect();
         let thd: Vec<f64> = (1..=n).map(|i| r[col(&format!("dth{i}"))]).collect();
         let want = model.torques(q, qd, &th, &thd, [r[col("ax")], r[col("ay")]]);
@@ -523,7 +523,7 @@ fn descriptions_hold_the_robot() {
     let d = |hinge_offset| Description {
         name: &sc.name,
         robot: &sc.robot,
-        base: &sc.base,
+        base: sc.base.two("test").unwrap(),
         arm: sc.arm.as_ref().unwrap(),
         joint_limits: sc.joint_limits,
         torque_limits: Some([500.0, 200.0]),
@@ -770,7 +770,7 @@ fn torque_held_run_holds_one_torque_per_period() {
     let mut cfg = resolved.track_config(runtime::Impl::Auto);
     cfg.dt = 0.005;
     let hold = TorqueHold {
-        base: sc.base,
+        base: *sc.base.two("test").unwrap(),
         arm: sc.arm.unwrap(),
     };
     let p = Perturbation {
@@ -779,7 +779,8 @@ fn torque_held_run_holds_one_torque_per_period() {
         ..Perturbation::default()
     };
     let n = sc.n();
-    let mut dynamics = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot)).unwrap();
+    let mut dynamics =
+        ArmDynamics::new(*sc.base.two("test").unwrap(), sc.arm, ChainPlant::from_robot(&sc.robot)).unwrap();
     let mut rows: Vec<(f64, [f64; 2], f64)> = Vec::new();
     let mut prev = None;
     track_with(&sc.robot, &resolved.plan, &sc.track_start, &cfg, Some(&p), |s| {

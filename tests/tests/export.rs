@@ -174,7 +174,7 @@ fn the_exported_rust_module_holds_the_planner_bits() {
             plan: &plan,
             gains: &gains,
             zeta0: &sc.start[2 * n + 4..],
-            arm: sc.arm.map(|a| a.on_board(&sc.base)),
+            arm: sc.arm.map(|a| a.on_board(sc.base.two("test").unwrap())),
         }
         .rust_module();
         let pj = plan.plan_jet();
@@ -190,7 +190,7 @@ fn the_exported_rust_module_holds_the_planner_bits() {
         assert_eq!(const_array(&text, "GAINS"), gains);
         assert_eq!(const_array(&text, "SIGMA"), plan.sigma());
         // the arm's data, for the torque output, exactly when the scenario gives its masses
-        match sc.arm.map(|a| a.on_board(&sc.base)) {
+        match sc.arm.map(|a| a.on_board(sc.base.two("test").unwrap())) {
             Some(arm) => {
                 let at = text.find("pub const ARM:").unwrap();
                 let field = |f: &str| -> Vec<f64> {

@@ -114,7 +114,7 @@ fn via_points_hold_and_every_limit_holds_continuously() {
         }
     }
     // a fresh continuous check (sampled, peaks refined, crossings bisected) of every limit
-    let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits).unwrap();
+    let mut check = LimitCheck::new(&sc.robot, sc.base.two("test").unwrap(), &sc.plan_limits).unwrap();
     let usage = check.check(&r.plan, &mut maps).unwrap();
     assert_eq!(usage.len(), 3, "accel and one zeta margin per link");
     assert!(usage.iter().all(|u| u.usage <= 1.0), "{usage:?}");
@@ -171,7 +171,12 @@ fn the_time_optimal_plan_is_faster_than_the_minimal_one() {
     assert!(s.duration < 0.95 * minimal, "{} vs {minimal}", s.duration);
     assert!(s.infeasible_below < s.duration && s.duration - s.infeasible_below <= 1e-3 * s.duration);
     let mut maps = Generic::new(&r.scenario.robot).unwrap();
-    let mut check = LimitCheck::new(&r.scenario.robot, &r.scenario.base, &r.scenario.plan_limits).unwrap();
+    let mut check = LimitCheck::new(
+        &r.scenario.robot,
+        r.scenario.base.two("test").unwrap(),
+        &r.scenario.plan_limits,
+    )
+    .unwrap();
     let usage = check.check(&r.plan, &mut maps).unwrap();
     assert!(usage.iter().all(|u| u.usage <= 1.0), "{usage:?}");
     assert!(o.stats.active.iter().any(|u| u.usage >= 0.999), "T* is limit-bound");

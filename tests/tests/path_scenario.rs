@@ -66,7 +66,7 @@ fn the_curve_is_followed_and_its_shortest_duration_binds() {
     let t_star = r.shortest.as_ref().unwrap().duration;
     let shape = sc.path.as_ref().unwrap();
     let mut maps = Generic::new(&sc.robot).unwrap();
-    let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits).unwrap();
+    let mut check = LimitCheck::new(&sc.robot, sc.base.two("test").unwrap(), &sc.plan_limits).unwrap();
     let at = plan_along(&mut maps, &sc.start, &sc.goal, t_star, shape).unwrap();
     at.plan.check_feasible(&mut maps).unwrap();
     let usage = check.check(&at.plan, &mut maps).unwrap();

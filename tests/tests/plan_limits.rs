@@ -39,7 +39,7 @@ fn accel_peak_between_samples_is_found_and_crossing_bisected() {
         accel: Some(1.05 * sampled),
         ..Limits::default()
     };
-    let mut check = LimitCheck::new(&sc.robot, &sc.base, &loose).unwrap();
+    let mut check = LimitCheck::new(&sc.robot, sc.base.two("test").unwrap(), &loose).unwrap();
     let peak = check.check(&plan, &mut gm).unwrap()[0].clone();
     assert!(
         peak.value >= sampled,
@@ -61,7 +61,7 @@ fn accel_peak_between_samples_is_found_and_crossing_bisected() {
         accel: Some(bound),
         ..Limits::default()
     };
-    let mut check = LimitCheck::new(&sc.robot, &sc.base, &tight).unwrap();
+    let mut check = LimitCheck::new(&sc.robot, sc.base.two("test").unwrap(), &tight).unwrap();
     match check.check(&plan, &mut gm).unwrap_err() {
         XynrError::Plan(PlanError::LimitViolated {
             limit,
@@ -90,7 +90,7 @@ fn accel_peak_between_samples_is_found_and_crossing_bisected() {
     );
     let mut check = LimitCheck::new(
         &sc.robot,
-        &sc.base,
+        sc.base.two("test").unwrap(),
         &Limits {
             accel: Some(bound),
             ..Limits::default()
@@ -125,7 +125,7 @@ fn shortest_duration_is_minimal() {
     assert_relative_eq!(r.duration(), s.duration, max_relative = 0.0);
     assert!(s.duration - s.infeasible_below <= 1e-6 * s.duration);
     let mut gm = Generic::new(&sc.robot).unwrap();
-    let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits).unwrap();
+    let mut check = LimitCheck::new(&sc.robot, sc.base.two("test").unwrap(), &sc.plan_limits).unwrap();
     let usage = plan_and_check(&mut gm, &mut check, &sc.start, &sc.goal, s.duration, &[])
         .unwrap()
         .2;
@@ -223,7 +223,7 @@ fn via_points_interpolated_with_continuous_jet() {
         cp: [3.0, 2.5],
         velocity: None,
     };
-    let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits).unwrap();
+    let mut check = LimitCheck::new(&sc.robot, sc.base.two("test").unwrap(), &sc.plan_limits).unwrap();
     let msg = plan_and_check(&mut gm, &mut check, &sc.start, &sc.goal, plan.duration(), &[far])
         .unwrap_err()
         .to_string();

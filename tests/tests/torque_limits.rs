@@ -17,7 +17,8 @@ fn parse(text: &str) -> runtime::Result<Scenario> {
 
 /// The nominal joint torques at t, as the CSV's tau1_ref, tau2_ref are computed.
 fn torques(sc: &Scenario, plan: &Plan, maps: &mut Generic, t: f64) -> [f64; 2] {
-    let mut dynamics = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot)).unwrap();
+    let mut dynamics =
+        ArmDynamics::new(*sc.base.two("test").unwrap(), sc.arm, ChainPlant::from_robot(&sc.robot)).unwrap();
     let mut out = FlatOutput::new(sc.n());
     plan.reference_at(maps, t, &mut out).unwrap();
     dynamics.torques_at(&out.q, &out.qd, out.a, None).unwrap().1
@@ -36,7 +37,7 @@ fn the_torque_channels_read_the_whole_robots_torques() {
         let sc = parse(&text).unwrap();
         let mut maps = Generic::new(&sc.robot).unwrap();
         let plan = Plan::new(&mut maps, &sc.start, &sc.goal, 4.0).unwrap();
-        let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits).unwrap();
+        let mut check = LimitCheck::new(&sc.robot, sc.base.two("test").unwrap(), &sc.plan_limits).unwrap();
         let channels: Vec<Quantity> = check.channels().iter().map(|c| c.quantity).collect();
         assert_eq!(channels, [Quantity::Torque(0), Quantity::Torque(1)]);
         assert_eq!(
@@ -79,7 +80,7 @@ fn the_torque_limited_shortest_plan_meets_its_bounds_and_098_fails() {
         peak[0] > 0.999 * bounds[0],
         "joint 1's bound should be the active one: {peak:?}"
     );
-    let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits).unwrap();
+    let mut check = LimitCheck::new(&sc.robot, sc.base.two("test").unwrap(), &sc.plan_limits).unwrap();
     let faster = 0.98 * r.duration();
     match plan_and_check(&mut maps, &mut check, &sc.start, &sc.goal, faster, &sc.vias) {
         Err(XynrError::Plan(PlanError::LimitViolated {
@@ -100,7 +101,7 @@ fn the_torque_limited_shortest_plan_meets_its_bounds_and_098_fails() {
 /// from the potential energy V(q) = g0 (m1 y_c1 + m2 y_c2 + M y_p) (link centres of mass, chain
 /// mass M at the base point p): τ = ∂V/∂q by central differences.
 fn rr_static_load(sc: &Scenario, q: [f64; 2]) -> [f64; 2] {
-    let BaseKind::RR { a1, a2, .. } = sc.base.kind() else {
+    let BaseKind::RR { a1, a2, .. } = sc.base.two("test").unwrap().kind() else {
         panic!("an RR base")
     };
     let (m1, c1, m2, c2) = (20.0, 1.75, 10.0, 1.25);
@@ -125,12 +126,17 @@ fn rr_static_load(sc: &Scenario, q: [f64; 2]) -> [f64; 2] {
 #[test]
 fn a_bound_below_the_static_load_is_refused_before_any_search() {
     let sc = parse(SHORTEST).unwrap();
-    let q = sc.base.inverse([sc.start[0], sc.start[1]]).unwrap();
+    let q = sc
+        .base
+        .two("test")
+        .unwrap()
+        .inverse([sc.start[0], sc.start[1]])
+        .unwrap();
     let load = rr_static_load(&sc, q);
     eprintln!("static load at the start: {load:?}");
     assert!((load[0] - 577.476143).abs() < 1e-5, "{load:?}");
     let theta = &sc.start[2..2 + sc.n()];
-    let held = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot))
+    let held = ArmDynamics::new(*sc.base.two("test").unwrap(), sc.arm, ChainPlant::from_robot(&sc.robot))
         .unwrap()
         .static_torques(q, theta)
         .unwrap();
@@ -160,7 +166,10 @@ fn a_bound_below_the_static_load_is_refused_before_any_search() {
     assert!((needed - load[0].abs()).abs() < 1e-6, "{needed} against {}", load[0]);
     assert!(msg.contains("to hold plan.start at rest"), "{msg}");
     // the goal's load is larger: a bound between the two is refused at the goal
-    let goal = rr_static_load(&sc, sc.base.inverse([sc.goal[0], sc.goal[1]]).unwrap());
+    let goal = rr_static_load(
+        &sc,
+        sc.base.two("test").unwrap().inverse([sc.goal[0], sc.goal[1]]).unwrap(),
+    );
     assert!(goal[0] > load[0]);
     let between = format!("torque = [{}, 300.0]", 0.5 * (load[0] + goal[0]));
     let msg = parse(&SHORTEST.replace("torque = [1000.0, 300.0]", &between))

@@ -109,7 +109,11 @@ pub fn resolve(sc: &Scenario) -> Result<Resolved> {
 /// [`resolve`], reporting the optimiser's progress to `progress` (the commands' progress line).
 pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Result<Resolved> {
     let mut maps = Generic::new(&sc.robot)?;
-    let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
+    let mut check = LimitCheck::new(
+        &sc.robot,
+        sc.base.two("planning (xynr check, run, report)")?,
+        &sc.plan_limits,
+    )?;
     let optimizing = sc.optimize.is_some_and(|o| o.extra > 0);
     let mut minimal_failure = None;
     let (duration, shortest) = match duration(sc, &mut maps, &mut check) {
@@ -187,7 +191,12 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
     }
     // every plan, however chosen, is checked against the zones along its whole length (the
     // optimiser does not yet take them as constraints: its plan is refused when it enters one)
-    let keep_out = KeepOut::new(&sc.robot, &sc.base, &sc.keep_out).check(&plan, &mut maps)?;
+    let keep_out = KeepOut::new(
+        &sc.robot,
+        sc.base.two("planning (xynr check, run, report)")?,
+        &sc.keep_out,
+    )
+    .check(&plan, &mut maps)?;
     let tracking = tracking(sc, &plan);
     Ok(Resolved {
         scenario: sc.clone(),
@@ -226,7 +235,14 @@ fn optimized(
     search_from: Option<f64>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, Optimization)> {
-    let mut optimizer = Optimizer::new(&sc.robot, &sc.base, &sc.plan_limits, spec, progress).with_arm(sc.arm);
+    let mut optimizer = Optimizer::new(
+        &sc.robot,
+        sc.base.two("planning (xynr check, run, report)")?,
+        &sc.plan_limits,
+        spec,
+        progress,
+    )
+    .with_arm(sc.arm);
     if let Some(shape) = &sc.path {
         // along a path the free coefficients are the timing law's
         optimizer = optimizer.along_path(shape, &sc.start, &sc.goal);
@@ -261,7 +277,11 @@ fn duration(sc: &Scenario, maps: &mut Generic, check: &mut LimitCheck) -> Result
         PlanDuration::Shortest { max } => {
             // along a path the search is over its timing laws: the time-optimal motion on it
             // and the keep-out zones are constraints of the search: a plan entering one fails
-            let zones = KeepOut::new(&sc.robot, &sc.base, &sc.keep_out);
+            let zones = KeepOut::new(
+                &sc.robot,
+                sc.base.two("planning (xynr check, run, report)")?,
+                &sc.keep_out,
+            );
             let s = match &sc.path {
                 Some(shape) => shortest_duration_of(maps, check, 0.0, max, &mut |maps, t| {
                     let plan = plan_along(maps, &sc.start, &sc.goal, t, shape)?.plan;

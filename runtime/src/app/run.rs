@@ -390,6 +390,7 @@ fn run_rows(
     mut columns: Option<&mut Vec<Vec<f64>>>,
 ) -> Result<Summary> {
     let sc = &resolved.scenario;
+    let base = *sc.base.two("the run's CSV (its joint columns)")?;
     let (plan, feas) = (&resolved.plan, &resolved.feasibility);
     let n = sc.n();
     let min_lrap: Vec<f64> = (0..n)
@@ -406,7 +407,7 @@ fn run_rows(
     writeln!(csv, "{}", csv_header(n)).map_err(io)?;
     let mut force = CartesianForce::new(ChainPlant::from_robot(&sc.robot), None)?;
     // the joint torques: actual at the plant's state, nominal along the plan's flat map
-    let mut dynamics = ArmDynamics::new(sc.base, sc.arm, ChainPlant::from_robot(&sc.robot))?;
+    let mut dynamics = ArmDynamics::new(base, sc.arm, ChainPlant::from_robot(&sc.robot))?;
     let mut q_ref_prev: Option<[f64; 2]> = None;
     let cfg = resolved.track_config(implementation);
     let mut summary = Summary {
@@ -453,8 +454,8 @@ fn run_rows(
         }
         let p = [s.plant[0], s.plant[1]];
         let q = match q_prev {
-            Some(prev) => sc.base.inverse_near(p, prev),
-            None => sc.base.inverse(p),
+            Some(prev) => base.inverse_near(p, prev),
+            None => base.inverse(p),
         }
         .map_err(left_workspace("the base point leaves the workspace", s.t))?;
         q_prev = Some(q);
@@ -466,8 +467,7 @@ fn run_rows(
         let layout = Layout::new(n);
         let pd = [s.plant[layout.qd().start], s.plant[layout.qd().start + 1]];
         let qd = match sc.arm {
-            Some(_) => sc
-                .base
+            Some(_) => base
                 .inverse_velocity(q, pd)
                 .map_err(left_workspace("the base passes a kinematic singularity", s.t))?,
             // a massless arm's torques do not read the joint rates
@@ -608,7 +608,7 @@ mod tests {
             .filter(|l| !l.starts_with('#'))
             .count();
         assert!(rows > 10, "{rows}");
-        let cause = || sc.base.inverse([2.0, 1.5]).unwrap_err();
+        let cause = || sc.base.two("test").unwrap().inverse([2.0, 1.5]).unwrap_err();
         let e = left_workspace("the base point leaves the workspace", 0.25)(cause());
         assert!(
             matches!(&e, XynrError::Sim(SimError::BaseLeftWorkspace { time, source, .. }) if *time == 0.25 && **source == cause())

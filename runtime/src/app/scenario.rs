@@ -5,9 +5,10 @@
 use crate::app::scenario_arm::RawArmJoint;
 use crate::app::scenario_robust::RobustTable;
 use crate::app::scenario_serial::{Parsed, RawJointList};
+use crate::error::FileError;
 use crate::error::Result;
-use crate::error::{FileError, XynrError};
 use crate::maps::state_len;
+use crate::model::any_base::{AnyBase, SerialArm};
 use crate::model::arm::ArmInertia;
 use crate::model::base::{Base, BaseKind, Elbow};
 use crate::model::robot::{LinkSpec, PassiveLink, Robot};
@@ -395,7 +396,9 @@ pub struct Scenario {
     pub name: String,
     pub description: Option<String>,
     pub robot: Robot,
-    pub base: Base,
+    /// The actuated base: two joints ([`AnyBase::two`] gives it to code that takes only those),
+    /// or a serial chain of more.
+    pub base: AnyBase,
     /// The actuated links' inertia (`[robot.base.joint1]`, `[robot.base.joint2]`); `None`: a
     /// massless arm.
     pub arm: Option<ArmInertia>,
@@ -569,7 +572,7 @@ fn base(raw: &RawBase) -> Result<BaseSpec> {
 enum BaseSpec {
     /// One of the four two-joint kinds: every part of xynr takes it.
     Two(Base),
-    /// Three or more joints: checked, then refused by the run ([`crate::app::scenario_serial`]).
+    /// Three or more joints ([`crate::app::scenario_serial`]), with its starts' joints sought next.
     Serial(SerialBase),
 }
 
@@ -756,29 +759,83 @@ fn robot_section(raw: &RawRobot) -> Result<(Robot, BaseSpec)> {
     Ok((Robot::new(links, g0)?, base(&raw.base)?))
 }
 
-/// A base of three or more joints: the plan's and the closed loop's starts must be reachable
-/// (inside the joint ranges, at a regular pose); then the error that says what cannot take it.
-fn serial_starts(raw: &RawScenario, serial: &SerialBase) -> XynrError {
-    let check = || -> Result<()> {
-        let n = raw.robot.passive.len();
-        let (start, goal) = plan_states(&raw.plan, n)?;
-        let track = raw.track.clone().unwrap_or_default();
-        let track_start = track_start(&track, &raw.plan.zeta_start, &start, n)?;
-        let b = &raw.robot.base;
-        let guess = crate::app::scenario_serial::guess(serial, b.q_start.as_deref());
-        for (field, s) in [
-            ("plan.start", &start),
-            ("plan.goal", &goal),
-            ("track.start", &track_start),
-        ] {
-            crate::app::scenario_serial::start_joints(serial, b.phi, &guess, field, [s[0], s[1]])?;
-        }
-        Ok(())
-    };
-    match check() {
-        Err(e) => e,
-        Ok(()) => crate::app::scenario_serial::not_yet(serial),
+/// A base of three or more joints with the joints of its starts: the plan's and the closed
+/// loop's starts must be reachable (inside the joint ranges, at a regular pose), the goal too.
+fn serial_arm(raw: &RawScenario, serial: SerialBase) -> Result<SerialArm> {
+    let n = raw.robot.passive.len();
+    let (start, goal) = plan_states(&raw.plan, n)?;
+    let track = raw.track.clone().unwrap_or_default();
+    let track_start = track_start(&track, &raw.plan.zeta_start, &start, n)?;
+    let b = &raw.robot.base;
+    if b.limits.is_some() {
+        return Err(invalid(
+            "robot.base.limits",
+            "a base of three or more joints takes its ranges as q_min and q_max (one value per joint): replace limits by them",
+        ));
     }
+    for (field, given) in [
+        ("robot.base.joint1", b.joint1.is_some()),
+        ("robot.base.joint2", b.joint2.is_some()),
+    ] {
+        if given {
+            return Err(invalid(
+                field,
+                format!(
+                    "the {} base's link masses are not read yet (its torques are the massless arm's, J^T F): remove the joint tables",
+                    serial.name()
+                ),
+            ));
+        }
+    }
+    let guess = crate::app::scenario_serial::guess(&serial, b.q_start.as_deref());
+    let mut joints = Vec::with_capacity(3);
+    for (field, s) in [
+        ("plan.start", &start),
+        ("plan.goal", &goal),
+        ("track.start", &track_start),
+    ] {
+        joints.push(crate::app::scenario_serial::start_joints(
+            &serial,
+            b.phi,
+            &guess,
+            field,
+            [s[0], s[1]],
+        )?);
+    }
+    let q_track = joints.pop().unwrap_or_default();
+    Ok(SerialArm {
+        base: serial,
+        phi: b.phi,
+        q_start: joints.swap_remove(0),
+        q_track,
+    })
+}
+
+/// The base with, for two joints, the base itself, the arm's inertia and the joints' ranges
+/// (`robot.base.limits`, or `q_min` and `q_max`); a serial base keeps its ranges in itself.
+type BaseParts = (AnyBase, Option<Base>, Option<ArmInertia>, Option<[[f64; 2]; 2]>);
+
+/// [`BaseParts`] of `[robot.base]` as `spec` describes it.
+fn base_section(raw: &RawScenario, spec: BaseSpec) -> Result<BaseParts> {
+    let b = match spec {
+        BaseSpec::Two(b) => b,
+        BaseSpec::Serial(serial) => return Ok((AnyBase::Serial(serial_arm(raw, serial)?), None, None, None)),
+    };
+    let rb = &raw.robot.base;
+    let arm = crate::app::scenario_arm::parse(b.kind(), [&rb.joint1, &rb.joint2])?;
+    let joint_limits = match (&rb.q_min, &rb.q_max) {
+        (None, None) => joint_limits(rb.limits)?,
+        (lo, hi) => {
+            if rb.limits.is_some() {
+                return Err(invalid(
+                    "robot.base.limits",
+                    "give either limits or q_min and q_max, not both",
+                ));
+            }
+            crate::app::scenario_serial::limits(lo.as_deref(), hi.as_deref(), 2)?.map(|l| [l[0], l[1]])
+        }
+    };
+    Ok((AnyBase::Two(b), Some(b), arm, joint_limits))
 }
 
 /// `robot.base.limits`: finite, each with min < max.
@@ -992,23 +1049,8 @@ impl Scenario {
     pub fn parse(file: &str, text: &str) -> Result<Scenario> {
         let raw: RawScenario = toml::from_str(text).map_err(|e| syntax_error(file, text, &e))?;
         let n = raw.robot.passive.len();
-        let (robot, base) = match robot_section(&raw.robot)? {
-            (robot, BaseSpec::Two(base)) => (robot, base),
-            (_, BaseSpec::Serial(serial)) => return Err(serial_starts(&raw, &serial)),
-        };
-        let arm = crate::app::scenario_arm::parse(base.kind(), [&raw.robot.base.joint1, &raw.robot.base.joint2])?;
-        let joint_limits = match (&raw.robot.base.q_min, &raw.robot.base.q_max) {
-            (None, None) => joint_limits(raw.robot.base.limits)?,
-            (lo, hi) => {
-                if raw.robot.base.limits.is_some() {
-                    return Err(invalid(
-                        "robot.base.limits",
-                        "give either limits or q_min and q_max, not both",
-                    ));
-                }
-                crate::app::scenario_serial::limits(lo.as_deref(), hi.as_deref(), 2)?.map(|l| [l[0], l[1]])
-            }
-        };
+        let (robot, spec) = robot_section(&raw.robot)?;
+        let (base, two, arm, joint_limits) = base_section(&raw, spec)?;
         let plan_limits = plan_limits(&raw.plan.limits)?;
         let vias = plan_vias(&raw.plan.via)?;
         let optimize = raw
@@ -1029,8 +1071,10 @@ impl Scenario {
         let keep_out = crate::app::scenario_keep_out::parse(&raw.plan.keep_out)?;
         let duration = plan_duration(&raw.plan)?;
         let (start, goal) = plan_states(&raw.plan, n)?;
-        for (field, s) in [("plan.start", &start), ("plan.goal", &goal)] {
-            reachable(&base, joint_limits, field, [s[0], s[1]])?;
+        if let Some(b) = &two {
+            for (field, s) in [("plan.start", &start), ("plan.goal", &goal)] {
+                reachable(b, joint_limits, field, [s[0], s[1]])?;
+            }
         }
         let plan_limits = Limits {
             joint_range: joint_limits,
@@ -1038,16 +1082,15 @@ impl Scenario {
             torque: plan_limits.torque.map(|t| TorqueLimit { arm, ..t }),
             ..plan_limits
         };
-        check_static_torque(
-            &robot,
-            &base,
-            &plan_limits,
-            &[("plan.start", &start), ("plan.goal", &goal)],
-        )?;
+        if let Some(b) = &two {
+            check_static_torque(&robot, b, &plan_limits, &[("plan.start", &start), ("plan.goal", &goal)])?;
+        }
         let has_track = raw.track.is_some();
         let track = raw.track.unwrap_or_default();
         let track_start = track_start(&track, &raw.plan.zeta_start, &start, n)?;
-        reachable(&base, joint_limits, "track.start", [track_start[0], track_start[1]])?;
+        if let Some(b) = &two {
+            reachable(b, joint_limits, "track.start", [track_start[0], track_start[1]])?;
+        }
         let poles = track_poles(track.poles.as_ref(), n)?;
         let zeta_reset = track
             .zeta_reset

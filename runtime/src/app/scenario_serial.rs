@@ -2,9 +2,9 @@
 //! joint, optional `axes`, `q_min` / `q_max`, `redundancy` (with `redundancy_gain` and `phi`) and
 //! `q_start`. Two joints map exactly onto the four kinds RR, RP, PR, PP (the shorthands `kind =
 //! "RR"` and so on mean the same bases); more joints build a [`SerialBase`], checked here with
-//! the starts it must reach, which the run cannot take yet and refuses with a clear error.
+//! the starts it must reach.
 
-use crate::error::{Result, XynrError};
+use crate::error::Result;
 use crate::model::base::{BaseKind, Elbow};
 use crate::model::serial::{default_axes, JointType, Redundancy, SerialBase, SerialJoint};
 use crate::validate::{field_finite, invalid};
@@ -292,16 +292,4 @@ pub(crate) fn start_joints(
     base.check_regular(&q)
         .map_err(|e| invalid(format!("{field}.x0"), format!("at ({}, {}): {e}", p[0], p[1])))?;
     Ok(q)
-}
-
-/// The error for a valid base of more than two joints: what cannot take it yet.
-pub(crate) fn not_yet(base: &SerialBase) -> XynrError {
-    invalid(
-        "robot.base.joints",
-        format!(
-            "the {} base ({} joints) is valid and reaches its starts, but xynr's runs, checks, CSV, figures and exports take two joints (RR, RP, PR, PP) so far; the library's serial model (runtime::model::SerialBase, SerialDynamics) takes it",
-            base.name(),
-            base.m()
-        ),
-    )
 }

@@ -1,5 +1,5 @@
 //! Tests of `[robot.base]`'s joint lists through the scenario parser: two-joint lists are the
-//! shorthands' bases, each bad list names its field, and a valid redundant base is refused clearly.
+//! shorthands' bases, each bad list names its field, and a valid redundant base carries its starts' joints.
 //! (Its own file, beside scenario_serial.rs: it reads whole scenarios, and scenario.rs imports
 //! scenario_serial.rs.)
 
@@ -63,7 +63,7 @@ fn two_joint_lists_are_the_shorthands() {
         &with_base("joints = [\"R\", \"R\"]\nlinks = [0.7, 0.5]\nq_min = [-3, -3]\nq_max = [3, 3]"),
     )
     .unwrap();
-    assert!(matches!(sc.base.kind(), BaseKind::RR { .. }));
+    assert!(matches!(sc.base.two("test").unwrap().kind(), BaseKind::RR { .. }));
     assert_eq!(sc.joint_limits, Some([[-3.0, 3.0], [-3.0, 3.0]]));
 }
 
@@ -133,15 +133,34 @@ fn bad_joint_lists_name_the_field() {
         .contains("robot.base.links: a two-joint base is one of the four kinds"));
 }
 
-/// A valid redundant base reaches its starts and is then refused by name, not run.
+/// A valid redundant base parses with the joints of its starts, which place the base point
+/// where the plan and the closed loop start (and hold the wrist at phi under "orientation").
 #[test]
-fn a_valid_redundant_base_is_refused_clearly() {
-    for base in [
-        "joints = [\"R\", \"R\", \"R\"]\nlinks = [0.5, 0.4, 0.3]\nredundancy = \"orientation\"\nphi = 0.0",
-        "joints = [\"P\", \"P\", \"R\"]\nlinks = [0, 0, 0.3]\nq_min = [-2, -2, -3]\nq_max = [2, 2, 3]\nredundancy = \"joint_centre\"",
+fn a_valid_redundant_base_carries_its_start_joints() {
+    for (base, phi) in [
+        (
+            "joints = [\"R\", \"R\", \"R\"]\nlinks = [0.5, 0.4, 0.3]\nredundancy = \"orientation\"\nphi = 0.0",
+            Some(0.0),
+        ),
+        (
+            "joints = [\"P\", \"P\", \"R\"]\nlinks = [0, 0, 0.3]\nq_min = [-2, -2, -3]\nq_max = [2, 2, 3]\nredundancy = \"joint_centre\"",
+            None,
+        ),
     ] {
-        let msg = err(base);
-        assert!(msg.starts_with("robot.base.joints: the "), "{msg}");
-        assert!(msg.contains("is valid and reaches its starts"), "{msg}");
+        let sc = Scenario::parse("s.toml", &with_base(base)).unwrap();
+        let arm = sc.base.serial().expect("a serial base");
+        assert_eq!(arm.phi, phi);
+        assert_eq!(sc.base.m(), 3);
+        for (q, s) in [(&arm.q_start, &sc.start), (&arm.q_track, &sc.track_start)] {
+            let p = arm.base.forward(q).unwrap();
+            assert!((p[0] - s[0]).hypot(p[1] - s[1]) < 1e-10, "{base}: {p:?}");
+            if let Some(phi) = phi {
+                assert!((arm.base.end_angle(q).unwrap() - phi).abs() < 1e-10);
+            }
+            assert!(arm.base.outside_limits(q).is_none());
+        }
+        // code that takes two joints only refuses it by field
+        let e = sc.base.two("xynr export").unwrap_err().to_string();
+        assert!(e.starts_with("robot.base.joints: the "), "{e}");
     }
 }

@@ -4,6 +4,7 @@
 //! The independent plant [`ChainPlant`] and the force are public on purpose: they are what the
 //! physics tests check the flat maps and the closed loop against.
 
+pub(crate) mod any_base;
 pub(crate) mod arm;
 pub(crate) mod base;
 pub mod describe;
@@ -16,6 +17,7 @@ pub(crate) mod serial_dynamics;
 pub(crate) mod serial_path;
 pub(crate) mod state;
 
+pub use any_base::{AnyBase, SerialArm};
 pub use arm::{whole_robot_torques_of, ArmDynamics, ArmInertia, ArmLink};
 pub use base::{Base, BaseKind, Elbow};
 pub use force::{cartesian_force, joint_torques, CartesianForce};

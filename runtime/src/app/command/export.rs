@@ -88,7 +88,10 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
         plan: &resolved.plan,
         gains: &gains,
         zeta0: &sc.start[Layout::new(n).zeta()],
-        arm: sc.arm.map(|a| a.on_board(&sc.base)),
+        arm: match sc.arm {
+            Some(a) => Some(a.on_board(sc.base.two("xynr export")?)),
+            None => None,
+        },
     };
     let (text, name) = match lang {
         Lang::C => (e.c_header(), e.file_name("c")),
@@ -119,7 +122,7 @@ pub fn export_robot(resolved: &Resolved, lang: Lang, hinge_offset: f64, out: &Pa
     let d = Description {
         name: &sc.name,
         robot: &sc.robot,
-        base: &sc.base,
+        base: sc.base.two("xynr export")?,
         arm,
         joint_limits: sc.joint_limits,
         torque_limits: None,

@@ -223,7 +223,7 @@ fn plots(resolved: &Resolved, tr: &Trace) -> Result<Vec<Plot>> {
 /// run where the CSV holds the quantity (|a|, the base speed and the joint torques). `None` without limits.
 fn limit_plot(resolved: &Resolved, tr: &Trace) -> Result<Option<Plot>> {
     let sc = &resolved.scenario;
-    let mut check = LimitCheck::new(&sc.robot, &sc.base, &sc.plan_limits)?;
+    let mut check = LimitCheck::new(&sc.robot, sc.base.two("the limit figures")?, &sc.plan_limits)?;
     let channels = check.channels().to_vec();
     if channels.is_empty() {
         return Ok(None);
@@ -274,21 +274,21 @@ fn limit_plot(resolved: &Resolved, tr: &Trace) -> Result<Option<Plot>> {
 
 /// The arm's geometry: base kind and origin, the first actuated link's length (RR, PR), and
 /// the passive spacings l_1..l_{n−1} with CP_n's distance l_n.
-fn arm(resolved: &Resolved) -> String {
+fn arm(resolved: &Resolved) -> Result<String> {
     let sc = &resolved.scenario;
     let o = sc.base.origin();
-    let (first, second) = match sc.base.kind() {
+    let (first, second) = match sc.base.two("the report's arm view")?.kind() {
         BaseKind::RR { a1, a2, .. } => (a1, a2),
         BaseKind::PR { a, .. } => (a, 0.0),
         BaseKind::RP | BaseKind::PP => (0.0, 0.0),
     };
-    Json::object()
-        .field("base", string(sc.base.kind_name()))
+    Ok(Json::object()
+        .field("base", string(&sc.base.name()))
         .field("origin", array(o.iter().map(|&v| exact(v))))
         .field("a1", exact(first))
         .field("a2", exact(second))
         .field("l", array(sc.robot.l().iter().map(|&v| exact(v))))
-        .done()
+        .done())
 }
 
 /// The frames: CSV rows (full precision) of the configuration and CP_n, actual and planned.
@@ -327,7 +327,7 @@ pub(crate) fn run_data(resolved: &Resolved, tr: &Trace, summary: &Summary) -> Re
         .field("duration", exact(resolved.duration()))
         .field("rows", tr.len().to_string())
         .field("summary", s)
-        .field("arm", arm(resolved))
+        .field("arm", arm(resolved)?)
         .field("frames", frames(tr)?)
         .field("plots", array(plots(resolved, tr)?.iter().map(Plot::json)))
         .done())
