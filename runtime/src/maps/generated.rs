@@ -42,16 +42,17 @@ fn input<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A
 
 /// A length-checked output buffer viewed as the module's array (no copy).
 fn output<'a, A: Arr>(what: &'static str, n: usize, v: &'a mut [f64]) -> Result<&'a mut A> {
+    // the error is built only on failure: `ok_or` built and dropped one per buffer per call
     let got = v.len();
-    A::from_mut(v).ok_or(
+    A::from_mut(v).ok_or_else(|| {
         InputError::WrongLength {
             what,
             n: Some(n),
             expected: A::LEN,
             got,
         }
-        .into(),
-    )
+        .into()
+    })
 }
 
 /// The wrapper around one emitted module `M` (any n that `codegen` emitted): checks lengths and
@@ -211,15 +212,10 @@ impl<M: Module> FlatMaps for Generated<M> {
         gains: &[f64],
         out: &mut TrackStep,
     ) -> Result<()> {
-        // The checks of state_to_flat_into, then controller_into, in the same order.
+        // One branch for every length and the state's finiteness (this runs at every stage of
+        // the closed loop); the checks of state_to_flat_into, then controller_into, in their
+        // order, only run to name what failed.
         let n = M::N;
-        check_track_shapes(n, reference, gains, out)?;
-        let s = input::<M::State>("state", n, state)?;
-        let r = [
-            output_ref::<M::FlatJet>("reference", n, reference[0])?,
-            output_ref::<M::FlatJet>("reference", n, reference[1])?,
-        ];
-        let k = output_ref::<M::StateJet>("gains", n, gains)?;
         let TrackStep {
             cp: [cx, cy],
             u,
@@ -227,8 +223,18 @@ impl<M: Module> FlatMaps for Generated<M> {
             frame_acc,
             zeta_dot,
         } = out;
-        let (x, y): (&mut M::StateJet, &mut M::StateJet) = (output("cx/cy", n, cx)?, output("cx/cy", n, cy)?);
-        let zd: &mut M::ZetaDot = output("zeta_dot", n, zeta_dot)?;
+        let (Some(s), Some(r0), Some(r1), Some(k), Some(x), Some(y), Some(zd)) = (
+            M::State::from_ref(state).filter(|s| flags(*s) == 0),
+            M::FlatJet::from_ref(reference[0]),
+            M::FlatJet::from_ref(reference[1]),
+            M::StateJet::from_ref(gains),
+            M::StateJet::from_mut(cx),
+            M::StateJet::from_mut(cy),
+            M::ZetaDot::from_mut(zeta_dot),
+        ) else {
+            return Err(track_input_error::<M>(state, reference, gains, out));
+        };
+        let r = [r0, r1];
         let view = TrackOut {
             cp: [&mut *x, &mut *y],
             u: &mut *u,
@@ -248,6 +254,29 @@ impl<M: Module> FlatMaps for Generated<M> {
         check_output("controller", &out.frame_acc)?;
         check_output("controller", &out.zeta_dot)
     }
+}
+
+/// The closed-loop step's input error: the shapes (`check_track_shapes`), then the state's
+/// length and finiteness, in the order the sequential route checks them.
+#[cold]
+fn track_input_error<M: Module>(
+    state: &[f64],
+    reference: [&[f64]; 2],
+    gains: &[f64],
+    out: &mut TrackStep,
+) -> XynrError {
+    let n = M::N;
+    let first = check_track_shapes(n, reference, gains, out)
+        .and_then(|()| input::<M::State>("state", n, state).map(|_| ()))
+        .and_then(|()| output_ref::<M::FlatJet>("reference", n, reference[0]).map(|_| ()))
+        .and_then(|()| output_ref::<M::FlatJet>("reference", n, reference[1]).map(|_| ()))
+        .and_then(|()| output_ref::<M::StateJet>("gains", n, gains).map(|_| ()))
+        .and_then(|()| output::<M::StateJet>("cx/cy", n, &mut out.cp[0]).map(|_| ()))
+        .and_then(|()| output::<M::StateJet>("cx/cy", n, &mut out.cp[1]).map(|_| ()))
+        .and_then(|()| output::<M::ZetaDot>("zeta_dot", n, &mut out.zeta_dot).map(|_| ()));
+    first
+        .err()
+        .unwrap_or_else(|| MapError::Overflow { what: "state" }.into())
 }
 
 /// The flat map's input error, in the generic implementation's order (cx, cy, sigma).
@@ -274,13 +303,13 @@ fn flat_output_error(n: usize, out: &FlatOutput) -> XynrError {
 /// A length-checked input viewed as the module's array, without the finiteness check (the
 /// tracking law's non-finite reference or gains show up as a non-finite u, as in the generic route).
 fn output_ref<'a, A: Arr>(what: &'static str, n: usize, v: &'a [f64]) -> Result<&'a A> {
-    A::from_ref(v).ok_or(
+    A::from_ref(v).ok_or_else(|| {
         InputError::WrongLength {
             what,
             n: Some(n),
             expected: A::LEN,
             got: v.len(),
         }
-        .into(),
-    )
+        .into()
+    })
 }

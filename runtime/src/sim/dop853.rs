@@ -32,6 +32,35 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     y.iter_mut().zip(x).for_each(|(y, x)| *y += a * x);
 }
 
+/// out = base + Σ_j c_j x_j, each element summed in the terms' order (base + c_0 x_0, then
+/// + c_1 x_1, …): what a copy of `base` followed by one [`axpy`] per term computes, with the
+/// copy folded into the first term's pass (one pass and one call fewer per stage). `None` is a
+/// zeroed start, 0.0 + c_0 x_0, which keeps a product of −0.0 at +0.0 as a zeroed buffer did.
+/// (Passes of two to four terms at once, the same sums, executed more instructions: the
+/// single-term axpy is the loop the compiler vectorises best at these lengths.)
+#[inline]
+fn combine<'a>(out: &mut [f64], base: Option<&[f64]>, mut terms: impl Iterator<Item = (f64, &'a [f64])>) {
+    match (terms.next(), base) {
+        (Some((c, x)), Some(b)) => out.iter_mut().zip(b).zip(x).for_each(|((o, b), x)| *o = b + c * x),
+        (Some((c, x)), None) => out.iter_mut().zip(x).for_each(|(o, x)| *o = 0.0 + c * x),
+        (None, Some(b)) => out.copy_from_slice(b),
+        (None, None) => out.iter_mut().for_each(|o| *o = 0.0),
+    }
+    for (c, x) in terms {
+        axpy(out, c, x);
+    }
+}
+
+/// The nonzero coefficients of one tableau row with their stages, each coefficient times
+/// `scale` (h for the stages, 1 for the weights), in the row's order.
+#[inline]
+fn terms<'a>(k: &'a [Vec<f64>], row: &'a [f64], scale: Option<f64>) -> impl Iterator<Item = (f64, &'a [f64])> {
+    k.iter()
+        .zip(row)
+        .filter(|(_, &c)| c != 0.0)
+        .map(move |(kj, &c)| (scale.map_or(c, |h| h * c), kj.as_slice()))
+}
+
 const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
@@ -291,27 +320,13 @@ impl Dop853 {
         let t = self.t;
         for s in 1..STAGES {
             let (done, rest) = self.k.split_at_mut(s);
-            self.ys.copy_from_slice(&self.y);
             // axpy per nonzero coefficient: contiguous, vectorisable, no zero work
-            for (kj, &c) in done.iter().zip(&A[s]) {
-                if c != 0.0 {
-                    axpy(&mut self.ys, h * c, kj);
-                }
-            }
+            combine(&mut self.ys, Some(&self.y), terms(done, &A[s], Some(h)));
             f(t + C[s] * h, &self.ys, &mut rest[0])?;
         }
         // b-weighted sum (the 8th-order increment) and the two error estimators' sums
-        self.e5v.iter_mut().for_each(|v| *v = 0.0);
-        self.bv.iter_mut().for_each(|v| *v = 0.0);
-        for j in 0..STAGES {
-            let kj = &self.k[j];
-            if A[12][j] != 0.0 {
-                axpy(&mut self.bv, A[12][j], kj);
-            }
-            if E5[j] != 0.0 {
-                axpy(&mut self.e5v, E5[j], kj);
-            }
-        }
+        combine(&mut self.bv, None, terms(&self.k[..STAGES], &A[12], None));
+        combine(&mut self.e5v, None, terms(&self.k[..STAGES], &E5, None));
         let (mut e5, mut e3) = (0.0, 0.0);
         let mut finite = true;
         for i in 0..n {
@@ -482,12 +497,7 @@ impl Dop853 {
         let h = self.t - self.t_old;
         for s in 13..16 {
             let (done, rest) = self.k.split_at_mut(s);
-            self.ys.copy_from_slice(&self.y_old);
-            for (kj, &c) in done.iter().zip(&A[s]) {
-                if c != 0.0 {
-                    axpy(&mut self.ys, h * c, kj);
-                }
-            }
+            combine(&mut self.ys, Some(&self.y_old), terms(done, &A[s], Some(h)));
             f(self.t_old + C[s] * h, &self.ys, &mut rest[0])?;
             self.stats.evaluations += 1;
         }
@@ -501,13 +511,7 @@ impl Dop853 {
         for r in 0..4 {
             let (low, high) = self.cont.split_at_mut(3 + r);
             let _ = low;
-            let out = &mut high[0];
-            out.iter_mut().for_each(|v| *v = 0.0);
-            for (kj, &c) in self.k.iter().zip(&D[r]) {
-                if c != 0.0 {
-                    axpy(out, h * c, kj);
-                }
-            }
+            combine(&mut high[0], None, terms(&self.k, &D[r], Some(h)));
         }
         self.dense_ready = true;
         Ok(())
@@ -539,13 +543,24 @@ impl Dop853 {
             self.prepare_dense(f)?;
         }
         let x = (t - self.t_old) / (self.t - self.t_old);
-        // Horner-like nesting of the 7 terms, alternately times x and (1 − x), vector-wise
-        out.iter_mut().zip(&self.cont[6]).for_each(|(o, c)| *o = c * x);
-        for r in (0..6).rev() {
-            let fac = if r % 2 == 0 { x } else { 1.0 - x };
-            out.iter_mut().zip(&self.cont[r]).for_each(|(o, c)| *o = (*o + c) * fac);
+        let x1 = 1.0 - x;
+        // Horner-like nesting of the 7 terms, alternately times x and (1 − x), one pass per
+        // element (the same operations in the same order as seven passes over the vector)
+        let n = out.len();
+        let cont = &self.cont;
+        let (c0, c1, c2, c3) = (&cont[0][..n], &cont[1][..n], &cont[2][..n], &cont[3][..n]);
+        let (c4, c5, c6) = (&cont[4][..n], &cont[5][..n], &cont[6][..n]);
+        let y0 = &self.y_old[..n];
+        for i in 0..n {
+            let v = c6[i] * x;
+            let v = (v + c5[i]) * x1;
+            let v = (v + c4[i]) * x;
+            let v = (v + c3[i]) * x1;
+            let v = (v + c2[i]) * x;
+            let v = (v + c1[i]) * x1;
+            let v = (v + c0[i]) * x;
+            out[i] = v + y0[i];
         }
-        out.iter_mut().zip(&self.y_old).for_each(|(o, y0)| *o += y0);
         Ok(())
     }
 }

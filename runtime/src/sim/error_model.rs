@@ -29,6 +29,36 @@ pub(crate) struct ErrorModel {
     scratch: DVector<f64>,
 }
 
+/// e ← φ e for both axes with the size K a constant, as nalgebra's `mul_to` computes it for a
+/// column-major K×K φ (its gemv: y_i = φ_i0 e_0, then y_i = φ_ij e_j + y_i for j = 1..K in
+/// order), so the products and sums are the same and the result is the same bit for bit. At the
+/// closed loop's sizes (K = 2n + 2 = 4..14) nalgebra's dynamic gemv spent 675 instructions a
+/// row at K = 6 on its loop and stride bookkeeping. Returns false (nothing done) when the
+/// lengths are not K×K and K.
+#[inline]
+fn mul_fixed<const K: usize>(phi: &[f64], e: [&mut [f64]; 2]) -> bool {
+    if phi.len() != K * K {
+        return false;
+    }
+    let phi = &phi[..K * K];
+    for v in e {
+        let Ok(x) = <[f64; K]>::try_from(&*v) else {
+            return false;
+        };
+        let mut y = [0.0; K];
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = phi[i] * x[0];
+        }
+        for (j, &xj) in x.iter().enumerate().skip(1) {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi = phi[j * K + i] * xj + *yi;
+            }
+        }
+        v.copy_from_slice(&y);
+    }
+    true
+}
+
 impl ErrorModel {
     pub(crate) fn new(gains: &[f64], h: f64) -> Result<Self> {
         let k = gains.len();
@@ -86,9 +116,21 @@ impl ErrorModel {
             own = (&self.a * tau).exp();
             &own
         };
-        for e in &mut self.e {
-            phi.mul_to(e, &mut self.scratch);
-            e.copy_from(&self.scratch);
+        let [ex, ey] = &mut self.e;
+        let fixed = match self.k {
+            4 => mul_fixed::<4>(phi.as_slice(), [ex.as_mut_slice(), ey.as_mut_slice()]),
+            6 => mul_fixed::<6>(phi.as_slice(), [ex.as_mut_slice(), ey.as_mut_slice()]),
+            8 => mul_fixed::<8>(phi.as_slice(), [ex.as_mut_slice(), ey.as_mut_slice()]),
+            10 => mul_fixed::<10>(phi.as_slice(), [ex.as_mut_slice(), ey.as_mut_slice()]),
+            12 => mul_fixed::<12>(phi.as_slice(), [ex.as_mut_slice(), ey.as_mut_slice()]),
+            14 => mul_fixed::<14>(phi.as_slice(), [ex.as_mut_slice(), ey.as_mut_slice()]),
+            _ => false,
+        };
+        if !fixed {
+            for e in &mut self.e {
+                phi.mul_to(e, &mut self.scratch);
+                e.copy_from(&self.scratch);
+            }
         }
         self.t = t;
     }
@@ -128,5 +170,83 @@ impl ErrorModel {
     /// Modelled CP error (x, y): ẽ_0 = e.
     pub(crate) fn position(&self) -> [f64; 2] {
         [self.e[0][0], self.e[1][0]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The unrolled product is nalgebra's `mul_to`, bit for bit, on random matrices and vectors
+    /// of every size it takes (values of mixed signs and magnitudes, zeros and signed zeros).
+    #[test]
+    fn the_fixed_size_product_is_nalgebras_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let value = |rng: &mut rand_chacha::ChaCha8Rng| match rng.gen_range(0..10) {
+            0 => 0.0,
+            1 => -0.0,
+            _ => rng.gen_range(-1.0..1.0) * 10f64.powi(rng.gen_range(-12..12)),
+        };
+        for k in [4usize, 6, 8, 10, 12, 14] {
+            for _ in 0..200 {
+                let phi = DMatrix::from_fn(k, k, |_, _| value(&mut rng));
+                let ex = DVector::from_fn(k, |_, _| value(&mut rng));
+                let ey = DVector::from_fn(k, |_, _| value(&mut rng));
+                let (mut wx, mut wy) = (DVector::zeros(k), DVector::zeros(k));
+                phi.mul_to(&ex, &mut wx);
+                phi.mul_to(&ey, &mut wy);
+                let (mut gx, mut gy) = (ex.clone(), ey.clone());
+                let done = match k {
+                    4 => mul_fixed::<4>(phi.as_slice(), [gx.as_mut_slice(), gy.as_mut_slice()]),
+                    6 => mul_fixed::<6>(phi.as_slice(), [gx.as_mut_slice(), gy.as_mut_slice()]),
+                    8 => mul_fixed::<8>(phi.as_slice(), [gx.as_mut_slice(), gy.as_mut_slice()]),
+                    10 => mul_fixed::<10>(phi.as_slice(), [gx.as_mut_slice(), gy.as_mut_slice()]),
+                    12 => mul_fixed::<12>(phi.as_slice(), [gx.as_mut_slice(), gy.as_mut_slice()]),
+                    _ => mul_fixed::<14>(phi.as_slice(), [gx.as_mut_slice(), gy.as_mut_slice()]),
+                };
+                assert!(done, "K = {k}");
+                for (g, w) in gx.iter().chain(gy.iter()).zip(wx.iter().chain(wy.iter())) {
+                    assert_eq!(g.to_bits(), w.to_bits(), "K = {k}");
+                }
+            }
+        }
+        // a length that is not K×K is left to nalgebra
+        let mut v = vec![1.0; 6];
+        let mut w = vec![1.0; 6];
+        assert!(!mul_fixed::<6>(&[0.0; 35], [&mut v, &mut w]));
+        assert!(!mul_fixed::<4>(&[0.0; 16], [&mut v, &mut w]));
+    }
+
+    /// A model advanced with the fixed-size product matches one advanced through nalgebra.
+    #[test]
+    fn advancing_the_model_matches_the_dynamic_product() {
+        let gains = gains_from_poles_for_test();
+        let mut m = ErrorModel::new(&gains, 1e-3).unwrap();
+        m.reset(
+            0.0,
+            [
+                vec![0.3, -0.1, 0.2, 0.05, -0.4, 1.0],
+                vec![-0.2, 0.4, 0.0, -0.3, 0.1, 0.7],
+            ],
+        );
+        let mut e = m.e.clone();
+        for g in 1..=50 {
+            m.advance_to(g as f64 * 1e-3);
+            for v in &mut e {
+                let mut w = DVector::zeros(6);
+                m.phi.mul_to(v, &mut w);
+                *v = w;
+            }
+        }
+        for (a, b) in m.e.iter().zip(&e) {
+            for (x, y) in a.iter().zip(b.iter()) {
+                assert_eq!(x.to_bits(), y.to_bits());
+            }
+        }
+    }
+
+    fn gains_from_poles_for_test() -> Vec<f64> {
+        crate::sim::gains::gains_from_poles(&[-2.0], 6).unwrap()
     }
 }
