@@ -36,8 +36,8 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
 /// + c_1 x_1, …): what a copy of `base` followed by one [`axpy`] per term computes, with the
 /// copy folded into the first term's pass (one pass and one call fewer per stage). `None` is a
 /// zeroed start, 0.0 + c_0 x_0, which keeps a product of −0.0 at +0.0 as a zeroed buffer did.
-/// (Passes of two to four terms at once, the same sums, executed more instructions: the
-/// single-term axpy is the loop the compiler vectorises best at these lengths.)
+/// The later terms go two to a pass (the same sums in the same order; a generic pass over up
+/// to four terms through arrays of slices was not vectorised and executed more instructions).
 #[inline]
 fn combine<'a>(out: &mut [f64], base: Option<&[f64]>, mut terms: impl Iterator<Item = (f64, &'a [f64])>) {
     match (terms.next(), base) {
@@ -46,8 +46,17 @@ fn combine<'a>(out: &mut [f64], base: Option<&[f64]>, mut terms: impl Iterator<I
         (None, Some(b)) => out.copy_from_slice(b),
         (None, None) => out.iter_mut().for_each(|o| *o = 0.0),
     }
-    for (c, x) in terms {
-        axpy(out, c, x);
+    // the rest two terms a pass: out_i = (out_i + c x_i) + d z_i, the two axpys' sums in order
+    // (four a pass, written the same way, executed as many instructions)
+    while let Some((c, x)) = terms.next() {
+        match terms.next() {
+            Some((d, z)) => out
+                .iter_mut()
+                .zip(x)
+                .zip(z)
+                .for_each(|((o, x), z)| *o = (*o + c * x) + d * z),
+            None => axpy(out, c, x),
+        }
     }
 }
 
@@ -570,6 +579,73 @@ mod tests {
     use super::*;
     use crate::error::{MapError, XynrError};
     use approx::assert_relative_eq;
+
+    /// `combine` is a copy (or zeroing) followed by one axpy per nonzero coefficient, bit for
+    /// bit: every row of the tableau, random stages with zeros and signed zeros among them.
+    #[test]
+    fn combine_is_the_copy_and_axpys_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let value = |rng: &mut rand_chacha::ChaCha8Rng| match rng.gen_range(0..8) {
+            0 => 0.0,
+            1 => -0.0,
+            _ => rng.gen_range(-1.0..1.0) * 10f64.powi(rng.gen_range(-8..8)),
+        };
+        let rows: Vec<&[f64]> = A
+            .iter()
+            .map(|r| &r[..])
+            .chain(D.iter().map(|r| &r[..]))
+            .chain([&E5[..]])
+            .collect();
+        for dim in [1usize, 2, 7, 12, 20] {
+            for row in &rows {
+                for scale in [None, Some(0.37), Some(-0.0)] {
+                    let k: Vec<Vec<f64>> = (0..16).map(|_| (0..dim).map(|_| value(&mut rng)).collect()).collect();
+                    let base: Vec<f64> = (0..dim).map(|_| value(&mut rng)).collect();
+                    for start in [Some(&base[..]), None] {
+                        let mut want = start.map_or(vec![0.0; dim], |b| b.to_vec());
+                        for (kj, &c) in k.iter().zip(row.iter()) {
+                            if c != 0.0 {
+                                axpy(&mut want, scale.map_or(c, |h| h * c), kj);
+                            }
+                        }
+                        let mut got = vec![f64::NAN; dim];
+                        combine(&mut got, start, terms(&k, row, scale));
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(bits(&got), bits(&want), "dim {dim}, row {row:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The dense output's one pass per element is the seven passes over the vector it replaced
+    /// (c_6 x, then (· + c_r)·(x or 1 − x) for r = 5..0, then + y_old), bit for bit.
+    #[test]
+    fn the_dense_output_is_the_seven_passes_bit_for_bit() {
+        let mut dp = Dop853::new(2, Dop853Options::default()).unwrap();
+        let mut f = osc;
+        dp.start(&mut f, 0.0, &[1.0, 0.0], 10.0).unwrap();
+        for _ in 0..5 {
+            dp.step(&mut f, 10.0).unwrap();
+            for j in 1..40 {
+                let t = dp.t_old() + (dp.t() - dp.t_old()) * j as f64 / 40.0;
+                let mut got = [0.0; 2];
+                dp.dense(&mut f, t, &mut got).unwrap();
+                let x = (t - dp.t_old) / (dp.t - dp.t_old);
+                let mut want: Vec<f64> = dp.cont[6].iter().map(|c| c * x).collect();
+                for r in (0..6).rev() {
+                    let fac = if r % 2 == 0 { x } else { 1.0 - x };
+                    want.iter_mut().zip(&dp.cont[r]).for_each(|(o, c)| *o = (*o + c) * fac);
+                }
+                want.iter_mut().zip(&dp.y_old).for_each(|(o, y0)| *o += y0);
+                assert_eq!(
+                    got.map(f64::to_bits).to_vec(),
+                    want.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+                );
+            }
+        }
+    }
 
     fn osc(_t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
         dy[0] = y[1];
