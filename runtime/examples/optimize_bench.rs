@@ -286,6 +286,45 @@ fn slow_cases() {
     }
 }
 
+/// The three slow cost solves alone, each repeated `reps` times (median CPU), with the optimum's
+/// cost under one fine rule common to every build (2048 subintervals of 8 points, so the figure
+/// does not depend on the rule the solve chose) to 10 digits, and the continuous check of the
+/// returned plan: the before/after comparison of the cost side of the optimiser.
+fn slow_costs(reps: usize) {
+    println!("\n## Slow cost solves (CPU s of this thread, median of {reps}; cost of the optimum on 16384 nodes)\n");
+    println!("| case | cost | extra | optimised / minimal | cost on 16384 nodes | evaluations | cost nodes | constraint points | continuous check | solve CPU (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let swing = OptimizeSpec::new(CostWeights::named("swing").unwrap(), 4);
+    let accel8 = OptimizeSpec::new(CostWeights::named("accel").unwrap(), 8);
+    let accel4 = OptimizeSpec::new(CostWeights::named("accel").unwrap(), 4);
+    for (case, spec, cost) in [
+        (gravity(), swing, "swing"),
+        (no_gravity(), accel8, "accel"),
+        (six_rods_no_gravity(), accel4, "accel"),
+    ] {
+        let mut maps = Generic::new(&case.robot).unwrap();
+        let minimal = case.minimal(&mut maps);
+        let (_, cpu, o) = timed(reps, || solve(&case, &mut maps, &minimal, &Limits::default(), &spec));
+        let family = Family::new(&minimal, spec.extra).unwrap();
+        let fine = Quadrature::new(minimal.duration(), 2048, 8);
+        let (j, _) = cost_and_gradient_with(&case.robot, &family, spec.cost, &o.coefficients, &fine).unwrap();
+        let checked = match o.plan.check_feasible(&mut maps) {
+            Ok(_) => "passes".to_string(),
+            Err(e) => format!("FAILS: {e}"),
+        };
+        println!(
+            "| {} | {cost} | {} | {:.10} | {j:.10e} | {} | {} | {} | {checked} | {:.3} |",
+            case.name,
+            spec.extra,
+            o.stats.ratio,
+            o.stats.evaluations,
+            o.stats.quadrature_points,
+            o.stats.constraint_points,
+            cpu * 1e-3
+        );
+    }
+}
+
 /// Six rods of 1 m without gravity, fanned out (θ_i = i π/16) and moved 1 m along y with
 /// ζ_i^(0) = 0.1 at rest, as the paper's no-gravity move.
 fn six_rods_no_gravity() -> Case {
@@ -591,6 +630,9 @@ fn main() {
     }
     if run("slow") {
         slow_cases();
+    }
+    if which.iter().any(|w| w == "slowcost") {
+        slow_costs(3);
     }
     if run("gradient") {
         gradient_routes();
