@@ -14,8 +14,37 @@ use crate::model::robot::Robot;
 use crate::plan::path::PathPlan;
 use crate::plan::planner::Plan;
 use crate::plan::timing_family::{compose_jet, TimingLaws};
-use num_dual::Dual64;
+use nalgebra::{Const, SVector, U1};
+use num_dual::{Derivative, Dual64, DualSVec64};
 use std::sync::Arc;
+
+/// Free directions one vector-dual pass carries ([`Measure::along_lanes`]): extra = 4 (8 free
+/// coefficients) is one pass, extra = 8 two; unused lanes of the last pass carry zeros.
+pub(crate) const LANES: usize = 8;
+
+/// A number carrying its derivatives along [`LANES`] free coefficients at once.
+pub(crate) type Lanes = DualSVec64<LANES>;
+
+/// A number of the measure's passes whose derivatives are written into rows of a Jacobian:
+/// [`Dual64`] carries one free direction, [`Lanes`] up to [`LANES`] consecutive ones.
+pub(crate) trait Directions: Scalar {
+    /// Writes the derivatives into `row`, the first at index `first`, none past its end.
+    fn spread(&self, row: &mut [f64], first: usize);
+}
+
+impl Directions for Dual64 {
+    fn spread(&self, row: &mut [f64], first: usize) {
+        row[first] = self.eps;
+    }
+}
+
+impl Directions for Lanes {
+    fn spread(&self, row: &mut [f64], first: usize) {
+        let eps = self.eps.unwrap_generic(Const::<LANES>, U1);
+        let end = row.len().min(first + LANES);
+        row[first..end].copy_from_slice(&eps.as_slice()[..end - first]);
+    }
+}
 
 /// The minimal plan and its free directions: plan(c) has Bernstein control points
 /// elevated(minimal) + Σ_i c_i φ_i on x (i < extra) and on y (i ≥ extra). Along a given path
@@ -208,6 +237,7 @@ pub struct Measure {
     torques: Option<(Base, Option<ArmInertia>)>,
     real: Work<f64>,
     dual: Work<Dual64>,
+    lanes: Work<Lanes>,
 }
 
 impl Measure {
@@ -232,6 +262,7 @@ impl Measure {
             torques: None,
             real: Work::new(n),
             dual: Work::new(n),
+            lanes: Work::new(n),
         }
     }
 
@@ -272,6 +303,35 @@ impl Measure {
         });
         let r = self.eval(&mut work, zeta);
         self.dual = work;
+        r
+    }
+
+    /// The same, in one pass, each number carrying its derivatives along the free coefficients
+    /// `first..first + LANES` (zeros past the last coefficient): the cost of a pass is then
+    /// shared by [`LANES`] directions, and each lane's arithmetic is that of [`Measure::along`]
+    /// for its direction.
+    pub(crate) fn along_lanes(
+        &mut self,
+        node: &NodeJets,
+        c: &[f64],
+        first: usize,
+        zeta: &mut [Lanes],
+    ) -> Result<Quantities<Lanes>> {
+        let e = node.dirs.len();
+        let mut work = std::mem::replace(&mut self.lanes, Work::new(0));
+        fill(&mut work, node, c, |v, (axis, k)| {
+            let eps = SVector::<f64, LANES>::from_fn(|j, _| {
+                let dir = first + j;
+                if dir < 2 * e && dir / e == axis {
+                    node.dirs[dir % e][k]
+                } else {
+                    0.0
+                }
+            });
+            Lanes::new(v, Derivative::some(eps))
+        });
+        let r = self.eval(&mut work, zeta);
+        self.lanes = work;
         r
     }
 

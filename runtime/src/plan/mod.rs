@@ -4,6 +4,8 @@
 pub(crate) mod export;
 pub(crate) mod family;
 #[cfg(test)]
+mod family_tests;
+#[cfg(test)]
 mod fixtures;
 pub(crate) mod keep_out;
 #[cfg(test)]

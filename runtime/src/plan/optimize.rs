@@ -9,7 +9,7 @@ use crate::maps::generic::Generic;
 use crate::model::arm::ArmInertia;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
-use crate::plan::family::{Family, Measure, NodeJets, Quantities};
+use crate::plan::family::{Directions, Family, Lanes, Measure, NodeJets, Quantities, LANES};
 use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_LIMIT};
 use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::{Plan, Via};
@@ -410,15 +410,15 @@ impl Eval {
     /// Fills node `ni`'s constraint rows, value and derivative along direction `dir`, from the
     /// node's quantities (and the actuated joints of `joint_base` when a bound needs them); false,
     /// with the error kept, when the base cannot take the node's point.
-    pub(super) fn bounds_at(
+    pub(super) fn bounds_at<T: Directions>(
         &mut self,
         bounds: &[Bound],
-        (q, zeta): (&Quantities<Dual64>, &[Dual64]),
+        (q, zeta): (&Quantities<T>, &[T]),
         joint_base: Option<&Base>,
         g0: f64,
         (ni, dir): (usize, usize),
     ) -> bool {
-        let mut joints = [[Dual64::from(0.0); 2]; 3];
+        let mut joints = [[T::zero(); 2]; 3];
         if let Some(base) = joint_base {
             match base.joints_of(q.base_pos, q.base_vel, q.base_acc) {
                 Ok(j) => joints = j,
@@ -432,8 +432,8 @@ impl Eval {
         let nb = bounds.len();
         for (bi, b) in bounds.iter().enumerate() {
             let v = b.value(q, zeta, &joints, g0);
-            self.cons[ni * nb + bi] = v.re;
-            self.cons_grad[ni * nb + bi][dir] = v.eps;
+            self.cons[ni * nb + bi] = v.re();
+            v.spread(&mut self.cons_grad[ni * nb + bi], dir);
         }
         true
     }
@@ -493,7 +493,8 @@ impl Problem {
         Ok(h)
     }
 
-    /// Everything at c, with exact gradients: one dual pass per free coefficient.
+    /// Everything at c, with exact gradients: one vector-dual pass per [`LANES`] free
+    /// coefficients.
     fn eval(&mut self, c: &[f64]) -> Eval {
         let dim = c.len();
         let m = self.m();
@@ -507,12 +508,13 @@ impl Problem {
             error: None,
         };
         let g0 = self.measure.g0();
-        let mut zeta = vec![Dual64::from(0.0); self.measure.n()];
+        let mut zeta = vec![Lanes::from(0.0); self.measure.n()];
+        let mut lanes = vec![0.0; dim];
         let joint_base = self.base.filter(|_| self.bounds.iter().any(Bound::is_joint));
         for (ni, node) in self.nodes.iter().enumerate() {
             let w = self.quad_weights.get(ni).copied().unwrap_or(0.0);
-            for dir in 0..dim {
-                let q = match self.measure.along(node, c, dir, &mut zeta) {
+            for first in (0..dim).step_by(LANES) {
+                let q = match self.measure.along_lanes(node, c, first, &mut zeta) {
                     Ok(q) => q,
                     Err(err) => {
                         e.ok = false;
@@ -522,12 +524,15 @@ impl Problem {
                 };
                 if w != 0.0 {
                     let f = self.weights.integrand(&q);
-                    if dir == 0 {
+                    if first == 0 {
                         e.cost += w * f.re;
                     }
-                    e.grad[dir] += w * f.eps;
+                    f.spread(&mut lanes, first);
+                    for (g, l) in e.grad.iter_mut().zip(&lanes).skip(first).take(LANES) {
+                        *g += w * l;
+                    }
                 }
-                if !e.bounds_at(&self.bounds, (&q, &zeta), joint_base.as_ref(), g0, (ni, dir)) {
+                if !e.bounds_at(&self.bounds, (&q, &zeta), joint_base.as_ref(), g0, (ni, first)) {
                     return e;
                 }
             }
