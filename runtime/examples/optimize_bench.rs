@@ -286,22 +286,15 @@ fn slow_cases() {
     }
 }
 
-/// The three slow cost solves alone, each repeated `reps` times (median CPU), with the optimum's
-/// cost under one fine rule common to every build (2048 subintervals of 8 points, so the figure
-/// does not depend on the rule the solve chose) to 10 digits, and the continuous check of the
-/// returned plan: the before/after comparison of the cost side of the optimiser.
-fn slow_costs(reps: usize) {
-    println!("\n## Slow cost solves (CPU s of this thread, median of {reps}; cost of the optimum on 16384 nodes)\n");
+/// Cost solves of `cases` (case, spec, cost name), each repeated `reps` times (median CPU), with
+/// the optimum's cost under one fine rule common to every build (2048 subintervals of 8 points,
+/// so the figure does not depend on the rule the solve chose) to 10 digits, and the continuous
+/// check of the returned plan: the before/after comparison of the cost side of the optimiser.
+fn cost_solves(title: &str, reps: usize, cases: Vec<(Case, OptimizeSpec, &str)>) {
+    println!("\n## {title} (CPU s of this thread, median of {reps}; cost of the optimum on 16384 nodes)\n");
     println!("| case | cost | extra | optimised / minimal | cost on 16384 nodes | evaluations | cost nodes | constraint points | continuous check | solve CPU (s) |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
-    let swing = OptimizeSpec::new(CostWeights::named("swing").unwrap(), 4);
-    let accel8 = OptimizeSpec::new(CostWeights::named("accel").unwrap(), 8);
-    let accel4 = OptimizeSpec::new(CostWeights::named("accel").unwrap(), 4);
-    for (case, spec, cost) in [
-        (gravity(), swing, "swing"),
-        (no_gravity(), accel8, "accel"),
-        (six_rods_no_gravity(), accel4, "accel"),
-    ] {
+    for (case, spec, cost) in cases {
         let mut maps = Generic::new(&case.robot).unwrap();
         let minimal = case.minimal(&mut maps);
         let (_, cpu, o) = timed(reps, || solve(&case, &mut maps, &minimal, &Limits::default(), &spec));
@@ -323,6 +316,36 @@ fn slow_costs(reps: usize) {
             cpu * 1e-3
         );
     }
+}
+
+/// The three slow cost solves: the swing cost without a margin, the no-gravity move at
+/// extra = 8 and six rods without gravity.
+fn slow_cost_cases() -> Vec<(Case, OptimizeSpec, &'static str)> {
+    let spec = |cost: &str, extra| OptimizeSpec::new(CostWeights::named(cost).unwrap(), extra);
+    vec![
+        (gravity(), spec("swing", 4), "swing"),
+        (no_gravity(), spec("accel", 8), "accel"),
+        (six_rods_no_gravity(), spec("accel", 4), "accel"),
+    ]
+}
+
+/// Every solve of the cost tables ([`cost_tables`]: accel at extra = 2, 4, 8 on four cases,
+/// force and swing on the gravity move), for the cost comparison.
+fn cost_table_cases() -> Vec<(Case, OptimizeSpec, &'static str)> {
+    let mut v = Vec::new();
+    for make in [gravity as fn() -> Case, no_gravity, || rods(3), || rods(4)] {
+        for extra in [2, 4, 8] {
+            v.push((
+                make(),
+                OptimizeSpec::new(CostWeights::named("accel").unwrap(), extra),
+                "accel",
+            ));
+        }
+    }
+    for cost in ["force", "swing"] {
+        v.push((gravity(), OptimizeSpec::new(CostWeights::named(cost).unwrap(), 4), cost));
+    }
+    v
 }
 
 /// Six rods of 1 m without gravity, fanned out (θ_i = i π/16) and moved 1 m along y with
@@ -632,7 +655,10 @@ fn main() {
         slow_cases();
     }
     if which.iter().any(|w| w == "slowcost") {
-        slow_costs(3);
+        cost_solves("Slow cost solves", 3, slow_cost_cases());
+    }
+    if which.iter().any(|w| w == "costcheck") {
+        cost_solves("Every cost table solve", 1, cost_table_cases());
     }
     if run("gradient") {
         gradient_routes();

@@ -13,7 +13,7 @@ use crate::plan::family::{Directions, Family, Lanes, Measure, NodeJets, Quantiti
 use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_LIMIT};
 use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::{Plan, Via};
-use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
+use crate::plan::quadrature::{Quadrature, POINTS};
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use std::cell::RefCell;
@@ -241,6 +241,16 @@ pub(super) struct Bound {
 /// Fraction of each squared bound the sampled constraints keep free at first, so that the
 /// continuous check between constraint points is met without a further round in most cases.
 const MARGIN: f64 = 1e-6;
+
+/// How far above zero SLSQP is told a sampled constraint is met (its value, a fraction of the
+/// squared bound, is then given to it as 0). SLSQP takes a new iterate's cost change against its
+/// tolerance only when every constraint is at most 0 exactly (the slsqp crate fixes NLopt's
+/// constraint tolerance at 0), and iterates that converge onto an active constraint sit a few
+/// 1e-15 above it by rounding: without this a solve whose cost has settled to 12 digits went on
+/// to the end of its budget or to "RoundoffLimited" (the swing cost along the default
+/// singularity guard: 784 evaluations where 65 reach the optimum). 1e-12 of the squared bound
+/// is far inside the [`MARGIN`] every sampled constraint keeps free.
+const ROUNDING_FEASIBLE: f64 = 1e-12;
 
 /// Without `zeta_margin` the optimiser still keeps every |ζ_i^(0)| above this fraction of the
 /// minimal plan's smallest value: a cost alone (swing, for one) would otherwise drive a link's
@@ -687,11 +697,19 @@ pub fn cost_and_gradient_by_jet(
 /// Relative accuracy the cost quadrature is chosen for.
 pub(crate) const QUAD_TOL: f64 = 1e-9;
 
-/// The composite Gauss–Legendre rule (8 points) for the family's member `c`: subintervals
-/// doubled from 16 until two successive rules agree on the cost to `QUAD_TOL` (at most
-/// `MAX_SUBINTERVALS`, compared with twice as many).
-/// Returns the rule and its estimated relative error |J_S − J_2S| / |J_2S| (the finer rule is
-/// the estimate's reference; the coarser one is returned, so the figure bounds its error).
+/// How much worse than `QUAD_TOL` the rule in use may integrate the cost at a solve's end
+/// before the solve is run again on the rule chosen there ([`Optimizer::rechoose_rule`]).
+const RULE_SLACK: f64 = 1000.0;
+
+/// Most such new rules in one optimisation (each is one more solve, within the eight rounds).
+const MAX_RULES: usize = 3;
+
+/// The composite Gauss–Legendre rule (8 points) for the family's member `c`: from 16 equal
+/// subintervals, those whose rule disagrees most with the sum over their halves are halved until
+/// the disagreements sum to `QUAD_TOL` of the cost (at most `MAX_SUBINTERVALS` subintervals;
+/// [`Quadrature::adaptive`]), so that a sharp dip of ζ costs nodes near it only.
+/// Returns the rule and its estimated relative error (the halves' rule is the reference; the
+/// coarser one is returned, so the figure bounds its error).
 pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c: &[f64]) -> Result<(Quadrature, f64)> {
     quadrature_for(&mut Measure::new(robot, family.minimal().sigma()), family, weights, c)
 }
@@ -704,27 +722,10 @@ pub(super) fn quadrature_for(
     weights: CostWeights,
     c: &[f64],
 ) -> Result<(Quadrature, f64)> {
-    let duration = family.minimal().duration();
     let mut zeta = vec![0.0; measure.n()];
-    let mut cost = |q: &Quadrature| -> Result<f64> {
-        let mut j = 0.0;
-        for (&t, &w) in q.nodes.iter().zip(&q.weights) {
-            j += w * weights.integrand(&measure.real(&family.jets_at(t), c, &mut zeta)?);
-        }
-        Ok(j)
-    };
-    let mut s = SUBINTERVALS;
-    let mut q = Quadrature::new(duration, s, POINTS);
-    let mut j = cost(&q)?;
-    loop {
-        let fine = Quadrature::new(duration, 2 * s, POINTS);
-        let jf = cost(&fine)?;
-        let err = if jf == 0.0 { 0.0 } else { ((j - jf) / jf).abs() };
-        if err <= QUAD_TOL || s >= MAX_SUBINTERVALS {
-            return Ok((q, err));
-        }
-        (q, j, s) = (fine, jf, 2 * s);
-    }
+    Quadrature::adaptive(family.minimal().duration(), POINTS, QUAD_TOL, |t| {
+        Ok(weights.integrand(&measure.real(&family.jets_at(t), c, &mut zeta)?))
+    })
 }
 
 /// Continuous check of a candidate: the plan's feasibility (ζ sign, orthogonal links) and every
@@ -1101,9 +1102,16 @@ impl<'a> Optimizer<'a> {
         let (problem, mut check) = self.problem(&mut attempt)?;
         let (mut problem, mut x) = self.warm_start(problem, &mut attempt)?;
         let mut last_violation: Option<XynrError> = None;
+        let mut rules = 0;
         for round in 1..=8 {
             let solved = self.round(&mut problem, &mut attempt, &x, round)?;
             x = solved.x;
+            // the rule was chosen where the solve started; where it ended the integrand may peak
+            // elsewhere: then solve again on the rule chosen there
+            if rules < MAX_RULES && self.rechoose_rule(&mut problem, &mut attempt, &x)? {
+                rules += 1;
+                continue;
+            }
             let plan = attempt.family.plan(&x)?;
             match verify(&plan, maps, &mut check) {
                 Ok(usage) => {
@@ -1172,6 +1180,40 @@ impl<'a> Optimizer<'a> {
         problem.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
         attempt.minimal_cost = minimal_cost;
         Ok((problem, check))
+    }
+
+    /// Chooses the cost rule again at `x` ([`quadrature_for`]) and, when the rule in use
+    /// integrates the cost there worse than [`RULE_SLACK`] × `QUAD_TOL` against the new one,
+    /// gives the problem the new rule's nodes and weights (the constraint points refinement
+    /// rounds added are kept) and returns true. The bounds keep their values: the singularity
+    /// guard stays the fraction of the minimal plan's smallest |ζ_i^(0)| it was.
+    fn rechoose_rule(&self, problem: &mut Problem, attempt: &mut Attempt, x: &[f64]) -> Result<bool> {
+        let family = &attempt.family;
+        let mut measure = self.measure(attempt.minimal.sigma());
+        let (quad, _) = quadrature_for(&mut measure, family, attempt.weights, x)?;
+        let used = problem.cost(x)?;
+        let mut zeta = vec![0.0; measure.n()];
+        let mut fresh = 0.0;
+        for (&t, &w) in quad.nodes.iter().zip(&quad.weights) {
+            fresh += w * attempt
+                .weights
+                .integrand(&measure.real(&family.jets_at(t), x, &mut zeta)?);
+        }
+        let err = if fresh == 0.0 {
+            0.0
+        } else {
+            ((used - fresh) / fresh).abs()
+        };
+        if !(err > RULE_SLACK * QUAD_TOL) {
+            return Ok(false);
+        }
+        let added = problem
+            .nodes
+            .split_off(attempt.quad.nodes.len().min(problem.nodes.len()));
+        problem.nodes = quad.nodes.iter().map(|&t| family.jets_at(t)).chain(added).collect();
+        problem.quad_weights = quad.weights.clone();
+        attempt.quad = quad;
+        Ok(true)
     }
 
     /// The starting point of the refinement rounds: when the chosen rule is finer than the
@@ -1350,8 +1392,11 @@ impl<'a> Optimizer<'a> {
                 move |z: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
                     let s = &mut *state.borrow_mut();
                     s.at(z);
-                    // a singular member: a violated constraint
-                    reply(s.cache.ok, s.cache.cons[k], &s.cache.cons_grad[k], g, 1.0)
+                    // a singular member: a violated constraint; a constraint met to rounding
+                    // counts as met (ROUNDING_FEASIBLE)
+                    let v = s.cache.cons[k];
+                    let v = if v > 0.0 && v <= ROUNDING_FEASIBLE { 0.0 } else { v };
+                    reply(s.cache.ok, v, &s.cache.cons_grad[k], g, 1.0)
                 }
             })
             .collect();

@@ -70,6 +70,105 @@ impl Quadrature {
         Quadrature { nodes, weights }
     }
 
+    /// `points`-point Gauss–Legendre on each piece [a, b] of `pieces` (consecutive pieces
+    /// covering the interval, in order).
+    pub fn on_pieces(pieces: &[(f64, f64)], points: usize) -> Quadrature {
+        let (x, w) = gauss_legendre(points);
+        let mut nodes = Vec::with_capacity(pieces.len() * points);
+        let mut weights = Vec::with_capacity(pieces.len() * points);
+        for &(a, b) in pieces {
+            let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+            for (xi, wi) in x.iter().zip(&w) {
+                nodes.push(mid + half * xi);
+                weights.push(half * wi);
+            }
+        }
+        Quadrature { nodes, weights }
+    }
+
+    /// An adaptive composite rule for ∫₀^duration f: from `SUBINTERVALS` equal pieces, each
+    /// piece's `points`-point value is compared with the sum over its two halves, and the pieces
+    /// with the largest differences are halved until the differences sum to at most `tol` of
+    /// the integral, or the rule has `MAX_SUBINTERVALS` pieces. Only the pieces where the
+    /// integrand is hard are split: a sharp peak costs nodes near it, not over the whole
+    /// interval as with [`Quadrature::new`]'s equal pieces. Returns the rule of the pieces (the
+    /// coarser of each compared pair) and its estimated relative error, the differences' sum
+    /// over the integral: the halves' rule is the reference, so the figure bounds the returned
+    /// rule's error. `f` may fail; its first error is returned.
+    pub fn adaptive<E>(
+        duration: f64,
+        points: usize,
+        tol: f64,
+        mut f: impl FnMut(f64) -> std::result::Result<f64, E>,
+    ) -> std::result::Result<(Quadrature, f64), E> {
+        let (x, w) = gauss_legendre(points);
+        // a piece: its ends, its own rule's value (`whole`, computed when not given) and its two
+        // halves' values
+        let mut piece = |a: f64, b: f64, whole: Option<f64>| -> std::result::Result<Piece, E> {
+            let mut rule = |a: f64, b: f64| -> std::result::Result<f64, E> {
+                let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+                let mut sum = 0.0;
+                for (xi, wi) in x.iter().zip(&w) {
+                    sum += half * wi * f(mid + half * xi)?;
+                }
+                Ok(sum)
+            };
+            let m = 0.5 * (a + b);
+            Ok(Piece {
+                a,
+                b,
+                whole: match whole {
+                    Some(v) => v,
+                    None => rule(a, b)?,
+                },
+                halves: [rule(a, m)?, rule(m, b)?],
+            })
+        };
+        let h = duration / SUBINTERVALS as f64;
+        let mut pieces = Vec::with_capacity(SUBINTERVALS);
+        for i in 0..SUBINTERVALS {
+            let b = if i + 1 == SUBINTERVALS {
+                duration
+            } else {
+                (i + 1) as f64 * h
+            };
+            pieces.push(piece(i as f64 * h, b, None)?);
+        }
+        loop {
+            let total: f64 = pieces.iter().map(|p| p.halves[0] + p.halves[1]).sum();
+            let error: f64 = pieces.iter().map(Piece::error).sum();
+            let rel = if total == 0.0 { 0.0 } else { error / total.abs() };
+            if rel <= tol || pieces.len() >= MAX_SUBINTERVALS || !rel.is_finite() {
+                let ends: Vec<(f64, f64)> = pieces.iter().map(|p| (p.a, p.b)).collect();
+                return Ok((Quadrature::on_pieces(&ends, points), rel));
+            }
+            // halve the pieces of largest error until the rest sum to half the tolerance (a
+            // halved piece's error falls by about 2^(2G)), within the cap
+            let mut order: Vec<usize> = (0..pieces.len()).collect();
+            order.sort_by(|&i, &j| pieces[j].error().total_cmp(&pieces[i].error()).then(i.cmp(&j)));
+            let (mut rest, room) = (error, MAX_SUBINTERVALS - pieces.len());
+            let mut split = vec![false; pieces.len()];
+            for &i in order.iter().take(room) {
+                if rest <= 0.5 * tol * total.abs() {
+                    break;
+                }
+                rest -= pieces[i].error();
+                split[i] = true;
+            }
+            let mut next = Vec::with_capacity(pieces.len() + room);
+            for (p, s) in pieces.into_iter().zip(split) {
+                if s {
+                    let m = 0.5 * (p.a + p.b);
+                    next.push(piece(p.a, m, Some(p.halves[0]))?);
+                    next.push(piece(m, p.b, Some(p.halves[1]))?);
+                } else {
+                    next.push(p);
+                }
+            }
+            pieces = next;
+        }
+    }
+
     /// The default rule on [0, `duration`].
     pub fn default_for(duration: f64) -> Quadrature {
         Quadrature::new(duration, SUBINTERVALS, POINTS)
@@ -78,6 +177,21 @@ impl Quadrature {
     /// Σ w_i f(t_i).
     pub fn integrate(&self, mut f: impl FnMut(f64) -> f64) -> f64 {
         self.nodes.iter().zip(&self.weights).map(|(&t, &w)| w * f(t)).sum()
+    }
+}
+
+/// A piece of an adaptive rule: [a, b], its rule's value and its two halves' values.
+struct Piece {
+    a: f64,
+    b: f64,
+    whole: f64,
+    halves: [f64; 2],
+}
+
+impl Piece {
+    /// The difference between the piece's rule and its halves': the estimated error.
+    fn error(&self) -> f64 {
+        (self.whole - self.halves[0] - self.halves[1]).abs()
     }
 }
 
