@@ -221,4 +221,54 @@ mod tests {
         let got = q.integrate(|t| (-t).exp() + t.cos());
         assert_relative_eq!(got, exact, max_relative = 1e-13);
     }
+
+    /// The adaptive rule integrates known functions to its tolerance: a smooth one with the
+    /// 16 starting pieces alone, and a sharp peak (a Lorentzian of width 1e-3 at an irrational
+    /// point, ∫ = atan terms) to 1e-9 with far fewer nodes than equal pieces need, which stop
+    /// at the cap short of it; its error estimate bounds the true error.
+    #[test]
+    fn adaptive_rule_meets_its_tolerance_where_the_integrand_is_hard() {
+        let smooth = |t: f64| Ok::<f64, ()>((-t).exp() + t.cos());
+        let (q, err) = Quadrature::adaptive(10.0, POINTS, 1e-9, smooth).unwrap();
+        assert_eq!(q.nodes.len(), SUBINTERVALS * POINTS);
+        assert!(err <= 1e-9);
+        let exact = (1.0 - (-10.0f64).exp()) + (10.0f64).sin();
+        assert_relative_eq!(q.integrate(|t| smooth(t).unwrap()), exact, max_relative = 1e-13);
+
+        let (t0, eps) = (std::f64::consts::PI, 1e-3);
+        let peak = |t: f64| 1.0 / ((t - t0).powi(2) + eps * eps);
+        let exact = (((10.0 - t0) / eps).atan() + (t0 / eps).atan()) / eps;
+        let (q, err) = Quadrature::adaptive(10.0, POINTS, 1e-9, |t| Ok::<f64, ()>(peak(t))).unwrap();
+        let got = q.integrate(peak);
+        assert!(err <= 1e-9, "estimated {err:e}");
+        assert!(((got - exact) / exact).abs() <= 1e-9, "{got} vs {exact}");
+        assert!(
+            ((got - exact) / exact).abs() <= err.max(1e-15) * 10.0,
+            "the estimate {err:e} must bound the error"
+        );
+        assert!(q.nodes.len() < 1000, "{} nodes", q.nodes.len());
+        let uniform = Quadrature::new(10.0, MAX_SUBINTERVALS, POINTS);
+        let e_uniform = ((uniform.integrate(peak) - exact) / exact).abs();
+        assert!(e_uniform > 1e-9, "equal pieces at the cap: {e_uniform:e}");
+        // the weights sum to the interval and the nodes are inside it, in order
+        assert_relative_eq!(q.weights.iter().sum::<f64>(), 10.0, max_relative = 1e-14);
+        assert!(q.nodes.windows(2).all(|w| w[0] < w[1]) && q.nodes[0] > 0.0 && q.nodes[q.nodes.len() - 1] < 10.0);
+    }
+
+    /// A rule that reaches the cap stops there with its estimate above the tolerance; an
+    /// integrand's error is passed on; equal pieces from `on_pieces` are `new`'s rule.
+    #[test]
+    fn adaptive_rule_stops_at_the_cap_and_passes_errors_on() {
+        let (q, err) =
+            Quadrature::adaptive(1.0, POINTS, 1e-9, |t| Ok::<f64, ()>(1.0 + (3000.0 * t).sin().powi(2))).unwrap();
+        assert_eq!(q.nodes.len(), MAX_SUBINTERVALS * POINTS);
+        assert!(err > 1e-9 && err.is_finite(), "{err:e}");
+        let failing = Quadrature::adaptive(1.0, POINTS, 1e-9, |t| if t > 0.5 { Err("beyond") } else { Ok(t) });
+        assert_eq!(failing.unwrap_err(), "beyond");
+        let pieces: Vec<(f64, f64)> = (0..4).map(|i| (i as f64 * 0.5, (i + 1) as f64 * 0.5)).collect();
+        let (a, b) = (Quadrature::on_pieces(&pieces, POINTS), Quadrature::new(2.0, 4, POINTS));
+        for (x, y) in a.nodes.iter().zip(&b.nodes).chain(a.weights.iter().zip(&b.weights)) {
+            assert_relative_eq!(x, y, max_relative = 1e-15);
+        }
+    }
 }
