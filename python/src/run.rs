@@ -33,7 +33,7 @@ pub fn run(py: Python<'_>, sc: &Scenario, which: Impl) -> PyResult<Run> {
         })
     })?;
     let csv = String::from_utf8(bytes).map_err(|e| internal(format!("the run's CSV is not UTF-8: {e}")))?;
-    let header = runtime::app::column_names(summary.n);
+    let header = runtime::app::column_names_for(summary.n, summary.m);
     Ok(Run {
         summary,
         csv,

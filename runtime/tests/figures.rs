@@ -258,7 +258,7 @@ fn arm_geometry_ends_at_the_flat_output() {
         "--no-plots drew figures"
     );
     let tr = Trace::read(&out.join(format!("{}.csv", sc.name))).unwrap();
-    let geo = Geometry::new(&tr, &sc.robot, sc.base.two("test").unwrap()).unwrap();
+    let geo = Geometry::new(&tr, &sc.robot, &sc.base).unwrap();
     let (cx, cy, x0, y0) = (
         tr.col("cpx").unwrap(),
         tr.col("cpy").unwrap(),

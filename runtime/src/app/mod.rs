@@ -21,10 +21,12 @@ pub mod paper;
 #[cfg(feature = "cli")]
 pub mod report;
 pub(crate) mod resolve;
+pub(crate) mod resolve_serial;
 #[cfg(feature = "cli")]
 pub mod robust;
 #[cfg(feature = "cli")]
 pub(crate) mod run;
+pub(crate) mod run_joints;
 pub(crate) mod scenario;
 pub(crate) mod scenario_arm;
 pub(crate) mod scenario_keep_out;
@@ -41,8 +43,11 @@ pub use crate::plan::optimize::OptimizedShortest;
 #[cfg(feature = "cli")]
 pub use command::staged::remove_on_interrupt;
 pub use resolve::{resolve, resolve_with, Optimization, Resolved, Tracking};
+pub use resolve_serial::SerialJoints;
 #[cfg(feature = "cli")]
 pub use run::{
-    column_names, csv_header, output_name, run, run_with_columns, summary_table, Deviation, Summary, RESIDUAL_TOLERANCE,
+    column_names, column_names_for, csv_header, csv_header_for, output_name, run, run_with_columns, summary_table,
+    Deviation, Summary, RESIDUAL_TOLERANCE,
 };
+pub use run_joints::JOINT_TOLERANCE;
 pub use scenario::{CpTol, Integrator, PlanDuration, Poles, Scenario};

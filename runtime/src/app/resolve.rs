@@ -7,10 +7,12 @@
 //! by the optimised one and keeps the minimal plan beside it), the tracking settings. A setting
 //! chosen from the plan (such as poles picked for it) goes in [`tracking`].
 
+use crate::app::resolve_serial::SerialJoints;
 use crate::app::scenario::{check_grid, CpTol, Integrator, PlanDuration, Poles, Scenario};
 use crate::error::{InputError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
+use crate::model::any_base::AnyBase;
 use crate::plan::keep_out::{Approach, KeepOut};
 use crate::plan::limits::{plan_and_check, shortest_duration, shortest_duration_of, LimitCheck, Shortest, Usage};
 use crate::plan::optimize::{OptimizeSpec, OptimizedShortest, Optimizer, Progress, SolveStats};
@@ -42,6 +44,8 @@ pub struct Resolved {
     pub path: Option<PathPlan>,
     /// With `[[plan.keep_out]]`: each zone's closest approach along the plan (which stays clear).
     pub keep_out: Vec<Approach>,
+    /// A serial base's joints along the plan, with their bounds' use; `None` for two joints.
+    pub joints: Option<SerialJoints>,
     /// How the closed loop tracks the plan.
     pub tracking: Tracking,
 }
@@ -109,11 +113,16 @@ pub fn resolve(sc: &Scenario) -> Result<Resolved> {
 /// [`resolve`], reporting the optimiser's progress to `progress` (the commands' progress line).
 pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Result<Resolved> {
     let mut maps = Generic::new(&sc.robot)?;
-    let mut check = LimitCheck::new(
-        &sc.robot,
-        sc.base.two("planning (xynr check, run, report)")?,
-        &sc.plan_limits,
-    )?;
+    let stand_in;
+    let base = match &sc.base {
+        AnyBase::Two(b) => b,
+        AnyBase::Serial(arm) => {
+            crate::app::resolve_serial::refuse_unsupported(sc, arm)?;
+            stand_in = crate::app::resolve_serial::stand_in()?;
+            &stand_in
+        }
+    };
+    let mut check = LimitCheck::new(&sc.robot, base, &sc.plan_limits)?;
     let optimizing = sc.optimize.is_some_and(|o| o.extra > 0);
     let mut minimal_failure = None;
     let (duration, shortest) = match duration(sc, &mut maps, &mut check) {
@@ -191,12 +200,11 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
     }
     // every plan, however chosen, is checked against the zones along its whole length (the
     // optimiser does not yet take them as constraints: its plan is refused when it enters one)
-    let keep_out = KeepOut::new(
-        &sc.robot,
-        sc.base.two("planning (xynr check, run, report)")?,
-        &sc.keep_out,
-    )
-    .check(&plan, &mut maps)?;
+    let keep_out = KeepOut::new(&sc.robot, base, &sc.keep_out).check(&plan, &mut maps)?;
+    let joints = match sc.base.serial() {
+        Some(arm) => Some(crate::app::resolve_serial::joints(sc, arm, &plan, &mut maps)?),
+        None => None,
+    };
     let tracking = tracking(sc, &plan);
     Ok(Resolved {
         scenario: sc.clone(),
@@ -207,6 +215,7 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
         optimization,
         path,
         keep_out,
+        joints,
         tracking,
     })
 }
@@ -237,7 +246,7 @@ fn optimized(
 ) -> Result<(Plan, Optimization)> {
     let mut optimizer = Optimizer::new(
         &sc.robot,
-        sc.base.two("planning (xynr check, run, report)")?,
+        sc.base.two("[plan.optimize]")?,
         &sc.plan_limits,
         spec,
         progress,
@@ -277,11 +286,7 @@ fn duration(sc: &Scenario, maps: &mut Generic, check: &mut LimitCheck) -> Result
         PlanDuration::Shortest { max } => {
             // along a path the search is over its timing laws: the time-optimal motion on it
             // and the keep-out zones are constraints of the search: a plan entering one fails
-            let zones = KeepOut::new(
-                &sc.robot,
-                sc.base.two("planning (xynr check, run, report)")?,
-                &sc.keep_out,
-            );
+            let zones = KeepOut::new(&sc.robot, sc.base.two("plan.duration = \"shortest\"")?, &sc.keep_out);
             let s = match &sc.path {
                 Some(shape) => shortest_duration_of(maps, check, 0.0, max, &mut |maps, t| {
                     let plan = plan_along(maps, &sc.start, &sc.goal, t, shape)?.plan;

@@ -5,10 +5,10 @@
 
 use crate::app::float_text::push_f64;
 use crate::app::resolve::Resolved;
+use crate::app::run_joints::{JointRow, RowJoints, JOINT_TOLERANCE};
 use crate::error::{FileError, InputError, SimError};
 use crate::error::{Result, XynrError};
 use crate::maps::Impl;
-use crate::model::arm::ArmDynamics;
 use crate::model::force::CartesianForce;
 use crate::model::plant::ChainPlant;
 use crate::model::state::Layout;
@@ -20,6 +20,8 @@ use std::io::Write;
 pub struct Summary {
     pub name: String,
     pub n: usize,
+    /// Number of actuated joints (the CSV's q1..qm).
+    pub m: usize,
     /// Max and final |CP_n error| (m).
     pub max_error: f64,
     pub final_error: f64,
@@ -38,6 +40,9 @@ pub struct Summary {
     pub deviation: Option<Deviation>,
     /// The integrator ("adaptive" or "rk4") and its settings, for hints.
     pub method: Method,
+    /// For a serial base: the largest distance between the base point its CSV joints place and
+    /// the plant's (m), which must be below [`JOINT_TOLERANCE`] for "ok".
+    pub joint_residual: Option<f64>,
 }
 
 /// Largest deviation of an on-path run from the nominal motion.
@@ -59,9 +64,11 @@ pub struct Deviation {
 pub const RESIDUAL_TOLERANCE: f64 = 1e-6;
 
 impl Summary {
-    /// "ok", "inaccurate" (residual above [`RESIDUAL_TOLERANCE`]) or "stopped".
+    /// "ok", "inaccurate" (residual above [`RESIDUAL_TOLERANCE`], or a serial base's joints off
+    /// the base point by more than [`JOINT_TOLERANCE`]) or "stopped".
     pub fn status(&self) -> &'static str {
-        match (&self.stopped, self.residual <= RESIDUAL_TOLERANCE) {
+        let joints_ok = self.joint_residual.map_or(true, |r| r <= JOINT_TOLERANCE);
+        match (&self.stopped, self.residual <= RESIDUAL_TOLERANCE && joints_ok) {
             (Some(_), _) => "stopped",
             (None, true) => "ok",
             (None, false) => "inaccurate",
@@ -70,6 +77,9 @@ impl Summary {
 
     /// For an inaccurate run: the figure and what to change.
     pub fn hint(&self) -> Option<String> {
+        if let Some(r) = self.joint_residual.filter(|r| !(*r <= JOINT_TOLERANCE)) {
+            return Some(format!("the CSV's joints place the base point {r:.3e} m from the plant's, above {JOINT_TOLERANCE:e} m: the joints were not found along the run (a singular pose, or a q_start far from the start)"));
+        }
         if self.residual <= RESIDUAL_TOLERANCE || !self.residual.is_finite() && self.stopped.is_some() {
             return None;
         }
@@ -98,8 +108,12 @@ impl Summary {
             ),
             None => String::new(),
         };
+        let joints = match self.joint_residual {
+            Some(r) => format!("; the joints place the base point within {r:.3e} m (tolerance {JOINT_TOLERANCE:e} m)"),
+            None => String::new(),
+        };
         format!(
-            "# self-check: error-dynamics residual {:.3e} m (tolerance {RESIDUAL_TOLERANCE:e} m){dev}; status {}",
+            "# self-check: error-dynamics residual {:.3e} m (tolerance {RESIDUAL_TOLERANCE:e} m){dev}{joints}; status {}",
             self.residual,
             self.status()
         )
@@ -123,15 +137,14 @@ struct Row<'a> {
     s: &'a Sample,
     n: usize,
     e: [f64; 2],
-    q: [f64; 2],
     f: [f64; 2],
-    tau: [f64; 2],
-    tau_ref: [f64; 2],
+    /// q1..qm, tau1..taum, tau1_ref..taum_ref.
+    joints: &'a JointRow,
 }
 
-/// One group of CSV columns: its names for n links and its values in a row.
+/// One group of CSV columns: its names for n links and m actuated joints, and its values in a row.
 struct Columns {
-    names: fn(usize) -> Vec<String>,
+    names: fn(usize, usize) -> Vec<String>,
     values: for<'r> fn(&'r Row<'r>) -> &'r [f64],
 }
 
@@ -146,6 +159,11 @@ fn state_names(prefix: &str, suffix: &str, n: usize) -> Vec<String> {
     v
 }
 
+/// `q1..qm`, `tau1..taum`, `tau1_ref..taum_ref`: one column per actuated joint.
+fn joint_names(prefix: &str, suffix: &str, m: usize) -> Vec<String> {
+    (1..=m).map(|k| format!("{prefix}{k}{suffix}")).collect()
+}
+
 fn zeta_names(suffix: &str, n: usize) -> Vec<String> {
     (0..2 * n).map(|k| format!("zeta{k}{suffix}")).collect()
 }
@@ -154,83 +172,93 @@ fn zeta_names(suffix: &str, n: usize) -> Vec<String> {
 /// interface other tools read; see docs/csv.md).
 const COLUMNS: [Columns; 17] = [
     Columns {
-        names: |_| fixed(["t"]),
+        names: |_, _| fixed(["t"]),
         values: |r| std::slice::from_ref(&r.s.t),
     },
     Columns {
-        names: |n| state_names("", "", n),
+        names: |n, _| state_names("", "", n),
         values: |r| &r.s.plant[Layout::new(r.n).q()],
     },
     Columns {
-        names: |n| state_names("d", "", n),
+        names: |n, _| state_names("d", "", n),
         values: |r| &r.s.plant[Layout::new(r.n).qd()],
     },
     Columns {
-        names: |_| fixed(["ax", "ay"]),
+        names: |_, _| fixed(["ax", "ay"]),
         values: |r| &r.s.a,
     },
     Columns {
-        names: |_| fixed(["ux", "uy"]),
+        names: |_, _| fixed(["ux", "uy"]),
         values: |r| &r.s.u,
     },
     Columns {
-        names: |n| zeta_names("", n),
+        names: |n, _| zeta_names("", n),
         values: |r| &r.s.zeta,
     },
     Columns {
-        names: |_| fixed(["cpx", "cpy"]),
+        names: |_, _| fixed(["cpx", "cpy"]),
         values: |r| &r.s.cp,
     },
     Columns {
-        names: |_| fixed(["cpx_ref", "cpy_ref"]),
+        names: |_, _| fixed(["cpx_ref", "cpy_ref"]),
         values: |r| &r.s.cp_ref,
     },
     Columns {
-        names: |_| fixed(["ex", "ey"]),
+        names: |_, _| fixed(["ex", "ey"]),
         values: |r| &r.e,
     },
     Columns {
-        names: |n| state_names("", "_ref", n),
+        names: |n, _| state_names("", "_ref", n),
         values: |r| &r.s.q_ref,
     },
     Columns {
-        names: |n| zeta_names("_ref", n),
+        names: |n, _| zeta_names("_ref", n),
         values: |r| &r.s.zeta_ref,
     },
     Columns {
-        names: |n| (1..=n).map(|i| format!("lrap{i}")).collect(),
+        names: |n, _| (1..=n).map(|i| format!("lrap{i}")).collect(),
         values: |r| &r.s.lrap_ref,
     },
     Columns {
-        names: |_| fixed(["ax_ref", "ay_ref"]),
+        names: |_, _| fixed(["ax_ref", "ay_ref"]),
         values: |r| &r.s.a_ref,
     },
     Columns {
-        names: |_| fixed(["q1", "q2"]),
-        values: |r| &r.q,
+        names: |_, m| joint_names("q", "", m),
+        values: |r| &r.joints.q,
     },
     Columns {
-        names: |_| fixed(["fx", "fy"]),
+        names: |_, _| fixed(["fx", "fy"]),
         values: |r| &r.f,
     },
     Columns {
-        names: |_| fixed(["tau1", "tau2"]),
-        values: |r| &r.tau,
+        names: |_, m| joint_names("tau", "", m),
+        values: |r| &r.joints.tau,
     },
     Columns {
-        names: |_| fixed(["tau1_ref", "tau2_ref"]),
-        values: |r| &r.tau_ref,
+        names: |_, m| joint_names("tau", "_ref", m),
+        values: |r| &r.joints.tau_ref,
     },
 ];
 
-/// The CSV header for n links.
+/// The CSV header for n links on a two-joint base.
 pub fn csv_header(n: usize) -> String {
-    column_names(n).join(",")
+    csv_header_for(n, 2)
 }
 
-/// The CSV's column names for n links, in order.
+/// The CSV's column names for n links on a two-joint base, in order.
 pub fn column_names(n: usize) -> Vec<String> {
-    COLUMNS.iter().flat_map(|c| (c.names)(n)).collect()
+    column_names_for(n, 2)
+}
+
+/// The CSV header for n links on a base of m actuated joints.
+pub fn csv_header_for(n: usize, m: usize) -> String {
+    column_names_for(n, m).join(",")
+}
+
+/// The CSV's column names for n links on a base of m actuated joints, in order.
+pub fn column_names_for(n: usize, m: usize) -> Vec<String> {
+    COLUMNS.iter().flat_map(|c| (c.names)(n, m)).collect()
 }
 
 /// The bound on a run's projected CSV size unless raised (the CLI's `--max-csv-gb`), in bytes:
@@ -280,7 +308,9 @@ pub(crate) fn csv_rows(resolved: &Resolved) -> u64 {
 
 /// The projected size of a finished run's CSV (bytes): rows × columns × bytes per field.
 pub(crate) fn projected_csv_bytes(resolved: &Resolved) -> f64 {
-    let columns = csv_header(resolved.n()).split(',').count() as f64;
+    let columns = csv_header_for(resolved.n(), resolved.scenario.base.m())
+        .split(',')
+        .count() as f64;
     csv_rows(resolved) as f64 * columns * BYTES_PER_FIELD
 }
 
@@ -348,19 +378,6 @@ fn csv_row(row: &Row, line: &mut String) {
     line.push('\n');
 }
 
-/// The error of a row whose base joints are undefined at `time` (`what` says why): the loop
-/// stops there, with the base's own error as the cause.
-fn left_workspace(what: &'static str, time: f64) -> impl FnOnce(XynrError) -> XynrError {
-    move |source| {
-        SimError::BaseLeftWorkspace {
-            what,
-            time,
-            source: Box::new(source),
-        }
-        .into()
-    }
-}
-
 /// Runs the resolved scenario, writing CSV rows to `csv`. Returns the summary; a simulation that
 /// stops early is reported in `Summary::stopped` (and in the CSV), not as an `Err`, because its
 /// rows are valid results. Errors before the first row (bad data) are `Err`.
@@ -377,7 +394,10 @@ pub fn run_with_columns(
     csv: &mut dyn Write,
     columns: &mut Vec<Vec<f64>>,
 ) -> Result<Summary> {
-    columns.resize(column_names(resolved.n()).len(), Vec::new());
+    columns.resize(
+        column_names_for(resolved.n(), resolved.scenario.base.m()).len(),
+        Vec::new(),
+    );
     run_rows(resolved, implementation, csv, Some(columns))
 }
 
@@ -390,7 +410,6 @@ fn run_rows(
     mut columns: Option<&mut Vec<Vec<f64>>>,
 ) -> Result<Summary> {
     let sc = &resolved.scenario;
-    let base = *sc.base.two("the run's CSV (its joint columns)")?;
     let (plan, feas) = (&resolved.plan, &resolved.feasibility);
     let n = sc.n();
     let min_lrap: Vec<f64> = (0..n)
@@ -404,15 +423,16 @@ fn run_rows(
         action: "write",
         source,
     };
-    writeln!(csv, "{}", csv_header(n)).map_err(io)?;
+    writeln!(csv, "{}", csv_header_for(n, sc.base.m())).map_err(io)?;
     let mut force = CartesianForce::new(ChainPlant::from_robot(&sc.robot), None)?;
-    // the joint torques: actual at the plant's state, nominal along the plan's flat map
-    let mut dynamics = ArmDynamics::new(base, sc.arm, ChainPlant::from_robot(&sc.robot))?;
-    let mut q_ref_prev: Option<[f64; 2]> = None;
+    // the joints and their torques: actual at the plant's state, nominal along the plan
+    let mut joints = RowJoints::new(resolved)?;
+    let mut joint_row = JointRow::default();
     let cfg = resolved.track_config(implementation);
     let mut summary = Summary {
         name: sc.name.clone(),
         n,
+        m: sc.base.m(),
         max_error: 0.0,
         final_error: 0.0,
         initial_error: f64::NAN,
@@ -423,8 +443,8 @@ fn run_rows(
         residual: 0.0,
         deviation: if sc.on_path { Some(Deviation::default()) } else { None },
         method: cfg.method,
+        joint_residual: None,
     };
-    let mut q_prev: Option<[f64; 2]> = None;
     let mut index = 0usize;
     let steps = (plan.duration() / sc.dt).round().max(1.0) as usize;
     let mut line = String::with_capacity(2048);
@@ -452,42 +472,18 @@ fn run_rows(
         if !write_row {
             return Ok(());
         }
-        let p = [s.plant[0], s.plant[1]];
-        let q = match q_prev {
-            Some(prev) => base.inverse_near(p, prev),
-            None => base.inverse(p),
-        }
-        .map_err(left_workspace("the base point leaves the workspace", s.t))?;
-        q_prev = Some(q);
         let f = force.force(
             &s.plant[Layout::new(n).theta()],
             &s.plant[Layout::new(n).theta_dot()],
             s.a,
         )?;
-        let layout = Layout::new(n);
-        let pd = [s.plant[layout.qd().start], s.plant[layout.qd().start + 1]];
-        let qd = match sc.arm {
-            Some(_) => base
-                .inverse_velocity(q, pd)
-                .map_err(left_workspace("the base passes a kinematic singularity", s.t))?,
-            // a massless arm's torques do not read the joint rates
-            None => [0.0; 2],
-        };
-        let tau = dynamics.torques_with_force(q, qd, s.a, f)?;
-        // the logger's flat map of the plan at the row's time: computed once per row
-        let nominal = &s.nominal;
-        let (q_ref, tau_ref) = dynamics
-            .torques_at(&nominal.q, &nominal.qd, nominal.a, q_ref_prev.or(Some(q)))
-            .map_err(left_workspace("the planned base point leaves the workspace", s.t))?;
-        q_ref_prev = Some(q_ref);
+        joints.fill(s, index - 1, n, f, &mut joint_row)?;
         let row = Row {
             s,
             n,
             e,
-            q,
             f,
-            tau,
-            tau_ref,
+            joints: &joint_row,
         };
         csv_row(&row, &mut line);
         if let Some(columns) = columns.as_deref_mut() {
@@ -498,6 +494,7 @@ fn run_rows(
         summary.rows += 1;
         Ok(())
     });
+    summary.joint_residual = joints.residual();
     if summary.initial_error.is_nan() {
         // the loop stopped before its first sample: no error was ever measured
         summary.initial_error = 0.0;
@@ -565,6 +562,7 @@ pub fn summary_table(rows: &[Summary]) -> String {
 mod tests {
     use super::*;
     use crate::app::resolve::resolve;
+    use crate::app::run_joints::left_workspace;
     use crate::app::scenario::Scenario;
 
     /// The RR arm's scenario on a shoulder (1.24 m and 1 m links) whose reach, 2.24 m, barely

@@ -19,6 +19,7 @@ use crate::plan::limits::{check_static_torque, Limits, TorqueLimit};
 use crate::plan::optimize::OptimizeSpec;
 use crate::plan::path::PathShape;
 use crate::plan::planner::Via;
+use crate::plan::serial_check::JointBounds;
 use crate::sim::simulate::{StopLimits, DEFAULT_ATOL, DEFAULT_RTOL};
 use crate::validate::{field_finite, field_len, field_positive, invalid};
 use serde::Deserialize;
@@ -156,10 +157,11 @@ enum RawDuration {
 struct RawLimits {
     accel: Option<f64>,
     base_speed: Option<f64>,
-    joint_speed: Option<[f64; 2]>,
-    joint_accel: Option<[f64; 2]>,
+    /// One bound per actuated joint, each list read as a list so that a wrong length gets its
+    /// own message.
+    joint_speed: Option<Vec<f64>>,
+    joint_accel: Option<Vec<f64>>,
     force: Option<f64>,
-    /// [tau1_max, tau2_max]; read as a list so that a wrong length gets its own message.
     torque: Option<Vec<f64>>,
     zeta_margin: Option<f64>,
 }
@@ -173,33 +175,68 @@ struct RawVia {
     cp_velocity: Option<[f64; 2]>,
 }
 
-/// Parses `[plan.limits]`: every bound positive and finite.
-fn plan_limits(raw: &Option<RawLimits>) -> Result<Limits> {
-    let Some(r) = raw else { return Ok(Limits::default()) };
+/// `plan.limits.NAME`: one positive, finite bound per actuated joint (m of them).
+fn per_joint(name: &str, v: Option<&[f64]>, m: usize) -> Result<Option<Vec<f64>>> {
+    let Some(v) = v else { return Ok(None) };
+    if v.len() != m {
+        return Err(invalid(
+            format!("plan.limits.{name}"),
+            format!(
+                "give {m} bounds, one per actuated joint (rad or N m for a revolute joint, m or N for a prismatic one), got {} values",
+                v.len()
+            ),
+        ));
+    }
+    v.iter()
+        .enumerate()
+        .map(|(k, &x)| Ok(field_positive(&format!("plan.limits.{name}[{k}]"), x)?))
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
+}
+
+/// Parses `[plan.limits]` for a base of m joints: every bound positive and finite; the
+/// per-joint ones go into [`Limits`] for two joints and into [`JointBounds`] for more.
+fn plan_limits(raw: &Option<RawLimits>, m: usize) -> Result<(Limits, JointBounds)> {
+    let Some(r) = raw else {
+        return Ok((Limits::default(), JointBounds::default()));
+    };
+    if m > 2 {
+        let bounds = JointBounds {
+            speed: per_joint("joint_speed", r.joint_speed.as_deref(), m)?,
+            accel: per_joint("joint_accel", r.joint_accel.as_deref(), m)?,
+            torque: per_joint("torque", r.torque.as_deref(), m)?,
+        };
+        let limits = plan_limits(
+            &Some(RawLimits {
+                joint_speed: None,
+                joint_accel: None,
+                torque: None,
+                ..r.clone()
+            }),
+            2,
+        )?
+        .0;
+        return Ok((limits, bounds));
+    }
     let one = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
         Ok(v.map(|x| field_positive(&format!("plan.limits.{name}"), x))
             .transpose()?)
     };
-    let two = |name: &str, v: Option<[f64; 2]>| -> Result<Option<[f64; 2]>> {
-        v.map(|[a, b]| {
-            Ok([
-                field_positive(&format!("plan.limits.{name}[0]"), a)?,
-                field_positive(&format!("plan.limits.{name}[1]"), b)?,
-            ])
-        })
-        .transpose()
+    let two = |name: &str, v: Option<&[f64]>| -> Result<Option<[f64; 2]>> {
+        Ok(per_joint(name, v, 2)?.map(|b| [b[0], b[1]]))
     };
-    Ok(Limits {
+    let limits = Limits {
         accel: one("accel", r.accel)?,
         base_speed: one("base_speed", r.base_speed)?,
-        joint_speed: two("joint_speed", r.joint_speed)?,
-        joint_accel: two("joint_accel", r.joint_accel)?,
+        joint_speed: two("joint_speed", r.joint_speed.as_deref())?,
+        joint_accel: two("joint_accel", r.joint_accel.as_deref())?,
         force: one("force", r.force)?,
         torque: r.torque.as_deref().map(torque_limit).transpose()?,
         zeta_margin: one("zeta_margin", r.zeta_margin)?,
         // robot.base.limits, set once the robot is read
         joint_range: None,
-    })
+    };
+    Ok((limits, JointBounds::default()))
 }
 
 /// `[plan.path]` fixes where CP_n goes and leaves only the timing free: via points (which fix
@@ -416,8 +453,11 @@ pub struct Scenario {
     pub path: Option<PathShape>,
     /// `[[plan.keep_out]]`: zones no link may enter along the plan (`plan::keep_out`).
     pub keep_out: Vec<Zone>,
-    /// Joint limits of the actuated base, when given.
+    /// Joint limits of the actuated base, when given (two joints; a serial base has its own).
     pub joint_limits: Option<[[f64; 2]; 2]>,
+    /// A serial base's per-joint `[plan.limits]` (`joint_speed`, `joint_accel`, `torque`, one
+    /// entry per joint); empty for two joints, whose bounds are in `plan_limits`.
+    pub joint_bounds: JointBounds,
     /// Extended start and goal states (q, q̇, ζ^(0..2n−1)).
     pub start: Vec<f64>,
     pub goal: Vec<f64>,
@@ -1051,7 +1091,7 @@ impl Scenario {
         let n = raw.robot.passive.len();
         let (robot, spec) = robot_section(&raw.robot)?;
         let (base, two, arm, joint_limits) = base_section(&raw, spec)?;
-        let plan_limits = plan_limits(&raw.plan.limits)?;
+        let (plan_limits, joint_bounds) = plan_limits(&raw.plan.limits, base.m())?;
         let vias = plan_vias(&raw.plan.via)?;
         let optimize = raw
             .plan
@@ -1133,6 +1173,7 @@ impl Scenario {
             base,
             arm,
             joint_limits,
+            joint_bounds,
             duration,
             plan_limits,
             vias,

@@ -115,7 +115,7 @@ pub fn joint_trajectory(
 }
 
 /// The cubic Hermite interpolant of (q, q̇) at the step's ends, at fraction s of the step.
-fn hermite(a: (f64, f64), b: (f64, f64), h: f64, s: f64) -> f64 {
+pub(crate) fn hermite(a: (f64, f64), b: (f64, f64), h: f64, s: f64) -> f64 {
     let (h00, h10) = ((1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s), s * (1.0 - s) * (1.0 - s));
     let (h01, h11) = (s * s * (3.0 - 2.0 * s), s * s * (s - 1.0));
     h00 * a.0 + h10 * h * a.1 + h01 * b.0 + h11 * h * b.1
@@ -123,7 +123,7 @@ fn hermite(a: (f64, f64), b: (f64, f64), h: f64, s: f64) -> f64 {
 
 /// The interpolant's extreme values inside the step: at the ends and where its derivative
 /// (a quadratic in s) vanishes, as (s, value) pairs.
-fn candidates(a: (f64, f64), b: (f64, f64), h: f64) -> Vec<(f64, f64)> {
+pub(crate) fn candidates(a: (f64, f64), b: (f64, f64), h: f64) -> Vec<(f64, f64)> {
     // d/ds of the interpolant = c2 s² + c1 s + c0
     let c0 = h * a.1;
     let c1 = 6.0 * (b.0 - a.0) - 4.0 * h * a.1 - 2.0 * h * b.1;

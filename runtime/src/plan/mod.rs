@@ -18,6 +18,7 @@ mod path_tests;
 pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
+pub(crate) mod serial_check;
 pub(crate) mod time_optimal;
 pub(crate) mod timing_family;
 #[cfg(test)]
@@ -37,6 +38,7 @@ pub use optimize::{
 pub use path::{plan_along, PathPlan, PathShape, MAX_PATH_PLAN_DEGREE};
 pub use planner::{Feasibility, Plan, Via};
 pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
+pub use serial_check::{check_joint_bounds, serial_joints, serial_torques, JointBounds, SAMPLES_PER_DT};
 
 /// The optimiser's inner parts (the plan family, the quadrature, the gradient routes), public
 /// only so that `examples/optimize_bench.rs` can time the routes against one another; a program

@@ -50,6 +50,37 @@ fn geometry(sc: &crate::app::scenario::Scenario) {
     }
 }
 
+/// A serial base's joints along the plan: how they were integrated and checked, and each
+/// per-joint bound's use.
+fn serial_joints(resolved: &Resolved, j: &crate::app::SerialJoints) {
+    let Some(arm) = resolved.scenario.base.serial() else {
+        return;
+    };
+    println!(
+        "{} base: joints integrated along the plan ({} samples, 16 RK4 steps each, redundancy \"{}\"); they place the base point within {:.3e} m of the plan's",
+        arm.base.name(),
+        j.samples.len(),
+        arm.base.redundancy().name(),
+        j.base_error
+    );
+    println!(
+        "  regular throughout: min sigma_min/sigma_max of J = {:.6} at t = {:.4} s",
+        j.min_sigma.0, j.min_sigma.1
+    );
+    match arm.base.limits() {
+        Some(_) => {
+            println!("  joint ranges robot.base.q_min..q_max met (each step's cubic interpolant, crossings bisected)")
+        }
+        None => println!("  no joint ranges given (robot.base.q_min, q_max)"),
+    }
+    if !j.usage.is_empty() {
+        println!("  per-joint bounds met (joint_speed: sampled with its cubic interpolant between samples, crossings bisected; joint_accel, torque: at every sample); peak use:");
+        for u in &j.usage {
+            println!("    {}", usage_text(u));
+        }
+    }
+}
+
 /// The shortest-duration search, the plan, its via points, its limit use and its feasibility.
 fn plan(resolved: &Resolved) {
     let Resolved {
@@ -117,10 +148,13 @@ fn plan(resolved: &Resolved) {
             println!("  {}", usage_text(u));
         }
     }
+    if let Some(j) = &resolved.joints {
+        serial_joints(resolved, j);
+    }
     println!(
         "CSV: {} rows of {} columns, about {:.1} MB (a run refuses more than {:.0} GB unless --max-csv-gb raises it; sim.csv_every thins it)",
         crate::app::run::csv_rows(resolved),
-        crate::app::run::csv_header(resolved.n()).split(',').count(),
+        crate::app::run::csv_header_for(resolved.n(), resolved.scenario.base.m()).split(',').count(),
         crate::app::run::projected_csv_bytes(resolved) / 1e6,
         crate::app::run::CSV_LIMIT_BYTES / 1e9
     );

@@ -1,7 +1,9 @@
-//! Where the arm is at one CSV row: passive joints up to CP_n, and the actuated links from the base origin.
+//! Where the arm is at one CSV row: passive joints up to CP_n, and the actuated links from the
+//! base origin (every link of a serial base, from its q1..qm columns).
 
 use super::trace::Trace;
-use crate::model::base::{Base, BaseKind};
+use crate::model::any_base::AnyBase;
+use crate::model::base::BaseKind;
 use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
 use crate::plan::keep_out::Zone;
@@ -16,24 +18,28 @@ pub struct Pose {
     pub actuated: Vec<[f64; 2]>,
 }
 
-/// Computes poses from a trace's x0, y0, θ_i, q1, q2 columns.
+/// Computes poses from a trace's x0, y0, q1..qm, θ_i columns.
 pub struct Geometry<'a> {
     tr: &'a Trace,
     plant: ChainPlant,
     tip: f64,
-    base: Base,
+    base: AnyBase,
+    /// x0, y0, q1..qm, θ1..θn.
     cols: Vec<&'a [f64]>,
     /// The scenario's keep-out zones, drawn by the views.
     zones: Vec<Zone>,
 }
 
 impl<'a> Geometry<'a> {
-    pub fn new(tr: &'a Trace, robot: &Robot, base: &Base) -> Result<Self> {
+    pub fn new(tr: &'a Trace, robot: &Robot, base: &AnyBase) -> Result<Self> {
         let n = robot.n();
         if tr.n() != n {
             return Err(anyhow!("the CSV has {} links, the scenario {n}", tr.n()));
         }
-        let mut cols = vec![tr.col("x0")?, tr.col("y0")?, tr.col("q1")?, tr.col("q2")?];
+        let mut cols = vec![tr.col("x0")?, tr.col("y0")?];
+        for k in 1..=base.m() {
+            cols.push(tr.col(&format!("q{k}"))?);
+        }
         for i in 1..=n {
             cols.push(tr.col(&format!("th{i}"))?);
         }
@@ -41,7 +47,7 @@ impl<'a> Geometry<'a> {
             tr,
             plant: ChainPlant::from_robot(robot),
             tip: robot.l()[n - 1],
-            base: *base,
+            base: base.clone(),
             cols,
             zones: Vec::new(),
         })
@@ -62,24 +68,33 @@ impl<'a> Geometry<'a> {
 
     /// The pose at row `i`.
     pub fn pose(&self, i: usize) -> Result<Pose> {
-        let n = self.cols.len() - 4;
+        let m = self.base.m();
+        let n = self.cols.len() - 2 - m;
         let p0 = [self.cols[0][i], self.cols[1][i]];
-        let q = [self.cols[2][i], self.cols[3][i]];
-        let theta: Vec<f64> = (0..n).map(|k| self.cols[4 + k][i]).collect();
+        let q: Vec<f64> = (0..m).map(|k| self.cols[2 + k][i]).collect();
+        let theta: Vec<f64> = (0..n).map(|k| self.cols[2 + m + k][i]).collect();
         let mut passive = vec![[0.0; 2]; n + 1];
         self.plant.joint_positions(p0, &theta, self.tip, &mut passive)?;
         let o = self.base.origin();
-        let actuated = match self.base.kind() {
-            BaseKind::RR { a1, .. } => vec![o, [o[0] + a1 * q[0].cos(), o[1] + a1 * q[0].sin()], p0],
-            BaseKind::RP => vec![o, p0],
-            BaseKind::PR { .. } | BaseKind::PP => vec![[o[0] + q[0], o[1]], p0],
+        let actuated = match &self.base {
+            AnyBase::Two(base) => match base.kind() {
+                BaseKind::RR { a1, .. } => vec![o, [o[0] + a1 * q[0].cos(), o[1] + a1 * q[0].sin()], p0],
+                BaseKind::RP => vec![o, p0],
+                BaseKind::PR { .. } | BaseKind::PP => vec![[o[0] + q[0], o[1]], p0],
+            },
+            // every joint's point from the origin; the last is the CSV's base point
+            AnyBase::Serial(arm) => arm.base.points(&q)?,
         };
         Ok(Pose { passive, actuated })
     }
 
     /// The slide rail (for PR and PP bases): the horizontal segment the carriage runs on over the run.
     pub fn rail(&self) -> Option<([f64; 2], [f64; 2])> {
-        match self.base.kind() {
+        let AnyBase::Two(base) = &self.base else {
+            // a serial base's slides are drawn as its links
+            return None;
+        };
+        match base.kind() {
             BaseKind::PR { .. } | BaseKind::PP => {
                 let o = self.base.origin();
                 let q1 = self.cols[2];

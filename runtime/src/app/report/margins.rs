@@ -21,7 +21,8 @@ const POINTS: usize = 600;
 pub fn draw_margins(resolved: &Resolved, dir: &Path) -> Result<()> {
     let (sc, plan, duration) = (&resolved.scenario, &resolved.plan, resolved.duration());
     let mut maps = Generic::new(&sc.robot)?;
-    let mut check = LimitCheck::new(&sc.robot, sc.base.two("the limit figures")?, &sc.plan_limits)?;
+    let limit_base = crate::app::resolve_serial::limit_base(sc)?;
+    let mut check = LimitCheck::new(&sc.robot, &limit_base, &sc.plan_limits)?;
     let t: Vec<f64> = (0..=POINTS).map(|i| duration * i as f64 / POINTS as f64).collect();
     let channels = check.channels().to_vec();
     let mut usage = vec![Vec::with_capacity(t.len()); channels.len()];

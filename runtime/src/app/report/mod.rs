@@ -105,7 +105,7 @@ pub fn render_run(
         figs.push((format!("{}/{file}", sc.name), caption.to_string()));
         progress(file);
     }
-    let geo = geometry::Geometry::new(&tr, &sc.robot, sc.base.two("the strobe figures")?)?.with_zones(&sc.keep_out);
+    let geo = geometry::Geometry::new(&tr, &sc.robot, &sc.base)?.with_zones(&sc.keep_out);
     for (k, (file, caption)) in strobe::STROBE_FIGURES.iter().enumerate() {
         strobe::draw_strobe(k, &tr, &geo, &sc.name, dir).with_context(|| format!("{}/{file}", sc.name))?;
         figs.push((format!("{}/{file}", sc.name), caption.to_string()));

@@ -100,6 +100,8 @@
     // the actuated links as a polyline ending at P0 (as the GIF draws them)
     function actuated(run, k) {
       var f = run.frames, a = run.arm, o = a.origin, q1 = f.q1[k], p0 = [f.x0[k], f.y0[k]];
+      // a serial base: every joint's point, computed by xynr
+      if (f.actuated) return f.actuated[k];
       if (a.base === "RR") return [o, [o[0] + a.a1 * Math.cos(q1), o[1] + a.a1 * Math.sin(q1)], p0];
       if (a.base === "RP") return [o, p0];
       return [[o[0] + q1, o[1]], p0];

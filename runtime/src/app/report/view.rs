@@ -10,6 +10,7 @@ use crate::app::command::staged::write_bytes;
 use crate::app::resolve::Resolved;
 use crate::app::run::Summary;
 use crate::maps::generic::Generic;
+use crate::model::any_base::AnyBase;
 use crate::model::base::BaseKind;
 use crate::plan::limits::{LimitCheck, Quantity};
 use anyhow::{Context, Result};
@@ -223,7 +224,8 @@ fn plots(resolved: &Resolved, tr: &Trace) -> Result<Vec<Plot>> {
 /// run where the CSV holds the quantity (|a|, the base speed and the joint torques). `None` without limits.
 fn limit_plot(resolved: &Resolved, tr: &Trace) -> Result<Option<Plot>> {
     let sc = &resolved.scenario;
-    let mut check = LimitCheck::new(&sc.robot, sc.base.two("the limit figures")?, &sc.plan_limits)?;
+    let limit_base = crate::app::resolve_serial::limit_base(sc)?;
+    let mut check = LimitCheck::new(&sc.robot, &limit_base, &sc.plan_limits)?;
     let channels = check.channels().to_vec();
     if channels.is_empty() {
         return Ok(None);
@@ -277,10 +279,14 @@ fn limit_plot(resolved: &Resolved, tr: &Trace) -> Result<Option<Plot>> {
 fn arm(resolved: &Resolved) -> Result<String> {
     let sc = &resolved.scenario;
     let o = sc.base.origin();
-    let (first, second) = match sc.base.two("the report's arm view")?.kind() {
-        BaseKind::RR { a1, a2, .. } => (a1, a2),
-        BaseKind::PR { a, .. } => (a, 0.0),
-        BaseKind::RP | BaseKind::PP => (0.0, 0.0),
+    let (first, second) = match &sc.base {
+        AnyBase::Two(b) => match b.kind() {
+            BaseKind::RR { a1, a2, .. } => (a1, a2),
+            BaseKind::PR { a, .. } => (a, 0.0),
+            BaseKind::RP | BaseKind::PP => (0.0, 0.0),
+        },
+        // a serial base's links are drawn from the frames' actuated points
+        AnyBase::Serial(_) => (0.0, 0.0),
     };
     Ok(Json::object()
         .field("base", string(&sc.base.name()))
@@ -291,8 +297,9 @@ fn arm(resolved: &Resolved) -> Result<String> {
         .done())
 }
 
-/// The frames: CSV rows (full precision) of the configuration and CP_n, actual and planned.
-fn frames(tr: &Trace) -> Result<String> {
+/// The frames: CSV rows (full precision) of the configuration and CP_n, actual and planned; for
+/// a serial base also every actuated joint's point (`actuated`, as the strobe figures draw them).
+fn frames(resolved: &Resolved, tr: &Trace) -> Result<String> {
     let rows = thin::frame_rows(tr.len());
     let mut o = Json::object().field("row", array(rows.iter().map(|r| r.to_string())));
     let mut cols = vec!["t".to_string(), "x0".into(), "y0".into(), "q1".into(), "q2".into()];
@@ -301,6 +308,16 @@ fn frames(tr: &Trace) -> Result<String> {
     for name in &cols {
         let c = tr.col(name)?;
         o = o.field(name, array(rows.iter().map(|&i| exact(c[i]))));
+    }
+    let sc = &resolved.scenario;
+    if sc.base.serial().is_some() {
+        let geo = super::geometry::Geometry::new(tr, &sc.robot, &sc.base)?;
+        let mut points = Vec::with_capacity(rows.len());
+        for &i in &rows {
+            let pose = geo.pose(i)?;
+            points.push(array(pose.actuated.iter().map(|p| array(p.iter().map(|&v| exact(v))))));
+        }
+        o = o.field("actuated", array(points));
     }
     Ok(o.done())
 }
@@ -328,7 +345,7 @@ pub(crate) fn run_data(resolved: &Resolved, tr: &Trace, summary: &Summary) -> Re
         .field("rows", tr.len().to_string())
         .field("summary", s)
         .field("arm", arm(resolved)?)
-        .field("frames", frames(tr)?)
+        .field("frames", frames(resolved, tr)?)
         .field("plots", array(plots(resolved, tr)?.iter().map(Plot::json)))
         .done())
 }

@@ -1,0 +1,107 @@
+//! Resolving a scenario whose base is a serial chain of three or more joints: what the plan's
+//! stages cannot take yet is refused by field, and the plan's joint trajectory is integrated and
+//! checked (singular poses, joint ranges, the per-joint bounds of `[plan.limits]`).
+
+use crate::app::scenario::{PlanDuration, Scenario};
+use crate::error::Result;
+use crate::maps::generic::Generic;
+use crate::maps::FlatOutput;
+use crate::model::any_base::{AnyBase, SerialArm};
+use crate::model::base::{Base, BaseKind};
+use crate::model::serial_path::JointSample;
+use crate::plan::limits::Usage;
+use crate::plan::planner::Plan;
+use crate::plan::serial_check::{check_joint_bounds, serial_joints, serial_torques, SAMPLES_PER_DT};
+use crate::validate::invalid;
+
+/// A serial base's joints along the plan.
+#[derive(Debug, Clone)]
+pub struct SerialJoints {
+    /// The joint trajectory: `SAMPLES_PER_DT` samples per `sim.dt`, from the plan's start joints.
+    pub samples: Vec<JointSample>,
+    /// The joint torques of the massless arm at each sample (when `plan.limits.torque` is given).
+    pub torques: Option<Vec<Vec<f64>>>,
+    /// Peak use of each per-joint bound (`joint_speed`, `joint_accel`, `torque`).
+    pub usage: Vec<Usage>,
+    /// The largest distance between the joints' base point and the plan's, over the samples (m).
+    pub base_error: f64,
+    /// The smallest σ_min/σ_max of the Jacobian over the samples, and its time.
+    pub min_sigma: (f64, f64),
+}
+
+/// Refuses, by field, what does not take a serial base yet.
+pub(crate) fn refuse_unsupported(sc: &Scenario, arm: &SerialArm) -> Result<()> {
+    let name = arm.base.name();
+    let refuse = |field: &str, what: &str| {
+        Err(invalid(
+            field,
+            format!("{what} takes a two-joint base only so far, and robot.base.joints is the {name} base; remove {field} (a serial base plans the minimal plan over a given duration)"),
+        ))
+    };
+    if sc.optimizes() {
+        return refuse("plan.optimize", "[plan.optimize] (its joint-limit constraints)");
+    }
+    if let PlanDuration::Shortest { .. } = sc.duration {
+        return refuse("plan.duration", "plan.duration = \"shortest\" (its joint-limit search)");
+    }
+    if !sc.keep_out.is_empty() {
+        return refuse("plan.keep_out", "[[plan.keep_out]] (the actuated links' clearance)");
+    }
+    // the two-joint channels are never filled for a serial base (its bounds are in
+    // Scenario::joint_bounds): the stand-in base below is then never asked for joints
+    let l = &sc.plan_limits;
+    if l.joint_speed.is_some() || l.joint_accel.is_some() || l.torque.is_some() || l.joint_range.is_some() {
+        return Err(invalid(
+            "plan.limits",
+            "a serial base's per-joint bounds belong in its own list (internal: they reached the two-joint check)",
+        ));
+    }
+    Ok(())
+}
+
+/// The base the base-point limit check is built with for a serial base. That check reads no
+/// joint (its per-joint channels are empty, [`refuse_unsupported`]), only the chain's reaction,
+/// which does not depend on the base; PP has no workspace bound.
+pub(crate) fn stand_in() -> Result<Base> {
+    Ok(Base::with_origin(BaseKind::PP, [0.0, 0.0])?)
+}
+
+/// The base the base-point limit check of `sc` is built with: its own two-joint base, or for a
+/// serial base the [`stand_in`] (its per-joint channels are empty).
+pub(crate) fn limit_base(sc: &Scenario) -> Result<Base> {
+    match &sc.base {
+        AnyBase::Two(b) => Ok(*b),
+        AnyBase::Serial(_) => stand_in(),
+    }
+}
+
+/// The joint trajectory of `arm` along `plan`, checked: singular poses and joint ranges (by
+/// the integration), the per-joint bounds, and that the joints place the base point on the plan.
+pub(crate) fn joints(sc: &Scenario, arm: &SerialArm, plan: &Plan, maps: &mut Generic) -> Result<SerialJoints> {
+    let steps = ((plan.duration() / sc.dt).round().max(1.0) as usize) * SAMPLES_PER_DT;
+    let samples = serial_joints(arm, plan, maps, steps)?;
+    let torques = match sc.joint_bounds.torque {
+        Some(_) => Some(serial_torques(&sc.robot, arm, plan, maps, &samples)?),
+        None => None,
+    };
+    let usage = check_joint_bounds(&sc.joint_bounds, &samples, torques.as_deref())?;
+    let mut out = FlatOutput::new(sc.n());
+    let mut base_error = 0.0f64;
+    let mut min_sigma = (f64::INFINITY, 0.0);
+    for s in &samples {
+        plan.reference_at(maps, s.t, &mut out)?;
+        let p = arm.base.forward(&s.q)?;
+        base_error = base_error.max((p[0] - out.q[0]).hypot(p[1] - out.q[1]));
+        let sigma = arm.base.check_regular(&s.q)?;
+        if sigma < min_sigma.0 {
+            min_sigma = (sigma, s.t);
+        }
+    }
+    Ok(SerialJoints {
+        samples,
+        torques,
+        usage,
+        base_error,
+        min_sigma,
+    })
+}

@@ -1,0 +1,190 @@
+//! A serial base's joints along a plan: the joint trajectory integrated along the plan's base
+//! point (`model::serial_path`, which reports singular poses bracketed with their times and
+//! checks the joint ranges continuously), and the per-joint bounds of `[plan.limits]`
+//! (`joint_speed`, `joint_accel`, `torque`, one entry per joint) along it.
+//!
+//! Joint speeds are checked continuously: between two samples q̇ is the cubic Hermite
+//! interpolant of (q̇, q̈) at the samples, whose extremes are found in closed form and whose
+//! first crossing is bisected. Joint accelerations and torques are checked at every sample of
+//! the joint trajectory (the plan's output grid refined [`SAMPLES_PER_DT`] times).
+
+use crate::error::{PlanError, Result};
+use crate::maps::generic::Generic;
+use crate::maps::FlatOutput;
+use crate::model::any_base::SerialArm;
+use crate::model::plant::ChainPlant;
+use crate::model::robot::Robot;
+use crate::model::serial_dynamics::SerialDynamics;
+use crate::model::serial_path::{joint_trajectory, JointSample};
+use crate::model::state::Layout;
+use crate::plan::limits::{Channel, Quantity, Usage};
+use crate::plan::planner::Plan;
+
+/// Samples of the joint trajectory per output step `sim.dt` (each integrated in 16 RK4 steps).
+pub const SAMPLES_PER_DT: usize = 4;
+
+/// `[plan.limits]`'s per-joint bounds for a base of m joints, each m positive values.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct JointBounds {
+    /// max |q̇_k| (rad/s for R, m/s for P).
+    pub speed: Option<Vec<f64>>,
+    /// max |q̈_k|.
+    pub accel: Option<Vec<f64>>,
+    /// max |τ_k| of the massless arm's joint torques Jᵀ F (N m for R, N for P).
+    pub torque: Option<Vec<f64>>,
+}
+
+/// The base point's (p, ṗ, p̈) and the end-link target at one time.
+type MotionAt = ([[f64; 2]; 3], Option<[f64; 3]>);
+
+/// One kind of per-joint bound: its values, the quantity of joint k, its `[plan.limits]` name.
+type BoundKind<'a> = (Option<&'a Vec<f64>>, fn(usize) -> Quantity, &'static str);
+
+/// The joints along `plan`, from the arm's start joints, at `steps` equal intervals.
+pub fn serial_joints(arm: &SerialArm, plan: &Plan, maps: &mut Generic, steps: usize) -> Result<Vec<JointSample>> {
+    let mut out = FlatOutput::new(plan.n());
+    let end = arm.phi.map(|phi| [phi, 0.0, 0.0]);
+    let mut motion = |t: f64| -> Result<MotionAt> {
+        plan.reference_at(maps, t, &mut out)?;
+        Ok(([[out.q[0], out.q[1]], [out.qd[0], out.qd[1]], out.base_acc], end))
+    };
+    joint_trajectory(&arm.base, &arm.q_start, plan.duration(), steps.max(1), &mut motion)
+}
+
+/// The joint torques of the massless arm at every sample (τ = Jᵀ F with the chain's reaction
+/// along the plan).
+pub fn serial_torques(
+    robot: &Robot,
+    arm: &SerialArm,
+    plan: &Plan,
+    maps: &mut Generic,
+    samples: &[JointSample],
+) -> Result<Vec<Vec<f64>>> {
+    let n = robot.n();
+    let mut dynamics = SerialDynamics::new(arm.base.clone(), None, ChainPlant::from_robot(robot))?;
+    let mut out = FlatOutput::new(n);
+    let layout = Layout::new(n);
+    samples
+        .iter()
+        .map(|s| {
+            plan.reference_at(maps, s.t, &mut out)?;
+            dynamics.torques_with_qdd(&s.q, &s.qd, &s.qdd, &out.q[layout.theta()], &out.qd[layout.theta()])
+        })
+        .collect()
+}
+
+/// The peak of one joint's |value| over the samples, with `between` the interpolated extremes
+/// inside each interval (s in [0, 1], value), and the first time the bound is crossed.
+struct Peak {
+    value: f64,
+    time: f64,
+    first: Option<f64>,
+}
+
+/// Peak of |v| along samples `(t, v, v̇)`: with `hermite`, the interpolant's extremes between
+/// samples are included and the first crossing of `bound` is bisected.
+fn peak(series: &[(f64, f64, f64)], bound: f64, hermite: bool) -> Peak {
+    let mut p = Peak {
+        value: 0.0,
+        time: 0.0,
+        first: None,
+    };
+    let see = |t: f64, v: f64, first: &mut Option<f64>, p: &mut Peak| {
+        if v.abs() > p.value {
+            p.value = v.abs();
+            p.time = t;
+        }
+        if v.abs() > bound && first.is_none() {
+            *first = Some(t);
+        }
+    };
+    let mut first = None;
+    see(series[0].0, series[0].1, &mut first, &mut p);
+    for w in series.windows(2) {
+        let (a, b, h) = ((w[0].1, w[0].2), (w[1].1, w[1].2), w[1].0 - w[0].0);
+        if hermite {
+            for (s, v) in crate::model::serial_path::candidates(a, b, h) {
+                if v.abs() > bound && first.is_none() {
+                    // bisect the first crossing inside the interval
+                    let over = |x: f64| crate::model::serial_path::hermite(a, b, h, x).abs() > bound;
+                    let (mut l, mut r) = (0.0, s);
+                    for _ in 0..60 {
+                        let mid = 0.5 * (l + r);
+                        if over(mid) {
+                            r = mid;
+                        } else {
+                            l = mid;
+                        }
+                    }
+                    first = Some(w[0].0 + r * h);
+                }
+                see(w[0].0 + s * h, v, &mut first, &mut p);
+            }
+        } else {
+            see(w[1].0, w[1].1, &mut first, &mut p);
+        }
+    }
+    p.first = first;
+    p
+}
+
+/// Checks `bounds` along the joint trajectory `samples` (with `torques` at each sample when a
+/// torque bound is given). Returns each bound's peak use, or the earliest violation.
+pub fn check_joint_bounds(
+    bounds: &JointBounds,
+    samples: &[JointSample],
+    torques: Option<&[Vec<f64>]>,
+) -> Result<Vec<Usage>> {
+    let mut usage = Vec::new();
+    let mut worst: Option<(f64, PlanError)> = None;
+    let kinds: [BoundKind; 3] = [
+        (bounds.speed.as_ref(), Quantity::JointSpeed, "joint_speed"),
+        (bounds.accel.as_ref(), Quantity::JointAccel, "joint_accel"),
+        (bounds.torque.as_ref(), Quantity::Torque, "torque"),
+    ];
+    for (b, quantity, limit) in kinds {
+        let Some(b) = b else { continue };
+        for (k, &bound) in b.iter().enumerate() {
+            let series: Vec<(f64, f64, f64)> = match limit {
+                "joint_speed" => samples.iter().map(|s| (s.t, s.qd[k], s.qdd[k])).collect(),
+                "joint_accel" => samples.iter().map(|s| (s.t, s.qdd[k], 0.0)).collect(),
+                _ => match torques {
+                    Some(tau) => samples.iter().zip(tau).map(|(s, t)| (s.t, t[k], 0.0)).collect(),
+                    None => continue,
+                },
+            };
+            let p = peak(&series, bound, limit == "joint_speed");
+            let q = quantity(k);
+            if let Some(first) = p.first {
+                if worst.as_ref().map_or(true, |(t, _)| first < *t) {
+                    worst = Some((
+                        first,
+                        PlanError::LimitViolated {
+                            limit,
+                            quantity: q.to_string(),
+                            first,
+                            time: p.time,
+                            value: p.value,
+                            bound,
+                            relation: "exceeds",
+                        },
+                    ));
+                }
+            }
+            usage.push(Usage {
+                channel: Channel {
+                    quantity: q,
+                    bound,
+                    range: None,
+                },
+                usage: p.value / bound,
+                time: p.time,
+                value: p.value,
+            });
+        }
+    }
+    match worst {
+        Some((_, e)) => Err(e.into()),
+        None => Ok(usage),
+    }
+}
