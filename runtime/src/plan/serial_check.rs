@@ -188,3 +188,54 @@ pub fn check_joint_bounds(
         None => Ok(usage),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(t: f64, qd: f64, qdd: f64) -> JointSample {
+        JointSample {
+            t,
+            q: vec![0.0],
+            qd: vec![qd],
+            qdd: vec![qdd],
+        }
+    }
+
+    /// A joint speed inside its bound at every sample but over it between two (the rates'
+    /// interpolant peaks at 0.9 + 0.25 = 1.15 mid-interval) is found, with its first crossing.
+    #[test]
+    fn a_joint_speed_crossed_between_samples_is_found() {
+        let samples = [sample(0.0, 0.9, 1.0), sample(1.0, 0.9, -1.0), sample(2.0, 0.5, 0.0)];
+        let bounds = JointBounds {
+            speed: Some(vec![1.0]),
+            ..JointBounds::default()
+        };
+        let e = check_joint_bounds(&bounds, &samples, None).unwrap_err().to_string();
+        assert!(
+            e.starts_with("plan violates plan.limits.joint_speed: |dq1| exceeds the bound 1"),
+            "{e}"
+        );
+        // the interpolant 0.9 + s(1 − s) crosses 1 at s = (1 − sqrt(0.6)) / 2 and peaks at 1.15
+        let first = (1.0 - 0.6f64.sqrt()) / 2.0;
+        assert!(e.contains(&format!("from t = {first:.6} s")), "{e}");
+        assert!(e.contains("reaching 1.150000e0 at t = 0.500000 s"), "{e}");
+        // the samples alone (accelerations are checked there) do not see it
+        let sampled = JointBounds {
+            accel: Some(vec![1.5]),
+            ..JointBounds::default()
+        };
+        let u = check_joint_bounds(&sampled, &samples, None).unwrap();
+        assert_eq!(u[0].value, 1.0);
+        // a looser bound is met, its peak the interpolant's
+        let loose = JointBounds {
+            speed: Some(vec![1.2]),
+            ..JointBounds::default()
+        };
+        let u = check_joint_bounds(&loose, &samples, None).unwrap();
+        assert!(
+            (u[0].value - 1.15).abs() < 1e-12 && (u[0].time - 0.5).abs() < 1e-12,
+            "{u:?}"
+        );
+    }
+}

@@ -1,0 +1,166 @@
+//! The serial-base examples end to end through the library: the RRR arm's joint trajectory
+//! reproduces the plan's base point and holds its wrist level, its run writes q1..q3 and
+//! tau1..tau3 and checks itself, a joint range crossed between two samples of the joint
+//! trajectory is found with its time, and what a serial base cannot take yet is refused by
+//! field.
+
+use runtime::app::{resolve, run, Scenario};
+use runtime::model::Redundancy;
+
+const RRR: &str = include_str!("../../scenarios/arm-rrr-wrist-level.toml");
+
+fn parse(text: &str) -> Scenario {
+    Scenario::parse("serial.toml", text).unwrap()
+}
+
+/// `text` with `from` replaced, which must be there.
+fn edit(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "{from}");
+    text.replace(from, to)
+}
+
+#[test]
+fn the_rrr_joints_reproduce_the_plans_base_point_and_hold_the_wrist() {
+    let r = resolve(&parse(RRR)).unwrap();
+    let j = r.joints.as_ref().expect("a serial base's joints");
+    let arm = r.scenario.base.serial().unwrap();
+    assert!(matches!(arm.base.redundancy(), Redundancy::Orientation { .. }));
+    assert!(j.base_error < 1e-10, "{:e}", j.base_error);
+    assert_eq!(j.samples.len(), 4 * 1000 + 1);
+    for s in &j.samples {
+        assert!(arm.base.end_angle(&s.q).unwrap().abs() < 1e-10, "t = {}", s.t);
+    }
+    // the three per-joint bounds of each kind, all met
+    assert_eq!(j.usage.len(), 9);
+    assert!(j.usage.iter().all(|u| u.usage < 1.0));
+}
+
+#[test]
+fn the_rrr_run_writes_every_joint_and_checks_itself() {
+    let r = resolve(&parse(RRR)).unwrap();
+    let mut csv = Vec::new();
+    let s = run(&r, runtime::maps::Impl::Auto, &mut csv).unwrap();
+    assert_eq!(s.status(), "ok");
+    let r_joints = s.joint_residual.unwrap();
+    assert!(r_joints < 1e-12, "{r_joints:e}");
+    let text = String::from_utf8(csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    for c in [
+        "q1", "q2", "q3", "tau1", "tau2", "tau3", "tau1_ref", "tau2_ref", "tau3_ref",
+    ] {
+        assert!(header.contains(&c), "{c}");
+    }
+    assert!(!header.contains(&"q4"));
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    // every row's joints place the base point where the plant's is, wrist level
+    let arm = r.scenario.base.serial().unwrap();
+    for line in text.lines().skip(1).filter(|l| !l.starts_with('#')) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let q = [v[col("q1")], v[col("q2")], v[col("q3")]];
+        let p = arm.base.forward(&q).unwrap();
+        assert!((p[0] - v[col("x0")]).hypot(p[1] - v[col("y0")]) < 1e-12);
+        assert!(arm.base.end_angle(&q).unwrap().abs() < 1e-9);
+    }
+    assert!(
+        text.trim_end().ends_with("status ok"),
+        "{}",
+        text.lines().last().unwrap()
+    );
+}
+
+/// The cubic Hermite interpolant of (q, q̇) at an interval's ends, at fraction s.
+fn hermite(a: (f64, f64), b: (f64, f64), h: f64, s: f64) -> f64 {
+    let (h00, h10) = ((1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s), s * (1.0 - s) * (1.0 - s));
+    let (h01, h11) = (s * s * (3.0 - 2.0 * s), s * s * (s - 1.0));
+    h00 * a.0 + h10 * h * a.1 + h01 * b.0 + h11 * h * b.1
+}
+
+/// A joint range that every sample of the joint trajectory meets but the motion between two
+/// samples leaves is found, with a first crossing inside that interval.
+#[test]
+fn a_joint_range_crossed_between_samples_is_found() {
+    // the closed loop starting on the plan: only the plan's joints meet the range
+    let on_plan = edit(
+        RRR,
+        "start = { x0 = 0.95, y0 = 1.0, theta = [1.5707963267948966, 1.5707963267948966] }\n",
+        "",
+    );
+    let r = resolve(&parse(&on_plan)).unwrap();
+    let j = r.joints.as_ref().unwrap();
+    // over every joint and side (sign +1: the top, -1: the bottom), the interval whose
+    // interpolant goes farthest past every sample's value (evaluated densely here)
+    let mut best = (0.0, 0, 1.0, 0usize, 0.0);
+    for k in 0..3 {
+        for sign in [1.0, -1.0] {
+            let top = j.samples.iter().map(|s| sign * s.q[k]).fold(f64::MIN, f64::max);
+            for (w, pair) in j.samples.windows(2).enumerate() {
+                let (a, b, h) = (
+                    (pair[0].q[k], pair[0].qd[k]),
+                    (pair[1].q[k], pair[1].qd[k]),
+                    pair[1].t - pair[0].t,
+                );
+                let peak = (0..=400)
+                    .map(|i| sign * hermite(a, b, h, i as f64 / 400.0))
+                    .fold(f64::MIN, f64::max);
+                if peak - top > best.0 {
+                    best = (peak - top, k, sign, w, sign * 0.5 * (top + peak));
+                }
+            }
+        }
+    }
+    let (excursion, k, sign, w, bound) = best;
+    assert!(excursion > 1e-10, "no excursion between samples: {excursion:e}");
+    let (lo, hi) = if sign > 0.0 { (-3.0, bound) } else { (bound, 3.0) };
+    let mut q_min = [-1.0, 0.2, -3.0];
+    let mut q_max = [2.5, 2.8, 0.5];
+    q_min[k] = lo;
+    q_max[k] = hi;
+    let text = edit(
+        &edit(&on_plan, "q_min = [-1.0, 0.2, -3.0]", &format!("q_min = {q_min:?}")),
+        "q_max = [2.5, 2.8, 0.5]",
+        &format!("q_max = {q_max:?}"),
+    );
+    let e = resolve(&parse(&text)).unwrap_err().to_string();
+    let field = format!("robot.base.q_min[{k}]..q_max[{k}]");
+    assert!(
+        e.contains(&field) && e.contains(&format!("q{} leaves the range at t = ", k + 1)),
+        "{e}"
+    );
+    let at = e.split("leaves the range at t = ").nth(1).unwrap();
+    let first: f64 = at.split(' ').next().unwrap().parse().unwrap();
+    let (t0, t1) = (j.samples[w].t, j.samples[w + 1].t);
+    assert!(first > t0 && first < t1, "{first} outside ({t0}, {t1}): {e}");
+}
+
+#[test]
+fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
+    let cases = [
+        (
+            edit(RRR, "duration = 10.0", "duration = \"shortest\"\nmax_duration = 20.0"),
+            "plan.duration: ",
+        ),
+        (
+            edit(RRR, "[track]", "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]"),
+            "plan.optimize: ",
+        ),
+        (
+            edit(RRR, "joint_speed = [1.0, 1.0, 1.0]", "joint_speed = [1.0, 1.0]"),
+            "plan.limits.joint_speed: give 3 bounds, one per actuated joint",
+        ),
+        (
+            edit(
+                RRR,
+                "q_start = [0.3, 1.8, -2.1]",
+                "q_start = [0.3, 1.8, -2.1]\njoint1 = { mass = 1.0, com = 0.5, inertia = 0.1 }",
+            ),
+            "robot.base.joint1: the RRR base's link masses are not read yet",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = match Scenario::parse("serial.toml", &text) {
+            Err(e) => e.to_string(),
+            Ok(sc) => resolve(&sc).unwrap_err().to_string(),
+        };
+        assert!(e.starts_with(want), "want {want}\n got {e}");
+    }
+}
