@@ -684,6 +684,8 @@ pub fn lib_source(shipped: &[usize]) -> Result<String, EmitError> {
         pub use arm::*;
         mod tracker;
         pub use tracker::*;
+        mod serial;
+        pub use serial::*;
         #(#mods)*
         #d
         #[rustfmt::skip]

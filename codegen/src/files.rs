@@ -101,13 +101,14 @@ pub fn write_baked(dir: &Path, e: &Emitted, name: &str) -> Result<PathBuf> {
 pub const CONTRACT: &str = include_str!("../../generated/src/contract.rs");
 
 /// The hand-written files `lib.rs` declares beside the modules (the contract, the plan's jet, the
-/// arm's computed torque and the tracker over any module), written into an `--out` directory
-/// that lacks them.
-const HAND_WRITTEN: [(&str, &str); 4] = [
+/// arm's computed torque, the tracker over any module and the serial base's joint rates),
+/// written into an `--out` directory that lacks them.
+const HAND_WRITTEN: [(&str, &str); 5] = [
     ("contract.rs", CONTRACT),
     ("plan_jet.rs", include_str!("../../generated/src/plan_jet.rs")),
     ("arm.rs", include_str!("../../generated/src/arm.rs")),
     ("tracker.rs", include_str!("../../generated/src/tracker.rs")),
+    ("serial.rs", include_str!("../../generated/src/serial.rs")),
 ];
 
 /// `generated/src` of the workspace found at run time (never the path this binary was built
@@ -258,7 +259,8 @@ pub fn present_c_modules(dir: &Path) -> Result<Vec<usize>> {
 }
 
 /// Writes or checks `dir/xynr_nN.h` and `dir/xynr_nN.c`, the module's tracker
-/// `xynr_nN_tracker.{h,c}` and the shared `xynr_plan.{h,c}` and `xynr_arm.{h,c}`.
+/// `xynr_nN_tracker.{h,c}` and the shared `xynr_plan.{h,c}`, `xynr_arm.{h,c}` and
+/// `xynr_serial.{h,c}`.
 pub fn sync_c(dir: &Path, c: &crate::emit_c::CModule, mode: Mode) -> Result<()> {
     if mode == Mode::Write {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -275,7 +277,10 @@ pub fn sync_c(dir: &Path, c: &crate::emit_c::CModule, mode: Mode) -> Result<()> 
     sync(&dir.join(PLAN_HEADER), &plan_header(), mode, &fix)?;
     sync(&dir.join(PLAN_SOURCE), &plan_source(), mode, &fix)?;
     sync(&dir.join(ARM_HEADER), &arm_header(), mode, &fix)?;
-    sync(&dir.join(ARM_SOURCE), &arm_source(), mode, &fix)
+    sync(&dir.join(ARM_SOURCE), &arm_source(), mode, &fix)?;
+    use crate::emit_serial::{serial_header, serial_source, SERIAL_HEADER, SERIAL_SOURCE};
+    sync(&dir.join(SERIAL_HEADER), &serial_header(), mode, &fix)?;
+    sync(&dir.join(SERIAL_SOURCE), &serial_source(), mode, &fix)
 }
 
 /// Emits the C pair of module `n` into `generated/c`, or checks that the committed files are fresh.

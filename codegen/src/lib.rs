@@ -5,6 +5,7 @@
 pub mod deriv;
 pub mod emit;
 pub mod emit_c;
+pub mod emit_serial;
 pub mod emit_tracker;
 pub mod eval;
 pub mod expr;

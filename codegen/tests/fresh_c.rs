@@ -72,6 +72,10 @@ fn arm_dynamics_are_emitted_once() {
 fn c_thresholds_equal_the_rust_ones() {
     assert_eq!(codegen::emit_c::ZETA_EPS, generated::ZETA_EPS);
     assert_eq!(codegen::emit_c::COS_EPS, generated::COS_EPS);
+    assert_eq!(codegen::emit_serial::SINGULAR_TOL, generated::SERIAL_SINGULAR_TOL);
+    assert_eq!(codegen::emit_serial::ORIENTATION_TOL, generated::SERIAL_ORIENTATION_TOL);
+    let serial = codegen::emit_serial::serial_source();
+    assert!(serial.contains("lmin >= (1e-6 * 1e-6) * lmax") && serial.contains("sum.v >= 1e-8 * n_r"));
 }
 
 fn codegen() -> Command {

@@ -18,6 +18,8 @@ mod arm;
 pub use arm::*;
 mod tracker;
 pub use tracker::*;
+mod serial;
+pub use serial::*;
 #[rustfmt::skip]
 pub mod n1;
 #[rustfmt::skip]

@@ -48,22 +48,22 @@ pub struct Description<'a> {
 }
 
 /// One body of the tree: name, its joint, where it sits in its parent's frame, and its inertia.
-struct Node {
-    name: String,
-    joint: String,
+pub(crate) struct Node {
+    pub(crate) name: String,
+    pub(crate) joint: String,
     /// Revolute (about −y) or prismatic along the plane direction (dx, dy) in the parent's frame.
-    slide: Option<[f64; 2]>,
+    pub(crate) slide: Option<[f64; 2]>,
     /// Position in the parent's frame (plane coordinates).
-    pos: [f64; 2],
-    mass: f64,
-    /// Centre of mass along the body's x axis.
-    com: f64,
+    pub(crate) pos: [f64; 2],
+    pub(crate) mass: f64,
+    /// Centre of mass in the body's frame (plane coordinates; on the x axis for a link).
+    pub(crate) com: [f64; 2],
     /// Inertia about the hinge axis at the centre of mass.
-    inertia: f64,
+    pub(crate) inertia: f64,
     /// Length drawn for the body (its link), 0 for none.
-    length: f64,
-    limit: Option<[f64; 2]>,
-    torque: Option<f64>,
+    pub(crate) length: f64,
+    pub(crate) limit: Option<[f64; 2]>,
+    pub(crate) torque: Option<f64>,
 }
 
 /// Writes a number in its shortest round-trip form (exact in both formats' parsers).
@@ -93,7 +93,7 @@ impl Description<'_> {
             slide,
             pos,
             mass,
-            com,
+            com: [com, 0.0],
             inertia,
             length,
             limit: lim(j),
@@ -124,113 +124,14 @@ impl Description<'_> {
             ),
         };
         let mut out = vec![a, b];
-        let n = self.robot.n();
-        let l = self.robot.l();
-        let mut pos = attach;
-        for (i, link) in self.robot.links().iter().enumerate() {
-            let spacing = if i + 1 < n { l[i] + self.hinge_offset } else { l[i] };
-            out.push(Node {
-                name: format!("link{}", i + 1),
-                joint: format!("theta{}", i + 1),
-                slide: None,
-                pos,
-                mass: link.mass,
-                com: link.com,
-                inertia: link.inertia,
-                length: spacing,
-                limit: None,
-                torque: None,
-            });
-            pos = [spacing, 0.0];
-        }
+        out.extend(chain_nodes(self.robot, self.hinge_offset, attach));
         out
     }
 
     /// The MuJoCo model: bodies nested in tree order, motors at q1 and q2, gravity, no
     /// contacts (the geoms are only drawn), and a 1 ms RK4 step.
     pub fn mjcf(&self) -> String {
-        let nodes = self.nodes();
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "<!-- {}: the whole robot exported by xynr (arm, passive chain, gravity in the x-z plane) -->",
-            self.name
-        );
-        let _ = writeln!(s, "<mujoco model=\"{}\">", self.name);
-        let _ = writeln!(
-            s,
-            "  <compiler angle=\"radian\" inertiafromgeom=\"false\" autolimits=\"true\"/>"
-        );
-        let _ = writeln!(
-            s,
-            "  <option gravity=\"0 0 {}\" timestep=\"0.001\" integrator=\"RK4\">\n    <flag contact=\"disable\"/>\n  </option>",
-            num(-self.robot.g0())
-        );
-        let _ = writeln!(s, "  <worldbody>");
-        let mut indent = String::from("    ");
-        for node in &nodes {
-            let _ = writeln!(s, "{indent}<body name=\"{}\" pos=\"{}\">", node.name, xyz(node.pos));
-            let ind = format!("{indent}  ");
-            let range = node
-                .limit
-                .map_or(String::new(), |[lo, hi]| format!(" range=\"{} {}\"", num(lo), num(hi)));
-            match node.slide {
-                None => {
-                    let _ = writeln!(
-                        s,
-                        "{ind}<joint name=\"{}\" type=\"hinge\" axis=\"0 -1 0\"{range}/>",
-                        node.joint
-                    );
-                }
-                Some(d) => {
-                    let _ = writeln!(
-                        s,
-                        "{ind}<joint name=\"{}\" type=\"slide\" axis=\"{}\"{range}/>",
-                        node.joint,
-                        xyz(d)
-                    );
-                }
-            }
-            let _ = writeln!(
-                s,
-                "{ind}<inertial pos=\"{}\" mass=\"{}\" diaginertia=\"{} {} {}\"/>",
-                xyz([node.com, 0.0]),
-                num(node.mass),
-                num(SPARE_INERTIA),
-                num(node.inertia),
-                num(node.inertia + SPARE_INERTIA)
-            );
-            if node.length > 0.0 {
-                let _ = writeln!(
-                    s,
-                    "{ind}<geom type=\"capsule\" fromto=\"0 0 0 {}\" size=\"0.02\"/>",
-                    xyz([node.length, 0.0])
-                );
-            } else {
-                let _ = writeln!(s, "{ind}<geom type=\"sphere\" size=\"0.04\"/>");
-            }
-            indent = ind;
-        }
-        for _ in &nodes {
-            indent.truncate(indent.len() - 2);
-            let _ = writeln!(s, "{indent}</body>");
-        }
-        let _ = writeln!(s, "  </worldbody>");
-        let _ = writeln!(s, "  <actuator>");
-        for node in &nodes[..2] {
-            let range = node
-                .torque
-                .map_or(String::new(), |t| format!(" ctrlrange=\"{} {}\"", num(-t), num(t)));
-            let _ = writeln!(
-                s,
-                "    <motor name=\"tau{}\" joint=\"{}\" gear=\"1\"{range}/>",
-                &node.joint[1..],
-                node.joint
-            );
-        }
-        let _ = writeln!(s, "  </actuator>");
-        let _ = writeln!(s, "</mujoco>");
-        s
+        write_mjcf(self.name, self.robot.g0(), &self.nodes(), 2)
     }
 
     /// The same tree as URDF: one link per body, joints `q1`, `q2` (revolute, or continuous
@@ -238,67 +139,185 @@ impl Description<'_> {
     /// gravity field: the simulators' default −z is the plane's −y, of magnitude 9.81; a tilted
     /// plane's g0 is stated in a comment.
     pub fn urdf(&self) -> String {
-        let nodes = self.nodes();
-        let mut s = String::new();
-        let _ = writeln!(s, "<?xml version=\"1.0\"?>");
+        write_urdf(self.name, self.robot.g0(), &self.nodes())
+    }
+}
+
+/// The passive chain's bodies `link1..n`, link 1 hinged at `attach` in the last arm body's frame
+/// and each next link at its predecessor's spacing (plus `hinge_offset`, except after the last).
+pub(crate) fn chain_nodes(robot: &Robot, hinge_offset: f64, attach: [f64; 2]) -> Vec<Node> {
+    let n = robot.n();
+    let l = robot.l();
+    let mut pos = attach;
+    let mut out = Vec::with_capacity(n);
+    for (i, link) in robot.links().iter().enumerate() {
+        let spacing = if i + 1 < n { l[i] + hinge_offset } else { l[i] };
+        out.push(Node {
+            name: format!("link{}", i + 1),
+            joint: format!("theta{}", i + 1),
+            slide: None,
+            pos,
+            mass: link.mass,
+            com: [link.com, 0.0],
+            inertia: link.inertia,
+            length: spacing,
+            limit: None,
+            torque: None,
+        });
+        pos = [spacing, 0.0];
+    }
+    out
+}
+
+/// The MuJoCo model of a tree of `nodes` (the first `actuated` with motors): bodies nested in
+/// tree order, gravity g0 along −z, no contacts (the geoms are only drawn), and a 1 ms RK4 step.
+pub(crate) fn write_mjcf(name: &str, g0: f64, nodes: &[Node], actuated: usize) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "<!-- {}: the whole robot exported by xynr (arm, passive chain, gravity in the x-z plane) -->",
+        name
+    );
+    let _ = writeln!(s, "<mujoco model=\"{}\">", name);
+    let _ = writeln!(
+        s,
+        "  <compiler angle=\"radian\" inertiafromgeom=\"false\" autolimits=\"true\"/>"
+    );
+    let _ = writeln!(
+            s,
+            "  <option gravity=\"0 0 {}\" timestep=\"0.001\" integrator=\"RK4\">\n    <flag contact=\"disable\"/>\n  </option>",
+            num(-g0)
+        );
+    let _ = writeln!(s, "  <worldbody>");
+    let mut indent = String::from("    ");
+    for node in nodes {
+        let _ = writeln!(s, "{indent}<body name=\"{}\" pos=\"{}\">", node.name, xyz(node.pos));
+        let ind = format!("{indent}  ");
+        let range = node
+            .limit
+            .map_or(String::new(), |[lo, hi]| format!(" range=\"{} {}\"", num(lo), num(hi)));
+        match node.slide {
+            None => {
+                let _ = writeln!(
+                    s,
+                    "{ind}<joint name=\"{}\" type=\"hinge\" axis=\"0 -1 0\"{range}/>",
+                    node.joint
+                );
+            }
+            Some(d) => {
+                let _ = writeln!(
+                    s,
+                    "{ind}<joint name=\"{}\" type=\"slide\" axis=\"{}\"{range}/>",
+                    node.joint,
+                    xyz(d)
+                );
+            }
+        }
         let _ = writeln!(
             s,
-            "<!-- {}: the whole robot exported by xynr; motion in the x-z plane, gravity g0 = {} m/s^2 along -z -->",
-            self.name,
-            num(self.robot.g0())
+            "{ind}<inertial pos=\"{}\" mass=\"{}\" diaginertia=\"{} {} {}\"/>",
+            xyz(node.com),
+            num(node.mass),
+            num(SPARE_INERTIA),
+            num(node.inertia),
+            num(node.inertia + SPARE_INERTIA)
         );
-        let _ = writeln!(s, "<robot name=\"{}\">", self.name);
-        let _ = writeln!(s, "  <link name=\"world\"/>");
-        let mut parent = "world".to_string();
-        for node in &nodes {
-            let _ = writeln!(s, "  <link name=\"{}\">", node.name);
-            let _ = writeln!(s, "    <inertial>");
-            let _ = writeln!(s, "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>", xyz([node.com, 0.0]));
-            let _ = writeln!(s, "      <mass value=\"{}\"/>", num(node.mass));
+        if node.length > 0.0 {
             let _ = writeln!(
                 s,
-                "      <inertia ixx=\"{}\" ixy=\"0\" ixz=\"0\" iyy=\"{}\" iyz=\"0\" izz=\"{}\"/>",
-                num(SPARE_INERTIA),
-                num(node.inertia),
-                num(node.inertia + SPARE_INERTIA)
+                "{ind}<geom type=\"capsule\" fromto=\"0 0 0 {}\" size=\"0.02\"/>",
+                xyz([node.length, 0.0])
             );
-            let _ = writeln!(s, "    </inertial>");
-            let _ = writeln!(s, "  </link>");
-            let (kind, axis) = match (node.slide, node.limit) {
-                (Some(d), _) => ("prismatic", xyz(d)),
-                (None, Some(_)) => ("revolute", "0 -1 0".to_string()),
-                (None, None) => ("continuous", "0 -1 0".to_string()),
-            };
-            let _ = writeln!(s, "  <joint name=\"{}\" type=\"{kind}\">", node.joint);
-            let _ = writeln!(s, "    <parent link=\"{parent}\"/>");
-            let _ = writeln!(s, "    <child link=\"{}\"/>", node.name);
-            let _ = writeln!(s, "    <origin xyz=\"{}\" rpy=\"0 0 0\"/>", xyz(node.pos));
-            let _ = writeln!(s, "    <axis xyz=\"{axis}\"/>");
-            // URDF's limit element carries the motor's effort limit too; 0 means none given
-            let effort = node.torque.unwrap_or(0.0);
-            match node.limit {
-                Some([lo, hi]) => {
-                    let _ = writeln!(
-                        s,
-                        "    <limit lower=\"{}\" upper=\"{}\" effort=\"{}\" velocity=\"0\"/>",
-                        num(lo),
-                        num(hi),
-                        num(effort)
-                    );
-                }
-                None if kind == "prismatic" || node.torque.is_some() => {
-                    let _ = writeln!(
-                        s,
-                        "    <limit lower=\"-1e9\" upper=\"1e9\" effort=\"{}\" velocity=\"0\"/>",
-                        num(effort)
-                    );
-                }
-                None => {}
-            }
-            let _ = writeln!(s, "  </joint>");
-            parent = node.name.clone();
+        } else {
+            let _ = writeln!(s, "{ind}<geom type=\"sphere\" size=\"0.04\"/>");
         }
-        let _ = writeln!(s, "</robot>");
-        s
+        indent = ind;
     }
+    for _ in nodes {
+        indent.truncate(indent.len() - 2);
+        let _ = writeln!(s, "{indent}</body>");
+    }
+    let _ = writeln!(s, "  </worldbody>");
+    let _ = writeln!(s, "  <actuator>");
+    for node in &nodes[..actuated] {
+        let range = node
+            .torque
+            .map_or(String::new(), |t| format!(" ctrlrange=\"{} {}\"", num(-t), num(t)));
+        let _ = writeln!(
+            s,
+            "    <motor name=\"tau{}\" joint=\"{}\" gear=\"1\"{range}/>",
+            &node.joint[1..],
+            node.joint
+        );
+    }
+    let _ = writeln!(s, "  </actuator>");
+    let _ = writeln!(s, "</mujoco>");
+    s
+}
+
+/// The URDF of a tree of `nodes`: one link per body, actuated joints revolute (continuous
+/// without limits) or prismatic, passive ones continuous; g0 stated in a comment (URDF has no
+/// gravity field).
+pub(crate) fn write_urdf(name: &str, g0: f64, nodes: &[Node]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "<?xml version=\"1.0\"?>");
+    let _ = writeln!(
+        s,
+        "<!-- {}: the whole robot exported by xynr; motion in the x-z plane, gravity g0 = {} m/s^2 along -z -->",
+        name,
+        num(g0)
+    );
+    let _ = writeln!(s, "<robot name=\"{}\">", name);
+    let _ = writeln!(s, "  <link name=\"world\"/>");
+    let mut parent = "world".to_string();
+    for node in nodes {
+        let _ = writeln!(s, "  <link name=\"{}\">", node.name);
+        let _ = writeln!(s, "    <inertial>");
+        let _ = writeln!(s, "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>", xyz(node.com));
+        let _ = writeln!(s, "      <mass value=\"{}\"/>", num(node.mass));
+        let _ = writeln!(
+            s,
+            "      <inertia ixx=\"{}\" ixy=\"0\" ixz=\"0\" iyy=\"{}\" iyz=\"0\" izz=\"{}\"/>",
+            num(SPARE_INERTIA),
+            num(node.inertia),
+            num(node.inertia + SPARE_INERTIA)
+        );
+        let _ = writeln!(s, "    </inertial>");
+        let _ = writeln!(s, "  </link>");
+        let (kind, axis) = match (node.slide, node.limit) {
+            (Some(d), _) => ("prismatic", xyz(d)),
+            (None, Some(_)) => ("revolute", "0 -1 0".to_string()),
+            (None, None) => ("continuous", "0 -1 0".to_string()),
+        };
+        let _ = writeln!(s, "  <joint name=\"{}\" type=\"{kind}\">", node.joint);
+        let _ = writeln!(s, "    <parent link=\"{parent}\"/>");
+        let _ = writeln!(s, "    <child link=\"{}\"/>", node.name);
+        let _ = writeln!(s, "    <origin xyz=\"{}\" rpy=\"0 0 0\"/>", xyz(node.pos));
+        let _ = writeln!(s, "    <axis xyz=\"{axis}\"/>");
+        // URDF's limit element carries the motor's effort limit too; 0 means none given
+        let effort = node.torque.unwrap_or(0.0);
+        match node.limit {
+            Some([lo, hi]) => {
+                let _ = writeln!(
+                    s,
+                    "    <limit lower=\"{}\" upper=\"{}\" effort=\"{}\" velocity=\"0\"/>",
+                    num(lo),
+                    num(hi),
+                    num(effort)
+                );
+            }
+            None if kind == "prismatic" || node.torque.is_some() => {
+                let _ = writeln!(
+                    s,
+                    "    <limit lower=\"-1e9\" upper=\"1e9\" effort=\"{}\" velocity=\"0\"/>",
+                    num(effort)
+                );
+            }
+            None => {}
+        }
+        let _ = writeln!(s, "  </joint>");
+        parent = node.name.clone();
+    }
+    let _ = writeln!(s, "</robot>");
+    s
 }

@@ -7,12 +7,14 @@
 pub(crate) mod arm;
 pub(crate) mod base;
 pub mod describe;
+pub mod describe_serial;
 pub(crate) mod eq10;
 pub(crate) mod force;
 pub(crate) mod plant;
 pub(crate) mod robot;
 pub(crate) mod serial;
 pub(crate) mod serial_dynamics;
+pub(crate) mod serial_on_board;
 pub(crate) mod serial_path;
 pub(crate) mod state;
 
