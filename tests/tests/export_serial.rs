@@ -15,12 +15,15 @@
 //! Tᵀ M T, M the runtime's `SerialDynamics::mass_matrix` and T the change from the file's
 //! relative passive angles to xynr's absolute ones, to 1e-12 of max|M| (rounding: the two sum
 //! the same terms in other orders). The file's written inertia of a point mass (1e-12 kg m²,
-//! MuJoCo refuses zero) is part of the reader's M_y; it is below that tolerance.
+//! MuJoCo refuses zero) is part of the reader's M_y; it is below that tolerance. A massless arm's
+//! stand-in bodies carry exactly the documented mass and inertia; without them the file's matrix
+//! is the massless arm's.
 
 use nalgebra::DMatrix;
 use num_dual::{Dual64, DualNum};
 use rand::Rng;
-use runtime::model::describe_serial::SerialDescription;
+use runtime::model::describe::POINT_INERTIA;
+use runtime::model::describe_serial::{SerialDescription, STANDIN_MASS};
 use runtime::model::{default_axes, ArmLink, ChainPlant, JointType, Redundancy, Robot};
 use runtime::model::{SerialBase, SerialDynamics, SerialInertia, SerialJoint};
 use xynr_tests::*;
@@ -223,10 +226,56 @@ fn describe<'a>(
         name,
         robot,
         base,
-        arm,
+        arm: Some(arm),
         torque_limits: None,
         hinge_offset: 0.0,
     }
+}
+
+/// One random robot on a `letters` base with n rods: the largest relative gap between the MJCF's
+/// mass matrix (read back from the file) and xynr's over 10 configurations.
+fn tree_gap(letters: &str, n: usize, massless: bool, rng: &mut TestRng) -> f64 {
+    let (base, arm) = random_base(letters, rng);
+    let robot = random_robot(rng, n, 9.81);
+    let d = SerialDescription {
+        arm: (!massless).then_some(&arm),
+        ..describe("serial", &robot, &base, &arm)
+    };
+    let mut bodies = read_mjcf(&d.mjcf());
+    let m = base.m();
+    assert_eq!(bodies.len(), m + n);
+    if massless {
+        // the stand-in bodies, exactly as documented, then taken out: what is left must be
+        // xynr's massless arm
+        for b in &mut bodies[..m] {
+            assert_eq!((b.mass, b.inertia), (STANDIN_MASS, POINT_INERTIA), "{b:?}");
+            (b.mass, b.inertia) = (0.0, 0.0);
+        }
+    }
+    let inertia = (!massless).then(|| arm.clone());
+    let mut dynamics = SerialDynamics::new(base.clone(), inertia, ChainPlant::from_robot(&robot)).unwrap();
+    let t = to_absolute(&base, n);
+    let mut worst = 0.0f64;
+    for _ in 0..10 {
+        let q: Vec<f64> = (0..m).map(|_| rng.gen_range(-2.0..2.0)).collect();
+        let theta: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
+        let x: Vec<f64> = q.iter().chain(&theta).copied().collect();
+        let y = t.clone().lu().solve(&nalgebra::DVector::from_vec(x)).unwrap();
+        let y: Vec<f64> = y.iter().copied().collect();
+        // the first passive link's frame is the base point: its com minus d_1 along θ_1
+        let (com, a) = tree_kinematics(&bodies, &y)[m];
+        let d1 = robot.links()[0].com;
+        let p = base.forward(&q).unwrap();
+        assert_relative_eq!(a, theta[0], epsilon = 1e-12);
+        assert_relative_eq!(com[0] - d1 * a.cos(), p[0], epsilon = 1e-12);
+        assert_relative_eq!(com[1] - d1 * a.sin(), p[1], epsilon = 1e-12);
+        let m_file = tree_mass_matrix(&bodies, &y);
+        let m_x = t.transpose() * dynamics.mass_matrix(&q, &theta).unwrap() * &t;
+        let gap = (&m_file - &m_x).amax() / m_x.amax();
+        worst = worst.max(gap);
+        assert!(gap <= 1e-12, "{letters} n = {n} massless {massless}: {m_file} vs {m_x}");
+    }
+    worst
 }
 
 #[test]
@@ -235,33 +284,8 @@ fn the_mjcf_tree_has_xynrs_kinematics_and_mass_matrix() {
     let mut worst = 0.0f64;
     for letters in ["RRR", "RPR", "PRR", "RRRR", "PPR"] {
         for n in 1..=3 {
-            let (base, arm) = random_base(letters, &mut rng);
-            let robot = random_robot(&mut rng, n, 9.81);
-            let bodies = read_mjcf(&describe("serial", &robot, &base, &arm).mjcf());
-            let m = base.m();
-            assert_eq!(bodies.len(), m + n);
-            let mut dynamics =
-                SerialDynamics::new(base.clone(), Some(arm.clone()), ChainPlant::from_robot(&robot)).unwrap();
-            let t = to_absolute(&base, n);
-            for _ in 0..10 {
-                let q: Vec<f64> = (0..m).map(|_| rng.gen_range(-2.0..2.0)).collect();
-                let theta: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
-                let x: Vec<f64> = q.iter().chain(&theta).copied().collect();
-                let y = t.clone().lu().solve(&nalgebra::DVector::from_vec(x)).unwrap();
-                let y: Vec<f64> = y.iter().copied().collect();
-                // the first passive link's frame is the base point: its com minus d_1 along θ_1
-                let (com, a) = tree_kinematics(&bodies, &y)[m];
-                let d1 = robot.links()[0].com;
-                let p = base.forward(&q).unwrap();
-                assert_relative_eq!(a, theta[0], epsilon = 1e-12);
-                assert_relative_eq!(com[0] - d1 * a.cos(), p[0], epsilon = 1e-12);
-                assert_relative_eq!(com[1] - d1 * a.sin(), p[1], epsilon = 1e-12);
-                let m_file = tree_mass_matrix(&bodies, &y);
-                let m_x = t.transpose() * dynamics.mass_matrix(&q, &theta).unwrap() * &t;
-                let scale = m_x.amax();
-                let gap = (&m_file - &m_x).amax() / scale;
-                worst = worst.max(gap);
-                assert!(gap <= 1e-12, "{letters} n = {n}: {m_file} vs {m_x}");
+            for massless in [false, true] {
+                worst = worst.max(tree_gap(letters, n, massless, &mut rng));
             }
         }
     }
@@ -318,4 +342,16 @@ fn the_files_name_every_joint_motor_and_limit() {
     }
     assert_eq!(urdf.matches("<inertial>").count(), 5);
     assert!(urdf.contains("<limit lower=\"-2.5\" upper=\"2.0\" effort=\"200.0\" velocity=\"0\"/>"));
+    assert!(!mjcf.contains("massless") && !urdf.contains("massless"));
+    // a massless arm says so, and the URDF's XML declaration stays first
+    let bare = SerialDescription { arm: None, ..d };
+    assert!(bare
+        .mjcf()
+        .starts_with("<!-- the RPR arm is massless in xynr: its bodies carry 1e-12 kg each"));
+    let urdf = bare.urdf();
+    assert!(
+        urdf.starts_with("<?xml version=\"1.0\"?>\n<!-- the RPR arm is massless"),
+        "{urdf}"
+    );
+    assert_eq!(urdf.matches("<mass value=\"1e-12\"/>").count(), 3);
 }
