@@ -32,12 +32,13 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     y.iter_mut().zip(x).for_each(|(y, x)| *y += a * x);
 }
 
-/// out = base + Σ_j c_j x_j, each element summed in the terms' order (base + c_0 x_0, then
-/// + c_1 x_1, …): what a copy of `base` followed by one [`axpy`] per term computes, with the
-/// copy folded into the first term's pass (one pass and one call fewer per stage). `None` is a
-/// zeroed start, 0.0 + c_0 x_0, which keeps a product of −0.0 at +0.0 as a zeroed buffer did.
-/// The later terms go two to a pass (the same sums in the same order; a generic pass over up
-/// to four terms through arrays of slices was not vectorised and executed more instructions).
+/// out = base + Σ_j c_j x_j, each element summed in the terms' order (base plus c_0 x_0,
+/// then plus c_1 x_1, and so on): what a copy of `base` followed by one [`axpy`] per term
+/// computes, with the copy folded into the first term's pass (one pass and one call fewer per
+/// stage). `None` is a zeroed start, 0.0 + c_0 x_0, which keeps a product of −0.0 at +0.0 as
+/// a zeroed buffer did. The later terms go two to a pass (the same sums in the same order; a
+/// generic pass over up to four terms through arrays of slices was not vectorised and executed
+/// more instructions).
 #[inline]
 fn combine<'a>(out: &mut [f64], base: Option<&[f64]>, mut terms: impl Iterator<Item = (f64, &'a [f64])>) {
     match (terms.next(), base) {

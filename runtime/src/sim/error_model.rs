@@ -31,7 +31,7 @@ pub(crate) struct ErrorModel {
 
 /// e ← φ e for both axes with the size K a constant, as nalgebra's `mul_to` computes it for a
 /// column-major K×K φ (its gemv: y_i = φ_i0 e_0, then y_i = φ_ij e_j + y_i for j = 1..K in
-/// order), so the products and sums are the same and the result is the same bit for bit. At the
+/// order; `y += p` is `p + y`, the same sum), so the result is the same bit for bit. At the
 /// closed loop's sizes (K = 2n + 2 = 4..14) nalgebra's dynamic gemv spent 675 instructions a
 /// row at K = 6 on its loop and stride bookkeeping. Returns false (nothing done) when the
 /// lengths are not K×K and K.
@@ -51,7 +51,7 @@ fn mul_fixed<const K: usize>(phi: &[f64], e: [&mut [f64]; 2]) -> bool {
         }
         for (j, &xj) in x.iter().enumerate().skip(1) {
             for (i, yi) in y.iter_mut().enumerate() {
-                *yi = phi[j * K + i] * xj + *yi;
+                *yi += phi[j * K + i] * xj;
             }
         }
         v.copy_from_slice(&y);
