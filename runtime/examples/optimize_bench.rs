@@ -377,7 +377,7 @@ fn accel_cost(measure: &mut Measure, nodes: &[NodeJets], w: &[f64], c: &[f64]) -
 fn gradient_routes() {
     let accel = CostWeights::named("accel").unwrap();
     println!("\n## Gradient routes (accel cost + gradient, 128 quadrature nodes, extra = 4, 8 free coefficients; µs of CPU per call, median of 21)\n");
-    println!("| case | n | dual, per free coefficient (8 passes) | dual, per jet entry (2(2n+3) passes) | of which the node jets | central differences (17 real passes, node jets reused) | largest difference, central vs dual (relative) |");
+    println!("| case | n | dual, the optimiser's route (one pass of 8 lanes) | dual, per jet entry (2(2n+3) passes) | of which the node jets | central differences (17 real passes, node jets reused) | largest difference, central vs dual (relative) |");
     println!("|---|---|---|---|---|---|---|");
     for case in [gravity(), rods(3), rods(4)] {
         let mut maps = Generic::new(&case.robot).unwrap();

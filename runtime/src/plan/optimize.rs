@@ -159,7 +159,8 @@ pub struct SolveStats {
     /// Cost (and gradient) evaluations, over every round.
     pub evaluations: usize,
     /// Solves: the first, plus one per refinement that added the time of a limit the
-    /// continuous check found exceeded between constraint points.
+    /// continuous check found exceeded between constraint points, and one per new cost rule
+    /// chosen where a solve ended ([`Optimizer::optimize`]).
     pub rounds: usize,
     /// Wall-clock time of the whole optimisation.
     pub time: Duration,

@@ -5,10 +5,12 @@
 //! ((2G + 1) ((2G)!)³), so it falls like S^(−2G). The optimiser's integrands (squared
 //! accelerations, forces and link rates of a polynomial plan through the flat map) are analytic
 //! away from the singularities its constraints keep the plan from, but a plan whose LRAP
-//! accelerations dip close to zero has sharp peaks; so the optimiser doubles S from 16 until two
-//! rules agree to 1e-9 relative or S reaches its cap of 512 (4096 nodes), and reports the figure
+//! accelerations dip close to zero has sharp peaks, narrow beside T. So the optimiser's rule is
+//! adaptive ([`Quadrature::adaptive`]): from 16 equal subintervals it halves only those whose
+//! rule disagrees most with the sum over their halves, until the disagreements sum to 1e-9 of
+//! the cost or the rule has 512 subintervals (4096 nodes), and it reports the figure
 //! (`optimize::choose_quadrature`). A rule stopped at the cap is reported as such, with the
-//! error it reached: a short plan (0.1 s of the paper's robot) or n = 6 without gravity reach it.
+//! error it reached: a short plan (0.1 s of the paper's robot) reaches it.
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
