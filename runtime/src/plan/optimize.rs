@@ -699,7 +699,12 @@ pub fn cost_and_gradient_by_jet(
 pub(crate) const QUAD_TOL: f64 = 1e-9;
 
 /// How much worse than `QUAD_TOL` the rule in use may integrate the cost at a solve's end
-/// before the solve is run again on the rule chosen there ([`Optimizer::rechoose_rule`]).
+/// before the solve is run again on the rule chosen there ([`Optimizer::rechoose_rule`]): 1e-6
+/// relative. A new rule also moves the constraint points, which moves an optimum held by a
+/// sampled bound (the swing cost along the default singularity guard: 8e-4 with the 168 points
+/// of the rule chosen at its optimum instead of 128), so the rule changes only where its error
+/// matters beside that (six rods without gravity: the rule chosen for the minimal plan was far
+/// off at the optimum).
 const RULE_SLACK: f64 = 1000.0;
 
 /// Most such new rules in one optimisation (each is one more solve, within the eight rounds).
