@@ -1188,15 +1188,20 @@ impl<'a> Optimizer<'a> {
         Ok((problem, check))
     }
 
-    /// Chooses the cost rule again at `x` ([`quadrature_for`]) and, when the rule in use
-    /// integrates the cost there worse than [`RULE_SLACK`] × `QUAD_TOL` against the new one,
+    /// Chooses the cost rule again at `x` ([`quadrature_for`]) and, when that rule meets its
+    /// tolerance and the rule in use integrates the cost there worse than [`RULE_SLACK`] ×
+    /// `QUAD_TOL` against it,
     /// gives the problem the new rule's nodes and weights (the constraint points refinement
     /// rounds added are kept) and returns true. The bounds keep their values: the singularity
     /// guard stays the fraction of the minimal plan's smallest |ζ_i^(0)| it was.
     fn rechoose_rule(&self, problem: &mut Problem, attempt: &mut Attempt, x: &[f64]) -> Result<bool> {
         let family = &attempt.family;
         let mut measure = self.measure(attempt.minimal.sigma());
-        let (quad, _) = quadrature_for(&mut measure, family, attempt.weights, x)?;
+        let (quad, fresh_err) = quadrature_for(&mut measure, family, attempt.weights, x)?;
+        if !(fresh_err <= QUAD_TOL) {
+            // the rule chosen there stopped at its cap: no better than the one in use
+            return Ok(false);
+        }
         let used = problem.cost(x)?;
         let mut zeta = vec![0.0; measure.n()];
         let mut fresh = 0.0;
