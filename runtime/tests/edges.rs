@@ -387,7 +387,7 @@ fn a_cost_that_overflows_is_refused_and_huge_weights_end_in_bounded_time() {
 
 /// shortest-optimised.toml at a fixed 2.95 s, just above the optimised plans' T* (2.92 s) and
 /// well below the minimal plan's (3.84 s): the optimiser works against an active base_speed
-/// bound, over 4 rounds of the continuous check (201 evaluations with the default budget).
+/// bound, over 4 rounds of the continuous check (38 evaluations with the default budget).
 fn fixed_duration(budget: usize) -> String {
     let s = edit(
         SHORTEST_OPTIMISED,
@@ -399,13 +399,13 @@ fn fixed_duration(budget: usize) -> String {
 
 const SHORTEST_OPTIMISED: &str = include_str!("../../scenarios/shortest-optimised.toml");
 
-/// With 50 evaluations the solve stops at its budget before meeting the limits: the error says
+/// With 10 evaluations the solve stops at its budget before meeting the limits: the error says
 /// so and names plan.optimize.max_evaluations, not the limits; with the default budget the same
 /// scenario is solved.
 #[test]
 fn a_solve_stopped_by_its_budget_names_max_evaluations_not_the_limits() {
     let dir = tempfile::tempdir().unwrap();
-    let o = check(&write(dir.path(), "s.toml", &fixed_duration(50)));
+    let o = check(&write(dir.path(), "s.toml", &fixed_duration(10)));
     let said = text(&o);
     assert!(!o.status.success(), "{said}");
     assert!(

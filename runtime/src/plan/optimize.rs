@@ -13,7 +13,7 @@ use crate::plan::family::{Directions, Family, Lanes, Measure, NodeJets, Quantiti
 use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_LIMIT};
 use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::{Plan, Via};
-use crate::plan::quadrature::{Quadrature, POINTS};
+use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use std::cell::RefCell;
@@ -159,8 +159,7 @@ pub struct SolveStats {
     /// Cost (and gradient) evaluations, over every round.
     pub evaluations: usize,
     /// Solves: the first, plus one per refinement that added the time of a limit the
-    /// continuous check found exceeded between constraint points, and one per new cost rule
-    /// chosen where a solve ended ([`Optimizer::optimize`]).
+    /// continuous check found exceeded between constraint points.
     pub rounds: usize,
     /// Wall-clock time of the whole optimisation.
     pub time: Duration,
@@ -698,24 +697,11 @@ pub fn cost_and_gradient_by_jet(
 /// Relative accuracy the cost quadrature is chosen for.
 pub(crate) const QUAD_TOL: f64 = 1e-9;
 
-/// How much worse than `QUAD_TOL` the rule in use may integrate the cost at a solve's end
-/// before the solve is run again on the rule chosen there ([`Optimizer::rechoose_rule`]): 1e-6
-/// relative. A new rule also moves the constraint points, which moves an optimum held by a
-/// sampled bound (the swing cost along the default singularity guard: 8e-4 with the 168 points
-/// of the rule chosen at its optimum instead of 128), so the rule changes only where its error
-/// matters beside that (six rods without gravity: the rule chosen for the minimal plan was far
-/// off at the optimum).
-const RULE_SLACK: f64 = 1000.0;
-
-/// Most such new rules in one optimisation (each is one more solve, within the eight rounds).
-const MAX_RULES: usize = 3;
-
-/// The composite Gauss–Legendre rule (8 points) for the family's member `c`: from 16 equal
-/// subintervals, those whose rule disagrees most with the sum over their halves are halved until
-/// the disagreements sum to `QUAD_TOL` of the cost (at most `MAX_SUBINTERVALS` subintervals;
-/// [`Quadrature::adaptive`]), so that a sharp dip of ζ costs nodes near it only.
-/// Returns the rule and its estimated relative error (the halves' rule is the reference; the
-/// coarser one is returned, so the figure bounds its error).
+/// The composite Gauss–Legendre rule (8 points) for the family's member `c`: subintervals
+/// doubled from 16 until two successive rules agree on the cost to `QUAD_TOL` (at most
+/// `MAX_SUBINTERVALS`, compared with twice as many).
+/// Returns the rule and its estimated relative error |J_S − J_2S| / |J_2S| (the finer rule is
+/// the estimate's reference; the coarser one is returned, so the figure bounds its error).
 pub fn choose_quadrature(robot: &Robot, family: &Family, weights: CostWeights, c: &[f64]) -> Result<(Quadrature, f64)> {
     quadrature_for(&mut Measure::new(robot, family.minimal().sigma()), family, weights, c)
 }
@@ -728,10 +714,27 @@ pub(super) fn quadrature_for(
     weights: CostWeights,
     c: &[f64],
 ) -> Result<(Quadrature, f64)> {
+    let duration = family.minimal().duration();
     let mut zeta = vec![0.0; measure.n()];
-    Quadrature::adaptive(family.minimal().duration(), POINTS, QUAD_TOL, |t| {
-        Ok(weights.integrand(&measure.real(&family.jets_at(t), c, &mut zeta)?))
-    })
+    let mut cost = |q: &Quadrature| -> Result<f64> {
+        let mut j = 0.0;
+        for (&t, &w) in q.nodes.iter().zip(&q.weights) {
+            j += w * weights.integrand(&measure.real(&family.jets_at(t), c, &mut zeta)?);
+        }
+        Ok(j)
+    };
+    let mut s = SUBINTERVALS;
+    let mut q = Quadrature::new(duration, s, POINTS);
+    let mut j = cost(&q)?;
+    loop {
+        let fine = Quadrature::new(duration, 2 * s, POINTS);
+        let jf = cost(&fine)?;
+        let err = if jf == 0.0 { 0.0 } else { ((j - jf) / jf).abs() };
+        if err <= QUAD_TOL || s >= MAX_SUBINTERVALS {
+            return Ok((q, err));
+        }
+        (q, j, s) = (fine, jf, 2 * s);
+    }
 }
 
 /// Continuous check of a candidate: the plan's feasibility (ζ sign, orthogonal links) and every
@@ -1108,16 +1111,9 @@ impl<'a> Optimizer<'a> {
         let (problem, mut check) = self.problem(&mut attempt)?;
         let (mut problem, mut x) = self.warm_start(problem, &mut attempt)?;
         let mut last_violation: Option<XynrError> = None;
-        let mut rules = 0;
         for round in 1..=8 {
             let solved = self.round(&mut problem, &mut attempt, &x, round)?;
             x = solved.x;
-            // the rule was chosen where the solve started; where it ended the integrand may peak
-            // elsewhere: then solve again on the rule chosen there
-            if rules < MAX_RULES && self.rechoose_rule(&mut problem, &mut attempt, &x)? {
-                rules += 1;
-                continue;
-            }
             let plan = attempt.family.plan(&x)?;
             match verify(&plan, maps, &mut check) {
                 Ok(usage) => {
@@ -1186,45 +1182,6 @@ impl<'a> Optimizer<'a> {
         problem.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };
         attempt.minimal_cost = minimal_cost;
         Ok((problem, check))
-    }
-
-    /// Chooses the cost rule again at `x` ([`quadrature_for`]) and, when that rule meets its
-    /// tolerance and the rule in use integrates the cost there worse than [`RULE_SLACK`] ×
-    /// `QUAD_TOL` against it,
-    /// gives the problem the new rule's nodes and weights (the constraint points refinement
-    /// rounds added are kept) and returns true. The bounds keep their values: the singularity
-    /// guard stays the fraction of the minimal plan's smallest |ζ_i^(0)| it was.
-    fn rechoose_rule(&self, problem: &mut Problem, attempt: &mut Attempt, x: &[f64]) -> Result<bool> {
-        let family = &attempt.family;
-        let mut measure = self.measure(attempt.minimal.sigma());
-        let (quad, fresh_err) = quadrature_for(&mut measure, family, attempt.weights, x)?;
-        if !(fresh_err <= QUAD_TOL) {
-            // the rule chosen there stopped at its cap: no better than the one in use
-            return Ok(false);
-        }
-        let used = problem.cost(x)?;
-        let mut zeta = vec![0.0; measure.n()];
-        let mut fresh = 0.0;
-        for (&t, &w) in quad.nodes.iter().zip(&quad.weights) {
-            fresh += w * attempt
-                .weights
-                .integrand(&measure.real(&family.jets_at(t), x, &mut zeta)?);
-        }
-        let err = if fresh == 0.0 {
-            0.0
-        } else {
-            ((used - fresh) / fresh).abs()
-        };
-        if !(err > RULE_SLACK * QUAD_TOL) {
-            return Ok(false);
-        }
-        let added = problem
-            .nodes
-            .split_off(attempt.quad.nodes.len().min(problem.nodes.len()));
-        problem.nodes = quad.nodes.iter().map(|&t| family.jets_at(t)).chain(added).collect();
-        problem.quad_weights = quad.weights.clone();
-        attempt.quad = quad;
-        Ok(true)
     }
 
     /// The starting point of the refinement rounds: when the chosen rule is finer than the
