@@ -399,13 +399,14 @@ fn fixed_duration(budget: usize) -> String {
 
 const SHORTEST_OPTIMISED: &str = include_str!("../../scenarios/shortest-optimised.toml");
 
-/// With 10 evaluations the solve stops at its budget before meeting the limits: the error says
-/// so and names plan.optimize.max_evaluations, not the limits; with the default budget the same
-/// scenario is solved.
+/// With 1 evaluation (the minimal plan, which breaks base_speed at 2.95 s) the solve stops at its
+/// budget before meeting the limits: the error says so and names plan.optimize.max_evaluations,
+/// not the limits; with the default budget the same scenario is solved. (SLSQP reaches a member
+/// meeting the limits within 3 evaluations, so a budget of 3 or more returns a plan.)
 #[test]
 fn a_solve_stopped_by_its_budget_names_max_evaluations_not_the_limits() {
     let dir = tempfile::tempdir().unwrap();
-    let o = check(&write(dir.path(), "s.toml", &fixed_duration(10)));
+    let o = check(&write(dir.path(), "s.toml", &fixed_duration(1)));
     let said = text(&o);
     assert!(!o.status.success(), "{said}");
     assert!(
