@@ -26,6 +26,7 @@ pub(crate) mod resolve_serial;
 pub mod robust;
 #[cfg(feature = "cli")]
 pub(crate) mod run;
+#[cfg(feature = "cli")]
 pub(crate) mod run_joints;
 pub(crate) mod scenario;
 pub(crate) mod scenario_arm;
@@ -49,5 +50,6 @@ pub use run::{
     column_names, column_names_for, csv_header, csv_header_for, output_name, run, run_with_columns, summary_table,
     Deviation, Summary, RESIDUAL_TOLERANCE,
 };
+#[cfg(feature = "cli")]
 pub use run_joints::JOINT_TOLERANCE;
 pub use scenario::{CpTol, Integrator, PlanDuration, Poles, Scenario};

@@ -12,7 +12,6 @@ use crate::app::scenario::{check_grid, CpTol, Integrator, PlanDuration, Poles, S
 use crate::error::{InputError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
-use crate::model::any_base::AnyBase;
 use crate::plan::keep_out::{Approach, KeepOut};
 use crate::plan::limits::{plan_and_check, shortest_duration, shortest_duration_of, LimitCheck, Shortest, Usage};
 use crate::plan::optimize::{OptimizeSpec, OptimizedShortest, Optimizer, Progress, SolveStats};
@@ -113,15 +112,12 @@ pub fn resolve(sc: &Scenario) -> Result<Resolved> {
 /// [`resolve`], reporting the optimiser's progress to `progress` (the commands' progress line).
 pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Result<Resolved> {
     let mut maps = Generic::new(&sc.robot)?;
-    let stand_in;
-    let base = match &sc.base {
-        AnyBase::Two(b) => b,
-        AnyBase::Serial(arm) => {
-            crate::app::resolve_serial::refuse_unsupported(sc, arm)?;
-            stand_in = crate::app::resolve_serial::stand_in()?;
-            &stand_in
-        }
-    };
+    if let Some(arm) = sc.base.serial() {
+        crate::app::resolve_serial::refuse_unsupported(sc, arm)?;
+    }
+    // a serial base's base-point limits are checked on a stand-in (resolve_serial::limit_base)
+    let two = crate::app::resolve_serial::limit_base(sc)?;
+    let base = &two;
     let mut check = LimitCheck::new(&sc.robot, base, &sc.plan_limits)?;
     let optimizing = sc.optimize.is_some_and(|o| o.extra > 0);
     let mut minimal_failure = None;

@@ -62,7 +62,7 @@ pub(crate) fn refuse_unsupported(sc: &Scenario, arm: &SerialArm) -> Result<()> {
 /// The base the base-point limit check is built with for a serial base. That check reads no
 /// joint (its per-joint channels are empty, [`refuse_unsupported`]), only the chain's reaction,
 /// which does not depend on the base; PP has no workspace bound.
-pub(crate) fn stand_in() -> Result<Base> {
+fn stand_in() -> Result<Base> {
     Ok(Base::with_origin(BaseKind::PP, [0.0, 0.0])?)
 }
 
