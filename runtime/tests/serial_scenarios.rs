@@ -2,7 +2,7 @@
 //! reproduces the plan's base point and holds its wrist level, its run writes q1..q3 and
 //! tau1..tau3 and checks itself, a joint range crossed between two samples of the joint
 //! trajectory is found with its time, and what a serial base cannot take yet is refused by
-//! field.
+//! field; the shortest duration meets the per-joint bounds, and a shorter one breaks one.
 
 use runtime::app::{resolve, run, Scenario};
 use runtime::model::Redundancy;
@@ -136,8 +136,12 @@ fn a_joint_range_crossed_between_samples_is_found() {
 fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
     let cases = [
         (
-            edit(RRR, "duration = 10.0", "duration = \"shortest\"\nmax_duration = 20.0"),
-            "plan.duration: ",
+            edit(
+                RRR,
+                "[track]",
+                "[[plan.keep_out]]\nmin = [5.0, 5.0]\nmax = [6.0, 6.0]\n\n[track]",
+            ),
+            "plan.keep_out: ",
         ),
         (
             edit(
@@ -163,8 +167,44 @@ fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
     for (text, want) in cases {
         let e = match Scenario::parse("serial.toml", &text) {
             Err(e) => e.to_string(),
-            Ok(sc) => resolve(&sc).unwrap_err().to_string(),
+            Ok(sc) => match resolve(&sc) {
+                Ok(_) => panic!("{want}: resolved"),
+                Err(e) => e.to_string(),
+            },
         };
         assert!(e.starts_with(want), "want {want}\n got {e}");
+    }
+}
+
+/// `plan.duration = "shortest"` on the RRR arm: T* meets every per-joint bound with one of them
+/// active, and a plan 1 % shorter breaks a bound.
+#[test]
+fn the_shortest_rrr_plan_meets_its_joint_bounds_and_a_shorter_one_fails() {
+    // a coarser grid keeps the search's joint trajectories short in a debug build
+    let text = edit(
+        &edit(RRR, "duration = 10.0", "duration = \"shortest\"\nmax_duration = 12.0"),
+        "dt = 0.01",
+        "dt = 0.05",
+    );
+    let r = resolve(&parse(&text)).unwrap();
+    let s = r.shortest.as_ref().unwrap();
+    let active = &s.usage[0];
+    assert!(
+        active.channel.field().starts_with("plan.limits."),
+        "{:?}",
+        active.channel
+    );
+    assert!(active.usage <= 1.0 && active.usage > 0.999, "{}", active.usage);
+    let j = r.joints.as_ref().unwrap();
+    assert!(j.usage.iter().all(|u| u.usage <= 1.0));
+    let shorter = edit(
+        &text,
+        "duration = \"shortest\"\nmax_duration = 12.0",
+        &format!("duration = {:?}", 0.99 * s.duration),
+    );
+    let shorter = edit(&shorter, "dt = 0.05", &format!("dt = {:?}", 0.99 * s.duration / 80.0));
+    match resolve(&parse(&shorter)) {
+        Ok(_) => panic!("a plan 1 % shorter than T* = {} s met every bound", s.duration),
+        Err(e) => assert!(e.to_string().starts_with("plan violates plan.limits."), "{e}"),
     }
 }

@@ -280,6 +280,10 @@ fn duration(sc: &Scenario, maps: &mut Generic, check: &mut LimitCheck) -> Result
     match sc.duration {
         PlanDuration::Seconds(t) => Ok((t, None)),
         PlanDuration::Shortest { max } => {
+            if let Some(arm) = sc.base.serial() {
+                let s = crate::app::resolve_serial::shortest(sc, arm, maps, check, max)?;
+                return Ok((s.duration, Some(s)));
+            }
             // along a path the search is over its timing laws: the time-optimal motion on it
             // and the keep-out zones are constraints of the search: a plan entering one fails
             let zones = KeepOut::new(&sc.robot, sc.base.two("plan.duration = \"shortest\"")?, &sc.keep_out);

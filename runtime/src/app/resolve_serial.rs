@@ -2,16 +2,17 @@
 //! stages cannot take yet is refused by field, and the plan's joint trajectory is integrated and
 //! checked (singular poses, joint ranges, the per-joint bounds of `[plan.limits]`).
 
-use crate::app::scenario::{PlanDuration, Scenario};
+use crate::app::scenario::Scenario;
 use crate::error::Result;
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
 use crate::model::any_base::{AnyBase, SerialArm};
 use crate::model::base::{Base, BaseKind};
 use crate::model::serial_path::JointSample;
-use crate::plan::limits::Usage;
+use crate::plan::limits::{shortest_duration_bounded, LimitCheck, Shortest, Usage};
+use crate::plan::path::plan_along;
 use crate::plan::planner::Plan;
-use crate::plan::serial_check::{check_joint_bounds, serial_joints, serial_torques, SAMPLES_PER_DT};
+use crate::plan::serial_check::{check_joint_bounds, serial_joints, serial_torques, JointBounds, SAMPLES_PER_DT};
 use crate::validate::invalid;
 
 /// A serial base's joints along the plan.
@@ -35,14 +36,11 @@ pub(crate) fn refuse_unsupported(sc: &Scenario, arm: &SerialArm) -> Result<()> {
     let refuse = |field: &str, what: &str| {
         Err(invalid(
             field,
-            format!("{what} takes a two-joint base only so far, and robot.base.joints is the {name} base; remove {field} (a serial base plans the minimal plan over a given duration)"),
+            format!("{what} takes a two-joint base only so far, and robot.base.joints is the {name} base; remove {field} (a serial base plans the minimal plan, over a given or the shortest duration)"),
         ))
     };
     if sc.optimizes() {
         return refuse("plan.optimize", "[plan.optimize] (its joint-limit constraints)");
-    }
-    if let PlanDuration::Shortest { .. } = sc.duration {
-        return refuse("plan.duration", "plan.duration = \"shortest\" (its joint-limit search)");
     }
     if !sc.keep_out.is_empty() {
         return refuse("plan.keep_out", "[[plan.keep_out]] (the actuated links' clearance)");
@@ -104,4 +102,39 @@ pub(crate) fn joints(sc: &Scenario, arm: &SerialArm, plan: &Plan, maps: &mut Gen
         base_error,
         min_sigma,
     })
+}
+
+/// The plan of `sc` over `duration`: along its path, or through its via points.
+fn plan_of(sc: &Scenario, maps: &mut Generic, duration: f64) -> Result<Plan> {
+    match &sc.path {
+        Some(shape) => Ok(plan_along(maps, &sc.start, &sc.goal, duration, shape)?.plan),
+        None => Plan::with_vias(maps, &sc.start, &sc.goal, duration, &sc.vias),
+    }
+}
+
+/// `plan.duration = "shortest"` on a serial base: the search over minimal plans of
+/// [`shortest_duration_bounded`], each plan also refused when its joint trajectory fails
+/// ([`joints`]: a singular pose, a joint range, a per-joint bound). The usage at T* has the
+/// per-joint bounds beside the base point's, the active one first.
+pub(crate) fn shortest(
+    sc: &Scenario,
+    arm: &SerialArm,
+    maps: &mut Generic,
+    check: &mut LimitCheck,
+    max: f64,
+) -> Result<Shortest> {
+    let bounded = sc.joint_bounds != JointBounds::default();
+    let after = match &sc.path {
+        Some(_) => 0.0,
+        None => sc.vias.iter().map(|v| v.t).fold(0.0, f64::max),
+    };
+    let mut s = shortest_duration_bounded(maps, check, after, max, bounded, &mut |maps, t| {
+        let plan = plan_of(sc, maps, t)?;
+        joints(sc, arm, &plan, maps)?;
+        Ok(plan)
+    })?;
+    let plan = plan_of(sc, maps, s.duration)?;
+    s.usage.extend(joints(sc, arm, &plan, maps)?.usage);
+    s.usage.sort_by(|a, b| b.usage.total_cmp(&a.usage));
+    Ok(s)
 }

@@ -629,8 +629,22 @@ pub fn shortest_duration_of(
     max_duration: f64,
     make: &mut dyn FnMut(&mut Generic, f64) -> Result<Plan>,
 ) -> Result<Shortest> {
+    shortest_duration_bounded(maps, check, after, max_duration, false, make)
+}
+
+/// [`shortest_duration_of`], where `bounded` says that `make` itself checks bounds that set a
+/// shortest time (a serial base's per-joint bounds, checked along its joint trajectory), so
+/// `check` may hold none.
+pub fn shortest_duration_bounded(
+    maps: &mut Generic,
+    check: &mut LimitCheck,
+    after: f64,
+    max_duration: f64,
+    bounded: bool,
+    make: &mut dyn FnMut(&mut Generic, f64) -> Result<Plan>,
+) -> Result<Shortest> {
     // the joints' ranges bound where the base goes, not how fast: they cannot set a shortest time
-    if check.channels().iter().all(|c| c.range.is_some()) {
+    if !bounded && check.channels().iter().all(|c| c.range.is_some()) {
         return Err(InputError::InvalidParameter {
             field: "plan.duration".into(),
             message: "\"shortest\" needs at least one bound in [plan.limits] (accel, base_speed, joint_speed, joint_accel, force, torque or zeta_margin); without one a plan can be arbitrarily fast".into(),

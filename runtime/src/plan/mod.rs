@@ -29,8 +29,8 @@ mod torque_tests;
 pub use export::{exported_from, ident, Export};
 pub use keep_out::{Approach, KeepOut, Link, Zone};
 pub use limits::{
-    check_static_torque, plan_and_check, shortest_duration, shortest_duration_of, Channel, LimitCheck, Limits,
-    Quantity, Shortest, TorqueLimit, Usage, RANGE_LIMIT,
+    check_static_torque, plan_and_check, shortest_duration, shortest_duration_bounded, shortest_duration_of, Channel,
+    LimitCheck, Limits, Quantity, Shortest, TorqueLimit, Usage, RANGE_LIMIT,
 };
 pub use optimize::{
     CostWeights, OptimizeSpec, Optimized, OptimizedShortest, Optimizer, Progress, SolveStats, MAX_EXTRA,
