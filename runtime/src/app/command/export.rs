@@ -1,7 +1,8 @@
 //! `xynr export SCENARIO --lang c|rust|mjcf|urdf --out DIR`: the scenario's nominal plan, robot
 //! parameters, gains and initial ζ as `DIR/xynr_plan_NAME.h` or `DIR/xynr_plan_NAME.rs`
 //! (`crate::plan::export`), for the on-board tracker (docs/firmware.md); or the whole robot as
-//! `DIR/NAME.xml` (MuJoCo) or `DIR/NAME.urdf` (`crate::model::describe`).
+//! `DIR/NAME.xml` (MuJoCo) or `DIR/NAME.urdf` (`crate::model::describe`, and
+//! `crate::model::describe_serial` for a base of three or more joints).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -10,8 +11,11 @@ use anyhow::{bail, Context, Result};
 
 use super::{load, resolve_line};
 use crate::app::resolve::Resolved;
+use crate::app::scenario::Scenario;
+use crate::error::{InputError, XynrError};
 use crate::maps::state_jet_len;
 use crate::model::describe::Description;
+use crate::model::describe_serial::SerialDescription;
 use crate::model::state::Layout;
 use crate::plan::export::Export;
 use crate::sim::gains::gains_from_poles;
@@ -49,11 +53,21 @@ pub struct Args {
 
 /// Resolves the scenario (its plan checked for feasibility, as `xynr run` does) and writes it.
 pub fn main(args: Args) -> Result<()> {
-    let resolved = resolve_line(&load(&args.file)?)?;
+    let sc = load(&args.file)?;
     let path = match args.lang {
-        Lang::Mjcf | Lang::Urdf => export_robot(&resolved, args.lang, args.hinge_offset, &args.out)?,
+        Lang::Mjcf | Lang::Urdf => {
+            match resolve_line(&sc) {
+                Ok(_) => {}
+                // the planner does not take this serial base yet: its robot, which needs no plan,
+                // is still written (parsing has checked the base and its starts)
+                Err(XynrError::Input(InputError::InvalidParameter { field, .. }))
+                    if sc.base.serial().is_some() && field == "robot.base.joints" => {}
+                Err(e) => return Err(e.into()),
+            }
+            export_robot(&sc, args.lang, args.hinge_offset, &args.out)?
+        }
         _ if args.hinge_offset != 0.0 => bail!("--hinge-offset applies to --lang mjcf or urdf only"),
-        _ => export(&resolved, args.lang, &args.out)?,
+        _ => export(&resolve_line(&sc)?, args.lang, &args.out)?,
     };
     println!("wrote {}", path.display());
     Ok(())
@@ -96,22 +110,17 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
     let (text, name) = match lang {
         Lang::C => (e.c_header(), e.file_name("c")),
         Lang::Rust => (e.rust_module(), e.file_name("rust")),
-        Lang::Mjcf | Lang::Urdf => return export_robot(resolved, lang, 0.0, out),
+        Lang::Mjcf | Lang::Urdf => return export_robot(sc, lang, 0.0, out),
     };
     refuse_other_scenarios_file(&out.join(&name), &sc.name)?;
     write_staged(out, &name, &text)
 }
 
-/// Writes the whole robot of `resolved` as MJCF (`NAME.xml`) or URDF (`NAME.urdf`) into `out`,
-/// with every passive hinge moved by `hinge_offset` (m) from its centre of percussion.
-pub fn export_robot(resolved: &Resolved, lang: Lang, hinge_offset: f64, out: &Path) -> Result<PathBuf> {
-    let sc = &resolved.scenario;
-    let Some(arm) = &sc.arm else {
-        bail!(
-            "scenario {}: the exported robot needs the arm's masses (a simulator has no massless bodies): give robot.base.joint1.mass and robot.base.joint2.mass (with com and inertia for a revolute joint)",
-            sc.name
-        );
-    };
+/// Writes the whole robot of `sc` as MJCF (`NAME.xml`) or URDF (`NAME.urdf`) into `out`, with
+/// every passive hinge moved by `hinge_offset` (m) from its centre of percussion. (The command
+/// resolves the scenario first, so that an infeasible plan is refused before its robot is
+/// written; the description itself needs no plan.)
+pub fn export_robot(sc: &Scenario, lang: Lang, hinge_offset: f64, out: &Path) -> Result<PathBuf> {
     let shortest = sc.robot.l()[..sc.robot.n() - 1]
         .iter()
         .copied()
@@ -119,6 +128,25 @@ pub fn export_robot(resolved: &Resolved, lang: Lang, hinge_offset: f64, out: &Pa
     if !hinge_offset.is_finite() || hinge_offset <= -shortest {
         bail!("--hinge-offset {hinge_offset}: must be a finite distance (m) above minus the shortest joint spacing ({shortest} m)");
     }
+    if let Some(serial) = sc.base.serial() {
+        // a serial base's link masses are not read from the scenario: its arm is massless in
+        // xynr, and the description writes stand-in bodies for it (describe_serial)
+        let d = SerialDescription {
+            name: &sc.name,
+            robot: &sc.robot,
+            base: &serial.base,
+            arm: None,
+            torque_limits: None,
+            hinge_offset,
+        };
+        return write_robot(sc, lang, out, d.mjcf(), d.urdf());
+    }
+    let Some(arm) = &sc.arm else {
+        bail!(
+            "scenario {}: the exported robot needs the arm's masses (a simulator has no massless bodies): give robot.base.joint1.mass and robot.base.joint2.mass (with com and inertia for a revolute joint)",
+            sc.name
+        );
+    };
     let d = Description {
         name: &sc.name,
         robot: &sc.robot,
@@ -128,9 +156,14 @@ pub fn export_robot(resolved: &Resolved, lang: Lang, hinge_offset: f64, out: &Pa
         torque_limits: None,
         hinge_offset,
     };
+    write_robot(sc, lang, out, d.mjcf(), d.urdf())
+}
+
+/// Writes the MJCF (`NAME.xml`) or the URDF (`NAME.urdf`) as `lang` asks.
+fn write_robot(sc: &Scenario, lang: Lang, out: &Path, mjcf: String, urdf: String) -> Result<PathBuf> {
     let (text, name) = match lang {
-        Lang::Urdf => (d.urdf(), format!("{}.urdf", sc.name)),
-        _ => (d.mjcf(), format!("{}.xml", sc.name)),
+        Lang::Urdf => (urdf, format!("{}.urdf", sc.name)),
+        _ => (mjcf, format!("{}.xml", sc.name)),
     };
     write_staged(out, &name, &text)
 }
