@@ -3,8 +3,9 @@
 //! evaluates the exported plan's jet at times read from stdin; at 1000 random times (and both
 //! ends) every order 0..=2n+2 equals the runtime's `Plan::jet_at` within 1e-12 of that order's
 //! scale (its largest magnitude over the samples). The Rust module's numbers read back to the
-//! planner's bits, and its `PlanJet` gives the same jet. Without a C compiler the C half prints
-//! why and passes.
+//! planner's bits, and its `PlanJet` gives the same jet. A serial base in the export reaches the
+//! on-board joint-rate resolution with the same bits in C and Rust. Without a C compiler the C
+//! half prints why and passes.
 
 use std::io::Write;
 use std::path::Path;
@@ -175,6 +176,7 @@ fn the_exported_rust_module_holds_the_planner_bits() {
             gains: &gains,
             zeta0: &sc.start[2 * n + 4..],
             arm: sc.arm.map(|a| a.on_board(sc.base.two("test").unwrap())),
+            serial: None,
         }
         .rust_module();
         let pj = plan.plan_jet();
@@ -226,4 +228,109 @@ fn the_exported_rust_module_holds_the_planner_bits() {
             .collect();
         assert_jets(&plan, &ts, &got, &format!("{name} (Rust module)"));
     }
+}
+
+/// A serial base in the export: the C header's `xynr_plan_NAME_base` and `_end`, compiled with
+/// `xynr_serial.c`, drive `xynr_serial_joint_acceleration` to the same bits as the Rust
+/// `generated::Serial` the export was made from, and the Rust module's `BASE` reads back to that
+/// base's numbers. (The plan is a two-joint scenario's: the writer does not depend on which.)
+#[test]
+fn the_exported_serial_base_drives_the_on_board_resolution() {
+    use runtime::model::{Redundancy, SerialBase, SerialJoint};
+    let sc = scenario("paper-tracking-gravity");
+    let resolved = runtime::app::resolve(&sc).unwrap();
+    let n = sc.robot.n();
+    let gains = gains_from_poles(&resolved.tracking.poles, 2 * n + 2).unwrap();
+    let joints = vec![
+        SerialJoint::revolute(2.0),
+        SerialJoint::prismatic(0.25, 0.4),
+        SerialJoint::revolute(0.5),
+    ];
+    let limits = Some(vec![[-1.0, 2.5], [-0.5, 0.5], [-3.0, 0.5]]);
+    let rule = Redundancy::Orientation { gain: 1.5 };
+    let base = SerialBase::new(joints, [0.1, -0.2], limits, rule)
+        .unwrap()
+        .on_board()
+        .unwrap();
+    let phi = 0.125;
+    let e = Export {
+        name: "serial-export",
+        robot: &sc.robot,
+        plan: &resolved.plan,
+        gains: &gains,
+        zeta0: &sc.start[2 * n + 4..],
+        arm: None,
+        serial: Some((base, phi)),
+    };
+    let (q, qd, pdd) = ([0.3, 0.2, -2.1], [0.4, -0.3, 0.2], [0.7, -1.1]);
+    let pad = |v: &[f64]| {
+        let mut out = [0.0; generated::SERIAL_MAX];
+        out[..v.len()].copy_from_slice(v);
+        out
+    };
+    let want = base
+        .joint_acceleration(&pad(&q), &pad(&qd), pdd, [phi, 0.0, 0.0])
+        .unwrap();
+    // the Rust module
+    let text = e.rust_module();
+    assert!(text.contains("pub const BASE: generated::Serial = generated::Serial {\n    m: 3,\n    kind: [1, 2, 1, 0, 0, 0, 0, 0],\n    redundancy: 2,"), "{text}");
+    assert_eq!(const_array(&text, "END"), [phi, 0.0, 0.0]);
+    let at = text.find("pub const BASE:").unwrap();
+    let field = |f: &str| -> Vec<f64> {
+        let body = &text[at..];
+        let open = body.find(&format!("    {f}: [")).unwrap() + f.len() + 7;
+        let close = open + body[open..].find(']').unwrap();
+        body[open..close]
+            .split(',')
+            .map(|v| v.trim().parse().unwrap())
+            .collect()
+    };
+    assert_eq!(field("origin"), base.origin);
+    assert_eq!(field("link"), base.link);
+    assert_eq!(field("axis"), base.axis);
+    assert_eq!(field("q_min"), base.q_min);
+    assert_eq!(field("q_max"), base.q_max);
+    assert!(text.contains("    gain: 1.5,\n"));
+    // the C header
+    let Some(cc) = compiler() else {
+        println!("no C compiler (set CC): the C half did not run");
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("xynr-export-serial-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(e.file_name("c")), e.c_header()).unwrap();
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+    let main = dir.join("main.c");
+    std::fs::write(
+        &main,
+        format!(
+            "#include <stdio.h>\n#include <string.h>\n#include \"xynr_plan_serial_export.h\"\n\
+             int main(void) {{\n    const double q[8] = {{{}}}, qd[8] = {{{}}}, pdd[2] = {{{}}};\n    double qdd[8];\n    int k;\n\
+             (void)xynr_plan_serial_export; (void)xynr_plan_serial_export_params; (void)xynr_plan_serial_export_gains;\n\
+             (void)xynr_plan_serial_export_zeta0; (void)xynr_plan_serial_export_sigma; (void)xynr_plan_serial_export_masses;\n\
+             printf(\"%d\\n\", xynr_serial_joint_acceleration(&xynr_plan_serial_export_base, q, qd, pdd, xynr_plan_serial_export_end, qdd));\n\
+             for (k = 0; k < 8; k++) {{\n        unsigned long long u;\n        memcpy(&u, &qdd[k], sizeof u);\n        printf(\"%llu\\n\", u);\n    }}\n    return 0;\n}}\n",
+            list(&pad(&q)),
+            list(&pad(&qd)),
+            list(&pdd)
+        ),
+    )
+    .unwrap();
+    let cdir = c_dir();
+    let exe = dir.join("serial-export");
+    let serial_c = cdir.join("xynr_serial.c");
+    let args = [Path::new("-I"), &cdir, Path::new("-I"), &dir, &main, &serial_c];
+    link(&cc, args, &exe, "the exported serial base does not compile");
+    let out = Command::new(&exe).output().unwrap();
+    assert!(out.status.success());
+    let lines: Vec<u64> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    assert_eq!(lines[0], 0, "the C resolution failed");
+    let bits: Vec<u64> = want.iter().map(|x| x.to_bits()).collect();
+    assert_eq!(lines[1..], bits[..]);
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -26,6 +26,10 @@ pub struct Export<'a> {
     pub zeta0: &'a [f64],
     /// The actuated arm for the tracker's torque output, when the scenario gives its masses.
     pub arm: Option<generated::Arm>,
+    /// A serial base of three or more joints for the on-board joint-rate resolution
+    /// (`generated::Serial`, `xynr_serial`), with the end-link angle φ_d its orientation rule
+    /// holds (0 when the rule holds none).
+    pub serial: Option<(generated::Serial, f64)>,
 }
 
 /// `name` as a C and Rust identifier: lower case, every other character `_`, a leading digit
@@ -153,6 +157,23 @@ impl Export<'_> {
         )
     }
 
+    /// The serial base's fields in source form (the arrays' entries comma-separated):
+    /// m, kind, redundancy, origin, link, axis, q_min, q_max, gain.
+    fn serial_literals(b: &generated::Serial) -> [String; 9] {
+        let ints = |v: &[i32]| v.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", ");
+        [
+            b.m.to_string(),
+            ints(&b.kind),
+            b.redundancy.to_string(),
+            list(&b.origin),
+            list(&b.link),
+            list(&b.axis),
+            list(&b.q_min),
+            list(&b.q_max),
+            num(b.gain),
+        ]
+    }
+
     fn banner(&self, lang: &str) -> String {
         // `exported_from` reads the scenario's name back from the text up to "`: n = "
         let pj = self.plan.plan_jet();
@@ -165,7 +186,11 @@ impl Export<'_> {
             num(pj.duration),
             pj.degree,
             pj.orders,
-            if self.arm.is_some() { ", the actuated arm" } else { "" },
+            match (self.arm.is_some(), self.serial.is_some()) {
+                (true, _) => ", the actuated arm",
+                (false, true) => ", the serial base",
+                (false, false) => "",
+            },
             2 * self.robot.n() + 1,
             2 * self.robot.n() - 1
         )
@@ -181,7 +206,11 @@ impl Export<'_> {
         let mut s = String::new();
         let _ = writeln!(s, "/* {} */", self.banner("c"));
         let _ = writeln!(s, "#ifndef XYNR_PLAN_{up}_H\n#define XYNR_PLAN_{up}_H\n");
-        let _ = writeln!(s, "#include \"xynr_n{n}_tracker.h\"\n");
+        let _ = writeln!(s, "#include \"xynr_n{n}_tracker.h\"");
+        if self.serial.is_some() {
+            let _ = writeln!(s, "#include \"xynr_serial.h\"");
+        }
+        let _ = writeln!(s);
         let _ = writeln!(s, "#define XYNR_PLAN_{up}_N {n}\n");
         for (axis, r) in ["x", "y"].iter().zip(pj.rows) {
             let _ = writeln!(
@@ -226,6 +255,19 @@ impl Export<'_> {
                  centres of mass, inertias. */\n\
                  static const xynr_n{n}_arm xynr_plan_{id}_arm = {{\n    XYNR_N{n}_ARM_{kind},\n    \
                  {{{o}}},\n    {{{l}}},\n    {{{m}}},\n    {{{c}}},\n    {{{i}}}\n}};\n"
+            );
+        }
+        if let Some((base, phi)) = &self.serial {
+            let [m, kind, rule, o, link, axis, lo, hi, gain] = Self::serial_literals(base);
+            let _ = writeln!(
+                s,
+                "/* The serial base for xynr_serial_joint_acceleration (xynr_serial.h), which turns the \
+                 tracker's command into joint accelerations, and the end-link target (phi_d, its rate, \
+                 its acceleration) its rule reads. */\n\
+                 static const xynr_serial xynr_plan_{id}_base = {{\n    {m}, {{{kind}}}, {rule},\n    {{{o}}},\n    \
+                 {{{link}}},\n    {{{axis}}},\n    {{{lo}}},\n    {{{hi}}},\n    {gain}\n}};\n\
+                 static const double xynr_plan_{id}_end[3] = {{{}, 0.0, 0.0}};\n",
+                num(*phi)
             );
         }
         let _ = writeln!(
@@ -292,6 +334,20 @@ impl Export<'_> {
                  /// after `with_masses`).\n\
                  pub const ARM: generated::Arm = generated::Arm {{\n    kind: generated::ArmKind::{kind},\n    \
                  origin: [{o}],\n    length: [{l}],\n    mass: [{m}],\n    com: [{c}],\n    inertia: [{i}],\n}};"
+            );
+        }
+        if let Some((base, phi)) = &self.serial {
+            let [m, kind, rule, o, link, axis, lo, hi, gain] = Self::serial_literals(base);
+            let _ = writeln!(
+                s,
+                "/// The serial base for `generated::Serial::joint_acceleration`, which turns the tracker's\n\
+                 /// command into joint accelerations.\n\
+                 pub const BASE: generated::Serial = generated::Serial {{\n    m: {m},\n    kind: [{kind}],\n    \
+                 redundancy: {rule},\n    origin: [{o}],\n    link: [{link}],\n    axis: [{axis}],\n    \
+                 q_min: [{lo}],\n    q_max: [{hi}],\n    gain: {gain},\n}};\n\
+                 /// The end-link target (φ_d, its rate, its acceleration) the base's rule reads.\n\
+                 pub const END: [f64; 3] = [{}, 0.0, 0.0];",
+                num(*phi)
             );
         }
         let _ = writeln!(

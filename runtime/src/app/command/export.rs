@@ -106,6 +106,10 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
             Some(a) => Some(a.on_board(sc.base.two("xynr export")?)),
             None => None,
         },
+        serial: match sc.base.serial() {
+            Some(s) => Some((s.base.on_board()?, s.phi.unwrap_or(0.0))),
+            None => None,
+        },
     };
     let (text, name) = match lang {
         Lang::C => (e.c_header(), e.file_name("c")),
