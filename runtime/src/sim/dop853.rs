@@ -32,6 +32,44 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     y.iter_mut().zip(x).for_each(|(y, x)| *y += a * x);
 }
 
+/// out = base + Σ_j c_j x_j, each element summed in the terms' order (base + c_0 x_0, then
+/// + c_1 x_1, …): what a copy of `base` followed by one [`axpy`] per term computes, with the
+/// copy folded into the first term's pass (one pass and one call fewer per stage). `None` is a
+/// zeroed start, 0.0 + c_0 x_0, which keeps a product of −0.0 at +0.0 as a zeroed buffer did.
+/// The later terms go two to a pass (the same sums in the same order; a generic pass over up
+/// to four terms through arrays of slices was not vectorised and executed more instructions).
+#[inline]
+fn combine<'a>(out: &mut [f64], base: Option<&[f64]>, mut terms: impl Iterator<Item = (f64, &'a [f64])>) {
+    match (terms.next(), base) {
+        (Some((c, x)), Some(b)) => out.iter_mut().zip(b).zip(x).for_each(|((o, b), x)| *o = b + c * x),
+        (Some((c, x)), None) => out.iter_mut().zip(x).for_each(|(o, x)| *o = 0.0 + c * x),
+        (None, Some(b)) => out.copy_from_slice(b),
+        (None, None) => out.iter_mut().for_each(|o| *o = 0.0),
+    }
+    // the rest two terms a pass: out_i = (out_i + c x_i) + d z_i, the two axpys' sums in order
+    // (four a pass, written the same way, executed as many instructions)
+    while let Some((c, x)) = terms.next() {
+        match terms.next() {
+            Some((d, z)) => out
+                .iter_mut()
+                .zip(x)
+                .zip(z)
+                .for_each(|((o, x), z)| *o = (*o + c * x) + d * z),
+            None => axpy(out, c, x),
+        }
+    }
+}
+
+/// The nonzero coefficients of one tableau row with their stages, each coefficient times
+/// `scale` (h for the stages, 1 for the weights), in the row's order.
+#[inline]
+fn terms<'a>(k: &'a [Vec<f64>], row: &'a [f64], scale: Option<f64>) -> impl Iterator<Item = (f64, &'a [f64])> {
+    k.iter()
+        .zip(row)
+        .filter(|(_, &c)| c != 0.0)
+        .map(move |(kj, &c)| (scale.map_or(c, |h| h * c), kj.as_slice()))
+}
+
 const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
@@ -291,27 +329,13 @@ impl Dop853 {
         let t = self.t;
         for s in 1..STAGES {
             let (done, rest) = self.k.split_at_mut(s);
-            self.ys.copy_from_slice(&self.y);
             // axpy per nonzero coefficient: contiguous, vectorisable, no zero work
-            for (kj, &c) in done.iter().zip(&A[s]) {
-                if c != 0.0 {
-                    axpy(&mut self.ys, h * c, kj);
-                }
-            }
+            combine(&mut self.ys, Some(&self.y), terms(done, &A[s], Some(h)));
             f(t + C[s] * h, &self.ys, &mut rest[0])?;
         }
         // b-weighted sum (the 8th-order increment) and the two error estimators' sums
-        self.e5v.iter_mut().for_each(|v| *v = 0.0);
-        self.bv.iter_mut().for_each(|v| *v = 0.0);
-        for j in 0..STAGES {
-            let kj = &self.k[j];
-            if A[12][j] != 0.0 {
-                axpy(&mut self.bv, A[12][j], kj);
-            }
-            if E5[j] != 0.0 {
-                axpy(&mut self.e5v, E5[j], kj);
-            }
-        }
+        combine(&mut self.bv, None, terms(&self.k[..STAGES], &A[12], None));
+        combine(&mut self.e5v, None, terms(&self.k[..STAGES], &E5, None));
         let (mut e5, mut e3) = (0.0, 0.0);
         let mut finite = true;
         for i in 0..n {
@@ -482,12 +506,7 @@ impl Dop853 {
         let h = self.t - self.t_old;
         for s in 13..16 {
             let (done, rest) = self.k.split_at_mut(s);
-            self.ys.copy_from_slice(&self.y_old);
-            for (kj, &c) in done.iter().zip(&A[s]) {
-                if c != 0.0 {
-                    axpy(&mut self.ys, h * c, kj);
-                }
-            }
+            combine(&mut self.ys, Some(&self.y_old), terms(done, &A[s], Some(h)));
             f(self.t_old + C[s] * h, &self.ys, &mut rest[0])?;
             self.stats.evaluations += 1;
         }
@@ -501,13 +520,7 @@ impl Dop853 {
         for r in 0..4 {
             let (low, high) = self.cont.split_at_mut(3 + r);
             let _ = low;
-            let out = &mut high[0];
-            out.iter_mut().for_each(|v| *v = 0.0);
-            for (kj, &c) in self.k.iter().zip(&D[r]) {
-                if c != 0.0 {
-                    axpy(out, h * c, kj);
-                }
-            }
+            combine(&mut high[0], None, terms(&self.k, &D[r], Some(h)));
         }
         self.dense_ready = true;
         Ok(())
@@ -539,13 +552,24 @@ impl Dop853 {
             self.prepare_dense(f)?;
         }
         let x = (t - self.t_old) / (self.t - self.t_old);
-        // Horner-like nesting of the 7 terms, alternately times x and (1 − x), vector-wise
-        out.iter_mut().zip(&self.cont[6]).for_each(|(o, c)| *o = c * x);
-        for r in (0..6).rev() {
-            let fac = if r % 2 == 0 { x } else { 1.0 - x };
-            out.iter_mut().zip(&self.cont[r]).for_each(|(o, c)| *o = (*o + c) * fac);
+        let x1 = 1.0 - x;
+        // Horner-like nesting of the 7 terms, alternately times x and (1 − x), one pass per
+        // element (the same operations in the same order as seven passes over the vector)
+        let n = out.len();
+        let cont = &self.cont;
+        let (c0, c1, c2, c3) = (&cont[0][..n], &cont[1][..n], &cont[2][..n], &cont[3][..n]);
+        let (c4, c5, c6) = (&cont[4][..n], &cont[5][..n], &cont[6][..n]);
+        let y0 = &self.y_old[..n];
+        for i in 0..n {
+            let v = c6[i] * x;
+            let v = (v + c5[i]) * x1;
+            let v = (v + c4[i]) * x;
+            let v = (v + c3[i]) * x1;
+            let v = (v + c2[i]) * x;
+            let v = (v + c1[i]) * x1;
+            let v = (v + c0[i]) * x;
+            out[i] = v + y0[i];
         }
-        out.iter_mut().zip(&self.y_old).for_each(|(o, y0)| *o += y0);
         Ok(())
     }
 }
@@ -555,6 +579,73 @@ mod tests {
     use super::*;
     use crate::error::{MapError, XynrError};
     use approx::assert_relative_eq;
+
+    /// `combine` is a copy (or zeroing) followed by one axpy per nonzero coefficient, bit for
+    /// bit: every row of the tableau, random stages with zeros and signed zeros among them.
+    #[test]
+    fn combine_is_the_copy_and_axpys_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let value = |rng: &mut rand_chacha::ChaCha8Rng| match rng.gen_range(0..8) {
+            0 => 0.0,
+            1 => -0.0,
+            _ => rng.gen_range(-1.0..1.0) * 10f64.powi(rng.gen_range(-8..8)),
+        };
+        let rows: Vec<&[f64]> = A
+            .iter()
+            .map(|r| &r[..])
+            .chain(D.iter().map(|r| &r[..]))
+            .chain([&E5[..]])
+            .collect();
+        for dim in [1usize, 2, 7, 12, 20] {
+            for row in &rows {
+                for scale in [None, Some(0.37), Some(-0.0)] {
+                    let k: Vec<Vec<f64>> = (0..16).map(|_| (0..dim).map(|_| value(&mut rng)).collect()).collect();
+                    let base: Vec<f64> = (0..dim).map(|_| value(&mut rng)).collect();
+                    for start in [Some(&base[..]), None] {
+                        let mut want = start.map_or(vec![0.0; dim], |b| b.to_vec());
+                        for (kj, &c) in k.iter().zip(row.iter()) {
+                            if c != 0.0 {
+                                axpy(&mut want, scale.map_or(c, |h| h * c), kj);
+                            }
+                        }
+                        let mut got = vec![f64::NAN; dim];
+                        combine(&mut got, start, terms(&k, row, scale));
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(bits(&got), bits(&want), "dim {dim}, row {row:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The dense output's one pass per element is the seven passes over the vector it replaced
+    /// (c_6 x, then (· + c_r)·(x or 1 − x) for r = 5..0, then + y_old), bit for bit.
+    #[test]
+    fn the_dense_output_is_the_seven_passes_bit_for_bit() {
+        let mut dp = Dop853::new(2, Dop853Options::default()).unwrap();
+        let mut f = osc;
+        dp.start(&mut f, 0.0, &[1.0, 0.0], 10.0).unwrap();
+        for _ in 0..5 {
+            dp.step(&mut f, 10.0).unwrap();
+            for j in 1..40 {
+                let t = dp.t_old() + (dp.t() - dp.t_old()) * j as f64 / 40.0;
+                let mut got = [0.0; 2];
+                dp.dense(&mut f, t, &mut got).unwrap();
+                let x = (t - dp.t_old) / (dp.t - dp.t_old);
+                let mut want: Vec<f64> = dp.cont[6].iter().map(|c| c * x).collect();
+                for r in (0..6).rev() {
+                    let fac = if r % 2 == 0 { x } else { 1.0 - x };
+                    want.iter_mut().zip(&dp.cont[r]).for_each(|(o, c)| *o = (*o + c) * fac);
+                }
+                want.iter_mut().zip(&dp.y_old).for_each(|(o, y0)| *o += y0);
+                assert_eq!(
+                    got.map(f64::to_bits).to_vec(),
+                    want.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+                );
+            }
+        }
+    }
 
     fn osc(_t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
         dy[0] = y[1];
