@@ -1,8 +1,9 @@
 """The exported MJCF of a serial base (three or more joints) in MuJoCo: it loads, and its mass
 matrix (mj_fullM) and bias forces (qfrc_bias) equal xynr's whole-robot model at random
-configurations. The robots: an RRR arm with two rods (python/tests/data/arm-rrr-two-rods.toml,
-wrist held level) and RPR, PRR, RRRR and PPR bases with one to three rods; both through the
-Python extension (`WholeRobot.mjcf`) and the CLI (`xynr export --lang mjcf`, the same text).
+configurations. The robots: the examples' RRR arm with two rods (scenarios/arm-rrr-wrist-level.toml,
+wrist held level) and gantry with a rotating wrist and three rods (scenarios/gantry-ppr.toml), and
+RPR, PRR, RRRR and PPR bases with one and three rods; through the Python extension
+(`WholeRobot.mjcf`) and, for the examples, the CLI (`xynr export --lang mjcf`, the same text).
 
 A serial base's arm is massless in xynr (the scenario gives no link masses for it), so the file
 carries 1e-12 kg stand-in bodies: they change the matrices by less than 1e-11 of their scale,
@@ -26,7 +27,8 @@ import xynr
 
 mujoco = pytest.importorskip("mujoco")
 
-DATA = pathlib.Path(__file__).resolve().parent / "data"
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+EXAMPLES = {"arm-rrr-wrist-level": ("RRR", 2), "gantry-ppr": ("PPR", 3)}
 
 # joint tables of [robot.base] for the inline cases, each reaching (1, 1) and (2, 1)
 BASES = {
@@ -100,14 +102,14 @@ def compare(robot, mjcf, seed):
     return worst
 
 
-def test_rrr_arm_mjcf_mass_matrix_equals_xynr():
-    sc = xynr.Scenario.from_file(DATA / "arm-rrr-two-rods.toml")
-    robot = xynr.WholeRobot(sc)
-    assert (robot.kind, robot.m, robot.n, robot.has_arm_masses) == ("RRR", 3, 2, False)
+@pytest.mark.parametrize("name", list(EXAMPLES))
+def test_example_mjcf_mass_matrix_equals_xynr(name):
+    robot = xynr.WholeRobot(xynr.Scenario.from_file(ROOT / "scenarios" / f"{name}.toml"))
+    assert (robot.kind, robot.n) == EXAMPLES[name] and robot.m == 3 and not robot.has_arm_masses
     mjcf = robot.mjcf()
     assert "massless in xynr" in mjcf
     worst = compare(robot, mjcf, 32)
-    print(f"RRR n=2: largest relative difference {worst:.1e}")
+    print(f"{name}: largest relative difference {worst:.1e}")
 
 
 @pytest.mark.parametrize("letters", list(BASES))
@@ -128,18 +130,20 @@ def test_serial_urdf_has_every_joint_and_link():
     assert urdf.count("<inertial>") == 5
 
 
-def test_cli_export_of_the_rrr_arm_is_the_extensions_mjcf(tmp_path, root):
-    """`xynr export --lang mjcf` writes the same MJCF as WholeRobot.mjcf (the CLI is $XYNR_CLI,
-    else cargo run as conftest.py says)."""
+@pytest.mark.parametrize("name", list(EXAMPLES))
+def test_cli_export_of_the_examples_is_the_extensions_mjcf(tmp_path, root, name):
+    """`xynr export --lang mjcf` writes the same MJCF as WholeRobot.mjcf, and MuJoCo loads it (the
+    CLI is $XYNR_CLI, else cargo run as conftest.py says)."""
     cli = shlex.split(os.environ.get("XYNR_CLI", "cargo run --quiet --release -p runtime --"))
-    path = DATA / "arm-rrr-two-rods.toml"
+    path = root / "scenarios" / f"{name}.toml"
     subprocess.run(
         cli + ["export", str(path), "--lang", "mjcf", "--out", str(tmp_path)],
         cwd=root,
         check=True,
         stdout=subprocess.DEVNULL,
     )
-    text = (tmp_path / "arm-rrr-two-rods.xml").read_text()
+    text = (tmp_path / f"{name}.xml").read_text()
     robot = xynr.WholeRobot(xynr.Scenario.from_file(path))
     assert text == robot.mjcf()
-    mujoco.MjModel.from_xml_string(text)
+    model = mujoco.MjModel.from_xml_string(text)
+    assert model.nv == robot.m + robot.n

@@ -140,7 +140,11 @@ fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
             "plan.duration: ",
         ),
         (
-            edit(RRR, "[track]", "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]"),
+            edit(
+                RRR,
+                "[track]",
+                "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]",
+            ),
             "plan.optimize: ",
         ),
         (

@@ -356,13 +356,14 @@ fn the_files_name_every_joint_motor_and_limit() {
     assert_eq!(urdf.matches("<mass value=\"1e-12\"/>").count(), 3);
 }
 
-/// `xynr export --lang mjcf|urdf` of a serial scenario writes the description of its base with a
-/// massless arm (the scenario gives no link masses for it), the same text as the library's.
+/// `xynr export --lang mjcf|urdf` of the RRR example (scenarios/arm-rrr-wrist-level.toml) writes
+/// the description of its base with a massless arm (the scenario gives no link masses for it),
+/// the same text as the library's.
 #[test]
 fn the_command_exports_a_serial_scenario() {
     use runtime::app::command::export::{main, Args, Lang};
-    let text = include_str!("../../python/tests/data/arm-rrr-two-rods.toml");
-    let sc = runtime::app::Scenario::parse("arm-rrr-two-rods", text).unwrap();
+    let text = include_str!("../../scenarios/arm-rrr-wrist-level.toml");
+    let sc = runtime::app::Scenario::parse("arm-rrr-wrist-level", text).unwrap();
     let serial = sc.base.serial().expect("a serial base");
     let d = SerialDescription {
         name: &sc.name,
@@ -374,11 +375,11 @@ fn the_command_exports_a_serial_scenario() {
     };
     let dir = std::env::temp_dir().join(format!("xynr-serial-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join("arm-rrr-two-rods.toml");
+    let file = dir.join("arm-rrr-wrist-level.toml");
     std::fs::write(&file, text).unwrap();
     for (lang, name, want) in [
-        (Lang::Mjcf, "arm-rrr-two-rods.xml", d.mjcf()),
-        (Lang::Urdf, "arm-rrr-two-rods.urdf", d.urdf()),
+        (Lang::Mjcf, "arm-rrr-wrist-level.xml", d.mjcf()),
+        (Lang::Urdf, "arm-rrr-wrist-level.urdf", d.urdf()),
     ] {
         main(Args {
             file: file.clone(),

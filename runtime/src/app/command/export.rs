@@ -12,7 +12,6 @@ use anyhow::{bail, Context, Result};
 use super::{load, resolve_line};
 use crate::app::resolve::Resolved;
 use crate::app::scenario::Scenario;
-use crate::error::{InputError, XynrError};
 use crate::maps::state_jet_len;
 use crate::model::describe::Description;
 use crate::model::describe_serial::SerialDescription;
@@ -53,21 +52,11 @@ pub struct Args {
 
 /// Resolves the scenario (its plan checked for feasibility, as `xynr run` does) and writes it.
 pub fn main(args: Args) -> Result<()> {
-    let sc = load(&args.file)?;
+    let resolved = resolve_line(&load(&args.file)?)?;
     let path = match args.lang {
-        Lang::Mjcf | Lang::Urdf => {
-            match resolve_line(&sc) {
-                Ok(_) => {}
-                // the planner does not take this serial base yet: its robot, which needs no plan,
-                // is still written (parsing has checked the base and its starts)
-                Err(XynrError::Input(InputError::InvalidParameter { field, .. }))
-                    if sc.base.serial().is_some() && field == "robot.base.joints" => {}
-                Err(e) => return Err(e.into()),
-            }
-            export_robot(&sc, args.lang, args.hinge_offset, &args.out)?
-        }
+        Lang::Mjcf | Lang::Urdf => export_robot(&resolved.scenario, args.lang, args.hinge_offset, &args.out)?,
         _ if args.hinge_offset != 0.0 => bail!("--hinge-offset applies to --lang mjcf or urdf only"),
-        _ => export(&resolve_line(&sc)?, args.lang, &args.out)?,
+        _ => export(&resolved, args.lang, &args.out)?,
     };
     println!("wrote {}", path.display());
     Ok(())
