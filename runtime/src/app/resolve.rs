@@ -185,8 +185,9 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
             check_plan_floor(&mut maps, &minimal, &sc.start, &sc.goal, &sc.vias)?;
         }
     }
-    // every plan, however chosen, is checked against the zones along its whole length (the
-    // optimiser does not yet take them as constraints: its plan is refused when it enters one)
+    // every plan, however chosen, is checked against the zones along its whole length (an
+    // optimised one met them as constraints and passed this check already: the closest
+    // approaches are reported)
     let keep_out = KeepOut::new(&sc.robot, &sc.base, &sc.keep_out).check(&plan, &mut maps)?;
     let tracking = tracking(sc, &plan);
     Ok(Resolved {
@@ -226,7 +227,11 @@ fn optimized(
     search_from: Option<f64>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, Optimization)> {
-    let mut optimizer = Optimizer::new(&sc.robot, &sc.base, &sc.plan_limits, spec, progress).with_arm(sc.arm);
+    // the zones are constraints of the optimiser's programs, and its plans pass their check
+    let zones = KeepOut::new(&sc.robot, &sc.base, &sc.keep_out);
+    let mut optimizer = Optimizer::new(&sc.robot, &sc.base, &sc.plan_limits, spec, progress)
+        .with_arm(sc.arm)
+        .with_keep_out(&zones);
     if let Some(shape) = &sc.path {
         // along a path the free coefficients are the timing law's
         optimizer = optimizer.along_path(shape, &sc.start, &sc.goal);

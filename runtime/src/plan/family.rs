@@ -316,6 +316,21 @@ impl Measure {
         }
     }
 
+    /// The passive joints from the last [`Measure::along`] or [`Measure::along_scaled`]: the
+    /// base point `base`, then each link's far end, CP_n last (the keep-out constraints' links).
+    pub fn joints_along(&self, base: [Dual64; 2], out: &mut Vec<[Dual64; 2]>) {
+        let jw = 2 * self.n + 3;
+        out.clear();
+        out.push(base);
+        for j in 0..self.n {
+            let p = out[j];
+            out.push([
+                p[0] + self.dual.c[j * jw] * self.l[j],
+                p[1] + self.dual.s[j * jw] * self.l[j],
+            ]);
+        }
+    }
+
     fn eval<T: Scalar>(&self, w: &mut Work<T>, zeta: &mut [T]) -> Result<Quantities<T>> {
         let (n, jw) = (self.n, 2 * self.n + 3);
         let chain = Chain {

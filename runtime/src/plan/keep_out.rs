@@ -7,12 +7,13 @@
 //! refined by golden-section search between its neighbouring samples, so a zone crossed between
 //! two samples is not missed; an entry is bisected to its first time (1e-10 s).
 
-use crate::error::{InputError, PlanError, Result};
+use crate::error::{InputError, PlanError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
 use crate::model::base::{Base, BaseKind};
 use crate::model::robot::Robot;
 use crate::plan::planner::Plan;
+use num_dual::DualNum;
 use std::fmt;
 
 /// A zone's shape.
@@ -34,56 +35,155 @@ impl fmt::Display for Zone {
 }
 
 impl Zone {
-    /// Signed distance from point `p` to the zone (negative inside).
-    fn distance(&self, p: [f64; 2]) -> f64 {
+    /// The zone's length scale (m): the radius, or half the box's diagonal. The optimiser's
+    /// constraint is the clearance over it, so that zones of any size weigh alike.
+    pub(crate) fn size(&self) -> f64 {
         match *self {
-            Zone::Circle { center, radius } => (p[0] - center[0]).hypot(p[1] - center[1]) - radius,
-            Zone::Box { min, max } => {
-                let q = [0, 1].map(|a| (p[a] - 0.5 * (min[a] + max[a])).abs() - 0.5 * (max[a] - min[a]));
-                let outside = q[0].max(0.0).hypot(q[1].max(0.0));
-                outside + q[0].max(q[1]).min(0.0)
-            }
+            Zone::Circle { radius, .. } => radius,
+            Zone::Box { min, max } => 0.5 * (max[0] - min[0]).hypot(max[1] - min[1]),
         }
     }
 
-    /// Smallest signed distance from the segment a–b to the zone. The signed distance to a convex
-    /// set is convex, so along the segment it has one minimum: closed form for a circle, a
-    /// golden-section search for a box.
+    /// Smallest signed distance from the segment a–b to the zone (negative inside: minus the
+    /// depth of the segment's deepest point).
     pub fn clearance(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
-        let d = [b[0] - a[0], b[1] - a[1]];
-        let at = |u: f64| [a[0] + u * d[0], a[1] + u * d[1]];
+        self.clearance_of(a, b)
+    }
+
+    /// [`Zone::clearance`] in any scalar of dual numbers, in closed form through the feature
+    /// that is active at the point, so the derivative is exact wherever that feature does not
+    /// change. The signed distance to a convex zone is convex along the segment, so it has one
+    /// minimum: for a circle at the clamped projection of the centre; for a box outside, the
+    /// nearest of the vertex–edge pairs (an end of the segment to the box, a corner to the
+    /// segment); for a segment that meets the box, the deepest point of min_i f_i (f_i the
+    /// distances to the four sides, linear along the segment), at an end or where two f_i are
+    /// equal. Where the active feature changes (two pairs equally near, the centre's projection
+    /// at an end) the clearance has a kink and the value is that of either side.
+    pub(crate) fn clearance_of<T: DualNum<f64> + Copy>(&self, a: [T; 2], b: [T; 2]) -> T {
         match *self {
-            Zone::Circle { center, .. } => {
-                let len2 = d[0] * d[0] + d[1] * d[1];
-                let u = if len2 > 0.0 {
-                    (((center[0] - a[0]) * d[0] + (center[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0)
+            Zone::Circle { center, radius } => point_segment([T::from(center[0]), T::from(center[1])], a, b) - radius,
+            Zone::Box { min, max } => {
+                if meets_box(a.map(|v| v.re()), b.map(|v| v.re()), min, max) {
+                    -box_depth(a, b, min, max)
                 } else {
-                    0.0
-                };
-                self.distance(at(u))
-            }
-            Zone::Box { .. } => {
-                let (mut lo, mut hi) = (0.0f64, 1.0f64);
-                let r = 0.5 * (5f64.sqrt() - 1.0);
-                let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
-                let (mut f1, mut f2) = (self.distance(at(x1)), self.distance(at(x2)));
-                for _ in 0..80 {
-                    if f1 <= f2 {
-                        hi = x2;
-                        (x2, f2) = (x1, f1);
-                        x1 = hi - r * (hi - lo);
-                        f1 = self.distance(at(x1));
-                    } else {
-                        lo = x1;
-                        (x1, f1) = (x2, f2);
-                        x2 = lo + r * (hi - lo);
-                        f2 = self.distance(at(x2));
+                    let corners = [[min[0], min[1]], [max[0], min[1]], [max[0], max[1]], [min[0], max[1]]];
+                    let mut best = point_box(a, min, max);
+                    let candidates = [point_box(b, min, max)]
+                        .into_iter()
+                        .chain(corners.map(|c| point_segment([T::from(c[0]), T::from(c[1])], a, b)));
+                    for c in candidates {
+                        if c.re() < best.re() {
+                            best = c;
+                        }
                     }
+                    best
                 }
-                f1.min(f2).min(self.distance(a)).min(self.distance(b))
             }
         }
     }
+}
+
+/// |p − nearest point of the segment a–b|; zero, without a derivative, where p is on it.
+fn point_segment<T: DualNum<f64> + Copy>(p: [T; 2], a: [T; 2], b: [T; 2]) -> T {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len2 = d[0] * d[0] + d[1] * d[1];
+    let u = if len2.re() > 0.0 {
+        let u = ((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / len2;
+        if u.re() < 0.0 {
+            T::zero()
+        } else if u.re() > 1.0 {
+            T::one()
+        } else {
+            u
+        }
+    } else {
+        T::zero()
+    };
+    let e = [a[0] + u * d[0] - p[0], a[1] + u * d[1] - p[1]];
+    let r2 = e[0] * e[0] + e[1] * e[1];
+    if r2.re() > 0.0 {
+        r2.sqrt()
+    } else {
+        T::zero()
+    }
+}
+
+/// Distance from a point outside the box to it.
+fn point_box<T: DualNum<f64> + Copy>(p: [T; 2], min: [f64; 2], max: [f64; 2]) -> T {
+    let gap = |k: usize| {
+        if p[k].re() < min[k] {
+            -p[k] + min[k]
+        } else if p[k].re() > max[k] {
+            p[k] - max[k]
+        } else {
+            T::zero()
+        }
+    };
+    let (gx, gy) = (gap(0), gap(1));
+    let r2 = gx * gx + gy * gy;
+    if r2.re() > 0.0 {
+        r2.sqrt()
+    } else {
+        T::zero()
+    }
+}
+
+/// Whether the segment a–b meets the closed box (Liang–Barsky clipping).
+fn meets_box(a: [f64; 2], b: [f64; 2], min: [f64; 2], max: [f64; 2]) -> bool {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for k in 0..2 {
+        let d = b[k] - a[k];
+        if d == 0.0 {
+            if a[k] < min[k] || a[k] > max[k] {
+                return false;
+            }
+        } else {
+            let (u1, u2) = ((min[k] - a[k]) / d, (max[k] - a[k]) / d);
+            lo = lo.max(u1.min(u2));
+            hi = hi.min(u1.max(u2));
+        }
+    }
+    lo <= hi
+}
+
+/// The depth of the deepest point of a segment that meets the box: max over u in [0, 1] of
+/// min_i f_i(a + u (b − a)), f_i the distances to the four sides (positive inside). Concave and
+/// piecewise linear in u, so its maximum is at an end or where two f_i are equal; the candidate
+/// is chosen on the values and its u and depth follow in T.
+fn box_depth<T: DualNum<f64> + Copy>(a: [T; 2], b: [T; 2], min: [f64; 2], max: [f64; 2]) -> T {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    // f_i(u) = f_i(a) + u s_i
+    let fa = [a[0] - min[0], -a[0] + max[0], a[1] - min[1], -a[1] + max[1]];
+    let s = [d[0], -d[0], d[1], -d[1]];
+    let at = |u: T| -> (T, usize) {
+        let mut best = (fa[0] + u * s[0], 0);
+        for i in 1..4 {
+            let v = fa[i] + u * s[i];
+            if v.re() < best.0.re() {
+                best = (v, i);
+            }
+        }
+        best
+    };
+    let mut best = at(T::zero()).0;
+    let mut consider = |u: T| {
+        if (0.0..=1.0).contains(&u.re()) {
+            let v = at(u).0;
+            if v.re() > best.re() {
+                best = v;
+            }
+        }
+    };
+    consider(T::one());
+    for i in 0..4 {
+        for j in i + 1..4 {
+            let ds = s[i] - s[j];
+            if ds.re() != 0.0 {
+                consider((fa[j] - fa[i]) / ds);
+            }
+        }
+    }
+    best
 }
 
 /// A link of the arm: passive link i (1-based) or actuated link j (1-based).
@@ -113,12 +213,68 @@ pub struct Approach {
     pub clearance: f64,
 }
 
+/// The first entry into a zone the continuous check found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Entry {
+    /// Index of the zone in `[[plan.keep_out]]`.
+    pub(crate) zone: usize,
+    pub(crate) link: Link,
+    /// When the link first touches the zone (bisected), and the deepest point of that dip.
+    pub(crate) first: f64,
+    pub(crate) time: f64,
+    /// The clearance there (m, not positive).
+    pub(crate) clearance: f64,
+}
+
+/// What [`KeepOut::scan`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Scan {
+    pub(crate) closest: Vec<Approach>,
+    pub(crate) entry: Option<Entry>,
+}
+
 /// The zones with what the check needs of the arm: the passive joint spacings and the base.
 #[derive(Debug, Clone)]
 pub struct KeepOut {
     zones: Vec<Zone>,
     spacing: Vec<f64>,
     base: Base,
+}
+
+/// The links of an arm of `n` passive links on `base`, in the order of [`arm_segments`].
+pub(crate) fn links(n: usize, base: &Base) -> Vec<Link> {
+    let mut v: Vec<Link> = (1..=n).map(Link::Passive).collect();
+    match base.kind() {
+        BaseKind::RR { .. } => v.extend([Link::Actuated(1), Link::Actuated(2)]),
+        _ => v.push(Link::Actuated(2)),
+    }
+    v
+}
+
+/// The arm's segments, in any scalar: `points` are the base point (the first passive joint),
+/// each passive joint after it and CP_n last; `q` the actuated joints that reach the base point.
+/// Passive links joint to joint, then the actuated ones: the RR arm's two (shoulder to elbow,
+/// elbow to base point), the RP arm's slide, the PR and PP carriage's link (from the carriage on
+/// the x axis through the origin to the base point).
+pub(crate) fn arm_segments<T: DualNum<f64> + Copy>(
+    points: &[[T; 2]],
+    base: &Base,
+    q: [T; 2],
+    segs: &mut Vec<[[T; 2]; 2]>,
+) {
+    segs.clear();
+    segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
+    let p0 = points[0];
+    let o = base.origin().map(T::from);
+    match base.kind() {
+        BaseKind::RR { a1, .. } => {
+            let elbow = [o[0] + q[0].cos() * a1, o[1] + q[0].sin() * a1];
+            segs.push([o, elbow]);
+            segs.push([elbow, p0]);
+        }
+        BaseKind::RP => segs.push([o, p0]),
+        BaseKind::PR { .. } | BaseKind::PP => segs.push([[o[0] + q[0], o[1]], p0]),
+    }
 }
 
 /// The segments of the arm at one flat-map output, with the link each one is.
@@ -128,29 +284,25 @@ pub(crate) fn segments(
     out: &FlatOutput,
     segs: &mut Vec<(Link, [f64; 2], [f64; 2])>,
 ) -> Result<()> {
-    segs.clear();
     let p0 = [out.q[0], out.q[1]];
-    let mut p = p0;
+    let mut points = vec![p0];
     for (i, l) in spacing.iter().enumerate() {
-        let th = out.q[2 + i];
-        let next = [p[0] + l * th.cos(), p[1] + l * th.sin()];
-        segs.push((Link::Passive(i + 1), p, next));
-        p = next;
+        let (th, p) = (out.q[2 + i], points[i]);
+        points.push([p[0] + l * th.cos(), p[1] + l * th.sin()]);
     }
-    let o = base.origin();
-    match base.kind() {
-        BaseKind::RR { a1, .. } => {
-            let q = base.inverse(p0)?;
-            let elbow = [o[0] + a1 * q[0].cos(), o[1] + a1 * q[0].sin()];
-            segs.push((Link::Actuated(1), o, elbow));
-            segs.push((Link::Actuated(2), elbow, p0));
-        }
-        BaseKind::RP => segs.push((Link::Actuated(2), o, p0)),
-        BaseKind::PR { .. } | BaseKind::PP => {
-            let q = base.inverse(p0)?;
-            segs.push((Link::Actuated(2), [o[0] + q[0], o[1]], p0));
-        }
-    }
+    let q = match base.kind() {
+        BaseKind::RP => [0.0; 2],
+        _ => base.inverse(p0)?,
+    };
+    let mut raw = Vec::new();
+    arm_segments(&points, base, q, &mut raw);
+    segs.clear();
+    segs.extend(
+        links(spacing.len(), base)
+            .into_iter()
+            .zip(raw)
+            .map(|(l, [a, b])| (l, a, b)),
+    );
     Ok(())
 }
 
@@ -167,6 +319,16 @@ impl KeepOut {
     /// True without zones.
     pub fn is_empty(&self) -> bool {
         self.zones.is_empty()
+    }
+
+    /// The zones, in the order of `[[plan.keep_out]]`.
+    pub fn zones(&self) -> &[Zone] {
+        &self.zones
+    }
+
+    /// The arm's links, in the order of [`arm_segments`].
+    pub(crate) fn links(&self) -> Vec<Link> {
+        links(self.spacing.len(), &self.base)
     }
 
     /// Every (link, zone) clearance at time t, zone-major.
@@ -207,8 +369,35 @@ impl KeepOut {
     /// Checks the whole plan: no link enters any zone. Returns each zone's closest approach, or
     /// the first entry as [`PlanError::KeepOut`].
     pub fn check(&self, plan: &Plan, maps: &mut Generic) -> Result<Vec<Approach>> {
+        let scan = self.scan(plan, maps)?;
+        match scan.entry {
+            Some(e) => Err(self.entry_error(&e)),
+            None => Ok(scan.closest),
+        }
+    }
+
+    /// The error of the entry `e`: [`PlanError::KeepOut`], naming the zone, the link and when.
+    pub(crate) fn entry_error(&self, e: &Entry) -> XynrError {
+        PlanError::KeepOut {
+            field: format!("plan.keep_out[{}]", e.zone),
+            zone: self.zones[e.zone].to_string(),
+            link: e.link.to_string(),
+            first: e.first,
+            time: e.time,
+            depth: -e.clearance,
+        }
+        .into()
+    }
+
+    /// The continuous check's findings along the plan: each zone's closest approach, and the
+    /// first entry into any zone if there is one. The zones must leave the start and the goal
+    /// clear (an input error naming the zone otherwise).
+    pub(crate) fn scan(&self, plan: &Plan, maps: &mut Generic) -> Result<Scan> {
         if self.zones.is_empty() {
-            return Ok(Vec::new());
+            return Ok(Scan {
+                closest: Vec::new(),
+                entry: None,
+            });
         }
         self.ends_clear(plan, maps)?;
         let samples = plan.scan_samples();
@@ -269,19 +458,17 @@ impl KeepOut {
                 }
             }
         }
-        if let Some((first, k, time, value)) = entry {
-            let m = pairs / self.zones.len();
-            return Err(PlanError::KeepOut {
-                field: format!("plan.keep_out[{}]", k / m),
-                zone: self.zones[k / m].to_string(),
-                link: links[k % m].to_string(),
+        let m = pairs / self.zones.len();
+        Ok(Scan {
+            closest: best.into_iter().flatten().collect(),
+            entry: entry.map(|(first, k, time, clearance)| Entry {
+                zone: k / m,
+                link: links[k % m],
                 first,
                 time,
-                depth: -value,
-            }
-            .into());
-        }
-        Ok(best.into_iter().flatten().collect())
+                clearance,
+            }),
+        })
     }
 
     /// One pair's clearance at t.

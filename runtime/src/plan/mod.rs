@@ -7,6 +7,8 @@ pub(crate) mod family;
 mod fixtures;
 pub(crate) mod keep_out;
 #[cfg(test)]
+mod keep_out_optimize_tests;
+#[cfg(test)]
 mod keep_out_tests;
 pub(crate) mod limits;
 pub(crate) mod optimize;

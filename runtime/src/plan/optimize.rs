@@ -10,6 +10,7 @@ use crate::model::arm::ArmInertia;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
 use crate::plan::family::{Family, Measure, NodeJets, Quantities};
+use crate::plan::keep_out::{arm_segments, KeepOut, Link, Scan, Zone};
 use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_LIMIT};
 use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::{Plan, Via};
@@ -205,6 +206,14 @@ pub(super) enum Kind {
     Range(usize, [f64; 2]),
     /// |τ_k| of actuated joint k, the whole robot's joint torque.
     Torque(usize),
+    /// Link `segment` (in the order of `keep_out::arm_segments`) stays out of zone `zone` of
+    /// `[[plan.keep_out]]`: its clearance over the zone's size ≥ the margin.
+    KeepOut {
+        zone: usize,
+        shape: Zone,
+        link: Link,
+        segment: usize,
+    },
 }
 
 impl Kind {
@@ -218,6 +227,7 @@ impl Kind {
             Kind::JointAccel(k) => format!("plan.limits.joint_accel[{k}]"),
             Kind::Range(k, _) => format!("{RANGE_LIMIT}[{k}]"),
             Kind::Torque(k) => format!("plan.limits.torque[{k}]"),
+            Kind::KeepOut { zone, shape, link, .. } => format!("plan.keep_out[{zone}] ({shape}, {link})"),
             Kind::Zeta(_) if limits.zeta_margin.is_some() => "plan.limits.zeta_margin".into(),
             Kind::Zeta(i) => format!(
                 "the default singularity margin (|zeta_{}^(0)| >= {DEFAULT_ZETA_FRACTION} of the minimal plan's smallest; set plan.limits.zeta_margin to choose it)",
@@ -248,13 +258,13 @@ const MARGIN: f64 = 1e-6;
 pub(crate) const DEFAULT_ZETA_FRACTION: f64 = 0.1;
 
 impl Bound {
-    /// g ≤ 0 at one node; `joints` holds [q, q̇, q̈] of the actuated joints when a joint limit or
-    /// range is among the bounds.
+    /// g ≤ 0 at one node; `joints` holds [q, q̇, q̈] of the actuated joints when a joint limit,
+    /// range or zone is among the bounds, and `segs` the arm's links when a zone is.
     pub(super) fn value<T: DualNum<f64> + Copy>(
         &self,
         q: &Quantities<T>,
         zeta: &[T],
-        joints: &[[T; 2]; 3],
+        (joints, segs): (&[[T; 2]; 3], &[[[T; 2]; 2]]),
         g0: f64,
     ) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
@@ -271,6 +281,10 @@ impl Bound {
                 u * u - (1.0 - self.margin)
             }
             Kind::Torque(k) => q.torque[k] * q.torque[k] / b2 - (1.0 - self.margin),
+            Kind::KeepOut { shape, segment, .. } => {
+                let [a, b] = segs[segment];
+                -shape.clearance_of(a, b) / self.bound + self.margin
+            }
         }
     }
 
@@ -283,14 +297,18 @@ impl Bound {
         }
     }
 
+    /// Whether the bound reads the actuated joints (a zone does: the actuated links' place).
     pub(super) fn is_joint(&self) -> bool {
-        matches!(self.kind, Kind::JointSpeed(_) | Kind::JointAccel(_) | Kind::Range(..))
+        matches!(
+            self.kind,
+            Kind::JointSpeed(_) | Kind::JointAccel(_) | Kind::Range(..) | Kind::KeepOut { .. }
+        )
     }
 
     /// The quantity of [`Limits::channels`] this bound holds (the default singularity guard's
-    /// are the ζ channels too).
-    pub(super) fn quantity(&self) -> Quantity {
-        match self.kind {
+    /// are the ζ channels too); none for a zone.
+    pub(super) fn quantity(&self) -> Option<Quantity> {
+        Some(match self.kind {
             Kind::Accel => Quantity::Accel,
             Kind::BaseSpeed => Quantity::BaseSpeed,
             Kind::Force => Quantity::Force,
@@ -299,7 +317,13 @@ impl Bound {
             Kind::JointAccel(k) => Quantity::JointAccel(k),
             Kind::Range(k, _) => Quantity::Range(k),
             Kind::Torque(k) => Quantity::Torque(k),
-        }
+            Kind::KeepOut { .. } => return None,
+        })
+    }
+
+    /// Whether this bound keeps a link out of zone `zone`.
+    pub(super) fn is_zone(&self, zone: usize) -> bool {
+        matches!(self.kind, Kind::KeepOut { zone: z, .. } if z == zone)
     }
 
     /// After the continuous check found this bound's quantity at `value` between constraint
@@ -314,10 +338,11 @@ impl Bound {
             _ => value / self.bound,
         }
         .abs();
-        let excess = if matches!(self.kind, Kind::Zeta(_)) {
-            1.0 / (r * r) - 1.0
-        } else {
-            r * r - 1.0
+        let excess = match self.kind {
+            Kind::Zeta(_) => 1.0 / (r * r) - 1.0,
+            // `value` is the (negative) clearance found: its depth over the zone's size
+            Kind::KeepOut { .. } => -value / self.bound,
+            _ => r * r - 1.0,
         };
         if self.exceeded >= 2 && excess.is_finite() && excess > 0.0 {
             self.margin = (self.margin + excess).min(0.01);
@@ -355,6 +380,41 @@ pub(super) fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
         b.extend((0..2).map(|k| Bound::new(Kind::Range(k, r[k]), 1.0)));
     }
     b
+}
+
+/// The bounds that keep every link of the arm out of every zone of `zones`, zone-major: the
+/// clearance of each link (`keep_out::arm_segments`) over the zone's size, at least [`MARGIN`].
+/// The clearance is that of the feature active at the point (`Zone::clearance_of`): exact
+/// gradients where it does not change, a kink where it does, which SLSQP's sampled constraints
+/// take as any other.
+pub(super) fn zone_bounds(zones: Option<&KeepOut>) -> Vec<Bound> {
+    let Some(zones) = zones else {
+        return Vec::new();
+    };
+    let links = zones.links();
+    let mut b = Vec::new();
+    for (zone, shape) in zones.zones().iter().enumerate() {
+        for (segment, link) in links.iter().enumerate() {
+            let kind = Kind::KeepOut {
+                zone,
+                shape: *shape,
+                link: *link,
+                segment,
+            };
+            b.push(Bound::new(kind, shape.size()));
+        }
+    }
+    b
+}
+
+/// After the continuous check found a link in zone `zone` at the (negative) clearance
+/// `clearance` between constraint points: that zone's bounds widen as a limit's do.
+pub(super) fn widen_zone(bounds: &mut [Bound], found: Option<(usize, f64)>) {
+    if let Some((zone, clearance)) = found {
+        for b in bounds.iter_mut().filter(|b| b.is_zone(zone)) {
+            b.widen(clearance);
+        }
+    }
 }
 
 /// The discretised problem: nodes (quadrature nodes, which carry weights, then extra constraint
@@ -413,30 +473,53 @@ impl Eval {
     pub(super) fn bounds_at(
         &mut self,
         bounds: &[Bound],
-        (q, zeta): (&Quantities<Dual64>, &[Dual64]),
+        node: (&Quantities<Dual64>, &[Dual64], &Measure),
         joint_base: Option<&Base>,
         g0: f64,
         (ni, dir): (usize, usize),
     ) -> bool {
-        let mut joints = [[Dual64::from(0.0); 2]; 3];
-        if let Some(base) = joint_base {
-            match base.joints_of(q.base_pos, q.base_vel, q.base_acc) {
-                Ok(j) => joints = j,
-                Err(err) => {
-                    self.ok = false;
-                    self.error = Some(err);
-                    return false;
-                }
+        let nb = bounds.len();
+        let rows = ni * nb..(ni + 1) * nb;
+        let filled = each_bound(bounds, node, joint_base, g0, |bi, v| {
+            self.cons[rows.start + bi] = v.re;
+            self.cons_grad[rows.start + bi][dir] = v.eps;
+        });
+        match filled {
+            Ok(()) => true,
+            Err(err) => {
+                self.ok = false;
+                self.error = Some(err);
+                false
             }
         }
-        let nb = bounds.len();
-        for (bi, b) in bounds.iter().enumerate() {
-            let v = b.value(q, zeta, &joints, g0);
-            self.cons[ni * nb + bi] = v.re;
-            self.cons_grad[ni * nb + bi][dir] = v.eps;
-        }
-        true
     }
+}
+
+/// Every bound's value g at one node, in dual numbers, handed to `put` with its index: the
+/// actuated joints from `joint_base` when a bound reads them, and the arm's links (the passive
+/// joints of the measure's last dual evaluation, the actuated links through those joints) when a
+/// zone is among the bounds. An error when the base cannot take the node's point.
+pub(super) fn each_bound(
+    bounds: &[Bound],
+    (q, zeta, measure): (&Quantities<Dual64>, &[Dual64], &Measure),
+    joint_base: Option<&Base>,
+    g0: f64,
+    mut put: impl FnMut(usize, Dual64),
+) -> Result<()> {
+    let mut joints = [[Dual64::from(0.0); 2]; 3];
+    if let Some(base) = joint_base {
+        joints = base.joints_of(q.base_pos, q.base_vel, q.base_acc)?;
+    }
+    let mut segs = Vec::new();
+    if let (Some(base), true) = (joint_base, bounds.iter().any(|b| b.quantity().is_none())) {
+        let mut points = Vec::new();
+        measure.joints_along(q.base_pos, &mut points);
+        arm_segments(&points, base, joints[0], &mut segs);
+    }
+    for (bi, b) in bounds.iter().enumerate() {
+        put(bi, b.value(q, zeta, (&joints, &segs), g0));
+    }
+    Ok(())
 }
 
 impl Problem {
@@ -527,7 +610,13 @@ impl Problem {
                     }
                     e.grad[dir] += w * f.eps;
                 }
-                if !e.bounds_at(&self.bounds, (&q, &zeta), joint_base.as_ref(), g0, (ni, dir)) {
+                if !e.bounds_at(
+                    &self.bounds,
+                    (&q, &zeta, &self.measure),
+                    joint_base.as_ref(),
+                    g0,
+                    (ni, dir),
+                ) {
                     return e;
                 }
             }
@@ -583,12 +672,24 @@ pub(crate) fn constraints_and_jacobian(
     limits: &Limits,
     c: &[f64],
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+    constraints_and_jacobian_with(robot, base, family, (limits, None), c)
+}
+
+/// [`constraints_and_jacobian`] with the keep-out zones' rows after the limits' at every node.
+#[cfg(test)]
+pub(crate) fn constraints_and_jacobian_with(
+    robot: &Robot,
+    base: &Base,
+    family: &Family,
+    (limits, zones): (&Limits, Option<&KeepOut>),
+    c: &[f64],
+) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
     let quad = Quadrature::default_for(family.minimal().duration());
     let mut problem = Problem {
         weights: CostWeights::default(),
         quad_weights: quad.weights.clone(),
         nodes: quad.nodes.iter().map(|&t| family.jets_at(t)).collect(),
-        bounds: bounds(limits, robot.n()),
+        bounds: [bounds(limits, robot.n()), zone_bounds(zones)].concat(),
         measure: match limits.torque {
             Some(t) => Measure::new(robot, family.minimal().sigma()).with_torques(*base, t.arm),
             None => Measure::new(robot, family.minimal().sigma()),
@@ -729,6 +830,7 @@ pub(super) fn verify(
     plan: &Plan,
     maps: &mut Generic,
     check: &mut LimitCheck,
+    zones: Option<&KeepOut>,
 ) -> std::result::Result<Vec<Usage>, Box<Rejected>> {
     let time_of = |e: &XynrError| match e {
         XynrError::Plan(PlanError::LimitViolated { time, .. }) => Some(*time),
@@ -738,7 +840,20 @@ pub(super) fn verify(
     };
     let violation = match plan.check_feasible(maps) {
         Ok(_) => match check.check_channels(plan, maps) {
-            Ok(usage) => return Ok(usage),
+            Ok(usage) => match zones.map(|z| (z, z.scan(plan, maps))) {
+                None | Some((_, Ok(Scan { entry: None, .. }))) => return Ok(usage),
+                Some((z, Ok(Scan { entry: Some(e), .. }))) => {
+                    // a link dips into a zone between constraint points: constrain its deepest
+                    // point too
+                    return Err(Box::new(Rejected {
+                        error: z.entry_error(&e),
+                        time: e.time,
+                        exceeded: None,
+                        zone: Some((e.zone, e.clearance)),
+                    }));
+                }
+                Some((_, Err(error))) => Violation { error, exceeded: None },
+            },
             Err(v) => v,
         },
         Err(error) => Violation { error, exceeded: None },
@@ -747,6 +862,7 @@ pub(super) fn verify(
         time: time_of(&violation.error).unwrap_or(f64::NAN),
         error: violation.error,
         exceeded: violation.exceeded,
+        zone: None,
     }))
 }
 
@@ -757,6 +873,8 @@ pub(super) struct Rejected {
     pub(super) time: f64,
     /// The exceeded limit's quantity and its value at the peak.
     pub(super) exceeded: Option<(Quantity, f64)>,
+    /// The zone a link entered, and the (negative) clearance at the deepest point.
+    pub(super) zone: Option<(usize, f64)>,
 }
 
 /// The optimiser: the robot and its base, the limits the plan must meet and what
@@ -775,6 +893,8 @@ pub struct Optimizer<'a> {
     statuses: Vec<String>,
     /// Along a given path (shape, start, goal): the free coefficients are the timing law's.
     path: Option<(&'a PathShape, &'a [f64], &'a [f64])>,
+    /// The keep-out zones every plan must stay out of: constraints of every program.
+    pub(super) zones: Option<&'a KeepOut>,
 }
 
 /// What the time-optimal search found (the optimised plan at T* comes beside it).
@@ -918,7 +1038,16 @@ impl<'a> Optimizer<'a> {
             progress,
             statuses: Vec::new(),
             path: None,
+            zones: None,
         }
+    }
+
+    /// The same optimiser with the keep-out zones `zones` as constraints of its programs: at
+    /// every constraint point each link's clearance from each zone stays positive, and the
+    /// returned plan passes the continuous keep-out check ([`KeepOut::check`]) beside the limits'.
+    pub fn with_keep_out(mut self, zones: &'a KeepOut) -> Self {
+        self.zones = Some(zones).filter(|z| !z.is_empty());
+        self
     }
 
     /// The same optimiser along the path `shape` from `start` to `goal`: its family is the
@@ -1100,20 +1229,26 @@ impl<'a> Optimizer<'a> {
             let solved = self.round(&mut problem, &mut attempt, &x, round)?;
             x = solved.x;
             let plan = attempt.family.plan(&x)?;
-            match verify(&plan, maps, &mut check) {
+            match verify(&plan, maps, &mut check, self.zones) {
                 Ok(usage) => {
                     let (status, warning) = (solved.status, solved.warning);
                     return self.finish(&mut problem, attempt, plan, x, round, (status, warning), usage);
                 }
                 Err(rejected) if rejected.time.is_finite() => {
-                    let Rejected { error, time, exceeded } = *rejected;
+                    let Rejected {
+                        error,
+                        time,
+                        exceeded,
+                        zone,
+                    } = *rejected;
                     // the limit peaks between constraint points: constrain that time too, and keep
                     // more of its bound free at every point
                     if let Some((quantity, value)) = exceeded {
-                        for b in problem.bounds.iter_mut().filter(|b| b.quantity() == quantity) {
+                        for b in problem.bounds.iter_mut().filter(|b| b.quantity() == Some(quantity)) {
                             b.widen(value);
                         }
                     }
+                    widen_zone(&mut problem.bounds, zone);
                     problem.nodes.push(attempt.family.jets_at(time));
                     last_violation = Some(error);
                 }
@@ -1141,6 +1276,7 @@ impl<'a> Optimizer<'a> {
         if limits.zeta_margin.is_none() {
             bounds.extend(singularity_guard(&mut measure, &nodes, family.dim())?);
         }
+        bounds.extend(zone_bounds(self.zones));
         let check = LimitCheck::new(robot, base, limits)?;
         let mut problem = Problem {
             weights: attempt.weights,
@@ -1463,6 +1599,9 @@ fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing:
         Some((f, t)) => (
             if f.starts_with("plan.limits.") || f.starts_with(RANGE_LIMIT) {
                 f.clone()
+            } else if f.starts_with("plan.keep_out[") {
+                // the zone's field, without the link named after it
+                f.split(' ').next().unwrap_or(&f).to_string()
             } else {
                 "plan.limits".to_string()
             },

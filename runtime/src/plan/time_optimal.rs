@@ -12,8 +12,9 @@ use crate::model::base::Base;
 use crate::plan::family::{Family, Measure, NodeJets};
 use crate::plan::limits::{LimitCheck, Usage};
 use crate::plan::optimize::{
-    bounds, preconditioner, quadrature_for, singularity_guard, verify, Attempt, Bound, CostWeights, Discretised, Eval,
-    Optimized, OptimizedShortest, Optimizer, Problem, Rejected, SolveOutcome, MAX_EXTRA,
+    bounds, each_bound, preconditioner, quadrature_for, singularity_guard, verify, widen_zone, zone_bounds, Attempt,
+    Bound, CostWeights, Discretised, Eval, Optimized, OptimizedShortest, Optimizer, Problem, Rejected, SolveOutcome,
+    MAX_EXTRA,
 };
 use crate::plan::planner::Plan;
 use crate::plan::quadrature::{Quadrature, POINTS, SUBINTERVALS};
@@ -60,14 +61,17 @@ impl TimeProblem {
         let dim = x.len() - 1;
         let mut zeta = vec![Dual64::from(0.0); self.measure.n()];
         let q = self.measure.along_scaled(node, &x[..dim], x[dim], 0, &mut zeta)?;
-        let joints = match self.bounds.iter().any(Bound::is_joint) {
-            true => self.base.joints_of(q.base_pos, q.base_vel, q.base_acc)?,
-            false => [[Dual64::from(0.0); 2]; 3],
-        };
+        let joint_base = Some(self.base).filter(|_| self.bounds.iter().any(Bound::is_joint));
         out.clear();
+        out.resize(self.bounds.len(), 0.0);
         let g0 = self.measure.g0();
-        out.extend(self.bounds.iter().map(|b| b.value(&q, &zeta, &joints, g0).re));
-        Ok(())
+        each_bound(
+            &self.bounds,
+            (&q, &zeta, &self.measure),
+            joint_base.as_ref(),
+            g0,
+            |bi, v| out[bi] = v.re,
+        )
     }
 
     /// Adds as constraint points the scan points where a bound exceeds its sampled level at a
@@ -132,7 +136,13 @@ impl Discretised for TimeProblem {
                         return e;
                     }
                 };
-                if !e.bounds_at(&self.bounds, (&q, &zeta), joint_base.as_ref(), g0, (ni, dir)) {
+                if !e.bounds_at(
+                    &self.bounds,
+                    (&q, &zeta, &self.measure),
+                    joint_base.as_ref(),
+                    g0,
+                    (ni, dir),
+                ) {
                     return e;
                 }
             }
@@ -209,6 +219,7 @@ impl Optimizer<'_> {
         if self.limits.zeta_margin.is_none() {
             bounds.extend(singularity_guard(&mut measure, &nodes, dim)?);
         }
+        bounds.extend(zone_bounds(self.zones));
         let (t, quad, weights, top) = self.scaling(&family0, &measure, t0)?;
         let scan: Vec<NodeJets> = (0..=SCAN)
             .map(|i| family0.jets_at(i as f64 / SCAN as f64 * t0))
@@ -265,7 +276,7 @@ impl Optimizer<'_> {
             let Ok((minimal, family, plan)) = member(maps, (start, goal), duration, spec.extra, &x[..dim]) else {
                 return Ok(None);
             };
-            match verify(&plan, maps, &mut check) {
+            match verify(&plan, maps, &mut check, self.zones) {
                 Ok(usage) => {
                     let evaluations = attempt.evaluations;
                     return self
@@ -280,8 +291,10 @@ impl Optimizer<'_> {
                         .map(Some);
                 }
                 Err(rejected) if rejected.time.is_finite() => {
-                    let Rejected { time, .. } = *rejected;
-                    // the same λ on the program's jets at T0
+                    let Rejected { time, zone, .. } = *rejected;
+                    // the same λ on the program's jets at T0; a zone entered between the points
+                    // again widens its margin, as a limit's does
+                    widen_zone(&mut problem.bounds, zone);
                     problem.nodes.push(family0.jets_at(time / duration * t0));
                 }
                 Err(_) => return Ok(None),
