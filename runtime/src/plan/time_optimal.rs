@@ -157,12 +157,13 @@ impl Discretised for TimeProblem {
 
 /// Whether the minimal plans from `start` to `goal` keep their shape in λ = t/T: their control
 /// points over T0 and over 2 T0 agree (rest-to-rest, no vias), so the program's scaled jets are
-/// the plans' own.
+/// the plans' own. To 1e-12 of the largest: the solve for the control points rounds by about
+/// 1e-13 of them at T0 = 30 s, while a shape that does change with T differs at order one.
 fn scale_free(a: &Plan, b: &Plan) -> bool {
     (0..2).all(|axis| {
         let (p, q) = (a.control_points(axis), b.control_points(axis));
         let size = p.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        p.len() == q.len() && p.iter().zip(q).all(|(u, v)| (u - v).abs() <= 1e-13 * size)
+        p.len() == q.len() && p.iter().zip(q).all(|(u, v)| (u - v).abs() <= 1e-12 * size)
     })
 }
 
