@@ -6,6 +6,10 @@
 //! sampled dip of a link's clearance that the motion between samples could take below zero is
 //! refined by golden-section search between its neighbouring samples, so a zone crossed between
 //! two samples is not missed; an entry is bisected to its first time (1e-10 s).
+//!
+//! The clearance of a segment is written once, in any scalar ([`Zone::clearance_of`]), so the
+//! optimiser's constraints (plan/optimize.rs, the zone bounds) are this check's clearance, in dual
+//! numbers with exact gradients.
 
 use crate::error::{InputError, PlanError, Result, XynrError};
 use crate::maps::generic::Generic;

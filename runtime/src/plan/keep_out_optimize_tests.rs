@@ -1,6 +1,6 @@
 //! Tests of the keep-out zones as constraints of the optimiser: a link's clearance in dual
 //! numbers against central differences where its active feature does not change, the sampled
-//! constraints' Jacobian through the family likewise, and on the paper's gravity move a zone that
+//! constraints' Jacobian through the family and through the timing laws along a path likewise, and on the paper's gravity move a zone that
 //! the plan optimised without zones enters: with the zones as constraints `[plan.optimize]` and
 //! the time-optimal search return plans that pass the continuous keep-out check with the zone
 //! active, T* with the zone at least T* without, and 0.98 T* infeasible.
@@ -12,6 +12,7 @@ use crate::plan::family::Family;
 use crate::plan::keep_out::{KeepOut, Zone};
 use crate::plan::limits::{shortest_duration, LimitCheck, Limits};
 use crate::plan::optimize::{constraints_and_jacobian_with, CostWeights, OptimizeSpec, Optimized, Optimizer};
+use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::Plan;
 use crate::FlatOutput;
 use num_dual::Dual64;
@@ -102,42 +103,22 @@ fn clearance_gradient_matches_central_differences_where_smooth() {
     assert!(tested > 30 * kinks.max(1), "{tested} tested, {kinks} kinks");
 }
 
-#[test]
-fn zone_constraint_jacobian_matches_central_differences() {
-    let (robot, mut maps, start, goal) = setup();
-    let minimal = Plan::new(&mut maps, &start, &goal, 10.0).unwrap();
-    let family = Family::new(&minimal, 3).unwrap();
-    let base = rr();
-    // a circle above the links' path and a box beside the arm's elbow, both clear at the ends
-    let mid = cp(&robot, &minimal, &mut maps, 5.0);
-    let zones = KeepOut::new(
-        &robot,
-        &base,
-        &[
-            Zone::Circle {
-                center: [mid[0], mid[1] + 0.4],
-                radius: 0.2,
-            },
-            Zone::Box {
-                min: [0.3, 2.5],
-                max: [0.8, 3.0],
-            },
-        ],
-    );
-    let limits = Limits::default();
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let c: Vec<f64> = (0..family.dim()).map(|_| rng.gen_range(-0.02..0.02)).collect();
+/// The sampled constraints of `zones` (after those of no limit) and their Jacobian, held to
+/// one-sided differences of step 1e-6 in every free coefficient of `family` at `c`, wherever the
+/// two sides agree (a kink between them is skipped, and counted).
+fn jacobian_matches(robot: &Robot, family: &Family, zones: &KeepOut, c: &[f64]) {
+    let (base, limits) = (rr(), Limits::default());
     let g_at = |c: &[f64]| {
-        constraints_and_jacobian_with(&robot, &base, &family, (&limits, Some(&zones)), c)
+        constraints_and_jacobian_with(robot, &base, family, (&limits, Some(zones)), c)
             .unwrap()
             .0
     };
-    let (g, jac) = constraints_and_jacobian_with(&robot, &base, &family, (&limits, Some(&zones)), &c).unwrap();
+    let (g, jac) = constraints_and_jacobian_with(robot, &base, family, (&limits, Some(zones)), c).unwrap();
     assert_eq!(g.len(), jac.len());
     let (mut tested, mut kinks) = (0usize, 0usize);
     for d in 0..family.dim() {
         let side = |h: f64| -> Vec<f64> {
-            let mut up = c.clone();
+            let mut up = c.to_vec();
             up[d] += h;
             g_at(&up)
         };
@@ -160,6 +141,48 @@ fn zone_constraint_jacobian_matches_central_differences() {
         }
     }
     assert!(tested > 30 * kinks.max(1), "{tested} tested, {kinks} kinks");
+}
+
+/// A circle above the links' path at mid-plan and a box beside the arm's elbow, both clear at
+/// the ends.
+fn two_zones(robot: &Robot, plan: &Plan, maps: &mut Generic) -> KeepOut {
+    let mid = cp(robot, plan, maps, 0.5 * plan.duration());
+    let zones = [
+        Zone::Circle {
+            center: [mid[0], mid[1] + 0.4],
+            radius: 0.2,
+        },
+        Zone::Box {
+            min: [0.3, 2.5],
+            max: [0.8, 3.0],
+        },
+    ];
+    KeepOut::new(robot, &rr(), &zones)
+}
+
+#[test]
+fn zone_constraint_jacobian_matches_central_differences() {
+    let (robot, mut maps, start, goal) = setup();
+    let minimal = Plan::new(&mut maps, &start, &goal, 10.0).unwrap();
+    let family = Family::new(&minimal, 3).unwrap();
+    let zones = two_zones(&robot, &minimal, &mut maps);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let c: Vec<f64> = (0..family.dim()).map(|_| rng.gen_range(-0.02..0.02)).collect();
+    jacobian_matches(&robot, &family, &zones, &c);
+}
+
+/// The same along a path: the free coefficients move the timing law, and the links' ends
+/// come through the path composed with it.
+#[test]
+fn zone_constraint_jacobian_along_a_path_matches_central_differences() {
+    let (robot, mut maps, start, goal) = setup();
+    let top = 1.0 + 4.0 / 3.0;
+    let shape = PathShape::Through(vec![[1.0, top], [1.5, 2.0], [2.0, top]]);
+    let pp = plan_along(&mut maps, &start, &goal, 6.0, &shape).unwrap();
+    let family = Family::along_path(&pp, 3).unwrap();
+    let zones = two_zones(&robot, &pp.plan, &mut maps);
+    let c = [0.01, -0.02, 0.015];
+    jacobian_matches(&robot, &family, &zones, &c);
 }
 
 /// The optimised plan of `spec` over `minimal`'s duration, with `zones` as constraints or not.
