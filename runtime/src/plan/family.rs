@@ -30,11 +30,18 @@ pub(crate) type Lanes = DualSVec64<LANES>;
 pub(crate) trait Directions: Scalar {
     /// Writes the derivatives into `row`, the first at index `first`, none past its end.
     fn spread(&self, row: &mut [f64], first: usize);
+    /// The links' cos θ_j and sin θ_j jets of `measure`'s last pass in this number type
+    /// ([`Measure::along`] or [`Measure::along_scaled`] for [`Dual64`], [`Measure::along_lanes`]
+    /// for [`Lanes`]).
+    fn last_pass(measure: &Measure) -> (&[Self], &[Self]);
 }
 
 impl Directions for Dual64 {
     fn spread(&self, row: &mut [f64], first: usize) {
         row[first] = self.eps;
+    }
+    fn last_pass(measure: &Measure) -> (&[Self], &[Self]) {
+        (&measure.dual.c, &measure.dual.s)
     }
 }
 
@@ -43,6 +50,9 @@ impl Directions for Lanes {
         let eps = self.eps.unwrap_generic(Const::<LANES>, U1);
         let end = row.len().min(first + LANES);
         row[first..end].copy_from_slice(&eps.as_slice()[..end - first]);
+    }
+    fn last_pass(measure: &Measure) -> (&[Self], &[Self]) {
+        (&measure.lanes.c, &measure.lanes.s)
     }
 }
 
@@ -373,6 +383,20 @@ impl Measure {
         for j in 0..self.n {
             out[2 * j] = self.dual.c[j * jw + 1];
             out[2 * j + 1] = self.dual.s[j * jw + 1];
+        }
+    }
+
+    /// The passive joints from the last pass in `T` ([`Measure::along`] or
+    /// [`Measure::along_scaled`] for [`Dual64`], [`Measure::along_lanes`] for [`Lanes`]): the
+    /// base point `base`, then each link's far end, CP_n last (the keep-out constraints' links).
+    pub(crate) fn joints_along<T: Directions>(&self, base: [T; 2], out: &mut Vec<[T; 2]>) {
+        let jw = 2 * self.n + 3;
+        let (c, s) = T::last_pass(self);
+        out.clear();
+        out.push(base);
+        for j in 0..self.n {
+            let p = out[j];
+            out.push([p[0] + c[j * jw] * self.l[j], p[1] + s[j * jw] * self.l[j]]);
         }
     }
 
