@@ -66,7 +66,7 @@ impl<'a> RowJoints<'a> {
             },
             AnyBase::Serial(arm) => RowJoints::Serial {
                 arm,
-                dynamics: SerialDynamics::new(arm.base.clone(), None, plant)?,
+                dynamics: SerialDynamics::new(arm.base.clone(), arm.inertia.clone(), plant)?,
                 planned: resolved.joints.as_ref().map_or(&[][..], |j| &j.samples[..]),
                 prev: None,
                 residual: 0.0,

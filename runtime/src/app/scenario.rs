@@ -2,7 +2,6 @@
 //! before anything runs. Errors name the field (`robot.passive[1].inertia`) and what would fix it.
 //! Parsing never plans: [`crate::app::resolve`] turns a parsed scenario into its plan.
 
-use crate::app::scenario_arm::RawArmJoint;
 use crate::app::scenario_robust::RobustTable;
 use crate::app::scenario_serial::{Parsed, RawJointList};
 use crate::error::FileError;
@@ -55,8 +54,9 @@ struct RawRobot {
     passive: Vec<RawPassive>,
 }
 
+/// Unknown keys are refused by [`crate::app::scenario_arm::tables`], which reads the joint
+/// tables from them.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawBase {
     /// One of the four two-joint kinds; or `joints` instead ([`crate::app::scenario_serial`]).
     #[serde(default)]
@@ -87,11 +87,10 @@ struct RawBase {
     /// Joint limits [[q1_min, q1_max], [q2_min, q2_max]] (m for prismatic, rad for revolute).
     #[serde(default)]
     limits: Option<[[f64; 2]; 2]>,
-    /// The actuated links' inertia ([`crate::app::scenario_arm`]).
-    #[serde(default)]
-    joint1: Option<RawArmJoint>,
-    #[serde(default)]
-    joint2: Option<RawArmJoint>,
+    /// The actuated links' inertia, `joint1` ... `jointM` ([`crate::app::scenario_arm`]), and
+    /// any unknown key, refused there.
+    #[serde(flatten)]
+    tables: std::collections::BTreeMap<String, toml::Value>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -813,20 +812,7 @@ fn serial_arm(raw: &RawScenario, serial: SerialBase) -> Result<SerialArm> {
             "a base of three or more joints takes its ranges as q_min and q_max (one value per joint): replace limits by them",
         ));
     }
-    for (field, given) in [
-        ("robot.base.joint1", b.joint1.is_some()),
-        ("robot.base.joint2", b.joint2.is_some()),
-    ] {
-        if given {
-            return Err(invalid(
-                field,
-                format!(
-                    "the {} base's link masses are not read yet (its torques are the massless arm's, J^T F): remove the joint tables",
-                    serial.name()
-                ),
-            ));
-        }
-    }
+    let inertia = crate::app::scenario_arm::parse_serial(&serial, &crate::app::scenario_arm::tables(b.tables.iter())?)?;
     let guess = crate::app::scenario_serial::guess(&serial, b.q_start.as_deref());
     let mut joints = Vec::with_capacity(3);
     for (field, s) in [
@@ -846,6 +832,7 @@ fn serial_arm(raw: &RawScenario, serial: SerialBase) -> Result<SerialArm> {
     Ok(SerialArm {
         base: serial,
         phi: b.phi,
+        inertia,
         q_start: joints.swap_remove(0),
         q_track,
     })
@@ -862,7 +849,7 @@ fn base_section(raw: &RawScenario, spec: BaseSpec) -> Result<BaseParts> {
         BaseSpec::Serial(serial) => return Ok((AnyBase::Serial(serial_arm(raw, serial)?), None, None, None)),
     };
     let rb = &raw.robot.base;
-    let arm = crate::app::scenario_arm::parse(b.kind(), [&rb.joint1, &rb.joint2])?;
+    let arm = crate::app::scenario_arm::parse(b.kind(), &crate::app::scenario_arm::tables(rb.tables.iter())?)?;
     let joint_limits = match (&rb.q_min, &rb.q_max) {
         (None, None) => joint_limits(rb.limits)?,
         (lo, hi) => {

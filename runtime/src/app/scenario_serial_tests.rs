@@ -164,3 +164,82 @@ fn a_valid_redundant_base_carries_its_start_joints() {
         assert!(e.starts_with("robot.base.joints: the "), "{e}");
     }
 }
+
+/// A serial base's joint tables, one per joint, become its inertia; each bad table names its
+/// field, a table beyond the joint count too, and an unknown key stays refused.
+#[test]
+fn serial_joint_tables_name_their_fields() {
+    use crate::model::arm::ArmLink;
+    let list = "joints = [\"R\", \"P\", \"R\"]\nlinks = [0.5, 0, 0.3]\nq_min = [-2, -0.5, -3]\nq_max = [2, 0.5, 3]";
+    let j1 = "joint1 = { mass = 2.0, com = 0.25, inertia = 0.05 }";
+    let j2 = "joint2 = { mass = 1.0 }";
+    let j3 = "joint3 = { mass = 0.5, com = 0.15, inertia = 0.004 }";
+    let good = format!("{list}\n{j1}\n{j2}\n{j3}");
+    let sc = Scenario::parse("s.toml", &with_base(&good)).unwrap();
+    let inertia = sc.base.serial().unwrap().inertia.as_ref().expect("masses");
+    assert_eq!(
+        inertia.links(),
+        [
+            ArmLink::Revolute {
+                mass: 2.0,
+                com: 0.25,
+                inertia: 0.05
+            },
+            ArmLink::Prismatic { mass: 1.0 },
+            ArmLink::Revolute {
+                mass: 0.5,
+                com: 0.15,
+                inertia: 0.004
+            },
+        ]
+    );
+    let none = Scenario::parse("s.toml", &with_base(list)).unwrap();
+    assert!(none.base.serial().unwrap().inertia.is_none());
+    let cases = [
+        (
+            format!("{list}\n{j1}\n{j3}"),
+            "robot.base.joint2: is missing while robot.base.joint1 is given",
+        ),
+        (
+            format!("{good}\njoint4 = {{ mass = 1.0 }}"),
+            "robot.base.joint4: the RPR base has 3 joints",
+        ),
+        (
+            good.replace("mass = 1.0", "mass = 1.0, inertia = 0.1"),
+            "robot.base.joint2.inertia: joint 2 is prismatic",
+        ),
+        (
+            good.replace(", inertia = 0.004", ""),
+            "robot.base.joint3.inertia: is missing",
+        ),
+        (
+            good.replace("mass = 0.5", "mass = -0.5"),
+            "robot.base.joint3.mass: must be a positive",
+        ),
+        (
+            good.replace("com = 0.25", "com = 0.75"),
+            "robot.base.joint1.com: the centre of mass 0.75 m is off the link",
+        ),
+        (
+            good.replace("inertia = 0.05", "inertia = nan"),
+            "robot.base.joint1.inertia: must be a finite",
+        ),
+        (
+            good.replace("joint2 = { mass = 1.0 }", "joint2 = { mass = 1.0, spin = 2 }"),
+            "robot.base.joint2: unknown field `spin`",
+        ),
+        (
+            format!("{good}\njoint_3 = 1"),
+            "robot.base.joint_3: unknown field `joint_3`",
+        ),
+        (format!("{good}\nlnks = [1]"), "robot.base.lnks: unknown field `lnks`"),
+    ];
+    for (base, want) in cases {
+        let e = err(&base);
+        assert!(e.contains(want), "{base}\n{e}");
+    }
+    // a two-joint base refuses a third table by name too
+    let rr = "kind = \"RR\"\nlinks = [0.7, 0.5]\njoint1 = { mass = 1.0, com = 0.3, inertia = 0.01 }\njoint2 = { mass = 1.0, com = 0.2, inertia = 0.01 }\njoint3 = { mass = 1.0 }";
+    let e = err(rr);
+    assert!(e.contains("robot.base.joint3: the RR base has 2 joints"), "{e}");
+}

@@ -6,6 +6,7 @@
 use crate::error::InputError;
 use crate::model::base::Base;
 use crate::model::serial::SerialBase;
+use crate::model::serial_dynamics::SerialInertia;
 
 /// A serial base of three or more joints as a scenario gives it.
 #[derive(Debug, Clone, PartialEq)]
@@ -14,6 +15,9 @@ pub struct SerialArm {
     pub base: SerialBase,
     /// `robot.base.phi`: the end-link angle held under `redundancy = "orientation"`.
     pub phi: Option<f64>,
+    /// The links' masses (`[robot.base.joint1]` ... `[robot.base.jointM]`); `None`: a massless
+    /// arm, whose torques are Jᵀ F.
+    pub inertia: Option<SerialInertia>,
     /// The joints at the plan's start (reached from `robot.base.q_start`, else the middle of
     /// the ranges), from which the joint trajectory is integrated.
     pub q_start: Vec<f64>,

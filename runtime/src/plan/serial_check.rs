@@ -51,8 +51,8 @@ pub fn serial_joints(arm: &SerialArm, plan: &Plan, maps: &mut Generic, steps: us
     joint_trajectory(&arm.base, &arm.q_start, plan.duration(), steps.max(1), &mut motion)
 }
 
-/// The joint torques of the massless arm at every sample (τ = Jᵀ F with the chain's reaction
-/// along the plan).
+/// The joint torques of the whole robot at every sample: the links' masses by Newton–Euler
+/// (none for a massless arm) plus Jᵀ F with the chain's reaction along the plan.
 pub fn serial_torques(
     robot: &Robot,
     arm: &SerialArm,
@@ -61,7 +61,7 @@ pub fn serial_torques(
     samples: &[JointSample],
 ) -> Result<Vec<Vec<f64>>> {
     let n = robot.n();
-    let mut dynamics = SerialDynamics::new(arm.base.clone(), None, ChainPlant::from_robot(robot))?;
+    let mut dynamics = SerialDynamics::new(arm.base.clone(), arm.inertia.clone(), ChainPlant::from_robot(robot))?;
     let mut out = FlatOutput::new(n);
     let layout = Layout::new(n);
     samples
