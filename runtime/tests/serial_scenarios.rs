@@ -159,9 +159,9 @@ fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
             edit(
                 RRR,
                 "q_start = [0.3, 1.8, -2.1]",
-                "q_start = [0.3, 1.8, -2.1]\njoint1 = { mass = 1.0, com = 0.5, inertia = 0.1 }",
+                "q_start = [0.3, 1.8, -2.1]\njoint4 = { mass = 1.0, com = 0.5, inertia = 0.1 }",
             ),
-            "robot.base.joint1: the RRR base's link masses are not read yet",
+            "robot.base.joint4: the RRR base has 3 joints, so its tables are joint1 to joint3",
         ),
     ];
     for (text, want) in cases {

@@ -8,6 +8,8 @@
 //! h(x, ẋ) = Σ_b J_bᵀ m_b (r̈_b⁰ + g0 ŷ) + j_b I_b φ̈_b⁰, with J_b, j_b forward-mode derivatives
 //! (exact) and r̈_b⁰, φ̈_b⁰ the accelerations at ẍ = 0 (second-order dual numbers). With q̈ given,
 //! the passive rows give θ̈ and the actuated rows τ.
+//!
+//! The same model checks a run: the RRR example's CSV torques, with its links' masses and without.
 
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual2_64, Dual64, DualNum};
@@ -288,4 +290,145 @@ fn serial_torques_match_the_independent_whole_robot_model() {
     println!(
         "{cases} cases: largest relative torque difference {worst_tau:.1e}, largest |Jq̈ + J̇q̇ − p̈| {worst_acc:.1e}"
     );
+}
+
+/// A run's CSV of `text` as (header, rows), its status "ok".
+fn run_csv(text: &str) -> (runtime::Scenario, Vec<String>, Vec<Vec<f64>>) {
+    let sc = runtime::Scenario::parse("arm-rrr-wrist-level.toml", text).unwrap();
+    let mut csv = Vec::new();
+    let summary = runtime::app::run(&runtime::resolve(&sc).unwrap(), runtime::Impl::Auto, &mut csv).unwrap();
+    assert_eq!(summary.status(), "ok", "{:?}", summary.hint());
+    let text = String::from_utf8(csv).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (sc, header, rows)
+}
+
+/// The test's model of a scenario's serial robot, the arm's masses as the file gives them.
+fn scenario_model(sc: &runtime::Scenario) -> Model {
+    let arm = sc.base.serial().expect("a serial base");
+    Model {
+        joints: arm
+            .base
+            .joints()
+            .iter()
+            .map(|j| (j.kind == JointType::Revolute, j.link, j.axis))
+            .collect(),
+        origin: arm.base.origin(),
+        arm: arm.inertia.as_ref().map(|i| {
+            i.links()
+                .iter()
+                .map(|l| match *l {
+                    ArmLink::Revolute { mass, com, inertia } => (mass, com, inertia),
+                    ArmLink::Prismatic { mass } => (mass, 0.0, 0.0),
+                })
+                .collect()
+        }),
+        chain: sc.robot.links().iter().map(|l| (l.mass, l.com, l.inertia)).collect(),
+        spacing: sc.robot.l().to_vec(),
+        g0: sc.robot.g0(),
+    }
+}
+
+/// Every row's joint state (q, q̇, q̈) and chain state (θ, θ̇): q from the CSV, q̇ and q̈ by the
+/// base's redundancy rule from the row's base velocity and commanded acceleration (checked
+/// against the model's own Jq̈ + J̇q̇), with the row's tau1..taum.
+type RowState = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+fn row_states(sc: &runtime::Scenario, model: &Model, header: &[String], rows: &[Vec<f64>]) -> Vec<RowState> {
+    let arm = sc.base.serial().unwrap();
+    let (m, n, g0) = (arm.base.m(), sc.robot.n(), sc.robot.g0());
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let cols = |stem: &str, k: usize| (1..=k).map(|i| col(&format!("{stem}{i}"))).collect::<Vec<_>>();
+    let (cq, ctau, cth, cdth) = (cols("q", m), cols("tau", m), cols("th", n), cols("dth", n));
+    let end = arm.phi.map(|phi| [phi, 0.0, 0.0]);
+    rows.iter()
+        .map(|r| {
+            let pick = |c: &[usize]| c.iter().map(|&k| r[k]).collect::<Vec<f64>>();
+            let q = pick(&cq);
+            let qd = arm.base.rates(&q, [r[col("dx0")], r[col("dy0")]], end).unwrap();
+            let pdd = [r[col("ax")], r[col("ay")] - g0];
+            let qdd = arm.base.accelerations(&q, &qd, pdd, end).unwrap();
+            let acc = model.base_acceleration(&q, &qd, &qdd);
+            for i in 0..2 {
+                assert_relative_eq!(acc[i], pdd[i], epsilon = 1e-9, max_relative = 1e-9);
+            }
+            (q, qd, qdd, pick(&cth), pick(&cdth), pick(&ctau))
+        })
+        .collect()
+}
+
+/// The RRR example (scenarios/arm-rrr-wrist-level.toml, with its links' masses): every row's
+/// tau1..tau3 equal the independent whole-robot model's torques at the row's joint and chain
+/// state to 1e-9 relative, and the masses matter (the massless arm's torques differ).
+#[test]
+fn csv_torques_of_the_massive_rrr_example_match_the_independent_model() {
+    let text = include_str!("../../scenarios/arm-rrr-wrist-level.toml");
+    let (sc, header, rows) = run_csv(text);
+    let model = scenario_model(&sc);
+    assert!(model.arm.is_some(), "the example gives its links' masses");
+    let mut massless = scenario_model(&sc);
+    massless.arm = None;
+    let (mut worst, mut smallest_gap) = (0.0f64, f64::INFINITY);
+    for (q, qd, qdd, th, thd, tau) in row_states(&sc, &model, &header, &rows) {
+        let want = model.torques(&q, &qd, &qdd, &th, &thd);
+        let got = DVector::from_vec(tau);
+        let rel = (&got - &want).amax() / want.amax();
+        worst = worst.max(rel);
+        assert!(rel <= 1e-9, "{got:?} vs independent {want:?} (relative {rel:.2e})");
+        let jt_f = massless.torques(&q, &qd, &qdd, &th, &thd);
+        smallest_gap = smallest_gap.min((&got - &jt_f).amax() / want.amax());
+    }
+    assert!(
+        smallest_gap > 1e-2,
+        "the links' masses change every row's torques ({smallest_gap:.1e})"
+    );
+    println!(
+        "{} rows: largest relative difference of the CSV's torques {worst:.1e}; the massless arm's differ by at least {smallest_gap:.1e} relative",
+        rows.len()
+    );
+}
+
+/// Without the joint tables the example's torques are the massless arm's, Jᵀ (fx, fy), as
+/// before the masses were read: J from the independent model, every row to 1e-9 relative.
+#[test]
+fn csv_torques_of_the_massless_rrr_example_are_jt_f() {
+    let text: String = include_str!("../../scenarios/arm-rrr-wrist-level.toml")
+        .lines()
+        .filter(|l| !(l.starts_with("joint") && l.contains("mass")))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let (sc, header, rows) = run_csv(&text);
+    assert!(sc.base.serial().unwrap().inertia.is_none());
+    let model = scenario_model(&sc);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for ((q, qd, qdd, th, thd, tau), r) in row_states(&sc, &model, &header, &rows).into_iter().zip(&rows) {
+        let f = [r[col("fx")], r[col("fy")]];
+        let m = q.len();
+        // column k of J: the base acceleration of q̈ = e_k at rest
+        let jt_f: Vec<f64> = (0..m)
+            .map(|k| {
+                let e: Vec<f64> = (0..m).map(|i| f64::from(u8::from(i == k))).collect();
+                let jk = model.base_acceleration(&q, &vec![0.0; m], &e);
+                jk[0] * f[0] + jk[1] * f[1]
+            })
+            .collect();
+        let got = DVector::from_vec(tau);
+        let scale = got.amax();
+        for k in 0..m {
+            assert!(
+                (got[k] - jt_f[k]).abs() <= 1e-9 * scale,
+                "tau{}: {} vs J^T F {}",
+                k + 1,
+                got[k],
+                jt_f[k]
+            );
+        }
+        // and the independent whole robot with a massless arm agrees
+        let want = model.torques(&q, &qd, &qdd, &th, &thd);
+        assert!((&got - &want).amax() <= 1e-9 * want.amax());
+    }
 }
