@@ -1,7 +1,7 @@
 //! `xynr.WholeRobot`: a scenario's whole robot (arm with its inertia and the passive chain) for
 //! its joint torques, its equations of motion and its MuJoCo / URDF description, on a two-joint
-//! base or a serial one of three or more joints (whose arm is massless: the scenario gives no
-//! link masses for it).
+//! base or a serial one of three or more joints (its links' masses from `[robot.base.jointK]`;
+//! without them the arm is massless).
 
 use crate::convert::array;
 use crate::errors::{guard, input, to_py};
@@ -33,14 +33,17 @@ fn fixed2(what: &str, v: &[f64]) -> PyResult<[f64; 2]> {
 #[pymethods]
 impl WholeRobot {
     /// The whole robot of `scenario` (its `[robot.base.joint1]`, `[robot.base.joint2]` masses;
-    /// without them, and on a serial base, the arm is massless).
+    /// on a serial base `[robot.base.joint1]` ... `[robot.base.jointM]`; without them the arm is
+    /// massless).
     #[new]
     fn new(scenario: PyRef<'_, Scenario>) -> PyResult<WholeRobot> {
         let sc = scenario.parts().0.clone();
         let plant = ChainPlant::from_robot(&sc.robot);
         let dynamics = match &sc.base {
             AnyBase::Two(base) => Dynamics::Two(ArmDynamics::new(*base, sc.arm, plant).map_err(to_py)?),
-            AnyBase::Serial(s) => Dynamics::Serial(SerialDynamics::new(s.base.clone(), None, plant).map_err(to_py)?),
+            AnyBase::Serial(s) => {
+                Dynamics::Serial(SerialDynamics::new(s.base.clone(), s.inertia.clone(), plant).map_err(to_py)?)
+            }
         };
         Ok(WholeRobot {
             dynamics,
@@ -71,7 +74,10 @@ impl WholeRobot {
     /// True when the arm's masses are given.
     #[getter]
     fn has_arm_masses(&self) -> bool {
-        self.arm.is_some()
+        match self.sc.base.serial() {
+            Some(s) => s.inertia.is_some(),
+            None => self.arm.is_some(),
+        }
     }
 
     /// The (m+n) x (m+n) mass matrix at joints `q` (m) and passive angles `theta` (n).
@@ -154,8 +160,8 @@ impl WholeRobot {
 }
 
 impl WholeRobot {
-    /// A serial base's description (its massless arm written with stand-in bodies), or None on
-    /// a two-joint base.
+    /// A serial base's description (its links' masses, or for a massless arm stand-in bodies),
+    /// or None on a two-joint base.
     fn serial_description(&self, hinge_offset: f64) -> PyResult<Option<SerialDescription<'_>>> {
         let Some(s) = self.sc.base.serial() else {
             return Ok(None);
@@ -167,7 +173,7 @@ impl WholeRobot {
             name: &self.sc.name,
             robot: &self.sc.robot,
             base: &s.base,
-            arm: None,
+            arm: s.inertia.as_ref(),
             torque_limits: None,
             hinge_offset,
         }))

@@ -5,9 +5,10 @@ wrist held level) and gantry with a rotating wrist and three rods (scenarios/gan
 RPR, PRR, RRRR and PPR bases with one and three rods; through the Python extension
 (`WholeRobot.mjcf`) and, for the examples, the CLI (`xynr export --lang mjcf`, the same text).
 
-A serial base's arm is massless in xynr (the scenario gives no link masses for it), so the file
-carries 1e-12 kg stand-in bodies: they change the matrices by less than 1e-11 of their scale,
-inside the 1e-10 the test allows (the two-joint test's bound).
+The RRR example gives its links' masses (`[robot.base.joint1]` ... `joint3`), and the file
+carries them. The gantry and the inline bases give none, so their arm is massless in xynr and
+the file carries 1e-12 kg stand-in bodies: they change the matrices by less than 1e-11 of their
+scale, inside the 1e-10 the test allows (the two-joint test's bound).
 
 MuJoCo's passive hinge angles are relative to the parent body, xynr's absolute: with y MuJoCo's
 qpos and s = the sum of the revolute joints (the last arm body's orientation), x = T y, so
@@ -28,7 +29,8 @@ import xynr
 mujoco = pytest.importorskip("mujoco")
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-EXAMPLES = {"arm-rrr-wrist-level": ("RRR", 2), "gantry-ppr": ("PPR", 3)}
+# the examples: kind, number of rods, whether the scenario gives the links' masses
+EXAMPLES = {"arm-rrr-wrist-level": ("RRR", 2, True), "gantry-ppr": ("PPR", 3, False)}
 
 # joint tables of [robot.base] for the inline cases, each reaching (1, 1) and (2, 1)
 BASES = {
@@ -105,9 +107,10 @@ def compare(robot, mjcf, seed):
 @pytest.mark.parametrize("name", list(EXAMPLES))
 def test_example_mjcf_mass_matrix_equals_xynr(name):
     robot = xynr.WholeRobot(xynr.Scenario.from_file(ROOT / "scenarios" / f"{name}.toml"))
-    assert (robot.kind, robot.n) == EXAMPLES[name] and robot.m == 3 and not robot.has_arm_masses
+    kind, n, masses = EXAMPLES[name]
+    assert (robot.kind, robot.n, robot.m, robot.has_arm_masses) == (kind, n, 3, masses)
     mjcf = robot.mjcf()
-    assert "massless in xynr" in mjcf
+    assert ("massless in xynr" in mjcf) != masses
     worst = compare(robot, mjcf, 32)
     print(f"{name}: largest relative difference {worst:.1e}")
 

@@ -357,19 +357,20 @@ fn the_files_name_every_joint_motor_and_limit() {
 }
 
 /// `xynr export --lang mjcf|urdf` of the RRR example (scenarios/arm-rrr-wrist-level.toml) writes
-/// the description of its base with a massless arm (the scenario gives no link masses for it),
-/// the same text as the library's.
+/// the description of its base with the links' masses of its `[robot.base.jointK]` tables, the
+/// same text as the library's.
 #[test]
 fn the_command_exports_a_serial_scenario() {
     use runtime::app::command::export::{main, Args, Lang};
     let text = include_str!("../../scenarios/arm-rrr-wrist-level.toml");
     let sc = runtime::app::Scenario::parse("arm-rrr-wrist-level", text).unwrap();
     let serial = sc.base.serial().expect("a serial base");
+    assert!(serial.inertia.is_some(), "the RRR example gives its links' masses");
     let d = SerialDescription {
         name: &sc.name,
         robot: &sc.robot,
         base: &serial.base,
-        arm: None,
+        arm: serial.inertia.as_ref(),
         torque_limits: None,
         hinge_offset: 0.0,
     };

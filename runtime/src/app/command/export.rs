@@ -122,13 +122,13 @@ pub fn export_robot(sc: &Scenario, lang: Lang, hinge_offset: f64, out: &Path) ->
         bail!("--hinge-offset {hinge_offset}: must be a finite distance (m) above minus the shortest joint spacing ({shortest} m)");
     }
     if let Some(serial) = sc.base.serial() {
-        // a serial base's link masses are not read from the scenario: its arm is massless in
-        // xynr, and the description writes stand-in bodies for it (describe_serial)
+        // the links' masses where the scenario gives them (`[robot.base.jointK]`); without them
+        // the arm is massless in xynr and the description writes stand-in bodies (describe_serial)
         let d = SerialDescription {
             name: &sc.name,
             robot: &sc.robot,
             base: &serial.base,
-            arm: None,
+            arm: serial.inertia.as_ref(),
             torque_limits: None,
             hinge_offset,
         };
