@@ -157,13 +157,7 @@ fn tree_mass_matrix(bodies: &[Body], y: &[f64]) -> DMatrix<f64> {
 fn random_base(letters: &str, rng: &mut TestRng) -> (SerialBase, SerialInertia) {
     let kinds: Vec<JointType> = letters
         .chars()
-        .map(|c| {
-            if c == 'R' {
-                JointType::Revolute
-            } else {
-                JointType::Prismatic
-            }
-        })
+        .map(|c| JointType::from_letter(c).expect("R or P"))
         .collect();
     let mut links = Vec::new();
     let joints = kinds

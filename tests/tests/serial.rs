@@ -149,13 +149,7 @@ impl Model {
 fn random_chain(rng: &mut TestRng, letters: &str) -> Vec<(bool, f64, f64)> {
     let kinds: Vec<JointType> = letters
         .chars()
-        .map(|c| {
-            if c == 'R' {
-                JointType::Revolute
-            } else {
-                JointType::Prismatic
-            }
-        })
+        .map(|c| JointType::from_letter(c).expect("R or P"))
         .collect();
     kinds
         .iter()

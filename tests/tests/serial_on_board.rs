@@ -40,13 +40,7 @@ const RULES: [Redundancy; 3] = [
 fn chain(letters: &str, rng: &mut TestRng, redundancy: Redundancy) -> SerialBase {
     let kinds: Vec<JointType> = letters
         .chars()
-        .map(|c| {
-            if c == 'R' {
-                JointType::Revolute
-            } else {
-                JointType::Prismatic
-            }
-        })
+        .map(|c| JointType::from_letter(c).expect("R or P"))
         .collect();
     let joints = kinds
         .iter()

@@ -43,6 +43,16 @@ impl JointType {
             JointType::Prismatic => 'P',
         }
     }
+
+    /// The joint of letter `c` ('R' or 'P'), the inverse of [`JointType::letter`]; `None` for any
+    /// other character.
+    pub fn from_letter(c: char) -> Option<JointType> {
+        match c {
+            'R' => Some(JointType::Revolute),
+            'P' => Some(JointType::Prismatic),
+            _ => None,
+        }
+    }
 }
 
 /// One joint of a serial base with the link it carries.
@@ -700,13 +710,7 @@ mod tests {
     fn chain(letters: &str, rng: &mut ChaCha8Rng, redundancy: Redundancy) -> SerialBase {
         let kinds: Vec<JointType> = letters
             .chars()
-            .map(|c| {
-                if c == 'R' {
-                    JointType::Revolute
-                } else {
-                    JointType::Prismatic
-                }
-            })
+            .map(|c| JointType::from_letter(c).expect("R or P"))
             .collect();
         let axes = default_axes(&kinds);
         let joints = kinds
@@ -755,6 +759,16 @@ mod tests {
             [0, 1].map(|i| (4.0 * q[i] - p[i]) / 3.0),
             [0, 1].map(|i| (4.0 * s[i] - r[i]) / 3.0),
         ]
+    }
+
+    /// `from_letter` inverts `letter` and refuses every other character.
+    #[test]
+    fn a_joint_letter_reads_back() {
+        for kind in [JointType::Revolute, JointType::Prismatic] {
+            assert_eq!(JointType::from_letter(kind.letter()), Some(kind));
+        }
+        assert_eq!(JointType::from_letter('r'), None);
+        assert_eq!(JointType::from_letter('X'), None);
     }
 
     /// J q̇ and J̇ q̇ equal the first and second derivatives of the forward kinematics along
