@@ -926,6 +926,10 @@ pub struct OptimizedShortest {
     /// the whole search's time.
     pub tried: usize,
     pub time: Duration,
+    /// True when the time-optimal program found T* (its solves minimise the duration, so their
+    /// tolerance is on T and the cost at T* is only reported); false for the bisection, whose
+    /// last solve minimised the cost at T*.
+    pub program: bool,
 }
 
 /// How one SLSQP solve ended.
@@ -1191,6 +1195,7 @@ impl<'a> Optimizer<'a> {
             reason_below: reason,
             tried,
             time: t0.elapsed(),
+            program: false,
         };
         Ok((best, search))
     }

@@ -392,6 +392,7 @@ impl Optimizer<'_> {
             ),
             tried: rounds,
             time: clock.elapsed(),
+            program: true,
         };
         Ok((o, search))
     }

@@ -235,8 +235,15 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>, along_path: boo
         st.minimal_cost, st.cost, st.ratio, st.quadrature_points, st.quadrature_error
     );
     let tail = if o.shortest.is_some() { " (at T*)" } else { "" };
+    // the time-optimal program's solves minimise T: their tolerance is on T, not on the cost
+    let program = o.shortest.as_ref().is_some_and(|s| s.program);
+    let (objective, tolerance) = if program {
+        ("objective T", "the time-optimal program: relative tolerance on T")
+    } else {
+        ("cost", "relative cost tolerance")
+    };
     println!(
-        "  solve{tail}: {} evaluations (cost and exact gradient) in {} round(s), {:.3} s; SLSQP {} (relative cost tolerance {:e}, at most {} evaluations over all rounds); {} constraint points",
+        "  solve{tail}: {} evaluations ({objective} and exact gradient) in {} round(s), {:.3} s; SLSQP {} ({tolerance} {:e}, at most {} evaluations over all rounds); {} constraint points",
         st.evaluations,
         st.rounds,
         st.time.as_secs_f64(),
@@ -248,6 +255,9 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>, along_path: boo
     let capped = quadrature_capped(o);
     match (&st.warning, &capped) {
         (Some(w), _) => println!("  warning: not converged: {w}"),
+        (None, None) if program => {
+            println!("  converged: the relative tolerance on T was met (the cost at T* is reported, not minimised)")
+        }
         (None, None) => println!("  converged: the relative cost tolerance was met"),
         (None, Some(_)) => println!(
             "  converged: SLSQP met the relative cost tolerance on the capped rule's cost (not the integral's, see below)"
