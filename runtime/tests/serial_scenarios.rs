@@ -139,9 +139,9 @@ fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
             edit(
                 RRR,
                 "[track]",
-                "[[plan.keep_out]]\nmin = [5.0, 5.0]\nmax = [6.0, 6.0]\n\n[track]",
+                "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[[plan.keep_out]]\nmin = [5.0, 5.0]\nmax = [6.0, 6.0]\n\n[track]",
             ),
-            "plan.keep_out: ",
+            "plan.optimize: ",
         ),
         (
             edit(

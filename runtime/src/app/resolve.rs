@@ -196,11 +196,17 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
     }
     // every plan, however chosen, is checked against the zones along its whole length (an
     // optimised one met them as constraints and passed this check already: the closest
-    // approaches are reported)
-    let keep_out = KeepOut::new(&sc.robot, base, &sc.keep_out).check(&plan, &mut maps)?;
-    let joints = match sc.base.serial() {
-        Some(arm) => Some(crate::app::resolve_serial::joints(sc, arm, &plan, &mut maps)?),
-        None => None,
+    // approaches are reported); a serial base's actuated links follow its joint trajectory
+    let (keep_out, joints) = match sc.base.serial() {
+        Some(arm) => {
+            let j = crate::app::resolve_serial::joints(sc, arm, &plan, &mut maps)?;
+            let zones = crate::app::resolve_serial::zones(sc, arm, &j.samples)?;
+            (zones.check(&plan, &mut maps)?, Some(j))
+        }
+        None => (
+            KeepOut::new(&sc.robot, base, &sc.keep_out).check(&plan, &mut maps)?,
+            None,
+        ),
     };
     let tracking = tracking(sc, &plan);
     Ok(Resolved {

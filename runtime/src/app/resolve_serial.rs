@@ -1,6 +1,7 @@
 //! Resolving a scenario whose base is a serial chain of three or more joints: what the plan's
 //! stages cannot take yet is refused by field, and the plan's joint trajectory is integrated and
-//! checked (singular poses, joint ranges, the per-joint bounds of `[plan.limits]`).
+//! checked (singular poses, joint ranges, the per-joint bounds of `[plan.limits]`, the keep-out
+//! zones with the chain's links on that trajectory).
 
 use crate::app::scenario::Scenario;
 use crate::error::Result;
@@ -9,6 +10,7 @@ use crate::maps::FlatOutput;
 use crate::model::any_base::{AnyBase, SerialArm};
 use crate::model::base::{Base, BaseKind};
 use crate::model::serial_path::JointSample;
+use crate::plan::keep_out::KeepOut;
 use crate::plan::limits::{shortest_duration_bounded, LimitCheck, Shortest, Usage};
 use crate::plan::path::plan_along;
 use crate::plan::planner::Plan;
@@ -41,9 +43,6 @@ pub(crate) fn refuse_unsupported(sc: &Scenario, arm: &SerialArm) -> Result<()> {
     };
     if sc.optimizes() {
         return refuse("plan.optimize", "[plan.optimize] (its joint-limit constraints)");
-    }
-    if !sc.keep_out.is_empty() {
-        return refuse("plan.keep_out", "[[plan.keep_out]] (the actuated links' clearance)");
     }
     // the two-joint channels are never filled for a serial base (its bounds are in
     // Scenario::joint_bounds): the stand-in base below is then never asked for joints
@@ -104,6 +103,12 @@ pub(crate) fn joints(sc: &Scenario, arm: &SerialArm, plan: &Plan, maps: &mut Gen
     })
 }
 
+/// The keep-out zones of `sc` for `arm` along the joint trajectory `samples`: the passive links
+/// and the chain's actuated ones ([`KeepOut::serial`]).
+pub(crate) fn zones(sc: &Scenario, arm: &SerialArm, samples: &[JointSample]) -> Result<KeepOut> {
+    KeepOut::serial(&sc.robot, &arm.base, samples, &sc.keep_out)
+}
+
 /// The plan of `sc` over `duration`: along its path, or through its via points.
 fn plan_of(sc: &Scenario, maps: &mut Generic, duration: f64) -> Result<Plan> {
     match &sc.path {
@@ -114,7 +119,8 @@ fn plan_of(sc: &Scenario, maps: &mut Generic, duration: f64) -> Result<Plan> {
 
 /// `plan.duration = "shortest"` on a serial base: the search over minimal plans of
 /// [`shortest_duration_bounded`], each plan also refused when its joint trajectory fails
-/// ([`joints`]: a singular pose, a joint range, a per-joint bound). The usage at T* has the
+/// ([`joints`]: a singular pose, a joint range, a per-joint bound) or when a link enters a
+/// keep-out zone. The usage at T* has the
 /// per-joint bounds beside the base point's, the active one first.
 pub(crate) fn shortest(
     sc: &Scenario,
@@ -130,7 +136,11 @@ pub(crate) fn shortest(
     };
     let mut s = shortest_duration_bounded(maps, check, after, max, bounded, &mut |maps, t| {
         let plan = plan_of(sc, maps, t)?;
-        joints(sc, arm, &plan, maps)?;
+        let j = joints(sc, arm, &plan, maps)?;
+        // the zones are constraints of the search, as for a two-joint base
+        if !sc.keep_out.is_empty() {
+            zones(sc, arm, &j.samples)?.check(&plan, maps)?;
+        }
         Ok(plan)
     })?;
     let plan = plan_of(sc, maps, s.duration)?;

@@ -7,6 +7,16 @@
 //! refined by golden-section search between its neighbouring samples, so a zone crossed between
 //! two samples is not missed; an entry is bisected to its first time (1e-10 s).
 //!
+//! A serial base of three or more joints ([`KeepOut::serial`]) has one actuated link per joint,
+//! the polyline of `SerialBase::points` from the origin to the base point. Its joints come from
+//! the integrated joint trajectory; between its samples they are that trajectory's cubic Hermite
+//! interpolant of (q, q̇) (the one the joint-range check uses, model/serial_path.rs), so the
+//! refinement and bisection see the joints at any time. The samples are a quarter of `sim.dt`
+//! apart and q̇ is exact at each, so the interpolant is off by at most h⁴/384 · max|q⁗| (h the
+//! sample spacing): below 1e-12 rad for a smooth plan at dt = 0.01 s, far under any clearance
+//! a check reports (tests/serial_keep_out.rs measures the base point of the interpolated
+//! joints against the plan's between the samples).
+//!
 //! The clearance of a segment is written once, in any scalar ([`Zone::clearance_of`]), so the
 //! optimiser's constraints (plan/optimize.rs, the zone bounds) are this check's clearance, in dual
 //! numbers with exact gradients.
@@ -16,6 +26,8 @@ use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
 use crate::model::base::{Base, BaseKind};
 use crate::model::robot::Robot;
+use crate::model::serial::SerialBase;
+use crate::model::serial_path::{hermite, JointSample};
 use crate::plan::planner::Plan;
 use num_dual::DualNum;
 use std::fmt;
@@ -243,6 +255,29 @@ pub struct KeepOut {
     zones: Vec<Zone>,
     spacing: Vec<f64>,
     base: Base,
+    /// A serial base's chain and joint trajectory; `None` for a two-joint base.
+    serial: Option<SerialLinks>,
+}
+
+/// A serial base along a plan: the chain and its joint trajectory (samples in time order).
+#[derive(Debug, Clone)]
+struct SerialLinks {
+    base: SerialBase,
+    samples: Vec<JointSample>,
+}
+
+impl SerialLinks {
+    /// The joints at time t: the cubic Hermite interpolant of the samples around t.
+    fn joints_at(&self, t: f64) -> Vec<f64> {
+        let s = &self.samples;
+        let i = s.partition_point(|x| x.t <= t).clamp(1, s.len().max(2) - 1);
+        let (a, b) = (&s[i - 1], &s[i]);
+        let h = b.t - a.t;
+        let u = if h > 0.0 { ((t - a.t) / h).clamp(0.0, 1.0) } else { 0.0 };
+        (0..a.q.len())
+            .map(|j| hermite((a.q[j], a.qd[j]), (b.q[j], b.qd[j]), h, u))
+            .collect()
+    }
 }
 
 /// The links of an arm of `n` passive links on `base`, in the order of [`arm_segments`].
@@ -317,7 +352,31 @@ impl KeepOut {
             zones: zones.to_vec(),
             spacing: robot.l().to_vec(),
             base: *base,
+            serial: None,
         }
+    }
+
+    /// The zones `zones` for `robot` on the serial base `base` whose joints along the plan are
+    /// `samples` (the integrated joint trajectory, in time order, at least two): its actuated
+    /// links are the chain's, one per joint, from the origin to the base point.
+    pub fn serial(robot: &Robot, base: &SerialBase, samples: &[JointSample], zones: &[Zone]) -> Result<KeepOut> {
+        if samples.len() < 2 {
+            return Err(InputError::InvalidParameter {
+                field: "plan.keep_out".into(),
+                message: "the serial base's joint trajectory has fewer than two samples (internal)".into(),
+            }
+            .into());
+        }
+        Ok(KeepOut {
+            zones: zones.to_vec(),
+            spacing: robot.l().to_vec(),
+            // never asked for joints: the serial links stand for the actuated ones
+            base: Base::with_origin(BaseKind::PP, base.origin())?,
+            serial: Some(SerialLinks {
+                base: base.clone(),
+                samples: samples.to_vec(),
+            }),
+        })
     }
 
     /// True without zones.
@@ -332,7 +391,36 @@ impl KeepOut {
 
     /// The arm's links, in the order of [`arm_segments`].
     pub(crate) fn links(&self) -> Vec<Link> {
-        links(self.spacing.len(), &self.base)
+        match &self.serial {
+            Some(arm) => (1..=self.spacing.len())
+                .map(Link::Passive)
+                .chain((1..=arm.base.m()).map(Link::Actuated))
+                .collect(),
+            None => links(self.spacing.len(), &self.base),
+        }
+    }
+
+    /// The segments of the arm at time t of `plan`, with the link each one is.
+    fn segments_at(&self, flat: &FlatOutput, t: f64, segs: &mut Vec<(Link, [f64; 2], [f64; 2])>) -> Result<()> {
+        let Some(arm) = &self.serial else {
+            return segments(&self.spacing, &self.base, flat, segs);
+        };
+        segs.clear();
+        let mut p = [flat.q[0], flat.q[1]];
+        for (i, l) in self.spacing.iter().enumerate() {
+            let th = flat.q[2 + i];
+            let next = [p[0] + l * th.cos(), p[1] + l * th.sin()];
+            segs.push((Link::Passive(i + 1), p, next));
+            p = next;
+        }
+        let points = arm.base.points(&arm.joints_at(t))?;
+        segs.extend(
+            points
+                .windows(2)
+                .enumerate()
+                .map(|(j, w)| (Link::Actuated(j + 1), w[0], w[1])),
+        );
+        Ok(())
     }
 
     /// Every (link, zone) clearance at time t, zone-major.
@@ -340,7 +428,7 @@ impl KeepOut {
         let mut flat = FlatOutput::new(plan.n());
         plan.reference_at(maps, t, &mut flat)?;
         let mut segs = Vec::new();
-        segments(&self.spacing, &self.base, &flat, &mut segs)?;
+        self.segments_at(&flat, t, &mut segs)?;
         out.clear();
         for z in &self.zones {
             out.extend(segs.iter().map(|(_, a, b)| z.clearance(*a, *b)));
