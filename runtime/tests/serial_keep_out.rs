@@ -233,3 +233,45 @@ fn the_shortest_plan_keeps_out_of_the_zones() {
     let (d, _, _) = nearest(&r, [1.0, -1.0]);
     assert!(r.keep_out[0].clearance > 0.0 && r.keep_out[0].clearance <= d - 0.2 + 1e-12);
 }
+
+/// `xynr check` on a serial base with zones: the clear zone's closest approach (link, zone,
+/// time) is printed, and a zone the arm enters fails the check naming the zone and the link.
+#[test]
+fn xynr_check_names_the_link_the_zone_and_the_time() {
+    let d = std::env::temp_dir().join(format!("xynr-serial-keep-out-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let zone = |c: &str, r: &str| {
+        RRR.replace(
+            "[track]",
+            &format!("[[plan.keep_out]]\ncenter = {c}\nradius = {r}\n\n[track]"),
+        )
+    };
+    let clear = d.join("clear.toml");
+    std::fs::write(&clear, zone("[1.0, -1.0]", "0.2")).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_xynr"))
+        .args(["check", clear.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("keep-out plan.keep_out[0] (circle at (1, -1), radius 0.2) clear"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(line.contains("closest approach actuated link 1 at t = "), "{line}");
+    // a zone on the elbow's path at mid-plan (the elbow moves from (1.93, 0.54) to (1.95, -0.43))
+    let entered = d.join("entered.toml");
+    std::fs::write(&entered, zone("[2.0, 0.0]", "0.1")).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_xynr"))
+        .args(["check", entered.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("plan enters plan.keep_out[0] (circle at (2, 0), radius 0.1)"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("actuated link"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&d);
+}
