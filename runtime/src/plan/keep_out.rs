@@ -261,14 +261,14 @@ pub struct KeepOut {
 
 /// A serial base along a plan: the chain and its joint trajectory (samples in time order).
 #[derive(Debug, Clone)]
-struct SerialLinks {
-    base: SerialBase,
-    samples: Vec<JointSample>,
+pub(crate) struct SerialLinks {
+    pub(crate) base: SerialBase,
+    pub(crate) samples: Vec<JointSample>,
 }
 
 impl SerialLinks {
     /// The joints at time t: the cubic Hermite interpolant of the samples around t.
-    fn joints_at(&self, t: f64) -> Vec<f64> {
+    pub(crate) fn joints_at(&self, t: f64) -> Vec<f64> {
         let s = &self.samples;
         let i = s.partition_point(|x| x.t <= t).clamp(1, s.len().max(2) - 1);
         let (a, b) = (&s[i - 1], &s[i]);

@@ -1,7 +1,8 @@
 //! Tests of the keep-out check: a segment's clearance against dense sampling, a thin zone
 //! planted between two scan samples is found (sampling alone misses it) with its first entry
 //! bisected inside that interval, a clear zone's closest approach equals a dense brute-force
-//! minimum, and a zone holding the start is refused naming it.
+//! minimum, and a zone holding the start is refused naming it; a serial base's joints between
+//! samples are exact for a cubic joint motion.
 
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
@@ -161,4 +162,47 @@ fn a_zone_holding_the_start_is_refused() {
             && e.contains("passive link 1"),
         "{e}"
     );
+}
+
+/// The serial links' joints between samples: the cubic Hermite interpolant of (q, q̇), so a
+/// joint motion cubic in t is reproduced exactly at any time, the samples' own times included,
+/// and times outside the samples take the end samples.
+#[test]
+fn serial_joints_between_samples_are_exact_for_a_cubic_motion() {
+    use crate::model::serial::test_rrr;
+    use crate::model::serial::Redundancy;
+    use crate::model::serial_path::JointSample;
+    use crate::plan::keep_out::SerialLinks;
+    let c = [
+        [0.3, -0.2, 0.05, 0.01],
+        [1.8, 0.1, -0.03, 0.002],
+        [-2.1, 0.0, 0.02, -0.004],
+    ];
+    let q = |j: usize, t: f64| c[j][0] + t * (c[j][1] + t * (c[j][2] + t * c[j][3]));
+    let qd = |j: usize, t: f64| c[j][1] + t * (2.0 * c[j][2] + 3.0 * t * c[j][3]);
+    let samples: Vec<JointSample> = (0..=7)
+        .map(|k| {
+            let t = 0.4 * k as f64;
+            JointSample {
+                t,
+                q: (0..3).map(|j| q(j, t)).collect(),
+                qd: (0..3).map(|j| qd(j, t)).collect(),
+                qdd: vec![0.0; 3],
+            }
+        })
+        .collect();
+    let arm = SerialLinks {
+        base: test_rrr(None, Redundancy::MinSpeed),
+        samples,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for i in 0..200 {
+        let t = if i < 8 { 0.4 * i as f64 } else { rng.gen_range(0.0..2.8) };
+        let got = arm.joints_at(t);
+        for (j, g) in got.iter().enumerate() {
+            approx::assert_relative_eq!(*g, q(j, t), epsilon = 1e-12);
+        }
+    }
+    approx::assert_relative_eq!(arm.joints_at(-1.0)[0], q(0, 0.0), epsilon = 1e-12);
+    approx::assert_relative_eq!(arm.joints_at(5.0)[0], q(0, 2.8), epsilon = 1e-12);
 }
