@@ -12,7 +12,9 @@ use crate::model::serial_path::JointSample;
 use crate::plan::limits::{shortest_duration_bounded, LimitCheck, Shortest, Usage};
 use crate::plan::path::plan_along;
 use crate::plan::planner::Plan;
-use crate::plan::serial_check::{check_joint_bounds, serial_joints, serial_torques, JointBounds, SAMPLES_PER_DT};
+use crate::plan::serial_check::{
+    check_joint_bounds, joints_between, serial_joints, serial_torques, JointBounds, SAMPLES_PER_DT,
+};
 use crate::validate::invalid;
 
 /// A serial base's joints along the plan.
@@ -82,7 +84,10 @@ pub(crate) fn joints(sc: &Scenario, arm: &SerialArm, plan: &Plan, maps: &mut Gen
         Some(_) => Some(serial_torques(&sc.robot, arm, plan, maps, &samples)?),
         None => None,
     };
-    let usage = check_joint_bounds(&sc.joint_bounds, &samples, torques.as_deref())?;
+    // q̈ and the torques between samples, for the continuous check of their bounds
+    let mut at = joints_between(&sc.robot, arm, plan, maps, &samples, torques.is_some())?;
+    let usage = check_joint_bounds(&sc.joint_bounds, &samples, torques.as_deref(), &mut at)?;
+    drop(at);
     let mut out = FlatOutput::new(sc.n());
     let mut base_error = 0.0f64;
     let mut min_sigma = (f64::INFINITY, 0.0);

@@ -52,10 +52,6 @@ pub fn joint_trajectory(
     motion: &mut BaseMotion,
 ) -> Result<Vec<JointSample>> {
     let h = duration / steps.max(1) as f64;
-    let rate = |t: f64, q: &[f64], motion: &mut BaseMotion| -> Result<Vec<f64>> {
-        let ([_, v, _], end) = motion(t)?;
-        base.rates(q, v, end)
-    };
     let sample = |t: f64, q: Vec<f64>, motion: &mut BaseMotion| -> Result<JointSample> {
         let ([_, v, a], end) = motion(t)?;
         let qd = base.rates(&q, v, end)?;
@@ -63,31 +59,11 @@ pub fn joint_trajectory(
         Ok(JointSample { t, q, qd, qdd })
     };
     let mut out = vec![sample(0.0, q0.to_vec(), motion)?];
-    let m = base.m();
     for k in 0..steps {
         let (t0, t1) = (k as f64 * h, (k + 1) as f64 * h);
-        let at = |q: &[f64], d: &[f64], s: f64| -> Vec<f64> { (0..m).map(|i| q[i] + s * d[i]).collect() };
         // SUBSTEPS RK4 steps per sample interval: the samples are the output grid, the
         // integration's own steps are finer
-        let hs = h / SUBSTEPS as f64;
-        let step = |motion: &mut BaseMotion| -> Result<Vec<f64>> {
-            let mut q = out[k].q.clone();
-            for i in 0..SUBSTEPS {
-                let ts = t0 + i as f64 * hs;
-                let k1 = match i {
-                    0 => out[k].qd.clone(),
-                    _ => rate(ts, &q, motion)?,
-                };
-                let k2 = rate(ts + 0.5 * hs, &at(&q, &k1, 0.5 * hs), motion)?;
-                let k3 = rate(ts + 0.5 * hs, &at(&q, &k2, 0.5 * hs), motion)?;
-                let k4 = rate(ts + hs, &at(&q, &k3, hs), motion)?;
-                q = (0..m)
-                    .map(|j| q[j] + hs / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]))
-                    .collect();
-            }
-            Ok(q)
-        };
-        let q1 = step(motion).map_err(|e| in_step(e, t0, t1))?;
+        let q1 = rk4(base, &out[k].q, t0, t1, SUBSTEPS, motion).map_err(|e| in_step(e, t0, t1))?;
         check_output("base joint trajectory", &q1)?;
         // the joints must still place the base point where the motion is (they lose it past a
         // singular pose, or where the point leaves the workspace)
@@ -112,6 +88,51 @@ pub fn joint_trajectory(
     }
     check_ranges(base, &out)?;
     Ok(out)
+}
+
+/// The joints at `t1` from `q0` at `t0`: `n` classical Runge–Kutta steps on q̇ = f(q, ṗ(t), φ_d(t)).
+fn rk4(base: &SerialBase, q0: &[f64], t0: f64, t1: f64, n: usize, motion: &mut BaseMotion) -> Result<Vec<f64>> {
+    let m = base.m();
+    let mut rate = |t: f64, q: &[f64]| -> Result<Vec<f64>> {
+        let ([_, v, _], end) = motion(t)?;
+        base.rates(q, v, end)
+    };
+    let at = |q: &[f64], d: &[f64], s: f64| -> Vec<f64> { (0..m).map(|i| q[i] + s * d[i]).collect() };
+    let hs = (t1 - t0) / n.max(1) as f64;
+    let mut q = q0.to_vec();
+    for i in 0..n.max(1) {
+        let ts = t0 + i as f64 * hs;
+        let k1 = rate(ts, &q)?;
+        let k2 = rate(ts + 0.5 * hs, &at(&q, &k1, 0.5 * hs))?;
+        let k3 = rate(ts + 0.5 * hs, &at(&q, &k2, 0.5 * hs))?;
+        let k4 = rate(ts + hs, &at(&q, &k3, hs))?;
+        q = (0..m)
+            .map(|j| q[j] + hs / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]))
+            .collect();
+    }
+    Ok(q)
+}
+
+/// The joint state at a time `t` between the samples of a trajectory of [`joint_trajectory`]:
+/// re-integrated from the sample `from` (at or before t) in RK4 steps no longer than the
+/// trajectory's own (its sample interval `h` over 16), so q(t) carries the same integration
+/// error as the samples themselves (RK4's O(hs⁵) per step, the samples' drift off the base point
+/// below 1e-9 m in the tests), far below what an interpolant between samples would add
+/// (a cubic's O(h⁴) over the whole interval); q̇ and q̈ then follow from the rule at that q
+/// exactly as at a sample.
+pub(crate) fn joint_state_at(
+    base: &SerialBase,
+    from: &JointSample,
+    h: f64,
+    t: f64,
+    motion: &mut BaseMotion,
+) -> Result<JointSample> {
+    let n = ((t - from.t) / h * SUBSTEPS as f64).ceil().max(1.0) as usize;
+    let q = rk4(base, &from.q, from.t, t, n, motion)?;
+    let ([_, v, a], end) = motion(t)?;
+    let qd = base.rates(&q, v, end)?;
+    let qdd = base.accelerations(&q, &qd, a, end)?;
+    Ok(JointSample { t, q, qd, qdd })
 }
 
 /// The cubic Hermite interpolant of (q, q̇) at the step's ends, at fraction s of the step.
