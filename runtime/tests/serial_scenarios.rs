@@ -1,7 +1,8 @@
 //! The serial-base examples end to end through the library: the RRR arm's joint trajectory
 //! reproduces the plan's base point and holds its wrist level, its run writes q1..q3 and
 //! tau1..tau3 and checks itself, a joint range crossed between two samples of the joint
-//! trajectory is found with its time, and what a serial base cannot take yet is refused by
+//! trajectory is found with its time, so are a joint acceleration and a torque bound crossed
+//! only between samples, and what a serial base cannot take yet is refused by
 //! field; the shortest duration meets the per-joint bounds, and a shorter one breaks one.
 
 use runtime::app::{resolve, run, Scenario};
@@ -130,6 +131,121 @@ fn a_joint_range_crossed_between_samples_is_found() {
     let first: f64 = at.split(' ').next().unwrap().parse().unwrap();
     let (t0, t1) = (j.samples[w].t, j.samples[w + 1].t);
     assert!(first > t0 && first < t1, "{first} outside ({t0}, {t1}): {e}");
+}
+
+/// The RRR example with only `[plan.limits]`'s `field` bounded by `bound` for joint k (the
+/// others far out of reach), at `sim.dt = dt`.
+fn with_bound(field: &str, k: usize, bound: f64, dt: f64) -> String {
+    let far = |v: f64| {
+        let mut b = [v; 3];
+        b[k] = bound;
+        format!("{b:?}")
+    };
+    let (accel, torque) = match field {
+        "joint_accel" => (far(1e3), "[1e6, 1e6, 1e6]".to_string()),
+        _ => ("[1e3, 1e3, 1e3]".to_string(), far(1e6)),
+    };
+    let text = edit(RRR, "joint_speed = [1.0, 1.0, 1.0]", "joint_speed = [10.0, 10.0, 10.0]");
+    let text = edit(
+        &text,
+        "joint_accel = [2.0, 2.0, 2.0]",
+        &format!("joint_accel = {accel}"),
+    );
+    let text = edit(&text, "torque = [400.0, 300.0, 100.0]", &format!("torque = {torque}"));
+    edit(&text, "dt = 0.01", &format!("dt = {dt:?}"))
+}
+
+/// A joint acceleration bound and a torque bound that every sample of a coarse joint trajectory
+/// (0.125 s apart) meets but the motion between two samples crosses: planted just under the
+/// true peak (the peak over the example's own grid, 0.0025 s apart, which holds every coarse
+/// sample), each is found with its first crossing inside the coarse interval where the fine
+/// grid first crosses it, and its peak the fine one's; a bound just above the peak passes.
+#[test]
+fn an_acceleration_and_a_torque_crossed_between_samples_are_found() {
+    let fine = resolve(&parse(RRR)).unwrap();
+    let fine = fine.joints.as_ref().unwrap();
+    let coarse_dt = 0.5;
+    let coarse = resolve(&parse(&with_bound("joint_accel", 0, 1e3, coarse_dt))).unwrap();
+    let coarse = coarse.joints.as_ref().unwrap();
+    assert_eq!(coarse.samples.len(), 81);
+    let fine_tau = fine.torques.as_ref().unwrap();
+    let coarse_tau = coarse.torques.as_ref().unwrap();
+    for field in ["joint_accel", "torque"] {
+        let value = |s: usize, k: usize, fine_grid: bool| match (field, fine_grid) {
+            ("joint_accel", true) => fine.samples[s].qdd[k].abs(),
+            ("joint_accel", false) => coarse.samples[s].qdd[k].abs(),
+            (_, true) => fine_tau[s][k].abs(),
+            _ => coarse_tau[s][k].abs(),
+        };
+        let peak = |k: usize, fine_grid: bool| {
+            let n = if fine_grid {
+                fine.samples.len()
+            } else {
+                coarse.samples.len()
+            };
+            (0..n).map(|s| value(s, k, fine_grid)).fold(0.0, f64::max)
+        };
+        // the joint whose true peak rises most (relatively) above its coarse samples'
+        let k = (0..3)
+            .max_by(|&a, &b| {
+                let gap = |k: usize| peak(k, true) / peak(k, false);
+                gap(a).total_cmp(&gap(b))
+            })
+            .unwrap();
+        let (true_peak, sampled) = (peak(k, true), peak(k, false));
+        assert!(
+            true_peak > sampled * (1.0 + 1e-6),
+            "{field}[{k}]: {true_peak} vs {sampled}"
+        );
+        let bound = true_peak - 0.1 * (true_peak - sampled);
+        // the fine grid's first crossing, and the coarse interval holding it
+        let crossing = (0..fine.samples.len()).find(|&s| value(s, k, true) > bound).unwrap();
+        let t_cross = fine.samples[crossing].t;
+        let w = coarse.samples.iter().rposition(|s| s.t < t_cross).unwrap();
+        let (t0, t1) = (coarse.samples[w].t, coarse.samples[w + 1].t);
+        let e = match resolve(&parse(&with_bound(field, k, bound, coarse_dt))) {
+            Ok(_) => panic!("{field}[{k}] = {bound} met: the crossing between samples was missed"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.starts_with(&format!("plan violates plan.limits.{field}")), "{e}");
+        let q = if field == "joint_accel" { "ddq" } else { "tau" };
+        assert!(e.contains(&format!("|{q}{}| exceeds", k + 1)), "{e}");
+        let after = |key: &str| -> f64 {
+            let tail = e.split(key).nth(1).unwrap();
+            tail.split(' ').next().unwrap().parse().unwrap()
+        };
+        let first = after("from t = ");
+        assert!(
+            first > t0 && first < t1,
+            "{field}[{k}]: {first} outside ({t0}, {t1}): {e}"
+        );
+        // within one fine step before the fine grid's first sample over the bound
+        assert!(
+            first <= t_cross + 1e-6 && first > t_cross - 0.0025 - 1e-6,
+            "{first} vs {t_cross}: {e}"
+        );
+        // the error prints the peak to 7 digits
+        let reached = after("reaching ");
+        assert!(reached >= true_peak * (1.0 - 1e-6), "{reached} under {true_peak}: {e}");
+        assert!(reached < true_peak * (1.0 + 1e-4), "{reached} vs {true_peak}: {e}");
+        println!("{field}[{k}]: sampled peak {sampled:.9}, true {true_peak:.9}, bound {bound:.9}, first crossing {first:.6} s in ({t0}, {t1}), refined peak {reached:.9}");
+        // just above the true peak: met, the usage's peak the refined one
+        let r = resolve(&parse(&with_bound(field, k, true_peak * (1.0 + 1e-4), coarse_dt))).unwrap();
+        let u = r
+            .joints
+            .as_ref()
+            .unwrap()
+            .usage
+            .iter()
+            .find(|u| u.channel.field() == format!("plan.limits.{field}") && u.channel.quantity.joint() == Some(k))
+            .unwrap()
+            .clone();
+        assert!((u.value - reached).abs() < 1e-6 * reached, "{u:?} vs {reached}");
+        assert!(
+            u.value >= true_peak && u.value < true_peak * (1.0 + 1e-4),
+            "{u:?} vs {true_peak}"
+        );
+    }
 }
 
 #[test]
