@@ -74,7 +74,7 @@ fn serial_joints(resolved: &Resolved, j: &crate::app::SerialJoints) {
         None => println!("  no joint ranges given (robot.base.q_min, q_max)"),
     }
     if !j.usage.is_empty() {
-        println!("  per-joint bounds met (joint_speed: sampled with its cubic interpolant between samples, crossings bisected; joint_accel, torque: at every sample); peak use:");
+        println!("  per-joint bounds met (joint_speed: sampled with its cubic interpolant between samples, crossings bisected; joint_accel, torque: peaks above 90 % of a bound refined between samples, crossings bisected); peak use:");
         for u in &j.usage {
             println!("    {}", usage_text(u));
         }
