@@ -161,6 +161,21 @@ fn const_array(text: &str, name: &str) -> Vec<f64> {
         .collect()
 }
 
+/// The numbers of array field `field` of struct constant `name` (`pub const NAME: T = T { ...,
+/// field: [a, b, ...], ... }`) in an exported Rust module.
+fn const_field(text: &str, name: &str, field: &str) -> Vec<f64> {
+    let start = text
+        .find(&format!("pub const {name}:"))
+        .unwrap_or_else(|| panic!("no {name}"));
+    let body = &text[start..];
+    let open = body.find(&format!("    {field}: [")).unwrap() + field.len() + 7;
+    let close = open + body[open..].find(']').unwrap();
+    body[open..close]
+        .split(',')
+        .map(|v| v.trim().parse().unwrap())
+        .collect()
+}
+
 #[test]
 fn the_exported_rust_module_holds_the_planner_bits() {
     for name in ["paper-tracking-gravity", "via-points", "arm-rr-gravity"] {
@@ -194,16 +209,7 @@ fn the_exported_rust_module_holds_the_planner_bits() {
         // the arm's data, for the torque output, exactly when the scenario gives its masses
         match sc.arm.map(|a| a.on_board(sc.base.two("test").unwrap())) {
             Some(arm) => {
-                let at = text.find("pub const ARM:").unwrap();
-                let field = |f: &str| -> Vec<f64> {
-                    let body = &text[at..];
-                    let open = body.find(&format!("    {f}: [")).unwrap() + f.len() + 7;
-                    let close = open + body[open..].find(']').unwrap();
-                    body[open..close]
-                        .split(',')
-                        .map(|v| v.trim().parse().unwrap())
-                        .collect()
-                };
+                let field = |f: &str| const_field(&text, "ARM", f);
                 assert!(text.contains("kind: generated::ArmKind::RR"), "{text}");
                 assert_eq!(field("mass"), arm.mass);
                 assert_eq!(field("com"), arm.com);
@@ -275,16 +281,7 @@ fn the_exported_serial_base_drives_the_on_board_resolution() {
     let text = e.rust_module();
     assert!(text.contains("pub const BASE: generated::Serial = generated::Serial {\n    m: 3,\n    kind: [1, 2, 1, 0, 0, 0, 0, 0],\n    redundancy: 2,"), "{text}");
     assert_eq!(const_array(&text, "END"), [phi, 0.0, 0.0]);
-    let at = text.find("pub const BASE:").unwrap();
-    let field = |f: &str| -> Vec<f64> {
-        let body = &text[at..];
-        let open = body.find(&format!("    {f}: [")).unwrap() + f.len() + 7;
-        let close = open + body[open..].find(']').unwrap();
-        body[open..close]
-            .split(',')
-            .map(|v| v.trim().parse().unwrap())
-            .collect()
-    };
+    let field = |f: &str| const_field(&text, "BASE", f);
     assert_eq!(field("origin"), base.origin);
     assert_eq!(field("link"), base.link);
     assert_eq!(field("axis"), base.axis);
