@@ -1,6 +1,9 @@
 //! The feasibility-margin figure of a run: each `[plan.limits]` bound's use along the nominal
-//! plan (1 = at the bound), and the LRAP accelerations |ζ_i^(0)| with the margin they must keep.
+//! plan (1 = at the bound), and the LRAP accelerations |ζ_i^(0)| with the margin they must keep;
+//! for a serial base also its per-joint bounds and joint ranges along the plan's joint
+//! trajectory ([`super::margins_serial`]), one panel per kind of bound.
 
+use super::margins_serial::{joint_curves, JointCurve, RANGE};
 use super::plot::{draw_panels, Line, Panel, COLORS};
 use crate::app::resolve::Resolved;
 use crate::maps::generic::Generic;
@@ -19,6 +22,26 @@ const POINTS: usize = 600;
 
 /// Draws `DIR/margins.png` for the resolved scenario: the figure shows its nominal plan.
 pub fn draw_margins(resolved: &Resolved, dir: &Path) -> Result<()> {
+    let panels = margin_panels(resolved)?;
+    let title = format!("{}: {}", resolved.scenario.name, MARGIN_FIGURE.1);
+    draw_panels(&dir.join(MARGIN_FIGURE.0), &title, (0.0, resolved.duration()), &panels)
+}
+
+/// A dashed horizontal line over [0, duration].
+fn flat(label: String, y: f64, duration: f64) -> Line {
+    Line {
+        label,
+        t: vec![0.0, duration],
+        y: vec![y, y],
+        color: plotters::style::RGBColor(0, 0, 0),
+        dashed: true,
+    }
+}
+
+/// The panels of `margins.png`, top to bottom: the base-point bounds' use (when any is given),
+/// for a serial base one panel per kind of per-joint bound (`joint_speed`, `joint_accel`,
+/// `torque`, the joint ranges), and the ζ margins.
+pub fn margin_panels(resolved: &Resolved) -> Result<Vec<Panel>> {
     let (sc, plan, duration) = (&resolved.scenario, &resolved.plan, resolved.duration());
     let mut maps = Generic::new(&sc.robot)?;
     let limit_base = crate::app::resolve_serial::limit_base(sc)?;
@@ -40,13 +63,6 @@ pub fn draw_margins(resolved: &Resolved, dir: &Path) -> Result<()> {
             lrap[i].push(z.abs());
         }
     }
-    let flat = |label: String, y: f64, color| Line {
-        label,
-        t: vec![0.0, duration],
-        y: vec![y, y],
-        color,
-        dashed: true,
-    };
     let mut panels = Vec::new();
     if !channels.is_empty() {
         let mut lines: Vec<Line> = channels
@@ -61,9 +77,10 @@ pub fn draw_margins(resolved: &Resolved, dir: &Path) -> Result<()> {
                 dashed: false,
             })
             .collect();
-        lines.push(flat("bound".into(), 1.0, plotters::style::RGBColor(0, 0, 0)));
+        lines.push(flat("bound".into(), 1.0, duration));
         panels.push(Panel::linear("use of bound (1 = at the limit)", lines));
     }
+    panels.extend(joint_panels(joint_curves(resolved)?, duration));
     let mut zl: Vec<Line> = lrap
         .into_iter()
         .enumerate()
@@ -76,9 +93,41 @@ pub fn draw_margins(resolved: &Resolved, dir: &Path) -> Result<()> {
         })
         .collect();
     if let Some(m) = sc.plan_limits.zeta_margin {
-        zl.push(flat("zeta_margin".into(), m, plotters::style::RGBColor(0, 0, 0)));
+        zl.push(flat("zeta_margin".into(), m, duration));
     }
     panels.push(Panel::linear("LRAP acceleration (m/s²)", zl));
-    let title = format!("{}: {}", sc.name, MARGIN_FIGURE.1);
-    draw_panels(&dir.join(MARGIN_FIGURE.0), &title, (0.0, duration), &panels)
+    Ok(panels)
+}
+
+/// One panel per kind of a serial base's per-joint curves, in their order, a colour per joint:
+/// a bound's use with the line at 1, a range's use with the lines at −1 (q_min) and 1 (q_max).
+fn joint_panels(curves: Vec<JointCurve>, duration: f64) -> Vec<Panel> {
+    let mut panels: Vec<(&'static str, Vec<Line>)> = Vec::new();
+    for c in curves {
+        let line = Line {
+            label: c.label,
+            t: c.t,
+            y: c.y,
+            color: COLORS[c.joint % COLORS.len()],
+            dashed: false,
+        };
+        match panels.last_mut() {
+            Some((limit, lines)) if *limit == c.limit => lines.push(line),
+            _ => panels.push((c.limit, vec![line])),
+        }
+    }
+    panels
+        .into_iter()
+        .map(|(limit, mut lines)| match limit {
+            RANGE => {
+                lines.push(flat("q_max".into(), 1.0, duration));
+                lines.push(flat("q_min".into(), -1.0, duration));
+                Panel::linear("joint range (±1 at its ends)", lines)
+            }
+            _ => {
+                lines.push(flat("bound".into(), 1.0, duration));
+                Panel::linear(format!("{limit} / bound"), lines)
+            }
+        })
+        .collect()
 }

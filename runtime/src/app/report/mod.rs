@@ -12,6 +12,7 @@ pub mod gif;
 pub(crate) mod html;
 pub(crate) mod json;
 pub mod margins;
+pub mod margins_serial;
 pub mod plot;
 pub(crate) mod robust;
 pub(crate) mod robust_view;

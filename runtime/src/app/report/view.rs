@@ -217,6 +217,68 @@ fn plots(resolved: &Resolved, tr: &Trace) -> Result<Vec<Plot>> {
     if let Some(p) = limit_plot(resolved, tr)? {
         out.push(p);
     }
+    out.extend(joint_plots(resolved, tr)?);
+    Ok(out)
+}
+
+/// A serial base's per-joint bounds (`joint_speed`, `joint_accel`, `torque`) and joint ranges
+/// along the plan's joint trajectory, as margins.png draws them ([`super::margins_serial`]): one
+/// plot of the bounds' use, one of the ranges' ((2q − lo − hi)/(hi − lo), ±1 at the ends), each
+/// with the run's own torques and joints from the CSV beside the plan's. None for two joints.
+fn joint_plots(resolved: &Resolved, tr: &Trace) -> Result<Vec<Plot>> {
+    let curves = super::margins_serial::joint_curves(resolved)?;
+    let duration = resolved.duration();
+    let c = Columns { tr };
+    let mut bounds = Plot::new(
+        "joint-limits",
+        "use of each per-joint [plan.limits] bound (1 = at the bound)",
+    );
+    let mut ranges = Plot::new("joint-ranges", "joint range use (2q − q_min − q_max)/(q_max − q_min)");
+    let sc = &resolved.scenario;
+    for (k, curve) in curves.iter().enumerate() {
+        let range = curve.limit == super::margins_serial::RANGE;
+        let name = match range {
+            true => curve.label.clone(),
+            false => format!("{} {}", curve.limit, curve.label),
+        };
+        let col = format!("{}{}", if range { "q" } else { "tau" }, curve.joint + 1);
+        let actual = match (range, curve.limit) {
+            (true, _) => sc
+                .base
+                .serial()
+                .and_then(|a| a.base.limits())
+                .map(|l| l[curve.joint])
+                .map(|[lo, hi]| c.map2(&col, &col, |q, _| (2.0 * q - lo - hi) / (hi - lo))),
+            (false, "torque") => sc.joint_bounds.torque.as_ref().map(|b| {
+                let b = b[curve.joint];
+                c.map2(&col, &col, |x, _| x.abs() / b)
+            }),
+            _ => None,
+        };
+        let p = if range { &mut ranges } else { &mut bounds };
+        if let Some(a) = actual {
+            p.series.push(c.series(&name, &name, "actual", k, &a?));
+        }
+        let rows = thin::series_rows(&curve.y);
+        p.series.push(Series {
+            name: name.clone(),
+            label: format!("{name} nominal"),
+            role: "nominal",
+            color: k,
+            t: rows.iter().map(|&i| curve.t[i]).collect(),
+            y: rows.iter().map(|&i| curve.y[i]).collect(),
+        });
+    }
+    let mut out = Vec::new();
+    if !bounds.series.is_empty() {
+        bounds.series.push(bound("bound", "bound", 1.0, duration));
+        out.push(bounds);
+    }
+    if !ranges.series.is_empty() {
+        ranges.series.push(bound("q_max", "q_max", 1.0, duration));
+        ranges.series.push(bound("q_min", "q_min", -1.0, duration));
+        out.push(ranges);
+    }
     Ok(out)
 }
 
@@ -387,6 +449,10 @@ pub(crate) fn compare_page(dirs: &[&Path]) -> Option<String> {
         .collect();
     (blocks.len() >= 2).then(|| page("xynr: compare two runs", "compare", &blocks.join("\n")))
 }
+
+#[cfg(test)]
+#[path = "view_joint_tests.rs"]
+mod joint_tests;
 
 #[cfg(test)]
 mod tests {
