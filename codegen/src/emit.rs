@@ -686,6 +686,8 @@ pub fn lib_source(shipped: &[usize]) -> Result<String, EmitError> {
         pub use tracker::*;
         mod serial;
         pub use serial::*;
+        mod serial_torque;
+        pub use serial_torque::*;
         #(#mods)*
         #d
         #[rustfmt::skip]

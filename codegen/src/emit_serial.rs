@@ -2,7 +2,10 @@
 //! base of up to 8 R and P joints and its joint-rate resolution (q̇ = J⁺ v + N z, q̈ from the same
 //! rule differentiated), the same for every n. The same operations in the same order as the
 //! Rust, so that the two give the same bits (`tests/tests/serial_on_board.rs`). Pure: strings
-//! out; only `files.rs` writes them. A template, like the arm's: nothing in it depends on n.
+//! out; only `files.rs` writes them. A template, like the arm's: nothing in it depends on n. The
+//! joint torques' part is `emit_serial_torque.rs`'s.
+
+use crate::emit_serial_torque::{TORQUE_HEADER, TORQUE_SOURCE};
 
 /// The header's file name.
 pub const SERIAL_HEADER: &str = "xynr_serial.h";
@@ -90,21 +93,26 @@ int xynr_serial_rates(const xynr_serial *s, const double q[XYNR_SERIAL_MAX], con
 /* The joint accelerations for the base acceleration pdd at (q, qd): J qdd + J' qd = pdd.
  * end = (phi_d, phid_d, phidd_d), read by the orientation rule only. Entries past m are 0. */
 int xynr_serial_joint_acceleration(const xynr_serial *s, const double q[XYNR_SERIAL_MAX], const double qd[XYNR_SERIAL_MAX], const double pdd[2], const double end[3], double qdd[XYNR_SERIAL_MAX]);
+"# + TORQUE_HEADER
+        + HEADER_END
+}
 
+/// The header's closing guards.
+const HEADER_END: &str = r#"
 #ifdef __cplusplus
 }
 #endif
 
 #endif /* XYNR_SERIAL_H */
-"#
-}
+"#;
 
-/// `xynr_serial.c`: the dual numbers and the kinematics, then the rule and the entry points.
+/// `xynr_serial.c`: the dual numbers and the kinematics, then the rule and the entry points, then
+/// the joint torques.
 pub fn serial_source() -> String {
     let rule = SOURCE_RULE
         .replace("@SINGULAR_TOL@", &format!("{SINGULAR_TOL:?}"))
         .replace("@ORIENTATION_TOL@", &format!("{ORIENTATION_TOL:?}"));
-    banner() + SOURCE_KINEMATICS + &rule
+    banner() + SOURCE_KINEMATICS + &rule + TORQUE_SOURCE
 }
 
 /// The first half of `xynr_serial.c`.

@@ -101,14 +101,15 @@ pub fn write_baked(dir: &Path, e: &Emitted, name: &str) -> Result<PathBuf> {
 pub const CONTRACT: &str = include_str!("../../generated/src/contract.rs");
 
 /// The hand-written files `lib.rs` declares beside the modules (the contract, the plan's jet, the
-/// arm's computed torque, the tracker over any module and the serial base's joint rates),
+/// arm's computed torque, the tracker over any module, the serial base's joint rates and torques),
 /// written into an `--out` directory that lacks them.
-const HAND_WRITTEN: [(&str, &str); 5] = [
+const HAND_WRITTEN: [(&str, &str); 6] = [
     ("contract.rs", CONTRACT),
     ("plan_jet.rs", include_str!("../../generated/src/plan_jet.rs")),
     ("arm.rs", include_str!("../../generated/src/arm.rs")),
     ("tracker.rs", include_str!("../../generated/src/tracker.rs")),
     ("serial.rs", include_str!("../../generated/src/serial.rs")),
+    ("serial_torque.rs", include_str!("../../generated/src/serial_torque.rs")),
 ];
 
 /// `generated/src` of the workspace found at run time (never the path this binary was built

@@ -6,6 +6,7 @@ pub mod deriv;
 pub mod emit;
 pub mod emit_c;
 pub mod emit_serial;
+pub mod emit_serial_torque;
 pub mod emit_tracker;
 pub mod eval;
 pub mod expr;

@@ -68,6 +68,28 @@ int xynr_serial_rates(const xynr_serial *s, const double q[XYNR_SERIAL_MAX], con
  * end = (phi_d, phid_d, phidd_d), read by the orientation rule only. Entries past m are 0. */
 int xynr_serial_joint_acceleration(const xynr_serial *s, const double q[XYNR_SERIAL_MAX], const double qd[XYNR_SERIAL_MAX], const double pdd[2], const double end[3], double qdd[XYNR_SERIAL_MAX]);
 
+/* ---- Joint torques (Newton-Euler along the chain) ----
+ * Body k is what joint k moves: an R joint's link has mass[k], its centre of mass com[k] along
+ * the link from its joint and inertia[k] about that centre; a P joint's carriage is a point mass
+ * mass[k] at the slide's end (com and inertia not read). Entries past m are not read. */
+#define XYNR_SERIAL_MASSES 214      /* xynr_serial_masses_valid is 0 */
+
+typedef struct {
+    double mass[XYNR_SERIAL_MAX];     /* kg, > 0 */
+    double com[XYNR_SERIAL_MAX];      /* R: 0 .. link[k] (any >= 0 for a zero-length link) (m) */
+    double inertia[XYNR_SERIAL_MAX];  /* R: about the centre of mass (kg m^2), >= 0 */
+} xynr_serial_masses;
+
+/* 1 when w fits the valid base s: every mass finite and > 0, an R body's com finite on its link
+ * and its inertia finite and >= 0. */
+int xynr_serial_masses_valid(const xynr_serial *s, const xynr_serial_masses *w);
+
+/* The joint torques tau (N m for R joints, N for P joints) that move the arm along (q, qd, qdd)
+ * under gravity g0 along -y while its end exerts f on the chain (the tracker's force output);
+ * w = NULL for a massless arm (tau = J' f). qdd is what xynr_serial_joint_acceleration gives for
+ * the tracker's base acceleration. Entries of tau past m are 0. */
+int xynr_serial_torques(const xynr_serial *s, const xynr_serial_masses *w, double g0, const double q[XYNR_SERIAL_MAX], const double qd[XYNR_SERIAL_MAX], const double qdd[XYNR_SERIAL_MAX], const double f[2], double tau[XYNR_SERIAL_MAX]);
+
 #ifdef __cplusplus
 }
 #endif

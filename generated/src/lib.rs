@@ -20,6 +20,8 @@ mod tracker;
 pub use tracker::*;
 mod serial;
 pub use serial::*;
+mod serial_torque;
+pub use serial_torque::*;
 #[rustfmt::skip]
 pub mod n1;
 #[rustfmt::skip]

@@ -59,6 +59,8 @@ pub enum SerialFault {
     Singular = 212,
     /// The orientation rule cannot turn the end link while the base point is held.
     Orientation = 213,
+    /// The bodies' masses do not fit the base ([`crate::SerialMasses::is_valid`] is false).
+    Masses = 214,
 }
 
 impl core::fmt::Display for SerialFault {
@@ -68,6 +70,7 @@ impl core::fmt::Display for SerialFault {
             SerialFault::Invalid => "the serial base's data are invalid",
             SerialFault::Singular => "the base Jacobian is singular: the base point cannot move in every direction",
             SerialFault::Orientation => "the end-link angle cannot turn while the base point is held",
+            SerialFault::Masses => "the serial base's masses are invalid or do not fit its joints",
         })
     }
 }

@@ -1,9 +1,12 @@
-//! A serial base as the on-board joint-rate resolution takes it (`generated::Serial`, the no_std
-//! Rust and its C twin `xynr_serial`): the same joints, origin, ranges and redundancy rule in
-//! fixed-size arrays.
+//! A serial base as the on-board joint-rate resolution and joint torques take it
+//! (`generated::Serial` and `generated::SerialMasses`, the no_std Rust and their C twins
+//! `xynr_serial` and `xynr_serial_masses`): the same joints, origin, ranges, redundancy rule and
+//! link inertia in fixed-size arrays.
 
 use crate::error::InputError;
+use crate::model::arm::ArmLink;
 use crate::model::serial::{JointType, Redundancy, SerialBase};
+use crate::model::serial_dynamics::SerialInertia;
 
 impl SerialBase {
     /// The base for `generated::Serial`: joint types, links, axes and origin as here, the joint
@@ -50,5 +53,27 @@ impl SerialBase {
             Redundancy::Orientation { gain } => (generated::SERIAL_ORIENTATION, gain),
         };
         Ok(s)
+    }
+}
+
+impl SerialInertia {
+    /// The links' inertia for `generated::Serial::torques` (`xynr_serial_torques`): an R link's
+    /// mass, centre of mass and inertia, a P carriage's mass (its com and inertia zero, not
+    /// read), zeros past the last joint. The base's [`SerialBase::on_board`] bounds the joints.
+    pub fn on_board(&self) -> generated::SerialMasses {
+        let mut w = generated::SerialMasses {
+            mass: [0.0; generated::SERIAL_MAX],
+            com: [0.0; generated::SERIAL_MAX],
+            inertia: [0.0; generated::SERIAL_MAX],
+        };
+        for (k, link) in self.links().iter().take(generated::SERIAL_MAX).enumerate() {
+            match *link {
+                ArmLink::Revolute { mass, com, inertia } => {
+                    (w.mass[k], w.com[k], w.inertia[k]) = (mass, com, inertia);
+                }
+                ArmLink::Prismatic { mass } => w.mass[k] = mass,
+            }
+        }
+        w
     }
 }
