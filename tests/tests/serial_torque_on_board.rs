@@ -14,6 +14,10 @@
 //! reproduces to about 1e-13 of max|q̈| (`serial_on_board.rs`), times the arm's inertia, and the
 //! chain's reaction does not depend on q̈. 1e-12 leaves that a margin; the worst is printed.
 //!
+//! docs/firmware.md's torque example (its ```C block calling `xynr_serial_torques`) compiles with
+//! `xynr_serial.c` under the strict flags, runs, and prints the line the page quotes, which is
+//! the Rust's numbers for the same data.
+//!
 //! The C, compiled with the system C compiler under the strict flags, returns the same code and
 //! the same bits as the Rust on those states, with and without masses, and on invalid bases,
 //! invalid masses and non-finite inputs. Without a C compiler the C half says so and passes
@@ -28,7 +32,7 @@ use runtime::model::{
     cartesian_force, default_axes, ArmLink, ChainPlant, JointType, Redundancy, SerialBase, SerialDynamics,
     SerialInertia, SerialJoint,
 };
-use xynr_tests::c::{compiler, shared_library};
+use xynr_tests::c::{c_dir, compiler, link, shared_library};
 use xynr_tests::*;
 
 const CHAINS: [&str; 7] = ["RRR", "RPR", "PRR", "RRRR", "PPR", "RRRRRR", "PRPRRP"];
@@ -489,4 +493,100 @@ fn hostile_input_gives_a_code_never_a_panic_or_a_nan() {
         "{ok} hostile calls done (finite), {faults} refused with a code; C compared: {}",
         c.is_some()
     );
+}
+
+/// docs/firmware.md's C torque example compiles, runs and prints what the page says it prints,
+/// and the Rust gives the same numbers for its data (read here from the same example, so that the
+/// page cannot drift from either).
+#[test]
+fn the_firmware_page_torque_example_runs_and_prints_what_it_says() {
+    let page = std::fs::read_to_string(c_dir().join("../../docs/firmware.md")).unwrap();
+    let blocks: Vec<&str> = page
+        .split("```C\n")
+        .skip(1)
+        .map(|b| b.split("```").next().unwrap())
+        .filter(|b| b.contains("xynr_serial_torques("))
+        .collect();
+    assert_eq!(
+        blocks.len(),
+        1,
+        "docs/firmware.md: one ```C block calls xynr_serial_torques"
+    );
+    let quoted = page
+        .split("It prints `tau = ")
+        .nth(1)
+        .and_then(|r| r.split('`').next())
+        .map(|r| format!("tau = {r}"))
+        .expect("docs/firmware.md says what the torque example prints");
+    // the Rust on the example's data
+    let pad = |v: &[f64]| -> [f64; SERIAL_MAX] { core::array::from_fn(|k| v.get(k).copied().unwrap_or(0.0)) };
+    let arm = Serial {
+        m: 3,
+        kind: [
+            generated::SERIAL_R,
+            generated::SERIAL_R,
+            generated::SERIAL_R,
+            0,
+            0,
+            0,
+            0,
+            0,
+        ],
+        redundancy: generated::SERIAL_ORIENTATION,
+        origin: [0.0, 0.0],
+        link: pad(&[0.5, 0.4, 0.3]),
+        axis: [0.0; SERIAL_MAX],
+        q_min: [0.0; SERIAL_MAX],
+        q_max: [0.0; SERIAL_MAX],
+        gain: 2.0,
+    };
+    let links = SerialMasses {
+        mass: pad(&[2.0, 1.5, 0.8]),
+        com: pad(&[0.25, 0.2, 0.15]),
+        inertia: pad(&[2.0 * 0.25 / 12.0, 1.5 * 0.16 / 12.0, 0.8 * 0.09 / 12.0]),
+    };
+    let (g0, q, qd, a, f) = (
+        9.81,
+        pad(&[0.3, 0.9, -1.2]),
+        pad(&[0.1, -0.2, 0.1]),
+        [0.5, 9.6],
+        [1.5, 12.0],
+    );
+    for needle in [
+        "{0.0, 0.0}, {0.5, 0.4, 0.3}, {0.0}, {0.0}, {0.0}, 2.0",
+        "{2.0, 1.5, 0.8}, {0.25, 0.2, 0.15}, {2.0 * 0.25 / 12, 1.5 * 0.16 / 12, 0.8 * 0.09 / 12}",
+        "g0 = 9.81;",
+        "q[XYNR_SERIAL_MAX] = {0.3, 0.9, -1.2}, qd[XYNR_SERIAL_MAX] = {0.1, -0.2, 0.1};",
+        "a[2] = {0.5, 9.6};",
+        "f[2] = {1.5, 12.0};",
+        "end[3] = {0.0, 0.0, 0.0};",
+    ] {
+        assert!(
+            blocks[0].contains(needle),
+            "the example's data changed: `{needle}` (update this test)"
+        );
+    }
+    let qdd = arm.joint_acceleration(&q, &qd, [a[0], a[1] - g0], [0.0; 3]).unwrap();
+    let tau = arm.torques(Some(&links), g0, &q, &qd, &qdd, f).unwrap();
+    let rust = format!("tau = ({:.6}, {:.6}, {:.6}) N m", tau[0], tau[1], tau[2]);
+    assert_eq!(quoted, rust, "docs/firmware.md quotes another output than the Rust's");
+    let Some(cc) = compiler() else {
+        println!("no C compiler (set CC): the page's C example was not compiled");
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("xynr-serial-torque-doc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("example.c"), blocks[0]).unwrap();
+    let exe = dir.join("example");
+    let include = format!("-I{}", c_dir().display());
+    let args = [
+        include.into(),
+        dir.join("example.c").into_os_string(),
+        c_dir().join("xynr_serial.c").into_os_string(),
+    ];
+    link(&cc, &args, &exe, "docs/firmware.md's torque example does not build");
+    let out = std::process::Command::new(&exe).output().unwrap();
+    assert!(out.status.success(), "the example exits with {:?}", out.status);
+    assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), quoted);
+    println!("the page's example prints `{quoted}`, the Rust's numbers");
 }
