@@ -192,6 +192,7 @@ fn the_exported_rust_module_holds_the_planner_bits() {
             zeta0: &sc.start[2 * n + 4..],
             arm: sc.arm.map(|a| a.on_board(sc.base.two("test").unwrap())),
             serial: None,
+            serial_masses: None,
         }
         .rust_module();
         let pj = plan.plan_jet();
@@ -267,6 +268,7 @@ fn the_exported_serial_base_drives_the_on_board_resolution() {
         zeta0: &sc.start[2 * n + 4..],
         arm: None,
         serial: Some((base, phi)),
+        serial_masses: None,
     };
     let (q, qd, pdd) = ([0.3, 0.2, -2.1], [0.4, -0.3, 0.2], [0.7, -1.1]);
     let pad = |v: &[f64]| {

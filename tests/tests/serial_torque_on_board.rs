@@ -24,6 +24,7 @@
 //! without comparing.
 
 use std::ffi::c_int;
+use std::path::Path;
 use std::sync::OnceLock;
 
 use generated::{Serial, SerialFault, SerialMasses, SERIAL_MAX};
@@ -589,4 +590,93 @@ fn the_firmware_page_torque_example_runs_and_prints_what_it_says() {
     assert!(out.status.success(), "the example exits with {:?}", out.status);
     assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), quoted);
     println!("the page's example prints `{quoted}`, the Rust's numbers");
+}
+
+/// `xynr export` of the RRR example (its links' masses given) writes the masses beside the base:
+/// the Rust module's `BASE_MASSES` reads back to the scenario's numbers, and the C header, compiled
+/// with `xynr_serial.c`, drives `xynr_serial_torques` to the Rust's bits.
+#[test]
+fn the_exported_masses_drive_the_on_board_torques() {
+    use runtime::app::command::export::{export, Lang};
+    let name = "arm-rrr-wrist-level";
+    let path = c_dir().join(format!("../../scenarios/{name}.toml"));
+    let sc = runtime::app::Scenario::parse(name, &std::fs::read_to_string(path).unwrap()).unwrap();
+    let serial = sc.base.serial().expect("a serial base");
+    let (base, w) = (
+        serial.base.on_board().unwrap(),
+        serial.inertia.as_ref().unwrap().on_board(),
+    );
+    let resolved = runtime::app::resolve(&sc).unwrap();
+    let dir = std::env::temp_dir().join(format!("xynr-serial-torque-export-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // the Rust module
+    let rust = std::fs::read_to_string(export(&resolved, Lang::Rust, &dir).unwrap()).unwrap();
+    assert!(rust.contains("the serial base and its link masses"), "{rust}");
+    let at = rust
+        .find("pub const BASE_MASSES: generated::SerialMasses")
+        .expect("BASE_MASSES");
+    let field = |f: &str| -> Vec<f64> {
+        let body = &rust[at..];
+        let open = body.find(&format!("    {f}: [")).unwrap() + f.len() + 7;
+        let close = open + body[open..].find(']').unwrap();
+        body[open..close]
+            .split(',')
+            .map(|v| v.trim().parse().unwrap())
+            .collect()
+    };
+    assert_eq!(bits(&field("mass")), bits(&w.mass));
+    assert_eq!(bits(&field("com")), bits(&w.com));
+    assert_eq!(bits(&field("inertia")), bits(&w.inertia));
+    assert_eq!(w.mass[..3], [4.0, 3.0, 1.0]);
+    // the C header
+    let Some(cc) = compiler() else {
+        println!("no C compiler (set CC): the exported C masses were not compiled");
+        return;
+    };
+    let header = export(&resolved, Lang::C, &dir).unwrap();
+    let text = std::fs::read_to_string(&header).unwrap();
+    let id = "xynr_plan_arm_rrr_wrist_level";
+    assert!(text.contains(&format!("static const xynr_serial_masses {id}_base_masses = {{")));
+    let (q, qd, qdd, f) = ([0.3, 1.8, -2.1], [0.2, -0.1, 0.3], [0.5, -0.4, 0.2], [3.0, 25.0]);
+    let pad = |v: &[f64]| -> [f64; SERIAL_MAX] { core::array::from_fn(|k| v.get(k).copied().unwrap_or(0.0)) };
+    let want = base
+        .torques(Some(&w), 9.81, &pad(&q), &pad(&qd), &pad(&qdd), f)
+        .unwrap();
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+    let main = dir.join("main.c");
+    let unused = ["", "_params", "_gains", "_zeta0", "_sigma", "_masses", "_end"]
+        .map(|s| format!("(void){id}{s};"))
+        .join(" ");
+    std::fs::write(
+        &main,
+        format!(
+            "#include <stdio.h>\n#include <string.h>\n#include \"{}\"\n\
+             int main(void) {{\n    const double q[8] = {{{}}}, qd[8] = {{{}}}, qdd[8] = {{{}}}, f[2] = {{{}}};\n    \
+             double tau[8];\n    int k;\n    {unused}\n    \
+             printf(\"%d\\n\", xynr_serial_torques(&{id}_base, &{id}_base_masses, 9.81, q, qd, qdd, f, tau));\n    \
+             for (k = 0; k < 8; k++) {{\n        unsigned long long u;\n        memcpy(&u, &tau[k], sizeof u);\n        \
+             printf(\"%llu\\n\", u);\n    }}\n    return 0;\n}}\n",
+            header.file_name().unwrap().to_string_lossy(),
+            list(&pad(&q)),
+            list(&pad(&qd)),
+            list(&pad(&qdd)),
+            list(&f)
+        ),
+    )
+    .unwrap();
+    let exe = dir.join("serial-torque-export");
+    let (cdir, serial_c) = (c_dir(), c_dir().join("xynr_serial.c"));
+    let args = [Path::new("-I"), &cdir, Path::new("-I"), &dir, &main, &serial_c];
+    link(&cc, args, &exe, "the exported serial masses do not compile");
+    let out = std::process::Command::new(&exe).output().unwrap();
+    assert!(out.status.success());
+    let lines: Vec<u64> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    assert_eq!(lines[0], 0, "the C torques failed");
+    assert_eq!(lines[1..], bits(&want)[..]);
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -30,6 +30,9 @@ pub struct Export<'a> {
     /// (`generated::Serial`, `xynr_serial`), with the end-link angle φ_d its orientation rule
     /// holds (0 when the rule holds none).
     pub serial: Option<(generated::Serial, f64)>,
+    /// The serial base's link inertia for the on-board joint torques (`generated::SerialMasses`,
+    /// `xynr_serial_masses`), when the scenario gives the masses; written only with `serial`.
+    pub serial_masses: Option<generated::SerialMasses>,
 }
 
 /// `name` as a C and Rust identifier: lower case, every other character `_`, a leading digit
@@ -188,6 +191,7 @@ impl Export<'_> {
             pj.orders,
             match (self.arm.is_some(), self.serial.is_some()) {
                 (true, _) => ", the actuated arm",
+                (false, true) if self.serial_masses.is_some() => ", the serial base and its link masses",
                 (false, true) => ", the serial base",
                 (false, false) => "",
             },
@@ -269,6 +273,16 @@ impl Export<'_> {
                  static const double xynr_plan_{id}_end[3] = {{{}, 0.0, 0.0}};\n",
                 num(*phi)
             );
+            if let Some(w) = &self.serial_masses {
+                let [mass, com, inertia] = [&w.mass, &w.com, &w.inertia].map(|v| list(v));
+                let _ = writeln!(
+                    s,
+                    "/* The serial base's link masses for xynr_serial_torques (xynr_serial.h): masses, \
+                     centres of mass, inertias about them. */\n\
+                     static const xynr_serial_masses xynr_plan_{id}_base_masses = {{\n    {{{mass}}},\n    \
+                     {{{com}}},\n    {{{inertia}}}\n}};\n"
+                );
+            }
         }
         let _ = writeln!(
             s,
@@ -349,6 +363,15 @@ impl Export<'_> {
                  pub const END: [f64; 3] = [{}, 0.0, 0.0];",
                 num(*phi)
             );
+            if let Some(w) = &self.serial_masses {
+                let [mass, com, inertia] = [&w.mass, &w.com, &w.inertia].map(|v| list(v));
+                let _ = writeln!(
+                    s,
+                    "/// The serial base's link masses for `generated::Serial::torques`.\n\
+                     pub const BASE_MASSES: generated::SerialMasses = generated::SerialMasses {{\n    \
+                     mass: [{mass}],\n    com: [{com}],\n    inertia: [{inertia}],\n}};"
+                );
+            }
         }
         let _ = writeln!(
             s,

@@ -99,6 +99,7 @@ pub fn export(resolved: &Resolved, lang: Lang, out: &Path) -> Result<PathBuf> {
             Some(s) => Some((s.base.on_board()?, s.phi.unwrap_or(0.0))),
             None => None,
         },
+        serial_masses: sc.base.serial().and_then(|s| s.inertia.as_ref()).map(|w| w.on_board()),
     };
     let (text, name) = match lang {
         Lang::C => (e.c_header(), e.file_name("c")),
