@@ -28,8 +28,9 @@ pub fn serial_header() -> String {
         + r#"/*
  * A serial actuated base (2 to XYNR_SERIAL_MAX joints, R or P) on board: its forward kinematics
  * and the resolution of the joint rates of a redundant base, so that firmware turns the
- * tracker's base acceleration into joint accelerations. C99, double only, no allocation.
- * Bit-equal to generated::Serial in Rust.
+ * tracker's base acceleration into joint accelerations, and (xynr_serial_torques, below) the
+ * joint torques that move them. C99, double only, no allocation. Bit-equal to generated::Serial
+ * in Rust.
  *
  * Geometry: a running point and link direction start at origin and at angle 0; joint k, in
  * order, is R: direction += q[k], point += link[k] (cos, sin)(direction); or P: point +=
