@@ -2,7 +2,10 @@
 //! base of up to 8 R and P joints and its joint-rate resolution (q̇ = J⁺ v + N z, q̈ from the same
 //! rule differentiated), the same for every n. The same operations in the same order as the
 //! Rust, so that the two give the same bits (`tests/tests/serial_on_board.rs`). Pure: strings
-//! out; only `files.rs` writes them. A template, like the arm's: nothing in it depends on n.
+//! out; only `files.rs` writes them. A template, like the arm's: nothing in it depends on n. The
+//! joint torques' part is `emit_serial_torque.rs`'s.
+
+use crate::emit_serial_torque::{TORQUE_HEADER, TORQUE_SOURCE};
 
 /// The header's file name.
 pub const SERIAL_HEADER: &str = "xynr_serial.h";
@@ -25,8 +28,9 @@ pub fn serial_header() -> String {
         + r#"/*
  * A serial actuated base (2 to XYNR_SERIAL_MAX joints, R or P) on board: its forward kinematics
  * and the resolution of the joint rates of a redundant base, so that firmware turns the
- * tracker's base acceleration into joint accelerations. C99, double only, no allocation.
- * Bit-equal to generated::Serial in Rust.
+ * tracker's base acceleration into joint accelerations, and (xynr_serial_torques, below) the
+ * joint torques that move them. C99, double only, no allocation. Bit-equal to generated::Serial
+ * in Rust.
  *
  * Geometry: a running point and link direction start at origin and at angle 0; joint k, in
  * order, is R: direction += q[k], point += link[k] (cos, sin)(direction); or P: point +=
@@ -90,21 +94,26 @@ int xynr_serial_rates(const xynr_serial *s, const double q[XYNR_SERIAL_MAX], con
 /* The joint accelerations for the base acceleration pdd at (q, qd): J qdd + J' qd = pdd.
  * end = (phi_d, phid_d, phidd_d), read by the orientation rule only. Entries past m are 0. */
 int xynr_serial_joint_acceleration(const xynr_serial *s, const double q[XYNR_SERIAL_MAX], const double qd[XYNR_SERIAL_MAX], const double pdd[2], const double end[3], double qdd[XYNR_SERIAL_MAX]);
+"# + TORQUE_HEADER
+        + HEADER_END
+}
 
+/// The header's closing guards.
+const HEADER_END: &str = r#"
 #ifdef __cplusplus
 }
 #endif
 
 #endif /* XYNR_SERIAL_H */
-"#
-}
+"#;
 
-/// `xynr_serial.c`: the dual numbers and the kinematics, then the rule and the entry points.
+/// `xynr_serial.c`: the dual numbers and the kinematics, then the rule and the entry points, then
+/// the joint torques.
 pub fn serial_source() -> String {
     let rule = SOURCE_RULE
         .replace("@SINGULAR_TOL@", &format!("{SINGULAR_TOL:?}"))
         .replace("@ORIENTATION_TOL@", &format!("{ORIENTATION_TOL:?}"));
-    banner() + SOURCE_KINEMATICS + &rule
+    banner() + SOURCE_KINEMATICS + &rule + TORQUE_SOURCE
 }
 
 /// The first half of `xynr_serial.c`.
