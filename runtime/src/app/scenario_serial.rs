@@ -4,9 +4,9 @@
 //! "RR"` and so on mean the same bases); more joints build a [`SerialBase`], checked here with
 //! the starts it must reach.
 
-use crate::error::Result;
+use crate::error::{MapError, Result, XynrError};
 use crate::model::base::{BaseKind, Elbow};
-use crate::model::serial::{default_axes, JointType, Redundancy, SerialBase, SerialJoint};
+use crate::model::serial::{default_axes, num, JointType, Redundancy, SerialBase, SerialJoint};
 use crate::validate::{field_finite, invalid};
 
 /// The joint-list fields of `[robot.base]` as written.
@@ -85,7 +85,7 @@ pub(crate) fn limits(q_min: Option<&[f64]>, q_max: Option<&[f64]>, m: usize) -> 
             } else {
                 Err(invalid(
                     format!("robot.base.q_max[{k}]"),
-                    format!("joint {} needs q_min < q_max, got [{a}, {b}]", k + 1),
+                    format!("joint {} needs q_min < q_max, got [{}, {}]", k + 1, num(a), num(b)),
                 ))
             }
         })
@@ -273,23 +273,35 @@ pub(crate) fn start_joints(
     p: [f64; 2],
 ) -> Result<Vec<f64>> {
     let q = base.inverse_near(p, phi, guess).map_err(|e| {
+        // the point is already in this message: of an unreachable point, only the reason
+        let why = match e {
+            XynrError::Map(MapError::Unreachable { reason, .. }) => reason,
+            other => other.to_string(),
+        };
         invalid(
             format!("{field}.x0"),
-            format!("the {} base cannot reach ({}, {}): {e}", base.name(), p[0], p[1]),
+            format!(
+                "the {} base cannot reach ({}, {}): {why}",
+                base.name(),
+                num(p[0]),
+                num(p[1])
+            ),
         )
     })?;
     if let Some((k, v, [lo, hi])) = base.outside_limits(&q) {
         return Err(invalid(
             format!("{field}.x0"),
             format!(
-                "reaching ({}, {}) from the start guess (robot.base.q_start, else the middle of the ranges) needs joint {} = {v:.6}, outside [q_min, q_max] = [{lo}, {hi}]; move the point or give a q_start nearer a solution inside the ranges",
-                p[0],
-                p[1],
-                k + 1
+                "reaching ({}, {}) from the start guess (robot.base.q_start, else the middle of the ranges) needs joint {} = {v:.6}, outside [q_min, q_max] = [{}, {}]; move the point or give a q_start nearer a solution inside the ranges",
+                num(p[0]),
+                num(p[1]),
+                k + 1,
+                num(lo),
+                num(hi)
             ),
         ));
     }
     base.check_regular(&q)
-        .map_err(|e| invalid(format!("{field}.x0"), format!("at ({}, {}): {e}", p[0], p[1])))?;
+        .map_err(|e| invalid(format!("{field}.x0"), format!("at ({}, {}): {e}", num(p[0]), num(p[1]))))?;
     Ok(q)
 }

@@ -621,12 +621,51 @@ impl SerialBase {
         let reach: f64 = self.joints.iter().map(|j| j.link.abs()).sum::<f64>() + p[0].abs() + p[1].abs() + 1.0;
         let mut q = DVector::from_column_slice(guess);
         let g = q.clone();
+        // first with the pull toward the guess; where that stalls (near the workspace's edge the
+        // pull's second-order drift off the point balances the correction), the task alone
+        // finishes from there
+        if !self.newton(&mut q, &g, p, with_phi.then_some(phi_d), reach, true)? {
+            self.newton(&mut q, &g, p, with_phi.then_some(phi_d), reach, false)?;
+        }
+        let qs: Vec<f64> = q.iter().copied().collect();
+        check_output("base inverse kinematics", &qs)?;
+        let (x, angle) = self.forward_of(&qs);
+        let miss = (x[0] - p[0]).hypot(x[1] - p[1]);
+        if !(miss <= 1e-9 * reach) || (with_phi && !((angle - phi_d).abs() <= 1e-9)) {
+            let guess: Vec<String> = guess.iter().map(|&v| num(v)).collect();
+            return Err(MapError::Unreachable {
+                x: p[0],
+                y: p[1],
+                reason: format!(
+                    "the {} base finds no joints placing its end there{} (nearest miss {miss:.3e} m from the guess [{}]); keep the base point inside the workspace, or give robot.base.q_start nearer a solution (the search starts there)",
+                    self.name(),
+                    if with_phi { format!(" with the end-link angle {}", num(phi_d)) } else { String::new() },
+                    guess.join(", ")
+                ),
+            }
+            .into());
+        }
+        Ok(qs)
+    }
+
+    /// Gauss–Newton steps of [`SerialBase::inverse_near`] on the base point (and the end-link
+    /// angle `phi` when held) from `q`, with the step toward `g` in the task's null space when
+    /// `pull`; true when the steps converged.
+    fn newton(
+        &self,
+        q: &mut DVector<f64>,
+        g: &DVector<f64>,
+        p: [f64; 2],
+        phi: Option<f64>,
+        reach: f64,
+        pull: bool,
+    ) -> Result<bool> {
         for _ in 0..200 {
             let qs = q.as_slice();
             let (x, angle) = self.forward_of(qs);
             let mut err = DVector::from_vec(vec![p[0] - x[0], p[1] - x[1]]);
             let mut jt = self.jacobian(qs)?;
-            if with_phi {
+            if let Some(phi_d) = phi {
                 err = err.push(phi_d - angle);
                 let row: Vec<f64> = self
                     .joints
@@ -639,35 +678,22 @@ impl SerialBase {
             let pinv = jt.clone().pseudo_inverse(1e-12).map_err(|_| MapError::Overflow {
                 what: "base inverse kinematics",
             })?;
-            let null = DMatrix::identity(self.m(), self.m()) - &pinv * &jt;
-            let mut step = &pinv * &err + &null * (&g - &q);
+            let mut step = &pinv * &err;
+            if pull {
+                let null = DMatrix::identity(self.m(), self.m()) - &pinv * &jt;
+                step += &null * (g - &*q);
+            }
             // at most a quarter turn (or a quarter of the reach) per step
             let cap = step.amax() / (0.25 * reach).min(FRAC_PI_2);
             if cap > 1.0 {
                 step /= cap;
             }
-            q += &step;
+            *q += &step;
             if err.amax() <= 1e-13 * reach && step.amax() <= 1e-12 * reach {
-                break;
+                return Ok(true);
             }
         }
-        let qs: Vec<f64> = q.iter().copied().collect();
-        check_output("base inverse kinematics", &qs)?;
-        let (x, angle) = self.forward_of(&qs);
-        let miss = (x[0] - p[0]).hypot(x[1] - p[1]);
-        if !(miss <= 1e-9 * reach) || (with_phi && !((angle - phi_d).abs() <= 1e-9)) {
-            return Err(MapError::Unreachable {
-                x: p[0],
-                y: p[1],
-                reason: format!(
-                    "the {} base finds no joints placing its end there{} (nearest miss {miss:.3e} m from the guess {guess:.4?}); keep the base point inside the workspace",
-                    self.name(),
-                    if with_phi { format!(" with the end-link angle {phi_d}") } else { String::new() }
-                ),
-            }
-            .into());
-        }
-        Ok(qs)
+        Ok(false)
     }
 
     /// Joint k (0-based) outside its range, if any: (k, value, [min, max]).
@@ -678,6 +704,16 @@ impl SerialBase {
             .enumerate()
             .find(|(_, (v, [lo, hi]))| !(lo <= *v && *v <= hi))
             .map(|(k, (v, l))| (k, *v, *l))
+    }
+}
+
+/// `v` for a message: as written (`{}`) in the usual range, in exponent form (`1e300`) beyond
+/// it, where `{}` would write hundreds of digits.
+pub(crate) fn num(v: f64) -> String {
+    if v == 0.0 || (1e-6..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 

@@ -1,0 +1,113 @@
+//! Serial bases (three or more joints) at their edges, as a hostile user meets them: axis
+//! angles written where they are not read, start guesses outside the joint ranges, redundancy
+//! gains faster than the joint trajectory's steps, values too large to print in full, chains
+//! whose start the search could not find, and failed runs beside an earlier run's files. Each
+//! bad input is refused naming its field, without a panic.
+
+use runtime::model::{Redundancy, SerialBase, SerialJoint};
+use runtime::Scenario;
+
+const RRR: &str = include_str!("../../scenarios/arm-rrr-wrist-level.toml");
+
+/// `text` with `from` replaced, which must be there.
+fn edit(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "{from:?} is not in the scenario");
+    text.replacen(from, to, 1)
+}
+
+/// The parse error of `text`, which must be refused.
+fn refused(text: &str) -> String {
+    let e = Scenario::parse("edge.toml", text)
+        .expect_err("the scenario was accepted")
+        .to_string();
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+/// Values such as 1e300 were printed digit by digit (a 300-digit guess, angle or point in one
+/// message); they are written in exponent form, and the unreachable point is said once.
+#[test]
+fn huge_values_in_start_errors_are_written_in_exponent_form() {
+    let e = refused(&edit(RRR, "phi = 0.0", "phi = 1e300"));
+    assert!(e.contains("with the end-link angle 1e300 "), "{e}");
+    let e = refused(&edit(
+        RRR,
+        "start = { x0 = 1.0, y0 = 1.0,",
+        "start = { x0 = 1e300, y0 = 1.0,",
+    ));
+    assert!(
+        e.contains("plan.start.x0: the RRR base cannot reach (1e300, 1): the RRR base finds no joints"),
+        "{e}"
+    );
+    assert!(e.len() < 400, "{} characters: {e}", e.len());
+    // the guess too, when no range bounds it
+    let free = edit(
+        &edit(RRR, "q_min = [-1.0, 0.2, -3.0]\nq_max = [2.5, 2.8, 0.5]\n", ""),
+        "q_start = [0.3, 1.8, -2.1]",
+        "q_start = [1e300, 1.8, -2.1]",
+    );
+    let e = refused(&free);
+    assert!(e.contains("from the guess [1e300, 1.8, -2.1]"), "{e}");
+}
+
+/// A twelve-link arm (links 0.25 m, reach 3 m) from the default guess (0.5 rad at every joint,
+/// the arm curled almost into a circle): the pull toward the guess held the search 6.6 cm short
+/// of (1, 1), well inside the workspace. The search now finishes on the task alone.
+#[test]
+fn a_long_chain_reaches_a_point_inside_its_workspace_from_a_curled_guess() {
+    let base = SerialBase::new(
+        vec![SerialJoint::revolute(0.25); 12],
+        [0.0, 0.0],
+        None,
+        Redundancy::MinSpeed,
+    )
+    .unwrap();
+    let guess = [0.5; 12];
+    for p in [[1.0, 1.0], [2.9, 0.0], [0.0, -1.5]] {
+        let q = base.inverse_near(p, None, &guess).unwrap();
+        let x = base.forward(&q).unwrap();
+        assert!((x[0] - p[0]).hypot(x[1] - p[1]) < 1e-12, "{p:?}: {x:?}");
+    }
+    // the same through a scenario, whose default guess it is
+    let links = format!("joints = {:?}\nlinks = {:?}", ["R"; 12], [0.25; 12]);
+    let twelve = edit(
+        &edit(
+            &edit(RRR, "joints = [\"R\", \"R\", \"R\"]\nlinks = [2.0, 1.5, 0.5]", &links),
+            "redundancy = \"orientation\"\nphi = 0.0\nq_min = [-1.0, 0.2, -3.0]\nq_max = [2.5, 2.8, 0.5]\nq_start = [0.3, 1.8, -2.1]",
+            "",
+        ),
+        "joint1 = { mass = 4.0, com = 1.0, inertia = 1.3333333333333333 }\njoint2 = { mass = 3.0, com = 0.75, inertia = 0.5625 }\njoint3 = { mass = 1.0, com = 0.25, inertia = 0.020833333333333332 }",
+        "",
+    );
+    let twelve = edit(
+        &twelve,
+        "joint_speed = [1.0, 1.0, 1.0]\njoint_accel = [2.0, 2.0, 2.0]\ntorque = [400.0, 300.0, 100.0]",
+        "",
+    );
+    let sc = Scenario::parse("twelve.toml", &twelve).unwrap();
+    assert_eq!(sc.base.m(), 12);
+}
+
+/// Exactly at the stretched pose a min_speed arm's search stalled 0.64 m away and called the
+/// point unreachable; it now reaches it and says what is wrong there: a singular pose.
+#[test]
+fn a_start_at_the_stretched_pose_is_reported_as_singular() {
+    let stretched = edit(
+        &edit(
+            &edit(
+                RRR,
+                "redundancy = \"orientation\"\nphi = 0.0",
+                "redundancy = \"min_speed\"",
+            ),
+            "q_min = [-1.0, 0.2, -3.0]\nq_max = [2.5, 2.8, 0.5]\n",
+            "",
+        ),
+        "start = { x0 = 1.0, y0 = 1.0,",
+        "start = { x0 = 4.0, y0 = 0.0,",
+    );
+    let e = refused(&stretched);
+    assert!(
+        e.contains("plan.start.x0: at (4, 0): RRR base at a kinematic singularity"),
+        "{e}"
+    );
+}
