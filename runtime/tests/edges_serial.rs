@@ -8,6 +8,7 @@ use runtime::model::{Redundancy, SerialBase, SerialJoint};
 use runtime::Scenario;
 
 const RRR: &str = include_str!("../../scenarios/arm-rrr-wrist-level.toml");
+const PPR: &str = include_str!("../../scenarios/gantry-ppr.toml");
 
 /// `text` with `from` replaced, which must be there.
 fn edit(text: &str, from: &str, to: &str) -> String {
@@ -22,6 +23,49 @@ fn refused(text: &str) -> String {
         .to_string();
     assert!(!e.contains("panicked"), "{e}");
     e
+}
+
+/// An R joint's entry of `axes` is not read: a value there (a typo for a P joint's, or a NaN)
+/// was silently dropped; it is now refused by its index, and so is any non-finite entry.
+#[test]
+fn an_axis_angle_at_a_revolute_joint_is_refused_by_its_index() {
+    let e = refused(&edit(
+        RRR,
+        "links = [2.0, 1.5, 0.5]",
+        "links = [2.0, 1.5, 0.5]\naxes = [0.0, 1.0, 0.0]",
+    ));
+    assert!(
+        e.contains("robot.base.axes[1]: joint 2 is revolute") && e.contains("give 0"),
+        "{e}"
+    );
+    let nan = edit(
+        PPR,
+        "links = [0.0, 0.0, 0.4]",
+        "links = [0.0, 0.0, 0.4]\naxes = [0.0, 1.5707963267948966, nan]",
+    );
+    let e = refused(&nan);
+    assert!(e.contains("robot.base.axes[2]: must be a finite number"), "{e}");
+    // the P slides' axes are still taken, the R joint's 0 too
+    let fine = edit(
+        PPR,
+        "links = [0.0, 0.0, 0.4]",
+        "links = [0.0, 0.0, 0.4]\naxes = [0.0, 1.5707963267948966, 0.0]",
+    );
+    Scenario::parse("fine.toml", &fine).unwrap();
+}
+
+/// `q_start` is where the start's search begins: outside the joint ranges it could only lead to
+/// a solution outside them, which was then refused as the plan's start; it is refused itself.
+#[test]
+fn a_start_guess_outside_the_joint_ranges_is_refused_by_its_index() {
+    let e = refused(&edit(RRR, "q_start = [0.3, 1.8, -2.1]", "q_start = [5.3, 1.8, -2.1]"));
+    assert!(
+        e.contains("robot.base.q_start[0]: joint 1 starts its search at 5.3, outside its range")
+            && e.contains("[-1, 2.5]"),
+        "{e}"
+    );
+    let e = refused(&edit(RRR, "q_start = [0.3, 1.8, -2.1]", "q_start = [0.3, 1.8, 1e300]"));
+    assert!(e.contains("robot.base.q_start[2]") && e.contains("at 1e300,"), "{e}");
 }
 
 /// Values such as 1e300 were printed digit by digit (a 300-digit guess, angle or point in one

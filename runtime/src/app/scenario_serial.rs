@@ -202,7 +202,7 @@ pub(crate) fn parse(raw: &RawJointList, elbow: Elbow, origin: [f64; 2]) -> Resul
                 ),
             ))
         }
-        Some(a) => a.to_vec(),
+        Some(a) => axes_checked(&kinds, a)?,
     };
     let rule = redundancy(raw, m)?;
     if m == 2 {
@@ -232,17 +232,59 @@ pub(crate) fn parse(raw: &RawJointList, elbow: Elbow, origin: [f64; 2]) -> Resul
     let limits = limits(raw.q_min, raw.q_max, m)?;
     let base = SerialBase::new(joints, origin, limits, rule)?;
     if let Some(g) = raw.q_start {
-        if g.len() != m {
-            return Err(invalid(
-                "robot.base.q_start",
-                format!("needs one value per joint ({m}), got {}", g.len()),
-            ));
-        }
-        for (k, &v) in g.iter().enumerate() {
-            field_finite(&format!("robot.base.q_start[{k}]"), v)?;
-        }
+        q_start_checked(&base, g)?;
     }
     Ok(Parsed::Serial(base))
+}
+
+/// `robot.base.axes` as given: one finite angle per joint, and 0 at every R joint, whose entry
+/// is not read (its link turns with the joint), so that a value written there is not silently
+/// dropped.
+fn axes_checked(kinds: &[JointType], axes: &[f64]) -> Result<Vec<f64>> {
+    for (k, (kind, &a)) in kinds.iter().zip(axes).enumerate() {
+        let field = format!("robot.base.axes[{k}]");
+        field_finite(&field, a)?;
+        if *kind == JointType::Revolute && a != 0.0 {
+            return Err(invalid(
+                field,
+                format!(
+                    "joint {} is revolute: its link turns with the joint, so an axis angle is not read here; give 0 (axes set the P slides' directions only), got {}",
+                    k + 1,
+                    num(a)
+                ),
+            ));
+        }
+    }
+    Ok(axes.to_vec())
+}
+
+/// `robot.base.q_start`: one finite value per joint, inside the joint ranges when they are
+/// given (the guess is where the start's search begins; a guess outside the ranges would only
+/// lead it to a solution outside them).
+fn q_start_checked(base: &SerialBase, g: &[f64]) -> Result<()> {
+    let m = base.m();
+    if g.len() != m {
+        return Err(invalid(
+            "robot.base.q_start",
+            format!("needs one value per joint ({m}), got {}", g.len()),
+        ));
+    }
+    for (k, &v) in g.iter().enumerate() {
+        field_finite(&format!("robot.base.q_start[{k}]"), v)?;
+    }
+    if let Some((k, v, [lo, hi])) = base.outside_limits(g) {
+        return Err(invalid(
+            format!("robot.base.q_start[{k}]"),
+            format!(
+                "joint {} starts its search at {}, outside its range [robot.base.q_min[{k}], q_max[{k}]] = [{}, {}]; give a guess inside the range",
+                k + 1,
+                num(v),
+                num(lo),
+                num(hi)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The guess the start's joints are sought from: `q_start`, else the middle of the joint
