@@ -6,6 +6,8 @@
 
 use runtime::model::{Redundancy, SerialBase, SerialJoint};
 use runtime::Scenario;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 const RRR: &str = include_str!("../../scenarios/arm-rrr-wrist-level.toml");
 const PPR: &str = include_str!("../../scenarios/gantry-ppr.toml");
@@ -23,6 +25,28 @@ fn refused(text: &str) -> String {
         .to_string();
     assert!(!e.contains("panicked"), "{e}");
     e
+}
+
+fn xynr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xynr"))
+        .args(args)
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap()
+}
+
+fn said(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn write(dir: &Path, file: &str, text: &str) -> PathBuf {
+    let p = dir.join(file);
+    std::fs::write(&p, text).unwrap();
+    p
 }
 
 /// An R joint's entry of `axes` is not read: a value there (a typo for a P joint's, or a NaN)
@@ -66,6 +90,36 @@ fn a_start_guess_outside_the_joint_ranges_is_refused_by_its_index() {
     );
     let e = refused(&edit(RRR, "q_start = [0.3, 1.8, -2.1]", "q_start = [0.3, 1.8, 1e300]"));
     assert!(e.contains("robot.base.q_start[2]") && e.contains("at 1e300,"), "{e}");
+}
+
+/// A redundancy gain far beyond 1/sim.dt made the joint trajectory's RK4 steps unstable: the
+/// joints ran off the base point and the check blamed a singular pose (or overflowed, at 1e300).
+/// Such a gain is refused by field with the largest one the steps follow.
+#[test]
+fn a_redundancy_gain_too_fast_for_the_time_step_is_refused_by_field() {
+    let orientation = "redundancy = \"orientation\"\nphi = 0.0";
+    for (gain, written) in [("1e6", "1000000"), ("1e300", "1e300")] {
+        let e = refused(&edit(
+            RRR,
+            orientation,
+            &format!("{orientation}\nredundancy_gain = {gain}"),
+        ));
+        assert!(
+            e.contains(&format!(
+                "robot.base.redundancy_gain: {written} 1/s is too fast for sim.dt = 0.01 s"
+            )) && e.contains("at most 16/sim.dt = 1600 1/s"),
+            "{e}"
+        );
+    }
+    // joint_centre's gain too; a smaller step takes the same gain
+    let e = refused(&edit(PPR, "redundancy_gain = 0.5", "redundancy_gain = 2000.0"));
+    assert!(e.contains("robot.base.redundancy_gain: 2000 1/s"), "{e}");
+    let finer = edit(
+        &edit(PPR, "redundancy_gain = 0.5", "redundancy_gain = 2000.0"),
+        "dt = 0.01",
+        "dt = 0.005",
+    );
+    Scenario::parse("finer.toml", &finer).unwrap();
 }
 
 /// Values such as 1e300 were printed digit by digit (a 300-digit guess, angle or point in one
@@ -154,4 +208,47 @@ fn a_start_at_the_stretched_pose_is_reported_as_singular() {
         e.contains("plan.start.x0: at (4, 0): RRR base at a kinematic singularity"),
         "{e}"
     );
+}
+
+/// A run refused for a serial base's input leaves the files of the earlier run of the same
+/// scenario as they were, and never panics.
+#[test]
+fn a_refused_serial_run_keeps_the_earlier_runs_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let good = write(dir.path(), "good.toml", PPR);
+    let o = xynr(&["run", good.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", said(&o));
+    let csv = out.join("gantry-ppr.csv");
+    let before = std::fs::read(&csv).unwrap();
+    for (file, text, field) in [
+        (
+            "gain.toml",
+            edit(PPR, "redundancy_gain = 0.5", "redundancy_gain = 1e6"),
+            "robot.base.redundancy_gain",
+        ),
+        (
+            "guess.toml",
+            edit(PPR, "q_start = [0.67, 0.77, 0.6]", "q_start = [0.67, 0.77, 6.0]"),
+            "robot.base.q_start[2]",
+        ),
+        (
+            "axes.toml",
+            edit(
+                PPR,
+                "links = [0.0, 0.0, 0.4]",
+                "links = [0.0, 0.0, 0.4]\naxes = [0.0, 1.5707963267948966, 0.3]",
+            ),
+            "robot.base.axes[2]",
+        ),
+    ] {
+        let bad = write(dir.path(), file, &text);
+        let o = xynr(&["run", bad.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let s = said(&o);
+        assert!(
+            !o.status.success() && s.contains(field) && !s.contains("panicked"),
+            "{file}: {s}"
+        );
+        assert_eq!(std::fs::read(&csv).unwrap(), before, "{file} replaced the earlier CSV");
+    }
 }

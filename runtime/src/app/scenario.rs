@@ -1124,6 +1124,9 @@ impl Scenario {
             .map(|z| field_positive("track.zeta_reset", z))
             .transpose()?;
         let sim = sim_section(&raw.sim.unwrap_or_default())?;
+        if let Some(s) = base.serial() {
+            crate::app::scenario_serial::check_gain(&s.base, sim.dt)?;
+        }
         if let Some(z) = zeta_reset {
             if z <= sim.limits.zeta_min {
                 return Err(invalid(

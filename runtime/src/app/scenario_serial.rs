@@ -287,6 +287,35 @@ fn q_start_checked(base: &SerialBase, g: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// Largest accepted `redundancy_gain` · `sim.dt`. The joint trajectory is integrated in RK4
+/// steps of sim.dt / 64 (four samples per dt, sixteen steps per sample): at k·h = 1/4 the
+/// rule's correction e^(−k h) is still followed to better than 1e-5 per step, while near
+/// k·h = 2.8 the steps stop being stable and the joints run off the base point, which then
+/// reads as a singular pose.
+pub(crate) const MAX_GAIN_DT: f64 = 16.0;
+
+/// `robot.base.redundancy_gain` against `sim.dt`: a rule faster than the joint trajectory's
+/// integration steps resolve is refused by field rather than met as a lost base point.
+pub(crate) fn check_gain(base: &SerialBase, dt: f64) -> Result<()> {
+    let gain = match base.redundancy() {
+        Redundancy::MinSpeed => return Ok(()),
+        Redundancy::JointCentre { gain } | Redundancy::Orientation { gain } => gain,
+    };
+    if gain * dt > MAX_GAIN_DT {
+        let max = MAX_GAIN_DT / dt;
+        return Err(invalid(
+            "robot.base.redundancy_gain",
+            format!(
+                "{} 1/s is too fast for sim.dt = {} s: the joints are integrated in steps of sim.dt/64, which follow a gain of at most {MAX_GAIN_DT}/sim.dt = {} 1/s; lower redundancy_gain to at most that, or lower sim.dt",
+                num(gain),
+                num(dt),
+                num(max)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The guess the start's joints are sought from: `q_start`, else the middle of the joint
 /// ranges, else 0.5 rad at every R joint and 0 at every P joint (a bent arm, away from the
 /// stretched singularity).
