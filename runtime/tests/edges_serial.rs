@@ -252,3 +252,31 @@ fn a_refused_serial_run_keeps_the_earlier_runs_files() {
         assert_eq!(std::fs::read(&csv).unwrap(), before, "{file} replaced the earlier CSV");
     }
 }
+
+/// `elbow` picks a two-joint base's branch and was silently ignored by a longer chain; it is
+/// refused there, and still taken by a two-joint list.
+#[test]
+fn an_elbow_given_to_a_longer_chain_is_refused() {
+    let b = "joints = [\"R\", \"R\", \"R\"]\nlinks = [2.0, 1.5, 0.5]";
+    let e = refused(&edit(RRR, b, &format!("{b}\nelbow = \"left\"")));
+    assert!(
+        e.contains("robot.base.elbow: picks a two-joint base's branch; the RRR base's start joints are sought from robot.base.q_start"),
+        "{e}"
+    );
+}
+
+/// `kind = "RRR"` was told that its `redundancy` field is only read with a joint list (the
+/// kind itself was checked last); the kind is checked first and pointed to the joint list.
+#[test]
+fn a_kind_of_three_letters_is_pointed_to_the_joint_list() {
+    let e = refused(&edit(RRR, "joints = [\"R\", \"R\", \"R\"]", "kind = \"RRR\""));
+    assert!(
+        e.contains("robot.base.kind: must be one of RR, RP, PR, PP, got \"RRR\"; a base of three or more joints is a joints list instead: joints = [\"R\", \"R\", \"R\"]"),
+        "{e}"
+    );
+    let e = refused(&edit(RRR, "joints = [\"R\", \"R\", \"R\"]", "kind = \"XY\""));
+    assert!(
+        e.contains("robot.base.kind: must be one of RR, RP, PR, PP, got \"XY\"") && !e.contains("joints list instead"),
+        "{e}"
+    );
+}

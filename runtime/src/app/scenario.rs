@@ -524,7 +524,13 @@ fn base(raw: &RawBase) -> Result<BaseSpec> {
                 "is missing: give kind (RR, RP, PR, PP) or a joints list such as [\"R\", \"R\", \"R\"]",
             ))
         }
-        (Some(kind), None) => kind.as_str(),
+        (Some(kind), None) if ["RR", "RP", "PR", "PP"].contains(&kind.as_str()) => kind.as_str(),
+        (Some(kind), None) => {
+            return Err(invalid(
+                "robot.base.kind",
+                crate::app::scenario_serial::unknown_kind(kind),
+            ))
+        }
         (None, Some(joints)) => {
             if raw.limits.is_some() && (raw.q_min.is_some() || raw.q_max.is_some()) {
                 return Err(invalid(
@@ -542,6 +548,7 @@ fn base(raw: &RawBase) -> Result<BaseSpec> {
                 redundancy_gain: raw.redundancy_gain,
                 phi: raw.phi,
                 q_start: raw.q_start.as_deref(),
+                elbow_given: raw.elbow.is_some(),
             };
             return match crate::app::scenario_serial::parse(&list, elbow, origin)? {
                 Parsed::Kind(kind) => Base::with_origin(kind, origin)

@@ -21,6 +21,9 @@ pub(crate) struct RawJointList<'a> {
     pub redundancy_gain: Option<f64>,
     pub phi: Option<f64>,
     pub q_start: Option<&'a [f64]>,
+    /// Whether `robot.base.elbow` is given: it picks a two-joint base's branch and is refused
+    /// for more joints, whose start joints come from `q_start` and the redundancy rule.
+    pub elbow_given: bool,
 }
 
 /// What a joint list describes.
@@ -30,6 +33,22 @@ pub(crate) enum Parsed {
     Kind(BaseKind),
     /// A base of three or more joints.
     Serial(SerialBase),
+}
+
+/// What `kind = "{kind}"` is told when it is none of the four two-joint kinds: a longer word of
+/// R and P letters was meant as a joint list.
+pub(crate) fn unknown_kind(kind: &str) -> String {
+    let letters = kind.len() > 2 && kind.chars().all(|c| JointType::from_letter(c).is_some());
+    let hint = if letters {
+        let list: Vec<String> = kind.chars().map(|c| format!("\"{c}\"")).collect();
+        format!(
+            "; a base of three or more joints is a joints list instead: joints = [{}] with one links entry per joint",
+            list.join(", ")
+        )
+    } else {
+        String::new()
+    };
+    format!("must be one of RR, RP, PR, PP, got \"{kind}\"{hint}")
 }
 
 /// The joint letters, each "R" or "P".
@@ -219,6 +238,12 @@ pub(crate) fn parse(raw: &RawJointList, elbow: Elbow, origin: [f64; 2]) -> Resul
             ));
         }
         return two_joint_kind(&kinds, raw, elbow).map(Parsed::Kind);
+    }
+    if raw.elbow_given {
+        return Err(invalid(
+            "robot.base.elbow",
+            format!("picks a two-joint base's branch; the {name} base's start joints are sought from robot.base.q_start (else the middle of the ranges) and then follow its redundancy rule: remove elbow"),
+        ));
     }
     let joints = kinds
         .iter()
