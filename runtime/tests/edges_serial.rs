@@ -280,3 +280,20 @@ fn a_kind_of_three_letters_is_pointed_to_the_joint_list() {
         "{e}"
     );
 }
+
+/// A range of ±1e300 was taken: under joint_centre the middle of [-1e300, 2.5] is pulled toward
+/// at the gain and the joint rates overflowed ("numerical overflow while computing base forward
+/// acceleration", no field). Values beyond ±1e6 are refused by index.
+#[test]
+fn a_joint_range_beyond_any_joints_is_refused_by_its_index() {
+    let e = refused(&edit(PPR, "q_min = [0.0, 0.0, -0.8]", "q_min = [-1e300, 0.0, -0.8]"));
+    assert!(
+        e.contains("robot.base.q_min[0]: -1e300 is beyond ±1e6 (rad for R, m for P)"),
+        "{e}"
+    );
+    let e = refused(&edit(RRR, "q_max = [2.5, 2.8, 0.5]", "q_max = [2.5, 2.8, 1e7]"));
+    assert!(e.contains("robot.base.q_max[2]: 10000000 is beyond"), "{e}");
+    // a wide range a real joint may have (several turns) is taken
+    let wide = edit(RRR, "q_min = [-1.0, 0.2, -3.0]", "q_min = [-20.0, 0.2, -3.0]");
+    Scenario::parse("wide.toml", &wide).unwrap();
+}

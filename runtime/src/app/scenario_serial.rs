@@ -76,6 +76,10 @@ fn letters(joints: &[String]) -> Result<Vec<JointType>> {
         .collect()
 }
 
+/// Largest accepted |q_min|, |q_max| (rad or m). Wider "ranges" are no joint's, and under
+/// `joint_centre` their middle, pulled toward at the gain, overflowed the joint rates.
+pub(crate) const MAX_RANGE: f64 = 1e6;
+
 /// `robot.base.q_min` and `q_max`: both or neither, one finite value per joint, min < max.
 pub(crate) fn limits(q_min: Option<&[f64]>, q_max: Option<&[f64]>, m: usize) -> Result<Option<Vec<[f64; 2]>>> {
     let (lo, hi) = match (q_min, q_max) {
@@ -92,7 +96,17 @@ pub(crate) fn limits(q_min: Option<&[f64]>, q_max: Option<&[f64]>, m: usize) -> 
             ));
         }
         for (k, &x) in v.iter().enumerate() {
-            field_finite(&format!("robot.base.{name}[{k}]"), x)?;
+            let field = format!("robot.base.{name}[{k}]");
+            field_finite(&field, x)?;
+            if x.abs() > MAX_RANGE {
+                return Err(invalid(
+                    field,
+                    format!(
+                        "{} is beyond ±{MAX_RANGE:e} (rad for R, m for P), no joint's range: give the joint's real range (even a joint that turns freely needs finite values, e.g. [-1000, 1000])",
+                        num(x)
+                    ),
+                ));
+            }
         }
     }
     lo.iter()
