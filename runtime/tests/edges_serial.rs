@@ -297,3 +297,30 @@ fn a_joint_range_beyond_any_joints_is_refused_by_its_index() {
     let wide = edit(RRR, "q_min = [-1.0, 0.2, -3.0]", "q_min = [-20.0, 0.2, -3.0]");
     Scenario::parse("wide.toml", &wide).unwrap();
 }
+
+/// `axes = [0, 90, 0]` (degrees) was taken as 90 rad, a slide at 90 − 14·2π = 2.04 rad from its
+/// link; an axis beyond a full turn is refused by index with the radian value of a right angle.
+#[test]
+fn an_axis_angle_in_degrees_is_refused_by_its_index() {
+    let e = refused(&edit(
+        PPR,
+        "links = [0.0, 0.0, 0.4]",
+        "links = [0.0, 0.0, 0.4]\naxes = [0.0, 90.0, 0.0]",
+    ));
+    assert!(
+        e.contains("robot.base.axes[1]: 90 rad is more than a full turn") && e.contains("1.5707963267948966"),
+        "{e}"
+    );
+}
+
+/// Under the orientation rule the end-link angle is held at phi: a start that only a joint
+/// outside its range reaches with that angle says so, and offers changing phi.
+#[test]
+fn a_start_out_of_range_under_the_held_angle_names_phi() {
+    let e = refused(&edit(RRR, "phi = 0.0", "phi = 3.14159"));
+    assert!(
+        e.contains("plan.start.x0: reaching (1, 1) with the end-link angle robot.base.phi = 3.14159")
+            && e.contains("move the point, change phi or give a q_start"),
+        "{e}"
+    );
+}

@@ -8,6 +8,7 @@ use crate::error::{MapError, Result, XynrError};
 use crate::model::base::{BaseKind, Elbow};
 use crate::model::serial::{default_axes, num, JointType, Redundancy, SerialBase, SerialJoint};
 use crate::validate::{field_finite, invalid};
+use std::f64::consts::TAU;
 
 /// The joint-list fields of `[robot.base]` as written.
 #[derive(Debug, Clone, Copy)]
@@ -276,13 +277,22 @@ pub(crate) fn parse(raw: &RawJointList, elbow: Elbow, origin: [f64; 2]) -> Resul
     Ok(Parsed::Serial(base))
 }
 
-/// `robot.base.axes` as given: one finite angle per joint, and 0 at every R joint, whose entry
-/// is not read (its link turns with the joint), so that a value written there is not silently
-/// dropped.
+/// `robot.base.axes` as given: one finite angle per joint within a full turn (a larger one is
+/// most likely degrees), and 0 at every R joint, whose entry is not read (its link turns with
+/// the joint), so that a value written there is not silently dropped.
 fn axes_checked(kinds: &[JointType], axes: &[f64]) -> Result<Vec<f64>> {
     for (k, (kind, &a)) in kinds.iter().zip(axes).enumerate() {
         let field = format!("robot.base.axes[{k}]");
         field_finite(&field, a)?;
+        if a.abs() > TAU {
+            return Err(invalid(
+                field,
+                format!(
+                    "{} rad is more than a full turn: axis angles are in rad from the carrying link (a slide at 90 degrees to it is 1.5707963267948966)",
+                    num(a)
+                ),
+            ));
+        }
         if *kind == JointType::Revolute && a != 0.0 {
             return Err(invalid(
                 field,
@@ -402,12 +412,17 @@ pub(crate) fn start_joints(
         return Err(invalid(
             format!("{field}.x0"),
             format!(
-                "reaching ({}, {}) from the start guess (robot.base.q_start, else the middle of the ranges) needs joint {} = {v:.6}, outside [q_min, q_max] = [{}, {}]; move the point or give a q_start nearer a solution inside the ranges",
+                "reaching ({}, {}){} from the start guess (robot.base.q_start, else the middle of the ranges) needs joint {} = {v:.6}, outside [q_min, q_max] = [{}, {}]; move the point{} or give a q_start nearer a solution inside the ranges",
                 num(p[0]),
                 num(p[1]),
+                match phi {
+                    Some(phi) => format!(" with the end-link angle robot.base.phi = {}", num(phi)),
+                    None => String::new(),
+                },
                 k + 1,
                 num(lo),
-                num(hi)
+                num(hi),
+                if phi.is_some() { ", change phi" } else { "" }
             ),
         ));
     }
