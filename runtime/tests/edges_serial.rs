@@ -324,3 +324,18 @@ fn a_start_out_of_range_under_the_held_angle_names_phi() {
         "{e}"
     );
 }
+
+/// `min_speed` adds no null-space motion, so a `redundancy_gain` beside it was silently unused;
+/// it is refused by field, as `phi` beside a rule that does not read it is.
+#[test]
+fn a_gain_beside_min_speed_is_refused_by_field() {
+    let e = refused(&edit(
+        RRR,
+        "redundancy = \"orientation\"\nphi = 0.0",
+        "redundancy = \"min_speed\"\nredundancy_gain = 5.0",
+    ));
+    assert!(
+        e.contains("robot.base.redundancy_gain: is not read by redundancy = \"min_speed\""),
+        "{e}"
+    );
+}

@@ -157,6 +157,12 @@ fn redundancy(raw: &RawJointList, m: usize) -> Result<Redundancy> {
         ));
     }
     let rule = match name {
+        "min_speed" if raw.redundancy_gain.is_some() => {
+            return Err(invalid(
+                "robot.base.redundancy_gain",
+                "is not read by redundancy = \"min_speed\", which adds no null-space motion: remove it, or choose \"joint_centre\" or \"orientation\"",
+            ))
+        }
         "min_speed" => Redundancy::MinSpeed,
         "joint_centre" => Redundancy::JointCentre { gain },
         "orientation" => Redundancy::Orientation { gain },
