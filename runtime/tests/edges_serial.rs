@@ -339,3 +339,29 @@ fn a_gain_beside_min_speed_is_refused_by_field() {
         "{e}"
     );
 }
+
+/// An RRP arm (links 1, 0, 0) holding its end-link angle starts at a pose where that angle
+/// cannot turn with the base point held: the start passed, and the joint trajectory failed at
+/// t = 0 with no state named. The start's rule is checked with its Jacobian, naming the state.
+#[test]
+fn a_start_where_the_held_angle_cannot_turn_is_refused_naming_the_state() {
+    let rrp = edit(
+        &edit(
+            &edit(
+                RRR,
+                "joints = [\"R\", \"R\", \"R\"]\nlinks = [2.0, 1.5, 0.5]",
+                "joints = [\"R\", \"R\", \"P\"]\nlinks = [1.0, 0.0, 0.0]",
+            ),
+            "q_min = [-1.0, 0.2, -3.0]\nq_max = [2.5, 2.8, 0.5]\nq_start = [0.3, 1.8, -2.1]",
+            "",
+        ),
+        "joint1 = { mass = 4.0, com = 1.0, inertia = 1.3333333333333333 }\njoint2 = { mass = 3.0, com = 0.75, inertia = 0.5625 }\njoint3 = { mass = 1.0, com = 0.25, inertia = 0.020833333333333332 }",
+        "",
+    );
+    let e = refused(&rrp);
+    assert!(
+        e.contains("plan.start.x0: at (1, 1): RRP base at a kinematic singularity")
+            && e.contains("the end-link angle cannot turn while the base point is held"),
+        "{e}"
+    );
+}

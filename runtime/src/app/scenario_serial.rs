@@ -432,7 +432,10 @@ pub(crate) fn start_joints(
             ),
         ));
     }
+    // a regular Jacobian, and the rule defined there: at rest, its rates are what the joint
+    // trajectory starts from (the orientation task has its own singular poses)
     base.check_regular(&q)
+        .and_then(|_| base.rates(&q, [0.0; 2], phi.map(|v| [v, 0.0, 0.0])))
         .map_err(|e| invalid(format!("{field}.x0"), format!("at ({}, {}): {e}", num(p[0]), num(p[1]))))?;
     Ok(q)
 }
