@@ -365,3 +365,30 @@ fn a_start_where_the_held_angle_cannot_turn_is_refused_naming_the_state() {
         "{e}"
     );
 }
+
+/// A chain singular at every pose (an RRR arm of zero links, a PPP gantry of parallel slides)
+/// was refused only at its start, as unreachable or singular there; it is refused by the field
+/// that makes it so.
+#[test]
+fn a_base_singular_at_every_pose_is_refused_by_field() {
+    let zero = edit(RRR, "links = [2.0, 1.5, 0.5]", "links = [0.0, 0.0, 0.0]");
+    let e = refused(&edit(
+        &zero,
+        "joint1 = { mass = 4.0, com = 1.0, inertia = 1.3333333333333333 }\njoint2 = { mass = 3.0, com = 0.75, inertia = 0.5625 }\njoint3 = { mass = 1.0, com = 0.25, inertia = 0.020833333333333332 }",
+        "",
+    ));
+    assert!(
+        e.contains("robot.base.links: the RRR base cannot move its base point in two directions at any pose"),
+        "{e}"
+    );
+    let parallel = edit(
+        &edit(PPR, "joints = [\"P\", \"P\", \"R\"]", "joints = [\"P\", \"P\", \"P\"]"),
+        "links = [0.0, 0.0, 0.4]",
+        "links = [0.0, 0.0, 0.0]\naxes = [0.0, 0.0, 3.141592653589793]",
+    );
+    let e = refused(&parallel);
+    assert!(
+        e.contains("robot.base.axes: the PPP base cannot move its base point in two directions"),
+        "{e}"
+    );
+}

@@ -277,10 +277,41 @@ pub(crate) fn parse(raw: &RawJointList, elbow: Elbow, origin: [f64; 2]) -> Resul
         .collect();
     let limits = limits(raw.q_min, raw.q_max, m)?;
     let base = SerialBase::new(joints, origin, limits, rule)?;
+    movable(&base)?;
     if let Some(g) = raw.q_start {
         q_start_checked(&base, g)?;
     }
     Ok(Parsed::Serial(base))
+}
+
+/// The base must move its base point in two directions somewhere: a chain whose Jacobian is
+/// singular at every pose (all its links 0, or only parallel slides besides) has no start to
+/// find, which the starts would each report as unreachable or singular. Rank 2 holds at almost
+/// every pose when it holds at one, so a few scattered poses decide.
+fn movable(base: &SerialBase) -> Result<()> {
+    let m = base.m();
+    let regular = (0..4).any(|i| {
+        let q: Vec<f64> = (0..m).map(|k| 0.7 + 0.37 * k as f64 + 1.1 * i as f64).collect();
+        base.check_regular(&q).is_ok()
+    });
+    if regular {
+        return Ok(());
+    }
+    let slides = base.joints().iter().filter(|j| j.kind == JointType::Prismatic).count();
+    let (field, fix) = match slides >= 2 {
+        true => (
+            "robot.base.axes",
+            "give the slides different axis angles, or a revolute link a length",
+        ),
+        false => ("robot.base.links", "give the revolute joints' links their lengths"),
+    };
+    Err(invalid(
+        field,
+        format!(
+            "the {} base cannot move its base point in two directions at any pose (its Jacobian is singular everywhere: its revolute links are all 0, or its slides parallel); {fix}",
+            base.name()
+        ),
+    ))
 }
 
 /// `robot.base.axes` as given: one finite angle per joint within a full turn (a larger one is
