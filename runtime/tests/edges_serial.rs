@@ -391,4 +391,12 @@ fn a_base_singular_at_every_pose_is_refused_by_field() {
         e.contains("robot.base.axes: the PPP base cannot move its base point in two directions"),
         "{e}"
     );
+    // an origin far away does not make a sound chain look singular
+    let far = edit(
+        RRR,
+        "links = [2.0, 1.5, 0.5]",
+        "links = [2.0, 1.5, 0.5]\norigin = [1e300, 0.0]",
+    );
+    let e = refused(&far);
+    assert!(e.contains("plan.start.x0: the RRR base cannot reach (1, 1)"), "{e}");
 }

@@ -290,9 +290,12 @@ pub(crate) fn parse(raw: &RawJointList, elbow: Elbow, origin: [f64; 2]) -> Resul
 /// every pose when it holds at one, so a few scattered poses decide.
 fn movable(base: &SerialBase) -> Result<()> {
     let m = base.m();
+    // the chain from the origin [0, 0]: far from it (robot.base.origin = [1e300, 0]) the
+    // Jacobian's p − pivot would lose every digit
+    let chain = SerialBase::new(base.joints().to_vec(), [0.0, 0.0], None, Redundancy::MinSpeed)?;
     let regular = (0..4).any(|i| {
         let q: Vec<f64> = (0..m).map(|k| 0.7 + 0.37 * k as f64 + 1.1 * i as f64).collect();
-        base.check_regular(&q).is_ok()
+        chain.check_regular(&q).is_ok()
     });
     if regular {
         return Ok(());
