@@ -400,3 +400,13 @@ fn a_base_singular_at_every_pose_is_refused_by_field() {
     let e = refused(&far);
     assert!(e.contains("plan.start.x0: the RRR base cannot reach (1, 1)"), "{e}");
 }
+
+/// A link of 1e300 m beside links of a metre was refused as singular everywhere (the others
+/// vanish in its rounding), blaming zero links; it is refused by index as no arm's link.
+#[test]
+fn a_link_beyond_any_arms_is_refused_by_its_index() {
+    let e = refused(&edit(RRR, "links = [2.0, 1.5, 0.5]", "links = [2.0, 1.5, 1e300]"));
+    assert!(e.contains("robot.base.links[2]: 1e300 m is beyond ±1e6 m"), "{e}");
+    let e = refused(&edit(PPR, "links = [0.0, 0.0, 0.4]", "links = [-1e300, 0.0, 0.4]"));
+    assert!(e.contains("robot.base.links[0]: -1e300 m is beyond"), "{e}");
+}

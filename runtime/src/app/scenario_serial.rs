@@ -77,8 +77,9 @@ fn letters(joints: &[String]) -> Result<Vec<JointType>> {
         .collect()
 }
 
-/// Largest accepted |q_min|, |q_max| (rad or m). Wider "ranges" are no joint's, and under
-/// `joint_centre` their middle, pulled toward at the gain, overflowed the joint rates.
+/// Largest accepted |q_min|, |q_max| (rad or m) and link length or offset (m). Wider "ranges"
+/// are no joint's, and under `joint_centre` their middle, pulled toward at the gain, overflowed
+/// the joint rates; a longer link leaves the others below its rounding.
 pub(crate) const MAX_RANGE: f64 = 1e6;
 
 /// `robot.base.q_min` and `q_max`: both or neither, one finite value per joint, min < max.
@@ -228,7 +229,17 @@ pub(crate) fn parse(raw: &RawJointList, elbow: Elbow, origin: [f64; 2]) -> Resul
         ));
     }
     for (k, &v) in raw.links.iter().enumerate() {
-        field_finite(&format!("robot.base.links[{k}]"), v)?;
+        let field = format!("robot.base.links[{k}]");
+        field_finite(&field, v)?;
+        if v.abs() > MAX_RANGE {
+            return Err(invalid(
+                field,
+                format!(
+                    "{} m is beyond ±{MAX_RANGE:e} m, no arm's link: give the link's length (beside links of a metre, one of 1e300 m leaves the others below its rounding)",
+                    num(v)
+                ),
+            ));
+        }
     }
     let defaults = default_axes(&kinds);
     let axes = match raw.axes {
