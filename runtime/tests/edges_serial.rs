@@ -410,3 +410,32 @@ fn a_link_beyond_any_arms_is_refused_by_its_index() {
     let e = refused(&edit(PPR, "links = [0.0, 0.0, 0.4]", "links = [-1e300, 0.0, 0.4]"));
     assert!(e.contains("robot.base.links[0]: -1e300 m is beyond"), "{e}");
 }
+
+/// A per-joint bound list of the wrong length told every bound its units as "rad or N m ...,
+/// m or N": each bound now gives its own.
+#[test]
+fn a_per_joint_bound_of_the_wrong_length_gives_its_own_units() {
+    for (line, units) in [
+        (
+            "joint_speed = [1.0, 1.0, 1.0]",
+            "(rad/s for a revolute joint, m/s for a prismatic one)",
+        ),
+        (
+            "joint_accel = [2.0, 2.0, 2.0]",
+            "(rad/s^2 for a revolute joint, m/s^2 for a prismatic one)",
+        ),
+        (
+            "torque = [400.0, 300.0, 100.0]",
+            "(N m for a revolute joint, N for a prismatic one)",
+        ),
+    ] {
+        let name = line.split(' ').next().unwrap();
+        let e = refused(&edit(RRR, line, &format!("{name} = [1.0, 1.0]")));
+        assert!(
+            e.contains(&format!(
+                "plan.limits.{name}: give 3 bounds, one per actuated joint {units}, got 2 values"
+            )),
+            "{e}"
+        );
+    }
+}

@@ -178,10 +178,15 @@ struct RawVia {
 fn per_joint(name: &str, v: Option<&[f64]>, m: usize) -> Result<Option<Vec<f64>>> {
     let Some(v) = v else { return Ok(None) };
     if v.len() != m {
+        let units = match name {
+            "joint_speed" => "rad/s for a revolute joint, m/s for a prismatic one",
+            "joint_accel" => "rad/s^2 for a revolute joint, m/s^2 for a prismatic one",
+            _ => "N m for a revolute joint, N for a prismatic one",
+        };
         return Err(invalid(
             format!("plan.limits.{name}"),
             format!(
-                "give {m} bounds, one per actuated joint (rad or N m for a revolute joint, m or N for a prismatic one), got {} values",
+                "give {m} bounds, one per actuated joint ({units}), got {} values",
                 v.len()
             ),
         ));
