@@ -439,3 +439,26 @@ fn a_per_joint_bound_of_the_wrong_length_gives_its_own_units() {
         );
     }
 }
+
+/// Five thousand joints took 40 s to fail at the start (m × m matrices in every step), and more
+/// would exhaust memory; a base past 100 joints is refused by field at once, 100 still taken.
+#[test]
+fn a_base_of_more_than_a_hundred_joints_is_refused_by_field() {
+    let chain = |m: usize| {
+        let base = format!(
+            "joints = {:?}\nlinks = {:?}\nq_start = {:?}",
+            vec!["R"; m],
+            vec![4.0 / m as f64; m],
+            vec![0.01; m]
+        );
+        format!(
+            "name = \"long\"\n[robot]\ngravity = 0.0\n[robot.base]\n{base}\n[[robot.passive]]\nrod = 1.0\n[plan]\nduration = 4.0\nstart = {{ x0 = 1.0, y0 = 1.0, theta = [0.0] }}\ngoal = {{ x0 = 2.0, y0 = 1.0, theta = [0.0] }}\nzeta_start = [0.1, 0.0]\nzeta_goal = [0.1, 0.0]\n[sim]\ndt = 0.01\n"
+        )
+    };
+    let e = refused(&chain(5000));
+    assert!(
+        e.contains("robot.base.joints: a base takes at most 100 joints, got 5000"),
+        "{e}"
+    );
+    assert_eq!(Scenario::parse("hundred.toml", &chain(100)).unwrap().base.m(), 100);
+}

@@ -52,8 +52,22 @@ pub(crate) fn unknown_kind(kind: &str) -> String {
     format!("must be one of RR, RP, PR, PP, got \"{kind}\"{hint}")
 }
 
+/// Most joints a base may have. The start's search and every step of the joint trajectory
+/// work with m × m matrices: at 5000 joints a start took 40 s to fail, and 20000 would ask for
+/// gigabytes, while no planar arm has a hundred joints.
+pub(crate) const MAX_JOINTS: usize = 100;
+
 /// The joint letters, each "R" or "P".
 fn letters(joints: &[String]) -> Result<Vec<JointType>> {
+    if joints.len() > MAX_JOINTS {
+        return Err(invalid(
+            "robot.base.joints",
+            format!(
+                "a base takes at most {MAX_JOINTS} joints, got {}: the start's search and the joint trajectory work with m × m matrices",
+                joints.len()
+            ),
+        ));
+    }
     if joints.len() < 2 {
         return Err(invalid(
             "robot.base.joints",
