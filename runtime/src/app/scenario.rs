@@ -178,10 +178,15 @@ struct RawVia {
 fn per_joint(name: &str, v: Option<&[f64]>, m: usize) -> Result<Option<Vec<f64>>> {
     let Some(v) = v else { return Ok(None) };
     if v.len() != m {
+        let units = match name {
+            "joint_speed" => "rad/s for a revolute joint, m/s for a prismatic one",
+            "joint_accel" => "rad/s^2 for a revolute joint, m/s^2 for a prismatic one",
+            _ => "N m for a revolute joint, N for a prismatic one",
+        };
         return Err(invalid(
             format!("plan.limits.{name}"),
             format!(
-                "give {m} bounds, one per actuated joint (rad or N m for a revolute joint, m or N for a prismatic one), got {} values",
+                "give {m} bounds, one per actuated joint ({units}), got {} values",
                 v.len()
             ),
         ));
@@ -524,7 +529,13 @@ fn base(raw: &RawBase) -> Result<BaseSpec> {
                 "is missing: give kind (RR, RP, PR, PP) or a joints list such as [\"R\", \"R\", \"R\"]",
             ))
         }
-        (Some(kind), None) => kind.as_str(),
+        (Some(kind), None) if ["RR", "RP", "PR", "PP"].contains(&kind.as_str()) => kind.as_str(),
+        (Some(kind), None) => {
+            return Err(invalid(
+                "robot.base.kind",
+                crate::app::scenario_serial::unknown_kind(kind),
+            ))
+        }
         (None, Some(joints)) => {
             if raw.limits.is_some() && (raw.q_min.is_some() || raw.q_max.is_some()) {
                 return Err(invalid(
@@ -542,6 +553,7 @@ fn base(raw: &RawBase) -> Result<BaseSpec> {
                 redundancy_gain: raw.redundancy_gain,
                 phi: raw.phi,
                 q_start: raw.q_start.as_deref(),
+                elbow_given: raw.elbow.is_some(),
             };
             return match crate::app::scenario_serial::parse(&list, elbow, origin)? {
                 Parsed::Kind(kind) => Base::with_origin(kind, origin)
@@ -1124,6 +1136,9 @@ impl Scenario {
             .map(|z| field_positive("track.zeta_reset", z))
             .transpose()?;
         let sim = sim_section(&raw.sim.unwrap_or_default())?;
+        if let Some(s) = base.serial() {
+            crate::app::scenario_serial::check_gain(&s.base, sim.dt)?;
+        }
         if let Some(z) = zeta_reset {
             if z <= sim.limits.zeta_min {
                 return Err(invalid(
