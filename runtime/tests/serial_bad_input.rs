@@ -123,9 +123,13 @@ fn every_bad_serial_base_names_its_field() {
             "track.start.x0: ",
         ),
         (
-            // the plan's start needs q1 = 0.27, below this q_min
+            // the plan's start needs q1 = 0.27, below this q_min (the search's guess, q_start,
+            // inside the range: a guess outside it is its own error, robot.base.q_start[k])
             "start outside the joint limits",
-            edited(&[("q_min = [-1.0, 0.2, -3.0]", "q_min = [0.5, 0.2, -3.0]")]),
+            edited(&[
+                ("q_min = [-1.0, 0.2, -3.0]", "q_min = [0.5, 0.2, -3.0]"),
+                ("q_start = [0.3, 1.8, -2.1]", "q_start = [0.6, 1.8, -2.1]"),
+            ]),
             "plan.start.x0: ",
         ),
     ];
