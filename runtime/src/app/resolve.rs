@@ -13,11 +13,14 @@ use crate::error::{InputError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::Impl;
 use crate::plan::keep_out::{Approach, KeepOut};
-use crate::plan::limits::{plan_and_check, shortest_duration, shortest_duration_of, LimitCheck, Shortest, Usage};
+use crate::plan::limits::{
+    plan_and_check, shortest_duration, shortest_duration_of, LimitCheck, Quantity, Shortest, Usage,
+};
 use crate::plan::optimize::{OptimizeSpec, OptimizedShortest, Optimizer, Progress, SolveStats};
 use crate::plan::path::{plan_along, PathPlan};
 use crate::plan::planner::{Feasibility, Plan};
 use crate::plan::rounding::{check_plan_floor, check_plan_floor_of};
+use crate::plan::serial_opt::SerialOpt;
 use crate::plan::timing_family::member_path_plan;
 use crate::sim::amplification::SharedSensitivity;
 use crate::sim::simulate::{Method, TrackConfig};
@@ -172,7 +175,19 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
                 let lowest = plan_along(&mut maps, &sc.start, &sc.goal, plan.duration(), shape)?;
                 path = Some(member_path_plan(&lowest, spec.extra, &o.coefficients, plan.clone())?);
             }
-            (plan, feasibility, o.stats.usage.clone(), Some(o))
+            // a serial base's joint bounds are reported with its joints (resolve_serial::joints),
+            // as for a plan that is not optimised; the solve's active limits keep them
+            let usage = match sc.base.serial() {
+                Some(_) => o
+                    .stats
+                    .usage
+                    .iter()
+                    .filter(|u| !is_joint(u.channel.quantity))
+                    .cloned()
+                    .collect(),
+                None => o.stats.usage.clone(),
+            };
+            (plan, feasibility, usage, Some(o))
         }
     };
     // a plan made of rounding (too short a duration) is refused here, naming plan.duration;
@@ -223,6 +238,14 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
     })
 }
 
+/// Whether a limit's quantity is a joint's (a serial base reports those with its joints).
+fn is_joint(q: Quantity) -> bool {
+    matches!(
+        q,
+        Quantity::JointSpeed(_) | Quantity::JointAccel(_) | Quantity::Torque(_) | Quantity::Range(_)
+    )
+}
+
 /// The error when neither the minimal plans up to `max` s nor the optimiser's family at `max` s
 /// meet the limits: what was tried, both ways.
 fn past_the_minimal(max: f64, minimal: XynrError, optimised: XynrError) -> XynrError {
@@ -247,12 +270,26 @@ fn optimized(
     search_from: Option<f64>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Plan, Optimization)> {
-    let base = sc.base.two("[plan.optimize]")?;
+    // a serial base's base-point limits are checked on the stand-in, its joints, their bounds
+    // and its zones (with the chain's links) by the optimiser's serial part
+    let two = crate::app::resolve_serial::limit_base(sc)?;
+    let base = &two;
     // the zones are constraints of the optimiser's programs, and its plans pass their check
-    let zones = KeepOut::new(&sc.robot, base, &sc.keep_out);
+    let zones = match sc.base.serial() {
+        Some(_) => KeepOut::new(&sc.robot, base, &[]),
+        None => KeepOut::new(&sc.robot, base, &sc.keep_out),
+    };
     let mut optimizer = Optimizer::new(&sc.robot, base, &sc.plan_limits, spec, progress)
         .with_arm(sc.arm)
         .with_keep_out(&zones);
+    if let Some(arm) = sc.base.serial() {
+        optimizer = optimizer.with_serial(SerialOpt {
+            arm,
+            bounds: &sc.joint_bounds,
+            zones: &sc.keep_out,
+            dt: sc.dt,
+        });
+    }
     if let Some(shape) = &sc.path {
         // along a path the free coefficients are the timing law's
         optimizer = optimizer.along_path(shape, &sc.start, &sc.goal);

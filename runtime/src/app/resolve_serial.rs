@@ -3,7 +3,7 @@
 //! checked (singular poses, joint ranges, the per-joint bounds of `[plan.limits]`, the keep-out
 //! zones with the chain's links on that trajectory).
 
-use crate::app::scenario::Scenario;
+use crate::app::scenario::{PlanDuration, Scenario};
 use crate::error::Result;
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
@@ -37,14 +37,35 @@ pub struct SerialJoints {
 /// Refuses, by field, what does not take a serial base yet.
 pub(crate) fn refuse_unsupported(sc: &Scenario, arm: &SerialArm) -> Result<()> {
     let name = arm.base.name();
-    let refuse = |field: &str, what: &str| {
-        Err(invalid(
-            field,
-            format!("{what} takes a two-joint base only so far, and robot.base.joints is the {name} base; remove {field} (a serial base plans the minimal plan, over a given or the shortest duration)"),
-        ))
-    };
     if sc.optimizes() {
-        return refuse("plan.optimize", "[plan.optimize] (its joint-limit constraints)");
+        // what the serial optimiser does not take yet, each by its field
+        let serial = |field: &str, what: &str| -> Result<()> {
+            Err(invalid(
+                field,
+                format!("{what} is not taken with [plan.optimize] on a serial base yet (robot.base.joints is the {name} base); [plan.optimize] on it takes a given plan.duration through via points, with the joint_speed and joint_accel bounds, the joint ranges and the keep-out zones as constraints; remove {field} or [plan.optimize]"),
+            ))
+        };
+        if matches!(sc.duration, PlanDuration::Shortest { .. }) {
+            return serial(
+                "plan.duration",
+                "plan.duration = \"shortest\" (the time-optimal program in the duration scale)",
+            );
+        }
+        if sc.path.is_some() {
+            return serial("plan.path", "[plan.path] (the timing-law family along a path)");
+        }
+        if sc.joint_bounds.torque.is_some() {
+            return serial(
+                "plan.limits.torque",
+                "a torque bound (the chain's torques in dual numbers)",
+            );
+        }
+        if sc.optimize.is_some_and(|o| o.cost.needs_torques()) {
+            return serial(
+                "plan.optimize.cost",
+                "the torque cost (the chain's torques in dual numbers)",
+            );
+        }
     }
     // the two-joint channels are never filled for a serial base (its bounds are in
     // Scenario::joint_bounds): the stand-in base below is then never asked for joints

@@ -310,6 +310,30 @@ impl SerialBase {
         (x, phi)
     }
 
+    /// The joint points from the origin to the base point (m + 1 points, as [`SerialBase::points`])
+    /// in any dual-number scalar: the actuated links the optimiser's keep-out constraints read.
+    pub(crate) fn points_of<T: DualNum<f64> + Copy>(&self, q: &[T], out: &mut Vec<[T; 2]>) {
+        let mut x = self.origin.map(T::from);
+        let mut phi = T::from(0.0);
+        out.clear();
+        out.push(x);
+        for (j, &qk) in self.joints.iter().zip(q) {
+            match j.kind {
+                JointType::Revolute => {
+                    phi += qk;
+                    let (s, c) = phi.sin_cos();
+                    x = [x[0] + c * j.link, x[1] + s * j.link];
+                }
+                JointType::Prismatic => {
+                    let (s, c) = (phi + j.axis).sin_cos();
+                    let d = qk + j.link;
+                    x = [x[0] + c * d, x[1] + s * d];
+                }
+            }
+            out.push(x);
+        }
+    }
+
     /// The base point of joints q.
     pub fn forward(&self, q: &[f64]) -> Result<[f64; 2]> {
         self.check_q("base joints q", q)?;
@@ -466,7 +490,7 @@ impl SerialBase {
     /// The rate rule q̇ = J⁺ v + N z in any dual-number scalar, with J⁺ = Jᵀ (J Jᵀ)⁻¹ and
     /// N = I − J⁺ J; `end` = (φ_d, φ̇_d) is read by the orientation rule only. The caller has
     /// checked the Jacobian's regularity; the orientation task's own singularity is an error.
-    fn rule_of<T: DualNum<f64> + Copy>(&self, q: &[T], v: [T; 2], end: [T; 2]) -> Result<Vec<T>> {
+    pub(crate) fn rule_of<T: DualNum<f64> + Copy>(&self, q: &[T], v: [T; 2], end: [T; 2]) -> Result<Vec<T>> {
         let m = self.m();
         let cols = self.jacobian_of(q);
         // A = J Jᵀ and its inverse (2 × 2, symmetric positive definite at a regular J)

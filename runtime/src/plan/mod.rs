@@ -23,6 +23,8 @@ pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
 pub(crate) mod serial_check;
+pub(crate) mod serial_nodes;
+pub(crate) mod serial_opt;
 pub(crate) mod time_optimal;
 pub(crate) mod timing_family;
 #[cfg(test)]
@@ -43,6 +45,8 @@ pub use path::{plan_along, PathPlan, PathShape, MAX_PATH_PLAN_DEGREE};
 pub use planner::{Feasibility, Plan, Via};
 pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
 pub use serial_check::{check_joint_bounds, serial_joints, serial_torques, JointBounds, SAMPLES_PER_DT};
+pub use serial_nodes::{JointGrid, JOINT_TOL};
+pub use serial_opt::SerialOpt;
 
 /// The optimiser's inner parts (the plan family, the quadrature, the gradient routes), public
 /// only so that `examples/optimize_bench.rs` can time the routes against one another; a program

@@ -9,12 +9,15 @@ use crate::maps::generic::Generic;
 use crate::model::arm::ArmInertia;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
+use crate::model::serial::SerialBase;
 use crate::plan::family::{Directions, Family, Lanes, Measure, NodeJets, Quantities, LANES};
 use crate::plan::keep_out::{arm_segments, KeepOut, Link, Scan, Zone};
 use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_LIMIT};
 use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::{Plan, Via};
 use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
+use crate::plan::serial_nodes::{JointGrid, NodeJoints, SerialNodes};
+use crate::plan::serial_opt::SerialOpt;
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use std::cell::RefCell;
@@ -179,6 +182,8 @@ pub struct SolveStats {
     pub active: Vec<Usage>,
     /// Every limit's peak usage (the continuous check).
     pub usage: Vec<Usage>,
+    /// For a serial base: the integration grid of the joints at the constraint points.
+    pub joint_grid: Option<JointGrid>,
 }
 
 /// The minimal and the optimised plan.
@@ -274,7 +279,7 @@ impl Bound {
         &self,
         q: &Quantities<T>,
         zeta: &[T],
-        (joints, segs): (&[[T; 2]; 3], &[[[T; 2]; 2]]),
+        (joints, segs): (&[&[T]; 3], &[[[T; 2]; 2]]),
         g0: f64,
     ) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
@@ -298,7 +303,7 @@ impl Bound {
         }
     }
 
-    fn new(kind: Kind, bound: f64) -> Bound {
+    pub(super) fn new(kind: Kind, bound: f64) -> Bound {
         Bound {
             kind,
             bound,
@@ -438,6 +443,9 @@ pub(super) struct Problem {
     /// The actuated base, for the joint limits (none when only the cost is evaluated).
     pub(super) base: Option<Base>,
     pub(super) scale: f64,
+    /// A serial base's joints along the plan, integrated to the nodes (`plan::serial_nodes`):
+    /// the joint bounds and zones read them in place of `base`'s.
+    pub(super) serial: Option<SerialNodes>,
 }
 
 /// What one SLSQP solve works on: m scalar constraints g ≤ 0 and an objective, evaluated
@@ -484,7 +492,7 @@ impl Eval {
         &mut self,
         bounds: &[Bound],
         node: (&Quantities<T>, &[T], &Measure),
-        joint_base: Option<&Base>,
+        joint_base: Joints<'_, T>,
         g0: f64,
         (ni, dir): (usize, usize),
     ) -> bool {
@@ -512,24 +520,59 @@ impl Eval {
 pub(super) fn each_bound<T: Directions>(
     bounds: &[Bound],
     (q, zeta, measure): (&Quantities<T>, &[T], &Measure),
-    joint_base: Option<&Base>,
+    joint_base: Joints<'_, T>,
     g0: f64,
     mut put: impl FnMut(usize, T),
 ) -> Result<()> {
-    let mut joints = [[T::zero(); 2]; 3];
-    if let Some(base) = joint_base {
-        joints = base.joints_of(q.base_pos, q.base_vel, q.base_acc)?;
-    }
+    let zoned = bounds.iter().any(|b| b.quantity().is_none());
     let mut segs = Vec::new();
-    if let (Some(base), true) = (joint_base, bounds.iter().any(|b| b.quantity().is_none())) {
-        let mut points = Vec::new();
-        measure.joints_along(q.base_pos, &mut points);
-        arm_segments(&points, base, joints[0], &mut segs);
+    let mut points = Vec::new();
+    if let Joints::Serial(base, joints) = joint_base {
+        // a serial base's joints come integrated along the plan (plan::serial_nodes); its
+        // actuated links run from the origin through every joint to the base point
+        if zoned {
+            measure.joints_along(q.base_pos, &mut points);
+            segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
+            base.points_of(&joints[0], &mut points);
+            segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
+        }
+        let joints = [&joints[0][..], &joints[1][..], &joints[2][..]];
+        for (bi, b) in bounds.iter().enumerate() {
+            put(bi, b.value(q, zeta, (&joints, &segs), g0));
+        }
+        return Ok(());
     }
+    let mut joints = [[T::zero(); 2]; 3];
+    if let Joints::Two(base) = joint_base {
+        joints = base.joints_of(q.base_pos, q.base_vel, q.base_acc)?;
+        if zoned {
+            measure.joints_along(q.base_pos, &mut points);
+            arm_segments(&points, base, joints[0], &mut segs);
+        }
+    }
+    let joints = [&joints[0][..], &joints[1][..], &joints[2][..]];
     for (bi, b) in bounds.iter().enumerate() {
         put(bi, b.value(q, zeta, (&joints, &segs), g0));
     }
     Ok(())
+}
+
+/// Where [`each_bound`] takes the actuated joints from: none (no bound reads them), a two-joint
+/// base's inverse kinematics at the node, or a serial base's joints integrated to the node.
+#[derive(Clone, Copy)]
+pub(super) enum Joints<'j, T> {
+    None,
+    Two(&'j Base),
+    Serial(&'j SerialBase, &'j NodeJoints<T>),
+}
+
+impl<'j, T> From<Option<&'j Base>> for Joints<'j, T> {
+    fn from(base: Option<&'j Base>) -> Self {
+        match base {
+            Some(b) => Joints::Two(b),
+            None => Joints::None,
+        }
+    }
 }
 
 impl Problem {
@@ -603,7 +646,21 @@ impl Problem {
         let g0 = self.measure.g0();
         let mut zeta = vec![Lanes::from(0.0); self.measure.n()];
         let mut lanes = vec![0.0; dim];
-        let joint_base = self.base.filter(|_| self.bounds.iter().any(Bound::is_joint));
+        let reads_joints = self.bounds.iter().any(Bound::is_joint);
+        let joint_base = self.base.filter(|_| reads_joints);
+        // a serial base's joints at every node, one integration per pass, before the nodes'
+        // own passes (the zones read the measure's last pass at the node)
+        let serial = match self.serial.as_mut().filter(|_| reads_joints) {
+            Some(s) => match s.lanes(&self.nodes, &mut self.measure, c) {
+                Ok(j) => Some((s.base().clone(), j)),
+                Err(err) => {
+                    e.ok = false;
+                    e.error = Some(err);
+                    return e;
+                }
+            },
+            None => None,
+        };
         for (ni, node) in self.nodes.iter().enumerate() {
             let w = self.quad_weights.get(ni).copied().unwrap_or(0.0);
             for first in (0..dim).step_by(LANES) {
@@ -625,13 +682,11 @@ impl Problem {
                         *g += w * l;
                     }
                 }
-                if !e.bounds_at(
-                    &self.bounds,
-                    (&q, &zeta, &self.measure),
-                    joint_base.as_ref(),
-                    g0,
-                    (ni, first),
-                ) {
+                let joints = match &serial {
+                    Some((base, j)) => Joints::Serial(base, &j[first / LANES][ni]),
+                    None => joint_base.as_ref().into(),
+                };
+                if !e.bounds_at(&self.bounds, (&q, &zeta, &self.measure), joints, g0, (ni, first)) {
                     return e;
                 }
             }
@@ -665,6 +720,7 @@ pub fn cost_and_gradient_with(
         measure: Measure::new(robot, family.minimal().sigma()),
         base: None,
         scale: 1.0,
+        serial: None,
     };
     let e = problem.eval(c);
     if !e.ok {
@@ -711,6 +767,7 @@ pub(crate) fn constraints_and_jacobian_with(
         },
         base: Some(*base),
         scale: 1.0,
+        serial: None,
     };
     let e = problem.eval(c);
     match e.error {
@@ -738,6 +795,7 @@ pub(crate) fn cost_and_gradient_with_torques(
         measure: Measure::new(robot, family.minimal().sigma()).with_torques(base, arm),
         base: None,
         scale: 1.0,
+        serial: None,
     };
     let e = problem.eval(c);
     match e.error {
@@ -910,6 +968,9 @@ pub struct Optimizer<'a> {
     path: Option<(&'a PathShape, &'a [f64], &'a [f64])>,
     /// The keep-out zones every plan must stay out of: constraints of every program.
     pub(super) zones: Option<&'a KeepOut>,
+    /// A serial base (three or more joints): its joints, bounds and zones
+    /// ([`Optimizer::with_serial`]); `base` is then the base-point check's stand-in.
+    pub(super) serial: Option<SerialOpt<'a>>,
 }
 
 /// What the time-optimal search found (the optimised plan at T* comes beside it).
@@ -1058,7 +1119,18 @@ impl<'a> Optimizer<'a> {
             statuses: Vec::new(),
             path: None,
             zones: None,
+            serial: None,
         }
+    }
+
+    /// The same optimiser for the serial base of `serial`: its per-joint bounds, its joint ranges
+    /// and its zones (with the chain's links) are constraints at every constraint point, read
+    /// from the joints integrated along each member (`plan::serial_nodes`), and every returned
+    /// plan passes the serial continuous check. The base-point limits stay those of `limits`
+    /// (whose per-joint channels are empty), checked on `base`.
+    pub fn with_serial(mut self, serial: SerialOpt<'a>) -> Self {
+        self.serial = Some(serial);
+        self
     }
 
     /// The same optimiser with the keep-out zones `zones` as constraints of its programs: at
@@ -1249,7 +1321,7 @@ impl<'a> Optimizer<'a> {
             let solved = self.round(&mut problem, &mut attempt, &x, round)?;
             x = solved.x;
             let plan = attempt.family.plan(&x)?;
-            match verify(&plan, maps, &mut check, self.zones) {
+            match self.verify_all(&plan, maps, &mut check) {
                 Ok(usage) => {
                     let (status, warning) = (solved.status, solved.warning);
                     return self.finish(&mut problem, attempt, plan, x, round, (status, warning), usage);
@@ -1284,6 +1356,21 @@ impl<'a> Optimizer<'a> {
         }.into())
     }
 
+    /// [`verify`], and for a serial base its joints' continuous check after it
+    /// ([`SerialOpt::verify`]): every limit's peak use.
+    fn verify_all(
+        &self,
+        plan: &Plan,
+        maps: &mut Generic,
+        check: &mut LimitCheck,
+    ) -> std::result::Result<Vec<Usage>, Box<Rejected>> {
+        let mut usage = verify(plan, maps, check, self.zones)?;
+        if let Some(serial) = &self.serial {
+            usage.extend(serial.verify(self.robot, plan, maps)?);
+        }
+        Ok(usage)
+    }
+
     /// The discretised problem at the chosen rule's nodes, with the cost scaled by the minimal
     /// plan's (stored in `attempt`), and the continuous limit check a candidate must pass. The
     /// minimal plan's cost under the given weights must be finite.
@@ -1297,6 +1384,15 @@ impl<'a> Optimizer<'a> {
             bounds.extend(singularity_guard(&mut measure, &nodes, family.dim())?);
         }
         bounds.extend(zone_bounds(self.zones));
+        // a serial base's joint bounds and zones, on its joints integrated along the member
+        let serial = match &self.serial {
+            Some(s) => {
+                bounds.extend(s.joint_bounds());
+                bounds.extend(s.zone_bounds(robot.n()));
+                Some(s.nodes(family, &nodes, &mut measure)?.0)
+            }
+            None => None,
+        };
         let check = LimitCheck::new(robot, base, limits)?;
         let mut problem = Problem {
             weights: attempt.weights,
@@ -1306,6 +1402,7 @@ impl<'a> Optimizer<'a> {
             measure,
             base: Some(*base),
             scale: 1.0,
+            serial,
         };
         let unit_cost = problem.cost(&vec![0.0; family.dim()])?;
         let minimal_cost = unit_cost * attempt.top;
@@ -1458,6 +1555,7 @@ impl<'a> Optimizer<'a> {
                 warning,
                 active,
                 usage,
+                joint_grid: problem.serial.as_ref().and_then(SerialNodes::grid),
             },
         })
     }

@@ -68,7 +68,7 @@ impl TimeProblem {
         each_bound(
             &self.bounds,
             (&q, &zeta, &self.measure),
-            joint_base.as_ref(),
+            joint_base.as_ref().into(),
             g0,
             |bi, v| out[bi] = v.re,
         )
@@ -139,7 +139,7 @@ impl Discretised for TimeProblem {
                 if !e.bounds_at(
                     &self.bounds,
                     (&q, &zeta, &self.measure),
-                    joint_base.as_ref(),
+                    joint_base.as_ref().into(),
                     g0,
                     (ni, dir),
                 ) {
@@ -325,6 +325,7 @@ impl Optimizer<'_> {
             measure: measure.clone(),
             base: Some(*self.base),
             scale: 1.0,
+            serial: None,
         };
         let unit_cost = cost.cost(&zero)?;
         cost.scale = if unit_cost > 0.0 { 1.0 / unit_cost } else { 1.0 };

@@ -252,6 +252,9 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>, along_path: boo
         o.spec.max_evals,
         st.constraint_points
     );
+    if let Some(g) = &st.joint_grid {
+        println!("  {}", joint_grid_text(g));
+    }
     let capped = quadrature_capped(o);
     match (&st.warning, &capped) {
         (Some(w), _) => println!("  warning: not converged: {w}"),
@@ -278,6 +281,21 @@ fn optimization(o: &Optimization, minimal_shortest: Option<f64>, along_path: boo
             println!("    {}", usage_text(u));
         }
     }
+}
+
+/// How a serial base's joints were integrated to the constraint points, and how the step was
+/// chosen.
+fn joint_grid_text(g: &crate::plan::JointGrid) -> String {
+    use crate::plan::JOINT_TOL;
+    let how = if g.error <= JOINT_TOL {
+        format!("doubled until the minimal plan's joints at every constraint point move by at most {JOINT_TOL:e} (rad or m) when every step is halved again: {:.1e}", g.error)
+    } else {
+        format!("stopped at its cap before the minimal plan's joints at the constraint points agreed with the halved steps to {JOINT_TOL:e}: they move by {:.1e}, so the joint constraints are good to about that", g.error)
+    };
+    format!(
+        "joints at the constraint points: the redundancy rule integrated by RK4 in dual numbers (exact gradients of the discretised joints), {} steps of at most {:.4e} s landing on every constraint time (each gap between them in steps of at most T/16, each of those split in {}, {how})",
+        g.steps, g.step, g.split
+    )
 }
 
 /// When the cost quadrature stopped at its cap before its tolerance: what it reached, what that
