@@ -257,7 +257,8 @@ fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
                 "[track]",
                 "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[[plan.keep_out]]\nmin = [5.0, 5.0]\nmax = [6.0, 6.0]\n\n[track]",
             ),
-            "plan.optimize: ",
+            // [plan.optimize] takes a serial base; the example's torque bounds not yet
+            "plan.limits.torque: ",
         ),
         (
             edit(
@@ -265,7 +266,8 @@ fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
                 "[track]",
                 "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]",
             ),
-            "plan.optimize: ",
+            // [plan.optimize] takes a serial base; the example's torque bounds not yet
+            "plan.limits.torque: ",
         ),
         (
             edit(RRR, "joint_speed = [1.0, 1.0, 1.0]", "joint_speed = [1.0, 1.0]"),

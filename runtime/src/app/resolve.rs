@@ -16,11 +16,10 @@ use crate::plan::keep_out::{Approach, KeepOut};
 use crate::plan::limits::{
     plan_and_check, shortest_duration, shortest_duration_of, LimitCheck, Quantity, Shortest, Usage,
 };
-use crate::plan::optimize::{OptimizeSpec, OptimizedShortest, Optimizer, Progress, SolveStats};
+use crate::plan::optimize::{OptimizeSpec, OptimizedShortest, Optimizer, Progress, SerialOpt, SolveStats};
 use crate::plan::path::{plan_along, PathPlan};
 use crate::plan::planner::{Feasibility, Plan};
 use crate::plan::rounding::{check_plan_floor, check_plan_floor_of};
-use crate::plan::serial_opt::SerialOpt;
 use crate::plan::timing_family::member_path_plan;
 use crate::sim::amplification::SharedSensitivity;
 use crate::sim::simulate::{Method, TrackConfig};
@@ -175,19 +174,7 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
                 let lowest = plan_along(&mut maps, &sc.start, &sc.goal, plan.duration(), shape)?;
                 path = Some(member_path_plan(&lowest, spec.extra, &o.coefficients, plan.clone())?);
             }
-            // a serial base's joint bounds are reported with its joints (resolve_serial::joints),
-            // as for a plan that is not optimised; the solve's active limits keep them
-            let usage = match sc.base.serial() {
-                Some(_) => o
-                    .stats
-                    .usage
-                    .iter()
-                    .filter(|u| !is_joint(u.channel.quantity))
-                    .cloned()
-                    .collect(),
-                None => o.stats.usage.clone(),
-            };
-            (plan, feasibility, usage, Some(o))
+            (plan, feasibility, base_point_usage(sc, &o), Some(o))
         }
     };
     // a plan made of rounding (too short a duration) is refused here, naming plan.duration;
@@ -238,12 +225,26 @@ pub fn resolve_with(sc: &Scenario, progress: &mut dyn FnMut(&Progress)) -> Resul
     })
 }
 
-/// Whether a limit's quantity is a joint's (a serial base reports those with its joints).
-fn is_joint(q: Quantity) -> bool {
-    matches!(
-        q,
-        Quantity::JointSpeed(_) | Quantity::JointAccel(_) | Quantity::Torque(_) | Quantity::Range(_)
-    )
+/// The optimised plan's limit use as the plan's: for a serial base without its joints' bounds,
+/// which are reported with its joints (`resolve_serial::joints`) as for a plan not optimised (the
+/// solve's active limits keep them).
+fn base_point_usage(sc: &Scenario, o: &Optimization) -> Vec<Usage> {
+    let joint = |q: Quantity| {
+        matches!(
+            q,
+            Quantity::JointSpeed(_) | Quantity::JointAccel(_) | Quantity::Torque(_) | Quantity::Range(_)
+        )
+    };
+    match sc.base.serial() {
+        Some(_) => o
+            .stats
+            .usage
+            .iter()
+            .filter(|u| !joint(u.channel.quantity))
+            .cloned()
+            .collect(),
+        None => o.stats.usage.clone(),
+    }
 }
 
 /// The error when neither the minimal plans up to `max` s nor the optimiser's family at `max` s

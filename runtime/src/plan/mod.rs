@@ -39,14 +39,13 @@ pub use limits::{
     LimitCheck, Limits, Quantity, Shortest, TorqueLimit, Usage, RANGE_LIMIT,
 };
 pub use optimize::{
-    CostWeights, OptimizeSpec, Optimized, OptimizedShortest, Optimizer, Progress, SolveStats, MAX_EXTRA,
+    CostWeights, OptimizeSpec, Optimized, OptimizedShortest, Optimizer, Progress, SerialOpt, SolveStats, MAX_EXTRA,
 };
 pub use path::{plan_along, PathPlan, PathShape, MAX_PATH_PLAN_DEGREE};
 pub use planner::{Feasibility, Plan, Via};
 pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
 pub use serial_check::{check_joint_bounds, serial_joints, serial_torques, JointBounds, SAMPLES_PER_DT};
 pub use serial_nodes::{JointGrid, JOINT_TOL};
-pub use serial_opt::SerialOpt;
 
 /// The optimiser's inner parts (the plan family, the quadrature, the gradient routes), public
 /// only so that `examples/optimize_bench.rs` can time the routes against one another; a program

@@ -6,6 +6,7 @@
 use crate::error::{InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
+use crate::model::any_base::SerialArm;
 use crate::model::arm::ArmInertia;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
@@ -16,8 +17,8 @@ use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_
 use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::{Plan, Via};
 use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
+use crate::plan::serial_check::JointBounds;
 use crate::plan::serial_nodes::{JointGrid, NodeJoints, SerialNodes};
-use crate::plan::serial_opt::SerialOpt;
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use std::cell::RefCell;
@@ -114,6 +115,18 @@ impl CostWeights {
     pub(crate) fn needs_torques(&self) -> bool {
         self.torque != 0.0
     }
+}
+
+/// What the optimiser needs of a serial base: the arm (chain, start joints, end-link angle), its
+/// per-joint bounds, the keep-out zones, and the output step `sim.dt` the continuous check
+/// samples the joint trajectory at (as `xynr check` does). Its constraints and check are in
+/// `plan::serial_opt`.
+#[derive(Debug, Clone, Copy)]
+pub struct SerialOpt<'a> {
+    pub arm: &'a SerialArm,
+    pub bounds: &'a JointBounds,
+    pub zones: &'a [Zone],
+    pub dt: f64,
 }
 
 /// What `[plan.optimize]` asks for.

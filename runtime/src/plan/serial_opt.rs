@@ -6,29 +6,17 @@
 
 use crate::error::{PlanError, Result, XynrError};
 use crate::maps::generic::Generic;
-use crate::model::any_base::SerialArm;
 use crate::model::robot::Robot;
 use crate::plan::family::{Family, Measure, NodeJets};
 use crate::plan::keep_out::{KeepOut, Link, Scan, Zone};
 use crate::plan::limits::{Quantity, Usage};
-use crate::plan::optimize::{Bound, Kind, Rejected};
+use crate::plan::optimize::{Bound, Kind, Rejected, SerialOpt};
 use crate::plan::planner::Plan;
-use crate::plan::serial_check::{check_joint_bounds, joints_between, serial_joints, JointBounds, SAMPLES_PER_DT};
+use crate::plan::serial_check::{check_joint_bounds, joints_between, serial_joints, SAMPLES_PER_DT};
 use crate::plan::serial_nodes::{choose_step, JointGrid, SerialNodes};
 
 /// The joints' peak uses, and the zones' scan with the zones it was made with (none without).
 type Checked = (Vec<Usage>, Option<(KeepOut, Scan)>);
-
-/// What the optimiser needs of a serial base: the arm (chain, start joints, end-link angle), its
-/// per-joint bounds, the keep-out zones, and the output step `sim.dt` the continuous check
-/// samples the joint trajectory at (as `xynr check` does).
-#[derive(Debug, Clone, Copy)]
-pub struct SerialOpt<'a> {
-    pub arm: &'a SerialArm,
-    pub bounds: &'a JointBounds,
-    pub zones: &'a [Zone],
-    pub dt: f64,
-}
 
 impl SerialOpt<'_> {
     /// Joints of the chain.
