@@ -8,7 +8,7 @@ use crate::error::{PlanError, Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::model::robot::Robot;
 use crate::plan::family::{Family, Measure, NodeJets};
-use crate::plan::keep_out::{KeepOut, Link, Scan, Zone};
+use crate::plan::keep_out::{KeepOut, Link, Scan};
 use crate::plan::limits::{Quantity, Usage};
 use crate::plan::optimize::{Bound, Kind, Rejected, SerialOpt};
 use crate::plan::planner::Plan;
