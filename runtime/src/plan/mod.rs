@@ -25,6 +25,8 @@ pub(crate) mod rounding;
 pub(crate) mod serial_check;
 pub(crate) mod serial_nodes;
 pub(crate) mod serial_opt;
+#[cfg(test)]
+mod serial_opt_tests;
 pub(crate) mod time_optimal;
 pub(crate) mod timing_family;
 #[cfg(test)]
