@@ -17,6 +17,8 @@ pub(crate) mod serial;
 pub(crate) mod serial_dynamics;
 pub(crate) mod serial_on_board;
 pub(crate) mod serial_path;
+#[cfg(test)]
+mod serial_torque_tests;
 pub(crate) mod state;
 
 pub use any_base::{AnyBase, SerialArm};

@@ -142,17 +142,18 @@ pub struct SerialBase {
 }
 
 /// The state of the kinematic recursion after one joint, with rates and accelerations.
+/// In f64, or in a dual number carrying derivatives ([`SerialBase::frames`]).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Frame {
+pub(crate) struct Frame<T = f64> {
     /// The joint's pivot (the running point before the joint), its velocity and acceleration.
-    pub(crate) pivot: [[f64; 3]; 2],
+    pub(crate) pivot: [[T; 3]; 2],
     /// The running point after the joint (the next pivot), its velocity and acceleration,
     /// as [[x, ẋ, ẍ], [y, ẏ, ÿ]].
-    pub(crate) end: [[f64; 3]; 2],
+    pub(crate) end: [[T; 3]; 2],
     /// The link direction after the joint: angle, rate and acceleration.
-    pub(crate) angle: [f64; 3],
+    pub(crate) angle: [T; 3],
     /// P: the slide's unit axis; R: the link's unit direction.
-    pub(crate) axis: [f64; 2],
+    pub(crate) axis: [T; 2],
 }
 
 fn bad(field: &str, message: String) -> InputError {
@@ -403,10 +404,17 @@ impl SerialBase {
     /// accelerations, from a fixed origin. For a rotating frame with rate ω and acceleration α
     /// carrying a point at r from the pivot that slides at ṡ, s̈ along a unit axis u:
     /// v = v_pivot + ṡ u + ω ẑ × r, a = a_pivot + s̈ u + 2 ω ṡ ẑ × u + α ẑ × r − ω² r.
-    pub(crate) fn frames(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<Frame> {
-        let perp = |v: [f64; 2]| [-v[1], v[0]];
-        let mut point = [[self.origin[0], 0.0, 0.0], [self.origin[1], 0.0, 0.0]];
-        let mut angle = [0.0; 3];
+    /// Generic over the dual-number scalar (the optimiser's exact gradients); in f64 every
+    /// operation is the one of a plain f64 recursion, in the same order (products with a constant
+    /// are written constant-last, which IEEE multiplication does not distinguish).
+    pub(crate) fn frames<T: DualNum<f64> + Copy>(&self, q: &[T], qd: &[T], qdd: &[T]) -> Vec<Frame<T>> {
+        let perp = |v: [T; 2]| [-v[1], v[0]];
+        let zero = T::from(0.0);
+        let mut point = [
+            [T::from(self.origin[0]), zero, zero],
+            [T::from(self.origin[1]), zero, zero],
+        ];
+        let mut angle = [zero; 3];
         let mut out = Vec::with_capacity(self.m());
         for (k, j) in self.joints.iter().enumerate() {
             let pivot = point;
@@ -414,7 +422,7 @@ impl SerialBase {
                 JointType::Revolute => {
                     angle = [angle[0] + q[k], angle[1] + qd[k], angle[2] + qdd[k]];
                     let (s, c) = angle[0].sin_cos();
-                    ([c, s], [c * j.link, s * j.link], [0.0, 0.0])
+                    ([c, s], [c * j.link, s * j.link], [zero, zero])
                 }
                 JointType::Prismatic => {
                     let (s, c) = (angle[0] + j.axis).sin_cos();
@@ -427,7 +435,7 @@ impl SerialBase {
             for i in 0..2 {
                 point[i][0] = pivot[i][0] + r[i];
                 point[i][1] = pivot[i][1] + slide[0] * u[i] + w * pr[i];
-                point[i][2] = pivot[i][2] + slide[1] * u[i] + 2.0 * w * slide[0] * pu[i] + al * pr[i] - w * w * r[i];
+                point[i][2] = pivot[i][2] + slide[1] * u[i] + w * 2.0 * slide[0] * pu[i] + al * pr[i] - w * w * r[i];
             }
             out.push(Frame {
                 pivot,

@@ -25,6 +25,7 @@ use crate::model::plant::ChainPlant;
 use crate::model::serial::{JointType, SerialBase};
 use crate::validate::{check_finite, check_len, check_output};
 use nalgebra::{DMatrix, DVector, Vector2};
+use num_dual::DualNum;
 
 /// The inertia of a serial base's links, one per joint, checked against the joint types.
 #[derive(Debug, Clone, PartialEq)]
@@ -141,34 +142,52 @@ impl SerialDynamics {
         self.force.plant()
     }
 
+    /// The arm's link inertia (None: a massless arm).
+    pub fn inertia(&self) -> Option<&SerialInertia> {
+        self.inertia.as_ref()
+    }
+
     /// Newton–Euler (module docs): the joint torques that move the arm along (q, q̇, q̈) under
     /// gravity `g0` while its end exerts `tip` on the chain.
     pub fn arm_torques(&self, q: &[f64], qd: &[f64], qdd: &[f64], g0: f64, tip: [f64; 2]) -> Vec<f64> {
+        self.arm_torques_of(q, qd, qdd, g0, tip)
+    }
+
+    /// [`SerialDynamics::arm_torques`] in any dual-number scalar: the joint torques' derivatives
+    /// along whatever directions (q, q̇, q̈) and the tip load carry, e.g. with respect to a plan's
+    /// coefficients. In f64 it is `arm_torques` to the bit (the same operations in the same order).
+    /// The slices must have the base's m entries (unchecked: the callers check them once).
+    pub fn arm_torques_of<T: DualNum<f64> + Copy>(&self, q: &[T], qd: &[T], qdd: &[T], g0: f64, tip: [T; 2]) -> Vec<T> {
         let m = self.base.m();
         let frames = self.base.frames(q, qd, qdd);
-        let cross = |r: [f64; 2], f: [f64; 2]| r[0] * f[1] - r[1] * f[0];
+        let cross = |r: [T; 2], f: [T; 2]| r[0] * f[1] - r[1] * f[0];
         let last = frames[m - 1].end;
         let p = [last[0][0], last[1][0]];
         // the subtree's force and its moment about the world origin, from the tip inward
         let mut force = tip;
         let mut moment = cross(p, tip);
-        let mut tau = vec![0.0; m];
+        let mut tau = vec![T::from(0.0); m];
         for k in (0..m).rev() {
             let f = &frames[k];
             if let Some(arm) = &self.inertia {
                 let (mass, r, acc, spin) = match arm.links[k] {
                     ArmLink::Revolute { mass, com, inertia } => {
                         let (u, [w, al]) = (f.axis, [f.angle[1], f.angle[2]]);
-                        let r = [f.pivot[0][0] + com * u[0], f.pivot[1][0] + com * u[1]];
+                        let r = [f.pivot[0][0] + u[0] * com, f.pivot[1][0] + u[1] * com];
                         let acc = [
                             f.pivot[0][2] - al * com * u[1] - w * w * com * u[0],
                             f.pivot[1][2] + al * com * u[0] - w * w * com * u[1],
                         ];
-                        (mass, r, acc, inertia * al)
+                        (mass, r, acc, al * inertia)
                     }
-                    ArmLink::Prismatic { mass } => (mass, [f.end[0][0], f.end[1][0]], [f.end[0][2], f.end[1][2]], 0.0),
+                    ArmLink::Prismatic { mass } => (
+                        mass,
+                        [f.end[0][0], f.end[1][0]],
+                        [f.end[0][2], f.end[1][2]],
+                        T::from(0.0),
+                    ),
                 };
-                let load = [mass * acc[0], mass * (acc[1] + g0)];
+                let load = [acc[0] * mass, (acc[1] + g0) * mass];
                 force = [force[0] + load[0], force[1] + load[1]];
                 moment += cross(r, load) + spin;
             }
