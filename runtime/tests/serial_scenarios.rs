@@ -252,22 +252,30 @@ fn an_acceleration_and_a_torque_crossed_between_samples_are_found() {
 fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
     let cases = [
         (
+            // [plan.optimize] takes a serial base at a given duration, not yet the shortest one
+            edit(
+                &edit(RRR, "duration = 10.0", "duration = \"shortest\"\nmax_duration = 20.0"),
+                "[track]",
+                "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]",
+            ),
+            "plan.duration: ",
+        ),
+        (
+            // nor along a path, nor the torque cost
             edit(
                 RRR,
                 "[track]",
-                "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[[plan.keep_out]]\nmin = [5.0, 5.0]\nmax = [6.0, 6.0]\n\n[track]",
+                "[plan.path]\nthrough = [[1.0, 2.3333333333333335], [1.5, 2.2], [2.0, 2.3333333333333335]]\n\n[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]",
             ),
-            // [plan.optimize] takes a serial base; the example's torque bounds not yet
-            "plan.limits.torque: ",
+            "plan.path: ",
         ),
         (
             edit(
                 RRR,
                 "[track]",
-                "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]",
+                "[plan.optimize]\nextra = 2\ncost = \"torque\"\n\n[track]",
             ),
-            // [plan.optimize] takes a serial base; the example's torque bounds not yet
-            "plan.limits.torque: ",
+            "plan.optimize.cost: ",
         ),
         (
             edit(RRR, "joint_speed = [1.0, 1.0, 1.0]", "joint_speed = [1.0, 1.0]"),

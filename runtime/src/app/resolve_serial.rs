@@ -42,7 +42,7 @@ pub(crate) fn refuse_unsupported(sc: &Scenario, arm: &SerialArm) -> Result<()> {
         let serial = |field: &str, what: &str| -> Result<()> {
             Err(invalid(
                 field,
-                format!("{what} is not taken with [plan.optimize] on a serial base yet (robot.base.joints is the {name} base); [plan.optimize] on it takes a given plan.duration through via points, with the joint_speed and joint_accel bounds, the joint ranges and the keep-out zones as constraints; remove {field} or [plan.optimize]"),
+                format!("{what} is not taken with [plan.optimize] on a serial base yet (robot.base.joints is the {name} base); [plan.optimize] on it takes a given plan.duration through via points, with the joint_speed, joint_accel and torque bounds, the joint ranges and the keep-out zones as constraints; remove {field} or [plan.optimize]"),
             ))
         };
         if matches!(sc.duration, PlanDuration::Shortest { .. }) {
@@ -53,12 +53,6 @@ pub(crate) fn refuse_unsupported(sc: &Scenario, arm: &SerialArm) -> Result<()> {
         }
         if sc.path.is_some() {
             return serial("plan.path", "[plan.path] (the timing-law family along a path)");
-        }
-        if sc.joint_bounds.torque.is_some() {
-            return serial(
-                "plan.limits.torque",
-                "a torque bound (the chain's torques in dual numbers)",
-            );
         }
         if sc.optimize.is_some_and(|o| o.cost.needs_torques()) {
             return serial(

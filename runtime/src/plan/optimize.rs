@@ -10,7 +10,6 @@ use crate::model::any_base::SerialArm;
 use crate::model::arm::ArmInertia;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
-use crate::model::serial::SerialBase;
 use crate::plan::family::{Directions, Family, Lanes, Measure, NodeJets, Quantities, LANES};
 use crate::plan::keep_out::{arm_segments, KeepOut, Link, Scan, Zone};
 use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_LIMIT};
@@ -287,12 +286,13 @@ pub(crate) const DEFAULT_ZETA_FRACTION: f64 = 0.1;
 
 impl Bound {
     /// g ≤ 0 at one node; `joints` holds [q, q̇, q̈] of the actuated joints when a joint limit,
-    /// range or zone is among the bounds, and `segs` the arm's links when a zone is.
+    /// range or zone is among the bounds, `segs` the arm's links when a zone is, and `torque` the
+    /// joint torques (the measure's for two joints, the chain's for a serial base).
     pub(super) fn value<T: DualNum<f64> + Copy>(
         &self,
         q: &Quantities<T>,
         zeta: &[T],
-        (joints, segs): (&[&[T]; 3], &[[[T; 2]; 2]]),
+        (joints, segs, torque): (&[&[T]; 3], &[[[T; 2]; 2]], &[T]),
         g0: f64,
     ) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
@@ -308,7 +308,7 @@ impl Bound {
                 let u = (joints[0][k] * 2.0 - (lo + hi)) / (hi - lo);
                 u * u - (1.0 - self.margin)
             }
-            Kind::Torque(k) => q.torque[k] * q.torque[k] / b2 - (1.0 - self.margin),
+            Kind::Torque(k) => torque[k] * torque[k] / b2 - (1.0 - self.margin),
             Kind::KeepOut { shape, segment, .. } => {
                 let [a, b] = segs[segment];
                 -shape.clearance_of(a, b) / self.bound + self.margin
@@ -540,7 +540,8 @@ pub(super) fn each_bound<T: Directions>(
     let zoned = bounds.iter().any(|b| b.quantity().is_none());
     let mut segs = Vec::new();
     let mut points = Vec::new();
-    if let Joints::Serial(base, joints) = joint_base {
+    if let Joints::Serial(serial, joints) = joint_base {
+        let base = serial.base();
         // a serial base's joints come integrated along the plan (plan::serial_nodes); its
         // actuated links run from the origin through every joint to the base point
         if zoned {
@@ -549,9 +550,17 @@ pub(super) fn each_bound<T: Directions>(
             base.points_of(&joints[0], &mut points);
             segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
         }
+        // the chain's joint torques with the chain's reaction F at its tip (Newton–Euler in
+        // the pass's dual numbers), when a torque bound reads them
+        let torque = match serial.dynamics() {
+            Some(d) if bounds.iter().any(|b| matches!(b.kind, Kind::Torque(_))) => {
+                d.arm_torques_of(&joints[0], &joints[1], &joints[2], g0, q.force)
+            }
+            _ => Vec::new(),
+        };
         let joints = [&joints[0][..], &joints[1][..], &joints[2][..]];
         for (bi, b) in bounds.iter().enumerate() {
-            put(bi, b.value(q, zeta, (&joints, &segs), g0));
+            put(bi, b.value(q, zeta, (&joints, &segs, &torque), g0));
         }
         return Ok(());
     }
@@ -565,7 +574,7 @@ pub(super) fn each_bound<T: Directions>(
     }
     let joints = [&joints[0][..], &joints[1][..], &joints[2][..]];
     for (bi, b) in bounds.iter().enumerate() {
-        put(bi, b.value(q, zeta, (&joints, &segs), g0));
+        put(bi, b.value(q, zeta, (&joints, &segs, &q.torque), g0));
     }
     Ok(())
 }
@@ -576,7 +585,7 @@ pub(super) fn each_bound<T: Directions>(
 pub(super) enum Joints<'j, T> {
     None,
     Two(&'j Base),
-    Serial(&'j SerialBase, &'j NodeJoints<T>),
+    Serial(&'j SerialNodes, &'j NodeJoints<T>),
 }
 
 impl<'j, T> From<Option<&'j Base>> for Joints<'j, T> {
@@ -659,13 +668,15 @@ impl Problem {
         let g0 = self.measure.g0();
         let mut zeta = vec![Lanes::from(0.0); self.measure.n()];
         let mut lanes = vec![0.0; dim];
-        let reads_joints = self.bounds.iter().any(Bound::is_joint);
-        let joint_base = self.base.filter(|_| reads_joints);
+        // a serial base's torques are the chain's, on its integrated joints
+        let serial_torque = |b: &Bound| matches!(b.kind, Kind::Torque(_)) && self.serial.is_some();
+        let reads_joints = self.bounds.iter().any(|b| b.is_joint() || serial_torque(b));
+        let joint_base = self.base.filter(|_| self.bounds.iter().any(Bound::is_joint));
         // a serial base's joints at every node, one integration per pass, before the nodes'
         // own passes (the zones read the measure's last pass at the node)
         let serial = match self.serial.as_mut().filter(|_| reads_joints) {
             Some(s) => match s.lanes(&self.nodes, &mut self.measure, c) {
-                Ok(j) => Some((s.base().clone(), j)),
+                Ok(j) => Some(j),
                 Err(err) => {
                     e.ok = false;
                     e.error = Some(err);
@@ -695,9 +706,9 @@ impl Problem {
                         *g += w * l;
                     }
                 }
-                let joints = match &serial {
-                    Some((base, j)) => Joints::Serial(base, &j[first / LANES][ni]),
-                    None => joint_base.as_ref().into(),
+                let joints = match (&serial, &self.serial) {
+                    (Some(j), Some(s)) => Joints::Serial(s, &j[first / LANES][ni]),
+                    _ => joint_base.as_ref().into(),
                 };
                 if !e.bounds_at(&self.bounds, (&q, &zeta, &self.measure), joints, g0, (ni, first)) {
                     return e;
@@ -1402,7 +1413,7 @@ impl<'a> Optimizer<'a> {
             Some(s) => {
                 bounds.extend(s.joint_bounds());
                 bounds.extend(s.zone_bounds(robot.n()));
-                Some(s.nodes(family, &nodes, &mut measure)?.0)
+                Some(s.nodes(robot, family, &nodes, &mut measure)?.0)
             }
             None => None,
         };

@@ -12,6 +12,7 @@
 
 use crate::error::Result;
 use crate::model::serial::SerialBase;
+use crate::model::serial_dynamics::SerialDynamics;
 use crate::plan::family::{Family, Lanes, Measure, NodeJets, LANES};
 use num_dual::{Dual, DualNum};
 
@@ -99,6 +100,8 @@ pub(crate) struct SerialNodes {
     at: Vec<usize>,
     /// The step's choice on the minimal plan ([`choose_step`]).
     chosen: Option<JointGrid>,
+    /// The whole robot on the chain, for the joint torques (when a torque bound reads them).
+    dynamics: Option<SerialDynamics>,
 }
 
 /// [q, q̇, q̈] of every joint at one constraint point.
@@ -119,7 +122,19 @@ impl SerialNodes {
             stage: Vec::new(),
             at: Vec::new(),
             chosen: None,
+            dynamics: None,
         }
+    }
+
+    /// The same, with the joint torques of `dynamics` for the torque bounds.
+    pub(crate) fn with_dynamics(mut self, dynamics: SerialDynamics) -> SerialNodes {
+        self.dynamics = Some(dynamics);
+        self
+    }
+
+    /// The whole robot on the chain, when the torque bounds need it.
+    pub(crate) fn dynamics(&self) -> Option<&SerialDynamics> {
+        self.dynamics.as_ref()
     }
 
     /// How the step was chosen ([`choose_step`]), with the steps of the last grid built.

@@ -6,13 +6,15 @@
 
 use crate::error::{PlanError, Result, XynrError};
 use crate::maps::generic::Generic;
+use crate::model::plant::ChainPlant;
 use crate::model::robot::Robot;
+use crate::model::serial_dynamics::SerialDynamics;
 use crate::plan::family::{Family, Measure, NodeJets};
 use crate::plan::keep_out::{KeepOut, Link, Scan};
 use crate::plan::limits::{Quantity, Usage};
 use crate::plan::optimize::{Bound, Kind, Rejected, SerialOpt};
 use crate::plan::planner::Plan;
-use crate::plan::serial_check::{check_joint_bounds, joints_between, serial_joints, SAMPLES_PER_DT};
+use crate::plan::serial_check::{check_joint_bounds, joints_between, serial_joints, serial_torques, SAMPLES_PER_DT};
 use crate::plan::serial_nodes::{choose_step, JointGrid, SerialNodes};
 
 /// The joints' peak uses, and the zones' scan with the zones it was made with (none without).
@@ -24,13 +26,14 @@ impl SerialOpt<'_> {
         self.arm.base.m()
     }
 
-    /// The per-joint bounds as constraints: |q̇_k|, |q̈_k| and the joint ranges (when the chain
-    /// has them), joint by joint within each kind.
+    /// The per-joint bounds as constraints: |q̇_k|, |q̈_k|, |τ_k| and the joint ranges (when the
+    /// chain has them), joint by joint within each kind.
     pub(super) fn joint_bounds(&self) -> Vec<Bound> {
         let mut b = Vec::new();
         for (values, kind) in [
             (&self.bounds.speed, Kind::JointSpeed as fn(usize) -> Kind),
             (&self.bounds.accel, Kind::JointAccel),
+            (&self.bounds.torque, Kind::Torque),
         ] {
             if let Some(v) = values {
                 b.extend(v.iter().enumerate().map(|(k, &v)| Bound::new(kind(k), v)));
@@ -69,11 +72,17 @@ impl SerialOpt<'_> {
     /// ([`choose_step`]).
     pub(crate) fn nodes(
         &self,
+        robot: &Robot,
         family: &Family,
         nodes: &[NodeJets],
         measure: &mut Measure,
     ) -> Result<(SerialNodes, JointGrid)> {
-        let s = SerialNodes::new(&self.arm.base, self.arm.phi, &self.arm.q_start, family, 0.0);
+        let arm = self.arm;
+        let mut s = SerialNodes::new(&arm.base, arm.phi, &arm.q_start, family, 0.0);
+        if self.bounds.torque.is_some() {
+            let plant = ChainPlant::from_robot(robot);
+            s = s.with_dynamics(SerialDynamics::new(arm.base.clone(), arm.inertia.clone(), plant)?);
+        }
         choose_step(&s, nodes, measure, family.dim())
     }
 
@@ -93,8 +102,12 @@ impl SerialOpt<'_> {
             for s in &samples {
                 arm.base.check_regular(&s.q)?;
             }
-            let mut at = joints_between(robot, arm, plan, maps, &samples, false)?;
-            let usage = check_joint_bounds(self.bounds, &samples, None, &mut at)?;
+            let torques = match self.bounds.torque {
+                Some(_) => Some(serial_torques(robot, arm, plan, maps, &samples)?),
+                None => None,
+            };
+            let mut at = joints_between(robot, arm, plan, maps, &samples, torques.is_some())?;
+            let usage = check_joint_bounds(self.bounds, &samples, torques.as_deref(), &mut at)?;
             drop(at);
             let scan = match self.zones.is_empty() {
                 true => None,

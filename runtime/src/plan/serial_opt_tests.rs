@@ -1,14 +1,16 @@
 //! Tests of `[plan.optimize]` on a serial base, on random RRR, PRR and RRRR chains: the joints
 //! integrated to the constraint points are the serial check's joints, the constraints' exact
-//! gradients equal central differences of the same discretised constraints, an optimised plan
+//! gradients (joint speeds, accelerations, torques, ranges, zones) equal central differences of the same discretised constraints, an optimised plan
 //! makes a per-joint bound active and passes the continuous serial check, and a keep-out zone
 //! an actuated link of the minimal plan crosses is met by the optimised plan, touching it.
 
 use crate::maps::generic::Generic;
 use crate::model::any_base::SerialArm;
+use crate::model::arm::ArmLink;
 use crate::model::base::{Base, BaseKind};
 use crate::model::robot::Robot;
 use crate::model::serial::{default_axes, JointType, Redundancy, SerialBase, SerialJoint};
+use crate::model::serial_dynamics::SerialInertia;
 use crate::plan::family::{Family, Measure, NodeJets};
 use crate::plan::keep_out::{KeepOut, Link, Zone};
 use crate::plan::limits::{Limits, Quantity};
@@ -54,10 +56,28 @@ fn random_arm(letters: &str, rule: Redundancy, rng: &mut ChaCha8Rng, maps: &mut 
         let p = at_zero.forward(&q).unwrap();
         let base = SerialBase::new(joints, [1.0 - p[0], 1.0 - p[1]], Some(limits), rule).unwrap();
         let phi = matches!(rule, Redundancy::Orientation { .. }).then(|| base.end_angle(&q).unwrap());
+        // random link masses (every other chain massless: its torques are Jᵀ F)
+        let inertia = rng.gen_bool(0.5).then(|| {
+            let links = kinds
+                .iter()
+                .zip(base.joints())
+                .map(|(k, j)| match k {
+                    JointType::Revolute => ArmLink::Revolute {
+                        mass: rng.gen_range(0.5..3.0),
+                        com: 0.5 * j.link,
+                        inertia: rng.gen_range(0.05..0.5),
+                    },
+                    JointType::Prismatic => ArmLink::Prismatic {
+                        mass: rng.gen_range(0.5..3.0),
+                    },
+                })
+                .collect();
+            SerialInertia::new(&base, links).unwrap()
+        });
         let arm = SerialArm {
             base,
             phi,
-            inertia: None,
+            inertia,
             q_start: q.clone(),
             q_track: q,
         };
@@ -72,7 +92,7 @@ fn loose(m: usize) -> JointBounds {
     JointBounds {
         speed: Some(vec![1.0; m]),
         accel: Some(vec![2.0; m]),
-        torque: None,
+        torque: Some(vec![50.0; m]),
     }
 }
 
@@ -84,7 +104,7 @@ fn problem(robot: &Robot, family: &Family, serial: &SerialOpt) -> Problem {
     let mut measure = Measure::new(robot, family.minimal().sigma());
     let mut bounds = serial.joint_bounds();
     bounds.extend(serial.zone_bounds(robot.n()));
-    let (nodes_joints, grid) = serial.nodes(family, &nodes, &mut measure).unwrap();
+    let (nodes_joints, grid) = serial.nodes(robot, family, &nodes, &mut measure).unwrap();
     assert!(grid.error <= crate::plan::serial_nodes::JOINT_TOL, "{grid:?}");
     Problem {
         weights: CostWeights::default(),
@@ -124,7 +144,7 @@ fn the_integrated_joints_are_the_serial_checks() {
             dt: 0.01,
         };
         let mut measure = Measure::new(&robot, plan.sigma());
-        let (mut at, _) = serial.nodes(&family, &nodes, &mut measure).unwrap();
+        let (mut at, _) = serial.nodes(&robot, &family, &nodes, &mut measure).unwrap();
         let q = at.real(&nodes, &mut measure, &[0.0; 4]).unwrap();
         for (s, [q, qd, qdd]) in samples.iter().zip(&q) {
             for k in 0..arm.base.m() {
@@ -142,8 +162,8 @@ fn the_integrated_joints_are_the_serial_checks() {
     }
 }
 
-/// Every constraint's exact gradient (joint speeds, accelerations, ranges, a zone with the
-/// passive and the actuated links) equals central differences of the same discretised
+/// Every constraint's exact gradient (joint speeds, accelerations, torques with and without
+/// link masses, ranges, a zone with the passive and the actuated links) equals central differences of the same discretised
 /// constraint, on random chains at a random member of the family.
 #[test]
 fn serial_constraint_gradients_equal_central_differences() {
