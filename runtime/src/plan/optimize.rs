@@ -254,6 +254,10 @@ impl Kind {
     }
 }
 
+/// What [`Bound::value`] reads of the actuated arm at a node: [q, q̇, q̈] of its joints, its
+/// links as segments, and its joint torques.
+pub(super) type ActuatedAt<'a, T> = (&'a [&'a [T]; 3], &'a [[[T; 2]; 2]], &'a [T]);
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Bound {
     pub(super) kind: Kind,
@@ -292,7 +296,7 @@ impl Bound {
         &self,
         q: &Quantities<T>,
         zeta: &[T],
-        (joints, segs, torque): (&[&[T]; 3], &[[[T; 2]; 2]], &[T]),
+        (joints, segs, torque): ActuatedAt<'_, T>,
         g0: f64,
     ) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
