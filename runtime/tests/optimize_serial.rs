@@ -1,7 +1,8 @@
 //! `[plan.optimize]` on a serial base end to end: the RRR example (scenarios/arm-rrr-optimised.toml)
 //! whose minimal plan breaks a joint-speed bound is optimised at its duration into a plan that
 //! meets every per-joint bound, the joint speed and a torque active, that passes the serial
-//! continuous check `xynr check` makes, and whose run checks itself.
+//! continuous check `xynr check` makes, and whose run checks itself; with `plan.duration =
+//! "shortest"` the optimised plans' T* is below the minimal plans'.
 
 use runtime::app::{resolve, run, Scenario};
 use runtime::plan::{Quantity, JOINT_TOL};
@@ -43,4 +44,31 @@ fn the_optimised_rrr_plan_meets_the_bounds_its_minimal_plan_breaks() {
     let mut csv = Vec::new();
     let s = run(&r, runtime::maps::Impl::Auto, &mut csv).unwrap();
     assert_eq!(s.status(), "ok");
+}
+
+/// `plan.duration = "shortest"` with `[plan.optimize]` on the RRR example: the bisection over
+/// optimised plans finds a T* below the minimal plan's, and the plan at T* passes the serial
+/// check with a per-joint bound active.
+#[test]
+fn the_shortest_optimised_rrr_plan_is_shorter_than_the_minimal_ones() {
+    assert!(RRR.contains("duration = 4.0"));
+    let text = RRR.replace("duration = 4.0", "duration = \"shortest\"\nmax_duration = 10.0");
+    let r = resolve(&parse(&text)).unwrap();
+    let minimal = r.shortest.as_ref().expect("the minimal plans' search").duration;
+    let o = r.optimization.as_ref().expect("optimised");
+    let s = o.shortest.as_ref().expect("the optimised plans' search");
+    assert!(!s.program, "a serial base bisects");
+    assert!(s.duration < 0.9 * minimal, "{} vs {minimal}", s.duration);
+    assert!(s.infeasible_below < s.duration && s.duration - s.infeasible_below <= 1e-3 * s.duration);
+    assert!((r.duration() - s.duration).abs() < 1e-12);
+    let joints = r.joints.as_ref().unwrap();
+    assert!(joints.usage.iter().all(|u| u.usage <= 1.0), "{:?}", joints.usage);
+    assert!(
+        o.stats.active.iter().any(|u| matches!(
+            u.channel.quantity,
+            Quantity::JointSpeed(_) | Quantity::JointAccel(_) | Quantity::Torque(_)
+        )),
+        "{:?}",
+        o.stats.active
+    );
 }

@@ -252,16 +252,7 @@ fn an_acceleration_and_a_torque_crossed_between_samples_are_found() {
 fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
     let cases = [
         (
-            // [plan.optimize] takes a serial base at a given duration, not yet the shortest one
-            edit(
-                &edit(RRR, "duration = 10.0", "duration = \"shortest\"\nmax_duration = 20.0"),
-                "[track]",
-                "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]",
-            ),
-            "plan.duration: ",
-        ),
-        (
-            // nor along a path, nor the torque cost
+            // [plan.optimize] takes a serial base, not yet along a path, nor the torque cost
             edit(
                 RRR,
                 "[track]",

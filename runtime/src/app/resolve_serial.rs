@@ -3,7 +3,7 @@
 //! checked (singular poses, joint ranges, the per-joint bounds of `[plan.limits]`, the keep-out
 //! zones with the chain's links on that trajectory).
 
-use crate::app::scenario::{PlanDuration, Scenario};
+use crate::app::scenario::Scenario;
 use crate::error::Result;
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
@@ -42,15 +42,9 @@ pub(crate) fn refuse_unsupported(sc: &Scenario, arm: &SerialArm) -> Result<()> {
         let serial = |field: &str, what: &str| -> Result<()> {
             Err(invalid(
                 field,
-                format!("{what} is not taken with [plan.optimize] on a serial base yet (robot.base.joints is the {name} base); [plan.optimize] on it takes a given plan.duration through via points, with the joint_speed, joint_accel and torque bounds, the joint ranges and the keep-out zones as constraints; remove {field} or [plan.optimize]"),
+                format!("{what} is not taken with [plan.optimize] on a serial base yet (robot.base.joints is the {name} base); [plan.optimize] on it takes a given or the shortest plan.duration through via points, with the joint_speed, joint_accel and torque bounds, the joint ranges and the keep-out zones as constraints; remove {field} or [plan.optimize]"),
             ))
         };
-        if matches!(sc.duration, PlanDuration::Shortest { .. }) {
-            return serial(
-                "plan.duration",
-                "plan.duration = \"shortest\" (the time-optimal program in the duration scale)",
-            );
-        }
         if sc.path.is_some() {
             return serial("plan.path", "[plan.path] (the timing-law family along a path)");
         }

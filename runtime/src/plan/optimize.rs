@@ -1223,8 +1223,9 @@ impl<'a> Optimizer<'a> {
     }
 
     /// The smallest duration at which some free coefficients meet every limit, and the optimised
-    /// plan there. Without vias or a path, and when the plans keep their shape in t/T, the
-    /// time-optimal program of `plan::time_optimal` finds it from `search_from`. Otherwise (or
+    /// plan there. Without vias or a path, on a two-joint base, and when the plans keep their
+    /// shape in t/T, the time-optimal program of `plan::time_optimal` finds it from
+    /// `search_from`. Otherwise (or
     /// when that program reaches no certified plan) the search scans down from `search_from` (the
     /// minimal plan's T*, feasible with no free terms, or max_duration when no minimal plan meets
     /// the limits; the optimiser must meet them there) by factors 0.9 until the optimiser fails,
@@ -1240,7 +1241,9 @@ impl<'a> Optimizer<'a> {
     ) -> Result<(Optimized, OptimizedShortest)> {
         // a rest-to-rest move in the free directions: the duration is a variable of one program
         // (plan::time_optimal); along a path, through vias, or where it fails, the bisection
-        if vias.is_empty() && self.path.is_none() {
+        // (a serial base's joints are integrated in t along each member: the program's duration
+        // scale would have to ride through that integration too, so it bisects)
+        if vias.is_empty() && self.path.is_none() && self.serial.is_none() {
             if let Some(found) = self.time_optimal(maps, start, goal, search_from)? {
                 return Ok(found);
             }
