@@ -2,7 +2,8 @@
 //! whose minimal plan breaks a joint-speed bound is optimised at its duration into a plan that
 //! meets every per-joint bound, the joint speed and a torque active, that passes the serial
 //! continuous check `xynr check` makes, and whose run checks itself; with `plan.duration =
-//! "shortest"` the optimised plans' T* is below the minimal plans'.
+//! "shortest"` the optimised plans' T* is below the minimal plans'; along a path the optimised
+//! timing law meets the bound the lowest-degree one breaks.
 
 use runtime::app::{resolve, run, Scenario};
 use runtime::plan::{Quantity, JOINT_TOL};
@@ -71,4 +72,28 @@ fn the_shortest_optimised_rrr_plan_is_shorter_than_the_minimal_ones() {
         "{:?}",
         o.stats.active
     );
+}
+
+/// Along a path (`[plan.path]`): the free coefficients are the timing law's, the joints are
+/// integrated along each law's plan the same way, and the optimised law meets the wrist's
+/// joint-speed bound the lowest-degree law breaks, with it active.
+#[test]
+fn the_optimised_timing_law_along_a_path_meets_the_joint_bounds() {
+    let path = "\n[plan.path]\nthrough = [[1.0, 2.3333333333333335], [1.5, 2.2], [2.0, 2.3333333333333335]]\n";
+    let text = RRR.replace("\n[plan.optimize]", &format!("{path}\n[plan.optimize]"));
+    assert!(text.contains("[plan.path]"));
+    let r = resolve(&parse(&text)).unwrap();
+    assert!(r.path.is_some());
+    let o = r.optimization.as_ref().expect("optimised");
+    assert!(o.stats.ratio < 1.0, "{}", o.stats.ratio);
+    let active: Vec<Quantity> = o.stats.active.iter().map(|u| u.channel.quantity).collect();
+    assert!(active.contains(&Quantity::JointSpeed(2)), "{active:?}");
+    let joints = r.joints.as_ref().unwrap();
+    assert!(joints.usage.iter().all(|u| u.usage <= 1.0), "{:?}", joints.usage);
+    // the lowest-degree law along the same path breaks the bound
+    let i = text.find("\n[plan.optimize]").unwrap();
+    let j = text.find("\n[track]").unwrap();
+    let lowest = format!("{}{}", &text[..i], &text[j..]);
+    let e = resolve(&parse(&lowest)).unwrap_err().to_string();
+    assert!(e.starts_with("plan violates plan.limits.joint_speed: |dq3|"), "{e}");
 }

@@ -252,15 +252,7 @@ fn an_acceleration_and_a_torque_crossed_between_samples_are_found() {
 fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
     let cases = [
         (
-            // [plan.optimize] takes a serial base, not yet along a path, nor the torque cost
-            edit(
-                RRR,
-                "[track]",
-                "[plan.path]\nthrough = [[1.0, 2.3333333333333335], [1.5, 2.2], [2.0, 2.3333333333333335]]\n\n[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]",
-            ),
-            "plan.path: ",
-        ),
-        (
+            // [plan.optimize] takes a serial base, not yet with the torque cost
             edit(
                 RRR,
                 "[track]",

@@ -42,12 +42,9 @@ pub(crate) fn refuse_unsupported(sc: &Scenario, arm: &SerialArm) -> Result<()> {
         let serial = |field: &str, what: &str| -> Result<()> {
             Err(invalid(
                 field,
-                format!("{what} is not taken with [plan.optimize] on a serial base yet (robot.base.joints is the {name} base); [plan.optimize] on it takes a given or the shortest plan.duration through via points, with the joint_speed, joint_accel and torque bounds, the joint ranges and the keep-out zones as constraints; remove {field} or [plan.optimize]"),
+                format!("{what} is not taken with [plan.optimize] on a serial base yet (robot.base.joints is the {name} base); [plan.optimize] on it takes a given or the shortest plan.duration, through via points or along a path, with the joint_speed, joint_accel and torque bounds, the joint ranges and the keep-out zones as constraints; remove {field} or [plan.optimize]"),
             ))
         };
-        if sc.path.is_some() {
-            return serial("plan.path", "[plan.path] (the timing-law family along a path)");
-        }
         if sc.optimize.is_some_and(|o| o.cost.needs_torques()) {
             return serial(
                 "plan.optimize.cost",

@@ -15,6 +15,7 @@ use crate::plan::family::{Family, Measure, NodeJets};
 use crate::plan::keep_out::{KeepOut, Link, Zone};
 use crate::plan::limits::{Limits, Quantity};
 use crate::plan::optimize::{CostWeights, Discretised, OptimizeSpec, Optimizer, Problem, SerialOpt};
+use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::Plan;
 use crate::plan::quadrature::Quadrature;
 use crate::plan::serial_check::{serial_joints, JointBounds};
@@ -183,8 +184,28 @@ fn serial_constraint_gradients_equal_central_differences() {
             zones: &zones,
             dt: 0.01,
         };
-        let family = Family::new(&plan, 2).unwrap();
-        let mut p = problem(&robot, &family, &serial);
+        // the free directions of the plan, and the timing laws along the straight path
+        let start = rest(2, [1.0, 1.0], &[UP, UP], 9.81);
+        let goal = rest(2, [1.4, 1.2], &[UP, UP], 9.81);
+        let along = plan_along(&mut maps, &start, &goal, 6.0, &PathShape::Line).unwrap();
+        for family in [Family::new(&plan, 2).unwrap(), Family::along_path(&along, 3).unwrap()] {
+            gradients_match(
+                &robot,
+                &family,
+                &serial,
+                &mut rng,
+                &format!("{letters} {}", rule.name()),
+            );
+        }
+    }
+}
+
+/// [`serial_constraint_gradients_equal_central_differences`] on one family.
+fn gradients_match(robot: &Robot, family: &Family, serial: &SerialOpt, rng: &mut ChaCha8Rng, name: &str) {
+    let arm = serial.arm;
+    {
+        let letters = name;
+        let mut p = problem(robot, family, serial);
         let c: Vec<f64> = (0..family.dim()).map(|_| rng.gen_range(-0.02..0.02)).collect();
         let e = Discretised::eval(&mut p, &c);
         assert!(e.ok, "{letters}: {:?}", e.error);
@@ -201,8 +222,7 @@ fn serial_constraint_gradients_equal_central_differences() {
                 let err = (fd - g[i]).abs() / (1.0 + g[i].abs());
                 assert!(
                     err < 1e-6,
-                    "{letters} {}: constraint {k} ({:?}) along c{i}: exact {} vs {fd}",
-                    rule.name(),
+                    "{letters}: constraint {k} ({:?}) along c{i}: exact {} vs {fd}",
                     p.bounds[k % p.bounds.len()].kind,
                     g[i]
                 );
@@ -230,7 +250,10 @@ fn serial_constraint_gradients_equal_central_differences() {
             .filter(|(k, _)| actuated.contains(&(k % nb)))
             .any(|(_, g)| g.iter().any(|v| v.abs() > 1e-6));
         assert!(moved, "{letters}");
-        println!("{letters} {}: worst relative gradient error {worst:.1e}", rule.name());
+        println!(
+            "{letters}{}: worst relative gradient error {worst:.1e}",
+            if family.is_timing() { " along a path" } else { "" }
+        );
     }
 }
 
