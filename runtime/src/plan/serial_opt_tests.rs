@@ -203,58 +203,55 @@ fn serial_constraint_gradients_equal_central_differences() {
 /// [`serial_constraint_gradients_equal_central_differences`] on one family.
 fn gradients_match(robot: &Robot, family: &Family, serial: &SerialOpt, rng: &mut ChaCha8Rng, name: &str) {
     let arm = serial.arm;
-    {
-        let letters = name;
-        let mut p = problem(robot, family, serial);
-        let c: Vec<f64> = (0..family.dim()).map(|_| rng.gen_range(-0.02..0.02)).collect();
-        let e = Discretised::eval(&mut p, &c);
-        assert!(e.ok, "{letters}: {:?}", e.error);
-        let h = 1e-5;
-        let mut worst = 0.0f64;
-        for i in 0..c.len() {
-            let mut cp = c.clone();
-            cp[i] += h;
-            let plus = Discretised::eval(&mut p, &cp).cons;
-            cp[i] -= 2.0 * h;
-            let minus = Discretised::eval(&mut p, &cp).cons;
-            for (k, g) in e.cons_grad.iter().enumerate() {
-                let fd = (plus[k] - minus[k]) / (2.0 * h);
-                let err = (fd - g[i]).abs() / (1.0 + g[i].abs());
-                assert!(
-                    err < 1e-6,
-                    "{letters}: constraint {k} ({:?}) along c{i}: exact {} vs {fd}",
-                    p.bounds[k % p.bounds.len()].kind,
-                    g[i]
-                );
-                worst = worst.max(err);
-            }
+    let mut p = problem(robot, family, serial);
+    let c: Vec<f64> = (0..family.dim()).map(|_| rng.gen_range(-0.02..0.02)).collect();
+    let e = Discretised::eval(&mut p, &c);
+    assert!(e.ok, "{name}: {:?}", e.error);
+    let h = 1e-5;
+    let mut worst = 0.0f64;
+    for i in 0..c.len() {
+        let mut cp = c.clone();
+        cp[i] += h;
+        let plus = Discretised::eval(&mut p, &cp).cons;
+        cp[i] -= 2.0 * h;
+        let minus = Discretised::eval(&mut p, &cp).cons;
+        for (k, g) in e.cons_grad.iter().enumerate() {
+            let fd = (plus[k] - minus[k]) / (2.0 * h);
+            let err = (fd - g[i]).abs() / (1.0 + g[i].abs());
+            assert!(
+                err < 1e-6,
+                "{name}: constraint {k} ({:?}) along c{i}: exact {} vs {fd}",
+                p.bounds[k % p.bounds.len()].kind,
+                g[i]
+            );
+            worst = worst.max(err);
         }
-        // the zone's rows for the actuated links move with c (the chain follows the base point)
-        let nb = p.bounds.len();
-        let actuated = (0..nb)
-            .filter(|&b| {
-                matches!(
-                    p.bounds[b].kind,
-                    super::optimize::Kind::KeepOut {
-                        link: Link::Actuated(_),
-                        ..
-                    }
-                )
-            })
-            .collect::<Vec<_>>();
-        assert_eq!(actuated.len(), arm.base.m());
-        let moved = e
-            .cons_grad
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| actuated.contains(&(k % nb)))
-            .any(|(_, g)| g.iter().any(|v| v.abs() > 1e-6));
-        assert!(moved, "{letters}");
-        println!(
-            "{letters}{}: worst relative gradient error {worst:.1e}",
-            if family.is_timing() { " along a path" } else { "" }
-        );
     }
+    // the zone's rows for the actuated links move with c (the chain follows the base point)
+    let nb = p.bounds.len();
+    let actuated = (0..nb)
+        .filter(|&b| {
+            matches!(
+                p.bounds[b].kind,
+                super::optimize::Kind::KeepOut {
+                    link: Link::Actuated(_),
+                    ..
+                }
+            )
+        })
+        .collect::<Vec<_>>();
+    assert_eq!(actuated.len(), arm.base.m());
+    let moved = e
+        .cons_grad
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| actuated.contains(&(k % nb)))
+        .any(|(_, g)| g.iter().any(|v| v.abs() > 1e-6));
+    assert!(moved, "{name}");
+    println!(
+        "{name}{}: worst relative gradient error {worst:.1e}",
+        if family.is_timing() { " along a path" } else { "" }
+    );
 }
 
 /// The optimiser on the serial base `arm` under `bounds` and `zones`, the accel cost, extra = 3.
