@@ -541,46 +541,58 @@ pub(super) fn each_bound<T: Directions>(
     g0: f64,
     mut put: impl FnMut(usize, T),
 ) -> Result<()> {
-    let zoned = bounds.iter().any(|b| b.quantity().is_none());
-    let mut segs = Vec::new();
-    let mut points = Vec::new();
     if let Joints::Serial(serial, joints) = joint_base {
-        let base = serial.base();
-        // a serial base's joints come integrated along the plan (plan::serial_nodes); its
-        // actuated links run from the origin through every joint to the base point
-        if zoned {
-            measure.joints_along(q.base_pos, &mut points);
-            segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
-            base.points_of(&joints[0], &mut points);
-            segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
-        }
-        // the chain's joint torques with the chain's reaction F at its tip (Newton–Euler in
-        // the pass's dual numbers), when a torque bound reads them
-        let torque = match serial.dynamics() {
-            Some(d) if bounds.iter().any(|b| matches!(b.kind, Kind::Torque(_))) => {
-                d.arm_torques_of(&joints[0], &joints[1], &joints[2], g0, q.force)
-            }
-            _ => Vec::new(),
-        };
-        let joints = [&joints[0][..], &joints[1][..], &joints[2][..]];
-        for (bi, b) in bounds.iter().enumerate() {
-            put(bi, b.value(q, zeta, (&joints, &segs, &torque), g0));
-        }
+        serial_bounds(bounds, (q, zeta, measure), (serial, joints), g0, put);
         return Ok(());
     }
     let mut joints = [[T::zero(); 2]; 3];
     if let Joints::Two(base) = joint_base {
         joints = base.joints_of(q.base_pos, q.base_vel, q.base_acc)?;
-        if zoned {
-            measure.joints_along(q.base_pos, &mut points);
-            arm_segments(&points, base, joints[0], &mut segs);
-        }
+    }
+    let mut segs = Vec::new();
+    if let (Joints::Two(base), true) = (joint_base, bounds.iter().any(|b| b.quantity().is_none())) {
+        let mut points = Vec::new();
+        measure.joints_along(q.base_pos, &mut points);
+        arm_segments(&points, base, joints[0], &mut segs);
     }
     let joints = [&joints[0][..], &joints[1][..], &joints[2][..]];
     for (bi, b) in bounds.iter().enumerate() {
         put(bi, b.value(q, zeta, (&joints, &segs, &q.torque), g0));
     }
     Ok(())
+}
+
+/// [`each_bound`] on a serial base: its joints come integrated along the plan
+/// (`plan::serial_nodes`), its actuated links run from the origin through every joint to the base
+/// point, and its torques are the chain's (kept out of line: the two-joint path stays as it was).
+#[inline(never)]
+fn serial_bounds<T: Directions>(
+    bounds: &[Bound],
+    (q, zeta, measure): (&Quantities<T>, &[T], &Measure),
+    (serial, joints): (&SerialNodes, &NodeJoints<T>),
+    g0: f64,
+    mut put: impl FnMut(usize, T),
+) {
+    let mut segs = Vec::new();
+    if bounds.iter().any(|b| b.quantity().is_none()) {
+        let mut points = Vec::new();
+        measure.joints_along(q.base_pos, &mut points);
+        segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
+        serial.base().points_of(&joints[0], &mut points);
+        segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
+    }
+    // the chain's joint torques with the chain's reaction F at its tip (Newton–Euler in the
+    // pass's dual numbers), when a torque bound reads them
+    let torque = match serial.dynamics() {
+        Some(d) if bounds.iter().any(|b| matches!(b.kind, Kind::Torque(_))) => {
+            d.arm_torques_of(&joints[0], &joints[1], &joints[2], g0, q.force)
+        }
+        _ => Vec::new(),
+    };
+    let joints = [&joints[0][..], &joints[1][..], &joints[2][..]];
+    for (bi, b) in bounds.iter().enumerate() {
+        put(bi, b.value(q, zeta, (&joints, &segs, &torque), g0));
+    }
 }
 
 /// Where [`each_bound`] takes the actuated joints from: none (no bound reads them), a two-joint
@@ -655,6 +667,16 @@ impl Problem {
         Ok(h)
     }
 
+    /// A serial base's joints at every node for c, one integration per pass (none without a
+    /// serial base); out of line, so that the two-joint evaluation compiles as it did.
+    #[inline(never)]
+    fn serial_joints(&mut self, c: &[f64]) -> Result<Vec<Vec<NodeJoints<Lanes>>>> {
+        match self.serial.as_mut() {
+            Some(s) => s.lanes(&self.nodes, &mut self.measure, c),
+            None => Ok(Vec::new()),
+        }
+    }
+
     /// Everything at c, with exact gradients: one vector-dual pass per [`LANES`] free
     /// coefficients.
     fn eval(&mut self, c: &[f64]) -> Eval {
@@ -678,8 +700,8 @@ impl Problem {
         let joint_base = self.base.filter(|_| self.bounds.iter().any(Bound::is_joint));
         // a serial base's joints at every node, one integration per pass, before the nodes'
         // own passes (the zones read the measure's last pass at the node)
-        let serial = match self.serial.as_mut().filter(|_| reads_joints) {
-            Some(s) => match s.lanes(&self.nodes, &mut self.measure, c) {
+        let serial = match self.serial.is_some() && reads_joints {
+            true => match self.serial_joints(c) {
                 Ok(j) => Some(j),
                 Err(err) => {
                     e.ok = false;
@@ -687,7 +709,7 @@ impl Problem {
                     return e;
                 }
             },
-            None => None,
+            false => None,
         };
         for (ni, node) in self.nodes.iter().enumerate() {
             let w = self.quad_weights.get(ni).copied().unwrap_or(0.0);

@@ -175,6 +175,7 @@ impl SerialNodes {
     /// The joints at every node of `nodes` for coefficients `c`, one vector-dual pass per
     /// [`LANES`] coefficients: for pass p, element p holds each node's [q, q̇, q̈] with the
     /// derivatives along coefficients p·LANES.. .
+    #[inline(never)]
     pub(crate) fn lanes(
         &mut self,
         nodes: &[NodeJets],
