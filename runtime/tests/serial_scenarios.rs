@@ -252,20 +252,13 @@ fn an_acceleration_and_a_torque_crossed_between_samples_are_found() {
 fn what_a_serial_base_cannot_take_yet_is_refused_by_field() {
     let cases = [
         (
+            // [plan.optimize] takes a serial base, not yet with the torque cost
             edit(
                 RRR,
                 "[track]",
-                "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[[plan.keep_out]]\nmin = [5.0, 5.0]\nmax = [6.0, 6.0]\n\n[track]",
+                "[plan.optimize]\nextra = 2\ncost = \"torque\"\n\n[track]",
             ),
-            "plan.optimize: ",
-        ),
-        (
-            edit(
-                RRR,
-                "[track]",
-                "[plan.optimize]\nextra = 2\ncost = \"accel\"\n\n[track]",
-            ),
-            "plan.optimize: ",
+            "plan.optimize.cost: ",
         ),
         (
             edit(RRR, "joint_speed = [1.0, 1.0, 1.0]", "joint_speed = [1.0, 1.0]"),

@@ -23,6 +23,10 @@ pub(crate) mod planner;
 pub(crate) mod quadrature;
 pub(crate) mod rounding;
 pub(crate) mod serial_check;
+pub(crate) mod serial_nodes;
+pub(crate) mod serial_opt;
+#[cfg(test)]
+mod serial_opt_tests;
 pub(crate) mod time_optimal;
 pub(crate) mod timing_family;
 #[cfg(test)]
@@ -37,12 +41,13 @@ pub use limits::{
     LimitCheck, Limits, Quantity, Shortest, TorqueLimit, Usage, RANGE_LIMIT,
 };
 pub use optimize::{
-    CostWeights, OptimizeSpec, Optimized, OptimizedShortest, Optimizer, Progress, SolveStats, MAX_EXTRA,
+    CostWeights, OptimizeSpec, Optimized, OptimizedShortest, Optimizer, Progress, SerialOpt, SolveStats, MAX_EXTRA,
 };
 pub use path::{plan_along, PathPlan, PathShape, MAX_PATH_PLAN_DEGREE};
 pub use planner::{Feasibility, Plan, Via};
 pub use rounding::{check_plan_floor, plan_floor, PlanFloor};
 pub use serial_check::{check_joint_bounds, serial_joints, serial_torques, JointBounds, SAMPLES_PER_DT};
+pub use serial_nodes::{JointGrid, JOINT_TOL};
 
 /// The optimiser's inner parts (the plan family, the quadrature, the gradient routes), public
 /// only so that `examples/optimize_bench.rs` can time the routes against one another; a program

@@ -6,6 +6,7 @@
 use crate::error::{InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
+use crate::model::any_base::SerialArm;
 use crate::model::arm::ArmInertia;
 use crate::model::base::Base;
 use crate::model::robot::Robot;
@@ -15,6 +16,8 @@ use crate::plan::limits::{LimitCheck, Limits, Quantity, Usage, Violation, RANGE_
 use crate::plan::path::{plan_along, PathShape};
 use crate::plan::planner::{Plan, Via};
 use crate::plan::quadrature::{Quadrature, MAX_SUBINTERVALS, POINTS, SUBINTERVALS};
+use crate::plan::serial_check::JointBounds;
+use crate::plan::serial_nodes::{JointGrid, NodeJoints, SerialNodes};
 use nalgebra::{DMatrix, DVector};
 use num_dual::{Dual64, DualNum};
 use std::cell::RefCell;
@@ -113,6 +116,18 @@ impl CostWeights {
     }
 }
 
+/// What the optimiser needs of a serial base: the arm (chain, start joints, end-link angle), its
+/// per-joint bounds, the keep-out zones, and the output step `sim.dt` the continuous check
+/// samples the joint trajectory at (as `xynr check` does). Its constraints and check are in
+/// `plan::serial_opt`.
+#[derive(Debug, Clone, Copy)]
+pub struct SerialOpt<'a> {
+    pub arm: &'a SerialArm,
+    pub bounds: &'a JointBounds,
+    pub zones: &'a [Zone],
+    pub dt: f64,
+}
+
 /// What `[plan.optimize]` asks for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OptimizeSpec {
@@ -179,6 +194,8 @@ pub struct SolveStats {
     pub active: Vec<Usage>,
     /// Every limit's peak usage (the continuous check).
     pub usage: Vec<Usage>,
+    /// For a serial base: the integration grid of the joints at the constraint points.
+    pub joint_grid: Option<JointGrid>,
 }
 
 /// The minimal and the optimised plan.
@@ -237,6 +254,10 @@ impl Kind {
     }
 }
 
+/// What [`Bound::value`] reads of the actuated arm at a node: [q, q̇, q̈] of its joints, its
+/// links as segments, and its joint torques.
+pub(super) type ActuatedAt<'a, T> = (&'a [&'a [T]; 3], &'a [[[T; 2]; 2]], &'a [T]);
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Bound {
     pub(super) kind: Kind,
@@ -269,12 +290,13 @@ pub(crate) const DEFAULT_ZETA_FRACTION: f64 = 0.1;
 
 impl Bound {
     /// g ≤ 0 at one node; `joints` holds [q, q̇, q̈] of the actuated joints when a joint limit,
-    /// range or zone is among the bounds, and `segs` the arm's links when a zone is.
+    /// range or zone is among the bounds, `segs` the arm's links when a zone is, and `torque` the
+    /// joint torques (the measure's for two joints, the chain's for a serial base).
     pub(super) fn value<T: DualNum<f64> + Copy>(
         &self,
         q: &Quantities<T>,
         zeta: &[T],
-        (joints, segs): (&[[T; 2]; 3], &[[[T; 2]; 2]]),
+        (joints, segs, torque): ActuatedAt<'_, T>,
         g0: f64,
     ) -> T {
         let sq = |v: [T; 2]| v[0] * v[0] + v[1] * v[1];
@@ -290,7 +312,7 @@ impl Bound {
                 let u = (joints[0][k] * 2.0 - (lo + hi)) / (hi - lo);
                 u * u - (1.0 - self.margin)
             }
-            Kind::Torque(k) => q.torque[k] * q.torque[k] / b2 - (1.0 - self.margin),
+            Kind::Torque(k) => torque[k] * torque[k] / b2 - (1.0 - self.margin),
             Kind::KeepOut { shape, segment, .. } => {
                 let [a, b] = segs[segment];
                 -shape.clearance_of(a, b) / self.bound + self.margin
@@ -298,7 +320,7 @@ impl Bound {
         }
     }
 
-    fn new(kind: Kind, bound: f64) -> Bound {
+    pub(super) fn new(kind: Kind, bound: f64) -> Bound {
         Bound {
             kind,
             bound,
@@ -438,6 +460,9 @@ pub(super) struct Problem {
     /// The actuated base, for the joint limits (none when only the cost is evaluated).
     pub(super) base: Option<Base>,
     pub(super) scale: f64,
+    /// A serial base's joints along the plan, integrated to the nodes (`plan::serial_nodes`):
+    /// the joint bounds and zones read them in place of `base`'s.
+    pub(super) serial: Option<SerialNodes>,
 }
 
 /// What one SLSQP solve works on: m scalar constraints g ≤ 0 and an objective, evaluated
@@ -484,7 +509,7 @@ impl Eval {
         &mut self,
         bounds: &[Bound],
         node: (&Quantities<T>, &[T], &Measure),
-        joint_base: Option<&Base>,
+        joint_base: Joints<'_, T>,
         g0: f64,
         (ni, dir): (usize, usize),
     ) -> bool {
@@ -512,24 +537,80 @@ impl Eval {
 pub(super) fn each_bound<T: Directions>(
     bounds: &[Bound],
     (q, zeta, measure): (&Quantities<T>, &[T], &Measure),
-    joint_base: Option<&Base>,
+    joint_base: Joints<'_, T>,
     g0: f64,
     mut put: impl FnMut(usize, T),
 ) -> Result<()> {
+    if let Joints::Serial(serial, joints) = joint_base {
+        serial_bounds(bounds, (q, zeta, measure), (serial, joints), g0, put);
+        return Ok(());
+    }
     let mut joints = [[T::zero(); 2]; 3];
-    if let Some(base) = joint_base {
+    if let Joints::Two(base) = joint_base {
         joints = base.joints_of(q.base_pos, q.base_vel, q.base_acc)?;
     }
     let mut segs = Vec::new();
-    if let (Some(base), true) = (joint_base, bounds.iter().any(|b| b.quantity().is_none())) {
+    if let (Joints::Two(base), true) = (joint_base, bounds.iter().any(|b| b.quantity().is_none())) {
         let mut points = Vec::new();
         measure.joints_along(q.base_pos, &mut points);
         arm_segments(&points, base, joints[0], &mut segs);
     }
+    let joints = [&joints[0][..], &joints[1][..], &joints[2][..]];
     for (bi, b) in bounds.iter().enumerate() {
-        put(bi, b.value(q, zeta, (&joints, &segs), g0));
+        put(bi, b.value(q, zeta, (&joints, &segs, &q.torque), g0));
     }
     Ok(())
+}
+
+/// [`each_bound`] on a serial base: its joints come integrated along the plan
+/// (`plan::serial_nodes`), its actuated links run from the origin through every joint to the base
+/// point, and its torques are the chain's (kept out of line: the two-joint path stays as it was).
+#[inline(never)]
+fn serial_bounds<T: Directions>(
+    bounds: &[Bound],
+    (q, zeta, measure): (&Quantities<T>, &[T], &Measure),
+    (serial, joints): (&SerialNodes, &NodeJoints<T>),
+    g0: f64,
+    mut put: impl FnMut(usize, T),
+) {
+    let mut segs = Vec::new();
+    if bounds.iter().any(|b| b.quantity().is_none()) {
+        let mut points = Vec::new();
+        measure.joints_along(q.base_pos, &mut points);
+        segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
+        serial.base().points_of(&joints[0], &mut points);
+        segs.extend(points.windows(2).map(|w| [w[0], w[1]]));
+    }
+    // the chain's joint torques with the chain's reaction F at its tip (Newton–Euler in the
+    // pass's dual numbers), when a torque bound reads them
+    let torque = match serial.dynamics() {
+        Some(d) if bounds.iter().any(|b| matches!(b.kind, Kind::Torque(_))) => {
+            d.arm_torques_of(&joints[0], &joints[1], &joints[2], g0, q.force)
+        }
+        _ => Vec::new(),
+    };
+    let joints = [&joints[0][..], &joints[1][..], &joints[2][..]];
+    for (bi, b) in bounds.iter().enumerate() {
+        put(bi, b.value(q, zeta, (&joints, &segs, &torque), g0));
+    }
+}
+
+/// Where [`each_bound`] takes the actuated joints from: none (no bound reads them), a two-joint
+/// base's inverse kinematics at the node, or a serial base's joints integrated to the node.
+#[derive(Clone, Copy)]
+pub(super) enum Joints<'j, T> {
+    None,
+    Two(&'j Base),
+    Serial(&'j SerialNodes, &'j NodeJoints<T>),
+}
+
+impl<'j, T> From<Option<&'j Base>> for Joints<'j, T> {
+    fn from(base: Option<&'j Base>) -> Self {
+        match base {
+            Some(b) => Joints::Two(b),
+            None => Joints::None,
+        }
+    }
 }
 
 impl Problem {
@@ -586,6 +667,16 @@ impl Problem {
         Ok(h)
     }
 
+    /// A serial base's joints at every node for c, one integration per pass (none without a
+    /// serial base); out of line, so that the two-joint evaluation compiles as it did.
+    #[inline(never)]
+    fn serial_joints(&mut self, c: &[f64]) -> Result<Vec<Vec<NodeJoints<Lanes>>>> {
+        match self.serial.as_mut() {
+            Some(s) => s.lanes(&self.nodes, &mut self.measure, c),
+            None => Ok(Vec::new()),
+        }
+    }
+
     /// Everything at c, with exact gradients: one vector-dual pass per [`LANES`] free
     /// coefficients.
     fn eval(&mut self, c: &[f64]) -> Eval {
@@ -603,7 +694,23 @@ impl Problem {
         let g0 = self.measure.g0();
         let mut zeta = vec![Lanes::from(0.0); self.measure.n()];
         let mut lanes = vec![0.0; dim];
+        // a serial base's torques are the chain's, on its integrated joints
+        let serial_torque = |b: &Bound| matches!(b.kind, Kind::Torque(_)) && self.serial.is_some();
+        let reads_joints = self.bounds.iter().any(|b| b.is_joint() || serial_torque(b));
         let joint_base = self.base.filter(|_| self.bounds.iter().any(Bound::is_joint));
+        // a serial base's joints at every node, one integration per pass, before the nodes'
+        // own passes (the zones read the measure's last pass at the node)
+        let serial = match self.serial.is_some() && reads_joints {
+            true => match self.serial_joints(c) {
+                Ok(j) => Some(j),
+                Err(err) => {
+                    e.ok = false;
+                    e.error = Some(err);
+                    return e;
+                }
+            },
+            false => None,
+        };
         for (ni, node) in self.nodes.iter().enumerate() {
             let w = self.quad_weights.get(ni).copied().unwrap_or(0.0);
             for first in (0..dim).step_by(LANES) {
@@ -625,13 +732,11 @@ impl Problem {
                         *g += w * l;
                     }
                 }
-                if !e.bounds_at(
-                    &self.bounds,
-                    (&q, &zeta, &self.measure),
-                    joint_base.as_ref(),
-                    g0,
-                    (ni, first),
-                ) {
+                let joints = match (&serial, &self.serial) {
+                    (Some(j), Some(s)) => Joints::Serial(s, &j[first / LANES][ni]),
+                    _ => joint_base.as_ref().into(),
+                };
+                if !e.bounds_at(&self.bounds, (&q, &zeta, &self.measure), joints, g0, (ni, first)) {
                     return e;
                 }
             }
@@ -665,6 +770,7 @@ pub fn cost_and_gradient_with(
         measure: Measure::new(robot, family.minimal().sigma()),
         base: None,
         scale: 1.0,
+        serial: None,
     };
     let e = problem.eval(c);
     if !e.ok {
@@ -711,6 +817,7 @@ pub(crate) fn constraints_and_jacobian_with(
         },
         base: Some(*base),
         scale: 1.0,
+        serial: None,
     };
     let e = problem.eval(c);
     match e.error {
@@ -738,6 +845,7 @@ pub(crate) fn cost_and_gradient_with_torques(
         measure: Measure::new(robot, family.minimal().sigma()).with_torques(base, arm),
         base: None,
         scale: 1.0,
+        serial: None,
     };
     let e = problem.eval(c);
     match e.error {
@@ -910,6 +1018,9 @@ pub struct Optimizer<'a> {
     path: Option<(&'a PathShape, &'a [f64], &'a [f64])>,
     /// The keep-out zones every plan must stay out of: constraints of every program.
     pub(super) zones: Option<&'a KeepOut>,
+    /// A serial base (three or more joints): its joints, bounds and zones
+    /// ([`Optimizer::with_serial`]); `base` is then the base-point check's stand-in.
+    pub(super) serial: Option<SerialOpt<'a>>,
 }
 
 /// What the time-optimal search found (the optimised plan at T* comes beside it).
@@ -1058,7 +1169,18 @@ impl<'a> Optimizer<'a> {
             statuses: Vec::new(),
             path: None,
             zones: None,
+            serial: None,
         }
+    }
+
+    /// The same optimiser for the serial base of `serial`: its per-joint bounds, its joint ranges
+    /// and its zones (with the chain's links) are constraints at every constraint point, read
+    /// from the joints integrated along each member (`plan::serial_nodes`), and every returned
+    /// plan passes the serial continuous check. The base-point limits stay those of `limits`
+    /// (whose per-joint channels are empty), checked on `base`.
+    pub fn with_serial(mut self, serial: SerialOpt<'a>) -> Self {
+        self.serial = Some(serial);
+        self
     }
 
     /// The same optimiser with the keep-out zones `zones` as constraints of its programs: at
@@ -1123,8 +1245,9 @@ impl<'a> Optimizer<'a> {
     }
 
     /// The smallest duration at which some free coefficients meet every limit, and the optimised
-    /// plan there. Without vias or a path, and when the plans keep their shape in t/T, the
-    /// time-optimal program of `plan::time_optimal` finds it from `search_from`. Otherwise (or
+    /// plan there. Without vias or a path, on a two-joint base, and when the plans keep their
+    /// shape in t/T, the time-optimal program of `plan::time_optimal` finds it from
+    /// `search_from`. Otherwise (or
     /// when that program reaches no certified plan) the search scans down from `search_from` (the
     /// minimal plan's T*, feasible with no free terms, or max_duration when no minimal plan meets
     /// the limits; the optimiser must meet them there) by factors 0.9 until the optimiser fails,
@@ -1140,7 +1263,9 @@ impl<'a> Optimizer<'a> {
     ) -> Result<(Optimized, OptimizedShortest)> {
         // a rest-to-rest move in the free directions: the duration is a variable of one program
         // (plan::time_optimal); along a path, through vias, or where it fails, the bisection
-        if vias.is_empty() && self.path.is_none() {
+        // (a serial base's joints are integrated in t along each member: the program's duration
+        // scale would have to ride through that integration too, so it bisects)
+        if vias.is_empty() && self.path.is_none() && self.serial.is_none() {
             if let Some(found) = self.time_optimal(maps, start, goal, search_from)? {
                 return Ok(found);
             }
@@ -1249,7 +1374,7 @@ impl<'a> Optimizer<'a> {
             let solved = self.round(&mut problem, &mut attempt, &x, round)?;
             x = solved.x;
             let plan = attempt.family.plan(&x)?;
-            match verify(&plan, maps, &mut check, self.zones) {
+            match self.verify_all(&plan, maps, &mut check) {
                 Ok(usage) => {
                     let (status, warning) = (solved.status, solved.warning);
                     return self.finish(&mut problem, attempt, plan, x, round, (status, warning), usage);
@@ -1284,6 +1409,21 @@ impl<'a> Optimizer<'a> {
         }.into())
     }
 
+    /// [`verify`], and for a serial base its joints' continuous check after it
+    /// ([`SerialOpt::verify`]): every limit's peak use.
+    fn verify_all(
+        &self,
+        plan: &Plan,
+        maps: &mut Generic,
+        check: &mut LimitCheck,
+    ) -> std::result::Result<Vec<Usage>, Box<Rejected>> {
+        let mut usage = verify(plan, maps, check, self.zones)?;
+        if let Some(serial) = &self.serial {
+            usage.extend(serial.verify(self.robot, plan, maps)?);
+        }
+        Ok(usage)
+    }
+
     /// The discretised problem at the chosen rule's nodes, with the cost scaled by the minimal
     /// plan's (stored in `attempt`), and the continuous limit check a candidate must pass. The
     /// minimal plan's cost under the given weights must be finite.
@@ -1297,6 +1437,15 @@ impl<'a> Optimizer<'a> {
             bounds.extend(singularity_guard(&mut measure, &nodes, family.dim())?);
         }
         bounds.extend(zone_bounds(self.zones));
+        // a serial base's joint bounds and zones, on its joints integrated along the member
+        let serial = match &self.serial {
+            Some(s) => {
+                bounds.extend(s.joint_bounds());
+                bounds.extend(s.zone_bounds(robot.n()));
+                Some(s.nodes(robot, family, &nodes, &mut measure)?.0)
+            }
+            None => None,
+        };
         let check = LimitCheck::new(robot, base, limits)?;
         let mut problem = Problem {
             weights: attempt.weights,
@@ -1306,6 +1455,7 @@ impl<'a> Optimizer<'a> {
             measure,
             base: Some(*base),
             scale: 1.0,
+            serial,
         };
         let unit_cost = problem.cost(&vec![0.0; family.dim()])?;
         let minimal_cost = unit_cost * attempt.top;
@@ -1458,6 +1608,7 @@ impl<'a> Optimizer<'a> {
                 warning,
                 active,
                 usage,
+                joint_grid: problem.serial.as_ref().and_then(SerialNodes::grid),
             },
         })
     }
