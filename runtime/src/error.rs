@@ -91,10 +91,7 @@ pub enum InputError {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum MapError {
     /// An LRAP acceleration zeta_i^(0) vanishes (dynamic singularity, paper Eq. 36-39).
-    #[error(
-        "dynamic singularity: LRAP acceleration zeta_{link}^(0) = {value:.3e} is (near) zero; \
-         the link angle is undefined there (keep |zeta_n^(0)| away from zero, e.g. a larger boundary zeta or a longer duration)"
-    )]
+    #[error("{}", lrap_singular(*link, *value))]
     LrapSingular { link: usize, value: f64 },
 
     /// Adjacent passive links at right angles: the pivot (l_{i+1} - lambda_{i,i+1}) cos(theta_i - theta_{i+1}) vanishes.
@@ -117,7 +114,7 @@ pub enum MapError {
     NotPositiveDefinite { what: &'static str, row: usize },
 
     /// The actuated base cannot place the first passive joint at the requested point.
-    #[error("base point ({x}, {y}) is unreachable: {reason}")]
+    #[error("base point ({}, {}) is unreachable: {reason}", num(*x), num(*y))]
     Unreachable { x: f64, y: f64, reason: String },
 
     /// The actuated base's Jacobian is (nearly) singular, so joint rates are undefined.
@@ -146,8 +143,9 @@ pub enum PlanError {
 
     /// The nominal plan breaks a `[plan.limits]` bound: which, where it first crosses, and its peak.
     #[error(
-        "plan violates plan.limits.{limit}: {quantity} {relation} the bound {bound} from t = {first:.6} s, reaching {value:.6e} at t = {time:.6} s; \
-         use a longer plan.duration (or duration = \"shortest\"), or relax plan.limits.{limit}"
+        "plan violates plan.limits.{limit}: {quantity} {relation} the bound {bound_text} from t = {first:.6} s, reaching {value:.6e} at t = {time:.6} s; \
+         use a longer plan.duration (or duration = \"shortest\"), or relax plan.limits.{limit}",
+        bound_text = num(*.bound)
     )]
     LimitViolated {
         limit: &'static str,
@@ -162,8 +160,10 @@ pub enum PlanError {
     /// The nominal plan takes a joint outside its range (`robot.base.limits[j]`): where it
     /// first leaves it, and how far it goes.
     #[error(
-        "plan leaves {field} = [{min}, {max}]: {joint} leaves the range at t = {first:.6} s and reaches {value:.6} at t = {time:.6} s; \
-         widen {field}, or change the plan (its start, goal, via points or duration) so that the base stays where both joints are in range"
+        "plan leaves {field} = [{min_text}, {max_text}]: {joint} leaves the range at t = {first:.6} s and reaches {value:.6} at t = {time:.6} s; \
+         widen {field}, or change the plan (its start, goal, via points or duration) so that the base stays where every joint is in range",
+        min_text = num(*.min),
+        max_text = num(*.max)
     )]
     RangeViolated {
         field: String,
@@ -332,6 +332,33 @@ impl std::fmt::Display for SweepArg {
     }
 }
 
+/// `v` for a message: as written (`{}`) in the usual range, in exponent form (`1e300`) beyond
+/// it, where `{}` would write hundreds of digits.
+pub(crate) fn num(v: f64) -> String {
+    if v == 0.0 || (1e-6..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// The text of [`MapError::LrapSingular`]: a NaN or infinite ζ is no singularity but an
+/// overflow of the state (a perturbation or input far beyond the physical), said in words so
+/// that no "NaN" reaches a message or a file that quotes it (the robust CSV's stop_reason).
+fn lrap_singular(link: usize, value: f64) -> String {
+    if value.is_finite() {
+        format!(
+            "dynamic singularity: LRAP acceleration zeta_{link}^(0) = {value:.3e} is (near) zero; \
+             the link angle is undefined there (keep |zeta_n^(0)| away from zero, e.g. a larger boundary zeta or a longer duration)"
+        )
+    } else {
+        format!(
+            "numerical overflow: LRAP acceleration zeta_{link}^(0) is not a finite number, so the state overflowed \
+             (an input, a perturbation or a push far too large to be physical); keep every value at a physical size"
+        )
+    }
+}
+
 /// The robot-size part of an [`InputError::WrongLength`] message.
 fn for_links(n: Option<usize>) -> String {
     n.map(|n| format!(" for n = {n} passive links")).unwrap_or_default()
@@ -364,6 +391,25 @@ pub fn chain_message<'a>(chain: impl IntoIterator<Item = &'a (dyn std::error::Er
 mod tests {
     use super::*;
     use std::error::Error as _;
+
+    /// A NaN ζ (a state overflowed by a far too large push) is said in words, not as "NaN",
+    /// since the robust CSV quotes the message; a finite one is the singularity with its value.
+    #[test]
+    fn a_non_finite_lrap_acceleration_is_an_overflow_in_words() {
+        for v in [f64::NAN, f64::INFINITY] {
+            let e = MapError::LrapSingular { link: 1, value: v }.to_string();
+            assert!(
+                e.starts_with("numerical overflow: LRAP acceleration zeta_1^(0) is not a finite number"),
+                "{e}"
+            );
+            assert!(!e.contains("NaN") && !e.contains(" inf"), "{e}");
+        }
+        let e = MapError::LrapSingular { link: 2, value: 1e-9 }.to_string();
+        assert!(
+            e.starts_with("dynamic singularity: LRAP acceleration zeta_2^(0) = 1.000e-9"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn io_error_keeps_the_os_error_and_the_path_as_source_and_message() {

@@ -11,6 +11,7 @@ use std::process::{Command, Output};
 
 const RRR: &str = include_str!("../../scenarios/arm-rrr-wrist-level.toml");
 const PPR: &str = include_str!("../../scenarios/gantry-ppr.toml");
+const RR: &str = include_str!("../../scenarios/arm-rr-gravity.toml");
 
 /// `text` with `from` replaced, which must be there.
 fn edit(text: &str, from: &str, to: &str) -> String {
@@ -461,4 +462,157 @@ fn a_base_of_more_than_a_hundred_joints_is_refused_by_field() {
         "{e}"
     );
     assert_eq!(Scenario::parse("hundred.toml", &chain(100)).unwrap().base.m(), 100);
+}
+
+/// A noise σ or a push amplitude of 1e300 overflowed the closed loop's state at t = 0 and the
+/// robust CSV's stop_reason said "zeta_1^(0) = NaN": such a range is refused by its field, on a
+/// two-joint base and on a serial one, and a sweep at the bound writes no NaN anywhere.
+#[test]
+fn a_perturbation_range_beyond_the_physical_is_refused_by_field() {
+    for base in [RR, RRR] {
+        for (key, range, shown) in [
+            ("noise", "[0.0, 1e300]", "[0, 1e300]"),
+            ("push", "[-1e300, 0.1]", "[-1e300, 0.1]"),
+        ] {
+            let e = refused(&format!("{base}\n[robust]\n{key} = {range}\n"));
+            assert!(
+                e.contains(&format!("robust.{key}: each end must lie within ±1e3"))
+                    && e.contains(&format!("got {shown}; sweep up to at most 1e3")),
+                "{e}"
+            );
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("{RRR}\n[robust]\nnoise = [1e3, 1e3]\npush = [-1e3, 1e3]\nquick_points = 2\n");
+    let file = write(dir.path(), "bound.toml", &text);
+    let out = dir.path().join("out");
+    let o = xynr(&[
+        "robust",
+        "--quick",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", said(&o));
+    let csv = std::fs::read_to_string(out.join("arm-rrr-wrist-level-robust.csv")).unwrap();
+    assert!(csv.lines().count() > 5, "{csv}");
+    let mut words = csv.split(|c: char| !c.is_alphanumeric());
+    assert!(
+        !words.any(|w| w == "NaN" || w == "inf"),
+        "a non-finite number in the CSV:\n{csv}"
+    );
+}
+
+/// Values of 1e300 or 1e-300 were written out in full (hundreds of digits) in a serial base's
+/// messages: a centre of mass off the link, a joint bound the plan breaks, an unreachable base
+/// point. They are written in exponent form.
+#[test]
+fn tiny_and_huge_values_in_messages_are_written_in_exponent_form() {
+    let e = refused(&edit(
+        RRR,
+        "joint1 = { mass = 4.0, com = 1.0,",
+        "joint1 = { mass = 4.0, com = 1e300,",
+    ));
+    assert!(
+        e.contains("robot.base.joint1.com: the centre of mass 1e300 m is off the link"),
+        "{e}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let slow = write(
+        dir.path(),
+        "slow.toml",
+        &edit(RRR, "joint_speed = [1.0, 1.0, 1.0]", "joint_speed = [1e-300, 1.0, 1.0]"),
+    );
+    let s = said(&xynr(&["check", slow.to_str().unwrap()]));
+    assert!(s.contains("|dq1| exceeds the bound 1e-300 from t"), "{s}");
+    for s in [e, s] {
+        assert!(!s.contains("00000000000"), "a number in full: {s}");
+    }
+}
+
+/// The joints losing the base point in mid-plan (an RRR arm folded up at the origin on the
+/// way from (1, 1) to (-1, -1)) named no field; the message now says what to change.
+#[test]
+fn losing_the_base_point_in_mid_plan_names_what_to_change() {
+    let mut text = RRR.to_string();
+    for line in [
+        "q_min = [-1.0, 0.2, -3.0]\n",
+        "q_max = [2.5, 2.8, 0.5]\n",
+        "q_start = [0.3, 1.8, -2.1]\n",
+    ] {
+        text = edit(&text, line, "");
+    }
+    text = edit(
+        &text,
+        "redundancy = \"orientation\"\nphi = 0.0\n",
+        "redundancy = \"min_speed\"\n",
+    );
+    text = edit(
+        &text,
+        "joint_speed = [1.0, 1.0, 1.0]\njoint_accel = [2.0, 2.0, 2.0]\ntorque = [400.0, 300.0, 100.0]\n",
+        "",
+    );
+    text = edit(
+        &text,
+        "goal  = { x0 = 2.0, y0 = 1.0,",
+        "goal  = { x0 = -1.0, y0 = -1.0,",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "fold.toml", &text);
+    let o = xynr(&["check", file.to_str().unwrap()]);
+    let s = said(&o);
+    assert!(!o.status.success() && !s.contains("panicked"), "{s}");
+    assert!(
+        s.contains("the RRR base's joints lose the base point between t = "),
+        "{s}"
+    );
+    assert!(
+        s.contains("(plan.start, plan.goal or [[plan.via]] elsewhere") && s.contains("or change robot.base.links"),
+        "{s}"
+    );
+}
+
+/// `xynr export --hinge-offset 1e300` wrote 1e300 into the MJCF; an offset beyond a whole joint
+/// spacing (a hinge's error, not another robot) is refused by the flag, and nothing is written.
+#[test]
+fn a_hinge_offset_beyond_a_joint_spacing_is_refused_by_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let file = write(dir.path(), "rrr.toml", RRR);
+    for offset in ["1e300", "0.7"] {
+        let o = xynr(&[
+            "export",
+            file.to_str().unwrap(),
+            "--lang",
+            "mjcf",
+            "--hinge-offset",
+            offset,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let s = said(&o);
+        assert!(!o.status.success(), "{offset}: {s}");
+        assert!(
+            s.contains(&format!("--hinge-offset {offset}: must be a finite distance"))
+                && s.contains("at most that spacing")
+                && s.contains("give a smaller --hinge-offset"),
+            "{offset}: {s}"
+        );
+        assert!(
+            !out.join("arm-rrr-wrist-level.xml").exists(),
+            "{offset}: a file was written"
+        );
+    }
+    let o = xynr(&[
+        "export",
+        file.to_str().unwrap(),
+        "--lang",
+        "mjcf",
+        "--hinge-offset",
+        "0.05",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", said(&o));
+    assert!(out.join("arm-rrr-wrist-level.xml").exists());
 }

@@ -3,6 +3,7 @@
 //! library, Python and every command accept and refuse the same tables. The sweep itself is
 //! [`crate::app::robust`] (behind the `cli` feature); [`Spec`] is what it is given.
 
+use crate::error::num;
 use crate::error::Result;
 use crate::validate::invalid;
 use serde::Deserialize;
@@ -141,6 +142,13 @@ const MAX_POINTS: usize = 1001;
 /// Most repetitions per value (`noise_repetitions`, `push_repetitions`).
 const MAX_REPETITIONS: usize = 1000;
 
+/// Largest |end| of the `noise` (σ in m, rad, m/s, rad/s) and `push` (times the reference
+/// torque) ranges. Why 1e3: a σ of 1e3 rad spins a measured angle over hundreds of turns and
+/// pushes 50 times the gravity torque already throw the chain over, so every trial fails far
+/// below it and the score is already 0 there; far above it the closed loop's products of the
+/// state overflow (σ or a push of 1e300 made the LRAP accelerations NaN at t = 0).
+const MAX_PERTURBATION: f64 = 1e3;
+
 /// Parses `[robust]` (the table as written); errors name `robust.<key>` and the valid range.
 pub(crate) fn parse(table: &toml::Table) -> Result<RobustTable> {
     let raw: RobustTable = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| {
@@ -188,6 +196,22 @@ pub(crate) fn parse(table: &toml::Table) -> Result<RobustTable> {
             }
             if lo < min {
                 return Err(invalid(field(name), format!("the low end must be at least {min} (a factor must stay positive, a hinge offset above -0.9 of the spacing, a time or σ non-negative), got {lo}")));
+            }
+            let perturbation = matches!(name, "noise" | "push");
+            if perturbation && lo.abs().max(hi.abs()) > MAX_PERTURBATION {
+                let unit = if name == "noise" {
+                    "a σ in m, rad, m/s, rad/s"
+                } else {
+                    "times the reference torque"
+                };
+                return Err(invalid(
+                    field(name),
+                    format!(
+                        "each end must lie within ±{MAX_PERTURBATION:e} ({unit}; every trial fails far below that, and beyond it the closed loop's state overflows), got [{}, {}]; sweep up to at most {MAX_PERTURBATION:e}",
+                        num(lo),
+                        num(hi)
+                    ),
+                ));
             }
         }
     }

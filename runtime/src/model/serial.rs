@@ -715,15 +715,8 @@ impl SerialBase {
     }
 }
 
-/// `v` for a message: as written (`{}`) in the usual range, in exponent form (`1e300`) beyond
-/// it, where `{}` would write hundreds of digits.
-pub(crate) fn num(v: f64) -> String {
-    if v == 0.0 || (1e-6..1e15).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
+/// `v` for a message, in exponent form beyond the usual range (the errors' own helper).
+pub(crate) use crate::error::num;
 
 /// The unit tests' three-link RRR arm (links 0.5, 0.4, 0.3 m from the origin), with `limits`
 /// and `rule`.

@@ -17,7 +17,7 @@
 //! (massless actuated links, [`CartesianForce`]) this is τ = M_a q̈ + C q̇ + G + Jᵀ F, the
 //! computed-torque law of the arm module for any chain.
 
-use crate::error::{InputError, MapError, Result};
+use crate::error::{num, InputError, MapError, Result};
 use crate::model::arm::ArmLink;
 use crate::model::eq10::Eq10;
 use crate::model::force::CartesianForce;
@@ -62,13 +62,13 @@ impl SerialInertia {
                     if !on {
                         return Err(bad(
                             field(j, "com"),
-                            format!("the centre of mass {com} m is off the link: it must lie between the joint (0) and the link's end ({len} m)"),
+                            format!("the centre of mass {} m is off the link: it must lie between the joint (0) and the link's end ({} m)", num(com), num(len)),
                         ));
                     }
                     if !(inertia.is_finite() && inertia >= 0.0) {
                         return Err(bad(
                             field(j, "inertia"),
-                            format!("must be a finite, non-negative inertia about the centre of mass (kg m^2), got {inertia}"),
+                            format!("must be a finite, non-negative inertia about the centre of mass (kg m^2), got {}", num(inertia)),
                         ));
                     }
                     mass
@@ -98,7 +98,10 @@ impl SerialInertia {
             if !(mass.is_finite() && mass > 0.0) {
                 return Err(bad(
                     field(j, "mass"),
-                    format!("must be a positive, finite mass (kg), got {mass}; leave the arm's masses out for a massless arm"),
+                    format!(
+                        "must be a positive, finite mass (kg), got {}; leave the arm's masses out for a massless arm",
+                        num(mass)
+                    ),
                 ));
             }
         }

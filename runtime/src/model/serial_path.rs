@@ -76,7 +76,7 @@ pub fn joint_trajectory(
                 x: p[0],
                 y: p[1],
                 reason: format!(
-                    "the {} base's joints lose the base point between t = {t0:.6} s and t = {t1:.6} s (off by {drift:.3e} m): the motion passes a singular pose or leaves the workspace",
+                    "the {} base's joints lose the base point between t = {t0:.6} s and t = {t1:.6} s (off by {drift:.3e} m): the motion passes a singular pose (the arm stretched out or folded up) or leaves the workspace; change the plan so that the base point keeps clear of such poses (plan.start, plan.goal or [[plan.via]] elsewhere, a [plan.path] around them, or another plan.duration, since the base point's path depends on the accelerations), or change robot.base.links so that the arm reaches the path unfolded",
                     base.name()
                 ),
             }
@@ -316,6 +316,12 @@ mod tests {
             other => panic!("expected RangeViolated, got {other:?}"),
         }
         assert!(e.to_string().contains("robot.base.q_min"), "{e}");
+        // three joints: the advice speaks of every joint, not of "both"
+        assert!(
+            e.to_string()
+                .ends_with("so that the base stays where every joint is in range"),
+            "{e}"
+        );
     }
 
     /// A motion that stretches the arm is stopped at the singularity with its step's times.

@@ -3,7 +3,7 @@
 //! bisecting to the first crossing; and the search for the shortest duration that meets them all
 //! (`plan.duration = "shortest"`).
 
-use crate::error::{InputError, MapError, PlanError};
+use crate::error::{num, InputError, MapError, PlanError};
 use crate::error::{Result, XynrError};
 use crate::maps::generic::Generic;
 use crate::maps::FlatOutput;
@@ -556,9 +556,10 @@ pub fn check_static_torque(robot: &Robot, base: &Base, limits: &Limits, boundari
                 return Err(InputError::InvalidParameter {
                     field: format!("plan.limits.torque[{k}]"),
                     message: format!(
-                        "joint {} needs {:.6} {unit} to hold {field} at rest against gravity (the static load of {arm}), above the bound {max} {unit}; no plan can meet it, so raise plan.limits.torque[{k}] to at least that, or move {field}",
+                        "joint {} needs {:.6} {unit} to hold {field} at rest against gravity (the static load of {arm}), above the bound {} {unit}; no plan can meet it, so raise plan.limits.torque[{k}] to at least that, or move {field}",
                         k + 1,
-                        tau.abs()
+                        tau.abs(),
+                        num(max)
                     ),
                 }
                 .into());

@@ -12,6 +12,7 @@ use anyhow::{bail, Context, Result};
 use super::{load, resolve_line};
 use crate::app::resolve::Resolved;
 use crate::app::scenario::Scenario;
+use crate::error::num;
 use crate::maps::state_jet_len;
 use crate::model::describe::Description;
 use crate::model::describe_serial::SerialDescription;
@@ -119,8 +120,15 @@ pub fn export_robot(sc: &Scenario, lang: Lang, hinge_offset: f64, out: &Path) ->
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min);
-    if !hinge_offset.is_finite() || hinge_offset <= -shortest {
-        bail!("--hinge-offset {hinge_offset}: must be a finite distance (m) above minus the shortest joint spacing ({shortest} m)");
+    // the offset models a real hinge's error: below -shortest a hinge would pass its link's own
+    // joint, and an offset of a whole spacing already doubles a link's hinge distance, far
+    // beyond any hinge's error (a robot that different is its own scenario, with its own links)
+    if !(hinge_offset.is_finite() && hinge_offset > -shortest && hinge_offset <= shortest) {
+        bail!(
+            "--hinge-offset {}: must be a finite distance (m) above minus the shortest joint spacing ({} m) and at most that spacing (an offset models a hinge's error; a whole spacing already doubles a link's hinge distance); give a smaller --hinge-offset, or change the scenario's links for another robot",
+            num(hinge_offset),
+            num(shortest)
+        );
     }
     if let Some(serial) = sc.base.serial() {
         // the links' masses where the scenario gives them (`[robot.base.jointK]`); without them
