@@ -616,3 +616,38 @@ fn a_hinge_offset_beyond_a_joint_spacing_is_refused_by_the_flag() {
     assert!(o.status.success(), "{}", said(&o));
     assert!(out.join("arm-rrr-wrist-level.xml").exists());
 }
+
+/// A value of the wrong type (`phi = "0"`) gave a line and column but no field; the error now
+/// names the dotted field as well, in a serial base's table and elsewhere.
+#[test]
+fn a_value_of_the_wrong_type_names_its_dotted_field() {
+    for (from, to, key) in [
+        ("phi = 0.0", "phi = \"0\"", "robot.base.phi"),
+        (
+            "joint_speed = [1.0, 1.0, 1.0]",
+            "joint_speed = 1",
+            "plan.limits.joint_speed",
+        ),
+        ("duration = 10.0", "duration = [10.0]", "plan.duration"),
+        (
+            "[[robot.passive]]\nrod = 1.0",
+            "[[robot.passive]]\nrod = \"1\"",
+            // an array of tables gives no index (the line says which)
+            "robot.passive.rod",
+        ),
+    ] {
+        let e = refused(&edit(RRR, from, to));
+        assert!(
+            e.contains(", line ")
+                && e.contains(&format!(": {key}: "))
+                && e.contains(&format!("give {key} a value of that type")),
+            "{key}: {e}"
+        );
+    }
+    // a syntax error keeps its line and column alone
+    let e = refused(&edit(RRR, "phi = 0.0", "phi = = 0.0"));
+    assert!(
+        e.contains(", line 14, column 7: ") && !e.contains("a value of that type"),
+        "{e}"
+    );
+}

@@ -775,11 +775,30 @@ fn syntax_error(file: &str, text: &str, e: &toml::de::Error) -> crate::error::Xy
         }
         None => (0, 0),
     };
+    let message = e.message().trim().replace('\n', " ");
+    let message = match type_error_key(text) {
+        Some(key) => format!("{key}: {message}; give {key} a value of that type"),
+        None => message,
+    };
     FileError::Scenario {
         file: format!("{file}, line {line}, column {col}"),
-        message: e.message().trim().replace('\n', " "),
+        message,
     }
     .into()
+}
+
+/// The dotted key (`robot.base.phi`) of a type error in `text`, or None for a syntax error.
+/// toml's error from the text carries the span but shows no key beside it; its deserializer of
+/// an already parsed table records the keys and shows them (as "in `robot.base.phi`"), so the
+/// error path parses twice, which a good file never pays.
+fn type_error_key(text: &str) -> Option<String> {
+    let table: toml::Table = toml::from_str(text).ok()?;
+    let e = toml::Value::Table(table).try_into::<RawScenario>().err()?;
+    e.to_string()
+        .lines()
+        .rev()
+        .find_map(|l| Some(l.trim().strip_prefix("in `")?.strip_suffix('`')?.to_string()))
+        .filter(|k| !k.is_empty())
 }
 
 /// `[robot]`: the passive chain with its gravity, and the actuated base.
