@@ -465,25 +465,28 @@ fn a_base_of_more_than_a_hundred_joints_is_refused_by_field() {
 }
 
 /// A noise σ or a push amplitude of 1e300 overflowed the closed loop's state at t = 0 and the
-/// robust CSV's stop_reason said "zeta_1^(0) = NaN": such a range is refused by its field, on a
-/// two-joint base and on a serial one, and a sweep at the bound writes no NaN anywhere.
+/// robust CSV's stop_reason said "zeta_1^(0) = NaN" (a period of 1e300 s, "cx[0] is not finite
+/// (inf)"): such a range is refused by its field, on a two-joint base and on a serial one, and
+/// a sweep at the bounds writes no NaN or inf anywhere.
 #[test]
 fn a_perturbation_range_beyond_the_physical_is_refused_by_field() {
     for base in [RR, RRR] {
         for (key, range, shown) in [
             ("noise", "[0.0, 1e300]", "[0, 1e300]"),
             ("push", "[-1e300, 0.1]", "[-1e300, 0.1]"),
+            ("period", "[0.001, 1e300]", "[0.001, 1e300]"),
         ] {
             let e = refused(&format!("{base}\n[robust]\n{key} = {range}\n"));
             assert!(
-                e.contains(&format!("robust.{key}: each end must lie within ±1e3"))
+                e.contains(&format!("robust.{key}: each end must lie within ±1e3 ("))
                     && e.contains(&format!("got {shown}; sweep up to at most 1e3")),
                 "{e}"
             );
         }
     }
     let dir = tempfile::tempdir().unwrap();
-    let text = format!("{RRR}\n[robust]\nnoise = [1e3, 1e3]\npush = [-1e3, 1e3]\nquick_points = 2\n");
+    let text =
+        format!("{RRR}\n[robust]\nnoise = [1e3, 1e3]\npush = [-1e3, 1e3]\nperiod = [1e3, 1e3]\nquick_points = 2\n");
     let file = write(dir.path(), "bound.toml", &text);
     let out = dir.path().join("out");
     let o = xynr(&[

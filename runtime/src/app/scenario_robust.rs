@@ -149,6 +149,12 @@ const MAX_REPETITIONS: usize = 1000;
 /// state overflow (σ or a push of 1e300 made the LRAP accelerations NaN at t = 0).
 const MAX_PERTURBATION: f64 = 1e3;
 
+/// Largest end of the `lag`, `delay` and `period` ranges (s). Why 1e3 s: the scenarios' plans
+/// last seconds to minutes, so a lag, a delay or a sampling period of 1e3 s is already longer
+/// than the whole run and every trial fails there; a period of 1e300 s evaluated the plan's
+/// polynomials at 1e300 s and passed an infinite CP to the flat map.
+const MAX_TIME: f64 = 1e3;
+
 /// Parses `[robust]` (the table as written); errors name `robust.<key>` and the valid range.
 pub(crate) fn parse(table: &toml::Table) -> Result<RobustTable> {
     let raw: RobustTable = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| {
@@ -197,17 +203,17 @@ pub(crate) fn parse(table: &toml::Table) -> Result<RobustTable> {
             if lo < min {
                 return Err(invalid(field(name), format!("the low end must be at least {min} (a factor must stay positive, a hinge offset above -0.9 of the spacing, a time or σ non-negative), got {lo}")));
             }
-            let perturbation = matches!(name, "noise" | "push");
-            if perturbation && lo.abs().max(hi.abs()) > MAX_PERTURBATION {
-                let unit = if name == "noise" {
-                    "a σ in m, rad, m/s, rad/s"
-                } else {
-                    "times the reference torque"
-                };
+            let (max, unit) = match name {
+                "noise" => (MAX_PERTURBATION, "a σ in m, rad, m/s, rad/s"),
+                "push" => (MAX_PERTURBATION, "times the reference torque"),
+                "lag" | "delay" | "period" => (MAX_TIME, "s, beyond any plan's duration here"),
+                _ => continue,
+            };
+            if lo.abs().max(hi.abs()) > max {
                 return Err(invalid(
                     field(name),
                     format!(
-                        "each end must lie within ±{MAX_PERTURBATION:e} ({unit}; every trial fails far below that, and beyond it the closed loop's state overflows), got [{}, {}]; sweep up to at most {MAX_PERTURBATION:e}",
+                        "each end must lie within ±{max:e} ({unit}; every trial fails far below that, and beyond it the closed loop's state overflows), got [{}, {}]; sweep up to at most {max:e}",
                         num(lo),
                         num(hi)
                     ),
