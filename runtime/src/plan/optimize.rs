@@ -242,7 +242,10 @@ impl Kind {
             Kind::Force => "plan.limits.force".into(),
             Kind::JointSpeed(k) => format!("plan.limits.joint_speed[{k}]"),
             Kind::JointAccel(k) => format!("plan.limits.joint_accel[{k}]"),
-            Kind::Range(k, _) => format!("{RANGE_LIMIT}[{k}]"),
+            // a two-joint base's ranges come from robot.base.limits; a serial base's (whose
+            // two-joint channels are empty) from its q_min and q_max lists
+            Kind::Range(k, _) if limits.joint_range.is_some() => format!("{RANGE_LIMIT}[{k}]"),
+            Kind::Range(k, _) => format!("robot.base.q_min[{k}]..q_max[{k}]"),
             Kind::Torque(k) => format!("plan.limits.torque[{k}]"),
             Kind::KeepOut { zone, shape, link, .. } => format!("plan.keep_out[{zone}] ({shape}, {link})"),
             Kind::Zeta(_) if limits.zeta_margin.is_some() => "plan.limits.zeta_margin".into(),
@@ -1771,7 +1774,7 @@ fn reply(ok: bool, value: f64, grad: &[f64], g: Option<&mut [f64]>, fallback: f6
 fn infeasible(limits: &Limits, status: &str, worst: f64, duration: f64, failing: Option<(String, f64)>) -> XynrError {
     let (field, which) = match failing {
         Some((f, t)) => (
-            if f.starts_with("plan.limits.") || f.starts_with(RANGE_LIMIT) {
+            if f.starts_with("plan.limits.") || f.starts_with(RANGE_LIMIT) || f.starts_with("robot.base.q_min") {
                 f.clone()
             } else if f.starts_with("plan.keep_out[") {
                 // the zone's field, without the link named after it
@@ -1831,4 +1834,36 @@ pub(super) fn preconditioner(problem: &mut Problem, c0: &[f64]) -> Result<DMatri
         .and_then(|ch| ch.l().transpose().try_inverse())
         .filter(|t| t.iter().all(|v| v.is_finite()))
         .unwrap_or_else(|| DMatrix::identity(dim, dim)))
+}
+
+#[cfg(test)]
+mod field_tests {
+    use super::*;
+
+    /// A joint range's constraint names the field its range came from: robot.base.limits for a
+    /// two-joint base, q_min..q_max for a serial base (whose two-joint channels are empty), and
+    /// an infeasible solve's error carries that field.
+    #[test]
+    fn a_range_constraint_names_the_field_it_came_from() {
+        let range = Kind::Range(1, [-1.0, 2.0]);
+        let two = Limits {
+            joint_range: Some([[-3.0, 3.0], [-1.0, 2.0]]),
+            ..Limits::default()
+        };
+        assert_eq!(range.field(&two), "robot.base.limits[1]");
+        let serial = Limits::default();
+        let field = range.field(&serial);
+        assert_eq!(field, "robot.base.q_min[1]..q_max[1]");
+        let e = infeasible(&serial, "Failure", 0.5, 4.0, Some((field.clone(), 1.25)));
+        match e {
+            XynrError::Plan(PlanError::Infeasible { field: f, message }) => {
+                assert_eq!(f, field);
+                assert!(
+                    message.contains("robot.base.q_min[1]..q_max[1] cannot be met"),
+                    "{message}"
+                );
+            }
+            other => panic!("expected Infeasible, got {other:?}"),
+        }
+    }
 }
