@@ -292,32 +292,22 @@ impl SerialBase {
 
     /// Base point and end-link angle of joints q, in any dual-number scalar.
     pub(crate) fn forward_of<T: DualNum<f64> + Copy>(&self, q: &[T]) -> ([T; 2], T) {
-        let mut x = self.origin.map(T::from);
-        let mut phi = T::from(0.0);
-        for (j, &qk) in self.joints.iter().zip(q) {
-            match j.kind {
-                JointType::Revolute => {
-                    phi += qk;
-                    let (s, c) = phi.sin_cos();
-                    x = [x[0] + c * j.link, x[1] + s * j.link];
-                }
-                JointType::Prismatic => {
-                    let (s, c) = (phi + j.axis).sin_cos();
-                    let d = qk + j.link;
-                    x = [x[0] + c * d, x[1] + s * d];
-                }
-            }
-        }
-        (x, phi)
+        self.walk_of(q, |_| {})
     }
 
     /// The joint points from the origin to the base point (m + 1 points, as [`SerialBase::points`])
     /// in any dual-number scalar: the actuated links the optimiser's keep-out constraints read.
     pub(crate) fn points_of<T: DualNum<f64> + Copy>(&self, q: &[T], out: &mut Vec<[T; 2]>) {
+        out.clear();
+        self.walk_of(q, |x| out.push(x));
+    }
+
+    /// Walks the chain from the origin: hands every joint point (the origin first, the base point
+    /// last) to `at`, and returns the base point and the end-link angle.
+    fn walk_of<T: DualNum<f64> + Copy>(&self, q: &[T], mut at: impl FnMut([T; 2])) -> ([T; 2], T) {
         let mut x = self.origin.map(T::from);
         let mut phi = T::from(0.0);
-        out.clear();
-        out.push(x);
+        at(x);
         for (j, &qk) in self.joints.iter().zip(q) {
             match j.kind {
                 JointType::Revolute => {
@@ -331,8 +321,9 @@ impl SerialBase {
                     x = [x[0] + c * d, x[1] + s * d];
                 }
             }
-            out.push(x);
+            at(x);
         }
+        (x, phi)
     }
 
     /// The base point of joints q.
