@@ -423,12 +423,18 @@ pub(super) fn bounds(limits: &Limits, n: usize) -> Vec<Bound> {
 /// gradients where it does not change, a kink where it does, which SLSQP's sampled constraints
 /// take as any other.
 pub(super) fn zone_bounds(zones: Option<&KeepOut>) -> Vec<Bound> {
-    let Some(zones) = zones else {
-        return Vec::new();
-    };
-    let links = zones.links();
+    match zones {
+        Some(zones) => link_zone_bounds(zones.zones(), &zones.links()),
+        None => Vec::new(),
+    }
+}
+
+/// The bounds that keep each of `links` (in segment order) out of each of `zones`, zone-major:
+/// [`zone_bounds`] for a two-joint arm's links, and a serial base's chain
+/// (`plan::serial_opt`).
+pub(super) fn link_zone_bounds(zones: &[Zone], links: &[Link]) -> Vec<Bound> {
     let mut b = Vec::new();
-    for (zone, shape) in zones.zones().iter().enumerate() {
+    for (zone, shape) in zones.iter().enumerate() {
         for (segment, link) in links.iter().enumerate() {
             let kind = Kind::KeepOut {
                 zone,

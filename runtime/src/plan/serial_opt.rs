@@ -12,7 +12,7 @@ use crate::model::serial_dynamics::SerialDynamics;
 use crate::plan::family::{Family, Measure, NodeJets};
 use crate::plan::keep_out::{KeepOut, Link, Scan};
 use crate::plan::limits::{Quantity, Usage};
-use crate::plan::optimize::{Bound, Kind, Rejected, SerialOpt};
+use crate::plan::optimize::{link_zone_bounds, Bound, Kind, Rejected, SerialOpt};
 use crate::plan::planner::Plan;
 use crate::plan::serial_check::{check_joint_bounds, joints_between, serial_joints, serial_torques, SAMPLES_PER_DT};
 use crate::plan::serial_nodes::{choose_step, JointGrid, SerialNodes};
@@ -53,19 +53,7 @@ impl SerialOpt<'_> {
             .map(Link::Passive)
             .chain((1..=self.m()).map(Link::Actuated))
             .collect();
-        let mut b = Vec::new();
-        for (zone, shape) in self.zones.iter().enumerate() {
-            for (segment, link) in links.iter().enumerate() {
-                let kind = Kind::KeepOut {
-                    zone,
-                    shape: *shape,
-                    link: *link,
-                    segment,
-                };
-                b.push(Bound::new(kind, shape.size()));
-            }
-        }
-        b
+        link_zone_bounds(self.zones, &links)
     }
 
     /// The joints at the constraint points `nodes` along `family`, on the grid chosen for them
